@@ -86,6 +86,20 @@ pub trait Dynamics<const N: usize, const R: usize> {
         road_rate: &[f64; R],
         qdd: &mut [f64; N],
     );
+    /// [`Dynamics::forward_dynamics`] and the factors of its `H = Lᵀ D L`: `factor[k][i] =
+    /// L[k][i]` below the diagonal, `1 / D[k]` on it, zeros above; further solves with the same
+    /// `H` by [`crate::runtime::solve_with_factor`] (the `H⁻¹ Jcᵀ` of constrained dynamics).
+    #[allow(clippy::too_many_arguments)]
+    fn forward_dynamics_and_factor(
+        p: &Self::Params,
+        q: &[f64; N],
+        qd: &[f64; N],
+        tau: &[f64; N],
+        road: &[f64; R],
+        road_rate: &[f64; R],
+        qdd: &mut [f64; N],
+        factor: &mut [[f64; N]; N],
+    );
     /// Each corner's load `K δ + C δ̇` (the force of its spring-damper on the platform along
     /// the vertical, N) and `∂z_i/∂q`, the vertical row of its upper point's Jacobian: the
     /// corner's part of `C + G` is `-loads[i] rows[i]`.
@@ -236,6 +250,19 @@ macro_rules! impl_dynamics {
                 qdd: &mut [f64; DOF],
             ) {
                 forward_dynamics(p, q, qd, tau, road, road_rate, qdd)
+            }
+
+            fn forward_dynamics_and_factor(
+                p: &Params,
+                q: &[f64; DOF],
+                qd: &[f64; DOF],
+                tau: &[f64; DOF],
+                road: &[f64; CORNERS],
+                road_rate: &[f64; CORNERS],
+                qdd: &mut [f64; DOF],
+                factor: &mut [[f64; DOF]; DOF],
+            ) {
+                forward_dynamics_and_factor(p, q, qd, tau, road, road_rate, qdd, factor)
             }
 
             fn suspension(

@@ -195,6 +195,30 @@ impl Factorization {
     }
 }
 
+impl Factorization {
+    /// Code that stores the factors in the `DOF` x `DOF` matrix `out`: `L` below the diagonal
+    /// (`out[k][i]`, `i < k`, structural zeros included), `D⁻¹` on it, zeros above, so that
+    /// `H x = b` is solved by `x_i -= out[k][i] x_k` for `k` from the last down to each `i < k`,
+    /// `x_k *= out[k][k]`, then `x_k -= out[k][i] x_i` for `k` from the first up.
+    pub(super) fn store(&self, out: &str) -> Vec<Statement> {
+        let n = self.pattern.len();
+        let mut code = Vec::new();
+        for k in 0..n {
+            for i in 0..n {
+                let value = if i == k {
+                    self.inv_d(k)
+                } else if i < k && self.pattern[k][i] {
+                    self.l(k, i)
+                } else {
+                    "0.0".to_string()
+                };
+                code.push(Statement::Line(format!("{out}[{k}][{i}] = {value};")));
+            }
+        }
+        code
+    }
+}
+
 /// A solve's code.
 pub(super) struct Solved {
     pub(super) code: Vec<Statement>,

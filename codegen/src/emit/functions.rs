@@ -29,6 +29,9 @@ pub(super) enum Output {
         matrix: Vec<Vec<Id>>,
         rhs: Vec<Id>,
     },
+    /// [`Output::Solve`] into `qdd`, and the factors of `H` stored in `factor` (see
+    /// `Factorization::store`) for more solves with the same `H`.
+    SolveAndFactor { matrix: Vec<Vec<Id>>, rhs: Vec<Id> },
     /// `out[i][j] = ...`.
     Matrix {
         name: &'static str,
@@ -63,7 +66,7 @@ impl Output {
             Output::Scalar(id) => vec![*id],
             Output::Vector(_, v) => v.clone(),
             Output::Array { entries, .. } => entries.iter().map(|&(_, id)| id).collect(),
-            Output::Solve { matrix, rhs, .. } => {
+            Output::Solve { matrix, rhs, .. } | Output::SolveAndFactor { matrix, rhs } => {
                 let lower = matrix
                     .iter()
                     .enumerate()
@@ -219,6 +222,15 @@ fn specs(d: &Derivation) -> Vec<FunctionSpec> {
             inputs: &[Coordinates, Speeds, Forces, Road, RoadRate],
             outputs: vec![Output::Solve {
                 name: "qdd",
+                matrix: d.mass_matrix.clone(),
+                rhs: d.forward_rhs.clone(),
+            }],
+        },
+        FunctionSpec {
+            name: "forward_dynamics_and_factor",
+            doc: "`forward_dynamics` and the factors of its `H = Lᵀ D L` (unit lower `L`, factored from the last coordinate to the first, skipping the structural zeros): `factor[k][i] = L[k][i]` below the diagonal, `factor[k][k] = 1 / D[k]`, zeros above. More solves with the same `H` (`runtime::solve_with_factor`) then cost `DOF²` multiply-adds each: the `H⁻¹ Jcᵀ` of the constrained dynamics (`runtime::constrained_forward_dynamics`).",
+            inputs: &[Coordinates, Speeds, Forces, Road, RoadRate],
+            outputs: vec![Output::SolveAndFactor {
                 matrix: d.mass_matrix.clone(),
                 rhs: d.forward_rhs.clone(),
             }],
@@ -716,6 +728,19 @@ impl Context<'_> {
                 code.extend(self.vector_solve(&factors, schedule, rhs, name));
                 WrittenOutput {
                     arguments: vec![format!("{name}: &mut [f64; DOF]")],
+                    returns: false,
+                    code,
+                }
+            }
+            Output::SolveAndFactor { matrix, rhs } => {
+                let (factors, mut code) = Factorization::emit(self, schedule, matrix);
+                code.extend(self.vector_solve(&factors, schedule, rhs, "qdd"));
+                code.extend(factors.store("factor"));
+                WrittenOutput {
+                    arguments: vec![
+                        "qdd: &mut [f64; DOF]".to_string(),
+                        "factor: &mut [[f64; DOF]; DOF]".to_string(),
+                    ],
                     returns: false,
                     code,
                 }

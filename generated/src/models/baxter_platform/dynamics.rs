@@ -8,18 +8,19 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 241 fields of `Params`, structural zeros folded
 // Operation counts:
-//   mass_matrix        2176 add  2645 mul   0 div  34 sin/cos
-//   velocity_terms     1490 add  1854 mul   0 div  34 sin/cos
-//   gravity_terms       340 add   424 mul   0 div  32 sin/cos
-//   platform_jacobian     0 add     2 mul   0 div   4 sin/cos
-//   kinetic_energy      522 add   710 mul   0 div  34 sin/cos
-//   potential_energy    231 add   266 mul   0 div  32 sin/cos
-//   dissipation          43 add    80 mul   0 div   4 sin/cos
-//   dynamics_terms     3767 add  4667 mul   0 div  34 sin/cos
-//   inverse_dynamics   1571 add  1922 mul   0 div  34 sin/cos
-//   forward_dynamics   4883 add  5918 mul  21 div  34 sin/cos
-//   suspension           60 add    76 mul   0 div   4 sin/cos
-// Content sha256: 4181a7052ec5fef03a414ba5b3e711cb964bff4c740ec8f445b7dea6bd37880a
+//   mass_matrix                  2176 add  2645 mul   0 div  34 sin/cos
+//   velocity_terms               1490 add  1854 mul   0 div  34 sin/cos
+//   gravity_terms                 340 add   424 mul   0 div  32 sin/cos
+//   platform_jacobian               0 add     2 mul   0 div   4 sin/cos
+//   kinetic_energy                522 add   710 mul   0 div  34 sin/cos
+//   potential_energy              231 add   266 mul   0 div  32 sin/cos
+//   dissipation                    43 add    80 mul   0 div   4 sin/cos
+//   dynamics_terms               3767 add  4667 mul   0 div  34 sin/cos
+//   inverse_dynamics             1571 add  1922 mul   0 div  34 sin/cos
+//   forward_dynamics             4883 add  5918 mul  21 div  34 sin/cos
+//   forward_dynamics_and_factor  4883 add  5918 mul  21 div  34 sin/cos
+//   suspension                     60 add    76 mul   0 div   4 sin/cos
+// Content sha256: 6e268371cc656429baafc1ad443e19606a75a774cfce5f3e5825b7810d8e9221
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -26332,6 +26333,8258 @@ pub fn forward_dynamics(
     qdd[18] = x_18;
     qdd[19] = x_19;
     qdd[20] = x_20;
+}
+
+/// `forward_dynamics` and the factors of its `H = Lᵀ D L` (unit lower `L`, factored from the last coordinate to the first, skipping the structural zeros): `factor[k][i] = L[k][i]` below the diagonal, `factor[k][k] = 1 / D[k]`, zeros above. More solves with the same `H` (`runtime::solve_with_factor`) then cost `DOF²` multiply-adds each: the `H⁻¹ Jcᵀ` of the constrained dynamics (`runtime::constrained_forward_dynamics`).
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub fn forward_dynamics_and_factor(
+    p: &Params,
+    q: &[f64; DOF],
+    qd: &[f64; DOF],
+    tau: &[f64; DOF],
+    road: &[f64; CORNERS],
+    road_rate: &[f64; CORNERS],
+    qdd: &mut [f64; DOF],
+    factor: &mut [[f64; DOF]; DOF],
+) {
+    let (
+        yaw_dot, roll_dot, pitch_dot, left_left_s0_dot, left_left_s1_dot, left_left_e0_dot,
+        left_left_e1_dot, left_left_w0_dot, left_left_w1_dot, left_left_w2_dot, right_right_s0_dot,
+        right_right_s1_dot, right_right_e0_dot, right_right_e1_dot, right_right_w0_dot,
+        right_right_w1_dot, right_right_w2_dot, right_r_gripper_l_finger_joint_dot, tau_x, tau_y,
+        tau_z, tau_yaw, tau_roll, tau_pitch, tau_left_left_s0, tau_left_left_s1, tau_left_left_e0,
+        tau_left_left_e1, tau_left_left_w0, tau_left_left_w1, tau_left_left_w2, tau_right_right_s0,
+        tau_right_right_s1, tau_right_right_e0, tau_right_right_e1, tau_right_right_w0,
+        tau_right_right_w1, tau_right_right_w2, tau_right_r_gripper_l_finger_joint, s_yaw, c_yaw,
+        s_roll, c_roll, t0, t1, t2, s_pitch, c_pitch, t3, t4, t5, t6, t7, t8, w_platform_x,
+        w_platform_z, t9, w_platform_y, t10, t11, t12, t13, t17, t18, t22, t23, t24, t25, t26, t27,
+        s_left_left_s0, c_left_left_s0, w_left_left_s0_x, w_left_left_s0_y, t35, w_left_left_s0_z,
+        t36, t37, t38, t39, t40, t41, s_left_left_s1, c_left_left_s1, w_left_left_s1_x,
+        w_left_left_s1_y, w_left_left_s1_z, t43, t44, t45, t48, t49, t50, t51, s_left_left_e0,
+        c_left_left_e0, t54, t55, t56, t57, w_left_left_e0_x, w_left_left_e0_y, t58,
+        w_left_left_e0_z, t59, t60, t62, t63, t64, s_left_left_e1, c_left_left_e1, t66, t67, t68,
+        w_left_left_e1_x, w_left_left_e1_y, w_left_left_e1_z, t69, t70, t71, t73, t74, t75, t76,
+        s_left_left_w0, c_left_left_w0, t79, t80, t81, t82, w_left_left_w0_x, w_left_left_w0_y, t83,
+        w_left_left_w0_z, t84, t85, t87, t88, t89, s_left_left_w1, c_left_left_w1, t91, t92, t93,
+        w_left_left_w1_x, w_left_left_w1_y, w_left_left_w1_z, t94, t95, t96, t97, t98, t99, t100,
+        t101, s_left_left_w2, c_left_left_w2, t104, t105, t106, t107, w_left_left_w2_x,
+        w_left_left_w2_y, w_left_left_w2_z, t109, t110, t111, t113, t114, t115, t116, t117, t118,
+        s_right_right_s0, c_right_right_s0, w_right_right_s0_x, w_right_right_s0_y, t122,
+        w_right_right_s0_z, t123, t124, t125, t126, t127, t128, s_right_right_s1, c_right_right_s1,
+        w_right_right_s1_x, w_right_right_s1_y, w_right_right_s1_z, t130, t131, t132, t134, t135,
+        t136, t137, s_right_right_e0, c_right_right_e0, t140, t141, t142, t143, w_right_right_e0_x,
+        w_right_right_e0_y, t144, w_right_right_e0_z, t145, t146, t148, t149, t150,
+        s_right_right_e1, c_right_right_e1, t152, t153, t154, w_right_right_e1_x,
+        w_right_right_e1_y, w_right_right_e1_z, t155, t156, t157, t159, t160, t161, t162,
+        s_right_right_w0, c_right_right_w0, t165, t166, t167, t168, w_right_right_w0_x,
+        w_right_right_w0_y, t169, w_right_right_w0_z, t170, t171, t173, t174, t175,
+        s_right_right_w1, c_right_right_w1, t177, t178, t179, w_right_right_w1_x,
+        w_right_right_w1_y, w_right_right_w1_z, t180, t181, t182, t183, t184, t185, t186, t187,
+        s_right_right_w2, c_right_right_w2, t188, t191, t192, t193, t194, w_right_right_w2_x, t195,
+        w_right_right_w2_y, t196, w_right_right_w2_z, t197, t198, t199, t200, t201, t202, t203,
+        t204, t205, t206, t207, t208, t209, t210, t211, t212, t213, t214, t215, t216, t217, t218,
+        t219, t220, t221, t222, t223, t224, t225, t226, t227, t228, t229, t230, t231, t232, t233,
+        t234, t235, t236, t237, t238, t239, t240, t241, t242, t243, t244, t245, t246, t247, t248,
+        t249, t250, t251, t252, t253, t254, t255, t256, t257, t258, t259, t260, t261, t262, t263,
+        t264, t265, t266, t267, t268, t269, t271, t272, t274, t276, t277, t278, t279, t281, t283,
+        t284, t285, t286, t290, t291, t292, t293, t294, t295, t296, t297, t298, t299, t313, t327,
+        t331, t335, t338, t346, t352, t353, t362, t365, t366, t368, t371, t376, t379, t380, t389,
+        t392, t393, t401, t407, t408, t417, t420, t421, t423, t426, t431, t434, t435, t444, t447,
+        t448, t456, t457, t463, t464, t477, t480, t482, t485, t486, t487, t488, t497, t500, t501,
+        t510, t515, t516, t518, t519, t524, t525, t530, t552, t558, t559, t568, t571, t572, t574,
+        t577, t582, t585, t586, t595, t598, t599, t607, t623, t626, t627, t650, t653, t654, t683,
+        t686, t688, t716, t719, t720, t753, t756, t758, t759, t760, t762, t763, t764, t765, t766,
+        t767, t768, t769, t770, t771, t772, t773, t774, t775, t776, t780, t781, t782, t783, t784,
+        t785, t791, t797, t798, t799, t800, t801, t802, t803, t811, t817, t823, t824, t825, t826,
+        t827, t828, t829, t835, t847, t853, t859, t860, t861, t862, t863, t864, t865, t866, t867,
+        t868, t869, t870,
+    ) = {
+        // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
+        let z = q[2];
+        let yaw = q[3];
+        let roll = q[4];
+        let pitch = q[5];
+        let left_left_s0 = q[6];
+        let left_left_s1 = q[7];
+        let left_left_e0 = q[8];
+        let left_left_e1 = q[9];
+        let left_left_w0 = q[10];
+        let left_left_w1 = q[11];
+        let left_left_w2 = q[12];
+        let right_right_s0 = q[13];
+        let right_right_s1 = q[14];
+        let right_right_e0 = q[15];
+        let right_right_e1 = q[16];
+        let right_right_w0 = q[17];
+        let right_right_w1 = q[18];
+        let right_right_w2 = q[19];
+        let right_r_gripper_l_finger_joint = q[20];
+        let z_dot = qd[2];
+        let yaw_dot = qd[3];
+        let roll_dot = qd[4];
+        let pitch_dot = qd[5];
+        let left_left_s0_dot = qd[6];
+        let left_left_s1_dot = qd[7];
+        let left_left_e0_dot = qd[8];
+        let left_left_e1_dot = qd[9];
+        let left_left_w0_dot = qd[10];
+        let left_left_w1_dot = qd[11];
+        let left_left_w2_dot = qd[12];
+        let right_right_s0_dot = qd[13];
+        let right_right_s1_dot = qd[14];
+        let right_right_e0_dot = qd[15];
+        let right_right_e1_dot = qd[16];
+        let right_right_w0_dot = qd[17];
+        let right_right_w1_dot = qd[18];
+        let right_right_w2_dot = qd[19];
+        let right_r_gripper_l_finger_joint_dot = qd[20];
+        let h_front_left = road[0];
+        let h_front_right = road[1];
+        let h_rear_left = road[2];
+        let h_rear_right = road[3];
+        let hd_front_left = road_rate[0];
+        let hd_front_right = road_rate[1];
+        let hd_rear_left = road_rate[2];
+        let hd_rear_right = road_rate[3];
+        let tau_x = tau[0];
+        let tau_y = tau[1];
+        let tau_z = tau[2];
+        let tau_yaw = tau[3];
+        let tau_roll = tau[4];
+        let tau_pitch = tau[5];
+        let tau_left_left_s0 = tau[6];
+        let tau_left_left_s1 = tau[7];
+        let tau_left_left_e0 = tau[8];
+        let tau_left_left_e1 = tau[9];
+        let tau_left_left_w0 = tau[10];
+        let tau_left_left_w1 = tau[11];
+        let tau_left_left_w2 = tau[12];
+        let tau_right_right_s0 = tau[13];
+        let tau_right_right_s1 = tau[14];
+        let tau_right_right_e0 = tau[15];
+        let tau_right_right_e1 = tau[16];
+        let tau_right_right_w0 = tau[17];
+        let tau_right_right_w1 = tau[18];
+        let tau_right_right_w2 = tau[19];
+        let tau_right_r_gripper_l_finger_joint = tau[20];
+        let (s_yaw, c_yaw) = sincos(yaw);
+        let (s_roll, c_roll) = sincos(roll);
+        let t0 = roll_dot * c_roll;
+        let t1 = p.gravity_z * s_roll;
+        let t2 = yaw_dot * s_roll;
+        let (s_pitch, c_pitch) = sincos(pitch);
+        let t3 = c_roll * c_pitch;
+        let t4 = s_roll * c_pitch;
+        let t5 = c_yaw * c_pitch;
+        let t6 = s_yaw * c_pitch;
+        let t7 = c_roll * s_pitch;
+        let t8 = s_roll * s_pitch;
+        let w_platform_x = mul_add(yaw_dot, -t7, roll_dot * c_pitch);
+        let w_platform_z = mul_add(yaw_dot, t3, roll_dot * s_pitch);
+        let t9 = w_platform_x * w_platform_z;
+        let w_platform_y = t2 + pitch_dot;
+        let t10 = w_platform_x * w_platform_y;
+        let t11 = w_platform_z * w_platform_y;
+        let t12 = p.gravity_z * t7;
+        let t13 = p.gravity_z * t3;
+        let t14 = p.left_mount_z * p.left_mount_z;
+        let t15 = 0.7071054825112363 * w_platform_x;
+        let t16 = 0.7071080798594735 * w_platform_y;
+        let t17 = t15 + t16;
+        let t18 = w_platform_z * t17;
+        let t19 = 0.7071054825112363 * w_platform_y;
+        let t20 = 0.7071080798594735 * w_platform_x;
+        let t21 = -t20 + t19;
+        let t22 = w_platform_z * t21;
+        let t23 = t17 * t21;
+        let t24 = t21 * t21;
+        let t25 = mul_add(w_platform_z, -p.left_mount_y, w_platform_y * p.left_mount_z);
+        let t26 = mul_add(w_platform_x, -p.left_mount_z, w_platform_z * p.left_mount_x);
+        let t27 = mul_add(w_platform_y, -p.left_mount_x, w_platform_x * p.left_mount_y);
+        let t28 = 0.7071080798594735 * t1;
+        let t29 = 0.7071054825112363 * t12;
+        let t30 = t28 - t29;
+        let t31 = 0.7071080798594735 * t12;
+        let t32 = 0.7071054825112363 * t1;
+        let t33 = t32 + t31;
+        let t34 = p.left_left_s0_origin_z * p.left_left_s0_origin_z;
+        let (s_left_left_s0, c_left_left_s0) = sincos(left_left_s0);
+        let w_left_left_s0_x = mul_add(t21, s_left_left_s0, t17 * c_left_left_s0);
+        let w_left_left_s0_y = mul_add(t17, -s_left_left_s0, t21 * c_left_left_s0);
+        let t35 = w_left_left_s0_y * w_left_left_s0_y;
+        let w_left_left_s0_z = w_platform_z + left_left_s0_dot;
+        let t36 = mul_add(t17, -p.left_left_s0_origin_z, w_platform_z * p.left_left_s0_origin_x);
+        let t37 = mul_add(t33, s_left_left_s0, t30 * c_left_left_s0);
+        let t38 = mul_add(t30, -s_left_left_s0, t33 * c_left_left_s0);
+        let t39 = p.left_left_s0_mass * p.left_left_s0_com_x;
+        let t40 = p.left_left_s0_mass * p.left_left_s0_com_y;
+        let t41 = p.left_left_s0_mass * p.left_left_s0_com_z;
+        let t42 = p.left_left_s1_origin_z * p.left_left_s1_origin_z;
+        let (s_left_left_s1, c_left_left_s1) = sincos(left_left_s1);
+        let w_left_left_s1_x = mul_add(
+            w_left_left_s0_z,
+            -s_left_left_s1,
+            mul_add(
+                0.0000000000048965888601467475 * w_left_left_s0_y,
+                s_left_left_s1,
+                w_left_left_s0_x * c_left_left_s1,
+            ),
+        );
+        let w_left_left_s1_y = mul_add(
+            w_left_left_s0_z,
+            -c_left_left_s1,
+            mul_add(
+                0.0000000000048965888601467475 * w_left_left_s0_y,
+                c_left_left_s1,
+                -w_left_left_s0_x * s_left_left_s1,
+            ),
+        );
+        let w_left_left_s1_z = left_left_s1_dot
+            + mul_add(0.0000000000048965888601467475, w_left_left_s0_z, w_left_left_s0_y);
+        let t43 = mul_add(
+            w_left_left_s0_x,
+            -p.left_left_s1_origin_z,
+            w_left_left_s0_z * p.left_left_s1_origin_x,
+        );
+        let t44 = mul_add(
+            t13,
+            -s_left_left_s1,
+            mul_add(0.0000000000048965888601467475 * t38, s_left_left_s1, t37 * c_left_left_s1),
+        );
+        let t45 = mul_add(
+            t13,
+            -c_left_left_s1,
+            mul_add(0.0000000000048965888601467475 * t38, c_left_left_s1, -t37 * s_left_left_s1),
+        );
+        let t46 = 0.0000000000048965888601467475 * t13;
+        let t47 = t46 + t38;
+        let t48 = p.left_left_s1_mass * p.left_left_s1_com_x;
+        let t49 = p.left_left_s1_mass * p.left_left_s1_com_y;
+        let t50 = p.left_left_s1_mass * p.left_left_s1_com_z;
+        let t51 = w_left_left_s1_x * p.left_left_e0_origin_x;
+        let (s_left_left_e0, c_left_left_e0) = sincos(left_left_e0);
+        let t52 = 0.0000000000048965888601467475 * c_left_left_e0;
+        let t53 = 0.0000000000048965888601467475 * s_left_left_e0;
+        let t54 = t52 - t53;
+        let t55 = -t52 - t53;
+        let t56 = mul_add(
+            0.000000000000000000000023976582465313225,
+            s_left_left_e0,
+            c_left_left_e0,
+        );
+        let t57 = mul_add(
+            0.000000000000000000000023976582465313225,
+            c_left_left_e0,
+            -s_left_left_e0,
+        );
+        let w_left_left_e0_x = mul_add(
+            w_left_left_s1_z,
+            s_left_left_e0,
+            mul_add(w_left_left_s1_y, t56, w_left_left_s1_x * t54),
+        );
+        let w_left_left_e0_y = mul_add(
+            w_left_left_s1_z,
+            c_left_left_e0,
+            mul_add(w_left_left_s1_y, t57, w_left_left_s1_x * t55),
+        );
+        let t58 = w_left_left_e0_y * w_left_left_e0_y;
+        let w_left_left_e0_z = left_left_e0_dot
+            + mul_add(
+                0.0000000000048965888601467475,
+                -(w_left_left_s1_y - w_left_left_s1_z),
+                w_left_left_s1_x,
+            );
+        let t59 = mul_add(t47, s_left_left_e0, mul_add(t45, t56, t44 * t54));
+        let t60 = mul_add(t47, c_left_left_e0, mul_add(t45, t57, t44 * t55));
+        let t61 = mul_add(0.0000000000048965888601467475, -(t45 - t47), t44);
+        let t62 = p.left_left_e0_mass * p.left_left_e0_com_x;
+        let t63 = p.left_left_e0_mass * p.left_left_e0_com_y;
+        let t64 = p.left_left_e0_mass * p.left_left_e0_com_z;
+        let t65 = p.left_left_e1_origin_z * p.left_left_e1_origin_z;
+        let (s_left_left_e1, c_left_left_e1) = sincos(left_left_e1);
+        let t66 = mul_add(0.0000000000048965888601467475, c_left_left_e1, s_left_left_e1);
+        let t67 = mul_add(0.0000000000048965888601467475, -s_left_left_e1, c_left_left_e1);
+        let t68 = -t66;
+        let w_left_left_e1_x = mul_add(
+            0.0000000000048965888601467475 * w_left_left_e0_y,
+            s_left_left_e1,
+            mul_add(w_left_left_e0_z, t67, w_left_left_e0_x * t66),
+        );
+        let w_left_left_e1_y = mul_add(
+            0.0000000000048965888601467475 * w_left_left_e0_y,
+            c_left_left_e1,
+            mul_add(w_left_left_e0_z, t68, w_left_left_e0_x * t67),
+        );
+        let w_left_left_e1_z = left_left_e1_dot
+            + mul_add(
+                0.000000000000000000000023976582465313225,
+                w_left_left_e0_z,
+                mul_add(-0.0000000000048965888601467475, w_left_left_e0_x, w_left_left_e0_y),
+            );
+        let t69 = mul_add(
+            w_left_left_e0_x,
+            -p.left_left_e1_origin_z,
+            w_left_left_e0_z * p.left_left_e1_origin_x,
+        );
+        let t70 = mul_add(
+            0.0000000000048965888601467475 * t60,
+            s_left_left_e1,
+            mul_add(t61, t67, t59 * t66),
+        );
+        let t71 = mul_add(
+            0.0000000000048965888601467475 * t60,
+            c_left_left_e1,
+            mul_add(t61, t68, t59 * t67),
+        );
+        let t72 = mul_add(
+            0.000000000000000000000023976582465313225,
+            t61,
+            mul_add(-0.0000000000048965888601467475, t59, t60),
+        );
+        let t73 = p.left_left_e1_mass * p.left_left_e1_com_x;
+        let t74 = p.left_left_e1_mass * p.left_left_e1_com_y;
+        let t75 = p.left_left_e1_mass * p.left_left_e1_com_z;
+        let t76 = w_left_left_e1_x * p.left_left_w0_origin_x;
+        let (s_left_left_w0, c_left_left_w0) = sincos(left_left_w0);
+        let t77 = 0.0000000000048965888601467475 * c_left_left_w0;
+        let t78 = 0.0000000000048965888601467475 * s_left_left_w0;
+        let t79 = t77 - t78;
+        let t80 = -t77 - t78;
+        let t81 = mul_add(
+            0.000000000000000000000023976582465313225,
+            s_left_left_w0,
+            c_left_left_w0,
+        );
+        let t82 = mul_add(
+            0.000000000000000000000023976582465313225,
+            c_left_left_w0,
+            -s_left_left_w0,
+        );
+        let w_left_left_w0_x = mul_add(
+            w_left_left_e1_z,
+            s_left_left_w0,
+            mul_add(w_left_left_e1_y, t81, w_left_left_e1_x * t79),
+        );
+        let w_left_left_w0_y = mul_add(
+            w_left_left_e1_z,
+            c_left_left_w0,
+            mul_add(w_left_left_e1_y, t82, w_left_left_e1_x * t80),
+        );
+        let t83 = w_left_left_w0_y * w_left_left_w0_y;
+        let w_left_left_w0_z = left_left_w0_dot
+            + mul_add(
+                0.0000000000048965888601467475,
+                -(w_left_left_e1_y - w_left_left_e1_z),
+                w_left_left_e1_x,
+            );
+        let t84 = mul_add(t72, s_left_left_w0, mul_add(t71, t81, t70 * t79));
+        let t85 = mul_add(t72, c_left_left_w0, mul_add(t71, t82, t70 * t80));
+        let t86 = mul_add(0.0000000000048965888601467475, -(t71 - t72), t70);
+        let t87 = p.left_left_w0_mass * p.left_left_w0_com_x;
+        let t88 = p.left_left_w0_mass * p.left_left_w0_com_y;
+        let t89 = p.left_left_w0_mass * p.left_left_w0_com_z;
+        let t90 = p.left_left_w1_origin_z * p.left_left_w1_origin_z;
+        let (s_left_left_w1, c_left_left_w1) = sincos(left_left_w1);
+        let t91 = mul_add(0.0000000000048965888601467475, c_left_left_w1, s_left_left_w1);
+        let t92 = mul_add(0.0000000000048965888601467475, -s_left_left_w1, c_left_left_w1);
+        let t93 = -t91;
+        let w_left_left_w1_x = mul_add(
+            0.0000000000048965888601467475 * w_left_left_w0_y,
+            s_left_left_w1,
+            mul_add(w_left_left_w0_z, t92, w_left_left_w0_x * t91),
+        );
+        let w_left_left_w1_y = mul_add(
+            0.0000000000048965888601467475 * w_left_left_w0_y,
+            c_left_left_w1,
+            mul_add(w_left_left_w0_z, t93, w_left_left_w0_x * t92),
+        );
+        let w_left_left_w1_z = left_left_w1_dot
+            + mul_add(
+                0.000000000000000000000023976582465313225,
+                w_left_left_w0_z,
+                mul_add(-0.0000000000048965888601467475, w_left_left_w0_x, w_left_left_w0_y),
+            );
+        let t94 = mul_add(
+            w_left_left_w0_x,
+            -p.left_left_w1_origin_z,
+            w_left_left_w0_z * p.left_left_w1_origin_x,
+        );
+        let t95 = mul_add(
+            0.0000000000048965888601467475 * t85,
+            s_left_left_w1,
+            mul_add(t86, t92, t84 * t91),
+        );
+        let t96 = mul_add(
+            0.0000000000048965888601467475 * t85,
+            c_left_left_w1,
+            mul_add(t86, t93, t84 * t92),
+        );
+        let t97 = mul_add(
+            0.000000000000000000000023976582465313225,
+            t86,
+            mul_add(-0.0000000000048965888601467475, t84, t85),
+        );
+        let t98 = p.left_left_w1_mass * p.left_left_w1_com_x;
+        let t99 = p.left_left_w1_mass * p.left_left_w1_com_y;
+        let t100 = p.left_left_w1_mass * p.left_left_w1_com_z;
+        let t101 = w_left_left_w1_x * p.left_left_w2_origin_x;
+        let (s_left_left_w2, c_left_left_w2) = sincos(left_left_w2);
+        let t102 = 0.0000000000048965888601467475 * c_left_left_w2;
+        let t103 = 0.0000000000048965888601467475 * s_left_left_w2;
+        let t104 = t102 - t103;
+        let t105 = -t102 - t103;
+        let t106 = mul_add(
+            0.000000000000000000000023976582465313225,
+            s_left_left_w2,
+            c_left_left_w2,
+        );
+        let t107 = mul_add(
+            0.000000000000000000000023976582465313225,
+            c_left_left_w2,
+            -s_left_left_w2,
+        );
+        let w_left_left_w2_x = mul_add(
+            w_left_left_w1_z,
+            s_left_left_w2,
+            mul_add(w_left_left_w1_y, t106, w_left_left_w1_x * t104),
+        );
+        let w_left_left_w2_y = mul_add(
+            w_left_left_w1_z,
+            c_left_left_w2,
+            mul_add(w_left_left_w1_y, t107, w_left_left_w1_x * t105),
+        );
+        let w_left_left_w2_z = left_left_w2_dot
+            + mul_add(
+                0.0000000000048965888601467475,
+                -(w_left_left_w1_y - w_left_left_w1_z),
+                w_left_left_w1_x,
+            );
+        let t108 = p.left_left_w2_origin_x * p.left_left_w2_mass;
+        let t109 = p.left_left_w2_mass * p.left_left_w2_com_x;
+        let t110 = p.left_left_w2_mass * p.left_left_w2_com_y;
+        let t111 = p.left_left_w2_mass * p.left_left_w2_com_z;
+        let t112 = p.right_mount_z * p.right_mount_z;
+        let t113 = t15 - t16;
+        let t114 = t20 + t19;
+        let t115 = t114 * t114;
+        let t116 = mul_add(w_platform_z, -p.right_mount_y, w_platform_y * p.right_mount_z);
+        let t117 = mul_add(w_platform_x, -p.right_mount_z, w_platform_z * p.right_mount_x);
+        let t118 = mul_add(w_platform_y, -p.right_mount_x, w_platform_x * p.right_mount_y);
+        let t119 = -t28 - t29;
+        let t120 = t32 - t31;
+        let t121 = p.right_right_s0_origin_z * p.right_right_s0_origin_z;
+        let (s_right_right_s0, c_right_right_s0) = sincos(right_right_s0);
+        let w_right_right_s0_x = mul_add(t114, s_right_right_s0, t113 * c_right_right_s0);
+        let w_right_right_s0_y = mul_add(t113, -s_right_right_s0, t114 * c_right_right_s0);
+        let t122 = w_right_right_s0_y * w_right_right_s0_y;
+        let w_right_right_s0_z = w_platform_z + right_right_s0_dot;
+        let t123 = mul_add(
+            t113,
+            -p.right_right_s0_origin_z,
+            w_platform_z * p.right_right_s0_origin_x,
+        );
+        let t124 = mul_add(t120, s_right_right_s0, t119 * c_right_right_s0);
+        let t125 = mul_add(t119, -s_right_right_s0, t120 * c_right_right_s0);
+        let t126 = p.right_right_s0_mass * p.right_right_s0_com_x;
+        let t127 = p.right_right_s0_mass * p.right_right_s0_com_y;
+        let t128 = p.right_right_s0_mass * p.right_right_s0_com_z;
+        let t129 = p.right_right_s1_origin_z * p.right_right_s1_origin_z;
+        let (s_right_right_s1, c_right_right_s1) = sincos(right_right_s1);
+        let w_right_right_s1_x = mul_add(
+            w_right_right_s0_z,
+            -s_right_right_s1,
+            mul_add(
+                0.0000000000048965888601467475 * w_right_right_s0_y,
+                s_right_right_s1,
+                w_right_right_s0_x * c_right_right_s1,
+            ),
+        );
+        let w_right_right_s1_y = mul_add(
+            w_right_right_s0_z,
+            -c_right_right_s1,
+            mul_add(
+                0.0000000000048965888601467475 * w_right_right_s0_y,
+                c_right_right_s1,
+                -w_right_right_s0_x * s_right_right_s1,
+            ),
+        );
+        let w_right_right_s1_z = right_right_s1_dot
+            + mul_add(0.0000000000048965888601467475, w_right_right_s0_z, w_right_right_s0_y);
+        let t130 = mul_add(
+            w_right_right_s0_x,
+            -p.right_right_s1_origin_z,
+            w_right_right_s0_z * p.right_right_s1_origin_x,
+        );
+        let t131 = mul_add(
+            t13,
+            -s_right_right_s1,
+            mul_add(
+                0.0000000000048965888601467475 * t125,
+                s_right_right_s1,
+                t124 * c_right_right_s1,
+            ),
+        );
+        let t132 = mul_add(
+            t13,
+            -c_right_right_s1,
+            mul_add(
+                0.0000000000048965888601467475 * t125,
+                c_right_right_s1,
+                -t124 * s_right_right_s1,
+            ),
+        );
+        let t133 = t46 + t125;
+        let t134 = p.right_right_s1_mass * p.right_right_s1_com_x;
+        let t135 = p.right_right_s1_mass * p.right_right_s1_com_y;
+        let t136 = p.right_right_s1_mass * p.right_right_s1_com_z;
+        let t137 = w_right_right_s1_x * p.right_right_e0_origin_x;
+        let (s_right_right_e0, c_right_right_e0) = sincos(right_right_e0);
+        let t138 = 0.0000000000048965888601467475 * c_right_right_e0;
+        let t139 = 0.0000000000048965888601467475 * s_right_right_e0;
+        let t140 = t138 - t139;
+        let t141 = -t138 - t139;
+        let t142 = mul_add(
+            0.000000000000000000000023976582465313225,
+            s_right_right_e0,
+            c_right_right_e0,
+        );
+        let t143 = mul_add(
+            0.000000000000000000000023976582465313225,
+            c_right_right_e0,
+            -s_right_right_e0,
+        );
+        let w_right_right_e0_x = mul_add(
+            w_right_right_s1_z,
+            s_right_right_e0,
+            mul_add(w_right_right_s1_y, t142, w_right_right_s1_x * t140),
+        );
+        let w_right_right_e0_y = mul_add(
+            w_right_right_s1_z,
+            c_right_right_e0,
+            mul_add(w_right_right_s1_y, t143, w_right_right_s1_x * t141),
+        );
+        let t144 = w_right_right_e0_y * w_right_right_e0_y;
+        let w_right_right_e0_z = right_right_e0_dot
+            + mul_add(
+                0.0000000000048965888601467475,
+                -(w_right_right_s1_y - w_right_right_s1_z),
+                w_right_right_s1_x,
+            );
+        let t145 = mul_add(t133, s_right_right_e0, mul_add(t132, t142, t131 * t140));
+        let t146 = mul_add(t133, c_right_right_e0, mul_add(t132, t143, t131 * t141));
+        let t147 = mul_add(0.0000000000048965888601467475, -(t132 - t133), t131);
+        let t148 = p.right_right_e0_mass * p.right_right_e0_com_x;
+        let t149 = p.right_right_e0_mass * p.right_right_e0_com_y;
+        let t150 = p.right_right_e0_mass * p.right_right_e0_com_z;
+        let t151 = p.right_right_e1_origin_z * p.right_right_e1_origin_z;
+        let (s_right_right_e1, c_right_right_e1) = sincos(right_right_e1);
+        let t152 = mul_add(0.0000000000048965888601467475, c_right_right_e1, s_right_right_e1);
+        let t153 = mul_add(0.0000000000048965888601467475, -s_right_right_e1, c_right_right_e1);
+        let t154 = -t152;
+        let w_right_right_e1_x = mul_add(
+            0.0000000000048965888601467475 * w_right_right_e0_y,
+            s_right_right_e1,
+            mul_add(w_right_right_e0_z, t153, w_right_right_e0_x * t152),
+        );
+        let w_right_right_e1_y = mul_add(
+            0.0000000000048965888601467475 * w_right_right_e0_y,
+            c_right_right_e1,
+            mul_add(w_right_right_e0_z, t154, w_right_right_e0_x * t153),
+        );
+        let w_right_right_e1_z = right_right_e1_dot
+            + mul_add(
+                0.000000000000000000000023976582465313225,
+                w_right_right_e0_z,
+                mul_add(-0.0000000000048965888601467475, w_right_right_e0_x, w_right_right_e0_y),
+            );
+        let t155 = mul_add(
+            w_right_right_e0_x,
+            -p.right_right_e1_origin_z,
+            w_right_right_e0_z * p.right_right_e1_origin_x,
+        );
+        let t156 = mul_add(
+            0.0000000000048965888601467475 * t146,
+            s_right_right_e1,
+            mul_add(t147, t153, t145 * t152),
+        );
+        let t157 = mul_add(
+            0.0000000000048965888601467475 * t146,
+            c_right_right_e1,
+            mul_add(t147, t154, t145 * t153),
+        );
+        let t158 = mul_add(
+            0.000000000000000000000023976582465313225,
+            t147,
+            mul_add(-0.0000000000048965888601467475, t145, t146),
+        );
+        let t159 = p.right_right_e1_mass * p.right_right_e1_com_x;
+        let t160 = p.right_right_e1_mass * p.right_right_e1_com_y;
+        let t161 = p.right_right_e1_mass * p.right_right_e1_com_z;
+        let t162 = w_right_right_e1_x * p.right_right_w0_origin_x;
+        let (s_right_right_w0, c_right_right_w0) = sincos(right_right_w0);
+        let t163 = 0.0000000000048965888601467475 * c_right_right_w0;
+        let t164 = 0.0000000000048965888601467475 * s_right_right_w0;
+        let t165 = t163 - t164;
+        let t166 = -t163 - t164;
+        let t167 = mul_add(
+            0.000000000000000000000023976582465313225,
+            s_right_right_w0,
+            c_right_right_w0,
+        );
+        let t168 = mul_add(
+            0.000000000000000000000023976582465313225,
+            c_right_right_w0,
+            -s_right_right_w0,
+        );
+        let w_right_right_w0_x = mul_add(
+            w_right_right_e1_z,
+            s_right_right_w0,
+            mul_add(w_right_right_e1_y, t167, w_right_right_e1_x * t165),
+        );
+        let w_right_right_w0_y = mul_add(
+            w_right_right_e1_z,
+            c_right_right_w0,
+            mul_add(w_right_right_e1_y, t168, w_right_right_e1_x * t166),
+        );
+        let t169 = w_right_right_w0_y * w_right_right_w0_y;
+        let w_right_right_w0_z = right_right_w0_dot
+            + mul_add(
+                0.0000000000048965888601467475,
+                -(w_right_right_e1_y - w_right_right_e1_z),
+                w_right_right_e1_x,
+            );
+        let t170 = mul_add(t158, s_right_right_w0, mul_add(t157, t167, t156 * t165));
+        let t171 = mul_add(t158, c_right_right_w0, mul_add(t157, t168, t156 * t166));
+        let t172 = mul_add(0.0000000000048965888601467475, -(t157 - t158), t156);
+        let t173 = p.right_right_w0_mass * p.right_right_w0_com_x;
+        let t174 = p.right_right_w0_mass * p.right_right_w0_com_y;
+        let t175 = p.right_right_w0_mass * p.right_right_w0_com_z;
+        let t176 = p.right_right_w1_origin_z * p.right_right_w1_origin_z;
+        let (s_right_right_w1, c_right_right_w1) = sincos(right_right_w1);
+        let t177 = mul_add(0.0000000000048965888601467475, c_right_right_w1, s_right_right_w1);
+        let t178 = mul_add(0.0000000000048965888601467475, -s_right_right_w1, c_right_right_w1);
+        let t179 = -t177;
+        let w_right_right_w1_x = mul_add(
+            0.0000000000048965888601467475 * w_right_right_w0_y,
+            s_right_right_w1,
+            mul_add(w_right_right_w0_z, t178, w_right_right_w0_x * t177),
+        );
+        let w_right_right_w1_y = mul_add(
+            0.0000000000048965888601467475 * w_right_right_w0_y,
+            c_right_right_w1,
+            mul_add(w_right_right_w0_z, t179, w_right_right_w0_x * t178),
+        );
+        let w_right_right_w1_z = right_right_w1_dot
+            + mul_add(
+                0.000000000000000000000023976582465313225,
+                w_right_right_w0_z,
+                mul_add(-0.0000000000048965888601467475, w_right_right_w0_x, w_right_right_w0_y),
+            );
+        let t180 = mul_add(
+            w_right_right_w0_x,
+            -p.right_right_w1_origin_z,
+            w_right_right_w0_z * p.right_right_w1_origin_x,
+        );
+        let t181 = mul_add(
+            0.0000000000048965888601467475 * t171,
+            s_right_right_w1,
+            mul_add(t172, t178, t170 * t177),
+        );
+        let t182 = mul_add(
+            0.0000000000048965888601467475 * t171,
+            c_right_right_w1,
+            mul_add(t172, t179, t170 * t178),
+        );
+        let t183 = mul_add(
+            0.000000000000000000000023976582465313225,
+            t172,
+            mul_add(-0.0000000000048965888601467475, t170, t171),
+        );
+        let t184 = p.right_right_w1_mass * p.right_right_w1_com_x;
+        let t185 = p.right_right_w1_mass * p.right_right_w1_com_y;
+        let t186 = p.right_right_w1_mass * p.right_right_w1_com_z;
+        let t187 = w_right_right_w1_x * p.right_right_w2_origin_x;
+        let (s_right_right_w2, c_right_right_w2) = sincos(right_right_w2);
+        let t188 = p.right_right_w2_origin_x * c_right_right_w2;
+        let t189 = 0.0000000000048965888601467475 * c_right_right_w2;
+        let t190 = 0.0000000000048965888601467475 * s_right_right_w2;
+        let t191 = t189 - t190;
+        let t192 = -t189 - t190;
+        let t193 = mul_add(
+            0.000000000000000000000023976582465313225,
+            s_right_right_w2,
+            c_right_right_w2,
+        );
+        let t194 = mul_add(
+            0.000000000000000000000023976582465313225,
+            c_right_right_w2,
+            -s_right_right_w2,
+        );
+        let w_right_right_w2_x = mul_add(
+            w_right_right_w1_z,
+            s_right_right_w2,
+            mul_add(w_right_right_w1_y, t193, w_right_right_w1_x * t191),
+        );
+        let t195 = w_right_right_w2_x * w_right_right_w2_x;
+        let w_right_right_w2_y = mul_add(
+            w_right_right_w1_z,
+            c_right_right_w2,
+            mul_add(w_right_right_w1_y, t194, w_right_right_w1_x * t192),
+        );
+        let t196 = w_right_right_w2_x * w_right_right_w2_y;
+        let w_right_right_w2_z = right_right_w2_dot
+            + mul_add(
+                0.0000000000048965888601467475,
+                -(w_right_right_w1_y - w_right_right_w1_z),
+                w_right_right_w1_x,
+            );
+        let t197 = w_right_right_w2_x * w_right_right_w2_z;
+        let t198 = mul_add(t183, c_right_right_w2, mul_add(t182, t194, t181 * t192));
+        let t199 = p.right_right_w2_mass * p.right_right_w2_com_x;
+        let t200 = p.right_right_w2_mass * p.right_right_w2_com_y;
+        let t201 = p.right_right_w2_mass * p.right_right_w2_com_z;
+        let t202 = right_r_gripper_l_finger_joint + p.right_r_gripper_l_finger_joint_origin_y;
+        let t203 = mul_add(
+            w_right_right_w2_z,
+            -t202,
+            w_right_right_w2_y * p.right_r_gripper_l_finger_joint_origin_z,
+        );
+        let t204 = p.right_r_gripper_l_finger_joint_origin_z * p.right_r_gripper_l_finger_joint_mass;
+        let t205 = t202 * p.right_r_gripper_l_finger_joint_mass;
+        let t206 = t194 * p.right_r_gripper_l_finger_joint_mass;
+        let t207 = t192 * p.right_r_gripper_l_finger_joint_mass;
+        let t208 = p.right_r_gripper_l_finger_joint_mass * p.right_r_gripper_l_finger_joint_com_y;
+        let t209 = p.right_r_gripper_l_finger_joint_mass * p.right_r_gripper_l_finger_joint_com_z;
+        let t210 = -right_r_gripper_l_finger_joint + p.right_r_gripper_r_finger_joint_origin_y;
+        let t211 = mul_add(
+            w_right_right_w2_z,
+            -t210,
+            w_right_right_w2_y * p.right_r_gripper_r_finger_joint_origin_z,
+        );
+        let t212 = p.right_r_gripper_r_finger_joint_origin_z * p.right_r_gripper_r_finger_joint_mass;
+        let t213 = t210 * p.right_r_gripper_r_finger_joint_mass;
+        let t214 = t194 * p.right_r_gripper_r_finger_joint_mass;
+        let t215 = t192 * p.right_r_gripper_r_finger_joint_mass;
+        let t216 = p.right_r_gripper_r_finger_joint_mass * p.right_r_gripper_r_finger_joint_com_y;
+        let t217 = p.right_r_gripper_r_finger_joint_mass * p.right_r_gripper_r_finger_joint_com_z;
+        let t218 = mul_add(
+            w_left_left_s0_z,
+            -p.left_left_s0_com_y,
+            w_left_left_s0_y * p.left_left_s0_com_z,
+        );
+        let t219 = mul_add(
+            w_left_left_s0_x,
+            -p.left_left_s0_com_z,
+            w_left_left_s0_z * p.left_left_s0_com_x,
+        );
+        let t220 = mul_add(
+            w_left_left_s0_y,
+            -p.left_left_s0_com_x,
+            w_left_left_s0_x * p.left_left_s0_com_y,
+        );
+        let t221 = mul_add(
+            w_left_left_s1_z,
+            -p.left_left_s1_com_y,
+            w_left_left_s1_y * p.left_left_s1_com_z,
+        );
+        let t222 = mul_add(
+            w_left_left_s1_x,
+            -p.left_left_s1_com_z,
+            w_left_left_s1_z * p.left_left_s1_com_x,
+        );
+        let t223 = mul_add(
+            w_left_left_s1_y,
+            -p.left_left_s1_com_x,
+            w_left_left_s1_x * p.left_left_s1_com_y,
+        );
+        let t224 = mul_add(
+            w_left_left_e0_z,
+            -p.left_left_e0_com_y,
+            w_left_left_e0_y * p.left_left_e0_com_z,
+        );
+        let t225 = mul_add(
+            w_left_left_e0_x,
+            -p.left_left_e0_com_z,
+            w_left_left_e0_z * p.left_left_e0_com_x,
+        );
+        let t226 = mul_add(
+            w_left_left_e0_y,
+            -p.left_left_e0_com_x,
+            w_left_left_e0_x * p.left_left_e0_com_y,
+        );
+        let t227 = mul_add(
+            w_left_left_e1_z,
+            -p.left_left_e1_com_y,
+            w_left_left_e1_y * p.left_left_e1_com_z,
+        );
+        let t228 = mul_add(
+            w_left_left_e1_x,
+            -p.left_left_e1_com_z,
+            w_left_left_e1_z * p.left_left_e1_com_x,
+        );
+        let t229 = mul_add(
+            w_left_left_e1_y,
+            -p.left_left_e1_com_x,
+            w_left_left_e1_x * p.left_left_e1_com_y,
+        );
+        let t230 = mul_add(
+            w_left_left_w0_z,
+            -p.left_left_w0_com_y,
+            w_left_left_w0_y * p.left_left_w0_com_z,
+        );
+        let t231 = mul_add(
+            w_left_left_w0_x,
+            -p.left_left_w0_com_z,
+            w_left_left_w0_z * p.left_left_w0_com_x,
+        );
+        let t232 = mul_add(
+            w_left_left_w0_y,
+            -p.left_left_w0_com_x,
+            w_left_left_w0_x * p.left_left_w0_com_y,
+        );
+        let t233 = mul_add(
+            w_left_left_w1_z,
+            -p.left_left_w1_com_y,
+            w_left_left_w1_y * p.left_left_w1_com_z,
+        );
+        let t234 = mul_add(
+            w_left_left_w1_x,
+            -p.left_left_w1_com_z,
+            w_left_left_w1_z * p.left_left_w1_com_x,
+        );
+        let t235 = mul_add(
+            w_left_left_w1_y,
+            -p.left_left_w1_com_x,
+            w_left_left_w1_x * p.left_left_w1_com_y,
+        );
+        let t236 = mul_add(
+            w_left_left_w2_z,
+            -p.left_left_w2_com_y,
+            w_left_left_w2_y * p.left_left_w2_com_z,
+        );
+        let t237 = mul_add(
+            w_left_left_w2_x,
+            -p.left_left_w2_com_z,
+            w_left_left_w2_z * p.left_left_w2_com_x,
+        );
+        let t238 = mul_add(
+            w_left_left_w2_y,
+            -p.left_left_w2_com_x,
+            w_left_left_w2_x * p.left_left_w2_com_y,
+        );
+        let t239 = mul_add(
+            w_right_right_s0_z,
+            -p.right_right_s0_com_y,
+            w_right_right_s0_y * p.right_right_s0_com_z,
+        );
+        let t240 = mul_add(
+            w_right_right_s0_x,
+            -p.right_right_s0_com_z,
+            w_right_right_s0_z * p.right_right_s0_com_x,
+        );
+        let t241 = mul_add(
+            w_right_right_s0_y,
+            -p.right_right_s0_com_x,
+            w_right_right_s0_x * p.right_right_s0_com_y,
+        );
+        let t242 = mul_add(
+            w_right_right_s1_z,
+            -p.right_right_s1_com_y,
+            w_right_right_s1_y * p.right_right_s1_com_z,
+        );
+        let t243 = mul_add(
+            w_right_right_s1_x,
+            -p.right_right_s1_com_z,
+            w_right_right_s1_z * p.right_right_s1_com_x,
+        );
+        let t244 = mul_add(
+            w_right_right_s1_y,
+            -p.right_right_s1_com_x,
+            w_right_right_s1_x * p.right_right_s1_com_y,
+        );
+        let t245 = mul_add(
+            w_right_right_e0_z,
+            -p.right_right_e0_com_y,
+            w_right_right_e0_y * p.right_right_e0_com_z,
+        );
+        let t246 = mul_add(
+            w_right_right_e0_x,
+            -p.right_right_e0_com_z,
+            w_right_right_e0_z * p.right_right_e0_com_x,
+        );
+        let t247 = mul_add(
+            w_right_right_e0_y,
+            -p.right_right_e0_com_x,
+            w_right_right_e0_x * p.right_right_e0_com_y,
+        );
+        let t248 = mul_add(
+            w_right_right_e1_z,
+            -p.right_right_e1_com_y,
+            w_right_right_e1_y * p.right_right_e1_com_z,
+        );
+        let t249 = mul_add(
+            w_right_right_e1_x,
+            -p.right_right_e1_com_z,
+            w_right_right_e1_z * p.right_right_e1_com_x,
+        );
+        let t250 = mul_add(
+            w_right_right_e1_y,
+            -p.right_right_e1_com_x,
+            w_right_right_e1_x * p.right_right_e1_com_y,
+        );
+        let t251 = mul_add(
+            w_right_right_w0_z,
+            -p.right_right_w0_com_y,
+            w_right_right_w0_y * p.right_right_w0_com_z,
+        );
+        let t252 = mul_add(
+            w_right_right_w0_x,
+            -p.right_right_w0_com_z,
+            w_right_right_w0_z * p.right_right_w0_com_x,
+        );
+        let t253 = mul_add(
+            w_right_right_w0_y,
+            -p.right_right_w0_com_x,
+            w_right_right_w0_x * p.right_right_w0_com_y,
+        );
+        let t254 = mul_add(
+            w_right_right_w1_z,
+            -p.right_right_w1_com_y,
+            w_right_right_w1_y * p.right_right_w1_com_z,
+        );
+        let t255 = mul_add(
+            w_right_right_w1_x,
+            -p.right_right_w1_com_z,
+            w_right_right_w1_z * p.right_right_w1_com_x,
+        );
+        let t256 = mul_add(
+            w_right_right_w1_y,
+            -p.right_right_w1_com_x,
+            w_right_right_w1_x * p.right_right_w1_com_y,
+        );
+        let t257 = mul_add(
+            w_right_right_w2_z,
+            -p.right_right_w2_com_y,
+            w_right_right_w2_y * p.right_right_w2_com_z,
+        );
+        let t258 = mul_add(
+            w_right_right_w2_x,
+            -p.right_right_w2_com_z,
+            w_right_right_w2_z * p.right_right_w2_com_x,
+        );
+        let t259 = mul_add(
+            w_right_right_w2_y,
+            -p.right_right_w2_com_x,
+            w_right_right_w2_x * p.right_right_w2_com_y,
+        );
+        let t260 = mul_add(
+            w_right_right_w2_z,
+            -p.right_r_gripper_l_finger_joint_com_y,
+            w_right_right_w2_y * p.right_r_gripper_l_finger_joint_com_z,
+        );
+        let t261 = mul_add(
+            w_right_right_w2_z,
+            -p.right_r_gripper_r_finger_joint_com_y,
+            w_right_right_w2_y * p.right_r_gripper_r_finger_joint_com_z,
+        );
+        let t262 = p.front_left_stiffness * (-(z
+                    + mul_add(
+                        p.front_left_point_x,
+                        -t7,
+                        mul_add(p.front_left_point_z, t3, s_roll * p.front_left_point_y),
+                    ))
+                + p.front_left_free_length + h_front_left);
+        let t263 = p.front_left_damping * (hd_front_left
+                - (z_dot
+                        + (mul_add(
+                                p.front_left_point_y,
+                                t0,
+                                mul_add(
+                                    pitch_dot * p.front_left_point_z,
+                                    -t7,
+                                    -roll_dot * p.front_left_point_z * t4,
+                                ),
+                            )
+                                - mul_add(
+                                    roll_dot * p.front_left_point_x,
+                                    -t8,
+                                    pitch_dot * p.front_left_point_x * t3,
+                                ))));
+        let t264 = p.front_right_stiffness * (-(z
+                    + mul_add(
+                        p.front_right_point_x,
+                        -t7,
+                        mul_add(p.front_right_point_z, t3, s_roll * p.front_right_point_y),
+                    ))
+                + p.front_right_free_length + h_front_right);
+        let t265 = p.front_right_damping * (hd_front_right
+                - (z_dot
+                        + (mul_add(
+                                p.front_right_point_y,
+                                t0,
+                                mul_add(
+                                    pitch_dot * p.front_right_point_z,
+                                    -t7,
+                                    -roll_dot * p.front_right_point_z * t4,
+                                ),
+                            )
+                                - mul_add(
+                                    roll_dot * p.front_right_point_x,
+                                    -t8,
+                                    pitch_dot * p.front_right_point_x * t3,
+                                ))));
+        let t266 = p.rear_left_stiffness * (-(z
+                    + mul_add(
+                        p.rear_left_point_x,
+                        -t7,
+                        mul_add(p.rear_left_point_z, t3, s_roll * p.rear_left_point_y),
+                    ))
+                + p.rear_left_free_length + h_rear_left);
+        let t267 = p.rear_left_damping * (hd_rear_left
+                - (z_dot
+                        + (mul_add(
+                                p.rear_left_point_y,
+                                t0,
+                                mul_add(
+                                    pitch_dot * p.rear_left_point_z,
+                                    -t7,
+                                    -roll_dot * p.rear_left_point_z * t4,
+                                ),
+                            )
+                                - mul_add(
+                                    roll_dot * p.rear_left_point_x,
+                                    -t8,
+                                    pitch_dot * p.rear_left_point_x * t3,
+                                ))));
+        let t268 = p.rear_right_stiffness * (-(z
+                    + mul_add(
+                        p.rear_right_point_x,
+                        -t7,
+                        mul_add(p.rear_right_point_z, t3, s_roll * p.rear_right_point_y),
+                    ))
+                + p.rear_right_free_length + h_rear_right);
+        let t269 = p.rear_right_damping * (hd_rear_right
+                - (z_dot
+                        + (mul_add(
+                                p.rear_right_point_y,
+                                t0,
+                                mul_add(
+                                    pitch_dot * p.rear_right_point_z,
+                                    -t7,
+                                    -roll_dot * p.rear_right_point_z * t4,
+                                ),
+                            )
+                                - mul_add(
+                                    roll_dot * p.rear_right_point_x,
+                                    -t8,
+                                    pitch_dot * p.rear_right_point_x * t3,
+                                ))));
+        let t270 = t111;
+        let t271 = mul_add(s_left_left_w2, -t110, c_left_left_w2 * t109);
+        let t272 = mul_add(t106, -t110, t107 * t109);
+        let t273 = mul_add(t104, -t110, t105 * t109);
+        let t274 = mul_add(
+            t92,
+            t273,
+            mul_add(t93, t272, 0.000000000000000000000023976582465313225 * t271),
+        );
+        let t275 = 0.0000000000048965888601467475 * t274;
+        let t276 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(s_left_left_w1, t273, c_left_left_w1 * t272),
+            t271,
+        );
+        let t277 = mul_add(t91, t273, mul_add(t92, t272, -0.0000000000048965888601467475 * t271));
+        let t278 = mul_add(s_left_left_w0, t277, mul_add(c_left_left_w0, t276, t275));
+        let t279 = mul_add(t81, t277, mul_add(t82, t276, -t275));
+        let t280 = mul_add(t79, t277, mul_add(t80, t276, t274));
+        let t281 = mul_add(
+            t67,
+            t280,
+            mul_add(t68, t279, 0.000000000000000000000023976582465313225 * t278),
+        );
+        let t282 = 0.0000000000048965888601467475 * t281;
+        let t283 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(s_left_left_e1, t280, c_left_left_e1 * t279),
+            t278,
+        );
+        let t284 = mul_add(t66, t280, mul_add(t67, t279, -0.0000000000048965888601467475 * t278));
+        let t285 = mul_add(s_left_left_e0, t284, mul_add(c_left_left_e0, t283, t282));
+        let t286 = mul_add(t56, t284, mul_add(t57, t283, -t282));
+        let t287 = c_left_left_s1 * t286;
+        let t288 = mul_add(t54, t284, mul_add(t55, t283, t281));
+        let t289 = s_left_left_s1 * t288;
+        let t290 = mul_add(0.0000000000048965888601467475, t285, -t287) - t289;
+        let t291 = mul_add(0.0000000000048965888601467475, t287 + t289, t285);
+        let t292 = mul_add(s_left_left_s1, -t286, c_left_left_s1 * t288);
+        let t293 = mul_add(s_left_left_s0, t292, c_left_left_s0 * t291);
+        let t294 = mul_add(s_left_left_s0, -t291, c_left_left_s0 * t292);
+        let t295 = mul_add(0.7071054825112363, t294, -0.7071080798594735 * t293);
+        let t296 = mul_add(c_pitch, t295, s_pitch * t290);
+        let t297 = mul_add(0.7071080798594735, t294, 0.7071054825112363 * t293);
+        let t298 = mul_add(s_pitch, -t295, c_pitch * t290);
+        let t299 = mul_add(s_roll, -t298, c_roll * t297);
+        let t300 = mul_add(p.left_left_w2_com_z, -t110, p.left_left_w2_inertia_yz);
+        let t301 = mul_add(p.left_left_w2_com_z, -t109, p.left_left_w2_inertia_xz);
+        let t302 = mul_add(p.right_right_w2_com_z, -t199, p.right_right_w2_inertia_xz);
+        let t303 = p.left_left_s0_mass * mul_add(
+            p.left_left_s0_com_z,
+            p.left_left_s0_com_z,
+            mul_add(
+                p.left_left_s0_com_y,
+                p.left_left_s0_com_y,
+                p.left_left_s0_com_x * p.left_left_s0_com_x,
+            ),
+        );
+        let t304 = p.left_left_s1_mass * mul_add(
+            p.left_left_s1_com_z,
+            p.left_left_s1_com_z,
+            mul_add(
+                p.left_left_s1_com_y,
+                p.left_left_s1_com_y,
+                p.left_left_s1_com_x * p.left_left_s1_com_x,
+            ),
+        );
+        let t305 = p.left_left_e0_mass * mul_add(
+            p.left_left_e0_com_z,
+            p.left_left_e0_com_z,
+            mul_add(
+                p.left_left_e0_com_y,
+                p.left_left_e0_com_y,
+                p.left_left_e0_com_x * p.left_left_e0_com_x,
+            ),
+        );
+        let t306 = p.left_left_e1_mass * mul_add(
+            p.left_left_e1_com_z,
+            p.left_left_e1_com_z,
+            mul_add(
+                p.left_left_e1_com_y,
+                p.left_left_e1_com_y,
+                p.left_left_e1_com_x * p.left_left_e1_com_x,
+            ),
+        );
+        let t307 = p.left_left_w0_mass * mul_add(
+            p.left_left_w0_com_z,
+            p.left_left_w0_com_z,
+            mul_add(
+                p.left_left_w0_com_y,
+                p.left_left_w0_com_y,
+                p.left_left_w0_com_x * p.left_left_w0_com_x,
+            ),
+        );
+        let t308 = p.left_left_w1_mass * mul_add(
+            p.left_left_w1_com_z,
+            p.left_left_w1_com_z,
+            mul_add(
+                p.left_left_w1_com_y,
+                p.left_left_w1_com_y,
+                p.left_left_w1_com_x * p.left_left_w1_com_x,
+            ),
+        );
+        let t309 = p.left_left_w2_mass * mul_add(
+            p.left_left_w2_com_z,
+            p.left_left_w2_com_z,
+            mul_add(
+                p.left_left_w2_com_y,
+                p.left_left_w2_com_y,
+                p.left_left_w2_com_x * p.left_left_w2_com_x,
+            ),
+        );
+        let t310 = mul_add(p.left_left_w2_com_x, -t109, p.left_left_w2_inertia_xx) + t309;
+        let t311 = mul_add(p.left_left_w2_com_y, -t109, p.left_left_w2_inertia_xy);
+        let t312 = mul_add(p.left_left_w2_com_y, -t110, p.left_left_w2_inertia_yy) + t309;
+        let t313 = mul_add(p.left_left_w2_com_z, -t111, p.left_left_w2_inertia_zz + t309);
+        let t314 = p.right_right_s0_mass * mul_add(
+            p.right_right_s0_com_z,
+            p.right_right_s0_com_z,
+            mul_add(
+                p.right_right_s0_com_y,
+                p.right_right_s0_com_y,
+                p.right_right_s0_com_x * p.right_right_s0_com_x,
+            ),
+        );
+        let t315 = p.right_right_s1_mass * mul_add(
+            p.right_right_s1_com_z,
+            p.right_right_s1_com_z,
+            mul_add(
+                p.right_right_s1_com_y,
+                p.right_right_s1_com_y,
+                p.right_right_s1_com_x * p.right_right_s1_com_x,
+            ),
+        );
+        let t316 = p.right_right_e0_mass * mul_add(
+            p.right_right_e0_com_z,
+            p.right_right_e0_com_z,
+            mul_add(
+                p.right_right_e0_com_y,
+                p.right_right_e0_com_y,
+                p.right_right_e0_com_x * p.right_right_e0_com_x,
+            ),
+        );
+        let t317 = p.right_right_e1_mass * mul_add(
+            p.right_right_e1_com_z,
+            p.right_right_e1_com_z,
+            mul_add(
+                p.right_right_e1_com_y,
+                p.right_right_e1_com_y,
+                p.right_right_e1_com_x * p.right_right_e1_com_x,
+            ),
+        );
+        let t318 = p.right_right_w0_mass * mul_add(
+            p.right_right_w0_com_z,
+            p.right_right_w0_com_z,
+            mul_add(
+                p.right_right_w0_com_y,
+                p.right_right_w0_com_y,
+                p.right_right_w0_com_x * p.right_right_w0_com_x,
+            ),
+        );
+        let t319 = p.right_right_w1_mass * mul_add(
+            p.right_right_w1_com_z,
+            p.right_right_w1_com_z,
+            mul_add(
+                p.right_right_w1_com_y,
+                p.right_right_w1_com_y,
+                p.right_right_w1_com_x * p.right_right_w1_com_x,
+            ),
+        );
+        let t320 = p.right_right_w2_mass * mul_add(
+            p.right_right_w2_com_z,
+            p.right_right_w2_com_z,
+            mul_add(
+                p.right_right_w2_com_y,
+                p.right_right_w2_com_y,
+                p.right_right_w2_com_x * p.right_right_w2_com_x,
+            ),
+        );
+        let t321 = mul_add(p.right_right_w2_com_y, -t199, p.right_right_w2_inertia_xy);
+        let t322 = p.right_r_gripper_l_finger_joint_mass * mul_add(
+            p.right_r_gripper_l_finger_joint_com_z,
+            p.right_r_gripper_l_finger_joint_com_z,
+            p.right_r_gripper_l_finger_joint_com_y * p.right_r_gripper_l_finger_joint_com_y,
+        );
+        let t323 = p.right_r_gripper_r_finger_joint_mass * mul_add(
+            p.right_r_gripper_r_finger_joint_com_z,
+            p.right_r_gripper_r_finger_joint_com_z,
+            p.right_r_gripper_r_finger_joint_com_y * p.right_r_gripper_r_finger_joint_com_y,
+        );
+        let t324 = p.right_r_gripper_r_finger_joint_com_y * t213;
+        let t325 = p.right_r_gripper_r_finger_joint_com_z * t212;
+        let t326 = mul_add(
+            2.0,
+            t324 + t325,
+            p.right_r_gripper_r_finger_joint_mass * mul_add(
+                p.right_r_gripper_r_finger_joint_origin_z,
+                p.right_r_gripper_r_finger_joint_origin_z,
+                t210 * t210,
+            ),
+        );
+        let t327 = t217 + t212;
+        let t328 = p.right_r_gripper_l_finger_joint_com_y * t205;
+        let t329 = p.right_r_gripper_l_finger_joint_com_z * t204;
+        let t330 = mul_add(
+            2.0,
+            t328 + t329,
+            p.right_r_gripper_l_finger_joint_mass * mul_add(
+                p.right_r_gripper_l_finger_joint_origin_z,
+                p.right_r_gripper_l_finger_joint_origin_z,
+                t202 * t202,
+            ),
+        );
+        let t331 = t209 + t204;
+        let t332 = ((mul_add(p.right_right_w2_com_x, -t199, p.right_right_w2_inertia_xx) + t320)
+                + ((p.right_r_gripper_r_finger_joint_inertia_xx + t323) + t326))
+            + ((p.right_r_gripper_l_finger_joint_inertia_xx + t322) + t330);
+        let t333 = ((mul_add(p.right_right_w2_com_y, -t200, p.right_right_w2_inertia_yy) + t320)
+                + (mul_add(
+                        2.0,
+                        -t324,
+                        mul_add(
+                            t210,
+                            -t213,
+                            mul_add(
+                                p.right_r_gripper_r_finger_joint_com_y,
+                                -t216,
+                                p.right_r_gripper_r_finger_joint_inertia_yy + t323,
+                            ),
+                        ),
+                    )
+                        + t326))
+            + (mul_add(
+                    2.0,
+                    -t328,
+                    mul_add(
+                        t202,
+                        -t205,
+                        mul_add(
+                            p.right_r_gripper_l_finger_joint_com_y,
+                            -t208,
+                            p.right_r_gripper_l_finger_joint_inertia_yy + t322,
+                        ),
+                    ),
+                )
+                    + t330);
+        let t334 = (mul_add(p.right_right_w2_com_z, -t200, p.right_right_w2_inertia_yz)
+                + mul_add(
+                    p.right_r_gripper_r_finger_joint_com_y,
+                    -t212,
+                    mul_add(
+                        p.right_r_gripper_r_finger_joint_com_z,
+                        -t213,
+                        mul_add(
+                            t210,
+                            -t212,
+                            mul_add(
+                                p.right_r_gripper_r_finger_joint_com_z,
+                                -t216,
+                                p.right_r_gripper_r_finger_joint_inertia_yz,
+                            ),
+                        ),
+                    ),
+                ))
+            + mul_add(
+                p.right_r_gripper_l_finger_joint_com_y,
+                -t204,
+                mul_add(
+                    p.right_r_gripper_l_finger_joint_com_z,
+                    -t205,
+                    mul_add(
+                        t202,
+                        -t204,
+                        mul_add(
+                            p.right_r_gripper_l_finger_joint_com_z,
+                            -t208,
+                            p.right_r_gripper_l_finger_joint_inertia_yz,
+                        ),
+                    ),
+                ),
+            );
+        let t335 = (mul_add(p.right_right_w2_com_z, -t201, p.right_right_w2_inertia_zz + t320)
+                + (mul_add(
+                        2.0,
+                        -t325,
+                        mul_add(
+                            p.right_r_gripper_r_finger_joint_origin_z,
+                            -t212,
+                            mul_add(
+                                p.right_r_gripper_r_finger_joint_com_z,
+                                -t217,
+                                p.right_r_gripper_r_finger_joint_inertia_zz + t323,
+                            ),
+                        ),
+                    )
+                        + t326))
+            + (mul_add(
+                    2.0,
+                    -t329,
+                    mul_add(
+                        p.right_r_gripper_l_finger_joint_origin_z,
+                        -t204,
+                        mul_add(
+                            p.right_r_gripper_l_finger_joint_com_z,
+                            -t209,
+                            p.right_r_gripper_l_finger_joint_inertia_zz + t322,
+                        ),
+                    ),
+                )
+                    + t330);
+        let t336 = p.right_r_gripper_l_finger_joint_mass
+            + (p.right_right_w2_mass + p.right_r_gripper_r_finger_joint_mass);
+        let t337 = p.right_right_w2_origin_x * t336;
+        let t338 = (t200 + (t216 + t213)) + (t208 + t205);
+        let t339 = (t201 + t327) + t331;
+        let t340 = mul_add(t192, t338, mul_add(t191, t199, t339));
+        let t341 = 0.0000000000048965888601467475 * t339;
+        let t342 = mul_add(t194, t338, mul_add(t193, t199, -t341));
+        let t343 = mul_add(c_right_right_w2, t338, mul_add(s_right_right_w2, t199, t341));
+        let t344 = mul_add(t192, t321, mul_add(t191, t332, t302));
+        let t345 = mul_add(t192, t333, mul_add(t191, t321, t334));
+        let t346 = mul_add(t192, t334, mul_add(t191, t302, t335));
+        let t347 = 0.0000000000048965888601467475 * t302;
+        let t348 = mul_add(t194, t321, mul_add(t193, t332, -t347));
+        let t349 = 0.0000000000048965888601467475 * t334;
+        let t350 = mul_add(t194, t333, mul_add(t193, t321, -t349));
+        let t351 = 0.0000000000048965888601467475 * t335;
+        let t352 = mul_add(t194, t334, mul_add(t193, t302, -t351));
+        let t353 = mul_add(c_right_right_w2, t334, mul_add(s_right_right_w2, t302, t351));
+        let t354 = 0.0000000000048965888601467475 * t346;
+        let t355 = 0.0000000000048965888601467475 * t352;
+        let t356 = mul_add(2.0 * p.right_right_w2_origin_x, t340, p.right_right_w2_origin_x * t337);
+        let t357 = (mul_add(p.right_right_w1_com_x, -t184, p.right_right_w1_inertia_xx) + t319)
+            + mul_add(t192, t345, mul_add(t191, t344, t346));
+        let t358 = mul_add(p.right_right_w1_com_y, -t184, p.right_right_w1_inertia_xy)
+            + mul_add(
+                p.right_right_w2_origin_x,
+                -t342,
+                mul_add(t194, t345, mul_add(t193, t344, -t354)),
+            );
+        let t359 = mul_add(p.right_right_w1_com_z, -t184, p.right_right_w1_inertia_xz)
+            + mul_add(
+                p.right_right_w2_origin_x,
+                -t343,
+                mul_add(c_right_right_w2, t345, mul_add(s_right_right_w2, t344, t354)),
+            );
+        let t360 = (mul_add(p.right_right_w1_com_y, -t185, p.right_right_w1_inertia_yy) + t319)
+            + (mul_add(t194, t350, mul_add(t193, t348, -t355)) + t356);
+        let t361 = mul_add(p.right_right_w1_com_z, -t185, p.right_right_w1_inertia_yz)
+            + mul_add(c_right_right_w2, t350, mul_add(s_right_right_w2, t348, t355));
+        let t362 = mul_add(p.right_right_w1_com_z, -t186, p.right_right_w1_inertia_zz + t319)
+            + (mul_add(
+                    c_right_right_w2,
+                    mul_add(c_right_right_w2, t333, mul_add(s_right_right_w2, t321, t349)),
+                    mul_add(
+                        s_right_right_w2,
+                        mul_add(c_right_right_w2, t321, mul_add(s_right_right_w2, t332, t347)),
+                        0.0000000000048965888601467475 * t353,
+                    ),
+                )
+                    + t356);
+        let t363 = p.right_right_w1_mass + t336;
+        let t364 = p.right_right_w1_origin_x * t363;
+        let t365 = t184 + (t340 + t337);
+        let t366 = t185 + t342;
+        let t367 = t186 + t343;
+        let t368 = t178 * t366;
+        let t369 = mul_add(t177, t365, mul_add(-0.0000000000048965888601467475, t367, t368));
+        let t370 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_right_right_w1, t366, s_right_right_w1 * t365),
+            t367,
+        );
+        let t371 = t178 * t365;
+        let t372 = mul_add(
+            t179,
+            t366,
+            mul_add(0.000000000000000000000023976582465313225, t367, t371),
+        );
+        let t373 = t178 * t358;
+        let t374 = mul_add(t177, t357, mul_add(-0.0000000000048965888601467475, t359, t373));
+        let t375 = mul_add(t178, t360, mul_add(t177, t358, -0.0000000000048965888601467475 * t361));
+        let t376 = mul_add(t178, t361, mul_add(t177, t359, -0.0000000000048965888601467475 * t362));
+        let t377 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_right_right_w1, t358, s_right_right_w1 * t357),
+            t359,
+        );
+        let t378 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_right_right_w1, t360, s_right_right_w1 * t358),
+            t361,
+        );
+        let t379 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_right_right_w1, t361, s_right_right_w1 * t359),
+            t362,
+        );
+        let t380 = mul_add(
+            t179,
+            t361,
+            mul_add(t178, t359, 0.000000000000000000000023976582465313225 * t362),
+        );
+        let t381 = p.right_right_w1_origin_x * t369;
+        let t382 = p.right_right_w1_origin_z * t372;
+        let t383 = mul_add(
+            2.0,
+            t381 + t382,
+            t363 * mul_add(p.right_right_w1_origin_x, p.right_right_w1_origin_x, t176),
+        );
+        let t384 = (mul_add(p.right_right_w0_com_x, -t173, p.right_right_w0_inertia_xx) + t318)
+            + (mul_add(
+                    2.0,
+                    -t381,
+                    mul_add(
+                        p.right_right_w1_origin_x,
+                        -t364,
+                        mul_add(
+                            t178,
+                            t375,
+                            mul_add(t177, t374, -0.0000000000048965888601467475 * t376),
+                        ),
+                    ),
+                )
+                    + t383);
+        let t385 = mul_add(p.right_right_w0_com_y, -t173, p.right_right_w0_inertia_xy)
+            + mul_add(
+                p.right_right_w1_origin_x,
+                -t370,
+                mul_add(
+                    0.0000000000048965888601467475,
+                    mul_add(c_right_right_w1, t375, s_right_right_w1 * t374),
+                    t376,
+                ),
+            );
+        let t386 = mul_add(p.right_right_w0_com_z, -t173, p.right_right_w0_inertia_xz)
+            + mul_add(
+                p.right_right_w1_origin_z,
+                -t369,
+                mul_add(
+                    p.right_right_w1_origin_x,
+                    -t372,
+                    mul_add(
+                        p.right_right_w1_origin_z,
+                        -t364,
+                        mul_add(
+                            t179,
+                            t375,
+                            mul_add(t178, t374, 0.000000000000000000000023976582465313225 * t376),
+                        ),
+                    ),
+                ),
+            );
+        let t387 = (mul_add(p.right_right_w0_com_y, -t174, p.right_right_w0_inertia_yy) + t318)
+            + (mul_add(
+                    0.0000000000048965888601467475,
+                    mul_add(c_right_right_w1, t378, s_right_right_w1 * t377),
+                    t379,
+                )
+                    + t383);
+        let t388 = mul_add(p.right_right_w0_com_z, -t174, p.right_right_w0_inertia_yz)
+            + mul_add(
+                p.right_right_w1_origin_z,
+                -t370,
+                mul_add(
+                    t179,
+                    t378,
+                    mul_add(t178, t377, 0.000000000000000000000023976582465313225 * t379),
+                ),
+            );
+        let t389 = mul_add(p.right_right_w0_com_z, -t175, p.right_right_w0_inertia_zz + t318)
+            + (mul_add(
+                    2.0,
+                    -t382,
+                    mul_add(
+                        t363,
+                        -t176,
+                        mul_add(
+                            t179,
+                            mul_add(
+                                t179,
+                                t360,
+                                mul_add(0.000000000000000000000023976582465313225, t361, t373),
+                            ),
+                            mul_add(
+                                t178,
+                                mul_add(
+                                    t179,
+                                    t358,
+                                    mul_add(
+                                        t178,
+                                        t357,
+                                        0.000000000000000000000023976582465313225 * t359,
+                                    ),
+                                ),
+                                0.000000000000000000000023976582465313225 * t380,
+                            ),
+                        ),
+                    ),
+                )
+                    + t383);
+        let t390 = p.right_right_w0_mass + t363;
+        let t391 = p.right_right_w0_origin_x * t390;
+        let t392 = t173 + (t369 + t364);
+        let t393 = t174 + t370;
+        let t394 = t175 + mul_add(p.right_right_w1_origin_z, t363, t372);
+        let t395 = mul_add(t166, t393, mul_add(t165, t392, t394));
+        let t396 = 0.0000000000048965888601467475 * t394;
+        let t397 = mul_add(t168, t393, mul_add(t167, t392, -t396));
+        let t398 = mul_add(c_right_right_w0, t393, mul_add(s_right_right_w0, t392, t396));
+        let t399 = mul_add(t166, t385, mul_add(t165, t384, t386));
+        let t400 = mul_add(t166, t387, mul_add(t165, t385, t388));
+        let t401 = mul_add(t166, t388, mul_add(t165, t386, t389));
+        let t402 = 0.0000000000048965888601467475 * t386;
+        let t403 = mul_add(t168, t385, mul_add(t167, t384, -t402));
+        let t404 = 0.0000000000048965888601467475 * t388;
+        let t405 = mul_add(t168, t387, mul_add(t167, t385, -t404));
+        let t406 = 0.0000000000048965888601467475 * t389;
+        let t407 = mul_add(t168, t388, mul_add(t167, t386, -t406));
+        let t408 = mul_add(c_right_right_w0, t388, mul_add(s_right_right_w0, t386, t406));
+        let t409 = 0.0000000000048965888601467475 * t401;
+        let t410 = 0.0000000000048965888601467475 * t407;
+        let t411 = mul_add(2.0 * p.right_right_w0_origin_x, t395, p.right_right_w0_origin_x * t391);
+        let t412 = (mul_add(p.right_right_e1_com_x, -t159, p.right_right_e1_inertia_xx) + t317)
+            + mul_add(t166, t400, mul_add(t165, t399, t401));
+        let t413 = mul_add(p.right_right_e1_com_y, -t159, p.right_right_e1_inertia_xy)
+            + mul_add(
+                p.right_right_w0_origin_x,
+                -t397,
+                mul_add(t168, t400, mul_add(t167, t399, -t409)),
+            );
+        let t414 = mul_add(p.right_right_e1_com_z, -t159, p.right_right_e1_inertia_xz)
+            + mul_add(
+                p.right_right_w0_origin_x,
+                -t398,
+                mul_add(c_right_right_w0, t400, mul_add(s_right_right_w0, t399, t409)),
+            );
+        let t415 = (mul_add(p.right_right_e1_com_y, -t160, p.right_right_e1_inertia_yy) + t317)
+            + (mul_add(t168, t405, mul_add(t167, t403, -t410)) + t411);
+        let t416 = mul_add(p.right_right_e1_com_z, -t160, p.right_right_e1_inertia_yz)
+            + mul_add(c_right_right_w0, t405, mul_add(s_right_right_w0, t403, t410));
+        let t417 = mul_add(p.right_right_e1_com_z, -t161, p.right_right_e1_inertia_zz + t317)
+            + (mul_add(
+                    c_right_right_w0,
+                    mul_add(c_right_right_w0, t387, mul_add(s_right_right_w0, t385, t404)),
+                    mul_add(
+                        s_right_right_w0,
+                        mul_add(c_right_right_w0, t385, mul_add(s_right_right_w0, t384, t402)),
+                        0.0000000000048965888601467475 * t408,
+                    ),
+                )
+                    + t411);
+        let t418 = p.right_right_e1_mass + t390;
+        let t419 = p.right_right_e1_origin_x * t418;
+        let t420 = t159 + (t395 + t391);
+        let t421 = t160 + t397;
+        let t422 = t161 + t398;
+        let t423 = t153 * t421;
+        let t424 = mul_add(t152, t420, mul_add(-0.0000000000048965888601467475, t422, t423));
+        let t425 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_right_right_e1, t421, s_right_right_e1 * t420),
+            t422,
+        );
+        let t426 = t153 * t420;
+        let t427 = mul_add(
+            t154,
+            t421,
+            mul_add(0.000000000000000000000023976582465313225, t422, t426),
+        );
+        let t428 = t153 * t413;
+        let t429 = mul_add(t152, t412, mul_add(-0.0000000000048965888601467475, t414, t428));
+        let t430 = mul_add(t153, t415, mul_add(t152, t413, -0.0000000000048965888601467475 * t416));
+        let t431 = mul_add(t153, t416, mul_add(t152, t414, -0.0000000000048965888601467475 * t417));
+        let t432 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_right_right_e1, t413, s_right_right_e1 * t412),
+            t414,
+        );
+        let t433 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_right_right_e1, t415, s_right_right_e1 * t413),
+            t416,
+        );
+        let t434 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_right_right_e1, t416, s_right_right_e1 * t414),
+            t417,
+        );
+        let t435 = mul_add(
+            t154,
+            t416,
+            mul_add(t153, t414, 0.000000000000000000000023976582465313225 * t417),
+        );
+        let t436 = p.right_right_e1_origin_x * t424;
+        let t437 = p.right_right_e1_origin_z * t427;
+        let t438 = mul_add(
+            2.0,
+            t436 + t437,
+            t418 * mul_add(p.right_right_e1_origin_x, p.right_right_e1_origin_x, t151),
+        );
+        let t439 = (mul_add(p.right_right_e0_com_x, -t148, p.right_right_e0_inertia_xx) + t316)
+            + (mul_add(
+                    2.0,
+                    -t436,
+                    mul_add(
+                        p.right_right_e1_origin_x,
+                        -t419,
+                        mul_add(
+                            t153,
+                            t430,
+                            mul_add(t152, t429, -0.0000000000048965888601467475 * t431),
+                        ),
+                    ),
+                )
+                    + t438);
+        let t440 = mul_add(p.right_right_e0_com_y, -t148, p.right_right_e0_inertia_xy)
+            + mul_add(
+                p.right_right_e1_origin_x,
+                -t425,
+                mul_add(
+                    0.0000000000048965888601467475,
+                    mul_add(c_right_right_e1, t430, s_right_right_e1 * t429),
+                    t431,
+                ),
+            );
+        let t441 = mul_add(p.right_right_e0_com_z, -t148, p.right_right_e0_inertia_xz)
+            + mul_add(
+                p.right_right_e1_origin_z,
+                -t424,
+                mul_add(
+                    p.right_right_e1_origin_x,
+                    -t427,
+                    mul_add(
+                        p.right_right_e1_origin_z,
+                        -t419,
+                        mul_add(
+                            t154,
+                            t430,
+                            mul_add(t153, t429, 0.000000000000000000000023976582465313225 * t431),
+                        ),
+                    ),
+                ),
+            );
+        let t442 = (mul_add(p.right_right_e0_com_y, -t149, p.right_right_e0_inertia_yy) + t316)
+            + (mul_add(
+                    0.0000000000048965888601467475,
+                    mul_add(c_right_right_e1, t433, s_right_right_e1 * t432),
+                    t434,
+                )
+                    + t438);
+        let t443 = mul_add(p.right_right_e0_com_z, -t149, p.right_right_e0_inertia_yz)
+            + mul_add(
+                p.right_right_e1_origin_z,
+                -t425,
+                mul_add(
+                    t154,
+                    t433,
+                    mul_add(t153, t432, 0.000000000000000000000023976582465313225 * t434),
+                ),
+            );
+        let t444 = mul_add(p.right_right_e0_com_z, -t150, p.right_right_e0_inertia_zz + t316)
+            + (mul_add(
+                    2.0,
+                    -t437,
+                    mul_add(
+                        t418,
+                        -t151,
+                        mul_add(
+                            t154,
+                            mul_add(
+                                t154,
+                                t415,
+                                mul_add(0.000000000000000000000023976582465313225, t416, t428),
+                            ),
+                            mul_add(
+                                t153,
+                                mul_add(
+                                    t154,
+                                    t413,
+                                    mul_add(
+                                        t153,
+                                        t412,
+                                        0.000000000000000000000023976582465313225 * t414,
+                                    ),
+                                ),
+                                0.000000000000000000000023976582465313225 * t435,
+                            ),
+                        ),
+                    ),
+                )
+                    + t438);
+        let t445 = p.right_right_e0_mass + t418;
+        let t446 = p.right_right_e0_origin_x * t445;
+        let t447 = t148 + (t424 + t419);
+        let t448 = t149 + t425;
+        let t449 = t150 + mul_add(p.right_right_e1_origin_z, t418, t427);
+        let t450 = mul_add(t141, t448, mul_add(t140, t447, t449));
+        let t451 = 0.0000000000048965888601467475 * t449;
+        let t452 = mul_add(t143, t448, mul_add(t142, t447, -t451));
+        let t453 = mul_add(c_right_right_e0, t448, mul_add(s_right_right_e0, t447, t451));
+        let t454 = mul_add(t141, t440, mul_add(t140, t439, t441));
+        let t455 = mul_add(t141, t442, mul_add(t140, t440, t443));
+        let t456 = mul_add(t141, t443, mul_add(t140, t441, t444));
+        let t457 = s_right_right_s1 * t456;
+        let t458 = 0.0000000000048965888601467475 * t441;
+        let t459 = mul_add(t143, t440, mul_add(t142, t439, -t458));
+        let t460 = 0.0000000000048965888601467475 * t443;
+        let t461 = mul_add(t143, t442, mul_add(t142, t440, -t460));
+        let t462 = 0.0000000000048965888601467475 * t444;
+        let t463 = mul_add(t143, t443, mul_add(t142, t441, -t462));
+        let t464 = mul_add(c_right_right_e0, t443, mul_add(s_right_right_e0, t441, t462));
+        let t465 = 0.0000000000048965888601467475 * t456;
+        let t466 = 0.0000000000048965888601467475 * t463;
+        let t467 = mul_add(2.0 * p.right_right_e0_origin_x, t450, p.right_right_e0_origin_x * t446);
+        let t468 = (mul_add(p.right_right_s1_com_x, -t134, p.right_right_s1_inertia_xx) + t315)
+            + mul_add(t141, t455, mul_add(t140, t454, t456));
+        let t469 = s_right_right_s1 * t468;
+        let t470 = mul_add(p.right_right_s1_com_y, -t134, p.right_right_s1_inertia_xy)
+            + mul_add(
+                p.right_right_e0_origin_x,
+                -t452,
+                mul_add(t143, t455, mul_add(t142, t454, -t465)),
+            );
+        let t471 = mul_add(p.right_right_s1_com_z, -t134, p.right_right_s1_inertia_xz)
+            + mul_add(
+                p.right_right_e0_origin_x,
+                -t453,
+                mul_add(c_right_right_e0, t455, mul_add(s_right_right_e0, t454, t465)),
+            );
+        let t472 = s_right_right_s1 * t471;
+        let t473 = (mul_add(p.right_right_s1_com_y, -t135, p.right_right_s1_inertia_yy) + t315)
+            + (mul_add(t143, t461, mul_add(t142, t459, -t466)) + t467);
+        let t474 = c_right_right_s1 * t473;
+        let t475 = mul_add(p.right_right_s1_com_z, -t135, p.right_right_s1_inertia_yz)
+            + mul_add(c_right_right_e0, t461, mul_add(s_right_right_e0, t459, t466));
+        let t476 = c_right_right_s1 * t475;
+        let t477 = mul_add(p.right_right_s1_com_z, -t136, p.right_right_s1_inertia_zz + t315)
+            + (mul_add(
+                    c_right_right_e0,
+                    mul_add(c_right_right_e0, t442, mul_add(s_right_right_e0, t440, t460)),
+                    mul_add(
+                        s_right_right_e0,
+                        mul_add(c_right_right_e0, t440, mul_add(s_right_right_e0, t439, t458)),
+                        0.0000000000048965888601467475 * t464,
+                    ),
+                )
+                    + t467);
+        let t478 = p.right_right_s1_mass + t445;
+        let t479 = p.right_right_s1_origin_x * t478;
+        let t480 = t134 + (t450 + t446);
+        let t481 = s_right_right_s1 * t480;
+        let t482 = t135 + t452;
+        let t483 = c_right_right_s1 * t482;
+        let t484 = t136 + t453;
+        let t485 = c_right_right_s1 * t480;
+        let t486 = s_right_right_s1 * t482;
+        let t487 = t485 - t486;
+        let t488 = t481 + t483;
+        let t489 = mul_add(0.0000000000048965888601467475, t481 + t483, t484);
+        let t490 = mul_add(0.0000000000048965888601467475, t484, -t488);
+        let t491 = s_right_right_s1 * t470;
+        let t492 = mul_add(c_right_right_s1, t468, -t491);
+        let t493 = s_right_right_s1 * t492;
+        let t494 = c_right_right_s1 * t470;
+        let t495 = mul_add(s_right_right_s1, -t473, t494);
+        let t496 = c_right_right_s1 * t495;
+        let t497 = mul_add(s_right_right_s1, -t475, c_right_right_s1 * t471);
+        let t498 = s_right_right_s1 * mul_add(0.0000000000048965888601467475, t494 + t469, t471);
+        let t499 = c_right_right_s1 * mul_add(0.0000000000048965888601467475, t491 + t474, t475);
+        let t500 = mul_add(0.0000000000048965888601467475, t472 + t476, t477);
+        let t501 = mul_add(0.0000000000048965888601467475, t477, -t472) - t476;
+        let t502 = p.right_right_s1_origin_x * t487;
+        let t503 = p.right_right_s1_origin_z * t490;
+        let t504 = mul_add(
+            2.0,
+            t502 + t503,
+            t478 * mul_add(p.right_right_s1_origin_x, p.right_right_s1_origin_x, t129),
+        );
+        let t505 = (mul_add(p.right_right_s0_com_x, -t126, p.right_right_s0_inertia_xx) + t314)
+            + (mul_add(
+                    2.0,
+                    -t502,
+                    mul_add(
+                        p.right_right_s1_origin_x,
+                        -t479,
+                        mul_add(s_right_right_s1, -t495, c_right_right_s1 * t492),
+                    ),
+                )
+                    + t504);
+        let t506 = mul_add(p.right_right_s0_com_y, -t126, p.right_right_s0_inertia_xy)
+            + mul_add(
+                p.right_right_s1_origin_x,
+                -t489,
+                mul_add(0.0000000000048965888601467475, t493 + t496, t497),
+            );
+        let t507 = mul_add(p.right_right_s0_com_z, -t126, p.right_right_s0_inertia_xz)
+            + mul_add(
+                p.right_right_s1_origin_z,
+                -t487,
+                mul_add(
+                    p.right_right_s1_origin_x,
+                    -t490,
+                    mul_add(
+                        p.right_right_s1_origin_z,
+                        -t479,
+                        mul_add(0.0000000000048965888601467475, t497, -t493) - t496,
+                    ),
+                ),
+            );
+        let t508 = (mul_add(p.right_right_s0_com_y, -t127, p.right_right_s0_inertia_yy) + t314)
+            + (mul_add(0.0000000000048965888601467475, t498 + t499, t500) + t504);
+        let t509 = mul_add(p.right_right_s0_com_z, -t127, p.right_right_s0_inertia_yz)
+            + mul_add(
+                p.right_right_s1_origin_z,
+                -t489,
+                mul_add(0.0000000000048965888601467475, t500, -t498) - t499,
+            );
+        let t510 = mul_add(p.right_right_s0_com_z, -t128, p.right_right_s0_inertia_zz + t314)
+            + (mul_add(
+                    2.0,
+                    -t503,
+                    mul_add(
+                        t478,
+                        -t129,
+                        mul_add(
+                            c_right_right_s1,
+                            -(mul_add(0.0000000000048965888601467475, t475, -t491) - t474),
+                            mul_add(
+                                s_right_right_s1,
+                                -(mul_add(0.0000000000048965888601467475, t471, -t494) - t469),
+                                0.0000000000048965888601467475 * t501,
+                            ),
+                        ),
+                    ),
+                )
+                    + t504);
+        let t511 = p.right_right_s0_mass + t478;
+        let t512 = p.right_mount_x * t511;
+        let t513 = p.right_mount_y * t511;
+        let t514 = p.right_right_s0_origin_x * t511;
+        let t515 = t126 + (t487 + t479);
+        let t516 = t127 + t489;
+        let t517 = t128 + mul_add(p.right_right_s1_origin_z, t478, t490);
+        let t518 = mul_add(s_right_right_s0, -t516, c_right_right_s0 * t515);
+        let t519 = mul_add(c_right_right_s0, t516, s_right_right_s0 * t515);
+        let t520 = s_right_right_s0 * t506;
+        let t521 = mul_add(c_right_right_s0, t505, -t520);
+        let t522 = c_right_right_s0 * t506;
+        let t523 = mul_add(s_right_right_s0, -t508, t522);
+        let t524 = mul_add(c_right_right_s0, t509, s_right_right_s0 * t507);
+        let t525 = p.right_right_s0_origin_x * t518;
+        let t526 = p.right_right_s0_origin_z * t517;
+        let t527 = mul_add(
+            2.0,
+            t525 + t526,
+            t511 * mul_add(p.right_right_s0_origin_x, p.right_right_s0_origin_x, t121),
+        );
+        let t528 = mul_add(
+            2.0,
+            -t525,
+            mul_add(
+                p.right_right_s0_origin_x,
+                -t514,
+                mul_add(s_right_right_s0, -t523, c_right_right_s0 * t521),
+            ),
+        )
+            + t527;
+        let t529 = mul_add(
+            p.right_right_s0_origin_x,
+            -t519,
+            mul_add(c_right_right_s0, t523, s_right_right_s0 * t521),
+        );
+        let t530 = mul_add(
+            p.right_right_s0_origin_z,
+            -t518,
+            mul_add(s_right_right_s0, -t509, c_right_right_s0 * t507),
+        );
+        let t531 = mul_add(
+            p.right_right_s0_origin_x,
+            -t517,
+            mul_add(-p.right_right_s0_origin_z, t514, t530),
+        );
+        let t532 = mul_add(
+            c_right_right_s0,
+            mul_add(c_right_right_s0, t508, t520),
+            s_right_right_s0 * mul_add(s_right_right_s0, t505, t522),
+        )
+            + t527;
+        let t533 = mul_add(p.right_right_s0_origin_z, -t519, t524);
+        let t534 = t518 + t514;
+        let t535 = mul_add(p.right_right_s0_origin_z, t511, t517);
+        let t536 = mul_add(0.7071054825112363, t534, 0.7071080798594735 * t519);
+        let t537 = mul_add(0.7071080798594735, -t534, 0.7071054825112363 * t519);
+        let t538 = 0.7071080798594735 * t529;
+        let t539 = mul_add(0.7071054825112363, t528, t538);
+        let t540 = 0.7071054825112363 * t529;
+        let t541 = mul_add(0.7071080798594735, t532, t540);
+        let t542 = p.right_mount_x * t536;
+        let t543 = p.right_mount_y * t537;
+        let t544 = p.right_mount_z * t535;
+        let t545 = mul_add(
+            2.0,
+            t542 + t543 + t544,
+            t511 * mul_add(
+                p.right_mount_y,
+                p.right_mount_y,
+                mul_add(p.right_mount_x, p.right_mount_x, t112),
+            ),
+        );
+        let t546 = mul_add(t105, t110, mul_add(t104, t109, t270));
+        let t547 = 0.0000000000048965888601467475 * t270;
+        let t548 = mul_add(t107, t110, mul_add(t106, t109, -t547));
+        let t549 = mul_add(c_left_left_w2, t110, mul_add(s_left_left_w2, t109, t547));
+        let t550 = mul_add(t105, t311, mul_add(t104, t310, t301));
+        let t551 = mul_add(t105, t312, mul_add(t104, t311, t300));
+        let t552 = mul_add(t104, t301, mul_add(t105, t300, t313));
+        let t553 = 0.0000000000048965888601467475 * t301;
+        let t554 = mul_add(t107, t311, mul_add(t106, t310, -t553));
+        let t555 = 0.0000000000048965888601467475 * t300;
+        let t556 = mul_add(t107, t312, mul_add(t106, t311, -t555));
+        let t557 = 0.0000000000048965888601467475 * t313;
+        let t558 = mul_add(t106, t301, mul_add(t107, t300, -t557));
+        let t559 = mul_add(s_left_left_w2, t301, mul_add(c_left_left_w2, t300, t557));
+        let t560 = 0.0000000000048965888601467475 * t552;
+        let t561 = 0.0000000000048965888601467475 * t558;
+        let t562 = mul_add(2.0 * p.left_left_w2_origin_x, t546, p.left_left_w2_origin_x * t108);
+        let t563 = (mul_add(p.left_left_w1_com_x, -t98, p.left_left_w1_inertia_xx) + t308)
+            + mul_add(t105, t551, mul_add(t104, t550, t552));
+        let t564 = mul_add(p.left_left_w1_com_y, -t98, p.left_left_w1_inertia_xy)
+            + mul_add(
+                p.left_left_w2_origin_x,
+                -t548,
+                mul_add(t107, t551, mul_add(t106, t550, -t560)),
+            );
+        let t565 = mul_add(p.left_left_w1_com_z, -t98, p.left_left_w1_inertia_xz)
+            + mul_add(
+                p.left_left_w2_origin_x,
+                -t549,
+                mul_add(c_left_left_w2, t551, mul_add(s_left_left_w2, t550, t560)),
+            );
+        let t566 = (mul_add(p.left_left_w1_com_y, -t99, p.left_left_w1_inertia_yy) + t308)
+            + (mul_add(t107, t556, mul_add(t106, t554, -t561)) + t562);
+        let t567 = mul_add(p.left_left_w1_com_z, -t99, p.left_left_w1_inertia_yz)
+            + mul_add(c_left_left_w2, t556, mul_add(s_left_left_w2, t554, t561));
+        let t568 = mul_add(p.left_left_w1_com_z, -t100, p.left_left_w1_inertia_zz + t308)
+            + (mul_add(
+                    c_left_left_w2,
+                    mul_add(c_left_left_w2, t312, mul_add(s_left_left_w2, t311, t555)),
+                    mul_add(
+                        s_left_left_w2,
+                        mul_add(c_left_left_w2, t311, mul_add(s_left_left_w2, t310, t553)),
+                        0.0000000000048965888601467475 * t559,
+                    ),
+                )
+                    + t562);
+        let t569 = p.left_left_w1_mass + p.left_left_w2_mass;
+        let t570 = p.left_left_w1_origin_x * t569;
+        let t571 = t98 + (t546 + t108);
+        let t572 = t99 + t548;
+        let t573 = t100 + t549;
+        let t574 = t92 * t572;
+        let t575 = mul_add(t91, t571, mul_add(-0.0000000000048965888601467475, t573, t574));
+        let t576 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_left_left_w1, t572, s_left_left_w1 * t571),
+            t573,
+        );
+        let t577 = t92 * t571;
+        let t578 = mul_add(
+            t93,
+            t572,
+            mul_add(0.000000000000000000000023976582465313225, t573, t577),
+        );
+        let t579 = t92 * t564;
+        let t580 = mul_add(t91, t563, mul_add(-0.0000000000048965888601467475, t565, t579));
+        let t581 = mul_add(t92, t566, mul_add(t91, t564, -0.0000000000048965888601467475 * t567));
+        let t582 = mul_add(t92, t567, mul_add(t91, t565, -0.0000000000048965888601467475 * t568));
+        let t583 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_left_left_w1, t564, s_left_left_w1 * t563),
+            t565,
+        );
+        let t584 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_left_left_w1, t566, s_left_left_w1 * t564),
+            t567,
+        );
+        let t585 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_left_left_w1, t567, s_left_left_w1 * t565),
+            t568,
+        );
+        let t586 = mul_add(
+            t93,
+            t567,
+            mul_add(t92, t565, 0.000000000000000000000023976582465313225 * t568),
+        );
+        let t587 = p.left_left_w1_origin_x * t575;
+        let t588 = p.left_left_w1_origin_z * t578;
+        let t589 = mul_add(
+            2.0,
+            t587 + t588,
+            t569 * mul_add(p.left_left_w1_origin_x, p.left_left_w1_origin_x, t90),
+        );
+        let t590 = (mul_add(p.left_left_w0_com_x, -t87, p.left_left_w0_inertia_xx) + t307)
+            + (mul_add(
+                    2.0,
+                    -t587,
+                    mul_add(
+                        p.left_left_w1_origin_x,
+                        -t570,
+                        mul_add(
+                            t92,
+                            t581,
+                            mul_add(t91, t580, -0.0000000000048965888601467475 * t582),
+                        ),
+                    ),
+                )
+                    + t589);
+        let t591 = mul_add(p.left_left_w0_com_y, -t87, p.left_left_w0_inertia_xy)
+            + mul_add(
+                p.left_left_w1_origin_x,
+                -t576,
+                mul_add(
+                    0.0000000000048965888601467475,
+                    mul_add(c_left_left_w1, t581, s_left_left_w1 * t580),
+                    t582,
+                ),
+            );
+        let t592 = mul_add(p.left_left_w0_com_z, -t87, p.left_left_w0_inertia_xz)
+            + mul_add(
+                p.left_left_w1_origin_z,
+                -t575,
+                mul_add(
+                    p.left_left_w1_origin_x,
+                    -t578,
+                    mul_add(
+                        p.left_left_w1_origin_z,
+                        -t570,
+                        mul_add(
+                            t93,
+                            t581,
+                            mul_add(t92, t580, 0.000000000000000000000023976582465313225 * t582),
+                        ),
+                    ),
+                ),
+            );
+        let t593 = (mul_add(p.left_left_w0_com_y, -t88, p.left_left_w0_inertia_yy) + t307)
+            + (mul_add(
+                    0.0000000000048965888601467475,
+                    mul_add(c_left_left_w1, t584, s_left_left_w1 * t583),
+                    t585,
+                )
+                    + t589);
+        let t594 = mul_add(p.left_left_w0_com_z, -t88, p.left_left_w0_inertia_yz)
+            + mul_add(
+                p.left_left_w1_origin_z,
+                -t576,
+                mul_add(
+                    t93,
+                    t584,
+                    mul_add(t92, t583, 0.000000000000000000000023976582465313225 * t585),
+                ),
+            );
+        let t595 = mul_add(p.left_left_w0_com_z, -t89, p.left_left_w0_inertia_zz + t307)
+            + (mul_add(
+                    2.0,
+                    -t588,
+                    mul_add(
+                        t569,
+                        -t90,
+                        mul_add(
+                            t93,
+                            mul_add(
+                                t93,
+                                t566,
+                                mul_add(0.000000000000000000000023976582465313225, t567, t579),
+                            ),
+                            mul_add(
+                                t92,
+                                mul_add(
+                                    t93,
+                                    t564,
+                                    mul_add(
+                                        t92,
+                                        t563,
+                                        0.000000000000000000000023976582465313225 * t565,
+                                    ),
+                                ),
+                                0.000000000000000000000023976582465313225 * t586,
+                            ),
+                        ),
+                    ),
+                )
+                    + t589);
+        let t596 = p.left_left_w0_mass + t569;
+        let t597 = p.left_left_w0_origin_x * t596;
+        let t598 = t87 + (t575 + t570);
+        let t599 = t88 + t576;
+        let t600 = t89 + mul_add(p.left_left_w1_origin_z, t569, t578);
+        let t601 = mul_add(t80, t599, mul_add(t79, t598, t600));
+        let t602 = 0.0000000000048965888601467475 * t600;
+        let t603 = mul_add(t82, t599, mul_add(t81, t598, -t602));
+        let t604 = mul_add(c_left_left_w0, t599, mul_add(s_left_left_w0, t598, t602));
+        let t605 = mul_add(t80, t591, mul_add(t79, t590, t592));
+        let t606 = mul_add(t80, t593, mul_add(t79, t591, t594));
+        let t607 = mul_add(t80, t594, mul_add(t79, t592, t595));
+        let t608 = 0.0000000000048965888601467475 * t592;
+        let t609 = mul_add(t82, t591, mul_add(t81, t590, -t608));
+        let t610 = 0.0000000000048965888601467475 * t594;
+        let t611 = mul_add(t82, t593, mul_add(t81, t591, -t610));
+        let t612 = 0.0000000000048965888601467475 * t595;
+        let t613 = mul_add(t82, t594, mul_add(t81, t592, -t612));
+        let t614 = mul_add(c_left_left_w0, t594, mul_add(s_left_left_w0, t592, t612));
+        let t615 = 0.0000000000048965888601467475 * t607;
+        let t616 = 0.0000000000048965888601467475 * t613;
+        let t617 = mul_add(2.0 * p.left_left_w0_origin_x, t601, p.left_left_w0_origin_x * t597);
+        let t618 = (mul_add(p.left_left_e1_com_x, -t73, p.left_left_e1_inertia_xx) + t306)
+            + mul_add(t80, t606, mul_add(t79, t605, t607));
+        let t619 = mul_add(p.left_left_e1_com_y, -t73, p.left_left_e1_inertia_xy)
+            + mul_add(
+                p.left_left_w0_origin_x,
+                -t603,
+                mul_add(t82, t606, mul_add(t81, t605, -t615)),
+            );
+        let t620 = mul_add(p.left_left_e1_com_z, -t73, p.left_left_e1_inertia_xz)
+            + mul_add(
+                p.left_left_w0_origin_x,
+                -t604,
+                mul_add(c_left_left_w0, t606, mul_add(s_left_left_w0, t605, t615)),
+            );
+        let t621 = (mul_add(p.left_left_e1_com_y, -t74, p.left_left_e1_inertia_yy) + t306)
+            + (mul_add(t82, t611, mul_add(t81, t609, -t616)) + t617);
+        let t622 = mul_add(p.left_left_e1_com_z, -t74, p.left_left_e1_inertia_yz)
+            + mul_add(c_left_left_w0, t611, mul_add(s_left_left_w0, t609, t616));
+        let t623 = mul_add(p.left_left_e1_com_z, -t75, p.left_left_e1_inertia_zz + t306)
+            + (mul_add(
+                    c_left_left_w0,
+                    mul_add(c_left_left_w0, t593, mul_add(s_left_left_w0, t591, t610)),
+                    mul_add(
+                        s_left_left_w0,
+                        mul_add(c_left_left_w0, t591, mul_add(s_left_left_w0, t590, t608)),
+                        0.0000000000048965888601467475 * t614,
+                    ),
+                )
+                    + t617);
+        let t624 = p.left_left_e1_mass + t596;
+        let t625 = p.left_left_e1_origin_x * t624;
+        let t626 = t73 + (t601 + t597);
+        let t627 = t74 + t603;
+        let t628 = t75 + t604;
+        let t629 = t67 * t627;
+        let t630 = mul_add(t66, t626, mul_add(-0.0000000000048965888601467475, t628, t629));
+        let t631 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_left_left_e1, t627, s_left_left_e1 * t626),
+            t628,
+        );
+        let t632 = t67 * t626;
+        let t633 = mul_add(
+            t68,
+            t627,
+            mul_add(0.000000000000000000000023976582465313225, t628, t632),
+        );
+        let t634 = t67 * t619;
+        let t635 = mul_add(t66, t618, mul_add(-0.0000000000048965888601467475, t620, t634));
+        let t636 = mul_add(t67, t621, mul_add(t66, t619, -0.0000000000048965888601467475 * t622));
+        let t637 = mul_add(t67, t622, mul_add(t66, t620, -0.0000000000048965888601467475 * t623));
+        let t638 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_left_left_e1, t619, s_left_left_e1 * t618),
+            t620,
+        );
+        let t639 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_left_left_e1, t621, s_left_left_e1 * t619),
+            t622,
+        );
+        let t640 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_left_left_e1, t622, s_left_left_e1 * t620),
+            t623,
+        );
+        let t641 = mul_add(
+            t68,
+            t622,
+            mul_add(t67, t620, 0.000000000000000000000023976582465313225 * t623),
+        );
+        let t642 = p.left_left_e1_origin_x * t630;
+        let t643 = p.left_left_e1_origin_z * t633;
+        let t644 = mul_add(
+            2.0,
+            t642 + t643,
+            t624 * mul_add(p.left_left_e1_origin_x, p.left_left_e1_origin_x, t65),
+        );
+        let t645 = (mul_add(p.left_left_e0_com_x, -t62, p.left_left_e0_inertia_xx) + t305)
+            + (mul_add(
+                    2.0,
+                    -t642,
+                    mul_add(
+                        p.left_left_e1_origin_x,
+                        -t625,
+                        mul_add(
+                            t67,
+                            t636,
+                            mul_add(t66, t635, -0.0000000000048965888601467475 * t637),
+                        ),
+                    ),
+                )
+                    + t644);
+        let t646 = mul_add(p.left_left_e0_com_y, -t62, p.left_left_e0_inertia_xy)
+            + mul_add(
+                p.left_left_e1_origin_x,
+                -t631,
+                mul_add(
+                    0.0000000000048965888601467475,
+                    mul_add(c_left_left_e1, t636, s_left_left_e1 * t635),
+                    t637,
+                ),
+            );
+        let t647 = mul_add(p.left_left_e0_com_z, -t62, p.left_left_e0_inertia_xz)
+            + mul_add(
+                p.left_left_e1_origin_z,
+                -t630,
+                mul_add(
+                    p.left_left_e1_origin_x,
+                    -t633,
+                    mul_add(
+                        p.left_left_e1_origin_z,
+                        -t625,
+                        mul_add(
+                            t68,
+                            t636,
+                            mul_add(t67, t635, 0.000000000000000000000023976582465313225 * t637),
+                        ),
+                    ),
+                ),
+            );
+        let t648 = (mul_add(p.left_left_e0_com_y, -t63, p.left_left_e0_inertia_yy) + t305)
+            + (mul_add(
+                    0.0000000000048965888601467475,
+                    mul_add(c_left_left_e1, t639, s_left_left_e1 * t638),
+                    t640,
+                )
+                    + t644);
+        let t649 = mul_add(p.left_left_e0_com_z, -t63, p.left_left_e0_inertia_yz)
+            + mul_add(
+                p.left_left_e1_origin_z,
+                -t631,
+                mul_add(
+                    t68,
+                    t639,
+                    mul_add(t67, t638, 0.000000000000000000000023976582465313225 * t640),
+                ),
+            );
+        let t650 = mul_add(p.left_left_e0_com_z, -t64, p.left_left_e0_inertia_zz + t305)
+            + (mul_add(
+                    2.0,
+                    -t643,
+                    mul_add(
+                        t624,
+                        -t65,
+                        mul_add(
+                            t68,
+                            mul_add(
+                                t68,
+                                t621,
+                                mul_add(0.000000000000000000000023976582465313225, t622, t634),
+                            ),
+                            mul_add(
+                                t67,
+                                mul_add(
+                                    t68,
+                                    t619,
+                                    mul_add(
+                                        t67,
+                                        t618,
+                                        0.000000000000000000000023976582465313225 * t620,
+                                    ),
+                                ),
+                                0.000000000000000000000023976582465313225 * t641,
+                            ),
+                        ),
+                    ),
+                )
+                    + t644);
+        let t651 = p.left_left_e0_mass + t624;
+        let t652 = p.left_left_e0_origin_x * t651;
+        let t653 = t62 + (t630 + t625);
+        let t654 = t63 + t631;
+        let t655 = t64 + mul_add(p.left_left_e1_origin_z, t624, t633);
+        let t656 = mul_add(t55, t654, mul_add(t54, t653, t655));
+        let t657 = 0.0000000000048965888601467475 * t655;
+        let t658 = mul_add(t57, t654, mul_add(t56, t653, -t657));
+        let t659 = mul_add(c_left_left_e0, t654, mul_add(s_left_left_e0, t653, t657));
+        let t660 = mul_add(t55, t646, mul_add(t54, t645, t647));
+        let t661 = mul_add(t55, t648, mul_add(t54, t646, t649));
+        let t662 = mul_add(t55, t649, mul_add(t54, t647, t650));
+        let t663 = s_left_left_s1 * t662;
+        let t664 = 0.0000000000048965888601467475 * t647;
+        let t665 = mul_add(t57, t646, mul_add(t56, t645, -t664));
+        let t666 = 0.0000000000048965888601467475 * t649;
+        let t667 = mul_add(t57, t648, mul_add(t56, t646, -t666));
+        let t668 = 0.0000000000048965888601467475 * t650;
+        let t669 = mul_add(t57, t649, mul_add(t56, t647, -t668));
+        let t670 = mul_add(c_left_left_e0, t649, mul_add(s_left_left_e0, t647, t668));
+        let t671 = 0.0000000000048965888601467475 * t662;
+        let t672 = 0.0000000000048965888601467475 * t669;
+        let t673 = mul_add(2.0 * p.left_left_e0_origin_x, t656, p.left_left_e0_origin_x * t652);
+        let t674 = (mul_add(p.left_left_s1_com_x, -t48, p.left_left_s1_inertia_xx) + t304)
+            + mul_add(t55, t661, mul_add(t54, t660, t662));
+        let t675 = s_left_left_s1 * t674;
+        let t676 = mul_add(p.left_left_s1_com_y, -t48, p.left_left_s1_inertia_xy)
+            + mul_add(
+                p.left_left_e0_origin_x,
+                -t658,
+                mul_add(t57, t661, mul_add(t56, t660, -t671)),
+            );
+        let t677 = mul_add(p.left_left_s1_com_z, -t48, p.left_left_s1_inertia_xz)
+            + mul_add(
+                p.left_left_e0_origin_x,
+                -t659,
+                mul_add(c_left_left_e0, t661, mul_add(s_left_left_e0, t660, t671)),
+            );
+        let t678 = s_left_left_s1 * t677;
+        let t679 = (mul_add(p.left_left_s1_com_y, -t49, p.left_left_s1_inertia_yy) + t304)
+            + (mul_add(t57, t667, mul_add(t56, t665, -t672)) + t673);
+        let t680 = c_left_left_s1 * t679;
+        let t681 = mul_add(p.left_left_s1_com_z, -t49, p.left_left_s1_inertia_yz)
+            + mul_add(c_left_left_e0, t667, mul_add(s_left_left_e0, t665, t672));
+        let t682 = c_left_left_s1 * t681;
+        let t683 = mul_add(p.left_left_s1_com_z, -t50, p.left_left_s1_inertia_zz + t304)
+            + (mul_add(
+                    c_left_left_e0,
+                    mul_add(c_left_left_e0, t648, mul_add(s_left_left_e0, t646, t666)),
+                    mul_add(
+                        s_left_left_e0,
+                        mul_add(c_left_left_e0, t646, mul_add(s_left_left_e0, t645, t664)),
+                        0.0000000000048965888601467475 * t670,
+                    ),
+                )
+                    + t673);
+        let t684 = p.left_left_s1_mass + t651;
+        let t685 = p.left_left_s1_origin_x * t684;
+        let t686 = t48 + (t656 + t652);
+        let t687 = s_left_left_s1 * t686;
+        let t688 = t49 + t658;
+        let t689 = c_left_left_s1 * t688;
+        let t690 = t50 + t659;
+        let t691 = c_left_left_s1 * t686;
+        let t692 = s_left_left_s1 * t688;
+        let t693 = t691 - t692;
+        let t694 = t687 + t689;
+        let t695 = mul_add(0.0000000000048965888601467475, t687 + t689, t690);
+        let t696 = mul_add(0.0000000000048965888601467475, t690, -t694);
+        let t697 = s_left_left_s1 * t676;
+        let t698 = mul_add(c_left_left_s1, t674, -t697);
+        let t699 = s_left_left_s1 * t698;
+        let t700 = c_left_left_s1 * t676;
+        let t701 = mul_add(s_left_left_s1, -t679, t700);
+        let t702 = c_left_left_s1 * t701;
+        let t703 = mul_add(s_left_left_s1, -t681, c_left_left_s1 * t677);
+        let t704 = s_left_left_s1 * mul_add(0.0000000000048965888601467475, t700 + t675, t677);
+        let t705 = c_left_left_s1 * mul_add(0.0000000000048965888601467475, t697 + t680, t681);
+        let t706 = mul_add(0.0000000000048965888601467475, t678 + t682, t683);
+        let t707 = mul_add(0.0000000000048965888601467475, t683, -t678) - t682;
+        let t708 = p.left_left_s1_origin_x * t693;
+        let t709 = p.left_left_s1_origin_z * t696;
+        let t710 = mul_add(
+            2.0,
+            t708 + t709,
+            t684 * mul_add(p.left_left_s1_origin_x, p.left_left_s1_origin_x, t42),
+        );
+        let t711 = (mul_add(p.left_left_s0_com_x, -t39, p.left_left_s0_inertia_xx) + t303)
+            + (mul_add(
+                    2.0,
+                    -t708,
+                    mul_add(
+                        p.left_left_s1_origin_x,
+                        -t685,
+                        mul_add(s_left_left_s1, -t701, c_left_left_s1 * t698),
+                    ),
+                )
+                    + t710);
+        let t712 = mul_add(p.left_left_s0_com_y, -t39, p.left_left_s0_inertia_xy)
+            + mul_add(
+                p.left_left_s1_origin_x,
+                -t695,
+                mul_add(0.0000000000048965888601467475, t699 + t702, t703),
+            );
+        let t713 = mul_add(p.left_left_s0_com_z, -t39, p.left_left_s0_inertia_xz)
+            + mul_add(
+                p.left_left_s1_origin_z,
+                -t693,
+                mul_add(
+                    p.left_left_s1_origin_x,
+                    -t696,
+                    mul_add(
+                        p.left_left_s1_origin_z,
+                        -t685,
+                        mul_add(0.0000000000048965888601467475, t703, -t699) - t702,
+                    ),
+                ),
+            );
+        let t714 = (mul_add(p.left_left_s0_com_y, -t40, p.left_left_s0_inertia_yy) + t303)
+            + (mul_add(0.0000000000048965888601467475, t704 + t705, t706) + t710);
+        let t715 = mul_add(p.left_left_s0_com_z, -t40, p.left_left_s0_inertia_yz)
+            + mul_add(
+                p.left_left_s1_origin_z,
+                -t695,
+                mul_add(0.0000000000048965888601467475, t706, -t704) - t705,
+            );
+        let t716 = mul_add(p.left_left_s0_com_z, -t41, p.left_left_s0_inertia_zz + t303)
+            + (mul_add(
+                    2.0,
+                    -t709,
+                    mul_add(
+                        t684,
+                        -t42,
+                        mul_add(
+                            c_left_left_s1,
+                            -(mul_add(0.0000000000048965888601467475, t681, -t697) - t680),
+                            mul_add(
+                                s_left_left_s1,
+                                -(mul_add(0.0000000000048965888601467475, t677, -t700) - t675),
+                                0.0000000000048965888601467475 * t707,
+                            ),
+                        ),
+                    ),
+                )
+                    + t710);
+        let t717 = p.left_left_s0_mass + t684;
+        let t718 = p.left_left_s0_origin_x * t717;
+        let t719 = t39 + (t693 + t685);
+        let t720 = t40 + t695;
+        let t721 = t41 + mul_add(p.left_left_s1_origin_z, t684, t696);
+        let t722 = mul_add(s_left_left_s0, -t720, c_left_left_s0 * t719);
+        let t723 = mul_add(c_left_left_s0, t720, s_left_left_s0 * t719);
+        let t724 = s_left_left_s0 * t712;
+        let t725 = mul_add(c_left_left_s0, t711, -t724);
+        let t726 = c_left_left_s0 * t712;
+        let t727 = mul_add(s_left_left_s0, -t714, t726);
+        let t728 = mul_add(c_left_left_s0, t715, s_left_left_s0 * t713);
+        let t729 = p.left_left_s0_origin_x * t722;
+        let t730 = p.left_left_s0_origin_z * t721;
+        let t731 = mul_add(
+            2.0,
+            t729 + t730,
+            t717 * mul_add(p.left_left_s0_origin_x, p.left_left_s0_origin_x, t34),
+        );
+        let t732 = mul_add(
+            p.left_left_s0_origin_x,
+            -t723,
+            mul_add(c_left_left_s0, t727, s_left_left_s0 * t725),
+        );
+        let t733 = mul_add(
+            p.left_left_s0_origin_z,
+            -t722,
+            mul_add(s_left_left_s0, -t715, c_left_left_s0 * t713),
+        );
+        let t734 = mul_add(
+            p.left_left_s0_origin_x,
+            -t721,
+            mul_add(-p.left_left_s0_origin_z, t718, t733),
+        );
+        let t735 = mul_add(p.left_left_s0_origin_z, -t723, t728);
+        let t736 = t722 + t718;
+        let t737 = mul_add(p.left_left_s0_origin_z, t717, t721);
+        let t738 = p.left_base_inertia_xx
+            + (mul_add(
+                    2.0,
+                    -t729,
+                    mul_add(
+                        p.left_left_s0_origin_x,
+                        -t718,
+                        mul_add(s_left_left_s0, -t727, c_left_left_s0 * t725),
+                    ),
+                )
+                    + t731);
+        let t739 = p.left_base_inertia_yy
+            + (mul_add(
+                    c_left_left_s0,
+                    mul_add(c_left_left_s0, t714, t724),
+                    s_left_left_s0 * mul_add(s_left_left_s0, t711, t726),
+                )
+                    + t731);
+        let t740 = p.left_base_mass + t717;
+        let t741 = p.left_mount_x * t740;
+        let t742 = p.left_mount_y * t740;
+        let t743 = mul_add(0.7071054825112363, t736, -0.7071080798594735 * t723);
+        let t744 = mul_add(0.7071080798594735, t736, 0.7071054825112363 * t723);
+        let t745 = 0.7071080798594735 * t732;
+        let t746 = mul_add(0.7071054825112363, t738, -t745);
+        let t747 = 0.7071054825112363 * t732;
+        let t748 = mul_add(0.7071080798594735, -t739, t747);
+        let t749 = p.left_mount_x * t743;
+        let t750 = p.left_mount_y * t744;
+        let t751 = p.left_mount_z * t737;
+        let t752 = mul_add(
+            2.0,
+            t749 + t750 + t751,
+            t740 * mul_add(
+                p.left_mount_y,
+                p.left_mount_y,
+                mul_add(p.left_mount_x, p.left_mount_x, t14),
+            ),
+        );
+        let t753 = (p.platform_inertia_xx
+                + (mul_add(
+                        2.0,
+                        -t542,
+                        mul_add(
+                            p.right_mount_x,
+                            -t512,
+                            mul_add(0.7071080798594735, t541, 0.7071054825112363 * t539),
+                        ),
+                    )
+                        + t545))
+            + (mul_add(
+                    2.0,
+                    -t749,
+                    mul_add(
+                        p.left_mount_x,
+                        -t741,
+                        mul_add(0.7071080798594735, -t748, 0.7071054825112363 * t746),
+                    ),
+                )
+                    + t752);
+        let t754 = mul_add(
+            p.right_mount_y,
+            -t536,
+            mul_add(
+                p.right_mount_x,
+                -t537,
+                mul_add(
+                    p.right_mount_y,
+                    -t512,
+                    mul_add(0.7071054825112363, t541, -0.7071080798594735 * t539),
+                ),
+            ),
+        )
+            + mul_add(
+                p.left_mount_y,
+                -t743,
+                mul_add(
+                    p.left_mount_x,
+                    -t744,
+                    mul_add(
+                        p.left_mount_y,
+                        -t741,
+                        mul_add(0.7071054825112363, t748, 0.7071080798594735 * t746),
+                    ),
+                ),
+            );
+        let t755 = mul_add(
+            p.right_mount_z,
+            -t536,
+            mul_add(
+                p.right_mount_x,
+                -t535,
+                mul_add(
+                    p.right_mount_z,
+                    -t512,
+                    mul_add(0.7071080798594735, t533, 0.7071054825112363 * t531),
+                ),
+            ),
+        )
+            + mul_add(
+                p.left_mount_z,
+                -t743,
+                mul_add(
+                    p.left_mount_x,
+                    -t737,
+                    mul_add(
+                        p.left_mount_z,
+                        -t741,
+                        mul_add(0.7071080798594735, -t735, 0.7071054825112363 * t734),
+                    ),
+                ),
+            );
+        let t756 = (p.platform_inertia_yy
+                + (mul_add(
+                        2.0,
+                        -t543,
+                        mul_add(
+                            p.right_mount_y,
+                            -t513,
+                            mul_add(
+                                0.7071054825112363,
+                                mul_add(0.7071054825112363, t532, -t538),
+                                -0.7071080798594735 * mul_add(-0.7071080798594735, t528, t540),
+                            ),
+                        ),
+                    )
+                        + t545))
+            + (mul_add(
+                    2.0,
+                    -t750,
+                    mul_add(
+                        p.left_mount_y,
+                        -t742,
+                        mul_add(
+                            0.7071054825112363,
+                            mul_add(0.7071054825112363, t739, t745),
+                            0.7071080798594735 * mul_add(0.7071080798594735, t738, t747),
+                        ),
+                    ),
+                )
+                    + t752);
+        let t757 = mul_add(
+            p.right_mount_z,
+            -t537,
+            mul_add(
+                p.right_mount_y,
+                -t535,
+                mul_add(
+                    p.right_mount_z,
+                    -t513,
+                    mul_add(0.7071054825112363, t533, -0.7071080798594735 * t531),
+                ),
+            ),
+        )
+            + mul_add(
+                p.left_mount_z,
+                -t744,
+                mul_add(
+                    p.left_mount_y,
+                    -t737,
+                    mul_add(
+                        p.left_mount_z,
+                        -t742,
+                        mul_add(0.7071054825112363, t735, 0.7071080798594735 * t734),
+                    ),
+                ),
+            );
+        let t758 = (p.platform_inertia_zz
+                + (mul_add(
+                        2.0,
+                        -t544,
+                        mul_add(
+                            t511,
+                            -t112,
+                            mul_add(2.0, -t526, mul_add(t511, -t121, t510)) + t527,
+                        ),
+                    )
+                        + t545))
+            + (mul_add(
+                    2.0,
+                    -t751,
+                    mul_add(
+                        t740,
+                        -t14,
+                        p.left_base_inertia_zz
+                            + (mul_add(2.0, -t730, mul_add(t717, -t34, t716)) + t731),
+                    ),
+                )
+                    + t752);
+        let t759 = (p.platform_mass + t511) + t740;
+        let t760 = (t536 + t512) + (t743 + t741);
+        let t761 = (t537 + t513) + (t744 + t742);
+        let t762 = c_roll * t761;
+        let t763 = mul_add(p.right_mount_z, t511, t535) + mul_add(p.left_mount_z, t740, t737);
+        let t764 = mul_add(s_pitch, t763, c_pitch * t760);
+        let t765 = mul_add(s_pitch, -t760, c_pitch * t763);
+        let t766 = s_pitch * t755;
+        let t767 = mul_add(c_pitch, t753, t766);
+        let t768 = mul_add(s_pitch, t757, c_pitch * t754);
+        let t769 = c_pitch * t755;
+        let t770 = mul_add(s_pitch, t758, t769);
+        let t771 = mul_add(s_pitch, -t754, c_pitch * t757);
+        let t772 = mul_add(s_roll, -t765, t762);
+        let t773 = mul_add(s_roll, t756, c_roll * t771);
+        let t774 = mul_add(c_roll, -t765, -s_roll * t761);
+        let t775 = -t764;
+        let t776 = s_roll * t775;
+        let t777 = -t723;
+        let t778 = t733;
+        let t779 = mul_add(p.left_left_s0_origin_z, t777, t728);
+        let t780 = mul_add(0.7071054825112363, t777, -0.7071080798594735 * t722);
+        let t781 = mul_add(0.7071080798594735, t777, 0.7071054825112363 * t722);
+        let t782 = mul_add(
+            p.left_mount_z,
+            -t781,
+            mul_add(0.7071080798594735, -t779, 0.7071054825112363 * t778),
+        );
+        let t783 = mul_add(
+            p.left_mount_z,
+            t780,
+            mul_add(0.7071054825112363, t779, 0.7071080798594735 * t778),
+        );
+        let t784 = (t716 + t729) + mul_add(p.left_mount_y, -t780, p.left_mount_x * t781);
+        let t785 = mul_add(t780, t8, c_roll * t781);
+        let t786 = -t694;
+        let t787 = 0.0000000000048965888601467475 * (t691 - t692);
+        let t788 = -t693;
+        let t789 = mul_add(p.left_left_s1_origin_z, -t787, t703);
+        let t790 = t706 + mul_add(p.left_left_s1_origin_x, -t788, p.left_left_s1_origin_z * t786);
+        let t791 = mul_add(p.left_left_s1_origin_x, t787, t707);
+        let t792 = mul_add(s_left_left_s0, -t787, c_left_left_s0 * t786);
+        let t793 = mul_add(c_left_left_s0, t787, s_left_left_s0 * t786);
+        let t794 = mul_add(
+            p.left_left_s0_origin_z,
+            -t793,
+            mul_add(s_left_left_s0, -t790, c_left_left_s0 * t789),
+        );
+        let t795 = mul_add(c_left_left_s0, t790, s_left_left_s0 * t789)
+            + mul_add(p.left_left_s0_origin_x, -t788, p.left_left_s0_origin_z * t792);
+        let t796 = mul_add(0.7071080798594735, -t793, 0.7071054825112363 * t792);
+        let t797 = mul_add(0.7071054825112363, t793, 0.7071080798594735 * t792);
+        let t798 = mul_add(0.7071080798594735, -t795, 0.7071054825112363 * t794)
+            + mul_add(p.left_mount_z, -t797, p.left_mount_y * t788);
+        let t799 = mul_add(0.7071054825112363, t795, 0.7071080798594735 * t794)
+            + mul_add(p.left_mount_x, -t788, p.left_mount_z * t796);
+        let t800 = mul_add(p.left_left_s0_origin_x, t793, t791)
+            + mul_add(p.left_mount_y, -t796, p.left_mount_x * t797);
+        let t801 = mul_add(s_pitch, t788, c_pitch * t796);
+        let t802 = mul_add(s_pitch, -t796, c_pitch * t788);
+        let t803 = mul_add(s_roll, -t802, c_roll * t797);
+        let t804 = mul_add(t54, -t654, t55 * t653);
+        let t805 = s_left_left_s1 * t804;
+        let t806 = mul_add(t56, -t654, t57 * t653);
+        let t807 = c_left_left_s1 * t806;
+        let t808 = mul_add(s_left_left_e0, -t654, c_left_left_e0 * t653);
+        let t809 = mul_add(p.left_left_e0_origin_x, -t808, t669);
+        let t810 = c_left_left_s1 * t809;
+        let t811 = mul_add(p.left_left_e0_origin_x, t806, t670);
+        let t812 = mul_add(s_left_left_s1, -t806, c_left_left_s1 * t804);
+        let t813 = mul_add(0.0000000000048965888601467475, t805 + t807, t808);
+        let t814 = mul_add(0.0000000000048965888601467475, t808, -t805) - t807;
+        let t815 = mul_add(
+            p.left_left_s1_origin_z,
+            -t813,
+            mul_add(s_left_left_s1, -t809, c_left_left_s1 * t662),
+        );
+        let t816 = mul_add(0.0000000000048965888601467475, t663 + t810, t811)
+            + mul_add(p.left_left_s1_origin_x, -t814, p.left_left_s1_origin_z * t812);
+        let t817 = mul_add(
+            p.left_left_s1_origin_x,
+            t813,
+            mul_add(0.0000000000048965888601467475, t811, -t663) - t810,
+        );
+        let t818 = mul_add(s_left_left_s0, -t813, c_left_left_s0 * t812);
+        let t819 = mul_add(c_left_left_s0, t813, s_left_left_s0 * t812);
+        let t820 = mul_add(
+            p.left_left_s0_origin_z,
+            -t819,
+            mul_add(s_left_left_s0, -t816, c_left_left_s0 * t815),
+        );
+        let t821 = mul_add(c_left_left_s0, t816, s_left_left_s0 * t815)
+            + mul_add(p.left_left_s0_origin_x, -t814, p.left_left_s0_origin_z * t818);
+        let t822 = mul_add(0.7071080798594735, -t819, 0.7071054825112363 * t818);
+        let t823 = mul_add(0.7071054825112363, t819, 0.7071080798594735 * t818);
+        let t824 = mul_add(0.7071080798594735, -t821, 0.7071054825112363 * t820)
+            + mul_add(p.left_mount_z, -t823, p.left_mount_y * t814);
+        let t825 = mul_add(0.7071054825112363, t821, 0.7071080798594735 * t820)
+            + mul_add(p.left_mount_x, -t814, p.left_mount_z * t822);
+        let t826 = mul_add(p.left_left_s0_origin_x, t819, t817)
+            + mul_add(p.left_mount_y, -t822, p.left_mount_x * t823);
+        let t827 = mul_add(s_pitch, t814, c_pitch * t822);
+        let t828 = mul_add(s_pitch, -t822, c_pitch * t814);
+        let t829 = mul_add(s_roll, -t828, c_roll * t823);
+        let t830 = mul_add(t66, -t627, t632);
+        let t831 = -0.0000000000048965888601467475 * mul_add(
+            c_left_left_e1,
+            -t626,
+            s_left_left_e1 * t627,
+        );
+        let t832 = mul_add(t68, t626, -t629);
+        let t833 = mul_add(p.left_left_e1_origin_z, -t831, t637);
+        let t834 = t640 + mul_add(p.left_left_e1_origin_x, -t832, p.left_left_e1_origin_z * t830);
+        let t835 = mul_add(p.left_left_e1_origin_x, t831, t641);
+        let t836 = mul_add(t55, t831, mul_add(t54, t830, t832));
+        let t837 = s_left_left_s1 * t836;
+        let t838 = 0.0000000000048965888601467475 * t832;
+        let t839 = mul_add(t57, t831, mul_add(t56, t830, -t838));
+        let t840 = c_left_left_s1 * t839;
+        let t841 = mul_add(c_left_left_e0, t831, mul_add(s_left_left_e0, t830, t838));
+        let t842 = mul_add(t55, t834, mul_add(t54, t833, t835));
+        let t843 = s_left_left_s1 * t842;
+        let t844 = 0.0000000000048965888601467475 * t835;
+        let t845 = mul_add(
+            p.left_left_e0_origin_x,
+            -t841,
+            mul_add(t57, t834, mul_add(t56, t833, -t844)),
+        );
+        let t846 = c_left_left_s1 * t845;
+        let t847 = mul_add(
+            p.left_left_e0_origin_x,
+            t839,
+            mul_add(c_left_left_e0, t834, mul_add(s_left_left_e0, t833, t844)),
+        );
+        let t848 = mul_add(s_left_left_s1, -t839, c_left_left_s1 * t836);
+        let t849 = mul_add(0.0000000000048965888601467475, t837 + t840, t841);
+        let t850 = mul_add(0.0000000000048965888601467475, t841, -t837) - t840;
+        let t851 = mul_add(
+            p.left_left_s1_origin_z,
+            -t849,
+            mul_add(s_left_left_s1, -t845, c_left_left_s1 * t842),
+        );
+        let t852 = mul_add(0.0000000000048965888601467475, t843 + t846, t847)
+            + mul_add(p.left_left_s1_origin_x, -t850, p.left_left_s1_origin_z * t848);
+        let t853 = mul_add(
+            p.left_left_s1_origin_x,
+            t849,
+            mul_add(0.0000000000048965888601467475, t847, -t843) - t846,
+        );
+        let t854 = mul_add(s_left_left_s0, -t849, c_left_left_s0 * t848);
+        let t855 = mul_add(c_left_left_s0, t849, s_left_left_s0 * t848);
+        let t856 = mul_add(
+            p.left_left_s0_origin_z,
+            -t855,
+            mul_add(s_left_left_s0, -t852, c_left_left_s0 * t851),
+        );
+        let t857 = mul_add(c_left_left_s0, t852, s_left_left_s0 * t851)
+            + mul_add(p.left_left_s0_origin_x, -t850, p.left_left_s0_origin_z * t854);
+        let t858 = mul_add(0.7071080798594735, -t855, 0.7071054825112363 * t854);
+        let t859 = mul_add(0.7071054825112363, t855, 0.7071080798594735 * t854);
+        let t860 = mul_add(0.7071080798594735, -t857, 0.7071054825112363 * t856)
+            + mul_add(p.left_mount_z, -t859, p.left_mount_y * t850);
+        let t861 = mul_add(0.7071054825112363, t857, 0.7071080798594735 * t856)
+            + mul_add(p.left_mount_x, -t850, p.left_mount_z * t858);
+        let t862 = mul_add(p.left_left_s0_origin_x, t855, t853)
+            + mul_add(p.left_mount_y, -t858, p.left_mount_x * t859);
+        let t863 = mul_add(s_pitch, t850, c_pitch * t858);
+        let t864 = mul_add(s_pitch, -t858, c_pitch * t850);
+        let t865 = mul_add(s_roll, -t864, c_roll * t859);
+        let t866 = mul_add(t79, -t599, t80 * t598);
+        let t867 = mul_add(t81, -t599, t82 * t598);
+        let t868 = mul_add(s_left_left_w0, -t599, c_left_left_w0 * t598);
+        let t869 = mul_add(p.left_left_w0_origin_x, -t868, t613);
+        let t870 = mul_add(p.left_left_w0_origin_x, t867, t614);
+        (
+            yaw_dot, roll_dot, pitch_dot, left_left_s0_dot, left_left_s1_dot, left_left_e0_dot,
+            left_left_e1_dot, left_left_w0_dot, left_left_w1_dot, left_left_w2_dot,
+            right_right_s0_dot, right_right_s1_dot, right_right_e0_dot, right_right_e1_dot,
+            right_right_w0_dot, right_right_w1_dot, right_right_w2_dot,
+            right_r_gripper_l_finger_joint_dot, tau_x, tau_y, tau_z, tau_yaw, tau_roll, tau_pitch,
+            tau_left_left_s0, tau_left_left_s1, tau_left_left_e0, tau_left_left_e1,
+            tau_left_left_w0, tau_left_left_w1, tau_left_left_w2, tau_right_right_s0,
+            tau_right_right_s1, tau_right_right_e0, tau_right_right_e1, tau_right_right_w0,
+            tau_right_right_w1, tau_right_right_w2, tau_right_r_gripper_l_finger_joint, s_yaw,
+            c_yaw, s_roll, c_roll, t0, t1, t2, s_pitch, c_pitch, t3, t4, t5, t6, t7, t8,
+            w_platform_x, w_platform_z, t9, w_platform_y, t10, t11, t12, t13, t17, t18, t22, t23,
+            t24, t25, t26, t27, s_left_left_s0, c_left_left_s0, w_left_left_s0_x, w_left_left_s0_y,
+            t35, w_left_left_s0_z, t36, t37, t38, t39, t40, t41, s_left_left_s1, c_left_left_s1,
+            w_left_left_s1_x, w_left_left_s1_y, w_left_left_s1_z, t43, t44, t45, t48, t49, t50, t51,
+            s_left_left_e0, c_left_left_e0, t54, t55, t56, t57, w_left_left_e0_x, w_left_left_e0_y,
+            t58, w_left_left_e0_z, t59, t60, t62, t63, t64, s_left_left_e1, c_left_left_e1, t66,
+            t67, t68, w_left_left_e1_x, w_left_left_e1_y, w_left_left_e1_z, t69, t70, t71, t73, t74,
+            t75, t76, s_left_left_w0, c_left_left_w0, t79, t80, t81, t82, w_left_left_w0_x,
+            w_left_left_w0_y, t83, w_left_left_w0_z, t84, t85, t87, t88, t89, s_left_left_w1,
+            c_left_left_w1, t91, t92, t93, w_left_left_w1_x, w_left_left_w1_y, w_left_left_w1_z,
+            t94, t95, t96, t97, t98, t99, t100, t101, s_left_left_w2, c_left_left_w2, t104, t105,
+            t106, t107, w_left_left_w2_x, w_left_left_w2_y, w_left_left_w2_z, t109, t110, t111,
+            t113, t114, t115, t116, t117, t118, s_right_right_s0, c_right_right_s0,
+            w_right_right_s0_x, w_right_right_s0_y, t122, w_right_right_s0_z, t123, t124, t125,
+            t126, t127, t128, s_right_right_s1, c_right_right_s1, w_right_right_s1_x,
+            w_right_right_s1_y, w_right_right_s1_z, t130, t131, t132, t134, t135, t136, t137,
+            s_right_right_e0, c_right_right_e0, t140, t141, t142, t143, w_right_right_e0_x,
+            w_right_right_e0_y, t144, w_right_right_e0_z, t145, t146, t148, t149, t150,
+            s_right_right_e1, c_right_right_e1, t152, t153, t154, w_right_right_e1_x,
+            w_right_right_e1_y, w_right_right_e1_z, t155, t156, t157, t159, t160, t161, t162,
+            s_right_right_w0, c_right_right_w0, t165, t166, t167, t168, w_right_right_w0_x,
+            w_right_right_w0_y, t169, w_right_right_w0_z, t170, t171, t173, t174, t175,
+            s_right_right_w1, c_right_right_w1, t177, t178, t179, w_right_right_w1_x,
+            w_right_right_w1_y, w_right_right_w1_z, t180, t181, t182, t183, t184, t185, t186, t187,
+            s_right_right_w2, c_right_right_w2, t188, t191, t192, t193, t194, w_right_right_w2_x,
+            t195, w_right_right_w2_y, t196, w_right_right_w2_z, t197, t198, t199, t200, t201, t202,
+            t203, t204, t205, t206, t207, t208, t209, t210, t211, t212, t213, t214, t215, t216,
+            t217, t218, t219, t220, t221, t222, t223, t224, t225, t226, t227, t228, t229, t230,
+            t231, t232, t233, t234, t235, t236, t237, t238, t239, t240, t241, t242, t243, t244,
+            t245, t246, t247, t248, t249, t250, t251, t252, t253, t254, t255, t256, t257, t258,
+            t259, t260, t261, t262, t263, t264, t265, t266, t267, t268, t269, t271, t272, t274,
+            t276, t277, t278, t279, t281, t283, t284, t285, t286, t290, t291, t292, t293, t294,
+            t295, t296, t297, t298, t299, t313, t327, t331, t335, t338, t346, t352, t353, t362,
+            t365, t366, t368, t371, t376, t379, t380, t389, t392, t393, t401, t407, t408, t417,
+            t420, t421, t423, t426, t431, t434, t435, t444, t447, t448, t456, t457, t463, t464,
+            t477, t480, t482, t485, t486, t487, t488, t497, t500, t501, t510, t515, t516, t518,
+            t519, t524, t525, t530, t552, t558, t559, t568, t571, t572, t574, t577, t582, t585,
+            t586, t595, t598, t599, t607, t623, t626, t627, t650, t653, t654, t683, t686, t688,
+            t716, t719, t720, t753, t756, t758, t759, t760, t762, t763, t764, t765, t766, t767,
+            t768, t769, t770, t771, t772, t773, t774, t775, t776, t780, t781, t782, t783, t784,
+            t785, t791, t797, t798, t799, t800, t801, t802, t803, t811, t817, t823, t824, t825,
+            t826, t827, t828, t829, t835, t847, t853, t859, t860, t861, t862, t863, t864, t865,
+            t866, t867, t868, t869, t870,
+        )
+    };
+    let (
+        t1167, t1173, t1181, t1187, t1199, t1205, t1211, t1212, t1213, t1214, t1215, t1216, t1217,
+        t1222, t1228, t1236, t1242, t1254, t1260, t1266, t1267, t1268, t1269, t1270, t1271, t1272,
+        t1277, t1283, t1291, t1297, t1309, t1315, t1321, t1322, t1323, t1324, t1325, t1326, t1327,
+        t1516, t1562, t1568, t1576, t1586, t1595, t1605, t1614, t1628, t1637, t1653, t1662, t1672,
+        t1681, t1695, t1704, t1715, t1717, t1718, t1719, t1720, t1721, t1722, mut h_0_0, mut h_1_0,
+        mut h_1_1, mut h_2_0, mut h_2_1, mut h_2_2, mut h_3_0, mut h_3_1, mut h_3_2, mut h_3_3,
+        mut h_4_0, mut h_4_1, mut h_4_2, mut h_4_3, mut h_4_4, mut h_5_0, mut h_5_1, mut h_5_2,
+        mut h_5_3, mut h_5_4, mut h_5_5, mut h_6_0, mut h_6_1, mut h_6_2, mut h_6_3, mut h_6_4,
+        mut h_6_5, mut h_6_6, mut h_7_0, mut h_7_1, mut h_7_2, mut h_7_3, mut h_7_4, mut h_7_5,
+        mut h_7_6, mut h_7_7, mut h_8_0, mut h_8_1, mut h_8_2, mut h_8_3, mut h_8_4, mut h_8_5,
+        mut h_8_6, mut h_8_7, mut h_8_8, mut h_9_0, mut h_9_1, mut h_9_2, mut h_9_3, mut h_9_4,
+        mut h_9_5, mut h_9_6, mut h_9_7, mut h_9_8, mut h_9_9, mut h_10_0, mut h_10_1, mut h_10_2,
+        mut h_10_3, mut h_10_4, mut h_10_5, mut h_10_6, mut h_10_7, mut h_10_8, mut h_10_9,
+        mut h_10_10, mut h_11_0, mut h_11_1, mut h_11_2, mut h_11_3, mut h_11_4, mut h_11_5,
+        mut h_11_6, mut h_11_7, mut h_11_8, mut h_11_9, mut h_11_10, mut h_11_11, h_12_0, h_12_1,
+        h_12_2, h_12_3, h_12_4, h_12_5, h_12_6, h_12_7, h_12_8, h_12_9, h_12_10, h_12_11, h_12_12,
+        mut h_13_0, mut h_13_1, mut h_13_2, mut h_13_3, mut h_13_4, mut h_13_5, mut h_13_13,
+        mut h_14_0, mut h_14_1, mut h_14_2, mut h_14_3, mut h_14_4, mut h_14_5, mut h_14_13,
+        mut h_14_14, mut h_15_0, mut h_15_1, mut h_15_2, mut h_15_3, mut h_15_4, mut h_15_5,
+        mut h_15_13, mut h_15_14, mut h_15_15, mut h_16_0, mut h_16_1, mut h_16_2, mut h_16_3,
+        mut h_16_4, mut h_16_5, mut h_16_13, mut h_16_14, mut h_16_15, mut h_16_16, mut h_17_0,
+        mut h_17_1, mut h_17_2, mut h_17_3, mut h_17_4, mut h_17_5, mut h_17_13, mut h_17_14,
+        mut h_17_15, mut h_17_16, mut h_17_17, mut h_18_0, mut h_18_1, mut h_18_2, mut h_18_3,
+        mut h_18_4, mut h_18_5, mut h_18_13, mut h_18_14, mut h_18_15, mut h_18_16, mut h_18_17,
+        mut h_18_18,
+    ) = {
+        // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
+        let t871 = mul_add(t67, t867, mul_add(t66, t866, -0.0000000000048965888601467475 * t868));
+        let t872 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_left_left_e1, t867, s_left_left_e1 * t866),
+            t868,
+        );
+        let t873 = mul_add(
+            t68,
+            t867,
+            mul_add(t67, t866, 0.000000000000000000000023976582465313225 * t868),
+        );
+        let t874 = mul_add(
+            p.left_left_e1_origin_z,
+            -t872,
+            mul_add(t67, t869, mul_add(t66, t607, -0.0000000000048965888601467475 * t870)),
+        );
+        let t875 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_left_left_e1, t869, s_left_left_e1 * t607),
+            t870,
+        )
+            + mul_add(p.left_left_e1_origin_x, -t873, p.left_left_e1_origin_z * t871);
+        let t876 = mul_add(
+            p.left_left_e1_origin_x,
+            t872,
+            mul_add(
+                t68,
+                t869,
+                mul_add(t67, t607, 0.000000000000000000000023976582465313225 * t870),
+            ),
+        );
+        let t877 = mul_add(t55, t872, mul_add(t54, t871, t873));
+        let t878 = s_left_left_s1 * t877;
+        let t879 = 0.0000000000048965888601467475 * t873;
+        let t880 = mul_add(t57, t872, mul_add(t56, t871, -t879));
+        let t881 = c_left_left_s1 * t880;
+        let t882 = mul_add(c_left_left_e0, t872, mul_add(s_left_left_e0, t871, t879));
+        let t883 = mul_add(t55, t875, mul_add(t54, t874, t876));
+        let t884 = s_left_left_s1 * t883;
+        let t885 = 0.0000000000048965888601467475 * t876;
+        let t886 = mul_add(
+            p.left_left_e0_origin_x,
+            -t882,
+            mul_add(t57, t875, mul_add(t56, t874, -t885)),
+        );
+        let t887 = c_left_left_s1 * t886;
+        let t888 = mul_add(
+            p.left_left_e0_origin_x,
+            t880,
+            mul_add(c_left_left_e0, t875, mul_add(s_left_left_e0, t874, t885)),
+        );
+        let t889 = mul_add(s_left_left_s1, -t880, c_left_left_s1 * t877);
+        let t890 = mul_add(0.0000000000048965888601467475, t878 + t881, t882);
+        let t891 = mul_add(0.0000000000048965888601467475, t882, -t878) - t881;
+        let t892 = mul_add(
+            p.left_left_s1_origin_z,
+            -t890,
+            mul_add(s_left_left_s1, -t886, c_left_left_s1 * t883),
+        );
+        let t893 = mul_add(0.0000000000048965888601467475, t884 + t887, t888)
+            + mul_add(p.left_left_s1_origin_x, -t891, p.left_left_s1_origin_z * t889);
+        let t894 = mul_add(
+            p.left_left_s1_origin_x,
+            t890,
+            mul_add(0.0000000000048965888601467475, t888, -t884) - t887,
+        );
+        let t895 = mul_add(s_left_left_s0, -t890, c_left_left_s0 * t889);
+        let t896 = mul_add(c_left_left_s0, t890, s_left_left_s0 * t889);
+        let t897 = mul_add(
+            p.left_left_s0_origin_z,
+            -t896,
+            mul_add(s_left_left_s0, -t893, c_left_left_s0 * t892),
+        );
+        let t898 = mul_add(c_left_left_s0, t893, s_left_left_s0 * t892)
+            + mul_add(p.left_left_s0_origin_x, -t891, p.left_left_s0_origin_z * t895);
+        let t899 = mul_add(0.7071080798594735, -t896, 0.7071054825112363 * t895);
+        let t900 = mul_add(0.7071054825112363, t896, 0.7071080798594735 * t895);
+        let t901 = mul_add(0.7071080798594735, -t898, 0.7071054825112363 * t897)
+            + mul_add(p.left_mount_z, -t900, p.left_mount_y * t891);
+        let t902 = mul_add(0.7071054825112363, t898, 0.7071080798594735 * t897)
+            + mul_add(p.left_mount_x, -t891, p.left_mount_z * t899);
+        let t903 = mul_add(p.left_left_s0_origin_x, t896, t894)
+            + mul_add(p.left_mount_y, -t899, p.left_mount_x * t900);
+        let t904 = mul_add(s_pitch, t891, c_pitch * t899);
+        let t905 = mul_add(s_pitch, -t899, c_pitch * t891);
+        let t906 = mul_add(s_roll, -t905, c_roll * t900);
+        let t907 = mul_add(t91, -t572, t577);
+        let t908 = -0.0000000000048965888601467475 * mul_add(
+            c_left_left_w1,
+            -t571,
+            s_left_left_w1 * t572,
+        );
+        let t909 = mul_add(t93, t571, -t574);
+        let t910 = mul_add(p.left_left_w1_origin_z, -t908, t582);
+        let t911 = t585 + mul_add(p.left_left_w1_origin_x, -t909, p.left_left_w1_origin_z * t907);
+        let t912 = mul_add(p.left_left_w1_origin_x, t908, t586);
+        let t913 = mul_add(t80, t908, mul_add(t79, t907, t909));
+        let t914 = 0.0000000000048965888601467475 * t909;
+        let t915 = mul_add(t82, t908, mul_add(t81, t907, -t914));
+        let t916 = mul_add(c_left_left_w0, t908, mul_add(s_left_left_w0, t907, t914));
+        let t917 = mul_add(t80, t911, mul_add(t79, t910, t912));
+        let t918 = 0.0000000000048965888601467475 * t912;
+        let t919 = mul_add(
+            p.left_left_w0_origin_x,
+            -t916,
+            mul_add(t82, t911, mul_add(t81, t910, -t918)),
+        );
+        let t920 = mul_add(
+            p.left_left_w0_origin_x,
+            t915,
+            mul_add(c_left_left_w0, t911, mul_add(s_left_left_w0, t910, t918)),
+        );
+        let t921 = mul_add(t67, t915, mul_add(t66, t913, -0.0000000000048965888601467475 * t916));
+        let t922 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_left_left_e1, t915, s_left_left_e1 * t913),
+            t916,
+        );
+        let t923 = mul_add(
+            t68,
+            t915,
+            mul_add(t67, t913, 0.000000000000000000000023976582465313225 * t916),
+        );
+        let t924 = mul_add(
+            p.left_left_e1_origin_z,
+            -t922,
+            mul_add(t67, t919, mul_add(t66, t917, -0.0000000000048965888601467475 * t920)),
+        );
+        let t925 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_left_left_e1, t919, s_left_left_e1 * t917),
+            t920,
+        )
+            + mul_add(p.left_left_e1_origin_x, -t923, p.left_left_e1_origin_z * t921);
+        let t926 = mul_add(
+            p.left_left_e1_origin_x,
+            t922,
+            mul_add(
+                t68,
+                t919,
+                mul_add(t67, t917, 0.000000000000000000000023976582465313225 * t920),
+            ),
+        );
+        let t927 = mul_add(t55, t922, mul_add(t54, t921, t923));
+        let t928 = s_left_left_s1 * t927;
+        let t929 = 0.0000000000048965888601467475 * t923;
+        let t930 = mul_add(t57, t922, mul_add(t56, t921, -t929));
+        let t931 = c_left_left_s1 * t930;
+        let t932 = mul_add(c_left_left_e0, t922, mul_add(s_left_left_e0, t921, t929));
+        let t933 = mul_add(t55, t925, mul_add(t54, t924, t926));
+        let t934 = s_left_left_s1 * t933;
+        let t935 = 0.0000000000048965888601467475 * t926;
+        let t936 = mul_add(
+            p.left_left_e0_origin_x,
+            -t932,
+            mul_add(t57, t925, mul_add(t56, t924, -t935)),
+        );
+        let t937 = c_left_left_s1 * t936;
+        let t938 = mul_add(
+            p.left_left_e0_origin_x,
+            t930,
+            mul_add(c_left_left_e0, t925, mul_add(s_left_left_e0, t924, t935)),
+        );
+        let t939 = mul_add(s_left_left_s1, -t930, c_left_left_s1 * t927);
+        let t940 = mul_add(0.0000000000048965888601467475, t928 + t931, t932);
+        let t941 = mul_add(0.0000000000048965888601467475, t932, -t928) - t931;
+        let t942 = mul_add(
+            p.left_left_s1_origin_z,
+            -t940,
+            mul_add(s_left_left_s1, -t936, c_left_left_s1 * t933),
+        );
+        let t943 = mul_add(0.0000000000048965888601467475, t934 + t937, t938)
+            + mul_add(p.left_left_s1_origin_x, -t941, p.left_left_s1_origin_z * t939);
+        let t944 = mul_add(
+            p.left_left_s1_origin_x,
+            t940,
+            mul_add(0.0000000000048965888601467475, t938, -t934) - t937,
+        );
+        let t945 = mul_add(s_left_left_s0, -t940, c_left_left_s0 * t939);
+        let t946 = mul_add(c_left_left_s0, t940, s_left_left_s0 * t939);
+        let t947 = mul_add(
+            p.left_left_s0_origin_z,
+            -t946,
+            mul_add(s_left_left_s0, -t943, c_left_left_s0 * t942),
+        );
+        let t948 = mul_add(c_left_left_s0, t943, s_left_left_s0 * t942)
+            + mul_add(p.left_left_s0_origin_x, -t941, p.left_left_s0_origin_z * t945);
+        let t949 = mul_add(0.7071080798594735, -t946, 0.7071054825112363 * t945);
+        let t950 = mul_add(0.7071054825112363, t946, 0.7071080798594735 * t945);
+        let t951 = mul_add(0.7071080798594735, -t948, 0.7071054825112363 * t947)
+            + mul_add(p.left_mount_z, -t950, p.left_mount_y * t941);
+        let t952 = mul_add(0.7071054825112363, t948, 0.7071080798594735 * t947)
+            + mul_add(p.left_mount_x, -t941, p.left_mount_z * t949);
+        let t953 = mul_add(p.left_left_s0_origin_x, t946, t944)
+            + mul_add(p.left_mount_y, -t949, p.left_mount_x * t950);
+        let t954 = mul_add(s_pitch, t941, c_pitch * t949);
+        let t955 = mul_add(s_pitch, -t949, c_pitch * t941);
+        let t956 = mul_add(s_roll, -t955, c_roll * t950);
+        let t957 = mul_add(-p.left_left_w2_origin_x, t271, t558);
+        let t958 = mul_add(p.left_left_w2_origin_x, t272, t559);
+        let t959 = mul_add(
+            -p.left_left_w1_origin_z,
+            t276,
+            mul_add(t92, t957, mul_add(t91, t552, -0.0000000000048965888601467475 * t958)),
+        );
+        let t960 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_left_left_w1, t957, s_left_left_w1 * t552),
+            t958,
+        )
+            + mul_add(p.left_left_w1_origin_x, -t274, p.left_left_w1_origin_z * t277);
+        let t961 = mul_add(
+            p.left_left_w1_origin_x,
+            t276,
+            mul_add(
+                t93,
+                t957,
+                mul_add(t92, t552, 0.000000000000000000000023976582465313225 * t958),
+            ),
+        );
+        let t962 = mul_add(t80, t960, mul_add(t79, t959, t961));
+        let t963 = 0.0000000000048965888601467475 * t961;
+        let t964 = mul_add(
+            -p.left_left_w0_origin_x,
+            t278,
+            mul_add(t82, t960, mul_add(t81, t959, -t963)),
+        );
+        let t965 = mul_add(
+            p.left_left_w0_origin_x,
+            t279,
+            mul_add(c_left_left_w0, t960, mul_add(s_left_left_w0, t959, t963)),
+        );
+        let t966 = mul_add(
+            -p.left_left_e1_origin_z,
+            t283,
+            mul_add(t67, t964, mul_add(t66, t962, -0.0000000000048965888601467475 * t965)),
+        );
+        let t967 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_left_left_e1, t964, s_left_left_e1 * t962),
+            t965,
+        )
+            + mul_add(p.left_left_e1_origin_x, -t281, p.left_left_e1_origin_z * t284);
+        let t968 = mul_add(
+            p.left_left_e1_origin_x,
+            t283,
+            mul_add(
+                t68,
+                t964,
+                mul_add(t67, t962, 0.000000000000000000000023976582465313225 * t965),
+            ),
+        );
+        let t969 = mul_add(t55, t967, mul_add(t54, t966, t968));
+        let t970 = s_left_left_s1 * t969;
+        let t971 = 0.0000000000048965888601467475 * t968;
+        let t972 = mul_add(
+            -p.left_left_e0_origin_x,
+            t285,
+            mul_add(t57, t967, mul_add(t56, t966, -t971)),
+        );
+        let t973 = c_left_left_s1 * t972;
+        let t974 = mul_add(
+            p.left_left_e0_origin_x,
+            t286,
+            mul_add(c_left_left_e0, t967, mul_add(s_left_left_e0, t966, t971)),
+        );
+        let t975 = mul_add(
+            -p.left_left_s1_origin_z,
+            t291,
+            mul_add(s_left_left_s1, -t972, c_left_left_s1 * t969),
+        );
+        let t976 = mul_add(0.0000000000048965888601467475, t970 + t973, t974)
+            + mul_add(p.left_left_s1_origin_x, -t290, p.left_left_s1_origin_z * t292);
+        let t977 = mul_add(
+            p.left_left_s1_origin_x,
+            t291,
+            mul_add(0.0000000000048965888601467475, t974, -t970) - t973,
+        );
+        let t978 = mul_add(
+            -p.left_left_s0_origin_z,
+            t293,
+            mul_add(s_left_left_s0, -t976, c_left_left_s0 * t975),
+        );
+        let t979 = mul_add(c_left_left_s0, t976, s_left_left_s0 * t975)
+            + mul_add(p.left_left_s0_origin_x, -t290, p.left_left_s0_origin_z * t294);
+        let t980 = mul_add(0.7071080798594735, -t979, 0.7071054825112363 * t978)
+            + mul_add(p.left_mount_z, -t297, p.left_mount_y * t290);
+        let t981 = mul_add(0.7071054825112363, t979, 0.7071080798594735 * t978)
+            + mul_add(p.left_mount_x, -t290, p.left_mount_z * t295);
+        let t982 = mul_add(p.left_left_s0_origin_x, t293, t977)
+            + mul_add(p.left_mount_y, -t295, p.left_mount_x * t297);
+        let t983 = -t519;
+        let t984 = t530;
+        let t985 = mul_add(p.right_right_s0_origin_z, t983, t524);
+        let t986 = mul_add(0.7071054825112363, t983, 0.7071080798594735 * t518);
+        let t987 = mul_add(0.7071080798594735, -t983, 0.7071054825112363 * t518);
+        let t988 = mul_add(
+            p.right_mount_z,
+            -t987,
+            mul_add(0.7071080798594735, t985, 0.7071054825112363 * t984),
+        );
+        let t989 = mul_add(
+            p.right_mount_z,
+            t986,
+            mul_add(0.7071054825112363, t985, -0.7071080798594735 * t984),
+        );
+        let t990 = (t510 + t525) + mul_add(p.right_mount_y, -t986, p.right_mount_x * t987);
+        let t991 = mul_add(t986, t8, c_roll * t987);
+        let t992 = -t488;
+        let t993 = 0.0000000000048965888601467475 * (t485 - t486);
+        let t994 = -t487;
+        let t995 = mul_add(p.right_right_s1_origin_z, -t993, t497);
+        let t996 = t500
+            + mul_add(p.right_right_s1_origin_x, -t994, p.right_right_s1_origin_z * t992);
+        let t997 = mul_add(p.right_right_s1_origin_x, t993, t501);
+        let t998 = mul_add(s_right_right_s0, -t993, c_right_right_s0 * t992);
+        let t999 = mul_add(c_right_right_s0, t993, s_right_right_s0 * t992);
+        let t1000 = mul_add(
+            p.right_right_s0_origin_z,
+            -t999,
+            mul_add(s_right_right_s0, -t996, c_right_right_s0 * t995),
+        );
+        let t1001 = mul_add(c_right_right_s0, t996, s_right_right_s0 * t995)
+            + mul_add(p.right_right_s0_origin_x, -t994, p.right_right_s0_origin_z * t998);
+        let t1002 = mul_add(0.7071080798594735, t999, 0.7071054825112363 * t998);
+        let t1003 = mul_add(0.7071054825112363, t999, -0.7071080798594735 * t998);
+        let t1004 = mul_add(0.7071080798594735, t1001, 0.7071054825112363 * t1000)
+            + mul_add(p.right_mount_z, -t1003, p.right_mount_y * t994);
+        let t1005 = mul_add(0.7071054825112363, t1001, -0.7071080798594735 * t1000)
+            + mul_add(p.right_mount_x, -t994, p.right_mount_z * t1002);
+        let t1006 = mul_add(p.right_right_s0_origin_x, t999, t997)
+            + mul_add(p.right_mount_y, -t1002, p.right_mount_x * t1003);
+        let t1007 = mul_add(s_pitch, t994, c_pitch * t1002);
+        let t1008 = mul_add(s_pitch, -t1002, c_pitch * t994);
+        let t1009 = mul_add(s_roll, -t1008, c_roll * t1003);
+        let t1010 = mul_add(t140, -t448, t141 * t447);
+        let t1011 = s_right_right_s1 * t1010;
+        let t1012 = mul_add(t142, -t448, t143 * t447);
+        let t1013 = c_right_right_s1 * t1012;
+        let t1014 = mul_add(s_right_right_e0, -t448, c_right_right_e0 * t447);
+        let t1015 = mul_add(p.right_right_e0_origin_x, -t1014, t463);
+        let t1016 = c_right_right_s1 * t1015;
+        let t1017 = mul_add(p.right_right_e0_origin_x, t1012, t464);
+        let t1018 = mul_add(s_right_right_s1, -t1012, c_right_right_s1 * t1010);
+        let t1019 = mul_add(0.0000000000048965888601467475, t1011 + t1013, t1014);
+        let t1020 = mul_add(0.0000000000048965888601467475, t1014, -t1011) - t1013;
+        let t1021 = mul_add(
+            p.right_right_s1_origin_z,
+            -t1019,
+            mul_add(s_right_right_s1, -t1015, c_right_right_s1 * t456),
+        );
+        let t1022 = mul_add(0.0000000000048965888601467475, t457 + t1016, t1017)
+            + mul_add(p.right_right_s1_origin_x, -t1020, p.right_right_s1_origin_z * t1018);
+        let t1023 = mul_add(
+            p.right_right_s1_origin_x,
+            t1019,
+            mul_add(0.0000000000048965888601467475, t1017, -t457) - t1016,
+        );
+        let t1024 = mul_add(s_right_right_s0, -t1019, c_right_right_s0 * t1018);
+        let t1025 = mul_add(c_right_right_s0, t1019, s_right_right_s0 * t1018);
+        let t1026 = mul_add(
+            p.right_right_s0_origin_z,
+            -t1025,
+            mul_add(s_right_right_s0, -t1022, c_right_right_s0 * t1021),
+        );
+        let t1027 = mul_add(c_right_right_s0, t1022, s_right_right_s0 * t1021)
+            + mul_add(p.right_right_s0_origin_x, -t1020, p.right_right_s0_origin_z * t1024);
+        let t1028 = mul_add(0.7071080798594735, t1025, 0.7071054825112363 * t1024);
+        let t1029 = mul_add(0.7071054825112363, t1025, -0.7071080798594735 * t1024);
+        let t1030 = mul_add(0.7071080798594735, t1027, 0.7071054825112363 * t1026)
+            + mul_add(p.right_mount_z, -t1029, p.right_mount_y * t1020);
+        let t1031 = mul_add(0.7071054825112363, t1027, -0.7071080798594735 * t1026)
+            + mul_add(p.right_mount_x, -t1020, p.right_mount_z * t1028);
+        let t1032 = mul_add(p.right_right_s0_origin_x, t1025, t1023)
+            + mul_add(p.right_mount_y, -t1028, p.right_mount_x * t1029);
+        let t1033 = mul_add(s_pitch, t1020, c_pitch * t1028);
+        let t1034 = mul_add(s_pitch, -t1028, c_pitch * t1020);
+        let t1035 = mul_add(s_roll, -t1034, c_roll * t1029);
+        let t1036 = mul_add(t152, -t421, t426);
+        let t1037 = -0.0000000000048965888601467475 * mul_add(
+            c_right_right_e1,
+            -t420,
+            s_right_right_e1 * t421,
+        );
+        let t1038 = mul_add(t154, t420, -t423);
+        let t1039 = mul_add(p.right_right_e1_origin_z, -t1037, t431);
+        let t1040 = t434
+            + mul_add(p.right_right_e1_origin_x, -t1038, p.right_right_e1_origin_z * t1036);
+        let t1041 = mul_add(p.right_right_e1_origin_x, t1037, t435);
+        let t1042 = mul_add(t141, t1037, mul_add(t140, t1036, t1038));
+        let t1043 = s_right_right_s1 * t1042;
+        let t1044 = 0.0000000000048965888601467475 * t1038;
+        let t1045 = mul_add(t143, t1037, mul_add(t142, t1036, -t1044));
+        let t1046 = c_right_right_s1 * t1045;
+        let t1047 = mul_add(c_right_right_e0, t1037, mul_add(s_right_right_e0, t1036, t1044));
+        let t1048 = mul_add(t141, t1040, mul_add(t140, t1039, t1041));
+        let t1049 = s_right_right_s1 * t1048;
+        let t1050 = 0.0000000000048965888601467475 * t1041;
+        let t1051 = mul_add(
+            p.right_right_e0_origin_x,
+            -t1047,
+            mul_add(t143, t1040, mul_add(t142, t1039, -t1050)),
+        );
+        let t1052 = c_right_right_s1 * t1051;
+        let t1053 = mul_add(
+            p.right_right_e0_origin_x,
+            t1045,
+            mul_add(c_right_right_e0, t1040, mul_add(s_right_right_e0, t1039, t1050)),
+        );
+        let t1054 = mul_add(s_right_right_s1, -t1045, c_right_right_s1 * t1042);
+        let t1055 = mul_add(0.0000000000048965888601467475, t1043 + t1046, t1047);
+        let t1056 = mul_add(0.0000000000048965888601467475, t1047, -t1043) - t1046;
+        let t1057 = mul_add(
+            p.right_right_s1_origin_z,
+            -t1055,
+            mul_add(s_right_right_s1, -t1051, c_right_right_s1 * t1048),
+        );
+        let t1058 = mul_add(0.0000000000048965888601467475, t1049 + t1052, t1053)
+            + mul_add(p.right_right_s1_origin_x, -t1056, p.right_right_s1_origin_z * t1054);
+        let t1059 = mul_add(
+            p.right_right_s1_origin_x,
+            t1055,
+            mul_add(0.0000000000048965888601467475, t1053, -t1049) - t1052,
+        );
+        let t1060 = mul_add(s_right_right_s0, -t1055, c_right_right_s0 * t1054);
+        let t1061 = mul_add(c_right_right_s0, t1055, s_right_right_s0 * t1054);
+        let t1062 = mul_add(
+            p.right_right_s0_origin_z,
+            -t1061,
+            mul_add(s_right_right_s0, -t1058, c_right_right_s0 * t1057),
+        );
+        let t1063 = mul_add(c_right_right_s0, t1058, s_right_right_s0 * t1057)
+            + mul_add(p.right_right_s0_origin_x, -t1056, p.right_right_s0_origin_z * t1060);
+        let t1064 = mul_add(0.7071080798594735, t1061, 0.7071054825112363 * t1060);
+        let t1065 = mul_add(0.7071054825112363, t1061, -0.7071080798594735 * t1060);
+        let t1066 = mul_add(0.7071080798594735, t1063, 0.7071054825112363 * t1062)
+            + mul_add(p.right_mount_z, -t1065, p.right_mount_y * t1056);
+        let t1067 = mul_add(0.7071054825112363, t1063, -0.7071080798594735 * t1062)
+            + mul_add(p.right_mount_x, -t1056, p.right_mount_z * t1064);
+        let t1068 = mul_add(p.right_right_s0_origin_x, t1061, t1059)
+            + mul_add(p.right_mount_y, -t1064, p.right_mount_x * t1065);
+        let t1069 = mul_add(s_pitch, t1056, c_pitch * t1064);
+        let t1070 = mul_add(s_pitch, -t1064, c_pitch * t1056);
+        let t1071 = mul_add(s_roll, -t1070, c_roll * t1065);
+        let t1072 = mul_add(t165, -t393, t166 * t392);
+        let t1073 = mul_add(t167, -t393, t168 * t392);
+        let t1074 = mul_add(s_right_right_w0, -t393, c_right_right_w0 * t392);
+        let t1075 = mul_add(p.right_right_w0_origin_x, -t1074, t407);
+        let t1076 = mul_add(p.right_right_w0_origin_x, t1073, t408);
+        let t1077 = mul_add(
+            t153,
+            t1073,
+            mul_add(t152, t1072, -0.0000000000048965888601467475 * t1074),
+        );
+        let t1078 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_right_right_e1, t1073, s_right_right_e1 * t1072),
+            t1074,
+        );
+        let t1079 = mul_add(
+            t154,
+            t1073,
+            mul_add(t153, t1072, 0.000000000000000000000023976582465313225 * t1074),
+        );
+        let t1080 = mul_add(
+            p.right_right_e1_origin_z,
+            -t1078,
+            mul_add(t153, t1075, mul_add(t152, t401, -0.0000000000048965888601467475 * t1076)),
+        );
+        let t1081 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_right_right_e1, t1075, s_right_right_e1 * t401),
+            t1076,
+        )
+            + mul_add(p.right_right_e1_origin_x, -t1079, p.right_right_e1_origin_z * t1077);
+        let t1082 = mul_add(
+            p.right_right_e1_origin_x,
+            t1078,
+            mul_add(
+                t154,
+                t1075,
+                mul_add(t153, t401, 0.000000000000000000000023976582465313225 * t1076),
+            ),
+        );
+        let t1083 = mul_add(t141, t1078, mul_add(t140, t1077, t1079));
+        let t1084 = s_right_right_s1 * t1083;
+        let t1085 = 0.0000000000048965888601467475 * t1079;
+        let t1086 = mul_add(t143, t1078, mul_add(t142, t1077, -t1085));
+        let t1087 = c_right_right_s1 * t1086;
+        let t1088 = mul_add(c_right_right_e0, t1078, mul_add(s_right_right_e0, t1077, t1085));
+        let t1089 = mul_add(t141, t1081, mul_add(t140, t1080, t1082));
+        let t1090 = s_right_right_s1 * t1089;
+        let t1091 = 0.0000000000048965888601467475 * t1082;
+        let t1092 = mul_add(
+            p.right_right_e0_origin_x,
+            -t1088,
+            mul_add(t143, t1081, mul_add(t142, t1080, -t1091)),
+        );
+        let t1093 = c_right_right_s1 * t1092;
+        let t1094 = mul_add(
+            p.right_right_e0_origin_x,
+            t1086,
+            mul_add(c_right_right_e0, t1081, mul_add(s_right_right_e0, t1080, t1091)),
+        );
+        let t1095 = mul_add(s_right_right_s1, -t1086, c_right_right_s1 * t1083);
+        let t1096 = mul_add(0.0000000000048965888601467475, t1084 + t1087, t1088);
+        let t1097 = mul_add(0.0000000000048965888601467475, t1088, -t1084) - t1087;
+        let t1098 = mul_add(
+            p.right_right_s1_origin_z,
+            -t1096,
+            mul_add(s_right_right_s1, -t1092, c_right_right_s1 * t1089),
+        );
+        let t1099 = mul_add(0.0000000000048965888601467475, t1090 + t1093, t1094)
+            + mul_add(p.right_right_s1_origin_x, -t1097, p.right_right_s1_origin_z * t1095);
+        let t1100 = mul_add(
+            p.right_right_s1_origin_x,
+            t1096,
+            mul_add(0.0000000000048965888601467475, t1094, -t1090) - t1093,
+        );
+        let t1101 = mul_add(s_right_right_s0, -t1096, c_right_right_s0 * t1095);
+        let t1102 = mul_add(c_right_right_s0, t1096, s_right_right_s0 * t1095);
+        let t1103 = mul_add(
+            p.right_right_s0_origin_z,
+            -t1102,
+            mul_add(s_right_right_s0, -t1099, c_right_right_s0 * t1098),
+        );
+        let t1104 = mul_add(c_right_right_s0, t1099, s_right_right_s0 * t1098)
+            + mul_add(p.right_right_s0_origin_x, -t1097, p.right_right_s0_origin_z * t1101);
+        let t1105 = mul_add(0.7071080798594735, t1102, 0.7071054825112363 * t1101);
+        let t1106 = mul_add(0.7071054825112363, t1102, -0.7071080798594735 * t1101);
+        let t1107 = mul_add(0.7071080798594735, t1104, 0.7071054825112363 * t1103)
+            + mul_add(p.right_mount_z, -t1106, p.right_mount_y * t1097);
+        let t1108 = mul_add(0.7071054825112363, t1104, -0.7071080798594735 * t1103)
+            + mul_add(p.right_mount_x, -t1097, p.right_mount_z * t1105);
+        let t1109 = mul_add(p.right_right_s0_origin_x, t1102, t1100)
+            + mul_add(p.right_mount_y, -t1105, p.right_mount_x * t1106);
+        let t1110 = mul_add(s_pitch, t1097, c_pitch * t1105);
+        let t1111 = mul_add(s_pitch, -t1105, c_pitch * t1097);
+        let t1112 = mul_add(s_roll, -t1111, c_roll * t1106);
+        let t1113 = mul_add(t177, -t366, t371);
+        let t1114 = -0.0000000000048965888601467475 * mul_add(
+            c_right_right_w1,
+            -t365,
+            s_right_right_w1 * t366,
+        );
+        let t1115 = mul_add(t179, t365, -t368);
+        let t1116 = mul_add(p.right_right_w1_origin_z, -t1114, t376);
+        let t1117 = t379
+            + mul_add(p.right_right_w1_origin_x, -t1115, p.right_right_w1_origin_z * t1113);
+        let t1118 = mul_add(p.right_right_w1_origin_x, t1114, t380);
+        let t1119 = mul_add(t166, t1114, mul_add(t165, t1113, t1115));
+        let t1120 = 0.0000000000048965888601467475 * t1115;
+        let t1121 = mul_add(t168, t1114, mul_add(t167, t1113, -t1120));
+        let t1122 = mul_add(c_right_right_w0, t1114, mul_add(s_right_right_w0, t1113, t1120));
+        let t1123 = mul_add(t166, t1117, mul_add(t165, t1116, t1118));
+        let t1124 = 0.0000000000048965888601467475 * t1118;
+        let t1125 = mul_add(
+            p.right_right_w0_origin_x,
+            -t1122,
+            mul_add(t168, t1117, mul_add(t167, t1116, -t1124)),
+        );
+        let t1126 = mul_add(
+            p.right_right_w0_origin_x,
+            t1121,
+            mul_add(c_right_right_w0, t1117, mul_add(s_right_right_w0, t1116, t1124)),
+        );
+        let t1127 = mul_add(
+            t153,
+            t1121,
+            mul_add(t152, t1119, -0.0000000000048965888601467475 * t1122),
+        );
+        let t1128 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_right_right_e1, t1121, s_right_right_e1 * t1119),
+            t1122,
+        );
+        let t1129 = mul_add(
+            t154,
+            t1121,
+            mul_add(t153, t1119, 0.000000000000000000000023976582465313225 * t1122),
+        );
+        let t1130 = mul_add(
+            p.right_right_e1_origin_z,
+            -t1128,
+            mul_add(t153, t1125, mul_add(t152, t1123, -0.0000000000048965888601467475 * t1126)),
+        );
+        let t1131 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_right_right_e1, t1125, s_right_right_e1 * t1123),
+            t1126,
+        )
+            + mul_add(p.right_right_e1_origin_x, -t1129, p.right_right_e1_origin_z * t1127);
+        let t1132 = mul_add(
+            p.right_right_e1_origin_x,
+            t1128,
+            mul_add(
+                t154,
+                t1125,
+                mul_add(t153, t1123, 0.000000000000000000000023976582465313225 * t1126),
+            ),
+        );
+        let t1133 = mul_add(t141, t1128, mul_add(t140, t1127, t1129));
+        let t1134 = s_right_right_s1 * t1133;
+        let t1135 = 0.0000000000048965888601467475 * t1129;
+        let t1136 = mul_add(t143, t1128, mul_add(t142, t1127, -t1135));
+        let t1137 = c_right_right_s1 * t1136;
+        let t1138 = mul_add(c_right_right_e0, t1128, mul_add(s_right_right_e0, t1127, t1135));
+        let t1139 = mul_add(t141, t1131, mul_add(t140, t1130, t1132));
+        let t1140 = s_right_right_s1 * t1139;
+        let t1141 = 0.0000000000048965888601467475 * t1132;
+        let t1142 = mul_add(
+            p.right_right_e0_origin_x,
+            -t1138,
+            mul_add(t143, t1131, mul_add(t142, t1130, -t1141)),
+        );
+        let t1143 = c_right_right_s1 * t1142;
+        let t1144 = mul_add(
+            p.right_right_e0_origin_x,
+            t1136,
+            mul_add(c_right_right_e0, t1131, mul_add(s_right_right_e0, t1130, t1141)),
+        );
+        let t1145 = mul_add(s_right_right_s1, -t1136, c_right_right_s1 * t1133);
+        let t1146 = mul_add(0.0000000000048965888601467475, t1134 + t1137, t1138);
+        let t1147 = mul_add(0.0000000000048965888601467475, t1138, -t1134) - t1137;
+        let t1148 = mul_add(
+            p.right_right_s1_origin_z,
+            -t1146,
+            mul_add(s_right_right_s1, -t1142, c_right_right_s1 * t1139),
+        );
+        let t1149 = mul_add(0.0000000000048965888601467475, t1140 + t1143, t1144)
+            + mul_add(p.right_right_s1_origin_x, -t1147, p.right_right_s1_origin_z * t1145);
+        let t1150 = mul_add(
+            p.right_right_s1_origin_x,
+            t1146,
+            mul_add(0.0000000000048965888601467475, t1144, -t1140) - t1143,
+        );
+        let t1151 = mul_add(s_right_right_s0, -t1146, c_right_right_s0 * t1145);
+        let t1152 = mul_add(c_right_right_s0, t1146, s_right_right_s0 * t1145);
+        let t1153 = mul_add(
+            p.right_right_s0_origin_z,
+            -t1152,
+            mul_add(s_right_right_s0, -t1149, c_right_right_s0 * t1148),
+        );
+        let t1154 = mul_add(c_right_right_s0, t1149, s_right_right_s0 * t1148)
+            + mul_add(p.right_right_s0_origin_x, -t1147, p.right_right_s0_origin_z * t1151);
+        let t1155 = mul_add(0.7071080798594735, t1152, 0.7071054825112363 * t1151);
+        let t1156 = mul_add(0.7071054825112363, t1152, -0.7071080798594735 * t1151);
+        let t1157 = mul_add(0.7071080798594735, t1154, 0.7071054825112363 * t1153)
+            + mul_add(p.right_mount_z, -t1156, p.right_mount_y * t1147);
+        let t1158 = mul_add(0.7071054825112363, t1154, -0.7071080798594735 * t1153)
+            + mul_add(p.right_mount_x, -t1147, p.right_mount_z * t1155);
+        let t1159 = mul_add(p.right_right_s0_origin_x, t1152, t1150)
+            + mul_add(p.right_mount_y, -t1155, p.right_mount_x * t1156);
+        let t1160 = mul_add(s_pitch, t1147, c_pitch * t1155);
+        let t1161 = mul_add(s_pitch, -t1155, c_pitch * t1147);
+        let t1162 = mul_add(s_roll, -t1161, c_roll * t1156);
+        let t1163 = mul_add(t191, -t338, t192 * t199);
+        let t1164 = mul_add(t193, -t338, t194 * t199);
+        let t1165 = mul_add(s_right_right_w2, -t338, c_right_right_w2 * t199);
+        let t1166 = mul_add(p.right_right_w2_origin_x, -t1165, t352);
+        let t1167 = mul_add(p.right_right_w2_origin_x, t1164, t353);
+        let t1168 = mul_add(
+            t178,
+            t1164,
+            mul_add(t177, t1163, -0.0000000000048965888601467475 * t1165),
+        );
+        let t1169 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_right_right_w1, t1164, s_right_right_w1 * t1163),
+            t1165,
+        );
+        let t1170 = mul_add(
+            t179,
+            t1164,
+            mul_add(t178, t1163, 0.000000000000000000000023976582465313225 * t1165),
+        );
+        let t1171 = mul_add(
+            p.right_right_w1_origin_z,
+            -t1169,
+            mul_add(t178, t1166, mul_add(t177, t346, -0.0000000000048965888601467475 * t1167)),
+        );
+        let t1172 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_right_right_w1, t1166, s_right_right_w1 * t346),
+            t1167,
+        )
+            + mul_add(p.right_right_w1_origin_x, -t1170, p.right_right_w1_origin_z * t1168);
+        let t1173 = mul_add(
+            p.right_right_w1_origin_x,
+            t1169,
+            mul_add(
+                t179,
+                t1166,
+                mul_add(t178, t346, 0.000000000000000000000023976582465313225 * t1167),
+            ),
+        );
+        let t1174 = mul_add(t166, t1169, mul_add(t165, t1168, t1170));
+        let t1175 = 0.0000000000048965888601467475 * t1170;
+        let t1176 = mul_add(t168, t1169, mul_add(t167, t1168, -t1175));
+        let t1177 = mul_add(c_right_right_w0, t1169, mul_add(s_right_right_w0, t1168, t1175));
+        let t1178 = mul_add(t166, t1172, mul_add(t165, t1171, t1173));
+        let t1179 = 0.0000000000048965888601467475 * t1173;
+        let t1180 = mul_add(
+            p.right_right_w0_origin_x,
+            -t1177,
+            mul_add(t168, t1172, mul_add(t167, t1171, -t1179)),
+        );
+        let t1181 = mul_add(
+            p.right_right_w0_origin_x,
+            t1176,
+            mul_add(c_right_right_w0, t1172, mul_add(s_right_right_w0, t1171, t1179)),
+        );
+        let t1182 = mul_add(
+            t153,
+            t1176,
+            mul_add(t152, t1174, -0.0000000000048965888601467475 * t1177),
+        );
+        let t1183 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_right_right_e1, t1176, s_right_right_e1 * t1174),
+            t1177,
+        );
+        let t1184 = mul_add(
+            t154,
+            t1176,
+            mul_add(t153, t1174, 0.000000000000000000000023976582465313225 * t1177),
+        );
+        let t1185 = mul_add(
+            p.right_right_e1_origin_z,
+            -t1183,
+            mul_add(t153, t1180, mul_add(t152, t1178, -0.0000000000048965888601467475 * t1181)),
+        );
+        let t1186 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_right_right_e1, t1180, s_right_right_e1 * t1178),
+            t1181,
+        )
+            + mul_add(p.right_right_e1_origin_x, -t1184, p.right_right_e1_origin_z * t1182);
+        let t1187 = mul_add(
+            p.right_right_e1_origin_x,
+            t1183,
+            mul_add(
+                t154,
+                t1180,
+                mul_add(t153, t1178, 0.000000000000000000000023976582465313225 * t1181),
+            ),
+        );
+        let t1188 = mul_add(t141, t1183, mul_add(t140, t1182, t1184));
+        let t1189 = s_right_right_s1 * t1188;
+        let t1190 = 0.0000000000048965888601467475 * t1184;
+        let t1191 = mul_add(t143, t1183, mul_add(t142, t1182, -t1190));
+        let t1192 = c_right_right_s1 * t1191;
+        let t1193 = mul_add(c_right_right_e0, t1183, mul_add(s_right_right_e0, t1182, t1190));
+        let t1194 = mul_add(t141, t1186, mul_add(t140, t1185, t1187));
+        let t1195 = s_right_right_s1 * t1194;
+        let t1196 = 0.0000000000048965888601467475 * t1187;
+        let t1197 = mul_add(
+            p.right_right_e0_origin_x,
+            -t1193,
+            mul_add(t143, t1186, mul_add(t142, t1185, -t1196)),
+        );
+        let t1198 = c_right_right_s1 * t1197;
+        let t1199 = mul_add(
+            p.right_right_e0_origin_x,
+            t1191,
+            mul_add(c_right_right_e0, t1186, mul_add(s_right_right_e0, t1185, t1196)),
+        );
+        let t1200 = mul_add(s_right_right_s1, -t1191, c_right_right_s1 * t1188);
+        let t1201 = mul_add(0.0000000000048965888601467475, t1189 + t1192, t1193);
+        let t1202 = mul_add(0.0000000000048965888601467475, t1193, -t1189) - t1192;
+        let t1203 = mul_add(
+            p.right_right_s1_origin_z,
+            -t1201,
+            mul_add(s_right_right_s1, -t1197, c_right_right_s1 * t1194),
+        );
+        let t1204 = mul_add(0.0000000000048965888601467475, t1195 + t1198, t1199)
+            + mul_add(p.right_right_s1_origin_x, -t1202, p.right_right_s1_origin_z * t1200);
+        let t1205 = mul_add(
+            p.right_right_s1_origin_x,
+            t1201,
+            mul_add(0.0000000000048965888601467475, t1199, -t1195) - t1198,
+        );
+        let t1206 = mul_add(s_right_right_s0, -t1201, c_right_right_s0 * t1200);
+        let t1207 = mul_add(c_right_right_s0, t1201, s_right_right_s0 * t1200);
+        let t1208 = mul_add(
+            p.right_right_s0_origin_z,
+            -t1207,
+            mul_add(s_right_right_s0, -t1204, c_right_right_s0 * t1203),
+        );
+        let t1209 = mul_add(c_right_right_s0, t1204, s_right_right_s0 * t1203)
+            + mul_add(p.right_right_s0_origin_x, -t1202, p.right_right_s0_origin_z * t1206);
+        let t1210 = mul_add(0.7071080798594735, t1207, 0.7071054825112363 * t1206);
+        let t1211 = mul_add(0.7071054825112363, t1207, -0.7071080798594735 * t1206);
+        let t1212 = mul_add(0.7071080798594735, t1209, 0.7071054825112363 * t1208)
+            + mul_add(p.right_mount_z, -t1211, p.right_mount_y * t1202);
+        let t1213 = mul_add(0.7071054825112363, t1209, -0.7071080798594735 * t1208)
+            + mul_add(p.right_mount_x, -t1202, p.right_mount_z * t1210);
+        let t1214 = mul_add(p.right_right_s0_origin_x, t1207, t1205)
+            + mul_add(p.right_mount_y, -t1210, p.right_mount_x * t1211);
+        let t1215 = mul_add(s_pitch, t1202, c_pitch * t1210);
+        let t1216 = mul_add(s_pitch, -t1210, c_pitch * t1202);
+        let t1217 = mul_add(s_roll, -t1216, c_roll * t1211);
+        let t1218 = -t331;
+        let t1219 = t191 * t1218;
+        let t1220 = c_right_right_w2 * p.right_r_gripper_l_finger_joint_mass;
+        let t1221 = mul_add(p.right_r_gripper_l_finger_joint_mass, -t188, t193 * t1218);
+        let t1222 = mul_add(p.right_right_w2_origin_x, t206, s_right_right_w2 * t1218);
+        let t1223 = mul_add(
+            t178,
+            t206,
+            mul_add(t177, t207, -0.0000000000048965888601467475 * t1220),
+        );
+        let t1224 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_right_right_w1, t206, s_right_right_w1 * t207),
+            t1220,
+        );
+        let t1225 = mul_add(
+            t179,
+            t206,
+            mul_add(t178, t207, 0.000000000000000000000023976582465313225 * t1220),
+        );
+        let t1226 = mul_add(
+            p.right_right_w1_origin_z,
+            -t1224,
+            mul_add(t178, t1221, mul_add(t177, t1219, -0.0000000000048965888601467475 * t1222)),
+        );
+        let t1227 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_right_right_w1, t1221, s_right_right_w1 * t1219),
+            t1222,
+        )
+            + mul_add(p.right_right_w1_origin_x, -t1225, p.right_right_w1_origin_z * t1223);
+        let t1228 = mul_add(
+            p.right_right_w1_origin_x,
+            t1224,
+            mul_add(
+                t179,
+                t1221,
+                mul_add(t178, t1219, 0.000000000000000000000023976582465313225 * t1222),
+            ),
+        );
+        let t1229 = mul_add(t166, t1224, mul_add(t165, t1223, t1225));
+        let t1230 = 0.0000000000048965888601467475 * t1225;
+        let t1231 = mul_add(t168, t1224, mul_add(t167, t1223, -t1230));
+        let t1232 = mul_add(c_right_right_w0, t1224, mul_add(s_right_right_w0, t1223, t1230));
+        let t1233 = mul_add(t166, t1227, mul_add(t165, t1226, t1228));
+        let t1234 = 0.0000000000048965888601467475 * t1228;
+        let t1235 = mul_add(
+            p.right_right_w0_origin_x,
+            -t1232,
+            mul_add(t168, t1227, mul_add(t167, t1226, -t1234)),
+        );
+        let t1236 = mul_add(
+            p.right_right_w0_origin_x,
+            t1231,
+            mul_add(c_right_right_w0, t1227, mul_add(s_right_right_w0, t1226, t1234)),
+        );
+        let t1237 = mul_add(
+            t153,
+            t1231,
+            mul_add(t152, t1229, -0.0000000000048965888601467475 * t1232),
+        );
+        let t1238 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_right_right_e1, t1231, s_right_right_e1 * t1229),
+            t1232,
+        );
+        let t1239 = mul_add(
+            t154,
+            t1231,
+            mul_add(t153, t1229, 0.000000000000000000000023976582465313225 * t1232),
+        );
+        let t1240 = mul_add(
+            p.right_right_e1_origin_z,
+            -t1238,
+            mul_add(t153, t1235, mul_add(t152, t1233, -0.0000000000048965888601467475 * t1236)),
+        );
+        let t1241 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_right_right_e1, t1235, s_right_right_e1 * t1233),
+            t1236,
+        )
+            + mul_add(p.right_right_e1_origin_x, -t1239, p.right_right_e1_origin_z * t1237);
+        let t1242 = mul_add(
+            p.right_right_e1_origin_x,
+            t1238,
+            mul_add(
+                t154,
+                t1235,
+                mul_add(t153, t1233, 0.000000000000000000000023976582465313225 * t1236),
+            ),
+        );
+        let t1243 = mul_add(t141, t1238, mul_add(t140, t1237, t1239));
+        let t1244 = s_right_right_s1 * t1243;
+        let t1245 = 0.0000000000048965888601467475 * t1239;
+        let t1246 = mul_add(t143, t1238, mul_add(t142, t1237, -t1245));
+        let t1247 = c_right_right_s1 * t1246;
+        let t1248 = mul_add(c_right_right_e0, t1238, mul_add(s_right_right_e0, t1237, t1245));
+        let t1249 = mul_add(t141, t1241, mul_add(t140, t1240, t1242));
+        let t1250 = s_right_right_s1 * t1249;
+        let t1251 = 0.0000000000048965888601467475 * t1242;
+        let t1252 = mul_add(
+            p.right_right_e0_origin_x,
+            -t1248,
+            mul_add(t143, t1241, mul_add(t142, t1240, -t1251)),
+        );
+        let t1253 = c_right_right_s1 * t1252;
+        let t1254 = mul_add(
+            p.right_right_e0_origin_x,
+            t1246,
+            mul_add(c_right_right_e0, t1241, mul_add(s_right_right_e0, t1240, t1251)),
+        );
+        let t1255 = mul_add(s_right_right_s1, -t1246, c_right_right_s1 * t1243);
+        let t1256 = mul_add(0.0000000000048965888601467475, t1244 + t1247, t1248);
+        let t1257 = mul_add(0.0000000000048965888601467475, t1248, -t1244) - t1247;
+        let t1258 = mul_add(
+            p.right_right_s1_origin_z,
+            -t1256,
+            mul_add(s_right_right_s1, -t1252, c_right_right_s1 * t1249),
+        );
+        let t1259 = mul_add(0.0000000000048965888601467475, t1250 + t1253, t1254)
+            + mul_add(p.right_right_s1_origin_x, -t1257, p.right_right_s1_origin_z * t1255);
+        let t1260 = mul_add(
+            p.right_right_s1_origin_x,
+            t1256,
+            mul_add(0.0000000000048965888601467475, t1254, -t1250) - t1253,
+        );
+        let t1261 = mul_add(s_right_right_s0, -t1256, c_right_right_s0 * t1255);
+        let t1262 = mul_add(c_right_right_s0, t1256, s_right_right_s0 * t1255);
+        let t1263 = mul_add(
+            p.right_right_s0_origin_z,
+            -t1262,
+            mul_add(s_right_right_s0, -t1259, c_right_right_s0 * t1258),
+        );
+        let t1264 = mul_add(c_right_right_s0, t1259, s_right_right_s0 * t1258)
+            + mul_add(p.right_right_s0_origin_x, -t1257, p.right_right_s0_origin_z * t1261);
+        let t1265 = mul_add(0.7071080798594735, t1262, 0.7071054825112363 * t1261);
+        let t1266 = mul_add(0.7071054825112363, t1262, -0.7071080798594735 * t1261);
+        let t1267 = mul_add(0.7071080798594735, t1264, 0.7071054825112363 * t1263)
+            + mul_add(p.right_mount_z, -t1266, p.right_mount_y * t1257);
+        let t1268 = mul_add(0.7071054825112363, t1264, -0.7071080798594735 * t1263)
+            + mul_add(p.right_mount_x, -t1257, p.right_mount_z * t1265);
+        let t1269 = mul_add(p.right_right_s0_origin_x, t1262, t1260)
+            + mul_add(p.right_mount_y, -t1265, p.right_mount_x * t1266);
+        let t1270 = mul_add(s_pitch, t1257, c_pitch * t1265);
+        let t1271 = mul_add(s_pitch, -t1265, c_pitch * t1257);
+        let t1272 = mul_add(s_roll, -t1271, c_roll * t1266);
+        let t1273 = -t327;
+        let t1274 = t191 * t1273;
+        let t1275 = c_right_right_w2 * p.right_r_gripper_r_finger_joint_mass;
+        let t1276 = mul_add(p.right_r_gripper_r_finger_joint_mass, -t188, t193 * t1273);
+        let t1277 = mul_add(p.right_right_w2_origin_x, t214, s_right_right_w2 * t1273);
+        let t1278 = mul_add(
+            t178,
+            t214,
+            mul_add(t177, t215, -0.0000000000048965888601467475 * t1275),
+        );
+        let t1279 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_right_right_w1, t214, s_right_right_w1 * t215),
+            t1275,
+        );
+        let t1280 = mul_add(
+            t179,
+            t214,
+            mul_add(t178, t215, 0.000000000000000000000023976582465313225 * t1275),
+        );
+        let t1281 = mul_add(
+            p.right_right_w1_origin_z,
+            -t1279,
+            mul_add(t178, t1276, mul_add(t177, t1274, -0.0000000000048965888601467475 * t1277)),
+        );
+        let t1282 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_right_right_w1, t1276, s_right_right_w1 * t1274),
+            t1277,
+        )
+            + mul_add(p.right_right_w1_origin_x, -t1280, p.right_right_w1_origin_z * t1278);
+        let t1283 = mul_add(
+            p.right_right_w1_origin_x,
+            t1279,
+            mul_add(
+                t179,
+                t1276,
+                mul_add(t178, t1274, 0.000000000000000000000023976582465313225 * t1277),
+            ),
+        );
+        let t1284 = mul_add(t166, t1279, mul_add(t165, t1278, t1280));
+        let t1285 = 0.0000000000048965888601467475 * t1280;
+        let t1286 = mul_add(t168, t1279, mul_add(t167, t1278, -t1285));
+        let t1287 = mul_add(c_right_right_w0, t1279, mul_add(s_right_right_w0, t1278, t1285));
+        let t1288 = mul_add(t166, t1282, mul_add(t165, t1281, t1283));
+        let t1289 = 0.0000000000048965888601467475 * t1283;
+        let t1290 = mul_add(
+            p.right_right_w0_origin_x,
+            -t1287,
+            mul_add(t168, t1282, mul_add(t167, t1281, -t1289)),
+        );
+        let t1291 = mul_add(
+            p.right_right_w0_origin_x,
+            t1286,
+            mul_add(c_right_right_w0, t1282, mul_add(s_right_right_w0, t1281, t1289)),
+        );
+        let t1292 = mul_add(
+            t153,
+            t1286,
+            mul_add(t152, t1284, -0.0000000000048965888601467475 * t1287),
+        );
+        let t1293 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_right_right_e1, t1286, s_right_right_e1 * t1284),
+            t1287,
+        );
+        let t1294 = mul_add(
+            t154,
+            t1286,
+            mul_add(t153, t1284, 0.000000000000000000000023976582465313225 * t1287),
+        );
+        let t1295 = mul_add(
+            p.right_right_e1_origin_z,
+            -t1293,
+            mul_add(t153, t1290, mul_add(t152, t1288, -0.0000000000048965888601467475 * t1291)),
+        );
+        let t1296 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_right_right_e1, t1290, s_right_right_e1 * t1288),
+            t1291,
+        )
+            + mul_add(p.right_right_e1_origin_x, -t1294, p.right_right_e1_origin_z * t1292);
+        let t1297 = mul_add(
+            p.right_right_e1_origin_x,
+            t1293,
+            mul_add(
+                t154,
+                t1290,
+                mul_add(t153, t1288, 0.000000000000000000000023976582465313225 * t1291),
+            ),
+        );
+        let t1298 = mul_add(t141, t1293, mul_add(t140, t1292, t1294));
+        let t1299 = s_right_right_s1 * t1298;
+        let t1300 = 0.0000000000048965888601467475 * t1294;
+        let t1301 = mul_add(t143, t1293, mul_add(t142, t1292, -t1300));
+        let t1302 = c_right_right_s1 * t1301;
+        let t1303 = mul_add(c_right_right_e0, t1293, mul_add(s_right_right_e0, t1292, t1300));
+        let t1304 = mul_add(t141, t1296, mul_add(t140, t1295, t1297));
+        let t1305 = s_right_right_s1 * t1304;
+        let t1306 = 0.0000000000048965888601467475 * t1297;
+        let t1307 = mul_add(
+            p.right_right_e0_origin_x,
+            -t1303,
+            mul_add(t143, t1296, mul_add(t142, t1295, -t1306)),
+        );
+        let t1308 = c_right_right_s1 * t1307;
+        let t1309 = mul_add(
+            p.right_right_e0_origin_x,
+            t1301,
+            mul_add(c_right_right_e0, t1296, mul_add(s_right_right_e0, t1295, t1306)),
+        );
+        let t1310 = mul_add(s_right_right_s1, -t1301, c_right_right_s1 * t1298);
+        let t1311 = mul_add(0.0000000000048965888601467475, t1299 + t1302, t1303);
+        let t1312 = mul_add(0.0000000000048965888601467475, t1303, -t1299) - t1302;
+        let t1313 = mul_add(
+            p.right_right_s1_origin_z,
+            -t1311,
+            mul_add(s_right_right_s1, -t1307, c_right_right_s1 * t1304),
+        );
+        let t1314 = mul_add(0.0000000000048965888601467475, t1305 + t1308, t1309)
+            + mul_add(p.right_right_s1_origin_x, -t1312, p.right_right_s1_origin_z * t1310);
+        let t1315 = mul_add(
+            p.right_right_s1_origin_x,
+            t1311,
+            mul_add(0.0000000000048965888601467475, t1309, -t1305) - t1308,
+        );
+        let t1316 = mul_add(s_right_right_s0, -t1311, c_right_right_s0 * t1310);
+        let t1317 = mul_add(c_right_right_s0, t1311, s_right_right_s0 * t1310);
+        let t1318 = mul_add(
+            p.right_right_s0_origin_z,
+            -t1317,
+            mul_add(s_right_right_s0, -t1314, c_right_right_s0 * t1313),
+        );
+        let t1319 = mul_add(c_right_right_s0, t1314, s_right_right_s0 * t1313)
+            + mul_add(p.right_right_s0_origin_x, -t1312, p.right_right_s0_origin_z * t1316);
+        let t1320 = mul_add(0.7071080798594735, t1317, 0.7071054825112363 * t1316);
+        let t1321 = mul_add(0.7071054825112363, t1317, -0.7071080798594735 * t1316);
+        let t1322 = mul_add(0.7071080798594735, t1319, 0.7071054825112363 * t1318)
+            + mul_add(p.right_mount_z, -t1321, p.right_mount_y * t1312);
+        let t1323 = mul_add(0.7071054825112363, t1319, -0.7071080798594735 * t1318)
+            + mul_add(p.right_mount_x, -t1312, p.right_mount_z * t1320);
+        let t1324 = mul_add(p.right_right_s0_origin_x, t1317, t1315)
+            + mul_add(p.right_mount_y, -t1320, p.right_mount_x * t1321);
+        let t1325 = mul_add(s_pitch, t1312, c_pitch * t1320);
+        let t1326 = mul_add(s_pitch, -t1320, c_pitch * t1312);
+        let t1327 = mul_add(s_roll, -t1326, c_roll * t1321);
+        let t1328 = yaw_dot * t0;
+        let t1329 = 0.7071054825112363 * t1328;
+        let t1330 = 0.7071080798594735 * t1328;
+        let t1331 = roll_dot * t2;
+        let t1332 = mul_add(pitch_dot, -w_platform_z, s_pitch * t1331);
+        let t1333 = mul_add(pitch_dot, w_platform_x, -c_pitch * t1331);
+        let t1334 = mul_add(p.left_mount_y, -t1333, p.left_mount_z * t1328)
+            + mul_add(w_platform_z, -t26, w_platform_y * t27);
+        let t1335 = mul_add(p.left_mount_z, -t1332, p.left_mount_x * t1333)
+            + mul_add(w_platform_x, -t27, w_platform_z * t25);
+        let t1336 = mul_add(p.left_mount_y, t1332, -p.left_mount_x * t1328)
+            + mul_add(w_platform_y, -t25, w_platform_x * t26);
+        let t1337 = 0.7071054825112363 * t1332;
+        let t1338 = t1330 + t1337;
+        let t1339 = 0.7071080798594735 * t1332;
+        let t1340 = t1329 - t1339;
+        let t1341 = mul_add(0.7071080798594735, t1335, 0.7071054825112363 * t1334);
+        let t1342 = mul_add(0.7071054825112363, t1335, -0.7071080798594735 * t1334);
+        let t1343 = mul_add(p.left_left_s0_origin_x, -t24, -w_platform_z * t36)
+            + mul_add(p.left_left_s0_origin_z, t1340, t1341);
+        let t1344 = mul_add(p.left_left_s0_origin_x, t23, p.left_left_s0_origin_z * t22)
+            + (t1342 + mul_add(p.left_left_s0_origin_z, -t1338, p.left_left_s0_origin_x * t1333));
+        let t1345 = mul_add(p.left_left_s0_origin_z, -t24, t17 * t36)
+            + mul_add(p.left_left_s0_origin_x, -t1340, t1336);
+        let t1346 = mul_add(
+            left_left_s0_dot,
+            w_left_left_s0_y,
+            mul_add(s_left_left_s0, t1340, c_left_left_s0 * t1338),
+        );
+        let t1347 = mul_add(
+            left_left_s0_dot,
+            -w_left_left_s0_x,
+            mul_add(s_left_left_s0, -t1338, c_left_left_s0 * t1340),
+        );
+        let t1348 = mul_add(s_left_left_s0, t1344, c_left_left_s0 * t1343);
+        let t1349 = mul_add(s_left_left_s0, -t1343, c_left_left_s0 * t1344);
+        let t1350 = mul_add(p.left_left_s1_origin_x, -t35, -w_left_left_s0_z * t43)
+            + mul_add(p.left_left_s1_origin_z, t1347, t1348);
+        let t1351 = mul_add(
+            w_left_left_s0_x * w_left_left_s0_y,
+            p.left_left_s1_origin_x,
+            w_left_left_s0_y * w_left_left_s0_z * p.left_left_s1_origin_z,
+        )
+            + (t1349 + mul_add(p.left_left_s1_origin_z, -t1346, p.left_left_s1_origin_x * t1333));
+        let t1352 = mul_add(p.left_left_s1_origin_z, -t35, w_left_left_s0_x * t43)
+            + mul_add(p.left_left_s1_origin_x, -t1347, t1345);
+        let t1353 = 0.0000000000048965888601467475 * t1333;
+        let t1354 = t1353 + t1347;
+        let t1355 = mul_add(
+            left_left_s1_dot,
+            w_left_left_s1_y,
+            mul_add(
+                s_left_left_s1,
+                -t1333,
+                mul_add(
+                    0.0000000000048965888601467475 * s_left_left_s1,
+                    t1347,
+                    c_left_left_s1 * t1346,
+                ),
+            ),
+        );
+        let t1356 = mul_add(
+            left_left_s1_dot,
+            -w_left_left_s1_x,
+            mul_add(
+                c_left_left_s1,
+                -t1333,
+                mul_add(
+                    0.0000000000048965888601467475 * c_left_left_s1,
+                    t1347,
+                    -s_left_left_s1 * t1346,
+                ),
+            ),
+        );
+        let t1357 = mul_add(
+            s_left_left_s1,
+            -t1352,
+            mul_add(0.0000000000048965888601467475 * s_left_left_s1, t1351, c_left_left_s1 * t1350),
+        );
+        let t1358 = mul_add(
+            c_left_left_s1,
+            -t1352,
+            mul_add(
+                0.0000000000048965888601467475 * c_left_left_s1,
+                t1351,
+                -s_left_left_s1 * t1350,
+            ),
+        );
+        let t1359 = mul_add(0.0000000000048965888601467475, t1352, t1351);
+        let t1360 = t1357
+            + mul_add(
+                w_left_left_s1_y * w_left_left_s1_y,
+                -p.left_left_e0_origin_x,
+                -w_left_left_s1_z * w_left_left_s1_z * p.left_left_e0_origin_x,
+            );
+        let t1361 = mul_add(w_left_left_s1_y, t51, mul_add(p.left_left_e0_origin_x, t1354, t1358));
+        let t1362 = mul_add(w_left_left_s1_z, t51, mul_add(p.left_left_e0_origin_x, -t1356, t1359));
+        let t1363 = mul_add(0.0000000000048965888601467475, t1354 - t1356, t1355);
+        let t1364 = mul_add(
+            left_left_e0_dot,
+            w_left_left_e0_y,
+            mul_add(s_left_left_e0, t1354, mul_add(t56, t1356, t54 * t1355)),
+        );
+        let t1365 = mul_add(
+            left_left_e0_dot,
+            -w_left_left_e0_x,
+            mul_add(c_left_left_e0, t1354, mul_add(t57, t1356, t55 * t1355)),
+        );
+        let t1366 = mul_add(s_left_left_e0, t1362, mul_add(t56, t1361, t54 * t1360));
+        let t1367 = mul_add(c_left_left_e0, t1362, mul_add(t57, t1361, t55 * t1360));
+        let t1368 = mul_add(0.0000000000048965888601467475, -(t1361 - t1362), t1360);
+        let t1369 = mul_add(p.left_left_e1_origin_x, -t58, -w_left_left_e0_z * t69)
+            + mul_add(p.left_left_e1_origin_z, t1365, t1366);
+        let t1370 = mul_add(
+            w_left_left_e0_x * w_left_left_e0_y,
+            p.left_left_e1_origin_x,
+            w_left_left_e0_y * w_left_left_e0_z * p.left_left_e1_origin_z,
+        )
+            + (t1367 + mul_add(p.left_left_e1_origin_z, -t1364, p.left_left_e1_origin_x * t1363));
+        let t1371 = mul_add(p.left_left_e1_origin_z, -t58, w_left_left_e0_x * t69)
+            + mul_add(p.left_left_e1_origin_x, -t1365, t1368);
+        let t1372 = mul_add(
+            0.0000000000048965888601467475,
+            -t1364,
+            mul_add(0.000000000000000000000023976582465313225, t1363, t1365),
+        );
+        let t1373 = mul_add(
+            left_left_e1_dot,
+            w_left_left_e1_y,
+            mul_add(
+                0.0000000000048965888601467475 * s_left_left_e1,
+                t1365,
+                mul_add(t67, t1363, t66 * t1364),
+            ),
+        );
+        let t1374 = mul_add(
+            left_left_e1_dot,
+            -w_left_left_e1_x,
+            mul_add(
+                0.0000000000048965888601467475 * c_left_left_e1,
+                t1365,
+                mul_add(t68, t1363, t67 * t1364),
+            ),
+        );
+        let t1375 = mul_add(
+            0.0000000000048965888601467475 * s_left_left_e1,
+            t1370,
+            mul_add(t67, t1371, t66 * t1369),
+        );
+        let t1376 = mul_add(
+            0.0000000000048965888601467475 * c_left_left_e1,
+            t1370,
+            mul_add(t68, t1371, t67 * t1369),
+        );
+        let t1377 = mul_add(
+            0.000000000000000000000023976582465313225,
+            t1371,
+            mul_add(-0.0000000000048965888601467475, t1369, t1370),
+        );
+        let t1378 = t1375
+            + mul_add(
+                w_left_left_e1_y * w_left_left_e1_y,
+                -p.left_left_w0_origin_x,
+                -w_left_left_e1_z * w_left_left_e1_z * p.left_left_w0_origin_x,
+            );
+        let t1379 = mul_add(w_left_left_e1_y, t76, mul_add(p.left_left_w0_origin_x, t1372, t1376));
+        let t1380 = mul_add(w_left_left_e1_z, t76, mul_add(p.left_left_w0_origin_x, -t1374, t1377));
+        let t1381 = mul_add(0.0000000000048965888601467475, t1372 - t1374, t1373);
+        let t1382 = mul_add(
+            left_left_w0_dot,
+            w_left_left_w0_y,
+            mul_add(s_left_left_w0, t1372, mul_add(t81, t1374, t79 * t1373)),
+        );
+        let t1383 = mul_add(
+            left_left_w0_dot,
+            -w_left_left_w0_x,
+            mul_add(c_left_left_w0, t1372, mul_add(t82, t1374, t80 * t1373)),
+        );
+        let t1384 = mul_add(s_left_left_w0, t1380, mul_add(t81, t1379, t79 * t1378));
+        let t1385 = mul_add(c_left_left_w0, t1380, mul_add(t82, t1379, t80 * t1378));
+        let t1386 = mul_add(0.0000000000048965888601467475, -(t1379 - t1380), t1378);
+        let t1387 = mul_add(p.left_left_w1_origin_x, -t83, -w_left_left_w0_z * t94)
+            + mul_add(p.left_left_w1_origin_z, t1383, t1384);
+        let t1388 = mul_add(
+            w_left_left_w0_x * w_left_left_w0_y,
+            p.left_left_w1_origin_x,
+            w_left_left_w0_y * w_left_left_w0_z * p.left_left_w1_origin_z,
+        )
+            + (t1385 + mul_add(p.left_left_w1_origin_z, -t1382, p.left_left_w1_origin_x * t1381));
+        let t1389 = mul_add(p.left_left_w1_origin_z, -t83, w_left_left_w0_x * t94)
+            + mul_add(p.left_left_w1_origin_x, -t1383, t1386);
+        let t1390 = mul_add(
+            0.0000000000048965888601467475,
+            -t1382,
+            mul_add(0.000000000000000000000023976582465313225, t1381, t1383),
+        );
+        let t1391 = mul_add(
+            left_left_w1_dot,
+            w_left_left_w1_y,
+            mul_add(
+                0.0000000000048965888601467475 * s_left_left_w1,
+                t1383,
+                mul_add(t92, t1381, t91 * t1382),
+            ),
+        );
+        let t1392 = mul_add(
+            left_left_w1_dot,
+            -w_left_left_w1_x,
+            mul_add(
+                0.0000000000048965888601467475 * c_left_left_w1,
+                t1383,
+                mul_add(t93, t1381, t92 * t1382),
+            ),
+        );
+        let t1393 = mul_add(
+            0.0000000000048965888601467475 * s_left_left_w1,
+            t1388,
+            mul_add(t92, t1389, t91 * t1387),
+        );
+        let t1394 = mul_add(
+            0.0000000000048965888601467475 * c_left_left_w1,
+            t1388,
+            mul_add(t93, t1389, t92 * t1387),
+        );
+        let t1395 = mul_add(
+            0.000000000000000000000023976582465313225,
+            t1389,
+            mul_add(-0.0000000000048965888601467475, t1387, t1388),
+        );
+        let t1396 = t1393
+            + mul_add(
+                w_left_left_w1_y * w_left_left_w1_y,
+                -p.left_left_w2_origin_x,
+                -w_left_left_w1_z * w_left_left_w1_z * p.left_left_w2_origin_x,
+            );
+        let t1397 = mul_add(w_left_left_w1_y, t101, mul_add(p.left_left_w2_origin_x, t1390, t1394));
+        let t1398 = mul_add(
+            w_left_left_w1_z,
+            t101,
+            mul_add(p.left_left_w2_origin_x, -t1392, t1395),
+        );
+        let t1399 = mul_add(0.0000000000048965888601467475, t1390 - t1392, t1391);
+        let t1400 = mul_add(
+            left_left_w2_dot,
+            w_left_left_w2_y,
+            mul_add(s_left_left_w2, t1390, mul_add(t106, t1392, t104 * t1391)),
+        );
+        let t1401 = mul_add(
+            left_left_w2_dot,
+            -w_left_left_w2_x,
+            mul_add(c_left_left_w2, t1390, mul_add(t107, t1392, t105 * t1391)),
+        );
+        let t1402 = mul_add(p.right_mount_y, -t1333, p.right_mount_z * t1328)
+            + mul_add(w_platform_z, -t117, w_platform_y * t118);
+        let t1403 = mul_add(p.right_mount_z, -t1332, p.right_mount_x * t1333)
+            + mul_add(w_platform_x, -t118, w_platform_z * t116);
+        let t1404 = -t1330 + t1337;
+        let t1405 = t1329 + t1339;
+        let t1406 = mul_add(p.right_right_s0_origin_x, -t115, -w_platform_z * t123)
+            + mul_add(
+                p.right_right_s0_origin_z,
+                t1405,
+                mul_add(0.7071080798594735, -t1403, 0.7071054825112363 * t1402),
+            );
+        let t1407 = mul_add(
+            t113 * t114,
+            p.right_right_s0_origin_x,
+            w_platform_z * t114 * p.right_right_s0_origin_z,
+        )
+            + (mul_add(0.7071054825112363, t1403, 0.7071080798594735 * t1402)
+                    + mul_add(p.right_right_s0_origin_z, -t1404, p.right_right_s0_origin_x * t1333));
+        let t1408 = mul_add(p.right_right_s0_origin_z, -t115, t113 * t123)
+            + mul_add(
+                p.right_right_s0_origin_x,
+                -t1405,
+                mul_add(p.right_mount_y, t1332, -p.right_mount_x * t1328)
+                    + mul_add(w_platform_y, -t116, w_platform_x * t117),
+            );
+        let t1409 = mul_add(
+            right_right_s0_dot,
+            w_right_right_s0_y,
+            mul_add(s_right_right_s0, t1405, c_right_right_s0 * t1404),
+        );
+        let t1410 = mul_add(
+            right_right_s0_dot,
+            -w_right_right_s0_x,
+            mul_add(s_right_right_s0, -t1404, c_right_right_s0 * t1405),
+        );
+        let t1411 = mul_add(s_right_right_s0, t1407, c_right_right_s0 * t1406);
+        let t1412 = mul_add(s_right_right_s0, -t1406, c_right_right_s0 * t1407);
+        let t1413 = mul_add(p.right_right_s1_origin_x, -t122, -w_right_right_s0_z * t130)
+            + mul_add(p.right_right_s1_origin_z, t1410, t1411);
+        let t1414 = mul_add(
+            w_right_right_s0_x * w_right_right_s0_y,
+            p.right_right_s1_origin_x,
+            w_right_right_s0_y * w_right_right_s0_z * p.right_right_s1_origin_z,
+        )
+            + (t1412
+                    + mul_add(p.right_right_s1_origin_z, -t1409, p.right_right_s1_origin_x * t1333));
+        let t1415 = mul_add(p.right_right_s1_origin_z, -t122, w_right_right_s0_x * t130)
+            + mul_add(p.right_right_s1_origin_x, -t1410, t1408);
+        let t1416 = t1353 + t1410;
+        let t1417 = mul_add(
+            right_right_s1_dot,
+            w_right_right_s1_y,
+            mul_add(
+                s_right_right_s1,
+                -t1333,
+                mul_add(
+                    0.0000000000048965888601467475 * s_right_right_s1,
+                    t1410,
+                    c_right_right_s1 * t1409,
+                ),
+            ),
+        );
+        let t1418 = mul_add(
+            right_right_s1_dot,
+            -w_right_right_s1_x,
+            mul_add(
+                c_right_right_s1,
+                -t1333,
+                mul_add(
+                    0.0000000000048965888601467475 * c_right_right_s1,
+                    t1410,
+                    -s_right_right_s1 * t1409,
+                ),
+            ),
+        );
+        let t1419 = mul_add(
+            s_right_right_s1,
+            -t1415,
+            mul_add(
+                0.0000000000048965888601467475 * s_right_right_s1,
+                t1414,
+                c_right_right_s1 * t1413,
+            ),
+        );
+        let t1420 = mul_add(
+            c_right_right_s1,
+            -t1415,
+            mul_add(
+                0.0000000000048965888601467475 * c_right_right_s1,
+                t1414,
+                -s_right_right_s1 * t1413,
+            ),
+        );
+        let t1421 = mul_add(0.0000000000048965888601467475, t1415, t1414);
+        let t1422 = t1419
+            + mul_add(
+                w_right_right_s1_y * w_right_right_s1_y,
+                -p.right_right_e0_origin_x,
+                -w_right_right_s1_z * w_right_right_s1_z * p.right_right_e0_origin_x,
+            );
+        let t1423 = mul_add(
+            w_right_right_s1_y,
+            t137,
+            mul_add(p.right_right_e0_origin_x, t1416, t1420),
+        );
+        let t1424 = mul_add(
+            w_right_right_s1_z,
+            t137,
+            mul_add(p.right_right_e0_origin_x, -t1418, t1421),
+        );
+        let t1425 = mul_add(0.0000000000048965888601467475, t1416 - t1418, t1417);
+        let t1426 = mul_add(
+            right_right_e0_dot,
+            w_right_right_e0_y,
+            mul_add(s_right_right_e0, t1416, mul_add(t142, t1418, t140 * t1417)),
+        );
+        let t1427 = mul_add(
+            right_right_e0_dot,
+            -w_right_right_e0_x,
+            mul_add(c_right_right_e0, t1416, mul_add(t143, t1418, t141 * t1417)),
+        );
+        let t1428 = mul_add(s_right_right_e0, t1424, mul_add(t142, t1423, t140 * t1422));
+        let t1429 = mul_add(c_right_right_e0, t1424, mul_add(t143, t1423, t141 * t1422));
+        let t1430 = mul_add(0.0000000000048965888601467475, -(t1423 - t1424), t1422);
+        let t1431 = mul_add(p.right_right_e1_origin_x, -t144, -w_right_right_e0_z * t155)
+            + mul_add(p.right_right_e1_origin_z, t1427, t1428);
+        let t1432 = mul_add(
+            w_right_right_e0_x * w_right_right_e0_y,
+            p.right_right_e1_origin_x,
+            w_right_right_e0_y * w_right_right_e0_z * p.right_right_e1_origin_z,
+        )
+            + (t1429
+                    + mul_add(p.right_right_e1_origin_z, -t1426, p.right_right_e1_origin_x * t1425));
+        let t1433 = mul_add(p.right_right_e1_origin_z, -t144, w_right_right_e0_x * t155)
+            + mul_add(p.right_right_e1_origin_x, -t1427, t1430);
+        let t1434 = mul_add(
+            0.0000000000048965888601467475,
+            -t1426,
+            mul_add(0.000000000000000000000023976582465313225, t1425, t1427),
+        );
+        let t1435 = mul_add(
+            right_right_e1_dot,
+            w_right_right_e1_y,
+            mul_add(
+                0.0000000000048965888601467475 * s_right_right_e1,
+                t1427,
+                mul_add(t153, t1425, t152 * t1426),
+            ),
+        );
+        let t1436 = mul_add(
+            right_right_e1_dot,
+            -w_right_right_e1_x,
+            mul_add(
+                0.0000000000048965888601467475 * c_right_right_e1,
+                t1427,
+                mul_add(t154, t1425, t153 * t1426),
+            ),
+        );
+        let t1437 = mul_add(
+            0.0000000000048965888601467475 * s_right_right_e1,
+            t1432,
+            mul_add(t153, t1433, t152 * t1431),
+        );
+        let t1438 = mul_add(
+            0.0000000000048965888601467475 * c_right_right_e1,
+            t1432,
+            mul_add(t154, t1433, t153 * t1431),
+        );
+        let t1439 = mul_add(
+            0.000000000000000000000023976582465313225,
+            t1433,
+            mul_add(-0.0000000000048965888601467475, t1431, t1432),
+        );
+        let t1440 = t1437
+            + mul_add(
+                w_right_right_e1_y * w_right_right_e1_y,
+                -p.right_right_w0_origin_x,
+                -w_right_right_e1_z * w_right_right_e1_z * p.right_right_w0_origin_x,
+            );
+        let t1441 = mul_add(
+            w_right_right_e1_y,
+            t162,
+            mul_add(p.right_right_w0_origin_x, t1434, t1438),
+        );
+        let t1442 = mul_add(
+            w_right_right_e1_z,
+            t162,
+            mul_add(p.right_right_w0_origin_x, -t1436, t1439),
+        );
+        let t1443 = mul_add(0.0000000000048965888601467475, t1434 - t1436, t1435);
+        let t1444 = mul_add(
+            right_right_w0_dot,
+            w_right_right_w0_y,
+            mul_add(s_right_right_w0, t1434, mul_add(t167, t1436, t165 * t1435)),
+        );
+        let t1445 = mul_add(
+            right_right_w0_dot,
+            -w_right_right_w0_x,
+            mul_add(c_right_right_w0, t1434, mul_add(t168, t1436, t166 * t1435)),
+        );
+        let t1446 = mul_add(s_right_right_w0, t1442, mul_add(t167, t1441, t165 * t1440));
+        let t1447 = mul_add(c_right_right_w0, t1442, mul_add(t168, t1441, t166 * t1440));
+        let t1448 = mul_add(0.0000000000048965888601467475, -(t1441 - t1442), t1440);
+        let t1449 = mul_add(p.right_right_w1_origin_x, -t169, -w_right_right_w0_z * t180)
+            + mul_add(p.right_right_w1_origin_z, t1445, t1446);
+        let t1450 = mul_add(
+            w_right_right_w0_x * w_right_right_w0_y,
+            p.right_right_w1_origin_x,
+            w_right_right_w0_y * w_right_right_w0_z * p.right_right_w1_origin_z,
+        )
+            + (t1447
+                    + mul_add(p.right_right_w1_origin_z, -t1444, p.right_right_w1_origin_x * t1443));
+        let t1451 = mul_add(p.right_right_w1_origin_z, -t169, w_right_right_w0_x * t180)
+            + mul_add(p.right_right_w1_origin_x, -t1445, t1448);
+        let t1452 = mul_add(
+            0.0000000000048965888601467475,
+            -t1444,
+            mul_add(0.000000000000000000000023976582465313225, t1443, t1445),
+        );
+        let t1453 = mul_add(
+            right_right_w1_dot,
+            w_right_right_w1_y,
+            mul_add(
+                0.0000000000048965888601467475 * s_right_right_w1,
+                t1445,
+                mul_add(t178, t1443, t177 * t1444),
+            ),
+        );
+        let t1454 = mul_add(
+            right_right_w1_dot,
+            -w_right_right_w1_x,
+            mul_add(
+                0.0000000000048965888601467475 * c_right_right_w1,
+                t1445,
+                mul_add(t179, t1443, t178 * t1444),
+            ),
+        );
+        let t1455 = mul_add(
+            0.0000000000048965888601467475 * s_right_right_w1,
+            t1450,
+            mul_add(t178, t1451, t177 * t1449),
+        );
+        let t1456 = mul_add(
+            0.0000000000048965888601467475 * c_right_right_w1,
+            t1450,
+            mul_add(t179, t1451, t178 * t1449),
+        );
+        let t1457 = mul_add(
+            0.000000000000000000000023976582465313225,
+            t1451,
+            mul_add(-0.0000000000048965888601467475, t1449, t1450),
+        );
+        let t1458 = t1455
+            + mul_add(
+                w_right_right_w1_y * w_right_right_w1_y,
+                -p.right_right_w2_origin_x,
+                -w_right_right_w1_z * w_right_right_w1_z * p.right_right_w2_origin_x,
+            );
+        let t1459 = mul_add(
+            w_right_right_w1_y,
+            t187,
+            mul_add(p.right_right_w2_origin_x, t1452, t1456),
+        );
+        let t1460 = mul_add(
+            w_right_right_w1_z,
+            t187,
+            mul_add(p.right_right_w2_origin_x, -t1454, t1457),
+        );
+        let t1461 = mul_add(0.0000000000048965888601467475, t1452 - t1454, t1453);
+        let t1462 = mul_add(
+            right_right_w2_dot,
+            w_right_right_w2_y,
+            mul_add(s_right_right_w2, t1452, mul_add(t193, t1454, t191 * t1453)),
+        );
+        let t1463 = mul_add(
+            right_right_w2_dot,
+            -w_right_right_w2_x,
+            mul_add(c_right_right_w2, t1452, mul_add(t194, t1454, t192 * t1453)),
+        );
+        let t1464 = mul_add(s_right_right_w2, t1460, mul_add(t193, t1459, t191 * t1458));
+        let t1465 = mul_add(c_right_right_w2, t1460, mul_add(t194, t1459, t192 * t1458));
+        let t1466 = mul_add(0.0000000000048965888601467475, -(t1459 - t1460), t1458);
+        let t1467 = 2.0 * w_right_right_w2_x * right_r_gripper_l_finger_joint_dot;
+        let t1468 = 2.0 * w_right_right_w2_z * right_r_gripper_l_finger_joint_dot;
+        let t1469 = mul_add(w_left_left_s0_z, -t219, w_left_left_s0_y * t220)
+            + (t1348 + mul_add(p.left_left_s0_com_y, -t1333, p.left_left_s0_com_z * t1347));
+        let t1470 = mul_add(w_left_left_s0_x, -t220, w_left_left_s0_z * t218)
+            + (t1349 + mul_add(p.left_left_s0_com_z, -t1346, p.left_left_s0_com_x * t1333));
+        let t1471 = mul_add(w_left_left_s0_y, -t218, w_left_left_s0_x * t219)
+            + (t1345 + mul_add(p.left_left_s0_com_x, -t1347, p.left_left_s0_com_y * t1346));
+        let t1472 = mul_add(
+            w_left_left_s0_x,
+            p.left_left_s0_inertia_xx,
+            mul_add(
+                w_left_left_s0_y,
+                p.left_left_s0_inertia_xy,
+                w_left_left_s0_z * p.left_left_s0_inertia_xz,
+            ),
+        );
+        let t1473 = mul_add(
+            w_left_left_s0_x,
+            p.left_left_s0_inertia_xy,
+            mul_add(
+                w_left_left_s0_y,
+                p.left_left_s0_inertia_yy,
+                w_left_left_s0_z * p.left_left_s0_inertia_yz,
+            ),
+        );
+        let t1474 = mul_add(
+            w_left_left_s0_x,
+            p.left_left_s0_inertia_xz,
+            mul_add(
+                w_left_left_s0_y,
+                p.left_left_s0_inertia_yz,
+                w_left_left_s0_z * p.left_left_s0_inertia_zz,
+            ),
+        );
+        let t1475 = mul_add(w_left_left_s1_z, -t222, w_left_left_s1_y * t223)
+            + (t1357 + mul_add(p.left_left_s1_com_y, -t1354, p.left_left_s1_com_z * t1356));
+        let t1476 = mul_add(w_left_left_s1_x, -t223, w_left_left_s1_z * t221)
+            + (t1358 + mul_add(p.left_left_s1_com_z, -t1355, p.left_left_s1_com_x * t1354));
+        let t1477 = mul_add(w_left_left_s1_y, -t221, w_left_left_s1_x * t222)
+            + (t1359 + mul_add(p.left_left_s1_com_x, -t1356, p.left_left_s1_com_y * t1355));
+        let t1478 = mul_add(
+            w_left_left_s1_x,
+            p.left_left_s1_inertia_xx,
+            mul_add(
+                w_left_left_s1_y,
+                p.left_left_s1_inertia_xy,
+                w_left_left_s1_z * p.left_left_s1_inertia_xz,
+            ),
+        );
+        let t1479 = mul_add(
+            w_left_left_s1_x,
+            p.left_left_s1_inertia_xy,
+            mul_add(
+                w_left_left_s1_y,
+                p.left_left_s1_inertia_yy,
+                w_left_left_s1_z * p.left_left_s1_inertia_yz,
+            ),
+        );
+        let t1480 = mul_add(
+            w_left_left_s1_x,
+            p.left_left_s1_inertia_xz,
+            mul_add(
+                w_left_left_s1_y,
+                p.left_left_s1_inertia_yz,
+                w_left_left_s1_z * p.left_left_s1_inertia_zz,
+            ),
+        );
+        let t1481 = mul_add(w_left_left_e0_z, -t225, w_left_left_e0_y * t226)
+            + (t1366 + mul_add(p.left_left_e0_com_y, -t1363, p.left_left_e0_com_z * t1365));
+        let t1482 = mul_add(w_left_left_e0_x, -t226, w_left_left_e0_z * t224)
+            + (t1367 + mul_add(p.left_left_e0_com_z, -t1364, p.left_left_e0_com_x * t1363));
+        let t1483 = mul_add(w_left_left_e0_y, -t224, w_left_left_e0_x * t225)
+            + (t1368 + mul_add(p.left_left_e0_com_x, -t1365, p.left_left_e0_com_y * t1364));
+        let t1484 = mul_add(
+            w_left_left_e0_x,
+            p.left_left_e0_inertia_xx,
+            mul_add(
+                w_left_left_e0_y,
+                p.left_left_e0_inertia_xy,
+                w_left_left_e0_z * p.left_left_e0_inertia_xz,
+            ),
+        );
+        let t1485 = mul_add(
+            w_left_left_e0_x,
+            p.left_left_e0_inertia_xy,
+            mul_add(
+                w_left_left_e0_y,
+                p.left_left_e0_inertia_yy,
+                w_left_left_e0_z * p.left_left_e0_inertia_yz,
+            ),
+        );
+        let t1486 = mul_add(
+            w_left_left_e0_x,
+            p.left_left_e0_inertia_xz,
+            mul_add(
+                w_left_left_e0_y,
+                p.left_left_e0_inertia_yz,
+                w_left_left_e0_z * p.left_left_e0_inertia_zz,
+            ),
+        );
+        let t1487 = mul_add(w_left_left_e1_z, -t228, w_left_left_e1_y * t229)
+            + (t1375 + mul_add(p.left_left_e1_com_y, -t1372, p.left_left_e1_com_z * t1374));
+        let t1488 = mul_add(w_left_left_e1_x, -t229, w_left_left_e1_z * t227)
+            + (t1376 + mul_add(p.left_left_e1_com_z, -t1373, p.left_left_e1_com_x * t1372));
+        let t1489 = mul_add(w_left_left_e1_y, -t227, w_left_left_e1_x * t228)
+            + (t1377 + mul_add(p.left_left_e1_com_x, -t1374, p.left_left_e1_com_y * t1373));
+        let t1490 = mul_add(
+            w_left_left_e1_x,
+            p.left_left_e1_inertia_xx,
+            mul_add(
+                w_left_left_e1_y,
+                p.left_left_e1_inertia_xy,
+                w_left_left_e1_z * p.left_left_e1_inertia_xz,
+            ),
+        );
+        let t1491 = mul_add(
+            w_left_left_e1_x,
+            p.left_left_e1_inertia_xy,
+            mul_add(
+                w_left_left_e1_y,
+                p.left_left_e1_inertia_yy,
+                w_left_left_e1_z * p.left_left_e1_inertia_yz,
+            ),
+        );
+        let t1492 = mul_add(
+            w_left_left_e1_x,
+            p.left_left_e1_inertia_xz,
+            mul_add(
+                w_left_left_e1_y,
+                p.left_left_e1_inertia_yz,
+                w_left_left_e1_z * p.left_left_e1_inertia_zz,
+            ),
+        );
+        let t1493 = mul_add(w_left_left_w0_z, -t231, w_left_left_w0_y * t232)
+            + (t1384 + mul_add(p.left_left_w0_com_y, -t1381, p.left_left_w0_com_z * t1383));
+        let t1494 = mul_add(w_left_left_w0_x, -t232, w_left_left_w0_z * t230)
+            + (t1385 + mul_add(p.left_left_w0_com_z, -t1382, p.left_left_w0_com_x * t1381));
+        let t1495 = mul_add(w_left_left_w0_y, -t230, w_left_left_w0_x * t231)
+            + (t1386 + mul_add(p.left_left_w0_com_x, -t1383, p.left_left_w0_com_y * t1382));
+        let t1496 = mul_add(
+            w_left_left_w0_x,
+            p.left_left_w0_inertia_xx,
+            mul_add(
+                w_left_left_w0_y,
+                p.left_left_w0_inertia_xy,
+                w_left_left_w0_z * p.left_left_w0_inertia_xz,
+            ),
+        );
+        let t1497 = mul_add(
+            w_left_left_w0_x,
+            p.left_left_w0_inertia_xy,
+            mul_add(
+                w_left_left_w0_y,
+                p.left_left_w0_inertia_yy,
+                w_left_left_w0_z * p.left_left_w0_inertia_yz,
+            ),
+        );
+        let t1498 = mul_add(
+            w_left_left_w0_x,
+            p.left_left_w0_inertia_xz,
+            mul_add(
+                w_left_left_w0_y,
+                p.left_left_w0_inertia_yz,
+                w_left_left_w0_z * p.left_left_w0_inertia_zz,
+            ),
+        );
+        let t1499 = mul_add(w_left_left_w1_z, -t234, w_left_left_w1_y * t235)
+            + (t1393 + mul_add(p.left_left_w1_com_y, -t1390, p.left_left_w1_com_z * t1392));
+        let t1500 = mul_add(w_left_left_w1_x, -t235, w_left_left_w1_z * t233)
+            + (t1394 + mul_add(p.left_left_w1_com_z, -t1391, p.left_left_w1_com_x * t1390));
+        let t1501 = mul_add(w_left_left_w1_y, -t233, w_left_left_w1_x * t234)
+            + (t1395 + mul_add(p.left_left_w1_com_x, -t1392, p.left_left_w1_com_y * t1391));
+        let t1502 = mul_add(
+            w_left_left_w1_x,
+            p.left_left_w1_inertia_xx,
+            mul_add(
+                w_left_left_w1_y,
+                p.left_left_w1_inertia_xy,
+                w_left_left_w1_z * p.left_left_w1_inertia_xz,
+            ),
+        );
+        let t1503 = mul_add(
+            w_left_left_w1_x,
+            p.left_left_w1_inertia_xy,
+            mul_add(
+                w_left_left_w1_y,
+                p.left_left_w1_inertia_yy,
+                w_left_left_w1_z * p.left_left_w1_inertia_yz,
+            ),
+        );
+        let t1504 = mul_add(
+            w_left_left_w1_x,
+            p.left_left_w1_inertia_xz,
+            mul_add(
+                w_left_left_w1_y,
+                p.left_left_w1_inertia_yz,
+                w_left_left_w1_z * p.left_left_w1_inertia_zz,
+            ),
+        );
+        let t1505 = mul_add(w_left_left_w2_z, -t237, w_left_left_w2_y * t238)
+            + (mul_add(s_left_left_w2, t1398, mul_add(t106, t1397, t104 * t1396))
+                    + mul_add(p.left_left_w2_com_y, -t1399, p.left_left_w2_com_z * t1401));
+        let t1506 = p.left_left_w2_mass * t1505;
+        let t1507 = mul_add(w_left_left_w2_x, -t238, w_left_left_w2_z * t236)
+            + (mul_add(c_left_left_w2, t1398, mul_add(t107, t1397, t105 * t1396))
+                    + mul_add(p.left_left_w2_com_z, -t1400, p.left_left_w2_com_x * t1399));
+        let t1508 = p.left_left_w2_mass * t1507;
+        let t1509 = mul_add(w_left_left_w2_y, -t236, w_left_left_w2_x * t237)
+            + (mul_add(0.0000000000048965888601467475, -(t1397 - t1398), t1396)
+                    + mul_add(p.left_left_w2_com_x, -t1401, p.left_left_w2_com_y * t1400));
+        let t1510 = p.left_left_w2_mass * t1509;
+        let t1511 = mul_add(
+            w_left_left_w2_x,
+            p.left_left_w2_inertia_xx,
+            mul_add(
+                w_left_left_w2_y,
+                p.left_left_w2_inertia_xy,
+                w_left_left_w2_z * p.left_left_w2_inertia_xz,
+            ),
+        );
+        let t1512 = mul_add(
+            w_left_left_w2_x,
+            p.left_left_w2_inertia_xy,
+            mul_add(
+                w_left_left_w2_y,
+                p.left_left_w2_inertia_yy,
+                w_left_left_w2_z * p.left_left_w2_inertia_yz,
+            ),
+        );
+        let t1513 = mul_add(
+            w_left_left_w2_x,
+            p.left_left_w2_inertia_xz,
+            mul_add(
+                w_left_left_w2_y,
+                p.left_left_w2_inertia_yz,
+                w_left_left_w2_z * p.left_left_w2_inertia_zz,
+            ),
+        );
+        let t1514 = mul_add(t1507, -t111, t1509 * t110)
+            + (mul_add(
+                    p.left_left_w2_inertia_xz,
+                    t1399,
+                    mul_add(p.left_left_w2_inertia_xy, t1401, p.left_left_w2_inertia_xx * t1400),
+                )
+                    + mul_add(w_left_left_w2_z, -t1512, w_left_left_w2_y * t1513));
+        let t1515 = mul_add(t1509, -t109, t1505 * t111)
+            + (mul_add(
+                    p.left_left_w2_inertia_yz,
+                    t1399,
+                    mul_add(p.left_left_w2_inertia_yy, t1401, p.left_left_w2_inertia_xy * t1400),
+                )
+                    + mul_add(w_left_left_w2_x, -t1513, w_left_left_w2_z * t1511));
+        let t1516 = mul_add(t1505, -t110, t1507 * t109)
+            + (mul_add(
+                    p.left_left_w2_inertia_zz,
+                    t1399,
+                    mul_add(p.left_left_w2_inertia_yz, t1401, p.left_left_w2_inertia_xz * t1400),
+                )
+                    + mul_add(w_left_left_w2_y, -t1511, w_left_left_w2_x * t1512));
+        let t1517 = mul_add(w_right_right_s0_z, -t240, w_right_right_s0_y * t241)
+            + (t1411 + mul_add(p.right_right_s0_com_y, -t1333, p.right_right_s0_com_z * t1410));
+        let t1518 = mul_add(w_right_right_s0_x, -t241, w_right_right_s0_z * t239)
+            + (t1412 + mul_add(p.right_right_s0_com_z, -t1409, p.right_right_s0_com_x * t1333));
+        let t1519 = mul_add(w_right_right_s0_y, -t239, w_right_right_s0_x * t240)
+            + (t1408 + mul_add(p.right_right_s0_com_x, -t1410, p.right_right_s0_com_y * t1409));
+        let t1520 = mul_add(
+            w_right_right_s0_x,
+            p.right_right_s0_inertia_xx,
+            mul_add(
+                w_right_right_s0_y,
+                p.right_right_s0_inertia_xy,
+                w_right_right_s0_z * p.right_right_s0_inertia_xz,
+            ),
+        );
+        let t1521 = mul_add(
+            w_right_right_s0_x,
+            p.right_right_s0_inertia_xy,
+            mul_add(
+                w_right_right_s0_y,
+                p.right_right_s0_inertia_yy,
+                w_right_right_s0_z * p.right_right_s0_inertia_yz,
+            ),
+        );
+        let t1522 = mul_add(
+            w_right_right_s0_x,
+            p.right_right_s0_inertia_xz,
+            mul_add(
+                w_right_right_s0_y,
+                p.right_right_s0_inertia_yz,
+                w_right_right_s0_z * p.right_right_s0_inertia_zz,
+            ),
+        );
+        let t1523 = mul_add(w_right_right_s1_z, -t243, w_right_right_s1_y * t244)
+            + (t1419 + mul_add(p.right_right_s1_com_y, -t1416, p.right_right_s1_com_z * t1418));
+        let t1524 = mul_add(w_right_right_s1_x, -t244, w_right_right_s1_z * t242)
+            + (t1420 + mul_add(p.right_right_s1_com_z, -t1417, p.right_right_s1_com_x * t1416));
+        let t1525 = mul_add(w_right_right_s1_y, -t242, w_right_right_s1_x * t243)
+            + (t1421 + mul_add(p.right_right_s1_com_x, -t1418, p.right_right_s1_com_y * t1417));
+        let t1526 = mul_add(
+            w_right_right_s1_x,
+            p.right_right_s1_inertia_xx,
+            mul_add(
+                w_right_right_s1_y,
+                p.right_right_s1_inertia_xy,
+                w_right_right_s1_z * p.right_right_s1_inertia_xz,
+            ),
+        );
+        let t1527 = mul_add(
+            w_right_right_s1_x,
+            p.right_right_s1_inertia_xy,
+            mul_add(
+                w_right_right_s1_y,
+                p.right_right_s1_inertia_yy,
+                w_right_right_s1_z * p.right_right_s1_inertia_yz,
+            ),
+        );
+        let t1528 = mul_add(
+            w_right_right_s1_x,
+            p.right_right_s1_inertia_xz,
+            mul_add(
+                w_right_right_s1_y,
+                p.right_right_s1_inertia_yz,
+                w_right_right_s1_z * p.right_right_s1_inertia_zz,
+            ),
+        );
+        let t1529 = mul_add(w_right_right_e0_z, -t246, w_right_right_e0_y * t247)
+            + (t1428 + mul_add(p.right_right_e0_com_y, -t1425, p.right_right_e0_com_z * t1427));
+        let t1530 = mul_add(w_right_right_e0_x, -t247, w_right_right_e0_z * t245)
+            + (t1429 + mul_add(p.right_right_e0_com_z, -t1426, p.right_right_e0_com_x * t1425));
+        let t1531 = mul_add(w_right_right_e0_y, -t245, w_right_right_e0_x * t246)
+            + (t1430 + mul_add(p.right_right_e0_com_x, -t1427, p.right_right_e0_com_y * t1426));
+        let t1532 = mul_add(
+            w_right_right_e0_x,
+            p.right_right_e0_inertia_xx,
+            mul_add(
+                w_right_right_e0_y,
+                p.right_right_e0_inertia_xy,
+                w_right_right_e0_z * p.right_right_e0_inertia_xz,
+            ),
+        );
+        let t1533 = mul_add(
+            w_right_right_e0_x,
+            p.right_right_e0_inertia_xy,
+            mul_add(
+                w_right_right_e0_y,
+                p.right_right_e0_inertia_yy,
+                w_right_right_e0_z * p.right_right_e0_inertia_yz,
+            ),
+        );
+        let t1534 = mul_add(
+            w_right_right_e0_x,
+            p.right_right_e0_inertia_xz,
+            mul_add(
+                w_right_right_e0_y,
+                p.right_right_e0_inertia_yz,
+                w_right_right_e0_z * p.right_right_e0_inertia_zz,
+            ),
+        );
+        let t1535 = mul_add(w_right_right_e1_z, -t249, w_right_right_e1_y * t250)
+            + (t1437 + mul_add(p.right_right_e1_com_y, -t1434, p.right_right_e1_com_z * t1436));
+        let t1536 = mul_add(w_right_right_e1_x, -t250, w_right_right_e1_z * t248)
+            + (t1438 + mul_add(p.right_right_e1_com_z, -t1435, p.right_right_e1_com_x * t1434));
+        let t1537 = mul_add(w_right_right_e1_y, -t248, w_right_right_e1_x * t249)
+            + (t1439 + mul_add(p.right_right_e1_com_x, -t1436, p.right_right_e1_com_y * t1435));
+        let t1538 = mul_add(
+            w_right_right_e1_x,
+            p.right_right_e1_inertia_xx,
+            mul_add(
+                w_right_right_e1_y,
+                p.right_right_e1_inertia_xy,
+                w_right_right_e1_z * p.right_right_e1_inertia_xz,
+            ),
+        );
+        let t1539 = mul_add(
+            w_right_right_e1_x,
+            p.right_right_e1_inertia_xy,
+            mul_add(
+                w_right_right_e1_y,
+                p.right_right_e1_inertia_yy,
+                w_right_right_e1_z * p.right_right_e1_inertia_yz,
+            ),
+        );
+        let t1540 = mul_add(
+            w_right_right_e1_x,
+            p.right_right_e1_inertia_xz,
+            mul_add(
+                w_right_right_e1_y,
+                p.right_right_e1_inertia_yz,
+                w_right_right_e1_z * p.right_right_e1_inertia_zz,
+            ),
+        );
+        let t1541 = mul_add(w_right_right_w0_z, -t252, w_right_right_w0_y * t253)
+            + (t1446 + mul_add(p.right_right_w0_com_y, -t1443, p.right_right_w0_com_z * t1445));
+        let t1542 = mul_add(w_right_right_w0_x, -t253, w_right_right_w0_z * t251)
+            + (t1447 + mul_add(p.right_right_w0_com_z, -t1444, p.right_right_w0_com_x * t1443));
+        let t1543 = mul_add(w_right_right_w0_y, -t251, w_right_right_w0_x * t252)
+            + (t1448 + mul_add(p.right_right_w0_com_x, -t1445, p.right_right_w0_com_y * t1444));
+        let t1544 = mul_add(
+            w_right_right_w0_x,
+            p.right_right_w0_inertia_xx,
+            mul_add(
+                w_right_right_w0_y,
+                p.right_right_w0_inertia_xy,
+                w_right_right_w0_z * p.right_right_w0_inertia_xz,
+            ),
+        );
+        let t1545 = mul_add(
+            w_right_right_w0_x,
+            p.right_right_w0_inertia_xy,
+            mul_add(
+                w_right_right_w0_y,
+                p.right_right_w0_inertia_yy,
+                w_right_right_w0_z * p.right_right_w0_inertia_yz,
+            ),
+        );
+        let t1546 = mul_add(
+            w_right_right_w0_x,
+            p.right_right_w0_inertia_xz,
+            mul_add(
+                w_right_right_w0_y,
+                p.right_right_w0_inertia_yz,
+                w_right_right_w0_z * p.right_right_w0_inertia_zz,
+            ),
+        );
+        let t1547 = mul_add(w_right_right_w1_z, -t255, w_right_right_w1_y * t256)
+            + (t1455 + mul_add(p.right_right_w1_com_y, -t1452, p.right_right_w1_com_z * t1454));
+        let t1548 = mul_add(w_right_right_w1_x, -t256, w_right_right_w1_z * t254)
+            + (t1456 + mul_add(p.right_right_w1_com_z, -t1453, p.right_right_w1_com_x * t1452));
+        let t1549 = mul_add(w_right_right_w1_y, -t254, w_right_right_w1_x * t255)
+            + (t1457 + mul_add(p.right_right_w1_com_x, -t1454, p.right_right_w1_com_y * t1453));
+        let t1550 = mul_add(
+            w_right_right_w1_x,
+            p.right_right_w1_inertia_xx,
+            mul_add(
+                w_right_right_w1_y,
+                p.right_right_w1_inertia_xy,
+                w_right_right_w1_z * p.right_right_w1_inertia_xz,
+            ),
+        );
+        let t1551 = mul_add(
+            w_right_right_w1_x,
+            p.right_right_w1_inertia_xy,
+            mul_add(
+                w_right_right_w1_y,
+                p.right_right_w1_inertia_yy,
+                w_right_right_w1_z * p.right_right_w1_inertia_yz,
+            ),
+        );
+        let t1552 = mul_add(
+            w_right_right_w1_x,
+            p.right_right_w1_inertia_xz,
+            mul_add(
+                w_right_right_w1_y,
+                p.right_right_w1_inertia_yz,
+                w_right_right_w1_z * p.right_right_w1_inertia_zz,
+            ),
+        );
+        let t1553 = mul_add(w_right_right_w2_z, -t258, w_right_right_w2_y * t259)
+            + (t1464 + mul_add(p.right_right_w2_com_y, -t1461, p.right_right_w2_com_z * t1463));
+        let t1554 = mul_add(w_right_right_w2_x, -t259, w_right_right_w2_z * t257)
+            + (t1465 + mul_add(p.right_right_w2_com_z, -t1462, p.right_right_w2_com_x * t1461));
+        let t1555 = mul_add(w_right_right_w2_y, -t257, w_right_right_w2_x * t258)
+            + (t1466 + mul_add(p.right_right_w2_com_x, -t1463, p.right_right_w2_com_y * t1462));
+        let t1556 = mul_add(
+            w_right_right_w2_x,
+            p.right_right_w2_inertia_xx,
+            mul_add(
+                w_right_right_w2_y,
+                p.right_right_w2_inertia_xy,
+                w_right_right_w2_z * p.right_right_w2_inertia_xz,
+            ),
+        );
+        let t1557 = mul_add(
+            w_right_right_w2_x,
+            p.right_right_w2_inertia_xy,
+            mul_add(
+                w_right_right_w2_y,
+                p.right_right_w2_inertia_yy,
+                w_right_right_w2_z * p.right_right_w2_inertia_yz,
+            ),
+        );
+        let t1558 = mul_add(
+            w_right_right_w2_x,
+            p.right_right_w2_inertia_xz,
+            mul_add(
+                w_right_right_w2_y,
+                p.right_right_w2_inertia_yz,
+                w_right_right_w2_z * p.right_right_w2_inertia_zz,
+            ),
+        );
+        let t1559 = mul_add(
+            p.right_r_gripper_l_finger_joint_com_z,
+            t197,
+            p.right_r_gripper_l_finger_joint_com_y * t196,
+        )
+            + ((-t1468
+                        + (mul_add(p.right_r_gripper_l_finger_joint_origin_z, t197, t202 * t196)
+                                + (t1464
+                                        + mul_add(
+                                            t202,
+                                            -t1461,
+                                            p.right_r_gripper_l_finger_joint_origin_z * t1463,
+                                        ))))
+                    + mul_add(
+                        p.right_r_gripper_l_finger_joint_com_y,
+                        -t1461,
+                        p.right_r_gripper_l_finger_joint_com_z * t1463,
+                    ));
+        let t1560 = mul_add(
+            p.right_r_gripper_l_finger_joint_com_y,
+            -t195,
+            w_right_right_w2_z * t260,
+        )
+            + mul_add(
+                p.right_r_gripper_l_finger_joint_com_z,
+                -t1462,
+                mul_add(t202, -t195, w_right_right_w2_z * t203)
+                    + mul_add(p.right_r_gripper_l_finger_joint_origin_z, -t1462, t1465),
+            );
+        let t1561 = mul_add(
+            p.right_r_gripper_l_finger_joint_com_z,
+            -t195,
+            -w_right_right_w2_y * t260,
+        )
+            + mul_add(
+                p.right_r_gripper_l_finger_joint_com_y,
+                t1462,
+                t1467
+                    + (mul_add(
+                            p.right_r_gripper_l_finger_joint_origin_z,
+                            -t195,
+                            -w_right_right_w2_y * t203,
+                        )
+                            + mul_add(t202, t1462, t1466)),
+            );
+        let t1562 = p.right_r_gripper_l_finger_joint_mass * t1560;
+        let t1563 = mul_add(
+            w_right_right_w2_y,
+            p.right_r_gripper_l_finger_joint_inertia_yy,
+            w_right_right_w2_z * p.right_r_gripper_l_finger_joint_inertia_yz,
+        );
+        let t1564 = mul_add(
+            w_right_right_w2_y,
+            p.right_r_gripper_l_finger_joint_inertia_yz,
+            w_right_right_w2_z * p.right_r_gripper_l_finger_joint_inertia_zz,
+        );
+        let t1565 = mul_add(
+            p.right_r_gripper_r_finger_joint_com_z,
+            t197,
+            p.right_r_gripper_r_finger_joint_com_y * t196,
+        )
+            + ((t1468
+                        + (mul_add(p.right_r_gripper_r_finger_joint_origin_z, t197, t210 * t196)
+                                + (t1464
+                                        + mul_add(
+                                            t210,
+                                            -t1461,
+                                            p.right_r_gripper_r_finger_joint_origin_z * t1463,
+                                        ))))
+                    + mul_add(
+                        p.right_r_gripper_r_finger_joint_com_y,
+                        -t1461,
+                        p.right_r_gripper_r_finger_joint_com_z * t1463,
+                    ));
+        let t1566 = mul_add(
+            p.right_r_gripper_r_finger_joint_com_y,
+            -t195,
+            w_right_right_w2_z * t261,
+        )
+            + mul_add(
+                p.right_r_gripper_r_finger_joint_com_z,
+                -t1462,
+                mul_add(t210, -t195, w_right_right_w2_z * t211)
+                    + mul_add(p.right_r_gripper_r_finger_joint_origin_z, -t1462, t1465),
+            );
+        let t1567 = mul_add(
+            p.right_r_gripper_r_finger_joint_com_z,
+            -t195,
+            -w_right_right_w2_y * t261,
+        )
+            + mul_add(
+                p.right_r_gripper_r_finger_joint_com_y,
+                t1462,
+                -t1467
+                    + (mul_add(
+                            p.right_r_gripper_r_finger_joint_origin_z,
+                            -t195,
+                            -w_right_right_w2_y * t211,
+                        )
+                            + mul_add(t210, t1462, t1466)),
+            );
+        let t1568 = p.right_r_gripper_r_finger_joint_mass * t1566;
+        let t1569 = mul_add(
+            w_right_right_w2_y,
+            p.right_r_gripper_r_finger_joint_inertia_yy,
+            w_right_right_w2_z * p.right_r_gripper_r_finger_joint_inertia_yz,
+        );
+        let t1570 = mul_add(
+            w_right_right_w2_y,
+            p.right_r_gripper_r_finger_joint_inertia_yz,
+            w_right_right_w2_z * p.right_r_gripper_r_finger_joint_inertia_zz,
+        );
+        let t1571 = mul_add(
+            p.right_r_gripper_l_finger_joint_mass,
+            t1559,
+            mul_add(p.right_r_gripper_r_finger_joint_mass, t1565, p.right_right_w2_mass * t1553),
+        );
+        let t1572 = t1562 + mul_add(p.right_right_w2_mass, t1554, t1568);
+        let t1573 = mul_add(
+            p.right_r_gripper_l_finger_joint_mass,
+            t1561,
+            mul_add(p.right_r_gripper_r_finger_joint_mass, t1567, p.right_right_w2_mass * t1555),
+        );
+        let t1574 = ((mul_add(t1554, -t201, t1555 * t200)
+                    + (mul_add(
+                            p.right_right_w2_inertia_xz,
+                            t1461,
+                            mul_add(
+                                p.right_right_w2_inertia_xy,
+                                t1463,
+                                p.right_right_w2_inertia_xx * t1462,
+                            ),
+                        )
+                            + mul_add(w_right_right_w2_z, -t1557, w_right_right_w2_y * t1558)))
+                + ((mul_add(t1566, -t217, t1567 * t216)
+                            + mul_add(
+                                p.right_r_gripper_r_finger_joint_inertia_xx,
+                                t1462,
+                                mul_add(w_right_right_w2_z, -t1569, w_right_right_w2_y * t1570),
+                            ))
+                        + mul_add(t1566, -t212, t1567 * t213)))
+            + ((mul_add(t1560, -t209, t1561 * t208)
+                        + mul_add(
+                            p.right_r_gripper_l_finger_joint_inertia_xx,
+                            t1462,
+                            mul_add(w_right_right_w2_z, -t1563, w_right_right_w2_y * t1564),
+                        ))
+                    + mul_add(t1560, -t204, t1561 * t205));
+        let t1575 = ((mul_add(t1555, -t199, t1553 * t201)
+                    + (mul_add(
+                            p.right_right_w2_inertia_yz,
+                            t1461,
+                            mul_add(
+                                p.right_right_w2_inertia_yy,
+                                t1463,
+                                p.right_right_w2_inertia_xy * t1462,
+                            ),
+                        )
+                            + mul_add(w_right_right_w2_x, -t1558, w_right_right_w2_z * t1556)))
+                + mul_add(
+                    t1565,
+                    t212,
+                    mul_add(
+                        t1565,
+                        t217,
+                        mul_add(
+                            p.right_r_gripper_r_finger_joint_inertia_yz,
+                            t1461,
+                            p.right_r_gripper_r_finger_joint_inertia_yy * t1463,
+                        )
+                            + mul_add(
+                                w_right_right_w2_x,
+                                -t1570,
+                                p.right_r_gripper_r_finger_joint_inertia_xx * t197,
+                            ),
+                    ),
+                ))
+            + mul_add(
+                t1559,
+                t204,
+                mul_add(
+                    t1559,
+                    t209,
+                    mul_add(
+                        p.right_r_gripper_l_finger_joint_inertia_yz,
+                        t1461,
+                        p.right_r_gripper_l_finger_joint_inertia_yy * t1463,
+                    )
+                        + mul_add(
+                            w_right_right_w2_x,
+                            -t1564,
+                            p.right_r_gripper_l_finger_joint_inertia_xx * t197,
+                        ),
+                ),
+            );
+        let t1576 = ((mul_add(t1553, -t200, t1554 * t199)
+                    + (mul_add(
+                            p.right_right_w2_inertia_zz,
+                            t1461,
+                            mul_add(
+                                p.right_right_w2_inertia_yz,
+                                t1463,
+                                p.right_right_w2_inertia_xz * t1462,
+                            ),
+                        )
+                            + mul_add(w_right_right_w2_y, -t1556, w_right_right_w2_x * t1557)))
+                + mul_add(
+                    t1565,
+                    -t213,
+                    mul_add(
+                        -t1565,
+                        t216,
+                        mul_add(
+                            p.right_r_gripper_r_finger_joint_inertia_zz,
+                            t1461,
+                            p.right_r_gripper_r_finger_joint_inertia_yz * t1463,
+                        )
+                            + mul_add(
+                                p.right_r_gripper_r_finger_joint_inertia_xx,
+                                -t196,
+                                w_right_right_w2_x * t1569,
+                            ),
+                    ),
+                ))
+            + mul_add(
+                t1559,
+                -t205,
+                mul_add(
+                    -t1559,
+                    t208,
+                    mul_add(
+                        p.right_r_gripper_l_finger_joint_inertia_zz,
+                        t1461,
+                        p.right_r_gripper_l_finger_joint_inertia_yz * t1463,
+                    )
+                        + mul_add(
+                            p.right_r_gripper_l_finger_joint_inertia_xx,
+                            -t196,
+                            w_right_right_w2_x * t1563,
+                        ),
+                ),
+            );
+        let t1577 = 0.0000000000048965888601467475 * t1573;
+        let t1578 = mul_add(t194, t1572, mul_add(t193, t1571, -t1577));
+        let t1579 = mul_add(c_right_right_w2, t1572, mul_add(s_right_right_w2, t1571, t1577));
+        let t1580 = 0.0000000000048965888601467475 * t1576;
+        let t1581 = mul_add(
+            p.right_right_w1_mass,
+            t1547,
+            mul_add(t192, t1572, mul_add(t191, t1571, t1573)),
+        );
+        let t1582 = mul_add(p.right_right_w1_mass, t1548, t1578);
+        let t1583 = mul_add(p.right_right_w1_mass, t1549, t1579);
+        let t1584 = (mul_add(t1548, -t186, t1549 * t185)
+                + (mul_add(
+                        p.right_right_w1_inertia_xz,
+                        t1452,
+                        mul_add(
+                            p.right_right_w1_inertia_xy,
+                            t1454,
+                            p.right_right_w1_inertia_xx * t1453,
+                        ),
+                    )
+                        + mul_add(w_right_right_w1_z, -t1551, w_right_right_w1_y * t1552)))
+            + mul_add(t192, t1575, mul_add(t191, t1574, t1576));
+        let t1585 = (mul_add(t1549, -t184, t1547 * t186)
+                + (mul_add(
+                        p.right_right_w1_inertia_yz,
+                        t1452,
+                        mul_add(
+                            p.right_right_w1_inertia_yy,
+                            t1454,
+                            p.right_right_w1_inertia_xy * t1453,
+                        ),
+                    )
+                        + mul_add(w_right_right_w1_x, -t1552, w_right_right_w1_z * t1550)))
+            + mul_add(
+                p.right_right_w2_origin_x,
+                -t1579,
+                mul_add(t194, t1575, mul_add(t193, t1574, -t1580)),
+            );
+        let t1586 = (mul_add(t1547, -t185, t1548 * t184)
+                + (mul_add(
+                        p.right_right_w1_inertia_zz,
+                        t1452,
+                        mul_add(
+                            p.right_right_w1_inertia_yz,
+                            t1454,
+                            p.right_right_w1_inertia_xz * t1453,
+                        ),
+                    )
+                        + mul_add(w_right_right_w1_y, -t1550, w_right_right_w1_x * t1551)))
+            + mul_add(
+                p.right_right_w2_origin_x,
+                t1578,
+                mul_add(c_right_right_w2, t1575, mul_add(s_right_right_w2, t1574, t1580)),
+            );
+        let t1587 = mul_add(
+            t178,
+            t1582,
+            mul_add(t177, t1581, -0.0000000000048965888601467475 * t1583),
+        );
+        let t1588 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_right_right_w1, t1582, s_right_right_w1 * t1581),
+            t1583,
+        );
+        let t1589 = mul_add(
+            t179,
+            t1582,
+            mul_add(t178, t1581, 0.000000000000000000000023976582465313225 * t1583),
+        );
+        let t1590 = mul_add(p.right_right_w0_mass, t1541, t1587);
+        let t1591 = mul_add(p.right_right_w0_mass, t1542, t1588);
+        let t1592 = mul_add(p.right_right_w0_mass, t1543, t1589);
+        let t1593 = (mul_add(t1542, -t175, t1543 * t174)
+                + (mul_add(
+                        p.right_right_w0_inertia_xz,
+                        t1443,
+                        mul_add(
+                            p.right_right_w0_inertia_xy,
+                            t1445,
+                            p.right_right_w0_inertia_xx * t1444,
+                        ),
+                    )
+                        + mul_add(w_right_right_w0_z, -t1545, w_right_right_w0_y * t1546)))
+            + mul_add(
+                p.right_right_w1_origin_z,
+                -t1588,
+                mul_add(t178, t1585, mul_add(t177, t1584, -0.0000000000048965888601467475 * t1586)),
+            );
+        let t1594 = (mul_add(t1543, -t173, t1541 * t175)
+                + (mul_add(
+                        p.right_right_w0_inertia_yz,
+                        t1443,
+                        mul_add(
+                            p.right_right_w0_inertia_yy,
+                            t1445,
+                            p.right_right_w0_inertia_xy * t1444,
+                        ),
+                    )
+                        + mul_add(w_right_right_w0_x, -t1546, w_right_right_w0_z * t1544)))
+            + (mul_add(
+                    0.0000000000048965888601467475,
+                    mul_add(c_right_right_w1, t1585, s_right_right_w1 * t1584),
+                    t1586,
+                )
+                    + mul_add(p.right_right_w1_origin_x, -t1589, p.right_right_w1_origin_z * t1587));
+        let t1595 = (mul_add(t1541, -t174, t1542 * t173)
+                + (mul_add(
+                        p.right_right_w0_inertia_zz,
+                        t1443,
+                        mul_add(
+                            p.right_right_w0_inertia_yz,
+                            t1445,
+                            p.right_right_w0_inertia_xz * t1444,
+                        ),
+                    )
+                        + mul_add(w_right_right_w0_y, -t1544, w_right_right_w0_x * t1545)))
+            + mul_add(
+                p.right_right_w1_origin_x,
+                t1588,
+                mul_add(
+                    t179,
+                    t1585,
+                    mul_add(t178, t1584, 0.000000000000000000000023976582465313225 * t1586),
+                ),
+            );
+        let t1596 = 0.0000000000048965888601467475 * t1592;
+        let t1597 = mul_add(t168, t1591, mul_add(t167, t1590, -t1596));
+        let t1598 = mul_add(c_right_right_w0, t1591, mul_add(s_right_right_w0, t1590, t1596));
+        let t1599 = 0.0000000000048965888601467475 * t1595;
+        let t1600 = mul_add(
+            p.right_right_e1_mass,
+            t1535,
+            mul_add(t166, t1591, mul_add(t165, t1590, t1592)),
+        );
+        let t1601 = mul_add(p.right_right_e1_mass, t1536, t1597);
+        let t1602 = mul_add(p.right_right_e1_mass, t1537, t1598);
+        let t1603 = (mul_add(t1536, -t161, t1537 * t160)
+                + (mul_add(
+                        p.right_right_e1_inertia_xz,
+                        t1434,
+                        mul_add(
+                            p.right_right_e1_inertia_xy,
+                            t1436,
+                            p.right_right_e1_inertia_xx * t1435,
+                        ),
+                    )
+                        + mul_add(w_right_right_e1_z, -t1539, w_right_right_e1_y * t1540)))
+            + mul_add(t166, t1594, mul_add(t165, t1593, t1595));
+        let t1604 = (mul_add(t1537, -t159, t1535 * t161)
+                + (mul_add(
+                        p.right_right_e1_inertia_yz,
+                        t1434,
+                        mul_add(
+                            p.right_right_e1_inertia_yy,
+                            t1436,
+                            p.right_right_e1_inertia_xy * t1435,
+                        ),
+                    )
+                        + mul_add(w_right_right_e1_x, -t1540, w_right_right_e1_z * t1538)))
+            + mul_add(
+                p.right_right_w0_origin_x,
+                -t1598,
+                mul_add(t168, t1594, mul_add(t167, t1593, -t1599)),
+            );
+        let t1605 = (mul_add(t1535, -t160, t1536 * t159)
+                + (mul_add(
+                        p.right_right_e1_inertia_zz,
+                        t1434,
+                        mul_add(
+                            p.right_right_e1_inertia_yz,
+                            t1436,
+                            p.right_right_e1_inertia_xz * t1435,
+                        ),
+                    )
+                        + mul_add(w_right_right_e1_y, -t1538, w_right_right_e1_x * t1539)))
+            + mul_add(
+                p.right_right_w0_origin_x,
+                t1597,
+                mul_add(c_right_right_w0, t1594, mul_add(s_right_right_w0, t1593, t1599)),
+            );
+        let t1606 = mul_add(
+            t153,
+            t1601,
+            mul_add(t152, t1600, -0.0000000000048965888601467475 * t1602),
+        );
+        let t1607 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_right_right_e1, t1601, s_right_right_e1 * t1600),
+            t1602,
+        );
+        let t1608 = mul_add(
+            t154,
+            t1601,
+            mul_add(t153, t1600, 0.000000000000000000000023976582465313225 * t1602),
+        );
+        let t1609 = mul_add(p.right_right_e0_mass, t1529, t1606);
+        let t1610 = mul_add(p.right_right_e0_mass, t1530, t1607);
+        let t1611 = mul_add(p.right_right_e0_mass, t1531, t1608);
+        let t1612 = (mul_add(t1530, -t150, t1531 * t149)
+                + (mul_add(
+                        p.right_right_e0_inertia_xz,
+                        t1425,
+                        mul_add(
+                            p.right_right_e0_inertia_xy,
+                            t1427,
+                            p.right_right_e0_inertia_xx * t1426,
+                        ),
+                    )
+                        + mul_add(w_right_right_e0_z, -t1533, w_right_right_e0_y * t1534)))
+            + mul_add(
+                p.right_right_e1_origin_z,
+                -t1607,
+                mul_add(t153, t1604, mul_add(t152, t1603, -0.0000000000048965888601467475 * t1605)),
+            );
+        let t1613 = (mul_add(t1531, -t148, t1529 * t150)
+                + (mul_add(
+                        p.right_right_e0_inertia_yz,
+                        t1425,
+                        mul_add(
+                            p.right_right_e0_inertia_yy,
+                            t1427,
+                            p.right_right_e0_inertia_xy * t1426,
+                        ),
+                    )
+                        + mul_add(w_right_right_e0_x, -t1534, w_right_right_e0_z * t1532)))
+            + (mul_add(
+                    0.0000000000048965888601467475,
+                    mul_add(c_right_right_e1, t1604, s_right_right_e1 * t1603),
+                    t1605,
+                )
+                    + mul_add(p.right_right_e1_origin_x, -t1608, p.right_right_e1_origin_z * t1606));
+        let t1614 = (mul_add(t1529, -t149, t1530 * t148)
+                + (mul_add(
+                        p.right_right_e0_inertia_zz,
+                        t1425,
+                        mul_add(
+                            p.right_right_e0_inertia_yz,
+                            t1427,
+                            p.right_right_e0_inertia_xz * t1426,
+                        ),
+                    )
+                        + mul_add(w_right_right_e0_y, -t1532, w_right_right_e0_x * t1533)))
+            + mul_add(
+                p.right_right_e1_origin_x,
+                t1607,
+                mul_add(
+                    t154,
+                    t1604,
+                    mul_add(t153, t1603, 0.000000000000000000000023976582465313225 * t1605),
+                ),
+            );
+        let t1615 = 0.0000000000048965888601467475 * t1611;
+        let t1616 = mul_add(t143, t1610, mul_add(t142, t1609, -t1615));
+        let t1617 = mul_add(c_right_right_e0, t1610, mul_add(s_right_right_e0, t1609, t1615));
+        let t1618 = 0.0000000000048965888601467475 * t1614;
+        let t1619 = mul_add(
+            p.right_right_s1_mass,
+            t1523,
+            mul_add(t141, t1610, mul_add(t140, t1609, t1611)),
+        );
+        let t1620 = s_right_right_s1 * t1619;
+        let t1621 = mul_add(p.right_right_s1_mass, t1524, t1616);
+        let t1622 = c_right_right_s1 * t1621;
+        let t1623 = mul_add(p.right_right_s1_mass, t1525, t1617);
+        let t1624 = (mul_add(t1524, -t136, t1525 * t135)
+                + (mul_add(
+                        p.right_right_s1_inertia_xz,
+                        t1416,
+                        mul_add(
+                            p.right_right_s1_inertia_xy,
+                            t1418,
+                            p.right_right_s1_inertia_xx * t1417,
+                        ),
+                    )
+                        + mul_add(w_right_right_s1_z, -t1527, w_right_right_s1_y * t1528)))
+            + mul_add(t141, t1613, mul_add(t140, t1612, t1614));
+        let t1625 = s_right_right_s1 * t1624;
+        let t1626 = (mul_add(t1525, -t134, t1523 * t136)
+                + (mul_add(
+                        p.right_right_s1_inertia_yz,
+                        t1416,
+                        mul_add(
+                            p.right_right_s1_inertia_yy,
+                            t1418,
+                            p.right_right_s1_inertia_xy * t1417,
+                        ),
+                    )
+                        + mul_add(w_right_right_s1_x, -t1528, w_right_right_s1_z * t1526)))
+            + mul_add(
+                p.right_right_e0_origin_x,
+                -t1617,
+                mul_add(t143, t1613, mul_add(t142, t1612, -t1618)),
+            );
+        let t1627 = c_right_right_s1 * t1626;
+        let t1628 = (mul_add(t1523, -t135, t1524 * t134)
+                + (mul_add(
+                        p.right_right_s1_inertia_zz,
+                        t1416,
+                        mul_add(
+                            p.right_right_s1_inertia_yz,
+                            t1418,
+                            p.right_right_s1_inertia_xz * t1417,
+                        ),
+                    )
+                        + mul_add(w_right_right_s1_y, -t1526, w_right_right_s1_x * t1527)))
+            + mul_add(
+                p.right_right_e0_origin_x,
+                t1616,
+                mul_add(c_right_right_e0, t1613, mul_add(s_right_right_e0, t1612, t1618)),
+            );
+        let t1629 = mul_add(s_right_right_s1, -t1621, c_right_right_s1 * t1619);
+        let t1630 = mul_add(0.0000000000048965888601467475, t1620 + t1622, t1623);
+        let t1631 = mul_add(0.0000000000048965888601467475, t1623, -t1620) - t1622;
+        let t1632 = mul_add(p.right_right_s0_mass, t1517, t1629);
+        let t1633 = mul_add(p.right_right_s0_mass, t1518, t1630);
+        let t1634 = mul_add(p.right_right_s0_mass, t1519, t1631);
+        let t1635 = (mul_add(t1518, -t128, t1519 * t127)
+                + (mul_add(
+                        p.right_right_s0_inertia_xz,
+                        t1333,
+                        mul_add(
+                            p.right_right_s0_inertia_xy,
+                            t1410,
+                            p.right_right_s0_inertia_xx * t1409,
+                        ),
+                    )
+                        + mul_add(w_right_right_s0_z, -t1521, w_right_right_s0_y * t1522)))
+            + mul_add(
+                p.right_right_s1_origin_z,
+                -t1630,
+                mul_add(s_right_right_s1, -t1626, c_right_right_s1 * t1624),
+            );
+        let t1636 = (mul_add(t1519, -t126, t1517 * t128)
+                + (mul_add(
+                        p.right_right_s0_inertia_yz,
+                        t1333,
+                        mul_add(
+                            p.right_right_s0_inertia_yy,
+                            t1410,
+                            p.right_right_s0_inertia_xy * t1409,
+                        ),
+                    )
+                        + mul_add(w_right_right_s0_x, -t1522, w_right_right_s0_z * t1520)))
+            + (mul_add(0.0000000000048965888601467475, t1625 + t1627, t1628)
+                    + mul_add(p.right_right_s1_origin_x, -t1631, p.right_right_s1_origin_z * t1629));
+        let t1637 = (mul_add(t1517, -t127, t1518 * t126)
+                + (mul_add(
+                        p.right_right_s0_inertia_zz,
+                        t1333,
+                        mul_add(
+                            p.right_right_s0_inertia_yz,
+                            t1410,
+                            p.right_right_s0_inertia_xz * t1409,
+                        ),
+                    )
+                        + mul_add(w_right_right_s0_y, -t1520, w_right_right_s0_x * t1521)))
+            + mul_add(
+                p.right_right_s1_origin_x,
+                t1630,
+                mul_add(0.0000000000048965888601467475, t1628, -t1625) - t1627,
+            );
+        let t1638 = mul_add(s_right_right_s0, -t1633, c_right_right_s0 * t1632);
+        let t1639 = mul_add(c_right_right_s0, t1633, s_right_right_s0 * t1632);
+        let t1640 = mul_add(
+            p.right_right_s0_origin_z,
+            -t1639,
+            mul_add(s_right_right_s0, -t1636, c_right_right_s0 * t1635),
+        );
+        let t1641 = mul_add(c_right_right_s0, t1636, s_right_right_s0 * t1635)
+            + mul_add(p.right_right_s0_origin_x, -t1634, p.right_right_s0_origin_z * t1638);
+        let t1642 = mul_add(0.7071080798594735, t1639, 0.7071054825112363 * t1638);
+        let t1643 = mul_add(0.7071054825112363, t1639, -0.7071080798594735 * t1638);
+        let t1644 = 0.0000000000048965888601467475 * t1510;
+        let t1645 = mul_add(t107, t1508, mul_add(t106, t1506, -t1644));
+        let t1646 = mul_add(c_left_left_w2, t1508, mul_add(s_left_left_w2, t1506, t1644));
+        let t1647 = 0.0000000000048965888601467475 * t1516;
+        let t1648 = mul_add(
+            p.left_left_w1_mass,
+            t1499,
+            mul_add(t105, t1508, mul_add(t104, t1506, t1510)),
+        );
+        let t1649 = mul_add(p.left_left_w1_mass, t1500, t1645);
+        let t1650 = mul_add(p.left_left_w1_mass, t1501, t1646);
+        let t1651 = (mul_add(t1500, -t100, t1501 * t99)
+                + (mul_add(
+                        p.left_left_w1_inertia_xz,
+                        t1390,
+                        mul_add(
+                            p.left_left_w1_inertia_xy,
+                            t1392,
+                            p.left_left_w1_inertia_xx * t1391,
+                        ),
+                    )
+                        + mul_add(w_left_left_w1_z, -t1503, w_left_left_w1_y * t1504)))
+            + mul_add(t105, t1515, mul_add(t104, t1514, t1516));
+        let t1652 = (mul_add(t1501, -t98, t1499 * t100)
+                + (mul_add(
+                        p.left_left_w1_inertia_yz,
+                        t1390,
+                        mul_add(
+                            p.left_left_w1_inertia_yy,
+                            t1392,
+                            p.left_left_w1_inertia_xy * t1391,
+                        ),
+                    )
+                        + mul_add(w_left_left_w1_x, -t1504, w_left_left_w1_z * t1502)))
+            + mul_add(
+                p.left_left_w2_origin_x,
+                -t1646,
+                mul_add(t107, t1515, mul_add(t106, t1514, -t1647)),
+            );
+        let t1653 = (mul_add(t1499, -t99, t1500 * t98)
+                + (mul_add(
+                        p.left_left_w1_inertia_zz,
+                        t1390,
+                        mul_add(
+                            p.left_left_w1_inertia_yz,
+                            t1392,
+                            p.left_left_w1_inertia_xz * t1391,
+                        ),
+                    )
+                        + mul_add(w_left_left_w1_y, -t1502, w_left_left_w1_x * t1503)))
+            + mul_add(
+                p.left_left_w2_origin_x,
+                t1645,
+                mul_add(c_left_left_w2, t1515, mul_add(s_left_left_w2, t1514, t1647)),
+            );
+        let t1654 = mul_add(
+            t92,
+            t1649,
+            mul_add(t91, t1648, -0.0000000000048965888601467475 * t1650),
+        );
+        let t1655 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_left_left_w1, t1649, s_left_left_w1 * t1648),
+            t1650,
+        );
+        let t1656 = mul_add(
+            t93,
+            t1649,
+            mul_add(t92, t1648, 0.000000000000000000000023976582465313225 * t1650),
+        );
+        let t1657 = mul_add(p.left_left_w0_mass, t1493, t1654);
+        let t1658 = mul_add(p.left_left_w0_mass, t1494, t1655);
+        let t1659 = mul_add(p.left_left_w0_mass, t1495, t1656);
+        let t1660 = (mul_add(t1494, -t89, t1495 * t88)
+                + (mul_add(
+                        p.left_left_w0_inertia_xz,
+                        t1381,
+                        mul_add(
+                            p.left_left_w0_inertia_xy,
+                            t1383,
+                            p.left_left_w0_inertia_xx * t1382,
+                        ),
+                    )
+                        + mul_add(w_left_left_w0_z, -t1497, w_left_left_w0_y * t1498)))
+            + mul_add(
+                p.left_left_w1_origin_z,
+                -t1655,
+                mul_add(t92, t1652, mul_add(t91, t1651, -0.0000000000048965888601467475 * t1653)),
+            );
+        let t1661 = (mul_add(t1495, -t87, t1493 * t89)
+                + (mul_add(
+                        p.left_left_w0_inertia_yz,
+                        t1381,
+                        mul_add(
+                            p.left_left_w0_inertia_yy,
+                            t1383,
+                            p.left_left_w0_inertia_xy * t1382,
+                        ),
+                    )
+                        + mul_add(w_left_left_w0_x, -t1498, w_left_left_w0_z * t1496)))
+            + (mul_add(
+                    0.0000000000048965888601467475,
+                    mul_add(c_left_left_w1, t1652, s_left_left_w1 * t1651),
+                    t1653,
+                )
+                    + mul_add(p.left_left_w1_origin_x, -t1656, p.left_left_w1_origin_z * t1654));
+        let t1662 = (mul_add(t1493, -t88, t1494 * t87)
+                + (mul_add(
+                        p.left_left_w0_inertia_zz,
+                        t1381,
+                        mul_add(
+                            p.left_left_w0_inertia_yz,
+                            t1383,
+                            p.left_left_w0_inertia_xz * t1382,
+                        ),
+                    )
+                        + mul_add(w_left_left_w0_y, -t1496, w_left_left_w0_x * t1497)))
+            + mul_add(
+                p.left_left_w1_origin_x,
+                t1655,
+                mul_add(
+                    t93,
+                    t1652,
+                    mul_add(t92, t1651, 0.000000000000000000000023976582465313225 * t1653),
+                ),
+            );
+        let t1663 = 0.0000000000048965888601467475 * t1659;
+        let t1664 = mul_add(t82, t1658, mul_add(t81, t1657, -t1663));
+        let t1665 = mul_add(c_left_left_w0, t1658, mul_add(s_left_left_w0, t1657, t1663));
+        let t1666 = 0.0000000000048965888601467475 * t1662;
+        let t1667 = mul_add(
+            p.left_left_e1_mass,
+            t1487,
+            mul_add(t80, t1658, mul_add(t79, t1657, t1659)),
+        );
+        let t1668 = mul_add(p.left_left_e1_mass, t1488, t1664);
+        let t1669 = mul_add(p.left_left_e1_mass, t1489, t1665);
+        let t1670 = (mul_add(t1488, -t75, t1489 * t74)
+                + (mul_add(
+                        p.left_left_e1_inertia_xz,
+                        t1372,
+                        mul_add(
+                            p.left_left_e1_inertia_xy,
+                            t1374,
+                            p.left_left_e1_inertia_xx * t1373,
+                        ),
+                    )
+                        + mul_add(w_left_left_e1_z, -t1491, w_left_left_e1_y * t1492)))
+            + mul_add(t80, t1661, mul_add(t79, t1660, t1662));
+        let t1671 = (mul_add(t1489, -t73, t1487 * t75)
+                + (mul_add(
+                        p.left_left_e1_inertia_yz,
+                        t1372,
+                        mul_add(
+                            p.left_left_e1_inertia_yy,
+                            t1374,
+                            p.left_left_e1_inertia_xy * t1373,
+                        ),
+                    )
+                        + mul_add(w_left_left_e1_x, -t1492, w_left_left_e1_z * t1490)))
+            + mul_add(
+                p.left_left_w0_origin_x,
+                -t1665,
+                mul_add(t82, t1661, mul_add(t81, t1660, -t1666)),
+            );
+        let t1672 = (mul_add(t1487, -t74, t1488 * t73)
+                + (mul_add(
+                        p.left_left_e1_inertia_zz,
+                        t1372,
+                        mul_add(
+                            p.left_left_e1_inertia_yz,
+                            t1374,
+                            p.left_left_e1_inertia_xz * t1373,
+                        ),
+                    )
+                        + mul_add(w_left_left_e1_y, -t1490, w_left_left_e1_x * t1491)))
+            + mul_add(
+                p.left_left_w0_origin_x,
+                t1664,
+                mul_add(c_left_left_w0, t1661, mul_add(s_left_left_w0, t1660, t1666)),
+            );
+        let t1673 = mul_add(
+            t67,
+            t1668,
+            mul_add(t66, t1667, -0.0000000000048965888601467475 * t1669),
+        );
+        let t1674 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_left_left_e1, t1668, s_left_left_e1 * t1667),
+            t1669,
+        );
+        let t1675 = mul_add(
+            t68,
+            t1668,
+            mul_add(t67, t1667, 0.000000000000000000000023976582465313225 * t1669),
+        );
+        let t1676 = mul_add(p.left_left_e0_mass, t1481, t1673);
+        let t1677 = mul_add(p.left_left_e0_mass, t1482, t1674);
+        let t1678 = mul_add(p.left_left_e0_mass, t1483, t1675);
+        let t1679 = (mul_add(t1482, -t64, t1483 * t63)
+                + (mul_add(
+                        p.left_left_e0_inertia_xz,
+                        t1363,
+                        mul_add(
+                            p.left_left_e0_inertia_xy,
+                            t1365,
+                            p.left_left_e0_inertia_xx * t1364,
+                        ),
+                    )
+                        + mul_add(w_left_left_e0_z, -t1485, w_left_left_e0_y * t1486)))
+            + mul_add(
+                p.left_left_e1_origin_z,
+                -t1674,
+                mul_add(t67, t1671, mul_add(t66, t1670, -0.0000000000048965888601467475 * t1672)),
+            );
+        let t1680 = (mul_add(t1483, -t62, t1481 * t64)
+                + (mul_add(
+                        p.left_left_e0_inertia_yz,
+                        t1363,
+                        mul_add(
+                            p.left_left_e0_inertia_yy,
+                            t1365,
+                            p.left_left_e0_inertia_xy * t1364,
+                        ),
+                    )
+                        + mul_add(w_left_left_e0_x, -t1486, w_left_left_e0_z * t1484)))
+            + (mul_add(
+                    0.0000000000048965888601467475,
+                    mul_add(c_left_left_e1, t1671, s_left_left_e1 * t1670),
+                    t1672,
+                )
+                    + mul_add(p.left_left_e1_origin_x, -t1675, p.left_left_e1_origin_z * t1673));
+        let t1681 = (mul_add(t1481, -t63, t1482 * t62)
+                + (mul_add(
+                        p.left_left_e0_inertia_zz,
+                        t1363,
+                        mul_add(
+                            p.left_left_e0_inertia_yz,
+                            t1365,
+                            p.left_left_e0_inertia_xz * t1364,
+                        ),
+                    )
+                        + mul_add(w_left_left_e0_y, -t1484, w_left_left_e0_x * t1485)))
+            + mul_add(
+                p.left_left_e1_origin_x,
+                t1674,
+                mul_add(
+                    t68,
+                    t1671,
+                    mul_add(t67, t1670, 0.000000000000000000000023976582465313225 * t1672),
+                ),
+            );
+        let t1682 = 0.0000000000048965888601467475 * t1678;
+        let t1683 = mul_add(t57, t1677, mul_add(t56, t1676, -t1682));
+        let t1684 = mul_add(c_left_left_e0, t1677, mul_add(s_left_left_e0, t1676, t1682));
+        let t1685 = 0.0000000000048965888601467475 * t1681;
+        let t1686 = mul_add(
+            p.left_left_s1_mass,
+            t1475,
+            mul_add(t55, t1677, mul_add(t54, t1676, t1678)),
+        );
+        let t1687 = s_left_left_s1 * t1686;
+        let t1688 = mul_add(p.left_left_s1_mass, t1476, t1683);
+        let t1689 = c_left_left_s1 * t1688;
+        let t1690 = mul_add(p.left_left_s1_mass, t1477, t1684);
+        let t1691 = (mul_add(t1476, -t50, t1477 * t49)
+                + (mul_add(
+                        p.left_left_s1_inertia_xz,
+                        t1354,
+                        mul_add(
+                            p.left_left_s1_inertia_xy,
+                            t1356,
+                            p.left_left_s1_inertia_xx * t1355,
+                        ),
+                    )
+                        + mul_add(w_left_left_s1_z, -t1479, w_left_left_s1_y * t1480)))
+            + mul_add(t55, t1680, mul_add(t54, t1679, t1681));
+        let t1692 = s_left_left_s1 * t1691;
+        let t1693 = (mul_add(t1477, -t48, t1475 * t50)
+                + (mul_add(
+                        p.left_left_s1_inertia_yz,
+                        t1354,
+                        mul_add(
+                            p.left_left_s1_inertia_yy,
+                            t1356,
+                            p.left_left_s1_inertia_xy * t1355,
+                        ),
+                    )
+                        + mul_add(w_left_left_s1_x, -t1480, w_left_left_s1_z * t1478)))
+            + mul_add(
+                p.left_left_e0_origin_x,
+                -t1684,
+                mul_add(t57, t1680, mul_add(t56, t1679, -t1685)),
+            );
+        let t1694 = c_left_left_s1 * t1693;
+        let t1695 = (mul_add(t1475, -t49, t1476 * t48)
+                + (mul_add(
+                        p.left_left_s1_inertia_zz,
+                        t1354,
+                        mul_add(
+                            p.left_left_s1_inertia_yz,
+                            t1356,
+                            p.left_left_s1_inertia_xz * t1355,
+                        ),
+                    )
+                        + mul_add(w_left_left_s1_y, -t1478, w_left_left_s1_x * t1479)))
+            + mul_add(
+                p.left_left_e0_origin_x,
+                t1683,
+                mul_add(c_left_left_e0, t1680, mul_add(s_left_left_e0, t1679, t1685)),
+            );
+        let t1696 = mul_add(s_left_left_s1, -t1688, c_left_left_s1 * t1686);
+        let t1697 = mul_add(0.0000000000048965888601467475, t1687 + t1689, t1690);
+        let t1698 = mul_add(0.0000000000048965888601467475, t1690, -t1687) - t1689;
+        let t1699 = mul_add(p.left_left_s0_mass, t1469, t1696);
+        let t1700 = mul_add(p.left_left_s0_mass, t1470, t1697);
+        let t1701 = mul_add(p.left_left_s0_mass, t1471, t1698);
+        let t1702 = (mul_add(t1470, -t41, t1471 * t40)
+                + (mul_add(
+                        p.left_left_s0_inertia_xz,
+                        t1333,
+                        mul_add(
+                            p.left_left_s0_inertia_xy,
+                            t1347,
+                            p.left_left_s0_inertia_xx * t1346,
+                        ),
+                    )
+                        + mul_add(w_left_left_s0_z, -t1473, w_left_left_s0_y * t1474)))
+            + mul_add(
+                p.left_left_s1_origin_z,
+                -t1697,
+                mul_add(s_left_left_s1, -t1693, c_left_left_s1 * t1691),
+            );
+        let t1703 = (mul_add(t1471, -t39, t1469 * t41)
+                + (mul_add(
+                        p.left_left_s0_inertia_yz,
+                        t1333,
+                        mul_add(
+                            p.left_left_s0_inertia_yy,
+                            t1347,
+                            p.left_left_s0_inertia_xy * t1346,
+                        ),
+                    )
+                        + mul_add(w_left_left_s0_x, -t1474, w_left_left_s0_z * t1472)))
+            + (mul_add(0.0000000000048965888601467475, t1692 + t1694, t1695)
+                    + mul_add(p.left_left_s1_origin_x, -t1698, p.left_left_s1_origin_z * t1696));
+        let t1704 = (mul_add(t1469, -t40, t1470 * t39)
+                + (mul_add(
+                        p.left_left_s0_inertia_zz,
+                        t1333,
+                        mul_add(
+                            p.left_left_s0_inertia_yz,
+                            t1347,
+                            p.left_left_s0_inertia_xz * t1346,
+                        ),
+                    )
+                        + mul_add(w_left_left_s0_y, -t1472, w_left_left_s0_x * t1473)))
+            + mul_add(
+                p.left_left_s1_origin_x,
+                t1697,
+                mul_add(0.0000000000048965888601467475, t1695, -t1692) - t1694,
+            );
+        let t1705 = mul_add(s_left_left_s0, -t1700, c_left_left_s0 * t1699);
+        let t1706 = mul_add(c_left_left_s0, t1700, s_left_left_s0 * t1699);
+        let t1707 = mul_add(p.left_base_mass, t1341, t1705);
+        let t1708 = mul_add(p.left_base_mass, t1342, t1706);
+        let t1709 = mul_add(p.left_base_mass, t1336, t1701);
+        let t1710 = mul_add(
+            p.left_base_inertia_xx,
+            t1338,
+            mul_add(p.left_base_inertia_yy, -t22, p.left_base_inertia_zz * t22),
+        )
+            + mul_add(
+                p.left_left_s0_origin_z,
+                -t1706,
+                mul_add(s_left_left_s0, -t1703, c_left_left_s0 * t1702),
+            );
+        let t1711 = mul_add(
+            p.left_base_inertia_yy,
+            t1340,
+            mul_add(p.left_base_inertia_zz, -t18, p.left_base_inertia_xx * t18),
+        )
+            + (mul_add(c_left_left_s0, t1703, s_left_left_s0 * t1702)
+                    + mul_add(p.left_left_s0_origin_x, -t1701, p.left_left_s0_origin_z * t1705));
+        let t1712 = mul_add(0.7071080798594735, -t1708, 0.7071054825112363 * t1707);
+        let t1713 = mul_add(0.7071054825112363, t1708, 0.7071080798594735 * t1707);
+        let t1714 = t1642 + t1712;
+        let t1715 = t1643 + t1713;
+        let t1716 = t1634 + t1709;
+        let t1717 = (mul_add(
+                p.platform_inertia_xx,
+                t1332,
+                mul_add(p.platform_inertia_yy, -t11, p.platform_inertia_zz * t11),
+            )
+                + (mul_add(0.7071080798594735, t1641, 0.7071054825112363 * t1640)
+                        + mul_add(p.right_mount_z, -t1643, p.right_mount_y * t1634)))
+            + (mul_add(0.7071080798594735, -t1711, 0.7071054825112363 * t1710)
+                    + mul_add(p.left_mount_z, -t1713, p.left_mount_y * t1709));
+        let t1718 = (mul_add(
+                p.platform_inertia_yy,
+                t1328,
+                mul_add(p.platform_inertia_zz, -t9, p.platform_inertia_xx * t9),
+            )
+                + (mul_add(0.7071054825112363, t1641, -0.7071080798594735 * t1640)
+                        + mul_add(p.right_mount_x, -t1634, p.right_mount_z * t1642)))
+            + (mul_add(0.7071054825112363, t1711, 0.7071080798594735 * t1710)
+                    + mul_add(p.left_mount_x, -t1709, p.left_mount_z * t1712));
+        let t1719 = (mul_add(
+                p.platform_inertia_zz,
+                t1333,
+                mul_add(p.platform_inertia_xx, -t10, p.platform_inertia_yy * t10),
+            )
+                + (mul_add(p.right_right_s0_origin_x, t1639, t1637)
+                        + mul_add(p.right_mount_y, -t1642, p.right_mount_x * t1643)))
+            + ((mul_add(
+                        p.left_base_inertia_zz,
+                        t1333,
+                        mul_add(p.left_base_inertia_xx, -t23, p.left_base_inertia_yy * t23),
+                    )
+                        + mul_add(p.left_left_s0_origin_x, t1706, t1704))
+                    + mul_add(p.left_mount_y, -t1712, p.left_mount_x * t1713));
+        let t1720 = mul_add(s_pitch, t1716, c_pitch * t1714);
+        let t1721 = mul_add(s_pitch, -t1714, c_pitch * t1716);
+        let t1722 = mul_add(s_roll, -t1721, c_roll * t1715);
+        let h_0_0 = t759;
+        let h_1_0 = 0.0;
+        let h_1_1 = t759;
+        let h_2_0 = 0.0;
+        let h_2_1 = 0.0;
+        let h_2_2 = t759;
+        let h_3_0 = mul_add(c_yaw, -t772, -s_yaw * t764);
+        let h_3_1 = mul_add(s_yaw, -t772, c_yaw * t764);
+        let h_3_2 = 0.0;
+        let h_3_3 = mul_add(
+            c_roll,
+            mul_add(
+                c_roll,
+                mul_add(
+                    s_pitch,
+                    -mul_add(s_pitch, -t753, t769),
+                    c_pitch * mul_add(c_pitch, t758, -t766),
+                ),
+                s_roll * t771,
+            ),
+            s_roll * t773,
+        );
+        let h_4_0 = -s_yaw * t774;
+        let h_4_1 = c_yaw * t774;
+        let h_4_2 = t772;
+        let h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t767, c_pitch * t770), s_roll * t768);
+        let h_4_4 = mul_add(s_pitch, t770, c_pitch * t767);
+        let h_5_0 = mul_add(s_yaw, t776, c_yaw * t765);
+        let h_5_1 = mul_add(c_yaw, -t776, s_yaw * t765);
+        let h_5_2 = c_roll * t775;
+        let h_5_3 = t773;
+        let h_5_4 = t768;
+        let h_5_5 = t756;
+        let h_6_0 = mul_add(s_yaw, -t785, t780 * t5);
+        let h_6_1 = mul_add(c_yaw, t785, t780 * t6);
+        let h_6_2 = mul_add(t780, -t7, s_roll * t781);
+        let h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t782, c_pitch * t784), s_roll * t783);
+        let h_6_4 = mul_add(s_pitch, t784, c_pitch * t782);
+        let h_6_5 = t783;
+        let h_6_6 = t716;
+        let h_7_0 = mul_add(s_yaw, -t803, c_yaw * t801);
+        let h_7_1 = mul_add(c_yaw, t803, s_yaw * t801);
+        let h_7_2 = mul_add(c_roll, t802, s_roll * t797);
+        let h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t798, c_pitch * t800), s_roll * t799);
+        let h_7_4 = mul_add(s_pitch, t800, c_pitch * t798);
+        let h_7_5 = t799;
+        let h_7_6 = t791;
+        let h_7_7 = t683;
+        let h_8_0 = mul_add(s_yaw, -t829, c_yaw * t827);
+        let h_8_1 = mul_add(c_yaw, t829, s_yaw * t827);
+        let h_8_2 = mul_add(c_roll, t828, s_roll * t823);
+        let h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t824, c_pitch * t826), s_roll * t825);
+        let h_8_4 = mul_add(s_pitch, t826, c_pitch * t824);
+        let h_8_5 = t825;
+        let h_8_6 = t817;
+        let h_8_7 = t811;
+        let h_8_8 = t650;
+        let h_9_0 = mul_add(s_yaw, -t865, c_yaw * t863);
+        let h_9_1 = mul_add(c_yaw, t865, s_yaw * t863);
+        let h_9_2 = mul_add(c_roll, t864, s_roll * t859);
+        let h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t860, c_pitch * t862), s_roll * t861);
+        let h_9_4 = mul_add(s_pitch, t862, c_pitch * t860);
+        let h_9_5 = t861;
+        let h_9_6 = t853;
+        let h_9_7 = t847;
+        let h_9_8 = t835;
+        let h_9_9 = t623;
+        let h_10_0 = mul_add(s_yaw, -t906, c_yaw * t904);
+        let h_10_1 = mul_add(c_yaw, t906, s_yaw * t904);
+        let h_10_2 = mul_add(c_roll, t905, s_roll * t900);
+        let h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t901, c_pitch * t903), s_roll * t902);
+        let h_10_4 = mul_add(s_pitch, t903, c_pitch * t901);
+        let h_10_5 = t902;
+        let h_10_6 = t894;
+        let h_10_7 = t888;
+        let h_10_8 = t876;
+        let h_10_9 = t870;
+        let h_10_10 = t595;
+        let h_11_0 = mul_add(s_yaw, -t956, c_yaw * t954);
+        let h_11_1 = mul_add(c_yaw, t956, s_yaw * t954);
+        let h_11_2 = mul_add(c_roll, t955, s_roll * t950);
+        let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t951, c_pitch * t953), s_roll * t952);
+        let h_11_4 = mul_add(s_pitch, t953, c_pitch * t951);
+        let h_11_5 = t952;
+        let h_11_6 = t944;
+        let h_11_7 = t938;
+        let h_11_8 = t926;
+        let h_11_9 = t920;
+        let h_11_10 = t912;
+        let h_11_11 = t568;
+        let h_12_0 = mul_add(s_yaw, -t299, c_yaw * t296);
+        let h_12_1 = mul_add(s_yaw, t296, c_yaw * t299);
+        let h_12_2 = mul_add(s_roll, t297, c_roll * t298);
+        let h_12_3 = mul_add(c_roll, mul_add(s_pitch, -t980, c_pitch * t982), s_roll * t981);
+        let h_12_4 = mul_add(s_pitch, t982, c_pitch * t980);
+        let h_12_5 = t981;
+        let h_12_6 = t977;
+        let h_12_7 = t974;
+        let h_12_8 = t968;
+        let h_12_9 = t965;
+        let h_12_10 = t961;
+        let h_12_11 = t958;
+        let h_12_12 = t313;
+        let h_13_0 = mul_add(s_yaw, -t991, t986 * t5);
+        let h_13_1 = mul_add(c_yaw, t991, t986 * t6);
+        let h_13_2 = mul_add(t986, -t7, s_roll * t987);
+        let h_13_3 = mul_add(c_roll, mul_add(s_pitch, -t988, c_pitch * t990), s_roll * t989);
+        let h_13_4 = mul_add(s_pitch, t990, c_pitch * t988);
+        let h_13_5 = t989;
+        let h_13_13 = t510;
+        let h_14_0 = mul_add(s_yaw, -t1009, c_yaw * t1007);
+        let h_14_1 = mul_add(c_yaw, t1009, s_yaw * t1007);
+        let h_14_2 = mul_add(c_roll, t1008, s_roll * t1003);
+        let h_14_3 = mul_add(c_roll, mul_add(s_pitch, -t1004, c_pitch * t1006), s_roll * t1005);
+        let h_14_4 = mul_add(s_pitch, t1006, c_pitch * t1004);
+        let h_14_5 = t1005;
+        let h_14_13 = t997;
+        let h_14_14 = t477;
+        let h_15_0 = mul_add(s_yaw, -t1035, c_yaw * t1033);
+        let h_15_1 = mul_add(c_yaw, t1035, s_yaw * t1033);
+        let h_15_2 = mul_add(c_roll, t1034, s_roll * t1029);
+        let h_15_3 = mul_add(c_roll, mul_add(s_pitch, -t1030, c_pitch * t1032), s_roll * t1031);
+        let h_15_4 = mul_add(s_pitch, t1032, c_pitch * t1030);
+        let h_15_5 = t1031;
+        let h_15_13 = t1023;
+        let h_15_14 = t1017;
+        let h_15_15 = t444;
+        let h_16_0 = mul_add(s_yaw, -t1071, c_yaw * t1069);
+        let h_16_1 = mul_add(c_yaw, t1071, s_yaw * t1069);
+        let h_16_2 = mul_add(c_roll, t1070, s_roll * t1065);
+        let h_16_3 = mul_add(c_roll, mul_add(s_pitch, -t1066, c_pitch * t1068), s_roll * t1067);
+        let h_16_4 = mul_add(s_pitch, t1068, c_pitch * t1066);
+        let h_16_5 = t1067;
+        let h_16_13 = t1059;
+        let h_16_14 = t1053;
+        let h_16_15 = t1041;
+        let h_16_16 = t417;
+        let h_17_0 = mul_add(s_yaw, -t1112, c_yaw * t1110);
+        let h_17_1 = mul_add(c_yaw, t1112, s_yaw * t1110);
+        let h_17_2 = mul_add(c_roll, t1111, s_roll * t1106);
+        let h_17_3 = mul_add(c_roll, mul_add(s_pitch, -t1107, c_pitch * t1109), s_roll * t1108);
+        let h_17_4 = mul_add(s_pitch, t1109, c_pitch * t1107);
+        let h_17_5 = t1108;
+        let h_17_13 = t1100;
+        let h_17_14 = t1094;
+        let h_17_15 = t1082;
+        let h_17_16 = t1076;
+        let h_17_17 = t389;
+        let h_18_0 = mul_add(s_yaw, -t1162, c_yaw * t1160);
+        let h_18_1 = mul_add(c_yaw, t1162, s_yaw * t1160);
+        let h_18_2 = mul_add(c_roll, t1161, s_roll * t1156);
+        let h_18_3 = mul_add(c_roll, mul_add(s_pitch, -t1157, c_pitch * t1159), s_roll * t1158);
+        let h_18_4 = mul_add(s_pitch, t1159, c_pitch * t1157);
+        let h_18_5 = t1158;
+        let h_18_13 = t1150;
+        let h_18_14 = t1144;
+        let h_18_15 = t1132;
+        let h_18_16 = t1126;
+        let h_18_17 = t1118;
+        let h_18_18 = t362;
+        (
+            t1167, t1173, t1181, t1187, t1199, t1205, t1211, t1212, t1213, t1214, t1215, t1216,
+            t1217, t1222, t1228, t1236, t1242, t1254, t1260, t1266, t1267, t1268, t1269, t1270,
+            t1271, t1272, t1277, t1283, t1291, t1297, t1309, t1315, t1321, t1322, t1323, t1324,
+            t1325, t1326, t1327, t1516, t1562, t1568, t1576, t1586, t1595, t1605, t1614, t1628,
+            t1637, t1653, t1662, t1672, t1681, t1695, t1704, t1715, t1717, t1718, t1719, t1720,
+            t1721, t1722, h_0_0, h_1_0, h_1_1, h_2_0, h_2_1, h_2_2, h_3_0, h_3_1, h_3_2, h_3_3,
+            h_4_0, h_4_1, h_4_2, h_4_3, h_4_4, h_5_0, h_5_1, h_5_2, h_5_3, h_5_4, h_5_5, h_6_0,
+            h_6_1, h_6_2, h_6_3, h_6_4, h_6_5, h_6_6, h_7_0, h_7_1, h_7_2, h_7_3, h_7_4, h_7_5,
+            h_7_6, h_7_7, h_8_0, h_8_1, h_8_2, h_8_3, h_8_4, h_8_5, h_8_6, h_8_7, h_8_8, h_9_0,
+            h_9_1, h_9_2, h_9_3, h_9_4, h_9_5, h_9_6, h_9_7, h_9_8, h_9_9, h_10_0, h_10_1, h_10_2,
+            h_10_3, h_10_4, h_10_5, h_10_6, h_10_7, h_10_8, h_10_9, h_10_10, h_11_0, h_11_1, h_11_2,
+            h_11_3, h_11_4, h_11_5, h_11_6, h_11_7, h_11_8, h_11_9, h_11_10, h_11_11, h_12_0,
+            h_12_1, h_12_2, h_12_3, h_12_4, h_12_5, h_12_6, h_12_7, h_12_8, h_12_9, h_12_10,
+            h_12_11, h_12_12, h_13_0, h_13_1, h_13_2, h_13_3, h_13_4, h_13_5, h_13_13, h_14_0,
+            h_14_1, h_14_2, h_14_3, h_14_4, h_14_5, h_14_13, h_14_14, h_15_0, h_15_1, h_15_2,
+            h_15_3, h_15_4, h_15_5, h_15_13, h_15_14, h_15_15, h_16_0, h_16_1, h_16_2, h_16_3,
+            h_16_4, h_16_5, h_16_13, h_16_14, h_16_15, h_16_16, h_17_0, h_17_1, h_17_2, h_17_3,
+            h_17_4, h_17_5, h_17_13, h_17_14, h_17_15, h_17_16, h_17_17, h_18_0, h_18_1, h_18_2,
+            h_18_3, h_18_4, h_18_5, h_18_13, h_18_14, h_18_15, h_18_16, h_18_17, h_18_18,
+        )
+    };
+    let h_19_0 = mul_add(s_yaw, -t1217, c_yaw * t1215);
+    let h_19_1 = mul_add(c_yaw, t1217, s_yaw * t1215);
+    let h_19_2 = mul_add(c_roll, t1216, s_roll * t1211);
+    let h_19_3 = mul_add(c_roll, mul_add(s_pitch, -t1212, c_pitch * t1214), s_roll * t1213);
+    let h_19_4 = mul_add(s_pitch, t1214, c_pitch * t1212);
+    let h_19_5 = t1213;
+    let h_19_13 = t1205;
+    let h_19_14 = t1199;
+    let h_19_15 = t1187;
+    let h_19_16 = t1181;
+    let h_19_17 = t1173;
+    let h_19_18 = t1167;
+    let h_19_19 = t335;
+    let h_20_0 = mul_add(s_yaw, -t1272, c_yaw * t1270) - mul_add(s_yaw, -t1327, c_yaw * t1325);
+    let h_20_1 = mul_add(c_yaw, t1272, s_yaw * t1270) - mul_add(c_yaw, t1327, s_yaw * t1325);
+    let h_20_2 = mul_add(c_roll, t1271, s_roll * t1266) - mul_add(c_roll, t1326, s_roll * t1321);
+    let h_20_3 = mul_add(c_roll, mul_add(s_pitch, -t1267, c_pitch * t1269), s_roll * t1268)
+        - mul_add(c_roll, mul_add(s_pitch, -t1322, c_pitch * t1324), s_roll * t1323);
+    let h_20_4 = mul_add(s_pitch, t1269, c_pitch * t1267)
+        - mul_add(s_pitch, t1324, c_pitch * t1322);
+    let h_20_5 = t1268 - t1323;
+    let h_20_13 = t1260 - t1315;
+    let h_20_14 = t1254 - t1309;
+    let h_20_15 = t1242 - t1297;
+    let h_20_16 = t1236 - t1291;
+    let h_20_17 = t1228 - t1283;
+    let h_20_18 = t1222 - t1277;
+    let h_20_20 = p.right_r_gripper_l_finger_joint_mass + p.right_r_gripper_r_finger_joint_mass;
+    let inv_d_20 = 1.0 / h_20_20;
+    let l_20_18 = h_20_18 * inv_d_20;
+    h_18_18 = mul_add(l_20_18, -h_20_18, h_18_18);
+    h_18_17 = mul_add(l_20_18, -h_20_17, h_18_17);
+    h_18_16 = mul_add(l_20_18, -h_20_16, h_18_16);
+    h_18_15 = mul_add(l_20_18, -h_20_15, h_18_15);
+    h_18_14 = mul_add(l_20_18, -h_20_14, h_18_14);
+    h_18_13 = mul_add(l_20_18, -h_20_13, h_18_13);
+    h_18_5 = mul_add(l_20_18, -h_20_5, h_18_5);
+    h_18_4 = mul_add(l_20_18, -h_20_4, h_18_4);
+    h_18_3 = mul_add(l_20_18, -h_20_3, h_18_3);
+    h_18_2 = mul_add(l_20_18, -h_20_2, h_18_2);
+    h_18_1 = mul_add(l_20_18, -h_20_1, h_18_1);
+    h_18_0 = mul_add(l_20_18, -h_20_0, h_18_0);
+    let l_20_17 = h_20_17 * inv_d_20;
+    h_17_17 = mul_add(l_20_17, -h_20_17, h_17_17);
+    h_17_16 = mul_add(l_20_17, -h_20_16, h_17_16);
+    h_17_15 = mul_add(l_20_17, -h_20_15, h_17_15);
+    h_17_14 = mul_add(l_20_17, -h_20_14, h_17_14);
+    h_17_13 = mul_add(l_20_17, -h_20_13, h_17_13);
+    h_17_5 = mul_add(l_20_17, -h_20_5, h_17_5);
+    h_17_4 = mul_add(l_20_17, -h_20_4, h_17_4);
+    h_17_3 = mul_add(l_20_17, -h_20_3, h_17_3);
+    h_17_2 = mul_add(l_20_17, -h_20_2, h_17_2);
+    h_17_1 = mul_add(l_20_17, -h_20_1, h_17_1);
+    h_17_0 = mul_add(l_20_17, -h_20_0, h_17_0);
+    let l_20_16 = h_20_16 * inv_d_20;
+    h_16_16 = mul_add(l_20_16, -h_20_16, h_16_16);
+    h_16_15 = mul_add(l_20_16, -h_20_15, h_16_15);
+    h_16_14 = mul_add(l_20_16, -h_20_14, h_16_14);
+    h_16_13 = mul_add(l_20_16, -h_20_13, h_16_13);
+    h_16_5 = mul_add(l_20_16, -h_20_5, h_16_5);
+    h_16_4 = mul_add(l_20_16, -h_20_4, h_16_4);
+    h_16_3 = mul_add(l_20_16, -h_20_3, h_16_3);
+    h_16_2 = mul_add(l_20_16, -h_20_2, h_16_2);
+    h_16_1 = mul_add(l_20_16, -h_20_1, h_16_1);
+    h_16_0 = mul_add(l_20_16, -h_20_0, h_16_0);
+    let l_20_15 = h_20_15 * inv_d_20;
+    h_15_15 = mul_add(l_20_15, -h_20_15, h_15_15);
+    h_15_14 = mul_add(l_20_15, -h_20_14, h_15_14);
+    h_15_13 = mul_add(l_20_15, -h_20_13, h_15_13);
+    h_15_5 = mul_add(l_20_15, -h_20_5, h_15_5);
+    h_15_4 = mul_add(l_20_15, -h_20_4, h_15_4);
+    h_15_3 = mul_add(l_20_15, -h_20_3, h_15_3);
+    h_15_2 = mul_add(l_20_15, -h_20_2, h_15_2);
+    h_15_1 = mul_add(l_20_15, -h_20_1, h_15_1);
+    h_15_0 = mul_add(l_20_15, -h_20_0, h_15_0);
+    let l_20_14 = h_20_14 * inv_d_20;
+    h_14_14 = mul_add(l_20_14, -h_20_14, h_14_14);
+    h_14_13 = mul_add(l_20_14, -h_20_13, h_14_13);
+    h_14_5 = mul_add(l_20_14, -h_20_5, h_14_5);
+    h_14_4 = mul_add(l_20_14, -h_20_4, h_14_4);
+    h_14_3 = mul_add(l_20_14, -h_20_3, h_14_3);
+    h_14_2 = mul_add(l_20_14, -h_20_2, h_14_2);
+    h_14_1 = mul_add(l_20_14, -h_20_1, h_14_1);
+    h_14_0 = mul_add(l_20_14, -h_20_0, h_14_0);
+    let l_20_13 = h_20_13 * inv_d_20;
+    h_13_13 = mul_add(l_20_13, -h_20_13, h_13_13);
+    h_13_5 = mul_add(l_20_13, -h_20_5, h_13_5);
+    h_13_4 = mul_add(l_20_13, -h_20_4, h_13_4);
+    h_13_3 = mul_add(l_20_13, -h_20_3, h_13_3);
+    h_13_2 = mul_add(l_20_13, -h_20_2, h_13_2);
+    h_13_1 = mul_add(l_20_13, -h_20_1, h_13_1);
+    h_13_0 = mul_add(l_20_13, -h_20_0, h_13_0);
+    let l_20_5 = h_20_5 * inv_d_20;
+    h_5_5 = mul_add(l_20_5, -h_20_5, h_5_5);
+    h_5_4 = mul_add(l_20_5, -h_20_4, h_5_4);
+    h_5_3 = mul_add(l_20_5, -h_20_3, h_5_3);
+    h_5_2 = mul_add(l_20_5, -h_20_2, h_5_2);
+    h_5_1 = mul_add(l_20_5, -h_20_1, h_5_1);
+    h_5_0 = mul_add(l_20_5, -h_20_0, h_5_0);
+    let l_20_4 = h_20_4 * inv_d_20;
+    h_4_4 = mul_add(l_20_4, -h_20_4, h_4_4);
+    h_4_3 = mul_add(l_20_4, -h_20_3, h_4_3);
+    h_4_2 = mul_add(l_20_4, -h_20_2, h_4_2);
+    h_4_1 = mul_add(l_20_4, -h_20_1, h_4_1);
+    h_4_0 = mul_add(l_20_4, -h_20_0, h_4_0);
+    let l_20_3 = h_20_3 * inv_d_20;
+    h_3_3 = mul_add(l_20_3, -h_20_3, h_3_3);
+    h_3_2 = mul_add(l_20_3, -h_20_2, h_3_2);
+    h_3_1 = mul_add(l_20_3, -h_20_1, h_3_1);
+    h_3_0 = mul_add(l_20_3, -h_20_0, h_3_0);
+    let l_20_2 = h_20_2 * inv_d_20;
+    h_2_2 = mul_add(l_20_2, -h_20_2, h_2_2);
+    h_2_1 = mul_add(l_20_2, -h_20_1, h_2_1);
+    h_2_0 = mul_add(l_20_2, -h_20_0, h_2_0);
+    let l_20_1 = h_20_1 * inv_d_20;
+    h_1_1 = mul_add(l_20_1, -h_20_1, h_1_1);
+    h_1_0 = mul_add(l_20_1, -h_20_0, h_1_0);
+    let l_20_0 = h_20_0 * inv_d_20;
+    h_0_0 = mul_add(l_20_0, -h_20_0, h_0_0);
+    let inv_d_19 = 1.0 / h_19_19;
+    let l_19_18 = h_19_18 * inv_d_19;
+    h_18_18 = mul_add(l_19_18, -h_19_18, h_18_18);
+    h_18_17 = mul_add(l_19_18, -h_19_17, h_18_17);
+    h_18_16 = mul_add(l_19_18, -h_19_16, h_18_16);
+    h_18_15 = mul_add(l_19_18, -h_19_15, h_18_15);
+    h_18_14 = mul_add(l_19_18, -h_19_14, h_18_14);
+    h_18_13 = mul_add(l_19_18, -h_19_13, h_18_13);
+    h_18_5 = mul_add(l_19_18, -h_19_5, h_18_5);
+    h_18_4 = mul_add(l_19_18, -h_19_4, h_18_4);
+    h_18_3 = mul_add(l_19_18, -h_19_3, h_18_3);
+    h_18_2 = mul_add(l_19_18, -h_19_2, h_18_2);
+    h_18_1 = mul_add(l_19_18, -h_19_1, h_18_1);
+    h_18_0 = mul_add(l_19_18, -h_19_0, h_18_0);
+    let l_19_17 = h_19_17 * inv_d_19;
+    h_17_17 = mul_add(l_19_17, -h_19_17, h_17_17);
+    h_17_16 = mul_add(l_19_17, -h_19_16, h_17_16);
+    h_17_15 = mul_add(l_19_17, -h_19_15, h_17_15);
+    h_17_14 = mul_add(l_19_17, -h_19_14, h_17_14);
+    h_17_13 = mul_add(l_19_17, -h_19_13, h_17_13);
+    h_17_5 = mul_add(l_19_17, -h_19_5, h_17_5);
+    h_17_4 = mul_add(l_19_17, -h_19_4, h_17_4);
+    h_17_3 = mul_add(l_19_17, -h_19_3, h_17_3);
+    h_17_2 = mul_add(l_19_17, -h_19_2, h_17_2);
+    h_17_1 = mul_add(l_19_17, -h_19_1, h_17_1);
+    h_17_0 = mul_add(l_19_17, -h_19_0, h_17_0);
+    let l_19_16 = h_19_16 * inv_d_19;
+    h_16_16 = mul_add(l_19_16, -h_19_16, h_16_16);
+    h_16_15 = mul_add(l_19_16, -h_19_15, h_16_15);
+    h_16_14 = mul_add(l_19_16, -h_19_14, h_16_14);
+    h_16_13 = mul_add(l_19_16, -h_19_13, h_16_13);
+    h_16_5 = mul_add(l_19_16, -h_19_5, h_16_5);
+    h_16_4 = mul_add(l_19_16, -h_19_4, h_16_4);
+    h_16_3 = mul_add(l_19_16, -h_19_3, h_16_3);
+    h_16_2 = mul_add(l_19_16, -h_19_2, h_16_2);
+    h_16_1 = mul_add(l_19_16, -h_19_1, h_16_1);
+    h_16_0 = mul_add(l_19_16, -h_19_0, h_16_0);
+    let l_19_15 = h_19_15 * inv_d_19;
+    h_15_15 = mul_add(l_19_15, -h_19_15, h_15_15);
+    h_15_14 = mul_add(l_19_15, -h_19_14, h_15_14);
+    h_15_13 = mul_add(l_19_15, -h_19_13, h_15_13);
+    h_15_5 = mul_add(l_19_15, -h_19_5, h_15_5);
+    h_15_4 = mul_add(l_19_15, -h_19_4, h_15_4);
+    h_15_3 = mul_add(l_19_15, -h_19_3, h_15_3);
+    h_15_2 = mul_add(l_19_15, -h_19_2, h_15_2);
+    h_15_1 = mul_add(l_19_15, -h_19_1, h_15_1);
+    h_15_0 = mul_add(l_19_15, -h_19_0, h_15_0);
+    let l_19_14 = h_19_14 * inv_d_19;
+    h_14_14 = mul_add(l_19_14, -h_19_14, h_14_14);
+    h_14_13 = mul_add(l_19_14, -h_19_13, h_14_13);
+    h_14_5 = mul_add(l_19_14, -h_19_5, h_14_5);
+    h_14_4 = mul_add(l_19_14, -h_19_4, h_14_4);
+    h_14_3 = mul_add(l_19_14, -h_19_3, h_14_3);
+    h_14_2 = mul_add(l_19_14, -h_19_2, h_14_2);
+    h_14_1 = mul_add(l_19_14, -h_19_1, h_14_1);
+    h_14_0 = mul_add(l_19_14, -h_19_0, h_14_0);
+    let l_19_13 = h_19_13 * inv_d_19;
+    h_13_13 = mul_add(l_19_13, -h_19_13, h_13_13);
+    h_13_5 = mul_add(l_19_13, -h_19_5, h_13_5);
+    h_13_4 = mul_add(l_19_13, -h_19_4, h_13_4);
+    h_13_3 = mul_add(l_19_13, -h_19_3, h_13_3);
+    h_13_2 = mul_add(l_19_13, -h_19_2, h_13_2);
+    h_13_1 = mul_add(l_19_13, -h_19_1, h_13_1);
+    h_13_0 = mul_add(l_19_13, -h_19_0, h_13_0);
+    let l_19_5 = h_19_5 * inv_d_19;
+    h_5_5 = mul_add(l_19_5, -h_19_5, h_5_5);
+    h_5_4 = mul_add(l_19_5, -h_19_4, h_5_4);
+    h_5_3 = mul_add(l_19_5, -h_19_3, h_5_3);
+    h_5_2 = mul_add(l_19_5, -h_19_2, h_5_2);
+    h_5_1 = mul_add(l_19_5, -h_19_1, h_5_1);
+    h_5_0 = mul_add(l_19_5, -h_19_0, h_5_0);
+    let l_19_4 = h_19_4 * inv_d_19;
+    h_4_4 = mul_add(l_19_4, -h_19_4, h_4_4);
+    h_4_3 = mul_add(l_19_4, -h_19_3, h_4_3);
+    h_4_2 = mul_add(l_19_4, -h_19_2, h_4_2);
+    h_4_1 = mul_add(l_19_4, -h_19_1, h_4_1);
+    h_4_0 = mul_add(l_19_4, -h_19_0, h_4_0);
+    let l_19_3 = h_19_3 * inv_d_19;
+    h_3_3 = mul_add(l_19_3, -h_19_3, h_3_3);
+    h_3_2 = mul_add(l_19_3, -h_19_2, h_3_2);
+    h_3_1 = mul_add(l_19_3, -h_19_1, h_3_1);
+    h_3_0 = mul_add(l_19_3, -h_19_0, h_3_0);
+    let l_19_2 = h_19_2 * inv_d_19;
+    h_2_2 = mul_add(l_19_2, -h_19_2, h_2_2);
+    h_2_1 = mul_add(l_19_2, -h_19_1, h_2_1);
+    h_2_0 = mul_add(l_19_2, -h_19_0, h_2_0);
+    let l_19_1 = h_19_1 * inv_d_19;
+    h_1_1 = mul_add(l_19_1, -h_19_1, h_1_1);
+    h_1_0 = mul_add(l_19_1, -h_19_0, h_1_0);
+    let l_19_0 = h_19_0 * inv_d_19;
+    h_0_0 = mul_add(l_19_0, -h_19_0, h_0_0);
+    let inv_d_18 = 1.0 / h_18_18;
+    let l_18_17 = h_18_17 * inv_d_18;
+    h_17_17 = mul_add(l_18_17, -h_18_17, h_17_17);
+    h_17_16 = mul_add(l_18_17, -h_18_16, h_17_16);
+    h_17_15 = mul_add(l_18_17, -h_18_15, h_17_15);
+    h_17_14 = mul_add(l_18_17, -h_18_14, h_17_14);
+    h_17_13 = mul_add(l_18_17, -h_18_13, h_17_13);
+    h_17_5 = mul_add(l_18_17, -h_18_5, h_17_5);
+    h_17_4 = mul_add(l_18_17, -h_18_4, h_17_4);
+    h_17_3 = mul_add(l_18_17, -h_18_3, h_17_3);
+    h_17_2 = mul_add(l_18_17, -h_18_2, h_17_2);
+    h_17_1 = mul_add(l_18_17, -h_18_1, h_17_1);
+    h_17_0 = mul_add(l_18_17, -h_18_0, h_17_0);
+    let l_18_16 = h_18_16 * inv_d_18;
+    h_16_16 = mul_add(l_18_16, -h_18_16, h_16_16);
+    h_16_15 = mul_add(l_18_16, -h_18_15, h_16_15);
+    h_16_14 = mul_add(l_18_16, -h_18_14, h_16_14);
+    h_16_13 = mul_add(l_18_16, -h_18_13, h_16_13);
+    h_16_5 = mul_add(l_18_16, -h_18_5, h_16_5);
+    h_16_4 = mul_add(l_18_16, -h_18_4, h_16_4);
+    h_16_3 = mul_add(l_18_16, -h_18_3, h_16_3);
+    h_16_2 = mul_add(l_18_16, -h_18_2, h_16_2);
+    h_16_1 = mul_add(l_18_16, -h_18_1, h_16_1);
+    h_16_0 = mul_add(l_18_16, -h_18_0, h_16_0);
+    let l_18_15 = h_18_15 * inv_d_18;
+    h_15_15 = mul_add(l_18_15, -h_18_15, h_15_15);
+    h_15_14 = mul_add(l_18_15, -h_18_14, h_15_14);
+    h_15_13 = mul_add(l_18_15, -h_18_13, h_15_13);
+    h_15_5 = mul_add(l_18_15, -h_18_5, h_15_5);
+    h_15_4 = mul_add(l_18_15, -h_18_4, h_15_4);
+    h_15_3 = mul_add(l_18_15, -h_18_3, h_15_3);
+    h_15_2 = mul_add(l_18_15, -h_18_2, h_15_2);
+    h_15_1 = mul_add(l_18_15, -h_18_1, h_15_1);
+    h_15_0 = mul_add(l_18_15, -h_18_0, h_15_0);
+    let l_18_14 = h_18_14 * inv_d_18;
+    h_14_14 = mul_add(l_18_14, -h_18_14, h_14_14);
+    h_14_13 = mul_add(l_18_14, -h_18_13, h_14_13);
+    h_14_5 = mul_add(l_18_14, -h_18_5, h_14_5);
+    h_14_4 = mul_add(l_18_14, -h_18_4, h_14_4);
+    h_14_3 = mul_add(l_18_14, -h_18_3, h_14_3);
+    h_14_2 = mul_add(l_18_14, -h_18_2, h_14_2);
+    h_14_1 = mul_add(l_18_14, -h_18_1, h_14_1);
+    h_14_0 = mul_add(l_18_14, -h_18_0, h_14_0);
+    let l_18_13 = h_18_13 * inv_d_18;
+    h_13_13 = mul_add(l_18_13, -h_18_13, h_13_13);
+    h_13_5 = mul_add(l_18_13, -h_18_5, h_13_5);
+    h_13_4 = mul_add(l_18_13, -h_18_4, h_13_4);
+    h_13_3 = mul_add(l_18_13, -h_18_3, h_13_3);
+    h_13_2 = mul_add(l_18_13, -h_18_2, h_13_2);
+    h_13_1 = mul_add(l_18_13, -h_18_1, h_13_1);
+    h_13_0 = mul_add(l_18_13, -h_18_0, h_13_0);
+    let l_18_5 = h_18_5 * inv_d_18;
+    h_5_5 = mul_add(l_18_5, -h_18_5, h_5_5);
+    h_5_4 = mul_add(l_18_5, -h_18_4, h_5_4);
+    h_5_3 = mul_add(l_18_5, -h_18_3, h_5_3);
+    h_5_2 = mul_add(l_18_5, -h_18_2, h_5_2);
+    h_5_1 = mul_add(l_18_5, -h_18_1, h_5_1);
+    h_5_0 = mul_add(l_18_5, -h_18_0, h_5_0);
+    let l_18_4 = h_18_4 * inv_d_18;
+    h_4_4 = mul_add(l_18_4, -h_18_4, h_4_4);
+    h_4_3 = mul_add(l_18_4, -h_18_3, h_4_3);
+    h_4_2 = mul_add(l_18_4, -h_18_2, h_4_2);
+    h_4_1 = mul_add(l_18_4, -h_18_1, h_4_1);
+    h_4_0 = mul_add(l_18_4, -h_18_0, h_4_0);
+    let l_18_3 = h_18_3 * inv_d_18;
+    h_3_3 = mul_add(l_18_3, -h_18_3, h_3_3);
+    h_3_2 = mul_add(l_18_3, -h_18_2, h_3_2);
+    h_3_1 = mul_add(l_18_3, -h_18_1, h_3_1);
+    h_3_0 = mul_add(l_18_3, -h_18_0, h_3_0);
+    let l_18_2 = h_18_2 * inv_d_18;
+    h_2_2 = mul_add(l_18_2, -h_18_2, h_2_2);
+    h_2_1 = mul_add(l_18_2, -h_18_1, h_2_1);
+    h_2_0 = mul_add(l_18_2, -h_18_0, h_2_0);
+    let l_18_1 = h_18_1 * inv_d_18;
+    h_1_1 = mul_add(l_18_1, -h_18_1, h_1_1);
+    h_1_0 = mul_add(l_18_1, -h_18_0, h_1_0);
+    let l_18_0 = h_18_0 * inv_d_18;
+    h_0_0 = mul_add(l_18_0, -h_18_0, h_0_0);
+    let inv_d_17 = 1.0 / h_17_17;
+    let l_17_16 = h_17_16 * inv_d_17;
+    h_16_16 = mul_add(l_17_16, -h_17_16, h_16_16);
+    h_16_15 = mul_add(l_17_16, -h_17_15, h_16_15);
+    h_16_14 = mul_add(l_17_16, -h_17_14, h_16_14);
+    h_16_13 = mul_add(l_17_16, -h_17_13, h_16_13);
+    h_16_5 = mul_add(l_17_16, -h_17_5, h_16_5);
+    h_16_4 = mul_add(l_17_16, -h_17_4, h_16_4);
+    h_16_3 = mul_add(l_17_16, -h_17_3, h_16_3);
+    h_16_2 = mul_add(l_17_16, -h_17_2, h_16_2);
+    h_16_1 = mul_add(l_17_16, -h_17_1, h_16_1);
+    h_16_0 = mul_add(l_17_16, -h_17_0, h_16_0);
+    let l_17_15 = h_17_15 * inv_d_17;
+    h_15_15 = mul_add(l_17_15, -h_17_15, h_15_15);
+    h_15_14 = mul_add(l_17_15, -h_17_14, h_15_14);
+    h_15_13 = mul_add(l_17_15, -h_17_13, h_15_13);
+    h_15_5 = mul_add(l_17_15, -h_17_5, h_15_5);
+    h_15_4 = mul_add(l_17_15, -h_17_4, h_15_4);
+    h_15_3 = mul_add(l_17_15, -h_17_3, h_15_3);
+    h_15_2 = mul_add(l_17_15, -h_17_2, h_15_2);
+    h_15_1 = mul_add(l_17_15, -h_17_1, h_15_1);
+    h_15_0 = mul_add(l_17_15, -h_17_0, h_15_0);
+    let l_17_14 = h_17_14 * inv_d_17;
+    h_14_14 = mul_add(l_17_14, -h_17_14, h_14_14);
+    h_14_13 = mul_add(l_17_14, -h_17_13, h_14_13);
+    h_14_5 = mul_add(l_17_14, -h_17_5, h_14_5);
+    h_14_4 = mul_add(l_17_14, -h_17_4, h_14_4);
+    h_14_3 = mul_add(l_17_14, -h_17_3, h_14_3);
+    h_14_2 = mul_add(l_17_14, -h_17_2, h_14_2);
+    h_14_1 = mul_add(l_17_14, -h_17_1, h_14_1);
+    h_14_0 = mul_add(l_17_14, -h_17_0, h_14_0);
+    let l_17_13 = h_17_13 * inv_d_17;
+    h_13_13 = mul_add(l_17_13, -h_17_13, h_13_13);
+    h_13_5 = mul_add(l_17_13, -h_17_5, h_13_5);
+    h_13_4 = mul_add(l_17_13, -h_17_4, h_13_4);
+    h_13_3 = mul_add(l_17_13, -h_17_3, h_13_3);
+    h_13_2 = mul_add(l_17_13, -h_17_2, h_13_2);
+    h_13_1 = mul_add(l_17_13, -h_17_1, h_13_1);
+    h_13_0 = mul_add(l_17_13, -h_17_0, h_13_0);
+    let l_17_5 = h_17_5 * inv_d_17;
+    h_5_5 = mul_add(l_17_5, -h_17_5, h_5_5);
+    h_5_4 = mul_add(l_17_5, -h_17_4, h_5_4);
+    h_5_3 = mul_add(l_17_5, -h_17_3, h_5_3);
+    h_5_2 = mul_add(l_17_5, -h_17_2, h_5_2);
+    h_5_1 = mul_add(l_17_5, -h_17_1, h_5_1);
+    h_5_0 = mul_add(l_17_5, -h_17_0, h_5_0);
+    let l_17_4 = h_17_4 * inv_d_17;
+    h_4_4 = mul_add(l_17_4, -h_17_4, h_4_4);
+    h_4_3 = mul_add(l_17_4, -h_17_3, h_4_3);
+    h_4_2 = mul_add(l_17_4, -h_17_2, h_4_2);
+    h_4_1 = mul_add(l_17_4, -h_17_1, h_4_1);
+    h_4_0 = mul_add(l_17_4, -h_17_0, h_4_0);
+    let l_17_3 = h_17_3 * inv_d_17;
+    h_3_3 = mul_add(l_17_3, -h_17_3, h_3_3);
+    h_3_2 = mul_add(l_17_3, -h_17_2, h_3_2);
+    h_3_1 = mul_add(l_17_3, -h_17_1, h_3_1);
+    h_3_0 = mul_add(l_17_3, -h_17_0, h_3_0);
+    let l_17_2 = h_17_2 * inv_d_17;
+    h_2_2 = mul_add(l_17_2, -h_17_2, h_2_2);
+    h_2_1 = mul_add(l_17_2, -h_17_1, h_2_1);
+    h_2_0 = mul_add(l_17_2, -h_17_0, h_2_0);
+    let l_17_1 = h_17_1 * inv_d_17;
+    h_1_1 = mul_add(l_17_1, -h_17_1, h_1_1);
+    h_1_0 = mul_add(l_17_1, -h_17_0, h_1_0);
+    let l_17_0 = h_17_0 * inv_d_17;
+    h_0_0 = mul_add(l_17_0, -h_17_0, h_0_0);
+    let inv_d_16 = 1.0 / h_16_16;
+    let l_16_15 = h_16_15 * inv_d_16;
+    h_15_15 = mul_add(l_16_15, -h_16_15, h_15_15);
+    h_15_14 = mul_add(l_16_15, -h_16_14, h_15_14);
+    h_15_13 = mul_add(l_16_15, -h_16_13, h_15_13);
+    h_15_5 = mul_add(l_16_15, -h_16_5, h_15_5);
+    h_15_4 = mul_add(l_16_15, -h_16_4, h_15_4);
+    h_15_3 = mul_add(l_16_15, -h_16_3, h_15_3);
+    h_15_2 = mul_add(l_16_15, -h_16_2, h_15_2);
+    h_15_1 = mul_add(l_16_15, -h_16_1, h_15_1);
+    h_15_0 = mul_add(l_16_15, -h_16_0, h_15_0);
+    let l_16_14 = h_16_14 * inv_d_16;
+    h_14_14 = mul_add(l_16_14, -h_16_14, h_14_14);
+    h_14_13 = mul_add(l_16_14, -h_16_13, h_14_13);
+    h_14_5 = mul_add(l_16_14, -h_16_5, h_14_5);
+    h_14_4 = mul_add(l_16_14, -h_16_4, h_14_4);
+    h_14_3 = mul_add(l_16_14, -h_16_3, h_14_3);
+    h_14_2 = mul_add(l_16_14, -h_16_2, h_14_2);
+    h_14_1 = mul_add(l_16_14, -h_16_1, h_14_1);
+    h_14_0 = mul_add(l_16_14, -h_16_0, h_14_0);
+    let l_16_13 = h_16_13 * inv_d_16;
+    h_13_13 = mul_add(l_16_13, -h_16_13, h_13_13);
+    h_13_5 = mul_add(l_16_13, -h_16_5, h_13_5);
+    h_13_4 = mul_add(l_16_13, -h_16_4, h_13_4);
+    h_13_3 = mul_add(l_16_13, -h_16_3, h_13_3);
+    h_13_2 = mul_add(l_16_13, -h_16_2, h_13_2);
+    h_13_1 = mul_add(l_16_13, -h_16_1, h_13_1);
+    h_13_0 = mul_add(l_16_13, -h_16_0, h_13_0);
+    let l_16_5 = h_16_5 * inv_d_16;
+    h_5_5 = mul_add(l_16_5, -h_16_5, h_5_5);
+    h_5_4 = mul_add(l_16_5, -h_16_4, h_5_4);
+    h_5_3 = mul_add(l_16_5, -h_16_3, h_5_3);
+    h_5_2 = mul_add(l_16_5, -h_16_2, h_5_2);
+    h_5_1 = mul_add(l_16_5, -h_16_1, h_5_1);
+    h_5_0 = mul_add(l_16_5, -h_16_0, h_5_0);
+    let l_16_4 = h_16_4 * inv_d_16;
+    h_4_4 = mul_add(l_16_4, -h_16_4, h_4_4);
+    h_4_3 = mul_add(l_16_4, -h_16_3, h_4_3);
+    h_4_2 = mul_add(l_16_4, -h_16_2, h_4_2);
+    h_4_1 = mul_add(l_16_4, -h_16_1, h_4_1);
+    h_4_0 = mul_add(l_16_4, -h_16_0, h_4_0);
+    let l_16_3 = h_16_3 * inv_d_16;
+    h_3_3 = mul_add(l_16_3, -h_16_3, h_3_3);
+    h_3_2 = mul_add(l_16_3, -h_16_2, h_3_2);
+    h_3_1 = mul_add(l_16_3, -h_16_1, h_3_1);
+    h_3_0 = mul_add(l_16_3, -h_16_0, h_3_0);
+    let l_16_2 = h_16_2 * inv_d_16;
+    h_2_2 = mul_add(l_16_2, -h_16_2, h_2_2);
+    h_2_1 = mul_add(l_16_2, -h_16_1, h_2_1);
+    h_2_0 = mul_add(l_16_2, -h_16_0, h_2_0);
+    let l_16_1 = h_16_1 * inv_d_16;
+    h_1_1 = mul_add(l_16_1, -h_16_1, h_1_1);
+    h_1_0 = mul_add(l_16_1, -h_16_0, h_1_0);
+    let l_16_0 = h_16_0 * inv_d_16;
+    h_0_0 = mul_add(l_16_0, -h_16_0, h_0_0);
+    let inv_d_15 = 1.0 / h_15_15;
+    let l_15_14 = h_15_14 * inv_d_15;
+    h_14_14 = mul_add(l_15_14, -h_15_14, h_14_14);
+    h_14_13 = mul_add(l_15_14, -h_15_13, h_14_13);
+    h_14_5 = mul_add(l_15_14, -h_15_5, h_14_5);
+    h_14_4 = mul_add(l_15_14, -h_15_4, h_14_4);
+    h_14_3 = mul_add(l_15_14, -h_15_3, h_14_3);
+    h_14_2 = mul_add(l_15_14, -h_15_2, h_14_2);
+    h_14_1 = mul_add(l_15_14, -h_15_1, h_14_1);
+    h_14_0 = mul_add(l_15_14, -h_15_0, h_14_0);
+    let l_15_13 = h_15_13 * inv_d_15;
+    h_13_13 = mul_add(l_15_13, -h_15_13, h_13_13);
+    h_13_5 = mul_add(l_15_13, -h_15_5, h_13_5);
+    h_13_4 = mul_add(l_15_13, -h_15_4, h_13_4);
+    h_13_3 = mul_add(l_15_13, -h_15_3, h_13_3);
+    h_13_2 = mul_add(l_15_13, -h_15_2, h_13_2);
+    h_13_1 = mul_add(l_15_13, -h_15_1, h_13_1);
+    h_13_0 = mul_add(l_15_13, -h_15_0, h_13_0);
+    let l_15_5 = h_15_5 * inv_d_15;
+    h_5_5 = mul_add(l_15_5, -h_15_5, h_5_5);
+    h_5_4 = mul_add(l_15_5, -h_15_4, h_5_4);
+    h_5_3 = mul_add(l_15_5, -h_15_3, h_5_3);
+    h_5_2 = mul_add(l_15_5, -h_15_2, h_5_2);
+    h_5_1 = mul_add(l_15_5, -h_15_1, h_5_1);
+    h_5_0 = mul_add(l_15_5, -h_15_0, h_5_0);
+    let l_15_4 = h_15_4 * inv_d_15;
+    h_4_4 = mul_add(l_15_4, -h_15_4, h_4_4);
+    h_4_3 = mul_add(l_15_4, -h_15_3, h_4_3);
+    h_4_2 = mul_add(l_15_4, -h_15_2, h_4_2);
+    h_4_1 = mul_add(l_15_4, -h_15_1, h_4_1);
+    h_4_0 = mul_add(l_15_4, -h_15_0, h_4_0);
+    let l_15_3 = h_15_3 * inv_d_15;
+    h_3_3 = mul_add(l_15_3, -h_15_3, h_3_3);
+    h_3_2 = mul_add(l_15_3, -h_15_2, h_3_2);
+    h_3_1 = mul_add(l_15_3, -h_15_1, h_3_1);
+    h_3_0 = mul_add(l_15_3, -h_15_0, h_3_0);
+    let l_15_2 = h_15_2 * inv_d_15;
+    h_2_2 = mul_add(l_15_2, -h_15_2, h_2_2);
+    h_2_1 = mul_add(l_15_2, -h_15_1, h_2_1);
+    h_2_0 = mul_add(l_15_2, -h_15_0, h_2_0);
+    let l_15_1 = h_15_1 * inv_d_15;
+    h_1_1 = mul_add(l_15_1, -h_15_1, h_1_1);
+    h_1_0 = mul_add(l_15_1, -h_15_0, h_1_0);
+    let l_15_0 = h_15_0 * inv_d_15;
+    h_0_0 = mul_add(l_15_0, -h_15_0, h_0_0);
+    let inv_d_14 = 1.0 / h_14_14;
+    let l_14_13 = h_14_13 * inv_d_14;
+    h_13_13 = mul_add(l_14_13, -h_14_13, h_13_13);
+    h_13_5 = mul_add(l_14_13, -h_14_5, h_13_5);
+    h_13_4 = mul_add(l_14_13, -h_14_4, h_13_4);
+    h_13_3 = mul_add(l_14_13, -h_14_3, h_13_3);
+    h_13_2 = mul_add(l_14_13, -h_14_2, h_13_2);
+    h_13_1 = mul_add(l_14_13, -h_14_1, h_13_1);
+    h_13_0 = mul_add(l_14_13, -h_14_0, h_13_0);
+    let l_14_5 = h_14_5 * inv_d_14;
+    h_5_5 = mul_add(l_14_5, -h_14_5, h_5_5);
+    h_5_4 = mul_add(l_14_5, -h_14_4, h_5_4);
+    h_5_3 = mul_add(l_14_5, -h_14_3, h_5_3);
+    h_5_2 = mul_add(l_14_5, -h_14_2, h_5_2);
+    h_5_1 = mul_add(l_14_5, -h_14_1, h_5_1);
+    h_5_0 = mul_add(l_14_5, -h_14_0, h_5_0);
+    let l_14_4 = h_14_4 * inv_d_14;
+    h_4_4 = mul_add(l_14_4, -h_14_4, h_4_4);
+    h_4_3 = mul_add(l_14_4, -h_14_3, h_4_3);
+    h_4_2 = mul_add(l_14_4, -h_14_2, h_4_2);
+    h_4_1 = mul_add(l_14_4, -h_14_1, h_4_1);
+    h_4_0 = mul_add(l_14_4, -h_14_0, h_4_0);
+    let l_14_3 = h_14_3 * inv_d_14;
+    h_3_3 = mul_add(l_14_3, -h_14_3, h_3_3);
+    h_3_2 = mul_add(l_14_3, -h_14_2, h_3_2);
+    h_3_1 = mul_add(l_14_3, -h_14_1, h_3_1);
+    h_3_0 = mul_add(l_14_3, -h_14_0, h_3_0);
+    let l_14_2 = h_14_2 * inv_d_14;
+    h_2_2 = mul_add(l_14_2, -h_14_2, h_2_2);
+    h_2_1 = mul_add(l_14_2, -h_14_1, h_2_1);
+    h_2_0 = mul_add(l_14_2, -h_14_0, h_2_0);
+    let l_14_1 = h_14_1 * inv_d_14;
+    h_1_1 = mul_add(l_14_1, -h_14_1, h_1_1);
+    h_1_0 = mul_add(l_14_1, -h_14_0, h_1_0);
+    let l_14_0 = h_14_0 * inv_d_14;
+    h_0_0 = mul_add(l_14_0, -h_14_0, h_0_0);
+    let inv_d_13 = 1.0 / h_13_13;
+    let l_13_5 = h_13_5 * inv_d_13;
+    h_5_5 = mul_add(l_13_5, -h_13_5, h_5_5);
+    h_5_4 = mul_add(l_13_5, -h_13_4, h_5_4);
+    h_5_3 = mul_add(l_13_5, -h_13_3, h_5_3);
+    h_5_2 = mul_add(l_13_5, -h_13_2, h_5_2);
+    h_5_1 = mul_add(l_13_5, -h_13_1, h_5_1);
+    h_5_0 = mul_add(l_13_5, -h_13_0, h_5_0);
+    let l_13_4 = h_13_4 * inv_d_13;
+    h_4_4 = mul_add(l_13_4, -h_13_4, h_4_4);
+    h_4_3 = mul_add(l_13_4, -h_13_3, h_4_3);
+    h_4_2 = mul_add(l_13_4, -h_13_2, h_4_2);
+    h_4_1 = mul_add(l_13_4, -h_13_1, h_4_1);
+    h_4_0 = mul_add(l_13_4, -h_13_0, h_4_0);
+    let l_13_3 = h_13_3 * inv_d_13;
+    h_3_3 = mul_add(l_13_3, -h_13_3, h_3_3);
+    h_3_2 = mul_add(l_13_3, -h_13_2, h_3_2);
+    h_3_1 = mul_add(l_13_3, -h_13_1, h_3_1);
+    h_3_0 = mul_add(l_13_3, -h_13_0, h_3_0);
+    let l_13_2 = h_13_2 * inv_d_13;
+    h_2_2 = mul_add(l_13_2, -h_13_2, h_2_2);
+    h_2_1 = mul_add(l_13_2, -h_13_1, h_2_1);
+    h_2_0 = mul_add(l_13_2, -h_13_0, h_2_0);
+    let l_13_1 = h_13_1 * inv_d_13;
+    h_1_1 = mul_add(l_13_1, -h_13_1, h_1_1);
+    h_1_0 = mul_add(l_13_1, -h_13_0, h_1_0);
+    let l_13_0 = h_13_0 * inv_d_13;
+    h_0_0 = mul_add(l_13_0, -h_13_0, h_0_0);
+    let inv_d_12 = 1.0 / h_12_12;
+    let l_12_11 = h_12_11 * inv_d_12;
+    h_11_11 = mul_add(l_12_11, -h_12_11, h_11_11);
+    h_11_10 = mul_add(l_12_11, -h_12_10, h_11_10);
+    h_11_9 = mul_add(l_12_11, -h_12_9, h_11_9);
+    h_11_8 = mul_add(l_12_11, -h_12_8, h_11_8);
+    h_11_7 = mul_add(l_12_11, -h_12_7, h_11_7);
+    h_11_6 = mul_add(l_12_11, -h_12_6, h_11_6);
+    h_11_5 = mul_add(l_12_11, -h_12_5, h_11_5);
+    h_11_4 = mul_add(l_12_11, -h_12_4, h_11_4);
+    h_11_3 = mul_add(l_12_11, -h_12_3, h_11_3);
+    h_11_2 = mul_add(l_12_11, -h_12_2, h_11_2);
+    h_11_1 = mul_add(l_12_11, -h_12_1, h_11_1);
+    h_11_0 = mul_add(l_12_11, -h_12_0, h_11_0);
+    let l_12_10 = h_12_10 * inv_d_12;
+    h_10_10 = mul_add(l_12_10, -h_12_10, h_10_10);
+    h_10_9 = mul_add(l_12_10, -h_12_9, h_10_9);
+    h_10_8 = mul_add(l_12_10, -h_12_8, h_10_8);
+    h_10_7 = mul_add(l_12_10, -h_12_7, h_10_7);
+    h_10_6 = mul_add(l_12_10, -h_12_6, h_10_6);
+    h_10_5 = mul_add(l_12_10, -h_12_5, h_10_5);
+    h_10_4 = mul_add(l_12_10, -h_12_4, h_10_4);
+    h_10_3 = mul_add(l_12_10, -h_12_3, h_10_3);
+    h_10_2 = mul_add(l_12_10, -h_12_2, h_10_2);
+    h_10_1 = mul_add(l_12_10, -h_12_1, h_10_1);
+    h_10_0 = mul_add(l_12_10, -h_12_0, h_10_0);
+    let l_12_9 = h_12_9 * inv_d_12;
+    h_9_9 = mul_add(l_12_9, -h_12_9, h_9_9);
+    h_9_8 = mul_add(l_12_9, -h_12_8, h_9_8);
+    h_9_7 = mul_add(l_12_9, -h_12_7, h_9_7);
+    h_9_6 = mul_add(l_12_9, -h_12_6, h_9_6);
+    h_9_5 = mul_add(l_12_9, -h_12_5, h_9_5);
+    h_9_4 = mul_add(l_12_9, -h_12_4, h_9_4);
+    h_9_3 = mul_add(l_12_9, -h_12_3, h_9_3);
+    h_9_2 = mul_add(l_12_9, -h_12_2, h_9_2);
+    h_9_1 = mul_add(l_12_9, -h_12_1, h_9_1);
+    h_9_0 = mul_add(l_12_9, -h_12_0, h_9_0);
+    let l_12_8 = h_12_8 * inv_d_12;
+    h_8_8 = mul_add(l_12_8, -h_12_8, h_8_8);
+    h_8_7 = mul_add(l_12_8, -h_12_7, h_8_7);
+    h_8_6 = mul_add(l_12_8, -h_12_6, h_8_6);
+    h_8_5 = mul_add(l_12_8, -h_12_5, h_8_5);
+    h_8_4 = mul_add(l_12_8, -h_12_4, h_8_4);
+    h_8_3 = mul_add(l_12_8, -h_12_3, h_8_3);
+    h_8_2 = mul_add(l_12_8, -h_12_2, h_8_2);
+    h_8_1 = mul_add(l_12_8, -h_12_1, h_8_1);
+    h_8_0 = mul_add(l_12_8, -h_12_0, h_8_0);
+    let l_12_7 = h_12_7 * inv_d_12;
+    h_7_7 = mul_add(l_12_7, -h_12_7, h_7_7);
+    h_7_6 = mul_add(l_12_7, -h_12_6, h_7_6);
+    h_7_5 = mul_add(l_12_7, -h_12_5, h_7_5);
+    h_7_4 = mul_add(l_12_7, -h_12_4, h_7_4);
+    h_7_3 = mul_add(l_12_7, -h_12_3, h_7_3);
+    h_7_2 = mul_add(l_12_7, -h_12_2, h_7_2);
+    h_7_1 = mul_add(l_12_7, -h_12_1, h_7_1);
+    h_7_0 = mul_add(l_12_7, -h_12_0, h_7_0);
+    let l_12_6 = h_12_6 * inv_d_12;
+    h_6_6 = mul_add(l_12_6, -h_12_6, h_6_6);
+    h_6_5 = mul_add(l_12_6, -h_12_5, h_6_5);
+    h_6_4 = mul_add(l_12_6, -h_12_4, h_6_4);
+    h_6_3 = mul_add(l_12_6, -h_12_3, h_6_3);
+    h_6_2 = mul_add(l_12_6, -h_12_2, h_6_2);
+    h_6_1 = mul_add(l_12_6, -h_12_1, h_6_1);
+    h_6_0 = mul_add(l_12_6, -h_12_0, h_6_0);
+    let l_12_5 = h_12_5 * inv_d_12;
+    h_5_5 = mul_add(l_12_5, -h_12_5, h_5_5);
+    h_5_4 = mul_add(l_12_5, -h_12_4, h_5_4);
+    h_5_3 = mul_add(l_12_5, -h_12_3, h_5_3);
+    h_5_2 = mul_add(l_12_5, -h_12_2, h_5_2);
+    h_5_1 = mul_add(l_12_5, -h_12_1, h_5_1);
+    h_5_0 = mul_add(l_12_5, -h_12_0, h_5_0);
+    let l_12_4 = h_12_4 * inv_d_12;
+    h_4_4 = mul_add(l_12_4, -h_12_4, h_4_4);
+    h_4_3 = mul_add(l_12_4, -h_12_3, h_4_3);
+    h_4_2 = mul_add(l_12_4, -h_12_2, h_4_2);
+    h_4_1 = mul_add(l_12_4, -h_12_1, h_4_1);
+    h_4_0 = mul_add(l_12_4, -h_12_0, h_4_0);
+    let l_12_3 = h_12_3 * inv_d_12;
+    h_3_3 = mul_add(l_12_3, -h_12_3, h_3_3);
+    h_3_2 = mul_add(l_12_3, -h_12_2, h_3_2);
+    h_3_1 = mul_add(l_12_3, -h_12_1, h_3_1);
+    h_3_0 = mul_add(l_12_3, -h_12_0, h_3_0);
+    let l_12_2 = h_12_2 * inv_d_12;
+    h_2_2 = mul_add(l_12_2, -h_12_2, h_2_2);
+    h_2_1 = mul_add(l_12_2, -h_12_1, h_2_1);
+    h_2_0 = mul_add(l_12_2, -h_12_0, h_2_0);
+    let l_12_1 = h_12_1 * inv_d_12;
+    h_1_1 = mul_add(l_12_1, -h_12_1, h_1_1);
+    h_1_0 = mul_add(l_12_1, -h_12_0, h_1_0);
+    let l_12_0 = h_12_0 * inv_d_12;
+    h_0_0 = mul_add(l_12_0, -h_12_0, h_0_0);
+    let inv_d_11 = 1.0 / h_11_11;
+    let l_11_10 = h_11_10 * inv_d_11;
+    h_10_10 = mul_add(l_11_10, -h_11_10, h_10_10);
+    h_10_9 = mul_add(l_11_10, -h_11_9, h_10_9);
+    h_10_8 = mul_add(l_11_10, -h_11_8, h_10_8);
+    h_10_7 = mul_add(l_11_10, -h_11_7, h_10_7);
+    h_10_6 = mul_add(l_11_10, -h_11_6, h_10_6);
+    h_10_5 = mul_add(l_11_10, -h_11_5, h_10_5);
+    h_10_4 = mul_add(l_11_10, -h_11_4, h_10_4);
+    h_10_3 = mul_add(l_11_10, -h_11_3, h_10_3);
+    h_10_2 = mul_add(l_11_10, -h_11_2, h_10_2);
+    h_10_1 = mul_add(l_11_10, -h_11_1, h_10_1);
+    h_10_0 = mul_add(l_11_10, -h_11_0, h_10_0);
+    let l_11_9 = h_11_9 * inv_d_11;
+    h_9_9 = mul_add(l_11_9, -h_11_9, h_9_9);
+    h_9_8 = mul_add(l_11_9, -h_11_8, h_9_8);
+    h_9_7 = mul_add(l_11_9, -h_11_7, h_9_7);
+    h_9_6 = mul_add(l_11_9, -h_11_6, h_9_6);
+    h_9_5 = mul_add(l_11_9, -h_11_5, h_9_5);
+    h_9_4 = mul_add(l_11_9, -h_11_4, h_9_4);
+    h_9_3 = mul_add(l_11_9, -h_11_3, h_9_3);
+    h_9_2 = mul_add(l_11_9, -h_11_2, h_9_2);
+    h_9_1 = mul_add(l_11_9, -h_11_1, h_9_1);
+    h_9_0 = mul_add(l_11_9, -h_11_0, h_9_0);
+    let l_11_8 = h_11_8 * inv_d_11;
+    h_8_8 = mul_add(l_11_8, -h_11_8, h_8_8);
+    h_8_7 = mul_add(l_11_8, -h_11_7, h_8_7);
+    h_8_6 = mul_add(l_11_8, -h_11_6, h_8_6);
+    h_8_5 = mul_add(l_11_8, -h_11_5, h_8_5);
+    h_8_4 = mul_add(l_11_8, -h_11_4, h_8_4);
+    h_8_3 = mul_add(l_11_8, -h_11_3, h_8_3);
+    h_8_2 = mul_add(l_11_8, -h_11_2, h_8_2);
+    h_8_1 = mul_add(l_11_8, -h_11_1, h_8_1);
+    h_8_0 = mul_add(l_11_8, -h_11_0, h_8_0);
+    let l_11_7 = h_11_7 * inv_d_11;
+    h_7_7 = mul_add(l_11_7, -h_11_7, h_7_7);
+    h_7_6 = mul_add(l_11_7, -h_11_6, h_7_6);
+    h_7_5 = mul_add(l_11_7, -h_11_5, h_7_5);
+    h_7_4 = mul_add(l_11_7, -h_11_4, h_7_4);
+    h_7_3 = mul_add(l_11_7, -h_11_3, h_7_3);
+    h_7_2 = mul_add(l_11_7, -h_11_2, h_7_2);
+    h_7_1 = mul_add(l_11_7, -h_11_1, h_7_1);
+    h_7_0 = mul_add(l_11_7, -h_11_0, h_7_0);
+    let l_11_6 = h_11_6 * inv_d_11;
+    h_6_6 = mul_add(l_11_6, -h_11_6, h_6_6);
+    h_6_5 = mul_add(l_11_6, -h_11_5, h_6_5);
+    h_6_4 = mul_add(l_11_6, -h_11_4, h_6_4);
+    h_6_3 = mul_add(l_11_6, -h_11_3, h_6_3);
+    h_6_2 = mul_add(l_11_6, -h_11_2, h_6_2);
+    h_6_1 = mul_add(l_11_6, -h_11_1, h_6_1);
+    h_6_0 = mul_add(l_11_6, -h_11_0, h_6_0);
+    let l_11_5 = h_11_5 * inv_d_11;
+    h_5_5 = mul_add(l_11_5, -h_11_5, h_5_5);
+    h_5_4 = mul_add(l_11_5, -h_11_4, h_5_4);
+    h_5_3 = mul_add(l_11_5, -h_11_3, h_5_3);
+    h_5_2 = mul_add(l_11_5, -h_11_2, h_5_2);
+    h_5_1 = mul_add(l_11_5, -h_11_1, h_5_1);
+    h_5_0 = mul_add(l_11_5, -h_11_0, h_5_0);
+    let l_11_4 = h_11_4 * inv_d_11;
+    h_4_4 = mul_add(l_11_4, -h_11_4, h_4_4);
+    h_4_3 = mul_add(l_11_4, -h_11_3, h_4_3);
+    h_4_2 = mul_add(l_11_4, -h_11_2, h_4_2);
+    h_4_1 = mul_add(l_11_4, -h_11_1, h_4_1);
+    h_4_0 = mul_add(l_11_4, -h_11_0, h_4_0);
+    let l_11_3 = h_11_3 * inv_d_11;
+    h_3_3 = mul_add(l_11_3, -h_11_3, h_3_3);
+    h_3_2 = mul_add(l_11_3, -h_11_2, h_3_2);
+    h_3_1 = mul_add(l_11_3, -h_11_1, h_3_1);
+    h_3_0 = mul_add(l_11_3, -h_11_0, h_3_0);
+    let l_11_2 = h_11_2 * inv_d_11;
+    h_2_2 = mul_add(l_11_2, -h_11_2, h_2_2);
+    h_2_1 = mul_add(l_11_2, -h_11_1, h_2_1);
+    h_2_0 = mul_add(l_11_2, -h_11_0, h_2_0);
+    let l_11_1 = h_11_1 * inv_d_11;
+    h_1_1 = mul_add(l_11_1, -h_11_1, h_1_1);
+    h_1_0 = mul_add(l_11_1, -h_11_0, h_1_0);
+    let l_11_0 = h_11_0 * inv_d_11;
+    h_0_0 = mul_add(l_11_0, -h_11_0, h_0_0);
+    let inv_d_10 = 1.0 / h_10_10;
+    let l_10_9 = h_10_9 * inv_d_10;
+    h_9_9 = mul_add(l_10_9, -h_10_9, h_9_9);
+    h_9_8 = mul_add(l_10_9, -h_10_8, h_9_8);
+    h_9_7 = mul_add(l_10_9, -h_10_7, h_9_7);
+    h_9_6 = mul_add(l_10_9, -h_10_6, h_9_6);
+    h_9_5 = mul_add(l_10_9, -h_10_5, h_9_5);
+    h_9_4 = mul_add(l_10_9, -h_10_4, h_9_4);
+    h_9_3 = mul_add(l_10_9, -h_10_3, h_9_3);
+    h_9_2 = mul_add(l_10_9, -h_10_2, h_9_2);
+    h_9_1 = mul_add(l_10_9, -h_10_1, h_9_1);
+    h_9_0 = mul_add(l_10_9, -h_10_0, h_9_0);
+    let l_10_8 = h_10_8 * inv_d_10;
+    h_8_8 = mul_add(l_10_8, -h_10_8, h_8_8);
+    h_8_7 = mul_add(l_10_8, -h_10_7, h_8_7);
+    h_8_6 = mul_add(l_10_8, -h_10_6, h_8_6);
+    h_8_5 = mul_add(l_10_8, -h_10_5, h_8_5);
+    h_8_4 = mul_add(l_10_8, -h_10_4, h_8_4);
+    h_8_3 = mul_add(l_10_8, -h_10_3, h_8_3);
+    h_8_2 = mul_add(l_10_8, -h_10_2, h_8_2);
+    h_8_1 = mul_add(l_10_8, -h_10_1, h_8_1);
+    h_8_0 = mul_add(l_10_8, -h_10_0, h_8_0);
+    let l_10_7 = h_10_7 * inv_d_10;
+    h_7_7 = mul_add(l_10_7, -h_10_7, h_7_7);
+    h_7_6 = mul_add(l_10_7, -h_10_6, h_7_6);
+    h_7_5 = mul_add(l_10_7, -h_10_5, h_7_5);
+    h_7_4 = mul_add(l_10_7, -h_10_4, h_7_4);
+    h_7_3 = mul_add(l_10_7, -h_10_3, h_7_3);
+    h_7_2 = mul_add(l_10_7, -h_10_2, h_7_2);
+    h_7_1 = mul_add(l_10_7, -h_10_1, h_7_1);
+    h_7_0 = mul_add(l_10_7, -h_10_0, h_7_0);
+    let l_10_6 = h_10_6 * inv_d_10;
+    h_6_6 = mul_add(l_10_6, -h_10_6, h_6_6);
+    h_6_5 = mul_add(l_10_6, -h_10_5, h_6_5);
+    h_6_4 = mul_add(l_10_6, -h_10_4, h_6_4);
+    h_6_3 = mul_add(l_10_6, -h_10_3, h_6_3);
+    h_6_2 = mul_add(l_10_6, -h_10_2, h_6_2);
+    h_6_1 = mul_add(l_10_6, -h_10_1, h_6_1);
+    h_6_0 = mul_add(l_10_6, -h_10_0, h_6_0);
+    let l_10_5 = h_10_5 * inv_d_10;
+    h_5_5 = mul_add(l_10_5, -h_10_5, h_5_5);
+    h_5_4 = mul_add(l_10_5, -h_10_4, h_5_4);
+    h_5_3 = mul_add(l_10_5, -h_10_3, h_5_3);
+    h_5_2 = mul_add(l_10_5, -h_10_2, h_5_2);
+    h_5_1 = mul_add(l_10_5, -h_10_1, h_5_1);
+    h_5_0 = mul_add(l_10_5, -h_10_0, h_5_0);
+    let l_10_4 = h_10_4 * inv_d_10;
+    h_4_4 = mul_add(l_10_4, -h_10_4, h_4_4);
+    h_4_3 = mul_add(l_10_4, -h_10_3, h_4_3);
+    h_4_2 = mul_add(l_10_4, -h_10_2, h_4_2);
+    h_4_1 = mul_add(l_10_4, -h_10_1, h_4_1);
+    h_4_0 = mul_add(l_10_4, -h_10_0, h_4_0);
+    let l_10_3 = h_10_3 * inv_d_10;
+    h_3_3 = mul_add(l_10_3, -h_10_3, h_3_3);
+    h_3_2 = mul_add(l_10_3, -h_10_2, h_3_2);
+    h_3_1 = mul_add(l_10_3, -h_10_1, h_3_1);
+    h_3_0 = mul_add(l_10_3, -h_10_0, h_3_0);
+    let l_10_2 = h_10_2 * inv_d_10;
+    h_2_2 = mul_add(l_10_2, -h_10_2, h_2_2);
+    h_2_1 = mul_add(l_10_2, -h_10_1, h_2_1);
+    h_2_0 = mul_add(l_10_2, -h_10_0, h_2_0);
+    let l_10_1 = h_10_1 * inv_d_10;
+    h_1_1 = mul_add(l_10_1, -h_10_1, h_1_1);
+    h_1_0 = mul_add(l_10_1, -h_10_0, h_1_0);
+    let l_10_0 = h_10_0 * inv_d_10;
+    h_0_0 = mul_add(l_10_0, -h_10_0, h_0_0);
+    let inv_d_9 = 1.0 / h_9_9;
+    let l_9_8 = h_9_8 * inv_d_9;
+    h_8_8 = mul_add(l_9_8, -h_9_8, h_8_8);
+    h_8_7 = mul_add(l_9_8, -h_9_7, h_8_7);
+    h_8_6 = mul_add(l_9_8, -h_9_6, h_8_6);
+    h_8_5 = mul_add(l_9_8, -h_9_5, h_8_5);
+    h_8_4 = mul_add(l_9_8, -h_9_4, h_8_4);
+    h_8_3 = mul_add(l_9_8, -h_9_3, h_8_3);
+    h_8_2 = mul_add(l_9_8, -h_9_2, h_8_2);
+    h_8_1 = mul_add(l_9_8, -h_9_1, h_8_1);
+    h_8_0 = mul_add(l_9_8, -h_9_0, h_8_0);
+    let l_9_7 = h_9_7 * inv_d_9;
+    h_7_7 = mul_add(l_9_7, -h_9_7, h_7_7);
+    h_7_6 = mul_add(l_9_7, -h_9_6, h_7_6);
+    h_7_5 = mul_add(l_9_7, -h_9_5, h_7_5);
+    h_7_4 = mul_add(l_9_7, -h_9_4, h_7_4);
+    h_7_3 = mul_add(l_9_7, -h_9_3, h_7_3);
+    h_7_2 = mul_add(l_9_7, -h_9_2, h_7_2);
+    h_7_1 = mul_add(l_9_7, -h_9_1, h_7_1);
+    h_7_0 = mul_add(l_9_7, -h_9_0, h_7_0);
+    let l_9_6 = h_9_6 * inv_d_9;
+    h_6_6 = mul_add(l_9_6, -h_9_6, h_6_6);
+    h_6_5 = mul_add(l_9_6, -h_9_5, h_6_5);
+    h_6_4 = mul_add(l_9_6, -h_9_4, h_6_4);
+    h_6_3 = mul_add(l_9_6, -h_9_3, h_6_3);
+    h_6_2 = mul_add(l_9_6, -h_9_2, h_6_2);
+    h_6_1 = mul_add(l_9_6, -h_9_1, h_6_1);
+    h_6_0 = mul_add(l_9_6, -h_9_0, h_6_0);
+    let l_9_5 = h_9_5 * inv_d_9;
+    h_5_5 = mul_add(l_9_5, -h_9_5, h_5_5);
+    h_5_4 = mul_add(l_9_5, -h_9_4, h_5_4);
+    h_5_3 = mul_add(l_9_5, -h_9_3, h_5_3);
+    h_5_2 = mul_add(l_9_5, -h_9_2, h_5_2);
+    h_5_1 = mul_add(l_9_5, -h_9_1, h_5_1);
+    h_5_0 = mul_add(l_9_5, -h_9_0, h_5_0);
+    let l_9_4 = h_9_4 * inv_d_9;
+    h_4_4 = mul_add(l_9_4, -h_9_4, h_4_4);
+    h_4_3 = mul_add(l_9_4, -h_9_3, h_4_3);
+    h_4_2 = mul_add(l_9_4, -h_9_2, h_4_2);
+    h_4_1 = mul_add(l_9_4, -h_9_1, h_4_1);
+    h_4_0 = mul_add(l_9_4, -h_9_0, h_4_0);
+    let l_9_3 = h_9_3 * inv_d_9;
+    h_3_3 = mul_add(l_9_3, -h_9_3, h_3_3);
+    h_3_2 = mul_add(l_9_3, -h_9_2, h_3_2);
+    h_3_1 = mul_add(l_9_3, -h_9_1, h_3_1);
+    h_3_0 = mul_add(l_9_3, -h_9_0, h_3_0);
+    let l_9_2 = h_9_2 * inv_d_9;
+    h_2_2 = mul_add(l_9_2, -h_9_2, h_2_2);
+    h_2_1 = mul_add(l_9_2, -h_9_1, h_2_1);
+    h_2_0 = mul_add(l_9_2, -h_9_0, h_2_0);
+    let l_9_1 = h_9_1 * inv_d_9;
+    h_1_1 = mul_add(l_9_1, -h_9_1, h_1_1);
+    h_1_0 = mul_add(l_9_1, -h_9_0, h_1_0);
+    let l_9_0 = h_9_0 * inv_d_9;
+    h_0_0 = mul_add(l_9_0, -h_9_0, h_0_0);
+    let inv_d_8 = 1.0 / h_8_8;
+    let l_8_7 = h_8_7 * inv_d_8;
+    h_7_7 = mul_add(l_8_7, -h_8_7, h_7_7);
+    h_7_6 = mul_add(l_8_7, -h_8_6, h_7_6);
+    h_7_5 = mul_add(l_8_7, -h_8_5, h_7_5);
+    h_7_4 = mul_add(l_8_7, -h_8_4, h_7_4);
+    h_7_3 = mul_add(l_8_7, -h_8_3, h_7_3);
+    h_7_2 = mul_add(l_8_7, -h_8_2, h_7_2);
+    h_7_1 = mul_add(l_8_7, -h_8_1, h_7_1);
+    h_7_0 = mul_add(l_8_7, -h_8_0, h_7_0);
+    let l_8_6 = h_8_6 * inv_d_8;
+    h_6_6 = mul_add(l_8_6, -h_8_6, h_6_6);
+    h_6_5 = mul_add(l_8_6, -h_8_5, h_6_5);
+    h_6_4 = mul_add(l_8_6, -h_8_4, h_6_4);
+    h_6_3 = mul_add(l_8_6, -h_8_3, h_6_3);
+    h_6_2 = mul_add(l_8_6, -h_8_2, h_6_2);
+    h_6_1 = mul_add(l_8_6, -h_8_1, h_6_1);
+    h_6_0 = mul_add(l_8_6, -h_8_0, h_6_0);
+    let l_8_5 = h_8_5 * inv_d_8;
+    h_5_5 = mul_add(l_8_5, -h_8_5, h_5_5);
+    h_5_4 = mul_add(l_8_5, -h_8_4, h_5_4);
+    h_5_3 = mul_add(l_8_5, -h_8_3, h_5_3);
+    h_5_2 = mul_add(l_8_5, -h_8_2, h_5_2);
+    h_5_1 = mul_add(l_8_5, -h_8_1, h_5_1);
+    h_5_0 = mul_add(l_8_5, -h_8_0, h_5_0);
+    let l_8_4 = h_8_4 * inv_d_8;
+    h_4_4 = mul_add(l_8_4, -h_8_4, h_4_4);
+    h_4_3 = mul_add(l_8_4, -h_8_3, h_4_3);
+    h_4_2 = mul_add(l_8_4, -h_8_2, h_4_2);
+    h_4_1 = mul_add(l_8_4, -h_8_1, h_4_1);
+    h_4_0 = mul_add(l_8_4, -h_8_0, h_4_0);
+    let l_8_3 = h_8_3 * inv_d_8;
+    h_3_3 = mul_add(l_8_3, -h_8_3, h_3_3);
+    h_3_2 = mul_add(l_8_3, -h_8_2, h_3_2);
+    h_3_1 = mul_add(l_8_3, -h_8_1, h_3_1);
+    h_3_0 = mul_add(l_8_3, -h_8_0, h_3_0);
+    let l_8_2 = h_8_2 * inv_d_8;
+    h_2_2 = mul_add(l_8_2, -h_8_2, h_2_2);
+    h_2_1 = mul_add(l_8_2, -h_8_1, h_2_1);
+    h_2_0 = mul_add(l_8_2, -h_8_0, h_2_0);
+    let l_8_1 = h_8_1 * inv_d_8;
+    h_1_1 = mul_add(l_8_1, -h_8_1, h_1_1);
+    h_1_0 = mul_add(l_8_1, -h_8_0, h_1_0);
+    let l_8_0 = h_8_0 * inv_d_8;
+    h_0_0 = mul_add(l_8_0, -h_8_0, h_0_0);
+    let inv_d_7 = 1.0 / h_7_7;
+    let l_7_6 = h_7_6 * inv_d_7;
+    h_6_6 = mul_add(l_7_6, -h_7_6, h_6_6);
+    h_6_5 = mul_add(l_7_6, -h_7_5, h_6_5);
+    h_6_4 = mul_add(l_7_6, -h_7_4, h_6_4);
+    h_6_3 = mul_add(l_7_6, -h_7_3, h_6_3);
+    h_6_2 = mul_add(l_7_6, -h_7_2, h_6_2);
+    h_6_1 = mul_add(l_7_6, -h_7_1, h_6_1);
+    h_6_0 = mul_add(l_7_6, -h_7_0, h_6_0);
+    let l_7_5 = h_7_5 * inv_d_7;
+    h_5_5 = mul_add(l_7_5, -h_7_5, h_5_5);
+    h_5_4 = mul_add(l_7_5, -h_7_4, h_5_4);
+    h_5_3 = mul_add(l_7_5, -h_7_3, h_5_3);
+    h_5_2 = mul_add(l_7_5, -h_7_2, h_5_2);
+    h_5_1 = mul_add(l_7_5, -h_7_1, h_5_1);
+    h_5_0 = mul_add(l_7_5, -h_7_0, h_5_0);
+    let l_7_4 = h_7_4 * inv_d_7;
+    h_4_4 = mul_add(l_7_4, -h_7_4, h_4_4);
+    h_4_3 = mul_add(l_7_4, -h_7_3, h_4_3);
+    h_4_2 = mul_add(l_7_4, -h_7_2, h_4_2);
+    h_4_1 = mul_add(l_7_4, -h_7_1, h_4_1);
+    h_4_0 = mul_add(l_7_4, -h_7_0, h_4_0);
+    let l_7_3 = h_7_3 * inv_d_7;
+    h_3_3 = mul_add(l_7_3, -h_7_3, h_3_3);
+    h_3_2 = mul_add(l_7_3, -h_7_2, h_3_2);
+    h_3_1 = mul_add(l_7_3, -h_7_1, h_3_1);
+    h_3_0 = mul_add(l_7_3, -h_7_0, h_3_0);
+    let l_7_2 = h_7_2 * inv_d_7;
+    h_2_2 = mul_add(l_7_2, -h_7_2, h_2_2);
+    h_2_1 = mul_add(l_7_2, -h_7_1, h_2_1);
+    h_2_0 = mul_add(l_7_2, -h_7_0, h_2_0);
+    let l_7_1 = h_7_1 * inv_d_7;
+    h_1_1 = mul_add(l_7_1, -h_7_1, h_1_1);
+    h_1_0 = mul_add(l_7_1, -h_7_0, h_1_0);
+    let l_7_0 = h_7_0 * inv_d_7;
+    h_0_0 = mul_add(l_7_0, -h_7_0, h_0_0);
+    let inv_d_6 = 1.0 / h_6_6;
+    let l_6_5 = h_6_5 * inv_d_6;
+    h_5_5 = mul_add(l_6_5, -h_6_5, h_5_5);
+    h_5_4 = mul_add(l_6_5, -h_6_4, h_5_4);
+    h_5_3 = mul_add(l_6_5, -h_6_3, h_5_3);
+    h_5_2 = mul_add(l_6_5, -h_6_2, h_5_2);
+    h_5_1 = mul_add(l_6_5, -h_6_1, h_5_1);
+    h_5_0 = mul_add(l_6_5, -h_6_0, h_5_0);
+    let l_6_4 = h_6_4 * inv_d_6;
+    h_4_4 = mul_add(l_6_4, -h_6_4, h_4_4);
+    h_4_3 = mul_add(l_6_4, -h_6_3, h_4_3);
+    h_4_2 = mul_add(l_6_4, -h_6_2, h_4_2);
+    h_4_1 = mul_add(l_6_4, -h_6_1, h_4_1);
+    h_4_0 = mul_add(l_6_4, -h_6_0, h_4_0);
+    let l_6_3 = h_6_3 * inv_d_6;
+    h_3_3 = mul_add(l_6_3, -h_6_3, h_3_3);
+    h_3_2 = mul_add(l_6_3, -h_6_2, h_3_2);
+    h_3_1 = mul_add(l_6_3, -h_6_1, h_3_1);
+    h_3_0 = mul_add(l_6_3, -h_6_0, h_3_0);
+    let l_6_2 = h_6_2 * inv_d_6;
+    h_2_2 = mul_add(l_6_2, -h_6_2, h_2_2);
+    h_2_1 = mul_add(l_6_2, -h_6_1, h_2_1);
+    h_2_0 = mul_add(l_6_2, -h_6_0, h_2_0);
+    let l_6_1 = h_6_1 * inv_d_6;
+    h_1_1 = mul_add(l_6_1, -h_6_1, h_1_1);
+    h_1_0 = mul_add(l_6_1, -h_6_0, h_1_0);
+    let l_6_0 = h_6_0 * inv_d_6;
+    h_0_0 = mul_add(l_6_0, -h_6_0, h_0_0);
+    let inv_d_5 = 1.0 / h_5_5;
+    let l_5_4 = h_5_4 * inv_d_5;
+    h_4_4 = mul_add(l_5_4, -h_5_4, h_4_4);
+    h_4_3 = mul_add(l_5_4, -h_5_3, h_4_3);
+    h_4_2 = mul_add(l_5_4, -h_5_2, h_4_2);
+    h_4_1 = mul_add(l_5_4, -h_5_1, h_4_1);
+    h_4_0 = mul_add(l_5_4, -h_5_0, h_4_0);
+    let l_5_3 = h_5_3 * inv_d_5;
+    h_3_3 = mul_add(l_5_3, -h_5_3, h_3_3);
+    h_3_2 = mul_add(l_5_3, -h_5_2, h_3_2);
+    h_3_1 = mul_add(l_5_3, -h_5_1, h_3_1);
+    h_3_0 = mul_add(l_5_3, -h_5_0, h_3_0);
+    let l_5_2 = h_5_2 * inv_d_5;
+    h_2_2 = mul_add(l_5_2, -h_5_2, h_2_2);
+    h_2_1 = mul_add(l_5_2, -h_5_1, h_2_1);
+    h_2_0 = mul_add(l_5_2, -h_5_0, h_2_0);
+    let l_5_1 = h_5_1 * inv_d_5;
+    h_1_1 = mul_add(l_5_1, -h_5_1, h_1_1);
+    h_1_0 = mul_add(l_5_1, -h_5_0, h_1_0);
+    let l_5_0 = h_5_0 * inv_d_5;
+    h_0_0 = mul_add(l_5_0, -h_5_0, h_0_0);
+    let inv_d_4 = 1.0 / h_4_4;
+    let l_4_3 = h_4_3 * inv_d_4;
+    h_3_3 = mul_add(l_4_3, -h_4_3, h_3_3);
+    h_3_2 = mul_add(l_4_3, -h_4_2, h_3_2);
+    h_3_1 = mul_add(l_4_3, -h_4_1, h_3_1);
+    h_3_0 = mul_add(l_4_3, -h_4_0, h_3_0);
+    let l_4_2 = h_4_2 * inv_d_4;
+    h_2_2 = mul_add(l_4_2, -h_4_2, h_2_2);
+    h_2_1 = mul_add(l_4_2, -h_4_1, h_2_1);
+    h_2_0 = mul_add(l_4_2, -h_4_0, h_2_0);
+    let l_4_1 = h_4_1 * inv_d_4;
+    h_1_1 = mul_add(l_4_1, -h_4_1, h_1_1);
+    h_1_0 = mul_add(l_4_1, -h_4_0, h_1_0);
+    let l_4_0 = h_4_0 * inv_d_4;
+    h_0_0 = mul_add(l_4_0, -h_4_0, h_0_0);
+    let inv_d_3 = 1.0 / h_3_3;
+    let l_3_2 = h_3_2 * inv_d_3;
+    h_2_2 = mul_add(l_3_2, -h_3_2, h_2_2);
+    h_2_1 = mul_add(l_3_2, -h_3_1, h_2_1);
+    h_2_0 = mul_add(l_3_2, -h_3_0, h_2_0);
+    let l_3_1 = h_3_1 * inv_d_3;
+    h_1_1 = mul_add(l_3_1, -h_3_1, h_1_1);
+    h_1_0 = mul_add(l_3_1, -h_3_0, h_1_0);
+    let l_3_0 = h_3_0 * inv_d_3;
+    h_0_0 = mul_add(l_3_0, -h_3_0, h_0_0);
+    let inv_d_2 = 1.0 / h_2_2;
+    let l_2_1 = h_2_1 * inv_d_2;
+    h_1_1 = mul_add(l_2_1, -h_2_1, h_1_1);
+    h_1_0 = mul_add(l_2_1, -h_2_0, h_1_0);
+    let l_2_0 = h_2_0 * inv_d_2;
+    h_0_0 = mul_add(l_2_0, -h_2_0, h_0_0);
+    let inv_d_1 = 1.0 / h_1_1;
+    let l_1_0 = h_1_0 * inv_d_1;
+    h_0_0 = mul_add(l_1_0, -h_1_0, h_0_0);
+    let inv_d_0 = 1.0 / h_0_0;
+    let mut x_0 = -mul_add(s_yaw, -t1722, c_yaw * t1720) + tau_x;
+    let mut x_1 = -mul_add(c_yaw, t1722, s_yaw * t1720) + tau_y;
+    let mut x_2 = -((-t269 - t267 - t265 - t263) + mul_add(c_roll, t1721, s_roll * t1715))
+        - mul_add(-p.gravity_z, t759, -t268 - t266 - t264 - t262) + tau_z;
+    let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t1717, c_pitch * t1719), s_roll * t1718)
+        + tau_yaw;
+    let mut x_4 = -((mul_add(
+                p.front_left_point_z * t4,
+                t263,
+                mul_add(
+                    p.front_right_point_z * t4,
+                    t265,
+                    mul_add(p.rear_left_point_z * t4, t267, p.rear_right_point_z * t4 * t269),
+                ),
+            )
+                - mul_add(
+                    c_roll * p.rear_left_point_y,
+                    t267,
+                    mul_add(
+                        p.rear_left_point_x * t8,
+                        t267,
+                        mul_add(
+                            c_roll * p.rear_right_point_y,
+                            t269,
+                            p.rear_right_point_x * t8 * t269,
+                        ),
+                    ),
+                )
+                - mul_add(
+                    c_roll * p.front_left_point_y,
+                    t263,
+                    mul_add(
+                        p.front_left_point_x * t8,
+                        t263,
+                        mul_add(
+                            c_roll * p.front_right_point_y,
+                            t265,
+                            p.front_right_point_x * t8 * t265,
+                        ),
+                    ),
+                ))
+            + mul_add(s_pitch, t1719, c_pitch * t1717))
+        - (-mul_add(t765, -t1, p.gravity_z * t762)
+                + mul_add(
+                    s_roll,
+                    -(mul_add(
+                            s_pitch * p.front_left_point_x,
+                            t262,
+                            mul_add(
+                                s_pitch * p.front_right_point_x,
+                                t264,
+                                mul_add(
+                                    s_pitch * p.rear_left_point_x,
+                                    t266,
+                                    s_pitch * p.rear_right_point_x * t268,
+                                ),
+                            ),
+                        )
+                            - mul_add(
+                                c_pitch * p.front_left_point_z,
+                                t262,
+                                mul_add(
+                                    c_pitch * p.front_right_point_z,
+                                    t264,
+                                    mul_add(
+                                        c_pitch * p.rear_left_point_z,
+                                        t266,
+                                        c_pitch * p.rear_right_point_z * t268,
+                                    ),
+                                ),
+                            )),
+                    c_roll * mul_add(
+                        p.front_left_point_y,
+                        -t262,
+                        mul_add(
+                            p.front_right_point_y,
+                            -t264,
+                            mul_add(p.rear_left_point_y, -t266, -p.rear_right_point_y * t268),
+                        ),
+                    ),
+                ))
+        + tau_roll;
+    let mut x_5 = -((mul_add(
+                p.rear_left_point_z * t7,
+                t267,
+                mul_add(
+                    p.rear_left_point_x * t3,
+                    t267,
+                    mul_add(p.rear_right_point_z * t7, t269, p.rear_right_point_x * t3 * t269),
+                ),
+            )
+                + mul_add(
+                    p.front_left_point_z * t7,
+                    t263,
+                    mul_add(
+                        p.front_left_point_x * t3,
+                        t263,
+                        mul_add(
+                            p.front_right_point_z * t7,
+                            t265,
+                            p.front_right_point_x * t3 * t265,
+                        ),
+                    ),
+                ))
+            + t1718)
+        - (-mul_add(t12, -t763, -t13 * t760)
+                + mul_add(
+                    s_pitch,
+                    -mul_add(
+                        c_roll * p.front_left_point_z,
+                        -t262,
+                        mul_add(
+                            c_roll * p.front_right_point_z,
+                            -t264,
+                            mul_add(
+                                c_roll * p.rear_left_point_z,
+                                -t266,
+                                -c_roll * p.rear_right_point_z * t268,
+                            ),
+                        ),
+                    ),
+                    c_pitch * mul_add(
+                        c_roll * p.front_left_point_x,
+                        t262,
+                        mul_add(
+                            c_roll * p.front_right_point_x,
+                            t264,
+                            mul_add(
+                                c_roll * p.rear_left_point_x,
+                                t266,
+                                c_roll * p.rear_right_point_x * t268,
+                            ),
+                        ),
+                    ),
+                ))
+        + tau_pitch;
+    let mut x_6 = -mul_add(left_left_s0_dot, p.left_left_s0_damping, t1704)
+        + mul_add(t37, -t720, t38 * t719) + tau_left_left_s0;
+    let mut x_7 = -mul_add(left_left_s1_dot, p.left_left_s1_damping, t1695)
+        + mul_add(t44, -t688, t45 * t686) + tau_left_left_s1;
+    let mut x_8 = -mul_add(left_left_e0_dot, p.left_left_e0_damping, t1681)
+        + mul_add(t59, -t654, t60 * t653) + tau_left_left_e0;
+    let mut x_9 = -mul_add(left_left_e1_dot, p.left_left_e1_damping, t1672)
+        + mul_add(t70, -t627, t71 * t626) + tau_left_left_e1;
+    let mut x_10 = -mul_add(left_left_w0_dot, p.left_left_w0_damping, t1662)
+        + mul_add(t84, -t599, t85 * t598) + tau_left_left_w0;
+    let mut x_11 = -mul_add(left_left_w1_dot, p.left_left_w1_damping, t1653)
+        + mul_add(t95, -t572, t96 * t571) + tau_left_left_w1;
+    let mut x_12 = -mul_add(left_left_w2_dot, p.left_left_w2_damping, t1516)
+        + mul_add(
+            mul_add(t97, s_left_left_w2, mul_add(t96, t106, t95 * t104)),
+            -t110,
+            mul_add(t97, c_left_left_w2, mul_add(t96, t107, t95 * t105)) * t109,
+        )
+        + tau_left_left_w2;
+    let mut x_13 = -mul_add(right_right_s0_dot, p.right_right_s0_damping, t1637)
+        + mul_add(t124, -t516, t125 * t515) + tau_right_right_s0;
+    let mut x_14 = -mul_add(right_right_s1_dot, p.right_right_s1_damping, t1628)
+        + mul_add(t131, -t482, t132 * t480) + tau_right_right_s1;
+    let mut x_15 = -mul_add(right_right_e0_dot, p.right_right_e0_damping, t1614)
+        + mul_add(t145, -t448, t146 * t447) + tau_right_right_e0;
+    let mut x_16 = -mul_add(right_right_e1_dot, p.right_right_e1_damping, t1605)
+        + mul_add(t156, -t421, t157 * t420) + tau_right_right_e1;
+    let mut x_17 = -mul_add(right_right_w0_dot, p.right_right_w0_damping, t1595)
+        + mul_add(t170, -t393, t171 * t392) + tau_right_right_w0;
+    let mut x_18 = -mul_add(right_right_w1_dot, p.right_right_w1_damping, t1586)
+        + mul_add(t181, -t366, t182 * t365) + tau_right_right_w1;
+    let mut x_19 = -mul_add(right_right_w2_dot, p.right_right_w2_damping, t1576)
+        + mul_add(
+            mul_add(t183, s_right_right_w2, mul_add(t182, t193, t181 * t191)),
+            -t338,
+            t198 * t199,
+        )
+        + tau_right_right_w2;
+    let mut x_20 = -(mul_add(
+            right_r_gripper_l_finger_joint_dot,
+            p.right_r_gripper_l_finger_joint_damping,
+            right_r_gripper_l_finger_joint_dot * p.right_r_gripper_r_finger_joint_damping,
+        )
+            + (t1562 - t1568))
+        - mul_add(
+            t198,
+            p.right_r_gripper_r_finger_joint_mass,
+            -t198 * p.right_r_gripper_l_finger_joint_mass,
+        )
+        + tau_right_r_gripper_l_finger_joint;
+    x_18 = mul_add(l_20_18, -x_20, x_18);
+    x_17 = mul_add(l_20_17, -x_20, x_17);
+    x_16 = mul_add(l_20_16, -x_20, x_16);
+    x_15 = mul_add(l_20_15, -x_20, x_15);
+    x_14 = mul_add(l_20_14, -x_20, x_14);
+    x_13 = mul_add(l_20_13, -x_20, x_13);
+    x_5 = mul_add(l_20_5, -x_20, x_5);
+    x_4 = mul_add(l_20_4, -x_20, x_4);
+    x_3 = mul_add(l_20_3, -x_20, x_3);
+    x_2 = mul_add(l_20_2, -x_20, x_2);
+    x_1 = mul_add(l_20_1, -x_20, x_1);
+    x_0 = mul_add(l_20_0, -x_20, x_0);
+    x_18 = mul_add(l_19_18, -x_19, x_18);
+    x_17 = mul_add(l_19_17, -x_19, x_17);
+    x_16 = mul_add(l_19_16, -x_19, x_16);
+    x_15 = mul_add(l_19_15, -x_19, x_15);
+    x_14 = mul_add(l_19_14, -x_19, x_14);
+    x_13 = mul_add(l_19_13, -x_19, x_13);
+    x_5 = mul_add(l_19_5, -x_19, x_5);
+    x_4 = mul_add(l_19_4, -x_19, x_4);
+    x_3 = mul_add(l_19_3, -x_19, x_3);
+    x_2 = mul_add(l_19_2, -x_19, x_2);
+    x_1 = mul_add(l_19_1, -x_19, x_1);
+    x_0 = mul_add(l_19_0, -x_19, x_0);
+    x_17 = mul_add(l_18_17, -x_18, x_17);
+    x_16 = mul_add(l_18_16, -x_18, x_16);
+    x_15 = mul_add(l_18_15, -x_18, x_15);
+    x_14 = mul_add(l_18_14, -x_18, x_14);
+    x_13 = mul_add(l_18_13, -x_18, x_13);
+    x_5 = mul_add(l_18_5, -x_18, x_5);
+    x_4 = mul_add(l_18_4, -x_18, x_4);
+    x_3 = mul_add(l_18_3, -x_18, x_3);
+    x_2 = mul_add(l_18_2, -x_18, x_2);
+    x_1 = mul_add(l_18_1, -x_18, x_1);
+    x_0 = mul_add(l_18_0, -x_18, x_0);
+    x_16 = mul_add(l_17_16, -x_17, x_16);
+    x_15 = mul_add(l_17_15, -x_17, x_15);
+    x_14 = mul_add(l_17_14, -x_17, x_14);
+    x_13 = mul_add(l_17_13, -x_17, x_13);
+    x_5 = mul_add(l_17_5, -x_17, x_5);
+    x_4 = mul_add(l_17_4, -x_17, x_4);
+    x_3 = mul_add(l_17_3, -x_17, x_3);
+    x_2 = mul_add(l_17_2, -x_17, x_2);
+    x_1 = mul_add(l_17_1, -x_17, x_1);
+    x_0 = mul_add(l_17_0, -x_17, x_0);
+    x_15 = mul_add(l_16_15, -x_16, x_15);
+    x_14 = mul_add(l_16_14, -x_16, x_14);
+    x_13 = mul_add(l_16_13, -x_16, x_13);
+    x_5 = mul_add(l_16_5, -x_16, x_5);
+    x_4 = mul_add(l_16_4, -x_16, x_4);
+    x_3 = mul_add(l_16_3, -x_16, x_3);
+    x_2 = mul_add(l_16_2, -x_16, x_2);
+    x_1 = mul_add(l_16_1, -x_16, x_1);
+    x_0 = mul_add(l_16_0, -x_16, x_0);
+    x_14 = mul_add(l_15_14, -x_15, x_14);
+    x_13 = mul_add(l_15_13, -x_15, x_13);
+    x_5 = mul_add(l_15_5, -x_15, x_5);
+    x_4 = mul_add(l_15_4, -x_15, x_4);
+    x_3 = mul_add(l_15_3, -x_15, x_3);
+    x_2 = mul_add(l_15_2, -x_15, x_2);
+    x_1 = mul_add(l_15_1, -x_15, x_1);
+    x_0 = mul_add(l_15_0, -x_15, x_0);
+    x_13 = mul_add(l_14_13, -x_14, x_13);
+    x_5 = mul_add(l_14_5, -x_14, x_5);
+    x_4 = mul_add(l_14_4, -x_14, x_4);
+    x_3 = mul_add(l_14_3, -x_14, x_3);
+    x_2 = mul_add(l_14_2, -x_14, x_2);
+    x_1 = mul_add(l_14_1, -x_14, x_1);
+    x_0 = mul_add(l_14_0, -x_14, x_0);
+    x_5 = mul_add(l_13_5, -x_13, x_5);
+    x_4 = mul_add(l_13_4, -x_13, x_4);
+    x_3 = mul_add(l_13_3, -x_13, x_3);
+    x_2 = mul_add(l_13_2, -x_13, x_2);
+    x_1 = mul_add(l_13_1, -x_13, x_1);
+    x_0 = mul_add(l_13_0, -x_13, x_0);
+    x_11 = mul_add(l_12_11, -x_12, x_11);
+    x_10 = mul_add(l_12_10, -x_12, x_10);
+    x_9 = mul_add(l_12_9, -x_12, x_9);
+    x_8 = mul_add(l_12_8, -x_12, x_8);
+    x_7 = mul_add(l_12_7, -x_12, x_7);
+    x_6 = mul_add(l_12_6, -x_12, x_6);
+    x_5 = mul_add(l_12_5, -x_12, x_5);
+    x_4 = mul_add(l_12_4, -x_12, x_4);
+    x_3 = mul_add(l_12_3, -x_12, x_3);
+    x_2 = mul_add(l_12_2, -x_12, x_2);
+    x_1 = mul_add(l_12_1, -x_12, x_1);
+    x_0 = mul_add(l_12_0, -x_12, x_0);
+    x_10 = mul_add(l_11_10, -x_11, x_10);
+    x_9 = mul_add(l_11_9, -x_11, x_9);
+    x_8 = mul_add(l_11_8, -x_11, x_8);
+    x_7 = mul_add(l_11_7, -x_11, x_7);
+    x_6 = mul_add(l_11_6, -x_11, x_6);
+    x_5 = mul_add(l_11_5, -x_11, x_5);
+    x_4 = mul_add(l_11_4, -x_11, x_4);
+    x_3 = mul_add(l_11_3, -x_11, x_3);
+    x_2 = mul_add(l_11_2, -x_11, x_2);
+    x_1 = mul_add(l_11_1, -x_11, x_1);
+    x_0 = mul_add(l_11_0, -x_11, x_0);
+    x_9 = mul_add(l_10_9, -x_10, x_9);
+    x_8 = mul_add(l_10_8, -x_10, x_8);
+    x_7 = mul_add(l_10_7, -x_10, x_7);
+    x_6 = mul_add(l_10_6, -x_10, x_6);
+    x_5 = mul_add(l_10_5, -x_10, x_5);
+    x_4 = mul_add(l_10_4, -x_10, x_4);
+    x_3 = mul_add(l_10_3, -x_10, x_3);
+    x_2 = mul_add(l_10_2, -x_10, x_2);
+    x_1 = mul_add(l_10_1, -x_10, x_1);
+    x_0 = mul_add(l_10_0, -x_10, x_0);
+    x_8 = mul_add(l_9_8, -x_9, x_8);
+    x_7 = mul_add(l_9_7, -x_9, x_7);
+    x_6 = mul_add(l_9_6, -x_9, x_6);
+    x_5 = mul_add(l_9_5, -x_9, x_5);
+    x_4 = mul_add(l_9_4, -x_9, x_4);
+    x_3 = mul_add(l_9_3, -x_9, x_3);
+    x_2 = mul_add(l_9_2, -x_9, x_2);
+    x_1 = mul_add(l_9_1, -x_9, x_1);
+    x_0 = mul_add(l_9_0, -x_9, x_0);
+    x_7 = mul_add(l_8_7, -x_8, x_7);
+    x_6 = mul_add(l_8_6, -x_8, x_6);
+    x_5 = mul_add(l_8_5, -x_8, x_5);
+    x_4 = mul_add(l_8_4, -x_8, x_4);
+    x_3 = mul_add(l_8_3, -x_8, x_3);
+    x_2 = mul_add(l_8_2, -x_8, x_2);
+    x_1 = mul_add(l_8_1, -x_8, x_1);
+    x_0 = mul_add(l_8_0, -x_8, x_0);
+    x_6 = mul_add(l_7_6, -x_7, x_6);
+    x_5 = mul_add(l_7_5, -x_7, x_5);
+    x_4 = mul_add(l_7_4, -x_7, x_4);
+    x_3 = mul_add(l_7_3, -x_7, x_3);
+    x_2 = mul_add(l_7_2, -x_7, x_2);
+    x_1 = mul_add(l_7_1, -x_7, x_1);
+    x_0 = mul_add(l_7_0, -x_7, x_0);
+    x_5 = mul_add(l_6_5, -x_6, x_5);
+    x_4 = mul_add(l_6_4, -x_6, x_4);
+    x_3 = mul_add(l_6_3, -x_6, x_3);
+    x_2 = mul_add(l_6_2, -x_6, x_2);
+    x_1 = mul_add(l_6_1, -x_6, x_1);
+    x_0 = mul_add(l_6_0, -x_6, x_0);
+    x_4 = mul_add(l_5_4, -x_5, x_4);
+    x_3 = mul_add(l_5_3, -x_5, x_3);
+    x_2 = mul_add(l_5_2, -x_5, x_2);
+    x_1 = mul_add(l_5_1, -x_5, x_1);
+    x_0 = mul_add(l_5_0, -x_5, x_0);
+    x_3 = mul_add(l_4_3, -x_4, x_3);
+    x_2 = mul_add(l_4_2, -x_4, x_2);
+    x_1 = mul_add(l_4_1, -x_4, x_1);
+    x_0 = mul_add(l_4_0, -x_4, x_0);
+    x_2 = mul_add(l_3_2, -x_3, x_2);
+    x_1 = mul_add(l_3_1, -x_3, x_1);
+    x_0 = mul_add(l_3_0, -x_3, x_0);
+    x_1 = mul_add(l_2_1, -x_2, x_1);
+    x_0 = mul_add(l_2_0, -x_2, x_0);
+    x_0 = mul_add(l_1_0, -x_1, x_0);
+    x_0 *= inv_d_0;
+    x_1 *= inv_d_1;
+    x_2 *= inv_d_2;
+    x_3 *= inv_d_3;
+    x_4 *= inv_d_4;
+    x_5 *= inv_d_5;
+    x_6 *= inv_d_6;
+    x_7 *= inv_d_7;
+    x_8 *= inv_d_8;
+    x_9 *= inv_d_9;
+    x_10 *= inv_d_10;
+    x_11 *= inv_d_11;
+    x_12 *= inv_d_12;
+    x_13 *= inv_d_13;
+    x_14 *= inv_d_14;
+    x_15 *= inv_d_15;
+    x_16 *= inv_d_16;
+    x_17 *= inv_d_17;
+    x_18 *= inv_d_18;
+    x_19 *= inv_d_19;
+    x_20 *= inv_d_20;
+    x_1 = mul_add(l_1_0, -x_0, x_1);
+    x_2 = mul_add(l_2_0, -x_0, x_2);
+    x_2 = mul_add(l_2_1, -x_1, x_2);
+    x_3 = mul_add(l_3_0, -x_0, x_3);
+    x_3 = mul_add(l_3_1, -x_1, x_3);
+    x_3 = mul_add(l_3_2, -x_2, x_3);
+    x_4 = mul_add(l_4_0, -x_0, x_4);
+    x_4 = mul_add(l_4_1, -x_1, x_4);
+    x_4 = mul_add(l_4_2, -x_2, x_4);
+    x_4 = mul_add(l_4_3, -x_3, x_4);
+    x_5 = mul_add(l_5_0, -x_0, x_5);
+    x_5 = mul_add(l_5_1, -x_1, x_5);
+    x_5 = mul_add(l_5_2, -x_2, x_5);
+    x_5 = mul_add(l_5_3, -x_3, x_5);
+    x_5 = mul_add(l_5_4, -x_4, x_5);
+    x_6 = mul_add(l_6_0, -x_0, x_6);
+    x_6 = mul_add(l_6_1, -x_1, x_6);
+    x_6 = mul_add(l_6_2, -x_2, x_6);
+    x_6 = mul_add(l_6_3, -x_3, x_6);
+    x_6 = mul_add(l_6_4, -x_4, x_6);
+    x_6 = mul_add(l_6_5, -x_5, x_6);
+    x_7 = mul_add(l_7_0, -x_0, x_7);
+    x_7 = mul_add(l_7_1, -x_1, x_7);
+    x_7 = mul_add(l_7_2, -x_2, x_7);
+    x_7 = mul_add(l_7_3, -x_3, x_7);
+    x_7 = mul_add(l_7_4, -x_4, x_7);
+    x_7 = mul_add(l_7_5, -x_5, x_7);
+    x_7 = mul_add(l_7_6, -x_6, x_7);
+    x_8 = mul_add(l_8_0, -x_0, x_8);
+    x_8 = mul_add(l_8_1, -x_1, x_8);
+    x_8 = mul_add(l_8_2, -x_2, x_8);
+    x_8 = mul_add(l_8_3, -x_3, x_8);
+    x_8 = mul_add(l_8_4, -x_4, x_8);
+    x_8 = mul_add(l_8_5, -x_5, x_8);
+    x_8 = mul_add(l_8_6, -x_6, x_8);
+    x_8 = mul_add(l_8_7, -x_7, x_8);
+    x_9 = mul_add(l_9_0, -x_0, x_9);
+    x_9 = mul_add(l_9_1, -x_1, x_9);
+    x_9 = mul_add(l_9_2, -x_2, x_9);
+    x_9 = mul_add(l_9_3, -x_3, x_9);
+    x_9 = mul_add(l_9_4, -x_4, x_9);
+    x_9 = mul_add(l_9_5, -x_5, x_9);
+    x_9 = mul_add(l_9_6, -x_6, x_9);
+    x_9 = mul_add(l_9_7, -x_7, x_9);
+    x_9 = mul_add(l_9_8, -x_8, x_9);
+    x_10 = mul_add(l_10_0, -x_0, x_10);
+    x_10 = mul_add(l_10_1, -x_1, x_10);
+    x_10 = mul_add(l_10_2, -x_2, x_10);
+    x_10 = mul_add(l_10_3, -x_3, x_10);
+    x_10 = mul_add(l_10_4, -x_4, x_10);
+    x_10 = mul_add(l_10_5, -x_5, x_10);
+    x_10 = mul_add(l_10_6, -x_6, x_10);
+    x_10 = mul_add(l_10_7, -x_7, x_10);
+    x_10 = mul_add(l_10_8, -x_8, x_10);
+    x_10 = mul_add(l_10_9, -x_9, x_10);
+    x_11 = mul_add(l_11_0, -x_0, x_11);
+    x_11 = mul_add(l_11_1, -x_1, x_11);
+    x_11 = mul_add(l_11_2, -x_2, x_11);
+    x_11 = mul_add(l_11_3, -x_3, x_11);
+    x_11 = mul_add(l_11_4, -x_4, x_11);
+    x_11 = mul_add(l_11_5, -x_5, x_11);
+    x_11 = mul_add(l_11_6, -x_6, x_11);
+    x_11 = mul_add(l_11_7, -x_7, x_11);
+    x_11 = mul_add(l_11_8, -x_8, x_11);
+    x_11 = mul_add(l_11_9, -x_9, x_11);
+    x_11 = mul_add(l_11_10, -x_10, x_11);
+    x_12 = mul_add(l_12_0, -x_0, x_12);
+    x_12 = mul_add(l_12_1, -x_1, x_12);
+    x_12 = mul_add(l_12_2, -x_2, x_12);
+    x_12 = mul_add(l_12_3, -x_3, x_12);
+    x_12 = mul_add(l_12_4, -x_4, x_12);
+    x_12 = mul_add(l_12_5, -x_5, x_12);
+    x_12 = mul_add(l_12_6, -x_6, x_12);
+    x_12 = mul_add(l_12_7, -x_7, x_12);
+    x_12 = mul_add(l_12_8, -x_8, x_12);
+    x_12 = mul_add(l_12_9, -x_9, x_12);
+    x_12 = mul_add(l_12_10, -x_10, x_12);
+    x_12 = mul_add(l_12_11, -x_11, x_12);
+    x_13 = mul_add(l_13_0, -x_0, x_13);
+    x_13 = mul_add(l_13_1, -x_1, x_13);
+    x_13 = mul_add(l_13_2, -x_2, x_13);
+    x_13 = mul_add(l_13_3, -x_3, x_13);
+    x_13 = mul_add(l_13_4, -x_4, x_13);
+    x_13 = mul_add(l_13_5, -x_5, x_13);
+    x_14 = mul_add(l_14_0, -x_0, x_14);
+    x_14 = mul_add(l_14_1, -x_1, x_14);
+    x_14 = mul_add(l_14_2, -x_2, x_14);
+    x_14 = mul_add(l_14_3, -x_3, x_14);
+    x_14 = mul_add(l_14_4, -x_4, x_14);
+    x_14 = mul_add(l_14_5, -x_5, x_14);
+    x_14 = mul_add(l_14_13, -x_13, x_14);
+    x_15 = mul_add(l_15_0, -x_0, x_15);
+    x_15 = mul_add(l_15_1, -x_1, x_15);
+    x_15 = mul_add(l_15_2, -x_2, x_15);
+    x_15 = mul_add(l_15_3, -x_3, x_15);
+    x_15 = mul_add(l_15_4, -x_4, x_15);
+    x_15 = mul_add(l_15_5, -x_5, x_15);
+    x_15 = mul_add(l_15_13, -x_13, x_15);
+    x_15 = mul_add(l_15_14, -x_14, x_15);
+    x_16 = mul_add(l_16_0, -x_0, x_16);
+    x_16 = mul_add(l_16_1, -x_1, x_16);
+    x_16 = mul_add(l_16_2, -x_2, x_16);
+    x_16 = mul_add(l_16_3, -x_3, x_16);
+    x_16 = mul_add(l_16_4, -x_4, x_16);
+    x_16 = mul_add(l_16_5, -x_5, x_16);
+    x_16 = mul_add(l_16_13, -x_13, x_16);
+    x_16 = mul_add(l_16_14, -x_14, x_16);
+    x_16 = mul_add(l_16_15, -x_15, x_16);
+    x_17 = mul_add(l_17_0, -x_0, x_17);
+    x_17 = mul_add(l_17_1, -x_1, x_17);
+    x_17 = mul_add(l_17_2, -x_2, x_17);
+    x_17 = mul_add(l_17_3, -x_3, x_17);
+    x_17 = mul_add(l_17_4, -x_4, x_17);
+    x_17 = mul_add(l_17_5, -x_5, x_17);
+    x_17 = mul_add(l_17_13, -x_13, x_17);
+    x_17 = mul_add(l_17_14, -x_14, x_17);
+    x_17 = mul_add(l_17_15, -x_15, x_17);
+    x_17 = mul_add(l_17_16, -x_16, x_17);
+    x_18 = mul_add(l_18_0, -x_0, x_18);
+    x_18 = mul_add(l_18_1, -x_1, x_18);
+    x_18 = mul_add(l_18_2, -x_2, x_18);
+    x_18 = mul_add(l_18_3, -x_3, x_18);
+    x_18 = mul_add(l_18_4, -x_4, x_18);
+    x_18 = mul_add(l_18_5, -x_5, x_18);
+    x_18 = mul_add(l_18_13, -x_13, x_18);
+    x_18 = mul_add(l_18_14, -x_14, x_18);
+    x_18 = mul_add(l_18_15, -x_15, x_18);
+    x_18 = mul_add(l_18_16, -x_16, x_18);
+    x_18 = mul_add(l_18_17, -x_17, x_18);
+    x_19 = mul_add(l_19_0, -x_0, x_19);
+    x_19 = mul_add(l_19_1, -x_1, x_19);
+    x_19 = mul_add(l_19_2, -x_2, x_19);
+    x_19 = mul_add(l_19_3, -x_3, x_19);
+    x_19 = mul_add(l_19_4, -x_4, x_19);
+    x_19 = mul_add(l_19_5, -x_5, x_19);
+    x_19 = mul_add(l_19_13, -x_13, x_19);
+    x_19 = mul_add(l_19_14, -x_14, x_19);
+    x_19 = mul_add(l_19_15, -x_15, x_19);
+    x_19 = mul_add(l_19_16, -x_16, x_19);
+    x_19 = mul_add(l_19_17, -x_17, x_19);
+    x_19 = mul_add(l_19_18, -x_18, x_19);
+    x_20 = mul_add(l_20_0, -x_0, x_20);
+    x_20 = mul_add(l_20_1, -x_1, x_20);
+    x_20 = mul_add(l_20_2, -x_2, x_20);
+    x_20 = mul_add(l_20_3, -x_3, x_20);
+    x_20 = mul_add(l_20_4, -x_4, x_20);
+    x_20 = mul_add(l_20_5, -x_5, x_20);
+    x_20 = mul_add(l_20_13, -x_13, x_20);
+    x_20 = mul_add(l_20_14, -x_14, x_20);
+    x_20 = mul_add(l_20_15, -x_15, x_20);
+    x_20 = mul_add(l_20_16, -x_16, x_20);
+    x_20 = mul_add(l_20_17, -x_17, x_20);
+    x_20 = mul_add(l_20_18, -x_18, x_20);
+    qdd[0] = x_0;
+    qdd[1] = x_1;
+    qdd[2] = x_2;
+    qdd[3] = x_3;
+    qdd[4] = x_4;
+    qdd[5] = x_5;
+    qdd[6] = x_6;
+    qdd[7] = x_7;
+    qdd[8] = x_8;
+    qdd[9] = x_9;
+    qdd[10] = x_10;
+    qdd[11] = x_11;
+    qdd[12] = x_12;
+    qdd[13] = x_13;
+    qdd[14] = x_14;
+    qdd[15] = x_15;
+    qdd[16] = x_16;
+    qdd[17] = x_17;
+    qdd[18] = x_18;
+    qdd[19] = x_19;
+    qdd[20] = x_20;
+    factor[0][0] = inv_d_0;
+    factor[0][1] = 0.0;
+    factor[0][2] = 0.0;
+    factor[0][3] = 0.0;
+    factor[0][4] = 0.0;
+    factor[0][5] = 0.0;
+    factor[0][6] = 0.0;
+    factor[0][7] = 0.0;
+    factor[0][8] = 0.0;
+    factor[0][9] = 0.0;
+    factor[0][10] = 0.0;
+    factor[0][11] = 0.0;
+    factor[0][12] = 0.0;
+    factor[0][13] = 0.0;
+    factor[0][14] = 0.0;
+    factor[0][15] = 0.0;
+    factor[0][16] = 0.0;
+    factor[0][17] = 0.0;
+    factor[0][18] = 0.0;
+    factor[0][19] = 0.0;
+    factor[0][20] = 0.0;
+    factor[1][0] = l_1_0;
+    factor[1][1] = inv_d_1;
+    factor[1][2] = 0.0;
+    factor[1][3] = 0.0;
+    factor[1][4] = 0.0;
+    factor[1][5] = 0.0;
+    factor[1][6] = 0.0;
+    factor[1][7] = 0.0;
+    factor[1][8] = 0.0;
+    factor[1][9] = 0.0;
+    factor[1][10] = 0.0;
+    factor[1][11] = 0.0;
+    factor[1][12] = 0.0;
+    factor[1][13] = 0.0;
+    factor[1][14] = 0.0;
+    factor[1][15] = 0.0;
+    factor[1][16] = 0.0;
+    factor[1][17] = 0.0;
+    factor[1][18] = 0.0;
+    factor[1][19] = 0.0;
+    factor[1][20] = 0.0;
+    factor[2][0] = l_2_0;
+    factor[2][1] = l_2_1;
+    factor[2][2] = inv_d_2;
+    factor[2][3] = 0.0;
+    factor[2][4] = 0.0;
+    factor[2][5] = 0.0;
+    factor[2][6] = 0.0;
+    factor[2][7] = 0.0;
+    factor[2][8] = 0.0;
+    factor[2][9] = 0.0;
+    factor[2][10] = 0.0;
+    factor[2][11] = 0.0;
+    factor[2][12] = 0.0;
+    factor[2][13] = 0.0;
+    factor[2][14] = 0.0;
+    factor[2][15] = 0.0;
+    factor[2][16] = 0.0;
+    factor[2][17] = 0.0;
+    factor[2][18] = 0.0;
+    factor[2][19] = 0.0;
+    factor[2][20] = 0.0;
+    factor[3][0] = l_3_0;
+    factor[3][1] = l_3_1;
+    factor[3][2] = l_3_2;
+    factor[3][3] = inv_d_3;
+    factor[3][4] = 0.0;
+    factor[3][5] = 0.0;
+    factor[3][6] = 0.0;
+    factor[3][7] = 0.0;
+    factor[3][8] = 0.0;
+    factor[3][9] = 0.0;
+    factor[3][10] = 0.0;
+    factor[3][11] = 0.0;
+    factor[3][12] = 0.0;
+    factor[3][13] = 0.0;
+    factor[3][14] = 0.0;
+    factor[3][15] = 0.0;
+    factor[3][16] = 0.0;
+    factor[3][17] = 0.0;
+    factor[3][18] = 0.0;
+    factor[3][19] = 0.0;
+    factor[3][20] = 0.0;
+    factor[4][0] = l_4_0;
+    factor[4][1] = l_4_1;
+    factor[4][2] = l_4_2;
+    factor[4][3] = l_4_3;
+    factor[4][4] = inv_d_4;
+    factor[4][5] = 0.0;
+    factor[4][6] = 0.0;
+    factor[4][7] = 0.0;
+    factor[4][8] = 0.0;
+    factor[4][9] = 0.0;
+    factor[4][10] = 0.0;
+    factor[4][11] = 0.0;
+    factor[4][12] = 0.0;
+    factor[4][13] = 0.0;
+    factor[4][14] = 0.0;
+    factor[4][15] = 0.0;
+    factor[4][16] = 0.0;
+    factor[4][17] = 0.0;
+    factor[4][18] = 0.0;
+    factor[4][19] = 0.0;
+    factor[4][20] = 0.0;
+    factor[5][0] = l_5_0;
+    factor[5][1] = l_5_1;
+    factor[5][2] = l_5_2;
+    factor[5][3] = l_5_3;
+    factor[5][4] = l_5_4;
+    factor[5][5] = inv_d_5;
+    factor[5][6] = 0.0;
+    factor[5][7] = 0.0;
+    factor[5][8] = 0.0;
+    factor[5][9] = 0.0;
+    factor[5][10] = 0.0;
+    factor[5][11] = 0.0;
+    factor[5][12] = 0.0;
+    factor[5][13] = 0.0;
+    factor[5][14] = 0.0;
+    factor[5][15] = 0.0;
+    factor[5][16] = 0.0;
+    factor[5][17] = 0.0;
+    factor[5][18] = 0.0;
+    factor[5][19] = 0.0;
+    factor[5][20] = 0.0;
+    factor[6][0] = l_6_0;
+    factor[6][1] = l_6_1;
+    factor[6][2] = l_6_2;
+    factor[6][3] = l_6_3;
+    factor[6][4] = l_6_4;
+    factor[6][5] = l_6_5;
+    factor[6][6] = inv_d_6;
+    factor[6][7] = 0.0;
+    factor[6][8] = 0.0;
+    factor[6][9] = 0.0;
+    factor[6][10] = 0.0;
+    factor[6][11] = 0.0;
+    factor[6][12] = 0.0;
+    factor[6][13] = 0.0;
+    factor[6][14] = 0.0;
+    factor[6][15] = 0.0;
+    factor[6][16] = 0.0;
+    factor[6][17] = 0.0;
+    factor[6][18] = 0.0;
+    factor[6][19] = 0.0;
+    factor[6][20] = 0.0;
+    factor[7][0] = l_7_0;
+    factor[7][1] = l_7_1;
+    factor[7][2] = l_7_2;
+    factor[7][3] = l_7_3;
+    factor[7][4] = l_7_4;
+    factor[7][5] = l_7_5;
+    factor[7][6] = l_7_6;
+    factor[7][7] = inv_d_7;
+    factor[7][8] = 0.0;
+    factor[7][9] = 0.0;
+    factor[7][10] = 0.0;
+    factor[7][11] = 0.0;
+    factor[7][12] = 0.0;
+    factor[7][13] = 0.0;
+    factor[7][14] = 0.0;
+    factor[7][15] = 0.0;
+    factor[7][16] = 0.0;
+    factor[7][17] = 0.0;
+    factor[7][18] = 0.0;
+    factor[7][19] = 0.0;
+    factor[7][20] = 0.0;
+    factor[8][0] = l_8_0;
+    factor[8][1] = l_8_1;
+    factor[8][2] = l_8_2;
+    factor[8][3] = l_8_3;
+    factor[8][4] = l_8_4;
+    factor[8][5] = l_8_5;
+    factor[8][6] = l_8_6;
+    factor[8][7] = l_8_7;
+    factor[8][8] = inv_d_8;
+    factor[8][9] = 0.0;
+    factor[8][10] = 0.0;
+    factor[8][11] = 0.0;
+    factor[8][12] = 0.0;
+    factor[8][13] = 0.0;
+    factor[8][14] = 0.0;
+    factor[8][15] = 0.0;
+    factor[8][16] = 0.0;
+    factor[8][17] = 0.0;
+    factor[8][18] = 0.0;
+    factor[8][19] = 0.0;
+    factor[8][20] = 0.0;
+    factor[9][0] = l_9_0;
+    factor[9][1] = l_9_1;
+    factor[9][2] = l_9_2;
+    factor[9][3] = l_9_3;
+    factor[9][4] = l_9_4;
+    factor[9][5] = l_9_5;
+    factor[9][6] = l_9_6;
+    factor[9][7] = l_9_7;
+    factor[9][8] = l_9_8;
+    factor[9][9] = inv_d_9;
+    factor[9][10] = 0.0;
+    factor[9][11] = 0.0;
+    factor[9][12] = 0.0;
+    factor[9][13] = 0.0;
+    factor[9][14] = 0.0;
+    factor[9][15] = 0.0;
+    factor[9][16] = 0.0;
+    factor[9][17] = 0.0;
+    factor[9][18] = 0.0;
+    factor[9][19] = 0.0;
+    factor[9][20] = 0.0;
+    factor[10][0] = l_10_0;
+    factor[10][1] = l_10_1;
+    factor[10][2] = l_10_2;
+    factor[10][3] = l_10_3;
+    factor[10][4] = l_10_4;
+    factor[10][5] = l_10_5;
+    factor[10][6] = l_10_6;
+    factor[10][7] = l_10_7;
+    factor[10][8] = l_10_8;
+    factor[10][9] = l_10_9;
+    factor[10][10] = inv_d_10;
+    factor[10][11] = 0.0;
+    factor[10][12] = 0.0;
+    factor[10][13] = 0.0;
+    factor[10][14] = 0.0;
+    factor[10][15] = 0.0;
+    factor[10][16] = 0.0;
+    factor[10][17] = 0.0;
+    factor[10][18] = 0.0;
+    factor[10][19] = 0.0;
+    factor[10][20] = 0.0;
+    factor[11][0] = l_11_0;
+    factor[11][1] = l_11_1;
+    factor[11][2] = l_11_2;
+    factor[11][3] = l_11_3;
+    factor[11][4] = l_11_4;
+    factor[11][5] = l_11_5;
+    factor[11][6] = l_11_6;
+    factor[11][7] = l_11_7;
+    factor[11][8] = l_11_8;
+    factor[11][9] = l_11_9;
+    factor[11][10] = l_11_10;
+    factor[11][11] = inv_d_11;
+    factor[11][12] = 0.0;
+    factor[11][13] = 0.0;
+    factor[11][14] = 0.0;
+    factor[11][15] = 0.0;
+    factor[11][16] = 0.0;
+    factor[11][17] = 0.0;
+    factor[11][18] = 0.0;
+    factor[11][19] = 0.0;
+    factor[11][20] = 0.0;
+    factor[12][0] = l_12_0;
+    factor[12][1] = l_12_1;
+    factor[12][2] = l_12_2;
+    factor[12][3] = l_12_3;
+    factor[12][4] = l_12_4;
+    factor[12][5] = l_12_5;
+    factor[12][6] = l_12_6;
+    factor[12][7] = l_12_7;
+    factor[12][8] = l_12_8;
+    factor[12][9] = l_12_9;
+    factor[12][10] = l_12_10;
+    factor[12][11] = l_12_11;
+    factor[12][12] = inv_d_12;
+    factor[12][13] = 0.0;
+    factor[12][14] = 0.0;
+    factor[12][15] = 0.0;
+    factor[12][16] = 0.0;
+    factor[12][17] = 0.0;
+    factor[12][18] = 0.0;
+    factor[12][19] = 0.0;
+    factor[12][20] = 0.0;
+    factor[13][0] = l_13_0;
+    factor[13][1] = l_13_1;
+    factor[13][2] = l_13_2;
+    factor[13][3] = l_13_3;
+    factor[13][4] = l_13_4;
+    factor[13][5] = l_13_5;
+    factor[13][6] = 0.0;
+    factor[13][7] = 0.0;
+    factor[13][8] = 0.0;
+    factor[13][9] = 0.0;
+    factor[13][10] = 0.0;
+    factor[13][11] = 0.0;
+    factor[13][12] = 0.0;
+    factor[13][13] = inv_d_13;
+    factor[13][14] = 0.0;
+    factor[13][15] = 0.0;
+    factor[13][16] = 0.0;
+    factor[13][17] = 0.0;
+    factor[13][18] = 0.0;
+    factor[13][19] = 0.0;
+    factor[13][20] = 0.0;
+    factor[14][0] = l_14_0;
+    factor[14][1] = l_14_1;
+    factor[14][2] = l_14_2;
+    factor[14][3] = l_14_3;
+    factor[14][4] = l_14_4;
+    factor[14][5] = l_14_5;
+    factor[14][6] = 0.0;
+    factor[14][7] = 0.0;
+    factor[14][8] = 0.0;
+    factor[14][9] = 0.0;
+    factor[14][10] = 0.0;
+    factor[14][11] = 0.0;
+    factor[14][12] = 0.0;
+    factor[14][13] = l_14_13;
+    factor[14][14] = inv_d_14;
+    factor[14][15] = 0.0;
+    factor[14][16] = 0.0;
+    factor[14][17] = 0.0;
+    factor[14][18] = 0.0;
+    factor[14][19] = 0.0;
+    factor[14][20] = 0.0;
+    factor[15][0] = l_15_0;
+    factor[15][1] = l_15_1;
+    factor[15][2] = l_15_2;
+    factor[15][3] = l_15_3;
+    factor[15][4] = l_15_4;
+    factor[15][5] = l_15_5;
+    factor[15][6] = 0.0;
+    factor[15][7] = 0.0;
+    factor[15][8] = 0.0;
+    factor[15][9] = 0.0;
+    factor[15][10] = 0.0;
+    factor[15][11] = 0.0;
+    factor[15][12] = 0.0;
+    factor[15][13] = l_15_13;
+    factor[15][14] = l_15_14;
+    factor[15][15] = inv_d_15;
+    factor[15][16] = 0.0;
+    factor[15][17] = 0.0;
+    factor[15][18] = 0.0;
+    factor[15][19] = 0.0;
+    factor[15][20] = 0.0;
+    factor[16][0] = l_16_0;
+    factor[16][1] = l_16_1;
+    factor[16][2] = l_16_2;
+    factor[16][3] = l_16_3;
+    factor[16][4] = l_16_4;
+    factor[16][5] = l_16_5;
+    factor[16][6] = 0.0;
+    factor[16][7] = 0.0;
+    factor[16][8] = 0.0;
+    factor[16][9] = 0.0;
+    factor[16][10] = 0.0;
+    factor[16][11] = 0.0;
+    factor[16][12] = 0.0;
+    factor[16][13] = l_16_13;
+    factor[16][14] = l_16_14;
+    factor[16][15] = l_16_15;
+    factor[16][16] = inv_d_16;
+    factor[16][17] = 0.0;
+    factor[16][18] = 0.0;
+    factor[16][19] = 0.0;
+    factor[16][20] = 0.0;
+    factor[17][0] = l_17_0;
+    factor[17][1] = l_17_1;
+    factor[17][2] = l_17_2;
+    factor[17][3] = l_17_3;
+    factor[17][4] = l_17_4;
+    factor[17][5] = l_17_5;
+    factor[17][6] = 0.0;
+    factor[17][7] = 0.0;
+    factor[17][8] = 0.0;
+    factor[17][9] = 0.0;
+    factor[17][10] = 0.0;
+    factor[17][11] = 0.0;
+    factor[17][12] = 0.0;
+    factor[17][13] = l_17_13;
+    factor[17][14] = l_17_14;
+    factor[17][15] = l_17_15;
+    factor[17][16] = l_17_16;
+    factor[17][17] = inv_d_17;
+    factor[17][18] = 0.0;
+    factor[17][19] = 0.0;
+    factor[17][20] = 0.0;
+    factor[18][0] = l_18_0;
+    factor[18][1] = l_18_1;
+    factor[18][2] = l_18_2;
+    factor[18][3] = l_18_3;
+    factor[18][4] = l_18_4;
+    factor[18][5] = l_18_5;
+    factor[18][6] = 0.0;
+    factor[18][7] = 0.0;
+    factor[18][8] = 0.0;
+    factor[18][9] = 0.0;
+    factor[18][10] = 0.0;
+    factor[18][11] = 0.0;
+    factor[18][12] = 0.0;
+    factor[18][13] = l_18_13;
+    factor[18][14] = l_18_14;
+    factor[18][15] = l_18_15;
+    factor[18][16] = l_18_16;
+    factor[18][17] = l_18_17;
+    factor[18][18] = inv_d_18;
+    factor[18][19] = 0.0;
+    factor[18][20] = 0.0;
+    factor[19][0] = l_19_0;
+    factor[19][1] = l_19_1;
+    factor[19][2] = l_19_2;
+    factor[19][3] = l_19_3;
+    factor[19][4] = l_19_4;
+    factor[19][5] = l_19_5;
+    factor[19][6] = 0.0;
+    factor[19][7] = 0.0;
+    factor[19][8] = 0.0;
+    factor[19][9] = 0.0;
+    factor[19][10] = 0.0;
+    factor[19][11] = 0.0;
+    factor[19][12] = 0.0;
+    factor[19][13] = l_19_13;
+    factor[19][14] = l_19_14;
+    factor[19][15] = l_19_15;
+    factor[19][16] = l_19_16;
+    factor[19][17] = l_19_17;
+    factor[19][18] = l_19_18;
+    factor[19][19] = inv_d_19;
+    factor[19][20] = 0.0;
+    factor[20][0] = l_20_0;
+    factor[20][1] = l_20_1;
+    factor[20][2] = l_20_2;
+    factor[20][3] = l_20_3;
+    factor[20][4] = l_20_4;
+    factor[20][5] = l_20_5;
+    factor[20][6] = 0.0;
+    factor[20][7] = 0.0;
+    factor[20][8] = 0.0;
+    factor[20][9] = 0.0;
+    factor[20][10] = 0.0;
+    factor[20][11] = 0.0;
+    factor[20][12] = 0.0;
+    factor[20][13] = l_20_13;
+    factor[20][14] = l_20_14;
+    factor[20][15] = l_20_15;
+    factor[20][16] = l_20_16;
+    factor[20][17] = l_20_17;
+    factor[20][18] = l_20_18;
+    factor[20][19] = 0.0;
+    factor[20][20] = inv_d_20;
 }
 
 /// The suspension's corners one by one: `loads[i] = K δ + C δ̇`, the force of corner `i`'s spring-damper on the platform along the vertical (paper eqs 15-18; `wheel_loads`), and `rows[i] = ∂z_i/∂q`, the vertical row of the Jacobian of its upper point. The corner's part of `C + G` is `-loads[i] rows[i]`: a unilateral corner whose wheel is off the road (its load would be negative) is taken out by adding `loads[i] rows[i]` to `C + G`, or `-loads[i] rows[i]` to `tau`.

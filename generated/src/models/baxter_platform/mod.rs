@@ -8,7 +8,7 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 241 fields of `Params`, structural zeros folded
 // Functions: in dynamics.rs, kinematics.rs, each file with the operation counts of its own
-// Content sha256: 6e6ce8a62f40e6e69e4ce4861d07cd4700ed4f0e0eb232b1a5fdf86262821ee7
+// Content sha256: b3ad92229119368960c5438bbd9c4f9e8024a9deb0383ccf671e4e0e7014bccf
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `baxter_platform` (paper eq. 33), generated from its model file.
 #![allow(clippy::approx_constant)]
@@ -1638,6 +1638,7 @@ pub use dynamics::{
     dynamics_terms,
     inverse_dynamics,
     forward_dynamics,
+    forward_dynamics_and_factor,
     suspension,
 };
 

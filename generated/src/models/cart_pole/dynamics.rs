@@ -5,18 +5,19 @@
 // Road corners (R = 0): none
 // Parameters: 9 fields of `Params`, structural zeros folded
 // Operation counts:
-//   mass_matrix           2 add     3 mul   0 div   1 sin/cos
-//   velocity_terms        0 add     4 mul   0 div   1 sin/cos
-//   gravity_terms         0 add     3 mul   0 div   1 sin/cos
-//   platform_jacobian     0 add     0 mul   0 div   0 sin/cos
-//   kinetic_energy        4 add    11 mul   0 div   2 sin/cos
-//   potential_energy      0 add     3 mul   0 div   1 sin/cos
-//   dissipation           0 add     0 mul   0 div   0 sin/cos
-//   dynamics_terms        2 add     8 mul   0 div   2 sin/cos
-//   inverse_dynamics      7 add    14 mul   0 div   2 sin/cos
-//   forward_dynamics      7 add    14 mul   2 div   2 sin/cos
-//   suspension            0 add     0 mul   0 div   0 sin/cos
-// Content sha256: 95d15054c899d2d5e7fc01dd9f102b1001f4f276775fea3bf64983b74752e962
+//   mass_matrix                     2 add     3 mul   0 div   1 sin/cos
+//   velocity_terms                  0 add     4 mul   0 div   1 sin/cos
+//   gravity_terms                   0 add     3 mul   0 div   1 sin/cos
+//   platform_jacobian               0 add     0 mul   0 div   0 sin/cos
+//   kinetic_energy                  4 add    11 mul   0 div   2 sin/cos
+//   potential_energy                0 add     3 mul   0 div   1 sin/cos
+//   dissipation                     0 add     0 mul   0 div   0 sin/cos
+//   dynamics_terms                  2 add     8 mul   0 div   2 sin/cos
+//   inverse_dynamics                7 add    14 mul   0 div   2 sin/cos
+//   forward_dynamics                7 add    14 mul   2 div   2 sin/cos
+//   forward_dynamics_and_factor     7 add    14 mul   2 div   2 sin/cos
+//   suspension                      0 add     0 mul   0 div   0 sin/cos
+// Content sha256: 882c2213bdf18387fc6836406b62b27f39959670a2412f58f26291e7dec21f37
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -210,6 +211,46 @@ pub fn forward_dynamics(
     x_1 = mul_add(l_1_0, -x_0, x_1);
     qdd[0] = x_0;
     qdd[1] = x_1;
+}
+
+/// `forward_dynamics` and the factors of its `H = Lᵀ D L` (unit lower `L`, factored from the last coordinate to the first, skipping the structural zeros): `factor[k][i] = L[k][i]` below the diagonal, `factor[k][k] = 1 / D[k]`, zeros above. More solves with the same `H` (`runtime::solve_with_factor`) then cost `DOF²` multiply-adds each: the `H⁻¹ Jcᵀ` of the constrained dynamics (`runtime::constrained_forward_dynamics`).
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub fn forward_dynamics_and_factor(
+    p: &Params,
+    q: &[f64; DOF],
+    qd: &[f64; DOF],
+    tau: &[f64; DOF],
+    _road: &[f64; CORNERS],
+    _road_rate: &[f64; CORNERS],
+    qdd: &mut [f64; DOF],
+    factor: &mut [[f64; DOF]; DOF],
+) {
+    let cart_theta = q[1];
+    let cart_theta_dot = qd[1];
+    let tau_cart_x = tau[0];
+    let tau_cart_theta = tau[1];
+    let (s_cart_theta, c_cart_theta) = sincos(cart_theta);
+    let t0 = p.cart_theta_mass * p.cart_theta_com_z;
+    let mut h_0_0 = p.cart_x_mass + p.cart_theta_mass;
+    let h_1_0 = c_cart_theta * t0;
+    let h_1_1 = mul_add(p.cart_theta_com_z, t0, p.cart_theta_inertia_yy);
+    let inv_d_1 = 1.0 / h_1_1;
+    let l_1_0 = h_1_0 * inv_d_1;
+    h_0_0 = mul_add(l_1_0, -h_1_0, h_0_0);
+    let inv_d_0 = 1.0 / h_0_0;
+    let mut x_0 = mul_add(s_cart_theta * cart_theta_dot * cart_theta_dot, t0, tau_cart_x);
+    let mut x_1 = mul_add(-p.gravity_z * s_cart_theta, t0, tau_cart_theta);
+    x_0 = mul_add(l_1_0, -x_1, x_0);
+    x_0 *= inv_d_0;
+    x_1 *= inv_d_1;
+    x_1 = mul_add(l_1_0, -x_0, x_1);
+    qdd[0] = x_0;
+    qdd[1] = x_1;
+    factor[0][0] = inv_d_0;
+    factor[0][1] = 0.0;
+    factor[1][0] = l_1_0;
+    factor[1][1] = inv_d_1;
 }
 
 /// The suspension's corners one by one: `loads[i] = K δ + C δ̇`, the force of corner `i`'s spring-damper on the platform along the vertical (paper eqs 15-18; `wheel_loads`), and `rows[i] = ∂z_i/∂q`, the vertical row of the Jacobian of its upper point. The corner's part of `C + G` is `-loads[i] rows[i]`: a unilateral corner whose wheel is off the road (its load would be negative) is taken out by adding `loads[i] rows[i]` to `C + G`, or `-loads[i] rows[i]` to `tau`.

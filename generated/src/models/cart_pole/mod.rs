@@ -5,7 +5,7 @@
 // Road corners (R = 0): none
 // Parameters: 9 fields of `Params`, structural zeros folded
 // Functions: in dynamics.rs, kinematics.rs, derivatives.rs, each file with the operation counts of its own
-// Content sha256: e34799061386fba5af39c94740b1b42feac7665bfe52a11b6bc61530a4ec754a
+// Content sha256: 30dab5862b1e8606313e516f9cbf04ae446b31f6b27718aff8a029fb02da7d08
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `cart_pole` (paper eq. 33), generated from its model file.
 #![allow(clippy::approx_constant)]
@@ -129,6 +129,7 @@ pub use dynamics::{
     dynamics_terms,
     inverse_dynamics,
     forward_dynamics,
+    forward_dynamics_and_factor,
     suspension,
 };
 

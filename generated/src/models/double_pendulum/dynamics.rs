@@ -5,18 +5,19 @@
 // Road corners (R = 0): none
 // Parameters: 10 fields of `Params`, structural zeros folded
 // Operation counts:
-//   mass_matrix           6 add     9 mul   0 div   1 sin/cos
-//   velocity_terms        4 add    13 mul   0 div   2 sin/cos
-//   gravity_terms         4 add    12 mul   0 div   4 sin/cos
-//   platform_jacobian     0 add     0 mul   0 div   0 sin/cos
-//   kinetic_energy        6 add    15 mul   0 div   2 sin/cos
-//   potential_energy      3 add     9 mul   0 div   4 sin/cos
-//   dissipation           0 add     0 mul   0 div   0 sin/cos
-//   dynamics_terms       14 add    30 mul   0 div   4 sin/cos
-//   inverse_dynamics     14 add    23 mul   0 div   4 sin/cos
-//   forward_dynamics     21 add    36 mul   2 div   4 sin/cos
-//   suspension            0 add     0 mul   0 div   0 sin/cos
-// Content sha256: 95d0cbf75749e3eecc25e4cde7136549888470d418effcda106e059c13b32e84
+//   mass_matrix                     6 add     9 mul   0 div   1 sin/cos
+//   velocity_terms                  4 add    13 mul   0 div   2 sin/cos
+//   gravity_terms                   4 add    12 mul   0 div   4 sin/cos
+//   platform_jacobian               0 add     0 mul   0 div   0 sin/cos
+//   kinetic_energy                  6 add    15 mul   0 div   2 sin/cos
+//   potential_energy                3 add     9 mul   0 div   4 sin/cos
+//   dissipation                     0 add     0 mul   0 div   0 sin/cos
+//   dynamics_terms                 14 add    30 mul   0 div   4 sin/cos
+//   inverse_dynamics               14 add    23 mul   0 div   4 sin/cos
+//   forward_dynamics               21 add    36 mul   2 div   4 sin/cos
+//   forward_dynamics_and_factor    21 add    36 mul   2 div   4 sin/cos
+//   suspension                      0 add     0 mul   0 div   0 sin/cos
+// Content sha256: ce9555d1d5125a40a9ced7973c2bc39b620d9046f7051440840a5b46d79f8484
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -326,6 +327,74 @@ pub fn forward_dynamics(
     x_1 = mul_add(l_1_0, -x_0, x_1);
     qdd[0] = x_0;
     qdd[1] = x_1;
+}
+
+/// `forward_dynamics` and the factors of its `H = Lᵀ D L` (unit lower `L`, factored from the last coordinate to the first, skipping the structural zeros): `factor[k][i] = L[k][i]` below the diagonal, `factor[k][k] = 1 / D[k]`, zeros above. More solves with the same `H` (`runtime::solve_with_factor`) then cost `DOF²` multiply-adds each: the `H⁻¹ Jcᵀ` of the constrained dynamics (`runtime::constrained_forward_dynamics`).
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub fn forward_dynamics_and_factor(
+    p: &Params,
+    q: &[f64; DOF],
+    qd: &[f64; DOF],
+    tau: &[f64; DOF],
+    _road: &[f64; CORNERS],
+    _road_rate: &[f64; CORNERS],
+    qdd: &mut [f64; DOF],
+    factor: &mut [[f64; DOF]; DOF],
+) {
+    let arm_q1 = q[0];
+    let arm_q2 = q[1];
+    let arm_q1_dot = qd[0];
+    let arm_q2_dot = qd[1];
+    let tau_arm_q1 = tau[0];
+    let tau_arm_q2 = tau[1];
+    let t0 = arm_q1_dot * arm_q1_dot;
+    let (s_arm_q1, c_arm_q1) = sincos(arm_q1);
+    let t1 = p.gravity_z * c_arm_q1;
+    let t2 = p.gravity_z * s_arm_q1;
+    let t3 = p.arm_q1_mass * p.arm_q1_com_x;
+    let (s_arm_q2, c_arm_q2) = sincos(arm_q2);
+    let w_arm_q2_y = arm_q1_dot + arm_q2_dot;
+    let t4 = p.arm_q2_origin_x * p.arm_q2_mass;
+    let t5 = p.arm_q2_mass * p.arm_q2_com_x;
+    let t6 = mul_add(p.arm_q2_com_x, t5, p.arm_q2_inertia_yy);
+    let t7 = c_arm_q2 * t5;
+    let t8 = p.arm_q2_origin_x * t7;
+    let t9 = p.arm_q2_origin_x * s_arm_q2 * t0;
+    let t10 = t9 * t5;
+    let mut h_0_0 = mul_add(p.arm_q1_com_x, t3, p.arm_q1_inertia_yy)
+        + mul_add(p.arm_q2_origin_x, t4, mul_add(2.0, t8, t6));
+    let h_1_0 = t6 + t8;
+    let h_1_1 = t6;
+    let inv_d_1 = 1.0 / h_1_1;
+    let l_1_0 = h_1_0 * inv_d_1;
+    h_0_0 = mul_add(l_1_0, -h_1_0, h_0_0);
+    let inv_d_0 = 1.0 / h_0_0;
+    let mut x_0 = -mul_add(
+        p.arm_q2_origin_x,
+        -mul_add(
+            c_arm_q2 * p.arm_q2_mass,
+            -t9,
+            -s_arm_q2 * p.arm_q2_mass * mul_add(
+                w_arm_q2_y * w_arm_q2_y,
+                -p.arm_q2_com_x,
+                -p.arm_q2_origin_x * c_arm_q2 * t0,
+            ),
+        ),
+        t10,
+    )
+        + mul_add(t3 + (t7 + t4), -t1, s_arm_q2 * t5 * t2) + tau_arm_q1;
+    let mut x_1 = mul_add(mul_add(s_arm_q2, -t2, c_arm_q2 * t1), -t5, -t10) + tau_arm_q2;
+    x_0 = mul_add(l_1_0, -x_1, x_0);
+    x_0 *= inv_d_0;
+    x_1 *= inv_d_1;
+    x_1 = mul_add(l_1_0, -x_0, x_1);
+    qdd[0] = x_0;
+    qdd[1] = x_1;
+    factor[0][0] = inv_d_0;
+    factor[0][1] = 0.0;
+    factor[1][0] = l_1_0;
+    factor[1][1] = inv_d_1;
 }
 
 /// The suspension's corners one by one: `loads[i] = K δ + C δ̇`, the force of corner `i`'s spring-damper on the platform along the vertical (paper eqs 15-18; `wheel_loads`), and `rows[i] = ∂z_i/∂q`, the vertical row of the Jacobian of its upper point. The corner's part of `C + G` is `-loads[i] rows[i]`: a unilateral corner whose wheel is off the road (its load would be negative) is taken out by adding `loads[i] rows[i]` to `C + G`, or `-loads[i] rows[i]` to `tau`.

@@ -5,7 +5,7 @@
 // Road corners (R = 0): none
 // Parameters: 10 fields of `Params`, structural zeros folded
 // Functions: in dynamics.rs, kinematics.rs, derivatives.rs, each file with the operation counts of its own
-// Content sha256: 8231c36f55537a1091e75966f6358105b8782f7d23708948c24f033af57423e3
+// Content sha256: a04cb5e9c3672e7810519410bf27608180c688e1743f7ebdb0cc163658ab02fb
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `double_pendulum` (paper eq. 33), generated from its model file.
 #![allow(clippy::approx_constant)]
@@ -135,6 +135,7 @@ pub use dynamics::{
     dynamics_terms,
     inverse_dynamics,
     forward_dynamics,
+    forward_dynamics_and_factor,
     suspension,
 };
 

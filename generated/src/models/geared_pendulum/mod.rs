@@ -5,7 +5,7 @@
 // Road corners (R = 0): none
 // Parameters: 9 fields of `Params`, structural zeros folded
 // Functions: in dynamics.rs, kinematics.rs, derivatives.rs, regressor.rs, each file with the operation counts of its own
-// Content sha256: ea9336f31e9732cb1c6b596b6d60e5d86e8350ed0521bd9e7d82285d8fee9974
+// Content sha256: 60304c1ab867f61d67d619a28c78528d938985b01627b40252b813061aa10159
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `geared_pendulum` (paper eq. 33), generated from its model file.
 #![allow(clippy::approx_constant)]
@@ -207,6 +207,7 @@ pub use dynamics::{
     dynamics_terms,
     inverse_dynamics,
     forward_dynamics,
+    forward_dynamics_and_factor,
     suspension,
 };
 

@@ -5,18 +5,19 @@
 // Road corners (R = 2): front, rear
 // Parameters: 116 fields of `Params`, structural zeros folded
 // Operation counts:
-//   mass_matrix         657 add   787 mul   0 div  24 sin/cos
-//   velocity_terms      687 add   924 mul   0 div  24 sin/cos
-//   gravity_terms       138 add   195 mul   0 div  22 sin/cos
-//   platform_jacobian     0 add     2 mul   0 div   4 sin/cos
-//   kinetic_energy      238 add   318 mul   0 div  24 sin/cos
-//   potential_energy    101 add   125 mul   0 div  22 sin/cos
-//   dissipation          13 add    26 mul   0 div   4 sin/cos
-//   dynamics_terms     1395 add  1798 mul   0 div  24 sin/cos
-//   inverse_dynamics    760 add   967 mul   0 div  24 sin/cos
-//   forward_dynamics   1784 add  2244 mul  15 div  24 sin/cos
-//   suspension           30 add    40 mul   0 div   4 sin/cos
-// Content sha256: 3e8052514d50fb04d5ac6450f832544c7f3ece0a3bcb0362108a0dc5ef2ae8f4
+//   mass_matrix                   657 add   787 mul   0 div  24 sin/cos
+//   velocity_terms                687 add   924 mul   0 div  24 sin/cos
+//   gravity_terms                 138 add   195 mul   0 div  22 sin/cos
+//   platform_jacobian               0 add     2 mul   0 div   4 sin/cos
+//   kinetic_energy                238 add   318 mul   0 div  24 sin/cos
+//   potential_energy              101 add   125 mul   0 div  22 sin/cos
+//   dissipation                    13 add    26 mul   0 div   4 sin/cos
+//   dynamics_terms               1395 add  1798 mul   0 div  24 sin/cos
+//   inverse_dynamics              760 add   967 mul   0 div  24 sin/cos
+//   forward_dynamics             1784 add  2244 mul  15 div  24 sin/cos
+//   forward_dynamics_and_factor  1784 add  2244 mul  15 div  24 sin/cos
+//   suspension                     30 add    40 mul   0 div   4 sin/cos
+// Content sha256: 446ee005bd50dd59cf85ed46741e19e4993c8e9a892b5e0795d7f578c866b043
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -9062,6 +9063,2818 @@ pub fn forward_dynamics(
     qdd[12] = x_12;
     qdd[13] = x_13;
     qdd[14] = x_14;
+}
+
+/// `forward_dynamics` and the factors of its `H = Lᵀ D L` (unit lower `L`, factored from the last coordinate to the first, skipping the structural zeros): `factor[k][i] = L[k][i]` below the diagonal, `factor[k][k] = 1 / D[k]`, zeros above. More solves with the same `H` (`runtime::solve_with_factor`) then cost `DOF²` multiply-adds each: the `H⁻¹ Jcᵀ` of the constrained dynamics (`runtime::constrained_forward_dynamics`).
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub fn forward_dynamics_and_factor(
+    p: &Params,
+    q: &[f64; DOF],
+    qd: &[f64; DOF],
+    tau: &[f64; DOF],
+    road: &[f64; CORNERS],
+    road_rate: &[f64; CORNERS],
+    qdd: &mut [f64; DOF],
+    factor: &mut [[f64; DOF]; DOF],
+) {
+    let p_2 = q[2];
+    let yaw = q[3];
+    let cos_2 = q[4];
+    let sincos_2 = q[5];
+    let c_yaw = q[6];
+    let x_0_dot = q[7];
+    let h_front = q[8];
+    let tau_t0 = q[9];
+    let w_platform_x = q[10];
+    let road_rate_2 = q[11];
+    let s_c_yaw = q[12];
+    let inv_d_0 = q[13];
+    let deflection_front = q[14];
+    let p_dot = qd[2];
+    let yaw_dot = qd[3];
+    let cos_dot = qd[4];
+    let sincos_dot = qd[5];
+    let c_yaw_dot = qd[6];
+    let x_0_dot_dot = qd[7];
+    let h_front_dot = qd[8];
+    let tau_t0_dot = qd[9];
+    let w_platform_x_dot = qd[10];
+    let road_rate_dot = qd[11];
+    let s_c_yaw_dot = qd[12];
+    let inv_d_0_dot = qd[13];
+    let deflection_front_dot = qd[14];
+    let h_front_2 = road[0];
+    let h_rear = road[1];
+    let hd_front = road_rate[0];
+    let hd_rear = road_rate[1];
+    let tau_t0_2 = tau[0];
+    let tau_x_0 = tau[1];
+    let tau_p = tau[2];
+    let tau_yaw = tau[3];
+    let tau_cos = tau[4];
+    let tau_sincos = tau[5];
+    let tau_c_yaw = tau[6];
+    let tau_x_0_dot = tau[7];
+    let tau_h_front = tau[8];
+    let tau_tau_t0 = tau[9];
+    let tau_w_platform_x = tau[10];
+    let tau_road_rate = tau[11];
+    let tau_s_c_yaw = tau[12];
+    let tau_inv_d_0 = tau[13];
+    let tau_deflection_front = tau[14];
+    let (s_yaw, c_yaw_2) = sincos(yaw);
+    let (s_cos, c_cos) = sincos(cos_2);
+    let t0 = cos_dot * c_cos;
+    let t1 = p.gravity_z * s_cos;
+    let t2 = c_yaw_2 * s_cos;
+    let t3 = s_yaw * s_cos;
+    let t4 = yaw_dot * s_cos;
+    let (s_sincos, c_sincos) = sincos(sincos_2);
+    let t5 = c_cos * c_sincos;
+    let t6 = s_cos * c_sincos;
+    let t7 = c_yaw_2 * c_sincos;
+    let t8 = s_yaw * c_sincos;
+    let t9 = c_cos * s_sincos;
+    let t10 = s_cos * s_sincos;
+    let t11 = c_yaw_2 * s_sincos;
+    let t12 = s_yaw * s_sincos;
+    let w_platform_x_2 = mul_add(yaw_dot, -t9, cos_dot * c_sincos);
+    let t13 = w_platform_x_2 * w_platform_x_2;
+    let w_platform_z = mul_add(yaw_dot, t5, cos_dot * s_sincos);
+    let t14 = w_platform_x_2 * w_platform_z;
+    let w_platform_y = t4 + sincos_dot;
+    let t15 = w_platform_z * w_platform_y;
+    let t16 = w_platform_y * w_platform_y;
+    let t17 = p.gravity_z * t9;
+    let t18 = p.gravity_z * t5;
+    let t19 = p.c_mount_z * p.c_mount_z;
+    let t20 = mul_add(w_platform_z, -p.c_mount_y, w_platform_y * p.c_mount_z);
+    let t21 = mul_add(w_platform_x_2, -p.c_mount_z, w_platform_z * p.c_mount_x);
+    let t22 = mul_add(w_platform_y, -p.c_mount_x, w_platform_x_2 * p.c_mount_y);
+    let (s_c_yaw_2, c_c_yaw) = sincos(c_yaw);
+    let w_c_yaw_x = mul_add(w_platform_y, s_c_yaw_2, w_platform_x_2 * c_c_yaw);
+    let w_c_yaw_y = mul_add(w_platform_x_2, -s_c_yaw_2, w_platform_y * c_c_yaw);
+    let t23 = w_c_yaw_x * w_c_yaw_y;
+    let w_c_yaw_z = w_platform_z + c_yaw_dot;
+    let t24 = w_c_yaw_x * w_c_yaw_z;
+    let t25 = w_c_yaw_y * w_c_yaw_z;
+    let t26 = p.c_mount_x * p.c_yaw_mass;
+    let t27 = p.c_mount_y * p.c_yaw_mass;
+    let t28 = p.c_yaw_origin_z * p.c_yaw_mass;
+    let t29 = c_c_yaw * p.c_yaw_mass;
+    let t30 = s_c_yaw_2 * p.c_yaw_mass;
+    let t31 = p.c_yaw_mass * p.c_yaw_com_x;
+    let t32 = p.c_yaw_mass * p.c_yaw_com_y;
+    let t33 = p.c_yaw_mass * p.c_yaw_com_z;
+    let t34 = p.x_0_mount_y * p.x_0_mount_y;
+    let t35 = mul_add(w_platform_z, -p.x_0_mount_y, w_platform_y * p.x_0_mount_z);
+    let t36 = mul_add(w_platform_x_2, -p.x_0_mount_z, w_platform_z * p.x_0_mount_x);
+    let t37 = mul_add(w_platform_y, -p.x_0_mount_x, w_platform_x_2 * p.x_0_mount_y);
+    let (s_x_0_dot, c_x_0_dot) = sincos(x_0_dot);
+    let w_x_0_dot_x = mul_add(w_platform_z, -s_x_0_dot, w_platform_x_2 * c_x_0_dot);
+    let w_x_0_dot_z = mul_add(w_platform_z, c_x_0_dot, w_platform_x_2 * s_x_0_dot);
+    let t38 = w_x_0_dot_x * w_x_0_dot_z;
+    let w_x_0_dot_y = w_platform_y + x_0_dot_dot;
+    let t39 = w_x_0_dot_x * w_x_0_dot_y;
+    let t40 = w_x_0_dot_z * w_x_0_dot_y;
+    let t41 = p.x_0_mount_x * p.x_0_dot_mass;
+    let t42 = p.x_0_mount_z * p.x_0_dot_mass;
+    let t43 = p.x_0_dot_origin_z * p.x_0_dot_mass;
+    let t44 = c_x_0_dot * p.x_0_dot_mass;
+    let t45 = s_x_0_dot * p.x_0_dot_mass;
+    let t46 = p.x_0_dot_mass * p.x_0_dot_com_x;
+    let t47 = p.x_0_dot_mass * p.x_0_dot_com_y;
+    let t48 = p.x_0_dot_mass * p.x_0_dot_com_z;
+    let t49 = p.h_mount_x * p.h_mount_x;
+    let t50 = mul_add(w_platform_z, -p.h_mount_y, w_platform_y * p.h_mount_z);
+    let t51 = mul_add(w_platform_x_2, -p.h_mount_z, w_platform_z * p.h_mount_x);
+    let t52 = mul_add(w_platform_y, -p.h_mount_x, w_platform_x_2 * p.h_mount_y);
+    let (s_h_front, c_h_front) = sincos(h_front);
+    let w_h_front_y = mul_add(w_platform_z, s_h_front, w_platform_y * c_h_front);
+    let w_h_front_z = mul_add(w_platform_y, -s_h_front, w_platform_z * c_h_front);
+    let t53 = w_h_front_y * w_h_front_z;
+    let w_h_front_x = w_platform_x_2 + h_front_dot;
+    let t54 = w_h_front_y * w_h_front_x;
+    let t55 = w_h_front_z * w_h_front_x;
+    let t56 = p.h_mount_y * p.h_front_mass;
+    let t57 = p.h_mount_z * p.h_front_mass;
+    let t58 = p.h_front_origin_z * p.h_front_mass;
+    let t59 = c_h_front * p.h_front_mass;
+    let t60 = s_h_front * p.h_front_mass;
+    let t61 = p.h_front_mass * p.h_front_com_x;
+    let t62 = p.h_front_mass * p.h_front_com_y;
+    let t63 = p.h_front_mass * p.h_front_com_z;
+    let t64 = p.tau_mount_z * p.tau_mount_z;
+    let t65 = mul_add(w_platform_z, -p.tau_mount_y, w_platform_y * p.tau_mount_z);
+    let t66 = mul_add(w_platform_x_2, -p.tau_mount_z, w_platform_z * p.tau_mount_x);
+    let t67 = mul_add(w_platform_y, -p.tau_mount_x, w_platform_x_2 * p.tau_mount_y);
+    let (s_tau_t0, c_tau_t0) = sincos(tau_t0);
+    let w_tau_t0_x = mul_add(w_platform_y, s_tau_t0, w_platform_x_2 * c_tau_t0);
+    let w_tau_t0_y = mul_add(w_platform_x_2, -s_tau_t0, w_platform_y * c_tau_t0);
+    let t68 = w_tau_t0_x * w_tau_t0_y;
+    let w_tau_t0_z = w_platform_z + tau_t0_dot;
+    let t69 = w_tau_t0_x * w_tau_t0_z;
+    let t70 = w_tau_t0_y * w_tau_t0_z;
+    let t71 = p.tau_mount_x * p.tau_t0_mass;
+    let t72 = p.tau_mount_y * p.tau_t0_mass;
+    let t73 = p.tau_t0_origin_z * p.tau_t0_mass;
+    let t74 = c_tau_t0 * p.tau_t0_mass;
+    let t75 = s_tau_t0 * p.tau_t0_mass;
+    let t76 = p.tau_t0_mass * p.tau_t0_com_x;
+    let t77 = p.tau_t0_mass * p.tau_t0_com_y;
+    let t78 = p.tau_t0_mass * p.tau_t0_com_z;
+    let t79 = p.w_mount_y * p.w_mount_y;
+    let t80 = mul_add(w_platform_z, -p.w_mount_y, w_platform_y * p.w_mount_z);
+    let (s_w_platform_x, c_w_platform_x) = sincos(w_platform_x);
+    let w_w_platform_x_x = mul_add(w_platform_z, -s_w_platform_x, w_platform_x_2 * c_w_platform_x);
+    let w_w_platform_x_z = mul_add(w_platform_z, c_w_platform_x, w_platform_x_2 * s_w_platform_x);
+    let t81 = w_w_platform_x_x * w_w_platform_x_z;
+    let w_w_platform_x_y = w_platform_y + w_platform_x_dot;
+    let t82 = w_w_platform_x_x * w_w_platform_x_y;
+    let t83 = w_w_platform_x_z * w_w_platform_x_y;
+    let t84 = p.w_mount_z * p.w_platform_x_mass;
+    let t85 = p.w_platform_x_origin_z * p.w_platform_x_mass;
+    let t86 = c_w_platform_x * p.w_platform_x_mass;
+    let t87 = s_w_platform_x * p.w_platform_x_mass;
+    let t88 = p.w_platform_x_mass * p.w_platform_x_com_x;
+    let t89 = p.w_platform_x_mass * p.w_platform_x_com_y;
+    let t90 = p.w_platform_x_mass * p.w_platform_x_com_z;
+    let t91 = p.road_mount_x * p.road_mount_x;
+    let t92 = mul_add(w_platform_z, -p.road_mount_y, w_platform_y * p.road_mount_z);
+    let t93 = mul_add(w_platform_x_2, -p.road_mount_z, w_platform_z * p.road_mount_x);
+    let t94 = mul_add(w_platform_y, -p.road_mount_x, w_platform_x_2 * p.road_mount_y);
+    let (s_road_rate, c_road_rate) = sincos(road_rate_2);
+    let w_road_rate_y = mul_add(w_platform_z, s_road_rate, w_platform_y * c_road_rate);
+    let w_road_rate_z = mul_add(w_platform_y, -s_road_rate, w_platform_z * c_road_rate);
+    let t95 = w_road_rate_y * w_road_rate_z;
+    let w_road_rate_x = w_platform_x_2 + road_rate_dot;
+    let t96 = w_road_rate_y * w_road_rate_x;
+    let t97 = w_road_rate_z * w_road_rate_x;
+    let t98 = p.road_mount_y * p.road_rate_mass;
+    let t99 = p.road_mount_z * p.road_rate_mass;
+    let t100 = p.road_rate_origin_z * p.road_rate_mass;
+    let t101 = c_road_rate * p.road_rate_mass;
+    let t102 = s_road_rate * p.road_rate_mass;
+    let t103 = p.road_rate_mass * p.road_rate_com_x;
+    let t104 = p.road_rate_mass * p.road_rate_com_y;
+    let t105 = p.road_rate_mass * p.road_rate_com_z;
+    let t106 = p.s_mount_z * p.s_mount_z;
+    let t107 = mul_add(w_platform_z, -p.s_mount_y, w_platform_y * p.s_mount_z);
+    let t108 = mul_add(w_platform_x_2, -p.s_mount_z, w_platform_z * p.s_mount_x);
+    let t109 = mul_add(w_platform_y, -p.s_mount_x, w_platform_x_2 * p.s_mount_y);
+    let (s_s_c_yaw, c_s_c_yaw) = sincos(s_c_yaw);
+    let w_s_c_yaw_x = mul_add(w_platform_y, s_s_c_yaw, w_platform_x_2 * c_s_c_yaw);
+    let w_s_c_yaw_y = mul_add(w_platform_x_2, -s_s_c_yaw, w_platform_y * c_s_c_yaw);
+    let t110 = w_s_c_yaw_x * w_s_c_yaw_y;
+    let w_s_c_yaw_z = w_platform_z + s_c_yaw_dot;
+    let t111 = w_s_c_yaw_x * w_s_c_yaw_z;
+    let t112 = w_s_c_yaw_y * w_s_c_yaw_z;
+    let t113 = p.s_mount_x * p.s_c_yaw_mass;
+    let t114 = p.s_mount_y * p.s_c_yaw_mass;
+    let t115 = p.s_c_yaw_origin_z * p.s_c_yaw_mass;
+    let t116 = c_s_c_yaw * p.s_c_yaw_mass;
+    let t117 = s_s_c_yaw * p.s_c_yaw_mass;
+    let t118 = p.s_c_yaw_mass * p.s_c_yaw_com_x;
+    let t119 = p.s_c_yaw_mass * p.s_c_yaw_com_y;
+    let t120 = p.s_c_yaw_mass * p.s_c_yaw_com_z;
+    let t121 = p.inv_mount_y * p.inv_mount_y;
+    let t122 = mul_add(w_platform_z, -p.inv_mount_y, w_platform_y * p.inv_mount_z);
+    let t123 = mul_add(w_platform_x_2, -p.inv_mount_z, w_platform_z * p.inv_mount_x);
+    let t124 = mul_add(w_platform_y, -p.inv_mount_x, w_platform_x_2 * p.inv_mount_y);
+    let (s_inv_d_0, c_inv_d_0) = sincos(inv_d_0);
+    let w_inv_d_0_x = mul_add(w_platform_z, -s_inv_d_0, w_platform_x_2 * c_inv_d_0);
+    let w_inv_d_0_z = mul_add(w_platform_z, c_inv_d_0, w_platform_x_2 * s_inv_d_0);
+    let t125 = w_inv_d_0_x * w_inv_d_0_z;
+    let w_inv_d_0_y = w_platform_y + inv_d_0_dot;
+    let t126 = w_inv_d_0_x * w_inv_d_0_y;
+    let t127 = w_inv_d_0_z * w_inv_d_0_y;
+    let t128 = p.inv_mount_x * p.inv_d_0_mass;
+    let t129 = p.inv_mount_z * p.inv_d_0_mass;
+    let t130 = p.inv_d_0_origin_z * p.inv_d_0_mass;
+    let t131 = c_inv_d_0 * p.inv_d_0_mass;
+    let t132 = s_inv_d_0 * p.inv_d_0_mass;
+    let t133 = p.inv_d_0_mass * p.inv_d_0_com_x;
+    let t134 = p.inv_d_0_mass * p.inv_d_0_com_y;
+    let t135 = p.inv_d_0_mass * p.inv_d_0_com_z;
+    let t136 = p.deflection_mount_x * p.deflection_mount_x;
+    let t137 = mul_add(w_platform_z, -p.deflection_mount_y, w_platform_y * p.deflection_mount_z);
+    let t138 = mul_add(w_platform_x_2, -p.deflection_mount_z, w_platform_z * p.deflection_mount_x);
+    let t139 = mul_add(w_platform_y, -p.deflection_mount_x, w_platform_x_2 * p.deflection_mount_y);
+    let (s_deflection_front, c_deflection_front) = sincos(deflection_front);
+    let w_deflection_front_y = mul_add(
+        w_platform_z,
+        s_deflection_front,
+        w_platform_y * c_deflection_front,
+    );
+    let w_deflection_front_z = mul_add(
+        w_platform_y,
+        -s_deflection_front,
+        w_platform_z * c_deflection_front,
+    );
+    let t140 = w_deflection_front_y * w_deflection_front_z;
+    let w_deflection_front_x = w_platform_x_2 + deflection_front_dot;
+    let t141 = w_deflection_front_y * w_deflection_front_x;
+    let t142 = w_deflection_front_z * w_deflection_front_x;
+    let t143 = p.deflection_mount_y * p.deflection_front_mass;
+    let t144 = p.deflection_mount_z * p.deflection_front_mass;
+    let t145 = p.deflection_front_origin_z * p.deflection_front_mass;
+    let t146 = c_deflection_front * p.deflection_front_mass;
+    let t147 = s_deflection_front * p.deflection_front_mass;
+    let t148 = p.deflection_front_mass * p.deflection_front_com_x;
+    let t149 = p.deflection_front_mass * p.deflection_front_com_y;
+    let t150 = p.deflection_front_mass * p.deflection_front_com_z;
+    let t151 = mul_add(w_c_yaw_z, -p.c_yaw_com_y, w_c_yaw_y * p.c_yaw_com_z);
+    let t152 = mul_add(w_c_yaw_x, -p.c_yaw_com_z, w_c_yaw_z * p.c_yaw_com_x);
+    let t153 = mul_add(w_c_yaw_y, -p.c_yaw_com_x, w_c_yaw_x * p.c_yaw_com_y);
+    let t154 = mul_add(w_x_0_dot_z, -p.x_0_dot_com_y, w_x_0_dot_y * p.x_0_dot_com_z);
+    let t155 = mul_add(w_x_0_dot_x, -p.x_0_dot_com_z, w_x_0_dot_z * p.x_0_dot_com_x);
+    let t156 = mul_add(w_x_0_dot_y, -p.x_0_dot_com_x, w_x_0_dot_x * p.x_0_dot_com_y);
+    let t157 = mul_add(w_h_front_z, -p.h_front_com_y, w_h_front_y * p.h_front_com_z);
+    let t158 = mul_add(w_h_front_x, -p.h_front_com_z, w_h_front_z * p.h_front_com_x);
+    let t159 = mul_add(w_h_front_y, -p.h_front_com_x, w_h_front_x * p.h_front_com_y);
+    let t160 = mul_add(w_tau_t0_z, -p.tau_t0_com_y, w_tau_t0_y * p.tau_t0_com_z);
+    let t161 = mul_add(w_tau_t0_x, -p.tau_t0_com_z, w_tau_t0_z * p.tau_t0_com_x);
+    let t162 = mul_add(w_tau_t0_y, -p.tau_t0_com_x, w_tau_t0_x * p.tau_t0_com_y);
+    let t163 = mul_add(
+        w_w_platform_x_z,
+        -p.w_platform_x_com_y,
+        w_w_platform_x_y * p.w_platform_x_com_z,
+    );
+    let t164 = mul_add(
+        w_w_platform_x_x,
+        -p.w_platform_x_com_z,
+        w_w_platform_x_z * p.w_platform_x_com_x,
+    );
+    let t165 = mul_add(
+        w_w_platform_x_y,
+        -p.w_platform_x_com_x,
+        w_w_platform_x_x * p.w_platform_x_com_y,
+    );
+    let t166 = mul_add(w_road_rate_z, -p.road_rate_com_y, w_road_rate_y * p.road_rate_com_z);
+    let t167 = mul_add(w_road_rate_x, -p.road_rate_com_z, w_road_rate_z * p.road_rate_com_x);
+    let t168 = mul_add(w_road_rate_y, -p.road_rate_com_x, w_road_rate_x * p.road_rate_com_y);
+    let t169 = mul_add(w_s_c_yaw_z, -p.s_c_yaw_com_y, w_s_c_yaw_y * p.s_c_yaw_com_z);
+    let t170 = mul_add(w_s_c_yaw_x, -p.s_c_yaw_com_z, w_s_c_yaw_z * p.s_c_yaw_com_x);
+    let t171 = mul_add(w_s_c_yaw_y, -p.s_c_yaw_com_x, w_s_c_yaw_x * p.s_c_yaw_com_y);
+    let t172 = mul_add(w_inv_d_0_z, -p.inv_d_0_com_y, w_inv_d_0_y * p.inv_d_0_com_z);
+    let t173 = mul_add(w_inv_d_0_x, -p.inv_d_0_com_z, w_inv_d_0_z * p.inv_d_0_com_x);
+    let t174 = mul_add(w_inv_d_0_y, -p.inv_d_0_com_x, w_inv_d_0_x * p.inv_d_0_com_y);
+    let t175 = mul_add(
+        w_deflection_front_z,
+        -p.deflection_front_com_y,
+        w_deflection_front_y * p.deflection_front_com_z,
+    );
+    let t176 = mul_add(
+        w_deflection_front_x,
+        -p.deflection_front_com_z,
+        w_deflection_front_z * p.deflection_front_com_x,
+    );
+    let t177 = mul_add(
+        w_deflection_front_y,
+        -p.deflection_front_com_x,
+        w_deflection_front_x * p.deflection_front_com_y,
+    );
+    let t178 = p.front_stiffness * (-(p_2
+                + mul_add(
+                    p.front_point_x,
+                    -t9,
+                    mul_add(p.front_point_z, t5, s_cos * p.front_point_y),
+                ))
+            + p.front_free_length + h_front_2);
+    let t179 = p.front_damping * (hd_front
+            - (p_dot
+                    + (mul_add(
+                            p.front_point_y,
+                            t0,
+                            mul_add(
+                                sincos_dot * p.front_point_z,
+                                -t9,
+                                -cos_dot * p.front_point_z * t6,
+                            ),
+                        )
+                            - mul_add(
+                                cos_dot * p.front_point_x,
+                                -t10,
+                                sincos_dot * p.front_point_x * t5,
+                            ))));
+    let t180 = p.rear_stiffness * (-(p_2
+                + mul_add(p.rear_point_x, -t9, mul_add(p.rear_point_z, t5, s_cos * p.rear_point_y)))
+            + p.rear_free_length + h_rear);
+    let t181 = p.rear_damping * (hd_rear
+            - (p_dot
+                    + (mul_add(
+                            p.rear_point_y,
+                            t0,
+                            mul_add(
+                                sincos_dot * p.rear_point_z,
+                                -t9,
+                                -cos_dot * p.rear_point_z * t6,
+                            ),
+                        )
+                            - mul_add(
+                                cos_dot * p.rear_point_x,
+                                -t10,
+                                sincos_dot * p.rear_point_x * t5,
+                            ))));
+    let t182 = mul_add(s_c_yaw_2, -t31, -c_c_yaw * t32);
+    let t183 = mul_add(s_c_yaw_2, -t32, c_c_yaw * t31);
+    let t184 = mul_add(t182, t10, c_cos * t183);
+    let t185 = p.c_mount_x * t183;
+    let t186 = p.c_yaw_com_z * t32;
+    let t187 = p.c_yaw_com_z * t31;
+    let t188 = mul_add(s_x_0_dot, -t48, -c_x_0_dot * t46);
+    let t189 = mul_add(c_x_0_dot, t48, -s_x_0_dot * t46);
+    let t190 = mul_add(c_sincos, t189, s_sincos * t188);
+    let t191 = mul_add(s_sincos, -t189, c_sincos * t188);
+    let t192 = p.x_0_dot_com_z * t47;
+    let t193 = p.x_0_dot_com_x * t47;
+    let t194 = p.x_0_dot_origin_z * t189;
+    let t195 = mul_add(s_h_front, -t63, c_h_front * t62);
+    let t196 = mul_add(s_h_front, -t62, -c_h_front * t63);
+    let t197 = mul_add(t195, -t6, c_cos * t196);
+    let t198 = p.h_front_com_z * t61;
+    let t199 = p.h_front_com_y * t61;
+    let t200 = p.h_mount_y * t195;
+    let t201 = mul_add(s_tau_t0, -t76, -c_tau_t0 * t77);
+    let t202 = mul_add(s_tau_t0, -t77, c_tau_t0 * t76);
+    let t203 = mul_add(t201, t10, c_cos * t202);
+    let t204 = p.tau_mount_x * t202;
+    let t205 = p.tau_t0_com_z * t77;
+    let t206 = p.tau_t0_com_z * t76;
+    let t207 = mul_add(s_w_platform_x, -t90, -c_w_platform_x * t88);
+    let t208 = mul_add(c_w_platform_x, t90, -s_w_platform_x * t88);
+    let t209 = mul_add(c_sincos, t208, s_sincos * t207);
+    let t210 = mul_add(s_sincos, -t208, c_sincos * t207);
+    let t211 = p.w_platform_x_com_z * t89;
+    let t212 = p.w_platform_x_com_x * t89;
+    let t213 = p.w_platform_x_origin_z * t208;
+    let t214 = mul_add(s_road_rate, -t105, c_road_rate * t104);
+    let t215 = mul_add(s_road_rate, -t104, -c_road_rate * t105);
+    let t216 = mul_add(t214, -t6, c_cos * t215);
+    let t217 = p.road_rate_com_z * t103;
+    let t218 = p.road_rate_com_y * t103;
+    let t219 = p.road_mount_y * t214;
+    let t220 = mul_add(s_s_c_yaw, -t118, -c_s_c_yaw * t119);
+    let t221 = mul_add(s_s_c_yaw, -t119, c_s_c_yaw * t118);
+    let t222 = mul_add(t220, t10, c_cos * t221);
+    let t223 = p.s_mount_x * t221;
+    let t224 = p.s_c_yaw_com_z * t119;
+    let t225 = p.s_c_yaw_com_z * t118;
+    let t226 = mul_add(s_inv_d_0, -t135, -c_inv_d_0 * t133);
+    let t227 = mul_add(c_inv_d_0, t135, -s_inv_d_0 * t133);
+    let t228 = mul_add(c_sincos, t227, s_sincos * t226);
+    let t229 = mul_add(s_sincos, -t227, c_sincos * t226);
+    let t230 = p.inv_d_0_com_z * t134;
+    let t231 = p.inv_d_0_com_x * t134;
+    let t232 = p.inv_d_0_origin_z * t227;
+    let t233 = mul_add(s_deflection_front, -t150, c_deflection_front * t149);
+    let t234 = mul_add(s_deflection_front, -t149, -c_deflection_front * t150);
+    let t235 = mul_add(t233, -t6, c_cos * t234);
+    let t236 = p.deflection_front_com_z * t148;
+    let t237 = p.deflection_front_com_y * t148;
+    let t238 = p.deflection_mount_y * t233;
+    let t239 = p.c_yaw_mass * mul_add(
+        p.c_yaw_com_z,
+        p.c_yaw_com_z,
+        mul_add(p.c_yaw_com_y, p.c_yaw_com_y, p.c_yaw_com_x * p.c_yaw_com_x),
+    );
+    let t240 = mul_add(p.c_yaw_com_x, -t31, p.c_yaw_inertia_xx) + t239;
+    let t241 = p.c_yaw_com_y * t31;
+    let t242 = mul_add(p.c_yaw_com_y, -t32, p.c_yaw_inertia_yy) + t239;
+    let t243 = mul_add(p.c_yaw_com_z, -t33, p.c_yaw_inertia_zz + t239);
+    let t244 = p.x_0_dot_mass * mul_add(
+        p.x_0_dot_com_z,
+        p.x_0_dot_com_z,
+        mul_add(p.x_0_dot_com_y, p.x_0_dot_com_y, p.x_0_dot_com_x * p.x_0_dot_com_x),
+    );
+    let t245 = mul_add(p.x_0_dot_com_x, -t46, p.x_0_dot_inertia_xx) + t244;
+    let t246 = p.x_0_dot_com_z * t46;
+    let t247 = mul_add(p.x_0_dot_com_y, -t47, p.x_0_dot_inertia_yy + t244);
+    let t248 = mul_add(p.x_0_dot_com_z, -t48, p.x_0_dot_inertia_zz) + t244;
+    let t249 = p.h_front_mass * mul_add(
+        p.h_front_com_z,
+        p.h_front_com_z,
+        mul_add(p.h_front_com_y, p.h_front_com_y, p.h_front_com_x * p.h_front_com_x),
+    );
+    let t250 = mul_add(p.h_front_com_x, -t61, p.h_front_inertia_xx) + t249;
+    let t251 = mul_add(p.h_front_com_y, -t62, p.h_front_inertia_yy) + t249;
+    let t252 = p.h_front_com_z * t62;
+    let t253 = mul_add(p.h_front_com_z, -t63, p.h_front_inertia_zz) + t249;
+    let t254 = p.tau_t0_mass * mul_add(
+        p.tau_t0_com_z,
+        p.tau_t0_com_z,
+        mul_add(p.tau_t0_com_y, p.tau_t0_com_y, p.tau_t0_com_x * p.tau_t0_com_x),
+    );
+    let t255 = mul_add(p.tau_t0_com_x, -t76, p.tau_t0_inertia_xx) + t254;
+    let t256 = p.tau_t0_com_y * t76;
+    let t257 = mul_add(p.tau_t0_com_y, -t77, p.tau_t0_inertia_yy) + t254;
+    let t258 = mul_add(p.tau_t0_com_z, -t78, p.tau_t0_inertia_zz + t254);
+    let t259 = p.w_platform_x_mass * mul_add(
+        p.w_platform_x_com_z,
+        p.w_platform_x_com_z,
+        mul_add(
+            p.w_platform_x_com_y,
+            p.w_platform_x_com_y,
+            p.w_platform_x_com_x * p.w_platform_x_com_x,
+        ),
+    );
+    let t260 = mul_add(p.w_platform_x_com_x, -t88, p.w_platform_x_inertia_xx) + t259;
+    let t261 = p.w_platform_x_com_z * t88;
+    let t262 = mul_add(p.w_platform_x_com_y, -t89, p.w_platform_x_inertia_yy + t259);
+    let t263 = mul_add(p.w_platform_x_com_z, -t90, p.w_platform_x_inertia_zz) + t259;
+    let t264 = p.road_rate_mass * mul_add(
+        p.road_rate_com_z,
+        p.road_rate_com_z,
+        mul_add(p.road_rate_com_y, p.road_rate_com_y, p.road_rate_com_x * p.road_rate_com_x),
+    );
+    let t265 = mul_add(p.road_rate_com_x, -t103, p.road_rate_inertia_xx) + t264;
+    let t266 = mul_add(p.road_rate_com_y, -t104, p.road_rate_inertia_yy) + t264;
+    let t267 = p.road_rate_com_z * t104;
+    let t268 = mul_add(p.road_rate_com_z, -t105, p.road_rate_inertia_zz) + t264;
+    let t269 = p.s_c_yaw_mass * mul_add(
+        p.s_c_yaw_com_z,
+        p.s_c_yaw_com_z,
+        mul_add(p.s_c_yaw_com_y, p.s_c_yaw_com_y, p.s_c_yaw_com_x * p.s_c_yaw_com_x),
+    );
+    let t270 = mul_add(p.s_c_yaw_com_x, -t118, p.s_c_yaw_inertia_xx) + t269;
+    let t271 = p.s_c_yaw_com_y * t118;
+    let t272 = mul_add(p.s_c_yaw_com_y, -t119, p.s_c_yaw_inertia_yy) + t269;
+    let t273 = mul_add(p.s_c_yaw_com_z, -t120, p.s_c_yaw_inertia_zz + t269);
+    let t274 = p.inv_d_0_mass * mul_add(
+        p.inv_d_0_com_z,
+        p.inv_d_0_com_z,
+        mul_add(p.inv_d_0_com_y, p.inv_d_0_com_y, p.inv_d_0_com_x * p.inv_d_0_com_x),
+    );
+    let t275 = mul_add(p.inv_d_0_com_x, -t133, p.inv_d_0_inertia_xx) + t274;
+    let t276 = p.inv_d_0_com_z * t133;
+    let t277 = mul_add(p.inv_d_0_com_y, -t134, p.inv_d_0_inertia_yy + t274);
+    let t278 = mul_add(p.inv_d_0_com_z, -t135, p.inv_d_0_inertia_zz) + t274;
+    let t279 = p.deflection_front_mass * mul_add(
+        p.deflection_front_com_z,
+        p.deflection_front_com_z,
+        mul_add(
+            p.deflection_front_com_y,
+            p.deflection_front_com_y,
+            p.deflection_front_com_x * p.deflection_front_com_x,
+        ),
+    );
+    let t280 = mul_add(p.deflection_front_com_x, -t148, p.deflection_front_inertia_xx) + t279;
+    let t281 = mul_add(p.deflection_front_com_y, -t149, p.deflection_front_inertia_yy) + t279;
+    let t282 = p.deflection_front_com_z * t149;
+    let t283 = mul_add(p.deflection_front_com_z, -t150, p.deflection_front_inertia_zz) + t279;
+    let t284 = -t234;
+    let t285 = mul_add(
+        p.deflection_mount_x,
+        t233,
+        -mul_add(s_deflection_front, t236, -c_deflection_front * t237),
+    );
+    let t286 = s_deflection_front * t282;
+    let t287 = mul_add(c_deflection_front, t281, t286);
+    let t288 = c_deflection_front * t282;
+    let t289 = mul_add(s_deflection_front, -t283, -t288);
+    let t290 = mul_add(s_deflection_front, -t237, -c_deflection_front * t236);
+    let t291 = mul_add(2.0 * p.deflection_front_origin_z, t284, p.deflection_front_origin_z * t145);
+    let t292 = t145 + t284;
+    let t293 = p.deflection_mount_x * t148;
+    let t294 = p.deflection_mount_z * t292;
+    let t295 = mul_add(
+        2.0,
+        t238 + t293 + t294,
+        p.deflection_front_mass * mul_add(
+            p.deflection_mount_z,
+            p.deflection_mount_z,
+            mul_add(p.deflection_mount_y, p.deflection_mount_y, t136),
+        ),
+    );
+    let t296 = -t226;
+    let t297 = s_inv_d_0 * t276;
+    let t298 = mul_add(c_inv_d_0, t275, -t297);
+    let t299 = mul_add(c_inv_d_0, -t231, -s_inv_d_0 * t230);
+    let t300 = c_inv_d_0 * t276;
+    let t301 = mul_add(s_inv_d_0, t278, -t300);
+    let t302 = mul_add(s_inv_d_0, t231, -c_inv_d_0 * t230);
+    let t303 = mul_add(2.0, t232, p.inv_d_0_origin_z * t130);
+    let t304 = t130 + t227;
+    let t305 = p.inv_mount_x * t296;
+    let t306 = p.inv_mount_y * t134;
+    let t307 = p.inv_mount_z * t304;
+    let t308 = mul_add(
+        2.0,
+        t305 + t306 + t307,
+        p.inv_d_0_mass * mul_add(
+            p.inv_mount_z,
+            p.inv_mount_z,
+            mul_add(p.inv_mount_x, p.inv_mount_x, t121),
+        ),
+    );
+    let t309 = -t220;
+    let t310 = s_s_c_yaw * t271;
+    let t311 = mul_add(c_s_c_yaw, t270, t310);
+    let t312 = c_s_c_yaw * t271;
+    let t313 = mul_add(s_s_c_yaw, -t272, -t312);
+    let t314 = mul_add(s_s_c_yaw, -t225, -c_s_c_yaw * t224);
+    let t315 = mul_add(2.0 * p.s_c_yaw_origin_z, t120, p.s_c_yaw_origin_z * t115);
+    let t316 = mul_add(
+        p.s_mount_z,
+        t221,
+        -mul_add(-p.s_c_yaw_origin_z, t221, mul_add(s_s_c_yaw, t224, -c_s_c_yaw * t225)),
+    );
+    let t317 = t120 + t115;
+    let t318 = p.s_mount_y * t309;
+    let t319 = p.s_mount_z * t317;
+    let t320 = mul_add(
+        2.0,
+        t223 + t318 + t319,
+        p.s_c_yaw_mass * mul_add(p.s_mount_y, p.s_mount_y, mul_add(p.s_mount_x, p.s_mount_x, t106)),
+    );
+    let t321 = -t215;
+    let t322 = mul_add(p.road_mount_x, t214, -mul_add(s_road_rate, t217, -c_road_rate * t218));
+    let t323 = s_road_rate * t267;
+    let t324 = mul_add(c_road_rate, t266, t323);
+    let t325 = c_road_rate * t267;
+    let t326 = mul_add(s_road_rate, -t268, -t325);
+    let t327 = mul_add(s_road_rate, -t218, -c_road_rate * t217);
+    let t328 = mul_add(2.0 * p.road_rate_origin_z, t321, p.road_rate_origin_z * t100);
+    let t329 = t100 + t321;
+    let t330 = p.road_mount_x * t103;
+    let t331 = p.road_mount_z * t329;
+    let t332 = mul_add(
+        2.0,
+        t219 + t330 + t331,
+        p.road_rate_mass * mul_add(
+            p.road_mount_z,
+            p.road_mount_z,
+            mul_add(p.road_mount_y, p.road_mount_y, t91),
+        ),
+    );
+    let t333 = -t207;
+    let t334 = s_w_platform_x * t261;
+    let t335 = mul_add(c_w_platform_x, t260, -t334);
+    let t336 = mul_add(c_w_platform_x, -t212, -s_w_platform_x * t211);
+    let t337 = c_w_platform_x * t261;
+    let t338 = mul_add(s_w_platform_x, t263, -t337);
+    let t339 = mul_add(s_w_platform_x, t212, -c_w_platform_x * t211);
+    let t340 = mul_add(2.0, t213, p.w_platform_x_origin_z * t85);
+    let t341 = t85 + t208;
+    let t342 = p.w_mount_y * t89;
+    let t343 = p.w_mount_z * t341;
+    let t344 = mul_add(
+        2.0,
+        t342 + t343,
+        p.w_platform_x_mass * mul_add(p.w_mount_z, p.w_mount_z, t79),
+    );
+    let t345 = -t201;
+    let t346 = s_tau_t0 * t256;
+    let t347 = mul_add(c_tau_t0, t255, t346);
+    let t348 = c_tau_t0 * t256;
+    let t349 = mul_add(s_tau_t0, -t257, -t348);
+    let t350 = mul_add(s_tau_t0, -t206, -c_tau_t0 * t205);
+    let t351 = mul_add(2.0 * p.tau_t0_origin_z, t78, p.tau_t0_origin_z * t73);
+    let t352 = mul_add(
+        p.tau_mount_z,
+        t202,
+        -mul_add(-p.tau_t0_origin_z, t202, mul_add(s_tau_t0, t205, -c_tau_t0 * t206)),
+    );
+    let t353 = t78 + t73;
+    let t354 = p.tau_mount_y * t345;
+    let t355 = p.tau_mount_z * t353;
+    let t356 = mul_add(
+        2.0,
+        t204 + t354 + t355,
+        p.tau_t0_mass * mul_add(
+            p.tau_mount_y,
+            p.tau_mount_y,
+            mul_add(p.tau_mount_x, p.tau_mount_x, t64),
+        ),
+    );
+    let t357 = -t196;
+    let t358 = mul_add(p.h_mount_x, t195, -mul_add(s_h_front, t198, -c_h_front * t199));
+    let t359 = s_h_front * t252;
+    let t360 = mul_add(c_h_front, t251, t359);
+    let t361 = c_h_front * t252;
+    let t362 = mul_add(s_h_front, -t253, -t361);
+    let t363 = mul_add(s_h_front, -t199, -c_h_front * t198);
+    let t364 = mul_add(2.0 * p.h_front_origin_z, t357, p.h_front_origin_z * t58);
+    let t365 = t58 + t357;
+    let t366 = p.h_mount_x * t61;
+    let t367 = p.h_mount_z * t365;
+    let t368 = mul_add(
+        2.0,
+        t200 + t366 + t367,
+        p.h_front_mass * mul_add(p.h_mount_z, p.h_mount_z, mul_add(p.h_mount_y, p.h_mount_y, t49)),
+    );
+    let t369 = -t188;
+    let t370 = s_x_0_dot * t246;
+    let t371 = mul_add(c_x_0_dot, t245, -t370);
+    let t372 = mul_add(c_x_0_dot, -t193, -s_x_0_dot * t192);
+    let t373 = c_x_0_dot * t246;
+    let t374 = mul_add(s_x_0_dot, t248, -t373);
+    let t375 = mul_add(s_x_0_dot, t193, -c_x_0_dot * t192);
+    let t376 = mul_add(2.0, t194, p.x_0_dot_origin_z * t43);
+    let t377 = t43 + t189;
+    let t378 = p.x_0_mount_x * t369;
+    let t379 = p.x_0_mount_y * t47;
+    let t380 = p.x_0_mount_z * t377;
+    let t381 = mul_add(
+        2.0,
+        t378 + t379 + t380,
+        p.x_0_dot_mass * mul_add(
+            p.x_0_mount_z,
+            p.x_0_mount_z,
+            mul_add(p.x_0_mount_x, p.x_0_mount_x, t34),
+        ),
+    );
+    let t382 = -t182;
+    let t383 = s_c_yaw_2 * t241;
+    let t384 = mul_add(c_c_yaw, t240, t383);
+    let t385 = c_c_yaw * t241;
+    let t386 = mul_add(s_c_yaw_2, -t242, -t385);
+    let t387 = mul_add(s_c_yaw_2, -t187, -c_c_yaw * t186);
+    let t388 = mul_add(2.0 * p.c_yaw_origin_z, t33, p.c_yaw_origin_z * t28);
+    let t389 = mul_add(
+        p.c_mount_z,
+        t183,
+        -mul_add(-p.c_yaw_origin_z, t183, mul_add(s_c_yaw_2, t186, -c_c_yaw * t187)),
+    );
+    let t390 = t33 + t28;
+    let t391 = p.c_mount_y * t382;
+    let t392 = p.c_mount_z * t390;
+    let t393 = mul_add(
+        2.0,
+        t185 + t391 + t392,
+        p.c_yaw_mass * mul_add(p.c_mount_y, p.c_mount_y, mul_add(p.c_mount_x, p.c_mount_x, t19)),
+    );
+    let t394 = ((((((((p.platform_inertia_xx
+                                        + (mul_add(
+                                                2.0,
+                                                -t293,
+                                                mul_add(
+                                                    p.deflection_front_mass,
+                                                    -t136,
+                                                    t280 + t291,
+                                                ),
+                                            )
+                                                + t295))
+                                    + (mul_add(
+                                            2.0,
+                                            -t305,
+                                            mul_add(
+                                                p.inv_mount_x,
+                                                -t128,
+                                                mul_add(s_inv_d_0, t301, c_inv_d_0 * t298) + t303,
+                                            ),
+                                        )
+                                            + t308))
+                                + (mul_add(
+                                        2.0,
+                                        -t223,
+                                        mul_add(
+                                            p.s_mount_x,
+                                            -t113,
+                                            mul_add(s_s_c_yaw, -t313, c_s_c_yaw * t311) + t315,
+                                        ),
+                                    )
+                                        + t320))
+                            + (mul_add(2.0, -t330, mul_add(p.road_rate_mass, -t91, t265 + t328))
+                                    + t332))
+                        + ((mul_add(s_w_platform_x, t338, c_w_platform_x * t335) + t340) + t344))
+                    + (mul_add(
+                            2.0,
+                            -t204,
+                            mul_add(
+                                p.tau_mount_x,
+                                -t71,
+                                mul_add(s_tau_t0, -t349, c_tau_t0 * t347) + t351,
+                            ),
+                        )
+                            + t356))
+                + (mul_add(2.0, -t366, mul_add(p.h_front_mass, -t49, t250 + t364)) + t368))
+            + (mul_add(
+                    2.0,
+                    -t378,
+                    mul_add(p.x_0_mount_x, -t41, mul_add(s_x_0_dot, t374, c_x_0_dot * t371) + t376),
+                )
+                    + t381))
+        + (mul_add(
+                2.0,
+                -t185,
+                mul_add(p.c_mount_x, -t26, mul_add(s_c_yaw_2, -t386, c_c_yaw * t384) + t388),
+            )
+                + t393);
+    let t395 = ((((((((p.platform_inertia_xy
+                                        + mul_add(
+                                            p.deflection_mount_y,
+                                            -t148,
+                                            mul_add(-p.deflection_mount_x, t143, -t285),
+                                        ))
+                                    + mul_add(
+                                        p.inv_mount_y,
+                                        -t296,
+                                        mul_add(
+                                            p.inv_mount_x,
+                                            -t134,
+                                            mul_add(p.inv_mount_y, -t128, t299),
+                                        ),
+                                    ))
+                                + mul_add(
+                                    p.s_mount_y,
+                                    -t221,
+                                    mul_add(
+                                        p.s_mount_x,
+                                        -t309,
+                                        mul_add(
+                                            p.s_mount_y,
+                                            -t113,
+                                            mul_add(c_s_c_yaw, t313, s_s_c_yaw * t311),
+                                        ),
+                                    ),
+                                ))
+                            + mul_add(p.road_mount_y, -t103, mul_add(-p.road_mount_x, t98, -t322)))
+                        + mul_add(p.w_mount_y, -t333, t336))
+                    + mul_add(
+                        p.tau_mount_y,
+                        -t202,
+                        mul_add(
+                            p.tau_mount_x,
+                            -t345,
+                            mul_add(p.tau_mount_y, -t71, mul_add(c_tau_t0, t349, s_tau_t0 * t347)),
+                        ),
+                    ))
+                + mul_add(p.h_mount_y, -t61, mul_add(-p.h_mount_x, t56, -t358)))
+            + mul_add(
+                p.x_0_mount_y,
+                -t369,
+                mul_add(p.x_0_mount_x, -t47, mul_add(p.x_0_mount_y, -t41, t372)),
+            ))
+        + mul_add(
+            p.c_mount_y,
+            -t183,
+            mul_add(
+                p.c_mount_x,
+                -t382,
+                mul_add(p.c_mount_y, -t26, mul_add(c_c_yaw, t386, s_c_yaw_2 * t384)),
+            ),
+        );
+    let t396 = (((((((mul_add(
+                                    p.deflection_mount_z,
+                                    -t148,
+                                    mul_add(
+                                        p.deflection_mount_x,
+                                        -t292,
+                                        mul_add(
+                                            p.deflection_mount_x,
+                                            -t144,
+                                            mul_add(p.deflection_front_origin_z, -t148, t290),
+                                        ),
+                                    ),
+                                )
+                                    + mul_add(
+                                        p.inv_mount_z,
+                                        -t296,
+                                        mul_add(
+                                            p.inv_mount_x,
+                                            -t304,
+                                            mul_add(
+                                                p.inv_mount_z,
+                                                -t128,
+                                                mul_add(
+                                                    p.inv_d_0_origin_z,
+                                                    -t296,
+                                                    mul_add(s_inv_d_0, -t298, c_inv_d_0 * t301),
+                                                ),
+                                            ),
+                                        ),
+                                    ))
+                                + mul_add(p.s_mount_x, -t317, mul_add(-p.s_mount_z, t113, -t316)))
+                            + mul_add(
+                                p.road_mount_z,
+                                -t103,
+                                mul_add(
+                                    p.road_mount_x,
+                                    -t329,
+                                    mul_add(
+                                        p.road_mount_x,
+                                        -t99,
+                                        mul_add(p.road_rate_origin_z, -t103, t327),
+                                    ),
+                                ),
+                            ))
+                        + mul_add(
+                            p.w_mount_z,
+                            -t333,
+                            mul_add(
+                                p.w_platform_x_origin_z,
+                                -t333,
+                                mul_add(s_w_platform_x, -t335, c_w_platform_x * t338),
+                            ),
+                        ))
+                    + mul_add(p.tau_mount_x, -t353, mul_add(-p.tau_mount_z, t71, -t352)))
+                + mul_add(
+                    p.h_mount_z,
+                    -t61,
+                    mul_add(
+                        p.h_mount_x,
+                        -t365,
+                        mul_add(p.h_mount_x, -t57, mul_add(p.h_front_origin_z, -t61, t363)),
+                    ),
+                ))
+            + mul_add(
+                p.x_0_mount_z,
+                -t369,
+                mul_add(
+                    p.x_0_mount_x,
+                    -t377,
+                    mul_add(
+                        p.x_0_mount_z,
+                        -t41,
+                        mul_add(
+                            p.x_0_dot_origin_z,
+                            -t369,
+                            mul_add(s_x_0_dot, -t371, c_x_0_dot * t374),
+                        ),
+                    ),
+                ),
+            ))
+        + mul_add(p.c_mount_x, -t390, mul_add(-p.c_mount_z, t26, -t389));
+    let t397 = ((((((((p.platform_inertia_yy
+                                        + (mul_add(
+                                                2.0,
+                                                -t238,
+                                                mul_add(
+                                                    p.deflection_mount_y,
+                                                    -t143,
+                                                    mul_add(
+                                                        s_deflection_front,
+                                                        -t289,
+                                                        c_deflection_front * t287,
+                                                    )
+                                                        + t291,
+                                                ),
+                                            )
+                                                + t295))
+                                    + (mul_add(
+                                            2.0,
+                                            -t306,
+                                            mul_add(p.inv_d_0_mass, -t121, t277 + t303),
+                                        )
+                                            + t308))
+                                + (mul_add(
+                                        2.0,
+                                        -t318,
+                                        mul_add(
+                                            p.s_mount_y,
+                                            -t114,
+                                            mul_add(
+                                                c_s_c_yaw,
+                                                mul_add(c_s_c_yaw, t272, -t310),
+                                                s_s_c_yaw * mul_add(s_s_c_yaw, t270, -t312),
+                                            )
+                                                + t315,
+                                        ),
+                                    )
+                                        + t320))
+                            + (mul_add(
+                                    2.0,
+                                    -t219,
+                                    mul_add(
+                                        p.road_mount_y,
+                                        -t98,
+                                        mul_add(s_road_rate, -t326, c_road_rate * t324) + t328,
+                                    ),
+                                )
+                                    + t332))
+                        + (mul_add(2.0, -t342, mul_add(p.w_platform_x_mass, -t79, t262 + t340))
+                                + t344))
+                    + (mul_add(
+                            2.0,
+                            -t354,
+                            mul_add(
+                                p.tau_mount_y,
+                                -t72,
+                                mul_add(
+                                    c_tau_t0,
+                                    mul_add(c_tau_t0, t257, -t346),
+                                    s_tau_t0 * mul_add(s_tau_t0, t255, -t348),
+                                )
+                                    + t351,
+                            ),
+                        )
+                            + t356))
+                + (mul_add(
+                        2.0,
+                        -t200,
+                        mul_add(
+                            p.h_mount_y,
+                            -t56,
+                            mul_add(s_h_front, -t362, c_h_front * t360) + t364,
+                        ),
+                    )
+                        + t368))
+            + (mul_add(2.0, -t379, mul_add(p.x_0_dot_mass, -t34, t247 + t376)) + t381))
+        + (mul_add(
+                2.0,
+                -t391,
+                mul_add(
+                    p.c_mount_y,
+                    -t27,
+                    mul_add(
+                        c_c_yaw,
+                        mul_add(c_c_yaw, t242, -t383),
+                        s_c_yaw_2 * mul_add(s_c_yaw_2, t240, -t385),
+                    )
+                        + t388,
+                ),
+            )
+                + t393);
+    let t398 = (((((((mul_add(
+                                    p.deflection_mount_z,
+                                    -t233,
+                                    mul_add(
+                                        p.deflection_mount_y,
+                                        -t292,
+                                        mul_add(
+                                            p.deflection_mount_z,
+                                            -t143,
+                                            mul_add(
+                                                p.deflection_front_origin_z,
+                                                -t233,
+                                                mul_add(
+                                                    c_deflection_front,
+                                                    t289,
+                                                    s_deflection_front * t287,
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                )
+                                    + mul_add(
+                                        p.inv_mount_z,
+                                        -t134,
+                                        mul_add(
+                                            p.inv_mount_y,
+                                            -t304,
+                                            mul_add(
+                                                p.inv_mount_y,
+                                                -t129,
+                                                mul_add(p.inv_d_0_origin_z, -t134, t302),
+                                            ),
+                                        ),
+                                    ))
+                                + mul_add(
+                                    p.s_mount_z,
+                                    -t309,
+                                    mul_add(
+                                        p.s_mount_y,
+                                        -t317,
+                                        mul_add(
+                                            p.s_mount_z,
+                                            -t114,
+                                            mul_add(p.s_c_yaw_origin_z, -t309, t314),
+                                        ),
+                                    ),
+                                ))
+                            + mul_add(
+                                p.road_mount_z,
+                                -t214,
+                                mul_add(
+                                    p.road_mount_y,
+                                    -t329,
+                                    mul_add(
+                                        p.road_mount_z,
+                                        -t98,
+                                        mul_add(
+                                            p.road_rate_origin_z,
+                                            -t214,
+                                            mul_add(c_road_rate, t326, s_road_rate * t324),
+                                        ),
+                                    ),
+                                ),
+                            ))
+                        + mul_add(
+                            p.w_mount_z,
+                            -t89,
+                            mul_add(
+                                p.w_mount_y,
+                                -t341,
+                                mul_add(
+                                    p.w_mount_y,
+                                    -t84,
+                                    mul_add(p.w_platform_x_origin_z, -t89, t339),
+                                ),
+                            ),
+                        ))
+                    + mul_add(
+                        p.tau_mount_z,
+                        -t345,
+                        mul_add(
+                            p.tau_mount_y,
+                            -t353,
+                            mul_add(p.tau_mount_z, -t72, mul_add(p.tau_t0_origin_z, -t345, t350)),
+                        ),
+                    ))
+                + mul_add(
+                    p.h_mount_z,
+                    -t195,
+                    mul_add(
+                        p.h_mount_y,
+                        -t365,
+                        mul_add(
+                            p.h_mount_z,
+                            -t56,
+                            mul_add(
+                                p.h_front_origin_z,
+                                -t195,
+                                mul_add(c_h_front, t362, s_h_front * t360),
+                            ),
+                        ),
+                    ),
+                ))
+            + mul_add(
+                p.x_0_mount_z,
+                -t47,
+                mul_add(
+                    p.x_0_mount_y,
+                    -t377,
+                    mul_add(p.x_0_mount_y, -t42, mul_add(p.x_0_dot_origin_z, -t47, t375)),
+                ),
+            ))
+        + mul_add(
+            p.c_mount_z,
+            -t382,
+            mul_add(
+                p.c_mount_y,
+                -t390,
+                mul_add(p.c_mount_z, -t27, mul_add(p.c_yaw_origin_z, -t382, t387)),
+            ),
+        );
+    let t399 = ((((((((p.platform_inertia_zz
+                                        + (mul_add(
+                                                2.0,
+                                                -t294,
+                                                mul_add(
+                                                    p.deflection_mount_z,
+                                                    -t144,
+                                                    mul_add(
+                                                        c_deflection_front,
+                                                        mul_add(c_deflection_front, t283, -t286),
+                                                        s_deflection_front * mul_add(
+                                                            s_deflection_front,
+                                                            t281,
+                                                            -t288,
+                                                        ),
+                                                    ),
+                                                ),
+                                            )
+                                                + t295))
+                                    + (mul_add(
+                                            2.0,
+                                            -t307,
+                                            mul_add(
+                                                p.inv_mount_z,
+                                                -t129,
+                                                mul_add(
+                                                    s_inv_d_0,
+                                                    -mul_add(s_inv_d_0, -t275, -t300),
+                                                    c_inv_d_0 * mul_add(c_inv_d_0, t278, t297),
+                                                ),
+                                            ),
+                                        )
+                                            + t308))
+                                + (mul_add(2.0, -t319, mul_add(p.s_c_yaw_mass, -t106, t273)) + t320))
+                            + (mul_add(
+                                    2.0,
+                                    -t331,
+                                    mul_add(
+                                        p.road_mount_z,
+                                        -t99,
+                                        mul_add(
+                                            c_road_rate,
+                                            mul_add(c_road_rate, t268, -t323),
+                                            s_road_rate * mul_add(s_road_rate, t266, -t325),
+                                        ),
+                                    ),
+                                )
+                                    + t332))
+                        + (mul_add(
+                                2.0,
+                                -t343,
+                                mul_add(
+                                    p.w_mount_z,
+                                    -t84,
+                                    mul_add(
+                                        s_w_platform_x,
+                                        -mul_add(s_w_platform_x, -t260, -t337),
+                                        c_w_platform_x * mul_add(c_w_platform_x, t263, t334),
+                                    ),
+                                ),
+                            )
+                                + t344))
+                    + (mul_add(2.0, -t355, mul_add(p.tau_t0_mass, -t64, t258)) + t356))
+                + (mul_add(
+                        2.0,
+                        -t367,
+                        mul_add(
+                            p.h_mount_z,
+                            -t57,
+                            mul_add(
+                                c_h_front,
+                                mul_add(c_h_front, t253, -t359),
+                                s_h_front * mul_add(s_h_front, t251, -t361),
+                            ),
+                        ),
+                    )
+                        + t368))
+            + (mul_add(
+                    2.0,
+                    -t380,
+                    mul_add(
+                        p.x_0_mount_z,
+                        -t42,
+                        mul_add(
+                            s_x_0_dot,
+                            -mul_add(s_x_0_dot, -t245, -t373),
+                            c_x_0_dot * mul_add(c_x_0_dot, t248, t370),
+                        ),
+                    ),
+                )
+                    + t381))
+        + (mul_add(2.0, -t392, mul_add(p.c_yaw_mass, -t19, t243)) + t393);
+    let t400 = p.c_yaw_mass
+        + (p.x_0_dot_mass
+                + (p.h_front_mass
+                        + (p.tau_t0_mass
+                                + (p.w_platform_x_mass
+                                        + (p.road_rate_mass
+                                                + (p.s_c_yaw_mass
+                                                        + (p.inv_d_0_mass
+                                                                + (p.platform_mass
+                                                                        + p.deflection_front_mass))))))));
+    let t401 = (((((((mul_add(p.deflection_mount_x, p.deflection_front_mass, t148)
+                                    + (t128 + t296))
+                                + (t113 + t221))
+                            + mul_add(p.road_mount_x, p.road_rate_mass, t103))
+                        + t333)
+                    + (t71 + t202))
+                + mul_add(p.h_mount_x, p.h_front_mass, t61))
+            + (t41 + t369))
+        + (t26 + t183);
+    let t402 = ((((((((t143 + t233) + mul_add(p.inv_mount_y, p.inv_d_0_mass, t134))
+                                + (t114 + t309))
+                            + (t98 + t214))
+                        + mul_add(p.w_mount_y, p.w_platform_x_mass, t89))
+                    + (t72 + t345))
+                + (t56 + t195))
+            + mul_add(p.x_0_mount_y, p.x_0_dot_mass, t47))
+        + (t27 + t382);
+    let t403 = c_cos * t402;
+    let t404 = ((((((((t144 + t292) + (t129 + t304))
+                                + mul_add(p.s_mount_z, p.s_c_yaw_mass, t317))
+                            + (t99 + t329))
+                        + (t84 + t341))
+                    + mul_add(p.tau_mount_z, p.tau_t0_mass, t353))
+                + (t57 + t365))
+            + (t42 + t377))
+        + mul_add(p.c_mount_z, p.c_yaw_mass, t390);
+    let t405 = mul_add(s_sincos, t404, c_sincos * t401);
+    let t406 = mul_add(s_sincos, -t401, c_sincos * t404);
+    let t407 = s_sincos * t396;
+    let t408 = mul_add(c_sincos, t394, t407);
+    let t409 = mul_add(s_sincos, t398, c_sincos * t395);
+    let t410 = c_sincos * t396;
+    let t411 = mul_add(s_sincos, t399, t410);
+    let t412 = mul_add(s_sincos, -t395, c_sincos * t398);
+    let t413 = mul_add(s_cos, -t406, t403);
+    let t414 = mul_add(s_cos, t397, c_cos * t412);
+    let t415 = mul_add(c_cos, -t406, -s_cos * t402);
+    let t416 = -t405;
+    let t417 = -t389;
+    let t418 = mul_add(p.c_mount_z, t182, mul_add(p.c_yaw_origin_z, t182, t387));
+    let t419 = t243 + mul_add(p.c_mount_y, -t182, t185);
+    let t420 = mul_add(p.x_0_mount_y, t188, t372);
+    let t421 = (t194 + t247) + mul_add(p.x_0_mount_x, -t188, p.x_0_mount_z * t189);
+    let t422 = mul_add(-p.x_0_mount_y, t189, t375);
+    let t423 = mul_add(-p.h_front_origin_z, t196, t250) + mul_add(p.h_mount_z, -t196, t200);
+    let t424 = -t358;
+    let t425 = mul_add(p.h_mount_x, t196, t363);
+    let t426 = -t352;
+    let t427 = mul_add(p.tau_mount_z, t201, mul_add(p.tau_t0_origin_z, t201, t350));
+    let t428 = t258 + mul_add(p.tau_mount_y, -t201, t204);
+    let t429 = mul_add(p.w_mount_y, t207, t336);
+    let t430 = mul_add(p.w_mount_z, t208, t213 + t262);
+    let t431 = mul_add(-p.w_mount_y, t208, t339);
+    let t432 = mul_add(-p.road_rate_origin_z, t215, t265) + mul_add(p.road_mount_z, -t215, t219);
+    let t433 = -t322;
+    let t434 = mul_add(p.road_mount_x, t215, t327);
+    let t435 = -t316;
+    let t436 = mul_add(p.s_mount_z, t220, mul_add(p.s_c_yaw_origin_z, t220, t314));
+    let t437 = t273 + mul_add(p.s_mount_y, -t220, t223);
+    let t438 = mul_add(p.inv_mount_y, t226, t299);
+    let t439 = (t232 + t277) + mul_add(p.inv_mount_x, -t226, p.inv_mount_z * t227);
+    let t440 = mul_add(-p.inv_mount_y, t227, t302);
+    let t441 = mul_add(-p.deflection_front_origin_z, t234, t280)
+        + mul_add(p.deflection_mount_z, -t234, t238);
+    let t442 = -t285;
+    let t443 = mul_add(p.deflection_mount_x, t234, t290);
+    let t444 = yaw_dot * t0;
+    let t445 = cos_dot * t4;
+    let t446 = mul_add(sincos_dot, -w_platform_z, s_sincos * t445);
+    let t447 = mul_add(sincos_dot, w_platform_x_2, -c_sincos * t445);
+    let t448 = mul_add(
+        p.c_yaw_origin_z,
+        t14,
+        mul_add(
+            p.c_yaw_origin_z,
+            t444,
+            mul_add(p.c_mount_y, -t447, p.c_mount_z * t444)
+                + mul_add(w_platform_z, -t21, w_platform_y * t22),
+        ),
+    );
+    let t449 = mul_add(
+        p.c_yaw_origin_z,
+        t15,
+        mul_add(
+            p.c_yaw_origin_z,
+            -t446,
+            mul_add(p.c_mount_z, -t446, p.c_mount_x * t447)
+                + mul_add(w_platform_x_2, -t22, w_platform_z * t20),
+        ),
+    );
+    let t450 = mul_add(c_yaw_dot, w_c_yaw_y, mul_add(c_c_yaw, t446, s_c_yaw_2 * t444));
+    let t451 = mul_add(c_yaw_dot, -w_c_yaw_x, mul_add(s_c_yaw_2, -t446, c_c_yaw * t444));
+    let t452 = mul_add(
+        p.x_0_dot_origin_z,
+        t14,
+        mul_add(
+            p.x_0_dot_origin_z,
+            t444,
+            mul_add(p.x_0_mount_y, -t447, p.x_0_mount_z * t444)
+                + mul_add(w_platform_z, -t36, w_platform_y * t37),
+        ),
+    );
+    let t453 = (mul_add(p.x_0_mount_y, t446, -p.x_0_mount_x * t444)
+            + mul_add(w_platform_y, -t35, w_platform_x_2 * t36))
+        + mul_add(p.x_0_dot_origin_z, -t13, -p.x_0_dot_origin_z * t16);
+    let t454 = mul_add(x_0_dot_dot, -w_x_0_dot_z, mul_add(s_x_0_dot, -t447, c_x_0_dot * t446));
+    let t455 = mul_add(x_0_dot_dot, w_x_0_dot_x, mul_add(c_x_0_dot, t447, s_x_0_dot * t446));
+    let t456 = mul_add(
+        p.h_front_origin_z,
+        t15,
+        mul_add(
+            p.h_front_origin_z,
+            -t446,
+            mul_add(p.h_mount_z, -t446, p.h_mount_x * t447)
+                + mul_add(w_platform_x_2, -t52, w_platform_z * t50),
+        ),
+    );
+    let t457 = (mul_add(p.h_mount_y, t446, -p.h_mount_x * t444)
+            + mul_add(w_platform_y, -t50, w_platform_x_2 * t51))
+        + mul_add(p.h_front_origin_z, -t13, -p.h_front_origin_z * t16);
+    let t458 = mul_add(h_front_dot, w_h_front_z, mul_add(s_h_front, t447, c_h_front * t444));
+    let t459 = mul_add(h_front_dot, -w_h_front_y, mul_add(c_h_front, t447, -s_h_front * t444));
+    let t460 = mul_add(
+        p.tau_t0_origin_z,
+        t14,
+        mul_add(
+            p.tau_t0_origin_z,
+            t444,
+            mul_add(p.tau_mount_y, -t447, p.tau_mount_z * t444)
+                + mul_add(w_platform_z, -t66, w_platform_y * t67),
+        ),
+    );
+    let t461 = mul_add(
+        p.tau_t0_origin_z,
+        t15,
+        mul_add(
+            p.tau_t0_origin_z,
+            -t446,
+            mul_add(p.tau_mount_z, -t446, p.tau_mount_x * t447)
+                + mul_add(w_platform_x_2, -t67, w_platform_z * t65),
+        ),
+    );
+    let t462 = mul_add(tau_t0_dot, w_tau_t0_y, mul_add(c_tau_t0, t446, s_tau_t0 * t444));
+    let t463 = mul_add(tau_t0_dot, -w_tau_t0_x, mul_add(s_tau_t0, -t446, c_tau_t0 * t444));
+    let t464 = mul_add(
+        p.w_platform_x_origin_z,
+        t14,
+        mul_add(
+            p.w_platform_x_origin_z,
+            t444,
+            mul_add(p.w_mount_y, -t447, p.w_mount_z * t444)
+                + mul_add(p.w_mount_z, t14, w_platform_x_2 * w_platform_y * p.w_mount_y),
+        ),
+    );
+    let t465 = mul_add(p.w_mount_y, t446, mul_add(p.w_mount_z, -t13, -w_platform_y * t80))
+        + mul_add(p.w_platform_x_origin_z, -t13, -p.w_platform_x_origin_z * t16);
+    let t466 = mul_add(
+        w_platform_x_dot,
+        -w_w_platform_x_z,
+        mul_add(s_w_platform_x, -t447, c_w_platform_x * t446),
+    );
+    let t467 = mul_add(
+        w_platform_x_dot,
+        w_w_platform_x_x,
+        mul_add(c_w_platform_x, t447, s_w_platform_x * t446),
+    );
+    let t468 = mul_add(
+        p.road_rate_origin_z,
+        t15,
+        mul_add(
+            p.road_rate_origin_z,
+            -t446,
+            mul_add(p.road_mount_z, -t446, p.road_mount_x * t447)
+                + mul_add(w_platform_x_2, -t94, w_platform_z * t92),
+        ),
+    );
+    let t469 = (mul_add(p.road_mount_y, t446, -p.road_mount_x * t444)
+            + mul_add(w_platform_y, -t92, w_platform_x_2 * t93))
+        + mul_add(p.road_rate_origin_z, -t13, -p.road_rate_origin_z * t16);
+    let t470 = mul_add(
+        road_rate_dot,
+        w_road_rate_z,
+        mul_add(s_road_rate, t447, c_road_rate * t444),
+    );
+    let t471 = mul_add(
+        road_rate_dot,
+        -w_road_rate_y,
+        mul_add(c_road_rate, t447, -s_road_rate * t444),
+    );
+    let t472 = mul_add(
+        p.s_c_yaw_origin_z,
+        t14,
+        mul_add(
+            p.s_c_yaw_origin_z,
+            t444,
+            mul_add(p.s_mount_y, -t447, p.s_mount_z * t444)
+                + mul_add(w_platform_z, -t108, w_platform_y * t109),
+        ),
+    );
+    let t473 = mul_add(
+        p.s_c_yaw_origin_z,
+        t15,
+        mul_add(
+            p.s_c_yaw_origin_z,
+            -t446,
+            mul_add(p.s_mount_z, -t446, p.s_mount_x * t447)
+                + mul_add(w_platform_x_2, -t109, w_platform_z * t107),
+        ),
+    );
+    let t474 = mul_add(s_c_yaw_dot, w_s_c_yaw_y, mul_add(c_s_c_yaw, t446, s_s_c_yaw * t444));
+    let t475 = mul_add(s_c_yaw_dot, -w_s_c_yaw_x, mul_add(s_s_c_yaw, -t446, c_s_c_yaw * t444));
+    let t476 = mul_add(
+        p.inv_d_0_origin_z,
+        t14,
+        mul_add(
+            p.inv_d_0_origin_z,
+            t444,
+            mul_add(p.inv_mount_y, -t447, p.inv_mount_z * t444)
+                + mul_add(w_platform_z, -t123, w_platform_y * t124),
+        ),
+    );
+    let t477 = (mul_add(p.inv_mount_y, t446, -p.inv_mount_x * t444)
+            + mul_add(w_platform_y, -t122, w_platform_x_2 * t123))
+        + mul_add(p.inv_d_0_origin_z, -t13, -p.inv_d_0_origin_z * t16);
+    let t478 = mul_add(inv_d_0_dot, -w_inv_d_0_z, mul_add(s_inv_d_0, -t447, c_inv_d_0 * t446));
+    let t479 = mul_add(inv_d_0_dot, w_inv_d_0_x, mul_add(c_inv_d_0, t447, s_inv_d_0 * t446));
+    let t480 = mul_add(
+        p.deflection_front_origin_z,
+        t15,
+        mul_add(
+            p.deflection_front_origin_z,
+            -t446,
+            mul_add(p.deflection_mount_z, -t446, p.deflection_mount_x * t447)
+                + mul_add(w_platform_x_2, -t139, w_platform_z * t137),
+        ),
+    );
+    let t481 = (mul_add(p.deflection_mount_y, t446, -p.deflection_mount_x * t444)
+            + mul_add(w_platform_y, -t137, w_platform_x_2 * t138))
+        + mul_add(p.deflection_front_origin_z, -t13, -p.deflection_front_origin_z * t16);
+    let t482 = mul_add(
+        deflection_front_dot,
+        w_deflection_front_z,
+        mul_add(s_deflection_front, t447, c_deflection_front * t444),
+    );
+    let t483 = mul_add(
+        deflection_front_dot,
+        -w_deflection_front_y,
+        mul_add(c_deflection_front, t447, -s_deflection_front * t444),
+    );
+    let t484 = mul_add(w_platform_x_2, p.platform_inertia_xx, w_platform_y * p.platform_inertia_xy);
+    let t485 = mul_add(w_platform_x_2, p.platform_inertia_xy, w_platform_y * p.platform_inertia_yy);
+    let t486 = mul_add(w_c_yaw_z, -t152, w_c_yaw_y * t153)
+        + (mul_add(s_c_yaw_2, t449, c_c_yaw * t448)
+                + mul_add(p.c_yaw_com_y, -t447, p.c_yaw_com_z * t451));
+    let t487 = mul_add(w_c_yaw_x, -t153, w_c_yaw_z * t151)
+        + (mul_add(s_c_yaw_2, -t448, c_c_yaw * t449)
+                + mul_add(p.c_yaw_com_z, -t450, p.c_yaw_com_x * t447));
+    let t488 = mul_add(w_c_yaw_y, -t151, w_c_yaw_x * t152)
+        + (((mul_add(p.c_mount_y, t446, -p.c_mount_x * t444)
+                        + mul_add(w_platform_y, -t20, w_platform_x_2 * t21))
+                    + mul_add(p.c_yaw_origin_z, -t13, -p.c_yaw_origin_z * t16))
+                + mul_add(p.c_yaw_com_x, -t451, p.c_yaw_com_y * t450));
+    let t489 = mul_add(t487, -t33, t488 * t32)
+        + mul_add(
+            p.c_yaw_inertia_xx,
+            t450,
+            mul_add(p.c_yaw_inertia_yy, -t25, p.c_yaw_inertia_zz * t25),
+        );
+    let t490 = mul_add(t488, -t31, t486 * t33)
+        + mul_add(
+            p.c_yaw_inertia_yy,
+            t451,
+            mul_add(p.c_yaw_inertia_zz, -t24, p.c_yaw_inertia_xx * t24),
+        );
+    let t491 = mul_add(t486, -t32, t487 * t31)
+        + mul_add(
+            p.c_yaw_inertia_zz,
+            t447,
+            mul_add(p.c_yaw_inertia_xx, -t23, p.c_yaw_inertia_yy * t23),
+        );
+    let t492 = mul_add(w_x_0_dot_z, -t155, w_x_0_dot_y * t156)
+        + (mul_add(s_x_0_dot, -t453, c_x_0_dot * t452)
+                + mul_add(p.x_0_dot_com_y, -t455, p.x_0_dot_com_z * t444));
+    let t493 = mul_add(w_x_0_dot_x, -t156, w_x_0_dot_z * t154)
+        + (mul_add(
+                p.x_0_dot_origin_z,
+                t15,
+                mul_add(
+                    p.x_0_dot_origin_z,
+                    -t446,
+                    mul_add(p.x_0_mount_z, -t446, p.x_0_mount_x * t447)
+                        + mul_add(w_platform_x_2, -t37, w_platform_z * t35),
+                ),
+            )
+                + mul_add(p.x_0_dot_com_z, -t454, p.x_0_dot_com_x * t455));
+    let t494 = mul_add(w_x_0_dot_y, -t154, w_x_0_dot_x * t155)
+        + (mul_add(c_x_0_dot, t453, s_x_0_dot * t452)
+                + mul_add(p.x_0_dot_com_y, t454, -p.x_0_dot_com_x * t444));
+    let t495 = mul_add(t493, -t48, t494 * t47)
+        + mul_add(
+            p.x_0_dot_inertia_xx,
+            t454,
+            mul_add(p.x_0_dot_inertia_yy, -t40, p.x_0_dot_inertia_zz * t40),
+        );
+    let t496 = mul_add(t494, -t46, t492 * t48)
+        + mul_add(
+            p.x_0_dot_inertia_yy,
+            t444,
+            mul_add(p.x_0_dot_inertia_zz, -t38, p.x_0_dot_inertia_xx * t38),
+        );
+    let t497 = mul_add(t492, -t47, t493 * t46)
+        + mul_add(
+            p.x_0_dot_inertia_zz,
+            t455,
+            mul_add(p.x_0_dot_inertia_xx, -t39, p.x_0_dot_inertia_yy * t39),
+        );
+    let t498 = mul_add(w_h_front_z, -t158, w_h_front_y * t159)
+        + (mul_add(
+                p.h_front_origin_z,
+                t14,
+                mul_add(
+                    p.h_front_origin_z,
+                    t444,
+                    mul_add(p.h_mount_y, -t447, p.h_mount_z * t444)
+                        + mul_add(w_platform_z, -t51, w_platform_y * t52),
+                ),
+            )
+                + mul_add(p.h_front_com_y, -t459, p.h_front_com_z * t458));
+    let t499 = mul_add(w_h_front_x, -t159, w_h_front_z * t157)
+        + (mul_add(s_h_front, t457, c_h_front * t456)
+                + mul_add(p.h_front_com_z, -t446, p.h_front_com_x * t459));
+    let t500 = mul_add(w_h_front_y, -t157, w_h_front_x * t158)
+        + (mul_add(s_h_front, -t456, c_h_front * t457)
+                + mul_add(p.h_front_com_x, -t458, p.h_front_com_y * t446));
+    let t501 = mul_add(t499, -t63, t500 * t62)
+        + mul_add(
+            p.h_front_inertia_xx,
+            t446,
+            mul_add(p.h_front_inertia_yy, -t53, p.h_front_inertia_zz * t53),
+        );
+    let t502 = mul_add(t500, -t61, t498 * t63)
+        + mul_add(
+            p.h_front_inertia_yy,
+            t458,
+            mul_add(p.h_front_inertia_zz, -t55, p.h_front_inertia_xx * t55),
+        );
+    let t503 = mul_add(t498, -t62, t499 * t61)
+        + mul_add(
+            p.h_front_inertia_zz,
+            t459,
+            mul_add(p.h_front_inertia_xx, -t54, p.h_front_inertia_yy * t54),
+        );
+    let t504 = mul_add(w_tau_t0_z, -t161, w_tau_t0_y * t162)
+        + (mul_add(s_tau_t0, t461, c_tau_t0 * t460)
+                + mul_add(p.tau_t0_com_y, -t447, p.tau_t0_com_z * t463));
+    let t505 = mul_add(w_tau_t0_x, -t162, w_tau_t0_z * t160)
+        + (mul_add(s_tau_t0, -t460, c_tau_t0 * t461)
+                + mul_add(p.tau_t0_com_z, -t462, p.tau_t0_com_x * t447));
+    let t506 = mul_add(w_tau_t0_y, -t160, w_tau_t0_x * t161)
+        + (((mul_add(p.tau_mount_y, t446, -p.tau_mount_x * t444)
+                        + mul_add(w_platform_y, -t65, w_platform_x_2 * t66))
+                    + mul_add(p.tau_t0_origin_z, -t13, -p.tau_t0_origin_z * t16))
+                + mul_add(p.tau_t0_com_x, -t463, p.tau_t0_com_y * t462));
+    let t507 = mul_add(t505, -t78, t506 * t77)
+        + mul_add(
+            p.tau_t0_inertia_xx,
+            t462,
+            mul_add(p.tau_t0_inertia_yy, -t70, p.tau_t0_inertia_zz * t70),
+        );
+    let t508 = mul_add(t506, -t76, t504 * t78)
+        + mul_add(
+            p.tau_t0_inertia_yy,
+            t463,
+            mul_add(p.tau_t0_inertia_zz, -t69, p.tau_t0_inertia_xx * t69),
+        );
+    let t509 = mul_add(t504, -t77, t505 * t76)
+        + mul_add(
+            p.tau_t0_inertia_zz,
+            t447,
+            mul_add(p.tau_t0_inertia_xx, -t68, p.tau_t0_inertia_yy * t68),
+        );
+    let t510 = mul_add(w_w_platform_x_z, -t164, w_w_platform_x_y * t165)
+        + (mul_add(s_w_platform_x, -t465, c_w_platform_x * t464)
+                + mul_add(p.w_platform_x_com_y, -t467, p.w_platform_x_com_z * t444));
+    let t511 = mul_add(w_w_platform_x_x, -t165, w_w_platform_x_z * t163)
+        + (mul_add(
+                p.w_platform_x_origin_z,
+                t15,
+                mul_add(
+                    p.w_platform_x_origin_z,
+                    -t446,
+                    mul_add(-p.w_mount_z, t446, mul_add(p.w_mount_y, -t13, w_platform_z * t80)),
+                ),
+            )
+                + mul_add(p.w_platform_x_com_z, -t466, p.w_platform_x_com_x * t467));
+    let t512 = mul_add(w_w_platform_x_y, -t163, w_w_platform_x_x * t164)
+        + (mul_add(c_w_platform_x, t465, s_w_platform_x * t464)
+                + mul_add(p.w_platform_x_com_y, t466, -p.w_platform_x_com_x * t444));
+    let t513 = mul_add(t511, -t90, t512 * t89)
+        + mul_add(
+            p.w_platform_x_inertia_xx,
+            t466,
+            mul_add(p.w_platform_x_inertia_yy, -t83, p.w_platform_x_inertia_zz * t83),
+        );
+    let t514 = mul_add(t512, -t88, t510 * t90)
+        + mul_add(
+            p.w_platform_x_inertia_yy,
+            t444,
+            mul_add(p.w_platform_x_inertia_zz, -t81, p.w_platform_x_inertia_xx * t81),
+        );
+    let t515 = mul_add(t510, -t89, t511 * t88)
+        + mul_add(
+            p.w_platform_x_inertia_zz,
+            t467,
+            mul_add(p.w_platform_x_inertia_xx, -t82, p.w_platform_x_inertia_yy * t82),
+        );
+    let t516 = mul_add(w_road_rate_z, -t167, w_road_rate_y * t168)
+        + (mul_add(
+                p.road_rate_origin_z,
+                t14,
+                mul_add(
+                    p.road_rate_origin_z,
+                    t444,
+                    mul_add(p.road_mount_y, -t447, p.road_mount_z * t444)
+                        + mul_add(w_platform_z, -t93, w_platform_y * t94),
+                ),
+            )
+                + mul_add(p.road_rate_com_y, -t471, p.road_rate_com_z * t470));
+    let t517 = mul_add(w_road_rate_x, -t168, w_road_rate_z * t166)
+        + (mul_add(s_road_rate, t469, c_road_rate * t468)
+                + mul_add(p.road_rate_com_z, -t446, p.road_rate_com_x * t471));
+    let t518 = mul_add(w_road_rate_y, -t166, w_road_rate_x * t167)
+        + (mul_add(s_road_rate, -t468, c_road_rate * t469)
+                + mul_add(p.road_rate_com_x, -t470, p.road_rate_com_y * t446));
+    let t519 = mul_add(t517, -t105, t518 * t104)
+        + mul_add(
+            p.road_rate_inertia_xx,
+            t446,
+            mul_add(p.road_rate_inertia_yy, -t95, p.road_rate_inertia_zz * t95),
+        );
+    let t520 = mul_add(t518, -t103, t516 * t105)
+        + mul_add(
+            p.road_rate_inertia_yy,
+            t470,
+            mul_add(p.road_rate_inertia_zz, -t97, p.road_rate_inertia_xx * t97),
+        );
+    let t521 = mul_add(t516, -t104, t517 * t103)
+        + mul_add(
+            p.road_rate_inertia_zz,
+            t471,
+            mul_add(p.road_rate_inertia_xx, -t96, p.road_rate_inertia_yy * t96),
+        );
+    let t522 = mul_add(w_s_c_yaw_z, -t170, w_s_c_yaw_y * t171)
+        + (mul_add(s_s_c_yaw, t473, c_s_c_yaw * t472)
+                + mul_add(p.s_c_yaw_com_y, -t447, p.s_c_yaw_com_z * t475));
+    let t523 = mul_add(w_s_c_yaw_x, -t171, w_s_c_yaw_z * t169)
+        + (mul_add(s_s_c_yaw, -t472, c_s_c_yaw * t473)
+                + mul_add(p.s_c_yaw_com_z, -t474, p.s_c_yaw_com_x * t447));
+    let t524 = mul_add(w_s_c_yaw_y, -t169, w_s_c_yaw_x * t170)
+        + (((mul_add(p.s_mount_y, t446, -p.s_mount_x * t444)
+                        + mul_add(w_platform_y, -t107, w_platform_x_2 * t108))
+                    + mul_add(p.s_c_yaw_origin_z, -t13, -p.s_c_yaw_origin_z * t16))
+                + mul_add(p.s_c_yaw_com_x, -t475, p.s_c_yaw_com_y * t474));
+    let t525 = mul_add(t523, -t120, t524 * t119)
+        + mul_add(
+            p.s_c_yaw_inertia_xx,
+            t474,
+            mul_add(p.s_c_yaw_inertia_yy, -t112, p.s_c_yaw_inertia_zz * t112),
+        );
+    let t526 = mul_add(t524, -t118, t522 * t120)
+        + mul_add(
+            p.s_c_yaw_inertia_yy,
+            t475,
+            mul_add(p.s_c_yaw_inertia_zz, -t111, p.s_c_yaw_inertia_xx * t111),
+        );
+    let t527 = mul_add(t522, -t119, t523 * t118)
+        + mul_add(
+            p.s_c_yaw_inertia_zz,
+            t447,
+            mul_add(p.s_c_yaw_inertia_xx, -t110, p.s_c_yaw_inertia_yy * t110),
+        );
+    let t528 = mul_add(w_inv_d_0_z, -t173, w_inv_d_0_y * t174)
+        + (mul_add(s_inv_d_0, -t477, c_inv_d_0 * t476)
+                + mul_add(p.inv_d_0_com_y, -t479, p.inv_d_0_com_z * t444));
+    let t529 = mul_add(w_inv_d_0_x, -t174, w_inv_d_0_z * t172)
+        + (mul_add(
+                p.inv_d_0_origin_z,
+                t15,
+                mul_add(
+                    p.inv_d_0_origin_z,
+                    -t446,
+                    mul_add(p.inv_mount_z, -t446, p.inv_mount_x * t447)
+                        + mul_add(w_platform_x_2, -t124, w_platform_z * t122),
+                ),
+            )
+                + mul_add(p.inv_d_0_com_z, -t478, p.inv_d_0_com_x * t479));
+    let t530 = mul_add(w_inv_d_0_y, -t172, w_inv_d_0_x * t173)
+        + (mul_add(c_inv_d_0, t477, s_inv_d_0 * t476)
+                + mul_add(p.inv_d_0_com_y, t478, -p.inv_d_0_com_x * t444));
+    let t531 = mul_add(t529, -t135, t530 * t134)
+        + mul_add(
+            p.inv_d_0_inertia_xx,
+            t478,
+            mul_add(p.inv_d_0_inertia_yy, -t127, p.inv_d_0_inertia_zz * t127),
+        );
+    let t532 = mul_add(t530, -t133, t528 * t135)
+        + mul_add(
+            p.inv_d_0_inertia_yy,
+            t444,
+            mul_add(p.inv_d_0_inertia_zz, -t125, p.inv_d_0_inertia_xx * t125),
+        );
+    let t533 = mul_add(t528, -t134, t529 * t133)
+        + mul_add(
+            p.inv_d_0_inertia_zz,
+            t479,
+            mul_add(p.inv_d_0_inertia_xx, -t126, p.inv_d_0_inertia_yy * t126),
+        );
+    let t534 = mul_add(w_deflection_front_z, -t176, w_deflection_front_y * t177)
+        + (mul_add(
+                p.deflection_front_origin_z,
+                t14,
+                mul_add(
+                    p.deflection_front_origin_z,
+                    t444,
+                    mul_add(p.deflection_mount_y, -t447, p.deflection_mount_z * t444)
+                        + mul_add(w_platform_z, -t138, w_platform_y * t139),
+                ),
+            )
+                + mul_add(p.deflection_front_com_y, -t483, p.deflection_front_com_z * t482));
+    let t535 = mul_add(w_deflection_front_x, -t177, w_deflection_front_z * t175)
+        + (mul_add(s_deflection_front, t481, c_deflection_front * t480)
+                + mul_add(p.deflection_front_com_z, -t446, p.deflection_front_com_x * t483));
+    let t536 = mul_add(w_deflection_front_y, -t175, w_deflection_front_x * t176)
+        + (mul_add(s_deflection_front, -t480, c_deflection_front * t481)
+                + mul_add(p.deflection_front_com_x, -t482, p.deflection_front_com_y * t446));
+    let t537 = mul_add(t535, -t150, t536 * t149)
+        + mul_add(
+            p.deflection_front_inertia_xx,
+            t446,
+            mul_add(p.deflection_front_inertia_yy, -t140, p.deflection_front_inertia_zz * t140),
+        );
+    let t538 = mul_add(t536, -t148, t534 * t150)
+        + mul_add(
+            p.deflection_front_inertia_yy,
+            t482,
+            mul_add(p.deflection_front_inertia_zz, -t142, p.deflection_front_inertia_xx * t142),
+        );
+    let t539 = mul_add(t534, -t149, t535 * t148)
+        + mul_add(
+            p.deflection_front_inertia_zz,
+            t483,
+            mul_add(p.deflection_front_inertia_xx, -t141, p.deflection_front_inertia_yy * t141),
+        );
+    let t540 = mul_add(t536, -t147, t535 * t146);
+    let t541 = mul_add(t536, t146, t535 * t147);
+    let t542 = mul_add(t530, t132, t528 * t131);
+    let t543 = mul_add(t528, -t132, t530 * t131);
+    let t544 = mul_add(t523, -t117, t522 * t116);
+    let t545 = mul_add(t523, t116, t522 * t117);
+    let t546 = mul_add(t518, -t102, t517 * t101);
+    let t547 = mul_add(t518, t101, t517 * t102);
+    let t548 = mul_add(t512, t87, t510 * t86);
+    let t549 = mul_add(t510, -t87, t512 * t86);
+    let t550 = mul_add(t505, -t75, t504 * t74);
+    let t551 = mul_add(t505, t74, t504 * t75);
+    let t552 = mul_add(t500, -t60, t499 * t59);
+    let t553 = mul_add(t500, t59, t499 * t60);
+    let t554 = mul_add(t494, t45, t492 * t44);
+    let t555 = mul_add(t492, -t45, t494 * t44);
+    let t556 = mul_add(t487, -t30, t486 * t29);
+    let t557 = mul_add(t487, t29, t486 * t30);
+    let t558 = (mul_add(
+            p.h_front_mass,
+            t498,
+            (mul_add(p.road_rate_mass, t516, mul_add(p.deflection_front_mass, t534, t542) + t544)
+                    + t548)
+                + t550,
+        )
+            + t554)
+        + t556;
+    let t559 = mul_add(
+        p.x_0_dot_mass,
+        t493,
+        (mul_add(p.w_platform_x_mass, t511, (mul_add(p.inv_d_0_mass, t529, t540) + t545) + t546)
+                + t551)
+            + t552,
+    )
+        + t557;
+    let t560 = mul_add(
+        p.c_yaw_mass,
+        t488,
+        (mul_add(p.tau_t0_mass, t506, (mul_add(p.s_c_yaw_mass, t524, t541 + t543) + t547) + t549)
+                + t553)
+            + t555,
+    );
+    let t561 = (((((((((mul_add(
+                                            p.platform_inertia_xx,
+                                            t446,
+                                            p.platform_inertia_xy * t444,
+                                        )
+                                            + mul_add(
+                                                w_platform_z,
+                                                -t485,
+                                                p.platform_inertia_zz * t15,
+                                            ))
+                                        + (mul_add(p.deflection_front_origin_z, -t540, t537)
+                                                + mul_add(
+                                                    p.deflection_mount_z,
+                                                    -t540,
+                                                    p.deflection_mount_y * t541,
+                                                )))
+                                    + (mul_add(
+                                            t529,
+                                            -t130,
+                                            mul_add(s_inv_d_0, t533, c_inv_d_0 * t531),
+                                        )
+                                            + mul_add(t529, -t129, p.inv_mount_y * t543)))
+                                + (mul_add(
+                                        p.s_c_yaw_origin_z,
+                                        -t545,
+                                        mul_add(s_s_c_yaw, -t526, c_s_c_yaw * t525),
+                                    )
+                                        + mul_add(p.s_mount_z, -t545, t524 * t114)))
+                            + (mul_add(p.road_rate_origin_z, -t546, t519)
+                                    + mul_add(p.road_mount_z, -t546, p.road_mount_y * t547)))
+                        + (mul_add(
+                                t511,
+                                -t85,
+                                mul_add(s_w_platform_x, t515, c_w_platform_x * t513),
+                            )
+                                + mul_add(t511, -t84, p.w_mount_y * t549)))
+                    + (mul_add(p.tau_t0_origin_z, -t551, mul_add(s_tau_t0, -t508, c_tau_t0 * t507))
+                            + mul_add(p.tau_mount_z, -t551, t506 * t72)))
+                + (mul_add(p.h_front_origin_z, -t552, t501)
+                        + mul_add(p.h_mount_z, -t552, p.h_mount_y * t553)))
+            + (mul_add(t493, -t43, mul_add(s_x_0_dot, t497, c_x_0_dot * t495))
+                    + mul_add(t493, -t42, p.x_0_mount_y * t555)))
+        + (mul_add(p.c_yaw_origin_z, -t557, mul_add(s_c_yaw_2, -t490, c_c_yaw * t489))
+                + mul_add(p.c_mount_z, -t557, t488 * t27));
+    let t562 = (((((((((mul_add(
+                                            p.platform_inertia_xy,
+                                            t446,
+                                            p.platform_inertia_yy * t444,
+                                        )
+                                            + mul_add(
+                                                p.platform_inertia_zz,
+                                                -t14,
+                                                w_platform_z * t484,
+                                            ))
+                                        + (mul_add(
+                                                t534,
+                                                t145,
+                                                mul_add(
+                                                    s_deflection_front,
+                                                    -t539,
+                                                    c_deflection_front * t538,
+                                                ),
+                                            )
+                                                + mul_add(p.deflection_mount_x, -t541, t534 * t144)))
+                                    + (mul_add(p.inv_d_0_origin_z, t542, t532)
+                                            + mul_add(p.inv_mount_x, -t543, p.inv_mount_z * t542)))
+                                + (mul_add(
+                                        p.s_c_yaw_origin_z,
+                                        t544,
+                                        mul_add(c_s_c_yaw, t526, s_s_c_yaw * t525),
+                                    )
+                                        + mul_add(t524, -t113, p.s_mount_z * t544)))
+                            + (mul_add(t516, t100, mul_add(s_road_rate, -t521, c_road_rate * t520))
+                                    + mul_add(p.road_mount_x, -t547, t516 * t99)))
+                        + mul_add(p.w_mount_z, t548, mul_add(p.w_platform_x_origin_z, t548, t514)))
+                    + (mul_add(p.tau_t0_origin_z, t550, mul_add(c_tau_t0, t508, s_tau_t0 * t507))
+                            + mul_add(t506, -t71, p.tau_mount_z * t550)))
+                + (mul_add(t498, t58, mul_add(s_h_front, -t503, c_h_front * t502))
+                        + mul_add(p.h_mount_x, -t553, t498 * t57)))
+            + (mul_add(p.x_0_dot_origin_z, t554, t496)
+                    + mul_add(p.x_0_mount_x, -t555, p.x_0_mount_z * t554)))
+        + (mul_add(p.c_yaw_origin_z, t556, mul_add(c_c_yaw, t490, s_c_yaw_2 * t489))
+                + mul_add(t488, -t26, p.c_mount_z * t556));
+    let t563 = ((((((((mul_add(
+                                        p.platform_inertia_zz,
+                                        t447,
+                                        mul_add(w_platform_y, -t484, w_platform_x_2 * t485),
+                                    )
+                                        + (mul_add(
+                                                c_deflection_front,
+                                                t539,
+                                                s_deflection_front * t538,
+                                            )
+                                                + mul_add(t534, -t143, p.deflection_mount_x * t540)))
+                                    + (mul_add(s_inv_d_0, -t531, c_inv_d_0 * t533)
+                                            + mul_add(p.inv_mount_y, -t542, t529 * t128)))
+                                + (t527 + mul_add(p.s_mount_y, -t544, p.s_mount_x * t545)))
+                            + (mul_add(c_road_rate, t521, s_road_rate * t520)
+                                    + mul_add(t516, -t98, p.road_mount_x * t546)))
+                        + mul_add(
+                            p.w_mount_y,
+                            -t548,
+                            mul_add(s_w_platform_x, -t513, c_w_platform_x * t515),
+                        ))
+                    + (t509 + mul_add(p.tau_mount_y, -t550, p.tau_mount_x * t551)))
+                + (mul_add(c_h_front, t503, s_h_front * t502)
+                        + mul_add(t498, -t56, p.h_mount_x * t552)))
+            + (mul_add(s_x_0_dot, -t495, c_x_0_dot * t497)
+                    + mul_add(p.x_0_mount_y, -t554, t493 * t41)))
+        + (t491 + mul_add(p.c_mount_y, -t556, p.c_mount_x * t557));
+    let t564 = mul_add(s_sincos, t560, c_sincos * t558);
+    let t565 = mul_add(s_sincos, -t558, c_sincos * t560);
+    let t566 = mul_add(s_cos, -t565, c_cos * t559);
+    let mut h_0_0 = t400;
+    let mut h_1_0 = 0.0;
+    let mut h_1_1 = t400;
+    let mut h_2_0 = 0.0;
+    let mut h_2_1 = 0.0;
+    let mut h_2_2 = t400;
+    let mut h_3_0 = mul_add(c_yaw_2, -t413, -s_yaw * t405);
+    let mut h_3_1 = mul_add(s_yaw, -t413, c_yaw_2 * t405);
+    let mut h_3_2 = 0.0;
+    let mut h_3_3 = mul_add(
+        c_cos,
+        mul_add(
+            c_cos,
+            mul_add(
+                s_sincos,
+                -mul_add(s_sincos, -t394, t410),
+                c_sincos * mul_add(c_sincos, t399, -t407),
+            ),
+            s_cos * t412,
+        ),
+        s_cos * t414,
+    );
+    let mut h_4_0 = -s_yaw * t415;
+    let mut h_4_1 = c_yaw_2 * t415;
+    let mut h_4_2 = t413;
+    let mut h_4_3 = mul_add(c_cos, mul_add(s_sincos, -t408, c_sincos * t411), s_cos * t409);
+    let mut h_4_4 = mul_add(s_sincos, t411, c_sincos * t408);
+    let mut h_5_0 = mul_add(t416, t3, c_yaw_2 * t406);
+    let mut h_5_1 = mul_add(t416, -t2, s_yaw * t406);
+    let mut h_5_2 = c_cos * t416;
+    let mut h_5_3 = t414;
+    let mut h_5_4 = t409;
+    let mut h_5_5 = t397;
+    let h_6_0 = mul_add(s_yaw, -t184, t182 * t7);
+    let h_6_1 = mul_add(t182, t8, c_yaw_2 * t184);
+    let h_6_2 = mul_add(s_cos, t183, -t182 * t9);
+    let h_6_3 = mul_add(c_cos, mul_add(s_sincos, -t417, c_sincos * t419), s_cos * t418);
+    let h_6_4 = mul_add(s_sincos, t419, c_sincos * t417);
+    let h_6_5 = t418;
+    let h_6_6 = t243;
+    let h_7_0 = mul_add(t191, t3, c_yaw_2 * t190);
+    let h_7_1 = mul_add(s_yaw, t190, -t191 * t2);
+    let h_7_2 = c_cos * t191;
+    let h_7_3 = mul_add(c_cos, mul_add(s_sincos, -t420, c_sincos * t422), s_cos * t421);
+    let h_7_4 = mul_add(s_sincos, t422, c_sincos * t420);
+    let h_7_5 = t421;
+    let h_7_7 = t247;
+    let h_8_0 = mul_add(s_yaw, -t197, t195 * t11);
+    let h_8_1 = mul_add(t195, t12, c_yaw_2 * t197);
+    let h_8_2 = mul_add(s_cos, t196, t195 * t5);
+    let h_8_3 = mul_add(c_cos, mul_add(s_sincos, -t423, c_sincos * t425), s_cos * t424);
+    let h_8_4 = mul_add(s_sincos, t425, c_sincos * t423);
+    let h_8_5 = t424;
+    let h_8_8 = t250;
+    let h_9_0 = mul_add(s_yaw, -t203, t201 * t7);
+    let h_9_1 = mul_add(t201, t8, c_yaw_2 * t203);
+    let h_9_2 = mul_add(s_cos, t202, -t201 * t9);
+    let h_9_3 = mul_add(c_cos, mul_add(s_sincos, -t426, c_sincos * t428), s_cos * t427);
+    let h_9_4 = mul_add(s_sincos, t428, c_sincos * t426);
+    let h_9_5 = t427;
+    let h_9_9 = t258;
+    let h_10_0 = mul_add(t210, t3, c_yaw_2 * t209);
+    let h_10_1 = mul_add(s_yaw, t209, -t210 * t2);
+    let h_10_2 = c_cos * t210;
+    let h_10_3 = mul_add(c_cos, mul_add(s_sincos, -t429, c_sincos * t431), s_cos * t430);
+    let h_10_4 = mul_add(s_sincos, t431, c_sincos * t429);
+    let h_10_5 = t430;
+    let h_10_10 = t262;
+    let h_11_0 = mul_add(s_yaw, -t216, t214 * t11);
+    let h_11_1 = mul_add(t214, t12, c_yaw_2 * t216);
+    let h_11_2 = mul_add(s_cos, t215, t214 * t5);
+    let h_11_3 = mul_add(c_cos, mul_add(s_sincos, -t432, c_sincos * t434), s_cos * t433);
+    let h_11_4 = mul_add(s_sincos, t434, c_sincos * t432);
+    let h_11_5 = t433;
+    let h_11_11 = t265;
+    let h_12_0 = mul_add(s_yaw, -t222, t220 * t7);
+    let h_12_1 = mul_add(t220, t8, c_yaw_2 * t222);
+    let h_12_2 = mul_add(s_cos, t221, -t220 * t9);
+    let h_12_3 = mul_add(c_cos, mul_add(s_sincos, -t435, c_sincos * t437), s_cos * t436);
+    let h_12_4 = mul_add(s_sincos, t437, c_sincos * t435);
+    let h_12_5 = t436;
+    let h_12_12 = t273;
+    let h_13_0 = mul_add(t229, t3, c_yaw_2 * t228);
+    let h_13_1 = mul_add(s_yaw, t228, -t229 * t2);
+    let h_13_2 = c_cos * t229;
+    let h_13_3 = mul_add(c_cos, mul_add(s_sincos, -t438, c_sincos * t440), s_cos * t439);
+    let h_13_4 = mul_add(s_sincos, t440, c_sincos * t438);
+    let h_13_5 = t439;
+    let h_13_13 = t277;
+    let h_14_0 = mul_add(s_yaw, -t235, t233 * t11);
+    let h_14_1 = mul_add(t233, t12, c_yaw_2 * t235);
+    let h_14_2 = mul_add(s_cos, t234, t233 * t5);
+    let h_14_3 = mul_add(c_cos, mul_add(s_sincos, -t441, c_sincos * t443), s_cos * t442);
+    let h_14_4 = mul_add(s_sincos, t443, c_sincos * t441);
+    let h_14_5 = t442;
+    let h_14_14 = t280;
+    let inv_d_14 = 1.0 / h_14_14;
+    let l_14_5 = h_14_5 * inv_d_14;
+    h_5_5 = mul_add(l_14_5, -h_14_5, h_5_5);
+    h_5_4 = mul_add(l_14_5, -h_14_4, h_5_4);
+    h_5_3 = mul_add(l_14_5, -h_14_3, h_5_3);
+    h_5_2 = mul_add(l_14_5, -h_14_2, h_5_2);
+    h_5_1 = mul_add(l_14_5, -h_14_1, h_5_1);
+    h_5_0 = mul_add(l_14_5, -h_14_0, h_5_0);
+    let l_14_4 = h_14_4 * inv_d_14;
+    h_4_4 = mul_add(l_14_4, -h_14_4, h_4_4);
+    h_4_3 = mul_add(l_14_4, -h_14_3, h_4_3);
+    h_4_2 = mul_add(l_14_4, -h_14_2, h_4_2);
+    h_4_1 = mul_add(l_14_4, -h_14_1, h_4_1);
+    h_4_0 = mul_add(l_14_4, -h_14_0, h_4_0);
+    let l_14_3 = h_14_3 * inv_d_14;
+    h_3_3 = mul_add(l_14_3, -h_14_3, h_3_3);
+    h_3_2 = mul_add(l_14_3, -h_14_2, h_3_2);
+    h_3_1 = mul_add(l_14_3, -h_14_1, h_3_1);
+    h_3_0 = mul_add(l_14_3, -h_14_0, h_3_0);
+    let l_14_2 = h_14_2 * inv_d_14;
+    h_2_2 = mul_add(l_14_2, -h_14_2, h_2_2);
+    h_2_1 = mul_add(l_14_2, -h_14_1, h_2_1);
+    h_2_0 = mul_add(l_14_2, -h_14_0, h_2_0);
+    let l_14_1 = h_14_1 * inv_d_14;
+    h_1_1 = mul_add(l_14_1, -h_14_1, h_1_1);
+    h_1_0 = mul_add(l_14_1, -h_14_0, h_1_0);
+    let l_14_0 = h_14_0 * inv_d_14;
+    h_0_0 = mul_add(l_14_0, -h_14_0, h_0_0);
+    let inv_d_13 = 1.0 / h_13_13;
+    let l_13_5 = h_13_5 * inv_d_13;
+    h_5_5 = mul_add(l_13_5, -h_13_5, h_5_5);
+    h_5_4 = mul_add(l_13_5, -h_13_4, h_5_4);
+    h_5_3 = mul_add(l_13_5, -h_13_3, h_5_3);
+    h_5_2 = mul_add(l_13_5, -h_13_2, h_5_2);
+    h_5_1 = mul_add(l_13_5, -h_13_1, h_5_1);
+    h_5_0 = mul_add(l_13_5, -h_13_0, h_5_0);
+    let l_13_4 = h_13_4 * inv_d_13;
+    h_4_4 = mul_add(l_13_4, -h_13_4, h_4_4);
+    h_4_3 = mul_add(l_13_4, -h_13_3, h_4_3);
+    h_4_2 = mul_add(l_13_4, -h_13_2, h_4_2);
+    h_4_1 = mul_add(l_13_4, -h_13_1, h_4_1);
+    h_4_0 = mul_add(l_13_4, -h_13_0, h_4_0);
+    let l_13_3 = h_13_3 * inv_d_13;
+    h_3_3 = mul_add(l_13_3, -h_13_3, h_3_3);
+    h_3_2 = mul_add(l_13_3, -h_13_2, h_3_2);
+    h_3_1 = mul_add(l_13_3, -h_13_1, h_3_1);
+    h_3_0 = mul_add(l_13_3, -h_13_0, h_3_0);
+    let l_13_2 = h_13_2 * inv_d_13;
+    h_2_2 = mul_add(l_13_2, -h_13_2, h_2_2);
+    h_2_1 = mul_add(l_13_2, -h_13_1, h_2_1);
+    h_2_0 = mul_add(l_13_2, -h_13_0, h_2_0);
+    let l_13_1 = h_13_1 * inv_d_13;
+    h_1_1 = mul_add(l_13_1, -h_13_1, h_1_1);
+    h_1_0 = mul_add(l_13_1, -h_13_0, h_1_0);
+    let l_13_0 = h_13_0 * inv_d_13;
+    h_0_0 = mul_add(l_13_0, -h_13_0, h_0_0);
+    let inv_d_12 = 1.0 / h_12_12;
+    let l_12_5 = h_12_5 * inv_d_12;
+    h_5_5 = mul_add(l_12_5, -h_12_5, h_5_5);
+    h_5_4 = mul_add(l_12_5, -h_12_4, h_5_4);
+    h_5_3 = mul_add(l_12_5, -h_12_3, h_5_3);
+    h_5_2 = mul_add(l_12_5, -h_12_2, h_5_2);
+    h_5_1 = mul_add(l_12_5, -h_12_1, h_5_1);
+    h_5_0 = mul_add(l_12_5, -h_12_0, h_5_0);
+    let l_12_4 = h_12_4 * inv_d_12;
+    h_4_4 = mul_add(l_12_4, -h_12_4, h_4_4);
+    h_4_3 = mul_add(l_12_4, -h_12_3, h_4_3);
+    h_4_2 = mul_add(l_12_4, -h_12_2, h_4_2);
+    h_4_1 = mul_add(l_12_4, -h_12_1, h_4_1);
+    h_4_0 = mul_add(l_12_4, -h_12_0, h_4_0);
+    let l_12_3 = h_12_3 * inv_d_12;
+    h_3_3 = mul_add(l_12_3, -h_12_3, h_3_3);
+    h_3_2 = mul_add(l_12_3, -h_12_2, h_3_2);
+    h_3_1 = mul_add(l_12_3, -h_12_1, h_3_1);
+    h_3_0 = mul_add(l_12_3, -h_12_0, h_3_0);
+    let l_12_2 = h_12_2 * inv_d_12;
+    h_2_2 = mul_add(l_12_2, -h_12_2, h_2_2);
+    h_2_1 = mul_add(l_12_2, -h_12_1, h_2_1);
+    h_2_0 = mul_add(l_12_2, -h_12_0, h_2_0);
+    let l_12_1 = h_12_1 * inv_d_12;
+    h_1_1 = mul_add(l_12_1, -h_12_1, h_1_1);
+    h_1_0 = mul_add(l_12_1, -h_12_0, h_1_0);
+    let l_12_0 = h_12_0 * inv_d_12;
+    h_0_0 = mul_add(l_12_0, -h_12_0, h_0_0);
+    let inv_d_11 = 1.0 / h_11_11;
+    let l_11_5 = h_11_5 * inv_d_11;
+    h_5_5 = mul_add(l_11_5, -h_11_5, h_5_5);
+    h_5_4 = mul_add(l_11_5, -h_11_4, h_5_4);
+    h_5_3 = mul_add(l_11_5, -h_11_3, h_5_3);
+    h_5_2 = mul_add(l_11_5, -h_11_2, h_5_2);
+    h_5_1 = mul_add(l_11_5, -h_11_1, h_5_1);
+    h_5_0 = mul_add(l_11_5, -h_11_0, h_5_0);
+    let l_11_4 = h_11_4 * inv_d_11;
+    h_4_4 = mul_add(l_11_4, -h_11_4, h_4_4);
+    h_4_3 = mul_add(l_11_4, -h_11_3, h_4_3);
+    h_4_2 = mul_add(l_11_4, -h_11_2, h_4_2);
+    h_4_1 = mul_add(l_11_4, -h_11_1, h_4_1);
+    h_4_0 = mul_add(l_11_4, -h_11_0, h_4_0);
+    let l_11_3 = h_11_3 * inv_d_11;
+    h_3_3 = mul_add(l_11_3, -h_11_3, h_3_3);
+    h_3_2 = mul_add(l_11_3, -h_11_2, h_3_2);
+    h_3_1 = mul_add(l_11_3, -h_11_1, h_3_1);
+    h_3_0 = mul_add(l_11_3, -h_11_0, h_3_0);
+    let l_11_2 = h_11_2 * inv_d_11;
+    h_2_2 = mul_add(l_11_2, -h_11_2, h_2_2);
+    h_2_1 = mul_add(l_11_2, -h_11_1, h_2_1);
+    h_2_0 = mul_add(l_11_2, -h_11_0, h_2_0);
+    let l_11_1 = h_11_1 * inv_d_11;
+    h_1_1 = mul_add(l_11_1, -h_11_1, h_1_1);
+    h_1_0 = mul_add(l_11_1, -h_11_0, h_1_0);
+    let l_11_0 = h_11_0 * inv_d_11;
+    h_0_0 = mul_add(l_11_0, -h_11_0, h_0_0);
+    let inv_d_10 = 1.0 / h_10_10;
+    let l_10_5 = h_10_5 * inv_d_10;
+    h_5_5 = mul_add(l_10_5, -h_10_5, h_5_5);
+    h_5_4 = mul_add(l_10_5, -h_10_4, h_5_4);
+    h_5_3 = mul_add(l_10_5, -h_10_3, h_5_3);
+    h_5_2 = mul_add(l_10_5, -h_10_2, h_5_2);
+    h_5_1 = mul_add(l_10_5, -h_10_1, h_5_1);
+    h_5_0 = mul_add(l_10_5, -h_10_0, h_5_0);
+    let l_10_4 = h_10_4 * inv_d_10;
+    h_4_4 = mul_add(l_10_4, -h_10_4, h_4_4);
+    h_4_3 = mul_add(l_10_4, -h_10_3, h_4_3);
+    h_4_2 = mul_add(l_10_4, -h_10_2, h_4_2);
+    h_4_1 = mul_add(l_10_4, -h_10_1, h_4_1);
+    h_4_0 = mul_add(l_10_4, -h_10_0, h_4_0);
+    let l_10_3 = h_10_3 * inv_d_10;
+    h_3_3 = mul_add(l_10_3, -h_10_3, h_3_3);
+    h_3_2 = mul_add(l_10_3, -h_10_2, h_3_2);
+    h_3_1 = mul_add(l_10_3, -h_10_1, h_3_1);
+    h_3_0 = mul_add(l_10_3, -h_10_0, h_3_0);
+    let l_10_2 = h_10_2 * inv_d_10;
+    h_2_2 = mul_add(l_10_2, -h_10_2, h_2_2);
+    h_2_1 = mul_add(l_10_2, -h_10_1, h_2_1);
+    h_2_0 = mul_add(l_10_2, -h_10_0, h_2_0);
+    let l_10_1 = h_10_1 * inv_d_10;
+    h_1_1 = mul_add(l_10_1, -h_10_1, h_1_1);
+    h_1_0 = mul_add(l_10_1, -h_10_0, h_1_0);
+    let l_10_0 = h_10_0 * inv_d_10;
+    h_0_0 = mul_add(l_10_0, -h_10_0, h_0_0);
+    let inv_d_9 = 1.0 / h_9_9;
+    let l_9_5 = h_9_5 * inv_d_9;
+    h_5_5 = mul_add(l_9_5, -h_9_5, h_5_5);
+    h_5_4 = mul_add(l_9_5, -h_9_4, h_5_4);
+    h_5_3 = mul_add(l_9_5, -h_9_3, h_5_3);
+    h_5_2 = mul_add(l_9_5, -h_9_2, h_5_2);
+    h_5_1 = mul_add(l_9_5, -h_9_1, h_5_1);
+    h_5_0 = mul_add(l_9_5, -h_9_0, h_5_0);
+    let l_9_4 = h_9_4 * inv_d_9;
+    h_4_4 = mul_add(l_9_4, -h_9_4, h_4_4);
+    h_4_3 = mul_add(l_9_4, -h_9_3, h_4_3);
+    h_4_2 = mul_add(l_9_4, -h_9_2, h_4_2);
+    h_4_1 = mul_add(l_9_4, -h_9_1, h_4_1);
+    h_4_0 = mul_add(l_9_4, -h_9_0, h_4_0);
+    let l_9_3 = h_9_3 * inv_d_9;
+    h_3_3 = mul_add(l_9_3, -h_9_3, h_3_3);
+    h_3_2 = mul_add(l_9_3, -h_9_2, h_3_2);
+    h_3_1 = mul_add(l_9_3, -h_9_1, h_3_1);
+    h_3_0 = mul_add(l_9_3, -h_9_0, h_3_0);
+    let l_9_2 = h_9_2 * inv_d_9;
+    h_2_2 = mul_add(l_9_2, -h_9_2, h_2_2);
+    h_2_1 = mul_add(l_9_2, -h_9_1, h_2_1);
+    h_2_0 = mul_add(l_9_2, -h_9_0, h_2_0);
+    let l_9_1 = h_9_1 * inv_d_9;
+    h_1_1 = mul_add(l_9_1, -h_9_1, h_1_1);
+    h_1_0 = mul_add(l_9_1, -h_9_0, h_1_0);
+    let l_9_0 = h_9_0 * inv_d_9;
+    h_0_0 = mul_add(l_9_0, -h_9_0, h_0_0);
+    let inv_d_8 = 1.0 / h_8_8;
+    let l_8_5 = h_8_5 * inv_d_8;
+    h_5_5 = mul_add(l_8_5, -h_8_5, h_5_5);
+    h_5_4 = mul_add(l_8_5, -h_8_4, h_5_4);
+    h_5_3 = mul_add(l_8_5, -h_8_3, h_5_3);
+    h_5_2 = mul_add(l_8_5, -h_8_2, h_5_2);
+    h_5_1 = mul_add(l_8_5, -h_8_1, h_5_1);
+    h_5_0 = mul_add(l_8_5, -h_8_0, h_5_0);
+    let l_8_4 = h_8_4 * inv_d_8;
+    h_4_4 = mul_add(l_8_4, -h_8_4, h_4_4);
+    h_4_3 = mul_add(l_8_4, -h_8_3, h_4_3);
+    h_4_2 = mul_add(l_8_4, -h_8_2, h_4_2);
+    h_4_1 = mul_add(l_8_4, -h_8_1, h_4_1);
+    h_4_0 = mul_add(l_8_4, -h_8_0, h_4_0);
+    let l_8_3 = h_8_3 * inv_d_8;
+    h_3_3 = mul_add(l_8_3, -h_8_3, h_3_3);
+    h_3_2 = mul_add(l_8_3, -h_8_2, h_3_2);
+    h_3_1 = mul_add(l_8_3, -h_8_1, h_3_1);
+    h_3_0 = mul_add(l_8_3, -h_8_0, h_3_0);
+    let l_8_2 = h_8_2 * inv_d_8;
+    h_2_2 = mul_add(l_8_2, -h_8_2, h_2_2);
+    h_2_1 = mul_add(l_8_2, -h_8_1, h_2_1);
+    h_2_0 = mul_add(l_8_2, -h_8_0, h_2_0);
+    let l_8_1 = h_8_1 * inv_d_8;
+    h_1_1 = mul_add(l_8_1, -h_8_1, h_1_1);
+    h_1_0 = mul_add(l_8_1, -h_8_0, h_1_0);
+    let l_8_0 = h_8_0 * inv_d_8;
+    h_0_0 = mul_add(l_8_0, -h_8_0, h_0_0);
+    let inv_d_7 = 1.0 / h_7_7;
+    let l_7_5 = h_7_5 * inv_d_7;
+    h_5_5 = mul_add(l_7_5, -h_7_5, h_5_5);
+    h_5_4 = mul_add(l_7_5, -h_7_4, h_5_4);
+    h_5_3 = mul_add(l_7_5, -h_7_3, h_5_3);
+    h_5_2 = mul_add(l_7_5, -h_7_2, h_5_2);
+    h_5_1 = mul_add(l_7_5, -h_7_1, h_5_1);
+    h_5_0 = mul_add(l_7_5, -h_7_0, h_5_0);
+    let l_7_4 = h_7_4 * inv_d_7;
+    h_4_4 = mul_add(l_7_4, -h_7_4, h_4_4);
+    h_4_3 = mul_add(l_7_4, -h_7_3, h_4_3);
+    h_4_2 = mul_add(l_7_4, -h_7_2, h_4_2);
+    h_4_1 = mul_add(l_7_4, -h_7_1, h_4_1);
+    h_4_0 = mul_add(l_7_4, -h_7_0, h_4_0);
+    let l_7_3 = h_7_3 * inv_d_7;
+    h_3_3 = mul_add(l_7_3, -h_7_3, h_3_3);
+    h_3_2 = mul_add(l_7_3, -h_7_2, h_3_2);
+    h_3_1 = mul_add(l_7_3, -h_7_1, h_3_1);
+    h_3_0 = mul_add(l_7_3, -h_7_0, h_3_0);
+    let l_7_2 = h_7_2 * inv_d_7;
+    h_2_2 = mul_add(l_7_2, -h_7_2, h_2_2);
+    h_2_1 = mul_add(l_7_2, -h_7_1, h_2_1);
+    h_2_0 = mul_add(l_7_2, -h_7_0, h_2_0);
+    let l_7_1 = h_7_1 * inv_d_7;
+    h_1_1 = mul_add(l_7_1, -h_7_1, h_1_1);
+    h_1_0 = mul_add(l_7_1, -h_7_0, h_1_0);
+    let l_7_0 = h_7_0 * inv_d_7;
+    h_0_0 = mul_add(l_7_0, -h_7_0, h_0_0);
+    let inv_d_6 = 1.0 / h_6_6;
+    let l_6_5 = h_6_5 * inv_d_6;
+    h_5_5 = mul_add(l_6_5, -h_6_5, h_5_5);
+    h_5_4 = mul_add(l_6_5, -h_6_4, h_5_4);
+    h_5_3 = mul_add(l_6_5, -h_6_3, h_5_3);
+    h_5_2 = mul_add(l_6_5, -h_6_2, h_5_2);
+    h_5_1 = mul_add(l_6_5, -h_6_1, h_5_1);
+    h_5_0 = mul_add(l_6_5, -h_6_0, h_5_0);
+    let l_6_4 = h_6_4 * inv_d_6;
+    h_4_4 = mul_add(l_6_4, -h_6_4, h_4_4);
+    h_4_3 = mul_add(l_6_4, -h_6_3, h_4_3);
+    h_4_2 = mul_add(l_6_4, -h_6_2, h_4_2);
+    h_4_1 = mul_add(l_6_4, -h_6_1, h_4_1);
+    h_4_0 = mul_add(l_6_4, -h_6_0, h_4_0);
+    let l_6_3 = h_6_3 * inv_d_6;
+    h_3_3 = mul_add(l_6_3, -h_6_3, h_3_3);
+    h_3_2 = mul_add(l_6_3, -h_6_2, h_3_2);
+    h_3_1 = mul_add(l_6_3, -h_6_1, h_3_1);
+    h_3_0 = mul_add(l_6_3, -h_6_0, h_3_0);
+    let l_6_2 = h_6_2 * inv_d_6;
+    h_2_2 = mul_add(l_6_2, -h_6_2, h_2_2);
+    h_2_1 = mul_add(l_6_2, -h_6_1, h_2_1);
+    h_2_0 = mul_add(l_6_2, -h_6_0, h_2_0);
+    let l_6_1 = h_6_1 * inv_d_6;
+    h_1_1 = mul_add(l_6_1, -h_6_1, h_1_1);
+    h_1_0 = mul_add(l_6_1, -h_6_0, h_1_0);
+    let l_6_0 = h_6_0 * inv_d_6;
+    h_0_0 = mul_add(l_6_0, -h_6_0, h_0_0);
+    let inv_d_5 = 1.0 / h_5_5;
+    let l_5_4 = h_5_4 * inv_d_5;
+    h_4_4 = mul_add(l_5_4, -h_5_4, h_4_4);
+    h_4_3 = mul_add(l_5_4, -h_5_3, h_4_3);
+    h_4_2 = mul_add(l_5_4, -h_5_2, h_4_2);
+    h_4_1 = mul_add(l_5_4, -h_5_1, h_4_1);
+    h_4_0 = mul_add(l_5_4, -h_5_0, h_4_0);
+    let l_5_3 = h_5_3 * inv_d_5;
+    h_3_3 = mul_add(l_5_3, -h_5_3, h_3_3);
+    h_3_2 = mul_add(l_5_3, -h_5_2, h_3_2);
+    h_3_1 = mul_add(l_5_3, -h_5_1, h_3_1);
+    h_3_0 = mul_add(l_5_3, -h_5_0, h_3_0);
+    let l_5_2 = h_5_2 * inv_d_5;
+    h_2_2 = mul_add(l_5_2, -h_5_2, h_2_2);
+    h_2_1 = mul_add(l_5_2, -h_5_1, h_2_1);
+    h_2_0 = mul_add(l_5_2, -h_5_0, h_2_0);
+    let l_5_1 = h_5_1 * inv_d_5;
+    h_1_1 = mul_add(l_5_1, -h_5_1, h_1_1);
+    h_1_0 = mul_add(l_5_1, -h_5_0, h_1_0);
+    let l_5_0 = h_5_0 * inv_d_5;
+    h_0_0 = mul_add(l_5_0, -h_5_0, h_0_0);
+    let inv_d_4 = 1.0 / h_4_4;
+    let l_4_3 = h_4_3 * inv_d_4;
+    h_3_3 = mul_add(l_4_3, -h_4_3, h_3_3);
+    h_3_2 = mul_add(l_4_3, -h_4_2, h_3_2);
+    h_3_1 = mul_add(l_4_3, -h_4_1, h_3_1);
+    h_3_0 = mul_add(l_4_3, -h_4_0, h_3_0);
+    let l_4_2 = h_4_2 * inv_d_4;
+    h_2_2 = mul_add(l_4_2, -h_4_2, h_2_2);
+    h_2_1 = mul_add(l_4_2, -h_4_1, h_2_1);
+    h_2_0 = mul_add(l_4_2, -h_4_0, h_2_0);
+    let l_4_1 = h_4_1 * inv_d_4;
+    h_1_1 = mul_add(l_4_1, -h_4_1, h_1_1);
+    h_1_0 = mul_add(l_4_1, -h_4_0, h_1_0);
+    let l_4_0 = h_4_0 * inv_d_4;
+    h_0_0 = mul_add(l_4_0, -h_4_0, h_0_0);
+    let inv_d_3 = 1.0 / h_3_3;
+    let l_3_2 = h_3_2 * inv_d_3;
+    h_2_2 = mul_add(l_3_2, -h_3_2, h_2_2);
+    h_2_1 = mul_add(l_3_2, -h_3_1, h_2_1);
+    h_2_0 = mul_add(l_3_2, -h_3_0, h_2_0);
+    let l_3_1 = h_3_1 * inv_d_3;
+    h_1_1 = mul_add(l_3_1, -h_3_1, h_1_1);
+    h_1_0 = mul_add(l_3_1, -h_3_0, h_1_0);
+    let l_3_0 = h_3_0 * inv_d_3;
+    h_0_0 = mul_add(l_3_0, -h_3_0, h_0_0);
+    let inv_d_2 = 1.0 / h_2_2;
+    let l_2_1 = h_2_1 * inv_d_2;
+    h_1_1 = mul_add(l_2_1, -h_2_1, h_1_1);
+    h_1_0 = mul_add(l_2_1, -h_2_0, h_1_0);
+    let l_2_0 = h_2_0 * inv_d_2;
+    h_0_0 = mul_add(l_2_0, -h_2_0, h_0_0);
+    let inv_d_1 = 1.0 / h_1_1;
+    let l_1_0 = h_1_0 * inv_d_1;
+    h_0_0 = mul_add(l_1_0, -h_1_0, h_0_0);
+    let inv_d_0_2 = 1.0 / h_0_0;
+    let mut x_0 = -mul_add(s_yaw, -t566, c_yaw_2 * t564) + tau_t0_2;
+    let mut x_1 = -mul_add(c_yaw_2, t566, s_yaw * t564) + tau_x_0;
+    let mut x_2 = -((-t181 - t179) + mul_add(c_cos, t565, s_cos * t559))
+        - mul_add(-p.gravity_z, t400, -t180 - t178) + tau_p;
+    let mut x_3 = -mul_add(c_cos, mul_add(s_sincos, -t561, c_sincos * t563), s_cos * t562)
+        + tau_yaw;
+    let mut x_4 = -((mul_add(
+                c_cos * p.rear_point_y,
+                -t181,
+                mul_add(
+                    p.rear_point_x * t10,
+                    -t181,
+                    mul_add(p.front_point_z * t6, t179, p.rear_point_z * t6 * t181),
+                ),
+            )
+                - mul_add(c_cos * p.front_point_y, t179, p.front_point_x * t10 * t179))
+            + mul_add(s_sincos, t563, c_sincos * t561))
+        - (-mul_add(t406, -t1, p.gravity_z * t403)
+                + mul_add(
+                    s_cos,
+                    -mul_add(
+                        c_sincos * p.front_point_z,
+                        -t178,
+                        mul_add(
+                            c_sincos * p.rear_point_z,
+                            -t180,
+                            mul_add(
+                                s_sincos * p.front_point_x,
+                                t178,
+                                s_sincos * p.rear_point_x * t180,
+                            ),
+                        ),
+                    ),
+                    c_cos * mul_add(p.front_point_y, -t178, -p.rear_point_y * t180),
+                ))
+        + tau_cos;
+    let mut x_5 = -(mul_add(
+            p.front_point_z * t9,
+            t179,
+            mul_add(
+                p.front_point_x * t5,
+                t179,
+                mul_add(p.rear_point_z * t9, t181, p.rear_point_x * t5 * t181),
+            ),
+        )
+            + t562)
+        - (-mul_add(t17, -t404, -t18 * t401)
+                + mul_add(
+                    s_sincos,
+                    -mul_add(c_cos * p.front_point_z, -t178, -c_cos * p.rear_point_z * t180),
+                    c_sincos * mul_add(
+                        c_cos * p.front_point_x,
+                        t178,
+                        c_cos * p.rear_point_x * t180,
+                    ),
+                ))
+        + tau_sincos;
+    let mut x_6 = -t491
+        + mul_add(
+            mul_add(t17, -c_c_yaw, s_c_yaw_2 * t1),
+            -t32,
+            mul_add(c_c_yaw, t1, t17 * s_c_yaw_2) * t31,
+        )
+        + tau_c_yaw;
+    let mut x_7 = -t496
+        + mul_add(
+            mul_add(t17, -s_x_0_dot, t18 * c_x_0_dot),
+            -t46,
+            mul_add(t18, -s_x_0_dot, -t17 * c_x_0_dot) * t48,
+        )
+        + tau_x_0_dot;
+    let mut x_8 = -t501
+        + mul_add(
+            mul_add(t18, s_h_front, c_h_front * t1),
+            -t63,
+            mul_add(s_h_front, -t1, t18 * c_h_front) * t62,
+        )
+        + tau_h_front;
+    let mut x_9 = -t509
+        + mul_add(
+            mul_add(t17, -c_tau_t0, s_tau_t0 * t1),
+            -t77,
+            mul_add(c_tau_t0, t1, t17 * s_tau_t0) * t76,
+        )
+        + tau_tau_t0;
+    let mut x_10 = -t514
+        + mul_add(
+            mul_add(t17, -s_w_platform_x, t18 * c_w_platform_x),
+            -t88,
+            mul_add(t18, -s_w_platform_x, -t17 * c_w_platform_x) * t90,
+        )
+        + tau_w_platform_x;
+    let mut x_11 = -t519
+        + mul_add(
+            mul_add(t18, s_road_rate, c_road_rate * t1),
+            -t105,
+            mul_add(s_road_rate, -t1, t18 * c_road_rate) * t104,
+        )
+        + tau_road_rate;
+    let mut x_12 = -t527
+        + mul_add(
+            mul_add(t17, -c_s_c_yaw, s_s_c_yaw * t1),
+            -t119,
+            mul_add(c_s_c_yaw, t1, t17 * s_s_c_yaw) * t118,
+        )
+        + tau_s_c_yaw;
+    let mut x_13 = -t532
+        + mul_add(
+            mul_add(t17, -s_inv_d_0, t18 * c_inv_d_0),
+            -t133,
+            mul_add(t18, -s_inv_d_0, -t17 * c_inv_d_0) * t135,
+        )
+        + tau_inv_d_0;
+    let mut x_14 = -t537
+        + mul_add(
+            mul_add(t18, s_deflection_front, c_deflection_front * t1),
+            -t150,
+            mul_add(s_deflection_front, -t1, t18 * c_deflection_front) * t149,
+        )
+        + tau_deflection_front;
+    x_5 = mul_add(l_14_5, -x_14, x_5);
+    x_4 = mul_add(l_14_4, -x_14, x_4);
+    x_3 = mul_add(l_14_3, -x_14, x_3);
+    x_2 = mul_add(l_14_2, -x_14, x_2);
+    x_1 = mul_add(l_14_1, -x_14, x_1);
+    x_0 = mul_add(l_14_0, -x_14, x_0);
+    x_5 = mul_add(l_13_5, -x_13, x_5);
+    x_4 = mul_add(l_13_4, -x_13, x_4);
+    x_3 = mul_add(l_13_3, -x_13, x_3);
+    x_2 = mul_add(l_13_2, -x_13, x_2);
+    x_1 = mul_add(l_13_1, -x_13, x_1);
+    x_0 = mul_add(l_13_0, -x_13, x_0);
+    x_5 = mul_add(l_12_5, -x_12, x_5);
+    x_4 = mul_add(l_12_4, -x_12, x_4);
+    x_3 = mul_add(l_12_3, -x_12, x_3);
+    x_2 = mul_add(l_12_2, -x_12, x_2);
+    x_1 = mul_add(l_12_1, -x_12, x_1);
+    x_0 = mul_add(l_12_0, -x_12, x_0);
+    x_5 = mul_add(l_11_5, -x_11, x_5);
+    x_4 = mul_add(l_11_4, -x_11, x_4);
+    x_3 = mul_add(l_11_3, -x_11, x_3);
+    x_2 = mul_add(l_11_2, -x_11, x_2);
+    x_1 = mul_add(l_11_1, -x_11, x_1);
+    x_0 = mul_add(l_11_0, -x_11, x_0);
+    x_5 = mul_add(l_10_5, -x_10, x_5);
+    x_4 = mul_add(l_10_4, -x_10, x_4);
+    x_3 = mul_add(l_10_3, -x_10, x_3);
+    x_2 = mul_add(l_10_2, -x_10, x_2);
+    x_1 = mul_add(l_10_1, -x_10, x_1);
+    x_0 = mul_add(l_10_0, -x_10, x_0);
+    x_5 = mul_add(l_9_5, -x_9, x_5);
+    x_4 = mul_add(l_9_4, -x_9, x_4);
+    x_3 = mul_add(l_9_3, -x_9, x_3);
+    x_2 = mul_add(l_9_2, -x_9, x_2);
+    x_1 = mul_add(l_9_1, -x_9, x_1);
+    x_0 = mul_add(l_9_0, -x_9, x_0);
+    x_5 = mul_add(l_8_5, -x_8, x_5);
+    x_4 = mul_add(l_8_4, -x_8, x_4);
+    x_3 = mul_add(l_8_3, -x_8, x_3);
+    x_2 = mul_add(l_8_2, -x_8, x_2);
+    x_1 = mul_add(l_8_1, -x_8, x_1);
+    x_0 = mul_add(l_8_0, -x_8, x_0);
+    x_5 = mul_add(l_7_5, -x_7, x_5);
+    x_4 = mul_add(l_7_4, -x_7, x_4);
+    x_3 = mul_add(l_7_3, -x_7, x_3);
+    x_2 = mul_add(l_7_2, -x_7, x_2);
+    x_1 = mul_add(l_7_1, -x_7, x_1);
+    x_0 = mul_add(l_7_0, -x_7, x_0);
+    x_5 = mul_add(l_6_5, -x_6, x_5);
+    x_4 = mul_add(l_6_4, -x_6, x_4);
+    x_3 = mul_add(l_6_3, -x_6, x_3);
+    x_2 = mul_add(l_6_2, -x_6, x_2);
+    x_1 = mul_add(l_6_1, -x_6, x_1);
+    x_0 = mul_add(l_6_0, -x_6, x_0);
+    x_4 = mul_add(l_5_4, -x_5, x_4);
+    x_3 = mul_add(l_5_3, -x_5, x_3);
+    x_2 = mul_add(l_5_2, -x_5, x_2);
+    x_1 = mul_add(l_5_1, -x_5, x_1);
+    x_0 = mul_add(l_5_0, -x_5, x_0);
+    x_3 = mul_add(l_4_3, -x_4, x_3);
+    x_2 = mul_add(l_4_2, -x_4, x_2);
+    x_1 = mul_add(l_4_1, -x_4, x_1);
+    x_0 = mul_add(l_4_0, -x_4, x_0);
+    x_2 = mul_add(l_3_2, -x_3, x_2);
+    x_1 = mul_add(l_3_1, -x_3, x_1);
+    x_0 = mul_add(l_3_0, -x_3, x_0);
+    x_1 = mul_add(l_2_1, -x_2, x_1);
+    x_0 = mul_add(l_2_0, -x_2, x_0);
+    x_0 = mul_add(l_1_0, -x_1, x_0);
+    x_0 *= inv_d_0_2;
+    x_1 *= inv_d_1;
+    x_2 *= inv_d_2;
+    x_3 *= inv_d_3;
+    x_4 *= inv_d_4;
+    x_5 *= inv_d_5;
+    x_6 *= inv_d_6;
+    x_7 *= inv_d_7;
+    x_8 *= inv_d_8;
+    x_9 *= inv_d_9;
+    x_10 *= inv_d_10;
+    x_11 *= inv_d_11;
+    x_12 *= inv_d_12;
+    x_13 *= inv_d_13;
+    x_14 *= inv_d_14;
+    x_1 = mul_add(l_1_0, -x_0, x_1);
+    x_2 = mul_add(l_2_0, -x_0, x_2);
+    x_2 = mul_add(l_2_1, -x_1, x_2);
+    x_3 = mul_add(l_3_0, -x_0, x_3);
+    x_3 = mul_add(l_3_1, -x_1, x_3);
+    x_3 = mul_add(l_3_2, -x_2, x_3);
+    x_4 = mul_add(l_4_0, -x_0, x_4);
+    x_4 = mul_add(l_4_1, -x_1, x_4);
+    x_4 = mul_add(l_4_2, -x_2, x_4);
+    x_4 = mul_add(l_4_3, -x_3, x_4);
+    x_5 = mul_add(l_5_0, -x_0, x_5);
+    x_5 = mul_add(l_5_1, -x_1, x_5);
+    x_5 = mul_add(l_5_2, -x_2, x_5);
+    x_5 = mul_add(l_5_3, -x_3, x_5);
+    x_5 = mul_add(l_5_4, -x_4, x_5);
+    x_6 = mul_add(l_6_0, -x_0, x_6);
+    x_6 = mul_add(l_6_1, -x_1, x_6);
+    x_6 = mul_add(l_6_2, -x_2, x_6);
+    x_6 = mul_add(l_6_3, -x_3, x_6);
+    x_6 = mul_add(l_6_4, -x_4, x_6);
+    x_6 = mul_add(l_6_5, -x_5, x_6);
+    x_7 = mul_add(l_7_0, -x_0, x_7);
+    x_7 = mul_add(l_7_1, -x_1, x_7);
+    x_7 = mul_add(l_7_2, -x_2, x_7);
+    x_7 = mul_add(l_7_3, -x_3, x_7);
+    x_7 = mul_add(l_7_4, -x_4, x_7);
+    x_7 = mul_add(l_7_5, -x_5, x_7);
+    x_8 = mul_add(l_8_0, -x_0, x_8);
+    x_8 = mul_add(l_8_1, -x_1, x_8);
+    x_8 = mul_add(l_8_2, -x_2, x_8);
+    x_8 = mul_add(l_8_3, -x_3, x_8);
+    x_8 = mul_add(l_8_4, -x_4, x_8);
+    x_8 = mul_add(l_8_5, -x_5, x_8);
+    x_9 = mul_add(l_9_0, -x_0, x_9);
+    x_9 = mul_add(l_9_1, -x_1, x_9);
+    x_9 = mul_add(l_9_2, -x_2, x_9);
+    x_9 = mul_add(l_9_3, -x_3, x_9);
+    x_9 = mul_add(l_9_4, -x_4, x_9);
+    x_9 = mul_add(l_9_5, -x_5, x_9);
+    x_10 = mul_add(l_10_0, -x_0, x_10);
+    x_10 = mul_add(l_10_1, -x_1, x_10);
+    x_10 = mul_add(l_10_2, -x_2, x_10);
+    x_10 = mul_add(l_10_3, -x_3, x_10);
+    x_10 = mul_add(l_10_4, -x_4, x_10);
+    x_10 = mul_add(l_10_5, -x_5, x_10);
+    x_11 = mul_add(l_11_0, -x_0, x_11);
+    x_11 = mul_add(l_11_1, -x_1, x_11);
+    x_11 = mul_add(l_11_2, -x_2, x_11);
+    x_11 = mul_add(l_11_3, -x_3, x_11);
+    x_11 = mul_add(l_11_4, -x_4, x_11);
+    x_11 = mul_add(l_11_5, -x_5, x_11);
+    x_12 = mul_add(l_12_0, -x_0, x_12);
+    x_12 = mul_add(l_12_1, -x_1, x_12);
+    x_12 = mul_add(l_12_2, -x_2, x_12);
+    x_12 = mul_add(l_12_3, -x_3, x_12);
+    x_12 = mul_add(l_12_4, -x_4, x_12);
+    x_12 = mul_add(l_12_5, -x_5, x_12);
+    x_13 = mul_add(l_13_0, -x_0, x_13);
+    x_13 = mul_add(l_13_1, -x_1, x_13);
+    x_13 = mul_add(l_13_2, -x_2, x_13);
+    x_13 = mul_add(l_13_3, -x_3, x_13);
+    x_13 = mul_add(l_13_4, -x_4, x_13);
+    x_13 = mul_add(l_13_5, -x_5, x_13);
+    x_14 = mul_add(l_14_0, -x_0, x_14);
+    x_14 = mul_add(l_14_1, -x_1, x_14);
+    x_14 = mul_add(l_14_2, -x_2, x_14);
+    x_14 = mul_add(l_14_3, -x_3, x_14);
+    x_14 = mul_add(l_14_4, -x_4, x_14);
+    x_14 = mul_add(l_14_5, -x_5, x_14);
+    qdd[0] = x_0;
+    qdd[1] = x_1;
+    qdd[2] = x_2;
+    qdd[3] = x_3;
+    qdd[4] = x_4;
+    qdd[5] = x_5;
+    qdd[6] = x_6;
+    qdd[7] = x_7;
+    qdd[8] = x_8;
+    qdd[9] = x_9;
+    qdd[10] = x_10;
+    qdd[11] = x_11;
+    qdd[12] = x_12;
+    qdd[13] = x_13;
+    qdd[14] = x_14;
+    factor[0][0] = inv_d_0_2;
+    factor[0][1] = 0.0;
+    factor[0][2] = 0.0;
+    factor[0][3] = 0.0;
+    factor[0][4] = 0.0;
+    factor[0][5] = 0.0;
+    factor[0][6] = 0.0;
+    factor[0][7] = 0.0;
+    factor[0][8] = 0.0;
+    factor[0][9] = 0.0;
+    factor[0][10] = 0.0;
+    factor[0][11] = 0.0;
+    factor[0][12] = 0.0;
+    factor[0][13] = 0.0;
+    factor[0][14] = 0.0;
+    factor[1][0] = l_1_0;
+    factor[1][1] = inv_d_1;
+    factor[1][2] = 0.0;
+    factor[1][3] = 0.0;
+    factor[1][4] = 0.0;
+    factor[1][5] = 0.0;
+    factor[1][6] = 0.0;
+    factor[1][7] = 0.0;
+    factor[1][8] = 0.0;
+    factor[1][9] = 0.0;
+    factor[1][10] = 0.0;
+    factor[1][11] = 0.0;
+    factor[1][12] = 0.0;
+    factor[1][13] = 0.0;
+    factor[1][14] = 0.0;
+    factor[2][0] = l_2_0;
+    factor[2][1] = l_2_1;
+    factor[2][2] = inv_d_2;
+    factor[2][3] = 0.0;
+    factor[2][4] = 0.0;
+    factor[2][5] = 0.0;
+    factor[2][6] = 0.0;
+    factor[2][7] = 0.0;
+    factor[2][8] = 0.0;
+    factor[2][9] = 0.0;
+    factor[2][10] = 0.0;
+    factor[2][11] = 0.0;
+    factor[2][12] = 0.0;
+    factor[2][13] = 0.0;
+    factor[2][14] = 0.0;
+    factor[3][0] = l_3_0;
+    factor[3][1] = l_3_1;
+    factor[3][2] = l_3_2;
+    factor[3][3] = inv_d_3;
+    factor[3][4] = 0.0;
+    factor[3][5] = 0.0;
+    factor[3][6] = 0.0;
+    factor[3][7] = 0.0;
+    factor[3][8] = 0.0;
+    factor[3][9] = 0.0;
+    factor[3][10] = 0.0;
+    factor[3][11] = 0.0;
+    factor[3][12] = 0.0;
+    factor[3][13] = 0.0;
+    factor[3][14] = 0.0;
+    factor[4][0] = l_4_0;
+    factor[4][1] = l_4_1;
+    factor[4][2] = l_4_2;
+    factor[4][3] = l_4_3;
+    factor[4][4] = inv_d_4;
+    factor[4][5] = 0.0;
+    factor[4][6] = 0.0;
+    factor[4][7] = 0.0;
+    factor[4][8] = 0.0;
+    factor[4][9] = 0.0;
+    factor[4][10] = 0.0;
+    factor[4][11] = 0.0;
+    factor[4][12] = 0.0;
+    factor[4][13] = 0.0;
+    factor[4][14] = 0.0;
+    factor[5][0] = l_5_0;
+    factor[5][1] = l_5_1;
+    factor[5][2] = l_5_2;
+    factor[5][3] = l_5_3;
+    factor[5][4] = l_5_4;
+    factor[5][5] = inv_d_5;
+    factor[5][6] = 0.0;
+    factor[5][7] = 0.0;
+    factor[5][8] = 0.0;
+    factor[5][9] = 0.0;
+    factor[5][10] = 0.0;
+    factor[5][11] = 0.0;
+    factor[5][12] = 0.0;
+    factor[5][13] = 0.0;
+    factor[5][14] = 0.0;
+    factor[6][0] = l_6_0;
+    factor[6][1] = l_6_1;
+    factor[6][2] = l_6_2;
+    factor[6][3] = l_6_3;
+    factor[6][4] = l_6_4;
+    factor[6][5] = l_6_5;
+    factor[6][6] = inv_d_6;
+    factor[6][7] = 0.0;
+    factor[6][8] = 0.0;
+    factor[6][9] = 0.0;
+    factor[6][10] = 0.0;
+    factor[6][11] = 0.0;
+    factor[6][12] = 0.0;
+    factor[6][13] = 0.0;
+    factor[6][14] = 0.0;
+    factor[7][0] = l_7_0;
+    factor[7][1] = l_7_1;
+    factor[7][2] = l_7_2;
+    factor[7][3] = l_7_3;
+    factor[7][4] = l_7_4;
+    factor[7][5] = l_7_5;
+    factor[7][6] = 0.0;
+    factor[7][7] = inv_d_7;
+    factor[7][8] = 0.0;
+    factor[7][9] = 0.0;
+    factor[7][10] = 0.0;
+    factor[7][11] = 0.0;
+    factor[7][12] = 0.0;
+    factor[7][13] = 0.0;
+    factor[7][14] = 0.0;
+    factor[8][0] = l_8_0;
+    factor[8][1] = l_8_1;
+    factor[8][2] = l_8_2;
+    factor[8][3] = l_8_3;
+    factor[8][4] = l_8_4;
+    factor[8][5] = l_8_5;
+    factor[8][6] = 0.0;
+    factor[8][7] = 0.0;
+    factor[8][8] = inv_d_8;
+    factor[8][9] = 0.0;
+    factor[8][10] = 0.0;
+    factor[8][11] = 0.0;
+    factor[8][12] = 0.0;
+    factor[8][13] = 0.0;
+    factor[8][14] = 0.0;
+    factor[9][0] = l_9_0;
+    factor[9][1] = l_9_1;
+    factor[9][2] = l_9_2;
+    factor[9][3] = l_9_3;
+    factor[9][4] = l_9_4;
+    factor[9][5] = l_9_5;
+    factor[9][6] = 0.0;
+    factor[9][7] = 0.0;
+    factor[9][8] = 0.0;
+    factor[9][9] = inv_d_9;
+    factor[9][10] = 0.0;
+    factor[9][11] = 0.0;
+    factor[9][12] = 0.0;
+    factor[9][13] = 0.0;
+    factor[9][14] = 0.0;
+    factor[10][0] = l_10_0;
+    factor[10][1] = l_10_1;
+    factor[10][2] = l_10_2;
+    factor[10][3] = l_10_3;
+    factor[10][4] = l_10_4;
+    factor[10][5] = l_10_5;
+    factor[10][6] = 0.0;
+    factor[10][7] = 0.0;
+    factor[10][8] = 0.0;
+    factor[10][9] = 0.0;
+    factor[10][10] = inv_d_10;
+    factor[10][11] = 0.0;
+    factor[10][12] = 0.0;
+    factor[10][13] = 0.0;
+    factor[10][14] = 0.0;
+    factor[11][0] = l_11_0;
+    factor[11][1] = l_11_1;
+    factor[11][2] = l_11_2;
+    factor[11][3] = l_11_3;
+    factor[11][4] = l_11_4;
+    factor[11][5] = l_11_5;
+    factor[11][6] = 0.0;
+    factor[11][7] = 0.0;
+    factor[11][8] = 0.0;
+    factor[11][9] = 0.0;
+    factor[11][10] = 0.0;
+    factor[11][11] = inv_d_11;
+    factor[11][12] = 0.0;
+    factor[11][13] = 0.0;
+    factor[11][14] = 0.0;
+    factor[12][0] = l_12_0;
+    factor[12][1] = l_12_1;
+    factor[12][2] = l_12_2;
+    factor[12][3] = l_12_3;
+    factor[12][4] = l_12_4;
+    factor[12][5] = l_12_5;
+    factor[12][6] = 0.0;
+    factor[12][7] = 0.0;
+    factor[12][8] = 0.0;
+    factor[12][9] = 0.0;
+    factor[12][10] = 0.0;
+    factor[12][11] = 0.0;
+    factor[12][12] = inv_d_12;
+    factor[12][13] = 0.0;
+    factor[12][14] = 0.0;
+    factor[13][0] = l_13_0;
+    factor[13][1] = l_13_1;
+    factor[13][2] = l_13_2;
+    factor[13][3] = l_13_3;
+    factor[13][4] = l_13_4;
+    factor[13][5] = l_13_5;
+    factor[13][6] = 0.0;
+    factor[13][7] = 0.0;
+    factor[13][8] = 0.0;
+    factor[13][9] = 0.0;
+    factor[13][10] = 0.0;
+    factor[13][11] = 0.0;
+    factor[13][12] = 0.0;
+    factor[13][13] = inv_d_13;
+    factor[13][14] = 0.0;
+    factor[14][0] = l_14_0;
+    factor[14][1] = l_14_1;
+    factor[14][2] = l_14_2;
+    factor[14][3] = l_14_3;
+    factor[14][4] = l_14_4;
+    factor[14][5] = l_14_5;
+    factor[14][6] = 0.0;
+    factor[14][7] = 0.0;
+    factor[14][8] = 0.0;
+    factor[14][9] = 0.0;
+    factor[14][10] = 0.0;
+    factor[14][11] = 0.0;
+    factor[14][12] = 0.0;
+    factor[14][13] = 0.0;
+    factor[14][14] = inv_d_14;
 }
 
 /// The suspension's corners one by one: `loads[i] = K δ + C δ̇`, the force of corner `i`'s spring-damper on the platform along the vertical (paper eqs 15-18; `wheel_loads`), and `rows[i] = ∂z_i/∂q`, the vertical row of the Jacobian of its upper point. The corner's part of `C + G` is `-loads[i] rows[i]`: a unilateral corner whose wheel is off the road (its load would be negative) is taken out by adding `loads[i] rows[i]` to `C + G`, or `-loads[i] rows[i]` to `tau`.

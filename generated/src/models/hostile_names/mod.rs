@@ -5,7 +5,7 @@
 // Road corners (R = 2): front, rear
 // Parameters: 116 fields of `Params`, structural zeros folded
 // Functions: in dynamics.rs, kinematics.rs, derivatives.rs, each file with the operation counts of its own
-// Content sha256: 4d932fa2ee4a6b3ece0c701a222948b01ca301b107215726fd7ad9c6024e8b54
+// Content sha256: c36145ada668817d635155d7cd2f882d6fa776afeb8ea4b1ce4eac2a857672f4
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `hostile_names` (paper eq. 33), generated from its model file.
 #![allow(clippy::approx_constant)]
@@ -792,6 +792,7 @@ pub use dynamics::{
     dynamics_terms,
     inverse_dynamics,
     forward_dynamics,
+    forward_dynamics_and_factor,
     suspension,
 };
 

@@ -5,18 +5,19 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 80 fields of `Params`, structural zeros folded
 // Operation counts:
-//   mass_matrix         730 add   935 mul   0 div  18 sin/cos
-//   velocity_terms      530 add   708 mul   0 div  18 sin/cos
-//   gravity_terms       165 add   226 mul   0 div  16 sin/cos
-//   platform_jacobian     0 add     2 mul   0 div   4 sin/cos
-//   kinetic_energy      193 add   270 mul   0 div  18 sin/cos
-//   potential_energy    106 add   134 mul   0 div  16 sin/cos
-//   dissipation          27 add    48 mul   0 div   4 sin/cos
-//   dynamics_terms     1327 add  1734 mul   0 div  18 sin/cos
-//   inverse_dynamics    598 add   775 mul   0 div  18 sin/cos
-//   forward_dynamics   1766 add  2230 mul  12 div  18 sin/cos
-//   suspension           60 add    76 mul   0 div   4 sin/cos
-// Content sha256: 221ac9c04f36e91853090eb126e146d95c7b69181557580fb663ffef2c84bab6
+//   mass_matrix                   730 add   935 mul   0 div  18 sin/cos
+//   velocity_terms                530 add   708 mul   0 div  18 sin/cos
+//   gravity_terms                 165 add   226 mul   0 div  16 sin/cos
+//   platform_jacobian               0 add     2 mul   0 div   4 sin/cos
+//   kinetic_energy                193 add   270 mul   0 div  18 sin/cos
+//   potential_energy              106 add   134 mul   0 div  16 sin/cos
+//   dissipation                    27 add    48 mul   0 div   4 sin/cos
+//   dynamics_terms               1327 add  1734 mul   0 div  18 sin/cos
+//   inverse_dynamics              598 add   775 mul   0 div  18 sin/cos
+//   forward_dynamics             1766 add  2230 mul  12 div  18 sin/cos
+//   forward_dynamics_and_factor  1766 add  2230 mul  12 div  18 sin/cos
+//   suspension                     60 add    76 mul   0 div   4 sin/cos
+// Content sha256: 2abf8e42aba82110198479b2f53e401c2ab71e204d6d199d8e9a883c29513aab
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -11493,6 +11494,3290 @@ pub fn forward_dynamics(
     qdd[9] = x_9;
     qdd[10] = x_10;
     qdd[11] = x_11;
+}
+
+/// `forward_dynamics` and the factors of its `H = Lᵀ D L` (unit lower `L`, factored from the last coordinate to the first, skipping the structural zeros): `factor[k][i] = L[k][i]` below the diagonal, `factor[k][k] = 1 / D[k]`, zeros above. More solves with the same `H` (`runtime::solve_with_factor`) then cost `DOF²` multiply-adds each: the `H⁻¹ Jcᵀ` of the constrained dynamics (`runtime::constrained_forward_dynamics`).
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub fn forward_dynamics_and_factor(
+    p: &Params,
+    q: &[f64; DOF],
+    qd: &[f64; DOF],
+    tau: &[f64; DOF],
+    road: &[f64; CORNERS],
+    road_rate: &[f64; CORNERS],
+    qdd: &mut [f64; DOF],
+    factor: &mut [[f64; DOF]; DOF],
+) {
+    let z = q[2];
+    let yaw = q[3];
+    let roll = q[4];
+    let pitch = q[5];
+    let jaco_j2s6s200_joint_1 = q[6];
+    let jaco_j2s6s200_joint_2 = q[7];
+    let jaco_j2s6s200_joint_3 = q[8];
+    let jaco_j2s6s200_joint_4 = q[9];
+    let jaco_j2s6s200_joint_5 = q[10];
+    let jaco_j2s6s200_joint_6 = q[11];
+    let z_dot = qd[2];
+    let yaw_dot = qd[3];
+    let roll_dot = qd[4];
+    let pitch_dot = qd[5];
+    let jaco_j2s6s200_joint_1_dot = qd[6];
+    let jaco_j2s6s200_joint_2_dot = qd[7];
+    let jaco_j2s6s200_joint_3_dot = qd[8];
+    let jaco_j2s6s200_joint_4_dot = qd[9];
+    let jaco_j2s6s200_joint_5_dot = qd[10];
+    let jaco_j2s6s200_joint_6_dot = qd[11];
+    let h_front_left = road[0];
+    let h_front_right = road[1];
+    let h_rear_left = road[2];
+    let h_rear_right = road[3];
+    let hd_front_left = road_rate[0];
+    let hd_front_right = road_rate[1];
+    let hd_rear_left = road_rate[2];
+    let hd_rear_right = road_rate[3];
+    let tau_x = tau[0];
+    let tau_y = tau[1];
+    let tau_z = tau[2];
+    let tau_yaw = tau[3];
+    let tau_roll = tau[4];
+    let tau_pitch = tau[5];
+    let tau_jaco_j2s6s200_joint_1 = tau[6];
+    let tau_jaco_j2s6s200_joint_2 = tau[7];
+    let tau_jaco_j2s6s200_joint_3 = tau[8];
+    let tau_jaco_j2s6s200_joint_4 = tau[9];
+    let tau_jaco_j2s6s200_joint_5 = tau[10];
+    let tau_jaco_j2s6s200_joint_6 = tau[11];
+    let (s_yaw, c_yaw) = sincos(yaw);
+    let (s_roll, c_roll) = sincos(roll);
+    let t0 = roll_dot * c_roll;
+    let t1 = roll_dot * s_roll;
+    let t2 = p.gravity_z * s_roll;
+    let (s_pitch, c_pitch) = sincos(pitch);
+    let t3 = c_roll * c_pitch;
+    let t4 = s_roll * c_pitch;
+    let t5 = c_roll * s_pitch;
+    let t6 = s_roll * s_pitch;
+    let w_platform_x = mul_add(yaw_dot, -t5, roll_dot * c_pitch);
+    let w_platform_z = mul_add(yaw_dot, t3, roll_dot * s_pitch);
+    let t7 = w_platform_x * w_platform_z;
+    let w_platform_y = mul_add(yaw_dot, s_roll, pitch_dot);
+    let t8 = w_platform_z * w_platform_y;
+    let t9 = w_platform_x * w_platform_y;
+    let t10 = w_platform_y * w_platform_y;
+    let t11 = p.gravity_z * t5;
+    let t12 = p.gravity_z * t3;
+    let t13 = s_pitch * p.front_left_point_x;
+    let t14 = c_pitch * p.front_left_point_z;
+    let t15 = s_pitch * p.front_right_point_x;
+    let t16 = c_pitch * p.front_right_point_z;
+    let t17 = s_pitch * p.rear_left_point_x;
+    let t18 = c_pitch * p.rear_left_point_z;
+    let t19 = s_pitch * p.rear_right_point_x;
+    let t20 = c_pitch * p.rear_right_point_z;
+    let t21 = p.jaco_mount_z * p.jaco_mount_z;
+    let t22 = mul_add(w_platform_x, -p.jaco_mount_z, w_platform_z * p.jaco_mount_x);
+    let (s_jaco_j2s6s200_joint_1, c_jaco_j2s6s200_joint_1) = sincos(jaco_j2s6s200_joint_1);
+    let t23 = mul_add(
+        -0.0000000000048965888601467475,
+        c_jaco_j2s6s200_joint_1,
+        -s_jaco_j2s6s200_joint_1,
+    );
+    let t24 = mul_add(
+        0.0000000000048965888601467475,
+        s_jaco_j2s6s200_joint_1,
+        -c_jaco_j2s6s200_joint_1,
+    );
+    let t25 = -t23;
+    let w_jaco_j2s6s200_joint_1_x = mul_add(
+        0.00000000000020682310711021444 * w_platform_z,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(w_platform_y, t24, w_platform_x * t23),
+    );
+    let t26 = w_jaco_j2s6s200_joint_1_x * w_jaco_j2s6s200_joint_1_x;
+    let w_jaco_j2s6s200_joint_1_y = mul_add(
+        0.00000000000020682310711021444 * w_platform_z,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(w_platform_y, t25, w_platform_x * t24),
+    );
+    let t27 = w_jaco_j2s6s200_joint_1_x * w_jaco_j2s6s200_joint_1_y;
+    let w_jaco_j2s6s200_joint_1_z = jaco_j2s6s200_joint_1_dot
+        + mul_add(
+            0.00000000000020682310711021444,
+            -w_platform_y,
+            mul_add(-0.0000000000000000000000010127277222968137, w_platform_x, -w_platform_z),
+        );
+    let t28 = w_jaco_j2s6s200_joint_1_x * w_jaco_j2s6s200_joint_1_z;
+    let t29 = w_jaco_j2s6s200_joint_1_y * w_jaco_j2s6s200_joint_1_z;
+    let t30 = mul_add(
+        0.00000000000020682310711021444 * t12,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t11, -t23, t24 * t2),
+    );
+    let t31 = mul_add(
+        0.00000000000020682310711021444 * t12,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t11, -t24, t25 * t2),
+    );
+    let t32 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        t11,
+        mul_add(-0.00000000000020682310711021444, t2, -t12),
+    );
+    let t33 = p.jaco_j2s6s200_joint_1_mass * p.jaco_j2s6s200_joint_1_com_y;
+    let t34 = p.jaco_j2s6s200_joint_1_mass * p.jaco_j2s6s200_joint_1_com_z;
+    let t35 = p.jaco_j2s6s200_joint_2_origin_z * p.jaco_j2s6s200_joint_2_origin_z;
+    let (s_jaco_j2s6s200_joint_2, c_jaco_j2s6s200_joint_2) = sincos(jaco_j2s6s200_joint_2);
+    let t36 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_2,
+        -c_jaco_j2s6s200_joint_2,
+    );
+    let t37 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_2,
+        s_jaco_j2s6s200_joint_2,
+    );
+    let t38 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_2,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2,
+    );
+    let t39 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_2,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2,
+    );
+    let w_jaco_j2s6s200_joint_2_x = mul_add(
+        w_jaco_j2s6s200_joint_1_z,
+        -s_jaco_j2s6s200_joint_2,
+        mul_add(w_jaco_j2s6s200_joint_1_y, t38, w_jaco_j2s6s200_joint_1_x * t36),
+    );
+    let t40 = w_jaco_j2s6s200_joint_2_x * w_jaco_j2s6s200_joint_2_x;
+    let w_jaco_j2s6s200_joint_2_y = mul_add(
+        w_jaco_j2s6s200_joint_1_z,
+        -c_jaco_j2s6s200_joint_2,
+        mul_add(w_jaco_j2s6s200_joint_1_y, t39, w_jaco_j2s6s200_joint_1_x * t37),
+    );
+    let t41 = w_jaco_j2s6s200_joint_2_x * w_jaco_j2s6s200_joint_2_y;
+    let w_jaco_j2s6s200_joint_2_z = jaco_j2s6s200_joint_2_dot
+        + mul_add(
+            0.0000000000048965888601467475,
+            w_jaco_j2s6s200_joint_1_z,
+            mul_add(
+                0.00000000000020682310711021444,
+                w_jaco_j2s6s200_joint_1_x,
+                -w_jaco_j2s6s200_joint_1_y,
+            ),
+        );
+    let t42 = w_jaco_j2s6s200_joint_2_x * w_jaco_j2s6s200_joint_2_z;
+    let t43 = w_jaco_j2s6s200_joint_2_y * w_jaco_j2s6s200_joint_2_z;
+    let t44 = mul_add(
+        w_jaco_j2s6s200_joint_1_z,
+        -p.jaco_j2s6s200_joint_2_origin_y,
+        w_jaco_j2s6s200_joint_1_y * p.jaco_j2s6s200_joint_2_origin_z,
+    );
+    let t45 = mul_add(t32, -s_jaco_j2s6s200_joint_2, mul_add(t31, t38, t30 * t36));
+    let t46 = mul_add(t32, -c_jaco_j2s6s200_joint_2, mul_add(t31, t39, t30 * t37));
+    let t47 = mul_add(
+        0.0000000000048965888601467475,
+        t32,
+        mul_add(0.00000000000020682310711021444, t30, -t31),
+    );
+    let t48 = p.jaco_j2s6s200_joint_2_mass * p.jaco_j2s6s200_joint_2_com_y;
+    let t49 = p.jaco_j2s6s200_joint_2_mass * p.jaco_j2s6s200_joint_2_com_z;
+    let (s_jaco_j2s6s200_joint_3, c_jaco_j2s6s200_joint_3) = sincos(jaco_j2s6s200_joint_3);
+    let w_jaco_j2s6s200_joint_3_x = mul_add(
+        0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_2_z,
+        c_jaco_j2s6s200_joint_3,
+        mul_add(
+            w_jaco_j2s6s200_joint_2_x,
+            -c_jaco_j2s6s200_joint_3,
+            w_jaco_j2s6s200_joint_2_y * s_jaco_j2s6s200_joint_3,
+        ),
+    );
+    let t50 = w_jaco_j2s6s200_joint_3_x * w_jaco_j2s6s200_joint_3_x;
+    let w_jaco_j2s6s200_joint_3_y = mul_add(
+        0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_2_z,
+        -s_jaco_j2s6s200_joint_3,
+        mul_add(
+            w_jaco_j2s6s200_joint_2_y,
+            c_jaco_j2s6s200_joint_3,
+            w_jaco_j2s6s200_joint_2_x * s_jaco_j2s6s200_joint_3,
+        ),
+    );
+    let t51 = w_jaco_j2s6s200_joint_3_x * w_jaco_j2s6s200_joint_3_y;
+    let w_jaco_j2s6s200_joint_3_z = jaco_j2s6s200_joint_3_dot
+        + mul_add(
+            -0.00000000000020682310711021444,
+            w_jaco_j2s6s200_joint_2_x,
+            -w_jaco_j2s6s200_joint_2_z,
+        );
+    let t52 = w_jaco_j2s6s200_joint_3_x * w_jaco_j2s6s200_joint_3_z;
+    let t53 = w_jaco_j2s6s200_joint_3_y * w_jaco_j2s6s200_joint_3_z;
+    let t54 = mul_add(
+        0.00000000000020682310711021444 * t47,
+        c_jaco_j2s6s200_joint_3,
+        mul_add(t45, -c_jaco_j2s6s200_joint_3, t46 * s_jaco_j2s6s200_joint_3),
+    );
+    let t55 = mul_add(
+        0.00000000000020682310711021444 * t47,
+        -s_jaco_j2s6s200_joint_3,
+        mul_add(t46, c_jaco_j2s6s200_joint_3, t45 * s_jaco_j2s6s200_joint_3),
+    );
+    let t56 = mul_add(-0.00000000000020682310711021444, t45, -t47);
+    let t57 = p.jaco_j2s6s200_joint_3_mass * p.jaco_j2s6s200_joint_3_com_y;
+    let t58 = p.jaco_j2s6s200_joint_3_mass * p.jaco_j2s6s200_joint_3_com_z;
+    let t59 = p.jaco_j2s6s200_joint_4_origin_z * p.jaco_j2s6s200_joint_4_origin_z;
+    let (s_jaco_j2s6s200_joint_4, c_jaco_j2s6s200_joint_4) = sincos(jaco_j2s6s200_joint_4);
+    let t60 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_4,
+        -c_jaco_j2s6s200_joint_4,
+    );
+    let t61 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_4,
+        s_jaco_j2s6s200_joint_4,
+    );
+    let t62 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_4,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4,
+    );
+    let t63 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_4,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4,
+    );
+    let w_jaco_j2s6s200_joint_4_x = mul_add(
+        w_jaco_j2s6s200_joint_3_z,
+        -s_jaco_j2s6s200_joint_4,
+        mul_add(w_jaco_j2s6s200_joint_3_y, t62, w_jaco_j2s6s200_joint_3_x * t60),
+    );
+    let t64 = w_jaco_j2s6s200_joint_4_x * w_jaco_j2s6s200_joint_4_x;
+    let w_jaco_j2s6s200_joint_4_y = mul_add(
+        w_jaco_j2s6s200_joint_3_z,
+        -c_jaco_j2s6s200_joint_4,
+        mul_add(w_jaco_j2s6s200_joint_3_y, t63, w_jaco_j2s6s200_joint_3_x * t61),
+    );
+    let t65 = w_jaco_j2s6s200_joint_4_x * w_jaco_j2s6s200_joint_4_y;
+    let w_jaco_j2s6s200_joint_4_z = jaco_j2s6s200_joint_4_dot
+        + mul_add(
+            0.0000000000048965888601467475,
+            w_jaco_j2s6s200_joint_3_z,
+            mul_add(
+                0.00000000000020682310711021444,
+                w_jaco_j2s6s200_joint_3_x,
+                -w_jaco_j2s6s200_joint_3_y,
+            ),
+        );
+    let t66 = w_jaco_j2s6s200_joint_4_x * w_jaco_j2s6s200_joint_4_z;
+    let t67 = w_jaco_j2s6s200_joint_4_y * w_jaco_j2s6s200_joint_4_z;
+    let t68 = mul_add(
+        w_jaco_j2s6s200_joint_3_z,
+        -p.jaco_j2s6s200_joint_4_origin_y,
+        w_jaco_j2s6s200_joint_3_y * p.jaco_j2s6s200_joint_4_origin_z,
+    );
+    let t69 = mul_add(t56, -s_jaco_j2s6s200_joint_4, mul_add(t55, t62, t54 * t60));
+    let t70 = mul_add(t56, -c_jaco_j2s6s200_joint_4, mul_add(t55, t63, t54 * t61));
+    let t71 = mul_add(
+        0.0000000000048965888601467475,
+        t56,
+        mul_add(0.00000000000020682310711021444, t54, -t55),
+    );
+    let t72 = p.jaco_j2s6s200_joint_4_mass * p.jaco_j2s6s200_joint_4_com_y;
+    let t73 = p.jaco_j2s6s200_joint_4_mass * p.jaco_j2s6s200_joint_4_com_z;
+    let (s_jaco_j2s6s200_joint_5, c_jaco_j2s6s200_joint_5) = sincos(jaco_j2s6s200_joint_5);
+    let t74 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_5,
+        -c_jaco_j2s6s200_joint_5,
+    );
+    let t75 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_5,
+        s_jaco_j2s6s200_joint_5,
+    );
+    let t76 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_5,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5,
+    );
+    let t77 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_5,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5,
+    );
+    let w_jaco_j2s6s200_joint_5_x = mul_add(
+        w_jaco_j2s6s200_joint_4_z,
+        s_jaco_j2s6s200_joint_5,
+        mul_add(w_jaco_j2s6s200_joint_4_y, t76, w_jaco_j2s6s200_joint_4_x * t74),
+    );
+    let t78 = w_jaco_j2s6s200_joint_5_x * w_jaco_j2s6s200_joint_5_x;
+    let w_jaco_j2s6s200_joint_5_y = mul_add(
+        w_jaco_j2s6s200_joint_4_z,
+        c_jaco_j2s6s200_joint_5,
+        mul_add(w_jaco_j2s6s200_joint_4_y, t77, w_jaco_j2s6s200_joint_4_x * t75),
+    );
+    let t79 = w_jaco_j2s6s200_joint_5_x * w_jaco_j2s6s200_joint_5_y;
+    let w_jaco_j2s6s200_joint_5_z = jaco_j2s6s200_joint_5_dot
+        + mul_add(
+            0.0000000000048965888601467475,
+            w_jaco_j2s6s200_joint_4_z,
+            mul_add(
+                -0.00000000000020682310711021444,
+                w_jaco_j2s6s200_joint_4_x,
+                w_jaco_j2s6s200_joint_4_y,
+            ),
+        );
+    let t80 = w_jaco_j2s6s200_joint_5_x * w_jaco_j2s6s200_joint_5_z;
+    let t81 = w_jaco_j2s6s200_joint_5_y * w_jaco_j2s6s200_joint_5_z;
+    let t82 = mul_add(t71, s_jaco_j2s6s200_joint_5, mul_add(t70, t76, t69 * t74));
+    let t83 = mul_add(t71, c_jaco_j2s6s200_joint_5, mul_add(t70, t77, t69 * t75));
+    let t84 = mul_add(
+        0.0000000000048965888601467475,
+        t71,
+        mul_add(-0.00000000000020682310711021444, t69, t70),
+    );
+    let t85 = p.jaco_j2s6s200_joint_5_mass * p.jaco_j2s6s200_joint_5_com_y;
+    let t86 = p.jaco_j2s6s200_joint_5_mass * p.jaco_j2s6s200_joint_5_com_z;
+    let (s_jaco_j2s6s200_joint_6, c_jaco_j2s6s200_joint_6) = sincos(jaco_j2s6s200_joint_6);
+    let t87 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        s_jaco_j2s6s200_joint_6,
+        -c_jaco_j2s6s200_joint_6,
+    );
+    let t88 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        c_jaco_j2s6s200_joint_6,
+        s_jaco_j2s6s200_joint_6,
+    );
+    let t89 = mul_add(
+        0.0000000000048965888601467475,
+        -s_jaco_j2s6s200_joint_6,
+        -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_6,
+    );
+    let t90 = mul_add(
+        0.00000000000020682310711021444,
+        s_jaco_j2s6s200_joint_6,
+        -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_6,
+    );
+    let w_jaco_j2s6s200_joint_6_x = mul_add(
+        w_jaco_j2s6s200_joint_5_z,
+        -s_jaco_j2s6s200_joint_6,
+        mul_add(w_jaco_j2s6s200_joint_5_y, t89, w_jaco_j2s6s200_joint_5_x * t87),
+    );
+    let w_jaco_j2s6s200_joint_6_y = mul_add(
+        w_jaco_j2s6s200_joint_5_z,
+        -c_jaco_j2s6s200_joint_6,
+        mul_add(w_jaco_j2s6s200_joint_5_y, t90, w_jaco_j2s6s200_joint_5_x * t88),
+    );
+    let w_jaco_j2s6s200_joint_6_z = jaco_j2s6s200_joint_6_dot
+        + mul_add(
+            0.0000000000048965888601467475,
+            w_jaco_j2s6s200_joint_5_z,
+            mul_add(
+                0.00000000000020682310711021444,
+                w_jaco_j2s6s200_joint_5_x,
+                -w_jaco_j2s6s200_joint_5_y,
+            ),
+        );
+    let t91 = p.jaco_j2s6s200_joint_6_origin_y * p.jaco_j2s6s200_joint_6_mass;
+    let t92 = p.jaco_j2s6s200_joint_6_mass * p.jaco_j2s6s200_joint_6_com_x;
+    let t93 = p.jaco_j2s6s200_joint_6_mass * p.jaco_j2s6s200_joint_6_com_y;
+    let t94 = p.jaco_j2s6s200_joint_6_mass * p.jaco_j2s6s200_joint_6_com_z;
+    let t95 = mul_add(
+        w_jaco_j2s6s200_joint_1_z,
+        -p.jaco_j2s6s200_joint_1_com_y,
+        w_jaco_j2s6s200_joint_1_y * p.jaco_j2s6s200_joint_1_com_z,
+    );
+    let t96 = mul_add(
+        w_jaco_j2s6s200_joint_2_z,
+        -p.jaco_j2s6s200_joint_2_com_y,
+        w_jaco_j2s6s200_joint_2_y * p.jaco_j2s6s200_joint_2_com_z,
+    );
+    let t97 = mul_add(
+        w_jaco_j2s6s200_joint_3_z,
+        -p.jaco_j2s6s200_joint_3_com_y,
+        w_jaco_j2s6s200_joint_3_y * p.jaco_j2s6s200_joint_3_com_z,
+    );
+    let t98 = mul_add(
+        w_jaco_j2s6s200_joint_4_z,
+        -p.jaco_j2s6s200_joint_4_com_y,
+        w_jaco_j2s6s200_joint_4_y * p.jaco_j2s6s200_joint_4_com_z,
+    );
+    let t99 = mul_add(
+        w_jaco_j2s6s200_joint_5_z,
+        -p.jaco_j2s6s200_joint_5_com_y,
+        w_jaco_j2s6s200_joint_5_y * p.jaco_j2s6s200_joint_5_com_z,
+    );
+    let t100 = mul_add(
+        w_jaco_j2s6s200_joint_6_z,
+        -p.jaco_j2s6s200_joint_6_com_y,
+        w_jaco_j2s6s200_joint_6_y * p.jaco_j2s6s200_joint_6_com_z,
+    );
+    let t101 = mul_add(
+        w_jaco_j2s6s200_joint_6_x,
+        -p.jaco_j2s6s200_joint_6_com_z,
+        w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_com_x,
+    );
+    let t102 = mul_add(
+        w_jaco_j2s6s200_joint_6_y,
+        -p.jaco_j2s6s200_joint_6_com_x,
+        w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_com_y,
+    );
+    let t103 = p.front_left_stiffness * (-(z
+                + mul_add(
+                    p.front_left_point_x,
+                    -t5,
+                    mul_add(p.front_left_point_z, t3, s_roll * p.front_left_point_y),
+                ))
+            + p.front_left_free_length + h_front_left);
+    let t104 = p.front_left_damping * (hd_front_left
+            - (z_dot
+                    + (mul_add(
+                            p.front_left_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.front_left_point_z, -t5, -t1 * t14),
+                        )
+                            - mul_add(t1, -t13, pitch_dot * p.front_left_point_x * t3))));
+    let t105 = p.front_right_stiffness * (-(z
+                + mul_add(
+                    p.front_right_point_x,
+                    -t5,
+                    mul_add(p.front_right_point_z, t3, s_roll * p.front_right_point_y),
+                ))
+            + p.front_right_free_length + h_front_right);
+    let t106 = p.front_right_damping * (hd_front_right
+            - (z_dot
+                    + (mul_add(
+                            p.front_right_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.front_right_point_z, -t5, -t1 * t16),
+                        )
+                            - mul_add(t1, -t15, pitch_dot * p.front_right_point_x * t3))));
+    let t107 = p.rear_left_stiffness * (-(z
+                + mul_add(
+                    p.rear_left_point_x,
+                    -t5,
+                    mul_add(p.rear_left_point_z, t3, s_roll * p.rear_left_point_y),
+                ))
+            + p.rear_left_free_length + h_rear_left);
+    let t108 = p.rear_left_damping * (hd_rear_left
+            - (z_dot
+                    + (mul_add(
+                            p.rear_left_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.rear_left_point_z, -t5, -t1 * t18),
+                        )
+                            - mul_add(t1, -t17, pitch_dot * p.rear_left_point_x * t3))));
+    let t109 = p.rear_right_stiffness * (-(z
+                + mul_add(
+                    p.rear_right_point_x,
+                    -t5,
+                    mul_add(p.rear_right_point_z, t3, s_roll * p.rear_right_point_y),
+                ))
+            + p.rear_right_free_length + h_rear_right);
+    let t110 = p.rear_right_damping * (hd_rear_right
+            - (z_dot
+                    + (mul_add(
+                            p.rear_right_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.rear_right_point_z, -t5, -t1 * t20),
+                        )
+                            - mul_add(t1, -t19, pitch_dot * p.rear_right_point_x * t3))));
+    let t111 = t94;
+    let t112 = mul_add(s_jaco_j2s6s200_joint_6, t93, -c_jaco_j2s6s200_joint_6 * t92);
+    let t113 = mul_add(t89, -t93, t90 * t92);
+    let t114 = mul_add(t87, -t93, t88 * t92);
+    let t115 = mul_add(
+        s_jaco_j2s6s200_joint_5,
+        t114,
+        mul_add(c_jaco_j2s6s200_joint_5, t113, 0.0000000000048965888601467475 * t112),
+    );
+    let t116 = mul_add(t76, t114, mul_add(t77, t113, t112));
+    let t117 = mul_add(t74, t114, mul_add(t75, t113, -0.00000000000020682310711021444 * t112));
+    let t118 = mul_add(
+        s_jaco_j2s6s200_joint_4,
+        -t117,
+        mul_add(c_jaco_j2s6s200_joint_4, -t116, 0.0000000000048965888601467475 * t115),
+    );
+    let t119 = mul_add(t62, t117, mul_add(t63, t116, -t115));
+    let t120 = s_jaco_j2s6s200_joint_3 * t119;
+    let t121 = mul_add(t60, t117, mul_add(t61, t116, 0.00000000000020682310711021444 * t115));
+    let t122 = c_jaco_j2s6s200_joint_3 * t121;
+    let t123 = mul_add(0.00000000000020682310711021444, -(t120 - t122), -t118);
+    let t124 = mul_add(s_jaco_j2s6s200_joint_3, t121, c_jaco_j2s6s200_joint_3 * t119);
+    let t125 = mul_add(-0.00000000000020682310711021444, t118, t120) - t122;
+    let t126 = mul_add(
+        s_jaco_j2s6s200_joint_2,
+        -t125,
+        mul_add(c_jaco_j2s6s200_joint_2, -t124, 0.0000000000048965888601467475 * t123),
+    );
+    let t127 = mul_add(t38, t125, mul_add(t39, t124, -t123));
+    let t128 = mul_add(t36, t125, mul_add(t37, t124, 0.00000000000020682310711021444 * t123));
+    let t129 = mul_add(
+        0.00000000000020682310711021444,
+        -mul_add(c_jaco_j2s6s200_joint_1, -t128, s_jaco_j2s6s200_joint_1 * t127),
+        -t126,
+    );
+    let t130 = mul_add(
+        t23,
+        t128,
+        mul_add(t24, t127, -0.0000000000000000000000010127277222968137 * t126),
+    );
+    let t131 = mul_add(c_pitch, t130, s_pitch * t129);
+    let t132 = mul_add(t24, t128, mul_add(t25, t127, -0.00000000000020682310711021444 * t126));
+    let t133 = mul_add(s_pitch, -t130, c_pitch * t129);
+    let t134 = mul_add(s_roll, -t133, c_roll * t132);
+    let t135 = mul_add(p.jaco_j2s6s200_joint_6_com_z, -t93, p.jaco_j2s6s200_joint_6_inertia_yz);
+    let t136 = mul_add(p.jaco_j2s6s200_joint_6_com_z, -t92, p.jaco_j2s6s200_joint_6_inertia_xz);
+    let t137 = p.jaco_j2s6s200_joint_1_mass * mul_add(
+        p.jaco_j2s6s200_joint_1_com_z,
+        p.jaco_j2s6s200_joint_1_com_z,
+        p.jaco_j2s6s200_joint_1_com_y * p.jaco_j2s6s200_joint_1_com_y,
+    );
+    let t138 = p.jaco_j2s6s200_joint_2_mass * mul_add(
+        p.jaco_j2s6s200_joint_2_com_z,
+        p.jaco_j2s6s200_joint_2_com_z,
+        p.jaco_j2s6s200_joint_2_com_y * p.jaco_j2s6s200_joint_2_com_y,
+    );
+    let t139 = p.jaco_j2s6s200_joint_3_mass * mul_add(
+        p.jaco_j2s6s200_joint_3_com_z,
+        p.jaco_j2s6s200_joint_3_com_z,
+        p.jaco_j2s6s200_joint_3_com_y * p.jaco_j2s6s200_joint_3_com_y,
+    );
+    let t140 = p.jaco_j2s6s200_joint_4_mass * mul_add(
+        p.jaco_j2s6s200_joint_4_com_z,
+        p.jaco_j2s6s200_joint_4_com_z,
+        p.jaco_j2s6s200_joint_4_com_y * p.jaco_j2s6s200_joint_4_com_y,
+    );
+    let t141 = p.jaco_j2s6s200_joint_5_mass * mul_add(
+        p.jaco_j2s6s200_joint_5_com_z,
+        p.jaco_j2s6s200_joint_5_com_z,
+        p.jaco_j2s6s200_joint_5_com_y * p.jaco_j2s6s200_joint_5_com_y,
+    );
+    let t142 = p.jaco_j2s6s200_joint_6_mass * mul_add(
+        p.jaco_j2s6s200_joint_6_com_z,
+        p.jaco_j2s6s200_joint_6_com_z,
+        mul_add(
+            p.jaco_j2s6s200_joint_6_com_y,
+            p.jaco_j2s6s200_joint_6_com_y,
+            p.jaco_j2s6s200_joint_6_com_x * p.jaco_j2s6s200_joint_6_com_x,
+        ),
+    );
+    let t143 = mul_add(p.jaco_j2s6s200_joint_6_com_x, -t92, p.jaco_j2s6s200_joint_6_inertia_xx)
+        + t142;
+    let t144 = mul_add(p.jaco_j2s6s200_joint_6_com_y, -t92, p.jaco_j2s6s200_joint_6_inertia_xy);
+    let t145 = mul_add(p.jaco_j2s6s200_joint_6_com_y, -t93, p.jaco_j2s6s200_joint_6_inertia_yy)
+        + t142;
+    let t146 = mul_add(
+        p.jaco_j2s6s200_joint_6_com_z,
+        -t94,
+        p.jaco_j2s6s200_joint_6_inertia_zz + t142,
+    );
+    let t147 = mul_add(t88, t93, mul_add(t87, t92, 0.00000000000020682310711021444 * t111));
+    let t148 = mul_add(t90, t93, mul_add(t89, t92, -t111));
+    let t149 = mul_add(
+        c_jaco_j2s6s200_joint_6,
+        -t93,
+        mul_add(s_jaco_j2s6s200_joint_6, -t92, 0.0000000000048965888601467475 * t111),
+    );
+    let t150 = mul_add(t88, t144, mul_add(t87, t143, 0.00000000000020682310711021444 * t136));
+    let t151 = mul_add(t88, t145, mul_add(t87, t144, 0.00000000000020682310711021444 * t135));
+    let t152 = mul_add(0.00000000000020682310711021444, t146, mul_add(t87, t136, t88 * t135));
+    let t153 = mul_add(t90, t144, mul_add(t89, t143, -t136));
+    let t154 = mul_add(t90, t145, mul_add(t89, t144, -t135));
+    let t155 = mul_add(t89, t136, mul_add(t90, t135, -t146));
+    let t156 = mul_add(
+        0.0000000000048965888601467475,
+        t146,
+        mul_add(s_jaco_j2s6s200_joint_6, -t136, -c_jaco_j2s6s200_joint_6 * t135),
+    );
+    let t157 = mul_add(
+        c_jaco_j2s6s200_joint_6,
+        -t151,
+        mul_add(s_jaco_j2s6s200_joint_6, -t150, 0.0000000000048965888601467475 * t152),
+    );
+    let t158 = mul_add(
+        2.0 * p.jaco_j2s6s200_joint_6_origin_y,
+        t148,
+        p.jaco_j2s6s200_joint_6_origin_y * t91,
+    );
+    let t159 = mul_add(
+        p.jaco_j2s6s200_joint_6_origin_y,
+        -t147,
+        mul_add(t90, t151, mul_add(t89, t150, -t152)),
+    );
+    let t160 = (p.jaco_j2s6s200_joint_5_inertia_xx + t141)
+        + (mul_add(t88, t151, mul_add(t87, t150, 0.00000000000020682310711021444 * t152)) + t158);
+    let t161 = (mul_add(p.jaco_j2s6s200_joint_5_com_y, -t85, p.jaco_j2s6s200_joint_5_inertia_yy)
+            + t141)
+        + mul_add(t90, t154, mul_add(t89, t153, -t155));
+    let t162 = mul_add(
+        -p.jaco_j2s6s200_joint_5_com_z,
+        t85,
+        mul_add(
+            p.jaco_j2s6s200_joint_6_origin_y,
+            -t149,
+            mul_add(
+                c_jaco_j2s6s200_joint_6,
+                -t154,
+                mul_add(s_jaco_j2s6s200_joint_6, -t153, 0.0000000000048965888601467475 * t155),
+            ),
+        ),
+    );
+    let t163 = mul_add(
+        p.jaco_j2s6s200_joint_5_com_z,
+        -t86,
+        p.jaco_j2s6s200_joint_5_inertia_zz + t141,
+    )
+        + (mul_add(
+                c_jaco_j2s6s200_joint_6,
+                -mul_add(
+                    c_jaco_j2s6s200_joint_6,
+                    -t145,
+                    mul_add(s_jaco_j2s6s200_joint_6, -t144, 0.0000000000048965888601467475 * t135),
+                ),
+                mul_add(
+                    s_jaco_j2s6s200_joint_6,
+                    -mul_add(
+                        c_jaco_j2s6s200_joint_6,
+                        -t144,
+                        mul_add(
+                            s_jaco_j2s6s200_joint_6,
+                            -t143,
+                            0.0000000000048965888601467475 * t136,
+                        ),
+                    ),
+                    0.0000000000048965888601467475 * t156,
+                ),
+            )
+                + t158);
+    let t164 = p.jaco_j2s6s200_joint_5_mass + p.jaco_j2s6s200_joint_6_mass;
+    let t165 = p.jaco_j2s6s200_joint_5_origin_z * t164;
+    let t166 = t85 + (t148 + t91);
+    let t167 = t86 + t149;
+    let t168 = mul_add(t75, t166, mul_add(t74, t147, -0.00000000000020682310711021444 * t167));
+    let t169 = mul_add(t77, t166, mul_add(t76, t147, t167));
+    let t170 = mul_add(
+        c_jaco_j2s6s200_joint_5,
+        t166,
+        mul_add(s_jaco_j2s6s200_joint_5, t147, 0.0000000000048965888601467475 * t167),
+    );
+    let t171 = mul_add(t75, t159, mul_add(t74, t160, -0.00000000000020682310711021444 * t157));
+    let t172 = mul_add(t75, t161, mul_add(t74, t159, -0.00000000000020682310711021444 * t162));
+    let t173 = mul_add(t75, t162, mul_add(t74, t157, -0.00000000000020682310711021444 * t163));
+    let t174 = mul_add(t77, t159, mul_add(t76, t160, t157));
+    let t175 = mul_add(t77, t161, mul_add(t76, t159, t162));
+    let t176 = mul_add(t77, t162, mul_add(t76, t157, t163));
+    let t177 = mul_add(
+        c_jaco_j2s6s200_joint_5,
+        t162,
+        mul_add(s_jaco_j2s6s200_joint_5, t157, 0.0000000000048965888601467475 * t163),
+    );
+    let t178 = mul_add(t77, t172, mul_add(t76, t171, t173));
+    let t179 = 0.0000000000048965888601467475 * t177;
+    let t180 = mul_add(
+        2.0 * p.jaco_j2s6s200_joint_5_origin_z,
+        t170,
+        p.jaco_j2s6s200_joint_5_origin_z * t165,
+    );
+    let t181 = mul_add(
+        p.jaco_j2s6s200_joint_5_origin_z,
+        -t168,
+        mul_add(
+            c_jaco_j2s6s200_joint_5,
+            t172,
+            mul_add(s_jaco_j2s6s200_joint_5, t171, 0.0000000000048965888601467475 * t173),
+        ),
+    );
+    let t182 = (p.jaco_j2s6s200_joint_4_inertia_xx + t140)
+        + (mul_add(t75, t172, mul_add(t74, t171, -0.00000000000020682310711021444 * t173)) + t180);
+    let t183 = (mul_add(p.jaco_j2s6s200_joint_4_com_y, -t72, p.jaco_j2s6s200_joint_4_inertia_yy)
+            + t140)
+        + (mul_add(t77, t175, mul_add(t76, t174, t176)) + t180);
+    let t184 = mul_add(
+        -p.jaco_j2s6s200_joint_4_com_z,
+        t72,
+        mul_add(
+            p.jaco_j2s6s200_joint_5_origin_z,
+            -t169,
+            mul_add(
+                c_jaco_j2s6s200_joint_5,
+                t175,
+                mul_add(s_jaco_j2s6s200_joint_5, t174, 0.0000000000048965888601467475 * t176),
+            ),
+        ),
+    );
+    let t185 = mul_add(
+        p.jaco_j2s6s200_joint_4_com_z,
+        -t73,
+        p.jaco_j2s6s200_joint_4_inertia_zz + t140,
+    )
+        + mul_add(
+            c_jaco_j2s6s200_joint_5,
+            mul_add(
+                c_jaco_j2s6s200_joint_5,
+                t161,
+                mul_add(s_jaco_j2s6s200_joint_5, t159, 0.0000000000048965888601467475 * t162),
+            ),
+            mul_add(
+                s_jaco_j2s6s200_joint_5,
+                mul_add(
+                    c_jaco_j2s6s200_joint_5,
+                    t159,
+                    mul_add(s_jaco_j2s6s200_joint_5, t160, 0.0000000000048965888601467475 * t157),
+                ),
+                t179,
+            ),
+        );
+    let t186 = p.jaco_j2s6s200_joint_4_mass + t164;
+    let t187 = p.jaco_j2s6s200_joint_4_origin_y * t186;
+    let t188 = t72 + t169;
+    let t189 = t73 + (t170 + t165);
+    let t190 = mul_add(t61, t188, mul_add(t60, t168, 0.00000000000020682310711021444 * t189));
+    let t191 = mul_add(t63, t188, mul_add(t62, t168, -t189));
+    let t192 = mul_add(
+        c_jaco_j2s6s200_joint_4,
+        -t188,
+        mul_add(s_jaco_j2s6s200_joint_4, -t168, 0.0000000000048965888601467475 * t189),
+    );
+    let t193 = mul_add(t61, t178, mul_add(t60, t182, 0.00000000000020682310711021444 * t181));
+    let t194 = mul_add(t61, t183, mul_add(t60, t178, 0.00000000000020682310711021444 * t184));
+    let t195 = mul_add(t61, t184, mul_add(t60, t181, 0.00000000000020682310711021444 * t185));
+    let t196 = mul_add(t63, t178, mul_add(t62, t182, -t181));
+    let t197 = mul_add(t63, t183, mul_add(t62, t178, -t184));
+    let t198 = mul_add(t63, t184, mul_add(t62, t181, -t185));
+    let t199 = mul_add(
+        c_jaco_j2s6s200_joint_4,
+        -t184,
+        mul_add(s_jaco_j2s6s200_joint_4, -t181, 0.0000000000048965888601467475 * t185),
+    );
+    let t200 = p.jaco_j2s6s200_joint_4_origin_y * t191;
+    let t201 = p.jaco_j2s6s200_joint_4_origin_z * t192;
+    let t202 = mul_add(
+        2.0,
+        t200 + t201,
+        t186 * mul_add(p.jaco_j2s6s200_joint_4_origin_y, p.jaco_j2s6s200_joint_4_origin_y, t59),
+    );
+    let t203 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_y,
+        -t190,
+        mul_add(t63, t194, mul_add(t62, t193, -t195)),
+    );
+    let t204 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        -t190,
+        mul_add(
+            c_jaco_j2s6s200_joint_4,
+            -t194,
+            mul_add(s_jaco_j2s6s200_joint_4, -t193, 0.0000000000048965888601467475 * t195),
+        ),
+    );
+    let t205 = (p.jaco_j2s6s200_joint_3_inertia_xx + t139)
+        + (mul_add(t61, t194, mul_add(t60, t193, 0.00000000000020682310711021444 * t195)) + t202);
+    let t206 = (mul_add(p.jaco_j2s6s200_joint_3_com_y, -t57, p.jaco_j2s6s200_joint_3_inertia_yy)
+            + t139)
+        + (mul_add(
+                2.0,
+                -t200,
+                mul_add(
+                    p.jaco_j2s6s200_joint_4_origin_y,
+                    -t187,
+                    mul_add(t63, t197, mul_add(t62, t196, -t198)),
+                ),
+            )
+                + t202);
+    let t207 = mul_add(
+        -p.jaco_j2s6s200_joint_3_com_z,
+        t57,
+        mul_add(
+            p.jaco_j2s6s200_joint_4_origin_z,
+            -t191,
+            mul_add(
+                p.jaco_j2s6s200_joint_4_origin_y,
+                -t192,
+                mul_add(
+                    p.jaco_j2s6s200_joint_4_origin_z,
+                    -t187,
+                    mul_add(
+                        c_jaco_j2s6s200_joint_4,
+                        -t197,
+                        mul_add(
+                            s_jaco_j2s6s200_joint_4,
+                            -t196,
+                            0.0000000000048965888601467475 * t198,
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t208 = mul_add(
+        p.jaco_j2s6s200_joint_3_com_z,
+        -t58,
+        p.jaco_j2s6s200_joint_3_inertia_zz + t139,
+    )
+        + (mul_add(
+                2.0,
+                -t201,
+                mul_add(
+                    t186,
+                    -t59,
+                    mul_add(
+                        c_jaco_j2s6s200_joint_4,
+                        -mul_add(
+                            c_jaco_j2s6s200_joint_4,
+                            -t183,
+                            mul_add(
+                                s_jaco_j2s6s200_joint_4,
+                                -t178,
+                                0.0000000000048965888601467475 * t184,
+                            ),
+                        ),
+                        mul_add(
+                            s_jaco_j2s6s200_joint_4,
+                            -mul_add(
+                                c_jaco_j2s6s200_joint_4,
+                                -t178,
+                                mul_add(
+                                    s_jaco_j2s6s200_joint_4,
+                                    -t182,
+                                    0.0000000000048965888601467475 * t181,
+                                ),
+                            ),
+                            0.0000000000048965888601467475 * t199,
+                        ),
+                    ),
+                ),
+            )
+                + t202);
+    let t209 = p.jaco_j2s6s200_joint_3_mass + t186;
+    let t210 = p.jaco_j2s6s200_joint_3_origin_y * t209;
+    let t211 = t57 + (t191 + t187);
+    let t212 = t58 + mul_add(p.jaco_j2s6s200_joint_4_origin_z, t186, t192);
+    let t213 = s_jaco_j2s6s200_joint_3 * t211;
+    let t214 = c_jaco_j2s6s200_joint_3 * t190;
+    let t215 = t213 - t214;
+    let t216 = mul_add(-0.00000000000020682310711021444, t212, t215);
+    let t217 = s_jaco_j2s6s200_joint_3 * t190;
+    let t218 = c_jaco_j2s6s200_joint_3 * t211;
+    let t219 = t217 + t218;
+    let t220 = mul_add(0.00000000000020682310711021444, -(t213 - t214), -t212);
+    let t221 = s_jaco_j2s6s200_joint_3 * t203;
+    let t222 = c_jaco_j2s6s200_joint_3 * t205;
+    let t223 = mul_add(-0.00000000000020682310711021444, t204, t221) - t222;
+    let t224 = s_jaco_j2s6s200_joint_3 * t206;
+    let t225 = c_jaco_j2s6s200_joint_3 * t203;
+    let t226 = mul_add(-0.00000000000020682310711021444, t207, t224) - t225;
+    let t227 = s_jaco_j2s6s200_joint_3 * t207;
+    let t228 = c_jaco_j2s6s200_joint_3 * t204;
+    let t229 = mul_add(-0.00000000000020682310711021444, t208, t227) - t228;
+    let t230 = mul_add(s_jaco_j2s6s200_joint_3, t205, t225);
+    let t231 = mul_add(c_jaco_j2s6s200_joint_3, t206, t221);
+    let t232 = mul_add(c_jaco_j2s6s200_joint_3, t207, s_jaco_j2s6s200_joint_3 * t204);
+    let t233 = mul_add(0.00000000000020682310711021444, -(t227 - t228), -t208);
+    let t234 = s_jaco_j2s6s200_joint_3 * t226;
+    let t235 = c_jaco_j2s6s200_joint_3 * t223;
+    let t236 = mul_add(0.00000000000020682310711021444, -(t234 - t235), -t229);
+    let t237 = p.jaco_j2s6s200_joint_3_origin_y * t219;
+    let t238 = mul_add(2.0, t237, p.jaco_j2s6s200_joint_3_origin_y * t210);
+    let t239 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        -t216,
+        mul_add(c_jaco_j2s6s200_joint_3, t226, s_jaco_j2s6s200_joint_3 * t223),
+    );
+    let t240 = (p.jaco_j2s6s200_joint_2_inertia_xx + t138)
+        + ((mul_add(-0.00000000000020682310711021444, t229, t234) - t235) + t238);
+    let t241 = (mul_add(p.jaco_j2s6s200_joint_2_com_y, -t48, p.jaco_j2s6s200_joint_2_inertia_yy)
+            + t138)
+        + mul_add(c_jaco_j2s6s200_joint_3, t231, s_jaco_j2s6s200_joint_3 * t230);
+    let t242 = mul_add(
+        -p.jaco_j2s6s200_joint_2_com_z,
+        t48,
+        mul_add(
+            p.jaco_j2s6s200_joint_3_origin_y,
+            -t220,
+            mul_add(
+                0.00000000000020682310711021444,
+                mul_add(s_jaco_j2s6s200_joint_3, -t231, c_jaco_j2s6s200_joint_3 * t230),
+                -t232,
+            ),
+        ),
+    );
+    let t243 = mul_add(
+        p.jaco_j2s6s200_joint_2_com_z,
+        -t49,
+        p.jaco_j2s6s200_joint_2_inertia_zz + t138,
+    )
+        + (mul_add(
+                0.00000000000020682310711021444,
+                mul_add(
+                    s_jaco_j2s6s200_joint_3,
+                    -mul_add(0.00000000000020682310711021444, -(t224 - t225), -t207),
+                    c_jaco_j2s6s200_joint_3 * mul_add(
+                        0.00000000000020682310711021444,
+                        -(t221 - t222),
+                        -t204,
+                    ),
+                ),
+                -t233,
+            )
+                + t238);
+    let t244 = p.jaco_j2s6s200_joint_2_mass + t209;
+    let t245 = p.jaco_j2s6s200_joint_2_origin_y * t244;
+    let t246 = t48 + (t219 + t210);
+    let t247 = t49 + t220;
+    let t248 = mul_add(t37, t246, mul_add(t36, t216, 0.00000000000020682310711021444 * t247));
+    let t249 = mul_add(t39, t246, mul_add(t38, t216, -t247));
+    let t250 = mul_add(
+        c_jaco_j2s6s200_joint_2,
+        -t246,
+        mul_add(s_jaco_j2s6s200_joint_2, -t216, 0.0000000000048965888601467475 * t247),
+    );
+    let t251 = mul_add(t37, t239, mul_add(t36, t240, 0.00000000000020682310711021444 * t236));
+    let t252 = mul_add(t37, t241, mul_add(t36, t239, 0.00000000000020682310711021444 * t242));
+    let t253 = mul_add(t37, t242, mul_add(t36, t236, 0.00000000000020682310711021444 * t243));
+    let t254 = mul_add(t39, t239, mul_add(t38, t240, -t236));
+    let t255 = mul_add(t39, t241, mul_add(t38, t239, -t242));
+    let t256 = mul_add(t39, t242, mul_add(t38, t236, -t243));
+    let t257 = mul_add(
+        c_jaco_j2s6s200_joint_2,
+        -t242,
+        mul_add(s_jaco_j2s6s200_joint_2, -t236, 0.0000000000048965888601467475 * t243),
+    );
+    let t258 = p.jaco_j2s6s200_joint_2_origin_y * t249;
+    let t259 = p.jaco_j2s6s200_joint_2_origin_z * t250;
+    let t260 = mul_add(
+        2.0,
+        t258 + t259,
+        t244 * mul_add(p.jaco_j2s6s200_joint_2_origin_y, p.jaco_j2s6s200_joint_2_origin_y, t35),
+    );
+    let t261 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_y,
+        -t248,
+        mul_add(t39, t252, mul_add(t38, t251, -t253)),
+    );
+    let t262 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        -t248,
+        mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t252,
+            mul_add(s_jaco_j2s6s200_joint_2, -t251, 0.0000000000048965888601467475 * t253),
+        ),
+    );
+    let t263 = (p.jaco_j2s6s200_joint_1_inertia_xx + t137)
+        + (mul_add(t37, t252, mul_add(t36, t251, 0.00000000000020682310711021444 * t253)) + t260);
+    let t264 = (mul_add(p.jaco_j2s6s200_joint_1_com_y, -t33, p.jaco_j2s6s200_joint_1_inertia_yy)
+            + t137)
+        + (mul_add(
+                2.0,
+                -t258,
+                mul_add(
+                    p.jaco_j2s6s200_joint_2_origin_y,
+                    -t245,
+                    mul_add(t39, t255, mul_add(t38, t254, -t256)),
+                ),
+            )
+                + t260);
+    let t265 = mul_add(
+        -p.jaco_j2s6s200_joint_1_com_z,
+        t33,
+        mul_add(
+            p.jaco_j2s6s200_joint_2_origin_z,
+            -t249,
+            mul_add(
+                p.jaco_j2s6s200_joint_2_origin_y,
+                -t250,
+                mul_add(
+                    p.jaco_j2s6s200_joint_2_origin_z,
+                    -t245,
+                    mul_add(
+                        c_jaco_j2s6s200_joint_2,
+                        -t255,
+                        mul_add(
+                            s_jaco_j2s6s200_joint_2,
+                            -t254,
+                            0.0000000000048965888601467475 * t256,
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t266 = mul_add(
+        p.jaco_j2s6s200_joint_1_com_z,
+        -t34,
+        p.jaco_j2s6s200_joint_1_inertia_zz + t137,
+    )
+        + (mul_add(
+                2.0,
+                -t259,
+                mul_add(
+                    t244,
+                    -t35,
+                    mul_add(
+                        c_jaco_j2s6s200_joint_2,
+                        -mul_add(
+                            c_jaco_j2s6s200_joint_2,
+                            -t241,
+                            mul_add(
+                                s_jaco_j2s6s200_joint_2,
+                                -t239,
+                                0.0000000000048965888601467475 * t242,
+                            ),
+                        ),
+                        mul_add(
+                            s_jaco_j2s6s200_joint_2,
+                            -mul_add(
+                                c_jaco_j2s6s200_joint_2,
+                                -t239,
+                                mul_add(
+                                    s_jaco_j2s6s200_joint_2,
+                                    -t240,
+                                    0.0000000000048965888601467475 * t236,
+                                ),
+                            ),
+                            0.0000000000048965888601467475 * t257,
+                        ),
+                    ),
+                ),
+            )
+                + t260);
+    let t267 = p.jaco_j2s6s200_joint_1_mass + t244;
+    let t268 = p.jaco_mount_x * t267;
+    let t269 = p.jaco_j2s6s200_joint_1_origin_z * t267;
+    let t270 = t33 + (t249 + t245);
+    let t271 = t34 + mul_add(p.jaco_j2s6s200_joint_2_origin_z, t244, t250);
+    let t272 = t24 * t270;
+    let t273 = mul_add(t23, t248, mul_add(-0.0000000000000000000000010127277222968137, t271, t272));
+    let t274 = t24 * t248;
+    let t275 = mul_add(t25, t270, mul_add(-0.00000000000020682310711021444, t271, t274));
+    let t276 = c_roll * t275;
+    let t277 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_1, -t270, c_jaco_j2s6s200_joint_1 * t248),
+        -t271,
+    );
+    let t278 = t24 * t261;
+    let t279 = mul_add(t23, t263, mul_add(-0.0000000000000000000000010127277222968137, t262, t278));
+    let t280 = mul_add(
+        t24,
+        t264,
+        mul_add(t23, t261, -0.0000000000000000000000010127277222968137 * t265),
+    );
+    let t281 = mul_add(
+        t24,
+        t265,
+        mul_add(t23, t262, -0.0000000000000000000000010127277222968137 * t266),
+    );
+    let t282 = mul_add(t25, t261, mul_add(t24, t263, -0.00000000000020682310711021444 * t262));
+    let t283 = mul_add(t25, t264, mul_add(-0.00000000000020682310711021444, t265, t278));
+    let t284 = mul_add(t25, t265, mul_add(t24, t262, -0.00000000000020682310711021444 * t266));
+    let t285 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_1, -t265, c_jaco_j2s6s200_joint_1 * t262),
+        -t266,
+    );
+    let t286 = mul_add(
+        2.0 * p.jaco_j2s6s200_joint_1_origin_z,
+        t277,
+        p.jaco_j2s6s200_joint_1_origin_z * t269,
+    );
+    let t287 = t277 + t269;
+    let t288 = p.jaco_mount_x * t273;
+    let t289 = p.jaco_mount_z * t287;
+    let t290 = mul_add(2.0, t288 + t289, t267 * mul_add(p.jaco_mount_x, p.jaco_mount_x, t21));
+    let t291 = mul_add(
+        p.jaco_mount_x,
+        -t275,
+        mul_add(t25, t280, mul_add(t24, t279, -0.00000000000020682310711021444 * t281)),
+    );
+    let t292 = mul_add(
+        p.jaco_mount_z,
+        -t273,
+        mul_add(
+            p.jaco_mount_x,
+            -t287,
+            mul_add(
+                p.jaco_mount_z,
+                -t268,
+                mul_add(
+                    p.jaco_j2s6s200_joint_1_origin_z,
+                    -t273,
+                    mul_add(
+                        0.00000000000020682310711021444,
+                        mul_add(s_jaco_j2s6s200_joint_1, -t280, c_jaco_j2s6s200_joint_1 * t279),
+                        -t281,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let t293 = mul_add(
+        p.jaco_mount_z,
+        -t275,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            -t275,
+            mul_add(
+                0.00000000000020682310711021444,
+                mul_add(s_jaco_j2s6s200_joint_1, -t283, c_jaco_j2s6s200_joint_1 * t282),
+                -t284,
+            ),
+        ),
+    );
+    let t294 = t273 + t268;
+    let t295 = mul_add(p.jaco_mount_z, t267, t287);
+    let t296 = p.platform_inertia_xx
+        + (mul_add(
+                2.0,
+                -t288,
+                mul_add(
+                    p.jaco_mount_x,
+                    -t268,
+                    mul_add(
+                        t24,
+                        t280,
+                        mul_add(t23, t279, -0.0000000000000000000000010127277222968137 * t281),
+                    )
+                        + t286,
+                ),
+            )
+                + t290);
+    let t297 = p.platform_inertia_yy
+        + ((mul_add(t25, t283, mul_add(t24, t282, -0.00000000000020682310711021444 * t284)) + t286)
+                + t290);
+    let t298 = p.platform_inertia_zz
+        + (mul_add(
+                2.0,
+                -t289,
+                mul_add(
+                    t267,
+                    -t21,
+                    mul_add(
+                        0.00000000000020682310711021444,
+                        mul_add(
+                            s_jaco_j2s6s200_joint_1,
+                            -mul_add(
+                                0.00000000000020682310711021444,
+                                mul_add(
+                                    s_jaco_j2s6s200_joint_1,
+                                    -t264,
+                                    c_jaco_j2s6s200_joint_1 * t261,
+                                ),
+                                -t265,
+                            ),
+                            c_jaco_j2s6s200_joint_1 * mul_add(
+                                0.00000000000020682310711021444,
+                                mul_add(
+                                    s_jaco_j2s6s200_joint_1,
+                                    -t261,
+                                    c_jaco_j2s6s200_joint_1 * t263,
+                                ),
+                                -t262,
+                            ),
+                        ),
+                        -t285,
+                    ),
+                ),
+            )
+                + t290);
+    let t299 = p.platform_mass + t267;
+    let t300 = mul_add(s_pitch, t295, c_pitch * t294);
+    let t301 = mul_add(s_pitch, -t294, c_pitch * t295);
+    let t302 = s_pitch * t292;
+    let t303 = mul_add(c_pitch, t296, t302);
+    let t304 = mul_add(s_pitch, t293, c_pitch * t291);
+    let t305 = c_pitch * t292;
+    let t306 = mul_add(s_pitch, t298, t305);
+    let t307 = mul_add(s_pitch, -t291, c_pitch * t293);
+    let t308 = mul_add(s_roll, -t301, t276);
+    let t309 = mul_add(s_roll, t297, c_roll * t307);
+    let t310 = mul_add(c_roll, -t301, -s_roll * t275);
+    let t311 = -t300;
+    let t312 = s_roll * t311;
+    let t313 = mul_add(t23, -t270, t274);
+    let t314 = mul_add(t25, t248, -t272);
+    let t315 = -0.00000000000020682310711021444 * mul_add(
+        s_jaco_j2s6s200_joint_1,
+        t248,
+        c_jaco_j2s6s200_joint_1 * t270,
+    );
+    let t316 = mul_add(
+        p.jaco_mount_z,
+        -t314,
+        mul_add(p.jaco_j2s6s200_joint_1_origin_z, -t314, t281),
+    );
+    let t317 = mul_add(p.jaco_j2s6s200_joint_1_origin_z, t313, t284)
+        + mul_add(p.jaco_mount_x, -t315, p.jaco_mount_z * t313);
+    let t318 = mul_add(p.jaco_mount_x, t314, t285);
+    let t319 = mul_add(s_pitch, t315, c_pitch * t313);
+    let t320 = mul_add(s_pitch, -t313, c_pitch * t315);
+    let t321 = mul_add(s_roll, -t320, c_roll * t314);
+    let t322 = mul_add(t36, -t246, t37 * t216);
+    let t323 = mul_add(t38, -t246, t39 * t216);
+    let t324 = mul_add(c_jaco_j2s6s200_joint_2, -t216, s_jaco_j2s6s200_joint_2 * t246);
+    let t325 = t253
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t323, p.jaco_j2s6s200_joint_2_origin_y * t324);
+    let t326 = mul_add(p.jaco_j2s6s200_joint_2_origin_z, t322, t256);
+    let t327 = mul_add(p.jaco_j2s6s200_joint_2_origin_y, -t322, t257);
+    let t328 = mul_add(
+        t24,
+        t323,
+        mul_add(t23, t322, -0.0000000000000000000000010127277222968137 * t324),
+    );
+    let t329 = mul_add(t25, t323, mul_add(t24, t322, -0.00000000000020682310711021444 * t324));
+    let t330 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_1, -t323, c_jaco_j2s6s200_joint_1 * t322),
+        -t324,
+    );
+    let t331 = mul_add(
+        p.jaco_mount_z,
+        -t329,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            -t329,
+            mul_add(
+                t24,
+                t326,
+                mul_add(t23, t325, -0.0000000000000000000000010127277222968137 * t327),
+            ),
+        ),
+    );
+    let t332 = mul_add(
+        p.jaco_j2s6s200_joint_1_origin_z,
+        t328,
+        mul_add(t25, t326, mul_add(t24, t325, -0.00000000000020682310711021444 * t327)),
+    )
+        + mul_add(p.jaco_mount_x, -t330, p.jaco_mount_z * t328);
+    let t333 = mul_add(
+        p.jaco_mount_x,
+        t329,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t326, c_jaco_j2s6s200_joint_1 * t325),
+            -t327,
+        ),
+    );
+    let t334 = mul_add(s_pitch, t330, c_pitch * t328);
+    let t335 = mul_add(s_pitch, -t328, c_pitch * t330);
+    let t336 = mul_add(s_roll, -t335, c_roll * t329);
+    let t337 = -t215;
+    let t338 = -0.00000000000020682310711021444 * (t217 + t218);
+    let t339 = mul_add(p.jaco_j2s6s200_joint_3_origin_y, t338, t229);
+    let t340 = t233 - t237;
+    let t341 = mul_add(t37, t337, mul_add(t36, t219, 0.00000000000020682310711021444 * t338));
+    let t342 = mul_add(t39, t337, mul_add(t38, t219, -t338));
+    let t343 = mul_add(
+        c_jaco_j2s6s200_joint_2,
+        -t337,
+        mul_add(s_jaco_j2s6s200_joint_2, -t219, 0.0000000000048965888601467475 * t338),
+    );
+    let t344 = mul_add(t37, t232, mul_add(t36, t339, 0.00000000000020682310711021444 * t340))
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t342, p.jaco_j2s6s200_joint_2_origin_y * t343);
+    let t345 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t341,
+        mul_add(t39, t232, mul_add(t38, t339, -t340)),
+    );
+    let t346 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_y,
+        -t341,
+        mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t232,
+            mul_add(s_jaco_j2s6s200_joint_2, -t339, 0.0000000000048965888601467475 * t340),
+        ),
+    );
+    let t347 = mul_add(
+        t24,
+        t342,
+        mul_add(t23, t341, -0.0000000000000000000000010127277222968137 * t343),
+    );
+    let t348 = mul_add(t25, t342, mul_add(t24, t341, -0.00000000000020682310711021444 * t343));
+    let t349 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_1, -t342, c_jaco_j2s6s200_joint_1 * t341),
+        -t343,
+    );
+    let t350 = mul_add(
+        p.jaco_mount_z,
+        -t348,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            -t348,
+            mul_add(
+                t24,
+                t345,
+                mul_add(t23, t344, -0.0000000000000000000000010127277222968137 * t346),
+            ),
+        ),
+    );
+    let t351 = mul_add(
+        p.jaco_j2s6s200_joint_1_origin_z,
+        t347,
+        mul_add(t25, t345, mul_add(t24, t344, -0.00000000000020682310711021444 * t346)),
+    )
+        + mul_add(p.jaco_mount_x, -t349, p.jaco_mount_z * t347);
+    let t352 = mul_add(
+        p.jaco_mount_x,
+        t348,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t345, c_jaco_j2s6s200_joint_1 * t344),
+            -t346,
+        ),
+    );
+    let t353 = mul_add(s_pitch, t349, c_pitch * t347);
+    let t354 = mul_add(s_pitch, -t347, c_pitch * t349);
+    let t355 = mul_add(s_roll, -t354, c_roll * t348);
+    let t356 = mul_add(t60, -t188, t61 * t168);
+    let t357 = mul_add(t62, -t188, t63 * t168);
+    let t358 = mul_add(c_jaco_j2s6s200_joint_4, -t168, s_jaco_j2s6s200_joint_4 * t188);
+    let t359 = t195
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t357, p.jaco_j2s6s200_joint_4_origin_y * t358);
+    let t360 = mul_add(p.jaco_j2s6s200_joint_4_origin_z, t356, t198);
+    let t361 = mul_add(p.jaco_j2s6s200_joint_4_origin_y, -t356, t199);
+    let t362 = s_jaco_j2s6s200_joint_3 * t357;
+    let t363 = c_jaco_j2s6s200_joint_3 * t356;
+    let t364 = mul_add(-0.00000000000020682310711021444, t358, t362) - t363;
+    let t365 = mul_add(c_jaco_j2s6s200_joint_3, t357, s_jaco_j2s6s200_joint_3 * t356);
+    let t366 = mul_add(0.00000000000020682310711021444, -(t362 - t363), -t358);
+    let t367 = s_jaco_j2s6s200_joint_3 * t360;
+    let t368 = c_jaco_j2s6s200_joint_3 * t359;
+    let t369 = mul_add(c_jaco_j2s6s200_joint_3, t360, s_jaco_j2s6s200_joint_3 * t359);
+    let t370 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        t366,
+        mul_add(-0.00000000000020682310711021444, t361, t367) - t368,
+    );
+    let t371 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        -t364,
+        mul_add(0.00000000000020682310711021444, -(t367 - t368), -t361),
+    );
+    let t372 = mul_add(t37, t365, mul_add(t36, t364, 0.00000000000020682310711021444 * t366));
+    let t373 = mul_add(t39, t365, mul_add(t38, t364, -t366));
+    let t374 = mul_add(
+        c_jaco_j2s6s200_joint_2,
+        -t365,
+        mul_add(s_jaco_j2s6s200_joint_2, -t364, 0.0000000000048965888601467475 * t366),
+    );
+    let t375 = mul_add(t37, t369, mul_add(t36, t370, 0.00000000000020682310711021444 * t371))
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t373, p.jaco_j2s6s200_joint_2_origin_y * t374);
+    let t376 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t372,
+        mul_add(t39, t369, mul_add(t38, t370, -t371)),
+    );
+    let t377 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_y,
+        -t372,
+        mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t369,
+            mul_add(s_jaco_j2s6s200_joint_2, -t370, 0.0000000000048965888601467475 * t371),
+        ),
+    );
+    let t378 = mul_add(
+        t24,
+        t373,
+        mul_add(t23, t372, -0.0000000000000000000000010127277222968137 * t374),
+    );
+    let t379 = mul_add(t25, t373, mul_add(t24, t372, -0.00000000000020682310711021444 * t374));
+    let t380 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_1, -t373, c_jaco_j2s6s200_joint_1 * t372),
+        -t374,
+    );
+    let t381 = mul_add(
+        p.jaco_mount_z,
+        -t379,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            -t379,
+            mul_add(
+                t24,
+                t376,
+                mul_add(t23, t375, -0.0000000000000000000000010127277222968137 * t377),
+            ),
+        ),
+    );
+    let t382 = mul_add(
+        p.jaco_j2s6s200_joint_1_origin_z,
+        t378,
+        mul_add(t25, t376, mul_add(t24, t375, -0.00000000000020682310711021444 * t377)),
+    )
+        + mul_add(p.jaco_mount_x, -t380, p.jaco_mount_z * t378);
+    let t383 = mul_add(
+        p.jaco_mount_x,
+        t379,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t376, c_jaco_j2s6s200_joint_1 * t375),
+            -t377,
+        ),
+    );
+    let t384 = mul_add(s_pitch, t380, c_pitch * t378);
+    let t385 = mul_add(s_pitch, -t378, c_pitch * t380);
+    let t386 = mul_add(s_roll, -t385, c_roll * t379);
+    let t387 = mul_add(t74, -t166, t75 * t147);
+    let t388 = mul_add(t76, -t166, t77 * t147);
+    let t389 = mul_add(s_jaco_j2s6s200_joint_5, -t166, c_jaco_j2s6s200_joint_5 * t147);
+    let t390 = mul_add(p.jaco_j2s6s200_joint_5_origin_z, -t388, t173);
+    let t391 = mul_add(p.jaco_j2s6s200_joint_5_origin_z, t387, t176);
+    let t392 = mul_add(t61, t388, mul_add(t60, t387, 0.00000000000020682310711021444 * t389));
+    let t393 = mul_add(t63, t388, mul_add(t62, t387, -t389));
+    let t394 = mul_add(
+        c_jaco_j2s6s200_joint_4,
+        -t388,
+        mul_add(s_jaco_j2s6s200_joint_4, -t387, 0.0000000000048965888601467475 * t389),
+    );
+    let t395 = mul_add(t61, t391, mul_add(t60, t390, 0.00000000000020682310711021444 * t177))
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t393, p.jaco_j2s6s200_joint_4_origin_y * t394);
+    let t396 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t392,
+        mul_add(t63, t391, mul_add(t62, t390, -t177)),
+    );
+    let t397 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_y,
+        -t392,
+        mul_add(c_jaco_j2s6s200_joint_4, -t391, mul_add(s_jaco_j2s6s200_joint_4, -t390, t179)),
+    );
+    let t398 = s_jaco_j2s6s200_joint_3 * t393;
+    let t399 = c_jaco_j2s6s200_joint_3 * t392;
+    let t400 = mul_add(-0.00000000000020682310711021444, t394, t398) - t399;
+    let t401 = mul_add(c_jaco_j2s6s200_joint_3, t393, s_jaco_j2s6s200_joint_3 * t392);
+    let t402 = mul_add(0.00000000000020682310711021444, -(t398 - t399), -t394);
+    let t403 = s_jaco_j2s6s200_joint_3 * t396;
+    let t404 = c_jaco_j2s6s200_joint_3 * t395;
+    let t405 = mul_add(c_jaco_j2s6s200_joint_3, t396, s_jaco_j2s6s200_joint_3 * t395);
+    let t406 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        t402,
+        mul_add(-0.00000000000020682310711021444, t397, t403) - t404,
+    );
+    let t407 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        -t400,
+        mul_add(0.00000000000020682310711021444, -(t403 - t404), -t397),
+    );
+    let t408 = mul_add(t37, t401, mul_add(t36, t400, 0.00000000000020682310711021444 * t402));
+    let t409 = mul_add(t39, t401, mul_add(t38, t400, -t402));
+    let t410 = mul_add(
+        c_jaco_j2s6s200_joint_2,
+        -t401,
+        mul_add(s_jaco_j2s6s200_joint_2, -t400, 0.0000000000048965888601467475 * t402),
+    );
+    let t411 = mul_add(t37, t405, mul_add(t36, t406, 0.00000000000020682310711021444 * t407))
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t409, p.jaco_j2s6s200_joint_2_origin_y * t410);
+    let t412 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t408,
+        mul_add(t39, t405, mul_add(t38, t406, -t407)),
+    );
+    let t413 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_y,
+        -t408,
+        mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t405,
+            mul_add(s_jaco_j2s6s200_joint_2, -t406, 0.0000000000048965888601467475 * t407),
+        ),
+    );
+    let t414 = mul_add(
+        t24,
+        t409,
+        mul_add(t23, t408, -0.0000000000000000000000010127277222968137 * t410),
+    );
+    let t415 = mul_add(t25, t409, mul_add(t24, t408, -0.00000000000020682310711021444 * t410));
+    let t416 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_1, -t409, c_jaco_j2s6s200_joint_1 * t408),
+        -t410,
+    );
+    let t417 = mul_add(
+        p.jaco_mount_z,
+        -t415,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            -t415,
+            mul_add(
+                t24,
+                t412,
+                mul_add(t23, t411, -0.0000000000000000000000010127277222968137 * t413),
+            ),
+        ),
+    );
+    let t418 = mul_add(
+        p.jaco_j2s6s200_joint_1_origin_z,
+        t414,
+        mul_add(t25, t412, mul_add(t24, t411, -0.00000000000020682310711021444 * t413)),
+    )
+        + mul_add(p.jaco_mount_x, -t416, p.jaco_mount_z * t414);
+    let t419 = mul_add(
+        p.jaco_mount_x,
+        t415,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t412, c_jaco_j2s6s200_joint_1 * t411),
+            -t413,
+        ),
+    );
+    let t420 = mul_add(s_pitch, t416, c_pitch * t414);
+    let t421 = mul_add(s_pitch, -t414, c_pitch * t416);
+    let t422 = mul_add(s_roll, -t421, c_roll * t415);
+    let t423 = mul_add(p.jaco_j2s6s200_joint_6_origin_y, t112, t152);
+    let t424 = mul_add(-p.jaco_j2s6s200_joint_6_origin_y, t114, t156);
+    let t425 = mul_add(
+        c_jaco_j2s6s200_joint_5,
+        t155,
+        mul_add(s_jaco_j2s6s200_joint_5, t423, 0.0000000000048965888601467475 * t424),
+    );
+    let t426 = mul_add(
+        -p.jaco_j2s6s200_joint_5_origin_z,
+        t116,
+        mul_add(t75, t155, mul_add(t74, t423, -0.00000000000020682310711021444 * t424)),
+    );
+    let t427 = mul_add(
+        p.jaco_j2s6s200_joint_5_origin_z,
+        t117,
+        mul_add(t77, t155, mul_add(t76, t423, t424)),
+    );
+    let t428 = mul_add(t61, t427, mul_add(t60, t426, 0.00000000000020682310711021444 * t425))
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t119, p.jaco_j2s6s200_joint_4_origin_y * t118);
+    let t429 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t121,
+        mul_add(t63, t427, mul_add(t62, t426, -t425)),
+    );
+    let t430 = mul_add(
+        -p.jaco_j2s6s200_joint_4_origin_y,
+        t121,
+        mul_add(
+            c_jaco_j2s6s200_joint_4,
+            -t427,
+            mul_add(s_jaco_j2s6s200_joint_4, -t426, 0.0000000000048965888601467475 * t425),
+        ),
+    );
+    let t431 = s_jaco_j2s6s200_joint_3 * t429;
+    let t432 = c_jaco_j2s6s200_joint_3 * t428;
+    let t433 = mul_add(c_jaco_j2s6s200_joint_3, t429, s_jaco_j2s6s200_joint_3 * t428);
+    let t434 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        t123,
+        mul_add(-0.00000000000020682310711021444, t430, t431) - t432,
+    );
+    let t435 = mul_add(
+        -p.jaco_j2s6s200_joint_3_origin_y,
+        t125,
+        mul_add(0.00000000000020682310711021444, -(t431 - t432), -t430),
+    );
+    let t436 = mul_add(t37, t433, mul_add(t36, t434, 0.00000000000020682310711021444 * t435))
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t127, p.jaco_j2s6s200_joint_2_origin_y * t126);
+    let t437 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t128,
+        mul_add(t39, t433, mul_add(t38, t434, -t435)),
+    );
+    let t438 = mul_add(
+        -p.jaco_j2s6s200_joint_2_origin_y,
+        t128,
+        mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t433,
+            mul_add(s_jaco_j2s6s200_joint_2, -t434, 0.0000000000048965888601467475 * t435),
+        ),
+    );
+    let t439 = mul_add(
+        -p.jaco_mount_z,
+        t132,
+        mul_add(
+            -p.jaco_j2s6s200_joint_1_origin_z,
+            t132,
+            mul_add(
+                t24,
+                t437,
+                mul_add(t23, t436, -0.0000000000000000000000010127277222968137 * t438),
+            ),
+        ),
+    );
+    let t440 = mul_add(
+        p.jaco_j2s6s200_joint_1_origin_z,
+        t130,
+        mul_add(t25, t437, mul_add(t24, t436, -0.00000000000020682310711021444 * t438)),
+    )
+        + mul_add(p.jaco_mount_x, -t129, p.jaco_mount_z * t130);
+    let t441 = mul_add(
+        p.jaco_mount_x,
+        t132,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t437, c_jaco_j2s6s200_joint_1 * t436),
+            -t438,
+        ),
+    );
+    let t442 = yaw_dot * t0;
+    let t443 = yaw_dot * t1;
+    let t444 = mul_add(pitch_dot, -w_platform_z, s_pitch * t443);
+    let t445 = mul_add(pitch_dot, w_platform_x, -c_pitch * t443);
+    let t446 = mul_add(
+        p.jaco_j2s6s200_joint_1_origin_z,
+        t7,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            t442,
+            mul_add(p.jaco_mount_z, t442, mul_add(p.jaco_mount_x, -t10, -w_platform_z * t22)),
+        ),
+    );
+    let t447 = mul_add(
+        p.jaco_j2s6s200_joint_1_origin_z,
+        t8,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            -t444,
+            mul_add(p.jaco_mount_z, -t444, p.jaco_mount_x * t445)
+                + mul_add(p.jaco_mount_x, t9, p.jaco_mount_z * t8),
+        ),
+    );
+    let t448 = mul_add(-p.jaco_mount_x, t442, mul_add(p.jaco_mount_z, -t10, w_platform_x * t22))
+        + mul_add(
+            w_platform_x * w_platform_x,
+            -p.jaco_j2s6s200_joint_1_origin_z,
+            -p.jaco_j2s6s200_joint_1_origin_z * t10,
+        );
+    let t449 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t444,
+        mul_add(-0.00000000000020682310711021444, t442, -t445),
+    );
+    let t450 = mul_add(
+        jaco_j2s6s200_joint_1_dot,
+        w_jaco_j2s6s200_joint_1_y,
+        mul_add(
+            0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
+            t445,
+            mul_add(t23, t444, t24 * t442),
+        ),
+    );
+    let t451 = mul_add(
+        jaco_j2s6s200_joint_1_dot,
+        -w_jaco_j2s6s200_joint_1_x,
+        mul_add(
+            0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
+            -t445,
+            mul_add(t24, t444, t25 * t442),
+        ),
+    );
+    let t452 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
+        t448,
+        mul_add(t24, t447, t23 * t446),
+    );
+    let t453 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
+        -t448,
+        mul_add(t25, t447, t24 * t446),
+    );
+    let t454 = mul_add(
+        0.00000000000020682310711021444,
+        -t447,
+        mul_add(-0.0000000000000000000000010127277222968137, t446, -t448),
+    );
+    let t455 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t28,
+        p.jaco_j2s6s200_joint_2_origin_y * t27,
+    )
+        + (t452
+                + mul_add(
+                    p.jaco_j2s6s200_joint_2_origin_y,
+                    -t449,
+                    p.jaco_j2s6s200_joint_2_origin_z * t451,
+                ));
+    let t456 = mul_add(p.jaco_j2s6s200_joint_2_origin_y, -t26, w_jaco_j2s6s200_joint_1_z * t44)
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t450, t453);
+    let t457 = mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t26, -w_jaco_j2s6s200_joint_1_y * t44)
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_y, t450, t454);
+    let t458 = mul_add(
+        0.00000000000020682310711021444,
+        t450,
+        mul_add(0.0000000000048965888601467475, t449, -t451),
+    );
+    let t459 = mul_add(
+        jaco_j2s6s200_joint_2_dot,
+        w_jaco_j2s6s200_joint_2_y,
+        mul_add(s_jaco_j2s6s200_joint_2, -t449, mul_add(t38, t451, t36 * t450)),
+    );
+    let t460 = mul_add(
+        jaco_j2s6s200_joint_2_dot,
+        -w_jaco_j2s6s200_joint_2_x,
+        mul_add(c_jaco_j2s6s200_joint_2, -t449, mul_add(t39, t451, t37 * t450)),
+    );
+    let t461 = mul_add(s_jaco_j2s6s200_joint_2, -t457, mul_add(t38, t456, t36 * t455));
+    let t462 = mul_add(c_jaco_j2s6s200_joint_2, -t457, mul_add(t39, t456, t37 * t455));
+    let t463 = mul_add(
+        0.0000000000048965888601467475,
+        t457,
+        mul_add(0.00000000000020682310711021444, t455, -t456),
+    );
+    let t464 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        t41,
+        mul_add(p.jaco_j2s6s200_joint_3_origin_y, -t458, t461),
+    );
+    let t465 = t462
+        + mul_add(
+            w_jaco_j2s6s200_joint_2_z * w_jaco_j2s6s200_joint_2_z,
+            -p.jaco_j2s6s200_joint_3_origin_y,
+            -p.jaco_j2s6s200_joint_3_origin_y * t40,
+        );
+    let t466 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        t43,
+        mul_add(p.jaco_j2s6s200_joint_3_origin_y, t459, t463),
+    );
+    let t467 = mul_add(0.00000000000020682310711021444, -t459, -t458);
+    let t468 = mul_add(
+        jaco_j2s6s200_joint_3_dot,
+        w_jaco_j2s6s200_joint_3_y,
+        mul_add(
+            0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+            t458,
+            mul_add(c_jaco_j2s6s200_joint_3, -t459, s_jaco_j2s6s200_joint_3 * t460),
+        ),
+    );
+    let t469 = mul_add(
+        jaco_j2s6s200_joint_3_dot,
+        -w_jaco_j2s6s200_joint_3_x,
+        mul_add(
+            0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+            -t458,
+            mul_add(c_jaco_j2s6s200_joint_3, t460, s_jaco_j2s6s200_joint_3 * t459),
+        ),
+    );
+    let t470 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t466,
+        mul_add(c_jaco_j2s6s200_joint_3, -t464, s_jaco_j2s6s200_joint_3 * t465),
+    );
+    let t471 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t466,
+        mul_add(c_jaco_j2s6s200_joint_3, t465, s_jaco_j2s6s200_joint_3 * t464),
+    );
+    let t472 = mul_add(-0.00000000000020682310711021444, t464, -t466);
+    let t473 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t52,
+        p.jaco_j2s6s200_joint_4_origin_y * t51,
+    )
+        + (t470
+                + mul_add(
+                    p.jaco_j2s6s200_joint_4_origin_y,
+                    -t467,
+                    p.jaco_j2s6s200_joint_4_origin_z * t469,
+                ));
+    let t474 = mul_add(p.jaco_j2s6s200_joint_4_origin_y, -t50, w_jaco_j2s6s200_joint_3_z * t68)
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t468, t471);
+    let t475 = mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t50, -w_jaco_j2s6s200_joint_3_y * t68)
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_y, t468, t472);
+    let t476 = mul_add(
+        0.00000000000020682310711021444,
+        t468,
+        mul_add(0.0000000000048965888601467475, t467, -t469),
+    );
+    let t477 = mul_add(
+        jaco_j2s6s200_joint_4_dot,
+        w_jaco_j2s6s200_joint_4_y,
+        mul_add(s_jaco_j2s6s200_joint_4, -t467, mul_add(t62, t469, t60 * t468)),
+    );
+    let t478 = mul_add(
+        jaco_j2s6s200_joint_4_dot,
+        -w_jaco_j2s6s200_joint_4_x,
+        mul_add(c_jaco_j2s6s200_joint_4, -t467, mul_add(t63, t469, t61 * t468)),
+    );
+    let t479 = mul_add(s_jaco_j2s6s200_joint_4, -t475, mul_add(t62, t474, t60 * t473));
+    let t480 = mul_add(c_jaco_j2s6s200_joint_4, -t475, mul_add(t63, t474, t61 * t473));
+    let t481 = mul_add(
+        0.0000000000048965888601467475,
+        t475,
+        mul_add(0.00000000000020682310711021444, t473, -t474),
+    );
+    let t482 = mul_add(
+        p.jaco_j2s6s200_joint_5_origin_z,
+        t66,
+        mul_add(p.jaco_j2s6s200_joint_5_origin_z, t478, t479),
+    );
+    let t483 = mul_add(
+        p.jaco_j2s6s200_joint_5_origin_z,
+        t67,
+        mul_add(p.jaco_j2s6s200_joint_5_origin_z, -t477, t480),
+    );
+    let t484 = t481
+        + mul_add(
+            p.jaco_j2s6s200_joint_5_origin_z,
+            -t64,
+            -w_jaco_j2s6s200_joint_4_y * w_jaco_j2s6s200_joint_4_y * p.jaco_j2s6s200_joint_5_origin_z,
+        );
+    let t485 = mul_add(
+        0.00000000000020682310711021444,
+        -t477,
+        mul_add(0.0000000000048965888601467475, t476, t478),
+    );
+    let t486 = mul_add(
+        jaco_j2s6s200_joint_5_dot,
+        w_jaco_j2s6s200_joint_5_y,
+        mul_add(s_jaco_j2s6s200_joint_5, t476, mul_add(t76, t478, t74 * t477)),
+    );
+    let t487 = mul_add(
+        jaco_j2s6s200_joint_5_dot,
+        -w_jaco_j2s6s200_joint_5_x,
+        mul_add(c_jaco_j2s6s200_joint_5, t476, mul_add(t77, t478, t75 * t477)),
+    );
+    let t488 = mul_add(s_jaco_j2s6s200_joint_5, t484, mul_add(t76, t483, t74 * t482));
+    let t489 = mul_add(c_jaco_j2s6s200_joint_5, t484, mul_add(t77, t483, t75 * t482));
+    let t490 = mul_add(
+        0.0000000000048965888601467475,
+        t484,
+        mul_add(-0.00000000000020682310711021444, t482, t483),
+    );
+    let t491 = mul_add(
+        p.jaco_j2s6s200_joint_6_origin_y,
+        t79,
+        mul_add(p.jaco_j2s6s200_joint_6_origin_y, -t485, t488),
+    );
+    let t492 = t489
+        + mul_add(
+            w_jaco_j2s6s200_joint_5_z * w_jaco_j2s6s200_joint_5_z,
+            -p.jaco_j2s6s200_joint_6_origin_y,
+            -p.jaco_j2s6s200_joint_6_origin_y * t78,
+        );
+    let t493 = mul_add(
+        p.jaco_j2s6s200_joint_6_origin_y,
+        t81,
+        mul_add(p.jaco_j2s6s200_joint_6_origin_y, t486, t490),
+    );
+    let t494 = mul_add(
+        0.00000000000020682310711021444,
+        t486,
+        mul_add(0.0000000000048965888601467475, t485, -t487),
+    );
+    let t495 = mul_add(
+        jaco_j2s6s200_joint_6_dot,
+        w_jaco_j2s6s200_joint_6_y,
+        mul_add(s_jaco_j2s6s200_joint_6, -t485, mul_add(t89, t487, t87 * t486)),
+    );
+    let t496 = mul_add(
+        jaco_j2s6s200_joint_6_dot,
+        -w_jaco_j2s6s200_joint_6_x,
+        mul_add(c_jaco_j2s6s200_joint_6, -t485, mul_add(t90, t487, t88 * t486)),
+    );
+    let t497 = mul_add(p.jaco_j2s6s200_joint_1_com_z, t28, p.jaco_j2s6s200_joint_1_com_y * t27)
+        + (t452
+                + mul_add(
+                    p.jaco_j2s6s200_joint_1_com_y,
+                    -t449,
+                    p.jaco_j2s6s200_joint_1_com_z * t451,
+                ));
+    let t498 = mul_add(p.jaco_j2s6s200_joint_1_com_y, -t26, w_jaco_j2s6s200_joint_1_z * t95)
+        + mul_add(p.jaco_j2s6s200_joint_1_com_z, -t450, t453);
+    let t499 = mul_add(p.jaco_j2s6s200_joint_1_com_z, -t26, -w_jaco_j2s6s200_joint_1_y * t95)
+        + mul_add(p.jaco_j2s6s200_joint_1_com_y, t450, t454);
+    let t500 = mul_add(p.jaco_j2s6s200_joint_2_com_z, t42, p.jaco_j2s6s200_joint_2_com_y * t41)
+        + (t461
+                + mul_add(
+                    p.jaco_j2s6s200_joint_2_com_y,
+                    -t458,
+                    p.jaco_j2s6s200_joint_2_com_z * t460,
+                ));
+    let t501 = mul_add(p.jaco_j2s6s200_joint_2_com_y, -t40, w_jaco_j2s6s200_joint_2_z * t96)
+        + mul_add(p.jaco_j2s6s200_joint_2_com_z, -t459, t462);
+    let t502 = mul_add(p.jaco_j2s6s200_joint_2_com_z, -t40, -w_jaco_j2s6s200_joint_2_y * t96)
+        + mul_add(p.jaco_j2s6s200_joint_2_com_y, t459, t463);
+    let t503 = mul_add(p.jaco_j2s6s200_joint_3_com_z, t52, p.jaco_j2s6s200_joint_3_com_y * t51)
+        + (t470
+                + mul_add(
+                    p.jaco_j2s6s200_joint_3_com_y,
+                    -t467,
+                    p.jaco_j2s6s200_joint_3_com_z * t469,
+                ));
+    let t504 = mul_add(p.jaco_j2s6s200_joint_3_com_y, -t50, w_jaco_j2s6s200_joint_3_z * t97)
+        + mul_add(p.jaco_j2s6s200_joint_3_com_z, -t468, t471);
+    let t505 = mul_add(p.jaco_j2s6s200_joint_3_com_z, -t50, -w_jaco_j2s6s200_joint_3_y * t97)
+        + mul_add(p.jaco_j2s6s200_joint_3_com_y, t468, t472);
+    let t506 = mul_add(p.jaco_j2s6s200_joint_4_com_z, t66, p.jaco_j2s6s200_joint_4_com_y * t65)
+        + (t479
+                + mul_add(
+                    p.jaco_j2s6s200_joint_4_com_y,
+                    -t476,
+                    p.jaco_j2s6s200_joint_4_com_z * t478,
+                ));
+    let t507 = mul_add(p.jaco_j2s6s200_joint_4_com_y, -t64, w_jaco_j2s6s200_joint_4_z * t98)
+        + mul_add(p.jaco_j2s6s200_joint_4_com_z, -t477, t480);
+    let t508 = mul_add(p.jaco_j2s6s200_joint_4_com_z, -t64, -w_jaco_j2s6s200_joint_4_y * t98)
+        + mul_add(p.jaco_j2s6s200_joint_4_com_y, t477, t481);
+    let t509 = mul_add(p.jaco_j2s6s200_joint_5_com_z, t80, p.jaco_j2s6s200_joint_5_com_y * t79)
+        + (t488
+                + mul_add(
+                    p.jaco_j2s6s200_joint_5_com_y,
+                    -t485,
+                    p.jaco_j2s6s200_joint_5_com_z * t487,
+                ));
+    let t510 = mul_add(p.jaco_j2s6s200_joint_5_com_y, -t78, w_jaco_j2s6s200_joint_5_z * t99)
+        + mul_add(p.jaco_j2s6s200_joint_5_com_z, -t486, t489);
+    let t511 = mul_add(p.jaco_j2s6s200_joint_5_com_z, -t78, -w_jaco_j2s6s200_joint_5_y * t99)
+        + mul_add(p.jaco_j2s6s200_joint_5_com_y, t486, t490);
+    let t512 = mul_add(w_jaco_j2s6s200_joint_6_z, -t101, w_jaco_j2s6s200_joint_6_y * t102)
+        + (mul_add(s_jaco_j2s6s200_joint_6, -t493, mul_add(t89, t492, t87 * t491))
+                + mul_add(
+                    p.jaco_j2s6s200_joint_6_com_y,
+                    -t494,
+                    p.jaco_j2s6s200_joint_6_com_z * t496,
+                ));
+    let t513 = p.jaco_j2s6s200_joint_6_mass * t512;
+    let t514 = mul_add(w_jaco_j2s6s200_joint_6_x, -t102, w_jaco_j2s6s200_joint_6_z * t100)
+        + (mul_add(c_jaco_j2s6s200_joint_6, -t493, mul_add(t90, t492, t88 * t491))
+                + mul_add(
+                    p.jaco_j2s6s200_joint_6_com_z,
+                    -t495,
+                    p.jaco_j2s6s200_joint_6_com_x * t494,
+                ));
+    let t515 = p.jaco_j2s6s200_joint_6_mass * t514;
+    let t516 = mul_add(w_jaco_j2s6s200_joint_6_y, -t100, w_jaco_j2s6s200_joint_6_x * t101)
+        + (mul_add(
+                0.0000000000048965888601467475,
+                t493,
+                mul_add(0.00000000000020682310711021444, t491, -t492),
+            )
+                + mul_add(
+                    p.jaco_j2s6s200_joint_6_com_x,
+                    -t496,
+                    p.jaco_j2s6s200_joint_6_com_y * t495,
+                ));
+    let t517 = p.jaco_j2s6s200_joint_6_mass * t516;
+    let t518 = mul_add(
+        w_jaco_j2s6s200_joint_6_x,
+        p.jaco_j2s6s200_joint_6_inertia_xx,
+        mul_add(
+            w_jaco_j2s6s200_joint_6_y,
+            p.jaco_j2s6s200_joint_6_inertia_xy,
+            w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_xz,
+        ),
+    );
+    let t519 = mul_add(
+        w_jaco_j2s6s200_joint_6_x,
+        p.jaco_j2s6s200_joint_6_inertia_xy,
+        mul_add(
+            w_jaco_j2s6s200_joint_6_y,
+            p.jaco_j2s6s200_joint_6_inertia_yy,
+            w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_yz,
+        ),
+    );
+    let t520 = mul_add(
+        w_jaco_j2s6s200_joint_6_x,
+        p.jaco_j2s6s200_joint_6_inertia_xz,
+        mul_add(
+            w_jaco_j2s6s200_joint_6_y,
+            p.jaco_j2s6s200_joint_6_inertia_yz,
+            w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_zz,
+        ),
+    );
+    let t521 = mul_add(t514, -t94, t516 * t93)
+        + (mul_add(
+                p.jaco_j2s6s200_joint_6_inertia_xz,
+                t494,
+                mul_add(
+                    p.jaco_j2s6s200_joint_6_inertia_xy,
+                    t496,
+                    p.jaco_j2s6s200_joint_6_inertia_xx * t495,
+                ),
+            )
+                + mul_add(w_jaco_j2s6s200_joint_6_z, -t519, w_jaco_j2s6s200_joint_6_y * t520));
+    let t522 = mul_add(t516, -t92, t512 * t94)
+        + (mul_add(
+                p.jaco_j2s6s200_joint_6_inertia_yz,
+                t494,
+                mul_add(
+                    p.jaco_j2s6s200_joint_6_inertia_yy,
+                    t496,
+                    p.jaco_j2s6s200_joint_6_inertia_xy * t495,
+                ),
+            )
+                + mul_add(w_jaco_j2s6s200_joint_6_x, -t520, w_jaco_j2s6s200_joint_6_z * t518));
+    let t523 = mul_add(t512, -t93, t514 * t92)
+        + (mul_add(
+                p.jaco_j2s6s200_joint_6_inertia_zz,
+                t494,
+                mul_add(
+                    p.jaco_j2s6s200_joint_6_inertia_yz,
+                    t496,
+                    p.jaco_j2s6s200_joint_6_inertia_xz * t495,
+                ),
+            )
+                + mul_add(w_jaco_j2s6s200_joint_6_y, -t518, w_jaco_j2s6s200_joint_6_x * t519));
+    let t524 = mul_add(t88, t515, mul_add(t87, t513, 0.00000000000020682310711021444 * t517));
+    let t525 = mul_add(
+        c_jaco_j2s6s200_joint_6,
+        -t515,
+        mul_add(s_jaco_j2s6s200_joint_6, -t513, 0.0000000000048965888601467475 * t517),
+    );
+    let t526 = mul_add(p.jaco_j2s6s200_joint_5_mass, t509, t524);
+    let t527 = mul_add(
+        p.jaco_j2s6s200_joint_5_mass,
+        t510,
+        mul_add(t90, t515, mul_add(t89, t513, -t517)),
+    );
+    let t528 = mul_add(p.jaco_j2s6s200_joint_5_mass, t511, t525);
+    let t529 = (mul_add(t510, -t86, t511 * t85)
+            + mul_add(
+                p.jaco_j2s6s200_joint_5_inertia_xx,
+                t486,
+                mul_add(
+                    p.jaco_j2s6s200_joint_5_inertia_yy,
+                    -t81,
+                    p.jaco_j2s6s200_joint_5_inertia_zz * t81,
+                ),
+            ))
+        + mul_add(
+            p.jaco_j2s6s200_joint_6_origin_y,
+            t525,
+            mul_add(t88, t522, mul_add(t87, t521, 0.00000000000020682310711021444 * t523)),
+        );
+    let t530 = mul_add(
+        t509,
+        t86,
+        mul_add(
+            p.jaco_j2s6s200_joint_5_inertia_yy,
+            t487,
+            mul_add(
+                p.jaco_j2s6s200_joint_5_inertia_zz,
+                -t80,
+                p.jaco_j2s6s200_joint_5_inertia_xx * t80,
+            ),
+        ),
+    )
+        + mul_add(t90, t522, mul_add(t89, t521, -t523));
+    let t531 = mul_add(
+        -t509,
+        t85,
+        mul_add(
+            p.jaco_j2s6s200_joint_5_inertia_zz,
+            t485,
+            mul_add(
+                p.jaco_j2s6s200_joint_5_inertia_xx,
+                -t79,
+                p.jaco_j2s6s200_joint_5_inertia_yy * t79,
+            ),
+        ),
+    )
+        + mul_add(
+            p.jaco_j2s6s200_joint_6_origin_y,
+            -t524,
+            mul_add(
+                c_jaco_j2s6s200_joint_6,
+                -t522,
+                mul_add(s_jaco_j2s6s200_joint_6, -t521, 0.0000000000048965888601467475 * t523),
+            ),
+        );
+    let t532 = mul_add(t75, t527, mul_add(t74, t526, -0.00000000000020682310711021444 * t528));
+    let t533 = mul_add(t77, t527, mul_add(t76, t526, t528));
+    let t534 = mul_add(p.jaco_j2s6s200_joint_4_mass, t506, t532);
+    let t535 = mul_add(p.jaco_j2s6s200_joint_4_mass, t507, t533);
+    let t536 = mul_add(
+        p.jaco_j2s6s200_joint_4_mass,
+        t508,
+        mul_add(
+            c_jaco_j2s6s200_joint_5,
+            t527,
+            mul_add(s_jaco_j2s6s200_joint_5, t526, 0.0000000000048965888601467475 * t528),
+        ),
+    );
+    let t537 = (mul_add(t507, -t73, t508 * t72)
+            + mul_add(
+                p.jaco_j2s6s200_joint_4_inertia_xx,
+                t477,
+                mul_add(
+                    p.jaco_j2s6s200_joint_4_inertia_yy,
+                    -t67,
+                    p.jaco_j2s6s200_joint_4_inertia_zz * t67,
+                ),
+            ))
+        + mul_add(
+            p.jaco_j2s6s200_joint_5_origin_z,
+            -t533,
+            mul_add(t75, t530, mul_add(t74, t529, -0.00000000000020682310711021444 * t531)),
+        );
+    let t538 = mul_add(
+        t506,
+        t73,
+        mul_add(
+            p.jaco_j2s6s200_joint_4_inertia_yy,
+            t478,
+            mul_add(
+                p.jaco_j2s6s200_joint_4_inertia_zz,
+                -t66,
+                p.jaco_j2s6s200_joint_4_inertia_xx * t66,
+            ),
+        ),
+    )
+        + mul_add(
+            p.jaco_j2s6s200_joint_5_origin_z,
+            t532,
+            mul_add(t77, t530, mul_add(t76, t529, t531)),
+        );
+    let t539 = mul_add(
+        -t506,
+        t72,
+        mul_add(
+            p.jaco_j2s6s200_joint_4_inertia_zz,
+            t476,
+            mul_add(
+                p.jaco_j2s6s200_joint_4_inertia_xx,
+                -t65,
+                p.jaco_j2s6s200_joint_4_inertia_yy * t65,
+            ),
+        ),
+    )
+        + mul_add(
+            c_jaco_j2s6s200_joint_5,
+            t530,
+            mul_add(s_jaco_j2s6s200_joint_5, t529, 0.0000000000048965888601467475 * t531),
+        );
+    let t540 = mul_add(t61, t535, mul_add(t60, t534, 0.00000000000020682310711021444 * t536));
+    let t541 = mul_add(t63, t535, mul_add(t62, t534, -t536));
+    let t542 = mul_add(
+        c_jaco_j2s6s200_joint_4,
+        -t535,
+        mul_add(s_jaco_j2s6s200_joint_4, -t534, 0.0000000000048965888601467475 * t536),
+    );
+    let t543 = mul_add(p.jaco_j2s6s200_joint_3_mass, t503, t540);
+    let t544 = mul_add(p.jaco_j2s6s200_joint_3_mass, t504, t541);
+    let t545 = mul_add(p.jaco_j2s6s200_joint_3_mass, t505, t542);
+    let t546 = (mul_add(t504, -t58, t505 * t57)
+            + mul_add(
+                p.jaco_j2s6s200_joint_3_inertia_xx,
+                t468,
+                mul_add(
+                    p.jaco_j2s6s200_joint_3_inertia_yy,
+                    -t53,
+                    p.jaco_j2s6s200_joint_3_inertia_zz * t53,
+                ),
+            ))
+        + (mul_add(t61, t538, mul_add(t60, t537, 0.00000000000020682310711021444 * t539))
+                + mul_add(
+                    p.jaco_j2s6s200_joint_4_origin_z,
+                    -t541,
+                    p.jaco_j2s6s200_joint_4_origin_y * t542,
+                ));
+    let t547 = mul_add(
+        t503,
+        t58,
+        mul_add(
+            p.jaco_j2s6s200_joint_3_inertia_yy,
+            t469,
+            mul_add(
+                p.jaco_j2s6s200_joint_3_inertia_zz,
+                -t52,
+                p.jaco_j2s6s200_joint_3_inertia_xx * t52,
+            ),
+        ),
+    )
+        + mul_add(
+            p.jaco_j2s6s200_joint_4_origin_z,
+            t540,
+            mul_add(t63, t538, mul_add(t62, t537, -t539)),
+        );
+    let t548 = mul_add(
+        -t503,
+        t57,
+        mul_add(
+            p.jaco_j2s6s200_joint_3_inertia_zz,
+            t467,
+            mul_add(
+                p.jaco_j2s6s200_joint_3_inertia_xx,
+                -t51,
+                p.jaco_j2s6s200_joint_3_inertia_yy * t51,
+            ),
+        ),
+    )
+        + mul_add(
+            p.jaco_j2s6s200_joint_4_origin_y,
+            -t540,
+            mul_add(
+                c_jaco_j2s6s200_joint_4,
+                -t538,
+                mul_add(s_jaco_j2s6s200_joint_4, -t537, 0.0000000000048965888601467475 * t539),
+            ),
+        );
+    let t549 = s_jaco_j2s6s200_joint_3 * t544;
+    let t550 = c_jaco_j2s6s200_joint_3 * t543;
+    let t551 = mul_add(-0.00000000000020682310711021444, t545, t549) - t550;
+    let t552 = mul_add(0.00000000000020682310711021444, -(t549 - t550), -t545);
+    let t553 = s_jaco_j2s6s200_joint_3 * t547;
+    let t554 = c_jaco_j2s6s200_joint_3 * t546;
+    let t555 = mul_add(p.jaco_j2s6s200_joint_2_mass, t500, t551);
+    let t556 = mul_add(
+        p.jaco_j2s6s200_joint_2_mass,
+        t501,
+        mul_add(c_jaco_j2s6s200_joint_3, t544, s_jaco_j2s6s200_joint_3 * t543),
+    );
+    let t557 = mul_add(p.jaco_j2s6s200_joint_2_mass, t502, t552);
+    let t558 = (mul_add(t501, -t49, t502 * t48)
+            + mul_add(
+                p.jaco_j2s6s200_joint_2_inertia_xx,
+                t459,
+                mul_add(
+                    p.jaco_j2s6s200_joint_2_inertia_yy,
+                    -t43,
+                    p.jaco_j2s6s200_joint_2_inertia_zz * t43,
+                ),
+            ))
+        + mul_add(
+            p.jaco_j2s6s200_joint_3_origin_y,
+            t552,
+            mul_add(-0.00000000000020682310711021444, t548, t553) - t554,
+        );
+    let t559 = mul_add(
+        t500,
+        t49,
+        mul_add(
+            p.jaco_j2s6s200_joint_2_inertia_yy,
+            t460,
+            mul_add(
+                p.jaco_j2s6s200_joint_2_inertia_zz,
+                -t42,
+                p.jaco_j2s6s200_joint_2_inertia_xx * t42,
+            ),
+        ),
+    )
+        + mul_add(c_jaco_j2s6s200_joint_3, t547, s_jaco_j2s6s200_joint_3 * t546);
+    let t560 = mul_add(
+        -t500,
+        t48,
+        mul_add(
+            p.jaco_j2s6s200_joint_2_inertia_zz,
+            t458,
+            mul_add(
+                p.jaco_j2s6s200_joint_2_inertia_xx,
+                -t41,
+                p.jaco_j2s6s200_joint_2_inertia_yy * t41,
+            ),
+        ),
+    )
+        + mul_add(
+            p.jaco_j2s6s200_joint_3_origin_y,
+            -t551,
+            mul_add(0.00000000000020682310711021444, -(t553 - t554), -t548),
+        );
+    let t561 = mul_add(t37, t556, mul_add(t36, t555, 0.00000000000020682310711021444 * t557));
+    let t562 = mul_add(t39, t556, mul_add(t38, t555, -t557));
+    let t563 = mul_add(
+        c_jaco_j2s6s200_joint_2,
+        -t556,
+        mul_add(s_jaco_j2s6s200_joint_2, -t555, 0.0000000000048965888601467475 * t557),
+    );
+    let t564 = mul_add(p.jaco_j2s6s200_joint_1_mass, t497, t561);
+    let t565 = mul_add(p.jaco_j2s6s200_joint_1_mass, t498, t562);
+    let t566 = mul_add(p.jaco_j2s6s200_joint_1_mass, t499, t563);
+    let t567 = (mul_add(t498, -t34, t499 * t33)
+            + mul_add(
+                p.jaco_j2s6s200_joint_1_inertia_xx,
+                t450,
+                mul_add(
+                    p.jaco_j2s6s200_joint_1_inertia_yy,
+                    -t29,
+                    p.jaco_j2s6s200_joint_1_inertia_zz * t29,
+                ),
+            ))
+        + (mul_add(t37, t559, mul_add(t36, t558, 0.00000000000020682310711021444 * t560))
+                + mul_add(
+                    p.jaco_j2s6s200_joint_2_origin_z,
+                    -t562,
+                    p.jaco_j2s6s200_joint_2_origin_y * t563,
+                ));
+    let t568 = mul_add(
+        t497,
+        t34,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_inertia_yy,
+            t451,
+            mul_add(
+                p.jaco_j2s6s200_joint_1_inertia_zz,
+                -t28,
+                p.jaco_j2s6s200_joint_1_inertia_xx * t28,
+            ),
+        ),
+    )
+        + mul_add(
+            p.jaco_j2s6s200_joint_2_origin_z,
+            t561,
+            mul_add(t39, t559, mul_add(t38, t558, -t560)),
+        );
+    let t569 = mul_add(
+        -t497,
+        t33,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_inertia_zz,
+            t449,
+            mul_add(
+                p.jaco_j2s6s200_joint_1_inertia_xx,
+                -t27,
+                p.jaco_j2s6s200_joint_1_inertia_yy * t27,
+            ),
+        ),
+    )
+        + mul_add(
+            p.jaco_j2s6s200_joint_2_origin_y,
+            -t561,
+            mul_add(
+                c_jaco_j2s6s200_joint_2,
+                -t559,
+                mul_add(s_jaco_j2s6s200_joint_2, -t558, 0.0000000000048965888601467475 * t560),
+            ),
+        );
+    let t570 = mul_add(
+        t24,
+        t565,
+        mul_add(t23, t564, -0.0000000000000000000000010127277222968137 * t566),
+    );
+    let t571 = mul_add(t25, t565, mul_add(t24, t564, -0.00000000000020682310711021444 * t566));
+    let t572 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_1, -t565, c_jaco_j2s6s200_joint_1 * t564),
+        -t566,
+    );
+    let t573 = mul_add(
+        p.platform_inertia_xx,
+        t444,
+        mul_add(p.platform_inertia_yy, -t8, p.platform_inertia_zz * t8),
+    )
+        + mul_add(
+            p.jaco_mount_z,
+            -t571,
+            mul_add(
+                p.jaco_j2s6s200_joint_1_origin_z,
+                -t571,
+                mul_add(
+                    t24,
+                    t568,
+                    mul_add(t23, t567, -0.0000000000000000000000010127277222968137 * t569),
+                ),
+            ),
+        );
+    let t574 = mul_add(
+        p.platform_inertia_yy,
+        t442,
+        mul_add(p.platform_inertia_zz, -t7, p.platform_inertia_xx * t7),
+    )
+        + (mul_add(
+                p.jaco_j2s6s200_joint_1_origin_z,
+                t570,
+                mul_add(t25, t568, mul_add(t24, t567, -0.00000000000020682310711021444 * t569)),
+            )
+                + mul_add(p.jaco_mount_x, -t572, p.jaco_mount_z * t570));
+    let t575 = mul_add(
+        p.platform_inertia_zz,
+        t445,
+        mul_add(p.platform_inertia_xx, -t9, p.platform_inertia_yy * t9),
+    )
+        + mul_add(
+            p.jaco_mount_x,
+            t571,
+            mul_add(
+                0.00000000000020682310711021444,
+                mul_add(s_jaco_j2s6s200_joint_1, -t568, c_jaco_j2s6s200_joint_1 * t567),
+                -t569,
+            ),
+        );
+    let t576 = mul_add(s_pitch, t572, c_pitch * t570);
+    let t577 = mul_add(s_pitch, -t570, c_pitch * t572);
+    let t578 = mul_add(s_roll, -t577, c_roll * t571);
+    let mut h_0_0 = t299;
+    let mut h_1_0 = 0.0;
+    let mut h_1_1 = t299;
+    let mut h_2_0 = 0.0;
+    let mut h_2_1 = 0.0;
+    let mut h_2_2 = t299;
+    let mut h_3_0 = mul_add(c_yaw, -t308, -s_yaw * t300);
+    let mut h_3_1 = mul_add(s_yaw, -t308, c_yaw * t300);
+    let mut h_3_2 = 0.0;
+    let mut h_3_3 = mul_add(
+        c_roll,
+        mul_add(
+            c_roll,
+            mul_add(
+                s_pitch,
+                -mul_add(s_pitch, -t296, t305),
+                c_pitch * mul_add(c_pitch, t298, -t302),
+            ),
+            s_roll * t307,
+        ),
+        s_roll * t309,
+    );
+    let mut h_4_0 = -s_yaw * t310;
+    let mut h_4_1 = c_yaw * t310;
+    let mut h_4_2 = t308;
+    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t303, c_pitch * t306), s_roll * t304);
+    let mut h_4_4 = mul_add(s_pitch, t306, c_pitch * t303);
+    let mut h_5_0 = mul_add(s_yaw, t312, c_yaw * t301);
+    let mut h_5_1 = mul_add(c_yaw, -t312, s_yaw * t301);
+    let mut h_5_2 = c_roll * t311;
+    let mut h_5_3 = t309;
+    let mut h_5_4 = t304;
+    let mut h_5_5 = t297;
+    let mut h_6_0 = mul_add(s_yaw, -t321, c_yaw * t319);
+    let mut h_6_1 = mul_add(c_yaw, t321, s_yaw * t319);
+    let mut h_6_2 = mul_add(c_roll, t320, s_roll * t314);
+    let mut h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t316, c_pitch * t318), s_roll * t317);
+    let mut h_6_4 = mul_add(s_pitch, t318, c_pitch * t316);
+    let mut h_6_5 = t317;
+    let mut h_6_6 = t266;
+    let mut h_7_0 = mul_add(s_yaw, -t336, c_yaw * t334);
+    let mut h_7_1 = mul_add(c_yaw, t336, s_yaw * t334);
+    let mut h_7_2 = mul_add(c_roll, t335, s_roll * t329);
+    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t331, c_pitch * t333), s_roll * t332);
+    let mut h_7_4 = mul_add(s_pitch, t333, c_pitch * t331);
+    let mut h_7_5 = t332;
+    let mut h_7_6 = t327;
+    let mut h_7_7 = t243;
+    let mut h_8_0 = mul_add(s_yaw, -t355, c_yaw * t353);
+    let mut h_8_1 = mul_add(c_yaw, t355, s_yaw * t353);
+    let mut h_8_2 = mul_add(c_roll, t354, s_roll * t348);
+    let mut h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t350, c_pitch * t352), s_roll * t351);
+    let mut h_8_4 = mul_add(s_pitch, t352, c_pitch * t350);
+    let mut h_8_5 = t351;
+    let mut h_8_6 = t346;
+    let mut h_8_7 = t340;
+    let mut h_8_8 = t208;
+    let mut h_9_0 = mul_add(s_yaw, -t386, c_yaw * t384);
+    let mut h_9_1 = mul_add(c_yaw, t386, s_yaw * t384);
+    let mut h_9_2 = mul_add(c_roll, t385, s_roll * t379);
+    let mut h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t381, c_pitch * t383), s_roll * t382);
+    let mut h_9_4 = mul_add(s_pitch, t383, c_pitch * t381);
+    let mut h_9_5 = t382;
+    let mut h_9_6 = t377;
+    let mut h_9_7 = t371;
+    let mut h_9_8 = t361;
+    let mut h_9_9 = t185;
+    let mut h_10_0 = mul_add(s_yaw, -t422, c_yaw * t420);
+    let mut h_10_1 = mul_add(c_yaw, t422, s_yaw * t420);
+    let mut h_10_2 = mul_add(c_roll, t421, s_roll * t415);
+    let mut h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t417, c_pitch * t419), s_roll * t418);
+    let mut h_10_4 = mul_add(s_pitch, t419, c_pitch * t417);
+    let mut h_10_5 = t418;
+    let mut h_10_6 = t413;
+    let mut h_10_7 = t407;
+    let mut h_10_8 = t397;
+    let mut h_10_9 = t177;
+    let mut h_10_10 = t163;
+    let h_11_0 = mul_add(s_yaw, -t134, c_yaw * t131);
+    let h_11_1 = mul_add(s_yaw, t131, c_yaw * t134);
+    let h_11_2 = mul_add(s_roll, t132, c_roll * t133);
+    let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t439, c_pitch * t441), s_roll * t440);
+    let h_11_4 = mul_add(s_pitch, t441, c_pitch * t439);
+    let h_11_5 = t440;
+    let h_11_6 = t438;
+    let h_11_7 = t435;
+    let h_11_8 = t430;
+    let h_11_9 = t425;
+    let h_11_10 = t424;
+    let h_11_11 = t146;
+    let inv_d_11 = 1.0 / h_11_11;
+    let l_11_10 = h_11_10 * inv_d_11;
+    h_10_10 = mul_add(l_11_10, -h_11_10, h_10_10);
+    h_10_9 = mul_add(l_11_10, -h_11_9, h_10_9);
+    h_10_8 = mul_add(l_11_10, -h_11_8, h_10_8);
+    h_10_7 = mul_add(l_11_10, -h_11_7, h_10_7);
+    h_10_6 = mul_add(l_11_10, -h_11_6, h_10_6);
+    h_10_5 = mul_add(l_11_10, -h_11_5, h_10_5);
+    h_10_4 = mul_add(l_11_10, -h_11_4, h_10_4);
+    h_10_3 = mul_add(l_11_10, -h_11_3, h_10_3);
+    h_10_2 = mul_add(l_11_10, -h_11_2, h_10_2);
+    h_10_1 = mul_add(l_11_10, -h_11_1, h_10_1);
+    h_10_0 = mul_add(l_11_10, -h_11_0, h_10_0);
+    let l_11_9 = h_11_9 * inv_d_11;
+    h_9_9 = mul_add(l_11_9, -h_11_9, h_9_9);
+    h_9_8 = mul_add(l_11_9, -h_11_8, h_9_8);
+    h_9_7 = mul_add(l_11_9, -h_11_7, h_9_7);
+    h_9_6 = mul_add(l_11_9, -h_11_6, h_9_6);
+    h_9_5 = mul_add(l_11_9, -h_11_5, h_9_5);
+    h_9_4 = mul_add(l_11_9, -h_11_4, h_9_4);
+    h_9_3 = mul_add(l_11_9, -h_11_3, h_9_3);
+    h_9_2 = mul_add(l_11_9, -h_11_2, h_9_2);
+    h_9_1 = mul_add(l_11_9, -h_11_1, h_9_1);
+    h_9_0 = mul_add(l_11_9, -h_11_0, h_9_0);
+    let l_11_8 = h_11_8 * inv_d_11;
+    h_8_8 = mul_add(l_11_8, -h_11_8, h_8_8);
+    h_8_7 = mul_add(l_11_8, -h_11_7, h_8_7);
+    h_8_6 = mul_add(l_11_8, -h_11_6, h_8_6);
+    h_8_5 = mul_add(l_11_8, -h_11_5, h_8_5);
+    h_8_4 = mul_add(l_11_8, -h_11_4, h_8_4);
+    h_8_3 = mul_add(l_11_8, -h_11_3, h_8_3);
+    h_8_2 = mul_add(l_11_8, -h_11_2, h_8_2);
+    h_8_1 = mul_add(l_11_8, -h_11_1, h_8_1);
+    h_8_0 = mul_add(l_11_8, -h_11_0, h_8_0);
+    let l_11_7 = h_11_7 * inv_d_11;
+    h_7_7 = mul_add(l_11_7, -h_11_7, h_7_7);
+    h_7_6 = mul_add(l_11_7, -h_11_6, h_7_6);
+    h_7_5 = mul_add(l_11_7, -h_11_5, h_7_5);
+    h_7_4 = mul_add(l_11_7, -h_11_4, h_7_4);
+    h_7_3 = mul_add(l_11_7, -h_11_3, h_7_3);
+    h_7_2 = mul_add(l_11_7, -h_11_2, h_7_2);
+    h_7_1 = mul_add(l_11_7, -h_11_1, h_7_1);
+    h_7_0 = mul_add(l_11_7, -h_11_0, h_7_0);
+    let l_11_6 = h_11_6 * inv_d_11;
+    h_6_6 = mul_add(l_11_6, -h_11_6, h_6_6);
+    h_6_5 = mul_add(l_11_6, -h_11_5, h_6_5);
+    h_6_4 = mul_add(l_11_6, -h_11_4, h_6_4);
+    h_6_3 = mul_add(l_11_6, -h_11_3, h_6_3);
+    h_6_2 = mul_add(l_11_6, -h_11_2, h_6_2);
+    h_6_1 = mul_add(l_11_6, -h_11_1, h_6_1);
+    h_6_0 = mul_add(l_11_6, -h_11_0, h_6_0);
+    let l_11_5 = h_11_5 * inv_d_11;
+    h_5_5 = mul_add(l_11_5, -h_11_5, h_5_5);
+    h_5_4 = mul_add(l_11_5, -h_11_4, h_5_4);
+    h_5_3 = mul_add(l_11_5, -h_11_3, h_5_3);
+    h_5_2 = mul_add(l_11_5, -h_11_2, h_5_2);
+    h_5_1 = mul_add(l_11_5, -h_11_1, h_5_1);
+    h_5_0 = mul_add(l_11_5, -h_11_0, h_5_0);
+    let l_11_4 = h_11_4 * inv_d_11;
+    h_4_4 = mul_add(l_11_4, -h_11_4, h_4_4);
+    h_4_3 = mul_add(l_11_4, -h_11_3, h_4_3);
+    h_4_2 = mul_add(l_11_4, -h_11_2, h_4_2);
+    h_4_1 = mul_add(l_11_4, -h_11_1, h_4_1);
+    h_4_0 = mul_add(l_11_4, -h_11_0, h_4_0);
+    let l_11_3 = h_11_3 * inv_d_11;
+    h_3_3 = mul_add(l_11_3, -h_11_3, h_3_3);
+    h_3_2 = mul_add(l_11_3, -h_11_2, h_3_2);
+    h_3_1 = mul_add(l_11_3, -h_11_1, h_3_1);
+    h_3_0 = mul_add(l_11_3, -h_11_0, h_3_0);
+    let l_11_2 = h_11_2 * inv_d_11;
+    h_2_2 = mul_add(l_11_2, -h_11_2, h_2_2);
+    h_2_1 = mul_add(l_11_2, -h_11_1, h_2_1);
+    h_2_0 = mul_add(l_11_2, -h_11_0, h_2_0);
+    let l_11_1 = h_11_1 * inv_d_11;
+    h_1_1 = mul_add(l_11_1, -h_11_1, h_1_1);
+    h_1_0 = mul_add(l_11_1, -h_11_0, h_1_0);
+    let l_11_0 = h_11_0 * inv_d_11;
+    h_0_0 = mul_add(l_11_0, -h_11_0, h_0_0);
+    let inv_d_10 = 1.0 / h_10_10;
+    let l_10_9 = h_10_9 * inv_d_10;
+    h_9_9 = mul_add(l_10_9, -h_10_9, h_9_9);
+    h_9_8 = mul_add(l_10_9, -h_10_8, h_9_8);
+    h_9_7 = mul_add(l_10_9, -h_10_7, h_9_7);
+    h_9_6 = mul_add(l_10_9, -h_10_6, h_9_6);
+    h_9_5 = mul_add(l_10_9, -h_10_5, h_9_5);
+    h_9_4 = mul_add(l_10_9, -h_10_4, h_9_4);
+    h_9_3 = mul_add(l_10_9, -h_10_3, h_9_3);
+    h_9_2 = mul_add(l_10_9, -h_10_2, h_9_2);
+    h_9_1 = mul_add(l_10_9, -h_10_1, h_9_1);
+    h_9_0 = mul_add(l_10_9, -h_10_0, h_9_0);
+    let l_10_8 = h_10_8 * inv_d_10;
+    h_8_8 = mul_add(l_10_8, -h_10_8, h_8_8);
+    h_8_7 = mul_add(l_10_8, -h_10_7, h_8_7);
+    h_8_6 = mul_add(l_10_8, -h_10_6, h_8_6);
+    h_8_5 = mul_add(l_10_8, -h_10_5, h_8_5);
+    h_8_4 = mul_add(l_10_8, -h_10_4, h_8_4);
+    h_8_3 = mul_add(l_10_8, -h_10_3, h_8_3);
+    h_8_2 = mul_add(l_10_8, -h_10_2, h_8_2);
+    h_8_1 = mul_add(l_10_8, -h_10_1, h_8_1);
+    h_8_0 = mul_add(l_10_8, -h_10_0, h_8_0);
+    let l_10_7 = h_10_7 * inv_d_10;
+    h_7_7 = mul_add(l_10_7, -h_10_7, h_7_7);
+    h_7_6 = mul_add(l_10_7, -h_10_6, h_7_6);
+    h_7_5 = mul_add(l_10_7, -h_10_5, h_7_5);
+    h_7_4 = mul_add(l_10_7, -h_10_4, h_7_4);
+    h_7_3 = mul_add(l_10_7, -h_10_3, h_7_3);
+    h_7_2 = mul_add(l_10_7, -h_10_2, h_7_2);
+    h_7_1 = mul_add(l_10_7, -h_10_1, h_7_1);
+    h_7_0 = mul_add(l_10_7, -h_10_0, h_7_0);
+    let l_10_6 = h_10_6 * inv_d_10;
+    h_6_6 = mul_add(l_10_6, -h_10_6, h_6_6);
+    h_6_5 = mul_add(l_10_6, -h_10_5, h_6_5);
+    h_6_4 = mul_add(l_10_6, -h_10_4, h_6_4);
+    h_6_3 = mul_add(l_10_6, -h_10_3, h_6_3);
+    h_6_2 = mul_add(l_10_6, -h_10_2, h_6_2);
+    h_6_1 = mul_add(l_10_6, -h_10_1, h_6_1);
+    h_6_0 = mul_add(l_10_6, -h_10_0, h_6_0);
+    let l_10_5 = h_10_5 * inv_d_10;
+    h_5_5 = mul_add(l_10_5, -h_10_5, h_5_5);
+    h_5_4 = mul_add(l_10_5, -h_10_4, h_5_4);
+    h_5_3 = mul_add(l_10_5, -h_10_3, h_5_3);
+    h_5_2 = mul_add(l_10_5, -h_10_2, h_5_2);
+    h_5_1 = mul_add(l_10_5, -h_10_1, h_5_1);
+    h_5_0 = mul_add(l_10_5, -h_10_0, h_5_0);
+    let l_10_4 = h_10_4 * inv_d_10;
+    h_4_4 = mul_add(l_10_4, -h_10_4, h_4_4);
+    h_4_3 = mul_add(l_10_4, -h_10_3, h_4_3);
+    h_4_2 = mul_add(l_10_4, -h_10_2, h_4_2);
+    h_4_1 = mul_add(l_10_4, -h_10_1, h_4_1);
+    h_4_0 = mul_add(l_10_4, -h_10_0, h_4_0);
+    let l_10_3 = h_10_3 * inv_d_10;
+    h_3_3 = mul_add(l_10_3, -h_10_3, h_3_3);
+    h_3_2 = mul_add(l_10_3, -h_10_2, h_3_2);
+    h_3_1 = mul_add(l_10_3, -h_10_1, h_3_1);
+    h_3_0 = mul_add(l_10_3, -h_10_0, h_3_0);
+    let l_10_2 = h_10_2 * inv_d_10;
+    h_2_2 = mul_add(l_10_2, -h_10_2, h_2_2);
+    h_2_1 = mul_add(l_10_2, -h_10_1, h_2_1);
+    h_2_0 = mul_add(l_10_2, -h_10_0, h_2_0);
+    let l_10_1 = h_10_1 * inv_d_10;
+    h_1_1 = mul_add(l_10_1, -h_10_1, h_1_1);
+    h_1_0 = mul_add(l_10_1, -h_10_0, h_1_0);
+    let l_10_0 = h_10_0 * inv_d_10;
+    h_0_0 = mul_add(l_10_0, -h_10_0, h_0_0);
+    let inv_d_9 = 1.0 / h_9_9;
+    let l_9_8 = h_9_8 * inv_d_9;
+    h_8_8 = mul_add(l_9_8, -h_9_8, h_8_8);
+    h_8_7 = mul_add(l_9_8, -h_9_7, h_8_7);
+    h_8_6 = mul_add(l_9_8, -h_9_6, h_8_6);
+    h_8_5 = mul_add(l_9_8, -h_9_5, h_8_5);
+    h_8_4 = mul_add(l_9_8, -h_9_4, h_8_4);
+    h_8_3 = mul_add(l_9_8, -h_9_3, h_8_3);
+    h_8_2 = mul_add(l_9_8, -h_9_2, h_8_2);
+    h_8_1 = mul_add(l_9_8, -h_9_1, h_8_1);
+    h_8_0 = mul_add(l_9_8, -h_9_0, h_8_0);
+    let l_9_7 = h_9_7 * inv_d_9;
+    h_7_7 = mul_add(l_9_7, -h_9_7, h_7_7);
+    h_7_6 = mul_add(l_9_7, -h_9_6, h_7_6);
+    h_7_5 = mul_add(l_9_7, -h_9_5, h_7_5);
+    h_7_4 = mul_add(l_9_7, -h_9_4, h_7_4);
+    h_7_3 = mul_add(l_9_7, -h_9_3, h_7_3);
+    h_7_2 = mul_add(l_9_7, -h_9_2, h_7_2);
+    h_7_1 = mul_add(l_9_7, -h_9_1, h_7_1);
+    h_7_0 = mul_add(l_9_7, -h_9_0, h_7_0);
+    let l_9_6 = h_9_6 * inv_d_9;
+    h_6_6 = mul_add(l_9_6, -h_9_6, h_6_6);
+    h_6_5 = mul_add(l_9_6, -h_9_5, h_6_5);
+    h_6_4 = mul_add(l_9_6, -h_9_4, h_6_4);
+    h_6_3 = mul_add(l_9_6, -h_9_3, h_6_3);
+    h_6_2 = mul_add(l_9_6, -h_9_2, h_6_2);
+    h_6_1 = mul_add(l_9_6, -h_9_1, h_6_1);
+    h_6_0 = mul_add(l_9_6, -h_9_0, h_6_0);
+    let l_9_5 = h_9_5 * inv_d_9;
+    h_5_5 = mul_add(l_9_5, -h_9_5, h_5_5);
+    h_5_4 = mul_add(l_9_5, -h_9_4, h_5_4);
+    h_5_3 = mul_add(l_9_5, -h_9_3, h_5_3);
+    h_5_2 = mul_add(l_9_5, -h_9_2, h_5_2);
+    h_5_1 = mul_add(l_9_5, -h_9_1, h_5_1);
+    h_5_0 = mul_add(l_9_5, -h_9_0, h_5_0);
+    let l_9_4 = h_9_4 * inv_d_9;
+    h_4_4 = mul_add(l_9_4, -h_9_4, h_4_4);
+    h_4_3 = mul_add(l_9_4, -h_9_3, h_4_3);
+    h_4_2 = mul_add(l_9_4, -h_9_2, h_4_2);
+    h_4_1 = mul_add(l_9_4, -h_9_1, h_4_1);
+    h_4_0 = mul_add(l_9_4, -h_9_0, h_4_0);
+    let l_9_3 = h_9_3 * inv_d_9;
+    h_3_3 = mul_add(l_9_3, -h_9_3, h_3_3);
+    h_3_2 = mul_add(l_9_3, -h_9_2, h_3_2);
+    h_3_1 = mul_add(l_9_3, -h_9_1, h_3_1);
+    h_3_0 = mul_add(l_9_3, -h_9_0, h_3_0);
+    let l_9_2 = h_9_2 * inv_d_9;
+    h_2_2 = mul_add(l_9_2, -h_9_2, h_2_2);
+    h_2_1 = mul_add(l_9_2, -h_9_1, h_2_1);
+    h_2_0 = mul_add(l_9_2, -h_9_0, h_2_0);
+    let l_9_1 = h_9_1 * inv_d_9;
+    h_1_1 = mul_add(l_9_1, -h_9_1, h_1_1);
+    h_1_0 = mul_add(l_9_1, -h_9_0, h_1_0);
+    let l_9_0 = h_9_0 * inv_d_9;
+    h_0_0 = mul_add(l_9_0, -h_9_0, h_0_0);
+    let inv_d_8 = 1.0 / h_8_8;
+    let l_8_7 = h_8_7 * inv_d_8;
+    h_7_7 = mul_add(l_8_7, -h_8_7, h_7_7);
+    h_7_6 = mul_add(l_8_7, -h_8_6, h_7_6);
+    h_7_5 = mul_add(l_8_7, -h_8_5, h_7_5);
+    h_7_4 = mul_add(l_8_7, -h_8_4, h_7_4);
+    h_7_3 = mul_add(l_8_7, -h_8_3, h_7_3);
+    h_7_2 = mul_add(l_8_7, -h_8_2, h_7_2);
+    h_7_1 = mul_add(l_8_7, -h_8_1, h_7_1);
+    h_7_0 = mul_add(l_8_7, -h_8_0, h_7_0);
+    let l_8_6 = h_8_6 * inv_d_8;
+    h_6_6 = mul_add(l_8_6, -h_8_6, h_6_6);
+    h_6_5 = mul_add(l_8_6, -h_8_5, h_6_5);
+    h_6_4 = mul_add(l_8_6, -h_8_4, h_6_4);
+    h_6_3 = mul_add(l_8_6, -h_8_3, h_6_3);
+    h_6_2 = mul_add(l_8_6, -h_8_2, h_6_2);
+    h_6_1 = mul_add(l_8_6, -h_8_1, h_6_1);
+    h_6_0 = mul_add(l_8_6, -h_8_0, h_6_0);
+    let l_8_5 = h_8_5 * inv_d_8;
+    h_5_5 = mul_add(l_8_5, -h_8_5, h_5_5);
+    h_5_4 = mul_add(l_8_5, -h_8_4, h_5_4);
+    h_5_3 = mul_add(l_8_5, -h_8_3, h_5_3);
+    h_5_2 = mul_add(l_8_5, -h_8_2, h_5_2);
+    h_5_1 = mul_add(l_8_5, -h_8_1, h_5_1);
+    h_5_0 = mul_add(l_8_5, -h_8_0, h_5_0);
+    let l_8_4 = h_8_4 * inv_d_8;
+    h_4_4 = mul_add(l_8_4, -h_8_4, h_4_4);
+    h_4_3 = mul_add(l_8_4, -h_8_3, h_4_3);
+    h_4_2 = mul_add(l_8_4, -h_8_2, h_4_2);
+    h_4_1 = mul_add(l_8_4, -h_8_1, h_4_1);
+    h_4_0 = mul_add(l_8_4, -h_8_0, h_4_0);
+    let l_8_3 = h_8_3 * inv_d_8;
+    h_3_3 = mul_add(l_8_3, -h_8_3, h_3_3);
+    h_3_2 = mul_add(l_8_3, -h_8_2, h_3_2);
+    h_3_1 = mul_add(l_8_3, -h_8_1, h_3_1);
+    h_3_0 = mul_add(l_8_3, -h_8_0, h_3_0);
+    let l_8_2 = h_8_2 * inv_d_8;
+    h_2_2 = mul_add(l_8_2, -h_8_2, h_2_2);
+    h_2_1 = mul_add(l_8_2, -h_8_1, h_2_1);
+    h_2_0 = mul_add(l_8_2, -h_8_0, h_2_0);
+    let l_8_1 = h_8_1 * inv_d_8;
+    h_1_1 = mul_add(l_8_1, -h_8_1, h_1_1);
+    h_1_0 = mul_add(l_8_1, -h_8_0, h_1_0);
+    let l_8_0 = h_8_0 * inv_d_8;
+    h_0_0 = mul_add(l_8_0, -h_8_0, h_0_0);
+    let inv_d_7 = 1.0 / h_7_7;
+    let l_7_6 = h_7_6 * inv_d_7;
+    h_6_6 = mul_add(l_7_6, -h_7_6, h_6_6);
+    h_6_5 = mul_add(l_7_6, -h_7_5, h_6_5);
+    h_6_4 = mul_add(l_7_6, -h_7_4, h_6_4);
+    h_6_3 = mul_add(l_7_6, -h_7_3, h_6_3);
+    h_6_2 = mul_add(l_7_6, -h_7_2, h_6_2);
+    h_6_1 = mul_add(l_7_6, -h_7_1, h_6_1);
+    h_6_0 = mul_add(l_7_6, -h_7_0, h_6_0);
+    let l_7_5 = h_7_5 * inv_d_7;
+    h_5_5 = mul_add(l_7_5, -h_7_5, h_5_5);
+    h_5_4 = mul_add(l_7_5, -h_7_4, h_5_4);
+    h_5_3 = mul_add(l_7_5, -h_7_3, h_5_3);
+    h_5_2 = mul_add(l_7_5, -h_7_2, h_5_2);
+    h_5_1 = mul_add(l_7_5, -h_7_1, h_5_1);
+    h_5_0 = mul_add(l_7_5, -h_7_0, h_5_0);
+    let l_7_4 = h_7_4 * inv_d_7;
+    h_4_4 = mul_add(l_7_4, -h_7_4, h_4_4);
+    h_4_3 = mul_add(l_7_4, -h_7_3, h_4_3);
+    h_4_2 = mul_add(l_7_4, -h_7_2, h_4_2);
+    h_4_1 = mul_add(l_7_4, -h_7_1, h_4_1);
+    h_4_0 = mul_add(l_7_4, -h_7_0, h_4_0);
+    let l_7_3 = h_7_3 * inv_d_7;
+    h_3_3 = mul_add(l_7_3, -h_7_3, h_3_3);
+    h_3_2 = mul_add(l_7_3, -h_7_2, h_3_2);
+    h_3_1 = mul_add(l_7_3, -h_7_1, h_3_1);
+    h_3_0 = mul_add(l_7_3, -h_7_0, h_3_0);
+    let l_7_2 = h_7_2 * inv_d_7;
+    h_2_2 = mul_add(l_7_2, -h_7_2, h_2_2);
+    h_2_1 = mul_add(l_7_2, -h_7_1, h_2_1);
+    h_2_0 = mul_add(l_7_2, -h_7_0, h_2_0);
+    let l_7_1 = h_7_1 * inv_d_7;
+    h_1_1 = mul_add(l_7_1, -h_7_1, h_1_1);
+    h_1_0 = mul_add(l_7_1, -h_7_0, h_1_0);
+    let l_7_0 = h_7_0 * inv_d_7;
+    h_0_0 = mul_add(l_7_0, -h_7_0, h_0_0);
+    let inv_d_6 = 1.0 / h_6_6;
+    let l_6_5 = h_6_5 * inv_d_6;
+    h_5_5 = mul_add(l_6_5, -h_6_5, h_5_5);
+    h_5_4 = mul_add(l_6_5, -h_6_4, h_5_4);
+    h_5_3 = mul_add(l_6_5, -h_6_3, h_5_3);
+    h_5_2 = mul_add(l_6_5, -h_6_2, h_5_2);
+    h_5_1 = mul_add(l_6_5, -h_6_1, h_5_1);
+    h_5_0 = mul_add(l_6_5, -h_6_0, h_5_0);
+    let l_6_4 = h_6_4 * inv_d_6;
+    h_4_4 = mul_add(l_6_4, -h_6_4, h_4_4);
+    h_4_3 = mul_add(l_6_4, -h_6_3, h_4_3);
+    h_4_2 = mul_add(l_6_4, -h_6_2, h_4_2);
+    h_4_1 = mul_add(l_6_4, -h_6_1, h_4_1);
+    h_4_0 = mul_add(l_6_4, -h_6_0, h_4_0);
+    let l_6_3 = h_6_3 * inv_d_6;
+    h_3_3 = mul_add(l_6_3, -h_6_3, h_3_3);
+    h_3_2 = mul_add(l_6_3, -h_6_2, h_3_2);
+    h_3_1 = mul_add(l_6_3, -h_6_1, h_3_1);
+    h_3_0 = mul_add(l_6_3, -h_6_0, h_3_0);
+    let l_6_2 = h_6_2 * inv_d_6;
+    h_2_2 = mul_add(l_6_2, -h_6_2, h_2_2);
+    h_2_1 = mul_add(l_6_2, -h_6_1, h_2_1);
+    h_2_0 = mul_add(l_6_2, -h_6_0, h_2_0);
+    let l_6_1 = h_6_1 * inv_d_6;
+    h_1_1 = mul_add(l_6_1, -h_6_1, h_1_1);
+    h_1_0 = mul_add(l_6_1, -h_6_0, h_1_0);
+    let l_6_0 = h_6_0 * inv_d_6;
+    h_0_0 = mul_add(l_6_0, -h_6_0, h_0_0);
+    let inv_d_5 = 1.0 / h_5_5;
+    let l_5_4 = h_5_4 * inv_d_5;
+    h_4_4 = mul_add(l_5_4, -h_5_4, h_4_4);
+    h_4_3 = mul_add(l_5_4, -h_5_3, h_4_3);
+    h_4_2 = mul_add(l_5_4, -h_5_2, h_4_2);
+    h_4_1 = mul_add(l_5_4, -h_5_1, h_4_1);
+    h_4_0 = mul_add(l_5_4, -h_5_0, h_4_0);
+    let l_5_3 = h_5_3 * inv_d_5;
+    h_3_3 = mul_add(l_5_3, -h_5_3, h_3_3);
+    h_3_2 = mul_add(l_5_3, -h_5_2, h_3_2);
+    h_3_1 = mul_add(l_5_3, -h_5_1, h_3_1);
+    h_3_0 = mul_add(l_5_3, -h_5_0, h_3_0);
+    let l_5_2 = h_5_2 * inv_d_5;
+    h_2_2 = mul_add(l_5_2, -h_5_2, h_2_2);
+    h_2_1 = mul_add(l_5_2, -h_5_1, h_2_1);
+    h_2_0 = mul_add(l_5_2, -h_5_0, h_2_0);
+    let l_5_1 = h_5_1 * inv_d_5;
+    h_1_1 = mul_add(l_5_1, -h_5_1, h_1_1);
+    h_1_0 = mul_add(l_5_1, -h_5_0, h_1_0);
+    let l_5_0 = h_5_0 * inv_d_5;
+    h_0_0 = mul_add(l_5_0, -h_5_0, h_0_0);
+    let inv_d_4 = 1.0 / h_4_4;
+    let l_4_3 = h_4_3 * inv_d_4;
+    h_3_3 = mul_add(l_4_3, -h_4_3, h_3_3);
+    h_3_2 = mul_add(l_4_3, -h_4_2, h_3_2);
+    h_3_1 = mul_add(l_4_3, -h_4_1, h_3_1);
+    h_3_0 = mul_add(l_4_3, -h_4_0, h_3_0);
+    let l_4_2 = h_4_2 * inv_d_4;
+    h_2_2 = mul_add(l_4_2, -h_4_2, h_2_2);
+    h_2_1 = mul_add(l_4_2, -h_4_1, h_2_1);
+    h_2_0 = mul_add(l_4_2, -h_4_0, h_2_0);
+    let l_4_1 = h_4_1 * inv_d_4;
+    h_1_1 = mul_add(l_4_1, -h_4_1, h_1_1);
+    h_1_0 = mul_add(l_4_1, -h_4_0, h_1_0);
+    let l_4_0 = h_4_0 * inv_d_4;
+    h_0_0 = mul_add(l_4_0, -h_4_0, h_0_0);
+    let inv_d_3 = 1.0 / h_3_3;
+    let l_3_2 = h_3_2 * inv_d_3;
+    h_2_2 = mul_add(l_3_2, -h_3_2, h_2_2);
+    h_2_1 = mul_add(l_3_2, -h_3_1, h_2_1);
+    h_2_0 = mul_add(l_3_2, -h_3_0, h_2_0);
+    let l_3_1 = h_3_1 * inv_d_3;
+    h_1_1 = mul_add(l_3_1, -h_3_1, h_1_1);
+    h_1_0 = mul_add(l_3_1, -h_3_0, h_1_0);
+    let l_3_0 = h_3_0 * inv_d_3;
+    h_0_0 = mul_add(l_3_0, -h_3_0, h_0_0);
+    let inv_d_2 = 1.0 / h_2_2;
+    let l_2_1 = h_2_1 * inv_d_2;
+    h_1_1 = mul_add(l_2_1, -h_2_1, h_1_1);
+    h_1_0 = mul_add(l_2_1, -h_2_0, h_1_0);
+    let l_2_0 = h_2_0 * inv_d_2;
+    h_0_0 = mul_add(l_2_0, -h_2_0, h_0_0);
+    let inv_d_1 = 1.0 / h_1_1;
+    let l_1_0 = h_1_0 * inv_d_1;
+    h_0_0 = mul_add(l_1_0, -h_1_0, h_0_0);
+    let inv_d_0 = 1.0 / h_0_0;
+    let mut x_0 = -mul_add(s_yaw, -t578, c_yaw * t576) + tau_x;
+    let mut x_1 = -mul_add(c_yaw, t578, s_yaw * t576) + tau_y;
+    let mut x_2 = -((-t110 - t108 - t106 - t104) + mul_add(c_roll, t577, s_roll * t571))
+        - mul_add(-p.gravity_z, t299, -t109 - t107 - t105 - t103) + tau_z;
+    let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t573, c_pitch * t575), s_roll * t574)
+        + tau_yaw;
+    let mut x_4 = -((mul_add(
+                p.front_left_point_z * t4,
+                t104,
+                mul_add(
+                    p.front_right_point_z * t4,
+                    t106,
+                    mul_add(p.rear_left_point_z * t4, t108, p.rear_right_point_z * t4 * t110),
+                ),
+            )
+                - mul_add(
+                    c_roll * p.rear_left_point_y,
+                    t108,
+                    mul_add(
+                        p.rear_left_point_x * t6,
+                        t108,
+                        mul_add(
+                            c_roll * p.rear_right_point_y,
+                            t110,
+                            p.rear_right_point_x * t6 * t110,
+                        ),
+                    ),
+                )
+                - mul_add(
+                    c_roll * p.front_left_point_y,
+                    t104,
+                    mul_add(
+                        p.front_left_point_x * t6,
+                        t104,
+                        mul_add(
+                            c_roll * p.front_right_point_y,
+                            t106,
+                            p.front_right_point_x * t6 * t106,
+                        ),
+                    ),
+                ))
+            + mul_add(s_pitch, t575, c_pitch * t573))
+        - (-mul_add(t301, -t2, p.gravity_z * t276)
+                + mul_add(
+                    s_roll,
+                    -(mul_add(t103, t13, mul_add(t105, t15, mul_add(t107, t17, t109 * t19)))
+                            - mul_add(t103, t14, mul_add(t105, t16, mul_add(t107, t18, t109 * t20)))),
+                    c_roll * mul_add(
+                        p.front_left_point_y,
+                        -t103,
+                        mul_add(
+                            p.front_right_point_y,
+                            -t105,
+                            mul_add(p.rear_left_point_y, -t107, -p.rear_right_point_y * t109),
+                        ),
+                    ),
+                ))
+        + tau_roll;
+    let mut x_5 = -((mul_add(
+                p.rear_left_point_z * t5,
+                t108,
+                mul_add(
+                    p.rear_left_point_x * t3,
+                    t108,
+                    mul_add(p.rear_right_point_z * t5, t110, p.rear_right_point_x * t3 * t110),
+                ),
+            )
+                + mul_add(
+                    p.front_left_point_z * t5,
+                    t104,
+                    mul_add(
+                        p.front_left_point_x * t3,
+                        t104,
+                        mul_add(
+                            p.front_right_point_z * t5,
+                            t106,
+                            p.front_right_point_x * t3 * t106,
+                        ),
+                    ),
+                ))
+            + t574)
+        - (-mul_add(t11, -t295, -t12 * t294)
+                + mul_add(
+                    s_pitch,
+                    -mul_add(
+                        c_roll * p.front_left_point_z,
+                        -t103,
+                        mul_add(
+                            c_roll * p.front_right_point_z,
+                            -t105,
+                            mul_add(
+                                c_roll * p.rear_left_point_z,
+                                -t107,
+                                -c_roll * p.rear_right_point_z * t109,
+                            ),
+                        ),
+                    ),
+                    c_pitch * mul_add(
+                        c_roll * p.front_left_point_x,
+                        t103,
+                        mul_add(
+                            c_roll * p.front_right_point_x,
+                            t105,
+                            mul_add(
+                                c_roll * p.rear_left_point_x,
+                                t107,
+                                c_roll * p.rear_right_point_x * t109,
+                            ),
+                        ),
+                    ),
+                ))
+        + tau_pitch;
+    let mut x_6 = -t569 + mul_add(t30, -t270, t31 * t248) + tau_jaco_j2s6s200_joint_1;
+    let mut x_7 = -t560 + mul_add(t45, -t246, t46 * t216) + tau_jaco_j2s6s200_joint_2;
+    let mut x_8 = -t548 + mul_add(t54, -t211, t55 * t190) + tau_jaco_j2s6s200_joint_3;
+    let mut x_9 = -t539 + mul_add(t69, -t188, t70 * t168) + tau_jaco_j2s6s200_joint_4;
+    let mut x_10 = -t531 + mul_add(t82, -t166, t83 * t147) + tau_jaco_j2s6s200_joint_5;
+    let mut x_11 = -t523
+        + mul_add(
+            mul_add(t84, -s_jaco_j2s6s200_joint_6, mul_add(t83, t89, t82 * t87)),
+            -t93,
+            mul_add(t84, -c_jaco_j2s6s200_joint_6, mul_add(t83, t90, t82 * t88)) * t92,
+        )
+        + tau_jaco_j2s6s200_joint_6;
+    x_10 = mul_add(l_11_10, -x_11, x_10);
+    x_9 = mul_add(l_11_9, -x_11, x_9);
+    x_8 = mul_add(l_11_8, -x_11, x_8);
+    x_7 = mul_add(l_11_7, -x_11, x_7);
+    x_6 = mul_add(l_11_6, -x_11, x_6);
+    x_5 = mul_add(l_11_5, -x_11, x_5);
+    x_4 = mul_add(l_11_4, -x_11, x_4);
+    x_3 = mul_add(l_11_3, -x_11, x_3);
+    x_2 = mul_add(l_11_2, -x_11, x_2);
+    x_1 = mul_add(l_11_1, -x_11, x_1);
+    x_0 = mul_add(l_11_0, -x_11, x_0);
+    x_9 = mul_add(l_10_9, -x_10, x_9);
+    x_8 = mul_add(l_10_8, -x_10, x_8);
+    x_7 = mul_add(l_10_7, -x_10, x_7);
+    x_6 = mul_add(l_10_6, -x_10, x_6);
+    x_5 = mul_add(l_10_5, -x_10, x_5);
+    x_4 = mul_add(l_10_4, -x_10, x_4);
+    x_3 = mul_add(l_10_3, -x_10, x_3);
+    x_2 = mul_add(l_10_2, -x_10, x_2);
+    x_1 = mul_add(l_10_1, -x_10, x_1);
+    x_0 = mul_add(l_10_0, -x_10, x_0);
+    x_8 = mul_add(l_9_8, -x_9, x_8);
+    x_7 = mul_add(l_9_7, -x_9, x_7);
+    x_6 = mul_add(l_9_6, -x_9, x_6);
+    x_5 = mul_add(l_9_5, -x_9, x_5);
+    x_4 = mul_add(l_9_4, -x_9, x_4);
+    x_3 = mul_add(l_9_3, -x_9, x_3);
+    x_2 = mul_add(l_9_2, -x_9, x_2);
+    x_1 = mul_add(l_9_1, -x_9, x_1);
+    x_0 = mul_add(l_9_0, -x_9, x_0);
+    x_7 = mul_add(l_8_7, -x_8, x_7);
+    x_6 = mul_add(l_8_6, -x_8, x_6);
+    x_5 = mul_add(l_8_5, -x_8, x_5);
+    x_4 = mul_add(l_8_4, -x_8, x_4);
+    x_3 = mul_add(l_8_3, -x_8, x_3);
+    x_2 = mul_add(l_8_2, -x_8, x_2);
+    x_1 = mul_add(l_8_1, -x_8, x_1);
+    x_0 = mul_add(l_8_0, -x_8, x_0);
+    x_6 = mul_add(l_7_6, -x_7, x_6);
+    x_5 = mul_add(l_7_5, -x_7, x_5);
+    x_4 = mul_add(l_7_4, -x_7, x_4);
+    x_3 = mul_add(l_7_3, -x_7, x_3);
+    x_2 = mul_add(l_7_2, -x_7, x_2);
+    x_1 = mul_add(l_7_1, -x_7, x_1);
+    x_0 = mul_add(l_7_0, -x_7, x_0);
+    x_5 = mul_add(l_6_5, -x_6, x_5);
+    x_4 = mul_add(l_6_4, -x_6, x_4);
+    x_3 = mul_add(l_6_3, -x_6, x_3);
+    x_2 = mul_add(l_6_2, -x_6, x_2);
+    x_1 = mul_add(l_6_1, -x_6, x_1);
+    x_0 = mul_add(l_6_0, -x_6, x_0);
+    x_4 = mul_add(l_5_4, -x_5, x_4);
+    x_3 = mul_add(l_5_3, -x_5, x_3);
+    x_2 = mul_add(l_5_2, -x_5, x_2);
+    x_1 = mul_add(l_5_1, -x_5, x_1);
+    x_0 = mul_add(l_5_0, -x_5, x_0);
+    x_3 = mul_add(l_4_3, -x_4, x_3);
+    x_2 = mul_add(l_4_2, -x_4, x_2);
+    x_1 = mul_add(l_4_1, -x_4, x_1);
+    x_0 = mul_add(l_4_0, -x_4, x_0);
+    x_2 = mul_add(l_3_2, -x_3, x_2);
+    x_1 = mul_add(l_3_1, -x_3, x_1);
+    x_0 = mul_add(l_3_0, -x_3, x_0);
+    x_1 = mul_add(l_2_1, -x_2, x_1);
+    x_0 = mul_add(l_2_0, -x_2, x_0);
+    x_0 = mul_add(l_1_0, -x_1, x_0);
+    x_0 *= inv_d_0;
+    x_1 *= inv_d_1;
+    x_2 *= inv_d_2;
+    x_3 *= inv_d_3;
+    x_4 *= inv_d_4;
+    x_5 *= inv_d_5;
+    x_6 *= inv_d_6;
+    x_7 *= inv_d_7;
+    x_8 *= inv_d_8;
+    x_9 *= inv_d_9;
+    x_10 *= inv_d_10;
+    x_11 *= inv_d_11;
+    x_1 = mul_add(l_1_0, -x_0, x_1);
+    x_2 = mul_add(l_2_0, -x_0, x_2);
+    x_2 = mul_add(l_2_1, -x_1, x_2);
+    x_3 = mul_add(l_3_0, -x_0, x_3);
+    x_3 = mul_add(l_3_1, -x_1, x_3);
+    x_3 = mul_add(l_3_2, -x_2, x_3);
+    x_4 = mul_add(l_4_0, -x_0, x_4);
+    x_4 = mul_add(l_4_1, -x_1, x_4);
+    x_4 = mul_add(l_4_2, -x_2, x_4);
+    x_4 = mul_add(l_4_3, -x_3, x_4);
+    x_5 = mul_add(l_5_0, -x_0, x_5);
+    x_5 = mul_add(l_5_1, -x_1, x_5);
+    x_5 = mul_add(l_5_2, -x_2, x_5);
+    x_5 = mul_add(l_5_3, -x_3, x_5);
+    x_5 = mul_add(l_5_4, -x_4, x_5);
+    x_6 = mul_add(l_6_0, -x_0, x_6);
+    x_6 = mul_add(l_6_1, -x_1, x_6);
+    x_6 = mul_add(l_6_2, -x_2, x_6);
+    x_6 = mul_add(l_6_3, -x_3, x_6);
+    x_6 = mul_add(l_6_4, -x_4, x_6);
+    x_6 = mul_add(l_6_5, -x_5, x_6);
+    x_7 = mul_add(l_7_0, -x_0, x_7);
+    x_7 = mul_add(l_7_1, -x_1, x_7);
+    x_7 = mul_add(l_7_2, -x_2, x_7);
+    x_7 = mul_add(l_7_3, -x_3, x_7);
+    x_7 = mul_add(l_7_4, -x_4, x_7);
+    x_7 = mul_add(l_7_5, -x_5, x_7);
+    x_7 = mul_add(l_7_6, -x_6, x_7);
+    x_8 = mul_add(l_8_0, -x_0, x_8);
+    x_8 = mul_add(l_8_1, -x_1, x_8);
+    x_8 = mul_add(l_8_2, -x_2, x_8);
+    x_8 = mul_add(l_8_3, -x_3, x_8);
+    x_8 = mul_add(l_8_4, -x_4, x_8);
+    x_8 = mul_add(l_8_5, -x_5, x_8);
+    x_8 = mul_add(l_8_6, -x_6, x_8);
+    x_8 = mul_add(l_8_7, -x_7, x_8);
+    x_9 = mul_add(l_9_0, -x_0, x_9);
+    x_9 = mul_add(l_9_1, -x_1, x_9);
+    x_9 = mul_add(l_9_2, -x_2, x_9);
+    x_9 = mul_add(l_9_3, -x_3, x_9);
+    x_9 = mul_add(l_9_4, -x_4, x_9);
+    x_9 = mul_add(l_9_5, -x_5, x_9);
+    x_9 = mul_add(l_9_6, -x_6, x_9);
+    x_9 = mul_add(l_9_7, -x_7, x_9);
+    x_9 = mul_add(l_9_8, -x_8, x_9);
+    x_10 = mul_add(l_10_0, -x_0, x_10);
+    x_10 = mul_add(l_10_1, -x_1, x_10);
+    x_10 = mul_add(l_10_2, -x_2, x_10);
+    x_10 = mul_add(l_10_3, -x_3, x_10);
+    x_10 = mul_add(l_10_4, -x_4, x_10);
+    x_10 = mul_add(l_10_5, -x_5, x_10);
+    x_10 = mul_add(l_10_6, -x_6, x_10);
+    x_10 = mul_add(l_10_7, -x_7, x_10);
+    x_10 = mul_add(l_10_8, -x_8, x_10);
+    x_10 = mul_add(l_10_9, -x_9, x_10);
+    x_11 = mul_add(l_11_0, -x_0, x_11);
+    x_11 = mul_add(l_11_1, -x_1, x_11);
+    x_11 = mul_add(l_11_2, -x_2, x_11);
+    x_11 = mul_add(l_11_3, -x_3, x_11);
+    x_11 = mul_add(l_11_4, -x_4, x_11);
+    x_11 = mul_add(l_11_5, -x_5, x_11);
+    x_11 = mul_add(l_11_6, -x_6, x_11);
+    x_11 = mul_add(l_11_7, -x_7, x_11);
+    x_11 = mul_add(l_11_8, -x_8, x_11);
+    x_11 = mul_add(l_11_9, -x_9, x_11);
+    x_11 = mul_add(l_11_10, -x_10, x_11);
+    qdd[0] = x_0;
+    qdd[1] = x_1;
+    qdd[2] = x_2;
+    qdd[3] = x_3;
+    qdd[4] = x_4;
+    qdd[5] = x_5;
+    qdd[6] = x_6;
+    qdd[7] = x_7;
+    qdd[8] = x_8;
+    qdd[9] = x_9;
+    qdd[10] = x_10;
+    qdd[11] = x_11;
+    factor[0][0] = inv_d_0;
+    factor[0][1] = 0.0;
+    factor[0][2] = 0.0;
+    factor[0][3] = 0.0;
+    factor[0][4] = 0.0;
+    factor[0][5] = 0.0;
+    factor[0][6] = 0.0;
+    factor[0][7] = 0.0;
+    factor[0][8] = 0.0;
+    factor[0][9] = 0.0;
+    factor[0][10] = 0.0;
+    factor[0][11] = 0.0;
+    factor[1][0] = l_1_0;
+    factor[1][1] = inv_d_1;
+    factor[1][2] = 0.0;
+    factor[1][3] = 0.0;
+    factor[1][4] = 0.0;
+    factor[1][5] = 0.0;
+    factor[1][6] = 0.0;
+    factor[1][7] = 0.0;
+    factor[1][8] = 0.0;
+    factor[1][9] = 0.0;
+    factor[1][10] = 0.0;
+    factor[1][11] = 0.0;
+    factor[2][0] = l_2_0;
+    factor[2][1] = l_2_1;
+    factor[2][2] = inv_d_2;
+    factor[2][3] = 0.0;
+    factor[2][4] = 0.0;
+    factor[2][5] = 0.0;
+    factor[2][6] = 0.0;
+    factor[2][7] = 0.0;
+    factor[2][8] = 0.0;
+    factor[2][9] = 0.0;
+    factor[2][10] = 0.0;
+    factor[2][11] = 0.0;
+    factor[3][0] = l_3_0;
+    factor[3][1] = l_3_1;
+    factor[3][2] = l_3_2;
+    factor[3][3] = inv_d_3;
+    factor[3][4] = 0.0;
+    factor[3][5] = 0.0;
+    factor[3][6] = 0.0;
+    factor[3][7] = 0.0;
+    factor[3][8] = 0.0;
+    factor[3][9] = 0.0;
+    factor[3][10] = 0.0;
+    factor[3][11] = 0.0;
+    factor[4][0] = l_4_0;
+    factor[4][1] = l_4_1;
+    factor[4][2] = l_4_2;
+    factor[4][3] = l_4_3;
+    factor[4][4] = inv_d_4;
+    factor[4][5] = 0.0;
+    factor[4][6] = 0.0;
+    factor[4][7] = 0.0;
+    factor[4][8] = 0.0;
+    factor[4][9] = 0.0;
+    factor[4][10] = 0.0;
+    factor[4][11] = 0.0;
+    factor[5][0] = l_5_0;
+    factor[5][1] = l_5_1;
+    factor[5][2] = l_5_2;
+    factor[5][3] = l_5_3;
+    factor[5][4] = l_5_4;
+    factor[5][5] = inv_d_5;
+    factor[5][6] = 0.0;
+    factor[5][7] = 0.0;
+    factor[5][8] = 0.0;
+    factor[5][9] = 0.0;
+    factor[5][10] = 0.0;
+    factor[5][11] = 0.0;
+    factor[6][0] = l_6_0;
+    factor[6][1] = l_6_1;
+    factor[6][2] = l_6_2;
+    factor[6][3] = l_6_3;
+    factor[6][4] = l_6_4;
+    factor[6][5] = l_6_5;
+    factor[6][6] = inv_d_6;
+    factor[6][7] = 0.0;
+    factor[6][8] = 0.0;
+    factor[6][9] = 0.0;
+    factor[6][10] = 0.0;
+    factor[6][11] = 0.0;
+    factor[7][0] = l_7_0;
+    factor[7][1] = l_7_1;
+    factor[7][2] = l_7_2;
+    factor[7][3] = l_7_3;
+    factor[7][4] = l_7_4;
+    factor[7][5] = l_7_5;
+    factor[7][6] = l_7_6;
+    factor[7][7] = inv_d_7;
+    factor[7][8] = 0.0;
+    factor[7][9] = 0.0;
+    factor[7][10] = 0.0;
+    factor[7][11] = 0.0;
+    factor[8][0] = l_8_0;
+    factor[8][1] = l_8_1;
+    factor[8][2] = l_8_2;
+    factor[8][3] = l_8_3;
+    factor[8][4] = l_8_4;
+    factor[8][5] = l_8_5;
+    factor[8][6] = l_8_6;
+    factor[8][7] = l_8_7;
+    factor[8][8] = inv_d_8;
+    factor[8][9] = 0.0;
+    factor[8][10] = 0.0;
+    factor[8][11] = 0.0;
+    factor[9][0] = l_9_0;
+    factor[9][1] = l_9_1;
+    factor[9][2] = l_9_2;
+    factor[9][3] = l_9_3;
+    factor[9][4] = l_9_4;
+    factor[9][5] = l_9_5;
+    factor[9][6] = l_9_6;
+    factor[9][7] = l_9_7;
+    factor[9][8] = l_9_8;
+    factor[9][9] = inv_d_9;
+    factor[9][10] = 0.0;
+    factor[9][11] = 0.0;
+    factor[10][0] = l_10_0;
+    factor[10][1] = l_10_1;
+    factor[10][2] = l_10_2;
+    factor[10][3] = l_10_3;
+    factor[10][4] = l_10_4;
+    factor[10][5] = l_10_5;
+    factor[10][6] = l_10_6;
+    factor[10][7] = l_10_7;
+    factor[10][8] = l_10_8;
+    factor[10][9] = l_10_9;
+    factor[10][10] = inv_d_10;
+    factor[10][11] = 0.0;
+    factor[11][0] = l_11_0;
+    factor[11][1] = l_11_1;
+    factor[11][2] = l_11_2;
+    factor[11][3] = l_11_3;
+    factor[11][4] = l_11_4;
+    factor[11][5] = l_11_5;
+    factor[11][6] = l_11_6;
+    factor[11][7] = l_11_7;
+    factor[11][8] = l_11_8;
+    factor[11][9] = l_11_9;
+    factor[11][10] = l_11_10;
+    factor[11][11] = inv_d_11;
 }
 
 /// The suspension's corners one by one: `loads[i] = K δ + C δ̇`, the force of corner `i`'s spring-damper on the platform along the vertical (paper eqs 15-18; `wheel_loads`), and `rows[i] = ∂z_i/∂q`, the vertical row of the Jacobian of its upper point. The corner's part of `C + G` is `-loads[i] rows[i]`: a unilateral corner whose wheel is off the road (its load would be negative) is taken out by adding `loads[i] rows[i]` to `C + G`, or `-loads[i] rows[i]` to `tau`.

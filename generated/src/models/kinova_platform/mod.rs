@@ -5,7 +5,7 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 80 fields of `Params`, structural zeros folded
 // Functions: in dynamics.rs, kinematics.rs, each file with the operation counts of its own
-// Content sha256: 2cfd47c2ad4ee8497bae668279933fdf44cd692754f5204221d7ca74618a69a3
+// Content sha256: ff328e9c7fe48352a13960d1117dbba9a46f18536132367a428ba3d1919c180e
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `kinova_platform` (paper eq. 33), generated from its model file.
 #![allow(clippy::approx_constant)]
@@ -680,6 +680,7 @@ pub use dynamics::{
     dynamics_terms,
     inverse_dynamics,
     forward_dynamics,
+    forward_dynamics_and_factor,
     suspension,
 };
 

@@ -5,7 +5,7 @@
 // URDF: joint `panda_finger_joint2` of arm `arm` is not a coordinate: it follows `arm_panda_finger_joint1` as 1.0 q + 0.0 (<mimic>)
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 138 fields of `Params`, structural zeros folded
-// Content sha256: 72b373e89619b7a7225b5054f335f7f7d452751ce0bd90fec131f4dd8bea687c
+// Content sha256: cb1464adf9385a811a42e7cc9c1da827d07ba9ae254f8d199b3bceb42bd9d321
 
 //! The C interface of the model: `extern "C"` functions over every generated function,
 //! declared in the C header beside this file. Arrays are `double *` to their first
@@ -365,6 +365,44 @@ pub unsafe extern "C" fn panda_platform_forward_dynamics(
         return INVALID_POINTER;
     };
     super::forward_dynamics(p, q, qd, tau, road, road_rate, qdd);
+    OK
+}
+
+/// C: `int32_t panda_platform_forward_dynamics_and_factor(const panda_platform_params *p, const double *q, const double *qd, const double *tau, const double *road, const double *road_rate, double *qdd, double *factor);`
+///
+/// [`super::forward_dynamics_and_factor`] through the C ABI.
+///
+/// # Safety
+///
+/// Each pointer is null or points to as many doubles as the header says (`p` to the
+/// model's params); no output overlaps an input or another output.
+#[unsafe(no_mangle)]
+#[allow(clippy::too_many_arguments)]
+pub unsafe extern "C" fn panda_platform_forward_dynamics_and_factor(
+    p: *const Params,
+    q: *const f64,
+    qd: *const f64,
+    tau: *const f64,
+    road: *const f64,
+    road_rate: *const f64,
+    qdd: *mut f64,
+    factor: *mut f64,
+) -> i32 {
+    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
+    // exclusivity are the caller's contract (above).
+    let (Some(p), Some(q), Some(qd), Some(tau), Some(road), Some(road_rate), Some(qdd), Some(factor)) = (
+        unsafe { input(p) },
+        unsafe { input(q.cast::<[f64; DOF]>()) },
+        unsafe { input(qd.cast::<[f64; DOF]>()) },
+        unsafe { input(tau.cast::<[f64; DOF]>()) },
+        unsafe { input(road.cast::<[f64; CORNERS]>()) },
+        unsafe { input(road_rate.cast::<[f64; CORNERS]>()) },
+        unsafe { output(qdd.cast::<[f64; DOF]>()) },
+        unsafe { output(factor.cast::<[[f64; DOF]; DOF]>()) },
+    ) else {
+        return INVALID_POINTER;
+    };
+    super::forward_dynamics_and_factor(p, q, qd, tau, road, road_rate, qdd, factor);
     OK
 }
 

@@ -6,18 +6,19 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 138 fields of `Params`, structural zeros folded
 // Operation counts:
-//   mass_matrix        1023 add  1233 mul   0 div  20 sin/cos
-//   velocity_terms      772 add  1031 mul   0 div  20 sin/cos
-//   gravity_terms       168 add   232 mul   0 div  18 sin/cos
-//   platform_jacobian     0 add     2 mul   0 div   4 sin/cos
-//   kinetic_energy      256 add   391 mul   0 div  20 sin/cos
-//   potential_energy    105 add   138 mul   0 div  18 sin/cos
-//   dissipation          36 add    66 mul   0 div   4 sin/cos
-//   dynamics_terms     1883 add  2398 mul   0 div  20 sin/cos
-//   inverse_dynamics    843 add  1098 mul   0 div  20 sin/cos
-//   forward_dynamics   2530 add  3124 mul  14 div  20 sin/cos
-//   suspension           60 add    76 mul   0 div   4 sin/cos
-// Content sha256: f6ba6be8c1bd399decdff1bbc27756b0d0a6941b8bf56219aaea0b179d84f1ba
+//   mass_matrix                  1023 add  1233 mul   0 div  20 sin/cos
+//   velocity_terms                772 add  1031 mul   0 div  20 sin/cos
+//   gravity_terms                 168 add   232 mul   0 div  18 sin/cos
+//   platform_jacobian               0 add     2 mul   0 div   4 sin/cos
+//   kinetic_energy                256 add   391 mul   0 div  20 sin/cos
+//   potential_energy              105 add   138 mul   0 div  18 sin/cos
+//   dissipation                    36 add    66 mul   0 div   4 sin/cos
+//   dynamics_terms               1883 add  2398 mul   0 div  20 sin/cos
+//   inverse_dynamics              843 add  1098 mul   0 div  20 sin/cos
+//   forward_dynamics             2530 add  3124 mul  14 div  20 sin/cos
+//   forward_dynamics_and_factor  2530 add  3124 mul  14 div  20 sin/cos
+//   suspension                     60 add    76 mul   0 div   4 sin/cos
+// Content sha256: 0908875c68c02ee695993501a6038c8d4ce9125bd68093dc63f3442f0b914ab0
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -14196,6 +14197,4347 @@ pub fn forward_dynamics(
     qdd[11] = x_11;
     qdd[12] = x_12;
     qdd[13] = x_13;
+}
+
+/// `forward_dynamics` and the factors of its `H = Lᵀ D L` (unit lower `L`, factored from the last coordinate to the first, skipping the structural zeros): `factor[k][i] = L[k][i]` below the diagonal, `factor[k][k] = 1 / D[k]`, zeros above. More solves with the same `H` (`runtime::solve_with_factor`) then cost `DOF²` multiply-adds each: the `H⁻¹ Jcᵀ` of the constrained dynamics (`runtime::constrained_forward_dynamics`).
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub fn forward_dynamics_and_factor(
+    p: &Params,
+    q: &[f64; DOF],
+    qd: &[f64; DOF],
+    tau: &[f64; DOF],
+    road: &[f64; CORNERS],
+    road_rate: &[f64; CORNERS],
+    qdd: &mut [f64; DOF],
+    factor: &mut [[f64; DOF]; DOF],
+) {
+    let (
+        arm_panda_finger_joint1, arm_panda_joint1_dot, arm_panda_joint2_dot, arm_panda_joint3_dot,
+        arm_panda_joint4_dot, arm_panda_joint5_dot, arm_panda_joint6_dot, arm_panda_joint7_dot,
+        arm_panda_finger_joint1_dot, tau_x, tau_y, tau_z, tau_yaw, tau_roll, tau_pitch,
+        tau_arm_panda_joint1, tau_arm_panda_joint2, tau_arm_panda_joint3, tau_arm_panda_joint4,
+        tau_arm_panda_joint5, tau_arm_panda_joint6, tau_arm_panda_joint7,
+        tau_arm_panda_finger_joint1, s_yaw, c_yaw, s_roll, c_roll, t2, s_pitch, c_pitch, t3, t4, t5,
+        t6, w_platform_z, t7, t8, t9, t11, t12, t13, t14, t15, t16, t17, t18, t19, t20, t22, t23,
+        t27, t28, t29, s_arm_panda_joint1, c_arm_panda_joint1, w_arm_panda_joint1_x,
+        w_arm_panda_joint1_y, w_arm_panda_joint1_z, t31, t32, t33, t34, t35, s_arm_panda_joint2,
+        c_arm_panda_joint2, w_arm_panda_joint2_x, w_arm_panda_joint2_y, w_arm_panda_joint2_z, t36,
+        t37, t39, t40, t41, s_arm_panda_joint3, c_arm_panda_joint3, w_arm_panda_joint3_x,
+        w_arm_panda_joint3_y, w_arm_panda_joint3_z, t44, t45, t47, t48, t49, s_arm_panda_joint4,
+        c_arm_panda_joint4, w_arm_panda_joint4_x, w_arm_panda_joint4_y, w_arm_panda_joint4_z, t52,
+        t53, t55, t56, t57, s_arm_panda_joint5, c_arm_panda_joint5, w_arm_panda_joint5_x,
+        w_arm_panda_joint5_y, w_arm_panda_joint5_z, t60, t61, t63, t64, t65, s_arm_panda_joint6,
+        c_arm_panda_joint6, w_arm_panda_joint6_x, w_arm_panda_joint6_y, w_arm_panda_joint6_z, t66,
+        t67, t69, t70, t71, s_arm_panda_joint7, c_arm_panda_joint7, w_arm_panda_joint7_x,
+        w_arm_panda_joint7_y, w_arm_panda_joint7_z, t73, t74, t75, t76, t77, t81, t82, t83, t89,
+        t93, t100, t116, t117, t118, t119, t120, t121, t122, t123, t124, t125, t126, t127, t128,
+        t129, t130, t131, t132, t155, t158, t160, t192, t193, t195, t214, t225, t228, t230, t262,
+        t265, t267, t299, t302, t304, t336, t337, t339, t356, t362, t365, t366, t389, t400, t401,
+        t402, t403, t404, t405, t406, t407, t408, t409, t410, t411, t412, t413, t414, t415, t416,
+        t417, t418, t421, t422, t423, t424, t425, t426, t427, t436, t437, t438, t439, t440, t441,
+        t442, t449, t455, t461, t462, t463, t464, t465, t466, t467, t474, t484, t490, t496, t497,
+        t498, t499, t500, t501, t502, t512, t522, t532, t538, t544, t545, t546, t547, t548, t549,
+        t550, t564, t574, t584, t590, t596, t597, t598, t599, t600, t601, t602, t609, t619, t629,
+        t639, t649, t655, t661, t662, t663, t664, t665, t666, t667, t679, t689, t699, t709, t719,
+        t725, t731, t732, t733, t734, t735, t736, t737, t749, t759, t769, t779, t789, t795, t801,
+        t802, t803, t804, t805, t806, t807, t808, t810, t811, t815, t816, t822, t823, t826, t827,
+        t828, t835, t836, t837, t844, t845, t846, t853, t854, t855, t856, t857, t858, t859, t860,
+        t861, t862, t863, t864, t868, t870, t871, t872, t873, t874, t878, t879, t883, t884, t885,
+        t886, t887, t888, t889, t890, t891, t892, t893, t894, t895, t896, t897, t898, t899, t900,
+        t901, t902, t903, t904, t905, t906, t907, t908, t909, t910, t911, t912, t913, t914, t915,
+        t916, t917,
+    ) = {
+        // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
+        let z = q[2];
+        let yaw = q[3];
+        let roll = q[4];
+        let pitch = q[5];
+        let arm_panda_joint1 = q[6];
+        let arm_panda_joint2 = q[7];
+        let arm_panda_joint3 = q[8];
+        let arm_panda_joint4 = q[9];
+        let arm_panda_joint5 = q[10];
+        let arm_panda_joint6 = q[11];
+        let arm_panda_joint7 = q[12];
+        let arm_panda_finger_joint1 = q[13];
+        let z_dot = qd[2];
+        let yaw_dot = qd[3];
+        let roll_dot = qd[4];
+        let pitch_dot = qd[5];
+        let arm_panda_joint1_dot = qd[6];
+        let arm_panda_joint2_dot = qd[7];
+        let arm_panda_joint3_dot = qd[8];
+        let arm_panda_joint4_dot = qd[9];
+        let arm_panda_joint5_dot = qd[10];
+        let arm_panda_joint6_dot = qd[11];
+        let arm_panda_joint7_dot = qd[12];
+        let arm_panda_finger_joint1_dot = qd[13];
+        let h_front_left = road[0];
+        let h_front_right = road[1];
+        let h_rear_left = road[2];
+        let h_rear_right = road[3];
+        let hd_front_left = road_rate[0];
+        let hd_front_right = road_rate[1];
+        let hd_rear_left = road_rate[2];
+        let hd_rear_right = road_rate[3];
+        let tau_x = tau[0];
+        let tau_y = tau[1];
+        let tau_z = tau[2];
+        let tau_yaw = tau[3];
+        let tau_roll = tau[4];
+        let tau_pitch = tau[5];
+        let tau_arm_panda_joint1 = tau[6];
+        let tau_arm_panda_joint2 = tau[7];
+        let tau_arm_panda_joint3 = tau[8];
+        let tau_arm_panda_joint4 = tau[9];
+        let tau_arm_panda_joint5 = tau[10];
+        let tau_arm_panda_joint6 = tau[11];
+        let tau_arm_panda_joint7 = tau[12];
+        let tau_arm_panda_finger_joint1 = tau[13];
+        let (s_yaw, c_yaw) = sincos(yaw);
+        let (s_roll, c_roll) = sincos(roll);
+        let t0 = roll_dot * c_roll;
+        let t1 = roll_dot * s_roll;
+        let t2 = p.gravity_z * s_roll;
+        let (s_pitch, c_pitch) = sincos(pitch);
+        let t3 = c_roll * c_pitch;
+        let t4 = s_roll * c_pitch;
+        let t5 = c_roll * s_pitch;
+        let t6 = s_roll * s_pitch;
+        let w_platform_x = mul_add(yaw_dot, -t5, roll_dot * c_pitch);
+        let w_platform_z = mul_add(yaw_dot, t3, roll_dot * s_pitch);
+        let t7 = w_platform_x * w_platform_z;
+        let w_platform_y = mul_add(yaw_dot, s_roll, pitch_dot);
+        let t8 = w_platform_x * w_platform_y;
+        let t9 = w_platform_z * w_platform_y;
+        let t10 = w_platform_y * w_platform_y;
+        let t11 = p.gravity_z * t5;
+        let t12 = p.gravity_z * t3;
+        let t13 = s_pitch * p.front_left_point_x;
+        let t14 = c_pitch * p.front_left_point_z;
+        let t15 = s_pitch * p.front_right_point_x;
+        let t16 = c_pitch * p.front_right_point_z;
+        let t17 = s_pitch * p.rear_left_point_x;
+        let t18 = c_pitch * p.rear_left_point_z;
+        let t19 = s_pitch * p.rear_right_point_x;
+        let t20 = c_pitch * p.rear_right_point_z;
+        let t21 = p.arm_mount_z * p.arm_mount_z;
+        let t22 = mul_add(0.29552020666133955, w_platform_y, 0.955336489125606 * w_platform_x);
+        let t23 = mul_add(0.955336489125606, w_platform_y, -0.29552020666133955 * w_platform_x);
+        let t24 = mul_add(w_platform_x, -p.arm_mount_z, w_platform_z * p.arm_mount_x);
+        let t25 = mul_add(0.955336489125606, -t11, 0.29552020666133955 * t2);
+        let t26 = mul_add(0.29552020666133955, t11, 0.955336489125606 * t2);
+        let t27 = p.arm_base_mass * p.arm_base_com_x;
+        let t28 = p.arm_base_mass * p.arm_base_com_y;
+        let t29 = p.arm_base_mass * p.arm_base_com_z;
+        let t30 = w_platform_z * p.arm_panda_joint1_origin_z;
+        let (s_arm_panda_joint1, c_arm_panda_joint1) = sincos(arm_panda_joint1);
+        let w_arm_panda_joint1_x = mul_add(t23, s_arm_panda_joint1, t22 * c_arm_panda_joint1);
+        let w_arm_panda_joint1_y = mul_add(t22, -s_arm_panda_joint1, t23 * c_arm_panda_joint1);
+        let w_arm_panda_joint1_z = w_platform_z + arm_panda_joint1_dot;
+        let t31 = mul_add(t26, s_arm_panda_joint1, t25 * c_arm_panda_joint1);
+        let t32 = mul_add(t25, -s_arm_panda_joint1, t26 * c_arm_panda_joint1);
+        let t33 = p.arm_panda_joint1_mass * p.arm_panda_joint1_com_x;
+        let t34 = p.arm_panda_joint1_mass * p.arm_panda_joint1_com_y;
+        let t35 = p.arm_panda_joint1_mass * p.arm_panda_joint1_com_z;
+        let (s_arm_panda_joint2, c_arm_panda_joint2) = sincos(arm_panda_joint2);
+        let w_arm_panda_joint2_x = mul_add(
+            w_arm_panda_joint1_z,
+            -s_arm_panda_joint2,
+            mul_add(
+                0.00000000000000006123233995736766 * w_arm_panda_joint1_y,
+                s_arm_panda_joint2,
+                w_arm_panda_joint1_x * c_arm_panda_joint2,
+            ),
+        );
+        let w_arm_panda_joint2_y = mul_add(
+            w_arm_panda_joint1_z,
+            -c_arm_panda_joint2,
+            mul_add(
+                0.00000000000000006123233995736766 * w_arm_panda_joint1_y,
+                c_arm_panda_joint2,
+                -w_arm_panda_joint1_x * s_arm_panda_joint2,
+            ),
+        );
+        let w_arm_panda_joint2_z = arm_panda_joint2_dot
+            + mul_add(
+                0.00000000000000006123233995736766,
+                w_arm_panda_joint1_z,
+                w_arm_panda_joint1_y,
+            );
+        let t36 = mul_add(
+            t12,
+            -s_arm_panda_joint2,
+            mul_add(
+                0.00000000000000006123233995736766 * t32,
+                s_arm_panda_joint2,
+                t31 * c_arm_panda_joint2,
+            ),
+        );
+        let t37 = mul_add(
+            t12,
+            -c_arm_panda_joint2,
+            mul_add(
+                0.00000000000000006123233995736766 * t32,
+                c_arm_panda_joint2,
+                -t31 * s_arm_panda_joint2,
+            ),
+        );
+        let t38 = mul_add(0.00000000000000006123233995736766, t12, t32);
+        let t39 = p.arm_panda_joint2_mass * p.arm_panda_joint2_com_x;
+        let t40 = p.arm_panda_joint2_mass * p.arm_panda_joint2_com_y;
+        let t41 = p.arm_panda_joint2_mass * p.arm_panda_joint2_com_z;
+        let t42 = w_arm_panda_joint2_x * p.arm_panda_joint3_origin_y;
+        let t43 = w_arm_panda_joint2_z * p.arm_panda_joint3_origin_y;
+        let (s_arm_panda_joint3, c_arm_panda_joint3) = sincos(arm_panda_joint3);
+        let w_arm_panda_joint3_x = mul_add(
+            0.00000000000000006123233995736766 * w_arm_panda_joint2_y,
+            s_arm_panda_joint3,
+            mul_add(
+                w_arm_panda_joint2_z,
+                s_arm_panda_joint3,
+                w_arm_panda_joint2_x * c_arm_panda_joint3,
+            ),
+        );
+        let w_arm_panda_joint3_y = mul_add(
+            0.00000000000000006123233995736766 * w_arm_panda_joint2_y,
+            c_arm_panda_joint3,
+            mul_add(
+                w_arm_panda_joint2_x,
+                -s_arm_panda_joint3,
+                w_arm_panda_joint2_z * c_arm_panda_joint3,
+            ),
+        );
+        let w_arm_panda_joint3_z = arm_panda_joint3_dot
+            + mul_add(
+                0.00000000000000006123233995736766,
+                w_arm_panda_joint2_z,
+                -w_arm_panda_joint2_y,
+            );
+        let t44 = mul_add(
+            0.00000000000000006123233995736766 * t37,
+            s_arm_panda_joint3,
+            mul_add(t38, s_arm_panda_joint3, t36 * c_arm_panda_joint3),
+        );
+        let t45 = mul_add(
+            0.00000000000000006123233995736766 * t37,
+            c_arm_panda_joint3,
+            mul_add(t36, -s_arm_panda_joint3, t38 * c_arm_panda_joint3),
+        );
+        let t46 = mul_add(0.00000000000000006123233995736766, t38, -t37);
+        let t47 = p.arm_panda_joint3_mass * p.arm_panda_joint3_com_x;
+        let t48 = p.arm_panda_joint3_mass * p.arm_panda_joint3_com_y;
+        let t49 = p.arm_panda_joint3_mass * p.arm_panda_joint3_com_z;
+        let t50 = w_arm_panda_joint3_x * p.arm_panda_joint4_origin_x;
+        let (s_arm_panda_joint4, c_arm_panda_joint4) = sincos(arm_panda_joint4);
+        let w_arm_panda_joint4_x = mul_add(
+            0.00000000000000006123233995736766 * w_arm_panda_joint3_y,
+            s_arm_panda_joint4,
+            mul_add(
+                w_arm_panda_joint3_z,
+                s_arm_panda_joint4,
+                w_arm_panda_joint3_x * c_arm_panda_joint4,
+            ),
+        );
+        let w_arm_panda_joint4_y = mul_add(
+            0.00000000000000006123233995736766 * w_arm_panda_joint3_y,
+            c_arm_panda_joint4,
+            mul_add(
+                w_arm_panda_joint3_x,
+                -s_arm_panda_joint4,
+                w_arm_panda_joint3_z * c_arm_panda_joint4,
+            ),
+        );
+        let w_arm_panda_joint4_z = arm_panda_joint4_dot
+            + mul_add(
+                0.00000000000000006123233995736766,
+                w_arm_panda_joint3_z,
+                -w_arm_panda_joint3_y,
+            );
+        let t51 = w_arm_panda_joint4_z * w_arm_panda_joint4_z;
+        let t52 = mul_add(
+            0.00000000000000006123233995736766 * t45,
+            s_arm_panda_joint4,
+            mul_add(t46, s_arm_panda_joint4, t44 * c_arm_panda_joint4),
+        );
+        let t53 = mul_add(
+            0.00000000000000006123233995736766 * t45,
+            c_arm_panda_joint4,
+            mul_add(t44, -s_arm_panda_joint4, t46 * c_arm_panda_joint4),
+        );
+        let t54 = mul_add(0.00000000000000006123233995736766, t46, -t45);
+        let t55 = p.arm_panda_joint4_mass * p.arm_panda_joint4_com_x;
+        let t56 = p.arm_panda_joint4_mass * p.arm_panda_joint4_com_y;
+        let t57 = p.arm_panda_joint4_mass * p.arm_panda_joint4_com_z;
+        let t58 = p.arm_panda_joint5_origin_y * p.arm_panda_joint5_origin_y;
+        let (s_arm_panda_joint5, c_arm_panda_joint5) = sincos(arm_panda_joint5);
+        let w_arm_panda_joint5_x = mul_add(
+            w_arm_panda_joint4_z,
+            -s_arm_panda_joint5,
+            mul_add(
+                0.00000000000000006123233995736766 * w_arm_panda_joint4_y,
+                s_arm_panda_joint5,
+                w_arm_panda_joint4_x * c_arm_panda_joint5,
+            ),
+        );
+        let w_arm_panda_joint5_y = mul_add(
+            w_arm_panda_joint4_z,
+            -c_arm_panda_joint5,
+            mul_add(
+                0.00000000000000006123233995736766 * w_arm_panda_joint4_y,
+                c_arm_panda_joint5,
+                -w_arm_panda_joint4_x * s_arm_panda_joint5,
+            ),
+        );
+        let w_arm_panda_joint5_z = arm_panda_joint5_dot
+            + mul_add(
+                0.00000000000000006123233995736766,
+                w_arm_panda_joint4_z,
+                w_arm_panda_joint4_y,
+            );
+        let t59 = mul_add(
+            w_arm_panda_joint4_y,
+            -p.arm_panda_joint5_origin_x,
+            w_arm_panda_joint4_x * p.arm_panda_joint5_origin_y,
+        );
+        let t60 = mul_add(
+            t54,
+            -s_arm_panda_joint5,
+            mul_add(
+                0.00000000000000006123233995736766 * t53,
+                s_arm_panda_joint5,
+                t52 * c_arm_panda_joint5,
+            ),
+        );
+        let t61 = mul_add(
+            t54,
+            -c_arm_panda_joint5,
+            mul_add(
+                0.00000000000000006123233995736766 * t53,
+                c_arm_panda_joint5,
+                -t52 * s_arm_panda_joint5,
+            ),
+        );
+        let t62 = mul_add(0.00000000000000006123233995736766, t54, t53);
+        let t63 = p.arm_panda_joint5_mass * p.arm_panda_joint5_com_x;
+        let t64 = p.arm_panda_joint5_mass * p.arm_panda_joint5_com_y;
+        let t65 = p.arm_panda_joint5_mass * p.arm_panda_joint5_com_z;
+        let (s_arm_panda_joint6, c_arm_panda_joint6) = sincos(arm_panda_joint6);
+        let w_arm_panda_joint6_x = mul_add(
+            0.00000000000000006123233995736766 * w_arm_panda_joint5_y,
+            s_arm_panda_joint6,
+            mul_add(
+                w_arm_panda_joint5_z,
+                s_arm_panda_joint6,
+                w_arm_panda_joint5_x * c_arm_panda_joint6,
+            ),
+        );
+        let w_arm_panda_joint6_y = mul_add(
+            0.00000000000000006123233995736766 * w_arm_panda_joint5_y,
+            c_arm_panda_joint6,
+            mul_add(
+                w_arm_panda_joint5_x,
+                -s_arm_panda_joint6,
+                w_arm_panda_joint5_z * c_arm_panda_joint6,
+            ),
+        );
+        let w_arm_panda_joint6_z = arm_panda_joint6_dot
+            + mul_add(
+                0.00000000000000006123233995736766,
+                w_arm_panda_joint5_z,
+                -w_arm_panda_joint5_y,
+            );
+        let t66 = mul_add(
+            0.00000000000000006123233995736766 * t61,
+            s_arm_panda_joint6,
+            mul_add(t62, s_arm_panda_joint6, t60 * c_arm_panda_joint6),
+        );
+        let t67 = mul_add(
+            0.00000000000000006123233995736766 * t61,
+            c_arm_panda_joint6,
+            mul_add(t60, -s_arm_panda_joint6, t62 * c_arm_panda_joint6),
+        );
+        let t68 = mul_add(0.00000000000000006123233995736766, t62, -t61);
+        let t69 = p.arm_panda_joint6_mass * p.arm_panda_joint6_com_x;
+        let t70 = p.arm_panda_joint6_mass * p.arm_panda_joint6_com_y;
+        let t71 = p.arm_panda_joint6_mass * p.arm_panda_joint6_com_z;
+        let t72 = w_arm_panda_joint6_x * p.arm_panda_joint7_origin_x;
+        let (s_arm_panda_joint7, c_arm_panda_joint7) = sincos(arm_panda_joint7);
+        let w_arm_panda_joint7_x = mul_add(
+            0.00000000000000006123233995736766 * w_arm_panda_joint6_y,
+            s_arm_panda_joint7,
+            mul_add(
+                w_arm_panda_joint6_z,
+                s_arm_panda_joint7,
+                w_arm_panda_joint6_x * c_arm_panda_joint7,
+            ),
+        );
+        let w_arm_panda_joint7_y = mul_add(
+            0.00000000000000006123233995736766 * w_arm_panda_joint6_y,
+            c_arm_panda_joint7,
+            mul_add(
+                w_arm_panda_joint6_x,
+                -s_arm_panda_joint7,
+                w_arm_panda_joint6_z * c_arm_panda_joint7,
+            ),
+        );
+        let w_arm_panda_joint7_z = arm_panda_joint7_dot
+            + mul_add(
+                0.00000000000000006123233995736766,
+                w_arm_panda_joint6_z,
+                -w_arm_panda_joint6_y,
+            );
+        let t73 = mul_add(
+            0.00000000000000006123233995736766 * t67,
+            s_arm_panda_joint7,
+            mul_add(t68, s_arm_panda_joint7, t66 * c_arm_panda_joint7),
+        );
+        let t74 = mul_add(
+            0.00000000000000006123233995736766 * t67,
+            c_arm_panda_joint7,
+            mul_add(t66, -s_arm_panda_joint7, t68 * c_arm_panda_joint7),
+        );
+        let t75 = p.arm_panda_joint7_mass * p.arm_panda_joint7_com_x;
+        let t76 = p.arm_panda_joint7_mass * p.arm_panda_joint7_com_y;
+        let t77 = p.arm_panda_joint7_mass * p.arm_panda_joint7_com_z;
+        let t78 = arm_panda_finger_joint1 * arm_panda_finger_joint1;
+        let t79 = w_arm_panda_joint7_z * arm_panda_finger_joint1;
+        let t80 = w_arm_panda_joint7_z * arm_panda_finger_joint1_dot;
+        let w_arm_panda_finger_joint1_x = mul_add(
+            0.7071067811865475,
+            -w_arm_panda_joint7_y,
+            0.7071067811865476 * w_arm_panda_joint7_x,
+        );
+        let t81 = w_arm_panda_joint7_z * w_arm_panda_finger_joint1_x;
+        let w_arm_panda_finger_joint1_y = mul_add(
+            0.7071067811865476,
+            w_arm_panda_joint7_y,
+            0.7071067811865475 * w_arm_panda_joint7_x,
+        );
+        let t82 = w_arm_panda_joint7_z * w_arm_panda_finger_joint1_y;
+        let t83 = w_arm_panda_finger_joint1_x * w_arm_panda_finger_joint1_y;
+        let t84 = 0.7071067811865476 * t79;
+        let t85 = mul_add(w_arm_panda_joint7_y, p.arm_panda_finger_joint1_origin_z, -t84);
+        let t86 = 0.7071067811865475 * t79;
+        let t87 = mul_add(w_arm_panda_joint7_x, -p.arm_panda_finger_joint1_origin_z, t86);
+        let t88 = mul_add(
+            0.7071067811865475 * w_arm_panda_joint7_y,
+            -arm_panda_finger_joint1,
+            0.7071067811865476 * w_arm_panda_joint7_x * arm_panda_finger_joint1,
+        );
+        let t89 = mul_add(0.7071067811865476, t74, 0.7071067811865475 * t73);
+        let t90 = p.arm_panda_finger_joint1_origin_z * p.arm_panda_finger_joint1_mass;
+        let t91 = c_arm_panda_joint7 * p.arm_panda_finger_joint1_mass;
+        let t92 = s_arm_panda_joint7 * p.arm_panda_finger_joint1_mass;
+        let t93 = arm_panda_finger_joint1 * p.arm_panda_finger_joint1_mass;
+        let t94 = mul_add(w_arm_panda_joint7_y, p.arm_panda_finger_joint2_origin_z, t84);
+        let t95 = mul_add(w_arm_panda_joint7_x, -p.arm_panda_finger_joint2_origin_z, -t86);
+        let t96 = -t88;
+        let t97 = p.arm_panda_finger_joint2_origin_z * p.arm_panda_finger_joint2_mass;
+        let t98 = c_arm_panda_joint7 * p.arm_panda_finger_joint2_mass;
+        let t99 = s_arm_panda_joint7 * p.arm_panda_finger_joint2_mass;
+        let t100 = arm_panda_finger_joint1 * p.arm_panda_finger_joint2_mass;
+        let t101 = mul_add(w_platform_z, -p.arm_base_com_y, t23 * p.arm_base_com_z);
+        let t102 = mul_add(t22, -p.arm_base_com_z, w_platform_z * p.arm_base_com_x);
+        let t103 = mul_add(t23, -p.arm_base_com_x, t22 * p.arm_base_com_y);
+        let t104 = mul_add(
+            w_arm_panda_joint1_z,
+            -p.arm_panda_joint1_com_y,
+            w_arm_panda_joint1_y * p.arm_panda_joint1_com_z,
+        );
+        let t105 = mul_add(
+            w_arm_panda_joint1_x,
+            -p.arm_panda_joint1_com_z,
+            w_arm_panda_joint1_z * p.arm_panda_joint1_com_x,
+        );
+        let t106 = mul_add(
+            w_arm_panda_joint1_y,
+            -p.arm_panda_joint1_com_x,
+            w_arm_panda_joint1_x * p.arm_panda_joint1_com_y,
+        );
+        let t107 = mul_add(
+            w_arm_panda_joint2_z,
+            -p.arm_panda_joint2_com_y,
+            w_arm_panda_joint2_y * p.arm_panda_joint2_com_z,
+        );
+        let t108 = mul_add(
+            w_arm_panda_joint2_x,
+            -p.arm_panda_joint2_com_z,
+            w_arm_panda_joint2_z * p.arm_panda_joint2_com_x,
+        );
+        let t109 = mul_add(
+            w_arm_panda_joint2_y,
+            -p.arm_panda_joint2_com_x,
+            w_arm_panda_joint2_x * p.arm_panda_joint2_com_y,
+        );
+        let t110 = mul_add(
+            w_arm_panda_joint3_z,
+            -p.arm_panda_joint3_com_y,
+            w_arm_panda_joint3_y * p.arm_panda_joint3_com_z,
+        );
+        let t111 = mul_add(
+            w_arm_panda_joint3_x,
+            -p.arm_panda_joint3_com_z,
+            w_arm_panda_joint3_z * p.arm_panda_joint3_com_x,
+        );
+        let t112 = mul_add(
+            w_arm_panda_joint3_y,
+            -p.arm_panda_joint3_com_x,
+            w_arm_panda_joint3_x * p.arm_panda_joint3_com_y,
+        );
+        let t113 = mul_add(
+            w_arm_panda_joint4_z,
+            -p.arm_panda_joint4_com_y,
+            w_arm_panda_joint4_y * p.arm_panda_joint4_com_z,
+        );
+        let t114 = mul_add(
+            w_arm_panda_joint4_x,
+            -p.arm_panda_joint4_com_z,
+            w_arm_panda_joint4_z * p.arm_panda_joint4_com_x,
+        );
+        let t115 = mul_add(
+            w_arm_panda_joint4_y,
+            -p.arm_panda_joint4_com_x,
+            w_arm_panda_joint4_x * p.arm_panda_joint4_com_y,
+        );
+        let t116 = mul_add(
+            w_arm_panda_joint5_z,
+            -p.arm_panda_joint5_com_y,
+            w_arm_panda_joint5_y * p.arm_panda_joint5_com_z,
+        );
+        let t117 = mul_add(
+            w_arm_panda_joint5_x,
+            -p.arm_panda_joint5_com_z,
+            w_arm_panda_joint5_z * p.arm_panda_joint5_com_x,
+        );
+        let t118 = mul_add(
+            w_arm_panda_joint5_y,
+            -p.arm_panda_joint5_com_x,
+            w_arm_panda_joint5_x * p.arm_panda_joint5_com_y,
+        );
+        let t119 = mul_add(
+            w_arm_panda_joint6_z,
+            -p.arm_panda_joint6_com_y,
+            w_arm_panda_joint6_y * p.arm_panda_joint6_com_z,
+        );
+        let t120 = mul_add(
+            w_arm_panda_joint6_x,
+            -p.arm_panda_joint6_com_z,
+            w_arm_panda_joint6_z * p.arm_panda_joint6_com_x,
+        );
+        let t121 = mul_add(
+            w_arm_panda_joint6_y,
+            -p.arm_panda_joint6_com_x,
+            w_arm_panda_joint6_x * p.arm_panda_joint6_com_y,
+        );
+        let t122 = mul_add(
+            w_arm_panda_joint7_z,
+            -p.arm_panda_joint7_com_y,
+            w_arm_panda_joint7_y * p.arm_panda_joint7_com_z,
+        );
+        let t123 = mul_add(
+            w_arm_panda_joint7_x,
+            -p.arm_panda_joint7_com_z,
+            w_arm_panda_joint7_z * p.arm_panda_joint7_com_x,
+        );
+        let t124 = mul_add(
+            w_arm_panda_joint7_y,
+            -p.arm_panda_joint7_com_x,
+            w_arm_panda_joint7_x * p.arm_panda_joint7_com_y,
+        );
+        let t125 = p.front_left_stiffness * (-(z
+                    + mul_add(
+                        p.front_left_point_x,
+                        -t5,
+                        mul_add(p.front_left_point_z, t3, s_roll * p.front_left_point_y),
+                    ))
+                + p.front_left_free_length + h_front_left);
+        let t126 = p.front_left_damping * (hd_front_left
+                - (z_dot
+                        + (mul_add(
+                                p.front_left_point_y,
+                                t0,
+                                mul_add(pitch_dot * p.front_left_point_z, -t5, -t1 * t14),
+                            )
+                                - mul_add(t1, -t13, pitch_dot * p.front_left_point_x * t3))));
+        let t127 = p.front_right_stiffness * (-(z
+                    + mul_add(
+                        p.front_right_point_x,
+                        -t5,
+                        mul_add(p.front_right_point_z, t3, s_roll * p.front_right_point_y),
+                    ))
+                + p.front_right_free_length + h_front_right);
+        let t128 = p.front_right_damping * (hd_front_right
+                - (z_dot
+                        + (mul_add(
+                                p.front_right_point_y,
+                                t0,
+                                mul_add(pitch_dot * p.front_right_point_z, -t5, -t1 * t16),
+                            )
+                                - mul_add(t1, -t15, pitch_dot * p.front_right_point_x * t3))));
+        let t129 = p.rear_left_stiffness * (-(z
+                    + mul_add(
+                        p.rear_left_point_x,
+                        -t5,
+                        mul_add(p.rear_left_point_z, t3, s_roll * p.rear_left_point_y),
+                    ))
+                + p.rear_left_free_length + h_rear_left);
+        let t130 = p.rear_left_damping * (hd_rear_left
+                - (z_dot
+                        + (mul_add(
+                                p.rear_left_point_y,
+                                t0,
+                                mul_add(pitch_dot * p.rear_left_point_z, -t5, -t1 * t18),
+                            )
+                                - mul_add(t1, -t17, pitch_dot * p.rear_left_point_x * t3))));
+        let t131 = p.rear_right_stiffness * (-(z
+                    + mul_add(
+                        p.rear_right_point_x,
+                        -t5,
+                        mul_add(p.rear_right_point_z, t3, s_roll * p.rear_right_point_y),
+                    ))
+                + p.rear_right_free_length + h_rear_right);
+        let t132 = p.rear_right_damping * (hd_rear_right
+                - (z_dot
+                        + (mul_add(
+                                p.rear_right_point_y,
+                                t0,
+                                mul_add(pitch_dot * p.rear_right_point_z, -t5, -t1 * t20),
+                            )
+                                - mul_add(t1, -t19, pitch_dot * p.rear_right_point_x * t3))));
+        let t133 = arm_panda_finger_joint1 * t97;
+        let t134 = arm_panda_finger_joint1 * t90;
+        let t135 = p.arm_base_mass * mul_add(
+            p.arm_base_com_z,
+            p.arm_base_com_z,
+            mul_add(p.arm_base_com_y, p.arm_base_com_y, p.arm_base_com_x * p.arm_base_com_x),
+        );
+        let t136 = p.arm_panda_joint1_mass * mul_add(
+            p.arm_panda_joint1_com_z,
+            p.arm_panda_joint1_com_z,
+            mul_add(
+                p.arm_panda_joint1_com_y,
+                p.arm_panda_joint1_com_y,
+                p.arm_panda_joint1_com_x * p.arm_panda_joint1_com_x,
+            ),
+        );
+        let t137 = p.arm_panda_joint2_mass * mul_add(
+            p.arm_panda_joint2_com_z,
+            p.arm_panda_joint2_com_z,
+            mul_add(
+                p.arm_panda_joint2_com_y,
+                p.arm_panda_joint2_com_y,
+                p.arm_panda_joint2_com_x * p.arm_panda_joint2_com_x,
+            ),
+        );
+        let t138 = p.arm_panda_joint3_mass * mul_add(
+            p.arm_panda_joint3_com_z,
+            p.arm_panda_joint3_com_z,
+            mul_add(
+                p.arm_panda_joint3_com_y,
+                p.arm_panda_joint3_com_y,
+                p.arm_panda_joint3_com_x * p.arm_panda_joint3_com_x,
+            ),
+        );
+        let t139 = p.arm_panda_joint4_mass * mul_add(
+            p.arm_panda_joint4_com_z,
+            p.arm_panda_joint4_com_z,
+            mul_add(
+                p.arm_panda_joint4_com_y,
+                p.arm_panda_joint4_com_y,
+                p.arm_panda_joint4_com_x * p.arm_panda_joint4_com_x,
+            ),
+        );
+        let t140 = p.arm_panda_joint5_mass * mul_add(
+            p.arm_panda_joint5_com_z,
+            p.arm_panda_joint5_com_z,
+            mul_add(
+                p.arm_panda_joint5_com_y,
+                p.arm_panda_joint5_com_y,
+                p.arm_panda_joint5_com_x * p.arm_panda_joint5_com_x,
+            ),
+        );
+        let t141 = p.arm_panda_joint6_mass * mul_add(
+            p.arm_panda_joint6_com_z,
+            p.arm_panda_joint6_com_z,
+            mul_add(
+                p.arm_panda_joint6_com_y,
+                p.arm_panda_joint6_com_y,
+                p.arm_panda_joint6_com_x * p.arm_panda_joint6_com_x,
+            ),
+        );
+        let t142 = p.arm_panda_joint7_mass * mul_add(
+            p.arm_panda_joint7_com_z,
+            p.arm_panda_joint7_com_z,
+            mul_add(
+                p.arm_panda_joint7_com_y,
+                p.arm_panda_joint7_com_y,
+                p.arm_panda_joint7_com_x * p.arm_panda_joint7_com_x,
+            ),
+        );
+        let t143 = t78;
+        let t144 = p.arm_panda_finger_joint2_mass * mul_add(
+            p.arm_panda_finger_joint2_origin_z,
+            p.arm_panda_finger_joint2_origin_z,
+            t143,
+        );
+        let t145 = p.arm_panda_finger_joint1_mass * mul_add(
+            p.arm_panda_finger_joint1_origin_z,
+            p.arm_panda_finger_joint1_origin_z,
+            t143,
+        );
+        let t146 = ((mul_add(p.arm_panda_joint7_com_x, -t75, p.arm_panda_joint7_inertia_xx) + t142)
+                + mul_add(
+                    0.4999999999999999 * p.arm_panda_finger_joint2_mass,
+                    -t78,
+                    mul_add(
+                        0.4999999999999999,
+                        p.arm_panda_finger_joint2_inertia_yy,
+                        0.5000000000000001 * p.arm_panda_finger_joint2_inertia_xx,
+                    )
+                        + t144,
+                ))
+            + mul_add(
+                0.4999999999999999 * p.arm_panda_finger_joint1_mass,
+                -t78,
+                mul_add(
+                    0.4999999999999999,
+                    p.arm_panda_finger_joint1_inertia_yy,
+                    0.5000000000000001 * p.arm_panda_finger_joint1_inertia_xx,
+                )
+                    + t145,
+            );
+        let t147 = s_arm_panda_joint7 * t146;
+        let t148 = (mul_add(p.arm_panda_joint7_com_y, -t75, p.arm_panda_joint7_inertia_xy)
+                + mul_add(
+                    0.5 * p.arm_panda_finger_joint2_mass,
+                    -t78,
+                    -0.5 * (p.arm_panda_finger_joint2_inertia_xx
+                            - p.arm_panda_finger_joint2_inertia_yy),
+                ))
+            + mul_add(
+                0.5 * p.arm_panda_finger_joint1_mass,
+                -t78,
+                -0.5 * (p.arm_panda_finger_joint1_inertia_xx - p.arm_panda_finger_joint1_inertia_yy),
+            );
+        let t149 = mul_add(
+            -0.7071067811865475,
+            t134,
+            mul_add(
+                0.7071067811865475,
+                t133,
+                mul_add(p.arm_panda_joint7_com_z, -t75, p.arm_panda_joint7_inertia_xz),
+            ),
+        );
+        let t150 = s_arm_panda_joint7 * t149;
+        let t151 = ((mul_add(p.arm_panda_joint7_com_y, -t76, p.arm_panda_joint7_inertia_yy) + t142)
+                + mul_add(
+                    0.5000000000000001 * p.arm_panda_finger_joint2_mass,
+                    -t78,
+                    mul_add(
+                        0.5000000000000001,
+                        p.arm_panda_finger_joint2_inertia_yy,
+                        0.4999999999999999 * p.arm_panda_finger_joint2_inertia_xx,
+                    )
+                        + t144,
+                ))
+            + mul_add(
+                0.5000000000000001 * p.arm_panda_finger_joint1_mass,
+                -t78,
+                mul_add(
+                    0.5000000000000001,
+                    p.arm_panda_finger_joint1_inertia_yy,
+                    0.4999999999999999 * p.arm_panda_finger_joint1_inertia_xx,
+                )
+                    + t145,
+            );
+        let t152 = c_arm_panda_joint7 * t151;
+        let t153 = mul_add(
+            -0.7071067811865476,
+            t134,
+            mul_add(
+                0.7071067811865476,
+                t133,
+                mul_add(p.arm_panda_joint7_com_z, -t76, p.arm_panda_joint7_inertia_yz),
+            ),
+        );
+        let t154 = c_arm_panda_joint7 * t153;
+        let t155 = (mul_add(p.arm_panda_joint7_com_z, -t77, p.arm_panda_joint7_inertia_zz + t142)
+                + mul_add(
+                    p.arm_panda_finger_joint2_origin_z,
+                    -t97,
+                    p.arm_panda_finger_joint2_inertia_zz + t144,
+                ))
+            + mul_add(
+                p.arm_panda_finger_joint1_origin_z,
+                -t90,
+                p.arm_panda_finger_joint1_inertia_zz + t145,
+            );
+        let t156 = p.arm_panda_finger_joint1_mass
+            + (p.arm_panda_joint7_mass + p.arm_panda_finger_joint2_mass);
+        let t157 = p.arm_panda_joint7_origin_x * t156;
+        let t158 = mul_add(0.7071067811865475, t93, mul_add(0.7071067811865475, -t100, t75));
+        let t159 = s_arm_panda_joint7 * t158;
+        let t160 = mul_add(0.7071067811865476, t93, mul_add(0.7071067811865476, -t100, t76));
+        let t161 = c_arm_panda_joint7 * t160;
+        let t162 = t90 + (t77 + t97);
+        let t163 = c_arm_panda_joint7 * t158;
+        let t164 = s_arm_panda_joint7 * t160;
+        let t165 = t163 - t164;
+        let t166 = t159 + t161;
+        let t167 = mul_add(0.00000000000000006123233995736766, t159 + t161, -t162);
+        let t168 = mul_add(0.00000000000000006123233995736766, t162, t166);
+        let t169 = s_arm_panda_joint7 * t148;
+        let t170 = mul_add(c_arm_panda_joint7, t146, -t169);
+        let t171 = s_arm_panda_joint7 * t170;
+        let t172 = c_arm_panda_joint7 * t148;
+        let t173 = mul_add(s_arm_panda_joint7, -t151, t172);
+        let t174 = c_arm_panda_joint7 * t173;
+        let t175 = mul_add(s_arm_panda_joint7, -t153, c_arm_panda_joint7 * t149);
+        let t176 = s_arm_panda_joint6 * t175;
+        let t177 = s_arm_panda_joint7 * mul_add(
+            0.00000000000000006123233995736766,
+            t172 + t147,
+            -t149,
+        );
+        let t178 = c_arm_panda_joint7 * mul_add(
+            0.00000000000000006123233995736766,
+            t169 + t152,
+            -t153,
+        );
+        let t179 = mul_add(0.00000000000000006123233995736766, t150 + t154, -t155);
+        let t180 = mul_add(0.00000000000000006123233995736766, t155, t150) + t154;
+        let t181 = p.arm_panda_joint7_origin_x * t165;
+        let t182 = mul_add(2.0, t181, p.arm_panda_joint7_origin_x * t157);
+        let t183 = (mul_add(p.arm_panda_joint6_com_x, -t69, p.arm_panda_joint6_inertia_xx) + t141)
+            + mul_add(s_arm_panda_joint7, -t173, c_arm_panda_joint7 * t170);
+        let t184 = s_arm_panda_joint6 * t183;
+        let t185 = mul_add(p.arm_panda_joint6_com_y, -t69, p.arm_panda_joint6_inertia_xy)
+            + mul_add(
+                p.arm_panda_joint7_origin_x,
+                -t167,
+                mul_add(0.00000000000000006123233995736766, t171 + t174, -t175),
+            );
+        let t186 = mul_add(p.arm_panda_joint6_com_z, -t69, p.arm_panda_joint6_inertia_xz)
+            + mul_add(
+                p.arm_panda_joint7_origin_x,
+                -t168,
+                mul_add(0.00000000000000006123233995736766, t175, t171) + t174,
+            );
+        let t187 = s_arm_panda_joint6 * t186;
+        let t188 = (mul_add(p.arm_panda_joint6_com_y, -t70, p.arm_panda_joint6_inertia_yy) + t141)
+            + (mul_add(0.00000000000000006123233995736766, t177 + t178, -t179) + t182);
+        let t189 = c_arm_panda_joint6 * t188;
+        let t190 = mul_add(p.arm_panda_joint6_com_z, -t70, p.arm_panda_joint6_inertia_yz)
+            + (mul_add(0.00000000000000006123233995736766, t179, t177) + t178);
+        let t191 = c_arm_panda_joint6 * t190;
+        let t192 = mul_add(p.arm_panda_joint6_com_z, -t71, p.arm_panda_joint6_inertia_zz + t141)
+            + (mul_add(
+                    c_arm_panda_joint7,
+                    mul_add(0.00000000000000006123233995736766, t153, t169) + t152,
+                    mul_add(
+                        s_arm_panda_joint7,
+                        mul_add(0.00000000000000006123233995736766, t149, t172) + t147,
+                        0.00000000000000006123233995736766 * t180,
+                    ),
+                )
+                    + t182);
+        let t193 = t69 + (t165 + t157);
+        let t194 = s_arm_panda_joint6 * t193;
+        let t195 = t70 + t167;
+        let t196 = c_arm_panda_joint6 * t195;
+        let t197 = t71 + t168;
+        let t198 = c_arm_panda_joint6 * t193;
+        let t199 = s_arm_panda_joint6 * t195;
+        let t200 = t198 - t199;
+        let t201 = t194 + t196;
+        let t202 = s_arm_panda_joint6 * t185;
+        let t203 = mul_add(c_arm_panda_joint6, t183, -t202);
+        let t204 = s_arm_panda_joint6 * t203;
+        let t205 = c_arm_panda_joint6 * t185;
+        let t206 = mul_add(s_arm_panda_joint6, -t188, t205);
+        let t207 = c_arm_panda_joint6 * t206;
+        let t208 = mul_add(s_arm_panda_joint6, -t190, c_arm_panda_joint6 * t186);
+        let t209 = s_arm_panda_joint5 * t208;
+        let t210 = s_arm_panda_joint6 * mul_add(
+            0.00000000000000006123233995736766,
+            t205 + t184,
+            -t186,
+        );
+        let t211 = c_arm_panda_joint6 * mul_add(
+            0.00000000000000006123233995736766,
+            t202 + t189,
+            -t190,
+        );
+        let t212 = mul_add(0.00000000000000006123233995736766, t187 + t191, -t192);
+        let t213 = c_arm_panda_joint5 * t212;
+        let t214 = mul_add(0.00000000000000006123233995736766, t192, t187) + t191;
+        let t215 = 0.00000000000000006123233995736766 * t214;
+        let t216 = (mul_add(p.arm_panda_joint5_com_x, -t63, p.arm_panda_joint5_inertia_xx) + t140)
+            + mul_add(s_arm_panda_joint6, -t206, c_arm_panda_joint6 * t203);
+        let t217 = s_arm_panda_joint5 * t216;
+        let t218 = mul_add(p.arm_panda_joint5_com_y, -t63, p.arm_panda_joint5_inertia_xy)
+            + mul_add(0.00000000000000006123233995736766, t204 + t207, -t208);
+        let t219 = mul_add(p.arm_panda_joint5_com_z, -t63, p.arm_panda_joint5_inertia_xz)
+            + (mul_add(0.00000000000000006123233995736766, t208, t204) + t207);
+        let t220 = s_arm_panda_joint5 * t219;
+        let t221 = (mul_add(p.arm_panda_joint5_com_y, -t64, p.arm_panda_joint5_inertia_yy) + t140)
+            + mul_add(0.00000000000000006123233995736766, t210 + t211, -t212);
+        let t222 = c_arm_panda_joint5 * t221;
+        let t223 = mul_add(p.arm_panda_joint5_com_z, -t64, p.arm_panda_joint5_inertia_yz)
+            + (mul_add(0.00000000000000006123233995736766, t212, t210) + t211);
+        let t224 = c_arm_panda_joint5 * t223;
+        let t225 = mul_add(p.arm_panda_joint5_com_z, -t65, p.arm_panda_joint5_inertia_zz + t140)
+            + mul_add(
+                c_arm_panda_joint6,
+                mul_add(0.00000000000000006123233995736766, t190, t202) + t189,
+                mul_add(
+                    s_arm_panda_joint6,
+                    mul_add(0.00000000000000006123233995736766, t186, t205) + t184,
+                    t215,
+                ),
+            );
+        let t226 = p.arm_panda_joint5_mass + (p.arm_panda_joint6_mass + t156);
+        let t227 = p.arm_panda_joint5_origin_x * t226;
+        let t228 = t63 + t200;
+        let t229 = s_arm_panda_joint5 * t228;
+        let t230 = t64 + mul_add(0.00000000000000006123233995736766, t194 + t196, -t197);
+        let t231 = c_arm_panda_joint5 * t230;
+        let t232 = t65 + mul_add(0.00000000000000006123233995736766, t197, t201);
+        let t233 = c_arm_panda_joint5 * t228;
+        let t234 = s_arm_panda_joint5 * t230;
+        let t235 = t233 - t234;
+        let t236 = t229 + t231;
+        let t237 = mul_add(0.00000000000000006123233995736766, t229 + t231, t232);
+        let t238 = mul_add(0.00000000000000006123233995736766, t232, -t236);
+        let t239 = s_arm_panda_joint5 * t218;
+        let t240 = mul_add(c_arm_panda_joint5, t216, -t239);
+        let t241 = s_arm_panda_joint5 * t240;
+        let t242 = c_arm_panda_joint5 * t218;
+        let t243 = mul_add(s_arm_panda_joint5, -t221, t242);
+        let t244 = c_arm_panda_joint5 * t243;
+        let t245 = mul_add(s_arm_panda_joint5, -t223, c_arm_panda_joint5 * t219);
+        let t246 = s_arm_panda_joint5 * mul_add(
+            0.00000000000000006123233995736766,
+            t242 + t217,
+            t219,
+        );
+        let t247 = c_arm_panda_joint5 * mul_add(
+            0.00000000000000006123233995736766,
+            t239 + t222,
+            t223,
+        );
+        let t248 = mul_add(0.00000000000000006123233995736766, t220 + t224, t225);
+        let t249 = mul_add(0.00000000000000006123233995736766, t225, -t220) - t224;
+        let t250 = p.arm_panda_joint5_origin_x * t235;
+        let t251 = p.arm_panda_joint5_origin_y * t237;
+        let t252 = mul_add(
+            2.0,
+            t250 + t251,
+            t226 * mul_add(p.arm_panda_joint5_origin_x, p.arm_panda_joint5_origin_x, t58),
+        );
+        let t253 = (mul_add(p.arm_panda_joint4_com_x, -t55, p.arm_panda_joint4_inertia_xx) + t139)
+            + (mul_add(
+                    2.0,
+                    -t250,
+                    mul_add(
+                        p.arm_panda_joint5_origin_x,
+                        -t227,
+                        mul_add(s_arm_panda_joint5, -t243, c_arm_panda_joint5 * t240),
+                    ),
+                )
+                    + t252);
+        let t254 = s_arm_panda_joint4 * t253;
+        let t255 = mul_add(p.arm_panda_joint4_com_y, -t55, p.arm_panda_joint4_inertia_xy)
+            + mul_add(
+                p.arm_panda_joint5_origin_y,
+                -t235,
+                mul_add(
+                    p.arm_panda_joint5_origin_x,
+                    -t237,
+                    mul_add(
+                        p.arm_panda_joint5_origin_y,
+                        -t227,
+                        mul_add(0.00000000000000006123233995736766, t241 + t244, t245),
+                    ),
+                ),
+            );
+        let t256 = mul_add(p.arm_panda_joint4_com_z, -t55, p.arm_panda_joint4_inertia_xz)
+            + mul_add(
+                p.arm_panda_joint5_origin_x,
+                -t238,
+                mul_add(0.00000000000000006123233995736766, t245, -t241) - t244,
+            );
+        let t257 = s_arm_panda_joint4 * t256;
+        let t258 = (mul_add(p.arm_panda_joint4_com_y, -t56, p.arm_panda_joint4_inertia_yy) + t139)
+            + (mul_add(
+                    2.0,
+                    -t251,
+                    mul_add(
+                        t226,
+                        -t58,
+                        mul_add(0.00000000000000006123233995736766, t246 + t247, t248),
+                    ),
+                )
+                    + t252);
+        let t259 = c_arm_panda_joint4 * t258;
+        let t260 = mul_add(p.arm_panda_joint4_com_z, -t56, p.arm_panda_joint4_inertia_yz)
+            + mul_add(
+                p.arm_panda_joint5_origin_y,
+                -t238,
+                mul_add(0.00000000000000006123233995736766, t248, -t246) - t247,
+            );
+        let t261 = c_arm_panda_joint4 * t260;
+        let t262 = mul_add(p.arm_panda_joint4_com_z, -t57, p.arm_panda_joint4_inertia_zz + t139)
+            + (mul_add(
+                    c_arm_panda_joint5,
+                    -(mul_add(0.00000000000000006123233995736766, t223, -t239) - t222),
+                    mul_add(
+                        s_arm_panda_joint5,
+                        -(mul_add(0.00000000000000006123233995736766, t219, -t242) - t217),
+                        0.00000000000000006123233995736766 * t249,
+                    ),
+                )
+                    + t252);
+        let t263 = p.arm_panda_joint4_mass + t226;
+        let t264 = p.arm_panda_joint4_origin_x * t263;
+        let t265 = t55 + (t235 + t227);
+        let t266 = s_arm_panda_joint4 * t265;
+        let t267 = t56 + mul_add(p.arm_panda_joint5_origin_y, t226, t237);
+        let t268 = c_arm_panda_joint4 * t267;
+        let t269 = t57 + t238;
+        let t270 = c_arm_panda_joint4 * t265;
+        let t271 = s_arm_panda_joint4 * t267;
+        let t272 = t270 - t271;
+        let t273 = t266 + t268;
+        let t274 = mul_add(0.00000000000000006123233995736766, t266 + t268, -t269);
+        let t275 = mul_add(0.00000000000000006123233995736766, t269, t273);
+        let t276 = s_arm_panda_joint4 * t255;
+        let t277 = mul_add(c_arm_panda_joint4, t253, -t276);
+        let t278 = s_arm_panda_joint4 * t277;
+        let t279 = c_arm_panda_joint4 * t255;
+        let t280 = mul_add(s_arm_panda_joint4, -t258, t279);
+        let t281 = c_arm_panda_joint4 * t280;
+        let t282 = mul_add(s_arm_panda_joint4, -t260, c_arm_panda_joint4 * t256);
+        let t283 = s_arm_panda_joint3 * t282;
+        let t284 = s_arm_panda_joint4 * mul_add(
+            0.00000000000000006123233995736766,
+            t279 + t254,
+            -t256,
+        );
+        let t285 = c_arm_panda_joint4 * mul_add(
+            0.00000000000000006123233995736766,
+            t276 + t259,
+            -t260,
+        );
+        let t286 = mul_add(0.00000000000000006123233995736766, t257 + t261, -t262);
+        let t287 = mul_add(0.00000000000000006123233995736766, t262, t257) + t261;
+        let t288 = p.arm_panda_joint4_origin_x * t272;
+        let t289 = mul_add(2.0, t288, p.arm_panda_joint4_origin_x * t264);
+        let t290 = (mul_add(p.arm_panda_joint3_com_x, -t47, p.arm_panda_joint3_inertia_xx) + t138)
+            + mul_add(s_arm_panda_joint4, -t280, c_arm_panda_joint4 * t277);
+        let t291 = s_arm_panda_joint3 * t290;
+        let t292 = mul_add(p.arm_panda_joint3_com_y, -t47, p.arm_panda_joint3_inertia_xy)
+            + mul_add(
+                p.arm_panda_joint4_origin_x,
+                -t274,
+                mul_add(0.00000000000000006123233995736766, t278 + t281, -t282),
+            );
+        let t293 = mul_add(p.arm_panda_joint3_com_z, -t47, p.arm_panda_joint3_inertia_xz)
+            + mul_add(
+                p.arm_panda_joint4_origin_x,
+                -t275,
+                mul_add(0.00000000000000006123233995736766, t282, t278) + t281,
+            );
+        let t294 = s_arm_panda_joint3 * t293;
+        let t295 = (mul_add(p.arm_panda_joint3_com_y, -t48, p.arm_panda_joint3_inertia_yy) + t138)
+            + (mul_add(0.00000000000000006123233995736766, t284 + t285, -t286) + t289);
+        let t296 = c_arm_panda_joint3 * t295;
+        let t297 = mul_add(p.arm_panda_joint3_com_z, -t48, p.arm_panda_joint3_inertia_yz)
+            + (mul_add(0.00000000000000006123233995736766, t286, t284) + t285);
+        let t298 = c_arm_panda_joint3 * t297;
+        let t299 = mul_add(p.arm_panda_joint3_com_z, -t49, p.arm_panda_joint3_inertia_zz + t138)
+            + (mul_add(
+                    c_arm_panda_joint4,
+                    mul_add(0.00000000000000006123233995736766, t260, t276) + t259,
+                    mul_add(
+                        s_arm_panda_joint4,
+                        mul_add(0.00000000000000006123233995736766, t256, t279) + t254,
+                        0.00000000000000006123233995736766 * t287,
+                    ),
+                )
+                    + t289);
+        let t300 = p.arm_panda_joint3_mass + t263;
+        let t301 = p.arm_panda_joint3_origin_y * t300;
+        let t302 = t47 + (t272 + t264);
+        let t303 = s_arm_panda_joint3 * t302;
+        let t304 = t48 + t274;
+        let t305 = c_arm_panda_joint3 * t304;
+        let t306 = t49 + t275;
+        let t307 = c_arm_panda_joint3 * t302;
+        let t308 = s_arm_panda_joint3 * t304;
+        let t309 = t307 - t308;
+        let t310 = t303 + t305;
+        let t311 = mul_add(0.00000000000000006123233995736766, t303 + t305, -t306);
+        let t312 = mul_add(0.00000000000000006123233995736766, t306, t310);
+        let t313 = s_arm_panda_joint3 * t292;
+        let t314 = mul_add(c_arm_panda_joint3, t290, -t313);
+        let t315 = s_arm_panda_joint3 * t314;
+        let t316 = c_arm_panda_joint3 * t292;
+        let t317 = mul_add(s_arm_panda_joint3, -t295, t316);
+        let t318 = c_arm_panda_joint3 * t317;
+        let t319 = mul_add(s_arm_panda_joint3, -t297, c_arm_panda_joint3 * t293);
+        let t320 = s_arm_panda_joint3 * mul_add(
+            0.00000000000000006123233995736766,
+            t316 + t291,
+            -t293,
+        );
+        let t321 = c_arm_panda_joint3 * mul_add(
+            0.00000000000000006123233995736766,
+            t313 + t296,
+            -t297,
+        );
+        let t322 = mul_add(0.00000000000000006123233995736766, t294 + t298, -t299);
+        let t323 = c_arm_panda_joint2 * t322;
+        let t324 = mul_add(0.00000000000000006123233995736766, t299, t294) + t298;
+        let t325 = mul_add(
+            2.0 * p.arm_panda_joint3_origin_y,
+            t311,
+            p.arm_panda_joint3_origin_y * t301,
+        );
+        let t326 = p.arm_panda_joint3_origin_y * t309;
+        let t327 = (mul_add(p.arm_panda_joint2_com_x, -t39, p.arm_panda_joint2_inertia_xx) + t137)
+            + (mul_add(s_arm_panda_joint3, -t317, c_arm_panda_joint3 * t314) + t325);
+        let t328 = s_arm_panda_joint2 * t327;
+        let t329 = mul_add(p.arm_panda_joint2_com_y, -t39, p.arm_panda_joint2_inertia_xy)
+            + (mul_add(0.00000000000000006123233995736766, t315 + t318, -t319) - t326);
+        let t330 = mul_add(p.arm_panda_joint2_com_z, -t39, p.arm_panda_joint2_inertia_xz)
+            + (mul_add(0.00000000000000006123233995736766, t319, t315) + t318);
+        let t331 = s_arm_panda_joint2 * t330;
+        let t332 = (mul_add(p.arm_panda_joint2_com_y, -t40, p.arm_panda_joint2_inertia_yy) + t137)
+            + mul_add(0.00000000000000006123233995736766, t320 + t321, -t322);
+        let t333 = c_arm_panda_joint2 * t332;
+        let t334 = mul_add(p.arm_panda_joint2_com_z, -t40, p.arm_panda_joint2_inertia_yz)
+            + mul_add(
+                p.arm_panda_joint3_origin_y,
+                -t312,
+                mul_add(0.00000000000000006123233995736766, t322, t320) + t321,
+            );
+        let t335 = c_arm_panda_joint2 * t334;
+        let t336 = mul_add(p.arm_panda_joint2_com_z, -t41, p.arm_panda_joint2_inertia_zz + t137)
+            + (mul_add(
+                    c_arm_panda_joint3,
+                    mul_add(0.00000000000000006123233995736766, t297, t313) + t296,
+                    mul_add(
+                        s_arm_panda_joint3,
+                        mul_add(0.00000000000000006123233995736766, t293, t316) + t291,
+                        0.00000000000000006123233995736766 * t324,
+                    ),
+                )
+                    + t325);
+        let t337 = t39 + t309;
+        let t338 = s_arm_panda_joint2 * t337;
+        let t339 = t40 + (t311 + t301);
+        let t340 = c_arm_panda_joint2 * t339;
+        let t341 = t41 + t312;
+        let t342 = c_arm_panda_joint2 * t337;
+        let t343 = s_arm_panda_joint2 * t339;
+        let t344 = t342 - t343;
+        let t345 = t338 + t340;
+        let t346 = s_arm_panda_joint2 * t329;
+        let t347 = mul_add(c_arm_panda_joint2, t327, -t346);
+        let t348 = s_arm_panda_joint2 * t347;
+        let t349 = c_arm_panda_joint2 * t329;
+        let t350 = mul_add(s_arm_panda_joint2, -t332, t349);
+        let t351 = c_arm_panda_joint2 * t350;
+        let t352 = mul_add(s_arm_panda_joint2, -t334, c_arm_panda_joint2 * t330);
+        let t353 = s_arm_panda_joint2 * mul_add(
+            0.00000000000000006123233995736766,
+            t349 + t328,
+            t330,
+        );
+        let t354 = c_arm_panda_joint2 * mul_add(
+            0.00000000000000006123233995736766,
+            t346 + t333,
+            t334,
+        );
+        let t355 = mul_add(0.00000000000000006123233995736766, t331 + t335, t336);
+        let t356 = mul_add(0.00000000000000006123233995736766, t336, -t331) - t335;
+        let t357 = (mul_add(p.arm_panda_joint1_com_x, -t33, p.arm_panda_joint1_inertia_xx) + t136)
+            + mul_add(s_arm_panda_joint2, -t350, c_arm_panda_joint2 * t347);
+        let t358 = mul_add(p.arm_panda_joint1_com_y, -t33, p.arm_panda_joint1_inertia_xy)
+            + mul_add(0.00000000000000006123233995736766, t348 + t351, t352);
+        let t359 = mul_add(p.arm_panda_joint1_com_z, -t33, p.arm_panda_joint1_inertia_xz)
+            + (mul_add(0.00000000000000006123233995736766, t352, -t348) - t351);
+        let t360 = (mul_add(p.arm_panda_joint1_com_y, -t34, p.arm_panda_joint1_inertia_yy) + t136)
+            + mul_add(0.00000000000000006123233995736766, t353 + t354, t355);
+        let t361 = mul_add(p.arm_panda_joint1_com_z, -t34, p.arm_panda_joint1_inertia_yz)
+            + (mul_add(0.00000000000000006123233995736766, t355, -t353) - t354);
+        let t362 = mul_add(p.arm_panda_joint1_com_z, -t35, p.arm_panda_joint1_inertia_zz + t136)
+            + mul_add(
+                c_arm_panda_joint2,
+                -(mul_add(0.00000000000000006123233995736766, t334, -t346) - t333),
+                mul_add(
+                    s_arm_panda_joint2,
+                    -(mul_add(0.00000000000000006123233995736766, t330, -t349) - t328),
+                    0.00000000000000006123233995736766 * t356,
+                ),
+            );
+        let t363 = p.arm_panda_joint1_mass + (p.arm_panda_joint2_mass + t300);
+        let t364 = p.arm_panda_joint1_origin_z * t363;
+        let t365 = t33 + t344;
+        let t366 = t34 + mul_add(0.00000000000000006123233995736766, t338 + t340, t341);
+        let t367 = t35 + mul_add(0.00000000000000006123233995736766, t341, -t345);
+        let t368 = mul_add(s_arm_panda_joint1, -t366, c_arm_panda_joint1 * t365);
+        let t369 = mul_add(c_arm_panda_joint1, t366, s_arm_panda_joint1 * t365);
+        let t370 = s_arm_panda_joint1 * t358;
+        let t371 = mul_add(c_arm_panda_joint1, t357, -t370);
+        let t372 = c_arm_panda_joint1 * t358;
+        let t373 = mul_add(s_arm_panda_joint1, -t360, t372);
+        let t374 = mul_add(c_arm_panda_joint1, t361, s_arm_panda_joint1 * t359);
+        let t375 = mul_add(
+            2.0 * p.arm_panda_joint1_origin_z,
+            t367,
+            p.arm_panda_joint1_origin_z * t364,
+        );
+        let t376 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            -t368,
+            mul_add(s_arm_panda_joint1, -t361, c_arm_panda_joint1 * t359),
+        );
+        let t377 = (mul_add(p.arm_base_com_x, -t27, p.arm_base_inertia_xx) + t135)
+            + (mul_add(s_arm_panda_joint1, -t373, c_arm_panda_joint1 * t371) + t375);
+        let t378 = mul_add(p.arm_base_com_y, -t27, p.arm_base_inertia_xy)
+            + mul_add(c_arm_panda_joint1, t373, s_arm_panda_joint1 * t371);
+        let t379 = mul_add(p.arm_base_com_z, -t27, p.arm_base_inertia_xz) + t376;
+        let t380 = mul_add(p.arm_base_com_y, -t28, p.arm_base_inertia_yy + t135)
+            + (mul_add(
+                    c_arm_panda_joint1,
+                    mul_add(c_arm_panda_joint1, t360, t370),
+                    s_arm_panda_joint1 * mul_add(s_arm_panda_joint1, t357, t372),
+                )
+                    + t375);
+        let t381 = mul_add(p.arm_base_com_z, -t28, p.arm_base_inertia_yz)
+            + mul_add(p.arm_panda_joint1_origin_z, -t369, t374);
+        let t382 = p.arm_base_mass + t363;
+        let t383 = p.arm_mount_x * t382;
+        let t384 = t27 + t368;
+        let t385 = t28 + t369;
+        let t386 = t29 + (t367 + t364);
+        let t387 = mul_add(0.29552020666133955, -t385, 0.955336489125606 * t384);
+        let t388 = mul_add(0.955336489125606, t385, 0.29552020666133955 * t384);
+        let t389 = c_roll * t388;
+        let t390 = 0.29552020666133955 * t378;
+        let t391 = mul_add(0.955336489125606, t377, -t390);
+        let t392 = 0.955336489125606 * t378;
+        let t393 = mul_add(0.29552020666133955, -t380, t392);
+        let t394 = p.arm_mount_x * t387;
+        let t395 = p.arm_mount_z * t386;
+        let t396 = mul_add(2.0, t394 + t395, t382 * mul_add(p.arm_mount_x, p.arm_mount_x, t21));
+        let t397 = mul_add(
+            p.arm_mount_x,
+            -t388,
+            mul_add(0.955336489125606, t393, 0.29552020666133955 * t391),
+        );
+        let t398 = mul_add(
+            p.arm_mount_z,
+            -t387,
+            mul_add(
+                p.arm_mount_x,
+                -t386,
+                mul_add(
+                    p.arm_mount_z,
+                    -t383,
+                    mul_add(0.29552020666133955, -t381, 0.955336489125606 * t379),
+                ),
+            ),
+        );
+        let t399 = mul_add(
+            p.arm_mount_z,
+            -t388,
+            mul_add(0.955336489125606, t381, 0.29552020666133955 * t379),
+        );
+        let t400 = t387 + t383;
+        let t401 = mul_add(p.arm_mount_z, t382, t386);
+        let t402 = p.platform_inertia_xx
+            + (mul_add(
+                    2.0,
+                    -t394,
+                    mul_add(
+                        p.arm_mount_x,
+                        -t383,
+                        mul_add(0.29552020666133955, -t393, 0.955336489125606 * t391),
+                    ),
+                )
+                    + t396);
+        let t403 = p.platform_inertia_yy
+            + (mul_add(
+                    0.955336489125606,
+                    mul_add(0.955336489125606, t380, t390),
+                    0.29552020666133955 * mul_add(0.29552020666133955, t377, t392),
+                )
+                    + t396);
+        let t404 = p.platform_inertia_zz
+            + (mul_add(
+                    2.0,
+                    -t395,
+                    mul_add(
+                        t382,
+                        -t21,
+                        mul_add(p.arm_base_com_z, -t29, p.arm_base_inertia_zz + t135) + t362,
+                    ),
+                )
+                    + t396);
+        let t405 = p.platform_mass + t382;
+        let t406 = mul_add(s_pitch, t401, c_pitch * t400);
+        let t407 = mul_add(s_pitch, -t400, c_pitch * t401);
+        let t408 = s_pitch * t398;
+        let t409 = mul_add(c_pitch, t402, t408);
+        let t410 = mul_add(s_pitch, t399, c_pitch * t397);
+        let t411 = c_pitch * t398;
+        let t412 = mul_add(s_pitch, t404, t411);
+        let t413 = mul_add(s_pitch, -t397, c_pitch * t399);
+        let t414 = mul_add(s_roll, -t407, t389);
+        let t415 = mul_add(s_roll, t403, c_roll * t413);
+        let t416 = mul_add(c_roll, -t407, -s_roll * t388);
+        let t417 = -t406;
+        let t418 = s_roll * t417;
+        let t419 = -t369;
+        let t420 = mul_add(p.arm_panda_joint1_origin_z, t419, t374);
+        let t421 = mul_add(0.955336489125606, t419, -0.29552020666133955 * t368);
+        let t422 = c_pitch * t421;
+        let t423 = mul_add(0.29552020666133955, t419, 0.955336489125606 * t368);
+        let t424 = mul_add(
+            p.arm_mount_z,
+            -t423,
+            mul_add(0.29552020666133955, -t420, 0.955336489125606 * t376),
+        );
+        let t425 = mul_add(
+            p.arm_mount_z,
+            t421,
+            mul_add(0.955336489125606, t420, 0.29552020666133955 * t376),
+        );
+        let t426 = mul_add(p.arm_mount_x, t423, t362);
+        let t427 = mul_add(t421, t6, c_roll * t423);
+        let t428 = -t345;
+        let t429 = 0.00000000000000006123233995736766 * (t342 - t343);
+        let t430 = -t344;
+        let t431 = mul_add(s_arm_panda_joint1, -t429, c_arm_panda_joint1 * t428);
+        let t432 = mul_add(c_arm_panda_joint1, t429, s_arm_panda_joint1 * t428);
+        let t433 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            -t432,
+            mul_add(s_arm_panda_joint1, -t355, c_arm_panda_joint1 * t352),
+        );
+        let t434 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            t431,
+            mul_add(c_arm_panda_joint1, t355, s_arm_panda_joint1 * t352),
+        );
+        let t435 = mul_add(0.29552020666133955, -t432, 0.955336489125606 * t431);
+        let t436 = mul_add(0.955336489125606, t432, 0.29552020666133955 * t431);
+        let t437 = mul_add(
+            p.arm_mount_z,
+            -t436,
+            mul_add(0.29552020666133955, -t434, 0.955336489125606 * t433),
+        );
+        let t438 = mul_add(0.955336489125606, t434, 0.29552020666133955 * t433)
+            + mul_add(p.arm_mount_x, -t430, p.arm_mount_z * t435);
+        let t439 = mul_add(p.arm_mount_x, t436, t356);
+        let t440 = mul_add(s_pitch, t430, c_pitch * t435);
+        let t441 = mul_add(s_pitch, -t435, c_pitch * t430);
+        let t442 = mul_add(s_roll, -t441, c_roll * t436);
+        let t443 = -t310;
+        let t444 = s_arm_panda_joint2 * t443;
+        let t445 = 0.00000000000000006123233995736766 * (t307 - t308);
+        let t446 = c_arm_panda_joint2 * t445;
+        let t447 = t319 + t326;
+        let t448 = s_arm_panda_joint2 * t447;
+        let t449 = mul_add(p.arm_panda_joint3_origin_y, -t443, t324);
+        let t450 = mul_add(s_arm_panda_joint2, -t445, c_arm_panda_joint2 * t443);
+        let t451 = mul_add(0.00000000000000006123233995736766, t444 + t446, t309);
+        let t452 = mul_add(0.00000000000000006123233995736766, t309, -t444) - t446;
+        let t453 = mul_add(s_arm_panda_joint2, -t322, c_arm_panda_joint2 * t447);
+        let t454 = mul_add(0.00000000000000006123233995736766, t448 + t323, t449);
+        let t455 = mul_add(0.00000000000000006123233995736766, t449, -t448) - t323;
+        let t456 = mul_add(s_arm_panda_joint1, -t451, c_arm_panda_joint1 * t450);
+        let t457 = mul_add(c_arm_panda_joint1, t451, s_arm_panda_joint1 * t450);
+        let t458 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            -t457,
+            mul_add(s_arm_panda_joint1, -t454, c_arm_panda_joint1 * t453),
+        );
+        let t459 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            t456,
+            mul_add(c_arm_panda_joint1, t454, s_arm_panda_joint1 * t453),
+        );
+        let t460 = mul_add(0.29552020666133955, -t457, 0.955336489125606 * t456);
+        let t461 = mul_add(0.955336489125606, t457, 0.29552020666133955 * t456);
+        let t462 = mul_add(
+            p.arm_mount_z,
+            -t461,
+            mul_add(0.29552020666133955, -t459, 0.955336489125606 * t458),
+        );
+        let t463 = mul_add(0.955336489125606, t459, 0.29552020666133955 * t458)
+            + mul_add(p.arm_mount_x, -t452, p.arm_mount_z * t460);
+        let t464 = mul_add(p.arm_mount_x, t461, t455);
+        let t465 = mul_add(s_pitch, t452, c_pitch * t460);
+        let t466 = mul_add(s_pitch, -t460, c_pitch * t452);
+        let t467 = mul_add(s_roll, -t466, c_roll * t461);
+        let t468 = -t273;
+        let t469 = s_arm_panda_joint3 * t468;
+        let t470 = 0.00000000000000006123233995736766 * (t270 - t271);
+        let t471 = c_arm_panda_joint3 * t470;
+        let t472 = t286 - t288;
+        let t473 = c_arm_panda_joint3 * t472;
+        let t474 = mul_add(p.arm_panda_joint4_origin_x, t470, t287);
+        let t475 = mul_add(s_arm_panda_joint3, -t470, c_arm_panda_joint3 * t468);
+        let t476 = s_arm_panda_joint2 * t475;
+        let t477 = mul_add(0.00000000000000006123233995736766, t469 + t471, -t272);
+        let t478 = c_arm_panda_joint2 * t477;
+        let t479 = mul_add(0.00000000000000006123233995736766, t272, t469) + t471;
+        let t480 = mul_add(0.00000000000000006123233995736766, t283 + t473, -t474);
+        let t481 = c_arm_panda_joint2 * t480;
+        let t482 = mul_add(
+            p.arm_panda_joint3_origin_y,
+            t479,
+            mul_add(s_arm_panda_joint3, -t472, c_arm_panda_joint3 * t282),
+        );
+        let t483 = s_arm_panda_joint2 * t482;
+        let t484 = mul_add(
+            p.arm_panda_joint3_origin_y,
+            -t475,
+            mul_add(0.00000000000000006123233995736766, t474, t283) + t473,
+        );
+        let t485 = mul_add(s_arm_panda_joint2, -t477, c_arm_panda_joint2 * t475);
+        let t486 = mul_add(0.00000000000000006123233995736766, t476 + t478, t479);
+        let t487 = mul_add(0.00000000000000006123233995736766, t479, -t476) - t478;
+        let t488 = mul_add(s_arm_panda_joint2, -t480, c_arm_panda_joint2 * t482);
+        let t489 = mul_add(0.00000000000000006123233995736766, t483 + t481, t484);
+        let t490 = mul_add(0.00000000000000006123233995736766, t484, -t483) - t481;
+        let t491 = mul_add(s_arm_panda_joint1, -t486, c_arm_panda_joint1 * t485);
+        let t492 = mul_add(c_arm_panda_joint1, t486, s_arm_panda_joint1 * t485);
+        let t493 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            -t492,
+            mul_add(s_arm_panda_joint1, -t489, c_arm_panda_joint1 * t488),
+        );
+        let t494 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            t491,
+            mul_add(c_arm_panda_joint1, t489, s_arm_panda_joint1 * t488),
+        );
+        let t495 = mul_add(0.29552020666133955, -t492, 0.955336489125606 * t491);
+        let t496 = mul_add(0.955336489125606, t492, 0.29552020666133955 * t491);
+        let t497 = mul_add(
+            p.arm_mount_z,
+            -t496,
+            mul_add(0.29552020666133955, -t494, 0.955336489125606 * t493),
+        );
+        let t498 = mul_add(0.955336489125606, t494, 0.29552020666133955 * t493)
+            + mul_add(p.arm_mount_x, -t487, p.arm_mount_z * t495);
+        let t499 = mul_add(p.arm_mount_x, t496, t490);
+        let t500 = mul_add(s_pitch, t487, c_pitch * t495);
+        let t501 = mul_add(s_pitch, -t495, c_pitch * t487);
+        let t502 = mul_add(s_roll, -t501, c_roll * t496);
+        let t503 = -t236;
+        let t504 = s_arm_panda_joint4 * t503;
+        let t505 = 0.00000000000000006123233995736766 * (t233 - t234);
+        let t506 = c_arm_panda_joint4 * t505;
+        let t507 = -t235;
+        let t508 = mul_add(p.arm_panda_joint5_origin_y, t507, t245);
+        let t509 = s_arm_panda_joint4 * t508;
+        let t510 = mul_add(p.arm_panda_joint5_origin_x, -t507, t248);
+        let t511 = c_arm_panda_joint4 * t510;
+        let t512 = t249
+            + mul_add(p.arm_panda_joint5_origin_y, -t503, p.arm_panda_joint5_origin_x * t505);
+        let t513 = mul_add(s_arm_panda_joint4, -t505, c_arm_panda_joint4 * t503);
+        let t514 = s_arm_panda_joint3 * t513;
+        let t515 = mul_add(0.00000000000000006123233995736766, t504 + t506, -t507);
+        let t516 = c_arm_panda_joint3 * t515;
+        let t517 = mul_add(0.00000000000000006123233995736766, t507, t504) + t506;
+        let t518 = mul_add(s_arm_panda_joint4, -t510, c_arm_panda_joint4 * t508);
+        let t519 = s_arm_panda_joint3 * t518;
+        let t520 = mul_add(
+            p.arm_panda_joint4_origin_x,
+            -t517,
+            mul_add(0.00000000000000006123233995736766, t509 + t511, -t512),
+        );
+        let t521 = c_arm_panda_joint3 * t520;
+        let t522 = mul_add(
+            p.arm_panda_joint4_origin_x,
+            t515,
+            mul_add(0.00000000000000006123233995736766, t512, t509) + t511,
+        );
+        let t523 = mul_add(s_arm_panda_joint3, -t515, c_arm_panda_joint3 * t513);
+        let t524 = s_arm_panda_joint2 * t523;
+        let t525 = mul_add(0.00000000000000006123233995736766, t514 + t516, -t517);
+        let t526 = c_arm_panda_joint2 * t525;
+        let t527 = mul_add(0.00000000000000006123233995736766, t517, t514) + t516;
+        let t528 = mul_add(0.00000000000000006123233995736766, t519 + t521, -t522);
+        let t529 = c_arm_panda_joint2 * t528;
+        let t530 = mul_add(
+            p.arm_panda_joint3_origin_y,
+            t527,
+            mul_add(s_arm_panda_joint3, -t520, c_arm_panda_joint3 * t518),
+        );
+        let t531 = s_arm_panda_joint2 * t530;
+        let t532 = mul_add(
+            p.arm_panda_joint3_origin_y,
+            -t523,
+            mul_add(0.00000000000000006123233995736766, t522, t519) + t521,
+        );
+        let t533 = mul_add(s_arm_panda_joint2, -t525, c_arm_panda_joint2 * t523);
+        let t534 = mul_add(0.00000000000000006123233995736766, t524 + t526, t527);
+        let t535 = mul_add(0.00000000000000006123233995736766, t527, -t524) - t526;
+        let t536 = mul_add(s_arm_panda_joint2, -t528, c_arm_panda_joint2 * t530);
+        let t537 = mul_add(0.00000000000000006123233995736766, t531 + t529, t532);
+        let t538 = mul_add(0.00000000000000006123233995736766, t532, -t531) - t529;
+        let t539 = mul_add(s_arm_panda_joint1, -t534, c_arm_panda_joint1 * t533);
+        let t540 = mul_add(c_arm_panda_joint1, t534, s_arm_panda_joint1 * t533);
+        let t541 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            -t540,
+            mul_add(s_arm_panda_joint1, -t537, c_arm_panda_joint1 * t536),
+        );
+        let t542 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            t539,
+            mul_add(c_arm_panda_joint1, t537, s_arm_panda_joint1 * t536),
+        );
+        let t543 = mul_add(0.29552020666133955, -t540, 0.955336489125606 * t539);
+        let t544 = mul_add(0.955336489125606, t540, 0.29552020666133955 * t539);
+        let t545 = mul_add(
+            p.arm_mount_z,
+            -t544,
+            mul_add(0.29552020666133955, -t542, 0.955336489125606 * t541),
+        );
+        let t546 = mul_add(0.955336489125606, t542, 0.29552020666133955 * t541)
+            + mul_add(p.arm_mount_x, -t535, p.arm_mount_z * t543);
+        let t547 = mul_add(p.arm_mount_x, t544, t538);
+        let t548 = mul_add(s_pitch, t535, c_pitch * t543);
+        let t549 = mul_add(s_pitch, -t543, c_pitch * t535);
+        let t550 = mul_add(s_roll, -t549, c_roll * t544);
+        let t551 = -t201;
+        let t552 = s_arm_panda_joint5 * t551;
+        let t553 = 0.00000000000000006123233995736766 * (t198 - t199);
+        let t554 = c_arm_panda_joint5 * t553;
+        let t555 = mul_add(s_arm_panda_joint5, -t553, c_arm_panda_joint5 * t551);
+        let t556 = s_arm_panda_joint4 * t555;
+        let t557 = mul_add(0.00000000000000006123233995736766, t552 + t554, t200);
+        let t558 = c_arm_panda_joint4 * t557;
+        let t559 = mul_add(0.00000000000000006123233995736766, t200, -t552) - t554;
+        let t560 = mul_add(
+            p.arm_panda_joint5_origin_y,
+            t559,
+            mul_add(s_arm_panda_joint5, -t212, c_arm_panda_joint5 * t208),
+        );
+        let t561 = s_arm_panda_joint4 * t560;
+        let t562 = mul_add(
+            p.arm_panda_joint5_origin_x,
+            -t559,
+            mul_add(0.00000000000000006123233995736766, t209 + t213, t214),
+        );
+        let t563 = c_arm_panda_joint4 * t562;
+        let t564 = (t215 - t209 - t213)
+            + mul_add(p.arm_panda_joint5_origin_y, -t555, p.arm_panda_joint5_origin_x * t557);
+        let t565 = mul_add(s_arm_panda_joint4, -t557, c_arm_panda_joint4 * t555);
+        let t566 = s_arm_panda_joint3 * t565;
+        let t567 = mul_add(0.00000000000000006123233995736766, t556 + t558, -t559);
+        let t568 = c_arm_panda_joint3 * t567;
+        let t569 = mul_add(0.00000000000000006123233995736766, t559, t556) + t558;
+        let t570 = mul_add(s_arm_panda_joint4, -t562, c_arm_panda_joint4 * t560);
+        let t571 = s_arm_panda_joint3 * t570;
+        let t572 = mul_add(
+            p.arm_panda_joint4_origin_x,
+            -t569,
+            mul_add(0.00000000000000006123233995736766, t561 + t563, -t564),
+        );
+        let t573 = c_arm_panda_joint3 * t572;
+        let t574 = mul_add(
+            p.arm_panda_joint4_origin_x,
+            t567,
+            mul_add(0.00000000000000006123233995736766, t564, t561) + t563,
+        );
+        let t575 = mul_add(s_arm_panda_joint3, -t567, c_arm_panda_joint3 * t565);
+        let t576 = s_arm_panda_joint2 * t575;
+        let t577 = mul_add(0.00000000000000006123233995736766, t566 + t568, -t569);
+        let t578 = c_arm_panda_joint2 * t577;
+        let t579 = mul_add(0.00000000000000006123233995736766, t569, t566) + t568;
+        let t580 = mul_add(0.00000000000000006123233995736766, t571 + t573, -t574);
+        let t581 = c_arm_panda_joint2 * t580;
+        let t582 = mul_add(
+            p.arm_panda_joint3_origin_y,
+            t579,
+            mul_add(s_arm_panda_joint3, -t572, c_arm_panda_joint3 * t570),
+        );
+        let t583 = s_arm_panda_joint2 * t582;
+        let t584 = mul_add(
+            p.arm_panda_joint3_origin_y,
+            -t575,
+            mul_add(0.00000000000000006123233995736766, t574, t571) + t573,
+        );
+        let t585 = mul_add(s_arm_panda_joint2, -t577, c_arm_panda_joint2 * t575);
+        let t586 = mul_add(0.00000000000000006123233995736766, t576 + t578, t579);
+        let t587 = mul_add(0.00000000000000006123233995736766, t579, -t576) - t578;
+        let t588 = mul_add(s_arm_panda_joint2, -t580, c_arm_panda_joint2 * t582);
+        let t589 = mul_add(0.00000000000000006123233995736766, t583 + t581, t584);
+        let t590 = mul_add(0.00000000000000006123233995736766, t584, -t583) - t581;
+        let t591 = mul_add(s_arm_panda_joint1, -t586, c_arm_panda_joint1 * t585);
+        let t592 = mul_add(c_arm_panda_joint1, t586, s_arm_panda_joint1 * t585);
+        let t593 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            -t592,
+            mul_add(s_arm_panda_joint1, -t589, c_arm_panda_joint1 * t588),
+        );
+        let t594 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            t591,
+            mul_add(c_arm_panda_joint1, t589, s_arm_panda_joint1 * t588),
+        );
+        let t595 = mul_add(0.29552020666133955, -t592, 0.955336489125606 * t591);
+        let t596 = mul_add(0.955336489125606, t592, 0.29552020666133955 * t591);
+        let t597 = mul_add(
+            p.arm_mount_z,
+            -t596,
+            mul_add(0.29552020666133955, -t594, 0.955336489125606 * t593),
+        );
+        let t598 = mul_add(0.955336489125606, t594, 0.29552020666133955 * t593)
+            + mul_add(p.arm_mount_x, -t587, p.arm_mount_z * t595);
+        let t599 = mul_add(p.arm_mount_x, t596, t590);
+        let t600 = mul_add(s_pitch, t587, c_pitch * t595);
+        let t601 = mul_add(s_pitch, -t595, c_pitch * t587);
+        let t602 = mul_add(s_roll, -t601, c_roll * t596);
+        let t603 = -t166;
+        let t604 = s_arm_panda_joint6 * t603;
+        let t605 = 0.00000000000000006123233995736766 * (t163 - t164);
+        let t606 = c_arm_panda_joint6 * t605;
+        let t607 = t179 - t181;
+        let t608 = c_arm_panda_joint6 * t607;
+        let t609 = mul_add(p.arm_panda_joint7_origin_x, t605, t180);
+        let t610 = mul_add(s_arm_panda_joint6, -t605, c_arm_panda_joint6 * t603);
+        let t611 = s_arm_panda_joint5 * t610;
+        let t612 = mul_add(0.00000000000000006123233995736766, t604 + t606, -t165);
+        let t613 = c_arm_panda_joint5 * t612;
+        let t614 = mul_add(0.00000000000000006123233995736766, t165, t604) + t606;
+        let t615 = mul_add(s_arm_panda_joint6, -t607, c_arm_panda_joint6 * t175);
+        let t616 = s_arm_panda_joint5 * t615;
+        let t617 = mul_add(0.00000000000000006123233995736766, t176 + t608, -t609);
+        let t618 = c_arm_panda_joint5 * t617;
+        let t619 = mul_add(0.00000000000000006123233995736766, t609, t176) + t608;
+        let t620 = mul_add(s_arm_panda_joint5, -t612, c_arm_panda_joint5 * t610);
+        let t621 = s_arm_panda_joint4 * t620;
+        let t622 = mul_add(0.00000000000000006123233995736766, t611 + t613, t614);
+        let t623 = c_arm_panda_joint4 * t622;
+        let t624 = mul_add(0.00000000000000006123233995736766, t614, -t611) - t613;
+        let t625 = mul_add(
+            p.arm_panda_joint5_origin_y,
+            t624,
+            mul_add(s_arm_panda_joint5, -t617, c_arm_panda_joint5 * t615),
+        );
+        let t626 = s_arm_panda_joint4 * t625;
+        let t627 = mul_add(
+            p.arm_panda_joint5_origin_x,
+            -t624,
+            mul_add(0.00000000000000006123233995736766, t616 + t618, t619),
+        );
+        let t628 = c_arm_panda_joint4 * t627;
+        let t629 = (mul_add(0.00000000000000006123233995736766, t619, -t616) - t618)
+            + mul_add(p.arm_panda_joint5_origin_y, -t620, p.arm_panda_joint5_origin_x * t622);
+        let t630 = mul_add(s_arm_panda_joint4, -t622, c_arm_panda_joint4 * t620);
+        let t631 = s_arm_panda_joint3 * t630;
+        let t632 = mul_add(0.00000000000000006123233995736766, t621 + t623, -t624);
+        let t633 = c_arm_panda_joint3 * t632;
+        let t634 = mul_add(0.00000000000000006123233995736766, t624, t621) + t623;
+        let t635 = mul_add(s_arm_panda_joint4, -t627, c_arm_panda_joint4 * t625);
+        let t636 = s_arm_panda_joint3 * t635;
+        let t637 = mul_add(
+            p.arm_panda_joint4_origin_x,
+            -t634,
+            mul_add(0.00000000000000006123233995736766, t626 + t628, -t629),
+        );
+        let t638 = c_arm_panda_joint3 * t637;
+        let t639 = mul_add(
+            p.arm_panda_joint4_origin_x,
+            t632,
+            mul_add(0.00000000000000006123233995736766, t629, t626) + t628,
+        );
+        let t640 = mul_add(s_arm_panda_joint3, -t632, c_arm_panda_joint3 * t630);
+        let t641 = s_arm_panda_joint2 * t640;
+        let t642 = mul_add(0.00000000000000006123233995736766, t631 + t633, -t634);
+        let t643 = c_arm_panda_joint2 * t642;
+        let t644 = mul_add(0.00000000000000006123233995736766, t634, t631) + t633;
+        let t645 = mul_add(0.00000000000000006123233995736766, t636 + t638, -t639);
+        let t646 = c_arm_panda_joint2 * t645;
+        let t647 = mul_add(
+            p.arm_panda_joint3_origin_y,
+            t644,
+            mul_add(s_arm_panda_joint3, -t637, c_arm_panda_joint3 * t635),
+        );
+        let t648 = s_arm_panda_joint2 * t647;
+        let t649 = mul_add(
+            p.arm_panda_joint3_origin_y,
+            -t640,
+            mul_add(0.00000000000000006123233995736766, t639, t636) + t638,
+        );
+        let t650 = mul_add(s_arm_panda_joint2, -t642, c_arm_panda_joint2 * t640);
+        let t651 = mul_add(0.00000000000000006123233995736766, t641 + t643, t644);
+        let t652 = mul_add(0.00000000000000006123233995736766, t644, -t641) - t643;
+        let t653 = mul_add(s_arm_panda_joint2, -t645, c_arm_panda_joint2 * t647);
+        let t654 = mul_add(0.00000000000000006123233995736766, t648 + t646, t649);
+        let t655 = mul_add(0.00000000000000006123233995736766, t649, -t648) - t646;
+        let t656 = mul_add(s_arm_panda_joint1, -t651, c_arm_panda_joint1 * t650);
+        let t657 = mul_add(c_arm_panda_joint1, t651, s_arm_panda_joint1 * t650);
+        let t658 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            -t657,
+            mul_add(s_arm_panda_joint1, -t654, c_arm_panda_joint1 * t653),
+        );
+        let t659 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            t656,
+            mul_add(c_arm_panda_joint1, t654, s_arm_panda_joint1 * t653),
+        );
+        let t660 = mul_add(0.29552020666133955, -t657, 0.955336489125606 * t656);
+        let t661 = mul_add(0.955336489125606, t657, 0.29552020666133955 * t656);
+        let t662 = mul_add(
+            p.arm_mount_z,
+            -t661,
+            mul_add(0.29552020666133955, -t659, 0.955336489125606 * t658),
+        );
+        let t663 = mul_add(0.955336489125606, t659, 0.29552020666133955 * t658)
+            + mul_add(p.arm_mount_x, -t652, p.arm_mount_z * t660);
+        let t664 = mul_add(p.arm_mount_x, t661, t655);
+        let t665 = mul_add(s_pitch, t652, c_pitch * t660);
+        let t666 = mul_add(s_pitch, -t660, c_pitch * t652);
+        let t667 = mul_add(s_roll, -t666, c_roll * t661);
+        let t668 = mul_add(0.7071067811865476, -t92, 0.7071067811865475 * t91);
+        let t669 = s_arm_panda_joint6 * t668;
+        let t670 = mul_add(
+            0.00000000000000004329780281177466,
+            t92,
+            0.00000000000000004329780281177467 * t91,
+        );
+        let t671 = c_arm_panda_joint6 * t670;
+        let t672 = mul_add(0.7071067811865475, t92, 0.7071067811865476 * t91);
+        let t673 = c_arm_panda_joint7 * t90;
+        let t674 = s_arm_panda_joint7 * t90;
+        let t675 = mul_add(0.7071067811865475, -t674, -0.7071067811865476 * t673);
+        let t676 = s_arm_panda_joint6 * t675;
+        let t677 = mul_add(
+            p.arm_panda_joint7_origin_x,
+            -t672,
+            mul_add(
+                0.00000000000000004329780281177467,
+                -t674,
+                0.00000000000000004329780281177466 * t673,
+            ),
+        );
+        let t678 = c_arm_panda_joint6 * t677;
+        let t679 = mul_add(
+            p.arm_panda_joint7_origin_x,
+            t670,
+            mul_add(0.7071067811865476, -t674, 0.7071067811865475 * t673),
+        );
+        let t680 = mul_add(s_arm_panda_joint6, -t670, c_arm_panda_joint6 * t668);
+        let t681 = s_arm_panda_joint5 * t680;
+        let t682 = mul_add(0.00000000000000006123233995736766, t669 + t671, -t672);
+        let t683 = c_arm_panda_joint5 * t682;
+        let t684 = mul_add(0.00000000000000006123233995736766, t672, t669) + t671;
+        let t685 = mul_add(s_arm_panda_joint6, -t677, c_arm_panda_joint6 * t675);
+        let t686 = s_arm_panda_joint5 * t685;
+        let t687 = mul_add(0.00000000000000006123233995736766, t676 + t678, -t679);
+        let t688 = c_arm_panda_joint5 * t687;
+        let t689 = mul_add(0.00000000000000006123233995736766, t679, t676) + t678;
+        let t690 = mul_add(s_arm_panda_joint5, -t682, c_arm_panda_joint5 * t680);
+        let t691 = s_arm_panda_joint4 * t690;
+        let t692 = mul_add(0.00000000000000006123233995736766, t681 + t683, t684);
+        let t693 = c_arm_panda_joint4 * t692;
+        let t694 = mul_add(0.00000000000000006123233995736766, t684, -t681) - t683;
+        let t695 = mul_add(
+            p.arm_panda_joint5_origin_y,
+            t694,
+            mul_add(s_arm_panda_joint5, -t687, c_arm_panda_joint5 * t685),
+        );
+        let t696 = s_arm_panda_joint4 * t695;
+        let t697 = mul_add(
+            p.arm_panda_joint5_origin_x,
+            -t694,
+            mul_add(0.00000000000000006123233995736766, t686 + t688, t689),
+        );
+        let t698 = c_arm_panda_joint4 * t697;
+        let t699 = (mul_add(0.00000000000000006123233995736766, t689, -t686) - t688)
+            + mul_add(p.arm_panda_joint5_origin_y, -t690, p.arm_panda_joint5_origin_x * t692);
+        let t700 = mul_add(s_arm_panda_joint4, -t692, c_arm_panda_joint4 * t690);
+        let t701 = s_arm_panda_joint3 * t700;
+        let t702 = mul_add(0.00000000000000006123233995736766, t691 + t693, -t694);
+        let t703 = c_arm_panda_joint3 * t702;
+        let t704 = mul_add(0.00000000000000006123233995736766, t694, t691) + t693;
+        let t705 = mul_add(s_arm_panda_joint4, -t697, c_arm_panda_joint4 * t695);
+        let t706 = s_arm_panda_joint3 * t705;
+        let t707 = mul_add(
+            p.arm_panda_joint4_origin_x,
+            -t704,
+            mul_add(0.00000000000000006123233995736766, t696 + t698, -t699),
+        );
+        let t708 = c_arm_panda_joint3 * t707;
+        let t709 = mul_add(
+            p.arm_panda_joint4_origin_x,
+            t702,
+            mul_add(0.00000000000000006123233995736766, t699, t696) + t698,
+        );
+        let t710 = mul_add(s_arm_panda_joint3, -t702, c_arm_panda_joint3 * t700);
+        let t711 = s_arm_panda_joint2 * t710;
+        let t712 = mul_add(0.00000000000000006123233995736766, t701 + t703, -t704);
+        let t713 = c_arm_panda_joint2 * t712;
+        let t714 = mul_add(0.00000000000000006123233995736766, t704, t701) + t703;
+        let t715 = mul_add(0.00000000000000006123233995736766, t706 + t708, -t709);
+        let t716 = c_arm_panda_joint2 * t715;
+        let t717 = mul_add(
+            p.arm_panda_joint3_origin_y,
+            t714,
+            mul_add(s_arm_panda_joint3, -t707, c_arm_panda_joint3 * t705),
+        );
+        let t718 = s_arm_panda_joint2 * t717;
+        let t719 = mul_add(
+            p.arm_panda_joint3_origin_y,
+            -t710,
+            mul_add(0.00000000000000006123233995736766, t709, t706) + t708,
+        );
+        let t720 = mul_add(s_arm_panda_joint2, -t712, c_arm_panda_joint2 * t710);
+        let t721 = mul_add(0.00000000000000006123233995736766, t711 + t713, t714);
+        let t722 = mul_add(0.00000000000000006123233995736766, t714, -t711) - t713;
+        let t723 = mul_add(s_arm_panda_joint2, -t715, c_arm_panda_joint2 * t717);
+        let t724 = mul_add(0.00000000000000006123233995736766, t718 + t716, t719);
+        let t725 = mul_add(0.00000000000000006123233995736766, t719, -t718) - t716;
+        let t726 = mul_add(s_arm_panda_joint1, -t721, c_arm_panda_joint1 * t720);
+        let t727 = mul_add(c_arm_panda_joint1, t721, s_arm_panda_joint1 * t720);
+        let t728 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            -t727,
+            mul_add(s_arm_panda_joint1, -t724, c_arm_panda_joint1 * t723),
+        );
+        let t729 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            t726,
+            mul_add(c_arm_panda_joint1, t724, s_arm_panda_joint1 * t723),
+        );
+        let t730 = mul_add(0.29552020666133955, -t727, 0.955336489125606 * t726);
+        let t731 = mul_add(0.955336489125606, t727, 0.29552020666133955 * t726);
+        let t732 = mul_add(
+            p.arm_mount_z,
+            -t731,
+            mul_add(0.29552020666133955, -t729, 0.955336489125606 * t728),
+        );
+        let t733 = mul_add(0.955336489125606, t729, 0.29552020666133955 * t728)
+            + mul_add(p.arm_mount_x, -t722, p.arm_mount_z * t730);
+        let t734 = mul_add(p.arm_mount_x, t731, t725);
+        let t735 = mul_add(s_pitch, t722, c_pitch * t730);
+        let t736 = mul_add(s_pitch, -t730, c_pitch * t722);
+        let t737 = mul_add(s_roll, -t736, c_roll * t731);
+        let t738 = mul_add(0.7071067811865476, t99, -0.7071067811865475 * t98);
+        let t739 = s_arm_panda_joint6 * t738;
+        let t740 = mul_add(
+            0.00000000000000004329780281177466,
+            -t99,
+            -0.00000000000000004329780281177467 * t98,
+        );
+        let t741 = c_arm_panda_joint6 * t740;
+        let t742 = mul_add(0.7071067811865475, -t99, -0.7071067811865476 * t98);
+        let t743 = c_arm_panda_joint7 * t97;
+        let t744 = s_arm_panda_joint7 * t97;
+        let t745 = mul_add(0.7071067811865475, t744, 0.7071067811865476 * t743);
+        let t746 = s_arm_panda_joint6 * t745;
+        let t747 = mul_add(
+            p.arm_panda_joint7_origin_x,
+            -t742,
+            mul_add(
+                0.00000000000000004329780281177467,
+                t744,
+                -0.00000000000000004329780281177466 * t743,
+            ),
+        );
+        let t748 = c_arm_panda_joint6 * t747;
+        let t749 = mul_add(
+            p.arm_panda_joint7_origin_x,
+            t740,
+            mul_add(0.7071067811865476, t744, -0.7071067811865475 * t743),
+        );
+        let t750 = mul_add(s_arm_panda_joint6, -t740, c_arm_panda_joint6 * t738);
+        let t751 = s_arm_panda_joint5 * t750;
+        let t752 = mul_add(0.00000000000000006123233995736766, t739 + t741, -t742);
+        let t753 = c_arm_panda_joint5 * t752;
+        let t754 = mul_add(0.00000000000000006123233995736766, t742, t739) + t741;
+        let t755 = mul_add(s_arm_panda_joint6, -t747, c_arm_panda_joint6 * t745);
+        let t756 = s_arm_panda_joint5 * t755;
+        let t757 = mul_add(0.00000000000000006123233995736766, t746 + t748, -t749);
+        let t758 = c_arm_panda_joint5 * t757;
+        let t759 = mul_add(0.00000000000000006123233995736766, t749, t746) + t748;
+        let t760 = mul_add(s_arm_panda_joint5, -t752, c_arm_panda_joint5 * t750);
+        let t761 = s_arm_panda_joint4 * t760;
+        let t762 = mul_add(0.00000000000000006123233995736766, t751 + t753, t754);
+        let t763 = c_arm_panda_joint4 * t762;
+        let t764 = mul_add(0.00000000000000006123233995736766, t754, -t751) - t753;
+        let t765 = mul_add(
+            p.arm_panda_joint5_origin_y,
+            t764,
+            mul_add(s_arm_panda_joint5, -t757, c_arm_panda_joint5 * t755),
+        );
+        let t766 = s_arm_panda_joint4 * t765;
+        let t767 = mul_add(
+            p.arm_panda_joint5_origin_x,
+            -t764,
+            mul_add(0.00000000000000006123233995736766, t756 + t758, t759),
+        );
+        let t768 = c_arm_panda_joint4 * t767;
+        let t769 = (mul_add(0.00000000000000006123233995736766, t759, -t756) - t758)
+            + mul_add(p.arm_panda_joint5_origin_y, -t760, p.arm_panda_joint5_origin_x * t762);
+        let t770 = mul_add(s_arm_panda_joint4, -t762, c_arm_panda_joint4 * t760);
+        let t771 = s_arm_panda_joint3 * t770;
+        let t772 = mul_add(0.00000000000000006123233995736766, t761 + t763, -t764);
+        let t773 = c_arm_panda_joint3 * t772;
+        let t774 = mul_add(0.00000000000000006123233995736766, t764, t761) + t763;
+        let t775 = mul_add(s_arm_panda_joint4, -t767, c_arm_panda_joint4 * t765);
+        let t776 = s_arm_panda_joint3 * t775;
+        let t777 = mul_add(
+            p.arm_panda_joint4_origin_x,
+            -t774,
+            mul_add(0.00000000000000006123233995736766, t766 + t768, -t769),
+        );
+        let t778 = c_arm_panda_joint3 * t777;
+        let t779 = mul_add(
+            p.arm_panda_joint4_origin_x,
+            t772,
+            mul_add(0.00000000000000006123233995736766, t769, t766) + t768,
+        );
+        let t780 = mul_add(s_arm_panda_joint3, -t772, c_arm_panda_joint3 * t770);
+        let t781 = s_arm_panda_joint2 * t780;
+        let t782 = mul_add(0.00000000000000006123233995736766, t771 + t773, -t774);
+        let t783 = c_arm_panda_joint2 * t782;
+        let t784 = mul_add(0.00000000000000006123233995736766, t774, t771) + t773;
+        let t785 = mul_add(0.00000000000000006123233995736766, t776 + t778, -t779);
+        let t786 = c_arm_panda_joint2 * t785;
+        let t787 = mul_add(
+            p.arm_panda_joint3_origin_y,
+            t784,
+            mul_add(s_arm_panda_joint3, -t777, c_arm_panda_joint3 * t775),
+        );
+        let t788 = s_arm_panda_joint2 * t787;
+        let t789 = mul_add(
+            p.arm_panda_joint3_origin_y,
+            -t780,
+            mul_add(0.00000000000000006123233995736766, t779, t776) + t778,
+        );
+        let t790 = mul_add(s_arm_panda_joint2, -t782, c_arm_panda_joint2 * t780);
+        let t791 = mul_add(0.00000000000000006123233995736766, t781 + t783, t784);
+        let t792 = mul_add(0.00000000000000006123233995736766, t784, -t781) - t783;
+        let t793 = mul_add(s_arm_panda_joint2, -t785, c_arm_panda_joint2 * t787);
+        let t794 = mul_add(0.00000000000000006123233995736766, t788 + t786, t789);
+        let t795 = mul_add(0.00000000000000006123233995736766, t789, -t788) - t786;
+        let t796 = mul_add(s_arm_panda_joint1, -t791, c_arm_panda_joint1 * t790);
+        let t797 = mul_add(c_arm_panda_joint1, t791, s_arm_panda_joint1 * t790);
+        let t798 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            -t797,
+            mul_add(s_arm_panda_joint1, -t794, c_arm_panda_joint1 * t793),
+        );
+        let t799 = mul_add(
+            p.arm_panda_joint1_origin_z,
+            t796,
+            mul_add(c_arm_panda_joint1, t794, s_arm_panda_joint1 * t793),
+        );
+        let t800 = mul_add(0.29552020666133955, -t797, 0.955336489125606 * t796);
+        let t801 = mul_add(0.955336489125606, t797, 0.29552020666133955 * t796);
+        let t802 = mul_add(
+            p.arm_mount_z,
+            -t801,
+            mul_add(0.29552020666133955, -t799, 0.955336489125606 * t798),
+        );
+        let t803 = mul_add(0.955336489125606, t799, 0.29552020666133955 * t798)
+            + mul_add(p.arm_mount_x, -t792, p.arm_mount_z * t800);
+        let t804 = mul_add(p.arm_mount_x, t801, t795);
+        let t805 = mul_add(s_pitch, t792, c_pitch * t800);
+        let t806 = mul_add(s_pitch, -t800, c_pitch * t792);
+        let t807 = mul_add(s_roll, -t806, c_roll * t801);
+        let t808 = yaw_dot * t0;
+        let t809 = yaw_dot * t1;
+        let t810 = mul_add(pitch_dot, -w_platform_z, s_pitch * t809);
+        let t811 = mul_add(pitch_dot, w_platform_x, -c_pitch * t809);
+        let t812 = mul_add(p.arm_mount_z, t808, mul_add(p.arm_mount_x, -t10, -w_platform_z * t24));
+        let t813 = mul_add(p.arm_mount_z, -t810, p.arm_mount_x * t811)
+            + mul_add(p.arm_mount_x, t8, p.arm_mount_z * t9);
+        let t814 = mul_add(-p.arm_mount_x, t808, mul_add(p.arm_mount_z, -t10, w_platform_x * t24));
+        let t815 = mul_add(0.955336489125606, t810, 0.29552020666133955 * t808);
+        let t816 = mul_add(0.29552020666133955, -t810, 0.955336489125606 * t808);
+        let t817 = mul_add(0.29552020666133955, t813, 0.955336489125606 * t812);
+        let t818 = mul_add(0.955336489125606, t813, -0.29552020666133955 * t812);
+        let t819 = mul_add(t22, t30, mul_add(p.arm_panda_joint1_origin_z, t816, t817));
+        let t820 = mul_add(t23, t30, mul_add(p.arm_panda_joint1_origin_z, -t815, t818));
+        let t821 = t814
+            + mul_add(
+                t22 * t22,
+                -p.arm_panda_joint1_origin_z,
+                -t23 * t23 * p.arm_panda_joint1_origin_z,
+            );
+        let t822 = mul_add(
+            arm_panda_joint1_dot,
+            w_arm_panda_joint1_y,
+            mul_add(s_arm_panda_joint1, t816, c_arm_panda_joint1 * t815),
+        );
+        let t823 = mul_add(
+            arm_panda_joint1_dot,
+            -w_arm_panda_joint1_x,
+            mul_add(s_arm_panda_joint1, -t815, c_arm_panda_joint1 * t816),
+        );
+        let t824 = mul_add(s_arm_panda_joint1, t820, c_arm_panda_joint1 * t819);
+        let t825 = mul_add(s_arm_panda_joint1, -t819, c_arm_panda_joint1 * t820);
+        let t826 = mul_add(0.00000000000000006123233995736766, t811, t823);
+        let t827 = mul_add(
+            arm_panda_joint2_dot,
+            w_arm_panda_joint2_y,
+            mul_add(
+                s_arm_panda_joint2,
+                -t811,
+                mul_add(
+                    0.00000000000000006123233995736766 * s_arm_panda_joint2,
+                    t823,
+                    c_arm_panda_joint2 * t822,
+                ),
+            ),
+        );
+        let t828 = mul_add(
+            arm_panda_joint2_dot,
+            -w_arm_panda_joint2_x,
+            mul_add(
+                c_arm_panda_joint2,
+                -t811,
+                mul_add(
+                    0.00000000000000006123233995736766 * c_arm_panda_joint2,
+                    t823,
+                    -s_arm_panda_joint2 * t822,
+                ),
+            ),
+        );
+        let t829 = mul_add(
+            s_arm_panda_joint2,
+            -t821,
+            mul_add(
+                0.00000000000000006123233995736766 * s_arm_panda_joint2,
+                t825,
+                c_arm_panda_joint2 * t824,
+            ),
+        );
+        let t830 = mul_add(
+            c_arm_panda_joint2,
+            -t821,
+            mul_add(
+                0.00000000000000006123233995736766 * c_arm_panda_joint2,
+                t825,
+                -s_arm_panda_joint2 * t824,
+            ),
+        );
+        let t831 = mul_add(0.00000000000000006123233995736766, t821, t825);
+        let t832 = mul_add(
+            w_arm_panda_joint2_y,
+            t42,
+            mul_add(p.arm_panda_joint3_origin_y, -t826, t829),
+        );
+        let t833 = t830 + mul_add(w_arm_panda_joint2_z, -t43, -w_arm_panda_joint2_x * t42);
+        let t834 = mul_add(
+            w_arm_panda_joint2_y,
+            t43,
+            mul_add(p.arm_panda_joint3_origin_y, t827, t831),
+        );
+        let t835 = mul_add(0.00000000000000006123233995736766, t826, -t828);
+        let t836 = mul_add(
+            arm_panda_joint3_dot,
+            w_arm_panda_joint3_y,
+            mul_add(
+                0.00000000000000006123233995736766 * s_arm_panda_joint3,
+                t828,
+                mul_add(s_arm_panda_joint3, t826, c_arm_panda_joint3 * t827),
+            ),
+        );
+        let t837 = mul_add(
+            arm_panda_joint3_dot,
+            -w_arm_panda_joint3_x,
+            mul_add(
+                0.00000000000000006123233995736766 * c_arm_panda_joint3,
+                t828,
+                mul_add(s_arm_panda_joint3, -t827, c_arm_panda_joint3 * t826),
+            ),
+        );
+        let t838 = mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint3,
+            t833,
+            mul_add(s_arm_panda_joint3, t834, c_arm_panda_joint3 * t832),
+        );
+        let t839 = mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint3,
+            t833,
+            mul_add(s_arm_panda_joint3, -t832, c_arm_panda_joint3 * t834),
+        );
+        let t840 = mul_add(0.00000000000000006123233995736766, t834, -t833);
+        let t841 = t838
+            + mul_add(
+                w_arm_panda_joint3_y * w_arm_panda_joint3_y,
+                -p.arm_panda_joint4_origin_x,
+                -w_arm_panda_joint3_z * w_arm_panda_joint3_z * p.arm_panda_joint4_origin_x,
+            );
+        let t842 = mul_add(
+            w_arm_panda_joint3_y,
+            t50,
+            mul_add(p.arm_panda_joint4_origin_x, t835, t839),
+        );
+        let t843 = mul_add(
+            w_arm_panda_joint3_z,
+            t50,
+            mul_add(p.arm_panda_joint4_origin_x, -t837, t840),
+        );
+        let t844 = mul_add(0.00000000000000006123233995736766, t835, -t837);
+        let t845 = mul_add(
+            arm_panda_joint4_dot,
+            w_arm_panda_joint4_y,
+            mul_add(
+                0.00000000000000006123233995736766 * s_arm_panda_joint4,
+                t837,
+                mul_add(s_arm_panda_joint4, t835, c_arm_panda_joint4 * t836),
+            ),
+        );
+        let t846 = mul_add(
+            arm_panda_joint4_dot,
+            -w_arm_panda_joint4_x,
+            mul_add(
+                0.00000000000000006123233995736766 * c_arm_panda_joint4,
+                t837,
+                mul_add(s_arm_panda_joint4, -t836, c_arm_panda_joint4 * t835),
+            ),
+        );
+        let t847 = mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint4,
+            t842,
+            mul_add(s_arm_panda_joint4, t843, c_arm_panda_joint4 * t841),
+        );
+        let t848 = mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint4,
+            t842,
+            mul_add(s_arm_panda_joint4, -t841, c_arm_panda_joint4 * t843),
+        );
+        let t849 = mul_add(0.00000000000000006123233995736766, t843, -t842);
+        let t850 = mul_add(p.arm_panda_joint5_origin_x, -t51, w_arm_panda_joint4_y * t59)
+            + mul_add(p.arm_panda_joint5_origin_y, -t844, t847);
+        let t851 = mul_add(p.arm_panda_joint5_origin_y, -t51, -w_arm_panda_joint4_x * t59)
+            + mul_add(p.arm_panda_joint5_origin_x, t844, t848);
+        let t852 = mul_add(
+            w_arm_panda_joint4_y * w_arm_panda_joint4_z,
+            p.arm_panda_joint5_origin_y,
+            w_arm_panda_joint4_x * w_arm_panda_joint4_z * p.arm_panda_joint5_origin_x,
+        )
+            + (t849
+                    + mul_add(
+                        p.arm_panda_joint5_origin_x,
+                        -t846,
+                        p.arm_panda_joint5_origin_y * t845,
+                    ));
+        let t853 = mul_add(0.00000000000000006123233995736766, t844, t846);
+        let t854 = mul_add(
+            arm_panda_joint5_dot,
+            w_arm_panda_joint5_y,
+            mul_add(
+                s_arm_panda_joint5,
+                -t844,
+                mul_add(
+                    0.00000000000000006123233995736766 * s_arm_panda_joint5,
+                    t846,
+                    c_arm_panda_joint5 * t845,
+                ),
+            ),
+        );
+        let t855 = mul_add(
+            arm_panda_joint5_dot,
+            -w_arm_panda_joint5_x,
+            mul_add(
+                c_arm_panda_joint5,
+                -t844,
+                mul_add(
+                    0.00000000000000006123233995736766 * c_arm_panda_joint5,
+                    t846,
+                    -s_arm_panda_joint5 * t845,
+                ),
+            ),
+        );
+        let t856 = mul_add(
+            s_arm_panda_joint5,
+            -t852,
+            mul_add(
+                0.00000000000000006123233995736766 * s_arm_panda_joint5,
+                t851,
+                c_arm_panda_joint5 * t850,
+            ),
+        );
+        let t857 = mul_add(
+            c_arm_panda_joint5,
+            -t852,
+            mul_add(
+                0.00000000000000006123233995736766 * c_arm_panda_joint5,
+                t851,
+                -s_arm_panda_joint5 * t850,
+            ),
+        );
+        let t858 = mul_add(0.00000000000000006123233995736766, t852, t851);
+        let t859 = mul_add(0.00000000000000006123233995736766, t853, -t855);
+        let t860 = mul_add(
+            arm_panda_joint6_dot,
+            w_arm_panda_joint6_y,
+            mul_add(
+                0.00000000000000006123233995736766 * s_arm_panda_joint6,
+                t855,
+                mul_add(s_arm_panda_joint6, t853, c_arm_panda_joint6 * t854),
+            ),
+        );
+        let t861 = mul_add(
+            arm_panda_joint6_dot,
+            -w_arm_panda_joint6_x,
+            mul_add(
+                0.00000000000000006123233995736766 * c_arm_panda_joint6,
+                t855,
+                mul_add(s_arm_panda_joint6, -t854, c_arm_panda_joint6 * t853),
+            ),
+        );
+        let t862 = mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint6,
+            t857,
+            mul_add(s_arm_panda_joint6, t858, c_arm_panda_joint6 * t856),
+        );
+        let t863 = mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint6,
+            t857,
+            mul_add(s_arm_panda_joint6, -t856, c_arm_panda_joint6 * t858),
+        );
+        let t864 = mul_add(0.00000000000000006123233995736766, t858, -t857);
+        let t865 = t862
+            + mul_add(
+                w_arm_panda_joint6_y * w_arm_panda_joint6_y,
+                -p.arm_panda_joint7_origin_x,
+                -w_arm_panda_joint6_z * w_arm_panda_joint6_z * p.arm_panda_joint7_origin_x,
+            );
+        let t866 = mul_add(
+            w_arm_panda_joint6_y,
+            t72,
+            mul_add(p.arm_panda_joint7_origin_x, t859, t863),
+        );
+        let t867 = mul_add(
+            w_arm_panda_joint6_z,
+            t72,
+            mul_add(p.arm_panda_joint7_origin_x, -t861, t864),
+        );
+        let t868 = mul_add(0.00000000000000006123233995736766, t859, -t861);
+        let t869 = arm_panda_finger_joint1 * t868;
+        let t870 = mul_add(
+            arm_panda_joint7_dot,
+            w_arm_panda_joint7_y,
+            mul_add(
+                0.00000000000000006123233995736766 * s_arm_panda_joint7,
+                t861,
+                mul_add(s_arm_panda_joint7, t859, c_arm_panda_joint7 * t860),
+            ),
+        );
+        let t871 = mul_add(
+            arm_panda_joint7_dot,
+            -w_arm_panda_joint7_x,
+            mul_add(
+                0.00000000000000006123233995736766 * c_arm_panda_joint7,
+                t861,
+                mul_add(s_arm_panda_joint7, -t860, c_arm_panda_joint7 * t859),
+            ),
+        );
+        let t872 = mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint7,
+            t866,
+            mul_add(s_arm_panda_joint7, t867, c_arm_panda_joint7 * t865),
+        );
+        let t873 = mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint7,
+            t866,
+            mul_add(s_arm_panda_joint7, -t865, c_arm_panda_joint7 * t867),
+        );
+        let t874 = mul_add(0.00000000000000006123233995736766, t867, -t866);
+        let t875 = 0.7071067811865476 * t869;
+        let t876 = 0.7071067811865475 * t869;
+        let t877 = mul_add(
+            0.7071067811865475 * arm_panda_finger_joint1,
+            -t871,
+            0.7071067811865476 * arm_panda_finger_joint1 * t870,
+        );
+        let t878 = mul_add(0.7071067811865475, -t871, 0.7071067811865476 * t870);
+        let t879 = mul_add(0.7071067811865476, t871, 0.7071067811865475 * t870);
+        let t880 = mul_add(
+            0.7071067811865475 * w_arm_panda_joint7_y,
+            -arm_panda_finger_joint1_dot,
+            0.7071067811865476 * w_arm_panda_joint7_x * arm_panda_finger_joint1_dot,
+        );
+        let t881 = 1.414213562373095 * t80;
+        let t882 = 1.4142135623730951 * t80;
+        let t883 = -t882
+            + (mul_add(w_arm_panda_joint7_z, -t87, w_arm_panda_joint7_y * t88)
+                    + (t872 + mul_add(p.arm_panda_finger_joint1_origin_z, t871, -t875)));
+        let t884 = t881
+            + (mul_add(w_arm_panda_joint7_x, -t88, w_arm_panda_joint7_z * t85)
+                    + (t873 + mul_add(p.arm_panda_finger_joint1_origin_z, -t870, t876)));
+        let t885 = mul_add(
+            2.0,
+            t880,
+            mul_add(w_arm_panda_joint7_y, -t85, w_arm_panda_joint7_x * t87) + (t874 + t877),
+        );
+        let t886 = p.arm_panda_finger_joint1_mass * mul_add(
+            0.7071067811865475,
+            -t884,
+            0.7071067811865476 * t883,
+        );
+        let t887 = t882
+            + (mul_add(w_arm_panda_joint7_z, -t95, w_arm_panda_joint7_y * t96)
+                    + (t872 + mul_add(p.arm_panda_finger_joint2_origin_z, t871, t875)));
+        let t888 = -t881
+            + (mul_add(w_arm_panda_joint7_x, -t96, w_arm_panda_joint7_z * t94)
+                    + (t873 + mul_add(p.arm_panda_finger_joint2_origin_z, -t870, -t876)));
+        let t889 = mul_add(
+            2.0,
+            -t880,
+            mul_add(w_arm_panda_joint7_y, -t94, w_arm_panda_joint7_x * t95) + (t874 - t877),
+        );
+        let t890 = p.arm_panda_finger_joint2_mass * mul_add(
+            0.7071067811865475,
+            -t888,
+            0.7071067811865476 * t887,
+        );
+        let t891 = mul_add(w_platform_z, -t102, t23 * t103)
+            + (t817 + mul_add(p.arm_base_com_y, -t811, p.arm_base_com_z * t816));
+        let t892 = mul_add(t22, -t103, w_platform_z * t101)
+            + (t818 + mul_add(p.arm_base_com_z, -t815, p.arm_base_com_x * t811));
+        let t893 = mul_add(t23, -t101, t22 * t102)
+            + (t814 + mul_add(p.arm_base_com_x, -t816, p.arm_base_com_y * t815));
+        let t894 = mul_add(
+            t22,
+            p.arm_base_inertia_xx,
+            mul_add(t23, p.arm_base_inertia_xy, w_platform_z * p.arm_base_inertia_xz),
+        );
+        let t895 = mul_add(
+            t22,
+            p.arm_base_inertia_xy,
+            mul_add(t23, p.arm_base_inertia_yy, w_platform_z * p.arm_base_inertia_yz),
+        );
+        let t896 = mul_add(
+            t22,
+            p.arm_base_inertia_xz,
+            mul_add(t23, p.arm_base_inertia_yz, w_platform_z * p.arm_base_inertia_zz),
+        );
+        let t897 = mul_add(w_arm_panda_joint1_z, -t105, w_arm_panda_joint1_y * t106)
+            + (t824 + mul_add(p.arm_panda_joint1_com_y, -t811, p.arm_panda_joint1_com_z * t823));
+        let t898 = mul_add(w_arm_panda_joint1_x, -t106, w_arm_panda_joint1_z * t104)
+            + (t825 + mul_add(p.arm_panda_joint1_com_z, -t822, p.arm_panda_joint1_com_x * t811));
+        let t899 = mul_add(w_arm_panda_joint1_y, -t104, w_arm_panda_joint1_x * t105)
+            + (t821 + mul_add(p.arm_panda_joint1_com_x, -t823, p.arm_panda_joint1_com_y * t822));
+        let t900 = mul_add(
+            w_arm_panda_joint1_x,
+            p.arm_panda_joint1_inertia_xx,
+            mul_add(
+                w_arm_panda_joint1_y,
+                p.arm_panda_joint1_inertia_xy,
+                w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_xz,
+            ),
+        );
+        let t901 = mul_add(
+            w_arm_panda_joint1_x,
+            p.arm_panda_joint1_inertia_xy,
+            mul_add(
+                w_arm_panda_joint1_y,
+                p.arm_panda_joint1_inertia_yy,
+                w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_yz,
+            ),
+        );
+        let t902 = mul_add(
+            w_arm_panda_joint1_x,
+            p.arm_panda_joint1_inertia_xz,
+            mul_add(
+                w_arm_panda_joint1_y,
+                p.arm_panda_joint1_inertia_yz,
+                w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_zz,
+            ),
+        );
+        let t903 = mul_add(w_arm_panda_joint2_z, -t108, w_arm_panda_joint2_y * t109)
+            + (t829 + mul_add(p.arm_panda_joint2_com_y, -t826, p.arm_panda_joint2_com_z * t828));
+        let t904 = mul_add(w_arm_panda_joint2_x, -t109, w_arm_panda_joint2_z * t107)
+            + (t830 + mul_add(p.arm_panda_joint2_com_z, -t827, p.arm_panda_joint2_com_x * t826));
+        let t905 = mul_add(w_arm_panda_joint2_y, -t107, w_arm_panda_joint2_x * t108)
+            + (t831 + mul_add(p.arm_panda_joint2_com_x, -t828, p.arm_panda_joint2_com_y * t827));
+        let t906 = mul_add(
+            w_arm_panda_joint2_x,
+            p.arm_panda_joint2_inertia_xx,
+            mul_add(
+                w_arm_panda_joint2_y,
+                p.arm_panda_joint2_inertia_xy,
+                w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_xz,
+            ),
+        );
+        let t907 = mul_add(
+            w_arm_panda_joint2_x,
+            p.arm_panda_joint2_inertia_xy,
+            mul_add(
+                w_arm_panda_joint2_y,
+                p.arm_panda_joint2_inertia_yy,
+                w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_yz,
+            ),
+        );
+        let t908 = mul_add(
+            w_arm_panda_joint2_x,
+            p.arm_panda_joint2_inertia_xz,
+            mul_add(
+                w_arm_panda_joint2_y,
+                p.arm_panda_joint2_inertia_yz,
+                w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_zz,
+            ),
+        );
+        let t909 = mul_add(w_arm_panda_joint3_z, -t111, w_arm_panda_joint3_y * t112)
+            + (t838 + mul_add(p.arm_panda_joint3_com_y, -t835, p.arm_panda_joint3_com_z * t837));
+        let t910 = mul_add(w_arm_panda_joint3_x, -t112, w_arm_panda_joint3_z * t110)
+            + (t839 + mul_add(p.arm_panda_joint3_com_z, -t836, p.arm_panda_joint3_com_x * t835));
+        let t911 = mul_add(w_arm_panda_joint3_y, -t110, w_arm_panda_joint3_x * t111)
+            + (t840 + mul_add(p.arm_panda_joint3_com_x, -t837, p.arm_panda_joint3_com_y * t836));
+        let t912 = mul_add(
+            w_arm_panda_joint3_x,
+            p.arm_panda_joint3_inertia_xx,
+            mul_add(
+                w_arm_panda_joint3_y,
+                p.arm_panda_joint3_inertia_xy,
+                w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_xz,
+            ),
+        );
+        let t913 = mul_add(
+            w_arm_panda_joint3_x,
+            p.arm_panda_joint3_inertia_xy,
+            mul_add(
+                w_arm_panda_joint3_y,
+                p.arm_panda_joint3_inertia_yy,
+                w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_yz,
+            ),
+        );
+        let t914 = mul_add(
+            w_arm_panda_joint3_x,
+            p.arm_panda_joint3_inertia_xz,
+            mul_add(
+                w_arm_panda_joint3_y,
+                p.arm_panda_joint3_inertia_yz,
+                w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_zz,
+            ),
+        );
+        let t915 = mul_add(w_arm_panda_joint4_z, -t114, w_arm_panda_joint4_y * t115)
+            + (t847 + mul_add(p.arm_panda_joint4_com_y, -t844, p.arm_panda_joint4_com_z * t846));
+        let t916 = mul_add(w_arm_panda_joint4_x, -t115, w_arm_panda_joint4_z * t113)
+            + (t848 + mul_add(p.arm_panda_joint4_com_z, -t845, p.arm_panda_joint4_com_x * t844));
+        let t917 = mul_add(w_arm_panda_joint4_y, -t113, w_arm_panda_joint4_x * t114)
+            + (t849 + mul_add(p.arm_panda_joint4_com_x, -t846, p.arm_panda_joint4_com_y * t845));
+        (
+            arm_panda_finger_joint1, arm_panda_joint1_dot, arm_panda_joint2_dot,
+            arm_panda_joint3_dot, arm_panda_joint4_dot, arm_panda_joint5_dot, arm_panda_joint6_dot,
+            arm_panda_joint7_dot, arm_panda_finger_joint1_dot, tau_x, tau_y, tau_z, tau_yaw,
+            tau_roll, tau_pitch, tau_arm_panda_joint1, tau_arm_panda_joint2, tau_arm_panda_joint3,
+            tau_arm_panda_joint4, tau_arm_panda_joint5, tau_arm_panda_joint6, tau_arm_panda_joint7,
+            tau_arm_panda_finger_joint1, s_yaw, c_yaw, s_roll, c_roll, t2, s_pitch, c_pitch, t3, t4,
+            t5, t6, w_platform_z, t7, t8, t9, t11, t12, t13, t14, t15, t16, t17, t18, t19, t20, t22,
+            t23, t27, t28, t29, s_arm_panda_joint1, c_arm_panda_joint1, w_arm_panda_joint1_x,
+            w_arm_panda_joint1_y, w_arm_panda_joint1_z, t31, t32, t33, t34, t35, s_arm_panda_joint2,
+            c_arm_panda_joint2, w_arm_panda_joint2_x, w_arm_panda_joint2_y, w_arm_panda_joint2_z,
+            t36, t37, t39, t40, t41, s_arm_panda_joint3, c_arm_panda_joint3, w_arm_panda_joint3_x,
+            w_arm_panda_joint3_y, w_arm_panda_joint3_z, t44, t45, t47, t48, t49, s_arm_panda_joint4,
+            c_arm_panda_joint4, w_arm_panda_joint4_x, w_arm_panda_joint4_y, w_arm_panda_joint4_z,
+            t52, t53, t55, t56, t57, s_arm_panda_joint5, c_arm_panda_joint5, w_arm_panda_joint5_x,
+            w_arm_panda_joint5_y, w_arm_panda_joint5_z, t60, t61, t63, t64, t65, s_arm_panda_joint6,
+            c_arm_panda_joint6, w_arm_panda_joint6_x, w_arm_panda_joint6_y, w_arm_panda_joint6_z,
+            t66, t67, t69, t70, t71, s_arm_panda_joint7, c_arm_panda_joint7, w_arm_panda_joint7_x,
+            w_arm_panda_joint7_y, w_arm_panda_joint7_z, t73, t74, t75, t76, t77, t81, t82, t83, t89,
+            t93, t100, t116, t117, t118, t119, t120, t121, t122, t123, t124, t125, t126, t127, t128,
+            t129, t130, t131, t132, t155, t158, t160, t192, t193, t195, t214, t225, t228, t230,
+            t262, t265, t267, t299, t302, t304, t336, t337, t339, t356, t362, t365, t366, t389,
+            t400, t401, t402, t403, t404, t405, t406, t407, t408, t409, t410, t411, t412, t413,
+            t414, t415, t416, t417, t418, t421, t422, t423, t424, t425, t426, t427, t436, t437,
+            t438, t439, t440, t441, t442, t449, t455, t461, t462, t463, t464, t465, t466, t467,
+            t474, t484, t490, t496, t497, t498, t499, t500, t501, t502, t512, t522, t532, t538,
+            t544, t545, t546, t547, t548, t549, t550, t564, t574, t584, t590, t596, t597, t598,
+            t599, t600, t601, t602, t609, t619, t629, t639, t649, t655, t661, t662, t663, t664,
+            t665, t666, t667, t679, t689, t699, t709, t719, t725, t731, t732, t733, t734, t735,
+            t736, t737, t749, t759, t769, t779, t789, t795, t801, t802, t803, t804, t805, t806,
+            t807, t808, t810, t811, t815, t816, t822, t823, t826, t827, t828, t835, t836, t837,
+            t844, t845, t846, t853, t854, t855, t856, t857, t858, t859, t860, t861, t862, t863,
+            t864, t868, t870, t871, t872, t873, t874, t878, t879, t883, t884, t885, t886, t887,
+            t888, t889, t890, t891, t892, t893, t894, t895, t896, t897, t898, t899, t900, t901,
+            t902, t903, t904, t905, t906, t907, t908, t909, t910, t911, t912, t913, t914, t915,
+            t916, t917,
+        )
+    };
+    let t918 = mul_add(
+        w_arm_panda_joint4_x,
+        p.arm_panda_joint4_inertia_xx,
+        mul_add(
+            w_arm_panda_joint4_y,
+            p.arm_panda_joint4_inertia_xy,
+            w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_xz,
+        ),
+    );
+    let t919 = mul_add(
+        w_arm_panda_joint4_x,
+        p.arm_panda_joint4_inertia_xy,
+        mul_add(
+            w_arm_panda_joint4_y,
+            p.arm_panda_joint4_inertia_yy,
+            w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_yz,
+        ),
+    );
+    let t920 = mul_add(
+        w_arm_panda_joint4_x,
+        p.arm_panda_joint4_inertia_xz,
+        mul_add(
+            w_arm_panda_joint4_y,
+            p.arm_panda_joint4_inertia_yz,
+            w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_zz,
+        ),
+    );
+    let t921 = mul_add(w_arm_panda_joint5_z, -t117, w_arm_panda_joint5_y * t118)
+        + (t856 + mul_add(p.arm_panda_joint5_com_y, -t853, p.arm_panda_joint5_com_z * t855));
+    let t922 = mul_add(w_arm_panda_joint5_x, -t118, w_arm_panda_joint5_z * t116)
+        + (t857 + mul_add(p.arm_panda_joint5_com_z, -t854, p.arm_panda_joint5_com_x * t853));
+    let t923 = mul_add(w_arm_panda_joint5_y, -t116, w_arm_panda_joint5_x * t117)
+        + (t858 + mul_add(p.arm_panda_joint5_com_x, -t855, p.arm_panda_joint5_com_y * t854));
+    let t924 = mul_add(
+        w_arm_panda_joint5_x,
+        p.arm_panda_joint5_inertia_xx,
+        mul_add(
+            w_arm_panda_joint5_y,
+            p.arm_panda_joint5_inertia_xy,
+            w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_xz,
+        ),
+    );
+    let t925 = mul_add(
+        w_arm_panda_joint5_x,
+        p.arm_panda_joint5_inertia_xy,
+        mul_add(
+            w_arm_panda_joint5_y,
+            p.arm_panda_joint5_inertia_yy,
+            w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_yz,
+        ),
+    );
+    let t926 = mul_add(
+        w_arm_panda_joint5_x,
+        p.arm_panda_joint5_inertia_xz,
+        mul_add(
+            w_arm_panda_joint5_y,
+            p.arm_panda_joint5_inertia_yz,
+            w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_zz,
+        ),
+    );
+    let t927 = mul_add(w_arm_panda_joint6_z, -t120, w_arm_panda_joint6_y * t121)
+        + (t862 + mul_add(p.arm_panda_joint6_com_y, -t859, p.arm_panda_joint6_com_z * t861));
+    let t928 = mul_add(w_arm_panda_joint6_x, -t121, w_arm_panda_joint6_z * t119)
+        + (t863 + mul_add(p.arm_panda_joint6_com_z, -t860, p.arm_panda_joint6_com_x * t859));
+    let t929 = mul_add(w_arm_panda_joint6_y, -t119, w_arm_panda_joint6_x * t120)
+        + (t864 + mul_add(p.arm_panda_joint6_com_x, -t861, p.arm_panda_joint6_com_y * t860));
+    let t930 = mul_add(
+        w_arm_panda_joint6_x,
+        p.arm_panda_joint6_inertia_xx,
+        mul_add(
+            w_arm_panda_joint6_y,
+            p.arm_panda_joint6_inertia_xy,
+            w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_xz,
+        ),
+    );
+    let t931 = mul_add(
+        w_arm_panda_joint6_x,
+        p.arm_panda_joint6_inertia_xy,
+        mul_add(
+            w_arm_panda_joint6_y,
+            p.arm_panda_joint6_inertia_yy,
+            w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_yz,
+        ),
+    );
+    let t932 = mul_add(
+        w_arm_panda_joint6_x,
+        p.arm_panda_joint6_inertia_xz,
+        mul_add(
+            w_arm_panda_joint6_y,
+            p.arm_panda_joint6_inertia_yz,
+            w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_zz,
+        ),
+    );
+    let t933 = mul_add(w_arm_panda_joint7_z, -t123, w_arm_panda_joint7_y * t124)
+        + (t872 + mul_add(p.arm_panda_joint7_com_y, -t868, p.arm_panda_joint7_com_z * t871));
+    let t934 = mul_add(w_arm_panda_joint7_x, -t124, w_arm_panda_joint7_z * t122)
+        + (t873 + mul_add(p.arm_panda_joint7_com_z, -t870, p.arm_panda_joint7_com_x * t868));
+    let t935 = mul_add(w_arm_panda_joint7_y, -t122, w_arm_panda_joint7_x * t123)
+        + (t874 + mul_add(p.arm_panda_joint7_com_x, -t871, p.arm_panda_joint7_com_y * t870));
+    let t936 = mul_add(
+        w_arm_panda_joint7_x,
+        p.arm_panda_joint7_inertia_xx,
+        mul_add(
+            w_arm_panda_joint7_y,
+            p.arm_panda_joint7_inertia_xy,
+            w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_xz,
+        ),
+    );
+    let t937 = mul_add(
+        w_arm_panda_joint7_x,
+        p.arm_panda_joint7_inertia_xy,
+        mul_add(
+            w_arm_panda_joint7_y,
+            p.arm_panda_joint7_inertia_yy,
+            w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_yz,
+        ),
+    );
+    let t938 = mul_add(
+        w_arm_panda_joint7_x,
+        p.arm_panda_joint7_inertia_xz,
+        mul_add(
+            w_arm_panda_joint7_y,
+            p.arm_panda_joint7_inertia_yz,
+            w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_zz,
+        ),
+    );
+    let t939 = p.arm_panda_finger_joint1_mass * mul_add(
+        0.7071067811865476,
+        t884,
+        0.7071067811865475 * t883,
+    );
+    let t940 = mul_add(
+        p.arm_panda_finger_joint1_inertia_xx,
+        t878,
+        mul_add(
+            p.arm_panda_finger_joint1_inertia_yy,
+            -t82,
+            p.arm_panda_finger_joint1_inertia_zz * t82,
+        ),
+    );
+    let t941 = mul_add(
+        p.arm_panda_finger_joint1_inertia_yy,
+        t879,
+        mul_add(
+            p.arm_panda_finger_joint1_inertia_zz,
+            -t81,
+            p.arm_panda_finger_joint1_inertia_xx * t81,
+        ),
+    );
+    let t942 = p.arm_panda_finger_joint2_mass * mul_add(
+        0.7071067811865476,
+        t888,
+        0.7071067811865475 * t887,
+    );
+    let t943 = mul_add(
+        p.arm_panda_finger_joint2_inertia_xx,
+        t878,
+        mul_add(
+            p.arm_panda_finger_joint2_inertia_yy,
+            -t82,
+            p.arm_panda_finger_joint2_inertia_zz * t82,
+        ),
+    );
+    let t944 = mul_add(
+        p.arm_panda_finger_joint2_inertia_yy,
+        t879,
+        mul_add(
+            p.arm_panda_finger_joint2_inertia_zz,
+            -t81,
+            p.arm_panda_finger_joint2_inertia_xx * t81,
+        ),
+    );
+    let t945 = mul_add(0.7071067811865475, t942, 0.7071067811865476 * t890);
+    let t946 = mul_add(0.7071067811865476, t942, -0.7071067811865475 * t890);
+    let t947 = t889 * t100;
+    let t948 = mul_add(0.7071067811865475, t939, 0.7071067811865476 * t886);
+    let t949 = mul_add(0.7071067811865476, t939, -0.7071067811865475 * t886);
+    let t950 = t885 * t93;
+    let t951 = mul_add(p.arm_panda_joint7_mass, t933, t945) + t948;
+    let t952 = s_arm_panda_joint7 * t951;
+    let t953 = mul_add(p.arm_panda_joint7_mass, t934, t946) + t949;
+    let t954 = c_arm_panda_joint7 * t953;
+    let t955 = mul_add(
+        p.arm_panda_finger_joint1_mass,
+        t885,
+        mul_add(p.arm_panda_finger_joint2_mass, t889, p.arm_panda_joint7_mass * t935),
+    );
+    let t956 = ((mul_add(t934, -t77, t935 * t76)
+                + (mul_add(
+                        p.arm_panda_joint7_inertia_xz,
+                        t868,
+                        mul_add(
+                            p.arm_panda_joint7_inertia_xy,
+                            t871,
+                            p.arm_panda_joint7_inertia_xx * t870,
+                        ),
+                    )
+                        + mul_add(w_arm_panda_joint7_z, -t937, w_arm_panda_joint7_y * t938)))
+            + (mul_add(0.7071067811865475, t944, 0.7071067811865476 * t943)
+                    + mul_add(0.7071067811865476, -t947, -p.arm_panda_finger_joint2_origin_z * t946)))
+        + (mul_add(0.7071067811865475, t941, 0.7071067811865476 * t940)
+                + mul_add(0.7071067811865476, t950, -p.arm_panda_finger_joint1_origin_z * t949));
+    let t957 = s_arm_panda_joint7 * t956;
+    let t958 = ((mul_add(t935, -t75, t933 * t77)
+                + (mul_add(
+                        p.arm_panda_joint7_inertia_yz,
+                        t868,
+                        mul_add(
+                            p.arm_panda_joint7_inertia_yy,
+                            t871,
+                            p.arm_panda_joint7_inertia_xy * t870,
+                        ),
+                    )
+                        + mul_add(w_arm_panda_joint7_x, -t938, w_arm_panda_joint7_z * t936)))
+            + (mul_add(0.7071067811865476, t944, -0.7071067811865475 * t943)
+                    + mul_add(p.arm_panda_finger_joint2_origin_z, t945, 0.7071067811865475 * t947)))
+        + (mul_add(0.7071067811865476, t941, -0.7071067811865475 * t940)
+                + mul_add(p.arm_panda_finger_joint1_origin_z, t948, -0.7071067811865475 * t950));
+    let t959 = c_arm_panda_joint7 * t958;
+    let t960 = ((mul_add(t933, -t76, t934 * t75)
+                + (mul_add(
+                        p.arm_panda_joint7_inertia_zz,
+                        t868,
+                        mul_add(
+                            p.arm_panda_joint7_inertia_yz,
+                            t871,
+                            p.arm_panda_joint7_inertia_xz * t870,
+                        ),
+                    )
+                        + mul_add(w_arm_panda_joint7_y, -t936, w_arm_panda_joint7_x * t937)))
+            + (mul_add(
+                    p.arm_panda_finger_joint2_inertia_zz,
+                    t868,
+                    mul_add(
+                        p.arm_panda_finger_joint2_inertia_xx,
+                        -t83,
+                        p.arm_panda_finger_joint2_inertia_yy * t83,
+                    ),
+                )
+                    + mul_add(
+                        0.7071067811865476 * arm_panda_finger_joint1,
+                        t945,
+                        -0.7071067811865475 * arm_panda_finger_joint1 * t946,
+                    )))
+        + (mul_add(
+                p.arm_panda_finger_joint1_inertia_zz,
+                t868,
+                mul_add(
+                    p.arm_panda_finger_joint1_inertia_xx,
+                    -t83,
+                    p.arm_panda_finger_joint1_inertia_yy * t83,
+                ),
+            )
+                + mul_add(
+                    0.7071067811865476 * arm_panda_finger_joint1,
+                    -t948,
+                    0.7071067811865475 * arm_panda_finger_joint1 * t949,
+                ));
+    let t961 = mul_add(0.00000000000000006123233995736766, t952 + t954, -t955);
+    let t962 = mul_add(0.00000000000000006123233995736766, t955, t952) + t954;
+    let t963 = mul_add(
+        p.arm_panda_joint6_mass,
+        t927,
+        mul_add(s_arm_panda_joint7, -t953, c_arm_panda_joint7 * t951),
+    );
+    let t964 = s_arm_panda_joint6 * t963;
+    let t965 = mul_add(p.arm_panda_joint6_mass, t928, t961);
+    let t966 = c_arm_panda_joint6 * t965;
+    let t967 = mul_add(p.arm_panda_joint6_mass, t929, t962);
+    let t968 = (mul_add(t928, -t71, t929 * t70)
+            + (mul_add(
+                    p.arm_panda_joint6_inertia_xz,
+                    t859,
+                    mul_add(
+                        p.arm_panda_joint6_inertia_xy,
+                        t861,
+                        p.arm_panda_joint6_inertia_xx * t860,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint6_z, -t931, w_arm_panda_joint6_y * t932)))
+        + mul_add(s_arm_panda_joint7, -t958, c_arm_panda_joint7 * t956);
+    let t969 = s_arm_panda_joint6 * t968;
+    let t970 = (mul_add(t929, -t69, t927 * t71)
+            + (mul_add(
+                    p.arm_panda_joint6_inertia_yz,
+                    t859,
+                    mul_add(
+                        p.arm_panda_joint6_inertia_yy,
+                        t861,
+                        p.arm_panda_joint6_inertia_xy * t860,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint6_x, -t932, w_arm_panda_joint6_z * t930)))
+        + mul_add(
+            p.arm_panda_joint7_origin_x,
+            -t962,
+            mul_add(0.00000000000000006123233995736766, t957 + t959, -t960),
+        );
+    let t971 = c_arm_panda_joint6 * t970;
+    let t972 = (mul_add(t927, -t70, t928 * t69)
+            + (mul_add(
+                    p.arm_panda_joint6_inertia_zz,
+                    t859,
+                    mul_add(
+                        p.arm_panda_joint6_inertia_yz,
+                        t861,
+                        p.arm_panda_joint6_inertia_xz * t860,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint6_y, -t930, w_arm_panda_joint6_x * t931)))
+        + mul_add(
+            p.arm_panda_joint7_origin_x,
+            t961,
+            mul_add(0.00000000000000006123233995736766, t960, t957) + t959,
+        );
+    let t973 = mul_add(
+        p.arm_panda_joint5_mass,
+        t921,
+        mul_add(s_arm_panda_joint6, -t965, c_arm_panda_joint6 * t963),
+    );
+    let t974 = s_arm_panda_joint5 * t973;
+    let t975 = mul_add(
+        p.arm_panda_joint5_mass,
+        t922,
+        mul_add(0.00000000000000006123233995736766, t964 + t966, -t967),
+    );
+    let t976 = c_arm_panda_joint5 * t975;
+    let t977 = mul_add(
+        p.arm_panda_joint5_mass,
+        t923,
+        mul_add(0.00000000000000006123233995736766, t967, t964) + t966,
+    );
+    let t978 = (mul_add(t922, -t65, t923 * t64)
+            + (mul_add(
+                    p.arm_panda_joint5_inertia_xz,
+                    t853,
+                    mul_add(
+                        p.arm_panda_joint5_inertia_xy,
+                        t855,
+                        p.arm_panda_joint5_inertia_xx * t854,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint5_z, -t925, w_arm_panda_joint5_y * t926)))
+        + mul_add(s_arm_panda_joint6, -t970, c_arm_panda_joint6 * t968);
+    let t979 = s_arm_panda_joint5 * t978;
+    let t980 = (mul_add(t923, -t63, t921 * t65)
+            + (mul_add(
+                    p.arm_panda_joint5_inertia_yz,
+                    t853,
+                    mul_add(
+                        p.arm_panda_joint5_inertia_yy,
+                        t855,
+                        p.arm_panda_joint5_inertia_xy * t854,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint5_x, -t926, w_arm_panda_joint5_z * t924)))
+        + mul_add(0.00000000000000006123233995736766, t969 + t971, -t972);
+    let t981 = c_arm_panda_joint5 * t980;
+    let t982 = (mul_add(t921, -t64, t922 * t63)
+            + (mul_add(
+                    p.arm_panda_joint5_inertia_zz,
+                    t853,
+                    mul_add(
+                        p.arm_panda_joint5_inertia_yz,
+                        t855,
+                        p.arm_panda_joint5_inertia_xz * t854,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint5_y, -t924, w_arm_panda_joint5_x * t925)))
+        + (mul_add(0.00000000000000006123233995736766, t972, t969) + t971);
+    let t983 = mul_add(s_arm_panda_joint5, -t975, c_arm_panda_joint5 * t973);
+    let t984 = mul_add(0.00000000000000006123233995736766, t974 + t976, t977);
+    let t985 = mul_add(0.00000000000000006123233995736766, t977, -t974) - t976;
+    let t986 = mul_add(p.arm_panda_joint4_mass, t915, t983);
+    let t987 = s_arm_panda_joint4 * t986;
+    let t988 = mul_add(p.arm_panda_joint4_mass, t916, t984);
+    let t989 = c_arm_panda_joint4 * t988;
+    let t990 = mul_add(p.arm_panda_joint4_mass, t917, t985);
+    let t991 = (mul_add(t916, -t57, t917 * t56)
+            + (mul_add(
+                    p.arm_panda_joint4_inertia_xz,
+                    t844,
+                    mul_add(
+                        p.arm_panda_joint4_inertia_xy,
+                        t846,
+                        p.arm_panda_joint4_inertia_xx * t845,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint4_z, -t919, w_arm_panda_joint4_y * t920)))
+        + mul_add(
+            p.arm_panda_joint5_origin_y,
+            t985,
+            mul_add(s_arm_panda_joint5, -t980, c_arm_panda_joint5 * t978),
+        );
+    let t992 = s_arm_panda_joint4 * t991;
+    let t993 = (mul_add(t917, -t55, t915 * t57)
+            + (mul_add(
+                    p.arm_panda_joint4_inertia_yz,
+                    t844,
+                    mul_add(
+                        p.arm_panda_joint4_inertia_yy,
+                        t846,
+                        p.arm_panda_joint4_inertia_xy * t845,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint4_x, -t920, w_arm_panda_joint4_z * t918)))
+        + mul_add(
+            p.arm_panda_joint5_origin_x,
+            -t985,
+            mul_add(0.00000000000000006123233995736766, t979 + t981, t982),
+        );
+    let t994 = c_arm_panda_joint4 * t993;
+    let t995 = (mul_add(t915, -t56, t916 * t55)
+            + (mul_add(
+                    p.arm_panda_joint4_inertia_zz,
+                    t844,
+                    mul_add(
+                        p.arm_panda_joint4_inertia_yz,
+                        t846,
+                        p.arm_panda_joint4_inertia_xz * t845,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint4_y, -t918, w_arm_panda_joint4_x * t919)))
+        + ((mul_add(0.00000000000000006123233995736766, t982, -t979) - t981)
+                + mul_add(p.arm_panda_joint5_origin_y, -t983, p.arm_panda_joint5_origin_x * t984));
+    let t996 = mul_add(0.00000000000000006123233995736766, t987 + t989, -t990);
+    let t997 = mul_add(0.00000000000000006123233995736766, t990, t987) + t989;
+    let t998 = mul_add(
+        p.arm_panda_joint3_mass,
+        t909,
+        mul_add(s_arm_panda_joint4, -t988, c_arm_panda_joint4 * t986),
+    );
+    let t999 = s_arm_panda_joint3 * t998;
+    let t1000 = mul_add(p.arm_panda_joint3_mass, t910, t996);
+    let t1001 = c_arm_panda_joint3 * t1000;
+    let t1002 = mul_add(p.arm_panda_joint3_mass, t911, t997);
+    let t1003 = (mul_add(t910, -t49, t911 * t48)
+            + (mul_add(
+                    p.arm_panda_joint3_inertia_xz,
+                    t835,
+                    mul_add(
+                        p.arm_panda_joint3_inertia_xy,
+                        t837,
+                        p.arm_panda_joint3_inertia_xx * t836,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint3_z, -t913, w_arm_panda_joint3_y * t914)))
+        + mul_add(s_arm_panda_joint4, -t993, c_arm_panda_joint4 * t991);
+    let t1004 = s_arm_panda_joint3 * t1003;
+    let t1005 = (mul_add(t911, -t47, t909 * t49)
+            + (mul_add(
+                    p.arm_panda_joint3_inertia_yz,
+                    t835,
+                    mul_add(
+                        p.arm_panda_joint3_inertia_yy,
+                        t837,
+                        p.arm_panda_joint3_inertia_xy * t836,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint3_x, -t914, w_arm_panda_joint3_z * t912)))
+        + mul_add(
+            p.arm_panda_joint4_origin_x,
+            -t997,
+            mul_add(0.00000000000000006123233995736766, t992 + t994, -t995),
+        );
+    let t1006 = c_arm_panda_joint3 * t1005;
+    let t1007 = (mul_add(t909, -t48, t910 * t47)
+            + (mul_add(
+                    p.arm_panda_joint3_inertia_zz,
+                    t835,
+                    mul_add(
+                        p.arm_panda_joint3_inertia_yz,
+                        t837,
+                        p.arm_panda_joint3_inertia_xz * t836,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint3_y, -t912, w_arm_panda_joint3_x * t913)))
+        + mul_add(
+            p.arm_panda_joint4_origin_x,
+            t996,
+            mul_add(0.00000000000000006123233995736766, t995, t992) + t994,
+        );
+    let t1008 = mul_add(s_arm_panda_joint3, -t1000, c_arm_panda_joint3 * t998);
+    let t1009 = mul_add(0.00000000000000006123233995736766, t1002, t999) + t1001;
+    let t1010 = mul_add(p.arm_panda_joint2_mass, t903, t1008);
+    let t1011 = s_arm_panda_joint2 * t1010;
+    let t1012 = mul_add(
+        p.arm_panda_joint2_mass,
+        t904,
+        mul_add(0.00000000000000006123233995736766, t999 + t1001, -t1002),
+    );
+    let t1013 = c_arm_panda_joint2 * t1012;
+    let t1014 = mul_add(p.arm_panda_joint2_mass, t905, t1009);
+    let t1015 = (mul_add(t904, -t41, t905 * t40)
+            + (mul_add(
+                    p.arm_panda_joint2_inertia_xz,
+                    t826,
+                    mul_add(
+                        p.arm_panda_joint2_inertia_xy,
+                        t828,
+                        p.arm_panda_joint2_inertia_xx * t827,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint2_z, -t907, w_arm_panda_joint2_y * t908)))
+        + mul_add(
+            p.arm_panda_joint3_origin_y,
+            t1009,
+            mul_add(s_arm_panda_joint3, -t1005, c_arm_panda_joint3 * t1003),
+        );
+    let t1016 = s_arm_panda_joint2 * t1015;
+    let t1017 = (mul_add(t905, -t39, t903 * t41)
+            + (mul_add(
+                    p.arm_panda_joint2_inertia_yz,
+                    t826,
+                    mul_add(
+                        p.arm_panda_joint2_inertia_yy,
+                        t828,
+                        p.arm_panda_joint2_inertia_xy * t827,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint2_x, -t908, w_arm_panda_joint2_z * t906)))
+        + mul_add(0.00000000000000006123233995736766, t1004 + t1006, -t1007);
+    let t1018 = c_arm_panda_joint2 * t1017;
+    let t1019 = (mul_add(t903, -t40, t904 * t39)
+            + (mul_add(
+                    p.arm_panda_joint2_inertia_zz,
+                    t826,
+                    mul_add(
+                        p.arm_panda_joint2_inertia_yz,
+                        t828,
+                        p.arm_panda_joint2_inertia_xz * t827,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint2_y, -t906, w_arm_panda_joint2_x * t907)))
+        + mul_add(
+            p.arm_panda_joint3_origin_y,
+            -t1008,
+            mul_add(0.00000000000000006123233995736766, t1007, t1004) + t1006,
+        );
+    let t1020 = mul_add(
+        p.arm_panda_joint1_mass,
+        t897,
+        mul_add(s_arm_panda_joint2, -t1012, c_arm_panda_joint2 * t1010),
+    );
+    let t1021 = mul_add(
+        p.arm_panda_joint1_mass,
+        t898,
+        mul_add(0.00000000000000006123233995736766, t1011 + t1013, t1014),
+    );
+    let t1022 = (mul_add(t898, -t35, t899 * t34)
+            + (mul_add(
+                    p.arm_panda_joint1_inertia_xz,
+                    t811,
+                    mul_add(
+                        p.arm_panda_joint1_inertia_xy,
+                        t823,
+                        p.arm_panda_joint1_inertia_xx * t822,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint1_z, -t901, w_arm_panda_joint1_y * t902)))
+        + mul_add(s_arm_panda_joint2, -t1017, c_arm_panda_joint2 * t1015);
+    let t1023 = (mul_add(t899, -t33, t897 * t35)
+            + (mul_add(
+                    p.arm_panda_joint1_inertia_yz,
+                    t811,
+                    mul_add(
+                        p.arm_panda_joint1_inertia_yy,
+                        t823,
+                        p.arm_panda_joint1_inertia_xy * t822,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint1_x, -t902, w_arm_panda_joint1_z * t900)))
+        + mul_add(0.00000000000000006123233995736766, t1016 + t1018, t1019);
+    let t1024 = (mul_add(t897, -t34, t898 * t33)
+            + (mul_add(
+                    p.arm_panda_joint1_inertia_zz,
+                    t811,
+                    mul_add(
+                        p.arm_panda_joint1_inertia_yz,
+                        t823,
+                        p.arm_panda_joint1_inertia_xz * t822,
+                    ),
+                )
+                    + mul_add(w_arm_panda_joint1_y, -t900, w_arm_panda_joint1_x * t901)))
+        + (mul_add(0.00000000000000006123233995736766, t1019, -t1016) - t1018);
+    let t1025 = mul_add(s_arm_panda_joint1, -t1021, c_arm_panda_joint1 * t1020);
+    let t1026 = mul_add(c_arm_panda_joint1, t1021, s_arm_panda_joint1 * t1020);
+    let t1027 = mul_add(p.arm_base_mass, t891, t1025);
+    let t1028 = mul_add(p.arm_base_mass, t892, t1026);
+    let t1029 = mul_add(
+        p.arm_base_mass,
+        t893,
+        mul_add(
+            p.arm_panda_joint1_mass,
+            t899,
+            mul_add(0.00000000000000006123233995736766, t1014, -t1011) - t1013,
+        ),
+    );
+    let t1030 = (mul_add(t892, -t29, t893 * t28)
+            + (mul_add(
+                    p.arm_base_inertia_xz,
+                    t811,
+                    mul_add(p.arm_base_inertia_xy, t816, p.arm_base_inertia_xx * t815),
+                )
+                    + mul_add(w_platform_z, -t895, t23 * t896)))
+        + mul_add(
+            p.arm_panda_joint1_origin_z,
+            -t1026,
+            mul_add(s_arm_panda_joint1, -t1023, c_arm_panda_joint1 * t1022),
+        );
+    let t1031 = (mul_add(t893, -t27, t891 * t29)
+            + (mul_add(
+                    p.arm_base_inertia_yz,
+                    t811,
+                    mul_add(p.arm_base_inertia_yy, t816, p.arm_base_inertia_xy * t815),
+                )
+                    + mul_add(t22, -t896, w_platform_z * t894)))
+        + mul_add(
+            p.arm_panda_joint1_origin_z,
+            t1025,
+            mul_add(c_arm_panda_joint1, t1023, s_arm_panda_joint1 * t1022),
+        );
+    let t1032 = mul_add(0.29552020666133955, -t1028, 0.955336489125606 * t1027);
+    let t1033 = mul_add(0.955336489125606, t1028, 0.29552020666133955 * t1027);
+    let t1034 = mul_add(
+        p.platform_inertia_xx,
+        t810,
+        mul_add(p.platform_inertia_yy, -t9, p.platform_inertia_zz * t9),
+    )
+        + mul_add(
+            p.arm_mount_z,
+            -t1033,
+            mul_add(0.29552020666133955, -t1031, 0.955336489125606 * t1030),
+        );
+    let t1035 = mul_add(
+        p.platform_inertia_yy,
+        t808,
+        mul_add(p.platform_inertia_zz, -t7, p.platform_inertia_xx * t7),
+    )
+        + (mul_add(0.955336489125606, t1031, 0.29552020666133955 * t1030)
+                + mul_add(p.arm_mount_x, -t1029, p.arm_mount_z * t1032));
+    let t1036 = mul_add(
+        p.platform_inertia_zz,
+        t811,
+        mul_add(p.platform_inertia_xx, -t8, p.platform_inertia_yy * t8),
+    )
+        + mul_add(
+            p.arm_mount_x,
+            t1033,
+            (mul_add(t891, -t28, t892 * t27)
+                    + (mul_add(
+                            p.arm_base_inertia_zz,
+                            t811,
+                            mul_add(p.arm_base_inertia_yz, t816, p.arm_base_inertia_xz * t815),
+                        )
+                            + mul_add(t23, -t894, t22 * t895)))
+                + t1024,
+        );
+    let t1037 = mul_add(s_pitch, t1029, c_pitch * t1032);
+    let t1038 = mul_add(s_pitch, -t1032, c_pitch * t1029);
+    let t1039 = mul_add(s_roll, -t1038, c_roll * t1033);
+    let mut h_0_0 = t405;
+    let mut h_1_0 = 0.0;
+    let mut h_1_1 = t405;
+    let mut h_2_0 = 0.0;
+    let mut h_2_1 = 0.0;
+    let mut h_2_2 = t405;
+    let mut h_3_0 = mul_add(c_yaw, -t414, -s_yaw * t406);
+    let mut h_3_1 = mul_add(s_yaw, -t414, c_yaw * t406);
+    let mut h_3_2 = 0.0;
+    let mut h_3_3 = mul_add(
+        c_roll,
+        mul_add(
+            c_roll,
+            mul_add(
+                s_pitch,
+                -mul_add(s_pitch, -t402, t411),
+                c_pitch * mul_add(c_pitch, t404, -t408),
+            ),
+            s_roll * t413,
+        ),
+        s_roll * t415,
+    );
+    let mut h_4_0 = -s_yaw * t416;
+    let mut h_4_1 = c_yaw * t416;
+    let mut h_4_2 = t414;
+    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t409, c_pitch * t412), s_roll * t410);
+    let mut h_4_4 = mul_add(s_pitch, t412, c_pitch * t409);
+    let mut h_5_0 = mul_add(s_yaw, t418, c_yaw * t407);
+    let mut h_5_1 = mul_add(c_yaw, -t418, s_yaw * t407);
+    let mut h_5_2 = c_roll * t417;
+    let mut h_5_3 = t415;
+    let mut h_5_4 = t410;
+    let mut h_5_5 = t403;
+    let mut h_6_0 = mul_add(s_yaw, -t427, c_yaw * t422);
+    let mut h_6_1 = mul_add(c_yaw, t427, s_yaw * t422);
+    let mut h_6_2 = mul_add(t421, -t5, s_roll * t423);
+    let mut h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t424, c_pitch * t426), s_roll * t425);
+    let mut h_6_4 = mul_add(s_pitch, t426, c_pitch * t424);
+    let mut h_6_5 = t425;
+    let mut h_6_6 = t362;
+    let mut h_7_0 = mul_add(s_yaw, -t442, c_yaw * t440);
+    let mut h_7_1 = mul_add(c_yaw, t442, s_yaw * t440);
+    let mut h_7_2 = mul_add(c_roll, t441, s_roll * t436);
+    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t437, c_pitch * t439), s_roll * t438);
+    let mut h_7_4 = mul_add(s_pitch, t439, c_pitch * t437);
+    let mut h_7_5 = t438;
+    let mut h_7_6 = t356;
+    let mut h_7_7 = t336;
+    let mut h_8_0 = mul_add(s_yaw, -t467, c_yaw * t465);
+    let mut h_8_1 = mul_add(c_yaw, t467, s_yaw * t465);
+    let mut h_8_2 = mul_add(c_roll, t466, s_roll * t461);
+    let mut h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t462, c_pitch * t464), s_roll * t463);
+    let mut h_8_4 = mul_add(s_pitch, t464, c_pitch * t462);
+    let mut h_8_5 = t463;
+    let mut h_8_6 = t455;
+    let mut h_8_7 = t449;
+    let mut h_8_8 = t299;
+    let mut h_9_0 = mul_add(s_yaw, -t502, c_yaw * t500);
+    let mut h_9_1 = mul_add(c_yaw, t502, s_yaw * t500);
+    let mut h_9_2 = mul_add(c_roll, t501, s_roll * t496);
+    let mut h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t497, c_pitch * t499), s_roll * t498);
+    let mut h_9_4 = mul_add(s_pitch, t499, c_pitch * t497);
+    let mut h_9_5 = t498;
+    let mut h_9_6 = t490;
+    let mut h_9_7 = t484;
+    let mut h_9_8 = t474;
+    let mut h_9_9 = t262;
+    let mut h_10_0 = mul_add(s_yaw, -t550, c_yaw * t548);
+    let mut h_10_1 = mul_add(c_yaw, t550, s_yaw * t548);
+    let mut h_10_2 = mul_add(c_roll, t549, s_roll * t544);
+    let mut h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t545, c_pitch * t547), s_roll * t546);
+    let mut h_10_4 = mul_add(s_pitch, t547, c_pitch * t545);
+    let mut h_10_5 = t546;
+    let mut h_10_6 = t538;
+    let mut h_10_7 = t532;
+    let mut h_10_8 = t522;
+    let mut h_10_9 = t512;
+    let mut h_10_10 = t225;
+    let mut h_11_0 = mul_add(s_yaw, -t602, c_yaw * t600);
+    let mut h_11_1 = mul_add(c_yaw, t602, s_yaw * t600);
+    let mut h_11_2 = mul_add(c_roll, t601, s_roll * t596);
+    let mut h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t597, c_pitch * t599), s_roll * t598);
+    let mut h_11_4 = mul_add(s_pitch, t599, c_pitch * t597);
+    let mut h_11_5 = t598;
+    let mut h_11_6 = t590;
+    let mut h_11_7 = t584;
+    let mut h_11_8 = t574;
+    let mut h_11_9 = t564;
+    let mut h_11_10 = t214;
+    let mut h_11_11 = t192;
+    let h_12_0 = mul_add(s_yaw, -t667, c_yaw * t665);
+    let h_12_1 = mul_add(c_yaw, t667, s_yaw * t665);
+    let h_12_2 = mul_add(c_roll, t666, s_roll * t661);
+    let h_12_3 = mul_add(c_roll, mul_add(s_pitch, -t662, c_pitch * t664), s_roll * t663);
+    let h_12_4 = mul_add(s_pitch, t664, c_pitch * t662);
+    let h_12_5 = t663;
+    let h_12_6 = t655;
+    let h_12_7 = t649;
+    let h_12_8 = t639;
+    let h_12_9 = t629;
+    let h_12_10 = t619;
+    let h_12_11 = t609;
+    let h_12_12 = t155;
+    let h_13_0 = mul_add(s_yaw, -t737, c_yaw * t735) + mul_add(s_yaw, -t807, c_yaw * t805);
+    let h_13_1 = mul_add(c_yaw, t737, s_yaw * t735) + mul_add(c_yaw, t807, s_yaw * t805);
+    let h_13_2 = mul_add(c_roll, t736, s_roll * t731) + mul_add(c_roll, t806, s_roll * t801);
+    let h_13_3 = mul_add(c_roll, mul_add(s_pitch, -t732, c_pitch * t734), s_roll * t733)
+        + mul_add(c_roll, mul_add(s_pitch, -t802, c_pitch * t804), s_roll * t803);
+    let h_13_4 = mul_add(s_pitch, t734, c_pitch * t732) + mul_add(s_pitch, t804, c_pitch * t802);
+    let h_13_5 = t733 + t803;
+    let h_13_6 = t725 + t795;
+    let h_13_7 = t719 + t789;
+    let h_13_8 = t709 + t779;
+    let h_13_9 = t699 + t769;
+    let h_13_10 = t689 + t759;
+    let h_13_11 = t679 + t749;
+    let h_13_13 = p.arm_panda_finger_joint1_mass + p.arm_panda_finger_joint2_mass;
+    let inv_d_13 = 1.0 / h_13_13;
+    let l_13_11 = h_13_11 * inv_d_13;
+    h_11_11 = mul_add(l_13_11, -h_13_11, h_11_11);
+    h_11_10 = mul_add(l_13_11, -h_13_10, h_11_10);
+    h_11_9 = mul_add(l_13_11, -h_13_9, h_11_9);
+    h_11_8 = mul_add(l_13_11, -h_13_8, h_11_8);
+    h_11_7 = mul_add(l_13_11, -h_13_7, h_11_7);
+    h_11_6 = mul_add(l_13_11, -h_13_6, h_11_6);
+    h_11_5 = mul_add(l_13_11, -h_13_5, h_11_5);
+    h_11_4 = mul_add(l_13_11, -h_13_4, h_11_4);
+    h_11_3 = mul_add(l_13_11, -h_13_3, h_11_3);
+    h_11_2 = mul_add(l_13_11, -h_13_2, h_11_2);
+    h_11_1 = mul_add(l_13_11, -h_13_1, h_11_1);
+    h_11_0 = mul_add(l_13_11, -h_13_0, h_11_0);
+    let l_13_10 = h_13_10 * inv_d_13;
+    h_10_10 = mul_add(l_13_10, -h_13_10, h_10_10);
+    h_10_9 = mul_add(l_13_10, -h_13_9, h_10_9);
+    h_10_8 = mul_add(l_13_10, -h_13_8, h_10_8);
+    h_10_7 = mul_add(l_13_10, -h_13_7, h_10_7);
+    h_10_6 = mul_add(l_13_10, -h_13_6, h_10_6);
+    h_10_5 = mul_add(l_13_10, -h_13_5, h_10_5);
+    h_10_4 = mul_add(l_13_10, -h_13_4, h_10_4);
+    h_10_3 = mul_add(l_13_10, -h_13_3, h_10_3);
+    h_10_2 = mul_add(l_13_10, -h_13_2, h_10_2);
+    h_10_1 = mul_add(l_13_10, -h_13_1, h_10_1);
+    h_10_0 = mul_add(l_13_10, -h_13_0, h_10_0);
+    let l_13_9 = h_13_9 * inv_d_13;
+    h_9_9 = mul_add(l_13_9, -h_13_9, h_9_9);
+    h_9_8 = mul_add(l_13_9, -h_13_8, h_9_8);
+    h_9_7 = mul_add(l_13_9, -h_13_7, h_9_7);
+    h_9_6 = mul_add(l_13_9, -h_13_6, h_9_6);
+    h_9_5 = mul_add(l_13_9, -h_13_5, h_9_5);
+    h_9_4 = mul_add(l_13_9, -h_13_4, h_9_4);
+    h_9_3 = mul_add(l_13_9, -h_13_3, h_9_3);
+    h_9_2 = mul_add(l_13_9, -h_13_2, h_9_2);
+    h_9_1 = mul_add(l_13_9, -h_13_1, h_9_1);
+    h_9_0 = mul_add(l_13_9, -h_13_0, h_9_0);
+    let l_13_8 = h_13_8 * inv_d_13;
+    h_8_8 = mul_add(l_13_8, -h_13_8, h_8_8);
+    h_8_7 = mul_add(l_13_8, -h_13_7, h_8_7);
+    h_8_6 = mul_add(l_13_8, -h_13_6, h_8_6);
+    h_8_5 = mul_add(l_13_8, -h_13_5, h_8_5);
+    h_8_4 = mul_add(l_13_8, -h_13_4, h_8_4);
+    h_8_3 = mul_add(l_13_8, -h_13_3, h_8_3);
+    h_8_2 = mul_add(l_13_8, -h_13_2, h_8_2);
+    h_8_1 = mul_add(l_13_8, -h_13_1, h_8_1);
+    h_8_0 = mul_add(l_13_8, -h_13_0, h_8_0);
+    let l_13_7 = h_13_7 * inv_d_13;
+    h_7_7 = mul_add(l_13_7, -h_13_7, h_7_7);
+    h_7_6 = mul_add(l_13_7, -h_13_6, h_7_6);
+    h_7_5 = mul_add(l_13_7, -h_13_5, h_7_5);
+    h_7_4 = mul_add(l_13_7, -h_13_4, h_7_4);
+    h_7_3 = mul_add(l_13_7, -h_13_3, h_7_3);
+    h_7_2 = mul_add(l_13_7, -h_13_2, h_7_2);
+    h_7_1 = mul_add(l_13_7, -h_13_1, h_7_1);
+    h_7_0 = mul_add(l_13_7, -h_13_0, h_7_0);
+    let l_13_6 = h_13_6 * inv_d_13;
+    h_6_6 = mul_add(l_13_6, -h_13_6, h_6_6);
+    h_6_5 = mul_add(l_13_6, -h_13_5, h_6_5);
+    h_6_4 = mul_add(l_13_6, -h_13_4, h_6_4);
+    h_6_3 = mul_add(l_13_6, -h_13_3, h_6_3);
+    h_6_2 = mul_add(l_13_6, -h_13_2, h_6_2);
+    h_6_1 = mul_add(l_13_6, -h_13_1, h_6_1);
+    h_6_0 = mul_add(l_13_6, -h_13_0, h_6_0);
+    let l_13_5 = h_13_5 * inv_d_13;
+    h_5_5 = mul_add(l_13_5, -h_13_5, h_5_5);
+    h_5_4 = mul_add(l_13_5, -h_13_4, h_5_4);
+    h_5_3 = mul_add(l_13_5, -h_13_3, h_5_3);
+    h_5_2 = mul_add(l_13_5, -h_13_2, h_5_2);
+    h_5_1 = mul_add(l_13_5, -h_13_1, h_5_1);
+    h_5_0 = mul_add(l_13_5, -h_13_0, h_5_0);
+    let l_13_4 = h_13_4 * inv_d_13;
+    h_4_4 = mul_add(l_13_4, -h_13_4, h_4_4);
+    h_4_3 = mul_add(l_13_4, -h_13_3, h_4_3);
+    h_4_2 = mul_add(l_13_4, -h_13_2, h_4_2);
+    h_4_1 = mul_add(l_13_4, -h_13_1, h_4_1);
+    h_4_0 = mul_add(l_13_4, -h_13_0, h_4_0);
+    let l_13_3 = h_13_3 * inv_d_13;
+    h_3_3 = mul_add(l_13_3, -h_13_3, h_3_3);
+    h_3_2 = mul_add(l_13_3, -h_13_2, h_3_2);
+    h_3_1 = mul_add(l_13_3, -h_13_1, h_3_1);
+    h_3_0 = mul_add(l_13_3, -h_13_0, h_3_0);
+    let l_13_2 = h_13_2 * inv_d_13;
+    h_2_2 = mul_add(l_13_2, -h_13_2, h_2_2);
+    h_2_1 = mul_add(l_13_2, -h_13_1, h_2_1);
+    h_2_0 = mul_add(l_13_2, -h_13_0, h_2_0);
+    let l_13_1 = h_13_1 * inv_d_13;
+    h_1_1 = mul_add(l_13_1, -h_13_1, h_1_1);
+    h_1_0 = mul_add(l_13_1, -h_13_0, h_1_0);
+    let l_13_0 = h_13_0 * inv_d_13;
+    h_0_0 = mul_add(l_13_0, -h_13_0, h_0_0);
+    let inv_d_12 = 1.0 / h_12_12;
+    let l_12_11 = h_12_11 * inv_d_12;
+    h_11_11 = mul_add(l_12_11, -h_12_11, h_11_11);
+    h_11_10 = mul_add(l_12_11, -h_12_10, h_11_10);
+    h_11_9 = mul_add(l_12_11, -h_12_9, h_11_9);
+    h_11_8 = mul_add(l_12_11, -h_12_8, h_11_8);
+    h_11_7 = mul_add(l_12_11, -h_12_7, h_11_7);
+    h_11_6 = mul_add(l_12_11, -h_12_6, h_11_6);
+    h_11_5 = mul_add(l_12_11, -h_12_5, h_11_5);
+    h_11_4 = mul_add(l_12_11, -h_12_4, h_11_4);
+    h_11_3 = mul_add(l_12_11, -h_12_3, h_11_3);
+    h_11_2 = mul_add(l_12_11, -h_12_2, h_11_2);
+    h_11_1 = mul_add(l_12_11, -h_12_1, h_11_1);
+    h_11_0 = mul_add(l_12_11, -h_12_0, h_11_0);
+    let l_12_10 = h_12_10 * inv_d_12;
+    h_10_10 = mul_add(l_12_10, -h_12_10, h_10_10);
+    h_10_9 = mul_add(l_12_10, -h_12_9, h_10_9);
+    h_10_8 = mul_add(l_12_10, -h_12_8, h_10_8);
+    h_10_7 = mul_add(l_12_10, -h_12_7, h_10_7);
+    h_10_6 = mul_add(l_12_10, -h_12_6, h_10_6);
+    h_10_5 = mul_add(l_12_10, -h_12_5, h_10_5);
+    h_10_4 = mul_add(l_12_10, -h_12_4, h_10_4);
+    h_10_3 = mul_add(l_12_10, -h_12_3, h_10_3);
+    h_10_2 = mul_add(l_12_10, -h_12_2, h_10_2);
+    h_10_1 = mul_add(l_12_10, -h_12_1, h_10_1);
+    h_10_0 = mul_add(l_12_10, -h_12_0, h_10_0);
+    let l_12_9 = h_12_9 * inv_d_12;
+    h_9_9 = mul_add(l_12_9, -h_12_9, h_9_9);
+    h_9_8 = mul_add(l_12_9, -h_12_8, h_9_8);
+    h_9_7 = mul_add(l_12_9, -h_12_7, h_9_7);
+    h_9_6 = mul_add(l_12_9, -h_12_6, h_9_6);
+    h_9_5 = mul_add(l_12_9, -h_12_5, h_9_5);
+    h_9_4 = mul_add(l_12_9, -h_12_4, h_9_4);
+    h_9_3 = mul_add(l_12_9, -h_12_3, h_9_3);
+    h_9_2 = mul_add(l_12_9, -h_12_2, h_9_2);
+    h_9_1 = mul_add(l_12_9, -h_12_1, h_9_1);
+    h_9_0 = mul_add(l_12_9, -h_12_0, h_9_0);
+    let l_12_8 = h_12_8 * inv_d_12;
+    h_8_8 = mul_add(l_12_8, -h_12_8, h_8_8);
+    h_8_7 = mul_add(l_12_8, -h_12_7, h_8_7);
+    h_8_6 = mul_add(l_12_8, -h_12_6, h_8_6);
+    h_8_5 = mul_add(l_12_8, -h_12_5, h_8_5);
+    h_8_4 = mul_add(l_12_8, -h_12_4, h_8_4);
+    h_8_3 = mul_add(l_12_8, -h_12_3, h_8_3);
+    h_8_2 = mul_add(l_12_8, -h_12_2, h_8_2);
+    h_8_1 = mul_add(l_12_8, -h_12_1, h_8_1);
+    h_8_0 = mul_add(l_12_8, -h_12_0, h_8_0);
+    let l_12_7 = h_12_7 * inv_d_12;
+    h_7_7 = mul_add(l_12_7, -h_12_7, h_7_7);
+    h_7_6 = mul_add(l_12_7, -h_12_6, h_7_6);
+    h_7_5 = mul_add(l_12_7, -h_12_5, h_7_5);
+    h_7_4 = mul_add(l_12_7, -h_12_4, h_7_4);
+    h_7_3 = mul_add(l_12_7, -h_12_3, h_7_3);
+    h_7_2 = mul_add(l_12_7, -h_12_2, h_7_2);
+    h_7_1 = mul_add(l_12_7, -h_12_1, h_7_1);
+    h_7_0 = mul_add(l_12_7, -h_12_0, h_7_0);
+    let l_12_6 = h_12_6 * inv_d_12;
+    h_6_6 = mul_add(l_12_6, -h_12_6, h_6_6);
+    h_6_5 = mul_add(l_12_6, -h_12_5, h_6_5);
+    h_6_4 = mul_add(l_12_6, -h_12_4, h_6_4);
+    h_6_3 = mul_add(l_12_6, -h_12_3, h_6_3);
+    h_6_2 = mul_add(l_12_6, -h_12_2, h_6_2);
+    h_6_1 = mul_add(l_12_6, -h_12_1, h_6_1);
+    h_6_0 = mul_add(l_12_6, -h_12_0, h_6_0);
+    let l_12_5 = h_12_5 * inv_d_12;
+    h_5_5 = mul_add(l_12_5, -h_12_5, h_5_5);
+    h_5_4 = mul_add(l_12_5, -h_12_4, h_5_4);
+    h_5_3 = mul_add(l_12_5, -h_12_3, h_5_3);
+    h_5_2 = mul_add(l_12_5, -h_12_2, h_5_2);
+    h_5_1 = mul_add(l_12_5, -h_12_1, h_5_1);
+    h_5_0 = mul_add(l_12_5, -h_12_0, h_5_0);
+    let l_12_4 = h_12_4 * inv_d_12;
+    h_4_4 = mul_add(l_12_4, -h_12_4, h_4_4);
+    h_4_3 = mul_add(l_12_4, -h_12_3, h_4_3);
+    h_4_2 = mul_add(l_12_4, -h_12_2, h_4_2);
+    h_4_1 = mul_add(l_12_4, -h_12_1, h_4_1);
+    h_4_0 = mul_add(l_12_4, -h_12_0, h_4_0);
+    let l_12_3 = h_12_3 * inv_d_12;
+    h_3_3 = mul_add(l_12_3, -h_12_3, h_3_3);
+    h_3_2 = mul_add(l_12_3, -h_12_2, h_3_2);
+    h_3_1 = mul_add(l_12_3, -h_12_1, h_3_1);
+    h_3_0 = mul_add(l_12_3, -h_12_0, h_3_0);
+    let l_12_2 = h_12_2 * inv_d_12;
+    h_2_2 = mul_add(l_12_2, -h_12_2, h_2_2);
+    h_2_1 = mul_add(l_12_2, -h_12_1, h_2_1);
+    h_2_0 = mul_add(l_12_2, -h_12_0, h_2_0);
+    let l_12_1 = h_12_1 * inv_d_12;
+    h_1_1 = mul_add(l_12_1, -h_12_1, h_1_1);
+    h_1_0 = mul_add(l_12_1, -h_12_0, h_1_0);
+    let l_12_0 = h_12_0 * inv_d_12;
+    h_0_0 = mul_add(l_12_0, -h_12_0, h_0_0);
+    let inv_d_11 = 1.0 / h_11_11;
+    let l_11_10 = h_11_10 * inv_d_11;
+    h_10_10 = mul_add(l_11_10, -h_11_10, h_10_10);
+    h_10_9 = mul_add(l_11_10, -h_11_9, h_10_9);
+    h_10_8 = mul_add(l_11_10, -h_11_8, h_10_8);
+    h_10_7 = mul_add(l_11_10, -h_11_7, h_10_7);
+    h_10_6 = mul_add(l_11_10, -h_11_6, h_10_6);
+    h_10_5 = mul_add(l_11_10, -h_11_5, h_10_5);
+    h_10_4 = mul_add(l_11_10, -h_11_4, h_10_4);
+    h_10_3 = mul_add(l_11_10, -h_11_3, h_10_3);
+    h_10_2 = mul_add(l_11_10, -h_11_2, h_10_2);
+    h_10_1 = mul_add(l_11_10, -h_11_1, h_10_1);
+    h_10_0 = mul_add(l_11_10, -h_11_0, h_10_0);
+    let l_11_9 = h_11_9 * inv_d_11;
+    h_9_9 = mul_add(l_11_9, -h_11_9, h_9_9);
+    h_9_8 = mul_add(l_11_9, -h_11_8, h_9_8);
+    h_9_7 = mul_add(l_11_9, -h_11_7, h_9_7);
+    h_9_6 = mul_add(l_11_9, -h_11_6, h_9_6);
+    h_9_5 = mul_add(l_11_9, -h_11_5, h_9_5);
+    h_9_4 = mul_add(l_11_9, -h_11_4, h_9_4);
+    h_9_3 = mul_add(l_11_9, -h_11_3, h_9_3);
+    h_9_2 = mul_add(l_11_9, -h_11_2, h_9_2);
+    h_9_1 = mul_add(l_11_9, -h_11_1, h_9_1);
+    h_9_0 = mul_add(l_11_9, -h_11_0, h_9_0);
+    let l_11_8 = h_11_8 * inv_d_11;
+    h_8_8 = mul_add(l_11_8, -h_11_8, h_8_8);
+    h_8_7 = mul_add(l_11_8, -h_11_7, h_8_7);
+    h_8_6 = mul_add(l_11_8, -h_11_6, h_8_6);
+    h_8_5 = mul_add(l_11_8, -h_11_5, h_8_5);
+    h_8_4 = mul_add(l_11_8, -h_11_4, h_8_4);
+    h_8_3 = mul_add(l_11_8, -h_11_3, h_8_3);
+    h_8_2 = mul_add(l_11_8, -h_11_2, h_8_2);
+    h_8_1 = mul_add(l_11_8, -h_11_1, h_8_1);
+    h_8_0 = mul_add(l_11_8, -h_11_0, h_8_0);
+    let l_11_7 = h_11_7 * inv_d_11;
+    h_7_7 = mul_add(l_11_7, -h_11_7, h_7_7);
+    h_7_6 = mul_add(l_11_7, -h_11_6, h_7_6);
+    h_7_5 = mul_add(l_11_7, -h_11_5, h_7_5);
+    h_7_4 = mul_add(l_11_7, -h_11_4, h_7_4);
+    h_7_3 = mul_add(l_11_7, -h_11_3, h_7_3);
+    h_7_2 = mul_add(l_11_7, -h_11_2, h_7_2);
+    h_7_1 = mul_add(l_11_7, -h_11_1, h_7_1);
+    h_7_0 = mul_add(l_11_7, -h_11_0, h_7_0);
+    let l_11_6 = h_11_6 * inv_d_11;
+    h_6_6 = mul_add(l_11_6, -h_11_6, h_6_6);
+    h_6_5 = mul_add(l_11_6, -h_11_5, h_6_5);
+    h_6_4 = mul_add(l_11_6, -h_11_4, h_6_4);
+    h_6_3 = mul_add(l_11_6, -h_11_3, h_6_3);
+    h_6_2 = mul_add(l_11_6, -h_11_2, h_6_2);
+    h_6_1 = mul_add(l_11_6, -h_11_1, h_6_1);
+    h_6_0 = mul_add(l_11_6, -h_11_0, h_6_0);
+    let l_11_5 = h_11_5 * inv_d_11;
+    h_5_5 = mul_add(l_11_5, -h_11_5, h_5_5);
+    h_5_4 = mul_add(l_11_5, -h_11_4, h_5_4);
+    h_5_3 = mul_add(l_11_5, -h_11_3, h_5_3);
+    h_5_2 = mul_add(l_11_5, -h_11_2, h_5_2);
+    h_5_1 = mul_add(l_11_5, -h_11_1, h_5_1);
+    h_5_0 = mul_add(l_11_5, -h_11_0, h_5_0);
+    let l_11_4 = h_11_4 * inv_d_11;
+    h_4_4 = mul_add(l_11_4, -h_11_4, h_4_4);
+    h_4_3 = mul_add(l_11_4, -h_11_3, h_4_3);
+    h_4_2 = mul_add(l_11_4, -h_11_2, h_4_2);
+    h_4_1 = mul_add(l_11_4, -h_11_1, h_4_1);
+    h_4_0 = mul_add(l_11_4, -h_11_0, h_4_0);
+    let l_11_3 = h_11_3 * inv_d_11;
+    h_3_3 = mul_add(l_11_3, -h_11_3, h_3_3);
+    h_3_2 = mul_add(l_11_3, -h_11_2, h_3_2);
+    h_3_1 = mul_add(l_11_3, -h_11_1, h_3_1);
+    h_3_0 = mul_add(l_11_3, -h_11_0, h_3_0);
+    let l_11_2 = h_11_2 * inv_d_11;
+    h_2_2 = mul_add(l_11_2, -h_11_2, h_2_2);
+    h_2_1 = mul_add(l_11_2, -h_11_1, h_2_1);
+    h_2_0 = mul_add(l_11_2, -h_11_0, h_2_0);
+    let l_11_1 = h_11_1 * inv_d_11;
+    h_1_1 = mul_add(l_11_1, -h_11_1, h_1_1);
+    h_1_0 = mul_add(l_11_1, -h_11_0, h_1_0);
+    let l_11_0 = h_11_0 * inv_d_11;
+    h_0_0 = mul_add(l_11_0, -h_11_0, h_0_0);
+    let inv_d_10 = 1.0 / h_10_10;
+    let l_10_9 = h_10_9 * inv_d_10;
+    h_9_9 = mul_add(l_10_9, -h_10_9, h_9_9);
+    h_9_8 = mul_add(l_10_9, -h_10_8, h_9_8);
+    h_9_7 = mul_add(l_10_9, -h_10_7, h_9_7);
+    h_9_6 = mul_add(l_10_9, -h_10_6, h_9_6);
+    h_9_5 = mul_add(l_10_9, -h_10_5, h_9_5);
+    h_9_4 = mul_add(l_10_9, -h_10_4, h_9_4);
+    h_9_3 = mul_add(l_10_9, -h_10_3, h_9_3);
+    h_9_2 = mul_add(l_10_9, -h_10_2, h_9_2);
+    h_9_1 = mul_add(l_10_9, -h_10_1, h_9_1);
+    h_9_0 = mul_add(l_10_9, -h_10_0, h_9_0);
+    let l_10_8 = h_10_8 * inv_d_10;
+    h_8_8 = mul_add(l_10_8, -h_10_8, h_8_8);
+    h_8_7 = mul_add(l_10_8, -h_10_7, h_8_7);
+    h_8_6 = mul_add(l_10_8, -h_10_6, h_8_6);
+    h_8_5 = mul_add(l_10_8, -h_10_5, h_8_5);
+    h_8_4 = mul_add(l_10_8, -h_10_4, h_8_4);
+    h_8_3 = mul_add(l_10_8, -h_10_3, h_8_3);
+    h_8_2 = mul_add(l_10_8, -h_10_2, h_8_2);
+    h_8_1 = mul_add(l_10_8, -h_10_1, h_8_1);
+    h_8_0 = mul_add(l_10_8, -h_10_0, h_8_0);
+    let l_10_7 = h_10_7 * inv_d_10;
+    h_7_7 = mul_add(l_10_7, -h_10_7, h_7_7);
+    h_7_6 = mul_add(l_10_7, -h_10_6, h_7_6);
+    h_7_5 = mul_add(l_10_7, -h_10_5, h_7_5);
+    h_7_4 = mul_add(l_10_7, -h_10_4, h_7_4);
+    h_7_3 = mul_add(l_10_7, -h_10_3, h_7_3);
+    h_7_2 = mul_add(l_10_7, -h_10_2, h_7_2);
+    h_7_1 = mul_add(l_10_7, -h_10_1, h_7_1);
+    h_7_0 = mul_add(l_10_7, -h_10_0, h_7_0);
+    let l_10_6 = h_10_6 * inv_d_10;
+    h_6_6 = mul_add(l_10_6, -h_10_6, h_6_6);
+    h_6_5 = mul_add(l_10_6, -h_10_5, h_6_5);
+    h_6_4 = mul_add(l_10_6, -h_10_4, h_6_4);
+    h_6_3 = mul_add(l_10_6, -h_10_3, h_6_3);
+    h_6_2 = mul_add(l_10_6, -h_10_2, h_6_2);
+    h_6_1 = mul_add(l_10_6, -h_10_1, h_6_1);
+    h_6_0 = mul_add(l_10_6, -h_10_0, h_6_0);
+    let l_10_5 = h_10_5 * inv_d_10;
+    h_5_5 = mul_add(l_10_5, -h_10_5, h_5_5);
+    h_5_4 = mul_add(l_10_5, -h_10_4, h_5_4);
+    h_5_3 = mul_add(l_10_5, -h_10_3, h_5_3);
+    h_5_2 = mul_add(l_10_5, -h_10_2, h_5_2);
+    h_5_1 = mul_add(l_10_5, -h_10_1, h_5_1);
+    h_5_0 = mul_add(l_10_5, -h_10_0, h_5_0);
+    let l_10_4 = h_10_4 * inv_d_10;
+    h_4_4 = mul_add(l_10_4, -h_10_4, h_4_4);
+    h_4_3 = mul_add(l_10_4, -h_10_3, h_4_3);
+    h_4_2 = mul_add(l_10_4, -h_10_2, h_4_2);
+    h_4_1 = mul_add(l_10_4, -h_10_1, h_4_1);
+    h_4_0 = mul_add(l_10_4, -h_10_0, h_4_0);
+    let l_10_3 = h_10_3 * inv_d_10;
+    h_3_3 = mul_add(l_10_3, -h_10_3, h_3_3);
+    h_3_2 = mul_add(l_10_3, -h_10_2, h_3_2);
+    h_3_1 = mul_add(l_10_3, -h_10_1, h_3_1);
+    h_3_0 = mul_add(l_10_3, -h_10_0, h_3_0);
+    let l_10_2 = h_10_2 * inv_d_10;
+    h_2_2 = mul_add(l_10_2, -h_10_2, h_2_2);
+    h_2_1 = mul_add(l_10_2, -h_10_1, h_2_1);
+    h_2_0 = mul_add(l_10_2, -h_10_0, h_2_0);
+    let l_10_1 = h_10_1 * inv_d_10;
+    h_1_1 = mul_add(l_10_1, -h_10_1, h_1_1);
+    h_1_0 = mul_add(l_10_1, -h_10_0, h_1_0);
+    let l_10_0 = h_10_0 * inv_d_10;
+    h_0_0 = mul_add(l_10_0, -h_10_0, h_0_0);
+    let inv_d_9 = 1.0 / h_9_9;
+    let l_9_8 = h_9_8 * inv_d_9;
+    h_8_8 = mul_add(l_9_8, -h_9_8, h_8_8);
+    h_8_7 = mul_add(l_9_8, -h_9_7, h_8_7);
+    h_8_6 = mul_add(l_9_8, -h_9_6, h_8_6);
+    h_8_5 = mul_add(l_9_8, -h_9_5, h_8_5);
+    h_8_4 = mul_add(l_9_8, -h_9_4, h_8_4);
+    h_8_3 = mul_add(l_9_8, -h_9_3, h_8_3);
+    h_8_2 = mul_add(l_9_8, -h_9_2, h_8_2);
+    h_8_1 = mul_add(l_9_8, -h_9_1, h_8_1);
+    h_8_0 = mul_add(l_9_8, -h_9_0, h_8_0);
+    let l_9_7 = h_9_7 * inv_d_9;
+    h_7_7 = mul_add(l_9_7, -h_9_7, h_7_7);
+    h_7_6 = mul_add(l_9_7, -h_9_6, h_7_6);
+    h_7_5 = mul_add(l_9_7, -h_9_5, h_7_5);
+    h_7_4 = mul_add(l_9_7, -h_9_4, h_7_4);
+    h_7_3 = mul_add(l_9_7, -h_9_3, h_7_3);
+    h_7_2 = mul_add(l_9_7, -h_9_2, h_7_2);
+    h_7_1 = mul_add(l_9_7, -h_9_1, h_7_1);
+    h_7_0 = mul_add(l_9_7, -h_9_0, h_7_0);
+    let l_9_6 = h_9_6 * inv_d_9;
+    h_6_6 = mul_add(l_9_6, -h_9_6, h_6_6);
+    h_6_5 = mul_add(l_9_6, -h_9_5, h_6_5);
+    h_6_4 = mul_add(l_9_6, -h_9_4, h_6_4);
+    h_6_3 = mul_add(l_9_6, -h_9_3, h_6_3);
+    h_6_2 = mul_add(l_9_6, -h_9_2, h_6_2);
+    h_6_1 = mul_add(l_9_6, -h_9_1, h_6_1);
+    h_6_0 = mul_add(l_9_6, -h_9_0, h_6_0);
+    let l_9_5 = h_9_5 * inv_d_9;
+    h_5_5 = mul_add(l_9_5, -h_9_5, h_5_5);
+    h_5_4 = mul_add(l_9_5, -h_9_4, h_5_4);
+    h_5_3 = mul_add(l_9_5, -h_9_3, h_5_3);
+    h_5_2 = mul_add(l_9_5, -h_9_2, h_5_2);
+    h_5_1 = mul_add(l_9_5, -h_9_1, h_5_1);
+    h_5_0 = mul_add(l_9_5, -h_9_0, h_5_0);
+    let l_9_4 = h_9_4 * inv_d_9;
+    h_4_4 = mul_add(l_9_4, -h_9_4, h_4_4);
+    h_4_3 = mul_add(l_9_4, -h_9_3, h_4_3);
+    h_4_2 = mul_add(l_9_4, -h_9_2, h_4_2);
+    h_4_1 = mul_add(l_9_4, -h_9_1, h_4_1);
+    h_4_0 = mul_add(l_9_4, -h_9_0, h_4_0);
+    let l_9_3 = h_9_3 * inv_d_9;
+    h_3_3 = mul_add(l_9_3, -h_9_3, h_3_3);
+    h_3_2 = mul_add(l_9_3, -h_9_2, h_3_2);
+    h_3_1 = mul_add(l_9_3, -h_9_1, h_3_1);
+    h_3_0 = mul_add(l_9_3, -h_9_0, h_3_0);
+    let l_9_2 = h_9_2 * inv_d_9;
+    h_2_2 = mul_add(l_9_2, -h_9_2, h_2_2);
+    h_2_1 = mul_add(l_9_2, -h_9_1, h_2_1);
+    h_2_0 = mul_add(l_9_2, -h_9_0, h_2_0);
+    let l_9_1 = h_9_1 * inv_d_9;
+    h_1_1 = mul_add(l_9_1, -h_9_1, h_1_1);
+    h_1_0 = mul_add(l_9_1, -h_9_0, h_1_0);
+    let l_9_0 = h_9_0 * inv_d_9;
+    h_0_0 = mul_add(l_9_0, -h_9_0, h_0_0);
+    let inv_d_8 = 1.0 / h_8_8;
+    let l_8_7 = h_8_7 * inv_d_8;
+    h_7_7 = mul_add(l_8_7, -h_8_7, h_7_7);
+    h_7_6 = mul_add(l_8_7, -h_8_6, h_7_6);
+    h_7_5 = mul_add(l_8_7, -h_8_5, h_7_5);
+    h_7_4 = mul_add(l_8_7, -h_8_4, h_7_4);
+    h_7_3 = mul_add(l_8_7, -h_8_3, h_7_3);
+    h_7_2 = mul_add(l_8_7, -h_8_2, h_7_2);
+    h_7_1 = mul_add(l_8_7, -h_8_1, h_7_1);
+    h_7_0 = mul_add(l_8_7, -h_8_0, h_7_0);
+    let l_8_6 = h_8_6 * inv_d_8;
+    h_6_6 = mul_add(l_8_6, -h_8_6, h_6_6);
+    h_6_5 = mul_add(l_8_6, -h_8_5, h_6_5);
+    h_6_4 = mul_add(l_8_6, -h_8_4, h_6_4);
+    h_6_3 = mul_add(l_8_6, -h_8_3, h_6_3);
+    h_6_2 = mul_add(l_8_6, -h_8_2, h_6_2);
+    h_6_1 = mul_add(l_8_6, -h_8_1, h_6_1);
+    h_6_0 = mul_add(l_8_6, -h_8_0, h_6_0);
+    let l_8_5 = h_8_5 * inv_d_8;
+    h_5_5 = mul_add(l_8_5, -h_8_5, h_5_5);
+    h_5_4 = mul_add(l_8_5, -h_8_4, h_5_4);
+    h_5_3 = mul_add(l_8_5, -h_8_3, h_5_3);
+    h_5_2 = mul_add(l_8_5, -h_8_2, h_5_2);
+    h_5_1 = mul_add(l_8_5, -h_8_1, h_5_1);
+    h_5_0 = mul_add(l_8_5, -h_8_0, h_5_0);
+    let l_8_4 = h_8_4 * inv_d_8;
+    h_4_4 = mul_add(l_8_4, -h_8_4, h_4_4);
+    h_4_3 = mul_add(l_8_4, -h_8_3, h_4_3);
+    h_4_2 = mul_add(l_8_4, -h_8_2, h_4_2);
+    h_4_1 = mul_add(l_8_4, -h_8_1, h_4_1);
+    h_4_0 = mul_add(l_8_4, -h_8_0, h_4_0);
+    let l_8_3 = h_8_3 * inv_d_8;
+    h_3_3 = mul_add(l_8_3, -h_8_3, h_3_3);
+    h_3_2 = mul_add(l_8_3, -h_8_2, h_3_2);
+    h_3_1 = mul_add(l_8_3, -h_8_1, h_3_1);
+    h_3_0 = mul_add(l_8_3, -h_8_0, h_3_0);
+    let l_8_2 = h_8_2 * inv_d_8;
+    h_2_2 = mul_add(l_8_2, -h_8_2, h_2_2);
+    h_2_1 = mul_add(l_8_2, -h_8_1, h_2_1);
+    h_2_0 = mul_add(l_8_2, -h_8_0, h_2_0);
+    let l_8_1 = h_8_1 * inv_d_8;
+    h_1_1 = mul_add(l_8_1, -h_8_1, h_1_1);
+    h_1_0 = mul_add(l_8_1, -h_8_0, h_1_0);
+    let l_8_0 = h_8_0 * inv_d_8;
+    h_0_0 = mul_add(l_8_0, -h_8_0, h_0_0);
+    let inv_d_7 = 1.0 / h_7_7;
+    let l_7_6 = h_7_6 * inv_d_7;
+    h_6_6 = mul_add(l_7_6, -h_7_6, h_6_6);
+    h_6_5 = mul_add(l_7_6, -h_7_5, h_6_5);
+    h_6_4 = mul_add(l_7_6, -h_7_4, h_6_4);
+    h_6_3 = mul_add(l_7_6, -h_7_3, h_6_3);
+    h_6_2 = mul_add(l_7_6, -h_7_2, h_6_2);
+    h_6_1 = mul_add(l_7_6, -h_7_1, h_6_1);
+    h_6_0 = mul_add(l_7_6, -h_7_0, h_6_0);
+    let l_7_5 = h_7_5 * inv_d_7;
+    h_5_5 = mul_add(l_7_5, -h_7_5, h_5_5);
+    h_5_4 = mul_add(l_7_5, -h_7_4, h_5_4);
+    h_5_3 = mul_add(l_7_5, -h_7_3, h_5_3);
+    h_5_2 = mul_add(l_7_5, -h_7_2, h_5_2);
+    h_5_1 = mul_add(l_7_5, -h_7_1, h_5_1);
+    h_5_0 = mul_add(l_7_5, -h_7_0, h_5_0);
+    let l_7_4 = h_7_4 * inv_d_7;
+    h_4_4 = mul_add(l_7_4, -h_7_4, h_4_4);
+    h_4_3 = mul_add(l_7_4, -h_7_3, h_4_3);
+    h_4_2 = mul_add(l_7_4, -h_7_2, h_4_2);
+    h_4_1 = mul_add(l_7_4, -h_7_1, h_4_1);
+    h_4_0 = mul_add(l_7_4, -h_7_0, h_4_0);
+    let l_7_3 = h_7_3 * inv_d_7;
+    h_3_3 = mul_add(l_7_3, -h_7_3, h_3_3);
+    h_3_2 = mul_add(l_7_3, -h_7_2, h_3_2);
+    h_3_1 = mul_add(l_7_3, -h_7_1, h_3_1);
+    h_3_0 = mul_add(l_7_3, -h_7_0, h_3_0);
+    let l_7_2 = h_7_2 * inv_d_7;
+    h_2_2 = mul_add(l_7_2, -h_7_2, h_2_2);
+    h_2_1 = mul_add(l_7_2, -h_7_1, h_2_1);
+    h_2_0 = mul_add(l_7_2, -h_7_0, h_2_0);
+    let l_7_1 = h_7_1 * inv_d_7;
+    h_1_1 = mul_add(l_7_1, -h_7_1, h_1_1);
+    h_1_0 = mul_add(l_7_1, -h_7_0, h_1_0);
+    let l_7_0 = h_7_0 * inv_d_7;
+    h_0_0 = mul_add(l_7_0, -h_7_0, h_0_0);
+    let inv_d_6 = 1.0 / h_6_6;
+    let l_6_5 = h_6_5 * inv_d_6;
+    h_5_5 = mul_add(l_6_5, -h_6_5, h_5_5);
+    h_5_4 = mul_add(l_6_5, -h_6_4, h_5_4);
+    h_5_3 = mul_add(l_6_5, -h_6_3, h_5_3);
+    h_5_2 = mul_add(l_6_5, -h_6_2, h_5_2);
+    h_5_1 = mul_add(l_6_5, -h_6_1, h_5_1);
+    h_5_0 = mul_add(l_6_5, -h_6_0, h_5_0);
+    let l_6_4 = h_6_4 * inv_d_6;
+    h_4_4 = mul_add(l_6_4, -h_6_4, h_4_4);
+    h_4_3 = mul_add(l_6_4, -h_6_3, h_4_3);
+    h_4_2 = mul_add(l_6_4, -h_6_2, h_4_2);
+    h_4_1 = mul_add(l_6_4, -h_6_1, h_4_1);
+    h_4_0 = mul_add(l_6_4, -h_6_0, h_4_0);
+    let l_6_3 = h_6_3 * inv_d_6;
+    h_3_3 = mul_add(l_6_3, -h_6_3, h_3_3);
+    h_3_2 = mul_add(l_6_3, -h_6_2, h_3_2);
+    h_3_1 = mul_add(l_6_3, -h_6_1, h_3_1);
+    h_3_0 = mul_add(l_6_3, -h_6_0, h_3_0);
+    let l_6_2 = h_6_2 * inv_d_6;
+    h_2_2 = mul_add(l_6_2, -h_6_2, h_2_2);
+    h_2_1 = mul_add(l_6_2, -h_6_1, h_2_1);
+    h_2_0 = mul_add(l_6_2, -h_6_0, h_2_0);
+    let l_6_1 = h_6_1 * inv_d_6;
+    h_1_1 = mul_add(l_6_1, -h_6_1, h_1_1);
+    h_1_0 = mul_add(l_6_1, -h_6_0, h_1_0);
+    let l_6_0 = h_6_0 * inv_d_6;
+    h_0_0 = mul_add(l_6_0, -h_6_0, h_0_0);
+    let inv_d_5 = 1.0 / h_5_5;
+    let l_5_4 = h_5_4 * inv_d_5;
+    h_4_4 = mul_add(l_5_4, -h_5_4, h_4_4);
+    h_4_3 = mul_add(l_5_4, -h_5_3, h_4_3);
+    h_4_2 = mul_add(l_5_4, -h_5_2, h_4_2);
+    h_4_1 = mul_add(l_5_4, -h_5_1, h_4_1);
+    h_4_0 = mul_add(l_5_4, -h_5_0, h_4_0);
+    let l_5_3 = h_5_3 * inv_d_5;
+    h_3_3 = mul_add(l_5_3, -h_5_3, h_3_3);
+    h_3_2 = mul_add(l_5_3, -h_5_2, h_3_2);
+    h_3_1 = mul_add(l_5_3, -h_5_1, h_3_1);
+    h_3_0 = mul_add(l_5_3, -h_5_0, h_3_0);
+    let l_5_2 = h_5_2 * inv_d_5;
+    h_2_2 = mul_add(l_5_2, -h_5_2, h_2_2);
+    h_2_1 = mul_add(l_5_2, -h_5_1, h_2_1);
+    h_2_0 = mul_add(l_5_2, -h_5_0, h_2_0);
+    let l_5_1 = h_5_1 * inv_d_5;
+    h_1_1 = mul_add(l_5_1, -h_5_1, h_1_1);
+    h_1_0 = mul_add(l_5_1, -h_5_0, h_1_0);
+    let l_5_0 = h_5_0 * inv_d_5;
+    h_0_0 = mul_add(l_5_0, -h_5_0, h_0_0);
+    let inv_d_4 = 1.0 / h_4_4;
+    let l_4_3 = h_4_3 * inv_d_4;
+    h_3_3 = mul_add(l_4_3, -h_4_3, h_3_3);
+    h_3_2 = mul_add(l_4_3, -h_4_2, h_3_2);
+    h_3_1 = mul_add(l_4_3, -h_4_1, h_3_1);
+    h_3_0 = mul_add(l_4_3, -h_4_0, h_3_0);
+    let l_4_2 = h_4_2 * inv_d_4;
+    h_2_2 = mul_add(l_4_2, -h_4_2, h_2_2);
+    h_2_1 = mul_add(l_4_2, -h_4_1, h_2_1);
+    h_2_0 = mul_add(l_4_2, -h_4_0, h_2_0);
+    let l_4_1 = h_4_1 * inv_d_4;
+    h_1_1 = mul_add(l_4_1, -h_4_1, h_1_1);
+    h_1_0 = mul_add(l_4_1, -h_4_0, h_1_0);
+    let l_4_0 = h_4_0 * inv_d_4;
+    h_0_0 = mul_add(l_4_0, -h_4_0, h_0_0);
+    let inv_d_3 = 1.0 / h_3_3;
+    let l_3_2 = h_3_2 * inv_d_3;
+    h_2_2 = mul_add(l_3_2, -h_3_2, h_2_2);
+    h_2_1 = mul_add(l_3_2, -h_3_1, h_2_1);
+    h_2_0 = mul_add(l_3_2, -h_3_0, h_2_0);
+    let l_3_1 = h_3_1 * inv_d_3;
+    h_1_1 = mul_add(l_3_1, -h_3_1, h_1_1);
+    h_1_0 = mul_add(l_3_1, -h_3_0, h_1_0);
+    let l_3_0 = h_3_0 * inv_d_3;
+    h_0_0 = mul_add(l_3_0, -h_3_0, h_0_0);
+    let inv_d_2 = 1.0 / h_2_2;
+    let l_2_1 = h_2_1 * inv_d_2;
+    h_1_1 = mul_add(l_2_1, -h_2_1, h_1_1);
+    h_1_0 = mul_add(l_2_1, -h_2_0, h_1_0);
+    let l_2_0 = h_2_0 * inv_d_2;
+    h_0_0 = mul_add(l_2_0, -h_2_0, h_0_0);
+    let inv_d_1 = 1.0 / h_1_1;
+    let l_1_0 = h_1_0 * inv_d_1;
+    h_0_0 = mul_add(l_1_0, -h_1_0, h_0_0);
+    let inv_d_0 = 1.0 / h_0_0;
+    let mut x_0 = -mul_add(s_yaw, -t1039, c_yaw * t1037) + tau_x;
+    let mut x_1 = -mul_add(c_yaw, t1039, s_yaw * t1037) + tau_y;
+    let mut x_2 = -((-t132 - t130 - t128 - t126) + mul_add(c_roll, t1038, s_roll * t1033))
+        - mul_add(-p.gravity_z, t405, -t131 - t129 - t127 - t125) + tau_z;
+    let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t1034, c_pitch * t1036), s_roll * t1035)
+        + tau_yaw;
+    let mut x_4 = -((mul_add(
+                p.front_left_point_z * t4,
+                t126,
+                mul_add(
+                    p.front_right_point_z * t4,
+                    t128,
+                    mul_add(p.rear_left_point_z * t4, t130, p.rear_right_point_z * t4 * t132),
+                ),
+            )
+                - mul_add(
+                    c_roll * p.rear_left_point_y,
+                    t130,
+                    mul_add(
+                        p.rear_left_point_x * t6,
+                        t130,
+                        mul_add(
+                            c_roll * p.rear_right_point_y,
+                            t132,
+                            p.rear_right_point_x * t6 * t132,
+                        ),
+                    ),
+                )
+                - mul_add(
+                    c_roll * p.front_left_point_y,
+                    t126,
+                    mul_add(
+                        p.front_left_point_x * t6,
+                        t126,
+                        mul_add(
+                            c_roll * p.front_right_point_y,
+                            t128,
+                            p.front_right_point_x * t6 * t128,
+                        ),
+                    ),
+                ))
+            + mul_add(s_pitch, t1036, c_pitch * t1034))
+        - (-mul_add(t407, -t2, p.gravity_z * t389)
+                + mul_add(
+                    s_roll,
+                    -(mul_add(t125, t13, mul_add(t127, t15, mul_add(t129, t17, t131 * t19)))
+                            - mul_add(t125, t14, mul_add(t127, t16, mul_add(t129, t18, t131 * t20)))),
+                    c_roll * mul_add(
+                        p.front_left_point_y,
+                        -t125,
+                        mul_add(
+                            p.front_right_point_y,
+                            -t127,
+                            mul_add(p.rear_left_point_y, -t129, -p.rear_right_point_y * t131),
+                        ),
+                    ),
+                ))
+        + tau_roll;
+    let mut x_5 = -((mul_add(
+                p.rear_left_point_z * t5,
+                t130,
+                mul_add(
+                    p.rear_left_point_x * t3,
+                    t130,
+                    mul_add(p.rear_right_point_z * t5, t132, p.rear_right_point_x * t3 * t132),
+                ),
+            )
+                + mul_add(
+                    p.front_left_point_z * t5,
+                    t126,
+                    mul_add(
+                        p.front_left_point_x * t3,
+                        t126,
+                        mul_add(
+                            p.front_right_point_z * t5,
+                            t128,
+                            p.front_right_point_x * t3 * t128,
+                        ),
+                    ),
+                ))
+            + t1035)
+        - (-mul_add(t11, -t401, -t12 * t400)
+                + mul_add(
+                    s_pitch,
+                    -mul_add(
+                        c_roll * p.front_left_point_z,
+                        -t125,
+                        mul_add(
+                            c_roll * p.front_right_point_z,
+                            -t127,
+                            mul_add(
+                                c_roll * p.rear_left_point_z,
+                                -t129,
+                                -c_roll * p.rear_right_point_z * t131,
+                            ),
+                        ),
+                    ),
+                    c_pitch * mul_add(
+                        c_roll * p.front_left_point_x,
+                        t125,
+                        mul_add(
+                            c_roll * p.front_right_point_x,
+                            t127,
+                            mul_add(
+                                c_roll * p.rear_left_point_x,
+                                t129,
+                                c_roll * p.rear_right_point_x * t131,
+                            ),
+                        ),
+                    ),
+                ))
+        + tau_pitch;
+    let mut x_6 = -mul_add(arm_panda_joint1_dot, p.arm_panda_joint1_damping, t1024)
+        + mul_add(t31, -t366, t32 * t365) + tau_arm_panda_joint1;
+    let mut x_7 = -mul_add(arm_panda_joint2_dot, p.arm_panda_joint2_damping, t1019)
+        + mul_add(t36, -t339, t37 * t337) + tau_arm_panda_joint2;
+    let mut x_8 = -mul_add(arm_panda_joint3_dot, p.arm_panda_joint3_damping, t1007)
+        + mul_add(t44, -t304, t45 * t302) + tau_arm_panda_joint3;
+    let mut x_9 = -mul_add(arm_panda_joint4_dot, p.arm_panda_joint4_damping, t995)
+        + mul_add(t52, -t267, t53 * t265) + tau_arm_panda_joint4;
+    let mut x_10 = -mul_add(arm_panda_joint5_dot, p.arm_panda_joint5_damping, t982)
+        + mul_add(t60, -t230, t61 * t228) + tau_arm_panda_joint5;
+    let mut x_11 = -mul_add(arm_panda_joint6_dot, p.arm_panda_joint6_damping, t972)
+        + mul_add(t66, -t195, t67 * t193) + tau_arm_panda_joint6;
+    let mut x_12 = -mul_add(arm_panda_joint7_dot, p.arm_panda_joint7_damping, t960)
+        + mul_add(t73, -t160, t74 * t158) + tau_arm_panda_joint7;
+    let mut x_13 = -(mul_add(
+            arm_panda_finger_joint1_dot,
+            p.arm_panda_finger_joint1_damping,
+            arm_panda_finger_joint1_dot * p.arm_panda_finger_joint2_damping,
+        )
+            + (t939 - t942))
+        - mul_add(t89, p.arm_panda_finger_joint2_mass, -t89 * p.arm_panda_finger_joint1_mass)
+        + tau_arm_panda_finger_joint1;
+    x_11 = mul_add(l_13_11, -x_13, x_11);
+    x_10 = mul_add(l_13_10, -x_13, x_10);
+    x_9 = mul_add(l_13_9, -x_13, x_9);
+    x_8 = mul_add(l_13_8, -x_13, x_8);
+    x_7 = mul_add(l_13_7, -x_13, x_7);
+    x_6 = mul_add(l_13_6, -x_13, x_6);
+    x_5 = mul_add(l_13_5, -x_13, x_5);
+    x_4 = mul_add(l_13_4, -x_13, x_4);
+    x_3 = mul_add(l_13_3, -x_13, x_3);
+    x_2 = mul_add(l_13_2, -x_13, x_2);
+    x_1 = mul_add(l_13_1, -x_13, x_1);
+    x_0 = mul_add(l_13_0, -x_13, x_0);
+    x_11 = mul_add(l_12_11, -x_12, x_11);
+    x_10 = mul_add(l_12_10, -x_12, x_10);
+    x_9 = mul_add(l_12_9, -x_12, x_9);
+    x_8 = mul_add(l_12_8, -x_12, x_8);
+    x_7 = mul_add(l_12_7, -x_12, x_7);
+    x_6 = mul_add(l_12_6, -x_12, x_6);
+    x_5 = mul_add(l_12_5, -x_12, x_5);
+    x_4 = mul_add(l_12_4, -x_12, x_4);
+    x_3 = mul_add(l_12_3, -x_12, x_3);
+    x_2 = mul_add(l_12_2, -x_12, x_2);
+    x_1 = mul_add(l_12_1, -x_12, x_1);
+    x_0 = mul_add(l_12_0, -x_12, x_0);
+    x_10 = mul_add(l_11_10, -x_11, x_10);
+    x_9 = mul_add(l_11_9, -x_11, x_9);
+    x_8 = mul_add(l_11_8, -x_11, x_8);
+    x_7 = mul_add(l_11_7, -x_11, x_7);
+    x_6 = mul_add(l_11_6, -x_11, x_6);
+    x_5 = mul_add(l_11_5, -x_11, x_5);
+    x_4 = mul_add(l_11_4, -x_11, x_4);
+    x_3 = mul_add(l_11_3, -x_11, x_3);
+    x_2 = mul_add(l_11_2, -x_11, x_2);
+    x_1 = mul_add(l_11_1, -x_11, x_1);
+    x_0 = mul_add(l_11_0, -x_11, x_0);
+    x_9 = mul_add(l_10_9, -x_10, x_9);
+    x_8 = mul_add(l_10_8, -x_10, x_8);
+    x_7 = mul_add(l_10_7, -x_10, x_7);
+    x_6 = mul_add(l_10_6, -x_10, x_6);
+    x_5 = mul_add(l_10_5, -x_10, x_5);
+    x_4 = mul_add(l_10_4, -x_10, x_4);
+    x_3 = mul_add(l_10_3, -x_10, x_3);
+    x_2 = mul_add(l_10_2, -x_10, x_2);
+    x_1 = mul_add(l_10_1, -x_10, x_1);
+    x_0 = mul_add(l_10_0, -x_10, x_0);
+    x_8 = mul_add(l_9_8, -x_9, x_8);
+    x_7 = mul_add(l_9_7, -x_9, x_7);
+    x_6 = mul_add(l_9_6, -x_9, x_6);
+    x_5 = mul_add(l_9_5, -x_9, x_5);
+    x_4 = mul_add(l_9_4, -x_9, x_4);
+    x_3 = mul_add(l_9_3, -x_9, x_3);
+    x_2 = mul_add(l_9_2, -x_9, x_2);
+    x_1 = mul_add(l_9_1, -x_9, x_1);
+    x_0 = mul_add(l_9_0, -x_9, x_0);
+    x_7 = mul_add(l_8_7, -x_8, x_7);
+    x_6 = mul_add(l_8_6, -x_8, x_6);
+    x_5 = mul_add(l_8_5, -x_8, x_5);
+    x_4 = mul_add(l_8_4, -x_8, x_4);
+    x_3 = mul_add(l_8_3, -x_8, x_3);
+    x_2 = mul_add(l_8_2, -x_8, x_2);
+    x_1 = mul_add(l_8_1, -x_8, x_1);
+    x_0 = mul_add(l_8_0, -x_8, x_0);
+    x_6 = mul_add(l_7_6, -x_7, x_6);
+    x_5 = mul_add(l_7_5, -x_7, x_5);
+    x_4 = mul_add(l_7_4, -x_7, x_4);
+    x_3 = mul_add(l_7_3, -x_7, x_3);
+    x_2 = mul_add(l_7_2, -x_7, x_2);
+    x_1 = mul_add(l_7_1, -x_7, x_1);
+    x_0 = mul_add(l_7_0, -x_7, x_0);
+    x_5 = mul_add(l_6_5, -x_6, x_5);
+    x_4 = mul_add(l_6_4, -x_6, x_4);
+    x_3 = mul_add(l_6_3, -x_6, x_3);
+    x_2 = mul_add(l_6_2, -x_6, x_2);
+    x_1 = mul_add(l_6_1, -x_6, x_1);
+    x_0 = mul_add(l_6_0, -x_6, x_0);
+    x_4 = mul_add(l_5_4, -x_5, x_4);
+    x_3 = mul_add(l_5_3, -x_5, x_3);
+    x_2 = mul_add(l_5_2, -x_5, x_2);
+    x_1 = mul_add(l_5_1, -x_5, x_1);
+    x_0 = mul_add(l_5_0, -x_5, x_0);
+    x_3 = mul_add(l_4_3, -x_4, x_3);
+    x_2 = mul_add(l_4_2, -x_4, x_2);
+    x_1 = mul_add(l_4_1, -x_4, x_1);
+    x_0 = mul_add(l_4_0, -x_4, x_0);
+    x_2 = mul_add(l_3_2, -x_3, x_2);
+    x_1 = mul_add(l_3_1, -x_3, x_1);
+    x_0 = mul_add(l_3_0, -x_3, x_0);
+    x_1 = mul_add(l_2_1, -x_2, x_1);
+    x_0 = mul_add(l_2_0, -x_2, x_0);
+    x_0 = mul_add(l_1_0, -x_1, x_0);
+    x_0 *= inv_d_0;
+    x_1 *= inv_d_1;
+    x_2 *= inv_d_2;
+    x_3 *= inv_d_3;
+    x_4 *= inv_d_4;
+    x_5 *= inv_d_5;
+    x_6 *= inv_d_6;
+    x_7 *= inv_d_7;
+    x_8 *= inv_d_8;
+    x_9 *= inv_d_9;
+    x_10 *= inv_d_10;
+    x_11 *= inv_d_11;
+    x_12 *= inv_d_12;
+    x_13 *= inv_d_13;
+    x_1 = mul_add(l_1_0, -x_0, x_1);
+    x_2 = mul_add(l_2_0, -x_0, x_2);
+    x_2 = mul_add(l_2_1, -x_1, x_2);
+    x_3 = mul_add(l_3_0, -x_0, x_3);
+    x_3 = mul_add(l_3_1, -x_1, x_3);
+    x_3 = mul_add(l_3_2, -x_2, x_3);
+    x_4 = mul_add(l_4_0, -x_0, x_4);
+    x_4 = mul_add(l_4_1, -x_1, x_4);
+    x_4 = mul_add(l_4_2, -x_2, x_4);
+    x_4 = mul_add(l_4_3, -x_3, x_4);
+    x_5 = mul_add(l_5_0, -x_0, x_5);
+    x_5 = mul_add(l_5_1, -x_1, x_5);
+    x_5 = mul_add(l_5_2, -x_2, x_5);
+    x_5 = mul_add(l_5_3, -x_3, x_5);
+    x_5 = mul_add(l_5_4, -x_4, x_5);
+    x_6 = mul_add(l_6_0, -x_0, x_6);
+    x_6 = mul_add(l_6_1, -x_1, x_6);
+    x_6 = mul_add(l_6_2, -x_2, x_6);
+    x_6 = mul_add(l_6_3, -x_3, x_6);
+    x_6 = mul_add(l_6_4, -x_4, x_6);
+    x_6 = mul_add(l_6_5, -x_5, x_6);
+    x_7 = mul_add(l_7_0, -x_0, x_7);
+    x_7 = mul_add(l_7_1, -x_1, x_7);
+    x_7 = mul_add(l_7_2, -x_2, x_7);
+    x_7 = mul_add(l_7_3, -x_3, x_7);
+    x_7 = mul_add(l_7_4, -x_4, x_7);
+    x_7 = mul_add(l_7_5, -x_5, x_7);
+    x_7 = mul_add(l_7_6, -x_6, x_7);
+    x_8 = mul_add(l_8_0, -x_0, x_8);
+    x_8 = mul_add(l_8_1, -x_1, x_8);
+    x_8 = mul_add(l_8_2, -x_2, x_8);
+    x_8 = mul_add(l_8_3, -x_3, x_8);
+    x_8 = mul_add(l_8_4, -x_4, x_8);
+    x_8 = mul_add(l_8_5, -x_5, x_8);
+    x_8 = mul_add(l_8_6, -x_6, x_8);
+    x_8 = mul_add(l_8_7, -x_7, x_8);
+    x_9 = mul_add(l_9_0, -x_0, x_9);
+    x_9 = mul_add(l_9_1, -x_1, x_9);
+    x_9 = mul_add(l_9_2, -x_2, x_9);
+    x_9 = mul_add(l_9_3, -x_3, x_9);
+    x_9 = mul_add(l_9_4, -x_4, x_9);
+    x_9 = mul_add(l_9_5, -x_5, x_9);
+    x_9 = mul_add(l_9_6, -x_6, x_9);
+    x_9 = mul_add(l_9_7, -x_7, x_9);
+    x_9 = mul_add(l_9_8, -x_8, x_9);
+    x_10 = mul_add(l_10_0, -x_0, x_10);
+    x_10 = mul_add(l_10_1, -x_1, x_10);
+    x_10 = mul_add(l_10_2, -x_2, x_10);
+    x_10 = mul_add(l_10_3, -x_3, x_10);
+    x_10 = mul_add(l_10_4, -x_4, x_10);
+    x_10 = mul_add(l_10_5, -x_5, x_10);
+    x_10 = mul_add(l_10_6, -x_6, x_10);
+    x_10 = mul_add(l_10_7, -x_7, x_10);
+    x_10 = mul_add(l_10_8, -x_8, x_10);
+    x_10 = mul_add(l_10_9, -x_9, x_10);
+    x_11 = mul_add(l_11_0, -x_0, x_11);
+    x_11 = mul_add(l_11_1, -x_1, x_11);
+    x_11 = mul_add(l_11_2, -x_2, x_11);
+    x_11 = mul_add(l_11_3, -x_3, x_11);
+    x_11 = mul_add(l_11_4, -x_4, x_11);
+    x_11 = mul_add(l_11_5, -x_5, x_11);
+    x_11 = mul_add(l_11_6, -x_6, x_11);
+    x_11 = mul_add(l_11_7, -x_7, x_11);
+    x_11 = mul_add(l_11_8, -x_8, x_11);
+    x_11 = mul_add(l_11_9, -x_9, x_11);
+    x_11 = mul_add(l_11_10, -x_10, x_11);
+    x_12 = mul_add(l_12_0, -x_0, x_12);
+    x_12 = mul_add(l_12_1, -x_1, x_12);
+    x_12 = mul_add(l_12_2, -x_2, x_12);
+    x_12 = mul_add(l_12_3, -x_3, x_12);
+    x_12 = mul_add(l_12_4, -x_4, x_12);
+    x_12 = mul_add(l_12_5, -x_5, x_12);
+    x_12 = mul_add(l_12_6, -x_6, x_12);
+    x_12 = mul_add(l_12_7, -x_7, x_12);
+    x_12 = mul_add(l_12_8, -x_8, x_12);
+    x_12 = mul_add(l_12_9, -x_9, x_12);
+    x_12 = mul_add(l_12_10, -x_10, x_12);
+    x_12 = mul_add(l_12_11, -x_11, x_12);
+    x_13 = mul_add(l_13_0, -x_0, x_13);
+    x_13 = mul_add(l_13_1, -x_1, x_13);
+    x_13 = mul_add(l_13_2, -x_2, x_13);
+    x_13 = mul_add(l_13_3, -x_3, x_13);
+    x_13 = mul_add(l_13_4, -x_4, x_13);
+    x_13 = mul_add(l_13_5, -x_5, x_13);
+    x_13 = mul_add(l_13_6, -x_6, x_13);
+    x_13 = mul_add(l_13_7, -x_7, x_13);
+    x_13 = mul_add(l_13_8, -x_8, x_13);
+    x_13 = mul_add(l_13_9, -x_9, x_13);
+    x_13 = mul_add(l_13_10, -x_10, x_13);
+    x_13 = mul_add(l_13_11, -x_11, x_13);
+    qdd[0] = x_0;
+    qdd[1] = x_1;
+    qdd[2] = x_2;
+    qdd[3] = x_3;
+    qdd[4] = x_4;
+    qdd[5] = x_5;
+    qdd[6] = x_6;
+    qdd[7] = x_7;
+    qdd[8] = x_8;
+    qdd[9] = x_9;
+    qdd[10] = x_10;
+    qdd[11] = x_11;
+    qdd[12] = x_12;
+    qdd[13] = x_13;
+    factor[0][0] = inv_d_0;
+    factor[0][1] = 0.0;
+    factor[0][2] = 0.0;
+    factor[0][3] = 0.0;
+    factor[0][4] = 0.0;
+    factor[0][5] = 0.0;
+    factor[0][6] = 0.0;
+    factor[0][7] = 0.0;
+    factor[0][8] = 0.0;
+    factor[0][9] = 0.0;
+    factor[0][10] = 0.0;
+    factor[0][11] = 0.0;
+    factor[0][12] = 0.0;
+    factor[0][13] = 0.0;
+    factor[1][0] = l_1_0;
+    factor[1][1] = inv_d_1;
+    factor[1][2] = 0.0;
+    factor[1][3] = 0.0;
+    factor[1][4] = 0.0;
+    factor[1][5] = 0.0;
+    factor[1][6] = 0.0;
+    factor[1][7] = 0.0;
+    factor[1][8] = 0.0;
+    factor[1][9] = 0.0;
+    factor[1][10] = 0.0;
+    factor[1][11] = 0.0;
+    factor[1][12] = 0.0;
+    factor[1][13] = 0.0;
+    factor[2][0] = l_2_0;
+    factor[2][1] = l_2_1;
+    factor[2][2] = inv_d_2;
+    factor[2][3] = 0.0;
+    factor[2][4] = 0.0;
+    factor[2][5] = 0.0;
+    factor[2][6] = 0.0;
+    factor[2][7] = 0.0;
+    factor[2][8] = 0.0;
+    factor[2][9] = 0.0;
+    factor[2][10] = 0.0;
+    factor[2][11] = 0.0;
+    factor[2][12] = 0.0;
+    factor[2][13] = 0.0;
+    factor[3][0] = l_3_0;
+    factor[3][1] = l_3_1;
+    factor[3][2] = l_3_2;
+    factor[3][3] = inv_d_3;
+    factor[3][4] = 0.0;
+    factor[3][5] = 0.0;
+    factor[3][6] = 0.0;
+    factor[3][7] = 0.0;
+    factor[3][8] = 0.0;
+    factor[3][9] = 0.0;
+    factor[3][10] = 0.0;
+    factor[3][11] = 0.0;
+    factor[3][12] = 0.0;
+    factor[3][13] = 0.0;
+    factor[4][0] = l_4_0;
+    factor[4][1] = l_4_1;
+    factor[4][2] = l_4_2;
+    factor[4][3] = l_4_3;
+    factor[4][4] = inv_d_4;
+    factor[4][5] = 0.0;
+    factor[4][6] = 0.0;
+    factor[4][7] = 0.0;
+    factor[4][8] = 0.0;
+    factor[4][9] = 0.0;
+    factor[4][10] = 0.0;
+    factor[4][11] = 0.0;
+    factor[4][12] = 0.0;
+    factor[4][13] = 0.0;
+    factor[5][0] = l_5_0;
+    factor[5][1] = l_5_1;
+    factor[5][2] = l_5_2;
+    factor[5][3] = l_5_3;
+    factor[5][4] = l_5_4;
+    factor[5][5] = inv_d_5;
+    factor[5][6] = 0.0;
+    factor[5][7] = 0.0;
+    factor[5][8] = 0.0;
+    factor[5][9] = 0.0;
+    factor[5][10] = 0.0;
+    factor[5][11] = 0.0;
+    factor[5][12] = 0.0;
+    factor[5][13] = 0.0;
+    factor[6][0] = l_6_0;
+    factor[6][1] = l_6_1;
+    factor[6][2] = l_6_2;
+    factor[6][3] = l_6_3;
+    factor[6][4] = l_6_4;
+    factor[6][5] = l_6_5;
+    factor[6][6] = inv_d_6;
+    factor[6][7] = 0.0;
+    factor[6][8] = 0.0;
+    factor[6][9] = 0.0;
+    factor[6][10] = 0.0;
+    factor[6][11] = 0.0;
+    factor[6][12] = 0.0;
+    factor[6][13] = 0.0;
+    factor[7][0] = l_7_0;
+    factor[7][1] = l_7_1;
+    factor[7][2] = l_7_2;
+    factor[7][3] = l_7_3;
+    factor[7][4] = l_7_4;
+    factor[7][5] = l_7_5;
+    factor[7][6] = l_7_6;
+    factor[7][7] = inv_d_7;
+    factor[7][8] = 0.0;
+    factor[7][9] = 0.0;
+    factor[7][10] = 0.0;
+    factor[7][11] = 0.0;
+    factor[7][12] = 0.0;
+    factor[7][13] = 0.0;
+    factor[8][0] = l_8_0;
+    factor[8][1] = l_8_1;
+    factor[8][2] = l_8_2;
+    factor[8][3] = l_8_3;
+    factor[8][4] = l_8_4;
+    factor[8][5] = l_8_5;
+    factor[8][6] = l_8_6;
+    factor[8][7] = l_8_7;
+    factor[8][8] = inv_d_8;
+    factor[8][9] = 0.0;
+    factor[8][10] = 0.0;
+    factor[8][11] = 0.0;
+    factor[8][12] = 0.0;
+    factor[8][13] = 0.0;
+    factor[9][0] = l_9_0;
+    factor[9][1] = l_9_1;
+    factor[9][2] = l_9_2;
+    factor[9][3] = l_9_3;
+    factor[9][4] = l_9_4;
+    factor[9][5] = l_9_5;
+    factor[9][6] = l_9_6;
+    factor[9][7] = l_9_7;
+    factor[9][8] = l_9_8;
+    factor[9][9] = inv_d_9;
+    factor[9][10] = 0.0;
+    factor[9][11] = 0.0;
+    factor[9][12] = 0.0;
+    factor[9][13] = 0.0;
+    factor[10][0] = l_10_0;
+    factor[10][1] = l_10_1;
+    factor[10][2] = l_10_2;
+    factor[10][3] = l_10_3;
+    factor[10][4] = l_10_4;
+    factor[10][5] = l_10_5;
+    factor[10][6] = l_10_6;
+    factor[10][7] = l_10_7;
+    factor[10][8] = l_10_8;
+    factor[10][9] = l_10_9;
+    factor[10][10] = inv_d_10;
+    factor[10][11] = 0.0;
+    factor[10][12] = 0.0;
+    factor[10][13] = 0.0;
+    factor[11][0] = l_11_0;
+    factor[11][1] = l_11_1;
+    factor[11][2] = l_11_2;
+    factor[11][3] = l_11_3;
+    factor[11][4] = l_11_4;
+    factor[11][5] = l_11_5;
+    factor[11][6] = l_11_6;
+    factor[11][7] = l_11_7;
+    factor[11][8] = l_11_8;
+    factor[11][9] = l_11_9;
+    factor[11][10] = l_11_10;
+    factor[11][11] = inv_d_11;
+    factor[11][12] = 0.0;
+    factor[11][13] = 0.0;
+    factor[12][0] = l_12_0;
+    factor[12][1] = l_12_1;
+    factor[12][2] = l_12_2;
+    factor[12][3] = l_12_3;
+    factor[12][4] = l_12_4;
+    factor[12][5] = l_12_5;
+    factor[12][6] = l_12_6;
+    factor[12][7] = l_12_7;
+    factor[12][8] = l_12_8;
+    factor[12][9] = l_12_9;
+    factor[12][10] = l_12_10;
+    factor[12][11] = l_12_11;
+    factor[12][12] = inv_d_12;
+    factor[12][13] = 0.0;
+    factor[13][0] = l_13_0;
+    factor[13][1] = l_13_1;
+    factor[13][2] = l_13_2;
+    factor[13][3] = l_13_3;
+    factor[13][4] = l_13_4;
+    factor[13][5] = l_13_5;
+    factor[13][6] = l_13_6;
+    factor[13][7] = l_13_7;
+    factor[13][8] = l_13_8;
+    factor[13][9] = l_13_9;
+    factor[13][10] = l_13_10;
+    factor[13][11] = l_13_11;
+    factor[13][12] = 0.0;
+    factor[13][13] = inv_d_13;
 }
 
 /// The suspension's corners one by one: `loads[i] = K δ + C δ̇`, the force of corner `i`'s spring-damper on the platform along the vertical (paper eqs 15-18; `wheel_loads`), and `rows[i] = ∂z_i/∂q`, the vertical row of the Jacobian of its upper point. The corner's part of `C + G` is `-loads[i] rows[i]`: a unilateral corner whose wheel is off the road (its load would be negative) is taken out by adding `loads[i] rows[i]` to `C + G`, or `-loads[i] rows[i]` to `tau`.

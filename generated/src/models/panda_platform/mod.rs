@@ -6,7 +6,7 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 138 fields of `Params`, structural zeros folded
 // Functions: in dynamics.rs, kinematics.rs, each file with the operation counts of its own
-// Content sha256: cbf2eb89d6fc5746afd71f40cb75a8ea448e241667bf7f5e08ddb7d0cf2158d2
+// Content sha256: bc071d603963e31743e0fc6bb35b9221f1ca5b1731199a1ebc7343099246af4f
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `panda_platform` (paper eq. 33), generated from its model file.
 #![allow(clippy::approx_constant)]
@@ -972,6 +972,7 @@ pub use dynamics::{
     dynamics_terms,
     inverse_dynamics,
     forward_dynamics,
+    forward_dynamics_and_factor,
     suspension,
 };
 

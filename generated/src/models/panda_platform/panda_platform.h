@@ -5,7 +5,7 @@
 // URDF: joint `panda_finger_joint2` of arm `arm` is not a coordinate: it follows `arm_panda_finger_joint1` as 1.0 q + 0.0 (<mimic>)
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 138 fields of `Params`, structural zeros folded
-// Content sha256: e5a52c3334c23266dc9e69bf4d53b9f6e3cfd95df1d1de79db9799e73661a80f
+// Content sha256: 6b3509cee4a9b09b3312dd9532e72e3d23c49de80b9cea4cec3984ad8b882bc6
 
 /* The C interface of the model `panda_platform`: H(q) qdd + C(q, qd) + G(q) = Q and what else the
  * model file asks for. Arrays are `double *` to their first element, row-major (the
@@ -264,6 +264,17 @@ int32_t panda_platform_inverse_dynamics(const panda_platform_params *p, const do
  *  qdd (out): 14 doubles.
  */
 int32_t panda_platform_forward_dynamics(const panda_platform_params *p, const double *q, const double *qd, const double *tau, const double *road, const double *road_rate, double *qdd);
+
+/** `forward_dynamics` and the factors of its `H = Lᵀ D L` (unit lower `L`, factored from the last coordinate to the first, skipping the structural zeros): `factor[k][i] = L[k][i]` below the diagonal, `factor[k][k] = 1 / D[k]`, zeros above. More solves with the same `H` (`runtime::solve_with_factor`) then cost `DOF²` multiply-adds each: the `H⁻¹ Jcᵀ` of the constrained dynamics (`runtime::constrained_forward_dynamics`).
+ *  q (in): 14 doubles.
+ *  qd (in): 14 doubles.
+ *  tau (in): 14 doubles.
+ *  road (in): 4 doubles.
+ *  road_rate (in): 4 doubles.
+ *  qdd (out): 14 doubles.
+ *  factor (out): 14 x 14 doubles, row-major (196 in all).
+ */
+int32_t panda_platform_forward_dynamics_and_factor(const panda_platform_params *p, const double *q, const double *qd, const double *tau, const double *road, const double *road_rate, double *qdd, double *factor);
 
 /** The suspension's corners one by one: `loads[i] = K δ + C δ̇`, the force of corner `i`'s spring-damper on the platform along the vertical (paper eqs 15-18; `wheel_loads`), and `rows[i] = ∂z_i/∂q`, the vertical row of the Jacobian of its upper point. The corner's part of `C + G` is `-loads[i] rows[i]`: a unilateral corner whose wheel is off the road (its load would be negative) is taken out by adding `loads[i] rows[i]` to `C + G`, or `-loads[i] rows[i]` to `tau`.
  *  q (in): 14 doubles.

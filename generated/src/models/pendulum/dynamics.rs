@@ -5,18 +5,19 @@
 // Road corners (R = 0): none
 // Parameters: 6 fields of `Params`, structural zeros folded
 // Operation counts:
-//   mass_matrix           1 add     2 mul   0 div   0 sin/cos
-//   velocity_terms        0 add     0 mul   0 div   0 sin/cos
-//   gravity_terms         0 add     3 mul   0 div   1 sin/cos
-//   platform_jacobian     0 add     0 mul   0 div   0 sin/cos
-//   kinetic_energy        1 add     6 mul   0 div   0 sin/cos
-//   potential_energy      0 add     3 mul   0 div   1 sin/cos
-//   dissipation           0 add     0 mul   0 div   0 sin/cos
-//   dynamics_terms        1 add     4 mul   0 div   1 sin/cos
-//   inverse_dynamics      2 add     5 mul   0 div   1 sin/cos
-//   forward_dynamics      2 add     5 mul   1 div   1 sin/cos
-//   suspension            0 add     0 mul   0 div   0 sin/cos
-// Content sha256: f7db703db4db45b7842e3d0137a22f11424f4eea3ffa81226270f1bf0bdb4e5a
+//   mass_matrix                     1 add     2 mul   0 div   0 sin/cos
+//   velocity_terms                  0 add     0 mul   0 div   0 sin/cos
+//   gravity_terms                   0 add     3 mul   0 div   1 sin/cos
+//   platform_jacobian               0 add     0 mul   0 div   0 sin/cos
+//   kinetic_energy                  1 add     6 mul   0 div   0 sin/cos
+//   potential_energy                0 add     3 mul   0 div   1 sin/cos
+//   dissipation                     0 add     0 mul   0 div   0 sin/cos
+//   dynamics_terms                  1 add     4 mul   0 div   1 sin/cos
+//   inverse_dynamics                2 add     5 mul   0 div   1 sin/cos
+//   forward_dynamics                2 add     5 mul   1 div   1 sin/cos
+//   forward_dynamics_and_factor     2 add     5 mul   1 div   1 sin/cos
+//   suspension                      0 add     0 mul   0 div   0 sin/cos
+// Content sha256: 2b29658055228d5f351f704b180361bdb56433ba1aa01c94390fd9cb54a3df26
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -149,6 +150,31 @@ pub fn forward_dynamics(
     let mut x_0 = mul_add(-p.gravity_z * c_arm_q, t0, tau_arm_q);
     x_0 *= inv_d_0;
     qdd[0] = x_0;
+}
+
+/// `forward_dynamics` and the factors of its `H = Lᵀ D L` (unit lower `L`, factored from the last coordinate to the first, skipping the structural zeros): `factor[k][i] = L[k][i]` below the diagonal, `factor[k][k] = 1 / D[k]`, zeros above. More solves with the same `H` (`runtime::solve_with_factor`) then cost `DOF²` multiply-adds each: the `H⁻¹ Jcᵀ` of the constrained dynamics (`runtime::constrained_forward_dynamics`).
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub fn forward_dynamics_and_factor(
+    p: &Params,
+    q: &[f64; DOF],
+    _qd: &[f64; DOF],
+    tau: &[f64; DOF],
+    _road: &[f64; CORNERS],
+    _road_rate: &[f64; CORNERS],
+    qdd: &mut [f64; DOF],
+    factor: &mut [[f64; DOF]; DOF],
+) {
+    let arm_q = q[0];
+    let tau_arm_q = tau[0];
+    let c_arm_q = cos(arm_q);
+    let t0 = p.arm_q_mass * p.arm_q_com_x;
+    let h_0_0 = mul_add(p.arm_q_com_x, t0, p.arm_q_inertia_yy);
+    let inv_d_0 = 1.0 / h_0_0;
+    let mut x_0 = mul_add(-p.gravity_z * c_arm_q, t0, tau_arm_q);
+    x_0 *= inv_d_0;
+    qdd[0] = x_0;
+    factor[0][0] = inv_d_0;
 }
 
 /// The suspension's corners one by one: `loads[i] = K δ + C δ̇`, the force of corner `i`'s spring-damper on the platform along the vertical (paper eqs 15-18; `wheel_loads`), and `rows[i] = ∂z_i/∂q`, the vertical row of the Jacobian of its upper point. The corner's part of `C + G` is `-loads[i] rows[i]`: a unilateral corner whose wheel is off the road (its load would be negative) is taken out by adding `loads[i] rows[i]` to `C + G`, or `-loads[i] rows[i]` to `tau`.

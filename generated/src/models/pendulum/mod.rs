@@ -5,7 +5,7 @@
 // Road corners (R = 0): none
 // Parameters: 6 fields of `Params`, structural zeros folded
 // Functions: in dynamics.rs, kinematics.rs, each file with the operation counts of its own
-// Content sha256: 994e549db582ab033eca1b1b68be008ff00c4a323d029bec241742d6b9b9d3a7
+// Content sha256: 9f27377a5e9eb4eb956b7239b498be870cb8afa75b091ae35a36342778cc3e46
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `pendulum` (paper eq. 33), generated from its model file.
 #![allow(clippy::approx_constant)]
@@ -111,6 +111,7 @@ pub use dynamics::{
     dynamics_terms,
     inverse_dynamics,
     forward_dynamics,
+    forward_dynamics_and_factor,
     suspension,
 };
 

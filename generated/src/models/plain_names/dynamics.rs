@@ -5,18 +5,19 @@
 // Road corners (R = 2): corner_one, corner_two
 // Parameters: 116 fields of `Params`, structural zeros folded
 // Operation counts:
-//   mass_matrix         657 add   787 mul   0 div  24 sin/cos
-//   velocity_terms      687 add   924 mul   0 div  24 sin/cos
-//   gravity_terms       138 add   195 mul   0 div  22 sin/cos
-//   platform_jacobian     0 add     2 mul   0 div   4 sin/cos
-//   kinetic_energy      238 add   318 mul   0 div  24 sin/cos
-//   potential_energy    101 add   125 mul   0 div  22 sin/cos
-//   dissipation          13 add    26 mul   0 div   4 sin/cos
-//   dynamics_terms     1395 add  1798 mul   0 div  24 sin/cos
-//   inverse_dynamics    760 add   967 mul   0 div  24 sin/cos
-//   forward_dynamics   1784 add  2244 mul  15 div  24 sin/cos
-//   suspension           30 add    40 mul   0 div   4 sin/cos
-// Content sha256: 0ff5e28a7646740b2f17e373aae0544cb16cd18ad00b3b7e248eac78840eb47d
+//   mass_matrix                   657 add   787 mul   0 div  24 sin/cos
+//   velocity_terms                687 add   924 mul   0 div  24 sin/cos
+//   gravity_terms                 138 add   195 mul   0 div  22 sin/cos
+//   platform_jacobian               0 add     2 mul   0 div   4 sin/cos
+//   kinetic_energy                238 add   318 mul   0 div  24 sin/cos
+//   potential_energy              101 add   125 mul   0 div  22 sin/cos
+//   dissipation                    13 add    26 mul   0 div   4 sin/cos
+//   dynamics_terms               1395 add  1798 mul   0 div  24 sin/cos
+//   inverse_dynamics              760 add   967 mul   0 div  24 sin/cos
+//   forward_dynamics             1784 add  2244 mul  15 div  24 sin/cos
+//   forward_dynamics_and_factor  1784 add  2244 mul  15 div  24 sin/cos
+//   suspension                     30 add    40 mul   0 div   4 sin/cos
+// Content sha256: ebd75d453a6c0fff78917746682879c1ea0f8134dd414524bc73a3a4b67c6295
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -8904,6 +8905,2772 @@ pub fn forward_dynamics(
     qdd[12] = x_12;
     qdd[13] = x_13;
     qdd[14] = x_14;
+}
+
+/// `forward_dynamics` and the factors of its `H = Lᵀ D L` (unit lower `L`, factored from the last coordinate to the first, skipping the structural zeros): `factor[k][i] = L[k][i]` below the diagonal, `factor[k][k] = 1 / D[k]`, zeros above. More solves with the same `H` (`runtime::solve_with_factor`) then cost `DOF²` multiply-adds each: the `H⁻¹ Jcᵀ` of the constrained dynamics (`runtime::constrained_forward_dynamics`).
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub fn forward_dynamics_and_factor(
+    p: &Params,
+    q: &[f64; DOF],
+    qd: &[f64; DOF],
+    tau: &[f64; DOF],
+    road: &[f64; CORNERS],
+    road_rate: &[f64; CORNERS],
+    qdd: &mut [f64; DOF],
+    factor: &mut [[f64; DOF]; DOF],
+) {
+    let pz = q[2];
+    let ang_a = q[3];
+    let ang_b = q[4];
+    let ang_c = q[5];
+    let arm_a_j = q[6];
+    let arm_b_j = q[7];
+    let arm_c_j = q[8];
+    let arm_d_j = q[9];
+    let arm_e_j = q[10];
+    let arm_f_j = q[11];
+    let arm_g_j = q[12];
+    let arm_h_j = q[13];
+    let arm_i_j = q[14];
+    let pz_dot = qd[2];
+    let ang_a_dot = qd[3];
+    let ang_b_dot = qd[4];
+    let ang_c_dot = qd[5];
+    let arm_a_j_dot = qd[6];
+    let arm_b_j_dot = qd[7];
+    let arm_c_j_dot = qd[8];
+    let arm_d_j_dot = qd[9];
+    let arm_e_j_dot = qd[10];
+    let arm_f_j_dot = qd[11];
+    let arm_g_j_dot = qd[12];
+    let arm_h_j_dot = qd[13];
+    let arm_i_j_dot = qd[14];
+    let h_corner_one = road[0];
+    let h_corner_two = road[1];
+    let hd_corner_one = road_rate[0];
+    let hd_corner_two = road_rate[1];
+    let tau_px = tau[0];
+    let tau_py = tau[1];
+    let tau_pz = tau[2];
+    let tau_ang_a = tau[3];
+    let tau_ang_b = tau[4];
+    let tau_ang_c = tau[5];
+    let tau_arm_a_j = tau[6];
+    let tau_arm_b_j = tau[7];
+    let tau_arm_c_j = tau[8];
+    let tau_arm_d_j = tau[9];
+    let tau_arm_e_j = tau[10];
+    let tau_arm_f_j = tau[11];
+    let tau_arm_g_j = tau[12];
+    let tau_arm_h_j = tau[13];
+    let tau_arm_i_j = tau[14];
+    let (s_ang_a, c_ang_a) = sincos(ang_a);
+    let (s_ang_b, c_ang_b) = sincos(ang_b);
+    let t0 = ang_b_dot * c_ang_b;
+    let t1 = p.gravity_z * s_ang_b;
+    let t2 = c_ang_a * s_ang_b;
+    let t3 = s_ang_a * s_ang_b;
+    let t4 = ang_a_dot * s_ang_b;
+    let (s_ang_c, c_ang_c) = sincos(ang_c);
+    let t5 = c_ang_b * c_ang_c;
+    let t6 = s_ang_b * c_ang_c;
+    let t7 = c_ang_a * c_ang_c;
+    let t8 = s_ang_a * c_ang_c;
+    let t9 = c_ang_b * s_ang_c;
+    let t10 = s_ang_b * s_ang_c;
+    let t11 = c_ang_a * s_ang_c;
+    let t12 = s_ang_a * s_ang_c;
+    let w_platform_x = mul_add(ang_a_dot, -t9, ang_b_dot * c_ang_c);
+    let t13 = w_platform_x * w_platform_x;
+    let w_platform_z = mul_add(ang_a_dot, t5, ang_b_dot * s_ang_c);
+    let t14 = w_platform_x * w_platform_z;
+    let w_platform_y = t4 + ang_c_dot;
+    let t15 = w_platform_z * w_platform_y;
+    let t16 = w_platform_y * w_platform_y;
+    let t17 = p.gravity_z * t9;
+    let t18 = p.gravity_z * t5;
+    let t19 = p.arm_a_mount_z * p.arm_a_mount_z;
+    let t20 = mul_add(w_platform_z, -p.arm_a_mount_y, w_platform_y * p.arm_a_mount_z);
+    let t21 = mul_add(w_platform_x, -p.arm_a_mount_z, w_platform_z * p.arm_a_mount_x);
+    let t22 = mul_add(w_platform_y, -p.arm_a_mount_x, w_platform_x * p.arm_a_mount_y);
+    let (s_arm_a_j, c_arm_a_j) = sincos(arm_a_j);
+    let w_arm_a_j_x = mul_add(w_platform_y, s_arm_a_j, w_platform_x * c_arm_a_j);
+    let w_arm_a_j_y = mul_add(w_platform_x, -s_arm_a_j, w_platform_y * c_arm_a_j);
+    let t23 = w_arm_a_j_x * w_arm_a_j_y;
+    let w_arm_a_j_z = w_platform_z + arm_a_j_dot;
+    let t24 = w_arm_a_j_x * w_arm_a_j_z;
+    let t25 = w_arm_a_j_y * w_arm_a_j_z;
+    let t26 = p.arm_a_mount_x * p.arm_a_j_mass;
+    let t27 = p.arm_a_mount_y * p.arm_a_j_mass;
+    let t28 = p.arm_a_j_origin_z * p.arm_a_j_mass;
+    let t29 = c_arm_a_j * p.arm_a_j_mass;
+    let t30 = s_arm_a_j * p.arm_a_j_mass;
+    let t31 = p.arm_a_j_mass * p.arm_a_j_com_x;
+    let t32 = p.arm_a_j_mass * p.arm_a_j_com_y;
+    let t33 = p.arm_a_j_mass * p.arm_a_j_com_z;
+    let t34 = p.arm_b_mount_y * p.arm_b_mount_y;
+    let t35 = mul_add(w_platform_z, -p.arm_b_mount_y, w_platform_y * p.arm_b_mount_z);
+    let t36 = mul_add(w_platform_x, -p.arm_b_mount_z, w_platform_z * p.arm_b_mount_x);
+    let t37 = mul_add(w_platform_y, -p.arm_b_mount_x, w_platform_x * p.arm_b_mount_y);
+    let (s_arm_b_j, c_arm_b_j) = sincos(arm_b_j);
+    let w_arm_b_j_x = mul_add(w_platform_z, -s_arm_b_j, w_platform_x * c_arm_b_j);
+    let w_arm_b_j_z = mul_add(w_platform_z, c_arm_b_j, w_platform_x * s_arm_b_j);
+    let t38 = w_arm_b_j_x * w_arm_b_j_z;
+    let w_arm_b_j_y = w_platform_y + arm_b_j_dot;
+    let t39 = w_arm_b_j_x * w_arm_b_j_y;
+    let t40 = w_arm_b_j_z * w_arm_b_j_y;
+    let t41 = p.arm_b_mount_x * p.arm_b_j_mass;
+    let t42 = p.arm_b_mount_z * p.arm_b_j_mass;
+    let t43 = p.arm_b_j_origin_z * p.arm_b_j_mass;
+    let t44 = c_arm_b_j * p.arm_b_j_mass;
+    let t45 = s_arm_b_j * p.arm_b_j_mass;
+    let t46 = p.arm_b_j_mass * p.arm_b_j_com_x;
+    let t47 = p.arm_b_j_mass * p.arm_b_j_com_y;
+    let t48 = p.arm_b_j_mass * p.arm_b_j_com_z;
+    let t49 = p.arm_c_mount_x * p.arm_c_mount_x;
+    let t50 = mul_add(w_platform_z, -p.arm_c_mount_y, w_platform_y * p.arm_c_mount_z);
+    let t51 = mul_add(w_platform_x, -p.arm_c_mount_z, w_platform_z * p.arm_c_mount_x);
+    let t52 = mul_add(w_platform_y, -p.arm_c_mount_x, w_platform_x * p.arm_c_mount_y);
+    let (s_arm_c_j, c_arm_c_j) = sincos(arm_c_j);
+    let w_arm_c_j_y = mul_add(w_platform_z, s_arm_c_j, w_platform_y * c_arm_c_j);
+    let w_arm_c_j_z = mul_add(w_platform_y, -s_arm_c_j, w_platform_z * c_arm_c_j);
+    let t53 = w_arm_c_j_y * w_arm_c_j_z;
+    let w_arm_c_j_x = w_platform_x + arm_c_j_dot;
+    let t54 = w_arm_c_j_y * w_arm_c_j_x;
+    let t55 = w_arm_c_j_z * w_arm_c_j_x;
+    let t56 = p.arm_c_mount_y * p.arm_c_j_mass;
+    let t57 = p.arm_c_mount_z * p.arm_c_j_mass;
+    let t58 = p.arm_c_j_origin_z * p.arm_c_j_mass;
+    let t59 = c_arm_c_j * p.arm_c_j_mass;
+    let t60 = s_arm_c_j * p.arm_c_j_mass;
+    let t61 = p.arm_c_j_mass * p.arm_c_j_com_x;
+    let t62 = p.arm_c_j_mass * p.arm_c_j_com_y;
+    let t63 = p.arm_c_j_mass * p.arm_c_j_com_z;
+    let t64 = p.arm_d_mount_z * p.arm_d_mount_z;
+    let t65 = mul_add(w_platform_z, -p.arm_d_mount_y, w_platform_y * p.arm_d_mount_z);
+    let t66 = mul_add(w_platform_x, -p.arm_d_mount_z, w_platform_z * p.arm_d_mount_x);
+    let t67 = mul_add(w_platform_y, -p.arm_d_mount_x, w_platform_x * p.arm_d_mount_y);
+    let (s_arm_d_j, c_arm_d_j) = sincos(arm_d_j);
+    let w_arm_d_j_x = mul_add(w_platform_y, s_arm_d_j, w_platform_x * c_arm_d_j);
+    let w_arm_d_j_y = mul_add(w_platform_x, -s_arm_d_j, w_platform_y * c_arm_d_j);
+    let t68 = w_arm_d_j_x * w_arm_d_j_y;
+    let w_arm_d_j_z = w_platform_z + arm_d_j_dot;
+    let t69 = w_arm_d_j_x * w_arm_d_j_z;
+    let t70 = w_arm_d_j_y * w_arm_d_j_z;
+    let t71 = p.arm_d_mount_x * p.arm_d_j_mass;
+    let t72 = p.arm_d_mount_y * p.arm_d_j_mass;
+    let t73 = p.arm_d_j_origin_z * p.arm_d_j_mass;
+    let t74 = c_arm_d_j * p.arm_d_j_mass;
+    let t75 = s_arm_d_j * p.arm_d_j_mass;
+    let t76 = p.arm_d_j_mass * p.arm_d_j_com_x;
+    let t77 = p.arm_d_j_mass * p.arm_d_j_com_y;
+    let t78 = p.arm_d_j_mass * p.arm_d_j_com_z;
+    let t79 = p.arm_e_mount_y * p.arm_e_mount_y;
+    let t80 = mul_add(w_platform_z, -p.arm_e_mount_y, w_platform_y * p.arm_e_mount_z);
+    let (s_arm_e_j, c_arm_e_j) = sincos(arm_e_j);
+    let w_arm_e_j_x = mul_add(w_platform_z, -s_arm_e_j, w_platform_x * c_arm_e_j);
+    let w_arm_e_j_z = mul_add(w_platform_z, c_arm_e_j, w_platform_x * s_arm_e_j);
+    let t81 = w_arm_e_j_x * w_arm_e_j_z;
+    let w_arm_e_j_y = w_platform_y + arm_e_j_dot;
+    let t82 = w_arm_e_j_x * w_arm_e_j_y;
+    let t83 = w_arm_e_j_z * w_arm_e_j_y;
+    let t84 = p.arm_e_mount_z * p.arm_e_j_mass;
+    let t85 = p.arm_e_j_origin_z * p.arm_e_j_mass;
+    let t86 = c_arm_e_j * p.arm_e_j_mass;
+    let t87 = s_arm_e_j * p.arm_e_j_mass;
+    let t88 = p.arm_e_j_mass * p.arm_e_j_com_x;
+    let t89 = p.arm_e_j_mass * p.arm_e_j_com_y;
+    let t90 = p.arm_e_j_mass * p.arm_e_j_com_z;
+    let t91 = p.arm_f_mount_x * p.arm_f_mount_x;
+    let t92 = mul_add(w_platform_z, -p.arm_f_mount_y, w_platform_y * p.arm_f_mount_z);
+    let t93 = mul_add(w_platform_x, -p.arm_f_mount_z, w_platform_z * p.arm_f_mount_x);
+    let t94 = mul_add(w_platform_y, -p.arm_f_mount_x, w_platform_x * p.arm_f_mount_y);
+    let (s_arm_f_j, c_arm_f_j) = sincos(arm_f_j);
+    let w_arm_f_j_y = mul_add(w_platform_z, s_arm_f_j, w_platform_y * c_arm_f_j);
+    let w_arm_f_j_z = mul_add(w_platform_y, -s_arm_f_j, w_platform_z * c_arm_f_j);
+    let t95 = w_arm_f_j_y * w_arm_f_j_z;
+    let w_arm_f_j_x = w_platform_x + arm_f_j_dot;
+    let t96 = w_arm_f_j_y * w_arm_f_j_x;
+    let t97 = w_arm_f_j_z * w_arm_f_j_x;
+    let t98 = p.arm_f_mount_y * p.arm_f_j_mass;
+    let t99 = p.arm_f_mount_z * p.arm_f_j_mass;
+    let t100 = p.arm_f_j_origin_z * p.arm_f_j_mass;
+    let t101 = c_arm_f_j * p.arm_f_j_mass;
+    let t102 = s_arm_f_j * p.arm_f_j_mass;
+    let t103 = p.arm_f_j_mass * p.arm_f_j_com_x;
+    let t104 = p.arm_f_j_mass * p.arm_f_j_com_y;
+    let t105 = p.arm_f_j_mass * p.arm_f_j_com_z;
+    let t106 = p.arm_g_mount_z * p.arm_g_mount_z;
+    let t107 = mul_add(w_platform_z, -p.arm_g_mount_y, w_platform_y * p.arm_g_mount_z);
+    let t108 = mul_add(w_platform_x, -p.arm_g_mount_z, w_platform_z * p.arm_g_mount_x);
+    let t109 = mul_add(w_platform_y, -p.arm_g_mount_x, w_platform_x * p.arm_g_mount_y);
+    let (s_arm_g_j, c_arm_g_j) = sincos(arm_g_j);
+    let w_arm_g_j_x = mul_add(w_platform_y, s_arm_g_j, w_platform_x * c_arm_g_j);
+    let w_arm_g_j_y = mul_add(w_platform_x, -s_arm_g_j, w_platform_y * c_arm_g_j);
+    let t110 = w_arm_g_j_x * w_arm_g_j_y;
+    let w_arm_g_j_z = w_platform_z + arm_g_j_dot;
+    let t111 = w_arm_g_j_x * w_arm_g_j_z;
+    let t112 = w_arm_g_j_y * w_arm_g_j_z;
+    let t113 = p.arm_g_mount_x * p.arm_g_j_mass;
+    let t114 = p.arm_g_mount_y * p.arm_g_j_mass;
+    let t115 = p.arm_g_j_origin_z * p.arm_g_j_mass;
+    let t116 = c_arm_g_j * p.arm_g_j_mass;
+    let t117 = s_arm_g_j * p.arm_g_j_mass;
+    let t118 = p.arm_g_j_mass * p.arm_g_j_com_x;
+    let t119 = p.arm_g_j_mass * p.arm_g_j_com_y;
+    let t120 = p.arm_g_j_mass * p.arm_g_j_com_z;
+    let t121 = p.arm_h_mount_y * p.arm_h_mount_y;
+    let t122 = mul_add(w_platform_z, -p.arm_h_mount_y, w_platform_y * p.arm_h_mount_z);
+    let t123 = mul_add(w_platform_x, -p.arm_h_mount_z, w_platform_z * p.arm_h_mount_x);
+    let t124 = mul_add(w_platform_y, -p.arm_h_mount_x, w_platform_x * p.arm_h_mount_y);
+    let (s_arm_h_j, c_arm_h_j) = sincos(arm_h_j);
+    let w_arm_h_j_x = mul_add(w_platform_z, -s_arm_h_j, w_platform_x * c_arm_h_j);
+    let w_arm_h_j_z = mul_add(w_platform_z, c_arm_h_j, w_platform_x * s_arm_h_j);
+    let t125 = w_arm_h_j_x * w_arm_h_j_z;
+    let w_arm_h_j_y = w_platform_y + arm_h_j_dot;
+    let t126 = w_arm_h_j_x * w_arm_h_j_y;
+    let t127 = w_arm_h_j_z * w_arm_h_j_y;
+    let t128 = p.arm_h_mount_x * p.arm_h_j_mass;
+    let t129 = p.arm_h_mount_z * p.arm_h_j_mass;
+    let t130 = p.arm_h_j_origin_z * p.arm_h_j_mass;
+    let t131 = c_arm_h_j * p.arm_h_j_mass;
+    let t132 = s_arm_h_j * p.arm_h_j_mass;
+    let t133 = p.arm_h_j_mass * p.arm_h_j_com_x;
+    let t134 = p.arm_h_j_mass * p.arm_h_j_com_y;
+    let t135 = p.arm_h_j_mass * p.arm_h_j_com_z;
+    let t136 = p.arm_i_mount_x * p.arm_i_mount_x;
+    let t137 = mul_add(w_platform_z, -p.arm_i_mount_y, w_platform_y * p.arm_i_mount_z);
+    let t138 = mul_add(w_platform_x, -p.arm_i_mount_z, w_platform_z * p.arm_i_mount_x);
+    let t139 = mul_add(w_platform_y, -p.arm_i_mount_x, w_platform_x * p.arm_i_mount_y);
+    let (s_arm_i_j, c_arm_i_j) = sincos(arm_i_j);
+    let w_arm_i_j_y = mul_add(w_platform_z, s_arm_i_j, w_platform_y * c_arm_i_j);
+    let w_arm_i_j_z = mul_add(w_platform_y, -s_arm_i_j, w_platform_z * c_arm_i_j);
+    let t140 = w_arm_i_j_y * w_arm_i_j_z;
+    let w_arm_i_j_x = w_platform_x + arm_i_j_dot;
+    let t141 = w_arm_i_j_y * w_arm_i_j_x;
+    let t142 = w_arm_i_j_z * w_arm_i_j_x;
+    let t143 = p.arm_i_mount_y * p.arm_i_j_mass;
+    let t144 = p.arm_i_mount_z * p.arm_i_j_mass;
+    let t145 = p.arm_i_j_origin_z * p.arm_i_j_mass;
+    let t146 = c_arm_i_j * p.arm_i_j_mass;
+    let t147 = s_arm_i_j * p.arm_i_j_mass;
+    let t148 = p.arm_i_j_mass * p.arm_i_j_com_x;
+    let t149 = p.arm_i_j_mass * p.arm_i_j_com_y;
+    let t150 = p.arm_i_j_mass * p.arm_i_j_com_z;
+    let t151 = mul_add(w_arm_a_j_z, -p.arm_a_j_com_y, w_arm_a_j_y * p.arm_a_j_com_z);
+    let t152 = mul_add(w_arm_a_j_x, -p.arm_a_j_com_z, w_arm_a_j_z * p.arm_a_j_com_x);
+    let t153 = mul_add(w_arm_a_j_y, -p.arm_a_j_com_x, w_arm_a_j_x * p.arm_a_j_com_y);
+    let t154 = mul_add(w_arm_b_j_z, -p.arm_b_j_com_y, w_arm_b_j_y * p.arm_b_j_com_z);
+    let t155 = mul_add(w_arm_b_j_x, -p.arm_b_j_com_z, w_arm_b_j_z * p.arm_b_j_com_x);
+    let t156 = mul_add(w_arm_b_j_y, -p.arm_b_j_com_x, w_arm_b_j_x * p.arm_b_j_com_y);
+    let t157 = mul_add(w_arm_c_j_z, -p.arm_c_j_com_y, w_arm_c_j_y * p.arm_c_j_com_z);
+    let t158 = mul_add(w_arm_c_j_x, -p.arm_c_j_com_z, w_arm_c_j_z * p.arm_c_j_com_x);
+    let t159 = mul_add(w_arm_c_j_y, -p.arm_c_j_com_x, w_arm_c_j_x * p.arm_c_j_com_y);
+    let t160 = mul_add(w_arm_d_j_z, -p.arm_d_j_com_y, w_arm_d_j_y * p.arm_d_j_com_z);
+    let t161 = mul_add(w_arm_d_j_x, -p.arm_d_j_com_z, w_arm_d_j_z * p.arm_d_j_com_x);
+    let t162 = mul_add(w_arm_d_j_y, -p.arm_d_j_com_x, w_arm_d_j_x * p.arm_d_j_com_y);
+    let t163 = mul_add(w_arm_e_j_z, -p.arm_e_j_com_y, w_arm_e_j_y * p.arm_e_j_com_z);
+    let t164 = mul_add(w_arm_e_j_x, -p.arm_e_j_com_z, w_arm_e_j_z * p.arm_e_j_com_x);
+    let t165 = mul_add(w_arm_e_j_y, -p.arm_e_j_com_x, w_arm_e_j_x * p.arm_e_j_com_y);
+    let t166 = mul_add(w_arm_f_j_z, -p.arm_f_j_com_y, w_arm_f_j_y * p.arm_f_j_com_z);
+    let t167 = mul_add(w_arm_f_j_x, -p.arm_f_j_com_z, w_arm_f_j_z * p.arm_f_j_com_x);
+    let t168 = mul_add(w_arm_f_j_y, -p.arm_f_j_com_x, w_arm_f_j_x * p.arm_f_j_com_y);
+    let t169 = mul_add(w_arm_g_j_z, -p.arm_g_j_com_y, w_arm_g_j_y * p.arm_g_j_com_z);
+    let t170 = mul_add(w_arm_g_j_x, -p.arm_g_j_com_z, w_arm_g_j_z * p.arm_g_j_com_x);
+    let t171 = mul_add(w_arm_g_j_y, -p.arm_g_j_com_x, w_arm_g_j_x * p.arm_g_j_com_y);
+    let t172 = mul_add(w_arm_h_j_z, -p.arm_h_j_com_y, w_arm_h_j_y * p.arm_h_j_com_z);
+    let t173 = mul_add(w_arm_h_j_x, -p.arm_h_j_com_z, w_arm_h_j_z * p.arm_h_j_com_x);
+    let t174 = mul_add(w_arm_h_j_y, -p.arm_h_j_com_x, w_arm_h_j_x * p.arm_h_j_com_y);
+    let t175 = mul_add(w_arm_i_j_z, -p.arm_i_j_com_y, w_arm_i_j_y * p.arm_i_j_com_z);
+    let t176 = mul_add(w_arm_i_j_x, -p.arm_i_j_com_z, w_arm_i_j_z * p.arm_i_j_com_x);
+    let t177 = mul_add(w_arm_i_j_y, -p.arm_i_j_com_x, w_arm_i_j_x * p.arm_i_j_com_y);
+    let t178 = p.corner_one_stiffness * (-(pz
+                + mul_add(
+                    p.corner_one_point_x,
+                    -t9,
+                    mul_add(p.corner_one_point_z, t5, s_ang_b * p.corner_one_point_y),
+                ))
+            + p.corner_one_free_length + h_corner_one);
+    let t179 = p.corner_one_damping * (hd_corner_one
+            - (pz_dot
+                    + (mul_add(
+                            p.corner_one_point_y,
+                            t0,
+                            mul_add(
+                                ang_c_dot * p.corner_one_point_z,
+                                -t9,
+                                -ang_b_dot * p.corner_one_point_z * t6,
+                            ),
+                        )
+                            - mul_add(
+                                ang_b_dot * p.corner_one_point_x,
+                                -t10,
+                                ang_c_dot * p.corner_one_point_x * t5,
+                            ))));
+    let t180 = p.corner_two_stiffness * (-(pz
+                + mul_add(
+                    p.corner_two_point_x,
+                    -t9,
+                    mul_add(p.corner_two_point_z, t5, s_ang_b * p.corner_two_point_y),
+                ))
+            + p.corner_two_free_length + h_corner_two);
+    let t181 = p.corner_two_damping * (hd_corner_two
+            - (pz_dot
+                    + (mul_add(
+                            p.corner_two_point_y,
+                            t0,
+                            mul_add(
+                                ang_c_dot * p.corner_two_point_z,
+                                -t9,
+                                -ang_b_dot * p.corner_two_point_z * t6,
+                            ),
+                        )
+                            - mul_add(
+                                ang_b_dot * p.corner_two_point_x,
+                                -t10,
+                                ang_c_dot * p.corner_two_point_x * t5,
+                            ))));
+    let t182 = mul_add(s_arm_a_j, -t31, -c_arm_a_j * t32);
+    let t183 = mul_add(s_arm_a_j, -t32, c_arm_a_j * t31);
+    let t184 = mul_add(t182, t10, c_ang_b * t183);
+    let t185 = p.arm_a_mount_x * t183;
+    let t186 = p.arm_a_j_com_z * t32;
+    let t187 = p.arm_a_j_com_z * t31;
+    let t188 = mul_add(s_arm_b_j, -t48, -c_arm_b_j * t46);
+    let t189 = mul_add(c_arm_b_j, t48, -s_arm_b_j * t46);
+    let t190 = mul_add(c_ang_c, t189, s_ang_c * t188);
+    let t191 = mul_add(s_ang_c, -t189, c_ang_c * t188);
+    let t192 = p.arm_b_j_com_z * t47;
+    let t193 = p.arm_b_j_com_x * t47;
+    let t194 = p.arm_b_j_origin_z * t189;
+    let t195 = mul_add(s_arm_c_j, -t63, c_arm_c_j * t62);
+    let t196 = mul_add(s_arm_c_j, -t62, -c_arm_c_j * t63);
+    let t197 = mul_add(t195, -t6, c_ang_b * t196);
+    let t198 = p.arm_c_j_com_z * t61;
+    let t199 = p.arm_c_j_com_y * t61;
+    let t200 = p.arm_c_mount_y * t195;
+    let t201 = mul_add(s_arm_d_j, -t76, -c_arm_d_j * t77);
+    let t202 = mul_add(s_arm_d_j, -t77, c_arm_d_j * t76);
+    let t203 = mul_add(t201, t10, c_ang_b * t202);
+    let t204 = p.arm_d_mount_x * t202;
+    let t205 = p.arm_d_j_com_z * t77;
+    let t206 = p.arm_d_j_com_z * t76;
+    let t207 = mul_add(s_arm_e_j, -t90, -c_arm_e_j * t88);
+    let t208 = mul_add(c_arm_e_j, t90, -s_arm_e_j * t88);
+    let t209 = mul_add(c_ang_c, t208, s_ang_c * t207);
+    let t210 = mul_add(s_ang_c, -t208, c_ang_c * t207);
+    let t211 = p.arm_e_j_com_z * t89;
+    let t212 = p.arm_e_j_com_x * t89;
+    let t213 = p.arm_e_j_origin_z * t208;
+    let t214 = mul_add(s_arm_f_j, -t105, c_arm_f_j * t104);
+    let t215 = mul_add(s_arm_f_j, -t104, -c_arm_f_j * t105);
+    let t216 = mul_add(t214, -t6, c_ang_b * t215);
+    let t217 = p.arm_f_j_com_z * t103;
+    let t218 = p.arm_f_j_com_y * t103;
+    let t219 = p.arm_f_mount_y * t214;
+    let t220 = mul_add(s_arm_g_j, -t118, -c_arm_g_j * t119);
+    let t221 = mul_add(s_arm_g_j, -t119, c_arm_g_j * t118);
+    let t222 = mul_add(t220, t10, c_ang_b * t221);
+    let t223 = p.arm_g_mount_x * t221;
+    let t224 = p.arm_g_j_com_z * t119;
+    let t225 = p.arm_g_j_com_z * t118;
+    let t226 = mul_add(s_arm_h_j, -t135, -c_arm_h_j * t133);
+    let t227 = mul_add(c_arm_h_j, t135, -s_arm_h_j * t133);
+    let t228 = mul_add(c_ang_c, t227, s_ang_c * t226);
+    let t229 = mul_add(s_ang_c, -t227, c_ang_c * t226);
+    let t230 = p.arm_h_j_com_z * t134;
+    let t231 = p.arm_h_j_com_x * t134;
+    let t232 = p.arm_h_j_origin_z * t227;
+    let t233 = mul_add(s_arm_i_j, -t150, c_arm_i_j * t149);
+    let t234 = mul_add(s_arm_i_j, -t149, -c_arm_i_j * t150);
+    let t235 = mul_add(t233, -t6, c_ang_b * t234);
+    let t236 = p.arm_i_j_com_z * t148;
+    let t237 = p.arm_i_j_com_y * t148;
+    let t238 = p.arm_i_mount_y * t233;
+    let t239 = p.arm_a_j_mass * mul_add(
+        p.arm_a_j_com_z,
+        p.arm_a_j_com_z,
+        mul_add(p.arm_a_j_com_y, p.arm_a_j_com_y, p.arm_a_j_com_x * p.arm_a_j_com_x),
+    );
+    let t240 = mul_add(p.arm_a_j_com_x, -t31, p.arm_a_j_inertia_xx) + t239;
+    let t241 = p.arm_a_j_com_y * t31;
+    let t242 = mul_add(p.arm_a_j_com_y, -t32, p.arm_a_j_inertia_yy) + t239;
+    let t243 = mul_add(p.arm_a_j_com_z, -t33, p.arm_a_j_inertia_zz + t239);
+    let t244 = p.arm_b_j_mass * mul_add(
+        p.arm_b_j_com_z,
+        p.arm_b_j_com_z,
+        mul_add(p.arm_b_j_com_y, p.arm_b_j_com_y, p.arm_b_j_com_x * p.arm_b_j_com_x),
+    );
+    let t245 = mul_add(p.arm_b_j_com_x, -t46, p.arm_b_j_inertia_xx) + t244;
+    let t246 = p.arm_b_j_com_z * t46;
+    let t247 = mul_add(p.arm_b_j_com_y, -t47, p.arm_b_j_inertia_yy + t244);
+    let t248 = mul_add(p.arm_b_j_com_z, -t48, p.arm_b_j_inertia_zz) + t244;
+    let t249 = p.arm_c_j_mass * mul_add(
+        p.arm_c_j_com_z,
+        p.arm_c_j_com_z,
+        mul_add(p.arm_c_j_com_y, p.arm_c_j_com_y, p.arm_c_j_com_x * p.arm_c_j_com_x),
+    );
+    let t250 = mul_add(p.arm_c_j_com_x, -t61, p.arm_c_j_inertia_xx) + t249;
+    let t251 = mul_add(p.arm_c_j_com_y, -t62, p.arm_c_j_inertia_yy) + t249;
+    let t252 = p.arm_c_j_com_z * t62;
+    let t253 = mul_add(p.arm_c_j_com_z, -t63, p.arm_c_j_inertia_zz) + t249;
+    let t254 = p.arm_d_j_mass * mul_add(
+        p.arm_d_j_com_z,
+        p.arm_d_j_com_z,
+        mul_add(p.arm_d_j_com_y, p.arm_d_j_com_y, p.arm_d_j_com_x * p.arm_d_j_com_x),
+    );
+    let t255 = mul_add(p.arm_d_j_com_x, -t76, p.arm_d_j_inertia_xx) + t254;
+    let t256 = p.arm_d_j_com_y * t76;
+    let t257 = mul_add(p.arm_d_j_com_y, -t77, p.arm_d_j_inertia_yy) + t254;
+    let t258 = mul_add(p.arm_d_j_com_z, -t78, p.arm_d_j_inertia_zz + t254);
+    let t259 = p.arm_e_j_mass * mul_add(
+        p.arm_e_j_com_z,
+        p.arm_e_j_com_z,
+        mul_add(p.arm_e_j_com_y, p.arm_e_j_com_y, p.arm_e_j_com_x * p.arm_e_j_com_x),
+    );
+    let t260 = mul_add(p.arm_e_j_com_x, -t88, p.arm_e_j_inertia_xx) + t259;
+    let t261 = p.arm_e_j_com_z * t88;
+    let t262 = mul_add(p.arm_e_j_com_y, -t89, p.arm_e_j_inertia_yy + t259);
+    let t263 = mul_add(p.arm_e_j_com_z, -t90, p.arm_e_j_inertia_zz) + t259;
+    let t264 = p.arm_f_j_mass * mul_add(
+        p.arm_f_j_com_z,
+        p.arm_f_j_com_z,
+        mul_add(p.arm_f_j_com_y, p.arm_f_j_com_y, p.arm_f_j_com_x * p.arm_f_j_com_x),
+    );
+    let t265 = mul_add(p.arm_f_j_com_x, -t103, p.arm_f_j_inertia_xx) + t264;
+    let t266 = mul_add(p.arm_f_j_com_y, -t104, p.arm_f_j_inertia_yy) + t264;
+    let t267 = p.arm_f_j_com_z * t104;
+    let t268 = mul_add(p.arm_f_j_com_z, -t105, p.arm_f_j_inertia_zz) + t264;
+    let t269 = p.arm_g_j_mass * mul_add(
+        p.arm_g_j_com_z,
+        p.arm_g_j_com_z,
+        mul_add(p.arm_g_j_com_y, p.arm_g_j_com_y, p.arm_g_j_com_x * p.arm_g_j_com_x),
+    );
+    let t270 = mul_add(p.arm_g_j_com_x, -t118, p.arm_g_j_inertia_xx) + t269;
+    let t271 = p.arm_g_j_com_y * t118;
+    let t272 = mul_add(p.arm_g_j_com_y, -t119, p.arm_g_j_inertia_yy) + t269;
+    let t273 = mul_add(p.arm_g_j_com_z, -t120, p.arm_g_j_inertia_zz + t269);
+    let t274 = p.arm_h_j_mass * mul_add(
+        p.arm_h_j_com_z,
+        p.arm_h_j_com_z,
+        mul_add(p.arm_h_j_com_y, p.arm_h_j_com_y, p.arm_h_j_com_x * p.arm_h_j_com_x),
+    );
+    let t275 = mul_add(p.arm_h_j_com_x, -t133, p.arm_h_j_inertia_xx) + t274;
+    let t276 = p.arm_h_j_com_z * t133;
+    let t277 = mul_add(p.arm_h_j_com_y, -t134, p.arm_h_j_inertia_yy + t274);
+    let t278 = mul_add(p.arm_h_j_com_z, -t135, p.arm_h_j_inertia_zz) + t274;
+    let t279 = p.arm_i_j_mass * mul_add(
+        p.arm_i_j_com_z,
+        p.arm_i_j_com_z,
+        mul_add(p.arm_i_j_com_y, p.arm_i_j_com_y, p.arm_i_j_com_x * p.arm_i_j_com_x),
+    );
+    let t280 = mul_add(p.arm_i_j_com_x, -t148, p.arm_i_j_inertia_xx) + t279;
+    let t281 = mul_add(p.arm_i_j_com_y, -t149, p.arm_i_j_inertia_yy) + t279;
+    let t282 = p.arm_i_j_com_z * t149;
+    let t283 = mul_add(p.arm_i_j_com_z, -t150, p.arm_i_j_inertia_zz) + t279;
+    let t284 = -t234;
+    let t285 = mul_add(p.arm_i_mount_x, t233, -mul_add(s_arm_i_j, t236, -c_arm_i_j * t237));
+    let t286 = s_arm_i_j * t282;
+    let t287 = mul_add(c_arm_i_j, t281, t286);
+    let t288 = c_arm_i_j * t282;
+    let t289 = mul_add(s_arm_i_j, -t283, -t288);
+    let t290 = mul_add(s_arm_i_j, -t237, -c_arm_i_j * t236);
+    let t291 = mul_add(2.0 * p.arm_i_j_origin_z, t284, p.arm_i_j_origin_z * t145);
+    let t292 = t145 + t284;
+    let t293 = p.arm_i_mount_x * t148;
+    let t294 = p.arm_i_mount_z * t292;
+    let t295 = mul_add(
+        2.0,
+        t238 + t293 + t294,
+        p.arm_i_j_mass * mul_add(
+            p.arm_i_mount_z,
+            p.arm_i_mount_z,
+            mul_add(p.arm_i_mount_y, p.arm_i_mount_y, t136),
+        ),
+    );
+    let t296 = -t226;
+    let t297 = s_arm_h_j * t276;
+    let t298 = mul_add(c_arm_h_j, t275, -t297);
+    let t299 = mul_add(c_arm_h_j, -t231, -s_arm_h_j * t230);
+    let t300 = c_arm_h_j * t276;
+    let t301 = mul_add(s_arm_h_j, t278, -t300);
+    let t302 = mul_add(s_arm_h_j, t231, -c_arm_h_j * t230);
+    let t303 = mul_add(2.0, t232, p.arm_h_j_origin_z * t130);
+    let t304 = t130 + t227;
+    let t305 = p.arm_h_mount_x * t296;
+    let t306 = p.arm_h_mount_y * t134;
+    let t307 = p.arm_h_mount_z * t304;
+    let t308 = mul_add(
+        2.0,
+        t305 + t306 + t307,
+        p.arm_h_j_mass * mul_add(
+            p.arm_h_mount_z,
+            p.arm_h_mount_z,
+            mul_add(p.arm_h_mount_x, p.arm_h_mount_x, t121),
+        ),
+    );
+    let t309 = -t220;
+    let t310 = s_arm_g_j * t271;
+    let t311 = mul_add(c_arm_g_j, t270, t310);
+    let t312 = c_arm_g_j * t271;
+    let t313 = mul_add(s_arm_g_j, -t272, -t312);
+    let t314 = mul_add(s_arm_g_j, -t225, -c_arm_g_j * t224);
+    let t315 = mul_add(2.0 * p.arm_g_j_origin_z, t120, p.arm_g_j_origin_z * t115);
+    let t316 = mul_add(
+        p.arm_g_mount_z,
+        t221,
+        -mul_add(-p.arm_g_j_origin_z, t221, mul_add(s_arm_g_j, t224, -c_arm_g_j * t225)),
+    );
+    let t317 = t120 + t115;
+    let t318 = p.arm_g_mount_y * t309;
+    let t319 = p.arm_g_mount_z * t317;
+    let t320 = mul_add(
+        2.0,
+        t223 + t318 + t319,
+        p.arm_g_j_mass * mul_add(
+            p.arm_g_mount_y,
+            p.arm_g_mount_y,
+            mul_add(p.arm_g_mount_x, p.arm_g_mount_x, t106),
+        ),
+    );
+    let t321 = -t215;
+    let t322 = mul_add(p.arm_f_mount_x, t214, -mul_add(s_arm_f_j, t217, -c_arm_f_j * t218));
+    let t323 = s_arm_f_j * t267;
+    let t324 = mul_add(c_arm_f_j, t266, t323);
+    let t325 = c_arm_f_j * t267;
+    let t326 = mul_add(s_arm_f_j, -t268, -t325);
+    let t327 = mul_add(s_arm_f_j, -t218, -c_arm_f_j * t217);
+    let t328 = mul_add(2.0 * p.arm_f_j_origin_z, t321, p.arm_f_j_origin_z * t100);
+    let t329 = t100 + t321;
+    let t330 = p.arm_f_mount_x * t103;
+    let t331 = p.arm_f_mount_z * t329;
+    let t332 = mul_add(
+        2.0,
+        t219 + t330 + t331,
+        p.arm_f_j_mass * mul_add(
+            p.arm_f_mount_z,
+            p.arm_f_mount_z,
+            mul_add(p.arm_f_mount_y, p.arm_f_mount_y, t91),
+        ),
+    );
+    let t333 = -t207;
+    let t334 = s_arm_e_j * t261;
+    let t335 = mul_add(c_arm_e_j, t260, -t334);
+    let t336 = mul_add(c_arm_e_j, -t212, -s_arm_e_j * t211);
+    let t337 = c_arm_e_j * t261;
+    let t338 = mul_add(s_arm_e_j, t263, -t337);
+    let t339 = mul_add(s_arm_e_j, t212, -c_arm_e_j * t211);
+    let t340 = mul_add(2.0, t213, p.arm_e_j_origin_z * t85);
+    let t341 = t85 + t208;
+    let t342 = p.arm_e_mount_y * t89;
+    let t343 = p.arm_e_mount_z * t341;
+    let t344 = mul_add(
+        2.0,
+        t342 + t343,
+        p.arm_e_j_mass * mul_add(p.arm_e_mount_z, p.arm_e_mount_z, t79),
+    );
+    let t345 = -t201;
+    let t346 = s_arm_d_j * t256;
+    let t347 = mul_add(c_arm_d_j, t255, t346);
+    let t348 = c_arm_d_j * t256;
+    let t349 = mul_add(s_arm_d_j, -t257, -t348);
+    let t350 = mul_add(s_arm_d_j, -t206, -c_arm_d_j * t205);
+    let t351 = mul_add(2.0 * p.arm_d_j_origin_z, t78, p.arm_d_j_origin_z * t73);
+    let t352 = mul_add(
+        p.arm_d_mount_z,
+        t202,
+        -mul_add(-p.arm_d_j_origin_z, t202, mul_add(s_arm_d_j, t205, -c_arm_d_j * t206)),
+    );
+    let t353 = t78 + t73;
+    let t354 = p.arm_d_mount_y * t345;
+    let t355 = p.arm_d_mount_z * t353;
+    let t356 = mul_add(
+        2.0,
+        t204 + t354 + t355,
+        p.arm_d_j_mass * mul_add(
+            p.arm_d_mount_y,
+            p.arm_d_mount_y,
+            mul_add(p.arm_d_mount_x, p.arm_d_mount_x, t64),
+        ),
+    );
+    let t357 = -t196;
+    let t358 = mul_add(p.arm_c_mount_x, t195, -mul_add(s_arm_c_j, t198, -c_arm_c_j * t199));
+    let t359 = s_arm_c_j * t252;
+    let t360 = mul_add(c_arm_c_j, t251, t359);
+    let t361 = c_arm_c_j * t252;
+    let t362 = mul_add(s_arm_c_j, -t253, -t361);
+    let t363 = mul_add(s_arm_c_j, -t199, -c_arm_c_j * t198);
+    let t364 = mul_add(2.0 * p.arm_c_j_origin_z, t357, p.arm_c_j_origin_z * t58);
+    let t365 = t58 + t357;
+    let t366 = p.arm_c_mount_x * t61;
+    let t367 = p.arm_c_mount_z * t365;
+    let t368 = mul_add(
+        2.0,
+        t200 + t366 + t367,
+        p.arm_c_j_mass * mul_add(
+            p.arm_c_mount_z,
+            p.arm_c_mount_z,
+            mul_add(p.arm_c_mount_y, p.arm_c_mount_y, t49),
+        ),
+    );
+    let t369 = -t188;
+    let t370 = s_arm_b_j * t246;
+    let t371 = mul_add(c_arm_b_j, t245, -t370);
+    let t372 = mul_add(c_arm_b_j, -t193, -s_arm_b_j * t192);
+    let t373 = c_arm_b_j * t246;
+    let t374 = mul_add(s_arm_b_j, t248, -t373);
+    let t375 = mul_add(s_arm_b_j, t193, -c_arm_b_j * t192);
+    let t376 = mul_add(2.0, t194, p.arm_b_j_origin_z * t43);
+    let t377 = t43 + t189;
+    let t378 = p.arm_b_mount_x * t369;
+    let t379 = p.arm_b_mount_y * t47;
+    let t380 = p.arm_b_mount_z * t377;
+    let t381 = mul_add(
+        2.0,
+        t378 + t379 + t380,
+        p.arm_b_j_mass * mul_add(
+            p.arm_b_mount_z,
+            p.arm_b_mount_z,
+            mul_add(p.arm_b_mount_x, p.arm_b_mount_x, t34),
+        ),
+    );
+    let t382 = -t182;
+    let t383 = s_arm_a_j * t241;
+    let t384 = mul_add(c_arm_a_j, t240, t383);
+    let t385 = c_arm_a_j * t241;
+    let t386 = mul_add(s_arm_a_j, -t242, -t385);
+    let t387 = mul_add(s_arm_a_j, -t187, -c_arm_a_j * t186);
+    let t388 = mul_add(2.0 * p.arm_a_j_origin_z, t33, p.arm_a_j_origin_z * t28);
+    let t389 = mul_add(
+        p.arm_a_mount_z,
+        t183,
+        -mul_add(-p.arm_a_j_origin_z, t183, mul_add(s_arm_a_j, t186, -c_arm_a_j * t187)),
+    );
+    let t390 = t33 + t28;
+    let t391 = p.arm_a_mount_y * t382;
+    let t392 = p.arm_a_mount_z * t390;
+    let t393 = mul_add(
+        2.0,
+        t185 + t391 + t392,
+        p.arm_a_j_mass * mul_add(
+            p.arm_a_mount_y,
+            p.arm_a_mount_y,
+            mul_add(p.arm_a_mount_x, p.arm_a_mount_x, t19),
+        ),
+    );
+    let t394 = ((((((((p.platform_inertia_xx
+                                        + (mul_add(
+                                                2.0,
+                                                -t293,
+                                                mul_add(p.arm_i_j_mass, -t136, t280 + t291),
+                                            )
+                                                + t295))
+                                    + (mul_add(
+                                            2.0,
+                                            -t305,
+                                            mul_add(
+                                                p.arm_h_mount_x,
+                                                -t128,
+                                                mul_add(s_arm_h_j, t301, c_arm_h_j * t298) + t303,
+                                            ),
+                                        )
+                                            + t308))
+                                + (mul_add(
+                                        2.0,
+                                        -t223,
+                                        mul_add(
+                                            p.arm_g_mount_x,
+                                            -t113,
+                                            mul_add(s_arm_g_j, -t313, c_arm_g_j * t311) + t315,
+                                        ),
+                                    )
+                                        + t320))
+                            + (mul_add(2.0, -t330, mul_add(p.arm_f_j_mass, -t91, t265 + t328))
+                                    + t332))
+                        + ((mul_add(s_arm_e_j, t338, c_arm_e_j * t335) + t340) + t344))
+                    + (mul_add(
+                            2.0,
+                            -t204,
+                            mul_add(
+                                p.arm_d_mount_x,
+                                -t71,
+                                mul_add(s_arm_d_j, -t349, c_arm_d_j * t347) + t351,
+                            ),
+                        )
+                            + t356))
+                + (mul_add(2.0, -t366, mul_add(p.arm_c_j_mass, -t49, t250 + t364)) + t368))
+            + (mul_add(
+                    2.0,
+                    -t378,
+                    mul_add(
+                        p.arm_b_mount_x,
+                        -t41,
+                        mul_add(s_arm_b_j, t374, c_arm_b_j * t371) + t376,
+                    ),
+                )
+                    + t381))
+        + (mul_add(
+                2.0,
+                -t185,
+                mul_add(p.arm_a_mount_x, -t26, mul_add(s_arm_a_j, -t386, c_arm_a_j * t384) + t388),
+            )
+                + t393);
+    let t395 = ((((((((p.platform_inertia_xy
+                                        + mul_add(
+                                            p.arm_i_mount_y,
+                                            -t148,
+                                            mul_add(-p.arm_i_mount_x, t143, -t285),
+                                        ))
+                                    + mul_add(
+                                        p.arm_h_mount_y,
+                                        -t296,
+                                        mul_add(
+                                            p.arm_h_mount_x,
+                                            -t134,
+                                            mul_add(p.arm_h_mount_y, -t128, t299),
+                                        ),
+                                    ))
+                                + mul_add(
+                                    p.arm_g_mount_y,
+                                    -t221,
+                                    mul_add(
+                                        p.arm_g_mount_x,
+                                        -t309,
+                                        mul_add(
+                                            p.arm_g_mount_y,
+                                            -t113,
+                                            mul_add(c_arm_g_j, t313, s_arm_g_j * t311),
+                                        ),
+                                    ),
+                                ))
+                            + mul_add(p.arm_f_mount_y, -t103, mul_add(-p.arm_f_mount_x, t98, -t322)))
+                        + mul_add(p.arm_e_mount_y, -t333, t336))
+                    + mul_add(
+                        p.arm_d_mount_y,
+                        -t202,
+                        mul_add(
+                            p.arm_d_mount_x,
+                            -t345,
+                            mul_add(
+                                p.arm_d_mount_y,
+                                -t71,
+                                mul_add(c_arm_d_j, t349, s_arm_d_j * t347),
+                            ),
+                        ),
+                    ))
+                + mul_add(p.arm_c_mount_y, -t61, mul_add(-p.arm_c_mount_x, t56, -t358)))
+            + mul_add(
+                p.arm_b_mount_y,
+                -t369,
+                mul_add(p.arm_b_mount_x, -t47, mul_add(p.arm_b_mount_y, -t41, t372)),
+            ))
+        + mul_add(
+            p.arm_a_mount_y,
+            -t183,
+            mul_add(
+                p.arm_a_mount_x,
+                -t382,
+                mul_add(p.arm_a_mount_y, -t26, mul_add(c_arm_a_j, t386, s_arm_a_j * t384)),
+            ),
+        );
+    let t396 = (((((((mul_add(
+                                    p.arm_i_mount_z,
+                                    -t148,
+                                    mul_add(
+                                        p.arm_i_mount_x,
+                                        -t292,
+                                        mul_add(
+                                            p.arm_i_mount_x,
+                                            -t144,
+                                            mul_add(p.arm_i_j_origin_z, -t148, t290),
+                                        ),
+                                    ),
+                                )
+                                    + mul_add(
+                                        p.arm_h_mount_z,
+                                        -t296,
+                                        mul_add(
+                                            p.arm_h_mount_x,
+                                            -t304,
+                                            mul_add(
+                                                p.arm_h_mount_z,
+                                                -t128,
+                                                mul_add(
+                                                    p.arm_h_j_origin_z,
+                                                    -t296,
+                                                    mul_add(s_arm_h_j, -t298, c_arm_h_j * t301),
+                                                ),
+                                            ),
+                                        ),
+                                    ))
+                                + mul_add(
+                                    p.arm_g_mount_x,
+                                    -t317,
+                                    mul_add(-p.arm_g_mount_z, t113, -t316),
+                                ))
+                            + mul_add(
+                                p.arm_f_mount_z,
+                                -t103,
+                                mul_add(
+                                    p.arm_f_mount_x,
+                                    -t329,
+                                    mul_add(
+                                        p.arm_f_mount_x,
+                                        -t99,
+                                        mul_add(p.arm_f_j_origin_z, -t103, t327),
+                                    ),
+                                ),
+                            ))
+                        + mul_add(
+                            p.arm_e_mount_z,
+                            -t333,
+                            mul_add(
+                                p.arm_e_j_origin_z,
+                                -t333,
+                                mul_add(s_arm_e_j, -t335, c_arm_e_j * t338),
+                            ),
+                        ))
+                    + mul_add(p.arm_d_mount_x, -t353, mul_add(-p.arm_d_mount_z, t71, -t352)))
+                + mul_add(
+                    p.arm_c_mount_z,
+                    -t61,
+                    mul_add(
+                        p.arm_c_mount_x,
+                        -t365,
+                        mul_add(p.arm_c_mount_x, -t57, mul_add(p.arm_c_j_origin_z, -t61, t363)),
+                    ),
+                ))
+            + mul_add(
+                p.arm_b_mount_z,
+                -t369,
+                mul_add(
+                    p.arm_b_mount_x,
+                    -t377,
+                    mul_add(
+                        p.arm_b_mount_z,
+                        -t41,
+                        mul_add(
+                            p.arm_b_j_origin_z,
+                            -t369,
+                            mul_add(s_arm_b_j, -t371, c_arm_b_j * t374),
+                        ),
+                    ),
+                ),
+            ))
+        + mul_add(p.arm_a_mount_x, -t390, mul_add(-p.arm_a_mount_z, t26, -t389));
+    let t397 = ((((((((p.platform_inertia_yy
+                                        + (mul_add(
+                                                2.0,
+                                                -t238,
+                                                mul_add(
+                                                    p.arm_i_mount_y,
+                                                    -t143,
+                                                    mul_add(s_arm_i_j, -t289, c_arm_i_j * t287)
+                                                        + t291,
+                                                ),
+                                            )
+                                                + t295))
+                                    + (mul_add(
+                                            2.0,
+                                            -t306,
+                                            mul_add(p.arm_h_j_mass, -t121, t277 + t303),
+                                        )
+                                            + t308))
+                                + (mul_add(
+                                        2.0,
+                                        -t318,
+                                        mul_add(
+                                            p.arm_g_mount_y,
+                                            -t114,
+                                            mul_add(
+                                                c_arm_g_j,
+                                                mul_add(c_arm_g_j, t272, -t310),
+                                                s_arm_g_j * mul_add(s_arm_g_j, t270, -t312),
+                                            )
+                                                + t315,
+                                        ),
+                                    )
+                                        + t320))
+                            + (mul_add(
+                                    2.0,
+                                    -t219,
+                                    mul_add(
+                                        p.arm_f_mount_y,
+                                        -t98,
+                                        mul_add(s_arm_f_j, -t326, c_arm_f_j * t324) + t328,
+                                    ),
+                                )
+                                    + t332))
+                        + (mul_add(2.0, -t342, mul_add(p.arm_e_j_mass, -t79, t262 + t340)) + t344))
+                    + (mul_add(
+                            2.0,
+                            -t354,
+                            mul_add(
+                                p.arm_d_mount_y,
+                                -t72,
+                                mul_add(
+                                    c_arm_d_j,
+                                    mul_add(c_arm_d_j, t257, -t346),
+                                    s_arm_d_j * mul_add(s_arm_d_j, t255, -t348),
+                                )
+                                    + t351,
+                            ),
+                        )
+                            + t356))
+                + (mul_add(
+                        2.0,
+                        -t200,
+                        mul_add(
+                            p.arm_c_mount_y,
+                            -t56,
+                            mul_add(s_arm_c_j, -t362, c_arm_c_j * t360) + t364,
+                        ),
+                    )
+                        + t368))
+            + (mul_add(2.0, -t379, mul_add(p.arm_b_j_mass, -t34, t247 + t376)) + t381))
+        + (mul_add(
+                2.0,
+                -t391,
+                mul_add(
+                    p.arm_a_mount_y,
+                    -t27,
+                    mul_add(
+                        c_arm_a_j,
+                        mul_add(c_arm_a_j, t242, -t383),
+                        s_arm_a_j * mul_add(s_arm_a_j, t240, -t385),
+                    )
+                        + t388,
+                ),
+            )
+                + t393);
+    let t398 = (((((((mul_add(
+                                    p.arm_i_mount_z,
+                                    -t233,
+                                    mul_add(
+                                        p.arm_i_mount_y,
+                                        -t292,
+                                        mul_add(
+                                            p.arm_i_mount_z,
+                                            -t143,
+                                            mul_add(
+                                                p.arm_i_j_origin_z,
+                                                -t233,
+                                                mul_add(c_arm_i_j, t289, s_arm_i_j * t287),
+                                            ),
+                                        ),
+                                    ),
+                                )
+                                    + mul_add(
+                                        p.arm_h_mount_z,
+                                        -t134,
+                                        mul_add(
+                                            p.arm_h_mount_y,
+                                            -t304,
+                                            mul_add(
+                                                p.arm_h_mount_y,
+                                                -t129,
+                                                mul_add(p.arm_h_j_origin_z, -t134, t302),
+                                            ),
+                                        ),
+                                    ))
+                                + mul_add(
+                                    p.arm_g_mount_z,
+                                    -t309,
+                                    mul_add(
+                                        p.arm_g_mount_y,
+                                        -t317,
+                                        mul_add(
+                                            p.arm_g_mount_z,
+                                            -t114,
+                                            mul_add(p.arm_g_j_origin_z, -t309, t314),
+                                        ),
+                                    ),
+                                ))
+                            + mul_add(
+                                p.arm_f_mount_z,
+                                -t214,
+                                mul_add(
+                                    p.arm_f_mount_y,
+                                    -t329,
+                                    mul_add(
+                                        p.arm_f_mount_z,
+                                        -t98,
+                                        mul_add(
+                                            p.arm_f_j_origin_z,
+                                            -t214,
+                                            mul_add(c_arm_f_j, t326, s_arm_f_j * t324),
+                                        ),
+                                    ),
+                                ),
+                            ))
+                        + mul_add(
+                            p.arm_e_mount_z,
+                            -t89,
+                            mul_add(
+                                p.arm_e_mount_y,
+                                -t341,
+                                mul_add(
+                                    p.arm_e_mount_y,
+                                    -t84,
+                                    mul_add(p.arm_e_j_origin_z, -t89, t339),
+                                ),
+                            ),
+                        ))
+                    + mul_add(
+                        p.arm_d_mount_z,
+                        -t345,
+                        mul_add(
+                            p.arm_d_mount_y,
+                            -t353,
+                            mul_add(
+                                p.arm_d_mount_z,
+                                -t72,
+                                mul_add(p.arm_d_j_origin_z, -t345, t350),
+                            ),
+                        ),
+                    ))
+                + mul_add(
+                    p.arm_c_mount_z,
+                    -t195,
+                    mul_add(
+                        p.arm_c_mount_y,
+                        -t365,
+                        mul_add(
+                            p.arm_c_mount_z,
+                            -t56,
+                            mul_add(
+                                p.arm_c_j_origin_z,
+                                -t195,
+                                mul_add(c_arm_c_j, t362, s_arm_c_j * t360),
+                            ),
+                        ),
+                    ),
+                ))
+            + mul_add(
+                p.arm_b_mount_z,
+                -t47,
+                mul_add(
+                    p.arm_b_mount_y,
+                    -t377,
+                    mul_add(p.arm_b_mount_y, -t42, mul_add(p.arm_b_j_origin_z, -t47, t375)),
+                ),
+            ))
+        + mul_add(
+            p.arm_a_mount_z,
+            -t382,
+            mul_add(
+                p.arm_a_mount_y,
+                -t390,
+                mul_add(p.arm_a_mount_z, -t27, mul_add(p.arm_a_j_origin_z, -t382, t387)),
+            ),
+        );
+    let t399 = ((((((((p.platform_inertia_zz
+                                        + (mul_add(
+                                                2.0,
+                                                -t294,
+                                                mul_add(
+                                                    p.arm_i_mount_z,
+                                                    -t144,
+                                                    mul_add(
+                                                        c_arm_i_j,
+                                                        mul_add(c_arm_i_j, t283, -t286),
+                                                        s_arm_i_j * mul_add(s_arm_i_j, t281, -t288),
+                                                    ),
+                                                ),
+                                            )
+                                                + t295))
+                                    + (mul_add(
+                                            2.0,
+                                            -t307,
+                                            mul_add(
+                                                p.arm_h_mount_z,
+                                                -t129,
+                                                mul_add(
+                                                    s_arm_h_j,
+                                                    -mul_add(s_arm_h_j, -t275, -t300),
+                                                    c_arm_h_j * mul_add(c_arm_h_j, t278, t297),
+                                                ),
+                                            ),
+                                        )
+                                            + t308))
+                                + (mul_add(2.0, -t319, mul_add(p.arm_g_j_mass, -t106, t273)) + t320))
+                            + (mul_add(
+                                    2.0,
+                                    -t331,
+                                    mul_add(
+                                        p.arm_f_mount_z,
+                                        -t99,
+                                        mul_add(
+                                            c_arm_f_j,
+                                            mul_add(c_arm_f_j, t268, -t323),
+                                            s_arm_f_j * mul_add(s_arm_f_j, t266, -t325),
+                                        ),
+                                    ),
+                                )
+                                    + t332))
+                        + (mul_add(
+                                2.0,
+                                -t343,
+                                mul_add(
+                                    p.arm_e_mount_z,
+                                    -t84,
+                                    mul_add(
+                                        s_arm_e_j,
+                                        -mul_add(s_arm_e_j, -t260, -t337),
+                                        c_arm_e_j * mul_add(c_arm_e_j, t263, t334),
+                                    ),
+                                ),
+                            )
+                                + t344))
+                    + (mul_add(2.0, -t355, mul_add(p.arm_d_j_mass, -t64, t258)) + t356))
+                + (mul_add(
+                        2.0,
+                        -t367,
+                        mul_add(
+                            p.arm_c_mount_z,
+                            -t57,
+                            mul_add(
+                                c_arm_c_j,
+                                mul_add(c_arm_c_j, t253, -t359),
+                                s_arm_c_j * mul_add(s_arm_c_j, t251, -t361),
+                            ),
+                        ),
+                    )
+                        + t368))
+            + (mul_add(
+                    2.0,
+                    -t380,
+                    mul_add(
+                        p.arm_b_mount_z,
+                        -t42,
+                        mul_add(
+                            s_arm_b_j,
+                            -mul_add(s_arm_b_j, -t245, -t373),
+                            c_arm_b_j * mul_add(c_arm_b_j, t248, t370),
+                        ),
+                    ),
+                )
+                    + t381))
+        + (mul_add(2.0, -t392, mul_add(p.arm_a_j_mass, -t19, t243)) + t393);
+    let t400 = p.arm_a_j_mass
+        + (p.arm_b_j_mass
+                + (p.arm_c_j_mass
+                        + (p.arm_d_j_mass
+                                + (p.arm_e_j_mass
+                                        + (p.arm_f_j_mass
+                                                + (p.arm_g_j_mass
+                                                        + (p.arm_h_j_mass
+                                                                + (p.platform_mass + p.arm_i_j_mass))))))));
+    let t401 = (((((((mul_add(p.arm_i_mount_x, p.arm_i_j_mass, t148) + (t128 + t296))
+                                + (t113 + t221))
+                            + mul_add(p.arm_f_mount_x, p.arm_f_j_mass, t103))
+                        + t333)
+                    + (t71 + t202))
+                + mul_add(p.arm_c_mount_x, p.arm_c_j_mass, t61))
+            + (t41 + t369))
+        + (t26 + t183);
+    let t402 = ((((((((t143 + t233) + mul_add(p.arm_h_mount_y, p.arm_h_j_mass, t134))
+                                + (t114 + t309))
+                            + (t98 + t214))
+                        + mul_add(p.arm_e_mount_y, p.arm_e_j_mass, t89))
+                    + (t72 + t345))
+                + (t56 + t195))
+            + mul_add(p.arm_b_mount_y, p.arm_b_j_mass, t47))
+        + (t27 + t382);
+    let t403 = c_ang_b * t402;
+    let t404 = ((((((((t144 + t292) + (t129 + t304))
+                                + mul_add(p.arm_g_mount_z, p.arm_g_j_mass, t317))
+                            + (t99 + t329))
+                        + (t84 + t341))
+                    + mul_add(p.arm_d_mount_z, p.arm_d_j_mass, t353))
+                + (t57 + t365))
+            + (t42 + t377))
+        + mul_add(p.arm_a_mount_z, p.arm_a_j_mass, t390);
+    let t405 = mul_add(s_ang_c, t404, c_ang_c * t401);
+    let t406 = mul_add(s_ang_c, -t401, c_ang_c * t404);
+    let t407 = s_ang_c * t396;
+    let t408 = mul_add(c_ang_c, t394, t407);
+    let t409 = mul_add(s_ang_c, t398, c_ang_c * t395);
+    let t410 = c_ang_c * t396;
+    let t411 = mul_add(s_ang_c, t399, t410);
+    let t412 = mul_add(s_ang_c, -t395, c_ang_c * t398);
+    let t413 = mul_add(s_ang_b, -t406, t403);
+    let t414 = mul_add(s_ang_b, t397, c_ang_b * t412);
+    let t415 = mul_add(c_ang_b, -t406, -s_ang_b * t402);
+    let t416 = -t405;
+    let t417 = -t389;
+    let t418 = mul_add(p.arm_a_mount_z, t182, mul_add(p.arm_a_j_origin_z, t182, t387));
+    let t419 = t243 + mul_add(p.arm_a_mount_y, -t182, t185);
+    let t420 = mul_add(p.arm_b_mount_y, t188, t372);
+    let t421 = (t194 + t247) + mul_add(p.arm_b_mount_x, -t188, p.arm_b_mount_z * t189);
+    let t422 = mul_add(-p.arm_b_mount_y, t189, t375);
+    let t423 = mul_add(-p.arm_c_j_origin_z, t196, t250) + mul_add(p.arm_c_mount_z, -t196, t200);
+    let t424 = -t358;
+    let t425 = mul_add(p.arm_c_mount_x, t196, t363);
+    let t426 = -t352;
+    let t427 = mul_add(p.arm_d_mount_z, t201, mul_add(p.arm_d_j_origin_z, t201, t350));
+    let t428 = t258 + mul_add(p.arm_d_mount_y, -t201, t204);
+    let t429 = mul_add(p.arm_e_mount_y, t207, t336);
+    let t430 = mul_add(p.arm_e_mount_z, t208, t213 + t262);
+    let t431 = mul_add(-p.arm_e_mount_y, t208, t339);
+    let t432 = mul_add(-p.arm_f_j_origin_z, t215, t265) + mul_add(p.arm_f_mount_z, -t215, t219);
+    let t433 = -t322;
+    let t434 = mul_add(p.arm_f_mount_x, t215, t327);
+    let t435 = -t316;
+    let t436 = mul_add(p.arm_g_mount_z, t220, mul_add(p.arm_g_j_origin_z, t220, t314));
+    let t437 = t273 + mul_add(p.arm_g_mount_y, -t220, t223);
+    let t438 = mul_add(p.arm_h_mount_y, t226, t299);
+    let t439 = (t232 + t277) + mul_add(p.arm_h_mount_x, -t226, p.arm_h_mount_z * t227);
+    let t440 = mul_add(-p.arm_h_mount_y, t227, t302);
+    let t441 = mul_add(-p.arm_i_j_origin_z, t234, t280) + mul_add(p.arm_i_mount_z, -t234, t238);
+    let t442 = -t285;
+    let t443 = mul_add(p.arm_i_mount_x, t234, t290);
+    let t444 = ang_a_dot * t0;
+    let t445 = ang_b_dot * t4;
+    let t446 = mul_add(ang_c_dot, -w_platform_z, s_ang_c * t445);
+    let t447 = mul_add(ang_c_dot, w_platform_x, -c_ang_c * t445);
+    let t448 = mul_add(
+        p.arm_a_j_origin_z,
+        t14,
+        mul_add(
+            p.arm_a_j_origin_z,
+            t444,
+            mul_add(p.arm_a_mount_y, -t447, p.arm_a_mount_z * t444)
+                + mul_add(w_platform_z, -t21, w_platform_y * t22),
+        ),
+    );
+    let t449 = mul_add(
+        p.arm_a_j_origin_z,
+        t15,
+        mul_add(
+            p.arm_a_j_origin_z,
+            -t446,
+            mul_add(p.arm_a_mount_z, -t446, p.arm_a_mount_x * t447)
+                + mul_add(w_platform_x, -t22, w_platform_z * t20),
+        ),
+    );
+    let t450 = mul_add(arm_a_j_dot, w_arm_a_j_y, mul_add(c_arm_a_j, t446, s_arm_a_j * t444));
+    let t451 = mul_add(arm_a_j_dot, -w_arm_a_j_x, mul_add(s_arm_a_j, -t446, c_arm_a_j * t444));
+    let t452 = mul_add(
+        p.arm_b_j_origin_z,
+        t14,
+        mul_add(
+            p.arm_b_j_origin_z,
+            t444,
+            mul_add(p.arm_b_mount_y, -t447, p.arm_b_mount_z * t444)
+                + mul_add(w_platform_z, -t36, w_platform_y * t37),
+        ),
+    );
+    let t453 = (mul_add(p.arm_b_mount_y, t446, -p.arm_b_mount_x * t444)
+            + mul_add(w_platform_y, -t35, w_platform_x * t36))
+        + mul_add(p.arm_b_j_origin_z, -t13, -p.arm_b_j_origin_z * t16);
+    let t454 = mul_add(arm_b_j_dot, -w_arm_b_j_z, mul_add(s_arm_b_j, -t447, c_arm_b_j * t446));
+    let t455 = mul_add(arm_b_j_dot, w_arm_b_j_x, mul_add(c_arm_b_j, t447, s_arm_b_j * t446));
+    let t456 = mul_add(
+        p.arm_c_j_origin_z,
+        t15,
+        mul_add(
+            p.arm_c_j_origin_z,
+            -t446,
+            mul_add(p.arm_c_mount_z, -t446, p.arm_c_mount_x * t447)
+                + mul_add(w_platform_x, -t52, w_platform_z * t50),
+        ),
+    );
+    let t457 = (mul_add(p.arm_c_mount_y, t446, -p.arm_c_mount_x * t444)
+            + mul_add(w_platform_y, -t50, w_platform_x * t51))
+        + mul_add(p.arm_c_j_origin_z, -t13, -p.arm_c_j_origin_z * t16);
+    let t458 = mul_add(arm_c_j_dot, w_arm_c_j_z, mul_add(s_arm_c_j, t447, c_arm_c_j * t444));
+    let t459 = mul_add(arm_c_j_dot, -w_arm_c_j_y, mul_add(c_arm_c_j, t447, -s_arm_c_j * t444));
+    let t460 = mul_add(
+        p.arm_d_j_origin_z,
+        t14,
+        mul_add(
+            p.arm_d_j_origin_z,
+            t444,
+            mul_add(p.arm_d_mount_y, -t447, p.arm_d_mount_z * t444)
+                + mul_add(w_platform_z, -t66, w_platform_y * t67),
+        ),
+    );
+    let t461 = mul_add(
+        p.arm_d_j_origin_z,
+        t15,
+        mul_add(
+            p.arm_d_j_origin_z,
+            -t446,
+            mul_add(p.arm_d_mount_z, -t446, p.arm_d_mount_x * t447)
+                + mul_add(w_platform_x, -t67, w_platform_z * t65),
+        ),
+    );
+    let t462 = mul_add(arm_d_j_dot, w_arm_d_j_y, mul_add(c_arm_d_j, t446, s_arm_d_j * t444));
+    let t463 = mul_add(arm_d_j_dot, -w_arm_d_j_x, mul_add(s_arm_d_j, -t446, c_arm_d_j * t444));
+    let t464 = mul_add(
+        p.arm_e_j_origin_z,
+        t14,
+        mul_add(
+            p.arm_e_j_origin_z,
+            t444,
+            mul_add(p.arm_e_mount_y, -t447, p.arm_e_mount_z * t444)
+                + mul_add(p.arm_e_mount_z, t14, w_platform_x * w_platform_y * p.arm_e_mount_y),
+        ),
+    );
+    let t465 = mul_add(p.arm_e_mount_y, t446, mul_add(p.arm_e_mount_z, -t13, -w_platform_y * t80))
+        + mul_add(p.arm_e_j_origin_z, -t13, -p.arm_e_j_origin_z * t16);
+    let t466 = mul_add(arm_e_j_dot, -w_arm_e_j_z, mul_add(s_arm_e_j, -t447, c_arm_e_j * t446));
+    let t467 = mul_add(arm_e_j_dot, w_arm_e_j_x, mul_add(c_arm_e_j, t447, s_arm_e_j * t446));
+    let t468 = mul_add(
+        p.arm_f_j_origin_z,
+        t15,
+        mul_add(
+            p.arm_f_j_origin_z,
+            -t446,
+            mul_add(p.arm_f_mount_z, -t446, p.arm_f_mount_x * t447)
+                + mul_add(w_platform_x, -t94, w_platform_z * t92),
+        ),
+    );
+    let t469 = (mul_add(p.arm_f_mount_y, t446, -p.arm_f_mount_x * t444)
+            + mul_add(w_platform_y, -t92, w_platform_x * t93))
+        + mul_add(p.arm_f_j_origin_z, -t13, -p.arm_f_j_origin_z * t16);
+    let t470 = mul_add(arm_f_j_dot, w_arm_f_j_z, mul_add(s_arm_f_j, t447, c_arm_f_j * t444));
+    let t471 = mul_add(arm_f_j_dot, -w_arm_f_j_y, mul_add(c_arm_f_j, t447, -s_arm_f_j * t444));
+    let t472 = mul_add(
+        p.arm_g_j_origin_z,
+        t14,
+        mul_add(
+            p.arm_g_j_origin_z,
+            t444,
+            mul_add(p.arm_g_mount_y, -t447, p.arm_g_mount_z * t444)
+                + mul_add(w_platform_z, -t108, w_platform_y * t109),
+        ),
+    );
+    let t473 = mul_add(
+        p.arm_g_j_origin_z,
+        t15,
+        mul_add(
+            p.arm_g_j_origin_z,
+            -t446,
+            mul_add(p.arm_g_mount_z, -t446, p.arm_g_mount_x * t447)
+                + mul_add(w_platform_x, -t109, w_platform_z * t107),
+        ),
+    );
+    let t474 = mul_add(arm_g_j_dot, w_arm_g_j_y, mul_add(c_arm_g_j, t446, s_arm_g_j * t444));
+    let t475 = mul_add(arm_g_j_dot, -w_arm_g_j_x, mul_add(s_arm_g_j, -t446, c_arm_g_j * t444));
+    let t476 = mul_add(
+        p.arm_h_j_origin_z,
+        t14,
+        mul_add(
+            p.arm_h_j_origin_z,
+            t444,
+            mul_add(p.arm_h_mount_y, -t447, p.arm_h_mount_z * t444)
+                + mul_add(w_platform_z, -t123, w_platform_y * t124),
+        ),
+    );
+    let t477 = (mul_add(p.arm_h_mount_y, t446, -p.arm_h_mount_x * t444)
+            + mul_add(w_platform_y, -t122, w_platform_x * t123))
+        + mul_add(p.arm_h_j_origin_z, -t13, -p.arm_h_j_origin_z * t16);
+    let t478 = mul_add(arm_h_j_dot, -w_arm_h_j_z, mul_add(s_arm_h_j, -t447, c_arm_h_j * t446));
+    let t479 = mul_add(arm_h_j_dot, w_arm_h_j_x, mul_add(c_arm_h_j, t447, s_arm_h_j * t446));
+    let t480 = mul_add(
+        p.arm_i_j_origin_z,
+        t15,
+        mul_add(
+            p.arm_i_j_origin_z,
+            -t446,
+            mul_add(p.arm_i_mount_z, -t446, p.arm_i_mount_x * t447)
+                + mul_add(w_platform_x, -t139, w_platform_z * t137),
+        ),
+    );
+    let t481 = (mul_add(p.arm_i_mount_y, t446, -p.arm_i_mount_x * t444)
+            + mul_add(w_platform_y, -t137, w_platform_x * t138))
+        + mul_add(p.arm_i_j_origin_z, -t13, -p.arm_i_j_origin_z * t16);
+    let t482 = mul_add(arm_i_j_dot, w_arm_i_j_z, mul_add(s_arm_i_j, t447, c_arm_i_j * t444));
+    let t483 = mul_add(arm_i_j_dot, -w_arm_i_j_y, mul_add(c_arm_i_j, t447, -s_arm_i_j * t444));
+    let t484 = mul_add(w_platform_x, p.platform_inertia_xx, w_platform_y * p.platform_inertia_xy);
+    let t485 = mul_add(w_platform_x, p.platform_inertia_xy, w_platform_y * p.platform_inertia_yy);
+    let t486 = mul_add(w_arm_a_j_z, -t152, w_arm_a_j_y * t153)
+        + (mul_add(s_arm_a_j, t449, c_arm_a_j * t448)
+                + mul_add(p.arm_a_j_com_y, -t447, p.arm_a_j_com_z * t451));
+    let t487 = mul_add(w_arm_a_j_x, -t153, w_arm_a_j_z * t151)
+        + (mul_add(s_arm_a_j, -t448, c_arm_a_j * t449)
+                + mul_add(p.arm_a_j_com_z, -t450, p.arm_a_j_com_x * t447));
+    let t488 = mul_add(w_arm_a_j_y, -t151, w_arm_a_j_x * t152)
+        + (((mul_add(p.arm_a_mount_y, t446, -p.arm_a_mount_x * t444)
+                        + mul_add(w_platform_y, -t20, w_platform_x * t21))
+                    + mul_add(p.arm_a_j_origin_z, -t13, -p.arm_a_j_origin_z * t16))
+                + mul_add(p.arm_a_j_com_x, -t451, p.arm_a_j_com_y * t450));
+    let t489 = mul_add(t487, -t33, t488 * t32)
+        + mul_add(
+            p.arm_a_j_inertia_xx,
+            t450,
+            mul_add(p.arm_a_j_inertia_yy, -t25, p.arm_a_j_inertia_zz * t25),
+        );
+    let t490 = mul_add(t488, -t31, t486 * t33)
+        + mul_add(
+            p.arm_a_j_inertia_yy,
+            t451,
+            mul_add(p.arm_a_j_inertia_zz, -t24, p.arm_a_j_inertia_xx * t24),
+        );
+    let t491 = mul_add(t486, -t32, t487 * t31)
+        + mul_add(
+            p.arm_a_j_inertia_zz,
+            t447,
+            mul_add(p.arm_a_j_inertia_xx, -t23, p.arm_a_j_inertia_yy * t23),
+        );
+    let t492 = mul_add(w_arm_b_j_z, -t155, w_arm_b_j_y * t156)
+        + (mul_add(s_arm_b_j, -t453, c_arm_b_j * t452)
+                + mul_add(p.arm_b_j_com_y, -t455, p.arm_b_j_com_z * t444));
+    let t493 = mul_add(w_arm_b_j_x, -t156, w_arm_b_j_z * t154)
+        + (mul_add(
+                p.arm_b_j_origin_z,
+                t15,
+                mul_add(
+                    p.arm_b_j_origin_z,
+                    -t446,
+                    mul_add(p.arm_b_mount_z, -t446, p.arm_b_mount_x * t447)
+                        + mul_add(w_platform_x, -t37, w_platform_z * t35),
+                ),
+            )
+                + mul_add(p.arm_b_j_com_z, -t454, p.arm_b_j_com_x * t455));
+    let t494 = mul_add(w_arm_b_j_y, -t154, w_arm_b_j_x * t155)
+        + (mul_add(c_arm_b_j, t453, s_arm_b_j * t452)
+                + mul_add(p.arm_b_j_com_y, t454, -p.arm_b_j_com_x * t444));
+    let t495 = mul_add(t493, -t48, t494 * t47)
+        + mul_add(
+            p.arm_b_j_inertia_xx,
+            t454,
+            mul_add(p.arm_b_j_inertia_yy, -t40, p.arm_b_j_inertia_zz * t40),
+        );
+    let t496 = mul_add(t494, -t46, t492 * t48)
+        + mul_add(
+            p.arm_b_j_inertia_yy,
+            t444,
+            mul_add(p.arm_b_j_inertia_zz, -t38, p.arm_b_j_inertia_xx * t38),
+        );
+    let t497 = mul_add(t492, -t47, t493 * t46)
+        + mul_add(
+            p.arm_b_j_inertia_zz,
+            t455,
+            mul_add(p.arm_b_j_inertia_xx, -t39, p.arm_b_j_inertia_yy * t39),
+        );
+    let t498 = mul_add(w_arm_c_j_z, -t158, w_arm_c_j_y * t159)
+        + (mul_add(
+                p.arm_c_j_origin_z,
+                t14,
+                mul_add(
+                    p.arm_c_j_origin_z,
+                    t444,
+                    mul_add(p.arm_c_mount_y, -t447, p.arm_c_mount_z * t444)
+                        + mul_add(w_platform_z, -t51, w_platform_y * t52),
+                ),
+            )
+                + mul_add(p.arm_c_j_com_y, -t459, p.arm_c_j_com_z * t458));
+    let t499 = mul_add(w_arm_c_j_x, -t159, w_arm_c_j_z * t157)
+        + (mul_add(s_arm_c_j, t457, c_arm_c_j * t456)
+                + mul_add(p.arm_c_j_com_z, -t446, p.arm_c_j_com_x * t459));
+    let t500 = mul_add(w_arm_c_j_y, -t157, w_arm_c_j_x * t158)
+        + (mul_add(s_arm_c_j, -t456, c_arm_c_j * t457)
+                + mul_add(p.arm_c_j_com_x, -t458, p.arm_c_j_com_y * t446));
+    let t501 = mul_add(t499, -t63, t500 * t62)
+        + mul_add(
+            p.arm_c_j_inertia_xx,
+            t446,
+            mul_add(p.arm_c_j_inertia_yy, -t53, p.arm_c_j_inertia_zz * t53),
+        );
+    let t502 = mul_add(t500, -t61, t498 * t63)
+        + mul_add(
+            p.arm_c_j_inertia_yy,
+            t458,
+            mul_add(p.arm_c_j_inertia_zz, -t55, p.arm_c_j_inertia_xx * t55),
+        );
+    let t503 = mul_add(t498, -t62, t499 * t61)
+        + mul_add(
+            p.arm_c_j_inertia_zz,
+            t459,
+            mul_add(p.arm_c_j_inertia_xx, -t54, p.arm_c_j_inertia_yy * t54),
+        );
+    let t504 = mul_add(w_arm_d_j_z, -t161, w_arm_d_j_y * t162)
+        + (mul_add(s_arm_d_j, t461, c_arm_d_j * t460)
+                + mul_add(p.arm_d_j_com_y, -t447, p.arm_d_j_com_z * t463));
+    let t505 = mul_add(w_arm_d_j_x, -t162, w_arm_d_j_z * t160)
+        + (mul_add(s_arm_d_j, -t460, c_arm_d_j * t461)
+                + mul_add(p.arm_d_j_com_z, -t462, p.arm_d_j_com_x * t447));
+    let t506 = mul_add(w_arm_d_j_y, -t160, w_arm_d_j_x * t161)
+        + (((mul_add(p.arm_d_mount_y, t446, -p.arm_d_mount_x * t444)
+                        + mul_add(w_platform_y, -t65, w_platform_x * t66))
+                    + mul_add(p.arm_d_j_origin_z, -t13, -p.arm_d_j_origin_z * t16))
+                + mul_add(p.arm_d_j_com_x, -t463, p.arm_d_j_com_y * t462));
+    let t507 = mul_add(t505, -t78, t506 * t77)
+        + mul_add(
+            p.arm_d_j_inertia_xx,
+            t462,
+            mul_add(p.arm_d_j_inertia_yy, -t70, p.arm_d_j_inertia_zz * t70),
+        );
+    let t508 = mul_add(t506, -t76, t504 * t78)
+        + mul_add(
+            p.arm_d_j_inertia_yy,
+            t463,
+            mul_add(p.arm_d_j_inertia_zz, -t69, p.arm_d_j_inertia_xx * t69),
+        );
+    let t509 = mul_add(t504, -t77, t505 * t76)
+        + mul_add(
+            p.arm_d_j_inertia_zz,
+            t447,
+            mul_add(p.arm_d_j_inertia_xx, -t68, p.arm_d_j_inertia_yy * t68),
+        );
+    let t510 = mul_add(w_arm_e_j_z, -t164, w_arm_e_j_y * t165)
+        + (mul_add(s_arm_e_j, -t465, c_arm_e_j * t464)
+                + mul_add(p.arm_e_j_com_y, -t467, p.arm_e_j_com_z * t444));
+    let t511 = mul_add(w_arm_e_j_x, -t165, w_arm_e_j_z * t163)
+        + (mul_add(
+                p.arm_e_j_origin_z,
+                t15,
+                mul_add(
+                    p.arm_e_j_origin_z,
+                    -t446,
+                    mul_add(
+                        -p.arm_e_mount_z,
+                        t446,
+                        mul_add(p.arm_e_mount_y, -t13, w_platform_z * t80),
+                    ),
+                ),
+            )
+                + mul_add(p.arm_e_j_com_z, -t466, p.arm_e_j_com_x * t467));
+    let t512 = mul_add(w_arm_e_j_y, -t163, w_arm_e_j_x * t164)
+        + (mul_add(c_arm_e_j, t465, s_arm_e_j * t464)
+                + mul_add(p.arm_e_j_com_y, t466, -p.arm_e_j_com_x * t444));
+    let t513 = mul_add(t511, -t90, t512 * t89)
+        + mul_add(
+            p.arm_e_j_inertia_xx,
+            t466,
+            mul_add(p.arm_e_j_inertia_yy, -t83, p.arm_e_j_inertia_zz * t83),
+        );
+    let t514 = mul_add(t512, -t88, t510 * t90)
+        + mul_add(
+            p.arm_e_j_inertia_yy,
+            t444,
+            mul_add(p.arm_e_j_inertia_zz, -t81, p.arm_e_j_inertia_xx * t81),
+        );
+    let t515 = mul_add(t510, -t89, t511 * t88)
+        + mul_add(
+            p.arm_e_j_inertia_zz,
+            t467,
+            mul_add(p.arm_e_j_inertia_xx, -t82, p.arm_e_j_inertia_yy * t82),
+        );
+    let t516 = mul_add(w_arm_f_j_z, -t167, w_arm_f_j_y * t168)
+        + (mul_add(
+                p.arm_f_j_origin_z,
+                t14,
+                mul_add(
+                    p.arm_f_j_origin_z,
+                    t444,
+                    mul_add(p.arm_f_mount_y, -t447, p.arm_f_mount_z * t444)
+                        + mul_add(w_platform_z, -t93, w_platform_y * t94),
+                ),
+            )
+                + mul_add(p.arm_f_j_com_y, -t471, p.arm_f_j_com_z * t470));
+    let t517 = mul_add(w_arm_f_j_x, -t168, w_arm_f_j_z * t166)
+        + (mul_add(s_arm_f_j, t469, c_arm_f_j * t468)
+                + mul_add(p.arm_f_j_com_z, -t446, p.arm_f_j_com_x * t471));
+    let t518 = mul_add(w_arm_f_j_y, -t166, w_arm_f_j_x * t167)
+        + (mul_add(s_arm_f_j, -t468, c_arm_f_j * t469)
+                + mul_add(p.arm_f_j_com_x, -t470, p.arm_f_j_com_y * t446));
+    let t519 = mul_add(t517, -t105, t518 * t104)
+        + mul_add(
+            p.arm_f_j_inertia_xx,
+            t446,
+            mul_add(p.arm_f_j_inertia_yy, -t95, p.arm_f_j_inertia_zz * t95),
+        );
+    let t520 = mul_add(t518, -t103, t516 * t105)
+        + mul_add(
+            p.arm_f_j_inertia_yy,
+            t470,
+            mul_add(p.arm_f_j_inertia_zz, -t97, p.arm_f_j_inertia_xx * t97),
+        );
+    let t521 = mul_add(t516, -t104, t517 * t103)
+        + mul_add(
+            p.arm_f_j_inertia_zz,
+            t471,
+            mul_add(p.arm_f_j_inertia_xx, -t96, p.arm_f_j_inertia_yy * t96),
+        );
+    let t522 = mul_add(w_arm_g_j_z, -t170, w_arm_g_j_y * t171)
+        + (mul_add(s_arm_g_j, t473, c_arm_g_j * t472)
+                + mul_add(p.arm_g_j_com_y, -t447, p.arm_g_j_com_z * t475));
+    let t523 = mul_add(w_arm_g_j_x, -t171, w_arm_g_j_z * t169)
+        + (mul_add(s_arm_g_j, -t472, c_arm_g_j * t473)
+                + mul_add(p.arm_g_j_com_z, -t474, p.arm_g_j_com_x * t447));
+    let t524 = mul_add(w_arm_g_j_y, -t169, w_arm_g_j_x * t170)
+        + (((mul_add(p.arm_g_mount_y, t446, -p.arm_g_mount_x * t444)
+                        + mul_add(w_platform_y, -t107, w_platform_x * t108))
+                    + mul_add(p.arm_g_j_origin_z, -t13, -p.arm_g_j_origin_z * t16))
+                + mul_add(p.arm_g_j_com_x, -t475, p.arm_g_j_com_y * t474));
+    let t525 = mul_add(t523, -t120, t524 * t119)
+        + mul_add(
+            p.arm_g_j_inertia_xx,
+            t474,
+            mul_add(p.arm_g_j_inertia_yy, -t112, p.arm_g_j_inertia_zz * t112),
+        );
+    let t526 = mul_add(t524, -t118, t522 * t120)
+        + mul_add(
+            p.arm_g_j_inertia_yy,
+            t475,
+            mul_add(p.arm_g_j_inertia_zz, -t111, p.arm_g_j_inertia_xx * t111),
+        );
+    let t527 = mul_add(t522, -t119, t523 * t118)
+        + mul_add(
+            p.arm_g_j_inertia_zz,
+            t447,
+            mul_add(p.arm_g_j_inertia_xx, -t110, p.arm_g_j_inertia_yy * t110),
+        );
+    let t528 = mul_add(w_arm_h_j_z, -t173, w_arm_h_j_y * t174)
+        + (mul_add(s_arm_h_j, -t477, c_arm_h_j * t476)
+                + mul_add(p.arm_h_j_com_y, -t479, p.arm_h_j_com_z * t444));
+    let t529 = mul_add(w_arm_h_j_x, -t174, w_arm_h_j_z * t172)
+        + (mul_add(
+                p.arm_h_j_origin_z,
+                t15,
+                mul_add(
+                    p.arm_h_j_origin_z,
+                    -t446,
+                    mul_add(p.arm_h_mount_z, -t446, p.arm_h_mount_x * t447)
+                        + mul_add(w_platform_x, -t124, w_platform_z * t122),
+                ),
+            )
+                + mul_add(p.arm_h_j_com_z, -t478, p.arm_h_j_com_x * t479));
+    let t530 = mul_add(w_arm_h_j_y, -t172, w_arm_h_j_x * t173)
+        + (mul_add(c_arm_h_j, t477, s_arm_h_j * t476)
+                + mul_add(p.arm_h_j_com_y, t478, -p.arm_h_j_com_x * t444));
+    let t531 = mul_add(t529, -t135, t530 * t134)
+        + mul_add(
+            p.arm_h_j_inertia_xx,
+            t478,
+            mul_add(p.arm_h_j_inertia_yy, -t127, p.arm_h_j_inertia_zz * t127),
+        );
+    let t532 = mul_add(t530, -t133, t528 * t135)
+        + mul_add(
+            p.arm_h_j_inertia_yy,
+            t444,
+            mul_add(p.arm_h_j_inertia_zz, -t125, p.arm_h_j_inertia_xx * t125),
+        );
+    let t533 = mul_add(t528, -t134, t529 * t133)
+        + mul_add(
+            p.arm_h_j_inertia_zz,
+            t479,
+            mul_add(p.arm_h_j_inertia_xx, -t126, p.arm_h_j_inertia_yy * t126),
+        );
+    let t534 = mul_add(w_arm_i_j_z, -t176, w_arm_i_j_y * t177)
+        + (mul_add(
+                p.arm_i_j_origin_z,
+                t14,
+                mul_add(
+                    p.arm_i_j_origin_z,
+                    t444,
+                    mul_add(p.arm_i_mount_y, -t447, p.arm_i_mount_z * t444)
+                        + mul_add(w_platform_z, -t138, w_platform_y * t139),
+                ),
+            )
+                + mul_add(p.arm_i_j_com_y, -t483, p.arm_i_j_com_z * t482));
+    let t535 = mul_add(w_arm_i_j_x, -t177, w_arm_i_j_z * t175)
+        + (mul_add(s_arm_i_j, t481, c_arm_i_j * t480)
+                + mul_add(p.arm_i_j_com_z, -t446, p.arm_i_j_com_x * t483));
+    let t536 = mul_add(w_arm_i_j_y, -t175, w_arm_i_j_x * t176)
+        + (mul_add(s_arm_i_j, -t480, c_arm_i_j * t481)
+                + mul_add(p.arm_i_j_com_x, -t482, p.arm_i_j_com_y * t446));
+    let t537 = mul_add(t535, -t150, t536 * t149)
+        + mul_add(
+            p.arm_i_j_inertia_xx,
+            t446,
+            mul_add(p.arm_i_j_inertia_yy, -t140, p.arm_i_j_inertia_zz * t140),
+        );
+    let t538 = mul_add(t536, -t148, t534 * t150)
+        + mul_add(
+            p.arm_i_j_inertia_yy,
+            t482,
+            mul_add(p.arm_i_j_inertia_zz, -t142, p.arm_i_j_inertia_xx * t142),
+        );
+    let t539 = mul_add(t534, -t149, t535 * t148)
+        + mul_add(
+            p.arm_i_j_inertia_zz,
+            t483,
+            mul_add(p.arm_i_j_inertia_xx, -t141, p.arm_i_j_inertia_yy * t141),
+        );
+    let t540 = mul_add(t536, -t147, t535 * t146);
+    let t541 = mul_add(t536, t146, t535 * t147);
+    let t542 = mul_add(t530, t132, t528 * t131);
+    let t543 = mul_add(t528, -t132, t530 * t131);
+    let t544 = mul_add(t523, -t117, t522 * t116);
+    let t545 = mul_add(t523, t116, t522 * t117);
+    let t546 = mul_add(t518, -t102, t517 * t101);
+    let t547 = mul_add(t518, t101, t517 * t102);
+    let t548 = mul_add(t512, t87, t510 * t86);
+    let t549 = mul_add(t510, -t87, t512 * t86);
+    let t550 = mul_add(t505, -t75, t504 * t74);
+    let t551 = mul_add(t505, t74, t504 * t75);
+    let t552 = mul_add(t500, -t60, t499 * t59);
+    let t553 = mul_add(t500, t59, t499 * t60);
+    let t554 = mul_add(t494, t45, t492 * t44);
+    let t555 = mul_add(t492, -t45, t494 * t44);
+    let t556 = mul_add(t487, -t30, t486 * t29);
+    let t557 = mul_add(t487, t29, t486 * t30);
+    let t558 = (mul_add(
+            p.arm_c_j_mass,
+            t498,
+            (mul_add(p.arm_f_j_mass, t516, mul_add(p.arm_i_j_mass, t534, t542) + t544) + t548)
+                + t550,
+        )
+            + t554)
+        + t556;
+    let t559 = mul_add(
+        p.arm_b_j_mass,
+        t493,
+        (mul_add(p.arm_e_j_mass, t511, (mul_add(p.arm_h_j_mass, t529, t540) + t545) + t546) + t551)
+            + t552,
+    )
+        + t557;
+    let t560 = mul_add(
+        p.arm_a_j_mass,
+        t488,
+        (mul_add(
+                p.arm_d_j_mass,
+                t506,
+                (mul_add(p.arm_g_j_mass, t524, t541 + t543) + t547) + t549,
+            )
+                + t553)
+            + t555,
+    );
+    let t561 = (((((((((mul_add(
+                                            p.platform_inertia_xx,
+                                            t446,
+                                            p.platform_inertia_xy * t444,
+                                        )
+                                            + mul_add(
+                                                w_platform_z,
+                                                -t485,
+                                                p.platform_inertia_zz * t15,
+                                            ))
+                                        + (mul_add(p.arm_i_j_origin_z, -t540, t537)
+                                                + mul_add(
+                                                    p.arm_i_mount_z,
+                                                    -t540,
+                                                    p.arm_i_mount_y * t541,
+                                                )))
+                                    + (mul_add(
+                                            t529,
+                                            -t130,
+                                            mul_add(s_arm_h_j, t533, c_arm_h_j * t531),
+                                        )
+                                            + mul_add(t529, -t129, p.arm_h_mount_y * t543)))
+                                + (mul_add(
+                                        p.arm_g_j_origin_z,
+                                        -t545,
+                                        mul_add(s_arm_g_j, -t526, c_arm_g_j * t525),
+                                    )
+                                        + mul_add(p.arm_g_mount_z, -t545, t524 * t114)))
+                            + (mul_add(p.arm_f_j_origin_z, -t546, t519)
+                                    + mul_add(p.arm_f_mount_z, -t546, p.arm_f_mount_y * t547)))
+                        + (mul_add(t511, -t85, mul_add(s_arm_e_j, t515, c_arm_e_j * t513))
+                                + mul_add(t511, -t84, p.arm_e_mount_y * t549)))
+                    + (mul_add(
+                            p.arm_d_j_origin_z,
+                            -t551,
+                            mul_add(s_arm_d_j, -t508, c_arm_d_j * t507),
+                        )
+                            + mul_add(p.arm_d_mount_z, -t551, t506 * t72)))
+                + (mul_add(p.arm_c_j_origin_z, -t552, t501)
+                        + mul_add(p.arm_c_mount_z, -t552, p.arm_c_mount_y * t553)))
+            + (mul_add(t493, -t43, mul_add(s_arm_b_j, t497, c_arm_b_j * t495))
+                    + mul_add(t493, -t42, p.arm_b_mount_y * t555)))
+        + (mul_add(p.arm_a_j_origin_z, -t557, mul_add(s_arm_a_j, -t490, c_arm_a_j * t489))
+                + mul_add(p.arm_a_mount_z, -t557, t488 * t27));
+    let t562 = (((((((((mul_add(
+                                            p.platform_inertia_xy,
+                                            t446,
+                                            p.platform_inertia_yy * t444,
+                                        )
+                                            + mul_add(
+                                                p.platform_inertia_zz,
+                                                -t14,
+                                                w_platform_z * t484,
+                                            ))
+                                        + (mul_add(
+                                                t534,
+                                                t145,
+                                                mul_add(s_arm_i_j, -t539, c_arm_i_j * t538),
+                                            )
+                                                + mul_add(p.arm_i_mount_x, -t541, t534 * t144)))
+                                    + (mul_add(p.arm_h_j_origin_z, t542, t532)
+                                            + mul_add(
+                                                p.arm_h_mount_x,
+                                                -t543,
+                                                p.arm_h_mount_z * t542,
+                                            )))
+                                + (mul_add(
+                                        p.arm_g_j_origin_z,
+                                        t544,
+                                        mul_add(c_arm_g_j, t526, s_arm_g_j * t525),
+                                    )
+                                        + mul_add(t524, -t113, p.arm_g_mount_z * t544)))
+                            + (mul_add(t516, t100, mul_add(s_arm_f_j, -t521, c_arm_f_j * t520))
+                                    + mul_add(p.arm_f_mount_x, -t547, t516 * t99)))
+                        + mul_add(p.arm_e_mount_z, t548, mul_add(p.arm_e_j_origin_z, t548, t514)))
+                    + (mul_add(
+                            p.arm_d_j_origin_z,
+                            t550,
+                            mul_add(c_arm_d_j, t508, s_arm_d_j * t507),
+                        )
+                            + mul_add(t506, -t71, p.arm_d_mount_z * t550)))
+                + (mul_add(t498, t58, mul_add(s_arm_c_j, -t503, c_arm_c_j * t502))
+                        + mul_add(p.arm_c_mount_x, -t553, t498 * t57)))
+            + (mul_add(p.arm_b_j_origin_z, t554, t496)
+                    + mul_add(p.arm_b_mount_x, -t555, p.arm_b_mount_z * t554)))
+        + (mul_add(p.arm_a_j_origin_z, t556, mul_add(c_arm_a_j, t490, s_arm_a_j * t489))
+                + mul_add(t488, -t26, p.arm_a_mount_z * t556));
+    let t563 = ((((((((mul_add(
+                                        p.platform_inertia_zz,
+                                        t447,
+                                        mul_add(w_platform_y, -t484, w_platform_x * t485),
+                                    )
+                                        + (mul_add(c_arm_i_j, t539, s_arm_i_j * t538)
+                                                + mul_add(t534, -t143, p.arm_i_mount_x * t540)))
+                                    + (mul_add(s_arm_h_j, -t531, c_arm_h_j * t533)
+                                            + mul_add(p.arm_h_mount_y, -t542, t529 * t128)))
+                                + (t527 + mul_add(p.arm_g_mount_y, -t544, p.arm_g_mount_x * t545)))
+                            + (mul_add(c_arm_f_j, t521, s_arm_f_j * t520)
+                                    + mul_add(t516, -t98, p.arm_f_mount_x * t546)))
+                        + mul_add(
+                            p.arm_e_mount_y,
+                            -t548,
+                            mul_add(s_arm_e_j, -t513, c_arm_e_j * t515),
+                        ))
+                    + (t509 + mul_add(p.arm_d_mount_y, -t550, p.arm_d_mount_x * t551)))
+                + (mul_add(c_arm_c_j, t503, s_arm_c_j * t502)
+                        + mul_add(t498, -t56, p.arm_c_mount_x * t552)))
+            + (mul_add(s_arm_b_j, -t495, c_arm_b_j * t497)
+                    + mul_add(p.arm_b_mount_y, -t554, t493 * t41)))
+        + (t491 + mul_add(p.arm_a_mount_y, -t556, p.arm_a_mount_x * t557));
+    let t564 = mul_add(s_ang_c, t560, c_ang_c * t558);
+    let t565 = mul_add(s_ang_c, -t558, c_ang_c * t560);
+    let t566 = mul_add(s_ang_b, -t565, c_ang_b * t559);
+    let mut h_0_0 = t400;
+    let mut h_1_0 = 0.0;
+    let mut h_1_1 = t400;
+    let mut h_2_0 = 0.0;
+    let mut h_2_1 = 0.0;
+    let mut h_2_2 = t400;
+    let mut h_3_0 = mul_add(c_ang_a, -t413, -s_ang_a * t405);
+    let mut h_3_1 = mul_add(s_ang_a, -t413, c_ang_a * t405);
+    let mut h_3_2 = 0.0;
+    let mut h_3_3 = mul_add(
+        c_ang_b,
+        mul_add(
+            c_ang_b,
+            mul_add(
+                s_ang_c,
+                -mul_add(s_ang_c, -t394, t410),
+                c_ang_c * mul_add(c_ang_c, t399, -t407),
+            ),
+            s_ang_b * t412,
+        ),
+        s_ang_b * t414,
+    );
+    let mut h_4_0 = -s_ang_a * t415;
+    let mut h_4_1 = c_ang_a * t415;
+    let mut h_4_2 = t413;
+    let mut h_4_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t408, c_ang_c * t411), s_ang_b * t409);
+    let mut h_4_4 = mul_add(s_ang_c, t411, c_ang_c * t408);
+    let mut h_5_0 = mul_add(t416, t3, c_ang_a * t406);
+    let mut h_5_1 = mul_add(t416, -t2, s_ang_a * t406);
+    let mut h_5_2 = c_ang_b * t416;
+    let mut h_5_3 = t414;
+    let mut h_5_4 = t409;
+    let mut h_5_5 = t397;
+    let h_6_0 = mul_add(s_ang_a, -t184, t182 * t7);
+    let h_6_1 = mul_add(t182, t8, c_ang_a * t184);
+    let h_6_2 = mul_add(s_ang_b, t183, -t182 * t9);
+    let h_6_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t417, c_ang_c * t419), s_ang_b * t418);
+    let h_6_4 = mul_add(s_ang_c, t419, c_ang_c * t417);
+    let h_6_5 = t418;
+    let h_6_6 = t243;
+    let h_7_0 = mul_add(t191, t3, c_ang_a * t190);
+    let h_7_1 = mul_add(s_ang_a, t190, -t191 * t2);
+    let h_7_2 = c_ang_b * t191;
+    let h_7_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t420, c_ang_c * t422), s_ang_b * t421);
+    let h_7_4 = mul_add(s_ang_c, t422, c_ang_c * t420);
+    let h_7_5 = t421;
+    let h_7_7 = t247;
+    let h_8_0 = mul_add(s_ang_a, -t197, t195 * t11);
+    let h_8_1 = mul_add(t195, t12, c_ang_a * t197);
+    let h_8_2 = mul_add(s_ang_b, t196, t195 * t5);
+    let h_8_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t423, c_ang_c * t425), s_ang_b * t424);
+    let h_8_4 = mul_add(s_ang_c, t425, c_ang_c * t423);
+    let h_8_5 = t424;
+    let h_8_8 = t250;
+    let h_9_0 = mul_add(s_ang_a, -t203, t201 * t7);
+    let h_9_1 = mul_add(t201, t8, c_ang_a * t203);
+    let h_9_2 = mul_add(s_ang_b, t202, -t201 * t9);
+    let h_9_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t426, c_ang_c * t428), s_ang_b * t427);
+    let h_9_4 = mul_add(s_ang_c, t428, c_ang_c * t426);
+    let h_9_5 = t427;
+    let h_9_9 = t258;
+    let h_10_0 = mul_add(t210, t3, c_ang_a * t209);
+    let h_10_1 = mul_add(s_ang_a, t209, -t210 * t2);
+    let h_10_2 = c_ang_b * t210;
+    let h_10_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t429, c_ang_c * t431), s_ang_b * t430);
+    let h_10_4 = mul_add(s_ang_c, t431, c_ang_c * t429);
+    let h_10_5 = t430;
+    let h_10_10 = t262;
+    let h_11_0 = mul_add(s_ang_a, -t216, t214 * t11);
+    let h_11_1 = mul_add(t214, t12, c_ang_a * t216);
+    let h_11_2 = mul_add(s_ang_b, t215, t214 * t5);
+    let h_11_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t432, c_ang_c * t434), s_ang_b * t433);
+    let h_11_4 = mul_add(s_ang_c, t434, c_ang_c * t432);
+    let h_11_5 = t433;
+    let h_11_11 = t265;
+    let h_12_0 = mul_add(s_ang_a, -t222, t220 * t7);
+    let h_12_1 = mul_add(t220, t8, c_ang_a * t222);
+    let h_12_2 = mul_add(s_ang_b, t221, -t220 * t9);
+    let h_12_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t435, c_ang_c * t437), s_ang_b * t436);
+    let h_12_4 = mul_add(s_ang_c, t437, c_ang_c * t435);
+    let h_12_5 = t436;
+    let h_12_12 = t273;
+    let h_13_0 = mul_add(t229, t3, c_ang_a * t228);
+    let h_13_1 = mul_add(s_ang_a, t228, -t229 * t2);
+    let h_13_2 = c_ang_b * t229;
+    let h_13_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t438, c_ang_c * t440), s_ang_b * t439);
+    let h_13_4 = mul_add(s_ang_c, t440, c_ang_c * t438);
+    let h_13_5 = t439;
+    let h_13_13 = t277;
+    let h_14_0 = mul_add(s_ang_a, -t235, t233 * t11);
+    let h_14_1 = mul_add(t233, t12, c_ang_a * t235);
+    let h_14_2 = mul_add(s_ang_b, t234, t233 * t5);
+    let h_14_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t441, c_ang_c * t443), s_ang_b * t442);
+    let h_14_4 = mul_add(s_ang_c, t443, c_ang_c * t441);
+    let h_14_5 = t442;
+    let h_14_14 = t280;
+    let inv_d_14 = 1.0 / h_14_14;
+    let l_14_5 = h_14_5 * inv_d_14;
+    h_5_5 = mul_add(l_14_5, -h_14_5, h_5_5);
+    h_5_4 = mul_add(l_14_5, -h_14_4, h_5_4);
+    h_5_3 = mul_add(l_14_5, -h_14_3, h_5_3);
+    h_5_2 = mul_add(l_14_5, -h_14_2, h_5_2);
+    h_5_1 = mul_add(l_14_5, -h_14_1, h_5_1);
+    h_5_0 = mul_add(l_14_5, -h_14_0, h_5_0);
+    let l_14_4 = h_14_4 * inv_d_14;
+    h_4_4 = mul_add(l_14_4, -h_14_4, h_4_4);
+    h_4_3 = mul_add(l_14_4, -h_14_3, h_4_3);
+    h_4_2 = mul_add(l_14_4, -h_14_2, h_4_2);
+    h_4_1 = mul_add(l_14_4, -h_14_1, h_4_1);
+    h_4_0 = mul_add(l_14_4, -h_14_0, h_4_0);
+    let l_14_3 = h_14_3 * inv_d_14;
+    h_3_3 = mul_add(l_14_3, -h_14_3, h_3_3);
+    h_3_2 = mul_add(l_14_3, -h_14_2, h_3_2);
+    h_3_1 = mul_add(l_14_3, -h_14_1, h_3_1);
+    h_3_0 = mul_add(l_14_3, -h_14_0, h_3_0);
+    let l_14_2 = h_14_2 * inv_d_14;
+    h_2_2 = mul_add(l_14_2, -h_14_2, h_2_2);
+    h_2_1 = mul_add(l_14_2, -h_14_1, h_2_1);
+    h_2_0 = mul_add(l_14_2, -h_14_0, h_2_0);
+    let l_14_1 = h_14_1 * inv_d_14;
+    h_1_1 = mul_add(l_14_1, -h_14_1, h_1_1);
+    h_1_0 = mul_add(l_14_1, -h_14_0, h_1_0);
+    let l_14_0 = h_14_0 * inv_d_14;
+    h_0_0 = mul_add(l_14_0, -h_14_0, h_0_0);
+    let inv_d_13 = 1.0 / h_13_13;
+    let l_13_5 = h_13_5 * inv_d_13;
+    h_5_5 = mul_add(l_13_5, -h_13_5, h_5_5);
+    h_5_4 = mul_add(l_13_5, -h_13_4, h_5_4);
+    h_5_3 = mul_add(l_13_5, -h_13_3, h_5_3);
+    h_5_2 = mul_add(l_13_5, -h_13_2, h_5_2);
+    h_5_1 = mul_add(l_13_5, -h_13_1, h_5_1);
+    h_5_0 = mul_add(l_13_5, -h_13_0, h_5_0);
+    let l_13_4 = h_13_4 * inv_d_13;
+    h_4_4 = mul_add(l_13_4, -h_13_4, h_4_4);
+    h_4_3 = mul_add(l_13_4, -h_13_3, h_4_3);
+    h_4_2 = mul_add(l_13_4, -h_13_2, h_4_2);
+    h_4_1 = mul_add(l_13_4, -h_13_1, h_4_1);
+    h_4_0 = mul_add(l_13_4, -h_13_0, h_4_0);
+    let l_13_3 = h_13_3 * inv_d_13;
+    h_3_3 = mul_add(l_13_3, -h_13_3, h_3_3);
+    h_3_2 = mul_add(l_13_3, -h_13_2, h_3_2);
+    h_3_1 = mul_add(l_13_3, -h_13_1, h_3_1);
+    h_3_0 = mul_add(l_13_3, -h_13_0, h_3_0);
+    let l_13_2 = h_13_2 * inv_d_13;
+    h_2_2 = mul_add(l_13_2, -h_13_2, h_2_2);
+    h_2_1 = mul_add(l_13_2, -h_13_1, h_2_1);
+    h_2_0 = mul_add(l_13_2, -h_13_0, h_2_0);
+    let l_13_1 = h_13_1 * inv_d_13;
+    h_1_1 = mul_add(l_13_1, -h_13_1, h_1_1);
+    h_1_0 = mul_add(l_13_1, -h_13_0, h_1_0);
+    let l_13_0 = h_13_0 * inv_d_13;
+    h_0_0 = mul_add(l_13_0, -h_13_0, h_0_0);
+    let inv_d_12 = 1.0 / h_12_12;
+    let l_12_5 = h_12_5 * inv_d_12;
+    h_5_5 = mul_add(l_12_5, -h_12_5, h_5_5);
+    h_5_4 = mul_add(l_12_5, -h_12_4, h_5_4);
+    h_5_3 = mul_add(l_12_5, -h_12_3, h_5_3);
+    h_5_2 = mul_add(l_12_5, -h_12_2, h_5_2);
+    h_5_1 = mul_add(l_12_5, -h_12_1, h_5_1);
+    h_5_0 = mul_add(l_12_5, -h_12_0, h_5_0);
+    let l_12_4 = h_12_4 * inv_d_12;
+    h_4_4 = mul_add(l_12_4, -h_12_4, h_4_4);
+    h_4_3 = mul_add(l_12_4, -h_12_3, h_4_3);
+    h_4_2 = mul_add(l_12_4, -h_12_2, h_4_2);
+    h_4_1 = mul_add(l_12_4, -h_12_1, h_4_1);
+    h_4_0 = mul_add(l_12_4, -h_12_0, h_4_0);
+    let l_12_3 = h_12_3 * inv_d_12;
+    h_3_3 = mul_add(l_12_3, -h_12_3, h_3_3);
+    h_3_2 = mul_add(l_12_3, -h_12_2, h_3_2);
+    h_3_1 = mul_add(l_12_3, -h_12_1, h_3_1);
+    h_3_0 = mul_add(l_12_3, -h_12_0, h_3_0);
+    let l_12_2 = h_12_2 * inv_d_12;
+    h_2_2 = mul_add(l_12_2, -h_12_2, h_2_2);
+    h_2_1 = mul_add(l_12_2, -h_12_1, h_2_1);
+    h_2_0 = mul_add(l_12_2, -h_12_0, h_2_0);
+    let l_12_1 = h_12_1 * inv_d_12;
+    h_1_1 = mul_add(l_12_1, -h_12_1, h_1_1);
+    h_1_0 = mul_add(l_12_1, -h_12_0, h_1_0);
+    let l_12_0 = h_12_0 * inv_d_12;
+    h_0_0 = mul_add(l_12_0, -h_12_0, h_0_0);
+    let inv_d_11 = 1.0 / h_11_11;
+    let l_11_5 = h_11_5 * inv_d_11;
+    h_5_5 = mul_add(l_11_5, -h_11_5, h_5_5);
+    h_5_4 = mul_add(l_11_5, -h_11_4, h_5_4);
+    h_5_3 = mul_add(l_11_5, -h_11_3, h_5_3);
+    h_5_2 = mul_add(l_11_5, -h_11_2, h_5_2);
+    h_5_1 = mul_add(l_11_5, -h_11_1, h_5_1);
+    h_5_0 = mul_add(l_11_5, -h_11_0, h_5_0);
+    let l_11_4 = h_11_4 * inv_d_11;
+    h_4_4 = mul_add(l_11_4, -h_11_4, h_4_4);
+    h_4_3 = mul_add(l_11_4, -h_11_3, h_4_3);
+    h_4_2 = mul_add(l_11_4, -h_11_2, h_4_2);
+    h_4_1 = mul_add(l_11_4, -h_11_1, h_4_1);
+    h_4_0 = mul_add(l_11_4, -h_11_0, h_4_0);
+    let l_11_3 = h_11_3 * inv_d_11;
+    h_3_3 = mul_add(l_11_3, -h_11_3, h_3_3);
+    h_3_2 = mul_add(l_11_3, -h_11_2, h_3_2);
+    h_3_1 = mul_add(l_11_3, -h_11_1, h_3_1);
+    h_3_0 = mul_add(l_11_3, -h_11_0, h_3_0);
+    let l_11_2 = h_11_2 * inv_d_11;
+    h_2_2 = mul_add(l_11_2, -h_11_2, h_2_2);
+    h_2_1 = mul_add(l_11_2, -h_11_1, h_2_1);
+    h_2_0 = mul_add(l_11_2, -h_11_0, h_2_0);
+    let l_11_1 = h_11_1 * inv_d_11;
+    h_1_1 = mul_add(l_11_1, -h_11_1, h_1_1);
+    h_1_0 = mul_add(l_11_1, -h_11_0, h_1_0);
+    let l_11_0 = h_11_0 * inv_d_11;
+    h_0_0 = mul_add(l_11_0, -h_11_0, h_0_0);
+    let inv_d_10 = 1.0 / h_10_10;
+    let l_10_5 = h_10_5 * inv_d_10;
+    h_5_5 = mul_add(l_10_5, -h_10_5, h_5_5);
+    h_5_4 = mul_add(l_10_5, -h_10_4, h_5_4);
+    h_5_3 = mul_add(l_10_5, -h_10_3, h_5_3);
+    h_5_2 = mul_add(l_10_5, -h_10_2, h_5_2);
+    h_5_1 = mul_add(l_10_5, -h_10_1, h_5_1);
+    h_5_0 = mul_add(l_10_5, -h_10_0, h_5_0);
+    let l_10_4 = h_10_4 * inv_d_10;
+    h_4_4 = mul_add(l_10_4, -h_10_4, h_4_4);
+    h_4_3 = mul_add(l_10_4, -h_10_3, h_4_3);
+    h_4_2 = mul_add(l_10_4, -h_10_2, h_4_2);
+    h_4_1 = mul_add(l_10_4, -h_10_1, h_4_1);
+    h_4_0 = mul_add(l_10_4, -h_10_0, h_4_0);
+    let l_10_3 = h_10_3 * inv_d_10;
+    h_3_3 = mul_add(l_10_3, -h_10_3, h_3_3);
+    h_3_2 = mul_add(l_10_3, -h_10_2, h_3_2);
+    h_3_1 = mul_add(l_10_3, -h_10_1, h_3_1);
+    h_3_0 = mul_add(l_10_3, -h_10_0, h_3_0);
+    let l_10_2 = h_10_2 * inv_d_10;
+    h_2_2 = mul_add(l_10_2, -h_10_2, h_2_2);
+    h_2_1 = mul_add(l_10_2, -h_10_1, h_2_1);
+    h_2_0 = mul_add(l_10_2, -h_10_0, h_2_0);
+    let l_10_1 = h_10_1 * inv_d_10;
+    h_1_1 = mul_add(l_10_1, -h_10_1, h_1_1);
+    h_1_0 = mul_add(l_10_1, -h_10_0, h_1_0);
+    let l_10_0 = h_10_0 * inv_d_10;
+    h_0_0 = mul_add(l_10_0, -h_10_0, h_0_0);
+    let inv_d_9 = 1.0 / h_9_9;
+    let l_9_5 = h_9_5 * inv_d_9;
+    h_5_5 = mul_add(l_9_5, -h_9_5, h_5_5);
+    h_5_4 = mul_add(l_9_5, -h_9_4, h_5_4);
+    h_5_3 = mul_add(l_9_5, -h_9_3, h_5_3);
+    h_5_2 = mul_add(l_9_5, -h_9_2, h_5_2);
+    h_5_1 = mul_add(l_9_5, -h_9_1, h_5_1);
+    h_5_0 = mul_add(l_9_5, -h_9_0, h_5_0);
+    let l_9_4 = h_9_4 * inv_d_9;
+    h_4_4 = mul_add(l_9_4, -h_9_4, h_4_4);
+    h_4_3 = mul_add(l_9_4, -h_9_3, h_4_3);
+    h_4_2 = mul_add(l_9_4, -h_9_2, h_4_2);
+    h_4_1 = mul_add(l_9_4, -h_9_1, h_4_1);
+    h_4_0 = mul_add(l_9_4, -h_9_0, h_4_0);
+    let l_9_3 = h_9_3 * inv_d_9;
+    h_3_3 = mul_add(l_9_3, -h_9_3, h_3_3);
+    h_3_2 = mul_add(l_9_3, -h_9_2, h_3_2);
+    h_3_1 = mul_add(l_9_3, -h_9_1, h_3_1);
+    h_3_0 = mul_add(l_9_3, -h_9_0, h_3_0);
+    let l_9_2 = h_9_2 * inv_d_9;
+    h_2_2 = mul_add(l_9_2, -h_9_2, h_2_2);
+    h_2_1 = mul_add(l_9_2, -h_9_1, h_2_1);
+    h_2_0 = mul_add(l_9_2, -h_9_0, h_2_0);
+    let l_9_1 = h_9_1 * inv_d_9;
+    h_1_1 = mul_add(l_9_1, -h_9_1, h_1_1);
+    h_1_0 = mul_add(l_9_1, -h_9_0, h_1_0);
+    let l_9_0 = h_9_0 * inv_d_9;
+    h_0_0 = mul_add(l_9_0, -h_9_0, h_0_0);
+    let inv_d_8 = 1.0 / h_8_8;
+    let l_8_5 = h_8_5 * inv_d_8;
+    h_5_5 = mul_add(l_8_5, -h_8_5, h_5_5);
+    h_5_4 = mul_add(l_8_5, -h_8_4, h_5_4);
+    h_5_3 = mul_add(l_8_5, -h_8_3, h_5_3);
+    h_5_2 = mul_add(l_8_5, -h_8_2, h_5_2);
+    h_5_1 = mul_add(l_8_5, -h_8_1, h_5_1);
+    h_5_0 = mul_add(l_8_5, -h_8_0, h_5_0);
+    let l_8_4 = h_8_4 * inv_d_8;
+    h_4_4 = mul_add(l_8_4, -h_8_4, h_4_4);
+    h_4_3 = mul_add(l_8_4, -h_8_3, h_4_3);
+    h_4_2 = mul_add(l_8_4, -h_8_2, h_4_2);
+    h_4_1 = mul_add(l_8_4, -h_8_1, h_4_1);
+    h_4_0 = mul_add(l_8_4, -h_8_0, h_4_0);
+    let l_8_3 = h_8_3 * inv_d_8;
+    h_3_3 = mul_add(l_8_3, -h_8_3, h_3_3);
+    h_3_2 = mul_add(l_8_3, -h_8_2, h_3_2);
+    h_3_1 = mul_add(l_8_3, -h_8_1, h_3_1);
+    h_3_0 = mul_add(l_8_3, -h_8_0, h_3_0);
+    let l_8_2 = h_8_2 * inv_d_8;
+    h_2_2 = mul_add(l_8_2, -h_8_2, h_2_2);
+    h_2_1 = mul_add(l_8_2, -h_8_1, h_2_1);
+    h_2_0 = mul_add(l_8_2, -h_8_0, h_2_0);
+    let l_8_1 = h_8_1 * inv_d_8;
+    h_1_1 = mul_add(l_8_1, -h_8_1, h_1_1);
+    h_1_0 = mul_add(l_8_1, -h_8_0, h_1_0);
+    let l_8_0 = h_8_0 * inv_d_8;
+    h_0_0 = mul_add(l_8_0, -h_8_0, h_0_0);
+    let inv_d_7 = 1.0 / h_7_7;
+    let l_7_5 = h_7_5 * inv_d_7;
+    h_5_5 = mul_add(l_7_5, -h_7_5, h_5_5);
+    h_5_4 = mul_add(l_7_5, -h_7_4, h_5_4);
+    h_5_3 = mul_add(l_7_5, -h_7_3, h_5_3);
+    h_5_2 = mul_add(l_7_5, -h_7_2, h_5_2);
+    h_5_1 = mul_add(l_7_5, -h_7_1, h_5_1);
+    h_5_0 = mul_add(l_7_5, -h_7_0, h_5_0);
+    let l_7_4 = h_7_4 * inv_d_7;
+    h_4_4 = mul_add(l_7_4, -h_7_4, h_4_4);
+    h_4_3 = mul_add(l_7_4, -h_7_3, h_4_3);
+    h_4_2 = mul_add(l_7_4, -h_7_2, h_4_2);
+    h_4_1 = mul_add(l_7_4, -h_7_1, h_4_1);
+    h_4_0 = mul_add(l_7_4, -h_7_0, h_4_0);
+    let l_7_3 = h_7_3 * inv_d_7;
+    h_3_3 = mul_add(l_7_3, -h_7_3, h_3_3);
+    h_3_2 = mul_add(l_7_3, -h_7_2, h_3_2);
+    h_3_1 = mul_add(l_7_3, -h_7_1, h_3_1);
+    h_3_0 = mul_add(l_7_3, -h_7_0, h_3_0);
+    let l_7_2 = h_7_2 * inv_d_7;
+    h_2_2 = mul_add(l_7_2, -h_7_2, h_2_2);
+    h_2_1 = mul_add(l_7_2, -h_7_1, h_2_1);
+    h_2_0 = mul_add(l_7_2, -h_7_0, h_2_0);
+    let l_7_1 = h_7_1 * inv_d_7;
+    h_1_1 = mul_add(l_7_1, -h_7_1, h_1_1);
+    h_1_0 = mul_add(l_7_1, -h_7_0, h_1_0);
+    let l_7_0 = h_7_0 * inv_d_7;
+    h_0_0 = mul_add(l_7_0, -h_7_0, h_0_0);
+    let inv_d_6 = 1.0 / h_6_6;
+    let l_6_5 = h_6_5 * inv_d_6;
+    h_5_5 = mul_add(l_6_5, -h_6_5, h_5_5);
+    h_5_4 = mul_add(l_6_5, -h_6_4, h_5_4);
+    h_5_3 = mul_add(l_6_5, -h_6_3, h_5_3);
+    h_5_2 = mul_add(l_6_5, -h_6_2, h_5_2);
+    h_5_1 = mul_add(l_6_5, -h_6_1, h_5_1);
+    h_5_0 = mul_add(l_6_5, -h_6_0, h_5_0);
+    let l_6_4 = h_6_4 * inv_d_6;
+    h_4_4 = mul_add(l_6_4, -h_6_4, h_4_4);
+    h_4_3 = mul_add(l_6_4, -h_6_3, h_4_3);
+    h_4_2 = mul_add(l_6_4, -h_6_2, h_4_2);
+    h_4_1 = mul_add(l_6_4, -h_6_1, h_4_1);
+    h_4_0 = mul_add(l_6_4, -h_6_0, h_4_0);
+    let l_6_3 = h_6_3 * inv_d_6;
+    h_3_3 = mul_add(l_6_3, -h_6_3, h_3_3);
+    h_3_2 = mul_add(l_6_3, -h_6_2, h_3_2);
+    h_3_1 = mul_add(l_6_3, -h_6_1, h_3_1);
+    h_3_0 = mul_add(l_6_3, -h_6_0, h_3_0);
+    let l_6_2 = h_6_2 * inv_d_6;
+    h_2_2 = mul_add(l_6_2, -h_6_2, h_2_2);
+    h_2_1 = mul_add(l_6_2, -h_6_1, h_2_1);
+    h_2_0 = mul_add(l_6_2, -h_6_0, h_2_0);
+    let l_6_1 = h_6_1 * inv_d_6;
+    h_1_1 = mul_add(l_6_1, -h_6_1, h_1_1);
+    h_1_0 = mul_add(l_6_1, -h_6_0, h_1_0);
+    let l_6_0 = h_6_0 * inv_d_6;
+    h_0_0 = mul_add(l_6_0, -h_6_0, h_0_0);
+    let inv_d_5 = 1.0 / h_5_5;
+    let l_5_4 = h_5_4 * inv_d_5;
+    h_4_4 = mul_add(l_5_4, -h_5_4, h_4_4);
+    h_4_3 = mul_add(l_5_4, -h_5_3, h_4_3);
+    h_4_2 = mul_add(l_5_4, -h_5_2, h_4_2);
+    h_4_1 = mul_add(l_5_4, -h_5_1, h_4_1);
+    h_4_0 = mul_add(l_5_4, -h_5_0, h_4_0);
+    let l_5_3 = h_5_3 * inv_d_5;
+    h_3_3 = mul_add(l_5_3, -h_5_3, h_3_3);
+    h_3_2 = mul_add(l_5_3, -h_5_2, h_3_2);
+    h_3_1 = mul_add(l_5_3, -h_5_1, h_3_1);
+    h_3_0 = mul_add(l_5_3, -h_5_0, h_3_0);
+    let l_5_2 = h_5_2 * inv_d_5;
+    h_2_2 = mul_add(l_5_2, -h_5_2, h_2_2);
+    h_2_1 = mul_add(l_5_2, -h_5_1, h_2_1);
+    h_2_0 = mul_add(l_5_2, -h_5_0, h_2_0);
+    let l_5_1 = h_5_1 * inv_d_5;
+    h_1_1 = mul_add(l_5_1, -h_5_1, h_1_1);
+    h_1_0 = mul_add(l_5_1, -h_5_0, h_1_0);
+    let l_5_0 = h_5_0 * inv_d_5;
+    h_0_0 = mul_add(l_5_0, -h_5_0, h_0_0);
+    let inv_d_4 = 1.0 / h_4_4;
+    let l_4_3 = h_4_3 * inv_d_4;
+    h_3_3 = mul_add(l_4_3, -h_4_3, h_3_3);
+    h_3_2 = mul_add(l_4_3, -h_4_2, h_3_2);
+    h_3_1 = mul_add(l_4_3, -h_4_1, h_3_1);
+    h_3_0 = mul_add(l_4_3, -h_4_0, h_3_0);
+    let l_4_2 = h_4_2 * inv_d_4;
+    h_2_2 = mul_add(l_4_2, -h_4_2, h_2_2);
+    h_2_1 = mul_add(l_4_2, -h_4_1, h_2_1);
+    h_2_0 = mul_add(l_4_2, -h_4_0, h_2_0);
+    let l_4_1 = h_4_1 * inv_d_4;
+    h_1_1 = mul_add(l_4_1, -h_4_1, h_1_1);
+    h_1_0 = mul_add(l_4_1, -h_4_0, h_1_0);
+    let l_4_0 = h_4_0 * inv_d_4;
+    h_0_0 = mul_add(l_4_0, -h_4_0, h_0_0);
+    let inv_d_3 = 1.0 / h_3_3;
+    let l_3_2 = h_3_2 * inv_d_3;
+    h_2_2 = mul_add(l_3_2, -h_3_2, h_2_2);
+    h_2_1 = mul_add(l_3_2, -h_3_1, h_2_1);
+    h_2_0 = mul_add(l_3_2, -h_3_0, h_2_0);
+    let l_3_1 = h_3_1 * inv_d_3;
+    h_1_1 = mul_add(l_3_1, -h_3_1, h_1_1);
+    h_1_0 = mul_add(l_3_1, -h_3_0, h_1_0);
+    let l_3_0 = h_3_0 * inv_d_3;
+    h_0_0 = mul_add(l_3_0, -h_3_0, h_0_0);
+    let inv_d_2 = 1.0 / h_2_2;
+    let l_2_1 = h_2_1 * inv_d_2;
+    h_1_1 = mul_add(l_2_1, -h_2_1, h_1_1);
+    h_1_0 = mul_add(l_2_1, -h_2_0, h_1_0);
+    let l_2_0 = h_2_0 * inv_d_2;
+    h_0_0 = mul_add(l_2_0, -h_2_0, h_0_0);
+    let inv_d_1 = 1.0 / h_1_1;
+    let l_1_0 = h_1_0 * inv_d_1;
+    h_0_0 = mul_add(l_1_0, -h_1_0, h_0_0);
+    let inv_d_0 = 1.0 / h_0_0;
+    let mut x_0 = -mul_add(s_ang_a, -t566, c_ang_a * t564) + tau_px;
+    let mut x_1 = -mul_add(c_ang_a, t566, s_ang_a * t564) + tau_py;
+    let mut x_2 = -((-t181 - t179) + mul_add(c_ang_b, t565, s_ang_b * t559))
+        - mul_add(-p.gravity_z, t400, -t180 - t178) + tau_pz;
+    let mut x_3 = -mul_add(c_ang_b, mul_add(s_ang_c, -t561, c_ang_c * t563), s_ang_b * t562)
+        + tau_ang_a;
+    let mut x_4 = -((mul_add(
+                c_ang_b * p.corner_two_point_y,
+                -t181,
+                mul_add(
+                    p.corner_two_point_x * t10,
+                    -t181,
+                    mul_add(p.corner_one_point_z * t6, t179, p.corner_two_point_z * t6 * t181),
+                ),
+            )
+                - mul_add(c_ang_b * p.corner_one_point_y, t179, p.corner_one_point_x * t10 * t179))
+            + mul_add(s_ang_c, t563, c_ang_c * t561))
+        - (-mul_add(t406, -t1, p.gravity_z * t403)
+                + mul_add(
+                    s_ang_b,
+                    -mul_add(
+                        c_ang_c * p.corner_one_point_z,
+                        -t178,
+                        mul_add(
+                            c_ang_c * p.corner_two_point_z,
+                            -t180,
+                            mul_add(
+                                s_ang_c * p.corner_one_point_x,
+                                t178,
+                                s_ang_c * p.corner_two_point_x * t180,
+                            ),
+                        ),
+                    ),
+                    c_ang_b * mul_add(p.corner_one_point_y, -t178, -p.corner_two_point_y * t180),
+                ))
+        + tau_ang_b;
+    let mut x_5 = -(mul_add(
+            p.corner_one_point_z * t9,
+            t179,
+            mul_add(
+                p.corner_one_point_x * t5,
+                t179,
+                mul_add(p.corner_two_point_z * t9, t181, p.corner_two_point_x * t5 * t181),
+            ),
+        )
+            + t562)
+        - (-mul_add(t17, -t404, -t18 * t401)
+                + mul_add(
+                    s_ang_c,
+                    -mul_add(
+                        c_ang_b * p.corner_one_point_z,
+                        -t178,
+                        -c_ang_b * p.corner_two_point_z * t180,
+                    ),
+                    c_ang_c * mul_add(
+                        c_ang_b * p.corner_one_point_x,
+                        t178,
+                        c_ang_b * p.corner_two_point_x * t180,
+                    ),
+                ))
+        + tau_ang_c;
+    let mut x_6 = -t491
+        + mul_add(
+            mul_add(t17, -c_arm_a_j, s_arm_a_j * t1),
+            -t32,
+            mul_add(c_arm_a_j, t1, t17 * s_arm_a_j) * t31,
+        )
+        + tau_arm_a_j;
+    let mut x_7 = -t496
+        + mul_add(
+            mul_add(t17, -s_arm_b_j, t18 * c_arm_b_j),
+            -t46,
+            mul_add(t18, -s_arm_b_j, -t17 * c_arm_b_j) * t48,
+        )
+        + tau_arm_b_j;
+    let mut x_8 = -t501
+        + mul_add(
+            mul_add(t18, s_arm_c_j, c_arm_c_j * t1),
+            -t63,
+            mul_add(s_arm_c_j, -t1, t18 * c_arm_c_j) * t62,
+        )
+        + tau_arm_c_j;
+    let mut x_9 = -t509
+        + mul_add(
+            mul_add(t17, -c_arm_d_j, s_arm_d_j * t1),
+            -t77,
+            mul_add(c_arm_d_j, t1, t17 * s_arm_d_j) * t76,
+        )
+        + tau_arm_d_j;
+    let mut x_10 = -t514
+        + mul_add(
+            mul_add(t17, -s_arm_e_j, t18 * c_arm_e_j),
+            -t88,
+            mul_add(t18, -s_arm_e_j, -t17 * c_arm_e_j) * t90,
+        )
+        + tau_arm_e_j;
+    let mut x_11 = -t519
+        + mul_add(
+            mul_add(t18, s_arm_f_j, c_arm_f_j * t1),
+            -t105,
+            mul_add(s_arm_f_j, -t1, t18 * c_arm_f_j) * t104,
+        )
+        + tau_arm_f_j;
+    let mut x_12 = -t527
+        + mul_add(
+            mul_add(t17, -c_arm_g_j, s_arm_g_j * t1),
+            -t119,
+            mul_add(c_arm_g_j, t1, t17 * s_arm_g_j) * t118,
+        )
+        + tau_arm_g_j;
+    let mut x_13 = -t532
+        + mul_add(
+            mul_add(t17, -s_arm_h_j, t18 * c_arm_h_j),
+            -t133,
+            mul_add(t18, -s_arm_h_j, -t17 * c_arm_h_j) * t135,
+        )
+        + tau_arm_h_j;
+    let mut x_14 = -t537
+        + mul_add(
+            mul_add(t18, s_arm_i_j, c_arm_i_j * t1),
+            -t150,
+            mul_add(s_arm_i_j, -t1, t18 * c_arm_i_j) * t149,
+        )
+        + tau_arm_i_j;
+    x_5 = mul_add(l_14_5, -x_14, x_5);
+    x_4 = mul_add(l_14_4, -x_14, x_4);
+    x_3 = mul_add(l_14_3, -x_14, x_3);
+    x_2 = mul_add(l_14_2, -x_14, x_2);
+    x_1 = mul_add(l_14_1, -x_14, x_1);
+    x_0 = mul_add(l_14_0, -x_14, x_0);
+    x_5 = mul_add(l_13_5, -x_13, x_5);
+    x_4 = mul_add(l_13_4, -x_13, x_4);
+    x_3 = mul_add(l_13_3, -x_13, x_3);
+    x_2 = mul_add(l_13_2, -x_13, x_2);
+    x_1 = mul_add(l_13_1, -x_13, x_1);
+    x_0 = mul_add(l_13_0, -x_13, x_0);
+    x_5 = mul_add(l_12_5, -x_12, x_5);
+    x_4 = mul_add(l_12_4, -x_12, x_4);
+    x_3 = mul_add(l_12_3, -x_12, x_3);
+    x_2 = mul_add(l_12_2, -x_12, x_2);
+    x_1 = mul_add(l_12_1, -x_12, x_1);
+    x_0 = mul_add(l_12_0, -x_12, x_0);
+    x_5 = mul_add(l_11_5, -x_11, x_5);
+    x_4 = mul_add(l_11_4, -x_11, x_4);
+    x_3 = mul_add(l_11_3, -x_11, x_3);
+    x_2 = mul_add(l_11_2, -x_11, x_2);
+    x_1 = mul_add(l_11_1, -x_11, x_1);
+    x_0 = mul_add(l_11_0, -x_11, x_0);
+    x_5 = mul_add(l_10_5, -x_10, x_5);
+    x_4 = mul_add(l_10_4, -x_10, x_4);
+    x_3 = mul_add(l_10_3, -x_10, x_3);
+    x_2 = mul_add(l_10_2, -x_10, x_2);
+    x_1 = mul_add(l_10_1, -x_10, x_1);
+    x_0 = mul_add(l_10_0, -x_10, x_0);
+    x_5 = mul_add(l_9_5, -x_9, x_5);
+    x_4 = mul_add(l_9_4, -x_9, x_4);
+    x_3 = mul_add(l_9_3, -x_9, x_3);
+    x_2 = mul_add(l_9_2, -x_9, x_2);
+    x_1 = mul_add(l_9_1, -x_9, x_1);
+    x_0 = mul_add(l_9_0, -x_9, x_0);
+    x_5 = mul_add(l_8_5, -x_8, x_5);
+    x_4 = mul_add(l_8_4, -x_8, x_4);
+    x_3 = mul_add(l_8_3, -x_8, x_3);
+    x_2 = mul_add(l_8_2, -x_8, x_2);
+    x_1 = mul_add(l_8_1, -x_8, x_1);
+    x_0 = mul_add(l_8_0, -x_8, x_0);
+    x_5 = mul_add(l_7_5, -x_7, x_5);
+    x_4 = mul_add(l_7_4, -x_7, x_4);
+    x_3 = mul_add(l_7_3, -x_7, x_3);
+    x_2 = mul_add(l_7_2, -x_7, x_2);
+    x_1 = mul_add(l_7_1, -x_7, x_1);
+    x_0 = mul_add(l_7_0, -x_7, x_0);
+    x_5 = mul_add(l_6_5, -x_6, x_5);
+    x_4 = mul_add(l_6_4, -x_6, x_4);
+    x_3 = mul_add(l_6_3, -x_6, x_3);
+    x_2 = mul_add(l_6_2, -x_6, x_2);
+    x_1 = mul_add(l_6_1, -x_6, x_1);
+    x_0 = mul_add(l_6_0, -x_6, x_0);
+    x_4 = mul_add(l_5_4, -x_5, x_4);
+    x_3 = mul_add(l_5_3, -x_5, x_3);
+    x_2 = mul_add(l_5_2, -x_5, x_2);
+    x_1 = mul_add(l_5_1, -x_5, x_1);
+    x_0 = mul_add(l_5_0, -x_5, x_0);
+    x_3 = mul_add(l_4_3, -x_4, x_3);
+    x_2 = mul_add(l_4_2, -x_4, x_2);
+    x_1 = mul_add(l_4_1, -x_4, x_1);
+    x_0 = mul_add(l_4_0, -x_4, x_0);
+    x_2 = mul_add(l_3_2, -x_3, x_2);
+    x_1 = mul_add(l_3_1, -x_3, x_1);
+    x_0 = mul_add(l_3_0, -x_3, x_0);
+    x_1 = mul_add(l_2_1, -x_2, x_1);
+    x_0 = mul_add(l_2_0, -x_2, x_0);
+    x_0 = mul_add(l_1_0, -x_1, x_0);
+    x_0 *= inv_d_0;
+    x_1 *= inv_d_1;
+    x_2 *= inv_d_2;
+    x_3 *= inv_d_3;
+    x_4 *= inv_d_4;
+    x_5 *= inv_d_5;
+    x_6 *= inv_d_6;
+    x_7 *= inv_d_7;
+    x_8 *= inv_d_8;
+    x_9 *= inv_d_9;
+    x_10 *= inv_d_10;
+    x_11 *= inv_d_11;
+    x_12 *= inv_d_12;
+    x_13 *= inv_d_13;
+    x_14 *= inv_d_14;
+    x_1 = mul_add(l_1_0, -x_0, x_1);
+    x_2 = mul_add(l_2_0, -x_0, x_2);
+    x_2 = mul_add(l_2_1, -x_1, x_2);
+    x_3 = mul_add(l_3_0, -x_0, x_3);
+    x_3 = mul_add(l_3_1, -x_1, x_3);
+    x_3 = mul_add(l_3_2, -x_2, x_3);
+    x_4 = mul_add(l_4_0, -x_0, x_4);
+    x_4 = mul_add(l_4_1, -x_1, x_4);
+    x_4 = mul_add(l_4_2, -x_2, x_4);
+    x_4 = mul_add(l_4_3, -x_3, x_4);
+    x_5 = mul_add(l_5_0, -x_0, x_5);
+    x_5 = mul_add(l_5_1, -x_1, x_5);
+    x_5 = mul_add(l_5_2, -x_2, x_5);
+    x_5 = mul_add(l_5_3, -x_3, x_5);
+    x_5 = mul_add(l_5_4, -x_4, x_5);
+    x_6 = mul_add(l_6_0, -x_0, x_6);
+    x_6 = mul_add(l_6_1, -x_1, x_6);
+    x_6 = mul_add(l_6_2, -x_2, x_6);
+    x_6 = mul_add(l_6_3, -x_3, x_6);
+    x_6 = mul_add(l_6_4, -x_4, x_6);
+    x_6 = mul_add(l_6_5, -x_5, x_6);
+    x_7 = mul_add(l_7_0, -x_0, x_7);
+    x_7 = mul_add(l_7_1, -x_1, x_7);
+    x_7 = mul_add(l_7_2, -x_2, x_7);
+    x_7 = mul_add(l_7_3, -x_3, x_7);
+    x_7 = mul_add(l_7_4, -x_4, x_7);
+    x_7 = mul_add(l_7_5, -x_5, x_7);
+    x_8 = mul_add(l_8_0, -x_0, x_8);
+    x_8 = mul_add(l_8_1, -x_1, x_8);
+    x_8 = mul_add(l_8_2, -x_2, x_8);
+    x_8 = mul_add(l_8_3, -x_3, x_8);
+    x_8 = mul_add(l_8_4, -x_4, x_8);
+    x_8 = mul_add(l_8_5, -x_5, x_8);
+    x_9 = mul_add(l_9_0, -x_0, x_9);
+    x_9 = mul_add(l_9_1, -x_1, x_9);
+    x_9 = mul_add(l_9_2, -x_2, x_9);
+    x_9 = mul_add(l_9_3, -x_3, x_9);
+    x_9 = mul_add(l_9_4, -x_4, x_9);
+    x_9 = mul_add(l_9_5, -x_5, x_9);
+    x_10 = mul_add(l_10_0, -x_0, x_10);
+    x_10 = mul_add(l_10_1, -x_1, x_10);
+    x_10 = mul_add(l_10_2, -x_2, x_10);
+    x_10 = mul_add(l_10_3, -x_3, x_10);
+    x_10 = mul_add(l_10_4, -x_4, x_10);
+    x_10 = mul_add(l_10_5, -x_5, x_10);
+    x_11 = mul_add(l_11_0, -x_0, x_11);
+    x_11 = mul_add(l_11_1, -x_1, x_11);
+    x_11 = mul_add(l_11_2, -x_2, x_11);
+    x_11 = mul_add(l_11_3, -x_3, x_11);
+    x_11 = mul_add(l_11_4, -x_4, x_11);
+    x_11 = mul_add(l_11_5, -x_5, x_11);
+    x_12 = mul_add(l_12_0, -x_0, x_12);
+    x_12 = mul_add(l_12_1, -x_1, x_12);
+    x_12 = mul_add(l_12_2, -x_2, x_12);
+    x_12 = mul_add(l_12_3, -x_3, x_12);
+    x_12 = mul_add(l_12_4, -x_4, x_12);
+    x_12 = mul_add(l_12_5, -x_5, x_12);
+    x_13 = mul_add(l_13_0, -x_0, x_13);
+    x_13 = mul_add(l_13_1, -x_1, x_13);
+    x_13 = mul_add(l_13_2, -x_2, x_13);
+    x_13 = mul_add(l_13_3, -x_3, x_13);
+    x_13 = mul_add(l_13_4, -x_4, x_13);
+    x_13 = mul_add(l_13_5, -x_5, x_13);
+    x_14 = mul_add(l_14_0, -x_0, x_14);
+    x_14 = mul_add(l_14_1, -x_1, x_14);
+    x_14 = mul_add(l_14_2, -x_2, x_14);
+    x_14 = mul_add(l_14_3, -x_3, x_14);
+    x_14 = mul_add(l_14_4, -x_4, x_14);
+    x_14 = mul_add(l_14_5, -x_5, x_14);
+    qdd[0] = x_0;
+    qdd[1] = x_1;
+    qdd[2] = x_2;
+    qdd[3] = x_3;
+    qdd[4] = x_4;
+    qdd[5] = x_5;
+    qdd[6] = x_6;
+    qdd[7] = x_7;
+    qdd[8] = x_8;
+    qdd[9] = x_9;
+    qdd[10] = x_10;
+    qdd[11] = x_11;
+    qdd[12] = x_12;
+    qdd[13] = x_13;
+    qdd[14] = x_14;
+    factor[0][0] = inv_d_0;
+    factor[0][1] = 0.0;
+    factor[0][2] = 0.0;
+    factor[0][3] = 0.0;
+    factor[0][4] = 0.0;
+    factor[0][5] = 0.0;
+    factor[0][6] = 0.0;
+    factor[0][7] = 0.0;
+    factor[0][8] = 0.0;
+    factor[0][9] = 0.0;
+    factor[0][10] = 0.0;
+    factor[0][11] = 0.0;
+    factor[0][12] = 0.0;
+    factor[0][13] = 0.0;
+    factor[0][14] = 0.0;
+    factor[1][0] = l_1_0;
+    factor[1][1] = inv_d_1;
+    factor[1][2] = 0.0;
+    factor[1][3] = 0.0;
+    factor[1][4] = 0.0;
+    factor[1][5] = 0.0;
+    factor[1][6] = 0.0;
+    factor[1][7] = 0.0;
+    factor[1][8] = 0.0;
+    factor[1][9] = 0.0;
+    factor[1][10] = 0.0;
+    factor[1][11] = 0.0;
+    factor[1][12] = 0.0;
+    factor[1][13] = 0.0;
+    factor[1][14] = 0.0;
+    factor[2][0] = l_2_0;
+    factor[2][1] = l_2_1;
+    factor[2][2] = inv_d_2;
+    factor[2][3] = 0.0;
+    factor[2][4] = 0.0;
+    factor[2][5] = 0.0;
+    factor[2][6] = 0.0;
+    factor[2][7] = 0.0;
+    factor[2][8] = 0.0;
+    factor[2][9] = 0.0;
+    factor[2][10] = 0.0;
+    factor[2][11] = 0.0;
+    factor[2][12] = 0.0;
+    factor[2][13] = 0.0;
+    factor[2][14] = 0.0;
+    factor[3][0] = l_3_0;
+    factor[3][1] = l_3_1;
+    factor[3][2] = l_3_2;
+    factor[3][3] = inv_d_3;
+    factor[3][4] = 0.0;
+    factor[3][5] = 0.0;
+    factor[3][6] = 0.0;
+    factor[3][7] = 0.0;
+    factor[3][8] = 0.0;
+    factor[3][9] = 0.0;
+    factor[3][10] = 0.0;
+    factor[3][11] = 0.0;
+    factor[3][12] = 0.0;
+    factor[3][13] = 0.0;
+    factor[3][14] = 0.0;
+    factor[4][0] = l_4_0;
+    factor[4][1] = l_4_1;
+    factor[4][2] = l_4_2;
+    factor[4][3] = l_4_3;
+    factor[4][4] = inv_d_4;
+    factor[4][5] = 0.0;
+    factor[4][6] = 0.0;
+    factor[4][7] = 0.0;
+    factor[4][8] = 0.0;
+    factor[4][9] = 0.0;
+    factor[4][10] = 0.0;
+    factor[4][11] = 0.0;
+    factor[4][12] = 0.0;
+    factor[4][13] = 0.0;
+    factor[4][14] = 0.0;
+    factor[5][0] = l_5_0;
+    factor[5][1] = l_5_1;
+    factor[5][2] = l_5_2;
+    factor[5][3] = l_5_3;
+    factor[5][4] = l_5_4;
+    factor[5][5] = inv_d_5;
+    factor[5][6] = 0.0;
+    factor[5][7] = 0.0;
+    factor[5][8] = 0.0;
+    factor[5][9] = 0.0;
+    factor[5][10] = 0.0;
+    factor[5][11] = 0.0;
+    factor[5][12] = 0.0;
+    factor[5][13] = 0.0;
+    factor[5][14] = 0.0;
+    factor[6][0] = l_6_0;
+    factor[6][1] = l_6_1;
+    factor[6][2] = l_6_2;
+    factor[6][3] = l_6_3;
+    factor[6][4] = l_6_4;
+    factor[6][5] = l_6_5;
+    factor[6][6] = inv_d_6;
+    factor[6][7] = 0.0;
+    factor[6][8] = 0.0;
+    factor[6][9] = 0.0;
+    factor[6][10] = 0.0;
+    factor[6][11] = 0.0;
+    factor[6][12] = 0.0;
+    factor[6][13] = 0.0;
+    factor[6][14] = 0.0;
+    factor[7][0] = l_7_0;
+    factor[7][1] = l_7_1;
+    factor[7][2] = l_7_2;
+    factor[7][3] = l_7_3;
+    factor[7][4] = l_7_4;
+    factor[7][5] = l_7_5;
+    factor[7][6] = 0.0;
+    factor[7][7] = inv_d_7;
+    factor[7][8] = 0.0;
+    factor[7][9] = 0.0;
+    factor[7][10] = 0.0;
+    factor[7][11] = 0.0;
+    factor[7][12] = 0.0;
+    factor[7][13] = 0.0;
+    factor[7][14] = 0.0;
+    factor[8][0] = l_8_0;
+    factor[8][1] = l_8_1;
+    factor[8][2] = l_8_2;
+    factor[8][3] = l_8_3;
+    factor[8][4] = l_8_4;
+    factor[8][5] = l_8_5;
+    factor[8][6] = 0.0;
+    factor[8][7] = 0.0;
+    factor[8][8] = inv_d_8;
+    factor[8][9] = 0.0;
+    factor[8][10] = 0.0;
+    factor[8][11] = 0.0;
+    factor[8][12] = 0.0;
+    factor[8][13] = 0.0;
+    factor[8][14] = 0.0;
+    factor[9][0] = l_9_0;
+    factor[9][1] = l_9_1;
+    factor[9][2] = l_9_2;
+    factor[9][3] = l_9_3;
+    factor[9][4] = l_9_4;
+    factor[9][5] = l_9_5;
+    factor[9][6] = 0.0;
+    factor[9][7] = 0.0;
+    factor[9][8] = 0.0;
+    factor[9][9] = inv_d_9;
+    factor[9][10] = 0.0;
+    factor[9][11] = 0.0;
+    factor[9][12] = 0.0;
+    factor[9][13] = 0.0;
+    factor[9][14] = 0.0;
+    factor[10][0] = l_10_0;
+    factor[10][1] = l_10_1;
+    factor[10][2] = l_10_2;
+    factor[10][3] = l_10_3;
+    factor[10][4] = l_10_4;
+    factor[10][5] = l_10_5;
+    factor[10][6] = 0.0;
+    factor[10][7] = 0.0;
+    factor[10][8] = 0.0;
+    factor[10][9] = 0.0;
+    factor[10][10] = inv_d_10;
+    factor[10][11] = 0.0;
+    factor[10][12] = 0.0;
+    factor[10][13] = 0.0;
+    factor[10][14] = 0.0;
+    factor[11][0] = l_11_0;
+    factor[11][1] = l_11_1;
+    factor[11][2] = l_11_2;
+    factor[11][3] = l_11_3;
+    factor[11][4] = l_11_4;
+    factor[11][5] = l_11_5;
+    factor[11][6] = 0.0;
+    factor[11][7] = 0.0;
+    factor[11][8] = 0.0;
+    factor[11][9] = 0.0;
+    factor[11][10] = 0.0;
+    factor[11][11] = inv_d_11;
+    factor[11][12] = 0.0;
+    factor[11][13] = 0.0;
+    factor[11][14] = 0.0;
+    factor[12][0] = l_12_0;
+    factor[12][1] = l_12_1;
+    factor[12][2] = l_12_2;
+    factor[12][3] = l_12_3;
+    factor[12][4] = l_12_4;
+    factor[12][5] = l_12_5;
+    factor[12][6] = 0.0;
+    factor[12][7] = 0.0;
+    factor[12][8] = 0.0;
+    factor[12][9] = 0.0;
+    factor[12][10] = 0.0;
+    factor[12][11] = 0.0;
+    factor[12][12] = inv_d_12;
+    factor[12][13] = 0.0;
+    factor[12][14] = 0.0;
+    factor[13][0] = l_13_0;
+    factor[13][1] = l_13_1;
+    factor[13][2] = l_13_2;
+    factor[13][3] = l_13_3;
+    factor[13][4] = l_13_4;
+    factor[13][5] = l_13_5;
+    factor[13][6] = 0.0;
+    factor[13][7] = 0.0;
+    factor[13][8] = 0.0;
+    factor[13][9] = 0.0;
+    factor[13][10] = 0.0;
+    factor[13][11] = 0.0;
+    factor[13][12] = 0.0;
+    factor[13][13] = inv_d_13;
+    factor[13][14] = 0.0;
+    factor[14][0] = l_14_0;
+    factor[14][1] = l_14_1;
+    factor[14][2] = l_14_2;
+    factor[14][3] = l_14_3;
+    factor[14][4] = l_14_4;
+    factor[14][5] = l_14_5;
+    factor[14][6] = 0.0;
+    factor[14][7] = 0.0;
+    factor[14][8] = 0.0;
+    factor[14][9] = 0.0;
+    factor[14][10] = 0.0;
+    factor[14][11] = 0.0;
+    factor[14][12] = 0.0;
+    factor[14][13] = 0.0;
+    factor[14][14] = inv_d_14;
 }
 
 /// The suspension's corners one by one: `loads[i] = K δ + C δ̇`, the force of corner `i`'s spring-damper on the platform along the vertical (paper eqs 15-18; `wheel_loads`), and `rows[i] = ∂z_i/∂q`, the vertical row of the Jacobian of its upper point. The corner's part of `C + G` is `-loads[i] rows[i]`: a unilateral corner whose wheel is off the road (its load would be negative) is taken out by adding `loads[i] rows[i]` to `C + G`, or `-loads[i] rows[i]` to `tau`.

@@ -5,7 +5,7 @@
 // Road corners (R = 2): corner_one, corner_two
 // Parameters: 116 fields of `Params`, structural zeros folded
 // Functions: in dynamics.rs, kinematics.rs, derivatives.rs, each file with the operation counts of its own
-// Content sha256: bd2e5ea888bb4268cb9b072fcea9bcbcc05ee6e6c3ef263c56163870b0096eec
+// Content sha256: 96628a23b9a38f32945d7de7a26d1e3c2108aaad8231b3e54617cef26c0a4b5b
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `plain_names` (paper eq. 33), generated from its model file.
 #![allow(clippy::approx_constant)]
@@ -792,6 +792,7 @@ pub use dynamics::{
     dynamics_terms,
     inverse_dynamics,
     forward_dynamics,
+    forward_dynamics_and_factor,
     suspension,
 };
 

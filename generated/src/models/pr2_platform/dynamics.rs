@@ -17,18 +17,19 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 379 fields of `Params`, structural zeros folded
 // Operation counts:
-//   mass_matrix        2524 add  3169 mul   0 div  46 sin/cos
-//   velocity_terms     2004 add  2525 mul   0 div  46 sin/cos
-//   gravity_terms       341 add   455 mul   0 div  44 sin/cos
-//   platform_jacobian     0 add     2 mul   0 div   4 sin/cos
-//   kinetic_energy      646 add   943 mul   0 div  46 sin/cos
-//   potential_energy    227 add   274 mul   0 div  44 sin/cos
-//   dissipation          56 add    97 mul   0 div   4 sin/cos
-//   dynamics_terms     4663 add  5907 mul   0 div  46 sin/cos
-//   inverse_dynamics   2091 add  2592 mul   0 div  46 sin/cos
-//   forward_dynamics   6246 add  7672 mul  25 div  46 sin/cos
-//   suspension           60 add    76 mul   0 div   4 sin/cos
-// Content sha256: 0ad483dc0b04952ade788f2fc74154b92e327302f6ce048d0bf66a93aa5fb639
+//   mass_matrix                  2524 add  3169 mul   0 div  46 sin/cos
+//   velocity_terms               2004 add  2525 mul   0 div  46 sin/cos
+//   gravity_terms                 341 add   455 mul   0 div  44 sin/cos
+//   platform_jacobian               0 add     2 mul   0 div   4 sin/cos
+//   kinetic_energy                646 add   943 mul   0 div  46 sin/cos
+//   potential_energy              227 add   274 mul   0 div  44 sin/cos
+//   dissipation                    56 add    97 mul   0 div   4 sin/cos
+//   dynamics_terms               4663 add  5907 mul   0 div  46 sin/cos
+//   inverse_dynamics             2091 add  2592 mul   0 div  46 sin/cos
+//   forward_dynamics             6246 add  7672 mul  25 div  46 sin/cos
+//   forward_dynamics_and_factor  6246 add  7672 mul  25 div  46 sin/cos
+//   suspension                     60 add    76 mul   0 div   4 sin/cos
+// Content sha256: 444fe4f90e9712b852af527376e8fbaaaa28f066016aaf131c6832227edf534c
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -46860,6 +46861,14146 @@ pub fn forward_dynamics(
     qdd[22] = x_22;
     qdd[23] = x_23;
     qdd[24] = x_24;
+}
+
+/// `forward_dynamics` and the factors of its `H = Lᵀ D L` (unit lower `L`, factored from the last coordinate to the first, skipping the structural zeros): `factor[k][i] = L[k][i]` below the diagonal, `factor[k][k] = 1 / D[k]`, zeros above. More solves with the same `H` (`runtime::solve_with_factor`) then cost `DOF²` multiply-adds each: the `H⁻¹ Jcᵀ` of the constrained dynamics (`runtime::constrained_forward_dynamics`).
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub fn forward_dynamics_and_factor(
+    p: &Params,
+    q: &[f64; DOF],
+    qd: &[f64; DOF],
+    tau: &[f64; DOF],
+    road: &[f64; CORNERS],
+    road_rate: &[f64; CORNERS],
+    qdd: &mut [f64; DOF],
+    factor: &mut [[f64; DOF]; DOF],
+) {
+    let (
+        yaw_dot, roll_dot, pitch_dot, upper_torso_lift_joint_dot, upper_head_pan_joint_dot,
+        upper_head_tilt_joint_dot, upper_r_shoulder_pan_joint_dot, upper_r_shoulder_lift_joint_dot,
+        upper_r_upper_arm_roll_joint_dot, upper_r_elbow_flex_joint_dot,
+        upper_r_forearm_roll_joint_dot, upper_r_wrist_flex_joint_dot, upper_r_wrist_roll_joint_dot,
+        upper_r_gripper_l_finger_joint_dot, upper_l_shoulder_pan_joint_dot,
+        upper_l_shoulder_lift_joint_dot, upper_l_upper_arm_roll_joint_dot,
+        upper_l_elbow_flex_joint_dot, upper_l_forearm_roll_joint_dot, upper_l_wrist_flex_joint_dot,
+        upper_l_wrist_roll_joint_dot, upper_l_gripper_l_finger_joint_dot, tau_x, tau_y, tau_z,
+        tau_yaw, tau_roll, tau_pitch, tau_upper_torso_lift_joint, tau_upper_head_pan_joint,
+        tau_upper_head_tilt_joint, tau_upper_r_shoulder_pan_joint, tau_upper_r_shoulder_lift_joint,
+        tau_upper_r_upper_arm_roll_joint, tau_upper_r_elbow_flex_joint,
+        tau_upper_r_forearm_roll_joint, tau_upper_r_wrist_flex_joint, tau_upper_r_wrist_roll_joint,
+        tau_upper_r_gripper_l_finger_joint, tau_upper_l_shoulder_pan_joint,
+        tau_upper_l_shoulder_lift_joint, tau_upper_l_upper_arm_roll_joint,
+        tau_upper_l_elbow_flex_joint, tau_upper_l_forearm_roll_joint, tau_upper_l_wrist_flex_joint,
+        tau_upper_l_wrist_roll_joint, tau_upper_l_gripper_l_finger_joint, s_yaw, c_yaw, s_roll,
+        c_roll, t0, t1, t2, s_pitch, c_pitch, t3, t4, t5, t6, t7, t8, w_platform_x, t9,
+        w_platform_z, t10, w_platform_y, t11, t12, t13, t14, t15, t16, t17, t18, t19, t20, t21, t22,
+        t23, t24, t25, t26, s_upper_head_pan_joint, c_upper_head_pan_joint,
+        w_upper_head_pan_joint_x, w_upper_head_pan_joint_y, w_upper_head_pan_joint_z, t27, t28, t29,
+        t30, t31, t32, s_upper_head_tilt_joint, c_upper_head_tilt_joint, w_upper_head_tilt_joint_x,
+        w_upper_head_tilt_joint_z, w_upper_head_tilt_joint_y, t33, t34, t35, t36, t37, t38,
+        s_upper_r_shoulder_pan_joint, c_upper_r_shoulder_pan_joint, w_upper_r_shoulder_pan_joint_x,
+        w_upper_r_shoulder_pan_joint_y, w_upper_r_shoulder_pan_joint_z, t39, t40, t41, t42, t43,
+        t44, s_upper_r_shoulder_lift_joint, c_upper_r_shoulder_lift_joint,
+        w_upper_r_shoulder_lift_joint_x, w_upper_r_shoulder_lift_joint_z,
+        w_upper_r_shoulder_lift_joint_y, t45, t46, t47, t48, t49, s_upper_r_upper_arm_roll_joint,
+        c_upper_r_upper_arm_roll_joint, w_upper_r_upper_arm_roll_joint_y,
+        w_upper_r_upper_arm_roll_joint_z, w_upper_r_upper_arm_roll_joint_x, t50, t51, t52, t53, t54,
+        t55, t56, s_upper_r_elbow_flex_joint, c_upper_r_elbow_flex_joint,
+        w_upper_r_elbow_flex_joint_x, w_upper_r_elbow_flex_joint_z, w_upper_r_elbow_flex_joint_y,
+        t57, t58, t59, t60, t61, s_upper_r_forearm_roll_joint, c_upper_r_forearm_roll_joint,
+        w_upper_r_forearm_roll_joint_y, w_upper_r_forearm_roll_joint_z,
+        w_upper_r_forearm_roll_joint_x, t62, t63, t64, t65, t66, t67, t68,
+        s_upper_r_wrist_flex_joint, c_upper_r_wrist_flex_joint, w_upper_r_wrist_flex_joint_x,
+        w_upper_r_wrist_flex_joint_z, w_upper_r_wrist_flex_joint_y, t69, t70, t71, t72, t73,
+        s_upper_r_wrist_roll_joint, c_upper_r_wrist_roll_joint, t74, t75, t76, t77, t78, t79, t80,
+        w_upper_r_wrist_roll_joint_y, w_upper_r_wrist_roll_joint_z, t81, t82,
+        w_upper_r_wrist_roll_joint_x, t83, t84, t85, t86, t87, s_upper_r_gripper_l_finger_joint,
+        c_upper_r_gripper_l_finger_joint, w_upper_r_gripper_l_finger_joint_x,
+        w_upper_r_gripper_l_finger_joint_y, w_upper_r_gripper_l_finger_joint_z, t93, t94, t97, t100,
+        t101, t102, t103, w_upper_r_gripper_l_finger_tip_joint_x,
+        w_upper_r_gripper_l_finger_tip_joint_y, w_upper_r_gripper_l_finger_tip_joint_z, t104, t105,
+        t106, t107, t108, t109, t110, t111, t112, t113, w_upper_r_gripper_r_finger_joint_x,
+        w_upper_r_gripper_r_finger_joint_y, w_upper_r_gripper_r_finger_joint_z, t115, t116, t117,
+        t118, t119, t120, t121, w_upper_r_gripper_r_finger_tip_joint_x,
+        w_upper_r_gripper_r_finger_tip_joint_y, w_upper_r_gripper_r_finger_tip_joint_z, t122, t123,
+        t124, t125, t126, t127, t128, t129, t130, t131, t132, t133, t134, t135, t136, t137, t138,
+        t139, t142, t141, w_upper_r_gripper_r_parallel_root_joint_x,
+        w_upper_r_gripper_r_parallel_root_joint_y, t143, t144, t145, t146, t147, t148, t149, t150,
+        s_upper_l_shoulder_pan_joint, c_upper_l_shoulder_pan_joint, w_upper_l_shoulder_pan_joint_x,
+        w_upper_l_shoulder_pan_joint_y, w_upper_l_shoulder_pan_joint_z, t151, t152, t153, t154,
+        t155, t156, s_upper_l_shoulder_lift_joint, c_upper_l_shoulder_lift_joint,
+        w_upper_l_shoulder_lift_joint_x, w_upper_l_shoulder_lift_joint_z,
+        w_upper_l_shoulder_lift_joint_y, t157, t158, t159, t160, t161,
+        s_upper_l_upper_arm_roll_joint, c_upper_l_upper_arm_roll_joint,
+        w_upper_l_upper_arm_roll_joint_y, w_upper_l_upper_arm_roll_joint_z,
+        w_upper_l_upper_arm_roll_joint_x, t162, t163, t164, t165, t166, t167, t168,
+        s_upper_l_elbow_flex_joint, c_upper_l_elbow_flex_joint, w_upper_l_elbow_flex_joint_x,
+        w_upper_l_elbow_flex_joint_z, w_upper_l_elbow_flex_joint_y, t169, t170, t171, t172, t173,
+        s_upper_l_forearm_roll_joint, c_upper_l_forearm_roll_joint, w_upper_l_forearm_roll_joint_y,
+        w_upper_l_forearm_roll_joint_z, w_upper_l_forearm_roll_joint_x, t174, t175, t176, t177,
+        t178, t179, t180, s_upper_l_wrist_flex_joint, c_upper_l_wrist_flex_joint,
+        w_upper_l_wrist_flex_joint_x, w_upper_l_wrist_flex_joint_z, w_upper_l_wrist_flex_joint_y,
+        t181, t182, t183, t184, t185, s_upper_l_wrist_roll_joint, c_upper_l_wrist_roll_joint, t186,
+        t187, t188, t189, t190, t191, t192, w_upper_l_wrist_roll_joint_y,
+        w_upper_l_wrist_roll_joint_z, t193, t194, w_upper_l_wrist_roll_joint_x, t195, t196, t197,
+        t198, t199, s_upper_l_gripper_l_finger_joint, c_upper_l_gripper_l_finger_joint,
+        w_upper_l_gripper_l_finger_joint_x, w_upper_l_gripper_l_finger_joint_y,
+        w_upper_l_gripper_l_finger_joint_z, t205, t206, t209, t212, t213, t214, t215,
+        w_upper_l_gripper_l_finger_tip_joint_x, w_upper_l_gripper_l_finger_tip_joint_y,
+        w_upper_l_gripper_l_finger_tip_joint_z, t216, t217, t218, t219, t220, t221, t222, t223,
+        t224, t225, w_upper_l_gripper_r_finger_joint_x, w_upper_l_gripper_r_finger_joint_y,
+        w_upper_l_gripper_r_finger_joint_z, t227, t228, t229, t230, t231, t232, t233,
+        w_upper_l_gripper_r_finger_tip_joint_x, w_upper_l_gripper_r_finger_tip_joint_y,
+        w_upper_l_gripper_r_finger_tip_joint_z, t234, t235, t236, t237, t238, t239, t240, t241,
+        t242, t243, t244, t245, t246, t247, t248, t249, t250, t251, t254, t253,
+        w_upper_l_gripper_r_parallel_root_joint_x, w_upper_l_gripper_r_parallel_root_joint_y, t255,
+        t256, t257, t258, t259, t260, t261, t262, t263, t264, t265, t266, t267, t268, t269, t270,
+        t271, t272, t273, t274, t275, t276, t277, t278, t279, t280, t281, t282, t283, t284, t285,
+        t286, t287, t288, t289, t290, t291, t292, t293, t294, t295, t296, t297, t298, t299, t300,
+        t301, t302, t303, t304, t305, t306, t307, t308, t309, t310, t311, t312, t313, t314, t315,
+        t316, t317, t318, t319, t320, t321, t322, t323, t324, t325, t326, t327, t328, t329, t330,
+        t331, t332, t333, t334, t335, t336, t337, t338, t339, t340, t341, t342, t343, t344, t345,
+        t346, t347, t348, t349, t350, t351, t352, t355, t356, t357, t358, t359, t361, t364, t365,
+        t366, t368, t371, t372, t374, t375, t376, t377, t378, t379, t392, t400, t407, t412, t427,
+        t435, t442, t447, t448, t453, t454, t455, t462, t463, t466, t467, t472, t478, t481, t482,
+        t483, t484, t489, t490, t492, t494, t495, t501, t506, t509, t510, t511, t512, t517, t518,
+        t519, t522, t528, t529, t531, t532, t533, t534, t539, t543, t548, t549, t550, t551, t554,
+        t557, t559, t565, t566, t568, t569, t570, t571, t576, t580, t585, t587, t588, t589, t592,
+        t595, t597, t603, t604, t606, t607, t608, t609, t614, t618, t623, t625, t626, t628, t629,
+        t632, t635, t637, t640, t642, t643, t644, t645, t646, t647, t648, t649, t650, t651, t652,
+        t653, t654, t655, t656, t657, t662, t663, t664, t671, t672, t675, t676, t681, t687, t690,
+        t691, t692, t693, t698, t699, t701, t703, t704, t710, t715, t718, t719, t720, t721, t726,
+        t727, t728, t731, t737, t738, t740, t741, t742, t743, t748, t752, t757, t758, t759, t760,
+        t763, t766, t768, t774, t775, t777, t778, t779, t780, t785, t789, t792, t793, t794, t796,
+        t797, t798, t801, t804, t806, t807, t808, t809, t811, t812, t813, t814, t815, t816, t817,
+        t818, t819, t820, t821, t822,
+    ) = {
+        // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
+        let z = q[2];
+        let yaw = q[3];
+        let roll = q[4];
+        let pitch = q[5];
+        let upper_torso_lift_joint = q[6];
+        let upper_head_pan_joint = q[7];
+        let upper_head_tilt_joint = q[8];
+        let upper_r_shoulder_pan_joint = q[9];
+        let upper_r_shoulder_lift_joint = q[10];
+        let upper_r_upper_arm_roll_joint = q[11];
+        let upper_r_elbow_flex_joint = q[12];
+        let upper_r_forearm_roll_joint = q[13];
+        let upper_r_wrist_flex_joint = q[14];
+        let upper_r_wrist_roll_joint = q[15];
+        let upper_r_gripper_l_finger_joint = q[16];
+        let upper_l_shoulder_pan_joint = q[17];
+        let upper_l_shoulder_lift_joint = q[18];
+        let upper_l_upper_arm_roll_joint = q[19];
+        let upper_l_elbow_flex_joint = q[20];
+        let upper_l_forearm_roll_joint = q[21];
+        let upper_l_wrist_flex_joint = q[22];
+        let upper_l_wrist_roll_joint = q[23];
+        let upper_l_gripper_l_finger_joint = q[24];
+        let z_dot = qd[2];
+        let yaw_dot = qd[3];
+        let roll_dot = qd[4];
+        let pitch_dot = qd[5];
+        let upper_torso_lift_joint_dot = qd[6];
+        let upper_head_pan_joint_dot = qd[7];
+        let upper_head_tilt_joint_dot = qd[8];
+        let upper_r_shoulder_pan_joint_dot = qd[9];
+        let upper_r_shoulder_lift_joint_dot = qd[10];
+        let upper_r_upper_arm_roll_joint_dot = qd[11];
+        let upper_r_elbow_flex_joint_dot = qd[12];
+        let upper_r_forearm_roll_joint_dot = qd[13];
+        let upper_r_wrist_flex_joint_dot = qd[14];
+        let upper_r_wrist_roll_joint_dot = qd[15];
+        let upper_r_gripper_l_finger_joint_dot = qd[16];
+        let upper_l_shoulder_pan_joint_dot = qd[17];
+        let upper_l_shoulder_lift_joint_dot = qd[18];
+        let upper_l_upper_arm_roll_joint_dot = qd[19];
+        let upper_l_elbow_flex_joint_dot = qd[20];
+        let upper_l_forearm_roll_joint_dot = qd[21];
+        let upper_l_wrist_flex_joint_dot = qd[22];
+        let upper_l_wrist_roll_joint_dot = qd[23];
+        let upper_l_gripper_l_finger_joint_dot = qd[24];
+        let h_front_left = road[0];
+        let h_front_right = road[1];
+        let h_rear_left = road[2];
+        let h_rear_right = road[3];
+        let hd_front_left = road_rate[0];
+        let hd_front_right = road_rate[1];
+        let hd_rear_left = road_rate[2];
+        let hd_rear_right = road_rate[3];
+        let tau_x = tau[0];
+        let tau_y = tau[1];
+        let tau_z = tau[2];
+        let tau_yaw = tau[3];
+        let tau_roll = tau[4];
+        let tau_pitch = tau[5];
+        let tau_upper_torso_lift_joint = tau[6];
+        let tau_upper_head_pan_joint = tau[7];
+        let tau_upper_head_tilt_joint = tau[8];
+        let tau_upper_r_shoulder_pan_joint = tau[9];
+        let tau_upper_r_shoulder_lift_joint = tau[10];
+        let tau_upper_r_upper_arm_roll_joint = tau[11];
+        let tau_upper_r_elbow_flex_joint = tau[12];
+        let tau_upper_r_forearm_roll_joint = tau[13];
+        let tau_upper_r_wrist_flex_joint = tau[14];
+        let tau_upper_r_wrist_roll_joint = tau[15];
+        let tau_upper_r_gripper_l_finger_joint = tau[16];
+        let tau_upper_l_shoulder_pan_joint = tau[17];
+        let tau_upper_l_shoulder_lift_joint = tau[18];
+        let tau_upper_l_upper_arm_roll_joint = tau[19];
+        let tau_upper_l_elbow_flex_joint = tau[20];
+        let tau_upper_l_forearm_roll_joint = tau[21];
+        let tau_upper_l_wrist_flex_joint = tau[22];
+        let tau_upper_l_wrist_roll_joint = tau[23];
+        let tau_upper_l_gripper_l_finger_joint = tau[24];
+        let (s_yaw, c_yaw) = sincos(yaw);
+        let (s_roll, c_roll) = sincos(roll);
+        let t0 = roll_dot * c_roll;
+        let t1 = p.gravity_z * s_roll;
+        let t2 = yaw_dot * s_roll;
+        let (s_pitch, c_pitch) = sincos(pitch);
+        let t3 = c_roll * c_pitch;
+        let t4 = s_roll * c_pitch;
+        let t5 = c_yaw * c_pitch;
+        let t6 = s_yaw * c_pitch;
+        let t7 = c_roll * s_pitch;
+        let t8 = s_roll * s_pitch;
+        let w_platform_x = mul_add(yaw_dot, -t7, roll_dot * c_pitch);
+        let t9 = w_platform_x * w_platform_x;
+        let w_platform_z = mul_add(yaw_dot, t3, roll_dot * s_pitch);
+        let t10 = w_platform_z * w_platform_z;
+        let w_platform_y = t2 + pitch_dot;
+        let t11 = w_platform_x * w_platform_y;
+        let t12 = w_platform_z * w_platform_y;
+        let t13 = w_platform_y * w_platform_y;
+        let t14 = p.gravity_z * t7;
+        let t15 = p.gravity_z * t3;
+        let t16 = p.upper_mount_z * p.upper_mount_z;
+        let t17 = mul_add(w_platform_z, -p.upper_mount_y, w_platform_y * p.upper_mount_z);
+        let t18 = mul_add(w_platform_x, -p.upper_mount_z, w_platform_z * p.upper_mount_x);
+        let t19 = mul_add(w_platform_y, -p.upper_mount_x, w_platform_x * p.upper_mount_y);
+        let t20 = upper_torso_lift_joint + p.upper_torso_lift_joint_origin_z;
+        let t21 = t20 * t20;
+        let t22 = mul_add(w_platform_x, -t20, w_platform_z * p.upper_torso_lift_joint_origin_x);
+        let t23 = p.upper_torso_lift_joint_mass * p.upper_torso_lift_joint_com_x;
+        let t24 = p.upper_torso_lift_joint_mass * p.upper_torso_lift_joint_com_y;
+        let t25 = p.upper_torso_lift_joint_mass * p.upper_torso_lift_joint_com_z;
+        let t26 = p.upper_head_pan_joint_origin_z * p.upper_head_pan_joint_origin_z;
+        let (s_upper_head_pan_joint, c_upper_head_pan_joint) = sincos(upper_head_pan_joint);
+        let w_upper_head_pan_joint_x = mul_add(
+            w_platform_y,
+            s_upper_head_pan_joint,
+            w_platform_x * c_upper_head_pan_joint,
+        );
+        let w_upper_head_pan_joint_y = mul_add(
+            w_platform_x,
+            -s_upper_head_pan_joint,
+            w_platform_y * c_upper_head_pan_joint,
+        );
+        let w_upper_head_pan_joint_z = w_platform_z + upper_head_pan_joint_dot;
+        let t27 = mul_add(
+            w_platform_x,
+            -p.upper_head_pan_joint_origin_z,
+            w_platform_z * p.upper_head_pan_joint_origin_x,
+        );
+        let t28 = mul_add(t14, -c_upper_head_pan_joint, s_upper_head_pan_joint * t1);
+        let t29 = p.upper_head_pan_joint_mass * p.upper_head_pan_joint_com_x;
+        let t30 = p.upper_head_pan_joint_mass * p.upper_head_pan_joint_com_y;
+        let t31 = p.upper_head_pan_joint_mass * p.upper_head_pan_joint_com_z;
+        let t32 = w_upper_head_pan_joint_x * p.upper_head_tilt_joint_origin_x;
+        let (s_upper_head_tilt_joint, c_upper_head_tilt_joint) = sincos(upper_head_tilt_joint);
+        let w_upper_head_tilt_joint_x = mul_add(
+            w_upper_head_pan_joint_z,
+            -s_upper_head_tilt_joint,
+            w_upper_head_pan_joint_x * c_upper_head_tilt_joint,
+        );
+        let w_upper_head_tilt_joint_z = mul_add(
+            w_upper_head_pan_joint_z,
+            c_upper_head_tilt_joint,
+            w_upper_head_pan_joint_x * s_upper_head_tilt_joint,
+        );
+        let w_upper_head_tilt_joint_y = w_upper_head_pan_joint_y + upper_head_tilt_joint_dot;
+        let t33 = p.upper_head_tilt_joint_origin_x * p.upper_head_tilt_joint_mass;
+        let t34 = c_upper_head_tilt_joint * p.upper_head_tilt_joint_mass;
+        let t35 = s_upper_head_tilt_joint * p.upper_head_tilt_joint_mass;
+        let t36 = p.upper_head_tilt_joint_mass * p.upper_head_tilt_joint_com_x;
+        let t37 = p.upper_head_tilt_joint_mass * p.upper_head_tilt_joint_com_y;
+        let t38 = p.upper_head_tilt_joint_mass * p.upper_head_tilt_joint_com_z;
+        let (
+            s_upper_r_shoulder_pan_joint,
+            c_upper_r_shoulder_pan_joint,
+        ) = sincos(upper_r_shoulder_pan_joint);
+        let w_upper_r_shoulder_pan_joint_x = mul_add(
+            w_platform_y,
+            s_upper_r_shoulder_pan_joint,
+            w_platform_x * c_upper_r_shoulder_pan_joint,
+        );
+        let w_upper_r_shoulder_pan_joint_y = mul_add(
+            w_platform_x,
+            -s_upper_r_shoulder_pan_joint,
+            w_platform_y * c_upper_r_shoulder_pan_joint,
+        );
+        let w_upper_r_shoulder_pan_joint_z = w_platform_z + upper_r_shoulder_pan_joint_dot;
+        let t39 = mul_add(t14, -c_upper_r_shoulder_pan_joint, s_upper_r_shoulder_pan_joint * t1);
+        let t40 = mul_add(c_upper_r_shoulder_pan_joint, t1, t14 * s_upper_r_shoulder_pan_joint);
+        let t41 = p.upper_r_shoulder_pan_joint_mass * p.upper_r_shoulder_pan_joint_com_x;
+        let t42 = p.upper_r_shoulder_pan_joint_mass * p.upper_r_shoulder_pan_joint_com_y;
+        let t43 = p.upper_r_shoulder_pan_joint_mass * p.upper_r_shoulder_pan_joint_com_z;
+        let t44 = w_upper_r_shoulder_pan_joint_x * p.upper_r_shoulder_lift_joint_origin_x;
+        let (
+            s_upper_r_shoulder_lift_joint,
+            c_upper_r_shoulder_lift_joint,
+        ) = sincos(upper_r_shoulder_lift_joint);
+        let w_upper_r_shoulder_lift_joint_x = mul_add(
+            w_upper_r_shoulder_pan_joint_z,
+            -s_upper_r_shoulder_lift_joint,
+            w_upper_r_shoulder_pan_joint_x * c_upper_r_shoulder_lift_joint,
+        );
+        let w_upper_r_shoulder_lift_joint_z = mul_add(
+            w_upper_r_shoulder_pan_joint_z,
+            c_upper_r_shoulder_lift_joint,
+            w_upper_r_shoulder_pan_joint_x * s_upper_r_shoulder_lift_joint,
+        );
+        let w_upper_r_shoulder_lift_joint_y = w_upper_r_shoulder_pan_joint_y
+            + upper_r_shoulder_lift_joint_dot;
+        let t45 = mul_add(t15, -s_upper_r_shoulder_lift_joint, t39 * c_upper_r_shoulder_lift_joint);
+        let t46 = mul_add(t15, c_upper_r_shoulder_lift_joint, t39 * s_upper_r_shoulder_lift_joint);
+        let t47 = p.upper_r_shoulder_lift_joint_mass * p.upper_r_shoulder_lift_joint_com_x;
+        let t48 = p.upper_r_shoulder_lift_joint_mass * p.upper_r_shoulder_lift_joint_com_y;
+        let t49 = p.upper_r_shoulder_lift_joint_mass * p.upper_r_shoulder_lift_joint_com_z;
+        let (
+            s_upper_r_upper_arm_roll_joint,
+            c_upper_r_upper_arm_roll_joint,
+        ) = sincos(upper_r_upper_arm_roll_joint);
+        let w_upper_r_upper_arm_roll_joint_y = mul_add(
+            w_upper_r_shoulder_lift_joint_z,
+            s_upper_r_upper_arm_roll_joint,
+            w_upper_r_shoulder_lift_joint_y * c_upper_r_upper_arm_roll_joint,
+        );
+        let w_upper_r_upper_arm_roll_joint_z = mul_add(
+            w_upper_r_shoulder_lift_joint_y,
+            -s_upper_r_upper_arm_roll_joint,
+            w_upper_r_shoulder_lift_joint_z * c_upper_r_upper_arm_roll_joint,
+        );
+        let w_upper_r_upper_arm_roll_joint_x = w_upper_r_shoulder_lift_joint_x
+            + upper_r_upper_arm_roll_joint_dot;
+        let t50 = mul_add(
+            t46,
+            s_upper_r_upper_arm_roll_joint,
+            t40 * c_upper_r_upper_arm_roll_joint,
+        );
+        let t51 = mul_add(
+            t40,
+            -s_upper_r_upper_arm_roll_joint,
+            t46 * c_upper_r_upper_arm_roll_joint,
+        );
+        let t52 = p.upper_r_upper_arm_roll_joint_mass * p.upper_r_upper_arm_roll_joint_com_x;
+        let t53 = p.upper_r_upper_arm_roll_joint_mass * p.upper_r_upper_arm_roll_joint_com_y;
+        let t54 = p.upper_r_upper_arm_roll_joint_mass * p.upper_r_upper_arm_roll_joint_com_z;
+        let t55 = w_upper_r_upper_arm_roll_joint_y * p.upper_r_elbow_flex_joint_origin_x;
+        let t56 = w_upper_r_upper_arm_roll_joint_z * p.upper_r_elbow_flex_joint_origin_x;
+        let (
+            s_upper_r_elbow_flex_joint,
+            c_upper_r_elbow_flex_joint,
+        ) = sincos(upper_r_elbow_flex_joint);
+        let w_upper_r_elbow_flex_joint_x = mul_add(
+            w_upper_r_upper_arm_roll_joint_z,
+            -s_upper_r_elbow_flex_joint,
+            w_upper_r_upper_arm_roll_joint_x * c_upper_r_elbow_flex_joint,
+        );
+        let w_upper_r_elbow_flex_joint_z = mul_add(
+            w_upper_r_upper_arm_roll_joint_z,
+            c_upper_r_elbow_flex_joint,
+            w_upper_r_upper_arm_roll_joint_x * s_upper_r_elbow_flex_joint,
+        );
+        let w_upper_r_elbow_flex_joint_y = w_upper_r_upper_arm_roll_joint_y
+            + upper_r_elbow_flex_joint_dot;
+        let t57 = mul_add(t51, -s_upper_r_elbow_flex_joint, t45 * c_upper_r_elbow_flex_joint);
+        let t58 = mul_add(t51, c_upper_r_elbow_flex_joint, t45 * s_upper_r_elbow_flex_joint);
+        let t59 = p.upper_r_elbow_flex_joint_mass * p.upper_r_elbow_flex_joint_com_x;
+        let t60 = p.upper_r_elbow_flex_joint_mass * p.upper_r_elbow_flex_joint_com_y;
+        let t61 = p.upper_r_elbow_flex_joint_mass * p.upper_r_elbow_flex_joint_com_z;
+        let (
+            s_upper_r_forearm_roll_joint,
+            c_upper_r_forearm_roll_joint,
+        ) = sincos(upper_r_forearm_roll_joint);
+        let w_upper_r_forearm_roll_joint_y = mul_add(
+            w_upper_r_elbow_flex_joint_z,
+            s_upper_r_forearm_roll_joint,
+            w_upper_r_elbow_flex_joint_y * c_upper_r_forearm_roll_joint,
+        );
+        let w_upper_r_forearm_roll_joint_z = mul_add(
+            w_upper_r_elbow_flex_joint_y,
+            -s_upper_r_forearm_roll_joint,
+            w_upper_r_elbow_flex_joint_z * c_upper_r_forearm_roll_joint,
+        );
+        let w_upper_r_forearm_roll_joint_x = w_upper_r_elbow_flex_joint_x
+            + upper_r_forearm_roll_joint_dot;
+        let t62 = mul_add(t58, s_upper_r_forearm_roll_joint, t50 * c_upper_r_forearm_roll_joint);
+        let t63 = mul_add(t50, -s_upper_r_forearm_roll_joint, t58 * c_upper_r_forearm_roll_joint);
+        let t64 = p.upper_r_forearm_roll_joint_mass * p.upper_r_forearm_roll_joint_com_x;
+        let t65 = p.upper_r_forearm_roll_joint_mass * p.upper_r_forearm_roll_joint_com_y;
+        let t66 = p.upper_r_forearm_roll_joint_mass * p.upper_r_forearm_roll_joint_com_z;
+        let t67 = w_upper_r_forearm_roll_joint_y * p.upper_r_wrist_flex_joint_origin_x;
+        let t68 = w_upper_r_forearm_roll_joint_z * p.upper_r_wrist_flex_joint_origin_x;
+        let (
+            s_upper_r_wrist_flex_joint,
+            c_upper_r_wrist_flex_joint,
+        ) = sincos(upper_r_wrist_flex_joint);
+        let w_upper_r_wrist_flex_joint_x = mul_add(
+            w_upper_r_forearm_roll_joint_z,
+            -s_upper_r_wrist_flex_joint,
+            w_upper_r_forearm_roll_joint_x * c_upper_r_wrist_flex_joint,
+        );
+        let w_upper_r_wrist_flex_joint_z = mul_add(
+            w_upper_r_forearm_roll_joint_z,
+            c_upper_r_wrist_flex_joint,
+            w_upper_r_forearm_roll_joint_x * s_upper_r_wrist_flex_joint,
+        );
+        let w_upper_r_wrist_flex_joint_y = w_upper_r_forearm_roll_joint_y
+            + upper_r_wrist_flex_joint_dot;
+        let t69 = w_upper_r_wrist_flex_joint_y * w_upper_r_wrist_flex_joint_y;
+        let t70 = mul_add(t63, -s_upper_r_wrist_flex_joint, t57 * c_upper_r_wrist_flex_joint);
+        let t71 = mul_add(t63, c_upper_r_wrist_flex_joint, t57 * s_upper_r_wrist_flex_joint);
+        let t72 = p.upper_r_wrist_flex_joint_mass * p.upper_r_wrist_flex_joint_com_x;
+        let t73 = p.upper_r_wrist_flex_joint_mass * p.upper_r_wrist_flex_joint_com_z;
+        let (
+            s_upper_r_wrist_roll_joint,
+            c_upper_r_wrist_roll_joint,
+        ) = sincos(upper_r_wrist_roll_joint);
+        let t74 = c_upper_r_forearm_roll_joint * c_upper_r_wrist_roll_joint;
+        let t75 = s_upper_r_forearm_roll_joint * c_upper_r_wrist_roll_joint;
+        let t76 = p.upper_r_wrist_flex_joint_origin_x * c_upper_r_wrist_roll_joint;
+        let t77 = c_upper_r_wrist_flex_joint * c_upper_r_wrist_roll_joint;
+        let t78 = s_upper_r_wrist_flex_joint * c_upper_r_wrist_roll_joint;
+        let t79 = c_upper_r_wrist_flex_joint * s_upper_r_wrist_roll_joint;
+        let t80 = s_upper_r_wrist_flex_joint * s_upper_r_wrist_roll_joint;
+        let w_upper_r_wrist_roll_joint_y = mul_add(
+            w_upper_r_wrist_flex_joint_z,
+            s_upper_r_wrist_roll_joint,
+            w_upper_r_wrist_flex_joint_y * c_upper_r_wrist_roll_joint,
+        );
+        let w_upper_r_wrist_roll_joint_z = mul_add(
+            w_upper_r_wrist_flex_joint_y,
+            -s_upper_r_wrist_roll_joint,
+            w_upper_r_wrist_flex_joint_z * c_upper_r_wrist_roll_joint,
+        );
+        let t81 = w_upper_r_wrist_roll_joint_z * w_upper_r_wrist_roll_joint_z;
+        let t82 = w_upper_r_wrist_roll_joint_y * w_upper_r_wrist_roll_joint_z;
+        let w_upper_r_wrist_roll_joint_x = w_upper_r_wrist_flex_joint_x
+            + upper_r_wrist_roll_joint_dot;
+        let t83 = w_upper_r_wrist_roll_joint_z * w_upper_r_wrist_roll_joint_x;
+        let t84 = mul_add(t71, s_upper_r_wrist_roll_joint, t62 * c_upper_r_wrist_roll_joint);
+        let t85 = p.upper_r_wrist_roll_joint_mass * p.upper_r_wrist_roll_joint_com_x;
+        let t86 = p.upper_r_wrist_roll_joint_mass * p.upper_r_wrist_roll_joint_com_y;
+        let t87 = p.upper_r_wrist_roll_joint_mass * p.upper_r_wrist_roll_joint_com_z;
+        let t88 = p.upper_r_gripper_l_finger_joint_origin_y * p.upper_r_gripper_l_finger_joint_origin_y;
+        let (
+            s_upper_r_gripper_l_finger_joint,
+            c_upper_r_gripper_l_finger_joint,
+        ) = sincos(upper_r_gripper_l_finger_joint);
+        let t89 = w_upper_r_wrist_roll_joint_x * c_upper_r_gripper_l_finger_joint;
+        let t90 = w_upper_r_wrist_roll_joint_y * s_upper_r_gripper_l_finger_joint;
+        let w_upper_r_gripper_l_finger_joint_x = t89 + t90;
+        let t91 = w_upper_r_wrist_roll_joint_y * c_upper_r_gripper_l_finger_joint;
+        let t92 = w_upper_r_wrist_roll_joint_x * s_upper_r_gripper_l_finger_joint;
+        let w_upper_r_gripper_l_finger_joint_y = t91 - t92;
+        let w_upper_r_gripper_l_finger_joint_z = w_upper_r_wrist_roll_joint_z
+            + upper_r_gripper_l_finger_joint_dot;
+        let t93 = w_upper_r_gripper_l_finger_joint_z * w_upper_r_gripper_l_finger_joint_z;
+        let t94 = mul_add(
+            w_upper_r_wrist_roll_joint_y,
+            -p.upper_r_gripper_l_finger_joint_origin_x,
+            w_upper_r_wrist_roll_joint_x * p.upper_r_gripper_l_finger_joint_origin_y,
+        );
+        let t95 = t70 * c_upper_r_gripper_l_finger_joint;
+        let t96 = t84 * s_upper_r_gripper_l_finger_joint;
+        let t97 = t95 + t96;
+        let t98 = t84 * c_upper_r_gripper_l_finger_joint;
+        let t99 = t70 * s_upper_r_gripper_l_finger_joint;
+        let t100 = t98 - t99;
+        let t101 = p.upper_r_gripper_l_finger_joint_mass * p.upper_r_gripper_l_finger_joint_com_x;
+        let t102 = p.upper_r_gripper_l_finger_joint_mass * p.upper_r_gripper_l_finger_joint_com_y;
+        let t103 = p.upper_r_gripper_l_finger_joint_mass * p.upper_r_gripper_l_finger_joint_com_z;
+        let w_upper_r_gripper_l_finger_tip_joint_x = mul_add(
+            s_upper_r_gripper_l_finger_joint,
+            -w_upper_r_gripper_l_finger_joint_y,
+            c_upper_r_gripper_l_finger_joint * w_upper_r_gripper_l_finger_joint_x,
+        );
+        let w_upper_r_gripper_l_finger_tip_joint_y = mul_add(
+            c_upper_r_gripper_l_finger_joint,
+            w_upper_r_gripper_l_finger_joint_y,
+            s_upper_r_gripper_l_finger_joint * w_upper_r_gripper_l_finger_joint_x,
+        );
+        let w_upper_r_gripper_l_finger_tip_joint_z = -upper_r_gripper_l_finger_joint_dot
+            + w_upper_r_gripper_l_finger_joint_z;
+        let t104 = w_upper_r_gripper_l_finger_tip_joint_x * w_upper_r_gripper_l_finger_tip_joint_z;
+        let t105 = w_upper_r_gripper_l_finger_tip_joint_y * w_upper_r_gripper_l_finger_tip_joint_z;
+        let t106 = w_upper_r_gripper_l_finger_tip_joint_z * w_upper_r_gripper_l_finger_tip_joint_z;
+        let t107 = mul_add(
+            w_upper_r_gripper_l_finger_joint_y,
+            -p.upper_r_gripper_l_finger_tip_joint_origin_x,
+            w_upper_r_gripper_l_finger_joint_x * p.upper_r_gripper_l_finger_tip_joint_origin_y,
+        );
+        let t108 = p.upper_r_gripper_l_finger_tip_joint_origin_x * p.upper_r_gripper_l_finger_tip_joint_mass;
+        let t109 = p.upper_r_gripper_l_finger_tip_joint_origin_y * p.upper_r_gripper_l_finger_tip_joint_mass;
+        let t110 = c_upper_r_gripper_l_finger_joint * p.upper_r_gripper_l_finger_tip_joint_mass;
+        let t111 = s_upper_r_gripper_l_finger_joint * p.upper_r_gripper_l_finger_tip_joint_mass;
+        let t112 = p.upper_r_gripper_l_finger_tip_joint_mass * p.upper_r_gripper_l_finger_tip_joint_com_x;
+        let t113 = p.upper_r_gripper_l_finger_tip_joint_mass * p.upper_r_gripper_l_finger_tip_joint_com_y;
+        let t114 = p.upper_r_gripper_r_finger_joint_origin_y * p.upper_r_gripper_r_finger_joint_origin_y;
+        let w_upper_r_gripper_r_finger_joint_x = t89 - t90;
+        let w_upper_r_gripper_r_finger_joint_y = t91 + t92;
+        let w_upper_r_gripper_r_finger_joint_z = w_upper_r_wrist_roll_joint_z
+            - upper_r_gripper_l_finger_joint_dot;
+        let t115 = w_upper_r_gripper_r_finger_joint_z * w_upper_r_gripper_r_finger_joint_z;
+        let t116 = mul_add(
+            w_upper_r_wrist_roll_joint_y,
+            -p.upper_r_gripper_r_finger_joint_origin_x,
+            w_upper_r_wrist_roll_joint_x * p.upper_r_gripper_r_finger_joint_origin_y,
+        );
+        let t117 = t95 - t96;
+        let t118 = t98 + t99;
+        let t119 = p.upper_r_gripper_r_finger_joint_mass * p.upper_r_gripper_r_finger_joint_com_x;
+        let t120 = p.upper_r_gripper_r_finger_joint_mass * p.upper_r_gripper_r_finger_joint_com_y;
+        let t121 = p.upper_r_gripper_r_finger_joint_mass * p.upper_r_gripper_r_finger_joint_com_z;
+        let w_upper_r_gripper_r_finger_tip_joint_x = mul_add(
+            s_upper_r_gripper_l_finger_joint,
+            w_upper_r_gripper_r_finger_joint_y,
+            c_upper_r_gripper_l_finger_joint * w_upper_r_gripper_r_finger_joint_x,
+        );
+        let w_upper_r_gripper_r_finger_tip_joint_y = mul_add(
+            s_upper_r_gripper_l_finger_joint,
+            -w_upper_r_gripper_r_finger_joint_x,
+            c_upper_r_gripper_l_finger_joint * w_upper_r_gripper_r_finger_joint_y,
+        );
+        let w_upper_r_gripper_r_finger_tip_joint_z = upper_r_gripper_l_finger_joint_dot
+            + w_upper_r_gripper_r_finger_joint_z;
+        let t122 = w_upper_r_gripper_r_finger_tip_joint_x * w_upper_r_gripper_r_finger_tip_joint_z;
+        let t123 = w_upper_r_gripper_r_finger_tip_joint_y * w_upper_r_gripper_r_finger_tip_joint_z;
+        let t124 = w_upper_r_gripper_r_finger_tip_joint_z * w_upper_r_gripper_r_finger_tip_joint_z;
+        let t125 = mul_add(
+            w_upper_r_gripper_r_finger_joint_y,
+            -p.upper_r_gripper_r_finger_tip_joint_origin_x,
+            w_upper_r_gripper_r_finger_joint_x * p.upper_r_gripper_r_finger_tip_joint_origin_y,
+        );
+        let t126 = p.upper_r_gripper_r_finger_tip_joint_origin_x * p.upper_r_gripper_r_finger_tip_joint_mass;
+        let t127 = p.upper_r_gripper_r_finger_tip_joint_origin_y * p.upper_r_gripper_r_finger_tip_joint_mass;
+        let t128 = c_upper_r_gripper_l_finger_joint * p.upper_r_gripper_r_finger_tip_joint_mass;
+        let t129 = s_upper_r_gripper_l_finger_joint * p.upper_r_gripper_r_finger_tip_joint_mass;
+        let t130 = p.upper_r_gripper_r_finger_tip_joint_mass * p.upper_r_gripper_r_finger_tip_joint_com_x;
+        let t131 = p.upper_r_gripper_r_finger_tip_joint_mass * p.upper_r_gripper_r_finger_tip_joint_com_y;
+        let t132 = mul_add(
+            w_upper_r_wrist_roll_joint_y,
+            -p.upper_r_gripper_l_parallel_root_joint_origin_x,
+            w_upper_r_wrist_roll_joint_x * p.upper_r_gripper_l_parallel_root_joint_origin_y,
+        );
+        let t133 = p.upper_r_gripper_l_parallel_root_joint_origin_x * p.upper_r_gripper_l_parallel_root_joint_mass;
+        let t134 = p.upper_r_gripper_l_parallel_root_joint_origin_y * p.upper_r_gripper_l_parallel_root_joint_mass;
+        let t135 = c_upper_r_gripper_l_finger_joint * p.upper_r_gripper_l_parallel_root_joint_mass;
+        let t136 = s_upper_r_gripper_l_finger_joint * p.upper_r_gripper_l_parallel_root_joint_mass;
+        let t137 = p.upper_r_gripper_l_parallel_root_joint_mass * p.upper_r_gripper_l_parallel_root_joint_com_x;
+        let t138 = p.upper_r_gripper_l_parallel_root_joint_mass * p.upper_r_gripper_l_parallel_root_joint_com_y;
+        let t139 = p.upper_r_gripper_l_parallel_root_joint_mass * p.upper_r_gripper_l_parallel_root_joint_com_z;
+        let t140 = -upper_r_gripper_l_finger_joint;
+        let (t142, t141) = sincos(t140);
+        let w_upper_r_gripper_r_parallel_root_joint_x = mul_add(
+            w_upper_r_wrist_roll_joint_y,
+            -t142,
+            w_upper_r_wrist_roll_joint_x * t141,
+        );
+        let w_upper_r_gripper_r_parallel_root_joint_y = mul_add(
+            w_upper_r_wrist_roll_joint_y,
+            t141,
+            w_upper_r_wrist_roll_joint_x * t142,
+        );
+        let t143 = mul_add(
+            w_upper_r_wrist_roll_joint_y,
+            -p.upper_r_gripper_r_parallel_root_joint_origin_x,
+            w_upper_r_wrist_roll_joint_x * p.upper_r_gripper_r_parallel_root_joint_origin_y,
+        );
+        let t144 = p.upper_r_gripper_r_parallel_root_joint_origin_x * p.upper_r_gripper_r_parallel_root_joint_mass;
+        let t145 = p.upper_r_gripper_r_parallel_root_joint_origin_y * p.upper_r_gripper_r_parallel_root_joint_mass;
+        let t146 = t141 * p.upper_r_gripper_r_parallel_root_joint_mass;
+        let t147 = t142 * p.upper_r_gripper_r_parallel_root_joint_mass;
+        let t148 = p.upper_r_gripper_r_parallel_root_joint_mass * p.upper_r_gripper_r_parallel_root_joint_com_x;
+        let t149 = p.upper_r_gripper_r_parallel_root_joint_mass * p.upper_r_gripper_r_parallel_root_joint_com_y;
+        let t150 = p.upper_r_gripper_r_parallel_root_joint_mass * p.upper_r_gripper_r_parallel_root_joint_com_z;
+        let (
+            s_upper_l_shoulder_pan_joint,
+            c_upper_l_shoulder_pan_joint,
+        ) = sincos(upper_l_shoulder_pan_joint);
+        let w_upper_l_shoulder_pan_joint_x = mul_add(
+            w_platform_y,
+            s_upper_l_shoulder_pan_joint,
+            w_platform_x * c_upper_l_shoulder_pan_joint,
+        );
+        let w_upper_l_shoulder_pan_joint_y = mul_add(
+            w_platform_x,
+            -s_upper_l_shoulder_pan_joint,
+            w_platform_y * c_upper_l_shoulder_pan_joint,
+        );
+        let w_upper_l_shoulder_pan_joint_z = w_platform_z + upper_l_shoulder_pan_joint_dot;
+        let t151 = mul_add(t14, -c_upper_l_shoulder_pan_joint, s_upper_l_shoulder_pan_joint * t1);
+        let t152 = mul_add(c_upper_l_shoulder_pan_joint, t1, t14 * s_upper_l_shoulder_pan_joint);
+        let t153 = p.upper_l_shoulder_pan_joint_mass * p.upper_l_shoulder_pan_joint_com_x;
+        let t154 = p.upper_l_shoulder_pan_joint_mass * p.upper_l_shoulder_pan_joint_com_y;
+        let t155 = p.upper_l_shoulder_pan_joint_mass * p.upper_l_shoulder_pan_joint_com_z;
+        let t156 = w_upper_l_shoulder_pan_joint_x * p.upper_l_shoulder_lift_joint_origin_x;
+        let (
+            s_upper_l_shoulder_lift_joint,
+            c_upper_l_shoulder_lift_joint,
+        ) = sincos(upper_l_shoulder_lift_joint);
+        let w_upper_l_shoulder_lift_joint_x = mul_add(
+            w_upper_l_shoulder_pan_joint_z,
+            -s_upper_l_shoulder_lift_joint,
+            w_upper_l_shoulder_pan_joint_x * c_upper_l_shoulder_lift_joint,
+        );
+        let w_upper_l_shoulder_lift_joint_z = mul_add(
+            w_upper_l_shoulder_pan_joint_z,
+            c_upper_l_shoulder_lift_joint,
+            w_upper_l_shoulder_pan_joint_x * s_upper_l_shoulder_lift_joint,
+        );
+        let w_upper_l_shoulder_lift_joint_y = w_upper_l_shoulder_pan_joint_y
+            + upper_l_shoulder_lift_joint_dot;
+        let t157 = mul_add(
+            t15,
+            -s_upper_l_shoulder_lift_joint,
+            t151 * c_upper_l_shoulder_lift_joint,
+        );
+        let t158 = mul_add(
+            t15,
+            c_upper_l_shoulder_lift_joint,
+            t151 * s_upper_l_shoulder_lift_joint,
+        );
+        let t159 = p.upper_l_shoulder_lift_joint_mass * p.upper_l_shoulder_lift_joint_com_x;
+        let t160 = p.upper_l_shoulder_lift_joint_mass * p.upper_l_shoulder_lift_joint_com_y;
+        let t161 = p.upper_l_shoulder_lift_joint_mass * p.upper_l_shoulder_lift_joint_com_z;
+        let (
+            s_upper_l_upper_arm_roll_joint,
+            c_upper_l_upper_arm_roll_joint,
+        ) = sincos(upper_l_upper_arm_roll_joint);
+        let w_upper_l_upper_arm_roll_joint_y = mul_add(
+            w_upper_l_shoulder_lift_joint_z,
+            s_upper_l_upper_arm_roll_joint,
+            w_upper_l_shoulder_lift_joint_y * c_upper_l_upper_arm_roll_joint,
+        );
+        let w_upper_l_upper_arm_roll_joint_z = mul_add(
+            w_upper_l_shoulder_lift_joint_y,
+            -s_upper_l_upper_arm_roll_joint,
+            w_upper_l_shoulder_lift_joint_z * c_upper_l_upper_arm_roll_joint,
+        );
+        let w_upper_l_upper_arm_roll_joint_x = w_upper_l_shoulder_lift_joint_x
+            + upper_l_upper_arm_roll_joint_dot;
+        let t162 = mul_add(
+            t158,
+            s_upper_l_upper_arm_roll_joint,
+            t152 * c_upper_l_upper_arm_roll_joint,
+        );
+        let t163 = mul_add(
+            t152,
+            -s_upper_l_upper_arm_roll_joint,
+            t158 * c_upper_l_upper_arm_roll_joint,
+        );
+        let t164 = p.upper_l_upper_arm_roll_joint_mass * p.upper_l_upper_arm_roll_joint_com_x;
+        let t165 = p.upper_l_upper_arm_roll_joint_mass * p.upper_l_upper_arm_roll_joint_com_y;
+        let t166 = p.upper_l_upper_arm_roll_joint_mass * p.upper_l_upper_arm_roll_joint_com_z;
+        let t167 = w_upper_l_upper_arm_roll_joint_y * p.upper_l_elbow_flex_joint_origin_x;
+        let t168 = w_upper_l_upper_arm_roll_joint_z * p.upper_l_elbow_flex_joint_origin_x;
+        let (
+            s_upper_l_elbow_flex_joint,
+            c_upper_l_elbow_flex_joint,
+        ) = sincos(upper_l_elbow_flex_joint);
+        let w_upper_l_elbow_flex_joint_x = mul_add(
+            w_upper_l_upper_arm_roll_joint_z,
+            -s_upper_l_elbow_flex_joint,
+            w_upper_l_upper_arm_roll_joint_x * c_upper_l_elbow_flex_joint,
+        );
+        let w_upper_l_elbow_flex_joint_z = mul_add(
+            w_upper_l_upper_arm_roll_joint_z,
+            c_upper_l_elbow_flex_joint,
+            w_upper_l_upper_arm_roll_joint_x * s_upper_l_elbow_flex_joint,
+        );
+        let w_upper_l_elbow_flex_joint_y = w_upper_l_upper_arm_roll_joint_y
+            + upper_l_elbow_flex_joint_dot;
+        let t169 = mul_add(t163, -s_upper_l_elbow_flex_joint, t157 * c_upper_l_elbow_flex_joint);
+        let t170 = mul_add(t163, c_upper_l_elbow_flex_joint, t157 * s_upper_l_elbow_flex_joint);
+        let t171 = p.upper_l_elbow_flex_joint_mass * p.upper_l_elbow_flex_joint_com_x;
+        let t172 = p.upper_l_elbow_flex_joint_mass * p.upper_l_elbow_flex_joint_com_y;
+        let t173 = p.upper_l_elbow_flex_joint_mass * p.upper_l_elbow_flex_joint_com_z;
+        let (
+            s_upper_l_forearm_roll_joint,
+            c_upper_l_forearm_roll_joint,
+        ) = sincos(upper_l_forearm_roll_joint);
+        let w_upper_l_forearm_roll_joint_y = mul_add(
+            w_upper_l_elbow_flex_joint_z,
+            s_upper_l_forearm_roll_joint,
+            w_upper_l_elbow_flex_joint_y * c_upper_l_forearm_roll_joint,
+        );
+        let w_upper_l_forearm_roll_joint_z = mul_add(
+            w_upper_l_elbow_flex_joint_y,
+            -s_upper_l_forearm_roll_joint,
+            w_upper_l_elbow_flex_joint_z * c_upper_l_forearm_roll_joint,
+        );
+        let w_upper_l_forearm_roll_joint_x = w_upper_l_elbow_flex_joint_x
+            + upper_l_forearm_roll_joint_dot;
+        let t174 = mul_add(t170, s_upper_l_forearm_roll_joint, t162 * c_upper_l_forearm_roll_joint);
+        let t175 = mul_add(
+            t162,
+            -s_upper_l_forearm_roll_joint,
+            t170 * c_upper_l_forearm_roll_joint,
+        );
+        let t176 = p.upper_l_forearm_roll_joint_mass * p.upper_l_forearm_roll_joint_com_x;
+        let t177 = p.upper_l_forearm_roll_joint_mass * p.upper_l_forearm_roll_joint_com_y;
+        let t178 = p.upper_l_forearm_roll_joint_mass * p.upper_l_forearm_roll_joint_com_z;
+        let t179 = w_upper_l_forearm_roll_joint_y * p.upper_l_wrist_flex_joint_origin_x;
+        let t180 = w_upper_l_forearm_roll_joint_z * p.upper_l_wrist_flex_joint_origin_x;
+        let (
+            s_upper_l_wrist_flex_joint,
+            c_upper_l_wrist_flex_joint,
+        ) = sincos(upper_l_wrist_flex_joint);
+        let w_upper_l_wrist_flex_joint_x = mul_add(
+            w_upper_l_forearm_roll_joint_z,
+            -s_upper_l_wrist_flex_joint,
+            w_upper_l_forearm_roll_joint_x * c_upper_l_wrist_flex_joint,
+        );
+        let w_upper_l_wrist_flex_joint_z = mul_add(
+            w_upper_l_forearm_roll_joint_z,
+            c_upper_l_wrist_flex_joint,
+            w_upper_l_forearm_roll_joint_x * s_upper_l_wrist_flex_joint,
+        );
+        let w_upper_l_wrist_flex_joint_y = w_upper_l_forearm_roll_joint_y
+            + upper_l_wrist_flex_joint_dot;
+        let t181 = w_upper_l_wrist_flex_joint_y * w_upper_l_wrist_flex_joint_y;
+        let t182 = mul_add(t175, -s_upper_l_wrist_flex_joint, t169 * c_upper_l_wrist_flex_joint);
+        let t183 = mul_add(t175, c_upper_l_wrist_flex_joint, t169 * s_upper_l_wrist_flex_joint);
+        let t184 = p.upper_l_wrist_flex_joint_mass * p.upper_l_wrist_flex_joint_com_x;
+        let t185 = p.upper_l_wrist_flex_joint_mass * p.upper_l_wrist_flex_joint_com_z;
+        let (
+            s_upper_l_wrist_roll_joint,
+            c_upper_l_wrist_roll_joint,
+        ) = sincos(upper_l_wrist_roll_joint);
+        let t186 = c_upper_l_forearm_roll_joint * c_upper_l_wrist_roll_joint;
+        let t187 = s_upper_l_forearm_roll_joint * c_upper_l_wrist_roll_joint;
+        let t188 = p.upper_l_wrist_flex_joint_origin_x * c_upper_l_wrist_roll_joint;
+        let t189 = c_upper_l_wrist_flex_joint * c_upper_l_wrist_roll_joint;
+        let t190 = s_upper_l_wrist_flex_joint * c_upper_l_wrist_roll_joint;
+        let t191 = c_upper_l_wrist_flex_joint * s_upper_l_wrist_roll_joint;
+        let t192 = s_upper_l_wrist_flex_joint * s_upper_l_wrist_roll_joint;
+        let w_upper_l_wrist_roll_joint_y = mul_add(
+            w_upper_l_wrist_flex_joint_z,
+            s_upper_l_wrist_roll_joint,
+            w_upper_l_wrist_flex_joint_y * c_upper_l_wrist_roll_joint,
+        );
+        let w_upper_l_wrist_roll_joint_z = mul_add(
+            w_upper_l_wrist_flex_joint_y,
+            -s_upper_l_wrist_roll_joint,
+            w_upper_l_wrist_flex_joint_z * c_upper_l_wrist_roll_joint,
+        );
+        let t193 = w_upper_l_wrist_roll_joint_z * w_upper_l_wrist_roll_joint_z;
+        let t194 = w_upper_l_wrist_roll_joint_y * w_upper_l_wrist_roll_joint_z;
+        let w_upper_l_wrist_roll_joint_x = w_upper_l_wrist_flex_joint_x
+            + upper_l_wrist_roll_joint_dot;
+        let t195 = w_upper_l_wrist_roll_joint_z * w_upper_l_wrist_roll_joint_x;
+        let t196 = mul_add(t183, s_upper_l_wrist_roll_joint, t174 * c_upper_l_wrist_roll_joint);
+        let t197 = p.upper_l_wrist_roll_joint_mass * p.upper_l_wrist_roll_joint_com_x;
+        let t198 = p.upper_l_wrist_roll_joint_mass * p.upper_l_wrist_roll_joint_com_y;
+        let t199 = p.upper_l_wrist_roll_joint_mass * p.upper_l_wrist_roll_joint_com_z;
+        let t200 = p.upper_l_gripper_l_finger_joint_origin_y * p.upper_l_gripper_l_finger_joint_origin_y;
+        let (
+            s_upper_l_gripper_l_finger_joint,
+            c_upper_l_gripper_l_finger_joint,
+        ) = sincos(upper_l_gripper_l_finger_joint);
+        let t201 = w_upper_l_wrist_roll_joint_x * c_upper_l_gripper_l_finger_joint;
+        let t202 = w_upper_l_wrist_roll_joint_y * s_upper_l_gripper_l_finger_joint;
+        let w_upper_l_gripper_l_finger_joint_x = t201 + t202;
+        let t203 = w_upper_l_wrist_roll_joint_y * c_upper_l_gripper_l_finger_joint;
+        let t204 = w_upper_l_wrist_roll_joint_x * s_upper_l_gripper_l_finger_joint;
+        let w_upper_l_gripper_l_finger_joint_y = t203 - t204;
+        let w_upper_l_gripper_l_finger_joint_z = w_upper_l_wrist_roll_joint_z
+            + upper_l_gripper_l_finger_joint_dot;
+        let t205 = w_upper_l_gripper_l_finger_joint_z * w_upper_l_gripper_l_finger_joint_z;
+        let t206 = mul_add(
+            w_upper_l_wrist_roll_joint_y,
+            -p.upper_l_gripper_l_finger_joint_origin_x,
+            w_upper_l_wrist_roll_joint_x * p.upper_l_gripper_l_finger_joint_origin_y,
+        );
+        let t207 = t182 * c_upper_l_gripper_l_finger_joint;
+        let t208 = t196 * s_upper_l_gripper_l_finger_joint;
+        let t209 = t207 + t208;
+        let t210 = t196 * c_upper_l_gripper_l_finger_joint;
+        let t211 = t182 * s_upper_l_gripper_l_finger_joint;
+        let t212 = t210 - t211;
+        let t213 = p.upper_l_gripper_l_finger_joint_mass * p.upper_l_gripper_l_finger_joint_com_x;
+        let t214 = p.upper_l_gripper_l_finger_joint_mass * p.upper_l_gripper_l_finger_joint_com_y;
+        let t215 = p.upper_l_gripper_l_finger_joint_mass * p.upper_l_gripper_l_finger_joint_com_z;
+        let w_upper_l_gripper_l_finger_tip_joint_x = mul_add(
+            s_upper_l_gripper_l_finger_joint,
+            -w_upper_l_gripper_l_finger_joint_y,
+            c_upper_l_gripper_l_finger_joint * w_upper_l_gripper_l_finger_joint_x,
+        );
+        let w_upper_l_gripper_l_finger_tip_joint_y = mul_add(
+            c_upper_l_gripper_l_finger_joint,
+            w_upper_l_gripper_l_finger_joint_y,
+            s_upper_l_gripper_l_finger_joint * w_upper_l_gripper_l_finger_joint_x,
+        );
+        let w_upper_l_gripper_l_finger_tip_joint_z = -upper_l_gripper_l_finger_joint_dot
+            + w_upper_l_gripper_l_finger_joint_z;
+        let t216 = w_upper_l_gripper_l_finger_tip_joint_x * w_upper_l_gripper_l_finger_tip_joint_z;
+        let t217 = w_upper_l_gripper_l_finger_tip_joint_y * w_upper_l_gripper_l_finger_tip_joint_z;
+        let t218 = w_upper_l_gripper_l_finger_tip_joint_z * w_upper_l_gripper_l_finger_tip_joint_z;
+        let t219 = mul_add(
+            w_upper_l_gripper_l_finger_joint_y,
+            -p.upper_l_gripper_l_finger_tip_joint_origin_x,
+            w_upper_l_gripper_l_finger_joint_x * p.upper_l_gripper_l_finger_tip_joint_origin_y,
+        );
+        let t220 = p.upper_l_gripper_l_finger_tip_joint_origin_x * p.upper_l_gripper_l_finger_tip_joint_mass;
+        let t221 = p.upper_l_gripper_l_finger_tip_joint_origin_y * p.upper_l_gripper_l_finger_tip_joint_mass;
+        let t222 = c_upper_l_gripper_l_finger_joint * p.upper_l_gripper_l_finger_tip_joint_mass;
+        let t223 = s_upper_l_gripper_l_finger_joint * p.upper_l_gripper_l_finger_tip_joint_mass;
+        let t224 = p.upper_l_gripper_l_finger_tip_joint_mass * p.upper_l_gripper_l_finger_tip_joint_com_x;
+        let t225 = p.upper_l_gripper_l_finger_tip_joint_mass * p.upper_l_gripper_l_finger_tip_joint_com_y;
+        let t226 = p.upper_l_gripper_r_finger_joint_origin_y * p.upper_l_gripper_r_finger_joint_origin_y;
+        let w_upper_l_gripper_r_finger_joint_x = t201 - t202;
+        let w_upper_l_gripper_r_finger_joint_y = t203 + t204;
+        let w_upper_l_gripper_r_finger_joint_z = w_upper_l_wrist_roll_joint_z
+            - upper_l_gripper_l_finger_joint_dot;
+        let t227 = w_upper_l_gripper_r_finger_joint_z * w_upper_l_gripper_r_finger_joint_z;
+        let t228 = mul_add(
+            w_upper_l_wrist_roll_joint_y,
+            -p.upper_l_gripper_r_finger_joint_origin_x,
+            w_upper_l_wrist_roll_joint_x * p.upper_l_gripper_r_finger_joint_origin_y,
+        );
+        let t229 = t207 - t208;
+        let t230 = t210 + t211;
+        let t231 = p.upper_l_gripper_r_finger_joint_mass * p.upper_l_gripper_r_finger_joint_com_x;
+        let t232 = p.upper_l_gripper_r_finger_joint_mass * p.upper_l_gripper_r_finger_joint_com_y;
+        let t233 = p.upper_l_gripper_r_finger_joint_mass * p.upper_l_gripper_r_finger_joint_com_z;
+        let w_upper_l_gripper_r_finger_tip_joint_x = mul_add(
+            s_upper_l_gripper_l_finger_joint,
+            w_upper_l_gripper_r_finger_joint_y,
+            c_upper_l_gripper_l_finger_joint * w_upper_l_gripper_r_finger_joint_x,
+        );
+        let w_upper_l_gripper_r_finger_tip_joint_y = mul_add(
+            s_upper_l_gripper_l_finger_joint,
+            -w_upper_l_gripper_r_finger_joint_x,
+            c_upper_l_gripper_l_finger_joint * w_upper_l_gripper_r_finger_joint_y,
+        );
+        let w_upper_l_gripper_r_finger_tip_joint_z = upper_l_gripper_l_finger_joint_dot
+            + w_upper_l_gripper_r_finger_joint_z;
+        let t234 = w_upper_l_gripper_r_finger_tip_joint_x * w_upper_l_gripper_r_finger_tip_joint_z;
+        let t235 = w_upper_l_gripper_r_finger_tip_joint_y * w_upper_l_gripper_r_finger_tip_joint_z;
+        let t236 = w_upper_l_gripper_r_finger_tip_joint_z * w_upper_l_gripper_r_finger_tip_joint_z;
+        let t237 = mul_add(
+            w_upper_l_gripper_r_finger_joint_y,
+            -p.upper_l_gripper_r_finger_tip_joint_origin_x,
+            w_upper_l_gripper_r_finger_joint_x * p.upper_l_gripper_r_finger_tip_joint_origin_y,
+        );
+        let t238 = p.upper_l_gripper_r_finger_tip_joint_origin_x * p.upper_l_gripper_r_finger_tip_joint_mass;
+        let t239 = p.upper_l_gripper_r_finger_tip_joint_origin_y * p.upper_l_gripper_r_finger_tip_joint_mass;
+        let t240 = c_upper_l_gripper_l_finger_joint * p.upper_l_gripper_r_finger_tip_joint_mass;
+        let t241 = s_upper_l_gripper_l_finger_joint * p.upper_l_gripper_r_finger_tip_joint_mass;
+        let t242 = p.upper_l_gripper_r_finger_tip_joint_mass * p.upper_l_gripper_r_finger_tip_joint_com_x;
+        let t243 = p.upper_l_gripper_r_finger_tip_joint_mass * p.upper_l_gripper_r_finger_tip_joint_com_y;
+        let t244 = mul_add(
+            w_upper_l_wrist_roll_joint_y,
+            -p.upper_l_gripper_l_parallel_root_joint_origin_x,
+            w_upper_l_wrist_roll_joint_x * p.upper_l_gripper_l_parallel_root_joint_origin_y,
+        );
+        let t245 = p.upper_l_gripper_l_parallel_root_joint_origin_x * p.upper_l_gripper_l_parallel_root_joint_mass;
+        let t246 = p.upper_l_gripper_l_parallel_root_joint_origin_y * p.upper_l_gripper_l_parallel_root_joint_mass;
+        let t247 = c_upper_l_gripper_l_finger_joint * p.upper_l_gripper_l_parallel_root_joint_mass;
+        let t248 = s_upper_l_gripper_l_finger_joint * p.upper_l_gripper_l_parallel_root_joint_mass;
+        let t249 = p.upper_l_gripper_l_parallel_root_joint_mass * p.upper_l_gripper_l_parallel_root_joint_com_x;
+        let t250 = p.upper_l_gripper_l_parallel_root_joint_mass * p.upper_l_gripper_l_parallel_root_joint_com_y;
+        let t251 = p.upper_l_gripper_l_parallel_root_joint_mass * p.upper_l_gripper_l_parallel_root_joint_com_z;
+        let t252 = -upper_l_gripper_l_finger_joint;
+        let (t254, t253) = sincos(t252);
+        let w_upper_l_gripper_r_parallel_root_joint_x = mul_add(
+            w_upper_l_wrist_roll_joint_y,
+            -t254,
+            w_upper_l_wrist_roll_joint_x * t253,
+        );
+        let w_upper_l_gripper_r_parallel_root_joint_y = mul_add(
+            w_upper_l_wrist_roll_joint_y,
+            t253,
+            w_upper_l_wrist_roll_joint_x * t254,
+        );
+        let t255 = mul_add(
+            w_upper_l_wrist_roll_joint_y,
+            -p.upper_l_gripper_r_parallel_root_joint_origin_x,
+            w_upper_l_wrist_roll_joint_x * p.upper_l_gripper_r_parallel_root_joint_origin_y,
+        );
+        let t256 = p.upper_l_gripper_r_parallel_root_joint_origin_x * p.upper_l_gripper_r_parallel_root_joint_mass;
+        let t257 = p.upper_l_gripper_r_parallel_root_joint_origin_y * p.upper_l_gripper_r_parallel_root_joint_mass;
+        let t258 = t253 * p.upper_l_gripper_r_parallel_root_joint_mass;
+        let t259 = t254 * p.upper_l_gripper_r_parallel_root_joint_mass;
+        let t260 = p.upper_l_gripper_r_parallel_root_joint_mass * p.upper_l_gripper_r_parallel_root_joint_com_x;
+        let t261 = p.upper_l_gripper_r_parallel_root_joint_mass * p.upper_l_gripper_r_parallel_root_joint_com_y;
+        let t262 = p.upper_l_gripper_r_parallel_root_joint_mass * p.upper_l_gripper_r_parallel_root_joint_com_z;
+        let t263 = mul_add(
+            w_platform_z,
+            -p.upper_torso_lift_joint_com_y,
+            w_platform_y * p.upper_torso_lift_joint_com_z,
+        );
+        let t264 = mul_add(
+            w_platform_x,
+            -p.upper_torso_lift_joint_com_z,
+            w_platform_z * p.upper_torso_lift_joint_com_x,
+        );
+        let t265 = mul_add(
+            w_platform_y,
+            -p.upper_torso_lift_joint_com_x,
+            w_platform_x * p.upper_torso_lift_joint_com_y,
+        );
+        let t266 = mul_add(
+            w_upper_head_pan_joint_z,
+            -p.upper_head_pan_joint_com_y,
+            w_upper_head_pan_joint_y * p.upper_head_pan_joint_com_z,
+        );
+        let t267 = mul_add(
+            w_upper_head_pan_joint_x,
+            -p.upper_head_pan_joint_com_z,
+            w_upper_head_pan_joint_z * p.upper_head_pan_joint_com_x,
+        );
+        let t268 = mul_add(
+            w_upper_head_pan_joint_y,
+            -p.upper_head_pan_joint_com_x,
+            w_upper_head_pan_joint_x * p.upper_head_pan_joint_com_y,
+        );
+        let t269 = mul_add(
+            w_upper_head_tilt_joint_z,
+            -p.upper_head_tilt_joint_com_y,
+            w_upper_head_tilt_joint_y * p.upper_head_tilt_joint_com_z,
+        );
+        let t270 = mul_add(
+            w_upper_head_tilt_joint_x,
+            -p.upper_head_tilt_joint_com_z,
+            w_upper_head_tilt_joint_z * p.upper_head_tilt_joint_com_x,
+        );
+        let t271 = mul_add(
+            w_upper_head_tilt_joint_y,
+            -p.upper_head_tilt_joint_com_x,
+            w_upper_head_tilt_joint_x * p.upper_head_tilt_joint_com_y,
+        );
+        let t272 = mul_add(
+            w_upper_r_shoulder_pan_joint_z,
+            -p.upper_r_shoulder_pan_joint_com_y,
+            w_upper_r_shoulder_pan_joint_y * p.upper_r_shoulder_pan_joint_com_z,
+        );
+        let t273 = mul_add(
+            w_upper_r_shoulder_pan_joint_x,
+            -p.upper_r_shoulder_pan_joint_com_z,
+            w_upper_r_shoulder_pan_joint_z * p.upper_r_shoulder_pan_joint_com_x,
+        );
+        let t274 = mul_add(
+            w_upper_r_shoulder_pan_joint_y,
+            -p.upper_r_shoulder_pan_joint_com_x,
+            w_upper_r_shoulder_pan_joint_x * p.upper_r_shoulder_pan_joint_com_y,
+        );
+        let t275 = mul_add(
+            w_upper_r_shoulder_lift_joint_z,
+            -p.upper_r_shoulder_lift_joint_com_y,
+            w_upper_r_shoulder_lift_joint_y * p.upper_r_shoulder_lift_joint_com_z,
+        );
+        let t276 = mul_add(
+            w_upper_r_shoulder_lift_joint_x,
+            -p.upper_r_shoulder_lift_joint_com_z,
+            w_upper_r_shoulder_lift_joint_z * p.upper_r_shoulder_lift_joint_com_x,
+        );
+        let t277 = mul_add(
+            w_upper_r_shoulder_lift_joint_y,
+            -p.upper_r_shoulder_lift_joint_com_x,
+            w_upper_r_shoulder_lift_joint_x * p.upper_r_shoulder_lift_joint_com_y,
+        );
+        let t278 = mul_add(
+            w_upper_r_upper_arm_roll_joint_z,
+            -p.upper_r_upper_arm_roll_joint_com_y,
+            w_upper_r_upper_arm_roll_joint_y * p.upper_r_upper_arm_roll_joint_com_z,
+        );
+        let t279 = mul_add(
+            w_upper_r_upper_arm_roll_joint_x,
+            -p.upper_r_upper_arm_roll_joint_com_z,
+            w_upper_r_upper_arm_roll_joint_z * p.upper_r_upper_arm_roll_joint_com_x,
+        );
+        let t280 = mul_add(
+            w_upper_r_upper_arm_roll_joint_y,
+            -p.upper_r_upper_arm_roll_joint_com_x,
+            w_upper_r_upper_arm_roll_joint_x * p.upper_r_upper_arm_roll_joint_com_y,
+        );
+        let t281 = mul_add(
+            w_upper_r_elbow_flex_joint_z,
+            -p.upper_r_elbow_flex_joint_com_y,
+            w_upper_r_elbow_flex_joint_y * p.upper_r_elbow_flex_joint_com_z,
+        );
+        let t282 = mul_add(
+            w_upper_r_elbow_flex_joint_x,
+            -p.upper_r_elbow_flex_joint_com_z,
+            w_upper_r_elbow_flex_joint_z * p.upper_r_elbow_flex_joint_com_x,
+        );
+        let t283 = mul_add(
+            w_upper_r_elbow_flex_joint_y,
+            -p.upper_r_elbow_flex_joint_com_x,
+            w_upper_r_elbow_flex_joint_x * p.upper_r_elbow_flex_joint_com_y,
+        );
+        let t284 = mul_add(
+            w_upper_r_forearm_roll_joint_z,
+            -p.upper_r_forearm_roll_joint_com_y,
+            w_upper_r_forearm_roll_joint_y * p.upper_r_forearm_roll_joint_com_z,
+        );
+        let t285 = mul_add(
+            w_upper_r_forearm_roll_joint_x,
+            -p.upper_r_forearm_roll_joint_com_z,
+            w_upper_r_forearm_roll_joint_z * p.upper_r_forearm_roll_joint_com_x,
+        );
+        let t286 = mul_add(
+            w_upper_r_forearm_roll_joint_y,
+            -p.upper_r_forearm_roll_joint_com_x,
+            w_upper_r_forearm_roll_joint_x * p.upper_r_forearm_roll_joint_com_y,
+        );
+        let t287 = mul_add(
+            w_upper_r_wrist_flex_joint_x,
+            -p.upper_r_wrist_flex_joint_com_z,
+            w_upper_r_wrist_flex_joint_z * p.upper_r_wrist_flex_joint_com_x,
+        );
+        let t288 = mul_add(
+            w_upper_r_wrist_roll_joint_z,
+            -p.upper_r_wrist_roll_joint_com_y,
+            w_upper_r_wrist_roll_joint_y * p.upper_r_wrist_roll_joint_com_z,
+        );
+        let t289 = mul_add(
+            w_upper_r_wrist_roll_joint_x,
+            -p.upper_r_wrist_roll_joint_com_z,
+            w_upper_r_wrist_roll_joint_z * p.upper_r_wrist_roll_joint_com_x,
+        );
+        let t290 = mul_add(
+            w_upper_r_wrist_roll_joint_y,
+            -p.upper_r_wrist_roll_joint_com_x,
+            w_upper_r_wrist_roll_joint_x * p.upper_r_wrist_roll_joint_com_y,
+        );
+        let t291 = mul_add(
+            w_upper_r_gripper_l_finger_joint_z,
+            -p.upper_r_gripper_l_finger_joint_com_y,
+            w_upper_r_gripper_l_finger_joint_y * p.upper_r_gripper_l_finger_joint_com_z,
+        );
+        let t292 = mul_add(
+            w_upper_r_gripper_l_finger_joint_x,
+            -p.upper_r_gripper_l_finger_joint_com_z,
+            w_upper_r_gripper_l_finger_joint_z * p.upper_r_gripper_l_finger_joint_com_x,
+        );
+        let t293 = mul_add(
+            w_upper_r_gripper_l_finger_joint_y,
+            -p.upper_r_gripper_l_finger_joint_com_x,
+            w_upper_r_gripper_l_finger_joint_x * p.upper_r_gripper_l_finger_joint_com_y,
+        );
+        let t294 = mul_add(
+            w_upper_r_gripper_l_finger_tip_joint_y,
+            -p.upper_r_gripper_l_finger_tip_joint_com_x,
+            w_upper_r_gripper_l_finger_tip_joint_x * p.upper_r_gripper_l_finger_tip_joint_com_y,
+        );
+        let t295 = mul_add(
+            w_upper_r_gripper_r_finger_joint_z,
+            -p.upper_r_gripper_r_finger_joint_com_y,
+            w_upper_r_gripper_r_finger_joint_y * p.upper_r_gripper_r_finger_joint_com_z,
+        );
+        let t296 = mul_add(
+            w_upper_r_gripper_r_finger_joint_x,
+            -p.upper_r_gripper_r_finger_joint_com_z,
+            w_upper_r_gripper_r_finger_joint_z * p.upper_r_gripper_r_finger_joint_com_x,
+        );
+        let t297 = mul_add(
+            w_upper_r_gripper_r_finger_joint_y,
+            -p.upper_r_gripper_r_finger_joint_com_x,
+            w_upper_r_gripper_r_finger_joint_x * p.upper_r_gripper_r_finger_joint_com_y,
+        );
+        let t298 = mul_add(
+            w_upper_r_gripper_r_finger_tip_joint_y,
+            -p.upper_r_gripper_r_finger_tip_joint_com_x,
+            w_upper_r_gripper_r_finger_tip_joint_x * p.upper_r_gripper_r_finger_tip_joint_com_y,
+        );
+        let t299 = mul_add(
+            w_upper_r_gripper_l_finger_joint_z,
+            -p.upper_r_gripper_l_parallel_root_joint_com_y,
+            w_upper_r_gripper_l_finger_joint_y * p.upper_r_gripper_l_parallel_root_joint_com_z,
+        );
+        let t300 = mul_add(
+            w_upper_r_gripper_l_finger_joint_x,
+            -p.upper_r_gripper_l_parallel_root_joint_com_z,
+            w_upper_r_gripper_l_finger_joint_z * p.upper_r_gripper_l_parallel_root_joint_com_x,
+        );
+        let t301 = mul_add(
+            w_upper_r_gripper_l_finger_joint_y,
+            -p.upper_r_gripper_l_parallel_root_joint_com_x,
+            w_upper_r_gripper_l_finger_joint_x * p.upper_r_gripper_l_parallel_root_joint_com_y,
+        );
+        let t302 = mul_add(
+            w_upper_r_gripper_l_finger_joint_z,
+            -p.upper_r_gripper_r_parallel_root_joint_com_y,
+            w_upper_r_gripper_r_parallel_root_joint_y * p.upper_r_gripper_r_parallel_root_joint_com_z,
+        );
+        let t303 = mul_add(
+            w_upper_r_gripper_r_parallel_root_joint_x,
+            -p.upper_r_gripper_r_parallel_root_joint_com_z,
+            w_upper_r_gripper_l_finger_joint_z * p.upper_r_gripper_r_parallel_root_joint_com_x,
+        );
+        let t304 = mul_add(
+            w_upper_r_gripper_r_parallel_root_joint_y,
+            -p.upper_r_gripper_r_parallel_root_joint_com_x,
+            w_upper_r_gripper_r_parallel_root_joint_x * p.upper_r_gripper_r_parallel_root_joint_com_y,
+        );
+        let t305 = mul_add(
+            w_upper_l_shoulder_pan_joint_z,
+            -p.upper_l_shoulder_pan_joint_com_y,
+            w_upper_l_shoulder_pan_joint_y * p.upper_l_shoulder_pan_joint_com_z,
+        );
+        let t306 = mul_add(
+            w_upper_l_shoulder_pan_joint_x,
+            -p.upper_l_shoulder_pan_joint_com_z,
+            w_upper_l_shoulder_pan_joint_z * p.upper_l_shoulder_pan_joint_com_x,
+        );
+        let t307 = mul_add(
+            w_upper_l_shoulder_pan_joint_y,
+            -p.upper_l_shoulder_pan_joint_com_x,
+            w_upper_l_shoulder_pan_joint_x * p.upper_l_shoulder_pan_joint_com_y,
+        );
+        let t308 = mul_add(
+            w_upper_l_shoulder_lift_joint_z,
+            -p.upper_l_shoulder_lift_joint_com_y,
+            w_upper_l_shoulder_lift_joint_y * p.upper_l_shoulder_lift_joint_com_z,
+        );
+        let t309 = mul_add(
+            w_upper_l_shoulder_lift_joint_x,
+            -p.upper_l_shoulder_lift_joint_com_z,
+            w_upper_l_shoulder_lift_joint_z * p.upper_l_shoulder_lift_joint_com_x,
+        );
+        let t310 = mul_add(
+            w_upper_l_shoulder_lift_joint_y,
+            -p.upper_l_shoulder_lift_joint_com_x,
+            w_upper_l_shoulder_lift_joint_x * p.upper_l_shoulder_lift_joint_com_y,
+        );
+        let t311 = mul_add(
+            w_upper_l_upper_arm_roll_joint_z,
+            -p.upper_l_upper_arm_roll_joint_com_y,
+            w_upper_l_upper_arm_roll_joint_y * p.upper_l_upper_arm_roll_joint_com_z,
+        );
+        let t312 = mul_add(
+            w_upper_l_upper_arm_roll_joint_x,
+            -p.upper_l_upper_arm_roll_joint_com_z,
+            w_upper_l_upper_arm_roll_joint_z * p.upper_l_upper_arm_roll_joint_com_x,
+        );
+        let t313 = mul_add(
+            w_upper_l_upper_arm_roll_joint_y,
+            -p.upper_l_upper_arm_roll_joint_com_x,
+            w_upper_l_upper_arm_roll_joint_x * p.upper_l_upper_arm_roll_joint_com_y,
+        );
+        let t314 = mul_add(
+            w_upper_l_elbow_flex_joint_z,
+            -p.upper_l_elbow_flex_joint_com_y,
+            w_upper_l_elbow_flex_joint_y * p.upper_l_elbow_flex_joint_com_z,
+        );
+        let t315 = mul_add(
+            w_upper_l_elbow_flex_joint_x,
+            -p.upper_l_elbow_flex_joint_com_z,
+            w_upper_l_elbow_flex_joint_z * p.upper_l_elbow_flex_joint_com_x,
+        );
+        let t316 = mul_add(
+            w_upper_l_elbow_flex_joint_y,
+            -p.upper_l_elbow_flex_joint_com_x,
+            w_upper_l_elbow_flex_joint_x * p.upper_l_elbow_flex_joint_com_y,
+        );
+        let t317 = mul_add(
+            w_upper_l_forearm_roll_joint_z,
+            -p.upper_l_forearm_roll_joint_com_y,
+            w_upper_l_forearm_roll_joint_y * p.upper_l_forearm_roll_joint_com_z,
+        );
+        let t318 = mul_add(
+            w_upper_l_forearm_roll_joint_x,
+            -p.upper_l_forearm_roll_joint_com_z,
+            w_upper_l_forearm_roll_joint_z * p.upper_l_forearm_roll_joint_com_x,
+        );
+        let t319 = mul_add(
+            w_upper_l_forearm_roll_joint_y,
+            -p.upper_l_forearm_roll_joint_com_x,
+            w_upper_l_forearm_roll_joint_x * p.upper_l_forearm_roll_joint_com_y,
+        );
+        let t320 = mul_add(
+            w_upper_l_wrist_flex_joint_x,
+            -p.upper_l_wrist_flex_joint_com_z,
+            w_upper_l_wrist_flex_joint_z * p.upper_l_wrist_flex_joint_com_x,
+        );
+        let t321 = mul_add(
+            w_upper_l_wrist_roll_joint_z,
+            -p.upper_l_wrist_roll_joint_com_y,
+            w_upper_l_wrist_roll_joint_y * p.upper_l_wrist_roll_joint_com_z,
+        );
+        let t322 = mul_add(
+            w_upper_l_wrist_roll_joint_x,
+            -p.upper_l_wrist_roll_joint_com_z,
+            w_upper_l_wrist_roll_joint_z * p.upper_l_wrist_roll_joint_com_x,
+        );
+        let t323 = mul_add(
+            w_upper_l_wrist_roll_joint_y,
+            -p.upper_l_wrist_roll_joint_com_x,
+            w_upper_l_wrist_roll_joint_x * p.upper_l_wrist_roll_joint_com_y,
+        );
+        let t324 = mul_add(
+            w_upper_l_gripper_l_finger_joint_z,
+            -p.upper_l_gripper_l_finger_joint_com_y,
+            w_upper_l_gripper_l_finger_joint_y * p.upper_l_gripper_l_finger_joint_com_z,
+        );
+        let t325 = mul_add(
+            w_upper_l_gripper_l_finger_joint_x,
+            -p.upper_l_gripper_l_finger_joint_com_z,
+            w_upper_l_gripper_l_finger_joint_z * p.upper_l_gripper_l_finger_joint_com_x,
+        );
+        let t326 = mul_add(
+            w_upper_l_gripper_l_finger_joint_y,
+            -p.upper_l_gripper_l_finger_joint_com_x,
+            w_upper_l_gripper_l_finger_joint_x * p.upper_l_gripper_l_finger_joint_com_y,
+        );
+        let t327 = mul_add(
+            w_upper_l_gripper_l_finger_tip_joint_y,
+            -p.upper_l_gripper_l_finger_tip_joint_com_x,
+            w_upper_l_gripper_l_finger_tip_joint_x * p.upper_l_gripper_l_finger_tip_joint_com_y,
+        );
+        let t328 = mul_add(
+            w_upper_l_gripper_r_finger_joint_z,
+            -p.upper_l_gripper_r_finger_joint_com_y,
+            w_upper_l_gripper_r_finger_joint_y * p.upper_l_gripper_r_finger_joint_com_z,
+        );
+        let t329 = mul_add(
+            w_upper_l_gripper_r_finger_joint_x,
+            -p.upper_l_gripper_r_finger_joint_com_z,
+            w_upper_l_gripper_r_finger_joint_z * p.upper_l_gripper_r_finger_joint_com_x,
+        );
+        let t330 = mul_add(
+            w_upper_l_gripper_r_finger_joint_y,
+            -p.upper_l_gripper_r_finger_joint_com_x,
+            w_upper_l_gripper_r_finger_joint_x * p.upper_l_gripper_r_finger_joint_com_y,
+        );
+        let t331 = mul_add(
+            w_upper_l_gripper_r_finger_tip_joint_y,
+            -p.upper_l_gripper_r_finger_tip_joint_com_x,
+            w_upper_l_gripper_r_finger_tip_joint_x * p.upper_l_gripper_r_finger_tip_joint_com_y,
+        );
+        let t332 = mul_add(
+            w_upper_l_gripper_l_finger_joint_z,
+            -p.upper_l_gripper_l_parallel_root_joint_com_y,
+            w_upper_l_gripper_l_finger_joint_y * p.upper_l_gripper_l_parallel_root_joint_com_z,
+        );
+        let t333 = mul_add(
+            w_upper_l_gripper_l_finger_joint_x,
+            -p.upper_l_gripper_l_parallel_root_joint_com_z,
+            w_upper_l_gripper_l_finger_joint_z * p.upper_l_gripper_l_parallel_root_joint_com_x,
+        );
+        let t334 = mul_add(
+            w_upper_l_gripper_l_finger_joint_y,
+            -p.upper_l_gripper_l_parallel_root_joint_com_x,
+            w_upper_l_gripper_l_finger_joint_x * p.upper_l_gripper_l_parallel_root_joint_com_y,
+        );
+        let t335 = mul_add(
+            w_upper_l_gripper_l_finger_joint_z,
+            -p.upper_l_gripper_r_parallel_root_joint_com_y,
+            w_upper_l_gripper_r_parallel_root_joint_y * p.upper_l_gripper_r_parallel_root_joint_com_z,
+        );
+        let t336 = mul_add(
+            w_upper_l_gripper_r_parallel_root_joint_x,
+            -p.upper_l_gripper_r_parallel_root_joint_com_z,
+            w_upper_l_gripper_l_finger_joint_z * p.upper_l_gripper_r_parallel_root_joint_com_x,
+        );
+        let t337 = mul_add(
+            w_upper_l_gripper_r_parallel_root_joint_y,
+            -p.upper_l_gripper_r_parallel_root_joint_com_x,
+            w_upper_l_gripper_r_parallel_root_joint_x * p.upper_l_gripper_r_parallel_root_joint_com_y,
+        );
+        let t338 = p.front_left_stiffness * (-(z
+                    + mul_add(
+                        p.front_left_point_x,
+                        -t7,
+                        mul_add(p.front_left_point_z, t3, s_roll * p.front_left_point_y),
+                    ))
+                + p.front_left_free_length + h_front_left);
+        let t339 = p.front_left_damping * (hd_front_left
+                - (z_dot
+                        + (mul_add(
+                                p.front_left_point_y,
+                                t0,
+                                mul_add(
+                                    pitch_dot * p.front_left_point_z,
+                                    -t7,
+                                    -roll_dot * p.front_left_point_z * t4,
+                                ),
+                            )
+                                - mul_add(
+                                    roll_dot * p.front_left_point_x,
+                                    -t8,
+                                    pitch_dot * p.front_left_point_x * t3,
+                                ))));
+        let t340 = p.front_right_stiffness * (-(z
+                    + mul_add(
+                        p.front_right_point_x,
+                        -t7,
+                        mul_add(p.front_right_point_z, t3, s_roll * p.front_right_point_y),
+                    ))
+                + p.front_right_free_length + h_front_right);
+        let t341 = p.front_right_damping * (hd_front_right
+                - (z_dot
+                        + (mul_add(
+                                p.front_right_point_y,
+                                t0,
+                                mul_add(
+                                    pitch_dot * p.front_right_point_z,
+                                    -t7,
+                                    -roll_dot * p.front_right_point_z * t4,
+                                ),
+                            )
+                                - mul_add(
+                                    roll_dot * p.front_right_point_x,
+                                    -t8,
+                                    pitch_dot * p.front_right_point_x * t3,
+                                ))));
+        let t342 = p.rear_left_stiffness * (-(z
+                    + mul_add(
+                        p.rear_left_point_x,
+                        -t7,
+                        mul_add(p.rear_left_point_z, t3, s_roll * p.rear_left_point_y),
+                    ))
+                + p.rear_left_free_length + h_rear_left);
+        let t343 = p.rear_left_damping * (hd_rear_left
+                - (z_dot
+                        + (mul_add(
+                                p.rear_left_point_y,
+                                t0,
+                                mul_add(
+                                    pitch_dot * p.rear_left_point_z,
+                                    -t7,
+                                    -roll_dot * p.rear_left_point_z * t4,
+                                ),
+                            )
+                                - mul_add(
+                                    roll_dot * p.rear_left_point_x,
+                                    -t8,
+                                    pitch_dot * p.rear_left_point_x * t3,
+                                ))));
+        let t344 = p.rear_right_stiffness * (-(z
+                    + mul_add(
+                        p.rear_right_point_x,
+                        -t7,
+                        mul_add(p.rear_right_point_z, t3, s_roll * p.rear_right_point_y),
+                    ))
+                + p.rear_right_free_length + h_rear_right);
+        let t345 = p.rear_right_damping * (hd_rear_right
+                - (z_dot
+                        + (mul_add(
+                                p.rear_right_point_y,
+                                t0,
+                                mul_add(
+                                    pitch_dot * p.rear_right_point_z,
+                                    -t7,
+                                    -roll_dot * p.rear_right_point_z * t4,
+                                ),
+                            )
+                                - mul_add(
+                                    roll_dot * p.rear_right_point_x,
+                                    -t8,
+                                    pitch_dot * p.rear_right_point_x * t3,
+                                ))));
+        let t346 = mul_add(c_upper_head_tilt_joint, -t36, -s_upper_head_tilt_joint * t38);
+        let t347 = mul_add(c_upper_head_tilt_joint, t38, -s_upper_head_tilt_joint * t36);
+        let t348 = s_upper_head_pan_joint * t347;
+        let t349 = c_upper_head_pan_joint * t347;
+        let t350 = mul_add(c_pitch, t349, s_pitch * t346);
+        let t351 = mul_add(s_pitch, -t349, c_pitch * t346);
+        let t352 = mul_add(s_roll, -t351, c_roll * t348);
+        let t353 = mul_add(p.upper_head_tilt_joint_com_y, -t38, p.upper_head_tilt_joint_inertia_yz);
+        let t354 = mul_add(p.upper_head_tilt_joint_com_y, -t36, p.upper_head_tilt_joint_inertia_xy);
+        let t355 = mul_add(s_upper_head_tilt_joint, -t354, c_upper_head_tilt_joint * t353);
+        let t356 = mul_add(c_upper_head_tilt_joint, t354, s_upper_head_tilt_joint * t353);
+        let t357 = mul_add(t142, t149, t141 * t148);
+        let t358 = mul_add(
+            s_upper_r_gripper_l_finger_joint,
+            -t138,
+            c_upper_r_gripper_l_finger_joint * t137,
+        );
+        let t359 = mul_add(
+            s_upper_r_gripper_l_finger_joint,
+            -t137,
+            -c_upper_r_gripper_l_finger_joint * t138,
+        );
+        let t360 = p.upper_r_gripper_r_parallel_root_joint_origin_x * t357;
+        let t361 = p.upper_r_gripper_l_parallel_root_joint_origin_x * t358;
+        let t362 = mul_add(
+            p.upper_r_gripper_r_parallel_root_joint_com_z,
+            -t149,
+            p.upper_r_gripper_r_parallel_root_joint_inertia_yz,
+        );
+        let t363 = mul_add(
+            p.upper_r_gripper_r_parallel_root_joint_com_z,
+            -t148,
+            p.upper_r_gripper_r_parallel_root_joint_inertia_xz,
+        );
+        let t364 = mul_add(t254, t261, t253 * t260);
+        let t365 = mul_add(
+            s_upper_l_gripper_l_finger_joint,
+            -t250,
+            c_upper_l_gripper_l_finger_joint * t249,
+        );
+        let t366 = mul_add(
+            s_upper_l_gripper_l_finger_joint,
+            -t249,
+            -c_upper_l_gripper_l_finger_joint * t250,
+        );
+        let t367 = p.upper_l_gripper_r_parallel_root_joint_origin_x * t364;
+        let t368 = p.upper_l_gripper_l_parallel_root_joint_origin_x * t365;
+        let t369 = mul_add(
+            p.upper_l_gripper_r_parallel_root_joint_com_z,
+            -t261,
+            p.upper_l_gripper_r_parallel_root_joint_inertia_yz,
+        );
+        let t370 = mul_add(
+            p.upper_l_gripper_r_parallel_root_joint_com_z,
+            -t260,
+            p.upper_l_gripper_r_parallel_root_joint_inertia_xz,
+        );
+        let t371 = p.upper_torso_lift_joint_mass * mul_add(
+            p.upper_torso_lift_joint_com_z,
+            p.upper_torso_lift_joint_com_z,
+            mul_add(
+                p.upper_torso_lift_joint_com_y,
+                p.upper_torso_lift_joint_com_y,
+                p.upper_torso_lift_joint_com_x * p.upper_torso_lift_joint_com_x,
+            ),
+        );
+        let t372 = p.upper_head_pan_joint_mass * mul_add(
+            p.upper_head_pan_joint_com_z,
+            p.upper_head_pan_joint_com_z,
+            mul_add(
+                p.upper_head_pan_joint_com_y,
+                p.upper_head_pan_joint_com_y,
+                p.upper_head_pan_joint_com_x * p.upper_head_pan_joint_com_x,
+            ),
+        );
+        let t373 = p.upper_head_tilt_joint_mass * mul_add(
+            p.upper_head_tilt_joint_com_z,
+            p.upper_head_tilt_joint_com_z,
+            mul_add(
+                p.upper_head_tilt_joint_com_y,
+                p.upper_head_tilt_joint_com_y,
+                p.upper_head_tilt_joint_com_x * p.upper_head_tilt_joint_com_x,
+            ),
+        );
+        let t374 = mul_add(p.upper_head_tilt_joint_com_x, -t36, p.upper_head_tilt_joint_inertia_xx)
+            + t373;
+        let t375 = mul_add(p.upper_head_tilt_joint_com_z, -t36, p.upper_head_tilt_joint_inertia_xz);
+        let t376 = mul_add(
+            p.upper_head_tilt_joint_com_y,
+            -t37,
+            p.upper_head_tilt_joint_inertia_yy + t373,
+        );
+        let t377 = mul_add(p.upper_head_tilt_joint_com_z, -t38, p.upper_head_tilt_joint_inertia_zz)
+            + t373;
+        let t378 = p.upper_r_shoulder_pan_joint_mass * mul_add(
+            p.upper_r_shoulder_pan_joint_com_z,
+            p.upper_r_shoulder_pan_joint_com_z,
+            mul_add(
+                p.upper_r_shoulder_pan_joint_com_y,
+                p.upper_r_shoulder_pan_joint_com_y,
+                p.upper_r_shoulder_pan_joint_com_x * p.upper_r_shoulder_pan_joint_com_x,
+            ),
+        );
+        let t379 = p.upper_r_shoulder_lift_joint_mass * mul_add(
+            p.upper_r_shoulder_lift_joint_com_z,
+            p.upper_r_shoulder_lift_joint_com_z,
+            mul_add(
+                p.upper_r_shoulder_lift_joint_com_y,
+                p.upper_r_shoulder_lift_joint_com_y,
+                p.upper_r_shoulder_lift_joint_com_x * p.upper_r_shoulder_lift_joint_com_x,
+            ),
+        );
+        let t380 = p.upper_r_upper_arm_roll_joint_mass * mul_add(
+            p.upper_r_upper_arm_roll_joint_com_z,
+            p.upper_r_upper_arm_roll_joint_com_z,
+            mul_add(
+                p.upper_r_upper_arm_roll_joint_com_y,
+                p.upper_r_upper_arm_roll_joint_com_y,
+                p.upper_r_upper_arm_roll_joint_com_x * p.upper_r_upper_arm_roll_joint_com_x,
+            ),
+        );
+        let t381 = p.upper_r_elbow_flex_joint_mass * mul_add(
+            p.upper_r_elbow_flex_joint_com_z,
+            p.upper_r_elbow_flex_joint_com_z,
+            mul_add(
+                p.upper_r_elbow_flex_joint_com_y,
+                p.upper_r_elbow_flex_joint_com_y,
+                p.upper_r_elbow_flex_joint_com_x * p.upper_r_elbow_flex_joint_com_x,
+            ),
+        );
+        let t382 = p.upper_r_forearm_roll_joint_mass * mul_add(
+            p.upper_r_forearm_roll_joint_com_z,
+            p.upper_r_forearm_roll_joint_com_z,
+            mul_add(
+                p.upper_r_forearm_roll_joint_com_y,
+                p.upper_r_forearm_roll_joint_com_y,
+                p.upper_r_forearm_roll_joint_com_x * p.upper_r_forearm_roll_joint_com_x,
+            ),
+        );
+        let t383 = p.upper_r_wrist_flex_joint_mass * mul_add(
+            p.upper_r_wrist_flex_joint_com_z,
+            p.upper_r_wrist_flex_joint_com_z,
+            p.upper_r_wrist_flex_joint_com_x * p.upper_r_wrist_flex_joint_com_x,
+        );
+        let t384 = p.upper_r_wrist_roll_joint_mass * mul_add(
+            p.upper_r_wrist_roll_joint_com_z,
+            p.upper_r_wrist_roll_joint_com_z,
+            mul_add(
+                p.upper_r_wrist_roll_joint_com_y,
+                p.upper_r_wrist_roll_joint_com_y,
+                p.upper_r_wrist_roll_joint_com_x * p.upper_r_wrist_roll_joint_com_x,
+            ),
+        );
+        let t385 = p.upper_r_gripper_l_finger_joint_mass * mul_add(
+            p.upper_r_gripper_l_finger_joint_com_z,
+            p.upper_r_gripper_l_finger_joint_com_z,
+            mul_add(
+                p.upper_r_gripper_l_finger_joint_com_y,
+                p.upper_r_gripper_l_finger_joint_com_y,
+                p.upper_r_gripper_l_finger_joint_com_x * p.upper_r_gripper_l_finger_joint_com_x,
+            ),
+        );
+        let t386 = mul_add(
+            p.upper_r_gripper_l_finger_joint_com_x,
+            -t103,
+            p.upper_r_gripper_l_finger_joint_inertia_xz,
+        );
+        let t387 = mul_add(
+            p.upper_r_gripper_l_finger_joint_com_y,
+            -t103,
+            p.upper_r_gripper_l_finger_joint_inertia_yz,
+        );
+        let t388 = p.upper_r_gripper_l_finger_tip_joint_mass * mul_add(
+            p.upper_r_gripper_l_finger_tip_joint_com_y,
+            p.upper_r_gripper_l_finger_tip_joint_com_y,
+            p.upper_r_gripper_l_finger_tip_joint_com_x * p.upper_r_gripper_l_finger_tip_joint_com_x,
+        );
+        let t389 = mul_add(
+            p.upper_r_gripper_l_finger_tip_joint_com_x,
+            -t112,
+            p.upper_r_gripper_l_finger_tip_joint_inertia_xx,
+        )
+            + t388;
+        let t390 = mul_add(
+            p.upper_r_gripper_l_finger_tip_joint_com_y,
+            -t112,
+            p.upper_r_gripper_l_finger_tip_joint_inertia_xy,
+        );
+        let t391 = mul_add(
+            p.upper_r_gripper_l_finger_tip_joint_com_y,
+            -t113,
+            p.upper_r_gripper_l_finger_tip_joint_inertia_yy + t388,
+        );
+        let t392 = p.upper_r_gripper_l_finger_tip_joint_inertia_zz + t388;
+        let t393 = p.upper_r_gripper_r_finger_joint_mass * mul_add(
+            p.upper_r_gripper_r_finger_joint_com_z,
+            p.upper_r_gripper_r_finger_joint_com_z,
+            mul_add(
+                p.upper_r_gripper_r_finger_joint_com_y,
+                p.upper_r_gripper_r_finger_joint_com_y,
+                p.upper_r_gripper_r_finger_joint_com_x * p.upper_r_gripper_r_finger_joint_com_x,
+            ),
+        );
+        let t394 = mul_add(
+            p.upper_r_gripper_r_finger_joint_com_x,
+            -t121,
+            p.upper_r_gripper_r_finger_joint_inertia_xz,
+        );
+        let t395 = mul_add(
+            p.upper_r_gripper_r_finger_joint_com_y,
+            -t121,
+            p.upper_r_gripper_r_finger_joint_inertia_yz,
+        );
+        let t396 = p.upper_r_gripper_r_finger_tip_joint_mass * mul_add(
+            p.upper_r_gripper_r_finger_tip_joint_com_y,
+            p.upper_r_gripper_r_finger_tip_joint_com_y,
+            p.upper_r_gripper_r_finger_tip_joint_com_x * p.upper_r_gripper_r_finger_tip_joint_com_x,
+        );
+        let t397 = mul_add(
+            p.upper_r_gripper_r_finger_tip_joint_com_x,
+            -t130,
+            p.upper_r_gripper_r_finger_tip_joint_inertia_xx,
+        )
+            + t396;
+        let t398 = mul_add(
+            p.upper_r_gripper_r_finger_tip_joint_com_y,
+            -t130,
+            p.upper_r_gripper_r_finger_tip_joint_inertia_xy,
+        );
+        let t399 = mul_add(
+            p.upper_r_gripper_r_finger_tip_joint_com_y,
+            -t131,
+            p.upper_r_gripper_r_finger_tip_joint_inertia_yy + t396,
+        );
+        let t400 = p.upper_r_gripper_r_finger_tip_joint_inertia_zz + t396;
+        let t401 = p.upper_r_gripper_l_parallel_root_joint_mass * mul_add(
+            p.upper_r_gripper_l_parallel_root_joint_com_z,
+            p.upper_r_gripper_l_parallel_root_joint_com_z,
+            mul_add(
+                p.upper_r_gripper_l_parallel_root_joint_com_y,
+                p.upper_r_gripper_l_parallel_root_joint_com_y,
+                p.upper_r_gripper_l_parallel_root_joint_com_x * p.upper_r_gripper_l_parallel_root_joint_com_x,
+            ),
+        );
+        let t402 = mul_add(
+            p.upper_r_gripper_l_parallel_root_joint_com_x,
+            -t137,
+            p.upper_r_gripper_l_parallel_root_joint_inertia_xx,
+        )
+            + t401;
+        let t403 = mul_add(
+            p.upper_r_gripper_l_parallel_root_joint_com_y,
+            -t137,
+            p.upper_r_gripper_l_parallel_root_joint_inertia_xy,
+        );
+        let t404 = mul_add(
+            p.upper_r_gripper_l_parallel_root_joint_com_z,
+            -t137,
+            p.upper_r_gripper_l_parallel_root_joint_inertia_xz,
+        );
+        let t405 = mul_add(
+            p.upper_r_gripper_l_parallel_root_joint_com_y,
+            -t138,
+            p.upper_r_gripper_l_parallel_root_joint_inertia_yy,
+        )
+            + t401;
+        let t406 = mul_add(
+            p.upper_r_gripper_l_parallel_root_joint_com_z,
+            -t138,
+            p.upper_r_gripper_l_parallel_root_joint_inertia_yz,
+        );
+        let t407 = mul_add(
+            p.upper_r_gripper_l_parallel_root_joint_com_z,
+            -t139,
+            p.upper_r_gripper_l_parallel_root_joint_inertia_zz + t401,
+        );
+        let t408 = p.upper_r_gripper_r_parallel_root_joint_mass * mul_add(
+            p.upper_r_gripper_r_parallel_root_joint_com_z,
+            p.upper_r_gripper_r_parallel_root_joint_com_z,
+            mul_add(
+                p.upper_r_gripper_r_parallel_root_joint_com_y,
+                p.upper_r_gripper_r_parallel_root_joint_com_y,
+                p.upper_r_gripper_r_parallel_root_joint_com_x * p.upper_r_gripper_r_parallel_root_joint_com_x,
+            ),
+        );
+        let t409 = mul_add(
+            p.upper_r_gripper_r_parallel_root_joint_com_x,
+            -t148,
+            p.upper_r_gripper_r_parallel_root_joint_inertia_xx,
+        )
+            + t408;
+        let t410 = mul_add(
+            p.upper_r_gripper_r_parallel_root_joint_com_y,
+            -t148,
+            p.upper_r_gripper_r_parallel_root_joint_inertia_xy,
+        );
+        let t411 = mul_add(
+            p.upper_r_gripper_r_parallel_root_joint_com_y,
+            -t149,
+            p.upper_r_gripper_r_parallel_root_joint_inertia_yy,
+        )
+            + t408;
+        let t412 = mul_add(
+            p.upper_r_gripper_r_parallel_root_joint_com_z,
+            -t150,
+            p.upper_r_gripper_r_parallel_root_joint_inertia_zz + t408,
+        );
+        let t413 = p.upper_l_shoulder_pan_joint_mass * mul_add(
+            p.upper_l_shoulder_pan_joint_com_z,
+            p.upper_l_shoulder_pan_joint_com_z,
+            mul_add(
+                p.upper_l_shoulder_pan_joint_com_y,
+                p.upper_l_shoulder_pan_joint_com_y,
+                p.upper_l_shoulder_pan_joint_com_x * p.upper_l_shoulder_pan_joint_com_x,
+            ),
+        );
+        let t414 = p.upper_l_shoulder_lift_joint_mass * mul_add(
+            p.upper_l_shoulder_lift_joint_com_z,
+            p.upper_l_shoulder_lift_joint_com_z,
+            mul_add(
+                p.upper_l_shoulder_lift_joint_com_y,
+                p.upper_l_shoulder_lift_joint_com_y,
+                p.upper_l_shoulder_lift_joint_com_x * p.upper_l_shoulder_lift_joint_com_x,
+            ),
+        );
+        let t415 = p.upper_l_upper_arm_roll_joint_mass * mul_add(
+            p.upper_l_upper_arm_roll_joint_com_z,
+            p.upper_l_upper_arm_roll_joint_com_z,
+            mul_add(
+                p.upper_l_upper_arm_roll_joint_com_y,
+                p.upper_l_upper_arm_roll_joint_com_y,
+                p.upper_l_upper_arm_roll_joint_com_x * p.upper_l_upper_arm_roll_joint_com_x,
+            ),
+        );
+        let t416 = p.upper_l_elbow_flex_joint_mass * mul_add(
+            p.upper_l_elbow_flex_joint_com_z,
+            p.upper_l_elbow_flex_joint_com_z,
+            mul_add(
+                p.upper_l_elbow_flex_joint_com_y,
+                p.upper_l_elbow_flex_joint_com_y,
+                p.upper_l_elbow_flex_joint_com_x * p.upper_l_elbow_flex_joint_com_x,
+            ),
+        );
+        let t417 = p.upper_l_forearm_roll_joint_mass * mul_add(
+            p.upper_l_forearm_roll_joint_com_z,
+            p.upper_l_forearm_roll_joint_com_z,
+            mul_add(
+                p.upper_l_forearm_roll_joint_com_y,
+                p.upper_l_forearm_roll_joint_com_y,
+                p.upper_l_forearm_roll_joint_com_x * p.upper_l_forearm_roll_joint_com_x,
+            ),
+        );
+        let t418 = p.upper_l_wrist_flex_joint_mass * mul_add(
+            p.upper_l_wrist_flex_joint_com_z,
+            p.upper_l_wrist_flex_joint_com_z,
+            p.upper_l_wrist_flex_joint_com_x * p.upper_l_wrist_flex_joint_com_x,
+        );
+        let t419 = p.upper_l_wrist_roll_joint_mass * mul_add(
+            p.upper_l_wrist_roll_joint_com_z,
+            p.upper_l_wrist_roll_joint_com_z,
+            mul_add(
+                p.upper_l_wrist_roll_joint_com_y,
+                p.upper_l_wrist_roll_joint_com_y,
+                p.upper_l_wrist_roll_joint_com_x * p.upper_l_wrist_roll_joint_com_x,
+            ),
+        );
+        let t420 = p.upper_l_gripper_l_finger_joint_mass * mul_add(
+            p.upper_l_gripper_l_finger_joint_com_z,
+            p.upper_l_gripper_l_finger_joint_com_z,
+            mul_add(
+                p.upper_l_gripper_l_finger_joint_com_y,
+                p.upper_l_gripper_l_finger_joint_com_y,
+                p.upper_l_gripper_l_finger_joint_com_x * p.upper_l_gripper_l_finger_joint_com_x,
+            ),
+        );
+        let t421 = mul_add(
+            p.upper_l_gripper_l_finger_joint_com_x,
+            -t215,
+            p.upper_l_gripper_l_finger_joint_inertia_xz,
+        );
+        let t422 = mul_add(
+            p.upper_l_gripper_l_finger_joint_com_y,
+            -t215,
+            p.upper_l_gripper_l_finger_joint_inertia_yz,
+        );
+        let t423 = p.upper_l_gripper_l_finger_tip_joint_mass * mul_add(
+            p.upper_l_gripper_l_finger_tip_joint_com_y,
+            p.upper_l_gripper_l_finger_tip_joint_com_y,
+            p.upper_l_gripper_l_finger_tip_joint_com_x * p.upper_l_gripper_l_finger_tip_joint_com_x,
+        );
+        let t424 = mul_add(
+            p.upper_l_gripper_l_finger_tip_joint_com_x,
+            -t224,
+            p.upper_l_gripper_l_finger_tip_joint_inertia_xx,
+        )
+            + t423;
+        let t425 = mul_add(
+            p.upper_l_gripper_l_finger_tip_joint_com_y,
+            -t224,
+            p.upper_l_gripper_l_finger_tip_joint_inertia_xy,
+        );
+        let t426 = mul_add(
+            p.upper_l_gripper_l_finger_tip_joint_com_y,
+            -t225,
+            p.upper_l_gripper_l_finger_tip_joint_inertia_yy + t423,
+        );
+        let t427 = p.upper_l_gripper_l_finger_tip_joint_inertia_zz + t423;
+        let t428 = p.upper_l_gripper_r_finger_joint_mass * mul_add(
+            p.upper_l_gripper_r_finger_joint_com_z,
+            p.upper_l_gripper_r_finger_joint_com_z,
+            mul_add(
+                p.upper_l_gripper_r_finger_joint_com_y,
+                p.upper_l_gripper_r_finger_joint_com_y,
+                p.upper_l_gripper_r_finger_joint_com_x * p.upper_l_gripper_r_finger_joint_com_x,
+            ),
+        );
+        let t429 = mul_add(
+            p.upper_l_gripper_r_finger_joint_com_x,
+            -t233,
+            p.upper_l_gripper_r_finger_joint_inertia_xz,
+        );
+        let t430 = mul_add(
+            p.upper_l_gripper_r_finger_joint_com_y,
+            -t233,
+            p.upper_l_gripper_r_finger_joint_inertia_yz,
+        );
+        let t431 = p.upper_l_gripper_r_finger_tip_joint_mass * mul_add(
+            p.upper_l_gripper_r_finger_tip_joint_com_y,
+            p.upper_l_gripper_r_finger_tip_joint_com_y,
+            p.upper_l_gripper_r_finger_tip_joint_com_x * p.upper_l_gripper_r_finger_tip_joint_com_x,
+        );
+        let t432 = mul_add(
+            p.upper_l_gripper_r_finger_tip_joint_com_x,
+            -t242,
+            p.upper_l_gripper_r_finger_tip_joint_inertia_xx,
+        )
+            + t431;
+        let t433 = mul_add(
+            p.upper_l_gripper_r_finger_tip_joint_com_y,
+            -t242,
+            p.upper_l_gripper_r_finger_tip_joint_inertia_xy,
+        );
+        let t434 = mul_add(
+            p.upper_l_gripper_r_finger_tip_joint_com_y,
+            -t243,
+            p.upper_l_gripper_r_finger_tip_joint_inertia_yy + t431,
+        );
+        let t435 = p.upper_l_gripper_r_finger_tip_joint_inertia_zz + t431;
+        let t436 = p.upper_l_gripper_l_parallel_root_joint_mass * mul_add(
+            p.upper_l_gripper_l_parallel_root_joint_com_z,
+            p.upper_l_gripper_l_parallel_root_joint_com_z,
+            mul_add(
+                p.upper_l_gripper_l_parallel_root_joint_com_y,
+                p.upper_l_gripper_l_parallel_root_joint_com_y,
+                p.upper_l_gripper_l_parallel_root_joint_com_x * p.upper_l_gripper_l_parallel_root_joint_com_x,
+            ),
+        );
+        let t437 = mul_add(
+            p.upper_l_gripper_l_parallel_root_joint_com_x,
+            -t249,
+            p.upper_l_gripper_l_parallel_root_joint_inertia_xx,
+        )
+            + t436;
+        let t438 = mul_add(
+            p.upper_l_gripper_l_parallel_root_joint_com_y,
+            -t249,
+            p.upper_l_gripper_l_parallel_root_joint_inertia_xy,
+        );
+        let t439 = mul_add(
+            p.upper_l_gripper_l_parallel_root_joint_com_z,
+            -t249,
+            p.upper_l_gripper_l_parallel_root_joint_inertia_xz,
+        );
+        let t440 = mul_add(
+            p.upper_l_gripper_l_parallel_root_joint_com_y,
+            -t250,
+            p.upper_l_gripper_l_parallel_root_joint_inertia_yy,
+        )
+            + t436;
+        let t441 = mul_add(
+            p.upper_l_gripper_l_parallel_root_joint_com_z,
+            -t250,
+            p.upper_l_gripper_l_parallel_root_joint_inertia_yz,
+        );
+        let t442 = mul_add(
+            p.upper_l_gripper_l_parallel_root_joint_com_z,
+            -t251,
+            p.upper_l_gripper_l_parallel_root_joint_inertia_zz + t436,
+        );
+        let t443 = p.upper_l_gripper_r_parallel_root_joint_mass * mul_add(
+            p.upper_l_gripper_r_parallel_root_joint_com_z,
+            p.upper_l_gripper_r_parallel_root_joint_com_z,
+            mul_add(
+                p.upper_l_gripper_r_parallel_root_joint_com_y,
+                p.upper_l_gripper_r_parallel_root_joint_com_y,
+                p.upper_l_gripper_r_parallel_root_joint_com_x * p.upper_l_gripper_r_parallel_root_joint_com_x,
+            ),
+        );
+        let t444 = mul_add(
+            p.upper_l_gripper_r_parallel_root_joint_com_x,
+            -t260,
+            p.upper_l_gripper_r_parallel_root_joint_inertia_xx,
+        )
+            + t443;
+        let t445 = mul_add(
+            p.upper_l_gripper_r_parallel_root_joint_com_y,
+            -t260,
+            p.upper_l_gripper_r_parallel_root_joint_inertia_xy,
+        );
+        let t446 = mul_add(
+            p.upper_l_gripper_r_parallel_root_joint_com_y,
+            -t261,
+            p.upper_l_gripper_r_parallel_root_joint_inertia_yy,
+        )
+            + t443;
+        let t447 = mul_add(
+            p.upper_l_gripper_r_parallel_root_joint_com_z,
+            -t262,
+            p.upper_l_gripper_r_parallel_root_joint_inertia_zz + t443,
+        );
+        let t448 = mul_add(t253, t261, -t254 * t260);
+        let t449 = t254 * t445;
+        let t450 = mul_add(t253, t444, t449);
+        let t451 = t253 * t445;
+        let t452 = mul_add(t254, t446, t451);
+        let t453 = mul_add(t253, t370, t254 * t369);
+        let t454 = mul_add(t254, -t370, t253 * t369);
+        let t455 = p.upper_l_gripper_r_parallel_root_joint_origin_y * t448;
+        let t456 = mul_add(
+            2.0,
+            t367 + t455,
+            p.upper_l_gripper_r_parallel_root_joint_mass * mul_add(
+                p.upper_l_gripper_r_parallel_root_joint_origin_y,
+                p.upper_l_gripper_r_parallel_root_joint_origin_y,
+                p.upper_l_gripper_r_parallel_root_joint_origin_x * p.upper_l_gripper_r_parallel_root_joint_origin_x,
+            ),
+        );
+        let t457 = -t366;
+        let t458 = s_upper_l_gripper_l_finger_joint * t438;
+        let t459 = mul_add(c_upper_l_gripper_l_finger_joint, t437, -t458);
+        let t460 = c_upper_l_gripper_l_finger_joint * t438;
+        let t461 = mul_add(s_upper_l_gripper_l_finger_joint, -t440, t460);
+        let t462 = mul_add(
+            s_upper_l_gripper_l_finger_joint,
+            -t441,
+            c_upper_l_gripper_l_finger_joint * t439,
+        );
+        let t463 = mul_add(
+            c_upper_l_gripper_l_finger_joint,
+            t441,
+            s_upper_l_gripper_l_finger_joint * t439,
+        );
+        let t464 = p.upper_l_gripper_l_parallel_root_joint_origin_y * t457;
+        let t465 = mul_add(
+            2.0,
+            t368 + t464,
+            p.upper_l_gripper_l_parallel_root_joint_mass * mul_add(
+                p.upper_l_gripper_l_parallel_root_joint_origin_y,
+                p.upper_l_gripper_l_parallel_root_joint_origin_y,
+                p.upper_l_gripper_l_parallel_root_joint_origin_x * p.upper_l_gripper_l_parallel_root_joint_origin_x,
+            ),
+        );
+        let t466 = mul_add(
+            s_upper_l_gripper_l_finger_joint,
+            -t243,
+            c_upper_l_gripper_l_finger_joint * t242,
+        );
+        let t467 = mul_add(
+            c_upper_l_gripper_l_finger_joint,
+            t243,
+            s_upper_l_gripper_l_finger_joint * t242,
+        );
+        let t468 = s_upper_l_gripper_l_finger_joint * t433;
+        let t469 = mul_add(c_upper_l_gripper_l_finger_joint, t432, -t468);
+        let t470 = c_upper_l_gripper_l_finger_joint * t433;
+        let t471 = mul_add(s_upper_l_gripper_l_finger_joint, -t434, t470);
+        let t472 = p.upper_l_gripper_r_finger_tip_joint_origin_x * t466;
+        let t473 = p.upper_l_gripper_r_finger_tip_joint_origin_y * t467;
+        let t474 = mul_add(
+            2.0,
+            t472 + t473,
+            p.upper_l_gripper_r_finger_tip_joint_mass * mul_add(
+                p.upper_l_gripper_r_finger_tip_joint_origin_y,
+                p.upper_l_gripper_r_finger_tip_joint_origin_y,
+                p.upper_l_gripper_r_finger_tip_joint_origin_x * p.upper_l_gripper_r_finger_tip_joint_origin_x,
+            ),
+        );
+        let t475 = (mul_add(
+                p.upper_l_gripper_r_finger_joint_com_x,
+                -t231,
+                p.upper_l_gripper_r_finger_joint_inertia_xx,
+            )
+                + t428)
+            + (mul_add(
+                    2.0,
+                    -t472,
+                    mul_add(
+                        p.upper_l_gripper_r_finger_tip_joint_origin_x,
+                        -t238,
+                        mul_add(
+                            s_upper_l_gripper_l_finger_joint,
+                            -t471,
+                            c_upper_l_gripper_l_finger_joint * t469,
+                        ),
+                    ),
+                )
+                    + t474);
+        let t476 = mul_add(
+            p.upper_l_gripper_r_finger_joint_com_y,
+            -t231,
+            p.upper_l_gripper_r_finger_joint_inertia_xy,
+        )
+            + mul_add(
+                p.upper_l_gripper_r_finger_tip_joint_origin_y,
+                -t466,
+                mul_add(
+                    p.upper_l_gripper_r_finger_tip_joint_origin_x,
+                    -t467,
+                    mul_add(
+                        p.upper_l_gripper_r_finger_tip_joint_origin_y,
+                        -t238,
+                        mul_add(
+                            c_upper_l_gripper_l_finger_joint,
+                            t471,
+                            s_upper_l_gripper_l_finger_joint * t469,
+                        ),
+                    ),
+                ),
+            );
+        let t477 = (mul_add(
+                p.upper_l_gripper_r_finger_joint_com_y,
+                -t232,
+                p.upper_l_gripper_r_finger_joint_inertia_yy,
+            )
+                + t428)
+            + (mul_add(
+                    2.0,
+                    -t473,
+                    mul_add(
+                        p.upper_l_gripper_r_finger_tip_joint_origin_y,
+                        -t239,
+                        mul_add(
+                            c_upper_l_gripper_l_finger_joint,
+                            mul_add(c_upper_l_gripper_l_finger_joint, t434, t468),
+                            s_upper_l_gripper_l_finger_joint * mul_add(
+                                s_upper_l_gripper_l_finger_joint,
+                                t432,
+                                t470,
+                            ),
+                        ),
+                    ),
+                )
+                    + t474);
+        let t478 = mul_add(
+            p.upper_l_gripper_r_finger_joint_com_z,
+            -t233,
+            p.upper_l_gripper_r_finger_joint_inertia_zz + t428,
+        )
+            + (t435 + t474);
+        let t479 = p.upper_l_gripper_r_finger_joint_mass
+            + p.upper_l_gripper_r_finger_tip_joint_mass;
+        let t480 = p.upper_l_gripper_r_finger_joint_origin_x * t479;
+        let t481 = t231 + (t238 + t466);
+        let t482 = t232 + (t239 + t467);
+        let t483 = mul_add(
+            s_upper_l_gripper_l_finger_joint,
+            t482,
+            c_upper_l_gripper_l_finger_joint * t481,
+        );
+        let t484 = mul_add(
+            s_upper_l_gripper_l_finger_joint,
+            -t481,
+            c_upper_l_gripper_l_finger_joint * t482,
+        );
+        let t485 = s_upper_l_gripper_l_finger_joint * t476;
+        let t486 = mul_add(c_upper_l_gripper_l_finger_joint, t475, t485);
+        let t487 = c_upper_l_gripper_l_finger_joint * t476;
+        let t488 = mul_add(s_upper_l_gripper_l_finger_joint, t477, t487);
+        let t489 = mul_add(
+            s_upper_l_gripper_l_finger_joint,
+            t430,
+            c_upper_l_gripper_l_finger_joint * t429,
+        );
+        let t490 = mul_add(
+            s_upper_l_gripper_l_finger_joint,
+            -t429,
+            c_upper_l_gripper_l_finger_joint * t430,
+        );
+        let t491 = p.upper_l_gripper_r_finger_joint_origin_x * t483;
+        let t492 = p.upper_l_gripper_r_finger_joint_origin_y * t484;
+        let t493 = mul_add(
+            2.0,
+            t491 + t492,
+            t479 * mul_add(
+                p.upper_l_gripper_r_finger_joint_origin_x,
+                p.upper_l_gripper_r_finger_joint_origin_x,
+                t226,
+            ),
+        );
+        let t494 = mul_add(
+            s_upper_l_gripper_l_finger_joint,
+            t225,
+            c_upper_l_gripper_l_finger_joint * t224,
+        );
+        let t495 = mul_add(
+            s_upper_l_gripper_l_finger_joint,
+            -t224,
+            c_upper_l_gripper_l_finger_joint * t225,
+        );
+        let t496 = s_upper_l_gripper_l_finger_joint * t425;
+        let t497 = mul_add(c_upper_l_gripper_l_finger_joint, t424, t496);
+        let t498 = c_upper_l_gripper_l_finger_joint * t425;
+        let t499 = mul_add(s_upper_l_gripper_l_finger_joint, t426, t498);
+        let t500 = p.upper_l_gripper_l_finger_tip_joint_origin_x * t494;
+        let t501 = p.upper_l_gripper_l_finger_tip_joint_origin_y * t495;
+        let t502 = mul_add(
+            2.0,
+            t500 + t501,
+            p.upper_l_gripper_l_finger_tip_joint_mass * mul_add(
+                p.upper_l_gripper_l_finger_tip_joint_origin_y,
+                p.upper_l_gripper_l_finger_tip_joint_origin_y,
+                p.upper_l_gripper_l_finger_tip_joint_origin_x * p.upper_l_gripper_l_finger_tip_joint_origin_x,
+            ),
+        );
+        let t503 = (mul_add(
+                p.upper_l_gripper_l_finger_joint_com_x,
+                -t213,
+                p.upper_l_gripper_l_finger_joint_inertia_xx,
+            )
+                + t420)
+            + (mul_add(
+                    2.0,
+                    -t500,
+                    mul_add(
+                        p.upper_l_gripper_l_finger_tip_joint_origin_x,
+                        -t220,
+                        mul_add(
+                            s_upper_l_gripper_l_finger_joint,
+                            t499,
+                            c_upper_l_gripper_l_finger_joint * t497,
+                        ),
+                    ),
+                )
+                    + t502);
+        let t504 = mul_add(
+            p.upper_l_gripper_l_finger_joint_com_y,
+            -t213,
+            p.upper_l_gripper_l_finger_joint_inertia_xy,
+        )
+            + mul_add(
+                p.upper_l_gripper_l_finger_tip_joint_origin_y,
+                -t494,
+                mul_add(
+                    p.upper_l_gripper_l_finger_tip_joint_origin_x,
+                    -t495,
+                    mul_add(
+                        p.upper_l_gripper_l_finger_tip_joint_origin_y,
+                        -t220,
+                        mul_add(
+                            s_upper_l_gripper_l_finger_joint,
+                            -t497,
+                            c_upper_l_gripper_l_finger_joint * t499,
+                        ),
+                    ),
+                ),
+            );
+        let t505 = (mul_add(
+                p.upper_l_gripper_l_finger_joint_com_y,
+                -t214,
+                p.upper_l_gripper_l_finger_joint_inertia_yy,
+            )
+                + t420)
+            + (mul_add(
+                    2.0,
+                    -t501,
+                    mul_add(
+                        p.upper_l_gripper_l_finger_tip_joint_origin_y,
+                        -t221,
+                        mul_add(
+                            s_upper_l_gripper_l_finger_joint,
+                            -mul_add(s_upper_l_gripper_l_finger_joint, -t424, t498),
+                            c_upper_l_gripper_l_finger_joint * mul_add(
+                                c_upper_l_gripper_l_finger_joint,
+                                t426,
+                                -t496,
+                            ),
+                        ),
+                    ),
+                )
+                    + t502);
+        let t506 = mul_add(
+            p.upper_l_gripper_l_finger_joint_com_z,
+            -t215,
+            p.upper_l_gripper_l_finger_joint_inertia_zz + t420,
+        )
+            + (t427 + t502);
+        let t507 = p.upper_l_gripper_l_finger_joint_mass
+            + p.upper_l_gripper_l_finger_tip_joint_mass;
+        let t508 = p.upper_l_gripper_l_finger_joint_origin_x * t507;
+        let t509 = t213 + (t220 + t494);
+        let t510 = t214 + (t221 + t495);
+        let t511 = mul_add(
+            s_upper_l_gripper_l_finger_joint,
+            -t510,
+            c_upper_l_gripper_l_finger_joint * t509,
+        );
+        let t512 = mul_add(
+            c_upper_l_gripper_l_finger_joint,
+            t510,
+            s_upper_l_gripper_l_finger_joint * t509,
+        );
+        let t513 = s_upper_l_gripper_l_finger_joint * t504;
+        let t514 = mul_add(c_upper_l_gripper_l_finger_joint, t503, -t513);
+        let t515 = c_upper_l_gripper_l_finger_joint * t504;
+        let t516 = mul_add(s_upper_l_gripper_l_finger_joint, -t505, t515);
+        let t517 = mul_add(
+            s_upper_l_gripper_l_finger_joint,
+            -t422,
+            c_upper_l_gripper_l_finger_joint * t421,
+        );
+        let t518 = mul_add(
+            c_upper_l_gripper_l_finger_joint,
+            t422,
+            s_upper_l_gripper_l_finger_joint * t421,
+        );
+        let t519 = p.upper_l_gripper_l_finger_joint_origin_x * t511;
+        let t520 = p.upper_l_gripper_l_finger_joint_origin_y * t512;
+        let t521 = mul_add(
+            2.0,
+            t519 + t520,
+            t507 * mul_add(
+                p.upper_l_gripper_l_finger_joint_origin_x,
+                p.upper_l_gripper_l_finger_joint_origin_x,
+                t200,
+            ),
+        );
+        let t522 = ((((mul_add(
+                            p.upper_l_wrist_roll_joint_com_x,
+                            -t197,
+                            p.upper_l_wrist_roll_joint_inertia_xx,
+                        )
+                            + t419)
+                        + (mul_add(
+                                2.0,
+                                -t367,
+                                mul_add(
+                                    p.upper_l_gripper_r_parallel_root_joint_origin_x,
+                                    -t256,
+                                    mul_add(t254, t452, t253 * t450),
+                                ),
+                            )
+                                + t456))
+                    + (mul_add(
+                            2.0,
+                            -t368,
+                            mul_add(
+                                p.upper_l_gripper_l_parallel_root_joint_origin_x,
+                                -t245,
+                                mul_add(
+                                    s_upper_l_gripper_l_finger_joint,
+                                    -t461,
+                                    c_upper_l_gripper_l_finger_joint * t459,
+                                ),
+                            ),
+                        )
+                            + t465))
+                + (mul_add(
+                        2.0,
+                        -t491,
+                        mul_add(
+                            p.upper_l_gripper_r_finger_joint_origin_x,
+                            -t480,
+                            mul_add(
+                                s_upper_l_gripper_l_finger_joint,
+                                t488,
+                                c_upper_l_gripper_l_finger_joint * t486,
+                            ),
+                        ),
+                    )
+                        + t493))
+            + (mul_add(
+                    2.0,
+                    -t519,
+                    mul_add(
+                        p.upper_l_gripper_l_finger_joint_origin_x,
+                        -t508,
+                        mul_add(
+                            s_upper_l_gripper_l_finger_joint,
+                            -t516,
+                            c_upper_l_gripper_l_finger_joint * t514,
+                        ),
+                    ),
+                )
+                    + t521);
+        let t523 = (((mul_add(
+                        p.upper_l_wrist_roll_joint_com_y,
+                        -t197,
+                        p.upper_l_wrist_roll_joint_inertia_xy,
+                    )
+                        + mul_add(
+                            p.upper_l_gripper_r_parallel_root_joint_origin_y,
+                            -t364,
+                            mul_add(
+                                p.upper_l_gripper_r_parallel_root_joint_origin_x,
+                                -t448,
+                                mul_add(
+                                    p.upper_l_gripper_r_parallel_root_joint_origin_y,
+                                    -t256,
+                                    mul_add(t254, -t450, t253 * t452),
+                                ),
+                            ),
+                        ))
+                    + mul_add(
+                        p.upper_l_gripper_l_parallel_root_joint_origin_y,
+                        -t365,
+                        mul_add(
+                            p.upper_l_gripper_l_parallel_root_joint_origin_x,
+                            -t457,
+                            mul_add(
+                                p.upper_l_gripper_l_parallel_root_joint_origin_y,
+                                -t245,
+                                mul_add(
+                                    c_upper_l_gripper_l_finger_joint,
+                                    t461,
+                                    s_upper_l_gripper_l_finger_joint * t459,
+                                ),
+                            ),
+                        ),
+                    ))
+                + mul_add(
+                    p.upper_l_gripper_r_finger_joint_origin_y,
+                    -t483,
+                    mul_add(
+                        p.upper_l_gripper_r_finger_joint_origin_x,
+                        -t484,
+                        mul_add(
+                            p.upper_l_gripper_r_finger_joint_origin_y,
+                            -t480,
+                            mul_add(
+                                s_upper_l_gripper_l_finger_joint,
+                                -t486,
+                                c_upper_l_gripper_l_finger_joint * t488,
+                            ),
+                        ),
+                    ),
+                ))
+            + mul_add(
+                p.upper_l_gripper_l_finger_joint_origin_y,
+                -t511,
+                mul_add(
+                    p.upper_l_gripper_l_finger_joint_origin_x,
+                    -t512,
+                    mul_add(
+                        p.upper_l_gripper_l_finger_joint_origin_y,
+                        -t508,
+                        mul_add(
+                            c_upper_l_gripper_l_finger_joint,
+                            t516,
+                            s_upper_l_gripper_l_finger_joint * t514,
+                        ),
+                    ),
+                ),
+            );
+        let t524 = (((mul_add(
+                        p.upper_l_wrist_roll_joint_com_z,
+                        -t197,
+                        p.upper_l_wrist_roll_joint_inertia_xz,
+                    )
+                        + mul_add(p.upper_l_gripper_r_parallel_root_joint_origin_x, -t262, t453))
+                    + mul_add(p.upper_l_gripper_l_parallel_root_joint_origin_x, -t251, t462))
+                + mul_add(p.upper_l_gripper_r_finger_joint_origin_x, -t233, t489))
+            + mul_add(p.upper_l_gripper_l_finger_joint_origin_x, -t215, t517);
+        let t525 = ((((mul_add(
+                            p.upper_l_wrist_roll_joint_com_y,
+                            -t198,
+                            p.upper_l_wrist_roll_joint_inertia_yy,
+                        )
+                            + t419)
+                        + (mul_add(
+                                2.0,
+                                -t455,
+                                mul_add(
+                                    p.upper_l_gripper_r_parallel_root_joint_origin_y,
+                                    -t257,
+                                    mul_add(
+                                        t254,
+                                        -mul_add(t254, -t444, t451),
+                                        t253 * mul_add(t253, t446, -t449),
+                                    ),
+                                ),
+                            )
+                                + t456))
+                    + (mul_add(
+                            2.0,
+                            -t464,
+                            mul_add(
+                                p.upper_l_gripper_l_parallel_root_joint_origin_y,
+                                -t246,
+                                mul_add(
+                                    c_upper_l_gripper_l_finger_joint,
+                                    mul_add(c_upper_l_gripper_l_finger_joint, t440, t458),
+                                    s_upper_l_gripper_l_finger_joint * mul_add(
+                                        s_upper_l_gripper_l_finger_joint,
+                                        t437,
+                                        t460,
+                                    ),
+                                ),
+                            ),
+                        )
+                            + t465))
+                + (mul_add(
+                        2.0,
+                        -t492,
+                        mul_add(
+                            t479,
+                            -t226,
+                            mul_add(
+                                s_upper_l_gripper_l_finger_joint,
+                                -mul_add(s_upper_l_gripper_l_finger_joint, -t475, t487),
+                                c_upper_l_gripper_l_finger_joint * mul_add(
+                                    c_upper_l_gripper_l_finger_joint,
+                                    t477,
+                                    -t485,
+                                ),
+                            ),
+                        ),
+                    )
+                        + t493))
+            + (mul_add(
+                    2.0,
+                    -t520,
+                    mul_add(
+                        t507,
+                        -t200,
+                        mul_add(
+                            c_upper_l_gripper_l_finger_joint,
+                            mul_add(c_upper_l_gripper_l_finger_joint, t505, t513),
+                            s_upper_l_gripper_l_finger_joint * mul_add(
+                                s_upper_l_gripper_l_finger_joint,
+                                t503,
+                                t515,
+                            ),
+                        ),
+                    ),
+                )
+                    + t521);
+        let t526 = (((mul_add(
+                        p.upper_l_wrist_roll_joint_com_z,
+                        -t198,
+                        p.upper_l_wrist_roll_joint_inertia_yz,
+                    )
+                        + mul_add(p.upper_l_gripper_r_parallel_root_joint_origin_y, -t262, t454))
+                    + mul_add(p.upper_l_gripper_l_parallel_root_joint_origin_y, -t251, t463))
+                + mul_add(p.upper_l_gripper_r_finger_joint_origin_y, -t233, t490))
+            + mul_add(p.upper_l_gripper_l_finger_joint_origin_y, -t215, t518);
+        let t527 = ((((mul_add(
+                            p.upper_l_wrist_roll_joint_com_z,
+                            -t199,
+                            p.upper_l_wrist_roll_joint_inertia_zz,
+                        )
+                            + t419)
+                        + (t447 + t456))
+                    + (t442 + t465))
+                + (t478 + t493))
+            + (t506 + t521);
+        let t528 = (((t198 + (t257 + t448)) + (t246 + t457))
+                + mul_add(p.upper_l_gripper_r_finger_joint_origin_y, t479, t484))
+            + mul_add(p.upper_l_gripper_l_finger_joint_origin_y, t507, t512);
+        let t529 = t215 + (t233 + (t251 + (t199 + t262)));
+        let t530 = mul_add(s_upper_l_wrist_roll_joint, -t529, c_upper_l_wrist_roll_joint * t528);
+        let t531 = c_upper_l_wrist_flex_joint * t530;
+        let t532 = s_upper_l_wrist_flex_joint * t530;
+        let t533 = mul_add(c_upper_l_wrist_roll_joint, t529, s_upper_l_wrist_roll_joint * t528);
+        let t534 = mul_add(s_upper_l_wrist_roll_joint, -t524, c_upper_l_wrist_roll_joint * t523);
+        let t535 = s_upper_l_wrist_roll_joint * t526;
+        let t536 = mul_add(c_upper_l_wrist_roll_joint, t525, -t535);
+        let t537 = c_upper_l_wrist_roll_joint * t526;
+        let t538 = mul_add(s_upper_l_wrist_roll_joint, -t527, t537);
+        let t539 = mul_add(c_upper_l_wrist_roll_joint, t524, s_upper_l_wrist_roll_joint * t523);
+        let t540 = (mul_add(
+                p.upper_l_wrist_flex_joint_com_x,
+                -t184,
+                p.upper_l_wrist_flex_joint_inertia_xx,
+            )
+                + t418)
+            + t522;
+        let t541 = p.upper_l_wrist_flex_joint_inertia_xy + t534;
+        let t542 = mul_add(
+            p.upper_l_wrist_flex_joint_com_z,
+            -t184,
+            p.upper_l_wrist_flex_joint_inertia_xz,
+        )
+            + t539;
+        let t543 = (p.upper_l_wrist_flex_joint_inertia_yy + t418)
+            + mul_add(s_upper_l_wrist_roll_joint, -t538, c_upper_l_wrist_roll_joint * t536);
+        let t544 = p.upper_l_wrist_flex_joint_inertia_yz
+            + mul_add(c_upper_l_wrist_roll_joint, t538, s_upper_l_wrist_roll_joint * t536);
+        let t545 = (mul_add(
+                p.upper_l_wrist_flex_joint_com_z,
+                -t185,
+                p.upper_l_wrist_flex_joint_inertia_zz,
+            )
+                + t418)
+            + mul_add(
+                c_upper_l_wrist_roll_joint,
+                mul_add(c_upper_l_wrist_roll_joint, t527, t535),
+                s_upper_l_wrist_roll_joint * mul_add(s_upper_l_wrist_roll_joint, t525, t537),
+            );
+        let t546 = p.upper_l_wrist_flex_joint_mass
+            + (((p.upper_l_gripper_l_parallel_root_joint_mass
+                            + (p.upper_l_wrist_roll_joint_mass
+                                    + p.upper_l_gripper_r_parallel_root_joint_mass))
+                        + t479)
+                    + t507);
+        let t547 = p.upper_l_wrist_flex_joint_origin_x * t546;
+        let t548 = t184
+            + ((((t197 + (t256 + t364)) + (t245 + t365)) + (t483 + t480)) + (t511 + t508));
+        let t549 = t185 + t533;
+        let t550 = mul_add(s_upper_l_wrist_flex_joint, t549, c_upper_l_wrist_flex_joint * t548);
+        let t551 = mul_add(s_upper_l_wrist_flex_joint, -t548, c_upper_l_wrist_flex_joint * t549);
+        let t552 = s_upper_l_wrist_flex_joint * t542;
+        let t553 = mul_add(c_upper_l_wrist_flex_joint, t540, t552);
+        let t554 = mul_add(s_upper_l_wrist_flex_joint, t544, c_upper_l_wrist_flex_joint * t541);
+        let t555 = c_upper_l_wrist_flex_joint * t542;
+        let t556 = mul_add(s_upper_l_wrist_flex_joint, t545, t555);
+        let t557 = mul_add(s_upper_l_wrist_flex_joint, -t541, c_upper_l_wrist_flex_joint * t544);
+        let t558 = mul_add(
+            2.0 * p.upper_l_wrist_flex_joint_origin_x,
+            t550,
+            p.upper_l_wrist_flex_joint_origin_x * t547,
+        );
+        let t559 = (mul_add(
+                p.upper_l_forearm_roll_joint_com_x,
+                -t176,
+                p.upper_l_forearm_roll_joint_inertia_xx,
+            )
+                + t417)
+            + mul_add(s_upper_l_wrist_flex_joint, t556, c_upper_l_wrist_flex_joint * t553);
+        let t560 = mul_add(
+            p.upper_l_forearm_roll_joint_com_y,
+            -t176,
+            p.upper_l_forearm_roll_joint_inertia_xy,
+        )
+            + mul_add(p.upper_l_wrist_flex_joint_origin_x, -t530, t554);
+        let t561 = mul_add(
+            p.upper_l_forearm_roll_joint_com_z,
+            -t176,
+            p.upper_l_forearm_roll_joint_inertia_xz,
+        )
+            + mul_add(
+                p.upper_l_wrist_flex_joint_origin_x,
+                -t551,
+                mul_add(s_upper_l_wrist_flex_joint, -t553, c_upper_l_wrist_flex_joint * t556),
+            );
+        let t562 = (mul_add(
+                p.upper_l_forearm_roll_joint_com_y,
+                -t177,
+                p.upper_l_forearm_roll_joint_inertia_yy,
+            )
+                + t417)
+            + (t543 + t558);
+        let t563 = mul_add(
+            p.upper_l_forearm_roll_joint_com_z,
+            -t177,
+            p.upper_l_forearm_roll_joint_inertia_yz,
+        )
+            + t557;
+        let t564 = (mul_add(
+                p.upper_l_forearm_roll_joint_com_z,
+                -t178,
+                p.upper_l_forearm_roll_joint_inertia_zz,
+            )
+                + t417)
+            + (mul_add(
+                    s_upper_l_wrist_flex_joint,
+                    -mul_add(s_upper_l_wrist_flex_joint, -t540, t555),
+                    c_upper_l_wrist_flex_joint * mul_add(c_upper_l_wrist_flex_joint, t545, -t552),
+                )
+                    + t558);
+        let t565 = t177 + t530;
+        let t566 = t178 + t551;
+        let t567 = mul_add(
+            s_upper_l_forearm_roll_joint,
+            -t566,
+            c_upper_l_forearm_roll_joint * t565,
+        );
+        let t568 = c_upper_l_elbow_flex_joint * t567;
+        let t569 = s_upper_l_elbow_flex_joint * t567;
+        let t570 = mul_add(c_upper_l_forearm_roll_joint, t566, s_upper_l_forearm_roll_joint * t565);
+        let t571 = mul_add(
+            s_upper_l_forearm_roll_joint,
+            -t561,
+            c_upper_l_forearm_roll_joint * t560,
+        );
+        let t572 = s_upper_l_forearm_roll_joint * t563;
+        let t573 = mul_add(c_upper_l_forearm_roll_joint, t562, -t572);
+        let t574 = c_upper_l_forearm_roll_joint * t563;
+        let t575 = mul_add(s_upper_l_forearm_roll_joint, -t564, t574);
+        let t576 = mul_add(c_upper_l_forearm_roll_joint, t561, s_upper_l_forearm_roll_joint * t560);
+        let t577 = (mul_add(
+                p.upper_l_elbow_flex_joint_com_x,
+                -t171,
+                p.upper_l_elbow_flex_joint_inertia_xx,
+            )
+                + t416)
+            + t559;
+        let t578 = mul_add(
+            p.upper_l_elbow_flex_joint_com_y,
+            -t171,
+            p.upper_l_elbow_flex_joint_inertia_xy,
+        )
+            + t571;
+        let t579 = mul_add(
+            p.upper_l_elbow_flex_joint_com_z,
+            -t171,
+            p.upper_l_elbow_flex_joint_inertia_xz,
+        )
+            + t576;
+        let t580 = mul_add(
+            p.upper_l_elbow_flex_joint_com_y,
+            -t172,
+            p.upper_l_elbow_flex_joint_inertia_yy + t416,
+        )
+            + mul_add(s_upper_l_forearm_roll_joint, -t575, c_upper_l_forearm_roll_joint * t573);
+        let t581 = mul_add(
+            p.upper_l_elbow_flex_joint_com_z,
+            -t172,
+            p.upper_l_elbow_flex_joint_inertia_yz,
+        )
+            + mul_add(c_upper_l_forearm_roll_joint, t575, s_upper_l_forearm_roll_joint * t573);
+        let t582 = (mul_add(
+                p.upper_l_elbow_flex_joint_com_z,
+                -t173,
+                p.upper_l_elbow_flex_joint_inertia_zz,
+            )
+                + t416)
+            + mul_add(
+                c_upper_l_forearm_roll_joint,
+                mul_add(c_upper_l_forearm_roll_joint, t564, t572),
+                s_upper_l_forearm_roll_joint * mul_add(s_upper_l_forearm_roll_joint, t562, t574),
+            );
+        let t583 = p.upper_l_elbow_flex_joint_mass + (p.upper_l_forearm_roll_joint_mass + t546);
+        let t584 = p.upper_l_elbow_flex_joint_origin_x * t583;
+        let t585 = t171 + (t176 + (t550 + t547));
+        let t586 = t172 + t567;
+        let t587 = t173 + t570;
+        let t588 = mul_add(s_upper_l_elbow_flex_joint, t587, c_upper_l_elbow_flex_joint * t585);
+        let t589 = mul_add(s_upper_l_elbow_flex_joint, -t585, c_upper_l_elbow_flex_joint * t587);
+        let t590 = s_upper_l_elbow_flex_joint * t579;
+        let t591 = mul_add(c_upper_l_elbow_flex_joint, t577, t590);
+        let t592 = mul_add(s_upper_l_elbow_flex_joint, t581, c_upper_l_elbow_flex_joint * t578);
+        let t593 = c_upper_l_elbow_flex_joint * t579;
+        let t594 = mul_add(s_upper_l_elbow_flex_joint, t582, t593);
+        let t595 = mul_add(s_upper_l_elbow_flex_joint, -t578, c_upper_l_elbow_flex_joint * t581);
+        let t596 = mul_add(
+            2.0 * p.upper_l_elbow_flex_joint_origin_x,
+            t588,
+            p.upper_l_elbow_flex_joint_origin_x * t584,
+        );
+        let t597 = (mul_add(
+                p.upper_l_upper_arm_roll_joint_com_x,
+                -t164,
+                p.upper_l_upper_arm_roll_joint_inertia_xx,
+            )
+                + t415)
+            + mul_add(s_upper_l_elbow_flex_joint, t594, c_upper_l_elbow_flex_joint * t591);
+        let t598 = mul_add(
+            p.upper_l_upper_arm_roll_joint_com_y,
+            -t164,
+            p.upper_l_upper_arm_roll_joint_inertia_xy,
+        )
+            + mul_add(p.upper_l_elbow_flex_joint_origin_x, -t586, t592);
+        let t599 = mul_add(
+            p.upper_l_upper_arm_roll_joint_com_z,
+            -t164,
+            p.upper_l_upper_arm_roll_joint_inertia_xz,
+        )
+            + mul_add(
+                p.upper_l_elbow_flex_joint_origin_x,
+                -t589,
+                mul_add(s_upper_l_elbow_flex_joint, -t591, c_upper_l_elbow_flex_joint * t594),
+            );
+        let t600 = (mul_add(
+                p.upper_l_upper_arm_roll_joint_com_y,
+                -t165,
+                p.upper_l_upper_arm_roll_joint_inertia_yy,
+            )
+                + t415)
+            + (t580 + t596);
+        let t601 = mul_add(
+            p.upper_l_upper_arm_roll_joint_com_z,
+            -t165,
+            p.upper_l_upper_arm_roll_joint_inertia_yz,
+        )
+            + t595;
+        let t602 = (mul_add(
+                p.upper_l_upper_arm_roll_joint_com_z,
+                -t166,
+                p.upper_l_upper_arm_roll_joint_inertia_zz,
+            )
+                + t415)
+            + (mul_add(
+                    s_upper_l_elbow_flex_joint,
+                    -mul_add(s_upper_l_elbow_flex_joint, -t577, t593),
+                    c_upper_l_elbow_flex_joint * mul_add(c_upper_l_elbow_flex_joint, t582, -t590),
+                )
+                    + t596);
+        let t603 = t165 + t586;
+        let t604 = t166 + t589;
+        let t605 = mul_add(
+            s_upper_l_upper_arm_roll_joint,
+            -t604,
+            c_upper_l_upper_arm_roll_joint * t603,
+        );
+        let t606 = c_upper_l_shoulder_lift_joint * t605;
+        let t607 = s_upper_l_shoulder_lift_joint * t605;
+        let t608 = mul_add(
+            c_upper_l_upper_arm_roll_joint,
+            t604,
+            s_upper_l_upper_arm_roll_joint * t603,
+        );
+        let t609 = mul_add(
+            s_upper_l_upper_arm_roll_joint,
+            -t599,
+            c_upper_l_upper_arm_roll_joint * t598,
+        );
+        let t610 = s_upper_l_upper_arm_roll_joint * t601;
+        let t611 = mul_add(c_upper_l_upper_arm_roll_joint, t600, -t610);
+        let t612 = c_upper_l_upper_arm_roll_joint * t601;
+        let t613 = mul_add(s_upper_l_upper_arm_roll_joint, -t602, t612);
+        let t614 = mul_add(
+            c_upper_l_upper_arm_roll_joint,
+            t599,
+            s_upper_l_upper_arm_roll_joint * t598,
+        );
+        let t615 = (mul_add(
+                p.upper_l_shoulder_lift_joint_com_x,
+                -t159,
+                p.upper_l_shoulder_lift_joint_inertia_xx,
+            )
+                + t414)
+            + t597;
+        let t616 = mul_add(
+            p.upper_l_shoulder_lift_joint_com_y,
+            -t159,
+            p.upper_l_shoulder_lift_joint_inertia_xy,
+        )
+            + t609;
+        let t617 = mul_add(
+            p.upper_l_shoulder_lift_joint_com_z,
+            -t159,
+            p.upper_l_shoulder_lift_joint_inertia_xz,
+        )
+            + t614;
+        let t618 = mul_add(
+            p.upper_l_shoulder_lift_joint_com_y,
+            -t160,
+            p.upper_l_shoulder_lift_joint_inertia_yy + t414,
+        )
+            + mul_add(s_upper_l_upper_arm_roll_joint, -t613, c_upper_l_upper_arm_roll_joint * t611);
+        let t619 = mul_add(
+            p.upper_l_shoulder_lift_joint_com_z,
+            -t160,
+            p.upper_l_shoulder_lift_joint_inertia_yz,
+        )
+            + mul_add(c_upper_l_upper_arm_roll_joint, t613, s_upper_l_upper_arm_roll_joint * t611);
+        let t620 = (mul_add(
+                p.upper_l_shoulder_lift_joint_com_z,
+                -t161,
+                p.upper_l_shoulder_lift_joint_inertia_zz,
+            )
+                + t414)
+            + mul_add(
+                c_upper_l_upper_arm_roll_joint,
+                mul_add(c_upper_l_upper_arm_roll_joint, t602, t610),
+                s_upper_l_upper_arm_roll_joint * mul_add(
+                    s_upper_l_upper_arm_roll_joint,
+                    t600,
+                    t612,
+                ),
+            );
+        let t621 = p.upper_l_shoulder_lift_joint_mass
+            + (p.upper_l_upper_arm_roll_joint_mass + t583);
+        let t622 = p.upper_l_shoulder_lift_joint_origin_x * t621;
+        let t623 = t159 + (t164 + (t588 + t584));
+        let t624 = t160 + t605;
+        let t625 = t161 + t608;
+        let t626 = mul_add(
+            s_upper_l_shoulder_lift_joint,
+            t625,
+            c_upper_l_shoulder_lift_joint * t623,
+        );
+        let t627 = mul_add(
+            s_upper_l_shoulder_lift_joint,
+            -t623,
+            c_upper_l_shoulder_lift_joint * t625,
+        );
+        let t628 = c_upper_l_shoulder_pan_joint * t627;
+        let t629 = s_upper_l_shoulder_pan_joint * t627;
+        let t630 = s_upper_l_shoulder_lift_joint * t617;
+        let t631 = mul_add(c_upper_l_shoulder_lift_joint, t615, t630);
+        let t632 = mul_add(
+            s_upper_l_shoulder_lift_joint,
+            t619,
+            c_upper_l_shoulder_lift_joint * t616,
+        );
+        let t633 = c_upper_l_shoulder_lift_joint * t617;
+        let t634 = mul_add(s_upper_l_shoulder_lift_joint, t620, t633);
+        let t635 = mul_add(
+            s_upper_l_shoulder_lift_joint,
+            -t616,
+            c_upper_l_shoulder_lift_joint * t619,
+        );
+        let t636 = mul_add(
+            2.0 * p.upper_l_shoulder_lift_joint_origin_x,
+            t626,
+            p.upper_l_shoulder_lift_joint_origin_x * t622,
+        );
+        let t637 = (mul_add(
+                p.upper_l_shoulder_pan_joint_com_x,
+                -t153,
+                p.upper_l_shoulder_pan_joint_inertia_xx,
+            )
+                + t413)
+            + mul_add(s_upper_l_shoulder_lift_joint, t634, c_upper_l_shoulder_lift_joint * t631);
+        let t638 = mul_add(
+            p.upper_l_shoulder_pan_joint_com_y,
+            -t153,
+            p.upper_l_shoulder_pan_joint_inertia_xy,
+        )
+            + mul_add(p.upper_l_shoulder_lift_joint_origin_x, -t624, t632);
+        let t639 = mul_add(
+            p.upper_l_shoulder_pan_joint_com_z,
+            -t153,
+            p.upper_l_shoulder_pan_joint_inertia_xz,
+        )
+            + mul_add(
+                p.upper_l_shoulder_lift_joint_origin_x,
+                -t627,
+                mul_add(s_upper_l_shoulder_lift_joint, -t631, c_upper_l_shoulder_lift_joint * t634),
+            );
+        let t640 = (mul_add(
+                p.upper_l_shoulder_pan_joint_com_y,
+                -t154,
+                p.upper_l_shoulder_pan_joint_inertia_yy,
+            )
+                + t413)
+            + (t618 + t636);
+        let t641 = mul_add(
+            p.upper_l_shoulder_pan_joint_com_z,
+            -t154,
+            p.upper_l_shoulder_pan_joint_inertia_yz,
+        )
+            + t635;
+        let t642 = mul_add(
+            p.upper_l_shoulder_pan_joint_com_z,
+            -t155,
+            p.upper_l_shoulder_pan_joint_inertia_zz + t413,
+        )
+            + (mul_add(
+                    s_upper_l_shoulder_lift_joint,
+                    -mul_add(s_upper_l_shoulder_lift_joint, -t615, t633),
+                    c_upper_l_shoulder_lift_joint * mul_add(
+                        c_upper_l_shoulder_lift_joint,
+                        t620,
+                        -t630,
+                    ),
+                )
+                    + t636);
+        let t643 = p.upper_l_shoulder_pan_joint_mass + t621;
+        let t644 = p.upper_l_shoulder_pan_joint_origin_y * t643;
+        let t645 = t153 + (t626 + t622);
+        let t646 = t154 + t624;
+        let t647 = t155 + t627;
+        let t648 = mul_add(
+            s_upper_l_shoulder_pan_joint,
+            -t646,
+            c_upper_l_shoulder_pan_joint * t645,
+        );
+        let t649 = mul_add(c_upper_l_shoulder_pan_joint, t646, s_upper_l_shoulder_pan_joint * t645);
+        let t650 = s_upper_l_shoulder_pan_joint * t638;
+        let t651 = mul_add(c_upper_l_shoulder_pan_joint, t637, -t650);
+        let t652 = c_upper_l_shoulder_pan_joint * t638;
+        let t653 = mul_add(s_upper_l_shoulder_pan_joint, -t640, t652);
+        let t654 = mul_add(
+            s_upper_l_shoulder_pan_joint,
+            -t641,
+            c_upper_l_shoulder_pan_joint * t639,
+        );
+        let t655 = mul_add(c_upper_l_shoulder_pan_joint, t641, s_upper_l_shoulder_pan_joint * t639);
+        let t656 = mul_add(
+            2.0 * p.upper_l_shoulder_pan_joint_origin_y,
+            t649,
+            p.upper_l_shoulder_pan_joint_origin_y * t644,
+        );
+        let t657 = mul_add(t141, t149, -t142 * t148);
+        let t658 = t142 * t410;
+        let t659 = mul_add(t141, t409, t658);
+        let t660 = t141 * t410;
+        let t661 = mul_add(t142, t411, t660);
+        let t662 = mul_add(t141, t363, t142 * t362);
+        let t663 = mul_add(t142, -t363, t141 * t362);
+        let t664 = p.upper_r_gripper_r_parallel_root_joint_origin_y * t657;
+        let t665 = mul_add(
+            2.0,
+            t360 + t664,
+            p.upper_r_gripper_r_parallel_root_joint_mass * mul_add(
+                p.upper_r_gripper_r_parallel_root_joint_origin_y,
+                p.upper_r_gripper_r_parallel_root_joint_origin_y,
+                p.upper_r_gripper_r_parallel_root_joint_origin_x * p.upper_r_gripper_r_parallel_root_joint_origin_x,
+            ),
+        );
+        let t666 = -t359;
+        let t667 = s_upper_r_gripper_l_finger_joint * t403;
+        let t668 = mul_add(c_upper_r_gripper_l_finger_joint, t402, -t667);
+        let t669 = c_upper_r_gripper_l_finger_joint * t403;
+        let t670 = mul_add(s_upper_r_gripper_l_finger_joint, -t405, t669);
+        let t671 = mul_add(
+            s_upper_r_gripper_l_finger_joint,
+            -t406,
+            c_upper_r_gripper_l_finger_joint * t404,
+        );
+        let t672 = mul_add(
+            c_upper_r_gripper_l_finger_joint,
+            t406,
+            s_upper_r_gripper_l_finger_joint * t404,
+        );
+        let t673 = p.upper_r_gripper_l_parallel_root_joint_origin_y * t666;
+        let t674 = mul_add(
+            2.0,
+            t361 + t673,
+            p.upper_r_gripper_l_parallel_root_joint_mass * mul_add(
+                p.upper_r_gripper_l_parallel_root_joint_origin_y,
+                p.upper_r_gripper_l_parallel_root_joint_origin_y,
+                p.upper_r_gripper_l_parallel_root_joint_origin_x * p.upper_r_gripper_l_parallel_root_joint_origin_x,
+            ),
+        );
+        let t675 = mul_add(
+            s_upper_r_gripper_l_finger_joint,
+            -t131,
+            c_upper_r_gripper_l_finger_joint * t130,
+        );
+        let t676 = mul_add(
+            c_upper_r_gripper_l_finger_joint,
+            t131,
+            s_upper_r_gripper_l_finger_joint * t130,
+        );
+        let t677 = s_upper_r_gripper_l_finger_joint * t398;
+        let t678 = mul_add(c_upper_r_gripper_l_finger_joint, t397, -t677);
+        let t679 = c_upper_r_gripper_l_finger_joint * t398;
+        let t680 = mul_add(s_upper_r_gripper_l_finger_joint, -t399, t679);
+        let t681 = p.upper_r_gripper_r_finger_tip_joint_origin_x * t675;
+        let t682 = p.upper_r_gripper_r_finger_tip_joint_origin_y * t676;
+        let t683 = mul_add(
+            2.0,
+            t681 + t682,
+            p.upper_r_gripper_r_finger_tip_joint_mass * mul_add(
+                p.upper_r_gripper_r_finger_tip_joint_origin_y,
+                p.upper_r_gripper_r_finger_tip_joint_origin_y,
+                p.upper_r_gripper_r_finger_tip_joint_origin_x * p.upper_r_gripper_r_finger_tip_joint_origin_x,
+            ),
+        );
+        let t684 = (mul_add(
+                p.upper_r_gripper_r_finger_joint_com_x,
+                -t119,
+                p.upper_r_gripper_r_finger_joint_inertia_xx,
+            )
+                + t393)
+            + (mul_add(
+                    2.0,
+                    -t681,
+                    mul_add(
+                        p.upper_r_gripper_r_finger_tip_joint_origin_x,
+                        -t126,
+                        mul_add(
+                            s_upper_r_gripper_l_finger_joint,
+                            -t680,
+                            c_upper_r_gripper_l_finger_joint * t678,
+                        ),
+                    ),
+                )
+                    + t683);
+        let t685 = mul_add(
+            p.upper_r_gripper_r_finger_joint_com_y,
+            -t119,
+            p.upper_r_gripper_r_finger_joint_inertia_xy,
+        )
+            + mul_add(
+                p.upper_r_gripper_r_finger_tip_joint_origin_y,
+                -t675,
+                mul_add(
+                    p.upper_r_gripper_r_finger_tip_joint_origin_x,
+                    -t676,
+                    mul_add(
+                        p.upper_r_gripper_r_finger_tip_joint_origin_y,
+                        -t126,
+                        mul_add(
+                            c_upper_r_gripper_l_finger_joint,
+                            t680,
+                            s_upper_r_gripper_l_finger_joint * t678,
+                        ),
+                    ),
+                ),
+            );
+        let t686 = (mul_add(
+                p.upper_r_gripper_r_finger_joint_com_y,
+                -t120,
+                p.upper_r_gripper_r_finger_joint_inertia_yy,
+            )
+                + t393)
+            + (mul_add(
+                    2.0,
+                    -t682,
+                    mul_add(
+                        p.upper_r_gripper_r_finger_tip_joint_origin_y,
+                        -t127,
+                        mul_add(
+                            c_upper_r_gripper_l_finger_joint,
+                            mul_add(c_upper_r_gripper_l_finger_joint, t399, t677),
+                            s_upper_r_gripper_l_finger_joint * mul_add(
+                                s_upper_r_gripper_l_finger_joint,
+                                t397,
+                                t679,
+                            ),
+                        ),
+                    ),
+                )
+                    + t683);
+        let t687 = mul_add(
+            p.upper_r_gripper_r_finger_joint_com_z,
+            -t121,
+            p.upper_r_gripper_r_finger_joint_inertia_zz + t393,
+        )
+            + (t400 + t683);
+        let t688 = p.upper_r_gripper_r_finger_joint_mass
+            + p.upper_r_gripper_r_finger_tip_joint_mass;
+        let t689 = p.upper_r_gripper_r_finger_joint_origin_x * t688;
+        let t690 = t119 + (t126 + t675);
+        let t691 = t120 + (t127 + t676);
+        let t692 = mul_add(
+            s_upper_r_gripper_l_finger_joint,
+            t691,
+            c_upper_r_gripper_l_finger_joint * t690,
+        );
+        let t693 = mul_add(
+            s_upper_r_gripper_l_finger_joint,
+            -t690,
+            c_upper_r_gripper_l_finger_joint * t691,
+        );
+        let t694 = s_upper_r_gripper_l_finger_joint * t685;
+        let t695 = mul_add(c_upper_r_gripper_l_finger_joint, t684, t694);
+        let t696 = c_upper_r_gripper_l_finger_joint * t685;
+        let t697 = mul_add(s_upper_r_gripper_l_finger_joint, t686, t696);
+        let t698 = mul_add(
+            s_upper_r_gripper_l_finger_joint,
+            t395,
+            c_upper_r_gripper_l_finger_joint * t394,
+        );
+        let t699 = mul_add(
+            s_upper_r_gripper_l_finger_joint,
+            -t394,
+            c_upper_r_gripper_l_finger_joint * t395,
+        );
+        let t700 = p.upper_r_gripper_r_finger_joint_origin_x * t692;
+        let t701 = p.upper_r_gripper_r_finger_joint_origin_y * t693;
+        let t702 = mul_add(
+            2.0,
+            t700 + t701,
+            t688 * mul_add(
+                p.upper_r_gripper_r_finger_joint_origin_x,
+                p.upper_r_gripper_r_finger_joint_origin_x,
+                t114,
+            ),
+        );
+        let t703 = mul_add(
+            s_upper_r_gripper_l_finger_joint,
+            t113,
+            c_upper_r_gripper_l_finger_joint * t112,
+        );
+        let t704 = mul_add(
+            s_upper_r_gripper_l_finger_joint,
+            -t112,
+            c_upper_r_gripper_l_finger_joint * t113,
+        );
+        let t705 = s_upper_r_gripper_l_finger_joint * t390;
+        let t706 = mul_add(c_upper_r_gripper_l_finger_joint, t389, t705);
+        let t707 = c_upper_r_gripper_l_finger_joint * t390;
+        let t708 = mul_add(s_upper_r_gripper_l_finger_joint, t391, t707);
+        let t709 = p.upper_r_gripper_l_finger_tip_joint_origin_x * t703;
+        let t710 = p.upper_r_gripper_l_finger_tip_joint_origin_y * t704;
+        let t711 = mul_add(
+            2.0,
+            t709 + t710,
+            p.upper_r_gripper_l_finger_tip_joint_mass * mul_add(
+                p.upper_r_gripper_l_finger_tip_joint_origin_y,
+                p.upper_r_gripper_l_finger_tip_joint_origin_y,
+                p.upper_r_gripper_l_finger_tip_joint_origin_x * p.upper_r_gripper_l_finger_tip_joint_origin_x,
+            ),
+        );
+        let t712 = (mul_add(
+                p.upper_r_gripper_l_finger_joint_com_x,
+                -t101,
+                p.upper_r_gripper_l_finger_joint_inertia_xx,
+            )
+                + t385)
+            + (mul_add(
+                    2.0,
+                    -t709,
+                    mul_add(
+                        p.upper_r_gripper_l_finger_tip_joint_origin_x,
+                        -t108,
+                        mul_add(
+                            s_upper_r_gripper_l_finger_joint,
+                            t708,
+                            c_upper_r_gripper_l_finger_joint * t706,
+                        ),
+                    ),
+                )
+                    + t711);
+        let t713 = mul_add(
+            p.upper_r_gripper_l_finger_joint_com_y,
+            -t101,
+            p.upper_r_gripper_l_finger_joint_inertia_xy,
+        )
+            + mul_add(
+                p.upper_r_gripper_l_finger_tip_joint_origin_y,
+                -t703,
+                mul_add(
+                    p.upper_r_gripper_l_finger_tip_joint_origin_x,
+                    -t704,
+                    mul_add(
+                        p.upper_r_gripper_l_finger_tip_joint_origin_y,
+                        -t108,
+                        mul_add(
+                            s_upper_r_gripper_l_finger_joint,
+                            -t706,
+                            c_upper_r_gripper_l_finger_joint * t708,
+                        ),
+                    ),
+                ),
+            );
+        let t714 = (mul_add(
+                p.upper_r_gripper_l_finger_joint_com_y,
+                -t102,
+                p.upper_r_gripper_l_finger_joint_inertia_yy,
+            )
+                + t385)
+            + (mul_add(
+                    2.0,
+                    -t710,
+                    mul_add(
+                        p.upper_r_gripper_l_finger_tip_joint_origin_y,
+                        -t109,
+                        mul_add(
+                            s_upper_r_gripper_l_finger_joint,
+                            -mul_add(s_upper_r_gripper_l_finger_joint, -t389, t707),
+                            c_upper_r_gripper_l_finger_joint * mul_add(
+                                c_upper_r_gripper_l_finger_joint,
+                                t391,
+                                -t705,
+                            ),
+                        ),
+                    ),
+                )
+                    + t711);
+        let t715 = mul_add(
+            p.upper_r_gripper_l_finger_joint_com_z,
+            -t103,
+            p.upper_r_gripper_l_finger_joint_inertia_zz + t385,
+        )
+            + (t392 + t711);
+        let t716 = p.upper_r_gripper_l_finger_joint_mass
+            + p.upper_r_gripper_l_finger_tip_joint_mass;
+        let t717 = p.upper_r_gripper_l_finger_joint_origin_x * t716;
+        let t718 = t101 + (t108 + t703);
+        let t719 = t102 + (t109 + t704);
+        let t720 = mul_add(
+            s_upper_r_gripper_l_finger_joint,
+            -t719,
+            c_upper_r_gripper_l_finger_joint * t718,
+        );
+        let t721 = mul_add(
+            c_upper_r_gripper_l_finger_joint,
+            t719,
+            s_upper_r_gripper_l_finger_joint * t718,
+        );
+        let t722 = s_upper_r_gripper_l_finger_joint * t713;
+        let t723 = mul_add(c_upper_r_gripper_l_finger_joint, t712, -t722);
+        let t724 = c_upper_r_gripper_l_finger_joint * t713;
+        let t725 = mul_add(s_upper_r_gripper_l_finger_joint, -t714, t724);
+        let t726 = mul_add(
+            s_upper_r_gripper_l_finger_joint,
+            -t387,
+            c_upper_r_gripper_l_finger_joint * t386,
+        );
+        let t727 = mul_add(
+            c_upper_r_gripper_l_finger_joint,
+            t387,
+            s_upper_r_gripper_l_finger_joint * t386,
+        );
+        let t728 = p.upper_r_gripper_l_finger_joint_origin_x * t720;
+        let t729 = p.upper_r_gripper_l_finger_joint_origin_y * t721;
+        let t730 = mul_add(
+            2.0,
+            t728 + t729,
+            t716 * mul_add(
+                p.upper_r_gripper_l_finger_joint_origin_x,
+                p.upper_r_gripper_l_finger_joint_origin_x,
+                t88,
+            ),
+        );
+        let t731 = ((((mul_add(
+                            p.upper_r_wrist_roll_joint_com_x,
+                            -t85,
+                            p.upper_r_wrist_roll_joint_inertia_xx,
+                        )
+                            + t384)
+                        + (mul_add(
+                                2.0,
+                                -t360,
+                                mul_add(
+                                    p.upper_r_gripper_r_parallel_root_joint_origin_x,
+                                    -t144,
+                                    mul_add(t142, t661, t141 * t659),
+                                ),
+                            )
+                                + t665))
+                    + (mul_add(
+                            2.0,
+                            -t361,
+                            mul_add(
+                                p.upper_r_gripper_l_parallel_root_joint_origin_x,
+                                -t133,
+                                mul_add(
+                                    s_upper_r_gripper_l_finger_joint,
+                                    -t670,
+                                    c_upper_r_gripper_l_finger_joint * t668,
+                                ),
+                            ),
+                        )
+                            + t674))
+                + (mul_add(
+                        2.0,
+                        -t700,
+                        mul_add(
+                            p.upper_r_gripper_r_finger_joint_origin_x,
+                            -t689,
+                            mul_add(
+                                s_upper_r_gripper_l_finger_joint,
+                                t697,
+                                c_upper_r_gripper_l_finger_joint * t695,
+                            ),
+                        ),
+                    )
+                        + t702))
+            + (mul_add(
+                    2.0,
+                    -t728,
+                    mul_add(
+                        p.upper_r_gripper_l_finger_joint_origin_x,
+                        -t717,
+                        mul_add(
+                            s_upper_r_gripper_l_finger_joint,
+                            -t725,
+                            c_upper_r_gripper_l_finger_joint * t723,
+                        ),
+                    ),
+                )
+                    + t730);
+        let t732 = (((mul_add(
+                        p.upper_r_wrist_roll_joint_com_y,
+                        -t85,
+                        p.upper_r_wrist_roll_joint_inertia_xy,
+                    )
+                        + mul_add(
+                            p.upper_r_gripper_r_parallel_root_joint_origin_y,
+                            -t357,
+                            mul_add(
+                                p.upper_r_gripper_r_parallel_root_joint_origin_x,
+                                -t657,
+                                mul_add(
+                                    p.upper_r_gripper_r_parallel_root_joint_origin_y,
+                                    -t144,
+                                    mul_add(t142, -t659, t141 * t661),
+                                ),
+                            ),
+                        ))
+                    + mul_add(
+                        p.upper_r_gripper_l_parallel_root_joint_origin_y,
+                        -t358,
+                        mul_add(
+                            p.upper_r_gripper_l_parallel_root_joint_origin_x,
+                            -t666,
+                            mul_add(
+                                p.upper_r_gripper_l_parallel_root_joint_origin_y,
+                                -t133,
+                                mul_add(
+                                    c_upper_r_gripper_l_finger_joint,
+                                    t670,
+                                    s_upper_r_gripper_l_finger_joint * t668,
+                                ),
+                            ),
+                        ),
+                    ))
+                + mul_add(
+                    p.upper_r_gripper_r_finger_joint_origin_y,
+                    -t692,
+                    mul_add(
+                        p.upper_r_gripper_r_finger_joint_origin_x,
+                        -t693,
+                        mul_add(
+                            p.upper_r_gripper_r_finger_joint_origin_y,
+                            -t689,
+                            mul_add(
+                                s_upper_r_gripper_l_finger_joint,
+                                -t695,
+                                c_upper_r_gripper_l_finger_joint * t697,
+                            ),
+                        ),
+                    ),
+                ))
+            + mul_add(
+                p.upper_r_gripper_l_finger_joint_origin_y,
+                -t720,
+                mul_add(
+                    p.upper_r_gripper_l_finger_joint_origin_x,
+                    -t721,
+                    mul_add(
+                        p.upper_r_gripper_l_finger_joint_origin_y,
+                        -t717,
+                        mul_add(
+                            c_upper_r_gripper_l_finger_joint,
+                            t725,
+                            s_upper_r_gripper_l_finger_joint * t723,
+                        ),
+                    ),
+                ),
+            );
+        let t733 = (((mul_add(
+                        p.upper_r_wrist_roll_joint_com_z,
+                        -t85,
+                        p.upper_r_wrist_roll_joint_inertia_xz,
+                    )
+                        + mul_add(p.upper_r_gripper_r_parallel_root_joint_origin_x, -t150, t662))
+                    + mul_add(p.upper_r_gripper_l_parallel_root_joint_origin_x, -t139, t671))
+                + mul_add(p.upper_r_gripper_r_finger_joint_origin_x, -t121, t698))
+            + mul_add(p.upper_r_gripper_l_finger_joint_origin_x, -t103, t726);
+        let t734 = ((((mul_add(
+                            p.upper_r_wrist_roll_joint_com_y,
+                            -t86,
+                            p.upper_r_wrist_roll_joint_inertia_yy,
+                        )
+                            + t384)
+                        + (mul_add(
+                                2.0,
+                                -t664,
+                                mul_add(
+                                    p.upper_r_gripper_r_parallel_root_joint_origin_y,
+                                    -t145,
+                                    mul_add(
+                                        t142,
+                                        -mul_add(t142, -t409, t660),
+                                        t141 * mul_add(t141, t411, -t658),
+                                    ),
+                                ),
+                            )
+                                + t665))
+                    + (mul_add(
+                            2.0,
+                            -t673,
+                            mul_add(
+                                p.upper_r_gripper_l_parallel_root_joint_origin_y,
+                                -t134,
+                                mul_add(
+                                    c_upper_r_gripper_l_finger_joint,
+                                    mul_add(c_upper_r_gripper_l_finger_joint, t405, t667),
+                                    s_upper_r_gripper_l_finger_joint * mul_add(
+                                        s_upper_r_gripper_l_finger_joint,
+                                        t402,
+                                        t669,
+                                    ),
+                                ),
+                            ),
+                        )
+                            + t674))
+                + (mul_add(
+                        2.0,
+                        -t701,
+                        mul_add(
+                            t688,
+                            -t114,
+                            mul_add(
+                                s_upper_r_gripper_l_finger_joint,
+                                -mul_add(s_upper_r_gripper_l_finger_joint, -t684, t696),
+                                c_upper_r_gripper_l_finger_joint * mul_add(
+                                    c_upper_r_gripper_l_finger_joint,
+                                    t686,
+                                    -t694,
+                                ),
+                            ),
+                        ),
+                    )
+                        + t702))
+            + (mul_add(
+                    2.0,
+                    -t729,
+                    mul_add(
+                        t716,
+                        -t88,
+                        mul_add(
+                            c_upper_r_gripper_l_finger_joint,
+                            mul_add(c_upper_r_gripper_l_finger_joint, t714, t722),
+                            s_upper_r_gripper_l_finger_joint * mul_add(
+                                s_upper_r_gripper_l_finger_joint,
+                                t712,
+                                t724,
+                            ),
+                        ),
+                    ),
+                )
+                    + t730);
+        let t735 = (((mul_add(
+                        p.upper_r_wrist_roll_joint_com_z,
+                        -t86,
+                        p.upper_r_wrist_roll_joint_inertia_yz,
+                    )
+                        + mul_add(p.upper_r_gripper_r_parallel_root_joint_origin_y, -t150, t663))
+                    + mul_add(p.upper_r_gripper_l_parallel_root_joint_origin_y, -t139, t672))
+                + mul_add(p.upper_r_gripper_r_finger_joint_origin_y, -t121, t699))
+            + mul_add(p.upper_r_gripper_l_finger_joint_origin_y, -t103, t727);
+        let t736 = ((((mul_add(
+                            p.upper_r_wrist_roll_joint_com_z,
+                            -t87,
+                            p.upper_r_wrist_roll_joint_inertia_zz,
+                        )
+                            + t384)
+                        + (t412 + t665))
+                    + (t407 + t674))
+                + (t687 + t702))
+            + (t715 + t730);
+        let t737 = (((t86 + (t145 + t657)) + (t134 + t666))
+                + mul_add(p.upper_r_gripper_r_finger_joint_origin_y, t688, t693))
+            + mul_add(p.upper_r_gripper_l_finger_joint_origin_y, t716, t721);
+        let t738 = t103 + (t121 + (t139 + (t87 + t150)));
+        let t739 = mul_add(s_upper_r_wrist_roll_joint, -t738, c_upper_r_wrist_roll_joint * t737);
+        let t740 = c_upper_r_wrist_flex_joint * t739;
+        let t741 = s_upper_r_wrist_flex_joint * t739;
+        let t742 = mul_add(c_upper_r_wrist_roll_joint, t738, s_upper_r_wrist_roll_joint * t737);
+        let t743 = mul_add(s_upper_r_wrist_roll_joint, -t733, c_upper_r_wrist_roll_joint * t732);
+        let t744 = s_upper_r_wrist_roll_joint * t735;
+        let t745 = mul_add(c_upper_r_wrist_roll_joint, t734, -t744);
+        let t746 = c_upper_r_wrist_roll_joint * t735;
+        let t747 = mul_add(s_upper_r_wrist_roll_joint, -t736, t746);
+        let t748 = mul_add(c_upper_r_wrist_roll_joint, t733, s_upper_r_wrist_roll_joint * t732);
+        let t749 = (mul_add(
+                p.upper_r_wrist_flex_joint_com_x,
+                -t72,
+                p.upper_r_wrist_flex_joint_inertia_xx,
+            )
+                + t383)
+            + t731;
+        let t750 = p.upper_r_wrist_flex_joint_inertia_xy + t743;
+        let t751 = mul_add(
+            p.upper_r_wrist_flex_joint_com_z,
+            -t72,
+            p.upper_r_wrist_flex_joint_inertia_xz,
+        )
+            + t748;
+        let t752 = (p.upper_r_wrist_flex_joint_inertia_yy + t383)
+            + mul_add(s_upper_r_wrist_roll_joint, -t747, c_upper_r_wrist_roll_joint * t745);
+        let t753 = p.upper_r_wrist_flex_joint_inertia_yz
+            + mul_add(c_upper_r_wrist_roll_joint, t747, s_upper_r_wrist_roll_joint * t745);
+        let t754 = (mul_add(
+                p.upper_r_wrist_flex_joint_com_z,
+                -t73,
+                p.upper_r_wrist_flex_joint_inertia_zz,
+            )
+                + t383)
+            + mul_add(
+                c_upper_r_wrist_roll_joint,
+                mul_add(c_upper_r_wrist_roll_joint, t736, t744),
+                s_upper_r_wrist_roll_joint * mul_add(s_upper_r_wrist_roll_joint, t734, t746),
+            );
+        let t755 = p.upper_r_wrist_flex_joint_mass
+            + (((p.upper_r_gripper_l_parallel_root_joint_mass
+                            + (p.upper_r_wrist_roll_joint_mass
+                                    + p.upper_r_gripper_r_parallel_root_joint_mass))
+                        + t688)
+                    + t716);
+        let t756 = p.upper_r_wrist_flex_joint_origin_x * t755;
+        let t757 = t72
+            + ((((t85 + (t144 + t357)) + (t133 + t358)) + (t692 + t689)) + (t720 + t717));
+        let t758 = t73 + t742;
+        let t759 = mul_add(s_upper_r_wrist_flex_joint, t758, c_upper_r_wrist_flex_joint * t757);
+        let t760 = mul_add(s_upper_r_wrist_flex_joint, -t757, c_upper_r_wrist_flex_joint * t758);
+        let t761 = s_upper_r_wrist_flex_joint * t751;
+        let t762 = mul_add(c_upper_r_wrist_flex_joint, t749, t761);
+        let t763 = mul_add(s_upper_r_wrist_flex_joint, t753, c_upper_r_wrist_flex_joint * t750);
+        let t764 = c_upper_r_wrist_flex_joint * t751;
+        let t765 = mul_add(s_upper_r_wrist_flex_joint, t754, t764);
+        let t766 = mul_add(s_upper_r_wrist_flex_joint, -t750, c_upper_r_wrist_flex_joint * t753);
+        let t767 = mul_add(
+            2.0 * p.upper_r_wrist_flex_joint_origin_x,
+            t759,
+            p.upper_r_wrist_flex_joint_origin_x * t756,
+        );
+        let t768 = (mul_add(
+                p.upper_r_forearm_roll_joint_com_x,
+                -t64,
+                p.upper_r_forearm_roll_joint_inertia_xx,
+            )
+                + t382)
+            + mul_add(s_upper_r_wrist_flex_joint, t765, c_upper_r_wrist_flex_joint * t762);
+        let t769 = mul_add(
+            p.upper_r_forearm_roll_joint_com_y,
+            -t64,
+            p.upper_r_forearm_roll_joint_inertia_xy,
+        )
+            + mul_add(p.upper_r_wrist_flex_joint_origin_x, -t739, t763);
+        let t770 = mul_add(
+            p.upper_r_forearm_roll_joint_com_z,
+            -t64,
+            p.upper_r_forearm_roll_joint_inertia_xz,
+        )
+            + mul_add(
+                p.upper_r_wrist_flex_joint_origin_x,
+                -t760,
+                mul_add(s_upper_r_wrist_flex_joint, -t762, c_upper_r_wrist_flex_joint * t765),
+            );
+        let t771 = (mul_add(
+                p.upper_r_forearm_roll_joint_com_y,
+                -t65,
+                p.upper_r_forearm_roll_joint_inertia_yy,
+            )
+                + t382)
+            + (t752 + t767);
+        let t772 = mul_add(
+            p.upper_r_forearm_roll_joint_com_z,
+            -t65,
+            p.upper_r_forearm_roll_joint_inertia_yz,
+        )
+            + t766;
+        let t773 = (mul_add(
+                p.upper_r_forearm_roll_joint_com_z,
+                -t66,
+                p.upper_r_forearm_roll_joint_inertia_zz,
+            )
+                + t382)
+            + (mul_add(
+                    s_upper_r_wrist_flex_joint,
+                    -mul_add(s_upper_r_wrist_flex_joint, -t749, t764),
+                    c_upper_r_wrist_flex_joint * mul_add(c_upper_r_wrist_flex_joint, t754, -t761),
+                )
+                    + t767);
+        let t774 = t65 + t739;
+        let t775 = t66 + t760;
+        let t776 = mul_add(
+            s_upper_r_forearm_roll_joint,
+            -t775,
+            c_upper_r_forearm_roll_joint * t774,
+        );
+        let t777 = c_upper_r_elbow_flex_joint * t776;
+        let t778 = s_upper_r_elbow_flex_joint * t776;
+        let t779 = mul_add(c_upper_r_forearm_roll_joint, t775, s_upper_r_forearm_roll_joint * t774);
+        let t780 = mul_add(
+            s_upper_r_forearm_roll_joint,
+            -t770,
+            c_upper_r_forearm_roll_joint * t769,
+        );
+        let t781 = s_upper_r_forearm_roll_joint * t772;
+        let t782 = mul_add(c_upper_r_forearm_roll_joint, t771, -t781);
+        let t783 = c_upper_r_forearm_roll_joint * t772;
+        let t784 = mul_add(s_upper_r_forearm_roll_joint, -t773, t783);
+        let t785 = mul_add(c_upper_r_forearm_roll_joint, t770, s_upper_r_forearm_roll_joint * t769);
+        let t786 = (mul_add(
+                p.upper_r_elbow_flex_joint_com_x,
+                -t59,
+                p.upper_r_elbow_flex_joint_inertia_xx,
+            )
+                + t381)
+            + t768;
+        let t787 = mul_add(
+            p.upper_r_elbow_flex_joint_com_y,
+            -t59,
+            p.upper_r_elbow_flex_joint_inertia_xy,
+        )
+            + t780;
+        let t788 = mul_add(
+            p.upper_r_elbow_flex_joint_com_z,
+            -t59,
+            p.upper_r_elbow_flex_joint_inertia_xz,
+        )
+            + t785;
+        let t789 = mul_add(
+            p.upper_r_elbow_flex_joint_com_y,
+            -t60,
+            p.upper_r_elbow_flex_joint_inertia_yy + t381,
+        )
+            + mul_add(s_upper_r_forearm_roll_joint, -t784, c_upper_r_forearm_roll_joint * t782);
+        let t790 = mul_add(
+            p.upper_r_elbow_flex_joint_com_z,
+            -t60,
+            p.upper_r_elbow_flex_joint_inertia_yz,
+        )
+            + mul_add(c_upper_r_forearm_roll_joint, t784, s_upper_r_forearm_roll_joint * t782);
+        let t791 = (mul_add(
+                p.upper_r_elbow_flex_joint_com_z,
+                -t61,
+                p.upper_r_elbow_flex_joint_inertia_zz,
+            )
+                + t381)
+            + mul_add(
+                c_upper_r_forearm_roll_joint,
+                mul_add(c_upper_r_forearm_roll_joint, t773, t781),
+                s_upper_r_forearm_roll_joint * mul_add(s_upper_r_forearm_roll_joint, t771, t783),
+            );
+        let t792 = p.upper_r_elbow_flex_joint_mass + (p.upper_r_forearm_roll_joint_mass + t755);
+        let t793 = p.upper_r_elbow_flex_joint_origin_x * t792;
+        let t794 = t59 + (t64 + (t759 + t756));
+        let t795 = t60 + t776;
+        let t796 = t61 + t779;
+        let t797 = mul_add(s_upper_r_elbow_flex_joint, t796, c_upper_r_elbow_flex_joint * t794);
+        let t798 = mul_add(s_upper_r_elbow_flex_joint, -t794, c_upper_r_elbow_flex_joint * t796);
+        let t799 = s_upper_r_elbow_flex_joint * t788;
+        let t800 = mul_add(c_upper_r_elbow_flex_joint, t786, t799);
+        let t801 = mul_add(s_upper_r_elbow_flex_joint, t790, c_upper_r_elbow_flex_joint * t787);
+        let t802 = c_upper_r_elbow_flex_joint * t788;
+        let t803 = mul_add(s_upper_r_elbow_flex_joint, t791, t802);
+        let t804 = mul_add(s_upper_r_elbow_flex_joint, -t787, c_upper_r_elbow_flex_joint * t790);
+        let t805 = mul_add(
+            2.0 * p.upper_r_elbow_flex_joint_origin_x,
+            t797,
+            p.upper_r_elbow_flex_joint_origin_x * t793,
+        );
+        let t806 = (mul_add(
+                p.upper_r_upper_arm_roll_joint_com_x,
+                -t52,
+                p.upper_r_upper_arm_roll_joint_inertia_xx,
+            )
+                + t380)
+            + mul_add(s_upper_r_elbow_flex_joint, t803, c_upper_r_elbow_flex_joint * t800);
+        let t807 = mul_add(
+            p.upper_r_upper_arm_roll_joint_com_y,
+            -t52,
+            p.upper_r_upper_arm_roll_joint_inertia_xy,
+        )
+            + mul_add(p.upper_r_elbow_flex_joint_origin_x, -t795, t801);
+        let t808 = mul_add(
+            p.upper_r_upper_arm_roll_joint_com_z,
+            -t52,
+            p.upper_r_upper_arm_roll_joint_inertia_xz,
+        )
+            + mul_add(
+                p.upper_r_elbow_flex_joint_origin_x,
+                -t798,
+                mul_add(s_upper_r_elbow_flex_joint, -t800, c_upper_r_elbow_flex_joint * t803),
+            );
+        let t809 = (mul_add(
+                p.upper_r_upper_arm_roll_joint_com_y,
+                -t53,
+                p.upper_r_upper_arm_roll_joint_inertia_yy,
+            )
+                + t380)
+            + (t789 + t805);
+        let t810 = mul_add(
+            p.upper_r_upper_arm_roll_joint_com_z,
+            -t53,
+            p.upper_r_upper_arm_roll_joint_inertia_yz,
+        )
+            + t804;
+        let t811 = (mul_add(
+                p.upper_r_upper_arm_roll_joint_com_z,
+                -t54,
+                p.upper_r_upper_arm_roll_joint_inertia_zz,
+            )
+                + t380)
+            + (mul_add(
+                    s_upper_r_elbow_flex_joint,
+                    -mul_add(s_upper_r_elbow_flex_joint, -t786, t802),
+                    c_upper_r_elbow_flex_joint * mul_add(c_upper_r_elbow_flex_joint, t791, -t799),
+                )
+                    + t805);
+        let t812 = t53 + t795;
+        let t813 = t54 + t798;
+        let t814 = mul_add(
+            s_upper_r_upper_arm_roll_joint,
+            -t813,
+            c_upper_r_upper_arm_roll_joint * t812,
+        );
+        let t815 = c_upper_r_shoulder_lift_joint * t814;
+        let t816 = s_upper_r_shoulder_lift_joint * t814;
+        let t817 = mul_add(
+            c_upper_r_upper_arm_roll_joint,
+            t813,
+            s_upper_r_upper_arm_roll_joint * t812,
+        );
+        let t818 = mul_add(
+            s_upper_r_upper_arm_roll_joint,
+            -t808,
+            c_upper_r_upper_arm_roll_joint * t807,
+        );
+        let t819 = s_upper_r_upper_arm_roll_joint * t810;
+        let t820 = mul_add(c_upper_r_upper_arm_roll_joint, t809, -t819);
+        let t821 = c_upper_r_upper_arm_roll_joint * t810;
+        let t822 = mul_add(s_upper_r_upper_arm_roll_joint, -t811, t821);
+        (
+            yaw_dot, roll_dot, pitch_dot, upper_torso_lift_joint_dot, upper_head_pan_joint_dot,
+            upper_head_tilt_joint_dot, upper_r_shoulder_pan_joint_dot,
+            upper_r_shoulder_lift_joint_dot, upper_r_upper_arm_roll_joint_dot,
+            upper_r_elbow_flex_joint_dot, upper_r_forearm_roll_joint_dot,
+            upper_r_wrist_flex_joint_dot, upper_r_wrist_roll_joint_dot,
+            upper_r_gripper_l_finger_joint_dot, upper_l_shoulder_pan_joint_dot,
+            upper_l_shoulder_lift_joint_dot, upper_l_upper_arm_roll_joint_dot,
+            upper_l_elbow_flex_joint_dot, upper_l_forearm_roll_joint_dot,
+            upper_l_wrist_flex_joint_dot, upper_l_wrist_roll_joint_dot,
+            upper_l_gripper_l_finger_joint_dot, tau_x, tau_y, tau_z, tau_yaw, tau_roll, tau_pitch,
+            tau_upper_torso_lift_joint, tau_upper_head_pan_joint, tau_upper_head_tilt_joint,
+            tau_upper_r_shoulder_pan_joint, tau_upper_r_shoulder_lift_joint,
+            tau_upper_r_upper_arm_roll_joint, tau_upper_r_elbow_flex_joint,
+            tau_upper_r_forearm_roll_joint, tau_upper_r_wrist_flex_joint,
+            tau_upper_r_wrist_roll_joint, tau_upper_r_gripper_l_finger_joint,
+            tau_upper_l_shoulder_pan_joint, tau_upper_l_shoulder_lift_joint,
+            tau_upper_l_upper_arm_roll_joint, tau_upper_l_elbow_flex_joint,
+            tau_upper_l_forearm_roll_joint, tau_upper_l_wrist_flex_joint,
+            tau_upper_l_wrist_roll_joint, tau_upper_l_gripper_l_finger_joint, s_yaw, c_yaw, s_roll,
+            c_roll, t0, t1, t2, s_pitch, c_pitch, t3, t4, t5, t6, t7, t8, w_platform_x, t9,
+            w_platform_z, t10, w_platform_y, t11, t12, t13, t14, t15, t16, t17, t18, t19, t20, t21,
+            t22, t23, t24, t25, t26, s_upper_head_pan_joint, c_upper_head_pan_joint,
+            w_upper_head_pan_joint_x, w_upper_head_pan_joint_y, w_upper_head_pan_joint_z, t27, t28,
+            t29, t30, t31, t32, s_upper_head_tilt_joint, c_upper_head_tilt_joint,
+            w_upper_head_tilt_joint_x, w_upper_head_tilt_joint_z, w_upper_head_tilt_joint_y, t33,
+            t34, t35, t36, t37, t38, s_upper_r_shoulder_pan_joint, c_upper_r_shoulder_pan_joint,
+            w_upper_r_shoulder_pan_joint_x, w_upper_r_shoulder_pan_joint_y,
+            w_upper_r_shoulder_pan_joint_z, t39, t40, t41, t42, t43, t44,
+            s_upper_r_shoulder_lift_joint, c_upper_r_shoulder_lift_joint,
+            w_upper_r_shoulder_lift_joint_x, w_upper_r_shoulder_lift_joint_z,
+            w_upper_r_shoulder_lift_joint_y, t45, t46, t47, t48, t49,
+            s_upper_r_upper_arm_roll_joint, c_upper_r_upper_arm_roll_joint,
+            w_upper_r_upper_arm_roll_joint_y, w_upper_r_upper_arm_roll_joint_z,
+            w_upper_r_upper_arm_roll_joint_x, t50, t51, t52, t53, t54, t55, t56,
+            s_upper_r_elbow_flex_joint, c_upper_r_elbow_flex_joint, w_upper_r_elbow_flex_joint_x,
+            w_upper_r_elbow_flex_joint_z, w_upper_r_elbow_flex_joint_y, t57, t58, t59, t60, t61,
+            s_upper_r_forearm_roll_joint, c_upper_r_forearm_roll_joint,
+            w_upper_r_forearm_roll_joint_y, w_upper_r_forearm_roll_joint_z,
+            w_upper_r_forearm_roll_joint_x, t62, t63, t64, t65, t66, t67, t68,
+            s_upper_r_wrist_flex_joint, c_upper_r_wrist_flex_joint, w_upper_r_wrist_flex_joint_x,
+            w_upper_r_wrist_flex_joint_z, w_upper_r_wrist_flex_joint_y, t69, t70, t71, t72, t73,
+            s_upper_r_wrist_roll_joint, c_upper_r_wrist_roll_joint, t74, t75, t76, t77, t78, t79,
+            t80, w_upper_r_wrist_roll_joint_y, w_upper_r_wrist_roll_joint_z, t81, t82,
+            w_upper_r_wrist_roll_joint_x, t83, t84, t85, t86, t87, s_upper_r_gripper_l_finger_joint,
+            c_upper_r_gripper_l_finger_joint, w_upper_r_gripper_l_finger_joint_x,
+            w_upper_r_gripper_l_finger_joint_y, w_upper_r_gripper_l_finger_joint_z, t93, t94, t97,
+            t100, t101, t102, t103, w_upper_r_gripper_l_finger_tip_joint_x,
+            w_upper_r_gripper_l_finger_tip_joint_y, w_upper_r_gripper_l_finger_tip_joint_z, t104,
+            t105, t106, t107, t108, t109, t110, t111, t112, t113,
+            w_upper_r_gripper_r_finger_joint_x, w_upper_r_gripper_r_finger_joint_y,
+            w_upper_r_gripper_r_finger_joint_z, t115, t116, t117, t118, t119, t120, t121,
+            w_upper_r_gripper_r_finger_tip_joint_x, w_upper_r_gripper_r_finger_tip_joint_y,
+            w_upper_r_gripper_r_finger_tip_joint_z, t122, t123, t124, t125, t126, t127, t128, t129,
+            t130, t131, t132, t133, t134, t135, t136, t137, t138, t139, t142, t141,
+            w_upper_r_gripper_r_parallel_root_joint_x, w_upper_r_gripper_r_parallel_root_joint_y,
+            t143, t144, t145, t146, t147, t148, t149, t150, s_upper_l_shoulder_pan_joint,
+            c_upper_l_shoulder_pan_joint, w_upper_l_shoulder_pan_joint_x,
+            w_upper_l_shoulder_pan_joint_y, w_upper_l_shoulder_pan_joint_z, t151, t152, t153, t154,
+            t155, t156, s_upper_l_shoulder_lift_joint, c_upper_l_shoulder_lift_joint,
+            w_upper_l_shoulder_lift_joint_x, w_upper_l_shoulder_lift_joint_z,
+            w_upper_l_shoulder_lift_joint_y, t157, t158, t159, t160, t161,
+            s_upper_l_upper_arm_roll_joint, c_upper_l_upper_arm_roll_joint,
+            w_upper_l_upper_arm_roll_joint_y, w_upper_l_upper_arm_roll_joint_z,
+            w_upper_l_upper_arm_roll_joint_x, t162, t163, t164, t165, t166, t167, t168,
+            s_upper_l_elbow_flex_joint, c_upper_l_elbow_flex_joint, w_upper_l_elbow_flex_joint_x,
+            w_upper_l_elbow_flex_joint_z, w_upper_l_elbow_flex_joint_y, t169, t170, t171, t172,
+            t173, s_upper_l_forearm_roll_joint, c_upper_l_forearm_roll_joint,
+            w_upper_l_forearm_roll_joint_y, w_upper_l_forearm_roll_joint_z,
+            w_upper_l_forearm_roll_joint_x, t174, t175, t176, t177, t178, t179, t180,
+            s_upper_l_wrist_flex_joint, c_upper_l_wrist_flex_joint, w_upper_l_wrist_flex_joint_x,
+            w_upper_l_wrist_flex_joint_z, w_upper_l_wrist_flex_joint_y, t181, t182, t183, t184,
+            t185, s_upper_l_wrist_roll_joint, c_upper_l_wrist_roll_joint, t186, t187, t188, t189,
+            t190, t191, t192, w_upper_l_wrist_roll_joint_y, w_upper_l_wrist_roll_joint_z, t193,
+            t194, w_upper_l_wrist_roll_joint_x, t195, t196, t197, t198, t199,
+            s_upper_l_gripper_l_finger_joint, c_upper_l_gripper_l_finger_joint,
+            w_upper_l_gripper_l_finger_joint_x, w_upper_l_gripper_l_finger_joint_y,
+            w_upper_l_gripper_l_finger_joint_z, t205, t206, t209, t212, t213, t214, t215,
+            w_upper_l_gripper_l_finger_tip_joint_x, w_upper_l_gripper_l_finger_tip_joint_y,
+            w_upper_l_gripper_l_finger_tip_joint_z, t216, t217, t218, t219, t220, t221, t222, t223,
+            t224, t225, w_upper_l_gripper_r_finger_joint_x, w_upper_l_gripper_r_finger_joint_y,
+            w_upper_l_gripper_r_finger_joint_z, t227, t228, t229, t230, t231, t232, t233,
+            w_upper_l_gripper_r_finger_tip_joint_x, w_upper_l_gripper_r_finger_tip_joint_y,
+            w_upper_l_gripper_r_finger_tip_joint_z, t234, t235, t236, t237, t238, t239, t240, t241,
+            t242, t243, t244, t245, t246, t247, t248, t249, t250, t251, t254, t253,
+            w_upper_l_gripper_r_parallel_root_joint_x, w_upper_l_gripper_r_parallel_root_joint_y,
+            t255, t256, t257, t258, t259, t260, t261, t262, t263, t264, t265, t266, t267, t268,
+            t269, t270, t271, t272, t273, t274, t275, t276, t277, t278, t279, t280, t281, t282,
+            t283, t284, t285, t286, t287, t288, t289, t290, t291, t292, t293, t294, t295, t296,
+            t297, t298, t299, t300, t301, t302, t303, t304, t305, t306, t307, t308, t309, t310,
+            t311, t312, t313, t314, t315, t316, t317, t318, t319, t320, t321, t322, t323, t324,
+            t325, t326, t327, t328, t329, t330, t331, t332, t333, t334, t335, t336, t337, t338,
+            t339, t340, t341, t342, t343, t344, t345, t346, t347, t348, t349, t350, t351, t352,
+            t355, t356, t357, t358, t359, t361, t364, t365, t366, t368, t371, t372, t374, t375,
+            t376, t377, t378, t379, t392, t400, t407, t412, t427, t435, t442, t447, t448, t453,
+            t454, t455, t462, t463, t466, t467, t472, t478, t481, t482, t483, t484, t489, t490,
+            t492, t494, t495, t501, t506, t509, t510, t511, t512, t517, t518, t519, t522, t528,
+            t529, t531, t532, t533, t534, t539, t543, t548, t549, t550, t551, t554, t557, t559,
+            t565, t566, t568, t569, t570, t571, t576, t580, t585, t587, t588, t589, t592, t595,
+            t597, t603, t604, t606, t607, t608, t609, t614, t618, t623, t625, t626, t628, t629,
+            t632, t635, t637, t640, t642, t643, t644, t645, t646, t647, t648, t649, t650, t651,
+            t652, t653, t654, t655, t656, t657, t662, t663, t664, t671, t672, t675, t676, t681,
+            t687, t690, t691, t692, t693, t698, t699, t701, t703, t704, t710, t715, t718, t719,
+            t720, t721, t726, t727, t728, t731, t737, t738, t740, t741, t742, t743, t748, t752,
+            t757, t758, t759, t760, t763, t766, t768, t774, t775, t777, t778, t779, t780, t785,
+            t789, t792, t793, t794, t796, t797, t798, t801, t804, t806, t807, t808, t809, t811,
+            t812, t813, t814, t815, t816, t817, t818, t819, t820, t821, t822,
+        )
+    };
+    let (
+        t827, t832, t834, t838, t844, t851, t854, t855, t857, t877, t880, t881, t883, t894, t898,
+        t912, t913, t914, t915, t916, t919, t921, t922, t923, t924, t925, t926, t927, t928, t929,
+        t930, t931, t932, t933, t934, t935, t936, t937, t938, t939, t940, t941, t942, t944, t945,
+        t946, t947, t948, t949, t950, t951, t952, t954, t955, t956, t957, t958, t959, t963, t965,
+        t966, t967, t968, t969, t970, t971, t976, t979, t982, t984, t985, t986, t987, t988, t989,
+        t990, t992, t997, t1000, t1003, t1005, t1006, t1007, t1008, t1009, t1010, t1011, t1016,
+        t1020, t1025, t1028, t1031, t1033, t1034, t1035, t1036, t1037, t1038, t1039, t1041, t1046,
+        t1050, t1055, t1058, t1061, t1063, t1064, t1065, t1066, t1067, t1068, t1069, t1072, t1076,
+        t1081, t1085, t1090, t1093, t1096, t1098, t1099, t1100, t1101, t1102, t1103, t1104, t1106,
+        t1110, t1113, t1118, t1122, t1127, t1130, t1133, t1135, t1136, t1137, t1138, t1139, t1140,
+        t1141, t1143, t1146, t1150, t1155, t1159, t1164, t1167, t1170, t1172, t1173, t1174, t1175,
+        t1176, t1177, t1178, t1180, t1184, t1187, t1192, t1196, t1201, t1204, t1207, t1209, t1210,
+        t1211, t1212, t1213, t1214, t1215, t1217, t1221, t1226, t1230, t1235, t1238, t1241, t1243,
+        t1244, t1245, t1246, t1247, t1248, t1249, t1251, t1254, t1258, t1263, t1267, t1272, t1275,
+        t1278, t1280, t1281, t1282, t1283, t1284, t1285, t1286, t1287, t1288, t1289, t1290, t1291,
+        t1292, t1294, t1295, t1296, t1297, t1298, t1299, t1303, t1305, t1306, t1307, t1308, t1309,
+        t1310, t1311, t1316, t1319, t1322, t1324, t1325, t1326, t1327, t1328, t1329, t1330, t1332,
+        t1337, t1340, t1343, t1345, t1346, t1347, t1348, t1349, t1350, t1351, t1356, t1360, t1365,
+        t1368, t1371, t1373, t1374, t1375, t1376, t1377, t1378, t1379, t1381, t1386, t1390, t1395,
+        t1398, t1401, t1403, t1404, t1405, t1406, t1407, t1408, t1409, t1412, t1416, t1421, t1425,
+        t1430, t1433, t1436, t1438, t1439, t1440, t1441, t1442, t1443, t1444, t1446, t1450, t1453,
+        t1458, t1462, t1467, t1470, t1473, t1475, t1476, t1477, t1478, t1479, t1480, t1481, t1483,
+        t1486, t1490, t1495, t1499, t1504, t1507, t1510, t1512, t1513, t1514, t1515, t1516, t1517,
+        t1518, t1520, t1524, t1527, t1532, t1536, t1541, t1544, t1547, t1549, t1550, t1551, t1552,
+        t1553, t1554, t1555, t1557, t1561, t1566, t1570, t1575, t1578, t1581, t1583, t1584, t1585,
+        t1586, t1587, t1588, t1589, t1591, t1594, t1598, t1603, t1607, t1612, t1615, t1618, t1620,
+        t1621, t1622, t1623, t1624, t1625, t1626, t1627, t1629, t1630, t1637, t1638, t1648, t1649,
+        t1655, t1656, t1657, t1659, t1660, t1661, t1662, t1664, t1666, t1667, t1668, t1669, t1670,
+        t1671, t1672, t1673, t1675, t1677, t1678, t1679, t1680, t1681, t1682, t1683, t1684, t1687,
+        t1692, t1693, t1694, t1695, t1696, t1697, t1698, t1699, t1702, t1703, t1704, t1705, t1706,
+        t1707, t1708, t1709, t1710, t1711, t1712, t1713, t1714, t1715, t1716, t1719, t1720, t1721,
+        t1722, t1723, t1725, t1727, t1728, t1729, t1730, t1731, t1732, t1733, t1734, t1736, t1738,
+        t1739, t1740, t1741, t1742, t1743, t1744, t1745, t1747, t1749, t1750, t1751, t1752, t1753,
+        t1754, t1755, t1756, t1759, t1764, t1765, t1766, t1767, t1768, t1769, t1770, t1771, t1774,
+        t1775, t1776, t1777, t1778, t1779, t1780, t1781, t1782, t1783, t1784, t1785, t1786, t1787,
+        t1788, t1789, t1790, t1791, t1792, t1793, t1794, t1795, t1796, t1797, t1798, t1799, t1800,
+        t1801, t1802, t1803, t1804, t1805, t1806, t1810, t1811, t1812, t1813, t1814, t1815, t1816,
+        t1817, t1818, t1819, t1820, t1821, t1822,
+    ) = {
+        // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
+        let t823 = mul_add(
+            c_upper_r_upper_arm_roll_joint,
+            t808,
+            s_upper_r_upper_arm_roll_joint * t807,
+        );
+        let t824 = (mul_add(
+                p.upper_r_shoulder_lift_joint_com_x,
+                -t47,
+                p.upper_r_shoulder_lift_joint_inertia_xx,
+            )
+                + t379)
+            + t806;
+        let t825 = mul_add(
+            p.upper_r_shoulder_lift_joint_com_y,
+            -t47,
+            p.upper_r_shoulder_lift_joint_inertia_xy,
+        )
+            + t818;
+        let t826 = mul_add(
+            p.upper_r_shoulder_lift_joint_com_z,
+            -t47,
+            p.upper_r_shoulder_lift_joint_inertia_xz,
+        )
+            + t823;
+        let t827 = mul_add(
+            p.upper_r_shoulder_lift_joint_com_y,
+            -t48,
+            p.upper_r_shoulder_lift_joint_inertia_yy + t379,
+        )
+            + mul_add(s_upper_r_upper_arm_roll_joint, -t822, c_upper_r_upper_arm_roll_joint * t820);
+        let t828 = mul_add(
+            p.upper_r_shoulder_lift_joint_com_z,
+            -t48,
+            p.upper_r_shoulder_lift_joint_inertia_yz,
+        )
+            + mul_add(c_upper_r_upper_arm_roll_joint, t822, s_upper_r_upper_arm_roll_joint * t820);
+        let t829 = (mul_add(
+                p.upper_r_shoulder_lift_joint_com_z,
+                -t49,
+                p.upper_r_shoulder_lift_joint_inertia_zz,
+            )
+                + t379)
+            + mul_add(
+                c_upper_r_upper_arm_roll_joint,
+                mul_add(c_upper_r_upper_arm_roll_joint, t811, t819),
+                s_upper_r_upper_arm_roll_joint * mul_add(
+                    s_upper_r_upper_arm_roll_joint,
+                    t809,
+                    t821,
+                ),
+            );
+        let t830 = p.upper_r_shoulder_lift_joint_mass
+            + (p.upper_r_upper_arm_roll_joint_mass + t792);
+        let t831 = p.upper_r_shoulder_lift_joint_origin_x * t830;
+        let t832 = t47 + (t52 + (t797 + t793));
+        let t833 = t48 + t814;
+        let t834 = t49 + t817;
+        let t835 = mul_add(
+            s_upper_r_shoulder_lift_joint,
+            t834,
+            c_upper_r_shoulder_lift_joint * t832,
+        );
+        let t836 = mul_add(
+            s_upper_r_shoulder_lift_joint,
+            -t832,
+            c_upper_r_shoulder_lift_joint * t834,
+        );
+        let t837 = c_upper_r_shoulder_pan_joint * t836;
+        let t838 = s_upper_r_shoulder_pan_joint * t836;
+        let t839 = s_upper_r_shoulder_lift_joint * t826;
+        let t840 = mul_add(c_upper_r_shoulder_lift_joint, t824, t839);
+        let t841 = mul_add(
+            s_upper_r_shoulder_lift_joint,
+            t828,
+            c_upper_r_shoulder_lift_joint * t825,
+        );
+        let t842 = c_upper_r_shoulder_lift_joint * t826;
+        let t843 = mul_add(s_upper_r_shoulder_lift_joint, t829, t842);
+        let t844 = mul_add(
+            s_upper_r_shoulder_lift_joint,
+            -t825,
+            c_upper_r_shoulder_lift_joint * t828,
+        );
+        let t845 = mul_add(
+            2.0 * p.upper_r_shoulder_lift_joint_origin_x,
+            t835,
+            p.upper_r_shoulder_lift_joint_origin_x * t831,
+        );
+        let t846 = (mul_add(
+                p.upper_r_shoulder_pan_joint_com_x,
+                -t41,
+                p.upper_r_shoulder_pan_joint_inertia_xx,
+            )
+                + t378)
+            + mul_add(s_upper_r_shoulder_lift_joint, t843, c_upper_r_shoulder_lift_joint * t840);
+        let t847 = mul_add(
+            p.upper_r_shoulder_pan_joint_com_y,
+            -t41,
+            p.upper_r_shoulder_pan_joint_inertia_xy,
+        )
+            + mul_add(p.upper_r_shoulder_lift_joint_origin_x, -t833, t841);
+        let t848 = mul_add(
+            p.upper_r_shoulder_pan_joint_com_z,
+            -t41,
+            p.upper_r_shoulder_pan_joint_inertia_xz,
+        )
+            + mul_add(
+                p.upper_r_shoulder_lift_joint_origin_x,
+                -t836,
+                mul_add(s_upper_r_shoulder_lift_joint, -t840, c_upper_r_shoulder_lift_joint * t843),
+            );
+        let t849 = (mul_add(
+                p.upper_r_shoulder_pan_joint_com_y,
+                -t42,
+                p.upper_r_shoulder_pan_joint_inertia_yy,
+            )
+                + t378)
+            + (t827 + t845);
+        let t850 = mul_add(
+            p.upper_r_shoulder_pan_joint_com_z,
+            -t42,
+            p.upper_r_shoulder_pan_joint_inertia_yz,
+        )
+            + t844;
+        let t851 = mul_add(
+            p.upper_r_shoulder_pan_joint_com_z,
+            -t43,
+            p.upper_r_shoulder_pan_joint_inertia_zz + t378,
+        )
+            + (mul_add(
+                    s_upper_r_shoulder_lift_joint,
+                    -mul_add(s_upper_r_shoulder_lift_joint, -t824, t842),
+                    c_upper_r_shoulder_lift_joint * mul_add(
+                        c_upper_r_shoulder_lift_joint,
+                        t829,
+                        -t839,
+                    ),
+                )
+                    + t845);
+        let t852 = p.upper_r_shoulder_pan_joint_mass + t830;
+        let t853 = p.upper_r_shoulder_pan_joint_origin_y * t852;
+        let t854 = t41 + (t835 + t831);
+        let t855 = t42 + t833;
+        let t856 = t43 + t836;
+        let t857 = mul_add(
+            s_upper_r_shoulder_pan_joint,
+            -t855,
+            c_upper_r_shoulder_pan_joint * t854,
+        );
+        let t858 = mul_add(c_upper_r_shoulder_pan_joint, t855, s_upper_r_shoulder_pan_joint * t854);
+        let t859 = s_upper_r_shoulder_pan_joint * t847;
+        let t860 = mul_add(c_upper_r_shoulder_pan_joint, t846, -t859);
+        let t861 = c_upper_r_shoulder_pan_joint * t847;
+        let t862 = mul_add(s_upper_r_shoulder_pan_joint, -t849, t861);
+        let t863 = mul_add(
+            s_upper_r_shoulder_pan_joint,
+            -t850,
+            c_upper_r_shoulder_pan_joint * t848,
+        );
+        let t864 = mul_add(c_upper_r_shoulder_pan_joint, t850, s_upper_r_shoulder_pan_joint * t848);
+        let t865 = mul_add(
+            2.0 * p.upper_r_shoulder_pan_joint_origin_y,
+            t858,
+            p.upper_r_shoulder_pan_joint_origin_y * t853,
+        );
+        let t866 = -t346;
+        let t867 = s_upper_head_tilt_joint * t375;
+        let t868 = mul_add(c_upper_head_tilt_joint, t374, t867);
+        let t869 = c_upper_head_tilt_joint * t375;
+        let t870 = mul_add(s_upper_head_tilt_joint, t377, t869);
+        let t871 = mul_add(
+            2.0 * p.upper_head_tilt_joint_origin_x,
+            t866,
+            p.upper_head_tilt_joint_origin_x * t33,
+        );
+        let t872 = (mul_add(p.upper_head_pan_joint_com_x, -t29, p.upper_head_pan_joint_inertia_xx)
+                + t372)
+            + mul_add(s_upper_head_tilt_joint, t870, c_upper_head_tilt_joint * t868);
+        let t873 = mul_add(p.upper_head_pan_joint_com_y, -t29, p.upper_head_pan_joint_inertia_xy)
+            + mul_add(p.upper_head_tilt_joint_origin_x, -t37, t356);
+        let t874 = mul_add(p.upper_head_pan_joint_com_z, -t29, p.upper_head_pan_joint_inertia_xz)
+            + mul_add(
+                p.upper_head_tilt_joint_origin_x,
+                -t347,
+                mul_add(s_upper_head_tilt_joint, -t868, c_upper_head_tilt_joint * t870),
+            );
+        let t875 = (mul_add(p.upper_head_pan_joint_com_y, -t30, p.upper_head_pan_joint_inertia_yy)
+                + t372)
+            + (t376 + t871);
+        let t876 = t355
+            + mul_add(p.upper_head_pan_joint_com_z, -t30, p.upper_head_pan_joint_inertia_yz);
+        let t877 = mul_add(
+            p.upper_head_pan_joint_com_z,
+            -t31,
+            p.upper_head_pan_joint_inertia_zz + t372,
+        )
+            + (mul_add(
+                    s_upper_head_tilt_joint,
+                    -mul_add(s_upper_head_tilt_joint, -t374, t869),
+                    c_upper_head_tilt_joint * mul_add(c_upper_head_tilt_joint, t377, -t867),
+                )
+                    + t871);
+        let t878 = p.upper_head_pan_joint_mass + p.upper_head_tilt_joint_mass;
+        let t879 = p.upper_head_pan_joint_origin_x * t878;
+        let t880 = t29 + (t33 + t866);
+        let t881 = t37 + t30;
+        let t882 = t31 + t347;
+        let t883 = mul_add(s_upper_head_pan_joint, -t881, c_upper_head_pan_joint * t880);
+        let t884 = mul_add(c_upper_head_pan_joint, t881, s_upper_head_pan_joint * t880);
+        let t885 = s_upper_head_pan_joint * t873;
+        let t886 = mul_add(c_upper_head_pan_joint, t872, -t885);
+        let t887 = c_upper_head_pan_joint * t873;
+        let t888 = mul_add(s_upper_head_pan_joint, -t875, t887);
+        let t889 = mul_add(c_upper_head_pan_joint, t876, s_upper_head_pan_joint * t874);
+        let t890 = p.upper_head_pan_joint_origin_x * t883;
+        let t891 = p.upper_head_pan_joint_origin_z * t882;
+        let t892 = mul_add(
+            2.0,
+            t890 + t891,
+            t878 * mul_add(p.upper_head_pan_joint_origin_x, p.upper_head_pan_joint_origin_x, t26),
+        );
+        let t893 = mul_add(
+            p.upper_head_pan_joint_origin_z,
+            -t883,
+            mul_add(s_upper_head_pan_joint, -t876, c_upper_head_pan_joint * t874),
+        );
+        let t894 = ((p.upper_torso_lift_joint_mass + t643) + t852) + t878;
+        let t895 = p.upper_mount_x * t894;
+        let t896 = p.upper_mount_y * t894;
+        let t897 = p.upper_torso_lift_joint_origin_x * t894;
+        let t898 = s_pitch * t894;
+        let t899 = ((t23 + t648) + t857) + (t883 + t879);
+        let t900 = ((t24 + (t649 + t644)) + (t858 + t853)) + t884;
+        let t901 = ((t25 + t647) + t856) + mul_add(p.upper_head_pan_joint_origin_z, t878, t882);
+        let t902 = p.upper_torso_lift_joint_origin_x * t899;
+        let t903 = t20 * t901;
+        let t904 = mul_add(
+            2.0,
+            t902 + t903,
+            t894 * mul_add(
+                p.upper_torso_lift_joint_origin_x,
+                p.upper_torso_lift_joint_origin_x,
+                t21,
+            ),
+        );
+        let t905 = t899 + t897;
+        let t906 = mul_add(t20, t894, t901);
+        let t907 = p.upper_mount_x * t905;
+        let t908 = p.upper_mount_y * t900;
+        let t909 = p.upper_mount_z * t906;
+        let t910 = mul_add(
+            2.0,
+            t907 + t908 + t909,
+            t894 * mul_add(
+                p.upper_mount_y,
+                p.upper_mount_y,
+                mul_add(p.upper_mount_x, p.upper_mount_x, t16),
+            ),
+        );
+        let t911 = t895;
+        let t912 = t905 + t911;
+        let t913 = t900 + t896;
+        let t914 = c_roll * t913;
+        let t915 = mul_add(p.upper_mount_z, t894, t906);
+        let t916 = p.platform_inertia_xx
+            + (mul_add(
+                    2.0,
+                    -t907,
+                    mul_add(
+                        p.upper_mount_x,
+                        -t895,
+                        mul_add(
+                            2.0,
+                            -t902,
+                            mul_add(
+                                p.upper_torso_lift_joint_origin_x,
+                                -t897,
+                                (((mul_add(
+                                                p.upper_torso_lift_joint_com_x,
+                                                -t23,
+                                                p.upper_torso_lift_joint_inertia_xx,
+                                            )
+                                                + t371)
+                                            + (mul_add(
+                                                    s_upper_l_shoulder_pan_joint,
+                                                    -t653,
+                                                    c_upper_l_shoulder_pan_joint * t651,
+                                                )
+                                                    + t656))
+                                        + (mul_add(
+                                                s_upper_r_shoulder_pan_joint,
+                                                -t862,
+                                                c_upper_r_shoulder_pan_joint * t860,
+                                            )
+                                                + t865))
+                                    + (mul_add(
+                                            2.0,
+                                            -t890,
+                                            mul_add(
+                                                p.upper_head_pan_joint_origin_x,
+                                                -t879,
+                                                mul_add(
+                                                    s_upper_head_pan_joint,
+                                                    -t888,
+                                                    c_upper_head_pan_joint * t886,
+                                                ),
+                                            ),
+                                        )
+                                            + t892),
+                            ),
+                        )
+                            + t904,
+                    ),
+                )
+                    + t910);
+        let t917 = p.platform_inertia_xy
+            + mul_add(
+                p.upper_mount_y,
+                -t905,
+                mul_add(
+                    p.upper_mount_x,
+                    -t900,
+                    mul_add(
+                        p.upper_mount_y,
+                        -t895,
+                        mul_add(
+                            p.upper_torso_lift_joint_origin_x,
+                            -t900,
+                            ((mul_add(
+                                        p.upper_torso_lift_joint_com_y,
+                                        -t23,
+                                        p.upper_torso_lift_joint_inertia_xy,
+                                    )
+                                        + mul_add(
+                                            p.upper_l_shoulder_pan_joint_origin_y,
+                                            -t648,
+                                            mul_add(
+                                                c_upper_l_shoulder_pan_joint,
+                                                t653,
+                                                s_upper_l_shoulder_pan_joint * t651,
+                                            ),
+                                        ))
+                                    + mul_add(
+                                        p.upper_r_shoulder_pan_joint_origin_y,
+                                        -t857,
+                                        mul_add(
+                                            c_upper_r_shoulder_pan_joint,
+                                            t862,
+                                            s_upper_r_shoulder_pan_joint * t860,
+                                        ),
+                                    ))
+                                + mul_add(
+                                    p.upper_head_pan_joint_origin_x,
+                                    -t884,
+                                    mul_add(
+                                        c_upper_head_pan_joint,
+                                        t888,
+                                        s_upper_head_pan_joint * t886,
+                                    ),
+                                ),
+                        ),
+                    ),
+                ),
+            );
+        let t918 = p.platform_inertia_xz
+            + mul_add(
+                p.upper_mount_z,
+                -t905,
+                mul_add(
+                    p.upper_mount_x,
+                    -t906,
+                    mul_add(
+                        p.upper_mount_z,
+                        -t895,
+                        mul_add(
+                            t20,
+                            -t899,
+                            mul_add(
+                                p.upper_torso_lift_joint_origin_x,
+                                -t901,
+                                mul_add(
+                                    t20,
+                                    -t897,
+                                    ((mul_add(
+                                                p.upper_torso_lift_joint_com_z,
+                                                -t23,
+                                                p.upper_torso_lift_joint_inertia_xz,
+                                            )
+                                                + t654)
+                                            + t863)
+                                        + mul_add(
+                                            p.upper_head_pan_joint_origin_x,
+                                            -t882,
+                                            mul_add(-p.upper_head_pan_joint_origin_z, t879, t893),
+                                        ),
+                                ),
+                            ),
+                        ),
+                    ),
+                ),
+            );
+        let t919 = p.platform_inertia_yy
+            + (mul_add(
+                    2.0,
+                    -t908,
+                    mul_add(
+                        p.upper_mount_y,
+                        -t896,
+                        (((mul_add(
+                                        p.upper_torso_lift_joint_com_y,
+                                        -t24,
+                                        p.upper_torso_lift_joint_inertia_yy + t371,
+                                    )
+                                        + mul_add(
+                                            c_upper_l_shoulder_pan_joint,
+                                            mul_add(c_upper_l_shoulder_pan_joint, t640, t650),
+                                            s_upper_l_shoulder_pan_joint * mul_add(
+                                                s_upper_l_shoulder_pan_joint,
+                                                t637,
+                                                t652,
+                                            ),
+                                        ))
+                                    + mul_add(
+                                        c_upper_r_shoulder_pan_joint,
+                                        mul_add(c_upper_r_shoulder_pan_joint, t849, t859),
+                                        s_upper_r_shoulder_pan_joint * mul_add(
+                                            s_upper_r_shoulder_pan_joint,
+                                            t846,
+                                            t861,
+                                        ),
+                                    ))
+                                + (mul_add(
+                                        c_upper_head_pan_joint,
+                                        mul_add(c_upper_head_pan_joint, t875, t885),
+                                        s_upper_head_pan_joint * mul_add(
+                                            s_upper_head_pan_joint,
+                                            t872,
+                                            t887,
+                                        ),
+                                    )
+                                        + t892))
+                            + t904,
+                    ),
+                )
+                    + t910);
+        let t920 = p.platform_inertia_yz
+            + mul_add(
+                p.upper_mount_z,
+                -t900,
+                mul_add(
+                    p.upper_mount_y,
+                    -t906,
+                    mul_add(
+                        p.upper_mount_z,
+                        -t896,
+                        mul_add(
+                            t20,
+                            -t900,
+                            ((mul_add(
+                                        p.upper_torso_lift_joint_com_z,
+                                        -t24,
+                                        p.upper_torso_lift_joint_inertia_yz,
+                                    )
+                                        + mul_add(
+                                            p.upper_l_shoulder_pan_joint_origin_y,
+                                            -t647,
+                                            t655,
+                                        ))
+                                    + mul_add(p.upper_r_shoulder_pan_joint_origin_y, -t856, t864))
+                                + mul_add(p.upper_head_pan_joint_origin_z, -t884, t889),
+                        ),
+                    ),
+                ),
+            );
+        let t921 = p.platform_inertia_zz
+            + (mul_add(
+                    2.0,
+                    -t909,
+                    mul_add(
+                        t894,
+                        -t16,
+                        mul_add(
+                            2.0,
+                            -t903,
+                            mul_add(
+                                t894,
+                                -t21,
+                                ((mul_add(
+                                            p.upper_torso_lift_joint_com_z,
+                                            -t25,
+                                            p.upper_torso_lift_joint_inertia_zz + t371,
+                                        )
+                                            + (t642 + t656))
+                                        + (t851 + t865))
+                                    + (mul_add(2.0, -t891, mul_add(t878, -t26, t877)) + t892),
+                            ),
+                        )
+                            + t904,
+                    ),
+                )
+                    + t910);
+        let t922 = p.platform_mass + t894;
+        let t923 = mul_add(s_pitch, t915, c_pitch * t912);
+        let t924 = mul_add(s_pitch, -t912, c_pitch * t915);
+        let t925 = s_pitch * t918;
+        let t926 = mul_add(c_pitch, t916, t925);
+        let t927 = mul_add(s_pitch, t920, c_pitch * t917);
+        let t928 = c_pitch * t918;
+        let t929 = mul_add(s_pitch, t921, t928);
+        let t930 = mul_add(s_pitch, -t917, c_pitch * t920);
+        let t931 = mul_add(s_roll, -t924, t914);
+        let t932 = mul_add(s_roll, t919, c_roll * t930);
+        let t933 = mul_add(c_roll, -t924, -s_roll * t913);
+        let t934 = -t923;
+        let t935 = s_roll * t934;
+        let t936 = -t911 - t905;
+        let t937 = t894 * t4;
+        let t938 = -t884;
+        let t939 = mul_add(p.upper_mount_z, -t883, mul_add(t20, -t883, t893));
+        let t940 = mul_add(
+            p.upper_mount_z,
+            t938,
+            mul_add(t20, t938, mul_add(p.upper_head_pan_joint_origin_z, t938, t889)),
+        );
+        let t941 = mul_add(p.upper_torso_lift_joint_origin_x, t883, t877 + t890)
+            + mul_add(p.upper_mount_y, -t938, p.upper_mount_x * t883);
+        let t942 = mul_add(t938, t8, c_roll * t883);
+        let t943 = mul_add(-p.upper_head_tilt_joint_origin_x, t346, t376);
+        let t944 = mul_add(
+            -t20,
+            t348,
+            mul_add(
+                -p.upper_head_pan_joint_origin_z,
+                t348,
+                mul_add(s_upper_head_pan_joint, -t943, c_upper_head_pan_joint * t356),
+            ),
+        )
+            + mul_add(p.upper_mount_z, -t348, p.upper_mount_y * t346);
+        let t945 = ((mul_add(c_upper_head_pan_joint, t943, s_upper_head_pan_joint * t356)
+                    + mul_add(
+                        p.upper_head_pan_joint_origin_x,
+                        -t346,
+                        p.upper_head_pan_joint_origin_z * t349,
+                    ))
+                + mul_add(p.upper_torso_lift_joint_origin_x, -t346, t20 * t349))
+            + mul_add(p.upper_mount_x, -t346, p.upper_mount_z * t349);
+        let t946 = mul_add(
+            p.upper_torso_lift_joint_origin_x,
+            t348,
+            mul_add(p.upper_head_pan_joint_origin_x, t348, t355),
+        )
+            + mul_add(p.upper_mount_y, -t349, p.upper_mount_x * t348);
+        let t947 = -t858;
+        let t948 = mul_add(p.upper_mount_z, -t857, mul_add(t20, -t857, t863));
+        let t949 = mul_add(p.upper_mount_z, t947, mul_add(t20, t947, t864));
+        let t950 = mul_add(
+            p.upper_torso_lift_joint_origin_x,
+            t857,
+            mul_add(p.upper_r_shoulder_pan_joint_origin_y, -t947, t851),
+        )
+            + mul_add(p.upper_mount_y, -t947, p.upper_mount_x * t857);
+        let t951 = mul_add(t947, t8, c_roll * t857);
+        let t952 = -t835;
+        let t953 = mul_add(p.upper_r_shoulder_lift_joint_origin_x, -t952, t827);
+        let t954 = mul_add(
+            t20,
+            -t838,
+            mul_add(
+                p.upper_r_shoulder_pan_joint_origin_y,
+                t952,
+                mul_add(s_upper_r_shoulder_pan_joint, -t953, c_upper_r_shoulder_pan_joint * t841),
+            ),
+        )
+            + mul_add(p.upper_mount_z, -t838, p.upper_mount_y * t952);
+        let t955 = (mul_add(c_upper_r_shoulder_pan_joint, t953, s_upper_r_shoulder_pan_joint * t841)
+                + mul_add(p.upper_torso_lift_joint_origin_x, -t952, t20 * t837))
+            + mul_add(p.upper_mount_x, -t952, p.upper_mount_z * t837);
+        let t956 = mul_add(
+            p.upper_torso_lift_joint_origin_x,
+            t838,
+            mul_add(p.upper_r_shoulder_pan_joint_origin_y, -t837, t844),
+        )
+            + mul_add(p.upper_mount_y, -t837, p.upper_mount_x * t838);
+        let t957 = mul_add(s_pitch, t952, c_pitch * t837);
+        let t958 = mul_add(s_pitch, -t837, c_pitch * t952);
+        let t959 = mul_add(s_roll, -t958, c_roll * t838);
+        let t960 = -t817;
+        let t961 = mul_add(
+            s_upper_r_shoulder_lift_joint,
+            t823,
+            c_upper_r_shoulder_lift_joint * t806,
+        );
+        let t962 = mul_add(p.upper_r_shoulder_lift_joint_origin_x, -t815, t818);
+        let t963 = mul_add(
+            p.upper_r_shoulder_lift_joint_origin_x,
+            t960,
+            mul_add(s_upper_r_shoulder_lift_joint, -t806, c_upper_r_shoulder_lift_joint * t823),
+        );
+        let t964 = mul_add(
+            s_upper_r_shoulder_pan_joint,
+            -t960,
+            c_upper_r_shoulder_pan_joint * t816,
+        );
+        let t965 = mul_add(c_upper_r_shoulder_pan_joint, t960, s_upper_r_shoulder_pan_joint * t816);
+        let t966 = mul_add(
+            t20,
+            -t965,
+            mul_add(
+                p.upper_r_shoulder_pan_joint_origin_y,
+                t815,
+                mul_add(s_upper_r_shoulder_pan_joint, -t962, c_upper_r_shoulder_pan_joint * t961),
+            ),
+        )
+            + mul_add(p.upper_mount_z, -t965, p.upper_mount_y * t815);
+        let t967 = (mul_add(c_upper_r_shoulder_pan_joint, t962, s_upper_r_shoulder_pan_joint * t961)
+                + mul_add(p.upper_torso_lift_joint_origin_x, -t815, t20 * t964))
+            + mul_add(p.upper_mount_x, -t815, p.upper_mount_z * t964);
+        let t968 = mul_add(
+            p.upper_torso_lift_joint_origin_x,
+            t965,
+            mul_add(p.upper_r_shoulder_pan_joint_origin_y, -t964, t963),
+        )
+            + mul_add(p.upper_mount_y, -t964, p.upper_mount_x * t965);
+        let t969 = mul_add(s_pitch, t815, c_pitch * t964);
+        let t970 = mul_add(s_pitch, -t964, c_pitch * t815);
+        let t971 = mul_add(s_roll, -t970, c_roll * t965);
+        let t972 = -t797;
+        let t973 = s_upper_r_upper_arm_roll_joint * t972;
+        let t974 = c_upper_r_upper_arm_roll_joint * t972;
+        let t975 = mul_add(p.upper_r_elbow_flex_joint_origin_x, -t972, t789);
+        let t976 = mul_add(
+            s_upper_r_upper_arm_roll_joint,
+            -t804,
+            c_upper_r_upper_arm_roll_joint * t975,
+        );
+        let t977 = mul_add(
+            c_upper_r_upper_arm_roll_joint,
+            t804,
+            s_upper_r_upper_arm_roll_joint * t975,
+        );
+        let t978 = mul_add(
+            s_upper_r_shoulder_lift_joint,
+            t974,
+            c_upper_r_shoulder_lift_joint * t798,
+        );
+        let t979 = mul_add(
+            s_upper_r_shoulder_lift_joint,
+            -t798,
+            c_upper_r_shoulder_lift_joint * t974,
+        );
+        let t980 = mul_add(
+            s_upper_r_shoulder_lift_joint,
+            t977,
+            c_upper_r_shoulder_lift_joint * t801,
+        );
+        let t981 = mul_add(p.upper_r_shoulder_lift_joint_origin_x, -t979, t976);
+        let t982 = mul_add(
+            p.upper_r_shoulder_lift_joint_origin_x,
+            -t973,
+            mul_add(s_upper_r_shoulder_lift_joint, -t801, c_upper_r_shoulder_lift_joint * t977),
+        );
+        let t983 = mul_add(s_upper_r_shoulder_pan_joint, t973, c_upper_r_shoulder_pan_joint * t978);
+        let t984 = mul_add(
+            c_upper_r_shoulder_pan_joint,
+            -t973,
+            s_upper_r_shoulder_pan_joint * t978,
+        );
+        let t985 = mul_add(
+            t20,
+            -t984,
+            mul_add(
+                p.upper_r_shoulder_pan_joint_origin_y,
+                t979,
+                mul_add(s_upper_r_shoulder_pan_joint, -t981, c_upper_r_shoulder_pan_joint * t980),
+            ),
+        )
+            + mul_add(p.upper_mount_z, -t984, p.upper_mount_y * t979);
+        let t986 = (mul_add(c_upper_r_shoulder_pan_joint, t981, s_upper_r_shoulder_pan_joint * t980)
+                + mul_add(p.upper_torso_lift_joint_origin_x, -t979, t20 * t983))
+            + mul_add(p.upper_mount_x, -t979, p.upper_mount_z * t983);
+        let t987 = mul_add(
+            p.upper_torso_lift_joint_origin_x,
+            t984,
+            mul_add(p.upper_r_shoulder_pan_joint_origin_y, -t983, t982),
+        )
+            + mul_add(p.upper_mount_y, -t983, p.upper_mount_x * t984);
+        let t988 = mul_add(s_pitch, t979, c_pitch * t983);
+        let t989 = mul_add(s_pitch, -t983, c_pitch * t979);
+        let t990 = mul_add(s_roll, -t989, c_roll * t984);
+        let t991 = -t779;
+        let t992 = mul_add(s_upper_r_elbow_flex_joint, t785, c_upper_r_elbow_flex_joint * t768);
+        let t993 = mul_add(p.upper_r_elbow_flex_joint_origin_x, -t777, t780);
+        let t994 = mul_add(
+            p.upper_r_elbow_flex_joint_origin_x,
+            t991,
+            mul_add(s_upper_r_elbow_flex_joint, -t768, c_upper_r_elbow_flex_joint * t785),
+        );
+        let t995 = mul_add(
+            s_upper_r_upper_arm_roll_joint,
+            -t777,
+            c_upper_r_upper_arm_roll_joint * t991,
+        );
+        let t996 = mul_add(
+            c_upper_r_upper_arm_roll_joint,
+            t777,
+            s_upper_r_upper_arm_roll_joint * t991,
+        );
+        let t997 = mul_add(
+            s_upper_r_upper_arm_roll_joint,
+            -t994,
+            c_upper_r_upper_arm_roll_joint * t993,
+        );
+        let t998 = mul_add(
+            c_upper_r_upper_arm_roll_joint,
+            t994,
+            s_upper_r_upper_arm_roll_joint * t993,
+        );
+        let t999 = mul_add(
+            s_upper_r_shoulder_lift_joint,
+            t996,
+            c_upper_r_shoulder_lift_joint * t778,
+        );
+        let t1000 = mul_add(
+            s_upper_r_shoulder_lift_joint,
+            -t778,
+            c_upper_r_shoulder_lift_joint * t996,
+        );
+        let t1001 = mul_add(
+            s_upper_r_shoulder_lift_joint,
+            t998,
+            c_upper_r_shoulder_lift_joint * t992,
+        );
+        let t1002 = mul_add(p.upper_r_shoulder_lift_joint_origin_x, -t1000, t997);
+        let t1003 = mul_add(
+            p.upper_r_shoulder_lift_joint_origin_x,
+            t995,
+            mul_add(s_upper_r_shoulder_lift_joint, -t992, c_upper_r_shoulder_lift_joint * t998),
+        );
+        let t1004 = mul_add(
+            s_upper_r_shoulder_pan_joint,
+            -t995,
+            c_upper_r_shoulder_pan_joint * t999,
+        );
+        let t1005 = mul_add(
+            c_upper_r_shoulder_pan_joint,
+            t995,
+            s_upper_r_shoulder_pan_joint * t999,
+        );
+        let t1006 = mul_add(
+            t20,
+            -t1005,
+            mul_add(
+                p.upper_r_shoulder_pan_joint_origin_y,
+                t1000,
+                mul_add(s_upper_r_shoulder_pan_joint, -t1002, c_upper_r_shoulder_pan_joint * t1001),
+            ),
+        )
+            + mul_add(p.upper_mount_z, -t1005, p.upper_mount_y * t1000);
+        let t1007 = (mul_add(
+                c_upper_r_shoulder_pan_joint,
+                t1002,
+                s_upper_r_shoulder_pan_joint * t1001,
+            )
+                + mul_add(p.upper_torso_lift_joint_origin_x, -t1000, t20 * t1004))
+            + mul_add(p.upper_mount_x, -t1000, p.upper_mount_z * t1004);
+        let t1008 = mul_add(
+            p.upper_torso_lift_joint_origin_x,
+            t1005,
+            mul_add(p.upper_r_shoulder_pan_joint_origin_y, -t1004, t1003),
+        )
+            + mul_add(p.upper_mount_y, -t1004, p.upper_mount_x * t1005);
+        let t1009 = mul_add(s_pitch, t1000, c_pitch * t1004);
+        let t1010 = mul_add(s_pitch, -t1004, c_pitch * t1000);
+        let t1011 = mul_add(s_roll, -t1010, c_roll * t1005);
+        let t1012 = -t759;
+        let t1013 = s_upper_r_forearm_roll_joint * t1012;
+        let t1014 = c_upper_r_forearm_roll_joint * t1012;
+        let t1015 = mul_add(p.upper_r_wrist_flex_joint_origin_x, -t1012, t752);
+        let t1016 = mul_add(
+            s_upper_r_forearm_roll_joint,
+            -t766,
+            c_upper_r_forearm_roll_joint * t1015,
+        );
+        let t1017 = mul_add(
+            c_upper_r_forearm_roll_joint,
+            t766,
+            s_upper_r_forearm_roll_joint * t1015,
+        );
+        let t1018 = mul_add(s_upper_r_elbow_flex_joint, t1014, c_upper_r_elbow_flex_joint * t760);
+        let t1019 = mul_add(s_upper_r_elbow_flex_joint, -t760, c_upper_r_elbow_flex_joint * t1014);
+        let t1020 = mul_add(s_upper_r_elbow_flex_joint, t1017, c_upper_r_elbow_flex_joint * t763);
+        let t1021 = mul_add(p.upper_r_elbow_flex_joint_origin_x, -t1019, t1016);
+        let t1022 = mul_add(
+            p.upper_r_elbow_flex_joint_origin_x,
+            -t1013,
+            mul_add(s_upper_r_elbow_flex_joint, -t763, c_upper_r_elbow_flex_joint * t1017),
+        );
+        let t1023 = mul_add(
+            s_upper_r_upper_arm_roll_joint,
+            -t1019,
+            -c_upper_r_upper_arm_roll_joint * t1013,
+        );
+        let t1024 = mul_add(
+            s_upper_r_upper_arm_roll_joint,
+            -t1013,
+            c_upper_r_upper_arm_roll_joint * t1019,
+        );
+        let t1025 = mul_add(
+            s_upper_r_upper_arm_roll_joint,
+            -t1022,
+            c_upper_r_upper_arm_roll_joint * t1021,
+        );
+        let t1026 = mul_add(
+            c_upper_r_upper_arm_roll_joint,
+            t1022,
+            s_upper_r_upper_arm_roll_joint * t1021,
+        );
+        let t1027 = mul_add(
+            s_upper_r_shoulder_lift_joint,
+            t1024,
+            c_upper_r_shoulder_lift_joint * t1018,
+        );
+        let t1028 = mul_add(
+            s_upper_r_shoulder_lift_joint,
+            -t1018,
+            c_upper_r_shoulder_lift_joint * t1024,
+        );
+        let t1029 = mul_add(
+            s_upper_r_shoulder_lift_joint,
+            t1026,
+            c_upper_r_shoulder_lift_joint * t1020,
+        );
+        let t1030 = mul_add(p.upper_r_shoulder_lift_joint_origin_x, -t1028, t1025);
+        let t1031 = mul_add(
+            p.upper_r_shoulder_lift_joint_origin_x,
+            t1023,
+            mul_add(s_upper_r_shoulder_lift_joint, -t1020, c_upper_r_shoulder_lift_joint * t1026),
+        );
+        let t1032 = mul_add(
+            s_upper_r_shoulder_pan_joint,
+            -t1023,
+            c_upper_r_shoulder_pan_joint * t1027,
+        );
+        let t1033 = mul_add(
+            c_upper_r_shoulder_pan_joint,
+            t1023,
+            s_upper_r_shoulder_pan_joint * t1027,
+        );
+        let t1034 = mul_add(
+            t20,
+            -t1033,
+            mul_add(
+                p.upper_r_shoulder_pan_joint_origin_y,
+                t1028,
+                mul_add(s_upper_r_shoulder_pan_joint, -t1030, c_upper_r_shoulder_pan_joint * t1029),
+            ),
+        )
+            + mul_add(p.upper_mount_z, -t1033, p.upper_mount_y * t1028);
+        let t1035 = (mul_add(
+                c_upper_r_shoulder_pan_joint,
+                t1030,
+                s_upper_r_shoulder_pan_joint * t1029,
+            )
+                + mul_add(p.upper_torso_lift_joint_origin_x, -t1028, t20 * t1032))
+            + mul_add(p.upper_mount_x, -t1028, p.upper_mount_z * t1032);
+        let t1036 = mul_add(
+            p.upper_torso_lift_joint_origin_x,
+            t1033,
+            mul_add(p.upper_r_shoulder_pan_joint_origin_y, -t1032, t1031),
+        )
+            + mul_add(p.upper_mount_y, -t1032, p.upper_mount_x * t1033);
+        let t1037 = mul_add(s_pitch, t1028, c_pitch * t1032);
+        let t1038 = mul_add(s_pitch, -t1032, c_pitch * t1028);
+        let t1039 = mul_add(s_roll, -t1038, c_roll * t1033);
+        let t1040 = -t742;
+        let t1041 = mul_add(s_upper_r_wrist_flex_joint, t748, c_upper_r_wrist_flex_joint * t731);
+        let t1042 = mul_add(p.upper_r_wrist_flex_joint_origin_x, -t740, t743);
+        let t1043 = mul_add(
+            p.upper_r_wrist_flex_joint_origin_x,
+            t1040,
+            mul_add(s_upper_r_wrist_flex_joint, -t731, c_upper_r_wrist_flex_joint * t748),
+        );
+        let t1044 = mul_add(
+            s_upper_r_forearm_roll_joint,
+            -t740,
+            c_upper_r_forearm_roll_joint * t1040,
+        );
+        let t1045 = mul_add(
+            c_upper_r_forearm_roll_joint,
+            t740,
+            s_upper_r_forearm_roll_joint * t1040,
+        );
+        let t1046 = mul_add(
+            s_upper_r_forearm_roll_joint,
+            -t1043,
+            c_upper_r_forearm_roll_joint * t1042,
+        );
+        let t1047 = mul_add(
+            c_upper_r_forearm_roll_joint,
+            t1043,
+            s_upper_r_forearm_roll_joint * t1042,
+        );
+        let t1048 = mul_add(s_upper_r_elbow_flex_joint, t1045, c_upper_r_elbow_flex_joint * t741);
+        let t1049 = mul_add(s_upper_r_elbow_flex_joint, -t741, c_upper_r_elbow_flex_joint * t1045);
+        let t1050 = mul_add(s_upper_r_elbow_flex_joint, t1047, c_upper_r_elbow_flex_joint * t1041);
+        let t1051 = mul_add(p.upper_r_elbow_flex_joint_origin_x, -t1049, t1046);
+        let t1052 = mul_add(
+            p.upper_r_elbow_flex_joint_origin_x,
+            t1044,
+            mul_add(s_upper_r_elbow_flex_joint, -t1041, c_upper_r_elbow_flex_joint * t1047),
+        );
+        let t1053 = mul_add(
+            s_upper_r_upper_arm_roll_joint,
+            -t1049,
+            c_upper_r_upper_arm_roll_joint * t1044,
+        );
+        let t1054 = mul_add(
+            c_upper_r_upper_arm_roll_joint,
+            t1049,
+            s_upper_r_upper_arm_roll_joint * t1044,
+        );
+        let t1055 = mul_add(
+            s_upper_r_upper_arm_roll_joint,
+            -t1052,
+            c_upper_r_upper_arm_roll_joint * t1051,
+        );
+        let t1056 = mul_add(
+            c_upper_r_upper_arm_roll_joint,
+            t1052,
+            s_upper_r_upper_arm_roll_joint * t1051,
+        );
+        let t1057 = mul_add(
+            s_upper_r_shoulder_lift_joint,
+            t1054,
+            c_upper_r_shoulder_lift_joint * t1048,
+        );
+        let t1058 = mul_add(
+            s_upper_r_shoulder_lift_joint,
+            -t1048,
+            c_upper_r_shoulder_lift_joint * t1054,
+        );
+        let t1059 = mul_add(
+            s_upper_r_shoulder_lift_joint,
+            t1056,
+            c_upper_r_shoulder_lift_joint * t1050,
+        );
+        let t1060 = mul_add(p.upper_r_shoulder_lift_joint_origin_x, -t1058, t1055);
+        let t1061 = mul_add(
+            p.upper_r_shoulder_lift_joint_origin_x,
+            t1053,
+            mul_add(s_upper_r_shoulder_lift_joint, -t1050, c_upper_r_shoulder_lift_joint * t1056),
+        );
+        let t1062 = mul_add(
+            s_upper_r_shoulder_pan_joint,
+            -t1053,
+            c_upper_r_shoulder_pan_joint * t1057,
+        );
+        let t1063 = mul_add(
+            c_upper_r_shoulder_pan_joint,
+            t1053,
+            s_upper_r_shoulder_pan_joint * t1057,
+        );
+        let t1064 = mul_add(
+            t20,
+            -t1063,
+            mul_add(
+                p.upper_r_shoulder_pan_joint_origin_y,
+                t1058,
+                mul_add(s_upper_r_shoulder_pan_joint, -t1060, c_upper_r_shoulder_pan_joint * t1059),
+            ),
+        )
+            + mul_add(p.upper_mount_z, -t1063, p.upper_mount_y * t1058);
+        let t1065 = (mul_add(
+                c_upper_r_shoulder_pan_joint,
+                t1060,
+                s_upper_r_shoulder_pan_joint * t1059,
+            )
+                + mul_add(p.upper_torso_lift_joint_origin_x, -t1058, t20 * t1062))
+            + mul_add(p.upper_mount_x, -t1058, p.upper_mount_z * t1062);
+        let t1066 = mul_add(
+            p.upper_torso_lift_joint_origin_x,
+            t1063,
+            mul_add(p.upper_r_shoulder_pan_joint_origin_y, -t1062, t1061),
+        )
+            + mul_add(p.upper_mount_y, -t1062, p.upper_mount_x * t1063);
+        let t1067 = mul_add(s_pitch, t1058, c_pitch * t1062);
+        let t1068 = mul_add(s_pitch, -t1062, c_pitch * t1058);
+        let t1069 = mul_add(s_roll, -t1068, c_roll * t1063);
+        let t1070 = -t721;
+        let t1071 = t715 + mul_add(p.upper_r_gripper_l_finger_joint_origin_y, -t1070, t728);
+        let t1072 = mul_add(s_upper_r_wrist_roll_joint, -t1071, c_upper_r_wrist_roll_joint * t727);
+        let t1073 = mul_add(c_upper_r_wrist_roll_joint, t1071, s_upper_r_wrist_roll_joint * t727);
+        let t1074 = mul_add(t720, t80, c_upper_r_wrist_flex_joint * t1070);
+        let t1075 = mul_add(s_upper_r_wrist_flex_joint, -t1070, t720 * t79);
+        let t1076 = mul_add(s_upper_r_wrist_flex_joint, t1073, c_upper_r_wrist_flex_joint * t726);
+        let t1077 = mul_add(p.upper_r_wrist_flex_joint_origin_x, -t1075, t1072);
+        let t1078 = mul_add(
+            t720,
+            t76,
+            mul_add(s_upper_r_wrist_flex_joint, -t726, c_upper_r_wrist_flex_joint * t1073),
+        );
+        let t1079 = mul_add(s_upper_r_forearm_roll_joint, -t1075, t720 * t74);
+        let t1080 = mul_add(c_upper_r_forearm_roll_joint, t1075, t720 * t75);
+        let t1081 = mul_add(
+            s_upper_r_forearm_roll_joint,
+            -t1078,
+            c_upper_r_forearm_roll_joint * t1077,
+        );
+        let t1082 = mul_add(
+            c_upper_r_forearm_roll_joint,
+            t1078,
+            s_upper_r_forearm_roll_joint * t1077,
+        );
+        let t1083 = mul_add(s_upper_r_elbow_flex_joint, t1080, c_upper_r_elbow_flex_joint * t1074);
+        let t1084 = mul_add(s_upper_r_elbow_flex_joint, -t1074, c_upper_r_elbow_flex_joint * t1080);
+        let t1085 = mul_add(s_upper_r_elbow_flex_joint, t1082, c_upper_r_elbow_flex_joint * t1076);
+        let t1086 = mul_add(p.upper_r_elbow_flex_joint_origin_x, -t1084, t1081);
+        let t1087 = mul_add(
+            p.upper_r_elbow_flex_joint_origin_x,
+            t1079,
+            mul_add(s_upper_r_elbow_flex_joint, -t1076, c_upper_r_elbow_flex_joint * t1082),
+        );
+        let t1088 = mul_add(
+            s_upper_r_upper_arm_roll_joint,
+            -t1084,
+            c_upper_r_upper_arm_roll_joint * t1079,
+        );
+        let t1089 = mul_add(
+            c_upper_r_upper_arm_roll_joint,
+            t1084,
+            s_upper_r_upper_arm_roll_joint * t1079,
+        );
+        let t1090 = mul_add(
+            s_upper_r_upper_arm_roll_joint,
+            -t1087,
+            c_upper_r_upper_arm_roll_joint * t1086,
+        );
+        let t1091 = mul_add(
+            c_upper_r_upper_arm_roll_joint,
+            t1087,
+            s_upper_r_upper_arm_roll_joint * t1086,
+        );
+        let t1092 = mul_add(
+            s_upper_r_shoulder_lift_joint,
+            t1089,
+            c_upper_r_shoulder_lift_joint * t1083,
+        );
+        let t1093 = mul_add(
+            s_upper_r_shoulder_lift_joint,
+            -t1083,
+            c_upper_r_shoulder_lift_joint * t1089,
+        );
+        let t1094 = mul_add(
+            s_upper_r_shoulder_lift_joint,
+            t1091,
+            c_upper_r_shoulder_lift_joint * t1085,
+        );
+        let t1095 = mul_add(p.upper_r_shoulder_lift_joint_origin_x, -t1093, t1090);
+        let t1096 = mul_add(
+            p.upper_r_shoulder_lift_joint_origin_x,
+            t1088,
+            mul_add(s_upper_r_shoulder_lift_joint, -t1085, c_upper_r_shoulder_lift_joint * t1091),
+        );
+        let t1097 = mul_add(
+            s_upper_r_shoulder_pan_joint,
+            -t1088,
+            c_upper_r_shoulder_pan_joint * t1092,
+        );
+        let t1098 = mul_add(
+            c_upper_r_shoulder_pan_joint,
+            t1088,
+            s_upper_r_shoulder_pan_joint * t1092,
+        );
+        let t1099 = mul_add(
+            t20,
+            -t1098,
+            mul_add(
+                p.upper_r_shoulder_pan_joint_origin_y,
+                t1093,
+                mul_add(s_upper_r_shoulder_pan_joint, -t1095, c_upper_r_shoulder_pan_joint * t1094),
+            ),
+        )
+            + mul_add(p.upper_mount_z, -t1098, p.upper_mount_y * t1093);
+        let t1100 = (mul_add(
+                c_upper_r_shoulder_pan_joint,
+                t1095,
+                s_upper_r_shoulder_pan_joint * t1094,
+            )
+                + mul_add(p.upper_torso_lift_joint_origin_x, -t1093, t20 * t1097))
+            + mul_add(p.upper_mount_x, -t1093, p.upper_mount_z * t1097);
+        let t1101 = mul_add(
+            p.upper_torso_lift_joint_origin_x,
+            t1098,
+            mul_add(p.upper_r_shoulder_pan_joint_origin_y, -t1097, t1096),
+        )
+            + mul_add(p.upper_mount_y, -t1097, p.upper_mount_x * t1098);
+        let t1102 = mul_add(s_pitch, t1093, c_pitch * t1097);
+        let t1103 = mul_add(s_pitch, -t1097, c_pitch * t1093);
+        let t1104 = mul_add(s_roll, -t1103, c_roll * t1098);
+        let t1105 = -t703;
+        let t1106 = -t392 + mul_add(p.upper_r_gripper_l_finger_tip_joint_origin_x, t1105, -t710);
+        let t1107 = mul_add(
+            s_upper_r_gripper_l_finger_joint,
+            -t1105,
+            c_upper_r_gripper_l_finger_joint * t704,
+        );
+        let t1108 = mul_add(
+            c_upper_r_gripper_l_finger_joint,
+            t1105,
+            s_upper_r_gripper_l_finger_joint * t704,
+        );
+        let t1109 = t1106
+            + mul_add(
+                p.upper_r_gripper_l_finger_joint_origin_y,
+                -t1107,
+                p.upper_r_gripper_l_finger_joint_origin_x * t1108,
+            );
+        let t1110 = s_upper_r_wrist_roll_joint * t1109;
+        let t1111 = mul_add(t1108, t80, c_upper_r_wrist_flex_joint * t1107);
+        let t1112 = mul_add(s_upper_r_wrist_flex_joint, -t1107, t1108 * t79);
+        let t1113 = t1109 * t78;
+        let t1114 = mul_add(p.upper_r_wrist_flex_joint_origin_x, -t1112, -t1110);
+        let t1115 = mul_add(t1108, t76, t1109 * t77);
+        let t1116 = mul_add(s_upper_r_forearm_roll_joint, -t1112, t1108 * t74);
+        let t1117 = mul_add(c_upper_r_forearm_roll_joint, t1112, t1108 * t75);
+        let t1118 = mul_add(
+            s_upper_r_forearm_roll_joint,
+            -t1115,
+            c_upper_r_forearm_roll_joint * t1114,
+        );
+        let t1119 = mul_add(
+            c_upper_r_forearm_roll_joint,
+            t1115,
+            s_upper_r_forearm_roll_joint * t1114,
+        );
+        let t1120 = mul_add(s_upper_r_elbow_flex_joint, t1117, c_upper_r_elbow_flex_joint * t1111);
+        let t1121 = mul_add(s_upper_r_elbow_flex_joint, -t1111, c_upper_r_elbow_flex_joint * t1117);
+        let t1122 = mul_add(s_upper_r_elbow_flex_joint, t1119, c_upper_r_elbow_flex_joint * t1113);
+        let t1123 = mul_add(p.upper_r_elbow_flex_joint_origin_x, -t1121, t1118);
+        let t1124 = mul_add(
+            p.upper_r_elbow_flex_joint_origin_x,
+            t1116,
+            mul_add(s_upper_r_elbow_flex_joint, -t1113, c_upper_r_elbow_flex_joint * t1119),
+        );
+        let t1125 = mul_add(
+            s_upper_r_upper_arm_roll_joint,
+            -t1121,
+            c_upper_r_upper_arm_roll_joint * t1116,
+        );
+        let t1126 = mul_add(
+            c_upper_r_upper_arm_roll_joint,
+            t1121,
+            s_upper_r_upper_arm_roll_joint * t1116,
+        );
+        let t1127 = mul_add(
+            s_upper_r_upper_arm_roll_joint,
+            -t1124,
+            c_upper_r_upper_arm_roll_joint * t1123,
+        );
+        let t1128 = mul_add(
+            c_upper_r_upper_arm_roll_joint,
+            t1124,
+            s_upper_r_upper_arm_roll_joint * t1123,
+        );
+        let t1129 = mul_add(
+            s_upper_r_shoulder_lift_joint,
+            t1126,
+            c_upper_r_shoulder_lift_joint * t1120,
+        );
+        let t1130 = mul_add(
+            s_upper_r_shoulder_lift_joint,
+            -t1120,
+            c_upper_r_shoulder_lift_joint * t1126,
+        );
+        let t1131 = mul_add(
+            s_upper_r_shoulder_lift_joint,
+            t1128,
+            c_upper_r_shoulder_lift_joint * t1122,
+        );
+        let t1132 = mul_add(p.upper_r_shoulder_lift_joint_origin_x, -t1130, t1127);
+        let t1133 = mul_add(
+            p.upper_r_shoulder_lift_joint_origin_x,
+            t1125,
+            mul_add(s_upper_r_shoulder_lift_joint, -t1122, c_upper_r_shoulder_lift_joint * t1128),
+        );
+        let t1134 = mul_add(
+            s_upper_r_shoulder_pan_joint,
+            -t1125,
+            c_upper_r_shoulder_pan_joint * t1129,
+        );
+        let t1135 = mul_add(
+            c_upper_r_shoulder_pan_joint,
+            t1125,
+            s_upper_r_shoulder_pan_joint * t1129,
+        );
+        let t1136 = mul_add(
+            t20,
+            -t1135,
+            mul_add(
+                p.upper_r_shoulder_pan_joint_origin_y,
+                t1130,
+                mul_add(s_upper_r_shoulder_pan_joint, -t1132, c_upper_r_shoulder_pan_joint * t1131),
+            ),
+        )
+            + mul_add(p.upper_mount_z, -t1135, p.upper_mount_y * t1130);
+        let t1137 = (mul_add(
+                c_upper_r_shoulder_pan_joint,
+                t1132,
+                s_upper_r_shoulder_pan_joint * t1131,
+            )
+                + mul_add(p.upper_torso_lift_joint_origin_x, -t1130, t20 * t1134))
+            + mul_add(p.upper_mount_x, -t1130, p.upper_mount_z * t1134);
+        let t1138 = mul_add(
+            p.upper_torso_lift_joint_origin_x,
+            t1135,
+            mul_add(p.upper_r_shoulder_pan_joint_origin_y, -t1134, t1133),
+        )
+            + mul_add(p.upper_mount_y, -t1134, p.upper_mount_x * t1135);
+        let t1139 = mul_add(s_pitch, t1130, c_pitch * t1134);
+        let t1140 = mul_add(s_pitch, -t1134, c_pitch * t1130);
+        let t1141 = mul_add(s_roll, -t1140, c_roll * t1135);
+        let t1142 = -t692;
+        let t1143 = -t698;
+        let t1144 = -t699;
+        let t1145 = -t687 + mul_add(p.upper_r_gripper_r_finger_joint_origin_x, t1142, -t701);
+        let t1146 = mul_add(s_upper_r_wrist_roll_joint, -t1145, c_upper_r_wrist_roll_joint * t1144);
+        let t1147 = mul_add(c_upper_r_wrist_roll_joint, t1145, s_upper_r_wrist_roll_joint * t1144);
+        let t1148 = mul_add(t1142, t80, c_upper_r_wrist_flex_joint * t693);
+        let t1149 = mul_add(s_upper_r_wrist_flex_joint, -t693, t1142 * t79);
+        let t1150 = mul_add(s_upper_r_wrist_flex_joint, t1147, c_upper_r_wrist_flex_joint * t1143);
+        let t1151 = mul_add(p.upper_r_wrist_flex_joint_origin_x, -t1149, t1146);
+        let t1152 = mul_add(
+            t1142,
+            t76,
+            mul_add(s_upper_r_wrist_flex_joint, -t1143, c_upper_r_wrist_flex_joint * t1147),
+        );
+        let t1153 = mul_add(s_upper_r_forearm_roll_joint, -t1149, t1142 * t74);
+        let t1154 = mul_add(c_upper_r_forearm_roll_joint, t1149, t1142 * t75);
+        let t1155 = mul_add(
+            s_upper_r_forearm_roll_joint,
+            -t1152,
+            c_upper_r_forearm_roll_joint * t1151,
+        );
+        let t1156 = mul_add(
+            c_upper_r_forearm_roll_joint,
+            t1152,
+            s_upper_r_forearm_roll_joint * t1151,
+        );
+        let t1157 = mul_add(s_upper_r_elbow_flex_joint, t1154, c_upper_r_elbow_flex_joint * t1148);
+        let t1158 = mul_add(s_upper_r_elbow_flex_joint, -t1148, c_upper_r_elbow_flex_joint * t1154);
+        let t1159 = mul_add(s_upper_r_elbow_flex_joint, t1156, c_upper_r_elbow_flex_joint * t1150);
+        let t1160 = mul_add(p.upper_r_elbow_flex_joint_origin_x, -t1158, t1155);
+        let t1161 = mul_add(
+            p.upper_r_elbow_flex_joint_origin_x,
+            t1153,
+            mul_add(s_upper_r_elbow_flex_joint, -t1150, c_upper_r_elbow_flex_joint * t1156),
+        );
+        let t1162 = mul_add(
+            s_upper_r_upper_arm_roll_joint,
+            -t1158,
+            c_upper_r_upper_arm_roll_joint * t1153,
+        );
+        let t1163 = mul_add(
+            c_upper_r_upper_arm_roll_joint,
+            t1158,
+            s_upper_r_upper_arm_roll_joint * t1153,
+        );
+        let t1164 = mul_add(
+            s_upper_r_upper_arm_roll_joint,
+            -t1161,
+            c_upper_r_upper_arm_roll_joint * t1160,
+        );
+        let t1165 = mul_add(
+            c_upper_r_upper_arm_roll_joint,
+            t1161,
+            s_upper_r_upper_arm_roll_joint * t1160,
+        );
+        let t1166 = mul_add(
+            s_upper_r_shoulder_lift_joint,
+            t1163,
+            c_upper_r_shoulder_lift_joint * t1157,
+        );
+        let t1167 = mul_add(
+            s_upper_r_shoulder_lift_joint,
+            -t1157,
+            c_upper_r_shoulder_lift_joint * t1163,
+        );
+        let t1168 = mul_add(
+            s_upper_r_shoulder_lift_joint,
+            t1165,
+            c_upper_r_shoulder_lift_joint * t1159,
+        );
+        let t1169 = mul_add(p.upper_r_shoulder_lift_joint_origin_x, -t1167, t1164);
+        let t1170 = mul_add(
+            p.upper_r_shoulder_lift_joint_origin_x,
+            t1162,
+            mul_add(s_upper_r_shoulder_lift_joint, -t1159, c_upper_r_shoulder_lift_joint * t1165),
+        );
+        let t1171 = mul_add(
+            s_upper_r_shoulder_pan_joint,
+            -t1162,
+            c_upper_r_shoulder_pan_joint * t1166,
+        );
+        let t1172 = mul_add(
+            c_upper_r_shoulder_pan_joint,
+            t1162,
+            s_upper_r_shoulder_pan_joint * t1166,
+        );
+        let t1173 = mul_add(
+            t20,
+            -t1172,
+            mul_add(
+                p.upper_r_shoulder_pan_joint_origin_y,
+                t1167,
+                mul_add(s_upper_r_shoulder_pan_joint, -t1169, c_upper_r_shoulder_pan_joint * t1168),
+            ),
+        )
+            + mul_add(p.upper_mount_z, -t1172, p.upper_mount_y * t1167);
+        let t1174 = (mul_add(
+                c_upper_r_shoulder_pan_joint,
+                t1169,
+                s_upper_r_shoulder_pan_joint * t1168,
+            )
+                + mul_add(p.upper_torso_lift_joint_origin_x, -t1167, t20 * t1171))
+            + mul_add(p.upper_mount_x, -t1167, p.upper_mount_z * t1171);
+        let t1175 = mul_add(
+            p.upper_torso_lift_joint_origin_x,
+            t1172,
+            mul_add(p.upper_r_shoulder_pan_joint_origin_y, -t1171, t1170),
+        )
+            + mul_add(p.upper_mount_y, -t1171, p.upper_mount_x * t1172);
+        let t1176 = mul_add(s_pitch, t1167, c_pitch * t1171);
+        let t1177 = mul_add(s_pitch, -t1171, c_pitch * t1167);
+        let t1178 = mul_add(s_roll, -t1177, c_roll * t1172);
+        let t1179 = -t676;
+        let t1180 = t400 + mul_add(p.upper_r_gripper_r_finger_tip_joint_origin_y, -t1179, t681);
+        let t1181 = mul_add(
+            s_upper_r_gripper_l_finger_joint,
+            t675,
+            c_upper_r_gripper_l_finger_joint * t1179,
+        );
+        let t1182 = mul_add(
+            s_upper_r_gripper_l_finger_joint,
+            -t1179,
+            c_upper_r_gripper_l_finger_joint * t675,
+        );
+        let t1183 = t1180
+            + mul_add(
+                p.upper_r_gripper_r_finger_joint_origin_y,
+                -t1181,
+                p.upper_r_gripper_r_finger_joint_origin_x * t1182,
+            );
+        let t1184 = s_upper_r_wrist_roll_joint * t1183;
+        let t1185 = mul_add(t1182, t80, c_upper_r_wrist_flex_joint * t1181);
+        let t1186 = mul_add(s_upper_r_wrist_flex_joint, -t1181, t1182 * t79);
+        let t1187 = t1183 * t78;
+        let t1188 = mul_add(p.upper_r_wrist_flex_joint_origin_x, -t1186, -t1184);
+        let t1189 = mul_add(t1182, t76, t1183 * t77);
+        let t1190 = mul_add(s_upper_r_forearm_roll_joint, -t1186, t1182 * t74);
+        let t1191 = mul_add(c_upper_r_forearm_roll_joint, t1186, t1182 * t75);
+        let t1192 = mul_add(
+            s_upper_r_forearm_roll_joint,
+            -t1189,
+            c_upper_r_forearm_roll_joint * t1188,
+        );
+        let t1193 = mul_add(
+            c_upper_r_forearm_roll_joint,
+            t1189,
+            s_upper_r_forearm_roll_joint * t1188,
+        );
+        let t1194 = mul_add(s_upper_r_elbow_flex_joint, t1191, c_upper_r_elbow_flex_joint * t1185);
+        let t1195 = mul_add(s_upper_r_elbow_flex_joint, -t1185, c_upper_r_elbow_flex_joint * t1191);
+        let t1196 = mul_add(s_upper_r_elbow_flex_joint, t1193, c_upper_r_elbow_flex_joint * t1187);
+        let t1197 = mul_add(p.upper_r_elbow_flex_joint_origin_x, -t1195, t1192);
+        let t1198 = mul_add(
+            p.upper_r_elbow_flex_joint_origin_x,
+            t1190,
+            mul_add(s_upper_r_elbow_flex_joint, -t1187, c_upper_r_elbow_flex_joint * t1193),
+        );
+        let t1199 = mul_add(
+            s_upper_r_upper_arm_roll_joint,
+            -t1195,
+            c_upper_r_upper_arm_roll_joint * t1190,
+        );
+        let t1200 = mul_add(
+            c_upper_r_upper_arm_roll_joint,
+            t1195,
+            s_upper_r_upper_arm_roll_joint * t1190,
+        );
+        let t1201 = mul_add(
+            s_upper_r_upper_arm_roll_joint,
+            -t1198,
+            c_upper_r_upper_arm_roll_joint * t1197,
+        );
+        let t1202 = mul_add(
+            c_upper_r_upper_arm_roll_joint,
+            t1198,
+            s_upper_r_upper_arm_roll_joint * t1197,
+        );
+        let t1203 = mul_add(
+            s_upper_r_shoulder_lift_joint,
+            t1200,
+            c_upper_r_shoulder_lift_joint * t1194,
+        );
+        let t1204 = mul_add(
+            s_upper_r_shoulder_lift_joint,
+            -t1194,
+            c_upper_r_shoulder_lift_joint * t1200,
+        );
+        let t1205 = mul_add(
+            s_upper_r_shoulder_lift_joint,
+            t1202,
+            c_upper_r_shoulder_lift_joint * t1196,
+        );
+        let t1206 = mul_add(p.upper_r_shoulder_lift_joint_origin_x, -t1204, t1201);
+        let t1207 = mul_add(
+            p.upper_r_shoulder_lift_joint_origin_x,
+            t1199,
+            mul_add(s_upper_r_shoulder_lift_joint, -t1196, c_upper_r_shoulder_lift_joint * t1202),
+        );
+        let t1208 = mul_add(
+            s_upper_r_shoulder_pan_joint,
+            -t1199,
+            c_upper_r_shoulder_pan_joint * t1203,
+        );
+        let t1209 = mul_add(
+            c_upper_r_shoulder_pan_joint,
+            t1199,
+            s_upper_r_shoulder_pan_joint * t1203,
+        );
+        let t1210 = mul_add(
+            t20,
+            -t1209,
+            mul_add(
+                p.upper_r_shoulder_pan_joint_origin_y,
+                t1204,
+                mul_add(s_upper_r_shoulder_pan_joint, -t1206, c_upper_r_shoulder_pan_joint * t1205),
+            ),
+        )
+            + mul_add(p.upper_mount_z, -t1209, p.upper_mount_y * t1204);
+        let t1211 = (mul_add(
+                c_upper_r_shoulder_pan_joint,
+                t1206,
+                s_upper_r_shoulder_pan_joint * t1205,
+            )
+                + mul_add(p.upper_torso_lift_joint_origin_x, -t1204, t20 * t1208))
+            + mul_add(p.upper_mount_x, -t1204, p.upper_mount_z * t1208);
+        let t1212 = mul_add(
+            p.upper_torso_lift_joint_origin_x,
+            t1209,
+            mul_add(p.upper_r_shoulder_pan_joint_origin_y, -t1208, t1207),
+        )
+            + mul_add(p.upper_mount_y, -t1208, p.upper_mount_x * t1209);
+        let t1213 = mul_add(s_pitch, t1204, c_pitch * t1208);
+        let t1214 = mul_add(s_pitch, -t1208, c_pitch * t1204);
+        let t1215 = mul_add(s_roll, -t1214, c_roll * t1209);
+        let t1216 = t407 + mul_add(p.upper_r_gripper_l_parallel_root_joint_origin_y, -t359, t361);
+        let t1217 = mul_add(s_upper_r_wrist_roll_joint, -t1216, c_upper_r_wrist_roll_joint * t672);
+        let t1218 = mul_add(c_upper_r_wrist_roll_joint, t1216, s_upper_r_wrist_roll_joint * t672);
+        let t1219 = mul_add(t358, t80, c_upper_r_wrist_flex_joint * t359);
+        let t1220 = mul_add(s_upper_r_wrist_flex_joint, -t359, t358 * t79);
+        let t1221 = mul_add(s_upper_r_wrist_flex_joint, t1218, c_upper_r_wrist_flex_joint * t671);
+        let t1222 = mul_add(p.upper_r_wrist_flex_joint_origin_x, -t1220, t1217);
+        let t1223 = mul_add(
+            t358,
+            t76,
+            mul_add(s_upper_r_wrist_flex_joint, -t671, c_upper_r_wrist_flex_joint * t1218),
+        );
+        let t1224 = mul_add(s_upper_r_forearm_roll_joint, -t1220, t358 * t74);
+        let t1225 = mul_add(c_upper_r_forearm_roll_joint, t1220, t358 * t75);
+        let t1226 = mul_add(
+            s_upper_r_forearm_roll_joint,
+            -t1223,
+            c_upper_r_forearm_roll_joint * t1222,
+        );
+        let t1227 = mul_add(
+            c_upper_r_forearm_roll_joint,
+            t1223,
+            s_upper_r_forearm_roll_joint * t1222,
+        );
+        let t1228 = mul_add(s_upper_r_elbow_flex_joint, t1225, c_upper_r_elbow_flex_joint * t1219);
+        let t1229 = mul_add(s_upper_r_elbow_flex_joint, -t1219, c_upper_r_elbow_flex_joint * t1225);
+        let t1230 = mul_add(s_upper_r_elbow_flex_joint, t1227, c_upper_r_elbow_flex_joint * t1221);
+        let t1231 = mul_add(p.upper_r_elbow_flex_joint_origin_x, -t1229, t1226);
+        let t1232 = mul_add(
+            p.upper_r_elbow_flex_joint_origin_x,
+            t1224,
+            mul_add(s_upper_r_elbow_flex_joint, -t1221, c_upper_r_elbow_flex_joint * t1227),
+        );
+        let t1233 = mul_add(
+            s_upper_r_upper_arm_roll_joint,
+            -t1229,
+            c_upper_r_upper_arm_roll_joint * t1224,
+        );
+        let t1234 = mul_add(
+            c_upper_r_upper_arm_roll_joint,
+            t1229,
+            s_upper_r_upper_arm_roll_joint * t1224,
+        );
+        let t1235 = mul_add(
+            s_upper_r_upper_arm_roll_joint,
+            -t1232,
+            c_upper_r_upper_arm_roll_joint * t1231,
+        );
+        let t1236 = mul_add(
+            c_upper_r_upper_arm_roll_joint,
+            t1232,
+            s_upper_r_upper_arm_roll_joint * t1231,
+        );
+        let t1237 = mul_add(
+            s_upper_r_shoulder_lift_joint,
+            t1234,
+            c_upper_r_shoulder_lift_joint * t1228,
+        );
+        let t1238 = mul_add(
+            s_upper_r_shoulder_lift_joint,
+            -t1228,
+            c_upper_r_shoulder_lift_joint * t1234,
+        );
+        let t1239 = mul_add(
+            s_upper_r_shoulder_lift_joint,
+            t1236,
+            c_upper_r_shoulder_lift_joint * t1230,
+        );
+        let t1240 = mul_add(p.upper_r_shoulder_lift_joint_origin_x, -t1238, t1235);
+        let t1241 = mul_add(
+            p.upper_r_shoulder_lift_joint_origin_x,
+            t1233,
+            mul_add(s_upper_r_shoulder_lift_joint, -t1230, c_upper_r_shoulder_lift_joint * t1236),
+        );
+        let t1242 = mul_add(
+            s_upper_r_shoulder_pan_joint,
+            -t1233,
+            c_upper_r_shoulder_pan_joint * t1237,
+        );
+        let t1243 = mul_add(
+            c_upper_r_shoulder_pan_joint,
+            t1233,
+            s_upper_r_shoulder_pan_joint * t1237,
+        );
+        let t1244 = mul_add(
+            t20,
+            -t1243,
+            mul_add(
+                p.upper_r_shoulder_pan_joint_origin_y,
+                t1238,
+                mul_add(s_upper_r_shoulder_pan_joint, -t1240, c_upper_r_shoulder_pan_joint * t1239),
+            ),
+        )
+            + mul_add(p.upper_mount_z, -t1243, p.upper_mount_y * t1238);
+        let t1245 = (mul_add(
+                c_upper_r_shoulder_pan_joint,
+                t1240,
+                s_upper_r_shoulder_pan_joint * t1239,
+            )
+                + mul_add(p.upper_torso_lift_joint_origin_x, -t1238, t20 * t1242))
+            + mul_add(p.upper_mount_x, -t1238, p.upper_mount_z * t1242);
+        let t1246 = mul_add(
+            p.upper_torso_lift_joint_origin_x,
+            t1243,
+            mul_add(p.upper_r_shoulder_pan_joint_origin_y, -t1242, t1241),
+        )
+            + mul_add(p.upper_mount_y, -t1242, p.upper_mount_x * t1243);
+        let t1247 = mul_add(s_pitch, t1238, c_pitch * t1242);
+        let t1248 = mul_add(s_pitch, -t1242, c_pitch * t1238);
+        let t1249 = mul_add(s_roll, -t1248, c_roll * t1243);
+        let t1250 = -t357;
+        let t1251 = -t662;
+        let t1252 = -t663;
+        let t1253 = -t412 + mul_add(p.upper_r_gripper_r_parallel_root_joint_origin_x, t1250, -t664);
+        let t1254 = mul_add(s_upper_r_wrist_roll_joint, -t1253, c_upper_r_wrist_roll_joint * t1252);
+        let t1255 = mul_add(c_upper_r_wrist_roll_joint, t1253, s_upper_r_wrist_roll_joint * t1252);
+        let t1256 = mul_add(t1250, t80, c_upper_r_wrist_flex_joint * t657);
+        let t1257 = mul_add(s_upper_r_wrist_flex_joint, -t657, t1250 * t79);
+        let t1258 = mul_add(s_upper_r_wrist_flex_joint, t1255, c_upper_r_wrist_flex_joint * t1251);
+        let t1259 = mul_add(p.upper_r_wrist_flex_joint_origin_x, -t1257, t1254);
+        let t1260 = mul_add(
+            t1250,
+            t76,
+            mul_add(s_upper_r_wrist_flex_joint, -t1251, c_upper_r_wrist_flex_joint * t1255),
+        );
+        let t1261 = mul_add(s_upper_r_forearm_roll_joint, -t1257, t1250 * t74);
+        let t1262 = mul_add(c_upper_r_forearm_roll_joint, t1257, t1250 * t75);
+        let t1263 = mul_add(
+            s_upper_r_forearm_roll_joint,
+            -t1260,
+            c_upper_r_forearm_roll_joint * t1259,
+        );
+        let t1264 = mul_add(
+            c_upper_r_forearm_roll_joint,
+            t1260,
+            s_upper_r_forearm_roll_joint * t1259,
+        );
+        let t1265 = mul_add(s_upper_r_elbow_flex_joint, t1262, c_upper_r_elbow_flex_joint * t1256);
+        let t1266 = mul_add(s_upper_r_elbow_flex_joint, -t1256, c_upper_r_elbow_flex_joint * t1262);
+        let t1267 = mul_add(s_upper_r_elbow_flex_joint, t1264, c_upper_r_elbow_flex_joint * t1258);
+        let t1268 = mul_add(p.upper_r_elbow_flex_joint_origin_x, -t1266, t1263);
+        let t1269 = mul_add(
+            p.upper_r_elbow_flex_joint_origin_x,
+            t1261,
+            mul_add(s_upper_r_elbow_flex_joint, -t1258, c_upper_r_elbow_flex_joint * t1264),
+        );
+        let t1270 = mul_add(
+            s_upper_r_upper_arm_roll_joint,
+            -t1266,
+            c_upper_r_upper_arm_roll_joint * t1261,
+        );
+        let t1271 = mul_add(
+            c_upper_r_upper_arm_roll_joint,
+            t1266,
+            s_upper_r_upper_arm_roll_joint * t1261,
+        );
+        let t1272 = mul_add(
+            s_upper_r_upper_arm_roll_joint,
+            -t1269,
+            c_upper_r_upper_arm_roll_joint * t1268,
+        );
+        let t1273 = mul_add(
+            c_upper_r_upper_arm_roll_joint,
+            t1269,
+            s_upper_r_upper_arm_roll_joint * t1268,
+        );
+        let t1274 = mul_add(
+            s_upper_r_shoulder_lift_joint,
+            t1271,
+            c_upper_r_shoulder_lift_joint * t1265,
+        );
+        let t1275 = mul_add(
+            s_upper_r_shoulder_lift_joint,
+            -t1265,
+            c_upper_r_shoulder_lift_joint * t1271,
+        );
+        let t1276 = mul_add(
+            s_upper_r_shoulder_lift_joint,
+            t1273,
+            c_upper_r_shoulder_lift_joint * t1267,
+        );
+        let t1277 = mul_add(p.upper_r_shoulder_lift_joint_origin_x, -t1275, t1272);
+        let t1278 = mul_add(
+            p.upper_r_shoulder_lift_joint_origin_x,
+            t1270,
+            mul_add(s_upper_r_shoulder_lift_joint, -t1267, c_upper_r_shoulder_lift_joint * t1273),
+        );
+        let t1279 = mul_add(
+            s_upper_r_shoulder_pan_joint,
+            -t1270,
+            c_upper_r_shoulder_pan_joint * t1274,
+        );
+        let t1280 = mul_add(
+            c_upper_r_shoulder_pan_joint,
+            t1270,
+            s_upper_r_shoulder_pan_joint * t1274,
+        );
+        let t1281 = mul_add(
+            t20,
+            -t1280,
+            mul_add(
+                p.upper_r_shoulder_pan_joint_origin_y,
+                t1275,
+                mul_add(s_upper_r_shoulder_pan_joint, -t1277, c_upper_r_shoulder_pan_joint * t1276),
+            ),
+        )
+            + mul_add(p.upper_mount_z, -t1280, p.upper_mount_y * t1275);
+        let t1282 = (mul_add(
+                c_upper_r_shoulder_pan_joint,
+                t1277,
+                s_upper_r_shoulder_pan_joint * t1276,
+            )
+                + mul_add(p.upper_torso_lift_joint_origin_x, -t1275, t20 * t1279))
+            + mul_add(p.upper_mount_x, -t1275, p.upper_mount_z * t1279);
+        let t1283 = mul_add(
+            p.upper_torso_lift_joint_origin_x,
+            t1280,
+            mul_add(p.upper_r_shoulder_pan_joint_origin_y, -t1279, t1278),
+        )
+            + mul_add(p.upper_mount_y, -t1279, p.upper_mount_x * t1280);
+        let t1284 = mul_add(s_pitch, t1275, c_pitch * t1279);
+        let t1285 = mul_add(s_pitch, -t1279, c_pitch * t1275);
+        let t1286 = mul_add(s_roll, -t1285, c_roll * t1280);
+        let t1287 = -t649;
+        let t1288 = mul_add(p.upper_mount_z, -t648, mul_add(t20, -t648, t654));
+        let t1289 = mul_add(p.upper_mount_z, t1287, mul_add(t20, t1287, t655));
+        let t1290 = mul_add(
+            p.upper_torso_lift_joint_origin_x,
+            t648,
+            mul_add(p.upper_l_shoulder_pan_joint_origin_y, -t1287, t642),
+        )
+            + mul_add(p.upper_mount_y, -t1287, p.upper_mount_x * t648);
+        let t1291 = mul_add(t1287, t8, c_roll * t648);
+        let t1292 = -t626;
+        let t1293 = mul_add(p.upper_l_shoulder_lift_joint_origin_x, -t1292, t618);
+        let t1294 = mul_add(
+            t20,
+            -t629,
+            mul_add(
+                p.upper_l_shoulder_pan_joint_origin_y,
+                t1292,
+                mul_add(s_upper_l_shoulder_pan_joint, -t1293, c_upper_l_shoulder_pan_joint * t632),
+            ),
+        )
+            + mul_add(p.upper_mount_z, -t629, p.upper_mount_y * t1292);
+        let t1295 = (mul_add(
+                c_upper_l_shoulder_pan_joint,
+                t1293,
+                s_upper_l_shoulder_pan_joint * t632,
+            )
+                + mul_add(p.upper_torso_lift_joint_origin_x, -t1292, t20 * t628))
+            + mul_add(p.upper_mount_x, -t1292, p.upper_mount_z * t628);
+        let t1296 = mul_add(
+            p.upper_torso_lift_joint_origin_x,
+            t629,
+            mul_add(p.upper_l_shoulder_pan_joint_origin_y, -t628, t635),
+        )
+            + mul_add(p.upper_mount_y, -t628, p.upper_mount_x * t629);
+        let t1297 = mul_add(s_pitch, t1292, c_pitch * t628);
+        let t1298 = mul_add(s_pitch, -t628, c_pitch * t1292);
+        let t1299 = mul_add(s_roll, -t1298, c_roll * t629);
+        let t1300 = -t608;
+        let t1301 = mul_add(
+            s_upper_l_shoulder_lift_joint,
+            t614,
+            c_upper_l_shoulder_lift_joint * t597,
+        );
+        let t1302 = mul_add(p.upper_l_shoulder_lift_joint_origin_x, -t606, t609);
+        let t1303 = mul_add(
+            p.upper_l_shoulder_lift_joint_origin_x,
+            t1300,
+            mul_add(s_upper_l_shoulder_lift_joint, -t597, c_upper_l_shoulder_lift_joint * t614),
+        );
+        let t1304 = mul_add(
+            s_upper_l_shoulder_pan_joint,
+            -t1300,
+            c_upper_l_shoulder_pan_joint * t607,
+        );
+        let t1305 = mul_add(
+            c_upper_l_shoulder_pan_joint,
+            t1300,
+            s_upper_l_shoulder_pan_joint * t607,
+        );
+        let t1306 = mul_add(
+            t20,
+            -t1305,
+            mul_add(
+                p.upper_l_shoulder_pan_joint_origin_y,
+                t606,
+                mul_add(s_upper_l_shoulder_pan_joint, -t1302, c_upper_l_shoulder_pan_joint * t1301),
+            ),
+        )
+            + mul_add(p.upper_mount_z, -t1305, p.upper_mount_y * t606);
+        let t1307 = (mul_add(
+                c_upper_l_shoulder_pan_joint,
+                t1302,
+                s_upper_l_shoulder_pan_joint * t1301,
+            )
+                + mul_add(p.upper_torso_lift_joint_origin_x, -t606, t20 * t1304))
+            + mul_add(p.upper_mount_x, -t606, p.upper_mount_z * t1304);
+        let t1308 = mul_add(
+            p.upper_torso_lift_joint_origin_x,
+            t1305,
+            mul_add(p.upper_l_shoulder_pan_joint_origin_y, -t1304, t1303),
+        )
+            + mul_add(p.upper_mount_y, -t1304, p.upper_mount_x * t1305);
+        let t1309 = mul_add(s_pitch, t606, c_pitch * t1304);
+        let t1310 = mul_add(s_pitch, -t1304, c_pitch * t606);
+        let t1311 = mul_add(s_roll, -t1310, c_roll * t1305);
+        let t1312 = -t588;
+        let t1313 = s_upper_l_upper_arm_roll_joint * t1312;
+        let t1314 = c_upper_l_upper_arm_roll_joint * t1312;
+        let t1315 = mul_add(p.upper_l_elbow_flex_joint_origin_x, -t1312, t580);
+        let t1316 = mul_add(
+            s_upper_l_upper_arm_roll_joint,
+            -t595,
+            c_upper_l_upper_arm_roll_joint * t1315,
+        );
+        let t1317 = mul_add(
+            c_upper_l_upper_arm_roll_joint,
+            t595,
+            s_upper_l_upper_arm_roll_joint * t1315,
+        );
+        let t1318 = mul_add(
+            s_upper_l_shoulder_lift_joint,
+            t1314,
+            c_upper_l_shoulder_lift_joint * t589,
+        );
+        let t1319 = mul_add(
+            s_upper_l_shoulder_lift_joint,
+            -t589,
+            c_upper_l_shoulder_lift_joint * t1314,
+        );
+        let t1320 = mul_add(
+            s_upper_l_shoulder_lift_joint,
+            t1317,
+            c_upper_l_shoulder_lift_joint * t592,
+        );
+        let t1321 = mul_add(p.upper_l_shoulder_lift_joint_origin_x, -t1319, t1316);
+        let t1322 = mul_add(
+            p.upper_l_shoulder_lift_joint_origin_x,
+            -t1313,
+            mul_add(s_upper_l_shoulder_lift_joint, -t592, c_upper_l_shoulder_lift_joint * t1317),
+        );
+        let t1323 = mul_add(
+            s_upper_l_shoulder_pan_joint,
+            t1313,
+            c_upper_l_shoulder_pan_joint * t1318,
+        );
+        let t1324 = mul_add(
+            c_upper_l_shoulder_pan_joint,
+            -t1313,
+            s_upper_l_shoulder_pan_joint * t1318,
+        );
+        let t1325 = mul_add(
+            t20,
+            -t1324,
+            mul_add(
+                p.upper_l_shoulder_pan_joint_origin_y,
+                t1319,
+                mul_add(s_upper_l_shoulder_pan_joint, -t1321, c_upper_l_shoulder_pan_joint * t1320),
+            ),
+        )
+            + mul_add(p.upper_mount_z, -t1324, p.upper_mount_y * t1319);
+        let t1326 = (mul_add(
+                c_upper_l_shoulder_pan_joint,
+                t1321,
+                s_upper_l_shoulder_pan_joint * t1320,
+            )
+                + mul_add(p.upper_torso_lift_joint_origin_x, -t1319, t20 * t1323))
+            + mul_add(p.upper_mount_x, -t1319, p.upper_mount_z * t1323);
+        let t1327 = mul_add(
+            p.upper_torso_lift_joint_origin_x,
+            t1324,
+            mul_add(p.upper_l_shoulder_pan_joint_origin_y, -t1323, t1322),
+        )
+            + mul_add(p.upper_mount_y, -t1323, p.upper_mount_x * t1324);
+        let t1328 = mul_add(s_pitch, t1319, c_pitch * t1323);
+        let t1329 = mul_add(s_pitch, -t1323, c_pitch * t1319);
+        let t1330 = mul_add(s_roll, -t1329, c_roll * t1324);
+        let t1331 = -t570;
+        let t1332 = mul_add(s_upper_l_elbow_flex_joint, t576, c_upper_l_elbow_flex_joint * t559);
+        let t1333 = mul_add(p.upper_l_elbow_flex_joint_origin_x, -t568, t571);
+        let t1334 = mul_add(
+            p.upper_l_elbow_flex_joint_origin_x,
+            t1331,
+            mul_add(s_upper_l_elbow_flex_joint, -t559, c_upper_l_elbow_flex_joint * t576),
+        );
+        let t1335 = mul_add(
+            s_upper_l_upper_arm_roll_joint,
+            -t568,
+            c_upper_l_upper_arm_roll_joint * t1331,
+        );
+        let t1336 = mul_add(
+            c_upper_l_upper_arm_roll_joint,
+            t568,
+            s_upper_l_upper_arm_roll_joint * t1331,
+        );
+        let t1337 = mul_add(
+            s_upper_l_upper_arm_roll_joint,
+            -t1334,
+            c_upper_l_upper_arm_roll_joint * t1333,
+        );
+        let t1338 = mul_add(
+            c_upper_l_upper_arm_roll_joint,
+            t1334,
+            s_upper_l_upper_arm_roll_joint * t1333,
+        );
+        let t1339 = mul_add(
+            s_upper_l_shoulder_lift_joint,
+            t1336,
+            c_upper_l_shoulder_lift_joint * t569,
+        );
+        let t1340 = mul_add(
+            s_upper_l_shoulder_lift_joint,
+            -t569,
+            c_upper_l_shoulder_lift_joint * t1336,
+        );
+        let t1341 = mul_add(
+            s_upper_l_shoulder_lift_joint,
+            t1338,
+            c_upper_l_shoulder_lift_joint * t1332,
+        );
+        let t1342 = mul_add(p.upper_l_shoulder_lift_joint_origin_x, -t1340, t1337);
+        let t1343 = mul_add(
+            p.upper_l_shoulder_lift_joint_origin_x,
+            t1335,
+            mul_add(s_upper_l_shoulder_lift_joint, -t1332, c_upper_l_shoulder_lift_joint * t1338),
+        );
+        let t1344 = mul_add(
+            s_upper_l_shoulder_pan_joint,
+            -t1335,
+            c_upper_l_shoulder_pan_joint * t1339,
+        );
+        let t1345 = mul_add(
+            c_upper_l_shoulder_pan_joint,
+            t1335,
+            s_upper_l_shoulder_pan_joint * t1339,
+        );
+        let t1346 = mul_add(
+            t20,
+            -t1345,
+            mul_add(
+                p.upper_l_shoulder_pan_joint_origin_y,
+                t1340,
+                mul_add(s_upper_l_shoulder_pan_joint, -t1342, c_upper_l_shoulder_pan_joint * t1341),
+            ),
+        )
+            + mul_add(p.upper_mount_z, -t1345, p.upper_mount_y * t1340);
+        let t1347 = (mul_add(
+                c_upper_l_shoulder_pan_joint,
+                t1342,
+                s_upper_l_shoulder_pan_joint * t1341,
+            )
+                + mul_add(p.upper_torso_lift_joint_origin_x, -t1340, t20 * t1344))
+            + mul_add(p.upper_mount_x, -t1340, p.upper_mount_z * t1344);
+        let t1348 = mul_add(
+            p.upper_torso_lift_joint_origin_x,
+            t1345,
+            mul_add(p.upper_l_shoulder_pan_joint_origin_y, -t1344, t1343),
+        )
+            + mul_add(p.upper_mount_y, -t1344, p.upper_mount_x * t1345);
+        let t1349 = mul_add(s_pitch, t1340, c_pitch * t1344);
+        let t1350 = mul_add(s_pitch, -t1344, c_pitch * t1340);
+        let t1351 = mul_add(s_roll, -t1350, c_roll * t1345);
+        let t1352 = -t550;
+        let t1353 = s_upper_l_forearm_roll_joint * t1352;
+        let t1354 = c_upper_l_forearm_roll_joint * t1352;
+        let t1355 = mul_add(p.upper_l_wrist_flex_joint_origin_x, -t1352, t543);
+        let t1356 = mul_add(
+            s_upper_l_forearm_roll_joint,
+            -t557,
+            c_upper_l_forearm_roll_joint * t1355,
+        );
+        let t1357 = mul_add(
+            c_upper_l_forearm_roll_joint,
+            t557,
+            s_upper_l_forearm_roll_joint * t1355,
+        );
+        let t1358 = mul_add(s_upper_l_elbow_flex_joint, t1354, c_upper_l_elbow_flex_joint * t551);
+        let t1359 = mul_add(s_upper_l_elbow_flex_joint, -t551, c_upper_l_elbow_flex_joint * t1354);
+        let t1360 = mul_add(s_upper_l_elbow_flex_joint, t1357, c_upper_l_elbow_flex_joint * t554);
+        let t1361 = mul_add(p.upper_l_elbow_flex_joint_origin_x, -t1359, t1356);
+        let t1362 = mul_add(
+            p.upper_l_elbow_flex_joint_origin_x,
+            -t1353,
+            mul_add(s_upper_l_elbow_flex_joint, -t554, c_upper_l_elbow_flex_joint * t1357),
+        );
+        let t1363 = mul_add(
+            s_upper_l_upper_arm_roll_joint,
+            -t1359,
+            -c_upper_l_upper_arm_roll_joint * t1353,
+        );
+        let t1364 = mul_add(
+            s_upper_l_upper_arm_roll_joint,
+            -t1353,
+            c_upper_l_upper_arm_roll_joint * t1359,
+        );
+        let t1365 = mul_add(
+            s_upper_l_upper_arm_roll_joint,
+            -t1362,
+            c_upper_l_upper_arm_roll_joint * t1361,
+        );
+        let t1366 = mul_add(
+            c_upper_l_upper_arm_roll_joint,
+            t1362,
+            s_upper_l_upper_arm_roll_joint * t1361,
+        );
+        let t1367 = mul_add(
+            s_upper_l_shoulder_lift_joint,
+            t1364,
+            c_upper_l_shoulder_lift_joint * t1358,
+        );
+        let t1368 = mul_add(
+            s_upper_l_shoulder_lift_joint,
+            -t1358,
+            c_upper_l_shoulder_lift_joint * t1364,
+        );
+        let t1369 = mul_add(
+            s_upper_l_shoulder_lift_joint,
+            t1366,
+            c_upper_l_shoulder_lift_joint * t1360,
+        );
+        let t1370 = mul_add(p.upper_l_shoulder_lift_joint_origin_x, -t1368, t1365);
+        let t1371 = mul_add(
+            p.upper_l_shoulder_lift_joint_origin_x,
+            t1363,
+            mul_add(s_upper_l_shoulder_lift_joint, -t1360, c_upper_l_shoulder_lift_joint * t1366),
+        );
+        let t1372 = mul_add(
+            s_upper_l_shoulder_pan_joint,
+            -t1363,
+            c_upper_l_shoulder_pan_joint * t1367,
+        );
+        let t1373 = mul_add(
+            c_upper_l_shoulder_pan_joint,
+            t1363,
+            s_upper_l_shoulder_pan_joint * t1367,
+        );
+        let t1374 = mul_add(
+            t20,
+            -t1373,
+            mul_add(
+                p.upper_l_shoulder_pan_joint_origin_y,
+                t1368,
+                mul_add(s_upper_l_shoulder_pan_joint, -t1370, c_upper_l_shoulder_pan_joint * t1369),
+            ),
+        )
+            + mul_add(p.upper_mount_z, -t1373, p.upper_mount_y * t1368);
+        let t1375 = (mul_add(
+                c_upper_l_shoulder_pan_joint,
+                t1370,
+                s_upper_l_shoulder_pan_joint * t1369,
+            )
+                + mul_add(p.upper_torso_lift_joint_origin_x, -t1368, t20 * t1372))
+            + mul_add(p.upper_mount_x, -t1368, p.upper_mount_z * t1372);
+        let t1376 = mul_add(
+            p.upper_torso_lift_joint_origin_x,
+            t1373,
+            mul_add(p.upper_l_shoulder_pan_joint_origin_y, -t1372, t1371),
+        )
+            + mul_add(p.upper_mount_y, -t1372, p.upper_mount_x * t1373);
+        let t1377 = mul_add(s_pitch, t1368, c_pitch * t1372);
+        let t1378 = mul_add(s_pitch, -t1372, c_pitch * t1368);
+        let t1379 = mul_add(s_roll, -t1378, c_roll * t1373);
+        let t1380 = -t533;
+        let t1381 = mul_add(s_upper_l_wrist_flex_joint, t539, c_upper_l_wrist_flex_joint * t522);
+        let t1382 = mul_add(p.upper_l_wrist_flex_joint_origin_x, -t531, t534);
+        let t1383 = mul_add(
+            p.upper_l_wrist_flex_joint_origin_x,
+            t1380,
+            mul_add(s_upper_l_wrist_flex_joint, -t522, c_upper_l_wrist_flex_joint * t539),
+        );
+        let t1384 = mul_add(
+            s_upper_l_forearm_roll_joint,
+            -t531,
+            c_upper_l_forearm_roll_joint * t1380,
+        );
+        let t1385 = mul_add(
+            c_upper_l_forearm_roll_joint,
+            t531,
+            s_upper_l_forearm_roll_joint * t1380,
+        );
+        let t1386 = mul_add(
+            s_upper_l_forearm_roll_joint,
+            -t1383,
+            c_upper_l_forearm_roll_joint * t1382,
+        );
+        let t1387 = mul_add(
+            c_upper_l_forearm_roll_joint,
+            t1383,
+            s_upper_l_forearm_roll_joint * t1382,
+        );
+        let t1388 = mul_add(s_upper_l_elbow_flex_joint, t1385, c_upper_l_elbow_flex_joint * t532);
+        let t1389 = mul_add(s_upper_l_elbow_flex_joint, -t532, c_upper_l_elbow_flex_joint * t1385);
+        let t1390 = mul_add(s_upper_l_elbow_flex_joint, t1387, c_upper_l_elbow_flex_joint * t1381);
+        let t1391 = mul_add(p.upper_l_elbow_flex_joint_origin_x, -t1389, t1386);
+        let t1392 = mul_add(
+            p.upper_l_elbow_flex_joint_origin_x,
+            t1384,
+            mul_add(s_upper_l_elbow_flex_joint, -t1381, c_upper_l_elbow_flex_joint * t1387),
+        );
+        let t1393 = mul_add(
+            s_upper_l_upper_arm_roll_joint,
+            -t1389,
+            c_upper_l_upper_arm_roll_joint * t1384,
+        );
+        let t1394 = mul_add(
+            c_upper_l_upper_arm_roll_joint,
+            t1389,
+            s_upper_l_upper_arm_roll_joint * t1384,
+        );
+        let t1395 = mul_add(
+            s_upper_l_upper_arm_roll_joint,
+            -t1392,
+            c_upper_l_upper_arm_roll_joint * t1391,
+        );
+        let t1396 = mul_add(
+            c_upper_l_upper_arm_roll_joint,
+            t1392,
+            s_upper_l_upper_arm_roll_joint * t1391,
+        );
+        let t1397 = mul_add(
+            s_upper_l_shoulder_lift_joint,
+            t1394,
+            c_upper_l_shoulder_lift_joint * t1388,
+        );
+        let t1398 = mul_add(
+            s_upper_l_shoulder_lift_joint,
+            -t1388,
+            c_upper_l_shoulder_lift_joint * t1394,
+        );
+        let t1399 = mul_add(
+            s_upper_l_shoulder_lift_joint,
+            t1396,
+            c_upper_l_shoulder_lift_joint * t1390,
+        );
+        let t1400 = mul_add(p.upper_l_shoulder_lift_joint_origin_x, -t1398, t1395);
+        let t1401 = mul_add(
+            p.upper_l_shoulder_lift_joint_origin_x,
+            t1393,
+            mul_add(s_upper_l_shoulder_lift_joint, -t1390, c_upper_l_shoulder_lift_joint * t1396),
+        );
+        let t1402 = mul_add(
+            s_upper_l_shoulder_pan_joint,
+            -t1393,
+            c_upper_l_shoulder_pan_joint * t1397,
+        );
+        let t1403 = mul_add(
+            c_upper_l_shoulder_pan_joint,
+            t1393,
+            s_upper_l_shoulder_pan_joint * t1397,
+        );
+        let t1404 = mul_add(
+            t20,
+            -t1403,
+            mul_add(
+                p.upper_l_shoulder_pan_joint_origin_y,
+                t1398,
+                mul_add(s_upper_l_shoulder_pan_joint, -t1400, c_upper_l_shoulder_pan_joint * t1399),
+            ),
+        )
+            + mul_add(p.upper_mount_z, -t1403, p.upper_mount_y * t1398);
+        let t1405 = (mul_add(
+                c_upper_l_shoulder_pan_joint,
+                t1400,
+                s_upper_l_shoulder_pan_joint * t1399,
+            )
+                + mul_add(p.upper_torso_lift_joint_origin_x, -t1398, t20 * t1402))
+            + mul_add(p.upper_mount_x, -t1398, p.upper_mount_z * t1402);
+        let t1406 = mul_add(
+            p.upper_torso_lift_joint_origin_x,
+            t1403,
+            mul_add(p.upper_l_shoulder_pan_joint_origin_y, -t1402, t1401),
+        )
+            + mul_add(p.upper_mount_y, -t1402, p.upper_mount_x * t1403);
+        let t1407 = mul_add(s_pitch, t1398, c_pitch * t1402);
+        let t1408 = mul_add(s_pitch, -t1402, c_pitch * t1398);
+        let t1409 = mul_add(s_roll, -t1408, c_roll * t1403);
+        let t1410 = -t512;
+        let t1411 = t506 + mul_add(p.upper_l_gripper_l_finger_joint_origin_y, -t1410, t519);
+        let t1412 = mul_add(s_upper_l_wrist_roll_joint, -t1411, c_upper_l_wrist_roll_joint * t518);
+        let t1413 = mul_add(c_upper_l_wrist_roll_joint, t1411, s_upper_l_wrist_roll_joint * t518);
+        let t1414 = mul_add(t511, t192, c_upper_l_wrist_flex_joint * t1410);
+        let t1415 = mul_add(s_upper_l_wrist_flex_joint, -t1410, t511 * t191);
+        let t1416 = mul_add(s_upper_l_wrist_flex_joint, t1413, c_upper_l_wrist_flex_joint * t517);
+        let t1417 = mul_add(p.upper_l_wrist_flex_joint_origin_x, -t1415, t1412);
+        let t1418 = mul_add(
+            t511,
+            t188,
+            mul_add(s_upper_l_wrist_flex_joint, -t517, c_upper_l_wrist_flex_joint * t1413),
+        );
+        let t1419 = mul_add(s_upper_l_forearm_roll_joint, -t1415, t511 * t186);
+        let t1420 = mul_add(c_upper_l_forearm_roll_joint, t1415, t511 * t187);
+        let t1421 = mul_add(
+            s_upper_l_forearm_roll_joint,
+            -t1418,
+            c_upper_l_forearm_roll_joint * t1417,
+        );
+        let t1422 = mul_add(
+            c_upper_l_forearm_roll_joint,
+            t1418,
+            s_upper_l_forearm_roll_joint * t1417,
+        );
+        let t1423 = mul_add(s_upper_l_elbow_flex_joint, t1420, c_upper_l_elbow_flex_joint * t1414);
+        let t1424 = mul_add(s_upper_l_elbow_flex_joint, -t1414, c_upper_l_elbow_flex_joint * t1420);
+        let t1425 = mul_add(s_upper_l_elbow_flex_joint, t1422, c_upper_l_elbow_flex_joint * t1416);
+        let t1426 = mul_add(p.upper_l_elbow_flex_joint_origin_x, -t1424, t1421);
+        let t1427 = mul_add(
+            p.upper_l_elbow_flex_joint_origin_x,
+            t1419,
+            mul_add(s_upper_l_elbow_flex_joint, -t1416, c_upper_l_elbow_flex_joint * t1422),
+        );
+        let t1428 = mul_add(
+            s_upper_l_upper_arm_roll_joint,
+            -t1424,
+            c_upper_l_upper_arm_roll_joint * t1419,
+        );
+        let t1429 = mul_add(
+            c_upper_l_upper_arm_roll_joint,
+            t1424,
+            s_upper_l_upper_arm_roll_joint * t1419,
+        );
+        let t1430 = mul_add(
+            s_upper_l_upper_arm_roll_joint,
+            -t1427,
+            c_upper_l_upper_arm_roll_joint * t1426,
+        );
+        let t1431 = mul_add(
+            c_upper_l_upper_arm_roll_joint,
+            t1427,
+            s_upper_l_upper_arm_roll_joint * t1426,
+        );
+        let t1432 = mul_add(
+            s_upper_l_shoulder_lift_joint,
+            t1429,
+            c_upper_l_shoulder_lift_joint * t1423,
+        );
+        let t1433 = mul_add(
+            s_upper_l_shoulder_lift_joint,
+            -t1423,
+            c_upper_l_shoulder_lift_joint * t1429,
+        );
+        let t1434 = mul_add(
+            s_upper_l_shoulder_lift_joint,
+            t1431,
+            c_upper_l_shoulder_lift_joint * t1425,
+        );
+        let t1435 = mul_add(p.upper_l_shoulder_lift_joint_origin_x, -t1433, t1430);
+        let t1436 = mul_add(
+            p.upper_l_shoulder_lift_joint_origin_x,
+            t1428,
+            mul_add(s_upper_l_shoulder_lift_joint, -t1425, c_upper_l_shoulder_lift_joint * t1431),
+        );
+        let t1437 = mul_add(
+            s_upper_l_shoulder_pan_joint,
+            -t1428,
+            c_upper_l_shoulder_pan_joint * t1432,
+        );
+        let t1438 = mul_add(
+            c_upper_l_shoulder_pan_joint,
+            t1428,
+            s_upper_l_shoulder_pan_joint * t1432,
+        );
+        let t1439 = mul_add(
+            t20,
+            -t1438,
+            mul_add(
+                p.upper_l_shoulder_pan_joint_origin_y,
+                t1433,
+                mul_add(s_upper_l_shoulder_pan_joint, -t1435, c_upper_l_shoulder_pan_joint * t1434),
+            ),
+        )
+            + mul_add(p.upper_mount_z, -t1438, p.upper_mount_y * t1433);
+        let t1440 = (mul_add(
+                c_upper_l_shoulder_pan_joint,
+                t1435,
+                s_upper_l_shoulder_pan_joint * t1434,
+            )
+                + mul_add(p.upper_torso_lift_joint_origin_x, -t1433, t20 * t1437))
+            + mul_add(p.upper_mount_x, -t1433, p.upper_mount_z * t1437);
+        let t1441 = mul_add(
+            p.upper_torso_lift_joint_origin_x,
+            t1438,
+            mul_add(p.upper_l_shoulder_pan_joint_origin_y, -t1437, t1436),
+        )
+            + mul_add(p.upper_mount_y, -t1437, p.upper_mount_x * t1438);
+        let t1442 = mul_add(s_pitch, t1433, c_pitch * t1437);
+        let t1443 = mul_add(s_pitch, -t1437, c_pitch * t1433);
+        let t1444 = mul_add(s_roll, -t1443, c_roll * t1438);
+        let t1445 = -t494;
+        let t1446 = -t427 + mul_add(p.upper_l_gripper_l_finger_tip_joint_origin_x, t1445, -t501);
+        let t1447 = mul_add(
+            s_upper_l_gripper_l_finger_joint,
+            -t1445,
+            c_upper_l_gripper_l_finger_joint * t495,
+        );
+        let t1448 = mul_add(
+            c_upper_l_gripper_l_finger_joint,
+            t1445,
+            s_upper_l_gripper_l_finger_joint * t495,
+        );
+        let t1449 = t1446
+            + mul_add(
+                p.upper_l_gripper_l_finger_joint_origin_y,
+                -t1447,
+                p.upper_l_gripper_l_finger_joint_origin_x * t1448,
+            );
+        let t1450 = s_upper_l_wrist_roll_joint * t1449;
+        let t1451 = mul_add(t1448, t192, c_upper_l_wrist_flex_joint * t1447);
+        let t1452 = mul_add(s_upper_l_wrist_flex_joint, -t1447, t1448 * t191);
+        let t1453 = t1449 * t190;
+        let t1454 = mul_add(p.upper_l_wrist_flex_joint_origin_x, -t1452, -t1450);
+        let t1455 = mul_add(t1448, t188, t1449 * t189);
+        let t1456 = mul_add(s_upper_l_forearm_roll_joint, -t1452, t1448 * t186);
+        let t1457 = mul_add(c_upper_l_forearm_roll_joint, t1452, t1448 * t187);
+        let t1458 = mul_add(
+            s_upper_l_forearm_roll_joint,
+            -t1455,
+            c_upper_l_forearm_roll_joint * t1454,
+        );
+        let t1459 = mul_add(
+            c_upper_l_forearm_roll_joint,
+            t1455,
+            s_upper_l_forearm_roll_joint * t1454,
+        );
+        let t1460 = mul_add(s_upper_l_elbow_flex_joint, t1457, c_upper_l_elbow_flex_joint * t1451);
+        let t1461 = mul_add(s_upper_l_elbow_flex_joint, -t1451, c_upper_l_elbow_flex_joint * t1457);
+        let t1462 = mul_add(s_upper_l_elbow_flex_joint, t1459, c_upper_l_elbow_flex_joint * t1453);
+        let t1463 = mul_add(p.upper_l_elbow_flex_joint_origin_x, -t1461, t1458);
+        let t1464 = mul_add(
+            p.upper_l_elbow_flex_joint_origin_x,
+            t1456,
+            mul_add(s_upper_l_elbow_flex_joint, -t1453, c_upper_l_elbow_flex_joint * t1459),
+        );
+        let t1465 = mul_add(
+            s_upper_l_upper_arm_roll_joint,
+            -t1461,
+            c_upper_l_upper_arm_roll_joint * t1456,
+        );
+        let t1466 = mul_add(
+            c_upper_l_upper_arm_roll_joint,
+            t1461,
+            s_upper_l_upper_arm_roll_joint * t1456,
+        );
+        let t1467 = mul_add(
+            s_upper_l_upper_arm_roll_joint,
+            -t1464,
+            c_upper_l_upper_arm_roll_joint * t1463,
+        );
+        let t1468 = mul_add(
+            c_upper_l_upper_arm_roll_joint,
+            t1464,
+            s_upper_l_upper_arm_roll_joint * t1463,
+        );
+        let t1469 = mul_add(
+            s_upper_l_shoulder_lift_joint,
+            t1466,
+            c_upper_l_shoulder_lift_joint * t1460,
+        );
+        let t1470 = mul_add(
+            s_upper_l_shoulder_lift_joint,
+            -t1460,
+            c_upper_l_shoulder_lift_joint * t1466,
+        );
+        let t1471 = mul_add(
+            s_upper_l_shoulder_lift_joint,
+            t1468,
+            c_upper_l_shoulder_lift_joint * t1462,
+        );
+        let t1472 = mul_add(p.upper_l_shoulder_lift_joint_origin_x, -t1470, t1467);
+        let t1473 = mul_add(
+            p.upper_l_shoulder_lift_joint_origin_x,
+            t1465,
+            mul_add(s_upper_l_shoulder_lift_joint, -t1462, c_upper_l_shoulder_lift_joint * t1468),
+        );
+        let t1474 = mul_add(
+            s_upper_l_shoulder_pan_joint,
+            -t1465,
+            c_upper_l_shoulder_pan_joint * t1469,
+        );
+        let t1475 = mul_add(
+            c_upper_l_shoulder_pan_joint,
+            t1465,
+            s_upper_l_shoulder_pan_joint * t1469,
+        );
+        let t1476 = mul_add(
+            t20,
+            -t1475,
+            mul_add(
+                p.upper_l_shoulder_pan_joint_origin_y,
+                t1470,
+                mul_add(s_upper_l_shoulder_pan_joint, -t1472, c_upper_l_shoulder_pan_joint * t1471),
+            ),
+        )
+            + mul_add(p.upper_mount_z, -t1475, p.upper_mount_y * t1470);
+        let t1477 = (mul_add(
+                c_upper_l_shoulder_pan_joint,
+                t1472,
+                s_upper_l_shoulder_pan_joint * t1471,
+            )
+                + mul_add(p.upper_torso_lift_joint_origin_x, -t1470, t20 * t1474))
+            + mul_add(p.upper_mount_x, -t1470, p.upper_mount_z * t1474);
+        let t1478 = mul_add(
+            p.upper_torso_lift_joint_origin_x,
+            t1475,
+            mul_add(p.upper_l_shoulder_pan_joint_origin_y, -t1474, t1473),
+        )
+            + mul_add(p.upper_mount_y, -t1474, p.upper_mount_x * t1475);
+        let t1479 = mul_add(s_pitch, t1470, c_pitch * t1474);
+        let t1480 = mul_add(s_pitch, -t1474, c_pitch * t1470);
+        let t1481 = mul_add(s_roll, -t1480, c_roll * t1475);
+        let t1482 = -t483;
+        let t1483 = -t489;
+        let t1484 = -t490;
+        let t1485 = -t478 + mul_add(p.upper_l_gripper_r_finger_joint_origin_x, t1482, -t492);
+        let t1486 = mul_add(s_upper_l_wrist_roll_joint, -t1485, c_upper_l_wrist_roll_joint * t1484);
+        let t1487 = mul_add(c_upper_l_wrist_roll_joint, t1485, s_upper_l_wrist_roll_joint * t1484);
+        let t1488 = mul_add(t1482, t192, c_upper_l_wrist_flex_joint * t484);
+        let t1489 = mul_add(s_upper_l_wrist_flex_joint, -t484, t1482 * t191);
+        let t1490 = mul_add(s_upper_l_wrist_flex_joint, t1487, c_upper_l_wrist_flex_joint * t1483);
+        let t1491 = mul_add(p.upper_l_wrist_flex_joint_origin_x, -t1489, t1486);
+        let t1492 = mul_add(
+            t1482,
+            t188,
+            mul_add(s_upper_l_wrist_flex_joint, -t1483, c_upper_l_wrist_flex_joint * t1487),
+        );
+        let t1493 = mul_add(s_upper_l_forearm_roll_joint, -t1489, t1482 * t186);
+        let t1494 = mul_add(c_upper_l_forearm_roll_joint, t1489, t1482 * t187);
+        let t1495 = mul_add(
+            s_upper_l_forearm_roll_joint,
+            -t1492,
+            c_upper_l_forearm_roll_joint * t1491,
+        );
+        let t1496 = mul_add(
+            c_upper_l_forearm_roll_joint,
+            t1492,
+            s_upper_l_forearm_roll_joint * t1491,
+        );
+        let t1497 = mul_add(s_upper_l_elbow_flex_joint, t1494, c_upper_l_elbow_flex_joint * t1488);
+        let t1498 = mul_add(s_upper_l_elbow_flex_joint, -t1488, c_upper_l_elbow_flex_joint * t1494);
+        let t1499 = mul_add(s_upper_l_elbow_flex_joint, t1496, c_upper_l_elbow_flex_joint * t1490);
+        let t1500 = mul_add(p.upper_l_elbow_flex_joint_origin_x, -t1498, t1495);
+        let t1501 = mul_add(
+            p.upper_l_elbow_flex_joint_origin_x,
+            t1493,
+            mul_add(s_upper_l_elbow_flex_joint, -t1490, c_upper_l_elbow_flex_joint * t1496),
+        );
+        let t1502 = mul_add(
+            s_upper_l_upper_arm_roll_joint,
+            -t1498,
+            c_upper_l_upper_arm_roll_joint * t1493,
+        );
+        let t1503 = mul_add(
+            c_upper_l_upper_arm_roll_joint,
+            t1498,
+            s_upper_l_upper_arm_roll_joint * t1493,
+        );
+        let t1504 = mul_add(
+            s_upper_l_upper_arm_roll_joint,
+            -t1501,
+            c_upper_l_upper_arm_roll_joint * t1500,
+        );
+        let t1505 = mul_add(
+            c_upper_l_upper_arm_roll_joint,
+            t1501,
+            s_upper_l_upper_arm_roll_joint * t1500,
+        );
+        let t1506 = mul_add(
+            s_upper_l_shoulder_lift_joint,
+            t1503,
+            c_upper_l_shoulder_lift_joint * t1497,
+        );
+        let t1507 = mul_add(
+            s_upper_l_shoulder_lift_joint,
+            -t1497,
+            c_upper_l_shoulder_lift_joint * t1503,
+        );
+        let t1508 = mul_add(
+            s_upper_l_shoulder_lift_joint,
+            t1505,
+            c_upper_l_shoulder_lift_joint * t1499,
+        );
+        let t1509 = mul_add(p.upper_l_shoulder_lift_joint_origin_x, -t1507, t1504);
+        let t1510 = mul_add(
+            p.upper_l_shoulder_lift_joint_origin_x,
+            t1502,
+            mul_add(s_upper_l_shoulder_lift_joint, -t1499, c_upper_l_shoulder_lift_joint * t1505),
+        );
+        let t1511 = mul_add(
+            s_upper_l_shoulder_pan_joint,
+            -t1502,
+            c_upper_l_shoulder_pan_joint * t1506,
+        );
+        let t1512 = mul_add(
+            c_upper_l_shoulder_pan_joint,
+            t1502,
+            s_upper_l_shoulder_pan_joint * t1506,
+        );
+        let t1513 = mul_add(
+            t20,
+            -t1512,
+            mul_add(
+                p.upper_l_shoulder_pan_joint_origin_y,
+                t1507,
+                mul_add(s_upper_l_shoulder_pan_joint, -t1509, c_upper_l_shoulder_pan_joint * t1508),
+            ),
+        )
+            + mul_add(p.upper_mount_z, -t1512, p.upper_mount_y * t1507);
+        let t1514 = (mul_add(
+                c_upper_l_shoulder_pan_joint,
+                t1509,
+                s_upper_l_shoulder_pan_joint * t1508,
+            )
+                + mul_add(p.upper_torso_lift_joint_origin_x, -t1507, t20 * t1511))
+            + mul_add(p.upper_mount_x, -t1507, p.upper_mount_z * t1511);
+        let t1515 = mul_add(
+            p.upper_torso_lift_joint_origin_x,
+            t1512,
+            mul_add(p.upper_l_shoulder_pan_joint_origin_y, -t1511, t1510),
+        )
+            + mul_add(p.upper_mount_y, -t1511, p.upper_mount_x * t1512);
+        let t1516 = mul_add(s_pitch, t1507, c_pitch * t1511);
+        let t1517 = mul_add(s_pitch, -t1511, c_pitch * t1507);
+        let t1518 = mul_add(s_roll, -t1517, c_roll * t1512);
+        let t1519 = -t467;
+        let t1520 = t435 + mul_add(p.upper_l_gripper_r_finger_tip_joint_origin_y, -t1519, t472);
+        let t1521 = mul_add(
+            s_upper_l_gripper_l_finger_joint,
+            t466,
+            c_upper_l_gripper_l_finger_joint * t1519,
+        );
+        let t1522 = mul_add(
+            s_upper_l_gripper_l_finger_joint,
+            -t1519,
+            c_upper_l_gripper_l_finger_joint * t466,
+        );
+        let t1523 = t1520
+            + mul_add(
+                p.upper_l_gripper_r_finger_joint_origin_y,
+                -t1521,
+                p.upper_l_gripper_r_finger_joint_origin_x * t1522,
+            );
+        let t1524 = s_upper_l_wrist_roll_joint * t1523;
+        let t1525 = mul_add(t1522, t192, c_upper_l_wrist_flex_joint * t1521);
+        let t1526 = mul_add(s_upper_l_wrist_flex_joint, -t1521, t1522 * t191);
+        let t1527 = t1523 * t190;
+        let t1528 = mul_add(p.upper_l_wrist_flex_joint_origin_x, -t1526, -t1524);
+        let t1529 = mul_add(t1522, t188, t1523 * t189);
+        let t1530 = mul_add(s_upper_l_forearm_roll_joint, -t1526, t1522 * t186);
+        let t1531 = mul_add(c_upper_l_forearm_roll_joint, t1526, t1522 * t187);
+        let t1532 = mul_add(
+            s_upper_l_forearm_roll_joint,
+            -t1529,
+            c_upper_l_forearm_roll_joint * t1528,
+        );
+        let t1533 = mul_add(
+            c_upper_l_forearm_roll_joint,
+            t1529,
+            s_upper_l_forearm_roll_joint * t1528,
+        );
+        let t1534 = mul_add(s_upper_l_elbow_flex_joint, t1531, c_upper_l_elbow_flex_joint * t1525);
+        let t1535 = mul_add(s_upper_l_elbow_flex_joint, -t1525, c_upper_l_elbow_flex_joint * t1531);
+        let t1536 = mul_add(s_upper_l_elbow_flex_joint, t1533, c_upper_l_elbow_flex_joint * t1527);
+        let t1537 = mul_add(p.upper_l_elbow_flex_joint_origin_x, -t1535, t1532);
+        let t1538 = mul_add(
+            p.upper_l_elbow_flex_joint_origin_x,
+            t1530,
+            mul_add(s_upper_l_elbow_flex_joint, -t1527, c_upper_l_elbow_flex_joint * t1533),
+        );
+        let t1539 = mul_add(
+            s_upper_l_upper_arm_roll_joint,
+            -t1535,
+            c_upper_l_upper_arm_roll_joint * t1530,
+        );
+        let t1540 = mul_add(
+            c_upper_l_upper_arm_roll_joint,
+            t1535,
+            s_upper_l_upper_arm_roll_joint * t1530,
+        );
+        let t1541 = mul_add(
+            s_upper_l_upper_arm_roll_joint,
+            -t1538,
+            c_upper_l_upper_arm_roll_joint * t1537,
+        );
+        let t1542 = mul_add(
+            c_upper_l_upper_arm_roll_joint,
+            t1538,
+            s_upper_l_upper_arm_roll_joint * t1537,
+        );
+        let t1543 = mul_add(
+            s_upper_l_shoulder_lift_joint,
+            t1540,
+            c_upper_l_shoulder_lift_joint * t1534,
+        );
+        let t1544 = mul_add(
+            s_upper_l_shoulder_lift_joint,
+            -t1534,
+            c_upper_l_shoulder_lift_joint * t1540,
+        );
+        let t1545 = mul_add(
+            s_upper_l_shoulder_lift_joint,
+            t1542,
+            c_upper_l_shoulder_lift_joint * t1536,
+        );
+        let t1546 = mul_add(p.upper_l_shoulder_lift_joint_origin_x, -t1544, t1541);
+        let t1547 = mul_add(
+            p.upper_l_shoulder_lift_joint_origin_x,
+            t1539,
+            mul_add(s_upper_l_shoulder_lift_joint, -t1536, c_upper_l_shoulder_lift_joint * t1542),
+        );
+        let t1548 = mul_add(
+            s_upper_l_shoulder_pan_joint,
+            -t1539,
+            c_upper_l_shoulder_pan_joint * t1543,
+        );
+        let t1549 = mul_add(
+            c_upper_l_shoulder_pan_joint,
+            t1539,
+            s_upper_l_shoulder_pan_joint * t1543,
+        );
+        let t1550 = mul_add(
+            t20,
+            -t1549,
+            mul_add(
+                p.upper_l_shoulder_pan_joint_origin_y,
+                t1544,
+                mul_add(s_upper_l_shoulder_pan_joint, -t1546, c_upper_l_shoulder_pan_joint * t1545),
+            ),
+        )
+            + mul_add(p.upper_mount_z, -t1549, p.upper_mount_y * t1544);
+        let t1551 = (mul_add(
+                c_upper_l_shoulder_pan_joint,
+                t1546,
+                s_upper_l_shoulder_pan_joint * t1545,
+            )
+                + mul_add(p.upper_torso_lift_joint_origin_x, -t1544, t20 * t1548))
+            + mul_add(p.upper_mount_x, -t1544, p.upper_mount_z * t1548);
+        let t1552 = mul_add(
+            p.upper_torso_lift_joint_origin_x,
+            t1549,
+            mul_add(p.upper_l_shoulder_pan_joint_origin_y, -t1548, t1547),
+        )
+            + mul_add(p.upper_mount_y, -t1548, p.upper_mount_x * t1549);
+        let t1553 = mul_add(s_pitch, t1544, c_pitch * t1548);
+        let t1554 = mul_add(s_pitch, -t1548, c_pitch * t1544);
+        let t1555 = mul_add(s_roll, -t1554, c_roll * t1549);
+        let t1556 = t442 + mul_add(p.upper_l_gripper_l_parallel_root_joint_origin_y, -t366, t368);
+        let t1557 = mul_add(s_upper_l_wrist_roll_joint, -t1556, c_upper_l_wrist_roll_joint * t463);
+        let t1558 = mul_add(c_upper_l_wrist_roll_joint, t1556, s_upper_l_wrist_roll_joint * t463);
+        let t1559 = mul_add(t365, t192, c_upper_l_wrist_flex_joint * t366);
+        let t1560 = mul_add(s_upper_l_wrist_flex_joint, -t366, t365 * t191);
+        let t1561 = mul_add(s_upper_l_wrist_flex_joint, t1558, c_upper_l_wrist_flex_joint * t462);
+        let t1562 = mul_add(p.upper_l_wrist_flex_joint_origin_x, -t1560, t1557);
+        let t1563 = mul_add(
+            t365,
+            t188,
+            mul_add(s_upper_l_wrist_flex_joint, -t462, c_upper_l_wrist_flex_joint * t1558),
+        );
+        let t1564 = mul_add(s_upper_l_forearm_roll_joint, -t1560, t365 * t186);
+        let t1565 = mul_add(c_upper_l_forearm_roll_joint, t1560, t365 * t187);
+        let t1566 = mul_add(
+            s_upper_l_forearm_roll_joint,
+            -t1563,
+            c_upper_l_forearm_roll_joint * t1562,
+        );
+        let t1567 = mul_add(
+            c_upper_l_forearm_roll_joint,
+            t1563,
+            s_upper_l_forearm_roll_joint * t1562,
+        );
+        let t1568 = mul_add(s_upper_l_elbow_flex_joint, t1565, c_upper_l_elbow_flex_joint * t1559);
+        let t1569 = mul_add(s_upper_l_elbow_flex_joint, -t1559, c_upper_l_elbow_flex_joint * t1565);
+        let t1570 = mul_add(s_upper_l_elbow_flex_joint, t1567, c_upper_l_elbow_flex_joint * t1561);
+        let t1571 = mul_add(p.upper_l_elbow_flex_joint_origin_x, -t1569, t1566);
+        let t1572 = mul_add(
+            p.upper_l_elbow_flex_joint_origin_x,
+            t1564,
+            mul_add(s_upper_l_elbow_flex_joint, -t1561, c_upper_l_elbow_flex_joint * t1567),
+        );
+        let t1573 = mul_add(
+            s_upper_l_upper_arm_roll_joint,
+            -t1569,
+            c_upper_l_upper_arm_roll_joint * t1564,
+        );
+        let t1574 = mul_add(
+            c_upper_l_upper_arm_roll_joint,
+            t1569,
+            s_upper_l_upper_arm_roll_joint * t1564,
+        );
+        let t1575 = mul_add(
+            s_upper_l_upper_arm_roll_joint,
+            -t1572,
+            c_upper_l_upper_arm_roll_joint * t1571,
+        );
+        let t1576 = mul_add(
+            c_upper_l_upper_arm_roll_joint,
+            t1572,
+            s_upper_l_upper_arm_roll_joint * t1571,
+        );
+        let t1577 = mul_add(
+            s_upper_l_shoulder_lift_joint,
+            t1574,
+            c_upper_l_shoulder_lift_joint * t1568,
+        );
+        let t1578 = mul_add(
+            s_upper_l_shoulder_lift_joint,
+            -t1568,
+            c_upper_l_shoulder_lift_joint * t1574,
+        );
+        let t1579 = mul_add(
+            s_upper_l_shoulder_lift_joint,
+            t1576,
+            c_upper_l_shoulder_lift_joint * t1570,
+        );
+        let t1580 = mul_add(p.upper_l_shoulder_lift_joint_origin_x, -t1578, t1575);
+        let t1581 = mul_add(
+            p.upper_l_shoulder_lift_joint_origin_x,
+            t1573,
+            mul_add(s_upper_l_shoulder_lift_joint, -t1570, c_upper_l_shoulder_lift_joint * t1576),
+        );
+        let t1582 = mul_add(
+            s_upper_l_shoulder_pan_joint,
+            -t1573,
+            c_upper_l_shoulder_pan_joint * t1577,
+        );
+        let t1583 = mul_add(
+            c_upper_l_shoulder_pan_joint,
+            t1573,
+            s_upper_l_shoulder_pan_joint * t1577,
+        );
+        let t1584 = mul_add(
+            t20,
+            -t1583,
+            mul_add(
+                p.upper_l_shoulder_pan_joint_origin_y,
+                t1578,
+                mul_add(s_upper_l_shoulder_pan_joint, -t1580, c_upper_l_shoulder_pan_joint * t1579),
+            ),
+        )
+            + mul_add(p.upper_mount_z, -t1583, p.upper_mount_y * t1578);
+        let t1585 = (mul_add(
+                c_upper_l_shoulder_pan_joint,
+                t1580,
+                s_upper_l_shoulder_pan_joint * t1579,
+            )
+                + mul_add(p.upper_torso_lift_joint_origin_x, -t1578, t20 * t1582))
+            + mul_add(p.upper_mount_x, -t1578, p.upper_mount_z * t1582);
+        let t1586 = mul_add(
+            p.upper_torso_lift_joint_origin_x,
+            t1583,
+            mul_add(p.upper_l_shoulder_pan_joint_origin_y, -t1582, t1581),
+        )
+            + mul_add(p.upper_mount_y, -t1582, p.upper_mount_x * t1583);
+        let t1587 = mul_add(s_pitch, t1578, c_pitch * t1582);
+        let t1588 = mul_add(s_pitch, -t1582, c_pitch * t1578);
+        let t1589 = mul_add(s_roll, -t1588, c_roll * t1583);
+        let t1590 = -t364;
+        let t1591 = -t453;
+        let t1592 = -t454;
+        let t1593 = -t447 + mul_add(p.upper_l_gripper_r_parallel_root_joint_origin_x, t1590, -t455);
+        let t1594 = mul_add(s_upper_l_wrist_roll_joint, -t1593, c_upper_l_wrist_roll_joint * t1592);
+        let t1595 = mul_add(c_upper_l_wrist_roll_joint, t1593, s_upper_l_wrist_roll_joint * t1592);
+        let t1596 = mul_add(t1590, t192, c_upper_l_wrist_flex_joint * t448);
+        let t1597 = mul_add(s_upper_l_wrist_flex_joint, -t448, t1590 * t191);
+        let t1598 = mul_add(s_upper_l_wrist_flex_joint, t1595, c_upper_l_wrist_flex_joint * t1591);
+        let t1599 = mul_add(p.upper_l_wrist_flex_joint_origin_x, -t1597, t1594);
+        let t1600 = mul_add(
+            t1590,
+            t188,
+            mul_add(s_upper_l_wrist_flex_joint, -t1591, c_upper_l_wrist_flex_joint * t1595),
+        );
+        let t1601 = mul_add(s_upper_l_forearm_roll_joint, -t1597, t1590 * t186);
+        let t1602 = mul_add(c_upper_l_forearm_roll_joint, t1597, t1590 * t187);
+        let t1603 = mul_add(
+            s_upper_l_forearm_roll_joint,
+            -t1600,
+            c_upper_l_forearm_roll_joint * t1599,
+        );
+        let t1604 = mul_add(
+            c_upper_l_forearm_roll_joint,
+            t1600,
+            s_upper_l_forearm_roll_joint * t1599,
+        );
+        let t1605 = mul_add(s_upper_l_elbow_flex_joint, t1602, c_upper_l_elbow_flex_joint * t1596);
+        let t1606 = mul_add(s_upper_l_elbow_flex_joint, -t1596, c_upper_l_elbow_flex_joint * t1602);
+        let t1607 = mul_add(s_upper_l_elbow_flex_joint, t1604, c_upper_l_elbow_flex_joint * t1598);
+        let t1608 = mul_add(p.upper_l_elbow_flex_joint_origin_x, -t1606, t1603);
+        let t1609 = mul_add(
+            p.upper_l_elbow_flex_joint_origin_x,
+            t1601,
+            mul_add(s_upper_l_elbow_flex_joint, -t1598, c_upper_l_elbow_flex_joint * t1604),
+        );
+        let t1610 = mul_add(
+            s_upper_l_upper_arm_roll_joint,
+            -t1606,
+            c_upper_l_upper_arm_roll_joint * t1601,
+        );
+        let t1611 = mul_add(
+            c_upper_l_upper_arm_roll_joint,
+            t1606,
+            s_upper_l_upper_arm_roll_joint * t1601,
+        );
+        let t1612 = mul_add(
+            s_upper_l_upper_arm_roll_joint,
+            -t1609,
+            c_upper_l_upper_arm_roll_joint * t1608,
+        );
+        let t1613 = mul_add(
+            c_upper_l_upper_arm_roll_joint,
+            t1609,
+            s_upper_l_upper_arm_roll_joint * t1608,
+        );
+        let t1614 = mul_add(
+            s_upper_l_shoulder_lift_joint,
+            t1611,
+            c_upper_l_shoulder_lift_joint * t1605,
+        );
+        let t1615 = mul_add(
+            s_upper_l_shoulder_lift_joint,
+            -t1605,
+            c_upper_l_shoulder_lift_joint * t1611,
+        );
+        let t1616 = mul_add(
+            s_upper_l_shoulder_lift_joint,
+            t1613,
+            c_upper_l_shoulder_lift_joint * t1607,
+        );
+        let t1617 = mul_add(p.upper_l_shoulder_lift_joint_origin_x, -t1615, t1612);
+        let t1618 = mul_add(
+            p.upper_l_shoulder_lift_joint_origin_x,
+            t1610,
+            mul_add(s_upper_l_shoulder_lift_joint, -t1607, c_upper_l_shoulder_lift_joint * t1613),
+        );
+        let t1619 = mul_add(
+            s_upper_l_shoulder_pan_joint,
+            -t1610,
+            c_upper_l_shoulder_pan_joint * t1614,
+        );
+        let t1620 = mul_add(
+            c_upper_l_shoulder_pan_joint,
+            t1610,
+            s_upper_l_shoulder_pan_joint * t1614,
+        );
+        let t1621 = mul_add(
+            t20,
+            -t1620,
+            mul_add(
+                p.upper_l_shoulder_pan_joint_origin_y,
+                t1615,
+                mul_add(s_upper_l_shoulder_pan_joint, -t1617, c_upper_l_shoulder_pan_joint * t1616),
+            ),
+        )
+            + mul_add(p.upper_mount_z, -t1620, p.upper_mount_y * t1615);
+        let t1622 = (mul_add(
+                c_upper_l_shoulder_pan_joint,
+                t1617,
+                s_upper_l_shoulder_pan_joint * t1616,
+            )
+                + mul_add(p.upper_torso_lift_joint_origin_x, -t1615, t20 * t1619))
+            + mul_add(p.upper_mount_x, -t1615, p.upper_mount_z * t1619);
+        let t1623 = mul_add(
+            p.upper_torso_lift_joint_origin_x,
+            t1620,
+            mul_add(p.upper_l_shoulder_pan_joint_origin_y, -t1619, t1618),
+        )
+            + mul_add(p.upper_mount_y, -t1619, p.upper_mount_x * t1620);
+        let t1624 = mul_add(s_pitch, t1615, c_pitch * t1619);
+        let t1625 = mul_add(s_pitch, -t1619, c_pitch * t1615);
+        let t1626 = mul_add(s_roll, -t1625, c_roll * t1620);
+        let t1627 = yaw_dot * t0;
+        let t1628 = roll_dot * t2;
+        let t1629 = mul_add(pitch_dot, -w_platform_z, s_pitch * t1628);
+        let t1630 = mul_add(pitch_dot, w_platform_x, -c_pitch * t1628);
+        let t1631 = mul_add(t20, -t13, w_platform_x * t22)
+            + mul_add(
+                -p.upper_torso_lift_joint_origin_x,
+                t1627,
+                mul_add(p.upper_mount_y, t1629, -p.upper_mount_x * t1627)
+                    + mul_add(w_platform_y, -t17, w_platform_x * t18),
+            );
+        let t1632 = mul_add(
+            2.0 * w_platform_y,
+            upper_torso_lift_joint_dot,
+            mul_add(p.upper_torso_lift_joint_origin_x, -t13, -w_platform_z * t22)
+                + mul_add(
+                    t20,
+                    t1627,
+                    mul_add(p.upper_mount_y, -t1630, p.upper_mount_z * t1627)
+                        + mul_add(w_platform_z, -t18, w_platform_y * t19),
+                ),
+        );
+        let t1633 = mul_add(
+            -2.0 * w_platform_x,
+            upper_torso_lift_joint_dot,
+            mul_add(p.upper_torso_lift_joint_origin_x, t11, t20 * t12)
+                + ((mul_add(p.upper_mount_z, -t1629, p.upper_mount_x * t1630)
+                            + mul_add(w_platform_x, -t19, w_platform_z * t17))
+                        + mul_add(t20, -t1629, p.upper_torso_lift_joint_origin_x * t1630)),
+        );
+        let t1634 = mul_add(p.upper_head_pan_joint_origin_x, -t13, -w_platform_z * t27)
+            + mul_add(p.upper_head_pan_joint_origin_z, t1627, t1632);
+        let t1635 = mul_add(
+            p.upper_head_pan_joint_origin_x,
+            t11,
+            p.upper_head_pan_joint_origin_z * t12,
+        )
+            + (t1633
+                    + mul_add(
+                        p.upper_head_pan_joint_origin_z,
+                        -t1629,
+                        p.upper_head_pan_joint_origin_x * t1630,
+                    ));
+        let t1636 = mul_add(p.upper_head_pan_joint_origin_z, -t13, w_platform_x * t27)
+            + mul_add(-p.upper_head_pan_joint_origin_x, t1627, t1631);
+        let t1637 = mul_add(
+            upper_head_pan_joint_dot,
+            w_upper_head_pan_joint_y,
+            mul_add(c_upper_head_pan_joint, t1629, s_upper_head_pan_joint * t1627),
+        );
+        let t1638 = mul_add(
+            upper_head_pan_joint_dot,
+            -w_upper_head_pan_joint_x,
+            mul_add(s_upper_head_pan_joint, -t1629, c_upper_head_pan_joint * t1627),
+        );
+        let t1639 = mul_add(s_upper_head_pan_joint, t1635, c_upper_head_pan_joint * t1634);
+        let t1640 = mul_add(s_upper_head_pan_joint, -t1634, c_upper_head_pan_joint * t1635);
+        let t1641 = t1639
+            + mul_add(
+                w_upper_head_pan_joint_y * w_upper_head_pan_joint_y,
+                -p.upper_head_tilt_joint_origin_x,
+                -w_upper_head_pan_joint_z * w_upper_head_pan_joint_z * p.upper_head_tilt_joint_origin_x,
+            );
+        let t1642 = mul_add(
+            w_upper_head_pan_joint_z,
+            t32,
+            mul_add(p.upper_head_tilt_joint_origin_x, -t1638, t1636),
+        );
+        let t1643 = mul_add(
+            upper_head_tilt_joint_dot,
+            -w_upper_head_tilt_joint_z,
+            mul_add(s_upper_head_tilt_joint, -t1630, c_upper_head_tilt_joint * t1637),
+        );
+        let t1644 = mul_add(
+            upper_head_tilt_joint_dot,
+            w_upper_head_tilt_joint_x,
+            mul_add(c_upper_head_tilt_joint, t1630, s_upper_head_tilt_joint * t1637),
+        );
+        let t1645 = mul_add(
+            p.upper_r_shoulder_pan_joint_origin_y,
+            t11,
+            mul_add(p.upper_r_shoulder_pan_joint_origin_y, -t1630, t1632),
+        );
+        let t1646 = t1633
+            + mul_add(
+                p.upper_r_shoulder_pan_joint_origin_y,
+                -t10,
+                -p.upper_r_shoulder_pan_joint_origin_y * t9,
+            );
+        let t1647 = mul_add(
+            p.upper_r_shoulder_pan_joint_origin_y,
+            t12,
+            mul_add(p.upper_r_shoulder_pan_joint_origin_y, t1629, t1631),
+        );
+        let t1648 = mul_add(
+            upper_r_shoulder_pan_joint_dot,
+            w_upper_r_shoulder_pan_joint_y,
+            mul_add(c_upper_r_shoulder_pan_joint, t1629, s_upper_r_shoulder_pan_joint * t1627),
+        );
+        let t1649 = mul_add(
+            upper_r_shoulder_pan_joint_dot,
+            -w_upper_r_shoulder_pan_joint_x,
+            mul_add(s_upper_r_shoulder_pan_joint, -t1629, c_upper_r_shoulder_pan_joint * t1627),
+        );
+        let t1650 = mul_add(
+            s_upper_r_shoulder_pan_joint,
+            t1646,
+            c_upper_r_shoulder_pan_joint * t1645,
+        );
+        let t1651 = mul_add(
+            s_upper_r_shoulder_pan_joint,
+            -t1645,
+            c_upper_r_shoulder_pan_joint * t1646,
+        );
+        let t1652 = t1650
+            + mul_add(
+                w_upper_r_shoulder_pan_joint_y * w_upper_r_shoulder_pan_joint_y,
+                -p.upper_r_shoulder_lift_joint_origin_x,
+                -w_upper_r_shoulder_pan_joint_z * w_upper_r_shoulder_pan_joint_z * p.upper_r_shoulder_lift_joint_origin_x,
+            );
+        let t1653 = mul_add(
+            w_upper_r_shoulder_pan_joint_y,
+            t44,
+            mul_add(p.upper_r_shoulder_lift_joint_origin_x, t1630, t1651),
+        );
+        let t1654 = mul_add(
+            w_upper_r_shoulder_pan_joint_z,
+            t44,
+            mul_add(p.upper_r_shoulder_lift_joint_origin_x, -t1649, t1647),
+        );
+        let t1655 = mul_add(
+            upper_r_shoulder_lift_joint_dot,
+            -w_upper_r_shoulder_lift_joint_z,
+            mul_add(s_upper_r_shoulder_lift_joint, -t1630, c_upper_r_shoulder_lift_joint * t1648),
+        );
+        let t1656 = mul_add(
+            upper_r_shoulder_lift_joint_dot,
+            w_upper_r_shoulder_lift_joint_x,
+            mul_add(c_upper_r_shoulder_lift_joint, t1630, s_upper_r_shoulder_lift_joint * t1648),
+        );
+        let t1657 = mul_add(
+            s_upper_r_shoulder_lift_joint,
+            -t1654,
+            c_upper_r_shoulder_lift_joint * t1652,
+        );
+        let t1658 = mul_add(
+            c_upper_r_shoulder_lift_joint,
+            t1654,
+            s_upper_r_shoulder_lift_joint * t1652,
+        );
+        let t1659 = mul_add(
+            upper_r_upper_arm_roll_joint_dot,
+            w_upper_r_upper_arm_roll_joint_z,
+            mul_add(s_upper_r_upper_arm_roll_joint, t1656, c_upper_r_upper_arm_roll_joint * t1649),
+        );
+        let t1660 = mul_add(
+            upper_r_upper_arm_roll_joint_dot,
+            -w_upper_r_upper_arm_roll_joint_y,
+            mul_add(s_upper_r_upper_arm_roll_joint, -t1649, c_upper_r_upper_arm_roll_joint * t1656),
+        );
+        let t1661 = mul_add(
+            s_upper_r_upper_arm_roll_joint,
+            t1658,
+            c_upper_r_upper_arm_roll_joint * t1653,
+        );
+        let t1662 = mul_add(
+            s_upper_r_upper_arm_roll_joint,
+            -t1653,
+            c_upper_r_upper_arm_roll_joint * t1658,
+        );
+        let t1663 = t1657
+            + mul_add(
+                w_upper_r_upper_arm_roll_joint_y,
+                -t55,
+                -w_upper_r_upper_arm_roll_joint_z * t56,
+            );
+        let t1664 = mul_add(
+            w_upper_r_upper_arm_roll_joint_x,
+            t55,
+            mul_add(p.upper_r_elbow_flex_joint_origin_x, t1660, t1661),
+        );
+        let t1665 = mul_add(
+            w_upper_r_upper_arm_roll_joint_x,
+            t56,
+            mul_add(p.upper_r_elbow_flex_joint_origin_x, -t1659, t1662),
+        );
+        let t1666 = mul_add(
+            upper_r_elbow_flex_joint_dot,
+            -w_upper_r_elbow_flex_joint_z,
+            mul_add(s_upper_r_elbow_flex_joint, -t1660, c_upper_r_elbow_flex_joint * t1655),
+        );
+        let t1667 = mul_add(
+            upper_r_elbow_flex_joint_dot,
+            w_upper_r_elbow_flex_joint_x,
+            mul_add(c_upper_r_elbow_flex_joint, t1660, s_upper_r_elbow_flex_joint * t1655),
+        );
+        let t1668 = mul_add(s_upper_r_elbow_flex_joint, -t1665, c_upper_r_elbow_flex_joint * t1663);
+        let t1669 = mul_add(c_upper_r_elbow_flex_joint, t1665, s_upper_r_elbow_flex_joint * t1663);
+        let t1670 = mul_add(
+            upper_r_forearm_roll_joint_dot,
+            w_upper_r_forearm_roll_joint_z,
+            mul_add(s_upper_r_forearm_roll_joint, t1667, c_upper_r_forearm_roll_joint * t1659),
+        );
+        let t1671 = mul_add(
+            upper_r_forearm_roll_joint_dot,
+            -w_upper_r_forearm_roll_joint_y,
+            mul_add(s_upper_r_forearm_roll_joint, -t1659, c_upper_r_forearm_roll_joint * t1667),
+        );
+        let t1672 = mul_add(
+            s_upper_r_forearm_roll_joint,
+            t1669,
+            c_upper_r_forearm_roll_joint * t1664,
+        );
+        let t1673 = mul_add(
+            s_upper_r_forearm_roll_joint,
+            -t1664,
+            c_upper_r_forearm_roll_joint * t1669,
+        );
+        let t1674 = t1668
+            + mul_add(w_upper_r_forearm_roll_joint_y, -t67, -w_upper_r_forearm_roll_joint_z * t68);
+        let t1675 = mul_add(
+            w_upper_r_forearm_roll_joint_x,
+            t67,
+            mul_add(p.upper_r_wrist_flex_joint_origin_x, t1671, t1672),
+        );
+        let t1676 = mul_add(
+            w_upper_r_forearm_roll_joint_x,
+            t68,
+            mul_add(p.upper_r_wrist_flex_joint_origin_x, -t1670, t1673),
+        );
+        let t1677 = mul_add(
+            upper_r_wrist_flex_joint_dot,
+            -w_upper_r_wrist_flex_joint_z,
+            mul_add(s_upper_r_wrist_flex_joint, -t1671, c_upper_r_wrist_flex_joint * t1666),
+        );
+        let t1678 = mul_add(
+            upper_r_wrist_flex_joint_dot,
+            w_upper_r_wrist_flex_joint_x,
+            mul_add(c_upper_r_wrist_flex_joint, t1671, s_upper_r_wrist_flex_joint * t1666),
+        );
+        let t1679 = mul_add(s_upper_r_wrist_flex_joint, -t1676, c_upper_r_wrist_flex_joint * t1674);
+        let t1680 = mul_add(c_upper_r_wrist_flex_joint, t1676, s_upper_r_wrist_flex_joint * t1674);
+        let t1681 = mul_add(
+            upper_r_wrist_roll_joint_dot,
+            w_upper_r_wrist_roll_joint_z,
+            mul_add(s_upper_r_wrist_roll_joint, t1678, c_upper_r_wrist_roll_joint * t1670),
+        );
+        let t1682 = mul_add(
+            upper_r_wrist_roll_joint_dot,
+            -w_upper_r_wrist_roll_joint_y,
+            mul_add(s_upper_r_wrist_roll_joint, -t1670, c_upper_r_wrist_roll_joint * t1678),
+        );
+        let t1683 = mul_add(s_upper_r_wrist_roll_joint, t1680, c_upper_r_wrist_roll_joint * t1675);
+        let t1684 = mul_add(s_upper_r_wrist_roll_joint, -t1675, c_upper_r_wrist_roll_joint * t1680);
+        let t1685 = mul_add(
+            p.upper_r_gripper_l_finger_joint_origin_x,
+            -t81,
+            w_upper_r_wrist_roll_joint_y * t94,
+        )
+            + mul_add(p.upper_r_gripper_l_finger_joint_origin_y, -t1682, t1679);
+        let t1686 = mul_add(
+            p.upper_r_gripper_l_finger_joint_origin_y,
+            -t81,
+            -w_upper_r_wrist_roll_joint_x * t94,
+        )
+            + mul_add(p.upper_r_gripper_l_finger_joint_origin_x, t1682, t1683);
+        let t1687 = mul_add(
+            p.upper_r_gripper_l_finger_joint_origin_y,
+            t82,
+            p.upper_r_gripper_l_finger_joint_origin_x * t83,
+        )
+            + (t1684
+                    + mul_add(
+                        p.upper_r_gripper_l_finger_joint_origin_x,
+                        -t1681,
+                        p.upper_r_gripper_l_finger_joint_origin_y * t1677,
+                    ));
+        let t1688 = c_upper_r_gripper_l_finger_joint * t1677;
+        let t1689 = s_upper_r_gripper_l_finger_joint * t1681;
+        let t1690 = c_upper_r_gripper_l_finger_joint * t1681;
+        let t1691 = s_upper_r_gripper_l_finger_joint * t1677;
+        let t1692 = mul_add(
+            upper_r_gripper_l_finger_joint_dot,
+            w_upper_r_gripper_l_finger_joint_y,
+            t1688 + t1689,
+        );
+        let t1693 = mul_add(
+            upper_r_gripper_l_finger_joint_dot,
+            -w_upper_r_gripper_l_finger_joint_x,
+            t1690 - t1691,
+        );
+        let t1694 = mul_add(
+            s_upper_r_gripper_l_finger_joint,
+            t1686,
+            c_upper_r_gripper_l_finger_joint * t1685,
+        );
+        let t1695 = mul_add(
+            s_upper_r_gripper_l_finger_joint,
+            -t1685,
+            c_upper_r_gripper_l_finger_joint * t1686,
+        );
+        let t1696 = mul_add(
+            p.upper_r_gripper_l_finger_tip_joint_origin_x,
+            -t93,
+            w_upper_r_gripper_l_finger_joint_y * t107,
+        )
+            + mul_add(p.upper_r_gripper_l_finger_tip_joint_origin_y, -t1682, t1694);
+        let t1697 = mul_add(
+            p.upper_r_gripper_l_finger_tip_joint_origin_y,
+            -t93,
+            -w_upper_r_gripper_l_finger_joint_x * t107,
+        )
+            + mul_add(p.upper_r_gripper_l_finger_tip_joint_origin_x, t1682, t1695);
+        let t1698 = mul_add(
+            upper_r_gripper_l_finger_joint_dot,
+            -w_upper_r_gripper_l_finger_tip_joint_y,
+            mul_add(
+                s_upper_r_gripper_l_finger_joint,
+                -t1693,
+                c_upper_r_gripper_l_finger_joint * t1692,
+            ),
+        );
+        let t1699 = mul_add(
+            upper_r_gripper_l_finger_joint_dot,
+            w_upper_r_gripper_l_finger_tip_joint_x,
+            mul_add(
+                c_upper_r_gripper_l_finger_joint,
+                t1693,
+                s_upper_r_gripper_l_finger_joint * t1692,
+            ),
+        );
+        let t1700 = mul_add(
+            p.upper_r_gripper_r_finger_joint_origin_x,
+            -t81,
+            w_upper_r_wrist_roll_joint_y * t116,
+        )
+            + mul_add(p.upper_r_gripper_r_finger_joint_origin_y, -t1682, t1679);
+        let t1701 = mul_add(
+            p.upper_r_gripper_r_finger_joint_origin_y,
+            -t81,
+            -w_upper_r_wrist_roll_joint_x * t116,
+        )
+            + mul_add(p.upper_r_gripper_r_finger_joint_origin_x, t1682, t1683);
+        let t1702 = mul_add(
+            p.upper_r_gripper_r_finger_joint_origin_y,
+            t82,
+            p.upper_r_gripper_r_finger_joint_origin_x * t83,
+        )
+            + (t1684
+                    + mul_add(
+                        p.upper_r_gripper_r_finger_joint_origin_x,
+                        -t1681,
+                        p.upper_r_gripper_r_finger_joint_origin_y * t1677,
+                    ));
+        let t1703 = mul_add(
+            upper_r_gripper_l_finger_joint_dot,
+            -w_upper_r_gripper_r_finger_joint_y,
+            t1688 - t1689,
+        );
+        let t1704 = mul_add(
+            upper_r_gripper_l_finger_joint_dot,
+            w_upper_r_gripper_r_finger_joint_x,
+            t1690 + t1691,
+        );
+        let t1705 = mul_add(
+            s_upper_r_gripper_l_finger_joint,
+            -t1701,
+            c_upper_r_gripper_l_finger_joint * t1700,
+        );
+        let t1706 = mul_add(
+            c_upper_r_gripper_l_finger_joint,
+            t1701,
+            s_upper_r_gripper_l_finger_joint * t1700,
+        );
+        let t1707 = mul_add(
+            p.upper_r_gripper_r_finger_tip_joint_origin_x,
+            -t115,
+            w_upper_r_gripper_r_finger_joint_y * t125,
+        )
+            + mul_add(p.upper_r_gripper_r_finger_tip_joint_origin_y, -t1682, t1705);
+        let t1708 = mul_add(
+            p.upper_r_gripper_r_finger_tip_joint_origin_y,
+            -t115,
+            -w_upper_r_gripper_r_finger_joint_x * t125,
+        )
+            + mul_add(p.upper_r_gripper_r_finger_tip_joint_origin_x, t1682, t1706);
+        let t1709 = mul_add(
+            upper_r_gripper_l_finger_joint_dot,
+            w_upper_r_gripper_r_finger_tip_joint_y,
+            mul_add(
+                s_upper_r_gripper_l_finger_joint,
+                t1704,
+                c_upper_r_gripper_l_finger_joint * t1703,
+            ),
+        );
+        let t1710 = mul_add(
+            upper_r_gripper_l_finger_joint_dot,
+            -w_upper_r_gripper_r_finger_tip_joint_x,
+            mul_add(
+                s_upper_r_gripper_l_finger_joint,
+                -t1703,
+                c_upper_r_gripper_l_finger_joint * t1704,
+            ),
+        );
+        let t1711 = mul_add(
+            p.upper_r_gripper_l_parallel_root_joint_origin_x,
+            -t81,
+            w_upper_r_wrist_roll_joint_y * t132,
+        )
+            + mul_add(p.upper_r_gripper_l_parallel_root_joint_origin_y, -t1682, t1679);
+        let t1712 = mul_add(
+            p.upper_r_gripper_l_parallel_root_joint_origin_y,
+            -t81,
+            -w_upper_r_wrist_roll_joint_x * t132,
+        )
+            + mul_add(p.upper_r_gripper_l_parallel_root_joint_origin_x, t1682, t1683);
+        let t1713 = mul_add(
+            p.upper_r_gripper_r_parallel_root_joint_origin_x,
+            -t81,
+            w_upper_r_wrist_roll_joint_y * t143,
+        )
+            + mul_add(p.upper_r_gripper_r_parallel_root_joint_origin_y, -t1682, t1679);
+        let t1714 = mul_add(
+            p.upper_r_gripper_r_parallel_root_joint_origin_y,
+            -t81,
+            -w_upper_r_wrist_roll_joint_x * t143,
+        )
+            + mul_add(p.upper_r_gripper_r_parallel_root_joint_origin_x, t1682, t1683);
+        let t1715 = mul_add(
+            upper_r_gripper_l_finger_joint_dot,
+            w_upper_r_gripper_r_parallel_root_joint_y,
+            mul_add(t142, -t1681, t141 * t1677),
+        );
+        let t1716 = mul_add(
+            upper_r_gripper_l_finger_joint_dot,
+            -w_upper_r_gripper_r_parallel_root_joint_x,
+            mul_add(t141, t1681, t142 * t1677),
+        );
+        let t1717 = mul_add(
+            p.upper_l_shoulder_pan_joint_origin_y,
+            t11,
+            mul_add(p.upper_l_shoulder_pan_joint_origin_y, -t1630, t1632),
+        );
+        let t1718 = t1633
+            + mul_add(
+                p.upper_l_shoulder_pan_joint_origin_y,
+                -t10,
+                -p.upper_l_shoulder_pan_joint_origin_y * t9,
+            );
+        let t1719 = mul_add(
+            p.upper_l_shoulder_pan_joint_origin_y,
+            t12,
+            mul_add(p.upper_l_shoulder_pan_joint_origin_y, t1629, t1631),
+        );
+        let t1720 = mul_add(
+            upper_l_shoulder_pan_joint_dot,
+            w_upper_l_shoulder_pan_joint_y,
+            mul_add(c_upper_l_shoulder_pan_joint, t1629, s_upper_l_shoulder_pan_joint * t1627),
+        );
+        let t1721 = mul_add(
+            upper_l_shoulder_pan_joint_dot,
+            -w_upper_l_shoulder_pan_joint_x,
+            mul_add(s_upper_l_shoulder_pan_joint, -t1629, c_upper_l_shoulder_pan_joint * t1627),
+        );
+        let t1722 = mul_add(
+            s_upper_l_shoulder_pan_joint,
+            t1718,
+            c_upper_l_shoulder_pan_joint * t1717,
+        );
+        let t1723 = mul_add(
+            s_upper_l_shoulder_pan_joint,
+            -t1717,
+            c_upper_l_shoulder_pan_joint * t1718,
+        );
+        let t1724 = t1722
+            + mul_add(
+                w_upper_l_shoulder_pan_joint_y * w_upper_l_shoulder_pan_joint_y,
+                -p.upper_l_shoulder_lift_joint_origin_x,
+                -w_upper_l_shoulder_pan_joint_z * w_upper_l_shoulder_pan_joint_z * p.upper_l_shoulder_lift_joint_origin_x,
+            );
+        let t1725 = mul_add(
+            w_upper_l_shoulder_pan_joint_y,
+            t156,
+            mul_add(p.upper_l_shoulder_lift_joint_origin_x, t1630, t1723),
+        );
+        let t1726 = mul_add(
+            w_upper_l_shoulder_pan_joint_z,
+            t156,
+            mul_add(p.upper_l_shoulder_lift_joint_origin_x, -t1721, t1719),
+        );
+        let t1727 = mul_add(
+            upper_l_shoulder_lift_joint_dot,
+            -w_upper_l_shoulder_lift_joint_z,
+            mul_add(s_upper_l_shoulder_lift_joint, -t1630, c_upper_l_shoulder_lift_joint * t1720),
+        );
+        let t1728 = mul_add(
+            upper_l_shoulder_lift_joint_dot,
+            w_upper_l_shoulder_lift_joint_x,
+            mul_add(c_upper_l_shoulder_lift_joint, t1630, s_upper_l_shoulder_lift_joint * t1720),
+        );
+        let t1729 = mul_add(
+            s_upper_l_shoulder_lift_joint,
+            -t1726,
+            c_upper_l_shoulder_lift_joint * t1724,
+        );
+        let t1730 = mul_add(
+            c_upper_l_shoulder_lift_joint,
+            t1726,
+            s_upper_l_shoulder_lift_joint * t1724,
+        );
+        let t1731 = mul_add(
+            upper_l_upper_arm_roll_joint_dot,
+            w_upper_l_upper_arm_roll_joint_z,
+            mul_add(s_upper_l_upper_arm_roll_joint, t1728, c_upper_l_upper_arm_roll_joint * t1721),
+        );
+        let t1732 = mul_add(
+            upper_l_upper_arm_roll_joint_dot,
+            -w_upper_l_upper_arm_roll_joint_y,
+            mul_add(s_upper_l_upper_arm_roll_joint, -t1721, c_upper_l_upper_arm_roll_joint * t1728),
+        );
+        let t1733 = mul_add(
+            s_upper_l_upper_arm_roll_joint,
+            t1730,
+            c_upper_l_upper_arm_roll_joint * t1725,
+        );
+        let t1734 = mul_add(
+            s_upper_l_upper_arm_roll_joint,
+            -t1725,
+            c_upper_l_upper_arm_roll_joint * t1730,
+        );
+        let t1735 = t1729
+            + mul_add(
+                w_upper_l_upper_arm_roll_joint_y,
+                -t167,
+                -w_upper_l_upper_arm_roll_joint_z * t168,
+            );
+        let t1736 = mul_add(
+            w_upper_l_upper_arm_roll_joint_x,
+            t167,
+            mul_add(p.upper_l_elbow_flex_joint_origin_x, t1732, t1733),
+        );
+        let t1737 = mul_add(
+            w_upper_l_upper_arm_roll_joint_x,
+            t168,
+            mul_add(p.upper_l_elbow_flex_joint_origin_x, -t1731, t1734),
+        );
+        let t1738 = mul_add(
+            upper_l_elbow_flex_joint_dot,
+            -w_upper_l_elbow_flex_joint_z,
+            mul_add(s_upper_l_elbow_flex_joint, -t1732, c_upper_l_elbow_flex_joint * t1727),
+        );
+        let t1739 = mul_add(
+            upper_l_elbow_flex_joint_dot,
+            w_upper_l_elbow_flex_joint_x,
+            mul_add(c_upper_l_elbow_flex_joint, t1732, s_upper_l_elbow_flex_joint * t1727),
+        );
+        let t1740 = mul_add(s_upper_l_elbow_flex_joint, -t1737, c_upper_l_elbow_flex_joint * t1735);
+        let t1741 = mul_add(c_upper_l_elbow_flex_joint, t1737, s_upper_l_elbow_flex_joint * t1735);
+        let t1742 = mul_add(
+            upper_l_forearm_roll_joint_dot,
+            w_upper_l_forearm_roll_joint_z,
+            mul_add(s_upper_l_forearm_roll_joint, t1739, c_upper_l_forearm_roll_joint * t1731),
+        );
+        let t1743 = mul_add(
+            upper_l_forearm_roll_joint_dot,
+            -w_upper_l_forearm_roll_joint_y,
+            mul_add(s_upper_l_forearm_roll_joint, -t1731, c_upper_l_forearm_roll_joint * t1739),
+        );
+        let t1744 = mul_add(
+            s_upper_l_forearm_roll_joint,
+            t1741,
+            c_upper_l_forearm_roll_joint * t1736,
+        );
+        let t1745 = mul_add(
+            s_upper_l_forearm_roll_joint,
+            -t1736,
+            c_upper_l_forearm_roll_joint * t1741,
+        );
+        let t1746 = t1740
+            + mul_add(
+                w_upper_l_forearm_roll_joint_y,
+                -t179,
+                -w_upper_l_forearm_roll_joint_z * t180,
+            );
+        let t1747 = mul_add(
+            w_upper_l_forearm_roll_joint_x,
+            t179,
+            mul_add(p.upper_l_wrist_flex_joint_origin_x, t1743, t1744),
+        );
+        let t1748 = mul_add(
+            w_upper_l_forearm_roll_joint_x,
+            t180,
+            mul_add(p.upper_l_wrist_flex_joint_origin_x, -t1742, t1745),
+        );
+        let t1749 = mul_add(
+            upper_l_wrist_flex_joint_dot,
+            -w_upper_l_wrist_flex_joint_z,
+            mul_add(s_upper_l_wrist_flex_joint, -t1743, c_upper_l_wrist_flex_joint * t1738),
+        );
+        let t1750 = mul_add(
+            upper_l_wrist_flex_joint_dot,
+            w_upper_l_wrist_flex_joint_x,
+            mul_add(c_upper_l_wrist_flex_joint, t1743, s_upper_l_wrist_flex_joint * t1738),
+        );
+        let t1751 = mul_add(s_upper_l_wrist_flex_joint, -t1748, c_upper_l_wrist_flex_joint * t1746);
+        let t1752 = mul_add(c_upper_l_wrist_flex_joint, t1748, s_upper_l_wrist_flex_joint * t1746);
+        let t1753 = mul_add(
+            upper_l_wrist_roll_joint_dot,
+            w_upper_l_wrist_roll_joint_z,
+            mul_add(s_upper_l_wrist_roll_joint, t1750, c_upper_l_wrist_roll_joint * t1742),
+        );
+        let t1754 = mul_add(
+            upper_l_wrist_roll_joint_dot,
+            -w_upper_l_wrist_roll_joint_y,
+            mul_add(s_upper_l_wrist_roll_joint, -t1742, c_upper_l_wrist_roll_joint * t1750),
+        );
+        let t1755 = mul_add(s_upper_l_wrist_roll_joint, t1752, c_upper_l_wrist_roll_joint * t1747);
+        let t1756 = mul_add(s_upper_l_wrist_roll_joint, -t1747, c_upper_l_wrist_roll_joint * t1752);
+        let t1757 = mul_add(
+            p.upper_l_gripper_l_finger_joint_origin_x,
+            -t193,
+            w_upper_l_wrist_roll_joint_y * t206,
+        )
+            + mul_add(p.upper_l_gripper_l_finger_joint_origin_y, -t1754, t1751);
+        let t1758 = mul_add(
+            p.upper_l_gripper_l_finger_joint_origin_y,
+            -t193,
+            -w_upper_l_wrist_roll_joint_x * t206,
+        )
+            + mul_add(p.upper_l_gripper_l_finger_joint_origin_x, t1754, t1755);
+        let t1759 = mul_add(
+            p.upper_l_gripper_l_finger_joint_origin_y,
+            t194,
+            p.upper_l_gripper_l_finger_joint_origin_x * t195,
+        )
+            + (t1756
+                    + mul_add(
+                        p.upper_l_gripper_l_finger_joint_origin_x,
+                        -t1753,
+                        p.upper_l_gripper_l_finger_joint_origin_y * t1749,
+                    ));
+        let t1760 = c_upper_l_gripper_l_finger_joint * t1749;
+        let t1761 = s_upper_l_gripper_l_finger_joint * t1753;
+        let t1762 = c_upper_l_gripper_l_finger_joint * t1753;
+        let t1763 = s_upper_l_gripper_l_finger_joint * t1749;
+        let t1764 = mul_add(
+            upper_l_gripper_l_finger_joint_dot,
+            w_upper_l_gripper_l_finger_joint_y,
+            t1760 + t1761,
+        );
+        let t1765 = mul_add(
+            upper_l_gripper_l_finger_joint_dot,
+            -w_upper_l_gripper_l_finger_joint_x,
+            t1762 - t1763,
+        );
+        let t1766 = mul_add(
+            s_upper_l_gripper_l_finger_joint,
+            t1758,
+            c_upper_l_gripper_l_finger_joint * t1757,
+        );
+        let t1767 = mul_add(
+            s_upper_l_gripper_l_finger_joint,
+            -t1757,
+            c_upper_l_gripper_l_finger_joint * t1758,
+        );
+        let t1768 = mul_add(
+            p.upper_l_gripper_l_finger_tip_joint_origin_x,
+            -t205,
+            w_upper_l_gripper_l_finger_joint_y * t219,
+        )
+            + mul_add(p.upper_l_gripper_l_finger_tip_joint_origin_y, -t1754, t1766);
+        let t1769 = mul_add(
+            p.upper_l_gripper_l_finger_tip_joint_origin_y,
+            -t205,
+            -w_upper_l_gripper_l_finger_joint_x * t219,
+        )
+            + mul_add(p.upper_l_gripper_l_finger_tip_joint_origin_x, t1754, t1767);
+        let t1770 = mul_add(
+            upper_l_gripper_l_finger_joint_dot,
+            -w_upper_l_gripper_l_finger_tip_joint_y,
+            mul_add(
+                s_upper_l_gripper_l_finger_joint,
+                -t1765,
+                c_upper_l_gripper_l_finger_joint * t1764,
+            ),
+        );
+        let t1771 = mul_add(
+            upper_l_gripper_l_finger_joint_dot,
+            w_upper_l_gripper_l_finger_tip_joint_x,
+            mul_add(
+                c_upper_l_gripper_l_finger_joint,
+                t1765,
+                s_upper_l_gripper_l_finger_joint * t1764,
+            ),
+        );
+        let t1772 = mul_add(
+            p.upper_l_gripper_r_finger_joint_origin_x,
+            -t193,
+            w_upper_l_wrist_roll_joint_y * t228,
+        )
+            + mul_add(p.upper_l_gripper_r_finger_joint_origin_y, -t1754, t1751);
+        let t1773 = mul_add(
+            p.upper_l_gripper_r_finger_joint_origin_y,
+            -t193,
+            -w_upper_l_wrist_roll_joint_x * t228,
+        )
+            + mul_add(p.upper_l_gripper_r_finger_joint_origin_x, t1754, t1755);
+        let t1774 = mul_add(
+            p.upper_l_gripper_r_finger_joint_origin_y,
+            t194,
+            p.upper_l_gripper_r_finger_joint_origin_x * t195,
+        )
+            + (t1756
+                    + mul_add(
+                        p.upper_l_gripper_r_finger_joint_origin_x,
+                        -t1753,
+                        p.upper_l_gripper_r_finger_joint_origin_y * t1749,
+                    ));
+        let t1775 = mul_add(
+            upper_l_gripper_l_finger_joint_dot,
+            -w_upper_l_gripper_r_finger_joint_y,
+            t1760 - t1761,
+        );
+        let t1776 = mul_add(
+            upper_l_gripper_l_finger_joint_dot,
+            w_upper_l_gripper_r_finger_joint_x,
+            t1762 + t1763,
+        );
+        let t1777 = mul_add(
+            s_upper_l_gripper_l_finger_joint,
+            -t1773,
+            c_upper_l_gripper_l_finger_joint * t1772,
+        );
+        let t1778 = mul_add(
+            c_upper_l_gripper_l_finger_joint,
+            t1773,
+            s_upper_l_gripper_l_finger_joint * t1772,
+        );
+        let t1779 = mul_add(
+            p.upper_l_gripper_r_finger_tip_joint_origin_x,
+            -t227,
+            w_upper_l_gripper_r_finger_joint_y * t237,
+        )
+            + mul_add(p.upper_l_gripper_r_finger_tip_joint_origin_y, -t1754, t1777);
+        let t1780 = mul_add(
+            p.upper_l_gripper_r_finger_tip_joint_origin_y,
+            -t227,
+            -w_upper_l_gripper_r_finger_joint_x * t237,
+        )
+            + mul_add(p.upper_l_gripper_r_finger_tip_joint_origin_x, t1754, t1778);
+        let t1781 = mul_add(
+            upper_l_gripper_l_finger_joint_dot,
+            w_upper_l_gripper_r_finger_tip_joint_y,
+            mul_add(
+                s_upper_l_gripper_l_finger_joint,
+                t1776,
+                c_upper_l_gripper_l_finger_joint * t1775,
+            ),
+        );
+        let t1782 = mul_add(
+            upper_l_gripper_l_finger_joint_dot,
+            -w_upper_l_gripper_r_finger_tip_joint_x,
+            mul_add(
+                s_upper_l_gripper_l_finger_joint,
+                -t1775,
+                c_upper_l_gripper_l_finger_joint * t1776,
+            ),
+        );
+        let t1783 = mul_add(
+            p.upper_l_gripper_l_parallel_root_joint_origin_x,
+            -t193,
+            w_upper_l_wrist_roll_joint_y * t244,
+        )
+            + mul_add(p.upper_l_gripper_l_parallel_root_joint_origin_y, -t1754, t1751);
+        let t1784 = mul_add(
+            p.upper_l_gripper_l_parallel_root_joint_origin_y,
+            -t193,
+            -w_upper_l_wrist_roll_joint_x * t244,
+        )
+            + mul_add(p.upper_l_gripper_l_parallel_root_joint_origin_x, t1754, t1755);
+        let t1785 = mul_add(
+            p.upper_l_gripper_r_parallel_root_joint_origin_x,
+            -t193,
+            w_upper_l_wrist_roll_joint_y * t255,
+        )
+            + mul_add(p.upper_l_gripper_r_parallel_root_joint_origin_y, -t1754, t1751);
+        let t1786 = mul_add(
+            p.upper_l_gripper_r_parallel_root_joint_origin_y,
+            -t193,
+            -w_upper_l_wrist_roll_joint_x * t255,
+        )
+            + mul_add(p.upper_l_gripper_r_parallel_root_joint_origin_x, t1754, t1755);
+        let t1787 = mul_add(
+            upper_l_gripper_l_finger_joint_dot,
+            w_upper_l_gripper_r_parallel_root_joint_y,
+            mul_add(t254, -t1753, t253 * t1749),
+        );
+        let t1788 = mul_add(
+            upper_l_gripper_l_finger_joint_dot,
+            -w_upper_l_gripper_r_parallel_root_joint_x,
+            mul_add(t253, t1753, t254 * t1749),
+        );
+        let t1789 = mul_add(
+            w_platform_x,
+            p.platform_inertia_xx,
+            mul_add(w_platform_y, p.platform_inertia_xy, w_platform_z * p.platform_inertia_xz),
+        );
+        let t1790 = mul_add(
+            w_platform_x,
+            p.platform_inertia_xy,
+            mul_add(w_platform_y, p.platform_inertia_yy, w_platform_z * p.platform_inertia_yz),
+        );
+        let t1791 = mul_add(
+            w_platform_x,
+            p.platform_inertia_xz,
+            mul_add(w_platform_y, p.platform_inertia_yz, w_platform_z * p.platform_inertia_zz),
+        );
+        let t1792 = mul_add(w_platform_z, -t264, w_platform_y * t265)
+            + (t1632
+                    + mul_add(
+                        p.upper_torso_lift_joint_com_y,
+                        -t1630,
+                        p.upper_torso_lift_joint_com_z * t1627,
+                    ));
+        let t1793 = mul_add(w_platform_x, -t265, w_platform_z * t263)
+            + (t1633
+                    + mul_add(
+                        p.upper_torso_lift_joint_com_z,
+                        -t1629,
+                        p.upper_torso_lift_joint_com_x * t1630,
+                    ));
+        let t1794 = mul_add(w_platform_y, -t263, w_platform_x * t264)
+            + (t1631
+                    + mul_add(
+                        p.upper_torso_lift_joint_com_y,
+                        t1629,
+                        -p.upper_torso_lift_joint_com_x * t1627,
+                    ));
+        let t1795 = mul_add(
+            w_platform_x,
+            p.upper_torso_lift_joint_inertia_xx,
+            mul_add(
+                w_platform_y,
+                p.upper_torso_lift_joint_inertia_xy,
+                w_platform_z * p.upper_torso_lift_joint_inertia_xz,
+            ),
+        );
+        let t1796 = mul_add(
+            w_platform_x,
+            p.upper_torso_lift_joint_inertia_xy,
+            mul_add(
+                w_platform_y,
+                p.upper_torso_lift_joint_inertia_yy,
+                w_platform_z * p.upper_torso_lift_joint_inertia_yz,
+            ),
+        );
+        let t1797 = mul_add(
+            w_platform_x,
+            p.upper_torso_lift_joint_inertia_xz,
+            mul_add(
+                w_platform_y,
+                p.upper_torso_lift_joint_inertia_yz,
+                w_platform_z * p.upper_torso_lift_joint_inertia_zz,
+            ),
+        );
+        let t1798 = mul_add(w_upper_head_pan_joint_z, -t267, w_upper_head_pan_joint_y * t268)
+            + (t1639
+                    + mul_add(
+                        p.upper_head_pan_joint_com_y,
+                        -t1630,
+                        p.upper_head_pan_joint_com_z * t1638,
+                    ));
+        let t1799 = mul_add(w_upper_head_pan_joint_x, -t268, w_upper_head_pan_joint_z * t266)
+            + (t1640
+                    + mul_add(
+                        p.upper_head_pan_joint_com_z,
+                        -t1637,
+                        p.upper_head_pan_joint_com_x * t1630,
+                    ));
+        let t1800 = mul_add(w_upper_head_pan_joint_y, -t266, w_upper_head_pan_joint_x * t267)
+            + (t1636
+                    + mul_add(
+                        p.upper_head_pan_joint_com_x,
+                        -t1638,
+                        p.upper_head_pan_joint_com_y * t1637,
+                    ));
+        let t1801 = mul_add(
+            w_upper_head_pan_joint_x,
+            p.upper_head_pan_joint_inertia_xx,
+            mul_add(
+                w_upper_head_pan_joint_y,
+                p.upper_head_pan_joint_inertia_xy,
+                w_upper_head_pan_joint_z * p.upper_head_pan_joint_inertia_xz,
+            ),
+        );
+        let t1802 = mul_add(
+            w_upper_head_pan_joint_x,
+            p.upper_head_pan_joint_inertia_xy,
+            mul_add(
+                w_upper_head_pan_joint_y,
+                p.upper_head_pan_joint_inertia_yy,
+                w_upper_head_pan_joint_z * p.upper_head_pan_joint_inertia_yz,
+            ),
+        );
+        let t1803 = mul_add(
+            w_upper_head_pan_joint_x,
+            p.upper_head_pan_joint_inertia_xz,
+            mul_add(
+                w_upper_head_pan_joint_y,
+                p.upper_head_pan_joint_inertia_yz,
+                w_upper_head_pan_joint_z * p.upper_head_pan_joint_inertia_zz,
+            ),
+        );
+        let t1804 = mul_add(w_upper_head_tilt_joint_z, -t270, w_upper_head_tilt_joint_y * t271)
+            + (mul_add(s_upper_head_tilt_joint, -t1642, c_upper_head_tilt_joint * t1641)
+                    + mul_add(
+                        p.upper_head_tilt_joint_com_y,
+                        -t1644,
+                        p.upper_head_tilt_joint_com_z * t1638,
+                    ));
+        let t1805 = mul_add(w_upper_head_tilt_joint_x, -t271, w_upper_head_tilt_joint_z * t269)
+            + (mul_add(
+                    w_upper_head_pan_joint_y,
+                    t32,
+                    mul_add(p.upper_head_tilt_joint_origin_x, t1630, t1640),
+                )
+                    + mul_add(
+                        p.upper_head_tilt_joint_com_z,
+                        -t1643,
+                        p.upper_head_tilt_joint_com_x * t1644,
+                    ));
+        let t1806 = mul_add(w_upper_head_tilt_joint_y, -t269, w_upper_head_tilt_joint_x * t270)
+            + (mul_add(c_upper_head_tilt_joint, t1642, s_upper_head_tilt_joint * t1641)
+                    + mul_add(
+                        p.upper_head_tilt_joint_com_x,
+                        -t1638,
+                        p.upper_head_tilt_joint_com_y * t1643,
+                    ));
+        let t1807 = mul_add(
+            w_upper_head_tilt_joint_x,
+            p.upper_head_tilt_joint_inertia_xx,
+            mul_add(
+                w_upper_head_tilt_joint_y,
+                p.upper_head_tilt_joint_inertia_xy,
+                w_upper_head_tilt_joint_z * p.upper_head_tilt_joint_inertia_xz,
+            ),
+        );
+        let t1808 = mul_add(
+            w_upper_head_tilt_joint_x,
+            p.upper_head_tilt_joint_inertia_xy,
+            mul_add(
+                w_upper_head_tilt_joint_y,
+                p.upper_head_tilt_joint_inertia_yy,
+                w_upper_head_tilt_joint_z * p.upper_head_tilt_joint_inertia_yz,
+            ),
+        );
+        let t1809 = mul_add(
+            w_upper_head_tilt_joint_x,
+            p.upper_head_tilt_joint_inertia_xz,
+            mul_add(
+                w_upper_head_tilt_joint_y,
+                p.upper_head_tilt_joint_inertia_yz,
+                w_upper_head_tilt_joint_z * p.upper_head_tilt_joint_inertia_zz,
+            ),
+        );
+        let t1810 = mul_add(t1805, -t38, t1806 * t37)
+            + (mul_add(
+                    p.upper_head_tilt_joint_inertia_xz,
+                    t1644,
+                    mul_add(
+                        p.upper_head_tilt_joint_inertia_xy,
+                        t1638,
+                        p.upper_head_tilt_joint_inertia_xx * t1643,
+                    ),
+                )
+                    + mul_add(w_upper_head_tilt_joint_z, -t1808, w_upper_head_tilt_joint_y * t1809));
+        let t1811 = mul_add(t1806, -t36, t1804 * t38)
+            + (mul_add(
+                    p.upper_head_tilt_joint_inertia_yz,
+                    t1644,
+                    mul_add(
+                        p.upper_head_tilt_joint_inertia_yy,
+                        t1638,
+                        p.upper_head_tilt_joint_inertia_xy * t1643,
+                    ),
+                )
+                    + mul_add(w_upper_head_tilt_joint_x, -t1809, w_upper_head_tilt_joint_z * t1807));
+        let t1812 = mul_add(t1804, -t37, t1805 * t36)
+            + (mul_add(
+                    p.upper_head_tilt_joint_inertia_zz,
+                    t1644,
+                    mul_add(
+                        p.upper_head_tilt_joint_inertia_yz,
+                        t1638,
+                        p.upper_head_tilt_joint_inertia_xz * t1643,
+                    ),
+                )
+                    + mul_add(w_upper_head_tilt_joint_y, -t1807, w_upper_head_tilt_joint_x * t1808));
+        let t1813 = mul_add(
+            w_upper_r_shoulder_pan_joint_z,
+            -t273,
+            w_upper_r_shoulder_pan_joint_y * t274,
+        )
+            + (t1650
+                    + mul_add(
+                        p.upper_r_shoulder_pan_joint_com_y,
+                        -t1630,
+                        p.upper_r_shoulder_pan_joint_com_z * t1649,
+                    ));
+        let t1814 = mul_add(
+            w_upper_r_shoulder_pan_joint_x,
+            -t274,
+            w_upper_r_shoulder_pan_joint_z * t272,
+        )
+            + (t1651
+                    + mul_add(
+                        p.upper_r_shoulder_pan_joint_com_z,
+                        -t1648,
+                        p.upper_r_shoulder_pan_joint_com_x * t1630,
+                    ));
+        let t1815 = mul_add(
+            w_upper_r_shoulder_pan_joint_y,
+            -t272,
+            w_upper_r_shoulder_pan_joint_x * t273,
+        )
+            + (t1647
+                    + mul_add(
+                        p.upper_r_shoulder_pan_joint_com_x,
+                        -t1649,
+                        p.upper_r_shoulder_pan_joint_com_y * t1648,
+                    ));
+        let t1816 = mul_add(
+            w_upper_r_shoulder_pan_joint_x,
+            p.upper_r_shoulder_pan_joint_inertia_xx,
+            mul_add(
+                w_upper_r_shoulder_pan_joint_y,
+                p.upper_r_shoulder_pan_joint_inertia_xy,
+                w_upper_r_shoulder_pan_joint_z * p.upper_r_shoulder_pan_joint_inertia_xz,
+            ),
+        );
+        let t1817 = mul_add(
+            w_upper_r_shoulder_pan_joint_x,
+            p.upper_r_shoulder_pan_joint_inertia_xy,
+            mul_add(
+                w_upper_r_shoulder_pan_joint_y,
+                p.upper_r_shoulder_pan_joint_inertia_yy,
+                w_upper_r_shoulder_pan_joint_z * p.upper_r_shoulder_pan_joint_inertia_yz,
+            ),
+        );
+        let t1818 = mul_add(
+            w_upper_r_shoulder_pan_joint_x,
+            p.upper_r_shoulder_pan_joint_inertia_xz,
+            mul_add(
+                w_upper_r_shoulder_pan_joint_y,
+                p.upper_r_shoulder_pan_joint_inertia_yz,
+                w_upper_r_shoulder_pan_joint_z * p.upper_r_shoulder_pan_joint_inertia_zz,
+            ),
+        );
+        let t1819 = mul_add(
+            w_upper_r_shoulder_lift_joint_z,
+            -t276,
+            w_upper_r_shoulder_lift_joint_y * t277,
+        )
+            + (t1657
+                    + mul_add(
+                        p.upper_r_shoulder_lift_joint_com_y,
+                        -t1656,
+                        p.upper_r_shoulder_lift_joint_com_z * t1649,
+                    ));
+        let t1820 = mul_add(
+            w_upper_r_shoulder_lift_joint_x,
+            -t277,
+            w_upper_r_shoulder_lift_joint_z * t275,
+        )
+            + (t1653
+                    + mul_add(
+                        p.upper_r_shoulder_lift_joint_com_z,
+                        -t1655,
+                        p.upper_r_shoulder_lift_joint_com_x * t1656,
+                    ));
+        let t1821 = mul_add(
+            w_upper_r_shoulder_lift_joint_y,
+            -t275,
+            w_upper_r_shoulder_lift_joint_x * t276,
+        )
+            + (t1658
+                    + mul_add(
+                        p.upper_r_shoulder_lift_joint_com_x,
+                        -t1649,
+                        p.upper_r_shoulder_lift_joint_com_y * t1655,
+                    ));
+        let t1822 = mul_add(
+            w_upper_r_shoulder_lift_joint_x,
+            p.upper_r_shoulder_lift_joint_inertia_xx,
+            mul_add(
+                w_upper_r_shoulder_lift_joint_y,
+                p.upper_r_shoulder_lift_joint_inertia_xy,
+                w_upper_r_shoulder_lift_joint_z * p.upper_r_shoulder_lift_joint_inertia_xz,
+            ),
+        );
+        (
+            t827, t832, t834, t838, t844, t851, t854, t855, t857, t877, t880, t881, t883, t894,
+            t898, t912, t913, t914, t915, t916, t919, t921, t922, t923, t924, t925, t926, t927,
+            t928, t929, t930, t931, t932, t933, t934, t935, t936, t937, t938, t939, t940, t941,
+            t942, t944, t945, t946, t947, t948, t949, t950, t951, t952, t954, t955, t956, t957,
+            t958, t959, t963, t965, t966, t967, t968, t969, t970, t971, t976, t979, t982, t984,
+            t985, t986, t987, t988, t989, t990, t992, t997, t1000, t1003, t1005, t1006, t1007,
+            t1008, t1009, t1010, t1011, t1016, t1020, t1025, t1028, t1031, t1033, t1034, t1035,
+            t1036, t1037, t1038, t1039, t1041, t1046, t1050, t1055, t1058, t1061, t1063, t1064,
+            t1065, t1066, t1067, t1068, t1069, t1072, t1076, t1081, t1085, t1090, t1093, t1096,
+            t1098, t1099, t1100, t1101, t1102, t1103, t1104, t1106, t1110, t1113, t1118, t1122,
+            t1127, t1130, t1133, t1135, t1136, t1137, t1138, t1139, t1140, t1141, t1143, t1146,
+            t1150, t1155, t1159, t1164, t1167, t1170, t1172, t1173, t1174, t1175, t1176, t1177,
+            t1178, t1180, t1184, t1187, t1192, t1196, t1201, t1204, t1207, t1209, t1210, t1211,
+            t1212, t1213, t1214, t1215, t1217, t1221, t1226, t1230, t1235, t1238, t1241, t1243,
+            t1244, t1245, t1246, t1247, t1248, t1249, t1251, t1254, t1258, t1263, t1267, t1272,
+            t1275, t1278, t1280, t1281, t1282, t1283, t1284, t1285, t1286, t1287, t1288, t1289,
+            t1290, t1291, t1292, t1294, t1295, t1296, t1297, t1298, t1299, t1303, t1305, t1306,
+            t1307, t1308, t1309, t1310, t1311, t1316, t1319, t1322, t1324, t1325, t1326, t1327,
+            t1328, t1329, t1330, t1332, t1337, t1340, t1343, t1345, t1346, t1347, t1348, t1349,
+            t1350, t1351, t1356, t1360, t1365, t1368, t1371, t1373, t1374, t1375, t1376, t1377,
+            t1378, t1379, t1381, t1386, t1390, t1395, t1398, t1401, t1403, t1404, t1405, t1406,
+            t1407, t1408, t1409, t1412, t1416, t1421, t1425, t1430, t1433, t1436, t1438, t1439,
+            t1440, t1441, t1442, t1443, t1444, t1446, t1450, t1453, t1458, t1462, t1467, t1470,
+            t1473, t1475, t1476, t1477, t1478, t1479, t1480, t1481, t1483, t1486, t1490, t1495,
+            t1499, t1504, t1507, t1510, t1512, t1513, t1514, t1515, t1516, t1517, t1518, t1520,
+            t1524, t1527, t1532, t1536, t1541, t1544, t1547, t1549, t1550, t1551, t1552, t1553,
+            t1554, t1555, t1557, t1561, t1566, t1570, t1575, t1578, t1581, t1583, t1584, t1585,
+            t1586, t1587, t1588, t1589, t1591, t1594, t1598, t1603, t1607, t1612, t1615, t1618,
+            t1620, t1621, t1622, t1623, t1624, t1625, t1626, t1627, t1629, t1630, t1637, t1638,
+            t1648, t1649, t1655, t1656, t1657, t1659, t1660, t1661, t1662, t1664, t1666, t1667,
+            t1668, t1669, t1670, t1671, t1672, t1673, t1675, t1677, t1678, t1679, t1680, t1681,
+            t1682, t1683, t1684, t1687, t1692, t1693, t1694, t1695, t1696, t1697, t1698, t1699,
+            t1702, t1703, t1704, t1705, t1706, t1707, t1708, t1709, t1710, t1711, t1712, t1713,
+            t1714, t1715, t1716, t1719, t1720, t1721, t1722, t1723, t1725, t1727, t1728, t1729,
+            t1730, t1731, t1732, t1733, t1734, t1736, t1738, t1739, t1740, t1741, t1742, t1743,
+            t1744, t1745, t1747, t1749, t1750, t1751, t1752, t1753, t1754, t1755, t1756, t1759,
+            t1764, t1765, t1766, t1767, t1768, t1769, t1770, t1771, t1774, t1775, t1776, t1777,
+            t1778, t1779, t1780, t1781, t1782, t1783, t1784, t1785, t1786, t1787, t1788, t1789,
+            t1790, t1791, t1792, t1793, t1794, t1795, t1796, t1797, t1798, t1799, t1800, t1801,
+            t1802, t1803, t1804, t1805, t1806, t1810, t1811, t1812, t1813, t1814, t1815, t1816,
+            t1817, t1818, t1819, t1820, t1821, t1822,
+        )
+    };
+    let t1823 = mul_add(
+        w_upper_r_shoulder_lift_joint_x,
+        p.upper_r_shoulder_lift_joint_inertia_xy,
+        mul_add(
+            w_upper_r_shoulder_lift_joint_y,
+            p.upper_r_shoulder_lift_joint_inertia_yy,
+            w_upper_r_shoulder_lift_joint_z * p.upper_r_shoulder_lift_joint_inertia_yz,
+        ),
+    );
+    let t1824 = mul_add(
+        w_upper_r_shoulder_lift_joint_x,
+        p.upper_r_shoulder_lift_joint_inertia_xz,
+        mul_add(
+            w_upper_r_shoulder_lift_joint_y,
+            p.upper_r_shoulder_lift_joint_inertia_yz,
+            w_upper_r_shoulder_lift_joint_z * p.upper_r_shoulder_lift_joint_inertia_zz,
+        ),
+    );
+    let t1825 = mul_add(
+        w_upper_r_upper_arm_roll_joint_z,
+        -t279,
+        w_upper_r_upper_arm_roll_joint_y * t280,
+    )
+        + (t1657
+                + mul_add(
+                    p.upper_r_upper_arm_roll_joint_com_y,
+                    -t1660,
+                    p.upper_r_upper_arm_roll_joint_com_z * t1659,
+                ));
+    let t1826 = mul_add(
+        w_upper_r_upper_arm_roll_joint_x,
+        -t280,
+        w_upper_r_upper_arm_roll_joint_z * t278,
+    )
+        + (t1661
+                + mul_add(
+                    p.upper_r_upper_arm_roll_joint_com_z,
+                    -t1655,
+                    p.upper_r_upper_arm_roll_joint_com_x * t1660,
+                ));
+    let t1827 = mul_add(
+        w_upper_r_upper_arm_roll_joint_y,
+        -t278,
+        w_upper_r_upper_arm_roll_joint_x * t279,
+    )
+        + (t1662
+                + mul_add(
+                    p.upper_r_upper_arm_roll_joint_com_x,
+                    -t1659,
+                    p.upper_r_upper_arm_roll_joint_com_y * t1655,
+                ));
+    let t1828 = mul_add(
+        w_upper_r_upper_arm_roll_joint_x,
+        p.upper_r_upper_arm_roll_joint_inertia_xx,
+        mul_add(
+            w_upper_r_upper_arm_roll_joint_y,
+            p.upper_r_upper_arm_roll_joint_inertia_xy,
+            w_upper_r_upper_arm_roll_joint_z * p.upper_r_upper_arm_roll_joint_inertia_xz,
+        ),
+    );
+    let t1829 = mul_add(
+        w_upper_r_upper_arm_roll_joint_x,
+        p.upper_r_upper_arm_roll_joint_inertia_xy,
+        mul_add(
+            w_upper_r_upper_arm_roll_joint_y,
+            p.upper_r_upper_arm_roll_joint_inertia_yy,
+            w_upper_r_upper_arm_roll_joint_z * p.upper_r_upper_arm_roll_joint_inertia_yz,
+        ),
+    );
+    let t1830 = mul_add(
+        w_upper_r_upper_arm_roll_joint_x,
+        p.upper_r_upper_arm_roll_joint_inertia_xz,
+        mul_add(
+            w_upper_r_upper_arm_roll_joint_y,
+            p.upper_r_upper_arm_roll_joint_inertia_yz,
+            w_upper_r_upper_arm_roll_joint_z * p.upper_r_upper_arm_roll_joint_inertia_zz,
+        ),
+    );
+    let t1831 = mul_add(w_upper_r_elbow_flex_joint_z, -t282, w_upper_r_elbow_flex_joint_y * t283)
+        + (t1668
+                + mul_add(
+                    p.upper_r_elbow_flex_joint_com_y,
+                    -t1667,
+                    p.upper_r_elbow_flex_joint_com_z * t1659,
+                ));
+    let t1832 = mul_add(w_upper_r_elbow_flex_joint_x, -t283, w_upper_r_elbow_flex_joint_z * t281)
+        + (t1664
+                + mul_add(
+                    p.upper_r_elbow_flex_joint_com_z,
+                    -t1666,
+                    p.upper_r_elbow_flex_joint_com_x * t1667,
+                ));
+    let t1833 = mul_add(w_upper_r_elbow_flex_joint_y, -t281, w_upper_r_elbow_flex_joint_x * t282)
+        + (t1669
+                + mul_add(
+                    p.upper_r_elbow_flex_joint_com_x,
+                    -t1659,
+                    p.upper_r_elbow_flex_joint_com_y * t1666,
+                ));
+    let t1834 = mul_add(
+        w_upper_r_elbow_flex_joint_x,
+        p.upper_r_elbow_flex_joint_inertia_xx,
+        mul_add(
+            w_upper_r_elbow_flex_joint_y,
+            p.upper_r_elbow_flex_joint_inertia_xy,
+            w_upper_r_elbow_flex_joint_z * p.upper_r_elbow_flex_joint_inertia_xz,
+        ),
+    );
+    let t1835 = mul_add(
+        w_upper_r_elbow_flex_joint_x,
+        p.upper_r_elbow_flex_joint_inertia_xy,
+        mul_add(
+            w_upper_r_elbow_flex_joint_y,
+            p.upper_r_elbow_flex_joint_inertia_yy,
+            w_upper_r_elbow_flex_joint_z * p.upper_r_elbow_flex_joint_inertia_yz,
+        ),
+    );
+    let t1836 = mul_add(
+        w_upper_r_elbow_flex_joint_x,
+        p.upper_r_elbow_flex_joint_inertia_xz,
+        mul_add(
+            w_upper_r_elbow_flex_joint_y,
+            p.upper_r_elbow_flex_joint_inertia_yz,
+            w_upper_r_elbow_flex_joint_z * p.upper_r_elbow_flex_joint_inertia_zz,
+        ),
+    );
+    let t1837 = mul_add(
+        w_upper_r_forearm_roll_joint_z,
+        -t285,
+        w_upper_r_forearm_roll_joint_y * t286,
+    )
+        + (t1668
+                + mul_add(
+                    p.upper_r_forearm_roll_joint_com_y,
+                    -t1671,
+                    p.upper_r_forearm_roll_joint_com_z * t1670,
+                ));
+    let t1838 = mul_add(
+        w_upper_r_forearm_roll_joint_x,
+        -t286,
+        w_upper_r_forearm_roll_joint_z * t284,
+    )
+        + (t1672
+                + mul_add(
+                    p.upper_r_forearm_roll_joint_com_z,
+                    -t1666,
+                    p.upper_r_forearm_roll_joint_com_x * t1671,
+                ));
+    let t1839 = mul_add(
+        w_upper_r_forearm_roll_joint_y,
+        -t284,
+        w_upper_r_forearm_roll_joint_x * t285,
+    )
+        + (t1673
+                + mul_add(
+                    p.upper_r_forearm_roll_joint_com_x,
+                    -t1670,
+                    p.upper_r_forearm_roll_joint_com_y * t1666,
+                ));
+    let t1840 = mul_add(
+        w_upper_r_forearm_roll_joint_x,
+        p.upper_r_forearm_roll_joint_inertia_xx,
+        mul_add(
+            w_upper_r_forearm_roll_joint_y,
+            p.upper_r_forearm_roll_joint_inertia_xy,
+            w_upper_r_forearm_roll_joint_z * p.upper_r_forearm_roll_joint_inertia_xz,
+        ),
+    );
+    let t1841 = mul_add(
+        w_upper_r_forearm_roll_joint_x,
+        p.upper_r_forearm_roll_joint_inertia_xy,
+        mul_add(
+            w_upper_r_forearm_roll_joint_y,
+            p.upper_r_forearm_roll_joint_inertia_yy,
+            w_upper_r_forearm_roll_joint_z * p.upper_r_forearm_roll_joint_inertia_yz,
+        ),
+    );
+    let t1842 = mul_add(
+        w_upper_r_forearm_roll_joint_x,
+        p.upper_r_forearm_roll_joint_inertia_xz,
+        mul_add(
+            w_upper_r_forearm_roll_joint_y,
+            p.upper_r_forearm_roll_joint_inertia_yz,
+            w_upper_r_forearm_roll_joint_z * p.upper_r_forearm_roll_joint_inertia_zz,
+        ),
+    );
+    let t1843 = mul_add(
+        p.upper_r_wrist_flex_joint_com_x,
+        -t69,
+        -w_upper_r_wrist_flex_joint_z * t287,
+    )
+        + mul_add(p.upper_r_wrist_flex_joint_com_z, t1670, t1679);
+    let t1844 = mul_add(
+        w_upper_r_wrist_flex_joint_x * w_upper_r_wrist_flex_joint_y,
+        p.upper_r_wrist_flex_joint_com_x,
+        w_upper_r_wrist_flex_joint_z * w_upper_r_wrist_flex_joint_y * p.upper_r_wrist_flex_joint_com_z,
+    )
+        + (t1675
+                + mul_add(
+                    p.upper_r_wrist_flex_joint_com_z,
+                    -t1677,
+                    p.upper_r_wrist_flex_joint_com_x * t1678,
+                ));
+    let t1845 = mul_add(p.upper_r_wrist_flex_joint_com_z, -t69, w_upper_r_wrist_flex_joint_x * t287)
+        + mul_add(p.upper_r_wrist_flex_joint_com_x, -t1670, t1680);
+    let t1846 = mul_add(
+        w_upper_r_wrist_flex_joint_x,
+        p.upper_r_wrist_flex_joint_inertia_xx,
+        mul_add(
+            w_upper_r_wrist_flex_joint_y,
+            p.upper_r_wrist_flex_joint_inertia_xy,
+            w_upper_r_wrist_flex_joint_z * p.upper_r_wrist_flex_joint_inertia_xz,
+        ),
+    );
+    let t1847 = mul_add(
+        w_upper_r_wrist_flex_joint_x,
+        p.upper_r_wrist_flex_joint_inertia_xy,
+        mul_add(
+            w_upper_r_wrist_flex_joint_y,
+            p.upper_r_wrist_flex_joint_inertia_yy,
+            w_upper_r_wrist_flex_joint_z * p.upper_r_wrist_flex_joint_inertia_yz,
+        ),
+    );
+    let t1848 = mul_add(
+        w_upper_r_wrist_flex_joint_x,
+        p.upper_r_wrist_flex_joint_inertia_xz,
+        mul_add(
+            w_upper_r_wrist_flex_joint_y,
+            p.upper_r_wrist_flex_joint_inertia_yz,
+            w_upper_r_wrist_flex_joint_z * p.upper_r_wrist_flex_joint_inertia_zz,
+        ),
+    );
+    let t1849 = mul_add(w_upper_r_wrist_roll_joint_z, -t289, w_upper_r_wrist_roll_joint_y * t290)
+        + (t1679
+                + mul_add(
+                    p.upper_r_wrist_roll_joint_com_y,
+                    -t1682,
+                    p.upper_r_wrist_roll_joint_com_z * t1681,
+                ));
+    let t1850 = mul_add(w_upper_r_wrist_roll_joint_x, -t290, w_upper_r_wrist_roll_joint_z * t288)
+        + (t1683
+                + mul_add(
+                    p.upper_r_wrist_roll_joint_com_z,
+                    -t1677,
+                    p.upper_r_wrist_roll_joint_com_x * t1682,
+                ));
+    let t1851 = mul_add(w_upper_r_wrist_roll_joint_y, -t288, w_upper_r_wrist_roll_joint_x * t289)
+        + (t1684
+                + mul_add(
+                    p.upper_r_wrist_roll_joint_com_x,
+                    -t1681,
+                    p.upper_r_wrist_roll_joint_com_y * t1677,
+                ));
+    let t1852 = mul_add(
+        w_upper_r_wrist_roll_joint_x,
+        p.upper_r_wrist_roll_joint_inertia_xx,
+        mul_add(
+            w_upper_r_wrist_roll_joint_y,
+            p.upper_r_wrist_roll_joint_inertia_xy,
+            w_upper_r_wrist_roll_joint_z * p.upper_r_wrist_roll_joint_inertia_xz,
+        ),
+    );
+    let t1853 = mul_add(
+        w_upper_r_wrist_roll_joint_x,
+        p.upper_r_wrist_roll_joint_inertia_xy,
+        mul_add(
+            w_upper_r_wrist_roll_joint_y,
+            p.upper_r_wrist_roll_joint_inertia_yy,
+            w_upper_r_wrist_roll_joint_z * p.upper_r_wrist_roll_joint_inertia_yz,
+        ),
+    );
+    let t1854 = mul_add(
+        w_upper_r_wrist_roll_joint_x,
+        p.upper_r_wrist_roll_joint_inertia_xz,
+        mul_add(
+            w_upper_r_wrist_roll_joint_y,
+            p.upper_r_wrist_roll_joint_inertia_yz,
+            w_upper_r_wrist_roll_joint_z * p.upper_r_wrist_roll_joint_inertia_zz,
+        ),
+    );
+    let t1855 = mul_add(
+        w_upper_r_gripper_l_finger_joint_z,
+        -t292,
+        w_upper_r_gripper_l_finger_joint_y * t293,
+    )
+        + (t1694
+                + mul_add(
+                    p.upper_r_gripper_l_finger_joint_com_y,
+                    -t1682,
+                    p.upper_r_gripper_l_finger_joint_com_z * t1693,
+                ));
+    let t1856 = mul_add(
+        w_upper_r_gripper_l_finger_joint_x,
+        -t293,
+        w_upper_r_gripper_l_finger_joint_z * t291,
+    )
+        + (t1695
+                + mul_add(
+                    p.upper_r_gripper_l_finger_joint_com_z,
+                    -t1692,
+                    p.upper_r_gripper_l_finger_joint_com_x * t1682,
+                ));
+    let t1857 = mul_add(
+        w_upper_r_gripper_l_finger_joint_y,
+        -t291,
+        w_upper_r_gripper_l_finger_joint_x * t292,
+    )
+        + (t1687
+                + mul_add(
+                    p.upper_r_gripper_l_finger_joint_com_x,
+                    -t1693,
+                    p.upper_r_gripper_l_finger_joint_com_y * t1692,
+                ));
+    let t1858 = mul_add(
+        w_upper_r_gripper_l_finger_joint_x,
+        p.upper_r_gripper_l_finger_joint_inertia_xx,
+        mul_add(
+            w_upper_r_gripper_l_finger_joint_y,
+            p.upper_r_gripper_l_finger_joint_inertia_xy,
+            w_upper_r_gripper_l_finger_joint_z * p.upper_r_gripper_l_finger_joint_inertia_xz,
+        ),
+    );
+    let t1859 = mul_add(
+        w_upper_r_gripper_l_finger_joint_x,
+        p.upper_r_gripper_l_finger_joint_inertia_xy,
+        mul_add(
+            w_upper_r_gripper_l_finger_joint_y,
+            p.upper_r_gripper_l_finger_joint_inertia_yy,
+            w_upper_r_gripper_l_finger_joint_z * p.upper_r_gripper_l_finger_joint_inertia_yz,
+        ),
+    );
+    let t1860 = mul_add(
+        w_upper_r_gripper_l_finger_joint_x,
+        p.upper_r_gripper_l_finger_joint_inertia_xz,
+        mul_add(
+            w_upper_r_gripper_l_finger_joint_y,
+            p.upper_r_gripper_l_finger_joint_inertia_yz,
+            w_upper_r_gripper_l_finger_joint_z * p.upper_r_gripper_l_finger_joint_inertia_zz,
+        ),
+    );
+    let t1861 = mul_add(
+        p.upper_r_gripper_l_finger_tip_joint_com_x,
+        -t106,
+        w_upper_r_gripper_l_finger_tip_joint_y * t294,
+    )
+        + mul_add(
+            p.upper_r_gripper_l_finger_tip_joint_com_y,
+            -t1682,
+            mul_add(
+                s_upper_r_gripper_l_finger_joint,
+                -t1697,
+                c_upper_r_gripper_l_finger_joint * t1696,
+            ),
+        );
+    let t1862 = mul_add(
+        p.upper_r_gripper_l_finger_tip_joint_com_y,
+        -t106,
+        -w_upper_r_gripper_l_finger_tip_joint_x * t294,
+    )
+        + mul_add(
+            p.upper_r_gripper_l_finger_tip_joint_com_x,
+            t1682,
+            mul_add(
+                c_upper_r_gripper_l_finger_joint,
+                t1697,
+                s_upper_r_gripper_l_finger_joint * t1696,
+            ),
+        );
+    let t1863 = mul_add(
+        p.upper_r_gripper_l_finger_tip_joint_com_y,
+        t105,
+        p.upper_r_gripper_l_finger_tip_joint_com_x * t104,
+    )
+        + ((mul_add(
+                    w_upper_r_gripper_l_finger_joint_y * w_upper_r_gripper_l_finger_joint_z,
+                    p.upper_r_gripper_l_finger_tip_joint_origin_y,
+                    w_upper_r_gripper_l_finger_joint_x * w_upper_r_gripper_l_finger_joint_z * p.upper_r_gripper_l_finger_tip_joint_origin_x,
+                )
+                    + (t1687
+                            + mul_add(
+                                p.upper_r_gripper_l_finger_tip_joint_origin_x,
+                                -t1693,
+                                p.upper_r_gripper_l_finger_tip_joint_origin_y * t1692,
+                            )))
+                + mul_add(
+                    p.upper_r_gripper_l_finger_tip_joint_com_x,
+                    -t1699,
+                    p.upper_r_gripper_l_finger_tip_joint_com_y * t1698,
+                ));
+    let t1864 = mul_add(
+        w_upper_r_gripper_l_finger_tip_joint_x,
+        p.upper_r_gripper_l_finger_tip_joint_inertia_xx,
+        w_upper_r_gripper_l_finger_tip_joint_y * p.upper_r_gripper_l_finger_tip_joint_inertia_xy,
+    );
+    let t1865 = mul_add(
+        w_upper_r_gripper_l_finger_tip_joint_x,
+        p.upper_r_gripper_l_finger_tip_joint_inertia_xy,
+        w_upper_r_gripper_l_finger_tip_joint_y * p.upper_r_gripper_l_finger_tip_joint_inertia_yy,
+    );
+    let t1866 = mul_add(
+        t1863,
+        t113,
+        mul_add(
+            p.upper_r_gripper_l_finger_tip_joint_inertia_xy,
+            t1699,
+            p.upper_r_gripper_l_finger_tip_joint_inertia_xx * t1698,
+        )
+            + mul_add(
+                w_upper_r_gripper_l_finger_tip_joint_z,
+                -t1865,
+                p.upper_r_gripper_l_finger_tip_joint_inertia_zz * t105,
+            ),
+    );
+    let t1867 = mul_add(
+        -t1863,
+        t112,
+        mul_add(
+            p.upper_r_gripper_l_finger_tip_joint_inertia_yy,
+            t1699,
+            p.upper_r_gripper_l_finger_tip_joint_inertia_xy * t1698,
+        )
+            + mul_add(
+                p.upper_r_gripper_l_finger_tip_joint_inertia_zz,
+                -t104,
+                w_upper_r_gripper_l_finger_tip_joint_z * t1864,
+            ),
+    );
+    let t1868 = mul_add(t1861, -t113, t1862 * t112)
+        + mul_add(
+            p.upper_r_gripper_l_finger_tip_joint_inertia_zz,
+            t1682,
+            mul_add(
+                w_upper_r_gripper_l_finger_tip_joint_y,
+                -t1864,
+                w_upper_r_gripper_l_finger_tip_joint_x * t1865,
+            ),
+        );
+    let t1869 = mul_add(
+        w_upper_r_gripper_r_finger_joint_z,
+        -t296,
+        w_upper_r_gripper_r_finger_joint_y * t297,
+    )
+        + (t1705
+                + mul_add(
+                    p.upper_r_gripper_r_finger_joint_com_y,
+                    -t1682,
+                    p.upper_r_gripper_r_finger_joint_com_z * t1704,
+                ));
+    let t1870 = mul_add(
+        w_upper_r_gripper_r_finger_joint_x,
+        -t297,
+        w_upper_r_gripper_r_finger_joint_z * t295,
+    )
+        + (t1706
+                + mul_add(
+                    p.upper_r_gripper_r_finger_joint_com_z,
+                    -t1703,
+                    p.upper_r_gripper_r_finger_joint_com_x * t1682,
+                ));
+    let t1871 = mul_add(
+        w_upper_r_gripper_r_finger_joint_y,
+        -t295,
+        w_upper_r_gripper_r_finger_joint_x * t296,
+    )
+        + (t1702
+                + mul_add(
+                    p.upper_r_gripper_r_finger_joint_com_x,
+                    -t1704,
+                    p.upper_r_gripper_r_finger_joint_com_y * t1703,
+                ));
+    let t1872 = mul_add(
+        w_upper_r_gripper_r_finger_joint_x,
+        p.upper_r_gripper_r_finger_joint_inertia_xx,
+        mul_add(
+            w_upper_r_gripper_r_finger_joint_y,
+            p.upper_r_gripper_r_finger_joint_inertia_xy,
+            w_upper_r_gripper_r_finger_joint_z * p.upper_r_gripper_r_finger_joint_inertia_xz,
+        ),
+    );
+    let t1873 = mul_add(
+        w_upper_r_gripper_r_finger_joint_x,
+        p.upper_r_gripper_r_finger_joint_inertia_xy,
+        mul_add(
+            w_upper_r_gripper_r_finger_joint_y,
+            p.upper_r_gripper_r_finger_joint_inertia_yy,
+            w_upper_r_gripper_r_finger_joint_z * p.upper_r_gripper_r_finger_joint_inertia_yz,
+        ),
+    );
+    let t1874 = mul_add(
+        w_upper_r_gripper_r_finger_joint_x,
+        p.upper_r_gripper_r_finger_joint_inertia_xz,
+        mul_add(
+            w_upper_r_gripper_r_finger_joint_y,
+            p.upper_r_gripper_r_finger_joint_inertia_yz,
+            w_upper_r_gripper_r_finger_joint_z * p.upper_r_gripper_r_finger_joint_inertia_zz,
+        ),
+    );
+    let t1875 = mul_add(
+        p.upper_r_gripper_r_finger_tip_joint_com_x,
+        -t124,
+        w_upper_r_gripper_r_finger_tip_joint_y * t298,
+    )
+        + mul_add(
+            p.upper_r_gripper_r_finger_tip_joint_com_y,
+            -t1682,
+            mul_add(
+                s_upper_r_gripper_l_finger_joint,
+                t1708,
+                c_upper_r_gripper_l_finger_joint * t1707,
+            ),
+        );
+    let t1876 = mul_add(
+        p.upper_r_gripper_r_finger_tip_joint_com_y,
+        -t124,
+        -w_upper_r_gripper_r_finger_tip_joint_x * t298,
+    )
+        + mul_add(
+            p.upper_r_gripper_r_finger_tip_joint_com_x,
+            t1682,
+            mul_add(
+                s_upper_r_gripper_l_finger_joint,
+                -t1707,
+                c_upper_r_gripper_l_finger_joint * t1708,
+            ),
+        );
+    let t1877 = mul_add(
+        p.upper_r_gripper_r_finger_tip_joint_com_y,
+        t123,
+        p.upper_r_gripper_r_finger_tip_joint_com_x * t122,
+    )
+        + ((mul_add(
+                    w_upper_r_gripper_r_finger_joint_y * w_upper_r_gripper_r_finger_joint_z,
+                    p.upper_r_gripper_r_finger_tip_joint_origin_y,
+                    w_upper_r_gripper_r_finger_joint_x * w_upper_r_gripper_r_finger_joint_z * p.upper_r_gripper_r_finger_tip_joint_origin_x,
+                )
+                    + (t1702
+                            + mul_add(
+                                p.upper_r_gripper_r_finger_tip_joint_origin_x,
+                                -t1704,
+                                p.upper_r_gripper_r_finger_tip_joint_origin_y * t1703,
+                            )))
+                + mul_add(
+                    p.upper_r_gripper_r_finger_tip_joint_com_x,
+                    -t1710,
+                    p.upper_r_gripper_r_finger_tip_joint_com_y * t1709,
+                ));
+    let t1878 = mul_add(
+        w_upper_r_gripper_r_finger_tip_joint_x,
+        p.upper_r_gripper_r_finger_tip_joint_inertia_xx,
+        w_upper_r_gripper_r_finger_tip_joint_y * p.upper_r_gripper_r_finger_tip_joint_inertia_xy,
+    );
+    let t1879 = mul_add(
+        w_upper_r_gripper_r_finger_tip_joint_x,
+        p.upper_r_gripper_r_finger_tip_joint_inertia_xy,
+        w_upper_r_gripper_r_finger_tip_joint_y * p.upper_r_gripper_r_finger_tip_joint_inertia_yy,
+    );
+    let t1880 = mul_add(
+        t1877,
+        t131,
+        mul_add(
+            p.upper_r_gripper_r_finger_tip_joint_inertia_xy,
+            t1710,
+            p.upper_r_gripper_r_finger_tip_joint_inertia_xx * t1709,
+        )
+            + mul_add(
+                w_upper_r_gripper_r_finger_tip_joint_z,
+                -t1879,
+                p.upper_r_gripper_r_finger_tip_joint_inertia_zz * t123,
+            ),
+    );
+    let t1881 = mul_add(
+        -t1877,
+        t130,
+        mul_add(
+            p.upper_r_gripper_r_finger_tip_joint_inertia_yy,
+            t1710,
+            p.upper_r_gripper_r_finger_tip_joint_inertia_xy * t1709,
+        )
+            + mul_add(
+                p.upper_r_gripper_r_finger_tip_joint_inertia_zz,
+                -t122,
+                w_upper_r_gripper_r_finger_tip_joint_z * t1878,
+            ),
+    );
+    let t1882 = mul_add(t1875, -t131, t1876 * t130)
+        + mul_add(
+            p.upper_r_gripper_r_finger_tip_joint_inertia_zz,
+            t1682,
+            mul_add(
+                w_upper_r_gripper_r_finger_tip_joint_y,
+                -t1878,
+                w_upper_r_gripper_r_finger_tip_joint_x * t1879,
+            ),
+        );
+    let t1883 = mul_add(
+        w_upper_r_gripper_l_finger_joint_z,
+        -t300,
+        w_upper_r_gripper_l_finger_joint_y * t301,
+    )
+        + (mul_add(
+                s_upper_r_gripper_l_finger_joint,
+                t1712,
+                c_upper_r_gripper_l_finger_joint * t1711,
+            )
+                + mul_add(
+                    p.upper_r_gripper_l_parallel_root_joint_com_y,
+                    -t1682,
+                    p.upper_r_gripper_l_parallel_root_joint_com_z * t1693,
+                ));
+    let t1884 = mul_add(
+        w_upper_r_gripper_l_finger_joint_x,
+        -t301,
+        w_upper_r_gripper_l_finger_joint_z * t299,
+    )
+        + (mul_add(
+                s_upper_r_gripper_l_finger_joint,
+                -t1711,
+                c_upper_r_gripper_l_finger_joint * t1712,
+            )
+                + mul_add(
+                    p.upper_r_gripper_l_parallel_root_joint_com_z,
+                    -t1692,
+                    p.upper_r_gripper_l_parallel_root_joint_com_x * t1682,
+                ));
+    let t1885 = mul_add(
+        w_upper_r_gripper_l_finger_joint_y,
+        -t299,
+        w_upper_r_gripper_l_finger_joint_x * t300,
+    )
+        + ((mul_add(
+                    p.upper_r_gripper_l_parallel_root_joint_origin_y,
+                    t82,
+                    p.upper_r_gripper_l_parallel_root_joint_origin_x * t83,
+                )
+                    + (t1684
+                            + mul_add(
+                                p.upper_r_gripper_l_parallel_root_joint_origin_x,
+                                -t1681,
+                                p.upper_r_gripper_l_parallel_root_joint_origin_y * t1677,
+                            )))
+                + mul_add(
+                    p.upper_r_gripper_l_parallel_root_joint_com_x,
+                    -t1693,
+                    p.upper_r_gripper_l_parallel_root_joint_com_y * t1692,
+                ));
+    let t1886 = mul_add(
+        w_upper_r_gripper_l_finger_joint_x,
+        p.upper_r_gripper_l_parallel_root_joint_inertia_xx,
+        mul_add(
+            w_upper_r_gripper_l_finger_joint_y,
+            p.upper_r_gripper_l_parallel_root_joint_inertia_xy,
+            w_upper_r_gripper_l_finger_joint_z * p.upper_r_gripper_l_parallel_root_joint_inertia_xz,
+        ),
+    );
+    let t1887 = mul_add(
+        w_upper_r_gripper_l_finger_joint_x,
+        p.upper_r_gripper_l_parallel_root_joint_inertia_xy,
+        mul_add(
+            w_upper_r_gripper_l_finger_joint_y,
+            p.upper_r_gripper_l_parallel_root_joint_inertia_yy,
+            w_upper_r_gripper_l_finger_joint_z * p.upper_r_gripper_l_parallel_root_joint_inertia_yz,
+        ),
+    );
+    let t1888 = mul_add(
+        w_upper_r_gripper_l_finger_joint_x,
+        p.upper_r_gripper_l_parallel_root_joint_inertia_xz,
+        mul_add(
+            w_upper_r_gripper_l_finger_joint_y,
+            p.upper_r_gripper_l_parallel_root_joint_inertia_yz,
+            w_upper_r_gripper_l_finger_joint_z * p.upper_r_gripper_l_parallel_root_joint_inertia_zz,
+        ),
+    );
+    let t1889 = mul_add(t1884, -t139, t1885 * t138)
+        + (mul_add(
+                p.upper_r_gripper_l_parallel_root_joint_inertia_xz,
+                t1682,
+                mul_add(
+                    p.upper_r_gripper_l_parallel_root_joint_inertia_xy,
+                    t1693,
+                    p.upper_r_gripper_l_parallel_root_joint_inertia_xx * t1692,
+                ),
+            )
+                + mul_add(
+                    w_upper_r_gripper_l_finger_joint_z,
+                    -t1887,
+                    w_upper_r_gripper_l_finger_joint_y * t1888,
+                ));
+    let t1890 = mul_add(t1885, -t137, t1883 * t139)
+        + (mul_add(
+                p.upper_r_gripper_l_parallel_root_joint_inertia_yz,
+                t1682,
+                mul_add(
+                    p.upper_r_gripper_l_parallel_root_joint_inertia_yy,
+                    t1693,
+                    p.upper_r_gripper_l_parallel_root_joint_inertia_xy * t1692,
+                ),
+            )
+                + mul_add(
+                    w_upper_r_gripper_l_finger_joint_x,
+                    -t1888,
+                    w_upper_r_gripper_l_finger_joint_z * t1886,
+                ));
+    let t1891 = mul_add(t1883, -t138, t1884 * t137)
+        + (mul_add(
+                p.upper_r_gripper_l_parallel_root_joint_inertia_zz,
+                t1682,
+                mul_add(
+                    p.upper_r_gripper_l_parallel_root_joint_inertia_yz,
+                    t1693,
+                    p.upper_r_gripper_l_parallel_root_joint_inertia_xz * t1692,
+                ),
+            )
+                + mul_add(
+                    w_upper_r_gripper_l_finger_joint_y,
+                    -t1886,
+                    w_upper_r_gripper_l_finger_joint_x * t1887,
+                ));
+    let t1892 = mul_add(
+        w_upper_r_gripper_l_finger_joint_z,
+        -t303,
+        w_upper_r_gripper_r_parallel_root_joint_y * t304,
+    )
+        + (mul_add(t142, -t1714, t141 * t1713)
+                + mul_add(
+                    p.upper_r_gripper_r_parallel_root_joint_com_y,
+                    -t1682,
+                    p.upper_r_gripper_r_parallel_root_joint_com_z * t1716,
+                ));
+    let t1893 = mul_add(
+        w_upper_r_gripper_r_parallel_root_joint_x,
+        -t304,
+        w_upper_r_gripper_l_finger_joint_z * t302,
+    )
+        + (mul_add(t141, t1714, t142 * t1713)
+                + mul_add(
+                    p.upper_r_gripper_r_parallel_root_joint_com_z,
+                    -t1715,
+                    p.upper_r_gripper_r_parallel_root_joint_com_x * t1682,
+                ));
+    let t1894 = mul_add(
+        w_upper_r_gripper_r_parallel_root_joint_y,
+        -t302,
+        w_upper_r_gripper_r_parallel_root_joint_x * t303,
+    )
+        + ((mul_add(
+                    p.upper_r_gripper_r_parallel_root_joint_origin_y,
+                    t82,
+                    p.upper_r_gripper_r_parallel_root_joint_origin_x * t83,
+                )
+                    + (t1684
+                            + mul_add(
+                                p.upper_r_gripper_r_parallel_root_joint_origin_x,
+                                -t1681,
+                                p.upper_r_gripper_r_parallel_root_joint_origin_y * t1677,
+                            )))
+                + mul_add(
+                    p.upper_r_gripper_r_parallel_root_joint_com_x,
+                    -t1716,
+                    p.upper_r_gripper_r_parallel_root_joint_com_y * t1715,
+                ));
+    let t1895 = mul_add(
+        w_upper_r_gripper_r_parallel_root_joint_x,
+        p.upper_r_gripper_r_parallel_root_joint_inertia_xx,
+        mul_add(
+            w_upper_r_gripper_r_parallel_root_joint_y,
+            p.upper_r_gripper_r_parallel_root_joint_inertia_xy,
+            w_upper_r_gripper_l_finger_joint_z * p.upper_r_gripper_r_parallel_root_joint_inertia_xz,
+        ),
+    );
+    let t1896 = mul_add(
+        w_upper_r_gripper_r_parallel_root_joint_x,
+        p.upper_r_gripper_r_parallel_root_joint_inertia_xy,
+        mul_add(
+            w_upper_r_gripper_r_parallel_root_joint_y,
+            p.upper_r_gripper_r_parallel_root_joint_inertia_yy,
+            w_upper_r_gripper_l_finger_joint_z * p.upper_r_gripper_r_parallel_root_joint_inertia_yz,
+        ),
+    );
+    let t1897 = mul_add(
+        w_upper_r_gripper_r_parallel_root_joint_x,
+        p.upper_r_gripper_r_parallel_root_joint_inertia_xz,
+        mul_add(
+            w_upper_r_gripper_r_parallel_root_joint_y,
+            p.upper_r_gripper_r_parallel_root_joint_inertia_yz,
+            w_upper_r_gripper_l_finger_joint_z * p.upper_r_gripper_r_parallel_root_joint_inertia_zz,
+        ),
+    );
+    let t1898 = mul_add(t1893, -t150, t1894 * t149)
+        + (mul_add(
+                p.upper_r_gripper_r_parallel_root_joint_inertia_xz,
+                t1682,
+                mul_add(
+                    p.upper_r_gripper_r_parallel_root_joint_inertia_xy,
+                    t1716,
+                    p.upper_r_gripper_r_parallel_root_joint_inertia_xx * t1715,
+                ),
+            )
+                + mul_add(
+                    w_upper_r_gripper_l_finger_joint_z,
+                    -t1896,
+                    w_upper_r_gripper_r_parallel_root_joint_y * t1897,
+                ));
+    let t1899 = mul_add(t1894, -t148, t1892 * t150)
+        + (mul_add(
+                p.upper_r_gripper_r_parallel_root_joint_inertia_yz,
+                t1682,
+                mul_add(
+                    p.upper_r_gripper_r_parallel_root_joint_inertia_yy,
+                    t1716,
+                    p.upper_r_gripper_r_parallel_root_joint_inertia_xy * t1715,
+                ),
+            )
+                + mul_add(
+                    w_upper_r_gripper_r_parallel_root_joint_x,
+                    -t1897,
+                    w_upper_r_gripper_l_finger_joint_z * t1895,
+                ));
+    let t1900 = mul_add(t1892, -t149, t1893 * t148)
+        + (mul_add(
+                p.upper_r_gripper_r_parallel_root_joint_inertia_zz,
+                t1682,
+                mul_add(
+                    p.upper_r_gripper_r_parallel_root_joint_inertia_yz,
+                    t1716,
+                    p.upper_r_gripper_r_parallel_root_joint_inertia_xz * t1715,
+                ),
+            )
+                + mul_add(
+                    w_upper_r_gripper_r_parallel_root_joint_y,
+                    -t1895,
+                    w_upper_r_gripper_r_parallel_root_joint_x * t1896,
+                ));
+    let t1901 = mul_add(
+        w_upper_l_shoulder_pan_joint_z,
+        -t306,
+        w_upper_l_shoulder_pan_joint_y * t307,
+    )
+        + (t1722
+                + mul_add(
+                    p.upper_l_shoulder_pan_joint_com_y,
+                    -t1630,
+                    p.upper_l_shoulder_pan_joint_com_z * t1721,
+                ));
+    let t1902 = mul_add(
+        w_upper_l_shoulder_pan_joint_x,
+        -t307,
+        w_upper_l_shoulder_pan_joint_z * t305,
+    )
+        + (t1723
+                + mul_add(
+                    p.upper_l_shoulder_pan_joint_com_z,
+                    -t1720,
+                    p.upper_l_shoulder_pan_joint_com_x * t1630,
+                ));
+    let t1903 = mul_add(
+        w_upper_l_shoulder_pan_joint_y,
+        -t305,
+        w_upper_l_shoulder_pan_joint_x * t306,
+    )
+        + (t1719
+                + mul_add(
+                    p.upper_l_shoulder_pan_joint_com_x,
+                    -t1721,
+                    p.upper_l_shoulder_pan_joint_com_y * t1720,
+                ));
+    let t1904 = mul_add(
+        w_upper_l_shoulder_pan_joint_x,
+        p.upper_l_shoulder_pan_joint_inertia_xx,
+        mul_add(
+            w_upper_l_shoulder_pan_joint_y,
+            p.upper_l_shoulder_pan_joint_inertia_xy,
+            w_upper_l_shoulder_pan_joint_z * p.upper_l_shoulder_pan_joint_inertia_xz,
+        ),
+    );
+    let t1905 = mul_add(
+        w_upper_l_shoulder_pan_joint_x,
+        p.upper_l_shoulder_pan_joint_inertia_xy,
+        mul_add(
+            w_upper_l_shoulder_pan_joint_y,
+            p.upper_l_shoulder_pan_joint_inertia_yy,
+            w_upper_l_shoulder_pan_joint_z * p.upper_l_shoulder_pan_joint_inertia_yz,
+        ),
+    );
+    let t1906 = mul_add(
+        w_upper_l_shoulder_pan_joint_x,
+        p.upper_l_shoulder_pan_joint_inertia_xz,
+        mul_add(
+            w_upper_l_shoulder_pan_joint_y,
+            p.upper_l_shoulder_pan_joint_inertia_yz,
+            w_upper_l_shoulder_pan_joint_z * p.upper_l_shoulder_pan_joint_inertia_zz,
+        ),
+    );
+    let t1907 = mul_add(
+        w_upper_l_shoulder_lift_joint_z,
+        -t309,
+        w_upper_l_shoulder_lift_joint_y * t310,
+    )
+        + (t1729
+                + mul_add(
+                    p.upper_l_shoulder_lift_joint_com_y,
+                    -t1728,
+                    p.upper_l_shoulder_lift_joint_com_z * t1721,
+                ));
+    let t1908 = mul_add(
+        w_upper_l_shoulder_lift_joint_x,
+        -t310,
+        w_upper_l_shoulder_lift_joint_z * t308,
+    )
+        + (t1725
+                + mul_add(
+                    p.upper_l_shoulder_lift_joint_com_z,
+                    -t1727,
+                    p.upper_l_shoulder_lift_joint_com_x * t1728,
+                ));
+    let t1909 = mul_add(
+        w_upper_l_shoulder_lift_joint_y,
+        -t308,
+        w_upper_l_shoulder_lift_joint_x * t309,
+    )
+        + (t1730
+                + mul_add(
+                    p.upper_l_shoulder_lift_joint_com_x,
+                    -t1721,
+                    p.upper_l_shoulder_lift_joint_com_y * t1727,
+                ));
+    let t1910 = mul_add(
+        w_upper_l_shoulder_lift_joint_x,
+        p.upper_l_shoulder_lift_joint_inertia_xx,
+        mul_add(
+            w_upper_l_shoulder_lift_joint_y,
+            p.upper_l_shoulder_lift_joint_inertia_xy,
+            w_upper_l_shoulder_lift_joint_z * p.upper_l_shoulder_lift_joint_inertia_xz,
+        ),
+    );
+    let t1911 = mul_add(
+        w_upper_l_shoulder_lift_joint_x,
+        p.upper_l_shoulder_lift_joint_inertia_xy,
+        mul_add(
+            w_upper_l_shoulder_lift_joint_y,
+            p.upper_l_shoulder_lift_joint_inertia_yy,
+            w_upper_l_shoulder_lift_joint_z * p.upper_l_shoulder_lift_joint_inertia_yz,
+        ),
+    );
+    let t1912 = mul_add(
+        w_upper_l_shoulder_lift_joint_x,
+        p.upper_l_shoulder_lift_joint_inertia_xz,
+        mul_add(
+            w_upper_l_shoulder_lift_joint_y,
+            p.upper_l_shoulder_lift_joint_inertia_yz,
+            w_upper_l_shoulder_lift_joint_z * p.upper_l_shoulder_lift_joint_inertia_zz,
+        ),
+    );
+    let t1913 = mul_add(
+        w_upper_l_upper_arm_roll_joint_z,
+        -t312,
+        w_upper_l_upper_arm_roll_joint_y * t313,
+    )
+        + (t1729
+                + mul_add(
+                    p.upper_l_upper_arm_roll_joint_com_y,
+                    -t1732,
+                    p.upper_l_upper_arm_roll_joint_com_z * t1731,
+                ));
+    let t1914 = mul_add(
+        w_upper_l_upper_arm_roll_joint_x,
+        -t313,
+        w_upper_l_upper_arm_roll_joint_z * t311,
+    )
+        + (t1733
+                + mul_add(
+                    p.upper_l_upper_arm_roll_joint_com_z,
+                    -t1727,
+                    p.upper_l_upper_arm_roll_joint_com_x * t1732,
+                ));
+    let t1915 = mul_add(
+        w_upper_l_upper_arm_roll_joint_y,
+        -t311,
+        w_upper_l_upper_arm_roll_joint_x * t312,
+    )
+        + (t1734
+                + mul_add(
+                    p.upper_l_upper_arm_roll_joint_com_x,
+                    -t1731,
+                    p.upper_l_upper_arm_roll_joint_com_y * t1727,
+                ));
+    let t1916 = mul_add(
+        w_upper_l_upper_arm_roll_joint_x,
+        p.upper_l_upper_arm_roll_joint_inertia_xx,
+        mul_add(
+            w_upper_l_upper_arm_roll_joint_y,
+            p.upper_l_upper_arm_roll_joint_inertia_xy,
+            w_upper_l_upper_arm_roll_joint_z * p.upper_l_upper_arm_roll_joint_inertia_xz,
+        ),
+    );
+    let t1917 = mul_add(
+        w_upper_l_upper_arm_roll_joint_x,
+        p.upper_l_upper_arm_roll_joint_inertia_xy,
+        mul_add(
+            w_upper_l_upper_arm_roll_joint_y,
+            p.upper_l_upper_arm_roll_joint_inertia_yy,
+            w_upper_l_upper_arm_roll_joint_z * p.upper_l_upper_arm_roll_joint_inertia_yz,
+        ),
+    );
+    let t1918 = mul_add(
+        w_upper_l_upper_arm_roll_joint_x,
+        p.upper_l_upper_arm_roll_joint_inertia_xz,
+        mul_add(
+            w_upper_l_upper_arm_roll_joint_y,
+            p.upper_l_upper_arm_roll_joint_inertia_yz,
+            w_upper_l_upper_arm_roll_joint_z * p.upper_l_upper_arm_roll_joint_inertia_zz,
+        ),
+    );
+    let t1919 = mul_add(w_upper_l_elbow_flex_joint_z, -t315, w_upper_l_elbow_flex_joint_y * t316)
+        + (t1740
+                + mul_add(
+                    p.upper_l_elbow_flex_joint_com_y,
+                    -t1739,
+                    p.upper_l_elbow_flex_joint_com_z * t1731,
+                ));
+    let t1920 = mul_add(w_upper_l_elbow_flex_joint_x, -t316, w_upper_l_elbow_flex_joint_z * t314)
+        + (t1736
+                + mul_add(
+                    p.upper_l_elbow_flex_joint_com_z,
+                    -t1738,
+                    p.upper_l_elbow_flex_joint_com_x * t1739,
+                ));
+    let t1921 = mul_add(w_upper_l_elbow_flex_joint_y, -t314, w_upper_l_elbow_flex_joint_x * t315)
+        + (t1741
+                + mul_add(
+                    p.upper_l_elbow_flex_joint_com_x,
+                    -t1731,
+                    p.upper_l_elbow_flex_joint_com_y * t1738,
+                ));
+    let t1922 = mul_add(
+        w_upper_l_elbow_flex_joint_x,
+        p.upper_l_elbow_flex_joint_inertia_xx,
+        mul_add(
+            w_upper_l_elbow_flex_joint_y,
+            p.upper_l_elbow_flex_joint_inertia_xy,
+            w_upper_l_elbow_flex_joint_z * p.upper_l_elbow_flex_joint_inertia_xz,
+        ),
+    );
+    let t1923 = mul_add(
+        w_upper_l_elbow_flex_joint_x,
+        p.upper_l_elbow_flex_joint_inertia_xy,
+        mul_add(
+            w_upper_l_elbow_flex_joint_y,
+            p.upper_l_elbow_flex_joint_inertia_yy,
+            w_upper_l_elbow_flex_joint_z * p.upper_l_elbow_flex_joint_inertia_yz,
+        ),
+    );
+    let t1924 = mul_add(
+        w_upper_l_elbow_flex_joint_x,
+        p.upper_l_elbow_flex_joint_inertia_xz,
+        mul_add(
+            w_upper_l_elbow_flex_joint_y,
+            p.upper_l_elbow_flex_joint_inertia_yz,
+            w_upper_l_elbow_flex_joint_z * p.upper_l_elbow_flex_joint_inertia_zz,
+        ),
+    );
+    let t1925 = mul_add(
+        w_upper_l_forearm_roll_joint_z,
+        -t318,
+        w_upper_l_forearm_roll_joint_y * t319,
+    )
+        + (t1740
+                + mul_add(
+                    p.upper_l_forearm_roll_joint_com_y,
+                    -t1743,
+                    p.upper_l_forearm_roll_joint_com_z * t1742,
+                ));
+    let t1926 = mul_add(
+        w_upper_l_forearm_roll_joint_x,
+        -t319,
+        w_upper_l_forearm_roll_joint_z * t317,
+    )
+        + (t1744
+                + mul_add(
+                    p.upper_l_forearm_roll_joint_com_z,
+                    -t1738,
+                    p.upper_l_forearm_roll_joint_com_x * t1743,
+                ));
+    let t1927 = mul_add(
+        w_upper_l_forearm_roll_joint_y,
+        -t317,
+        w_upper_l_forearm_roll_joint_x * t318,
+    )
+        + (t1745
+                + mul_add(
+                    p.upper_l_forearm_roll_joint_com_x,
+                    -t1742,
+                    p.upper_l_forearm_roll_joint_com_y * t1738,
+                ));
+    let t1928 = mul_add(
+        w_upper_l_forearm_roll_joint_x,
+        p.upper_l_forearm_roll_joint_inertia_xx,
+        mul_add(
+            w_upper_l_forearm_roll_joint_y,
+            p.upper_l_forearm_roll_joint_inertia_xy,
+            w_upper_l_forearm_roll_joint_z * p.upper_l_forearm_roll_joint_inertia_xz,
+        ),
+    );
+    let t1929 = mul_add(
+        w_upper_l_forearm_roll_joint_x,
+        p.upper_l_forearm_roll_joint_inertia_xy,
+        mul_add(
+            w_upper_l_forearm_roll_joint_y,
+            p.upper_l_forearm_roll_joint_inertia_yy,
+            w_upper_l_forearm_roll_joint_z * p.upper_l_forearm_roll_joint_inertia_yz,
+        ),
+    );
+    let t1930 = mul_add(
+        w_upper_l_forearm_roll_joint_x,
+        p.upper_l_forearm_roll_joint_inertia_xz,
+        mul_add(
+            w_upper_l_forearm_roll_joint_y,
+            p.upper_l_forearm_roll_joint_inertia_yz,
+            w_upper_l_forearm_roll_joint_z * p.upper_l_forearm_roll_joint_inertia_zz,
+        ),
+    );
+    let t1931 = mul_add(
+        p.upper_l_wrist_flex_joint_com_x,
+        -t181,
+        -w_upper_l_wrist_flex_joint_z * t320,
+    )
+        + mul_add(p.upper_l_wrist_flex_joint_com_z, t1742, t1751);
+    let t1932 = mul_add(
+        w_upper_l_wrist_flex_joint_x * w_upper_l_wrist_flex_joint_y,
+        p.upper_l_wrist_flex_joint_com_x,
+        w_upper_l_wrist_flex_joint_z * w_upper_l_wrist_flex_joint_y * p.upper_l_wrist_flex_joint_com_z,
+    )
+        + (t1747
+                + mul_add(
+                    p.upper_l_wrist_flex_joint_com_z,
+                    -t1749,
+                    p.upper_l_wrist_flex_joint_com_x * t1750,
+                ));
+    let t1933 = mul_add(
+        p.upper_l_wrist_flex_joint_com_z,
+        -t181,
+        w_upper_l_wrist_flex_joint_x * t320,
+    )
+        + mul_add(p.upper_l_wrist_flex_joint_com_x, -t1742, t1752);
+    let t1934 = mul_add(
+        w_upper_l_wrist_flex_joint_x,
+        p.upper_l_wrist_flex_joint_inertia_xx,
+        mul_add(
+            w_upper_l_wrist_flex_joint_y,
+            p.upper_l_wrist_flex_joint_inertia_xy,
+            w_upper_l_wrist_flex_joint_z * p.upper_l_wrist_flex_joint_inertia_xz,
+        ),
+    );
+    let t1935 = mul_add(
+        w_upper_l_wrist_flex_joint_x,
+        p.upper_l_wrist_flex_joint_inertia_xy,
+        mul_add(
+            w_upper_l_wrist_flex_joint_y,
+            p.upper_l_wrist_flex_joint_inertia_yy,
+            w_upper_l_wrist_flex_joint_z * p.upper_l_wrist_flex_joint_inertia_yz,
+        ),
+    );
+    let t1936 = mul_add(
+        w_upper_l_wrist_flex_joint_x,
+        p.upper_l_wrist_flex_joint_inertia_xz,
+        mul_add(
+            w_upper_l_wrist_flex_joint_y,
+            p.upper_l_wrist_flex_joint_inertia_yz,
+            w_upper_l_wrist_flex_joint_z * p.upper_l_wrist_flex_joint_inertia_zz,
+        ),
+    );
+    let t1937 = mul_add(w_upper_l_wrist_roll_joint_z, -t322, w_upper_l_wrist_roll_joint_y * t323)
+        + (t1751
+                + mul_add(
+                    p.upper_l_wrist_roll_joint_com_y,
+                    -t1754,
+                    p.upper_l_wrist_roll_joint_com_z * t1753,
+                ));
+    let t1938 = mul_add(w_upper_l_wrist_roll_joint_x, -t323, w_upper_l_wrist_roll_joint_z * t321)
+        + (t1755
+                + mul_add(
+                    p.upper_l_wrist_roll_joint_com_z,
+                    -t1749,
+                    p.upper_l_wrist_roll_joint_com_x * t1754,
+                ));
+    let t1939 = mul_add(w_upper_l_wrist_roll_joint_y, -t321, w_upper_l_wrist_roll_joint_x * t322)
+        + (t1756
+                + mul_add(
+                    p.upper_l_wrist_roll_joint_com_x,
+                    -t1753,
+                    p.upper_l_wrist_roll_joint_com_y * t1749,
+                ));
+    let t1940 = mul_add(
+        w_upper_l_wrist_roll_joint_x,
+        p.upper_l_wrist_roll_joint_inertia_xx,
+        mul_add(
+            w_upper_l_wrist_roll_joint_y,
+            p.upper_l_wrist_roll_joint_inertia_xy,
+            w_upper_l_wrist_roll_joint_z * p.upper_l_wrist_roll_joint_inertia_xz,
+        ),
+    );
+    let t1941 = mul_add(
+        w_upper_l_wrist_roll_joint_x,
+        p.upper_l_wrist_roll_joint_inertia_xy,
+        mul_add(
+            w_upper_l_wrist_roll_joint_y,
+            p.upper_l_wrist_roll_joint_inertia_yy,
+            w_upper_l_wrist_roll_joint_z * p.upper_l_wrist_roll_joint_inertia_yz,
+        ),
+    );
+    let t1942 = mul_add(
+        w_upper_l_wrist_roll_joint_x,
+        p.upper_l_wrist_roll_joint_inertia_xz,
+        mul_add(
+            w_upper_l_wrist_roll_joint_y,
+            p.upper_l_wrist_roll_joint_inertia_yz,
+            w_upper_l_wrist_roll_joint_z * p.upper_l_wrist_roll_joint_inertia_zz,
+        ),
+    );
+    let t1943 = mul_add(
+        w_upper_l_gripper_l_finger_joint_z,
+        -t325,
+        w_upper_l_gripper_l_finger_joint_y * t326,
+    )
+        + (t1766
+                + mul_add(
+                    p.upper_l_gripper_l_finger_joint_com_y,
+                    -t1754,
+                    p.upper_l_gripper_l_finger_joint_com_z * t1765,
+                ));
+    let t1944 = mul_add(
+        w_upper_l_gripper_l_finger_joint_x,
+        -t326,
+        w_upper_l_gripper_l_finger_joint_z * t324,
+    )
+        + (t1767
+                + mul_add(
+                    p.upper_l_gripper_l_finger_joint_com_z,
+                    -t1764,
+                    p.upper_l_gripper_l_finger_joint_com_x * t1754,
+                ));
+    let t1945 = mul_add(
+        w_upper_l_gripper_l_finger_joint_y,
+        -t324,
+        w_upper_l_gripper_l_finger_joint_x * t325,
+    )
+        + (t1759
+                + mul_add(
+                    p.upper_l_gripper_l_finger_joint_com_x,
+                    -t1765,
+                    p.upper_l_gripper_l_finger_joint_com_y * t1764,
+                ));
+    let t1946 = mul_add(
+        w_upper_l_gripper_l_finger_joint_x,
+        p.upper_l_gripper_l_finger_joint_inertia_xx,
+        mul_add(
+            w_upper_l_gripper_l_finger_joint_y,
+            p.upper_l_gripper_l_finger_joint_inertia_xy,
+            w_upper_l_gripper_l_finger_joint_z * p.upper_l_gripper_l_finger_joint_inertia_xz,
+        ),
+    );
+    let t1947 = mul_add(
+        w_upper_l_gripper_l_finger_joint_x,
+        p.upper_l_gripper_l_finger_joint_inertia_xy,
+        mul_add(
+            w_upper_l_gripper_l_finger_joint_y,
+            p.upper_l_gripper_l_finger_joint_inertia_yy,
+            w_upper_l_gripper_l_finger_joint_z * p.upper_l_gripper_l_finger_joint_inertia_yz,
+        ),
+    );
+    let t1948 = mul_add(
+        w_upper_l_gripper_l_finger_joint_x,
+        p.upper_l_gripper_l_finger_joint_inertia_xz,
+        mul_add(
+            w_upper_l_gripper_l_finger_joint_y,
+            p.upper_l_gripper_l_finger_joint_inertia_yz,
+            w_upper_l_gripper_l_finger_joint_z * p.upper_l_gripper_l_finger_joint_inertia_zz,
+        ),
+    );
+    let t1949 = mul_add(
+        p.upper_l_gripper_l_finger_tip_joint_com_x,
+        -t218,
+        w_upper_l_gripper_l_finger_tip_joint_y * t327,
+    )
+        + mul_add(
+            p.upper_l_gripper_l_finger_tip_joint_com_y,
+            -t1754,
+            mul_add(
+                s_upper_l_gripper_l_finger_joint,
+                -t1769,
+                c_upper_l_gripper_l_finger_joint * t1768,
+            ),
+        );
+    let t1950 = mul_add(
+        p.upper_l_gripper_l_finger_tip_joint_com_y,
+        -t218,
+        -w_upper_l_gripper_l_finger_tip_joint_x * t327,
+    )
+        + mul_add(
+            p.upper_l_gripper_l_finger_tip_joint_com_x,
+            t1754,
+            mul_add(
+                c_upper_l_gripper_l_finger_joint,
+                t1769,
+                s_upper_l_gripper_l_finger_joint * t1768,
+            ),
+        );
+    let t1951 = mul_add(
+        p.upper_l_gripper_l_finger_tip_joint_com_y,
+        t217,
+        p.upper_l_gripper_l_finger_tip_joint_com_x * t216,
+    )
+        + ((mul_add(
+                    w_upper_l_gripper_l_finger_joint_y * w_upper_l_gripper_l_finger_joint_z,
+                    p.upper_l_gripper_l_finger_tip_joint_origin_y,
+                    w_upper_l_gripper_l_finger_joint_x * w_upper_l_gripper_l_finger_joint_z * p.upper_l_gripper_l_finger_tip_joint_origin_x,
+                )
+                    + (t1759
+                            + mul_add(
+                                p.upper_l_gripper_l_finger_tip_joint_origin_x,
+                                -t1765,
+                                p.upper_l_gripper_l_finger_tip_joint_origin_y * t1764,
+                            )))
+                + mul_add(
+                    p.upper_l_gripper_l_finger_tip_joint_com_x,
+                    -t1771,
+                    p.upper_l_gripper_l_finger_tip_joint_com_y * t1770,
+                ));
+    let t1952 = mul_add(
+        w_upper_l_gripper_l_finger_tip_joint_x,
+        p.upper_l_gripper_l_finger_tip_joint_inertia_xx,
+        w_upper_l_gripper_l_finger_tip_joint_y * p.upper_l_gripper_l_finger_tip_joint_inertia_xy,
+    );
+    let t1953 = mul_add(
+        w_upper_l_gripper_l_finger_tip_joint_x,
+        p.upper_l_gripper_l_finger_tip_joint_inertia_xy,
+        w_upper_l_gripper_l_finger_tip_joint_y * p.upper_l_gripper_l_finger_tip_joint_inertia_yy,
+    );
+    let t1954 = mul_add(
+        t1951,
+        t225,
+        mul_add(
+            p.upper_l_gripper_l_finger_tip_joint_inertia_xy,
+            t1771,
+            p.upper_l_gripper_l_finger_tip_joint_inertia_xx * t1770,
+        )
+            + mul_add(
+                w_upper_l_gripper_l_finger_tip_joint_z,
+                -t1953,
+                p.upper_l_gripper_l_finger_tip_joint_inertia_zz * t217,
+            ),
+    );
+    let t1955 = mul_add(
+        -t1951,
+        t224,
+        mul_add(
+            p.upper_l_gripper_l_finger_tip_joint_inertia_yy,
+            t1771,
+            p.upper_l_gripper_l_finger_tip_joint_inertia_xy * t1770,
+        )
+            + mul_add(
+                p.upper_l_gripper_l_finger_tip_joint_inertia_zz,
+                -t216,
+                w_upper_l_gripper_l_finger_tip_joint_z * t1952,
+            ),
+    );
+    let t1956 = mul_add(t1949, -t225, t1950 * t224)
+        + mul_add(
+            p.upper_l_gripper_l_finger_tip_joint_inertia_zz,
+            t1754,
+            mul_add(
+                w_upper_l_gripper_l_finger_tip_joint_y,
+                -t1952,
+                w_upper_l_gripper_l_finger_tip_joint_x * t1953,
+            ),
+        );
+    let t1957 = mul_add(
+        w_upper_l_gripper_r_finger_joint_z,
+        -t329,
+        w_upper_l_gripper_r_finger_joint_y * t330,
+    )
+        + (t1777
+                + mul_add(
+                    p.upper_l_gripper_r_finger_joint_com_y,
+                    -t1754,
+                    p.upper_l_gripper_r_finger_joint_com_z * t1776,
+                ));
+    let t1958 = mul_add(
+        w_upper_l_gripper_r_finger_joint_x,
+        -t330,
+        w_upper_l_gripper_r_finger_joint_z * t328,
+    )
+        + (t1778
+                + mul_add(
+                    p.upper_l_gripper_r_finger_joint_com_z,
+                    -t1775,
+                    p.upper_l_gripper_r_finger_joint_com_x * t1754,
+                ));
+    let t1959 = mul_add(
+        w_upper_l_gripper_r_finger_joint_y,
+        -t328,
+        w_upper_l_gripper_r_finger_joint_x * t329,
+    )
+        + (t1774
+                + mul_add(
+                    p.upper_l_gripper_r_finger_joint_com_x,
+                    -t1776,
+                    p.upper_l_gripper_r_finger_joint_com_y * t1775,
+                ));
+    let t1960 = mul_add(
+        w_upper_l_gripper_r_finger_joint_x,
+        p.upper_l_gripper_r_finger_joint_inertia_xx,
+        mul_add(
+            w_upper_l_gripper_r_finger_joint_y,
+            p.upper_l_gripper_r_finger_joint_inertia_xy,
+            w_upper_l_gripper_r_finger_joint_z * p.upper_l_gripper_r_finger_joint_inertia_xz,
+        ),
+    );
+    let t1961 = mul_add(
+        w_upper_l_gripper_r_finger_joint_x,
+        p.upper_l_gripper_r_finger_joint_inertia_xy,
+        mul_add(
+            w_upper_l_gripper_r_finger_joint_y,
+            p.upper_l_gripper_r_finger_joint_inertia_yy,
+            w_upper_l_gripper_r_finger_joint_z * p.upper_l_gripper_r_finger_joint_inertia_yz,
+        ),
+    );
+    let t1962 = mul_add(
+        w_upper_l_gripper_r_finger_joint_x,
+        p.upper_l_gripper_r_finger_joint_inertia_xz,
+        mul_add(
+            w_upper_l_gripper_r_finger_joint_y,
+            p.upper_l_gripper_r_finger_joint_inertia_yz,
+            w_upper_l_gripper_r_finger_joint_z * p.upper_l_gripper_r_finger_joint_inertia_zz,
+        ),
+    );
+    let t1963 = mul_add(
+        p.upper_l_gripper_r_finger_tip_joint_com_x,
+        -t236,
+        w_upper_l_gripper_r_finger_tip_joint_y * t331,
+    )
+        + mul_add(
+            p.upper_l_gripper_r_finger_tip_joint_com_y,
+            -t1754,
+            mul_add(
+                s_upper_l_gripper_l_finger_joint,
+                t1780,
+                c_upper_l_gripper_l_finger_joint * t1779,
+            ),
+        );
+    let t1964 = mul_add(
+        p.upper_l_gripper_r_finger_tip_joint_com_y,
+        -t236,
+        -w_upper_l_gripper_r_finger_tip_joint_x * t331,
+    )
+        + mul_add(
+            p.upper_l_gripper_r_finger_tip_joint_com_x,
+            t1754,
+            mul_add(
+                s_upper_l_gripper_l_finger_joint,
+                -t1779,
+                c_upper_l_gripper_l_finger_joint * t1780,
+            ),
+        );
+    let t1965 = mul_add(
+        p.upper_l_gripper_r_finger_tip_joint_com_y,
+        t235,
+        p.upper_l_gripper_r_finger_tip_joint_com_x * t234,
+    )
+        + ((mul_add(
+                    w_upper_l_gripper_r_finger_joint_y * w_upper_l_gripper_r_finger_joint_z,
+                    p.upper_l_gripper_r_finger_tip_joint_origin_y,
+                    w_upper_l_gripper_r_finger_joint_x * w_upper_l_gripper_r_finger_joint_z * p.upper_l_gripper_r_finger_tip_joint_origin_x,
+                )
+                    + (t1774
+                            + mul_add(
+                                p.upper_l_gripper_r_finger_tip_joint_origin_x,
+                                -t1776,
+                                p.upper_l_gripper_r_finger_tip_joint_origin_y * t1775,
+                            )))
+                + mul_add(
+                    p.upper_l_gripper_r_finger_tip_joint_com_x,
+                    -t1782,
+                    p.upper_l_gripper_r_finger_tip_joint_com_y * t1781,
+                ));
+    let t1966 = mul_add(
+        w_upper_l_gripper_r_finger_tip_joint_x,
+        p.upper_l_gripper_r_finger_tip_joint_inertia_xx,
+        w_upper_l_gripper_r_finger_tip_joint_y * p.upper_l_gripper_r_finger_tip_joint_inertia_xy,
+    );
+    let t1967 = mul_add(
+        w_upper_l_gripper_r_finger_tip_joint_x,
+        p.upper_l_gripper_r_finger_tip_joint_inertia_xy,
+        w_upper_l_gripper_r_finger_tip_joint_y * p.upper_l_gripper_r_finger_tip_joint_inertia_yy,
+    );
+    let t1968 = mul_add(
+        t1965,
+        t243,
+        mul_add(
+            p.upper_l_gripper_r_finger_tip_joint_inertia_xy,
+            t1782,
+            p.upper_l_gripper_r_finger_tip_joint_inertia_xx * t1781,
+        )
+            + mul_add(
+                w_upper_l_gripper_r_finger_tip_joint_z,
+                -t1967,
+                p.upper_l_gripper_r_finger_tip_joint_inertia_zz * t235,
+            ),
+    );
+    let t1969 = mul_add(
+        -t1965,
+        t242,
+        mul_add(
+            p.upper_l_gripper_r_finger_tip_joint_inertia_yy,
+            t1782,
+            p.upper_l_gripper_r_finger_tip_joint_inertia_xy * t1781,
+        )
+            + mul_add(
+                p.upper_l_gripper_r_finger_tip_joint_inertia_zz,
+                -t234,
+                w_upper_l_gripper_r_finger_tip_joint_z * t1966,
+            ),
+    );
+    let t1970 = mul_add(t1963, -t243, t1964 * t242)
+        + mul_add(
+            p.upper_l_gripper_r_finger_tip_joint_inertia_zz,
+            t1754,
+            mul_add(
+                w_upper_l_gripper_r_finger_tip_joint_y,
+                -t1966,
+                w_upper_l_gripper_r_finger_tip_joint_x * t1967,
+            ),
+        );
+    let t1971 = mul_add(
+        w_upper_l_gripper_l_finger_joint_z,
+        -t333,
+        w_upper_l_gripper_l_finger_joint_y * t334,
+    )
+        + (mul_add(
+                s_upper_l_gripper_l_finger_joint,
+                t1784,
+                c_upper_l_gripper_l_finger_joint * t1783,
+            )
+                + mul_add(
+                    p.upper_l_gripper_l_parallel_root_joint_com_y,
+                    -t1754,
+                    p.upper_l_gripper_l_parallel_root_joint_com_z * t1765,
+                ));
+    let t1972 = mul_add(
+        w_upper_l_gripper_l_finger_joint_x,
+        -t334,
+        w_upper_l_gripper_l_finger_joint_z * t332,
+    )
+        + (mul_add(
+                s_upper_l_gripper_l_finger_joint,
+                -t1783,
+                c_upper_l_gripper_l_finger_joint * t1784,
+            )
+                + mul_add(
+                    p.upper_l_gripper_l_parallel_root_joint_com_z,
+                    -t1764,
+                    p.upper_l_gripper_l_parallel_root_joint_com_x * t1754,
+                ));
+    let t1973 = mul_add(
+        w_upper_l_gripper_l_finger_joint_y,
+        -t332,
+        w_upper_l_gripper_l_finger_joint_x * t333,
+    )
+        + ((mul_add(
+                    p.upper_l_gripper_l_parallel_root_joint_origin_y,
+                    t194,
+                    p.upper_l_gripper_l_parallel_root_joint_origin_x * t195,
+                )
+                    + (t1756
+                            + mul_add(
+                                p.upper_l_gripper_l_parallel_root_joint_origin_x,
+                                -t1753,
+                                p.upper_l_gripper_l_parallel_root_joint_origin_y * t1749,
+                            )))
+                + mul_add(
+                    p.upper_l_gripper_l_parallel_root_joint_com_x,
+                    -t1765,
+                    p.upper_l_gripper_l_parallel_root_joint_com_y * t1764,
+                ));
+    let t1974 = mul_add(
+        w_upper_l_gripper_l_finger_joint_x,
+        p.upper_l_gripper_l_parallel_root_joint_inertia_xx,
+        mul_add(
+            w_upper_l_gripper_l_finger_joint_y,
+            p.upper_l_gripper_l_parallel_root_joint_inertia_xy,
+            w_upper_l_gripper_l_finger_joint_z * p.upper_l_gripper_l_parallel_root_joint_inertia_xz,
+        ),
+    );
+    let t1975 = mul_add(
+        w_upper_l_gripper_l_finger_joint_x,
+        p.upper_l_gripper_l_parallel_root_joint_inertia_xy,
+        mul_add(
+            w_upper_l_gripper_l_finger_joint_y,
+            p.upper_l_gripper_l_parallel_root_joint_inertia_yy,
+            w_upper_l_gripper_l_finger_joint_z * p.upper_l_gripper_l_parallel_root_joint_inertia_yz,
+        ),
+    );
+    let t1976 = mul_add(
+        w_upper_l_gripper_l_finger_joint_x,
+        p.upper_l_gripper_l_parallel_root_joint_inertia_xz,
+        mul_add(
+            w_upper_l_gripper_l_finger_joint_y,
+            p.upper_l_gripper_l_parallel_root_joint_inertia_yz,
+            w_upper_l_gripper_l_finger_joint_z * p.upper_l_gripper_l_parallel_root_joint_inertia_zz,
+        ),
+    );
+    let t1977 = mul_add(t1972, -t251, t1973 * t250)
+        + (mul_add(
+                p.upper_l_gripper_l_parallel_root_joint_inertia_xz,
+                t1754,
+                mul_add(
+                    p.upper_l_gripper_l_parallel_root_joint_inertia_xy,
+                    t1765,
+                    p.upper_l_gripper_l_parallel_root_joint_inertia_xx * t1764,
+                ),
+            )
+                + mul_add(
+                    w_upper_l_gripper_l_finger_joint_z,
+                    -t1975,
+                    w_upper_l_gripper_l_finger_joint_y * t1976,
+                ));
+    let t1978 = mul_add(t1973, -t249, t1971 * t251)
+        + (mul_add(
+                p.upper_l_gripper_l_parallel_root_joint_inertia_yz,
+                t1754,
+                mul_add(
+                    p.upper_l_gripper_l_parallel_root_joint_inertia_yy,
+                    t1765,
+                    p.upper_l_gripper_l_parallel_root_joint_inertia_xy * t1764,
+                ),
+            )
+                + mul_add(
+                    w_upper_l_gripper_l_finger_joint_x,
+                    -t1976,
+                    w_upper_l_gripper_l_finger_joint_z * t1974,
+                ));
+    let t1979 = mul_add(t1971, -t250, t1972 * t249)
+        + (mul_add(
+                p.upper_l_gripper_l_parallel_root_joint_inertia_zz,
+                t1754,
+                mul_add(
+                    p.upper_l_gripper_l_parallel_root_joint_inertia_yz,
+                    t1765,
+                    p.upper_l_gripper_l_parallel_root_joint_inertia_xz * t1764,
+                ),
+            )
+                + mul_add(
+                    w_upper_l_gripper_l_finger_joint_y,
+                    -t1974,
+                    w_upper_l_gripper_l_finger_joint_x * t1975,
+                ));
+    let t1980 = mul_add(
+        w_upper_l_gripper_l_finger_joint_z,
+        -t336,
+        w_upper_l_gripper_r_parallel_root_joint_y * t337,
+    )
+        + (mul_add(t254, -t1786, t253 * t1785)
+                + mul_add(
+                    p.upper_l_gripper_r_parallel_root_joint_com_y,
+                    -t1754,
+                    p.upper_l_gripper_r_parallel_root_joint_com_z * t1788,
+                ));
+    let t1981 = mul_add(
+        w_upper_l_gripper_r_parallel_root_joint_x,
+        -t337,
+        w_upper_l_gripper_l_finger_joint_z * t335,
+    )
+        + (mul_add(t253, t1786, t254 * t1785)
+                + mul_add(
+                    p.upper_l_gripper_r_parallel_root_joint_com_z,
+                    -t1787,
+                    p.upper_l_gripper_r_parallel_root_joint_com_x * t1754,
+                ));
+    let t1982 = mul_add(
+        w_upper_l_gripper_r_parallel_root_joint_y,
+        -t335,
+        w_upper_l_gripper_r_parallel_root_joint_x * t336,
+    )
+        + ((mul_add(
+                    p.upper_l_gripper_r_parallel_root_joint_origin_y,
+                    t194,
+                    p.upper_l_gripper_r_parallel_root_joint_origin_x * t195,
+                )
+                    + (t1756
+                            + mul_add(
+                                p.upper_l_gripper_r_parallel_root_joint_origin_x,
+                                -t1753,
+                                p.upper_l_gripper_r_parallel_root_joint_origin_y * t1749,
+                            )))
+                + mul_add(
+                    p.upper_l_gripper_r_parallel_root_joint_com_x,
+                    -t1788,
+                    p.upper_l_gripper_r_parallel_root_joint_com_y * t1787,
+                ));
+    let t1983 = mul_add(
+        w_upper_l_gripper_r_parallel_root_joint_x,
+        p.upper_l_gripper_r_parallel_root_joint_inertia_xx,
+        mul_add(
+            w_upper_l_gripper_r_parallel_root_joint_y,
+            p.upper_l_gripper_r_parallel_root_joint_inertia_xy,
+            w_upper_l_gripper_l_finger_joint_z * p.upper_l_gripper_r_parallel_root_joint_inertia_xz,
+        ),
+    );
+    let t1984 = mul_add(
+        w_upper_l_gripper_r_parallel_root_joint_x,
+        p.upper_l_gripper_r_parallel_root_joint_inertia_xy,
+        mul_add(
+            w_upper_l_gripper_r_parallel_root_joint_y,
+            p.upper_l_gripper_r_parallel_root_joint_inertia_yy,
+            w_upper_l_gripper_l_finger_joint_z * p.upper_l_gripper_r_parallel_root_joint_inertia_yz,
+        ),
+    );
+    let t1985 = mul_add(
+        w_upper_l_gripper_r_parallel_root_joint_x,
+        p.upper_l_gripper_r_parallel_root_joint_inertia_xz,
+        mul_add(
+            w_upper_l_gripper_r_parallel_root_joint_y,
+            p.upper_l_gripper_r_parallel_root_joint_inertia_yz,
+            w_upper_l_gripper_l_finger_joint_z * p.upper_l_gripper_r_parallel_root_joint_inertia_zz,
+        ),
+    );
+    let t1986 = mul_add(t1981, -t262, t1982 * t261)
+        + (mul_add(
+                p.upper_l_gripper_r_parallel_root_joint_inertia_xz,
+                t1754,
+                mul_add(
+                    p.upper_l_gripper_r_parallel_root_joint_inertia_xy,
+                    t1788,
+                    p.upper_l_gripper_r_parallel_root_joint_inertia_xx * t1787,
+                ),
+            )
+                + mul_add(
+                    w_upper_l_gripper_l_finger_joint_z,
+                    -t1984,
+                    w_upper_l_gripper_r_parallel_root_joint_y * t1985,
+                ));
+    let t1987 = mul_add(t1982, -t260, t1980 * t262)
+        + (mul_add(
+                p.upper_l_gripper_r_parallel_root_joint_inertia_yz,
+                t1754,
+                mul_add(
+                    p.upper_l_gripper_r_parallel_root_joint_inertia_yy,
+                    t1788,
+                    p.upper_l_gripper_r_parallel_root_joint_inertia_xy * t1787,
+                ),
+            )
+                + mul_add(
+                    w_upper_l_gripper_r_parallel_root_joint_x,
+                    -t1985,
+                    w_upper_l_gripper_l_finger_joint_z * t1983,
+                ));
+    let t1988 = mul_add(t1980, -t261, t1981 * t260)
+        + (mul_add(
+                p.upper_l_gripper_r_parallel_root_joint_inertia_zz,
+                t1754,
+                mul_add(
+                    p.upper_l_gripper_r_parallel_root_joint_inertia_yz,
+                    t1788,
+                    p.upper_l_gripper_r_parallel_root_joint_inertia_xz * t1787,
+                ),
+            )
+                + mul_add(
+                    w_upper_l_gripper_r_parallel_root_joint_y,
+                    -t1983,
+                    w_upper_l_gripper_r_parallel_root_joint_x * t1984,
+                ));
+    let t1989 = mul_add(t1981, t259, t1980 * t258);
+    let t1990 = mul_add(t1980, -t259, t1981 * t258);
+    let t1991 = mul_add(t1972, -t248, t1971 * t247);
+    let t1992 = mul_add(t1972, t247, t1971 * t248);
+    let t1993 = mul_add(t1964, -t241, t1963 * t240);
+    let t1994 = mul_add(t1964, t240, t1963 * t241);
+    let t1995 = mul_add(p.upper_l_gripper_r_finger_joint_mass, t1957, t1993);
+    let t1996 = mul_add(p.upper_l_gripper_r_finger_joint_mass, t1958, t1994);
+    let t1997 = mul_add(
+        p.upper_l_gripper_r_finger_tip_joint_mass,
+        t1965,
+        p.upper_l_gripper_r_finger_joint_mass * t1959,
+    );
+    let t1998 = (mul_add(t1958, -t233, t1959 * t232)
+            + (mul_add(
+                    p.upper_l_gripper_r_finger_joint_inertia_xz,
+                    t1754,
+                    mul_add(
+                        p.upper_l_gripper_r_finger_joint_inertia_xy,
+                        t1776,
+                        p.upper_l_gripper_r_finger_joint_inertia_xx * t1775,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_l_gripper_r_finger_joint_z,
+                        -t1961,
+                        w_upper_l_gripper_r_finger_joint_y * t1962,
+                    )))
+        + mul_add(
+            t1965,
+            t239,
+            mul_add(
+                s_upper_l_gripper_l_finger_joint,
+                -t1969,
+                c_upper_l_gripper_l_finger_joint * t1968,
+            ),
+        );
+    let t1999 = (mul_add(t1959, -t231, t1957 * t233)
+            + (mul_add(
+                    p.upper_l_gripper_r_finger_joint_inertia_yz,
+                    t1754,
+                    mul_add(
+                        p.upper_l_gripper_r_finger_joint_inertia_yy,
+                        t1776,
+                        p.upper_l_gripper_r_finger_joint_inertia_xy * t1775,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_l_gripper_r_finger_joint_x,
+                        -t1962,
+                        w_upper_l_gripper_r_finger_joint_z * t1960,
+                    )))
+        + mul_add(
+            t1965,
+            -t238,
+            mul_add(
+                c_upper_l_gripper_l_finger_joint,
+                t1969,
+                s_upper_l_gripper_l_finger_joint * t1968,
+            ),
+        );
+    let t2000 = (mul_add(t1957, -t232, t1958 * t231)
+            + (mul_add(
+                    p.upper_l_gripper_r_finger_joint_inertia_zz,
+                    t1754,
+                    mul_add(
+                        p.upper_l_gripper_r_finger_joint_inertia_yz,
+                        t1776,
+                        p.upper_l_gripper_r_finger_joint_inertia_xz * t1775,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_l_gripper_r_finger_joint_y,
+                        -t1960,
+                        w_upper_l_gripper_r_finger_joint_x * t1961,
+                    )))
+        + (t1970
+                + mul_add(
+                    p.upper_l_gripper_r_finger_tip_joint_origin_y,
+                    -t1993,
+                    p.upper_l_gripper_r_finger_tip_joint_origin_x * t1994,
+                ));
+    let t2001 = mul_add(
+        s_upper_l_gripper_l_finger_joint,
+        t1996,
+        c_upper_l_gripper_l_finger_joint * t1995,
+    );
+    let t2002 = mul_add(
+        s_upper_l_gripper_l_finger_joint,
+        -t1995,
+        c_upper_l_gripper_l_finger_joint * t1996,
+    );
+    let t2003 = mul_add(t1950, t223, t1949 * t222);
+    let t2004 = mul_add(t1949, -t223, t1950 * t222);
+    let t2005 = mul_add(p.upper_l_gripper_l_finger_joint_mass, t1943, t2003);
+    let t2006 = mul_add(p.upper_l_gripper_l_finger_joint_mass, t1944, t2004);
+    let t2007 = mul_add(
+        p.upper_l_gripper_l_finger_tip_joint_mass,
+        t1951,
+        p.upper_l_gripper_l_finger_joint_mass * t1945,
+    );
+    let t2008 = (mul_add(t1944, -t215, t1945 * t214)
+            + (mul_add(
+                    p.upper_l_gripper_l_finger_joint_inertia_xz,
+                    t1754,
+                    mul_add(
+                        p.upper_l_gripper_l_finger_joint_inertia_xy,
+                        t1765,
+                        p.upper_l_gripper_l_finger_joint_inertia_xx * t1764,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_l_gripper_l_finger_joint_z,
+                        -t1947,
+                        w_upper_l_gripper_l_finger_joint_y * t1948,
+                    )))
+        + mul_add(
+            t1951,
+            t221,
+            mul_add(
+                s_upper_l_gripper_l_finger_joint,
+                t1955,
+                c_upper_l_gripper_l_finger_joint * t1954,
+            ),
+        );
+    let t2009 = (mul_add(t1945, -t213, t1943 * t215)
+            + (mul_add(
+                    p.upper_l_gripper_l_finger_joint_inertia_yz,
+                    t1754,
+                    mul_add(
+                        p.upper_l_gripper_l_finger_joint_inertia_yy,
+                        t1765,
+                        p.upper_l_gripper_l_finger_joint_inertia_xy * t1764,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_l_gripper_l_finger_joint_x,
+                        -t1948,
+                        w_upper_l_gripper_l_finger_joint_z * t1946,
+                    )))
+        + mul_add(
+            t1951,
+            -t220,
+            mul_add(
+                s_upper_l_gripper_l_finger_joint,
+                -t1954,
+                c_upper_l_gripper_l_finger_joint * t1955,
+            ),
+        );
+    let t2010 = (mul_add(t1943, -t214, t1944 * t213)
+            + (mul_add(
+                    p.upper_l_gripper_l_finger_joint_inertia_zz,
+                    t1754,
+                    mul_add(
+                        p.upper_l_gripper_l_finger_joint_inertia_yz,
+                        t1765,
+                        p.upper_l_gripper_l_finger_joint_inertia_xz * t1764,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_l_gripper_l_finger_joint_y,
+                        -t1946,
+                        w_upper_l_gripper_l_finger_joint_x * t1947,
+                    )))
+        + (t1956
+                + mul_add(
+                    p.upper_l_gripper_l_finger_tip_joint_origin_y,
+                    -t2003,
+                    p.upper_l_gripper_l_finger_tip_joint_origin_x * t2004,
+                ));
+    let t2011 = mul_add(
+        s_upper_l_gripper_l_finger_joint,
+        -t2006,
+        c_upper_l_gripper_l_finger_joint * t2005,
+    );
+    let t2012 = mul_add(
+        c_upper_l_gripper_l_finger_joint,
+        t2006,
+        s_upper_l_gripper_l_finger_joint * t2005,
+    );
+    let t2013 = ((mul_add(p.upper_l_wrist_roll_joint_mass, t1938, t1990) + t1992) + t2002) + t2012;
+    let t2014 = (mul_add(
+            p.upper_l_gripper_l_parallel_root_joint_mass,
+            t1973,
+            mul_add(
+                p.upper_l_gripper_r_parallel_root_joint_mass,
+                t1982,
+                p.upper_l_wrist_roll_joint_mass * t1939,
+            ),
+        )
+            + t1997)
+        + t2007;
+    let t2015 = ((((mul_add(t1938, -t199, t1939 * t198)
+                        + (mul_add(
+                                p.upper_l_wrist_roll_joint_inertia_xz,
+                                t1754,
+                                mul_add(
+                                    p.upper_l_wrist_roll_joint_inertia_xy,
+                                    t1753,
+                                    p.upper_l_wrist_roll_joint_inertia_xx * t1749,
+                                ),
+                            )
+                                + mul_add(
+                                    w_upper_l_wrist_roll_joint_z,
+                                    -t1941,
+                                    w_upper_l_wrist_roll_joint_y * t1942,
+                                )))
+                    + mul_add(t1982, t257, mul_add(t254, t1987, t253 * t1986)))
+                + mul_add(
+                    t1973,
+                    t246,
+                    mul_add(
+                        s_upper_l_gripper_l_finger_joint,
+                        -t1978,
+                        c_upper_l_gripper_l_finger_joint * t1977,
+                    ),
+                ))
+            + mul_add(
+                p.upper_l_gripper_r_finger_joint_origin_y,
+                t1997,
+                mul_add(
+                    s_upper_l_gripper_l_finger_joint,
+                    t1999,
+                    c_upper_l_gripper_l_finger_joint * t1998,
+                ),
+            ))
+        + mul_add(
+            p.upper_l_gripper_l_finger_joint_origin_y,
+            t2007,
+            mul_add(
+                s_upper_l_gripper_l_finger_joint,
+                -t2009,
+                c_upper_l_gripper_l_finger_joint * t2008,
+            ),
+        );
+    let t2016 = ((((mul_add(t1939, -t197, t1937 * t199)
+                        + (mul_add(
+                                p.upper_l_wrist_roll_joint_inertia_yz,
+                                t1754,
+                                mul_add(
+                                    p.upper_l_wrist_roll_joint_inertia_yy,
+                                    t1753,
+                                    p.upper_l_wrist_roll_joint_inertia_xy * t1749,
+                                ),
+                            )
+                                + mul_add(
+                                    w_upper_l_wrist_roll_joint_x,
+                                    -t1942,
+                                    w_upper_l_wrist_roll_joint_z * t1940,
+                                )))
+                    + mul_add(t1982, -t256, mul_add(t254, -t1986, t253 * t1987)))
+                + mul_add(
+                    t1973,
+                    -t245,
+                    mul_add(
+                        c_upper_l_gripper_l_finger_joint,
+                        t1978,
+                        s_upper_l_gripper_l_finger_joint * t1977,
+                    ),
+                ))
+            + mul_add(
+                p.upper_l_gripper_r_finger_joint_origin_x,
+                -t1997,
+                mul_add(
+                    s_upper_l_gripper_l_finger_joint,
+                    -t1998,
+                    c_upper_l_gripper_l_finger_joint * t1999,
+                ),
+            ))
+        + mul_add(
+            p.upper_l_gripper_l_finger_joint_origin_x,
+            -t2007,
+            mul_add(
+                c_upper_l_gripper_l_finger_joint,
+                t2009,
+                s_upper_l_gripper_l_finger_joint * t2008,
+            ),
+        );
+    let t2017 = ((((mul_add(t1937, -t198, t1938 * t197)
+                        + (mul_add(
+                                p.upper_l_wrist_roll_joint_inertia_zz,
+                                t1754,
+                                mul_add(
+                                    p.upper_l_wrist_roll_joint_inertia_yz,
+                                    t1753,
+                                    p.upper_l_wrist_roll_joint_inertia_xz * t1749,
+                                ),
+                            )
+                                + mul_add(
+                                    w_upper_l_wrist_roll_joint_y,
+                                    -t1940,
+                                    w_upper_l_wrist_roll_joint_x * t1941,
+                                )))
+                    + (t1988
+                            + mul_add(
+                                p.upper_l_gripper_r_parallel_root_joint_origin_y,
+                                -t1989,
+                                p.upper_l_gripper_r_parallel_root_joint_origin_x * t1990,
+                            )))
+                + (t1979
+                        + mul_add(
+                            p.upper_l_gripper_l_parallel_root_joint_origin_y,
+                            -t1991,
+                            p.upper_l_gripper_l_parallel_root_joint_origin_x * t1992,
+                        )))
+            + (t2000
+                    + mul_add(
+                        p.upper_l_gripper_r_finger_joint_origin_y,
+                        -t2001,
+                        p.upper_l_gripper_r_finger_joint_origin_x * t2002,
+                    )))
+        + (t2010
+                + mul_add(
+                    p.upper_l_gripper_l_finger_joint_origin_y,
+                    -t2011,
+                    p.upper_l_gripper_l_finger_joint_origin_x * t2012,
+                ));
+    let t2018 = mul_add(
+        p.upper_l_wrist_flex_joint_mass,
+        t1931,
+        ((mul_add(p.upper_l_wrist_roll_joint_mass, t1937, t1989) + t1991) + t2001) + t2011,
+    );
+    let t2019 = mul_add(
+        p.upper_l_wrist_flex_joint_mass,
+        t1932,
+        mul_add(s_upper_l_wrist_roll_joint, -t2014, c_upper_l_wrist_roll_joint * t2013),
+    );
+    let t2020 = mul_add(
+        p.upper_l_wrist_flex_joint_mass,
+        t1933,
+        mul_add(c_upper_l_wrist_roll_joint, t2014, s_upper_l_wrist_roll_joint * t2013),
+    );
+    let t2021 = mul_add(
+        -t1932,
+        t185,
+        mul_add(
+            p.upper_l_wrist_flex_joint_inertia_xz,
+            t1750,
+            mul_add(
+                p.upper_l_wrist_flex_joint_inertia_xy,
+                t1742,
+                p.upper_l_wrist_flex_joint_inertia_xx * t1749,
+            ),
+        )
+            + mul_add(w_upper_l_wrist_flex_joint_z, -t1935, w_upper_l_wrist_flex_joint_y * t1936),
+    )
+        + t2015;
+    let t2022 = (mul_add(t1933, -t184, t1931 * t185)
+            + (mul_add(
+                    p.upper_l_wrist_flex_joint_inertia_yz,
+                    t1750,
+                    mul_add(
+                        p.upper_l_wrist_flex_joint_inertia_yy,
+                        t1742,
+                        p.upper_l_wrist_flex_joint_inertia_xy * t1749,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_l_wrist_flex_joint_x,
+                        -t1936,
+                        w_upper_l_wrist_flex_joint_z * t1934,
+                    )))
+        + mul_add(s_upper_l_wrist_roll_joint, -t2017, c_upper_l_wrist_roll_joint * t2016);
+    let t2023 = mul_add(
+        t1932,
+        t184,
+        mul_add(
+            p.upper_l_wrist_flex_joint_inertia_zz,
+            t1750,
+            mul_add(
+                p.upper_l_wrist_flex_joint_inertia_yz,
+                t1742,
+                p.upper_l_wrist_flex_joint_inertia_xz * t1749,
+            ),
+        )
+            + mul_add(w_upper_l_wrist_flex_joint_y, -t1934, w_upper_l_wrist_flex_joint_x * t1935),
+    )
+        + mul_add(c_upper_l_wrist_roll_joint, t2017, s_upper_l_wrist_roll_joint * t2016);
+    let t2024 = mul_add(s_upper_l_wrist_flex_joint, -t2018, c_upper_l_wrist_flex_joint * t2020);
+    let t2025 = mul_add(p.upper_l_forearm_roll_joint_mass, t1926, t2019);
+    let t2026 = mul_add(p.upper_l_forearm_roll_joint_mass, t1927, t2024);
+    let t2027 = (mul_add(t1926, -t178, t1927 * t177)
+            + (mul_add(
+                    p.upper_l_forearm_roll_joint_inertia_xz,
+                    t1743,
+                    mul_add(
+                        p.upper_l_forearm_roll_joint_inertia_xy,
+                        t1742,
+                        p.upper_l_forearm_roll_joint_inertia_xx * t1738,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_l_forearm_roll_joint_z,
+                        -t1929,
+                        w_upper_l_forearm_roll_joint_y * t1930,
+                    )))
+        + mul_add(s_upper_l_wrist_flex_joint, t2023, c_upper_l_wrist_flex_joint * t2021);
+    let t2028 = (mul_add(t1927, -t176, t1925 * t178)
+            + (mul_add(
+                    p.upper_l_forearm_roll_joint_inertia_yz,
+                    t1743,
+                    mul_add(
+                        p.upper_l_forearm_roll_joint_inertia_yy,
+                        t1742,
+                        p.upper_l_forearm_roll_joint_inertia_xy * t1738,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_l_forearm_roll_joint_x,
+                        -t1930,
+                        w_upper_l_forearm_roll_joint_z * t1928,
+                    )))
+        + mul_add(p.upper_l_wrist_flex_joint_origin_x, -t2024, t2022);
+    let t2029 = (mul_add(t1925, -t177, t1926 * t176)
+            + (mul_add(
+                    p.upper_l_forearm_roll_joint_inertia_zz,
+                    t1743,
+                    mul_add(
+                        p.upper_l_forearm_roll_joint_inertia_yz,
+                        t1742,
+                        p.upper_l_forearm_roll_joint_inertia_xz * t1738,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_l_forearm_roll_joint_y,
+                        -t1928,
+                        w_upper_l_forearm_roll_joint_x * t1929,
+                    )))
+        + mul_add(
+            p.upper_l_wrist_flex_joint_origin_x,
+            t2019,
+            mul_add(s_upper_l_wrist_flex_joint, -t2021, c_upper_l_wrist_flex_joint * t2023),
+        );
+    let t2030 = mul_add(
+        p.upper_l_elbow_flex_joint_mass,
+        t1919,
+        mul_add(
+            p.upper_l_forearm_roll_joint_mass,
+            t1925,
+            mul_add(s_upper_l_wrist_flex_joint, t2020, c_upper_l_wrist_flex_joint * t2018),
+        ),
+    );
+    let t2031 = mul_add(
+        p.upper_l_elbow_flex_joint_mass,
+        t1920,
+        mul_add(s_upper_l_forearm_roll_joint, -t2026, c_upper_l_forearm_roll_joint * t2025),
+    );
+    let t2032 = mul_add(
+        p.upper_l_elbow_flex_joint_mass,
+        t1921,
+        mul_add(c_upper_l_forearm_roll_joint, t2026, s_upper_l_forearm_roll_joint * t2025),
+    );
+    let t2033 = (mul_add(t1920, -t173, t1921 * t172)
+            + (mul_add(
+                    p.upper_l_elbow_flex_joint_inertia_xz,
+                    t1739,
+                    mul_add(
+                        p.upper_l_elbow_flex_joint_inertia_xy,
+                        t1731,
+                        p.upper_l_elbow_flex_joint_inertia_xx * t1738,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_l_elbow_flex_joint_z,
+                        -t1923,
+                        w_upper_l_elbow_flex_joint_y * t1924,
+                    )))
+        + t2027;
+    let t2034 = (mul_add(t1921, -t171, t1919 * t173)
+            + (mul_add(
+                    p.upper_l_elbow_flex_joint_inertia_yz,
+                    t1739,
+                    mul_add(
+                        p.upper_l_elbow_flex_joint_inertia_yy,
+                        t1731,
+                        p.upper_l_elbow_flex_joint_inertia_xy * t1738,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_l_elbow_flex_joint_x,
+                        -t1924,
+                        w_upper_l_elbow_flex_joint_z * t1922,
+                    )))
+        + mul_add(s_upper_l_forearm_roll_joint, -t2029, c_upper_l_forearm_roll_joint * t2028);
+    let t2035 = (mul_add(t1919, -t172, t1920 * t171)
+            + (mul_add(
+                    p.upper_l_elbow_flex_joint_inertia_zz,
+                    t1739,
+                    mul_add(
+                        p.upper_l_elbow_flex_joint_inertia_yz,
+                        t1731,
+                        p.upper_l_elbow_flex_joint_inertia_xz * t1738,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_l_elbow_flex_joint_y,
+                        -t1922,
+                        w_upper_l_elbow_flex_joint_x * t1923,
+                    )))
+        + mul_add(c_upper_l_forearm_roll_joint, t2029, s_upper_l_forearm_roll_joint * t2028);
+    let t2036 = mul_add(s_upper_l_elbow_flex_joint, -t2030, c_upper_l_elbow_flex_joint * t2032);
+    let t2037 = mul_add(p.upper_l_upper_arm_roll_joint_mass, t1914, t2031);
+    let t2038 = mul_add(p.upper_l_upper_arm_roll_joint_mass, t1915, t2036);
+    let t2039 = (mul_add(t1914, -t166, t1915 * t165)
+            + (mul_add(
+                    p.upper_l_upper_arm_roll_joint_inertia_xz,
+                    t1732,
+                    mul_add(
+                        p.upper_l_upper_arm_roll_joint_inertia_xy,
+                        t1731,
+                        p.upper_l_upper_arm_roll_joint_inertia_xx * t1727,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_l_upper_arm_roll_joint_z,
+                        -t1917,
+                        w_upper_l_upper_arm_roll_joint_y * t1918,
+                    )))
+        + mul_add(s_upper_l_elbow_flex_joint, t2035, c_upper_l_elbow_flex_joint * t2033);
+    let t2040 = (mul_add(t1915, -t164, t1913 * t166)
+            + (mul_add(
+                    p.upper_l_upper_arm_roll_joint_inertia_yz,
+                    t1732,
+                    mul_add(
+                        p.upper_l_upper_arm_roll_joint_inertia_yy,
+                        t1731,
+                        p.upper_l_upper_arm_roll_joint_inertia_xy * t1727,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_l_upper_arm_roll_joint_x,
+                        -t1918,
+                        w_upper_l_upper_arm_roll_joint_z * t1916,
+                    )))
+        + mul_add(p.upper_l_elbow_flex_joint_origin_x, -t2036, t2034);
+    let t2041 = (mul_add(t1913, -t165, t1914 * t164)
+            + (mul_add(
+                    p.upper_l_upper_arm_roll_joint_inertia_zz,
+                    t1732,
+                    mul_add(
+                        p.upper_l_upper_arm_roll_joint_inertia_yz,
+                        t1731,
+                        p.upper_l_upper_arm_roll_joint_inertia_xz * t1727,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_l_upper_arm_roll_joint_y,
+                        -t1916,
+                        w_upper_l_upper_arm_roll_joint_x * t1917,
+                    )))
+        + mul_add(
+            p.upper_l_elbow_flex_joint_origin_x,
+            t2031,
+            mul_add(s_upper_l_elbow_flex_joint, -t2033, c_upper_l_elbow_flex_joint * t2035),
+        );
+    let t2042 = mul_add(
+        p.upper_l_shoulder_lift_joint_mass,
+        t1907,
+        mul_add(
+            p.upper_l_upper_arm_roll_joint_mass,
+            t1913,
+            mul_add(s_upper_l_elbow_flex_joint, t2032, c_upper_l_elbow_flex_joint * t2030),
+        ),
+    );
+    let t2043 = mul_add(
+        p.upper_l_shoulder_lift_joint_mass,
+        t1908,
+        mul_add(s_upper_l_upper_arm_roll_joint, -t2038, c_upper_l_upper_arm_roll_joint * t2037),
+    );
+    let t2044 = mul_add(
+        p.upper_l_shoulder_lift_joint_mass,
+        t1909,
+        mul_add(c_upper_l_upper_arm_roll_joint, t2038, s_upper_l_upper_arm_roll_joint * t2037),
+    );
+    let t2045 = (mul_add(t1908, -t161, t1909 * t160)
+            + (mul_add(
+                    p.upper_l_shoulder_lift_joint_inertia_xz,
+                    t1728,
+                    mul_add(
+                        p.upper_l_shoulder_lift_joint_inertia_xy,
+                        t1721,
+                        p.upper_l_shoulder_lift_joint_inertia_xx * t1727,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_l_shoulder_lift_joint_z,
+                        -t1911,
+                        w_upper_l_shoulder_lift_joint_y * t1912,
+                    )))
+        + t2039;
+    let t2046 = (mul_add(t1909, -t159, t1907 * t161)
+            + (mul_add(
+                    p.upper_l_shoulder_lift_joint_inertia_yz,
+                    t1728,
+                    mul_add(
+                        p.upper_l_shoulder_lift_joint_inertia_yy,
+                        t1721,
+                        p.upper_l_shoulder_lift_joint_inertia_xy * t1727,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_l_shoulder_lift_joint_x,
+                        -t1912,
+                        w_upper_l_shoulder_lift_joint_z * t1910,
+                    )))
+        + mul_add(s_upper_l_upper_arm_roll_joint, -t2041, c_upper_l_upper_arm_roll_joint * t2040);
+    let t2047 = (mul_add(t1907, -t160, t1908 * t159)
+            + (mul_add(
+                    p.upper_l_shoulder_lift_joint_inertia_zz,
+                    t1728,
+                    mul_add(
+                        p.upper_l_shoulder_lift_joint_inertia_yz,
+                        t1721,
+                        p.upper_l_shoulder_lift_joint_inertia_xz * t1727,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_l_shoulder_lift_joint_y,
+                        -t1910,
+                        w_upper_l_shoulder_lift_joint_x * t1911,
+                    )))
+        + mul_add(c_upper_l_upper_arm_roll_joint, t2041, s_upper_l_upper_arm_roll_joint * t2040);
+    let t2048 = mul_add(
+        s_upper_l_shoulder_lift_joint,
+        -t2042,
+        c_upper_l_shoulder_lift_joint * t2044,
+    );
+    let t2049 = mul_add(
+        p.upper_l_shoulder_pan_joint_mass,
+        t1901,
+        mul_add(s_upper_l_shoulder_lift_joint, t2044, c_upper_l_shoulder_lift_joint * t2042),
+    );
+    let t2050 = mul_add(p.upper_l_shoulder_pan_joint_mass, t1902, t2043);
+    let t2051 = mul_add(p.upper_l_shoulder_pan_joint_mass, t1903, t2048);
+    let t2052 = (mul_add(t1902, -t155, t1903 * t154)
+            + (mul_add(
+                    p.upper_l_shoulder_pan_joint_inertia_xz,
+                    t1630,
+                    mul_add(
+                        p.upper_l_shoulder_pan_joint_inertia_xy,
+                        t1721,
+                        p.upper_l_shoulder_pan_joint_inertia_xx * t1720,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_l_shoulder_pan_joint_z,
+                        -t1905,
+                        w_upper_l_shoulder_pan_joint_y * t1906,
+                    )))
+        + mul_add(s_upper_l_shoulder_lift_joint, t2047, c_upper_l_shoulder_lift_joint * t2045);
+    let t2053 = (mul_add(t1903, -t153, t1901 * t155)
+            + (mul_add(
+                    p.upper_l_shoulder_pan_joint_inertia_yz,
+                    t1630,
+                    mul_add(
+                        p.upper_l_shoulder_pan_joint_inertia_yy,
+                        t1721,
+                        p.upper_l_shoulder_pan_joint_inertia_xy * t1720,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_l_shoulder_pan_joint_x,
+                        -t1906,
+                        w_upper_l_shoulder_pan_joint_z * t1904,
+                    )))
+        + mul_add(p.upper_l_shoulder_lift_joint_origin_x, -t2048, t2046);
+    let t2054 = (mul_add(t1901, -t154, t1902 * t153)
+            + (mul_add(
+                    p.upper_l_shoulder_pan_joint_inertia_zz,
+                    t1630,
+                    mul_add(
+                        p.upper_l_shoulder_pan_joint_inertia_yz,
+                        t1721,
+                        p.upper_l_shoulder_pan_joint_inertia_xz * t1720,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_l_shoulder_pan_joint_y,
+                        -t1904,
+                        w_upper_l_shoulder_pan_joint_x * t1905,
+                    )))
+        + mul_add(
+            p.upper_l_shoulder_lift_joint_origin_x,
+            t2043,
+            mul_add(s_upper_l_shoulder_lift_joint, -t2045, c_upper_l_shoulder_lift_joint * t2047),
+        );
+    let t2055 = mul_add(s_upper_l_shoulder_pan_joint, -t2050, c_upper_l_shoulder_pan_joint * t2049);
+    let t2056 = mul_add(t1893, t147, t1892 * t146);
+    let t2057 = mul_add(t1892, -t147, t1893 * t146);
+    let t2058 = mul_add(t1884, -t136, t1883 * t135);
+    let t2059 = mul_add(t1884, t135, t1883 * t136);
+    let t2060 = mul_add(t1876, -t129, t1875 * t128);
+    let t2061 = mul_add(t1876, t128, t1875 * t129);
+    let t2062 = mul_add(p.upper_r_gripper_r_finger_joint_mass, t1869, t2060);
+    let t2063 = mul_add(p.upper_r_gripper_r_finger_joint_mass, t1870, t2061);
+    let t2064 = mul_add(
+        p.upper_r_gripper_r_finger_tip_joint_mass,
+        t1877,
+        p.upper_r_gripper_r_finger_joint_mass * t1871,
+    );
+    let t2065 = (mul_add(t1870, -t121, t1871 * t120)
+            + (mul_add(
+                    p.upper_r_gripper_r_finger_joint_inertia_xz,
+                    t1682,
+                    mul_add(
+                        p.upper_r_gripper_r_finger_joint_inertia_xy,
+                        t1704,
+                        p.upper_r_gripper_r_finger_joint_inertia_xx * t1703,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_r_gripper_r_finger_joint_z,
+                        -t1873,
+                        w_upper_r_gripper_r_finger_joint_y * t1874,
+                    )))
+        + mul_add(
+            t1877,
+            t127,
+            mul_add(
+                s_upper_r_gripper_l_finger_joint,
+                -t1881,
+                c_upper_r_gripper_l_finger_joint * t1880,
+            ),
+        );
+    let t2066 = (mul_add(t1871, -t119, t1869 * t121)
+            + (mul_add(
+                    p.upper_r_gripper_r_finger_joint_inertia_yz,
+                    t1682,
+                    mul_add(
+                        p.upper_r_gripper_r_finger_joint_inertia_yy,
+                        t1704,
+                        p.upper_r_gripper_r_finger_joint_inertia_xy * t1703,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_r_gripper_r_finger_joint_x,
+                        -t1874,
+                        w_upper_r_gripper_r_finger_joint_z * t1872,
+                    )))
+        + mul_add(
+            t1877,
+            -t126,
+            mul_add(
+                c_upper_r_gripper_l_finger_joint,
+                t1881,
+                s_upper_r_gripper_l_finger_joint * t1880,
+            ),
+        );
+    let t2067 = (mul_add(t1869, -t120, t1870 * t119)
+            + (mul_add(
+                    p.upper_r_gripper_r_finger_joint_inertia_zz,
+                    t1682,
+                    mul_add(
+                        p.upper_r_gripper_r_finger_joint_inertia_yz,
+                        t1704,
+                        p.upper_r_gripper_r_finger_joint_inertia_xz * t1703,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_r_gripper_r_finger_joint_y,
+                        -t1872,
+                        w_upper_r_gripper_r_finger_joint_x * t1873,
+                    )))
+        + (t1882
+                + mul_add(
+                    p.upper_r_gripper_r_finger_tip_joint_origin_y,
+                    -t2060,
+                    p.upper_r_gripper_r_finger_tip_joint_origin_x * t2061,
+                ));
+    let t2068 = mul_add(
+        s_upper_r_gripper_l_finger_joint,
+        t2063,
+        c_upper_r_gripper_l_finger_joint * t2062,
+    );
+    let t2069 = mul_add(
+        s_upper_r_gripper_l_finger_joint,
+        -t2062,
+        c_upper_r_gripper_l_finger_joint * t2063,
+    );
+    let t2070 = mul_add(t1862, t111, t1861 * t110);
+    let t2071 = mul_add(t1861, -t111, t1862 * t110);
+    let t2072 = mul_add(p.upper_r_gripper_l_finger_joint_mass, t1855, t2070);
+    let t2073 = mul_add(p.upper_r_gripper_l_finger_joint_mass, t1856, t2071);
+    let t2074 = mul_add(
+        p.upper_r_gripper_l_finger_tip_joint_mass,
+        t1863,
+        p.upper_r_gripper_l_finger_joint_mass * t1857,
+    );
+    let t2075 = (mul_add(t1856, -t103, t1857 * t102)
+            + (mul_add(
+                    p.upper_r_gripper_l_finger_joint_inertia_xz,
+                    t1682,
+                    mul_add(
+                        p.upper_r_gripper_l_finger_joint_inertia_xy,
+                        t1693,
+                        p.upper_r_gripper_l_finger_joint_inertia_xx * t1692,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_r_gripper_l_finger_joint_z,
+                        -t1859,
+                        w_upper_r_gripper_l_finger_joint_y * t1860,
+                    )))
+        + mul_add(
+            t1863,
+            t109,
+            mul_add(
+                s_upper_r_gripper_l_finger_joint,
+                t1867,
+                c_upper_r_gripper_l_finger_joint * t1866,
+            ),
+        );
+    let t2076 = (mul_add(t1857, -t101, t1855 * t103)
+            + (mul_add(
+                    p.upper_r_gripper_l_finger_joint_inertia_yz,
+                    t1682,
+                    mul_add(
+                        p.upper_r_gripper_l_finger_joint_inertia_yy,
+                        t1693,
+                        p.upper_r_gripper_l_finger_joint_inertia_xy * t1692,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_r_gripper_l_finger_joint_x,
+                        -t1860,
+                        w_upper_r_gripper_l_finger_joint_z * t1858,
+                    )))
+        + mul_add(
+            t1863,
+            -t108,
+            mul_add(
+                s_upper_r_gripper_l_finger_joint,
+                -t1866,
+                c_upper_r_gripper_l_finger_joint * t1867,
+            ),
+        );
+    let t2077 = (mul_add(t1855, -t102, t1856 * t101)
+            + (mul_add(
+                    p.upper_r_gripper_l_finger_joint_inertia_zz,
+                    t1682,
+                    mul_add(
+                        p.upper_r_gripper_l_finger_joint_inertia_yz,
+                        t1693,
+                        p.upper_r_gripper_l_finger_joint_inertia_xz * t1692,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_r_gripper_l_finger_joint_y,
+                        -t1858,
+                        w_upper_r_gripper_l_finger_joint_x * t1859,
+                    )))
+        + (t1868
+                + mul_add(
+                    p.upper_r_gripper_l_finger_tip_joint_origin_y,
+                    -t2070,
+                    p.upper_r_gripper_l_finger_tip_joint_origin_x * t2071,
+                ));
+    let t2078 = mul_add(
+        s_upper_r_gripper_l_finger_joint,
+        -t2073,
+        c_upper_r_gripper_l_finger_joint * t2072,
+    );
+    let t2079 = mul_add(
+        c_upper_r_gripper_l_finger_joint,
+        t2073,
+        s_upper_r_gripper_l_finger_joint * t2072,
+    );
+    let t2080 = ((mul_add(p.upper_r_wrist_roll_joint_mass, t1850, t2057) + t2059) + t2069) + t2079;
+    let t2081 = (mul_add(
+            p.upper_r_gripper_l_parallel_root_joint_mass,
+            t1885,
+            mul_add(
+                p.upper_r_gripper_r_parallel_root_joint_mass,
+                t1894,
+                p.upper_r_wrist_roll_joint_mass * t1851,
+            ),
+        )
+            + t2064)
+        + t2074;
+    let t2082 = ((((mul_add(t1850, -t87, t1851 * t86)
+                        + (mul_add(
+                                p.upper_r_wrist_roll_joint_inertia_xz,
+                                t1682,
+                                mul_add(
+                                    p.upper_r_wrist_roll_joint_inertia_xy,
+                                    t1681,
+                                    p.upper_r_wrist_roll_joint_inertia_xx * t1677,
+                                ),
+                            )
+                                + mul_add(
+                                    w_upper_r_wrist_roll_joint_z,
+                                    -t1853,
+                                    w_upper_r_wrist_roll_joint_y * t1854,
+                                )))
+                    + mul_add(t1894, t145, mul_add(t142, t1899, t141 * t1898)))
+                + mul_add(
+                    t1885,
+                    t134,
+                    mul_add(
+                        s_upper_r_gripper_l_finger_joint,
+                        -t1890,
+                        c_upper_r_gripper_l_finger_joint * t1889,
+                    ),
+                ))
+            + mul_add(
+                p.upper_r_gripper_r_finger_joint_origin_y,
+                t2064,
+                mul_add(
+                    s_upper_r_gripper_l_finger_joint,
+                    t2066,
+                    c_upper_r_gripper_l_finger_joint * t2065,
+                ),
+            ))
+        + mul_add(
+            p.upper_r_gripper_l_finger_joint_origin_y,
+            t2074,
+            mul_add(
+                s_upper_r_gripper_l_finger_joint,
+                -t2076,
+                c_upper_r_gripper_l_finger_joint * t2075,
+            ),
+        );
+    let t2083 = ((((mul_add(t1851, -t85, t1849 * t87)
+                        + (mul_add(
+                                p.upper_r_wrist_roll_joint_inertia_yz,
+                                t1682,
+                                mul_add(
+                                    p.upper_r_wrist_roll_joint_inertia_yy,
+                                    t1681,
+                                    p.upper_r_wrist_roll_joint_inertia_xy * t1677,
+                                ),
+                            )
+                                + mul_add(
+                                    w_upper_r_wrist_roll_joint_x,
+                                    -t1854,
+                                    w_upper_r_wrist_roll_joint_z * t1852,
+                                )))
+                    + mul_add(t1894, -t144, mul_add(t142, -t1898, t141 * t1899)))
+                + mul_add(
+                    t1885,
+                    -t133,
+                    mul_add(
+                        c_upper_r_gripper_l_finger_joint,
+                        t1890,
+                        s_upper_r_gripper_l_finger_joint * t1889,
+                    ),
+                ))
+            + mul_add(
+                p.upper_r_gripper_r_finger_joint_origin_x,
+                -t2064,
+                mul_add(
+                    s_upper_r_gripper_l_finger_joint,
+                    -t2065,
+                    c_upper_r_gripper_l_finger_joint * t2066,
+                ),
+            ))
+        + mul_add(
+            p.upper_r_gripper_l_finger_joint_origin_x,
+            -t2074,
+            mul_add(
+                c_upper_r_gripper_l_finger_joint,
+                t2076,
+                s_upper_r_gripper_l_finger_joint * t2075,
+            ),
+        );
+    let t2084 = ((((mul_add(t1849, -t86, t1850 * t85)
+                        + (mul_add(
+                                p.upper_r_wrist_roll_joint_inertia_zz,
+                                t1682,
+                                mul_add(
+                                    p.upper_r_wrist_roll_joint_inertia_yz,
+                                    t1681,
+                                    p.upper_r_wrist_roll_joint_inertia_xz * t1677,
+                                ),
+                            )
+                                + mul_add(
+                                    w_upper_r_wrist_roll_joint_y,
+                                    -t1852,
+                                    w_upper_r_wrist_roll_joint_x * t1853,
+                                )))
+                    + (t1900
+                            + mul_add(
+                                p.upper_r_gripper_r_parallel_root_joint_origin_y,
+                                -t2056,
+                                p.upper_r_gripper_r_parallel_root_joint_origin_x * t2057,
+                            )))
+                + (t1891
+                        + mul_add(
+                            p.upper_r_gripper_l_parallel_root_joint_origin_y,
+                            -t2058,
+                            p.upper_r_gripper_l_parallel_root_joint_origin_x * t2059,
+                        )))
+            + (t2067
+                    + mul_add(
+                        p.upper_r_gripper_r_finger_joint_origin_y,
+                        -t2068,
+                        p.upper_r_gripper_r_finger_joint_origin_x * t2069,
+                    )))
+        + (t2077
+                + mul_add(
+                    p.upper_r_gripper_l_finger_joint_origin_y,
+                    -t2078,
+                    p.upper_r_gripper_l_finger_joint_origin_x * t2079,
+                ));
+    let t2085 = mul_add(
+        p.upper_r_wrist_flex_joint_mass,
+        t1843,
+        ((mul_add(p.upper_r_wrist_roll_joint_mass, t1849, t2056) + t2058) + t2068) + t2078,
+    );
+    let t2086 = mul_add(
+        p.upper_r_wrist_flex_joint_mass,
+        t1844,
+        mul_add(s_upper_r_wrist_roll_joint, -t2081, c_upper_r_wrist_roll_joint * t2080),
+    );
+    let t2087 = mul_add(
+        p.upper_r_wrist_flex_joint_mass,
+        t1845,
+        mul_add(c_upper_r_wrist_roll_joint, t2081, s_upper_r_wrist_roll_joint * t2080),
+    );
+    let t2088 = mul_add(
+        -t1844,
+        t73,
+        mul_add(
+            p.upper_r_wrist_flex_joint_inertia_xz,
+            t1678,
+            mul_add(
+                p.upper_r_wrist_flex_joint_inertia_xy,
+                t1670,
+                p.upper_r_wrist_flex_joint_inertia_xx * t1677,
+            ),
+        )
+            + mul_add(w_upper_r_wrist_flex_joint_z, -t1847, w_upper_r_wrist_flex_joint_y * t1848),
+    )
+        + t2082;
+    let t2089 = (mul_add(t1845, -t72, t1843 * t73)
+            + (mul_add(
+                    p.upper_r_wrist_flex_joint_inertia_yz,
+                    t1678,
+                    mul_add(
+                        p.upper_r_wrist_flex_joint_inertia_yy,
+                        t1670,
+                        p.upper_r_wrist_flex_joint_inertia_xy * t1677,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_r_wrist_flex_joint_x,
+                        -t1848,
+                        w_upper_r_wrist_flex_joint_z * t1846,
+                    )))
+        + mul_add(s_upper_r_wrist_roll_joint, -t2084, c_upper_r_wrist_roll_joint * t2083);
+    let t2090 = mul_add(
+        t1844,
+        t72,
+        mul_add(
+            p.upper_r_wrist_flex_joint_inertia_zz,
+            t1678,
+            mul_add(
+                p.upper_r_wrist_flex_joint_inertia_yz,
+                t1670,
+                p.upper_r_wrist_flex_joint_inertia_xz * t1677,
+            ),
+        )
+            + mul_add(w_upper_r_wrist_flex_joint_y, -t1846, w_upper_r_wrist_flex_joint_x * t1847),
+    )
+        + mul_add(c_upper_r_wrist_roll_joint, t2084, s_upper_r_wrist_roll_joint * t2083);
+    let t2091 = mul_add(s_upper_r_wrist_flex_joint, -t2085, c_upper_r_wrist_flex_joint * t2087);
+    let t2092 = mul_add(p.upper_r_forearm_roll_joint_mass, t1838, t2086);
+    let t2093 = mul_add(p.upper_r_forearm_roll_joint_mass, t1839, t2091);
+    let t2094 = (mul_add(t1838, -t66, t1839 * t65)
+            + (mul_add(
+                    p.upper_r_forearm_roll_joint_inertia_xz,
+                    t1671,
+                    mul_add(
+                        p.upper_r_forearm_roll_joint_inertia_xy,
+                        t1670,
+                        p.upper_r_forearm_roll_joint_inertia_xx * t1666,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_r_forearm_roll_joint_z,
+                        -t1841,
+                        w_upper_r_forearm_roll_joint_y * t1842,
+                    )))
+        + mul_add(s_upper_r_wrist_flex_joint, t2090, c_upper_r_wrist_flex_joint * t2088);
+    let t2095 = (mul_add(t1839, -t64, t1837 * t66)
+            + (mul_add(
+                    p.upper_r_forearm_roll_joint_inertia_yz,
+                    t1671,
+                    mul_add(
+                        p.upper_r_forearm_roll_joint_inertia_yy,
+                        t1670,
+                        p.upper_r_forearm_roll_joint_inertia_xy * t1666,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_r_forearm_roll_joint_x,
+                        -t1842,
+                        w_upper_r_forearm_roll_joint_z * t1840,
+                    )))
+        + mul_add(p.upper_r_wrist_flex_joint_origin_x, -t2091, t2089);
+    let t2096 = (mul_add(t1837, -t65, t1838 * t64)
+            + (mul_add(
+                    p.upper_r_forearm_roll_joint_inertia_zz,
+                    t1671,
+                    mul_add(
+                        p.upper_r_forearm_roll_joint_inertia_yz,
+                        t1670,
+                        p.upper_r_forearm_roll_joint_inertia_xz * t1666,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_r_forearm_roll_joint_y,
+                        -t1840,
+                        w_upper_r_forearm_roll_joint_x * t1841,
+                    )))
+        + mul_add(
+            p.upper_r_wrist_flex_joint_origin_x,
+            t2086,
+            mul_add(s_upper_r_wrist_flex_joint, -t2088, c_upper_r_wrist_flex_joint * t2090),
+        );
+    let t2097 = mul_add(
+        p.upper_r_elbow_flex_joint_mass,
+        t1831,
+        mul_add(
+            p.upper_r_forearm_roll_joint_mass,
+            t1837,
+            mul_add(s_upper_r_wrist_flex_joint, t2087, c_upper_r_wrist_flex_joint * t2085),
+        ),
+    );
+    let t2098 = mul_add(
+        p.upper_r_elbow_flex_joint_mass,
+        t1832,
+        mul_add(s_upper_r_forearm_roll_joint, -t2093, c_upper_r_forearm_roll_joint * t2092),
+    );
+    let t2099 = mul_add(
+        p.upper_r_elbow_flex_joint_mass,
+        t1833,
+        mul_add(c_upper_r_forearm_roll_joint, t2093, s_upper_r_forearm_roll_joint * t2092),
+    );
+    let t2100 = (mul_add(t1832, -t61, t1833 * t60)
+            + (mul_add(
+                    p.upper_r_elbow_flex_joint_inertia_xz,
+                    t1667,
+                    mul_add(
+                        p.upper_r_elbow_flex_joint_inertia_xy,
+                        t1659,
+                        p.upper_r_elbow_flex_joint_inertia_xx * t1666,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_r_elbow_flex_joint_z,
+                        -t1835,
+                        w_upper_r_elbow_flex_joint_y * t1836,
+                    )))
+        + t2094;
+    let t2101 = (mul_add(t1833, -t59, t1831 * t61)
+            + (mul_add(
+                    p.upper_r_elbow_flex_joint_inertia_yz,
+                    t1667,
+                    mul_add(
+                        p.upper_r_elbow_flex_joint_inertia_yy,
+                        t1659,
+                        p.upper_r_elbow_flex_joint_inertia_xy * t1666,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_r_elbow_flex_joint_x,
+                        -t1836,
+                        w_upper_r_elbow_flex_joint_z * t1834,
+                    )))
+        + mul_add(s_upper_r_forearm_roll_joint, -t2096, c_upper_r_forearm_roll_joint * t2095);
+    let t2102 = (mul_add(t1831, -t60, t1832 * t59)
+            + (mul_add(
+                    p.upper_r_elbow_flex_joint_inertia_zz,
+                    t1667,
+                    mul_add(
+                        p.upper_r_elbow_flex_joint_inertia_yz,
+                        t1659,
+                        p.upper_r_elbow_flex_joint_inertia_xz * t1666,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_r_elbow_flex_joint_y,
+                        -t1834,
+                        w_upper_r_elbow_flex_joint_x * t1835,
+                    )))
+        + mul_add(c_upper_r_forearm_roll_joint, t2096, s_upper_r_forearm_roll_joint * t2095);
+    let t2103 = mul_add(s_upper_r_elbow_flex_joint, -t2097, c_upper_r_elbow_flex_joint * t2099);
+    let t2104 = mul_add(p.upper_r_upper_arm_roll_joint_mass, t1826, t2098);
+    let t2105 = mul_add(p.upper_r_upper_arm_roll_joint_mass, t1827, t2103);
+    let t2106 = (mul_add(t1826, -t54, t1827 * t53)
+            + (mul_add(
+                    p.upper_r_upper_arm_roll_joint_inertia_xz,
+                    t1660,
+                    mul_add(
+                        p.upper_r_upper_arm_roll_joint_inertia_xy,
+                        t1659,
+                        p.upper_r_upper_arm_roll_joint_inertia_xx * t1655,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_r_upper_arm_roll_joint_z,
+                        -t1829,
+                        w_upper_r_upper_arm_roll_joint_y * t1830,
+                    )))
+        + mul_add(s_upper_r_elbow_flex_joint, t2102, c_upper_r_elbow_flex_joint * t2100);
+    let t2107 = (mul_add(t1827, -t52, t1825 * t54)
+            + (mul_add(
+                    p.upper_r_upper_arm_roll_joint_inertia_yz,
+                    t1660,
+                    mul_add(
+                        p.upper_r_upper_arm_roll_joint_inertia_yy,
+                        t1659,
+                        p.upper_r_upper_arm_roll_joint_inertia_xy * t1655,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_r_upper_arm_roll_joint_x,
+                        -t1830,
+                        w_upper_r_upper_arm_roll_joint_z * t1828,
+                    )))
+        + mul_add(p.upper_r_elbow_flex_joint_origin_x, -t2103, t2101);
+    let t2108 = (mul_add(t1825, -t53, t1826 * t52)
+            + (mul_add(
+                    p.upper_r_upper_arm_roll_joint_inertia_zz,
+                    t1660,
+                    mul_add(
+                        p.upper_r_upper_arm_roll_joint_inertia_yz,
+                        t1659,
+                        p.upper_r_upper_arm_roll_joint_inertia_xz * t1655,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_r_upper_arm_roll_joint_y,
+                        -t1828,
+                        w_upper_r_upper_arm_roll_joint_x * t1829,
+                    )))
+        + mul_add(
+            p.upper_r_elbow_flex_joint_origin_x,
+            t2098,
+            mul_add(s_upper_r_elbow_flex_joint, -t2100, c_upper_r_elbow_flex_joint * t2102),
+        );
+    let t2109 = mul_add(
+        p.upper_r_shoulder_lift_joint_mass,
+        t1819,
+        mul_add(
+            p.upper_r_upper_arm_roll_joint_mass,
+            t1825,
+            mul_add(s_upper_r_elbow_flex_joint, t2099, c_upper_r_elbow_flex_joint * t2097),
+        ),
+    );
+    let t2110 = mul_add(
+        p.upper_r_shoulder_lift_joint_mass,
+        t1820,
+        mul_add(s_upper_r_upper_arm_roll_joint, -t2105, c_upper_r_upper_arm_roll_joint * t2104),
+    );
+    let t2111 = mul_add(
+        p.upper_r_shoulder_lift_joint_mass,
+        t1821,
+        mul_add(c_upper_r_upper_arm_roll_joint, t2105, s_upper_r_upper_arm_roll_joint * t2104),
+    );
+    let t2112 = (mul_add(t1820, -t49, t1821 * t48)
+            + (mul_add(
+                    p.upper_r_shoulder_lift_joint_inertia_xz,
+                    t1656,
+                    mul_add(
+                        p.upper_r_shoulder_lift_joint_inertia_xy,
+                        t1649,
+                        p.upper_r_shoulder_lift_joint_inertia_xx * t1655,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_r_shoulder_lift_joint_z,
+                        -t1823,
+                        w_upper_r_shoulder_lift_joint_y * t1824,
+                    )))
+        + t2106;
+    let t2113 = (mul_add(t1821, -t47, t1819 * t49)
+            + (mul_add(
+                    p.upper_r_shoulder_lift_joint_inertia_yz,
+                    t1656,
+                    mul_add(
+                        p.upper_r_shoulder_lift_joint_inertia_yy,
+                        t1649,
+                        p.upper_r_shoulder_lift_joint_inertia_xy * t1655,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_r_shoulder_lift_joint_x,
+                        -t1824,
+                        w_upper_r_shoulder_lift_joint_z * t1822,
+                    )))
+        + mul_add(s_upper_r_upper_arm_roll_joint, -t2108, c_upper_r_upper_arm_roll_joint * t2107);
+    let t2114 = (mul_add(t1819, -t48, t1820 * t47)
+            + (mul_add(
+                    p.upper_r_shoulder_lift_joint_inertia_zz,
+                    t1656,
+                    mul_add(
+                        p.upper_r_shoulder_lift_joint_inertia_yz,
+                        t1649,
+                        p.upper_r_shoulder_lift_joint_inertia_xz * t1655,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_r_shoulder_lift_joint_y,
+                        -t1822,
+                        w_upper_r_shoulder_lift_joint_x * t1823,
+                    )))
+        + mul_add(c_upper_r_upper_arm_roll_joint, t2108, s_upper_r_upper_arm_roll_joint * t2107);
+    let t2115 = mul_add(
+        s_upper_r_shoulder_lift_joint,
+        -t2109,
+        c_upper_r_shoulder_lift_joint * t2111,
+    );
+    let t2116 = mul_add(
+        p.upper_r_shoulder_pan_joint_mass,
+        t1813,
+        mul_add(s_upper_r_shoulder_lift_joint, t2111, c_upper_r_shoulder_lift_joint * t2109),
+    );
+    let t2117 = mul_add(p.upper_r_shoulder_pan_joint_mass, t1814, t2110);
+    let t2118 = mul_add(p.upper_r_shoulder_pan_joint_mass, t1815, t2115);
+    let t2119 = (mul_add(t1814, -t43, t1815 * t42)
+            + (mul_add(
+                    p.upper_r_shoulder_pan_joint_inertia_xz,
+                    t1630,
+                    mul_add(
+                        p.upper_r_shoulder_pan_joint_inertia_xy,
+                        t1649,
+                        p.upper_r_shoulder_pan_joint_inertia_xx * t1648,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_r_shoulder_pan_joint_z,
+                        -t1817,
+                        w_upper_r_shoulder_pan_joint_y * t1818,
+                    )))
+        + mul_add(s_upper_r_shoulder_lift_joint, t2114, c_upper_r_shoulder_lift_joint * t2112);
+    let t2120 = (mul_add(t1815, -t41, t1813 * t43)
+            + (mul_add(
+                    p.upper_r_shoulder_pan_joint_inertia_yz,
+                    t1630,
+                    mul_add(
+                        p.upper_r_shoulder_pan_joint_inertia_yy,
+                        t1649,
+                        p.upper_r_shoulder_pan_joint_inertia_xy * t1648,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_r_shoulder_pan_joint_x,
+                        -t1818,
+                        w_upper_r_shoulder_pan_joint_z * t1816,
+                    )))
+        + mul_add(p.upper_r_shoulder_lift_joint_origin_x, -t2115, t2113);
+    let t2121 = (mul_add(t1813, -t42, t1814 * t41)
+            + (mul_add(
+                    p.upper_r_shoulder_pan_joint_inertia_zz,
+                    t1630,
+                    mul_add(
+                        p.upper_r_shoulder_pan_joint_inertia_yz,
+                        t1649,
+                        p.upper_r_shoulder_pan_joint_inertia_xz * t1648,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_r_shoulder_pan_joint_y,
+                        -t1816,
+                        w_upper_r_shoulder_pan_joint_x * t1817,
+                    )))
+        + mul_add(
+            p.upper_r_shoulder_lift_joint_origin_x,
+            t2110,
+            mul_add(s_upper_r_shoulder_lift_joint, -t2112, c_upper_r_shoulder_lift_joint * t2114),
+        );
+    let t2122 = mul_add(s_upper_r_shoulder_pan_joint, -t2117, c_upper_r_shoulder_pan_joint * t2116);
+    let t2123 = mul_add(t1804, -t35, t1806 * t34);
+    let t2124 = mul_add(p.upper_head_pan_joint_mass, t1798, mul_add(t1806, t35, t1804 * t34));
+    let t2125 = mul_add(p.upper_head_tilt_joint_mass, t1805, p.upper_head_pan_joint_mass * t1799);
+    let t2126 = mul_add(p.upper_head_pan_joint_mass, t1800, t2123);
+    let t2127 = (mul_add(t1799, -t31, t1800 * t30)
+            + (mul_add(
+                    p.upper_head_pan_joint_inertia_xz,
+                    t1630,
+                    mul_add(
+                        p.upper_head_pan_joint_inertia_xy,
+                        t1638,
+                        p.upper_head_pan_joint_inertia_xx * t1637,
+                    ),
+                )
+                    + mul_add(w_upper_head_pan_joint_z, -t1802, w_upper_head_pan_joint_y * t1803)))
+        + mul_add(s_upper_head_tilt_joint, t1812, c_upper_head_tilt_joint * t1810);
+    let t2128 = (mul_add(t1800, -t29, t1798 * t31)
+            + (mul_add(
+                    p.upper_head_pan_joint_inertia_yz,
+                    t1630,
+                    mul_add(
+                        p.upper_head_pan_joint_inertia_yy,
+                        t1638,
+                        p.upper_head_pan_joint_inertia_xy * t1637,
+                    ),
+                )
+                    + mul_add(w_upper_head_pan_joint_x, -t1803, w_upper_head_pan_joint_z * t1801)))
+        + mul_add(p.upper_head_tilt_joint_origin_x, -t2123, t1811);
+    let t2129 = (mul_add(t1798, -t30, t1799 * t29)
+            + (mul_add(
+                    p.upper_head_pan_joint_inertia_zz,
+                    t1630,
+                    mul_add(
+                        p.upper_head_pan_joint_inertia_yz,
+                        t1638,
+                        p.upper_head_pan_joint_inertia_xz * t1637,
+                    ),
+                )
+                    + mul_add(w_upper_head_pan_joint_y, -t1801, w_upper_head_pan_joint_x * t1802)))
+        + mul_add(
+            t1805,
+            t33,
+            mul_add(s_upper_head_tilt_joint, -t1810, c_upper_head_tilt_joint * t1812),
+        );
+    let t2130 = mul_add(s_upper_head_pan_joint, -t2125, c_upper_head_pan_joint * t2124);
+    let t2131 = mul_add(c_upper_head_pan_joint, t2125, s_upper_head_pan_joint * t2124);
+    let t2132 = (mul_add(p.upper_torso_lift_joint_mass, t1792, t2055) + t2122) + t2130;
+    let t2133 = (mul_add(
+            p.upper_torso_lift_joint_mass,
+            t1793,
+            mul_add(c_upper_l_shoulder_pan_joint, t2050, s_upper_l_shoulder_pan_joint * t2049),
+        )
+            + mul_add(c_upper_r_shoulder_pan_joint, t2117, s_upper_r_shoulder_pan_joint * t2116))
+        + t2131;
+    let t2134 = (mul_add(p.upper_torso_lift_joint_mass, t1794, t2051) + t2118) + t2126;
+    let t2135 = (mul_add(
+            p.platform_inertia_xz,
+            t1630,
+            mul_add(p.platform_inertia_xx, t1629, p.platform_inertia_xy * t1627),
+        )
+            + mul_add(w_platform_z, -t1790, w_platform_y * t1791))
+        + (mul_add(
+                t20,
+                -t2133,
+                (((mul_add(t1793, -t25, t1794 * t24)
+                                + (mul_add(
+                                        p.upper_torso_lift_joint_inertia_xz,
+                                        t1630,
+                                        mul_add(
+                                            p.upper_torso_lift_joint_inertia_xx,
+                                            t1629,
+                                            p.upper_torso_lift_joint_inertia_xy * t1627,
+                                        ),
+                                    )
+                                        + mul_add(w_platform_z, -t1796, w_platform_y * t1797)))
+                            + mul_add(
+                                p.upper_l_shoulder_pan_joint_origin_y,
+                                t2051,
+                                mul_add(
+                                    s_upper_l_shoulder_pan_joint,
+                                    -t2053,
+                                    c_upper_l_shoulder_pan_joint * t2052,
+                                ),
+                            ))
+                        + mul_add(
+                            p.upper_r_shoulder_pan_joint_origin_y,
+                            t2118,
+                            mul_add(
+                                s_upper_r_shoulder_pan_joint,
+                                -t2120,
+                                c_upper_r_shoulder_pan_joint * t2119,
+                            ),
+                        ))
+                    + mul_add(
+                        p.upper_head_pan_joint_origin_z,
+                        -t2131,
+                        mul_add(s_upper_head_pan_joint, -t2128, c_upper_head_pan_joint * t2127),
+                    ),
+            )
+                + mul_add(p.upper_mount_z, -t2133, p.upper_mount_y * t2134));
+    let t2136 = (mul_add(
+            p.platform_inertia_yz,
+            t1630,
+            mul_add(p.platform_inertia_xy, t1629, p.platform_inertia_yy * t1627),
+        )
+            + mul_add(w_platform_x, -t1791, w_platform_z * t1789))
+        + ((((((mul_add(t1794, -t23, t1792 * t25)
+                                    + (mul_add(
+                                            p.upper_torso_lift_joint_inertia_yz,
+                                            t1630,
+                                            mul_add(
+                                                p.upper_torso_lift_joint_inertia_xy,
+                                                t1629,
+                                                p.upper_torso_lift_joint_inertia_yy * t1627,
+                                            ),
+                                        )
+                                            + mul_add(w_platform_x, -t1797, w_platform_z * t1795)))
+                                + mul_add(
+                                    c_upper_l_shoulder_pan_joint,
+                                    t2053,
+                                    s_upper_l_shoulder_pan_joint * t2052,
+                                ))
+                            + mul_add(
+                                c_upper_r_shoulder_pan_joint,
+                                t2120,
+                                s_upper_r_shoulder_pan_joint * t2119,
+                            ))
+                        + (mul_add(c_upper_head_pan_joint, t2128, s_upper_head_pan_joint * t2127)
+                                + mul_add(
+                                    p.upper_head_pan_joint_origin_x,
+                                    -t2126,
+                                    p.upper_head_pan_joint_origin_z * t2130,
+                                )))
+                    + mul_add(p.upper_torso_lift_joint_origin_x, -t2134, t20 * t2132))
+                + mul_add(p.upper_mount_x, -t2134, p.upper_mount_z * t2132));
+    let t2137 = (mul_add(
+            p.platform_inertia_zz,
+            t1630,
+            mul_add(p.platform_inertia_xz, t1629, p.platform_inertia_yz * t1627),
+        )
+            + mul_add(w_platform_y, -t1789, w_platform_x * t1790))
+        + (mul_add(
+                p.upper_torso_lift_joint_origin_x,
+                t2133,
+                (((mul_add(t1792, -t24, t1793 * t23)
+                                + (mul_add(
+                                        p.upper_torso_lift_joint_inertia_zz,
+                                        t1630,
+                                        mul_add(
+                                            p.upper_torso_lift_joint_inertia_xz,
+                                            t1629,
+                                            p.upper_torso_lift_joint_inertia_yz * t1627,
+                                        ),
+                                    )
+                                        + mul_add(w_platform_y, -t1795, w_platform_x * t1796)))
+                            + mul_add(p.upper_l_shoulder_pan_joint_origin_y, -t2055, t2054))
+                        + mul_add(p.upper_r_shoulder_pan_joint_origin_y, -t2122, t2121))
+                    + mul_add(p.upper_head_pan_joint_origin_x, t2131, t2129),
+            )
+                + mul_add(p.upper_mount_y, -t2132, p.upper_mount_x * t2133));
+    let t2138 = mul_add(s_pitch, t2134, c_pitch * t2132);
+    let t2139 = mul_add(s_pitch, -t2132, c_pitch * t2134);
+    let t2140 = mul_add(s_roll, -t2139, c_roll * t2133);
+    let mut h_0_0 = t922;
+    let mut h_1_0 = 0.0;
+    let mut h_1_1 = t922;
+    let mut h_2_0 = 0.0;
+    let mut h_2_1 = 0.0;
+    let mut h_2_2 = t922;
+    let mut h_3_0 = mul_add(c_yaw, -t931, -s_yaw * t923);
+    let mut h_3_1 = mul_add(s_yaw, -t931, c_yaw * t923);
+    let mut h_3_2 = 0.0;
+    let mut h_3_3 = mul_add(
+        c_roll,
+        mul_add(
+            c_roll,
+            mul_add(
+                s_pitch,
+                -mul_add(s_pitch, -t916, t928),
+                c_pitch * mul_add(c_pitch, t921, -t925),
+            ),
+            s_roll * t930,
+        ),
+        s_roll * t932,
+    );
+    let mut h_4_0 = -s_yaw * t933;
+    let mut h_4_1 = c_yaw * t933;
+    let mut h_4_2 = t931;
+    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t926, c_pitch * t929), s_roll * t927);
+    let mut h_4_4 = mul_add(s_pitch, t929, c_pitch * t926);
+    let mut h_5_0 = mul_add(s_yaw, t935, c_yaw * t924);
+    let mut h_5_1 = mul_add(c_yaw, -t935, s_yaw * t924);
+    let mut h_5_2 = c_roll * t934;
+    let mut h_5_3 = t932;
+    let mut h_5_4 = t927;
+    let mut h_5_5 = t919;
+    let mut h_6_0 = mul_add(s_yaw, t937, c_yaw * t898);
+    let mut h_6_1 = mul_add(c_yaw, -t937, s_yaw * t898);
+    let mut h_6_2 = t894 * t3;
+    let mut h_6_3 = mul_add(t913, -t7, s_roll * t936);
+    let mut h_6_4 = c_pitch * t913;
+    let mut h_6_5 = t936;
+    let mut h_6_6 = t894;
+    let mut h_7_0 = mul_add(s_yaw, -t942, t938 * t5);
+    let mut h_7_1 = mul_add(c_yaw, t942, t938 * t6);
+    let mut h_7_2 = mul_add(t938, -t7, s_roll * t883);
+    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t939, c_pitch * t941), s_roll * t940);
+    let mut h_7_4 = mul_add(s_pitch, t941, c_pitch * t939);
+    let mut h_7_5 = t940;
+    let mut h_7_6 = 0.0;
+    let mut h_7_7 = t877;
+    let h_8_0 = mul_add(s_yaw, -t352, c_yaw * t350);
+    let h_8_1 = mul_add(s_yaw, t350, c_yaw * t352);
+    let h_8_2 = mul_add(s_roll, t348, c_roll * t351);
+    let h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t944, c_pitch * t946), s_roll * t945);
+    let h_8_4 = mul_add(s_pitch, t946, c_pitch * t944);
+    let h_8_5 = t945;
+    let h_8_6 = t346;
+    let h_8_7 = t355;
+    let h_8_8 = t376;
+    let mut h_9_0 = mul_add(s_yaw, -t951, t947 * t5);
+    let mut h_9_1 = mul_add(c_yaw, t951, t947 * t6);
+    let mut h_9_2 = mul_add(t947, -t7, s_roll * t857);
+    let mut h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t948, c_pitch * t950), s_roll * t949);
+    let mut h_9_4 = mul_add(s_pitch, t950, c_pitch * t948);
+    let mut h_9_5 = t949;
+    let mut h_9_6 = 0.0;
+    let mut h_9_9 = t851;
+    let mut h_10_0 = mul_add(s_yaw, -t959, c_yaw * t957);
+    let mut h_10_1 = mul_add(c_yaw, t959, s_yaw * t957);
+    let mut h_10_2 = mul_add(c_roll, t958, s_roll * t838);
+    let mut h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t954, c_pitch * t956), s_roll * t955);
+    let mut h_10_4 = mul_add(s_pitch, t956, c_pitch * t954);
+    let mut h_10_5 = t955;
+    let mut h_10_6 = t952;
+    let mut h_10_9 = t844;
+    let mut h_10_10 = t827;
+    let mut h_11_0 = mul_add(s_yaw, -t971, c_yaw * t969);
+    let mut h_11_1 = mul_add(c_yaw, t971, s_yaw * t969);
+    let mut h_11_2 = mul_add(c_roll, t970, s_roll * t965);
+    let mut h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t966, c_pitch * t968), s_roll * t967);
+    let mut h_11_4 = mul_add(s_pitch, t968, c_pitch * t966);
+    let mut h_11_5 = t967;
+    let mut h_11_6 = t815;
+    let mut h_11_9 = t963;
+    let mut h_11_10 = t818;
+    let mut h_11_11 = t806;
+    let mut h_12_0 = mul_add(s_yaw, -t990, c_yaw * t988);
+    let mut h_12_1 = mul_add(c_yaw, t990, s_yaw * t988);
+    let mut h_12_2 = mul_add(c_roll, t989, s_roll * t984);
+    let mut h_12_3 = mul_add(c_roll, mul_add(s_pitch, -t985, c_pitch * t987), s_roll * t986);
+    let mut h_12_4 = mul_add(s_pitch, t987, c_pitch * t985);
+    let mut h_12_5 = t986;
+    let mut h_12_6 = t979;
+    let mut h_12_9 = t982;
+    let mut h_12_10 = t976;
+    let mut h_12_11 = t801;
+    let mut h_12_12 = t789;
+    let mut h_13_0 = mul_add(s_yaw, -t1011, c_yaw * t1009);
+    let mut h_13_1 = mul_add(c_yaw, t1011, s_yaw * t1009);
+    let mut h_13_2 = mul_add(c_roll, t1010, s_roll * t1005);
+    let mut h_13_3 = mul_add(c_roll, mul_add(s_pitch, -t1006, c_pitch * t1008), s_roll * t1007);
+    let mut h_13_4 = mul_add(s_pitch, t1008, c_pitch * t1006);
+    let mut h_13_5 = t1007;
+    let mut h_13_6 = t1000;
+    let mut h_13_9 = t1003;
+    let mut h_13_10 = t997;
+    let mut h_13_11 = t992;
+    let mut h_13_12 = t780;
+    let mut h_13_13 = t768;
+    let mut h_14_0 = mul_add(s_yaw, -t1039, c_yaw * t1037);
+    let mut h_14_1 = mul_add(c_yaw, t1039, s_yaw * t1037);
+    let mut h_14_2 = mul_add(c_roll, t1038, s_roll * t1033);
+    let mut h_14_3 = mul_add(c_roll, mul_add(s_pitch, -t1034, c_pitch * t1036), s_roll * t1035);
+    let mut h_14_4 = mul_add(s_pitch, t1036, c_pitch * t1034);
+    let mut h_14_5 = t1035;
+    let mut h_14_6 = t1028;
+    let mut h_14_9 = t1031;
+    let mut h_14_10 = t1025;
+    let mut h_14_11 = t1020;
+    let mut h_14_12 = t1016;
+    let mut h_14_13 = t763;
+    let mut h_14_14 = t752;
+    let mut h_15_0 = mul_add(s_yaw, -t1069, c_yaw * t1067);
+    let mut h_15_1 = mul_add(c_yaw, t1069, s_yaw * t1067);
+    let mut h_15_2 = mul_add(c_roll, t1068, s_roll * t1063);
+    let mut h_15_3 = mul_add(c_roll, mul_add(s_pitch, -t1064, c_pitch * t1066), s_roll * t1065);
+    let mut h_15_4 = mul_add(s_pitch, t1066, c_pitch * t1064);
+    let mut h_15_5 = t1065;
+    let mut h_15_6 = t1058;
+    let mut h_15_9 = t1061;
+    let mut h_15_10 = t1055;
+    let mut h_15_11 = t1050;
+    let mut h_15_12 = t1046;
+    let mut h_15_13 = t1041;
+    let mut h_15_14 = t743;
+    let mut h_15_15 = t731;
+    let h_16_0 = ((((mul_add(s_yaw, -t1104, c_yaw * t1102) + mul_add(s_yaw, -t1141, c_yaw * t1139))
+                    + mul_add(s_yaw, -t1178, c_yaw * t1176))
+                + mul_add(s_yaw, -t1215, c_yaw * t1213))
+            + mul_add(s_yaw, -t1249, c_yaw * t1247))
+        - mul_add(s_yaw, -t1286, c_yaw * t1284);
+    let h_16_1 = ((((mul_add(c_yaw, t1104, s_yaw * t1102) + mul_add(c_yaw, t1141, s_yaw * t1139))
+                    + mul_add(c_yaw, t1178, s_yaw * t1176))
+                + mul_add(c_yaw, t1215, s_yaw * t1213))
+            + mul_add(c_yaw, t1249, s_yaw * t1247))
+        - mul_add(c_yaw, t1286, s_yaw * t1284);
+    let h_16_2 = ((((mul_add(c_roll, t1103, s_roll * t1098) + mul_add(c_roll, t1140, s_roll * t1135))
+                    + mul_add(c_roll, t1177, s_roll * t1172))
+                + mul_add(c_roll, t1214, s_roll * t1209))
+            + mul_add(c_roll, t1248, s_roll * t1243))
+        - mul_add(c_roll, t1285, s_roll * t1280);
+    let h_16_3 = ((((mul_add(c_roll, mul_add(s_pitch, -t1099, c_pitch * t1101), s_roll * t1100)
+                        + mul_add(c_roll, mul_add(s_pitch, -t1136, c_pitch * t1138), s_roll * t1137))
+                    + mul_add(c_roll, mul_add(s_pitch, -t1173, c_pitch * t1175), s_roll * t1174))
+                + mul_add(c_roll, mul_add(s_pitch, -t1210, c_pitch * t1212), s_roll * t1211))
+            + mul_add(c_roll, mul_add(s_pitch, -t1244, c_pitch * t1246), s_roll * t1245))
+        - mul_add(c_roll, mul_add(s_pitch, -t1281, c_pitch * t1283), s_roll * t1282);
+    let h_16_4 = ((((mul_add(s_pitch, t1101, c_pitch * t1099)
+                        + mul_add(s_pitch, t1138, c_pitch * t1136))
+                    + mul_add(s_pitch, t1175, c_pitch * t1173))
+                + mul_add(s_pitch, t1212, c_pitch * t1210))
+            + mul_add(s_pitch, t1246, c_pitch * t1244))
+        - mul_add(s_pitch, t1283, c_pitch * t1281);
+    let h_16_5 = ((((t1100 + t1137) + t1174) + t1211) + t1245) - t1282;
+    let h_16_6 = ((((t1093 + t1130) + t1167) + t1204) + t1238) - t1275;
+    let h_16_9 = ((((t1096 + t1133) + t1170) + t1207) + t1241) - t1278;
+    let h_16_10 = ((((t1090 + t1127) + t1164) + t1201) + t1235) - t1272;
+    let h_16_11 = ((((t1085 + t1122) + t1159) + t1196) + t1230) - t1267;
+    let h_16_12 = ((((t1081 + t1118) + t1155) + t1192) + t1226) - t1263;
+    let h_16_13 = ((((t1076 + t1113) + t1150) + t1187) + t1221) - t1258;
+    let h_16_14 = ((((t1072 - t1110) + t1146) - t1184) + t1217) - t1254;
+    let h_16_15 = (t671 + (t726 + t1143)) - t1251;
+    let h_16_16 = t412
+        + (t407 + mul_add(2.0, -t1180, t400 + (t687 + mul_add(2.0, t1106, t392 + t715))));
+    let mut h_17_0 = mul_add(s_yaw, -t1291, t1287 * t5);
+    let mut h_17_1 = mul_add(c_yaw, t1291, t1287 * t6);
+    let mut h_17_2 = mul_add(t1287, -t7, s_roll * t648);
+    let mut h_17_3 = mul_add(c_roll, mul_add(s_pitch, -t1288, c_pitch * t1290), s_roll * t1289);
+    let mut h_17_4 = mul_add(s_pitch, t1290, c_pitch * t1288);
+    let mut h_17_5 = t1289;
+    let mut h_17_6 = 0.0;
+    let mut h_17_17 = t642;
+    let mut h_18_0 = mul_add(s_yaw, -t1299, c_yaw * t1297);
+    let mut h_18_1 = mul_add(c_yaw, t1299, s_yaw * t1297);
+    let mut h_18_2 = mul_add(c_roll, t1298, s_roll * t629);
+    let mut h_18_3 = mul_add(c_roll, mul_add(s_pitch, -t1294, c_pitch * t1296), s_roll * t1295);
+    let mut h_18_4 = mul_add(s_pitch, t1296, c_pitch * t1294);
+    let mut h_18_5 = t1295;
+    let mut h_18_6 = t1292;
+    let mut h_18_17 = t635;
+    let mut h_18_18 = t618;
+    let mut h_19_0 = mul_add(s_yaw, -t1311, c_yaw * t1309);
+    let mut h_19_1 = mul_add(c_yaw, t1311, s_yaw * t1309);
+    let mut h_19_2 = mul_add(c_roll, t1310, s_roll * t1305);
+    let mut h_19_3 = mul_add(c_roll, mul_add(s_pitch, -t1306, c_pitch * t1308), s_roll * t1307);
+    let mut h_19_4 = mul_add(s_pitch, t1308, c_pitch * t1306);
+    let mut h_19_5 = t1307;
+    let mut h_19_6 = t606;
+    let mut h_19_17 = t1303;
+    let mut h_19_18 = t609;
+    let mut h_19_19 = t597;
+    let mut h_20_0 = mul_add(s_yaw, -t1330, c_yaw * t1328);
+    let mut h_20_1 = mul_add(c_yaw, t1330, s_yaw * t1328);
+    let mut h_20_2 = mul_add(c_roll, t1329, s_roll * t1324);
+    let mut h_20_3 = mul_add(c_roll, mul_add(s_pitch, -t1325, c_pitch * t1327), s_roll * t1326);
+    let mut h_20_4 = mul_add(s_pitch, t1327, c_pitch * t1325);
+    let mut h_20_5 = t1326;
+    let mut h_20_6 = t1319;
+    let mut h_20_17 = t1322;
+    let mut h_20_18 = t1316;
+    let mut h_20_19 = t592;
+    let mut h_20_20 = t580;
+    let mut h_21_0 = mul_add(s_yaw, -t1351, c_yaw * t1349);
+    let mut h_21_1 = mul_add(c_yaw, t1351, s_yaw * t1349);
+    let mut h_21_2 = mul_add(c_roll, t1350, s_roll * t1345);
+    let mut h_21_3 = mul_add(c_roll, mul_add(s_pitch, -t1346, c_pitch * t1348), s_roll * t1347);
+    let mut h_21_4 = mul_add(s_pitch, t1348, c_pitch * t1346);
+    let mut h_21_5 = t1347;
+    let mut h_21_6 = t1340;
+    let mut h_21_17 = t1343;
+    let mut h_21_18 = t1337;
+    let mut h_21_19 = t1332;
+    let mut h_21_20 = t571;
+    let mut h_21_21 = t559;
+    let mut h_22_0 = mul_add(s_yaw, -t1379, c_yaw * t1377);
+    let mut h_22_1 = mul_add(c_yaw, t1379, s_yaw * t1377);
+    let mut h_22_2 = mul_add(c_roll, t1378, s_roll * t1373);
+    let mut h_22_3 = mul_add(c_roll, mul_add(s_pitch, -t1374, c_pitch * t1376), s_roll * t1375);
+    let mut h_22_4 = mul_add(s_pitch, t1376, c_pitch * t1374);
+    let mut h_22_5 = t1375;
+    let mut h_22_6 = t1368;
+    let mut h_22_17 = t1371;
+    let mut h_22_18 = t1365;
+    let mut h_22_19 = t1360;
+    let mut h_22_20 = t1356;
+    let mut h_22_21 = t554;
+    let mut h_22_22 = t543;
+    let mut h_23_0 = mul_add(s_yaw, -t1409, c_yaw * t1407);
+    let mut h_23_1 = mul_add(c_yaw, t1409, s_yaw * t1407);
+    let mut h_23_2 = mul_add(c_roll, t1408, s_roll * t1403);
+    let mut h_23_3 = mul_add(c_roll, mul_add(s_pitch, -t1404, c_pitch * t1406), s_roll * t1405);
+    let mut h_23_4 = mul_add(s_pitch, t1406, c_pitch * t1404);
+    let mut h_23_5 = t1405;
+    let mut h_23_6 = t1398;
+    let mut h_23_17 = t1401;
+    let mut h_23_18 = t1395;
+    let mut h_23_19 = t1390;
+    let mut h_23_20 = t1386;
+    let mut h_23_21 = t1381;
+    let mut h_23_22 = t534;
+    let mut h_23_23 = t522;
+    let h_24_0 = ((((mul_add(s_yaw, -t1444, c_yaw * t1442) + mul_add(s_yaw, -t1481, c_yaw * t1479))
+                    + mul_add(s_yaw, -t1518, c_yaw * t1516))
+                + mul_add(s_yaw, -t1555, c_yaw * t1553))
+            + mul_add(s_yaw, -t1589, c_yaw * t1587))
+        - mul_add(s_yaw, -t1626, c_yaw * t1624);
+    let h_24_1 = ((((mul_add(c_yaw, t1444, s_yaw * t1442) + mul_add(c_yaw, t1481, s_yaw * t1479))
+                    + mul_add(c_yaw, t1518, s_yaw * t1516))
+                + mul_add(c_yaw, t1555, s_yaw * t1553))
+            + mul_add(c_yaw, t1589, s_yaw * t1587))
+        - mul_add(c_yaw, t1626, s_yaw * t1624);
+    let h_24_2 = ((((mul_add(c_roll, t1443, s_roll * t1438) + mul_add(c_roll, t1480, s_roll * t1475))
+                    + mul_add(c_roll, t1517, s_roll * t1512))
+                + mul_add(c_roll, t1554, s_roll * t1549))
+            + mul_add(c_roll, t1588, s_roll * t1583))
+        - mul_add(c_roll, t1625, s_roll * t1620);
+    let h_24_3 = ((((mul_add(c_roll, mul_add(s_pitch, -t1439, c_pitch * t1441), s_roll * t1440)
+                        + mul_add(c_roll, mul_add(s_pitch, -t1476, c_pitch * t1478), s_roll * t1477))
+                    + mul_add(c_roll, mul_add(s_pitch, -t1513, c_pitch * t1515), s_roll * t1514))
+                + mul_add(c_roll, mul_add(s_pitch, -t1550, c_pitch * t1552), s_roll * t1551))
+            + mul_add(c_roll, mul_add(s_pitch, -t1584, c_pitch * t1586), s_roll * t1585))
+        - mul_add(c_roll, mul_add(s_pitch, -t1621, c_pitch * t1623), s_roll * t1622);
+    let h_24_4 = ((((mul_add(s_pitch, t1441, c_pitch * t1439)
+                        + mul_add(s_pitch, t1478, c_pitch * t1476))
+                    + mul_add(s_pitch, t1515, c_pitch * t1513))
+                + mul_add(s_pitch, t1552, c_pitch * t1550))
+            + mul_add(s_pitch, t1586, c_pitch * t1584))
+        - mul_add(s_pitch, t1623, c_pitch * t1621);
+    let h_24_5 = ((((t1440 + t1477) + t1514) + t1551) + t1585) - t1622;
+    let h_24_6 = ((((t1433 + t1470) + t1507) + t1544) + t1578) - t1615;
+    let h_24_17 = ((((t1436 + t1473) + t1510) + t1547) + t1581) - t1618;
+    let h_24_18 = ((((t1430 + t1467) + t1504) + t1541) + t1575) - t1612;
+    let h_24_19 = ((((t1425 + t1462) + t1499) + t1536) + t1570) - t1607;
+    let h_24_20 = ((((t1421 + t1458) + t1495) + t1532) + t1566) - t1603;
+    let h_24_21 = ((((t1416 + t1453) + t1490) + t1527) + t1561) - t1598;
+    let h_24_22 = ((((t1412 - t1450) + t1486) - t1524) + t1557) - t1594;
+    let h_24_23 = (t462 + (t517 + t1483)) - t1591;
+    let h_24_24 = t447
+        + (t442 + mul_add(2.0, -t1520, t435 + (t478 + mul_add(2.0, t1446, t427 + t506))));
+    let inv_d_24 = 1.0 / h_24_24;
+    let l_24_23 = h_24_23 * inv_d_24;
+    h_23_23 = mul_add(l_24_23, -h_24_23, h_23_23);
+    h_23_22 = mul_add(l_24_23, -h_24_22, h_23_22);
+    h_23_21 = mul_add(l_24_23, -h_24_21, h_23_21);
+    h_23_20 = mul_add(l_24_23, -h_24_20, h_23_20);
+    h_23_19 = mul_add(l_24_23, -h_24_19, h_23_19);
+    h_23_18 = mul_add(l_24_23, -h_24_18, h_23_18);
+    h_23_17 = mul_add(l_24_23, -h_24_17, h_23_17);
+    h_23_6 = mul_add(l_24_23, -h_24_6, h_23_6);
+    h_23_5 = mul_add(l_24_23, -h_24_5, h_23_5);
+    h_23_4 = mul_add(l_24_23, -h_24_4, h_23_4);
+    h_23_3 = mul_add(l_24_23, -h_24_3, h_23_3);
+    h_23_2 = mul_add(l_24_23, -h_24_2, h_23_2);
+    h_23_1 = mul_add(l_24_23, -h_24_1, h_23_1);
+    h_23_0 = mul_add(l_24_23, -h_24_0, h_23_0);
+    let l_24_22 = h_24_22 * inv_d_24;
+    h_22_22 = mul_add(l_24_22, -h_24_22, h_22_22);
+    h_22_21 = mul_add(l_24_22, -h_24_21, h_22_21);
+    h_22_20 = mul_add(l_24_22, -h_24_20, h_22_20);
+    h_22_19 = mul_add(l_24_22, -h_24_19, h_22_19);
+    h_22_18 = mul_add(l_24_22, -h_24_18, h_22_18);
+    h_22_17 = mul_add(l_24_22, -h_24_17, h_22_17);
+    h_22_6 = mul_add(l_24_22, -h_24_6, h_22_6);
+    h_22_5 = mul_add(l_24_22, -h_24_5, h_22_5);
+    h_22_4 = mul_add(l_24_22, -h_24_4, h_22_4);
+    h_22_3 = mul_add(l_24_22, -h_24_3, h_22_3);
+    h_22_2 = mul_add(l_24_22, -h_24_2, h_22_2);
+    h_22_1 = mul_add(l_24_22, -h_24_1, h_22_1);
+    h_22_0 = mul_add(l_24_22, -h_24_0, h_22_0);
+    let l_24_21 = h_24_21 * inv_d_24;
+    h_21_21 = mul_add(l_24_21, -h_24_21, h_21_21);
+    h_21_20 = mul_add(l_24_21, -h_24_20, h_21_20);
+    h_21_19 = mul_add(l_24_21, -h_24_19, h_21_19);
+    h_21_18 = mul_add(l_24_21, -h_24_18, h_21_18);
+    h_21_17 = mul_add(l_24_21, -h_24_17, h_21_17);
+    h_21_6 = mul_add(l_24_21, -h_24_6, h_21_6);
+    h_21_5 = mul_add(l_24_21, -h_24_5, h_21_5);
+    h_21_4 = mul_add(l_24_21, -h_24_4, h_21_4);
+    h_21_3 = mul_add(l_24_21, -h_24_3, h_21_3);
+    h_21_2 = mul_add(l_24_21, -h_24_2, h_21_2);
+    h_21_1 = mul_add(l_24_21, -h_24_1, h_21_1);
+    h_21_0 = mul_add(l_24_21, -h_24_0, h_21_0);
+    let l_24_20 = h_24_20 * inv_d_24;
+    h_20_20 = mul_add(l_24_20, -h_24_20, h_20_20);
+    h_20_19 = mul_add(l_24_20, -h_24_19, h_20_19);
+    h_20_18 = mul_add(l_24_20, -h_24_18, h_20_18);
+    h_20_17 = mul_add(l_24_20, -h_24_17, h_20_17);
+    h_20_6 = mul_add(l_24_20, -h_24_6, h_20_6);
+    h_20_5 = mul_add(l_24_20, -h_24_5, h_20_5);
+    h_20_4 = mul_add(l_24_20, -h_24_4, h_20_4);
+    h_20_3 = mul_add(l_24_20, -h_24_3, h_20_3);
+    h_20_2 = mul_add(l_24_20, -h_24_2, h_20_2);
+    h_20_1 = mul_add(l_24_20, -h_24_1, h_20_1);
+    h_20_0 = mul_add(l_24_20, -h_24_0, h_20_0);
+    let l_24_19 = h_24_19 * inv_d_24;
+    h_19_19 = mul_add(l_24_19, -h_24_19, h_19_19);
+    h_19_18 = mul_add(l_24_19, -h_24_18, h_19_18);
+    h_19_17 = mul_add(l_24_19, -h_24_17, h_19_17);
+    h_19_6 = mul_add(l_24_19, -h_24_6, h_19_6);
+    h_19_5 = mul_add(l_24_19, -h_24_5, h_19_5);
+    h_19_4 = mul_add(l_24_19, -h_24_4, h_19_4);
+    h_19_3 = mul_add(l_24_19, -h_24_3, h_19_3);
+    h_19_2 = mul_add(l_24_19, -h_24_2, h_19_2);
+    h_19_1 = mul_add(l_24_19, -h_24_1, h_19_1);
+    h_19_0 = mul_add(l_24_19, -h_24_0, h_19_0);
+    let l_24_18 = h_24_18 * inv_d_24;
+    h_18_18 = mul_add(l_24_18, -h_24_18, h_18_18);
+    h_18_17 = mul_add(l_24_18, -h_24_17, h_18_17);
+    h_18_6 = mul_add(l_24_18, -h_24_6, h_18_6);
+    h_18_5 = mul_add(l_24_18, -h_24_5, h_18_5);
+    h_18_4 = mul_add(l_24_18, -h_24_4, h_18_4);
+    h_18_3 = mul_add(l_24_18, -h_24_3, h_18_3);
+    h_18_2 = mul_add(l_24_18, -h_24_2, h_18_2);
+    h_18_1 = mul_add(l_24_18, -h_24_1, h_18_1);
+    h_18_0 = mul_add(l_24_18, -h_24_0, h_18_0);
+    let l_24_17 = h_24_17 * inv_d_24;
+    h_17_17 = mul_add(l_24_17, -h_24_17, h_17_17);
+    h_17_6 = mul_add(l_24_17, -h_24_6, h_17_6);
+    h_17_5 = mul_add(l_24_17, -h_24_5, h_17_5);
+    h_17_4 = mul_add(l_24_17, -h_24_4, h_17_4);
+    h_17_3 = mul_add(l_24_17, -h_24_3, h_17_3);
+    h_17_2 = mul_add(l_24_17, -h_24_2, h_17_2);
+    h_17_1 = mul_add(l_24_17, -h_24_1, h_17_1);
+    h_17_0 = mul_add(l_24_17, -h_24_0, h_17_0);
+    let l_24_6 = h_24_6 * inv_d_24;
+    h_6_6 = mul_add(l_24_6, -h_24_6, h_6_6);
+    h_6_5 = mul_add(l_24_6, -h_24_5, h_6_5);
+    h_6_4 = mul_add(l_24_6, -h_24_4, h_6_4);
+    h_6_3 = mul_add(l_24_6, -h_24_3, h_6_3);
+    h_6_2 = mul_add(l_24_6, -h_24_2, h_6_2);
+    h_6_1 = mul_add(l_24_6, -h_24_1, h_6_1);
+    h_6_0 = mul_add(l_24_6, -h_24_0, h_6_0);
+    let l_24_5 = h_24_5 * inv_d_24;
+    h_5_5 = mul_add(l_24_5, -h_24_5, h_5_5);
+    h_5_4 = mul_add(l_24_5, -h_24_4, h_5_4);
+    h_5_3 = mul_add(l_24_5, -h_24_3, h_5_3);
+    h_5_2 = mul_add(l_24_5, -h_24_2, h_5_2);
+    h_5_1 = mul_add(l_24_5, -h_24_1, h_5_1);
+    h_5_0 = mul_add(l_24_5, -h_24_0, h_5_0);
+    let l_24_4 = h_24_4 * inv_d_24;
+    h_4_4 = mul_add(l_24_4, -h_24_4, h_4_4);
+    h_4_3 = mul_add(l_24_4, -h_24_3, h_4_3);
+    h_4_2 = mul_add(l_24_4, -h_24_2, h_4_2);
+    h_4_1 = mul_add(l_24_4, -h_24_1, h_4_1);
+    h_4_0 = mul_add(l_24_4, -h_24_0, h_4_0);
+    let l_24_3 = h_24_3 * inv_d_24;
+    h_3_3 = mul_add(l_24_3, -h_24_3, h_3_3);
+    h_3_2 = mul_add(l_24_3, -h_24_2, h_3_2);
+    h_3_1 = mul_add(l_24_3, -h_24_1, h_3_1);
+    h_3_0 = mul_add(l_24_3, -h_24_0, h_3_0);
+    let l_24_2 = h_24_2 * inv_d_24;
+    h_2_2 = mul_add(l_24_2, -h_24_2, h_2_2);
+    h_2_1 = mul_add(l_24_2, -h_24_1, h_2_1);
+    h_2_0 = mul_add(l_24_2, -h_24_0, h_2_0);
+    let l_24_1 = h_24_1 * inv_d_24;
+    h_1_1 = mul_add(l_24_1, -h_24_1, h_1_1);
+    h_1_0 = mul_add(l_24_1, -h_24_0, h_1_0);
+    let l_24_0 = h_24_0 * inv_d_24;
+    h_0_0 = mul_add(l_24_0, -h_24_0, h_0_0);
+    let inv_d_23 = 1.0 / h_23_23;
+    let l_23_22 = h_23_22 * inv_d_23;
+    h_22_22 = mul_add(l_23_22, -h_23_22, h_22_22);
+    h_22_21 = mul_add(l_23_22, -h_23_21, h_22_21);
+    h_22_20 = mul_add(l_23_22, -h_23_20, h_22_20);
+    h_22_19 = mul_add(l_23_22, -h_23_19, h_22_19);
+    h_22_18 = mul_add(l_23_22, -h_23_18, h_22_18);
+    h_22_17 = mul_add(l_23_22, -h_23_17, h_22_17);
+    h_22_6 = mul_add(l_23_22, -h_23_6, h_22_6);
+    h_22_5 = mul_add(l_23_22, -h_23_5, h_22_5);
+    h_22_4 = mul_add(l_23_22, -h_23_4, h_22_4);
+    h_22_3 = mul_add(l_23_22, -h_23_3, h_22_3);
+    h_22_2 = mul_add(l_23_22, -h_23_2, h_22_2);
+    h_22_1 = mul_add(l_23_22, -h_23_1, h_22_1);
+    h_22_0 = mul_add(l_23_22, -h_23_0, h_22_0);
+    let l_23_21 = h_23_21 * inv_d_23;
+    h_21_21 = mul_add(l_23_21, -h_23_21, h_21_21);
+    h_21_20 = mul_add(l_23_21, -h_23_20, h_21_20);
+    h_21_19 = mul_add(l_23_21, -h_23_19, h_21_19);
+    h_21_18 = mul_add(l_23_21, -h_23_18, h_21_18);
+    h_21_17 = mul_add(l_23_21, -h_23_17, h_21_17);
+    h_21_6 = mul_add(l_23_21, -h_23_6, h_21_6);
+    h_21_5 = mul_add(l_23_21, -h_23_5, h_21_5);
+    h_21_4 = mul_add(l_23_21, -h_23_4, h_21_4);
+    h_21_3 = mul_add(l_23_21, -h_23_3, h_21_3);
+    h_21_2 = mul_add(l_23_21, -h_23_2, h_21_2);
+    h_21_1 = mul_add(l_23_21, -h_23_1, h_21_1);
+    h_21_0 = mul_add(l_23_21, -h_23_0, h_21_0);
+    let l_23_20 = h_23_20 * inv_d_23;
+    h_20_20 = mul_add(l_23_20, -h_23_20, h_20_20);
+    h_20_19 = mul_add(l_23_20, -h_23_19, h_20_19);
+    h_20_18 = mul_add(l_23_20, -h_23_18, h_20_18);
+    h_20_17 = mul_add(l_23_20, -h_23_17, h_20_17);
+    h_20_6 = mul_add(l_23_20, -h_23_6, h_20_6);
+    h_20_5 = mul_add(l_23_20, -h_23_5, h_20_5);
+    h_20_4 = mul_add(l_23_20, -h_23_4, h_20_4);
+    h_20_3 = mul_add(l_23_20, -h_23_3, h_20_3);
+    h_20_2 = mul_add(l_23_20, -h_23_2, h_20_2);
+    h_20_1 = mul_add(l_23_20, -h_23_1, h_20_1);
+    h_20_0 = mul_add(l_23_20, -h_23_0, h_20_0);
+    let l_23_19 = h_23_19 * inv_d_23;
+    h_19_19 = mul_add(l_23_19, -h_23_19, h_19_19);
+    h_19_18 = mul_add(l_23_19, -h_23_18, h_19_18);
+    h_19_17 = mul_add(l_23_19, -h_23_17, h_19_17);
+    h_19_6 = mul_add(l_23_19, -h_23_6, h_19_6);
+    h_19_5 = mul_add(l_23_19, -h_23_5, h_19_5);
+    h_19_4 = mul_add(l_23_19, -h_23_4, h_19_4);
+    h_19_3 = mul_add(l_23_19, -h_23_3, h_19_3);
+    h_19_2 = mul_add(l_23_19, -h_23_2, h_19_2);
+    h_19_1 = mul_add(l_23_19, -h_23_1, h_19_1);
+    h_19_0 = mul_add(l_23_19, -h_23_0, h_19_0);
+    let l_23_18 = h_23_18 * inv_d_23;
+    h_18_18 = mul_add(l_23_18, -h_23_18, h_18_18);
+    h_18_17 = mul_add(l_23_18, -h_23_17, h_18_17);
+    h_18_6 = mul_add(l_23_18, -h_23_6, h_18_6);
+    h_18_5 = mul_add(l_23_18, -h_23_5, h_18_5);
+    h_18_4 = mul_add(l_23_18, -h_23_4, h_18_4);
+    h_18_3 = mul_add(l_23_18, -h_23_3, h_18_3);
+    h_18_2 = mul_add(l_23_18, -h_23_2, h_18_2);
+    h_18_1 = mul_add(l_23_18, -h_23_1, h_18_1);
+    h_18_0 = mul_add(l_23_18, -h_23_0, h_18_0);
+    let l_23_17 = h_23_17 * inv_d_23;
+    h_17_17 = mul_add(l_23_17, -h_23_17, h_17_17);
+    h_17_6 = mul_add(l_23_17, -h_23_6, h_17_6);
+    h_17_5 = mul_add(l_23_17, -h_23_5, h_17_5);
+    h_17_4 = mul_add(l_23_17, -h_23_4, h_17_4);
+    h_17_3 = mul_add(l_23_17, -h_23_3, h_17_3);
+    h_17_2 = mul_add(l_23_17, -h_23_2, h_17_2);
+    h_17_1 = mul_add(l_23_17, -h_23_1, h_17_1);
+    h_17_0 = mul_add(l_23_17, -h_23_0, h_17_0);
+    let l_23_6 = h_23_6 * inv_d_23;
+    h_6_6 = mul_add(l_23_6, -h_23_6, h_6_6);
+    h_6_5 = mul_add(l_23_6, -h_23_5, h_6_5);
+    h_6_4 = mul_add(l_23_6, -h_23_4, h_6_4);
+    h_6_3 = mul_add(l_23_6, -h_23_3, h_6_3);
+    h_6_2 = mul_add(l_23_6, -h_23_2, h_6_2);
+    h_6_1 = mul_add(l_23_6, -h_23_1, h_6_1);
+    h_6_0 = mul_add(l_23_6, -h_23_0, h_6_0);
+    let l_23_5 = h_23_5 * inv_d_23;
+    h_5_5 = mul_add(l_23_5, -h_23_5, h_5_5);
+    h_5_4 = mul_add(l_23_5, -h_23_4, h_5_4);
+    h_5_3 = mul_add(l_23_5, -h_23_3, h_5_3);
+    h_5_2 = mul_add(l_23_5, -h_23_2, h_5_2);
+    h_5_1 = mul_add(l_23_5, -h_23_1, h_5_1);
+    h_5_0 = mul_add(l_23_5, -h_23_0, h_5_0);
+    let l_23_4 = h_23_4 * inv_d_23;
+    h_4_4 = mul_add(l_23_4, -h_23_4, h_4_4);
+    h_4_3 = mul_add(l_23_4, -h_23_3, h_4_3);
+    h_4_2 = mul_add(l_23_4, -h_23_2, h_4_2);
+    h_4_1 = mul_add(l_23_4, -h_23_1, h_4_1);
+    h_4_0 = mul_add(l_23_4, -h_23_0, h_4_0);
+    let l_23_3 = h_23_3 * inv_d_23;
+    h_3_3 = mul_add(l_23_3, -h_23_3, h_3_3);
+    h_3_2 = mul_add(l_23_3, -h_23_2, h_3_2);
+    h_3_1 = mul_add(l_23_3, -h_23_1, h_3_1);
+    h_3_0 = mul_add(l_23_3, -h_23_0, h_3_0);
+    let l_23_2 = h_23_2 * inv_d_23;
+    h_2_2 = mul_add(l_23_2, -h_23_2, h_2_2);
+    h_2_1 = mul_add(l_23_2, -h_23_1, h_2_1);
+    h_2_0 = mul_add(l_23_2, -h_23_0, h_2_0);
+    let l_23_1 = h_23_1 * inv_d_23;
+    h_1_1 = mul_add(l_23_1, -h_23_1, h_1_1);
+    h_1_0 = mul_add(l_23_1, -h_23_0, h_1_0);
+    let l_23_0 = h_23_0 * inv_d_23;
+    h_0_0 = mul_add(l_23_0, -h_23_0, h_0_0);
+    let inv_d_22 = 1.0 / h_22_22;
+    let l_22_21 = h_22_21 * inv_d_22;
+    h_21_21 = mul_add(l_22_21, -h_22_21, h_21_21);
+    h_21_20 = mul_add(l_22_21, -h_22_20, h_21_20);
+    h_21_19 = mul_add(l_22_21, -h_22_19, h_21_19);
+    h_21_18 = mul_add(l_22_21, -h_22_18, h_21_18);
+    h_21_17 = mul_add(l_22_21, -h_22_17, h_21_17);
+    h_21_6 = mul_add(l_22_21, -h_22_6, h_21_6);
+    h_21_5 = mul_add(l_22_21, -h_22_5, h_21_5);
+    h_21_4 = mul_add(l_22_21, -h_22_4, h_21_4);
+    h_21_3 = mul_add(l_22_21, -h_22_3, h_21_3);
+    h_21_2 = mul_add(l_22_21, -h_22_2, h_21_2);
+    h_21_1 = mul_add(l_22_21, -h_22_1, h_21_1);
+    h_21_0 = mul_add(l_22_21, -h_22_0, h_21_0);
+    let l_22_20 = h_22_20 * inv_d_22;
+    h_20_20 = mul_add(l_22_20, -h_22_20, h_20_20);
+    h_20_19 = mul_add(l_22_20, -h_22_19, h_20_19);
+    h_20_18 = mul_add(l_22_20, -h_22_18, h_20_18);
+    h_20_17 = mul_add(l_22_20, -h_22_17, h_20_17);
+    h_20_6 = mul_add(l_22_20, -h_22_6, h_20_6);
+    h_20_5 = mul_add(l_22_20, -h_22_5, h_20_5);
+    h_20_4 = mul_add(l_22_20, -h_22_4, h_20_4);
+    h_20_3 = mul_add(l_22_20, -h_22_3, h_20_3);
+    h_20_2 = mul_add(l_22_20, -h_22_2, h_20_2);
+    h_20_1 = mul_add(l_22_20, -h_22_1, h_20_1);
+    h_20_0 = mul_add(l_22_20, -h_22_0, h_20_0);
+    let l_22_19 = h_22_19 * inv_d_22;
+    h_19_19 = mul_add(l_22_19, -h_22_19, h_19_19);
+    h_19_18 = mul_add(l_22_19, -h_22_18, h_19_18);
+    h_19_17 = mul_add(l_22_19, -h_22_17, h_19_17);
+    h_19_6 = mul_add(l_22_19, -h_22_6, h_19_6);
+    h_19_5 = mul_add(l_22_19, -h_22_5, h_19_5);
+    h_19_4 = mul_add(l_22_19, -h_22_4, h_19_4);
+    h_19_3 = mul_add(l_22_19, -h_22_3, h_19_3);
+    h_19_2 = mul_add(l_22_19, -h_22_2, h_19_2);
+    h_19_1 = mul_add(l_22_19, -h_22_1, h_19_1);
+    h_19_0 = mul_add(l_22_19, -h_22_0, h_19_0);
+    let l_22_18 = h_22_18 * inv_d_22;
+    h_18_18 = mul_add(l_22_18, -h_22_18, h_18_18);
+    h_18_17 = mul_add(l_22_18, -h_22_17, h_18_17);
+    h_18_6 = mul_add(l_22_18, -h_22_6, h_18_6);
+    h_18_5 = mul_add(l_22_18, -h_22_5, h_18_5);
+    h_18_4 = mul_add(l_22_18, -h_22_4, h_18_4);
+    h_18_3 = mul_add(l_22_18, -h_22_3, h_18_3);
+    h_18_2 = mul_add(l_22_18, -h_22_2, h_18_2);
+    h_18_1 = mul_add(l_22_18, -h_22_1, h_18_1);
+    h_18_0 = mul_add(l_22_18, -h_22_0, h_18_0);
+    let l_22_17 = h_22_17 * inv_d_22;
+    h_17_17 = mul_add(l_22_17, -h_22_17, h_17_17);
+    h_17_6 = mul_add(l_22_17, -h_22_6, h_17_6);
+    h_17_5 = mul_add(l_22_17, -h_22_5, h_17_5);
+    h_17_4 = mul_add(l_22_17, -h_22_4, h_17_4);
+    h_17_3 = mul_add(l_22_17, -h_22_3, h_17_3);
+    h_17_2 = mul_add(l_22_17, -h_22_2, h_17_2);
+    h_17_1 = mul_add(l_22_17, -h_22_1, h_17_1);
+    h_17_0 = mul_add(l_22_17, -h_22_0, h_17_0);
+    let l_22_6 = h_22_6 * inv_d_22;
+    h_6_6 = mul_add(l_22_6, -h_22_6, h_6_6);
+    h_6_5 = mul_add(l_22_6, -h_22_5, h_6_5);
+    h_6_4 = mul_add(l_22_6, -h_22_4, h_6_4);
+    h_6_3 = mul_add(l_22_6, -h_22_3, h_6_3);
+    h_6_2 = mul_add(l_22_6, -h_22_2, h_6_2);
+    h_6_1 = mul_add(l_22_6, -h_22_1, h_6_1);
+    h_6_0 = mul_add(l_22_6, -h_22_0, h_6_0);
+    let l_22_5 = h_22_5 * inv_d_22;
+    h_5_5 = mul_add(l_22_5, -h_22_5, h_5_5);
+    h_5_4 = mul_add(l_22_5, -h_22_4, h_5_4);
+    h_5_3 = mul_add(l_22_5, -h_22_3, h_5_3);
+    h_5_2 = mul_add(l_22_5, -h_22_2, h_5_2);
+    h_5_1 = mul_add(l_22_5, -h_22_1, h_5_1);
+    h_5_0 = mul_add(l_22_5, -h_22_0, h_5_0);
+    let l_22_4 = h_22_4 * inv_d_22;
+    h_4_4 = mul_add(l_22_4, -h_22_4, h_4_4);
+    h_4_3 = mul_add(l_22_4, -h_22_3, h_4_3);
+    h_4_2 = mul_add(l_22_4, -h_22_2, h_4_2);
+    h_4_1 = mul_add(l_22_4, -h_22_1, h_4_1);
+    h_4_0 = mul_add(l_22_4, -h_22_0, h_4_0);
+    let l_22_3 = h_22_3 * inv_d_22;
+    h_3_3 = mul_add(l_22_3, -h_22_3, h_3_3);
+    h_3_2 = mul_add(l_22_3, -h_22_2, h_3_2);
+    h_3_1 = mul_add(l_22_3, -h_22_1, h_3_1);
+    h_3_0 = mul_add(l_22_3, -h_22_0, h_3_0);
+    let l_22_2 = h_22_2 * inv_d_22;
+    h_2_2 = mul_add(l_22_2, -h_22_2, h_2_2);
+    h_2_1 = mul_add(l_22_2, -h_22_1, h_2_1);
+    h_2_0 = mul_add(l_22_2, -h_22_0, h_2_0);
+    let l_22_1 = h_22_1 * inv_d_22;
+    h_1_1 = mul_add(l_22_1, -h_22_1, h_1_1);
+    h_1_0 = mul_add(l_22_1, -h_22_0, h_1_0);
+    let l_22_0 = h_22_0 * inv_d_22;
+    h_0_0 = mul_add(l_22_0, -h_22_0, h_0_0);
+    let inv_d_21 = 1.0 / h_21_21;
+    let l_21_20 = h_21_20 * inv_d_21;
+    h_20_20 = mul_add(l_21_20, -h_21_20, h_20_20);
+    h_20_19 = mul_add(l_21_20, -h_21_19, h_20_19);
+    h_20_18 = mul_add(l_21_20, -h_21_18, h_20_18);
+    h_20_17 = mul_add(l_21_20, -h_21_17, h_20_17);
+    h_20_6 = mul_add(l_21_20, -h_21_6, h_20_6);
+    h_20_5 = mul_add(l_21_20, -h_21_5, h_20_5);
+    h_20_4 = mul_add(l_21_20, -h_21_4, h_20_4);
+    h_20_3 = mul_add(l_21_20, -h_21_3, h_20_3);
+    h_20_2 = mul_add(l_21_20, -h_21_2, h_20_2);
+    h_20_1 = mul_add(l_21_20, -h_21_1, h_20_1);
+    h_20_0 = mul_add(l_21_20, -h_21_0, h_20_0);
+    let l_21_19 = h_21_19 * inv_d_21;
+    h_19_19 = mul_add(l_21_19, -h_21_19, h_19_19);
+    h_19_18 = mul_add(l_21_19, -h_21_18, h_19_18);
+    h_19_17 = mul_add(l_21_19, -h_21_17, h_19_17);
+    h_19_6 = mul_add(l_21_19, -h_21_6, h_19_6);
+    h_19_5 = mul_add(l_21_19, -h_21_5, h_19_5);
+    h_19_4 = mul_add(l_21_19, -h_21_4, h_19_4);
+    h_19_3 = mul_add(l_21_19, -h_21_3, h_19_3);
+    h_19_2 = mul_add(l_21_19, -h_21_2, h_19_2);
+    h_19_1 = mul_add(l_21_19, -h_21_1, h_19_1);
+    h_19_0 = mul_add(l_21_19, -h_21_0, h_19_0);
+    let l_21_18 = h_21_18 * inv_d_21;
+    h_18_18 = mul_add(l_21_18, -h_21_18, h_18_18);
+    h_18_17 = mul_add(l_21_18, -h_21_17, h_18_17);
+    h_18_6 = mul_add(l_21_18, -h_21_6, h_18_6);
+    h_18_5 = mul_add(l_21_18, -h_21_5, h_18_5);
+    h_18_4 = mul_add(l_21_18, -h_21_4, h_18_4);
+    h_18_3 = mul_add(l_21_18, -h_21_3, h_18_3);
+    h_18_2 = mul_add(l_21_18, -h_21_2, h_18_2);
+    h_18_1 = mul_add(l_21_18, -h_21_1, h_18_1);
+    h_18_0 = mul_add(l_21_18, -h_21_0, h_18_0);
+    let l_21_17 = h_21_17 * inv_d_21;
+    h_17_17 = mul_add(l_21_17, -h_21_17, h_17_17);
+    h_17_6 = mul_add(l_21_17, -h_21_6, h_17_6);
+    h_17_5 = mul_add(l_21_17, -h_21_5, h_17_5);
+    h_17_4 = mul_add(l_21_17, -h_21_4, h_17_4);
+    h_17_3 = mul_add(l_21_17, -h_21_3, h_17_3);
+    h_17_2 = mul_add(l_21_17, -h_21_2, h_17_2);
+    h_17_1 = mul_add(l_21_17, -h_21_1, h_17_1);
+    h_17_0 = mul_add(l_21_17, -h_21_0, h_17_0);
+    let l_21_6 = h_21_6 * inv_d_21;
+    h_6_6 = mul_add(l_21_6, -h_21_6, h_6_6);
+    h_6_5 = mul_add(l_21_6, -h_21_5, h_6_5);
+    h_6_4 = mul_add(l_21_6, -h_21_4, h_6_4);
+    h_6_3 = mul_add(l_21_6, -h_21_3, h_6_3);
+    h_6_2 = mul_add(l_21_6, -h_21_2, h_6_2);
+    h_6_1 = mul_add(l_21_6, -h_21_1, h_6_1);
+    h_6_0 = mul_add(l_21_6, -h_21_0, h_6_0);
+    let l_21_5 = h_21_5 * inv_d_21;
+    h_5_5 = mul_add(l_21_5, -h_21_5, h_5_5);
+    h_5_4 = mul_add(l_21_5, -h_21_4, h_5_4);
+    h_5_3 = mul_add(l_21_5, -h_21_3, h_5_3);
+    h_5_2 = mul_add(l_21_5, -h_21_2, h_5_2);
+    h_5_1 = mul_add(l_21_5, -h_21_1, h_5_1);
+    h_5_0 = mul_add(l_21_5, -h_21_0, h_5_0);
+    let l_21_4 = h_21_4 * inv_d_21;
+    h_4_4 = mul_add(l_21_4, -h_21_4, h_4_4);
+    h_4_3 = mul_add(l_21_4, -h_21_3, h_4_3);
+    h_4_2 = mul_add(l_21_4, -h_21_2, h_4_2);
+    h_4_1 = mul_add(l_21_4, -h_21_1, h_4_1);
+    h_4_0 = mul_add(l_21_4, -h_21_0, h_4_0);
+    let l_21_3 = h_21_3 * inv_d_21;
+    h_3_3 = mul_add(l_21_3, -h_21_3, h_3_3);
+    h_3_2 = mul_add(l_21_3, -h_21_2, h_3_2);
+    h_3_1 = mul_add(l_21_3, -h_21_1, h_3_1);
+    h_3_0 = mul_add(l_21_3, -h_21_0, h_3_0);
+    let l_21_2 = h_21_2 * inv_d_21;
+    h_2_2 = mul_add(l_21_2, -h_21_2, h_2_2);
+    h_2_1 = mul_add(l_21_2, -h_21_1, h_2_1);
+    h_2_0 = mul_add(l_21_2, -h_21_0, h_2_0);
+    let l_21_1 = h_21_1 * inv_d_21;
+    h_1_1 = mul_add(l_21_1, -h_21_1, h_1_1);
+    h_1_0 = mul_add(l_21_1, -h_21_0, h_1_0);
+    let l_21_0 = h_21_0 * inv_d_21;
+    h_0_0 = mul_add(l_21_0, -h_21_0, h_0_0);
+    let inv_d_20 = 1.0 / h_20_20;
+    let l_20_19 = h_20_19 * inv_d_20;
+    h_19_19 = mul_add(l_20_19, -h_20_19, h_19_19);
+    h_19_18 = mul_add(l_20_19, -h_20_18, h_19_18);
+    h_19_17 = mul_add(l_20_19, -h_20_17, h_19_17);
+    h_19_6 = mul_add(l_20_19, -h_20_6, h_19_6);
+    h_19_5 = mul_add(l_20_19, -h_20_5, h_19_5);
+    h_19_4 = mul_add(l_20_19, -h_20_4, h_19_4);
+    h_19_3 = mul_add(l_20_19, -h_20_3, h_19_3);
+    h_19_2 = mul_add(l_20_19, -h_20_2, h_19_2);
+    h_19_1 = mul_add(l_20_19, -h_20_1, h_19_1);
+    h_19_0 = mul_add(l_20_19, -h_20_0, h_19_0);
+    let l_20_18 = h_20_18 * inv_d_20;
+    h_18_18 = mul_add(l_20_18, -h_20_18, h_18_18);
+    h_18_17 = mul_add(l_20_18, -h_20_17, h_18_17);
+    h_18_6 = mul_add(l_20_18, -h_20_6, h_18_6);
+    h_18_5 = mul_add(l_20_18, -h_20_5, h_18_5);
+    h_18_4 = mul_add(l_20_18, -h_20_4, h_18_4);
+    h_18_3 = mul_add(l_20_18, -h_20_3, h_18_3);
+    h_18_2 = mul_add(l_20_18, -h_20_2, h_18_2);
+    h_18_1 = mul_add(l_20_18, -h_20_1, h_18_1);
+    h_18_0 = mul_add(l_20_18, -h_20_0, h_18_0);
+    let l_20_17 = h_20_17 * inv_d_20;
+    h_17_17 = mul_add(l_20_17, -h_20_17, h_17_17);
+    h_17_6 = mul_add(l_20_17, -h_20_6, h_17_6);
+    h_17_5 = mul_add(l_20_17, -h_20_5, h_17_5);
+    h_17_4 = mul_add(l_20_17, -h_20_4, h_17_4);
+    h_17_3 = mul_add(l_20_17, -h_20_3, h_17_3);
+    h_17_2 = mul_add(l_20_17, -h_20_2, h_17_2);
+    h_17_1 = mul_add(l_20_17, -h_20_1, h_17_1);
+    h_17_0 = mul_add(l_20_17, -h_20_0, h_17_0);
+    let l_20_6 = h_20_6 * inv_d_20;
+    h_6_6 = mul_add(l_20_6, -h_20_6, h_6_6);
+    h_6_5 = mul_add(l_20_6, -h_20_5, h_6_5);
+    h_6_4 = mul_add(l_20_6, -h_20_4, h_6_4);
+    h_6_3 = mul_add(l_20_6, -h_20_3, h_6_3);
+    h_6_2 = mul_add(l_20_6, -h_20_2, h_6_2);
+    h_6_1 = mul_add(l_20_6, -h_20_1, h_6_1);
+    h_6_0 = mul_add(l_20_6, -h_20_0, h_6_0);
+    let l_20_5 = h_20_5 * inv_d_20;
+    h_5_5 = mul_add(l_20_5, -h_20_5, h_5_5);
+    h_5_4 = mul_add(l_20_5, -h_20_4, h_5_4);
+    h_5_3 = mul_add(l_20_5, -h_20_3, h_5_3);
+    h_5_2 = mul_add(l_20_5, -h_20_2, h_5_2);
+    h_5_1 = mul_add(l_20_5, -h_20_1, h_5_1);
+    h_5_0 = mul_add(l_20_5, -h_20_0, h_5_0);
+    let l_20_4 = h_20_4 * inv_d_20;
+    h_4_4 = mul_add(l_20_4, -h_20_4, h_4_4);
+    h_4_3 = mul_add(l_20_4, -h_20_3, h_4_3);
+    h_4_2 = mul_add(l_20_4, -h_20_2, h_4_2);
+    h_4_1 = mul_add(l_20_4, -h_20_1, h_4_1);
+    h_4_0 = mul_add(l_20_4, -h_20_0, h_4_0);
+    let l_20_3 = h_20_3 * inv_d_20;
+    h_3_3 = mul_add(l_20_3, -h_20_3, h_3_3);
+    h_3_2 = mul_add(l_20_3, -h_20_2, h_3_2);
+    h_3_1 = mul_add(l_20_3, -h_20_1, h_3_1);
+    h_3_0 = mul_add(l_20_3, -h_20_0, h_3_0);
+    let l_20_2 = h_20_2 * inv_d_20;
+    h_2_2 = mul_add(l_20_2, -h_20_2, h_2_2);
+    h_2_1 = mul_add(l_20_2, -h_20_1, h_2_1);
+    h_2_0 = mul_add(l_20_2, -h_20_0, h_2_0);
+    let l_20_1 = h_20_1 * inv_d_20;
+    h_1_1 = mul_add(l_20_1, -h_20_1, h_1_1);
+    h_1_0 = mul_add(l_20_1, -h_20_0, h_1_0);
+    let l_20_0 = h_20_0 * inv_d_20;
+    h_0_0 = mul_add(l_20_0, -h_20_0, h_0_0);
+    let inv_d_19 = 1.0 / h_19_19;
+    let l_19_18 = h_19_18 * inv_d_19;
+    h_18_18 = mul_add(l_19_18, -h_19_18, h_18_18);
+    h_18_17 = mul_add(l_19_18, -h_19_17, h_18_17);
+    h_18_6 = mul_add(l_19_18, -h_19_6, h_18_6);
+    h_18_5 = mul_add(l_19_18, -h_19_5, h_18_5);
+    h_18_4 = mul_add(l_19_18, -h_19_4, h_18_4);
+    h_18_3 = mul_add(l_19_18, -h_19_3, h_18_3);
+    h_18_2 = mul_add(l_19_18, -h_19_2, h_18_2);
+    h_18_1 = mul_add(l_19_18, -h_19_1, h_18_1);
+    h_18_0 = mul_add(l_19_18, -h_19_0, h_18_0);
+    let l_19_17 = h_19_17 * inv_d_19;
+    h_17_17 = mul_add(l_19_17, -h_19_17, h_17_17);
+    h_17_6 = mul_add(l_19_17, -h_19_6, h_17_6);
+    h_17_5 = mul_add(l_19_17, -h_19_5, h_17_5);
+    h_17_4 = mul_add(l_19_17, -h_19_4, h_17_4);
+    h_17_3 = mul_add(l_19_17, -h_19_3, h_17_3);
+    h_17_2 = mul_add(l_19_17, -h_19_2, h_17_2);
+    h_17_1 = mul_add(l_19_17, -h_19_1, h_17_1);
+    h_17_0 = mul_add(l_19_17, -h_19_0, h_17_0);
+    let l_19_6 = h_19_6 * inv_d_19;
+    h_6_6 = mul_add(l_19_6, -h_19_6, h_6_6);
+    h_6_5 = mul_add(l_19_6, -h_19_5, h_6_5);
+    h_6_4 = mul_add(l_19_6, -h_19_4, h_6_4);
+    h_6_3 = mul_add(l_19_6, -h_19_3, h_6_3);
+    h_6_2 = mul_add(l_19_6, -h_19_2, h_6_2);
+    h_6_1 = mul_add(l_19_6, -h_19_1, h_6_1);
+    h_6_0 = mul_add(l_19_6, -h_19_0, h_6_0);
+    let l_19_5 = h_19_5 * inv_d_19;
+    h_5_5 = mul_add(l_19_5, -h_19_5, h_5_5);
+    h_5_4 = mul_add(l_19_5, -h_19_4, h_5_4);
+    h_5_3 = mul_add(l_19_5, -h_19_3, h_5_3);
+    h_5_2 = mul_add(l_19_5, -h_19_2, h_5_2);
+    h_5_1 = mul_add(l_19_5, -h_19_1, h_5_1);
+    h_5_0 = mul_add(l_19_5, -h_19_0, h_5_0);
+    let l_19_4 = h_19_4 * inv_d_19;
+    h_4_4 = mul_add(l_19_4, -h_19_4, h_4_4);
+    h_4_3 = mul_add(l_19_4, -h_19_3, h_4_3);
+    h_4_2 = mul_add(l_19_4, -h_19_2, h_4_2);
+    h_4_1 = mul_add(l_19_4, -h_19_1, h_4_1);
+    h_4_0 = mul_add(l_19_4, -h_19_0, h_4_0);
+    let l_19_3 = h_19_3 * inv_d_19;
+    h_3_3 = mul_add(l_19_3, -h_19_3, h_3_3);
+    h_3_2 = mul_add(l_19_3, -h_19_2, h_3_2);
+    h_3_1 = mul_add(l_19_3, -h_19_1, h_3_1);
+    h_3_0 = mul_add(l_19_3, -h_19_0, h_3_0);
+    let l_19_2 = h_19_2 * inv_d_19;
+    h_2_2 = mul_add(l_19_2, -h_19_2, h_2_2);
+    h_2_1 = mul_add(l_19_2, -h_19_1, h_2_1);
+    h_2_0 = mul_add(l_19_2, -h_19_0, h_2_0);
+    let l_19_1 = h_19_1 * inv_d_19;
+    h_1_1 = mul_add(l_19_1, -h_19_1, h_1_1);
+    h_1_0 = mul_add(l_19_1, -h_19_0, h_1_0);
+    let l_19_0 = h_19_0 * inv_d_19;
+    h_0_0 = mul_add(l_19_0, -h_19_0, h_0_0);
+    let inv_d_18 = 1.0 / h_18_18;
+    let l_18_17 = h_18_17 * inv_d_18;
+    h_17_17 = mul_add(l_18_17, -h_18_17, h_17_17);
+    h_17_6 = mul_add(l_18_17, -h_18_6, h_17_6);
+    h_17_5 = mul_add(l_18_17, -h_18_5, h_17_5);
+    h_17_4 = mul_add(l_18_17, -h_18_4, h_17_4);
+    h_17_3 = mul_add(l_18_17, -h_18_3, h_17_3);
+    h_17_2 = mul_add(l_18_17, -h_18_2, h_17_2);
+    h_17_1 = mul_add(l_18_17, -h_18_1, h_17_1);
+    h_17_0 = mul_add(l_18_17, -h_18_0, h_17_0);
+    let l_18_6 = h_18_6 * inv_d_18;
+    h_6_6 = mul_add(l_18_6, -h_18_6, h_6_6);
+    h_6_5 = mul_add(l_18_6, -h_18_5, h_6_5);
+    h_6_4 = mul_add(l_18_6, -h_18_4, h_6_4);
+    h_6_3 = mul_add(l_18_6, -h_18_3, h_6_3);
+    h_6_2 = mul_add(l_18_6, -h_18_2, h_6_2);
+    h_6_1 = mul_add(l_18_6, -h_18_1, h_6_1);
+    h_6_0 = mul_add(l_18_6, -h_18_0, h_6_0);
+    let l_18_5 = h_18_5 * inv_d_18;
+    h_5_5 = mul_add(l_18_5, -h_18_5, h_5_5);
+    h_5_4 = mul_add(l_18_5, -h_18_4, h_5_4);
+    h_5_3 = mul_add(l_18_5, -h_18_3, h_5_3);
+    h_5_2 = mul_add(l_18_5, -h_18_2, h_5_2);
+    h_5_1 = mul_add(l_18_5, -h_18_1, h_5_1);
+    h_5_0 = mul_add(l_18_5, -h_18_0, h_5_0);
+    let l_18_4 = h_18_4 * inv_d_18;
+    h_4_4 = mul_add(l_18_4, -h_18_4, h_4_4);
+    h_4_3 = mul_add(l_18_4, -h_18_3, h_4_3);
+    h_4_2 = mul_add(l_18_4, -h_18_2, h_4_2);
+    h_4_1 = mul_add(l_18_4, -h_18_1, h_4_1);
+    h_4_0 = mul_add(l_18_4, -h_18_0, h_4_0);
+    let l_18_3 = h_18_3 * inv_d_18;
+    h_3_3 = mul_add(l_18_3, -h_18_3, h_3_3);
+    h_3_2 = mul_add(l_18_3, -h_18_2, h_3_2);
+    h_3_1 = mul_add(l_18_3, -h_18_1, h_3_1);
+    h_3_0 = mul_add(l_18_3, -h_18_0, h_3_0);
+    let l_18_2 = h_18_2 * inv_d_18;
+    h_2_2 = mul_add(l_18_2, -h_18_2, h_2_2);
+    h_2_1 = mul_add(l_18_2, -h_18_1, h_2_1);
+    h_2_0 = mul_add(l_18_2, -h_18_0, h_2_0);
+    let l_18_1 = h_18_1 * inv_d_18;
+    h_1_1 = mul_add(l_18_1, -h_18_1, h_1_1);
+    h_1_0 = mul_add(l_18_1, -h_18_0, h_1_0);
+    let l_18_0 = h_18_0 * inv_d_18;
+    h_0_0 = mul_add(l_18_0, -h_18_0, h_0_0);
+    let inv_d_17 = 1.0 / h_17_17;
+    let l_17_6 = h_17_6 * inv_d_17;
+    h_6_6 = mul_add(l_17_6, -h_17_6, h_6_6);
+    h_6_5 = mul_add(l_17_6, -h_17_5, h_6_5);
+    h_6_4 = mul_add(l_17_6, -h_17_4, h_6_4);
+    h_6_3 = mul_add(l_17_6, -h_17_3, h_6_3);
+    h_6_2 = mul_add(l_17_6, -h_17_2, h_6_2);
+    h_6_1 = mul_add(l_17_6, -h_17_1, h_6_1);
+    h_6_0 = mul_add(l_17_6, -h_17_0, h_6_0);
+    let l_17_5 = h_17_5 * inv_d_17;
+    h_5_5 = mul_add(l_17_5, -h_17_5, h_5_5);
+    h_5_4 = mul_add(l_17_5, -h_17_4, h_5_4);
+    h_5_3 = mul_add(l_17_5, -h_17_3, h_5_3);
+    h_5_2 = mul_add(l_17_5, -h_17_2, h_5_2);
+    h_5_1 = mul_add(l_17_5, -h_17_1, h_5_1);
+    h_5_0 = mul_add(l_17_5, -h_17_0, h_5_0);
+    let l_17_4 = h_17_4 * inv_d_17;
+    h_4_4 = mul_add(l_17_4, -h_17_4, h_4_4);
+    h_4_3 = mul_add(l_17_4, -h_17_3, h_4_3);
+    h_4_2 = mul_add(l_17_4, -h_17_2, h_4_2);
+    h_4_1 = mul_add(l_17_4, -h_17_1, h_4_1);
+    h_4_0 = mul_add(l_17_4, -h_17_0, h_4_0);
+    let l_17_3 = h_17_3 * inv_d_17;
+    h_3_3 = mul_add(l_17_3, -h_17_3, h_3_3);
+    h_3_2 = mul_add(l_17_3, -h_17_2, h_3_2);
+    h_3_1 = mul_add(l_17_3, -h_17_1, h_3_1);
+    h_3_0 = mul_add(l_17_3, -h_17_0, h_3_0);
+    let l_17_2 = h_17_2 * inv_d_17;
+    h_2_2 = mul_add(l_17_2, -h_17_2, h_2_2);
+    h_2_1 = mul_add(l_17_2, -h_17_1, h_2_1);
+    h_2_0 = mul_add(l_17_2, -h_17_0, h_2_0);
+    let l_17_1 = h_17_1 * inv_d_17;
+    h_1_1 = mul_add(l_17_1, -h_17_1, h_1_1);
+    h_1_0 = mul_add(l_17_1, -h_17_0, h_1_0);
+    let l_17_0 = h_17_0 * inv_d_17;
+    h_0_0 = mul_add(l_17_0, -h_17_0, h_0_0);
+    let inv_d_16 = 1.0 / h_16_16;
+    let l_16_15 = h_16_15 * inv_d_16;
+    h_15_15 = mul_add(l_16_15, -h_16_15, h_15_15);
+    h_15_14 = mul_add(l_16_15, -h_16_14, h_15_14);
+    h_15_13 = mul_add(l_16_15, -h_16_13, h_15_13);
+    h_15_12 = mul_add(l_16_15, -h_16_12, h_15_12);
+    h_15_11 = mul_add(l_16_15, -h_16_11, h_15_11);
+    h_15_10 = mul_add(l_16_15, -h_16_10, h_15_10);
+    h_15_9 = mul_add(l_16_15, -h_16_9, h_15_9);
+    h_15_6 = mul_add(l_16_15, -h_16_6, h_15_6);
+    h_15_5 = mul_add(l_16_15, -h_16_5, h_15_5);
+    h_15_4 = mul_add(l_16_15, -h_16_4, h_15_4);
+    h_15_3 = mul_add(l_16_15, -h_16_3, h_15_3);
+    h_15_2 = mul_add(l_16_15, -h_16_2, h_15_2);
+    h_15_1 = mul_add(l_16_15, -h_16_1, h_15_1);
+    h_15_0 = mul_add(l_16_15, -h_16_0, h_15_0);
+    let l_16_14 = h_16_14 * inv_d_16;
+    h_14_14 = mul_add(l_16_14, -h_16_14, h_14_14);
+    h_14_13 = mul_add(l_16_14, -h_16_13, h_14_13);
+    h_14_12 = mul_add(l_16_14, -h_16_12, h_14_12);
+    h_14_11 = mul_add(l_16_14, -h_16_11, h_14_11);
+    h_14_10 = mul_add(l_16_14, -h_16_10, h_14_10);
+    h_14_9 = mul_add(l_16_14, -h_16_9, h_14_9);
+    h_14_6 = mul_add(l_16_14, -h_16_6, h_14_6);
+    h_14_5 = mul_add(l_16_14, -h_16_5, h_14_5);
+    h_14_4 = mul_add(l_16_14, -h_16_4, h_14_4);
+    h_14_3 = mul_add(l_16_14, -h_16_3, h_14_3);
+    h_14_2 = mul_add(l_16_14, -h_16_2, h_14_2);
+    h_14_1 = mul_add(l_16_14, -h_16_1, h_14_1);
+    h_14_0 = mul_add(l_16_14, -h_16_0, h_14_0);
+    let l_16_13 = h_16_13 * inv_d_16;
+    h_13_13 = mul_add(l_16_13, -h_16_13, h_13_13);
+    h_13_12 = mul_add(l_16_13, -h_16_12, h_13_12);
+    h_13_11 = mul_add(l_16_13, -h_16_11, h_13_11);
+    h_13_10 = mul_add(l_16_13, -h_16_10, h_13_10);
+    h_13_9 = mul_add(l_16_13, -h_16_9, h_13_9);
+    h_13_6 = mul_add(l_16_13, -h_16_6, h_13_6);
+    h_13_5 = mul_add(l_16_13, -h_16_5, h_13_5);
+    h_13_4 = mul_add(l_16_13, -h_16_4, h_13_4);
+    h_13_3 = mul_add(l_16_13, -h_16_3, h_13_3);
+    h_13_2 = mul_add(l_16_13, -h_16_2, h_13_2);
+    h_13_1 = mul_add(l_16_13, -h_16_1, h_13_1);
+    h_13_0 = mul_add(l_16_13, -h_16_0, h_13_0);
+    let l_16_12 = h_16_12 * inv_d_16;
+    h_12_12 = mul_add(l_16_12, -h_16_12, h_12_12);
+    h_12_11 = mul_add(l_16_12, -h_16_11, h_12_11);
+    h_12_10 = mul_add(l_16_12, -h_16_10, h_12_10);
+    h_12_9 = mul_add(l_16_12, -h_16_9, h_12_9);
+    h_12_6 = mul_add(l_16_12, -h_16_6, h_12_6);
+    h_12_5 = mul_add(l_16_12, -h_16_5, h_12_5);
+    h_12_4 = mul_add(l_16_12, -h_16_4, h_12_4);
+    h_12_3 = mul_add(l_16_12, -h_16_3, h_12_3);
+    h_12_2 = mul_add(l_16_12, -h_16_2, h_12_2);
+    h_12_1 = mul_add(l_16_12, -h_16_1, h_12_1);
+    h_12_0 = mul_add(l_16_12, -h_16_0, h_12_0);
+    let l_16_11 = h_16_11 * inv_d_16;
+    h_11_11 = mul_add(l_16_11, -h_16_11, h_11_11);
+    h_11_10 = mul_add(l_16_11, -h_16_10, h_11_10);
+    h_11_9 = mul_add(l_16_11, -h_16_9, h_11_9);
+    h_11_6 = mul_add(l_16_11, -h_16_6, h_11_6);
+    h_11_5 = mul_add(l_16_11, -h_16_5, h_11_5);
+    h_11_4 = mul_add(l_16_11, -h_16_4, h_11_4);
+    h_11_3 = mul_add(l_16_11, -h_16_3, h_11_3);
+    h_11_2 = mul_add(l_16_11, -h_16_2, h_11_2);
+    h_11_1 = mul_add(l_16_11, -h_16_1, h_11_1);
+    h_11_0 = mul_add(l_16_11, -h_16_0, h_11_0);
+    let l_16_10 = h_16_10 * inv_d_16;
+    h_10_10 = mul_add(l_16_10, -h_16_10, h_10_10);
+    h_10_9 = mul_add(l_16_10, -h_16_9, h_10_9);
+    h_10_6 = mul_add(l_16_10, -h_16_6, h_10_6);
+    h_10_5 = mul_add(l_16_10, -h_16_5, h_10_5);
+    h_10_4 = mul_add(l_16_10, -h_16_4, h_10_4);
+    h_10_3 = mul_add(l_16_10, -h_16_3, h_10_3);
+    h_10_2 = mul_add(l_16_10, -h_16_2, h_10_2);
+    h_10_1 = mul_add(l_16_10, -h_16_1, h_10_1);
+    h_10_0 = mul_add(l_16_10, -h_16_0, h_10_0);
+    let l_16_9 = h_16_9 * inv_d_16;
+    h_9_9 = mul_add(l_16_9, -h_16_9, h_9_9);
+    h_9_6 = mul_add(l_16_9, -h_16_6, h_9_6);
+    h_9_5 = mul_add(l_16_9, -h_16_5, h_9_5);
+    h_9_4 = mul_add(l_16_9, -h_16_4, h_9_4);
+    h_9_3 = mul_add(l_16_9, -h_16_3, h_9_3);
+    h_9_2 = mul_add(l_16_9, -h_16_2, h_9_2);
+    h_9_1 = mul_add(l_16_9, -h_16_1, h_9_1);
+    h_9_0 = mul_add(l_16_9, -h_16_0, h_9_0);
+    let l_16_6 = h_16_6 * inv_d_16;
+    h_6_6 = mul_add(l_16_6, -h_16_6, h_6_6);
+    h_6_5 = mul_add(l_16_6, -h_16_5, h_6_5);
+    h_6_4 = mul_add(l_16_6, -h_16_4, h_6_4);
+    h_6_3 = mul_add(l_16_6, -h_16_3, h_6_3);
+    h_6_2 = mul_add(l_16_6, -h_16_2, h_6_2);
+    h_6_1 = mul_add(l_16_6, -h_16_1, h_6_1);
+    h_6_0 = mul_add(l_16_6, -h_16_0, h_6_0);
+    let l_16_5 = h_16_5 * inv_d_16;
+    h_5_5 = mul_add(l_16_5, -h_16_5, h_5_5);
+    h_5_4 = mul_add(l_16_5, -h_16_4, h_5_4);
+    h_5_3 = mul_add(l_16_5, -h_16_3, h_5_3);
+    h_5_2 = mul_add(l_16_5, -h_16_2, h_5_2);
+    h_5_1 = mul_add(l_16_5, -h_16_1, h_5_1);
+    h_5_0 = mul_add(l_16_5, -h_16_0, h_5_0);
+    let l_16_4 = h_16_4 * inv_d_16;
+    h_4_4 = mul_add(l_16_4, -h_16_4, h_4_4);
+    h_4_3 = mul_add(l_16_4, -h_16_3, h_4_3);
+    h_4_2 = mul_add(l_16_4, -h_16_2, h_4_2);
+    h_4_1 = mul_add(l_16_4, -h_16_1, h_4_1);
+    h_4_0 = mul_add(l_16_4, -h_16_0, h_4_0);
+    let l_16_3 = h_16_3 * inv_d_16;
+    h_3_3 = mul_add(l_16_3, -h_16_3, h_3_3);
+    h_3_2 = mul_add(l_16_3, -h_16_2, h_3_2);
+    h_3_1 = mul_add(l_16_3, -h_16_1, h_3_1);
+    h_3_0 = mul_add(l_16_3, -h_16_0, h_3_0);
+    let l_16_2 = h_16_2 * inv_d_16;
+    h_2_2 = mul_add(l_16_2, -h_16_2, h_2_2);
+    h_2_1 = mul_add(l_16_2, -h_16_1, h_2_1);
+    h_2_0 = mul_add(l_16_2, -h_16_0, h_2_0);
+    let l_16_1 = h_16_1 * inv_d_16;
+    h_1_1 = mul_add(l_16_1, -h_16_1, h_1_1);
+    h_1_0 = mul_add(l_16_1, -h_16_0, h_1_0);
+    let l_16_0 = h_16_0 * inv_d_16;
+    h_0_0 = mul_add(l_16_0, -h_16_0, h_0_0);
+    let inv_d_15 = 1.0 / h_15_15;
+    let l_15_14 = h_15_14 * inv_d_15;
+    h_14_14 = mul_add(l_15_14, -h_15_14, h_14_14);
+    h_14_13 = mul_add(l_15_14, -h_15_13, h_14_13);
+    h_14_12 = mul_add(l_15_14, -h_15_12, h_14_12);
+    h_14_11 = mul_add(l_15_14, -h_15_11, h_14_11);
+    h_14_10 = mul_add(l_15_14, -h_15_10, h_14_10);
+    h_14_9 = mul_add(l_15_14, -h_15_9, h_14_9);
+    h_14_6 = mul_add(l_15_14, -h_15_6, h_14_6);
+    h_14_5 = mul_add(l_15_14, -h_15_5, h_14_5);
+    h_14_4 = mul_add(l_15_14, -h_15_4, h_14_4);
+    h_14_3 = mul_add(l_15_14, -h_15_3, h_14_3);
+    h_14_2 = mul_add(l_15_14, -h_15_2, h_14_2);
+    h_14_1 = mul_add(l_15_14, -h_15_1, h_14_1);
+    h_14_0 = mul_add(l_15_14, -h_15_0, h_14_0);
+    let l_15_13 = h_15_13 * inv_d_15;
+    h_13_13 = mul_add(l_15_13, -h_15_13, h_13_13);
+    h_13_12 = mul_add(l_15_13, -h_15_12, h_13_12);
+    h_13_11 = mul_add(l_15_13, -h_15_11, h_13_11);
+    h_13_10 = mul_add(l_15_13, -h_15_10, h_13_10);
+    h_13_9 = mul_add(l_15_13, -h_15_9, h_13_9);
+    h_13_6 = mul_add(l_15_13, -h_15_6, h_13_6);
+    h_13_5 = mul_add(l_15_13, -h_15_5, h_13_5);
+    h_13_4 = mul_add(l_15_13, -h_15_4, h_13_4);
+    h_13_3 = mul_add(l_15_13, -h_15_3, h_13_3);
+    h_13_2 = mul_add(l_15_13, -h_15_2, h_13_2);
+    h_13_1 = mul_add(l_15_13, -h_15_1, h_13_1);
+    h_13_0 = mul_add(l_15_13, -h_15_0, h_13_0);
+    let l_15_12 = h_15_12 * inv_d_15;
+    h_12_12 = mul_add(l_15_12, -h_15_12, h_12_12);
+    h_12_11 = mul_add(l_15_12, -h_15_11, h_12_11);
+    h_12_10 = mul_add(l_15_12, -h_15_10, h_12_10);
+    h_12_9 = mul_add(l_15_12, -h_15_9, h_12_9);
+    h_12_6 = mul_add(l_15_12, -h_15_6, h_12_6);
+    h_12_5 = mul_add(l_15_12, -h_15_5, h_12_5);
+    h_12_4 = mul_add(l_15_12, -h_15_4, h_12_4);
+    h_12_3 = mul_add(l_15_12, -h_15_3, h_12_3);
+    h_12_2 = mul_add(l_15_12, -h_15_2, h_12_2);
+    h_12_1 = mul_add(l_15_12, -h_15_1, h_12_1);
+    h_12_0 = mul_add(l_15_12, -h_15_0, h_12_0);
+    let l_15_11 = h_15_11 * inv_d_15;
+    h_11_11 = mul_add(l_15_11, -h_15_11, h_11_11);
+    h_11_10 = mul_add(l_15_11, -h_15_10, h_11_10);
+    h_11_9 = mul_add(l_15_11, -h_15_9, h_11_9);
+    h_11_6 = mul_add(l_15_11, -h_15_6, h_11_6);
+    h_11_5 = mul_add(l_15_11, -h_15_5, h_11_5);
+    h_11_4 = mul_add(l_15_11, -h_15_4, h_11_4);
+    h_11_3 = mul_add(l_15_11, -h_15_3, h_11_3);
+    h_11_2 = mul_add(l_15_11, -h_15_2, h_11_2);
+    h_11_1 = mul_add(l_15_11, -h_15_1, h_11_1);
+    h_11_0 = mul_add(l_15_11, -h_15_0, h_11_0);
+    let l_15_10 = h_15_10 * inv_d_15;
+    h_10_10 = mul_add(l_15_10, -h_15_10, h_10_10);
+    h_10_9 = mul_add(l_15_10, -h_15_9, h_10_9);
+    h_10_6 = mul_add(l_15_10, -h_15_6, h_10_6);
+    h_10_5 = mul_add(l_15_10, -h_15_5, h_10_5);
+    h_10_4 = mul_add(l_15_10, -h_15_4, h_10_4);
+    h_10_3 = mul_add(l_15_10, -h_15_3, h_10_3);
+    h_10_2 = mul_add(l_15_10, -h_15_2, h_10_2);
+    h_10_1 = mul_add(l_15_10, -h_15_1, h_10_1);
+    h_10_0 = mul_add(l_15_10, -h_15_0, h_10_0);
+    let l_15_9 = h_15_9 * inv_d_15;
+    h_9_9 = mul_add(l_15_9, -h_15_9, h_9_9);
+    h_9_6 = mul_add(l_15_9, -h_15_6, h_9_6);
+    h_9_5 = mul_add(l_15_9, -h_15_5, h_9_5);
+    h_9_4 = mul_add(l_15_9, -h_15_4, h_9_4);
+    h_9_3 = mul_add(l_15_9, -h_15_3, h_9_3);
+    h_9_2 = mul_add(l_15_9, -h_15_2, h_9_2);
+    h_9_1 = mul_add(l_15_9, -h_15_1, h_9_1);
+    h_9_0 = mul_add(l_15_9, -h_15_0, h_9_0);
+    let l_15_6 = h_15_6 * inv_d_15;
+    h_6_6 = mul_add(l_15_6, -h_15_6, h_6_6);
+    h_6_5 = mul_add(l_15_6, -h_15_5, h_6_5);
+    h_6_4 = mul_add(l_15_6, -h_15_4, h_6_4);
+    h_6_3 = mul_add(l_15_6, -h_15_3, h_6_3);
+    h_6_2 = mul_add(l_15_6, -h_15_2, h_6_2);
+    h_6_1 = mul_add(l_15_6, -h_15_1, h_6_1);
+    h_6_0 = mul_add(l_15_6, -h_15_0, h_6_0);
+    let l_15_5 = h_15_5 * inv_d_15;
+    h_5_5 = mul_add(l_15_5, -h_15_5, h_5_5);
+    h_5_4 = mul_add(l_15_5, -h_15_4, h_5_4);
+    h_5_3 = mul_add(l_15_5, -h_15_3, h_5_3);
+    h_5_2 = mul_add(l_15_5, -h_15_2, h_5_2);
+    h_5_1 = mul_add(l_15_5, -h_15_1, h_5_1);
+    h_5_0 = mul_add(l_15_5, -h_15_0, h_5_0);
+    let l_15_4 = h_15_4 * inv_d_15;
+    h_4_4 = mul_add(l_15_4, -h_15_4, h_4_4);
+    h_4_3 = mul_add(l_15_4, -h_15_3, h_4_3);
+    h_4_2 = mul_add(l_15_4, -h_15_2, h_4_2);
+    h_4_1 = mul_add(l_15_4, -h_15_1, h_4_1);
+    h_4_0 = mul_add(l_15_4, -h_15_0, h_4_0);
+    let l_15_3 = h_15_3 * inv_d_15;
+    h_3_3 = mul_add(l_15_3, -h_15_3, h_3_3);
+    h_3_2 = mul_add(l_15_3, -h_15_2, h_3_2);
+    h_3_1 = mul_add(l_15_3, -h_15_1, h_3_1);
+    h_3_0 = mul_add(l_15_3, -h_15_0, h_3_0);
+    let l_15_2 = h_15_2 * inv_d_15;
+    h_2_2 = mul_add(l_15_2, -h_15_2, h_2_2);
+    h_2_1 = mul_add(l_15_2, -h_15_1, h_2_1);
+    h_2_0 = mul_add(l_15_2, -h_15_0, h_2_0);
+    let l_15_1 = h_15_1 * inv_d_15;
+    h_1_1 = mul_add(l_15_1, -h_15_1, h_1_1);
+    h_1_0 = mul_add(l_15_1, -h_15_0, h_1_0);
+    let l_15_0 = h_15_0 * inv_d_15;
+    h_0_0 = mul_add(l_15_0, -h_15_0, h_0_0);
+    let inv_d_14 = 1.0 / h_14_14;
+    let l_14_13 = h_14_13 * inv_d_14;
+    h_13_13 = mul_add(l_14_13, -h_14_13, h_13_13);
+    h_13_12 = mul_add(l_14_13, -h_14_12, h_13_12);
+    h_13_11 = mul_add(l_14_13, -h_14_11, h_13_11);
+    h_13_10 = mul_add(l_14_13, -h_14_10, h_13_10);
+    h_13_9 = mul_add(l_14_13, -h_14_9, h_13_9);
+    h_13_6 = mul_add(l_14_13, -h_14_6, h_13_6);
+    h_13_5 = mul_add(l_14_13, -h_14_5, h_13_5);
+    h_13_4 = mul_add(l_14_13, -h_14_4, h_13_4);
+    h_13_3 = mul_add(l_14_13, -h_14_3, h_13_3);
+    h_13_2 = mul_add(l_14_13, -h_14_2, h_13_2);
+    h_13_1 = mul_add(l_14_13, -h_14_1, h_13_1);
+    h_13_0 = mul_add(l_14_13, -h_14_0, h_13_0);
+    let l_14_12 = h_14_12 * inv_d_14;
+    h_12_12 = mul_add(l_14_12, -h_14_12, h_12_12);
+    h_12_11 = mul_add(l_14_12, -h_14_11, h_12_11);
+    h_12_10 = mul_add(l_14_12, -h_14_10, h_12_10);
+    h_12_9 = mul_add(l_14_12, -h_14_9, h_12_9);
+    h_12_6 = mul_add(l_14_12, -h_14_6, h_12_6);
+    h_12_5 = mul_add(l_14_12, -h_14_5, h_12_5);
+    h_12_4 = mul_add(l_14_12, -h_14_4, h_12_4);
+    h_12_3 = mul_add(l_14_12, -h_14_3, h_12_3);
+    h_12_2 = mul_add(l_14_12, -h_14_2, h_12_2);
+    h_12_1 = mul_add(l_14_12, -h_14_1, h_12_1);
+    h_12_0 = mul_add(l_14_12, -h_14_0, h_12_0);
+    let l_14_11 = h_14_11 * inv_d_14;
+    h_11_11 = mul_add(l_14_11, -h_14_11, h_11_11);
+    h_11_10 = mul_add(l_14_11, -h_14_10, h_11_10);
+    h_11_9 = mul_add(l_14_11, -h_14_9, h_11_9);
+    h_11_6 = mul_add(l_14_11, -h_14_6, h_11_6);
+    h_11_5 = mul_add(l_14_11, -h_14_5, h_11_5);
+    h_11_4 = mul_add(l_14_11, -h_14_4, h_11_4);
+    h_11_3 = mul_add(l_14_11, -h_14_3, h_11_3);
+    h_11_2 = mul_add(l_14_11, -h_14_2, h_11_2);
+    h_11_1 = mul_add(l_14_11, -h_14_1, h_11_1);
+    h_11_0 = mul_add(l_14_11, -h_14_0, h_11_0);
+    let l_14_10 = h_14_10 * inv_d_14;
+    h_10_10 = mul_add(l_14_10, -h_14_10, h_10_10);
+    h_10_9 = mul_add(l_14_10, -h_14_9, h_10_9);
+    h_10_6 = mul_add(l_14_10, -h_14_6, h_10_6);
+    h_10_5 = mul_add(l_14_10, -h_14_5, h_10_5);
+    h_10_4 = mul_add(l_14_10, -h_14_4, h_10_4);
+    h_10_3 = mul_add(l_14_10, -h_14_3, h_10_3);
+    h_10_2 = mul_add(l_14_10, -h_14_2, h_10_2);
+    h_10_1 = mul_add(l_14_10, -h_14_1, h_10_1);
+    h_10_0 = mul_add(l_14_10, -h_14_0, h_10_0);
+    let l_14_9 = h_14_9 * inv_d_14;
+    h_9_9 = mul_add(l_14_9, -h_14_9, h_9_9);
+    h_9_6 = mul_add(l_14_9, -h_14_6, h_9_6);
+    h_9_5 = mul_add(l_14_9, -h_14_5, h_9_5);
+    h_9_4 = mul_add(l_14_9, -h_14_4, h_9_4);
+    h_9_3 = mul_add(l_14_9, -h_14_3, h_9_3);
+    h_9_2 = mul_add(l_14_9, -h_14_2, h_9_2);
+    h_9_1 = mul_add(l_14_9, -h_14_1, h_9_1);
+    h_9_0 = mul_add(l_14_9, -h_14_0, h_9_0);
+    let l_14_6 = h_14_6 * inv_d_14;
+    h_6_6 = mul_add(l_14_6, -h_14_6, h_6_6);
+    h_6_5 = mul_add(l_14_6, -h_14_5, h_6_5);
+    h_6_4 = mul_add(l_14_6, -h_14_4, h_6_4);
+    h_6_3 = mul_add(l_14_6, -h_14_3, h_6_3);
+    h_6_2 = mul_add(l_14_6, -h_14_2, h_6_2);
+    h_6_1 = mul_add(l_14_6, -h_14_1, h_6_1);
+    h_6_0 = mul_add(l_14_6, -h_14_0, h_6_0);
+    let l_14_5 = h_14_5 * inv_d_14;
+    h_5_5 = mul_add(l_14_5, -h_14_5, h_5_5);
+    h_5_4 = mul_add(l_14_5, -h_14_4, h_5_4);
+    h_5_3 = mul_add(l_14_5, -h_14_3, h_5_3);
+    h_5_2 = mul_add(l_14_5, -h_14_2, h_5_2);
+    h_5_1 = mul_add(l_14_5, -h_14_1, h_5_1);
+    h_5_0 = mul_add(l_14_5, -h_14_0, h_5_0);
+    let l_14_4 = h_14_4 * inv_d_14;
+    h_4_4 = mul_add(l_14_4, -h_14_4, h_4_4);
+    h_4_3 = mul_add(l_14_4, -h_14_3, h_4_3);
+    h_4_2 = mul_add(l_14_4, -h_14_2, h_4_2);
+    h_4_1 = mul_add(l_14_4, -h_14_1, h_4_1);
+    h_4_0 = mul_add(l_14_4, -h_14_0, h_4_0);
+    let l_14_3 = h_14_3 * inv_d_14;
+    h_3_3 = mul_add(l_14_3, -h_14_3, h_3_3);
+    h_3_2 = mul_add(l_14_3, -h_14_2, h_3_2);
+    h_3_1 = mul_add(l_14_3, -h_14_1, h_3_1);
+    h_3_0 = mul_add(l_14_3, -h_14_0, h_3_0);
+    let l_14_2 = h_14_2 * inv_d_14;
+    h_2_2 = mul_add(l_14_2, -h_14_2, h_2_2);
+    h_2_1 = mul_add(l_14_2, -h_14_1, h_2_1);
+    h_2_0 = mul_add(l_14_2, -h_14_0, h_2_0);
+    let l_14_1 = h_14_1 * inv_d_14;
+    h_1_1 = mul_add(l_14_1, -h_14_1, h_1_1);
+    h_1_0 = mul_add(l_14_1, -h_14_0, h_1_0);
+    let l_14_0 = h_14_0 * inv_d_14;
+    h_0_0 = mul_add(l_14_0, -h_14_0, h_0_0);
+    let inv_d_13 = 1.0 / h_13_13;
+    let l_13_12 = h_13_12 * inv_d_13;
+    h_12_12 = mul_add(l_13_12, -h_13_12, h_12_12);
+    h_12_11 = mul_add(l_13_12, -h_13_11, h_12_11);
+    h_12_10 = mul_add(l_13_12, -h_13_10, h_12_10);
+    h_12_9 = mul_add(l_13_12, -h_13_9, h_12_9);
+    h_12_6 = mul_add(l_13_12, -h_13_6, h_12_6);
+    h_12_5 = mul_add(l_13_12, -h_13_5, h_12_5);
+    h_12_4 = mul_add(l_13_12, -h_13_4, h_12_4);
+    h_12_3 = mul_add(l_13_12, -h_13_3, h_12_3);
+    h_12_2 = mul_add(l_13_12, -h_13_2, h_12_2);
+    h_12_1 = mul_add(l_13_12, -h_13_1, h_12_1);
+    h_12_0 = mul_add(l_13_12, -h_13_0, h_12_0);
+    let l_13_11 = h_13_11 * inv_d_13;
+    h_11_11 = mul_add(l_13_11, -h_13_11, h_11_11);
+    h_11_10 = mul_add(l_13_11, -h_13_10, h_11_10);
+    h_11_9 = mul_add(l_13_11, -h_13_9, h_11_9);
+    h_11_6 = mul_add(l_13_11, -h_13_6, h_11_6);
+    h_11_5 = mul_add(l_13_11, -h_13_5, h_11_5);
+    h_11_4 = mul_add(l_13_11, -h_13_4, h_11_4);
+    h_11_3 = mul_add(l_13_11, -h_13_3, h_11_3);
+    h_11_2 = mul_add(l_13_11, -h_13_2, h_11_2);
+    h_11_1 = mul_add(l_13_11, -h_13_1, h_11_1);
+    h_11_0 = mul_add(l_13_11, -h_13_0, h_11_0);
+    let l_13_10 = h_13_10 * inv_d_13;
+    h_10_10 = mul_add(l_13_10, -h_13_10, h_10_10);
+    h_10_9 = mul_add(l_13_10, -h_13_9, h_10_9);
+    h_10_6 = mul_add(l_13_10, -h_13_6, h_10_6);
+    h_10_5 = mul_add(l_13_10, -h_13_5, h_10_5);
+    h_10_4 = mul_add(l_13_10, -h_13_4, h_10_4);
+    h_10_3 = mul_add(l_13_10, -h_13_3, h_10_3);
+    h_10_2 = mul_add(l_13_10, -h_13_2, h_10_2);
+    h_10_1 = mul_add(l_13_10, -h_13_1, h_10_1);
+    h_10_0 = mul_add(l_13_10, -h_13_0, h_10_0);
+    let l_13_9 = h_13_9 * inv_d_13;
+    h_9_9 = mul_add(l_13_9, -h_13_9, h_9_9);
+    h_9_6 = mul_add(l_13_9, -h_13_6, h_9_6);
+    h_9_5 = mul_add(l_13_9, -h_13_5, h_9_5);
+    h_9_4 = mul_add(l_13_9, -h_13_4, h_9_4);
+    h_9_3 = mul_add(l_13_9, -h_13_3, h_9_3);
+    h_9_2 = mul_add(l_13_9, -h_13_2, h_9_2);
+    h_9_1 = mul_add(l_13_9, -h_13_1, h_9_1);
+    h_9_0 = mul_add(l_13_9, -h_13_0, h_9_0);
+    let l_13_6 = h_13_6 * inv_d_13;
+    h_6_6 = mul_add(l_13_6, -h_13_6, h_6_6);
+    h_6_5 = mul_add(l_13_6, -h_13_5, h_6_5);
+    h_6_4 = mul_add(l_13_6, -h_13_4, h_6_4);
+    h_6_3 = mul_add(l_13_6, -h_13_3, h_6_3);
+    h_6_2 = mul_add(l_13_6, -h_13_2, h_6_2);
+    h_6_1 = mul_add(l_13_6, -h_13_1, h_6_1);
+    h_6_0 = mul_add(l_13_6, -h_13_0, h_6_0);
+    let l_13_5 = h_13_5 * inv_d_13;
+    h_5_5 = mul_add(l_13_5, -h_13_5, h_5_5);
+    h_5_4 = mul_add(l_13_5, -h_13_4, h_5_4);
+    h_5_3 = mul_add(l_13_5, -h_13_3, h_5_3);
+    h_5_2 = mul_add(l_13_5, -h_13_2, h_5_2);
+    h_5_1 = mul_add(l_13_5, -h_13_1, h_5_1);
+    h_5_0 = mul_add(l_13_5, -h_13_0, h_5_0);
+    let l_13_4 = h_13_4 * inv_d_13;
+    h_4_4 = mul_add(l_13_4, -h_13_4, h_4_4);
+    h_4_3 = mul_add(l_13_4, -h_13_3, h_4_3);
+    h_4_2 = mul_add(l_13_4, -h_13_2, h_4_2);
+    h_4_1 = mul_add(l_13_4, -h_13_1, h_4_1);
+    h_4_0 = mul_add(l_13_4, -h_13_0, h_4_0);
+    let l_13_3 = h_13_3 * inv_d_13;
+    h_3_3 = mul_add(l_13_3, -h_13_3, h_3_3);
+    h_3_2 = mul_add(l_13_3, -h_13_2, h_3_2);
+    h_3_1 = mul_add(l_13_3, -h_13_1, h_3_1);
+    h_3_0 = mul_add(l_13_3, -h_13_0, h_3_0);
+    let l_13_2 = h_13_2 * inv_d_13;
+    h_2_2 = mul_add(l_13_2, -h_13_2, h_2_2);
+    h_2_1 = mul_add(l_13_2, -h_13_1, h_2_1);
+    h_2_0 = mul_add(l_13_2, -h_13_0, h_2_0);
+    let l_13_1 = h_13_1 * inv_d_13;
+    h_1_1 = mul_add(l_13_1, -h_13_1, h_1_1);
+    h_1_0 = mul_add(l_13_1, -h_13_0, h_1_0);
+    let l_13_0 = h_13_0 * inv_d_13;
+    h_0_0 = mul_add(l_13_0, -h_13_0, h_0_0);
+    let inv_d_12 = 1.0 / h_12_12;
+    let l_12_11 = h_12_11 * inv_d_12;
+    h_11_11 = mul_add(l_12_11, -h_12_11, h_11_11);
+    h_11_10 = mul_add(l_12_11, -h_12_10, h_11_10);
+    h_11_9 = mul_add(l_12_11, -h_12_9, h_11_9);
+    h_11_6 = mul_add(l_12_11, -h_12_6, h_11_6);
+    h_11_5 = mul_add(l_12_11, -h_12_5, h_11_5);
+    h_11_4 = mul_add(l_12_11, -h_12_4, h_11_4);
+    h_11_3 = mul_add(l_12_11, -h_12_3, h_11_3);
+    h_11_2 = mul_add(l_12_11, -h_12_2, h_11_2);
+    h_11_1 = mul_add(l_12_11, -h_12_1, h_11_1);
+    h_11_0 = mul_add(l_12_11, -h_12_0, h_11_0);
+    let l_12_10 = h_12_10 * inv_d_12;
+    h_10_10 = mul_add(l_12_10, -h_12_10, h_10_10);
+    h_10_9 = mul_add(l_12_10, -h_12_9, h_10_9);
+    h_10_6 = mul_add(l_12_10, -h_12_6, h_10_6);
+    h_10_5 = mul_add(l_12_10, -h_12_5, h_10_5);
+    h_10_4 = mul_add(l_12_10, -h_12_4, h_10_4);
+    h_10_3 = mul_add(l_12_10, -h_12_3, h_10_3);
+    h_10_2 = mul_add(l_12_10, -h_12_2, h_10_2);
+    h_10_1 = mul_add(l_12_10, -h_12_1, h_10_1);
+    h_10_0 = mul_add(l_12_10, -h_12_0, h_10_0);
+    let l_12_9 = h_12_9 * inv_d_12;
+    h_9_9 = mul_add(l_12_9, -h_12_9, h_9_9);
+    h_9_6 = mul_add(l_12_9, -h_12_6, h_9_6);
+    h_9_5 = mul_add(l_12_9, -h_12_5, h_9_5);
+    h_9_4 = mul_add(l_12_9, -h_12_4, h_9_4);
+    h_9_3 = mul_add(l_12_9, -h_12_3, h_9_3);
+    h_9_2 = mul_add(l_12_9, -h_12_2, h_9_2);
+    h_9_1 = mul_add(l_12_9, -h_12_1, h_9_1);
+    h_9_0 = mul_add(l_12_9, -h_12_0, h_9_0);
+    let l_12_6 = h_12_6 * inv_d_12;
+    h_6_6 = mul_add(l_12_6, -h_12_6, h_6_6);
+    h_6_5 = mul_add(l_12_6, -h_12_5, h_6_5);
+    h_6_4 = mul_add(l_12_6, -h_12_4, h_6_4);
+    h_6_3 = mul_add(l_12_6, -h_12_3, h_6_3);
+    h_6_2 = mul_add(l_12_6, -h_12_2, h_6_2);
+    h_6_1 = mul_add(l_12_6, -h_12_1, h_6_1);
+    h_6_0 = mul_add(l_12_6, -h_12_0, h_6_0);
+    let l_12_5 = h_12_5 * inv_d_12;
+    h_5_5 = mul_add(l_12_5, -h_12_5, h_5_5);
+    h_5_4 = mul_add(l_12_5, -h_12_4, h_5_4);
+    h_5_3 = mul_add(l_12_5, -h_12_3, h_5_3);
+    h_5_2 = mul_add(l_12_5, -h_12_2, h_5_2);
+    h_5_1 = mul_add(l_12_5, -h_12_1, h_5_1);
+    h_5_0 = mul_add(l_12_5, -h_12_0, h_5_0);
+    let l_12_4 = h_12_4 * inv_d_12;
+    h_4_4 = mul_add(l_12_4, -h_12_4, h_4_4);
+    h_4_3 = mul_add(l_12_4, -h_12_3, h_4_3);
+    h_4_2 = mul_add(l_12_4, -h_12_2, h_4_2);
+    h_4_1 = mul_add(l_12_4, -h_12_1, h_4_1);
+    h_4_0 = mul_add(l_12_4, -h_12_0, h_4_0);
+    let l_12_3 = h_12_3 * inv_d_12;
+    h_3_3 = mul_add(l_12_3, -h_12_3, h_3_3);
+    h_3_2 = mul_add(l_12_3, -h_12_2, h_3_2);
+    h_3_1 = mul_add(l_12_3, -h_12_1, h_3_1);
+    h_3_0 = mul_add(l_12_3, -h_12_0, h_3_0);
+    let l_12_2 = h_12_2 * inv_d_12;
+    h_2_2 = mul_add(l_12_2, -h_12_2, h_2_2);
+    h_2_1 = mul_add(l_12_2, -h_12_1, h_2_1);
+    h_2_0 = mul_add(l_12_2, -h_12_0, h_2_0);
+    let l_12_1 = h_12_1 * inv_d_12;
+    h_1_1 = mul_add(l_12_1, -h_12_1, h_1_1);
+    h_1_0 = mul_add(l_12_1, -h_12_0, h_1_0);
+    let l_12_0 = h_12_0 * inv_d_12;
+    h_0_0 = mul_add(l_12_0, -h_12_0, h_0_0);
+    let inv_d_11 = 1.0 / h_11_11;
+    let l_11_10 = h_11_10 * inv_d_11;
+    h_10_10 = mul_add(l_11_10, -h_11_10, h_10_10);
+    h_10_9 = mul_add(l_11_10, -h_11_9, h_10_9);
+    h_10_6 = mul_add(l_11_10, -h_11_6, h_10_6);
+    h_10_5 = mul_add(l_11_10, -h_11_5, h_10_5);
+    h_10_4 = mul_add(l_11_10, -h_11_4, h_10_4);
+    h_10_3 = mul_add(l_11_10, -h_11_3, h_10_3);
+    h_10_2 = mul_add(l_11_10, -h_11_2, h_10_2);
+    h_10_1 = mul_add(l_11_10, -h_11_1, h_10_1);
+    h_10_0 = mul_add(l_11_10, -h_11_0, h_10_0);
+    let l_11_9 = h_11_9 * inv_d_11;
+    h_9_9 = mul_add(l_11_9, -h_11_9, h_9_9);
+    h_9_6 = mul_add(l_11_9, -h_11_6, h_9_6);
+    h_9_5 = mul_add(l_11_9, -h_11_5, h_9_5);
+    h_9_4 = mul_add(l_11_9, -h_11_4, h_9_4);
+    h_9_3 = mul_add(l_11_9, -h_11_3, h_9_3);
+    h_9_2 = mul_add(l_11_9, -h_11_2, h_9_2);
+    h_9_1 = mul_add(l_11_9, -h_11_1, h_9_1);
+    h_9_0 = mul_add(l_11_9, -h_11_0, h_9_0);
+    let l_11_6 = h_11_6 * inv_d_11;
+    h_6_6 = mul_add(l_11_6, -h_11_6, h_6_6);
+    h_6_5 = mul_add(l_11_6, -h_11_5, h_6_5);
+    h_6_4 = mul_add(l_11_6, -h_11_4, h_6_4);
+    h_6_3 = mul_add(l_11_6, -h_11_3, h_6_3);
+    h_6_2 = mul_add(l_11_6, -h_11_2, h_6_2);
+    h_6_1 = mul_add(l_11_6, -h_11_1, h_6_1);
+    h_6_0 = mul_add(l_11_6, -h_11_0, h_6_0);
+    let l_11_5 = h_11_5 * inv_d_11;
+    h_5_5 = mul_add(l_11_5, -h_11_5, h_5_5);
+    h_5_4 = mul_add(l_11_5, -h_11_4, h_5_4);
+    h_5_3 = mul_add(l_11_5, -h_11_3, h_5_3);
+    h_5_2 = mul_add(l_11_5, -h_11_2, h_5_2);
+    h_5_1 = mul_add(l_11_5, -h_11_1, h_5_1);
+    h_5_0 = mul_add(l_11_5, -h_11_0, h_5_0);
+    let l_11_4 = h_11_4 * inv_d_11;
+    h_4_4 = mul_add(l_11_4, -h_11_4, h_4_4);
+    h_4_3 = mul_add(l_11_4, -h_11_3, h_4_3);
+    h_4_2 = mul_add(l_11_4, -h_11_2, h_4_2);
+    h_4_1 = mul_add(l_11_4, -h_11_1, h_4_1);
+    h_4_0 = mul_add(l_11_4, -h_11_0, h_4_0);
+    let l_11_3 = h_11_3 * inv_d_11;
+    h_3_3 = mul_add(l_11_3, -h_11_3, h_3_3);
+    h_3_2 = mul_add(l_11_3, -h_11_2, h_3_2);
+    h_3_1 = mul_add(l_11_3, -h_11_1, h_3_1);
+    h_3_0 = mul_add(l_11_3, -h_11_0, h_3_0);
+    let l_11_2 = h_11_2 * inv_d_11;
+    h_2_2 = mul_add(l_11_2, -h_11_2, h_2_2);
+    h_2_1 = mul_add(l_11_2, -h_11_1, h_2_1);
+    h_2_0 = mul_add(l_11_2, -h_11_0, h_2_0);
+    let l_11_1 = h_11_1 * inv_d_11;
+    h_1_1 = mul_add(l_11_1, -h_11_1, h_1_1);
+    h_1_0 = mul_add(l_11_1, -h_11_0, h_1_0);
+    let l_11_0 = h_11_0 * inv_d_11;
+    h_0_0 = mul_add(l_11_0, -h_11_0, h_0_0);
+    let inv_d_10 = 1.0 / h_10_10;
+    let l_10_9 = h_10_9 * inv_d_10;
+    h_9_9 = mul_add(l_10_9, -h_10_9, h_9_9);
+    h_9_6 = mul_add(l_10_9, -h_10_6, h_9_6);
+    h_9_5 = mul_add(l_10_9, -h_10_5, h_9_5);
+    h_9_4 = mul_add(l_10_9, -h_10_4, h_9_4);
+    h_9_3 = mul_add(l_10_9, -h_10_3, h_9_3);
+    h_9_2 = mul_add(l_10_9, -h_10_2, h_9_2);
+    h_9_1 = mul_add(l_10_9, -h_10_1, h_9_1);
+    h_9_0 = mul_add(l_10_9, -h_10_0, h_9_0);
+    let l_10_6 = h_10_6 * inv_d_10;
+    h_6_6 = mul_add(l_10_6, -h_10_6, h_6_6);
+    h_6_5 = mul_add(l_10_6, -h_10_5, h_6_5);
+    h_6_4 = mul_add(l_10_6, -h_10_4, h_6_4);
+    h_6_3 = mul_add(l_10_6, -h_10_3, h_6_3);
+    h_6_2 = mul_add(l_10_6, -h_10_2, h_6_2);
+    h_6_1 = mul_add(l_10_6, -h_10_1, h_6_1);
+    h_6_0 = mul_add(l_10_6, -h_10_0, h_6_0);
+    let l_10_5 = h_10_5 * inv_d_10;
+    h_5_5 = mul_add(l_10_5, -h_10_5, h_5_5);
+    h_5_4 = mul_add(l_10_5, -h_10_4, h_5_4);
+    h_5_3 = mul_add(l_10_5, -h_10_3, h_5_3);
+    h_5_2 = mul_add(l_10_5, -h_10_2, h_5_2);
+    h_5_1 = mul_add(l_10_5, -h_10_1, h_5_1);
+    h_5_0 = mul_add(l_10_5, -h_10_0, h_5_0);
+    let l_10_4 = h_10_4 * inv_d_10;
+    h_4_4 = mul_add(l_10_4, -h_10_4, h_4_4);
+    h_4_3 = mul_add(l_10_4, -h_10_3, h_4_3);
+    h_4_2 = mul_add(l_10_4, -h_10_2, h_4_2);
+    h_4_1 = mul_add(l_10_4, -h_10_1, h_4_1);
+    h_4_0 = mul_add(l_10_4, -h_10_0, h_4_0);
+    let l_10_3 = h_10_3 * inv_d_10;
+    h_3_3 = mul_add(l_10_3, -h_10_3, h_3_3);
+    h_3_2 = mul_add(l_10_3, -h_10_2, h_3_2);
+    h_3_1 = mul_add(l_10_3, -h_10_1, h_3_1);
+    h_3_0 = mul_add(l_10_3, -h_10_0, h_3_0);
+    let l_10_2 = h_10_2 * inv_d_10;
+    h_2_2 = mul_add(l_10_2, -h_10_2, h_2_2);
+    h_2_1 = mul_add(l_10_2, -h_10_1, h_2_1);
+    h_2_0 = mul_add(l_10_2, -h_10_0, h_2_0);
+    let l_10_1 = h_10_1 * inv_d_10;
+    h_1_1 = mul_add(l_10_1, -h_10_1, h_1_1);
+    h_1_0 = mul_add(l_10_1, -h_10_0, h_1_0);
+    let l_10_0 = h_10_0 * inv_d_10;
+    h_0_0 = mul_add(l_10_0, -h_10_0, h_0_0);
+    let inv_d_9 = 1.0 / h_9_9;
+    let l_9_6 = h_9_6 * inv_d_9;
+    h_6_6 = mul_add(l_9_6, -h_9_6, h_6_6);
+    h_6_5 = mul_add(l_9_6, -h_9_5, h_6_5);
+    h_6_4 = mul_add(l_9_6, -h_9_4, h_6_4);
+    h_6_3 = mul_add(l_9_6, -h_9_3, h_6_3);
+    h_6_2 = mul_add(l_9_6, -h_9_2, h_6_2);
+    h_6_1 = mul_add(l_9_6, -h_9_1, h_6_1);
+    h_6_0 = mul_add(l_9_6, -h_9_0, h_6_0);
+    let l_9_5 = h_9_5 * inv_d_9;
+    h_5_5 = mul_add(l_9_5, -h_9_5, h_5_5);
+    h_5_4 = mul_add(l_9_5, -h_9_4, h_5_4);
+    h_5_3 = mul_add(l_9_5, -h_9_3, h_5_3);
+    h_5_2 = mul_add(l_9_5, -h_9_2, h_5_2);
+    h_5_1 = mul_add(l_9_5, -h_9_1, h_5_1);
+    h_5_0 = mul_add(l_9_5, -h_9_0, h_5_0);
+    let l_9_4 = h_9_4 * inv_d_9;
+    h_4_4 = mul_add(l_9_4, -h_9_4, h_4_4);
+    h_4_3 = mul_add(l_9_4, -h_9_3, h_4_3);
+    h_4_2 = mul_add(l_9_4, -h_9_2, h_4_2);
+    h_4_1 = mul_add(l_9_4, -h_9_1, h_4_1);
+    h_4_0 = mul_add(l_9_4, -h_9_0, h_4_0);
+    let l_9_3 = h_9_3 * inv_d_9;
+    h_3_3 = mul_add(l_9_3, -h_9_3, h_3_3);
+    h_3_2 = mul_add(l_9_3, -h_9_2, h_3_2);
+    h_3_1 = mul_add(l_9_3, -h_9_1, h_3_1);
+    h_3_0 = mul_add(l_9_3, -h_9_0, h_3_0);
+    let l_9_2 = h_9_2 * inv_d_9;
+    h_2_2 = mul_add(l_9_2, -h_9_2, h_2_2);
+    h_2_1 = mul_add(l_9_2, -h_9_1, h_2_1);
+    h_2_0 = mul_add(l_9_2, -h_9_0, h_2_0);
+    let l_9_1 = h_9_1 * inv_d_9;
+    h_1_1 = mul_add(l_9_1, -h_9_1, h_1_1);
+    h_1_0 = mul_add(l_9_1, -h_9_0, h_1_0);
+    let l_9_0 = h_9_0 * inv_d_9;
+    h_0_0 = mul_add(l_9_0, -h_9_0, h_0_0);
+    let inv_d_8 = 1.0 / h_8_8;
+    let l_8_7 = h_8_7 * inv_d_8;
+    h_7_7 = mul_add(l_8_7, -h_8_7, h_7_7);
+    h_7_6 = mul_add(l_8_7, -h_8_6, h_7_6);
+    h_7_5 = mul_add(l_8_7, -h_8_5, h_7_5);
+    h_7_4 = mul_add(l_8_7, -h_8_4, h_7_4);
+    h_7_3 = mul_add(l_8_7, -h_8_3, h_7_3);
+    h_7_2 = mul_add(l_8_7, -h_8_2, h_7_2);
+    h_7_1 = mul_add(l_8_7, -h_8_1, h_7_1);
+    h_7_0 = mul_add(l_8_7, -h_8_0, h_7_0);
+    let l_8_6 = h_8_6 * inv_d_8;
+    h_6_6 = mul_add(l_8_6, -h_8_6, h_6_6);
+    h_6_5 = mul_add(l_8_6, -h_8_5, h_6_5);
+    h_6_4 = mul_add(l_8_6, -h_8_4, h_6_4);
+    h_6_3 = mul_add(l_8_6, -h_8_3, h_6_3);
+    h_6_2 = mul_add(l_8_6, -h_8_2, h_6_2);
+    h_6_1 = mul_add(l_8_6, -h_8_1, h_6_1);
+    h_6_0 = mul_add(l_8_6, -h_8_0, h_6_0);
+    let l_8_5 = h_8_5 * inv_d_8;
+    h_5_5 = mul_add(l_8_5, -h_8_5, h_5_5);
+    h_5_4 = mul_add(l_8_5, -h_8_4, h_5_4);
+    h_5_3 = mul_add(l_8_5, -h_8_3, h_5_3);
+    h_5_2 = mul_add(l_8_5, -h_8_2, h_5_2);
+    h_5_1 = mul_add(l_8_5, -h_8_1, h_5_1);
+    h_5_0 = mul_add(l_8_5, -h_8_0, h_5_0);
+    let l_8_4 = h_8_4 * inv_d_8;
+    h_4_4 = mul_add(l_8_4, -h_8_4, h_4_4);
+    h_4_3 = mul_add(l_8_4, -h_8_3, h_4_3);
+    h_4_2 = mul_add(l_8_4, -h_8_2, h_4_2);
+    h_4_1 = mul_add(l_8_4, -h_8_1, h_4_1);
+    h_4_0 = mul_add(l_8_4, -h_8_0, h_4_0);
+    let l_8_3 = h_8_3 * inv_d_8;
+    h_3_3 = mul_add(l_8_3, -h_8_3, h_3_3);
+    h_3_2 = mul_add(l_8_3, -h_8_2, h_3_2);
+    h_3_1 = mul_add(l_8_3, -h_8_1, h_3_1);
+    h_3_0 = mul_add(l_8_3, -h_8_0, h_3_0);
+    let l_8_2 = h_8_2 * inv_d_8;
+    h_2_2 = mul_add(l_8_2, -h_8_2, h_2_2);
+    h_2_1 = mul_add(l_8_2, -h_8_1, h_2_1);
+    h_2_0 = mul_add(l_8_2, -h_8_0, h_2_0);
+    let l_8_1 = h_8_1 * inv_d_8;
+    h_1_1 = mul_add(l_8_1, -h_8_1, h_1_1);
+    h_1_0 = mul_add(l_8_1, -h_8_0, h_1_0);
+    let l_8_0 = h_8_0 * inv_d_8;
+    h_0_0 = mul_add(l_8_0, -h_8_0, h_0_0);
+    let inv_d_7 = 1.0 / h_7_7;
+    let l_7_6 = h_7_6 * inv_d_7;
+    h_6_6 = mul_add(l_7_6, -h_7_6, h_6_6);
+    h_6_5 = mul_add(l_7_6, -h_7_5, h_6_5);
+    h_6_4 = mul_add(l_7_6, -h_7_4, h_6_4);
+    h_6_3 = mul_add(l_7_6, -h_7_3, h_6_3);
+    h_6_2 = mul_add(l_7_6, -h_7_2, h_6_2);
+    h_6_1 = mul_add(l_7_6, -h_7_1, h_6_1);
+    h_6_0 = mul_add(l_7_6, -h_7_0, h_6_0);
+    let l_7_5 = h_7_5 * inv_d_7;
+    h_5_5 = mul_add(l_7_5, -h_7_5, h_5_5);
+    h_5_4 = mul_add(l_7_5, -h_7_4, h_5_4);
+    h_5_3 = mul_add(l_7_5, -h_7_3, h_5_3);
+    h_5_2 = mul_add(l_7_5, -h_7_2, h_5_2);
+    h_5_1 = mul_add(l_7_5, -h_7_1, h_5_1);
+    h_5_0 = mul_add(l_7_5, -h_7_0, h_5_0);
+    let l_7_4 = h_7_4 * inv_d_7;
+    h_4_4 = mul_add(l_7_4, -h_7_4, h_4_4);
+    h_4_3 = mul_add(l_7_4, -h_7_3, h_4_3);
+    h_4_2 = mul_add(l_7_4, -h_7_2, h_4_2);
+    h_4_1 = mul_add(l_7_4, -h_7_1, h_4_1);
+    h_4_0 = mul_add(l_7_4, -h_7_0, h_4_0);
+    let l_7_3 = h_7_3 * inv_d_7;
+    h_3_3 = mul_add(l_7_3, -h_7_3, h_3_3);
+    h_3_2 = mul_add(l_7_3, -h_7_2, h_3_2);
+    h_3_1 = mul_add(l_7_3, -h_7_1, h_3_1);
+    h_3_0 = mul_add(l_7_3, -h_7_0, h_3_0);
+    let l_7_2 = h_7_2 * inv_d_7;
+    h_2_2 = mul_add(l_7_2, -h_7_2, h_2_2);
+    h_2_1 = mul_add(l_7_2, -h_7_1, h_2_1);
+    h_2_0 = mul_add(l_7_2, -h_7_0, h_2_0);
+    let l_7_1 = h_7_1 * inv_d_7;
+    h_1_1 = mul_add(l_7_1, -h_7_1, h_1_1);
+    h_1_0 = mul_add(l_7_1, -h_7_0, h_1_0);
+    let l_7_0 = h_7_0 * inv_d_7;
+    h_0_0 = mul_add(l_7_0, -h_7_0, h_0_0);
+    let inv_d_6 = 1.0 / h_6_6;
+    let l_6_5 = h_6_5 * inv_d_6;
+    h_5_5 = mul_add(l_6_5, -h_6_5, h_5_5);
+    h_5_4 = mul_add(l_6_5, -h_6_4, h_5_4);
+    h_5_3 = mul_add(l_6_5, -h_6_3, h_5_3);
+    h_5_2 = mul_add(l_6_5, -h_6_2, h_5_2);
+    h_5_1 = mul_add(l_6_5, -h_6_1, h_5_1);
+    h_5_0 = mul_add(l_6_5, -h_6_0, h_5_0);
+    let l_6_4 = h_6_4 * inv_d_6;
+    h_4_4 = mul_add(l_6_4, -h_6_4, h_4_4);
+    h_4_3 = mul_add(l_6_4, -h_6_3, h_4_3);
+    h_4_2 = mul_add(l_6_4, -h_6_2, h_4_2);
+    h_4_1 = mul_add(l_6_4, -h_6_1, h_4_1);
+    h_4_0 = mul_add(l_6_4, -h_6_0, h_4_0);
+    let l_6_3 = h_6_3 * inv_d_6;
+    h_3_3 = mul_add(l_6_3, -h_6_3, h_3_3);
+    h_3_2 = mul_add(l_6_3, -h_6_2, h_3_2);
+    h_3_1 = mul_add(l_6_3, -h_6_1, h_3_1);
+    h_3_0 = mul_add(l_6_3, -h_6_0, h_3_0);
+    let l_6_2 = h_6_2 * inv_d_6;
+    h_2_2 = mul_add(l_6_2, -h_6_2, h_2_2);
+    h_2_1 = mul_add(l_6_2, -h_6_1, h_2_1);
+    h_2_0 = mul_add(l_6_2, -h_6_0, h_2_0);
+    let l_6_1 = h_6_1 * inv_d_6;
+    h_1_1 = mul_add(l_6_1, -h_6_1, h_1_1);
+    h_1_0 = mul_add(l_6_1, -h_6_0, h_1_0);
+    let l_6_0 = h_6_0 * inv_d_6;
+    h_0_0 = mul_add(l_6_0, -h_6_0, h_0_0);
+    let inv_d_5 = 1.0 / h_5_5;
+    let l_5_4 = h_5_4 * inv_d_5;
+    h_4_4 = mul_add(l_5_4, -h_5_4, h_4_4);
+    h_4_3 = mul_add(l_5_4, -h_5_3, h_4_3);
+    h_4_2 = mul_add(l_5_4, -h_5_2, h_4_2);
+    h_4_1 = mul_add(l_5_4, -h_5_1, h_4_1);
+    h_4_0 = mul_add(l_5_4, -h_5_0, h_4_0);
+    let l_5_3 = h_5_3 * inv_d_5;
+    h_3_3 = mul_add(l_5_3, -h_5_3, h_3_3);
+    h_3_2 = mul_add(l_5_3, -h_5_2, h_3_2);
+    h_3_1 = mul_add(l_5_3, -h_5_1, h_3_1);
+    h_3_0 = mul_add(l_5_3, -h_5_0, h_3_0);
+    let l_5_2 = h_5_2 * inv_d_5;
+    h_2_2 = mul_add(l_5_2, -h_5_2, h_2_2);
+    h_2_1 = mul_add(l_5_2, -h_5_1, h_2_1);
+    h_2_0 = mul_add(l_5_2, -h_5_0, h_2_0);
+    let l_5_1 = h_5_1 * inv_d_5;
+    h_1_1 = mul_add(l_5_1, -h_5_1, h_1_1);
+    h_1_0 = mul_add(l_5_1, -h_5_0, h_1_0);
+    let l_5_0 = h_5_0 * inv_d_5;
+    h_0_0 = mul_add(l_5_0, -h_5_0, h_0_0);
+    let inv_d_4 = 1.0 / h_4_4;
+    let l_4_3 = h_4_3 * inv_d_4;
+    h_3_3 = mul_add(l_4_3, -h_4_3, h_3_3);
+    h_3_2 = mul_add(l_4_3, -h_4_2, h_3_2);
+    h_3_1 = mul_add(l_4_3, -h_4_1, h_3_1);
+    h_3_0 = mul_add(l_4_3, -h_4_0, h_3_0);
+    let l_4_2 = h_4_2 * inv_d_4;
+    h_2_2 = mul_add(l_4_2, -h_4_2, h_2_2);
+    h_2_1 = mul_add(l_4_2, -h_4_1, h_2_1);
+    h_2_0 = mul_add(l_4_2, -h_4_0, h_2_0);
+    let l_4_1 = h_4_1 * inv_d_4;
+    h_1_1 = mul_add(l_4_1, -h_4_1, h_1_1);
+    h_1_0 = mul_add(l_4_1, -h_4_0, h_1_0);
+    let l_4_0 = h_4_0 * inv_d_4;
+    h_0_0 = mul_add(l_4_0, -h_4_0, h_0_0);
+    let inv_d_3 = 1.0 / h_3_3;
+    let l_3_2 = h_3_2 * inv_d_3;
+    h_2_2 = mul_add(l_3_2, -h_3_2, h_2_2);
+    h_2_1 = mul_add(l_3_2, -h_3_1, h_2_1);
+    h_2_0 = mul_add(l_3_2, -h_3_0, h_2_0);
+    let l_3_1 = h_3_1 * inv_d_3;
+    h_1_1 = mul_add(l_3_1, -h_3_1, h_1_1);
+    h_1_0 = mul_add(l_3_1, -h_3_0, h_1_0);
+    let l_3_0 = h_3_0 * inv_d_3;
+    h_0_0 = mul_add(l_3_0, -h_3_0, h_0_0);
+    let inv_d_2 = 1.0 / h_2_2;
+    let l_2_1 = h_2_1 * inv_d_2;
+    h_1_1 = mul_add(l_2_1, -h_2_1, h_1_1);
+    h_1_0 = mul_add(l_2_1, -h_2_0, h_1_0);
+    let l_2_0 = h_2_0 * inv_d_2;
+    h_0_0 = mul_add(l_2_0, -h_2_0, h_0_0);
+    let inv_d_1 = 1.0 / h_1_1;
+    let l_1_0 = h_1_0 * inv_d_1;
+    h_0_0 = mul_add(l_1_0, -h_1_0, h_0_0);
+    let inv_d_0 = 1.0 / h_0_0;
+    let mut x_0 = -mul_add(s_yaw, -t2140, c_yaw * t2138) + tau_x;
+    let mut x_1 = -mul_add(c_yaw, t2140, s_yaw * t2138) + tau_y;
+    let mut x_2 = -((-t345 - t343 - t341 - t339) + mul_add(c_roll, t2139, s_roll * t2133))
+        - mul_add(-p.gravity_z, t922, -t344 - t342 - t340 - t338) + tau_z;
+    let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t2135, c_pitch * t2137), s_roll * t2136)
+        + tau_yaw;
+    let mut x_4 = -((mul_add(
+                p.front_left_point_z * t4,
+                t339,
+                mul_add(
+                    p.front_right_point_z * t4,
+                    t341,
+                    mul_add(p.rear_left_point_z * t4, t343, p.rear_right_point_z * t4 * t345),
+                ),
+            )
+                - mul_add(
+                    c_roll * p.rear_left_point_y,
+                    t343,
+                    mul_add(
+                        p.rear_left_point_x * t8,
+                        t343,
+                        mul_add(
+                            c_roll * p.rear_right_point_y,
+                            t345,
+                            p.rear_right_point_x * t8 * t345,
+                        ),
+                    ),
+                )
+                - mul_add(
+                    c_roll * p.front_left_point_y,
+                    t339,
+                    mul_add(
+                        p.front_left_point_x * t8,
+                        t339,
+                        mul_add(
+                            c_roll * p.front_right_point_y,
+                            t341,
+                            p.front_right_point_x * t8 * t341,
+                        ),
+                    ),
+                ))
+            + mul_add(s_pitch, t2137, c_pitch * t2135))
+        - (-mul_add(t924, -t1, p.gravity_z * t914)
+                + mul_add(
+                    s_roll,
+                    -(mul_add(
+                            s_pitch * p.front_left_point_x,
+                            t338,
+                            mul_add(
+                                s_pitch * p.front_right_point_x,
+                                t340,
+                                mul_add(
+                                    s_pitch * p.rear_left_point_x,
+                                    t342,
+                                    s_pitch * p.rear_right_point_x * t344,
+                                ),
+                            ),
+                        )
+                            - mul_add(
+                                c_pitch * p.front_left_point_z,
+                                t338,
+                                mul_add(
+                                    c_pitch * p.front_right_point_z,
+                                    t340,
+                                    mul_add(
+                                        c_pitch * p.rear_left_point_z,
+                                        t342,
+                                        c_pitch * p.rear_right_point_z * t344,
+                                    ),
+                                ),
+                            )),
+                    c_roll * mul_add(
+                        p.front_left_point_y,
+                        -t338,
+                        mul_add(
+                            p.front_right_point_y,
+                            -t340,
+                            mul_add(p.rear_left_point_y, -t342, -p.rear_right_point_y * t344),
+                        ),
+                    ),
+                ))
+        + tau_roll;
+    let mut x_5 = -((mul_add(
+                p.rear_left_point_z * t7,
+                t343,
+                mul_add(
+                    p.rear_left_point_x * t3,
+                    t343,
+                    mul_add(p.rear_right_point_z * t7, t345, p.rear_right_point_x * t3 * t345),
+                ),
+            )
+                + mul_add(
+                    p.front_left_point_z * t7,
+                    t339,
+                    mul_add(
+                        p.front_left_point_x * t3,
+                        t339,
+                        mul_add(
+                            p.front_right_point_z * t7,
+                            t341,
+                            p.front_right_point_x * t3 * t341,
+                        ),
+                    ),
+                ))
+            + t2136)
+        - (-mul_add(t14, -t915, -t15 * t912)
+                + mul_add(
+                    s_pitch,
+                    -mul_add(
+                        c_roll * p.front_left_point_z,
+                        -t338,
+                        mul_add(
+                            c_roll * p.front_right_point_z,
+                            -t340,
+                            mul_add(
+                                c_roll * p.rear_left_point_z,
+                                -t342,
+                                -c_roll * p.rear_right_point_z * t344,
+                            ),
+                        ),
+                    ),
+                    c_pitch * mul_add(
+                        c_roll * p.front_left_point_x,
+                        t338,
+                        mul_add(
+                            c_roll * p.front_right_point_x,
+                            t340,
+                            mul_add(
+                                c_roll * p.rear_left_point_x,
+                                t342,
+                                c_roll * p.rear_right_point_x * t344,
+                            ),
+                        ),
+                    ),
+                ))
+        + tau_pitch;
+    let mut x_6 = mul_add(
+        t15,
+        t894,
+        -mul_add(upper_torso_lift_joint_dot, p.upper_torso_lift_joint_damping, t2134),
+    )
+        + tau_upper_torso_lift_joint;
+    let mut x_7 = -mul_add(upper_head_pan_joint_dot, p.upper_head_pan_joint_damping, t2129)
+        + mul_add(
+            t28,
+            -t881,
+            mul_add(c_upper_head_pan_joint, t1, t14 * s_upper_head_pan_joint) * t880,
+        )
+        + tau_upper_head_pan_joint;
+    let mut x_8 = -mul_add(upper_head_tilt_joint_dot, p.upper_head_tilt_joint_damping, t1811)
+        + mul_add(
+            mul_add(t15, c_upper_head_tilt_joint, t28 * s_upper_head_tilt_joint),
+            -t36,
+            mul_add(t15, -s_upper_head_tilt_joint, t28 * c_upper_head_tilt_joint) * t38,
+        )
+        + tau_upper_head_tilt_joint;
+    let mut x_9 = -mul_add(
+        upper_r_shoulder_pan_joint_dot,
+        p.upper_r_shoulder_pan_joint_damping,
+        t2121,
+    )
+        + mul_add(t39, -t855, t40 * t854) + tau_upper_r_shoulder_pan_joint;
+    let mut x_10 = -mul_add(
+        upper_r_shoulder_lift_joint_dot,
+        p.upper_r_shoulder_lift_joint_damping,
+        t2113,
+    )
+        + mul_add(t46, -t832, t45 * t834) + tau_upper_r_shoulder_lift_joint;
+    let mut x_11 = -mul_add(
+        upper_r_upper_arm_roll_joint_dot,
+        p.upper_r_upper_arm_roll_joint_damping,
+        t2106,
+    )
+        + mul_add(t50, -t813, t51 * t812) + tau_upper_r_upper_arm_roll_joint;
+    let mut x_12 = -mul_add(upper_r_elbow_flex_joint_dot, p.upper_r_elbow_flex_joint_damping, t2101)
+        + mul_add(t58, -t794, t57 * t796) + tau_upper_r_elbow_flex_joint;
+    let mut x_13 = -mul_add(
+        upper_r_forearm_roll_joint_dot,
+        p.upper_r_forearm_roll_joint_damping,
+        t2094,
+    )
+        + mul_add(t62, -t775, t63 * t774) + tau_upper_r_forearm_roll_joint;
+    let mut x_14 = -mul_add(upper_r_wrist_flex_joint_dot, p.upper_r_wrist_flex_joint_damping, t2089)
+        + mul_add(t71, -t757, t70 * t758) + tau_upper_r_wrist_flex_joint;
+    let mut x_15 = -mul_add(upper_r_wrist_roll_joint_dot, p.upper_r_wrist_roll_joint_damping, t2082)
+        + mul_add(
+            t84,
+            -t738,
+            mul_add(t62, -s_upper_r_wrist_roll_joint, t71 * c_upper_r_wrist_roll_joint) * t737,
+        )
+        + tau_upper_r_wrist_roll_joint;
+    let mut x_16 = -((mul_add(
+                upper_r_gripper_l_finger_joint_dot,
+                p.upper_r_gripper_r_finger_joint_damping,
+                mul_add(
+                    upper_r_gripper_l_finger_joint_dot,
+                    p.upper_r_gripper_r_finger_tip_joint_damping,
+                    mul_add(
+                        upper_r_gripper_l_finger_joint_dot,
+                        p.upper_r_gripper_l_parallel_root_joint_damping,
+                        upper_r_gripper_l_finger_joint_dot * p.upper_r_gripper_r_parallel_root_joint_damping,
+                    ),
+                ),
+            )
+                + mul_add(
+                    upper_r_gripper_l_finger_joint_dot,
+                    p.upper_r_gripper_l_finger_joint_damping,
+                    upper_r_gripper_l_finger_joint_dot * p.upper_r_gripper_l_finger_tip_joint_damping,
+                ))
+            + ((-t1868 + ((t1882 + (t1891 + t1900)) - t2067)) + t2077))
+        - (((((-mul_add(t97, -t719, t100 * t718)
+                                + mul_add(
+                                    mul_add(
+                                        s_upper_r_gripper_l_finger_joint,
+                                        -t100,
+                                        c_upper_r_gripper_l_finger_joint * t97,
+                                    ),
+                                    -t113,
+                                    mul_add(
+                                        c_upper_r_gripper_l_finger_joint,
+                                        t100,
+                                        s_upper_r_gripper_l_finger_joint * t97,
+                                    ) * t112,
+                                ))
+                            + mul_add(t117, -t691, t118 * t690))
+                        - mul_add(
+                            mul_add(
+                                s_upper_r_gripper_l_finger_joint,
+                                t118,
+                                c_upper_r_gripper_l_finger_joint * t117,
+                            ),
+                            -t131,
+                            mul_add(
+                                s_upper_r_gripper_l_finger_joint,
+                                -t117,
+                                c_upper_r_gripper_l_finger_joint * t118,
+                            ) * t130,
+                        ))
+                    - mul_add(t97, -t138, t100 * t137))
+                - mul_add(
+                    mul_add(t84, -t142, t70 * t141),
+                    -t149,
+                    mul_add(t84, t141, t70 * t142) * t148,
+                ))
+        + tau_upper_r_gripper_l_finger_joint;
+    let mut x_17 = -mul_add(
+        upper_l_shoulder_pan_joint_dot,
+        p.upper_l_shoulder_pan_joint_damping,
+        t2054,
+    )
+        + mul_add(t151, -t646, t152 * t645) + tau_upper_l_shoulder_pan_joint;
+    let mut x_18 = -mul_add(
+        upper_l_shoulder_lift_joint_dot,
+        p.upper_l_shoulder_lift_joint_damping,
+        t2046,
+    )
+        + mul_add(t158, -t623, t157 * t625) + tau_upper_l_shoulder_lift_joint;
+    let mut x_19 = -mul_add(
+        upper_l_upper_arm_roll_joint_dot,
+        p.upper_l_upper_arm_roll_joint_damping,
+        t2039,
+    )
+        + mul_add(t162, -t604, t163 * t603) + tau_upper_l_upper_arm_roll_joint;
+    let mut x_20 = -mul_add(upper_l_elbow_flex_joint_dot, p.upper_l_elbow_flex_joint_damping, t2034)
+        + mul_add(t170, -t585, t169 * t587) + tau_upper_l_elbow_flex_joint;
+    let mut x_21 = -mul_add(
+        upper_l_forearm_roll_joint_dot,
+        p.upper_l_forearm_roll_joint_damping,
+        t2027,
+    )
+        + mul_add(t174, -t566, t175 * t565) + tau_upper_l_forearm_roll_joint;
+    let mut x_22 = -mul_add(upper_l_wrist_flex_joint_dot, p.upper_l_wrist_flex_joint_damping, t2022)
+        + mul_add(t183, -t548, t182 * t549) + tau_upper_l_wrist_flex_joint;
+    let mut x_23 = -mul_add(upper_l_wrist_roll_joint_dot, p.upper_l_wrist_roll_joint_damping, t2015)
+        + mul_add(
+            t196,
+            -t529,
+            mul_add(t174, -s_upper_l_wrist_roll_joint, t183 * c_upper_l_wrist_roll_joint) * t528,
+        )
+        + tau_upper_l_wrist_roll_joint;
+    let mut x_24 = -((mul_add(
+                upper_l_gripper_l_finger_joint_dot,
+                p.upper_l_gripper_r_finger_joint_damping,
+                mul_add(
+                    upper_l_gripper_l_finger_joint_dot,
+                    p.upper_l_gripper_r_finger_tip_joint_damping,
+                    mul_add(
+                        upper_l_gripper_l_finger_joint_dot,
+                        p.upper_l_gripper_l_parallel_root_joint_damping,
+                        upper_l_gripper_l_finger_joint_dot * p.upper_l_gripper_r_parallel_root_joint_damping,
+                    ),
+                ),
+            )
+                + mul_add(
+                    upper_l_gripper_l_finger_joint_dot,
+                    p.upper_l_gripper_l_finger_joint_damping,
+                    upper_l_gripper_l_finger_joint_dot * p.upper_l_gripper_l_finger_tip_joint_damping,
+                ))
+            + ((-t1956 + ((t1970 + (t1979 + t1988)) - t2000)) + t2010))
+        - (((((-mul_add(t209, -t510, t212 * t509)
+                                + mul_add(
+                                    mul_add(
+                                        s_upper_l_gripper_l_finger_joint,
+                                        -t212,
+                                        c_upper_l_gripper_l_finger_joint * t209,
+                                    ),
+                                    -t225,
+                                    mul_add(
+                                        c_upper_l_gripper_l_finger_joint,
+                                        t212,
+                                        s_upper_l_gripper_l_finger_joint * t209,
+                                    ) * t224,
+                                ))
+                            + mul_add(t229, -t482, t230 * t481))
+                        - mul_add(
+                            mul_add(
+                                s_upper_l_gripper_l_finger_joint,
+                                t230,
+                                c_upper_l_gripper_l_finger_joint * t229,
+                            ),
+                            -t243,
+                            mul_add(
+                                s_upper_l_gripper_l_finger_joint,
+                                -t229,
+                                c_upper_l_gripper_l_finger_joint * t230,
+                            ) * t242,
+                        ))
+                    - mul_add(t209, -t250, t212 * t249))
+                - mul_add(
+                    mul_add(t196, -t254, t182 * t253),
+                    -t261,
+                    mul_add(t196, t253, t182 * t254) * t260,
+                ))
+        + tau_upper_l_gripper_l_finger_joint;
+    x_23 = mul_add(l_24_23, -x_24, x_23);
+    x_22 = mul_add(l_24_22, -x_24, x_22);
+    x_21 = mul_add(l_24_21, -x_24, x_21);
+    x_20 = mul_add(l_24_20, -x_24, x_20);
+    x_19 = mul_add(l_24_19, -x_24, x_19);
+    x_18 = mul_add(l_24_18, -x_24, x_18);
+    x_17 = mul_add(l_24_17, -x_24, x_17);
+    x_6 = mul_add(l_24_6, -x_24, x_6);
+    x_5 = mul_add(l_24_5, -x_24, x_5);
+    x_4 = mul_add(l_24_4, -x_24, x_4);
+    x_3 = mul_add(l_24_3, -x_24, x_3);
+    x_2 = mul_add(l_24_2, -x_24, x_2);
+    x_1 = mul_add(l_24_1, -x_24, x_1);
+    x_0 = mul_add(l_24_0, -x_24, x_0);
+    x_22 = mul_add(l_23_22, -x_23, x_22);
+    x_21 = mul_add(l_23_21, -x_23, x_21);
+    x_20 = mul_add(l_23_20, -x_23, x_20);
+    x_19 = mul_add(l_23_19, -x_23, x_19);
+    x_18 = mul_add(l_23_18, -x_23, x_18);
+    x_17 = mul_add(l_23_17, -x_23, x_17);
+    x_6 = mul_add(l_23_6, -x_23, x_6);
+    x_5 = mul_add(l_23_5, -x_23, x_5);
+    x_4 = mul_add(l_23_4, -x_23, x_4);
+    x_3 = mul_add(l_23_3, -x_23, x_3);
+    x_2 = mul_add(l_23_2, -x_23, x_2);
+    x_1 = mul_add(l_23_1, -x_23, x_1);
+    x_0 = mul_add(l_23_0, -x_23, x_0);
+    x_21 = mul_add(l_22_21, -x_22, x_21);
+    x_20 = mul_add(l_22_20, -x_22, x_20);
+    x_19 = mul_add(l_22_19, -x_22, x_19);
+    x_18 = mul_add(l_22_18, -x_22, x_18);
+    x_17 = mul_add(l_22_17, -x_22, x_17);
+    x_6 = mul_add(l_22_6, -x_22, x_6);
+    x_5 = mul_add(l_22_5, -x_22, x_5);
+    x_4 = mul_add(l_22_4, -x_22, x_4);
+    x_3 = mul_add(l_22_3, -x_22, x_3);
+    x_2 = mul_add(l_22_2, -x_22, x_2);
+    x_1 = mul_add(l_22_1, -x_22, x_1);
+    x_0 = mul_add(l_22_0, -x_22, x_0);
+    x_20 = mul_add(l_21_20, -x_21, x_20);
+    x_19 = mul_add(l_21_19, -x_21, x_19);
+    x_18 = mul_add(l_21_18, -x_21, x_18);
+    x_17 = mul_add(l_21_17, -x_21, x_17);
+    x_6 = mul_add(l_21_6, -x_21, x_6);
+    x_5 = mul_add(l_21_5, -x_21, x_5);
+    x_4 = mul_add(l_21_4, -x_21, x_4);
+    x_3 = mul_add(l_21_3, -x_21, x_3);
+    x_2 = mul_add(l_21_2, -x_21, x_2);
+    x_1 = mul_add(l_21_1, -x_21, x_1);
+    x_0 = mul_add(l_21_0, -x_21, x_0);
+    x_19 = mul_add(l_20_19, -x_20, x_19);
+    x_18 = mul_add(l_20_18, -x_20, x_18);
+    x_17 = mul_add(l_20_17, -x_20, x_17);
+    x_6 = mul_add(l_20_6, -x_20, x_6);
+    x_5 = mul_add(l_20_5, -x_20, x_5);
+    x_4 = mul_add(l_20_4, -x_20, x_4);
+    x_3 = mul_add(l_20_3, -x_20, x_3);
+    x_2 = mul_add(l_20_2, -x_20, x_2);
+    x_1 = mul_add(l_20_1, -x_20, x_1);
+    x_0 = mul_add(l_20_0, -x_20, x_0);
+    x_18 = mul_add(l_19_18, -x_19, x_18);
+    x_17 = mul_add(l_19_17, -x_19, x_17);
+    x_6 = mul_add(l_19_6, -x_19, x_6);
+    x_5 = mul_add(l_19_5, -x_19, x_5);
+    x_4 = mul_add(l_19_4, -x_19, x_4);
+    x_3 = mul_add(l_19_3, -x_19, x_3);
+    x_2 = mul_add(l_19_2, -x_19, x_2);
+    x_1 = mul_add(l_19_1, -x_19, x_1);
+    x_0 = mul_add(l_19_0, -x_19, x_0);
+    x_17 = mul_add(l_18_17, -x_18, x_17);
+    x_6 = mul_add(l_18_6, -x_18, x_6);
+    x_5 = mul_add(l_18_5, -x_18, x_5);
+    x_4 = mul_add(l_18_4, -x_18, x_4);
+    x_3 = mul_add(l_18_3, -x_18, x_3);
+    x_2 = mul_add(l_18_2, -x_18, x_2);
+    x_1 = mul_add(l_18_1, -x_18, x_1);
+    x_0 = mul_add(l_18_0, -x_18, x_0);
+    x_6 = mul_add(l_17_6, -x_17, x_6);
+    x_5 = mul_add(l_17_5, -x_17, x_5);
+    x_4 = mul_add(l_17_4, -x_17, x_4);
+    x_3 = mul_add(l_17_3, -x_17, x_3);
+    x_2 = mul_add(l_17_2, -x_17, x_2);
+    x_1 = mul_add(l_17_1, -x_17, x_1);
+    x_0 = mul_add(l_17_0, -x_17, x_0);
+    x_15 = mul_add(l_16_15, -x_16, x_15);
+    x_14 = mul_add(l_16_14, -x_16, x_14);
+    x_13 = mul_add(l_16_13, -x_16, x_13);
+    x_12 = mul_add(l_16_12, -x_16, x_12);
+    x_11 = mul_add(l_16_11, -x_16, x_11);
+    x_10 = mul_add(l_16_10, -x_16, x_10);
+    x_9 = mul_add(l_16_9, -x_16, x_9);
+    x_6 = mul_add(l_16_6, -x_16, x_6);
+    x_5 = mul_add(l_16_5, -x_16, x_5);
+    x_4 = mul_add(l_16_4, -x_16, x_4);
+    x_3 = mul_add(l_16_3, -x_16, x_3);
+    x_2 = mul_add(l_16_2, -x_16, x_2);
+    x_1 = mul_add(l_16_1, -x_16, x_1);
+    x_0 = mul_add(l_16_0, -x_16, x_0);
+    x_14 = mul_add(l_15_14, -x_15, x_14);
+    x_13 = mul_add(l_15_13, -x_15, x_13);
+    x_12 = mul_add(l_15_12, -x_15, x_12);
+    x_11 = mul_add(l_15_11, -x_15, x_11);
+    x_10 = mul_add(l_15_10, -x_15, x_10);
+    x_9 = mul_add(l_15_9, -x_15, x_9);
+    x_6 = mul_add(l_15_6, -x_15, x_6);
+    x_5 = mul_add(l_15_5, -x_15, x_5);
+    x_4 = mul_add(l_15_4, -x_15, x_4);
+    x_3 = mul_add(l_15_3, -x_15, x_3);
+    x_2 = mul_add(l_15_2, -x_15, x_2);
+    x_1 = mul_add(l_15_1, -x_15, x_1);
+    x_0 = mul_add(l_15_0, -x_15, x_0);
+    x_13 = mul_add(l_14_13, -x_14, x_13);
+    x_12 = mul_add(l_14_12, -x_14, x_12);
+    x_11 = mul_add(l_14_11, -x_14, x_11);
+    x_10 = mul_add(l_14_10, -x_14, x_10);
+    x_9 = mul_add(l_14_9, -x_14, x_9);
+    x_6 = mul_add(l_14_6, -x_14, x_6);
+    x_5 = mul_add(l_14_5, -x_14, x_5);
+    x_4 = mul_add(l_14_4, -x_14, x_4);
+    x_3 = mul_add(l_14_3, -x_14, x_3);
+    x_2 = mul_add(l_14_2, -x_14, x_2);
+    x_1 = mul_add(l_14_1, -x_14, x_1);
+    x_0 = mul_add(l_14_0, -x_14, x_0);
+    x_12 = mul_add(l_13_12, -x_13, x_12);
+    x_11 = mul_add(l_13_11, -x_13, x_11);
+    x_10 = mul_add(l_13_10, -x_13, x_10);
+    x_9 = mul_add(l_13_9, -x_13, x_9);
+    x_6 = mul_add(l_13_6, -x_13, x_6);
+    x_5 = mul_add(l_13_5, -x_13, x_5);
+    x_4 = mul_add(l_13_4, -x_13, x_4);
+    x_3 = mul_add(l_13_3, -x_13, x_3);
+    x_2 = mul_add(l_13_2, -x_13, x_2);
+    x_1 = mul_add(l_13_1, -x_13, x_1);
+    x_0 = mul_add(l_13_0, -x_13, x_0);
+    x_11 = mul_add(l_12_11, -x_12, x_11);
+    x_10 = mul_add(l_12_10, -x_12, x_10);
+    x_9 = mul_add(l_12_9, -x_12, x_9);
+    x_6 = mul_add(l_12_6, -x_12, x_6);
+    x_5 = mul_add(l_12_5, -x_12, x_5);
+    x_4 = mul_add(l_12_4, -x_12, x_4);
+    x_3 = mul_add(l_12_3, -x_12, x_3);
+    x_2 = mul_add(l_12_2, -x_12, x_2);
+    x_1 = mul_add(l_12_1, -x_12, x_1);
+    x_0 = mul_add(l_12_0, -x_12, x_0);
+    x_10 = mul_add(l_11_10, -x_11, x_10);
+    x_9 = mul_add(l_11_9, -x_11, x_9);
+    x_6 = mul_add(l_11_6, -x_11, x_6);
+    x_5 = mul_add(l_11_5, -x_11, x_5);
+    x_4 = mul_add(l_11_4, -x_11, x_4);
+    x_3 = mul_add(l_11_3, -x_11, x_3);
+    x_2 = mul_add(l_11_2, -x_11, x_2);
+    x_1 = mul_add(l_11_1, -x_11, x_1);
+    x_0 = mul_add(l_11_0, -x_11, x_0);
+    x_9 = mul_add(l_10_9, -x_10, x_9);
+    x_6 = mul_add(l_10_6, -x_10, x_6);
+    x_5 = mul_add(l_10_5, -x_10, x_5);
+    x_4 = mul_add(l_10_4, -x_10, x_4);
+    x_3 = mul_add(l_10_3, -x_10, x_3);
+    x_2 = mul_add(l_10_2, -x_10, x_2);
+    x_1 = mul_add(l_10_1, -x_10, x_1);
+    x_0 = mul_add(l_10_0, -x_10, x_0);
+    x_6 = mul_add(l_9_6, -x_9, x_6);
+    x_5 = mul_add(l_9_5, -x_9, x_5);
+    x_4 = mul_add(l_9_4, -x_9, x_4);
+    x_3 = mul_add(l_9_3, -x_9, x_3);
+    x_2 = mul_add(l_9_2, -x_9, x_2);
+    x_1 = mul_add(l_9_1, -x_9, x_1);
+    x_0 = mul_add(l_9_0, -x_9, x_0);
+    x_7 = mul_add(l_8_7, -x_8, x_7);
+    x_6 = mul_add(l_8_6, -x_8, x_6);
+    x_5 = mul_add(l_8_5, -x_8, x_5);
+    x_4 = mul_add(l_8_4, -x_8, x_4);
+    x_3 = mul_add(l_8_3, -x_8, x_3);
+    x_2 = mul_add(l_8_2, -x_8, x_2);
+    x_1 = mul_add(l_8_1, -x_8, x_1);
+    x_0 = mul_add(l_8_0, -x_8, x_0);
+    x_6 = mul_add(l_7_6, -x_7, x_6);
+    x_5 = mul_add(l_7_5, -x_7, x_5);
+    x_4 = mul_add(l_7_4, -x_7, x_4);
+    x_3 = mul_add(l_7_3, -x_7, x_3);
+    x_2 = mul_add(l_7_2, -x_7, x_2);
+    x_1 = mul_add(l_7_1, -x_7, x_1);
+    x_0 = mul_add(l_7_0, -x_7, x_0);
+    x_5 = mul_add(l_6_5, -x_6, x_5);
+    x_4 = mul_add(l_6_4, -x_6, x_4);
+    x_3 = mul_add(l_6_3, -x_6, x_3);
+    x_2 = mul_add(l_6_2, -x_6, x_2);
+    x_1 = mul_add(l_6_1, -x_6, x_1);
+    x_0 = mul_add(l_6_0, -x_6, x_0);
+    x_4 = mul_add(l_5_4, -x_5, x_4);
+    x_3 = mul_add(l_5_3, -x_5, x_3);
+    x_2 = mul_add(l_5_2, -x_5, x_2);
+    x_1 = mul_add(l_5_1, -x_5, x_1);
+    x_0 = mul_add(l_5_0, -x_5, x_0);
+    x_3 = mul_add(l_4_3, -x_4, x_3);
+    x_2 = mul_add(l_4_2, -x_4, x_2);
+    x_1 = mul_add(l_4_1, -x_4, x_1);
+    x_0 = mul_add(l_4_0, -x_4, x_0);
+    x_2 = mul_add(l_3_2, -x_3, x_2);
+    x_1 = mul_add(l_3_1, -x_3, x_1);
+    x_0 = mul_add(l_3_0, -x_3, x_0);
+    x_1 = mul_add(l_2_1, -x_2, x_1);
+    x_0 = mul_add(l_2_0, -x_2, x_0);
+    x_0 = mul_add(l_1_0, -x_1, x_0);
+    x_0 *= inv_d_0;
+    x_1 *= inv_d_1;
+    x_2 *= inv_d_2;
+    x_3 *= inv_d_3;
+    x_4 *= inv_d_4;
+    x_5 *= inv_d_5;
+    x_6 *= inv_d_6;
+    x_7 *= inv_d_7;
+    x_8 *= inv_d_8;
+    x_9 *= inv_d_9;
+    x_10 *= inv_d_10;
+    x_11 *= inv_d_11;
+    x_12 *= inv_d_12;
+    x_13 *= inv_d_13;
+    x_14 *= inv_d_14;
+    x_15 *= inv_d_15;
+    x_16 *= inv_d_16;
+    x_17 *= inv_d_17;
+    x_18 *= inv_d_18;
+    x_19 *= inv_d_19;
+    x_20 *= inv_d_20;
+    x_21 *= inv_d_21;
+    x_22 *= inv_d_22;
+    x_23 *= inv_d_23;
+    x_24 *= inv_d_24;
+    x_1 = mul_add(l_1_0, -x_0, x_1);
+    x_2 = mul_add(l_2_0, -x_0, x_2);
+    x_2 = mul_add(l_2_1, -x_1, x_2);
+    x_3 = mul_add(l_3_0, -x_0, x_3);
+    x_3 = mul_add(l_3_1, -x_1, x_3);
+    x_3 = mul_add(l_3_2, -x_2, x_3);
+    x_4 = mul_add(l_4_0, -x_0, x_4);
+    x_4 = mul_add(l_4_1, -x_1, x_4);
+    x_4 = mul_add(l_4_2, -x_2, x_4);
+    x_4 = mul_add(l_4_3, -x_3, x_4);
+    x_5 = mul_add(l_5_0, -x_0, x_5);
+    x_5 = mul_add(l_5_1, -x_1, x_5);
+    x_5 = mul_add(l_5_2, -x_2, x_5);
+    x_5 = mul_add(l_5_3, -x_3, x_5);
+    x_5 = mul_add(l_5_4, -x_4, x_5);
+    x_6 = mul_add(l_6_0, -x_0, x_6);
+    x_6 = mul_add(l_6_1, -x_1, x_6);
+    x_6 = mul_add(l_6_2, -x_2, x_6);
+    x_6 = mul_add(l_6_3, -x_3, x_6);
+    x_6 = mul_add(l_6_4, -x_4, x_6);
+    x_6 = mul_add(l_6_5, -x_5, x_6);
+    x_7 = mul_add(l_7_0, -x_0, x_7);
+    x_7 = mul_add(l_7_1, -x_1, x_7);
+    x_7 = mul_add(l_7_2, -x_2, x_7);
+    x_7 = mul_add(l_7_3, -x_3, x_7);
+    x_7 = mul_add(l_7_4, -x_4, x_7);
+    x_7 = mul_add(l_7_5, -x_5, x_7);
+    x_7 = mul_add(l_7_6, -x_6, x_7);
+    x_8 = mul_add(l_8_0, -x_0, x_8);
+    x_8 = mul_add(l_8_1, -x_1, x_8);
+    x_8 = mul_add(l_8_2, -x_2, x_8);
+    x_8 = mul_add(l_8_3, -x_3, x_8);
+    x_8 = mul_add(l_8_4, -x_4, x_8);
+    x_8 = mul_add(l_8_5, -x_5, x_8);
+    x_8 = mul_add(l_8_6, -x_6, x_8);
+    x_8 = mul_add(l_8_7, -x_7, x_8);
+    x_9 = mul_add(l_9_0, -x_0, x_9);
+    x_9 = mul_add(l_9_1, -x_1, x_9);
+    x_9 = mul_add(l_9_2, -x_2, x_9);
+    x_9 = mul_add(l_9_3, -x_3, x_9);
+    x_9 = mul_add(l_9_4, -x_4, x_9);
+    x_9 = mul_add(l_9_5, -x_5, x_9);
+    x_9 = mul_add(l_9_6, -x_6, x_9);
+    x_10 = mul_add(l_10_0, -x_0, x_10);
+    x_10 = mul_add(l_10_1, -x_1, x_10);
+    x_10 = mul_add(l_10_2, -x_2, x_10);
+    x_10 = mul_add(l_10_3, -x_3, x_10);
+    x_10 = mul_add(l_10_4, -x_4, x_10);
+    x_10 = mul_add(l_10_5, -x_5, x_10);
+    x_10 = mul_add(l_10_6, -x_6, x_10);
+    x_10 = mul_add(l_10_9, -x_9, x_10);
+    x_11 = mul_add(l_11_0, -x_0, x_11);
+    x_11 = mul_add(l_11_1, -x_1, x_11);
+    x_11 = mul_add(l_11_2, -x_2, x_11);
+    x_11 = mul_add(l_11_3, -x_3, x_11);
+    x_11 = mul_add(l_11_4, -x_4, x_11);
+    x_11 = mul_add(l_11_5, -x_5, x_11);
+    x_11 = mul_add(l_11_6, -x_6, x_11);
+    x_11 = mul_add(l_11_9, -x_9, x_11);
+    x_11 = mul_add(l_11_10, -x_10, x_11);
+    x_12 = mul_add(l_12_0, -x_0, x_12);
+    x_12 = mul_add(l_12_1, -x_1, x_12);
+    x_12 = mul_add(l_12_2, -x_2, x_12);
+    x_12 = mul_add(l_12_3, -x_3, x_12);
+    x_12 = mul_add(l_12_4, -x_4, x_12);
+    x_12 = mul_add(l_12_5, -x_5, x_12);
+    x_12 = mul_add(l_12_6, -x_6, x_12);
+    x_12 = mul_add(l_12_9, -x_9, x_12);
+    x_12 = mul_add(l_12_10, -x_10, x_12);
+    x_12 = mul_add(l_12_11, -x_11, x_12);
+    x_13 = mul_add(l_13_0, -x_0, x_13);
+    x_13 = mul_add(l_13_1, -x_1, x_13);
+    x_13 = mul_add(l_13_2, -x_2, x_13);
+    x_13 = mul_add(l_13_3, -x_3, x_13);
+    x_13 = mul_add(l_13_4, -x_4, x_13);
+    x_13 = mul_add(l_13_5, -x_5, x_13);
+    x_13 = mul_add(l_13_6, -x_6, x_13);
+    x_13 = mul_add(l_13_9, -x_9, x_13);
+    x_13 = mul_add(l_13_10, -x_10, x_13);
+    x_13 = mul_add(l_13_11, -x_11, x_13);
+    x_13 = mul_add(l_13_12, -x_12, x_13);
+    x_14 = mul_add(l_14_0, -x_0, x_14);
+    x_14 = mul_add(l_14_1, -x_1, x_14);
+    x_14 = mul_add(l_14_2, -x_2, x_14);
+    x_14 = mul_add(l_14_3, -x_3, x_14);
+    x_14 = mul_add(l_14_4, -x_4, x_14);
+    x_14 = mul_add(l_14_5, -x_5, x_14);
+    x_14 = mul_add(l_14_6, -x_6, x_14);
+    x_14 = mul_add(l_14_9, -x_9, x_14);
+    x_14 = mul_add(l_14_10, -x_10, x_14);
+    x_14 = mul_add(l_14_11, -x_11, x_14);
+    x_14 = mul_add(l_14_12, -x_12, x_14);
+    x_14 = mul_add(l_14_13, -x_13, x_14);
+    x_15 = mul_add(l_15_0, -x_0, x_15);
+    x_15 = mul_add(l_15_1, -x_1, x_15);
+    x_15 = mul_add(l_15_2, -x_2, x_15);
+    x_15 = mul_add(l_15_3, -x_3, x_15);
+    x_15 = mul_add(l_15_4, -x_4, x_15);
+    x_15 = mul_add(l_15_5, -x_5, x_15);
+    x_15 = mul_add(l_15_6, -x_6, x_15);
+    x_15 = mul_add(l_15_9, -x_9, x_15);
+    x_15 = mul_add(l_15_10, -x_10, x_15);
+    x_15 = mul_add(l_15_11, -x_11, x_15);
+    x_15 = mul_add(l_15_12, -x_12, x_15);
+    x_15 = mul_add(l_15_13, -x_13, x_15);
+    x_15 = mul_add(l_15_14, -x_14, x_15);
+    x_16 = mul_add(l_16_0, -x_0, x_16);
+    x_16 = mul_add(l_16_1, -x_1, x_16);
+    x_16 = mul_add(l_16_2, -x_2, x_16);
+    x_16 = mul_add(l_16_3, -x_3, x_16);
+    x_16 = mul_add(l_16_4, -x_4, x_16);
+    x_16 = mul_add(l_16_5, -x_5, x_16);
+    x_16 = mul_add(l_16_6, -x_6, x_16);
+    x_16 = mul_add(l_16_9, -x_9, x_16);
+    x_16 = mul_add(l_16_10, -x_10, x_16);
+    x_16 = mul_add(l_16_11, -x_11, x_16);
+    x_16 = mul_add(l_16_12, -x_12, x_16);
+    x_16 = mul_add(l_16_13, -x_13, x_16);
+    x_16 = mul_add(l_16_14, -x_14, x_16);
+    x_16 = mul_add(l_16_15, -x_15, x_16);
+    x_17 = mul_add(l_17_0, -x_0, x_17);
+    x_17 = mul_add(l_17_1, -x_1, x_17);
+    x_17 = mul_add(l_17_2, -x_2, x_17);
+    x_17 = mul_add(l_17_3, -x_3, x_17);
+    x_17 = mul_add(l_17_4, -x_4, x_17);
+    x_17 = mul_add(l_17_5, -x_5, x_17);
+    x_17 = mul_add(l_17_6, -x_6, x_17);
+    x_18 = mul_add(l_18_0, -x_0, x_18);
+    x_18 = mul_add(l_18_1, -x_1, x_18);
+    x_18 = mul_add(l_18_2, -x_2, x_18);
+    x_18 = mul_add(l_18_3, -x_3, x_18);
+    x_18 = mul_add(l_18_4, -x_4, x_18);
+    x_18 = mul_add(l_18_5, -x_5, x_18);
+    x_18 = mul_add(l_18_6, -x_6, x_18);
+    x_18 = mul_add(l_18_17, -x_17, x_18);
+    x_19 = mul_add(l_19_0, -x_0, x_19);
+    x_19 = mul_add(l_19_1, -x_1, x_19);
+    x_19 = mul_add(l_19_2, -x_2, x_19);
+    x_19 = mul_add(l_19_3, -x_3, x_19);
+    x_19 = mul_add(l_19_4, -x_4, x_19);
+    x_19 = mul_add(l_19_5, -x_5, x_19);
+    x_19 = mul_add(l_19_6, -x_6, x_19);
+    x_19 = mul_add(l_19_17, -x_17, x_19);
+    x_19 = mul_add(l_19_18, -x_18, x_19);
+    x_20 = mul_add(l_20_0, -x_0, x_20);
+    x_20 = mul_add(l_20_1, -x_1, x_20);
+    x_20 = mul_add(l_20_2, -x_2, x_20);
+    x_20 = mul_add(l_20_3, -x_3, x_20);
+    x_20 = mul_add(l_20_4, -x_4, x_20);
+    x_20 = mul_add(l_20_5, -x_5, x_20);
+    x_20 = mul_add(l_20_6, -x_6, x_20);
+    x_20 = mul_add(l_20_17, -x_17, x_20);
+    x_20 = mul_add(l_20_18, -x_18, x_20);
+    x_20 = mul_add(l_20_19, -x_19, x_20);
+    x_21 = mul_add(l_21_0, -x_0, x_21);
+    x_21 = mul_add(l_21_1, -x_1, x_21);
+    x_21 = mul_add(l_21_2, -x_2, x_21);
+    x_21 = mul_add(l_21_3, -x_3, x_21);
+    x_21 = mul_add(l_21_4, -x_4, x_21);
+    x_21 = mul_add(l_21_5, -x_5, x_21);
+    x_21 = mul_add(l_21_6, -x_6, x_21);
+    x_21 = mul_add(l_21_17, -x_17, x_21);
+    x_21 = mul_add(l_21_18, -x_18, x_21);
+    x_21 = mul_add(l_21_19, -x_19, x_21);
+    x_21 = mul_add(l_21_20, -x_20, x_21);
+    x_22 = mul_add(l_22_0, -x_0, x_22);
+    x_22 = mul_add(l_22_1, -x_1, x_22);
+    x_22 = mul_add(l_22_2, -x_2, x_22);
+    x_22 = mul_add(l_22_3, -x_3, x_22);
+    x_22 = mul_add(l_22_4, -x_4, x_22);
+    x_22 = mul_add(l_22_5, -x_5, x_22);
+    x_22 = mul_add(l_22_6, -x_6, x_22);
+    x_22 = mul_add(l_22_17, -x_17, x_22);
+    x_22 = mul_add(l_22_18, -x_18, x_22);
+    x_22 = mul_add(l_22_19, -x_19, x_22);
+    x_22 = mul_add(l_22_20, -x_20, x_22);
+    x_22 = mul_add(l_22_21, -x_21, x_22);
+    x_23 = mul_add(l_23_0, -x_0, x_23);
+    x_23 = mul_add(l_23_1, -x_1, x_23);
+    x_23 = mul_add(l_23_2, -x_2, x_23);
+    x_23 = mul_add(l_23_3, -x_3, x_23);
+    x_23 = mul_add(l_23_4, -x_4, x_23);
+    x_23 = mul_add(l_23_5, -x_5, x_23);
+    x_23 = mul_add(l_23_6, -x_6, x_23);
+    x_23 = mul_add(l_23_17, -x_17, x_23);
+    x_23 = mul_add(l_23_18, -x_18, x_23);
+    x_23 = mul_add(l_23_19, -x_19, x_23);
+    x_23 = mul_add(l_23_20, -x_20, x_23);
+    x_23 = mul_add(l_23_21, -x_21, x_23);
+    x_23 = mul_add(l_23_22, -x_22, x_23);
+    x_24 = mul_add(l_24_0, -x_0, x_24);
+    x_24 = mul_add(l_24_1, -x_1, x_24);
+    x_24 = mul_add(l_24_2, -x_2, x_24);
+    x_24 = mul_add(l_24_3, -x_3, x_24);
+    x_24 = mul_add(l_24_4, -x_4, x_24);
+    x_24 = mul_add(l_24_5, -x_5, x_24);
+    x_24 = mul_add(l_24_6, -x_6, x_24);
+    x_24 = mul_add(l_24_17, -x_17, x_24);
+    x_24 = mul_add(l_24_18, -x_18, x_24);
+    x_24 = mul_add(l_24_19, -x_19, x_24);
+    x_24 = mul_add(l_24_20, -x_20, x_24);
+    x_24 = mul_add(l_24_21, -x_21, x_24);
+    x_24 = mul_add(l_24_22, -x_22, x_24);
+    x_24 = mul_add(l_24_23, -x_23, x_24);
+    qdd[0] = x_0;
+    qdd[1] = x_1;
+    qdd[2] = x_2;
+    qdd[3] = x_3;
+    qdd[4] = x_4;
+    qdd[5] = x_5;
+    qdd[6] = x_6;
+    qdd[7] = x_7;
+    qdd[8] = x_8;
+    qdd[9] = x_9;
+    qdd[10] = x_10;
+    qdd[11] = x_11;
+    qdd[12] = x_12;
+    qdd[13] = x_13;
+    qdd[14] = x_14;
+    qdd[15] = x_15;
+    qdd[16] = x_16;
+    qdd[17] = x_17;
+    qdd[18] = x_18;
+    qdd[19] = x_19;
+    qdd[20] = x_20;
+    qdd[21] = x_21;
+    qdd[22] = x_22;
+    qdd[23] = x_23;
+    qdd[24] = x_24;
+    factor[0][0] = inv_d_0;
+    factor[0][1] = 0.0;
+    factor[0][2] = 0.0;
+    factor[0][3] = 0.0;
+    factor[0][4] = 0.0;
+    factor[0][5] = 0.0;
+    factor[0][6] = 0.0;
+    factor[0][7] = 0.0;
+    factor[0][8] = 0.0;
+    factor[0][9] = 0.0;
+    factor[0][10] = 0.0;
+    factor[0][11] = 0.0;
+    factor[0][12] = 0.0;
+    factor[0][13] = 0.0;
+    factor[0][14] = 0.0;
+    factor[0][15] = 0.0;
+    factor[0][16] = 0.0;
+    factor[0][17] = 0.0;
+    factor[0][18] = 0.0;
+    factor[0][19] = 0.0;
+    factor[0][20] = 0.0;
+    factor[0][21] = 0.0;
+    factor[0][22] = 0.0;
+    factor[0][23] = 0.0;
+    factor[0][24] = 0.0;
+    factor[1][0] = l_1_0;
+    factor[1][1] = inv_d_1;
+    factor[1][2] = 0.0;
+    factor[1][3] = 0.0;
+    factor[1][4] = 0.0;
+    factor[1][5] = 0.0;
+    factor[1][6] = 0.0;
+    factor[1][7] = 0.0;
+    factor[1][8] = 0.0;
+    factor[1][9] = 0.0;
+    factor[1][10] = 0.0;
+    factor[1][11] = 0.0;
+    factor[1][12] = 0.0;
+    factor[1][13] = 0.0;
+    factor[1][14] = 0.0;
+    factor[1][15] = 0.0;
+    factor[1][16] = 0.0;
+    factor[1][17] = 0.0;
+    factor[1][18] = 0.0;
+    factor[1][19] = 0.0;
+    factor[1][20] = 0.0;
+    factor[1][21] = 0.0;
+    factor[1][22] = 0.0;
+    factor[1][23] = 0.0;
+    factor[1][24] = 0.0;
+    factor[2][0] = l_2_0;
+    factor[2][1] = l_2_1;
+    factor[2][2] = inv_d_2;
+    factor[2][3] = 0.0;
+    factor[2][4] = 0.0;
+    factor[2][5] = 0.0;
+    factor[2][6] = 0.0;
+    factor[2][7] = 0.0;
+    factor[2][8] = 0.0;
+    factor[2][9] = 0.0;
+    factor[2][10] = 0.0;
+    factor[2][11] = 0.0;
+    factor[2][12] = 0.0;
+    factor[2][13] = 0.0;
+    factor[2][14] = 0.0;
+    factor[2][15] = 0.0;
+    factor[2][16] = 0.0;
+    factor[2][17] = 0.0;
+    factor[2][18] = 0.0;
+    factor[2][19] = 0.0;
+    factor[2][20] = 0.0;
+    factor[2][21] = 0.0;
+    factor[2][22] = 0.0;
+    factor[2][23] = 0.0;
+    factor[2][24] = 0.0;
+    factor[3][0] = l_3_0;
+    factor[3][1] = l_3_1;
+    factor[3][2] = l_3_2;
+    factor[3][3] = inv_d_3;
+    factor[3][4] = 0.0;
+    factor[3][5] = 0.0;
+    factor[3][6] = 0.0;
+    factor[3][7] = 0.0;
+    factor[3][8] = 0.0;
+    factor[3][9] = 0.0;
+    factor[3][10] = 0.0;
+    factor[3][11] = 0.0;
+    factor[3][12] = 0.0;
+    factor[3][13] = 0.0;
+    factor[3][14] = 0.0;
+    factor[3][15] = 0.0;
+    factor[3][16] = 0.0;
+    factor[3][17] = 0.0;
+    factor[3][18] = 0.0;
+    factor[3][19] = 0.0;
+    factor[3][20] = 0.0;
+    factor[3][21] = 0.0;
+    factor[3][22] = 0.0;
+    factor[3][23] = 0.0;
+    factor[3][24] = 0.0;
+    factor[4][0] = l_4_0;
+    factor[4][1] = l_4_1;
+    factor[4][2] = l_4_2;
+    factor[4][3] = l_4_3;
+    factor[4][4] = inv_d_4;
+    factor[4][5] = 0.0;
+    factor[4][6] = 0.0;
+    factor[4][7] = 0.0;
+    factor[4][8] = 0.0;
+    factor[4][9] = 0.0;
+    factor[4][10] = 0.0;
+    factor[4][11] = 0.0;
+    factor[4][12] = 0.0;
+    factor[4][13] = 0.0;
+    factor[4][14] = 0.0;
+    factor[4][15] = 0.0;
+    factor[4][16] = 0.0;
+    factor[4][17] = 0.0;
+    factor[4][18] = 0.0;
+    factor[4][19] = 0.0;
+    factor[4][20] = 0.0;
+    factor[4][21] = 0.0;
+    factor[4][22] = 0.0;
+    factor[4][23] = 0.0;
+    factor[4][24] = 0.0;
+    factor[5][0] = l_5_0;
+    factor[5][1] = l_5_1;
+    factor[5][2] = l_5_2;
+    factor[5][3] = l_5_3;
+    factor[5][4] = l_5_4;
+    factor[5][5] = inv_d_5;
+    factor[5][6] = 0.0;
+    factor[5][7] = 0.0;
+    factor[5][8] = 0.0;
+    factor[5][9] = 0.0;
+    factor[5][10] = 0.0;
+    factor[5][11] = 0.0;
+    factor[5][12] = 0.0;
+    factor[5][13] = 0.0;
+    factor[5][14] = 0.0;
+    factor[5][15] = 0.0;
+    factor[5][16] = 0.0;
+    factor[5][17] = 0.0;
+    factor[5][18] = 0.0;
+    factor[5][19] = 0.0;
+    factor[5][20] = 0.0;
+    factor[5][21] = 0.0;
+    factor[5][22] = 0.0;
+    factor[5][23] = 0.0;
+    factor[5][24] = 0.0;
+    factor[6][0] = l_6_0;
+    factor[6][1] = l_6_1;
+    factor[6][2] = l_6_2;
+    factor[6][3] = l_6_3;
+    factor[6][4] = l_6_4;
+    factor[6][5] = l_6_5;
+    factor[6][6] = inv_d_6;
+    factor[6][7] = 0.0;
+    factor[6][8] = 0.0;
+    factor[6][9] = 0.0;
+    factor[6][10] = 0.0;
+    factor[6][11] = 0.0;
+    factor[6][12] = 0.0;
+    factor[6][13] = 0.0;
+    factor[6][14] = 0.0;
+    factor[6][15] = 0.0;
+    factor[6][16] = 0.0;
+    factor[6][17] = 0.0;
+    factor[6][18] = 0.0;
+    factor[6][19] = 0.0;
+    factor[6][20] = 0.0;
+    factor[6][21] = 0.0;
+    factor[6][22] = 0.0;
+    factor[6][23] = 0.0;
+    factor[6][24] = 0.0;
+    factor[7][0] = l_7_0;
+    factor[7][1] = l_7_1;
+    factor[7][2] = l_7_2;
+    factor[7][3] = l_7_3;
+    factor[7][4] = l_7_4;
+    factor[7][5] = l_7_5;
+    factor[7][6] = l_7_6;
+    factor[7][7] = inv_d_7;
+    factor[7][8] = 0.0;
+    factor[7][9] = 0.0;
+    factor[7][10] = 0.0;
+    factor[7][11] = 0.0;
+    factor[7][12] = 0.0;
+    factor[7][13] = 0.0;
+    factor[7][14] = 0.0;
+    factor[7][15] = 0.0;
+    factor[7][16] = 0.0;
+    factor[7][17] = 0.0;
+    factor[7][18] = 0.0;
+    factor[7][19] = 0.0;
+    factor[7][20] = 0.0;
+    factor[7][21] = 0.0;
+    factor[7][22] = 0.0;
+    factor[7][23] = 0.0;
+    factor[7][24] = 0.0;
+    factor[8][0] = l_8_0;
+    factor[8][1] = l_8_1;
+    factor[8][2] = l_8_2;
+    factor[8][3] = l_8_3;
+    factor[8][4] = l_8_4;
+    factor[8][5] = l_8_5;
+    factor[8][6] = l_8_6;
+    factor[8][7] = l_8_7;
+    factor[8][8] = inv_d_8;
+    factor[8][9] = 0.0;
+    factor[8][10] = 0.0;
+    factor[8][11] = 0.0;
+    factor[8][12] = 0.0;
+    factor[8][13] = 0.0;
+    factor[8][14] = 0.0;
+    factor[8][15] = 0.0;
+    factor[8][16] = 0.0;
+    factor[8][17] = 0.0;
+    factor[8][18] = 0.0;
+    factor[8][19] = 0.0;
+    factor[8][20] = 0.0;
+    factor[8][21] = 0.0;
+    factor[8][22] = 0.0;
+    factor[8][23] = 0.0;
+    factor[8][24] = 0.0;
+    factor[9][0] = l_9_0;
+    factor[9][1] = l_9_1;
+    factor[9][2] = l_9_2;
+    factor[9][3] = l_9_3;
+    factor[9][4] = l_9_4;
+    factor[9][5] = l_9_5;
+    factor[9][6] = l_9_6;
+    factor[9][7] = 0.0;
+    factor[9][8] = 0.0;
+    factor[9][9] = inv_d_9;
+    factor[9][10] = 0.0;
+    factor[9][11] = 0.0;
+    factor[9][12] = 0.0;
+    factor[9][13] = 0.0;
+    factor[9][14] = 0.0;
+    factor[9][15] = 0.0;
+    factor[9][16] = 0.0;
+    factor[9][17] = 0.0;
+    factor[9][18] = 0.0;
+    factor[9][19] = 0.0;
+    factor[9][20] = 0.0;
+    factor[9][21] = 0.0;
+    factor[9][22] = 0.0;
+    factor[9][23] = 0.0;
+    factor[9][24] = 0.0;
+    factor[10][0] = l_10_0;
+    factor[10][1] = l_10_1;
+    factor[10][2] = l_10_2;
+    factor[10][3] = l_10_3;
+    factor[10][4] = l_10_4;
+    factor[10][5] = l_10_5;
+    factor[10][6] = l_10_6;
+    factor[10][7] = 0.0;
+    factor[10][8] = 0.0;
+    factor[10][9] = l_10_9;
+    factor[10][10] = inv_d_10;
+    factor[10][11] = 0.0;
+    factor[10][12] = 0.0;
+    factor[10][13] = 0.0;
+    factor[10][14] = 0.0;
+    factor[10][15] = 0.0;
+    factor[10][16] = 0.0;
+    factor[10][17] = 0.0;
+    factor[10][18] = 0.0;
+    factor[10][19] = 0.0;
+    factor[10][20] = 0.0;
+    factor[10][21] = 0.0;
+    factor[10][22] = 0.0;
+    factor[10][23] = 0.0;
+    factor[10][24] = 0.0;
+    factor[11][0] = l_11_0;
+    factor[11][1] = l_11_1;
+    factor[11][2] = l_11_2;
+    factor[11][3] = l_11_3;
+    factor[11][4] = l_11_4;
+    factor[11][5] = l_11_5;
+    factor[11][6] = l_11_6;
+    factor[11][7] = 0.0;
+    factor[11][8] = 0.0;
+    factor[11][9] = l_11_9;
+    factor[11][10] = l_11_10;
+    factor[11][11] = inv_d_11;
+    factor[11][12] = 0.0;
+    factor[11][13] = 0.0;
+    factor[11][14] = 0.0;
+    factor[11][15] = 0.0;
+    factor[11][16] = 0.0;
+    factor[11][17] = 0.0;
+    factor[11][18] = 0.0;
+    factor[11][19] = 0.0;
+    factor[11][20] = 0.0;
+    factor[11][21] = 0.0;
+    factor[11][22] = 0.0;
+    factor[11][23] = 0.0;
+    factor[11][24] = 0.0;
+    factor[12][0] = l_12_0;
+    factor[12][1] = l_12_1;
+    factor[12][2] = l_12_2;
+    factor[12][3] = l_12_3;
+    factor[12][4] = l_12_4;
+    factor[12][5] = l_12_5;
+    factor[12][6] = l_12_6;
+    factor[12][7] = 0.0;
+    factor[12][8] = 0.0;
+    factor[12][9] = l_12_9;
+    factor[12][10] = l_12_10;
+    factor[12][11] = l_12_11;
+    factor[12][12] = inv_d_12;
+    factor[12][13] = 0.0;
+    factor[12][14] = 0.0;
+    factor[12][15] = 0.0;
+    factor[12][16] = 0.0;
+    factor[12][17] = 0.0;
+    factor[12][18] = 0.0;
+    factor[12][19] = 0.0;
+    factor[12][20] = 0.0;
+    factor[12][21] = 0.0;
+    factor[12][22] = 0.0;
+    factor[12][23] = 0.0;
+    factor[12][24] = 0.0;
+    factor[13][0] = l_13_0;
+    factor[13][1] = l_13_1;
+    factor[13][2] = l_13_2;
+    factor[13][3] = l_13_3;
+    factor[13][4] = l_13_4;
+    factor[13][5] = l_13_5;
+    factor[13][6] = l_13_6;
+    factor[13][7] = 0.0;
+    factor[13][8] = 0.0;
+    factor[13][9] = l_13_9;
+    factor[13][10] = l_13_10;
+    factor[13][11] = l_13_11;
+    factor[13][12] = l_13_12;
+    factor[13][13] = inv_d_13;
+    factor[13][14] = 0.0;
+    factor[13][15] = 0.0;
+    factor[13][16] = 0.0;
+    factor[13][17] = 0.0;
+    factor[13][18] = 0.0;
+    factor[13][19] = 0.0;
+    factor[13][20] = 0.0;
+    factor[13][21] = 0.0;
+    factor[13][22] = 0.0;
+    factor[13][23] = 0.0;
+    factor[13][24] = 0.0;
+    factor[14][0] = l_14_0;
+    factor[14][1] = l_14_1;
+    factor[14][2] = l_14_2;
+    factor[14][3] = l_14_3;
+    factor[14][4] = l_14_4;
+    factor[14][5] = l_14_5;
+    factor[14][6] = l_14_6;
+    factor[14][7] = 0.0;
+    factor[14][8] = 0.0;
+    factor[14][9] = l_14_9;
+    factor[14][10] = l_14_10;
+    factor[14][11] = l_14_11;
+    factor[14][12] = l_14_12;
+    factor[14][13] = l_14_13;
+    factor[14][14] = inv_d_14;
+    factor[14][15] = 0.0;
+    factor[14][16] = 0.0;
+    factor[14][17] = 0.0;
+    factor[14][18] = 0.0;
+    factor[14][19] = 0.0;
+    factor[14][20] = 0.0;
+    factor[14][21] = 0.0;
+    factor[14][22] = 0.0;
+    factor[14][23] = 0.0;
+    factor[14][24] = 0.0;
+    factor[15][0] = l_15_0;
+    factor[15][1] = l_15_1;
+    factor[15][2] = l_15_2;
+    factor[15][3] = l_15_3;
+    factor[15][4] = l_15_4;
+    factor[15][5] = l_15_5;
+    factor[15][6] = l_15_6;
+    factor[15][7] = 0.0;
+    factor[15][8] = 0.0;
+    factor[15][9] = l_15_9;
+    factor[15][10] = l_15_10;
+    factor[15][11] = l_15_11;
+    factor[15][12] = l_15_12;
+    factor[15][13] = l_15_13;
+    factor[15][14] = l_15_14;
+    factor[15][15] = inv_d_15;
+    factor[15][16] = 0.0;
+    factor[15][17] = 0.0;
+    factor[15][18] = 0.0;
+    factor[15][19] = 0.0;
+    factor[15][20] = 0.0;
+    factor[15][21] = 0.0;
+    factor[15][22] = 0.0;
+    factor[15][23] = 0.0;
+    factor[15][24] = 0.0;
+    factor[16][0] = l_16_0;
+    factor[16][1] = l_16_1;
+    factor[16][2] = l_16_2;
+    factor[16][3] = l_16_3;
+    factor[16][4] = l_16_4;
+    factor[16][5] = l_16_5;
+    factor[16][6] = l_16_6;
+    factor[16][7] = 0.0;
+    factor[16][8] = 0.0;
+    factor[16][9] = l_16_9;
+    factor[16][10] = l_16_10;
+    factor[16][11] = l_16_11;
+    factor[16][12] = l_16_12;
+    factor[16][13] = l_16_13;
+    factor[16][14] = l_16_14;
+    factor[16][15] = l_16_15;
+    factor[16][16] = inv_d_16;
+    factor[16][17] = 0.0;
+    factor[16][18] = 0.0;
+    factor[16][19] = 0.0;
+    factor[16][20] = 0.0;
+    factor[16][21] = 0.0;
+    factor[16][22] = 0.0;
+    factor[16][23] = 0.0;
+    factor[16][24] = 0.0;
+    factor[17][0] = l_17_0;
+    factor[17][1] = l_17_1;
+    factor[17][2] = l_17_2;
+    factor[17][3] = l_17_3;
+    factor[17][4] = l_17_4;
+    factor[17][5] = l_17_5;
+    factor[17][6] = l_17_6;
+    factor[17][7] = 0.0;
+    factor[17][8] = 0.0;
+    factor[17][9] = 0.0;
+    factor[17][10] = 0.0;
+    factor[17][11] = 0.0;
+    factor[17][12] = 0.0;
+    factor[17][13] = 0.0;
+    factor[17][14] = 0.0;
+    factor[17][15] = 0.0;
+    factor[17][16] = 0.0;
+    factor[17][17] = inv_d_17;
+    factor[17][18] = 0.0;
+    factor[17][19] = 0.0;
+    factor[17][20] = 0.0;
+    factor[17][21] = 0.0;
+    factor[17][22] = 0.0;
+    factor[17][23] = 0.0;
+    factor[17][24] = 0.0;
+    factor[18][0] = l_18_0;
+    factor[18][1] = l_18_1;
+    factor[18][2] = l_18_2;
+    factor[18][3] = l_18_3;
+    factor[18][4] = l_18_4;
+    factor[18][5] = l_18_5;
+    factor[18][6] = l_18_6;
+    factor[18][7] = 0.0;
+    factor[18][8] = 0.0;
+    factor[18][9] = 0.0;
+    factor[18][10] = 0.0;
+    factor[18][11] = 0.0;
+    factor[18][12] = 0.0;
+    factor[18][13] = 0.0;
+    factor[18][14] = 0.0;
+    factor[18][15] = 0.0;
+    factor[18][16] = 0.0;
+    factor[18][17] = l_18_17;
+    factor[18][18] = inv_d_18;
+    factor[18][19] = 0.0;
+    factor[18][20] = 0.0;
+    factor[18][21] = 0.0;
+    factor[18][22] = 0.0;
+    factor[18][23] = 0.0;
+    factor[18][24] = 0.0;
+    factor[19][0] = l_19_0;
+    factor[19][1] = l_19_1;
+    factor[19][2] = l_19_2;
+    factor[19][3] = l_19_3;
+    factor[19][4] = l_19_4;
+    factor[19][5] = l_19_5;
+    factor[19][6] = l_19_6;
+    factor[19][7] = 0.0;
+    factor[19][8] = 0.0;
+    factor[19][9] = 0.0;
+    factor[19][10] = 0.0;
+    factor[19][11] = 0.0;
+    factor[19][12] = 0.0;
+    factor[19][13] = 0.0;
+    factor[19][14] = 0.0;
+    factor[19][15] = 0.0;
+    factor[19][16] = 0.0;
+    factor[19][17] = l_19_17;
+    factor[19][18] = l_19_18;
+    factor[19][19] = inv_d_19;
+    factor[19][20] = 0.0;
+    factor[19][21] = 0.0;
+    factor[19][22] = 0.0;
+    factor[19][23] = 0.0;
+    factor[19][24] = 0.0;
+    factor[20][0] = l_20_0;
+    factor[20][1] = l_20_1;
+    factor[20][2] = l_20_2;
+    factor[20][3] = l_20_3;
+    factor[20][4] = l_20_4;
+    factor[20][5] = l_20_5;
+    factor[20][6] = l_20_6;
+    factor[20][7] = 0.0;
+    factor[20][8] = 0.0;
+    factor[20][9] = 0.0;
+    factor[20][10] = 0.0;
+    factor[20][11] = 0.0;
+    factor[20][12] = 0.0;
+    factor[20][13] = 0.0;
+    factor[20][14] = 0.0;
+    factor[20][15] = 0.0;
+    factor[20][16] = 0.0;
+    factor[20][17] = l_20_17;
+    factor[20][18] = l_20_18;
+    factor[20][19] = l_20_19;
+    factor[20][20] = inv_d_20;
+    factor[20][21] = 0.0;
+    factor[20][22] = 0.0;
+    factor[20][23] = 0.0;
+    factor[20][24] = 0.0;
+    factor[21][0] = l_21_0;
+    factor[21][1] = l_21_1;
+    factor[21][2] = l_21_2;
+    factor[21][3] = l_21_3;
+    factor[21][4] = l_21_4;
+    factor[21][5] = l_21_5;
+    factor[21][6] = l_21_6;
+    factor[21][7] = 0.0;
+    factor[21][8] = 0.0;
+    factor[21][9] = 0.0;
+    factor[21][10] = 0.0;
+    factor[21][11] = 0.0;
+    factor[21][12] = 0.0;
+    factor[21][13] = 0.0;
+    factor[21][14] = 0.0;
+    factor[21][15] = 0.0;
+    factor[21][16] = 0.0;
+    factor[21][17] = l_21_17;
+    factor[21][18] = l_21_18;
+    factor[21][19] = l_21_19;
+    factor[21][20] = l_21_20;
+    factor[21][21] = inv_d_21;
+    factor[21][22] = 0.0;
+    factor[21][23] = 0.0;
+    factor[21][24] = 0.0;
+    factor[22][0] = l_22_0;
+    factor[22][1] = l_22_1;
+    factor[22][2] = l_22_2;
+    factor[22][3] = l_22_3;
+    factor[22][4] = l_22_4;
+    factor[22][5] = l_22_5;
+    factor[22][6] = l_22_6;
+    factor[22][7] = 0.0;
+    factor[22][8] = 0.0;
+    factor[22][9] = 0.0;
+    factor[22][10] = 0.0;
+    factor[22][11] = 0.0;
+    factor[22][12] = 0.0;
+    factor[22][13] = 0.0;
+    factor[22][14] = 0.0;
+    factor[22][15] = 0.0;
+    factor[22][16] = 0.0;
+    factor[22][17] = l_22_17;
+    factor[22][18] = l_22_18;
+    factor[22][19] = l_22_19;
+    factor[22][20] = l_22_20;
+    factor[22][21] = l_22_21;
+    factor[22][22] = inv_d_22;
+    factor[22][23] = 0.0;
+    factor[22][24] = 0.0;
+    factor[23][0] = l_23_0;
+    factor[23][1] = l_23_1;
+    factor[23][2] = l_23_2;
+    factor[23][3] = l_23_3;
+    factor[23][4] = l_23_4;
+    factor[23][5] = l_23_5;
+    factor[23][6] = l_23_6;
+    factor[23][7] = 0.0;
+    factor[23][8] = 0.0;
+    factor[23][9] = 0.0;
+    factor[23][10] = 0.0;
+    factor[23][11] = 0.0;
+    factor[23][12] = 0.0;
+    factor[23][13] = 0.0;
+    factor[23][14] = 0.0;
+    factor[23][15] = 0.0;
+    factor[23][16] = 0.0;
+    factor[23][17] = l_23_17;
+    factor[23][18] = l_23_18;
+    factor[23][19] = l_23_19;
+    factor[23][20] = l_23_20;
+    factor[23][21] = l_23_21;
+    factor[23][22] = l_23_22;
+    factor[23][23] = inv_d_23;
+    factor[23][24] = 0.0;
+    factor[24][0] = l_24_0;
+    factor[24][1] = l_24_1;
+    factor[24][2] = l_24_2;
+    factor[24][3] = l_24_3;
+    factor[24][4] = l_24_4;
+    factor[24][5] = l_24_5;
+    factor[24][6] = l_24_6;
+    factor[24][7] = 0.0;
+    factor[24][8] = 0.0;
+    factor[24][9] = 0.0;
+    factor[24][10] = 0.0;
+    factor[24][11] = 0.0;
+    factor[24][12] = 0.0;
+    factor[24][13] = 0.0;
+    factor[24][14] = 0.0;
+    factor[24][15] = 0.0;
+    factor[24][16] = 0.0;
+    factor[24][17] = l_24_17;
+    factor[24][18] = l_24_18;
+    factor[24][19] = l_24_19;
+    factor[24][20] = l_24_20;
+    factor[24][21] = l_24_21;
+    factor[24][22] = l_24_22;
+    factor[24][23] = l_24_23;
+    factor[24][24] = inv_d_24;
 }
 
 /// The suspension's corners one by one: `loads[i] = K δ + C δ̇`, the force of corner `i`'s spring-damper on the platform along the vertical (paper eqs 15-18; `wheel_loads`), and `rows[i] = ∂z_i/∂q`, the vertical row of the Jacobian of its upper point. The corner's part of `C + G` is `-loads[i] rows[i]`: a unilateral corner whose wheel is off the road (its load would be negative) is taken out by adding `loads[i] rows[i]` to `C + G`, or `-loads[i] rows[i]` to `tau`.

@@ -17,7 +17,7 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 379 fields of `Params`, structural zeros folded
 // Functions: in dynamics.rs, kinematics.rs, each file with the operation counts of its own
-// Content sha256: d598c139afffef6b8f91302fc78ebc38fc73d4ae0a5f410b9ec19a1a1c64614b
+// Content sha256: 68fe50ac3099087ce366682afd6a0ee2846af64e0bd12975e9037516b32e0d03
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `pr2_platform` (paper eq. 33), generated from its model file.
 #![allow(clippy::approx_constant)]
@@ -3643,6 +3643,7 @@ pub use dynamics::{
     dynamics_terms,
     inverse_dynamics,
     forward_dynamics,
+    forward_dynamics_and_factor,
     suspension,
 };
 

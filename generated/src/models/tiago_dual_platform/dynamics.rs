@@ -8,18 +8,19 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 270 fields of `Params`, structural zeros folded
 // Operation counts:
-//   mass_matrix        2246 add  2648 mul   0 div  38 sin/cos
-//   velocity_terms     1624 add  2029 mul   0 div  54 sin/cos
-//   gravity_terms       363 add   463 mul   0 div  36 sin/cos
-//   platform_jacobian     0 add     2 mul   0 div   4 sin/cos
-//   kinetic_energy      562 add   777 mul   0 div  38 sin/cos
-//   potential_energy    249 add   296 mul   0 div  36 sin/cos
-//   dissipation          44 add    83 mul   0 div   4 sin/cos
-//   dynamics_terms     3973 add  4855 mul   0 div  54 sin/cos
-//   inverse_dynamics   1703 add  2097 mul   0 div  54 sin/cos
-//   forward_dynamics   5286 add  6324 mul  23 div  54 sin/cos
-//   suspension           60 add    76 mul   0 div   4 sin/cos
-// Content sha256: 8357da4b5b4fee8a92a3817c6e64e826a624f103c8ccbb8a38c01e33f787ce63
+//   mass_matrix                  2246 add  2648 mul   0 div  38 sin/cos
+//   velocity_terms               1624 add  2029 mul   0 div  54 sin/cos
+//   gravity_terms                 363 add   463 mul   0 div  36 sin/cos
+//   platform_jacobian               0 add     2 mul   0 div   4 sin/cos
+//   kinetic_energy                562 add   777 mul   0 div  38 sin/cos
+//   potential_energy              249 add   296 mul   0 div  36 sin/cos
+//   dissipation                    44 add    83 mul   0 div   4 sin/cos
+//   dynamics_terms               3973 add  4855 mul   0 div  54 sin/cos
+//   inverse_dynamics             1703 add  2097 mul   0 div  54 sin/cos
+//   forward_dynamics             5286 add  6324 mul  23 div  54 sin/cos
+//   forward_dynamics_and_factor  5286 add  6324 mul  23 div  54 sin/cos
+//   suspension                     60 add    76 mul   0 div   4 sin/cos
+// Content sha256: 034bc883d1913119b70cf4e44c7da77b602e96bec6d171238ba2f07e28a8c795
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -36871,6 +36872,11139 @@ pub fn forward_dynamics(
     qdd[20] = x_20;
     qdd[21] = x_21;
     qdd[22] = x_22;
+}
+
+/// `forward_dynamics` and the factors of its `H = Lᵀ D L` (unit lower `L`, factored from the last coordinate to the first, skipping the structural zeros): `factor[k][i] = L[k][i]` below the diagonal, `factor[k][k] = 1 / D[k]`, zeros above. More solves with the same `H` (`runtime::solve_with_factor`) then cost `DOF²` multiply-adds each: the `H⁻¹ Jcᵀ` of the constrained dynamics (`runtime::constrained_forward_dynamics`).
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub fn forward_dynamics_and_factor(
+    p: &Params,
+    q: &[f64; DOF],
+    qd: &[f64; DOF],
+    tau: &[f64; DOF],
+    road: &[f64; CORNERS],
+    road_rate: &[f64; CORNERS],
+    qdd: &mut [f64; DOF],
+    factor: &mut [[f64; DOF]; DOF],
+) {
+    let (
+        yaw_dot, roll_dot, pitch_dot, upper_torso_lift_joint_dot, upper_head_1_joint_dot,
+        upper_head_2_joint_dot, upper_arm_left_1_joint_dot, upper_arm_left_2_joint_dot,
+        upper_arm_left_3_joint_dot, upper_arm_left_4_joint_dot, upper_arm_left_5_joint_dot,
+        upper_arm_left_6_joint_dot, upper_arm_left_7_joint_dot, upper_arm_right_1_joint_dot,
+        upper_arm_right_2_joint_dot, upper_arm_right_3_joint_dot, upper_arm_right_4_joint_dot,
+        upper_arm_right_5_joint_dot, upper_arm_right_6_joint_dot, upper_arm_right_7_joint_dot,
+        tau_x, tau_y, tau_z, tau_yaw, tau_roll, tau_pitch, tau_upper_torso_lift_joint,
+        tau_upper_head_1_joint, tau_upper_head_2_joint, tau_upper_arm_left_1_joint,
+        tau_upper_arm_left_2_joint, tau_upper_arm_left_3_joint, tau_upper_arm_left_4_joint,
+        tau_upper_arm_left_5_joint, tau_upper_arm_left_6_joint, tau_upper_arm_left_7_joint,
+        tau_upper_arm_right_1_joint, tau_upper_arm_right_2_joint, tau_upper_arm_right_3_joint,
+        tau_upper_arm_right_4_joint, tau_upper_arm_right_5_joint, tau_upper_arm_right_6_joint,
+        tau_upper_arm_right_7_joint, s_yaw, c_yaw, s_roll, c_roll, t0, t1, t2, s_pitch, c_pitch, t3,
+        t4, t5, t6, t7, t8, w_platform_x, w_platform_z, t9, w_platform_y, t10, t11, t12, t14, t15,
+        t16, t17, t18, t19, t20, s_upper_head_1_joint, c_upper_head_1_joint, w_upper_head_1_joint_x,
+        w_upper_head_1_joint_y, t21, w_upper_head_1_joint_z, t22, t23, t24, t25, t26,
+        s_upper_head_2_joint, c_upper_head_2_joint, w_upper_head_2_joint_x, w_upper_head_2_joint_y,
+        w_upper_head_2_joint_z, t28, t30, t31, t32, t33, t34, s_upper_arm_left_1_joint,
+        c_upper_arm_left_1_joint, t36, t37, t38, w_upper_arm_left_1_joint_x,
+        w_upper_arm_left_1_joint_y, w_upper_arm_left_1_joint_z, t39, t40, t41, t42, t43, t45, t46,
+        t47, s_upper_arm_left_2_joint, c_upper_arm_left_2_joint, w_upper_arm_left_2_joint_x,
+        w_upper_arm_left_2_joint_y, t49, w_upper_arm_left_2_joint_z, t50, t51, t52, t53, t54, t56,
+        t57, t58, t60, t61, t62, t63, t64, w_upper_arm_left_3_joint_x, w_upper_arm_left_3_joint_y,
+        w_upper_arm_left_3_joint_z, t65, t66, t67, t69, t70, t71, s_upper_arm_left_4_joint,
+        c_upper_arm_left_4_joint, t73, t74, t75, w_upper_arm_left_4_joint_x,
+        w_upper_arm_left_4_joint_y, w_upper_arm_left_4_joint_z, t76, t77, t78, t79, t80, t82, t83,
+        t84, s_upper_arm_left_5_joint, c_upper_arm_left_5_joint, t86, t87, t88,
+        w_upper_arm_left_5_joint_x, w_upper_arm_left_5_joint_y, w_upper_arm_left_5_joint_z, t89,
+        t90, t91, t92, t93, t95, t96, t97, t98, t99, s_upper_arm_left_6_joint,
+        c_upper_arm_left_6_joint, t100, t101, t104, t105, w_upper_arm_left_6_joint_x,
+        w_upper_arm_left_6_joint_y, w_upper_arm_left_6_joint_z, t106, t107, t108, t109, t110, t111,
+        t112, s_upper_arm_left_7_joint, c_upper_arm_left_7_joint, t115, t116, t117, t118,
+        w_upper_arm_left_7_joint_x, w_upper_arm_left_7_joint_y, w_upper_arm_left_7_joint_z, t119,
+        t120, t121, t123, t124, t125, w_upper_arm_right_1_joint_x, w_upper_arm_right_1_joint_y,
+        w_upper_arm_right_1_joint_z, t126, t127, t128, t129, t130, t131, t132, t133,
+        s_upper_arm_right_2_joint, c_upper_arm_right_2_joint, w_upper_arm_right_2_joint_x,
+        w_upper_arm_right_2_joint_y, t135, w_upper_arm_right_2_joint_z, t136, t137, t138, t139,
+        t140, t142, t143, t144, s_upper_arm_right_3_joint, c_upper_arm_right_3_joint, t148, t149,
+        t150, t151, w_upper_arm_right_3_joint_x, w_upper_arm_right_3_joint_y,
+        w_upper_arm_right_3_joint_z, t152, t153, t154, t156, t157, t158, s_upper_arm_right_4_joint,
+        c_upper_arm_right_4_joint, t160, t161, t162, w_upper_arm_right_4_joint_x,
+        w_upper_arm_right_4_joint_y, w_upper_arm_right_4_joint_z, t163, t164, t165, t166, t167,
+        t169, t170, t171, s_upper_arm_right_5_joint, c_upper_arm_right_5_joint, t173, t174, t175,
+        w_upper_arm_right_5_joint_x, w_upper_arm_right_5_joint_y, w_upper_arm_right_5_joint_z, t176,
+        t177, t178, t179, t180, t182, t183, t184, t185, t186, s_upper_arm_right_6_joint,
+        c_upper_arm_right_6_joint, t187, t188, t191, t192, w_upper_arm_right_6_joint_x,
+        w_upper_arm_right_6_joint_y, w_upper_arm_right_6_joint_z, t193, t194, t195, t196, t197,
+        t198, t199, s_upper_arm_right_7_joint, c_upper_arm_right_7_joint, t202, t203, t204, t205,
+        w_upper_arm_right_7_joint_x, w_upper_arm_right_7_joint_y, w_upper_arm_right_7_joint_z, t206,
+        t207, t208, t209, t210, t211, t212, t213, t214, t215, t216, t217, t218, t219, t220, t221,
+        t222, t223, t224, t225, t226, t227, t228, t229, t230, t231, t232, t233, t234, t235, t236,
+        t237, t238, t239, t240, t241, t242, t243, t244, t245, t246, t247, t248, t249, t250, t251,
+        t252, t253, t254, t255, t256, t257, t258, t259, t260, t261, t262, t263, t264, t265, t266,
+        t267, t268, t269, t270, t271, t272, t273, t274, t275, t276, t277, t278, t279, t280, t281,
+        t282, t283, t289, t293, t294, t295, t296, t297, t298, t299, t304, t310, t311, t312, t313,
+        t314, t315, t316, t317, t318, t319, t321, t323, t324, t325, t326, t327, t328, t329, t330,
+        t331, t339, t340, t341, t342, t343, t344, t346, t347, t348, t349, t351, t353, t354, t355,
+        t356, t357, t358, t359, t360, t371, t382, t393, t397, t403, t404, t407, t413, t416, t417,
+        t428, t431, t432, t440, t444, t445, t448, t450, t454, t458, t459, t469, t473, t474, t476,
+        t479, t484, t487, t488, t498, t501, t502, t510, t516, t517, t532, t536, t538, t541, t542,
+        t543, t544, t553, t556, t557, t567, t571, t572, t574, t576, t581, t582, t590, t596, t597,
+        t600, t606, t609, t610, t621, t624, t625, t633, t637, t638, t641, t643, t647, t651, t652,
+        t662, t666, t667, t669, t672, t677, t680, t681, t691, t694, t695, t698, t700, t704, t708,
+        t709, t722, t726, t728, t731, t732, t733, t734, t743, t746, t747, t748, t752, t758, t762,
+        t763, t765, t767, t773, t776, t777, t790, t793, t794, t802, t805, t806, t808, t809, t814,
+        t815, t816, t818, t821, t832, t833, t834, t835, t836, t839, t841, t842, t843, t844, t845,
+        t846, t847, t848, t849, t850, t851, t852, t853, t854, t855, t856,
+    ) = {
+        // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
+        let z = q[2];
+        let yaw = q[3];
+        let roll = q[4];
+        let pitch = q[5];
+        let upper_torso_lift_joint = q[6];
+        let upper_head_1_joint = q[7];
+        let upper_head_2_joint = q[8];
+        let upper_arm_left_1_joint = q[9];
+        let upper_arm_left_2_joint = q[10];
+        let upper_arm_left_3_joint = q[11];
+        let upper_arm_left_4_joint = q[12];
+        let upper_arm_left_5_joint = q[13];
+        let upper_arm_left_6_joint = q[14];
+        let upper_arm_left_7_joint = q[15];
+        let upper_arm_right_1_joint = q[16];
+        let upper_arm_right_2_joint = q[17];
+        let upper_arm_right_3_joint = q[18];
+        let upper_arm_right_4_joint = q[19];
+        let upper_arm_right_5_joint = q[20];
+        let upper_arm_right_6_joint = q[21];
+        let upper_arm_right_7_joint = q[22];
+        let z_dot = qd[2];
+        let yaw_dot = qd[3];
+        let roll_dot = qd[4];
+        let pitch_dot = qd[5];
+        let upper_torso_lift_joint_dot = qd[6];
+        let upper_head_1_joint_dot = qd[7];
+        let upper_head_2_joint_dot = qd[8];
+        let upper_arm_left_1_joint_dot = qd[9];
+        let upper_arm_left_2_joint_dot = qd[10];
+        let upper_arm_left_3_joint_dot = qd[11];
+        let upper_arm_left_4_joint_dot = qd[12];
+        let upper_arm_left_5_joint_dot = qd[13];
+        let upper_arm_left_6_joint_dot = qd[14];
+        let upper_arm_left_7_joint_dot = qd[15];
+        let upper_arm_right_1_joint_dot = qd[16];
+        let upper_arm_right_2_joint_dot = qd[17];
+        let upper_arm_right_3_joint_dot = qd[18];
+        let upper_arm_right_4_joint_dot = qd[19];
+        let upper_arm_right_5_joint_dot = qd[20];
+        let upper_arm_right_6_joint_dot = qd[21];
+        let upper_arm_right_7_joint_dot = qd[22];
+        let h_front_left = road[0];
+        let h_front_right = road[1];
+        let h_rear_left = road[2];
+        let h_rear_right = road[3];
+        let hd_front_left = road_rate[0];
+        let hd_front_right = road_rate[1];
+        let hd_rear_left = road_rate[2];
+        let hd_rear_right = road_rate[3];
+        let tau_x = tau[0];
+        let tau_y = tau[1];
+        let tau_z = tau[2];
+        let tau_yaw = tau[3];
+        let tau_roll = tau[4];
+        let tau_pitch = tau[5];
+        let tau_upper_torso_lift_joint = tau[6];
+        let tau_upper_head_1_joint = tau[7];
+        let tau_upper_head_2_joint = tau[8];
+        let tau_upper_arm_left_1_joint = tau[9];
+        let tau_upper_arm_left_2_joint = tau[10];
+        let tau_upper_arm_left_3_joint = tau[11];
+        let tau_upper_arm_left_4_joint = tau[12];
+        let tau_upper_arm_left_5_joint = tau[13];
+        let tau_upper_arm_left_6_joint = tau[14];
+        let tau_upper_arm_left_7_joint = tau[15];
+        let tau_upper_arm_right_1_joint = tau[16];
+        let tau_upper_arm_right_2_joint = tau[17];
+        let tau_upper_arm_right_3_joint = tau[18];
+        let tau_upper_arm_right_4_joint = tau[19];
+        let tau_upper_arm_right_5_joint = tau[20];
+        let tau_upper_arm_right_6_joint = tau[21];
+        let tau_upper_arm_right_7_joint = tau[22];
+        let (s_yaw, c_yaw) = sincos(yaw);
+        let (s_roll, c_roll) = sincos(roll);
+        let t0 = roll_dot * c_roll;
+        let t1 = p.gravity_z * s_roll;
+        let t2 = yaw_dot * s_roll;
+        let (s_pitch, c_pitch) = sincos(pitch);
+        let t3 = c_roll * c_pitch;
+        let t4 = s_roll * c_pitch;
+        let t5 = c_yaw * c_pitch;
+        let t6 = s_yaw * c_pitch;
+        let t7 = c_roll * s_pitch;
+        let t8 = s_roll * s_pitch;
+        let w_platform_x = mul_add(yaw_dot, -t7, roll_dot * c_pitch);
+        let w_platform_z = mul_add(yaw_dot, t3, roll_dot * s_pitch);
+        let t9 = w_platform_x * w_platform_z;
+        let w_platform_y = t2 + pitch_dot;
+        let t10 = w_platform_y * w_platform_y;
+        let t11 = p.gravity_z * t7;
+        let t12 = p.gravity_z * t3;
+        let t13 = p.upper_mount_z * p.upper_mount_z;
+        let t14 = mul_add(w_platform_z, -p.upper_mount_y, w_platform_y * p.upper_mount_z);
+        let t15 = mul_add(w_platform_x, -p.upper_mount_z, w_platform_z * p.upper_mount_x);
+        let t16 = mul_add(w_platform_y, -p.upper_mount_x, w_platform_x * p.upper_mount_y);
+        let t17 = upper_torso_lift_joint + p.upper_torso_lift_joint_origin_z;
+        let t18 = p.upper_torso_lift_joint_mass * p.upper_torso_lift_joint_com_x;
+        let t19 = p.upper_torso_lift_joint_mass * p.upper_torso_lift_joint_com_y;
+        let t20 = p.upper_torso_lift_joint_mass * p.upper_torso_lift_joint_com_z;
+        let (s_upper_head_1_joint, c_upper_head_1_joint) = sincos(upper_head_1_joint);
+        let w_upper_head_1_joint_x = mul_add(
+            w_platform_y,
+            s_upper_head_1_joint,
+            w_platform_x * c_upper_head_1_joint,
+        );
+        let w_upper_head_1_joint_y = mul_add(
+            w_platform_x,
+            -s_upper_head_1_joint,
+            w_platform_y * c_upper_head_1_joint,
+        );
+        let t21 = w_upper_head_1_joint_y * w_upper_head_1_joint_y;
+        let w_upper_head_1_joint_z = w_platform_z + upper_head_1_joint_dot;
+        let t22 = mul_add(t11, -c_upper_head_1_joint, s_upper_head_1_joint * t1);
+        let t23 = mul_add(c_upper_head_1_joint, t1, t11 * s_upper_head_1_joint);
+        let t24 = p.upper_head_1_joint_mass * p.upper_head_1_joint_com_x;
+        let t25 = p.upper_head_1_joint_mass * p.upper_head_1_joint_com_y;
+        let t26 = p.upper_head_1_joint_mass * p.upper_head_1_joint_com_z;
+        let t27 = p.upper_head_2_joint_origin_z * p.upper_head_2_joint_origin_z;
+        let (s_upper_head_2_joint, c_upper_head_2_joint) = sincos(upper_head_2_joint);
+        let w_upper_head_2_joint_x = mul_add(
+            0.00000000000000006123233995736766 * w_upper_head_1_joint_y,
+            s_upper_head_2_joint,
+            mul_add(
+                w_upper_head_1_joint_z,
+                s_upper_head_2_joint,
+                w_upper_head_1_joint_x * c_upper_head_2_joint,
+            ),
+        );
+        let w_upper_head_2_joint_y = mul_add(
+            0.00000000000000006123233995736766 * w_upper_head_1_joint_y,
+            c_upper_head_2_joint,
+            mul_add(
+                w_upper_head_1_joint_x,
+                -s_upper_head_2_joint,
+                w_upper_head_1_joint_z * c_upper_head_2_joint,
+            ),
+        );
+        let w_upper_head_2_joint_z = upper_head_2_joint_dot
+            + mul_add(
+                0.00000000000000006123233995736766,
+                w_upper_head_1_joint_z,
+                -w_upper_head_1_joint_y,
+            );
+        let t28 = mul_add(
+            w_upper_head_1_joint_x,
+            -p.upper_head_2_joint_origin_z,
+            w_upper_head_1_joint_z * p.upper_head_2_joint_origin_x,
+        );
+        let t29 = p.upper_head_2_joint_origin_x * p.upper_head_2_joint_mass;
+        let t30 = c_upper_head_2_joint * p.upper_head_2_joint_mass;
+        let t31 = s_upper_head_2_joint * p.upper_head_2_joint_mass;
+        let t32 = p.upper_head_2_joint_mass * p.upper_head_2_joint_com_x;
+        let t33 = p.upper_head_2_joint_mass * p.upper_head_2_joint_com_y;
+        let t34 = p.upper_head_2_joint_mass * p.upper_head_2_joint_com_z;
+        let t35 = p.upper_arm_left_1_joint_origin_z * p.upper_arm_left_1_joint_origin_z;
+        let (s_upper_arm_left_1_joint, c_upper_arm_left_1_joint) = sincos(upper_arm_left_1_joint);
+        let t36 = mul_add(
+            0.00000000000000006123233995736766,
+            c_upper_arm_left_1_joint,
+            s_upper_arm_left_1_joint,
+        );
+        let t37 = mul_add(
+            0.00000000000000006123233995736766,
+            -s_upper_arm_left_1_joint,
+            c_upper_arm_left_1_joint,
+        );
+        let t38 = -t36;
+        let w_upper_arm_left_1_joint_x = mul_add(
+            0.00000000000000012246467991473532 * w_platform_z,
+            s_upper_arm_left_1_joint,
+            mul_add(w_platform_y, t37, w_platform_x * t36),
+        );
+        let w_upper_arm_left_1_joint_y = mul_add(
+            0.00000000000000012246467991473532 * w_platform_z,
+            c_upper_arm_left_1_joint,
+            mul_add(w_platform_y, t38, w_platform_x * t37),
+        );
+        let w_upper_arm_left_1_joint_z = upper_arm_left_1_joint_dot
+            + mul_add(
+                0.000000000000000000000000000000007498798913309288,
+                -w_platform_y,
+                mul_add(0.00000000000000012246467991473532, w_platform_x, -w_platform_z),
+            );
+        let t39 = mul_add(
+            w_platform_z,
+            -p.upper_arm_left_1_joint_origin_y,
+            w_platform_y * p.upper_arm_left_1_joint_origin_z,
+        );
+        let t40 = mul_add(
+            w_platform_x,
+            -p.upper_arm_left_1_joint_origin_z,
+            w_platform_z * p.upper_arm_left_1_joint_origin_x,
+        );
+        let t41 = mul_add(
+            w_platform_y,
+            -p.upper_arm_left_1_joint_origin_x,
+            w_platform_x * p.upper_arm_left_1_joint_origin_y,
+        );
+        let t42 = mul_add(
+            0.00000000000000012246467991473532 * t12,
+            s_upper_arm_left_1_joint,
+            mul_add(t11, -t36, t37 * t1),
+        );
+        let t43 = mul_add(
+            0.00000000000000012246467991473532 * t12,
+            c_upper_arm_left_1_joint,
+            mul_add(t11, -t37, t38 * t1),
+        );
+        let t44 = mul_add(
+            0.00000000000000012246467991473532,
+            -t11,
+            mul_add(-0.000000000000000000000000000000007498798913309288, t1, -t12),
+        );
+        let t45 = p.upper_arm_left_1_joint_mass * p.upper_arm_left_1_joint_com_x;
+        let t46 = p.upper_arm_left_1_joint_mass * p.upper_arm_left_1_joint_com_y;
+        let t47 = p.upper_arm_left_1_joint_mass * p.upper_arm_left_1_joint_com_z;
+        let t48 = p.upper_arm_left_2_joint_origin_z * p.upper_arm_left_2_joint_origin_z;
+        let (s_upper_arm_left_2_joint, c_upper_arm_left_2_joint) = sincos(upper_arm_left_2_joint);
+        let w_upper_arm_left_2_joint_x = mul_add(
+            0.00000000000000006123233995736766 * w_upper_arm_left_1_joint_y,
+            s_upper_arm_left_2_joint,
+            mul_add(
+                w_upper_arm_left_1_joint_z,
+                s_upper_arm_left_2_joint,
+                w_upper_arm_left_1_joint_x * c_upper_arm_left_2_joint,
+            ),
+        );
+        let w_upper_arm_left_2_joint_y = mul_add(
+            0.00000000000000006123233995736766 * w_upper_arm_left_1_joint_y,
+            c_upper_arm_left_2_joint,
+            mul_add(
+                w_upper_arm_left_1_joint_x,
+                -s_upper_arm_left_2_joint,
+                w_upper_arm_left_1_joint_z * c_upper_arm_left_2_joint,
+            ),
+        );
+        let t49 = w_upper_arm_left_2_joint_y * w_upper_arm_left_2_joint_y;
+        let w_upper_arm_left_2_joint_z = upper_arm_left_2_joint_dot
+            + mul_add(
+                0.00000000000000006123233995736766,
+                w_upper_arm_left_1_joint_z,
+                -w_upper_arm_left_1_joint_y,
+            );
+        let t50 = mul_add(
+            w_upper_arm_left_1_joint_z,
+            -p.upper_arm_left_2_joint_origin_y,
+            w_upper_arm_left_1_joint_y * p.upper_arm_left_2_joint_origin_z,
+        );
+        let t51 = mul_add(
+            w_upper_arm_left_1_joint_x,
+            -p.upper_arm_left_2_joint_origin_z,
+            w_upper_arm_left_1_joint_z * p.upper_arm_left_2_joint_origin_x,
+        );
+        let t52 = mul_add(
+            w_upper_arm_left_1_joint_y,
+            -p.upper_arm_left_2_joint_origin_x,
+            w_upper_arm_left_1_joint_x * p.upper_arm_left_2_joint_origin_y,
+        );
+        let t53 = mul_add(
+            0.00000000000000006123233995736766 * t43,
+            s_upper_arm_left_2_joint,
+            mul_add(t44, s_upper_arm_left_2_joint, t42 * c_upper_arm_left_2_joint),
+        );
+        let t54 = mul_add(
+            0.00000000000000006123233995736766 * t43,
+            c_upper_arm_left_2_joint,
+            mul_add(t42, -s_upper_arm_left_2_joint, t44 * c_upper_arm_left_2_joint),
+        );
+        let t55 = mul_add(0.00000000000000006123233995736766, t44, -t43);
+        let t56 = p.upper_arm_left_2_joint_mass * p.upper_arm_left_2_joint_com_x;
+        let t57 = p.upper_arm_left_2_joint_mass * p.upper_arm_left_2_joint_com_y;
+        let t58 = p.upper_arm_left_2_joint_mass * p.upper_arm_left_2_joint_com_z;
+        let t59 = p.upper_arm_left_3_joint_origin_z * p.upper_arm_left_3_joint_origin_z;
+        let (s_upper_arm_left_3_joint, c_upper_arm_left_3_joint) = sincos(upper_arm_left_3_joint);
+        let t60 = mul_add(
+            0.00000000000000006123233995736765,
+            s_upper_arm_left_3_joint,
+            -0.00000000000000006123233995736766 * c_upper_arm_left_3_joint,
+        );
+        let t61 = mul_add(
+            0.00000000000000006123233995736766,
+            s_upper_arm_left_3_joint,
+            0.00000000000000006123233995736765 * c_upper_arm_left_3_joint,
+        );
+        let t62 = mul_add(
+            0.00000000000000012246467991473532,
+            s_upper_arm_left_3_joint,
+            c_upper_arm_left_3_joint,
+        );
+        let t63 = mul_add(
+            0.00000000000000012246467991473532,
+            c_upper_arm_left_3_joint,
+            -s_upper_arm_left_3_joint,
+        );
+        let t64 = -t63;
+        let w_upper_arm_left_3_joint_x = mul_add(
+            w_upper_arm_left_2_joint_z,
+            t64,
+            mul_add(w_upper_arm_left_2_joint_y, t62, w_upper_arm_left_2_joint_x * t60),
+        );
+        let w_upper_arm_left_3_joint_y = mul_add(
+            w_upper_arm_left_2_joint_z,
+            t62,
+            mul_add(w_upper_arm_left_2_joint_y, t63, w_upper_arm_left_2_joint_x * t61),
+        );
+        let w_upper_arm_left_3_joint_z = upper_arm_left_3_joint_dot
+            + mul_add(
+                0.00000000000000006123233995736766,
+                -w_upper_arm_left_2_joint_z,
+                mul_add(
+                    0.00000000000000006123233995736765,
+                    w_upper_arm_left_2_joint_y,
+                    w_upper_arm_left_2_joint_x,
+                ),
+            );
+        let t65 = mul_add(
+            w_upper_arm_left_2_joint_x,
+            -p.upper_arm_left_3_joint_origin_z,
+            w_upper_arm_left_2_joint_z * p.upper_arm_left_3_joint_origin_x,
+        );
+        let t66 = mul_add(t55, t64, mul_add(t54, t62, t53 * t60));
+        let t67 = mul_add(t55, t62, mul_add(t54, t63, t53 * t61));
+        let t68 = mul_add(
+            0.00000000000000006123233995736766,
+            -t55,
+            mul_add(0.00000000000000006123233995736765, t54, t53),
+        );
+        let t69 = p.upper_arm_left_3_joint_mass * p.upper_arm_left_3_joint_com_x;
+        let t70 = p.upper_arm_left_3_joint_mass * p.upper_arm_left_3_joint_com_y;
+        let t71 = p.upper_arm_left_3_joint_mass * p.upper_arm_left_3_joint_com_z;
+        let t72 = p.upper_arm_left_4_joint_origin_z * p.upper_arm_left_4_joint_origin_z;
+        let (s_upper_arm_left_4_joint, c_upper_arm_left_4_joint) = sincos(upper_arm_left_4_joint);
+        let t73 = mul_add(
+            0.00000000000000006123233995736766,
+            c_upper_arm_left_4_joint,
+            -s_upper_arm_left_4_joint,
+        );
+        let t74 = mul_add(
+            0.00000000000000006123233995736766,
+            -s_upper_arm_left_4_joint,
+            -c_upper_arm_left_4_joint,
+        );
+        let t75 = -t74;
+        let w_upper_arm_left_4_joint_x = mul_add(
+            0.00000000000000006123233995736766 * w_upper_arm_left_3_joint_y,
+            s_upper_arm_left_4_joint,
+            mul_add(w_upper_arm_left_3_joint_z, t75, w_upper_arm_left_3_joint_x * t73),
+        );
+        let w_upper_arm_left_4_joint_y = mul_add(
+            0.00000000000000006123233995736766 * w_upper_arm_left_3_joint_y,
+            c_upper_arm_left_4_joint,
+            mul_add(w_upper_arm_left_3_joint_z, t73, w_upper_arm_left_3_joint_x * t74),
+        );
+        let w_upper_arm_left_4_joint_z = upper_arm_left_4_joint_dot
+            + mul_add(
+                0.000000000000000000000000000000003749399456654644,
+                w_upper_arm_left_3_joint_z,
+                mul_add(
+                    -0.00000000000000006123233995736766,
+                    w_upper_arm_left_3_joint_x,
+                    -w_upper_arm_left_3_joint_y,
+                ),
+            );
+        let t76 = mul_add(
+            w_upper_arm_left_3_joint_z,
+            -p.upper_arm_left_4_joint_origin_y,
+            w_upper_arm_left_3_joint_y * p.upper_arm_left_4_joint_origin_z,
+        );
+        let t77 = mul_add(
+            w_upper_arm_left_3_joint_x,
+            -p.upper_arm_left_4_joint_origin_z,
+            w_upper_arm_left_3_joint_z * p.upper_arm_left_4_joint_origin_x,
+        );
+        let t78 = mul_add(
+            w_upper_arm_left_3_joint_y,
+            -p.upper_arm_left_4_joint_origin_x,
+            w_upper_arm_left_3_joint_x * p.upper_arm_left_4_joint_origin_y,
+        );
+        let t79 = mul_add(
+            0.00000000000000006123233995736766 * t67,
+            s_upper_arm_left_4_joint,
+            mul_add(t68, t75, t66 * t73),
+        );
+        let t80 = mul_add(
+            0.00000000000000006123233995736766 * t67,
+            c_upper_arm_left_4_joint,
+            mul_add(t68, t73, t66 * t74),
+        );
+        let t81 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            t68,
+            mul_add(-0.00000000000000006123233995736766, t66, -t67),
+        );
+        let t82 = p.upper_arm_left_4_joint_mass * p.upper_arm_left_4_joint_com_x;
+        let t83 = p.upper_arm_left_4_joint_mass * p.upper_arm_left_4_joint_com_y;
+        let t84 = p.upper_arm_left_4_joint_mass * p.upper_arm_left_4_joint_com_z;
+        let t85 = p.upper_arm_left_5_joint_origin_z * p.upper_arm_left_5_joint_origin_z;
+        let (s_upper_arm_left_5_joint, c_upper_arm_left_5_joint) = sincos(upper_arm_left_5_joint);
+        let t86 = mul_add(
+            -0.00000000000000006123233995736766,
+            c_upper_arm_left_5_joint,
+            s_upper_arm_left_5_joint,
+        );
+        let t87 = mul_add(
+            0.00000000000000006123233995736766,
+            s_upper_arm_left_5_joint,
+            c_upper_arm_left_5_joint,
+        );
+        let t88 = -t86;
+        let w_upper_arm_left_5_joint_x = mul_add(
+            0.000000000000000000000000000000003749399456654644 * w_upper_arm_left_4_joint_x,
+            c_upper_arm_left_5_joint,
+            mul_add(w_upper_arm_left_4_joint_z, t87, w_upper_arm_left_4_joint_y * t86),
+        );
+        let w_upper_arm_left_5_joint_y = mul_add(
+            0.000000000000000000000000000000003749399456654644 * w_upper_arm_left_4_joint_x,
+            -s_upper_arm_left_5_joint,
+            mul_add(w_upper_arm_left_4_joint_z, t88, w_upper_arm_left_4_joint_y * t87),
+        );
+        let w_upper_arm_left_5_joint_z = upper_arm_left_5_joint_dot
+            + mul_add(
+                0.000000000000000000000000000000003749399456654644,
+                w_upper_arm_left_4_joint_z,
+                -w_upper_arm_left_4_joint_x,
+            );
+        let t89 = mul_add(
+            w_upper_arm_left_4_joint_z,
+            -p.upper_arm_left_5_joint_origin_y,
+            w_upper_arm_left_4_joint_y * p.upper_arm_left_5_joint_origin_z,
+        );
+        let t90 = mul_add(
+            w_upper_arm_left_4_joint_x,
+            -p.upper_arm_left_5_joint_origin_z,
+            w_upper_arm_left_4_joint_z * p.upper_arm_left_5_joint_origin_x,
+        );
+        let t91 = mul_add(
+            w_upper_arm_left_4_joint_y,
+            -p.upper_arm_left_5_joint_origin_x,
+            w_upper_arm_left_4_joint_x * p.upper_arm_left_5_joint_origin_y,
+        );
+        let t92 = mul_add(
+            0.000000000000000000000000000000003749399456654644 * t79,
+            c_upper_arm_left_5_joint,
+            mul_add(t81, t87, t80 * t86),
+        );
+        let t93 = mul_add(
+            0.000000000000000000000000000000003749399456654644 * t79,
+            -s_upper_arm_left_5_joint,
+            mul_add(t81, t88, t80 * t87),
+        );
+        let t94 = mul_add(0.000000000000000000000000000000003749399456654644, t81, -t79);
+        let t95 = p.upper_arm_left_5_joint_mass * p.upper_arm_left_5_joint_com_x;
+        let t96 = p.upper_arm_left_5_joint_mass * p.upper_arm_left_5_joint_com_y;
+        let t97 = p.upper_arm_left_5_joint_mass * p.upper_arm_left_5_joint_com_z;
+        let t98 = w_upper_arm_left_5_joint_x * p.upper_arm_left_6_joint_origin_z;
+        let t99 = w_upper_arm_left_5_joint_y * p.upper_arm_left_6_joint_origin_z;
+        let (s_upper_arm_left_6_joint, c_upper_arm_left_6_joint) = sincos(upper_arm_left_6_joint);
+        let t100 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            c_upper_arm_left_6_joint,
+            s_upper_arm_left_6_joint,
+        );
+        let t101 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            -s_upper_arm_left_6_joint,
+            c_upper_arm_left_6_joint,
+        );
+        let t102 = 0.00000000000000006123233995736766 * s_upper_arm_left_6_joint;
+        let t103 = 0.00000000000000006123233995736766 * c_upper_arm_left_6_joint;
+        let t104 = -t103 + t102;
+        let t105 = t103 + t102;
+        let w_upper_arm_left_6_joint_x = mul_add(
+            w_upper_arm_left_5_joint_z,
+            c_upper_arm_left_6_joint,
+            mul_add(w_upper_arm_left_5_joint_y, t104, w_upper_arm_left_5_joint_x * t100),
+        );
+        let w_upper_arm_left_6_joint_y = mul_add(
+            w_upper_arm_left_5_joint_z,
+            -s_upper_arm_left_6_joint,
+            mul_add(w_upper_arm_left_5_joint_y, t105, w_upper_arm_left_5_joint_x * t101),
+        );
+        let w_upper_arm_left_6_joint_z = upper_arm_left_6_joint_dot
+            + mul_add(
+                0.00000000000000006123233995736766,
+                -(w_upper_arm_left_5_joint_x - w_upper_arm_left_5_joint_z),
+                w_upper_arm_left_5_joint_y,
+            );
+        let t106 = mul_add(t94, c_upper_arm_left_6_joint, mul_add(t93, t104, t92 * t100));
+        let t107 = mul_add(t94, -s_upper_arm_left_6_joint, mul_add(t93, t105, t92 * t101));
+        let t108 = mul_add(0.00000000000000006123233995736766, -(t92 - t94), t93);
+        let t109 = p.upper_arm_left_6_joint_mass * p.upper_arm_left_6_joint_com_x;
+        let t110 = p.upper_arm_left_6_joint_mass * p.upper_arm_left_6_joint_com_y;
+        let t111 = p.upper_arm_left_6_joint_mass * p.upper_arm_left_6_joint_com_z;
+        let t112 = w_upper_arm_left_6_joint_x * p.upper_arm_left_6_joint_inertia_xx;
+        let (s_upper_arm_left_7_joint, c_upper_arm_left_7_joint) = sincos(upper_arm_left_7_joint);
+        let t113 = 0.00000000000000006123233995736766 * c_upper_arm_left_7_joint;
+        let t114 = 0.00000000000000006123233995736766 * s_upper_arm_left_7_joint;
+        let t115 = t113 - t114;
+        let t116 = -t113 - t114;
+        let t117 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            s_upper_arm_left_7_joint,
+            c_upper_arm_left_7_joint,
+        );
+        let t118 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            c_upper_arm_left_7_joint,
+            -s_upper_arm_left_7_joint,
+        );
+        let w_upper_arm_left_7_joint_x = mul_add(
+            w_upper_arm_left_6_joint_z,
+            s_upper_arm_left_7_joint,
+            mul_add(w_upper_arm_left_6_joint_y, t117, w_upper_arm_left_6_joint_x * t115),
+        );
+        let w_upper_arm_left_7_joint_y = mul_add(
+            w_upper_arm_left_6_joint_z,
+            c_upper_arm_left_7_joint,
+            mul_add(w_upper_arm_left_6_joint_y, t118, w_upper_arm_left_6_joint_x * t116),
+        );
+        let w_upper_arm_left_7_joint_z = upper_arm_left_7_joint_dot
+            + mul_add(
+                0.00000000000000006123233995736766,
+                -(w_upper_arm_left_6_joint_y - w_upper_arm_left_6_joint_z),
+                w_upper_arm_left_6_joint_x,
+            );
+        let t119 = p.upper_arm_left_7_joint_mass * p.upper_arm_left_7_joint_com_x;
+        let t120 = p.upper_arm_left_7_joint_mass * p.upper_arm_left_7_joint_com_y;
+        let t121 = p.upper_arm_left_7_joint_mass * p.upper_arm_left_7_joint_com_z;
+        let t122 = p.upper_arm_right_1_joint_origin_z * p.upper_arm_right_1_joint_origin_z;
+        let (
+            s_upper_arm_right_1_joint,
+            c_upper_arm_right_1_joint,
+        ) = sincos(upper_arm_right_1_joint);
+        let t123 = mul_add(
+            0.00000000000000006123233995736766,
+            c_upper_arm_right_1_joint,
+            s_upper_arm_right_1_joint,
+        );
+        let t124 = mul_add(
+            0.00000000000000006123233995736766,
+            -s_upper_arm_right_1_joint,
+            c_upper_arm_right_1_joint,
+        );
+        let t125 = -t124;
+        let w_upper_arm_right_1_joint_x = mul_add(w_platform_y, t125, w_platform_x * t123);
+        let w_upper_arm_right_1_joint_y = mul_add(w_platform_y, t123, w_platform_x * t124);
+        let w_upper_arm_right_1_joint_z = w_platform_z + upper_arm_right_1_joint_dot;
+        let t126 = mul_add(
+            w_platform_z,
+            -p.upper_arm_right_1_joint_origin_y,
+            w_platform_y * p.upper_arm_right_1_joint_origin_z,
+        );
+        let t127 = mul_add(
+            w_platform_x,
+            -p.upper_arm_right_1_joint_origin_z,
+            w_platform_z * p.upper_arm_right_1_joint_origin_x,
+        );
+        let t128 = mul_add(
+            w_platform_y,
+            -p.upper_arm_right_1_joint_origin_x,
+            w_platform_x * p.upper_arm_right_1_joint_origin_y,
+        );
+        let t129 = mul_add(t11, -t123, t125 * t1);
+        let t130 = mul_add(t11, -t124, t123 * t1);
+        let t131 = p.upper_arm_right_1_joint_mass * p.upper_arm_right_1_joint_com_x;
+        let t132 = p.upper_arm_right_1_joint_mass * p.upper_arm_right_1_joint_com_y;
+        let t133 = p.upper_arm_right_1_joint_mass * p.upper_arm_right_1_joint_com_z;
+        let t134 = p.upper_arm_right_2_joint_origin_z * p.upper_arm_right_2_joint_origin_z;
+        let (
+            s_upper_arm_right_2_joint,
+            c_upper_arm_right_2_joint,
+        ) = sincos(upper_arm_right_2_joint);
+        let w_upper_arm_right_2_joint_x = mul_add(
+            w_upper_arm_right_1_joint_z,
+            -s_upper_arm_right_2_joint,
+            mul_add(
+                0.00000000000000006123233995736766 * w_upper_arm_right_1_joint_y,
+                s_upper_arm_right_2_joint,
+                w_upper_arm_right_1_joint_x * c_upper_arm_right_2_joint,
+            ),
+        );
+        let w_upper_arm_right_2_joint_y = mul_add(
+            w_upper_arm_right_1_joint_z,
+            -c_upper_arm_right_2_joint,
+            mul_add(
+                0.00000000000000006123233995736766 * w_upper_arm_right_1_joint_y,
+                c_upper_arm_right_2_joint,
+                -w_upper_arm_right_1_joint_x * s_upper_arm_right_2_joint,
+            ),
+        );
+        let t135 = w_upper_arm_right_2_joint_y * w_upper_arm_right_2_joint_y;
+        let w_upper_arm_right_2_joint_z = upper_arm_right_2_joint_dot
+            + mul_add(
+                0.00000000000000006123233995736766,
+                w_upper_arm_right_1_joint_z,
+                w_upper_arm_right_1_joint_y,
+            );
+        let t136 = mul_add(
+            w_upper_arm_right_1_joint_z,
+            -p.upper_arm_right_2_joint_origin_y,
+            w_upper_arm_right_1_joint_y * p.upper_arm_right_2_joint_origin_z,
+        );
+        let t137 = mul_add(
+            w_upper_arm_right_1_joint_x,
+            -p.upper_arm_right_2_joint_origin_z,
+            w_upper_arm_right_1_joint_z * p.upper_arm_right_2_joint_origin_x,
+        );
+        let t138 = mul_add(
+            w_upper_arm_right_1_joint_y,
+            -p.upper_arm_right_2_joint_origin_x,
+            w_upper_arm_right_1_joint_x * p.upper_arm_right_2_joint_origin_y,
+        );
+        let t139 = mul_add(
+            t12,
+            -s_upper_arm_right_2_joint,
+            mul_add(
+                0.00000000000000006123233995736766 * t130,
+                s_upper_arm_right_2_joint,
+                t129 * c_upper_arm_right_2_joint,
+            ),
+        );
+        let t140 = mul_add(
+            t12,
+            -c_upper_arm_right_2_joint,
+            mul_add(
+                0.00000000000000006123233995736766 * t130,
+                c_upper_arm_right_2_joint,
+                -t129 * s_upper_arm_right_2_joint,
+            ),
+        );
+        let t141 = mul_add(0.00000000000000006123233995736766, t12, t130);
+        let t142 = p.upper_arm_right_2_joint_mass * p.upper_arm_right_2_joint_com_x;
+        let t143 = p.upper_arm_right_2_joint_mass * p.upper_arm_right_2_joint_com_y;
+        let t144 = p.upper_arm_right_2_joint_mass * p.upper_arm_right_2_joint_com_z;
+        let t145 = p.upper_arm_right_3_joint_origin_z * p.upper_arm_right_3_joint_origin_z;
+        let (
+            s_upper_arm_right_3_joint,
+            c_upper_arm_right_3_joint,
+        ) = sincos(upper_arm_right_3_joint);
+        let t146 = 0.00000000000000006123233995736766 * c_upper_arm_right_3_joint;
+        let t147 = 0.00000000000000006123233995736766 * s_upper_arm_right_3_joint;
+        let t148 = t146 - t147;
+        let t149 = -t146 - t147;
+        let t150 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            s_upper_arm_right_3_joint,
+            c_upper_arm_right_3_joint,
+        );
+        let t151 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            c_upper_arm_right_3_joint,
+            -s_upper_arm_right_3_joint,
+        );
+        let w_upper_arm_right_3_joint_x = mul_add(
+            w_upper_arm_right_2_joint_z,
+            -s_upper_arm_right_3_joint,
+            mul_add(w_upper_arm_right_2_joint_y, t150, w_upper_arm_right_2_joint_x * t148),
+        );
+        let w_upper_arm_right_3_joint_y = mul_add(
+            w_upper_arm_right_2_joint_z,
+            -c_upper_arm_right_3_joint,
+            mul_add(w_upper_arm_right_2_joint_y, t151, w_upper_arm_right_2_joint_x * t149),
+        );
+        let w_upper_arm_right_3_joint_z = upper_arm_right_3_joint_dot
+            + mul_add(
+                0.00000000000000006123233995736766,
+                w_upper_arm_right_2_joint_y + w_upper_arm_right_2_joint_z,
+                -w_upper_arm_right_2_joint_x,
+            );
+        let t152 = mul_add(
+            w_upper_arm_right_2_joint_x,
+            -p.upper_arm_right_3_joint_origin_z,
+            w_upper_arm_right_2_joint_z * p.upper_arm_right_3_joint_origin_x,
+        );
+        let t153 = mul_add(t141, -s_upper_arm_right_3_joint, mul_add(t140, t150, t139 * t148));
+        let t154 = mul_add(t141, -c_upper_arm_right_3_joint, mul_add(t140, t151, t139 * t149));
+        let t155 = mul_add(0.00000000000000006123233995736766, t140 + t141, -t139);
+        let t156 = p.upper_arm_right_3_joint_mass * p.upper_arm_right_3_joint_com_x;
+        let t157 = p.upper_arm_right_3_joint_mass * p.upper_arm_right_3_joint_com_y;
+        let t158 = p.upper_arm_right_3_joint_mass * p.upper_arm_right_3_joint_com_z;
+        let t159 = p.upper_arm_right_4_joint_origin_z * p.upper_arm_right_4_joint_origin_z;
+        let (
+            s_upper_arm_right_4_joint,
+            c_upper_arm_right_4_joint,
+        ) = sincos(upper_arm_right_4_joint);
+        let t160 = mul_add(
+            0.00000000000000006123233995736766,
+            c_upper_arm_right_4_joint,
+            s_upper_arm_right_4_joint,
+        );
+        let t161 = mul_add(
+            0.00000000000000006123233995736766,
+            -s_upper_arm_right_4_joint,
+            c_upper_arm_right_4_joint,
+        );
+        let t162 = -t160;
+        let w_upper_arm_right_4_joint_x = mul_add(
+            0.00000000000000006123233995736766 * w_upper_arm_right_3_joint_y,
+            s_upper_arm_right_4_joint,
+            mul_add(w_upper_arm_right_3_joint_z, t161, w_upper_arm_right_3_joint_x * t160),
+        );
+        let w_upper_arm_right_4_joint_y = mul_add(
+            0.00000000000000006123233995736766 * w_upper_arm_right_3_joint_y,
+            c_upper_arm_right_4_joint,
+            mul_add(w_upper_arm_right_3_joint_z, t162, w_upper_arm_right_3_joint_x * t161),
+        );
+        let w_upper_arm_right_4_joint_z = upper_arm_right_4_joint_dot
+            + mul_add(
+                0.000000000000000000000000000000003749399456654644,
+                w_upper_arm_right_3_joint_z,
+                mul_add(
+                    -0.00000000000000006123233995736766,
+                    w_upper_arm_right_3_joint_x,
+                    w_upper_arm_right_3_joint_y,
+                ),
+            );
+        let t163 = mul_add(
+            w_upper_arm_right_3_joint_z,
+            -p.upper_arm_right_4_joint_origin_y,
+            w_upper_arm_right_3_joint_y * p.upper_arm_right_4_joint_origin_z,
+        );
+        let t164 = mul_add(
+            w_upper_arm_right_3_joint_x,
+            -p.upper_arm_right_4_joint_origin_z,
+            w_upper_arm_right_3_joint_z * p.upper_arm_right_4_joint_origin_x,
+        );
+        let t165 = mul_add(
+            w_upper_arm_right_3_joint_y,
+            -p.upper_arm_right_4_joint_origin_x,
+            w_upper_arm_right_3_joint_x * p.upper_arm_right_4_joint_origin_y,
+        );
+        let t166 = mul_add(
+            0.00000000000000006123233995736766 * t154,
+            s_upper_arm_right_4_joint,
+            mul_add(t155, t161, t153 * t160),
+        );
+        let t167 = mul_add(
+            0.00000000000000006123233995736766 * t154,
+            c_upper_arm_right_4_joint,
+            mul_add(t155, t162, t153 * t161),
+        );
+        let t168 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            t155,
+            mul_add(-0.00000000000000006123233995736766, t153, t154),
+        );
+        let t169 = p.upper_arm_right_4_joint_mass * p.upper_arm_right_4_joint_com_x;
+        let t170 = p.upper_arm_right_4_joint_mass * p.upper_arm_right_4_joint_com_y;
+        let t171 = p.upper_arm_right_4_joint_mass * p.upper_arm_right_4_joint_com_z;
+        let t172 = p.upper_arm_right_5_joint_origin_z * p.upper_arm_right_5_joint_origin_z;
+        let (
+            s_upper_arm_right_5_joint,
+            c_upper_arm_right_5_joint,
+        ) = sincos(upper_arm_right_5_joint);
+        let t173 = mul_add(
+            -0.00000000000000006123233995736766,
+            c_upper_arm_right_5_joint,
+            s_upper_arm_right_5_joint,
+        );
+        let t174 = mul_add(
+            0.00000000000000006123233995736766,
+            s_upper_arm_right_5_joint,
+            c_upper_arm_right_5_joint,
+        );
+        let t175 = -t173;
+        let w_upper_arm_right_5_joint_x = mul_add(
+            0.000000000000000000000000000000003749399456654644 * w_upper_arm_right_4_joint_x,
+            c_upper_arm_right_5_joint,
+            mul_add(w_upper_arm_right_4_joint_z, t174, w_upper_arm_right_4_joint_y * t173),
+        );
+        let w_upper_arm_right_5_joint_y = mul_add(
+            0.000000000000000000000000000000003749399456654644 * w_upper_arm_right_4_joint_x,
+            -s_upper_arm_right_5_joint,
+            mul_add(w_upper_arm_right_4_joint_z, t175, w_upper_arm_right_4_joint_y * t174),
+        );
+        let w_upper_arm_right_5_joint_z = upper_arm_right_5_joint_dot
+            + mul_add(
+                0.000000000000000000000000000000003749399456654644,
+                w_upper_arm_right_4_joint_z,
+                -w_upper_arm_right_4_joint_x,
+            );
+        let t176 = mul_add(
+            w_upper_arm_right_4_joint_z,
+            -p.upper_arm_right_5_joint_origin_y,
+            w_upper_arm_right_4_joint_y * p.upper_arm_right_5_joint_origin_z,
+        );
+        let t177 = mul_add(
+            w_upper_arm_right_4_joint_x,
+            -p.upper_arm_right_5_joint_origin_z,
+            w_upper_arm_right_4_joint_z * p.upper_arm_right_5_joint_origin_x,
+        );
+        let t178 = mul_add(
+            w_upper_arm_right_4_joint_y,
+            -p.upper_arm_right_5_joint_origin_x,
+            w_upper_arm_right_4_joint_x * p.upper_arm_right_5_joint_origin_y,
+        );
+        let t179 = mul_add(
+            0.000000000000000000000000000000003749399456654644 * t166,
+            c_upper_arm_right_5_joint,
+            mul_add(t168, t174, t167 * t173),
+        );
+        let t180 = mul_add(
+            0.000000000000000000000000000000003749399456654644 * t166,
+            -s_upper_arm_right_5_joint,
+            mul_add(t168, t175, t167 * t174),
+        );
+        let t181 = mul_add(0.000000000000000000000000000000003749399456654644, t168, -t166);
+        let t182 = p.upper_arm_right_5_joint_mass * p.upper_arm_right_5_joint_com_x;
+        let t183 = p.upper_arm_right_5_joint_mass * p.upper_arm_right_5_joint_com_y;
+        let t184 = p.upper_arm_right_5_joint_mass * p.upper_arm_right_5_joint_com_z;
+        let t185 = w_upper_arm_right_5_joint_x * p.upper_arm_right_6_joint_origin_z;
+        let t186 = w_upper_arm_right_5_joint_y * p.upper_arm_right_6_joint_origin_z;
+        let (
+            s_upper_arm_right_6_joint,
+            c_upper_arm_right_6_joint,
+        ) = sincos(upper_arm_right_6_joint);
+        let t187 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            c_upper_arm_right_6_joint,
+            s_upper_arm_right_6_joint,
+        );
+        let t188 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            -s_upper_arm_right_6_joint,
+            c_upper_arm_right_6_joint,
+        );
+        let t189 = 0.00000000000000006123233995736766 * s_upper_arm_right_6_joint;
+        let t190 = 0.00000000000000006123233995736766 * c_upper_arm_right_6_joint;
+        let t191 = -t190 + t189;
+        let t192 = t190 + t189;
+        let w_upper_arm_right_6_joint_x = mul_add(
+            w_upper_arm_right_5_joint_z,
+            c_upper_arm_right_6_joint,
+            mul_add(w_upper_arm_right_5_joint_y, t191, w_upper_arm_right_5_joint_x * t187),
+        );
+        let w_upper_arm_right_6_joint_y = mul_add(
+            w_upper_arm_right_5_joint_z,
+            -s_upper_arm_right_6_joint,
+            mul_add(w_upper_arm_right_5_joint_y, t192, w_upper_arm_right_5_joint_x * t188),
+        );
+        let w_upper_arm_right_6_joint_z = upper_arm_right_6_joint_dot
+            + mul_add(
+                0.00000000000000006123233995736766,
+                -(w_upper_arm_right_5_joint_x - w_upper_arm_right_5_joint_z),
+                w_upper_arm_right_5_joint_y,
+            );
+        let t193 = mul_add(t181, c_upper_arm_right_6_joint, mul_add(t180, t191, t179 * t187));
+        let t194 = mul_add(t181, -s_upper_arm_right_6_joint, mul_add(t180, t192, t179 * t188));
+        let t195 = mul_add(0.00000000000000006123233995736766, -(t179 - t181), t180);
+        let t196 = p.upper_arm_right_6_joint_mass * p.upper_arm_right_6_joint_com_x;
+        let t197 = p.upper_arm_right_6_joint_mass * p.upper_arm_right_6_joint_com_y;
+        let t198 = p.upper_arm_right_6_joint_mass * p.upper_arm_right_6_joint_com_z;
+        let t199 = w_upper_arm_right_6_joint_x * p.upper_arm_right_6_joint_inertia_xx;
+        let (
+            s_upper_arm_right_7_joint,
+            c_upper_arm_right_7_joint,
+        ) = sincos(upper_arm_right_7_joint);
+        let t200 = 0.00000000000000006123233995736766 * c_upper_arm_right_7_joint;
+        let t201 = 0.00000000000000006123233995736766 * s_upper_arm_right_7_joint;
+        let t202 = t200 - t201;
+        let t203 = -t200 - t201;
+        let t204 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            s_upper_arm_right_7_joint,
+            c_upper_arm_right_7_joint,
+        );
+        let t205 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            c_upper_arm_right_7_joint,
+            -s_upper_arm_right_7_joint,
+        );
+        let w_upper_arm_right_7_joint_x = mul_add(
+            w_upper_arm_right_6_joint_z,
+            s_upper_arm_right_7_joint,
+            mul_add(w_upper_arm_right_6_joint_y, t204, w_upper_arm_right_6_joint_x * t202),
+        );
+        let w_upper_arm_right_7_joint_y = mul_add(
+            w_upper_arm_right_6_joint_z,
+            c_upper_arm_right_7_joint,
+            mul_add(w_upper_arm_right_6_joint_y, t205, w_upper_arm_right_6_joint_x * t203),
+        );
+        let w_upper_arm_right_7_joint_z = upper_arm_right_7_joint_dot
+            + mul_add(
+                0.00000000000000006123233995736766,
+                -(w_upper_arm_right_6_joint_y - w_upper_arm_right_6_joint_z),
+                w_upper_arm_right_6_joint_x,
+            );
+        let t206 = p.upper_arm_right_7_joint_mass * p.upper_arm_right_7_joint_com_x;
+        let t207 = p.upper_arm_right_7_joint_mass * p.upper_arm_right_7_joint_com_y;
+        let t208 = p.upper_arm_right_7_joint_mass * p.upper_arm_right_7_joint_com_z;
+        let t209 = mul_add(
+            w_platform_z,
+            -p.upper_torso_lift_joint_com_y,
+            w_platform_y * p.upper_torso_lift_joint_com_z,
+        );
+        let t210 = mul_add(
+            w_platform_x,
+            -p.upper_torso_lift_joint_com_z,
+            w_platform_z * p.upper_torso_lift_joint_com_x,
+        );
+        let t211 = mul_add(
+            w_platform_y,
+            -p.upper_torso_lift_joint_com_x,
+            w_platform_x * p.upper_torso_lift_joint_com_y,
+        );
+        let t212 = mul_add(
+            w_upper_head_1_joint_z,
+            -p.upper_head_1_joint_com_y,
+            w_upper_head_1_joint_y * p.upper_head_1_joint_com_z,
+        );
+        let t213 = mul_add(
+            w_upper_head_1_joint_x,
+            -p.upper_head_1_joint_com_z,
+            w_upper_head_1_joint_z * p.upper_head_1_joint_com_x,
+        );
+        let t214 = mul_add(
+            w_upper_head_1_joint_y,
+            -p.upper_head_1_joint_com_x,
+            w_upper_head_1_joint_x * p.upper_head_1_joint_com_y,
+        );
+        let t215 = mul_add(
+            w_upper_head_2_joint_z,
+            -p.upper_head_2_joint_com_y,
+            w_upper_head_2_joint_y * p.upper_head_2_joint_com_z,
+        );
+        let t216 = mul_add(
+            w_upper_head_2_joint_x,
+            -p.upper_head_2_joint_com_z,
+            w_upper_head_2_joint_z * p.upper_head_2_joint_com_x,
+        );
+        let t217 = mul_add(
+            w_upper_head_2_joint_y,
+            -p.upper_head_2_joint_com_x,
+            w_upper_head_2_joint_x * p.upper_head_2_joint_com_y,
+        );
+        let t218 = mul_add(
+            w_upper_arm_left_1_joint_z,
+            -p.upper_arm_left_1_joint_com_y,
+            w_upper_arm_left_1_joint_y * p.upper_arm_left_1_joint_com_z,
+        );
+        let t219 = mul_add(
+            w_upper_arm_left_1_joint_x,
+            -p.upper_arm_left_1_joint_com_z,
+            w_upper_arm_left_1_joint_z * p.upper_arm_left_1_joint_com_x,
+        );
+        let t220 = mul_add(
+            w_upper_arm_left_1_joint_y,
+            -p.upper_arm_left_1_joint_com_x,
+            w_upper_arm_left_1_joint_x * p.upper_arm_left_1_joint_com_y,
+        );
+        let t221 = mul_add(
+            w_upper_arm_left_2_joint_z,
+            -p.upper_arm_left_2_joint_com_y,
+            w_upper_arm_left_2_joint_y * p.upper_arm_left_2_joint_com_z,
+        );
+        let t222 = mul_add(
+            w_upper_arm_left_2_joint_x,
+            -p.upper_arm_left_2_joint_com_z,
+            w_upper_arm_left_2_joint_z * p.upper_arm_left_2_joint_com_x,
+        );
+        let t223 = mul_add(
+            w_upper_arm_left_2_joint_y,
+            -p.upper_arm_left_2_joint_com_x,
+            w_upper_arm_left_2_joint_x * p.upper_arm_left_2_joint_com_y,
+        );
+        let t224 = mul_add(
+            w_upper_arm_left_3_joint_z,
+            -p.upper_arm_left_3_joint_com_y,
+            w_upper_arm_left_3_joint_y * p.upper_arm_left_3_joint_com_z,
+        );
+        let t225 = mul_add(
+            w_upper_arm_left_3_joint_x,
+            -p.upper_arm_left_3_joint_com_z,
+            w_upper_arm_left_3_joint_z * p.upper_arm_left_3_joint_com_x,
+        );
+        let t226 = mul_add(
+            w_upper_arm_left_3_joint_y,
+            -p.upper_arm_left_3_joint_com_x,
+            w_upper_arm_left_3_joint_x * p.upper_arm_left_3_joint_com_y,
+        );
+        let t227 = mul_add(
+            w_upper_arm_left_4_joint_z,
+            -p.upper_arm_left_4_joint_com_y,
+            w_upper_arm_left_4_joint_y * p.upper_arm_left_4_joint_com_z,
+        );
+        let t228 = mul_add(
+            w_upper_arm_left_4_joint_x,
+            -p.upper_arm_left_4_joint_com_z,
+            w_upper_arm_left_4_joint_z * p.upper_arm_left_4_joint_com_x,
+        );
+        let t229 = mul_add(
+            w_upper_arm_left_4_joint_y,
+            -p.upper_arm_left_4_joint_com_x,
+            w_upper_arm_left_4_joint_x * p.upper_arm_left_4_joint_com_y,
+        );
+        let t230 = mul_add(
+            w_upper_arm_left_5_joint_z,
+            -p.upper_arm_left_5_joint_com_y,
+            w_upper_arm_left_5_joint_y * p.upper_arm_left_5_joint_com_z,
+        );
+        let t231 = mul_add(
+            w_upper_arm_left_5_joint_x,
+            -p.upper_arm_left_5_joint_com_z,
+            w_upper_arm_left_5_joint_z * p.upper_arm_left_5_joint_com_x,
+        );
+        let t232 = mul_add(
+            w_upper_arm_left_5_joint_y,
+            -p.upper_arm_left_5_joint_com_x,
+            w_upper_arm_left_5_joint_x * p.upper_arm_left_5_joint_com_y,
+        );
+        let t233 = mul_add(
+            w_upper_arm_left_6_joint_z,
+            -p.upper_arm_left_6_joint_com_y,
+            w_upper_arm_left_6_joint_y * p.upper_arm_left_6_joint_com_z,
+        );
+        let t234 = mul_add(
+            w_upper_arm_left_6_joint_x,
+            -p.upper_arm_left_6_joint_com_z,
+            w_upper_arm_left_6_joint_z * p.upper_arm_left_6_joint_com_x,
+        );
+        let t235 = mul_add(
+            w_upper_arm_left_6_joint_y,
+            -p.upper_arm_left_6_joint_com_x,
+            w_upper_arm_left_6_joint_x * p.upper_arm_left_6_joint_com_y,
+        );
+        let t236 = mul_add(
+            w_upper_arm_left_7_joint_z,
+            -p.upper_arm_left_7_joint_com_y,
+            w_upper_arm_left_7_joint_y * p.upper_arm_left_7_joint_com_z,
+        );
+        let t237 = mul_add(
+            w_upper_arm_left_7_joint_x,
+            -p.upper_arm_left_7_joint_com_z,
+            w_upper_arm_left_7_joint_z * p.upper_arm_left_7_joint_com_x,
+        );
+        let t238 = mul_add(
+            w_upper_arm_left_7_joint_y,
+            -p.upper_arm_left_7_joint_com_x,
+            w_upper_arm_left_7_joint_x * p.upper_arm_left_7_joint_com_y,
+        );
+        let t239 = mul_add(
+            w_upper_arm_right_1_joint_z,
+            -p.upper_arm_right_1_joint_com_y,
+            w_upper_arm_right_1_joint_y * p.upper_arm_right_1_joint_com_z,
+        );
+        let t240 = mul_add(
+            w_upper_arm_right_1_joint_x,
+            -p.upper_arm_right_1_joint_com_z,
+            w_upper_arm_right_1_joint_z * p.upper_arm_right_1_joint_com_x,
+        );
+        let t241 = mul_add(
+            w_upper_arm_right_1_joint_y,
+            -p.upper_arm_right_1_joint_com_x,
+            w_upper_arm_right_1_joint_x * p.upper_arm_right_1_joint_com_y,
+        );
+        let t242 = mul_add(
+            w_upper_arm_right_2_joint_z,
+            -p.upper_arm_right_2_joint_com_y,
+            w_upper_arm_right_2_joint_y * p.upper_arm_right_2_joint_com_z,
+        );
+        let t243 = mul_add(
+            w_upper_arm_right_2_joint_x,
+            -p.upper_arm_right_2_joint_com_z,
+            w_upper_arm_right_2_joint_z * p.upper_arm_right_2_joint_com_x,
+        );
+        let t244 = mul_add(
+            w_upper_arm_right_2_joint_y,
+            -p.upper_arm_right_2_joint_com_x,
+            w_upper_arm_right_2_joint_x * p.upper_arm_right_2_joint_com_y,
+        );
+        let t245 = mul_add(
+            w_upper_arm_right_3_joint_z,
+            -p.upper_arm_right_3_joint_com_y,
+            w_upper_arm_right_3_joint_y * p.upper_arm_right_3_joint_com_z,
+        );
+        let t246 = mul_add(
+            w_upper_arm_right_3_joint_x,
+            -p.upper_arm_right_3_joint_com_z,
+            w_upper_arm_right_3_joint_z * p.upper_arm_right_3_joint_com_x,
+        );
+        let t247 = mul_add(
+            w_upper_arm_right_3_joint_y,
+            -p.upper_arm_right_3_joint_com_x,
+            w_upper_arm_right_3_joint_x * p.upper_arm_right_3_joint_com_y,
+        );
+        let t248 = mul_add(
+            w_upper_arm_right_4_joint_z,
+            -p.upper_arm_right_4_joint_com_y,
+            w_upper_arm_right_4_joint_y * p.upper_arm_right_4_joint_com_z,
+        );
+        let t249 = mul_add(
+            w_upper_arm_right_4_joint_x,
+            -p.upper_arm_right_4_joint_com_z,
+            w_upper_arm_right_4_joint_z * p.upper_arm_right_4_joint_com_x,
+        );
+        let t250 = mul_add(
+            w_upper_arm_right_4_joint_y,
+            -p.upper_arm_right_4_joint_com_x,
+            w_upper_arm_right_4_joint_x * p.upper_arm_right_4_joint_com_y,
+        );
+        let t251 = mul_add(
+            w_upper_arm_right_5_joint_z,
+            -p.upper_arm_right_5_joint_com_y,
+            w_upper_arm_right_5_joint_y * p.upper_arm_right_5_joint_com_z,
+        );
+        let t252 = mul_add(
+            w_upper_arm_right_5_joint_x,
+            -p.upper_arm_right_5_joint_com_z,
+            w_upper_arm_right_5_joint_z * p.upper_arm_right_5_joint_com_x,
+        );
+        let t253 = mul_add(
+            w_upper_arm_right_5_joint_y,
+            -p.upper_arm_right_5_joint_com_x,
+            w_upper_arm_right_5_joint_x * p.upper_arm_right_5_joint_com_y,
+        );
+        let t254 = mul_add(
+            w_upper_arm_right_6_joint_z,
+            -p.upper_arm_right_6_joint_com_y,
+            w_upper_arm_right_6_joint_y * p.upper_arm_right_6_joint_com_z,
+        );
+        let t255 = mul_add(
+            w_upper_arm_right_6_joint_x,
+            -p.upper_arm_right_6_joint_com_z,
+            w_upper_arm_right_6_joint_z * p.upper_arm_right_6_joint_com_x,
+        );
+        let t256 = mul_add(
+            w_upper_arm_right_6_joint_y,
+            -p.upper_arm_right_6_joint_com_x,
+            w_upper_arm_right_6_joint_x * p.upper_arm_right_6_joint_com_y,
+        );
+        let t257 = mul_add(
+            w_upper_arm_right_7_joint_z,
+            -p.upper_arm_right_7_joint_com_y,
+            w_upper_arm_right_7_joint_y * p.upper_arm_right_7_joint_com_z,
+        );
+        let t258 = mul_add(
+            w_upper_arm_right_7_joint_x,
+            -p.upper_arm_right_7_joint_com_z,
+            w_upper_arm_right_7_joint_z * p.upper_arm_right_7_joint_com_x,
+        );
+        let t259 = mul_add(
+            w_upper_arm_right_7_joint_y,
+            -p.upper_arm_right_7_joint_com_x,
+            w_upper_arm_right_7_joint_x * p.upper_arm_right_7_joint_com_y,
+        );
+        let t260 = p.front_left_stiffness * (-(z
+                    + mul_add(
+                        p.front_left_point_x,
+                        -t7,
+                        mul_add(p.front_left_point_z, t3, s_roll * p.front_left_point_y),
+                    ))
+                + p.front_left_free_length + h_front_left);
+        let t261 = p.front_left_damping * (hd_front_left
+                - (z_dot
+                        + (mul_add(
+                                p.front_left_point_y,
+                                t0,
+                                mul_add(
+                                    pitch_dot * p.front_left_point_z,
+                                    -t7,
+                                    -roll_dot * p.front_left_point_z * t4,
+                                ),
+                            )
+                                - mul_add(
+                                    roll_dot * p.front_left_point_x,
+                                    -t8,
+                                    pitch_dot * p.front_left_point_x * t3,
+                                ))));
+        let t262 = p.front_right_stiffness * (-(z
+                    + mul_add(
+                        p.front_right_point_x,
+                        -t7,
+                        mul_add(p.front_right_point_z, t3, s_roll * p.front_right_point_y),
+                    ))
+                + p.front_right_free_length + h_front_right);
+        let t263 = p.front_right_damping * (hd_front_right
+                - (z_dot
+                        + (mul_add(
+                                p.front_right_point_y,
+                                t0,
+                                mul_add(
+                                    pitch_dot * p.front_right_point_z,
+                                    -t7,
+                                    -roll_dot * p.front_right_point_z * t4,
+                                ),
+                            )
+                                - mul_add(
+                                    roll_dot * p.front_right_point_x,
+                                    -t8,
+                                    pitch_dot * p.front_right_point_x * t3,
+                                ))));
+        let t264 = p.rear_left_stiffness * (-(z
+                    + mul_add(
+                        p.rear_left_point_x,
+                        -t7,
+                        mul_add(p.rear_left_point_z, t3, s_roll * p.rear_left_point_y),
+                    ))
+                + p.rear_left_free_length + h_rear_left);
+        let t265 = p.rear_left_damping * (hd_rear_left
+                - (z_dot
+                        + (mul_add(
+                                p.rear_left_point_y,
+                                t0,
+                                mul_add(
+                                    pitch_dot * p.rear_left_point_z,
+                                    -t7,
+                                    -roll_dot * p.rear_left_point_z * t4,
+                                ),
+                            )
+                                - mul_add(
+                                    roll_dot * p.rear_left_point_x,
+                                    -t8,
+                                    pitch_dot * p.rear_left_point_x * t3,
+                                ))));
+        let t266 = p.rear_right_stiffness * (-(z
+                    + mul_add(
+                        p.rear_right_point_x,
+                        -t7,
+                        mul_add(p.rear_right_point_z, t3, s_roll * p.rear_right_point_y),
+                    ))
+                + p.rear_right_free_length + h_rear_right);
+        let t267 = p.rear_right_damping * (hd_rear_right
+                - (z_dot
+                        + (mul_add(
+                                p.rear_right_point_y,
+                                t0,
+                                mul_add(
+                                    pitch_dot * p.rear_right_point_z,
+                                    -t7,
+                                    -roll_dot * p.rear_right_point_z * t4,
+                                ),
+                            )
+                                - mul_add(
+                                    roll_dot * p.rear_right_point_x,
+                                    -t8,
+                                    pitch_dot * p.rear_right_point_x * t3,
+                                ))));
+        let t268 = tanh(100.0 * upper_head_1_joint_dot);
+        let t269 = tanh(100.0 * upper_head_2_joint_dot);
+        let t270 = tanh(100.0 * upper_arm_left_1_joint_dot);
+        let t271 = tanh(100.0 * upper_arm_left_2_joint_dot);
+        let t272 = tanh(100.0 * upper_arm_left_3_joint_dot);
+        let t273 = tanh(100.0 * upper_arm_left_4_joint_dot);
+        let t274 = tanh(100.0 * upper_arm_left_5_joint_dot);
+        let t275 = tanh(100.0 * upper_arm_left_6_joint_dot);
+        let t276 = tanh(100.0 * upper_arm_left_7_joint_dot);
+        let t277 = tanh(100.0 * upper_arm_right_1_joint_dot);
+        let t278 = tanh(100.0 * upper_arm_right_2_joint_dot);
+        let t279 = tanh(100.0 * upper_arm_right_3_joint_dot);
+        let t280 = tanh(100.0 * upper_arm_right_4_joint_dot);
+        let t281 = tanh(100.0 * upper_arm_right_5_joint_dot);
+        let t282 = tanh(100.0 * upper_arm_right_6_joint_dot);
+        let t283 = tanh(100.0 * upper_arm_right_7_joint_dot);
+        let t284 = t208;
+        let t285 = t121;
+        let t286 = t34;
+        let t287 = c_upper_head_2_joint * t32;
+        let t288 = s_upper_head_2_joint * t33;
+        let t289 = t287 - t288;
+        let t290 = c_upper_head_2_joint * t33;
+        let t291 = s_upper_head_2_joint * t32;
+        let t292 = t290 + t291;
+        let t293 = -t292;
+        let t294 = 0.00000000000000006123233995736766 * (t287 - t288);
+        let t295 = mul_add(s_upper_head_1_joint, -t294, c_upper_head_1_joint * t293);
+        let t296 = mul_add(c_pitch, t295, s_pitch * t289);
+        let t297 = mul_add(s_upper_head_1_joint, t293, c_upper_head_1_joint * t294);
+        let t298 = mul_add(s_pitch, -t295, c_pitch * t289);
+        let t299 = mul_add(s_roll, -t298, c_roll * t297);
+        let t300 = mul_add(p.upper_head_2_joint_com_z, -t33, p.upper_head_2_joint_inertia_yz);
+        let t301 = c_upper_head_2_joint * t300;
+        let t302 = mul_add(p.upper_head_2_joint_com_z, -t32, p.upper_head_2_joint_inertia_xz);
+        let t303 = s_upper_head_2_joint * t302;
+        let t304 = p.upper_head_2_joint_origin_x * t289;
+        let t305 = mul_add(s_upper_arm_left_7_joint, -t120, c_upper_arm_left_7_joint * t119);
+        let t306 = 0.00000000000000006123233995736766 * t305;
+        let t307 = mul_add(t115, -t120, t116 * t119);
+        let t308 = mul_add(t117, -t120, t118 * t119);
+        let t309 = mul_add(
+            s_upper_arm_left_6_joint,
+            -t308,
+            mul_add(c_upper_arm_left_6_joint, t307, t306),
+        );
+        let t310 = mul_add(t104, t307, mul_add(t105, t308, t305));
+        let t311 = mul_add(t100, t307, mul_add(t101, t308, -t306));
+        let t312 = mul_add(
+            t87,
+            t311,
+            mul_add(t88, t310, 0.000000000000000000000000000000003749399456654644 * t309),
+        );
+        let t313 = mul_add(t86, t311, t87 * t310);
+        let t314 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            -mul_add(c_upper_arm_left_5_joint, -t311, s_upper_arm_left_5_joint * t310),
+            -t309,
+        );
+        let t315 = mul_add(
+            t75,
+            t314,
+            mul_add(t73, t313, 0.000000000000000000000000000000003749399456654644 * t312),
+        );
+        let t316 = mul_add(
+            0.00000000000000006123233995736766,
+            mul_add(s_upper_arm_left_4_joint, t314, c_upper_arm_left_4_joint * t313),
+            -t312,
+        );
+        let t317 = mul_add(
+            t73,
+            t314,
+            mul_add(t74, t313, -0.00000000000000006123233995736766 * t312),
+        );
+        let t318 = mul_add(
+            t64,
+            t317,
+            mul_add(t62, t316, -0.00000000000000006123233995736766 * t315),
+        );
+        let t319 = mul_add(
+            t62,
+            t317,
+            mul_add(t63, t316, 0.00000000000000006123233995736765 * t315),
+        );
+        let t320 = c_upper_arm_left_2_joint * t319;
+        let t321 = mul_add(t60, t317, mul_add(t61, t316, t315));
+        let t322 = s_upper_arm_left_2_joint * t321;
+        let t323 = mul_add(0.00000000000000006123233995736766, t318, t320) + t322;
+        let t324 = mul_add(0.00000000000000006123233995736766, t320 + t322, -t318);
+        let t325 = mul_add(s_upper_arm_left_2_joint, -t319, c_upper_arm_left_2_joint * t321);
+        let t326 = mul_add(
+            0.00000000000000012246467991473532,
+            mul_add(s_upper_arm_left_1_joint, t325, c_upper_arm_left_1_joint * t324),
+            -t323,
+        );
+        let t327 = mul_add(
+            t36,
+            t325,
+            mul_add(t37, t324, 0.00000000000000012246467991473532 * t323),
+        );
+        let t328 = mul_add(c_pitch, t327, s_pitch * t326);
+        let t329 = mul_add(
+            t37,
+            t325,
+            mul_add(t38, t324, -0.000000000000000000000000000000007498798913309288 * t323),
+        );
+        let t330 = mul_add(s_pitch, -t327, c_pitch * t326);
+        let t331 = mul_add(s_roll, -t330, c_roll * t329);
+        let t332 = mul_add(
+            p.upper_arm_left_7_joint_com_z,
+            -t120,
+            p.upper_arm_left_7_joint_inertia_yz,
+        );
+        let t333 = mul_add(
+            p.upper_arm_left_7_joint_com_z,
+            -t119,
+            p.upper_arm_left_7_joint_inertia_xz,
+        );
+        let t334 = mul_add(s_upper_arm_right_7_joint, -t207, c_upper_arm_right_7_joint * t206);
+        let t335 = 0.00000000000000006123233995736766 * t334;
+        let t336 = mul_add(t202, -t207, t203 * t206);
+        let t337 = mul_add(t204, -t207, t205 * t206);
+        let t338 = mul_add(
+            s_upper_arm_right_6_joint,
+            -t337,
+            mul_add(c_upper_arm_right_6_joint, t336, t335),
+        );
+        let t339 = mul_add(t191, t336, mul_add(t192, t337, t334));
+        let t340 = mul_add(t187, t336, mul_add(t188, t337, -t335));
+        let t341 = mul_add(
+            t174,
+            t340,
+            mul_add(t175, t339, 0.000000000000000000000000000000003749399456654644 * t338),
+        );
+        let t342 = mul_add(t173, t340, t174 * t339);
+        let t343 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            -mul_add(c_upper_arm_right_5_joint, -t340, s_upper_arm_right_5_joint * t339),
+            -t338,
+        );
+        let t344 = mul_add(
+            t161,
+            t343,
+            mul_add(t162, t342, 0.000000000000000000000000000000003749399456654644 * t341),
+        );
+        let t345 = 0.00000000000000006123233995736766 * t344;
+        let t346 = mul_add(
+            0.00000000000000006123233995736766,
+            mul_add(s_upper_arm_right_4_joint, t343, c_upper_arm_right_4_joint * t342),
+            t341,
+        );
+        let t347 = mul_add(
+            t160,
+            t343,
+            mul_add(t161, t342, -0.00000000000000006123233995736766 * t341),
+        );
+        let t348 = mul_add(
+            s_upper_arm_right_3_joint,
+            -t347,
+            mul_add(c_upper_arm_right_3_joint, -t346, t345),
+        );
+        let t349 = mul_add(t150, t347, mul_add(t151, t346, t345));
+        let t350 = c_upper_arm_right_2_joint * t349;
+        let t351 = mul_add(t148, t347, mul_add(t149, t346, -t344));
+        let t352 = s_upper_arm_right_2_joint * t351;
+        let t353 = mul_add(0.00000000000000006123233995736766, t348, -t350) - t352;
+        let t354 = mul_add(0.00000000000000006123233995736766, t350 + t352, t348);
+        let t355 = mul_add(s_upper_arm_right_2_joint, -t349, c_upper_arm_right_2_joint * t351);
+        let t356 = mul_add(t123, t355, t124 * t354);
+        let t357 = mul_add(c_pitch, t356, s_pitch * t353);
+        let t358 = mul_add(t125, t355, t123 * t354);
+        let t359 = mul_add(s_pitch, -t356, c_pitch * t353);
+        let t360 = mul_add(s_roll, -t359, c_roll * t358);
+        let t361 = mul_add(
+            p.upper_arm_right_7_joint_com_z,
+            -t207,
+            p.upper_arm_right_7_joint_inertia_yz,
+        );
+        let t362 = mul_add(
+            p.upper_arm_right_7_joint_com_z,
+            -t206,
+            p.upper_arm_right_7_joint_inertia_xz,
+        );
+        let t363 = p.upper_torso_lift_joint_mass * mul_add(
+            p.upper_torso_lift_joint_com_z,
+            p.upper_torso_lift_joint_com_z,
+            mul_add(
+                p.upper_torso_lift_joint_com_y,
+                p.upper_torso_lift_joint_com_y,
+                p.upper_torso_lift_joint_com_x * p.upper_torso_lift_joint_com_x,
+            ),
+        );
+        let t364 = p.upper_head_1_joint_mass * mul_add(
+            p.upper_head_1_joint_com_z,
+            p.upper_head_1_joint_com_z,
+            mul_add(
+                p.upper_head_1_joint_com_y,
+                p.upper_head_1_joint_com_y,
+                p.upper_head_1_joint_com_x * p.upper_head_1_joint_com_x,
+            ),
+        );
+        let t365 = p.upper_head_2_joint_mass * mul_add(
+            p.upper_head_2_joint_com_z,
+            p.upper_head_2_joint_com_z,
+            mul_add(
+                p.upper_head_2_joint_com_y,
+                p.upper_head_2_joint_com_y,
+                p.upper_head_2_joint_com_x * p.upper_head_2_joint_com_x,
+            ),
+        );
+        let t366 = mul_add(p.upper_head_2_joint_com_x, -t32, p.upper_head_2_joint_inertia_xx)
+            + t365;
+        let t367 = s_upper_head_2_joint * t366;
+        let t368 = mul_add(p.upper_head_2_joint_com_y, -t32, p.upper_head_2_joint_inertia_xy);
+        let t369 = mul_add(p.upper_head_2_joint_com_y, -t33, p.upper_head_2_joint_inertia_yy)
+            + t365;
+        let t370 = c_upper_head_2_joint * t369;
+        let t371 = mul_add(
+            p.upper_head_2_joint_com_z,
+            -t34,
+            p.upper_head_2_joint_inertia_zz + t365,
+        );
+        let t372 = p.upper_arm_left_1_joint_mass * mul_add(
+            p.upper_arm_left_1_joint_com_z,
+            p.upper_arm_left_1_joint_com_z,
+            mul_add(
+                p.upper_arm_left_1_joint_com_y,
+                p.upper_arm_left_1_joint_com_y,
+                p.upper_arm_left_1_joint_com_x * p.upper_arm_left_1_joint_com_x,
+            ),
+        );
+        let t373 = p.upper_arm_left_2_joint_mass * mul_add(
+            p.upper_arm_left_2_joint_com_z,
+            p.upper_arm_left_2_joint_com_z,
+            mul_add(
+                p.upper_arm_left_2_joint_com_y,
+                p.upper_arm_left_2_joint_com_y,
+                p.upper_arm_left_2_joint_com_x * p.upper_arm_left_2_joint_com_x,
+            ),
+        );
+        let t374 = p.upper_arm_left_3_joint_mass * mul_add(
+            p.upper_arm_left_3_joint_com_z,
+            p.upper_arm_left_3_joint_com_z,
+            mul_add(
+                p.upper_arm_left_3_joint_com_y,
+                p.upper_arm_left_3_joint_com_y,
+                p.upper_arm_left_3_joint_com_x * p.upper_arm_left_3_joint_com_x,
+            ),
+        );
+        let t375 = p.upper_arm_left_4_joint_mass * mul_add(
+            p.upper_arm_left_4_joint_com_z,
+            p.upper_arm_left_4_joint_com_z,
+            mul_add(
+                p.upper_arm_left_4_joint_com_y,
+                p.upper_arm_left_4_joint_com_y,
+                p.upper_arm_left_4_joint_com_x * p.upper_arm_left_4_joint_com_x,
+            ),
+        );
+        let t376 = p.upper_arm_left_5_joint_mass * mul_add(
+            p.upper_arm_left_5_joint_com_z,
+            p.upper_arm_left_5_joint_com_z,
+            mul_add(
+                p.upper_arm_left_5_joint_com_y,
+                p.upper_arm_left_5_joint_com_y,
+                p.upper_arm_left_5_joint_com_x * p.upper_arm_left_5_joint_com_x,
+            ),
+        );
+        let t377 = p.upper_arm_left_6_joint_mass * mul_add(
+            p.upper_arm_left_6_joint_com_z,
+            p.upper_arm_left_6_joint_com_z,
+            mul_add(
+                p.upper_arm_left_6_joint_com_y,
+                p.upper_arm_left_6_joint_com_y,
+                p.upper_arm_left_6_joint_com_x * p.upper_arm_left_6_joint_com_x,
+            ),
+        );
+        let t378 = p.upper_arm_left_7_joint_mass * mul_add(
+            p.upper_arm_left_7_joint_com_z,
+            p.upper_arm_left_7_joint_com_z,
+            mul_add(
+                p.upper_arm_left_7_joint_com_y,
+                p.upper_arm_left_7_joint_com_y,
+                p.upper_arm_left_7_joint_com_x * p.upper_arm_left_7_joint_com_x,
+            ),
+        );
+        let t379 = mul_add(
+            p.upper_arm_left_7_joint_com_x,
+            -t119,
+            p.upper_arm_left_7_joint_inertia_xx,
+        )
+            + t378;
+        let t380 = mul_add(
+            p.upper_arm_left_7_joint_com_y,
+            -t119,
+            p.upper_arm_left_7_joint_inertia_xy,
+        );
+        let t381 = mul_add(
+            p.upper_arm_left_7_joint_com_y,
+            -t120,
+            p.upper_arm_left_7_joint_inertia_yy,
+        )
+            + t378;
+        let t382 = mul_add(
+            p.upper_arm_left_7_joint_com_z,
+            -t121,
+            p.upper_arm_left_7_joint_inertia_zz + t378,
+        );
+        let t383 = p.upper_arm_right_1_joint_mass * mul_add(
+            p.upper_arm_right_1_joint_com_z,
+            p.upper_arm_right_1_joint_com_z,
+            mul_add(
+                p.upper_arm_right_1_joint_com_y,
+                p.upper_arm_right_1_joint_com_y,
+                p.upper_arm_right_1_joint_com_x * p.upper_arm_right_1_joint_com_x,
+            ),
+        );
+        let t384 = p.upper_arm_right_2_joint_mass * mul_add(
+            p.upper_arm_right_2_joint_com_z,
+            p.upper_arm_right_2_joint_com_z,
+            mul_add(
+                p.upper_arm_right_2_joint_com_y,
+                p.upper_arm_right_2_joint_com_y,
+                p.upper_arm_right_2_joint_com_x * p.upper_arm_right_2_joint_com_x,
+            ),
+        );
+        let t385 = p.upper_arm_right_3_joint_mass * mul_add(
+            p.upper_arm_right_3_joint_com_z,
+            p.upper_arm_right_3_joint_com_z,
+            mul_add(
+                p.upper_arm_right_3_joint_com_y,
+                p.upper_arm_right_3_joint_com_y,
+                p.upper_arm_right_3_joint_com_x * p.upper_arm_right_3_joint_com_x,
+            ),
+        );
+        let t386 = p.upper_arm_right_4_joint_mass * mul_add(
+            p.upper_arm_right_4_joint_com_z,
+            p.upper_arm_right_4_joint_com_z,
+            mul_add(
+                p.upper_arm_right_4_joint_com_y,
+                p.upper_arm_right_4_joint_com_y,
+                p.upper_arm_right_4_joint_com_x * p.upper_arm_right_4_joint_com_x,
+            ),
+        );
+        let t387 = p.upper_arm_right_5_joint_mass * mul_add(
+            p.upper_arm_right_5_joint_com_z,
+            p.upper_arm_right_5_joint_com_z,
+            mul_add(
+                p.upper_arm_right_5_joint_com_y,
+                p.upper_arm_right_5_joint_com_y,
+                p.upper_arm_right_5_joint_com_x * p.upper_arm_right_5_joint_com_x,
+            ),
+        );
+        let t388 = p.upper_arm_right_6_joint_mass * mul_add(
+            p.upper_arm_right_6_joint_com_z,
+            p.upper_arm_right_6_joint_com_z,
+            mul_add(
+                p.upper_arm_right_6_joint_com_y,
+                p.upper_arm_right_6_joint_com_y,
+                p.upper_arm_right_6_joint_com_x * p.upper_arm_right_6_joint_com_x,
+            ),
+        );
+        let t389 = p.upper_arm_right_7_joint_mass * mul_add(
+            p.upper_arm_right_7_joint_com_z,
+            p.upper_arm_right_7_joint_com_z,
+            mul_add(
+                p.upper_arm_right_7_joint_com_y,
+                p.upper_arm_right_7_joint_com_y,
+                p.upper_arm_right_7_joint_com_x * p.upper_arm_right_7_joint_com_x,
+            ),
+        );
+        let t390 = mul_add(
+            p.upper_arm_right_7_joint_com_x,
+            -t206,
+            p.upper_arm_right_7_joint_inertia_xx,
+        )
+            + t389;
+        let t391 = mul_add(
+            p.upper_arm_right_7_joint_com_y,
+            -t206,
+            p.upper_arm_right_7_joint_inertia_xy,
+        );
+        let t392 = mul_add(
+            p.upper_arm_right_7_joint_com_y,
+            -t207,
+            p.upper_arm_right_7_joint_inertia_yy,
+        )
+            + t389;
+        let t393 = mul_add(
+            p.upper_arm_right_7_joint_com_z,
+            -t208,
+            p.upper_arm_right_7_joint_inertia_zz + t389,
+        );
+        let t394 = 0.00000000000000006123233995736766 * t284;
+        let t395 = mul_add(t203, t391, mul_add(t202, t390, t362));
+        let t396 = mul_add(t203, t392, mul_add(t202, t391, t361));
+        let t397 = mul_add(t202, t362, mul_add(t203, t361, t393));
+        let t398 = 0.00000000000000006123233995736766 * t362;
+        let t399 = mul_add(t205, t391, mul_add(t204, t390, -t398));
+        let t400 = 0.00000000000000006123233995736766 * t361;
+        let t401 = mul_add(t205, t392, mul_add(t204, t391, -t400));
+        let t402 = 0.00000000000000006123233995736766 * t393;
+        let t403 = mul_add(t204, t362, mul_add(t205, t361, -t402));
+        let t404 = mul_add(
+            s_upper_arm_right_7_joint,
+            t362,
+            mul_add(c_upper_arm_right_7_joint, t361, t402),
+        );
+        let t405 = 0.00000000000000006123233995736766 * t397;
+        let t406 = 0.00000000000000006123233995736766 * t403;
+        let t407 = 0.00000000000000006123233995736766 * t404;
+        let t408 = (mul_add(
+                p.upper_arm_right_6_joint_com_x,
+                -t196,
+                p.upper_arm_right_6_joint_inertia_xx,
+            )
+                + t388)
+            + mul_add(t203, t396, mul_add(t202, t395, t397));
+        let t409 = mul_add(
+            -p.upper_arm_right_6_joint_com_y,
+            t196,
+            mul_add(t205, t396, mul_add(t204, t395, -t405)),
+        );
+        let t410 = mul_add(
+            -p.upper_arm_right_6_joint_com_z,
+            t196,
+            mul_add(
+                c_upper_arm_right_7_joint,
+                t396,
+                mul_add(s_upper_arm_right_7_joint, t395, t405),
+            ),
+        );
+        let t411 = (mul_add(
+                p.upper_arm_right_6_joint_com_y,
+                -t197,
+                p.upper_arm_right_6_joint_inertia_yy,
+            )
+                + t388)
+            + mul_add(t205, t401, mul_add(t204, t399, -t406));
+        let t412 = mul_add(
+            p.upper_arm_right_6_joint_com_z,
+            -t197,
+            p.upper_arm_right_6_joint_inertia_yz,
+        )
+            + mul_add(
+                c_upper_arm_right_7_joint,
+                t401,
+                mul_add(s_upper_arm_right_7_joint, t399, t406),
+            );
+        let t413 = mul_add(
+            p.upper_arm_right_6_joint_com_z,
+            -t198,
+            p.upper_arm_right_6_joint_inertia_zz + t388,
+        )
+            + mul_add(
+                c_upper_arm_right_7_joint,
+                mul_add(
+                    c_upper_arm_right_7_joint,
+                    t392,
+                    mul_add(s_upper_arm_right_7_joint, t391, t400),
+                ),
+                mul_add(
+                    s_upper_arm_right_7_joint,
+                    mul_add(
+                        c_upper_arm_right_7_joint,
+                        t391,
+                        mul_add(s_upper_arm_right_7_joint, t390, t398),
+                    ),
+                    t407,
+                ),
+            );
+        let t414 = p.upper_arm_right_6_joint_mass + p.upper_arm_right_7_joint_mass;
+        let t415 = p.upper_arm_right_6_joint_origin_z * t414;
+        let t416 = t196 + mul_add(t203, t207, mul_add(t202, t206, t284));
+        let t417 = t197 + mul_add(t205, t207, mul_add(t204, t206, -t394));
+        let t418 = t198
+            + mul_add(
+                c_upper_arm_right_7_joint,
+                t207,
+                mul_add(s_upper_arm_right_7_joint, t206, t394),
+            );
+        let t419 = 0.00000000000000006123233995736766 * t418;
+        let t420 = mul_add(t188, t417, mul_add(t187, t416, -t419));
+        let t421 = mul_add(t192, t417, mul_add(t191, t416, t418));
+        let t422 = mul_add(
+            s_upper_arm_right_6_joint,
+            -t417,
+            mul_add(c_upper_arm_right_6_joint, t416, t419),
+        );
+        let t423 = 0.00000000000000006123233995736766 * t410;
+        let t424 = mul_add(t188, t409, mul_add(t187, t408, -t423));
+        let t425 = 0.00000000000000006123233995736766 * t412;
+        let t426 = mul_add(t188, t411, mul_add(t187, t409, -t425));
+        let t427 = 0.00000000000000006123233995736766 * t413;
+        let t428 = mul_add(t188, t412, mul_add(t187, t410, -t427));
+        let t429 = mul_add(t192, t409, mul_add(t191, t408, t410));
+        let t430 = mul_add(t192, t411, mul_add(t191, t409, t412));
+        let t431 = mul_add(t192, t412, mul_add(t191, t410, t413));
+        let t432 = mul_add(
+            s_upper_arm_right_6_joint,
+            -t412,
+            mul_add(c_upper_arm_right_6_joint, t410, t427),
+        );
+        let t433 = 0.00000000000000006123233995736766 * t428;
+        let t434 = mul_add(
+            2.0 * p.upper_arm_right_6_joint_origin_z,
+            t422,
+            p.upper_arm_right_6_joint_origin_z * t415,
+        );
+        let t435 = (mul_add(
+                p.upper_arm_right_5_joint_com_x,
+                -t182,
+                p.upper_arm_right_5_joint_inertia_xx,
+            )
+                + t387)
+            + (mul_add(t188, t426, mul_add(t187, t424, -t433)) + t434);
+        let t436 = mul_add(
+            p.upper_arm_right_5_joint_com_y,
+            -t182,
+            p.upper_arm_right_5_joint_inertia_xy,
+        )
+            + mul_add(t192, t426, mul_add(t191, t424, t428));
+        let t437 = mul_add(
+            p.upper_arm_right_5_joint_com_z,
+            -t182,
+            p.upper_arm_right_5_joint_inertia_xz,
+        )
+            + mul_add(
+                p.upper_arm_right_6_joint_origin_z,
+                -t420,
+                mul_add(
+                    s_upper_arm_right_6_joint,
+                    -t426,
+                    mul_add(c_upper_arm_right_6_joint, t424, t433),
+                ),
+            );
+        let t438 = (mul_add(
+                p.upper_arm_right_5_joint_com_y,
+                -t183,
+                p.upper_arm_right_5_joint_inertia_yy,
+            )
+                + t387)
+            + (mul_add(t192, t430, mul_add(t191, t429, t431)) + t434);
+        let t439 = mul_add(
+            p.upper_arm_right_5_joint_com_z,
+            -t183,
+            p.upper_arm_right_5_joint_inertia_yz,
+        )
+            + mul_add(
+                p.upper_arm_right_6_joint_origin_z,
+                -t421,
+                mul_add(
+                    s_upper_arm_right_6_joint,
+                    -t430,
+                    mul_add(
+                        c_upper_arm_right_6_joint,
+                        t429,
+                        0.00000000000000006123233995736766 * t431,
+                    ),
+                ),
+            );
+        let t440 = mul_add(
+            p.upper_arm_right_5_joint_com_z,
+            -t184,
+            p.upper_arm_right_5_joint_inertia_zz + t387,
+        )
+            + mul_add(
+                s_upper_arm_right_6_joint,
+                -mul_add(
+                    s_upper_arm_right_6_joint,
+                    -t411,
+                    mul_add(c_upper_arm_right_6_joint, t409, t425),
+                ),
+                mul_add(
+                    c_upper_arm_right_6_joint,
+                    mul_add(
+                        s_upper_arm_right_6_joint,
+                        -t409,
+                        mul_add(c_upper_arm_right_6_joint, t408, t423),
+                    ),
+                    0.00000000000000006123233995736766 * t432,
+                ),
+            );
+        let t441 = p.upper_arm_right_5_joint_mass + t414;
+        let t442 = p.upper_arm_right_5_joint_origin_x * t441;
+        let t443 = p.upper_arm_right_5_joint_origin_y * t441;
+        let t444 = t182 + t420;
+        let t445 = t183 + t421;
+        let t446 = t184 + (t422 + t415);
+        let t447 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            mul_add(s_upper_arm_right_5_joint, -t445, c_upper_arm_right_5_joint * t444),
+            -t446,
+        );
+        let t448 = t174 * t445;
+        let t449 = mul_add(t173, t444, t448);
+        let t450 = t174 * t444;
+        let t451 = mul_add(
+            t175,
+            t445,
+            mul_add(0.000000000000000000000000000000003749399456654644, t446, t450),
+        );
+        let t452 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            mul_add(s_upper_arm_right_5_joint, -t436, c_upper_arm_right_5_joint * t435),
+            -t437,
+        );
+        let t453 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            mul_add(s_upper_arm_right_5_joint, -t438, c_upper_arm_right_5_joint * t436),
+            -t439,
+        );
+        let t454 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            mul_add(s_upper_arm_right_5_joint, -t439, c_upper_arm_right_5_joint * t437),
+            -t440,
+        );
+        let t455 = t174 * t436;
+        let t456 = mul_add(t173, t435, t455);
+        let t457 = mul_add(t174, t438, t173 * t436);
+        let t458 = mul_add(t174, t439, t173 * t437);
+        let t459 = mul_add(
+            t175,
+            t439,
+            mul_add(t174, t437, 0.000000000000000000000000000000003749399456654644 * t440),
+        );
+        let t460 = p.upper_arm_right_5_joint_origin_x * t447;
+        let t461 = p.upper_arm_right_5_joint_origin_y * t449;
+        let t462 = p.upper_arm_right_5_joint_origin_z * t451;
+        let t463 = mul_add(
+            2.0,
+            t460 + t461 + t462,
+            t441 * mul_add(
+                p.upper_arm_right_5_joint_origin_y,
+                p.upper_arm_right_5_joint_origin_y,
+                mul_add(
+                    p.upper_arm_right_5_joint_origin_x,
+                    p.upper_arm_right_5_joint_origin_x,
+                    t172,
+                ),
+            ),
+        );
+        let t464 = (mul_add(
+                p.upper_arm_right_4_joint_com_x,
+                -t169,
+                p.upper_arm_right_4_joint_inertia_xx,
+            )
+                + t386)
+            + (mul_add(
+                    2.0,
+                    -t460,
+                    mul_add(
+                        p.upper_arm_right_5_joint_origin_x,
+                        -t442,
+                        mul_add(
+                            0.000000000000000000000000000000003749399456654644,
+                            mul_add(
+                                s_upper_arm_right_5_joint,
+                                -t453,
+                                c_upper_arm_right_5_joint * t452,
+                            ),
+                            -t454,
+                        ),
+                    ),
+                )
+                    + t463);
+        let t465 = mul_add(
+            p.upper_arm_right_4_joint_com_y,
+            -t169,
+            p.upper_arm_right_4_joint_inertia_xy,
+        )
+            + mul_add(
+                p.upper_arm_right_5_joint_origin_y,
+                -t447,
+                mul_add(
+                    p.upper_arm_right_5_joint_origin_x,
+                    -t449,
+                    mul_add(
+                        p.upper_arm_right_5_joint_origin_y,
+                        -t442,
+                        mul_add(t174, t453, t173 * t452),
+                    ),
+                ),
+            );
+        let t466 = mul_add(
+            p.upper_arm_right_4_joint_com_z,
+            -t169,
+            p.upper_arm_right_4_joint_inertia_xz,
+        )
+            + mul_add(
+                p.upper_arm_right_5_joint_origin_z,
+                -t447,
+                mul_add(
+                    p.upper_arm_right_5_joint_origin_x,
+                    -t451,
+                    mul_add(
+                        p.upper_arm_right_5_joint_origin_z,
+                        -t442,
+                        mul_add(
+                            t175,
+                            t453,
+                            mul_add(
+                                t174,
+                                t452,
+                                0.000000000000000000000000000000003749399456654644 * t454,
+                            ),
+                        ),
+                    ),
+                ),
+            );
+        let t467 = (mul_add(
+                p.upper_arm_right_4_joint_com_y,
+                -t170,
+                p.upper_arm_right_4_joint_inertia_yy,
+            )
+                + t386)
+            + (mul_add(
+                    2.0,
+                    -t461,
+                    mul_add(
+                        p.upper_arm_right_5_joint_origin_y,
+                        -t443,
+                        mul_add(t174, t457, t173 * t456),
+                    ),
+                )
+                    + t463);
+        let t468 = mul_add(
+            p.upper_arm_right_4_joint_com_z,
+            -t170,
+            p.upper_arm_right_4_joint_inertia_yz,
+        )
+            + mul_add(
+                p.upper_arm_right_5_joint_origin_z,
+                -t449,
+                mul_add(
+                    p.upper_arm_right_5_joint_origin_y,
+                    -t451,
+                    mul_add(
+                        p.upper_arm_right_5_joint_origin_z,
+                        -t443,
+                        mul_add(
+                            t175,
+                            t457,
+                            mul_add(
+                                t174,
+                                t456,
+                                0.000000000000000000000000000000003749399456654644 * t458,
+                            ),
+                        ),
+                    ),
+                ),
+            );
+        let t469 = mul_add(
+            p.upper_arm_right_4_joint_com_z,
+            -t171,
+            p.upper_arm_right_4_joint_inertia_zz + t386,
+        )
+            + (mul_add(
+                    2.0,
+                    -t462,
+                    mul_add(
+                        t441,
+                        -t172,
+                        mul_add(
+                            t175,
+                            mul_add(
+                                t175,
+                                t438,
+                                mul_add(
+                                    0.000000000000000000000000000000003749399456654644,
+                                    t439,
+                                    t455,
+                                ),
+                            ),
+                            mul_add(
+                                t174,
+                                mul_add(
+                                    t175,
+                                    t436,
+                                    mul_add(
+                                        t174,
+                                        t435,
+                                        0.000000000000000000000000000000003749399456654644 * t437,
+                                    ),
+                                ),
+                                0.000000000000000000000000000000003749399456654644 * t459,
+                            ),
+                        ),
+                    ),
+                )
+                    + t463);
+        let t470 = p.upper_arm_right_4_joint_mass + t441;
+        let t471 = p.upper_arm_right_4_joint_origin_x * t470;
+        let t472 = p.upper_arm_right_4_joint_origin_y * t470;
+        let t473 = t169 + (t447 + t442);
+        let t474 = t170 + (t449 + t443);
+        let t475 = t171 + mul_add(p.upper_arm_right_5_joint_origin_z, t441, t451);
+        let t476 = t161 * t474;
+        let t477 = mul_add(t160, t473, mul_add(-0.00000000000000006123233995736766, t475, t476));
+        let t478 = mul_add(
+            0.00000000000000006123233995736766,
+            mul_add(c_upper_arm_right_4_joint, t474, s_upper_arm_right_4_joint * t473),
+            t475,
+        );
+        let t479 = t161 * t473;
+        let t480 = mul_add(
+            t162,
+            t474,
+            mul_add(0.000000000000000000000000000000003749399456654644, t475, t479),
+        );
+        let t481 = t161 * t465;
+        let t482 = mul_add(t160, t464, mul_add(-0.00000000000000006123233995736766, t466, t481));
+        let t483 = mul_add(
+            t161,
+            t467,
+            mul_add(t160, t465, -0.00000000000000006123233995736766 * t468),
+        );
+        let t484 = mul_add(
+            t161,
+            t468,
+            mul_add(t160, t466, -0.00000000000000006123233995736766 * t469),
+        );
+        let t485 = mul_add(
+            0.00000000000000006123233995736766,
+            mul_add(c_upper_arm_right_4_joint, t465, s_upper_arm_right_4_joint * t464),
+            t466,
+        );
+        let t486 = mul_add(
+            0.00000000000000006123233995736766,
+            mul_add(c_upper_arm_right_4_joint, t467, s_upper_arm_right_4_joint * t465),
+            t468,
+        );
+        let t487 = mul_add(
+            0.00000000000000006123233995736766,
+            mul_add(c_upper_arm_right_4_joint, t468, s_upper_arm_right_4_joint * t466),
+            t469,
+        );
+        let t488 = mul_add(
+            t162,
+            t468,
+            mul_add(t161, t466, 0.000000000000000000000000000000003749399456654644 * t469),
+        );
+        let t489 = p.upper_arm_right_4_joint_origin_x * t477;
+        let t490 = p.upper_arm_right_4_joint_origin_y * t478;
+        let t491 = p.upper_arm_right_4_joint_origin_z * t480;
+        let t492 = mul_add(
+            2.0,
+            t489 + t490 + t491,
+            t470 * mul_add(
+                p.upper_arm_right_4_joint_origin_y,
+                p.upper_arm_right_4_joint_origin_y,
+                mul_add(
+                    p.upper_arm_right_4_joint_origin_x,
+                    p.upper_arm_right_4_joint_origin_x,
+                    t159,
+                ),
+            ),
+        );
+        let t493 = (mul_add(
+                p.upper_arm_right_3_joint_com_x,
+                -t156,
+                p.upper_arm_right_3_joint_inertia_xx,
+            )
+                + t385)
+            + (mul_add(
+                    2.0,
+                    -t489,
+                    mul_add(
+                        p.upper_arm_right_4_joint_origin_x,
+                        -t471,
+                        mul_add(
+                            t161,
+                            t483,
+                            mul_add(t160, t482, -0.00000000000000006123233995736766 * t484),
+                        ),
+                    ),
+                )
+                    + t492);
+        let t494 = mul_add(
+            p.upper_arm_right_3_joint_com_y,
+            -t156,
+            p.upper_arm_right_3_joint_inertia_xy,
+        )
+            + mul_add(
+                p.upper_arm_right_4_joint_origin_y,
+                -t477,
+                mul_add(
+                    p.upper_arm_right_4_joint_origin_x,
+                    -t478,
+                    mul_add(
+                        p.upper_arm_right_4_joint_origin_y,
+                        -t471,
+                        mul_add(
+                            0.00000000000000006123233995736766,
+                            mul_add(
+                                c_upper_arm_right_4_joint,
+                                t483,
+                                s_upper_arm_right_4_joint * t482,
+                            ),
+                            t484,
+                        ),
+                    ),
+                ),
+            );
+        let t495 = mul_add(
+            p.upper_arm_right_3_joint_com_z,
+            -t156,
+            p.upper_arm_right_3_joint_inertia_xz,
+        )
+            + mul_add(
+                p.upper_arm_right_4_joint_origin_z,
+                -t477,
+                mul_add(
+                    p.upper_arm_right_4_joint_origin_x,
+                    -t480,
+                    mul_add(
+                        p.upper_arm_right_4_joint_origin_z,
+                        -t471,
+                        mul_add(
+                            t162,
+                            t483,
+                            mul_add(
+                                t161,
+                                t482,
+                                0.000000000000000000000000000000003749399456654644 * t484,
+                            ),
+                        ),
+                    ),
+                ),
+            );
+        let t496 = (mul_add(
+                p.upper_arm_right_3_joint_com_y,
+                -t157,
+                p.upper_arm_right_3_joint_inertia_yy,
+            )
+                + t385)
+            + (mul_add(
+                    2.0,
+                    -t490,
+                    mul_add(
+                        p.upper_arm_right_4_joint_origin_y,
+                        -t472,
+                        mul_add(
+                            0.00000000000000006123233995736766,
+                            mul_add(
+                                c_upper_arm_right_4_joint,
+                                t486,
+                                s_upper_arm_right_4_joint * t485,
+                            ),
+                            t487,
+                        ),
+                    ),
+                )
+                    + t492);
+        let t497 = mul_add(
+            p.upper_arm_right_3_joint_com_z,
+            -t157,
+            p.upper_arm_right_3_joint_inertia_yz,
+        )
+            + mul_add(
+                p.upper_arm_right_4_joint_origin_z,
+                -t478,
+                mul_add(
+                    p.upper_arm_right_4_joint_origin_y,
+                    -t480,
+                    mul_add(
+                        p.upper_arm_right_4_joint_origin_z,
+                        -t472,
+                        mul_add(
+                            t162,
+                            t486,
+                            mul_add(
+                                t161,
+                                t485,
+                                0.000000000000000000000000000000003749399456654644 * t487,
+                            ),
+                        ),
+                    ),
+                ),
+            );
+        let t498 = mul_add(
+            p.upper_arm_right_3_joint_com_z,
+            -t158,
+            p.upper_arm_right_3_joint_inertia_zz + t385,
+        )
+            + (mul_add(
+                    2.0,
+                    -t491,
+                    mul_add(
+                        t470,
+                        -t159,
+                        mul_add(
+                            t162,
+                            mul_add(
+                                t162,
+                                t467,
+                                mul_add(
+                                    0.000000000000000000000000000000003749399456654644,
+                                    t468,
+                                    t481,
+                                ),
+                            ),
+                            mul_add(
+                                t161,
+                                mul_add(
+                                    t162,
+                                    t465,
+                                    mul_add(
+                                        t161,
+                                        t464,
+                                        0.000000000000000000000000000000003749399456654644 * t466,
+                                    ),
+                                ),
+                                0.000000000000000000000000000000003749399456654644 * t488,
+                            ),
+                        ),
+                    ),
+                )
+                    + t492);
+        let t499 = p.upper_arm_right_3_joint_mass + t470;
+        let t500 = p.upper_arm_right_3_joint_origin_x * t499;
+        let t501 = t156 + (t477 + t471);
+        let t502 = t157 + (t478 + t472);
+        let t503 = t158 + mul_add(p.upper_arm_right_4_joint_origin_z, t470, t480);
+        let t504 = mul_add(t149, t502, mul_add(t148, t501, -t503));
+        let t505 = 0.00000000000000006123233995736766 * t503;
+        let t506 = mul_add(t151, t502, mul_add(t150, t501, t505));
+        let t507 = mul_add(
+            c_upper_arm_right_3_joint,
+            -t502,
+            mul_add(s_upper_arm_right_3_joint, -t501, t505),
+        );
+        let t508 = mul_add(t149, t494, mul_add(t148, t493, -t495));
+        let t509 = mul_add(t149, t496, mul_add(t148, t494, -t497));
+        let t510 = mul_add(t149, t497, mul_add(t148, t495, -t498));
+        let t511 = 0.00000000000000006123233995736766 * t495;
+        let t512 = mul_add(t151, t494, mul_add(t150, t493, t511));
+        let t513 = 0.00000000000000006123233995736766 * t497;
+        let t514 = mul_add(t151, t496, mul_add(t150, t494, t513));
+        let t515 = 0.00000000000000006123233995736766 * t498;
+        let t516 = mul_add(t151, t497, mul_add(t150, t495, t515));
+        let t517 = mul_add(
+            c_upper_arm_right_3_joint,
+            -t497,
+            mul_add(s_upper_arm_right_3_joint, -t495, t515),
+        );
+        let t518 = 0.00000000000000006123233995736766 * t510;
+        let t519 = 0.00000000000000006123233995736766 * t516;
+        let t520 = p.upper_arm_right_3_joint_origin_x * t504;
+        let t521 = p.upper_arm_right_3_joint_origin_z * t507;
+        let t522 = mul_add(
+            2.0,
+            t520 + t521,
+            t499 * mul_add(
+                p.upper_arm_right_3_joint_origin_x,
+                p.upper_arm_right_3_joint_origin_x,
+                t145,
+            ),
+        );
+        let t523 = (mul_add(
+                p.upper_arm_right_2_joint_com_x,
+                -t142,
+                p.upper_arm_right_2_joint_inertia_xx,
+            )
+                + t384)
+            + (mul_add(
+                    2.0,
+                    -t520,
+                    mul_add(
+                        p.upper_arm_right_3_joint_origin_x,
+                        -t500,
+                        mul_add(t149, t509, mul_add(t148, t508, -t510)),
+                    ),
+                )
+                    + t522);
+        let t524 = s_upper_arm_right_2_joint * t523;
+        let t525 = mul_add(
+            p.upper_arm_right_2_joint_com_y,
+            -t142,
+            p.upper_arm_right_2_joint_inertia_xy,
+        )
+            + mul_add(
+                p.upper_arm_right_3_joint_origin_x,
+                -t506,
+                mul_add(t151, t509, mul_add(t150, t508, t518)),
+            );
+        let t526 = mul_add(
+            p.upper_arm_right_2_joint_com_z,
+            -t142,
+            p.upper_arm_right_2_joint_inertia_xz,
+        )
+            + mul_add(
+                p.upper_arm_right_3_joint_origin_z,
+                -t504,
+                mul_add(
+                    p.upper_arm_right_3_joint_origin_x,
+                    -t507,
+                    mul_add(
+                        p.upper_arm_right_3_joint_origin_z,
+                        -t500,
+                        mul_add(
+                            c_upper_arm_right_3_joint,
+                            -t509,
+                            mul_add(s_upper_arm_right_3_joint, -t508, t518),
+                        ),
+                    ),
+                ),
+            );
+        let t527 = s_upper_arm_right_2_joint * t526;
+        let t528 = (mul_add(
+                p.upper_arm_right_2_joint_com_y,
+                -t143,
+                p.upper_arm_right_2_joint_inertia_yy,
+            )
+                + t384)
+            + (mul_add(t151, t514, mul_add(t150, t512, t519)) + t522);
+        let t529 = c_upper_arm_right_2_joint * t528;
+        let t530 = mul_add(
+            p.upper_arm_right_2_joint_com_z,
+            -t143,
+            p.upper_arm_right_2_joint_inertia_yz,
+        )
+            + mul_add(
+                p.upper_arm_right_3_joint_origin_z,
+                -t506,
+                mul_add(
+                    c_upper_arm_right_3_joint,
+                    -t514,
+                    mul_add(s_upper_arm_right_3_joint, -t512, t519),
+                ),
+            );
+        let t531 = c_upper_arm_right_2_joint * t530;
+        let t532 = mul_add(
+            p.upper_arm_right_2_joint_com_z,
+            -t144,
+            p.upper_arm_right_2_joint_inertia_zz + t384,
+        )
+            + (mul_add(
+                    2.0,
+                    -t521,
+                    mul_add(
+                        t499,
+                        -t145,
+                        mul_add(
+                            c_upper_arm_right_3_joint,
+                            -mul_add(
+                                c_upper_arm_right_3_joint,
+                                -t496,
+                                mul_add(s_upper_arm_right_3_joint, -t494, t513),
+                            ),
+                            mul_add(
+                                s_upper_arm_right_3_joint,
+                                -mul_add(
+                                    c_upper_arm_right_3_joint,
+                                    -t494,
+                                    mul_add(s_upper_arm_right_3_joint, -t493, t511),
+                                ),
+                                0.00000000000000006123233995736766 * t517,
+                            ),
+                        ),
+                    ),
+                )
+                    + t522);
+        let t533 = p.upper_arm_right_2_joint_mass + t499;
+        let t534 = p.upper_arm_right_2_joint_origin_x * t533;
+        let t535 = p.upper_arm_right_2_joint_origin_y * t533;
+        let t536 = t142 + (t504 + t500);
+        let t537 = s_upper_arm_right_2_joint * t536;
+        let t538 = t143 + t506;
+        let t539 = c_upper_arm_right_2_joint * t538;
+        let t540 = t144 + mul_add(p.upper_arm_right_3_joint_origin_z, t499, t507);
+        let t541 = c_upper_arm_right_2_joint * t536;
+        let t542 = s_upper_arm_right_2_joint * t538;
+        let t543 = t541 - t542;
+        let t544 = t537 + t539;
+        let t545 = mul_add(0.00000000000000006123233995736766, t537 + t539, t540);
+        let t546 = mul_add(0.00000000000000006123233995736766, t540, -t544);
+        let t547 = s_upper_arm_right_2_joint * t525;
+        let t548 = mul_add(c_upper_arm_right_2_joint, t523, -t547);
+        let t549 = s_upper_arm_right_2_joint * t548;
+        let t550 = c_upper_arm_right_2_joint * t525;
+        let t551 = mul_add(s_upper_arm_right_2_joint, -t528, t550);
+        let t552 = c_upper_arm_right_2_joint * t551;
+        let t553 = mul_add(s_upper_arm_right_2_joint, -t530, c_upper_arm_right_2_joint * t526);
+        let t554 = s_upper_arm_right_2_joint * mul_add(
+            0.00000000000000006123233995736766,
+            t550 + t524,
+            t526,
+        );
+        let t555 = c_upper_arm_right_2_joint * mul_add(
+            0.00000000000000006123233995736766,
+            t547 + t529,
+            t530,
+        );
+        let t556 = mul_add(0.00000000000000006123233995736766, t527 + t531, t532);
+        let t557 = mul_add(0.00000000000000006123233995736766, t532, -t527) - t531;
+        let t558 = p.upper_arm_right_2_joint_origin_x * t543;
+        let t559 = p.upper_arm_right_2_joint_origin_y * t545;
+        let t560 = p.upper_arm_right_2_joint_origin_z * t546;
+        let t561 = mul_add(
+            2.0,
+            t558 + t559 + t560,
+            t533 * mul_add(
+                p.upper_arm_right_2_joint_origin_y,
+                p.upper_arm_right_2_joint_origin_y,
+                mul_add(
+                    p.upper_arm_right_2_joint_origin_x,
+                    p.upper_arm_right_2_joint_origin_x,
+                    t134,
+                ),
+            ),
+        );
+        let t562 = (mul_add(
+                p.upper_arm_right_1_joint_com_x,
+                -t131,
+                p.upper_arm_right_1_joint_inertia_xx,
+            )
+                + t383)
+            + (mul_add(
+                    2.0,
+                    -t558,
+                    mul_add(
+                        p.upper_arm_right_2_joint_origin_x,
+                        -t534,
+                        mul_add(s_upper_arm_right_2_joint, -t551, c_upper_arm_right_2_joint * t548),
+                    ),
+                )
+                    + t561);
+        let t563 = mul_add(
+            p.upper_arm_right_1_joint_com_y,
+            -t131,
+            p.upper_arm_right_1_joint_inertia_xy,
+        )
+            + mul_add(
+                p.upper_arm_right_2_joint_origin_y,
+                -t543,
+                mul_add(
+                    p.upper_arm_right_2_joint_origin_x,
+                    -t545,
+                    mul_add(
+                        p.upper_arm_right_2_joint_origin_y,
+                        -t534,
+                        mul_add(0.00000000000000006123233995736766, t549 + t552, t553),
+                    ),
+                ),
+            );
+        let t564 = mul_add(
+            p.upper_arm_right_1_joint_com_z,
+            -t131,
+            p.upper_arm_right_1_joint_inertia_xz,
+        )
+            + mul_add(
+                p.upper_arm_right_2_joint_origin_z,
+                -t543,
+                mul_add(
+                    p.upper_arm_right_2_joint_origin_x,
+                    -t546,
+                    mul_add(
+                        p.upper_arm_right_2_joint_origin_z,
+                        -t534,
+                        mul_add(0.00000000000000006123233995736766, t553, -t549) - t552,
+                    ),
+                ),
+            );
+        let t565 = (mul_add(
+                p.upper_arm_right_1_joint_com_y,
+                -t132,
+                p.upper_arm_right_1_joint_inertia_yy,
+            )
+                + t383)
+            + (mul_add(
+                    2.0,
+                    -t559,
+                    mul_add(
+                        p.upper_arm_right_2_joint_origin_y,
+                        -t535,
+                        mul_add(0.00000000000000006123233995736766, t554 + t555, t556),
+                    ),
+                )
+                    + t561);
+        let t566 = mul_add(
+            p.upper_arm_right_1_joint_com_z,
+            -t132,
+            p.upper_arm_right_1_joint_inertia_yz,
+        )
+            + mul_add(
+                p.upper_arm_right_2_joint_origin_z,
+                -t545,
+                mul_add(
+                    p.upper_arm_right_2_joint_origin_y,
+                    -t546,
+                    mul_add(
+                        p.upper_arm_right_2_joint_origin_z,
+                        -t535,
+                        mul_add(0.00000000000000006123233995736766, t556, -t554) - t555,
+                    ),
+                ),
+            );
+        let t567 = mul_add(
+            p.upper_arm_right_1_joint_com_z,
+            -t133,
+            p.upper_arm_right_1_joint_inertia_zz + t383,
+        )
+            + (mul_add(
+                    2.0,
+                    -t560,
+                    mul_add(
+                        t533,
+                        -t134,
+                        mul_add(
+                            c_upper_arm_right_2_joint,
+                            -(mul_add(0.00000000000000006123233995736766, t530, -t547) - t529),
+                            mul_add(
+                                s_upper_arm_right_2_joint,
+                                -(mul_add(0.00000000000000006123233995736766, t526, -t550) - t524),
+                                0.00000000000000006123233995736766 * t557,
+                            ),
+                        ),
+                    ),
+                )
+                    + t561);
+        let t568 = p.upper_arm_right_1_joint_mass + t533;
+        let t569 = p.upper_arm_right_1_joint_origin_x * t568;
+        let t570 = p.upper_arm_right_1_joint_origin_y * t568;
+        let t571 = t131 + (t543 + t534);
+        let t572 = t132 + (t545 + t535);
+        let t573 = t133 + mul_add(p.upper_arm_right_2_joint_origin_z, t533, t546);
+        let t574 = t123 * t571;
+        let t575 = mul_add(t124, t572, t574);
+        let t576 = t123 * t572;
+        let t577 = mul_add(t125, t571, t576);
+        let t578 = mul_add(t124, t563, t123 * t562);
+        let t579 = t123 * t563;
+        let t580 = mul_add(t124, t565, t579);
+        let t581 = mul_add(t124, t566, t123 * t564);
+        let t582 = mul_add(t123, t566, t125 * t564);
+        let t583 = p.upper_arm_right_1_joint_origin_x * t575;
+        let t584 = p.upper_arm_right_1_joint_origin_y * t577;
+        let t585 = p.upper_arm_right_1_joint_origin_z * t573;
+        let t586 = mul_add(
+            2.0,
+            t583 + t584 + t585,
+            t568 * mul_add(
+                p.upper_arm_right_1_joint_origin_y,
+                p.upper_arm_right_1_joint_origin_y,
+                mul_add(
+                    p.upper_arm_right_1_joint_origin_x,
+                    p.upper_arm_right_1_joint_origin_x,
+                    t122,
+                ),
+            ),
+        );
+        let t587 = 0.00000000000000006123233995736766 * t285;
+        let t588 = mul_add(t116, t380, mul_add(t115, t379, t333));
+        let t589 = mul_add(t116, t381, mul_add(t115, t380, t332));
+        let t590 = mul_add(t115, t333, mul_add(t116, t332, t382));
+        let t591 = 0.00000000000000006123233995736766 * t333;
+        let t592 = mul_add(t118, t380, mul_add(t117, t379, -t591));
+        let t593 = 0.00000000000000006123233995736766 * t332;
+        let t594 = mul_add(t118, t381, mul_add(t117, t380, -t593));
+        let t595 = 0.00000000000000006123233995736766 * t382;
+        let t596 = mul_add(t117, t333, mul_add(t118, t332, -t595));
+        let t597 = mul_add(
+            s_upper_arm_left_7_joint,
+            t333,
+            mul_add(c_upper_arm_left_7_joint, t332, t595),
+        );
+        let t598 = 0.00000000000000006123233995736766 * t590;
+        let t599 = 0.00000000000000006123233995736766 * t596;
+        let t600 = 0.00000000000000006123233995736766 * t597;
+        let t601 = (mul_add(
+                p.upper_arm_left_6_joint_com_x,
+                -t109,
+                p.upper_arm_left_6_joint_inertia_xx,
+            )
+                + t377)
+            + mul_add(t116, t589, mul_add(t115, t588, t590));
+        let t602 = mul_add(
+            -p.upper_arm_left_6_joint_com_y,
+            t109,
+            mul_add(t118, t589, mul_add(t117, t588, -t598)),
+        );
+        let t603 = mul_add(
+            -p.upper_arm_left_6_joint_com_z,
+            t109,
+            mul_add(c_upper_arm_left_7_joint, t589, mul_add(s_upper_arm_left_7_joint, t588, t598)),
+        );
+        let t604 = (mul_add(
+                p.upper_arm_left_6_joint_com_y,
+                -t110,
+                p.upper_arm_left_6_joint_inertia_yy,
+            )
+                + t377)
+            + mul_add(t118, t594, mul_add(t117, t592, -t599));
+        let t605 = mul_add(
+            p.upper_arm_left_6_joint_com_z,
+            -t110,
+            p.upper_arm_left_6_joint_inertia_yz,
+        )
+            + mul_add(
+                c_upper_arm_left_7_joint,
+                t594,
+                mul_add(s_upper_arm_left_7_joint, t592, t599),
+            );
+        let t606 = mul_add(
+            p.upper_arm_left_6_joint_com_z,
+            -t111,
+            p.upper_arm_left_6_joint_inertia_zz + t377,
+        )
+            + mul_add(
+                c_upper_arm_left_7_joint,
+                mul_add(
+                    c_upper_arm_left_7_joint,
+                    t381,
+                    mul_add(s_upper_arm_left_7_joint, t380, t593),
+                ),
+                mul_add(
+                    s_upper_arm_left_7_joint,
+                    mul_add(
+                        c_upper_arm_left_7_joint,
+                        t380,
+                        mul_add(s_upper_arm_left_7_joint, t379, t591),
+                    ),
+                    t600,
+                ),
+            );
+        let t607 = p.upper_arm_left_6_joint_mass + p.upper_arm_left_7_joint_mass;
+        let t608 = p.upper_arm_left_6_joint_origin_z * t607;
+        let t609 = t109 + mul_add(t116, t120, mul_add(t115, t119, t285));
+        let t610 = t110 + mul_add(t118, t120, mul_add(t117, t119, -t587));
+        let t611 = t111
+            + mul_add(
+                c_upper_arm_left_7_joint,
+                t120,
+                mul_add(s_upper_arm_left_7_joint, t119, t587),
+            );
+        let t612 = 0.00000000000000006123233995736766 * t611;
+        let t613 = mul_add(t101, t610, mul_add(t100, t609, -t612));
+        let t614 = mul_add(t105, t610, mul_add(t104, t609, t611));
+        let t615 = mul_add(
+            s_upper_arm_left_6_joint,
+            -t610,
+            mul_add(c_upper_arm_left_6_joint, t609, t612),
+        );
+        let t616 = 0.00000000000000006123233995736766 * t603;
+        let t617 = mul_add(t101, t602, mul_add(t100, t601, -t616));
+        let t618 = 0.00000000000000006123233995736766 * t605;
+        let t619 = mul_add(t101, t604, mul_add(t100, t602, -t618));
+        let t620 = 0.00000000000000006123233995736766 * t606;
+        let t621 = mul_add(t101, t605, mul_add(t100, t603, -t620));
+        let t622 = mul_add(t105, t602, mul_add(t104, t601, t603));
+        let t623 = mul_add(t105, t604, mul_add(t104, t602, t605));
+        let t624 = mul_add(t105, t605, mul_add(t104, t603, t606));
+        let t625 = mul_add(
+            s_upper_arm_left_6_joint,
+            -t605,
+            mul_add(c_upper_arm_left_6_joint, t603, t620),
+        );
+        let t626 = 0.00000000000000006123233995736766 * t621;
+        let t627 = mul_add(
+            2.0 * p.upper_arm_left_6_joint_origin_z,
+            t615,
+            p.upper_arm_left_6_joint_origin_z * t608,
+        );
+        let t628 = (mul_add(
+                p.upper_arm_left_5_joint_com_x,
+                -t95,
+                p.upper_arm_left_5_joint_inertia_xx,
+            )
+                + t376)
+            + (mul_add(t101, t619, mul_add(t100, t617, -t626)) + t627);
+        let t629 = mul_add(
+            p.upper_arm_left_5_joint_com_y,
+            -t95,
+            p.upper_arm_left_5_joint_inertia_xy,
+        )
+            + mul_add(t105, t619, mul_add(t104, t617, t621));
+        let t630 = mul_add(
+            p.upper_arm_left_5_joint_com_z,
+            -t95,
+            p.upper_arm_left_5_joint_inertia_xz,
+        )
+            + mul_add(
+                p.upper_arm_left_6_joint_origin_z,
+                -t613,
+                mul_add(
+                    s_upper_arm_left_6_joint,
+                    -t619,
+                    mul_add(c_upper_arm_left_6_joint, t617, t626),
+                ),
+            );
+        let t631 = (mul_add(
+                p.upper_arm_left_5_joint_com_y,
+                -t96,
+                p.upper_arm_left_5_joint_inertia_yy,
+            )
+                + t376)
+            + (mul_add(t105, t623, mul_add(t104, t622, t624)) + t627);
+        let t632 = mul_add(
+            p.upper_arm_left_5_joint_com_z,
+            -t96,
+            p.upper_arm_left_5_joint_inertia_yz,
+        )
+            + mul_add(
+                p.upper_arm_left_6_joint_origin_z,
+                -t614,
+                mul_add(
+                    s_upper_arm_left_6_joint,
+                    -t623,
+                    mul_add(
+                        c_upper_arm_left_6_joint,
+                        t622,
+                        0.00000000000000006123233995736766 * t624,
+                    ),
+                ),
+            );
+        let t633 = mul_add(
+            p.upper_arm_left_5_joint_com_z,
+            -t97,
+            p.upper_arm_left_5_joint_inertia_zz + t376,
+        )
+            + mul_add(
+                s_upper_arm_left_6_joint,
+                -mul_add(
+                    s_upper_arm_left_6_joint,
+                    -t604,
+                    mul_add(c_upper_arm_left_6_joint, t602, t618),
+                ),
+                mul_add(
+                    c_upper_arm_left_6_joint,
+                    mul_add(
+                        s_upper_arm_left_6_joint,
+                        -t602,
+                        mul_add(c_upper_arm_left_6_joint, t601, t616),
+                    ),
+                    0.00000000000000006123233995736766 * t625,
+                ),
+            );
+        let t634 = p.upper_arm_left_5_joint_mass + t607;
+        let t635 = p.upper_arm_left_5_joint_origin_x * t634;
+        let t636 = p.upper_arm_left_5_joint_origin_y * t634;
+        let t637 = t95 + t613;
+        let t638 = t96 + t614;
+        let t639 = t97 + (t615 + t608);
+        let t640 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            mul_add(s_upper_arm_left_5_joint, -t638, c_upper_arm_left_5_joint * t637),
+            -t639,
+        );
+        let t641 = t87 * t638;
+        let t642 = mul_add(t86, t637, t641);
+        let t643 = t87 * t637;
+        let t644 = mul_add(
+            t88,
+            t638,
+            mul_add(0.000000000000000000000000000000003749399456654644, t639, t643),
+        );
+        let t645 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            mul_add(s_upper_arm_left_5_joint, -t629, c_upper_arm_left_5_joint * t628),
+            -t630,
+        );
+        let t646 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            mul_add(s_upper_arm_left_5_joint, -t631, c_upper_arm_left_5_joint * t629),
+            -t632,
+        );
+        let t647 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            mul_add(s_upper_arm_left_5_joint, -t632, c_upper_arm_left_5_joint * t630),
+            -t633,
+        );
+        let t648 = t87 * t629;
+        let t649 = mul_add(t86, t628, t648);
+        let t650 = mul_add(t87, t631, t86 * t629);
+        let t651 = mul_add(t87, t632, t86 * t630);
+        let t652 = mul_add(
+            t88,
+            t632,
+            mul_add(t87, t630, 0.000000000000000000000000000000003749399456654644 * t633),
+        );
+        let t653 = p.upper_arm_left_5_joint_origin_x * t640;
+        let t654 = p.upper_arm_left_5_joint_origin_y * t642;
+        let t655 = p.upper_arm_left_5_joint_origin_z * t644;
+        let t656 = mul_add(
+            2.0,
+            t653 + t654 + t655,
+            t634 * mul_add(
+                p.upper_arm_left_5_joint_origin_y,
+                p.upper_arm_left_5_joint_origin_y,
+                mul_add(p.upper_arm_left_5_joint_origin_x, p.upper_arm_left_5_joint_origin_x, t85),
+            ),
+        );
+        let t657 = (mul_add(
+                p.upper_arm_left_4_joint_com_x,
+                -t82,
+                p.upper_arm_left_4_joint_inertia_xx,
+            )
+                + t375)
+            + (mul_add(
+                    2.0,
+                    -t653,
+                    mul_add(
+                        p.upper_arm_left_5_joint_origin_x,
+                        -t635,
+                        mul_add(
+                            0.000000000000000000000000000000003749399456654644,
+                            mul_add(
+                                s_upper_arm_left_5_joint,
+                                -t646,
+                                c_upper_arm_left_5_joint * t645,
+                            ),
+                            -t647,
+                        ),
+                    ),
+                )
+                    + t656);
+        let t658 = mul_add(
+            p.upper_arm_left_4_joint_com_y,
+            -t82,
+            p.upper_arm_left_4_joint_inertia_xy,
+        )
+            + mul_add(
+                p.upper_arm_left_5_joint_origin_y,
+                -t640,
+                mul_add(
+                    p.upper_arm_left_5_joint_origin_x,
+                    -t642,
+                    mul_add(
+                        p.upper_arm_left_5_joint_origin_y,
+                        -t635,
+                        mul_add(t87, t646, t86 * t645),
+                    ),
+                ),
+            );
+        let t659 = mul_add(
+            p.upper_arm_left_4_joint_com_z,
+            -t82,
+            p.upper_arm_left_4_joint_inertia_xz,
+        )
+            + mul_add(
+                p.upper_arm_left_5_joint_origin_z,
+                -t640,
+                mul_add(
+                    p.upper_arm_left_5_joint_origin_x,
+                    -t644,
+                    mul_add(
+                        p.upper_arm_left_5_joint_origin_z,
+                        -t635,
+                        mul_add(
+                            t88,
+                            t646,
+                            mul_add(
+                                t87,
+                                t645,
+                                0.000000000000000000000000000000003749399456654644 * t647,
+                            ),
+                        ),
+                    ),
+                ),
+            );
+        let t660 = (mul_add(
+                p.upper_arm_left_4_joint_com_y,
+                -t83,
+                p.upper_arm_left_4_joint_inertia_yy,
+            )
+                + t375)
+            + (mul_add(
+                    2.0,
+                    -t654,
+                    mul_add(
+                        p.upper_arm_left_5_joint_origin_y,
+                        -t636,
+                        mul_add(t87, t650, t86 * t649),
+                    ),
+                )
+                    + t656);
+        let t661 = mul_add(
+            p.upper_arm_left_4_joint_com_z,
+            -t83,
+            p.upper_arm_left_4_joint_inertia_yz,
+        )
+            + mul_add(
+                p.upper_arm_left_5_joint_origin_z,
+                -t642,
+                mul_add(
+                    p.upper_arm_left_5_joint_origin_y,
+                    -t644,
+                    mul_add(
+                        p.upper_arm_left_5_joint_origin_z,
+                        -t636,
+                        mul_add(
+                            t88,
+                            t650,
+                            mul_add(
+                                t87,
+                                t649,
+                                0.000000000000000000000000000000003749399456654644 * t651,
+                            ),
+                        ),
+                    ),
+                ),
+            );
+        let t662 = mul_add(
+            p.upper_arm_left_4_joint_com_z,
+            -t84,
+            p.upper_arm_left_4_joint_inertia_zz + t375,
+        )
+            + (mul_add(
+                    2.0,
+                    -t655,
+                    mul_add(
+                        t634,
+                        -t85,
+                        mul_add(
+                            t88,
+                            mul_add(
+                                t88,
+                                t631,
+                                mul_add(
+                                    0.000000000000000000000000000000003749399456654644,
+                                    t632,
+                                    t648,
+                                ),
+                            ),
+                            mul_add(
+                                t87,
+                                mul_add(
+                                    t88,
+                                    t629,
+                                    mul_add(
+                                        t87,
+                                        t628,
+                                        0.000000000000000000000000000000003749399456654644 * t630,
+                                    ),
+                                ),
+                                0.000000000000000000000000000000003749399456654644 * t652,
+                            ),
+                        ),
+                    ),
+                )
+                    + t656);
+        let t663 = p.upper_arm_left_4_joint_mass + t634;
+        let t664 = p.upper_arm_left_4_joint_origin_x * t663;
+        let t665 = p.upper_arm_left_4_joint_origin_y * t663;
+        let t666 = t82 + (t640 + t635);
+        let t667 = t83 + (t642 + t636);
+        let t668 = t84 + mul_add(p.upper_arm_left_5_joint_origin_z, t634, t644);
+        let t669 = t73 * t666;
+        let t670 = mul_add(t74, t667, mul_add(-0.00000000000000006123233995736766, t668, t669));
+        let t671 = mul_add(
+            0.00000000000000006123233995736766,
+            mul_add(c_upper_arm_left_4_joint, t667, s_upper_arm_left_4_joint * t666),
+            -t668,
+        );
+        let t672 = t73 * t667;
+        let t673 = mul_add(
+            t75,
+            t666,
+            mul_add(0.000000000000000000000000000000003749399456654644, t668, t672),
+        );
+        let t674 = mul_add(
+            t74,
+            t658,
+            mul_add(t73, t657, -0.00000000000000006123233995736766 * t659),
+        );
+        let t675 = t73 * t658;
+        let t676 = mul_add(t74, t660, mul_add(-0.00000000000000006123233995736766, t661, t675));
+        let t677 = mul_add(
+            t74,
+            t661,
+            mul_add(t73, t659, -0.00000000000000006123233995736766 * t662),
+        );
+        let t678 = mul_add(
+            0.00000000000000006123233995736766,
+            mul_add(c_upper_arm_left_4_joint, t658, s_upper_arm_left_4_joint * t657),
+            -t659,
+        );
+        let t679 = mul_add(
+            0.00000000000000006123233995736766,
+            mul_add(c_upper_arm_left_4_joint, t660, s_upper_arm_left_4_joint * t658),
+            -t661,
+        );
+        let t680 = mul_add(
+            0.00000000000000006123233995736766,
+            mul_add(c_upper_arm_left_4_joint, t661, s_upper_arm_left_4_joint * t659),
+            -t662,
+        );
+        let t681 = mul_add(
+            t73,
+            t661,
+            mul_add(t75, t659, 0.000000000000000000000000000000003749399456654644 * t662),
+        );
+        let t682 = p.upper_arm_left_4_joint_origin_x * t670;
+        let t683 = p.upper_arm_left_4_joint_origin_y * t671;
+        let t684 = p.upper_arm_left_4_joint_origin_z * t673;
+        let t685 = mul_add(
+            2.0,
+            t682 + t683 + t684,
+            t663 * mul_add(
+                p.upper_arm_left_4_joint_origin_y,
+                p.upper_arm_left_4_joint_origin_y,
+                mul_add(p.upper_arm_left_4_joint_origin_x, p.upper_arm_left_4_joint_origin_x, t72),
+            ),
+        );
+        let t686 = (mul_add(
+                p.upper_arm_left_3_joint_com_x,
+                -t69,
+                p.upper_arm_left_3_joint_inertia_xx,
+            )
+                + t374)
+            + (mul_add(
+                    2.0,
+                    -t682,
+                    mul_add(
+                        p.upper_arm_left_4_joint_origin_x,
+                        -t664,
+                        mul_add(
+                            t74,
+                            t676,
+                            mul_add(t73, t674, -0.00000000000000006123233995736766 * t677),
+                        ),
+                    ),
+                )
+                    + t685);
+        let t687 = mul_add(
+            p.upper_arm_left_3_joint_com_y,
+            -t69,
+            p.upper_arm_left_3_joint_inertia_xy,
+        )
+            + mul_add(
+                p.upper_arm_left_4_joint_origin_y,
+                -t670,
+                mul_add(
+                    p.upper_arm_left_4_joint_origin_x,
+                    -t671,
+                    mul_add(
+                        p.upper_arm_left_4_joint_origin_y,
+                        -t664,
+                        mul_add(
+                            0.00000000000000006123233995736766,
+                            mul_add(
+                                c_upper_arm_left_4_joint,
+                                t676,
+                                s_upper_arm_left_4_joint * t674,
+                            ),
+                            -t677,
+                        ),
+                    ),
+                ),
+            );
+        let t688 = mul_add(
+            p.upper_arm_left_3_joint_com_z,
+            -t69,
+            p.upper_arm_left_3_joint_inertia_xz,
+        )
+            + mul_add(
+                p.upper_arm_left_4_joint_origin_z,
+                -t670,
+                mul_add(
+                    p.upper_arm_left_4_joint_origin_x,
+                    -t673,
+                    mul_add(
+                        p.upper_arm_left_4_joint_origin_z,
+                        -t664,
+                        mul_add(
+                            t73,
+                            t676,
+                            mul_add(
+                                t75,
+                                t674,
+                                0.000000000000000000000000000000003749399456654644 * t677,
+                            ),
+                        ),
+                    ),
+                ),
+            );
+        let t689 = (mul_add(
+                p.upper_arm_left_3_joint_com_y,
+                -t70,
+                p.upper_arm_left_3_joint_inertia_yy,
+            )
+                + t374)
+            + (mul_add(
+                    2.0,
+                    -t683,
+                    mul_add(
+                        p.upper_arm_left_4_joint_origin_y,
+                        -t665,
+                        mul_add(
+                            0.00000000000000006123233995736766,
+                            mul_add(
+                                c_upper_arm_left_4_joint,
+                                t679,
+                                s_upper_arm_left_4_joint * t678,
+                            ),
+                            -t680,
+                        ),
+                    ),
+                )
+                    + t685);
+        let t690 = mul_add(
+            p.upper_arm_left_3_joint_com_z,
+            -t70,
+            p.upper_arm_left_3_joint_inertia_yz,
+        )
+            + mul_add(
+                p.upper_arm_left_4_joint_origin_z,
+                -t671,
+                mul_add(
+                    p.upper_arm_left_4_joint_origin_y,
+                    -t673,
+                    mul_add(
+                        p.upper_arm_left_4_joint_origin_z,
+                        -t665,
+                        mul_add(
+                            t73,
+                            t679,
+                            mul_add(
+                                t75,
+                                t678,
+                                0.000000000000000000000000000000003749399456654644 * t680,
+                            ),
+                        ),
+                    ),
+                ),
+            );
+        let t691 = mul_add(
+            p.upper_arm_left_3_joint_com_z,
+            -t71,
+            p.upper_arm_left_3_joint_inertia_zz + t374,
+        )
+            + (mul_add(
+                    2.0,
+                    -t684,
+                    mul_add(
+                        t663,
+                        -t72,
+                        mul_add(
+                            t73,
+                            mul_add(
+                                t73,
+                                t660,
+                                mul_add(
+                                    t75,
+                                    t658,
+                                    0.000000000000000000000000000000003749399456654644 * t661,
+                                ),
+                            ),
+                            mul_add(
+                                t75,
+                                mul_add(
+                                    t75,
+                                    t657,
+                                    mul_add(
+                                        0.000000000000000000000000000000003749399456654644,
+                                        t659,
+                                        t675,
+                                    ),
+                                ),
+                                0.000000000000000000000000000000003749399456654644 * t681,
+                            ),
+                        ),
+                    ),
+                )
+                    + t685);
+        let t692 = p.upper_arm_left_3_joint_mass + t663;
+        let t693 = p.upper_arm_left_3_joint_origin_x * t692;
+        let t694 = t69 + (t670 + t664);
+        let t695 = t70 + (t671 + t665);
+        let t696 = t71 + mul_add(p.upper_arm_left_4_joint_origin_z, t663, t673);
+        let t697 = mul_add(t61, t695, mul_add(t60, t694, t696));
+        let t698 = t62 * t694;
+        let t699 = mul_add(t63, t695, mul_add(0.00000000000000006123233995736765, t696, t698));
+        let t700 = t62 * t695;
+        let t701 = mul_add(t64, t694, mul_add(-0.00000000000000006123233995736766, t696, t700));
+        let t702 = mul_add(t61, t687, mul_add(t60, t686, t688));
+        let t703 = mul_add(t61, t689, mul_add(t60, t687, t690));
+        let t704 = mul_add(t61, t690, mul_add(t60, t688, t691));
+        let t705 = mul_add(
+            t63,
+            t687,
+            mul_add(t62, t686, 0.00000000000000006123233995736765 * t688),
+        );
+        let t706 = t62 * t687;
+        let t707 = mul_add(t63, t689, mul_add(0.00000000000000006123233995736765, t690, t706));
+        let t708 = mul_add(
+            t63,
+            t690,
+            mul_add(t62, t688, 0.00000000000000006123233995736765 * t691),
+        );
+        let t709 = mul_add(
+            t62,
+            t690,
+            mul_add(t64, t688, -0.00000000000000006123233995736766 * t691),
+        );
+        let t710 = p.upper_arm_left_3_joint_origin_x * t697;
+        let t711 = p.upper_arm_left_3_joint_origin_z * t701;
+        let t712 = mul_add(
+            2.0,
+            t710 + t711,
+            t692 * mul_add(
+                p.upper_arm_left_3_joint_origin_x,
+                p.upper_arm_left_3_joint_origin_x,
+                t59,
+            ),
+        );
+        let t713 = (mul_add(
+                p.upper_arm_left_2_joint_com_x,
+                -t56,
+                p.upper_arm_left_2_joint_inertia_xx,
+            )
+                + t373)
+            + (mul_add(
+                    2.0,
+                    -t710,
+                    mul_add(
+                        p.upper_arm_left_3_joint_origin_x,
+                        -t693,
+                        mul_add(t61, t703, mul_add(t60, t702, t704)),
+                    ),
+                )
+                    + t712);
+        let t714 = s_upper_arm_left_2_joint * t713;
+        let t715 = mul_add(
+            p.upper_arm_left_2_joint_com_y,
+            -t56,
+            p.upper_arm_left_2_joint_inertia_xy,
+        )
+            + mul_add(
+                p.upper_arm_left_3_joint_origin_x,
+                -t699,
+                mul_add(t63, t703, mul_add(t62, t702, 0.00000000000000006123233995736765 * t704)),
+            );
+        let t716 = mul_add(
+            p.upper_arm_left_2_joint_com_z,
+            -t56,
+            p.upper_arm_left_2_joint_inertia_xz,
+        )
+            + mul_add(
+                p.upper_arm_left_3_joint_origin_z,
+                -t697,
+                mul_add(
+                    p.upper_arm_left_3_joint_origin_x,
+                    -t701,
+                    mul_add(
+                        p.upper_arm_left_3_joint_origin_z,
+                        -t693,
+                        mul_add(
+                            t62,
+                            t703,
+                            mul_add(t64, t702, -0.00000000000000006123233995736766 * t704),
+                        ),
+                    ),
+                ),
+            );
+        let t717 = s_upper_arm_left_2_joint * t716;
+        let t718 = (mul_add(
+                p.upper_arm_left_2_joint_com_y,
+                -t57,
+                p.upper_arm_left_2_joint_inertia_yy,
+            )
+                + t373)
+            + (mul_add(t63, t707, mul_add(t62, t705, 0.00000000000000006123233995736765 * t708))
+                    + t712);
+        let t719 = c_upper_arm_left_2_joint * t718;
+        let t720 = mul_add(
+            p.upper_arm_left_2_joint_com_z,
+            -t57,
+            p.upper_arm_left_2_joint_inertia_yz,
+        )
+            + mul_add(
+                p.upper_arm_left_3_joint_origin_z,
+                -t699,
+                mul_add(t62, t707, mul_add(t64, t705, -0.00000000000000006123233995736766 * t708)),
+            );
+        let t721 = c_upper_arm_left_2_joint * t720;
+        let t722 = mul_add(
+            p.upper_arm_left_2_joint_com_z,
+            -t58,
+            p.upper_arm_left_2_joint_inertia_zz + t373,
+        )
+            + (mul_add(
+                    2.0,
+                    -t711,
+                    mul_add(
+                        t692,
+                        -t59,
+                        mul_add(
+                            t62,
+                            mul_add(
+                                t62,
+                                t689,
+                                mul_add(t64, t687, -0.00000000000000006123233995736766 * t690),
+                            ),
+                            mul_add(
+                                t64,
+                                mul_add(
+                                    t64,
+                                    t686,
+                                    mul_add(-0.00000000000000006123233995736766, t688, t706),
+                                ),
+                                -0.00000000000000006123233995736766 * t709,
+                            ),
+                        ),
+                    ),
+                )
+                    + t712);
+        let t723 = p.upper_arm_left_2_joint_mass + t692;
+        let t724 = p.upper_arm_left_2_joint_origin_x * t723;
+        let t725 = p.upper_arm_left_2_joint_origin_y * t723;
+        let t726 = t56 + (t697 + t693);
+        let t727 = s_upper_arm_left_2_joint * t726;
+        let t728 = t57 + t699;
+        let t729 = c_upper_arm_left_2_joint * t728;
+        let t730 = t58 + mul_add(p.upper_arm_left_3_joint_origin_z, t692, t701);
+        let t731 = c_upper_arm_left_2_joint * t726;
+        let t732 = s_upper_arm_left_2_joint * t728;
+        let t733 = t731 - t732;
+        let t734 = t727 + t729;
+        let t735 = mul_add(0.00000000000000006123233995736766, t727 + t729, -t730);
+        let t736 = mul_add(0.00000000000000006123233995736766, t730, t734);
+        let t737 = s_upper_arm_left_2_joint * t715;
+        let t738 = mul_add(c_upper_arm_left_2_joint, t713, -t737);
+        let t739 = s_upper_arm_left_2_joint * t738;
+        let t740 = c_upper_arm_left_2_joint * t715;
+        let t741 = mul_add(s_upper_arm_left_2_joint, -t718, t740);
+        let t742 = c_upper_arm_left_2_joint * t741;
+        let t743 = mul_add(s_upper_arm_left_2_joint, -t720, c_upper_arm_left_2_joint * t716);
+        let t744 = s_upper_arm_left_2_joint * mul_add(
+            0.00000000000000006123233995736766,
+            t740 + t714,
+            -t716,
+        );
+        let t745 = c_upper_arm_left_2_joint * mul_add(
+            0.00000000000000006123233995736766,
+            t737 + t719,
+            -t720,
+        );
+        let t746 = mul_add(0.00000000000000006123233995736766, t717 + t721, -t722);
+        let t747 = mul_add(0.00000000000000006123233995736766, t722, t717) + t721;
+        let t748 = p.upper_arm_left_2_joint_origin_x * t733;
+        let t749 = p.upper_arm_left_2_joint_origin_y * t735;
+        let t750 = p.upper_arm_left_2_joint_origin_z * t736;
+        let t751 = mul_add(
+            2.0,
+            t748 + t749 + t750,
+            t723 * mul_add(
+                p.upper_arm_left_2_joint_origin_y,
+                p.upper_arm_left_2_joint_origin_y,
+                mul_add(p.upper_arm_left_2_joint_origin_x, p.upper_arm_left_2_joint_origin_x, t48),
+            ),
+        );
+        let t752 = p.upper_arm_left_2_joint_origin_y * t733;
+        let t753 = (mul_add(
+                p.upper_arm_left_1_joint_com_x,
+                -t45,
+                p.upper_arm_left_1_joint_inertia_xx,
+            )
+                + t372)
+            + (mul_add(
+                    2.0,
+                    -t748,
+                    mul_add(
+                        p.upper_arm_left_2_joint_origin_x,
+                        -t724,
+                        mul_add(s_upper_arm_left_2_joint, -t741, c_upper_arm_left_2_joint * t738),
+                    ),
+                )
+                    + t751);
+        let t754 = mul_add(
+            p.upper_arm_left_1_joint_com_y,
+            -t45,
+            p.upper_arm_left_1_joint_inertia_xy,
+        )
+            + (mul_add(
+                    p.upper_arm_left_2_joint_origin_x,
+                    -t735,
+                    mul_add(
+                        p.upper_arm_left_2_joint_origin_y,
+                        -t724,
+                        mul_add(0.00000000000000006123233995736766, t739 + t742, -t743),
+                    ),
+                )
+                    - t752);
+        let t755 = mul_add(
+            p.upper_arm_left_1_joint_com_z,
+            -t45,
+            p.upper_arm_left_1_joint_inertia_xz,
+        )
+            + mul_add(
+                p.upper_arm_left_2_joint_origin_z,
+                -t733,
+                mul_add(
+                    p.upper_arm_left_2_joint_origin_x,
+                    -t736,
+                    mul_add(
+                        p.upper_arm_left_2_joint_origin_z,
+                        -t724,
+                        mul_add(0.00000000000000006123233995736766, t743, t739) + t742,
+                    ),
+                ),
+            );
+        let t756 = (mul_add(
+                p.upper_arm_left_1_joint_com_y,
+                -t46,
+                p.upper_arm_left_1_joint_inertia_yy,
+            )
+                + t372)
+            + (mul_add(
+                    2.0,
+                    -t749,
+                    mul_add(
+                        p.upper_arm_left_2_joint_origin_y,
+                        -t725,
+                        mul_add(0.00000000000000006123233995736766, t744 + t745, -t746),
+                    ),
+                )
+                    + t751);
+        let t757 = mul_add(
+            p.upper_arm_left_1_joint_com_z,
+            -t46,
+            p.upper_arm_left_1_joint_inertia_yz,
+        )
+            + mul_add(
+                p.upper_arm_left_2_joint_origin_z,
+                -t735,
+                mul_add(
+                    p.upper_arm_left_2_joint_origin_y,
+                    -t736,
+                    mul_add(
+                        p.upper_arm_left_2_joint_origin_z,
+                        -t725,
+                        mul_add(0.00000000000000006123233995736766, t746, t744) + t745,
+                    ),
+                ),
+            );
+        let t758 = mul_add(
+            p.upper_arm_left_1_joint_com_z,
+            -t47,
+            p.upper_arm_left_1_joint_inertia_zz + t372,
+        )
+            + (mul_add(
+                    2.0,
+                    -t750,
+                    mul_add(
+                        t723,
+                        -t48,
+                        mul_add(
+                            c_upper_arm_left_2_joint,
+                            mul_add(0.00000000000000006123233995736766, t720, t737) + t719,
+                            mul_add(
+                                s_upper_arm_left_2_joint,
+                                mul_add(0.00000000000000006123233995736766, t716, t740) + t714,
+                                0.00000000000000006123233995736766 * t747,
+                            ),
+                        ),
+                    ),
+                )
+                    + t751);
+        let t759 = p.upper_arm_left_1_joint_mass + t723;
+        let t760 = p.upper_arm_left_1_joint_origin_x * t759;
+        let t761 = p.upper_arm_left_1_joint_origin_y * t759;
+        let t762 = t45 + (t733 + t724);
+        let t763 = t46 + (t735 + t725);
+        let t764 = t47 + mul_add(p.upper_arm_left_2_joint_origin_z, t723, t736);
+        let t765 = t37 * t763;
+        let t766 = mul_add(t36, t762, mul_add(0.00000000000000012246467991473532, t764, t765));
+        let t767 = t37 * t762;
+        let t768 = mul_add(
+            t38,
+            t763,
+            mul_add(-0.000000000000000000000000000000007498798913309288, t764, t767),
+        );
+        let t769 = mul_add(
+            0.00000000000000012246467991473532,
+            mul_add(c_upper_arm_left_1_joint, t763, s_upper_arm_left_1_joint * t762),
+            -t764,
+        );
+        let t770 = t37 * t754;
+        let t771 = mul_add(t36, t753, mul_add(0.00000000000000012246467991473532, t755, t770));
+        let t772 = mul_add(
+            t37,
+            t756,
+            mul_add(t36, t754, 0.00000000000000012246467991473532 * t757),
+        );
+        let t773 = mul_add(
+            t37,
+            t757,
+            mul_add(t36, t755, 0.00000000000000012246467991473532 * t758),
+        );
+        let t774 = mul_add(
+            t38,
+            t754,
+            mul_add(t37, t753, -0.000000000000000000000000000000007498798913309288 * t755),
+        );
+        let t775 = mul_add(
+            t38,
+            t756,
+            mul_add(-0.000000000000000000000000000000007498798913309288, t757, t770),
+        );
+        let t776 = mul_add(
+            t38,
+            t757,
+            mul_add(t37, t755, -0.000000000000000000000000000000007498798913309288 * t758),
+        );
+        let t777 = mul_add(
+            0.00000000000000012246467991473532,
+            mul_add(c_upper_arm_left_1_joint, t757, s_upper_arm_left_1_joint * t755),
+            -t758,
+        );
+        let t778 = p.upper_arm_left_1_joint_origin_x * t766;
+        let t779 = p.upper_arm_left_1_joint_origin_y * t768;
+        let t780 = p.upper_arm_left_1_joint_origin_z * t769;
+        let t781 = mul_add(
+            2.0,
+            t778 + t779 + t780,
+            t759 * mul_add(
+                p.upper_arm_left_1_joint_origin_y,
+                p.upper_arm_left_1_joint_origin_y,
+                mul_add(p.upper_arm_left_1_joint_origin_x, p.upper_arm_left_1_joint_origin_x, t35),
+            ),
+        );
+        let t782 = mul_add(0.00000000000000006123233995736766, t290 + t291, -t286);
+        let t783 = mul_add(0.00000000000000006123233995736766, t286, t292);
+        let t784 = s_upper_head_2_joint * t368;
+        let t785 = mul_add(c_upper_head_2_joint, t366, -t784);
+        let t786 = s_upper_head_2_joint * t785;
+        let t787 = c_upper_head_2_joint * t368;
+        let t788 = mul_add(s_upper_head_2_joint, -t369, t787);
+        let t789 = c_upper_head_2_joint * t788;
+        let t790 = mul_add(s_upper_head_2_joint, -t300, c_upper_head_2_joint * t302);
+        let t791 = s_upper_head_2_joint * mul_add(
+            0.00000000000000006123233995736766,
+            t787 + t367,
+            -t302,
+        );
+        let t792 = c_upper_head_2_joint * mul_add(
+            0.00000000000000006123233995736766,
+            t784 + t370,
+            -t300,
+        );
+        let t793 = mul_add(0.00000000000000006123233995736766, t301 + t303, -t371);
+        let t794 = mul_add(0.00000000000000006123233995736766, t371, t301 + t303);
+        let t795 = p.upper_head_2_joint_origin_z * t783;
+        let t796 = mul_add(
+            2.0,
+            t304 + t795,
+            p.upper_head_2_joint_mass * mul_add(
+                p.upper_head_2_joint_origin_x,
+                p.upper_head_2_joint_origin_x,
+                t27,
+            ),
+        );
+        let t797 = (mul_add(p.upper_head_1_joint_com_x, -t24, p.upper_head_1_joint_inertia_xx)
+                + t364)
+            + (mul_add(
+                    2.0,
+                    -t304,
+                    mul_add(
+                        p.upper_head_2_joint_origin_x,
+                        -t29,
+                        mul_add(s_upper_head_2_joint, -t788, c_upper_head_2_joint * t785),
+                    ),
+                )
+                    + t796);
+        let t798 = mul_add(p.upper_head_1_joint_com_y, -t24, p.upper_head_1_joint_inertia_xy)
+            + mul_add(
+                p.upper_head_2_joint_origin_x,
+                -t782,
+                mul_add(0.00000000000000006123233995736766, t786 + t789, -t790),
+            );
+        let t799 = mul_add(p.upper_head_1_joint_com_z, -t24, p.upper_head_1_joint_inertia_xz)
+            + mul_add(
+                p.upper_head_2_joint_origin_z,
+                -t289,
+                mul_add(
+                    p.upper_head_2_joint_origin_x,
+                    -t783,
+                    mul_add(
+                        p.upper_head_2_joint_origin_z,
+                        -t29,
+                        mul_add(0.00000000000000006123233995736766, t790, t786) + t789,
+                    ),
+                ),
+            );
+        let t800 = (mul_add(p.upper_head_1_joint_com_y, -t25, p.upper_head_1_joint_inertia_yy)
+                + t364)
+            + (mul_add(0.00000000000000006123233995736766, t791 + t792, -t793) + t796);
+        let t801 = mul_add(p.upper_head_1_joint_com_z, -t25, p.upper_head_1_joint_inertia_yz)
+            + mul_add(
+                p.upper_head_2_joint_origin_z,
+                -t782,
+                mul_add(0.00000000000000006123233995736766, t793, t791) + t792,
+            );
+        let t802 = mul_add(p.upper_head_1_joint_com_z, -t26, p.upper_head_1_joint_inertia_zz + t364)
+            + (mul_add(
+                    2.0,
+                    -t795,
+                    mul_add(
+                        p.upper_head_2_joint_mass,
+                        -t27,
+                        mul_add(
+                            c_upper_head_2_joint,
+                            mul_add(0.00000000000000006123233995736766, t300, t784) + t370,
+                            mul_add(
+                                s_upper_head_2_joint,
+                                mul_add(0.00000000000000006123233995736766, t302, t787) + t367,
+                                0.00000000000000006123233995736766 * t794,
+                            ),
+                        ),
+                    ),
+                )
+                    + t796);
+        let t803 = p.upper_head_1_joint_mass + p.upper_head_2_joint_mass;
+        let t804 = p.upper_head_1_joint_origin_x * t803;
+        let t805 = t24 + (t289 + t29);
+        let t806 = t25 + t782;
+        let t807 = t26 + mul_add(p.upper_head_2_joint_origin_z, p.upper_head_2_joint_mass, t783);
+        let t808 = mul_add(s_upper_head_1_joint, -t806, c_upper_head_1_joint * t805);
+        let t809 = mul_add(c_upper_head_1_joint, t806, s_upper_head_1_joint * t805);
+        let t810 = s_upper_head_1_joint * t798;
+        let t811 = mul_add(c_upper_head_1_joint, t797, -t810);
+        let t812 = c_upper_head_1_joint * t798;
+        let t813 = mul_add(s_upper_head_1_joint, -t800, t812);
+        let t814 = mul_add(s_upper_head_1_joint, -t801, c_upper_head_1_joint * t799);
+        let t815 = mul_add(c_upper_head_1_joint, t801, s_upper_head_1_joint * t799);
+        let t816 = p.upper_head_1_joint_origin_x * t808;
+        let t817 = mul_add(2.0, t816, p.upper_head_1_joint_origin_x * t804);
+        let t818 = ((p.upper_torso_lift_joint_mass + t568) + t759) + t803;
+        let t819 = p.upper_mount_x * t818;
+        let t820 = p.upper_mount_y * t818;
+        let t821 = s_pitch * t818;
+        let t822 = t17 * t818;
+        let t823 = ((t18 + (t575 + t569)) + (t766 + t760)) + (t808 + t804);
+        let t824 = ((t19 + (t577 + t570)) + (t768 + t761)) + t809;
+        let t825 = ((t20 + mul_add(p.upper_arm_right_1_joint_origin_z, t568, t573))
+                + mul_add(p.upper_arm_left_1_joint_origin_z, t759, t769))
+            + t807;
+        let t826 = mul_add(2.0 * t17, t825, t17 * t822);
+        let t827 = t825 + t822;
+        let t828 = p.upper_mount_x * t823;
+        let t829 = p.upper_mount_y * t824;
+        let t830 = p.upper_mount_z * t827;
+        let t831 = mul_add(
+            2.0,
+            t828 + t829 + t830,
+            t818 * mul_add(
+                p.upper_mount_y,
+                p.upper_mount_y,
+                mul_add(p.upper_mount_x, p.upper_mount_x, t13),
+            ),
+        );
+        let t832 = t823 + t819;
+        let t833 = t824 + t820;
+        let t834 = c_roll * t833;
+        let t835 = mul_add(p.upper_mount_z, t818, t827);
+        let t836 = p.platform_inertia_xx
+            + (mul_add(
+                    2.0,
+                    -t828,
+                    mul_add(
+                        p.upper_mount_x,
+                        -t819,
+                        ((((mul_add(
+                                            p.upper_torso_lift_joint_com_x,
+                                            -t18,
+                                            p.upper_torso_lift_joint_inertia_xx,
+                                        )
+                                            + t363)
+                                        + (mul_add(
+                                                2.0,
+                                                -t583,
+                                                mul_add(
+                                                    p.upper_arm_right_1_joint_origin_x,
+                                                    -t569,
+                                                    mul_add(t124, t580, t123 * t578),
+                                                ),
+                                            )
+                                                + t586))
+                                    + (mul_add(
+                                            2.0,
+                                            -t778,
+                                            mul_add(
+                                                p.upper_arm_left_1_joint_origin_x,
+                                                -t760,
+                                                mul_add(
+                                                    t37,
+                                                    t772,
+                                                    mul_add(
+                                                        t36,
+                                                        t771,
+                                                        0.00000000000000012246467991473532 * t773,
+                                                    ),
+                                                ),
+                                            ),
+                                        )
+                                            + t781))
+                                + mul_add(s_upper_head_1_joint, -t813, c_upper_head_1_joint * t811))
+                            + t826,
+                    ),
+                )
+                    + t831);
+        let t837 = p.platform_inertia_xy
+            + mul_add(
+                p.upper_mount_y,
+                -t823,
+                mul_add(
+                    p.upper_mount_x,
+                    -t824,
+                    mul_add(
+                        p.upper_mount_y,
+                        -t819,
+                        ((mul_add(
+                                    p.upper_torso_lift_joint_com_y,
+                                    -t18,
+                                    p.upper_torso_lift_joint_inertia_xy,
+                                )
+                                    + mul_add(
+                                        p.upper_arm_right_1_joint_origin_y,
+                                        -t575,
+                                        mul_add(
+                                            p.upper_arm_right_1_joint_origin_x,
+                                            -t577,
+                                            mul_add(
+                                                p.upper_arm_right_1_joint_origin_y,
+                                                -t569,
+                                                mul_add(t123, t580, t125 * t578),
+                                            ),
+                                        ),
+                                    ))
+                                + mul_add(
+                                    p.upper_arm_left_1_joint_origin_y,
+                                    -t766,
+                                    mul_add(
+                                        p.upper_arm_left_1_joint_origin_x,
+                                        -t768,
+                                        mul_add(
+                                            p.upper_arm_left_1_joint_origin_y,
+                                            -t760,
+                                            mul_add(
+                                                t38,
+                                                t772,
+                                                mul_add(
+                                                    t37,
+                                                    t771,
+                                                    -0.000000000000000000000000000000007498798913309288 * t773,
+                                                ),
+                                            ),
+                                        ),
+                                    ),
+                                ))
+                            + mul_add(
+                                p.upper_head_1_joint_origin_x,
+                                -t809,
+                                mul_add(c_upper_head_1_joint, t813, s_upper_head_1_joint * t811),
+                            ),
+                    ),
+                ),
+            );
+        let t838 = p.platform_inertia_xz
+            + mul_add(
+                p.upper_mount_z,
+                -t823,
+                mul_add(
+                    p.upper_mount_x,
+                    -t827,
+                    mul_add(
+                        p.upper_mount_z,
+                        -t819,
+                        mul_add(
+                            t17,
+                            -t823,
+                            ((mul_add(
+                                        p.upper_torso_lift_joint_com_z,
+                                        -t18,
+                                        p.upper_torso_lift_joint_inertia_xz,
+                                    )
+                                        + mul_add(
+                                            p.upper_arm_right_1_joint_origin_z,
+                                            -t575,
+                                            mul_add(
+                                                p.upper_arm_right_1_joint_origin_x,
+                                                -t573,
+                                                mul_add(
+                                                    p.upper_arm_right_1_joint_origin_z,
+                                                    -t569,
+                                                    t581,
+                                                ),
+                                            ),
+                                        ))
+                                    + mul_add(
+                                        p.upper_arm_left_1_joint_origin_z,
+                                        -t766,
+                                        mul_add(
+                                            p.upper_arm_left_1_joint_origin_x,
+                                            -t769,
+                                            mul_add(
+                                                p.upper_arm_left_1_joint_origin_z,
+                                                -t760,
+                                                mul_add(
+                                                    0.00000000000000012246467991473532,
+                                                    mul_add(
+                                                        c_upper_arm_left_1_joint,
+                                                        t772,
+                                                        s_upper_arm_left_1_joint * t771,
+                                                    ),
+                                                    -t773,
+                                                ),
+                                            ),
+                                        ),
+                                    ))
+                                + mul_add(p.upper_head_1_joint_origin_x, -t807, t814),
+                        ),
+                    ),
+                ),
+            );
+        let t839 = p.platform_inertia_yy
+            + (mul_add(
+                    2.0,
+                    -t829,
+                    mul_add(
+                        p.upper_mount_y,
+                        -t820,
+                        (((mul_add(
+                                        p.upper_torso_lift_joint_com_y,
+                                        -t19,
+                                        p.upper_torso_lift_joint_inertia_yy + t363,
+                                    )
+                                        + (mul_add(
+                                                2.0,
+                                                -t584,
+                                                mul_add(
+                                                    p.upper_arm_right_1_joint_origin_y,
+                                                    -t570,
+                                                    mul_add(
+                                                        t123,
+                                                        mul_add(t123, t565, t125 * t563),
+                                                        t125 * mul_add(t125, t562, t579),
+                                                    ),
+                                                ),
+                                            )
+                                                + t586))
+                                    + (mul_add(
+                                            2.0,
+                                            -t779,
+                                            mul_add(
+                                                p.upper_arm_left_1_joint_origin_y,
+                                                -t761,
+                                                mul_add(
+                                                    t38,
+                                                    t775,
+                                                    mul_add(
+                                                        t37,
+                                                        t774,
+                                                        -0.000000000000000000000000000000007498798913309288 * t776,
+                                                    ),
+                                                ),
+                                            ),
+                                        )
+                                            + t781))
+                                + (mul_add(
+                                        c_upper_head_1_joint,
+                                        mul_add(c_upper_head_1_joint, t800, t810),
+                                        s_upper_head_1_joint * mul_add(
+                                            s_upper_head_1_joint,
+                                            t797,
+                                            t812,
+                                        ),
+                                    )
+                                        + t817))
+                            + t826,
+                    ),
+                )
+                    + t831);
+        let t840 = p.platform_inertia_yz
+            + mul_add(
+                p.upper_mount_z,
+                -t824,
+                mul_add(
+                    p.upper_mount_y,
+                    -t827,
+                    mul_add(
+                        p.upper_mount_z,
+                        -t820,
+                        mul_add(
+                            t17,
+                            -t824,
+                            ((mul_add(
+                                        p.upper_torso_lift_joint_com_z,
+                                        -t19,
+                                        p.upper_torso_lift_joint_inertia_yz,
+                                    )
+                                        + mul_add(
+                                            p.upper_arm_right_1_joint_origin_z,
+                                            -t577,
+                                            mul_add(
+                                                p.upper_arm_right_1_joint_origin_y,
+                                                -t573,
+                                                mul_add(
+                                                    p.upper_arm_right_1_joint_origin_z,
+                                                    -t570,
+                                                    t582,
+                                                ),
+                                            ),
+                                        ))
+                                    + mul_add(
+                                        p.upper_arm_left_1_joint_origin_z,
+                                        -t768,
+                                        mul_add(
+                                            p.upper_arm_left_1_joint_origin_y,
+                                            -t769,
+                                            mul_add(
+                                                p.upper_arm_left_1_joint_origin_z,
+                                                -t761,
+                                                mul_add(
+                                                    0.00000000000000012246467991473532,
+                                                    mul_add(
+                                                        c_upper_arm_left_1_joint,
+                                                        t775,
+                                                        s_upper_arm_left_1_joint * t774,
+                                                    ),
+                                                    -t776,
+                                                ),
+                                            ),
+                                        ),
+                                    ))
+                                + t815,
+                        ),
+                    ),
+                ),
+            );
+        let t841 = p.platform_inertia_zz
+            + (mul_add(
+                    2.0,
+                    -t830,
+                    mul_add(
+                        t818,
+                        -t13,
+                        ((mul_add(
+                                    p.upper_torso_lift_joint_com_z,
+                                    -t20,
+                                    p.upper_torso_lift_joint_inertia_zz + t363,
+                                )
+                                    + (mul_add(2.0, -t585, mul_add(t568, -t122, t567)) + t586))
+                                + (mul_add(
+                                        2.0,
+                                        -t780,
+                                        mul_add(
+                                            t759,
+                                            -t35,
+                                            mul_add(
+                                                0.00000000000000012246467991473532,
+                                                mul_add(
+                                                    c_upper_arm_left_1_joint,
+                                                    mul_add(
+                                                        0.00000000000000012246467991473532,
+                                                        mul_add(
+                                                            c_upper_arm_left_1_joint,
+                                                            t756,
+                                                            s_upper_arm_left_1_joint * t754,
+                                                        ),
+                                                        -t757,
+                                                    ),
+                                                    s_upper_arm_left_1_joint * mul_add(
+                                                        0.00000000000000012246467991473532,
+                                                        mul_add(
+                                                            c_upper_arm_left_1_joint,
+                                                            t754,
+                                                            s_upper_arm_left_1_joint * t753,
+                                                        ),
+                                                        -t755,
+                                                    ),
+                                                ),
+                                                -t777,
+                                            ),
+                                        ),
+                                    )
+                                        + t781))
+                            + (t802 + t817),
+                    ),
+                )
+                    + t831);
+        let t842 = p.platform_mass + t818;
+        let t843 = mul_add(s_pitch, t835, c_pitch * t832);
+        let t844 = mul_add(s_pitch, -t832, c_pitch * t835);
+        let t845 = s_pitch * t838;
+        let t846 = mul_add(c_pitch, t836, t845);
+        let t847 = mul_add(s_pitch, t840, c_pitch * t837);
+        let t848 = c_pitch * t838;
+        let t849 = mul_add(s_pitch, t841, t848);
+        let t850 = mul_add(s_pitch, -t837, c_pitch * t840);
+        let t851 = mul_add(s_roll, -t844, t834);
+        let t852 = mul_add(s_roll, t839, c_roll * t850);
+        let t853 = mul_add(c_roll, -t844, -s_roll * t833);
+        let t854 = -t843;
+        let t855 = s_roll * t854;
+        let t856 = -t832;
+        (
+            yaw_dot, roll_dot, pitch_dot, upper_torso_lift_joint_dot, upper_head_1_joint_dot,
+            upper_head_2_joint_dot, upper_arm_left_1_joint_dot, upper_arm_left_2_joint_dot,
+            upper_arm_left_3_joint_dot, upper_arm_left_4_joint_dot, upper_arm_left_5_joint_dot,
+            upper_arm_left_6_joint_dot, upper_arm_left_7_joint_dot, upper_arm_right_1_joint_dot,
+            upper_arm_right_2_joint_dot, upper_arm_right_3_joint_dot, upper_arm_right_4_joint_dot,
+            upper_arm_right_5_joint_dot, upper_arm_right_6_joint_dot, upper_arm_right_7_joint_dot,
+            tau_x, tau_y, tau_z, tau_yaw, tau_roll, tau_pitch, tau_upper_torso_lift_joint,
+            tau_upper_head_1_joint, tau_upper_head_2_joint, tau_upper_arm_left_1_joint,
+            tau_upper_arm_left_2_joint, tau_upper_arm_left_3_joint, tau_upper_arm_left_4_joint,
+            tau_upper_arm_left_5_joint, tau_upper_arm_left_6_joint, tau_upper_arm_left_7_joint,
+            tau_upper_arm_right_1_joint, tau_upper_arm_right_2_joint, tau_upper_arm_right_3_joint,
+            tau_upper_arm_right_4_joint, tau_upper_arm_right_5_joint, tau_upper_arm_right_6_joint,
+            tau_upper_arm_right_7_joint, s_yaw, c_yaw, s_roll, c_roll, t0, t1, t2, s_pitch, c_pitch,
+            t3, t4, t5, t6, t7, t8, w_platform_x, w_platform_z, t9, w_platform_y, t10, t11, t12,
+            t14, t15, t16, t17, t18, t19, t20, s_upper_head_1_joint, c_upper_head_1_joint,
+            w_upper_head_1_joint_x, w_upper_head_1_joint_y, t21, w_upper_head_1_joint_z, t22, t23,
+            t24, t25, t26, s_upper_head_2_joint, c_upper_head_2_joint, w_upper_head_2_joint_x,
+            w_upper_head_2_joint_y, w_upper_head_2_joint_z, t28, t30, t31, t32, t33, t34,
+            s_upper_arm_left_1_joint, c_upper_arm_left_1_joint, t36, t37, t38,
+            w_upper_arm_left_1_joint_x, w_upper_arm_left_1_joint_y, w_upper_arm_left_1_joint_z, t39,
+            t40, t41, t42, t43, t45, t46, t47, s_upper_arm_left_2_joint, c_upper_arm_left_2_joint,
+            w_upper_arm_left_2_joint_x, w_upper_arm_left_2_joint_y, t49, w_upper_arm_left_2_joint_z,
+            t50, t51, t52, t53, t54, t56, t57, t58, t60, t61, t62, t63, t64,
+            w_upper_arm_left_3_joint_x, w_upper_arm_left_3_joint_y, w_upper_arm_left_3_joint_z, t65,
+            t66, t67, t69, t70, t71, s_upper_arm_left_4_joint, c_upper_arm_left_4_joint, t73, t74,
+            t75, w_upper_arm_left_4_joint_x, w_upper_arm_left_4_joint_y, w_upper_arm_left_4_joint_z,
+            t76, t77, t78, t79, t80, t82, t83, t84, s_upper_arm_left_5_joint,
+            c_upper_arm_left_5_joint, t86, t87, t88, w_upper_arm_left_5_joint_x,
+            w_upper_arm_left_5_joint_y, w_upper_arm_left_5_joint_z, t89, t90, t91, t92, t93, t95,
+            t96, t97, t98, t99, s_upper_arm_left_6_joint, c_upper_arm_left_6_joint, t100, t101,
+            t104, t105, w_upper_arm_left_6_joint_x, w_upper_arm_left_6_joint_y,
+            w_upper_arm_left_6_joint_z, t106, t107, t108, t109, t110, t111, t112,
+            s_upper_arm_left_7_joint, c_upper_arm_left_7_joint, t115, t116, t117, t118,
+            w_upper_arm_left_7_joint_x, w_upper_arm_left_7_joint_y, w_upper_arm_left_7_joint_z,
+            t119, t120, t121, t123, t124, t125, w_upper_arm_right_1_joint_x,
+            w_upper_arm_right_1_joint_y, w_upper_arm_right_1_joint_z, t126, t127, t128, t129, t130,
+            t131, t132, t133, s_upper_arm_right_2_joint, c_upper_arm_right_2_joint,
+            w_upper_arm_right_2_joint_x, w_upper_arm_right_2_joint_y, t135,
+            w_upper_arm_right_2_joint_z, t136, t137, t138, t139, t140, t142, t143, t144,
+            s_upper_arm_right_3_joint, c_upper_arm_right_3_joint, t148, t149, t150, t151,
+            w_upper_arm_right_3_joint_x, w_upper_arm_right_3_joint_y, w_upper_arm_right_3_joint_z,
+            t152, t153, t154, t156, t157, t158, s_upper_arm_right_4_joint,
+            c_upper_arm_right_4_joint, t160, t161, t162, w_upper_arm_right_4_joint_x,
+            w_upper_arm_right_4_joint_y, w_upper_arm_right_4_joint_z, t163, t164, t165, t166, t167,
+            t169, t170, t171, s_upper_arm_right_5_joint, c_upper_arm_right_5_joint, t173, t174,
+            t175, w_upper_arm_right_5_joint_x, w_upper_arm_right_5_joint_y,
+            w_upper_arm_right_5_joint_z, t176, t177, t178, t179, t180, t182, t183, t184, t185, t186,
+            s_upper_arm_right_6_joint, c_upper_arm_right_6_joint, t187, t188, t191, t192,
+            w_upper_arm_right_6_joint_x, w_upper_arm_right_6_joint_y, w_upper_arm_right_6_joint_z,
+            t193, t194, t195, t196, t197, t198, t199, s_upper_arm_right_7_joint,
+            c_upper_arm_right_7_joint, t202, t203, t204, t205, w_upper_arm_right_7_joint_x,
+            w_upper_arm_right_7_joint_y, w_upper_arm_right_7_joint_z, t206, t207, t208, t209, t210,
+            t211, t212, t213, t214, t215, t216, t217, t218, t219, t220, t221, t222, t223, t224,
+            t225, t226, t227, t228, t229, t230, t231, t232, t233, t234, t235, t236, t237, t238,
+            t239, t240, t241, t242, t243, t244, t245, t246, t247, t248, t249, t250, t251, t252,
+            t253, t254, t255, t256, t257, t258, t259, t260, t261, t262, t263, t264, t265, t266,
+            t267, t268, t269, t270, t271, t272, t273, t274, t275, t276, t277, t278, t279, t280,
+            t281, t282, t283, t289, t293, t294, t295, t296, t297, t298, t299, t304, t310, t311,
+            t312, t313, t314, t315, t316, t317, t318, t319, t321, t323, t324, t325, t326, t327,
+            t328, t329, t330, t331, t339, t340, t341, t342, t343, t344, t346, t347, t348, t349,
+            t351, t353, t354, t355, t356, t357, t358, t359, t360, t371, t382, t393, t397, t403,
+            t404, t407, t413, t416, t417, t428, t431, t432, t440, t444, t445, t448, t450, t454,
+            t458, t459, t469, t473, t474, t476, t479, t484, t487, t488, t498, t501, t502, t510,
+            t516, t517, t532, t536, t538, t541, t542, t543, t544, t553, t556, t557, t567, t571,
+            t572, t574, t576, t581, t582, t590, t596, t597, t600, t606, t609, t610, t621, t624,
+            t625, t633, t637, t638, t641, t643, t647, t651, t652, t662, t666, t667, t669, t672,
+            t677, t680, t681, t691, t694, t695, t698, t700, t704, t708, t709, t722, t726, t728,
+            t731, t732, t733, t734, t743, t746, t747, t748, t752, t758, t762, t763, t765, t767,
+            t773, t776, t777, t790, t793, t794, t802, t805, t806, t808, t809, t814, t815, t816,
+            t818, t821, t832, t833, t834, t835, t836, t839, t841, t842, t843, t844, t845, t846,
+            t847, t848, t849, t850, t851, t852, t853, t854, t855, t856,
+        )
+    };
+    let (
+        t1384, t1431, t1478, t1486, t1496, t1505, t1514, t1529, t1538, t1548, t1558, t1567, t1576,
+        t1589, t1598, t1612, t1615, t1616, t1617, t1618, t1619, t1620, t1621, t1622, mut h_0_0,
+        mut h_1_0, mut h_1_1, mut h_2_0, mut h_2_1, mut h_2_2, mut h_3_0, mut h_3_1, mut h_3_2,
+        mut h_3_3, mut h_4_0, mut h_4_1, mut h_4_2, mut h_4_3, mut h_4_4, mut h_5_0, mut h_5_1,
+        mut h_5_2, mut h_5_3, mut h_5_4, mut h_5_5, mut h_6_0, mut h_6_1, mut h_6_2, mut h_6_3,
+        mut h_6_4, mut h_6_5, mut h_6_6, mut h_7_0, mut h_7_1, mut h_7_2, mut h_7_3, mut h_7_4,
+        mut h_7_5, mut h_7_6, mut h_7_7, h_8_0, h_8_1, h_8_2, h_8_3, h_8_4, h_8_5, h_8_6, h_8_7,
+        h_8_8, mut h_9_0, mut h_9_1, mut h_9_2, mut h_9_3, mut h_9_4, mut h_9_5, mut h_9_6,
+        mut h_9_9, mut h_10_0, mut h_10_1, mut h_10_2, mut h_10_3, mut h_10_4, mut h_10_5,
+        mut h_10_6, mut h_10_9, mut h_10_10, mut h_11_0, mut h_11_1, mut h_11_2, mut h_11_3,
+        mut h_11_4, mut h_11_5, mut h_11_6, mut h_11_9, mut h_11_10, mut h_11_11, mut h_12_0,
+        mut h_12_1, mut h_12_2, mut h_12_3, mut h_12_4, mut h_12_5, mut h_12_6, mut h_12_9,
+        mut h_12_10, mut h_12_11, mut h_12_12, mut h_13_0, mut h_13_1, mut h_13_2, mut h_13_3,
+        mut h_13_4, mut h_13_5, mut h_13_6, mut h_13_9, mut h_13_10, mut h_13_11, mut h_13_12,
+        mut h_13_13, mut h_14_0, mut h_14_1, mut h_14_2, mut h_14_3, mut h_14_4, mut h_14_5,
+        mut h_14_6, mut h_14_9, mut h_14_10, mut h_14_11, mut h_14_12, mut h_14_13, mut h_14_14,
+        h_15_0, h_15_1, h_15_2, h_15_3, h_15_4, h_15_5, h_15_6, h_15_9, h_15_10, h_15_11, h_15_12,
+        h_15_13, h_15_14, h_15_15, mut h_16_0, mut h_16_1, mut h_16_2, mut h_16_3, mut h_16_4,
+        mut h_16_5, mut h_16_6, mut h_16_16, mut h_17_0, mut h_17_1, mut h_17_2, mut h_17_3,
+        mut h_17_4, mut h_17_5, mut h_17_6, mut h_17_16, mut h_17_17, mut h_18_0, mut h_18_1,
+        mut h_18_2, mut h_18_3, mut h_18_4, mut h_18_5, mut h_18_6, mut h_18_16, mut h_18_17,
+        mut h_18_18, h_19_0, h_19_1, h_19_2, h_19_3, h_19_4, h_19_5, h_19_6, h_19_16, h_19_17,
+        h_19_18, h_19_19, h_20_0, h_20_1, h_20_2, h_20_3, h_20_4, inv_d_22, l_22_21, l_22_20,
+        l_22_19, l_22_18, l_22_17, l_22_16, l_22_6, l_22_5, l_22_4, l_22_3, l_22_2, l_22_1, l_22_0,
+        inv_d_21, l_21_20, l_21_19, l_21_18, l_21_17, l_21_16, l_21_6, l_21_5, l_21_4, l_21_3,
+        l_21_2, l_21_1, l_21_0, inv_d_20, l_20_19, l_20_18, l_20_17, l_20_16, l_20_6, l_20_5,
+        l_20_4,
+    ) = {
+        // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
+        let t857 = t818 * t4;
+        let t858 = -t809;
+        let t859 = mul_add(p.upper_mount_z, -t808, mul_add(t17, -t808, t814));
+        let t860 = mul_add(p.upper_mount_z, t858, mul_add(t17, t858, t815));
+        let t861 = (t802 + t816) + mul_add(p.upper_mount_y, -t858, p.upper_mount_x * t808);
+        let t862 = mul_add(t858, t8, c_roll * t808);
+        let t863 = mul_add(-p.upper_head_2_joint_origin_z, t294, t790);
+        let t864 = t793 + mul_add(p.upper_head_2_joint_origin_z, t293, -t304);
+        let t865 = mul_add(p.upper_head_2_joint_origin_x, t294, t794);
+        let t866 = mul_add(
+            -t17,
+            t297,
+            mul_add(s_upper_head_1_joint, -t864, c_upper_head_1_joint * t863),
+        )
+            + mul_add(p.upper_mount_z, -t297, p.upper_mount_y * t289);
+        let t867 = mul_add(
+            t17,
+            t295,
+            mul_add(
+                -p.upper_head_1_joint_origin_x,
+                t289,
+                mul_add(c_upper_head_1_joint, t864, s_upper_head_1_joint * t863),
+            ),
+        )
+            + mul_add(p.upper_mount_x, -t289, p.upper_mount_z * t295);
+        let t868 = mul_add(p.upper_head_1_joint_origin_x, t297, t865)
+            + mul_add(p.upper_mount_y, -t295, p.upper_mount_x * t297);
+        let t869 = mul_add(t36, -t763, t767);
+        let t870 = mul_add(t38, t762, -t765);
+        let t871 = -0.00000000000000012246467991473532 * mul_add(
+            c_upper_arm_left_1_joint,
+            -t762,
+            s_upper_arm_left_1_joint * t763,
+        );
+        let t872 = mul_add(
+            t17,
+            -t870,
+            t773
+                + mul_add(
+                    p.upper_arm_left_1_joint_origin_z,
+                    -t870,
+                    p.upper_arm_left_1_joint_origin_y * t871,
+                ),
+        )
+            + mul_add(p.upper_mount_z, -t870, p.upper_mount_y * t871);
+        let t873 = mul_add(
+            t17,
+            t869,
+            t776
+                + mul_add(
+                    p.upper_arm_left_1_joint_origin_x,
+                    -t871,
+                    p.upper_arm_left_1_joint_origin_z * t869,
+                ),
+        )
+            + mul_add(p.upper_mount_x, -t871, p.upper_mount_z * t869);
+        let t874 = (t777
+                + mul_add(
+                    p.upper_arm_left_1_joint_origin_y,
+                    -t869,
+                    p.upper_arm_left_1_joint_origin_x * t870,
+                ))
+            + mul_add(p.upper_mount_y, -t869, p.upper_mount_x * t870);
+        let t875 = mul_add(s_pitch, t871, c_pitch * t869);
+        let t876 = mul_add(s_pitch, -t869, c_pitch * t871);
+        let t877 = mul_add(s_roll, -t876, c_roll * t870);
+        let t878 = -t734;
+        let t879 = 0.00000000000000006123233995736766 * (t731 - t732);
+        let t880 = t743 + mul_add(p.upper_arm_left_2_joint_origin_z, -t879, t752);
+        let t881 = t746 + mul_add(p.upper_arm_left_2_joint_origin_z, t878, -t748);
+        let t882 = t747
+            + mul_add(
+                p.upper_arm_left_2_joint_origin_y,
+                -t878,
+                p.upper_arm_left_2_joint_origin_x * t879,
+            );
+        let t883 = mul_add(
+            t37,
+            t879,
+            mul_add(t36, t878, 0.00000000000000012246467991473532 * t733),
+        );
+        let t884 = mul_add(
+            t38,
+            t879,
+            mul_add(t37, t878, -0.000000000000000000000000000000007498798913309288 * t733),
+        );
+        let t885 = mul_add(
+            0.00000000000000012246467991473532,
+            mul_add(c_upper_arm_left_1_joint, t879, s_upper_arm_left_1_joint * t878),
+            -t733,
+        );
+        let t886 = mul_add(
+            t17,
+            -t884,
+            mul_add(t37, t881, mul_add(t36, t880, 0.00000000000000012246467991473532 * t882))
+                + mul_add(
+                    p.upper_arm_left_1_joint_origin_z,
+                    -t884,
+                    p.upper_arm_left_1_joint_origin_y * t885,
+                ),
+        )
+            + mul_add(p.upper_mount_z, -t884, p.upper_mount_y * t885);
+        let t887 = mul_add(
+            t17,
+            t883,
+            mul_add(
+                t38,
+                t881,
+                mul_add(t37, t880, -0.000000000000000000000000000000007498798913309288 * t882),
+            )
+                + mul_add(
+                    p.upper_arm_left_1_joint_origin_x,
+                    -t885,
+                    p.upper_arm_left_1_joint_origin_z * t883,
+                ),
+        )
+            + mul_add(p.upper_mount_x, -t885, p.upper_mount_z * t883);
+        let t888 = (mul_add(
+                0.00000000000000012246467991473532,
+                mul_add(c_upper_arm_left_1_joint, t881, s_upper_arm_left_1_joint * t880),
+                -t882,
+            )
+                + mul_add(
+                    p.upper_arm_left_1_joint_origin_y,
+                    -t883,
+                    p.upper_arm_left_1_joint_origin_x * t884,
+                ))
+            + mul_add(p.upper_mount_y, -t883, p.upper_mount_x * t884);
+        let t889 = mul_add(s_pitch, t885, c_pitch * t883);
+        let t890 = mul_add(s_pitch, -t883, c_pitch * t885);
+        let t891 = mul_add(s_roll, -t890, c_roll * t884);
+        let t892 = mul_add(t60, -t695, t61 * t694);
+        let t893 = s_upper_arm_left_2_joint * t892;
+        let t894 = mul_add(t63, t694, -t700);
+        let t895 = c_upper_arm_left_2_joint * t894;
+        let t896 = mul_add(t64, -t695, t698);
+        let t897 = mul_add(p.upper_arm_left_3_joint_origin_z, -t894, t704);
+        let t898 = s_upper_arm_left_2_joint * t897;
+        let t899 = t708
+            + mul_add(
+                p.upper_arm_left_3_joint_origin_x,
+                -t896,
+                p.upper_arm_left_3_joint_origin_z * t892,
+            );
+        let t900 = c_upper_arm_left_2_joint * t899;
+        let t901 = mul_add(p.upper_arm_left_3_joint_origin_x, t894, t709);
+        let t902 = mul_add(s_upper_arm_left_2_joint, -t894, c_upper_arm_left_2_joint * t892);
+        let t903 = mul_add(0.00000000000000006123233995736766, t893 + t895, -t896);
+        let t904 = mul_add(0.00000000000000006123233995736766, t896, t893) + t895;
+        let t905 = mul_add(s_upper_arm_left_2_joint, -t899, c_upper_arm_left_2_joint * t897)
+            + mul_add(
+                p.upper_arm_left_2_joint_origin_z,
+                -t903,
+                p.upper_arm_left_2_joint_origin_y * t904,
+            );
+        let t906 = mul_add(0.00000000000000006123233995736766, t898 + t900, -t901)
+            + mul_add(
+                p.upper_arm_left_2_joint_origin_x,
+                -t904,
+                p.upper_arm_left_2_joint_origin_z * t902,
+            );
+        let t907 = (mul_add(0.00000000000000006123233995736766, t901, t898) + t900)
+            + mul_add(
+                p.upper_arm_left_2_joint_origin_y,
+                -t902,
+                p.upper_arm_left_2_joint_origin_x * t903,
+            );
+        let t908 = mul_add(
+            t37,
+            t903,
+            mul_add(t36, t902, 0.00000000000000012246467991473532 * t904),
+        );
+        let t909 = mul_add(
+            t38,
+            t903,
+            mul_add(t37, t902, -0.000000000000000000000000000000007498798913309288 * t904),
+        );
+        let t910 = mul_add(
+            0.00000000000000012246467991473532,
+            mul_add(c_upper_arm_left_1_joint, t903, s_upper_arm_left_1_joint * t902),
+            -t904,
+        );
+        let t911 = mul_add(
+            t17,
+            -t909,
+            mul_add(t37, t906, mul_add(t36, t905, 0.00000000000000012246467991473532 * t907))
+                + mul_add(
+                    p.upper_arm_left_1_joint_origin_z,
+                    -t909,
+                    p.upper_arm_left_1_joint_origin_y * t910,
+                ),
+        )
+            + mul_add(p.upper_mount_z, -t909, p.upper_mount_y * t910);
+        let t912 = mul_add(
+            t17,
+            t908,
+            mul_add(
+                t38,
+                t906,
+                mul_add(t37, t905, -0.000000000000000000000000000000007498798913309288 * t907),
+            )
+                + mul_add(
+                    p.upper_arm_left_1_joint_origin_x,
+                    -t910,
+                    p.upper_arm_left_1_joint_origin_z * t908,
+                ),
+        )
+            + mul_add(p.upper_mount_x, -t910, p.upper_mount_z * t908);
+        let t913 = (mul_add(
+                0.00000000000000012246467991473532,
+                mul_add(c_upper_arm_left_1_joint, t906, s_upper_arm_left_1_joint * t905),
+                -t907,
+            )
+                + mul_add(
+                    p.upper_arm_left_1_joint_origin_y,
+                    -t908,
+                    p.upper_arm_left_1_joint_origin_x * t909,
+                ))
+            + mul_add(p.upper_mount_y, -t908, p.upper_mount_x * t909);
+        let t914 = mul_add(s_pitch, t910, c_pitch * t908);
+        let t915 = mul_add(s_pitch, -t908, c_pitch * t910);
+        let t916 = mul_add(s_roll, -t915, c_roll * t909);
+        let t917 = mul_add(t74, t666, -t672);
+        let t918 = -0.00000000000000006123233995736766 * mul_add(
+            c_upper_arm_left_4_joint,
+            -t666,
+            s_upper_arm_left_4_joint * t667,
+        );
+        let t919 = mul_add(t75, -t667, t669);
+        let t920 = t677
+            + mul_add(
+                p.upper_arm_left_4_joint_origin_z,
+                -t918,
+                p.upper_arm_left_4_joint_origin_y * t919,
+            );
+        let t921 = t680
+            + mul_add(
+                p.upper_arm_left_4_joint_origin_x,
+                -t919,
+                p.upper_arm_left_4_joint_origin_z * t917,
+            );
+        let t922 = t681
+            + mul_add(
+                p.upper_arm_left_4_joint_origin_y,
+                -t917,
+                p.upper_arm_left_4_joint_origin_x * t918,
+            );
+        let t923 = mul_add(t61, t918, mul_add(t60, t917, t919));
+        let t924 = s_upper_arm_left_2_joint * t923;
+        let t925 = mul_add(
+            t63,
+            t918,
+            mul_add(t62, t917, 0.00000000000000006123233995736765 * t919),
+        );
+        let t926 = c_upper_arm_left_2_joint * t925;
+        let t927 = mul_add(
+            t62,
+            t918,
+            mul_add(t64, t917, -0.00000000000000006123233995736766 * t919),
+        );
+        let t928 = mul_add(
+            p.upper_arm_left_3_joint_origin_z,
+            -t925,
+            mul_add(t61, t921, mul_add(t60, t920, t922)),
+        );
+        let t929 = s_upper_arm_left_2_joint * t928;
+        let t930 = mul_add(t63, t921, mul_add(t62, t920, 0.00000000000000006123233995736765 * t922))
+            + mul_add(
+                p.upper_arm_left_3_joint_origin_x,
+                -t927,
+                p.upper_arm_left_3_joint_origin_z * t923,
+            );
+        let t931 = c_upper_arm_left_2_joint * t930;
+        let t932 = mul_add(
+            p.upper_arm_left_3_joint_origin_x,
+            t925,
+            mul_add(t62, t921, mul_add(t64, t920, -0.00000000000000006123233995736766 * t922)),
+        );
+        let t933 = mul_add(s_upper_arm_left_2_joint, -t925, c_upper_arm_left_2_joint * t923);
+        let t934 = mul_add(0.00000000000000006123233995736766, t924 + t926, -t927);
+        let t935 = mul_add(0.00000000000000006123233995736766, t927, t924) + t926;
+        let t936 = mul_add(s_upper_arm_left_2_joint, -t930, c_upper_arm_left_2_joint * t928)
+            + mul_add(
+                p.upper_arm_left_2_joint_origin_z,
+                -t934,
+                p.upper_arm_left_2_joint_origin_y * t935,
+            );
+        let t937 = mul_add(0.00000000000000006123233995736766, t929 + t931, -t932)
+            + mul_add(
+                p.upper_arm_left_2_joint_origin_x,
+                -t935,
+                p.upper_arm_left_2_joint_origin_z * t933,
+            );
+        let t938 = (mul_add(0.00000000000000006123233995736766, t932, t929) + t931)
+            + mul_add(
+                p.upper_arm_left_2_joint_origin_y,
+                -t933,
+                p.upper_arm_left_2_joint_origin_x * t934,
+            );
+        let t939 = mul_add(
+            t37,
+            t934,
+            mul_add(t36, t933, 0.00000000000000012246467991473532 * t935),
+        );
+        let t940 = mul_add(
+            t38,
+            t934,
+            mul_add(t37, t933, -0.000000000000000000000000000000007498798913309288 * t935),
+        );
+        let t941 = mul_add(
+            0.00000000000000012246467991473532,
+            mul_add(c_upper_arm_left_1_joint, t934, s_upper_arm_left_1_joint * t933),
+            -t935,
+        );
+        let t942 = mul_add(
+            t17,
+            -t940,
+            mul_add(t37, t937, mul_add(t36, t936, 0.00000000000000012246467991473532 * t938))
+                + mul_add(
+                    p.upper_arm_left_1_joint_origin_z,
+                    -t940,
+                    p.upper_arm_left_1_joint_origin_y * t941,
+                ),
+        )
+            + mul_add(p.upper_mount_z, -t940, p.upper_mount_y * t941);
+        let t943 = mul_add(
+            t17,
+            t939,
+            mul_add(
+                t38,
+                t937,
+                mul_add(t37, t936, -0.000000000000000000000000000000007498798913309288 * t938),
+            )
+                + mul_add(
+                    p.upper_arm_left_1_joint_origin_x,
+                    -t941,
+                    p.upper_arm_left_1_joint_origin_z * t939,
+                ),
+        )
+            + mul_add(p.upper_mount_x, -t941, p.upper_mount_z * t939);
+        let t944 = (mul_add(
+                0.00000000000000012246467991473532,
+                mul_add(c_upper_arm_left_1_joint, t937, s_upper_arm_left_1_joint * t936),
+                -t938,
+            )
+                + mul_add(
+                    p.upper_arm_left_1_joint_origin_y,
+                    -t939,
+                    p.upper_arm_left_1_joint_origin_x * t940,
+                ))
+            + mul_add(p.upper_mount_y, -t939, p.upper_mount_x * t940);
+        let t945 = mul_add(s_pitch, t941, c_pitch * t939);
+        let t946 = mul_add(s_pitch, -t939, c_pitch * t941);
+        let t947 = mul_add(s_roll, -t946, c_roll * t940);
+        let t948 = -0.000000000000000000000000000000003749399456654644 * mul_add(
+            s_upper_arm_left_5_joint,
+            t637,
+            c_upper_arm_left_5_joint * t638,
+        );
+        let t949 = mul_add(t86, -t638, t643);
+        let t950 = mul_add(t88, t637, -t641);
+        let t951 = t647
+            + mul_add(
+                p.upper_arm_left_5_joint_origin_z,
+                -t949,
+                p.upper_arm_left_5_joint_origin_y * t950,
+            );
+        let t952 = t651
+            + mul_add(
+                p.upper_arm_left_5_joint_origin_x,
+                -t950,
+                p.upper_arm_left_5_joint_origin_z * t948,
+            );
+        let t953 = t652
+            + mul_add(
+                p.upper_arm_left_5_joint_origin_y,
+                -t948,
+                p.upper_arm_left_5_joint_origin_x * t949,
+            );
+        let t954 = mul_add(
+            t74,
+            t949,
+            mul_add(t73, t948, -0.00000000000000006123233995736766 * t950),
+        );
+        let t955 = mul_add(
+            0.00000000000000006123233995736766,
+            mul_add(c_upper_arm_left_4_joint, t949, s_upper_arm_left_4_joint * t948),
+            -t950,
+        );
+        let t956 = mul_add(
+            t73,
+            t949,
+            mul_add(t75, t948, 0.000000000000000000000000000000003749399456654644 * t950),
+        );
+        let t957 = mul_add(
+            t74,
+            t952,
+            mul_add(t73, t951, -0.00000000000000006123233995736766 * t953),
+        )
+            + mul_add(
+                p.upper_arm_left_4_joint_origin_z,
+                -t955,
+                p.upper_arm_left_4_joint_origin_y * t956,
+            );
+        let t958 = mul_add(
+            0.00000000000000006123233995736766,
+            mul_add(c_upper_arm_left_4_joint, t952, s_upper_arm_left_4_joint * t951),
+            -t953,
+        )
+            + mul_add(
+                p.upper_arm_left_4_joint_origin_x,
+                -t956,
+                p.upper_arm_left_4_joint_origin_z * t954,
+            );
+        let t959 = mul_add(
+            t73,
+            t952,
+            mul_add(t75, t951, 0.000000000000000000000000000000003749399456654644 * t953),
+        )
+            + mul_add(
+                p.upper_arm_left_4_joint_origin_y,
+                -t954,
+                p.upper_arm_left_4_joint_origin_x * t955,
+            );
+        let t960 = mul_add(t61, t955, mul_add(t60, t954, t956));
+        let t961 = s_upper_arm_left_2_joint * t960;
+        let t962 = mul_add(
+            t63,
+            t955,
+            mul_add(t62, t954, 0.00000000000000006123233995736765 * t956),
+        );
+        let t963 = c_upper_arm_left_2_joint * t962;
+        let t964 = mul_add(
+            t62,
+            t955,
+            mul_add(t64, t954, -0.00000000000000006123233995736766 * t956),
+        );
+        let t965 = mul_add(
+            p.upper_arm_left_3_joint_origin_z,
+            -t962,
+            mul_add(t61, t958, mul_add(t60, t957, t959)),
+        );
+        let t966 = s_upper_arm_left_2_joint * t965;
+        let t967 = mul_add(t63, t958, mul_add(t62, t957, 0.00000000000000006123233995736765 * t959))
+            + mul_add(
+                p.upper_arm_left_3_joint_origin_x,
+                -t964,
+                p.upper_arm_left_3_joint_origin_z * t960,
+            );
+        let t968 = c_upper_arm_left_2_joint * t967;
+        let t969 = mul_add(
+            p.upper_arm_left_3_joint_origin_x,
+            t962,
+            mul_add(t62, t958, mul_add(t64, t957, -0.00000000000000006123233995736766 * t959)),
+        );
+        let t970 = mul_add(s_upper_arm_left_2_joint, -t962, c_upper_arm_left_2_joint * t960);
+        let t971 = mul_add(0.00000000000000006123233995736766, t961 + t963, -t964);
+        let t972 = mul_add(0.00000000000000006123233995736766, t964, t961) + t963;
+        let t973 = mul_add(s_upper_arm_left_2_joint, -t967, c_upper_arm_left_2_joint * t965)
+            + mul_add(
+                p.upper_arm_left_2_joint_origin_z,
+                -t971,
+                p.upper_arm_left_2_joint_origin_y * t972,
+            );
+        let t974 = mul_add(0.00000000000000006123233995736766, t966 + t968, -t969)
+            + mul_add(
+                p.upper_arm_left_2_joint_origin_x,
+                -t972,
+                p.upper_arm_left_2_joint_origin_z * t970,
+            );
+        let t975 = (mul_add(0.00000000000000006123233995736766, t969, t966) + t968)
+            + mul_add(
+                p.upper_arm_left_2_joint_origin_y,
+                -t970,
+                p.upper_arm_left_2_joint_origin_x * t971,
+            );
+        let t976 = mul_add(
+            t37,
+            t971,
+            mul_add(t36, t970, 0.00000000000000012246467991473532 * t972),
+        );
+        let t977 = mul_add(
+            t38,
+            t971,
+            mul_add(t37, t970, -0.000000000000000000000000000000007498798913309288 * t972),
+        );
+        let t978 = mul_add(
+            0.00000000000000012246467991473532,
+            mul_add(c_upper_arm_left_1_joint, t971, s_upper_arm_left_1_joint * t970),
+            -t972,
+        );
+        let t979 = mul_add(
+            t17,
+            -t977,
+            mul_add(t37, t974, mul_add(t36, t973, 0.00000000000000012246467991473532 * t975))
+                + mul_add(
+                    p.upper_arm_left_1_joint_origin_z,
+                    -t977,
+                    p.upper_arm_left_1_joint_origin_y * t978,
+                ),
+        )
+            + mul_add(p.upper_mount_z, -t977, p.upper_mount_y * t978);
+        let t980 = mul_add(
+            t17,
+            t976,
+            mul_add(
+                t38,
+                t974,
+                mul_add(t37, t973, -0.000000000000000000000000000000007498798913309288 * t975),
+            )
+                + mul_add(
+                    p.upper_arm_left_1_joint_origin_x,
+                    -t978,
+                    p.upper_arm_left_1_joint_origin_z * t976,
+                ),
+        )
+            + mul_add(p.upper_mount_x, -t978, p.upper_mount_z * t976);
+        let t981 = (mul_add(
+                0.00000000000000012246467991473532,
+                mul_add(c_upper_arm_left_1_joint, t974, s_upper_arm_left_1_joint * t973),
+                -t975,
+            )
+                + mul_add(
+                    p.upper_arm_left_1_joint_origin_y,
+                    -t976,
+                    p.upper_arm_left_1_joint_origin_x * t977,
+                ))
+            + mul_add(p.upper_mount_y, -t976, p.upper_mount_x * t977);
+        let t982 = mul_add(s_pitch, t978, c_pitch * t976);
+        let t983 = mul_add(s_pitch, -t976, c_pitch * t978);
+        let t984 = mul_add(s_roll, -t983, c_roll * t977);
+        let t985 = mul_add(t100, -t610, t101 * t609);
+        let t986 = mul_add(t104, -t610, t105 * t609);
+        let t987 = mul_add(s_upper_arm_left_6_joint, -t609, -c_upper_arm_left_6_joint * t610);
+        let t988 = mul_add(p.upper_arm_left_6_joint_origin_z, -t986, t621);
+        let t989 = mul_add(p.upper_arm_left_6_joint_origin_z, t985, t624);
+        let t990 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            mul_add(s_upper_arm_left_5_joint, -t986, c_upper_arm_left_5_joint * t985),
+            -t987,
+        );
+        let t991 = mul_add(t87, t986, t86 * t985);
+        let t992 = mul_add(
+            t88,
+            t986,
+            mul_add(t87, t985, 0.000000000000000000000000000000003749399456654644 * t987),
+        );
+        let t993 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            mul_add(s_upper_arm_left_5_joint, -t989, c_upper_arm_left_5_joint * t988),
+            -t625,
+        )
+            + mul_add(
+                p.upper_arm_left_5_joint_origin_z,
+                -t991,
+                p.upper_arm_left_5_joint_origin_y * t992,
+            );
+        let t994 = mul_add(t87, t989, t86 * t988)
+            + mul_add(
+                p.upper_arm_left_5_joint_origin_x,
+                -t992,
+                p.upper_arm_left_5_joint_origin_z * t990,
+            );
+        let t995 = mul_add(
+            t88,
+            t989,
+            mul_add(t87, t988, 0.000000000000000000000000000000003749399456654644 * t625),
+        )
+            + mul_add(
+                p.upper_arm_left_5_joint_origin_y,
+                -t990,
+                p.upper_arm_left_5_joint_origin_x * t991,
+            );
+        let t996 = mul_add(
+            t74,
+            t991,
+            mul_add(t73, t990, -0.00000000000000006123233995736766 * t992),
+        );
+        let t997 = mul_add(
+            0.00000000000000006123233995736766,
+            mul_add(c_upper_arm_left_4_joint, t991, s_upper_arm_left_4_joint * t990),
+            -t992,
+        );
+        let t998 = mul_add(
+            t73,
+            t991,
+            mul_add(t75, t990, 0.000000000000000000000000000000003749399456654644 * t992),
+        );
+        let t999 = mul_add(
+            t74,
+            t994,
+            mul_add(t73, t993, -0.00000000000000006123233995736766 * t995),
+        )
+            + mul_add(
+                p.upper_arm_left_4_joint_origin_z,
+                -t997,
+                p.upper_arm_left_4_joint_origin_y * t998,
+            );
+        let t1000 = mul_add(
+            0.00000000000000006123233995736766,
+            mul_add(c_upper_arm_left_4_joint, t994, s_upper_arm_left_4_joint * t993),
+            -t995,
+        )
+            + mul_add(
+                p.upper_arm_left_4_joint_origin_x,
+                -t998,
+                p.upper_arm_left_4_joint_origin_z * t996,
+            );
+        let t1001 = mul_add(
+            t73,
+            t994,
+            mul_add(t75, t993, 0.000000000000000000000000000000003749399456654644 * t995),
+        )
+            + mul_add(
+                p.upper_arm_left_4_joint_origin_y,
+                -t996,
+                p.upper_arm_left_4_joint_origin_x * t997,
+            );
+        let t1002 = mul_add(t61, t997, mul_add(t60, t996, t998));
+        let t1003 = s_upper_arm_left_2_joint * t1002;
+        let t1004 = mul_add(
+            t63,
+            t997,
+            mul_add(t62, t996, 0.00000000000000006123233995736765 * t998),
+        );
+        let t1005 = c_upper_arm_left_2_joint * t1004;
+        let t1006 = mul_add(
+            t62,
+            t997,
+            mul_add(t64, t996, -0.00000000000000006123233995736766 * t998),
+        );
+        let t1007 = mul_add(
+            p.upper_arm_left_3_joint_origin_z,
+            -t1004,
+            mul_add(t61, t1000, mul_add(t60, t999, t1001)),
+        );
+        let t1008 = s_upper_arm_left_2_joint * t1007;
+        let t1009 = mul_add(
+            t63,
+            t1000,
+            mul_add(t62, t999, 0.00000000000000006123233995736765 * t1001),
+        )
+            + mul_add(
+                p.upper_arm_left_3_joint_origin_x,
+                -t1006,
+                p.upper_arm_left_3_joint_origin_z * t1002,
+            );
+        let t1010 = c_upper_arm_left_2_joint * t1009;
+        let t1011 = mul_add(
+            p.upper_arm_left_3_joint_origin_x,
+            t1004,
+            mul_add(t62, t1000, mul_add(t64, t999, -0.00000000000000006123233995736766 * t1001)),
+        );
+        let t1012 = mul_add(s_upper_arm_left_2_joint, -t1004, c_upper_arm_left_2_joint * t1002);
+        let t1013 = mul_add(0.00000000000000006123233995736766, t1003 + t1005, -t1006);
+        let t1014 = mul_add(0.00000000000000006123233995736766, t1006, t1003) + t1005;
+        let t1015 = mul_add(s_upper_arm_left_2_joint, -t1009, c_upper_arm_left_2_joint * t1007)
+            + mul_add(
+                p.upper_arm_left_2_joint_origin_z,
+                -t1013,
+                p.upper_arm_left_2_joint_origin_y * t1014,
+            );
+        let t1016 = mul_add(0.00000000000000006123233995736766, t1008 + t1010, -t1011)
+            + mul_add(
+                p.upper_arm_left_2_joint_origin_x,
+                -t1014,
+                p.upper_arm_left_2_joint_origin_z * t1012,
+            );
+        let t1017 = (mul_add(0.00000000000000006123233995736766, t1011, t1008) + t1010)
+            + mul_add(
+                p.upper_arm_left_2_joint_origin_y,
+                -t1012,
+                p.upper_arm_left_2_joint_origin_x * t1013,
+            );
+        let t1018 = mul_add(
+            t37,
+            t1013,
+            mul_add(t36, t1012, 0.00000000000000012246467991473532 * t1014),
+        );
+        let t1019 = mul_add(
+            t38,
+            t1013,
+            mul_add(t37, t1012, -0.000000000000000000000000000000007498798913309288 * t1014),
+        );
+        let t1020 = mul_add(
+            0.00000000000000012246467991473532,
+            mul_add(c_upper_arm_left_1_joint, t1013, s_upper_arm_left_1_joint * t1012),
+            -t1014,
+        );
+        let t1021 = mul_add(
+            t17,
+            -t1019,
+            mul_add(t37, t1016, mul_add(t36, t1015, 0.00000000000000012246467991473532 * t1017))
+                + mul_add(
+                    p.upper_arm_left_1_joint_origin_z,
+                    -t1019,
+                    p.upper_arm_left_1_joint_origin_y * t1020,
+                ),
+        )
+            + mul_add(p.upper_mount_z, -t1019, p.upper_mount_y * t1020);
+        let t1022 = mul_add(
+            t17,
+            t1018,
+            mul_add(
+                t38,
+                t1016,
+                mul_add(t37, t1015, -0.000000000000000000000000000000007498798913309288 * t1017),
+            )
+                + mul_add(
+                    p.upper_arm_left_1_joint_origin_x,
+                    -t1020,
+                    p.upper_arm_left_1_joint_origin_z * t1018,
+                ),
+        )
+            + mul_add(p.upper_mount_x, -t1020, p.upper_mount_z * t1018);
+        let t1023 = (mul_add(
+                0.00000000000000012246467991473532,
+                mul_add(c_upper_arm_left_1_joint, t1016, s_upper_arm_left_1_joint * t1015),
+                -t1017,
+            )
+                + mul_add(
+                    p.upper_arm_left_1_joint_origin_y,
+                    -t1018,
+                    p.upper_arm_left_1_joint_origin_x * t1019,
+                ))
+            + mul_add(p.upper_mount_y, -t1018, p.upper_mount_x * t1019);
+        let t1024 = mul_add(s_pitch, t1020, c_pitch * t1018);
+        let t1025 = mul_add(s_pitch, -t1018, c_pitch * t1020);
+        let t1026 = mul_add(s_roll, -t1025, c_roll * t1019);
+        let t1027 = mul_add(
+            s_upper_arm_left_6_joint,
+            -t596,
+            mul_add(c_upper_arm_left_6_joint, t590, t600),
+        );
+        let t1028 = mul_add(
+            -p.upper_arm_left_6_joint_origin_z,
+            t310,
+            mul_add(t101, t596, mul_add(t100, t590, -t600)),
+        );
+        let t1029 = mul_add(
+            p.upper_arm_left_6_joint_origin_z,
+            t311,
+            mul_add(t105, t596, mul_add(t104, t590, t597)),
+        );
+        let t1030 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            mul_add(s_upper_arm_left_5_joint, -t1029, c_upper_arm_left_5_joint * t1028),
+            -t1027,
+        )
+            + mul_add(
+                p.upper_arm_left_5_joint_origin_z,
+                -t313,
+                p.upper_arm_left_5_joint_origin_y * t312,
+            );
+        let t1031 = mul_add(t87, t1029, t86 * t1028)
+            + mul_add(
+                p.upper_arm_left_5_joint_origin_x,
+                -t312,
+                p.upper_arm_left_5_joint_origin_z * t314,
+            );
+        let t1032 = mul_add(
+            t88,
+            t1029,
+            mul_add(t87, t1028, 0.000000000000000000000000000000003749399456654644 * t1027),
+        )
+            + mul_add(
+                p.upper_arm_left_5_joint_origin_y,
+                -t314,
+                p.upper_arm_left_5_joint_origin_x * t313,
+            );
+        let t1033 = mul_add(
+            t74,
+            t1031,
+            mul_add(t73, t1030, -0.00000000000000006123233995736766 * t1032),
+        )
+            + mul_add(
+                p.upper_arm_left_4_joint_origin_z,
+                -t316,
+                p.upper_arm_left_4_joint_origin_y * t315,
+            );
+        let t1034 = mul_add(
+            0.00000000000000006123233995736766,
+            mul_add(c_upper_arm_left_4_joint, t1031, s_upper_arm_left_4_joint * t1030),
+            -t1032,
+        )
+            + mul_add(
+                p.upper_arm_left_4_joint_origin_x,
+                -t315,
+                p.upper_arm_left_4_joint_origin_z * t317,
+            );
+        let t1035 = mul_add(
+            t73,
+            t1031,
+            mul_add(t75, t1030, 0.000000000000000000000000000000003749399456654644 * t1032),
+        )
+            + mul_add(
+                p.upper_arm_left_4_joint_origin_y,
+                -t317,
+                p.upper_arm_left_4_joint_origin_x * t316,
+            );
+        let t1036 = mul_add(
+            -p.upper_arm_left_3_joint_origin_z,
+            t319,
+            mul_add(t61, t1034, mul_add(t60, t1033, t1035)),
+        );
+        let t1037 = s_upper_arm_left_2_joint * t1036;
+        let t1038 = mul_add(
+            t63,
+            t1034,
+            mul_add(t62, t1033, 0.00000000000000006123233995736765 * t1035),
+        )
+            + mul_add(
+                p.upper_arm_left_3_joint_origin_x,
+                -t318,
+                p.upper_arm_left_3_joint_origin_z * t321,
+            );
+        let t1039 = c_upper_arm_left_2_joint * t1038;
+        let t1040 = mul_add(
+            p.upper_arm_left_3_joint_origin_x,
+            t319,
+            mul_add(t62, t1034, mul_add(t64, t1033, -0.00000000000000006123233995736766 * t1035)),
+        );
+        let t1041 = mul_add(s_upper_arm_left_2_joint, -t1038, c_upper_arm_left_2_joint * t1036)
+            + mul_add(
+                p.upper_arm_left_2_joint_origin_z,
+                -t324,
+                p.upper_arm_left_2_joint_origin_y * t323,
+            );
+        let t1042 = mul_add(0.00000000000000006123233995736766, t1037 + t1039, -t1040)
+            + mul_add(
+                p.upper_arm_left_2_joint_origin_x,
+                -t323,
+                p.upper_arm_left_2_joint_origin_z * t325,
+            );
+        let t1043 = (mul_add(0.00000000000000006123233995736766, t1040, t1037) + t1039)
+            + mul_add(
+                p.upper_arm_left_2_joint_origin_y,
+                -t325,
+                p.upper_arm_left_2_joint_origin_x * t324,
+            );
+        let t1044 = mul_add(
+            -t17,
+            t329,
+            mul_add(t37, t1042, mul_add(t36, t1041, 0.00000000000000012246467991473532 * t1043))
+                + mul_add(
+                    p.upper_arm_left_1_joint_origin_z,
+                    -t329,
+                    p.upper_arm_left_1_joint_origin_y * t326,
+                ),
+        )
+            + mul_add(p.upper_mount_z, -t329, p.upper_mount_y * t326);
+        let t1045 = mul_add(
+            t17,
+            t327,
+            mul_add(
+                t38,
+                t1042,
+                mul_add(t37, t1041, -0.000000000000000000000000000000007498798913309288 * t1043),
+            )
+                + mul_add(
+                    p.upper_arm_left_1_joint_origin_x,
+                    -t326,
+                    p.upper_arm_left_1_joint_origin_z * t327,
+                ),
+        )
+            + mul_add(p.upper_mount_x, -t326, p.upper_mount_z * t327);
+        let t1046 = (mul_add(
+                0.00000000000000012246467991473532,
+                mul_add(c_upper_arm_left_1_joint, t1042, s_upper_arm_left_1_joint * t1041),
+                -t1043,
+            )
+                + mul_add(
+                    p.upper_arm_left_1_joint_origin_y,
+                    -t327,
+                    p.upper_arm_left_1_joint_origin_x * t329,
+                ))
+            + mul_add(p.upper_mount_y, -t327, p.upper_mount_x * t329);
+        let t1047 = mul_add(t124, t571, -t576);
+        let t1048 = mul_add(t125, -t572, t574);
+        let t1049 = mul_add(
+            p.upper_mount_z,
+            -t1048,
+            mul_add(t17, -t1048, mul_add(p.upper_arm_right_1_joint_origin_z, -t1048, t581)),
+        );
+        let t1050 = mul_add(
+            p.upper_mount_z,
+            t1047,
+            mul_add(t17, t1047, mul_add(p.upper_arm_right_1_joint_origin_z, t1047, t582)),
+        );
+        let t1051 = (t567
+                + mul_add(
+                    p.upper_arm_right_1_joint_origin_y,
+                    -t1047,
+                    p.upper_arm_right_1_joint_origin_x * t1048,
+                ))
+            + mul_add(p.upper_mount_y, -t1047, p.upper_mount_x * t1048);
+        let t1052 = mul_add(t1047, t8, c_roll * t1048);
+        let t1053 = -t544;
+        let t1054 = 0.00000000000000006123233995736766 * (t541 - t542);
+        let t1055 = -t543;
+        let t1056 = t553
+            + mul_add(
+                p.upper_arm_right_2_joint_origin_z,
+                -t1054,
+                p.upper_arm_right_2_joint_origin_y * t1055,
+            );
+        let t1057 = t556
+            + mul_add(
+                p.upper_arm_right_2_joint_origin_x,
+                -t1055,
+                p.upper_arm_right_2_joint_origin_z * t1053,
+            );
+        let t1058 = t557
+            + mul_add(
+                p.upper_arm_right_2_joint_origin_y,
+                -t1053,
+                p.upper_arm_right_2_joint_origin_x * t1054,
+            );
+        let t1059 = mul_add(t124, t1054, t123 * t1053);
+        let t1060 = mul_add(t123, t1054, t125 * t1053);
+        let t1061 = mul_add(
+            t17,
+            -t1060,
+            mul_add(t124, t1057, t123 * t1056)
+                + mul_add(
+                    p.upper_arm_right_1_joint_origin_z,
+                    -t1060,
+                    p.upper_arm_right_1_joint_origin_y * t1055,
+                ),
+        )
+            + mul_add(p.upper_mount_z, -t1060, p.upper_mount_y * t1055);
+        let t1062 = mul_add(
+            t17,
+            t1059,
+            mul_add(t123, t1057, t125 * t1056)
+                + mul_add(
+                    p.upper_arm_right_1_joint_origin_x,
+                    -t1055,
+                    p.upper_arm_right_1_joint_origin_z * t1059,
+                ),
+        )
+            + mul_add(p.upper_mount_x, -t1055, p.upper_mount_z * t1059);
+        let t1063 = (t1058
+                + mul_add(
+                    p.upper_arm_right_1_joint_origin_y,
+                    -t1059,
+                    p.upper_arm_right_1_joint_origin_x * t1060,
+                ))
+            + mul_add(p.upper_mount_y, -t1059, p.upper_mount_x * t1060);
+        let t1064 = mul_add(s_pitch, t1055, c_pitch * t1059);
+        let t1065 = mul_add(s_pitch, -t1059, c_pitch * t1055);
+        let t1066 = mul_add(s_roll, -t1065, c_roll * t1060);
+        let t1067 = mul_add(t148, -t502, t149 * t501);
+        let t1068 = s_upper_arm_right_2_joint * t1067;
+        let t1069 = mul_add(t150, -t502, t151 * t501);
+        let t1070 = c_upper_arm_right_2_joint * t1069;
+        let t1071 = mul_add(c_upper_arm_right_3_joint, -t501, s_upper_arm_right_3_joint * t502);
+        let t1072 = mul_add(p.upper_arm_right_3_joint_origin_z, -t1069, t510);
+        let t1073 = s_upper_arm_right_2_joint * t1072;
+        let t1074 = t516
+            + mul_add(
+                p.upper_arm_right_3_joint_origin_x,
+                -t1071,
+                p.upper_arm_right_3_joint_origin_z * t1067,
+            );
+        let t1075 = c_upper_arm_right_2_joint * t1074;
+        let t1076 = mul_add(p.upper_arm_right_3_joint_origin_x, t1069, t517);
+        let t1077 = mul_add(s_upper_arm_right_2_joint, -t1069, c_upper_arm_right_2_joint * t1067);
+        let t1078 = mul_add(0.00000000000000006123233995736766, t1068 + t1070, t1071);
+        let t1079 = mul_add(0.00000000000000006123233995736766, t1071, -t1068) - t1070;
+        let t1080 = mul_add(s_upper_arm_right_2_joint, -t1074, c_upper_arm_right_2_joint * t1072)
+            + mul_add(
+                p.upper_arm_right_2_joint_origin_z,
+                -t1078,
+                p.upper_arm_right_2_joint_origin_y * t1079,
+            );
+        let t1081 = mul_add(0.00000000000000006123233995736766, t1073 + t1075, t1076)
+            + mul_add(
+                p.upper_arm_right_2_joint_origin_x,
+                -t1079,
+                p.upper_arm_right_2_joint_origin_z * t1077,
+            );
+        let t1082 = (mul_add(0.00000000000000006123233995736766, t1076, -t1073) - t1075)
+            + mul_add(
+                p.upper_arm_right_2_joint_origin_y,
+                -t1077,
+                p.upper_arm_right_2_joint_origin_x * t1078,
+            );
+        let t1083 = mul_add(t124, t1078, t123 * t1077);
+        let t1084 = mul_add(t123, t1078, t125 * t1077);
+        let t1085 = mul_add(
+            t17,
+            -t1084,
+            mul_add(t124, t1081, t123 * t1080)
+                + mul_add(
+                    p.upper_arm_right_1_joint_origin_z,
+                    -t1084,
+                    p.upper_arm_right_1_joint_origin_y * t1079,
+                ),
+        )
+            + mul_add(p.upper_mount_z, -t1084, p.upper_mount_y * t1079);
+        let t1086 = mul_add(
+            t17,
+            t1083,
+            mul_add(t123, t1081, t125 * t1080)
+                + mul_add(
+                    p.upper_arm_right_1_joint_origin_x,
+                    -t1079,
+                    p.upper_arm_right_1_joint_origin_z * t1083,
+                ),
+        )
+            + mul_add(p.upper_mount_x, -t1079, p.upper_mount_z * t1083);
+        let t1087 = (t1082
+                + mul_add(
+                    p.upper_arm_right_1_joint_origin_y,
+                    -t1083,
+                    p.upper_arm_right_1_joint_origin_x * t1084,
+                ))
+            + mul_add(p.upper_mount_y, -t1083, p.upper_mount_x * t1084);
+        let t1088 = mul_add(s_pitch, t1079, c_pitch * t1083);
+        let t1089 = mul_add(s_pitch, -t1083, c_pitch * t1079);
+        let t1090 = mul_add(s_roll, -t1089, c_roll * t1084);
+        let t1091 = mul_add(t160, -t474, t479);
+        let t1092 = -0.00000000000000006123233995736766 * mul_add(
+            c_upper_arm_right_4_joint,
+            -t473,
+            s_upper_arm_right_4_joint * t474,
+        );
+        let t1093 = mul_add(t162, t473, -t476);
+        let t1094 = t484
+            + mul_add(
+                p.upper_arm_right_4_joint_origin_z,
+                -t1092,
+                p.upper_arm_right_4_joint_origin_y * t1093,
+            );
+        let t1095 = t487
+            + mul_add(
+                p.upper_arm_right_4_joint_origin_x,
+                -t1093,
+                p.upper_arm_right_4_joint_origin_z * t1091,
+            );
+        let t1096 = t488
+            + mul_add(
+                p.upper_arm_right_4_joint_origin_y,
+                -t1091,
+                p.upper_arm_right_4_joint_origin_x * t1092,
+            );
+        let t1097 = mul_add(t149, t1092, mul_add(t148, t1091, -t1093));
+        let t1098 = s_upper_arm_right_2_joint * t1097;
+        let t1099 = 0.00000000000000006123233995736766 * t1093;
+        let t1100 = mul_add(t151, t1092, mul_add(t150, t1091, t1099));
+        let t1101 = c_upper_arm_right_2_joint * t1100;
+        let t1102 = mul_add(
+            c_upper_arm_right_3_joint,
+            -t1092,
+            mul_add(s_upper_arm_right_3_joint, -t1091, t1099),
+        );
+        let t1103 = 0.00000000000000006123233995736766 * t1096;
+        let t1104 = mul_add(
+            p.upper_arm_right_3_joint_origin_z,
+            -t1100,
+            mul_add(t149, t1095, mul_add(t148, t1094, -t1096)),
+        );
+        let t1105 = s_upper_arm_right_2_joint * t1104;
+        let t1106 = mul_add(t151, t1095, mul_add(t150, t1094, t1103))
+            + mul_add(
+                p.upper_arm_right_3_joint_origin_x,
+                -t1102,
+                p.upper_arm_right_3_joint_origin_z * t1097,
+            );
+        let t1107 = c_upper_arm_right_2_joint * t1106;
+        let t1108 = mul_add(
+            p.upper_arm_right_3_joint_origin_x,
+            t1100,
+            mul_add(
+                c_upper_arm_right_3_joint,
+                -t1095,
+                mul_add(s_upper_arm_right_3_joint, -t1094, t1103),
+            ),
+        );
+        let t1109 = mul_add(s_upper_arm_right_2_joint, -t1100, c_upper_arm_right_2_joint * t1097);
+        let t1110 = mul_add(0.00000000000000006123233995736766, t1098 + t1101, t1102);
+        let t1111 = mul_add(0.00000000000000006123233995736766, t1102, -t1098) - t1101;
+        let t1112 = mul_add(s_upper_arm_right_2_joint, -t1106, c_upper_arm_right_2_joint * t1104)
+            + mul_add(
+                p.upper_arm_right_2_joint_origin_z,
+                -t1110,
+                p.upper_arm_right_2_joint_origin_y * t1111,
+            );
+        let t1113 = mul_add(0.00000000000000006123233995736766, t1105 + t1107, t1108)
+            + mul_add(
+                p.upper_arm_right_2_joint_origin_x,
+                -t1111,
+                p.upper_arm_right_2_joint_origin_z * t1109,
+            );
+        let t1114 = (mul_add(0.00000000000000006123233995736766, t1108, -t1105) - t1107)
+            + mul_add(
+                p.upper_arm_right_2_joint_origin_y,
+                -t1109,
+                p.upper_arm_right_2_joint_origin_x * t1110,
+            );
+        let t1115 = mul_add(t124, t1110, t123 * t1109);
+        let t1116 = mul_add(t123, t1110, t125 * t1109);
+        let t1117 = mul_add(
+            t17,
+            -t1116,
+            mul_add(t124, t1113, t123 * t1112)
+                + mul_add(
+                    p.upper_arm_right_1_joint_origin_z,
+                    -t1116,
+                    p.upper_arm_right_1_joint_origin_y * t1111,
+                ),
+        )
+            + mul_add(p.upper_mount_z, -t1116, p.upper_mount_y * t1111);
+        let t1118 = mul_add(
+            t17,
+            t1115,
+            mul_add(t123, t1113, t125 * t1112)
+                + mul_add(
+                    p.upper_arm_right_1_joint_origin_x,
+                    -t1111,
+                    p.upper_arm_right_1_joint_origin_z * t1115,
+                ),
+        )
+            + mul_add(p.upper_mount_x, -t1111, p.upper_mount_z * t1115);
+        let t1119 = (t1114
+                + mul_add(
+                    p.upper_arm_right_1_joint_origin_y,
+                    -t1115,
+                    p.upper_arm_right_1_joint_origin_x * t1116,
+                ))
+            + mul_add(p.upper_mount_y, -t1115, p.upper_mount_x * t1116);
+        let t1120 = mul_add(s_pitch, t1111, c_pitch * t1115);
+        let t1121 = mul_add(s_pitch, -t1115, c_pitch * t1111);
+        let t1122 = mul_add(s_roll, -t1121, c_roll * t1116);
+        let t1123 = -0.000000000000000000000000000000003749399456654644 * mul_add(
+            s_upper_arm_right_5_joint,
+            t444,
+            c_upper_arm_right_5_joint * t445,
+        );
+        let t1124 = mul_add(t173, -t445, t450);
+        let t1125 = mul_add(t175, t444, -t448);
+        let t1126 = t454
+            + mul_add(
+                p.upper_arm_right_5_joint_origin_z,
+                -t1124,
+                p.upper_arm_right_5_joint_origin_y * t1125,
+            );
+        let t1127 = t458
+            + mul_add(
+                p.upper_arm_right_5_joint_origin_x,
+                -t1125,
+                p.upper_arm_right_5_joint_origin_z * t1123,
+            );
+        let t1128 = t459
+            + mul_add(
+                p.upper_arm_right_5_joint_origin_y,
+                -t1123,
+                p.upper_arm_right_5_joint_origin_x * t1124,
+            );
+        let t1129 = mul_add(
+            t161,
+            t1124,
+            mul_add(t160, t1123, -0.00000000000000006123233995736766 * t1125),
+        );
+        let t1130 = mul_add(
+            0.00000000000000006123233995736766,
+            mul_add(c_upper_arm_right_4_joint, t1124, s_upper_arm_right_4_joint * t1123),
+            t1125,
+        );
+        let t1131 = mul_add(
+            t162,
+            t1124,
+            mul_add(t161, t1123, 0.000000000000000000000000000000003749399456654644 * t1125),
+        );
+        let t1132 = mul_add(
+            t161,
+            t1127,
+            mul_add(t160, t1126, -0.00000000000000006123233995736766 * t1128),
+        )
+            + mul_add(
+                p.upper_arm_right_4_joint_origin_z,
+                -t1130,
+                p.upper_arm_right_4_joint_origin_y * t1131,
+            );
+        let t1133 = mul_add(
+            0.00000000000000006123233995736766,
+            mul_add(c_upper_arm_right_4_joint, t1127, s_upper_arm_right_4_joint * t1126),
+            t1128,
+        )
+            + mul_add(
+                p.upper_arm_right_4_joint_origin_x,
+                -t1131,
+                p.upper_arm_right_4_joint_origin_z * t1129,
+            );
+        let t1134 = mul_add(
+            t162,
+            t1127,
+            mul_add(t161, t1126, 0.000000000000000000000000000000003749399456654644 * t1128),
+        )
+            + mul_add(
+                p.upper_arm_right_4_joint_origin_y,
+                -t1129,
+                p.upper_arm_right_4_joint_origin_x * t1130,
+            );
+        let t1135 = mul_add(t149, t1130, mul_add(t148, t1129, -t1131));
+        let t1136 = s_upper_arm_right_2_joint * t1135;
+        let t1137 = 0.00000000000000006123233995736766 * t1131;
+        let t1138 = mul_add(t151, t1130, mul_add(t150, t1129, t1137));
+        let t1139 = c_upper_arm_right_2_joint * t1138;
+        let t1140 = mul_add(
+            c_upper_arm_right_3_joint,
+            -t1130,
+            mul_add(s_upper_arm_right_3_joint, -t1129, t1137),
+        );
+        let t1141 = 0.00000000000000006123233995736766 * t1134;
+        let t1142 = mul_add(
+            p.upper_arm_right_3_joint_origin_z,
+            -t1138,
+            mul_add(t149, t1133, mul_add(t148, t1132, -t1134)),
+        );
+        let t1143 = s_upper_arm_right_2_joint * t1142;
+        let t1144 = mul_add(t151, t1133, mul_add(t150, t1132, t1141))
+            + mul_add(
+                p.upper_arm_right_3_joint_origin_x,
+                -t1140,
+                p.upper_arm_right_3_joint_origin_z * t1135,
+            );
+        let t1145 = c_upper_arm_right_2_joint * t1144;
+        let t1146 = mul_add(
+            p.upper_arm_right_3_joint_origin_x,
+            t1138,
+            mul_add(
+                c_upper_arm_right_3_joint,
+                -t1133,
+                mul_add(s_upper_arm_right_3_joint, -t1132, t1141),
+            ),
+        );
+        let t1147 = mul_add(s_upper_arm_right_2_joint, -t1138, c_upper_arm_right_2_joint * t1135);
+        let t1148 = mul_add(0.00000000000000006123233995736766, t1136 + t1139, t1140);
+        let t1149 = mul_add(0.00000000000000006123233995736766, t1140, -t1136) - t1139;
+        let t1150 = mul_add(s_upper_arm_right_2_joint, -t1144, c_upper_arm_right_2_joint * t1142)
+            + mul_add(
+                p.upper_arm_right_2_joint_origin_z,
+                -t1148,
+                p.upper_arm_right_2_joint_origin_y * t1149,
+            );
+        let t1151 = mul_add(0.00000000000000006123233995736766, t1143 + t1145, t1146)
+            + mul_add(
+                p.upper_arm_right_2_joint_origin_x,
+                -t1149,
+                p.upper_arm_right_2_joint_origin_z * t1147,
+            );
+        let t1152 = (mul_add(0.00000000000000006123233995736766, t1146, -t1143) - t1145)
+            + mul_add(
+                p.upper_arm_right_2_joint_origin_y,
+                -t1147,
+                p.upper_arm_right_2_joint_origin_x * t1148,
+            );
+        let t1153 = mul_add(t124, t1148, t123 * t1147);
+        let t1154 = mul_add(t123, t1148, t125 * t1147);
+        let t1155 = mul_add(
+            t17,
+            -t1154,
+            mul_add(t124, t1151, t123 * t1150)
+                + mul_add(
+                    p.upper_arm_right_1_joint_origin_z,
+                    -t1154,
+                    p.upper_arm_right_1_joint_origin_y * t1149,
+                ),
+        )
+            + mul_add(p.upper_mount_z, -t1154, p.upper_mount_y * t1149);
+        let t1156 = mul_add(
+            t17,
+            t1153,
+            mul_add(t123, t1151, t125 * t1150)
+                + mul_add(
+                    p.upper_arm_right_1_joint_origin_x,
+                    -t1149,
+                    p.upper_arm_right_1_joint_origin_z * t1153,
+                ),
+        )
+            + mul_add(p.upper_mount_x, -t1149, p.upper_mount_z * t1153);
+        let t1157 = (t1152
+                + mul_add(
+                    p.upper_arm_right_1_joint_origin_y,
+                    -t1153,
+                    p.upper_arm_right_1_joint_origin_x * t1154,
+                ))
+            + mul_add(p.upper_mount_y, -t1153, p.upper_mount_x * t1154);
+        let t1158 = mul_add(s_pitch, t1149, c_pitch * t1153);
+        let t1159 = mul_add(s_pitch, -t1153, c_pitch * t1149);
+        let t1160 = mul_add(s_roll, -t1159, c_roll * t1154);
+        let t1161 = mul_add(t187, -t417, t188 * t416);
+        let t1162 = mul_add(t191, -t417, t192 * t416);
+        let t1163 = mul_add(s_upper_arm_right_6_joint, -t416, -c_upper_arm_right_6_joint * t417);
+        let t1164 = mul_add(p.upper_arm_right_6_joint_origin_z, -t1162, t428);
+        let t1165 = mul_add(p.upper_arm_right_6_joint_origin_z, t1161, t431);
+        let t1166 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            mul_add(s_upper_arm_right_5_joint, -t1162, c_upper_arm_right_5_joint * t1161),
+            -t1163,
+        );
+        let t1167 = mul_add(t174, t1162, t173 * t1161);
+        let t1168 = mul_add(
+            t175,
+            t1162,
+            mul_add(t174, t1161, 0.000000000000000000000000000000003749399456654644 * t1163),
+        );
+        let t1169 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            mul_add(s_upper_arm_right_5_joint, -t1165, c_upper_arm_right_5_joint * t1164),
+            -t432,
+        )
+            + mul_add(
+                p.upper_arm_right_5_joint_origin_z,
+                -t1167,
+                p.upper_arm_right_5_joint_origin_y * t1168,
+            );
+        let t1170 = mul_add(t174, t1165, t173 * t1164)
+            + mul_add(
+                p.upper_arm_right_5_joint_origin_x,
+                -t1168,
+                p.upper_arm_right_5_joint_origin_z * t1166,
+            );
+        let t1171 = mul_add(
+            t175,
+            t1165,
+            mul_add(t174, t1164, 0.000000000000000000000000000000003749399456654644 * t432),
+        )
+            + mul_add(
+                p.upper_arm_right_5_joint_origin_y,
+                -t1166,
+                p.upper_arm_right_5_joint_origin_x * t1167,
+            );
+        let t1172 = mul_add(
+            t161,
+            t1167,
+            mul_add(t160, t1166, -0.00000000000000006123233995736766 * t1168),
+        );
+        let t1173 = mul_add(
+            0.00000000000000006123233995736766,
+            mul_add(c_upper_arm_right_4_joint, t1167, s_upper_arm_right_4_joint * t1166),
+            t1168,
+        );
+        let t1174 = mul_add(
+            t162,
+            t1167,
+            mul_add(t161, t1166, 0.000000000000000000000000000000003749399456654644 * t1168),
+        );
+        let t1175 = mul_add(
+            t161,
+            t1170,
+            mul_add(t160, t1169, -0.00000000000000006123233995736766 * t1171),
+        )
+            + mul_add(
+                p.upper_arm_right_4_joint_origin_z,
+                -t1173,
+                p.upper_arm_right_4_joint_origin_y * t1174,
+            );
+        let t1176 = mul_add(
+            0.00000000000000006123233995736766,
+            mul_add(c_upper_arm_right_4_joint, t1170, s_upper_arm_right_4_joint * t1169),
+            t1171,
+        )
+            + mul_add(
+                p.upper_arm_right_4_joint_origin_x,
+                -t1174,
+                p.upper_arm_right_4_joint_origin_z * t1172,
+            );
+        let t1177 = mul_add(
+            t162,
+            t1170,
+            mul_add(t161, t1169, 0.000000000000000000000000000000003749399456654644 * t1171),
+        )
+            + mul_add(
+                p.upper_arm_right_4_joint_origin_y,
+                -t1172,
+                p.upper_arm_right_4_joint_origin_x * t1173,
+            );
+        let t1178 = mul_add(t149, t1173, mul_add(t148, t1172, -t1174));
+        let t1179 = s_upper_arm_right_2_joint * t1178;
+        let t1180 = 0.00000000000000006123233995736766 * t1174;
+        let t1181 = mul_add(t151, t1173, mul_add(t150, t1172, t1180));
+        let t1182 = c_upper_arm_right_2_joint * t1181;
+        let t1183 = mul_add(
+            c_upper_arm_right_3_joint,
+            -t1173,
+            mul_add(s_upper_arm_right_3_joint, -t1172, t1180),
+        );
+        let t1184 = 0.00000000000000006123233995736766 * t1177;
+        let t1185 = mul_add(
+            p.upper_arm_right_3_joint_origin_z,
+            -t1181,
+            mul_add(t149, t1176, mul_add(t148, t1175, -t1177)),
+        );
+        let t1186 = s_upper_arm_right_2_joint * t1185;
+        let t1187 = mul_add(t151, t1176, mul_add(t150, t1175, t1184))
+            + mul_add(
+                p.upper_arm_right_3_joint_origin_x,
+                -t1183,
+                p.upper_arm_right_3_joint_origin_z * t1178,
+            );
+        let t1188 = c_upper_arm_right_2_joint * t1187;
+        let t1189 = mul_add(
+            p.upper_arm_right_3_joint_origin_x,
+            t1181,
+            mul_add(
+                c_upper_arm_right_3_joint,
+                -t1176,
+                mul_add(s_upper_arm_right_3_joint, -t1175, t1184),
+            ),
+        );
+        let t1190 = mul_add(s_upper_arm_right_2_joint, -t1181, c_upper_arm_right_2_joint * t1178);
+        let t1191 = mul_add(0.00000000000000006123233995736766, t1179 + t1182, t1183);
+        let t1192 = mul_add(0.00000000000000006123233995736766, t1183, -t1179) - t1182;
+        let t1193 = mul_add(s_upper_arm_right_2_joint, -t1187, c_upper_arm_right_2_joint * t1185)
+            + mul_add(
+                p.upper_arm_right_2_joint_origin_z,
+                -t1191,
+                p.upper_arm_right_2_joint_origin_y * t1192,
+            );
+        let t1194 = mul_add(0.00000000000000006123233995736766, t1186 + t1188, t1189)
+            + mul_add(
+                p.upper_arm_right_2_joint_origin_x,
+                -t1192,
+                p.upper_arm_right_2_joint_origin_z * t1190,
+            );
+        let t1195 = (mul_add(0.00000000000000006123233995736766, t1189, -t1186) - t1188)
+            + mul_add(
+                p.upper_arm_right_2_joint_origin_y,
+                -t1190,
+                p.upper_arm_right_2_joint_origin_x * t1191,
+            );
+        let t1196 = mul_add(t124, t1191, t123 * t1190);
+        let t1197 = mul_add(t123, t1191, t125 * t1190);
+        let t1198 = mul_add(
+            t17,
+            -t1197,
+            mul_add(t124, t1194, t123 * t1193)
+                + mul_add(
+                    p.upper_arm_right_1_joint_origin_z,
+                    -t1197,
+                    p.upper_arm_right_1_joint_origin_y * t1192,
+                ),
+        )
+            + mul_add(p.upper_mount_z, -t1197, p.upper_mount_y * t1192);
+        let t1199 = mul_add(
+            t17,
+            t1196,
+            mul_add(t123, t1194, t125 * t1193)
+                + mul_add(
+                    p.upper_arm_right_1_joint_origin_x,
+                    -t1192,
+                    p.upper_arm_right_1_joint_origin_z * t1196,
+                ),
+        )
+            + mul_add(p.upper_mount_x, -t1192, p.upper_mount_z * t1196);
+        let t1200 = (t1195
+                + mul_add(
+                    p.upper_arm_right_1_joint_origin_y,
+                    -t1196,
+                    p.upper_arm_right_1_joint_origin_x * t1197,
+                ))
+            + mul_add(p.upper_mount_y, -t1196, p.upper_mount_x * t1197);
+        let t1201 = mul_add(s_pitch, t1192, c_pitch * t1196);
+        let t1202 = mul_add(s_pitch, -t1196, c_pitch * t1192);
+        let t1203 = mul_add(s_roll, -t1202, c_roll * t1197);
+        let t1204 = mul_add(
+            s_upper_arm_right_6_joint,
+            -t403,
+            mul_add(c_upper_arm_right_6_joint, t397, t407),
+        );
+        let t1205 = mul_add(
+            -p.upper_arm_right_6_joint_origin_z,
+            t339,
+            mul_add(t188, t403, mul_add(t187, t397, -t407)),
+        );
+        let t1206 = mul_add(
+            p.upper_arm_right_6_joint_origin_z,
+            t340,
+            mul_add(t192, t403, mul_add(t191, t397, t404)),
+        );
+        let t1207 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            mul_add(s_upper_arm_right_5_joint, -t1206, c_upper_arm_right_5_joint * t1205),
+            -t1204,
+        )
+            + mul_add(
+                p.upper_arm_right_5_joint_origin_z,
+                -t342,
+                p.upper_arm_right_5_joint_origin_y * t341,
+            );
+        let t1208 = mul_add(t174, t1206, t173 * t1205)
+            + mul_add(
+                p.upper_arm_right_5_joint_origin_x,
+                -t341,
+                p.upper_arm_right_5_joint_origin_z * t343,
+            );
+        let t1209 = mul_add(
+            t175,
+            t1206,
+            mul_add(t174, t1205, 0.000000000000000000000000000000003749399456654644 * t1204),
+        )
+            + mul_add(
+                p.upper_arm_right_5_joint_origin_y,
+                -t343,
+                p.upper_arm_right_5_joint_origin_x * t342,
+            );
+        let t1210 = mul_add(
+            t161,
+            t1208,
+            mul_add(t160, t1207, -0.00000000000000006123233995736766 * t1209),
+        )
+            + mul_add(
+                p.upper_arm_right_4_joint_origin_z,
+                -t346,
+                p.upper_arm_right_4_joint_origin_y * t344,
+            );
+        let t1211 = mul_add(
+            0.00000000000000006123233995736766,
+            mul_add(c_upper_arm_right_4_joint, t1208, s_upper_arm_right_4_joint * t1207),
+            t1209,
+        )
+            + mul_add(
+                p.upper_arm_right_4_joint_origin_x,
+                -t344,
+                p.upper_arm_right_4_joint_origin_z * t347,
+            );
+        let t1212 = mul_add(
+            t162,
+            t1208,
+            mul_add(t161, t1207, 0.000000000000000000000000000000003749399456654644 * t1209),
+        )
+            + mul_add(
+                p.upper_arm_right_4_joint_origin_y,
+                -t347,
+                p.upper_arm_right_4_joint_origin_x * t346,
+            );
+        let t1213 = 0.00000000000000006123233995736766 * t1212;
+        let t1214 = mul_add(
+            -p.upper_arm_right_3_joint_origin_z,
+            t349,
+            mul_add(t149, t1211, mul_add(t148, t1210, -t1212)),
+        );
+        let t1215 = s_upper_arm_right_2_joint * t1214;
+        let t1216 = mul_add(t151, t1211, mul_add(t150, t1210, t1213))
+            + mul_add(
+                p.upper_arm_right_3_joint_origin_x,
+                -t348,
+                p.upper_arm_right_3_joint_origin_z * t351,
+            );
+        let t1217 = c_upper_arm_right_2_joint * t1216;
+        let t1218 = mul_add(
+            p.upper_arm_right_3_joint_origin_x,
+            t349,
+            mul_add(
+                c_upper_arm_right_3_joint,
+                -t1211,
+                mul_add(s_upper_arm_right_3_joint, -t1210, t1213),
+            ),
+        );
+        let t1219 = mul_add(s_upper_arm_right_2_joint, -t1216, c_upper_arm_right_2_joint * t1214)
+            + mul_add(
+                p.upper_arm_right_2_joint_origin_z,
+                -t354,
+                p.upper_arm_right_2_joint_origin_y * t353,
+            );
+        let t1220 = mul_add(0.00000000000000006123233995736766, t1215 + t1217, t1218)
+            + mul_add(
+                p.upper_arm_right_2_joint_origin_x,
+                -t353,
+                p.upper_arm_right_2_joint_origin_z * t355,
+            );
+        let t1221 = (mul_add(0.00000000000000006123233995736766, t1218, -t1215) - t1217)
+            + mul_add(
+                p.upper_arm_right_2_joint_origin_y,
+                -t355,
+                p.upper_arm_right_2_joint_origin_x * t354,
+            );
+        let t1222 = mul_add(
+            -t17,
+            t358,
+            mul_add(t124, t1220, t123 * t1219)
+                + mul_add(
+                    p.upper_arm_right_1_joint_origin_z,
+                    -t358,
+                    p.upper_arm_right_1_joint_origin_y * t353,
+                ),
+        )
+            + mul_add(p.upper_mount_z, -t358, p.upper_mount_y * t353);
+        let t1223 = mul_add(
+            t17,
+            t356,
+            mul_add(t123, t1220, t125 * t1219)
+                + mul_add(
+                    p.upper_arm_right_1_joint_origin_x,
+                    -t353,
+                    p.upper_arm_right_1_joint_origin_z * t356,
+                ),
+        )
+            + mul_add(p.upper_mount_x, -t353, p.upper_mount_z * t356);
+        let t1224 = (t1221
+                + mul_add(
+                    p.upper_arm_right_1_joint_origin_y,
+                    -t356,
+                    p.upper_arm_right_1_joint_origin_x * t358,
+                ))
+            + mul_add(p.upper_mount_y, -t356, p.upper_mount_x * t358);
+        let t1225 = yaw_dot * t0;
+        let t1226 = roll_dot * t2;
+        let t1227 = mul_add(pitch_dot, -w_platform_z, s_pitch * t1226);
+        let t1228 = mul_add(pitch_dot, w_platform_x, -c_pitch * t1226);
+        let t1229 = (mul_add(p.upper_mount_y, t1227, -p.upper_mount_x * t1225)
+                + mul_add(w_platform_y, -t14, w_platform_x * t15))
+            + mul_add(w_platform_x * w_platform_x, -t17, -t17 * t10);
+        let t1230 = mul_add(
+            2.0 * w_platform_y,
+            upper_torso_lift_joint_dot,
+            mul_add(
+                t17,
+                t9,
+                mul_add(
+                    t17,
+                    t1225,
+                    mul_add(p.upper_mount_y, -t1228, p.upper_mount_z * t1225)
+                        + mul_add(w_platform_z, -t15, w_platform_y * t16),
+                ),
+            ),
+        );
+        let t1231 = mul_add(
+            -2.0 * w_platform_x,
+            upper_torso_lift_joint_dot,
+            mul_add(
+                w_platform_z * w_platform_y,
+                t17,
+                mul_add(
+                    t17,
+                    -t1227,
+                    mul_add(p.upper_mount_z, -t1227, p.upper_mount_x * t1228)
+                        + mul_add(w_platform_x, -t16, w_platform_z * t14),
+                ),
+            ),
+        );
+        let t1232 = t1230
+            + mul_add(
+                p.upper_head_1_joint_origin_x,
+                -t10,
+                -w_platform_z * w_platform_z * p.upper_head_1_joint_origin_x,
+            );
+        let t1233 = mul_add(
+            w_platform_x * w_platform_y,
+            p.upper_head_1_joint_origin_x,
+            mul_add(p.upper_head_1_joint_origin_x, t1228, t1231),
+        );
+        let t1234 = mul_add(
+            p.upper_head_1_joint_origin_x,
+            t9,
+            mul_add(-p.upper_head_1_joint_origin_x, t1225, t1229),
+        );
+        let t1235 = mul_add(
+            upper_head_1_joint_dot,
+            w_upper_head_1_joint_y,
+            mul_add(c_upper_head_1_joint, t1227, s_upper_head_1_joint * t1225),
+        );
+        let t1236 = mul_add(
+            upper_head_1_joint_dot,
+            -w_upper_head_1_joint_x,
+            mul_add(s_upper_head_1_joint, -t1227, c_upper_head_1_joint * t1225),
+        );
+        let t1237 = mul_add(s_upper_head_1_joint, t1233, c_upper_head_1_joint * t1232);
+        let t1238 = mul_add(s_upper_head_1_joint, -t1232, c_upper_head_1_joint * t1233);
+        let t1239 = mul_add(p.upper_head_2_joint_origin_x, -t21, -w_upper_head_1_joint_z * t28)
+            + mul_add(p.upper_head_2_joint_origin_z, t1236, t1237);
+        let t1240 = mul_add(
+            w_upper_head_1_joint_x * w_upper_head_1_joint_y,
+            p.upper_head_2_joint_origin_x,
+            w_upper_head_1_joint_y * w_upper_head_1_joint_z * p.upper_head_2_joint_origin_z,
+        )
+            + (t1238
+                    + mul_add(
+                        p.upper_head_2_joint_origin_z,
+                        -t1235,
+                        p.upper_head_2_joint_origin_x * t1228,
+                    ));
+        let t1241 = mul_add(p.upper_head_2_joint_origin_z, -t21, w_upper_head_1_joint_x * t28)
+            + mul_add(p.upper_head_2_joint_origin_x, -t1236, t1234);
+        let t1242 = 0.00000000000000006123233995736766 * t1228;
+        let t1243 = t1242 - t1236;
+        let t1244 = mul_add(
+            upper_head_2_joint_dot,
+            w_upper_head_2_joint_y,
+            mul_add(
+                0.00000000000000006123233995736766 * s_upper_head_2_joint,
+                t1236,
+                mul_add(s_upper_head_2_joint, t1228, c_upper_head_2_joint * t1235),
+            ),
+        );
+        let t1245 = mul_add(
+            upper_head_2_joint_dot,
+            -w_upper_head_2_joint_x,
+            mul_add(
+                0.00000000000000006123233995736766 * c_upper_head_2_joint,
+                t1236,
+                mul_add(s_upper_head_2_joint, -t1235, c_upper_head_2_joint * t1228),
+            ),
+        );
+        let t1246 = mul_add(w_platform_z, -t40, w_platform_y * t41)
+            + (t1230
+                    + mul_add(
+                        p.upper_arm_left_1_joint_origin_y,
+                        -t1228,
+                        p.upper_arm_left_1_joint_origin_z * t1225,
+                    ));
+        let t1247 = mul_add(w_platform_x, -t41, w_platform_z * t39)
+            + (t1231
+                    + mul_add(
+                        p.upper_arm_left_1_joint_origin_z,
+                        -t1227,
+                        p.upper_arm_left_1_joint_origin_x * t1228,
+                    ));
+        let t1248 = mul_add(w_platform_y, -t39, w_platform_x * t40)
+            + (t1229
+                    + mul_add(
+                        p.upper_arm_left_1_joint_origin_y,
+                        t1227,
+                        -p.upper_arm_left_1_joint_origin_x * t1225,
+                    ));
+        let t1249 = mul_add(
+            0.00000000000000012246467991473532,
+            t1227,
+            mul_add(-0.000000000000000000000000000000007498798913309288, t1225, -t1228),
+        );
+        let t1250 = mul_add(
+            upper_arm_left_1_joint_dot,
+            w_upper_arm_left_1_joint_y,
+            mul_add(
+                0.00000000000000012246467991473532 * s_upper_arm_left_1_joint,
+                t1228,
+                mul_add(t36, t1227, t37 * t1225),
+            ),
+        );
+        let t1251 = mul_add(
+            upper_arm_left_1_joint_dot,
+            -w_upper_arm_left_1_joint_x,
+            mul_add(
+                0.00000000000000012246467991473532 * c_upper_arm_left_1_joint,
+                t1228,
+                mul_add(t37, t1227, t38 * t1225),
+            ),
+        );
+        let t1252 = mul_add(
+            0.00000000000000012246467991473532 * s_upper_arm_left_1_joint,
+            t1248,
+            mul_add(t37, t1247, t36 * t1246),
+        );
+        let t1253 = mul_add(
+            0.00000000000000012246467991473532 * c_upper_arm_left_1_joint,
+            t1248,
+            mul_add(t38, t1247, t37 * t1246),
+        );
+        let t1254 = mul_add(
+            0.000000000000000000000000000000007498798913309288,
+            -t1247,
+            mul_add(0.00000000000000012246467991473532, t1246, -t1248),
+        );
+        let t1255 = mul_add(w_upper_arm_left_1_joint_z, -t51, w_upper_arm_left_1_joint_y * t52)
+            + (t1252
+                    + mul_add(
+                        p.upper_arm_left_2_joint_origin_y,
+                        -t1249,
+                        p.upper_arm_left_2_joint_origin_z * t1251,
+                    ));
+        let t1256 = mul_add(w_upper_arm_left_1_joint_x, -t52, w_upper_arm_left_1_joint_z * t50)
+            + (t1253
+                    + mul_add(
+                        p.upper_arm_left_2_joint_origin_z,
+                        -t1250,
+                        p.upper_arm_left_2_joint_origin_x * t1249,
+                    ));
+        let t1257 = mul_add(w_upper_arm_left_1_joint_y, -t50, w_upper_arm_left_1_joint_x * t51)
+            + (t1254
+                    + mul_add(
+                        p.upper_arm_left_2_joint_origin_x,
+                        -t1251,
+                        p.upper_arm_left_2_joint_origin_y * t1250,
+                    ));
+        let t1258 = mul_add(0.00000000000000006123233995736766, t1249, -t1251);
+        let t1259 = mul_add(
+            upper_arm_left_2_joint_dot,
+            w_upper_arm_left_2_joint_y,
+            mul_add(
+                0.00000000000000006123233995736766 * s_upper_arm_left_2_joint,
+                t1251,
+                mul_add(s_upper_arm_left_2_joint, t1249, c_upper_arm_left_2_joint * t1250),
+            ),
+        );
+        let t1260 = mul_add(
+            upper_arm_left_2_joint_dot,
+            -w_upper_arm_left_2_joint_x,
+            mul_add(
+                0.00000000000000006123233995736766 * c_upper_arm_left_2_joint,
+                t1251,
+                mul_add(s_upper_arm_left_2_joint, -t1250, c_upper_arm_left_2_joint * t1249),
+            ),
+        );
+        let t1261 = mul_add(
+            0.00000000000000006123233995736766 * s_upper_arm_left_2_joint,
+            t1256,
+            mul_add(s_upper_arm_left_2_joint, t1257, c_upper_arm_left_2_joint * t1255),
+        );
+        let t1262 = mul_add(
+            0.00000000000000006123233995736766 * c_upper_arm_left_2_joint,
+            t1256,
+            mul_add(s_upper_arm_left_2_joint, -t1255, c_upper_arm_left_2_joint * t1257),
+        );
+        let t1263 = mul_add(0.00000000000000006123233995736766, t1257, -t1256);
+        let t1264 = mul_add(
+            p.upper_arm_left_3_joint_origin_x,
+            -t49,
+            -w_upper_arm_left_2_joint_z * t65,
+        )
+            + mul_add(p.upper_arm_left_3_joint_origin_z, t1260, t1261);
+        let t1265 = mul_add(
+            w_upper_arm_left_2_joint_x * w_upper_arm_left_2_joint_y,
+            p.upper_arm_left_3_joint_origin_x,
+            w_upper_arm_left_2_joint_y * w_upper_arm_left_2_joint_z * p.upper_arm_left_3_joint_origin_z,
+        )
+            + (t1262
+                    + mul_add(
+                        p.upper_arm_left_3_joint_origin_z,
+                        -t1259,
+                        p.upper_arm_left_3_joint_origin_x * t1258,
+                    ));
+        let t1266 = mul_add(
+            p.upper_arm_left_3_joint_origin_z,
+            -t49,
+            w_upper_arm_left_2_joint_x * t65,
+        )
+            + mul_add(p.upper_arm_left_3_joint_origin_x, -t1260, t1263);
+        let t1267 = mul_add(
+            0.00000000000000006123233995736765,
+            t1260,
+            mul_add(-0.00000000000000006123233995736766, t1258, t1259),
+        );
+        let t1268 = mul_add(
+            upper_arm_left_3_joint_dot,
+            w_upper_arm_left_3_joint_y,
+            mul_add(t64, t1258, mul_add(t62, t1260, t60 * t1259)),
+        );
+        let t1269 = mul_add(
+            upper_arm_left_3_joint_dot,
+            -w_upper_arm_left_3_joint_x,
+            mul_add(t62, t1258, mul_add(t63, t1260, t61 * t1259)),
+        );
+        let t1270 = mul_add(t64, t1266, mul_add(t62, t1265, t60 * t1264));
+        let t1271 = mul_add(t62, t1266, mul_add(t63, t1265, t61 * t1264));
+        let t1272 = mul_add(
+            0.00000000000000006123233995736766,
+            -t1266,
+            mul_add(0.00000000000000006123233995736765, t1265, t1264),
+        );
+        let t1273 = mul_add(w_upper_arm_left_3_joint_z, -t77, w_upper_arm_left_3_joint_y * t78)
+            + (t1270
+                    + mul_add(
+                        p.upper_arm_left_4_joint_origin_y,
+                        -t1267,
+                        p.upper_arm_left_4_joint_origin_z * t1269,
+                    ));
+        let t1274 = mul_add(w_upper_arm_left_3_joint_x, -t78, w_upper_arm_left_3_joint_z * t76)
+            + (t1271
+                    + mul_add(
+                        p.upper_arm_left_4_joint_origin_z,
+                        -t1268,
+                        p.upper_arm_left_4_joint_origin_x * t1267,
+                    ));
+        let t1275 = mul_add(w_upper_arm_left_3_joint_y, -t76, w_upper_arm_left_3_joint_x * t77)
+            + (t1272
+                    + mul_add(
+                        p.upper_arm_left_4_joint_origin_x,
+                        -t1269,
+                        p.upper_arm_left_4_joint_origin_y * t1268,
+                    ));
+        let t1276 = mul_add(
+            0.00000000000000006123233995736766,
+            -t1268,
+            mul_add(0.000000000000000000000000000000003749399456654644, t1267, -t1269),
+        );
+        let t1277 = mul_add(
+            upper_arm_left_4_joint_dot,
+            w_upper_arm_left_4_joint_y,
+            mul_add(
+                0.00000000000000006123233995736766 * s_upper_arm_left_4_joint,
+                t1269,
+                mul_add(t75, t1267, t73 * t1268),
+            ),
+        );
+        let t1278 = mul_add(
+            upper_arm_left_4_joint_dot,
+            -w_upper_arm_left_4_joint_x,
+            mul_add(
+                0.00000000000000006123233995736766 * c_upper_arm_left_4_joint,
+                t1269,
+                mul_add(t73, t1267, t74 * t1268),
+            ),
+        );
+        let t1279 = mul_add(
+            0.00000000000000006123233995736766 * s_upper_arm_left_4_joint,
+            t1274,
+            mul_add(t75, t1275, t73 * t1273),
+        );
+        let t1280 = mul_add(
+            0.00000000000000006123233995736766 * c_upper_arm_left_4_joint,
+            t1274,
+            mul_add(t73, t1275, t74 * t1273),
+        );
+        let t1281 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            t1275,
+            mul_add(-0.00000000000000006123233995736766, t1273, -t1274),
+        );
+        let t1282 = mul_add(w_upper_arm_left_4_joint_z, -t90, w_upper_arm_left_4_joint_y * t91)
+            + (t1279
+                    + mul_add(
+                        p.upper_arm_left_5_joint_origin_y,
+                        -t1276,
+                        p.upper_arm_left_5_joint_origin_z * t1278,
+                    ));
+        let t1283 = mul_add(w_upper_arm_left_4_joint_x, -t91, w_upper_arm_left_4_joint_z * t89)
+            + (t1280
+                    + mul_add(
+                        p.upper_arm_left_5_joint_origin_z,
+                        -t1277,
+                        p.upper_arm_left_5_joint_origin_x * t1276,
+                    ));
+        let t1284 = mul_add(w_upper_arm_left_4_joint_y, -t89, w_upper_arm_left_4_joint_x * t90)
+            + (t1281
+                    + mul_add(
+                        p.upper_arm_left_5_joint_origin_x,
+                        -t1278,
+                        p.upper_arm_left_5_joint_origin_y * t1277,
+                    ));
+        let t1285 = mul_add(0.000000000000000000000000000000003749399456654644, t1276, -t1277);
+        let t1286 = mul_add(
+            upper_arm_left_5_joint_dot,
+            w_upper_arm_left_5_joint_y,
+            mul_add(
+                0.000000000000000000000000000000003749399456654644 * c_upper_arm_left_5_joint,
+                t1277,
+                mul_add(t87, t1276, t86 * t1278),
+            ),
+        );
+        let t1287 = mul_add(
+            upper_arm_left_5_joint_dot,
+            -w_upper_arm_left_5_joint_x,
+            mul_add(
+                0.000000000000000000000000000000003749399456654644 * s_upper_arm_left_5_joint,
+                -t1277,
+                mul_add(t88, t1276, t87 * t1278),
+            ),
+        );
+        let t1288 = mul_add(
+            0.000000000000000000000000000000003749399456654644 * c_upper_arm_left_5_joint,
+            t1282,
+            mul_add(t87, t1284, t86 * t1283),
+        );
+        let t1289 = mul_add(
+            0.000000000000000000000000000000003749399456654644 * s_upper_arm_left_5_joint,
+            -t1282,
+            mul_add(t88, t1284, t87 * t1283),
+        );
+        let t1290 = mul_add(0.000000000000000000000000000000003749399456654644, t1284, -t1282);
+        let t1291 = mul_add(
+            w_upper_arm_left_5_joint_z,
+            t98,
+            mul_add(p.upper_arm_left_6_joint_origin_z, t1287, t1288),
+        );
+        let t1292 = mul_add(
+            w_upper_arm_left_5_joint_z,
+            t99,
+            mul_add(p.upper_arm_left_6_joint_origin_z, -t1286, t1289),
+        );
+        let t1293 = t1290
+            + mul_add(w_upper_arm_left_5_joint_x, -t98, -w_upper_arm_left_5_joint_y * t99);
+        let t1294 = mul_add(0.00000000000000006123233995736766, t1285 - t1286, t1287);
+        let t1295 = mul_add(
+            upper_arm_left_6_joint_dot,
+            w_upper_arm_left_6_joint_y,
+            mul_add(c_upper_arm_left_6_joint, t1285, mul_add(t104, t1287, t100 * t1286)),
+        );
+        let t1296 = mul_add(
+            upper_arm_left_6_joint_dot,
+            -w_upper_arm_left_6_joint_x,
+            mul_add(s_upper_arm_left_6_joint, -t1285, mul_add(t105, t1287, t101 * t1286)),
+        );
+        let t1297 = mul_add(c_upper_arm_left_6_joint, t1293, mul_add(t104, t1292, t100 * t1291));
+        let t1298 = mul_add(s_upper_arm_left_6_joint, -t1293, mul_add(t105, t1292, t101 * t1291));
+        let t1299 = mul_add(0.00000000000000006123233995736766, -(t1291 - t1293), t1292);
+        let t1300 = mul_add(0.00000000000000006123233995736766, t1294 - t1296, t1295);
+        let t1301 = mul_add(
+            upper_arm_left_7_joint_dot,
+            w_upper_arm_left_7_joint_y,
+            mul_add(s_upper_arm_left_7_joint, t1294, mul_add(t117, t1296, t115 * t1295)),
+        );
+        let t1302 = mul_add(
+            upper_arm_left_7_joint_dot,
+            -w_upper_arm_left_7_joint_x,
+            mul_add(c_upper_arm_left_7_joint, t1294, mul_add(t118, t1296, t116 * t1295)),
+        );
+        let t1303 = mul_add(w_platform_z, -t127, w_platform_y * t128)
+            + (t1230
+                    + mul_add(
+                        p.upper_arm_right_1_joint_origin_y,
+                        -t1228,
+                        p.upper_arm_right_1_joint_origin_z * t1225,
+                    ));
+        let t1304 = mul_add(w_platform_x, -t128, w_platform_z * t126)
+            + (t1231
+                    + mul_add(
+                        p.upper_arm_right_1_joint_origin_z,
+                        -t1227,
+                        p.upper_arm_right_1_joint_origin_x * t1228,
+                    ));
+        let t1305 = mul_add(w_platform_y, -t126, w_platform_x * t127)
+            + (t1229
+                    + mul_add(
+                        p.upper_arm_right_1_joint_origin_y,
+                        t1227,
+                        -p.upper_arm_right_1_joint_origin_x * t1225,
+                    ));
+        let t1306 = mul_add(
+            upper_arm_right_1_joint_dot,
+            w_upper_arm_right_1_joint_y,
+            mul_add(t123, t1227, t125 * t1225),
+        );
+        let t1307 = mul_add(
+            upper_arm_right_1_joint_dot,
+            -w_upper_arm_right_1_joint_x,
+            mul_add(t124, t1227, t123 * t1225),
+        );
+        let t1308 = mul_add(t125, t1304, t123 * t1303);
+        let t1309 = mul_add(t123, t1304, t124 * t1303);
+        let t1310 = mul_add(w_upper_arm_right_1_joint_z, -t137, w_upper_arm_right_1_joint_y * t138)
+            + (t1308
+                    + mul_add(
+                        p.upper_arm_right_2_joint_origin_y,
+                        -t1228,
+                        p.upper_arm_right_2_joint_origin_z * t1307,
+                    ));
+        let t1311 = mul_add(w_upper_arm_right_1_joint_x, -t138, w_upper_arm_right_1_joint_z * t136)
+            + (t1309
+                    + mul_add(
+                        p.upper_arm_right_2_joint_origin_z,
+                        -t1306,
+                        p.upper_arm_right_2_joint_origin_x * t1228,
+                    ));
+        let t1312 = mul_add(w_upper_arm_right_1_joint_y, -t136, w_upper_arm_right_1_joint_x * t137)
+            + (t1305
+                    + mul_add(
+                        p.upper_arm_right_2_joint_origin_x,
+                        -t1307,
+                        p.upper_arm_right_2_joint_origin_y * t1306,
+                    ));
+        let t1313 = t1242 + t1307;
+        let t1314 = mul_add(
+            upper_arm_right_2_joint_dot,
+            w_upper_arm_right_2_joint_y,
+            mul_add(
+                s_upper_arm_right_2_joint,
+                -t1228,
+                mul_add(
+                    0.00000000000000006123233995736766 * s_upper_arm_right_2_joint,
+                    t1307,
+                    c_upper_arm_right_2_joint * t1306,
+                ),
+            ),
+        );
+        let t1315 = mul_add(
+            upper_arm_right_2_joint_dot,
+            -w_upper_arm_right_2_joint_x,
+            mul_add(
+                c_upper_arm_right_2_joint,
+                -t1228,
+                mul_add(
+                    0.00000000000000006123233995736766 * c_upper_arm_right_2_joint,
+                    t1307,
+                    -s_upper_arm_right_2_joint * t1306,
+                ),
+            ),
+        );
+        let t1316 = mul_add(
+            s_upper_arm_right_2_joint,
+            -t1312,
+            mul_add(
+                0.00000000000000006123233995736766 * s_upper_arm_right_2_joint,
+                t1311,
+                c_upper_arm_right_2_joint * t1310,
+            ),
+        );
+        let t1317 = mul_add(
+            c_upper_arm_right_2_joint,
+            -t1312,
+            mul_add(
+                0.00000000000000006123233995736766 * c_upper_arm_right_2_joint,
+                t1311,
+                -s_upper_arm_right_2_joint * t1310,
+            ),
+        );
+        let t1318 = mul_add(0.00000000000000006123233995736766, t1312, t1311);
+        let t1319 = mul_add(
+            p.upper_arm_right_3_joint_origin_x,
+            -t135,
+            -w_upper_arm_right_2_joint_z * t152,
+        )
+            + mul_add(p.upper_arm_right_3_joint_origin_z, t1315, t1316);
+        let t1320 = mul_add(
+            w_upper_arm_right_2_joint_x * w_upper_arm_right_2_joint_y,
+            p.upper_arm_right_3_joint_origin_x,
+            w_upper_arm_right_2_joint_y * w_upper_arm_right_2_joint_z * p.upper_arm_right_3_joint_origin_z,
+        )
+            + (t1317
+                    + mul_add(
+                        p.upper_arm_right_3_joint_origin_z,
+                        -t1314,
+                        p.upper_arm_right_3_joint_origin_x * t1313,
+                    ));
+        let t1321 = mul_add(
+            p.upper_arm_right_3_joint_origin_z,
+            -t135,
+            w_upper_arm_right_2_joint_x * t152,
+        )
+            + mul_add(p.upper_arm_right_3_joint_origin_x, -t1315, t1318);
+        let t1322 = mul_add(0.00000000000000006123233995736766, t1313 + t1315, -t1314);
+        let t1323 = mul_add(
+            upper_arm_right_3_joint_dot,
+            w_upper_arm_right_3_joint_y,
+            mul_add(s_upper_arm_right_3_joint, -t1313, mul_add(t150, t1315, t148 * t1314)),
+        );
+        let t1324 = mul_add(
+            upper_arm_right_3_joint_dot,
+            -w_upper_arm_right_3_joint_x,
+            mul_add(c_upper_arm_right_3_joint, -t1313, mul_add(t151, t1315, t149 * t1314)),
+        );
+        let t1325 = mul_add(s_upper_arm_right_3_joint, -t1321, mul_add(t150, t1320, t148 * t1319));
+        let t1326 = mul_add(c_upper_arm_right_3_joint, -t1321, mul_add(t151, t1320, t149 * t1319));
+        let t1327 = mul_add(0.00000000000000006123233995736766, t1320 + t1321, -t1319);
+        let t1328 = mul_add(w_upper_arm_right_3_joint_z, -t164, w_upper_arm_right_3_joint_y * t165)
+            + (t1325
+                    + mul_add(
+                        p.upper_arm_right_4_joint_origin_y,
+                        -t1322,
+                        p.upper_arm_right_4_joint_origin_z * t1324,
+                    ));
+        let t1329 = mul_add(w_upper_arm_right_3_joint_x, -t165, w_upper_arm_right_3_joint_z * t163)
+            + (t1326
+                    + mul_add(
+                        p.upper_arm_right_4_joint_origin_z,
+                        -t1323,
+                        p.upper_arm_right_4_joint_origin_x * t1322,
+                    ));
+        let t1330 = mul_add(w_upper_arm_right_3_joint_y, -t163, w_upper_arm_right_3_joint_x * t164)
+            + (t1327
+                    + mul_add(
+                        p.upper_arm_right_4_joint_origin_x,
+                        -t1324,
+                        p.upper_arm_right_4_joint_origin_y * t1323,
+                    ));
+        let t1331 = mul_add(
+            0.00000000000000006123233995736766,
+            -t1323,
+            mul_add(0.000000000000000000000000000000003749399456654644, t1322, t1324),
+        );
+        let t1332 = mul_add(
+            upper_arm_right_4_joint_dot,
+            w_upper_arm_right_4_joint_y,
+            mul_add(
+                0.00000000000000006123233995736766 * s_upper_arm_right_4_joint,
+                t1324,
+                mul_add(t161, t1322, t160 * t1323),
+            ),
+        );
+        let t1333 = mul_add(
+            upper_arm_right_4_joint_dot,
+            -w_upper_arm_right_4_joint_x,
+            mul_add(
+                0.00000000000000006123233995736766 * c_upper_arm_right_4_joint,
+                t1324,
+                mul_add(t162, t1322, t161 * t1323),
+            ),
+        );
+        let t1334 = mul_add(
+            0.00000000000000006123233995736766 * s_upper_arm_right_4_joint,
+            t1329,
+            mul_add(t161, t1330, t160 * t1328),
+        );
+        let t1335 = mul_add(
+            0.00000000000000006123233995736766 * c_upper_arm_right_4_joint,
+            t1329,
+            mul_add(t162, t1330, t161 * t1328),
+        );
+        let t1336 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            t1330,
+            mul_add(-0.00000000000000006123233995736766, t1328, t1329),
+        );
+        let t1337 = mul_add(w_upper_arm_right_4_joint_z, -t177, w_upper_arm_right_4_joint_y * t178)
+            + (t1334
+                    + mul_add(
+                        p.upper_arm_right_5_joint_origin_y,
+                        -t1331,
+                        p.upper_arm_right_5_joint_origin_z * t1333,
+                    ));
+        let t1338 = mul_add(w_upper_arm_right_4_joint_x, -t178, w_upper_arm_right_4_joint_z * t176)
+            + (t1335
+                    + mul_add(
+                        p.upper_arm_right_5_joint_origin_z,
+                        -t1332,
+                        p.upper_arm_right_5_joint_origin_x * t1331,
+                    ));
+        let t1339 = mul_add(w_upper_arm_right_4_joint_y, -t176, w_upper_arm_right_4_joint_x * t177)
+            + (t1336
+                    + mul_add(
+                        p.upper_arm_right_5_joint_origin_x,
+                        -t1333,
+                        p.upper_arm_right_5_joint_origin_y * t1332,
+                    ));
+        let t1340 = mul_add(0.000000000000000000000000000000003749399456654644, t1331, -t1332);
+        let t1341 = mul_add(
+            upper_arm_right_5_joint_dot,
+            w_upper_arm_right_5_joint_y,
+            mul_add(
+                0.000000000000000000000000000000003749399456654644 * c_upper_arm_right_5_joint,
+                t1332,
+                mul_add(t174, t1331, t173 * t1333),
+            ),
+        );
+        let t1342 = mul_add(
+            upper_arm_right_5_joint_dot,
+            -w_upper_arm_right_5_joint_x,
+            mul_add(
+                0.000000000000000000000000000000003749399456654644 * s_upper_arm_right_5_joint,
+                -t1332,
+                mul_add(t175, t1331, t174 * t1333),
+            ),
+        );
+        let t1343 = mul_add(
+            0.000000000000000000000000000000003749399456654644 * c_upper_arm_right_5_joint,
+            t1337,
+            mul_add(t174, t1339, t173 * t1338),
+        );
+        let t1344 = mul_add(
+            0.000000000000000000000000000000003749399456654644 * s_upper_arm_right_5_joint,
+            -t1337,
+            mul_add(t175, t1339, t174 * t1338),
+        );
+        let t1345 = mul_add(0.000000000000000000000000000000003749399456654644, t1339, -t1337);
+        let t1346 = mul_add(
+            w_upper_arm_right_5_joint_z,
+            t185,
+            mul_add(p.upper_arm_right_6_joint_origin_z, t1342, t1343),
+        );
+        let t1347 = mul_add(
+            w_upper_arm_right_5_joint_z,
+            t186,
+            mul_add(p.upper_arm_right_6_joint_origin_z, -t1341, t1344),
+        );
+        let t1348 = t1345
+            + mul_add(w_upper_arm_right_5_joint_x, -t185, -w_upper_arm_right_5_joint_y * t186);
+        let t1349 = mul_add(0.00000000000000006123233995736766, t1340 - t1341, t1342);
+        let t1350 = mul_add(
+            upper_arm_right_6_joint_dot,
+            w_upper_arm_right_6_joint_y,
+            mul_add(c_upper_arm_right_6_joint, t1340, mul_add(t191, t1342, t187 * t1341)),
+        );
+        let t1351 = mul_add(
+            upper_arm_right_6_joint_dot,
+            -w_upper_arm_right_6_joint_x,
+            mul_add(s_upper_arm_right_6_joint, -t1340, mul_add(t192, t1342, t188 * t1341)),
+        );
+        let t1352 = mul_add(c_upper_arm_right_6_joint, t1348, mul_add(t191, t1347, t187 * t1346));
+        let t1353 = mul_add(s_upper_arm_right_6_joint, -t1348, mul_add(t192, t1347, t188 * t1346));
+        let t1354 = mul_add(0.00000000000000006123233995736766, -(t1346 - t1348), t1347);
+        let t1355 = mul_add(0.00000000000000006123233995736766, t1349 - t1351, t1350);
+        let t1356 = mul_add(
+            upper_arm_right_7_joint_dot,
+            w_upper_arm_right_7_joint_y,
+            mul_add(s_upper_arm_right_7_joint, t1349, mul_add(t204, t1351, t202 * t1350)),
+        );
+        let t1357 = mul_add(
+            upper_arm_right_7_joint_dot,
+            -w_upper_arm_right_7_joint_x,
+            mul_add(c_upper_arm_right_7_joint, t1349, mul_add(t205, t1351, t203 * t1350)),
+        );
+        let t1358 = mul_add(
+            w_platform_x,
+            p.platform_inertia_xx,
+            mul_add(w_platform_y, p.platform_inertia_xy, w_platform_z * p.platform_inertia_xz),
+        );
+        let t1359 = mul_add(
+            w_platform_x,
+            p.platform_inertia_xy,
+            mul_add(w_platform_y, p.platform_inertia_yy, w_platform_z * p.platform_inertia_yz),
+        );
+        let t1360 = mul_add(
+            w_platform_x,
+            p.platform_inertia_xz,
+            mul_add(w_platform_y, p.platform_inertia_yz, w_platform_z * p.platform_inertia_zz),
+        );
+        let t1361 = mul_add(w_platform_z, -t210, w_platform_y * t211)
+            + (t1230
+                    + mul_add(
+                        p.upper_torso_lift_joint_com_y,
+                        -t1228,
+                        p.upper_torso_lift_joint_com_z * t1225,
+                    ));
+        let t1362 = mul_add(w_platform_x, -t211, w_platform_z * t209)
+            + (t1231
+                    + mul_add(
+                        p.upper_torso_lift_joint_com_z,
+                        -t1227,
+                        p.upper_torso_lift_joint_com_x * t1228,
+                    ));
+        let t1363 = mul_add(w_platform_y, -t209, w_platform_x * t210)
+            + (t1229
+                    + mul_add(
+                        p.upper_torso_lift_joint_com_y,
+                        t1227,
+                        -p.upper_torso_lift_joint_com_x * t1225,
+                    ));
+        let t1364 = mul_add(
+            w_platform_x,
+            p.upper_torso_lift_joint_inertia_xx,
+            mul_add(
+                w_platform_y,
+                p.upper_torso_lift_joint_inertia_xy,
+                w_platform_z * p.upper_torso_lift_joint_inertia_xz,
+            ),
+        );
+        let t1365 = mul_add(
+            w_platform_x,
+            p.upper_torso_lift_joint_inertia_xy,
+            mul_add(
+                w_platform_y,
+                p.upper_torso_lift_joint_inertia_yy,
+                w_platform_z * p.upper_torso_lift_joint_inertia_yz,
+            ),
+        );
+        let t1366 = mul_add(
+            w_platform_x,
+            p.upper_torso_lift_joint_inertia_xz,
+            mul_add(
+                w_platform_y,
+                p.upper_torso_lift_joint_inertia_yz,
+                w_platform_z * p.upper_torso_lift_joint_inertia_zz,
+            ),
+        );
+        let t1367 = mul_add(w_upper_head_1_joint_z, -t213, w_upper_head_1_joint_y * t214)
+            + (t1237
+                    + mul_add(
+                        p.upper_head_1_joint_com_y,
+                        -t1228,
+                        p.upper_head_1_joint_com_z * t1236,
+                    ));
+        let t1368 = mul_add(w_upper_head_1_joint_x, -t214, w_upper_head_1_joint_z * t212)
+            + (t1238
+                    + mul_add(
+                        p.upper_head_1_joint_com_z,
+                        -t1235,
+                        p.upper_head_1_joint_com_x * t1228,
+                    ));
+        let t1369 = mul_add(w_upper_head_1_joint_y, -t212, w_upper_head_1_joint_x * t213)
+            + (t1234
+                    + mul_add(
+                        p.upper_head_1_joint_com_x,
+                        -t1236,
+                        p.upper_head_1_joint_com_y * t1235,
+                    ));
+        let t1370 = mul_add(
+            w_upper_head_1_joint_x,
+            p.upper_head_1_joint_inertia_xx,
+            mul_add(
+                w_upper_head_1_joint_y,
+                p.upper_head_1_joint_inertia_xy,
+                w_upper_head_1_joint_z * p.upper_head_1_joint_inertia_xz,
+            ),
+        );
+        let t1371 = mul_add(
+            w_upper_head_1_joint_x,
+            p.upper_head_1_joint_inertia_xy,
+            mul_add(
+                w_upper_head_1_joint_y,
+                p.upper_head_1_joint_inertia_yy,
+                w_upper_head_1_joint_z * p.upper_head_1_joint_inertia_yz,
+            ),
+        );
+        let t1372 = mul_add(
+            w_upper_head_1_joint_x,
+            p.upper_head_1_joint_inertia_xz,
+            mul_add(
+                w_upper_head_1_joint_y,
+                p.upper_head_1_joint_inertia_yz,
+                w_upper_head_1_joint_z * p.upper_head_1_joint_inertia_zz,
+            ),
+        );
+        let t1373 = mul_add(w_upper_head_2_joint_z, -t216, w_upper_head_2_joint_y * t217)
+            + (mul_add(
+                    0.00000000000000006123233995736766 * s_upper_head_2_joint,
+                    t1240,
+                    mul_add(s_upper_head_2_joint, t1241, c_upper_head_2_joint * t1239),
+                )
+                    + mul_add(
+                        p.upper_head_2_joint_com_y,
+                        -t1243,
+                        p.upper_head_2_joint_com_z * t1245,
+                    ));
+        let t1374 = mul_add(w_upper_head_2_joint_x, -t217, w_upper_head_2_joint_z * t215)
+            + (mul_add(
+                    0.00000000000000006123233995736766 * c_upper_head_2_joint,
+                    t1240,
+                    mul_add(s_upper_head_2_joint, -t1239, c_upper_head_2_joint * t1241),
+                )
+                    + mul_add(
+                        p.upper_head_2_joint_com_z,
+                        -t1244,
+                        p.upper_head_2_joint_com_x * t1243,
+                    ));
+        let t1375 = mul_add(w_upper_head_2_joint_y, -t215, w_upper_head_2_joint_x * t216)
+            + (mul_add(0.00000000000000006123233995736766, t1241, -t1240)
+                    + mul_add(
+                        p.upper_head_2_joint_com_x,
+                        -t1245,
+                        p.upper_head_2_joint_com_y * t1244,
+                    ));
+        let t1376 = p.upper_head_2_joint_mass * t1375;
+        let t1377 = mul_add(
+            w_upper_head_2_joint_x,
+            p.upper_head_2_joint_inertia_xx,
+            mul_add(
+                w_upper_head_2_joint_y,
+                p.upper_head_2_joint_inertia_xy,
+                w_upper_head_2_joint_z * p.upper_head_2_joint_inertia_xz,
+            ),
+        );
+        let t1378 = mul_add(
+            w_upper_head_2_joint_x,
+            p.upper_head_2_joint_inertia_xy,
+            mul_add(
+                w_upper_head_2_joint_y,
+                p.upper_head_2_joint_inertia_yy,
+                w_upper_head_2_joint_z * p.upper_head_2_joint_inertia_yz,
+            ),
+        );
+        let t1379 = mul_add(
+            w_upper_head_2_joint_x,
+            p.upper_head_2_joint_inertia_xz,
+            mul_add(
+                w_upper_head_2_joint_y,
+                p.upper_head_2_joint_inertia_yz,
+                w_upper_head_2_joint_z * p.upper_head_2_joint_inertia_zz,
+            ),
+        );
+        let t1380 = mul_add(t1374, -t34, t1375 * t33)
+            + (mul_add(
+                    p.upper_head_2_joint_inertia_xz,
+                    t1243,
+                    mul_add(
+                        p.upper_head_2_joint_inertia_xy,
+                        t1245,
+                        p.upper_head_2_joint_inertia_xx * t1244,
+                    ),
+                )
+                    + mul_add(w_upper_head_2_joint_z, -t1378, w_upper_head_2_joint_y * t1379));
+        let t1381 = s_upper_head_2_joint * t1380;
+        let t1382 = mul_add(t1375, -t32, t1373 * t34)
+            + (mul_add(
+                    p.upper_head_2_joint_inertia_yz,
+                    t1243,
+                    mul_add(
+                        p.upper_head_2_joint_inertia_yy,
+                        t1245,
+                        p.upper_head_2_joint_inertia_xy * t1244,
+                    ),
+                )
+                    + mul_add(w_upper_head_2_joint_x, -t1379, w_upper_head_2_joint_z * t1377));
+        let t1383 = c_upper_head_2_joint * t1382;
+        let t1384 = mul_add(t1373, -t33, t1374 * t32)
+            + (mul_add(
+                    p.upper_head_2_joint_inertia_zz,
+                    t1243,
+                    mul_add(
+                        p.upper_head_2_joint_inertia_yz,
+                        t1245,
+                        p.upper_head_2_joint_inertia_xz * t1244,
+                    ),
+                )
+                    + mul_add(w_upper_head_2_joint_y, -t1377, w_upper_head_2_joint_x * t1378));
+        let t1385 = mul_add(w_upper_arm_left_1_joint_z, -t219, w_upper_arm_left_1_joint_y * t220)
+            + (t1252
+                    + mul_add(
+                        p.upper_arm_left_1_joint_com_y,
+                        -t1249,
+                        p.upper_arm_left_1_joint_com_z * t1251,
+                    ));
+        let t1386 = mul_add(w_upper_arm_left_1_joint_x, -t220, w_upper_arm_left_1_joint_z * t218)
+            + (t1253
+                    + mul_add(
+                        p.upper_arm_left_1_joint_com_z,
+                        -t1250,
+                        p.upper_arm_left_1_joint_com_x * t1249,
+                    ));
+        let t1387 = mul_add(w_upper_arm_left_1_joint_y, -t218, w_upper_arm_left_1_joint_x * t219)
+            + (t1254
+                    + mul_add(
+                        p.upper_arm_left_1_joint_com_x,
+                        -t1251,
+                        p.upper_arm_left_1_joint_com_y * t1250,
+                    ));
+        let t1388 = mul_add(
+            w_upper_arm_left_1_joint_x,
+            p.upper_arm_left_1_joint_inertia_xx,
+            mul_add(
+                w_upper_arm_left_1_joint_y,
+                p.upper_arm_left_1_joint_inertia_xy,
+                w_upper_arm_left_1_joint_z * p.upper_arm_left_1_joint_inertia_xz,
+            ),
+        );
+        let t1389 = mul_add(
+            w_upper_arm_left_1_joint_x,
+            p.upper_arm_left_1_joint_inertia_xy,
+            mul_add(
+                w_upper_arm_left_1_joint_y,
+                p.upper_arm_left_1_joint_inertia_yy,
+                w_upper_arm_left_1_joint_z * p.upper_arm_left_1_joint_inertia_yz,
+            ),
+        );
+        let t1390 = mul_add(
+            w_upper_arm_left_1_joint_x,
+            p.upper_arm_left_1_joint_inertia_xz,
+            mul_add(
+                w_upper_arm_left_1_joint_y,
+                p.upper_arm_left_1_joint_inertia_yz,
+                w_upper_arm_left_1_joint_z * p.upper_arm_left_1_joint_inertia_zz,
+            ),
+        );
+        let t1391 = mul_add(w_upper_arm_left_2_joint_z, -t222, w_upper_arm_left_2_joint_y * t223)
+            + (t1261
+                    + mul_add(
+                        p.upper_arm_left_2_joint_com_y,
+                        -t1258,
+                        p.upper_arm_left_2_joint_com_z * t1260,
+                    ));
+        let t1392 = mul_add(w_upper_arm_left_2_joint_x, -t223, w_upper_arm_left_2_joint_z * t221)
+            + (t1262
+                    + mul_add(
+                        p.upper_arm_left_2_joint_com_z,
+                        -t1259,
+                        p.upper_arm_left_2_joint_com_x * t1258,
+                    ));
+        let t1393 = mul_add(w_upper_arm_left_2_joint_y, -t221, w_upper_arm_left_2_joint_x * t222)
+            + (t1263
+                    + mul_add(
+                        p.upper_arm_left_2_joint_com_x,
+                        -t1260,
+                        p.upper_arm_left_2_joint_com_y * t1259,
+                    ));
+        let t1394 = mul_add(
+            w_upper_arm_left_2_joint_x,
+            p.upper_arm_left_2_joint_inertia_xx,
+            mul_add(
+                w_upper_arm_left_2_joint_y,
+                p.upper_arm_left_2_joint_inertia_xy,
+                w_upper_arm_left_2_joint_z * p.upper_arm_left_2_joint_inertia_xz,
+            ),
+        );
+        let t1395 = mul_add(
+            w_upper_arm_left_2_joint_x,
+            p.upper_arm_left_2_joint_inertia_xy,
+            mul_add(
+                w_upper_arm_left_2_joint_y,
+                p.upper_arm_left_2_joint_inertia_yy,
+                w_upper_arm_left_2_joint_z * p.upper_arm_left_2_joint_inertia_yz,
+            ),
+        );
+        let t1396 = mul_add(
+            w_upper_arm_left_2_joint_x,
+            p.upper_arm_left_2_joint_inertia_xz,
+            mul_add(
+                w_upper_arm_left_2_joint_y,
+                p.upper_arm_left_2_joint_inertia_yz,
+                w_upper_arm_left_2_joint_z * p.upper_arm_left_2_joint_inertia_zz,
+            ),
+        );
+        let t1397 = mul_add(w_upper_arm_left_3_joint_z, -t225, w_upper_arm_left_3_joint_y * t226)
+            + (t1270
+                    + mul_add(
+                        p.upper_arm_left_3_joint_com_y,
+                        -t1267,
+                        p.upper_arm_left_3_joint_com_z * t1269,
+                    ));
+        let t1398 = mul_add(w_upper_arm_left_3_joint_x, -t226, w_upper_arm_left_3_joint_z * t224)
+            + (t1271
+                    + mul_add(
+                        p.upper_arm_left_3_joint_com_z,
+                        -t1268,
+                        p.upper_arm_left_3_joint_com_x * t1267,
+                    ));
+        let t1399 = mul_add(w_upper_arm_left_3_joint_y, -t224, w_upper_arm_left_3_joint_x * t225)
+            + (t1272
+                    + mul_add(
+                        p.upper_arm_left_3_joint_com_x,
+                        -t1269,
+                        p.upper_arm_left_3_joint_com_y * t1268,
+                    ));
+        let t1400 = mul_add(
+            w_upper_arm_left_3_joint_x,
+            p.upper_arm_left_3_joint_inertia_xx,
+            mul_add(
+                w_upper_arm_left_3_joint_y,
+                p.upper_arm_left_3_joint_inertia_xy,
+                w_upper_arm_left_3_joint_z * p.upper_arm_left_3_joint_inertia_xz,
+            ),
+        );
+        let t1401 = mul_add(
+            w_upper_arm_left_3_joint_x,
+            p.upper_arm_left_3_joint_inertia_xy,
+            mul_add(
+                w_upper_arm_left_3_joint_y,
+                p.upper_arm_left_3_joint_inertia_yy,
+                w_upper_arm_left_3_joint_z * p.upper_arm_left_3_joint_inertia_yz,
+            ),
+        );
+        let t1402 = mul_add(
+            w_upper_arm_left_3_joint_x,
+            p.upper_arm_left_3_joint_inertia_xz,
+            mul_add(
+                w_upper_arm_left_3_joint_y,
+                p.upper_arm_left_3_joint_inertia_yz,
+                w_upper_arm_left_3_joint_z * p.upper_arm_left_3_joint_inertia_zz,
+            ),
+        );
+        let t1403 = mul_add(w_upper_arm_left_4_joint_z, -t228, w_upper_arm_left_4_joint_y * t229)
+            + (t1279
+                    + mul_add(
+                        p.upper_arm_left_4_joint_com_y,
+                        -t1276,
+                        p.upper_arm_left_4_joint_com_z * t1278,
+                    ));
+        let t1404 = mul_add(w_upper_arm_left_4_joint_x, -t229, w_upper_arm_left_4_joint_z * t227)
+            + (t1280
+                    + mul_add(
+                        p.upper_arm_left_4_joint_com_z,
+                        -t1277,
+                        p.upper_arm_left_4_joint_com_x * t1276,
+                    ));
+        let t1405 = mul_add(w_upper_arm_left_4_joint_y, -t227, w_upper_arm_left_4_joint_x * t228)
+            + (t1281
+                    + mul_add(
+                        p.upper_arm_left_4_joint_com_x,
+                        -t1278,
+                        p.upper_arm_left_4_joint_com_y * t1277,
+                    ));
+        let t1406 = mul_add(
+            w_upper_arm_left_4_joint_x,
+            p.upper_arm_left_4_joint_inertia_xx,
+            mul_add(
+                w_upper_arm_left_4_joint_y,
+                p.upper_arm_left_4_joint_inertia_xy,
+                w_upper_arm_left_4_joint_z * p.upper_arm_left_4_joint_inertia_xz,
+            ),
+        );
+        let t1407 = mul_add(
+            w_upper_arm_left_4_joint_x,
+            p.upper_arm_left_4_joint_inertia_xy,
+            mul_add(
+                w_upper_arm_left_4_joint_y,
+                p.upper_arm_left_4_joint_inertia_yy,
+                w_upper_arm_left_4_joint_z * p.upper_arm_left_4_joint_inertia_yz,
+            ),
+        );
+        let t1408 = mul_add(
+            w_upper_arm_left_4_joint_x,
+            p.upper_arm_left_4_joint_inertia_xz,
+            mul_add(
+                w_upper_arm_left_4_joint_y,
+                p.upper_arm_left_4_joint_inertia_yz,
+                w_upper_arm_left_4_joint_z * p.upper_arm_left_4_joint_inertia_zz,
+            ),
+        );
+        let t1409 = mul_add(w_upper_arm_left_5_joint_z, -t231, w_upper_arm_left_5_joint_y * t232)
+            + (t1288
+                    + mul_add(
+                        p.upper_arm_left_5_joint_com_y,
+                        -t1285,
+                        p.upper_arm_left_5_joint_com_z * t1287,
+                    ));
+        let t1410 = mul_add(w_upper_arm_left_5_joint_x, -t232, w_upper_arm_left_5_joint_z * t230)
+            + (t1289
+                    + mul_add(
+                        p.upper_arm_left_5_joint_com_z,
+                        -t1286,
+                        p.upper_arm_left_5_joint_com_x * t1285,
+                    ));
+        let t1411 = mul_add(w_upper_arm_left_5_joint_y, -t230, w_upper_arm_left_5_joint_x * t231)
+            + (t1290
+                    + mul_add(
+                        p.upper_arm_left_5_joint_com_x,
+                        -t1287,
+                        p.upper_arm_left_5_joint_com_y * t1286,
+                    ));
+        let t1412 = mul_add(
+            w_upper_arm_left_5_joint_x,
+            p.upper_arm_left_5_joint_inertia_xx,
+            mul_add(
+                w_upper_arm_left_5_joint_y,
+                p.upper_arm_left_5_joint_inertia_xy,
+                w_upper_arm_left_5_joint_z * p.upper_arm_left_5_joint_inertia_xz,
+            ),
+        );
+        let t1413 = mul_add(
+            w_upper_arm_left_5_joint_x,
+            p.upper_arm_left_5_joint_inertia_xy,
+            mul_add(
+                w_upper_arm_left_5_joint_y,
+                p.upper_arm_left_5_joint_inertia_yy,
+                w_upper_arm_left_5_joint_z * p.upper_arm_left_5_joint_inertia_yz,
+            ),
+        );
+        let t1414 = mul_add(
+            w_upper_arm_left_5_joint_x,
+            p.upper_arm_left_5_joint_inertia_xz,
+            mul_add(
+                w_upper_arm_left_5_joint_y,
+                p.upper_arm_left_5_joint_inertia_yz,
+                w_upper_arm_left_5_joint_z * p.upper_arm_left_5_joint_inertia_zz,
+            ),
+        );
+        let t1415 = mul_add(w_upper_arm_left_6_joint_z, -t234, w_upper_arm_left_6_joint_y * t235)
+            + (t1297
+                    + mul_add(
+                        p.upper_arm_left_6_joint_com_y,
+                        -t1294,
+                        p.upper_arm_left_6_joint_com_z * t1296,
+                    ));
+        let t1416 = mul_add(w_upper_arm_left_6_joint_x, -t235, w_upper_arm_left_6_joint_z * t233)
+            + (t1298
+                    + mul_add(
+                        p.upper_arm_left_6_joint_com_z,
+                        -t1295,
+                        p.upper_arm_left_6_joint_com_x * t1294,
+                    ));
+        let t1417 = mul_add(w_upper_arm_left_6_joint_y, -t233, w_upper_arm_left_6_joint_x * t234)
+            + (t1299
+                    + mul_add(
+                        p.upper_arm_left_6_joint_com_x,
+                        -t1296,
+                        p.upper_arm_left_6_joint_com_y * t1295,
+                    ));
+        let t1418 = mul_add(
+            w_upper_arm_left_6_joint_y,
+            p.upper_arm_left_6_joint_inertia_yy,
+            w_upper_arm_left_6_joint_z * p.upper_arm_left_6_joint_inertia_yz,
+        );
+        let t1419 = mul_add(
+            w_upper_arm_left_6_joint_y,
+            p.upper_arm_left_6_joint_inertia_yz,
+            w_upper_arm_left_6_joint_z * p.upper_arm_left_6_joint_inertia_zz,
+        );
+        let t1420 = mul_add(w_upper_arm_left_7_joint_z, -t237, w_upper_arm_left_7_joint_y * t238)
+            + (mul_add(s_upper_arm_left_7_joint, t1299, mul_add(t117, t1298, t115 * t1297))
+                    + mul_add(
+                        p.upper_arm_left_7_joint_com_y,
+                        -t1300,
+                        p.upper_arm_left_7_joint_com_z * t1302,
+                    ));
+        let t1421 = p.upper_arm_left_7_joint_mass * t1420;
+        let t1422 = mul_add(w_upper_arm_left_7_joint_x, -t238, w_upper_arm_left_7_joint_z * t236)
+            + (mul_add(c_upper_arm_left_7_joint, t1299, mul_add(t118, t1298, t116 * t1297))
+                    + mul_add(
+                        p.upper_arm_left_7_joint_com_z,
+                        -t1301,
+                        p.upper_arm_left_7_joint_com_x * t1300,
+                    ));
+        let t1423 = p.upper_arm_left_7_joint_mass * t1422;
+        let t1424 = mul_add(w_upper_arm_left_7_joint_y, -t236, w_upper_arm_left_7_joint_x * t237)
+            + (mul_add(0.00000000000000006123233995736766, -(t1298 - t1299), t1297)
+                    + mul_add(
+                        p.upper_arm_left_7_joint_com_x,
+                        -t1302,
+                        p.upper_arm_left_7_joint_com_y * t1301,
+                    ));
+        let t1425 = p.upper_arm_left_7_joint_mass * t1424;
+        let t1426 = mul_add(
+            w_upper_arm_left_7_joint_x,
+            p.upper_arm_left_7_joint_inertia_xx,
+            mul_add(
+                w_upper_arm_left_7_joint_y,
+                p.upper_arm_left_7_joint_inertia_xy,
+                w_upper_arm_left_7_joint_z * p.upper_arm_left_7_joint_inertia_xz,
+            ),
+        );
+        let t1427 = mul_add(
+            w_upper_arm_left_7_joint_x,
+            p.upper_arm_left_7_joint_inertia_xy,
+            mul_add(
+                w_upper_arm_left_7_joint_y,
+                p.upper_arm_left_7_joint_inertia_yy,
+                w_upper_arm_left_7_joint_z * p.upper_arm_left_7_joint_inertia_yz,
+            ),
+        );
+        let t1428 = mul_add(
+            w_upper_arm_left_7_joint_x,
+            p.upper_arm_left_7_joint_inertia_xz,
+            mul_add(
+                w_upper_arm_left_7_joint_y,
+                p.upper_arm_left_7_joint_inertia_yz,
+                w_upper_arm_left_7_joint_z * p.upper_arm_left_7_joint_inertia_zz,
+            ),
+        );
+        let t1429 = mul_add(t1422, -t121, t1424 * t120)
+            + (mul_add(
+                    p.upper_arm_left_7_joint_inertia_xz,
+                    t1300,
+                    mul_add(
+                        p.upper_arm_left_7_joint_inertia_xy,
+                        t1302,
+                        p.upper_arm_left_7_joint_inertia_xx * t1301,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_arm_left_7_joint_z,
+                        -t1427,
+                        w_upper_arm_left_7_joint_y * t1428,
+                    ));
+        let t1430 = mul_add(t1424, -t119, t1420 * t121)
+            + (mul_add(
+                    p.upper_arm_left_7_joint_inertia_yz,
+                    t1300,
+                    mul_add(
+                        p.upper_arm_left_7_joint_inertia_yy,
+                        t1302,
+                        p.upper_arm_left_7_joint_inertia_xy * t1301,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_arm_left_7_joint_x,
+                        -t1428,
+                        w_upper_arm_left_7_joint_z * t1426,
+                    ));
+        let t1431 = mul_add(t1420, -t120, t1422 * t119)
+            + (mul_add(
+                    p.upper_arm_left_7_joint_inertia_zz,
+                    t1300,
+                    mul_add(
+                        p.upper_arm_left_7_joint_inertia_yz,
+                        t1302,
+                        p.upper_arm_left_7_joint_inertia_xz * t1301,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_arm_left_7_joint_y,
+                        -t1426,
+                        w_upper_arm_left_7_joint_x * t1427,
+                    ));
+        let t1432 = mul_add(w_upper_arm_right_1_joint_z, -t240, w_upper_arm_right_1_joint_y * t241)
+            + (t1308
+                    + mul_add(
+                        p.upper_arm_right_1_joint_com_y,
+                        -t1228,
+                        p.upper_arm_right_1_joint_com_z * t1307,
+                    ));
+        let t1433 = mul_add(w_upper_arm_right_1_joint_x, -t241, w_upper_arm_right_1_joint_z * t239)
+            + (t1309
+                    + mul_add(
+                        p.upper_arm_right_1_joint_com_z,
+                        -t1306,
+                        p.upper_arm_right_1_joint_com_x * t1228,
+                    ));
+        let t1434 = mul_add(w_upper_arm_right_1_joint_y, -t239, w_upper_arm_right_1_joint_x * t240)
+            + (t1305
+                    + mul_add(
+                        p.upper_arm_right_1_joint_com_x,
+                        -t1307,
+                        p.upper_arm_right_1_joint_com_y * t1306,
+                    ));
+        let t1435 = mul_add(
+            w_upper_arm_right_1_joint_x,
+            p.upper_arm_right_1_joint_inertia_xx,
+            mul_add(
+                w_upper_arm_right_1_joint_y,
+                p.upper_arm_right_1_joint_inertia_xy,
+                w_upper_arm_right_1_joint_z * p.upper_arm_right_1_joint_inertia_xz,
+            ),
+        );
+        let t1436 = mul_add(
+            w_upper_arm_right_1_joint_x,
+            p.upper_arm_right_1_joint_inertia_xy,
+            mul_add(
+                w_upper_arm_right_1_joint_y,
+                p.upper_arm_right_1_joint_inertia_yy,
+                w_upper_arm_right_1_joint_z * p.upper_arm_right_1_joint_inertia_yz,
+            ),
+        );
+        let t1437 = mul_add(
+            w_upper_arm_right_1_joint_x,
+            p.upper_arm_right_1_joint_inertia_xz,
+            mul_add(
+                w_upper_arm_right_1_joint_y,
+                p.upper_arm_right_1_joint_inertia_yz,
+                w_upper_arm_right_1_joint_z * p.upper_arm_right_1_joint_inertia_zz,
+            ),
+        );
+        let t1438 = mul_add(w_upper_arm_right_2_joint_z, -t243, w_upper_arm_right_2_joint_y * t244)
+            + (t1316
+                    + mul_add(
+                        p.upper_arm_right_2_joint_com_y,
+                        -t1313,
+                        p.upper_arm_right_2_joint_com_z * t1315,
+                    ));
+        let t1439 = mul_add(w_upper_arm_right_2_joint_x, -t244, w_upper_arm_right_2_joint_z * t242)
+            + (t1317
+                    + mul_add(
+                        p.upper_arm_right_2_joint_com_z,
+                        -t1314,
+                        p.upper_arm_right_2_joint_com_x * t1313,
+                    ));
+        let t1440 = mul_add(w_upper_arm_right_2_joint_y, -t242, w_upper_arm_right_2_joint_x * t243)
+            + (t1318
+                    + mul_add(
+                        p.upper_arm_right_2_joint_com_x,
+                        -t1315,
+                        p.upper_arm_right_2_joint_com_y * t1314,
+                    ));
+        let t1441 = mul_add(
+            w_upper_arm_right_2_joint_x,
+            p.upper_arm_right_2_joint_inertia_xx,
+            mul_add(
+                w_upper_arm_right_2_joint_y,
+                p.upper_arm_right_2_joint_inertia_xy,
+                w_upper_arm_right_2_joint_z * p.upper_arm_right_2_joint_inertia_xz,
+            ),
+        );
+        let t1442 = mul_add(
+            w_upper_arm_right_2_joint_x,
+            p.upper_arm_right_2_joint_inertia_xy,
+            mul_add(
+                w_upper_arm_right_2_joint_y,
+                p.upper_arm_right_2_joint_inertia_yy,
+                w_upper_arm_right_2_joint_z * p.upper_arm_right_2_joint_inertia_yz,
+            ),
+        );
+        let t1443 = mul_add(
+            w_upper_arm_right_2_joint_x,
+            p.upper_arm_right_2_joint_inertia_xz,
+            mul_add(
+                w_upper_arm_right_2_joint_y,
+                p.upper_arm_right_2_joint_inertia_yz,
+                w_upper_arm_right_2_joint_z * p.upper_arm_right_2_joint_inertia_zz,
+            ),
+        );
+        let t1444 = mul_add(w_upper_arm_right_3_joint_z, -t246, w_upper_arm_right_3_joint_y * t247)
+            + (t1325
+                    + mul_add(
+                        p.upper_arm_right_3_joint_com_y,
+                        -t1322,
+                        p.upper_arm_right_3_joint_com_z * t1324,
+                    ));
+        let t1445 = mul_add(w_upper_arm_right_3_joint_x, -t247, w_upper_arm_right_3_joint_z * t245)
+            + (t1326
+                    + mul_add(
+                        p.upper_arm_right_3_joint_com_z,
+                        -t1323,
+                        p.upper_arm_right_3_joint_com_x * t1322,
+                    ));
+        let t1446 = mul_add(w_upper_arm_right_3_joint_y, -t245, w_upper_arm_right_3_joint_x * t246)
+            + (t1327
+                    + mul_add(
+                        p.upper_arm_right_3_joint_com_x,
+                        -t1324,
+                        p.upper_arm_right_3_joint_com_y * t1323,
+                    ));
+        let t1447 = mul_add(
+            w_upper_arm_right_3_joint_x,
+            p.upper_arm_right_3_joint_inertia_xx,
+            mul_add(
+                w_upper_arm_right_3_joint_y,
+                p.upper_arm_right_3_joint_inertia_xy,
+                w_upper_arm_right_3_joint_z * p.upper_arm_right_3_joint_inertia_xz,
+            ),
+        );
+        let t1448 = mul_add(
+            w_upper_arm_right_3_joint_x,
+            p.upper_arm_right_3_joint_inertia_xy,
+            mul_add(
+                w_upper_arm_right_3_joint_y,
+                p.upper_arm_right_3_joint_inertia_yy,
+                w_upper_arm_right_3_joint_z * p.upper_arm_right_3_joint_inertia_yz,
+            ),
+        );
+        let t1449 = mul_add(
+            w_upper_arm_right_3_joint_x,
+            p.upper_arm_right_3_joint_inertia_xz,
+            mul_add(
+                w_upper_arm_right_3_joint_y,
+                p.upper_arm_right_3_joint_inertia_yz,
+                w_upper_arm_right_3_joint_z * p.upper_arm_right_3_joint_inertia_zz,
+            ),
+        );
+        let t1450 = mul_add(w_upper_arm_right_4_joint_z, -t249, w_upper_arm_right_4_joint_y * t250)
+            + (t1334
+                    + mul_add(
+                        p.upper_arm_right_4_joint_com_y,
+                        -t1331,
+                        p.upper_arm_right_4_joint_com_z * t1333,
+                    ));
+        let t1451 = mul_add(w_upper_arm_right_4_joint_x, -t250, w_upper_arm_right_4_joint_z * t248)
+            + (t1335
+                    + mul_add(
+                        p.upper_arm_right_4_joint_com_z,
+                        -t1332,
+                        p.upper_arm_right_4_joint_com_x * t1331,
+                    ));
+        let t1452 = mul_add(w_upper_arm_right_4_joint_y, -t248, w_upper_arm_right_4_joint_x * t249)
+            + (t1336
+                    + mul_add(
+                        p.upper_arm_right_4_joint_com_x,
+                        -t1333,
+                        p.upper_arm_right_4_joint_com_y * t1332,
+                    ));
+        let t1453 = mul_add(
+            w_upper_arm_right_4_joint_x,
+            p.upper_arm_right_4_joint_inertia_xx,
+            mul_add(
+                w_upper_arm_right_4_joint_y,
+                p.upper_arm_right_4_joint_inertia_xy,
+                w_upper_arm_right_4_joint_z * p.upper_arm_right_4_joint_inertia_xz,
+            ),
+        );
+        let t1454 = mul_add(
+            w_upper_arm_right_4_joint_x,
+            p.upper_arm_right_4_joint_inertia_xy,
+            mul_add(
+                w_upper_arm_right_4_joint_y,
+                p.upper_arm_right_4_joint_inertia_yy,
+                w_upper_arm_right_4_joint_z * p.upper_arm_right_4_joint_inertia_yz,
+            ),
+        );
+        let t1455 = mul_add(
+            w_upper_arm_right_4_joint_x,
+            p.upper_arm_right_4_joint_inertia_xz,
+            mul_add(
+                w_upper_arm_right_4_joint_y,
+                p.upper_arm_right_4_joint_inertia_yz,
+                w_upper_arm_right_4_joint_z * p.upper_arm_right_4_joint_inertia_zz,
+            ),
+        );
+        let t1456 = mul_add(w_upper_arm_right_5_joint_z, -t252, w_upper_arm_right_5_joint_y * t253)
+            + (t1343
+                    + mul_add(
+                        p.upper_arm_right_5_joint_com_y,
+                        -t1340,
+                        p.upper_arm_right_5_joint_com_z * t1342,
+                    ));
+        let t1457 = mul_add(w_upper_arm_right_5_joint_x, -t253, w_upper_arm_right_5_joint_z * t251)
+            + (t1344
+                    + mul_add(
+                        p.upper_arm_right_5_joint_com_z,
+                        -t1341,
+                        p.upper_arm_right_5_joint_com_x * t1340,
+                    ));
+        let t1458 = mul_add(w_upper_arm_right_5_joint_y, -t251, w_upper_arm_right_5_joint_x * t252)
+            + (t1345
+                    + mul_add(
+                        p.upper_arm_right_5_joint_com_x,
+                        -t1342,
+                        p.upper_arm_right_5_joint_com_y * t1341,
+                    ));
+        let t1459 = mul_add(
+            w_upper_arm_right_5_joint_x,
+            p.upper_arm_right_5_joint_inertia_xx,
+            mul_add(
+                w_upper_arm_right_5_joint_y,
+                p.upper_arm_right_5_joint_inertia_xy,
+                w_upper_arm_right_5_joint_z * p.upper_arm_right_5_joint_inertia_xz,
+            ),
+        );
+        let t1460 = mul_add(
+            w_upper_arm_right_5_joint_x,
+            p.upper_arm_right_5_joint_inertia_xy,
+            mul_add(
+                w_upper_arm_right_5_joint_y,
+                p.upper_arm_right_5_joint_inertia_yy,
+                w_upper_arm_right_5_joint_z * p.upper_arm_right_5_joint_inertia_yz,
+            ),
+        );
+        let t1461 = mul_add(
+            w_upper_arm_right_5_joint_x,
+            p.upper_arm_right_5_joint_inertia_xz,
+            mul_add(
+                w_upper_arm_right_5_joint_y,
+                p.upper_arm_right_5_joint_inertia_yz,
+                w_upper_arm_right_5_joint_z * p.upper_arm_right_5_joint_inertia_zz,
+            ),
+        );
+        let t1462 = mul_add(w_upper_arm_right_6_joint_z, -t255, w_upper_arm_right_6_joint_y * t256)
+            + (t1352
+                    + mul_add(
+                        p.upper_arm_right_6_joint_com_y,
+                        -t1349,
+                        p.upper_arm_right_6_joint_com_z * t1351,
+                    ));
+        let t1463 = mul_add(w_upper_arm_right_6_joint_x, -t256, w_upper_arm_right_6_joint_z * t254)
+            + (t1353
+                    + mul_add(
+                        p.upper_arm_right_6_joint_com_z,
+                        -t1350,
+                        p.upper_arm_right_6_joint_com_x * t1349,
+                    ));
+        let t1464 = mul_add(w_upper_arm_right_6_joint_y, -t254, w_upper_arm_right_6_joint_x * t255)
+            + (t1354
+                    + mul_add(
+                        p.upper_arm_right_6_joint_com_x,
+                        -t1351,
+                        p.upper_arm_right_6_joint_com_y * t1350,
+                    ));
+        let t1465 = mul_add(
+            w_upper_arm_right_6_joint_y,
+            p.upper_arm_right_6_joint_inertia_yy,
+            w_upper_arm_right_6_joint_z * p.upper_arm_right_6_joint_inertia_yz,
+        );
+        let t1466 = mul_add(
+            w_upper_arm_right_6_joint_y,
+            p.upper_arm_right_6_joint_inertia_yz,
+            w_upper_arm_right_6_joint_z * p.upper_arm_right_6_joint_inertia_zz,
+        );
+        let t1467 = mul_add(w_upper_arm_right_7_joint_z, -t258, w_upper_arm_right_7_joint_y * t259)
+            + (mul_add(s_upper_arm_right_7_joint, t1354, mul_add(t204, t1353, t202 * t1352))
+                    + mul_add(
+                        p.upper_arm_right_7_joint_com_y,
+                        -t1355,
+                        p.upper_arm_right_7_joint_com_z * t1357,
+                    ));
+        let t1468 = p.upper_arm_right_7_joint_mass * t1467;
+        let t1469 = mul_add(w_upper_arm_right_7_joint_x, -t259, w_upper_arm_right_7_joint_z * t257)
+            + (mul_add(c_upper_arm_right_7_joint, t1354, mul_add(t205, t1353, t203 * t1352))
+                    + mul_add(
+                        p.upper_arm_right_7_joint_com_z,
+                        -t1356,
+                        p.upper_arm_right_7_joint_com_x * t1355,
+                    ));
+        let t1470 = p.upper_arm_right_7_joint_mass * t1469;
+        let t1471 = mul_add(w_upper_arm_right_7_joint_y, -t257, w_upper_arm_right_7_joint_x * t258)
+            + (mul_add(0.00000000000000006123233995736766, -(t1353 - t1354), t1352)
+                    + mul_add(
+                        p.upper_arm_right_7_joint_com_x,
+                        -t1357,
+                        p.upper_arm_right_7_joint_com_y * t1356,
+                    ));
+        let t1472 = p.upper_arm_right_7_joint_mass * t1471;
+        let t1473 = mul_add(
+            w_upper_arm_right_7_joint_x,
+            p.upper_arm_right_7_joint_inertia_xx,
+            mul_add(
+                w_upper_arm_right_7_joint_y,
+                p.upper_arm_right_7_joint_inertia_xy,
+                w_upper_arm_right_7_joint_z * p.upper_arm_right_7_joint_inertia_xz,
+            ),
+        );
+        let t1474 = mul_add(
+            w_upper_arm_right_7_joint_x,
+            p.upper_arm_right_7_joint_inertia_xy,
+            mul_add(
+                w_upper_arm_right_7_joint_y,
+                p.upper_arm_right_7_joint_inertia_yy,
+                w_upper_arm_right_7_joint_z * p.upper_arm_right_7_joint_inertia_yz,
+            ),
+        );
+        let t1475 = mul_add(
+            w_upper_arm_right_7_joint_x,
+            p.upper_arm_right_7_joint_inertia_xz,
+            mul_add(
+                w_upper_arm_right_7_joint_y,
+                p.upper_arm_right_7_joint_inertia_yz,
+                w_upper_arm_right_7_joint_z * p.upper_arm_right_7_joint_inertia_zz,
+            ),
+        );
+        let t1476 = mul_add(t1469, -t208, t1471 * t207)
+            + (mul_add(
+                    p.upper_arm_right_7_joint_inertia_xz,
+                    t1355,
+                    mul_add(
+                        p.upper_arm_right_7_joint_inertia_xy,
+                        t1357,
+                        p.upper_arm_right_7_joint_inertia_xx * t1356,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_arm_right_7_joint_z,
+                        -t1474,
+                        w_upper_arm_right_7_joint_y * t1475,
+                    ));
+        let t1477 = mul_add(t1471, -t206, t1467 * t208)
+            + (mul_add(
+                    p.upper_arm_right_7_joint_inertia_yz,
+                    t1355,
+                    mul_add(
+                        p.upper_arm_right_7_joint_inertia_yy,
+                        t1357,
+                        p.upper_arm_right_7_joint_inertia_xy * t1356,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_arm_right_7_joint_x,
+                        -t1475,
+                        w_upper_arm_right_7_joint_z * t1473,
+                    ));
+        let t1478 = mul_add(t1467, -t207, t1469 * t206)
+            + (mul_add(
+                    p.upper_arm_right_7_joint_inertia_zz,
+                    t1355,
+                    mul_add(
+                        p.upper_arm_right_7_joint_inertia_yz,
+                        t1357,
+                        p.upper_arm_right_7_joint_inertia_xz * t1356,
+                    ),
+                )
+                    + mul_add(
+                        w_upper_arm_right_7_joint_y,
+                        -t1473,
+                        w_upper_arm_right_7_joint_x * t1474,
+                    ));
+        let t1479 = 0.00000000000000006123233995736766 * t1472;
+        let t1480 = 0.00000000000000006123233995736766 * t1478;
+        let t1481 = mul_add(
+            p.upper_arm_right_6_joint_mass,
+            t1462,
+            mul_add(t203, t1470, mul_add(t202, t1468, t1472)),
+        );
+        let t1482 = mul_add(
+            p.upper_arm_right_6_joint_mass,
+            t1463,
+            mul_add(t205, t1470, mul_add(t204, t1468, -t1479)),
+        );
+        let t1483 = mul_add(
+            p.upper_arm_right_6_joint_mass,
+            t1464,
+            mul_add(
+                c_upper_arm_right_7_joint,
+                t1470,
+                mul_add(s_upper_arm_right_7_joint, t1468, t1479),
+            ),
+        );
+        let t1484 = (mul_add(t1463, -t198, t1464 * t197)
+                + mul_add(
+                    p.upper_arm_right_6_joint_inertia_xx,
+                    t1350,
+                    mul_add(
+                        w_upper_arm_right_6_joint_z,
+                        -t1465,
+                        w_upper_arm_right_6_joint_y * t1466,
+                    ),
+                ))
+            + mul_add(t203, t1477, mul_add(t202, t1476, t1478));
+        let t1485 = (mul_add(t1464, -t196, t1462 * t198)
+                + (mul_add(
+                        p.upper_arm_right_6_joint_inertia_yz,
+                        t1349,
+                        p.upper_arm_right_6_joint_inertia_yy * t1351,
+                    )
+                        + mul_add(
+                            w_upper_arm_right_6_joint_x,
+                            -t1466,
+                            w_upper_arm_right_6_joint_z * t199,
+                        )))
+            + mul_add(t205, t1477, mul_add(t204, t1476, -t1480));
+        let t1486 = (mul_add(t1462, -t197, t1463 * t196)
+                + (mul_add(
+                        p.upper_arm_right_6_joint_inertia_zz,
+                        t1349,
+                        p.upper_arm_right_6_joint_inertia_yz * t1351,
+                    )
+                        + mul_add(
+                            w_upper_arm_right_6_joint_y,
+                            -t199,
+                            w_upper_arm_right_6_joint_x * t1465,
+                        )))
+            + mul_add(
+                c_upper_arm_right_7_joint,
+                t1477,
+                mul_add(s_upper_arm_right_7_joint, t1476, t1480),
+            );
+        let t1487 = 0.00000000000000006123233995736766 * t1483;
+        let t1488 = mul_add(t188, t1482, mul_add(t187, t1481, -t1487));
+        let t1489 = mul_add(t192, t1482, mul_add(t191, t1481, t1483));
+        let t1490 = 0.00000000000000006123233995736766 * t1486;
+        let t1491 = mul_add(p.upper_arm_right_5_joint_mass, t1456, t1488);
+        let t1492 = mul_add(p.upper_arm_right_5_joint_mass, t1457, t1489);
+        let t1493 = mul_add(
+            p.upper_arm_right_5_joint_mass,
+            t1458,
+            mul_add(
+                s_upper_arm_right_6_joint,
+                -t1482,
+                mul_add(c_upper_arm_right_6_joint, t1481, t1487),
+            ),
+        );
+        let t1494 = (mul_add(t1457, -t184, t1458 * t183)
+                + (mul_add(
+                        p.upper_arm_right_5_joint_inertia_xz,
+                        t1340,
+                        mul_add(
+                            p.upper_arm_right_5_joint_inertia_xy,
+                            t1342,
+                            p.upper_arm_right_5_joint_inertia_xx * t1341,
+                        ),
+                    )
+                        + mul_add(
+                            w_upper_arm_right_5_joint_z,
+                            -t1460,
+                            w_upper_arm_right_5_joint_y * t1461,
+                        )))
+            + mul_add(
+                p.upper_arm_right_6_joint_origin_z,
+                -t1489,
+                mul_add(t188, t1485, mul_add(t187, t1484, -t1490)),
+            );
+        let t1495 = (mul_add(t1458, -t182, t1456 * t184)
+                + (mul_add(
+                        p.upper_arm_right_5_joint_inertia_yz,
+                        t1340,
+                        mul_add(
+                            p.upper_arm_right_5_joint_inertia_yy,
+                            t1342,
+                            p.upper_arm_right_5_joint_inertia_xy * t1341,
+                        ),
+                    )
+                        + mul_add(
+                            w_upper_arm_right_5_joint_x,
+                            -t1461,
+                            w_upper_arm_right_5_joint_z * t1459,
+                        )))
+            + mul_add(
+                p.upper_arm_right_6_joint_origin_z,
+                t1488,
+                mul_add(t192, t1485, mul_add(t191, t1484, t1486)),
+            );
+        let t1496 = (mul_add(t1456, -t183, t1457 * t182)
+                + (mul_add(
+                        p.upper_arm_right_5_joint_inertia_zz,
+                        t1340,
+                        mul_add(
+                            p.upper_arm_right_5_joint_inertia_yz,
+                            t1342,
+                            p.upper_arm_right_5_joint_inertia_xz * t1341,
+                        ),
+                    )
+                        + mul_add(
+                            w_upper_arm_right_5_joint_y,
+                            -t1459,
+                            w_upper_arm_right_5_joint_x * t1460,
+                        )))
+            + mul_add(
+                s_upper_arm_right_6_joint,
+                -t1485,
+                mul_add(c_upper_arm_right_6_joint, t1484, t1490),
+            );
+        let t1497 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            mul_add(s_upper_arm_right_5_joint, -t1492, c_upper_arm_right_5_joint * t1491),
+            -t1493,
+        );
+        let t1498 = mul_add(t174, t1492, t173 * t1491);
+        let t1499 = mul_add(
+            t175,
+            t1492,
+            mul_add(t174, t1491, 0.000000000000000000000000000000003749399456654644 * t1493),
+        );
+        let t1500 = mul_add(p.upper_arm_right_4_joint_mass, t1450, t1497);
+        let t1501 = mul_add(p.upper_arm_right_4_joint_mass, t1451, t1498);
+        let t1502 = mul_add(p.upper_arm_right_4_joint_mass, t1452, t1499);
+        let t1503 = (mul_add(t1451, -t171, t1452 * t170)
+                + (mul_add(
+                        p.upper_arm_right_4_joint_inertia_xz,
+                        t1331,
+                        mul_add(
+                            p.upper_arm_right_4_joint_inertia_xy,
+                            t1333,
+                            p.upper_arm_right_4_joint_inertia_xx * t1332,
+                        ),
+                    )
+                        + mul_add(
+                            w_upper_arm_right_4_joint_z,
+                            -t1454,
+                            w_upper_arm_right_4_joint_y * t1455,
+                        )))
+            + (mul_add(
+                    0.000000000000000000000000000000003749399456654644,
+                    mul_add(s_upper_arm_right_5_joint, -t1495, c_upper_arm_right_5_joint * t1494),
+                    -t1496,
+                )
+                    + mul_add(
+                        p.upper_arm_right_5_joint_origin_z,
+                        -t1498,
+                        p.upper_arm_right_5_joint_origin_y * t1499,
+                    ));
+        let t1504 = (mul_add(t1452, -t169, t1450 * t171)
+                + (mul_add(
+                        p.upper_arm_right_4_joint_inertia_yz,
+                        t1331,
+                        mul_add(
+                            p.upper_arm_right_4_joint_inertia_yy,
+                            t1333,
+                            p.upper_arm_right_4_joint_inertia_xy * t1332,
+                        ),
+                    )
+                        + mul_add(
+                            w_upper_arm_right_4_joint_x,
+                            -t1455,
+                            w_upper_arm_right_4_joint_z * t1453,
+                        )))
+            + (mul_add(t174, t1495, t173 * t1494)
+                    + mul_add(
+                        p.upper_arm_right_5_joint_origin_x,
+                        -t1499,
+                        p.upper_arm_right_5_joint_origin_z * t1497,
+                    ));
+        let t1505 = (mul_add(t1450, -t170, t1451 * t169)
+                + (mul_add(
+                        p.upper_arm_right_4_joint_inertia_zz,
+                        t1331,
+                        mul_add(
+                            p.upper_arm_right_4_joint_inertia_yz,
+                            t1333,
+                            p.upper_arm_right_4_joint_inertia_xz * t1332,
+                        ),
+                    )
+                        + mul_add(
+                            w_upper_arm_right_4_joint_y,
+                            -t1453,
+                            w_upper_arm_right_4_joint_x * t1454,
+                        )))
+            + (mul_add(
+                    t175,
+                    t1495,
+                    mul_add(
+                        t174,
+                        t1494,
+                        0.000000000000000000000000000000003749399456654644 * t1496,
+                    ),
+                )
+                    + mul_add(
+                        p.upper_arm_right_5_joint_origin_y,
+                        -t1497,
+                        p.upper_arm_right_5_joint_origin_x * t1498,
+                    ));
+        let t1506 = mul_add(
+            t161,
+            t1501,
+            mul_add(t160, t1500, -0.00000000000000006123233995736766 * t1502),
+        );
+        let t1507 = mul_add(
+            0.00000000000000006123233995736766,
+            mul_add(c_upper_arm_right_4_joint, t1501, s_upper_arm_right_4_joint * t1500),
+            t1502,
+        );
+        let t1508 = mul_add(
+            t162,
+            t1501,
+            mul_add(t161, t1500, 0.000000000000000000000000000000003749399456654644 * t1502),
+        );
+        let t1509 = mul_add(p.upper_arm_right_3_joint_mass, t1444, t1506);
+        let t1510 = mul_add(p.upper_arm_right_3_joint_mass, t1445, t1507);
+        let t1511 = mul_add(p.upper_arm_right_3_joint_mass, t1446, t1508);
+        let t1512 = (mul_add(t1445, -t158, t1446 * t157)
+                + (mul_add(
+                        p.upper_arm_right_3_joint_inertia_xz,
+                        t1322,
+                        mul_add(
+                            p.upper_arm_right_3_joint_inertia_xy,
+                            t1324,
+                            p.upper_arm_right_3_joint_inertia_xx * t1323,
+                        ),
+                    )
+                        + mul_add(
+                            w_upper_arm_right_3_joint_z,
+                            -t1448,
+                            w_upper_arm_right_3_joint_y * t1449,
+                        )))
+            + (mul_add(
+                    t161,
+                    t1504,
+                    mul_add(t160, t1503, -0.00000000000000006123233995736766 * t1505),
+                )
+                    + mul_add(
+                        p.upper_arm_right_4_joint_origin_z,
+                        -t1507,
+                        p.upper_arm_right_4_joint_origin_y * t1508,
+                    ));
+        let t1513 = (mul_add(t1446, -t156, t1444 * t158)
+                + (mul_add(
+                        p.upper_arm_right_3_joint_inertia_yz,
+                        t1322,
+                        mul_add(
+                            p.upper_arm_right_3_joint_inertia_yy,
+                            t1324,
+                            p.upper_arm_right_3_joint_inertia_xy * t1323,
+                        ),
+                    )
+                        + mul_add(
+                            w_upper_arm_right_3_joint_x,
+                            -t1449,
+                            w_upper_arm_right_3_joint_z * t1447,
+                        )))
+            + (mul_add(
+                    0.00000000000000006123233995736766,
+                    mul_add(c_upper_arm_right_4_joint, t1504, s_upper_arm_right_4_joint * t1503),
+                    t1505,
+                )
+                    + mul_add(
+                        p.upper_arm_right_4_joint_origin_x,
+                        -t1508,
+                        p.upper_arm_right_4_joint_origin_z * t1506,
+                    ));
+        let t1514 = (mul_add(t1444, -t157, t1445 * t156)
+                + (mul_add(
+                        p.upper_arm_right_3_joint_inertia_zz,
+                        t1322,
+                        mul_add(
+                            p.upper_arm_right_3_joint_inertia_yz,
+                            t1324,
+                            p.upper_arm_right_3_joint_inertia_xz * t1323,
+                        ),
+                    )
+                        + mul_add(
+                            w_upper_arm_right_3_joint_y,
+                            -t1447,
+                            w_upper_arm_right_3_joint_x * t1448,
+                        )))
+            + (mul_add(
+                    t162,
+                    t1504,
+                    mul_add(
+                        t161,
+                        t1503,
+                        0.000000000000000000000000000000003749399456654644 * t1505,
+                    ),
+                )
+                    + mul_add(
+                        p.upper_arm_right_4_joint_origin_y,
+                        -t1506,
+                        p.upper_arm_right_4_joint_origin_x * t1507,
+                    ));
+        let t1515 = mul_add(t149, t1510, mul_add(t148, t1509, -t1511));
+        let t1516 = 0.00000000000000006123233995736766 * t1511;
+        let t1517 = mul_add(t151, t1510, mul_add(t150, t1509, t1516));
+        let t1518 = mul_add(
+            c_upper_arm_right_3_joint,
+            -t1510,
+            mul_add(s_upper_arm_right_3_joint, -t1509, t1516),
+        );
+        let t1519 = 0.00000000000000006123233995736766 * t1514;
+        let t1520 = mul_add(p.upper_arm_right_2_joint_mass, t1438, t1515);
+        let t1521 = s_upper_arm_right_2_joint * t1520;
+        let t1522 = mul_add(p.upper_arm_right_2_joint_mass, t1439, t1517);
+        let t1523 = c_upper_arm_right_2_joint * t1522;
+        let t1524 = mul_add(p.upper_arm_right_2_joint_mass, t1440, t1518);
+        let t1525 = (mul_add(t1439, -t144, t1440 * t143)
+                + (mul_add(
+                        p.upper_arm_right_2_joint_inertia_xz,
+                        t1313,
+                        mul_add(
+                            p.upper_arm_right_2_joint_inertia_xy,
+                            t1315,
+                            p.upper_arm_right_2_joint_inertia_xx * t1314,
+                        ),
+                    )
+                        + mul_add(
+                            w_upper_arm_right_2_joint_z,
+                            -t1442,
+                            w_upper_arm_right_2_joint_y * t1443,
+                        )))
+            + mul_add(
+                p.upper_arm_right_3_joint_origin_z,
+                -t1517,
+                mul_add(t149, t1513, mul_add(t148, t1512, -t1514)),
+            );
+        let t1526 = s_upper_arm_right_2_joint * t1525;
+        let t1527 = (mul_add(t1440, -t142, t1438 * t144)
+                + (mul_add(
+                        p.upper_arm_right_2_joint_inertia_yz,
+                        t1313,
+                        mul_add(
+                            p.upper_arm_right_2_joint_inertia_yy,
+                            t1315,
+                            p.upper_arm_right_2_joint_inertia_xy * t1314,
+                        ),
+                    )
+                        + mul_add(
+                            w_upper_arm_right_2_joint_x,
+                            -t1443,
+                            w_upper_arm_right_2_joint_z * t1441,
+                        )))
+            + (mul_add(t151, t1513, mul_add(t150, t1512, t1519))
+                    + mul_add(
+                        p.upper_arm_right_3_joint_origin_x,
+                        -t1518,
+                        p.upper_arm_right_3_joint_origin_z * t1515,
+                    ));
+        let t1528 = c_upper_arm_right_2_joint * t1527;
+        let t1529 = (mul_add(t1438, -t143, t1439 * t142)
+                + (mul_add(
+                        p.upper_arm_right_2_joint_inertia_zz,
+                        t1313,
+                        mul_add(
+                            p.upper_arm_right_2_joint_inertia_yz,
+                            t1315,
+                            p.upper_arm_right_2_joint_inertia_xz * t1314,
+                        ),
+                    )
+                        + mul_add(
+                            w_upper_arm_right_2_joint_y,
+                            -t1441,
+                            w_upper_arm_right_2_joint_x * t1442,
+                        )))
+            + mul_add(
+                p.upper_arm_right_3_joint_origin_x,
+                t1517,
+                mul_add(
+                    c_upper_arm_right_3_joint,
+                    -t1513,
+                    mul_add(s_upper_arm_right_3_joint, -t1512, t1519),
+                ),
+            );
+        let t1530 = mul_add(s_upper_arm_right_2_joint, -t1522, c_upper_arm_right_2_joint * t1520);
+        let t1531 = mul_add(0.00000000000000006123233995736766, t1521 + t1523, t1524);
+        let t1532 = mul_add(0.00000000000000006123233995736766, t1524, -t1521) - t1523;
+        let t1533 = mul_add(p.upper_arm_right_1_joint_mass, t1432, t1530);
+        let t1534 = mul_add(p.upper_arm_right_1_joint_mass, t1433, t1531);
+        let t1535 = mul_add(p.upper_arm_right_1_joint_mass, t1434, t1532);
+        let t1536 = (mul_add(t1433, -t133, t1434 * t132)
+                + (mul_add(
+                        p.upper_arm_right_1_joint_inertia_xz,
+                        t1228,
+                        mul_add(
+                            p.upper_arm_right_1_joint_inertia_xy,
+                            t1307,
+                            p.upper_arm_right_1_joint_inertia_xx * t1306,
+                        ),
+                    )
+                        + mul_add(
+                            w_upper_arm_right_1_joint_z,
+                            -t1436,
+                            w_upper_arm_right_1_joint_y * t1437,
+                        )))
+            + (mul_add(s_upper_arm_right_2_joint, -t1527, c_upper_arm_right_2_joint * t1525)
+                    + mul_add(
+                        p.upper_arm_right_2_joint_origin_z,
+                        -t1531,
+                        p.upper_arm_right_2_joint_origin_y * t1532,
+                    ));
+        let t1537 = (mul_add(t1434, -t131, t1432 * t133)
+                + (mul_add(
+                        p.upper_arm_right_1_joint_inertia_yz,
+                        t1228,
+                        mul_add(
+                            p.upper_arm_right_1_joint_inertia_yy,
+                            t1307,
+                            p.upper_arm_right_1_joint_inertia_xy * t1306,
+                        ),
+                    )
+                        + mul_add(
+                            w_upper_arm_right_1_joint_x,
+                            -t1437,
+                            w_upper_arm_right_1_joint_z * t1435,
+                        )))
+            + (mul_add(0.00000000000000006123233995736766, t1526 + t1528, t1529)
+                    + mul_add(
+                        p.upper_arm_right_2_joint_origin_x,
+                        -t1532,
+                        p.upper_arm_right_2_joint_origin_z * t1530,
+                    ));
+        let t1538 = (mul_add(t1432, -t132, t1433 * t131)
+                + (mul_add(
+                        p.upper_arm_right_1_joint_inertia_zz,
+                        t1228,
+                        mul_add(
+                            p.upper_arm_right_1_joint_inertia_yz,
+                            t1307,
+                            p.upper_arm_right_1_joint_inertia_xz * t1306,
+                        ),
+                    )
+                        + mul_add(
+                            w_upper_arm_right_1_joint_y,
+                            -t1435,
+                            w_upper_arm_right_1_joint_x * t1436,
+                        )))
+            + ((mul_add(0.00000000000000006123233995736766, t1529, -t1526) - t1528)
+                    + mul_add(
+                        p.upper_arm_right_2_joint_origin_y,
+                        -t1530,
+                        p.upper_arm_right_2_joint_origin_x * t1531,
+                    ));
+        let t1539 = mul_add(t124, t1534, t123 * t1533);
+        let t1540 = mul_add(t123, t1534, t125 * t1533);
+        let t1541 = 0.00000000000000006123233995736766 * t1425;
+        let t1542 = 0.00000000000000006123233995736766 * t1431;
+        let t1543 = mul_add(
+            p.upper_arm_left_6_joint_mass,
+            t1415,
+            mul_add(t116, t1423, mul_add(t115, t1421, t1425)),
+        );
+        let t1544 = mul_add(
+            p.upper_arm_left_6_joint_mass,
+            t1416,
+            mul_add(t118, t1423, mul_add(t117, t1421, -t1541)),
+        );
+        let t1545 = mul_add(
+            p.upper_arm_left_6_joint_mass,
+            t1417,
+            mul_add(
+                c_upper_arm_left_7_joint,
+                t1423,
+                mul_add(s_upper_arm_left_7_joint, t1421, t1541),
+            ),
+        );
+        let t1546 = (mul_add(t1416, -t111, t1417 * t110)
+                + mul_add(
+                    p.upper_arm_left_6_joint_inertia_xx,
+                    t1295,
+                    mul_add(w_upper_arm_left_6_joint_z, -t1418, w_upper_arm_left_6_joint_y * t1419),
+                ))
+            + mul_add(t116, t1430, mul_add(t115, t1429, t1431));
+        let t1547 = (mul_add(t1417, -t109, t1415 * t111)
+                + (mul_add(
+                        p.upper_arm_left_6_joint_inertia_yz,
+                        t1294,
+                        p.upper_arm_left_6_joint_inertia_yy * t1296,
+                    )
+                        + mul_add(
+                            w_upper_arm_left_6_joint_x,
+                            -t1419,
+                            w_upper_arm_left_6_joint_z * t112,
+                        )))
+            + mul_add(t118, t1430, mul_add(t117, t1429, -t1542));
+        let t1548 = (mul_add(t1415, -t110, t1416 * t109)
+                + (mul_add(
+                        p.upper_arm_left_6_joint_inertia_zz,
+                        t1294,
+                        p.upper_arm_left_6_joint_inertia_yz * t1296,
+                    )
+                        + mul_add(
+                            w_upper_arm_left_6_joint_y,
+                            -t112,
+                            w_upper_arm_left_6_joint_x * t1418,
+                        )))
+            + mul_add(
+                c_upper_arm_left_7_joint,
+                t1430,
+                mul_add(s_upper_arm_left_7_joint, t1429, t1542),
+            );
+        let t1549 = 0.00000000000000006123233995736766 * t1545;
+        let t1550 = mul_add(t101, t1544, mul_add(t100, t1543, -t1549));
+        let t1551 = mul_add(t105, t1544, mul_add(t104, t1543, t1545));
+        let t1552 = 0.00000000000000006123233995736766 * t1548;
+        let t1553 = mul_add(p.upper_arm_left_5_joint_mass, t1409, t1550);
+        let t1554 = mul_add(p.upper_arm_left_5_joint_mass, t1410, t1551);
+        let t1555 = mul_add(
+            p.upper_arm_left_5_joint_mass,
+            t1411,
+            mul_add(
+                s_upper_arm_left_6_joint,
+                -t1544,
+                mul_add(c_upper_arm_left_6_joint, t1543, t1549),
+            ),
+        );
+        let t1556 = (mul_add(t1410, -t97, t1411 * t96)
+                + (mul_add(
+                        p.upper_arm_left_5_joint_inertia_xz,
+                        t1285,
+                        mul_add(
+                            p.upper_arm_left_5_joint_inertia_xy,
+                            t1287,
+                            p.upper_arm_left_5_joint_inertia_xx * t1286,
+                        ),
+                    )
+                        + mul_add(
+                            w_upper_arm_left_5_joint_z,
+                            -t1413,
+                            w_upper_arm_left_5_joint_y * t1414,
+                        )))
+            + mul_add(
+                p.upper_arm_left_6_joint_origin_z,
+                -t1551,
+                mul_add(t101, t1547, mul_add(t100, t1546, -t1552)),
+            );
+        let t1557 = (mul_add(t1411, -t95, t1409 * t97)
+                + (mul_add(
+                        p.upper_arm_left_5_joint_inertia_yz,
+                        t1285,
+                        mul_add(
+                            p.upper_arm_left_5_joint_inertia_yy,
+                            t1287,
+                            p.upper_arm_left_5_joint_inertia_xy * t1286,
+                        ),
+                    )
+                        + mul_add(
+                            w_upper_arm_left_5_joint_x,
+                            -t1414,
+                            w_upper_arm_left_5_joint_z * t1412,
+                        )))
+            + mul_add(
+                p.upper_arm_left_6_joint_origin_z,
+                t1550,
+                mul_add(t105, t1547, mul_add(t104, t1546, t1548)),
+            );
+        let t1558 = (mul_add(t1409, -t96, t1410 * t95)
+                + (mul_add(
+                        p.upper_arm_left_5_joint_inertia_zz,
+                        t1285,
+                        mul_add(
+                            p.upper_arm_left_5_joint_inertia_yz,
+                            t1287,
+                            p.upper_arm_left_5_joint_inertia_xz * t1286,
+                        ),
+                    )
+                        + mul_add(
+                            w_upper_arm_left_5_joint_y,
+                            -t1412,
+                            w_upper_arm_left_5_joint_x * t1413,
+                        )))
+            + mul_add(
+                s_upper_arm_left_6_joint,
+                -t1547,
+                mul_add(c_upper_arm_left_6_joint, t1546, t1552),
+            );
+        let t1559 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            mul_add(s_upper_arm_left_5_joint, -t1554, c_upper_arm_left_5_joint * t1553),
+            -t1555,
+        );
+        let t1560 = mul_add(t87, t1554, t86 * t1553);
+        let t1561 = mul_add(
+            t88,
+            t1554,
+            mul_add(t87, t1553, 0.000000000000000000000000000000003749399456654644 * t1555),
+        );
+        let t1562 = mul_add(p.upper_arm_left_4_joint_mass, t1403, t1559);
+        let t1563 = mul_add(p.upper_arm_left_4_joint_mass, t1404, t1560);
+        let t1564 = mul_add(p.upper_arm_left_4_joint_mass, t1405, t1561);
+        let t1565 = (mul_add(t1404, -t84, t1405 * t83)
+                + (mul_add(
+                        p.upper_arm_left_4_joint_inertia_xz,
+                        t1276,
+                        mul_add(
+                            p.upper_arm_left_4_joint_inertia_xy,
+                            t1278,
+                            p.upper_arm_left_4_joint_inertia_xx * t1277,
+                        ),
+                    )
+                        + mul_add(
+                            w_upper_arm_left_4_joint_z,
+                            -t1407,
+                            w_upper_arm_left_4_joint_y * t1408,
+                        )))
+            + (mul_add(
+                    0.000000000000000000000000000000003749399456654644,
+                    mul_add(s_upper_arm_left_5_joint, -t1557, c_upper_arm_left_5_joint * t1556),
+                    -t1558,
+                )
+                    + mul_add(
+                        p.upper_arm_left_5_joint_origin_z,
+                        -t1560,
+                        p.upper_arm_left_5_joint_origin_y * t1561,
+                    ));
+        let t1566 = (mul_add(t1405, -t82, t1403 * t84)
+                + (mul_add(
+                        p.upper_arm_left_4_joint_inertia_yz,
+                        t1276,
+                        mul_add(
+                            p.upper_arm_left_4_joint_inertia_yy,
+                            t1278,
+                            p.upper_arm_left_4_joint_inertia_xy * t1277,
+                        ),
+                    )
+                        + mul_add(
+                            w_upper_arm_left_4_joint_x,
+                            -t1408,
+                            w_upper_arm_left_4_joint_z * t1406,
+                        )))
+            + (mul_add(t87, t1557, t86 * t1556)
+                    + mul_add(
+                        p.upper_arm_left_5_joint_origin_x,
+                        -t1561,
+                        p.upper_arm_left_5_joint_origin_z * t1559,
+                    ));
+        let t1567 = (mul_add(t1403, -t83, t1404 * t82)
+                + (mul_add(
+                        p.upper_arm_left_4_joint_inertia_zz,
+                        t1276,
+                        mul_add(
+                            p.upper_arm_left_4_joint_inertia_yz,
+                            t1278,
+                            p.upper_arm_left_4_joint_inertia_xz * t1277,
+                        ),
+                    )
+                        + mul_add(
+                            w_upper_arm_left_4_joint_y,
+                            -t1406,
+                            w_upper_arm_left_4_joint_x * t1407,
+                        )))
+            + (mul_add(
+                    t88,
+                    t1557,
+                    mul_add(t87, t1556, 0.000000000000000000000000000000003749399456654644 * t1558),
+                )
+                    + mul_add(
+                        p.upper_arm_left_5_joint_origin_y,
+                        -t1559,
+                        p.upper_arm_left_5_joint_origin_x * t1560,
+                    ));
+        let t1568 = mul_add(
+            t74,
+            t1563,
+            mul_add(t73, t1562, -0.00000000000000006123233995736766 * t1564),
+        );
+        let t1569 = mul_add(
+            0.00000000000000006123233995736766,
+            mul_add(c_upper_arm_left_4_joint, t1563, s_upper_arm_left_4_joint * t1562),
+            -t1564,
+        );
+        let t1570 = mul_add(
+            t73,
+            t1563,
+            mul_add(t75, t1562, 0.000000000000000000000000000000003749399456654644 * t1564),
+        );
+        let t1571 = mul_add(p.upper_arm_left_3_joint_mass, t1397, t1568);
+        let t1572 = mul_add(p.upper_arm_left_3_joint_mass, t1398, t1569);
+        let t1573 = mul_add(p.upper_arm_left_3_joint_mass, t1399, t1570);
+        let t1574 = (mul_add(t1398, -t71, t1399 * t70)
+                + (mul_add(
+                        p.upper_arm_left_3_joint_inertia_xz,
+                        t1267,
+                        mul_add(
+                            p.upper_arm_left_3_joint_inertia_xy,
+                            t1269,
+                            p.upper_arm_left_3_joint_inertia_xx * t1268,
+                        ),
+                    )
+                        + mul_add(
+                            w_upper_arm_left_3_joint_z,
+                            -t1401,
+                            w_upper_arm_left_3_joint_y * t1402,
+                        )))
+            + (mul_add(
+                    t74,
+                    t1566,
+                    mul_add(t73, t1565, -0.00000000000000006123233995736766 * t1567),
+                )
+                    + mul_add(
+                        p.upper_arm_left_4_joint_origin_z,
+                        -t1569,
+                        p.upper_arm_left_4_joint_origin_y * t1570,
+                    ));
+        let t1575 = (mul_add(t1399, -t69, t1397 * t71)
+                + (mul_add(
+                        p.upper_arm_left_3_joint_inertia_yz,
+                        t1267,
+                        mul_add(
+                            p.upper_arm_left_3_joint_inertia_yy,
+                            t1269,
+                            p.upper_arm_left_3_joint_inertia_xy * t1268,
+                        ),
+                    )
+                        + mul_add(
+                            w_upper_arm_left_3_joint_x,
+                            -t1402,
+                            w_upper_arm_left_3_joint_z * t1400,
+                        )))
+            + (mul_add(
+                    0.00000000000000006123233995736766,
+                    mul_add(c_upper_arm_left_4_joint, t1566, s_upper_arm_left_4_joint * t1565),
+                    -t1567,
+                )
+                    + mul_add(
+                        p.upper_arm_left_4_joint_origin_x,
+                        -t1570,
+                        p.upper_arm_left_4_joint_origin_z * t1568,
+                    ));
+        let t1576 = (mul_add(t1397, -t70, t1398 * t69)
+                + (mul_add(
+                        p.upper_arm_left_3_joint_inertia_zz,
+                        t1267,
+                        mul_add(
+                            p.upper_arm_left_3_joint_inertia_yz,
+                            t1269,
+                            p.upper_arm_left_3_joint_inertia_xz * t1268,
+                        ),
+                    )
+                        + mul_add(
+                            w_upper_arm_left_3_joint_y,
+                            -t1400,
+                            w_upper_arm_left_3_joint_x * t1401,
+                        )))
+            + (mul_add(
+                    t73,
+                    t1566,
+                    mul_add(t75, t1565, 0.000000000000000000000000000000003749399456654644 * t1567),
+                )
+                    + mul_add(
+                        p.upper_arm_left_4_joint_origin_y,
+                        -t1568,
+                        p.upper_arm_left_4_joint_origin_x * t1569,
+                    ));
+        let t1577 = mul_add(t61, t1572, mul_add(t60, t1571, t1573));
+        let t1578 = mul_add(
+            t63,
+            t1572,
+            mul_add(t62, t1571, 0.00000000000000006123233995736765 * t1573),
+        );
+        let t1579 = mul_add(
+            t62,
+            t1572,
+            mul_add(t64, t1571, -0.00000000000000006123233995736766 * t1573),
+        );
+        let t1580 = mul_add(p.upper_arm_left_2_joint_mass, t1391, t1577);
+        let t1581 = s_upper_arm_left_2_joint * t1580;
+        let t1582 = mul_add(p.upper_arm_left_2_joint_mass, t1392, t1578);
+        let t1583 = c_upper_arm_left_2_joint * t1582;
+        let t1584 = mul_add(p.upper_arm_left_2_joint_mass, t1393, t1579);
+        let t1585 = (mul_add(t1392, -t58, t1393 * t57)
+                + (mul_add(
+                        p.upper_arm_left_2_joint_inertia_xz,
+                        t1258,
+                        mul_add(
+                            p.upper_arm_left_2_joint_inertia_xy,
+                            t1260,
+                            p.upper_arm_left_2_joint_inertia_xx * t1259,
+                        ),
+                    )
+                        + mul_add(
+                            w_upper_arm_left_2_joint_z,
+                            -t1395,
+                            w_upper_arm_left_2_joint_y * t1396,
+                        )))
+            + mul_add(
+                p.upper_arm_left_3_joint_origin_z,
+                -t1578,
+                mul_add(t61, t1575, mul_add(t60, t1574, t1576)),
+            );
+        let t1586 = s_upper_arm_left_2_joint * t1585;
+        let t1587 = (mul_add(t1393, -t56, t1391 * t58)
+                + (mul_add(
+                        p.upper_arm_left_2_joint_inertia_yz,
+                        t1258,
+                        mul_add(
+                            p.upper_arm_left_2_joint_inertia_yy,
+                            t1260,
+                            p.upper_arm_left_2_joint_inertia_xy * t1259,
+                        ),
+                    )
+                        + mul_add(
+                            w_upper_arm_left_2_joint_x,
+                            -t1396,
+                            w_upper_arm_left_2_joint_z * t1394,
+                        )))
+            + (mul_add(t63, t1575, mul_add(t62, t1574, 0.00000000000000006123233995736765 * t1576))
+                    + mul_add(
+                        p.upper_arm_left_3_joint_origin_x,
+                        -t1579,
+                        p.upper_arm_left_3_joint_origin_z * t1577,
+                    ));
+        let t1588 = c_upper_arm_left_2_joint * t1587;
+        let t1589 = (mul_add(t1391, -t57, t1392 * t56)
+                + (mul_add(
+                        p.upper_arm_left_2_joint_inertia_zz,
+                        t1258,
+                        mul_add(
+                            p.upper_arm_left_2_joint_inertia_yz,
+                            t1260,
+                            p.upper_arm_left_2_joint_inertia_xz * t1259,
+                        ),
+                    )
+                        + mul_add(
+                            w_upper_arm_left_2_joint_y,
+                            -t1394,
+                            w_upper_arm_left_2_joint_x * t1395,
+                        )))
+            + mul_add(
+                p.upper_arm_left_3_joint_origin_x,
+                t1578,
+                mul_add(
+                    t62,
+                    t1575,
+                    mul_add(t64, t1574, -0.00000000000000006123233995736766 * t1576),
+                ),
+            );
+        let t1590 = mul_add(s_upper_arm_left_2_joint, -t1582, c_upper_arm_left_2_joint * t1580);
+        let t1591 = mul_add(0.00000000000000006123233995736766, t1581 + t1583, -t1584);
+        let t1592 = mul_add(0.00000000000000006123233995736766, t1584, t1581) + t1583;
+        let t1593 = mul_add(p.upper_arm_left_1_joint_mass, t1385, t1590);
+        let t1594 = mul_add(p.upper_arm_left_1_joint_mass, t1386, t1591);
+        let t1595 = mul_add(p.upper_arm_left_1_joint_mass, t1387, t1592);
+        let t1596 = (mul_add(t1386, -t47, t1387 * t46)
+                + (mul_add(
+                        p.upper_arm_left_1_joint_inertia_xz,
+                        t1249,
+                        mul_add(
+                            p.upper_arm_left_1_joint_inertia_xy,
+                            t1251,
+                            p.upper_arm_left_1_joint_inertia_xx * t1250,
+                        ),
+                    )
+                        + mul_add(
+                            w_upper_arm_left_1_joint_z,
+                            -t1389,
+                            w_upper_arm_left_1_joint_y * t1390,
+                        )))
+            + (mul_add(s_upper_arm_left_2_joint, -t1587, c_upper_arm_left_2_joint * t1585)
+                    + mul_add(
+                        p.upper_arm_left_2_joint_origin_z,
+                        -t1591,
+                        p.upper_arm_left_2_joint_origin_y * t1592,
+                    ));
+        let t1597 = (mul_add(t1387, -t45, t1385 * t47)
+                + (mul_add(
+                        p.upper_arm_left_1_joint_inertia_yz,
+                        t1249,
+                        mul_add(
+                            p.upper_arm_left_1_joint_inertia_yy,
+                            t1251,
+                            p.upper_arm_left_1_joint_inertia_xy * t1250,
+                        ),
+                    )
+                        + mul_add(
+                            w_upper_arm_left_1_joint_x,
+                            -t1390,
+                            w_upper_arm_left_1_joint_z * t1388,
+                        )))
+            + (mul_add(0.00000000000000006123233995736766, t1586 + t1588, -t1589)
+                    + mul_add(
+                        p.upper_arm_left_2_joint_origin_x,
+                        -t1592,
+                        p.upper_arm_left_2_joint_origin_z * t1590,
+                    ));
+        let t1598 = (mul_add(t1385, -t46, t1386 * t45)
+                + (mul_add(
+                        p.upper_arm_left_1_joint_inertia_zz,
+                        t1249,
+                        mul_add(
+                            p.upper_arm_left_1_joint_inertia_yz,
+                            t1251,
+                            p.upper_arm_left_1_joint_inertia_xz * t1250,
+                        ),
+                    )
+                        + mul_add(
+                            w_upper_arm_left_1_joint_y,
+                            -t1388,
+                            w_upper_arm_left_1_joint_x * t1389,
+                        )))
+            + ((mul_add(0.00000000000000006123233995736766, t1589, t1586) + t1588)
+                    + mul_add(
+                        p.upper_arm_left_2_joint_origin_y,
+                        -t1590,
+                        p.upper_arm_left_2_joint_origin_x * t1591,
+                    ));
+        let t1599 = mul_add(
+            t37,
+            t1594,
+            mul_add(t36, t1593, 0.00000000000000012246467991473532 * t1595),
+        );
+        let t1600 = mul_add(
+            t38,
+            t1594,
+            mul_add(t37, t1593, -0.000000000000000000000000000000007498798913309288 * t1595),
+        );
+        let t1601 = mul_add(
+            0.00000000000000012246467991473532,
+            mul_add(c_upper_arm_left_1_joint, t1594, s_upper_arm_left_1_joint * t1593),
+            -t1595,
+        );
+        let t1602 = mul_add(t1374, -t31, t1373 * t30);
+        let t1603 = t1373 * t31;
+        let t1604 = t1374 * t30;
+        let t1605 = mul_add(0.00000000000000006123233995736766, t1603 + t1604, -t1376);
+        let t1606 = mul_add(0.00000000000000006123233995736766, t1376, t1603) + t1604;
+        let t1607 = mul_add(p.upper_head_1_joint_mass, t1367, t1602);
+        let t1608 = mul_add(p.upper_head_1_joint_mass, t1368, t1605);
+        let t1609 = mul_add(p.upper_head_1_joint_mass, t1369, t1606);
+        let t1610 = (mul_add(t1368, -t26, t1369 * t25)
+                + (mul_add(
+                        p.upper_head_1_joint_inertia_xz,
+                        t1228,
+                        mul_add(
+                            p.upper_head_1_joint_inertia_xy,
+                            t1236,
+                            p.upper_head_1_joint_inertia_xx * t1235,
+                        ),
+                    )
+                        + mul_add(w_upper_head_1_joint_z, -t1371, w_upper_head_1_joint_y * t1372)))
+            + mul_add(
+                p.upper_head_2_joint_origin_z,
+                -t1605,
+                mul_add(s_upper_head_2_joint, -t1382, c_upper_head_2_joint * t1380),
+            );
+        let t1611 = (mul_add(t1369, -t24, t1367 * t26)
+                + (mul_add(
+                        p.upper_head_1_joint_inertia_yz,
+                        t1228,
+                        mul_add(
+                            p.upper_head_1_joint_inertia_yy,
+                            t1236,
+                            p.upper_head_1_joint_inertia_xy * t1235,
+                        ),
+                    )
+                        + mul_add(w_upper_head_1_joint_x, -t1372, w_upper_head_1_joint_z * t1370)))
+            + (mul_add(0.00000000000000006123233995736766, t1381 + t1383, -t1384)
+                    + mul_add(
+                        p.upper_head_2_joint_origin_x,
+                        -t1606,
+                        p.upper_head_2_joint_origin_z * t1602,
+                    ));
+        let t1612 = (mul_add(t1367, -t25, t1368 * t24)
+                + (mul_add(
+                        p.upper_head_1_joint_inertia_zz,
+                        t1228,
+                        mul_add(
+                            p.upper_head_1_joint_inertia_yz,
+                            t1236,
+                            p.upper_head_1_joint_inertia_xz * t1235,
+                        ),
+                    )
+                        + mul_add(w_upper_head_1_joint_y, -t1370, w_upper_head_1_joint_x * t1371)))
+            + mul_add(
+                p.upper_head_2_joint_origin_x,
+                t1605,
+                mul_add(0.00000000000000006123233995736766, t1384, t1381) + t1383,
+            );
+        let t1613 = mul_add(c_upper_head_1_joint, t1608, s_upper_head_1_joint * t1607);
+        let t1614 = (mul_add(p.upper_torso_lift_joint_mass, t1361, t1539) + t1599)
+            + mul_add(s_upper_head_1_joint, -t1608, c_upper_head_1_joint * t1607);
+        let t1615 = (mul_add(p.upper_torso_lift_joint_mass, t1362, t1540) + t1600) + t1613;
+        let t1616 = (mul_add(p.upper_torso_lift_joint_mass, t1363, t1535) + t1601) + t1609;
+        let t1617 = (mul_add(
+                p.platform_inertia_xz,
+                t1228,
+                mul_add(p.platform_inertia_xx, t1227, p.platform_inertia_xy * t1225),
+            )
+                + mul_add(w_platform_z, -t1359, w_platform_y * t1360))
+            + (mul_add(
+                    t17,
+                    -t1615,
+                    (((mul_add(t1362, -t20, t1363 * t19)
+                                    + (mul_add(
+                                            p.upper_torso_lift_joint_inertia_xz,
+                                            t1228,
+                                            mul_add(
+                                                p.upper_torso_lift_joint_inertia_xx,
+                                                t1227,
+                                                p.upper_torso_lift_joint_inertia_xy * t1225,
+                                            ),
+                                        )
+                                            + mul_add(w_platform_z, -t1365, w_platform_y * t1366)))
+                                + (mul_add(t124, t1537, t123 * t1536)
+                                        + mul_add(
+                                            p.upper_arm_right_1_joint_origin_z,
+                                            -t1540,
+                                            p.upper_arm_right_1_joint_origin_y * t1535,
+                                        )))
+                            + (mul_add(
+                                    t37,
+                                    t1597,
+                                    mul_add(t36, t1596, 0.00000000000000012246467991473532 * t1598),
+                                )
+                                    + mul_add(
+                                        p.upper_arm_left_1_joint_origin_z,
+                                        -t1600,
+                                        p.upper_arm_left_1_joint_origin_y * t1601,
+                                    )))
+                        + mul_add(s_upper_head_1_joint, -t1611, c_upper_head_1_joint * t1610),
+                )
+                    + mul_add(p.upper_mount_z, -t1615, p.upper_mount_y * t1616));
+        let t1618 = (mul_add(
+                p.platform_inertia_yz,
+                t1228,
+                mul_add(p.platform_inertia_xy, t1227, p.platform_inertia_yy * t1225),
+            )
+                + mul_add(w_platform_x, -t1360, w_platform_z * t1358))
+            + (mul_add(
+                    t17,
+                    t1614,
+                    (((mul_add(t1363, -t18, t1361 * t20)
+                                    + (mul_add(
+                                            p.upper_torso_lift_joint_inertia_yz,
+                                            t1228,
+                                            mul_add(
+                                                p.upper_torso_lift_joint_inertia_xy,
+                                                t1227,
+                                                p.upper_torso_lift_joint_inertia_yy * t1225,
+                                            ),
+                                        )
+                                            + mul_add(w_platform_x, -t1366, w_platform_z * t1364)))
+                                + (mul_add(t123, t1537, t125 * t1536)
+                                        + mul_add(
+                                            p.upper_arm_right_1_joint_origin_x,
+                                            -t1535,
+                                            p.upper_arm_right_1_joint_origin_z * t1539,
+                                        )))
+                            + (mul_add(
+                                    t38,
+                                    t1597,
+                                    mul_add(
+                                        t37,
+                                        t1596,
+                                        -0.000000000000000000000000000000007498798913309288 * t1598,
+                                    ),
+                                )
+                                    + mul_add(
+                                        p.upper_arm_left_1_joint_origin_x,
+                                        -t1601,
+                                        p.upper_arm_left_1_joint_origin_z * t1599,
+                                    )))
+                        + mul_add(
+                            p.upper_head_1_joint_origin_x,
+                            -t1609,
+                            mul_add(c_upper_head_1_joint, t1611, s_upper_head_1_joint * t1610),
+                        ),
+                )
+                    + mul_add(p.upper_mount_x, -t1616, p.upper_mount_z * t1614));
+        let t1619 = (mul_add(
+                p.platform_inertia_zz,
+                t1228,
+                mul_add(p.platform_inertia_xz, t1227, p.platform_inertia_yz * t1225),
+            )
+                + mul_add(w_platform_y, -t1358, w_platform_x * t1359))
+            + (((((mul_add(t1361, -t19, t1362 * t18)
+                                    + (mul_add(
+                                            p.upper_torso_lift_joint_inertia_zz,
+                                            t1228,
+                                            mul_add(
+                                                p.upper_torso_lift_joint_inertia_xz,
+                                                t1227,
+                                                p.upper_torso_lift_joint_inertia_yz * t1225,
+                                            ),
+                                        )
+                                            + mul_add(w_platform_y, -t1364, w_platform_x * t1365)))
+                                + (t1538
+                                        + mul_add(
+                                            p.upper_arm_right_1_joint_origin_y,
+                                            -t1539,
+                                            p.upper_arm_right_1_joint_origin_x * t1540,
+                                        )))
+                            + (mul_add(
+                                    0.00000000000000012246467991473532,
+                                    mul_add(
+                                        c_upper_arm_left_1_joint,
+                                        t1597,
+                                        s_upper_arm_left_1_joint * t1596,
+                                    ),
+                                    -t1598,
+                                )
+                                    + mul_add(
+                                        p.upper_arm_left_1_joint_origin_y,
+                                        -t1599,
+                                        p.upper_arm_left_1_joint_origin_x * t1600,
+                                    )))
+                        + mul_add(p.upper_head_1_joint_origin_x, t1613, t1612))
+                    + mul_add(p.upper_mount_y, -t1614, p.upper_mount_x * t1615));
+        let t1620 = mul_add(s_pitch, t1616, c_pitch * t1614);
+        let t1621 = mul_add(s_pitch, -t1614, c_pitch * t1616);
+        let t1622 = mul_add(s_roll, -t1621, c_roll * t1615);
+        let mut h_0_0 = t842;
+        let mut h_1_0 = 0.0;
+        let mut h_1_1 = t842;
+        let mut h_2_0 = 0.0;
+        let mut h_2_1 = 0.0;
+        let mut h_2_2 = t842;
+        let mut h_3_0 = mul_add(c_yaw, -t851, -s_yaw * t843);
+        let mut h_3_1 = mul_add(s_yaw, -t851, c_yaw * t843);
+        let mut h_3_2 = 0.0;
+        let mut h_3_3 = mul_add(
+            c_roll,
+            mul_add(
+                c_roll,
+                mul_add(
+                    s_pitch,
+                    -mul_add(s_pitch, -t836, t848),
+                    c_pitch * mul_add(c_pitch, t841, -t845),
+                ),
+                s_roll * t850,
+            ),
+            s_roll * t852,
+        );
+        let mut h_4_0 = -s_yaw * t853;
+        let mut h_4_1 = c_yaw * t853;
+        let mut h_4_2 = t851;
+        let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t846, c_pitch * t849), s_roll * t847);
+        let mut h_4_4 = mul_add(s_pitch, t849, c_pitch * t846);
+        let mut h_5_0 = mul_add(s_yaw, t855, c_yaw * t844);
+        let mut h_5_1 = mul_add(c_yaw, -t855, s_yaw * t844);
+        let mut h_5_2 = c_roll * t854;
+        let mut h_5_3 = t852;
+        let mut h_5_4 = t847;
+        let mut h_5_5 = t839;
+        let mut h_6_0 = mul_add(s_yaw, t857, c_yaw * t821);
+        let mut h_6_1 = mul_add(c_yaw, -t857, s_yaw * t821);
+        let mut h_6_2 = t818 * t3;
+        let mut h_6_3 = mul_add(t833, -t7, s_roll * t856);
+        let mut h_6_4 = c_pitch * t833;
+        let mut h_6_5 = t856;
+        let mut h_6_6 = t818;
+        let h_7_0 = mul_add(s_yaw, -t862, t858 * t5);
+        let h_7_1 = mul_add(c_yaw, t862, t858 * t6);
+        let h_7_2 = mul_add(t858, -t7, s_roll * t808);
+        let h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t859, c_pitch * t861), s_roll * t860);
+        let h_7_4 = mul_add(s_pitch, t861, c_pitch * t859);
+        let h_7_5 = t860;
+        let h_7_6 = 0.0;
+        let h_7_7 = t802;
+        let h_8_0 = mul_add(s_yaw, -t299, c_yaw * t296);
+        let h_8_1 = mul_add(s_yaw, t296, c_yaw * t299);
+        let h_8_2 = mul_add(s_roll, t297, c_roll * t298);
+        let h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t866, c_pitch * t868), s_roll * t867);
+        let h_8_4 = mul_add(s_pitch, t868, c_pitch * t866);
+        let h_8_5 = t867;
+        let h_8_6 = t289;
+        let h_8_7 = t865;
+        let h_8_8 = t371;
+        let h_9_0 = mul_add(s_yaw, -t877, c_yaw * t875);
+        let h_9_1 = mul_add(c_yaw, t877, s_yaw * t875);
+        let h_9_2 = mul_add(c_roll, t876, s_roll * t870);
+        let h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t872, c_pitch * t874), s_roll * t873);
+        let h_9_4 = mul_add(s_pitch, t874, c_pitch * t872);
+        let h_9_5 = t873;
+        let h_9_6 = t871;
+        let h_9_9 = t758;
+        let h_10_0 = mul_add(s_yaw, -t891, c_yaw * t889);
+        let h_10_1 = mul_add(c_yaw, t891, s_yaw * t889);
+        let h_10_2 = mul_add(c_roll, t890, s_roll * t884);
+        let h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t886, c_pitch * t888), s_roll * t887);
+        let h_10_4 = mul_add(s_pitch, t888, c_pitch * t886);
+        let h_10_5 = t887;
+        let h_10_6 = t885;
+        let h_10_9 = t882;
+        let h_10_10 = t722;
+        let h_11_0 = mul_add(s_yaw, -t916, c_yaw * t914);
+        let h_11_1 = mul_add(c_yaw, t916, s_yaw * t914);
+        let h_11_2 = mul_add(c_roll, t915, s_roll * t909);
+        let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t911, c_pitch * t913), s_roll * t912);
+        let h_11_4 = mul_add(s_pitch, t913, c_pitch * t911);
+        let h_11_5 = t912;
+        let h_11_6 = t910;
+        let h_11_9 = t907;
+        let h_11_10 = t901;
+        let h_11_11 = t691;
+        let h_12_0 = mul_add(s_yaw, -t947, c_yaw * t945);
+        let h_12_1 = mul_add(c_yaw, t947, s_yaw * t945);
+        let h_12_2 = mul_add(c_roll, t946, s_roll * t940);
+        let h_12_3 = mul_add(c_roll, mul_add(s_pitch, -t942, c_pitch * t944), s_roll * t943);
+        let h_12_4 = mul_add(s_pitch, t944, c_pitch * t942);
+        let h_12_5 = t943;
+        let h_12_6 = t941;
+        let h_12_9 = t938;
+        let h_12_10 = t932;
+        let h_12_11 = t922;
+        let h_12_12 = t662;
+        let h_13_0 = mul_add(s_yaw, -t984, c_yaw * t982);
+        let h_13_1 = mul_add(c_yaw, t984, s_yaw * t982);
+        let h_13_2 = mul_add(c_roll, t983, s_roll * t977);
+        let h_13_3 = mul_add(c_roll, mul_add(s_pitch, -t979, c_pitch * t981), s_roll * t980);
+        let h_13_4 = mul_add(s_pitch, t981, c_pitch * t979);
+        let h_13_5 = t980;
+        let h_13_6 = t978;
+        let h_13_9 = t975;
+        let h_13_10 = t969;
+        let h_13_11 = t959;
+        let h_13_12 = t953;
+        let h_13_13 = t633;
+        let h_14_0 = mul_add(s_yaw, -t1026, c_yaw * t1024);
+        let h_14_1 = mul_add(c_yaw, t1026, s_yaw * t1024);
+        let h_14_2 = mul_add(c_roll, t1025, s_roll * t1019);
+        let h_14_3 = mul_add(c_roll, mul_add(s_pitch, -t1021, c_pitch * t1023), s_roll * t1022);
+        let h_14_4 = mul_add(s_pitch, t1023, c_pitch * t1021);
+        let h_14_5 = t1022;
+        let h_14_6 = t1020;
+        let h_14_9 = t1017;
+        let h_14_10 = t1011;
+        let h_14_11 = t1001;
+        let h_14_12 = t995;
+        let h_14_13 = t625;
+        let h_14_14 = t606;
+        let h_15_0 = mul_add(s_yaw, -t331, c_yaw * t328);
+        let h_15_1 = mul_add(s_yaw, t328, c_yaw * t331);
+        let h_15_2 = mul_add(s_roll, t329, c_roll * t330);
+        let h_15_3 = mul_add(c_roll, mul_add(s_pitch, -t1044, c_pitch * t1046), s_roll * t1045);
+        let h_15_4 = mul_add(s_pitch, t1046, c_pitch * t1044);
+        let h_15_5 = t1045;
+        let h_15_6 = t326;
+        let h_15_9 = t1043;
+        let h_15_10 = t1040;
+        let h_15_11 = t1035;
+        let h_15_12 = t1032;
+        let h_15_13 = t1027;
+        let h_15_14 = t597;
+        let h_15_15 = t382;
+        let mut h_16_0 = mul_add(s_yaw, -t1052, t1047 * t5);
+        let mut h_16_1 = mul_add(c_yaw, t1052, t1047 * t6);
+        let mut h_16_2 = mul_add(t1047, -t7, s_roll * t1048);
+        let mut h_16_3 = mul_add(c_roll, mul_add(s_pitch, -t1049, c_pitch * t1051), s_roll * t1050);
+        let mut h_16_4 = mul_add(s_pitch, t1051, c_pitch * t1049);
+        let mut h_16_5 = t1050;
+        let mut h_16_6 = 0.0;
+        let mut h_16_16 = t567;
+        let mut h_17_0 = mul_add(s_yaw, -t1066, c_yaw * t1064);
+        let mut h_17_1 = mul_add(c_yaw, t1066, s_yaw * t1064);
+        let mut h_17_2 = mul_add(c_roll, t1065, s_roll * t1060);
+        let mut h_17_3 = mul_add(c_roll, mul_add(s_pitch, -t1061, c_pitch * t1063), s_roll * t1062);
+        let mut h_17_4 = mul_add(s_pitch, t1063, c_pitch * t1061);
+        let mut h_17_5 = t1062;
+        let mut h_17_6 = t1055;
+        let mut h_17_16 = t1058;
+        let mut h_17_17 = t532;
+        let mut h_18_0 = mul_add(s_yaw, -t1090, c_yaw * t1088);
+        let mut h_18_1 = mul_add(c_yaw, t1090, s_yaw * t1088);
+        let mut h_18_2 = mul_add(c_roll, t1089, s_roll * t1084);
+        let mut h_18_3 = mul_add(c_roll, mul_add(s_pitch, -t1085, c_pitch * t1087), s_roll * t1086);
+        let mut h_18_4 = mul_add(s_pitch, t1087, c_pitch * t1085);
+        let mut h_18_5 = t1086;
+        let mut h_18_6 = t1079;
+        let mut h_18_16 = t1082;
+        let mut h_18_17 = t1076;
+        let mut h_18_18 = t498;
+        let mut h_19_0 = mul_add(s_yaw, -t1122, c_yaw * t1120);
+        let mut h_19_1 = mul_add(c_yaw, t1122, s_yaw * t1120);
+        let mut h_19_2 = mul_add(c_roll, t1121, s_roll * t1116);
+        let mut h_19_3 = mul_add(c_roll, mul_add(s_pitch, -t1117, c_pitch * t1119), s_roll * t1118);
+        let mut h_19_4 = mul_add(s_pitch, t1119, c_pitch * t1117);
+        let mut h_19_5 = t1118;
+        let mut h_19_6 = t1111;
+        let mut h_19_16 = t1114;
+        let mut h_19_17 = t1108;
+        let mut h_19_18 = t1096;
+        let mut h_19_19 = t469;
+        let mut h_20_0 = mul_add(s_yaw, -t1160, c_yaw * t1158);
+        let mut h_20_1 = mul_add(c_yaw, t1160, s_yaw * t1158);
+        let mut h_20_2 = mul_add(c_roll, t1159, s_roll * t1154);
+        let mut h_20_3 = mul_add(c_roll, mul_add(s_pitch, -t1155, c_pitch * t1157), s_roll * t1156);
+        let mut h_20_4 = mul_add(s_pitch, t1157, c_pitch * t1155);
+        let mut h_20_5 = t1156;
+        let mut h_20_6 = t1149;
+        let mut h_20_16 = t1152;
+        let mut h_20_17 = t1146;
+        let mut h_20_18 = t1134;
+        let mut h_20_19 = t1128;
+        let mut h_20_20 = t440;
+        let mut h_21_0 = mul_add(s_yaw, -t1203, c_yaw * t1201);
+        let mut h_21_1 = mul_add(c_yaw, t1203, s_yaw * t1201);
+        let mut h_21_2 = mul_add(c_roll, t1202, s_roll * t1197);
+        let mut h_21_3 = mul_add(c_roll, mul_add(s_pitch, -t1198, c_pitch * t1200), s_roll * t1199);
+        let mut h_21_4 = mul_add(s_pitch, t1200, c_pitch * t1198);
+        let mut h_21_5 = t1199;
+        let mut h_21_6 = t1192;
+        let mut h_21_16 = t1195;
+        let mut h_21_17 = t1189;
+        let mut h_21_18 = t1177;
+        let mut h_21_19 = t1171;
+        let mut h_21_20 = t432;
+        let mut h_21_21 = t413;
+        let h_22_0 = mul_add(s_yaw, -t360, c_yaw * t357);
+        let h_22_1 = mul_add(s_yaw, t357, c_yaw * t360);
+        let h_22_2 = mul_add(s_roll, t358, c_roll * t359);
+        let h_22_3 = mul_add(c_roll, mul_add(s_pitch, -t1222, c_pitch * t1224), s_roll * t1223);
+        let h_22_4 = mul_add(s_pitch, t1224, c_pitch * t1222);
+        let h_22_5 = t1223;
+        let h_22_6 = t353;
+        let h_22_16 = t1221;
+        let h_22_17 = t1218;
+        let h_22_18 = t1212;
+        let h_22_19 = t1209;
+        let h_22_20 = t1204;
+        let h_22_21 = t404;
+        let h_22_22 = t393;
+        let inv_d_22 = 1.0 / h_22_22;
+        let l_22_21 = h_22_21 * inv_d_22;
+        h_21_21 = mul_add(l_22_21, -h_22_21, h_21_21);
+        h_21_20 = mul_add(l_22_21, -h_22_20, h_21_20);
+        h_21_19 = mul_add(l_22_21, -h_22_19, h_21_19);
+        h_21_18 = mul_add(l_22_21, -h_22_18, h_21_18);
+        h_21_17 = mul_add(l_22_21, -h_22_17, h_21_17);
+        h_21_16 = mul_add(l_22_21, -h_22_16, h_21_16);
+        h_21_6 = mul_add(l_22_21, -h_22_6, h_21_6);
+        h_21_5 = mul_add(l_22_21, -h_22_5, h_21_5);
+        h_21_4 = mul_add(l_22_21, -h_22_4, h_21_4);
+        h_21_3 = mul_add(l_22_21, -h_22_3, h_21_3);
+        h_21_2 = mul_add(l_22_21, -h_22_2, h_21_2);
+        h_21_1 = mul_add(l_22_21, -h_22_1, h_21_1);
+        h_21_0 = mul_add(l_22_21, -h_22_0, h_21_0);
+        let l_22_20 = h_22_20 * inv_d_22;
+        h_20_20 = mul_add(l_22_20, -h_22_20, h_20_20);
+        h_20_19 = mul_add(l_22_20, -h_22_19, h_20_19);
+        h_20_18 = mul_add(l_22_20, -h_22_18, h_20_18);
+        h_20_17 = mul_add(l_22_20, -h_22_17, h_20_17);
+        h_20_16 = mul_add(l_22_20, -h_22_16, h_20_16);
+        h_20_6 = mul_add(l_22_20, -h_22_6, h_20_6);
+        h_20_5 = mul_add(l_22_20, -h_22_5, h_20_5);
+        h_20_4 = mul_add(l_22_20, -h_22_4, h_20_4);
+        h_20_3 = mul_add(l_22_20, -h_22_3, h_20_3);
+        h_20_2 = mul_add(l_22_20, -h_22_2, h_20_2);
+        h_20_1 = mul_add(l_22_20, -h_22_1, h_20_1);
+        h_20_0 = mul_add(l_22_20, -h_22_0, h_20_0);
+        let l_22_19 = h_22_19 * inv_d_22;
+        h_19_19 = mul_add(l_22_19, -h_22_19, h_19_19);
+        h_19_18 = mul_add(l_22_19, -h_22_18, h_19_18);
+        h_19_17 = mul_add(l_22_19, -h_22_17, h_19_17);
+        h_19_16 = mul_add(l_22_19, -h_22_16, h_19_16);
+        h_19_6 = mul_add(l_22_19, -h_22_6, h_19_6);
+        h_19_5 = mul_add(l_22_19, -h_22_5, h_19_5);
+        h_19_4 = mul_add(l_22_19, -h_22_4, h_19_4);
+        h_19_3 = mul_add(l_22_19, -h_22_3, h_19_3);
+        h_19_2 = mul_add(l_22_19, -h_22_2, h_19_2);
+        h_19_1 = mul_add(l_22_19, -h_22_1, h_19_1);
+        h_19_0 = mul_add(l_22_19, -h_22_0, h_19_0);
+        let l_22_18 = h_22_18 * inv_d_22;
+        h_18_18 = mul_add(l_22_18, -h_22_18, h_18_18);
+        h_18_17 = mul_add(l_22_18, -h_22_17, h_18_17);
+        h_18_16 = mul_add(l_22_18, -h_22_16, h_18_16);
+        h_18_6 = mul_add(l_22_18, -h_22_6, h_18_6);
+        h_18_5 = mul_add(l_22_18, -h_22_5, h_18_5);
+        h_18_4 = mul_add(l_22_18, -h_22_4, h_18_4);
+        h_18_3 = mul_add(l_22_18, -h_22_3, h_18_3);
+        h_18_2 = mul_add(l_22_18, -h_22_2, h_18_2);
+        h_18_1 = mul_add(l_22_18, -h_22_1, h_18_1);
+        h_18_0 = mul_add(l_22_18, -h_22_0, h_18_0);
+        let l_22_17 = h_22_17 * inv_d_22;
+        h_17_17 = mul_add(l_22_17, -h_22_17, h_17_17);
+        h_17_16 = mul_add(l_22_17, -h_22_16, h_17_16);
+        h_17_6 = mul_add(l_22_17, -h_22_6, h_17_6);
+        h_17_5 = mul_add(l_22_17, -h_22_5, h_17_5);
+        h_17_4 = mul_add(l_22_17, -h_22_4, h_17_4);
+        h_17_3 = mul_add(l_22_17, -h_22_3, h_17_3);
+        h_17_2 = mul_add(l_22_17, -h_22_2, h_17_2);
+        h_17_1 = mul_add(l_22_17, -h_22_1, h_17_1);
+        h_17_0 = mul_add(l_22_17, -h_22_0, h_17_0);
+        let l_22_16 = h_22_16 * inv_d_22;
+        h_16_16 = mul_add(l_22_16, -h_22_16, h_16_16);
+        h_16_6 = mul_add(l_22_16, -h_22_6, h_16_6);
+        h_16_5 = mul_add(l_22_16, -h_22_5, h_16_5);
+        h_16_4 = mul_add(l_22_16, -h_22_4, h_16_4);
+        h_16_3 = mul_add(l_22_16, -h_22_3, h_16_3);
+        h_16_2 = mul_add(l_22_16, -h_22_2, h_16_2);
+        h_16_1 = mul_add(l_22_16, -h_22_1, h_16_1);
+        h_16_0 = mul_add(l_22_16, -h_22_0, h_16_0);
+        let l_22_6 = h_22_6 * inv_d_22;
+        h_6_6 = mul_add(l_22_6, -h_22_6, h_6_6);
+        h_6_5 = mul_add(l_22_6, -h_22_5, h_6_5);
+        h_6_4 = mul_add(l_22_6, -h_22_4, h_6_4);
+        h_6_3 = mul_add(l_22_6, -h_22_3, h_6_3);
+        h_6_2 = mul_add(l_22_6, -h_22_2, h_6_2);
+        h_6_1 = mul_add(l_22_6, -h_22_1, h_6_1);
+        h_6_0 = mul_add(l_22_6, -h_22_0, h_6_0);
+        let l_22_5 = h_22_5 * inv_d_22;
+        h_5_5 = mul_add(l_22_5, -h_22_5, h_5_5);
+        h_5_4 = mul_add(l_22_5, -h_22_4, h_5_4);
+        h_5_3 = mul_add(l_22_5, -h_22_3, h_5_3);
+        h_5_2 = mul_add(l_22_5, -h_22_2, h_5_2);
+        h_5_1 = mul_add(l_22_5, -h_22_1, h_5_1);
+        h_5_0 = mul_add(l_22_5, -h_22_0, h_5_0);
+        let l_22_4 = h_22_4 * inv_d_22;
+        h_4_4 = mul_add(l_22_4, -h_22_4, h_4_4);
+        h_4_3 = mul_add(l_22_4, -h_22_3, h_4_3);
+        h_4_2 = mul_add(l_22_4, -h_22_2, h_4_2);
+        h_4_1 = mul_add(l_22_4, -h_22_1, h_4_1);
+        h_4_0 = mul_add(l_22_4, -h_22_0, h_4_0);
+        let l_22_3 = h_22_3 * inv_d_22;
+        h_3_3 = mul_add(l_22_3, -h_22_3, h_3_3);
+        h_3_2 = mul_add(l_22_3, -h_22_2, h_3_2);
+        h_3_1 = mul_add(l_22_3, -h_22_1, h_3_1);
+        h_3_0 = mul_add(l_22_3, -h_22_0, h_3_0);
+        let l_22_2 = h_22_2 * inv_d_22;
+        h_2_2 = mul_add(l_22_2, -h_22_2, h_2_2);
+        h_2_1 = mul_add(l_22_2, -h_22_1, h_2_1);
+        h_2_0 = mul_add(l_22_2, -h_22_0, h_2_0);
+        let l_22_1 = h_22_1 * inv_d_22;
+        h_1_1 = mul_add(l_22_1, -h_22_1, h_1_1);
+        h_1_0 = mul_add(l_22_1, -h_22_0, h_1_0);
+        let l_22_0 = h_22_0 * inv_d_22;
+        h_0_0 = mul_add(l_22_0, -h_22_0, h_0_0);
+        let inv_d_21 = 1.0 / h_21_21;
+        let l_21_20 = h_21_20 * inv_d_21;
+        h_20_20 = mul_add(l_21_20, -h_21_20, h_20_20);
+        h_20_19 = mul_add(l_21_20, -h_21_19, h_20_19);
+        h_20_18 = mul_add(l_21_20, -h_21_18, h_20_18);
+        h_20_17 = mul_add(l_21_20, -h_21_17, h_20_17);
+        h_20_16 = mul_add(l_21_20, -h_21_16, h_20_16);
+        h_20_6 = mul_add(l_21_20, -h_21_6, h_20_6);
+        h_20_5 = mul_add(l_21_20, -h_21_5, h_20_5);
+        h_20_4 = mul_add(l_21_20, -h_21_4, h_20_4);
+        h_20_3 = mul_add(l_21_20, -h_21_3, h_20_3);
+        h_20_2 = mul_add(l_21_20, -h_21_2, h_20_2);
+        h_20_1 = mul_add(l_21_20, -h_21_1, h_20_1);
+        h_20_0 = mul_add(l_21_20, -h_21_0, h_20_0);
+        let l_21_19 = h_21_19 * inv_d_21;
+        h_19_19 = mul_add(l_21_19, -h_21_19, h_19_19);
+        h_19_18 = mul_add(l_21_19, -h_21_18, h_19_18);
+        h_19_17 = mul_add(l_21_19, -h_21_17, h_19_17);
+        h_19_16 = mul_add(l_21_19, -h_21_16, h_19_16);
+        h_19_6 = mul_add(l_21_19, -h_21_6, h_19_6);
+        h_19_5 = mul_add(l_21_19, -h_21_5, h_19_5);
+        h_19_4 = mul_add(l_21_19, -h_21_4, h_19_4);
+        h_19_3 = mul_add(l_21_19, -h_21_3, h_19_3);
+        h_19_2 = mul_add(l_21_19, -h_21_2, h_19_2);
+        h_19_1 = mul_add(l_21_19, -h_21_1, h_19_1);
+        h_19_0 = mul_add(l_21_19, -h_21_0, h_19_0);
+        let l_21_18 = h_21_18 * inv_d_21;
+        h_18_18 = mul_add(l_21_18, -h_21_18, h_18_18);
+        h_18_17 = mul_add(l_21_18, -h_21_17, h_18_17);
+        h_18_16 = mul_add(l_21_18, -h_21_16, h_18_16);
+        h_18_6 = mul_add(l_21_18, -h_21_6, h_18_6);
+        h_18_5 = mul_add(l_21_18, -h_21_5, h_18_5);
+        h_18_4 = mul_add(l_21_18, -h_21_4, h_18_4);
+        h_18_3 = mul_add(l_21_18, -h_21_3, h_18_3);
+        h_18_2 = mul_add(l_21_18, -h_21_2, h_18_2);
+        h_18_1 = mul_add(l_21_18, -h_21_1, h_18_1);
+        h_18_0 = mul_add(l_21_18, -h_21_0, h_18_0);
+        let l_21_17 = h_21_17 * inv_d_21;
+        h_17_17 = mul_add(l_21_17, -h_21_17, h_17_17);
+        h_17_16 = mul_add(l_21_17, -h_21_16, h_17_16);
+        h_17_6 = mul_add(l_21_17, -h_21_6, h_17_6);
+        h_17_5 = mul_add(l_21_17, -h_21_5, h_17_5);
+        h_17_4 = mul_add(l_21_17, -h_21_4, h_17_4);
+        h_17_3 = mul_add(l_21_17, -h_21_3, h_17_3);
+        h_17_2 = mul_add(l_21_17, -h_21_2, h_17_2);
+        h_17_1 = mul_add(l_21_17, -h_21_1, h_17_1);
+        h_17_0 = mul_add(l_21_17, -h_21_0, h_17_0);
+        let l_21_16 = h_21_16 * inv_d_21;
+        h_16_16 = mul_add(l_21_16, -h_21_16, h_16_16);
+        h_16_6 = mul_add(l_21_16, -h_21_6, h_16_6);
+        h_16_5 = mul_add(l_21_16, -h_21_5, h_16_5);
+        h_16_4 = mul_add(l_21_16, -h_21_4, h_16_4);
+        h_16_3 = mul_add(l_21_16, -h_21_3, h_16_3);
+        h_16_2 = mul_add(l_21_16, -h_21_2, h_16_2);
+        h_16_1 = mul_add(l_21_16, -h_21_1, h_16_1);
+        h_16_0 = mul_add(l_21_16, -h_21_0, h_16_0);
+        let l_21_6 = h_21_6 * inv_d_21;
+        h_6_6 = mul_add(l_21_6, -h_21_6, h_6_6);
+        h_6_5 = mul_add(l_21_6, -h_21_5, h_6_5);
+        h_6_4 = mul_add(l_21_6, -h_21_4, h_6_4);
+        h_6_3 = mul_add(l_21_6, -h_21_3, h_6_3);
+        h_6_2 = mul_add(l_21_6, -h_21_2, h_6_2);
+        h_6_1 = mul_add(l_21_6, -h_21_1, h_6_1);
+        h_6_0 = mul_add(l_21_6, -h_21_0, h_6_0);
+        let l_21_5 = h_21_5 * inv_d_21;
+        h_5_5 = mul_add(l_21_5, -h_21_5, h_5_5);
+        h_5_4 = mul_add(l_21_5, -h_21_4, h_5_4);
+        h_5_3 = mul_add(l_21_5, -h_21_3, h_5_3);
+        h_5_2 = mul_add(l_21_5, -h_21_2, h_5_2);
+        h_5_1 = mul_add(l_21_5, -h_21_1, h_5_1);
+        h_5_0 = mul_add(l_21_5, -h_21_0, h_5_0);
+        let l_21_4 = h_21_4 * inv_d_21;
+        h_4_4 = mul_add(l_21_4, -h_21_4, h_4_4);
+        h_4_3 = mul_add(l_21_4, -h_21_3, h_4_3);
+        h_4_2 = mul_add(l_21_4, -h_21_2, h_4_2);
+        h_4_1 = mul_add(l_21_4, -h_21_1, h_4_1);
+        h_4_0 = mul_add(l_21_4, -h_21_0, h_4_0);
+        let l_21_3 = h_21_3 * inv_d_21;
+        h_3_3 = mul_add(l_21_3, -h_21_3, h_3_3);
+        h_3_2 = mul_add(l_21_3, -h_21_2, h_3_2);
+        h_3_1 = mul_add(l_21_3, -h_21_1, h_3_1);
+        h_3_0 = mul_add(l_21_3, -h_21_0, h_3_0);
+        let l_21_2 = h_21_2 * inv_d_21;
+        h_2_2 = mul_add(l_21_2, -h_21_2, h_2_2);
+        h_2_1 = mul_add(l_21_2, -h_21_1, h_2_1);
+        h_2_0 = mul_add(l_21_2, -h_21_0, h_2_0);
+        let l_21_1 = h_21_1 * inv_d_21;
+        h_1_1 = mul_add(l_21_1, -h_21_1, h_1_1);
+        h_1_0 = mul_add(l_21_1, -h_21_0, h_1_0);
+        let l_21_0 = h_21_0 * inv_d_21;
+        h_0_0 = mul_add(l_21_0, -h_21_0, h_0_0);
+        let inv_d_20 = 1.0 / h_20_20;
+        let l_20_19 = h_20_19 * inv_d_20;
+        h_19_19 = mul_add(l_20_19, -h_20_19, h_19_19);
+        h_19_18 = mul_add(l_20_19, -h_20_18, h_19_18);
+        h_19_17 = mul_add(l_20_19, -h_20_17, h_19_17);
+        h_19_16 = mul_add(l_20_19, -h_20_16, h_19_16);
+        h_19_6 = mul_add(l_20_19, -h_20_6, h_19_6);
+        h_19_5 = mul_add(l_20_19, -h_20_5, h_19_5);
+        h_19_4 = mul_add(l_20_19, -h_20_4, h_19_4);
+        h_19_3 = mul_add(l_20_19, -h_20_3, h_19_3);
+        h_19_2 = mul_add(l_20_19, -h_20_2, h_19_2);
+        h_19_1 = mul_add(l_20_19, -h_20_1, h_19_1);
+        h_19_0 = mul_add(l_20_19, -h_20_0, h_19_0);
+        let l_20_18 = h_20_18 * inv_d_20;
+        h_18_18 = mul_add(l_20_18, -h_20_18, h_18_18);
+        h_18_17 = mul_add(l_20_18, -h_20_17, h_18_17);
+        h_18_16 = mul_add(l_20_18, -h_20_16, h_18_16);
+        h_18_6 = mul_add(l_20_18, -h_20_6, h_18_6);
+        h_18_5 = mul_add(l_20_18, -h_20_5, h_18_5);
+        h_18_4 = mul_add(l_20_18, -h_20_4, h_18_4);
+        h_18_3 = mul_add(l_20_18, -h_20_3, h_18_3);
+        h_18_2 = mul_add(l_20_18, -h_20_2, h_18_2);
+        h_18_1 = mul_add(l_20_18, -h_20_1, h_18_1);
+        h_18_0 = mul_add(l_20_18, -h_20_0, h_18_0);
+        let l_20_17 = h_20_17 * inv_d_20;
+        h_17_17 = mul_add(l_20_17, -h_20_17, h_17_17);
+        h_17_16 = mul_add(l_20_17, -h_20_16, h_17_16);
+        h_17_6 = mul_add(l_20_17, -h_20_6, h_17_6);
+        h_17_5 = mul_add(l_20_17, -h_20_5, h_17_5);
+        h_17_4 = mul_add(l_20_17, -h_20_4, h_17_4);
+        h_17_3 = mul_add(l_20_17, -h_20_3, h_17_3);
+        h_17_2 = mul_add(l_20_17, -h_20_2, h_17_2);
+        h_17_1 = mul_add(l_20_17, -h_20_1, h_17_1);
+        h_17_0 = mul_add(l_20_17, -h_20_0, h_17_0);
+        let l_20_16 = h_20_16 * inv_d_20;
+        h_16_16 = mul_add(l_20_16, -h_20_16, h_16_16);
+        h_16_6 = mul_add(l_20_16, -h_20_6, h_16_6);
+        h_16_5 = mul_add(l_20_16, -h_20_5, h_16_5);
+        h_16_4 = mul_add(l_20_16, -h_20_4, h_16_4);
+        h_16_3 = mul_add(l_20_16, -h_20_3, h_16_3);
+        h_16_2 = mul_add(l_20_16, -h_20_2, h_16_2);
+        h_16_1 = mul_add(l_20_16, -h_20_1, h_16_1);
+        h_16_0 = mul_add(l_20_16, -h_20_0, h_16_0);
+        let l_20_6 = h_20_6 * inv_d_20;
+        h_6_6 = mul_add(l_20_6, -h_20_6, h_6_6);
+        h_6_5 = mul_add(l_20_6, -h_20_5, h_6_5);
+        h_6_4 = mul_add(l_20_6, -h_20_4, h_6_4);
+        h_6_3 = mul_add(l_20_6, -h_20_3, h_6_3);
+        h_6_2 = mul_add(l_20_6, -h_20_2, h_6_2);
+        h_6_1 = mul_add(l_20_6, -h_20_1, h_6_1);
+        h_6_0 = mul_add(l_20_6, -h_20_0, h_6_0);
+        let l_20_5 = h_20_5 * inv_d_20;
+        h_5_5 = mul_add(l_20_5, -h_20_5, h_5_5);
+        h_5_4 = mul_add(l_20_5, -h_20_4, h_5_4);
+        h_5_3 = mul_add(l_20_5, -h_20_3, h_5_3);
+        h_5_2 = mul_add(l_20_5, -h_20_2, h_5_2);
+        h_5_1 = mul_add(l_20_5, -h_20_1, h_5_1);
+        h_5_0 = mul_add(l_20_5, -h_20_0, h_5_0);
+        let l_20_4 = h_20_4 * inv_d_20;
+        (
+            t1384, t1431, t1478, t1486, t1496, t1505, t1514, t1529, t1538, t1548, t1558, t1567,
+            t1576, t1589, t1598, t1612, t1615, t1616, t1617, t1618, t1619, t1620, t1621, t1622,
+            h_0_0, h_1_0, h_1_1, h_2_0, h_2_1, h_2_2, h_3_0, h_3_1, h_3_2, h_3_3, h_4_0, h_4_1,
+            h_4_2, h_4_3, h_4_4, h_5_0, h_5_1, h_5_2, h_5_3, h_5_4, h_5_5, h_6_0, h_6_1, h_6_2,
+            h_6_3, h_6_4, h_6_5, h_6_6, h_7_0, h_7_1, h_7_2, h_7_3, h_7_4, h_7_5, h_7_6, h_7_7,
+            h_8_0, h_8_1, h_8_2, h_8_3, h_8_4, h_8_5, h_8_6, h_8_7, h_8_8, h_9_0, h_9_1, h_9_2,
+            h_9_3, h_9_4, h_9_5, h_9_6, h_9_9, h_10_0, h_10_1, h_10_2, h_10_3, h_10_4, h_10_5,
+            h_10_6, h_10_9, h_10_10, h_11_0, h_11_1, h_11_2, h_11_3, h_11_4, h_11_5, h_11_6, h_11_9,
+            h_11_10, h_11_11, h_12_0, h_12_1, h_12_2, h_12_3, h_12_4, h_12_5, h_12_6, h_12_9,
+            h_12_10, h_12_11, h_12_12, h_13_0, h_13_1, h_13_2, h_13_3, h_13_4, h_13_5, h_13_6,
+            h_13_9, h_13_10, h_13_11, h_13_12, h_13_13, h_14_0, h_14_1, h_14_2, h_14_3, h_14_4,
+            h_14_5, h_14_6, h_14_9, h_14_10, h_14_11, h_14_12, h_14_13, h_14_14, h_15_0, h_15_1,
+            h_15_2, h_15_3, h_15_4, h_15_5, h_15_6, h_15_9, h_15_10, h_15_11, h_15_12, h_15_13,
+            h_15_14, h_15_15, h_16_0, h_16_1, h_16_2, h_16_3, h_16_4, h_16_5, h_16_6, h_16_16,
+            h_17_0, h_17_1, h_17_2, h_17_3, h_17_4, h_17_5, h_17_6, h_17_16, h_17_17, h_18_0,
+            h_18_1, h_18_2, h_18_3, h_18_4, h_18_5, h_18_6, h_18_16, h_18_17, h_18_18, h_19_0,
+            h_19_1, h_19_2, h_19_3, h_19_4, h_19_5, h_19_6, h_19_16, h_19_17, h_19_18, h_19_19,
+            h_20_0, h_20_1, h_20_2, h_20_3, h_20_4, inv_d_22, l_22_21, l_22_20, l_22_19, l_22_18,
+            l_22_17, l_22_16, l_22_6, l_22_5, l_22_4, l_22_3, l_22_2, l_22_1, l_22_0, inv_d_21,
+            l_21_20, l_21_19, l_21_18, l_21_17, l_21_16, l_21_6, l_21_5, l_21_4, l_21_3, l_21_2,
+            l_21_1, l_21_0, inv_d_20, l_20_19, l_20_18, l_20_17, l_20_16, l_20_6, l_20_5, l_20_4,
+        )
+    };
+    h_4_4 = mul_add(l_20_4, -h_20_4, h_4_4);
+    h_4_3 = mul_add(l_20_4, -h_20_3, h_4_3);
+    h_4_2 = mul_add(l_20_4, -h_20_2, h_4_2);
+    h_4_1 = mul_add(l_20_4, -h_20_1, h_4_1);
+    h_4_0 = mul_add(l_20_4, -h_20_0, h_4_0);
+    let l_20_3 = h_20_3 * inv_d_20;
+    h_3_3 = mul_add(l_20_3, -h_20_3, h_3_3);
+    h_3_2 = mul_add(l_20_3, -h_20_2, h_3_2);
+    h_3_1 = mul_add(l_20_3, -h_20_1, h_3_1);
+    h_3_0 = mul_add(l_20_3, -h_20_0, h_3_0);
+    let l_20_2 = h_20_2 * inv_d_20;
+    h_2_2 = mul_add(l_20_2, -h_20_2, h_2_2);
+    h_2_1 = mul_add(l_20_2, -h_20_1, h_2_1);
+    h_2_0 = mul_add(l_20_2, -h_20_0, h_2_0);
+    let l_20_1 = h_20_1 * inv_d_20;
+    h_1_1 = mul_add(l_20_1, -h_20_1, h_1_1);
+    h_1_0 = mul_add(l_20_1, -h_20_0, h_1_0);
+    let l_20_0 = h_20_0 * inv_d_20;
+    h_0_0 = mul_add(l_20_0, -h_20_0, h_0_0);
+    let inv_d_19 = 1.0 / h_19_19;
+    let l_19_18 = h_19_18 * inv_d_19;
+    h_18_18 = mul_add(l_19_18, -h_19_18, h_18_18);
+    h_18_17 = mul_add(l_19_18, -h_19_17, h_18_17);
+    h_18_16 = mul_add(l_19_18, -h_19_16, h_18_16);
+    h_18_6 = mul_add(l_19_18, -h_19_6, h_18_6);
+    h_18_5 = mul_add(l_19_18, -h_19_5, h_18_5);
+    h_18_4 = mul_add(l_19_18, -h_19_4, h_18_4);
+    h_18_3 = mul_add(l_19_18, -h_19_3, h_18_3);
+    h_18_2 = mul_add(l_19_18, -h_19_2, h_18_2);
+    h_18_1 = mul_add(l_19_18, -h_19_1, h_18_1);
+    h_18_0 = mul_add(l_19_18, -h_19_0, h_18_0);
+    let l_19_17 = h_19_17 * inv_d_19;
+    h_17_17 = mul_add(l_19_17, -h_19_17, h_17_17);
+    h_17_16 = mul_add(l_19_17, -h_19_16, h_17_16);
+    h_17_6 = mul_add(l_19_17, -h_19_6, h_17_6);
+    h_17_5 = mul_add(l_19_17, -h_19_5, h_17_5);
+    h_17_4 = mul_add(l_19_17, -h_19_4, h_17_4);
+    h_17_3 = mul_add(l_19_17, -h_19_3, h_17_3);
+    h_17_2 = mul_add(l_19_17, -h_19_2, h_17_2);
+    h_17_1 = mul_add(l_19_17, -h_19_1, h_17_1);
+    h_17_0 = mul_add(l_19_17, -h_19_0, h_17_0);
+    let l_19_16 = h_19_16 * inv_d_19;
+    h_16_16 = mul_add(l_19_16, -h_19_16, h_16_16);
+    h_16_6 = mul_add(l_19_16, -h_19_6, h_16_6);
+    h_16_5 = mul_add(l_19_16, -h_19_5, h_16_5);
+    h_16_4 = mul_add(l_19_16, -h_19_4, h_16_4);
+    h_16_3 = mul_add(l_19_16, -h_19_3, h_16_3);
+    h_16_2 = mul_add(l_19_16, -h_19_2, h_16_2);
+    h_16_1 = mul_add(l_19_16, -h_19_1, h_16_1);
+    h_16_0 = mul_add(l_19_16, -h_19_0, h_16_0);
+    let l_19_6 = h_19_6 * inv_d_19;
+    h_6_6 = mul_add(l_19_6, -h_19_6, h_6_6);
+    h_6_5 = mul_add(l_19_6, -h_19_5, h_6_5);
+    h_6_4 = mul_add(l_19_6, -h_19_4, h_6_4);
+    h_6_3 = mul_add(l_19_6, -h_19_3, h_6_3);
+    h_6_2 = mul_add(l_19_6, -h_19_2, h_6_2);
+    h_6_1 = mul_add(l_19_6, -h_19_1, h_6_1);
+    h_6_0 = mul_add(l_19_6, -h_19_0, h_6_0);
+    let l_19_5 = h_19_5 * inv_d_19;
+    h_5_5 = mul_add(l_19_5, -h_19_5, h_5_5);
+    h_5_4 = mul_add(l_19_5, -h_19_4, h_5_4);
+    h_5_3 = mul_add(l_19_5, -h_19_3, h_5_3);
+    h_5_2 = mul_add(l_19_5, -h_19_2, h_5_2);
+    h_5_1 = mul_add(l_19_5, -h_19_1, h_5_1);
+    h_5_0 = mul_add(l_19_5, -h_19_0, h_5_0);
+    let l_19_4 = h_19_4 * inv_d_19;
+    h_4_4 = mul_add(l_19_4, -h_19_4, h_4_4);
+    h_4_3 = mul_add(l_19_4, -h_19_3, h_4_3);
+    h_4_2 = mul_add(l_19_4, -h_19_2, h_4_2);
+    h_4_1 = mul_add(l_19_4, -h_19_1, h_4_1);
+    h_4_0 = mul_add(l_19_4, -h_19_0, h_4_0);
+    let l_19_3 = h_19_3 * inv_d_19;
+    h_3_3 = mul_add(l_19_3, -h_19_3, h_3_3);
+    h_3_2 = mul_add(l_19_3, -h_19_2, h_3_2);
+    h_3_1 = mul_add(l_19_3, -h_19_1, h_3_1);
+    h_3_0 = mul_add(l_19_3, -h_19_0, h_3_0);
+    let l_19_2 = h_19_2 * inv_d_19;
+    h_2_2 = mul_add(l_19_2, -h_19_2, h_2_2);
+    h_2_1 = mul_add(l_19_2, -h_19_1, h_2_1);
+    h_2_0 = mul_add(l_19_2, -h_19_0, h_2_0);
+    let l_19_1 = h_19_1 * inv_d_19;
+    h_1_1 = mul_add(l_19_1, -h_19_1, h_1_1);
+    h_1_0 = mul_add(l_19_1, -h_19_0, h_1_0);
+    let l_19_0 = h_19_0 * inv_d_19;
+    h_0_0 = mul_add(l_19_0, -h_19_0, h_0_0);
+    let inv_d_18 = 1.0 / h_18_18;
+    let l_18_17 = h_18_17 * inv_d_18;
+    h_17_17 = mul_add(l_18_17, -h_18_17, h_17_17);
+    h_17_16 = mul_add(l_18_17, -h_18_16, h_17_16);
+    h_17_6 = mul_add(l_18_17, -h_18_6, h_17_6);
+    h_17_5 = mul_add(l_18_17, -h_18_5, h_17_5);
+    h_17_4 = mul_add(l_18_17, -h_18_4, h_17_4);
+    h_17_3 = mul_add(l_18_17, -h_18_3, h_17_3);
+    h_17_2 = mul_add(l_18_17, -h_18_2, h_17_2);
+    h_17_1 = mul_add(l_18_17, -h_18_1, h_17_1);
+    h_17_0 = mul_add(l_18_17, -h_18_0, h_17_0);
+    let l_18_16 = h_18_16 * inv_d_18;
+    h_16_16 = mul_add(l_18_16, -h_18_16, h_16_16);
+    h_16_6 = mul_add(l_18_16, -h_18_6, h_16_6);
+    h_16_5 = mul_add(l_18_16, -h_18_5, h_16_5);
+    h_16_4 = mul_add(l_18_16, -h_18_4, h_16_4);
+    h_16_3 = mul_add(l_18_16, -h_18_3, h_16_3);
+    h_16_2 = mul_add(l_18_16, -h_18_2, h_16_2);
+    h_16_1 = mul_add(l_18_16, -h_18_1, h_16_1);
+    h_16_0 = mul_add(l_18_16, -h_18_0, h_16_0);
+    let l_18_6 = h_18_6 * inv_d_18;
+    h_6_6 = mul_add(l_18_6, -h_18_6, h_6_6);
+    h_6_5 = mul_add(l_18_6, -h_18_5, h_6_5);
+    h_6_4 = mul_add(l_18_6, -h_18_4, h_6_4);
+    h_6_3 = mul_add(l_18_6, -h_18_3, h_6_3);
+    h_6_2 = mul_add(l_18_6, -h_18_2, h_6_2);
+    h_6_1 = mul_add(l_18_6, -h_18_1, h_6_1);
+    h_6_0 = mul_add(l_18_6, -h_18_0, h_6_0);
+    let l_18_5 = h_18_5 * inv_d_18;
+    h_5_5 = mul_add(l_18_5, -h_18_5, h_5_5);
+    h_5_4 = mul_add(l_18_5, -h_18_4, h_5_4);
+    h_5_3 = mul_add(l_18_5, -h_18_3, h_5_3);
+    h_5_2 = mul_add(l_18_5, -h_18_2, h_5_2);
+    h_5_1 = mul_add(l_18_5, -h_18_1, h_5_1);
+    h_5_0 = mul_add(l_18_5, -h_18_0, h_5_0);
+    let l_18_4 = h_18_4 * inv_d_18;
+    h_4_4 = mul_add(l_18_4, -h_18_4, h_4_4);
+    h_4_3 = mul_add(l_18_4, -h_18_3, h_4_3);
+    h_4_2 = mul_add(l_18_4, -h_18_2, h_4_2);
+    h_4_1 = mul_add(l_18_4, -h_18_1, h_4_1);
+    h_4_0 = mul_add(l_18_4, -h_18_0, h_4_0);
+    let l_18_3 = h_18_3 * inv_d_18;
+    h_3_3 = mul_add(l_18_3, -h_18_3, h_3_3);
+    h_3_2 = mul_add(l_18_3, -h_18_2, h_3_2);
+    h_3_1 = mul_add(l_18_3, -h_18_1, h_3_1);
+    h_3_0 = mul_add(l_18_3, -h_18_0, h_3_0);
+    let l_18_2 = h_18_2 * inv_d_18;
+    h_2_2 = mul_add(l_18_2, -h_18_2, h_2_2);
+    h_2_1 = mul_add(l_18_2, -h_18_1, h_2_1);
+    h_2_0 = mul_add(l_18_2, -h_18_0, h_2_0);
+    let l_18_1 = h_18_1 * inv_d_18;
+    h_1_1 = mul_add(l_18_1, -h_18_1, h_1_1);
+    h_1_0 = mul_add(l_18_1, -h_18_0, h_1_0);
+    let l_18_0 = h_18_0 * inv_d_18;
+    h_0_0 = mul_add(l_18_0, -h_18_0, h_0_0);
+    let inv_d_17 = 1.0 / h_17_17;
+    let l_17_16 = h_17_16 * inv_d_17;
+    h_16_16 = mul_add(l_17_16, -h_17_16, h_16_16);
+    h_16_6 = mul_add(l_17_16, -h_17_6, h_16_6);
+    h_16_5 = mul_add(l_17_16, -h_17_5, h_16_5);
+    h_16_4 = mul_add(l_17_16, -h_17_4, h_16_4);
+    h_16_3 = mul_add(l_17_16, -h_17_3, h_16_3);
+    h_16_2 = mul_add(l_17_16, -h_17_2, h_16_2);
+    h_16_1 = mul_add(l_17_16, -h_17_1, h_16_1);
+    h_16_0 = mul_add(l_17_16, -h_17_0, h_16_0);
+    let l_17_6 = h_17_6 * inv_d_17;
+    h_6_6 = mul_add(l_17_6, -h_17_6, h_6_6);
+    h_6_5 = mul_add(l_17_6, -h_17_5, h_6_5);
+    h_6_4 = mul_add(l_17_6, -h_17_4, h_6_4);
+    h_6_3 = mul_add(l_17_6, -h_17_3, h_6_3);
+    h_6_2 = mul_add(l_17_6, -h_17_2, h_6_2);
+    h_6_1 = mul_add(l_17_6, -h_17_1, h_6_1);
+    h_6_0 = mul_add(l_17_6, -h_17_0, h_6_0);
+    let l_17_5 = h_17_5 * inv_d_17;
+    h_5_5 = mul_add(l_17_5, -h_17_5, h_5_5);
+    h_5_4 = mul_add(l_17_5, -h_17_4, h_5_4);
+    h_5_3 = mul_add(l_17_5, -h_17_3, h_5_3);
+    h_5_2 = mul_add(l_17_5, -h_17_2, h_5_2);
+    h_5_1 = mul_add(l_17_5, -h_17_1, h_5_1);
+    h_5_0 = mul_add(l_17_5, -h_17_0, h_5_0);
+    let l_17_4 = h_17_4 * inv_d_17;
+    h_4_4 = mul_add(l_17_4, -h_17_4, h_4_4);
+    h_4_3 = mul_add(l_17_4, -h_17_3, h_4_3);
+    h_4_2 = mul_add(l_17_4, -h_17_2, h_4_2);
+    h_4_1 = mul_add(l_17_4, -h_17_1, h_4_1);
+    h_4_0 = mul_add(l_17_4, -h_17_0, h_4_0);
+    let l_17_3 = h_17_3 * inv_d_17;
+    h_3_3 = mul_add(l_17_3, -h_17_3, h_3_3);
+    h_3_2 = mul_add(l_17_3, -h_17_2, h_3_2);
+    h_3_1 = mul_add(l_17_3, -h_17_1, h_3_1);
+    h_3_0 = mul_add(l_17_3, -h_17_0, h_3_0);
+    let l_17_2 = h_17_2 * inv_d_17;
+    h_2_2 = mul_add(l_17_2, -h_17_2, h_2_2);
+    h_2_1 = mul_add(l_17_2, -h_17_1, h_2_1);
+    h_2_0 = mul_add(l_17_2, -h_17_0, h_2_0);
+    let l_17_1 = h_17_1 * inv_d_17;
+    h_1_1 = mul_add(l_17_1, -h_17_1, h_1_1);
+    h_1_0 = mul_add(l_17_1, -h_17_0, h_1_0);
+    let l_17_0 = h_17_0 * inv_d_17;
+    h_0_0 = mul_add(l_17_0, -h_17_0, h_0_0);
+    let inv_d_16 = 1.0 / h_16_16;
+    let l_16_6 = h_16_6 * inv_d_16;
+    h_6_6 = mul_add(l_16_6, -h_16_6, h_6_6);
+    h_6_5 = mul_add(l_16_6, -h_16_5, h_6_5);
+    h_6_4 = mul_add(l_16_6, -h_16_4, h_6_4);
+    h_6_3 = mul_add(l_16_6, -h_16_3, h_6_3);
+    h_6_2 = mul_add(l_16_6, -h_16_2, h_6_2);
+    h_6_1 = mul_add(l_16_6, -h_16_1, h_6_1);
+    h_6_0 = mul_add(l_16_6, -h_16_0, h_6_0);
+    let l_16_5 = h_16_5 * inv_d_16;
+    h_5_5 = mul_add(l_16_5, -h_16_5, h_5_5);
+    h_5_4 = mul_add(l_16_5, -h_16_4, h_5_4);
+    h_5_3 = mul_add(l_16_5, -h_16_3, h_5_3);
+    h_5_2 = mul_add(l_16_5, -h_16_2, h_5_2);
+    h_5_1 = mul_add(l_16_5, -h_16_1, h_5_1);
+    h_5_0 = mul_add(l_16_5, -h_16_0, h_5_0);
+    let l_16_4 = h_16_4 * inv_d_16;
+    h_4_4 = mul_add(l_16_4, -h_16_4, h_4_4);
+    h_4_3 = mul_add(l_16_4, -h_16_3, h_4_3);
+    h_4_2 = mul_add(l_16_4, -h_16_2, h_4_2);
+    h_4_1 = mul_add(l_16_4, -h_16_1, h_4_1);
+    h_4_0 = mul_add(l_16_4, -h_16_0, h_4_0);
+    let l_16_3 = h_16_3 * inv_d_16;
+    h_3_3 = mul_add(l_16_3, -h_16_3, h_3_3);
+    h_3_2 = mul_add(l_16_3, -h_16_2, h_3_2);
+    h_3_1 = mul_add(l_16_3, -h_16_1, h_3_1);
+    h_3_0 = mul_add(l_16_3, -h_16_0, h_3_0);
+    let l_16_2 = h_16_2 * inv_d_16;
+    h_2_2 = mul_add(l_16_2, -h_16_2, h_2_2);
+    h_2_1 = mul_add(l_16_2, -h_16_1, h_2_1);
+    h_2_0 = mul_add(l_16_2, -h_16_0, h_2_0);
+    let l_16_1 = h_16_1 * inv_d_16;
+    h_1_1 = mul_add(l_16_1, -h_16_1, h_1_1);
+    h_1_0 = mul_add(l_16_1, -h_16_0, h_1_0);
+    let l_16_0 = h_16_0 * inv_d_16;
+    h_0_0 = mul_add(l_16_0, -h_16_0, h_0_0);
+    let inv_d_15 = 1.0 / h_15_15;
+    let l_15_14 = h_15_14 * inv_d_15;
+    h_14_14 = mul_add(l_15_14, -h_15_14, h_14_14);
+    h_14_13 = mul_add(l_15_14, -h_15_13, h_14_13);
+    h_14_12 = mul_add(l_15_14, -h_15_12, h_14_12);
+    h_14_11 = mul_add(l_15_14, -h_15_11, h_14_11);
+    h_14_10 = mul_add(l_15_14, -h_15_10, h_14_10);
+    h_14_9 = mul_add(l_15_14, -h_15_9, h_14_9);
+    h_14_6 = mul_add(l_15_14, -h_15_6, h_14_6);
+    h_14_5 = mul_add(l_15_14, -h_15_5, h_14_5);
+    h_14_4 = mul_add(l_15_14, -h_15_4, h_14_4);
+    h_14_3 = mul_add(l_15_14, -h_15_3, h_14_3);
+    h_14_2 = mul_add(l_15_14, -h_15_2, h_14_2);
+    h_14_1 = mul_add(l_15_14, -h_15_1, h_14_1);
+    h_14_0 = mul_add(l_15_14, -h_15_0, h_14_0);
+    let l_15_13 = h_15_13 * inv_d_15;
+    h_13_13 = mul_add(l_15_13, -h_15_13, h_13_13);
+    h_13_12 = mul_add(l_15_13, -h_15_12, h_13_12);
+    h_13_11 = mul_add(l_15_13, -h_15_11, h_13_11);
+    h_13_10 = mul_add(l_15_13, -h_15_10, h_13_10);
+    h_13_9 = mul_add(l_15_13, -h_15_9, h_13_9);
+    h_13_6 = mul_add(l_15_13, -h_15_6, h_13_6);
+    h_13_5 = mul_add(l_15_13, -h_15_5, h_13_5);
+    h_13_4 = mul_add(l_15_13, -h_15_4, h_13_4);
+    h_13_3 = mul_add(l_15_13, -h_15_3, h_13_3);
+    h_13_2 = mul_add(l_15_13, -h_15_2, h_13_2);
+    h_13_1 = mul_add(l_15_13, -h_15_1, h_13_1);
+    h_13_0 = mul_add(l_15_13, -h_15_0, h_13_0);
+    let l_15_12 = h_15_12 * inv_d_15;
+    h_12_12 = mul_add(l_15_12, -h_15_12, h_12_12);
+    h_12_11 = mul_add(l_15_12, -h_15_11, h_12_11);
+    h_12_10 = mul_add(l_15_12, -h_15_10, h_12_10);
+    h_12_9 = mul_add(l_15_12, -h_15_9, h_12_9);
+    h_12_6 = mul_add(l_15_12, -h_15_6, h_12_6);
+    h_12_5 = mul_add(l_15_12, -h_15_5, h_12_5);
+    h_12_4 = mul_add(l_15_12, -h_15_4, h_12_4);
+    h_12_3 = mul_add(l_15_12, -h_15_3, h_12_3);
+    h_12_2 = mul_add(l_15_12, -h_15_2, h_12_2);
+    h_12_1 = mul_add(l_15_12, -h_15_1, h_12_1);
+    h_12_0 = mul_add(l_15_12, -h_15_0, h_12_0);
+    let l_15_11 = h_15_11 * inv_d_15;
+    h_11_11 = mul_add(l_15_11, -h_15_11, h_11_11);
+    h_11_10 = mul_add(l_15_11, -h_15_10, h_11_10);
+    h_11_9 = mul_add(l_15_11, -h_15_9, h_11_9);
+    h_11_6 = mul_add(l_15_11, -h_15_6, h_11_6);
+    h_11_5 = mul_add(l_15_11, -h_15_5, h_11_5);
+    h_11_4 = mul_add(l_15_11, -h_15_4, h_11_4);
+    h_11_3 = mul_add(l_15_11, -h_15_3, h_11_3);
+    h_11_2 = mul_add(l_15_11, -h_15_2, h_11_2);
+    h_11_1 = mul_add(l_15_11, -h_15_1, h_11_1);
+    h_11_0 = mul_add(l_15_11, -h_15_0, h_11_0);
+    let l_15_10 = h_15_10 * inv_d_15;
+    h_10_10 = mul_add(l_15_10, -h_15_10, h_10_10);
+    h_10_9 = mul_add(l_15_10, -h_15_9, h_10_9);
+    h_10_6 = mul_add(l_15_10, -h_15_6, h_10_6);
+    h_10_5 = mul_add(l_15_10, -h_15_5, h_10_5);
+    h_10_4 = mul_add(l_15_10, -h_15_4, h_10_4);
+    h_10_3 = mul_add(l_15_10, -h_15_3, h_10_3);
+    h_10_2 = mul_add(l_15_10, -h_15_2, h_10_2);
+    h_10_1 = mul_add(l_15_10, -h_15_1, h_10_1);
+    h_10_0 = mul_add(l_15_10, -h_15_0, h_10_0);
+    let l_15_9 = h_15_9 * inv_d_15;
+    h_9_9 = mul_add(l_15_9, -h_15_9, h_9_9);
+    h_9_6 = mul_add(l_15_9, -h_15_6, h_9_6);
+    h_9_5 = mul_add(l_15_9, -h_15_5, h_9_5);
+    h_9_4 = mul_add(l_15_9, -h_15_4, h_9_4);
+    h_9_3 = mul_add(l_15_9, -h_15_3, h_9_3);
+    h_9_2 = mul_add(l_15_9, -h_15_2, h_9_2);
+    h_9_1 = mul_add(l_15_9, -h_15_1, h_9_1);
+    h_9_0 = mul_add(l_15_9, -h_15_0, h_9_0);
+    let l_15_6 = h_15_6 * inv_d_15;
+    h_6_6 = mul_add(l_15_6, -h_15_6, h_6_6);
+    h_6_5 = mul_add(l_15_6, -h_15_5, h_6_5);
+    h_6_4 = mul_add(l_15_6, -h_15_4, h_6_4);
+    h_6_3 = mul_add(l_15_6, -h_15_3, h_6_3);
+    h_6_2 = mul_add(l_15_6, -h_15_2, h_6_2);
+    h_6_1 = mul_add(l_15_6, -h_15_1, h_6_1);
+    h_6_0 = mul_add(l_15_6, -h_15_0, h_6_0);
+    let l_15_5 = h_15_5 * inv_d_15;
+    h_5_5 = mul_add(l_15_5, -h_15_5, h_5_5);
+    h_5_4 = mul_add(l_15_5, -h_15_4, h_5_4);
+    h_5_3 = mul_add(l_15_5, -h_15_3, h_5_3);
+    h_5_2 = mul_add(l_15_5, -h_15_2, h_5_2);
+    h_5_1 = mul_add(l_15_5, -h_15_1, h_5_1);
+    h_5_0 = mul_add(l_15_5, -h_15_0, h_5_0);
+    let l_15_4 = h_15_4 * inv_d_15;
+    h_4_4 = mul_add(l_15_4, -h_15_4, h_4_4);
+    h_4_3 = mul_add(l_15_4, -h_15_3, h_4_3);
+    h_4_2 = mul_add(l_15_4, -h_15_2, h_4_2);
+    h_4_1 = mul_add(l_15_4, -h_15_1, h_4_1);
+    h_4_0 = mul_add(l_15_4, -h_15_0, h_4_0);
+    let l_15_3 = h_15_3 * inv_d_15;
+    h_3_3 = mul_add(l_15_3, -h_15_3, h_3_3);
+    h_3_2 = mul_add(l_15_3, -h_15_2, h_3_2);
+    h_3_1 = mul_add(l_15_3, -h_15_1, h_3_1);
+    h_3_0 = mul_add(l_15_3, -h_15_0, h_3_0);
+    let l_15_2 = h_15_2 * inv_d_15;
+    h_2_2 = mul_add(l_15_2, -h_15_2, h_2_2);
+    h_2_1 = mul_add(l_15_2, -h_15_1, h_2_1);
+    h_2_0 = mul_add(l_15_2, -h_15_0, h_2_0);
+    let l_15_1 = h_15_1 * inv_d_15;
+    h_1_1 = mul_add(l_15_1, -h_15_1, h_1_1);
+    h_1_0 = mul_add(l_15_1, -h_15_0, h_1_0);
+    let l_15_0 = h_15_0 * inv_d_15;
+    h_0_0 = mul_add(l_15_0, -h_15_0, h_0_0);
+    let inv_d_14 = 1.0 / h_14_14;
+    let l_14_13 = h_14_13 * inv_d_14;
+    h_13_13 = mul_add(l_14_13, -h_14_13, h_13_13);
+    h_13_12 = mul_add(l_14_13, -h_14_12, h_13_12);
+    h_13_11 = mul_add(l_14_13, -h_14_11, h_13_11);
+    h_13_10 = mul_add(l_14_13, -h_14_10, h_13_10);
+    h_13_9 = mul_add(l_14_13, -h_14_9, h_13_9);
+    h_13_6 = mul_add(l_14_13, -h_14_6, h_13_6);
+    h_13_5 = mul_add(l_14_13, -h_14_5, h_13_5);
+    h_13_4 = mul_add(l_14_13, -h_14_4, h_13_4);
+    h_13_3 = mul_add(l_14_13, -h_14_3, h_13_3);
+    h_13_2 = mul_add(l_14_13, -h_14_2, h_13_2);
+    h_13_1 = mul_add(l_14_13, -h_14_1, h_13_1);
+    h_13_0 = mul_add(l_14_13, -h_14_0, h_13_0);
+    let l_14_12 = h_14_12 * inv_d_14;
+    h_12_12 = mul_add(l_14_12, -h_14_12, h_12_12);
+    h_12_11 = mul_add(l_14_12, -h_14_11, h_12_11);
+    h_12_10 = mul_add(l_14_12, -h_14_10, h_12_10);
+    h_12_9 = mul_add(l_14_12, -h_14_9, h_12_9);
+    h_12_6 = mul_add(l_14_12, -h_14_6, h_12_6);
+    h_12_5 = mul_add(l_14_12, -h_14_5, h_12_5);
+    h_12_4 = mul_add(l_14_12, -h_14_4, h_12_4);
+    h_12_3 = mul_add(l_14_12, -h_14_3, h_12_3);
+    h_12_2 = mul_add(l_14_12, -h_14_2, h_12_2);
+    h_12_1 = mul_add(l_14_12, -h_14_1, h_12_1);
+    h_12_0 = mul_add(l_14_12, -h_14_0, h_12_0);
+    let l_14_11 = h_14_11 * inv_d_14;
+    h_11_11 = mul_add(l_14_11, -h_14_11, h_11_11);
+    h_11_10 = mul_add(l_14_11, -h_14_10, h_11_10);
+    h_11_9 = mul_add(l_14_11, -h_14_9, h_11_9);
+    h_11_6 = mul_add(l_14_11, -h_14_6, h_11_6);
+    h_11_5 = mul_add(l_14_11, -h_14_5, h_11_5);
+    h_11_4 = mul_add(l_14_11, -h_14_4, h_11_4);
+    h_11_3 = mul_add(l_14_11, -h_14_3, h_11_3);
+    h_11_2 = mul_add(l_14_11, -h_14_2, h_11_2);
+    h_11_1 = mul_add(l_14_11, -h_14_1, h_11_1);
+    h_11_0 = mul_add(l_14_11, -h_14_0, h_11_0);
+    let l_14_10 = h_14_10 * inv_d_14;
+    h_10_10 = mul_add(l_14_10, -h_14_10, h_10_10);
+    h_10_9 = mul_add(l_14_10, -h_14_9, h_10_9);
+    h_10_6 = mul_add(l_14_10, -h_14_6, h_10_6);
+    h_10_5 = mul_add(l_14_10, -h_14_5, h_10_5);
+    h_10_4 = mul_add(l_14_10, -h_14_4, h_10_4);
+    h_10_3 = mul_add(l_14_10, -h_14_3, h_10_3);
+    h_10_2 = mul_add(l_14_10, -h_14_2, h_10_2);
+    h_10_1 = mul_add(l_14_10, -h_14_1, h_10_1);
+    h_10_0 = mul_add(l_14_10, -h_14_0, h_10_0);
+    let l_14_9 = h_14_9 * inv_d_14;
+    h_9_9 = mul_add(l_14_9, -h_14_9, h_9_9);
+    h_9_6 = mul_add(l_14_9, -h_14_6, h_9_6);
+    h_9_5 = mul_add(l_14_9, -h_14_5, h_9_5);
+    h_9_4 = mul_add(l_14_9, -h_14_4, h_9_4);
+    h_9_3 = mul_add(l_14_9, -h_14_3, h_9_3);
+    h_9_2 = mul_add(l_14_9, -h_14_2, h_9_2);
+    h_9_1 = mul_add(l_14_9, -h_14_1, h_9_1);
+    h_9_0 = mul_add(l_14_9, -h_14_0, h_9_0);
+    let l_14_6 = h_14_6 * inv_d_14;
+    h_6_6 = mul_add(l_14_6, -h_14_6, h_6_6);
+    h_6_5 = mul_add(l_14_6, -h_14_5, h_6_5);
+    h_6_4 = mul_add(l_14_6, -h_14_4, h_6_4);
+    h_6_3 = mul_add(l_14_6, -h_14_3, h_6_3);
+    h_6_2 = mul_add(l_14_6, -h_14_2, h_6_2);
+    h_6_1 = mul_add(l_14_6, -h_14_1, h_6_1);
+    h_6_0 = mul_add(l_14_6, -h_14_0, h_6_0);
+    let l_14_5 = h_14_5 * inv_d_14;
+    h_5_5 = mul_add(l_14_5, -h_14_5, h_5_5);
+    h_5_4 = mul_add(l_14_5, -h_14_4, h_5_4);
+    h_5_3 = mul_add(l_14_5, -h_14_3, h_5_3);
+    h_5_2 = mul_add(l_14_5, -h_14_2, h_5_2);
+    h_5_1 = mul_add(l_14_5, -h_14_1, h_5_1);
+    h_5_0 = mul_add(l_14_5, -h_14_0, h_5_0);
+    let l_14_4 = h_14_4 * inv_d_14;
+    h_4_4 = mul_add(l_14_4, -h_14_4, h_4_4);
+    h_4_3 = mul_add(l_14_4, -h_14_3, h_4_3);
+    h_4_2 = mul_add(l_14_4, -h_14_2, h_4_2);
+    h_4_1 = mul_add(l_14_4, -h_14_1, h_4_1);
+    h_4_0 = mul_add(l_14_4, -h_14_0, h_4_0);
+    let l_14_3 = h_14_3 * inv_d_14;
+    h_3_3 = mul_add(l_14_3, -h_14_3, h_3_3);
+    h_3_2 = mul_add(l_14_3, -h_14_2, h_3_2);
+    h_3_1 = mul_add(l_14_3, -h_14_1, h_3_1);
+    h_3_0 = mul_add(l_14_3, -h_14_0, h_3_0);
+    let l_14_2 = h_14_2 * inv_d_14;
+    h_2_2 = mul_add(l_14_2, -h_14_2, h_2_2);
+    h_2_1 = mul_add(l_14_2, -h_14_1, h_2_1);
+    h_2_0 = mul_add(l_14_2, -h_14_0, h_2_0);
+    let l_14_1 = h_14_1 * inv_d_14;
+    h_1_1 = mul_add(l_14_1, -h_14_1, h_1_1);
+    h_1_0 = mul_add(l_14_1, -h_14_0, h_1_0);
+    let l_14_0 = h_14_0 * inv_d_14;
+    h_0_0 = mul_add(l_14_0, -h_14_0, h_0_0);
+    let inv_d_13 = 1.0 / h_13_13;
+    let l_13_12 = h_13_12 * inv_d_13;
+    h_12_12 = mul_add(l_13_12, -h_13_12, h_12_12);
+    h_12_11 = mul_add(l_13_12, -h_13_11, h_12_11);
+    h_12_10 = mul_add(l_13_12, -h_13_10, h_12_10);
+    h_12_9 = mul_add(l_13_12, -h_13_9, h_12_9);
+    h_12_6 = mul_add(l_13_12, -h_13_6, h_12_6);
+    h_12_5 = mul_add(l_13_12, -h_13_5, h_12_5);
+    h_12_4 = mul_add(l_13_12, -h_13_4, h_12_4);
+    h_12_3 = mul_add(l_13_12, -h_13_3, h_12_3);
+    h_12_2 = mul_add(l_13_12, -h_13_2, h_12_2);
+    h_12_1 = mul_add(l_13_12, -h_13_1, h_12_1);
+    h_12_0 = mul_add(l_13_12, -h_13_0, h_12_0);
+    let l_13_11 = h_13_11 * inv_d_13;
+    h_11_11 = mul_add(l_13_11, -h_13_11, h_11_11);
+    h_11_10 = mul_add(l_13_11, -h_13_10, h_11_10);
+    h_11_9 = mul_add(l_13_11, -h_13_9, h_11_9);
+    h_11_6 = mul_add(l_13_11, -h_13_6, h_11_6);
+    h_11_5 = mul_add(l_13_11, -h_13_5, h_11_5);
+    h_11_4 = mul_add(l_13_11, -h_13_4, h_11_4);
+    h_11_3 = mul_add(l_13_11, -h_13_3, h_11_3);
+    h_11_2 = mul_add(l_13_11, -h_13_2, h_11_2);
+    h_11_1 = mul_add(l_13_11, -h_13_1, h_11_1);
+    h_11_0 = mul_add(l_13_11, -h_13_0, h_11_0);
+    let l_13_10 = h_13_10 * inv_d_13;
+    h_10_10 = mul_add(l_13_10, -h_13_10, h_10_10);
+    h_10_9 = mul_add(l_13_10, -h_13_9, h_10_9);
+    h_10_6 = mul_add(l_13_10, -h_13_6, h_10_6);
+    h_10_5 = mul_add(l_13_10, -h_13_5, h_10_5);
+    h_10_4 = mul_add(l_13_10, -h_13_4, h_10_4);
+    h_10_3 = mul_add(l_13_10, -h_13_3, h_10_3);
+    h_10_2 = mul_add(l_13_10, -h_13_2, h_10_2);
+    h_10_1 = mul_add(l_13_10, -h_13_1, h_10_1);
+    h_10_0 = mul_add(l_13_10, -h_13_0, h_10_0);
+    let l_13_9 = h_13_9 * inv_d_13;
+    h_9_9 = mul_add(l_13_9, -h_13_9, h_9_9);
+    h_9_6 = mul_add(l_13_9, -h_13_6, h_9_6);
+    h_9_5 = mul_add(l_13_9, -h_13_5, h_9_5);
+    h_9_4 = mul_add(l_13_9, -h_13_4, h_9_4);
+    h_9_3 = mul_add(l_13_9, -h_13_3, h_9_3);
+    h_9_2 = mul_add(l_13_9, -h_13_2, h_9_2);
+    h_9_1 = mul_add(l_13_9, -h_13_1, h_9_1);
+    h_9_0 = mul_add(l_13_9, -h_13_0, h_9_0);
+    let l_13_6 = h_13_6 * inv_d_13;
+    h_6_6 = mul_add(l_13_6, -h_13_6, h_6_6);
+    h_6_5 = mul_add(l_13_6, -h_13_5, h_6_5);
+    h_6_4 = mul_add(l_13_6, -h_13_4, h_6_4);
+    h_6_3 = mul_add(l_13_6, -h_13_3, h_6_3);
+    h_6_2 = mul_add(l_13_6, -h_13_2, h_6_2);
+    h_6_1 = mul_add(l_13_6, -h_13_1, h_6_1);
+    h_6_0 = mul_add(l_13_6, -h_13_0, h_6_0);
+    let l_13_5 = h_13_5 * inv_d_13;
+    h_5_5 = mul_add(l_13_5, -h_13_5, h_5_5);
+    h_5_4 = mul_add(l_13_5, -h_13_4, h_5_4);
+    h_5_3 = mul_add(l_13_5, -h_13_3, h_5_3);
+    h_5_2 = mul_add(l_13_5, -h_13_2, h_5_2);
+    h_5_1 = mul_add(l_13_5, -h_13_1, h_5_1);
+    h_5_0 = mul_add(l_13_5, -h_13_0, h_5_0);
+    let l_13_4 = h_13_4 * inv_d_13;
+    h_4_4 = mul_add(l_13_4, -h_13_4, h_4_4);
+    h_4_3 = mul_add(l_13_4, -h_13_3, h_4_3);
+    h_4_2 = mul_add(l_13_4, -h_13_2, h_4_2);
+    h_4_1 = mul_add(l_13_4, -h_13_1, h_4_1);
+    h_4_0 = mul_add(l_13_4, -h_13_0, h_4_0);
+    let l_13_3 = h_13_3 * inv_d_13;
+    h_3_3 = mul_add(l_13_3, -h_13_3, h_3_3);
+    h_3_2 = mul_add(l_13_3, -h_13_2, h_3_2);
+    h_3_1 = mul_add(l_13_3, -h_13_1, h_3_1);
+    h_3_0 = mul_add(l_13_3, -h_13_0, h_3_0);
+    let l_13_2 = h_13_2 * inv_d_13;
+    h_2_2 = mul_add(l_13_2, -h_13_2, h_2_2);
+    h_2_1 = mul_add(l_13_2, -h_13_1, h_2_1);
+    h_2_0 = mul_add(l_13_2, -h_13_0, h_2_0);
+    let l_13_1 = h_13_1 * inv_d_13;
+    h_1_1 = mul_add(l_13_1, -h_13_1, h_1_1);
+    h_1_0 = mul_add(l_13_1, -h_13_0, h_1_0);
+    let l_13_0 = h_13_0 * inv_d_13;
+    h_0_0 = mul_add(l_13_0, -h_13_0, h_0_0);
+    let inv_d_12 = 1.0 / h_12_12;
+    let l_12_11 = h_12_11 * inv_d_12;
+    h_11_11 = mul_add(l_12_11, -h_12_11, h_11_11);
+    h_11_10 = mul_add(l_12_11, -h_12_10, h_11_10);
+    h_11_9 = mul_add(l_12_11, -h_12_9, h_11_9);
+    h_11_6 = mul_add(l_12_11, -h_12_6, h_11_6);
+    h_11_5 = mul_add(l_12_11, -h_12_5, h_11_5);
+    h_11_4 = mul_add(l_12_11, -h_12_4, h_11_4);
+    h_11_3 = mul_add(l_12_11, -h_12_3, h_11_3);
+    h_11_2 = mul_add(l_12_11, -h_12_2, h_11_2);
+    h_11_1 = mul_add(l_12_11, -h_12_1, h_11_1);
+    h_11_0 = mul_add(l_12_11, -h_12_0, h_11_0);
+    let l_12_10 = h_12_10 * inv_d_12;
+    h_10_10 = mul_add(l_12_10, -h_12_10, h_10_10);
+    h_10_9 = mul_add(l_12_10, -h_12_9, h_10_9);
+    h_10_6 = mul_add(l_12_10, -h_12_6, h_10_6);
+    h_10_5 = mul_add(l_12_10, -h_12_5, h_10_5);
+    h_10_4 = mul_add(l_12_10, -h_12_4, h_10_4);
+    h_10_3 = mul_add(l_12_10, -h_12_3, h_10_3);
+    h_10_2 = mul_add(l_12_10, -h_12_2, h_10_2);
+    h_10_1 = mul_add(l_12_10, -h_12_1, h_10_1);
+    h_10_0 = mul_add(l_12_10, -h_12_0, h_10_0);
+    let l_12_9 = h_12_9 * inv_d_12;
+    h_9_9 = mul_add(l_12_9, -h_12_9, h_9_9);
+    h_9_6 = mul_add(l_12_9, -h_12_6, h_9_6);
+    h_9_5 = mul_add(l_12_9, -h_12_5, h_9_5);
+    h_9_4 = mul_add(l_12_9, -h_12_4, h_9_4);
+    h_9_3 = mul_add(l_12_9, -h_12_3, h_9_3);
+    h_9_2 = mul_add(l_12_9, -h_12_2, h_9_2);
+    h_9_1 = mul_add(l_12_9, -h_12_1, h_9_1);
+    h_9_0 = mul_add(l_12_9, -h_12_0, h_9_0);
+    let l_12_6 = h_12_6 * inv_d_12;
+    h_6_6 = mul_add(l_12_6, -h_12_6, h_6_6);
+    h_6_5 = mul_add(l_12_6, -h_12_5, h_6_5);
+    h_6_4 = mul_add(l_12_6, -h_12_4, h_6_4);
+    h_6_3 = mul_add(l_12_6, -h_12_3, h_6_3);
+    h_6_2 = mul_add(l_12_6, -h_12_2, h_6_2);
+    h_6_1 = mul_add(l_12_6, -h_12_1, h_6_1);
+    h_6_0 = mul_add(l_12_6, -h_12_0, h_6_0);
+    let l_12_5 = h_12_5 * inv_d_12;
+    h_5_5 = mul_add(l_12_5, -h_12_5, h_5_5);
+    h_5_4 = mul_add(l_12_5, -h_12_4, h_5_4);
+    h_5_3 = mul_add(l_12_5, -h_12_3, h_5_3);
+    h_5_2 = mul_add(l_12_5, -h_12_2, h_5_2);
+    h_5_1 = mul_add(l_12_5, -h_12_1, h_5_1);
+    h_5_0 = mul_add(l_12_5, -h_12_0, h_5_0);
+    let l_12_4 = h_12_4 * inv_d_12;
+    h_4_4 = mul_add(l_12_4, -h_12_4, h_4_4);
+    h_4_3 = mul_add(l_12_4, -h_12_3, h_4_3);
+    h_4_2 = mul_add(l_12_4, -h_12_2, h_4_2);
+    h_4_1 = mul_add(l_12_4, -h_12_1, h_4_1);
+    h_4_0 = mul_add(l_12_4, -h_12_0, h_4_0);
+    let l_12_3 = h_12_3 * inv_d_12;
+    h_3_3 = mul_add(l_12_3, -h_12_3, h_3_3);
+    h_3_2 = mul_add(l_12_3, -h_12_2, h_3_2);
+    h_3_1 = mul_add(l_12_3, -h_12_1, h_3_1);
+    h_3_0 = mul_add(l_12_3, -h_12_0, h_3_0);
+    let l_12_2 = h_12_2 * inv_d_12;
+    h_2_2 = mul_add(l_12_2, -h_12_2, h_2_2);
+    h_2_1 = mul_add(l_12_2, -h_12_1, h_2_1);
+    h_2_0 = mul_add(l_12_2, -h_12_0, h_2_0);
+    let l_12_1 = h_12_1 * inv_d_12;
+    h_1_1 = mul_add(l_12_1, -h_12_1, h_1_1);
+    h_1_0 = mul_add(l_12_1, -h_12_0, h_1_0);
+    let l_12_0 = h_12_0 * inv_d_12;
+    h_0_0 = mul_add(l_12_0, -h_12_0, h_0_0);
+    let inv_d_11 = 1.0 / h_11_11;
+    let l_11_10 = h_11_10 * inv_d_11;
+    h_10_10 = mul_add(l_11_10, -h_11_10, h_10_10);
+    h_10_9 = mul_add(l_11_10, -h_11_9, h_10_9);
+    h_10_6 = mul_add(l_11_10, -h_11_6, h_10_6);
+    h_10_5 = mul_add(l_11_10, -h_11_5, h_10_5);
+    h_10_4 = mul_add(l_11_10, -h_11_4, h_10_4);
+    h_10_3 = mul_add(l_11_10, -h_11_3, h_10_3);
+    h_10_2 = mul_add(l_11_10, -h_11_2, h_10_2);
+    h_10_1 = mul_add(l_11_10, -h_11_1, h_10_1);
+    h_10_0 = mul_add(l_11_10, -h_11_0, h_10_0);
+    let l_11_9 = h_11_9 * inv_d_11;
+    h_9_9 = mul_add(l_11_9, -h_11_9, h_9_9);
+    h_9_6 = mul_add(l_11_9, -h_11_6, h_9_6);
+    h_9_5 = mul_add(l_11_9, -h_11_5, h_9_5);
+    h_9_4 = mul_add(l_11_9, -h_11_4, h_9_4);
+    h_9_3 = mul_add(l_11_9, -h_11_3, h_9_3);
+    h_9_2 = mul_add(l_11_9, -h_11_2, h_9_2);
+    h_9_1 = mul_add(l_11_9, -h_11_1, h_9_1);
+    h_9_0 = mul_add(l_11_9, -h_11_0, h_9_0);
+    let l_11_6 = h_11_6 * inv_d_11;
+    h_6_6 = mul_add(l_11_6, -h_11_6, h_6_6);
+    h_6_5 = mul_add(l_11_6, -h_11_5, h_6_5);
+    h_6_4 = mul_add(l_11_6, -h_11_4, h_6_4);
+    h_6_3 = mul_add(l_11_6, -h_11_3, h_6_3);
+    h_6_2 = mul_add(l_11_6, -h_11_2, h_6_2);
+    h_6_1 = mul_add(l_11_6, -h_11_1, h_6_1);
+    h_6_0 = mul_add(l_11_6, -h_11_0, h_6_0);
+    let l_11_5 = h_11_5 * inv_d_11;
+    h_5_5 = mul_add(l_11_5, -h_11_5, h_5_5);
+    h_5_4 = mul_add(l_11_5, -h_11_4, h_5_4);
+    h_5_3 = mul_add(l_11_5, -h_11_3, h_5_3);
+    h_5_2 = mul_add(l_11_5, -h_11_2, h_5_2);
+    h_5_1 = mul_add(l_11_5, -h_11_1, h_5_1);
+    h_5_0 = mul_add(l_11_5, -h_11_0, h_5_0);
+    let l_11_4 = h_11_4 * inv_d_11;
+    h_4_4 = mul_add(l_11_4, -h_11_4, h_4_4);
+    h_4_3 = mul_add(l_11_4, -h_11_3, h_4_3);
+    h_4_2 = mul_add(l_11_4, -h_11_2, h_4_2);
+    h_4_1 = mul_add(l_11_4, -h_11_1, h_4_1);
+    h_4_0 = mul_add(l_11_4, -h_11_0, h_4_0);
+    let l_11_3 = h_11_3 * inv_d_11;
+    h_3_3 = mul_add(l_11_3, -h_11_3, h_3_3);
+    h_3_2 = mul_add(l_11_3, -h_11_2, h_3_2);
+    h_3_1 = mul_add(l_11_3, -h_11_1, h_3_1);
+    h_3_0 = mul_add(l_11_3, -h_11_0, h_3_0);
+    let l_11_2 = h_11_2 * inv_d_11;
+    h_2_2 = mul_add(l_11_2, -h_11_2, h_2_2);
+    h_2_1 = mul_add(l_11_2, -h_11_1, h_2_1);
+    h_2_0 = mul_add(l_11_2, -h_11_0, h_2_0);
+    let l_11_1 = h_11_1 * inv_d_11;
+    h_1_1 = mul_add(l_11_1, -h_11_1, h_1_1);
+    h_1_0 = mul_add(l_11_1, -h_11_0, h_1_0);
+    let l_11_0 = h_11_0 * inv_d_11;
+    h_0_0 = mul_add(l_11_0, -h_11_0, h_0_0);
+    let inv_d_10 = 1.0 / h_10_10;
+    let l_10_9 = h_10_9 * inv_d_10;
+    h_9_9 = mul_add(l_10_9, -h_10_9, h_9_9);
+    h_9_6 = mul_add(l_10_9, -h_10_6, h_9_6);
+    h_9_5 = mul_add(l_10_9, -h_10_5, h_9_5);
+    h_9_4 = mul_add(l_10_9, -h_10_4, h_9_4);
+    h_9_3 = mul_add(l_10_9, -h_10_3, h_9_3);
+    h_9_2 = mul_add(l_10_9, -h_10_2, h_9_2);
+    h_9_1 = mul_add(l_10_9, -h_10_1, h_9_1);
+    h_9_0 = mul_add(l_10_9, -h_10_0, h_9_0);
+    let l_10_6 = h_10_6 * inv_d_10;
+    h_6_6 = mul_add(l_10_6, -h_10_6, h_6_6);
+    h_6_5 = mul_add(l_10_6, -h_10_5, h_6_5);
+    h_6_4 = mul_add(l_10_6, -h_10_4, h_6_4);
+    h_6_3 = mul_add(l_10_6, -h_10_3, h_6_3);
+    h_6_2 = mul_add(l_10_6, -h_10_2, h_6_2);
+    h_6_1 = mul_add(l_10_6, -h_10_1, h_6_1);
+    h_6_0 = mul_add(l_10_6, -h_10_0, h_6_0);
+    let l_10_5 = h_10_5 * inv_d_10;
+    h_5_5 = mul_add(l_10_5, -h_10_5, h_5_5);
+    h_5_4 = mul_add(l_10_5, -h_10_4, h_5_4);
+    h_5_3 = mul_add(l_10_5, -h_10_3, h_5_3);
+    h_5_2 = mul_add(l_10_5, -h_10_2, h_5_2);
+    h_5_1 = mul_add(l_10_5, -h_10_1, h_5_1);
+    h_5_0 = mul_add(l_10_5, -h_10_0, h_5_0);
+    let l_10_4 = h_10_4 * inv_d_10;
+    h_4_4 = mul_add(l_10_4, -h_10_4, h_4_4);
+    h_4_3 = mul_add(l_10_4, -h_10_3, h_4_3);
+    h_4_2 = mul_add(l_10_4, -h_10_2, h_4_2);
+    h_4_1 = mul_add(l_10_4, -h_10_1, h_4_1);
+    h_4_0 = mul_add(l_10_4, -h_10_0, h_4_0);
+    let l_10_3 = h_10_3 * inv_d_10;
+    h_3_3 = mul_add(l_10_3, -h_10_3, h_3_3);
+    h_3_2 = mul_add(l_10_3, -h_10_2, h_3_2);
+    h_3_1 = mul_add(l_10_3, -h_10_1, h_3_1);
+    h_3_0 = mul_add(l_10_3, -h_10_0, h_3_0);
+    let l_10_2 = h_10_2 * inv_d_10;
+    h_2_2 = mul_add(l_10_2, -h_10_2, h_2_2);
+    h_2_1 = mul_add(l_10_2, -h_10_1, h_2_1);
+    h_2_0 = mul_add(l_10_2, -h_10_0, h_2_0);
+    let l_10_1 = h_10_1 * inv_d_10;
+    h_1_1 = mul_add(l_10_1, -h_10_1, h_1_1);
+    h_1_0 = mul_add(l_10_1, -h_10_0, h_1_0);
+    let l_10_0 = h_10_0 * inv_d_10;
+    h_0_0 = mul_add(l_10_0, -h_10_0, h_0_0);
+    let inv_d_9 = 1.0 / h_9_9;
+    let l_9_6 = h_9_6 * inv_d_9;
+    h_6_6 = mul_add(l_9_6, -h_9_6, h_6_6);
+    h_6_5 = mul_add(l_9_6, -h_9_5, h_6_5);
+    h_6_4 = mul_add(l_9_6, -h_9_4, h_6_4);
+    h_6_3 = mul_add(l_9_6, -h_9_3, h_6_3);
+    h_6_2 = mul_add(l_9_6, -h_9_2, h_6_2);
+    h_6_1 = mul_add(l_9_6, -h_9_1, h_6_1);
+    h_6_0 = mul_add(l_9_6, -h_9_0, h_6_0);
+    let l_9_5 = h_9_5 * inv_d_9;
+    h_5_5 = mul_add(l_9_5, -h_9_5, h_5_5);
+    h_5_4 = mul_add(l_9_5, -h_9_4, h_5_4);
+    h_5_3 = mul_add(l_9_5, -h_9_3, h_5_3);
+    h_5_2 = mul_add(l_9_5, -h_9_2, h_5_2);
+    h_5_1 = mul_add(l_9_5, -h_9_1, h_5_1);
+    h_5_0 = mul_add(l_9_5, -h_9_0, h_5_0);
+    let l_9_4 = h_9_4 * inv_d_9;
+    h_4_4 = mul_add(l_9_4, -h_9_4, h_4_4);
+    h_4_3 = mul_add(l_9_4, -h_9_3, h_4_3);
+    h_4_2 = mul_add(l_9_4, -h_9_2, h_4_2);
+    h_4_1 = mul_add(l_9_4, -h_9_1, h_4_1);
+    h_4_0 = mul_add(l_9_4, -h_9_0, h_4_0);
+    let l_9_3 = h_9_3 * inv_d_9;
+    h_3_3 = mul_add(l_9_3, -h_9_3, h_3_3);
+    h_3_2 = mul_add(l_9_3, -h_9_2, h_3_2);
+    h_3_1 = mul_add(l_9_3, -h_9_1, h_3_1);
+    h_3_0 = mul_add(l_9_3, -h_9_0, h_3_0);
+    let l_9_2 = h_9_2 * inv_d_9;
+    h_2_2 = mul_add(l_9_2, -h_9_2, h_2_2);
+    h_2_1 = mul_add(l_9_2, -h_9_1, h_2_1);
+    h_2_0 = mul_add(l_9_2, -h_9_0, h_2_0);
+    let l_9_1 = h_9_1 * inv_d_9;
+    h_1_1 = mul_add(l_9_1, -h_9_1, h_1_1);
+    h_1_0 = mul_add(l_9_1, -h_9_0, h_1_0);
+    let l_9_0 = h_9_0 * inv_d_9;
+    h_0_0 = mul_add(l_9_0, -h_9_0, h_0_0);
+    let inv_d_8 = 1.0 / h_8_8;
+    let l_8_7 = h_8_7 * inv_d_8;
+    h_7_7 = mul_add(l_8_7, -h_8_7, h_7_7);
+    h_7_6 = mul_add(l_8_7, -h_8_6, h_7_6);
+    h_7_5 = mul_add(l_8_7, -h_8_5, h_7_5);
+    h_7_4 = mul_add(l_8_7, -h_8_4, h_7_4);
+    h_7_3 = mul_add(l_8_7, -h_8_3, h_7_3);
+    h_7_2 = mul_add(l_8_7, -h_8_2, h_7_2);
+    h_7_1 = mul_add(l_8_7, -h_8_1, h_7_1);
+    h_7_0 = mul_add(l_8_7, -h_8_0, h_7_0);
+    let l_8_6 = h_8_6 * inv_d_8;
+    h_6_6 = mul_add(l_8_6, -h_8_6, h_6_6);
+    h_6_5 = mul_add(l_8_6, -h_8_5, h_6_5);
+    h_6_4 = mul_add(l_8_6, -h_8_4, h_6_4);
+    h_6_3 = mul_add(l_8_6, -h_8_3, h_6_3);
+    h_6_2 = mul_add(l_8_6, -h_8_2, h_6_2);
+    h_6_1 = mul_add(l_8_6, -h_8_1, h_6_1);
+    h_6_0 = mul_add(l_8_6, -h_8_0, h_6_0);
+    let l_8_5 = h_8_5 * inv_d_8;
+    h_5_5 = mul_add(l_8_5, -h_8_5, h_5_5);
+    h_5_4 = mul_add(l_8_5, -h_8_4, h_5_4);
+    h_5_3 = mul_add(l_8_5, -h_8_3, h_5_3);
+    h_5_2 = mul_add(l_8_5, -h_8_2, h_5_2);
+    h_5_1 = mul_add(l_8_5, -h_8_1, h_5_1);
+    h_5_0 = mul_add(l_8_5, -h_8_0, h_5_0);
+    let l_8_4 = h_8_4 * inv_d_8;
+    h_4_4 = mul_add(l_8_4, -h_8_4, h_4_4);
+    h_4_3 = mul_add(l_8_4, -h_8_3, h_4_3);
+    h_4_2 = mul_add(l_8_4, -h_8_2, h_4_2);
+    h_4_1 = mul_add(l_8_4, -h_8_1, h_4_1);
+    h_4_0 = mul_add(l_8_4, -h_8_0, h_4_0);
+    let l_8_3 = h_8_3 * inv_d_8;
+    h_3_3 = mul_add(l_8_3, -h_8_3, h_3_3);
+    h_3_2 = mul_add(l_8_3, -h_8_2, h_3_2);
+    h_3_1 = mul_add(l_8_3, -h_8_1, h_3_1);
+    h_3_0 = mul_add(l_8_3, -h_8_0, h_3_0);
+    let l_8_2 = h_8_2 * inv_d_8;
+    h_2_2 = mul_add(l_8_2, -h_8_2, h_2_2);
+    h_2_1 = mul_add(l_8_2, -h_8_1, h_2_1);
+    h_2_0 = mul_add(l_8_2, -h_8_0, h_2_0);
+    let l_8_1 = h_8_1 * inv_d_8;
+    h_1_1 = mul_add(l_8_1, -h_8_1, h_1_1);
+    h_1_0 = mul_add(l_8_1, -h_8_0, h_1_0);
+    let l_8_0 = h_8_0 * inv_d_8;
+    h_0_0 = mul_add(l_8_0, -h_8_0, h_0_0);
+    let inv_d_7 = 1.0 / h_7_7;
+    let l_7_6 = h_7_6 * inv_d_7;
+    h_6_6 = mul_add(l_7_6, -h_7_6, h_6_6);
+    h_6_5 = mul_add(l_7_6, -h_7_5, h_6_5);
+    h_6_4 = mul_add(l_7_6, -h_7_4, h_6_4);
+    h_6_3 = mul_add(l_7_6, -h_7_3, h_6_3);
+    h_6_2 = mul_add(l_7_6, -h_7_2, h_6_2);
+    h_6_1 = mul_add(l_7_6, -h_7_1, h_6_1);
+    h_6_0 = mul_add(l_7_6, -h_7_0, h_6_0);
+    let l_7_5 = h_7_5 * inv_d_7;
+    h_5_5 = mul_add(l_7_5, -h_7_5, h_5_5);
+    h_5_4 = mul_add(l_7_5, -h_7_4, h_5_4);
+    h_5_3 = mul_add(l_7_5, -h_7_3, h_5_3);
+    h_5_2 = mul_add(l_7_5, -h_7_2, h_5_2);
+    h_5_1 = mul_add(l_7_5, -h_7_1, h_5_1);
+    h_5_0 = mul_add(l_7_5, -h_7_0, h_5_0);
+    let l_7_4 = h_7_4 * inv_d_7;
+    h_4_4 = mul_add(l_7_4, -h_7_4, h_4_4);
+    h_4_3 = mul_add(l_7_4, -h_7_3, h_4_3);
+    h_4_2 = mul_add(l_7_4, -h_7_2, h_4_2);
+    h_4_1 = mul_add(l_7_4, -h_7_1, h_4_1);
+    h_4_0 = mul_add(l_7_4, -h_7_0, h_4_0);
+    let l_7_3 = h_7_3 * inv_d_7;
+    h_3_3 = mul_add(l_7_3, -h_7_3, h_3_3);
+    h_3_2 = mul_add(l_7_3, -h_7_2, h_3_2);
+    h_3_1 = mul_add(l_7_3, -h_7_1, h_3_1);
+    h_3_0 = mul_add(l_7_3, -h_7_0, h_3_0);
+    let l_7_2 = h_7_2 * inv_d_7;
+    h_2_2 = mul_add(l_7_2, -h_7_2, h_2_2);
+    h_2_1 = mul_add(l_7_2, -h_7_1, h_2_1);
+    h_2_0 = mul_add(l_7_2, -h_7_0, h_2_0);
+    let l_7_1 = h_7_1 * inv_d_7;
+    h_1_1 = mul_add(l_7_1, -h_7_1, h_1_1);
+    h_1_0 = mul_add(l_7_1, -h_7_0, h_1_0);
+    let l_7_0 = h_7_0 * inv_d_7;
+    h_0_0 = mul_add(l_7_0, -h_7_0, h_0_0);
+    let inv_d_6 = 1.0 / h_6_6;
+    let l_6_5 = h_6_5 * inv_d_6;
+    h_5_5 = mul_add(l_6_5, -h_6_5, h_5_5);
+    h_5_4 = mul_add(l_6_5, -h_6_4, h_5_4);
+    h_5_3 = mul_add(l_6_5, -h_6_3, h_5_3);
+    h_5_2 = mul_add(l_6_5, -h_6_2, h_5_2);
+    h_5_1 = mul_add(l_6_5, -h_6_1, h_5_1);
+    h_5_0 = mul_add(l_6_5, -h_6_0, h_5_0);
+    let l_6_4 = h_6_4 * inv_d_6;
+    h_4_4 = mul_add(l_6_4, -h_6_4, h_4_4);
+    h_4_3 = mul_add(l_6_4, -h_6_3, h_4_3);
+    h_4_2 = mul_add(l_6_4, -h_6_2, h_4_2);
+    h_4_1 = mul_add(l_6_4, -h_6_1, h_4_1);
+    h_4_0 = mul_add(l_6_4, -h_6_0, h_4_0);
+    let l_6_3 = h_6_3 * inv_d_6;
+    h_3_3 = mul_add(l_6_3, -h_6_3, h_3_3);
+    h_3_2 = mul_add(l_6_3, -h_6_2, h_3_2);
+    h_3_1 = mul_add(l_6_3, -h_6_1, h_3_1);
+    h_3_0 = mul_add(l_6_3, -h_6_0, h_3_0);
+    let l_6_2 = h_6_2 * inv_d_6;
+    h_2_2 = mul_add(l_6_2, -h_6_2, h_2_2);
+    h_2_1 = mul_add(l_6_2, -h_6_1, h_2_1);
+    h_2_0 = mul_add(l_6_2, -h_6_0, h_2_0);
+    let l_6_1 = h_6_1 * inv_d_6;
+    h_1_1 = mul_add(l_6_1, -h_6_1, h_1_1);
+    h_1_0 = mul_add(l_6_1, -h_6_0, h_1_0);
+    let l_6_0 = h_6_0 * inv_d_6;
+    h_0_0 = mul_add(l_6_0, -h_6_0, h_0_0);
+    let inv_d_5 = 1.0 / h_5_5;
+    let l_5_4 = h_5_4 * inv_d_5;
+    h_4_4 = mul_add(l_5_4, -h_5_4, h_4_4);
+    h_4_3 = mul_add(l_5_4, -h_5_3, h_4_3);
+    h_4_2 = mul_add(l_5_4, -h_5_2, h_4_2);
+    h_4_1 = mul_add(l_5_4, -h_5_1, h_4_1);
+    h_4_0 = mul_add(l_5_4, -h_5_0, h_4_0);
+    let l_5_3 = h_5_3 * inv_d_5;
+    h_3_3 = mul_add(l_5_3, -h_5_3, h_3_3);
+    h_3_2 = mul_add(l_5_3, -h_5_2, h_3_2);
+    h_3_1 = mul_add(l_5_3, -h_5_1, h_3_1);
+    h_3_0 = mul_add(l_5_3, -h_5_0, h_3_0);
+    let l_5_2 = h_5_2 * inv_d_5;
+    h_2_2 = mul_add(l_5_2, -h_5_2, h_2_2);
+    h_2_1 = mul_add(l_5_2, -h_5_1, h_2_1);
+    h_2_0 = mul_add(l_5_2, -h_5_0, h_2_0);
+    let l_5_1 = h_5_1 * inv_d_5;
+    h_1_1 = mul_add(l_5_1, -h_5_1, h_1_1);
+    h_1_0 = mul_add(l_5_1, -h_5_0, h_1_0);
+    let l_5_0 = h_5_0 * inv_d_5;
+    h_0_0 = mul_add(l_5_0, -h_5_0, h_0_0);
+    let inv_d_4 = 1.0 / h_4_4;
+    let l_4_3 = h_4_3 * inv_d_4;
+    h_3_3 = mul_add(l_4_3, -h_4_3, h_3_3);
+    h_3_2 = mul_add(l_4_3, -h_4_2, h_3_2);
+    h_3_1 = mul_add(l_4_3, -h_4_1, h_3_1);
+    h_3_0 = mul_add(l_4_3, -h_4_0, h_3_0);
+    let l_4_2 = h_4_2 * inv_d_4;
+    h_2_2 = mul_add(l_4_2, -h_4_2, h_2_2);
+    h_2_1 = mul_add(l_4_2, -h_4_1, h_2_1);
+    h_2_0 = mul_add(l_4_2, -h_4_0, h_2_0);
+    let l_4_1 = h_4_1 * inv_d_4;
+    h_1_1 = mul_add(l_4_1, -h_4_1, h_1_1);
+    h_1_0 = mul_add(l_4_1, -h_4_0, h_1_0);
+    let l_4_0 = h_4_0 * inv_d_4;
+    h_0_0 = mul_add(l_4_0, -h_4_0, h_0_0);
+    let inv_d_3 = 1.0 / h_3_3;
+    let l_3_2 = h_3_2 * inv_d_3;
+    h_2_2 = mul_add(l_3_2, -h_3_2, h_2_2);
+    h_2_1 = mul_add(l_3_2, -h_3_1, h_2_1);
+    h_2_0 = mul_add(l_3_2, -h_3_0, h_2_0);
+    let l_3_1 = h_3_1 * inv_d_3;
+    h_1_1 = mul_add(l_3_1, -h_3_1, h_1_1);
+    h_1_0 = mul_add(l_3_1, -h_3_0, h_1_0);
+    let l_3_0 = h_3_0 * inv_d_3;
+    h_0_0 = mul_add(l_3_0, -h_3_0, h_0_0);
+    let inv_d_2 = 1.0 / h_2_2;
+    let l_2_1 = h_2_1 * inv_d_2;
+    h_1_1 = mul_add(l_2_1, -h_2_1, h_1_1);
+    h_1_0 = mul_add(l_2_1, -h_2_0, h_1_0);
+    let l_2_0 = h_2_0 * inv_d_2;
+    h_0_0 = mul_add(l_2_0, -h_2_0, h_0_0);
+    let inv_d_1 = 1.0 / h_1_1;
+    let l_1_0 = h_1_0 * inv_d_1;
+    h_0_0 = mul_add(l_1_0, -h_1_0, h_0_0);
+    let inv_d_0 = 1.0 / h_0_0;
+    let mut x_0 = -mul_add(s_yaw, -t1622, c_yaw * t1620) + tau_x;
+    let mut x_1 = -mul_add(c_yaw, t1622, s_yaw * t1620) + tau_y;
+    let mut x_2 = -((-t267 - t265 - t263 - t261) + mul_add(c_roll, t1621, s_roll * t1615))
+        - mul_add(-p.gravity_z, t842, -t266 - t264 - t262 - t260) + tau_z;
+    let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t1617, c_pitch * t1619), s_roll * t1618)
+        + tau_yaw;
+    let mut x_4 = -((mul_add(
+                p.front_left_point_z * t4,
+                t261,
+                mul_add(
+                    p.front_right_point_z * t4,
+                    t263,
+                    mul_add(p.rear_left_point_z * t4, t265, p.rear_right_point_z * t4 * t267),
+                ),
+            )
+                - mul_add(
+                    c_roll * p.rear_left_point_y,
+                    t265,
+                    mul_add(
+                        p.rear_left_point_x * t8,
+                        t265,
+                        mul_add(
+                            c_roll * p.rear_right_point_y,
+                            t267,
+                            p.rear_right_point_x * t8 * t267,
+                        ),
+                    ),
+                )
+                - mul_add(
+                    c_roll * p.front_left_point_y,
+                    t261,
+                    mul_add(
+                        p.front_left_point_x * t8,
+                        t261,
+                        mul_add(
+                            c_roll * p.front_right_point_y,
+                            t263,
+                            p.front_right_point_x * t8 * t263,
+                        ),
+                    ),
+                ))
+            + mul_add(s_pitch, t1619, c_pitch * t1617))
+        - (-mul_add(t844, -t1, p.gravity_z * t834)
+                + mul_add(
+                    s_roll,
+                    -(mul_add(
+                            s_pitch * p.front_left_point_x,
+                            t260,
+                            mul_add(
+                                s_pitch * p.front_right_point_x,
+                                t262,
+                                mul_add(
+                                    s_pitch * p.rear_left_point_x,
+                                    t264,
+                                    s_pitch * p.rear_right_point_x * t266,
+                                ),
+                            ),
+                        )
+                            - mul_add(
+                                c_pitch * p.front_left_point_z,
+                                t260,
+                                mul_add(
+                                    c_pitch * p.front_right_point_z,
+                                    t262,
+                                    mul_add(
+                                        c_pitch * p.rear_left_point_z,
+                                        t264,
+                                        c_pitch * p.rear_right_point_z * t266,
+                                    ),
+                                ),
+                            )),
+                    c_roll * mul_add(
+                        p.front_left_point_y,
+                        -t260,
+                        mul_add(
+                            p.front_right_point_y,
+                            -t262,
+                            mul_add(p.rear_left_point_y, -t264, -p.rear_right_point_y * t266),
+                        ),
+                    ),
+                ))
+        + tau_roll;
+    let mut x_5 = -((mul_add(
+                p.rear_left_point_z * t7,
+                t265,
+                mul_add(
+                    p.rear_left_point_x * t3,
+                    t265,
+                    mul_add(p.rear_right_point_z * t7, t267, p.rear_right_point_x * t3 * t267),
+                ),
+            )
+                + mul_add(
+                    p.front_left_point_z * t7,
+                    t261,
+                    mul_add(
+                        p.front_left_point_x * t3,
+                        t261,
+                        mul_add(
+                            p.front_right_point_z * t7,
+                            t263,
+                            p.front_right_point_x * t3 * t263,
+                        ),
+                    ),
+                ))
+            + t1618)
+        - (-mul_add(t11, -t835, -t12 * t832)
+                + mul_add(
+                    s_pitch,
+                    -mul_add(
+                        c_roll * p.front_left_point_z,
+                        -t260,
+                        mul_add(
+                            c_roll * p.front_right_point_z,
+                            -t262,
+                            mul_add(
+                                c_roll * p.rear_left_point_z,
+                                -t264,
+                                -c_roll * p.rear_right_point_z * t266,
+                            ),
+                        ),
+                    ),
+                    c_pitch * mul_add(
+                        c_roll * p.front_left_point_x,
+                        t260,
+                        mul_add(
+                            c_roll * p.front_right_point_x,
+                            t262,
+                            mul_add(
+                                c_roll * p.rear_left_point_x,
+                                t264,
+                                c_roll * p.rear_right_point_x * t266,
+                            ),
+                        ),
+                    ),
+                ))
+        + tau_pitch;
+    let mut x_6 = mul_add(
+        t12,
+        t818,
+        -mul_add(upper_torso_lift_joint_dot, p.upper_torso_lift_joint_damping, t1616),
+    )
+        + tau_upper_torso_lift_joint;
+    let mut x_7 = -mul_add(
+        upper_head_1_joint_dot,
+        p.upper_head_1_joint_damping,
+        mul_add(p.upper_head_1_joint_friction, t268, t1612),
+    )
+        + mul_add(t22, -t806, t23 * t805) + tau_upper_head_1_joint;
+    let mut x_8 = -mul_add(
+        upper_head_2_joint_dot,
+        p.upper_head_2_joint_damping,
+        mul_add(p.upper_head_2_joint_friction, t269, t1384),
+    )
+        + mul_add(
+            mul_add(
+                0.00000000000000006123233995736766 * t23,
+                s_upper_head_2_joint,
+                mul_add(t12, s_upper_head_2_joint, t22 * c_upper_head_2_joint),
+            ),
+            -t33,
+            mul_add(
+                0.00000000000000006123233995736766 * t23,
+                c_upper_head_2_joint,
+                mul_add(t22, -s_upper_head_2_joint, t12 * c_upper_head_2_joint),
+            ) * t32,
+        )
+        + tau_upper_head_2_joint;
+    let mut x_9 = -mul_add(
+        upper_arm_left_1_joint_dot,
+        p.upper_arm_left_1_joint_damping,
+        mul_add(p.upper_arm_left_1_joint_friction, t270, t1598),
+    )
+        + mul_add(t42, -t763, t43 * t762) + tau_upper_arm_left_1_joint;
+    let mut x_10 = -mul_add(
+        upper_arm_left_2_joint_dot,
+        p.upper_arm_left_2_joint_damping,
+        mul_add(p.upper_arm_left_2_joint_friction, t271, t1589),
+    )
+        + mul_add(t53, -t728, t54 * t726) + tau_upper_arm_left_2_joint;
+    let mut x_11 = -mul_add(
+        upper_arm_left_3_joint_dot,
+        p.upper_arm_left_3_joint_damping,
+        mul_add(p.upper_arm_left_3_joint_friction, t272, t1576),
+    )
+        + mul_add(t66, -t695, t67 * t694) + tau_upper_arm_left_3_joint;
+    let mut x_12 = -mul_add(
+        upper_arm_left_4_joint_dot,
+        p.upper_arm_left_4_joint_damping,
+        mul_add(p.upper_arm_left_4_joint_friction, t273, t1567),
+    )
+        + mul_add(t79, -t667, t80 * t666) + tau_upper_arm_left_4_joint;
+    let mut x_13 = -mul_add(
+        upper_arm_left_5_joint_dot,
+        p.upper_arm_left_5_joint_damping,
+        mul_add(p.upper_arm_left_5_joint_friction, t274, t1558),
+    )
+        + mul_add(t92, -t638, t93 * t637) + tau_upper_arm_left_5_joint;
+    let mut x_14 = -mul_add(
+        upper_arm_left_6_joint_dot,
+        p.upper_arm_left_6_joint_damping,
+        mul_add(p.upper_arm_left_6_joint_friction, t275, t1548),
+    )
+        + mul_add(t106, -t610, t107 * t609) + tau_upper_arm_left_6_joint;
+    let mut x_15 = -mul_add(
+        upper_arm_left_7_joint_dot,
+        p.upper_arm_left_7_joint_damping,
+        mul_add(p.upper_arm_left_7_joint_friction, t276, t1431),
+    )
+        + mul_add(
+            mul_add(t108, s_upper_arm_left_7_joint, mul_add(t107, t117, t106 * t115)),
+            -t120,
+            mul_add(t108, c_upper_arm_left_7_joint, mul_add(t107, t118, t106 * t116)) * t119,
+        )
+        + tau_upper_arm_left_7_joint;
+    let mut x_16 = -mul_add(
+        upper_arm_right_1_joint_dot,
+        p.upper_arm_right_1_joint_damping,
+        mul_add(p.upper_arm_right_1_joint_friction, t277, t1538),
+    )
+        + mul_add(t129, -t572, t130 * t571) + tau_upper_arm_right_1_joint;
+    let mut x_17 = -mul_add(
+        upper_arm_right_2_joint_dot,
+        p.upper_arm_right_2_joint_damping,
+        mul_add(p.upper_arm_right_2_joint_friction, t278, t1529),
+    )
+        + mul_add(t139, -t538, t140 * t536) + tau_upper_arm_right_2_joint;
+    let mut x_18 = -mul_add(
+        upper_arm_right_3_joint_dot,
+        p.upper_arm_right_3_joint_damping,
+        mul_add(p.upper_arm_right_3_joint_friction, t279, t1514),
+    )
+        + mul_add(t153, -t502, t154 * t501) + tau_upper_arm_right_3_joint;
+    let mut x_19 = -mul_add(
+        upper_arm_right_4_joint_dot,
+        p.upper_arm_right_4_joint_damping,
+        mul_add(p.upper_arm_right_4_joint_friction, t280, t1505),
+    )
+        + mul_add(t166, -t474, t167 * t473) + tau_upper_arm_right_4_joint;
+    let mut x_20 = -mul_add(
+        upper_arm_right_5_joint_dot,
+        p.upper_arm_right_5_joint_damping,
+        mul_add(p.upper_arm_right_5_joint_friction, t281, t1496),
+    )
+        + mul_add(t179, -t445, t180 * t444) + tau_upper_arm_right_5_joint;
+    let mut x_21 = -mul_add(
+        upper_arm_right_6_joint_dot,
+        p.upper_arm_right_6_joint_damping,
+        mul_add(p.upper_arm_right_6_joint_friction, t282, t1486),
+    )
+        + mul_add(t193, -t417, t194 * t416) + tau_upper_arm_right_6_joint;
+    let mut x_22 = -mul_add(
+        upper_arm_right_7_joint_dot,
+        p.upper_arm_right_7_joint_damping,
+        mul_add(p.upper_arm_right_7_joint_friction, t283, t1478),
+    )
+        + mul_add(
+            mul_add(t195, s_upper_arm_right_7_joint, mul_add(t194, t204, t193 * t202)),
+            -t207,
+            mul_add(t195, c_upper_arm_right_7_joint, mul_add(t194, t205, t193 * t203)) * t206,
+        )
+        + tau_upper_arm_right_7_joint;
+    x_21 = mul_add(l_22_21, -x_22, x_21);
+    x_20 = mul_add(l_22_20, -x_22, x_20);
+    x_19 = mul_add(l_22_19, -x_22, x_19);
+    x_18 = mul_add(l_22_18, -x_22, x_18);
+    x_17 = mul_add(l_22_17, -x_22, x_17);
+    x_16 = mul_add(l_22_16, -x_22, x_16);
+    x_6 = mul_add(l_22_6, -x_22, x_6);
+    x_5 = mul_add(l_22_5, -x_22, x_5);
+    x_4 = mul_add(l_22_4, -x_22, x_4);
+    x_3 = mul_add(l_22_3, -x_22, x_3);
+    x_2 = mul_add(l_22_2, -x_22, x_2);
+    x_1 = mul_add(l_22_1, -x_22, x_1);
+    x_0 = mul_add(l_22_0, -x_22, x_0);
+    x_20 = mul_add(l_21_20, -x_21, x_20);
+    x_19 = mul_add(l_21_19, -x_21, x_19);
+    x_18 = mul_add(l_21_18, -x_21, x_18);
+    x_17 = mul_add(l_21_17, -x_21, x_17);
+    x_16 = mul_add(l_21_16, -x_21, x_16);
+    x_6 = mul_add(l_21_6, -x_21, x_6);
+    x_5 = mul_add(l_21_5, -x_21, x_5);
+    x_4 = mul_add(l_21_4, -x_21, x_4);
+    x_3 = mul_add(l_21_3, -x_21, x_3);
+    x_2 = mul_add(l_21_2, -x_21, x_2);
+    x_1 = mul_add(l_21_1, -x_21, x_1);
+    x_0 = mul_add(l_21_0, -x_21, x_0);
+    x_19 = mul_add(l_20_19, -x_20, x_19);
+    x_18 = mul_add(l_20_18, -x_20, x_18);
+    x_17 = mul_add(l_20_17, -x_20, x_17);
+    x_16 = mul_add(l_20_16, -x_20, x_16);
+    x_6 = mul_add(l_20_6, -x_20, x_6);
+    x_5 = mul_add(l_20_5, -x_20, x_5);
+    x_4 = mul_add(l_20_4, -x_20, x_4);
+    x_3 = mul_add(l_20_3, -x_20, x_3);
+    x_2 = mul_add(l_20_2, -x_20, x_2);
+    x_1 = mul_add(l_20_1, -x_20, x_1);
+    x_0 = mul_add(l_20_0, -x_20, x_0);
+    x_18 = mul_add(l_19_18, -x_19, x_18);
+    x_17 = mul_add(l_19_17, -x_19, x_17);
+    x_16 = mul_add(l_19_16, -x_19, x_16);
+    x_6 = mul_add(l_19_6, -x_19, x_6);
+    x_5 = mul_add(l_19_5, -x_19, x_5);
+    x_4 = mul_add(l_19_4, -x_19, x_4);
+    x_3 = mul_add(l_19_3, -x_19, x_3);
+    x_2 = mul_add(l_19_2, -x_19, x_2);
+    x_1 = mul_add(l_19_1, -x_19, x_1);
+    x_0 = mul_add(l_19_0, -x_19, x_0);
+    x_17 = mul_add(l_18_17, -x_18, x_17);
+    x_16 = mul_add(l_18_16, -x_18, x_16);
+    x_6 = mul_add(l_18_6, -x_18, x_6);
+    x_5 = mul_add(l_18_5, -x_18, x_5);
+    x_4 = mul_add(l_18_4, -x_18, x_4);
+    x_3 = mul_add(l_18_3, -x_18, x_3);
+    x_2 = mul_add(l_18_2, -x_18, x_2);
+    x_1 = mul_add(l_18_1, -x_18, x_1);
+    x_0 = mul_add(l_18_0, -x_18, x_0);
+    x_16 = mul_add(l_17_16, -x_17, x_16);
+    x_6 = mul_add(l_17_6, -x_17, x_6);
+    x_5 = mul_add(l_17_5, -x_17, x_5);
+    x_4 = mul_add(l_17_4, -x_17, x_4);
+    x_3 = mul_add(l_17_3, -x_17, x_3);
+    x_2 = mul_add(l_17_2, -x_17, x_2);
+    x_1 = mul_add(l_17_1, -x_17, x_1);
+    x_0 = mul_add(l_17_0, -x_17, x_0);
+    x_6 = mul_add(l_16_6, -x_16, x_6);
+    x_5 = mul_add(l_16_5, -x_16, x_5);
+    x_4 = mul_add(l_16_4, -x_16, x_4);
+    x_3 = mul_add(l_16_3, -x_16, x_3);
+    x_2 = mul_add(l_16_2, -x_16, x_2);
+    x_1 = mul_add(l_16_1, -x_16, x_1);
+    x_0 = mul_add(l_16_0, -x_16, x_0);
+    x_14 = mul_add(l_15_14, -x_15, x_14);
+    x_13 = mul_add(l_15_13, -x_15, x_13);
+    x_12 = mul_add(l_15_12, -x_15, x_12);
+    x_11 = mul_add(l_15_11, -x_15, x_11);
+    x_10 = mul_add(l_15_10, -x_15, x_10);
+    x_9 = mul_add(l_15_9, -x_15, x_9);
+    x_6 = mul_add(l_15_6, -x_15, x_6);
+    x_5 = mul_add(l_15_5, -x_15, x_5);
+    x_4 = mul_add(l_15_4, -x_15, x_4);
+    x_3 = mul_add(l_15_3, -x_15, x_3);
+    x_2 = mul_add(l_15_2, -x_15, x_2);
+    x_1 = mul_add(l_15_1, -x_15, x_1);
+    x_0 = mul_add(l_15_0, -x_15, x_0);
+    x_13 = mul_add(l_14_13, -x_14, x_13);
+    x_12 = mul_add(l_14_12, -x_14, x_12);
+    x_11 = mul_add(l_14_11, -x_14, x_11);
+    x_10 = mul_add(l_14_10, -x_14, x_10);
+    x_9 = mul_add(l_14_9, -x_14, x_9);
+    x_6 = mul_add(l_14_6, -x_14, x_6);
+    x_5 = mul_add(l_14_5, -x_14, x_5);
+    x_4 = mul_add(l_14_4, -x_14, x_4);
+    x_3 = mul_add(l_14_3, -x_14, x_3);
+    x_2 = mul_add(l_14_2, -x_14, x_2);
+    x_1 = mul_add(l_14_1, -x_14, x_1);
+    x_0 = mul_add(l_14_0, -x_14, x_0);
+    x_12 = mul_add(l_13_12, -x_13, x_12);
+    x_11 = mul_add(l_13_11, -x_13, x_11);
+    x_10 = mul_add(l_13_10, -x_13, x_10);
+    x_9 = mul_add(l_13_9, -x_13, x_9);
+    x_6 = mul_add(l_13_6, -x_13, x_6);
+    x_5 = mul_add(l_13_5, -x_13, x_5);
+    x_4 = mul_add(l_13_4, -x_13, x_4);
+    x_3 = mul_add(l_13_3, -x_13, x_3);
+    x_2 = mul_add(l_13_2, -x_13, x_2);
+    x_1 = mul_add(l_13_1, -x_13, x_1);
+    x_0 = mul_add(l_13_0, -x_13, x_0);
+    x_11 = mul_add(l_12_11, -x_12, x_11);
+    x_10 = mul_add(l_12_10, -x_12, x_10);
+    x_9 = mul_add(l_12_9, -x_12, x_9);
+    x_6 = mul_add(l_12_6, -x_12, x_6);
+    x_5 = mul_add(l_12_5, -x_12, x_5);
+    x_4 = mul_add(l_12_4, -x_12, x_4);
+    x_3 = mul_add(l_12_3, -x_12, x_3);
+    x_2 = mul_add(l_12_2, -x_12, x_2);
+    x_1 = mul_add(l_12_1, -x_12, x_1);
+    x_0 = mul_add(l_12_0, -x_12, x_0);
+    x_10 = mul_add(l_11_10, -x_11, x_10);
+    x_9 = mul_add(l_11_9, -x_11, x_9);
+    x_6 = mul_add(l_11_6, -x_11, x_6);
+    x_5 = mul_add(l_11_5, -x_11, x_5);
+    x_4 = mul_add(l_11_4, -x_11, x_4);
+    x_3 = mul_add(l_11_3, -x_11, x_3);
+    x_2 = mul_add(l_11_2, -x_11, x_2);
+    x_1 = mul_add(l_11_1, -x_11, x_1);
+    x_0 = mul_add(l_11_0, -x_11, x_0);
+    x_9 = mul_add(l_10_9, -x_10, x_9);
+    x_6 = mul_add(l_10_6, -x_10, x_6);
+    x_5 = mul_add(l_10_5, -x_10, x_5);
+    x_4 = mul_add(l_10_4, -x_10, x_4);
+    x_3 = mul_add(l_10_3, -x_10, x_3);
+    x_2 = mul_add(l_10_2, -x_10, x_2);
+    x_1 = mul_add(l_10_1, -x_10, x_1);
+    x_0 = mul_add(l_10_0, -x_10, x_0);
+    x_6 = mul_add(l_9_6, -x_9, x_6);
+    x_5 = mul_add(l_9_5, -x_9, x_5);
+    x_4 = mul_add(l_9_4, -x_9, x_4);
+    x_3 = mul_add(l_9_3, -x_9, x_3);
+    x_2 = mul_add(l_9_2, -x_9, x_2);
+    x_1 = mul_add(l_9_1, -x_9, x_1);
+    x_0 = mul_add(l_9_0, -x_9, x_0);
+    x_7 = mul_add(l_8_7, -x_8, x_7);
+    x_6 = mul_add(l_8_6, -x_8, x_6);
+    x_5 = mul_add(l_8_5, -x_8, x_5);
+    x_4 = mul_add(l_8_4, -x_8, x_4);
+    x_3 = mul_add(l_8_3, -x_8, x_3);
+    x_2 = mul_add(l_8_2, -x_8, x_2);
+    x_1 = mul_add(l_8_1, -x_8, x_1);
+    x_0 = mul_add(l_8_0, -x_8, x_0);
+    x_6 = mul_add(l_7_6, -x_7, x_6);
+    x_5 = mul_add(l_7_5, -x_7, x_5);
+    x_4 = mul_add(l_7_4, -x_7, x_4);
+    x_3 = mul_add(l_7_3, -x_7, x_3);
+    x_2 = mul_add(l_7_2, -x_7, x_2);
+    x_1 = mul_add(l_7_1, -x_7, x_1);
+    x_0 = mul_add(l_7_0, -x_7, x_0);
+    x_5 = mul_add(l_6_5, -x_6, x_5);
+    x_4 = mul_add(l_6_4, -x_6, x_4);
+    x_3 = mul_add(l_6_3, -x_6, x_3);
+    x_2 = mul_add(l_6_2, -x_6, x_2);
+    x_1 = mul_add(l_6_1, -x_6, x_1);
+    x_0 = mul_add(l_6_0, -x_6, x_0);
+    x_4 = mul_add(l_5_4, -x_5, x_4);
+    x_3 = mul_add(l_5_3, -x_5, x_3);
+    x_2 = mul_add(l_5_2, -x_5, x_2);
+    x_1 = mul_add(l_5_1, -x_5, x_1);
+    x_0 = mul_add(l_5_0, -x_5, x_0);
+    x_3 = mul_add(l_4_3, -x_4, x_3);
+    x_2 = mul_add(l_4_2, -x_4, x_2);
+    x_1 = mul_add(l_4_1, -x_4, x_1);
+    x_0 = mul_add(l_4_0, -x_4, x_0);
+    x_2 = mul_add(l_3_2, -x_3, x_2);
+    x_1 = mul_add(l_3_1, -x_3, x_1);
+    x_0 = mul_add(l_3_0, -x_3, x_0);
+    x_1 = mul_add(l_2_1, -x_2, x_1);
+    x_0 = mul_add(l_2_0, -x_2, x_0);
+    x_0 = mul_add(l_1_0, -x_1, x_0);
+    x_0 *= inv_d_0;
+    x_1 *= inv_d_1;
+    x_2 *= inv_d_2;
+    x_3 *= inv_d_3;
+    x_4 *= inv_d_4;
+    x_5 *= inv_d_5;
+    x_6 *= inv_d_6;
+    x_7 *= inv_d_7;
+    x_8 *= inv_d_8;
+    x_9 *= inv_d_9;
+    x_10 *= inv_d_10;
+    x_11 *= inv_d_11;
+    x_12 *= inv_d_12;
+    x_13 *= inv_d_13;
+    x_14 *= inv_d_14;
+    x_15 *= inv_d_15;
+    x_16 *= inv_d_16;
+    x_17 *= inv_d_17;
+    x_18 *= inv_d_18;
+    x_19 *= inv_d_19;
+    x_20 *= inv_d_20;
+    x_21 *= inv_d_21;
+    x_22 *= inv_d_22;
+    x_1 = mul_add(l_1_0, -x_0, x_1);
+    x_2 = mul_add(l_2_0, -x_0, x_2);
+    x_2 = mul_add(l_2_1, -x_1, x_2);
+    x_3 = mul_add(l_3_0, -x_0, x_3);
+    x_3 = mul_add(l_3_1, -x_1, x_3);
+    x_3 = mul_add(l_3_2, -x_2, x_3);
+    x_4 = mul_add(l_4_0, -x_0, x_4);
+    x_4 = mul_add(l_4_1, -x_1, x_4);
+    x_4 = mul_add(l_4_2, -x_2, x_4);
+    x_4 = mul_add(l_4_3, -x_3, x_4);
+    x_5 = mul_add(l_5_0, -x_0, x_5);
+    x_5 = mul_add(l_5_1, -x_1, x_5);
+    x_5 = mul_add(l_5_2, -x_2, x_5);
+    x_5 = mul_add(l_5_3, -x_3, x_5);
+    x_5 = mul_add(l_5_4, -x_4, x_5);
+    x_6 = mul_add(l_6_0, -x_0, x_6);
+    x_6 = mul_add(l_6_1, -x_1, x_6);
+    x_6 = mul_add(l_6_2, -x_2, x_6);
+    x_6 = mul_add(l_6_3, -x_3, x_6);
+    x_6 = mul_add(l_6_4, -x_4, x_6);
+    x_6 = mul_add(l_6_5, -x_5, x_6);
+    x_7 = mul_add(l_7_0, -x_0, x_7);
+    x_7 = mul_add(l_7_1, -x_1, x_7);
+    x_7 = mul_add(l_7_2, -x_2, x_7);
+    x_7 = mul_add(l_7_3, -x_3, x_7);
+    x_7 = mul_add(l_7_4, -x_4, x_7);
+    x_7 = mul_add(l_7_5, -x_5, x_7);
+    x_7 = mul_add(l_7_6, -x_6, x_7);
+    x_8 = mul_add(l_8_0, -x_0, x_8);
+    x_8 = mul_add(l_8_1, -x_1, x_8);
+    x_8 = mul_add(l_8_2, -x_2, x_8);
+    x_8 = mul_add(l_8_3, -x_3, x_8);
+    x_8 = mul_add(l_8_4, -x_4, x_8);
+    x_8 = mul_add(l_8_5, -x_5, x_8);
+    x_8 = mul_add(l_8_6, -x_6, x_8);
+    x_8 = mul_add(l_8_7, -x_7, x_8);
+    x_9 = mul_add(l_9_0, -x_0, x_9);
+    x_9 = mul_add(l_9_1, -x_1, x_9);
+    x_9 = mul_add(l_9_2, -x_2, x_9);
+    x_9 = mul_add(l_9_3, -x_3, x_9);
+    x_9 = mul_add(l_9_4, -x_4, x_9);
+    x_9 = mul_add(l_9_5, -x_5, x_9);
+    x_9 = mul_add(l_9_6, -x_6, x_9);
+    x_10 = mul_add(l_10_0, -x_0, x_10);
+    x_10 = mul_add(l_10_1, -x_1, x_10);
+    x_10 = mul_add(l_10_2, -x_2, x_10);
+    x_10 = mul_add(l_10_3, -x_3, x_10);
+    x_10 = mul_add(l_10_4, -x_4, x_10);
+    x_10 = mul_add(l_10_5, -x_5, x_10);
+    x_10 = mul_add(l_10_6, -x_6, x_10);
+    x_10 = mul_add(l_10_9, -x_9, x_10);
+    x_11 = mul_add(l_11_0, -x_0, x_11);
+    x_11 = mul_add(l_11_1, -x_1, x_11);
+    x_11 = mul_add(l_11_2, -x_2, x_11);
+    x_11 = mul_add(l_11_3, -x_3, x_11);
+    x_11 = mul_add(l_11_4, -x_4, x_11);
+    x_11 = mul_add(l_11_5, -x_5, x_11);
+    x_11 = mul_add(l_11_6, -x_6, x_11);
+    x_11 = mul_add(l_11_9, -x_9, x_11);
+    x_11 = mul_add(l_11_10, -x_10, x_11);
+    x_12 = mul_add(l_12_0, -x_0, x_12);
+    x_12 = mul_add(l_12_1, -x_1, x_12);
+    x_12 = mul_add(l_12_2, -x_2, x_12);
+    x_12 = mul_add(l_12_3, -x_3, x_12);
+    x_12 = mul_add(l_12_4, -x_4, x_12);
+    x_12 = mul_add(l_12_5, -x_5, x_12);
+    x_12 = mul_add(l_12_6, -x_6, x_12);
+    x_12 = mul_add(l_12_9, -x_9, x_12);
+    x_12 = mul_add(l_12_10, -x_10, x_12);
+    x_12 = mul_add(l_12_11, -x_11, x_12);
+    x_13 = mul_add(l_13_0, -x_0, x_13);
+    x_13 = mul_add(l_13_1, -x_1, x_13);
+    x_13 = mul_add(l_13_2, -x_2, x_13);
+    x_13 = mul_add(l_13_3, -x_3, x_13);
+    x_13 = mul_add(l_13_4, -x_4, x_13);
+    x_13 = mul_add(l_13_5, -x_5, x_13);
+    x_13 = mul_add(l_13_6, -x_6, x_13);
+    x_13 = mul_add(l_13_9, -x_9, x_13);
+    x_13 = mul_add(l_13_10, -x_10, x_13);
+    x_13 = mul_add(l_13_11, -x_11, x_13);
+    x_13 = mul_add(l_13_12, -x_12, x_13);
+    x_14 = mul_add(l_14_0, -x_0, x_14);
+    x_14 = mul_add(l_14_1, -x_1, x_14);
+    x_14 = mul_add(l_14_2, -x_2, x_14);
+    x_14 = mul_add(l_14_3, -x_3, x_14);
+    x_14 = mul_add(l_14_4, -x_4, x_14);
+    x_14 = mul_add(l_14_5, -x_5, x_14);
+    x_14 = mul_add(l_14_6, -x_6, x_14);
+    x_14 = mul_add(l_14_9, -x_9, x_14);
+    x_14 = mul_add(l_14_10, -x_10, x_14);
+    x_14 = mul_add(l_14_11, -x_11, x_14);
+    x_14 = mul_add(l_14_12, -x_12, x_14);
+    x_14 = mul_add(l_14_13, -x_13, x_14);
+    x_15 = mul_add(l_15_0, -x_0, x_15);
+    x_15 = mul_add(l_15_1, -x_1, x_15);
+    x_15 = mul_add(l_15_2, -x_2, x_15);
+    x_15 = mul_add(l_15_3, -x_3, x_15);
+    x_15 = mul_add(l_15_4, -x_4, x_15);
+    x_15 = mul_add(l_15_5, -x_5, x_15);
+    x_15 = mul_add(l_15_6, -x_6, x_15);
+    x_15 = mul_add(l_15_9, -x_9, x_15);
+    x_15 = mul_add(l_15_10, -x_10, x_15);
+    x_15 = mul_add(l_15_11, -x_11, x_15);
+    x_15 = mul_add(l_15_12, -x_12, x_15);
+    x_15 = mul_add(l_15_13, -x_13, x_15);
+    x_15 = mul_add(l_15_14, -x_14, x_15);
+    x_16 = mul_add(l_16_0, -x_0, x_16);
+    x_16 = mul_add(l_16_1, -x_1, x_16);
+    x_16 = mul_add(l_16_2, -x_2, x_16);
+    x_16 = mul_add(l_16_3, -x_3, x_16);
+    x_16 = mul_add(l_16_4, -x_4, x_16);
+    x_16 = mul_add(l_16_5, -x_5, x_16);
+    x_16 = mul_add(l_16_6, -x_6, x_16);
+    x_17 = mul_add(l_17_0, -x_0, x_17);
+    x_17 = mul_add(l_17_1, -x_1, x_17);
+    x_17 = mul_add(l_17_2, -x_2, x_17);
+    x_17 = mul_add(l_17_3, -x_3, x_17);
+    x_17 = mul_add(l_17_4, -x_4, x_17);
+    x_17 = mul_add(l_17_5, -x_5, x_17);
+    x_17 = mul_add(l_17_6, -x_6, x_17);
+    x_17 = mul_add(l_17_16, -x_16, x_17);
+    x_18 = mul_add(l_18_0, -x_0, x_18);
+    x_18 = mul_add(l_18_1, -x_1, x_18);
+    x_18 = mul_add(l_18_2, -x_2, x_18);
+    x_18 = mul_add(l_18_3, -x_3, x_18);
+    x_18 = mul_add(l_18_4, -x_4, x_18);
+    x_18 = mul_add(l_18_5, -x_5, x_18);
+    x_18 = mul_add(l_18_6, -x_6, x_18);
+    x_18 = mul_add(l_18_16, -x_16, x_18);
+    x_18 = mul_add(l_18_17, -x_17, x_18);
+    x_19 = mul_add(l_19_0, -x_0, x_19);
+    x_19 = mul_add(l_19_1, -x_1, x_19);
+    x_19 = mul_add(l_19_2, -x_2, x_19);
+    x_19 = mul_add(l_19_3, -x_3, x_19);
+    x_19 = mul_add(l_19_4, -x_4, x_19);
+    x_19 = mul_add(l_19_5, -x_5, x_19);
+    x_19 = mul_add(l_19_6, -x_6, x_19);
+    x_19 = mul_add(l_19_16, -x_16, x_19);
+    x_19 = mul_add(l_19_17, -x_17, x_19);
+    x_19 = mul_add(l_19_18, -x_18, x_19);
+    x_20 = mul_add(l_20_0, -x_0, x_20);
+    x_20 = mul_add(l_20_1, -x_1, x_20);
+    x_20 = mul_add(l_20_2, -x_2, x_20);
+    x_20 = mul_add(l_20_3, -x_3, x_20);
+    x_20 = mul_add(l_20_4, -x_4, x_20);
+    x_20 = mul_add(l_20_5, -x_5, x_20);
+    x_20 = mul_add(l_20_6, -x_6, x_20);
+    x_20 = mul_add(l_20_16, -x_16, x_20);
+    x_20 = mul_add(l_20_17, -x_17, x_20);
+    x_20 = mul_add(l_20_18, -x_18, x_20);
+    x_20 = mul_add(l_20_19, -x_19, x_20);
+    x_21 = mul_add(l_21_0, -x_0, x_21);
+    x_21 = mul_add(l_21_1, -x_1, x_21);
+    x_21 = mul_add(l_21_2, -x_2, x_21);
+    x_21 = mul_add(l_21_3, -x_3, x_21);
+    x_21 = mul_add(l_21_4, -x_4, x_21);
+    x_21 = mul_add(l_21_5, -x_5, x_21);
+    x_21 = mul_add(l_21_6, -x_6, x_21);
+    x_21 = mul_add(l_21_16, -x_16, x_21);
+    x_21 = mul_add(l_21_17, -x_17, x_21);
+    x_21 = mul_add(l_21_18, -x_18, x_21);
+    x_21 = mul_add(l_21_19, -x_19, x_21);
+    x_21 = mul_add(l_21_20, -x_20, x_21);
+    x_22 = mul_add(l_22_0, -x_0, x_22);
+    x_22 = mul_add(l_22_1, -x_1, x_22);
+    x_22 = mul_add(l_22_2, -x_2, x_22);
+    x_22 = mul_add(l_22_3, -x_3, x_22);
+    x_22 = mul_add(l_22_4, -x_4, x_22);
+    x_22 = mul_add(l_22_5, -x_5, x_22);
+    x_22 = mul_add(l_22_6, -x_6, x_22);
+    x_22 = mul_add(l_22_16, -x_16, x_22);
+    x_22 = mul_add(l_22_17, -x_17, x_22);
+    x_22 = mul_add(l_22_18, -x_18, x_22);
+    x_22 = mul_add(l_22_19, -x_19, x_22);
+    x_22 = mul_add(l_22_20, -x_20, x_22);
+    x_22 = mul_add(l_22_21, -x_21, x_22);
+    qdd[0] = x_0;
+    qdd[1] = x_1;
+    qdd[2] = x_2;
+    qdd[3] = x_3;
+    qdd[4] = x_4;
+    qdd[5] = x_5;
+    qdd[6] = x_6;
+    qdd[7] = x_7;
+    qdd[8] = x_8;
+    qdd[9] = x_9;
+    qdd[10] = x_10;
+    qdd[11] = x_11;
+    qdd[12] = x_12;
+    qdd[13] = x_13;
+    qdd[14] = x_14;
+    qdd[15] = x_15;
+    qdd[16] = x_16;
+    qdd[17] = x_17;
+    qdd[18] = x_18;
+    qdd[19] = x_19;
+    qdd[20] = x_20;
+    qdd[21] = x_21;
+    qdd[22] = x_22;
+    factor[0][0] = inv_d_0;
+    factor[0][1] = 0.0;
+    factor[0][2] = 0.0;
+    factor[0][3] = 0.0;
+    factor[0][4] = 0.0;
+    factor[0][5] = 0.0;
+    factor[0][6] = 0.0;
+    factor[0][7] = 0.0;
+    factor[0][8] = 0.0;
+    factor[0][9] = 0.0;
+    factor[0][10] = 0.0;
+    factor[0][11] = 0.0;
+    factor[0][12] = 0.0;
+    factor[0][13] = 0.0;
+    factor[0][14] = 0.0;
+    factor[0][15] = 0.0;
+    factor[0][16] = 0.0;
+    factor[0][17] = 0.0;
+    factor[0][18] = 0.0;
+    factor[0][19] = 0.0;
+    factor[0][20] = 0.0;
+    factor[0][21] = 0.0;
+    factor[0][22] = 0.0;
+    factor[1][0] = l_1_0;
+    factor[1][1] = inv_d_1;
+    factor[1][2] = 0.0;
+    factor[1][3] = 0.0;
+    factor[1][4] = 0.0;
+    factor[1][5] = 0.0;
+    factor[1][6] = 0.0;
+    factor[1][7] = 0.0;
+    factor[1][8] = 0.0;
+    factor[1][9] = 0.0;
+    factor[1][10] = 0.0;
+    factor[1][11] = 0.0;
+    factor[1][12] = 0.0;
+    factor[1][13] = 0.0;
+    factor[1][14] = 0.0;
+    factor[1][15] = 0.0;
+    factor[1][16] = 0.0;
+    factor[1][17] = 0.0;
+    factor[1][18] = 0.0;
+    factor[1][19] = 0.0;
+    factor[1][20] = 0.0;
+    factor[1][21] = 0.0;
+    factor[1][22] = 0.0;
+    factor[2][0] = l_2_0;
+    factor[2][1] = l_2_1;
+    factor[2][2] = inv_d_2;
+    factor[2][3] = 0.0;
+    factor[2][4] = 0.0;
+    factor[2][5] = 0.0;
+    factor[2][6] = 0.0;
+    factor[2][7] = 0.0;
+    factor[2][8] = 0.0;
+    factor[2][9] = 0.0;
+    factor[2][10] = 0.0;
+    factor[2][11] = 0.0;
+    factor[2][12] = 0.0;
+    factor[2][13] = 0.0;
+    factor[2][14] = 0.0;
+    factor[2][15] = 0.0;
+    factor[2][16] = 0.0;
+    factor[2][17] = 0.0;
+    factor[2][18] = 0.0;
+    factor[2][19] = 0.0;
+    factor[2][20] = 0.0;
+    factor[2][21] = 0.0;
+    factor[2][22] = 0.0;
+    factor[3][0] = l_3_0;
+    factor[3][1] = l_3_1;
+    factor[3][2] = l_3_2;
+    factor[3][3] = inv_d_3;
+    factor[3][4] = 0.0;
+    factor[3][5] = 0.0;
+    factor[3][6] = 0.0;
+    factor[3][7] = 0.0;
+    factor[3][8] = 0.0;
+    factor[3][9] = 0.0;
+    factor[3][10] = 0.0;
+    factor[3][11] = 0.0;
+    factor[3][12] = 0.0;
+    factor[3][13] = 0.0;
+    factor[3][14] = 0.0;
+    factor[3][15] = 0.0;
+    factor[3][16] = 0.0;
+    factor[3][17] = 0.0;
+    factor[3][18] = 0.0;
+    factor[3][19] = 0.0;
+    factor[3][20] = 0.0;
+    factor[3][21] = 0.0;
+    factor[3][22] = 0.0;
+    factor[4][0] = l_4_0;
+    factor[4][1] = l_4_1;
+    factor[4][2] = l_4_2;
+    factor[4][3] = l_4_3;
+    factor[4][4] = inv_d_4;
+    factor[4][5] = 0.0;
+    factor[4][6] = 0.0;
+    factor[4][7] = 0.0;
+    factor[4][8] = 0.0;
+    factor[4][9] = 0.0;
+    factor[4][10] = 0.0;
+    factor[4][11] = 0.0;
+    factor[4][12] = 0.0;
+    factor[4][13] = 0.0;
+    factor[4][14] = 0.0;
+    factor[4][15] = 0.0;
+    factor[4][16] = 0.0;
+    factor[4][17] = 0.0;
+    factor[4][18] = 0.0;
+    factor[4][19] = 0.0;
+    factor[4][20] = 0.0;
+    factor[4][21] = 0.0;
+    factor[4][22] = 0.0;
+    factor[5][0] = l_5_0;
+    factor[5][1] = l_5_1;
+    factor[5][2] = l_5_2;
+    factor[5][3] = l_5_3;
+    factor[5][4] = l_5_4;
+    factor[5][5] = inv_d_5;
+    factor[5][6] = 0.0;
+    factor[5][7] = 0.0;
+    factor[5][8] = 0.0;
+    factor[5][9] = 0.0;
+    factor[5][10] = 0.0;
+    factor[5][11] = 0.0;
+    factor[5][12] = 0.0;
+    factor[5][13] = 0.0;
+    factor[5][14] = 0.0;
+    factor[5][15] = 0.0;
+    factor[5][16] = 0.0;
+    factor[5][17] = 0.0;
+    factor[5][18] = 0.0;
+    factor[5][19] = 0.0;
+    factor[5][20] = 0.0;
+    factor[5][21] = 0.0;
+    factor[5][22] = 0.0;
+    factor[6][0] = l_6_0;
+    factor[6][1] = l_6_1;
+    factor[6][2] = l_6_2;
+    factor[6][3] = l_6_3;
+    factor[6][4] = l_6_4;
+    factor[6][5] = l_6_5;
+    factor[6][6] = inv_d_6;
+    factor[6][7] = 0.0;
+    factor[6][8] = 0.0;
+    factor[6][9] = 0.0;
+    factor[6][10] = 0.0;
+    factor[6][11] = 0.0;
+    factor[6][12] = 0.0;
+    factor[6][13] = 0.0;
+    factor[6][14] = 0.0;
+    factor[6][15] = 0.0;
+    factor[6][16] = 0.0;
+    factor[6][17] = 0.0;
+    factor[6][18] = 0.0;
+    factor[6][19] = 0.0;
+    factor[6][20] = 0.0;
+    factor[6][21] = 0.0;
+    factor[6][22] = 0.0;
+    factor[7][0] = l_7_0;
+    factor[7][1] = l_7_1;
+    factor[7][2] = l_7_2;
+    factor[7][3] = l_7_3;
+    factor[7][4] = l_7_4;
+    factor[7][5] = l_7_5;
+    factor[7][6] = l_7_6;
+    factor[7][7] = inv_d_7;
+    factor[7][8] = 0.0;
+    factor[7][9] = 0.0;
+    factor[7][10] = 0.0;
+    factor[7][11] = 0.0;
+    factor[7][12] = 0.0;
+    factor[7][13] = 0.0;
+    factor[7][14] = 0.0;
+    factor[7][15] = 0.0;
+    factor[7][16] = 0.0;
+    factor[7][17] = 0.0;
+    factor[7][18] = 0.0;
+    factor[7][19] = 0.0;
+    factor[7][20] = 0.0;
+    factor[7][21] = 0.0;
+    factor[7][22] = 0.0;
+    factor[8][0] = l_8_0;
+    factor[8][1] = l_8_1;
+    factor[8][2] = l_8_2;
+    factor[8][3] = l_8_3;
+    factor[8][4] = l_8_4;
+    factor[8][5] = l_8_5;
+    factor[8][6] = l_8_6;
+    factor[8][7] = l_8_7;
+    factor[8][8] = inv_d_8;
+    factor[8][9] = 0.0;
+    factor[8][10] = 0.0;
+    factor[8][11] = 0.0;
+    factor[8][12] = 0.0;
+    factor[8][13] = 0.0;
+    factor[8][14] = 0.0;
+    factor[8][15] = 0.0;
+    factor[8][16] = 0.0;
+    factor[8][17] = 0.0;
+    factor[8][18] = 0.0;
+    factor[8][19] = 0.0;
+    factor[8][20] = 0.0;
+    factor[8][21] = 0.0;
+    factor[8][22] = 0.0;
+    factor[9][0] = l_9_0;
+    factor[9][1] = l_9_1;
+    factor[9][2] = l_9_2;
+    factor[9][3] = l_9_3;
+    factor[9][4] = l_9_4;
+    factor[9][5] = l_9_5;
+    factor[9][6] = l_9_6;
+    factor[9][7] = 0.0;
+    factor[9][8] = 0.0;
+    factor[9][9] = inv_d_9;
+    factor[9][10] = 0.0;
+    factor[9][11] = 0.0;
+    factor[9][12] = 0.0;
+    factor[9][13] = 0.0;
+    factor[9][14] = 0.0;
+    factor[9][15] = 0.0;
+    factor[9][16] = 0.0;
+    factor[9][17] = 0.0;
+    factor[9][18] = 0.0;
+    factor[9][19] = 0.0;
+    factor[9][20] = 0.0;
+    factor[9][21] = 0.0;
+    factor[9][22] = 0.0;
+    factor[10][0] = l_10_0;
+    factor[10][1] = l_10_1;
+    factor[10][2] = l_10_2;
+    factor[10][3] = l_10_3;
+    factor[10][4] = l_10_4;
+    factor[10][5] = l_10_5;
+    factor[10][6] = l_10_6;
+    factor[10][7] = 0.0;
+    factor[10][8] = 0.0;
+    factor[10][9] = l_10_9;
+    factor[10][10] = inv_d_10;
+    factor[10][11] = 0.0;
+    factor[10][12] = 0.0;
+    factor[10][13] = 0.0;
+    factor[10][14] = 0.0;
+    factor[10][15] = 0.0;
+    factor[10][16] = 0.0;
+    factor[10][17] = 0.0;
+    factor[10][18] = 0.0;
+    factor[10][19] = 0.0;
+    factor[10][20] = 0.0;
+    factor[10][21] = 0.0;
+    factor[10][22] = 0.0;
+    factor[11][0] = l_11_0;
+    factor[11][1] = l_11_1;
+    factor[11][2] = l_11_2;
+    factor[11][3] = l_11_3;
+    factor[11][4] = l_11_4;
+    factor[11][5] = l_11_5;
+    factor[11][6] = l_11_6;
+    factor[11][7] = 0.0;
+    factor[11][8] = 0.0;
+    factor[11][9] = l_11_9;
+    factor[11][10] = l_11_10;
+    factor[11][11] = inv_d_11;
+    factor[11][12] = 0.0;
+    factor[11][13] = 0.0;
+    factor[11][14] = 0.0;
+    factor[11][15] = 0.0;
+    factor[11][16] = 0.0;
+    factor[11][17] = 0.0;
+    factor[11][18] = 0.0;
+    factor[11][19] = 0.0;
+    factor[11][20] = 0.0;
+    factor[11][21] = 0.0;
+    factor[11][22] = 0.0;
+    factor[12][0] = l_12_0;
+    factor[12][1] = l_12_1;
+    factor[12][2] = l_12_2;
+    factor[12][3] = l_12_3;
+    factor[12][4] = l_12_4;
+    factor[12][5] = l_12_5;
+    factor[12][6] = l_12_6;
+    factor[12][7] = 0.0;
+    factor[12][8] = 0.0;
+    factor[12][9] = l_12_9;
+    factor[12][10] = l_12_10;
+    factor[12][11] = l_12_11;
+    factor[12][12] = inv_d_12;
+    factor[12][13] = 0.0;
+    factor[12][14] = 0.0;
+    factor[12][15] = 0.0;
+    factor[12][16] = 0.0;
+    factor[12][17] = 0.0;
+    factor[12][18] = 0.0;
+    factor[12][19] = 0.0;
+    factor[12][20] = 0.0;
+    factor[12][21] = 0.0;
+    factor[12][22] = 0.0;
+    factor[13][0] = l_13_0;
+    factor[13][1] = l_13_1;
+    factor[13][2] = l_13_2;
+    factor[13][3] = l_13_3;
+    factor[13][4] = l_13_4;
+    factor[13][5] = l_13_5;
+    factor[13][6] = l_13_6;
+    factor[13][7] = 0.0;
+    factor[13][8] = 0.0;
+    factor[13][9] = l_13_9;
+    factor[13][10] = l_13_10;
+    factor[13][11] = l_13_11;
+    factor[13][12] = l_13_12;
+    factor[13][13] = inv_d_13;
+    factor[13][14] = 0.0;
+    factor[13][15] = 0.0;
+    factor[13][16] = 0.0;
+    factor[13][17] = 0.0;
+    factor[13][18] = 0.0;
+    factor[13][19] = 0.0;
+    factor[13][20] = 0.0;
+    factor[13][21] = 0.0;
+    factor[13][22] = 0.0;
+    factor[14][0] = l_14_0;
+    factor[14][1] = l_14_1;
+    factor[14][2] = l_14_2;
+    factor[14][3] = l_14_3;
+    factor[14][4] = l_14_4;
+    factor[14][5] = l_14_5;
+    factor[14][6] = l_14_6;
+    factor[14][7] = 0.0;
+    factor[14][8] = 0.0;
+    factor[14][9] = l_14_9;
+    factor[14][10] = l_14_10;
+    factor[14][11] = l_14_11;
+    factor[14][12] = l_14_12;
+    factor[14][13] = l_14_13;
+    factor[14][14] = inv_d_14;
+    factor[14][15] = 0.0;
+    factor[14][16] = 0.0;
+    factor[14][17] = 0.0;
+    factor[14][18] = 0.0;
+    factor[14][19] = 0.0;
+    factor[14][20] = 0.0;
+    factor[14][21] = 0.0;
+    factor[14][22] = 0.0;
+    factor[15][0] = l_15_0;
+    factor[15][1] = l_15_1;
+    factor[15][2] = l_15_2;
+    factor[15][3] = l_15_3;
+    factor[15][4] = l_15_4;
+    factor[15][5] = l_15_5;
+    factor[15][6] = l_15_6;
+    factor[15][7] = 0.0;
+    factor[15][8] = 0.0;
+    factor[15][9] = l_15_9;
+    factor[15][10] = l_15_10;
+    factor[15][11] = l_15_11;
+    factor[15][12] = l_15_12;
+    factor[15][13] = l_15_13;
+    factor[15][14] = l_15_14;
+    factor[15][15] = inv_d_15;
+    factor[15][16] = 0.0;
+    factor[15][17] = 0.0;
+    factor[15][18] = 0.0;
+    factor[15][19] = 0.0;
+    factor[15][20] = 0.0;
+    factor[15][21] = 0.0;
+    factor[15][22] = 0.0;
+    factor[16][0] = l_16_0;
+    factor[16][1] = l_16_1;
+    factor[16][2] = l_16_2;
+    factor[16][3] = l_16_3;
+    factor[16][4] = l_16_4;
+    factor[16][5] = l_16_5;
+    factor[16][6] = l_16_6;
+    factor[16][7] = 0.0;
+    factor[16][8] = 0.0;
+    factor[16][9] = 0.0;
+    factor[16][10] = 0.0;
+    factor[16][11] = 0.0;
+    factor[16][12] = 0.0;
+    factor[16][13] = 0.0;
+    factor[16][14] = 0.0;
+    factor[16][15] = 0.0;
+    factor[16][16] = inv_d_16;
+    factor[16][17] = 0.0;
+    factor[16][18] = 0.0;
+    factor[16][19] = 0.0;
+    factor[16][20] = 0.0;
+    factor[16][21] = 0.0;
+    factor[16][22] = 0.0;
+    factor[17][0] = l_17_0;
+    factor[17][1] = l_17_1;
+    factor[17][2] = l_17_2;
+    factor[17][3] = l_17_3;
+    factor[17][4] = l_17_4;
+    factor[17][5] = l_17_5;
+    factor[17][6] = l_17_6;
+    factor[17][7] = 0.0;
+    factor[17][8] = 0.0;
+    factor[17][9] = 0.0;
+    factor[17][10] = 0.0;
+    factor[17][11] = 0.0;
+    factor[17][12] = 0.0;
+    factor[17][13] = 0.0;
+    factor[17][14] = 0.0;
+    factor[17][15] = 0.0;
+    factor[17][16] = l_17_16;
+    factor[17][17] = inv_d_17;
+    factor[17][18] = 0.0;
+    factor[17][19] = 0.0;
+    factor[17][20] = 0.0;
+    factor[17][21] = 0.0;
+    factor[17][22] = 0.0;
+    factor[18][0] = l_18_0;
+    factor[18][1] = l_18_1;
+    factor[18][2] = l_18_2;
+    factor[18][3] = l_18_3;
+    factor[18][4] = l_18_4;
+    factor[18][5] = l_18_5;
+    factor[18][6] = l_18_6;
+    factor[18][7] = 0.0;
+    factor[18][8] = 0.0;
+    factor[18][9] = 0.0;
+    factor[18][10] = 0.0;
+    factor[18][11] = 0.0;
+    factor[18][12] = 0.0;
+    factor[18][13] = 0.0;
+    factor[18][14] = 0.0;
+    factor[18][15] = 0.0;
+    factor[18][16] = l_18_16;
+    factor[18][17] = l_18_17;
+    factor[18][18] = inv_d_18;
+    factor[18][19] = 0.0;
+    factor[18][20] = 0.0;
+    factor[18][21] = 0.0;
+    factor[18][22] = 0.0;
+    factor[19][0] = l_19_0;
+    factor[19][1] = l_19_1;
+    factor[19][2] = l_19_2;
+    factor[19][3] = l_19_3;
+    factor[19][4] = l_19_4;
+    factor[19][5] = l_19_5;
+    factor[19][6] = l_19_6;
+    factor[19][7] = 0.0;
+    factor[19][8] = 0.0;
+    factor[19][9] = 0.0;
+    factor[19][10] = 0.0;
+    factor[19][11] = 0.0;
+    factor[19][12] = 0.0;
+    factor[19][13] = 0.0;
+    factor[19][14] = 0.0;
+    factor[19][15] = 0.0;
+    factor[19][16] = l_19_16;
+    factor[19][17] = l_19_17;
+    factor[19][18] = l_19_18;
+    factor[19][19] = inv_d_19;
+    factor[19][20] = 0.0;
+    factor[19][21] = 0.0;
+    factor[19][22] = 0.0;
+    factor[20][0] = l_20_0;
+    factor[20][1] = l_20_1;
+    factor[20][2] = l_20_2;
+    factor[20][3] = l_20_3;
+    factor[20][4] = l_20_4;
+    factor[20][5] = l_20_5;
+    factor[20][6] = l_20_6;
+    factor[20][7] = 0.0;
+    factor[20][8] = 0.0;
+    factor[20][9] = 0.0;
+    factor[20][10] = 0.0;
+    factor[20][11] = 0.0;
+    factor[20][12] = 0.0;
+    factor[20][13] = 0.0;
+    factor[20][14] = 0.0;
+    factor[20][15] = 0.0;
+    factor[20][16] = l_20_16;
+    factor[20][17] = l_20_17;
+    factor[20][18] = l_20_18;
+    factor[20][19] = l_20_19;
+    factor[20][20] = inv_d_20;
+    factor[20][21] = 0.0;
+    factor[20][22] = 0.0;
+    factor[21][0] = l_21_0;
+    factor[21][1] = l_21_1;
+    factor[21][2] = l_21_2;
+    factor[21][3] = l_21_3;
+    factor[21][4] = l_21_4;
+    factor[21][5] = l_21_5;
+    factor[21][6] = l_21_6;
+    factor[21][7] = 0.0;
+    factor[21][8] = 0.0;
+    factor[21][9] = 0.0;
+    factor[21][10] = 0.0;
+    factor[21][11] = 0.0;
+    factor[21][12] = 0.0;
+    factor[21][13] = 0.0;
+    factor[21][14] = 0.0;
+    factor[21][15] = 0.0;
+    factor[21][16] = l_21_16;
+    factor[21][17] = l_21_17;
+    factor[21][18] = l_21_18;
+    factor[21][19] = l_21_19;
+    factor[21][20] = l_21_20;
+    factor[21][21] = inv_d_21;
+    factor[21][22] = 0.0;
+    factor[22][0] = l_22_0;
+    factor[22][1] = l_22_1;
+    factor[22][2] = l_22_2;
+    factor[22][3] = l_22_3;
+    factor[22][4] = l_22_4;
+    factor[22][5] = l_22_5;
+    factor[22][6] = l_22_6;
+    factor[22][7] = 0.0;
+    factor[22][8] = 0.0;
+    factor[22][9] = 0.0;
+    factor[22][10] = 0.0;
+    factor[22][11] = 0.0;
+    factor[22][12] = 0.0;
+    factor[22][13] = 0.0;
+    factor[22][14] = 0.0;
+    factor[22][15] = 0.0;
+    factor[22][16] = l_22_16;
+    factor[22][17] = l_22_17;
+    factor[22][18] = l_22_18;
+    factor[22][19] = l_22_19;
+    factor[22][20] = l_22_20;
+    factor[22][21] = l_22_21;
+    factor[22][22] = inv_d_22;
 }
 
 /// The suspension's corners one by one: `loads[i] = K δ + C δ̇`, the force of corner `i`'s spring-damper on the platform along the vertical (paper eqs 15-18; `wheel_loads`), and `rows[i] = ∂z_i/∂q`, the vertical row of the Jacobian of its upper point. The corner's part of `C + G` is `-loads[i] rows[i]`: a unilateral corner whose wheel is off the road (its load would be negative) is taken out by adding `loads[i] rows[i]` to `C + G`, or `-loads[i] rows[i]` to `tau`.

@@ -8,7 +8,7 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 270 fields of `Params`, structural zeros folded
 // Functions: in dynamics.rs, kinematics.rs, each file with the operation counts of its own
-// Content sha256: 3a68a0b3edee1486fa6e957f8143dd8345786c10520d91cdd6eee38797250108
+// Content sha256: 4a9a6e2651f91ff602e7257bc75c1ac3c7f485710715fe1f214fc1551d9ada66
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `tiago_dual_platform` (paper eq. 33), generated from its model file.
 #![allow(clippy::approx_constant)]
@@ -2302,6 +2302,7 @@ pub use dynamics::{
     dynamics_terms,
     inverse_dynamics,
     forward_dynamics,
+    forward_dynamics_and_factor,
     suspension,
 };
 

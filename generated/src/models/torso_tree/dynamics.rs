@@ -7,18 +7,19 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 65 fields of `Params`, structural zeros folded
 // Operation counts:
-//   mass_matrix         239 add   332 mul   0 div  14 sin/cos
-//   velocity_terms      306 add   432 mul   0 div  14 sin/cos
-//   gravity_terms        82 add   117 mul   0 div  12 sin/cos
-//   platform_jacobian     0 add     2 mul   0 div   4 sin/cos
-//   kinetic_energy      102 add   142 mul   0 div  14 sin/cos
-//   potential_energy     52 add    60 mul   0 div  12 sin/cos
-//   dissipation          27 add    48 mul   0 div   4 sin/cos
-//   dynamics_terms      600 add   836 mul   0 div  14 sin/cos
-//   inverse_dynamics    373 add   499 mul   0 div  14 sin/cos
-//   forward_dynamics    905 add  1184 mul  11 div  14 sin/cos
-//   suspension           60 add    76 mul   0 div   4 sin/cos
-// Content sha256: e4168c316497a91199b4eef6284eadd0f42644212abeee1e61737216e0ba8912
+//   mass_matrix                   239 add   332 mul   0 div  14 sin/cos
+//   velocity_terms                306 add   432 mul   0 div  14 sin/cos
+//   gravity_terms                  82 add   117 mul   0 div  12 sin/cos
+//   platform_jacobian               0 add     2 mul   0 div   4 sin/cos
+//   kinetic_energy                102 add   142 mul   0 div  14 sin/cos
+//   potential_energy               52 add    60 mul   0 div  12 sin/cos
+//   dissipation                    27 add    48 mul   0 div   4 sin/cos
+//   dynamics_terms                600 add   836 mul   0 div  14 sin/cos
+//   inverse_dynamics              373 add   499 mul   0 div  14 sin/cos
+//   forward_dynamics              905 add  1184 mul  11 div  14 sin/cos
+//   forward_dynamics_and_factor   905 add  1184 mul  11 div  14 sin/cos
+//   suspension                     60 add    76 mul   0 div   4 sin/cos
+// Content sha256: 63413df2ed269c9b5c9e9e480668dead45a61915531e159a9f8423dcdfa61653
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -5139,6 +5140,1608 @@ pub fn forward_dynamics(
     qdd[8] = x_8;
     qdd[9] = x_9;
     qdd[10] = x_10;
+}
+
+/// `forward_dynamics` and the factors of its `H = Lᵀ D L` (unit lower `L`, factored from the last coordinate to the first, skipping the structural zeros): `factor[k][i] = L[k][i]` below the diagonal, `factor[k][k] = 1 / D[k]`, zeros above. More solves with the same `H` (`runtime::solve_with_factor`) then cost `DOF²` multiply-adds each: the `H⁻¹ Jcᵀ` of the constrained dynamics (`runtime::constrained_forward_dynamics`).
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub fn forward_dynamics_and_factor(
+    p: &Params,
+    q: &[f64; DOF],
+    qd: &[f64; DOF],
+    tau: &[f64; DOF],
+    road: &[f64; CORNERS],
+    road_rate: &[f64; CORNERS],
+    qdd: &mut [f64; DOF],
+    factor: &mut [[f64; DOF]; DOF],
+) {
+    let z = q[2];
+    let yaw = q[3];
+    let roll = q[4];
+    let pitch = q[5];
+    let torso_lift = q[6];
+    let left_shoulder = q[7];
+    let left_elbow = q[8];
+    let right_shoulder = q[9];
+    let right_elbow = q[10];
+    let z_dot = qd[2];
+    let yaw_dot = qd[3];
+    let roll_dot = qd[4];
+    let pitch_dot = qd[5];
+    let torso_lift_dot = qd[6];
+    let left_shoulder_dot = qd[7];
+    let left_elbow_dot = qd[8];
+    let right_shoulder_dot = qd[9];
+    let right_elbow_dot = qd[10];
+    let h_front_left = road[0];
+    let h_front_right = road[1];
+    let h_rear_left = road[2];
+    let h_rear_right = road[3];
+    let hd_front_left = road_rate[0];
+    let hd_front_right = road_rate[1];
+    let hd_rear_left = road_rate[2];
+    let hd_rear_right = road_rate[3];
+    let tau_x = tau[0];
+    let tau_y = tau[1];
+    let tau_z = tau[2];
+    let tau_yaw = tau[3];
+    let tau_roll = tau[4];
+    let tau_pitch = tau[5];
+    let tau_torso_lift = tau[6];
+    let tau_left_shoulder = tau[7];
+    let tau_left_elbow = tau[8];
+    let tau_right_shoulder = tau[9];
+    let tau_right_elbow = tau[10];
+    let (s_yaw, c_yaw) = sincos(yaw);
+    let (s_roll, c_roll) = sincos(roll);
+    let t0 = roll_dot * c_roll;
+    let t1 = roll_dot * s_roll;
+    let t2 = p.gravity_z * s_roll;
+    let (s_pitch, c_pitch) = sincos(pitch);
+    let t3 = c_roll * c_pitch;
+    let t4 = s_roll * c_pitch;
+    let t5 = c_roll * s_pitch;
+    let t6 = s_roll * s_pitch;
+    let w_platform_x = mul_add(yaw_dot, -t5, roll_dot * c_pitch);
+    let t7 = w_platform_x * w_platform_x;
+    let w_platform_z = mul_add(yaw_dot, t3, roll_dot * s_pitch);
+    let t8 = w_platform_x * w_platform_z;
+    let w_platform_y = mul_add(yaw_dot, s_roll, pitch_dot);
+    let t9 = w_platform_x * w_platform_y;
+    let t10 = w_platform_z * w_platform_y;
+    let t11 = w_platform_y * w_platform_y;
+    let t12 = p.gravity_z * t5;
+    let t13 = p.gravity_z * t3;
+    let t14 = s_pitch * p.front_left_point_x;
+    let t15 = c_pitch * p.front_left_point_z;
+    let t16 = s_pitch * p.front_right_point_x;
+    let t17 = c_pitch * p.front_right_point_z;
+    let t18 = s_pitch * p.rear_left_point_x;
+    let t19 = c_pitch * p.rear_left_point_z;
+    let t20 = s_pitch * p.rear_right_point_x;
+    let t21 = c_pitch * p.rear_right_point_z;
+    let t22 = p.torso_mount_z * p.torso_mount_z;
+    let t23 = mul_add(w_platform_x, -p.torso_mount_z, w_platform_z * p.torso_mount_x);
+    let t24 = torso_lift + p.torso_lift_origin_z;
+    let t25 = p.torso_lift_mass * p.torso_lift_com_z;
+    let t26 = p.left_mount_z * p.left_mount_z;
+    let t27 = 0.00000000000000006123233995736766 * w_platform_y;
+    let t28 = -w_platform_z + t27;
+    let t29 = 0.00000000000000006123233995736766 * w_platform_z;
+    let t30 = mul_add(w_platform_z, -p.left_mount_y, w_platform_y * p.left_mount_z);
+    let t31 = 0.00000000000000006123233995736766 * t2;
+    let t32 = t31 - t13;
+    let (s_left_shoulder, c_left_shoulder) = sincos(left_shoulder);
+    let w_left_shoulder_x = mul_add(t28, s_left_shoulder, w_platform_x * c_left_shoulder);
+    let w_left_shoulder_y = mul_add(w_platform_x, -s_left_shoulder, t28 * c_left_shoulder);
+    let t33 = w_left_shoulder_x * w_left_shoulder_y;
+    let t34 = w_left_shoulder_y * w_left_shoulder_y;
+    let w_left_shoulder_z = (t29 + w_platform_y) + left_shoulder_dot;
+    let t35 = w_left_shoulder_x * w_left_shoulder_z;
+    let t36 = w_left_shoulder_y * w_left_shoulder_z;
+    let t37 = w_left_shoulder_z * w_left_shoulder_z;
+    let t38 = mul_add(t12, -c_left_shoulder, t32 * s_left_shoulder);
+    let t39 = mul_add(t32, c_left_shoulder, t12 * s_left_shoulder);
+    let t40 = p.left_shoulder_mass * p.left_shoulder_com_x;
+    let (s_left_elbow, c_left_elbow) = sincos(left_elbow);
+    let t41 = c_left_elbow * c_left_elbow;
+    let t42 = c_left_elbow * s_left_elbow;
+    let t43 = s_left_elbow * s_left_elbow;
+    let w_left_elbow_x = mul_add(w_left_shoulder_y, s_left_elbow, w_left_shoulder_x * c_left_elbow);
+    let w_left_elbow_y = mul_add(
+        w_left_shoulder_x,
+        -s_left_elbow,
+        w_left_shoulder_y * c_left_elbow,
+    );
+    let t44 = w_left_elbow_x * w_left_elbow_y;
+    let w_left_elbow_z = w_left_shoulder_z + left_elbow_dot;
+    let t45 = w_left_elbow_x * w_left_elbow_z;
+    let t46 = w_left_elbow_y * w_left_elbow_z;
+    let t47 = p.left_elbow_origin_x * p.left_elbow_mass;
+    let t48 = c_left_elbow * p.left_elbow_mass;
+    let t49 = s_left_elbow * p.left_elbow_mass;
+    let t50 = p.left_elbow_mass * p.left_elbow_com_x;
+    let t51 = p.right_mount_z * p.right_mount_z;
+    let t52 = w_platform_z + t27;
+    let t53 = mul_add(w_platform_z, -p.right_mount_y, w_platform_y * p.right_mount_z);
+    let t54 = t31 + t13;
+    let (s_right_shoulder, c_right_shoulder) = sincos(right_shoulder);
+    let w_right_shoulder_x = mul_add(t52, s_right_shoulder, w_platform_x * c_right_shoulder);
+    let w_right_shoulder_y = mul_add(w_platform_x, -s_right_shoulder, t52 * c_right_shoulder);
+    let t55 = w_right_shoulder_x * w_right_shoulder_y;
+    let t56 = w_right_shoulder_y * w_right_shoulder_y;
+    let w_right_shoulder_z = (t29 - w_platform_y) + right_shoulder_dot;
+    let t57 = w_right_shoulder_x * w_right_shoulder_z;
+    let t58 = w_right_shoulder_y * w_right_shoulder_z;
+    let t59 = w_right_shoulder_z * w_right_shoulder_z;
+    let t60 = mul_add(t12, -c_right_shoulder, t54 * s_right_shoulder);
+    let t61 = mul_add(t54, c_right_shoulder, t12 * s_right_shoulder);
+    let t62 = p.right_shoulder_mass * p.right_shoulder_com_x;
+    let (s_right_elbow, c_right_elbow) = sincos(right_elbow);
+    let t63 = c_right_elbow * c_right_elbow;
+    let t64 = c_right_elbow * s_right_elbow;
+    let t65 = s_right_elbow * s_right_elbow;
+    let w_right_elbow_x = mul_add(
+        w_right_shoulder_y,
+        s_right_elbow,
+        w_right_shoulder_x * c_right_elbow,
+    );
+    let w_right_elbow_y = mul_add(
+        w_right_shoulder_x,
+        -s_right_elbow,
+        w_right_shoulder_y * c_right_elbow,
+    );
+    let t66 = w_right_elbow_x * w_right_elbow_y;
+    let w_right_elbow_z = w_right_shoulder_z + right_elbow_dot;
+    let t67 = w_right_elbow_x * w_right_elbow_z;
+    let t68 = w_right_elbow_y * w_right_elbow_z;
+    let t69 = p.right_elbow_origin_x * p.right_elbow_mass;
+    let t70 = c_right_elbow * p.right_elbow_mass;
+    let t71 = s_right_elbow * p.right_elbow_mass;
+    let t72 = p.right_elbow_mass * p.right_elbow_com_x;
+    let t73 = p.front_left_stiffness * (-(z
+                + mul_add(
+                    p.front_left_point_x,
+                    -t5,
+                    mul_add(p.front_left_point_z, t3, s_roll * p.front_left_point_y),
+                ))
+            + p.front_left_free_length + h_front_left);
+    let t74 = p.front_left_damping * (hd_front_left
+            - (z_dot
+                    + (mul_add(
+                            p.front_left_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.front_left_point_z, -t5, -t1 * t15),
+                        )
+                            - mul_add(t1, -t14, pitch_dot * p.front_left_point_x * t3))));
+    let t75 = p.front_right_stiffness * (-(z
+                + mul_add(
+                    p.front_right_point_x,
+                    -t5,
+                    mul_add(p.front_right_point_z, t3, s_roll * p.front_right_point_y),
+                ))
+            + p.front_right_free_length + h_front_right);
+    let t76 = p.front_right_damping * (hd_front_right
+            - (z_dot
+                    + (mul_add(
+                            p.front_right_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.front_right_point_z, -t5, -t1 * t17),
+                        )
+                            - mul_add(t1, -t16, pitch_dot * p.front_right_point_x * t3))));
+    let t77 = p.rear_left_stiffness * (-(z
+                + mul_add(
+                    p.rear_left_point_x,
+                    -t5,
+                    mul_add(p.rear_left_point_z, t3, s_roll * p.rear_left_point_y),
+                ))
+            + p.rear_left_free_length + h_rear_left);
+    let t78 = p.rear_left_damping * (hd_rear_left
+            - (z_dot
+                    + (mul_add(
+                            p.rear_left_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.rear_left_point_z, -t5, -t1 * t19),
+                        )
+                            - mul_add(t1, -t18, pitch_dot * p.rear_left_point_x * t3))));
+    let t79 = p.rear_right_stiffness * (-(z
+                + mul_add(
+                    p.rear_right_point_x,
+                    -t5,
+                    mul_add(p.rear_right_point_z, t3, s_roll * p.rear_right_point_y),
+                ))
+            + p.rear_right_free_length + h_rear_right);
+    let t80 = p.rear_right_damping * (hd_rear_right
+            - (z_dot
+                    + (mul_add(
+                            p.rear_right_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.rear_right_point_z, -t5, -t1 * t21),
+                        )
+                            - mul_add(t1, -t20, pitch_dot * p.rear_right_point_x * t3))));
+    let t81 = c_right_elbow * t72;
+    let t82 = s_right_elbow * t72;
+    let t83 = s_right_shoulder * t82;
+    let t84 = c_left_elbow * t50;
+    let t85 = s_left_elbow * t50;
+    let t86 = s_left_shoulder * t85;
+    let t87 = c_right_shoulder * t82;
+    let t88 = c_left_shoulder * t85;
+    let t89 = p.left_shoulder_com_x * t40;
+    let t90 = mul_add(c_left_shoulder, t84, -t86);
+    let t91 = p.torso_mount_x * t90;
+    let t92 = mul_add(s_left_shoulder, -t84, -t88);
+    let t93 = mul_add(c_pitch, t92, -s_pitch * t90);
+    let t94 = mul_add(s_pitch, -t92, -c_pitch * t90);
+    let t95 = mul_add(s_roll, -t94, 0.00000000000000006123233995736766 * c_roll * t90);
+    let t96 = p.left_elbow_origin_x * t84;
+    let t97 = p.left_elbow_com_x * t50;
+    let t98 = p.left_elbow_inertia_zz + t97;
+    let t99 = t96 + t98;
+    let t100 = p.right_shoulder_com_x * t62;
+    let t101 = mul_add(c_right_shoulder, t81, -t83);
+    let t102 = p.torso_mount_x * t101;
+    let t103 = mul_add(s_right_shoulder, -t81, -t87);
+    let t104 = mul_add(c_pitch, t103, s_pitch * t101);
+    let t105 = mul_add(s_pitch, -t103, c_pitch * t101);
+    let t106 = mul_add(s_roll, -t105, 0.00000000000000006123233995736766 * c_roll * t101);
+    let t107 = p.right_elbow_origin_x * t81;
+    let t108 = p.right_elbow_com_x * t72;
+    let t109 = p.right_elbow_inertia_zz + t108;
+    let t110 = t107 + t109;
+    let t111 = p.torso_lift_com_z * t25;
+    let t112 = p.left_elbow_inertia_yy + t97;
+    let t113 = p.right_elbow_inertia_yy + t108;
+    let t114 = mul_add(
+        p.right_elbow_origin_x,
+        -t82,
+        mul_add(t113, -t64, p.right_elbow_inertia_xx * t64),
+    );
+    let t115 = mul_add(2.0, t107, p.right_elbow_origin_x * t69);
+    let t116 = p.right_shoulder_inertia_xx + mul_add(t113, t65, p.right_elbow_inertia_xx * t63);
+    let t117 = (p.right_shoulder_inertia_yy + t100)
+        + (mul_add(t113, t63, p.right_elbow_inertia_xx * t65) + t115);
+    let t118 = (p.right_shoulder_inertia_zz + t100) + (t109 + t115);
+    let t119 = p.right_shoulder_mass + p.right_elbow_mass;
+    let t120 = p.right_mount_y * t119;
+    let t121 = t62 + (t69 + t81);
+    let t122 = mul_add(c_right_shoulder, t121, -t83);
+    let t123 = mul_add(s_right_shoulder, t121, t87);
+    let t124 = p.right_mount_y * t123;
+    let t125 = s_right_shoulder * t114;
+    let t126 = mul_add(c_right_shoulder, t116, -t125);
+    let t127 = c_right_shoulder * t114;
+    let t128 = mul_add(s_right_shoulder, -t117, t127);
+    let t129 = mul_add(c_right_shoulder, t128, s_right_shoulder * t126);
+    let t130 = mul_add(
+        c_right_shoulder,
+        mul_add(c_right_shoulder, t117, t125),
+        s_right_shoulder * mul_add(s_right_shoulder, t116, t127),
+    );
+    let t131 = 0.00000000000000006123233995736766 * t118;
+    let t132 = p.right_mount_z * t123;
+    let t133 = t124;
+    let t134 = mul_add(
+        2.0,
+        mul_add(0.00000000000000006123233995736766, t124, t132),
+        t119 * mul_add(p.right_mount_y, p.right_mount_y, t51),
+    );
+    let t135 = p.right_mount_y * t122;
+    let t136 = p.right_mount_z * t122;
+    let t137 = mul_add(
+        p.left_elbow_origin_x,
+        -t85,
+        mul_add(t112, -t42, p.left_elbow_inertia_xx * t42),
+    );
+    let t138 = mul_add(2.0, t96, p.left_elbow_origin_x * t47);
+    let t139 = p.left_shoulder_inertia_xx + mul_add(t112, t43, p.left_elbow_inertia_xx * t41);
+    let t140 = (p.left_shoulder_inertia_yy + t89)
+        + (mul_add(t112, t41, p.left_elbow_inertia_xx * t43) + t138);
+    let t141 = (p.left_shoulder_inertia_zz + t89) + (t98 + t138);
+    let t142 = p.left_shoulder_mass + p.left_elbow_mass;
+    let t143 = p.left_mount_y * t142;
+    let t144 = t40 + (t47 + t84);
+    let t145 = mul_add(c_left_shoulder, t144, -t86);
+    let t146 = mul_add(s_left_shoulder, t144, t88);
+    let t147 = p.left_mount_y * t146;
+    let t148 = s_left_shoulder * t137;
+    let t149 = mul_add(c_left_shoulder, t139, -t148);
+    let t150 = c_left_shoulder * t137;
+    let t151 = mul_add(s_left_shoulder, -t140, t150);
+    let t152 = mul_add(c_left_shoulder, t151, s_left_shoulder * t149);
+    let t153 = mul_add(
+        c_left_shoulder,
+        mul_add(c_left_shoulder, t140, t148),
+        s_left_shoulder * mul_add(s_left_shoulder, t139, t150),
+    );
+    let t154 = 0.00000000000000006123233995736766 * t141;
+    let t155 = t147;
+    let t156 = p.left_mount_z * t146;
+    let t157 = mul_add(
+        2.0,
+        mul_add(0.00000000000000006123233995736766, t147, -t156),
+        t142 * mul_add(p.left_mount_y, p.left_mount_y, t26),
+    );
+    let t158 = p.left_mount_y * t145;
+    let t159 = p.left_mount_z * t145;
+    let t160 = (p.torso_lift_mass + t119) + t142;
+    let t161 = p.torso_mount_x * t160;
+    let t162 = s_pitch * t160;
+    let t163 = t24 * t160;
+    let t164 = t122 + t145;
+    let t165 = mul_add(0.00000000000000006123233995736766, t123, t120)
+        + mul_add(0.00000000000000006123233995736766, t146, t143);
+    let t166 = c_roll * t165;
+    let t167 = (t25 + mul_add(p.right_mount_z, t119, t123)) + mul_add(p.left_mount_z, t142, -t146);
+    let t168 = mul_add(2.0 * t24, t167, t24 * t163);
+    let t169 = t167 + t163;
+    let t170 = p.torso_mount_x * t164;
+    let t171 = p.torso_mount_z * t169;
+    let t172 = mul_add(2.0, t170 + t171, t160 * mul_add(p.torso_mount_x, p.torso_mount_x, t22));
+    let t173 = mul_add(
+        p.torso_mount_x,
+        -t165,
+        mul_add(0.00000000000000006123233995736766, t129, -t135)
+            + mul_add(0.00000000000000006123233995736766, t152, -t158),
+    );
+    let t174 = mul_add(
+        p.torso_mount_z,
+        -t164,
+        mul_add(
+            p.torso_mount_x,
+            -t169,
+            mul_add(p.torso_mount_z, -t161, mul_add(t24, -t164, (t129 - t136) + (-t152 - t159))),
+        ),
+    );
+    let t175 = mul_add(
+        p.torso_mount_z,
+        -t165,
+        mul_add(
+            t24,
+            -t165,
+            mul_add(
+                p.right_mount_z,
+                -t120,
+                mul_add(
+                    0.00000000000000006123233995736766,
+                    -t132,
+                    mul_add(0.00000000000000006123233995736766, t130, -t131),
+                )
+                    - t133,
+            )
+                + mul_add(
+                    p.left_mount_z,
+                    -t143,
+                    mul_add(
+                        0.00000000000000006123233995736766,
+                        -t156,
+                        mul_add(0.00000000000000006123233995736766, -t153, t154) + t155,
+                    ),
+                ),
+        ),
+    );
+    let t176 = t164 + t161;
+    let t177 = mul_add(p.torso_mount_z, t160, t169);
+    let t178 = p.platform_inertia_xx
+        + (mul_add(
+                2.0,
+                -t170,
+                mul_add(
+                    p.torso_mount_x,
+                    -t161,
+                    (((p.torso_lift_inertia_xx + t111)
+                                + (mul_add(s_right_shoulder, -t128, c_right_shoulder * t126) + t134))
+                            + (mul_add(s_left_shoulder, -t151, c_left_shoulder * t149) + t157))
+                        + t168,
+                ),
+            )
+                + t172);
+    let t179 = p.platform_inertia_yy
+        + (((((p.torso_lift_inertia_yy + t111)
+                            + (mul_add(
+                                    0.00000000000000012246467991473532,
+                                    -t133,
+                                    mul_add(
+                                        p.right_mount_y,
+                                        -t120,
+                                        mul_add(
+                                            0.000000000000000000000000000000003749399456654644,
+                                            t130,
+                                            t118,
+                                        ),
+                                    ),
+                                )
+                                    + t134))
+                        + (mul_add(
+                                0.00000000000000012246467991473532,
+                                -t155,
+                                mul_add(
+                                    p.left_mount_y,
+                                    -t143,
+                                    mul_add(
+                                        0.000000000000000000000000000000003749399456654644,
+                                        t153,
+                                        t141,
+                                    ),
+                                ),
+                            )
+                                + t157))
+                    + t168)
+                + t172);
+    let t180 = p.platform_inertia_zz
+        + (mul_add(
+                2.0,
+                -t171,
+                mul_add(
+                    t160,
+                    -t22,
+                    (p.torso_lift_inertia_zz
+                            + (mul_add(
+                                    2.0,
+                                    -t132,
+                                    mul_add(
+                                        t119,
+                                        -t51,
+                                        mul_add(
+                                            0.000000000000000000000000000000003749399456654644,
+                                            t118,
+                                            t130,
+                                        ),
+                                    ),
+                                )
+                                    + t134))
+                        + (mul_add(
+                                2.0,
+                                t156,
+                                mul_add(
+                                    t142,
+                                    -t26,
+                                    mul_add(
+                                        0.000000000000000000000000000000003749399456654644,
+                                        t141,
+                                        t153,
+                                    ),
+                                ),
+                            )
+                                + t157),
+                ),
+            )
+                + t172);
+    let t181 = p.platform_mass + t160;
+    let t182 = mul_add(s_pitch, t177, c_pitch * t176);
+    let t183 = mul_add(s_pitch, -t176, c_pitch * t177);
+    let t184 = s_pitch * t174;
+    let t185 = mul_add(c_pitch, t178, t184);
+    let t186 = mul_add(s_pitch, t175, c_pitch * t173);
+    let t187 = c_pitch * t174;
+    let t188 = mul_add(s_pitch, t180, t187);
+    let t189 = mul_add(s_pitch, -t173, c_pitch * t175);
+    let t190 = mul_add(s_roll, -t183, t166);
+    let t191 = mul_add(s_roll, t179, c_roll * t189);
+    let t192 = mul_add(c_roll, -t183, -s_roll * t165);
+    let t193 = -t182;
+    let t194 = s_roll * t193;
+    let t195 = -t176;
+    let t196 = t160 * t4;
+    let t197 = -t146;
+    let t198 = p.torso_mount_x * t145;
+    let t199 = mul_add(
+        0.00000000000000006123233995736766 * p.torso_mount_z,
+        -t145,
+        mul_add(
+            0.00000000000000006123233995736766 * t24,
+            -t145,
+            mul_add(0.00000000000000006123233995736766, -t159, -t158),
+        ),
+    );
+    let t200 = mul_add(t24, t197, mul_add(p.left_mount_z, t197, t141))
+        + mul_add(p.torso_mount_z, t197, t198);
+    let t201 = mul_add(
+        0.00000000000000006123233995736766,
+        t198,
+        mul_add(p.left_mount_y, -t197, t154),
+    );
+    let t202 = mul_add(s_pitch, -t145, c_pitch * t197);
+    let t203 = mul_add(c_pitch, -t145, -s_pitch * t197);
+    let t204 = mul_add(s_roll, -t203, 0.00000000000000006123233995736766 * c_roll * t145);
+    let t205 = mul_add(
+        -0.00000000000000006123233995736766 * p.torso_mount_z,
+        t90,
+        mul_add(
+            -0.00000000000000006123233995736766 * t24,
+            t90,
+            mul_add(
+                0.00000000000000006123233995736766 * p.left_mount_z,
+                -t90,
+                -p.left_mount_y * t90,
+            ),
+        ),
+    );
+    let t206 = mul_add(t24, t92, mul_add(p.left_mount_z, t92, t99))
+        + mul_add(p.torso_mount_z, t92, t91);
+    let t207 = mul_add(
+        0.00000000000000006123233995736766,
+        t91,
+        mul_add(p.left_mount_y, -t92, 0.00000000000000006123233995736766 * t99),
+    );
+    let t208 = -t123;
+    let t209 = p.torso_mount_x * t122;
+    let t210 = mul_add(
+        0.00000000000000006123233995736766 * p.torso_mount_z,
+        -t122,
+        mul_add(
+            0.00000000000000006123233995736766 * t24,
+            -t122,
+            mul_add(0.00000000000000006123233995736766, -t136, t135),
+        ),
+    );
+    let t211 = mul_add(t24, t208, mul_add(p.right_mount_z, t208, -t118))
+        + mul_add(p.torso_mount_z, t208, -t209);
+    let t212 = mul_add(
+        0.00000000000000006123233995736766,
+        t209,
+        mul_add(p.right_mount_y, -t208, t131),
+    );
+    let t213 = mul_add(s_pitch, t122, c_pitch * t208);
+    let t214 = mul_add(s_pitch, -t208, c_pitch * t122);
+    let t215 = mul_add(s_roll, -t214, 0.00000000000000006123233995736766 * c_roll * t122);
+    let t216 = mul_add(
+        -0.00000000000000006123233995736766 * p.torso_mount_z,
+        t101,
+        mul_add(
+            -0.00000000000000006123233995736766 * t24,
+            t101,
+            mul_add(
+                0.00000000000000006123233995736766 * p.right_mount_z,
+                -t101,
+                p.right_mount_y * t101,
+            ),
+        ),
+    );
+    let t217 = mul_add(t24, t103, mul_add(p.right_mount_z, t103, -t110))
+        + mul_add(p.torso_mount_z, t103, -t102);
+    let t218 = mul_add(
+        0.00000000000000006123233995736766,
+        t102,
+        mul_add(p.right_mount_y, -t103, 0.00000000000000006123233995736766 * t110),
+    );
+    let t219 = yaw_dot * t0;
+    let t220 = 0.00000000000000006123233995736766 * t219;
+    let t221 = yaw_dot * t1;
+    let t222 = mul_add(pitch_dot, -w_platform_z, s_pitch * t221);
+    let t223 = mul_add(pitch_dot, w_platform_x, -c_pitch * t221);
+    let t224 = mul_add(-p.torso_mount_x, t219, mul_add(p.torso_mount_z, -t11, w_platform_x * t23))
+        + mul_add(t24, -t7, -t24 * t11);
+    let t225 = mul_add(
+        2.0 * w_platform_y,
+        torso_lift_dot,
+        mul_add(
+            t24,
+            t8,
+            mul_add(
+                t24,
+                t219,
+                mul_add(p.torso_mount_z, t219, mul_add(p.torso_mount_x, -t11, -w_platform_z * t23)),
+            ),
+        ),
+    );
+    let t226 = mul_add(
+        -2.0 * w_platform_x,
+        torso_lift_dot,
+        mul_add(
+            t24,
+            t10,
+            mul_add(
+                t24,
+                -t222,
+                mul_add(p.torso_mount_z, -t222, p.torso_mount_x * t223)
+                    + mul_add(p.torso_mount_x, t9, p.torso_mount_z * t10),
+            ),
+        ),
+    );
+    let t227 = mul_add(p.left_mount_z, t8, p.left_mount_y * t9)
+        + (t225 + mul_add(p.left_mount_y, -t223, p.left_mount_z * t219));
+    let t228 = mul_add(p.left_mount_y, -t7, w_platform_z * t30)
+        + mul_add(p.left_mount_z, -t222, t226);
+    let t229 = mul_add(p.left_mount_z, -t7, -w_platform_y * t30)
+        + mul_add(p.left_mount_y, t222, t224);
+    let t230 = t220 - t223;
+    let t231 = 0.00000000000000006123233995736766 * t223;
+    let t232 = t219 + t231;
+    let t233 = mul_add(0.00000000000000006123233995736766, t228, -t229);
+    let t234 = mul_add(0.00000000000000006123233995736766, t229, t228);
+    let t235 = mul_add(
+        left_shoulder_dot,
+        w_left_shoulder_y,
+        mul_add(s_left_shoulder, t230, c_left_shoulder * t222),
+    );
+    let t236 = mul_add(
+        left_shoulder_dot,
+        -w_left_shoulder_x,
+        mul_add(s_left_shoulder, -t222, c_left_shoulder * t230),
+    );
+    let t237 = mul_add(s_left_shoulder, t233, c_left_shoulder * t227);
+    let t238 = mul_add(s_left_shoulder, -t227, c_left_shoulder * t233);
+    let t239 = t237 + mul_add(p.left_elbow_origin_x, -t34, -p.left_elbow_origin_x * t37);
+    let t240 = mul_add(p.left_elbow_origin_x, t33, mul_add(p.left_elbow_origin_x, t232, t238));
+    let t241 = mul_add(
+        left_elbow_dot,
+        -w_left_elbow_x,
+        mul_add(s_left_elbow, -t235, c_left_elbow * t236),
+    );
+    let t242 = mul_add(p.right_mount_z, t8, p.right_mount_y * t9)
+        + (t225 + mul_add(p.right_mount_y, -t223, p.right_mount_z * t219));
+    let t243 = mul_add(p.right_mount_y, -t7, w_platform_z * t53)
+        + mul_add(p.right_mount_z, -t222, t226);
+    let t244 = mul_add(p.right_mount_z, -t7, -w_platform_y * t53)
+        + mul_add(p.right_mount_y, t222, t224);
+    let t245 = t220 + t223;
+    let t246 = -t219 + t231;
+    let t247 = mul_add(0.00000000000000006123233995736766, t243, t244);
+    let t248 = mul_add(0.00000000000000006123233995736766, t244, -t243);
+    let t249 = mul_add(
+        right_shoulder_dot,
+        w_right_shoulder_y,
+        mul_add(s_right_shoulder, t245, c_right_shoulder * t222),
+    );
+    let t250 = mul_add(
+        right_shoulder_dot,
+        -w_right_shoulder_x,
+        mul_add(s_right_shoulder, -t222, c_right_shoulder * t245),
+    );
+    let t251 = mul_add(s_right_shoulder, t247, c_right_shoulder * t242);
+    let t252 = mul_add(s_right_shoulder, -t242, c_right_shoulder * t247);
+    let t253 = t251 + mul_add(p.right_elbow_origin_x, -t56, -p.right_elbow_origin_x * t59);
+    let t254 = mul_add(p.right_elbow_origin_x, t55, mul_add(p.right_elbow_origin_x, t246, t252));
+    let t255 = mul_add(
+        right_elbow_dot,
+        -w_right_elbow_x,
+        mul_add(s_right_elbow, -t249, c_right_elbow * t250),
+    );
+    let t256 = mul_add(p.torso_lift_com_z, t8, mul_add(p.torso_lift_com_z, t219, t225));
+    let t257 = mul_add(p.torso_lift_com_z, t10, mul_add(p.torso_lift_com_z, -t222, t226));
+    let t258 = mul_add(p.left_shoulder_com_x, t33, mul_add(p.left_shoulder_com_x, t232, t238));
+    let t259 = mul_add(p.left_shoulder_com_x, t35, mul_add(p.left_shoulder_com_x, -t236, t234));
+    let t260 = mul_add(s_left_elbow, t240, c_left_elbow * t239)
+        + mul_add(
+            w_left_elbow_y * w_left_elbow_y,
+            -p.left_elbow_com_x,
+            -w_left_elbow_z * w_left_elbow_z * p.left_elbow_com_x,
+        );
+    let t261 = mul_add(
+        p.left_elbow_com_x,
+        t44,
+        mul_add(p.left_elbow_com_x, t232, mul_add(s_left_elbow, -t239, c_left_elbow * t240)),
+    );
+    let t262 = mul_add(
+        p.left_elbow_com_x,
+        t45,
+        mul_add(
+            p.left_elbow_com_x,
+            -t241,
+            mul_add(p.left_elbow_origin_x, t35, mul_add(p.left_elbow_origin_x, -t236, t234)),
+        ),
+    );
+    let t263 = mul_add(
+        p.left_elbow_inertia_xx,
+        mul_add(left_elbow_dot, w_left_elbow_y, mul_add(s_left_elbow, t236, c_left_elbow * t235)),
+        mul_add(p.left_elbow_inertia_yy, -t46, p.left_elbow_inertia_zz * t46),
+    );
+    let t264 = mul_add(
+        -t262,
+        t50,
+        mul_add(
+            p.left_elbow_inertia_yy,
+            t241,
+            mul_add(p.left_elbow_inertia_zz, -t45, p.left_elbow_inertia_xx * t45),
+        ),
+    );
+    let t265 = mul_add(
+        t261,
+        t50,
+        mul_add(
+            p.left_elbow_inertia_zz,
+            t232,
+            mul_add(p.left_elbow_inertia_xx, -t44, p.left_elbow_inertia_yy * t44),
+        ),
+    );
+    let t266 = mul_add(p.right_shoulder_com_x, t55, mul_add(p.right_shoulder_com_x, t246, t252));
+    let t267 = mul_add(p.right_shoulder_com_x, t57, mul_add(p.right_shoulder_com_x, -t250, t248));
+    let t268 = mul_add(s_right_elbow, t254, c_right_elbow * t253)
+        + mul_add(
+            w_right_elbow_y * w_right_elbow_y,
+            -p.right_elbow_com_x,
+            -w_right_elbow_z * w_right_elbow_z * p.right_elbow_com_x,
+        );
+    let t269 = mul_add(
+        p.right_elbow_com_x,
+        t66,
+        mul_add(p.right_elbow_com_x, t246, mul_add(s_right_elbow, -t253, c_right_elbow * t254)),
+    );
+    let t270 = mul_add(
+        p.right_elbow_com_x,
+        t67,
+        mul_add(
+            p.right_elbow_com_x,
+            -t255,
+            mul_add(p.right_elbow_origin_x, t57, mul_add(p.right_elbow_origin_x, -t250, t248)),
+        ),
+    );
+    let t271 = mul_add(
+        p.right_elbow_inertia_xx,
+        mul_add(
+            right_elbow_dot,
+            w_right_elbow_y,
+            mul_add(s_right_elbow, t250, c_right_elbow * t249),
+        ),
+        mul_add(p.right_elbow_inertia_yy, -t68, p.right_elbow_inertia_zz * t68),
+    );
+    let t272 = mul_add(
+        -t270,
+        t72,
+        mul_add(
+            p.right_elbow_inertia_yy,
+            t255,
+            mul_add(p.right_elbow_inertia_zz, -t67, p.right_elbow_inertia_xx * t67),
+        ),
+    );
+    let t273 = mul_add(
+        t269,
+        t72,
+        mul_add(
+            p.right_elbow_inertia_zz,
+            t246,
+            mul_add(p.right_elbow_inertia_xx, -t66, p.right_elbow_inertia_yy * t66),
+        ),
+    );
+    let t274 = mul_add(t269, t70, t268 * t71);
+    let t275 = mul_add(
+        p.right_shoulder_mass,
+        t251 + mul_add(p.right_shoulder_com_x, -t56, -p.right_shoulder_com_x * t59),
+        mul_add(t269, -t71, t268 * t70),
+    );
+    let t276 = mul_add(p.right_shoulder_mass, t266, t274);
+    let t277 = mul_add(p.right_elbow_mass, t270, p.right_shoulder_mass * t267);
+    let t278 = mul_add(
+        p.right_shoulder_inertia_xx,
+        t249,
+        mul_add(p.right_shoulder_inertia_yy, -t58, p.right_shoulder_inertia_zz * t58),
+    )
+        + mul_add(s_right_elbow, -t272, c_right_elbow * t271);
+    let t279 = mul_add(
+        -t267,
+        t62,
+        mul_add(
+            p.right_shoulder_inertia_yy,
+            t250,
+            mul_add(p.right_shoulder_inertia_zz, -t57, p.right_shoulder_inertia_xx * t57),
+        ),
+    )
+        + mul_add(t270, -t69, mul_add(c_right_elbow, t272, s_right_elbow * t271));
+    let t280 = mul_add(
+        t266,
+        t62,
+        mul_add(
+            p.right_shoulder_inertia_zz,
+            t246,
+            mul_add(p.right_shoulder_inertia_xx, -t55, p.right_shoulder_inertia_yy * t55),
+        ),
+    )
+        + mul_add(p.right_elbow_origin_x, t274, t273);
+    let t281 = mul_add(s_right_shoulder, -t276, c_right_shoulder * t275);
+    let t282 = mul_add(c_right_shoulder, t276, s_right_shoulder * t275);
+    let t283 = mul_add(c_right_shoulder, t279, s_right_shoulder * t278);
+    let t284 = mul_add(0.00000000000000006123233995736766, t282, -t277);
+    let t285 = mul_add(0.00000000000000006123233995736766, t277, t282);
+    let t286 = mul_add(t261, t48, t260 * t49);
+    let t287 = mul_add(
+        p.left_shoulder_mass,
+        t237 + mul_add(p.left_shoulder_com_x, -t34, -p.left_shoulder_com_x * t37),
+        mul_add(t261, -t49, t260 * t48),
+    );
+    let t288 = mul_add(p.left_shoulder_mass, t258, t286);
+    let t289 = mul_add(p.left_elbow_mass, t262, p.left_shoulder_mass * t259);
+    let t290 = mul_add(
+        p.left_shoulder_inertia_xx,
+        t235,
+        mul_add(p.left_shoulder_inertia_yy, -t36, p.left_shoulder_inertia_zz * t36),
+    )
+        + mul_add(s_left_elbow, -t264, c_left_elbow * t263);
+    let t291 = mul_add(
+        -t259,
+        t40,
+        mul_add(
+            p.left_shoulder_inertia_yy,
+            t236,
+            mul_add(p.left_shoulder_inertia_zz, -t35, p.left_shoulder_inertia_xx * t35),
+        ),
+    )
+        + mul_add(t262, -t47, mul_add(c_left_elbow, t264, s_left_elbow * t263));
+    let t292 = mul_add(
+        t258,
+        t40,
+        mul_add(
+            p.left_shoulder_inertia_zz,
+            t232,
+            mul_add(p.left_shoulder_inertia_xx, -t33, p.left_shoulder_inertia_yy * t33),
+        ),
+    )
+        + mul_add(p.left_elbow_origin_x, t286, t265);
+    let t293 = mul_add(s_left_shoulder, -t288, c_left_shoulder * t287);
+    let t294 = mul_add(c_left_shoulder, t288, s_left_shoulder * t287);
+    let t295 = mul_add(c_left_shoulder, t291, s_left_shoulder * t290);
+    let t296 = mul_add(0.00000000000000006123233995736766, t294, t289);
+    let t297 = mul_add(0.00000000000000006123233995736766, t289, -t294);
+    let t298 = mul_add(p.torso_lift_mass, t256, t281) + t293;
+    let t299 = mul_add(p.torso_lift_mass, t257, t284) + t296;
+    let t300 = mul_add(
+        p.torso_lift_mass,
+        t224 + mul_add(p.torso_lift_com_z, -t7, -p.torso_lift_com_z * t11),
+        t285,
+    )
+        + t297;
+    let t301 = mul_add(
+        p.platform_inertia_xx,
+        t222,
+        mul_add(p.platform_inertia_yy, -t10, p.platform_inertia_zz * t10),
+    )
+        + mul_add(
+            p.torso_mount_z,
+            -t299,
+            mul_add(
+                t24,
+                -t299,
+                (mul_add(
+                        -t257,
+                        t25,
+                        mul_add(
+                            p.torso_lift_inertia_xx,
+                            t222,
+                            mul_add(p.torso_lift_inertia_yy, -t10, p.torso_lift_inertia_zz * t10),
+                        ),
+                    )
+                        + (mul_add(s_right_shoulder, -t279, c_right_shoulder * t278)
+                                + mul_add(p.right_mount_z, -t284, p.right_mount_y * t285)))
+                    + (mul_add(s_left_shoulder, -t291, c_left_shoulder * t290)
+                            + mul_add(p.left_mount_z, -t296, p.left_mount_y * t297)),
+            ),
+        );
+    let t302 = mul_add(
+        p.platform_inertia_yy,
+        t219,
+        mul_add(p.platform_inertia_zz, -t8, p.platform_inertia_xx * t8),
+    )
+        + (mul_add(
+                t24,
+                t298,
+                (mul_add(
+                        t256,
+                        t25,
+                        mul_add(
+                            p.torso_lift_inertia_yy,
+                            t219,
+                            mul_add(p.torso_lift_inertia_zz, -t8, p.torso_lift_inertia_xx * t8),
+                        ),
+                    )
+                        + mul_add(
+                            p.right_mount_z,
+                            t281,
+                            mul_add(0.00000000000000006123233995736766, t283, -t280),
+                        ))
+                    + mul_add(
+                        p.left_mount_z,
+                        t293,
+                        mul_add(0.00000000000000006123233995736766, t295, t292),
+                    ),
+            )
+                + mul_add(p.torso_mount_x, -t300, p.torso_mount_z * t298));
+    let t303 = mul_add(
+        p.platform_inertia_zz,
+        t223,
+        mul_add(p.platform_inertia_xx, -t9, p.platform_inertia_yy * t9),
+    )
+        + mul_add(
+            p.torso_mount_x,
+            t299,
+            (mul_add(
+                    p.torso_lift_inertia_zz,
+                    t223,
+                    mul_add(p.torso_lift_inertia_xx, -t9, p.torso_lift_inertia_yy * t9),
+                )
+                    + mul_add(
+                        p.right_mount_y,
+                        -t281,
+                        mul_add(0.00000000000000006123233995736766, t280, t283),
+                    ))
+                + mul_add(
+                    p.left_mount_y,
+                    -t293,
+                    mul_add(0.00000000000000006123233995736766, t292, -t295),
+                ),
+        );
+    let t304 = mul_add(s_pitch, t300, c_pitch * t298);
+    let t305 = mul_add(s_pitch, -t298, c_pitch * t300);
+    let t306 = mul_add(s_roll, -t305, c_roll * t299);
+    let mut h_0_0 = t181;
+    let mut h_1_0 = 0.0;
+    let mut h_1_1 = t181;
+    let mut h_2_0 = 0.0;
+    let mut h_2_1 = 0.0;
+    let mut h_2_2 = t181;
+    let mut h_3_0 = mul_add(c_yaw, -t190, -s_yaw * t182);
+    let mut h_3_1 = mul_add(s_yaw, -t190, c_yaw * t182);
+    let mut h_3_2 = 0.0;
+    let mut h_3_3 = mul_add(
+        c_roll,
+        mul_add(
+            c_roll,
+            mul_add(
+                s_pitch,
+                -mul_add(s_pitch, -t178, t187),
+                c_pitch * mul_add(c_pitch, t180, -t184),
+            ),
+            s_roll * t189,
+        ),
+        s_roll * t191,
+    );
+    let mut h_4_0 = -s_yaw * t192;
+    let mut h_4_1 = c_yaw * t192;
+    let mut h_4_2 = t190;
+    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t185, c_pitch * t188), s_roll * t186);
+    let mut h_4_4 = mul_add(s_pitch, t188, c_pitch * t185);
+    let mut h_5_0 = mul_add(s_yaw, t194, c_yaw * t183);
+    let mut h_5_1 = mul_add(c_yaw, -t194, s_yaw * t183);
+    let mut h_5_2 = c_roll * t193;
+    let mut h_5_3 = t191;
+    let mut h_5_4 = t186;
+    let mut h_5_5 = t179;
+    let mut h_6_0 = mul_add(s_yaw, t196, c_yaw * t162);
+    let mut h_6_1 = mul_add(c_yaw, -t196, s_yaw * t162);
+    let mut h_6_2 = t160 * t3;
+    let mut h_6_3 = mul_add(t165, -t5, s_roll * t195);
+    let mut h_6_4 = c_pitch * t165;
+    let mut h_6_5 = t195;
+    let mut h_6_6 = t160;
+    let mut h_7_0 = mul_add(s_yaw, -t204, c_yaw * t202);
+    let mut h_7_1 = mul_add(c_yaw, t204, s_yaw * t202);
+    let mut h_7_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t145, c_roll * t203);
+    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t199, c_pitch * t201), s_roll * t200);
+    let mut h_7_4 = mul_add(s_pitch, t201, c_pitch * t199);
+    let mut h_7_5 = t200;
+    let mut h_7_6 = -t145;
+    let mut h_7_7 = t141;
+    let h_8_0 = mul_add(s_yaw, -t95, c_yaw * t93);
+    let h_8_1 = mul_add(s_yaw, t93, c_yaw * t95);
+    let h_8_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t90, c_roll * t94);
+    let h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t205, c_pitch * t207), s_roll * t206);
+    let h_8_4 = mul_add(s_pitch, t207, c_pitch * t205);
+    let h_8_5 = t206;
+    let h_8_6 = -t90;
+    let h_8_7 = t99;
+    let h_8_8 = t98;
+    let mut h_9_0 = mul_add(s_yaw, -t215, c_yaw * t213);
+    let mut h_9_1 = mul_add(c_yaw, t215, s_yaw * t213);
+    let mut h_9_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t122, c_roll * t214);
+    let mut h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t210, c_pitch * t212), s_roll * t211);
+    let mut h_9_4 = mul_add(s_pitch, t212, c_pitch * t210);
+    let mut h_9_5 = t211;
+    let mut h_9_6 = t122;
+    let mut h_9_9 = t118;
+    let h_10_0 = mul_add(s_yaw, -t106, c_yaw * t104);
+    let h_10_1 = mul_add(s_yaw, t104, c_yaw * t106);
+    let h_10_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t101, c_roll * t105);
+    let h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t216, c_pitch * t218), s_roll * t217);
+    let h_10_4 = mul_add(s_pitch, t218, c_pitch * t216);
+    let h_10_5 = t217;
+    let h_10_6 = t101;
+    let h_10_9 = t110;
+    let h_10_10 = t109;
+    let inv_d_10 = 1.0 / h_10_10;
+    let l_10_9 = h_10_9 * inv_d_10;
+    h_9_9 = mul_add(l_10_9, -h_10_9, h_9_9);
+    h_9_6 = mul_add(l_10_9, -h_10_6, h_9_6);
+    h_9_5 = mul_add(l_10_9, -h_10_5, h_9_5);
+    h_9_4 = mul_add(l_10_9, -h_10_4, h_9_4);
+    h_9_3 = mul_add(l_10_9, -h_10_3, h_9_3);
+    h_9_2 = mul_add(l_10_9, -h_10_2, h_9_2);
+    h_9_1 = mul_add(l_10_9, -h_10_1, h_9_1);
+    h_9_0 = mul_add(l_10_9, -h_10_0, h_9_0);
+    let l_10_6 = h_10_6 * inv_d_10;
+    h_6_6 = mul_add(l_10_6, -h_10_6, h_6_6);
+    h_6_5 = mul_add(l_10_6, -h_10_5, h_6_5);
+    h_6_4 = mul_add(l_10_6, -h_10_4, h_6_4);
+    h_6_3 = mul_add(l_10_6, -h_10_3, h_6_3);
+    h_6_2 = mul_add(l_10_6, -h_10_2, h_6_2);
+    h_6_1 = mul_add(l_10_6, -h_10_1, h_6_1);
+    h_6_0 = mul_add(l_10_6, -h_10_0, h_6_0);
+    let l_10_5 = h_10_5 * inv_d_10;
+    h_5_5 = mul_add(l_10_5, -h_10_5, h_5_5);
+    h_5_4 = mul_add(l_10_5, -h_10_4, h_5_4);
+    h_5_3 = mul_add(l_10_5, -h_10_3, h_5_3);
+    h_5_2 = mul_add(l_10_5, -h_10_2, h_5_2);
+    h_5_1 = mul_add(l_10_5, -h_10_1, h_5_1);
+    h_5_0 = mul_add(l_10_5, -h_10_0, h_5_0);
+    let l_10_4 = h_10_4 * inv_d_10;
+    h_4_4 = mul_add(l_10_4, -h_10_4, h_4_4);
+    h_4_3 = mul_add(l_10_4, -h_10_3, h_4_3);
+    h_4_2 = mul_add(l_10_4, -h_10_2, h_4_2);
+    h_4_1 = mul_add(l_10_4, -h_10_1, h_4_1);
+    h_4_0 = mul_add(l_10_4, -h_10_0, h_4_0);
+    let l_10_3 = h_10_3 * inv_d_10;
+    h_3_3 = mul_add(l_10_3, -h_10_3, h_3_3);
+    h_3_2 = mul_add(l_10_3, -h_10_2, h_3_2);
+    h_3_1 = mul_add(l_10_3, -h_10_1, h_3_1);
+    h_3_0 = mul_add(l_10_3, -h_10_0, h_3_0);
+    let l_10_2 = h_10_2 * inv_d_10;
+    h_2_2 = mul_add(l_10_2, -h_10_2, h_2_2);
+    h_2_1 = mul_add(l_10_2, -h_10_1, h_2_1);
+    h_2_0 = mul_add(l_10_2, -h_10_0, h_2_0);
+    let l_10_1 = h_10_1 * inv_d_10;
+    h_1_1 = mul_add(l_10_1, -h_10_1, h_1_1);
+    h_1_0 = mul_add(l_10_1, -h_10_0, h_1_0);
+    let l_10_0 = h_10_0 * inv_d_10;
+    h_0_0 = mul_add(l_10_0, -h_10_0, h_0_0);
+    let inv_d_9 = 1.0 / h_9_9;
+    let l_9_6 = h_9_6 * inv_d_9;
+    h_6_6 = mul_add(l_9_6, -h_9_6, h_6_6);
+    h_6_5 = mul_add(l_9_6, -h_9_5, h_6_5);
+    h_6_4 = mul_add(l_9_6, -h_9_4, h_6_4);
+    h_6_3 = mul_add(l_9_6, -h_9_3, h_6_3);
+    h_6_2 = mul_add(l_9_6, -h_9_2, h_6_2);
+    h_6_1 = mul_add(l_9_6, -h_9_1, h_6_1);
+    h_6_0 = mul_add(l_9_6, -h_9_0, h_6_0);
+    let l_9_5 = h_9_5 * inv_d_9;
+    h_5_5 = mul_add(l_9_5, -h_9_5, h_5_5);
+    h_5_4 = mul_add(l_9_5, -h_9_4, h_5_4);
+    h_5_3 = mul_add(l_9_5, -h_9_3, h_5_3);
+    h_5_2 = mul_add(l_9_5, -h_9_2, h_5_2);
+    h_5_1 = mul_add(l_9_5, -h_9_1, h_5_1);
+    h_5_0 = mul_add(l_9_5, -h_9_0, h_5_0);
+    let l_9_4 = h_9_4 * inv_d_9;
+    h_4_4 = mul_add(l_9_4, -h_9_4, h_4_4);
+    h_4_3 = mul_add(l_9_4, -h_9_3, h_4_3);
+    h_4_2 = mul_add(l_9_4, -h_9_2, h_4_2);
+    h_4_1 = mul_add(l_9_4, -h_9_1, h_4_1);
+    h_4_0 = mul_add(l_9_4, -h_9_0, h_4_0);
+    let l_9_3 = h_9_3 * inv_d_9;
+    h_3_3 = mul_add(l_9_3, -h_9_3, h_3_3);
+    h_3_2 = mul_add(l_9_3, -h_9_2, h_3_2);
+    h_3_1 = mul_add(l_9_3, -h_9_1, h_3_1);
+    h_3_0 = mul_add(l_9_3, -h_9_0, h_3_0);
+    let l_9_2 = h_9_2 * inv_d_9;
+    h_2_2 = mul_add(l_9_2, -h_9_2, h_2_2);
+    h_2_1 = mul_add(l_9_2, -h_9_1, h_2_1);
+    h_2_0 = mul_add(l_9_2, -h_9_0, h_2_0);
+    let l_9_1 = h_9_1 * inv_d_9;
+    h_1_1 = mul_add(l_9_1, -h_9_1, h_1_1);
+    h_1_0 = mul_add(l_9_1, -h_9_0, h_1_0);
+    let l_9_0 = h_9_0 * inv_d_9;
+    h_0_0 = mul_add(l_9_0, -h_9_0, h_0_0);
+    let inv_d_8 = 1.0 / h_8_8;
+    let l_8_7 = h_8_7 * inv_d_8;
+    h_7_7 = mul_add(l_8_7, -h_8_7, h_7_7);
+    h_7_6 = mul_add(l_8_7, -h_8_6, h_7_6);
+    h_7_5 = mul_add(l_8_7, -h_8_5, h_7_5);
+    h_7_4 = mul_add(l_8_7, -h_8_4, h_7_4);
+    h_7_3 = mul_add(l_8_7, -h_8_3, h_7_3);
+    h_7_2 = mul_add(l_8_7, -h_8_2, h_7_2);
+    h_7_1 = mul_add(l_8_7, -h_8_1, h_7_1);
+    h_7_0 = mul_add(l_8_7, -h_8_0, h_7_0);
+    let l_8_6 = h_8_6 * inv_d_8;
+    h_6_6 = mul_add(l_8_6, -h_8_6, h_6_6);
+    h_6_5 = mul_add(l_8_6, -h_8_5, h_6_5);
+    h_6_4 = mul_add(l_8_6, -h_8_4, h_6_4);
+    h_6_3 = mul_add(l_8_6, -h_8_3, h_6_3);
+    h_6_2 = mul_add(l_8_6, -h_8_2, h_6_2);
+    h_6_1 = mul_add(l_8_6, -h_8_1, h_6_1);
+    h_6_0 = mul_add(l_8_6, -h_8_0, h_6_0);
+    let l_8_5 = h_8_5 * inv_d_8;
+    h_5_5 = mul_add(l_8_5, -h_8_5, h_5_5);
+    h_5_4 = mul_add(l_8_5, -h_8_4, h_5_4);
+    h_5_3 = mul_add(l_8_5, -h_8_3, h_5_3);
+    h_5_2 = mul_add(l_8_5, -h_8_2, h_5_2);
+    h_5_1 = mul_add(l_8_5, -h_8_1, h_5_1);
+    h_5_0 = mul_add(l_8_5, -h_8_0, h_5_0);
+    let l_8_4 = h_8_4 * inv_d_8;
+    h_4_4 = mul_add(l_8_4, -h_8_4, h_4_4);
+    h_4_3 = mul_add(l_8_4, -h_8_3, h_4_3);
+    h_4_2 = mul_add(l_8_4, -h_8_2, h_4_2);
+    h_4_1 = mul_add(l_8_4, -h_8_1, h_4_1);
+    h_4_0 = mul_add(l_8_4, -h_8_0, h_4_0);
+    let l_8_3 = h_8_3 * inv_d_8;
+    h_3_3 = mul_add(l_8_3, -h_8_3, h_3_3);
+    h_3_2 = mul_add(l_8_3, -h_8_2, h_3_2);
+    h_3_1 = mul_add(l_8_3, -h_8_1, h_3_1);
+    h_3_0 = mul_add(l_8_3, -h_8_0, h_3_0);
+    let l_8_2 = h_8_2 * inv_d_8;
+    h_2_2 = mul_add(l_8_2, -h_8_2, h_2_2);
+    h_2_1 = mul_add(l_8_2, -h_8_1, h_2_1);
+    h_2_0 = mul_add(l_8_2, -h_8_0, h_2_0);
+    let l_8_1 = h_8_1 * inv_d_8;
+    h_1_1 = mul_add(l_8_1, -h_8_1, h_1_1);
+    h_1_0 = mul_add(l_8_1, -h_8_0, h_1_0);
+    let l_8_0 = h_8_0 * inv_d_8;
+    h_0_0 = mul_add(l_8_0, -h_8_0, h_0_0);
+    let inv_d_7 = 1.0 / h_7_7;
+    let l_7_6 = h_7_6 * inv_d_7;
+    h_6_6 = mul_add(l_7_6, -h_7_6, h_6_6);
+    h_6_5 = mul_add(l_7_6, -h_7_5, h_6_5);
+    h_6_4 = mul_add(l_7_6, -h_7_4, h_6_4);
+    h_6_3 = mul_add(l_7_6, -h_7_3, h_6_3);
+    h_6_2 = mul_add(l_7_6, -h_7_2, h_6_2);
+    h_6_1 = mul_add(l_7_6, -h_7_1, h_6_1);
+    h_6_0 = mul_add(l_7_6, -h_7_0, h_6_0);
+    let l_7_5 = h_7_5 * inv_d_7;
+    h_5_5 = mul_add(l_7_5, -h_7_5, h_5_5);
+    h_5_4 = mul_add(l_7_5, -h_7_4, h_5_4);
+    h_5_3 = mul_add(l_7_5, -h_7_3, h_5_3);
+    h_5_2 = mul_add(l_7_5, -h_7_2, h_5_2);
+    h_5_1 = mul_add(l_7_5, -h_7_1, h_5_1);
+    h_5_0 = mul_add(l_7_5, -h_7_0, h_5_0);
+    let l_7_4 = h_7_4 * inv_d_7;
+    h_4_4 = mul_add(l_7_4, -h_7_4, h_4_4);
+    h_4_3 = mul_add(l_7_4, -h_7_3, h_4_3);
+    h_4_2 = mul_add(l_7_4, -h_7_2, h_4_2);
+    h_4_1 = mul_add(l_7_4, -h_7_1, h_4_1);
+    h_4_0 = mul_add(l_7_4, -h_7_0, h_4_0);
+    let l_7_3 = h_7_3 * inv_d_7;
+    h_3_3 = mul_add(l_7_3, -h_7_3, h_3_3);
+    h_3_2 = mul_add(l_7_3, -h_7_2, h_3_2);
+    h_3_1 = mul_add(l_7_3, -h_7_1, h_3_1);
+    h_3_0 = mul_add(l_7_3, -h_7_0, h_3_0);
+    let l_7_2 = h_7_2 * inv_d_7;
+    h_2_2 = mul_add(l_7_2, -h_7_2, h_2_2);
+    h_2_1 = mul_add(l_7_2, -h_7_1, h_2_1);
+    h_2_0 = mul_add(l_7_2, -h_7_0, h_2_0);
+    let l_7_1 = h_7_1 * inv_d_7;
+    h_1_1 = mul_add(l_7_1, -h_7_1, h_1_1);
+    h_1_0 = mul_add(l_7_1, -h_7_0, h_1_0);
+    let l_7_0 = h_7_0 * inv_d_7;
+    h_0_0 = mul_add(l_7_0, -h_7_0, h_0_0);
+    let inv_d_6 = 1.0 / h_6_6;
+    let l_6_5 = h_6_5 * inv_d_6;
+    h_5_5 = mul_add(l_6_5, -h_6_5, h_5_5);
+    h_5_4 = mul_add(l_6_5, -h_6_4, h_5_4);
+    h_5_3 = mul_add(l_6_5, -h_6_3, h_5_3);
+    h_5_2 = mul_add(l_6_5, -h_6_2, h_5_2);
+    h_5_1 = mul_add(l_6_5, -h_6_1, h_5_1);
+    h_5_0 = mul_add(l_6_5, -h_6_0, h_5_0);
+    let l_6_4 = h_6_4 * inv_d_6;
+    h_4_4 = mul_add(l_6_4, -h_6_4, h_4_4);
+    h_4_3 = mul_add(l_6_4, -h_6_3, h_4_3);
+    h_4_2 = mul_add(l_6_4, -h_6_2, h_4_2);
+    h_4_1 = mul_add(l_6_4, -h_6_1, h_4_1);
+    h_4_0 = mul_add(l_6_4, -h_6_0, h_4_0);
+    let l_6_3 = h_6_3 * inv_d_6;
+    h_3_3 = mul_add(l_6_3, -h_6_3, h_3_3);
+    h_3_2 = mul_add(l_6_3, -h_6_2, h_3_2);
+    h_3_1 = mul_add(l_6_3, -h_6_1, h_3_1);
+    h_3_0 = mul_add(l_6_3, -h_6_0, h_3_0);
+    let l_6_2 = h_6_2 * inv_d_6;
+    h_2_2 = mul_add(l_6_2, -h_6_2, h_2_2);
+    h_2_1 = mul_add(l_6_2, -h_6_1, h_2_1);
+    h_2_0 = mul_add(l_6_2, -h_6_0, h_2_0);
+    let l_6_1 = h_6_1 * inv_d_6;
+    h_1_1 = mul_add(l_6_1, -h_6_1, h_1_1);
+    h_1_0 = mul_add(l_6_1, -h_6_0, h_1_0);
+    let l_6_0 = h_6_0 * inv_d_6;
+    h_0_0 = mul_add(l_6_0, -h_6_0, h_0_0);
+    let inv_d_5 = 1.0 / h_5_5;
+    let l_5_4 = h_5_4 * inv_d_5;
+    h_4_4 = mul_add(l_5_4, -h_5_4, h_4_4);
+    h_4_3 = mul_add(l_5_4, -h_5_3, h_4_3);
+    h_4_2 = mul_add(l_5_4, -h_5_2, h_4_2);
+    h_4_1 = mul_add(l_5_4, -h_5_1, h_4_1);
+    h_4_0 = mul_add(l_5_4, -h_5_0, h_4_0);
+    let l_5_3 = h_5_3 * inv_d_5;
+    h_3_3 = mul_add(l_5_3, -h_5_3, h_3_3);
+    h_3_2 = mul_add(l_5_3, -h_5_2, h_3_2);
+    h_3_1 = mul_add(l_5_3, -h_5_1, h_3_1);
+    h_3_0 = mul_add(l_5_3, -h_5_0, h_3_0);
+    let l_5_2 = h_5_2 * inv_d_5;
+    h_2_2 = mul_add(l_5_2, -h_5_2, h_2_2);
+    h_2_1 = mul_add(l_5_2, -h_5_1, h_2_1);
+    h_2_0 = mul_add(l_5_2, -h_5_0, h_2_0);
+    let l_5_1 = h_5_1 * inv_d_5;
+    h_1_1 = mul_add(l_5_1, -h_5_1, h_1_1);
+    h_1_0 = mul_add(l_5_1, -h_5_0, h_1_0);
+    let l_5_0 = h_5_0 * inv_d_5;
+    h_0_0 = mul_add(l_5_0, -h_5_0, h_0_0);
+    let inv_d_4 = 1.0 / h_4_4;
+    let l_4_3 = h_4_3 * inv_d_4;
+    h_3_3 = mul_add(l_4_3, -h_4_3, h_3_3);
+    h_3_2 = mul_add(l_4_3, -h_4_2, h_3_2);
+    h_3_1 = mul_add(l_4_3, -h_4_1, h_3_1);
+    h_3_0 = mul_add(l_4_3, -h_4_0, h_3_0);
+    let l_4_2 = h_4_2 * inv_d_4;
+    h_2_2 = mul_add(l_4_2, -h_4_2, h_2_2);
+    h_2_1 = mul_add(l_4_2, -h_4_1, h_2_1);
+    h_2_0 = mul_add(l_4_2, -h_4_0, h_2_0);
+    let l_4_1 = h_4_1 * inv_d_4;
+    h_1_1 = mul_add(l_4_1, -h_4_1, h_1_1);
+    h_1_0 = mul_add(l_4_1, -h_4_0, h_1_0);
+    let l_4_0 = h_4_0 * inv_d_4;
+    h_0_0 = mul_add(l_4_0, -h_4_0, h_0_0);
+    let inv_d_3 = 1.0 / h_3_3;
+    let l_3_2 = h_3_2 * inv_d_3;
+    h_2_2 = mul_add(l_3_2, -h_3_2, h_2_2);
+    h_2_1 = mul_add(l_3_2, -h_3_1, h_2_1);
+    h_2_0 = mul_add(l_3_2, -h_3_0, h_2_0);
+    let l_3_1 = h_3_1 * inv_d_3;
+    h_1_1 = mul_add(l_3_1, -h_3_1, h_1_1);
+    h_1_0 = mul_add(l_3_1, -h_3_0, h_1_0);
+    let l_3_0 = h_3_0 * inv_d_3;
+    h_0_0 = mul_add(l_3_0, -h_3_0, h_0_0);
+    let inv_d_2 = 1.0 / h_2_2;
+    let l_2_1 = h_2_1 * inv_d_2;
+    h_1_1 = mul_add(l_2_1, -h_2_1, h_1_1);
+    h_1_0 = mul_add(l_2_1, -h_2_0, h_1_0);
+    let l_2_0 = h_2_0 * inv_d_2;
+    h_0_0 = mul_add(l_2_0, -h_2_0, h_0_0);
+    let inv_d_1 = 1.0 / h_1_1;
+    let l_1_0 = h_1_0 * inv_d_1;
+    h_0_0 = mul_add(l_1_0, -h_1_0, h_0_0);
+    let inv_d_0 = 1.0 / h_0_0;
+    let mut x_0 = -mul_add(s_yaw, -t306, c_yaw * t304) + tau_x;
+    let mut x_1 = -mul_add(c_yaw, t306, s_yaw * t304) + tau_y;
+    let mut x_2 = -((-t80 - t78 - t76 - t74) + mul_add(c_roll, t305, s_roll * t299))
+        - mul_add(-p.gravity_z, t181, -t79 - t77 - t75 - t73) + tau_z;
+    let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t301, c_pitch * t303), s_roll * t302)
+        + tau_yaw;
+    let mut x_4 = -((mul_add(
+                p.front_left_point_z * t4,
+                t74,
+                mul_add(
+                    p.front_right_point_z * t4,
+                    t76,
+                    mul_add(p.rear_left_point_z * t4, t78, p.rear_right_point_z * t4 * t80),
+                ),
+            )
+                - mul_add(
+                    c_roll * p.rear_left_point_y,
+                    t78,
+                    mul_add(
+                        p.rear_left_point_x * t6,
+                        t78,
+                        mul_add(
+                            c_roll * p.rear_right_point_y,
+                            t80,
+                            p.rear_right_point_x * t6 * t80,
+                        ),
+                    ),
+                )
+                - mul_add(
+                    c_roll * p.front_left_point_y,
+                    t74,
+                    mul_add(
+                        p.front_left_point_x * t6,
+                        t74,
+                        mul_add(
+                            c_roll * p.front_right_point_y,
+                            t76,
+                            p.front_right_point_x * t6 * t76,
+                        ),
+                    ),
+                ))
+            + mul_add(s_pitch, t303, c_pitch * t301))
+        - (-mul_add(t183, -t2, p.gravity_z * t166)
+                + mul_add(
+                    s_roll,
+                    -(mul_add(t73, t14, mul_add(t75, t16, mul_add(t77, t18, t79 * t20)))
+                            - mul_add(t73, t15, mul_add(t75, t17, mul_add(t77, t19, t79 * t21)))),
+                    c_roll * mul_add(
+                        p.front_left_point_y,
+                        -t73,
+                        mul_add(
+                            p.front_right_point_y,
+                            -t75,
+                            mul_add(p.rear_left_point_y, -t77, -p.rear_right_point_y * t79),
+                        ),
+                    ),
+                ))
+        + tau_roll;
+    let mut x_5 = -((mul_add(
+                p.rear_left_point_z * t5,
+                t78,
+                mul_add(
+                    p.rear_left_point_x * t3,
+                    t78,
+                    mul_add(p.rear_right_point_z * t5, t80, p.rear_right_point_x * t3 * t80),
+                ),
+            )
+                + mul_add(
+                    p.front_left_point_z * t5,
+                    t74,
+                    mul_add(
+                        p.front_left_point_x * t3,
+                        t74,
+                        mul_add(p.front_right_point_z * t5, t76, p.front_right_point_x * t3 * t76),
+                    ),
+                ))
+            + t302)
+        - (-mul_add(t12, -t177, -t13 * t176)
+                + mul_add(
+                    s_pitch,
+                    -mul_add(
+                        c_roll * p.front_left_point_z,
+                        -t73,
+                        mul_add(
+                            c_roll * p.front_right_point_z,
+                            -t75,
+                            mul_add(
+                                c_roll * p.rear_left_point_z,
+                                -t77,
+                                -c_roll * p.rear_right_point_z * t79,
+                            ),
+                        ),
+                    ),
+                    c_pitch * mul_add(
+                        c_roll * p.front_left_point_x,
+                        t73,
+                        mul_add(
+                            c_roll * p.front_right_point_x,
+                            t75,
+                            mul_add(
+                                c_roll * p.rear_left_point_x,
+                                t77,
+                                c_roll * p.rear_right_point_x * t79,
+                            ),
+                        ),
+                    ),
+                ))
+        + tau_pitch;
+    let mut x_6 = mul_add(t13, t160, -t300) + tau_torso_lift;
+    let mut x_7 = -t292 + mul_add(t38, -t85, t39 * t144) + tau_left_shoulder;
+    let mut x_8 = mul_add(mul_add(t38, -s_left_elbow, t39 * c_left_elbow), t50, -t265)
+        + tau_left_elbow;
+    let mut x_9 = -t280 + mul_add(t60, -t82, t61 * t121) + tau_right_shoulder;
+    let mut x_10 = mul_add(mul_add(t60, -s_right_elbow, t61 * c_right_elbow), t72, -t273)
+        + tau_right_elbow;
+    x_9 = mul_add(l_10_9, -x_10, x_9);
+    x_6 = mul_add(l_10_6, -x_10, x_6);
+    x_5 = mul_add(l_10_5, -x_10, x_5);
+    x_4 = mul_add(l_10_4, -x_10, x_4);
+    x_3 = mul_add(l_10_3, -x_10, x_3);
+    x_2 = mul_add(l_10_2, -x_10, x_2);
+    x_1 = mul_add(l_10_1, -x_10, x_1);
+    x_0 = mul_add(l_10_0, -x_10, x_0);
+    x_6 = mul_add(l_9_6, -x_9, x_6);
+    x_5 = mul_add(l_9_5, -x_9, x_5);
+    x_4 = mul_add(l_9_4, -x_9, x_4);
+    x_3 = mul_add(l_9_3, -x_9, x_3);
+    x_2 = mul_add(l_9_2, -x_9, x_2);
+    x_1 = mul_add(l_9_1, -x_9, x_1);
+    x_0 = mul_add(l_9_0, -x_9, x_0);
+    x_7 = mul_add(l_8_7, -x_8, x_7);
+    x_6 = mul_add(l_8_6, -x_8, x_6);
+    x_5 = mul_add(l_8_5, -x_8, x_5);
+    x_4 = mul_add(l_8_4, -x_8, x_4);
+    x_3 = mul_add(l_8_3, -x_8, x_3);
+    x_2 = mul_add(l_8_2, -x_8, x_2);
+    x_1 = mul_add(l_8_1, -x_8, x_1);
+    x_0 = mul_add(l_8_0, -x_8, x_0);
+    x_6 = mul_add(l_7_6, -x_7, x_6);
+    x_5 = mul_add(l_7_5, -x_7, x_5);
+    x_4 = mul_add(l_7_4, -x_7, x_4);
+    x_3 = mul_add(l_7_3, -x_7, x_3);
+    x_2 = mul_add(l_7_2, -x_7, x_2);
+    x_1 = mul_add(l_7_1, -x_7, x_1);
+    x_0 = mul_add(l_7_0, -x_7, x_0);
+    x_5 = mul_add(l_6_5, -x_6, x_5);
+    x_4 = mul_add(l_6_4, -x_6, x_4);
+    x_3 = mul_add(l_6_3, -x_6, x_3);
+    x_2 = mul_add(l_6_2, -x_6, x_2);
+    x_1 = mul_add(l_6_1, -x_6, x_1);
+    x_0 = mul_add(l_6_0, -x_6, x_0);
+    x_4 = mul_add(l_5_4, -x_5, x_4);
+    x_3 = mul_add(l_5_3, -x_5, x_3);
+    x_2 = mul_add(l_5_2, -x_5, x_2);
+    x_1 = mul_add(l_5_1, -x_5, x_1);
+    x_0 = mul_add(l_5_0, -x_5, x_0);
+    x_3 = mul_add(l_4_3, -x_4, x_3);
+    x_2 = mul_add(l_4_2, -x_4, x_2);
+    x_1 = mul_add(l_4_1, -x_4, x_1);
+    x_0 = mul_add(l_4_0, -x_4, x_0);
+    x_2 = mul_add(l_3_2, -x_3, x_2);
+    x_1 = mul_add(l_3_1, -x_3, x_1);
+    x_0 = mul_add(l_3_0, -x_3, x_0);
+    x_1 = mul_add(l_2_1, -x_2, x_1);
+    x_0 = mul_add(l_2_0, -x_2, x_0);
+    x_0 = mul_add(l_1_0, -x_1, x_0);
+    x_0 *= inv_d_0;
+    x_1 *= inv_d_1;
+    x_2 *= inv_d_2;
+    x_3 *= inv_d_3;
+    x_4 *= inv_d_4;
+    x_5 *= inv_d_5;
+    x_6 *= inv_d_6;
+    x_7 *= inv_d_7;
+    x_8 *= inv_d_8;
+    x_9 *= inv_d_9;
+    x_10 *= inv_d_10;
+    x_1 = mul_add(l_1_0, -x_0, x_1);
+    x_2 = mul_add(l_2_0, -x_0, x_2);
+    x_2 = mul_add(l_2_1, -x_1, x_2);
+    x_3 = mul_add(l_3_0, -x_0, x_3);
+    x_3 = mul_add(l_3_1, -x_1, x_3);
+    x_3 = mul_add(l_3_2, -x_2, x_3);
+    x_4 = mul_add(l_4_0, -x_0, x_4);
+    x_4 = mul_add(l_4_1, -x_1, x_4);
+    x_4 = mul_add(l_4_2, -x_2, x_4);
+    x_4 = mul_add(l_4_3, -x_3, x_4);
+    x_5 = mul_add(l_5_0, -x_0, x_5);
+    x_5 = mul_add(l_5_1, -x_1, x_5);
+    x_5 = mul_add(l_5_2, -x_2, x_5);
+    x_5 = mul_add(l_5_3, -x_3, x_5);
+    x_5 = mul_add(l_5_4, -x_4, x_5);
+    x_6 = mul_add(l_6_0, -x_0, x_6);
+    x_6 = mul_add(l_6_1, -x_1, x_6);
+    x_6 = mul_add(l_6_2, -x_2, x_6);
+    x_6 = mul_add(l_6_3, -x_3, x_6);
+    x_6 = mul_add(l_6_4, -x_4, x_6);
+    x_6 = mul_add(l_6_5, -x_5, x_6);
+    x_7 = mul_add(l_7_0, -x_0, x_7);
+    x_7 = mul_add(l_7_1, -x_1, x_7);
+    x_7 = mul_add(l_7_2, -x_2, x_7);
+    x_7 = mul_add(l_7_3, -x_3, x_7);
+    x_7 = mul_add(l_7_4, -x_4, x_7);
+    x_7 = mul_add(l_7_5, -x_5, x_7);
+    x_7 = mul_add(l_7_6, -x_6, x_7);
+    x_8 = mul_add(l_8_0, -x_0, x_8);
+    x_8 = mul_add(l_8_1, -x_1, x_8);
+    x_8 = mul_add(l_8_2, -x_2, x_8);
+    x_8 = mul_add(l_8_3, -x_3, x_8);
+    x_8 = mul_add(l_8_4, -x_4, x_8);
+    x_8 = mul_add(l_8_5, -x_5, x_8);
+    x_8 = mul_add(l_8_6, -x_6, x_8);
+    x_8 = mul_add(l_8_7, -x_7, x_8);
+    x_9 = mul_add(l_9_0, -x_0, x_9);
+    x_9 = mul_add(l_9_1, -x_1, x_9);
+    x_9 = mul_add(l_9_2, -x_2, x_9);
+    x_9 = mul_add(l_9_3, -x_3, x_9);
+    x_9 = mul_add(l_9_4, -x_4, x_9);
+    x_9 = mul_add(l_9_5, -x_5, x_9);
+    x_9 = mul_add(l_9_6, -x_6, x_9);
+    x_10 = mul_add(l_10_0, -x_0, x_10);
+    x_10 = mul_add(l_10_1, -x_1, x_10);
+    x_10 = mul_add(l_10_2, -x_2, x_10);
+    x_10 = mul_add(l_10_3, -x_3, x_10);
+    x_10 = mul_add(l_10_4, -x_4, x_10);
+    x_10 = mul_add(l_10_5, -x_5, x_10);
+    x_10 = mul_add(l_10_6, -x_6, x_10);
+    x_10 = mul_add(l_10_9, -x_9, x_10);
+    qdd[0] = x_0;
+    qdd[1] = x_1;
+    qdd[2] = x_2;
+    qdd[3] = x_3;
+    qdd[4] = x_4;
+    qdd[5] = x_5;
+    qdd[6] = x_6;
+    qdd[7] = x_7;
+    qdd[8] = x_8;
+    qdd[9] = x_9;
+    qdd[10] = x_10;
+    factor[0][0] = inv_d_0;
+    factor[0][1] = 0.0;
+    factor[0][2] = 0.0;
+    factor[0][3] = 0.0;
+    factor[0][4] = 0.0;
+    factor[0][5] = 0.0;
+    factor[0][6] = 0.0;
+    factor[0][7] = 0.0;
+    factor[0][8] = 0.0;
+    factor[0][9] = 0.0;
+    factor[0][10] = 0.0;
+    factor[1][0] = l_1_0;
+    factor[1][1] = inv_d_1;
+    factor[1][2] = 0.0;
+    factor[1][3] = 0.0;
+    factor[1][4] = 0.0;
+    factor[1][5] = 0.0;
+    factor[1][6] = 0.0;
+    factor[1][7] = 0.0;
+    factor[1][8] = 0.0;
+    factor[1][9] = 0.0;
+    factor[1][10] = 0.0;
+    factor[2][0] = l_2_0;
+    factor[2][1] = l_2_1;
+    factor[2][2] = inv_d_2;
+    factor[2][3] = 0.0;
+    factor[2][4] = 0.0;
+    factor[2][5] = 0.0;
+    factor[2][6] = 0.0;
+    factor[2][7] = 0.0;
+    factor[2][8] = 0.0;
+    factor[2][9] = 0.0;
+    factor[2][10] = 0.0;
+    factor[3][0] = l_3_0;
+    factor[3][1] = l_3_1;
+    factor[3][2] = l_3_2;
+    factor[3][3] = inv_d_3;
+    factor[3][4] = 0.0;
+    factor[3][5] = 0.0;
+    factor[3][6] = 0.0;
+    factor[3][7] = 0.0;
+    factor[3][8] = 0.0;
+    factor[3][9] = 0.0;
+    factor[3][10] = 0.0;
+    factor[4][0] = l_4_0;
+    factor[4][1] = l_4_1;
+    factor[4][2] = l_4_2;
+    factor[4][3] = l_4_3;
+    factor[4][4] = inv_d_4;
+    factor[4][5] = 0.0;
+    factor[4][6] = 0.0;
+    factor[4][7] = 0.0;
+    factor[4][8] = 0.0;
+    factor[4][9] = 0.0;
+    factor[4][10] = 0.0;
+    factor[5][0] = l_5_0;
+    factor[5][1] = l_5_1;
+    factor[5][2] = l_5_2;
+    factor[5][3] = l_5_3;
+    factor[5][4] = l_5_4;
+    factor[5][5] = inv_d_5;
+    factor[5][6] = 0.0;
+    factor[5][7] = 0.0;
+    factor[5][8] = 0.0;
+    factor[5][9] = 0.0;
+    factor[5][10] = 0.0;
+    factor[6][0] = l_6_0;
+    factor[6][1] = l_6_1;
+    factor[6][2] = l_6_2;
+    factor[6][3] = l_6_3;
+    factor[6][4] = l_6_4;
+    factor[6][5] = l_6_5;
+    factor[6][6] = inv_d_6;
+    factor[6][7] = 0.0;
+    factor[6][8] = 0.0;
+    factor[6][9] = 0.0;
+    factor[6][10] = 0.0;
+    factor[7][0] = l_7_0;
+    factor[7][1] = l_7_1;
+    factor[7][2] = l_7_2;
+    factor[7][3] = l_7_3;
+    factor[7][4] = l_7_4;
+    factor[7][5] = l_7_5;
+    factor[7][6] = l_7_6;
+    factor[7][7] = inv_d_7;
+    factor[7][8] = 0.0;
+    factor[7][9] = 0.0;
+    factor[7][10] = 0.0;
+    factor[8][0] = l_8_0;
+    factor[8][1] = l_8_1;
+    factor[8][2] = l_8_2;
+    factor[8][3] = l_8_3;
+    factor[8][4] = l_8_4;
+    factor[8][5] = l_8_5;
+    factor[8][6] = l_8_6;
+    factor[8][7] = l_8_7;
+    factor[8][8] = inv_d_8;
+    factor[8][9] = 0.0;
+    factor[8][10] = 0.0;
+    factor[9][0] = l_9_0;
+    factor[9][1] = l_9_1;
+    factor[9][2] = l_9_2;
+    factor[9][3] = l_9_3;
+    factor[9][4] = l_9_4;
+    factor[9][5] = l_9_5;
+    factor[9][6] = l_9_6;
+    factor[9][7] = 0.0;
+    factor[9][8] = 0.0;
+    factor[9][9] = inv_d_9;
+    factor[9][10] = 0.0;
+    factor[10][0] = l_10_0;
+    factor[10][1] = l_10_1;
+    factor[10][2] = l_10_2;
+    factor[10][3] = l_10_3;
+    factor[10][4] = l_10_4;
+    factor[10][5] = l_10_5;
+    factor[10][6] = l_10_6;
+    factor[10][7] = 0.0;
+    factor[10][8] = 0.0;
+    factor[10][9] = l_10_9;
+    factor[10][10] = inv_d_10;
 }
 
 /// The suspension's corners one by one: `loads[i] = K δ + C δ̇`, the force of corner `i`'s spring-damper on the platform along the vertical (paper eqs 15-18; `wheel_loads`), and `rows[i] = ∂z_i/∂q`, the vertical row of the Jacobian of its upper point. The corner's part of `C + G` is `-loads[i] rows[i]`: a unilateral corner whose wheel is off the road (its load would be negative) is taken out by adding `loads[i] rows[i]` to `C + G`, or `-loads[i] rows[i]` to `tau`.

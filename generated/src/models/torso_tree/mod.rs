@@ -7,7 +7,7 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 65 fields of `Params`, structural zeros folded
 // Functions: in dynamics.rs, kinematics.rs, derivatives.rs, regressor.rs, each file with the operation counts of its own
-// Content sha256: d926bd8d117875225e3207463c0845848931260a3eb2cd16d7cc166accd4986a
+// Content sha256: 3e65113c4a6359a10d6551405e967d12e54e706fd2c3d90f72455b5d7b7d9537
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `torso_tree` (paper eq. 33), generated from its model file.
 #![allow(clippy::approx_constant)]
@@ -858,6 +858,7 @@ pub use dynamics::{
     dynamics_terms,
     inverse_dynamics,
     forward_dynamics,
+    forward_dynamics_and_factor,
     suspension,
 };
 

@@ -5,18 +5,19 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 208 fields of `Params`, structural zeros folded
 // Operation counts:
-//   mass_matrix        1737 add  2273 mul   0 div  44 sin/cos
-//   velocity_terms     1341 add  1843 mul   0 div  51 sin/cos
-//   gravity_terms       306 add   439 mul   0 div  38 sin/cos
-//   platform_jacobian     0 add     2 mul   0 div   4 sin/cos
-//   kinetic_energy      479 add   733 mul   0 div  44 sin/cos
-//   potential_energy    202 add   278 mul   0 div  38 sin/cos
-//   dissipation          34 add    63 mul   0 div   4 sin/cos
-//   dynamics_terms     3186 add  4309 mul   0 div  51 sin/cos
-//   inverse_dynamics   1428 add  1910 mul   0 div  51 sin/cos
-//   forward_dynamics   4378 add  5654 mul  25 div  51 sin/cos
-//   suspension           60 add    76 mul   0 div   4 sin/cos
-// Content sha256: 5f3aabe96ef46162a304c525b8cfff1d446cf7e5d00590a179965fc3d9dc8e41
+//   mass_matrix                  1737 add  2273 mul   0 div  44 sin/cos
+//   velocity_terms               1341 add  1843 mul   0 div  51 sin/cos
+//   gravity_terms                 306 add   439 mul   0 div  38 sin/cos
+//   platform_jacobian               0 add     2 mul   0 div   4 sin/cos
+//   kinetic_energy                479 add   733 mul   0 div  44 sin/cos
+//   potential_energy              202 add   278 mul   0 div  38 sin/cos
+//   dissipation                    34 add    63 mul   0 div   4 sin/cos
+//   dynamics_terms               3186 add  4309 mul   0 div  51 sin/cos
+//   inverse_dynamics             1428 add  1910 mul   0 div  51 sin/cos
+//   forward_dynamics             4378 add  5654 mul  25 div  51 sin/cos
+//   forward_dynamics_and_factor  4378 add  5654 mul  25 div  51 sin/cos
+//   suspension                     60 add    76 mul   0 div   4 sin/cos
+// Content sha256: 9640a317086062f148b75bd67b5e23ec1398441657537c69c91778b8fd072255
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -26342,6 +26343,8275 @@ pub fn forward_dynamics(
     qdd[22] = x_22;
     qdd[23] = x_23;
     qdd[24] = x_24;
+}
+
+/// `forward_dynamics` and the factors of its `H = Lᵀ D L` (unit lower `L`, factored from the last coordinate to the first, skipping the structural zeros): `factor[k][i] = L[k][i]` below the diagonal, `factor[k][k] = 1 / D[k]`, zeros above. More solves with the same `H` (`runtime::solve_with_factor`) then cost `DOF²` multiply-adds each: the `H⁻¹ Jcᵀ` of the constrained dynamics (`runtime::constrained_forward_dynamics`).
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub fn forward_dynamics_and_factor(
+    p: &Params,
+    q: &[f64; DOF],
+    qd: &[f64; DOF],
+    tau: &[f64; DOF],
+    road: &[f64; CORNERS],
+    road_rate: &[f64; CORNERS],
+    qdd: &mut [f64; DOF],
+    factor: &mut [[f64; DOF]; DOF],
+) {
+    let (
+        yaw_dot, roll_dot, pitch_dot, ur5_shoulder_pan_joint_dot, ur5_shoulder_lift_joint_dot,
+        ur5_elbow_joint_dot, ur5_wrist_1_joint_dot, ur5_wrist_2_joint_dot, ur5_wrist_3_joint_dot,
+        jaco_j2s6s200_joint_1_dot, jaco_j2s6s200_joint_2_dot, jaco_j2s6s200_joint_3_dot,
+        jaco_j2s6s200_joint_4_dot, jaco_j2s6s200_joint_5_dot, jaco_j2s6s200_joint_6_dot,
+        xarm_joint1_dot, xarm_joint2_dot, xarm_joint3_dot, xarm_joint4_dot, xarm_joint5_dot,
+        xarm_joint6_dot, xarm_joint7_dot, tau_x, tau_y, tau_z, tau_yaw, tau_roll, tau_pitch,
+        tau_ur5_shoulder_pan_joint, tau_ur5_shoulder_lift_joint, tau_ur5_elbow_joint,
+        tau_ur5_wrist_1_joint, tau_ur5_wrist_2_joint, tau_ur5_wrist_3_joint,
+        tau_jaco_j2s6s200_joint_1, tau_jaco_j2s6s200_joint_2, tau_jaco_j2s6s200_joint_3,
+        tau_jaco_j2s6s200_joint_4, tau_jaco_j2s6s200_joint_5, tau_jaco_j2s6s200_joint_6,
+        tau_xarm_joint1, tau_xarm_joint2, tau_xarm_joint3, tau_xarm_joint4, tau_xarm_joint5,
+        tau_xarm_joint6, tau_xarm_joint7, s_yaw, c_yaw, s_roll, c_roll, t0, t1, t2, s_pitch,
+        c_pitch, t3, t4, t5, t6, t7, t8, w_platform_x, t9, w_platform_z, t10, w_platform_y, t11,
+        t12, t13, t14, t15, t17, t18, t19, s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint,
+        w_ur5_shoulder_pan_joint_x, w_ur5_shoulder_pan_joint_y, t20, w_ur5_shoulder_pan_joint_z,
+        t21, t22, t23, t24, t25, t26, w_ur5_shoulder_lift_joint_x, t27, w_ur5_shoulder_lift_joint_z,
+        t28, w_ur5_shoulder_lift_joint_y, t29, t30, t31, t32, t33, s_ur5_elbow_joint,
+        c_ur5_elbow_joint, w_ur5_elbow_joint_x, t35, w_ur5_elbow_joint_z, t36, t37, t38, t39, t40,
+        t41, t42, t43, t44, t45, t46, w_ur5_wrist_1_joint_x, w_ur5_wrist_1_joint_z, t47, t48, t49,
+        s_ur5_wrist_2_joint, c_ur5_wrist_2_joint, w_ur5_wrist_2_joint_x, w_ur5_wrist_2_joint_y, t53,
+        t54, t55, s_ur5_wrist_3_joint, c_ur5_wrist_3_joint, w_ur5_wrist_3_joint_x,
+        w_ur5_wrist_3_joint_z, t59, t60, t61, t62, t63, t64, t68, t69, t70, s_jaco_j2s6s200_joint_1,
+        c_jaco_j2s6s200_joint_1, t71, t72, t73, w_jaco_j2s6s200_joint_1_x, t74,
+        w_jaco_j2s6s200_joint_1_y, t75, w_jaco_j2s6s200_joint_1_z, t76, t77, t78, t79, t81, t82,
+        s_jaco_j2s6s200_joint_2, c_jaco_j2s6s200_joint_2, t84, t85, t86, t87,
+        w_jaco_j2s6s200_joint_2_x, t88, w_jaco_j2s6s200_joint_2_y, t89, w_jaco_j2s6s200_joint_2_z,
+        t90, t91, t92, t93, t94, t96, t97, s_jaco_j2s6s200_joint_3, c_jaco_j2s6s200_joint_3,
+        w_jaco_j2s6s200_joint_3_x, t98, w_jaco_j2s6s200_joint_3_y, t99, w_jaco_j2s6s200_joint_3_z,
+        t100, t101, t102, t103, t105, t106, s_jaco_j2s6s200_joint_4, c_jaco_j2s6s200_joint_4, t108,
+        t109, t110, t111, w_jaco_j2s6s200_joint_4_x, t112, w_jaco_j2s6s200_joint_4_y, t113,
+        w_jaco_j2s6s200_joint_4_z, t114, t115, t116, t117, t118, t120, t121,
+        s_jaco_j2s6s200_joint_5, c_jaco_j2s6s200_joint_5, t122, t123, t124, t125,
+        w_jaco_j2s6s200_joint_5_x, t126, w_jaco_j2s6s200_joint_5_y, t127, w_jaco_j2s6s200_joint_5_z,
+        t128, t129, t130, t131, t132, t133, t134, s_jaco_j2s6s200_joint_6, c_jaco_j2s6s200_joint_6,
+        t135, t136, t137, t138, w_jaco_j2s6s200_joint_6_x, w_jaco_j2s6s200_joint_6_y,
+        w_jaco_j2s6s200_joint_6_z, t140, t141, t142, t144, s_xarm_joint1, c_xarm_joint1,
+        w_xarm_joint1_x, w_xarm_joint1_y, w_xarm_joint1_z, t145, t146, t147, t148, t149,
+        s_xarm_joint2, c_xarm_joint2, w_xarm_joint2_x, w_xarm_joint2_y, w_xarm_joint2_z, t150, t151,
+        t153, t154, t155, t156, t157, s_xarm_joint3, c_xarm_joint3, w_xarm_joint3_x,
+        w_xarm_joint3_y, w_xarm_joint3_z, t158, t159, t161, t162, t163, t164, s_xarm_joint4,
+        c_xarm_joint4, w_xarm_joint4_x, w_xarm_joint4_y, w_xarm_joint4_z, t165, t166, t167, t169,
+        t170, t171, s_xarm_joint5, c_xarm_joint5, w_xarm_joint5_x, w_xarm_joint5_y, w_xarm_joint5_z,
+        t173, t174, t175, t176, t177, t178, t179, s_xarm_joint6, c_xarm_joint6, w_xarm_joint6_x,
+        w_xarm_joint6_y, w_xarm_joint6_z, t180, t181, t182, t183, t184, t185, s_xarm_joint7,
+        c_xarm_joint7, w_xarm_joint7_x, t188, w_xarm_joint7_y, t189, w_xarm_joint7_z, t190, t191,
+        t193, t194, t195, t196, t197, t198, t199, t200, t201, t202, t203, t204, t205, t206, t207,
+        t208, t209, t210, t211, t212, t213, t214, t215, t216, t217, t218, t219, t220, t221, t222,
+        t223, t224, t225, t226, t227, t228, t229, t230, t231, t232, t233, t234, t235, t236, t237,
+        t238, t240, t245, t246, t247, t248, t253, t255, t256, t257, t259, t261, t262, t263, t264,
+        t266, t268, t270, t271, t272, t273, t274, t275, t276, t277, t278, t279, t284, t286, t293,
+        t294, t296, t298, t299, t303, t306, t308, t311, t312, t313, t314, t315, t316, t320, t321,
+        t331, t343, t347, t348, t362, t363, t364, t366, t367, t368, t369, t376, t377, t380, t381,
+        t382, t383, t393, t396, t397, t399, t400, t402, t403, t412, t415, t416, t429, t432, t433,
+        t435, t436, t438, t439, t448, t449, t452, t453, t464, t467, t468, t470, t471, t473, t474,
+        t483, t486, t487, t488, t499, t500, t501, t503, t504, t505, t506, t513, t516, t517, t523,
+        t527, t528, t530, t531, t536, t539, t542, t543, t548, t551, t552, t559, t562, t564, t569,
+        t572, t573, t575, t581, t584, t586, t591, t594, t595, t604, t607, t611, t612, t613, t614,
+        t615, t625, t628, t629, t633, t639, t642, t644, t649, t652, t653, t662, t667, t669, t671,
+        t677, t680, t681, t691, t698, t702, t707, t713, t717, t718, t726, t736, t740, t742, t754,
+        t757, t762, t776, t779, t781, t782, t783, t785, t786, t787, t788, t789, t790, t791, t792,
+        t793, t794, t795, t796, t797, t798, t799, t800, t801, t802, t803, t804, t807, t810, t811,
+        t812, t813, t814, t815, t816, t819, t823, t826, t827, t828, t829, t830, t831, t832, t834,
+        t835, t836, t837, t838,
+    ) = {
+        // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
+        let z = q[2];
+        let yaw = q[3];
+        let roll = q[4];
+        let pitch = q[5];
+        let ur5_shoulder_pan_joint = q[6];
+        let ur5_shoulder_lift_joint = q[7];
+        let ur5_elbow_joint = q[8];
+        let ur5_wrist_1_joint = q[9];
+        let ur5_wrist_2_joint = q[10];
+        let ur5_wrist_3_joint = q[11];
+        let jaco_j2s6s200_joint_1 = q[12];
+        let jaco_j2s6s200_joint_2 = q[13];
+        let jaco_j2s6s200_joint_3 = q[14];
+        let jaco_j2s6s200_joint_4 = q[15];
+        let jaco_j2s6s200_joint_5 = q[16];
+        let jaco_j2s6s200_joint_6 = q[17];
+        let xarm_joint1 = q[18];
+        let xarm_joint2 = q[19];
+        let xarm_joint3 = q[20];
+        let xarm_joint4 = q[21];
+        let xarm_joint5 = q[22];
+        let xarm_joint6 = q[23];
+        let xarm_joint7 = q[24];
+        let z_dot = qd[2];
+        let yaw_dot = qd[3];
+        let roll_dot = qd[4];
+        let pitch_dot = qd[5];
+        let ur5_shoulder_pan_joint_dot = qd[6];
+        let ur5_shoulder_lift_joint_dot = qd[7];
+        let ur5_elbow_joint_dot = qd[8];
+        let ur5_wrist_1_joint_dot = qd[9];
+        let ur5_wrist_2_joint_dot = qd[10];
+        let ur5_wrist_3_joint_dot = qd[11];
+        let jaco_j2s6s200_joint_1_dot = qd[12];
+        let jaco_j2s6s200_joint_2_dot = qd[13];
+        let jaco_j2s6s200_joint_3_dot = qd[14];
+        let jaco_j2s6s200_joint_4_dot = qd[15];
+        let jaco_j2s6s200_joint_5_dot = qd[16];
+        let jaco_j2s6s200_joint_6_dot = qd[17];
+        let xarm_joint1_dot = qd[18];
+        let xarm_joint2_dot = qd[19];
+        let xarm_joint3_dot = qd[20];
+        let xarm_joint4_dot = qd[21];
+        let xarm_joint5_dot = qd[22];
+        let xarm_joint6_dot = qd[23];
+        let xarm_joint7_dot = qd[24];
+        let h_front_left = road[0];
+        let h_front_right = road[1];
+        let h_rear_left = road[2];
+        let h_rear_right = road[3];
+        let hd_front_left = road_rate[0];
+        let hd_front_right = road_rate[1];
+        let hd_rear_left = road_rate[2];
+        let hd_rear_right = road_rate[3];
+        let tau_x = tau[0];
+        let tau_y = tau[1];
+        let tau_z = tau[2];
+        let tau_yaw = tau[3];
+        let tau_roll = tau[4];
+        let tau_pitch = tau[5];
+        let tau_ur5_shoulder_pan_joint = tau[6];
+        let tau_ur5_shoulder_lift_joint = tau[7];
+        let tau_ur5_elbow_joint = tau[8];
+        let tau_ur5_wrist_1_joint = tau[9];
+        let tau_ur5_wrist_2_joint = tau[10];
+        let tau_ur5_wrist_3_joint = tau[11];
+        let tau_jaco_j2s6s200_joint_1 = tau[12];
+        let tau_jaco_j2s6s200_joint_2 = tau[13];
+        let tau_jaco_j2s6s200_joint_3 = tau[14];
+        let tau_jaco_j2s6s200_joint_4 = tau[15];
+        let tau_jaco_j2s6s200_joint_5 = tau[16];
+        let tau_jaco_j2s6s200_joint_6 = tau[17];
+        let tau_xarm_joint1 = tau[18];
+        let tau_xarm_joint2 = tau[19];
+        let tau_xarm_joint3 = tau[20];
+        let tau_xarm_joint4 = tau[21];
+        let tau_xarm_joint5 = tau[22];
+        let tau_xarm_joint6 = tau[23];
+        let tau_xarm_joint7 = tau[24];
+        let (s_yaw, c_yaw) = sincos(yaw);
+        let (s_roll, c_roll) = sincos(roll);
+        let t0 = roll_dot * c_roll;
+        let t1 = p.gravity_z * s_roll;
+        let t2 = yaw_dot * s_roll;
+        let (s_pitch, c_pitch) = sincos(pitch);
+        let t3 = c_roll * c_pitch;
+        let t4 = s_roll * c_pitch;
+        let t5 = c_yaw * c_pitch;
+        let t6 = s_yaw * c_pitch;
+        let t7 = c_roll * s_pitch;
+        let t8 = s_roll * s_pitch;
+        let w_platform_x = mul_add(yaw_dot, -t7, roll_dot * c_pitch);
+        let t9 = w_platform_x * w_platform_x;
+        let w_platform_z = mul_add(yaw_dot, t3, roll_dot * s_pitch);
+        let t10 = w_platform_x * w_platform_z;
+        let w_platform_y = t2 + pitch_dot;
+        let t11 = w_platform_z * w_platform_y;
+        let t12 = w_platform_y * w_platform_y;
+        let t13 = w_platform_x * w_platform_y;
+        let t14 = p.gravity_z * t7;
+        let t15 = p.gravity_z * t3;
+        let t16 = p.ur5_mount_z * p.ur5_mount_z;
+        let t17 = mul_add(w_platform_z, -p.ur5_mount_y, w_platform_y * p.ur5_mount_z);
+        let t18 = mul_add(w_platform_x, -p.ur5_mount_z, w_platform_z * p.ur5_mount_x);
+        let t19 = mul_add(w_platform_y, -p.ur5_mount_x, w_platform_x * p.ur5_mount_y);
+        let (s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint) = sincos(ur5_shoulder_pan_joint);
+        let w_ur5_shoulder_pan_joint_x = mul_add(
+            w_platform_y,
+            s_ur5_shoulder_pan_joint,
+            w_platform_x * c_ur5_shoulder_pan_joint,
+        );
+        let w_ur5_shoulder_pan_joint_y = mul_add(
+            w_platform_x,
+            -s_ur5_shoulder_pan_joint,
+            w_platform_y * c_ur5_shoulder_pan_joint,
+        );
+        let t20 = w_ur5_shoulder_pan_joint_x * w_ur5_shoulder_pan_joint_y;
+        let w_ur5_shoulder_pan_joint_z = w_platform_z + ur5_shoulder_pan_joint_dot;
+        let t21 = w_ur5_shoulder_pan_joint_y * w_ur5_shoulder_pan_joint_z;
+        let t22 = w_ur5_shoulder_pan_joint_x * w_ur5_shoulder_pan_joint_z;
+        let t23 = mul_add(t14, -c_ur5_shoulder_pan_joint, s_ur5_shoulder_pan_joint * t1);
+        let (
+            s_ur5_shoulder_lift_joint,
+            c_ur5_shoulder_lift_joint,
+        ) = sincos(ur5_shoulder_lift_joint);
+        let t24 = mul_add(
+            0.0000000000048965888601467475,
+            c_ur5_shoulder_lift_joint,
+            -s_ur5_shoulder_lift_joint,
+        );
+        let t25 = mul_add(
+            0.0000000000048965888601467475,
+            s_ur5_shoulder_lift_joint,
+            c_ur5_shoulder_lift_joint,
+        );
+        let t26 = -t25;
+        let w_ur5_shoulder_lift_joint_x = mul_add(
+            w_ur5_shoulder_pan_joint_z,
+            t26,
+            w_ur5_shoulder_pan_joint_x * t24,
+        );
+        let t27 = w_ur5_shoulder_lift_joint_x * w_ur5_shoulder_lift_joint_x;
+        let w_ur5_shoulder_lift_joint_z = mul_add(
+            w_ur5_shoulder_pan_joint_z,
+            t24,
+            w_ur5_shoulder_pan_joint_x * t25,
+        );
+        let t28 = w_ur5_shoulder_lift_joint_x * w_ur5_shoulder_lift_joint_z;
+        let w_ur5_shoulder_lift_joint_y = w_ur5_shoulder_pan_joint_y + ur5_shoulder_lift_joint_dot;
+        let t29 = w_ur5_shoulder_lift_joint_x * w_ur5_shoulder_lift_joint_y;
+        let t30 = w_ur5_shoulder_lift_joint_z * w_ur5_shoulder_lift_joint_y;
+        let t31 = mul_add(t15, t26, t23 * t24);
+        let t32 = mul_add(t15, t24, t23 * t25);
+        let t33 = p.ur5_shoulder_lift_joint_mass * p.ur5_shoulder_lift_joint_com_z;
+        let t34 = p.ur5_elbow_joint_origin_z * p.ur5_elbow_joint_origin_z;
+        let (s_ur5_elbow_joint, c_ur5_elbow_joint) = sincos(ur5_elbow_joint);
+        let w_ur5_elbow_joint_x = mul_add(
+            w_ur5_shoulder_lift_joint_z,
+            -s_ur5_elbow_joint,
+            w_ur5_shoulder_lift_joint_x * c_ur5_elbow_joint,
+        );
+        let t35 = w_ur5_elbow_joint_x * w_ur5_elbow_joint_x;
+        let w_ur5_elbow_joint_z = mul_add(
+            w_ur5_shoulder_lift_joint_z,
+            c_ur5_elbow_joint,
+            w_ur5_shoulder_lift_joint_x * s_ur5_elbow_joint,
+        );
+        let t36 = w_ur5_elbow_joint_x * w_ur5_elbow_joint_z;
+        let w_ur5_elbow_joint_y = w_ur5_shoulder_lift_joint_y + ur5_elbow_joint_dot;
+        let t37 = w_ur5_elbow_joint_z * w_ur5_elbow_joint_y;
+        let t38 = w_ur5_elbow_joint_x * w_ur5_elbow_joint_y;
+        let t39 = w_ur5_elbow_joint_y * w_ur5_elbow_joint_y;
+        let t40 = mul_add(
+            w_ur5_shoulder_lift_joint_z,
+            -p.ur5_elbow_joint_origin_y,
+            w_ur5_shoulder_lift_joint_y * p.ur5_elbow_joint_origin_z,
+        );
+        let t41 = mul_add(t32, -s_ur5_elbow_joint, t31 * c_ur5_elbow_joint);
+        let t42 = mul_add(t32, c_ur5_elbow_joint, t31 * s_ur5_elbow_joint);
+        let t43 = p.ur5_elbow_joint_mass * p.ur5_elbow_joint_com_z;
+        let (s_ur5_wrist_1_joint, c_ur5_wrist_1_joint) = sincos(ur5_wrist_1_joint);
+        let t44 = mul_add(
+            0.0000000000048965888601467475,
+            c_ur5_wrist_1_joint,
+            -s_ur5_wrist_1_joint,
+        );
+        let t45 = mul_add(0.0000000000048965888601467475, s_ur5_wrist_1_joint, c_ur5_wrist_1_joint);
+        let t46 = -t45;
+        let w_ur5_wrist_1_joint_x = mul_add(w_ur5_elbow_joint_z, t46, w_ur5_elbow_joint_x * t44);
+        let w_ur5_wrist_1_joint_z = mul_add(w_ur5_elbow_joint_z, t44, w_ur5_elbow_joint_x * t45);
+        let t47 = w_ur5_wrist_1_joint_x * w_ur5_wrist_1_joint_z;
+        let w_ur5_wrist_1_joint_y = w_ur5_elbow_joint_y + ur5_wrist_1_joint_dot;
+        let t48 = w_ur5_wrist_1_joint_x * w_ur5_wrist_1_joint_y;
+        let t49 = w_ur5_wrist_1_joint_z * w_ur5_wrist_1_joint_y;
+        let (s_ur5_wrist_2_joint, c_ur5_wrist_2_joint) = sincos(ur5_wrist_2_joint);
+        let t50 = c_ur5_wrist_2_joint * c_ur5_wrist_2_joint;
+        let t51 = c_ur5_wrist_2_joint * s_ur5_wrist_2_joint;
+        let t52 = s_ur5_wrist_2_joint * s_ur5_wrist_2_joint;
+        let w_ur5_wrist_2_joint_x = mul_add(
+            w_ur5_wrist_1_joint_y,
+            s_ur5_wrist_2_joint,
+            w_ur5_wrist_1_joint_x * c_ur5_wrist_2_joint,
+        );
+        let w_ur5_wrist_2_joint_y = mul_add(
+            w_ur5_wrist_1_joint_x,
+            -s_ur5_wrist_2_joint,
+            w_ur5_wrist_1_joint_y * c_ur5_wrist_2_joint,
+        );
+        let t53 = w_ur5_wrist_2_joint_x * w_ur5_wrist_2_joint_y;
+        let w_ur5_wrist_2_joint_z = w_ur5_wrist_1_joint_z + ur5_wrist_2_joint_dot;
+        let t54 = w_ur5_wrist_2_joint_x * w_ur5_wrist_2_joint_z;
+        let t55 = w_ur5_wrist_2_joint_y * w_ur5_wrist_2_joint_z;
+        let (s_ur5_wrist_3_joint, c_ur5_wrist_3_joint) = sincos(ur5_wrist_3_joint);
+        let t56 = c_ur5_wrist_3_joint * c_ur5_wrist_3_joint;
+        let t57 = c_ur5_wrist_3_joint * s_ur5_wrist_3_joint;
+        let t58 = s_ur5_wrist_3_joint * s_ur5_wrist_3_joint;
+        let w_ur5_wrist_3_joint_x = mul_add(
+            w_ur5_wrist_2_joint_z,
+            -s_ur5_wrist_3_joint,
+            w_ur5_wrist_2_joint_x * c_ur5_wrist_3_joint,
+        );
+        let w_ur5_wrist_3_joint_z = mul_add(
+            w_ur5_wrist_2_joint_z,
+            c_ur5_wrist_3_joint,
+            w_ur5_wrist_2_joint_x * s_ur5_wrist_3_joint,
+        );
+        let t59 = w_ur5_wrist_3_joint_x * w_ur5_wrist_3_joint_z;
+        let w_ur5_wrist_3_joint_y = w_ur5_wrist_2_joint_y + ur5_wrist_3_joint_dot;
+        let t60 = w_ur5_wrist_3_joint_x * w_ur5_wrist_3_joint_y;
+        let t61 = w_ur5_wrist_3_joint_z * w_ur5_wrist_3_joint_y;
+        let t62 = p.ur5_wrist_3_joint_origin_z * p.ur5_wrist_3_joint_mass;
+        let t63 = c_ur5_wrist_3_joint * p.ur5_wrist_3_joint_mass;
+        let t64 = s_ur5_wrist_3_joint * p.ur5_wrist_3_joint_mass;
+        let t65 = c_ur5_wrist_2_joint * p.ur5_wrist_3_joint_inertia_yy;
+        let t66 = s_ur5_wrist_2_joint * p.ur5_wrist_3_joint_inertia_yy;
+        let t67 = p.jaco_mount_z * p.jaco_mount_z;
+        let t68 = mul_add(w_platform_z, -p.jaco_mount_y, w_platform_y * p.jaco_mount_z);
+        let t69 = mul_add(w_platform_x, -p.jaco_mount_z, w_platform_z * p.jaco_mount_x);
+        let t70 = mul_add(w_platform_y, -p.jaco_mount_x, w_platform_x * p.jaco_mount_y);
+        let (s_jaco_j2s6s200_joint_1, c_jaco_j2s6s200_joint_1) = sincos(jaco_j2s6s200_joint_1);
+        let t71 = mul_add(
+            -0.0000000000048965888601467475,
+            c_jaco_j2s6s200_joint_1,
+            -s_jaco_j2s6s200_joint_1,
+        );
+        let t72 = mul_add(
+            0.0000000000048965888601467475,
+            s_jaco_j2s6s200_joint_1,
+            -c_jaco_j2s6s200_joint_1,
+        );
+        let t73 = -t71;
+        let w_jaco_j2s6s200_joint_1_x = mul_add(
+            0.00000000000020682310711021444 * w_platform_z,
+            c_jaco_j2s6s200_joint_1,
+            mul_add(w_platform_y, t72, w_platform_x * t71),
+        );
+        let t74 = w_jaco_j2s6s200_joint_1_x * w_jaco_j2s6s200_joint_1_x;
+        let w_jaco_j2s6s200_joint_1_y = mul_add(
+            0.00000000000020682310711021444 * w_platform_z,
+            -s_jaco_j2s6s200_joint_1,
+            mul_add(w_platform_y, t73, w_platform_x * t72),
+        );
+        let t75 = w_jaco_j2s6s200_joint_1_x * w_jaco_j2s6s200_joint_1_y;
+        let w_jaco_j2s6s200_joint_1_z = jaco_j2s6s200_joint_1_dot
+            + mul_add(
+                0.00000000000020682310711021444,
+                -w_platform_y,
+                mul_add(-0.0000000000000000000000010127277222968137, w_platform_x, -w_platform_z),
+            );
+        let t76 = w_jaco_j2s6s200_joint_1_x * w_jaco_j2s6s200_joint_1_z;
+        let t77 = w_jaco_j2s6s200_joint_1_y * w_jaco_j2s6s200_joint_1_z;
+        let t78 = mul_add(
+            0.00000000000020682310711021444 * t15,
+            c_jaco_j2s6s200_joint_1,
+            mul_add(t14, -t71, t72 * t1),
+        );
+        let t79 = mul_add(
+            0.00000000000020682310711021444 * t15,
+            -s_jaco_j2s6s200_joint_1,
+            mul_add(t14, -t72, t73 * t1),
+        );
+        let t80 = mul_add(
+            0.0000000000000000000000010127277222968137,
+            t14,
+            mul_add(-0.00000000000020682310711021444, t1, -t15),
+        );
+        let t81 = p.jaco_j2s6s200_joint_1_mass * p.jaco_j2s6s200_joint_1_com_y;
+        let t82 = p.jaco_j2s6s200_joint_1_mass * p.jaco_j2s6s200_joint_1_com_z;
+        let t83 = p.jaco_j2s6s200_joint_2_origin_z * p.jaco_j2s6s200_joint_2_origin_z;
+        let (s_jaco_j2s6s200_joint_2, c_jaco_j2s6s200_joint_2) = sincos(jaco_j2s6s200_joint_2);
+        let t84 = mul_add(
+            0.0000000000000000000000010127277222968137,
+            s_jaco_j2s6s200_joint_2,
+            -c_jaco_j2s6s200_joint_2,
+        );
+        let t85 = mul_add(
+            0.0000000000000000000000010127277222968137,
+            c_jaco_j2s6s200_joint_2,
+            s_jaco_j2s6s200_joint_2,
+        );
+        let t86 = mul_add(
+            0.0000000000048965888601467475,
+            -s_jaco_j2s6s200_joint_2,
+            -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2,
+        );
+        let t87 = mul_add(
+            0.00000000000020682310711021444,
+            s_jaco_j2s6s200_joint_2,
+            -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2,
+        );
+        let w_jaco_j2s6s200_joint_2_x = mul_add(
+            w_jaco_j2s6s200_joint_1_z,
+            -s_jaco_j2s6s200_joint_2,
+            mul_add(w_jaco_j2s6s200_joint_1_y, t86, w_jaco_j2s6s200_joint_1_x * t84),
+        );
+        let t88 = w_jaco_j2s6s200_joint_2_x * w_jaco_j2s6s200_joint_2_x;
+        let w_jaco_j2s6s200_joint_2_y = mul_add(
+            w_jaco_j2s6s200_joint_1_z,
+            -c_jaco_j2s6s200_joint_2,
+            mul_add(w_jaco_j2s6s200_joint_1_y, t87, w_jaco_j2s6s200_joint_1_x * t85),
+        );
+        let t89 = w_jaco_j2s6s200_joint_2_x * w_jaco_j2s6s200_joint_2_y;
+        let w_jaco_j2s6s200_joint_2_z = jaco_j2s6s200_joint_2_dot
+            + mul_add(
+                0.0000000000048965888601467475,
+                w_jaco_j2s6s200_joint_1_z,
+                mul_add(
+                    0.00000000000020682310711021444,
+                    w_jaco_j2s6s200_joint_1_x,
+                    -w_jaco_j2s6s200_joint_1_y,
+                ),
+            );
+        let t90 = w_jaco_j2s6s200_joint_2_x * w_jaco_j2s6s200_joint_2_z;
+        let t91 = w_jaco_j2s6s200_joint_2_y * w_jaco_j2s6s200_joint_2_z;
+        let t92 = mul_add(
+            w_jaco_j2s6s200_joint_1_z,
+            -p.jaco_j2s6s200_joint_2_origin_y,
+            w_jaco_j2s6s200_joint_1_y * p.jaco_j2s6s200_joint_2_origin_z,
+        );
+        let t93 = mul_add(t80, -s_jaco_j2s6s200_joint_2, mul_add(t79, t86, t78 * t84));
+        let t94 = mul_add(t80, -c_jaco_j2s6s200_joint_2, mul_add(t79, t87, t78 * t85));
+        let t95 = mul_add(
+            0.0000000000048965888601467475,
+            t80,
+            mul_add(0.00000000000020682310711021444, t78, -t79),
+        );
+        let t96 = p.jaco_j2s6s200_joint_2_mass * p.jaco_j2s6s200_joint_2_com_y;
+        let t97 = p.jaco_j2s6s200_joint_2_mass * p.jaco_j2s6s200_joint_2_com_z;
+        let (s_jaco_j2s6s200_joint_3, c_jaco_j2s6s200_joint_3) = sincos(jaco_j2s6s200_joint_3);
+        let w_jaco_j2s6s200_joint_3_x = mul_add(
+            0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_2_z,
+            c_jaco_j2s6s200_joint_3,
+            mul_add(
+                w_jaco_j2s6s200_joint_2_x,
+                -c_jaco_j2s6s200_joint_3,
+                w_jaco_j2s6s200_joint_2_y * s_jaco_j2s6s200_joint_3,
+            ),
+        );
+        let t98 = w_jaco_j2s6s200_joint_3_x * w_jaco_j2s6s200_joint_3_x;
+        let w_jaco_j2s6s200_joint_3_y = mul_add(
+            0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_2_z,
+            -s_jaco_j2s6s200_joint_3,
+            mul_add(
+                w_jaco_j2s6s200_joint_2_y,
+                c_jaco_j2s6s200_joint_3,
+                w_jaco_j2s6s200_joint_2_x * s_jaco_j2s6s200_joint_3,
+            ),
+        );
+        let t99 = w_jaco_j2s6s200_joint_3_x * w_jaco_j2s6s200_joint_3_y;
+        let w_jaco_j2s6s200_joint_3_z = jaco_j2s6s200_joint_3_dot
+            + mul_add(
+                -0.00000000000020682310711021444,
+                w_jaco_j2s6s200_joint_2_x,
+                -w_jaco_j2s6s200_joint_2_z,
+            );
+        let t100 = w_jaco_j2s6s200_joint_3_x * w_jaco_j2s6s200_joint_3_z;
+        let t101 = w_jaco_j2s6s200_joint_3_y * w_jaco_j2s6s200_joint_3_z;
+        let t102 = mul_add(
+            0.00000000000020682310711021444 * t95,
+            c_jaco_j2s6s200_joint_3,
+            mul_add(t93, -c_jaco_j2s6s200_joint_3, t94 * s_jaco_j2s6s200_joint_3),
+        );
+        let t103 = mul_add(
+            0.00000000000020682310711021444 * t95,
+            -s_jaco_j2s6s200_joint_3,
+            mul_add(t94, c_jaco_j2s6s200_joint_3, t93 * s_jaco_j2s6s200_joint_3),
+        );
+        let t104 = mul_add(-0.00000000000020682310711021444, t93, -t95);
+        let t105 = p.jaco_j2s6s200_joint_3_mass * p.jaco_j2s6s200_joint_3_com_y;
+        let t106 = p.jaco_j2s6s200_joint_3_mass * p.jaco_j2s6s200_joint_3_com_z;
+        let t107 = p.jaco_j2s6s200_joint_4_origin_z * p.jaco_j2s6s200_joint_4_origin_z;
+        let (s_jaco_j2s6s200_joint_4, c_jaco_j2s6s200_joint_4) = sincos(jaco_j2s6s200_joint_4);
+        let t108 = mul_add(
+            0.0000000000000000000000010127277222968137,
+            s_jaco_j2s6s200_joint_4,
+            -c_jaco_j2s6s200_joint_4,
+        );
+        let t109 = mul_add(
+            0.0000000000000000000000010127277222968137,
+            c_jaco_j2s6s200_joint_4,
+            s_jaco_j2s6s200_joint_4,
+        );
+        let t110 = mul_add(
+            0.0000000000048965888601467475,
+            -s_jaco_j2s6s200_joint_4,
+            -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4,
+        );
+        let t111 = mul_add(
+            0.00000000000020682310711021444,
+            s_jaco_j2s6s200_joint_4,
+            -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4,
+        );
+        let w_jaco_j2s6s200_joint_4_x = mul_add(
+            w_jaco_j2s6s200_joint_3_z,
+            -s_jaco_j2s6s200_joint_4,
+            mul_add(w_jaco_j2s6s200_joint_3_y, t110, w_jaco_j2s6s200_joint_3_x * t108),
+        );
+        let t112 = w_jaco_j2s6s200_joint_4_x * w_jaco_j2s6s200_joint_4_x;
+        let w_jaco_j2s6s200_joint_4_y = mul_add(
+            w_jaco_j2s6s200_joint_3_z,
+            -c_jaco_j2s6s200_joint_4,
+            mul_add(w_jaco_j2s6s200_joint_3_y, t111, w_jaco_j2s6s200_joint_3_x * t109),
+        );
+        let t113 = w_jaco_j2s6s200_joint_4_x * w_jaco_j2s6s200_joint_4_y;
+        let w_jaco_j2s6s200_joint_4_z = jaco_j2s6s200_joint_4_dot
+            + mul_add(
+                0.0000000000048965888601467475,
+                w_jaco_j2s6s200_joint_3_z,
+                mul_add(
+                    0.00000000000020682310711021444,
+                    w_jaco_j2s6s200_joint_3_x,
+                    -w_jaco_j2s6s200_joint_3_y,
+                ),
+            );
+        let t114 = w_jaco_j2s6s200_joint_4_x * w_jaco_j2s6s200_joint_4_z;
+        let t115 = w_jaco_j2s6s200_joint_4_y * w_jaco_j2s6s200_joint_4_z;
+        let t116 = mul_add(
+            w_jaco_j2s6s200_joint_3_z,
+            -p.jaco_j2s6s200_joint_4_origin_y,
+            w_jaco_j2s6s200_joint_3_y * p.jaco_j2s6s200_joint_4_origin_z,
+        );
+        let t117 = mul_add(t104, -s_jaco_j2s6s200_joint_4, mul_add(t103, t110, t102 * t108));
+        let t118 = mul_add(t104, -c_jaco_j2s6s200_joint_4, mul_add(t103, t111, t102 * t109));
+        let t119 = mul_add(
+            0.0000000000048965888601467475,
+            t104,
+            mul_add(0.00000000000020682310711021444, t102, -t103),
+        );
+        let t120 = p.jaco_j2s6s200_joint_4_mass * p.jaco_j2s6s200_joint_4_com_y;
+        let t121 = p.jaco_j2s6s200_joint_4_mass * p.jaco_j2s6s200_joint_4_com_z;
+        let (s_jaco_j2s6s200_joint_5, c_jaco_j2s6s200_joint_5) = sincos(jaco_j2s6s200_joint_5);
+        let t122 = mul_add(
+            0.0000000000000000000000010127277222968137,
+            s_jaco_j2s6s200_joint_5,
+            -c_jaco_j2s6s200_joint_5,
+        );
+        let t123 = mul_add(
+            0.0000000000000000000000010127277222968137,
+            c_jaco_j2s6s200_joint_5,
+            s_jaco_j2s6s200_joint_5,
+        );
+        let t124 = mul_add(
+            0.0000000000048965888601467475,
+            -s_jaco_j2s6s200_joint_5,
+            -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5,
+        );
+        let t125 = mul_add(
+            0.00000000000020682310711021444,
+            s_jaco_j2s6s200_joint_5,
+            -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5,
+        );
+        let w_jaco_j2s6s200_joint_5_x = mul_add(
+            w_jaco_j2s6s200_joint_4_z,
+            s_jaco_j2s6s200_joint_5,
+            mul_add(w_jaco_j2s6s200_joint_4_y, t124, w_jaco_j2s6s200_joint_4_x * t122),
+        );
+        let t126 = w_jaco_j2s6s200_joint_5_x * w_jaco_j2s6s200_joint_5_x;
+        let w_jaco_j2s6s200_joint_5_y = mul_add(
+            w_jaco_j2s6s200_joint_4_z,
+            c_jaco_j2s6s200_joint_5,
+            mul_add(w_jaco_j2s6s200_joint_4_y, t125, w_jaco_j2s6s200_joint_4_x * t123),
+        );
+        let t127 = w_jaco_j2s6s200_joint_5_x * w_jaco_j2s6s200_joint_5_y;
+        let w_jaco_j2s6s200_joint_5_z = jaco_j2s6s200_joint_5_dot
+            + mul_add(
+                0.0000000000048965888601467475,
+                w_jaco_j2s6s200_joint_4_z,
+                mul_add(
+                    -0.00000000000020682310711021444,
+                    w_jaco_j2s6s200_joint_4_x,
+                    w_jaco_j2s6s200_joint_4_y,
+                ),
+            );
+        let t128 = w_jaco_j2s6s200_joint_5_x * w_jaco_j2s6s200_joint_5_z;
+        let t129 = w_jaco_j2s6s200_joint_5_y * w_jaco_j2s6s200_joint_5_z;
+        let t130 = mul_add(t119, s_jaco_j2s6s200_joint_5, mul_add(t118, t124, t117 * t122));
+        let t131 = mul_add(t119, c_jaco_j2s6s200_joint_5, mul_add(t118, t125, t117 * t123));
+        let t132 = mul_add(
+            0.0000000000048965888601467475,
+            t119,
+            mul_add(-0.00000000000020682310711021444, t117, t118),
+        );
+        let t133 = p.jaco_j2s6s200_joint_5_mass * p.jaco_j2s6s200_joint_5_com_y;
+        let t134 = p.jaco_j2s6s200_joint_5_mass * p.jaco_j2s6s200_joint_5_com_z;
+        let (s_jaco_j2s6s200_joint_6, c_jaco_j2s6s200_joint_6) = sincos(jaco_j2s6s200_joint_6);
+        let t135 = mul_add(
+            0.0000000000000000000000010127277222968137,
+            s_jaco_j2s6s200_joint_6,
+            -c_jaco_j2s6s200_joint_6,
+        );
+        let t136 = mul_add(
+            0.0000000000000000000000010127277222968137,
+            c_jaco_j2s6s200_joint_6,
+            s_jaco_j2s6s200_joint_6,
+        );
+        let t137 = mul_add(
+            0.0000000000048965888601467475,
+            -s_jaco_j2s6s200_joint_6,
+            -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_6,
+        );
+        let t138 = mul_add(
+            0.00000000000020682310711021444,
+            s_jaco_j2s6s200_joint_6,
+            -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_6,
+        );
+        let w_jaco_j2s6s200_joint_6_x = mul_add(
+            w_jaco_j2s6s200_joint_5_z,
+            -s_jaco_j2s6s200_joint_6,
+            mul_add(w_jaco_j2s6s200_joint_5_y, t137, w_jaco_j2s6s200_joint_5_x * t135),
+        );
+        let w_jaco_j2s6s200_joint_6_y = mul_add(
+            w_jaco_j2s6s200_joint_5_z,
+            -c_jaco_j2s6s200_joint_6,
+            mul_add(w_jaco_j2s6s200_joint_5_y, t138, w_jaco_j2s6s200_joint_5_x * t136),
+        );
+        let w_jaco_j2s6s200_joint_6_z = jaco_j2s6s200_joint_6_dot
+            + mul_add(
+                0.0000000000048965888601467475,
+                w_jaco_j2s6s200_joint_5_z,
+                mul_add(
+                    0.00000000000020682310711021444,
+                    w_jaco_j2s6s200_joint_5_x,
+                    -w_jaco_j2s6s200_joint_5_y,
+                ),
+            );
+        let t139 = p.jaco_j2s6s200_joint_6_origin_y * p.jaco_j2s6s200_joint_6_mass;
+        let t140 = p.jaco_j2s6s200_joint_6_mass * p.jaco_j2s6s200_joint_6_com_x;
+        let t141 = p.jaco_j2s6s200_joint_6_mass * p.jaco_j2s6s200_joint_6_com_y;
+        let t142 = p.jaco_j2s6s200_joint_6_mass * p.jaco_j2s6s200_joint_6_com_z;
+        let t143 = p.xarm_mount_z * p.xarm_mount_z;
+        let t144 = mul_add(w_platform_x, -p.xarm_mount_z, w_platform_z * p.xarm_mount_x);
+        let (s_xarm_joint1, c_xarm_joint1) = sincos(xarm_joint1);
+        let w_xarm_joint1_x = mul_add(w_platform_y, s_xarm_joint1, w_platform_x * c_xarm_joint1);
+        let w_xarm_joint1_y = mul_add(w_platform_x, -s_xarm_joint1, w_platform_y * c_xarm_joint1);
+        let w_xarm_joint1_z = w_platform_z + xarm_joint1_dot;
+        let t145 = mul_add(t14, -c_xarm_joint1, s_xarm_joint1 * t1);
+        let t146 = mul_add(c_xarm_joint1, t1, t14 * s_xarm_joint1);
+        let t147 = p.xarm_joint1_mass * p.xarm_joint1_com_x;
+        let t148 = p.xarm_joint1_mass * p.xarm_joint1_com_y;
+        let t149 = p.xarm_joint1_mass * p.xarm_joint1_com_z;
+        let (s_xarm_joint2, c_xarm_joint2) = sincos(xarm_joint2);
+        let w_xarm_joint2_x = mul_add(
+            0.9999999999932537 * w_xarm_joint1_z,
+            -s_xarm_joint2,
+            mul_add(
+                0.000003673205103346574 * w_xarm_joint1_y,
+                -s_xarm_joint2,
+                w_xarm_joint1_x * c_xarm_joint2,
+            ),
+        );
+        let w_xarm_joint2_y = mul_add(
+            0.9999999999932537 * w_xarm_joint1_z,
+            -c_xarm_joint2,
+            mul_add(
+                0.000003673205103346574 * w_xarm_joint1_y,
+                -c_xarm_joint2,
+                -w_xarm_joint1_x * s_xarm_joint2,
+            ),
+        );
+        let w_xarm_joint2_z = xarm_joint2_dot
+            + mul_add(
+                0.000003673205103346574,
+                -w_xarm_joint1_z,
+                0.9999999999932537 * w_xarm_joint1_y,
+            );
+        let t150 = mul_add(
+            0.9999999999932537 * t15,
+            -s_xarm_joint2,
+            mul_add(0.000003673205103346574 * t146, -s_xarm_joint2, t145 * c_xarm_joint2),
+        );
+        let t151 = mul_add(
+            0.9999999999932537 * t15,
+            -c_xarm_joint2,
+            mul_add(0.000003673205103346574 * t146, -c_xarm_joint2, -t145 * s_xarm_joint2),
+        );
+        let t152 = mul_add(0.9999999999932537, t146, -0.000003673205103346574 * t15);
+        let t153 = p.xarm_joint2_mass * p.xarm_joint2_com_x;
+        let t154 = p.xarm_joint2_mass * p.xarm_joint2_com_y;
+        let t155 = p.xarm_joint2_mass * p.xarm_joint2_com_z;
+        let t156 = w_xarm_joint2_x * p.xarm_joint3_origin_y;
+        let t157 = w_xarm_joint2_z * p.xarm_joint3_origin_y;
+        let (s_xarm_joint3, c_xarm_joint3) = sincos(xarm_joint3);
+        let w_xarm_joint3_x = mul_add(
+            0.9999999999932537 * w_xarm_joint2_z,
+            s_xarm_joint3,
+            mul_add(
+                0.000003673205103346574 * w_xarm_joint2_y,
+                -s_xarm_joint3,
+                w_xarm_joint2_x * c_xarm_joint3,
+            ),
+        );
+        let w_xarm_joint3_y = mul_add(
+            0.9999999999932537 * w_xarm_joint2_z,
+            c_xarm_joint3,
+            mul_add(
+                0.000003673205103346574 * w_xarm_joint2_y,
+                -c_xarm_joint3,
+                -w_xarm_joint2_x * s_xarm_joint3,
+            ),
+        );
+        let w_xarm_joint3_z = xarm_joint3_dot
+            + mul_add(
+                0.000003673205103346574,
+                -w_xarm_joint2_z,
+                -0.9999999999932537 * w_xarm_joint2_y,
+            );
+        let t158 = mul_add(
+            0.9999999999932537 * t152,
+            s_xarm_joint3,
+            mul_add(0.000003673205103346574 * t151, -s_xarm_joint3, t150 * c_xarm_joint3),
+        );
+        let t159 = mul_add(
+            0.9999999999932537 * t152,
+            c_xarm_joint3,
+            mul_add(0.000003673205103346574 * t151, -c_xarm_joint3, -t150 * s_xarm_joint3),
+        );
+        let t160 = mul_add(0.000003673205103346574, -t152, -0.9999999999932537 * t151);
+        let t161 = p.xarm_joint3_mass * p.xarm_joint3_com_x;
+        let t162 = p.xarm_joint3_mass * p.xarm_joint3_com_y;
+        let t163 = p.xarm_joint3_mass * p.xarm_joint3_com_z;
+        let t164 = w_xarm_joint3_x * p.xarm_joint4_origin_x;
+        let (s_xarm_joint4, c_xarm_joint4) = sincos(xarm_joint4);
+        let w_xarm_joint4_x = mul_add(
+            0.9999999999932537 * w_xarm_joint3_z,
+            s_xarm_joint4,
+            mul_add(
+                0.000003673205103346574 * w_xarm_joint3_y,
+                -s_xarm_joint4,
+                w_xarm_joint3_x * c_xarm_joint4,
+            ),
+        );
+        let w_xarm_joint4_y = mul_add(
+            0.9999999999932537 * w_xarm_joint3_z,
+            c_xarm_joint4,
+            mul_add(
+                0.000003673205103346574 * w_xarm_joint3_y,
+                -c_xarm_joint4,
+                -w_xarm_joint3_x * s_xarm_joint4,
+            ),
+        );
+        let w_xarm_joint4_z = xarm_joint4_dot
+            + mul_add(
+                0.000003673205103346574,
+                -w_xarm_joint3_z,
+                -0.9999999999932537 * w_xarm_joint3_y,
+            );
+        let t165 = w_xarm_joint4_z * w_xarm_joint4_z;
+        let t166 = mul_add(
+            0.9999999999932537 * t160,
+            s_xarm_joint4,
+            mul_add(0.000003673205103346574 * t159, -s_xarm_joint4, t158 * c_xarm_joint4),
+        );
+        let t167 = mul_add(
+            0.9999999999932537 * t160,
+            c_xarm_joint4,
+            mul_add(0.000003673205103346574 * t159, -c_xarm_joint4, -t158 * s_xarm_joint4),
+        );
+        let t168 = mul_add(0.000003673205103346574, -t160, -0.9999999999932537 * t159);
+        let t169 = p.xarm_joint4_mass * p.xarm_joint4_com_x;
+        let t170 = p.xarm_joint4_mass * p.xarm_joint4_com_y;
+        let t171 = p.xarm_joint4_mass * p.xarm_joint4_com_z;
+        let t172 = p.xarm_joint5_origin_y * p.xarm_joint5_origin_y;
+        let (s_xarm_joint5, c_xarm_joint5) = sincos(xarm_joint5);
+        let w_xarm_joint5_x = mul_add(
+            0.9999999999932537 * w_xarm_joint4_z,
+            s_xarm_joint5,
+            mul_add(
+                0.000003673205103346574 * w_xarm_joint4_y,
+                -s_xarm_joint5,
+                w_xarm_joint4_x * c_xarm_joint5,
+            ),
+        );
+        let w_xarm_joint5_y = mul_add(
+            0.9999999999932537 * w_xarm_joint4_z,
+            c_xarm_joint5,
+            mul_add(
+                0.000003673205103346574 * w_xarm_joint4_y,
+                -c_xarm_joint5,
+                -w_xarm_joint4_x * s_xarm_joint5,
+            ),
+        );
+        let w_xarm_joint5_z = xarm_joint5_dot
+            + mul_add(
+                0.000003673205103346574,
+                -w_xarm_joint4_z,
+                -0.9999999999932537 * w_xarm_joint4_y,
+            );
+        let t173 = mul_add(
+            w_xarm_joint4_y,
+            -p.xarm_joint5_origin_x,
+            w_xarm_joint4_x * p.xarm_joint5_origin_y,
+        );
+        let t174 = mul_add(
+            0.9999999999932537 * t168,
+            s_xarm_joint5,
+            mul_add(0.000003673205103346574 * t167, -s_xarm_joint5, t166 * c_xarm_joint5),
+        );
+        let t175 = mul_add(
+            0.9999999999932537 * t168,
+            c_xarm_joint5,
+            mul_add(0.000003673205103346574 * t167, -c_xarm_joint5, -t166 * s_xarm_joint5),
+        );
+        let t176 = mul_add(0.000003673205103346574, -t168, -0.9999999999932537 * t167);
+        let t177 = p.xarm_joint5_mass * p.xarm_joint5_com_x;
+        let t178 = p.xarm_joint5_mass * p.xarm_joint5_com_y;
+        let t179 = p.xarm_joint5_mass * p.xarm_joint5_com_z;
+        let (s_xarm_joint6, c_xarm_joint6) = sincos(xarm_joint6);
+        let w_xarm_joint6_x = mul_add(
+            0.9999999999932537 * w_xarm_joint5_z,
+            s_xarm_joint6,
+            mul_add(
+                0.000003673205103346574 * w_xarm_joint5_y,
+                -s_xarm_joint6,
+                w_xarm_joint5_x * c_xarm_joint6,
+            ),
+        );
+        let w_xarm_joint6_y = mul_add(
+            0.9999999999932537 * w_xarm_joint5_z,
+            c_xarm_joint6,
+            mul_add(
+                0.000003673205103346574 * w_xarm_joint5_y,
+                -c_xarm_joint6,
+                -w_xarm_joint5_x * s_xarm_joint6,
+            ),
+        );
+        let w_xarm_joint6_z = xarm_joint6_dot
+            + mul_add(
+                0.000003673205103346574,
+                -w_xarm_joint5_z,
+                -0.9999999999932537 * w_xarm_joint5_y,
+            );
+        let t180 = w_xarm_joint6_z * w_xarm_joint6_z;
+        let t181 = mul_add(
+            0.9999999999932537 * t176,
+            s_xarm_joint6,
+            mul_add(0.000003673205103346574 * t175, -s_xarm_joint6, t174 * c_xarm_joint6),
+        );
+        let t182 = mul_add(
+            0.9999999999932537 * t176,
+            c_xarm_joint6,
+            mul_add(0.000003673205103346574 * t175, -c_xarm_joint6, -t174 * s_xarm_joint6),
+        );
+        let t183 = p.xarm_joint6_mass * p.xarm_joint6_com_x;
+        let t184 = p.xarm_joint6_mass * p.xarm_joint6_com_y;
+        let t185 = p.xarm_joint6_mass * p.xarm_joint6_com_z;
+        let t186 = p.xarm_joint7_origin_y * p.xarm_joint7_origin_y;
+        let (s_xarm_joint7, c_xarm_joint7) = sincos(xarm_joint7);
+        let t187 = s_xarm_joint7 * s_xarm_joint7;
+        let w_xarm_joint7_x = mul_add(
+            0.9999999999932537 * w_xarm_joint6_z,
+            -s_xarm_joint7,
+            mul_add(
+                0.000003673205103346574 * w_xarm_joint6_y,
+                -s_xarm_joint7,
+                w_xarm_joint6_x * c_xarm_joint7,
+            ),
+        );
+        let t188 = w_xarm_joint7_x * w_xarm_joint7_x;
+        let w_xarm_joint7_y = mul_add(
+            0.9999999999932537 * w_xarm_joint6_z,
+            -c_xarm_joint7,
+            mul_add(
+                0.000003673205103346574 * w_xarm_joint6_y,
+                -c_xarm_joint7,
+                -w_xarm_joint6_x * s_xarm_joint7,
+            ),
+        );
+        let t189 = w_xarm_joint7_x * w_xarm_joint7_y;
+        let w_xarm_joint7_z = xarm_joint7_dot
+            + mul_add(
+                0.000003673205103346574,
+                -w_xarm_joint6_z,
+                0.9999999999932537 * w_xarm_joint6_y,
+            );
+        let t190 = w_xarm_joint7_x * w_xarm_joint7_z;
+        let t191 = mul_add(
+            w_xarm_joint6_y,
+            -p.xarm_joint7_origin_x,
+            w_xarm_joint6_x * p.xarm_joint7_origin_y,
+        );
+        let t192 = p.xarm_joint7_origin_x * p.xarm_joint7_mass;
+        let t193 = c_xarm_joint7 * p.xarm_joint7_mass;
+        let t194 = s_xarm_joint7 * p.xarm_joint7_mass;
+        let t195 = p.xarm_joint7_mass * p.xarm_joint7_com_y;
+        let t196 = p.xarm_joint7_mass * p.xarm_joint7_com_z;
+        let t197 = mul_add(
+            w_jaco_j2s6s200_joint_1_z,
+            -p.jaco_j2s6s200_joint_1_com_y,
+            w_jaco_j2s6s200_joint_1_y * p.jaco_j2s6s200_joint_1_com_z,
+        );
+        let t198 = mul_add(
+            w_jaco_j2s6s200_joint_2_z,
+            -p.jaco_j2s6s200_joint_2_com_y,
+            w_jaco_j2s6s200_joint_2_y * p.jaco_j2s6s200_joint_2_com_z,
+        );
+        let t199 = mul_add(
+            w_jaco_j2s6s200_joint_3_z,
+            -p.jaco_j2s6s200_joint_3_com_y,
+            w_jaco_j2s6s200_joint_3_y * p.jaco_j2s6s200_joint_3_com_z,
+        );
+        let t200 = mul_add(
+            w_jaco_j2s6s200_joint_4_z,
+            -p.jaco_j2s6s200_joint_4_com_y,
+            w_jaco_j2s6s200_joint_4_y * p.jaco_j2s6s200_joint_4_com_z,
+        );
+        let t201 = mul_add(
+            w_jaco_j2s6s200_joint_5_z,
+            -p.jaco_j2s6s200_joint_5_com_y,
+            w_jaco_j2s6s200_joint_5_y * p.jaco_j2s6s200_joint_5_com_z,
+        );
+        let t202 = mul_add(
+            w_jaco_j2s6s200_joint_6_z,
+            -p.jaco_j2s6s200_joint_6_com_y,
+            w_jaco_j2s6s200_joint_6_y * p.jaco_j2s6s200_joint_6_com_z,
+        );
+        let t203 = mul_add(
+            w_jaco_j2s6s200_joint_6_x,
+            -p.jaco_j2s6s200_joint_6_com_z,
+            w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_com_x,
+        );
+        let t204 = mul_add(
+            w_jaco_j2s6s200_joint_6_y,
+            -p.jaco_j2s6s200_joint_6_com_x,
+            w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_com_y,
+        );
+        let t205 = mul_add(
+            w_xarm_joint1_z,
+            -p.xarm_joint1_com_y,
+            w_xarm_joint1_y * p.xarm_joint1_com_z,
+        );
+        let t206 = mul_add(
+            w_xarm_joint1_x,
+            -p.xarm_joint1_com_z,
+            w_xarm_joint1_z * p.xarm_joint1_com_x,
+        );
+        let t207 = mul_add(
+            w_xarm_joint1_y,
+            -p.xarm_joint1_com_x,
+            w_xarm_joint1_x * p.xarm_joint1_com_y,
+        );
+        let t208 = mul_add(
+            w_xarm_joint2_z,
+            -p.xarm_joint2_com_y,
+            w_xarm_joint2_y * p.xarm_joint2_com_z,
+        );
+        let t209 = mul_add(
+            w_xarm_joint2_x,
+            -p.xarm_joint2_com_z,
+            w_xarm_joint2_z * p.xarm_joint2_com_x,
+        );
+        let t210 = mul_add(
+            w_xarm_joint2_y,
+            -p.xarm_joint2_com_x,
+            w_xarm_joint2_x * p.xarm_joint2_com_y,
+        );
+        let t211 = mul_add(
+            w_xarm_joint3_z,
+            -p.xarm_joint3_com_y,
+            w_xarm_joint3_y * p.xarm_joint3_com_z,
+        );
+        let t212 = mul_add(
+            w_xarm_joint3_x,
+            -p.xarm_joint3_com_z,
+            w_xarm_joint3_z * p.xarm_joint3_com_x,
+        );
+        let t213 = mul_add(
+            w_xarm_joint3_y,
+            -p.xarm_joint3_com_x,
+            w_xarm_joint3_x * p.xarm_joint3_com_y,
+        );
+        let t214 = mul_add(
+            w_xarm_joint4_z,
+            -p.xarm_joint4_com_y,
+            w_xarm_joint4_y * p.xarm_joint4_com_z,
+        );
+        let t215 = mul_add(
+            w_xarm_joint4_x,
+            -p.xarm_joint4_com_z,
+            w_xarm_joint4_z * p.xarm_joint4_com_x,
+        );
+        let t216 = mul_add(
+            w_xarm_joint4_y,
+            -p.xarm_joint4_com_x,
+            w_xarm_joint4_x * p.xarm_joint4_com_y,
+        );
+        let t217 = mul_add(
+            w_xarm_joint5_z,
+            -p.xarm_joint5_com_y,
+            w_xarm_joint5_y * p.xarm_joint5_com_z,
+        );
+        let t218 = mul_add(
+            w_xarm_joint5_x,
+            -p.xarm_joint5_com_z,
+            w_xarm_joint5_z * p.xarm_joint5_com_x,
+        );
+        let t219 = mul_add(
+            w_xarm_joint5_y,
+            -p.xarm_joint5_com_x,
+            w_xarm_joint5_x * p.xarm_joint5_com_y,
+        );
+        let t220 = mul_add(
+            w_xarm_joint6_z,
+            -p.xarm_joint6_com_y,
+            w_xarm_joint6_y * p.xarm_joint6_com_z,
+        );
+        let t221 = mul_add(
+            w_xarm_joint6_x,
+            -p.xarm_joint6_com_z,
+            w_xarm_joint6_z * p.xarm_joint6_com_x,
+        );
+        let t222 = mul_add(
+            w_xarm_joint6_y,
+            -p.xarm_joint6_com_x,
+            w_xarm_joint6_x * p.xarm_joint6_com_y,
+        );
+        let t223 = mul_add(
+            w_xarm_joint7_z,
+            -p.xarm_joint7_com_y,
+            w_xarm_joint7_y * p.xarm_joint7_com_z,
+        );
+        let t224 = p.front_left_stiffness * (-(z
+                    + mul_add(
+                        p.front_left_point_x,
+                        -t7,
+                        mul_add(p.front_left_point_z, t3, s_roll * p.front_left_point_y),
+                    ))
+                + p.front_left_free_length + h_front_left);
+        let t225 = p.front_left_damping * (hd_front_left
+                - (z_dot
+                        + (mul_add(
+                                p.front_left_point_y,
+                                t0,
+                                mul_add(
+                                    pitch_dot * p.front_left_point_z,
+                                    -t7,
+                                    -roll_dot * p.front_left_point_z * t4,
+                                ),
+                            )
+                                - mul_add(
+                                    roll_dot * p.front_left_point_x,
+                                    -t8,
+                                    pitch_dot * p.front_left_point_x * t3,
+                                ))));
+        let t226 = p.front_right_stiffness * (-(z
+                    + mul_add(
+                        p.front_right_point_x,
+                        -t7,
+                        mul_add(p.front_right_point_z, t3, s_roll * p.front_right_point_y),
+                    ))
+                + p.front_right_free_length + h_front_right);
+        let t227 = p.front_right_damping * (hd_front_right
+                - (z_dot
+                        + (mul_add(
+                                p.front_right_point_y,
+                                t0,
+                                mul_add(
+                                    pitch_dot * p.front_right_point_z,
+                                    -t7,
+                                    -roll_dot * p.front_right_point_z * t4,
+                                ),
+                            )
+                                - mul_add(
+                                    roll_dot * p.front_right_point_x,
+                                    -t8,
+                                    pitch_dot * p.front_right_point_x * t3,
+                                ))));
+        let t228 = p.rear_left_stiffness * (-(z
+                    + mul_add(
+                        p.rear_left_point_x,
+                        -t7,
+                        mul_add(p.rear_left_point_z, t3, s_roll * p.rear_left_point_y),
+                    ))
+                + p.rear_left_free_length + h_rear_left);
+        let t229 = p.rear_left_damping * (hd_rear_left
+                - (z_dot
+                        + (mul_add(
+                                p.rear_left_point_y,
+                                t0,
+                                mul_add(
+                                    pitch_dot * p.rear_left_point_z,
+                                    -t7,
+                                    -roll_dot * p.rear_left_point_z * t4,
+                                ),
+                            )
+                                - mul_add(
+                                    roll_dot * p.rear_left_point_x,
+                                    -t8,
+                                    pitch_dot * p.rear_left_point_x * t3,
+                                ))));
+        let t230 = p.rear_right_stiffness * (-(z
+                    + mul_add(
+                        p.rear_right_point_x,
+                        -t7,
+                        mul_add(p.rear_right_point_z, t3, s_roll * p.rear_right_point_y),
+                    ))
+                + p.rear_right_free_length + h_rear_right);
+        let t231 = p.rear_right_damping * (hd_rear_right
+                - (z_dot
+                        + (mul_add(
+                                p.rear_right_point_y,
+                                t0,
+                                mul_add(
+                                    pitch_dot * p.rear_right_point_z,
+                                    -t7,
+                                    -roll_dot * p.rear_right_point_z * t4,
+                                ),
+                            )
+                                - mul_add(
+                                    roll_dot * p.rear_right_point_x,
+                                    -t8,
+                                    pitch_dot * p.rear_right_point_x * t3,
+                                ))));
+        let t232 = tanh(100.0 * xarm_joint1_dot);
+        let t233 = tanh(100.0 * xarm_joint2_dot);
+        let t234 = tanh(100.0 * xarm_joint3_dot);
+        let t235 = tanh(100.0 * xarm_joint4_dot);
+        let t236 = tanh(100.0 * xarm_joint5_dot);
+        let t237 = tanh(100.0 * xarm_joint6_dot);
+        let t238 = tanh(100.0 * xarm_joint7_dot);
+        let t239 = t142;
+        let t240 = t65;
+        let t241 = p.ur5_shoulder_lift_joint_com_z * t33;
+        let t242 = p.ur5_elbow_joint_com_z * t43;
+        let t243 = mul_add(
+            p.ur5_wrist_3_joint_inertia_xx,
+            -t57,
+            p.ur5_wrist_3_joint_inertia_zz * t57,
+        );
+        let t244 = c_ur5_wrist_2_joint * t243;
+        let t245 = s_ur5_wrist_2_joint * t243;
+        let t246 = t46 * t244;
+        let t247 = t44 * t244;
+        let t248 = t245;
+        let t249 = t46 * t66;
+        let t250 = t44 * t66;
+        let t251 = mul_add(s_ur5_elbow_joint, t250, -c_ur5_elbow_joint * t249);
+        let t252 = mul_add(c_ur5_elbow_joint, -t250, -s_ur5_elbow_joint * t249);
+        let t253 = mul_add(t26, t252, t24 * t251);
+        let t254 = mul_add(t24, t252, t25 * t251);
+        let t255 = mul_add(s_ur5_shoulder_pan_joint, t254, c_ur5_shoulder_pan_joint * t65);
+        let t256 = mul_add(s_ur5_shoulder_pan_joint, -t65, c_ur5_shoulder_pan_joint * t254);
+        let t257 = mul_add(s_jaco_j2s6s200_joint_6, t141, -c_jaco_j2s6s200_joint_6 * t140);
+        let t258 = mul_add(t137, -t141, t138 * t140);
+        let t259 = mul_add(t135, -t141, t136 * t140);
+        let t260 = mul_add(
+            s_jaco_j2s6s200_joint_5,
+            t259,
+            mul_add(c_jaco_j2s6s200_joint_5, t258, 0.0000000000048965888601467475 * t257),
+        );
+        let t261 = mul_add(t124, t259, mul_add(t125, t258, t257));
+        let t262 = mul_add(
+            t122,
+            t259,
+            mul_add(t123, t258, -0.00000000000020682310711021444 * t257),
+        );
+        let t263 = mul_add(
+            s_jaco_j2s6s200_joint_4,
+            -t262,
+            mul_add(c_jaco_j2s6s200_joint_4, -t261, 0.0000000000048965888601467475 * t260),
+        );
+        let t264 = mul_add(t110, t262, mul_add(t111, t261, -t260));
+        let t265 = s_jaco_j2s6s200_joint_3 * t264;
+        let t266 = mul_add(t108, t262, mul_add(t109, t261, 0.00000000000020682310711021444 * t260));
+        let t267 = c_jaco_j2s6s200_joint_3 * t266;
+        let t268 = mul_add(0.00000000000020682310711021444, -(t265 - t267), -t263);
+        let t269 = mul_add(s_jaco_j2s6s200_joint_3, t266, c_jaco_j2s6s200_joint_3 * t264);
+        let t270 = mul_add(-0.00000000000020682310711021444, t263, t265) - t267;
+        let t271 = mul_add(
+            s_jaco_j2s6s200_joint_2,
+            -t270,
+            mul_add(c_jaco_j2s6s200_joint_2, -t269, 0.0000000000048965888601467475 * t268),
+        );
+        let t272 = mul_add(t86, t270, mul_add(t87, t269, -t268));
+        let t273 = mul_add(t84, t270, mul_add(t85, t269, 0.00000000000020682310711021444 * t268));
+        let t274 = mul_add(
+            0.00000000000020682310711021444,
+            -mul_add(c_jaco_j2s6s200_joint_1, -t273, s_jaco_j2s6s200_joint_1 * t272),
+            -t271,
+        );
+        let t275 = mul_add(
+            t71,
+            t273,
+            mul_add(t72, t272, -0.0000000000000000000000010127277222968137 * t271),
+        );
+        let t276 = mul_add(c_pitch, t275, s_pitch * t274);
+        let t277 = mul_add(t72, t273, mul_add(t73, t272, -0.00000000000020682310711021444 * t271));
+        let t278 = mul_add(s_pitch, -t275, c_pitch * t274);
+        let t279 = mul_add(s_roll, -t278, c_roll * t277);
+        let t280 = mul_add(
+            p.jaco_j2s6s200_joint_6_com_z,
+            -t141,
+            p.jaco_j2s6s200_joint_6_inertia_yz,
+        );
+        let t281 = mul_add(
+            p.jaco_j2s6s200_joint_6_com_z,
+            -t140,
+            p.jaco_j2s6s200_joint_6_inertia_xz,
+        );
+        let t282 = s_xarm_joint7 * t195;
+        let t283 = c_xarm_joint6 * t282;
+        let t284 = p.xarm_joint7_origin_x * t282;
+        let t285 = p.xarm_joint7_origin_y * t282;
+        let t286 = c_xarm_joint7 * t195;
+        let t287 = s_xarm_joint6 * t286;
+        let t288 = mul_add(0.0000036732051033217936, -(t282 - t283), -0.9999999999932537 * t287);
+        let t289 = mul_add(
+            0.000003673205103346574,
+            t287,
+            mul_add(0.000000000013492435731251315, -t283, -0.9999999999865075 * t282),
+        );
+        let t290 = c_xarm_joint5 * t289;
+        let t291 = mul_add(0.000003673205103346574 * s_xarm_joint6, -t282, -c_xarm_joint6 * t286);
+        let t292 = s_xarm_joint5 * t291;
+        let t293 = mul_add(0.9999999999932537, t290 + t292, -0.000003673205103346574 * t288);
+        let t294 = mul_add(0.000003673205103346574, -(t290 + t292), -0.9999999999932537 * t288);
+        let t295 = c_xarm_joint4 * t294;
+        let t296 = mul_add(s_xarm_joint5, -t289, c_xarm_joint5 * t291);
+        let t297 = s_xarm_joint4 * t296;
+        let t298 = mul_add(0.9999999999932537, t295 + t297, -0.000003673205103346574 * t293);
+        let t299 = mul_add(0.000003673205103346574, -(t295 + t297), -0.9999999999932537 * t293);
+        let t300 = c_xarm_joint3 * t299;
+        let t301 = mul_add(s_xarm_joint4, -t294, c_xarm_joint4 * t296);
+        let t302 = s_xarm_joint3 * t301;
+        let t303 = mul_add(0.9999999999932537, t300 + t302, -0.000003673205103346574 * t298);
+        let t304 = mul_add(0.000003673205103346574, -(t300 + t302), -0.9999999999932537 * t298);
+        let t305 = c_xarm_joint2 * t304;
+        let t306 = mul_add(s_xarm_joint3, -t299, c_xarm_joint3 * t301);
+        let t307 = s_xarm_joint2 * t306;
+        let t308 = mul_add(0.9999999999932537, -(t305 + t307), -0.000003673205103346574 * t303);
+        let t309 = mul_add(s_xarm_joint2, -t304, c_xarm_joint2 * t306);
+        let t310 = mul_add(0.000003673205103346574, -(t305 + t307), 0.9999999999932537 * t303);
+        let t311 = mul_add(s_xarm_joint1, -t310, c_xarm_joint1 * t309);
+        let t312 = mul_add(c_pitch, t311, s_pitch * t308);
+        let t313 = mul_add(s_xarm_joint1, t309, c_xarm_joint1 * t310);
+        let t314 = mul_add(s_pitch, -t311, c_pitch * t308);
+        let t315 = mul_add(s_roll, -t314, c_roll * t313);
+        let t316 = t284;
+        let t317 = mul_add(p.xarm_joint7_com_z, -t195, p.xarm_joint7_inertia_yz);
+        let t318 = c_xarm_joint7 * t317;
+        let t319 = s_xarm_joint7 * t317;
+        let t320 = mul_add(0.9999999999932537, t285, -t319);
+        let t321 = s_xarm_joint6 * t320;
+        let t322 = p.jaco_j2s6s200_joint_1_mass * mul_add(
+            p.jaco_j2s6s200_joint_1_com_z,
+            p.jaco_j2s6s200_joint_1_com_z,
+            p.jaco_j2s6s200_joint_1_com_y * p.jaco_j2s6s200_joint_1_com_y,
+        );
+        let t323 = p.jaco_j2s6s200_joint_2_mass * mul_add(
+            p.jaco_j2s6s200_joint_2_com_z,
+            p.jaco_j2s6s200_joint_2_com_z,
+            p.jaco_j2s6s200_joint_2_com_y * p.jaco_j2s6s200_joint_2_com_y,
+        );
+        let t324 = p.jaco_j2s6s200_joint_3_mass * mul_add(
+            p.jaco_j2s6s200_joint_3_com_z,
+            p.jaco_j2s6s200_joint_3_com_z,
+            p.jaco_j2s6s200_joint_3_com_y * p.jaco_j2s6s200_joint_3_com_y,
+        );
+        let t325 = p.jaco_j2s6s200_joint_4_mass * mul_add(
+            p.jaco_j2s6s200_joint_4_com_z,
+            p.jaco_j2s6s200_joint_4_com_z,
+            p.jaco_j2s6s200_joint_4_com_y * p.jaco_j2s6s200_joint_4_com_y,
+        );
+        let t326 = p.jaco_j2s6s200_joint_5_mass * mul_add(
+            p.jaco_j2s6s200_joint_5_com_z,
+            p.jaco_j2s6s200_joint_5_com_z,
+            p.jaco_j2s6s200_joint_5_com_y * p.jaco_j2s6s200_joint_5_com_y,
+        );
+        let t327 = p.jaco_j2s6s200_joint_6_mass * mul_add(
+            p.jaco_j2s6s200_joint_6_com_z,
+            p.jaco_j2s6s200_joint_6_com_z,
+            mul_add(
+                p.jaco_j2s6s200_joint_6_com_y,
+                p.jaco_j2s6s200_joint_6_com_y,
+                p.jaco_j2s6s200_joint_6_com_x * p.jaco_j2s6s200_joint_6_com_x,
+            ),
+        );
+        let t328 = mul_add(p.jaco_j2s6s200_joint_6_com_x, -t140, p.jaco_j2s6s200_joint_6_inertia_xx)
+            + t327;
+        let t329 = mul_add(
+            p.jaco_j2s6s200_joint_6_com_y,
+            -t140,
+            p.jaco_j2s6s200_joint_6_inertia_xy,
+        );
+        let t330 = mul_add(p.jaco_j2s6s200_joint_6_com_y, -t141, p.jaco_j2s6s200_joint_6_inertia_yy)
+            + t327;
+        let t331 = mul_add(
+            p.jaco_j2s6s200_joint_6_com_z,
+            -t142,
+            p.jaco_j2s6s200_joint_6_inertia_zz + t327,
+        );
+        let t332 = p.xarm_joint1_mass * mul_add(
+            p.xarm_joint1_com_z,
+            p.xarm_joint1_com_z,
+            mul_add(
+                p.xarm_joint1_com_y,
+                p.xarm_joint1_com_y,
+                p.xarm_joint1_com_x * p.xarm_joint1_com_x,
+            ),
+        );
+        let t333 = p.xarm_joint2_mass * mul_add(
+            p.xarm_joint2_com_z,
+            p.xarm_joint2_com_z,
+            mul_add(
+                p.xarm_joint2_com_y,
+                p.xarm_joint2_com_y,
+                p.xarm_joint2_com_x * p.xarm_joint2_com_x,
+            ),
+        );
+        let t334 = p.xarm_joint3_mass * mul_add(
+            p.xarm_joint3_com_z,
+            p.xarm_joint3_com_z,
+            mul_add(
+                p.xarm_joint3_com_y,
+                p.xarm_joint3_com_y,
+                p.xarm_joint3_com_x * p.xarm_joint3_com_x,
+            ),
+        );
+        let t335 = p.xarm_joint4_mass * mul_add(
+            p.xarm_joint4_com_z,
+            p.xarm_joint4_com_z,
+            mul_add(
+                p.xarm_joint4_com_y,
+                p.xarm_joint4_com_y,
+                p.xarm_joint4_com_x * p.xarm_joint4_com_x,
+            ),
+        );
+        let t336 = p.xarm_joint5_mass * mul_add(
+            p.xarm_joint5_com_z,
+            p.xarm_joint5_com_z,
+            mul_add(
+                p.xarm_joint5_com_y,
+                p.xarm_joint5_com_y,
+                p.xarm_joint5_com_x * p.xarm_joint5_com_x,
+            ),
+        );
+        let t337 = p.xarm_joint6_mass * mul_add(
+            p.xarm_joint6_com_z,
+            p.xarm_joint6_com_z,
+            mul_add(
+                p.xarm_joint6_com_y,
+                p.xarm_joint6_com_y,
+                p.xarm_joint6_com_x * p.xarm_joint6_com_x,
+            ),
+        );
+        let t338 = p.xarm_joint7_mass * mul_add(
+            p.xarm_joint7_com_z,
+            p.xarm_joint7_com_z,
+            p.xarm_joint7_com_y * p.xarm_joint7_com_y,
+        );
+        let t339 = p.xarm_joint7_inertia_xx + t338;
+        let t340 = c_xarm_joint7 * t339;
+        let t341 = mul_add(p.xarm_joint7_com_y, -t195, p.xarm_joint7_inertia_yy) + t338;
+        let t342 = c_xarm_joint7 * t341;
+        let t343 = mul_add(p.xarm_joint7_com_z, -t196, p.xarm_joint7_inertia_zz + t338);
+        let t344 = mul_add(0.000003673205103346574, -t286, 0.9999999999932537 * t196);
+        let t345 = mul_add(0.9999999999932537, -t286, -0.000003673205103346574 * t196);
+        let t346 = c_xarm_joint7 * mul_add(
+            0.000003673205103346574,
+            -t342,
+            0.9999999999932537 * t317,
+        );
+        let t347 = mul_add(0.9999999999932537, t343, -0.000003673205103346574 * t318);
+        let t348 = mul_add(0.000003673205103346574, -t343, -0.9999999999932537 * t318);
+        let t349 = s_xarm_joint7 * t340;
+        let t350 = s_xarm_joint7 * t342;
+        let t351 = p.xarm_joint7_origin_y * t344;
+        let t352 = mul_add(
+            2.0,
+            -t316 + t351,
+            p.xarm_joint7_mass * mul_add(p.xarm_joint7_origin_x, p.xarm_joint7_origin_x, t186),
+        );
+        let t353 = (mul_add(p.xarm_joint6_com_x, -t183, p.xarm_joint6_inertia_xx) + t337)
+            + (mul_add(
+                    2.0,
+                    t316,
+                    mul_add(
+                        p.xarm_joint7_origin_x,
+                        -t192,
+                        mul_add(t341, t187, c_xarm_joint7 * t340),
+                    ),
+                )
+                    + t352);
+        let t354 = s_xarm_joint6 * t353;
+        let t355 = mul_add(p.xarm_joint6_com_y, -t183, p.xarm_joint6_inertia_xy)
+            + mul_add(
+                p.xarm_joint7_origin_x,
+                -t344,
+                mul_add(
+                    p.xarm_joint7_origin_y,
+                    -t192,
+                    t285
+                        + mul_add(
+                            0.000003673205103346574,
+                            -(t349 - t350),
+                            -0.9999999999932537 * t319,
+                        ),
+                ),
+            );
+        let t356 = mul_add(p.xarm_joint6_com_z, -t183, p.xarm_joint6_inertia_xz)
+            + mul_add(
+                p.xarm_joint7_origin_x,
+                -t345,
+                mul_add(0.9999999999932537, -(t349 - t350), 0.000003673205103346574 * t319),
+            );
+        let t357 = s_xarm_joint6 * t356;
+        let t358 = (mul_add(p.xarm_joint6_com_y, -t184, p.xarm_joint6_inertia_yy) + t337)
+            + (mul_add(
+                    2.0,
+                    -t351,
+                    mul_add(
+                        p.xarm_joint7_mass,
+                        -t186,
+                        mul_add(
+                            0.000003673205103346574,
+                            -t346,
+                            mul_add(
+                                0.000000000013492435731251315 * t339,
+                                t187,
+                                0.9999999999932537 * t347,
+                            ),
+                        ),
+                    ),
+                )
+                    + t352);
+        let t359 = c_xarm_joint6 * t358;
+        let t360 = mul_add(p.xarm_joint6_com_z, -t184, p.xarm_joint6_inertia_yz)
+            + mul_add(
+                p.xarm_joint7_origin_y,
+                -t345,
+                mul_add(
+                    0.9999999999932537,
+                    -t346,
+                    mul_add(0.0000036732051033217936 * t339, t187, -0.000003673205103346574 * t347),
+                ),
+            );
+        let t361 = c_xarm_joint6 * t360;
+        let t362 = mul_add(p.xarm_joint6_com_z, -t185, p.xarm_joint6_inertia_zz + t337)
+            + (mul_add(
+                    0.9999999999932537 * c_xarm_joint7,
+                    -mul_add(0.9999999999932537, -t342, -0.000003673205103346574 * t317),
+                    mul_add(0.9999999999865075 * t339, t187, -0.000003673205103346574 * t348),
+                )
+                    + t352);
+        let t363 = t183 + (-t282 + t192);
+        let t364 = t184 + mul_add(p.xarm_joint7_origin_y, p.xarm_joint7_mass, t344);
+        let t365 = t185 + t345;
+        let t366 = c_xarm_joint6 * t363;
+        let t367 = s_xarm_joint6 * t364;
+        let t368 = s_xarm_joint6 * t363;
+        let t369 = c_xarm_joint6 * t364;
+        let t370 = s_xarm_joint6 * t355;
+        let t371 = mul_add(c_xarm_joint6, t353, -t370);
+        let t372 = s_xarm_joint6 * t371;
+        let t373 = c_xarm_joint6 * t355;
+        let t374 = mul_add(s_xarm_joint6, -t358, t373);
+        let t375 = c_xarm_joint6 * t374;
+        let t376 = mul_add(s_xarm_joint6, -t360, c_xarm_joint6 * t356);
+        let t377 = s_xarm_joint5 * t376;
+        let t378 = s_xarm_joint6 * mul_add(
+            0.000003673205103346574,
+            -(t373 + t354),
+            -0.9999999999932537 * t356,
+        );
+        let t379 = c_xarm_joint6 * mul_add(
+            0.000003673205103346574,
+            -(t370 + t359),
+            -0.9999999999932537 * t360,
+        );
+        let t380 = mul_add(0.000003673205103346574, -(t357 + t361), -0.9999999999932537 * t362);
+        let t381 = c_xarm_joint5 * t380;
+        let t382 = mul_add(0.9999999999932537, t357 + t361, -0.000003673205103346574 * t362);
+        let t383 = 0.000003673205103346574 * t382;
+        let t384 = (mul_add(p.xarm_joint5_com_x, -t177, p.xarm_joint5_inertia_xx) + t336)
+            + mul_add(s_xarm_joint6, -t374, c_xarm_joint6 * t371);
+        let t385 = s_xarm_joint5 * t384;
+        let t386 = mul_add(p.xarm_joint5_com_y, -t177, p.xarm_joint5_inertia_xy)
+            + mul_add(0.000003673205103346574, -(t372 + t375), -0.9999999999932537 * t376);
+        let t387 = mul_add(p.xarm_joint5_com_z, -t177, p.xarm_joint5_inertia_xz)
+            + mul_add(0.9999999999932537, t372 + t375, -0.000003673205103346574 * t376);
+        let t388 = s_xarm_joint5 * t387;
+        let t389 = (mul_add(p.xarm_joint5_com_y, -t178, p.xarm_joint5_inertia_yy) + t336)
+            + mul_add(0.000003673205103346574, -(t378 + t379), -0.9999999999932537 * t380);
+        let t390 = c_xarm_joint5 * t389;
+        let t391 = mul_add(p.xarm_joint5_com_z, -t178, p.xarm_joint5_inertia_yz)
+            + mul_add(0.9999999999932537, t378 + t379, -0.000003673205103346574 * t380);
+        let t392 = c_xarm_joint5 * t391;
+        let t393 = mul_add(p.xarm_joint5_com_z, -t179, p.xarm_joint5_inertia_zz + t336)
+            + mul_add(
+                0.9999999999932537,
+                mul_add(
+                    c_xarm_joint6,
+                    mul_add(0.9999999999932537, t370 + t359, -0.000003673205103346574 * t360),
+                    s_xarm_joint6 * mul_add(
+                        0.9999999999932537,
+                        t373 + t354,
+                        -0.000003673205103346574 * t356,
+                    ),
+                ),
+                -t383,
+            );
+        let t394 = p.xarm_joint5_mass + (p.xarm_joint6_mass + p.xarm_joint7_mass);
+        let t395 = p.xarm_joint5_origin_x * t394;
+        let t396 = t177 + (t366 - t367);
+        let t397 = t178
+            + mul_add(0.000003673205103346574, -(t368 + t369), -0.9999999999932537 * t365);
+        let t398 = t179 + mul_add(0.9999999999932537, t368 + t369, -0.000003673205103346574 * t365);
+        let t399 = c_xarm_joint5 * t396;
+        let t400 = s_xarm_joint5 * t397;
+        let t401 = t399 - t400;
+        let t402 = s_xarm_joint5 * t396;
+        let t403 = c_xarm_joint5 * t397;
+        let t404 = mul_add(0.000003673205103346574, -(t402 + t403), -0.9999999999932537 * t398);
+        let t405 = mul_add(0.9999999999932537, t402 + t403, -0.000003673205103346574 * t398);
+        let t406 = s_xarm_joint5 * t386;
+        let t407 = mul_add(c_xarm_joint5, t384, -t406);
+        let t408 = s_xarm_joint5 * t407;
+        let t409 = c_xarm_joint5 * t386;
+        let t410 = mul_add(s_xarm_joint5, -t389, t409);
+        let t411 = c_xarm_joint5 * t410;
+        let t412 = mul_add(s_xarm_joint5, -t391, c_xarm_joint5 * t387);
+        let t413 = s_xarm_joint5 * mul_add(
+            0.000003673205103346574,
+            -(t409 + t385),
+            -0.9999999999932537 * t387,
+        );
+        let t414 = c_xarm_joint5 * mul_add(
+            0.000003673205103346574,
+            -(t406 + t390),
+            -0.9999999999932537 * t391,
+        );
+        let t415 = mul_add(0.000003673205103346574, -(t388 + t392), -0.9999999999932537 * t393);
+        let t416 = mul_add(0.9999999999932537, t388 + t392, -0.000003673205103346574 * t393);
+        let t417 = p.xarm_joint5_origin_x * t401;
+        let t418 = p.xarm_joint5_origin_y * t404;
+        let t419 = mul_add(
+            2.0,
+            t417 + t418,
+            t394 * mul_add(p.xarm_joint5_origin_x, p.xarm_joint5_origin_x, t172),
+        );
+        let t420 = (mul_add(p.xarm_joint4_com_x, -t169, p.xarm_joint4_inertia_xx) + t335)
+            + (mul_add(
+                    2.0,
+                    -t417,
+                    mul_add(
+                        p.xarm_joint5_origin_x,
+                        -t395,
+                        mul_add(s_xarm_joint5, -t410, c_xarm_joint5 * t407),
+                    ),
+                )
+                    + t419);
+        let t421 = s_xarm_joint4 * t420;
+        let t422 = mul_add(p.xarm_joint4_com_y, -t169, p.xarm_joint4_inertia_xy)
+            + mul_add(
+                p.xarm_joint5_origin_y,
+                -t401,
+                mul_add(
+                    p.xarm_joint5_origin_x,
+                    -t404,
+                    mul_add(
+                        p.xarm_joint5_origin_y,
+                        -t395,
+                        mul_add(
+                            0.000003673205103346574,
+                            -(t408 + t411),
+                            -0.9999999999932537 * t412,
+                        ),
+                    ),
+                ),
+            );
+        let t423 = mul_add(p.xarm_joint4_com_z, -t169, p.xarm_joint4_inertia_xz)
+            + mul_add(
+                p.xarm_joint5_origin_x,
+                -t405,
+                mul_add(0.9999999999932537, t408 + t411, -0.000003673205103346574 * t412),
+            );
+        let t424 = s_xarm_joint4 * t423;
+        let t425 = (mul_add(p.xarm_joint4_com_y, -t170, p.xarm_joint4_inertia_yy) + t335)
+            + (mul_add(
+                    2.0,
+                    -t418,
+                    mul_add(
+                        t394,
+                        -t172,
+                        mul_add(
+                            0.000003673205103346574,
+                            -(t413 + t414),
+                            -0.9999999999932537 * t415,
+                        ),
+                    ),
+                )
+                    + t419);
+        let t426 = c_xarm_joint4 * t425;
+        let t427 = mul_add(p.xarm_joint4_com_z, -t170, p.xarm_joint4_inertia_yz)
+            + mul_add(
+                p.xarm_joint5_origin_y,
+                -t405,
+                mul_add(0.9999999999932537, t413 + t414, -0.000003673205103346574 * t415),
+            );
+        let t428 = c_xarm_joint4 * t427;
+        let t429 = mul_add(p.xarm_joint4_com_z, -t171, p.xarm_joint4_inertia_zz + t335)
+            + (mul_add(
+                    0.9999999999932537,
+                    mul_add(
+                        c_xarm_joint5,
+                        mul_add(0.9999999999932537, t406 + t390, -0.000003673205103346574 * t391),
+                        s_xarm_joint5 * mul_add(
+                            0.9999999999932537,
+                            t409 + t385,
+                            -0.000003673205103346574 * t387,
+                        ),
+                    ),
+                    -0.000003673205103346574 * t416,
+                )
+                    + t419);
+        let t430 = p.xarm_joint4_mass + t394;
+        let t431 = p.xarm_joint4_origin_x * t430;
+        let t432 = t169 + (t401 + t395);
+        let t433 = t170 + mul_add(p.xarm_joint5_origin_y, t394, t404);
+        let t434 = t171 + t405;
+        let t435 = c_xarm_joint4 * t432;
+        let t436 = s_xarm_joint4 * t433;
+        let t437 = t435 - t436;
+        let t438 = s_xarm_joint4 * t432;
+        let t439 = c_xarm_joint4 * t433;
+        let t440 = mul_add(0.000003673205103346574, -(t438 + t439), -0.9999999999932537 * t434);
+        let t441 = mul_add(0.9999999999932537, t438 + t439, -0.000003673205103346574 * t434);
+        let t442 = s_xarm_joint4 * t422;
+        let t443 = mul_add(c_xarm_joint4, t420, -t442);
+        let t444 = s_xarm_joint4 * t443;
+        let t445 = c_xarm_joint4 * t422;
+        let t446 = mul_add(s_xarm_joint4, -t425, t445);
+        let t447 = c_xarm_joint4 * t446;
+        let t448 = mul_add(s_xarm_joint4, -t427, c_xarm_joint4 * t423);
+        let t449 = s_xarm_joint3 * t448;
+        let t450 = s_xarm_joint4 * mul_add(
+            0.000003673205103346574,
+            -(t445 + t421),
+            -0.9999999999932537 * t423,
+        );
+        let t451 = c_xarm_joint4 * mul_add(
+            0.000003673205103346574,
+            -(t442 + t426),
+            -0.9999999999932537 * t427,
+        );
+        let t452 = mul_add(0.000003673205103346574, -(t424 + t428), -0.9999999999932537 * t429);
+        let t453 = mul_add(0.9999999999932537, t424 + t428, -0.000003673205103346574 * t429);
+        let t454 = mul_add(2.0 * p.xarm_joint4_origin_x, t437, p.xarm_joint4_origin_x * t431);
+        let t455 = (mul_add(p.xarm_joint3_com_x, -t161, p.xarm_joint3_inertia_xx) + t334)
+            + mul_add(s_xarm_joint4, -t446, c_xarm_joint4 * t443);
+        let t456 = s_xarm_joint3 * t455;
+        let t457 = mul_add(p.xarm_joint3_com_y, -t161, p.xarm_joint3_inertia_xy)
+            + mul_add(
+                p.xarm_joint4_origin_x,
+                -t440,
+                mul_add(0.000003673205103346574, -(t444 + t447), -0.9999999999932537 * t448),
+            );
+        let t458 = mul_add(p.xarm_joint3_com_z, -t161, p.xarm_joint3_inertia_xz)
+            + mul_add(
+                p.xarm_joint4_origin_x,
+                -t441,
+                mul_add(0.9999999999932537, t444 + t447, -0.000003673205103346574 * t448),
+            );
+        let t459 = s_xarm_joint3 * t458;
+        let t460 = (mul_add(p.xarm_joint3_com_y, -t162, p.xarm_joint3_inertia_yy) + t334)
+            + (mul_add(0.000003673205103346574, -(t450 + t451), -0.9999999999932537 * t452) + t454);
+        let t461 = c_xarm_joint3 * t460;
+        let t462 = mul_add(p.xarm_joint3_com_z, -t162, p.xarm_joint3_inertia_yz)
+            + mul_add(0.9999999999932537, t450 + t451, -0.000003673205103346574 * t452);
+        let t463 = c_xarm_joint3 * t462;
+        let t464 = mul_add(p.xarm_joint3_com_z, -t163, p.xarm_joint3_inertia_zz + t334)
+            + (mul_add(
+                    0.9999999999932537,
+                    mul_add(
+                        c_xarm_joint4,
+                        mul_add(0.9999999999932537, t442 + t426, -0.000003673205103346574 * t427),
+                        s_xarm_joint4 * mul_add(
+                            0.9999999999932537,
+                            t445 + t421,
+                            -0.000003673205103346574 * t423,
+                        ),
+                    ),
+                    -0.000003673205103346574 * t453,
+                )
+                    + t454);
+        let t465 = p.xarm_joint3_mass + t430;
+        let t466 = p.xarm_joint3_origin_y * t465;
+        let t467 = t161 + (t437 + t431);
+        let t468 = t162 + t440;
+        let t469 = t163 + t441;
+        let t470 = c_xarm_joint3 * t467;
+        let t471 = s_xarm_joint3 * t468;
+        let t472 = t470 - t471;
+        let t473 = s_xarm_joint3 * t467;
+        let t474 = c_xarm_joint3 * t468;
+        let t475 = mul_add(0.000003673205103346574, -(t473 + t474), -0.9999999999932537 * t469);
+        let t476 = mul_add(0.9999999999932537, t473 + t474, -0.000003673205103346574 * t469);
+        let t477 = s_xarm_joint3 * t457;
+        let t478 = mul_add(c_xarm_joint3, t455, -t477);
+        let t479 = s_xarm_joint3 * t478;
+        let t480 = c_xarm_joint3 * t457;
+        let t481 = mul_add(s_xarm_joint3, -t460, t480);
+        let t482 = c_xarm_joint3 * t481;
+        let t483 = mul_add(s_xarm_joint3, -t462, c_xarm_joint3 * t458);
+        let t484 = s_xarm_joint3 * mul_add(
+            0.000003673205103346574,
+            -(t480 + t456),
+            -0.9999999999932537 * t458,
+        );
+        let t485 = c_xarm_joint3 * mul_add(
+            0.000003673205103346574,
+            -(t477 + t461),
+            -0.9999999999932537 * t462,
+        );
+        let t486 = mul_add(0.000003673205103346574, -(t459 + t463), -0.9999999999932537 * t464);
+        let t487 = c_xarm_joint2 * t486;
+        let t488 = mul_add(0.9999999999932537, t459 + t463, -0.000003673205103346574 * t464);
+        let t489 = mul_add(2.0 * p.xarm_joint3_origin_y, t475, p.xarm_joint3_origin_y * t466);
+        let t490 = (mul_add(p.xarm_joint2_com_x, -t153, p.xarm_joint2_inertia_xx) + t333)
+            + (mul_add(s_xarm_joint3, -t481, c_xarm_joint3 * t478) + t489);
+        let t491 = s_xarm_joint2 * t490;
+        let t492 = mul_add(p.xarm_joint2_com_y, -t153, p.xarm_joint2_inertia_xy)
+            + mul_add(
+                p.xarm_joint3_origin_y,
+                -t472,
+                mul_add(0.000003673205103346574, -(t479 + t482), -0.9999999999932537 * t483),
+            );
+        let t493 = mul_add(p.xarm_joint2_com_z, -t153, p.xarm_joint2_inertia_xz)
+            + mul_add(0.9999999999932537, t479 + t482, -0.000003673205103346574 * t483);
+        let t494 = s_xarm_joint2 * t493;
+        let t495 = (mul_add(p.xarm_joint2_com_y, -t154, p.xarm_joint2_inertia_yy) + t333)
+            + mul_add(0.000003673205103346574, -(t484 + t485), -0.9999999999932537 * t486);
+        let t496 = c_xarm_joint2 * t495;
+        let t497 = mul_add(p.xarm_joint2_com_z, -t154, p.xarm_joint2_inertia_yz)
+            + mul_add(
+                p.xarm_joint3_origin_y,
+                -t476,
+                mul_add(0.9999999999932537, t484 + t485, -0.000003673205103346574 * t486),
+            );
+        let t498 = c_xarm_joint2 * t497;
+        let t499 = mul_add(p.xarm_joint2_com_z, -t155, p.xarm_joint2_inertia_zz + t333)
+            + (mul_add(
+                    0.9999999999932537,
+                    mul_add(
+                        c_xarm_joint3,
+                        mul_add(0.9999999999932537, t477 + t461, -0.000003673205103346574 * t462),
+                        s_xarm_joint3 * mul_add(
+                            0.9999999999932537,
+                            t480 + t456,
+                            -0.000003673205103346574 * t458,
+                        ),
+                    ),
+                    -0.000003673205103346574 * t488,
+                )
+                    + t489);
+        let t500 = t153 + t472;
+        let t501 = t154 + (t475 + t466);
+        let t502 = t155 + t476;
+        let t503 = c_xarm_joint2 * t500;
+        let t504 = s_xarm_joint2 * t501;
+        let t505 = s_xarm_joint2 * t500;
+        let t506 = c_xarm_joint2 * t501;
+        let t507 = s_xarm_joint2 * t492;
+        let t508 = mul_add(c_xarm_joint2, t490, -t507);
+        let t509 = s_xarm_joint2 * t508;
+        let t510 = c_xarm_joint2 * t492;
+        let t511 = mul_add(s_xarm_joint2, -t495, t510);
+        let t512 = c_xarm_joint2 * t511;
+        let t513 = mul_add(s_xarm_joint2, -t497, c_xarm_joint2 * t493);
+        let t514 = s_xarm_joint2 * mul_add(
+            0.000003673205103346574,
+            -(t510 + t491),
+            0.9999999999932537 * t493,
+        );
+        let t515 = c_xarm_joint2 * mul_add(
+            0.000003673205103346574,
+            -(t507 + t496),
+            0.9999999999932537 * t497,
+        );
+        let t516 = mul_add(0.000003673205103346574, -(t494 + t498), 0.9999999999932537 * t499);
+        let t517 = mul_add(0.9999999999932537, -(t494 + t498), -0.000003673205103346574 * t499);
+        let t518 = (mul_add(p.xarm_joint1_com_x, -t147, p.xarm_joint1_inertia_xx) + t332)
+            + mul_add(s_xarm_joint2, -t511, c_xarm_joint2 * t508);
+        let t519 = mul_add(p.xarm_joint1_com_y, -t147, p.xarm_joint1_inertia_xy)
+            + mul_add(0.000003673205103346574, -(t509 + t512), 0.9999999999932537 * t513);
+        let t520 = mul_add(p.xarm_joint1_com_z, -t147, p.xarm_joint1_inertia_xz)
+            + mul_add(0.9999999999932537, -(t509 + t512), -0.000003673205103346574 * t513);
+        let t521 = (mul_add(p.xarm_joint1_com_y, -t148, p.xarm_joint1_inertia_yy) + t332)
+            + mul_add(0.000003673205103346574, -(t514 + t515), 0.9999999999932537 * t516);
+        let t522 = mul_add(p.xarm_joint1_com_z, -t148, p.xarm_joint1_inertia_yz)
+            + mul_add(0.9999999999932537, -(t514 + t515), -0.000003673205103346574 * t516);
+        let t523 = mul_add(p.xarm_joint1_com_z, -t149, p.xarm_joint1_inertia_zz + t332)
+            + mul_add(
+                0.9999999999932537,
+                -mul_add(
+                    c_xarm_joint2,
+                    mul_add(0.9999999999932537, -(t507 + t496), -0.000003673205103346574 * t497),
+                    s_xarm_joint2 * mul_add(
+                        0.9999999999932537,
+                        -(t510 + t491),
+                        -0.000003673205103346574 * t493,
+                    ),
+                ),
+                -0.000003673205103346574 * t517,
+            );
+        let t524 = p.xarm_joint1_mass + (p.xarm_joint2_mass + t465);
+        let t525 = p.xarm_mount_x * t524;
+        let t526 = p.xarm_joint1_origin_z * t524;
+        let t527 = t147 + (t503 - t504);
+        let t528 = t148
+            + mul_add(0.000003673205103346574, -(t505 + t506), 0.9999999999932537 * t502);
+        let t529 = t149
+            + mul_add(0.9999999999932537, -(t505 + t506), -0.000003673205103346574 * t502);
+        let t530 = mul_add(s_xarm_joint1, -t528, c_xarm_joint1 * t527);
+        let t531 = mul_add(c_xarm_joint1, t528, s_xarm_joint1 * t527);
+        let t532 = s_xarm_joint1 * t519;
+        let t533 = mul_add(c_xarm_joint1, t518, -t532);
+        let t534 = c_xarm_joint1 * t519;
+        let t535 = mul_add(s_xarm_joint1, -t521, t534);
+        let t536 = mul_add(c_xarm_joint1, t522, s_xarm_joint1 * t520);
+        let t537 = mul_add(2.0 * p.xarm_joint1_origin_z, t529, p.xarm_joint1_origin_z * t526);
+        let t538 = t529 + t526;
+        let t539 = p.xarm_mount_x * t530;
+        let t540 = p.xarm_mount_z * t538;
+        let t541 = mul_add(2.0, t539 + t540, t524 * mul_add(p.xarm_mount_x, p.xarm_mount_x, t143));
+        let t542 = mul_add(
+            p.xarm_mount_z,
+            -t530,
+            mul_add(
+                p.xarm_joint1_origin_z,
+                -t530,
+                mul_add(s_xarm_joint1, -t522, c_xarm_joint1 * t520),
+            ),
+        );
+        let t543 = mul_add(t136, t141, mul_add(t135, t140, 0.00000000000020682310711021444 * t239));
+        let t544 = mul_add(t138, t141, mul_add(t137, t140, -t239));
+        let t545 = mul_add(
+            c_jaco_j2s6s200_joint_6,
+            -t141,
+            mul_add(s_jaco_j2s6s200_joint_6, -t140, 0.0000000000048965888601467475 * t239),
+        );
+        let t546 = mul_add(t136, t329, mul_add(t135, t328, 0.00000000000020682310711021444 * t281));
+        let t547 = mul_add(t136, t330, mul_add(t135, t329, 0.00000000000020682310711021444 * t280));
+        let t548 = mul_add(0.00000000000020682310711021444, t331, mul_add(t135, t281, t136 * t280));
+        let t549 = mul_add(t138, t329, mul_add(t137, t328, -t281));
+        let t550 = mul_add(t138, t330, mul_add(t137, t329, -t280));
+        let t551 = mul_add(t137, t281, mul_add(t138, t280, -t331));
+        let t552 = mul_add(
+            0.0000000000048965888601467475,
+            t331,
+            mul_add(s_jaco_j2s6s200_joint_6, -t281, -c_jaco_j2s6s200_joint_6 * t280),
+        );
+        let t553 = mul_add(
+            c_jaco_j2s6s200_joint_6,
+            -t547,
+            mul_add(s_jaco_j2s6s200_joint_6, -t546, 0.0000000000048965888601467475 * t548),
+        );
+        let t554 = mul_add(
+            2.0 * p.jaco_j2s6s200_joint_6_origin_y,
+            t544,
+            p.jaco_j2s6s200_joint_6_origin_y * t139,
+        );
+        let t555 = mul_add(
+            p.jaco_j2s6s200_joint_6_origin_y,
+            -t543,
+            mul_add(t138, t547, mul_add(t137, t546, -t548)),
+        );
+        let t556 = (p.jaco_j2s6s200_joint_5_inertia_xx + t326)
+            + (mul_add(t136, t547, mul_add(t135, t546, 0.00000000000020682310711021444 * t548))
+                    + t554);
+        let t557 = (mul_add(
+                p.jaco_j2s6s200_joint_5_com_y,
+                -t133,
+                p.jaco_j2s6s200_joint_5_inertia_yy,
+            )
+                + t326)
+            + mul_add(t138, t550, mul_add(t137, t549, -t551));
+        let t558 = mul_add(
+            -p.jaco_j2s6s200_joint_5_com_z,
+            t133,
+            mul_add(
+                p.jaco_j2s6s200_joint_6_origin_y,
+                -t545,
+                mul_add(
+                    c_jaco_j2s6s200_joint_6,
+                    -t550,
+                    mul_add(s_jaco_j2s6s200_joint_6, -t549, 0.0000000000048965888601467475 * t551),
+                ),
+            ),
+        );
+        let t559 = mul_add(
+            p.jaco_j2s6s200_joint_5_com_z,
+            -t134,
+            p.jaco_j2s6s200_joint_5_inertia_zz + t326,
+        )
+            + (mul_add(
+                    c_jaco_j2s6s200_joint_6,
+                    -mul_add(
+                        c_jaco_j2s6s200_joint_6,
+                        -t330,
+                        mul_add(
+                            s_jaco_j2s6s200_joint_6,
+                            -t329,
+                            0.0000000000048965888601467475 * t280,
+                        ),
+                    ),
+                    mul_add(
+                        s_jaco_j2s6s200_joint_6,
+                        -mul_add(
+                            c_jaco_j2s6s200_joint_6,
+                            -t329,
+                            mul_add(
+                                s_jaco_j2s6s200_joint_6,
+                                -t328,
+                                0.0000000000048965888601467475 * t281,
+                            ),
+                        ),
+                        0.0000000000048965888601467475 * t552,
+                    ),
+                )
+                    + t554);
+        let t560 = p.jaco_j2s6s200_joint_5_mass + p.jaco_j2s6s200_joint_6_mass;
+        let t561 = p.jaco_j2s6s200_joint_5_origin_z * t560;
+        let t562 = t133 + (t544 + t139);
+        let t563 = t134 + t545;
+        let t564 = mul_add(
+            t123,
+            t562,
+            mul_add(t122, t543, -0.00000000000020682310711021444 * t563),
+        );
+        let t565 = mul_add(t125, t562, mul_add(t124, t543, t563));
+        let t566 = mul_add(
+            c_jaco_j2s6s200_joint_5,
+            t562,
+            mul_add(s_jaco_j2s6s200_joint_5, t543, 0.0000000000048965888601467475 * t563),
+        );
+        let t567 = mul_add(
+            t123,
+            t555,
+            mul_add(t122, t556, -0.00000000000020682310711021444 * t553),
+        );
+        let t568 = mul_add(
+            t123,
+            t557,
+            mul_add(t122, t555, -0.00000000000020682310711021444 * t558),
+        );
+        let t569 = mul_add(
+            t123,
+            t558,
+            mul_add(t122, t553, -0.00000000000020682310711021444 * t559),
+        );
+        let t570 = mul_add(t125, t555, mul_add(t124, t556, t553));
+        let t571 = mul_add(t125, t557, mul_add(t124, t555, t558));
+        let t572 = mul_add(t125, t558, mul_add(t124, t553, t559));
+        let t573 = mul_add(
+            c_jaco_j2s6s200_joint_5,
+            t558,
+            mul_add(s_jaco_j2s6s200_joint_5, t553, 0.0000000000048965888601467475 * t559),
+        );
+        let t574 = mul_add(t125, t568, mul_add(t124, t567, t569));
+        let t575 = 0.0000000000048965888601467475 * t573;
+        let t576 = mul_add(
+            2.0 * p.jaco_j2s6s200_joint_5_origin_z,
+            t566,
+            p.jaco_j2s6s200_joint_5_origin_z * t561,
+        );
+        let t577 = mul_add(
+            p.jaco_j2s6s200_joint_5_origin_z,
+            -t564,
+            mul_add(
+                c_jaco_j2s6s200_joint_5,
+                t568,
+                mul_add(s_jaco_j2s6s200_joint_5, t567, 0.0000000000048965888601467475 * t569),
+            ),
+        );
+        let t578 = (p.jaco_j2s6s200_joint_4_inertia_xx + t325)
+            + (mul_add(t123, t568, mul_add(t122, t567, -0.00000000000020682310711021444 * t569))
+                    + t576);
+        let t579 = (mul_add(
+                p.jaco_j2s6s200_joint_4_com_y,
+                -t120,
+                p.jaco_j2s6s200_joint_4_inertia_yy,
+            )
+                + t325)
+            + (mul_add(t125, t571, mul_add(t124, t570, t572)) + t576);
+        let t580 = mul_add(
+            -p.jaco_j2s6s200_joint_4_com_z,
+            t120,
+            mul_add(
+                p.jaco_j2s6s200_joint_5_origin_z,
+                -t565,
+                mul_add(
+                    c_jaco_j2s6s200_joint_5,
+                    t571,
+                    mul_add(s_jaco_j2s6s200_joint_5, t570, 0.0000000000048965888601467475 * t572),
+                ),
+            ),
+        );
+        let t581 = mul_add(
+            p.jaco_j2s6s200_joint_4_com_z,
+            -t121,
+            p.jaco_j2s6s200_joint_4_inertia_zz + t325,
+        )
+            + mul_add(
+                c_jaco_j2s6s200_joint_5,
+                mul_add(
+                    c_jaco_j2s6s200_joint_5,
+                    t557,
+                    mul_add(s_jaco_j2s6s200_joint_5, t555, 0.0000000000048965888601467475 * t558),
+                ),
+                mul_add(
+                    s_jaco_j2s6s200_joint_5,
+                    mul_add(
+                        c_jaco_j2s6s200_joint_5,
+                        t555,
+                        mul_add(
+                            s_jaco_j2s6s200_joint_5,
+                            t556,
+                            0.0000000000048965888601467475 * t553,
+                        ),
+                    ),
+                    t575,
+                ),
+            );
+        let t582 = p.jaco_j2s6s200_joint_4_mass + t560;
+        let t583 = p.jaco_j2s6s200_joint_4_origin_y * t582;
+        let t584 = t120 + t565;
+        let t585 = t121 + (t566 + t561);
+        let t586 = mul_add(t109, t584, mul_add(t108, t564, 0.00000000000020682310711021444 * t585));
+        let t587 = mul_add(t111, t584, mul_add(t110, t564, -t585));
+        let t588 = mul_add(
+            c_jaco_j2s6s200_joint_4,
+            -t584,
+            mul_add(s_jaco_j2s6s200_joint_4, -t564, 0.0000000000048965888601467475 * t585),
+        );
+        let t589 = mul_add(t109, t574, mul_add(t108, t578, 0.00000000000020682310711021444 * t577));
+        let t590 = mul_add(t109, t579, mul_add(t108, t574, 0.00000000000020682310711021444 * t580));
+        let t591 = mul_add(t109, t580, mul_add(t108, t577, 0.00000000000020682310711021444 * t581));
+        let t592 = mul_add(t111, t574, mul_add(t110, t578, -t577));
+        let t593 = mul_add(t111, t579, mul_add(t110, t574, -t580));
+        let t594 = mul_add(t111, t580, mul_add(t110, t577, -t581));
+        let t595 = mul_add(
+            c_jaco_j2s6s200_joint_4,
+            -t580,
+            mul_add(s_jaco_j2s6s200_joint_4, -t577, 0.0000000000048965888601467475 * t581),
+        );
+        let t596 = p.jaco_j2s6s200_joint_4_origin_y * t587;
+        let t597 = p.jaco_j2s6s200_joint_4_origin_z * t588;
+        let t598 = mul_add(
+            2.0,
+            t596 + t597,
+            t582 * mul_add(
+                p.jaco_j2s6s200_joint_4_origin_y,
+                p.jaco_j2s6s200_joint_4_origin_y,
+                t107,
+            ),
+        );
+        let t599 = mul_add(
+            p.jaco_j2s6s200_joint_4_origin_y,
+            -t586,
+            mul_add(t111, t590, mul_add(t110, t589, -t591)),
+        );
+        let t600 = mul_add(
+            p.jaco_j2s6s200_joint_4_origin_z,
+            -t586,
+            mul_add(
+                c_jaco_j2s6s200_joint_4,
+                -t590,
+                mul_add(s_jaco_j2s6s200_joint_4, -t589, 0.0000000000048965888601467475 * t591),
+            ),
+        );
+        let t601 = (p.jaco_j2s6s200_joint_3_inertia_xx + t324)
+            + (mul_add(t109, t590, mul_add(t108, t589, 0.00000000000020682310711021444 * t591))
+                    + t598);
+        let t602 = (mul_add(
+                p.jaco_j2s6s200_joint_3_com_y,
+                -t105,
+                p.jaco_j2s6s200_joint_3_inertia_yy,
+            )
+                + t324)
+            + (mul_add(
+                    2.0,
+                    -t596,
+                    mul_add(
+                        p.jaco_j2s6s200_joint_4_origin_y,
+                        -t583,
+                        mul_add(t111, t593, mul_add(t110, t592, -t594)),
+                    ),
+                )
+                    + t598);
+        let t603 = mul_add(
+            -p.jaco_j2s6s200_joint_3_com_z,
+            t105,
+            mul_add(
+                p.jaco_j2s6s200_joint_4_origin_z,
+                -t587,
+                mul_add(
+                    p.jaco_j2s6s200_joint_4_origin_y,
+                    -t588,
+                    mul_add(
+                        p.jaco_j2s6s200_joint_4_origin_z,
+                        -t583,
+                        mul_add(
+                            c_jaco_j2s6s200_joint_4,
+                            -t593,
+                            mul_add(
+                                s_jaco_j2s6s200_joint_4,
+                                -t592,
+                                0.0000000000048965888601467475 * t594,
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        );
+        let t604 = mul_add(
+            p.jaco_j2s6s200_joint_3_com_z,
+            -t106,
+            p.jaco_j2s6s200_joint_3_inertia_zz + t324,
+        )
+            + (mul_add(
+                    2.0,
+                    -t597,
+                    mul_add(
+                        t582,
+                        -t107,
+                        mul_add(
+                            c_jaco_j2s6s200_joint_4,
+                            -mul_add(
+                                c_jaco_j2s6s200_joint_4,
+                                -t579,
+                                mul_add(
+                                    s_jaco_j2s6s200_joint_4,
+                                    -t574,
+                                    0.0000000000048965888601467475 * t580,
+                                ),
+                            ),
+                            mul_add(
+                                s_jaco_j2s6s200_joint_4,
+                                -mul_add(
+                                    c_jaco_j2s6s200_joint_4,
+                                    -t574,
+                                    mul_add(
+                                        s_jaco_j2s6s200_joint_4,
+                                        -t578,
+                                        0.0000000000048965888601467475 * t577,
+                                    ),
+                                ),
+                                0.0000000000048965888601467475 * t595,
+                            ),
+                        ),
+                    ),
+                )
+                    + t598);
+        let t605 = p.jaco_j2s6s200_joint_3_mass + t582;
+        let t606 = p.jaco_j2s6s200_joint_3_origin_y * t605;
+        let t607 = t105 + (t587 + t583);
+        let t608 = t106 + mul_add(p.jaco_j2s6s200_joint_4_origin_z, t582, t588);
+        let t609 = s_jaco_j2s6s200_joint_3 * t607;
+        let t610 = c_jaco_j2s6s200_joint_3 * t586;
+        let t611 = t609 - t610;
+        let t612 = mul_add(-0.00000000000020682310711021444, t608, t611);
+        let t613 = s_jaco_j2s6s200_joint_3 * t586;
+        let t614 = c_jaco_j2s6s200_joint_3 * t607;
+        let t615 = t613 + t614;
+        let t616 = mul_add(0.00000000000020682310711021444, -(t609 - t610), -t608);
+        let t617 = s_jaco_j2s6s200_joint_3 * t599;
+        let t618 = c_jaco_j2s6s200_joint_3 * t601;
+        let t619 = mul_add(-0.00000000000020682310711021444, t600, t617) - t618;
+        let t620 = s_jaco_j2s6s200_joint_3 * t602;
+        let t621 = c_jaco_j2s6s200_joint_3 * t599;
+        let t622 = mul_add(-0.00000000000020682310711021444, t603, t620) - t621;
+        let t623 = s_jaco_j2s6s200_joint_3 * t603;
+        let t624 = c_jaco_j2s6s200_joint_3 * t600;
+        let t625 = mul_add(-0.00000000000020682310711021444, t604, t623) - t624;
+        let t626 = mul_add(s_jaco_j2s6s200_joint_3, t601, t621);
+        let t627 = mul_add(c_jaco_j2s6s200_joint_3, t602, t617);
+        let t628 = mul_add(c_jaco_j2s6s200_joint_3, t603, s_jaco_j2s6s200_joint_3 * t600);
+        let t629 = mul_add(0.00000000000020682310711021444, -(t623 - t624), -t604);
+        let t630 = s_jaco_j2s6s200_joint_3 * t622;
+        let t631 = c_jaco_j2s6s200_joint_3 * t619;
+        let t632 = mul_add(0.00000000000020682310711021444, -(t630 - t631), -t625);
+        let t633 = p.jaco_j2s6s200_joint_3_origin_y * t615;
+        let t634 = mul_add(2.0, t633, p.jaco_j2s6s200_joint_3_origin_y * t606);
+        let t635 = mul_add(
+            p.jaco_j2s6s200_joint_3_origin_y,
+            -t612,
+            mul_add(c_jaco_j2s6s200_joint_3, t622, s_jaco_j2s6s200_joint_3 * t619),
+        );
+        let t636 = (p.jaco_j2s6s200_joint_2_inertia_xx + t323)
+            + ((mul_add(-0.00000000000020682310711021444, t625, t630) - t631) + t634);
+        let t637 = (mul_add(p.jaco_j2s6s200_joint_2_com_y, -t96, p.jaco_j2s6s200_joint_2_inertia_yy)
+                + t323)
+            + mul_add(c_jaco_j2s6s200_joint_3, t627, s_jaco_j2s6s200_joint_3 * t626);
+        let t638 = mul_add(
+            -p.jaco_j2s6s200_joint_2_com_z,
+            t96,
+            mul_add(
+                p.jaco_j2s6s200_joint_3_origin_y,
+                -t616,
+                mul_add(
+                    0.00000000000020682310711021444,
+                    mul_add(s_jaco_j2s6s200_joint_3, -t627, c_jaco_j2s6s200_joint_3 * t626),
+                    -t628,
+                ),
+            ),
+        );
+        let t639 = mul_add(
+            p.jaco_j2s6s200_joint_2_com_z,
+            -t97,
+            p.jaco_j2s6s200_joint_2_inertia_zz + t323,
+        )
+            + (mul_add(
+                    0.00000000000020682310711021444,
+                    mul_add(
+                        s_jaco_j2s6s200_joint_3,
+                        -mul_add(0.00000000000020682310711021444, -(t620 - t621), -t603),
+                        c_jaco_j2s6s200_joint_3 * mul_add(
+                            0.00000000000020682310711021444,
+                            -(t617 - t618),
+                            -t600,
+                        ),
+                    ),
+                    -t629,
+                )
+                    + t634);
+        let t640 = p.jaco_j2s6s200_joint_2_mass + t605;
+        let t641 = p.jaco_j2s6s200_joint_2_origin_y * t640;
+        let t642 = t96 + (t615 + t606);
+        let t643 = t97 + t616;
+        let t644 = mul_add(t85, t642, mul_add(t84, t612, 0.00000000000020682310711021444 * t643));
+        let t645 = mul_add(t87, t642, mul_add(t86, t612, -t643));
+        let t646 = mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t642,
+            mul_add(s_jaco_j2s6s200_joint_2, -t612, 0.0000000000048965888601467475 * t643),
+        );
+        let t647 = mul_add(t85, t635, mul_add(t84, t636, 0.00000000000020682310711021444 * t632));
+        let t648 = mul_add(t85, t637, mul_add(t84, t635, 0.00000000000020682310711021444 * t638));
+        let t649 = mul_add(t85, t638, mul_add(t84, t632, 0.00000000000020682310711021444 * t639));
+        let t650 = mul_add(t87, t635, mul_add(t86, t636, -t632));
+        let t651 = mul_add(t87, t637, mul_add(t86, t635, -t638));
+        let t652 = mul_add(t87, t638, mul_add(t86, t632, -t639));
+        let t653 = mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t638,
+            mul_add(s_jaco_j2s6s200_joint_2, -t632, 0.0000000000048965888601467475 * t639),
+        );
+        let t654 = p.jaco_j2s6s200_joint_2_origin_y * t645;
+        let t655 = p.jaco_j2s6s200_joint_2_origin_z * t646;
+        let t656 = mul_add(
+            2.0,
+            t654 + t655,
+            t640 * mul_add(p.jaco_j2s6s200_joint_2_origin_y, p.jaco_j2s6s200_joint_2_origin_y, t83),
+        );
+        let t657 = mul_add(
+            p.jaco_j2s6s200_joint_2_origin_y,
+            -t644,
+            mul_add(t87, t648, mul_add(t86, t647, -t649)),
+        );
+        let t658 = mul_add(
+            p.jaco_j2s6s200_joint_2_origin_z,
+            -t644,
+            mul_add(
+                c_jaco_j2s6s200_joint_2,
+                -t648,
+                mul_add(s_jaco_j2s6s200_joint_2, -t647, 0.0000000000048965888601467475 * t649),
+            ),
+        );
+        let t659 = (p.jaco_j2s6s200_joint_1_inertia_xx + t322)
+            + (mul_add(t85, t648, mul_add(t84, t647, 0.00000000000020682310711021444 * t649))
+                    + t656);
+        let t660 = (mul_add(p.jaco_j2s6s200_joint_1_com_y, -t81, p.jaco_j2s6s200_joint_1_inertia_yy)
+                + t322)
+            + (mul_add(
+                    2.0,
+                    -t654,
+                    mul_add(
+                        p.jaco_j2s6s200_joint_2_origin_y,
+                        -t641,
+                        mul_add(t87, t651, mul_add(t86, t650, -t652)),
+                    ),
+                )
+                    + t656);
+        let t661 = mul_add(
+            -p.jaco_j2s6s200_joint_1_com_z,
+            t81,
+            mul_add(
+                p.jaco_j2s6s200_joint_2_origin_z,
+                -t645,
+                mul_add(
+                    p.jaco_j2s6s200_joint_2_origin_y,
+                    -t646,
+                    mul_add(
+                        p.jaco_j2s6s200_joint_2_origin_z,
+                        -t641,
+                        mul_add(
+                            c_jaco_j2s6s200_joint_2,
+                            -t651,
+                            mul_add(
+                                s_jaco_j2s6s200_joint_2,
+                                -t650,
+                                0.0000000000048965888601467475 * t652,
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        );
+        let t662 = mul_add(
+            p.jaco_j2s6s200_joint_1_com_z,
+            -t82,
+            p.jaco_j2s6s200_joint_1_inertia_zz + t322,
+        )
+            + (mul_add(
+                    2.0,
+                    -t655,
+                    mul_add(
+                        t640,
+                        -t83,
+                        mul_add(
+                            c_jaco_j2s6s200_joint_2,
+                            -mul_add(
+                                c_jaco_j2s6s200_joint_2,
+                                -t637,
+                                mul_add(
+                                    s_jaco_j2s6s200_joint_2,
+                                    -t635,
+                                    0.0000000000048965888601467475 * t638,
+                                ),
+                            ),
+                            mul_add(
+                                s_jaco_j2s6s200_joint_2,
+                                -mul_add(
+                                    c_jaco_j2s6s200_joint_2,
+                                    -t635,
+                                    mul_add(
+                                        s_jaco_j2s6s200_joint_2,
+                                        -t636,
+                                        0.0000000000048965888601467475 * t632,
+                                    ),
+                                ),
+                                0.0000000000048965888601467475 * t653,
+                            ),
+                        ),
+                    ),
+                )
+                    + t656);
+        let t663 = p.jaco_j2s6s200_joint_1_mass + t640;
+        let t664 = p.jaco_mount_x * t663;
+        let t665 = p.jaco_mount_y * t663;
+        let t666 = p.jaco_j2s6s200_joint_1_origin_z * t663;
+        let t667 = t81 + (t645 + t641);
+        let t668 = t82 + mul_add(p.jaco_j2s6s200_joint_2_origin_z, t640, t646);
+        let t669 = t72 * t667;
+        let t670 = mul_add(
+            t71,
+            t644,
+            mul_add(-0.0000000000000000000000010127277222968137, t668, t669),
+        );
+        let t671 = t72 * t644;
+        let t672 = mul_add(t73, t667, mul_add(-0.00000000000020682310711021444, t668, t671));
+        let t673 = mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t667, c_jaco_j2s6s200_joint_1 * t644),
+            -t668,
+        );
+        let t674 = t72 * t657;
+        let t675 = mul_add(
+            t71,
+            t659,
+            mul_add(-0.0000000000000000000000010127277222968137, t658, t674),
+        );
+        let t676 = mul_add(
+            t72,
+            t660,
+            mul_add(t71, t657, -0.0000000000000000000000010127277222968137 * t661),
+        );
+        let t677 = mul_add(
+            t72,
+            t661,
+            mul_add(t71, t658, -0.0000000000000000000000010127277222968137 * t662),
+        );
+        let t678 = mul_add(t73, t657, mul_add(t72, t659, -0.00000000000020682310711021444 * t658));
+        let t679 = mul_add(t73, t660, mul_add(-0.00000000000020682310711021444, t661, t674));
+        let t680 = mul_add(t73, t661, mul_add(t72, t658, -0.00000000000020682310711021444 * t662));
+        let t681 = mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t661, c_jaco_j2s6s200_joint_1 * t658),
+            -t662,
+        );
+        let t682 = mul_add(
+            2.0 * p.jaco_j2s6s200_joint_1_origin_z,
+            t673,
+            p.jaco_j2s6s200_joint_1_origin_z * t666,
+        );
+        let t683 = t673 + t666;
+        let t684 = p.jaco_mount_x * t670;
+        let t685 = p.jaco_mount_y * t672;
+        let t686 = p.jaco_mount_z * t683;
+        let t687 = mul_add(
+            2.0,
+            t684 + t685 + t686,
+            t663 * mul_add(
+                p.jaco_mount_y,
+                p.jaco_mount_y,
+                mul_add(p.jaco_mount_x, p.jaco_mount_x, t67),
+            ),
+        );
+        let t688 = p.ur5_wrist_3_joint_origin_z * t62;
+        let t689 = p.ur5_wrist_2_joint_inertia_xx
+            + (mul_add(p.ur5_wrist_3_joint_inertia_zz, t58, p.ur5_wrist_3_joint_inertia_xx * t56)
+                    + t688);
+        let t690 = p.ur5_wrist_2_joint_inertia_yy + (p.ur5_wrist_3_joint_inertia_yy + t688);
+        let t691 = p.ur5_wrist_2_joint_inertia_zz
+            + mul_add(p.ur5_wrist_3_joint_inertia_xx, t58, p.ur5_wrist_3_joint_inertia_zz * t56);
+        let t692 = p.ur5_wrist_2_joint_mass + p.ur5_wrist_3_joint_mass;
+        let t693 = p.ur5_wrist_2_joint_origin_y * t692;
+        let t694 = mul_add(t690, -t51, t689 * t51);
+        let t695 = p.ur5_wrist_2_joint_origin_y * t693;
+        let t696 = mul_add(p.ur5_wrist_2_joint_origin_y, -t62, t248);
+        let t697 = p.ur5_wrist_1_joint_inertia_xx + (mul_add(t690, t52, t689 * t50) + t695);
+        let t698 = p.ur5_wrist_1_joint_inertia_yy + mul_add(t690, t50, t689 * t52);
+        let t699 = p.ur5_wrist_1_joint_inertia_zz + (t691 + t695);
+        let t700 = p.ur5_wrist_1_joint_mass + t692;
+        let t701 = p.ur5_wrist_1_joint_origin_z * t700;
+        let t702 = t45 * t62;
+        let t703 = t44 * t62;
+        let t704 = mul_add(t45, t244, t44 * t697);
+        let t705 = mul_add(t45, t696, t44 * t694);
+        let t706 = mul_add(t45, t699, t247);
+        let t707 = mul_add(t44, t696, t46 * t694);
+        let t708 = p.ur5_wrist_1_joint_origin_z * t703;
+        let t709 = mul_add(2.0, t708, p.ur5_wrist_1_joint_origin_z * t701);
+        let t710 = mul_add(p.ur5_wrist_1_joint_origin_z, -t702, mul_add(t44, t706, t46 * t704));
+        let t711 = mul_add(p.ur5_wrist_1_joint_origin_z, -t693, t707);
+        let t712 = (p.ur5_elbow_joint_inertia_xx + t242) + (mul_add(t45, t706, t44 * t704) + t709);
+        let t713 = (p.ur5_elbow_joint_inertia_yy + t242) + (t698 + t709);
+        let t714 = p.ur5_elbow_joint_inertia_zz
+            + mul_add(t44, mul_add(t44, t699, t246), t46 * mul_add(t46, t697, t247));
+        let t715 = p.ur5_elbow_joint_mass + t700;
+        let t716 = p.ur5_elbow_joint_origin_y * t715;
+        let t717 = t43 + (t703 + t701);
+        let t718 = mul_add(s_ur5_elbow_joint, t717, c_ur5_elbow_joint * t702);
+        let t719 = mul_add(s_ur5_elbow_joint, -t702, c_ur5_elbow_joint * t717);
+        let t720 = s_ur5_elbow_joint * t710;
+        let t721 = mul_add(c_ur5_elbow_joint, t712, t720);
+        let t722 = c_ur5_elbow_joint * t705;
+        let t723 = mul_add(s_ur5_elbow_joint, t711, t722);
+        let t724 = c_ur5_elbow_joint * t710;
+        let t725 = mul_add(s_ur5_elbow_joint, t714, t724);
+        let t726 = s_ur5_elbow_joint * t705;
+        let t727 = p.ur5_elbow_joint_origin_y * t693;
+        let t728 = p.ur5_elbow_joint_origin_z * t719;
+        let t729 = mul_add(
+            2.0,
+            t727 + t728,
+            t715 * mul_add(p.ur5_elbow_joint_origin_y, p.ur5_elbow_joint_origin_y, t34),
+        );
+        let t730 = mul_add(p.ur5_elbow_joint_origin_y, -t718, t723);
+        let t731 = mul_add(
+            p.ur5_elbow_joint_origin_z,
+            -t718,
+            mul_add(s_ur5_elbow_joint, -t721, c_ur5_elbow_joint * t725),
+        );
+        let t732 = mul_add(
+            p.ur5_elbow_joint_origin_y,
+            -t719,
+            mul_add(c_ur5_elbow_joint, t711, -t726),
+        );
+        let t733 = mul_add(
+            p.ur5_elbow_joint_origin_z,
+            -t693,
+            mul_add(-p.ur5_elbow_joint_origin_z, t716, t732),
+        );
+        let t734 = t693 + t716;
+        let t735 = (p.ur5_shoulder_lift_joint_inertia_xx + t241)
+            + (mul_add(s_ur5_elbow_joint, t725, c_ur5_elbow_joint * t721) + t729);
+        let t736 = (p.ur5_shoulder_lift_joint_inertia_yy + t241)
+            + (mul_add(2.0, -t727, mul_add(p.ur5_elbow_joint_origin_y, -t716, t713)) + t729);
+        let t737 = p.ur5_shoulder_lift_joint_inertia_zz
+            + (mul_add(
+                    2.0,
+                    -t728,
+                    mul_add(
+                        t715,
+                        -t34,
+                        mul_add(
+                            s_ur5_elbow_joint,
+                            -mul_add(s_ur5_elbow_joint, -t712, t724),
+                            c_ur5_elbow_joint * mul_add(c_ur5_elbow_joint, t714, -t720),
+                        ),
+                    ),
+                )
+                    + t729);
+        let t738 = p.ur5_shoulder_lift_joint_mass + t715;
+        let t739 = p.ur5_shoulder_lift_joint_origin_y * t738;
+        let t740 = t33 + mul_add(p.ur5_elbow_joint_origin_z, t715, t719);
+        let t741 = t24 * t718;
+        let t742 = mul_add(t25, t740, t741);
+        let t743 = t24 * t740;
+        let t744 = mul_add(t26, t718, t743);
+        let t745 = mul_add(t25, t731, t24 * t735);
+        let t746 = mul_add(t25, t733, t24 * t730);
+        let t747 = t24 * t731;
+        let t748 = mul_add(t25, t737, t747);
+        let t749 = mul_add(t24, t733, t26 * t730);
+        let t750 = mul_add(t24, t748, t26 * t745);
+        let t751 = mul_add(
+            2.0 * p.ur5_shoulder_lift_joint_origin_y,
+            t734,
+            p.ur5_shoulder_lift_joint_origin_y * t739,
+        );
+        let t752 = mul_add(p.ur5_shoulder_lift_joint_origin_y, -t742, t746);
+        let t753 = mul_add(p.ur5_shoulder_lift_joint_origin_y, -t744, t749);
+        let t754 = t734 + t739;
+        let t755 = p.ur5_shoulder_pan_joint_inertia_xx + (mul_add(t25, t748, t24 * t745) + t751);
+        let t756 = p.ur5_shoulder_pan_joint_inertia_yy + t736;
+        let t757 = p.ur5_shoulder_pan_joint_inertia_zz
+            + (mul_add(t24, mul_add(t24, t737, t26 * t731), t26 * mul_add(t26, t735, t747)) + t751);
+        let t758 = p.ur5_shoulder_pan_joint_mass + t738;
+        let t759 = p.ur5_mount_x * t758;
+        let t760 = p.ur5_mount_y * t758;
+        let t761 = p.ur5_shoulder_pan_joint_origin_z * t758;
+        let t762 = mul_add(s_ur5_shoulder_pan_joint, -t754, c_ur5_shoulder_pan_joint * t742);
+        let t763 = mul_add(c_ur5_shoulder_pan_joint, t754, s_ur5_shoulder_pan_joint * t742);
+        let t764 = s_ur5_shoulder_pan_joint * t752;
+        let t765 = mul_add(c_ur5_shoulder_pan_joint, t755, -t764);
+        let t766 = c_ur5_shoulder_pan_joint * t752;
+        let t767 = mul_add(s_ur5_shoulder_pan_joint, -t756, t766);
+        let t768 = mul_add(c_ur5_shoulder_pan_joint, t753, s_ur5_shoulder_pan_joint * t750);
+        let t769 = mul_add(
+            2.0 * p.ur5_shoulder_pan_joint_origin_z,
+            t744,
+            p.ur5_shoulder_pan_joint_origin_z * t761,
+        );
+        let t770 = t744 + t761;
+        let t771 = p.ur5_mount_x * t762;
+        let t772 = p.ur5_mount_y * t763;
+        let t773 = p.ur5_mount_z * t770;
+        let t774 = mul_add(
+            2.0,
+            t771 + t772 + t773,
+            t758 * mul_add(
+                p.ur5_mount_y,
+                p.ur5_mount_y,
+                mul_add(p.ur5_mount_x, p.ur5_mount_x, t16),
+            ),
+        );
+        let t775 = mul_add(
+            p.ur5_mount_z,
+            -t762,
+            mul_add(
+                p.ur5_shoulder_pan_joint_origin_z,
+                -t762,
+                mul_add(s_ur5_shoulder_pan_joint, -t753, c_ur5_shoulder_pan_joint * t750),
+            ),
+        );
+        let t776 = ((p.platform_inertia_xx
+                    + (mul_add(
+                            2.0,
+                            -t539,
+                            mul_add(
+                                p.xarm_mount_x,
+                                -t525,
+                                mul_add(s_xarm_joint1, -t535, c_xarm_joint1 * t533) + t537,
+                            ),
+                        )
+                            + t541))
+                + (mul_add(
+                        2.0,
+                        -t684,
+                        mul_add(
+                            p.jaco_mount_x,
+                            -t664,
+                            mul_add(
+                                t72,
+                                t676,
+                                mul_add(
+                                    t71,
+                                    t675,
+                                    -0.0000000000000000000000010127277222968137 * t677,
+                                ),
+                            )
+                                + t682,
+                        ),
+                    )
+                        + t687))
+            + (mul_add(
+                    2.0,
+                    -t771,
+                    mul_add(
+                        p.ur5_mount_x,
+                        -t759,
+                        mul_add(s_ur5_shoulder_pan_joint, -t767, c_ur5_shoulder_pan_joint * t765)
+                            + t769,
+                    ),
+                )
+                    + t774);
+        let t777 = (mul_add(
+                p.xarm_mount_x,
+                -t531,
+                mul_add(c_xarm_joint1, t535, s_xarm_joint1 * t533),
+            )
+                + mul_add(
+                    p.jaco_mount_y,
+                    -t670,
+                    mul_add(
+                        p.jaco_mount_x,
+                        -t672,
+                        mul_add(
+                            p.jaco_mount_y,
+                            -t664,
+                            mul_add(
+                                t73,
+                                t676,
+                                mul_add(t72, t675, -0.00000000000020682310711021444 * t677),
+                            ),
+                        ),
+                    ),
+                ))
+            + mul_add(
+                p.ur5_mount_y,
+                -t762,
+                mul_add(
+                    p.ur5_mount_x,
+                    -t763,
+                    mul_add(
+                        p.ur5_mount_y,
+                        -t759,
+                        mul_add(c_ur5_shoulder_pan_joint, t767, s_ur5_shoulder_pan_joint * t765),
+                    ),
+                ),
+            );
+        let t778 = (mul_add(p.xarm_mount_x, -t538, mul_add(-p.xarm_mount_z, t525, t542))
+                + mul_add(
+                    p.jaco_mount_z,
+                    -t670,
+                    mul_add(
+                        p.jaco_mount_x,
+                        -t683,
+                        mul_add(
+                            p.jaco_mount_z,
+                            -t664,
+                            mul_add(
+                                p.jaco_j2s6s200_joint_1_origin_z,
+                                -t670,
+                                mul_add(
+                                    0.00000000000020682310711021444,
+                                    mul_add(
+                                        s_jaco_j2s6s200_joint_1,
+                                        -t676,
+                                        c_jaco_j2s6s200_joint_1 * t675,
+                                    ),
+                                    -t677,
+                                ),
+                            ),
+                        ),
+                    ),
+                ))
+            + mul_add(p.ur5_mount_x, -t770, mul_add(-p.ur5_mount_z, t759, t775));
+        let t779 = ((p.platform_inertia_yy
+                    + ((mul_add(
+                                c_xarm_joint1,
+                                mul_add(c_xarm_joint1, t521, t532),
+                                s_xarm_joint1 * mul_add(s_xarm_joint1, t518, t534),
+                            )
+                                + t537)
+                            + t541))
+                + (mul_add(
+                        2.0,
+                        -t685,
+                        mul_add(
+                            p.jaco_mount_y,
+                            -t665,
+                            mul_add(
+                                t73,
+                                t679,
+                                mul_add(t72, t678, -0.00000000000020682310711021444 * t680),
+                            )
+                                + t682,
+                        ),
+                    )
+                        + t687))
+            + (mul_add(
+                    2.0,
+                    -t772,
+                    mul_add(
+                        p.ur5_mount_y,
+                        -t760,
+                        mul_add(
+                            c_ur5_shoulder_pan_joint,
+                            mul_add(c_ur5_shoulder_pan_joint, t756, t764),
+                            s_ur5_shoulder_pan_joint * mul_add(
+                                s_ur5_shoulder_pan_joint,
+                                t755,
+                                t766,
+                            ),
+                        )
+                            + t769,
+                    ),
+                )
+                    + t774);
+        let t780 = (mul_add(p.xarm_mount_z, -t531, mul_add(p.xarm_joint1_origin_z, -t531, t536))
+                + mul_add(
+                    p.jaco_mount_z,
+                    -t672,
+                    mul_add(
+                        p.jaco_mount_y,
+                        -t683,
+                        mul_add(
+                            p.jaco_mount_z,
+                            -t665,
+                            mul_add(
+                                p.jaco_j2s6s200_joint_1_origin_z,
+                                -t672,
+                                mul_add(
+                                    0.00000000000020682310711021444,
+                                    mul_add(
+                                        s_jaco_j2s6s200_joint_1,
+                                        -t679,
+                                        c_jaco_j2s6s200_joint_1 * t678,
+                                    ),
+                                    -t680,
+                                ),
+                            ),
+                        ),
+                    ),
+                ))
+            + mul_add(
+                p.ur5_mount_z,
+                -t763,
+                mul_add(
+                    p.ur5_mount_y,
+                    -t770,
+                    mul_add(
+                        p.ur5_mount_z,
+                        -t760,
+                        mul_add(p.ur5_shoulder_pan_joint_origin_z, -t763, t768),
+                    ),
+                ),
+            );
+        let t781 = ((p.platform_inertia_zz
+                    + (mul_add(2.0, -t540, mul_add(t524, -t143, t523)) + t541))
+                + (mul_add(
+                        2.0,
+                        -t686,
+                        mul_add(
+                            t663,
+                            -t67,
+                            mul_add(
+                                0.00000000000020682310711021444,
+                                mul_add(
+                                    s_jaco_j2s6s200_joint_1,
+                                    -mul_add(
+                                        0.00000000000020682310711021444,
+                                        mul_add(
+                                            s_jaco_j2s6s200_joint_1,
+                                            -t660,
+                                            c_jaco_j2s6s200_joint_1 * t657,
+                                        ),
+                                        -t661,
+                                    ),
+                                    c_jaco_j2s6s200_joint_1 * mul_add(
+                                        0.00000000000020682310711021444,
+                                        mul_add(
+                                            s_jaco_j2s6s200_joint_1,
+                                            -t657,
+                                            c_jaco_j2s6s200_joint_1 * t659,
+                                        ),
+                                        -t658,
+                                    ),
+                                ),
+                                -t681,
+                            ),
+                        ),
+                    )
+                        + t687))
+            + (mul_add(2.0, -t773, mul_add(t758, -t16, t757)) + t774);
+        let t782 = ((p.platform_mass + t524) + t663) + t758;
+        let t783 = ((t530 + t525) + (t670 + t664)) + (t762 + t759);
+        let t784 = (t531 + (t672 + t665)) + (t763 + t760);
+        let t785 = c_roll * t784;
+        let t786 = (mul_add(p.xarm_mount_z, t524, t538) + mul_add(p.jaco_mount_z, t663, t683))
+            + mul_add(p.ur5_mount_z, t758, t770);
+        let t787 = mul_add(s_pitch, t786, c_pitch * t783);
+        let t788 = mul_add(s_pitch, -t783, c_pitch * t786);
+        let t789 = s_pitch * t778;
+        let t790 = mul_add(c_pitch, t776, t789);
+        let t791 = mul_add(s_pitch, t780, c_pitch * t777);
+        let t792 = c_pitch * t778;
+        let t793 = mul_add(s_pitch, t781, t792);
+        let t794 = mul_add(s_pitch, -t777, c_pitch * t780);
+        let t795 = mul_add(s_roll, -t788, t785);
+        let t796 = mul_add(s_roll, t779, c_roll * t794);
+        let t797 = mul_add(c_roll, -t788, -s_roll * t784);
+        let t798 = -t787;
+        let t799 = s_roll * t798;
+        let t800 = -t763;
+        let t801 = t775;
+        let t802 = mul_add(
+            p.ur5_mount_z,
+            t800,
+            mul_add(p.ur5_shoulder_pan_joint_origin_z, t800, t768),
+        );
+        let t803 = t757 + mul_add(p.ur5_mount_y, -t800, t771);
+        let t804 = mul_add(t800, t8, c_roll * t762);
+        let t805 = mul_add(t25, -t718, t743);
+        let t806 = c_ur5_shoulder_pan_joint * t805;
+        let t807 = s_ur5_shoulder_pan_joint * t805;
+        let t808 = mul_add(t26, t740, -t741);
+        let t809 = mul_add(p.ur5_shoulder_lift_joint_origin_y, t808, t746);
+        let t810 = mul_add(p.ur5_shoulder_lift_joint_origin_y, -t805, t749);
+        let t811 = mul_add(
+            p.ur5_shoulder_pan_joint_origin_z,
+            -t807,
+            mul_add(s_ur5_shoulder_pan_joint, -t736, c_ur5_shoulder_pan_joint * t809),
+        )
+            + mul_add(p.ur5_mount_z, -t807, p.ur5_mount_y * t808);
+        let t812 = mul_add(
+            p.ur5_shoulder_pan_joint_origin_z,
+            t806,
+            mul_add(c_ur5_shoulder_pan_joint, t736, s_ur5_shoulder_pan_joint * t809),
+        )
+            + mul_add(p.ur5_mount_x, -t808, p.ur5_mount_z * t806);
+        let t813 = t810 + mul_add(p.ur5_mount_y, -t806, p.ur5_mount_x * t807);
+        let t814 = mul_add(s_pitch, t808, c_pitch * t806);
+        let t815 = mul_add(s_pitch, -t806, c_pitch * t808);
+        let t816 = mul_add(s_roll, -t815, c_roll * t807);
+        let t817 = -t718;
+        let t818 = mul_add(p.ur5_elbow_joint_origin_y, t817, t723);
+        let t819 = t713 + t728;
+        let t820 = t732;
+        let t821 = mul_add(t25, t817, t24 * t719);
+        let t822 = c_ur5_shoulder_pan_joint * t821;
+        let t823 = s_ur5_shoulder_pan_joint * t821;
+        let t824 = mul_add(t24, t817, t26 * t719);
+        let t825 = mul_add(
+            p.ur5_shoulder_lift_joint_origin_y,
+            t824,
+            mul_add(t25, t820, t24 * t818),
+        );
+        let t826 = mul_add(
+            p.ur5_shoulder_lift_joint_origin_y,
+            -t821,
+            mul_add(t24, t820, t26 * t818),
+        );
+        let t827 = mul_add(
+            p.ur5_shoulder_pan_joint_origin_z,
+            -t823,
+            mul_add(s_ur5_shoulder_pan_joint, -t819, c_ur5_shoulder_pan_joint * t825),
+        )
+            + mul_add(p.ur5_mount_z, -t823, p.ur5_mount_y * t824);
+        let t828 = mul_add(
+            p.ur5_shoulder_pan_joint_origin_z,
+            t822,
+            mul_add(c_ur5_shoulder_pan_joint, t819, s_ur5_shoulder_pan_joint * t825),
+        )
+            + mul_add(p.ur5_mount_x, -t824, p.ur5_mount_z * t822);
+        let t829 = t826 + mul_add(p.ur5_mount_y, -t822, p.ur5_mount_x * t823);
+        let t830 = mul_add(s_pitch, t824, c_pitch * t822);
+        let t831 = mul_add(s_pitch, -t822, c_pitch * t824);
+        let t832 = mul_add(s_roll, -t831, c_roll * t823);
+        let t833 = t46 * t62;
+        let t834 = t698 + t708;
+        let t835 = mul_add(s_ur5_elbow_joint, t833, c_ur5_elbow_joint * t703);
+        let t836 = mul_add(s_ur5_elbow_joint, -t703, c_ur5_elbow_joint * t833);
+        let t837 = mul_add(
+            p.ur5_elbow_joint_origin_y,
+            t836,
+            mul_add(s_ur5_elbow_joint, t707, t722),
+        );
+        let t838 = mul_add(p.ur5_elbow_joint_origin_z, t835, t834);
+        (
+            yaw_dot, roll_dot, pitch_dot, ur5_shoulder_pan_joint_dot, ur5_shoulder_lift_joint_dot,
+            ur5_elbow_joint_dot, ur5_wrist_1_joint_dot, ur5_wrist_2_joint_dot,
+            ur5_wrist_3_joint_dot, jaco_j2s6s200_joint_1_dot, jaco_j2s6s200_joint_2_dot,
+            jaco_j2s6s200_joint_3_dot, jaco_j2s6s200_joint_4_dot, jaco_j2s6s200_joint_5_dot,
+            jaco_j2s6s200_joint_6_dot, xarm_joint1_dot, xarm_joint2_dot, xarm_joint3_dot,
+            xarm_joint4_dot, xarm_joint5_dot, xarm_joint6_dot, xarm_joint7_dot, tau_x, tau_y, tau_z,
+            tau_yaw, tau_roll, tau_pitch, tau_ur5_shoulder_pan_joint, tau_ur5_shoulder_lift_joint,
+            tau_ur5_elbow_joint, tau_ur5_wrist_1_joint, tau_ur5_wrist_2_joint,
+            tau_ur5_wrist_3_joint, tau_jaco_j2s6s200_joint_1, tau_jaco_j2s6s200_joint_2,
+            tau_jaco_j2s6s200_joint_3, tau_jaco_j2s6s200_joint_4, tau_jaco_j2s6s200_joint_5,
+            tau_jaco_j2s6s200_joint_6, tau_xarm_joint1, tau_xarm_joint2, tau_xarm_joint3,
+            tau_xarm_joint4, tau_xarm_joint5, tau_xarm_joint6, tau_xarm_joint7, s_yaw, c_yaw,
+            s_roll, c_roll, t0, t1, t2, s_pitch, c_pitch, t3, t4, t5, t6, t7, t8, w_platform_x, t9,
+            w_platform_z, t10, w_platform_y, t11, t12, t13, t14, t15, t17, t18, t19,
+            s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint, w_ur5_shoulder_pan_joint_x,
+            w_ur5_shoulder_pan_joint_y, t20, w_ur5_shoulder_pan_joint_z, t21, t22, t23, t24, t25,
+            t26, w_ur5_shoulder_lift_joint_x, t27, w_ur5_shoulder_lift_joint_z, t28,
+            w_ur5_shoulder_lift_joint_y, t29, t30, t31, t32, t33, s_ur5_elbow_joint,
+            c_ur5_elbow_joint, w_ur5_elbow_joint_x, t35, w_ur5_elbow_joint_z, t36, t37, t38, t39,
+            t40, t41, t42, t43, t44, t45, t46, w_ur5_wrist_1_joint_x, w_ur5_wrist_1_joint_z, t47,
+            t48, t49, s_ur5_wrist_2_joint, c_ur5_wrist_2_joint, w_ur5_wrist_2_joint_x,
+            w_ur5_wrist_2_joint_y, t53, t54, t55, s_ur5_wrist_3_joint, c_ur5_wrist_3_joint,
+            w_ur5_wrist_3_joint_x, w_ur5_wrist_3_joint_z, t59, t60, t61, t62, t63, t64, t68, t69,
+            t70, s_jaco_j2s6s200_joint_1, c_jaco_j2s6s200_joint_1, t71, t72, t73,
+            w_jaco_j2s6s200_joint_1_x, t74, w_jaco_j2s6s200_joint_1_y, t75,
+            w_jaco_j2s6s200_joint_1_z, t76, t77, t78, t79, t81, t82, s_jaco_j2s6s200_joint_2,
+            c_jaco_j2s6s200_joint_2, t84, t85, t86, t87, w_jaco_j2s6s200_joint_2_x, t88,
+            w_jaco_j2s6s200_joint_2_y, t89, w_jaco_j2s6s200_joint_2_z, t90, t91, t92, t93, t94, t96,
+            t97, s_jaco_j2s6s200_joint_3, c_jaco_j2s6s200_joint_3, w_jaco_j2s6s200_joint_3_x, t98,
+            w_jaco_j2s6s200_joint_3_y, t99, w_jaco_j2s6s200_joint_3_z, t100, t101, t102, t103, t105,
+            t106, s_jaco_j2s6s200_joint_4, c_jaco_j2s6s200_joint_4, t108, t109, t110, t111,
+            w_jaco_j2s6s200_joint_4_x, t112, w_jaco_j2s6s200_joint_4_y, t113,
+            w_jaco_j2s6s200_joint_4_z, t114, t115, t116, t117, t118, t120, t121,
+            s_jaco_j2s6s200_joint_5, c_jaco_j2s6s200_joint_5, t122, t123, t124, t125,
+            w_jaco_j2s6s200_joint_5_x, t126, w_jaco_j2s6s200_joint_5_y, t127,
+            w_jaco_j2s6s200_joint_5_z, t128, t129, t130, t131, t132, t133, t134,
+            s_jaco_j2s6s200_joint_6, c_jaco_j2s6s200_joint_6, t135, t136, t137, t138,
+            w_jaco_j2s6s200_joint_6_x, w_jaco_j2s6s200_joint_6_y, w_jaco_j2s6s200_joint_6_z, t140,
+            t141, t142, t144, s_xarm_joint1, c_xarm_joint1, w_xarm_joint1_x, w_xarm_joint1_y,
+            w_xarm_joint1_z, t145, t146, t147, t148, t149, s_xarm_joint2, c_xarm_joint2,
+            w_xarm_joint2_x, w_xarm_joint2_y, w_xarm_joint2_z, t150, t151, t153, t154, t155, t156,
+            t157, s_xarm_joint3, c_xarm_joint3, w_xarm_joint3_x, w_xarm_joint3_y, w_xarm_joint3_z,
+            t158, t159, t161, t162, t163, t164, s_xarm_joint4, c_xarm_joint4, w_xarm_joint4_x,
+            w_xarm_joint4_y, w_xarm_joint4_z, t165, t166, t167, t169, t170, t171, s_xarm_joint5,
+            c_xarm_joint5, w_xarm_joint5_x, w_xarm_joint5_y, w_xarm_joint5_z, t173, t174, t175,
+            t176, t177, t178, t179, s_xarm_joint6, c_xarm_joint6, w_xarm_joint6_x, w_xarm_joint6_y,
+            w_xarm_joint6_z, t180, t181, t182, t183, t184, t185, s_xarm_joint7, c_xarm_joint7,
+            w_xarm_joint7_x, t188, w_xarm_joint7_y, t189, w_xarm_joint7_z, t190, t191, t193, t194,
+            t195, t196, t197, t198, t199, t200, t201, t202, t203, t204, t205, t206, t207, t208,
+            t209, t210, t211, t212, t213, t214, t215, t216, t217, t218, t219, t220, t221, t222,
+            t223, t224, t225, t226, t227, t228, t229, t230, t231, t232, t233, t234, t235, t236,
+            t237, t238, t240, t245, t246, t247, t248, t253, t255, t256, t257, t259, t261, t262,
+            t263, t264, t266, t268, t270, t271, t272, t273, t274, t275, t276, t277, t278, t279,
+            t284, t286, t293, t294, t296, t298, t299, t303, t306, t308, t311, t312, t313, t314,
+            t315, t316, t320, t321, t331, t343, t347, t348, t362, t363, t364, t366, t367, t368,
+            t369, t376, t377, t380, t381, t382, t383, t393, t396, t397, t399, t400, t402, t403,
+            t412, t415, t416, t429, t432, t433, t435, t436, t438, t439, t448, t449, t452, t453,
+            t464, t467, t468, t470, t471, t473, t474, t483, t486, t487, t488, t499, t500, t501,
+            t503, t504, t505, t506, t513, t516, t517, t523, t527, t528, t530, t531, t536, t539,
+            t542, t543, t548, t551, t552, t559, t562, t564, t569, t572, t573, t575, t581, t584,
+            t586, t591, t594, t595, t604, t607, t611, t612, t613, t614, t615, t625, t628, t629,
+            t633, t639, t642, t644, t649, t652, t653, t662, t667, t669, t671, t677, t680, t681,
+            t691, t698, t702, t707, t713, t717, t718, t726, t736, t740, t742, t754, t757, t762,
+            t776, t779, t781, t782, t783, t785, t786, t787, t788, t789, t790, t791, t792, t793,
+            t794, t795, t796, t797, t798, t799, t800, t801, t802, t803, t804, t807, t810, t811,
+            t812, t813, t814, t815, t816, t819, t823, t826, t827, t828, t829, t830, t831, t832,
+            t834, t835, t836, t837, t838,
+        )
+    };
+    let (
+        t1333, t1361, t1408, t1423, t1433, t1446, t1458, t1470, t1476, t1486, t1494, t1503, t1515,
+        t1524, t1534, t1540, t1547, t1554, t1563, t1567, t1569, t1570, t1571, t1572, t1573, t1574,
+        mut h_0_0, mut h_1_0, mut h_1_1, mut h_2_0, mut h_2_1, mut h_2_2, mut h_3_0, mut h_3_1,
+        mut h_3_2, mut h_3_3, mut h_4_0, mut h_4_1, mut h_4_2, mut h_4_3, mut h_4_4, mut h_5_0,
+        mut h_5_1, mut h_5_2, mut h_5_3, mut h_5_4, mut h_5_5, mut h_6_0, mut h_6_1, mut h_6_2,
+        mut h_6_3, mut h_6_4, mut h_6_5, mut h_6_6, mut h_7_0, mut h_7_1, mut h_7_2, mut h_7_3,
+        mut h_7_4, mut h_7_5, mut h_7_6, mut h_7_7, mut h_8_0, mut h_8_1, mut h_8_2, mut h_8_3,
+        mut h_8_4, mut h_8_5, mut h_8_6, mut h_8_7, mut h_8_8, h_9_0, h_9_1, h_9_2, mut h_9_3,
+        mut h_9_4, mut h_9_5, mut h_9_6, mut h_9_7, mut h_9_8, mut h_9_9, h_10_3, h_10_4, h_10_5,
+        h_10_6, h_10_7, h_10_8, h_10_9, h_10_10, h_11_3, h_11_4, h_11_5, h_11_6, h_11_7, h_11_8,
+        h_11_9, h_11_11, mut h_12_0, mut h_12_1, mut h_12_2, mut h_12_3, mut h_12_4, mut h_12_5,
+        mut h_12_12, mut h_13_0, mut h_13_1, mut h_13_2, mut h_13_3, mut h_13_4, mut h_13_5,
+        mut h_13_12, mut h_13_13, mut h_14_0, mut h_14_1, mut h_14_2, mut h_14_3, mut h_14_4,
+        mut h_14_5, mut h_14_12, mut h_14_13, mut h_14_14, mut h_15_0, mut h_15_1, mut h_15_2,
+        mut h_15_3, mut h_15_4, mut h_15_5, mut h_15_12, mut h_15_13, mut h_15_14, mut h_15_15,
+        mut h_16_0, mut h_16_1, mut h_16_2, mut h_16_3, mut h_16_4, mut h_16_5, mut h_16_12,
+        mut h_16_13, mut h_16_14, mut h_16_15, mut h_16_16, h_17_0, h_17_1, h_17_2, h_17_3, h_17_4,
+        h_17_5, h_17_12, h_17_13, h_17_14, h_17_15, h_17_16, h_17_17, h_18_0, h_18_1, h_18_2,
+        h_18_3, h_18_4, inv_d_24, l_24_23, l_24_22, l_24_21, l_24_20, l_24_19, l_24_18, l_24_5,
+        l_24_4, l_24_3, l_24_2, l_24_1, l_24_0, inv_d_23, l_23_22, l_23_21, l_23_20, l_23_19,
+        l_23_18, l_23_5, l_23_4, l_23_3, l_23_2, l_23_1, l_23_0, inv_d_22, l_22_21, l_22_20,
+        l_22_19, l_22_18, l_22_5, l_22_4, l_22_3, l_22_2, l_22_1, l_22_0, inv_d_21, l_21_20,
+        l_21_19, l_21_18, l_21_5, l_21_4, l_21_3, l_21_2, l_21_1, l_21_0, inv_d_20, l_20_19,
+        l_20_18, l_20_5, l_20_4, l_20_3, l_20_2, l_20_1, l_20_0, inv_d_19, l_19_18, l_19_5, l_19_4,
+        l_19_3, l_19_2, l_19_1, l_19_0, inv_d_18, l_18_5, l_18_4,
+    ) = {
+        // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
+        let t839 = mul_add(
+            p.ur5_elbow_joint_origin_y,
+            -t835,
+            mul_add(c_ur5_elbow_joint, t707, -t726),
+        );
+        let t840 = mul_add(t25, t836, t24 * t835);
+        let t841 = c_ur5_shoulder_pan_joint * t840;
+        let t842 = s_ur5_shoulder_pan_joint * t840;
+        let t843 = mul_add(t24, t836, t26 * t835);
+        let t844 = mul_add(
+            p.ur5_shoulder_lift_joint_origin_y,
+            t843,
+            mul_add(t25, t839, t24 * t837),
+        );
+        let t845 = mul_add(
+            p.ur5_shoulder_lift_joint_origin_y,
+            -t840,
+            mul_add(t24, t839, t26 * t837),
+        );
+        let t846 = mul_add(
+            p.ur5_shoulder_pan_joint_origin_z,
+            -t842,
+            mul_add(s_ur5_shoulder_pan_joint, -t838, c_ur5_shoulder_pan_joint * t844),
+        )
+            + mul_add(p.ur5_mount_z, -t842, p.ur5_mount_y * t843);
+        let t847 = mul_add(
+            p.ur5_shoulder_pan_joint_origin_z,
+            t841,
+            mul_add(c_ur5_shoulder_pan_joint, t838, s_ur5_shoulder_pan_joint * t844),
+        )
+            + mul_add(p.ur5_mount_x, -t843, p.ur5_mount_z * t841);
+        let t848 = t845 + mul_add(p.ur5_mount_y, -t841, p.ur5_mount_x * t842);
+        let t849 = mul_add(s_pitch, t843, c_pitch * t841);
+        let t850 = mul_add(s_pitch, -t841, c_pitch * t843);
+        let t851 = mul_add(s_roll, -t850, c_roll * t842);
+        let t852 = mul_add(t45, t691, t247);
+        let t853 = mul_add(t44, t691, t246);
+        let t854 = mul_add(s_ur5_elbow_joint, t853, c_ur5_elbow_joint * t852);
+        let t855 = mul_add(s_ur5_elbow_joint, -t852, c_ur5_elbow_joint * t853);
+        let t856 = mul_add(t25, t855, t24 * t854);
+        let t857 = mul_add(t24, t855, t26 * t854);
+        let t858 = mul_add(c_ur5_shoulder_pan_joint, t856, -s_ur5_shoulder_pan_joint * t245);
+        let t859 = mul_add(s_ur5_shoulder_pan_joint, t856, c_ur5_shoulder_pan_joint * t245);
+        let t860 = mul_add(t71, -t667, t671);
+        let t861 = mul_add(t73, t644, -t669);
+        let t862 = -0.00000000000020682310711021444 * mul_add(
+            s_jaco_j2s6s200_joint_1,
+            t644,
+            c_jaco_j2s6s200_joint_1 * t667,
+        );
+        let t863 = mul_add(p.jaco_j2s6s200_joint_1_origin_z, -t861, t677)
+            + mul_add(p.jaco_mount_z, -t861, p.jaco_mount_y * t862);
+        let t864 = mul_add(p.jaco_j2s6s200_joint_1_origin_z, t860, t680)
+            + mul_add(p.jaco_mount_x, -t862, p.jaco_mount_z * t860);
+        let t865 = t681 + mul_add(p.jaco_mount_y, -t860, p.jaco_mount_x * t861);
+        let t866 = mul_add(s_pitch, t862, c_pitch * t860);
+        let t867 = mul_add(s_pitch, -t860, c_pitch * t862);
+        let t868 = mul_add(s_roll, -t867, c_roll * t861);
+        let t869 = mul_add(t84, -t642, t85 * t612);
+        let t870 = mul_add(t86, -t642, t87 * t612);
+        let t871 = mul_add(c_jaco_j2s6s200_joint_2, -t612, s_jaco_j2s6s200_joint_2 * t642);
+        let t872 = t649
+            + mul_add(
+                p.jaco_j2s6s200_joint_2_origin_z,
+                -t870,
+                p.jaco_j2s6s200_joint_2_origin_y * t871,
+            );
+        let t873 = mul_add(p.jaco_j2s6s200_joint_2_origin_z, t869, t652);
+        let t874 = mul_add(p.jaco_j2s6s200_joint_2_origin_y, -t869, t653);
+        let t875 = mul_add(
+            t72,
+            t870,
+            mul_add(t71, t869, -0.0000000000000000000000010127277222968137 * t871),
+        );
+        let t876 = mul_add(t73, t870, mul_add(t72, t869, -0.00000000000020682310711021444 * t871));
+        let t877 = mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t870, c_jaco_j2s6s200_joint_1 * t869),
+            -t871,
+        );
+        let t878 = mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            -t876,
+            mul_add(
+                t72,
+                t873,
+                mul_add(t71, t872, -0.0000000000000000000000010127277222968137 * t874),
+            ),
+        )
+            + mul_add(p.jaco_mount_z, -t876, p.jaco_mount_y * t877);
+        let t879 = mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            t875,
+            mul_add(t73, t873, mul_add(t72, t872, -0.00000000000020682310711021444 * t874)),
+        )
+            + mul_add(p.jaco_mount_x, -t877, p.jaco_mount_z * t875);
+        let t880 = mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t873, c_jaco_j2s6s200_joint_1 * t872),
+            -t874,
+        )
+            + mul_add(p.jaco_mount_y, -t875, p.jaco_mount_x * t876);
+        let t881 = mul_add(s_pitch, t877, c_pitch * t875);
+        let t882 = mul_add(s_pitch, -t875, c_pitch * t877);
+        let t883 = mul_add(s_roll, -t882, c_roll * t876);
+        let t884 = -t611;
+        let t885 = -0.00000000000020682310711021444 * (t613 + t614);
+        let t886 = mul_add(p.jaco_j2s6s200_joint_3_origin_y, t885, t625);
+        let t887 = t629 - t633;
+        let t888 = mul_add(t85, t884, mul_add(t84, t615, 0.00000000000020682310711021444 * t885));
+        let t889 = mul_add(t87, t884, mul_add(t86, t615, -t885));
+        let t890 = mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t884,
+            mul_add(s_jaco_j2s6s200_joint_2, -t615, 0.0000000000048965888601467475 * t885),
+        );
+        let t891 = mul_add(t85, t628, mul_add(t84, t886, 0.00000000000020682310711021444 * t887))
+            + mul_add(
+                p.jaco_j2s6s200_joint_2_origin_z,
+                -t889,
+                p.jaco_j2s6s200_joint_2_origin_y * t890,
+            );
+        let t892 = mul_add(
+            p.jaco_j2s6s200_joint_2_origin_z,
+            t888,
+            mul_add(t87, t628, mul_add(t86, t886, -t887)),
+        );
+        let t893 = mul_add(
+            p.jaco_j2s6s200_joint_2_origin_y,
+            -t888,
+            mul_add(
+                c_jaco_j2s6s200_joint_2,
+                -t628,
+                mul_add(s_jaco_j2s6s200_joint_2, -t886, 0.0000000000048965888601467475 * t887),
+            ),
+        );
+        let t894 = mul_add(
+            t72,
+            t889,
+            mul_add(t71, t888, -0.0000000000000000000000010127277222968137 * t890),
+        );
+        let t895 = mul_add(t73, t889, mul_add(t72, t888, -0.00000000000020682310711021444 * t890));
+        let t896 = mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t889, c_jaco_j2s6s200_joint_1 * t888),
+            -t890,
+        );
+        let t897 = mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            -t895,
+            mul_add(
+                t72,
+                t892,
+                mul_add(t71, t891, -0.0000000000000000000000010127277222968137 * t893),
+            ),
+        )
+            + mul_add(p.jaco_mount_z, -t895, p.jaco_mount_y * t896);
+        let t898 = mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            t894,
+            mul_add(t73, t892, mul_add(t72, t891, -0.00000000000020682310711021444 * t893)),
+        )
+            + mul_add(p.jaco_mount_x, -t896, p.jaco_mount_z * t894);
+        let t899 = mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t892, c_jaco_j2s6s200_joint_1 * t891),
+            -t893,
+        )
+            + mul_add(p.jaco_mount_y, -t894, p.jaco_mount_x * t895);
+        let t900 = mul_add(s_pitch, t896, c_pitch * t894);
+        let t901 = mul_add(s_pitch, -t894, c_pitch * t896);
+        let t902 = mul_add(s_roll, -t901, c_roll * t895);
+        let t903 = mul_add(t108, -t584, t109 * t564);
+        let t904 = mul_add(t110, -t584, t111 * t564);
+        let t905 = mul_add(c_jaco_j2s6s200_joint_4, -t564, s_jaco_j2s6s200_joint_4 * t584);
+        let t906 = t591
+            + mul_add(
+                p.jaco_j2s6s200_joint_4_origin_z,
+                -t904,
+                p.jaco_j2s6s200_joint_4_origin_y * t905,
+            );
+        let t907 = mul_add(p.jaco_j2s6s200_joint_4_origin_z, t903, t594);
+        let t908 = mul_add(p.jaco_j2s6s200_joint_4_origin_y, -t903, t595);
+        let t909 = s_jaco_j2s6s200_joint_3 * t904;
+        let t910 = c_jaco_j2s6s200_joint_3 * t903;
+        let t911 = mul_add(-0.00000000000020682310711021444, t905, t909) - t910;
+        let t912 = mul_add(c_jaco_j2s6s200_joint_3, t904, s_jaco_j2s6s200_joint_3 * t903);
+        let t913 = mul_add(0.00000000000020682310711021444, -(t909 - t910), -t905);
+        let t914 = s_jaco_j2s6s200_joint_3 * t907;
+        let t915 = c_jaco_j2s6s200_joint_3 * t906;
+        let t916 = mul_add(c_jaco_j2s6s200_joint_3, t907, s_jaco_j2s6s200_joint_3 * t906);
+        let t917 = mul_add(
+            p.jaco_j2s6s200_joint_3_origin_y,
+            t913,
+            mul_add(-0.00000000000020682310711021444, t908, t914) - t915,
+        );
+        let t918 = mul_add(
+            p.jaco_j2s6s200_joint_3_origin_y,
+            -t911,
+            mul_add(0.00000000000020682310711021444, -(t914 - t915), -t908),
+        );
+        let t919 = mul_add(t85, t912, mul_add(t84, t911, 0.00000000000020682310711021444 * t913));
+        let t920 = mul_add(t87, t912, mul_add(t86, t911, -t913));
+        let t921 = mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t912,
+            mul_add(s_jaco_j2s6s200_joint_2, -t911, 0.0000000000048965888601467475 * t913),
+        );
+        let t922 = mul_add(t85, t916, mul_add(t84, t917, 0.00000000000020682310711021444 * t918))
+            + mul_add(
+                p.jaco_j2s6s200_joint_2_origin_z,
+                -t920,
+                p.jaco_j2s6s200_joint_2_origin_y * t921,
+            );
+        let t923 = mul_add(
+            p.jaco_j2s6s200_joint_2_origin_z,
+            t919,
+            mul_add(t87, t916, mul_add(t86, t917, -t918)),
+        );
+        let t924 = mul_add(
+            p.jaco_j2s6s200_joint_2_origin_y,
+            -t919,
+            mul_add(
+                c_jaco_j2s6s200_joint_2,
+                -t916,
+                mul_add(s_jaco_j2s6s200_joint_2, -t917, 0.0000000000048965888601467475 * t918),
+            ),
+        );
+        let t925 = mul_add(
+            t72,
+            t920,
+            mul_add(t71, t919, -0.0000000000000000000000010127277222968137 * t921),
+        );
+        let t926 = mul_add(t73, t920, mul_add(t72, t919, -0.00000000000020682310711021444 * t921));
+        let t927 = mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t920, c_jaco_j2s6s200_joint_1 * t919),
+            -t921,
+        );
+        let t928 = mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            -t926,
+            mul_add(
+                t72,
+                t923,
+                mul_add(t71, t922, -0.0000000000000000000000010127277222968137 * t924),
+            ),
+        )
+            + mul_add(p.jaco_mount_z, -t926, p.jaco_mount_y * t927);
+        let t929 = mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            t925,
+            mul_add(t73, t923, mul_add(t72, t922, -0.00000000000020682310711021444 * t924)),
+        )
+            + mul_add(p.jaco_mount_x, -t927, p.jaco_mount_z * t925);
+        let t930 = mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t923, c_jaco_j2s6s200_joint_1 * t922),
+            -t924,
+        )
+            + mul_add(p.jaco_mount_y, -t925, p.jaco_mount_x * t926);
+        let t931 = mul_add(s_pitch, t927, c_pitch * t925);
+        let t932 = mul_add(s_pitch, -t925, c_pitch * t927);
+        let t933 = mul_add(s_roll, -t932, c_roll * t926);
+        let t934 = mul_add(t122, -t562, t123 * t543);
+        let t935 = mul_add(t124, -t562, t125 * t543);
+        let t936 = mul_add(s_jaco_j2s6s200_joint_5, -t562, c_jaco_j2s6s200_joint_5 * t543);
+        let t937 = mul_add(p.jaco_j2s6s200_joint_5_origin_z, -t935, t569);
+        let t938 = mul_add(p.jaco_j2s6s200_joint_5_origin_z, t934, t572);
+        let t939 = mul_add(t109, t935, mul_add(t108, t934, 0.00000000000020682310711021444 * t936));
+        let t940 = mul_add(t111, t935, mul_add(t110, t934, -t936));
+        let t941 = mul_add(
+            c_jaco_j2s6s200_joint_4,
+            -t935,
+            mul_add(s_jaco_j2s6s200_joint_4, -t934, 0.0000000000048965888601467475 * t936),
+        );
+        let t942 = mul_add(t109, t938, mul_add(t108, t937, 0.00000000000020682310711021444 * t573))
+            + mul_add(
+                p.jaco_j2s6s200_joint_4_origin_z,
+                -t940,
+                p.jaco_j2s6s200_joint_4_origin_y * t941,
+            );
+        let t943 = mul_add(
+            p.jaco_j2s6s200_joint_4_origin_z,
+            t939,
+            mul_add(t111, t938, mul_add(t110, t937, -t573)),
+        );
+        let t944 = mul_add(
+            p.jaco_j2s6s200_joint_4_origin_y,
+            -t939,
+            mul_add(c_jaco_j2s6s200_joint_4, -t938, mul_add(s_jaco_j2s6s200_joint_4, -t937, t575)),
+        );
+        let t945 = s_jaco_j2s6s200_joint_3 * t940;
+        let t946 = c_jaco_j2s6s200_joint_3 * t939;
+        let t947 = mul_add(-0.00000000000020682310711021444, t941, t945) - t946;
+        let t948 = mul_add(c_jaco_j2s6s200_joint_3, t940, s_jaco_j2s6s200_joint_3 * t939);
+        let t949 = mul_add(0.00000000000020682310711021444, -(t945 - t946), -t941);
+        let t950 = s_jaco_j2s6s200_joint_3 * t943;
+        let t951 = c_jaco_j2s6s200_joint_3 * t942;
+        let t952 = mul_add(c_jaco_j2s6s200_joint_3, t943, s_jaco_j2s6s200_joint_3 * t942);
+        let t953 = mul_add(
+            p.jaco_j2s6s200_joint_3_origin_y,
+            t949,
+            mul_add(-0.00000000000020682310711021444, t944, t950) - t951,
+        );
+        let t954 = mul_add(
+            p.jaco_j2s6s200_joint_3_origin_y,
+            -t947,
+            mul_add(0.00000000000020682310711021444, -(t950 - t951), -t944),
+        );
+        let t955 = mul_add(t85, t948, mul_add(t84, t947, 0.00000000000020682310711021444 * t949));
+        let t956 = mul_add(t87, t948, mul_add(t86, t947, -t949));
+        let t957 = mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t948,
+            mul_add(s_jaco_j2s6s200_joint_2, -t947, 0.0000000000048965888601467475 * t949),
+        );
+        let t958 = mul_add(t85, t952, mul_add(t84, t953, 0.00000000000020682310711021444 * t954))
+            + mul_add(
+                p.jaco_j2s6s200_joint_2_origin_z,
+                -t956,
+                p.jaco_j2s6s200_joint_2_origin_y * t957,
+            );
+        let t959 = mul_add(
+            p.jaco_j2s6s200_joint_2_origin_z,
+            t955,
+            mul_add(t87, t952, mul_add(t86, t953, -t954)),
+        );
+        let t960 = mul_add(
+            p.jaco_j2s6s200_joint_2_origin_y,
+            -t955,
+            mul_add(
+                c_jaco_j2s6s200_joint_2,
+                -t952,
+                mul_add(s_jaco_j2s6s200_joint_2, -t953, 0.0000000000048965888601467475 * t954),
+            ),
+        );
+        let t961 = mul_add(
+            t72,
+            t956,
+            mul_add(t71, t955, -0.0000000000000000000000010127277222968137 * t957),
+        );
+        let t962 = mul_add(t73, t956, mul_add(t72, t955, -0.00000000000020682310711021444 * t957));
+        let t963 = mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t956, c_jaco_j2s6s200_joint_1 * t955),
+            -t957,
+        );
+        let t964 = mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            -t962,
+            mul_add(
+                t72,
+                t959,
+                mul_add(t71, t958, -0.0000000000000000000000010127277222968137 * t960),
+            ),
+        )
+            + mul_add(p.jaco_mount_z, -t962, p.jaco_mount_y * t963);
+        let t965 = mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            t961,
+            mul_add(t73, t959, mul_add(t72, t958, -0.00000000000020682310711021444 * t960)),
+        )
+            + mul_add(p.jaco_mount_x, -t963, p.jaco_mount_z * t961);
+        let t966 = mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t959, c_jaco_j2s6s200_joint_1 * t958),
+            -t960,
+        )
+            + mul_add(p.jaco_mount_y, -t961, p.jaco_mount_x * t962);
+        let t967 = mul_add(s_pitch, t963, c_pitch * t961);
+        let t968 = mul_add(s_pitch, -t961, c_pitch * t963);
+        let t969 = mul_add(s_roll, -t968, c_roll * t962);
+        let t970 = mul_add(p.jaco_j2s6s200_joint_6_origin_y, t257, t548);
+        let t971 = mul_add(-p.jaco_j2s6s200_joint_6_origin_y, t259, t552);
+        let t972 = mul_add(
+            c_jaco_j2s6s200_joint_5,
+            t551,
+            mul_add(s_jaco_j2s6s200_joint_5, t970, 0.0000000000048965888601467475 * t971),
+        );
+        let t973 = mul_add(
+            -p.jaco_j2s6s200_joint_5_origin_z,
+            t261,
+            mul_add(t123, t551, mul_add(t122, t970, -0.00000000000020682310711021444 * t971)),
+        );
+        let t974 = mul_add(
+            p.jaco_j2s6s200_joint_5_origin_z,
+            t262,
+            mul_add(t125, t551, mul_add(t124, t970, t971)),
+        );
+        let t975 = mul_add(t109, t974, mul_add(t108, t973, 0.00000000000020682310711021444 * t972))
+            + mul_add(
+                p.jaco_j2s6s200_joint_4_origin_z,
+                -t264,
+                p.jaco_j2s6s200_joint_4_origin_y * t263,
+            );
+        let t976 = mul_add(
+            p.jaco_j2s6s200_joint_4_origin_z,
+            t266,
+            mul_add(t111, t974, mul_add(t110, t973, -t972)),
+        );
+        let t977 = mul_add(
+            -p.jaco_j2s6s200_joint_4_origin_y,
+            t266,
+            mul_add(
+                c_jaco_j2s6s200_joint_4,
+                -t974,
+                mul_add(s_jaco_j2s6s200_joint_4, -t973, 0.0000000000048965888601467475 * t972),
+            ),
+        );
+        let t978 = s_jaco_j2s6s200_joint_3 * t976;
+        let t979 = c_jaco_j2s6s200_joint_3 * t975;
+        let t980 = mul_add(c_jaco_j2s6s200_joint_3, t976, s_jaco_j2s6s200_joint_3 * t975);
+        let t981 = mul_add(
+            p.jaco_j2s6s200_joint_3_origin_y,
+            t268,
+            mul_add(-0.00000000000020682310711021444, t977, t978) - t979,
+        );
+        let t982 = mul_add(
+            -p.jaco_j2s6s200_joint_3_origin_y,
+            t270,
+            mul_add(0.00000000000020682310711021444, -(t978 - t979), -t977),
+        );
+        let t983 = mul_add(t85, t980, mul_add(t84, t981, 0.00000000000020682310711021444 * t982))
+            + mul_add(
+                p.jaco_j2s6s200_joint_2_origin_z,
+                -t272,
+                p.jaco_j2s6s200_joint_2_origin_y * t271,
+            );
+        let t984 = mul_add(
+            p.jaco_j2s6s200_joint_2_origin_z,
+            t273,
+            mul_add(t87, t980, mul_add(t86, t981, -t982)),
+        );
+        let t985 = mul_add(
+            -p.jaco_j2s6s200_joint_2_origin_y,
+            t273,
+            mul_add(
+                c_jaco_j2s6s200_joint_2,
+                -t980,
+                mul_add(s_jaco_j2s6s200_joint_2, -t981, 0.0000000000048965888601467475 * t982),
+            ),
+        );
+        let t986 = mul_add(
+            -p.jaco_j2s6s200_joint_1_origin_z,
+            t277,
+            mul_add(
+                t72,
+                t984,
+                mul_add(t71, t983, -0.0000000000000000000000010127277222968137 * t985),
+            ),
+        )
+            + mul_add(p.jaco_mount_z, -t277, p.jaco_mount_y * t274);
+        let t987 = mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            t275,
+            mul_add(t73, t984, mul_add(t72, t983, -0.00000000000020682310711021444 * t985)),
+        )
+            + mul_add(p.jaco_mount_x, -t274, p.jaco_mount_z * t275);
+        let t988 = mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t984, c_jaco_j2s6s200_joint_1 * t983),
+            -t985,
+        )
+            + mul_add(p.jaco_mount_y, -t275, p.jaco_mount_x * t277);
+        let t989 = -t531;
+        let t990 = t542;
+        let t991 = mul_add(p.xarm_mount_z, t989, mul_add(p.xarm_joint1_origin_z, t989, t536));
+        let t992 = t523 + t539;
+        let t993 = mul_add(t989, t8, c_roll * t530);
+        let t994 = -t505 - t506;
+        let t995 = -0.000003673205103346574 * (t503 - t504);
+        let t996 = -0.9999999999932537 * (t503 - t504);
+        let t997 = mul_add(s_xarm_joint1, -t995, c_xarm_joint1 * t994);
+        let t998 = mul_add(c_xarm_joint1, t995, s_xarm_joint1 * t994);
+        let t999 = mul_add(
+            p.xarm_mount_z,
+            -t998,
+            mul_add(
+                p.xarm_joint1_origin_z,
+                -t998,
+                mul_add(s_xarm_joint1, -t516, c_xarm_joint1 * t513),
+            ),
+        );
+        let t1000 = mul_add(
+            p.xarm_joint1_origin_z,
+            t997,
+            mul_add(c_xarm_joint1, t516, s_xarm_joint1 * t513),
+        )
+            + mul_add(p.xarm_mount_x, -t996, p.xarm_mount_z * t997);
+        let t1001 = mul_add(p.xarm_mount_x, t998, t517);
+        let t1002 = mul_add(s_pitch, t996, c_pitch * t997);
+        let t1003 = mul_add(s_pitch, -t997, c_pitch * t996);
+        let t1004 = mul_add(s_roll, -t1003, c_roll * t998);
+        let t1005 = -t473 - t474;
+        let t1006 = s_xarm_joint2 * t1005;
+        let t1007 = -0.000003673205103346574 * (t470 - t471);
+        let t1008 = c_xarm_joint2 * t1007;
+        let t1009 = 0.9999999999932537 * (t470 - t471);
+        let t1010 = mul_add(p.xarm_joint3_origin_y, t1009, t483);
+        let t1011 = s_xarm_joint2 * t1010;
+        let t1012 = mul_add(p.xarm_joint3_origin_y, -t1005, t488);
+        let t1013 = mul_add(s_xarm_joint2, -t1007, c_xarm_joint2 * t1005);
+        let t1014 = mul_add(0.000003673205103346574, -(t1006 + t1008), 0.9999999999932537 * t1009);
+        let t1015 = mul_add(0.9999999999932537, -(t1006 + t1008), -0.000003673205103346574 * t1009);
+        let t1016 = mul_add(s_xarm_joint2, -t486, c_xarm_joint2 * t1010);
+        let t1017 = mul_add(0.000003673205103346574, -(t1011 + t487), 0.9999999999932537 * t1012);
+        let t1018 = mul_add(0.9999999999932537, -(t1011 + t487), -0.000003673205103346574 * t1012);
+        let t1019 = mul_add(s_xarm_joint1, -t1014, c_xarm_joint1 * t1013);
+        let t1020 = mul_add(c_xarm_joint1, t1014, s_xarm_joint1 * t1013);
+        let t1021 = mul_add(
+            p.xarm_mount_z,
+            -t1020,
+            mul_add(
+                p.xarm_joint1_origin_z,
+                -t1020,
+                mul_add(s_xarm_joint1, -t1017, c_xarm_joint1 * t1016),
+            ),
+        );
+        let t1022 = mul_add(
+            p.xarm_joint1_origin_z,
+            t1019,
+            mul_add(c_xarm_joint1, t1017, s_xarm_joint1 * t1016),
+        )
+            + mul_add(p.xarm_mount_x, -t1015, p.xarm_mount_z * t1019);
+        let t1023 = mul_add(p.xarm_mount_x, t1020, t1018);
+        let t1024 = mul_add(s_pitch, t1015, c_pitch * t1019);
+        let t1025 = mul_add(s_pitch, -t1019, c_pitch * t1015);
+        let t1026 = mul_add(s_roll, -t1025, c_roll * t1020);
+        let t1027 = -t438 - t439;
+        let t1028 = s_xarm_joint3 * t1027;
+        let t1029 = -0.000003673205103346574 * (t435 - t436);
+        let t1030 = c_xarm_joint3 * t1029;
+        let t1031 = 0.9999999999932537 * (t435 - t436);
+        let t1032 = mul_add(p.xarm_joint4_origin_x, -t1031, t452);
+        let t1033 = c_xarm_joint3 * t1032;
+        let t1034 = mul_add(p.xarm_joint4_origin_x, t1029, t453);
+        let t1035 = mul_add(s_xarm_joint3, -t1029, c_xarm_joint3 * t1027);
+        let t1036 = s_xarm_joint2 * t1035;
+        let t1037 = mul_add(0.000003673205103346574, -(t1028 + t1030), -0.9999999999932537 * t1031);
+        let t1038 = c_xarm_joint2 * t1037;
+        let t1039 = mul_add(0.9999999999932537, t1028 + t1030, -0.000003673205103346574 * t1031);
+        let t1040 = mul_add(0.000003673205103346574, -(t449 + t1033), -0.9999999999932537 * t1034);
+        let t1041 = c_xarm_joint2 * t1040;
+        let t1042 = mul_add(
+            p.xarm_joint3_origin_y,
+            t1039,
+            mul_add(s_xarm_joint3, -t1032, c_xarm_joint3 * t448),
+        );
+        let t1043 = s_xarm_joint2 * t1042;
+        let t1044 = mul_add(
+            p.xarm_joint3_origin_y,
+            -t1035,
+            mul_add(0.9999999999932537, t449 + t1033, -0.000003673205103346574 * t1034),
+        );
+        let t1045 = mul_add(s_xarm_joint2, -t1037, c_xarm_joint2 * t1035);
+        let t1046 = mul_add(0.000003673205103346574, -(t1036 + t1038), 0.9999999999932537 * t1039);
+        let t1047 = mul_add(0.9999999999932537, -(t1036 + t1038), -0.000003673205103346574 * t1039);
+        let t1048 = mul_add(s_xarm_joint2, -t1040, c_xarm_joint2 * t1042);
+        let t1049 = mul_add(0.000003673205103346574, -(t1043 + t1041), 0.9999999999932537 * t1044);
+        let t1050 = mul_add(0.9999999999932537, -(t1043 + t1041), -0.000003673205103346574 * t1044);
+        let t1051 = mul_add(s_xarm_joint1, -t1046, c_xarm_joint1 * t1045);
+        let t1052 = mul_add(c_xarm_joint1, t1046, s_xarm_joint1 * t1045);
+        let t1053 = mul_add(
+            p.xarm_mount_z,
+            -t1052,
+            mul_add(
+                p.xarm_joint1_origin_z,
+                -t1052,
+                mul_add(s_xarm_joint1, -t1049, c_xarm_joint1 * t1048),
+            ),
+        );
+        let t1054 = mul_add(
+            p.xarm_joint1_origin_z,
+            t1051,
+            mul_add(c_xarm_joint1, t1049, s_xarm_joint1 * t1048),
+        )
+            + mul_add(p.xarm_mount_x, -t1047, p.xarm_mount_z * t1051);
+        let t1055 = mul_add(p.xarm_mount_x, t1052, t1050);
+        let t1056 = mul_add(s_pitch, t1047, c_pitch * t1051);
+        let t1057 = mul_add(s_pitch, -t1051, c_pitch * t1047);
+        let t1058 = mul_add(s_roll, -t1057, c_roll * t1052);
+        let t1059 = -t402 - t403;
+        let t1060 = s_xarm_joint4 * t1059;
+        let t1061 = -0.000003673205103346574 * (t399 - t400);
+        let t1062 = c_xarm_joint4 * t1061;
+        let t1063 = 0.9999999999932537 * (t399 - t400);
+        let t1064 = mul_add(p.xarm_joint5_origin_y, t1063, t412);
+        let t1065 = s_xarm_joint4 * t1064;
+        let t1066 = mul_add(p.xarm_joint5_origin_x, -t1063, t415);
+        let t1067 = c_xarm_joint4 * t1066;
+        let t1068 = t416 + mul_add(p.xarm_joint5_origin_y, -t1059, p.xarm_joint5_origin_x * t1061);
+        let t1069 = mul_add(s_xarm_joint4, -t1061, c_xarm_joint4 * t1059);
+        let t1070 = s_xarm_joint3 * t1069;
+        let t1071 = mul_add(0.000003673205103346574, -(t1060 + t1062), -0.9999999999932537 * t1063);
+        let t1072 = c_xarm_joint3 * t1071;
+        let t1073 = mul_add(0.9999999999932537, t1060 + t1062, -0.000003673205103346574 * t1063);
+        let t1074 = mul_add(s_xarm_joint4, -t1066, c_xarm_joint4 * t1064);
+        let t1075 = s_xarm_joint3 * t1074;
+        let t1076 = mul_add(
+            p.xarm_joint4_origin_x,
+            -t1073,
+            mul_add(0.000003673205103346574, -(t1065 + t1067), -0.9999999999932537 * t1068),
+        );
+        let t1077 = c_xarm_joint3 * t1076;
+        let t1078 = mul_add(
+            p.xarm_joint4_origin_x,
+            t1071,
+            mul_add(0.9999999999932537, t1065 + t1067, -0.000003673205103346574 * t1068),
+        );
+        let t1079 = mul_add(s_xarm_joint3, -t1071, c_xarm_joint3 * t1069);
+        let t1080 = s_xarm_joint2 * t1079;
+        let t1081 = mul_add(0.000003673205103346574, -(t1070 + t1072), -0.9999999999932537 * t1073);
+        let t1082 = c_xarm_joint2 * t1081;
+        let t1083 = mul_add(0.9999999999932537, t1070 + t1072, -0.000003673205103346574 * t1073);
+        let t1084 = mul_add(0.000003673205103346574, -(t1075 + t1077), -0.9999999999932537 * t1078);
+        let t1085 = c_xarm_joint2 * t1084;
+        let t1086 = mul_add(
+            p.xarm_joint3_origin_y,
+            t1083,
+            mul_add(s_xarm_joint3, -t1076, c_xarm_joint3 * t1074),
+        );
+        let t1087 = s_xarm_joint2 * t1086;
+        let t1088 = mul_add(
+            p.xarm_joint3_origin_y,
+            -t1079,
+            mul_add(0.9999999999932537, t1075 + t1077, -0.000003673205103346574 * t1078),
+        );
+        let t1089 = mul_add(s_xarm_joint2, -t1081, c_xarm_joint2 * t1079);
+        let t1090 = mul_add(0.000003673205103346574, -(t1080 + t1082), 0.9999999999932537 * t1083);
+        let t1091 = mul_add(0.9999999999932537, -(t1080 + t1082), -0.000003673205103346574 * t1083);
+        let t1092 = mul_add(s_xarm_joint2, -t1084, c_xarm_joint2 * t1086);
+        let t1093 = mul_add(0.000003673205103346574, -(t1087 + t1085), 0.9999999999932537 * t1088);
+        let t1094 = mul_add(0.9999999999932537, -(t1087 + t1085), -0.000003673205103346574 * t1088);
+        let t1095 = mul_add(s_xarm_joint1, -t1090, c_xarm_joint1 * t1089);
+        let t1096 = mul_add(c_xarm_joint1, t1090, s_xarm_joint1 * t1089);
+        let t1097 = mul_add(
+            p.xarm_mount_z,
+            -t1096,
+            mul_add(
+                p.xarm_joint1_origin_z,
+                -t1096,
+                mul_add(s_xarm_joint1, -t1093, c_xarm_joint1 * t1092),
+            ),
+        );
+        let t1098 = mul_add(
+            p.xarm_joint1_origin_z,
+            t1095,
+            mul_add(c_xarm_joint1, t1093, s_xarm_joint1 * t1092),
+        )
+            + mul_add(p.xarm_mount_x, -t1091, p.xarm_mount_z * t1095);
+        let t1099 = mul_add(p.xarm_mount_x, t1096, t1094);
+        let t1100 = mul_add(s_pitch, t1091, c_pitch * t1095);
+        let t1101 = mul_add(s_pitch, -t1095, c_pitch * t1091);
+        let t1102 = mul_add(s_roll, -t1101, c_roll * t1096);
+        let t1103 = -t368 - t369;
+        let t1104 = s_xarm_joint5 * t1103;
+        let t1105 = -0.000003673205103346574 * (t366 - t367);
+        let t1106 = c_xarm_joint5 * t1105;
+        let t1107 = 0.9999999999932537 * (t366 - t367);
+        let t1108 = mul_add(s_xarm_joint5, -t1105, c_xarm_joint5 * t1103);
+        let t1109 = s_xarm_joint4 * t1108;
+        let t1110 = mul_add(0.000003673205103346574, -(t1104 + t1106), -0.9999999999932537 * t1107);
+        let t1111 = c_xarm_joint4 * t1110;
+        let t1112 = mul_add(0.9999999999932537, t1104 + t1106, -0.000003673205103346574 * t1107);
+        let t1113 = mul_add(
+            p.xarm_joint5_origin_y,
+            t1112,
+            mul_add(s_xarm_joint5, -t380, c_xarm_joint5 * t376),
+        );
+        let t1114 = s_xarm_joint4 * t1113;
+        let t1115 = mul_add(
+            p.xarm_joint5_origin_x,
+            -t1112,
+            mul_add(0.000003673205103346574, -(t377 + t381), -0.9999999999932537 * t382),
+        );
+        let t1116 = c_xarm_joint4 * t1115;
+        let t1117 = mul_add(0.9999999999932537, t377 + t381, -t383)
+            + mul_add(p.xarm_joint5_origin_y, -t1108, p.xarm_joint5_origin_x * t1110);
+        let t1118 = mul_add(s_xarm_joint4, -t1110, c_xarm_joint4 * t1108);
+        let t1119 = s_xarm_joint3 * t1118;
+        let t1120 = mul_add(0.000003673205103346574, -(t1109 + t1111), -0.9999999999932537 * t1112);
+        let t1121 = c_xarm_joint3 * t1120;
+        let t1122 = mul_add(0.9999999999932537, t1109 + t1111, -0.000003673205103346574 * t1112);
+        let t1123 = mul_add(s_xarm_joint4, -t1115, c_xarm_joint4 * t1113);
+        let t1124 = s_xarm_joint3 * t1123;
+        let t1125 = mul_add(
+            p.xarm_joint4_origin_x,
+            -t1122,
+            mul_add(0.000003673205103346574, -(t1114 + t1116), -0.9999999999932537 * t1117),
+        );
+        let t1126 = c_xarm_joint3 * t1125;
+        let t1127 = mul_add(
+            p.xarm_joint4_origin_x,
+            t1120,
+            mul_add(0.9999999999932537, t1114 + t1116, -0.000003673205103346574 * t1117),
+        );
+        let t1128 = mul_add(s_xarm_joint3, -t1120, c_xarm_joint3 * t1118);
+        let t1129 = s_xarm_joint2 * t1128;
+        let t1130 = mul_add(0.000003673205103346574, -(t1119 + t1121), -0.9999999999932537 * t1122);
+        let t1131 = c_xarm_joint2 * t1130;
+        let t1132 = mul_add(0.9999999999932537, t1119 + t1121, -0.000003673205103346574 * t1122);
+        let t1133 = mul_add(0.000003673205103346574, -(t1124 + t1126), -0.9999999999932537 * t1127);
+        let t1134 = c_xarm_joint2 * t1133;
+        let t1135 = mul_add(
+            p.xarm_joint3_origin_y,
+            t1132,
+            mul_add(s_xarm_joint3, -t1125, c_xarm_joint3 * t1123),
+        );
+        let t1136 = s_xarm_joint2 * t1135;
+        let t1137 = mul_add(
+            p.xarm_joint3_origin_y,
+            -t1128,
+            mul_add(0.9999999999932537, t1124 + t1126, -0.000003673205103346574 * t1127),
+        );
+        let t1138 = mul_add(s_xarm_joint2, -t1130, c_xarm_joint2 * t1128);
+        let t1139 = mul_add(0.000003673205103346574, -(t1129 + t1131), 0.9999999999932537 * t1132);
+        let t1140 = mul_add(0.9999999999932537, -(t1129 + t1131), -0.000003673205103346574 * t1132);
+        let t1141 = mul_add(s_xarm_joint2, -t1133, c_xarm_joint2 * t1135);
+        let t1142 = mul_add(0.000003673205103346574, -(t1136 + t1134), 0.9999999999932537 * t1137);
+        let t1143 = mul_add(0.9999999999932537, -(t1136 + t1134), -0.000003673205103346574 * t1137);
+        let t1144 = mul_add(s_xarm_joint1, -t1139, c_xarm_joint1 * t1138);
+        let t1145 = mul_add(c_xarm_joint1, t1139, s_xarm_joint1 * t1138);
+        let t1146 = mul_add(
+            p.xarm_mount_z,
+            -t1145,
+            mul_add(
+                p.xarm_joint1_origin_z,
+                -t1145,
+                mul_add(s_xarm_joint1, -t1142, c_xarm_joint1 * t1141),
+            ),
+        );
+        let t1147 = mul_add(
+            p.xarm_joint1_origin_z,
+            t1144,
+            mul_add(c_xarm_joint1, t1142, s_xarm_joint1 * t1141),
+        )
+            + mul_add(p.xarm_mount_x, -t1140, p.xarm_mount_z * t1144);
+        let t1148 = mul_add(p.xarm_mount_x, t1145, t1143);
+        let t1149 = mul_add(s_pitch, t1140, c_pitch * t1144);
+        let t1150 = mul_add(s_pitch, -t1144, c_pitch * t1140);
+        let t1151 = mul_add(s_roll, -t1150, c_roll * t1145);
+        let t1152 = mul_add(-0.9999999999932537, t316, t347);
+        let t1153 = c_xarm_joint6 * t1152;
+        let t1154 = t348 + mul_add(p.xarm_joint7_origin_y, t286, 0.000003673205103346574 * t284);
+        let t1155 = mul_add(s_xarm_joint6, -t1152, c_xarm_joint6 * t320);
+        let t1156 = s_xarm_joint5 * t1155;
+        let t1157 = mul_add(0.000003673205103346574, -(t321 + t1153), -0.9999999999932537 * t1154);
+        let t1158 = c_xarm_joint5 * t1157;
+        let t1159 = mul_add(0.9999999999932537, t321 + t1153, -0.000003673205103346574 * t1154);
+        let t1160 = mul_add(
+            p.xarm_joint5_origin_y,
+            t293,
+            mul_add(s_xarm_joint5, -t1157, c_xarm_joint5 * t1155),
+        );
+        let t1161 = s_xarm_joint4 * t1160;
+        let t1162 = mul_add(
+            -p.xarm_joint5_origin_x,
+            t293,
+            mul_add(0.000003673205103346574, -(t1156 + t1158), -0.9999999999932537 * t1159),
+        );
+        let t1163 = c_xarm_joint4 * t1162;
+        let t1164 = mul_add(0.9999999999932537, t1156 + t1158, -0.000003673205103346574 * t1159)
+            + mul_add(p.xarm_joint5_origin_y, -t296, p.xarm_joint5_origin_x * t294);
+        let t1165 = mul_add(s_xarm_joint4, -t1162, c_xarm_joint4 * t1160);
+        let t1166 = s_xarm_joint3 * t1165;
+        let t1167 = mul_add(
+            -p.xarm_joint4_origin_x,
+            t298,
+            mul_add(0.000003673205103346574, -(t1161 + t1163), -0.9999999999932537 * t1164),
+        );
+        let t1168 = c_xarm_joint3 * t1167;
+        let t1169 = mul_add(
+            p.xarm_joint4_origin_x,
+            t299,
+            mul_add(0.9999999999932537, t1161 + t1163, -0.000003673205103346574 * t1164),
+        );
+        let t1170 = mul_add(0.000003673205103346574, -(t1166 + t1168), -0.9999999999932537 * t1169);
+        let t1171 = c_xarm_joint2 * t1170;
+        let t1172 = mul_add(
+            p.xarm_joint3_origin_y,
+            t303,
+            mul_add(s_xarm_joint3, -t1167, c_xarm_joint3 * t1165),
+        );
+        let t1173 = s_xarm_joint2 * t1172;
+        let t1174 = mul_add(
+            -p.xarm_joint3_origin_y,
+            t306,
+            mul_add(0.9999999999932537, t1166 + t1168, -0.000003673205103346574 * t1169),
+        );
+        let t1175 = mul_add(s_xarm_joint2, -t1170, c_xarm_joint2 * t1172);
+        let t1176 = mul_add(0.000003673205103346574, -(t1173 + t1171), 0.9999999999932537 * t1174);
+        let t1177 = mul_add(0.9999999999932537, -(t1173 + t1171), -0.000003673205103346574 * t1174);
+        let t1178 = mul_add(
+            -p.xarm_mount_z,
+            t313,
+            mul_add(
+                -p.xarm_joint1_origin_z,
+                t313,
+                mul_add(s_xarm_joint1, -t1176, c_xarm_joint1 * t1175),
+            ),
+        );
+        let t1179 = mul_add(
+            p.xarm_joint1_origin_z,
+            t311,
+            mul_add(c_xarm_joint1, t1176, s_xarm_joint1 * t1175),
+        )
+            + mul_add(p.xarm_mount_x, -t308, p.xarm_mount_z * t311);
+        let t1180 = mul_add(p.xarm_mount_x, t313, t1177);
+        let t1181 = yaw_dot * t0;
+        let t1182 = roll_dot * t2;
+        let t1183 = mul_add(pitch_dot, -w_platform_z, s_pitch * t1182);
+        let t1184 = mul_add(pitch_dot, w_platform_x, -c_pitch * t1182);
+        let t1185 = mul_add(
+            p.ur5_shoulder_pan_joint_origin_z,
+            t10,
+            mul_add(
+                p.ur5_shoulder_pan_joint_origin_z,
+                t1181,
+                mul_add(p.ur5_mount_y, -t1184, p.ur5_mount_z * t1181)
+                    + mul_add(w_platform_z, -t18, w_platform_y * t19),
+            ),
+        );
+        let t1186 = mul_add(
+            p.ur5_shoulder_pan_joint_origin_z,
+            t11,
+            mul_add(
+                p.ur5_shoulder_pan_joint_origin_z,
+                -t1183,
+                mul_add(p.ur5_mount_z, -t1183, p.ur5_mount_x * t1184)
+                    + mul_add(w_platform_x, -t19, w_platform_z * t17),
+            ),
+        );
+        let t1187 = (mul_add(p.ur5_mount_y, t1183, -p.ur5_mount_x * t1181)
+                + mul_add(w_platform_y, -t17, w_platform_x * t18))
+            + mul_add(
+                p.ur5_shoulder_pan_joint_origin_z,
+                -t9,
+                -p.ur5_shoulder_pan_joint_origin_z * t12,
+            );
+        let t1188 = mul_add(
+            ur5_shoulder_pan_joint_dot,
+            w_ur5_shoulder_pan_joint_y,
+            mul_add(c_ur5_shoulder_pan_joint, t1183, s_ur5_shoulder_pan_joint * t1181),
+        );
+        let t1189 = mul_add(
+            ur5_shoulder_pan_joint_dot,
+            -w_ur5_shoulder_pan_joint_x,
+            mul_add(s_ur5_shoulder_pan_joint, -t1183, c_ur5_shoulder_pan_joint * t1181),
+        );
+        let t1190 = mul_add(s_ur5_shoulder_pan_joint, t1186, c_ur5_shoulder_pan_joint * t1185);
+        let t1191 = mul_add(s_ur5_shoulder_pan_joint, -t1185, c_ur5_shoulder_pan_joint * t1186);
+        let t1192 = mul_add(
+            p.ur5_shoulder_lift_joint_origin_y,
+            t20,
+            mul_add(p.ur5_shoulder_lift_joint_origin_y, -t1184, t1190),
+        );
+        let t1193 = t1191
+            + mul_add(
+                w_ur5_shoulder_pan_joint_z * w_ur5_shoulder_pan_joint_z,
+                -p.ur5_shoulder_lift_joint_origin_y,
+                -w_ur5_shoulder_pan_joint_x * w_ur5_shoulder_pan_joint_x * p.ur5_shoulder_lift_joint_origin_y,
+            );
+        let t1194 = mul_add(
+            p.ur5_shoulder_lift_joint_origin_y,
+            t21,
+            mul_add(p.ur5_shoulder_lift_joint_origin_y, t1188, t1187),
+        );
+        let t1195 = mul_add(
+            ur5_shoulder_lift_joint_dot,
+            -w_ur5_shoulder_lift_joint_z,
+            mul_add(t26, t1184, t24 * t1188),
+        );
+        let t1196 = mul_add(
+            ur5_shoulder_lift_joint_dot,
+            w_ur5_shoulder_lift_joint_x,
+            mul_add(t24, t1184, t25 * t1188),
+        );
+        let t1197 = mul_add(t26, t1194, t24 * t1192);
+        let t1198 = mul_add(t24, t1194, t25 * t1192);
+        let t1199 = mul_add(p.ur5_elbow_joint_origin_z, t28, p.ur5_elbow_joint_origin_y * t29)
+            + (t1197
+                    + mul_add(
+                        p.ur5_elbow_joint_origin_y,
+                        -t1196,
+                        p.ur5_elbow_joint_origin_z * t1189,
+                    ));
+        let t1200 = mul_add(p.ur5_elbow_joint_origin_y, -t27, w_ur5_shoulder_lift_joint_z * t40)
+            + mul_add(p.ur5_elbow_joint_origin_z, -t1195, t1193);
+        let t1201 = mul_add(p.ur5_elbow_joint_origin_z, -t27, -w_ur5_shoulder_lift_joint_y * t40)
+            + mul_add(p.ur5_elbow_joint_origin_y, t1195, t1198);
+        let t1202 = mul_add(
+            ur5_elbow_joint_dot,
+            -w_ur5_elbow_joint_z,
+            mul_add(s_ur5_elbow_joint, -t1196, c_ur5_elbow_joint * t1195),
+        );
+        let t1203 = mul_add(
+            ur5_elbow_joint_dot,
+            w_ur5_elbow_joint_x,
+            mul_add(c_ur5_elbow_joint, t1196, s_ur5_elbow_joint * t1195),
+        );
+        let t1204 = mul_add(s_ur5_elbow_joint, -t1201, c_ur5_elbow_joint * t1199);
+        let t1205 = mul_add(c_ur5_elbow_joint, t1201, s_ur5_elbow_joint * t1199);
+        let t1206 = mul_add(
+            p.ur5_wrist_1_joint_origin_z,
+            t36,
+            mul_add(p.ur5_wrist_1_joint_origin_z, t1189, t1204),
+        );
+        let t1207 = mul_add(
+            p.ur5_wrist_1_joint_origin_z,
+            t37,
+            mul_add(p.ur5_wrist_1_joint_origin_z, -t1202, t1200),
+        );
+        let t1208 = t1205
+            + mul_add(p.ur5_wrist_1_joint_origin_z, -t35, -p.ur5_wrist_1_joint_origin_z * t39);
+        let t1209 = mul_add(
+            ur5_wrist_1_joint_dot,
+            -w_ur5_wrist_1_joint_z,
+            mul_add(t46, t1203, t44 * t1202),
+        );
+        let t1210 = mul_add(
+            ur5_wrist_1_joint_dot,
+            w_ur5_wrist_1_joint_x,
+            mul_add(t44, t1203, t45 * t1202),
+        );
+        let t1211 = mul_add(t46, t1208, t44 * t1206);
+        let t1212 = mul_add(t44, t1208, t45 * t1206);
+        let t1213 = mul_add(
+            p.ur5_wrist_2_joint_origin_y,
+            t48,
+            mul_add(p.ur5_wrist_2_joint_origin_y, -t1210, t1211),
+        );
+        let t1214 = t1207
+            + mul_add(
+                w_ur5_wrist_1_joint_z * w_ur5_wrist_1_joint_z,
+                -p.ur5_wrist_2_joint_origin_y,
+                -w_ur5_wrist_1_joint_x * w_ur5_wrist_1_joint_x * p.ur5_wrist_2_joint_origin_y,
+            );
+        let t1215 = mul_add(
+            p.ur5_wrist_2_joint_origin_y,
+            t49,
+            mul_add(p.ur5_wrist_2_joint_origin_y, t1209, t1212),
+        );
+        let t1216 = mul_add(
+            ur5_wrist_2_joint_dot,
+            w_ur5_wrist_2_joint_y,
+            mul_add(s_ur5_wrist_2_joint, t1189, c_ur5_wrist_2_joint * t1209),
+        );
+        let t1217 = mul_add(
+            ur5_wrist_2_joint_dot,
+            -w_ur5_wrist_2_joint_x,
+            mul_add(s_ur5_wrist_2_joint, -t1209, c_ur5_wrist_2_joint * t1189),
+        );
+        let t1218 = mul_add(s_ur5_wrist_2_joint, t1214, c_ur5_wrist_2_joint * t1213);
+        let t1219 = mul_add(s_ur5_wrist_2_joint, -t1213, c_ur5_wrist_2_joint * t1214);
+        let t1220 = mul_add(
+            p.ur5_wrist_3_joint_origin_z,
+            t54,
+            mul_add(p.ur5_wrist_3_joint_origin_z, t1217, t1218),
+        );
+        let t1221 = mul_add(
+            p.ur5_wrist_3_joint_origin_z,
+            t55,
+            mul_add(p.ur5_wrist_3_joint_origin_z, -t1216, t1219),
+        );
+        let t1222 = t1215
+            + mul_add(
+                w_ur5_wrist_2_joint_x * w_ur5_wrist_2_joint_x,
+                -p.ur5_wrist_3_joint_origin_z,
+                -w_ur5_wrist_2_joint_y * w_ur5_wrist_2_joint_y * p.ur5_wrist_3_joint_origin_z,
+            );
+        let t1223 = mul_add(s_ur5_wrist_3_joint, -t1222, c_ur5_wrist_3_joint * t1220);
+        let t1224 = mul_add(c_ur5_wrist_3_joint, t1222, s_ur5_wrist_3_joint * t1220);
+        let t1225 = mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            t10,
+            mul_add(
+                p.jaco_j2s6s200_joint_1_origin_z,
+                t1181,
+                mul_add(p.jaco_mount_y, -t1184, p.jaco_mount_z * t1181)
+                    + mul_add(w_platform_z, -t69, w_platform_y * t70),
+            ),
+        );
+        let t1226 = mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            t11,
+            mul_add(
+                p.jaco_j2s6s200_joint_1_origin_z,
+                -t1183,
+                mul_add(p.jaco_mount_z, -t1183, p.jaco_mount_x * t1184)
+                    + mul_add(w_platform_x, -t70, w_platform_z * t68),
+            ),
+        );
+        let t1227 = (mul_add(p.jaco_mount_y, t1183, -p.jaco_mount_x * t1181)
+                + mul_add(w_platform_y, -t68, w_platform_x * t69))
+            + mul_add(
+                p.jaco_j2s6s200_joint_1_origin_z,
+                -t9,
+                -p.jaco_j2s6s200_joint_1_origin_z * t12,
+            );
+        let t1228 = mul_add(
+            0.0000000000000000000000010127277222968137,
+            -t1183,
+            mul_add(-0.00000000000020682310711021444, t1181, -t1184),
+        );
+        let t1229 = mul_add(
+            jaco_j2s6s200_joint_1_dot,
+            w_jaco_j2s6s200_joint_1_y,
+            mul_add(
+                0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
+                t1184,
+                mul_add(t71, t1183, t72 * t1181),
+            ),
+        );
+        let t1230 = mul_add(
+            jaco_j2s6s200_joint_1_dot,
+            -w_jaco_j2s6s200_joint_1_x,
+            mul_add(
+                0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
+                -t1184,
+                mul_add(t72, t1183, t73 * t1181),
+            ),
+        );
+        let t1231 = mul_add(
+            0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
+            t1227,
+            mul_add(t72, t1226, t71 * t1225),
+        );
+        let t1232 = mul_add(
+            0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
+            -t1227,
+            mul_add(t73, t1226, t72 * t1225),
+        );
+        let t1233 = mul_add(
+            0.00000000000020682310711021444,
+            -t1226,
+            mul_add(-0.0000000000000000000000010127277222968137, t1225, -t1227),
+        );
+        let t1234 = mul_add(
+            p.jaco_j2s6s200_joint_2_origin_z,
+            t76,
+            p.jaco_j2s6s200_joint_2_origin_y * t75,
+        )
+            + (t1231
+                    + mul_add(
+                        p.jaco_j2s6s200_joint_2_origin_y,
+                        -t1228,
+                        p.jaco_j2s6s200_joint_2_origin_z * t1230,
+                    ));
+        let t1235 = mul_add(p.jaco_j2s6s200_joint_2_origin_y, -t74, w_jaco_j2s6s200_joint_1_z * t92)
+            + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t1229, t1232);
+        let t1236 = mul_add(
+            p.jaco_j2s6s200_joint_2_origin_z,
+            -t74,
+            -w_jaco_j2s6s200_joint_1_y * t92,
+        )
+            + mul_add(p.jaco_j2s6s200_joint_2_origin_y, t1229, t1233);
+        let t1237 = mul_add(
+            0.00000000000020682310711021444,
+            t1229,
+            mul_add(0.0000000000048965888601467475, t1228, -t1230),
+        );
+        let t1238 = mul_add(
+            jaco_j2s6s200_joint_2_dot,
+            w_jaco_j2s6s200_joint_2_y,
+            mul_add(s_jaco_j2s6s200_joint_2, -t1228, mul_add(t86, t1230, t84 * t1229)),
+        );
+        let t1239 = mul_add(
+            jaco_j2s6s200_joint_2_dot,
+            -w_jaco_j2s6s200_joint_2_x,
+            mul_add(c_jaco_j2s6s200_joint_2, -t1228, mul_add(t87, t1230, t85 * t1229)),
+        );
+        let t1240 = mul_add(s_jaco_j2s6s200_joint_2, -t1236, mul_add(t86, t1235, t84 * t1234));
+        let t1241 = mul_add(c_jaco_j2s6s200_joint_2, -t1236, mul_add(t87, t1235, t85 * t1234));
+        let t1242 = mul_add(
+            0.0000000000048965888601467475,
+            t1236,
+            mul_add(0.00000000000020682310711021444, t1234, -t1235),
+        );
+        let t1243 = mul_add(
+            p.jaco_j2s6s200_joint_3_origin_y,
+            t89,
+            mul_add(p.jaco_j2s6s200_joint_3_origin_y, -t1237, t1240),
+        );
+        let t1244 = t1241
+            + mul_add(
+                w_jaco_j2s6s200_joint_2_z * w_jaco_j2s6s200_joint_2_z,
+                -p.jaco_j2s6s200_joint_3_origin_y,
+                -p.jaco_j2s6s200_joint_3_origin_y * t88,
+            );
+        let t1245 = mul_add(
+            p.jaco_j2s6s200_joint_3_origin_y,
+            t91,
+            mul_add(p.jaco_j2s6s200_joint_3_origin_y, t1238, t1242),
+        );
+        let t1246 = mul_add(0.00000000000020682310711021444, -t1238, -t1237);
+        let t1247 = mul_add(
+            jaco_j2s6s200_joint_3_dot,
+            w_jaco_j2s6s200_joint_3_y,
+            mul_add(
+                0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+                t1237,
+                mul_add(c_jaco_j2s6s200_joint_3, -t1238, s_jaco_j2s6s200_joint_3 * t1239),
+            ),
+        );
+        let t1248 = mul_add(
+            jaco_j2s6s200_joint_3_dot,
+            -w_jaco_j2s6s200_joint_3_x,
+            mul_add(
+                0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+                -t1237,
+                mul_add(c_jaco_j2s6s200_joint_3, t1239, s_jaco_j2s6s200_joint_3 * t1238),
+            ),
+        );
+        let t1249 = mul_add(
+            0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+            t1245,
+            mul_add(c_jaco_j2s6s200_joint_3, -t1243, s_jaco_j2s6s200_joint_3 * t1244),
+        );
+        let t1250 = mul_add(
+            0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+            -t1245,
+            mul_add(c_jaco_j2s6s200_joint_3, t1244, s_jaco_j2s6s200_joint_3 * t1243),
+        );
+        let t1251 = mul_add(-0.00000000000020682310711021444, t1243, -t1245);
+        let t1252 = mul_add(
+            p.jaco_j2s6s200_joint_4_origin_z,
+            t100,
+            p.jaco_j2s6s200_joint_4_origin_y * t99,
+        )
+            + (t1249
+                    + mul_add(
+                        p.jaco_j2s6s200_joint_4_origin_y,
+                        -t1246,
+                        p.jaco_j2s6s200_joint_4_origin_z * t1248,
+                    ));
+        let t1253 = mul_add(
+            p.jaco_j2s6s200_joint_4_origin_y,
+            -t98,
+            w_jaco_j2s6s200_joint_3_z * t116,
+        )
+            + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t1247, t1250);
+        let t1254 = mul_add(
+            p.jaco_j2s6s200_joint_4_origin_z,
+            -t98,
+            -w_jaco_j2s6s200_joint_3_y * t116,
+        )
+            + mul_add(p.jaco_j2s6s200_joint_4_origin_y, t1247, t1251);
+        let t1255 = mul_add(
+            0.00000000000020682310711021444,
+            t1247,
+            mul_add(0.0000000000048965888601467475, t1246, -t1248),
+        );
+        let t1256 = mul_add(
+            jaco_j2s6s200_joint_4_dot,
+            w_jaco_j2s6s200_joint_4_y,
+            mul_add(s_jaco_j2s6s200_joint_4, -t1246, mul_add(t110, t1248, t108 * t1247)),
+        );
+        let t1257 = mul_add(
+            jaco_j2s6s200_joint_4_dot,
+            -w_jaco_j2s6s200_joint_4_x,
+            mul_add(c_jaco_j2s6s200_joint_4, -t1246, mul_add(t111, t1248, t109 * t1247)),
+        );
+        let t1258 = mul_add(s_jaco_j2s6s200_joint_4, -t1254, mul_add(t110, t1253, t108 * t1252));
+        let t1259 = mul_add(c_jaco_j2s6s200_joint_4, -t1254, mul_add(t111, t1253, t109 * t1252));
+        let t1260 = mul_add(
+            0.0000000000048965888601467475,
+            t1254,
+            mul_add(0.00000000000020682310711021444, t1252, -t1253),
+        );
+        let t1261 = mul_add(
+            p.jaco_j2s6s200_joint_5_origin_z,
+            t114,
+            mul_add(p.jaco_j2s6s200_joint_5_origin_z, t1257, t1258),
+        );
+        let t1262 = mul_add(
+            p.jaco_j2s6s200_joint_5_origin_z,
+            t115,
+            mul_add(p.jaco_j2s6s200_joint_5_origin_z, -t1256, t1259),
+        );
+        let t1263 = t1260
+            + mul_add(
+                p.jaco_j2s6s200_joint_5_origin_z,
+                -t112,
+                -w_jaco_j2s6s200_joint_4_y * w_jaco_j2s6s200_joint_4_y * p.jaco_j2s6s200_joint_5_origin_z,
+            );
+        let t1264 = mul_add(
+            0.00000000000020682310711021444,
+            -t1256,
+            mul_add(0.0000000000048965888601467475, t1255, t1257),
+        );
+        let t1265 = mul_add(
+            jaco_j2s6s200_joint_5_dot,
+            w_jaco_j2s6s200_joint_5_y,
+            mul_add(s_jaco_j2s6s200_joint_5, t1255, mul_add(t124, t1257, t122 * t1256)),
+        );
+        let t1266 = mul_add(
+            jaco_j2s6s200_joint_5_dot,
+            -w_jaco_j2s6s200_joint_5_x,
+            mul_add(c_jaco_j2s6s200_joint_5, t1255, mul_add(t125, t1257, t123 * t1256)),
+        );
+        let t1267 = mul_add(s_jaco_j2s6s200_joint_5, t1263, mul_add(t124, t1262, t122 * t1261));
+        let t1268 = mul_add(c_jaco_j2s6s200_joint_5, t1263, mul_add(t125, t1262, t123 * t1261));
+        let t1269 = mul_add(
+            0.0000000000048965888601467475,
+            t1263,
+            mul_add(-0.00000000000020682310711021444, t1261, t1262),
+        );
+        let t1270 = mul_add(
+            p.jaco_j2s6s200_joint_6_origin_y,
+            t127,
+            mul_add(p.jaco_j2s6s200_joint_6_origin_y, -t1264, t1267),
+        );
+        let t1271 = t1268
+            + mul_add(
+                w_jaco_j2s6s200_joint_5_z * w_jaco_j2s6s200_joint_5_z,
+                -p.jaco_j2s6s200_joint_6_origin_y,
+                -p.jaco_j2s6s200_joint_6_origin_y * t126,
+            );
+        let t1272 = mul_add(
+            p.jaco_j2s6s200_joint_6_origin_y,
+            t129,
+            mul_add(p.jaco_j2s6s200_joint_6_origin_y, t1265, t1269),
+        );
+        let t1273 = mul_add(
+            0.00000000000020682310711021444,
+            t1265,
+            mul_add(0.0000000000048965888601467475, t1264, -t1266),
+        );
+        let t1274 = mul_add(
+            jaco_j2s6s200_joint_6_dot,
+            w_jaco_j2s6s200_joint_6_y,
+            mul_add(s_jaco_j2s6s200_joint_6, -t1264, mul_add(t137, t1266, t135 * t1265)),
+        );
+        let t1275 = mul_add(
+            jaco_j2s6s200_joint_6_dot,
+            -w_jaco_j2s6s200_joint_6_x,
+            mul_add(c_jaco_j2s6s200_joint_6, -t1264, mul_add(t138, t1266, t136 * t1265)),
+        );
+        let t1276 = mul_add(
+            p.xarm_joint1_origin_z,
+            t10,
+            mul_add(
+                p.xarm_joint1_origin_z,
+                t1181,
+                mul_add(p.xarm_mount_z, t1181, mul_add(p.xarm_mount_x, -t12, -w_platform_z * t144)),
+            ),
+        );
+        let t1277 = mul_add(
+            p.xarm_joint1_origin_z,
+            t11,
+            mul_add(
+                p.xarm_joint1_origin_z,
+                -t1183,
+                mul_add(p.xarm_mount_z, -t1183, p.xarm_mount_x * t1184)
+                    + mul_add(p.xarm_mount_x, t13, p.xarm_mount_z * t11),
+            ),
+        );
+        let t1278 = mul_add(
+            -p.xarm_mount_x,
+            t1181,
+            mul_add(p.xarm_mount_z, -t12, w_platform_x * t144),
+        )
+            + mul_add(p.xarm_joint1_origin_z, -t9, -p.xarm_joint1_origin_z * t12);
+        let t1279 = mul_add(
+            xarm_joint1_dot,
+            w_xarm_joint1_y,
+            mul_add(c_xarm_joint1, t1183, s_xarm_joint1 * t1181),
+        );
+        let t1280 = mul_add(
+            xarm_joint1_dot,
+            -w_xarm_joint1_x,
+            mul_add(s_xarm_joint1, -t1183, c_xarm_joint1 * t1181),
+        );
+        let t1281 = mul_add(s_xarm_joint1, t1277, c_xarm_joint1 * t1276);
+        let t1282 = mul_add(s_xarm_joint1, -t1276, c_xarm_joint1 * t1277);
+        let t1283 = mul_add(0.9999999999932537, t1280, -0.000003673205103346574 * t1184);
+        let t1284 = mul_add(
+            xarm_joint2_dot,
+            w_xarm_joint2_y,
+            mul_add(
+                0.9999999999932537 * s_xarm_joint2,
+                -t1184,
+                mul_add(0.000003673205103346574 * s_xarm_joint2, -t1280, c_xarm_joint2 * t1279),
+            ),
+        );
+        let t1285 = mul_add(
+            xarm_joint2_dot,
+            -w_xarm_joint2_x,
+            mul_add(
+                0.9999999999932537 * c_xarm_joint2,
+                -t1184,
+                mul_add(0.000003673205103346574 * c_xarm_joint2, -t1280, -s_xarm_joint2 * t1279),
+            ),
+        );
+        let t1286 = mul_add(
+            0.9999999999932537 * s_xarm_joint2,
+            -t1278,
+            mul_add(0.000003673205103346574 * s_xarm_joint2, -t1282, c_xarm_joint2 * t1281),
+        );
+        let t1287 = mul_add(
+            0.9999999999932537 * c_xarm_joint2,
+            -t1278,
+            mul_add(0.000003673205103346574 * c_xarm_joint2, -t1282, -s_xarm_joint2 * t1281),
+        );
+        let t1288 = mul_add(0.9999999999932537, t1282, -0.000003673205103346574 * t1278);
+        let t1289 = mul_add(w_xarm_joint2_y, t156, mul_add(p.xarm_joint3_origin_y, -t1283, t1286));
+        let t1290 = t1287 + mul_add(w_xarm_joint2_z, -t157, -w_xarm_joint2_x * t156);
+        let t1291 = mul_add(w_xarm_joint2_y, t157, mul_add(p.xarm_joint3_origin_y, t1284, t1288));
+        let t1292 = mul_add(0.9999999999932537, -t1285, -0.000003673205103346574 * t1283);
+        let t1293 = mul_add(
+            xarm_joint3_dot,
+            w_xarm_joint3_y,
+            mul_add(
+                0.9999999999932537 * s_xarm_joint3,
+                t1283,
+                mul_add(0.000003673205103346574 * s_xarm_joint3, -t1285, c_xarm_joint3 * t1284),
+            ),
+        );
+        let t1294 = mul_add(
+            xarm_joint3_dot,
+            -w_xarm_joint3_x,
+            mul_add(
+                0.9999999999932537 * c_xarm_joint3,
+                t1283,
+                mul_add(0.000003673205103346574 * c_xarm_joint3, -t1285, -s_xarm_joint3 * t1284),
+            ),
+        );
+        let t1295 = mul_add(
+            0.9999999999932537 * s_xarm_joint3,
+            t1291,
+            mul_add(0.000003673205103346574 * s_xarm_joint3, -t1290, c_xarm_joint3 * t1289),
+        );
+        let t1296 = mul_add(
+            0.9999999999932537 * c_xarm_joint3,
+            t1291,
+            mul_add(0.000003673205103346574 * c_xarm_joint3, -t1290, -s_xarm_joint3 * t1289),
+        );
+        let t1297 = mul_add(0.000003673205103346574, -t1291, -0.9999999999932537 * t1290);
+        let t1298 = t1295
+            + mul_add(
+                w_xarm_joint3_y * w_xarm_joint3_y,
+                -p.xarm_joint4_origin_x,
+                -w_xarm_joint3_z * w_xarm_joint3_z * p.xarm_joint4_origin_x,
+            );
+        let t1299 = mul_add(w_xarm_joint3_y, t164, mul_add(p.xarm_joint4_origin_x, t1292, t1296));
+        let t1300 = mul_add(w_xarm_joint3_z, t164, mul_add(p.xarm_joint4_origin_x, -t1294, t1297));
+        let t1301 = mul_add(0.9999999999932537, -t1294, -0.000003673205103346574 * t1292);
+        let t1302 = mul_add(
+            xarm_joint4_dot,
+            w_xarm_joint4_y,
+            mul_add(
+                0.9999999999932537 * s_xarm_joint4,
+                t1292,
+                mul_add(0.000003673205103346574 * s_xarm_joint4, -t1294, c_xarm_joint4 * t1293),
+            ),
+        );
+        let t1303 = mul_add(
+            xarm_joint4_dot,
+            -w_xarm_joint4_x,
+            mul_add(
+                0.9999999999932537 * c_xarm_joint4,
+                t1292,
+                mul_add(0.000003673205103346574 * c_xarm_joint4, -t1294, -s_xarm_joint4 * t1293),
+            ),
+        );
+        let t1304 = mul_add(
+            0.9999999999932537 * s_xarm_joint4,
+            t1300,
+            mul_add(0.000003673205103346574 * s_xarm_joint4, -t1299, c_xarm_joint4 * t1298),
+        );
+        let t1305 = mul_add(
+            0.9999999999932537 * c_xarm_joint4,
+            t1300,
+            mul_add(0.000003673205103346574 * c_xarm_joint4, -t1299, -s_xarm_joint4 * t1298),
+        );
+        let t1306 = mul_add(0.000003673205103346574, -t1300, -0.9999999999932537 * t1299);
+        let t1307 = mul_add(p.xarm_joint5_origin_x, -t165, w_xarm_joint4_y * t173)
+            + mul_add(p.xarm_joint5_origin_y, -t1301, t1304);
+        let t1308 = mul_add(p.xarm_joint5_origin_y, -t165, -w_xarm_joint4_x * t173)
+            + mul_add(p.xarm_joint5_origin_x, t1301, t1305);
+        let t1309 = mul_add(
+            w_xarm_joint4_y * w_xarm_joint4_z,
+            p.xarm_joint5_origin_y,
+            w_xarm_joint4_x * w_xarm_joint4_z * p.xarm_joint5_origin_x,
+        )
+            + (t1306 + mul_add(p.xarm_joint5_origin_x, -t1303, p.xarm_joint5_origin_y * t1302));
+        let t1310 = mul_add(0.9999999999932537, -t1303, -0.000003673205103346574 * t1301);
+        let t1311 = mul_add(
+            xarm_joint5_dot,
+            w_xarm_joint5_y,
+            mul_add(
+                0.9999999999932537 * s_xarm_joint5,
+                t1301,
+                mul_add(0.000003673205103346574 * s_xarm_joint5, -t1303, c_xarm_joint5 * t1302),
+            ),
+        );
+        let t1312 = mul_add(
+            xarm_joint5_dot,
+            -w_xarm_joint5_x,
+            mul_add(
+                0.9999999999932537 * c_xarm_joint5,
+                t1301,
+                mul_add(0.000003673205103346574 * c_xarm_joint5, -t1303, -s_xarm_joint5 * t1302),
+            ),
+        );
+        let t1313 = mul_add(
+            0.9999999999932537 * s_xarm_joint5,
+            t1309,
+            mul_add(0.000003673205103346574 * s_xarm_joint5, -t1308, c_xarm_joint5 * t1307),
+        );
+        let t1314 = mul_add(
+            0.9999999999932537 * c_xarm_joint5,
+            t1309,
+            mul_add(0.000003673205103346574 * c_xarm_joint5, -t1308, -s_xarm_joint5 * t1307),
+        );
+        let t1315 = mul_add(0.000003673205103346574, -t1309, -0.9999999999932537 * t1308);
+        let t1316 = mul_add(0.9999999999932537, -t1312, -0.000003673205103346574 * t1310);
+        let t1317 = mul_add(
+            xarm_joint6_dot,
+            w_xarm_joint6_y,
+            mul_add(
+                0.9999999999932537 * s_xarm_joint6,
+                t1310,
+                mul_add(0.000003673205103346574 * s_xarm_joint6, -t1312, c_xarm_joint6 * t1311),
+            ),
+        );
+        let t1318 = mul_add(
+            xarm_joint6_dot,
+            -w_xarm_joint6_x,
+            mul_add(
+                0.9999999999932537 * c_xarm_joint6,
+                t1310,
+                mul_add(0.000003673205103346574 * c_xarm_joint6, -t1312, -s_xarm_joint6 * t1311),
+            ),
+        );
+        let t1319 = mul_add(
+            0.9999999999932537 * s_xarm_joint6,
+            t1315,
+            mul_add(0.000003673205103346574 * s_xarm_joint6, -t1314, c_xarm_joint6 * t1313),
+        );
+        let t1320 = mul_add(
+            0.9999999999932537 * c_xarm_joint6,
+            t1315,
+            mul_add(0.000003673205103346574 * c_xarm_joint6, -t1314, -s_xarm_joint6 * t1313),
+        );
+        let t1321 = mul_add(0.000003673205103346574, -t1315, -0.9999999999932537 * t1314);
+        let t1322 = mul_add(p.xarm_joint7_origin_x, -t180, w_xarm_joint6_y * t191)
+            + mul_add(p.xarm_joint7_origin_y, -t1316, t1319);
+        let t1323 = mul_add(p.xarm_joint7_origin_y, -t180, -w_xarm_joint6_x * t191)
+            + mul_add(p.xarm_joint7_origin_x, t1316, t1320);
+        let t1324 = mul_add(
+            w_xarm_joint6_y * w_xarm_joint6_z,
+            p.xarm_joint7_origin_y,
+            w_xarm_joint6_x * w_xarm_joint6_z * p.xarm_joint7_origin_x,
+        )
+            + (t1321 + mul_add(p.xarm_joint7_origin_x, -t1318, p.xarm_joint7_origin_y * t1317));
+        let t1325 = mul_add(0.9999999999932537, t1318, -0.000003673205103346574 * t1316);
+        let t1326 = mul_add(
+            xarm_joint7_dot,
+            w_xarm_joint7_y,
+            mul_add(
+                0.9999999999932537 * s_xarm_joint7,
+                -t1316,
+                mul_add(0.000003673205103346574 * s_xarm_joint7, -t1318, c_xarm_joint7 * t1317),
+            ),
+        );
+        let t1327 = mul_add(
+            xarm_joint7_dot,
+            -w_xarm_joint7_x,
+            mul_add(
+                0.9999999999932537 * c_xarm_joint7,
+                -t1316,
+                mul_add(0.000003673205103346574 * c_xarm_joint7, -t1318, -s_xarm_joint7 * t1317),
+            ),
+        );
+        let t1328 = mul_add(
+            p.ur5_shoulder_lift_joint_com_z,
+            t28,
+            mul_add(p.ur5_shoulder_lift_joint_com_z, t1189, t1197),
+        );
+        let t1329 = mul_add(
+            p.ur5_shoulder_lift_joint_com_z,
+            t30,
+            mul_add(p.ur5_shoulder_lift_joint_com_z, -t1195, t1193),
+        );
+        let t1330 = mul_add(
+            p.ur5_elbow_joint_com_z,
+            t36,
+            mul_add(p.ur5_elbow_joint_com_z, t1189, t1204),
+        );
+        let t1331 = mul_add(
+            p.ur5_elbow_joint_com_z,
+            t37,
+            mul_add(p.ur5_elbow_joint_com_z, -t1202, t1200),
+        );
+        let t1332 = mul_add(
+            p.ur5_wrist_3_joint_inertia_xx,
+            mul_add(
+                ur5_wrist_3_joint_dot,
+                -w_ur5_wrist_3_joint_z,
+                mul_add(s_ur5_wrist_3_joint, -t1210, c_ur5_wrist_3_joint * t1216),
+            ),
+            mul_add(p.ur5_wrist_3_joint_inertia_yy, -t61, p.ur5_wrist_3_joint_inertia_zz * t61),
+        );
+        let t1333 = mul_add(
+            p.ur5_wrist_3_joint_inertia_yy,
+            t1217,
+            mul_add(p.ur5_wrist_3_joint_inertia_zz, -t59, p.ur5_wrist_3_joint_inertia_xx * t59),
+        );
+        let t1334 = mul_add(
+            p.ur5_wrist_3_joint_inertia_zz,
+            mul_add(
+                ur5_wrist_3_joint_dot,
+                w_ur5_wrist_3_joint_x,
+                mul_add(c_ur5_wrist_3_joint, t1210, s_ur5_wrist_3_joint * t1216),
+            ),
+            mul_add(p.ur5_wrist_3_joint_inertia_xx, -t60, p.ur5_wrist_3_joint_inertia_yy * t60),
+        );
+        let t1335 = mul_add(p.jaco_j2s6s200_joint_1_com_z, t76, p.jaco_j2s6s200_joint_1_com_y * t75)
+            + (t1231
+                    + mul_add(
+                        p.jaco_j2s6s200_joint_1_com_y,
+                        -t1228,
+                        p.jaco_j2s6s200_joint_1_com_z * t1230,
+                    ));
+        let t1336 = mul_add(p.jaco_j2s6s200_joint_1_com_y, -t74, w_jaco_j2s6s200_joint_1_z * t197)
+            + mul_add(p.jaco_j2s6s200_joint_1_com_z, -t1229, t1232);
+        let t1337 = mul_add(p.jaco_j2s6s200_joint_1_com_z, -t74, -w_jaco_j2s6s200_joint_1_y * t197)
+            + mul_add(p.jaco_j2s6s200_joint_1_com_y, t1229, t1233);
+        let t1338 = mul_add(p.jaco_j2s6s200_joint_2_com_z, t90, p.jaco_j2s6s200_joint_2_com_y * t89)
+            + (t1240
+                    + mul_add(
+                        p.jaco_j2s6s200_joint_2_com_y,
+                        -t1237,
+                        p.jaco_j2s6s200_joint_2_com_z * t1239,
+                    ));
+        let t1339 = mul_add(p.jaco_j2s6s200_joint_2_com_y, -t88, w_jaco_j2s6s200_joint_2_z * t198)
+            + mul_add(p.jaco_j2s6s200_joint_2_com_z, -t1238, t1241);
+        let t1340 = mul_add(p.jaco_j2s6s200_joint_2_com_z, -t88, -w_jaco_j2s6s200_joint_2_y * t198)
+            + mul_add(p.jaco_j2s6s200_joint_2_com_y, t1238, t1242);
+        let t1341 = mul_add(
+            p.jaco_j2s6s200_joint_3_com_z,
+            t100,
+            p.jaco_j2s6s200_joint_3_com_y * t99,
+        )
+            + (t1249
+                    + mul_add(
+                        p.jaco_j2s6s200_joint_3_com_y,
+                        -t1246,
+                        p.jaco_j2s6s200_joint_3_com_z * t1248,
+                    ));
+        let t1342 = mul_add(p.jaco_j2s6s200_joint_3_com_y, -t98, w_jaco_j2s6s200_joint_3_z * t199)
+            + mul_add(p.jaco_j2s6s200_joint_3_com_z, -t1247, t1250);
+        let t1343 = mul_add(p.jaco_j2s6s200_joint_3_com_z, -t98, -w_jaco_j2s6s200_joint_3_y * t199)
+            + mul_add(p.jaco_j2s6s200_joint_3_com_y, t1247, t1251);
+        let t1344 = mul_add(
+            p.jaco_j2s6s200_joint_4_com_z,
+            t114,
+            p.jaco_j2s6s200_joint_4_com_y * t113,
+        )
+            + (t1258
+                    + mul_add(
+                        p.jaco_j2s6s200_joint_4_com_y,
+                        -t1255,
+                        p.jaco_j2s6s200_joint_4_com_z * t1257,
+                    ));
+        let t1345 = mul_add(p.jaco_j2s6s200_joint_4_com_y, -t112, w_jaco_j2s6s200_joint_4_z * t200)
+            + mul_add(p.jaco_j2s6s200_joint_4_com_z, -t1256, t1259);
+        let t1346 = mul_add(p.jaco_j2s6s200_joint_4_com_z, -t112, -w_jaco_j2s6s200_joint_4_y * t200)
+            + mul_add(p.jaco_j2s6s200_joint_4_com_y, t1256, t1260);
+        let t1347 = mul_add(
+            p.jaco_j2s6s200_joint_5_com_z,
+            t128,
+            p.jaco_j2s6s200_joint_5_com_y * t127,
+        )
+            + (t1267
+                    + mul_add(
+                        p.jaco_j2s6s200_joint_5_com_y,
+                        -t1264,
+                        p.jaco_j2s6s200_joint_5_com_z * t1266,
+                    ));
+        let t1348 = mul_add(p.jaco_j2s6s200_joint_5_com_y, -t126, w_jaco_j2s6s200_joint_5_z * t201)
+            + mul_add(p.jaco_j2s6s200_joint_5_com_z, -t1265, t1268);
+        let t1349 = mul_add(p.jaco_j2s6s200_joint_5_com_z, -t126, -w_jaco_j2s6s200_joint_5_y * t201)
+            + mul_add(p.jaco_j2s6s200_joint_5_com_y, t1265, t1269);
+        let t1350 = mul_add(w_jaco_j2s6s200_joint_6_z, -t203, w_jaco_j2s6s200_joint_6_y * t204)
+            + (mul_add(s_jaco_j2s6s200_joint_6, -t1272, mul_add(t137, t1271, t135 * t1270))
+                    + mul_add(
+                        p.jaco_j2s6s200_joint_6_com_y,
+                        -t1273,
+                        p.jaco_j2s6s200_joint_6_com_z * t1275,
+                    ));
+        let t1351 = p.jaco_j2s6s200_joint_6_mass * t1350;
+        let t1352 = mul_add(w_jaco_j2s6s200_joint_6_x, -t204, w_jaco_j2s6s200_joint_6_z * t202)
+            + (mul_add(c_jaco_j2s6s200_joint_6, -t1272, mul_add(t138, t1271, t136 * t1270))
+                    + mul_add(
+                        p.jaco_j2s6s200_joint_6_com_z,
+                        -t1274,
+                        p.jaco_j2s6s200_joint_6_com_x * t1273,
+                    ));
+        let t1353 = p.jaco_j2s6s200_joint_6_mass * t1352;
+        let t1354 = mul_add(w_jaco_j2s6s200_joint_6_y, -t202, w_jaco_j2s6s200_joint_6_x * t203)
+            + (mul_add(
+                    0.0000000000048965888601467475,
+                    t1272,
+                    mul_add(0.00000000000020682310711021444, t1270, -t1271),
+                )
+                    + mul_add(
+                        p.jaco_j2s6s200_joint_6_com_x,
+                        -t1275,
+                        p.jaco_j2s6s200_joint_6_com_y * t1274,
+                    ));
+        let t1355 = p.jaco_j2s6s200_joint_6_mass * t1354;
+        let t1356 = mul_add(
+            w_jaco_j2s6s200_joint_6_x,
+            p.jaco_j2s6s200_joint_6_inertia_xx,
+            mul_add(
+                w_jaco_j2s6s200_joint_6_y,
+                p.jaco_j2s6s200_joint_6_inertia_xy,
+                w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_xz,
+            ),
+        );
+        let t1357 = mul_add(
+            w_jaco_j2s6s200_joint_6_x,
+            p.jaco_j2s6s200_joint_6_inertia_xy,
+            mul_add(
+                w_jaco_j2s6s200_joint_6_y,
+                p.jaco_j2s6s200_joint_6_inertia_yy,
+                w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_yz,
+            ),
+        );
+        let t1358 = mul_add(
+            w_jaco_j2s6s200_joint_6_x,
+            p.jaco_j2s6s200_joint_6_inertia_xz,
+            mul_add(
+                w_jaco_j2s6s200_joint_6_y,
+                p.jaco_j2s6s200_joint_6_inertia_yz,
+                w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_zz,
+            ),
+        );
+        let t1359 = mul_add(t1352, -t142, t1354 * t141)
+            + (mul_add(
+                    p.jaco_j2s6s200_joint_6_inertia_xz,
+                    t1273,
+                    mul_add(
+                        p.jaco_j2s6s200_joint_6_inertia_xy,
+                        t1275,
+                        p.jaco_j2s6s200_joint_6_inertia_xx * t1274,
+                    ),
+                )
+                    + mul_add(w_jaco_j2s6s200_joint_6_z, -t1357, w_jaco_j2s6s200_joint_6_y * t1358));
+        let t1360 = mul_add(t1354, -t140, t1350 * t142)
+            + (mul_add(
+                    p.jaco_j2s6s200_joint_6_inertia_yz,
+                    t1273,
+                    mul_add(
+                        p.jaco_j2s6s200_joint_6_inertia_yy,
+                        t1275,
+                        p.jaco_j2s6s200_joint_6_inertia_xy * t1274,
+                    ),
+                )
+                    + mul_add(w_jaco_j2s6s200_joint_6_x, -t1358, w_jaco_j2s6s200_joint_6_z * t1356));
+        let t1361 = mul_add(t1350, -t141, t1352 * t140)
+            + (mul_add(
+                    p.jaco_j2s6s200_joint_6_inertia_zz,
+                    t1273,
+                    mul_add(
+                        p.jaco_j2s6s200_joint_6_inertia_yz,
+                        t1275,
+                        p.jaco_j2s6s200_joint_6_inertia_xz * t1274,
+                    ),
+                )
+                    + mul_add(w_jaco_j2s6s200_joint_6_y, -t1356, w_jaco_j2s6s200_joint_6_x * t1357));
+        let t1362 = mul_add(w_xarm_joint1_z, -t206, w_xarm_joint1_y * t207)
+            + (t1281 + mul_add(p.xarm_joint1_com_y, -t1184, p.xarm_joint1_com_z * t1280));
+        let t1363 = mul_add(w_xarm_joint1_x, -t207, w_xarm_joint1_z * t205)
+            + (t1282 + mul_add(p.xarm_joint1_com_z, -t1279, p.xarm_joint1_com_x * t1184));
+        let t1364 = mul_add(w_xarm_joint1_y, -t205, w_xarm_joint1_x * t206)
+            + (t1278 + mul_add(p.xarm_joint1_com_x, -t1280, p.xarm_joint1_com_y * t1279));
+        let t1365 = mul_add(
+            w_xarm_joint1_x,
+            p.xarm_joint1_inertia_xx,
+            mul_add(
+                w_xarm_joint1_y,
+                p.xarm_joint1_inertia_xy,
+                w_xarm_joint1_z * p.xarm_joint1_inertia_xz,
+            ),
+        );
+        let t1366 = mul_add(
+            w_xarm_joint1_x,
+            p.xarm_joint1_inertia_xy,
+            mul_add(
+                w_xarm_joint1_y,
+                p.xarm_joint1_inertia_yy,
+                w_xarm_joint1_z * p.xarm_joint1_inertia_yz,
+            ),
+        );
+        let t1367 = mul_add(
+            w_xarm_joint1_x,
+            p.xarm_joint1_inertia_xz,
+            mul_add(
+                w_xarm_joint1_y,
+                p.xarm_joint1_inertia_yz,
+                w_xarm_joint1_z * p.xarm_joint1_inertia_zz,
+            ),
+        );
+        let t1368 = mul_add(w_xarm_joint2_z, -t209, w_xarm_joint2_y * t210)
+            + (t1286 + mul_add(p.xarm_joint2_com_y, -t1283, p.xarm_joint2_com_z * t1285));
+        let t1369 = mul_add(w_xarm_joint2_x, -t210, w_xarm_joint2_z * t208)
+            + (t1287 + mul_add(p.xarm_joint2_com_z, -t1284, p.xarm_joint2_com_x * t1283));
+        let t1370 = mul_add(w_xarm_joint2_y, -t208, w_xarm_joint2_x * t209)
+            + (t1288 + mul_add(p.xarm_joint2_com_x, -t1285, p.xarm_joint2_com_y * t1284));
+        let t1371 = mul_add(
+            w_xarm_joint2_x,
+            p.xarm_joint2_inertia_xx,
+            mul_add(
+                w_xarm_joint2_y,
+                p.xarm_joint2_inertia_xy,
+                w_xarm_joint2_z * p.xarm_joint2_inertia_xz,
+            ),
+        );
+        let t1372 = mul_add(
+            w_xarm_joint2_x,
+            p.xarm_joint2_inertia_xy,
+            mul_add(
+                w_xarm_joint2_y,
+                p.xarm_joint2_inertia_yy,
+                w_xarm_joint2_z * p.xarm_joint2_inertia_yz,
+            ),
+        );
+        let t1373 = mul_add(
+            w_xarm_joint2_x,
+            p.xarm_joint2_inertia_xz,
+            mul_add(
+                w_xarm_joint2_y,
+                p.xarm_joint2_inertia_yz,
+                w_xarm_joint2_z * p.xarm_joint2_inertia_zz,
+            ),
+        );
+        let t1374 = mul_add(w_xarm_joint3_z, -t212, w_xarm_joint3_y * t213)
+            + (t1295 + mul_add(p.xarm_joint3_com_y, -t1292, p.xarm_joint3_com_z * t1294));
+        let t1375 = mul_add(w_xarm_joint3_x, -t213, w_xarm_joint3_z * t211)
+            + (t1296 + mul_add(p.xarm_joint3_com_z, -t1293, p.xarm_joint3_com_x * t1292));
+        let t1376 = mul_add(w_xarm_joint3_y, -t211, w_xarm_joint3_x * t212)
+            + (t1297 + mul_add(p.xarm_joint3_com_x, -t1294, p.xarm_joint3_com_y * t1293));
+        let t1377 = mul_add(
+            w_xarm_joint3_x,
+            p.xarm_joint3_inertia_xx,
+            mul_add(
+                w_xarm_joint3_y,
+                p.xarm_joint3_inertia_xy,
+                w_xarm_joint3_z * p.xarm_joint3_inertia_xz,
+            ),
+        );
+        let t1378 = mul_add(
+            w_xarm_joint3_x,
+            p.xarm_joint3_inertia_xy,
+            mul_add(
+                w_xarm_joint3_y,
+                p.xarm_joint3_inertia_yy,
+                w_xarm_joint3_z * p.xarm_joint3_inertia_yz,
+            ),
+        );
+        let t1379 = mul_add(
+            w_xarm_joint3_x,
+            p.xarm_joint3_inertia_xz,
+            mul_add(
+                w_xarm_joint3_y,
+                p.xarm_joint3_inertia_yz,
+                w_xarm_joint3_z * p.xarm_joint3_inertia_zz,
+            ),
+        );
+        let t1380 = mul_add(w_xarm_joint4_z, -t215, w_xarm_joint4_y * t216)
+            + (t1304 + mul_add(p.xarm_joint4_com_y, -t1301, p.xarm_joint4_com_z * t1303));
+        let t1381 = mul_add(w_xarm_joint4_x, -t216, w_xarm_joint4_z * t214)
+            + (t1305 + mul_add(p.xarm_joint4_com_z, -t1302, p.xarm_joint4_com_x * t1301));
+        let t1382 = mul_add(w_xarm_joint4_y, -t214, w_xarm_joint4_x * t215)
+            + (t1306 + mul_add(p.xarm_joint4_com_x, -t1303, p.xarm_joint4_com_y * t1302));
+        let t1383 = mul_add(
+            w_xarm_joint4_x,
+            p.xarm_joint4_inertia_xx,
+            mul_add(
+                w_xarm_joint4_y,
+                p.xarm_joint4_inertia_xy,
+                w_xarm_joint4_z * p.xarm_joint4_inertia_xz,
+            ),
+        );
+        let t1384 = mul_add(
+            w_xarm_joint4_x,
+            p.xarm_joint4_inertia_xy,
+            mul_add(
+                w_xarm_joint4_y,
+                p.xarm_joint4_inertia_yy,
+                w_xarm_joint4_z * p.xarm_joint4_inertia_yz,
+            ),
+        );
+        let t1385 = mul_add(
+            w_xarm_joint4_x,
+            p.xarm_joint4_inertia_xz,
+            mul_add(
+                w_xarm_joint4_y,
+                p.xarm_joint4_inertia_yz,
+                w_xarm_joint4_z * p.xarm_joint4_inertia_zz,
+            ),
+        );
+        let t1386 = mul_add(w_xarm_joint5_z, -t218, w_xarm_joint5_y * t219)
+            + (t1313 + mul_add(p.xarm_joint5_com_y, -t1310, p.xarm_joint5_com_z * t1312));
+        let t1387 = mul_add(w_xarm_joint5_x, -t219, w_xarm_joint5_z * t217)
+            + (t1314 + mul_add(p.xarm_joint5_com_z, -t1311, p.xarm_joint5_com_x * t1310));
+        let t1388 = mul_add(w_xarm_joint5_y, -t217, w_xarm_joint5_x * t218)
+            + (t1315 + mul_add(p.xarm_joint5_com_x, -t1312, p.xarm_joint5_com_y * t1311));
+        let t1389 = mul_add(
+            w_xarm_joint5_x,
+            p.xarm_joint5_inertia_xx,
+            mul_add(
+                w_xarm_joint5_y,
+                p.xarm_joint5_inertia_xy,
+                w_xarm_joint5_z * p.xarm_joint5_inertia_xz,
+            ),
+        );
+        let t1390 = mul_add(
+            w_xarm_joint5_x,
+            p.xarm_joint5_inertia_xy,
+            mul_add(
+                w_xarm_joint5_y,
+                p.xarm_joint5_inertia_yy,
+                w_xarm_joint5_z * p.xarm_joint5_inertia_yz,
+            ),
+        );
+        let t1391 = mul_add(
+            w_xarm_joint5_x,
+            p.xarm_joint5_inertia_xz,
+            mul_add(
+                w_xarm_joint5_y,
+                p.xarm_joint5_inertia_yz,
+                w_xarm_joint5_z * p.xarm_joint5_inertia_zz,
+            ),
+        );
+        let t1392 = mul_add(w_xarm_joint6_z, -t221, w_xarm_joint6_y * t222)
+            + (t1319 + mul_add(p.xarm_joint6_com_y, -t1316, p.xarm_joint6_com_z * t1318));
+        let t1393 = mul_add(w_xarm_joint6_x, -t222, w_xarm_joint6_z * t220)
+            + (t1320 + mul_add(p.xarm_joint6_com_z, -t1317, p.xarm_joint6_com_x * t1316));
+        let t1394 = mul_add(w_xarm_joint6_y, -t220, w_xarm_joint6_x * t221)
+            + (t1321 + mul_add(p.xarm_joint6_com_x, -t1318, p.xarm_joint6_com_y * t1317));
+        let t1395 = mul_add(
+            w_xarm_joint6_x,
+            p.xarm_joint6_inertia_xx,
+            mul_add(
+                w_xarm_joint6_y,
+                p.xarm_joint6_inertia_xy,
+                w_xarm_joint6_z * p.xarm_joint6_inertia_xz,
+            ),
+        );
+        let t1396 = mul_add(
+            w_xarm_joint6_x,
+            p.xarm_joint6_inertia_xy,
+            mul_add(
+                w_xarm_joint6_y,
+                p.xarm_joint6_inertia_yy,
+                w_xarm_joint6_z * p.xarm_joint6_inertia_yz,
+            ),
+        );
+        let t1397 = mul_add(
+            w_xarm_joint6_x,
+            p.xarm_joint6_inertia_xz,
+            mul_add(
+                w_xarm_joint6_y,
+                p.xarm_joint6_inertia_yz,
+                w_xarm_joint6_z * p.xarm_joint6_inertia_zz,
+            ),
+        );
+        let t1398 = mul_add(p.xarm_joint7_com_z, t190, p.xarm_joint7_com_y * t189)
+            + (mul_add(
+                    0.9999999999932537 * s_xarm_joint7,
+                    -t1324,
+                    mul_add(0.000003673205103346574 * s_xarm_joint7, -t1323, c_xarm_joint7 * t1322),
+                )
+                    + mul_add(p.xarm_joint7_com_y, -t1325, p.xarm_joint7_com_z * t1327));
+        let t1399 = mul_add(p.xarm_joint7_com_y, -t188, w_xarm_joint7_z * t223)
+            + mul_add(
+                p.xarm_joint7_com_z,
+                -t1326,
+                mul_add(
+                    0.9999999999932537 * c_xarm_joint7,
+                    -t1324,
+                    mul_add(
+                        0.000003673205103346574 * c_xarm_joint7,
+                        -t1323,
+                        -s_xarm_joint7 * t1322,
+                    ),
+                ),
+            );
+        let t1400 = mul_add(p.xarm_joint7_com_z, -t188, -w_xarm_joint7_y * t223)
+            + mul_add(
+                p.xarm_joint7_com_y,
+                t1326,
+                mul_add(0.000003673205103346574, -t1324, 0.9999999999932537 * t1323),
+            );
+        let t1401 = p.xarm_joint7_mass * t1400;
+        let t1402 = mul_add(
+            w_xarm_joint7_y,
+            p.xarm_joint7_inertia_yy,
+            w_xarm_joint7_z * p.xarm_joint7_inertia_yz,
+        );
+        let t1403 = mul_add(
+            w_xarm_joint7_y,
+            p.xarm_joint7_inertia_yz,
+            w_xarm_joint7_z * p.xarm_joint7_inertia_zz,
+        );
+        let t1404 = mul_add(t1399, -t196, t1400 * t195)
+            + mul_add(
+                p.xarm_joint7_inertia_xx,
+                t1326,
+                mul_add(w_xarm_joint7_z, -t1402, w_xarm_joint7_y * t1403),
+            );
+        let t1405 = s_xarm_joint7 * t1404;
+        let t1406 = mul_add(
+            t1398,
+            t196,
+            mul_add(p.xarm_joint7_inertia_yz, t1325, p.xarm_joint7_inertia_yy * t1327)
+                + mul_add(w_xarm_joint7_x, -t1403, p.xarm_joint7_inertia_xx * t190),
+        );
+        let t1407 = c_xarm_joint7 * t1406;
+        let t1408 = mul_add(
+            -t1398,
+            t195,
+            mul_add(p.xarm_joint7_inertia_zz, t1325, p.xarm_joint7_inertia_yz * t1327)
+                + mul_add(p.xarm_joint7_inertia_xx, -t189, w_xarm_joint7_x * t1402),
+        );
+        let t1409 = mul_add(t1399, -t194, t1398 * t193);
+        let t1410 = t1398 * t194;
+        let t1411 = t1399 * t193;
+        let t1412 = mul_add(0.000003673205103346574, -(t1410 + t1411), 0.9999999999932537 * t1401);
+        let t1413 = mul_add(0.9999999999932537, -(t1410 + t1411), -0.000003673205103346574 * t1401);
+        let t1414 = mul_add(p.xarm_joint6_mass, t1392, t1409);
+        let t1415 = s_xarm_joint6 * t1414;
+        let t1416 = mul_add(p.xarm_joint6_mass, t1393, t1412);
+        let t1417 = c_xarm_joint6 * t1416;
+        let t1418 = mul_add(p.xarm_joint6_mass, t1394, t1413);
+        let t1419 = (mul_add(t1393, -t185, t1394 * t184)
+                + (mul_add(
+                        p.xarm_joint6_inertia_xz,
+                        t1316,
+                        mul_add(p.xarm_joint6_inertia_xy, t1318, p.xarm_joint6_inertia_xx * t1317),
+                    )
+                        + mul_add(w_xarm_joint6_z, -t1396, w_xarm_joint6_y * t1397)))
+            + mul_add(
+                p.xarm_joint7_origin_y,
+                t1413,
+                mul_add(s_xarm_joint7, -t1406, c_xarm_joint7 * t1404),
+            );
+        let t1420 = s_xarm_joint6 * t1419;
+        let t1421 = (mul_add(t1394, -t183, t1392 * t185)
+                + (mul_add(
+                        p.xarm_joint6_inertia_yz,
+                        t1316,
+                        mul_add(p.xarm_joint6_inertia_yy, t1318, p.xarm_joint6_inertia_xy * t1317),
+                    )
+                        + mul_add(w_xarm_joint6_x, -t1397, w_xarm_joint6_z * t1395)))
+            + mul_add(
+                p.xarm_joint7_origin_x,
+                -t1413,
+                mul_add(0.000003673205103346574, -(t1405 + t1407), 0.9999999999932537 * t1408),
+            );
+        let t1422 = c_xarm_joint6 * t1421;
+        let t1423 = (mul_add(t1392, -t184, t1393 * t183)
+                + (mul_add(
+                        p.xarm_joint6_inertia_zz,
+                        t1316,
+                        mul_add(p.xarm_joint6_inertia_yz, t1318, p.xarm_joint6_inertia_xz * t1317),
+                    )
+                        + mul_add(w_xarm_joint6_y, -t1395, w_xarm_joint6_x * t1396)))
+            + (mul_add(0.9999999999932537, -(t1405 + t1407), -0.000003673205103346574 * t1408)
+                    + mul_add(p.xarm_joint7_origin_y, -t1409, p.xarm_joint7_origin_x * t1412));
+        let t1424 = mul_add(
+            p.xarm_joint5_mass,
+            t1386,
+            mul_add(s_xarm_joint6, -t1416, c_xarm_joint6 * t1414),
+        );
+        let t1425 = s_xarm_joint5 * t1424;
+        let t1426 = mul_add(
+            p.xarm_joint5_mass,
+            t1387,
+            mul_add(0.000003673205103346574, -(t1415 + t1417), -0.9999999999932537 * t1418),
+        );
+        let t1427 = c_xarm_joint5 * t1426;
+        let t1428 = mul_add(
+            p.xarm_joint5_mass,
+            t1388,
+            mul_add(0.9999999999932537, t1415 + t1417, -0.000003673205103346574 * t1418),
+        );
+        let t1429 = (mul_add(t1387, -t179, t1388 * t178)
+                + (mul_add(
+                        p.xarm_joint5_inertia_xz,
+                        t1310,
+                        mul_add(p.xarm_joint5_inertia_xy, t1312, p.xarm_joint5_inertia_xx * t1311),
+                    )
+                        + mul_add(w_xarm_joint5_z, -t1390, w_xarm_joint5_y * t1391)))
+            + mul_add(s_xarm_joint6, -t1421, c_xarm_joint6 * t1419);
+        let t1430 = s_xarm_joint5 * t1429;
+        let t1431 = (mul_add(t1388, -t177, t1386 * t179)
+                + (mul_add(
+                        p.xarm_joint5_inertia_yz,
+                        t1310,
+                        mul_add(p.xarm_joint5_inertia_yy, t1312, p.xarm_joint5_inertia_xy * t1311),
+                    )
+                        + mul_add(w_xarm_joint5_x, -t1391, w_xarm_joint5_z * t1389)))
+            + mul_add(0.000003673205103346574, -(t1420 + t1422), -0.9999999999932537 * t1423);
+        let t1432 = c_xarm_joint5 * t1431;
+        let t1433 = (mul_add(t1386, -t178, t1387 * t177)
+                + (mul_add(
+                        p.xarm_joint5_inertia_zz,
+                        t1310,
+                        mul_add(p.xarm_joint5_inertia_yz, t1312, p.xarm_joint5_inertia_xz * t1311),
+                    )
+                        + mul_add(w_xarm_joint5_y, -t1389, w_xarm_joint5_x * t1390)))
+            + mul_add(0.9999999999932537, t1420 + t1422, -0.000003673205103346574 * t1423);
+        let t1434 = mul_add(s_xarm_joint5, -t1426, c_xarm_joint5 * t1424);
+        let t1435 = mul_add(0.000003673205103346574, -(t1425 + t1427), -0.9999999999932537 * t1428);
+        let t1436 = mul_add(0.9999999999932537, t1425 + t1427, -0.000003673205103346574 * t1428);
+        let t1437 = mul_add(p.xarm_joint4_mass, t1380, t1434);
+        let t1438 = s_xarm_joint4 * t1437;
+        let t1439 = mul_add(p.xarm_joint4_mass, t1381, t1435);
+        let t1440 = c_xarm_joint4 * t1439;
+        let t1441 = mul_add(p.xarm_joint4_mass, t1382, t1436);
+        let t1442 = (mul_add(t1381, -t171, t1382 * t170)
+                + (mul_add(
+                        p.xarm_joint4_inertia_xz,
+                        t1301,
+                        mul_add(p.xarm_joint4_inertia_xy, t1303, p.xarm_joint4_inertia_xx * t1302),
+                    )
+                        + mul_add(w_xarm_joint4_z, -t1384, w_xarm_joint4_y * t1385)))
+            + mul_add(
+                p.xarm_joint5_origin_y,
+                t1436,
+                mul_add(s_xarm_joint5, -t1431, c_xarm_joint5 * t1429),
+            );
+        let t1443 = s_xarm_joint4 * t1442;
+        let t1444 = (mul_add(t1382, -t169, t1380 * t171)
+                + (mul_add(
+                        p.xarm_joint4_inertia_yz,
+                        t1301,
+                        mul_add(p.xarm_joint4_inertia_yy, t1303, p.xarm_joint4_inertia_xy * t1302),
+                    )
+                        + mul_add(w_xarm_joint4_x, -t1385, w_xarm_joint4_z * t1383)))
+            + mul_add(
+                p.xarm_joint5_origin_x,
+                -t1436,
+                mul_add(0.000003673205103346574, -(t1430 + t1432), -0.9999999999932537 * t1433),
+            );
+        let t1445 = c_xarm_joint4 * t1444;
+        let t1446 = (mul_add(t1380, -t170, t1381 * t169)
+                + (mul_add(
+                        p.xarm_joint4_inertia_zz,
+                        t1301,
+                        mul_add(p.xarm_joint4_inertia_yz, t1303, p.xarm_joint4_inertia_xz * t1302),
+                    )
+                        + mul_add(w_xarm_joint4_y, -t1383, w_xarm_joint4_x * t1384)))
+            + (mul_add(0.9999999999932537, t1430 + t1432, -0.000003673205103346574 * t1433)
+                    + mul_add(p.xarm_joint5_origin_y, -t1434, p.xarm_joint5_origin_x * t1435));
+        let t1447 = mul_add(0.000003673205103346574, -(t1438 + t1440), -0.9999999999932537 * t1441);
+        let t1448 = mul_add(0.9999999999932537, t1438 + t1440, -0.000003673205103346574 * t1441);
+        let t1449 = mul_add(
+            p.xarm_joint3_mass,
+            t1374,
+            mul_add(s_xarm_joint4, -t1439, c_xarm_joint4 * t1437),
+        );
+        let t1450 = s_xarm_joint3 * t1449;
+        let t1451 = mul_add(p.xarm_joint3_mass, t1375, t1447);
+        let t1452 = c_xarm_joint3 * t1451;
+        let t1453 = mul_add(p.xarm_joint3_mass, t1376, t1448);
+        let t1454 = (mul_add(t1375, -t163, t1376 * t162)
+                + (mul_add(
+                        p.xarm_joint3_inertia_xz,
+                        t1292,
+                        mul_add(p.xarm_joint3_inertia_xy, t1294, p.xarm_joint3_inertia_xx * t1293),
+                    )
+                        + mul_add(w_xarm_joint3_z, -t1378, w_xarm_joint3_y * t1379)))
+            + mul_add(s_xarm_joint4, -t1444, c_xarm_joint4 * t1442);
+        let t1455 = s_xarm_joint3 * t1454;
+        let t1456 = (mul_add(t1376, -t161, t1374 * t163)
+                + (mul_add(
+                        p.xarm_joint3_inertia_yz,
+                        t1292,
+                        mul_add(p.xarm_joint3_inertia_yy, t1294, p.xarm_joint3_inertia_xy * t1293),
+                    )
+                        + mul_add(w_xarm_joint3_x, -t1379, w_xarm_joint3_z * t1377)))
+            + mul_add(
+                p.xarm_joint4_origin_x,
+                -t1448,
+                mul_add(0.000003673205103346574, -(t1443 + t1445), -0.9999999999932537 * t1446),
+            );
+        let t1457 = c_xarm_joint3 * t1456;
+        let t1458 = (mul_add(t1374, -t162, t1375 * t161)
+                + (mul_add(
+                        p.xarm_joint3_inertia_zz,
+                        t1292,
+                        mul_add(p.xarm_joint3_inertia_yz, t1294, p.xarm_joint3_inertia_xz * t1293),
+                    )
+                        + mul_add(w_xarm_joint3_y, -t1377, w_xarm_joint3_x * t1378)))
+            + mul_add(
+                p.xarm_joint4_origin_x,
+                t1447,
+                mul_add(0.9999999999932537, t1443 + t1445, -0.000003673205103346574 * t1446),
+            );
+        let t1459 = mul_add(s_xarm_joint3, -t1451, c_xarm_joint3 * t1449);
+        let t1460 = mul_add(0.9999999999932537, t1450 + t1452, -0.000003673205103346574 * t1453);
+        let t1461 = mul_add(p.xarm_joint2_mass, t1368, t1459);
+        let t1462 = s_xarm_joint2 * t1461;
+        let t1463 = mul_add(
+            p.xarm_joint2_mass,
+            t1369,
+            mul_add(0.000003673205103346574, -(t1450 + t1452), -0.9999999999932537 * t1453),
+        );
+        let t1464 = c_xarm_joint2 * t1463;
+        let t1465 = mul_add(p.xarm_joint2_mass, t1370, t1460);
+        let t1466 = (mul_add(t1369, -t155, t1370 * t154)
+                + (mul_add(
+                        p.xarm_joint2_inertia_xz,
+                        t1283,
+                        mul_add(p.xarm_joint2_inertia_xy, t1285, p.xarm_joint2_inertia_xx * t1284),
+                    )
+                        + mul_add(w_xarm_joint2_z, -t1372, w_xarm_joint2_y * t1373)))
+            + mul_add(
+                p.xarm_joint3_origin_y,
+                t1460,
+                mul_add(s_xarm_joint3, -t1456, c_xarm_joint3 * t1454),
+            );
+        let t1467 = s_xarm_joint2 * t1466;
+        let t1468 = (mul_add(t1370, -t153, t1368 * t155)
+                + (mul_add(
+                        p.xarm_joint2_inertia_yz,
+                        t1283,
+                        mul_add(p.xarm_joint2_inertia_yy, t1285, p.xarm_joint2_inertia_xy * t1284),
+                    )
+                        + mul_add(w_xarm_joint2_x, -t1373, w_xarm_joint2_z * t1371)))
+            + mul_add(0.000003673205103346574, -(t1455 + t1457), -0.9999999999932537 * t1458);
+        let t1469 = c_xarm_joint2 * t1468;
+        let t1470 = (mul_add(t1368, -t154, t1369 * t153)
+                + (mul_add(
+                        p.xarm_joint2_inertia_zz,
+                        t1283,
+                        mul_add(p.xarm_joint2_inertia_yz, t1285, p.xarm_joint2_inertia_xz * t1284),
+                    )
+                        + mul_add(w_xarm_joint2_y, -t1371, w_xarm_joint2_x * t1372)))
+            + mul_add(
+                p.xarm_joint3_origin_y,
+                -t1459,
+                mul_add(0.9999999999932537, t1455 + t1457, -0.000003673205103346574 * t1458),
+            );
+        let t1471 = mul_add(
+            p.xarm_joint1_mass,
+            t1362,
+            mul_add(s_xarm_joint2, -t1463, c_xarm_joint2 * t1461),
+        );
+        let t1472 = mul_add(
+            p.xarm_joint1_mass,
+            t1363,
+            mul_add(0.000003673205103346574, -(t1462 + t1464), 0.9999999999932537 * t1465),
+        );
+        let t1473 = mul_add(
+            p.xarm_joint1_mass,
+            t1364,
+            mul_add(0.9999999999932537, -(t1462 + t1464), -0.000003673205103346574 * t1465),
+        );
+        let t1474 = (mul_add(t1363, -t149, t1364 * t148)
+                + (mul_add(
+                        p.xarm_joint1_inertia_xz,
+                        t1184,
+                        mul_add(p.xarm_joint1_inertia_xy, t1280, p.xarm_joint1_inertia_xx * t1279),
+                    )
+                        + mul_add(w_xarm_joint1_z, -t1366, w_xarm_joint1_y * t1367)))
+            + mul_add(s_xarm_joint2, -t1468, c_xarm_joint2 * t1466);
+        let t1475 = (mul_add(t1364, -t147, t1362 * t149)
+                + (mul_add(
+                        p.xarm_joint1_inertia_yz,
+                        t1184,
+                        mul_add(p.xarm_joint1_inertia_yy, t1280, p.xarm_joint1_inertia_xy * t1279),
+                    )
+                        + mul_add(w_xarm_joint1_x, -t1367, w_xarm_joint1_z * t1365)))
+            + mul_add(0.000003673205103346574, -(t1467 + t1469), 0.9999999999932537 * t1470);
+        let t1476 = (mul_add(t1362, -t148, t1363 * t147)
+                + (mul_add(
+                        p.xarm_joint1_inertia_zz,
+                        t1184,
+                        mul_add(p.xarm_joint1_inertia_yz, t1280, p.xarm_joint1_inertia_xz * t1279),
+                    )
+                        + mul_add(w_xarm_joint1_y, -t1365, w_xarm_joint1_x * t1366)))
+            + mul_add(0.9999999999932537, -(t1467 + t1469), -0.000003673205103346574 * t1470);
+        let t1477 = mul_add(s_xarm_joint1, -t1472, c_xarm_joint1 * t1471);
+        let t1478 = mul_add(c_xarm_joint1, t1472, s_xarm_joint1 * t1471);
+        let t1479 = mul_add(
+            t136,
+            t1353,
+            mul_add(t135, t1351, 0.00000000000020682310711021444 * t1355),
+        );
+        let t1480 = mul_add(
+            c_jaco_j2s6s200_joint_6,
+            -t1353,
+            mul_add(s_jaco_j2s6s200_joint_6, -t1351, 0.0000000000048965888601467475 * t1355),
+        );
+        let t1481 = mul_add(p.jaco_j2s6s200_joint_5_mass, t1347, t1479);
+        let t1482 = mul_add(
+            p.jaco_j2s6s200_joint_5_mass,
+            t1348,
+            mul_add(t138, t1353, mul_add(t137, t1351, -t1355)),
+        );
+        let t1483 = mul_add(p.jaco_j2s6s200_joint_5_mass, t1349, t1480);
+        let t1484 = (mul_add(t1348, -t134, t1349 * t133)
+                + mul_add(
+                    p.jaco_j2s6s200_joint_5_inertia_xx,
+                    t1265,
+                    mul_add(
+                        p.jaco_j2s6s200_joint_5_inertia_yy,
+                        -t129,
+                        p.jaco_j2s6s200_joint_5_inertia_zz * t129,
+                    ),
+                ))
+            + mul_add(
+                p.jaco_j2s6s200_joint_6_origin_y,
+                t1480,
+                mul_add(t136, t1360, mul_add(t135, t1359, 0.00000000000020682310711021444 * t1361)),
+            );
+        let t1485 = mul_add(
+            t1347,
+            t134,
+            mul_add(
+                p.jaco_j2s6s200_joint_5_inertia_yy,
+                t1266,
+                mul_add(
+                    p.jaco_j2s6s200_joint_5_inertia_zz,
+                    -t128,
+                    p.jaco_j2s6s200_joint_5_inertia_xx * t128,
+                ),
+            ),
+        )
+            + mul_add(t138, t1360, mul_add(t137, t1359, -t1361));
+        let t1486 = mul_add(
+            -t1347,
+            t133,
+            mul_add(
+                p.jaco_j2s6s200_joint_5_inertia_zz,
+                t1264,
+                mul_add(
+                    p.jaco_j2s6s200_joint_5_inertia_xx,
+                    -t127,
+                    p.jaco_j2s6s200_joint_5_inertia_yy * t127,
+                ),
+            ),
+        )
+            + mul_add(
+                p.jaco_j2s6s200_joint_6_origin_y,
+                -t1479,
+                mul_add(
+                    c_jaco_j2s6s200_joint_6,
+                    -t1360,
+                    mul_add(
+                        s_jaco_j2s6s200_joint_6,
+                        -t1359,
+                        0.0000000000048965888601467475 * t1361,
+                    ),
+                ),
+            );
+        let t1487 = mul_add(
+            t123,
+            t1482,
+            mul_add(t122, t1481, -0.00000000000020682310711021444 * t1483),
+        );
+        let t1488 = mul_add(t125, t1482, mul_add(t124, t1481, t1483));
+        let t1489 = mul_add(p.jaco_j2s6s200_joint_4_mass, t1344, t1487);
+        let t1490 = mul_add(p.jaco_j2s6s200_joint_4_mass, t1345, t1488);
+        let t1491 = mul_add(
+            p.jaco_j2s6s200_joint_4_mass,
+            t1346,
+            mul_add(
+                c_jaco_j2s6s200_joint_5,
+                t1482,
+                mul_add(s_jaco_j2s6s200_joint_5, t1481, 0.0000000000048965888601467475 * t1483),
+            ),
+        );
+        let t1492 = (mul_add(t1345, -t121, t1346 * t120)
+                + mul_add(
+                    p.jaco_j2s6s200_joint_4_inertia_xx,
+                    t1256,
+                    mul_add(
+                        p.jaco_j2s6s200_joint_4_inertia_yy,
+                        -t115,
+                        p.jaco_j2s6s200_joint_4_inertia_zz * t115,
+                    ),
+                ))
+            + mul_add(
+                p.jaco_j2s6s200_joint_5_origin_z,
+                -t1488,
+                mul_add(
+                    t123,
+                    t1485,
+                    mul_add(t122, t1484, -0.00000000000020682310711021444 * t1486),
+                ),
+            );
+        let t1493 = mul_add(
+            t1344,
+            t121,
+            mul_add(
+                p.jaco_j2s6s200_joint_4_inertia_yy,
+                t1257,
+                mul_add(
+                    p.jaco_j2s6s200_joint_4_inertia_zz,
+                    -t114,
+                    p.jaco_j2s6s200_joint_4_inertia_xx * t114,
+                ),
+            ),
+        )
+            + mul_add(
+                p.jaco_j2s6s200_joint_5_origin_z,
+                t1487,
+                mul_add(t125, t1485, mul_add(t124, t1484, t1486)),
+            );
+        let t1494 = mul_add(
+            -t1344,
+            t120,
+            mul_add(
+                p.jaco_j2s6s200_joint_4_inertia_zz,
+                t1255,
+                mul_add(
+                    p.jaco_j2s6s200_joint_4_inertia_xx,
+                    -t113,
+                    p.jaco_j2s6s200_joint_4_inertia_yy * t113,
+                ),
+            ),
+        )
+            + mul_add(
+                c_jaco_j2s6s200_joint_5,
+                t1485,
+                mul_add(s_jaco_j2s6s200_joint_5, t1484, 0.0000000000048965888601467475 * t1486),
+            );
+        let t1495 = mul_add(
+            t109,
+            t1490,
+            mul_add(t108, t1489, 0.00000000000020682310711021444 * t1491),
+        );
+        let t1496 = mul_add(t111, t1490, mul_add(t110, t1489, -t1491));
+        let t1497 = mul_add(
+            c_jaco_j2s6s200_joint_4,
+            -t1490,
+            mul_add(s_jaco_j2s6s200_joint_4, -t1489, 0.0000000000048965888601467475 * t1491),
+        );
+        let t1498 = mul_add(p.jaco_j2s6s200_joint_3_mass, t1341, t1495);
+        let t1499 = mul_add(p.jaco_j2s6s200_joint_3_mass, t1342, t1496);
+        let t1500 = mul_add(p.jaco_j2s6s200_joint_3_mass, t1343, t1497);
+        let t1501 = (mul_add(t1342, -t106, t1343 * t105)
+                + mul_add(
+                    p.jaco_j2s6s200_joint_3_inertia_xx,
+                    t1247,
+                    mul_add(
+                        p.jaco_j2s6s200_joint_3_inertia_yy,
+                        -t101,
+                        p.jaco_j2s6s200_joint_3_inertia_zz * t101,
+                    ),
+                ))
+            + (mul_add(t109, t1493, mul_add(t108, t1492, 0.00000000000020682310711021444 * t1494))
+                    + mul_add(
+                        p.jaco_j2s6s200_joint_4_origin_z,
+                        -t1496,
+                        p.jaco_j2s6s200_joint_4_origin_y * t1497,
+                    ));
+        let t1502 = mul_add(
+            t1341,
+            t106,
+            mul_add(
+                p.jaco_j2s6s200_joint_3_inertia_yy,
+                t1248,
+                mul_add(
+                    p.jaco_j2s6s200_joint_3_inertia_zz,
+                    -t100,
+                    p.jaco_j2s6s200_joint_3_inertia_xx * t100,
+                ),
+            ),
+        )
+            + mul_add(
+                p.jaco_j2s6s200_joint_4_origin_z,
+                t1495,
+                mul_add(t111, t1493, mul_add(t110, t1492, -t1494)),
+            );
+        let t1503 = mul_add(
+            -t1341,
+            t105,
+            mul_add(
+                p.jaco_j2s6s200_joint_3_inertia_zz,
+                t1246,
+                mul_add(
+                    p.jaco_j2s6s200_joint_3_inertia_xx,
+                    -t99,
+                    p.jaco_j2s6s200_joint_3_inertia_yy * t99,
+                ),
+            ),
+        )
+            + mul_add(
+                p.jaco_j2s6s200_joint_4_origin_y,
+                -t1495,
+                mul_add(
+                    c_jaco_j2s6s200_joint_4,
+                    -t1493,
+                    mul_add(
+                        s_jaco_j2s6s200_joint_4,
+                        -t1492,
+                        0.0000000000048965888601467475 * t1494,
+                    ),
+                ),
+            );
+        let t1504 = s_jaco_j2s6s200_joint_3 * t1499;
+        let t1505 = c_jaco_j2s6s200_joint_3 * t1498;
+        let t1506 = mul_add(-0.00000000000020682310711021444, t1500, t1504) - t1505;
+        let t1507 = mul_add(0.00000000000020682310711021444, -(t1504 - t1505), -t1500);
+        let t1508 = s_jaco_j2s6s200_joint_3 * t1502;
+        let t1509 = c_jaco_j2s6s200_joint_3 * t1501;
+        let t1510 = mul_add(p.jaco_j2s6s200_joint_2_mass, t1338, t1506);
+        let t1511 = mul_add(
+            p.jaco_j2s6s200_joint_2_mass,
+            t1339,
+            mul_add(c_jaco_j2s6s200_joint_3, t1499, s_jaco_j2s6s200_joint_3 * t1498),
+        );
+        let t1512 = mul_add(p.jaco_j2s6s200_joint_2_mass, t1340, t1507);
+        let t1513 = (mul_add(t1339, -t97, t1340 * t96)
+                + mul_add(
+                    p.jaco_j2s6s200_joint_2_inertia_xx,
+                    t1238,
+                    mul_add(
+                        p.jaco_j2s6s200_joint_2_inertia_yy,
+                        -t91,
+                        p.jaco_j2s6s200_joint_2_inertia_zz * t91,
+                    ),
+                ))
+            + mul_add(
+                p.jaco_j2s6s200_joint_3_origin_y,
+                t1507,
+                mul_add(-0.00000000000020682310711021444, t1503, t1508) - t1509,
+            );
+        let t1514 = mul_add(
+            t1338,
+            t97,
+            mul_add(
+                p.jaco_j2s6s200_joint_2_inertia_yy,
+                t1239,
+                mul_add(
+                    p.jaco_j2s6s200_joint_2_inertia_zz,
+                    -t90,
+                    p.jaco_j2s6s200_joint_2_inertia_xx * t90,
+                ),
+            ),
+        )
+            + mul_add(c_jaco_j2s6s200_joint_3, t1502, s_jaco_j2s6s200_joint_3 * t1501);
+        let t1515 = mul_add(
+            -t1338,
+            t96,
+            mul_add(
+                p.jaco_j2s6s200_joint_2_inertia_zz,
+                t1237,
+                mul_add(
+                    p.jaco_j2s6s200_joint_2_inertia_xx,
+                    -t89,
+                    p.jaco_j2s6s200_joint_2_inertia_yy * t89,
+                ),
+            ),
+        )
+            + mul_add(
+                p.jaco_j2s6s200_joint_3_origin_y,
+                -t1506,
+                mul_add(0.00000000000020682310711021444, -(t1508 - t1509), -t1503),
+            );
+        let t1516 = mul_add(
+            t85,
+            t1511,
+            mul_add(t84, t1510, 0.00000000000020682310711021444 * t1512),
+        );
+        let t1517 = mul_add(t87, t1511, mul_add(t86, t1510, -t1512));
+        let t1518 = mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t1511,
+            mul_add(s_jaco_j2s6s200_joint_2, -t1510, 0.0000000000048965888601467475 * t1512),
+        );
+        let t1519 = mul_add(p.jaco_j2s6s200_joint_1_mass, t1335, t1516);
+        let t1520 = mul_add(p.jaco_j2s6s200_joint_1_mass, t1336, t1517);
+        let t1521 = mul_add(p.jaco_j2s6s200_joint_1_mass, t1337, t1518);
+        let t1522 = (mul_add(t1336, -t82, t1337 * t81)
+                + mul_add(
+                    p.jaco_j2s6s200_joint_1_inertia_xx,
+                    t1229,
+                    mul_add(
+                        p.jaco_j2s6s200_joint_1_inertia_yy,
+                        -t77,
+                        p.jaco_j2s6s200_joint_1_inertia_zz * t77,
+                    ),
+                ))
+            + (mul_add(t85, t1514, mul_add(t84, t1513, 0.00000000000020682310711021444 * t1515))
+                    + mul_add(
+                        p.jaco_j2s6s200_joint_2_origin_z,
+                        -t1517,
+                        p.jaco_j2s6s200_joint_2_origin_y * t1518,
+                    ));
+        let t1523 = mul_add(
+            t1335,
+            t82,
+            mul_add(
+                p.jaco_j2s6s200_joint_1_inertia_yy,
+                t1230,
+                mul_add(
+                    p.jaco_j2s6s200_joint_1_inertia_zz,
+                    -t76,
+                    p.jaco_j2s6s200_joint_1_inertia_xx * t76,
+                ),
+            ),
+        )
+            + mul_add(
+                p.jaco_j2s6s200_joint_2_origin_z,
+                t1516,
+                mul_add(t87, t1514, mul_add(t86, t1513, -t1515)),
+            );
+        let t1524 = mul_add(
+            -t1335,
+            t81,
+            mul_add(
+                p.jaco_j2s6s200_joint_1_inertia_zz,
+                t1228,
+                mul_add(
+                    p.jaco_j2s6s200_joint_1_inertia_xx,
+                    -t75,
+                    p.jaco_j2s6s200_joint_1_inertia_yy * t75,
+                ),
+            ),
+        )
+            + mul_add(
+                p.jaco_j2s6s200_joint_2_origin_y,
+                -t1516,
+                mul_add(
+                    c_jaco_j2s6s200_joint_2,
+                    -t1514,
+                    mul_add(
+                        s_jaco_j2s6s200_joint_2,
+                        -t1513,
+                        0.0000000000048965888601467475 * t1515,
+                    ),
+                ),
+            );
+        let t1525 = mul_add(
+            t72,
+            t1520,
+            mul_add(t71, t1519, -0.0000000000000000000000010127277222968137 * t1521),
+        );
+        let t1526 = mul_add(
+            t73,
+            t1520,
+            mul_add(t72, t1519, -0.00000000000020682310711021444 * t1521),
+        );
+        let t1527 = mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t1520, c_jaco_j2s6s200_joint_1 * t1519),
+            -t1521,
+        );
+        let t1528 = mul_add(t1224, t64, t1223 * t63);
+        let t1529 = mul_add(p.ur5_wrist_2_joint_mass, t1218, t1528);
+        let t1530 = mul_add(p.ur5_wrist_3_joint_mass, t1221, p.ur5_wrist_2_joint_mass * t1219);
+        let t1531 = mul_add(p.ur5_wrist_2_joint_mass, t1215, mul_add(t1223, -t64, t1224 * t63));
+        let t1532 = mul_add(
+            p.ur5_wrist_2_joint_inertia_xx,
+            t1216,
+            mul_add(p.ur5_wrist_2_joint_inertia_yy, -t55, p.ur5_wrist_2_joint_inertia_zz * t55),
+        )
+            + mul_add(
+                t1221,
+                -t62,
+                mul_add(s_ur5_wrist_3_joint, t1334, c_ur5_wrist_3_joint * t1332),
+            );
+        let t1533 = mul_add(
+            p.ur5_wrist_2_joint_inertia_yy,
+            t1217,
+            mul_add(p.ur5_wrist_2_joint_inertia_zz, -t54, p.ur5_wrist_2_joint_inertia_xx * t54),
+        )
+            + mul_add(p.ur5_wrist_3_joint_origin_z, t1528, t1333);
+        let t1534 = mul_add(
+            p.ur5_wrist_2_joint_inertia_zz,
+            t1210,
+            mul_add(p.ur5_wrist_2_joint_inertia_xx, -t53, p.ur5_wrist_2_joint_inertia_yy * t53),
+        )
+            + mul_add(s_ur5_wrist_3_joint, -t1332, c_ur5_wrist_3_joint * t1334);
+        let t1535 = mul_add(s_ur5_wrist_2_joint, -t1530, c_ur5_wrist_2_joint * t1529);
+        let t1536 = mul_add(p.ur5_wrist_1_joint_mass, t1211, t1535);
+        let t1537 = mul_add(
+            p.ur5_wrist_1_joint_mass,
+            t1207,
+            mul_add(c_ur5_wrist_2_joint, t1530, s_ur5_wrist_2_joint * t1529),
+        );
+        let t1538 = mul_add(p.ur5_wrist_1_joint_mass, t1212, t1531);
+        let t1539 = mul_add(
+            p.ur5_wrist_1_joint_inertia_xx,
+            t1209,
+            mul_add(p.ur5_wrist_1_joint_inertia_yy, -t49, p.ur5_wrist_1_joint_inertia_zz * t49),
+        )
+            + mul_add(
+                p.ur5_wrist_2_joint_origin_y,
+                t1531,
+                mul_add(s_ur5_wrist_2_joint, -t1533, c_ur5_wrist_2_joint * t1532),
+            );
+        let t1540 = mul_add(
+            p.ur5_wrist_1_joint_inertia_yy,
+            t1189,
+            mul_add(p.ur5_wrist_1_joint_inertia_zz, -t47, p.ur5_wrist_1_joint_inertia_xx * t47),
+        )
+            + mul_add(c_ur5_wrist_2_joint, t1533, s_ur5_wrist_2_joint * t1532);
+        let t1541 = mul_add(
+            p.ur5_wrist_1_joint_inertia_zz,
+            t1210,
+            mul_add(p.ur5_wrist_1_joint_inertia_xx, -t48, p.ur5_wrist_1_joint_inertia_yy * t48),
+        )
+            + mul_add(p.ur5_wrist_2_joint_origin_y, -t1535, t1534);
+        let t1542 = mul_add(t45, t1538, t44 * t1536);
+        let t1543 = mul_add(p.ur5_elbow_joint_mass, t1330, t1542);
+        let t1544 = mul_add(p.ur5_elbow_joint_mass, t1331, t1537);
+        let t1545 = mul_add(
+            p.ur5_elbow_joint_mass,
+            t1205 + mul_add(p.ur5_elbow_joint_com_z, -t35, -p.ur5_elbow_joint_com_z * t39),
+            mul_add(t44, t1538, t46 * t1536),
+        );
+        let t1546 = mul_add(
+            -t1331,
+            t43,
+            mul_add(
+                p.ur5_elbow_joint_inertia_xx,
+                t1202,
+                mul_add(p.ur5_elbow_joint_inertia_yy, -t37, p.ur5_elbow_joint_inertia_zz * t37),
+            ),
+        )
+            + mul_add(p.ur5_wrist_1_joint_origin_z, -t1537, mul_add(t45, t1541, t44 * t1539));
+        let t1547 = mul_add(
+            t1330,
+            t43,
+            mul_add(
+                p.ur5_elbow_joint_inertia_yy,
+                t1189,
+                mul_add(p.ur5_elbow_joint_inertia_zz, -t36, p.ur5_elbow_joint_inertia_xx * t36),
+            ),
+        )
+            + mul_add(p.ur5_wrist_1_joint_origin_z, t1542, t1540);
+        let t1548 = mul_add(
+            p.ur5_elbow_joint_inertia_zz,
+            t1203,
+            mul_add(p.ur5_elbow_joint_inertia_xx, -t38, p.ur5_elbow_joint_inertia_yy * t38),
+        )
+            + mul_add(t44, t1541, t46 * t1539);
+        let t1549 = mul_add(s_ur5_elbow_joint, t1545, c_ur5_elbow_joint * t1543);
+        let t1550 = mul_add(s_ur5_elbow_joint, -t1543, c_ur5_elbow_joint * t1545);
+        let t1551 = mul_add(p.ur5_shoulder_lift_joint_mass, t1328, t1549);
+        let t1552 = mul_add(
+            p.ur5_shoulder_lift_joint_mass,
+            t1198
+                + mul_add(
+                    p.ur5_shoulder_lift_joint_com_z,
+                    -t27,
+                    -w_ur5_shoulder_lift_joint_y * w_ur5_shoulder_lift_joint_y * p.ur5_shoulder_lift_joint_com_z,
+                ),
+            t1550,
+        );
+        let t1553 = mul_add(
+            -t1329,
+            t33,
+            mul_add(
+                p.ur5_shoulder_lift_joint_inertia_xx,
+                t1195,
+                mul_add(
+                    p.ur5_shoulder_lift_joint_inertia_yy,
+                    -t30,
+                    p.ur5_shoulder_lift_joint_inertia_zz * t30,
+                ),
+            ),
+        )
+            + (mul_add(s_ur5_elbow_joint, t1548, c_ur5_elbow_joint * t1546)
+                    + mul_add(
+                        p.ur5_elbow_joint_origin_z,
+                        -t1544,
+                        p.ur5_elbow_joint_origin_y * t1550,
+                    ));
+        let t1554 = mul_add(
+            t1328,
+            t33,
+            mul_add(
+                p.ur5_shoulder_lift_joint_inertia_yy,
+                t1189,
+                mul_add(
+                    p.ur5_shoulder_lift_joint_inertia_zz,
+                    -t28,
+                    p.ur5_shoulder_lift_joint_inertia_xx * t28,
+                ),
+            ),
+        )
+            + mul_add(p.ur5_elbow_joint_origin_z, t1549, t1547);
+        let t1555 = mul_add(
+            p.ur5_shoulder_lift_joint_inertia_zz,
+            t1196,
+            mul_add(
+                p.ur5_shoulder_lift_joint_inertia_xx,
+                -t29,
+                p.ur5_shoulder_lift_joint_inertia_yy * t29,
+            ),
+        )
+            + mul_add(
+                p.ur5_elbow_joint_origin_y,
+                -t1549,
+                mul_add(s_ur5_elbow_joint, -t1546, c_ur5_elbow_joint * t1548),
+            );
+        let t1556 = mul_add(t25, t1552, t24 * t1551);
+        let t1557 = mul_add(t24, t1552, t26 * t1551);
+        let t1558 = mul_add(p.ur5_shoulder_pan_joint_mass, t1190, t1556);
+        let t1559 = mul_add(
+            p.ur5_shoulder_pan_joint_mass,
+            t1191,
+            mul_add(p.ur5_shoulder_lift_joint_mass, t1329, t1544),
+        );
+        let t1560 = mul_add(p.ur5_shoulder_pan_joint_mass, t1187, t1557);
+        let t1561 = mul_add(
+            p.ur5_shoulder_pan_joint_inertia_xx,
+            t1188,
+            mul_add(
+                p.ur5_shoulder_pan_joint_inertia_yy,
+                -t21,
+                p.ur5_shoulder_pan_joint_inertia_zz * t21,
+            ),
+        )
+            + mul_add(p.ur5_shoulder_lift_joint_origin_y, t1557, mul_add(t25, t1555, t24 * t1553));
+        let t1562 = mul_add(
+            p.ur5_shoulder_pan_joint_inertia_yy,
+            t1189,
+            mul_add(
+                p.ur5_shoulder_pan_joint_inertia_zz,
+                -t22,
+                p.ur5_shoulder_pan_joint_inertia_xx * t22,
+            ),
+        )
+            + t1554;
+        let t1563 = mul_add(
+            p.ur5_shoulder_pan_joint_inertia_zz,
+            t1184,
+            mul_add(
+                p.ur5_shoulder_pan_joint_inertia_xx,
+                -t20,
+                p.ur5_shoulder_pan_joint_inertia_yy * t20,
+            ),
+        )
+            + mul_add(p.ur5_shoulder_lift_joint_origin_y, -t1556, mul_add(t24, t1555, t26 * t1553));
+        let t1564 = mul_add(s_ur5_shoulder_pan_joint, -t1559, c_ur5_shoulder_pan_joint * t1558);
+        let t1565 = mul_add(c_ur5_shoulder_pan_joint, t1559, s_ur5_shoulder_pan_joint * t1558);
+        let t1566 = (t1477 + t1525) + t1564;
+        let t1567 = (t1478 + t1526) + t1565;
+        let t1568 = (t1473 + t1527) + t1560;
+        let t1569 = ((mul_add(
+                    p.platform_inertia_xx,
+                    t1183,
+                    mul_add(p.platform_inertia_yy, -t11, p.platform_inertia_zz * t11),
+                )
+                    + mul_add(
+                        p.xarm_mount_z,
+                        -t1478,
+                        mul_add(
+                            p.xarm_joint1_origin_z,
+                            -t1478,
+                            mul_add(s_xarm_joint1, -t1475, c_xarm_joint1 * t1474),
+                        ),
+                    ))
+                + (mul_add(
+                        p.jaco_j2s6s200_joint_1_origin_z,
+                        -t1526,
+                        mul_add(
+                            t72,
+                            t1523,
+                            mul_add(
+                                t71,
+                                t1522,
+                                -0.0000000000000000000000010127277222968137 * t1524,
+                            ),
+                        ),
+                    )
+                        + mul_add(p.jaco_mount_z, -t1526, p.jaco_mount_y * t1527)))
+            + (mul_add(
+                    p.ur5_shoulder_pan_joint_origin_z,
+                    -t1565,
+                    mul_add(s_ur5_shoulder_pan_joint, -t1562, c_ur5_shoulder_pan_joint * t1561),
+                )
+                    + mul_add(p.ur5_mount_z, -t1565, p.ur5_mount_y * t1560));
+        let t1570 = ((mul_add(
+                    p.platform_inertia_yy,
+                    t1181,
+                    mul_add(p.platform_inertia_zz, -t10, p.platform_inertia_xx * t10),
+                )
+                    + (mul_add(
+                            p.xarm_joint1_origin_z,
+                            t1477,
+                            mul_add(c_xarm_joint1, t1475, s_xarm_joint1 * t1474),
+                        )
+                            + mul_add(p.xarm_mount_x, -t1473, p.xarm_mount_z * t1477)))
+                + (mul_add(
+                        p.jaco_j2s6s200_joint_1_origin_z,
+                        t1525,
+                        mul_add(
+                            t73,
+                            t1523,
+                            mul_add(t72, t1522, -0.00000000000020682310711021444 * t1524),
+                        ),
+                    )
+                        + mul_add(p.jaco_mount_x, -t1527, p.jaco_mount_z * t1525)))
+            + (mul_add(
+                    p.ur5_shoulder_pan_joint_origin_z,
+                    t1564,
+                    mul_add(c_ur5_shoulder_pan_joint, t1562, s_ur5_shoulder_pan_joint * t1561),
+                )
+                    + mul_add(p.ur5_mount_x, -t1560, p.ur5_mount_z * t1564));
+        let t1571 = ((mul_add(
+                    p.platform_inertia_zz,
+                    t1184,
+                    mul_add(p.platform_inertia_xx, -t13, p.platform_inertia_yy * t13),
+                )
+                    + mul_add(p.xarm_mount_x, t1478, t1476))
+                + (mul_add(
+                        0.00000000000020682310711021444,
+                        mul_add(s_jaco_j2s6s200_joint_1, -t1523, c_jaco_j2s6s200_joint_1 * t1522),
+                        -t1524,
+                    )
+                        + mul_add(p.jaco_mount_y, -t1525, p.jaco_mount_x * t1526)))
+            + (t1563 + mul_add(p.ur5_mount_y, -t1564, p.ur5_mount_x * t1565));
+        let t1572 = mul_add(s_pitch, t1568, c_pitch * t1566);
+        let t1573 = mul_add(s_pitch, -t1566, c_pitch * t1568);
+        let t1574 = mul_add(s_roll, -t1573, c_roll * t1567);
+        let mut h_0_0 = t782;
+        let mut h_1_0 = 0.0;
+        let mut h_1_1 = t782;
+        let mut h_2_0 = 0.0;
+        let mut h_2_1 = 0.0;
+        let mut h_2_2 = t782;
+        let mut h_3_0 = mul_add(c_yaw, -t795, -s_yaw * t787);
+        let mut h_3_1 = mul_add(s_yaw, -t795, c_yaw * t787);
+        let mut h_3_2 = 0.0;
+        let mut h_3_3 = mul_add(
+            c_roll,
+            mul_add(
+                c_roll,
+                mul_add(
+                    s_pitch,
+                    -mul_add(s_pitch, -t776, t792),
+                    c_pitch * mul_add(c_pitch, t781, -t789),
+                ),
+                s_roll * t794,
+            ),
+            s_roll * t796,
+        );
+        let mut h_4_0 = -s_yaw * t797;
+        let mut h_4_1 = c_yaw * t797;
+        let mut h_4_2 = t795;
+        let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t790, c_pitch * t793), s_roll * t791);
+        let mut h_4_4 = mul_add(s_pitch, t793, c_pitch * t790);
+        let mut h_5_0 = mul_add(s_yaw, t799, c_yaw * t788);
+        let mut h_5_1 = mul_add(c_yaw, -t799, s_yaw * t788);
+        let mut h_5_2 = c_roll * t798;
+        let mut h_5_3 = t796;
+        let mut h_5_4 = t791;
+        let mut h_5_5 = t779;
+        let h_6_0 = mul_add(s_yaw, -t804, t800 * t5);
+        let h_6_1 = mul_add(c_yaw, t804, t800 * t6);
+        let h_6_2 = mul_add(t800, -t7, s_roll * t762);
+        let h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t801, c_pitch * t803), s_roll * t802);
+        let h_6_4 = mul_add(s_pitch, t803, c_pitch * t801);
+        let h_6_5 = t802;
+        let h_6_6 = t757;
+        let h_7_0 = mul_add(s_yaw, -t816, c_yaw * t814);
+        let h_7_1 = mul_add(c_yaw, t816, s_yaw * t814);
+        let h_7_2 = mul_add(c_roll, t815, s_roll * t807);
+        let h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t811, c_pitch * t813), s_roll * t812);
+        let h_7_4 = mul_add(s_pitch, t813, c_pitch * t811);
+        let h_7_5 = t812;
+        let h_7_6 = t810;
+        let h_7_7 = t736;
+        let h_8_0 = mul_add(s_yaw, -t832, c_yaw * t830);
+        let h_8_1 = mul_add(c_yaw, t832, s_yaw * t830);
+        let h_8_2 = mul_add(c_roll, t831, s_roll * t823);
+        let h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t827, c_pitch * t829), s_roll * t828);
+        let h_8_4 = mul_add(s_pitch, t829, c_pitch * t827);
+        let h_8_5 = t828;
+        let h_8_6 = t826;
+        let h_8_7 = t819;
+        let h_8_8 = t713;
+        let h_9_0 = mul_add(s_yaw, -t851, c_yaw * t849);
+        let h_9_1 = mul_add(c_yaw, t851, s_yaw * t849);
+        let h_9_2 = mul_add(c_roll, t850, s_roll * t842);
+        let h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t846, c_pitch * t848), s_roll * t847);
+        let h_9_4 = mul_add(s_pitch, t848, c_pitch * t846);
+        let h_9_5 = t847;
+        let h_9_6 = t845;
+        let h_9_7 = t838;
+        let h_9_8 = t834;
+        let h_9_9 = t698;
+        let h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t858, c_pitch * t857), s_roll * t859);
+        let h_10_4 = mul_add(s_pitch, t857, c_pitch * t858);
+        let h_10_5 = t859;
+        let h_10_6 = t857;
+        let h_10_7 = t248;
+        let h_10_8 = t248;
+        let h_10_9 = t248;
+        let h_10_10 = t691;
+        let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t256, c_pitch * t253), s_roll * t255);
+        let h_11_4 = mul_add(c_pitch, t256, s_pitch * t253);
+        let h_11_5 = t255;
+        let h_11_6 = t253;
+        let h_11_7 = t240;
+        let h_11_8 = t240;
+        let h_11_9 = t240;
+        let h_11_11 = p.ur5_wrist_3_joint_inertia_yy;
+        let h_12_0 = mul_add(s_yaw, -t868, c_yaw * t866);
+        let h_12_1 = mul_add(c_yaw, t868, s_yaw * t866);
+        let h_12_2 = mul_add(c_roll, t867, s_roll * t861);
+        let h_12_3 = mul_add(c_roll, mul_add(s_pitch, -t863, c_pitch * t865), s_roll * t864);
+        let h_12_4 = mul_add(s_pitch, t865, c_pitch * t863);
+        let h_12_5 = t864;
+        let h_12_12 = t662;
+        let h_13_0 = mul_add(s_yaw, -t883, c_yaw * t881);
+        let h_13_1 = mul_add(c_yaw, t883, s_yaw * t881);
+        let h_13_2 = mul_add(c_roll, t882, s_roll * t876);
+        let h_13_3 = mul_add(c_roll, mul_add(s_pitch, -t878, c_pitch * t880), s_roll * t879);
+        let h_13_4 = mul_add(s_pitch, t880, c_pitch * t878);
+        let h_13_5 = t879;
+        let h_13_12 = t874;
+        let h_13_13 = t639;
+        let h_14_0 = mul_add(s_yaw, -t902, c_yaw * t900);
+        let h_14_1 = mul_add(c_yaw, t902, s_yaw * t900);
+        let h_14_2 = mul_add(c_roll, t901, s_roll * t895);
+        let h_14_3 = mul_add(c_roll, mul_add(s_pitch, -t897, c_pitch * t899), s_roll * t898);
+        let h_14_4 = mul_add(s_pitch, t899, c_pitch * t897);
+        let h_14_5 = t898;
+        let h_14_12 = t893;
+        let h_14_13 = t887;
+        let h_14_14 = t604;
+        let h_15_0 = mul_add(s_yaw, -t933, c_yaw * t931);
+        let h_15_1 = mul_add(c_yaw, t933, s_yaw * t931);
+        let h_15_2 = mul_add(c_roll, t932, s_roll * t926);
+        let h_15_3 = mul_add(c_roll, mul_add(s_pitch, -t928, c_pitch * t930), s_roll * t929);
+        let h_15_4 = mul_add(s_pitch, t930, c_pitch * t928);
+        let h_15_5 = t929;
+        let h_15_12 = t924;
+        let h_15_13 = t918;
+        let h_15_14 = t908;
+        let h_15_15 = t581;
+        let h_16_0 = mul_add(s_yaw, -t969, c_yaw * t967);
+        let h_16_1 = mul_add(c_yaw, t969, s_yaw * t967);
+        let h_16_2 = mul_add(c_roll, t968, s_roll * t962);
+        let h_16_3 = mul_add(c_roll, mul_add(s_pitch, -t964, c_pitch * t966), s_roll * t965);
+        let h_16_4 = mul_add(s_pitch, t966, c_pitch * t964);
+        let h_16_5 = t965;
+        let h_16_12 = t960;
+        let h_16_13 = t954;
+        let h_16_14 = t944;
+        let h_16_15 = t573;
+        let h_16_16 = t559;
+        let h_17_0 = mul_add(s_yaw, -t279, c_yaw * t276);
+        let h_17_1 = mul_add(s_yaw, t276, c_yaw * t279);
+        let h_17_2 = mul_add(s_roll, t277, c_roll * t278);
+        let h_17_3 = mul_add(c_roll, mul_add(s_pitch, -t986, c_pitch * t988), s_roll * t987);
+        let h_17_4 = mul_add(s_pitch, t988, c_pitch * t986);
+        let h_17_5 = t987;
+        let h_17_12 = t985;
+        let h_17_13 = t982;
+        let h_17_14 = t977;
+        let h_17_15 = t972;
+        let h_17_16 = t971;
+        let h_17_17 = t331;
+        let mut h_18_0 = mul_add(s_yaw, -t993, t989 * t5);
+        let mut h_18_1 = mul_add(c_yaw, t993, t989 * t6);
+        let mut h_18_2 = mul_add(t989, -t7, s_roll * t530);
+        let mut h_18_3 = mul_add(c_roll, mul_add(s_pitch, -t990, c_pitch * t992), s_roll * t991);
+        let mut h_18_4 = mul_add(s_pitch, t992, c_pitch * t990);
+        let mut h_18_5 = t991;
+        let mut h_18_18 = t523;
+        let mut h_19_0 = mul_add(s_yaw, -t1004, c_yaw * t1002);
+        let mut h_19_1 = mul_add(c_yaw, t1004, s_yaw * t1002);
+        let mut h_19_2 = mul_add(c_roll, t1003, s_roll * t998);
+        let mut h_19_3 = mul_add(c_roll, mul_add(s_pitch, -t999, c_pitch * t1001), s_roll * t1000);
+        let mut h_19_4 = mul_add(s_pitch, t1001, c_pitch * t999);
+        let mut h_19_5 = t1000;
+        let mut h_19_18 = t517;
+        let mut h_19_19 = t499;
+        let mut h_20_0 = mul_add(s_yaw, -t1026, c_yaw * t1024);
+        let mut h_20_1 = mul_add(c_yaw, t1026, s_yaw * t1024);
+        let mut h_20_2 = mul_add(c_roll, t1025, s_roll * t1020);
+        let mut h_20_3 = mul_add(c_roll, mul_add(s_pitch, -t1021, c_pitch * t1023), s_roll * t1022);
+        let mut h_20_4 = mul_add(s_pitch, t1023, c_pitch * t1021);
+        let mut h_20_5 = t1022;
+        let mut h_20_18 = t1018;
+        let mut h_20_19 = t1012;
+        let mut h_20_20 = t464;
+        let mut h_21_0 = mul_add(s_yaw, -t1058, c_yaw * t1056);
+        let mut h_21_1 = mul_add(c_yaw, t1058, s_yaw * t1056);
+        let mut h_21_2 = mul_add(c_roll, t1057, s_roll * t1052);
+        let mut h_21_3 = mul_add(c_roll, mul_add(s_pitch, -t1053, c_pitch * t1055), s_roll * t1054);
+        let mut h_21_4 = mul_add(s_pitch, t1055, c_pitch * t1053);
+        let mut h_21_5 = t1054;
+        let mut h_21_18 = t1050;
+        let mut h_21_19 = t1044;
+        let mut h_21_20 = t1034;
+        let mut h_21_21 = t429;
+        let mut h_22_0 = mul_add(s_yaw, -t1102, c_yaw * t1100);
+        let mut h_22_1 = mul_add(c_yaw, t1102, s_yaw * t1100);
+        let mut h_22_2 = mul_add(c_roll, t1101, s_roll * t1096);
+        let mut h_22_3 = mul_add(c_roll, mul_add(s_pitch, -t1097, c_pitch * t1099), s_roll * t1098);
+        let mut h_22_4 = mul_add(s_pitch, t1099, c_pitch * t1097);
+        let mut h_22_5 = t1098;
+        let mut h_22_18 = t1094;
+        let mut h_22_19 = t1088;
+        let mut h_22_20 = t1078;
+        let mut h_22_21 = t1068;
+        let mut h_22_22 = t393;
+        let mut h_23_0 = mul_add(s_yaw, -t1151, c_yaw * t1149);
+        let mut h_23_1 = mul_add(c_yaw, t1151, s_yaw * t1149);
+        let mut h_23_2 = mul_add(c_roll, t1150, s_roll * t1145);
+        let mut h_23_3 = mul_add(c_roll, mul_add(s_pitch, -t1146, c_pitch * t1148), s_roll * t1147);
+        let mut h_23_4 = mul_add(s_pitch, t1148, c_pitch * t1146);
+        let mut h_23_5 = t1147;
+        let mut h_23_18 = t1143;
+        let mut h_23_19 = t1137;
+        let mut h_23_20 = t1127;
+        let mut h_23_21 = t1117;
+        let mut h_23_22 = t382;
+        let mut h_23_23 = t362;
+        let h_24_0 = mul_add(s_yaw, -t315, c_yaw * t312);
+        let h_24_1 = mul_add(s_yaw, t312, c_yaw * t315);
+        let h_24_2 = mul_add(s_roll, t313, c_roll * t314);
+        let h_24_3 = mul_add(c_roll, mul_add(s_pitch, -t1178, c_pitch * t1180), s_roll * t1179);
+        let h_24_4 = mul_add(s_pitch, t1180, c_pitch * t1178);
+        let h_24_5 = t1179;
+        let h_24_18 = t1177;
+        let h_24_19 = t1174;
+        let h_24_20 = t1169;
+        let h_24_21 = t1164;
+        let h_24_22 = t1159;
+        let h_24_23 = t1154;
+        let h_24_24 = t343;
+        let inv_d_24 = 1.0 / h_24_24;
+        let l_24_23 = h_24_23 * inv_d_24;
+        h_23_23 = mul_add(l_24_23, -h_24_23, h_23_23);
+        h_23_22 = mul_add(l_24_23, -h_24_22, h_23_22);
+        h_23_21 = mul_add(l_24_23, -h_24_21, h_23_21);
+        h_23_20 = mul_add(l_24_23, -h_24_20, h_23_20);
+        h_23_19 = mul_add(l_24_23, -h_24_19, h_23_19);
+        h_23_18 = mul_add(l_24_23, -h_24_18, h_23_18);
+        h_23_5 = mul_add(l_24_23, -h_24_5, h_23_5);
+        h_23_4 = mul_add(l_24_23, -h_24_4, h_23_4);
+        h_23_3 = mul_add(l_24_23, -h_24_3, h_23_3);
+        h_23_2 = mul_add(l_24_23, -h_24_2, h_23_2);
+        h_23_1 = mul_add(l_24_23, -h_24_1, h_23_1);
+        h_23_0 = mul_add(l_24_23, -h_24_0, h_23_0);
+        let l_24_22 = h_24_22 * inv_d_24;
+        h_22_22 = mul_add(l_24_22, -h_24_22, h_22_22);
+        h_22_21 = mul_add(l_24_22, -h_24_21, h_22_21);
+        h_22_20 = mul_add(l_24_22, -h_24_20, h_22_20);
+        h_22_19 = mul_add(l_24_22, -h_24_19, h_22_19);
+        h_22_18 = mul_add(l_24_22, -h_24_18, h_22_18);
+        h_22_5 = mul_add(l_24_22, -h_24_5, h_22_5);
+        h_22_4 = mul_add(l_24_22, -h_24_4, h_22_4);
+        h_22_3 = mul_add(l_24_22, -h_24_3, h_22_3);
+        h_22_2 = mul_add(l_24_22, -h_24_2, h_22_2);
+        h_22_1 = mul_add(l_24_22, -h_24_1, h_22_1);
+        h_22_0 = mul_add(l_24_22, -h_24_0, h_22_0);
+        let l_24_21 = h_24_21 * inv_d_24;
+        h_21_21 = mul_add(l_24_21, -h_24_21, h_21_21);
+        h_21_20 = mul_add(l_24_21, -h_24_20, h_21_20);
+        h_21_19 = mul_add(l_24_21, -h_24_19, h_21_19);
+        h_21_18 = mul_add(l_24_21, -h_24_18, h_21_18);
+        h_21_5 = mul_add(l_24_21, -h_24_5, h_21_5);
+        h_21_4 = mul_add(l_24_21, -h_24_4, h_21_4);
+        h_21_3 = mul_add(l_24_21, -h_24_3, h_21_3);
+        h_21_2 = mul_add(l_24_21, -h_24_2, h_21_2);
+        h_21_1 = mul_add(l_24_21, -h_24_1, h_21_1);
+        h_21_0 = mul_add(l_24_21, -h_24_0, h_21_0);
+        let l_24_20 = h_24_20 * inv_d_24;
+        h_20_20 = mul_add(l_24_20, -h_24_20, h_20_20);
+        h_20_19 = mul_add(l_24_20, -h_24_19, h_20_19);
+        h_20_18 = mul_add(l_24_20, -h_24_18, h_20_18);
+        h_20_5 = mul_add(l_24_20, -h_24_5, h_20_5);
+        h_20_4 = mul_add(l_24_20, -h_24_4, h_20_4);
+        h_20_3 = mul_add(l_24_20, -h_24_3, h_20_3);
+        h_20_2 = mul_add(l_24_20, -h_24_2, h_20_2);
+        h_20_1 = mul_add(l_24_20, -h_24_1, h_20_1);
+        h_20_0 = mul_add(l_24_20, -h_24_0, h_20_0);
+        let l_24_19 = h_24_19 * inv_d_24;
+        h_19_19 = mul_add(l_24_19, -h_24_19, h_19_19);
+        h_19_18 = mul_add(l_24_19, -h_24_18, h_19_18);
+        h_19_5 = mul_add(l_24_19, -h_24_5, h_19_5);
+        h_19_4 = mul_add(l_24_19, -h_24_4, h_19_4);
+        h_19_3 = mul_add(l_24_19, -h_24_3, h_19_3);
+        h_19_2 = mul_add(l_24_19, -h_24_2, h_19_2);
+        h_19_1 = mul_add(l_24_19, -h_24_1, h_19_1);
+        h_19_0 = mul_add(l_24_19, -h_24_0, h_19_0);
+        let l_24_18 = h_24_18 * inv_d_24;
+        h_18_18 = mul_add(l_24_18, -h_24_18, h_18_18);
+        h_18_5 = mul_add(l_24_18, -h_24_5, h_18_5);
+        h_18_4 = mul_add(l_24_18, -h_24_4, h_18_4);
+        h_18_3 = mul_add(l_24_18, -h_24_3, h_18_3);
+        h_18_2 = mul_add(l_24_18, -h_24_2, h_18_2);
+        h_18_1 = mul_add(l_24_18, -h_24_1, h_18_1);
+        h_18_0 = mul_add(l_24_18, -h_24_0, h_18_0);
+        let l_24_5 = h_24_5 * inv_d_24;
+        h_5_5 = mul_add(l_24_5, -h_24_5, h_5_5);
+        h_5_4 = mul_add(l_24_5, -h_24_4, h_5_4);
+        h_5_3 = mul_add(l_24_5, -h_24_3, h_5_3);
+        h_5_2 = mul_add(l_24_5, -h_24_2, h_5_2);
+        h_5_1 = mul_add(l_24_5, -h_24_1, h_5_1);
+        h_5_0 = mul_add(l_24_5, -h_24_0, h_5_0);
+        let l_24_4 = h_24_4 * inv_d_24;
+        h_4_4 = mul_add(l_24_4, -h_24_4, h_4_4);
+        h_4_3 = mul_add(l_24_4, -h_24_3, h_4_3);
+        h_4_2 = mul_add(l_24_4, -h_24_2, h_4_2);
+        h_4_1 = mul_add(l_24_4, -h_24_1, h_4_1);
+        h_4_0 = mul_add(l_24_4, -h_24_0, h_4_0);
+        let l_24_3 = h_24_3 * inv_d_24;
+        h_3_3 = mul_add(l_24_3, -h_24_3, h_3_3);
+        h_3_2 = mul_add(l_24_3, -h_24_2, h_3_2);
+        h_3_1 = mul_add(l_24_3, -h_24_1, h_3_1);
+        h_3_0 = mul_add(l_24_3, -h_24_0, h_3_0);
+        let l_24_2 = h_24_2 * inv_d_24;
+        h_2_2 = mul_add(l_24_2, -h_24_2, h_2_2);
+        h_2_1 = mul_add(l_24_2, -h_24_1, h_2_1);
+        h_2_0 = mul_add(l_24_2, -h_24_0, h_2_0);
+        let l_24_1 = h_24_1 * inv_d_24;
+        h_1_1 = mul_add(l_24_1, -h_24_1, h_1_1);
+        h_1_0 = mul_add(l_24_1, -h_24_0, h_1_0);
+        let l_24_0 = h_24_0 * inv_d_24;
+        h_0_0 = mul_add(l_24_0, -h_24_0, h_0_0);
+        let inv_d_23 = 1.0 / h_23_23;
+        let l_23_22 = h_23_22 * inv_d_23;
+        h_22_22 = mul_add(l_23_22, -h_23_22, h_22_22);
+        h_22_21 = mul_add(l_23_22, -h_23_21, h_22_21);
+        h_22_20 = mul_add(l_23_22, -h_23_20, h_22_20);
+        h_22_19 = mul_add(l_23_22, -h_23_19, h_22_19);
+        h_22_18 = mul_add(l_23_22, -h_23_18, h_22_18);
+        h_22_5 = mul_add(l_23_22, -h_23_5, h_22_5);
+        h_22_4 = mul_add(l_23_22, -h_23_4, h_22_4);
+        h_22_3 = mul_add(l_23_22, -h_23_3, h_22_3);
+        h_22_2 = mul_add(l_23_22, -h_23_2, h_22_2);
+        h_22_1 = mul_add(l_23_22, -h_23_1, h_22_1);
+        h_22_0 = mul_add(l_23_22, -h_23_0, h_22_0);
+        let l_23_21 = h_23_21 * inv_d_23;
+        h_21_21 = mul_add(l_23_21, -h_23_21, h_21_21);
+        h_21_20 = mul_add(l_23_21, -h_23_20, h_21_20);
+        h_21_19 = mul_add(l_23_21, -h_23_19, h_21_19);
+        h_21_18 = mul_add(l_23_21, -h_23_18, h_21_18);
+        h_21_5 = mul_add(l_23_21, -h_23_5, h_21_5);
+        h_21_4 = mul_add(l_23_21, -h_23_4, h_21_4);
+        h_21_3 = mul_add(l_23_21, -h_23_3, h_21_3);
+        h_21_2 = mul_add(l_23_21, -h_23_2, h_21_2);
+        h_21_1 = mul_add(l_23_21, -h_23_1, h_21_1);
+        h_21_0 = mul_add(l_23_21, -h_23_0, h_21_0);
+        let l_23_20 = h_23_20 * inv_d_23;
+        h_20_20 = mul_add(l_23_20, -h_23_20, h_20_20);
+        h_20_19 = mul_add(l_23_20, -h_23_19, h_20_19);
+        h_20_18 = mul_add(l_23_20, -h_23_18, h_20_18);
+        h_20_5 = mul_add(l_23_20, -h_23_5, h_20_5);
+        h_20_4 = mul_add(l_23_20, -h_23_4, h_20_4);
+        h_20_3 = mul_add(l_23_20, -h_23_3, h_20_3);
+        h_20_2 = mul_add(l_23_20, -h_23_2, h_20_2);
+        h_20_1 = mul_add(l_23_20, -h_23_1, h_20_1);
+        h_20_0 = mul_add(l_23_20, -h_23_0, h_20_0);
+        let l_23_19 = h_23_19 * inv_d_23;
+        h_19_19 = mul_add(l_23_19, -h_23_19, h_19_19);
+        h_19_18 = mul_add(l_23_19, -h_23_18, h_19_18);
+        h_19_5 = mul_add(l_23_19, -h_23_5, h_19_5);
+        h_19_4 = mul_add(l_23_19, -h_23_4, h_19_4);
+        h_19_3 = mul_add(l_23_19, -h_23_3, h_19_3);
+        h_19_2 = mul_add(l_23_19, -h_23_2, h_19_2);
+        h_19_1 = mul_add(l_23_19, -h_23_1, h_19_1);
+        h_19_0 = mul_add(l_23_19, -h_23_0, h_19_0);
+        let l_23_18 = h_23_18 * inv_d_23;
+        h_18_18 = mul_add(l_23_18, -h_23_18, h_18_18);
+        h_18_5 = mul_add(l_23_18, -h_23_5, h_18_5);
+        h_18_4 = mul_add(l_23_18, -h_23_4, h_18_4);
+        h_18_3 = mul_add(l_23_18, -h_23_3, h_18_3);
+        h_18_2 = mul_add(l_23_18, -h_23_2, h_18_2);
+        h_18_1 = mul_add(l_23_18, -h_23_1, h_18_1);
+        h_18_0 = mul_add(l_23_18, -h_23_0, h_18_0);
+        let l_23_5 = h_23_5 * inv_d_23;
+        h_5_5 = mul_add(l_23_5, -h_23_5, h_5_5);
+        h_5_4 = mul_add(l_23_5, -h_23_4, h_5_4);
+        h_5_3 = mul_add(l_23_5, -h_23_3, h_5_3);
+        h_5_2 = mul_add(l_23_5, -h_23_2, h_5_2);
+        h_5_1 = mul_add(l_23_5, -h_23_1, h_5_1);
+        h_5_0 = mul_add(l_23_5, -h_23_0, h_5_0);
+        let l_23_4 = h_23_4 * inv_d_23;
+        h_4_4 = mul_add(l_23_4, -h_23_4, h_4_4);
+        h_4_3 = mul_add(l_23_4, -h_23_3, h_4_3);
+        h_4_2 = mul_add(l_23_4, -h_23_2, h_4_2);
+        h_4_1 = mul_add(l_23_4, -h_23_1, h_4_1);
+        h_4_0 = mul_add(l_23_4, -h_23_0, h_4_0);
+        let l_23_3 = h_23_3 * inv_d_23;
+        h_3_3 = mul_add(l_23_3, -h_23_3, h_3_3);
+        h_3_2 = mul_add(l_23_3, -h_23_2, h_3_2);
+        h_3_1 = mul_add(l_23_3, -h_23_1, h_3_1);
+        h_3_0 = mul_add(l_23_3, -h_23_0, h_3_0);
+        let l_23_2 = h_23_2 * inv_d_23;
+        h_2_2 = mul_add(l_23_2, -h_23_2, h_2_2);
+        h_2_1 = mul_add(l_23_2, -h_23_1, h_2_1);
+        h_2_0 = mul_add(l_23_2, -h_23_0, h_2_0);
+        let l_23_1 = h_23_1 * inv_d_23;
+        h_1_1 = mul_add(l_23_1, -h_23_1, h_1_1);
+        h_1_0 = mul_add(l_23_1, -h_23_0, h_1_0);
+        let l_23_0 = h_23_0 * inv_d_23;
+        h_0_0 = mul_add(l_23_0, -h_23_0, h_0_0);
+        let inv_d_22 = 1.0 / h_22_22;
+        let l_22_21 = h_22_21 * inv_d_22;
+        h_21_21 = mul_add(l_22_21, -h_22_21, h_21_21);
+        h_21_20 = mul_add(l_22_21, -h_22_20, h_21_20);
+        h_21_19 = mul_add(l_22_21, -h_22_19, h_21_19);
+        h_21_18 = mul_add(l_22_21, -h_22_18, h_21_18);
+        h_21_5 = mul_add(l_22_21, -h_22_5, h_21_5);
+        h_21_4 = mul_add(l_22_21, -h_22_4, h_21_4);
+        h_21_3 = mul_add(l_22_21, -h_22_3, h_21_3);
+        h_21_2 = mul_add(l_22_21, -h_22_2, h_21_2);
+        h_21_1 = mul_add(l_22_21, -h_22_1, h_21_1);
+        h_21_0 = mul_add(l_22_21, -h_22_0, h_21_0);
+        let l_22_20 = h_22_20 * inv_d_22;
+        h_20_20 = mul_add(l_22_20, -h_22_20, h_20_20);
+        h_20_19 = mul_add(l_22_20, -h_22_19, h_20_19);
+        h_20_18 = mul_add(l_22_20, -h_22_18, h_20_18);
+        h_20_5 = mul_add(l_22_20, -h_22_5, h_20_5);
+        h_20_4 = mul_add(l_22_20, -h_22_4, h_20_4);
+        h_20_3 = mul_add(l_22_20, -h_22_3, h_20_3);
+        h_20_2 = mul_add(l_22_20, -h_22_2, h_20_2);
+        h_20_1 = mul_add(l_22_20, -h_22_1, h_20_1);
+        h_20_0 = mul_add(l_22_20, -h_22_0, h_20_0);
+        let l_22_19 = h_22_19 * inv_d_22;
+        h_19_19 = mul_add(l_22_19, -h_22_19, h_19_19);
+        h_19_18 = mul_add(l_22_19, -h_22_18, h_19_18);
+        h_19_5 = mul_add(l_22_19, -h_22_5, h_19_5);
+        h_19_4 = mul_add(l_22_19, -h_22_4, h_19_4);
+        h_19_3 = mul_add(l_22_19, -h_22_3, h_19_3);
+        h_19_2 = mul_add(l_22_19, -h_22_2, h_19_2);
+        h_19_1 = mul_add(l_22_19, -h_22_1, h_19_1);
+        h_19_0 = mul_add(l_22_19, -h_22_0, h_19_0);
+        let l_22_18 = h_22_18 * inv_d_22;
+        h_18_18 = mul_add(l_22_18, -h_22_18, h_18_18);
+        h_18_5 = mul_add(l_22_18, -h_22_5, h_18_5);
+        h_18_4 = mul_add(l_22_18, -h_22_4, h_18_4);
+        h_18_3 = mul_add(l_22_18, -h_22_3, h_18_3);
+        h_18_2 = mul_add(l_22_18, -h_22_2, h_18_2);
+        h_18_1 = mul_add(l_22_18, -h_22_1, h_18_1);
+        h_18_0 = mul_add(l_22_18, -h_22_0, h_18_0);
+        let l_22_5 = h_22_5 * inv_d_22;
+        h_5_5 = mul_add(l_22_5, -h_22_5, h_5_5);
+        h_5_4 = mul_add(l_22_5, -h_22_4, h_5_4);
+        h_5_3 = mul_add(l_22_5, -h_22_3, h_5_3);
+        h_5_2 = mul_add(l_22_5, -h_22_2, h_5_2);
+        h_5_1 = mul_add(l_22_5, -h_22_1, h_5_1);
+        h_5_0 = mul_add(l_22_5, -h_22_0, h_5_0);
+        let l_22_4 = h_22_4 * inv_d_22;
+        h_4_4 = mul_add(l_22_4, -h_22_4, h_4_4);
+        h_4_3 = mul_add(l_22_4, -h_22_3, h_4_3);
+        h_4_2 = mul_add(l_22_4, -h_22_2, h_4_2);
+        h_4_1 = mul_add(l_22_4, -h_22_1, h_4_1);
+        h_4_0 = mul_add(l_22_4, -h_22_0, h_4_0);
+        let l_22_3 = h_22_3 * inv_d_22;
+        h_3_3 = mul_add(l_22_3, -h_22_3, h_3_3);
+        h_3_2 = mul_add(l_22_3, -h_22_2, h_3_2);
+        h_3_1 = mul_add(l_22_3, -h_22_1, h_3_1);
+        h_3_0 = mul_add(l_22_3, -h_22_0, h_3_0);
+        let l_22_2 = h_22_2 * inv_d_22;
+        h_2_2 = mul_add(l_22_2, -h_22_2, h_2_2);
+        h_2_1 = mul_add(l_22_2, -h_22_1, h_2_1);
+        h_2_0 = mul_add(l_22_2, -h_22_0, h_2_0);
+        let l_22_1 = h_22_1 * inv_d_22;
+        h_1_1 = mul_add(l_22_1, -h_22_1, h_1_1);
+        h_1_0 = mul_add(l_22_1, -h_22_0, h_1_0);
+        let l_22_0 = h_22_0 * inv_d_22;
+        h_0_0 = mul_add(l_22_0, -h_22_0, h_0_0);
+        let inv_d_21 = 1.0 / h_21_21;
+        let l_21_20 = h_21_20 * inv_d_21;
+        h_20_20 = mul_add(l_21_20, -h_21_20, h_20_20);
+        h_20_19 = mul_add(l_21_20, -h_21_19, h_20_19);
+        h_20_18 = mul_add(l_21_20, -h_21_18, h_20_18);
+        h_20_5 = mul_add(l_21_20, -h_21_5, h_20_5);
+        h_20_4 = mul_add(l_21_20, -h_21_4, h_20_4);
+        h_20_3 = mul_add(l_21_20, -h_21_3, h_20_3);
+        h_20_2 = mul_add(l_21_20, -h_21_2, h_20_2);
+        h_20_1 = mul_add(l_21_20, -h_21_1, h_20_1);
+        h_20_0 = mul_add(l_21_20, -h_21_0, h_20_0);
+        let l_21_19 = h_21_19 * inv_d_21;
+        h_19_19 = mul_add(l_21_19, -h_21_19, h_19_19);
+        h_19_18 = mul_add(l_21_19, -h_21_18, h_19_18);
+        h_19_5 = mul_add(l_21_19, -h_21_5, h_19_5);
+        h_19_4 = mul_add(l_21_19, -h_21_4, h_19_4);
+        h_19_3 = mul_add(l_21_19, -h_21_3, h_19_3);
+        h_19_2 = mul_add(l_21_19, -h_21_2, h_19_2);
+        h_19_1 = mul_add(l_21_19, -h_21_1, h_19_1);
+        h_19_0 = mul_add(l_21_19, -h_21_0, h_19_0);
+        let l_21_18 = h_21_18 * inv_d_21;
+        h_18_18 = mul_add(l_21_18, -h_21_18, h_18_18);
+        h_18_5 = mul_add(l_21_18, -h_21_5, h_18_5);
+        h_18_4 = mul_add(l_21_18, -h_21_4, h_18_4);
+        h_18_3 = mul_add(l_21_18, -h_21_3, h_18_3);
+        h_18_2 = mul_add(l_21_18, -h_21_2, h_18_2);
+        h_18_1 = mul_add(l_21_18, -h_21_1, h_18_1);
+        h_18_0 = mul_add(l_21_18, -h_21_0, h_18_0);
+        let l_21_5 = h_21_5 * inv_d_21;
+        h_5_5 = mul_add(l_21_5, -h_21_5, h_5_5);
+        h_5_4 = mul_add(l_21_5, -h_21_4, h_5_4);
+        h_5_3 = mul_add(l_21_5, -h_21_3, h_5_3);
+        h_5_2 = mul_add(l_21_5, -h_21_2, h_5_2);
+        h_5_1 = mul_add(l_21_5, -h_21_1, h_5_1);
+        h_5_0 = mul_add(l_21_5, -h_21_0, h_5_0);
+        let l_21_4 = h_21_4 * inv_d_21;
+        h_4_4 = mul_add(l_21_4, -h_21_4, h_4_4);
+        h_4_3 = mul_add(l_21_4, -h_21_3, h_4_3);
+        h_4_2 = mul_add(l_21_4, -h_21_2, h_4_2);
+        h_4_1 = mul_add(l_21_4, -h_21_1, h_4_1);
+        h_4_0 = mul_add(l_21_4, -h_21_0, h_4_0);
+        let l_21_3 = h_21_3 * inv_d_21;
+        h_3_3 = mul_add(l_21_3, -h_21_3, h_3_3);
+        h_3_2 = mul_add(l_21_3, -h_21_2, h_3_2);
+        h_3_1 = mul_add(l_21_3, -h_21_1, h_3_1);
+        h_3_0 = mul_add(l_21_3, -h_21_0, h_3_0);
+        let l_21_2 = h_21_2 * inv_d_21;
+        h_2_2 = mul_add(l_21_2, -h_21_2, h_2_2);
+        h_2_1 = mul_add(l_21_2, -h_21_1, h_2_1);
+        h_2_0 = mul_add(l_21_2, -h_21_0, h_2_0);
+        let l_21_1 = h_21_1 * inv_d_21;
+        h_1_1 = mul_add(l_21_1, -h_21_1, h_1_1);
+        h_1_0 = mul_add(l_21_1, -h_21_0, h_1_0);
+        let l_21_0 = h_21_0 * inv_d_21;
+        h_0_0 = mul_add(l_21_0, -h_21_0, h_0_0);
+        let inv_d_20 = 1.0 / h_20_20;
+        let l_20_19 = h_20_19 * inv_d_20;
+        h_19_19 = mul_add(l_20_19, -h_20_19, h_19_19);
+        h_19_18 = mul_add(l_20_19, -h_20_18, h_19_18);
+        h_19_5 = mul_add(l_20_19, -h_20_5, h_19_5);
+        h_19_4 = mul_add(l_20_19, -h_20_4, h_19_4);
+        h_19_3 = mul_add(l_20_19, -h_20_3, h_19_3);
+        h_19_2 = mul_add(l_20_19, -h_20_2, h_19_2);
+        h_19_1 = mul_add(l_20_19, -h_20_1, h_19_1);
+        h_19_0 = mul_add(l_20_19, -h_20_0, h_19_0);
+        let l_20_18 = h_20_18 * inv_d_20;
+        h_18_18 = mul_add(l_20_18, -h_20_18, h_18_18);
+        h_18_5 = mul_add(l_20_18, -h_20_5, h_18_5);
+        h_18_4 = mul_add(l_20_18, -h_20_4, h_18_4);
+        h_18_3 = mul_add(l_20_18, -h_20_3, h_18_3);
+        h_18_2 = mul_add(l_20_18, -h_20_2, h_18_2);
+        h_18_1 = mul_add(l_20_18, -h_20_1, h_18_1);
+        h_18_0 = mul_add(l_20_18, -h_20_0, h_18_0);
+        let l_20_5 = h_20_5 * inv_d_20;
+        h_5_5 = mul_add(l_20_5, -h_20_5, h_5_5);
+        h_5_4 = mul_add(l_20_5, -h_20_4, h_5_4);
+        h_5_3 = mul_add(l_20_5, -h_20_3, h_5_3);
+        h_5_2 = mul_add(l_20_5, -h_20_2, h_5_2);
+        h_5_1 = mul_add(l_20_5, -h_20_1, h_5_1);
+        h_5_0 = mul_add(l_20_5, -h_20_0, h_5_0);
+        let l_20_4 = h_20_4 * inv_d_20;
+        h_4_4 = mul_add(l_20_4, -h_20_4, h_4_4);
+        h_4_3 = mul_add(l_20_4, -h_20_3, h_4_3);
+        h_4_2 = mul_add(l_20_4, -h_20_2, h_4_2);
+        h_4_1 = mul_add(l_20_4, -h_20_1, h_4_1);
+        h_4_0 = mul_add(l_20_4, -h_20_0, h_4_0);
+        let l_20_3 = h_20_3 * inv_d_20;
+        h_3_3 = mul_add(l_20_3, -h_20_3, h_3_3);
+        h_3_2 = mul_add(l_20_3, -h_20_2, h_3_2);
+        h_3_1 = mul_add(l_20_3, -h_20_1, h_3_1);
+        h_3_0 = mul_add(l_20_3, -h_20_0, h_3_0);
+        let l_20_2 = h_20_2 * inv_d_20;
+        h_2_2 = mul_add(l_20_2, -h_20_2, h_2_2);
+        h_2_1 = mul_add(l_20_2, -h_20_1, h_2_1);
+        h_2_0 = mul_add(l_20_2, -h_20_0, h_2_0);
+        let l_20_1 = h_20_1 * inv_d_20;
+        h_1_1 = mul_add(l_20_1, -h_20_1, h_1_1);
+        h_1_0 = mul_add(l_20_1, -h_20_0, h_1_0);
+        let l_20_0 = h_20_0 * inv_d_20;
+        h_0_0 = mul_add(l_20_0, -h_20_0, h_0_0);
+        let inv_d_19 = 1.0 / h_19_19;
+        let l_19_18 = h_19_18 * inv_d_19;
+        h_18_18 = mul_add(l_19_18, -h_19_18, h_18_18);
+        h_18_5 = mul_add(l_19_18, -h_19_5, h_18_5);
+        h_18_4 = mul_add(l_19_18, -h_19_4, h_18_4);
+        h_18_3 = mul_add(l_19_18, -h_19_3, h_18_3);
+        h_18_2 = mul_add(l_19_18, -h_19_2, h_18_2);
+        h_18_1 = mul_add(l_19_18, -h_19_1, h_18_1);
+        h_18_0 = mul_add(l_19_18, -h_19_0, h_18_0);
+        let l_19_5 = h_19_5 * inv_d_19;
+        h_5_5 = mul_add(l_19_5, -h_19_5, h_5_5);
+        h_5_4 = mul_add(l_19_5, -h_19_4, h_5_4);
+        h_5_3 = mul_add(l_19_5, -h_19_3, h_5_3);
+        h_5_2 = mul_add(l_19_5, -h_19_2, h_5_2);
+        h_5_1 = mul_add(l_19_5, -h_19_1, h_5_1);
+        h_5_0 = mul_add(l_19_5, -h_19_0, h_5_0);
+        let l_19_4 = h_19_4 * inv_d_19;
+        h_4_4 = mul_add(l_19_4, -h_19_4, h_4_4);
+        h_4_3 = mul_add(l_19_4, -h_19_3, h_4_3);
+        h_4_2 = mul_add(l_19_4, -h_19_2, h_4_2);
+        h_4_1 = mul_add(l_19_4, -h_19_1, h_4_1);
+        h_4_0 = mul_add(l_19_4, -h_19_0, h_4_0);
+        let l_19_3 = h_19_3 * inv_d_19;
+        h_3_3 = mul_add(l_19_3, -h_19_3, h_3_3);
+        h_3_2 = mul_add(l_19_3, -h_19_2, h_3_2);
+        h_3_1 = mul_add(l_19_3, -h_19_1, h_3_1);
+        h_3_0 = mul_add(l_19_3, -h_19_0, h_3_0);
+        let l_19_2 = h_19_2 * inv_d_19;
+        h_2_2 = mul_add(l_19_2, -h_19_2, h_2_2);
+        h_2_1 = mul_add(l_19_2, -h_19_1, h_2_1);
+        h_2_0 = mul_add(l_19_2, -h_19_0, h_2_0);
+        let l_19_1 = h_19_1 * inv_d_19;
+        h_1_1 = mul_add(l_19_1, -h_19_1, h_1_1);
+        h_1_0 = mul_add(l_19_1, -h_19_0, h_1_0);
+        let l_19_0 = h_19_0 * inv_d_19;
+        h_0_0 = mul_add(l_19_0, -h_19_0, h_0_0);
+        let inv_d_18 = 1.0 / h_18_18;
+        let l_18_5 = h_18_5 * inv_d_18;
+        h_5_5 = mul_add(l_18_5, -h_18_5, h_5_5);
+        h_5_4 = mul_add(l_18_5, -h_18_4, h_5_4);
+        h_5_3 = mul_add(l_18_5, -h_18_3, h_5_3);
+        h_5_2 = mul_add(l_18_5, -h_18_2, h_5_2);
+        h_5_1 = mul_add(l_18_5, -h_18_1, h_5_1);
+        h_5_0 = mul_add(l_18_5, -h_18_0, h_5_0);
+        let l_18_4 = h_18_4 * inv_d_18;
+        (
+            t1333, t1361, t1408, t1423, t1433, t1446, t1458, t1470, t1476, t1486, t1494, t1503,
+            t1515, t1524, t1534, t1540, t1547, t1554, t1563, t1567, t1569, t1570, t1571, t1572,
+            t1573, t1574, h_0_0, h_1_0, h_1_1, h_2_0, h_2_1, h_2_2, h_3_0, h_3_1, h_3_2, h_3_3,
+            h_4_0, h_4_1, h_4_2, h_4_3, h_4_4, h_5_0, h_5_1, h_5_2, h_5_3, h_5_4, h_5_5, h_6_0,
+            h_6_1, h_6_2, h_6_3, h_6_4, h_6_5, h_6_6, h_7_0, h_7_1, h_7_2, h_7_3, h_7_4, h_7_5,
+            h_7_6, h_7_7, h_8_0, h_8_1, h_8_2, h_8_3, h_8_4, h_8_5, h_8_6, h_8_7, h_8_8, h_9_0,
+            h_9_1, h_9_2, h_9_3, h_9_4, h_9_5, h_9_6, h_9_7, h_9_8, h_9_9, h_10_3, h_10_4, h_10_5,
+            h_10_6, h_10_7, h_10_8, h_10_9, h_10_10, h_11_3, h_11_4, h_11_5, h_11_6, h_11_7, h_11_8,
+            h_11_9, h_11_11, h_12_0, h_12_1, h_12_2, h_12_3, h_12_4, h_12_5, h_12_12, h_13_0,
+            h_13_1, h_13_2, h_13_3, h_13_4, h_13_5, h_13_12, h_13_13, h_14_0, h_14_1, h_14_2,
+            h_14_3, h_14_4, h_14_5, h_14_12, h_14_13, h_14_14, h_15_0, h_15_1, h_15_2, h_15_3,
+            h_15_4, h_15_5, h_15_12, h_15_13, h_15_14, h_15_15, h_16_0, h_16_1, h_16_2, h_16_3,
+            h_16_4, h_16_5, h_16_12, h_16_13, h_16_14, h_16_15, h_16_16, h_17_0, h_17_1, h_17_2,
+            h_17_3, h_17_4, h_17_5, h_17_12, h_17_13, h_17_14, h_17_15, h_17_16, h_17_17, h_18_0,
+            h_18_1, h_18_2, h_18_3, h_18_4, inv_d_24, l_24_23, l_24_22, l_24_21, l_24_20, l_24_19,
+            l_24_18, l_24_5, l_24_4, l_24_3, l_24_2, l_24_1, l_24_0, inv_d_23, l_23_22, l_23_21,
+            l_23_20, l_23_19, l_23_18, l_23_5, l_23_4, l_23_3, l_23_2, l_23_1, l_23_0, inv_d_22,
+            l_22_21, l_22_20, l_22_19, l_22_18, l_22_5, l_22_4, l_22_3, l_22_2, l_22_1, l_22_0,
+            inv_d_21, l_21_20, l_21_19, l_21_18, l_21_5, l_21_4, l_21_3, l_21_2, l_21_1, l_21_0,
+            inv_d_20, l_20_19, l_20_18, l_20_5, l_20_4, l_20_3, l_20_2, l_20_1, l_20_0, inv_d_19,
+            l_19_18, l_19_5, l_19_4, l_19_3, l_19_2, l_19_1, l_19_0, inv_d_18, l_18_5, l_18_4,
+        )
+    };
+    h_4_4 = mul_add(l_18_4, -h_18_4, h_4_4);
+    h_4_3 = mul_add(l_18_4, -h_18_3, h_4_3);
+    h_4_2 = mul_add(l_18_4, -h_18_2, h_4_2);
+    h_4_1 = mul_add(l_18_4, -h_18_1, h_4_1);
+    h_4_0 = mul_add(l_18_4, -h_18_0, h_4_0);
+    let l_18_3 = h_18_3 * inv_d_18;
+    h_3_3 = mul_add(l_18_3, -h_18_3, h_3_3);
+    h_3_2 = mul_add(l_18_3, -h_18_2, h_3_2);
+    h_3_1 = mul_add(l_18_3, -h_18_1, h_3_1);
+    h_3_0 = mul_add(l_18_3, -h_18_0, h_3_0);
+    let l_18_2 = h_18_2 * inv_d_18;
+    h_2_2 = mul_add(l_18_2, -h_18_2, h_2_2);
+    h_2_1 = mul_add(l_18_2, -h_18_1, h_2_1);
+    h_2_0 = mul_add(l_18_2, -h_18_0, h_2_0);
+    let l_18_1 = h_18_1 * inv_d_18;
+    h_1_1 = mul_add(l_18_1, -h_18_1, h_1_1);
+    h_1_0 = mul_add(l_18_1, -h_18_0, h_1_0);
+    let l_18_0 = h_18_0 * inv_d_18;
+    h_0_0 = mul_add(l_18_0, -h_18_0, h_0_0);
+    let inv_d_17 = 1.0 / h_17_17;
+    let l_17_16 = h_17_16 * inv_d_17;
+    h_16_16 = mul_add(l_17_16, -h_17_16, h_16_16);
+    h_16_15 = mul_add(l_17_16, -h_17_15, h_16_15);
+    h_16_14 = mul_add(l_17_16, -h_17_14, h_16_14);
+    h_16_13 = mul_add(l_17_16, -h_17_13, h_16_13);
+    h_16_12 = mul_add(l_17_16, -h_17_12, h_16_12);
+    h_16_5 = mul_add(l_17_16, -h_17_5, h_16_5);
+    h_16_4 = mul_add(l_17_16, -h_17_4, h_16_4);
+    h_16_3 = mul_add(l_17_16, -h_17_3, h_16_3);
+    h_16_2 = mul_add(l_17_16, -h_17_2, h_16_2);
+    h_16_1 = mul_add(l_17_16, -h_17_1, h_16_1);
+    h_16_0 = mul_add(l_17_16, -h_17_0, h_16_0);
+    let l_17_15 = h_17_15 * inv_d_17;
+    h_15_15 = mul_add(l_17_15, -h_17_15, h_15_15);
+    h_15_14 = mul_add(l_17_15, -h_17_14, h_15_14);
+    h_15_13 = mul_add(l_17_15, -h_17_13, h_15_13);
+    h_15_12 = mul_add(l_17_15, -h_17_12, h_15_12);
+    h_15_5 = mul_add(l_17_15, -h_17_5, h_15_5);
+    h_15_4 = mul_add(l_17_15, -h_17_4, h_15_4);
+    h_15_3 = mul_add(l_17_15, -h_17_3, h_15_3);
+    h_15_2 = mul_add(l_17_15, -h_17_2, h_15_2);
+    h_15_1 = mul_add(l_17_15, -h_17_1, h_15_1);
+    h_15_0 = mul_add(l_17_15, -h_17_0, h_15_0);
+    let l_17_14 = h_17_14 * inv_d_17;
+    h_14_14 = mul_add(l_17_14, -h_17_14, h_14_14);
+    h_14_13 = mul_add(l_17_14, -h_17_13, h_14_13);
+    h_14_12 = mul_add(l_17_14, -h_17_12, h_14_12);
+    h_14_5 = mul_add(l_17_14, -h_17_5, h_14_5);
+    h_14_4 = mul_add(l_17_14, -h_17_4, h_14_4);
+    h_14_3 = mul_add(l_17_14, -h_17_3, h_14_3);
+    h_14_2 = mul_add(l_17_14, -h_17_2, h_14_2);
+    h_14_1 = mul_add(l_17_14, -h_17_1, h_14_1);
+    h_14_0 = mul_add(l_17_14, -h_17_0, h_14_0);
+    let l_17_13 = h_17_13 * inv_d_17;
+    h_13_13 = mul_add(l_17_13, -h_17_13, h_13_13);
+    h_13_12 = mul_add(l_17_13, -h_17_12, h_13_12);
+    h_13_5 = mul_add(l_17_13, -h_17_5, h_13_5);
+    h_13_4 = mul_add(l_17_13, -h_17_4, h_13_4);
+    h_13_3 = mul_add(l_17_13, -h_17_3, h_13_3);
+    h_13_2 = mul_add(l_17_13, -h_17_2, h_13_2);
+    h_13_1 = mul_add(l_17_13, -h_17_1, h_13_1);
+    h_13_0 = mul_add(l_17_13, -h_17_0, h_13_0);
+    let l_17_12 = h_17_12 * inv_d_17;
+    h_12_12 = mul_add(l_17_12, -h_17_12, h_12_12);
+    h_12_5 = mul_add(l_17_12, -h_17_5, h_12_5);
+    h_12_4 = mul_add(l_17_12, -h_17_4, h_12_4);
+    h_12_3 = mul_add(l_17_12, -h_17_3, h_12_3);
+    h_12_2 = mul_add(l_17_12, -h_17_2, h_12_2);
+    h_12_1 = mul_add(l_17_12, -h_17_1, h_12_1);
+    h_12_0 = mul_add(l_17_12, -h_17_0, h_12_0);
+    let l_17_5 = h_17_5 * inv_d_17;
+    h_5_5 = mul_add(l_17_5, -h_17_5, h_5_5);
+    h_5_4 = mul_add(l_17_5, -h_17_4, h_5_4);
+    h_5_3 = mul_add(l_17_5, -h_17_3, h_5_3);
+    h_5_2 = mul_add(l_17_5, -h_17_2, h_5_2);
+    h_5_1 = mul_add(l_17_5, -h_17_1, h_5_1);
+    h_5_0 = mul_add(l_17_5, -h_17_0, h_5_0);
+    let l_17_4 = h_17_4 * inv_d_17;
+    h_4_4 = mul_add(l_17_4, -h_17_4, h_4_4);
+    h_4_3 = mul_add(l_17_4, -h_17_3, h_4_3);
+    h_4_2 = mul_add(l_17_4, -h_17_2, h_4_2);
+    h_4_1 = mul_add(l_17_4, -h_17_1, h_4_1);
+    h_4_0 = mul_add(l_17_4, -h_17_0, h_4_0);
+    let l_17_3 = h_17_3 * inv_d_17;
+    h_3_3 = mul_add(l_17_3, -h_17_3, h_3_3);
+    h_3_2 = mul_add(l_17_3, -h_17_2, h_3_2);
+    h_3_1 = mul_add(l_17_3, -h_17_1, h_3_1);
+    h_3_0 = mul_add(l_17_3, -h_17_0, h_3_0);
+    let l_17_2 = h_17_2 * inv_d_17;
+    h_2_2 = mul_add(l_17_2, -h_17_2, h_2_2);
+    h_2_1 = mul_add(l_17_2, -h_17_1, h_2_1);
+    h_2_0 = mul_add(l_17_2, -h_17_0, h_2_0);
+    let l_17_1 = h_17_1 * inv_d_17;
+    h_1_1 = mul_add(l_17_1, -h_17_1, h_1_1);
+    h_1_0 = mul_add(l_17_1, -h_17_0, h_1_0);
+    let l_17_0 = h_17_0 * inv_d_17;
+    h_0_0 = mul_add(l_17_0, -h_17_0, h_0_0);
+    let inv_d_16 = 1.0 / h_16_16;
+    let l_16_15 = h_16_15 * inv_d_16;
+    h_15_15 = mul_add(l_16_15, -h_16_15, h_15_15);
+    h_15_14 = mul_add(l_16_15, -h_16_14, h_15_14);
+    h_15_13 = mul_add(l_16_15, -h_16_13, h_15_13);
+    h_15_12 = mul_add(l_16_15, -h_16_12, h_15_12);
+    h_15_5 = mul_add(l_16_15, -h_16_5, h_15_5);
+    h_15_4 = mul_add(l_16_15, -h_16_4, h_15_4);
+    h_15_3 = mul_add(l_16_15, -h_16_3, h_15_3);
+    h_15_2 = mul_add(l_16_15, -h_16_2, h_15_2);
+    h_15_1 = mul_add(l_16_15, -h_16_1, h_15_1);
+    h_15_0 = mul_add(l_16_15, -h_16_0, h_15_0);
+    let l_16_14 = h_16_14 * inv_d_16;
+    h_14_14 = mul_add(l_16_14, -h_16_14, h_14_14);
+    h_14_13 = mul_add(l_16_14, -h_16_13, h_14_13);
+    h_14_12 = mul_add(l_16_14, -h_16_12, h_14_12);
+    h_14_5 = mul_add(l_16_14, -h_16_5, h_14_5);
+    h_14_4 = mul_add(l_16_14, -h_16_4, h_14_4);
+    h_14_3 = mul_add(l_16_14, -h_16_3, h_14_3);
+    h_14_2 = mul_add(l_16_14, -h_16_2, h_14_2);
+    h_14_1 = mul_add(l_16_14, -h_16_1, h_14_1);
+    h_14_0 = mul_add(l_16_14, -h_16_0, h_14_0);
+    let l_16_13 = h_16_13 * inv_d_16;
+    h_13_13 = mul_add(l_16_13, -h_16_13, h_13_13);
+    h_13_12 = mul_add(l_16_13, -h_16_12, h_13_12);
+    h_13_5 = mul_add(l_16_13, -h_16_5, h_13_5);
+    h_13_4 = mul_add(l_16_13, -h_16_4, h_13_4);
+    h_13_3 = mul_add(l_16_13, -h_16_3, h_13_3);
+    h_13_2 = mul_add(l_16_13, -h_16_2, h_13_2);
+    h_13_1 = mul_add(l_16_13, -h_16_1, h_13_1);
+    h_13_0 = mul_add(l_16_13, -h_16_0, h_13_0);
+    let l_16_12 = h_16_12 * inv_d_16;
+    h_12_12 = mul_add(l_16_12, -h_16_12, h_12_12);
+    h_12_5 = mul_add(l_16_12, -h_16_5, h_12_5);
+    h_12_4 = mul_add(l_16_12, -h_16_4, h_12_4);
+    h_12_3 = mul_add(l_16_12, -h_16_3, h_12_3);
+    h_12_2 = mul_add(l_16_12, -h_16_2, h_12_2);
+    h_12_1 = mul_add(l_16_12, -h_16_1, h_12_1);
+    h_12_0 = mul_add(l_16_12, -h_16_0, h_12_0);
+    let l_16_5 = h_16_5 * inv_d_16;
+    h_5_5 = mul_add(l_16_5, -h_16_5, h_5_5);
+    h_5_4 = mul_add(l_16_5, -h_16_4, h_5_4);
+    h_5_3 = mul_add(l_16_5, -h_16_3, h_5_3);
+    h_5_2 = mul_add(l_16_5, -h_16_2, h_5_2);
+    h_5_1 = mul_add(l_16_5, -h_16_1, h_5_1);
+    h_5_0 = mul_add(l_16_5, -h_16_0, h_5_0);
+    let l_16_4 = h_16_4 * inv_d_16;
+    h_4_4 = mul_add(l_16_4, -h_16_4, h_4_4);
+    h_4_3 = mul_add(l_16_4, -h_16_3, h_4_3);
+    h_4_2 = mul_add(l_16_4, -h_16_2, h_4_2);
+    h_4_1 = mul_add(l_16_4, -h_16_1, h_4_1);
+    h_4_0 = mul_add(l_16_4, -h_16_0, h_4_0);
+    let l_16_3 = h_16_3 * inv_d_16;
+    h_3_3 = mul_add(l_16_3, -h_16_3, h_3_3);
+    h_3_2 = mul_add(l_16_3, -h_16_2, h_3_2);
+    h_3_1 = mul_add(l_16_3, -h_16_1, h_3_1);
+    h_3_0 = mul_add(l_16_3, -h_16_0, h_3_0);
+    let l_16_2 = h_16_2 * inv_d_16;
+    h_2_2 = mul_add(l_16_2, -h_16_2, h_2_2);
+    h_2_1 = mul_add(l_16_2, -h_16_1, h_2_1);
+    h_2_0 = mul_add(l_16_2, -h_16_0, h_2_0);
+    let l_16_1 = h_16_1 * inv_d_16;
+    h_1_1 = mul_add(l_16_1, -h_16_1, h_1_1);
+    h_1_0 = mul_add(l_16_1, -h_16_0, h_1_0);
+    let l_16_0 = h_16_0 * inv_d_16;
+    h_0_0 = mul_add(l_16_0, -h_16_0, h_0_0);
+    let inv_d_15 = 1.0 / h_15_15;
+    let l_15_14 = h_15_14 * inv_d_15;
+    h_14_14 = mul_add(l_15_14, -h_15_14, h_14_14);
+    h_14_13 = mul_add(l_15_14, -h_15_13, h_14_13);
+    h_14_12 = mul_add(l_15_14, -h_15_12, h_14_12);
+    h_14_5 = mul_add(l_15_14, -h_15_5, h_14_5);
+    h_14_4 = mul_add(l_15_14, -h_15_4, h_14_4);
+    h_14_3 = mul_add(l_15_14, -h_15_3, h_14_3);
+    h_14_2 = mul_add(l_15_14, -h_15_2, h_14_2);
+    h_14_1 = mul_add(l_15_14, -h_15_1, h_14_1);
+    h_14_0 = mul_add(l_15_14, -h_15_0, h_14_0);
+    let l_15_13 = h_15_13 * inv_d_15;
+    h_13_13 = mul_add(l_15_13, -h_15_13, h_13_13);
+    h_13_12 = mul_add(l_15_13, -h_15_12, h_13_12);
+    h_13_5 = mul_add(l_15_13, -h_15_5, h_13_5);
+    h_13_4 = mul_add(l_15_13, -h_15_4, h_13_4);
+    h_13_3 = mul_add(l_15_13, -h_15_3, h_13_3);
+    h_13_2 = mul_add(l_15_13, -h_15_2, h_13_2);
+    h_13_1 = mul_add(l_15_13, -h_15_1, h_13_1);
+    h_13_0 = mul_add(l_15_13, -h_15_0, h_13_0);
+    let l_15_12 = h_15_12 * inv_d_15;
+    h_12_12 = mul_add(l_15_12, -h_15_12, h_12_12);
+    h_12_5 = mul_add(l_15_12, -h_15_5, h_12_5);
+    h_12_4 = mul_add(l_15_12, -h_15_4, h_12_4);
+    h_12_3 = mul_add(l_15_12, -h_15_3, h_12_3);
+    h_12_2 = mul_add(l_15_12, -h_15_2, h_12_2);
+    h_12_1 = mul_add(l_15_12, -h_15_1, h_12_1);
+    h_12_0 = mul_add(l_15_12, -h_15_0, h_12_0);
+    let l_15_5 = h_15_5 * inv_d_15;
+    h_5_5 = mul_add(l_15_5, -h_15_5, h_5_5);
+    h_5_4 = mul_add(l_15_5, -h_15_4, h_5_4);
+    h_5_3 = mul_add(l_15_5, -h_15_3, h_5_3);
+    h_5_2 = mul_add(l_15_5, -h_15_2, h_5_2);
+    h_5_1 = mul_add(l_15_5, -h_15_1, h_5_1);
+    h_5_0 = mul_add(l_15_5, -h_15_0, h_5_0);
+    let l_15_4 = h_15_4 * inv_d_15;
+    h_4_4 = mul_add(l_15_4, -h_15_4, h_4_4);
+    h_4_3 = mul_add(l_15_4, -h_15_3, h_4_3);
+    h_4_2 = mul_add(l_15_4, -h_15_2, h_4_2);
+    h_4_1 = mul_add(l_15_4, -h_15_1, h_4_1);
+    h_4_0 = mul_add(l_15_4, -h_15_0, h_4_0);
+    let l_15_3 = h_15_3 * inv_d_15;
+    h_3_3 = mul_add(l_15_3, -h_15_3, h_3_3);
+    h_3_2 = mul_add(l_15_3, -h_15_2, h_3_2);
+    h_3_1 = mul_add(l_15_3, -h_15_1, h_3_1);
+    h_3_0 = mul_add(l_15_3, -h_15_0, h_3_0);
+    let l_15_2 = h_15_2 * inv_d_15;
+    h_2_2 = mul_add(l_15_2, -h_15_2, h_2_2);
+    h_2_1 = mul_add(l_15_2, -h_15_1, h_2_1);
+    h_2_0 = mul_add(l_15_2, -h_15_0, h_2_0);
+    let l_15_1 = h_15_1 * inv_d_15;
+    h_1_1 = mul_add(l_15_1, -h_15_1, h_1_1);
+    h_1_0 = mul_add(l_15_1, -h_15_0, h_1_0);
+    let l_15_0 = h_15_0 * inv_d_15;
+    h_0_0 = mul_add(l_15_0, -h_15_0, h_0_0);
+    let inv_d_14 = 1.0 / h_14_14;
+    let l_14_13 = h_14_13 * inv_d_14;
+    h_13_13 = mul_add(l_14_13, -h_14_13, h_13_13);
+    h_13_12 = mul_add(l_14_13, -h_14_12, h_13_12);
+    h_13_5 = mul_add(l_14_13, -h_14_5, h_13_5);
+    h_13_4 = mul_add(l_14_13, -h_14_4, h_13_4);
+    h_13_3 = mul_add(l_14_13, -h_14_3, h_13_3);
+    h_13_2 = mul_add(l_14_13, -h_14_2, h_13_2);
+    h_13_1 = mul_add(l_14_13, -h_14_1, h_13_1);
+    h_13_0 = mul_add(l_14_13, -h_14_0, h_13_0);
+    let l_14_12 = h_14_12 * inv_d_14;
+    h_12_12 = mul_add(l_14_12, -h_14_12, h_12_12);
+    h_12_5 = mul_add(l_14_12, -h_14_5, h_12_5);
+    h_12_4 = mul_add(l_14_12, -h_14_4, h_12_4);
+    h_12_3 = mul_add(l_14_12, -h_14_3, h_12_3);
+    h_12_2 = mul_add(l_14_12, -h_14_2, h_12_2);
+    h_12_1 = mul_add(l_14_12, -h_14_1, h_12_1);
+    h_12_0 = mul_add(l_14_12, -h_14_0, h_12_0);
+    let l_14_5 = h_14_5 * inv_d_14;
+    h_5_5 = mul_add(l_14_5, -h_14_5, h_5_5);
+    h_5_4 = mul_add(l_14_5, -h_14_4, h_5_4);
+    h_5_3 = mul_add(l_14_5, -h_14_3, h_5_3);
+    h_5_2 = mul_add(l_14_5, -h_14_2, h_5_2);
+    h_5_1 = mul_add(l_14_5, -h_14_1, h_5_1);
+    h_5_0 = mul_add(l_14_5, -h_14_0, h_5_0);
+    let l_14_4 = h_14_4 * inv_d_14;
+    h_4_4 = mul_add(l_14_4, -h_14_4, h_4_4);
+    h_4_3 = mul_add(l_14_4, -h_14_3, h_4_3);
+    h_4_2 = mul_add(l_14_4, -h_14_2, h_4_2);
+    h_4_1 = mul_add(l_14_4, -h_14_1, h_4_1);
+    h_4_0 = mul_add(l_14_4, -h_14_0, h_4_0);
+    let l_14_3 = h_14_3 * inv_d_14;
+    h_3_3 = mul_add(l_14_3, -h_14_3, h_3_3);
+    h_3_2 = mul_add(l_14_3, -h_14_2, h_3_2);
+    h_3_1 = mul_add(l_14_3, -h_14_1, h_3_1);
+    h_3_0 = mul_add(l_14_3, -h_14_0, h_3_0);
+    let l_14_2 = h_14_2 * inv_d_14;
+    h_2_2 = mul_add(l_14_2, -h_14_2, h_2_2);
+    h_2_1 = mul_add(l_14_2, -h_14_1, h_2_1);
+    h_2_0 = mul_add(l_14_2, -h_14_0, h_2_0);
+    let l_14_1 = h_14_1 * inv_d_14;
+    h_1_1 = mul_add(l_14_1, -h_14_1, h_1_1);
+    h_1_0 = mul_add(l_14_1, -h_14_0, h_1_0);
+    let l_14_0 = h_14_0 * inv_d_14;
+    h_0_0 = mul_add(l_14_0, -h_14_0, h_0_0);
+    let inv_d_13 = 1.0 / h_13_13;
+    let l_13_12 = h_13_12 * inv_d_13;
+    h_12_12 = mul_add(l_13_12, -h_13_12, h_12_12);
+    h_12_5 = mul_add(l_13_12, -h_13_5, h_12_5);
+    h_12_4 = mul_add(l_13_12, -h_13_4, h_12_4);
+    h_12_3 = mul_add(l_13_12, -h_13_3, h_12_3);
+    h_12_2 = mul_add(l_13_12, -h_13_2, h_12_2);
+    h_12_1 = mul_add(l_13_12, -h_13_1, h_12_1);
+    h_12_0 = mul_add(l_13_12, -h_13_0, h_12_0);
+    let l_13_5 = h_13_5 * inv_d_13;
+    h_5_5 = mul_add(l_13_5, -h_13_5, h_5_5);
+    h_5_4 = mul_add(l_13_5, -h_13_4, h_5_4);
+    h_5_3 = mul_add(l_13_5, -h_13_3, h_5_3);
+    h_5_2 = mul_add(l_13_5, -h_13_2, h_5_2);
+    h_5_1 = mul_add(l_13_5, -h_13_1, h_5_1);
+    h_5_0 = mul_add(l_13_5, -h_13_0, h_5_0);
+    let l_13_4 = h_13_4 * inv_d_13;
+    h_4_4 = mul_add(l_13_4, -h_13_4, h_4_4);
+    h_4_3 = mul_add(l_13_4, -h_13_3, h_4_3);
+    h_4_2 = mul_add(l_13_4, -h_13_2, h_4_2);
+    h_4_1 = mul_add(l_13_4, -h_13_1, h_4_1);
+    h_4_0 = mul_add(l_13_4, -h_13_0, h_4_0);
+    let l_13_3 = h_13_3 * inv_d_13;
+    h_3_3 = mul_add(l_13_3, -h_13_3, h_3_3);
+    h_3_2 = mul_add(l_13_3, -h_13_2, h_3_2);
+    h_3_1 = mul_add(l_13_3, -h_13_1, h_3_1);
+    h_3_0 = mul_add(l_13_3, -h_13_0, h_3_0);
+    let l_13_2 = h_13_2 * inv_d_13;
+    h_2_2 = mul_add(l_13_2, -h_13_2, h_2_2);
+    h_2_1 = mul_add(l_13_2, -h_13_1, h_2_1);
+    h_2_0 = mul_add(l_13_2, -h_13_0, h_2_0);
+    let l_13_1 = h_13_1 * inv_d_13;
+    h_1_1 = mul_add(l_13_1, -h_13_1, h_1_1);
+    h_1_0 = mul_add(l_13_1, -h_13_0, h_1_0);
+    let l_13_0 = h_13_0 * inv_d_13;
+    h_0_0 = mul_add(l_13_0, -h_13_0, h_0_0);
+    let inv_d_12 = 1.0 / h_12_12;
+    let l_12_5 = h_12_5 * inv_d_12;
+    h_5_5 = mul_add(l_12_5, -h_12_5, h_5_5);
+    h_5_4 = mul_add(l_12_5, -h_12_4, h_5_4);
+    h_5_3 = mul_add(l_12_5, -h_12_3, h_5_3);
+    h_5_2 = mul_add(l_12_5, -h_12_2, h_5_2);
+    h_5_1 = mul_add(l_12_5, -h_12_1, h_5_1);
+    h_5_0 = mul_add(l_12_5, -h_12_0, h_5_0);
+    let l_12_4 = h_12_4 * inv_d_12;
+    h_4_4 = mul_add(l_12_4, -h_12_4, h_4_4);
+    h_4_3 = mul_add(l_12_4, -h_12_3, h_4_3);
+    h_4_2 = mul_add(l_12_4, -h_12_2, h_4_2);
+    h_4_1 = mul_add(l_12_4, -h_12_1, h_4_1);
+    h_4_0 = mul_add(l_12_4, -h_12_0, h_4_0);
+    let l_12_3 = h_12_3 * inv_d_12;
+    h_3_3 = mul_add(l_12_3, -h_12_3, h_3_3);
+    h_3_2 = mul_add(l_12_3, -h_12_2, h_3_2);
+    h_3_1 = mul_add(l_12_3, -h_12_1, h_3_1);
+    h_3_0 = mul_add(l_12_3, -h_12_0, h_3_0);
+    let l_12_2 = h_12_2 * inv_d_12;
+    h_2_2 = mul_add(l_12_2, -h_12_2, h_2_2);
+    h_2_1 = mul_add(l_12_2, -h_12_1, h_2_1);
+    h_2_0 = mul_add(l_12_2, -h_12_0, h_2_0);
+    let l_12_1 = h_12_1 * inv_d_12;
+    h_1_1 = mul_add(l_12_1, -h_12_1, h_1_1);
+    h_1_0 = mul_add(l_12_1, -h_12_0, h_1_0);
+    let l_12_0 = h_12_0 * inv_d_12;
+    h_0_0 = mul_add(l_12_0, -h_12_0, h_0_0);
+    let inv_d_11 = 1.0 / h_11_11;
+    let l_11_9 = h_11_9 * inv_d_11;
+    h_9_9 = mul_add(l_11_9, -h_11_9, h_9_9);
+    h_9_8 = mul_add(l_11_9, -h_11_8, h_9_8);
+    h_9_7 = mul_add(l_11_9, -h_11_7, h_9_7);
+    h_9_6 = mul_add(l_11_9, -h_11_6, h_9_6);
+    h_9_5 = mul_add(l_11_9, -h_11_5, h_9_5);
+    h_9_4 = mul_add(l_11_9, -h_11_4, h_9_4);
+    h_9_3 = mul_add(l_11_9, -h_11_3, h_9_3);
+    let l_11_8 = h_11_8 * inv_d_11;
+    h_8_8 = mul_add(l_11_8, -h_11_8, h_8_8);
+    h_8_7 = mul_add(l_11_8, -h_11_7, h_8_7);
+    h_8_6 = mul_add(l_11_8, -h_11_6, h_8_6);
+    h_8_5 = mul_add(l_11_8, -h_11_5, h_8_5);
+    h_8_4 = mul_add(l_11_8, -h_11_4, h_8_4);
+    h_8_3 = mul_add(l_11_8, -h_11_3, h_8_3);
+    let l_11_7 = h_11_7 * inv_d_11;
+    h_7_7 = mul_add(l_11_7, -h_11_7, h_7_7);
+    h_7_6 = mul_add(l_11_7, -h_11_6, h_7_6);
+    h_7_5 = mul_add(l_11_7, -h_11_5, h_7_5);
+    h_7_4 = mul_add(l_11_7, -h_11_4, h_7_4);
+    h_7_3 = mul_add(l_11_7, -h_11_3, h_7_3);
+    let l_11_6 = h_11_6 * inv_d_11;
+    h_6_6 = mul_add(l_11_6, -h_11_6, h_6_6);
+    h_6_5 = mul_add(l_11_6, -h_11_5, h_6_5);
+    h_6_4 = mul_add(l_11_6, -h_11_4, h_6_4);
+    h_6_3 = mul_add(l_11_6, -h_11_3, h_6_3);
+    let l_11_5 = h_11_5 * inv_d_11;
+    h_5_5 = mul_add(l_11_5, -h_11_5, h_5_5);
+    h_5_4 = mul_add(l_11_5, -h_11_4, h_5_4);
+    h_5_3 = mul_add(l_11_5, -h_11_3, h_5_3);
+    let l_11_4 = h_11_4 * inv_d_11;
+    h_4_4 = mul_add(l_11_4, -h_11_4, h_4_4);
+    h_4_3 = mul_add(l_11_4, -h_11_3, h_4_3);
+    let l_11_3 = h_11_3 * inv_d_11;
+    h_3_3 = mul_add(l_11_3, -h_11_3, h_3_3);
+    let inv_d_10 = 1.0 / h_10_10;
+    let l_10_9 = h_10_9 * inv_d_10;
+    h_9_9 = mul_add(l_10_9, -h_10_9, h_9_9);
+    h_9_8 = mul_add(l_10_9, -h_10_8, h_9_8);
+    h_9_7 = mul_add(l_10_9, -h_10_7, h_9_7);
+    h_9_6 = mul_add(l_10_9, -h_10_6, h_9_6);
+    h_9_5 = mul_add(l_10_9, -h_10_5, h_9_5);
+    h_9_4 = mul_add(l_10_9, -h_10_4, h_9_4);
+    h_9_3 = mul_add(l_10_9, -h_10_3, h_9_3);
+    let l_10_8 = h_10_8 * inv_d_10;
+    h_8_8 = mul_add(l_10_8, -h_10_8, h_8_8);
+    h_8_7 = mul_add(l_10_8, -h_10_7, h_8_7);
+    h_8_6 = mul_add(l_10_8, -h_10_6, h_8_6);
+    h_8_5 = mul_add(l_10_8, -h_10_5, h_8_5);
+    h_8_4 = mul_add(l_10_8, -h_10_4, h_8_4);
+    h_8_3 = mul_add(l_10_8, -h_10_3, h_8_3);
+    let l_10_7 = h_10_7 * inv_d_10;
+    h_7_7 = mul_add(l_10_7, -h_10_7, h_7_7);
+    h_7_6 = mul_add(l_10_7, -h_10_6, h_7_6);
+    h_7_5 = mul_add(l_10_7, -h_10_5, h_7_5);
+    h_7_4 = mul_add(l_10_7, -h_10_4, h_7_4);
+    h_7_3 = mul_add(l_10_7, -h_10_3, h_7_3);
+    let l_10_6 = h_10_6 * inv_d_10;
+    h_6_6 = mul_add(l_10_6, -h_10_6, h_6_6);
+    h_6_5 = mul_add(l_10_6, -h_10_5, h_6_5);
+    h_6_4 = mul_add(l_10_6, -h_10_4, h_6_4);
+    h_6_3 = mul_add(l_10_6, -h_10_3, h_6_3);
+    let l_10_5 = h_10_5 * inv_d_10;
+    h_5_5 = mul_add(l_10_5, -h_10_5, h_5_5);
+    h_5_4 = mul_add(l_10_5, -h_10_4, h_5_4);
+    h_5_3 = mul_add(l_10_5, -h_10_3, h_5_3);
+    let l_10_4 = h_10_4 * inv_d_10;
+    h_4_4 = mul_add(l_10_4, -h_10_4, h_4_4);
+    h_4_3 = mul_add(l_10_4, -h_10_3, h_4_3);
+    let l_10_3 = h_10_3 * inv_d_10;
+    h_3_3 = mul_add(l_10_3, -h_10_3, h_3_3);
+    let inv_d_9 = 1.0 / h_9_9;
+    let l_9_8 = h_9_8 * inv_d_9;
+    h_8_8 = mul_add(l_9_8, -h_9_8, h_8_8);
+    h_8_7 = mul_add(l_9_8, -h_9_7, h_8_7);
+    h_8_6 = mul_add(l_9_8, -h_9_6, h_8_6);
+    h_8_5 = mul_add(l_9_8, -h_9_5, h_8_5);
+    h_8_4 = mul_add(l_9_8, -h_9_4, h_8_4);
+    h_8_3 = mul_add(l_9_8, -h_9_3, h_8_3);
+    h_8_2 = mul_add(l_9_8, -h_9_2, h_8_2);
+    h_8_1 = mul_add(l_9_8, -h_9_1, h_8_1);
+    h_8_0 = mul_add(l_9_8, -h_9_0, h_8_0);
+    let l_9_7 = h_9_7 * inv_d_9;
+    h_7_7 = mul_add(l_9_7, -h_9_7, h_7_7);
+    h_7_6 = mul_add(l_9_7, -h_9_6, h_7_6);
+    h_7_5 = mul_add(l_9_7, -h_9_5, h_7_5);
+    h_7_4 = mul_add(l_9_7, -h_9_4, h_7_4);
+    h_7_3 = mul_add(l_9_7, -h_9_3, h_7_3);
+    h_7_2 = mul_add(l_9_7, -h_9_2, h_7_2);
+    h_7_1 = mul_add(l_9_7, -h_9_1, h_7_1);
+    h_7_0 = mul_add(l_9_7, -h_9_0, h_7_0);
+    let l_9_6 = h_9_6 * inv_d_9;
+    h_6_6 = mul_add(l_9_6, -h_9_6, h_6_6);
+    h_6_5 = mul_add(l_9_6, -h_9_5, h_6_5);
+    h_6_4 = mul_add(l_9_6, -h_9_4, h_6_4);
+    h_6_3 = mul_add(l_9_6, -h_9_3, h_6_3);
+    h_6_2 = mul_add(l_9_6, -h_9_2, h_6_2);
+    h_6_1 = mul_add(l_9_6, -h_9_1, h_6_1);
+    h_6_0 = mul_add(l_9_6, -h_9_0, h_6_0);
+    let l_9_5 = h_9_5 * inv_d_9;
+    h_5_5 = mul_add(l_9_5, -h_9_5, h_5_5);
+    h_5_4 = mul_add(l_9_5, -h_9_4, h_5_4);
+    h_5_3 = mul_add(l_9_5, -h_9_3, h_5_3);
+    h_5_2 = mul_add(l_9_5, -h_9_2, h_5_2);
+    h_5_1 = mul_add(l_9_5, -h_9_1, h_5_1);
+    h_5_0 = mul_add(l_9_5, -h_9_0, h_5_0);
+    let l_9_4 = h_9_4 * inv_d_9;
+    h_4_4 = mul_add(l_9_4, -h_9_4, h_4_4);
+    h_4_3 = mul_add(l_9_4, -h_9_3, h_4_3);
+    h_4_2 = mul_add(l_9_4, -h_9_2, h_4_2);
+    h_4_1 = mul_add(l_9_4, -h_9_1, h_4_1);
+    h_4_0 = mul_add(l_9_4, -h_9_0, h_4_0);
+    let l_9_3 = h_9_3 * inv_d_9;
+    h_3_3 = mul_add(l_9_3, -h_9_3, h_3_3);
+    h_3_2 = mul_add(l_9_3, -h_9_2, h_3_2);
+    h_3_1 = mul_add(l_9_3, -h_9_1, h_3_1);
+    h_3_0 = mul_add(l_9_3, -h_9_0, h_3_0);
+    let l_9_2 = h_9_2 * inv_d_9;
+    h_2_2 = mul_add(l_9_2, -h_9_2, h_2_2);
+    h_2_1 = mul_add(l_9_2, -h_9_1, h_2_1);
+    h_2_0 = mul_add(l_9_2, -h_9_0, h_2_0);
+    let l_9_1 = h_9_1 * inv_d_9;
+    h_1_1 = mul_add(l_9_1, -h_9_1, h_1_1);
+    h_1_0 = mul_add(l_9_1, -h_9_0, h_1_0);
+    let l_9_0 = h_9_0 * inv_d_9;
+    h_0_0 = mul_add(l_9_0, -h_9_0, h_0_0);
+    let inv_d_8 = 1.0 / h_8_8;
+    let l_8_7 = h_8_7 * inv_d_8;
+    h_7_7 = mul_add(l_8_7, -h_8_7, h_7_7);
+    h_7_6 = mul_add(l_8_7, -h_8_6, h_7_6);
+    h_7_5 = mul_add(l_8_7, -h_8_5, h_7_5);
+    h_7_4 = mul_add(l_8_7, -h_8_4, h_7_4);
+    h_7_3 = mul_add(l_8_7, -h_8_3, h_7_3);
+    h_7_2 = mul_add(l_8_7, -h_8_2, h_7_2);
+    h_7_1 = mul_add(l_8_7, -h_8_1, h_7_1);
+    h_7_0 = mul_add(l_8_7, -h_8_0, h_7_0);
+    let l_8_6 = h_8_6 * inv_d_8;
+    h_6_6 = mul_add(l_8_6, -h_8_6, h_6_6);
+    h_6_5 = mul_add(l_8_6, -h_8_5, h_6_5);
+    h_6_4 = mul_add(l_8_6, -h_8_4, h_6_4);
+    h_6_3 = mul_add(l_8_6, -h_8_3, h_6_3);
+    h_6_2 = mul_add(l_8_6, -h_8_2, h_6_2);
+    h_6_1 = mul_add(l_8_6, -h_8_1, h_6_1);
+    h_6_0 = mul_add(l_8_6, -h_8_0, h_6_0);
+    let l_8_5 = h_8_5 * inv_d_8;
+    h_5_5 = mul_add(l_8_5, -h_8_5, h_5_5);
+    h_5_4 = mul_add(l_8_5, -h_8_4, h_5_4);
+    h_5_3 = mul_add(l_8_5, -h_8_3, h_5_3);
+    h_5_2 = mul_add(l_8_5, -h_8_2, h_5_2);
+    h_5_1 = mul_add(l_8_5, -h_8_1, h_5_1);
+    h_5_0 = mul_add(l_8_5, -h_8_0, h_5_0);
+    let l_8_4 = h_8_4 * inv_d_8;
+    h_4_4 = mul_add(l_8_4, -h_8_4, h_4_4);
+    h_4_3 = mul_add(l_8_4, -h_8_3, h_4_3);
+    h_4_2 = mul_add(l_8_4, -h_8_2, h_4_2);
+    h_4_1 = mul_add(l_8_4, -h_8_1, h_4_1);
+    h_4_0 = mul_add(l_8_4, -h_8_0, h_4_0);
+    let l_8_3 = h_8_3 * inv_d_8;
+    h_3_3 = mul_add(l_8_3, -h_8_3, h_3_3);
+    h_3_2 = mul_add(l_8_3, -h_8_2, h_3_2);
+    h_3_1 = mul_add(l_8_3, -h_8_1, h_3_1);
+    h_3_0 = mul_add(l_8_3, -h_8_0, h_3_0);
+    let l_8_2 = h_8_2 * inv_d_8;
+    h_2_2 = mul_add(l_8_2, -h_8_2, h_2_2);
+    h_2_1 = mul_add(l_8_2, -h_8_1, h_2_1);
+    h_2_0 = mul_add(l_8_2, -h_8_0, h_2_0);
+    let l_8_1 = h_8_1 * inv_d_8;
+    h_1_1 = mul_add(l_8_1, -h_8_1, h_1_1);
+    h_1_0 = mul_add(l_8_1, -h_8_0, h_1_0);
+    let l_8_0 = h_8_0 * inv_d_8;
+    h_0_0 = mul_add(l_8_0, -h_8_0, h_0_0);
+    let inv_d_7 = 1.0 / h_7_7;
+    let l_7_6 = h_7_6 * inv_d_7;
+    h_6_6 = mul_add(l_7_6, -h_7_6, h_6_6);
+    h_6_5 = mul_add(l_7_6, -h_7_5, h_6_5);
+    h_6_4 = mul_add(l_7_6, -h_7_4, h_6_4);
+    h_6_3 = mul_add(l_7_6, -h_7_3, h_6_3);
+    h_6_2 = mul_add(l_7_6, -h_7_2, h_6_2);
+    h_6_1 = mul_add(l_7_6, -h_7_1, h_6_1);
+    h_6_0 = mul_add(l_7_6, -h_7_0, h_6_0);
+    let l_7_5 = h_7_5 * inv_d_7;
+    h_5_5 = mul_add(l_7_5, -h_7_5, h_5_5);
+    h_5_4 = mul_add(l_7_5, -h_7_4, h_5_4);
+    h_5_3 = mul_add(l_7_5, -h_7_3, h_5_3);
+    h_5_2 = mul_add(l_7_5, -h_7_2, h_5_2);
+    h_5_1 = mul_add(l_7_5, -h_7_1, h_5_1);
+    h_5_0 = mul_add(l_7_5, -h_7_0, h_5_0);
+    let l_7_4 = h_7_4 * inv_d_7;
+    h_4_4 = mul_add(l_7_4, -h_7_4, h_4_4);
+    h_4_3 = mul_add(l_7_4, -h_7_3, h_4_3);
+    h_4_2 = mul_add(l_7_4, -h_7_2, h_4_2);
+    h_4_1 = mul_add(l_7_4, -h_7_1, h_4_1);
+    h_4_0 = mul_add(l_7_4, -h_7_0, h_4_0);
+    let l_7_3 = h_7_3 * inv_d_7;
+    h_3_3 = mul_add(l_7_3, -h_7_3, h_3_3);
+    h_3_2 = mul_add(l_7_3, -h_7_2, h_3_2);
+    h_3_1 = mul_add(l_7_3, -h_7_1, h_3_1);
+    h_3_0 = mul_add(l_7_3, -h_7_0, h_3_0);
+    let l_7_2 = h_7_2 * inv_d_7;
+    h_2_2 = mul_add(l_7_2, -h_7_2, h_2_2);
+    h_2_1 = mul_add(l_7_2, -h_7_1, h_2_1);
+    h_2_0 = mul_add(l_7_2, -h_7_0, h_2_0);
+    let l_7_1 = h_7_1 * inv_d_7;
+    h_1_1 = mul_add(l_7_1, -h_7_1, h_1_1);
+    h_1_0 = mul_add(l_7_1, -h_7_0, h_1_0);
+    let l_7_0 = h_7_0 * inv_d_7;
+    h_0_0 = mul_add(l_7_0, -h_7_0, h_0_0);
+    let inv_d_6 = 1.0 / h_6_6;
+    let l_6_5 = h_6_5 * inv_d_6;
+    h_5_5 = mul_add(l_6_5, -h_6_5, h_5_5);
+    h_5_4 = mul_add(l_6_5, -h_6_4, h_5_4);
+    h_5_3 = mul_add(l_6_5, -h_6_3, h_5_3);
+    h_5_2 = mul_add(l_6_5, -h_6_2, h_5_2);
+    h_5_1 = mul_add(l_6_5, -h_6_1, h_5_1);
+    h_5_0 = mul_add(l_6_5, -h_6_0, h_5_0);
+    let l_6_4 = h_6_4 * inv_d_6;
+    h_4_4 = mul_add(l_6_4, -h_6_4, h_4_4);
+    h_4_3 = mul_add(l_6_4, -h_6_3, h_4_3);
+    h_4_2 = mul_add(l_6_4, -h_6_2, h_4_2);
+    h_4_1 = mul_add(l_6_4, -h_6_1, h_4_1);
+    h_4_0 = mul_add(l_6_4, -h_6_0, h_4_0);
+    let l_6_3 = h_6_3 * inv_d_6;
+    h_3_3 = mul_add(l_6_3, -h_6_3, h_3_3);
+    h_3_2 = mul_add(l_6_3, -h_6_2, h_3_2);
+    h_3_1 = mul_add(l_6_3, -h_6_1, h_3_1);
+    h_3_0 = mul_add(l_6_3, -h_6_0, h_3_0);
+    let l_6_2 = h_6_2 * inv_d_6;
+    h_2_2 = mul_add(l_6_2, -h_6_2, h_2_2);
+    h_2_1 = mul_add(l_6_2, -h_6_1, h_2_1);
+    h_2_0 = mul_add(l_6_2, -h_6_0, h_2_0);
+    let l_6_1 = h_6_1 * inv_d_6;
+    h_1_1 = mul_add(l_6_1, -h_6_1, h_1_1);
+    h_1_0 = mul_add(l_6_1, -h_6_0, h_1_0);
+    let l_6_0 = h_6_0 * inv_d_6;
+    h_0_0 = mul_add(l_6_0, -h_6_0, h_0_0);
+    let inv_d_5 = 1.0 / h_5_5;
+    let l_5_4 = h_5_4 * inv_d_5;
+    h_4_4 = mul_add(l_5_4, -h_5_4, h_4_4);
+    h_4_3 = mul_add(l_5_4, -h_5_3, h_4_3);
+    h_4_2 = mul_add(l_5_4, -h_5_2, h_4_2);
+    h_4_1 = mul_add(l_5_4, -h_5_1, h_4_1);
+    h_4_0 = mul_add(l_5_4, -h_5_0, h_4_0);
+    let l_5_3 = h_5_3 * inv_d_5;
+    h_3_3 = mul_add(l_5_3, -h_5_3, h_3_3);
+    h_3_2 = mul_add(l_5_3, -h_5_2, h_3_2);
+    h_3_1 = mul_add(l_5_3, -h_5_1, h_3_1);
+    h_3_0 = mul_add(l_5_3, -h_5_0, h_3_0);
+    let l_5_2 = h_5_2 * inv_d_5;
+    h_2_2 = mul_add(l_5_2, -h_5_2, h_2_2);
+    h_2_1 = mul_add(l_5_2, -h_5_1, h_2_1);
+    h_2_0 = mul_add(l_5_2, -h_5_0, h_2_0);
+    let l_5_1 = h_5_1 * inv_d_5;
+    h_1_1 = mul_add(l_5_1, -h_5_1, h_1_1);
+    h_1_0 = mul_add(l_5_1, -h_5_0, h_1_0);
+    let l_5_0 = h_5_0 * inv_d_5;
+    h_0_0 = mul_add(l_5_0, -h_5_0, h_0_0);
+    let inv_d_4 = 1.0 / h_4_4;
+    let l_4_3 = h_4_3 * inv_d_4;
+    h_3_3 = mul_add(l_4_3, -h_4_3, h_3_3);
+    h_3_2 = mul_add(l_4_3, -h_4_2, h_3_2);
+    h_3_1 = mul_add(l_4_3, -h_4_1, h_3_1);
+    h_3_0 = mul_add(l_4_3, -h_4_0, h_3_0);
+    let l_4_2 = h_4_2 * inv_d_4;
+    h_2_2 = mul_add(l_4_2, -h_4_2, h_2_2);
+    h_2_1 = mul_add(l_4_2, -h_4_1, h_2_1);
+    h_2_0 = mul_add(l_4_2, -h_4_0, h_2_0);
+    let l_4_1 = h_4_1 * inv_d_4;
+    h_1_1 = mul_add(l_4_1, -h_4_1, h_1_1);
+    h_1_0 = mul_add(l_4_1, -h_4_0, h_1_0);
+    let l_4_0 = h_4_0 * inv_d_4;
+    h_0_0 = mul_add(l_4_0, -h_4_0, h_0_0);
+    let inv_d_3 = 1.0 / h_3_3;
+    let l_3_2 = h_3_2 * inv_d_3;
+    h_2_2 = mul_add(l_3_2, -h_3_2, h_2_2);
+    h_2_1 = mul_add(l_3_2, -h_3_1, h_2_1);
+    h_2_0 = mul_add(l_3_2, -h_3_0, h_2_0);
+    let l_3_1 = h_3_1 * inv_d_3;
+    h_1_1 = mul_add(l_3_1, -h_3_1, h_1_1);
+    h_1_0 = mul_add(l_3_1, -h_3_0, h_1_0);
+    let l_3_0 = h_3_0 * inv_d_3;
+    h_0_0 = mul_add(l_3_0, -h_3_0, h_0_0);
+    let inv_d_2 = 1.0 / h_2_2;
+    let l_2_1 = h_2_1 * inv_d_2;
+    h_1_1 = mul_add(l_2_1, -h_2_1, h_1_1);
+    h_1_0 = mul_add(l_2_1, -h_2_0, h_1_0);
+    let l_2_0 = h_2_0 * inv_d_2;
+    h_0_0 = mul_add(l_2_0, -h_2_0, h_0_0);
+    let inv_d_1 = 1.0 / h_1_1;
+    let l_1_0 = h_1_0 * inv_d_1;
+    h_0_0 = mul_add(l_1_0, -h_1_0, h_0_0);
+    let inv_d_0 = 1.0 / h_0_0;
+    let mut x_0 = -mul_add(s_yaw, -t1574, c_yaw * t1572) + tau_x;
+    let mut x_1 = -mul_add(c_yaw, t1574, s_yaw * t1572) + tau_y;
+    let mut x_2 = -((-t231 - t229 - t227 - t225) + mul_add(c_roll, t1573, s_roll * t1567))
+        - mul_add(-p.gravity_z, t782, -t230 - t228 - t226 - t224) + tau_z;
+    let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t1569, c_pitch * t1571), s_roll * t1570)
+        + tau_yaw;
+    let mut x_4 = -((mul_add(
+                p.front_left_point_z * t4,
+                t225,
+                mul_add(
+                    p.front_right_point_z * t4,
+                    t227,
+                    mul_add(p.rear_left_point_z * t4, t229, p.rear_right_point_z * t4 * t231),
+                ),
+            )
+                - mul_add(
+                    c_roll * p.rear_left_point_y,
+                    t229,
+                    mul_add(
+                        p.rear_left_point_x * t8,
+                        t229,
+                        mul_add(
+                            c_roll * p.rear_right_point_y,
+                            t231,
+                            p.rear_right_point_x * t8 * t231,
+                        ),
+                    ),
+                )
+                - mul_add(
+                    c_roll * p.front_left_point_y,
+                    t225,
+                    mul_add(
+                        p.front_left_point_x * t8,
+                        t225,
+                        mul_add(
+                            c_roll * p.front_right_point_y,
+                            t227,
+                            p.front_right_point_x * t8 * t227,
+                        ),
+                    ),
+                ))
+            + mul_add(s_pitch, t1571, c_pitch * t1569))
+        - (-mul_add(t788, -t1, p.gravity_z * t785)
+                + mul_add(
+                    s_roll,
+                    -(mul_add(
+                            s_pitch * p.front_left_point_x,
+                            t224,
+                            mul_add(
+                                s_pitch * p.front_right_point_x,
+                                t226,
+                                mul_add(
+                                    s_pitch * p.rear_left_point_x,
+                                    t228,
+                                    s_pitch * p.rear_right_point_x * t230,
+                                ),
+                            ),
+                        )
+                            - mul_add(
+                                c_pitch * p.front_left_point_z,
+                                t224,
+                                mul_add(
+                                    c_pitch * p.front_right_point_z,
+                                    t226,
+                                    mul_add(
+                                        c_pitch * p.rear_left_point_z,
+                                        t228,
+                                        c_pitch * p.rear_right_point_z * t230,
+                                    ),
+                                ),
+                            )),
+                    c_roll * mul_add(
+                        p.front_left_point_y,
+                        -t224,
+                        mul_add(
+                            p.front_right_point_y,
+                            -t226,
+                            mul_add(p.rear_left_point_y, -t228, -p.rear_right_point_y * t230),
+                        ),
+                    ),
+                ))
+        + tau_roll;
+    let mut x_5 = -((mul_add(
+                p.rear_left_point_z * t7,
+                t229,
+                mul_add(
+                    p.rear_left_point_x * t3,
+                    t229,
+                    mul_add(p.rear_right_point_z * t7, t231, p.rear_right_point_x * t3 * t231),
+                ),
+            )
+                + mul_add(
+                    p.front_left_point_z * t7,
+                    t225,
+                    mul_add(
+                        p.front_left_point_x * t3,
+                        t225,
+                        mul_add(
+                            p.front_right_point_z * t7,
+                            t227,
+                            p.front_right_point_x * t3 * t227,
+                        ),
+                    ),
+                ))
+            + t1570)
+        - (-mul_add(t14, -t786, -t15 * t783)
+                + mul_add(
+                    s_pitch,
+                    -mul_add(
+                        c_roll * p.front_left_point_z,
+                        -t224,
+                        mul_add(
+                            c_roll * p.front_right_point_z,
+                            -t226,
+                            mul_add(
+                                c_roll * p.rear_left_point_z,
+                                -t228,
+                                -c_roll * p.rear_right_point_z * t230,
+                            ),
+                        ),
+                    ),
+                    c_pitch * mul_add(
+                        c_roll * p.front_left_point_x,
+                        t224,
+                        mul_add(
+                            c_roll * p.front_right_point_x,
+                            t226,
+                            mul_add(
+                                c_roll * p.rear_left_point_x,
+                                t228,
+                                c_roll * p.rear_right_point_x * t230,
+                            ),
+                        ),
+                    ),
+                ))
+        + tau_pitch;
+    let mut x_6 = -t1563
+        + mul_add(
+            t23,
+            -t754,
+            mul_add(c_ur5_shoulder_pan_joint, t1, t14 * s_ur5_shoulder_pan_joint) * t742,
+        )
+        + tau_ur5_shoulder_pan_joint;
+    let mut x_7 = -t1554 + mul_add(t32, -t718, t31 * t740) + tau_ur5_shoulder_lift_joint;
+    let mut x_8 = -t1547 + mul_add(t42, -t702, t41 * t717) + tau_ur5_elbow_joint;
+    let mut x_9 = mul_add(mul_add(t42, t46, t41 * t44), t62, -t1540) + tau_ur5_wrist_1_joint;
+    let mut x_10 = -t1534 + tau_ur5_wrist_2_joint;
+    let mut x_11 = -t1333 + tau_ur5_wrist_3_joint;
+    let mut x_12 = -t1524 + mul_add(t78, -t667, t79 * t644) + tau_jaco_j2s6s200_joint_1;
+    let mut x_13 = -t1515 + mul_add(t93, -t642, t94 * t612) + tau_jaco_j2s6s200_joint_2;
+    let mut x_14 = -t1503 + mul_add(t102, -t607, t103 * t586) + tau_jaco_j2s6s200_joint_3;
+    let mut x_15 = -t1494 + mul_add(t117, -t584, t118 * t564) + tau_jaco_j2s6s200_joint_4;
+    let mut x_16 = -t1486 + mul_add(t130, -t562, t131 * t543) + tau_jaco_j2s6s200_joint_5;
+    let mut x_17 = -t1361
+        + mul_add(
+            mul_add(t132, -s_jaco_j2s6s200_joint_6, mul_add(t131, t137, t130 * t135)),
+            -t141,
+            mul_add(t132, -c_jaco_j2s6s200_joint_6, mul_add(t131, t138, t130 * t136)) * t140,
+        )
+        + tau_jaco_j2s6s200_joint_6;
+    let mut x_18 = -mul_add(
+        xarm_joint1_dot,
+        p.xarm_joint1_damping,
+        mul_add(p.xarm_joint1_friction, t232, t1476),
+    )
+        + mul_add(t145, -t528, t146 * t527) + tau_xarm_joint1;
+    let mut x_19 = -mul_add(
+        xarm_joint2_dot,
+        p.xarm_joint2_damping,
+        mul_add(p.xarm_joint2_friction, t233, t1470),
+    )
+        + mul_add(t150, -t501, t151 * t500) + tau_xarm_joint2;
+    let mut x_20 = -mul_add(
+        xarm_joint3_dot,
+        p.xarm_joint3_damping,
+        mul_add(p.xarm_joint3_friction, t234, t1458),
+    )
+        + mul_add(t158, -t468, t159 * t467) + tau_xarm_joint3;
+    let mut x_21 = -mul_add(
+        xarm_joint4_dot,
+        p.xarm_joint4_damping,
+        mul_add(p.xarm_joint4_friction, t235, t1446),
+    )
+        + mul_add(t166, -t433, t167 * t432) + tau_xarm_joint4;
+    let mut x_22 = -mul_add(
+        xarm_joint5_dot,
+        p.xarm_joint5_damping,
+        mul_add(p.xarm_joint5_friction, t236, t1433),
+    )
+        + mul_add(t174, -t397, t175 * t396) + tau_xarm_joint5;
+    let mut x_23 = -mul_add(
+        xarm_joint6_dot,
+        p.xarm_joint6_damping,
+        mul_add(p.xarm_joint6_friction, t237, t1423),
+    )
+        + mul_add(t181, -t364, t182 * t363) + tau_xarm_joint6;
+    let mut x_24 = mul_add(
+        mul_add(
+            0.9999999999932537 * mul_add(
+                0.000003673205103346574,
+                -t176,
+                -0.9999999999932537 * t175,
+            ),
+            -s_xarm_joint7,
+            mul_add(0.000003673205103346574 * t182, -s_xarm_joint7, t181 * c_xarm_joint7),
+        ),
+        -t195,
+        -mul_add(
+            xarm_joint7_dot,
+            p.xarm_joint7_damping,
+            mul_add(p.xarm_joint7_friction, t238, t1408),
+        ),
+    )
+        + tau_xarm_joint7;
+    x_23 = mul_add(l_24_23, -x_24, x_23);
+    x_22 = mul_add(l_24_22, -x_24, x_22);
+    x_21 = mul_add(l_24_21, -x_24, x_21);
+    x_20 = mul_add(l_24_20, -x_24, x_20);
+    x_19 = mul_add(l_24_19, -x_24, x_19);
+    x_18 = mul_add(l_24_18, -x_24, x_18);
+    x_5 = mul_add(l_24_5, -x_24, x_5);
+    x_4 = mul_add(l_24_4, -x_24, x_4);
+    x_3 = mul_add(l_24_3, -x_24, x_3);
+    x_2 = mul_add(l_24_2, -x_24, x_2);
+    x_1 = mul_add(l_24_1, -x_24, x_1);
+    x_0 = mul_add(l_24_0, -x_24, x_0);
+    x_22 = mul_add(l_23_22, -x_23, x_22);
+    x_21 = mul_add(l_23_21, -x_23, x_21);
+    x_20 = mul_add(l_23_20, -x_23, x_20);
+    x_19 = mul_add(l_23_19, -x_23, x_19);
+    x_18 = mul_add(l_23_18, -x_23, x_18);
+    x_5 = mul_add(l_23_5, -x_23, x_5);
+    x_4 = mul_add(l_23_4, -x_23, x_4);
+    x_3 = mul_add(l_23_3, -x_23, x_3);
+    x_2 = mul_add(l_23_2, -x_23, x_2);
+    x_1 = mul_add(l_23_1, -x_23, x_1);
+    x_0 = mul_add(l_23_0, -x_23, x_0);
+    x_21 = mul_add(l_22_21, -x_22, x_21);
+    x_20 = mul_add(l_22_20, -x_22, x_20);
+    x_19 = mul_add(l_22_19, -x_22, x_19);
+    x_18 = mul_add(l_22_18, -x_22, x_18);
+    x_5 = mul_add(l_22_5, -x_22, x_5);
+    x_4 = mul_add(l_22_4, -x_22, x_4);
+    x_3 = mul_add(l_22_3, -x_22, x_3);
+    x_2 = mul_add(l_22_2, -x_22, x_2);
+    x_1 = mul_add(l_22_1, -x_22, x_1);
+    x_0 = mul_add(l_22_0, -x_22, x_0);
+    x_20 = mul_add(l_21_20, -x_21, x_20);
+    x_19 = mul_add(l_21_19, -x_21, x_19);
+    x_18 = mul_add(l_21_18, -x_21, x_18);
+    x_5 = mul_add(l_21_5, -x_21, x_5);
+    x_4 = mul_add(l_21_4, -x_21, x_4);
+    x_3 = mul_add(l_21_3, -x_21, x_3);
+    x_2 = mul_add(l_21_2, -x_21, x_2);
+    x_1 = mul_add(l_21_1, -x_21, x_1);
+    x_0 = mul_add(l_21_0, -x_21, x_0);
+    x_19 = mul_add(l_20_19, -x_20, x_19);
+    x_18 = mul_add(l_20_18, -x_20, x_18);
+    x_5 = mul_add(l_20_5, -x_20, x_5);
+    x_4 = mul_add(l_20_4, -x_20, x_4);
+    x_3 = mul_add(l_20_3, -x_20, x_3);
+    x_2 = mul_add(l_20_2, -x_20, x_2);
+    x_1 = mul_add(l_20_1, -x_20, x_1);
+    x_0 = mul_add(l_20_0, -x_20, x_0);
+    x_18 = mul_add(l_19_18, -x_19, x_18);
+    x_5 = mul_add(l_19_5, -x_19, x_5);
+    x_4 = mul_add(l_19_4, -x_19, x_4);
+    x_3 = mul_add(l_19_3, -x_19, x_3);
+    x_2 = mul_add(l_19_2, -x_19, x_2);
+    x_1 = mul_add(l_19_1, -x_19, x_1);
+    x_0 = mul_add(l_19_0, -x_19, x_0);
+    x_5 = mul_add(l_18_5, -x_18, x_5);
+    x_4 = mul_add(l_18_4, -x_18, x_4);
+    x_3 = mul_add(l_18_3, -x_18, x_3);
+    x_2 = mul_add(l_18_2, -x_18, x_2);
+    x_1 = mul_add(l_18_1, -x_18, x_1);
+    x_0 = mul_add(l_18_0, -x_18, x_0);
+    x_16 = mul_add(l_17_16, -x_17, x_16);
+    x_15 = mul_add(l_17_15, -x_17, x_15);
+    x_14 = mul_add(l_17_14, -x_17, x_14);
+    x_13 = mul_add(l_17_13, -x_17, x_13);
+    x_12 = mul_add(l_17_12, -x_17, x_12);
+    x_5 = mul_add(l_17_5, -x_17, x_5);
+    x_4 = mul_add(l_17_4, -x_17, x_4);
+    x_3 = mul_add(l_17_3, -x_17, x_3);
+    x_2 = mul_add(l_17_2, -x_17, x_2);
+    x_1 = mul_add(l_17_1, -x_17, x_1);
+    x_0 = mul_add(l_17_0, -x_17, x_0);
+    x_15 = mul_add(l_16_15, -x_16, x_15);
+    x_14 = mul_add(l_16_14, -x_16, x_14);
+    x_13 = mul_add(l_16_13, -x_16, x_13);
+    x_12 = mul_add(l_16_12, -x_16, x_12);
+    x_5 = mul_add(l_16_5, -x_16, x_5);
+    x_4 = mul_add(l_16_4, -x_16, x_4);
+    x_3 = mul_add(l_16_3, -x_16, x_3);
+    x_2 = mul_add(l_16_2, -x_16, x_2);
+    x_1 = mul_add(l_16_1, -x_16, x_1);
+    x_0 = mul_add(l_16_0, -x_16, x_0);
+    x_14 = mul_add(l_15_14, -x_15, x_14);
+    x_13 = mul_add(l_15_13, -x_15, x_13);
+    x_12 = mul_add(l_15_12, -x_15, x_12);
+    x_5 = mul_add(l_15_5, -x_15, x_5);
+    x_4 = mul_add(l_15_4, -x_15, x_4);
+    x_3 = mul_add(l_15_3, -x_15, x_3);
+    x_2 = mul_add(l_15_2, -x_15, x_2);
+    x_1 = mul_add(l_15_1, -x_15, x_1);
+    x_0 = mul_add(l_15_0, -x_15, x_0);
+    x_13 = mul_add(l_14_13, -x_14, x_13);
+    x_12 = mul_add(l_14_12, -x_14, x_12);
+    x_5 = mul_add(l_14_5, -x_14, x_5);
+    x_4 = mul_add(l_14_4, -x_14, x_4);
+    x_3 = mul_add(l_14_3, -x_14, x_3);
+    x_2 = mul_add(l_14_2, -x_14, x_2);
+    x_1 = mul_add(l_14_1, -x_14, x_1);
+    x_0 = mul_add(l_14_0, -x_14, x_0);
+    x_12 = mul_add(l_13_12, -x_13, x_12);
+    x_5 = mul_add(l_13_5, -x_13, x_5);
+    x_4 = mul_add(l_13_4, -x_13, x_4);
+    x_3 = mul_add(l_13_3, -x_13, x_3);
+    x_2 = mul_add(l_13_2, -x_13, x_2);
+    x_1 = mul_add(l_13_1, -x_13, x_1);
+    x_0 = mul_add(l_13_0, -x_13, x_0);
+    x_5 = mul_add(l_12_5, -x_12, x_5);
+    x_4 = mul_add(l_12_4, -x_12, x_4);
+    x_3 = mul_add(l_12_3, -x_12, x_3);
+    x_2 = mul_add(l_12_2, -x_12, x_2);
+    x_1 = mul_add(l_12_1, -x_12, x_1);
+    x_0 = mul_add(l_12_0, -x_12, x_0);
+    x_9 = mul_add(l_11_9, -x_11, x_9);
+    x_8 = mul_add(l_11_8, -x_11, x_8);
+    x_7 = mul_add(l_11_7, -x_11, x_7);
+    x_6 = mul_add(l_11_6, -x_11, x_6);
+    x_5 = mul_add(l_11_5, -x_11, x_5);
+    x_4 = mul_add(l_11_4, -x_11, x_4);
+    x_3 = mul_add(l_11_3, -x_11, x_3);
+    x_9 = mul_add(l_10_9, -x_10, x_9);
+    x_8 = mul_add(l_10_8, -x_10, x_8);
+    x_7 = mul_add(l_10_7, -x_10, x_7);
+    x_6 = mul_add(l_10_6, -x_10, x_6);
+    x_5 = mul_add(l_10_5, -x_10, x_5);
+    x_4 = mul_add(l_10_4, -x_10, x_4);
+    x_3 = mul_add(l_10_3, -x_10, x_3);
+    x_8 = mul_add(l_9_8, -x_9, x_8);
+    x_7 = mul_add(l_9_7, -x_9, x_7);
+    x_6 = mul_add(l_9_6, -x_9, x_6);
+    x_5 = mul_add(l_9_5, -x_9, x_5);
+    x_4 = mul_add(l_9_4, -x_9, x_4);
+    x_3 = mul_add(l_9_3, -x_9, x_3);
+    x_2 = mul_add(l_9_2, -x_9, x_2);
+    x_1 = mul_add(l_9_1, -x_9, x_1);
+    x_0 = mul_add(l_9_0, -x_9, x_0);
+    x_7 = mul_add(l_8_7, -x_8, x_7);
+    x_6 = mul_add(l_8_6, -x_8, x_6);
+    x_5 = mul_add(l_8_5, -x_8, x_5);
+    x_4 = mul_add(l_8_4, -x_8, x_4);
+    x_3 = mul_add(l_8_3, -x_8, x_3);
+    x_2 = mul_add(l_8_2, -x_8, x_2);
+    x_1 = mul_add(l_8_1, -x_8, x_1);
+    x_0 = mul_add(l_8_0, -x_8, x_0);
+    x_6 = mul_add(l_7_6, -x_7, x_6);
+    x_5 = mul_add(l_7_5, -x_7, x_5);
+    x_4 = mul_add(l_7_4, -x_7, x_4);
+    x_3 = mul_add(l_7_3, -x_7, x_3);
+    x_2 = mul_add(l_7_2, -x_7, x_2);
+    x_1 = mul_add(l_7_1, -x_7, x_1);
+    x_0 = mul_add(l_7_0, -x_7, x_0);
+    x_5 = mul_add(l_6_5, -x_6, x_5);
+    x_4 = mul_add(l_6_4, -x_6, x_4);
+    x_3 = mul_add(l_6_3, -x_6, x_3);
+    x_2 = mul_add(l_6_2, -x_6, x_2);
+    x_1 = mul_add(l_6_1, -x_6, x_1);
+    x_0 = mul_add(l_6_0, -x_6, x_0);
+    x_4 = mul_add(l_5_4, -x_5, x_4);
+    x_3 = mul_add(l_5_3, -x_5, x_3);
+    x_2 = mul_add(l_5_2, -x_5, x_2);
+    x_1 = mul_add(l_5_1, -x_5, x_1);
+    x_0 = mul_add(l_5_0, -x_5, x_0);
+    x_3 = mul_add(l_4_3, -x_4, x_3);
+    x_2 = mul_add(l_4_2, -x_4, x_2);
+    x_1 = mul_add(l_4_1, -x_4, x_1);
+    x_0 = mul_add(l_4_0, -x_4, x_0);
+    x_2 = mul_add(l_3_2, -x_3, x_2);
+    x_1 = mul_add(l_3_1, -x_3, x_1);
+    x_0 = mul_add(l_3_0, -x_3, x_0);
+    x_1 = mul_add(l_2_1, -x_2, x_1);
+    x_0 = mul_add(l_2_0, -x_2, x_0);
+    x_0 = mul_add(l_1_0, -x_1, x_0);
+    x_0 *= inv_d_0;
+    x_1 *= inv_d_1;
+    x_2 *= inv_d_2;
+    x_3 *= inv_d_3;
+    x_4 *= inv_d_4;
+    x_5 *= inv_d_5;
+    x_6 *= inv_d_6;
+    x_7 *= inv_d_7;
+    x_8 *= inv_d_8;
+    x_9 *= inv_d_9;
+    x_10 *= inv_d_10;
+    x_11 *= inv_d_11;
+    x_12 *= inv_d_12;
+    x_13 *= inv_d_13;
+    x_14 *= inv_d_14;
+    x_15 *= inv_d_15;
+    x_16 *= inv_d_16;
+    x_17 *= inv_d_17;
+    x_18 *= inv_d_18;
+    x_19 *= inv_d_19;
+    x_20 *= inv_d_20;
+    x_21 *= inv_d_21;
+    x_22 *= inv_d_22;
+    x_23 *= inv_d_23;
+    x_24 *= inv_d_24;
+    x_1 = mul_add(l_1_0, -x_0, x_1);
+    x_2 = mul_add(l_2_0, -x_0, x_2);
+    x_2 = mul_add(l_2_1, -x_1, x_2);
+    x_3 = mul_add(l_3_0, -x_0, x_3);
+    x_3 = mul_add(l_3_1, -x_1, x_3);
+    x_3 = mul_add(l_3_2, -x_2, x_3);
+    x_4 = mul_add(l_4_0, -x_0, x_4);
+    x_4 = mul_add(l_4_1, -x_1, x_4);
+    x_4 = mul_add(l_4_2, -x_2, x_4);
+    x_4 = mul_add(l_4_3, -x_3, x_4);
+    x_5 = mul_add(l_5_0, -x_0, x_5);
+    x_5 = mul_add(l_5_1, -x_1, x_5);
+    x_5 = mul_add(l_5_2, -x_2, x_5);
+    x_5 = mul_add(l_5_3, -x_3, x_5);
+    x_5 = mul_add(l_5_4, -x_4, x_5);
+    x_6 = mul_add(l_6_0, -x_0, x_6);
+    x_6 = mul_add(l_6_1, -x_1, x_6);
+    x_6 = mul_add(l_6_2, -x_2, x_6);
+    x_6 = mul_add(l_6_3, -x_3, x_6);
+    x_6 = mul_add(l_6_4, -x_4, x_6);
+    x_6 = mul_add(l_6_5, -x_5, x_6);
+    x_7 = mul_add(l_7_0, -x_0, x_7);
+    x_7 = mul_add(l_7_1, -x_1, x_7);
+    x_7 = mul_add(l_7_2, -x_2, x_7);
+    x_7 = mul_add(l_7_3, -x_3, x_7);
+    x_7 = mul_add(l_7_4, -x_4, x_7);
+    x_7 = mul_add(l_7_5, -x_5, x_7);
+    x_7 = mul_add(l_7_6, -x_6, x_7);
+    x_8 = mul_add(l_8_0, -x_0, x_8);
+    x_8 = mul_add(l_8_1, -x_1, x_8);
+    x_8 = mul_add(l_8_2, -x_2, x_8);
+    x_8 = mul_add(l_8_3, -x_3, x_8);
+    x_8 = mul_add(l_8_4, -x_4, x_8);
+    x_8 = mul_add(l_8_5, -x_5, x_8);
+    x_8 = mul_add(l_8_6, -x_6, x_8);
+    x_8 = mul_add(l_8_7, -x_7, x_8);
+    x_9 = mul_add(l_9_0, -x_0, x_9);
+    x_9 = mul_add(l_9_1, -x_1, x_9);
+    x_9 = mul_add(l_9_2, -x_2, x_9);
+    x_9 = mul_add(l_9_3, -x_3, x_9);
+    x_9 = mul_add(l_9_4, -x_4, x_9);
+    x_9 = mul_add(l_9_5, -x_5, x_9);
+    x_9 = mul_add(l_9_6, -x_6, x_9);
+    x_9 = mul_add(l_9_7, -x_7, x_9);
+    x_9 = mul_add(l_9_8, -x_8, x_9);
+    x_10 = mul_add(l_10_3, -x_3, x_10);
+    x_10 = mul_add(l_10_4, -x_4, x_10);
+    x_10 = mul_add(l_10_5, -x_5, x_10);
+    x_10 = mul_add(l_10_6, -x_6, x_10);
+    x_10 = mul_add(l_10_7, -x_7, x_10);
+    x_10 = mul_add(l_10_8, -x_8, x_10);
+    x_10 = mul_add(l_10_9, -x_9, x_10);
+    x_11 = mul_add(l_11_3, -x_3, x_11);
+    x_11 = mul_add(l_11_4, -x_4, x_11);
+    x_11 = mul_add(l_11_5, -x_5, x_11);
+    x_11 = mul_add(l_11_6, -x_6, x_11);
+    x_11 = mul_add(l_11_7, -x_7, x_11);
+    x_11 = mul_add(l_11_8, -x_8, x_11);
+    x_11 = mul_add(l_11_9, -x_9, x_11);
+    x_12 = mul_add(l_12_0, -x_0, x_12);
+    x_12 = mul_add(l_12_1, -x_1, x_12);
+    x_12 = mul_add(l_12_2, -x_2, x_12);
+    x_12 = mul_add(l_12_3, -x_3, x_12);
+    x_12 = mul_add(l_12_4, -x_4, x_12);
+    x_12 = mul_add(l_12_5, -x_5, x_12);
+    x_13 = mul_add(l_13_0, -x_0, x_13);
+    x_13 = mul_add(l_13_1, -x_1, x_13);
+    x_13 = mul_add(l_13_2, -x_2, x_13);
+    x_13 = mul_add(l_13_3, -x_3, x_13);
+    x_13 = mul_add(l_13_4, -x_4, x_13);
+    x_13 = mul_add(l_13_5, -x_5, x_13);
+    x_13 = mul_add(l_13_12, -x_12, x_13);
+    x_14 = mul_add(l_14_0, -x_0, x_14);
+    x_14 = mul_add(l_14_1, -x_1, x_14);
+    x_14 = mul_add(l_14_2, -x_2, x_14);
+    x_14 = mul_add(l_14_3, -x_3, x_14);
+    x_14 = mul_add(l_14_4, -x_4, x_14);
+    x_14 = mul_add(l_14_5, -x_5, x_14);
+    x_14 = mul_add(l_14_12, -x_12, x_14);
+    x_14 = mul_add(l_14_13, -x_13, x_14);
+    x_15 = mul_add(l_15_0, -x_0, x_15);
+    x_15 = mul_add(l_15_1, -x_1, x_15);
+    x_15 = mul_add(l_15_2, -x_2, x_15);
+    x_15 = mul_add(l_15_3, -x_3, x_15);
+    x_15 = mul_add(l_15_4, -x_4, x_15);
+    x_15 = mul_add(l_15_5, -x_5, x_15);
+    x_15 = mul_add(l_15_12, -x_12, x_15);
+    x_15 = mul_add(l_15_13, -x_13, x_15);
+    x_15 = mul_add(l_15_14, -x_14, x_15);
+    x_16 = mul_add(l_16_0, -x_0, x_16);
+    x_16 = mul_add(l_16_1, -x_1, x_16);
+    x_16 = mul_add(l_16_2, -x_2, x_16);
+    x_16 = mul_add(l_16_3, -x_3, x_16);
+    x_16 = mul_add(l_16_4, -x_4, x_16);
+    x_16 = mul_add(l_16_5, -x_5, x_16);
+    x_16 = mul_add(l_16_12, -x_12, x_16);
+    x_16 = mul_add(l_16_13, -x_13, x_16);
+    x_16 = mul_add(l_16_14, -x_14, x_16);
+    x_16 = mul_add(l_16_15, -x_15, x_16);
+    x_17 = mul_add(l_17_0, -x_0, x_17);
+    x_17 = mul_add(l_17_1, -x_1, x_17);
+    x_17 = mul_add(l_17_2, -x_2, x_17);
+    x_17 = mul_add(l_17_3, -x_3, x_17);
+    x_17 = mul_add(l_17_4, -x_4, x_17);
+    x_17 = mul_add(l_17_5, -x_5, x_17);
+    x_17 = mul_add(l_17_12, -x_12, x_17);
+    x_17 = mul_add(l_17_13, -x_13, x_17);
+    x_17 = mul_add(l_17_14, -x_14, x_17);
+    x_17 = mul_add(l_17_15, -x_15, x_17);
+    x_17 = mul_add(l_17_16, -x_16, x_17);
+    x_18 = mul_add(l_18_0, -x_0, x_18);
+    x_18 = mul_add(l_18_1, -x_1, x_18);
+    x_18 = mul_add(l_18_2, -x_2, x_18);
+    x_18 = mul_add(l_18_3, -x_3, x_18);
+    x_18 = mul_add(l_18_4, -x_4, x_18);
+    x_18 = mul_add(l_18_5, -x_5, x_18);
+    x_19 = mul_add(l_19_0, -x_0, x_19);
+    x_19 = mul_add(l_19_1, -x_1, x_19);
+    x_19 = mul_add(l_19_2, -x_2, x_19);
+    x_19 = mul_add(l_19_3, -x_3, x_19);
+    x_19 = mul_add(l_19_4, -x_4, x_19);
+    x_19 = mul_add(l_19_5, -x_5, x_19);
+    x_19 = mul_add(l_19_18, -x_18, x_19);
+    x_20 = mul_add(l_20_0, -x_0, x_20);
+    x_20 = mul_add(l_20_1, -x_1, x_20);
+    x_20 = mul_add(l_20_2, -x_2, x_20);
+    x_20 = mul_add(l_20_3, -x_3, x_20);
+    x_20 = mul_add(l_20_4, -x_4, x_20);
+    x_20 = mul_add(l_20_5, -x_5, x_20);
+    x_20 = mul_add(l_20_18, -x_18, x_20);
+    x_20 = mul_add(l_20_19, -x_19, x_20);
+    x_21 = mul_add(l_21_0, -x_0, x_21);
+    x_21 = mul_add(l_21_1, -x_1, x_21);
+    x_21 = mul_add(l_21_2, -x_2, x_21);
+    x_21 = mul_add(l_21_3, -x_3, x_21);
+    x_21 = mul_add(l_21_4, -x_4, x_21);
+    x_21 = mul_add(l_21_5, -x_5, x_21);
+    x_21 = mul_add(l_21_18, -x_18, x_21);
+    x_21 = mul_add(l_21_19, -x_19, x_21);
+    x_21 = mul_add(l_21_20, -x_20, x_21);
+    x_22 = mul_add(l_22_0, -x_0, x_22);
+    x_22 = mul_add(l_22_1, -x_1, x_22);
+    x_22 = mul_add(l_22_2, -x_2, x_22);
+    x_22 = mul_add(l_22_3, -x_3, x_22);
+    x_22 = mul_add(l_22_4, -x_4, x_22);
+    x_22 = mul_add(l_22_5, -x_5, x_22);
+    x_22 = mul_add(l_22_18, -x_18, x_22);
+    x_22 = mul_add(l_22_19, -x_19, x_22);
+    x_22 = mul_add(l_22_20, -x_20, x_22);
+    x_22 = mul_add(l_22_21, -x_21, x_22);
+    x_23 = mul_add(l_23_0, -x_0, x_23);
+    x_23 = mul_add(l_23_1, -x_1, x_23);
+    x_23 = mul_add(l_23_2, -x_2, x_23);
+    x_23 = mul_add(l_23_3, -x_3, x_23);
+    x_23 = mul_add(l_23_4, -x_4, x_23);
+    x_23 = mul_add(l_23_5, -x_5, x_23);
+    x_23 = mul_add(l_23_18, -x_18, x_23);
+    x_23 = mul_add(l_23_19, -x_19, x_23);
+    x_23 = mul_add(l_23_20, -x_20, x_23);
+    x_23 = mul_add(l_23_21, -x_21, x_23);
+    x_23 = mul_add(l_23_22, -x_22, x_23);
+    x_24 = mul_add(l_24_0, -x_0, x_24);
+    x_24 = mul_add(l_24_1, -x_1, x_24);
+    x_24 = mul_add(l_24_2, -x_2, x_24);
+    x_24 = mul_add(l_24_3, -x_3, x_24);
+    x_24 = mul_add(l_24_4, -x_4, x_24);
+    x_24 = mul_add(l_24_5, -x_5, x_24);
+    x_24 = mul_add(l_24_18, -x_18, x_24);
+    x_24 = mul_add(l_24_19, -x_19, x_24);
+    x_24 = mul_add(l_24_20, -x_20, x_24);
+    x_24 = mul_add(l_24_21, -x_21, x_24);
+    x_24 = mul_add(l_24_22, -x_22, x_24);
+    x_24 = mul_add(l_24_23, -x_23, x_24);
+    qdd[0] = x_0;
+    qdd[1] = x_1;
+    qdd[2] = x_2;
+    qdd[3] = x_3;
+    qdd[4] = x_4;
+    qdd[5] = x_5;
+    qdd[6] = x_6;
+    qdd[7] = x_7;
+    qdd[8] = x_8;
+    qdd[9] = x_9;
+    qdd[10] = x_10;
+    qdd[11] = x_11;
+    qdd[12] = x_12;
+    qdd[13] = x_13;
+    qdd[14] = x_14;
+    qdd[15] = x_15;
+    qdd[16] = x_16;
+    qdd[17] = x_17;
+    qdd[18] = x_18;
+    qdd[19] = x_19;
+    qdd[20] = x_20;
+    qdd[21] = x_21;
+    qdd[22] = x_22;
+    qdd[23] = x_23;
+    qdd[24] = x_24;
+    factor[0][0] = inv_d_0;
+    factor[0][1] = 0.0;
+    factor[0][2] = 0.0;
+    factor[0][3] = 0.0;
+    factor[0][4] = 0.0;
+    factor[0][5] = 0.0;
+    factor[0][6] = 0.0;
+    factor[0][7] = 0.0;
+    factor[0][8] = 0.0;
+    factor[0][9] = 0.0;
+    factor[0][10] = 0.0;
+    factor[0][11] = 0.0;
+    factor[0][12] = 0.0;
+    factor[0][13] = 0.0;
+    factor[0][14] = 0.0;
+    factor[0][15] = 0.0;
+    factor[0][16] = 0.0;
+    factor[0][17] = 0.0;
+    factor[0][18] = 0.0;
+    factor[0][19] = 0.0;
+    factor[0][20] = 0.0;
+    factor[0][21] = 0.0;
+    factor[0][22] = 0.0;
+    factor[0][23] = 0.0;
+    factor[0][24] = 0.0;
+    factor[1][0] = l_1_0;
+    factor[1][1] = inv_d_1;
+    factor[1][2] = 0.0;
+    factor[1][3] = 0.0;
+    factor[1][4] = 0.0;
+    factor[1][5] = 0.0;
+    factor[1][6] = 0.0;
+    factor[1][7] = 0.0;
+    factor[1][8] = 0.0;
+    factor[1][9] = 0.0;
+    factor[1][10] = 0.0;
+    factor[1][11] = 0.0;
+    factor[1][12] = 0.0;
+    factor[1][13] = 0.0;
+    factor[1][14] = 0.0;
+    factor[1][15] = 0.0;
+    factor[1][16] = 0.0;
+    factor[1][17] = 0.0;
+    factor[1][18] = 0.0;
+    factor[1][19] = 0.0;
+    factor[1][20] = 0.0;
+    factor[1][21] = 0.0;
+    factor[1][22] = 0.0;
+    factor[1][23] = 0.0;
+    factor[1][24] = 0.0;
+    factor[2][0] = l_2_0;
+    factor[2][1] = l_2_1;
+    factor[2][2] = inv_d_2;
+    factor[2][3] = 0.0;
+    factor[2][4] = 0.0;
+    factor[2][5] = 0.0;
+    factor[2][6] = 0.0;
+    factor[2][7] = 0.0;
+    factor[2][8] = 0.0;
+    factor[2][9] = 0.0;
+    factor[2][10] = 0.0;
+    factor[2][11] = 0.0;
+    factor[2][12] = 0.0;
+    factor[2][13] = 0.0;
+    factor[2][14] = 0.0;
+    factor[2][15] = 0.0;
+    factor[2][16] = 0.0;
+    factor[2][17] = 0.0;
+    factor[2][18] = 0.0;
+    factor[2][19] = 0.0;
+    factor[2][20] = 0.0;
+    factor[2][21] = 0.0;
+    factor[2][22] = 0.0;
+    factor[2][23] = 0.0;
+    factor[2][24] = 0.0;
+    factor[3][0] = l_3_0;
+    factor[3][1] = l_3_1;
+    factor[3][2] = l_3_2;
+    factor[3][3] = inv_d_3;
+    factor[3][4] = 0.0;
+    factor[3][5] = 0.0;
+    factor[3][6] = 0.0;
+    factor[3][7] = 0.0;
+    factor[3][8] = 0.0;
+    factor[3][9] = 0.0;
+    factor[3][10] = 0.0;
+    factor[3][11] = 0.0;
+    factor[3][12] = 0.0;
+    factor[3][13] = 0.0;
+    factor[3][14] = 0.0;
+    factor[3][15] = 0.0;
+    factor[3][16] = 0.0;
+    factor[3][17] = 0.0;
+    factor[3][18] = 0.0;
+    factor[3][19] = 0.0;
+    factor[3][20] = 0.0;
+    factor[3][21] = 0.0;
+    factor[3][22] = 0.0;
+    factor[3][23] = 0.0;
+    factor[3][24] = 0.0;
+    factor[4][0] = l_4_0;
+    factor[4][1] = l_4_1;
+    factor[4][2] = l_4_2;
+    factor[4][3] = l_4_3;
+    factor[4][4] = inv_d_4;
+    factor[4][5] = 0.0;
+    factor[4][6] = 0.0;
+    factor[4][7] = 0.0;
+    factor[4][8] = 0.0;
+    factor[4][9] = 0.0;
+    factor[4][10] = 0.0;
+    factor[4][11] = 0.0;
+    factor[4][12] = 0.0;
+    factor[4][13] = 0.0;
+    factor[4][14] = 0.0;
+    factor[4][15] = 0.0;
+    factor[4][16] = 0.0;
+    factor[4][17] = 0.0;
+    factor[4][18] = 0.0;
+    factor[4][19] = 0.0;
+    factor[4][20] = 0.0;
+    factor[4][21] = 0.0;
+    factor[4][22] = 0.0;
+    factor[4][23] = 0.0;
+    factor[4][24] = 0.0;
+    factor[5][0] = l_5_0;
+    factor[5][1] = l_5_1;
+    factor[5][2] = l_5_2;
+    factor[5][3] = l_5_3;
+    factor[5][4] = l_5_4;
+    factor[5][5] = inv_d_5;
+    factor[5][6] = 0.0;
+    factor[5][7] = 0.0;
+    factor[5][8] = 0.0;
+    factor[5][9] = 0.0;
+    factor[5][10] = 0.0;
+    factor[5][11] = 0.0;
+    factor[5][12] = 0.0;
+    factor[5][13] = 0.0;
+    factor[5][14] = 0.0;
+    factor[5][15] = 0.0;
+    factor[5][16] = 0.0;
+    factor[5][17] = 0.0;
+    factor[5][18] = 0.0;
+    factor[5][19] = 0.0;
+    factor[5][20] = 0.0;
+    factor[5][21] = 0.0;
+    factor[5][22] = 0.0;
+    factor[5][23] = 0.0;
+    factor[5][24] = 0.0;
+    factor[6][0] = l_6_0;
+    factor[6][1] = l_6_1;
+    factor[6][2] = l_6_2;
+    factor[6][3] = l_6_3;
+    factor[6][4] = l_6_4;
+    factor[6][5] = l_6_5;
+    factor[6][6] = inv_d_6;
+    factor[6][7] = 0.0;
+    factor[6][8] = 0.0;
+    factor[6][9] = 0.0;
+    factor[6][10] = 0.0;
+    factor[6][11] = 0.0;
+    factor[6][12] = 0.0;
+    factor[6][13] = 0.0;
+    factor[6][14] = 0.0;
+    factor[6][15] = 0.0;
+    factor[6][16] = 0.0;
+    factor[6][17] = 0.0;
+    factor[6][18] = 0.0;
+    factor[6][19] = 0.0;
+    factor[6][20] = 0.0;
+    factor[6][21] = 0.0;
+    factor[6][22] = 0.0;
+    factor[6][23] = 0.0;
+    factor[6][24] = 0.0;
+    factor[7][0] = l_7_0;
+    factor[7][1] = l_7_1;
+    factor[7][2] = l_7_2;
+    factor[7][3] = l_7_3;
+    factor[7][4] = l_7_4;
+    factor[7][5] = l_7_5;
+    factor[7][6] = l_7_6;
+    factor[7][7] = inv_d_7;
+    factor[7][8] = 0.0;
+    factor[7][9] = 0.0;
+    factor[7][10] = 0.0;
+    factor[7][11] = 0.0;
+    factor[7][12] = 0.0;
+    factor[7][13] = 0.0;
+    factor[7][14] = 0.0;
+    factor[7][15] = 0.0;
+    factor[7][16] = 0.0;
+    factor[7][17] = 0.0;
+    factor[7][18] = 0.0;
+    factor[7][19] = 0.0;
+    factor[7][20] = 0.0;
+    factor[7][21] = 0.0;
+    factor[7][22] = 0.0;
+    factor[7][23] = 0.0;
+    factor[7][24] = 0.0;
+    factor[8][0] = l_8_0;
+    factor[8][1] = l_8_1;
+    factor[8][2] = l_8_2;
+    factor[8][3] = l_8_3;
+    factor[8][4] = l_8_4;
+    factor[8][5] = l_8_5;
+    factor[8][6] = l_8_6;
+    factor[8][7] = l_8_7;
+    factor[8][8] = inv_d_8;
+    factor[8][9] = 0.0;
+    factor[8][10] = 0.0;
+    factor[8][11] = 0.0;
+    factor[8][12] = 0.0;
+    factor[8][13] = 0.0;
+    factor[8][14] = 0.0;
+    factor[8][15] = 0.0;
+    factor[8][16] = 0.0;
+    factor[8][17] = 0.0;
+    factor[8][18] = 0.0;
+    factor[8][19] = 0.0;
+    factor[8][20] = 0.0;
+    factor[8][21] = 0.0;
+    factor[8][22] = 0.0;
+    factor[8][23] = 0.0;
+    factor[8][24] = 0.0;
+    factor[9][0] = l_9_0;
+    factor[9][1] = l_9_1;
+    factor[9][2] = l_9_2;
+    factor[9][3] = l_9_3;
+    factor[9][4] = l_9_4;
+    factor[9][5] = l_9_5;
+    factor[9][6] = l_9_6;
+    factor[9][7] = l_9_7;
+    factor[9][8] = l_9_8;
+    factor[9][9] = inv_d_9;
+    factor[9][10] = 0.0;
+    factor[9][11] = 0.0;
+    factor[9][12] = 0.0;
+    factor[9][13] = 0.0;
+    factor[9][14] = 0.0;
+    factor[9][15] = 0.0;
+    factor[9][16] = 0.0;
+    factor[9][17] = 0.0;
+    factor[9][18] = 0.0;
+    factor[9][19] = 0.0;
+    factor[9][20] = 0.0;
+    factor[9][21] = 0.0;
+    factor[9][22] = 0.0;
+    factor[9][23] = 0.0;
+    factor[9][24] = 0.0;
+    factor[10][0] = 0.0;
+    factor[10][1] = 0.0;
+    factor[10][2] = 0.0;
+    factor[10][3] = l_10_3;
+    factor[10][4] = l_10_4;
+    factor[10][5] = l_10_5;
+    factor[10][6] = l_10_6;
+    factor[10][7] = l_10_7;
+    factor[10][8] = l_10_8;
+    factor[10][9] = l_10_9;
+    factor[10][10] = inv_d_10;
+    factor[10][11] = 0.0;
+    factor[10][12] = 0.0;
+    factor[10][13] = 0.0;
+    factor[10][14] = 0.0;
+    factor[10][15] = 0.0;
+    factor[10][16] = 0.0;
+    factor[10][17] = 0.0;
+    factor[10][18] = 0.0;
+    factor[10][19] = 0.0;
+    factor[10][20] = 0.0;
+    factor[10][21] = 0.0;
+    factor[10][22] = 0.0;
+    factor[10][23] = 0.0;
+    factor[10][24] = 0.0;
+    factor[11][0] = 0.0;
+    factor[11][1] = 0.0;
+    factor[11][2] = 0.0;
+    factor[11][3] = l_11_3;
+    factor[11][4] = l_11_4;
+    factor[11][5] = l_11_5;
+    factor[11][6] = l_11_6;
+    factor[11][7] = l_11_7;
+    factor[11][8] = l_11_8;
+    factor[11][9] = l_11_9;
+    factor[11][10] = 0.0;
+    factor[11][11] = inv_d_11;
+    factor[11][12] = 0.0;
+    factor[11][13] = 0.0;
+    factor[11][14] = 0.0;
+    factor[11][15] = 0.0;
+    factor[11][16] = 0.0;
+    factor[11][17] = 0.0;
+    factor[11][18] = 0.0;
+    factor[11][19] = 0.0;
+    factor[11][20] = 0.0;
+    factor[11][21] = 0.0;
+    factor[11][22] = 0.0;
+    factor[11][23] = 0.0;
+    factor[11][24] = 0.0;
+    factor[12][0] = l_12_0;
+    factor[12][1] = l_12_1;
+    factor[12][2] = l_12_2;
+    factor[12][3] = l_12_3;
+    factor[12][4] = l_12_4;
+    factor[12][5] = l_12_5;
+    factor[12][6] = 0.0;
+    factor[12][7] = 0.0;
+    factor[12][8] = 0.0;
+    factor[12][9] = 0.0;
+    factor[12][10] = 0.0;
+    factor[12][11] = 0.0;
+    factor[12][12] = inv_d_12;
+    factor[12][13] = 0.0;
+    factor[12][14] = 0.0;
+    factor[12][15] = 0.0;
+    factor[12][16] = 0.0;
+    factor[12][17] = 0.0;
+    factor[12][18] = 0.0;
+    factor[12][19] = 0.0;
+    factor[12][20] = 0.0;
+    factor[12][21] = 0.0;
+    factor[12][22] = 0.0;
+    factor[12][23] = 0.0;
+    factor[12][24] = 0.0;
+    factor[13][0] = l_13_0;
+    factor[13][1] = l_13_1;
+    factor[13][2] = l_13_2;
+    factor[13][3] = l_13_3;
+    factor[13][4] = l_13_4;
+    factor[13][5] = l_13_5;
+    factor[13][6] = 0.0;
+    factor[13][7] = 0.0;
+    factor[13][8] = 0.0;
+    factor[13][9] = 0.0;
+    factor[13][10] = 0.0;
+    factor[13][11] = 0.0;
+    factor[13][12] = l_13_12;
+    factor[13][13] = inv_d_13;
+    factor[13][14] = 0.0;
+    factor[13][15] = 0.0;
+    factor[13][16] = 0.0;
+    factor[13][17] = 0.0;
+    factor[13][18] = 0.0;
+    factor[13][19] = 0.0;
+    factor[13][20] = 0.0;
+    factor[13][21] = 0.0;
+    factor[13][22] = 0.0;
+    factor[13][23] = 0.0;
+    factor[13][24] = 0.0;
+    factor[14][0] = l_14_0;
+    factor[14][1] = l_14_1;
+    factor[14][2] = l_14_2;
+    factor[14][3] = l_14_3;
+    factor[14][4] = l_14_4;
+    factor[14][5] = l_14_5;
+    factor[14][6] = 0.0;
+    factor[14][7] = 0.0;
+    factor[14][8] = 0.0;
+    factor[14][9] = 0.0;
+    factor[14][10] = 0.0;
+    factor[14][11] = 0.0;
+    factor[14][12] = l_14_12;
+    factor[14][13] = l_14_13;
+    factor[14][14] = inv_d_14;
+    factor[14][15] = 0.0;
+    factor[14][16] = 0.0;
+    factor[14][17] = 0.0;
+    factor[14][18] = 0.0;
+    factor[14][19] = 0.0;
+    factor[14][20] = 0.0;
+    factor[14][21] = 0.0;
+    factor[14][22] = 0.0;
+    factor[14][23] = 0.0;
+    factor[14][24] = 0.0;
+    factor[15][0] = l_15_0;
+    factor[15][1] = l_15_1;
+    factor[15][2] = l_15_2;
+    factor[15][3] = l_15_3;
+    factor[15][4] = l_15_4;
+    factor[15][5] = l_15_5;
+    factor[15][6] = 0.0;
+    factor[15][7] = 0.0;
+    factor[15][8] = 0.0;
+    factor[15][9] = 0.0;
+    factor[15][10] = 0.0;
+    factor[15][11] = 0.0;
+    factor[15][12] = l_15_12;
+    factor[15][13] = l_15_13;
+    factor[15][14] = l_15_14;
+    factor[15][15] = inv_d_15;
+    factor[15][16] = 0.0;
+    factor[15][17] = 0.0;
+    factor[15][18] = 0.0;
+    factor[15][19] = 0.0;
+    factor[15][20] = 0.0;
+    factor[15][21] = 0.0;
+    factor[15][22] = 0.0;
+    factor[15][23] = 0.0;
+    factor[15][24] = 0.0;
+    factor[16][0] = l_16_0;
+    factor[16][1] = l_16_1;
+    factor[16][2] = l_16_2;
+    factor[16][3] = l_16_3;
+    factor[16][4] = l_16_4;
+    factor[16][5] = l_16_5;
+    factor[16][6] = 0.0;
+    factor[16][7] = 0.0;
+    factor[16][8] = 0.0;
+    factor[16][9] = 0.0;
+    factor[16][10] = 0.0;
+    factor[16][11] = 0.0;
+    factor[16][12] = l_16_12;
+    factor[16][13] = l_16_13;
+    factor[16][14] = l_16_14;
+    factor[16][15] = l_16_15;
+    factor[16][16] = inv_d_16;
+    factor[16][17] = 0.0;
+    factor[16][18] = 0.0;
+    factor[16][19] = 0.0;
+    factor[16][20] = 0.0;
+    factor[16][21] = 0.0;
+    factor[16][22] = 0.0;
+    factor[16][23] = 0.0;
+    factor[16][24] = 0.0;
+    factor[17][0] = l_17_0;
+    factor[17][1] = l_17_1;
+    factor[17][2] = l_17_2;
+    factor[17][3] = l_17_3;
+    factor[17][4] = l_17_4;
+    factor[17][5] = l_17_5;
+    factor[17][6] = 0.0;
+    factor[17][7] = 0.0;
+    factor[17][8] = 0.0;
+    factor[17][9] = 0.0;
+    factor[17][10] = 0.0;
+    factor[17][11] = 0.0;
+    factor[17][12] = l_17_12;
+    factor[17][13] = l_17_13;
+    factor[17][14] = l_17_14;
+    factor[17][15] = l_17_15;
+    factor[17][16] = l_17_16;
+    factor[17][17] = inv_d_17;
+    factor[17][18] = 0.0;
+    factor[17][19] = 0.0;
+    factor[17][20] = 0.0;
+    factor[17][21] = 0.0;
+    factor[17][22] = 0.0;
+    factor[17][23] = 0.0;
+    factor[17][24] = 0.0;
+    factor[18][0] = l_18_0;
+    factor[18][1] = l_18_1;
+    factor[18][2] = l_18_2;
+    factor[18][3] = l_18_3;
+    factor[18][4] = l_18_4;
+    factor[18][5] = l_18_5;
+    factor[18][6] = 0.0;
+    factor[18][7] = 0.0;
+    factor[18][8] = 0.0;
+    factor[18][9] = 0.0;
+    factor[18][10] = 0.0;
+    factor[18][11] = 0.0;
+    factor[18][12] = 0.0;
+    factor[18][13] = 0.0;
+    factor[18][14] = 0.0;
+    factor[18][15] = 0.0;
+    factor[18][16] = 0.0;
+    factor[18][17] = 0.0;
+    factor[18][18] = inv_d_18;
+    factor[18][19] = 0.0;
+    factor[18][20] = 0.0;
+    factor[18][21] = 0.0;
+    factor[18][22] = 0.0;
+    factor[18][23] = 0.0;
+    factor[18][24] = 0.0;
+    factor[19][0] = l_19_0;
+    factor[19][1] = l_19_1;
+    factor[19][2] = l_19_2;
+    factor[19][3] = l_19_3;
+    factor[19][4] = l_19_4;
+    factor[19][5] = l_19_5;
+    factor[19][6] = 0.0;
+    factor[19][7] = 0.0;
+    factor[19][8] = 0.0;
+    factor[19][9] = 0.0;
+    factor[19][10] = 0.0;
+    factor[19][11] = 0.0;
+    factor[19][12] = 0.0;
+    factor[19][13] = 0.0;
+    factor[19][14] = 0.0;
+    factor[19][15] = 0.0;
+    factor[19][16] = 0.0;
+    factor[19][17] = 0.0;
+    factor[19][18] = l_19_18;
+    factor[19][19] = inv_d_19;
+    factor[19][20] = 0.0;
+    factor[19][21] = 0.0;
+    factor[19][22] = 0.0;
+    factor[19][23] = 0.0;
+    factor[19][24] = 0.0;
+    factor[20][0] = l_20_0;
+    factor[20][1] = l_20_1;
+    factor[20][2] = l_20_2;
+    factor[20][3] = l_20_3;
+    factor[20][4] = l_20_4;
+    factor[20][5] = l_20_5;
+    factor[20][6] = 0.0;
+    factor[20][7] = 0.0;
+    factor[20][8] = 0.0;
+    factor[20][9] = 0.0;
+    factor[20][10] = 0.0;
+    factor[20][11] = 0.0;
+    factor[20][12] = 0.0;
+    factor[20][13] = 0.0;
+    factor[20][14] = 0.0;
+    factor[20][15] = 0.0;
+    factor[20][16] = 0.0;
+    factor[20][17] = 0.0;
+    factor[20][18] = l_20_18;
+    factor[20][19] = l_20_19;
+    factor[20][20] = inv_d_20;
+    factor[20][21] = 0.0;
+    factor[20][22] = 0.0;
+    factor[20][23] = 0.0;
+    factor[20][24] = 0.0;
+    factor[21][0] = l_21_0;
+    factor[21][1] = l_21_1;
+    factor[21][2] = l_21_2;
+    factor[21][3] = l_21_3;
+    factor[21][4] = l_21_4;
+    factor[21][5] = l_21_5;
+    factor[21][6] = 0.0;
+    factor[21][7] = 0.0;
+    factor[21][8] = 0.0;
+    factor[21][9] = 0.0;
+    factor[21][10] = 0.0;
+    factor[21][11] = 0.0;
+    factor[21][12] = 0.0;
+    factor[21][13] = 0.0;
+    factor[21][14] = 0.0;
+    factor[21][15] = 0.0;
+    factor[21][16] = 0.0;
+    factor[21][17] = 0.0;
+    factor[21][18] = l_21_18;
+    factor[21][19] = l_21_19;
+    factor[21][20] = l_21_20;
+    factor[21][21] = inv_d_21;
+    factor[21][22] = 0.0;
+    factor[21][23] = 0.0;
+    factor[21][24] = 0.0;
+    factor[22][0] = l_22_0;
+    factor[22][1] = l_22_1;
+    factor[22][2] = l_22_2;
+    factor[22][3] = l_22_3;
+    factor[22][4] = l_22_4;
+    factor[22][5] = l_22_5;
+    factor[22][6] = 0.0;
+    factor[22][7] = 0.0;
+    factor[22][8] = 0.0;
+    factor[22][9] = 0.0;
+    factor[22][10] = 0.0;
+    factor[22][11] = 0.0;
+    factor[22][12] = 0.0;
+    factor[22][13] = 0.0;
+    factor[22][14] = 0.0;
+    factor[22][15] = 0.0;
+    factor[22][16] = 0.0;
+    factor[22][17] = 0.0;
+    factor[22][18] = l_22_18;
+    factor[22][19] = l_22_19;
+    factor[22][20] = l_22_20;
+    factor[22][21] = l_22_21;
+    factor[22][22] = inv_d_22;
+    factor[22][23] = 0.0;
+    factor[22][24] = 0.0;
+    factor[23][0] = l_23_0;
+    factor[23][1] = l_23_1;
+    factor[23][2] = l_23_2;
+    factor[23][3] = l_23_3;
+    factor[23][4] = l_23_4;
+    factor[23][5] = l_23_5;
+    factor[23][6] = 0.0;
+    factor[23][7] = 0.0;
+    factor[23][8] = 0.0;
+    factor[23][9] = 0.0;
+    factor[23][10] = 0.0;
+    factor[23][11] = 0.0;
+    factor[23][12] = 0.0;
+    factor[23][13] = 0.0;
+    factor[23][14] = 0.0;
+    factor[23][15] = 0.0;
+    factor[23][16] = 0.0;
+    factor[23][17] = 0.0;
+    factor[23][18] = l_23_18;
+    factor[23][19] = l_23_19;
+    factor[23][20] = l_23_20;
+    factor[23][21] = l_23_21;
+    factor[23][22] = l_23_22;
+    factor[23][23] = inv_d_23;
+    factor[23][24] = 0.0;
+    factor[24][0] = l_24_0;
+    factor[24][1] = l_24_1;
+    factor[24][2] = l_24_2;
+    factor[24][3] = l_24_3;
+    factor[24][4] = l_24_4;
+    factor[24][5] = l_24_5;
+    factor[24][6] = 0.0;
+    factor[24][7] = 0.0;
+    factor[24][8] = 0.0;
+    factor[24][9] = 0.0;
+    factor[24][10] = 0.0;
+    factor[24][11] = 0.0;
+    factor[24][12] = 0.0;
+    factor[24][13] = 0.0;
+    factor[24][14] = 0.0;
+    factor[24][15] = 0.0;
+    factor[24][16] = 0.0;
+    factor[24][17] = 0.0;
+    factor[24][18] = l_24_18;
+    factor[24][19] = l_24_19;
+    factor[24][20] = l_24_20;
+    factor[24][21] = l_24_21;
+    factor[24][22] = l_24_22;
+    factor[24][23] = l_24_23;
+    factor[24][24] = inv_d_24;
 }
 
 /// The suspension's corners one by one: `loads[i] = K δ + C δ̇`, the force of corner `i`'s spring-damper on the platform along the vertical (paper eqs 15-18; `wheel_loads`), and `rows[i] = ∂z_i/∂q`, the vertical row of the Jacobian of its upper point. The corner's part of `C + G` is `-loads[i] rows[i]`: a unilateral corner whose wheel is off the road (its load would be negative) is taken out by adding `loads[i] rows[i]` to `C + G`, or `-loads[i] rows[i]` to `tau`.

@@ -5,7 +5,7 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 208 fields of `Params`, structural zeros folded
 // Functions: in dynamics.rs, kinematics.rs, each file with the operation counts of its own
-// Content sha256: 8b65e716f35821e37d9613afcce9bd668955d644da7117e7d8e12bc4c02f92b1
+// Content sha256: 53177e935834f3f3a9937d2d3b957b87af2a841cabc3f2cf75c8bc1067dbec2f
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `trio_platform` (paper eq. 33), generated from its model file.
 #![allow(clippy::approx_constant)]
@@ -1493,6 +1493,7 @@ pub use dynamics::{
     dynamics_terms,
     inverse_dynamics,
     forward_dynamics,
+    forward_dynamics_and_factor,
     suspension,
 };
 

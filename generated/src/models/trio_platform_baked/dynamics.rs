@@ -5,18 +5,19 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: baked in as constants (bake_parameters = true)
 // Operation counts:
-//   mass_matrix        1531 add  2022 mul   0 div  44 sin/cos
-//   velocity_terms     1273 add  1697 mul   0 div  51 sin/cos
-//   gravity_terms       245 add   339 mul   0 div  38 sin/cos
-//   platform_jacobian     0 add     2 mul   0 div   4 sin/cos
-//   kinetic_energy      477 add   704 mul   0 div  44 sin/cos
-//   potential_energy    199 add   265 mul   0 div  38 sin/cos
-//   dissipation          26 add    24 mul   0 div   4 sin/cos
-//   dynamics_terms     2899 add  3881 mul   0 div  51 sin/cos
-//   inverse_dynamics   1346 add  1733 mul   0 div  51 sin/cos
-//   forward_dynamics   4091 add  5226 mul  25 div  51 sin/cos
-//   suspension           46 add    29 mul   0 div   4 sin/cos
-// Content sha256: 5171846399d7fc763da33a7504cfea0fc295ca9673a84d0f4e15b4d4b56668d8
+//   mass_matrix                  1531 add  2022 mul   0 div  44 sin/cos
+//   velocity_terms               1273 add  1697 mul   0 div  51 sin/cos
+//   gravity_terms                 245 add   339 mul   0 div  38 sin/cos
+//   platform_jacobian               0 add     2 mul   0 div   4 sin/cos
+//   kinetic_energy                477 add   704 mul   0 div  44 sin/cos
+//   potential_energy              199 add   265 mul   0 div  38 sin/cos
+//   dissipation                    26 add    24 mul   0 div   4 sin/cos
+//   dynamics_terms               2899 add  3881 mul   0 div  51 sin/cos
+//   inverse_dynamics             1346 add  1733 mul   0 div  51 sin/cos
+//   forward_dynamics             4091 add  5226 mul  25 div  51 sin/cos
+//   forward_dynamics_and_factor  4091 add  5226 mul  25 div  51 sin/cos
+//   suspension                     46 add    29 mul   0 div   4 sin/cos
+// Content sha256: aad5fc049f2b8a25957bea708df4252a846debf5247dab9ec179402aef017956
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -20291,6 +20292,6732 @@ pub fn forward_dynamics(
     qdd[22] = x_22;
     qdd[23] = x_23;
     qdd[24] = x_24;
+}
+
+/// `forward_dynamics` and the factors of its `H = Lᵀ D L` (unit lower `L`, factored from the last coordinate to the first, skipping the structural zeros): `factor[k][i] = L[k][i]` below the diagonal, `factor[k][k] = 1 / D[k]`, zeros above. More solves with the same `H` (`runtime::solve_with_factor`) then cost `DOF²` multiply-adds each: the `H⁻¹ Jcᵀ` of the constrained dynamics (`runtime::constrained_forward_dynamics`).
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub fn forward_dynamics_and_factor(
+    _p: &Params,
+    q: &[f64; DOF],
+    qd: &[f64; DOF],
+    tau: &[f64; DOF],
+    road: &[f64; CORNERS],
+    road_rate: &[f64; CORNERS],
+    qdd: &mut [f64; DOF],
+    factor: &mut [[f64; DOF]; DOF],
+) {
+    let (
+        z, z_dot, pitch_dot, ur5_shoulder_pan_joint_dot, ur5_shoulder_lift_joint_dot,
+        ur5_elbow_joint_dot, ur5_wrist_1_joint_dot, ur5_wrist_2_joint_dot, ur5_wrist_3_joint_dot,
+        jaco_j2s6s200_joint_1_dot, jaco_j2s6s200_joint_2_dot, jaco_j2s6s200_joint_3_dot,
+        jaco_j2s6s200_joint_4_dot, jaco_j2s6s200_joint_5_dot, jaco_j2s6s200_joint_6_dot,
+        xarm_joint1_dot, xarm_joint2_dot, xarm_joint3_dot, xarm_joint4_dot, xarm_joint5_dot,
+        xarm_joint6_dot, xarm_joint7_dot, h_front_left, h_front_right, h_rear_left, h_rear_right,
+        hd_front_left, hd_front_right, hd_rear_left, hd_rear_right, tau_x, tau_y, tau_z, tau_yaw,
+        tau_roll, tau_pitch, tau_ur5_shoulder_pan_joint, tau_ur5_shoulder_lift_joint,
+        tau_ur5_elbow_joint, tau_ur5_wrist_1_joint, tau_ur5_wrist_2_joint, tau_ur5_wrist_3_joint,
+        tau_jaco_j2s6s200_joint_1, tau_jaco_j2s6s200_joint_2, tau_jaco_j2s6s200_joint_3,
+        tau_jaco_j2s6s200_joint_4, tau_jaco_j2s6s200_joint_5, tau_jaco_j2s6s200_joint_6,
+        tau_xarm_joint1, tau_xarm_joint2, tau_xarm_joint3, tau_xarm_joint4, tau_xarm_joint5,
+        tau_xarm_joint6, tau_xarm_joint7, s_yaw, c_yaw, t0, s_roll, c_roll, s_pitch, c_pitch, t1,
+        t2, t3, t5, t6, w_platform_x, t7, w_platform_z, t8, w_platform_y, t9, t10, t11, t14, t15,
+        t16, t19, t21, t24, s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint,
+        w_ur5_shoulder_pan_joint_x, w_ur5_shoulder_pan_joint_y, w_ur5_shoulder_pan_joint_z, t25,
+        t26, t27, t28, t29, w_ur5_shoulder_lift_joint_x, t30, w_ur5_shoulder_lift_joint_z, t31,
+        w_ur5_shoulder_lift_joint_y, t32, t33, t34, s_ur5_elbow_joint, c_ur5_elbow_joint,
+        w_ur5_elbow_joint_x, t35, w_ur5_elbow_joint_z, t36, t37, t38, t39, t40, t41, t42, t45, t46,
+        w_ur5_wrist_1_joint_x, w_ur5_wrist_1_joint_z, w_ur5_wrist_1_joint_y, t49,
+        s_ur5_wrist_2_joint, c_ur5_wrist_2_joint, w_ur5_wrist_2_joint_x, w_ur5_wrist_2_joint_y, t53,
+        t54, s_ur5_wrist_3_joint, c_ur5_wrist_3_joint, w_ur5_wrist_3_joint_x, w_ur5_wrist_3_joint_z,
+        t58, t59, s_jaco_j2s6s200_joint_1, c_jaco_j2s6s200_joint_1, t60, t61, t62,
+        w_jaco_j2s6s200_joint_1_x, t63, w_jaco_j2s6s200_joint_1_y, t64, w_jaco_j2s6s200_joint_1_z,
+        t65, t66, t67, s_jaco_j2s6s200_joint_2, c_jaco_j2s6s200_joint_2, t69, t70, t71, t72,
+        w_jaco_j2s6s200_joint_2_x, t73, w_jaco_j2s6s200_joint_2_y, t74, w_jaco_j2s6s200_joint_2_z,
+        t75, t76, t77, t78, s_jaco_j2s6s200_joint_3, c_jaco_j2s6s200_joint_3,
+        w_jaco_j2s6s200_joint_3_x, t80, w_jaco_j2s6s200_joint_3_y, t81, w_jaco_j2s6s200_joint_3_z,
+        t82, t83, t84, s_jaco_j2s6s200_joint_4, c_jaco_j2s6s200_joint_4, t86, t87, t88, t89,
+        w_jaco_j2s6s200_joint_4_x, t90, w_jaco_j2s6s200_joint_4_y, w_jaco_j2s6s200_joint_4_z, t91,
+        t92, t93, t94, t95, s_jaco_j2s6s200_joint_5, c_jaco_j2s6s200_joint_5, t97, t98, t99, t100,
+        w_jaco_j2s6s200_joint_5_x, t101, w_jaco_j2s6s200_joint_5_y, t102, w_jaco_j2s6s200_joint_5_z,
+        t103, t104, t105, t106, s_jaco_j2s6s200_joint_6, c_jaco_j2s6s200_joint_6, t107, t108, t109,
+        t110, w_jaco_j2s6s200_joint_6_x, w_jaco_j2s6s200_joint_6_y, w_jaco_j2s6s200_joint_6_z, t111,
+        s_xarm_joint1, c_xarm_joint1, w_xarm_joint1_x, w_xarm_joint1_y, w_xarm_joint1_z, t112, t113,
+        s_xarm_joint2, c_xarm_joint2, w_xarm_joint2_x, w_xarm_joint2_y, w_xarm_joint2_z, t114, t115,
+        s_xarm_joint3, c_xarm_joint3, w_xarm_joint3_x, w_xarm_joint3_y, w_xarm_joint3_z, t117, t118,
+        s_xarm_joint4, c_xarm_joint4, w_xarm_joint4_x, w_xarm_joint4_y, w_xarm_joint4_z, t120, t121,
+        t122, s_xarm_joint5, c_xarm_joint5, w_xarm_joint5_x, w_xarm_joint5_y, w_xarm_joint5_z, t124,
+        t125, t126, t127, s_xarm_joint6, c_xarm_joint6, w_xarm_joint6_x, w_xarm_joint6_y,
+        w_xarm_joint6_z, t128, t129, t130, s_xarm_joint7, c_xarm_joint7, t131, t133, t134,
+        w_xarm_joint7_x, t136, w_xarm_joint7_y, t137, w_xarm_joint7_z, t138, t139, t140, t141, t142,
+        t143, t144, t145, t146, t147, t148, t149, t150, t151, t152, t153, t154, t155, t156, t157,
+        t158, t159, t160, t161, t162, t163, t164, t165, t166, t169, t170, t171, t172, t173, t174,
+        t175, t176, t177, t178, t180, t181, t187, t189, t190, t210, t211, t212, t213, t214, t221,
+        t232, t233, t234, t237, t238, t245, t246, t249, t250, t251, t252, t262, t263, t264, t267,
+        t269, t278, t281, t282, t293, t294, t295, t298, t300, t309, t310, t313, t314, t325, t326,
+        t327, t345, t357, t358, t359, t375, t376, t382, t383, t397, t415, t416, t418, t427, t435,
+        t436, t438, t454, t455, t459, t484, t485, t487, t503, t504, t523, t525, t535, t539, t540,
+        t556, t558, t560, t569, t574, t586, t589, t591, t592, t594, t595, t596, t597, t598, t599,
+        t600, t601, t602, t603, t604, t605, t606, t607, t608, t609, t610, t611, t612, t613, t614,
+        t617, t620, t621, t622, t623, t624, t625, t626, t629, t633, t636, t637, t638, t639, t640,
+        t641, t642, t643, t647, t651, t654, t655, t656, t657, t658, t659, t660, t666, t667, t668,
+        t671, t673, t674, t675, t676, t677, t678, t685, t687, t689, t690, t691, t692, t693, t694,
+        t701, t707, t709, t711, t712, t713, t714, t715, t716, t723, t733, t739, t741, t743, t744,
+        t745, t746, t747, t748, t760, t770, t776, t778, t780, t781, t782, t783, t784, t785, t787,
+        t788, t793, t798, t801, t802, t803, t804, t806, t807, t808, t809, t810, t811, t818, t819,
+        t820, t821, t822, t823, t824, t833, t834, t835, t836, t837, t838, t839,
+    ) = {
+        // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
+        let z = q[2];
+        let yaw = q[3];
+        let roll = q[4];
+        let pitch = q[5];
+        let ur5_shoulder_pan_joint = q[6];
+        let ur5_shoulder_lift_joint = q[7];
+        let ur5_elbow_joint = q[8];
+        let ur5_wrist_1_joint = q[9];
+        let ur5_wrist_2_joint = q[10];
+        let ur5_wrist_3_joint = q[11];
+        let jaco_j2s6s200_joint_1 = q[12];
+        let jaco_j2s6s200_joint_2 = q[13];
+        let jaco_j2s6s200_joint_3 = q[14];
+        let jaco_j2s6s200_joint_4 = q[15];
+        let jaco_j2s6s200_joint_5 = q[16];
+        let jaco_j2s6s200_joint_6 = q[17];
+        let xarm_joint1 = q[18];
+        let xarm_joint2 = q[19];
+        let xarm_joint3 = q[20];
+        let xarm_joint4 = q[21];
+        let xarm_joint5 = q[22];
+        let xarm_joint6 = q[23];
+        let xarm_joint7 = q[24];
+        let z_dot = qd[2];
+        let yaw_dot = qd[3];
+        let roll_dot = qd[4];
+        let pitch_dot = qd[5];
+        let ur5_shoulder_pan_joint_dot = qd[6];
+        let ur5_shoulder_lift_joint_dot = qd[7];
+        let ur5_elbow_joint_dot = qd[8];
+        let ur5_wrist_1_joint_dot = qd[9];
+        let ur5_wrist_2_joint_dot = qd[10];
+        let ur5_wrist_3_joint_dot = qd[11];
+        let jaco_j2s6s200_joint_1_dot = qd[12];
+        let jaco_j2s6s200_joint_2_dot = qd[13];
+        let jaco_j2s6s200_joint_3_dot = qd[14];
+        let jaco_j2s6s200_joint_4_dot = qd[15];
+        let jaco_j2s6s200_joint_5_dot = qd[16];
+        let jaco_j2s6s200_joint_6_dot = qd[17];
+        let xarm_joint1_dot = qd[18];
+        let xarm_joint2_dot = qd[19];
+        let xarm_joint3_dot = qd[20];
+        let xarm_joint4_dot = qd[21];
+        let xarm_joint5_dot = qd[22];
+        let xarm_joint6_dot = qd[23];
+        let xarm_joint7_dot = qd[24];
+        let h_front_left = road[0];
+        let h_front_right = road[1];
+        let h_rear_left = road[2];
+        let h_rear_right = road[3];
+        let hd_front_left = road_rate[0];
+        let hd_front_right = road_rate[1];
+        let hd_rear_left = road_rate[2];
+        let hd_rear_right = road_rate[3];
+        let tau_x = tau[0];
+        let tau_y = tau[1];
+        let tau_z = tau[2];
+        let tau_yaw = tau[3];
+        let tau_roll = tau[4];
+        let tau_pitch = tau[5];
+        let tau_ur5_shoulder_pan_joint = tau[6];
+        let tau_ur5_shoulder_lift_joint = tau[7];
+        let tau_ur5_elbow_joint = tau[8];
+        let tau_ur5_wrist_1_joint = tau[9];
+        let tau_ur5_wrist_2_joint = tau[10];
+        let tau_ur5_wrist_3_joint = tau[11];
+        let tau_jaco_j2s6s200_joint_1 = tau[12];
+        let tau_jaco_j2s6s200_joint_2 = tau[13];
+        let tau_jaco_j2s6s200_joint_3 = tau[14];
+        let tau_jaco_j2s6s200_joint_4 = tau[15];
+        let tau_jaco_j2s6s200_joint_5 = tau[16];
+        let tau_jaco_j2s6s200_joint_6 = tau[17];
+        let tau_xarm_joint1 = tau[18];
+        let tau_xarm_joint2 = tau[19];
+        let tau_xarm_joint3 = tau[20];
+        let tau_xarm_joint4 = tau[21];
+        let tau_xarm_joint5 = tau[22];
+        let tau_xarm_joint6 = tau[23];
+        let tau_xarm_joint7 = tau[24];
+        let (s_yaw, c_yaw) = sincos(yaw);
+        let t0 = yaw_dot * roll_dot;
+        let (s_roll, c_roll) = sincos(roll);
+        let (s_pitch, c_pitch) = sincos(pitch);
+        let t1 = c_roll * c_pitch;
+        let t2 = c_yaw * c_pitch;
+        let t3 = s_yaw * c_pitch;
+        let t4 = roll_dot * c_pitch;
+        let t5 = c_roll * s_pitch;
+        let t6 = s_roll * s_pitch;
+        let w_platform_x = mul_add(yaw_dot, -t5, t4);
+        let t7 = w_platform_x * w_platform_x;
+        let w_platform_z = mul_add(yaw_dot, t1, roll_dot * s_pitch);
+        let t8 = w_platform_x * w_platform_z;
+        let w_platform_y = mul_add(yaw_dot, s_roll, pitch_dot);
+        let t9 = w_platform_z * w_platform_y;
+        let t10 = w_platform_y * w_platform_y;
+        let t11 = w_platform_x * w_platform_y;
+        let t12 = 0.4 * s_roll;
+        let t13 = 0.6 * t5;
+        let t14 = t12 + t13;
+        let t15 = t12 - t13;
+        let t16 = 0.1 * t1;
+        let t17 = 0.12 * w_platform_y;
+        let t18 = 0.25 * w_platform_z;
+        let t19 = -t18 + t17;
+        let t20 = 0.12 * w_platform_x;
+        let t21 = mul_add(0.35, w_platform_z, -t20);
+        let t22 = 0.25 * w_platform_x;
+        let t23 = 0.35 * w_platform_y;
+        let t24 = t22 - t23;
+        let (s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint) = sincos(ur5_shoulder_pan_joint);
+        let w_ur5_shoulder_pan_joint_x = mul_add(
+            w_platform_y,
+            s_ur5_shoulder_pan_joint,
+            w_platform_x * c_ur5_shoulder_pan_joint,
+        );
+        let w_ur5_shoulder_pan_joint_y = mul_add(
+            w_platform_x,
+            -s_ur5_shoulder_pan_joint,
+            w_platform_y * c_ur5_shoulder_pan_joint,
+        );
+        let w_ur5_shoulder_pan_joint_z = w_platform_z + ur5_shoulder_pan_joint_dot;
+        let t25 = w_ur5_shoulder_pan_joint_y * w_ur5_shoulder_pan_joint_z;
+        let t26 = 9.81 * mul_add(s_roll, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t5);
+        let (
+            s_ur5_shoulder_lift_joint,
+            c_ur5_shoulder_lift_joint,
+        ) = sincos(ur5_shoulder_lift_joint);
+        let t27 = mul_add(
+            0.0000000000048965888601467475,
+            c_ur5_shoulder_lift_joint,
+            -s_ur5_shoulder_lift_joint,
+        );
+        let t28 = mul_add(
+            0.0000000000048965888601467475,
+            s_ur5_shoulder_lift_joint,
+            c_ur5_shoulder_lift_joint,
+        );
+        let t29 = -t28;
+        let w_ur5_shoulder_lift_joint_x = mul_add(
+            w_ur5_shoulder_pan_joint_z,
+            t29,
+            w_ur5_shoulder_pan_joint_x * t27,
+        );
+        let t30 = w_ur5_shoulder_lift_joint_x * w_ur5_shoulder_lift_joint_x;
+        let w_ur5_shoulder_lift_joint_z = mul_add(
+            w_ur5_shoulder_pan_joint_z,
+            t27,
+            w_ur5_shoulder_pan_joint_x * t28,
+        );
+        let t31 = w_ur5_shoulder_lift_joint_x * w_ur5_shoulder_lift_joint_z;
+        let w_ur5_shoulder_lift_joint_y = w_ur5_shoulder_pan_joint_y + ur5_shoulder_lift_joint_dot;
+        let t32 = w_ur5_shoulder_lift_joint_z * w_ur5_shoulder_lift_joint_y;
+        let t33 = mul_add(9.81 * t29, -t1, t26 * t27);
+        let t34 = mul_add(9.81 * t27, -t1, t26 * t28);
+        let (s_ur5_elbow_joint, c_ur5_elbow_joint) = sincos(ur5_elbow_joint);
+        let w_ur5_elbow_joint_x = mul_add(
+            w_ur5_shoulder_lift_joint_z,
+            -s_ur5_elbow_joint,
+            w_ur5_shoulder_lift_joint_x * c_ur5_elbow_joint,
+        );
+        let t35 = w_ur5_elbow_joint_x * w_ur5_elbow_joint_x;
+        let w_ur5_elbow_joint_z = mul_add(
+            w_ur5_shoulder_lift_joint_z,
+            c_ur5_elbow_joint,
+            w_ur5_shoulder_lift_joint_x * s_ur5_elbow_joint,
+        );
+        let t36 = w_ur5_elbow_joint_x * w_ur5_elbow_joint_z;
+        let w_ur5_elbow_joint_y = w_ur5_shoulder_lift_joint_y + ur5_elbow_joint_dot;
+        let t37 = w_ur5_elbow_joint_z * w_ur5_elbow_joint_y;
+        let t38 = w_ur5_elbow_joint_y * w_ur5_elbow_joint_y;
+        let t39 = mul_add(0.425, w_ur5_shoulder_lift_joint_y, 0.1197 * w_ur5_shoulder_lift_joint_z);
+        let t40 = mul_add(t34, -s_ur5_elbow_joint, t33 * c_ur5_elbow_joint);
+        let t41 = mul_add(t34, c_ur5_elbow_joint, t33 * s_ur5_elbow_joint);
+        let (s_ur5_wrist_1_joint, c_ur5_wrist_1_joint) = sincos(ur5_wrist_1_joint);
+        let t42 = mul_add(
+            0.0000000000048965888601467475,
+            c_ur5_wrist_1_joint,
+            -s_ur5_wrist_1_joint,
+        );
+        let t43 = c_ur5_elbow_joint * t42;
+        let t44 = s_ur5_elbow_joint * t42;
+        let t45 = mul_add(0.0000000000048965888601467475, s_ur5_wrist_1_joint, c_ur5_wrist_1_joint);
+        let t46 = -t45;
+        let t47 = c_ur5_elbow_joint * t46;
+        let t48 = s_ur5_elbow_joint * t46;
+        let w_ur5_wrist_1_joint_x = mul_add(w_ur5_elbow_joint_z, t46, w_ur5_elbow_joint_x * t42);
+        let w_ur5_wrist_1_joint_z = mul_add(w_ur5_elbow_joint_z, t42, w_ur5_elbow_joint_x * t45);
+        let w_ur5_wrist_1_joint_y = w_ur5_elbow_joint_y + ur5_wrist_1_joint_dot;
+        let t49 = w_ur5_wrist_1_joint_z * w_ur5_wrist_1_joint_y;
+        let (s_ur5_wrist_2_joint, c_ur5_wrist_2_joint) = sincos(ur5_wrist_2_joint);
+        let t50 = c_ur5_wrist_2_joint * c_ur5_wrist_2_joint;
+        let t51 = c_ur5_wrist_2_joint * s_ur5_wrist_2_joint;
+        let t52 = s_ur5_wrist_2_joint * s_ur5_wrist_2_joint;
+        let w_ur5_wrist_2_joint_x = mul_add(
+            w_ur5_wrist_1_joint_y,
+            s_ur5_wrist_2_joint,
+            w_ur5_wrist_1_joint_x * c_ur5_wrist_2_joint,
+        );
+        let w_ur5_wrist_2_joint_y = mul_add(
+            w_ur5_wrist_1_joint_x,
+            -s_ur5_wrist_2_joint,
+            w_ur5_wrist_1_joint_y * c_ur5_wrist_2_joint,
+        );
+        let w_ur5_wrist_2_joint_z = w_ur5_wrist_1_joint_z + ur5_wrist_2_joint_dot;
+        let t53 = w_ur5_wrist_2_joint_x * w_ur5_wrist_2_joint_z;
+        let t54 = w_ur5_wrist_2_joint_y * w_ur5_wrist_2_joint_z;
+        let (s_ur5_wrist_3_joint, c_ur5_wrist_3_joint) = sincos(ur5_wrist_3_joint);
+        let t55 = c_ur5_wrist_3_joint * c_ur5_wrist_3_joint;
+        let t56 = c_ur5_wrist_3_joint * s_ur5_wrist_3_joint;
+        let t57 = s_ur5_wrist_3_joint * s_ur5_wrist_3_joint;
+        let w_ur5_wrist_3_joint_x = mul_add(
+            w_ur5_wrist_2_joint_z,
+            -s_ur5_wrist_3_joint,
+            w_ur5_wrist_2_joint_x * c_ur5_wrist_3_joint,
+        );
+        let w_ur5_wrist_3_joint_z = mul_add(
+            w_ur5_wrist_2_joint_z,
+            c_ur5_wrist_3_joint,
+            w_ur5_wrist_2_joint_x * s_ur5_wrist_3_joint,
+        );
+        let t58 = t18 + t17;
+        let t59 = -t22 - t23;
+        let (s_jaco_j2s6s200_joint_1, c_jaco_j2s6s200_joint_1) = sincos(jaco_j2s6s200_joint_1);
+        let t60 = mul_add(
+            -0.0000000000048965888601467475,
+            c_jaco_j2s6s200_joint_1,
+            -s_jaco_j2s6s200_joint_1,
+        );
+        let t61 = mul_add(
+            0.0000000000048965888601467475,
+            s_jaco_j2s6s200_joint_1,
+            -c_jaco_j2s6s200_joint_1,
+        );
+        let t62 = -t60;
+        let w_jaco_j2s6s200_joint_1_x = mul_add(
+            0.00000000000020682310711021444 * w_platform_z,
+            c_jaco_j2s6s200_joint_1,
+            mul_add(w_platform_y, t61, w_platform_x * t60),
+        );
+        let t63 = w_jaco_j2s6s200_joint_1_x * w_jaco_j2s6s200_joint_1_x;
+        let w_jaco_j2s6s200_joint_1_y = mul_add(
+            0.00000000000020682310711021444 * w_platform_z,
+            -s_jaco_j2s6s200_joint_1,
+            mul_add(w_platform_y, t62, w_platform_x * t61),
+        );
+        let t64 = w_jaco_j2s6s200_joint_1_x * w_jaco_j2s6s200_joint_1_y;
+        let w_jaco_j2s6s200_joint_1_z = jaco_j2s6s200_joint_1_dot
+            + mul_add(
+                0.00000000000020682310711021444,
+                -w_platform_y,
+                mul_add(-0.0000000000000000000000010127277222968137, w_platform_x, -w_platform_z),
+            );
+        let t65 = w_jaco_j2s6s200_joint_1_x * w_jaco_j2s6s200_joint_1_z;
+        let t66 = mul_add(
+            9.81,
+            mul_add(s_roll, -t61, t60 * t5),
+            -0.0000000000020289346807512036 * c_jaco_j2s6s200_joint_1 * t1,
+        );
+        let t67 = mul_add(
+            9.81,
+            mul_add(s_roll, -t62, t61 * t5),
+            0.0000000000020289346807512036 * s_jaco_j2s6s200_joint_1 * t1,
+        );
+        let t68 = mul_add(
+            9.81,
+            t1,
+            mul_add(
+                0.000000000000000000000009934858955731743,
+                -t5,
+                0.0000000000020289346807512036 * s_roll,
+            ),
+        );
+        let (s_jaco_j2s6s200_joint_2, c_jaco_j2s6s200_joint_2) = sincos(jaco_j2s6s200_joint_2);
+        let t69 = mul_add(
+            0.0000000000000000000000010127277222968137,
+            s_jaco_j2s6s200_joint_2,
+            -c_jaco_j2s6s200_joint_2,
+        );
+        let t70 = mul_add(
+            0.0000000000000000000000010127277222968137,
+            c_jaco_j2s6s200_joint_2,
+            s_jaco_j2s6s200_joint_2,
+        );
+        let t71 = mul_add(
+            0.0000000000048965888601467475,
+            -s_jaco_j2s6s200_joint_2,
+            -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_2,
+        );
+        let t72 = mul_add(
+            0.00000000000020682310711021444,
+            s_jaco_j2s6s200_joint_2,
+            -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_2,
+        );
+        let w_jaco_j2s6s200_joint_2_x = mul_add(
+            w_jaco_j2s6s200_joint_1_z,
+            -s_jaco_j2s6s200_joint_2,
+            mul_add(w_jaco_j2s6s200_joint_1_y, t71, w_jaco_j2s6s200_joint_1_x * t69),
+        );
+        let t73 = w_jaco_j2s6s200_joint_2_x * w_jaco_j2s6s200_joint_2_x;
+        let w_jaco_j2s6s200_joint_2_y = mul_add(
+            w_jaco_j2s6s200_joint_1_z,
+            -c_jaco_j2s6s200_joint_2,
+            mul_add(w_jaco_j2s6s200_joint_1_y, t72, w_jaco_j2s6s200_joint_1_x * t70),
+        );
+        let t74 = w_jaco_j2s6s200_joint_2_x * w_jaco_j2s6s200_joint_2_y;
+        let w_jaco_j2s6s200_joint_2_z = jaco_j2s6s200_joint_2_dot
+            + mul_add(
+                0.0000000000048965888601467475,
+                w_jaco_j2s6s200_joint_1_z,
+                mul_add(
+                    0.00000000000020682310711021444,
+                    w_jaco_j2s6s200_joint_1_x,
+                    -w_jaco_j2s6s200_joint_1_y,
+                ),
+            );
+        let t75 = w_jaco_j2s6s200_joint_2_y * w_jaco_j2s6s200_joint_2_z;
+        let t76 = mul_add(0.0016, -w_jaco_j2s6s200_joint_1_z, -0.11875 * w_jaco_j2s6s200_joint_1_y);
+        let t77 = mul_add(t68, -s_jaco_j2s6s200_joint_2, mul_add(t67, t71, t66 * t69));
+        let t78 = mul_add(t68, -c_jaco_j2s6s200_joint_2, mul_add(t67, t72, t66 * t70));
+        let t79 = mul_add(
+            0.0000000000048965888601467475,
+            t68,
+            mul_add(0.00000000000020682310711021444, t66, -t67),
+        );
+        let (s_jaco_j2s6s200_joint_3, c_jaco_j2s6s200_joint_3) = sincos(jaco_j2s6s200_joint_3);
+        let w_jaco_j2s6s200_joint_3_x = mul_add(
+            0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_2_z,
+            c_jaco_j2s6s200_joint_3,
+            mul_add(
+                w_jaco_j2s6s200_joint_2_x,
+                -c_jaco_j2s6s200_joint_3,
+                w_jaco_j2s6s200_joint_2_y * s_jaco_j2s6s200_joint_3,
+            ),
+        );
+        let t80 = w_jaco_j2s6s200_joint_3_x * w_jaco_j2s6s200_joint_3_x;
+        let w_jaco_j2s6s200_joint_3_y = mul_add(
+            0.00000000000020682310711021444 * w_jaco_j2s6s200_joint_2_z,
+            -s_jaco_j2s6s200_joint_3,
+            mul_add(
+                w_jaco_j2s6s200_joint_2_y,
+                c_jaco_j2s6s200_joint_3,
+                w_jaco_j2s6s200_joint_2_x * s_jaco_j2s6s200_joint_3,
+            ),
+        );
+        let t81 = w_jaco_j2s6s200_joint_3_x * w_jaco_j2s6s200_joint_3_y;
+        let w_jaco_j2s6s200_joint_3_z = jaco_j2s6s200_joint_3_dot
+            + mul_add(
+                -0.00000000000020682310711021444,
+                w_jaco_j2s6s200_joint_2_x,
+                -w_jaco_j2s6s200_joint_2_z,
+            );
+        let t82 = w_jaco_j2s6s200_joint_3_x * w_jaco_j2s6s200_joint_3_z;
+        let t83 = mul_add(
+            0.00000000000020682310711021444 * t79,
+            c_jaco_j2s6s200_joint_3,
+            mul_add(t77, -c_jaco_j2s6s200_joint_3, t78 * s_jaco_j2s6s200_joint_3),
+        );
+        let t84 = mul_add(
+            0.00000000000020682310711021444 * t79,
+            -s_jaco_j2s6s200_joint_3,
+            mul_add(t78, c_jaco_j2s6s200_joint_3, t77 * s_jaco_j2s6s200_joint_3),
+        );
+        let t85 = mul_add(-0.00000000000020682310711021444, t77, -t79);
+        let (s_jaco_j2s6s200_joint_4, c_jaco_j2s6s200_joint_4) = sincos(jaco_j2s6s200_joint_4);
+        let t86 = mul_add(
+            0.0000000000000000000000010127277222968137,
+            s_jaco_j2s6s200_joint_4,
+            -c_jaco_j2s6s200_joint_4,
+        );
+        let t87 = mul_add(
+            0.0000000000000000000000010127277222968137,
+            c_jaco_j2s6s200_joint_4,
+            s_jaco_j2s6s200_joint_4,
+        );
+        let t88 = mul_add(
+            0.0000000000048965888601467475,
+            -s_jaco_j2s6s200_joint_4,
+            -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_4,
+        );
+        let t89 = mul_add(
+            0.00000000000020682310711021444,
+            s_jaco_j2s6s200_joint_4,
+            -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_4,
+        );
+        let w_jaco_j2s6s200_joint_4_x = mul_add(
+            w_jaco_j2s6s200_joint_3_z,
+            -s_jaco_j2s6s200_joint_4,
+            mul_add(w_jaco_j2s6s200_joint_3_y, t88, w_jaco_j2s6s200_joint_3_x * t86),
+        );
+        let t90 = w_jaco_j2s6s200_joint_4_x * w_jaco_j2s6s200_joint_4_x;
+        let w_jaco_j2s6s200_joint_4_y = mul_add(
+            w_jaco_j2s6s200_joint_3_z,
+            -c_jaco_j2s6s200_joint_4,
+            mul_add(w_jaco_j2s6s200_joint_3_y, t89, w_jaco_j2s6s200_joint_3_x * t87),
+        );
+        let w_jaco_j2s6s200_joint_4_z = jaco_j2s6s200_joint_4_dot
+            + mul_add(
+                0.0000000000048965888601467475,
+                w_jaco_j2s6s200_joint_3_z,
+                mul_add(
+                    0.00000000000020682310711021444,
+                    w_jaco_j2s6s200_joint_3_x,
+                    -w_jaco_j2s6s200_joint_3_y,
+                ),
+            );
+        let t91 = w_jaco_j2s6s200_joint_4_x * w_jaco_j2s6s200_joint_4_z;
+        let t92 = w_jaco_j2s6s200_joint_4_y * w_jaco_j2s6s200_joint_4_z;
+        let t93 = mul_add(0.2073, -w_jaco_j2s6s200_joint_3_z, -0.0114 * w_jaco_j2s6s200_joint_3_y);
+        let t94 = mul_add(t85, -s_jaco_j2s6s200_joint_4, mul_add(t84, t88, t83 * t86));
+        let t95 = mul_add(t85, -c_jaco_j2s6s200_joint_4, mul_add(t84, t89, t83 * t87));
+        let t96 = mul_add(
+            0.0000000000048965888601467475,
+            t85,
+            mul_add(0.00000000000020682310711021444, t83, -t84),
+        );
+        let (s_jaco_j2s6s200_joint_5, c_jaco_j2s6s200_joint_5) = sincos(jaco_j2s6s200_joint_5);
+        let t97 = mul_add(
+            0.0000000000000000000000010127277222968137,
+            s_jaco_j2s6s200_joint_5,
+            -c_jaco_j2s6s200_joint_5,
+        );
+        let t98 = mul_add(
+            0.0000000000000000000000010127277222968137,
+            c_jaco_j2s6s200_joint_5,
+            s_jaco_j2s6s200_joint_5,
+        );
+        let t99 = mul_add(
+            0.0000000000048965888601467475,
+            -s_jaco_j2s6s200_joint_5,
+            -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_5,
+        );
+        let t100 = mul_add(
+            0.00000000000020682310711021444,
+            s_jaco_j2s6s200_joint_5,
+            -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_5,
+        );
+        let w_jaco_j2s6s200_joint_5_x = mul_add(
+            w_jaco_j2s6s200_joint_4_z,
+            s_jaco_j2s6s200_joint_5,
+            mul_add(w_jaco_j2s6s200_joint_4_y, t99, w_jaco_j2s6s200_joint_4_x * t97),
+        );
+        let t101 = w_jaco_j2s6s200_joint_5_x * w_jaco_j2s6s200_joint_5_x;
+        let w_jaco_j2s6s200_joint_5_y = mul_add(
+            w_jaco_j2s6s200_joint_4_z,
+            c_jaco_j2s6s200_joint_5,
+            mul_add(w_jaco_j2s6s200_joint_4_y, t100, w_jaco_j2s6s200_joint_4_x * t98),
+        );
+        let t102 = w_jaco_j2s6s200_joint_5_x * w_jaco_j2s6s200_joint_5_y;
+        let w_jaco_j2s6s200_joint_5_z = jaco_j2s6s200_joint_5_dot
+            + mul_add(
+                0.0000000000048965888601467475,
+                w_jaco_j2s6s200_joint_4_z,
+                mul_add(
+                    -0.00000000000020682310711021444,
+                    w_jaco_j2s6s200_joint_4_x,
+                    w_jaco_j2s6s200_joint_4_y,
+                ),
+            );
+        let t103 = w_jaco_j2s6s200_joint_5_y * w_jaco_j2s6s200_joint_5_z;
+        let t104 = mul_add(t96, s_jaco_j2s6s200_joint_5, mul_add(t95, t99, t94 * t97));
+        let t105 = mul_add(t96, c_jaco_j2s6s200_joint_5, mul_add(t95, t100, t94 * t98));
+        let t106 = mul_add(
+            0.0000000000048965888601467475,
+            t96,
+            mul_add(-0.00000000000020682310711021444, t94, t95),
+        );
+        let (s_jaco_j2s6s200_joint_6, c_jaco_j2s6s200_joint_6) = sincos(jaco_j2s6s200_joint_6);
+        let t107 = mul_add(
+            0.0000000000000000000000010127277222968137,
+            s_jaco_j2s6s200_joint_6,
+            -c_jaco_j2s6s200_joint_6,
+        );
+        let t108 = mul_add(
+            0.0000000000000000000000010127277222968137,
+            c_jaco_j2s6s200_joint_6,
+            s_jaco_j2s6s200_joint_6,
+        );
+        let t109 = mul_add(
+            0.0000000000048965888601467475,
+            -s_jaco_j2s6s200_joint_6,
+            -0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_6,
+        );
+        let t110 = mul_add(
+            0.00000000000020682310711021444,
+            s_jaco_j2s6s200_joint_6,
+            -0.0000000000048965888601467475 * c_jaco_j2s6s200_joint_6,
+        );
+        let w_jaco_j2s6s200_joint_6_x = mul_add(
+            w_jaco_j2s6s200_joint_5_z,
+            -s_jaco_j2s6s200_joint_6,
+            mul_add(w_jaco_j2s6s200_joint_5_y, t109, w_jaco_j2s6s200_joint_5_x * t107),
+        );
+        let w_jaco_j2s6s200_joint_6_y = mul_add(
+            w_jaco_j2s6s200_joint_5_z,
+            -c_jaco_j2s6s200_joint_6,
+            mul_add(w_jaco_j2s6s200_joint_5_y, t110, w_jaco_j2s6s200_joint_5_x * t108),
+        );
+        let w_jaco_j2s6s200_joint_6_z = jaco_j2s6s200_joint_6_dot
+            + mul_add(
+                0.0000000000048965888601467475,
+                w_jaco_j2s6s200_joint_5_z,
+                mul_add(
+                    0.00000000000020682310711021444,
+                    w_jaco_j2s6s200_joint_5_x,
+                    -w_jaco_j2s6s200_joint_5_y,
+                ),
+            );
+        let t111 = mul_add(0.3, -w_platform_z, -t20);
+        let (s_xarm_joint1, c_xarm_joint1) = sincos(xarm_joint1);
+        let w_xarm_joint1_x = mul_add(w_platform_y, s_xarm_joint1, w_platform_x * c_xarm_joint1);
+        let w_xarm_joint1_y = mul_add(w_platform_x, -s_xarm_joint1, w_platform_y * c_xarm_joint1);
+        let w_xarm_joint1_z = w_platform_z + xarm_joint1_dot;
+        let t112 = 9.81 * mul_add(s_roll, -s_xarm_joint1, c_xarm_joint1 * t5);
+        let t113 = -9.81 * mul_add(s_roll, c_xarm_joint1, s_xarm_joint1 * t5);
+        let (s_xarm_joint2, c_xarm_joint2) = sincos(xarm_joint2);
+        let w_xarm_joint2_x = mul_add(
+            0.9999999999932537 * w_xarm_joint1_z,
+            -s_xarm_joint2,
+            mul_add(
+                0.000003673205103346574 * w_xarm_joint1_y,
+                -s_xarm_joint2,
+                w_xarm_joint1_x * c_xarm_joint2,
+            ),
+        );
+        let w_xarm_joint2_y = mul_add(
+            0.9999999999932537 * w_xarm_joint1_z,
+            -c_xarm_joint2,
+            mul_add(
+                0.000003673205103346574 * w_xarm_joint1_y,
+                -c_xarm_joint2,
+                -w_xarm_joint1_x * s_xarm_joint2,
+            ),
+        );
+        let w_xarm_joint2_z = xarm_joint2_dot
+            + mul_add(
+                0.000003673205103346574,
+                -w_xarm_joint1_z,
+                0.9999999999932537 * w_xarm_joint1_y,
+            );
+        let t114 = mul_add(
+            9.809999999933819 * s_xarm_joint2,
+            t1,
+            mul_add(0.000003673205103346574 * t113, -s_xarm_joint2, t112 * c_xarm_joint2),
+        );
+        let t115 = mul_add(
+            9.809999999933819 * c_xarm_joint2,
+            t1,
+            mul_add(0.000003673205103346574 * t113, -c_xarm_joint2, -t112 * s_xarm_joint2),
+        );
+        let t116 = mul_add(0.9999999999932537, t113, 0.00003603414206382989 * t1);
+        let (s_xarm_joint3, c_xarm_joint3) = sincos(xarm_joint3);
+        let w_xarm_joint3_x = mul_add(
+            0.9999999999932537 * w_xarm_joint2_z,
+            s_xarm_joint3,
+            mul_add(
+                0.000003673205103346574 * w_xarm_joint2_y,
+                -s_xarm_joint3,
+                w_xarm_joint2_x * c_xarm_joint3,
+            ),
+        );
+        let w_xarm_joint3_y = mul_add(
+            0.9999999999932537 * w_xarm_joint2_z,
+            c_xarm_joint3,
+            mul_add(
+                0.000003673205103346574 * w_xarm_joint2_y,
+                -c_xarm_joint3,
+                -w_xarm_joint2_x * s_xarm_joint3,
+            ),
+        );
+        let w_xarm_joint3_z = xarm_joint3_dot
+            + mul_add(
+                0.000003673205103346574,
+                -w_xarm_joint2_z,
+                -0.9999999999932537 * w_xarm_joint2_y,
+            );
+        let t117 = mul_add(
+            0.9999999999932537 * t116,
+            s_xarm_joint3,
+            mul_add(0.000003673205103346574 * t115, -s_xarm_joint3, t114 * c_xarm_joint3),
+        );
+        let t118 = mul_add(
+            0.9999999999932537 * t116,
+            c_xarm_joint3,
+            mul_add(0.000003673205103346574 * t115, -c_xarm_joint3, -t114 * s_xarm_joint3),
+        );
+        let t119 = mul_add(0.000003673205103346574, -t116, -0.9999999999932537 * t115);
+        let (s_xarm_joint4, c_xarm_joint4) = sincos(xarm_joint4);
+        let w_xarm_joint4_x = mul_add(
+            0.9999999999932537 * w_xarm_joint3_z,
+            s_xarm_joint4,
+            mul_add(
+                0.000003673205103346574 * w_xarm_joint3_y,
+                -s_xarm_joint4,
+                w_xarm_joint3_x * c_xarm_joint4,
+            ),
+        );
+        let w_xarm_joint4_y = mul_add(
+            0.9999999999932537 * w_xarm_joint3_z,
+            c_xarm_joint4,
+            mul_add(
+                0.000003673205103346574 * w_xarm_joint3_y,
+                -c_xarm_joint4,
+                -w_xarm_joint3_x * s_xarm_joint4,
+            ),
+        );
+        let w_xarm_joint4_z = xarm_joint4_dot
+            + mul_add(
+                0.000003673205103346574,
+                -w_xarm_joint3_z,
+                -0.9999999999932537 * w_xarm_joint3_y,
+            );
+        let t120 = w_xarm_joint4_z * w_xarm_joint4_z;
+        let t121 = mul_add(
+            0.9999999999932537 * t119,
+            s_xarm_joint4,
+            mul_add(0.000003673205103346574 * t118, -s_xarm_joint4, t117 * c_xarm_joint4),
+        );
+        let t122 = mul_add(
+            0.9999999999932537 * t119,
+            c_xarm_joint4,
+            mul_add(0.000003673205103346574 * t118, -c_xarm_joint4, -t117 * s_xarm_joint4),
+        );
+        let t123 = mul_add(0.000003673205103346574, -t119, -0.9999999999932537 * t118);
+        let (s_xarm_joint5, c_xarm_joint5) = sincos(xarm_joint5);
+        let w_xarm_joint5_x = mul_add(
+            0.9999999999932537 * w_xarm_joint4_z,
+            s_xarm_joint5,
+            mul_add(
+                0.000003673205103346574 * w_xarm_joint4_y,
+                -s_xarm_joint5,
+                w_xarm_joint4_x * c_xarm_joint5,
+            ),
+        );
+        let w_xarm_joint5_y = mul_add(
+            0.9999999999932537 * w_xarm_joint4_z,
+            c_xarm_joint5,
+            mul_add(
+                0.000003673205103346574 * w_xarm_joint4_y,
+                -c_xarm_joint5,
+                -w_xarm_joint4_x * s_xarm_joint5,
+            ),
+        );
+        let w_xarm_joint5_z = xarm_joint5_dot
+            + mul_add(
+                0.000003673205103346574,
+                -w_xarm_joint4_z,
+                -0.9999999999932537 * w_xarm_joint4_y,
+            );
+        let t124 = mul_add(0.0775, -w_xarm_joint4_y, -0.3425 * w_xarm_joint4_x);
+        let t125 = mul_add(
+            0.9999999999932537 * t123,
+            s_xarm_joint5,
+            mul_add(0.000003673205103346574 * t122, -s_xarm_joint5, t121 * c_xarm_joint5),
+        );
+        let t126 = mul_add(
+            0.9999999999932537 * t123,
+            c_xarm_joint5,
+            mul_add(0.000003673205103346574 * t122, -c_xarm_joint5, -t121 * s_xarm_joint5),
+        );
+        let t127 = mul_add(0.000003673205103346574, -t123, -0.9999999999932537 * t122);
+        let (s_xarm_joint6, c_xarm_joint6) = sincos(xarm_joint6);
+        let w_xarm_joint6_x = mul_add(
+            0.9999999999932537 * w_xarm_joint5_z,
+            s_xarm_joint6,
+            mul_add(
+                0.000003673205103346574 * w_xarm_joint5_y,
+                -s_xarm_joint6,
+                w_xarm_joint5_x * c_xarm_joint6,
+            ),
+        );
+        let w_xarm_joint6_y = mul_add(
+            0.9999999999932537 * w_xarm_joint5_z,
+            c_xarm_joint6,
+            mul_add(
+                0.000003673205103346574 * w_xarm_joint5_y,
+                -c_xarm_joint6,
+                -w_xarm_joint5_x * s_xarm_joint6,
+            ),
+        );
+        let w_xarm_joint6_z = xarm_joint6_dot
+            + mul_add(
+                0.000003673205103346574,
+                -w_xarm_joint5_z,
+                -0.9999999999932537 * w_xarm_joint5_y,
+            );
+        let t128 = w_xarm_joint6_z * w_xarm_joint6_z;
+        let t129 = mul_add(
+            0.9999999999932537 * t127,
+            s_xarm_joint6,
+            mul_add(0.000003673205103346574 * t126, -s_xarm_joint6, t125 * c_xarm_joint6),
+        );
+        let t130 = mul_add(
+            0.9999999999932537 * t127,
+            c_xarm_joint6,
+            mul_add(0.000003673205103346574 * t126, -c_xarm_joint6, -t125 * s_xarm_joint6),
+        );
+        let (s_xarm_joint7, c_xarm_joint7) = sincos(xarm_joint7);
+        let t131 = s_xarm_joint6 * c_xarm_joint7;
+        let t132 = s_xarm_joint7 * s_xarm_joint7;
+        let t133 = c_xarm_joint6 * s_xarm_joint7;
+        let t134 = s_xarm_joint6 * s_xarm_joint7;
+        let t135 = c_xarm_joint7 * s_xarm_joint7;
+        let w_xarm_joint7_x = mul_add(
+            0.9999999999932537 * w_xarm_joint6_z,
+            -s_xarm_joint7,
+            mul_add(
+                0.000003673205103346574 * w_xarm_joint6_y,
+                -s_xarm_joint7,
+                w_xarm_joint6_x * c_xarm_joint7,
+            ),
+        );
+        let t136 = w_xarm_joint7_x * w_xarm_joint7_x;
+        let w_xarm_joint7_y = mul_add(
+            0.9999999999932537 * w_xarm_joint6_z,
+            -c_xarm_joint7,
+            mul_add(
+                0.000003673205103346574 * w_xarm_joint6_y,
+                -c_xarm_joint7,
+                -w_xarm_joint6_x * s_xarm_joint7,
+            ),
+        );
+        let t137 = w_xarm_joint7_x * w_xarm_joint7_y;
+        let w_xarm_joint7_z = xarm_joint7_dot
+            + mul_add(
+                0.000003673205103346574,
+                -w_xarm_joint6_z,
+                0.9999999999932537 * w_xarm_joint6_y,
+            );
+        let t138 = w_xarm_joint7_x * w_xarm_joint7_z;
+        let t139 = mul_add(0.076, -w_xarm_joint6_y, 0.097 * w_xarm_joint6_x);
+        let t140 = mul_add(0.002, w_jaco_j2s6s200_joint_1_z, -0.0605 * w_jaco_j2s6s200_joint_1_y);
+        let t141 = mul_add(0.2065, w_jaco_j2s6s200_joint_2_z, -0.01 * w_jaco_j2s6s200_joint_2_y);
+        let t142 = mul_add(0.081, -w_jaco_j2s6s200_joint_3_z, -0.0086 * w_jaco_j2s6s200_joint_3_y);
+        let t143 = mul_add(
+            0.0028848942,
+            -w_jaco_j2s6s200_joint_4_z,
+            -0.0541932613 * w_jaco_j2s6s200_joint_4_y,
+        );
+        let t144 = mul_add(
+            0.0497208855,
+            -w_jaco_j2s6s200_joint_5_z,
+            -0.0028562765 * w_jaco_j2s6s200_joint_5_y,
+        );
+        let t145 = mul_add(
+            0.00000000000000000010526234684325286,
+            w_jaco_j2s6s200_joint_6_z,
+            -0.06311563363782884 * w_jaco_j2s6s200_joint_6_y,
+        );
+        let t146 = mul_add(
+            0.00009708737864078158,
+            -w_jaco_j2s6s200_joint_6_z,
+            0.06311563363782884 * w_jaco_j2s6s200_joint_6_x,
+        );
+        let t147 = mul_add(
+            0.00009708737864078158,
+            w_jaco_j2s6s200_joint_6_y,
+            -0.00000000000000000010526234684325286 * w_jaco_j2s6s200_joint_6_x,
+        );
+        let t148 = mul_add(0.02905, -w_xarm_joint1_z, -0.01233 * w_xarm_joint1_y);
+        let t149 = mul_add(0.0002, -w_xarm_joint1_z, 0.01233 * w_xarm_joint1_x);
+        let t150 = mul_add(0.0002, w_xarm_joint1_y, 0.02905 * w_xarm_joint1_x);
+        let t151 = mul_add(0.12856, w_xarm_joint2_z, 0.01735 * w_xarm_joint2_y);
+        let t152 = mul_add(0.00022, w_xarm_joint2_z, -0.01735 * w_xarm_joint2_x);
+        let t153 = mul_add(0.00022, -w_xarm_joint2_y, -0.12856 * w_xarm_joint2_x);
+        let t154 = mul_add(0.02463, w_xarm_joint3_z, -0.00768 * w_xarm_joint3_y);
+        let t155 = mul_add(0.0466, w_xarm_joint3_z, 0.00768 * w_xarm_joint3_x);
+        let t156 = mul_add(0.0466, -w_xarm_joint3_y, -0.02463 * w_xarm_joint3_x);
+        let t157 = mul_add(0.11575, w_xarm_joint4_z, 0.012 * w_xarm_joint4_y);
+        let t158 = mul_add(0.07047, w_xarm_joint4_z, -0.012 * w_xarm_joint4_x);
+        let t159 = mul_add(0.07047, -w_xarm_joint4_y, -0.11575 * w_xarm_joint4_x);
+        let t160 = mul_add(0.01604, -w_xarm_joint5_z, -0.026 * w_xarm_joint5_y);
+        let t161 = mul_add(0.00032, -w_xarm_joint5_z, 0.026 * w_xarm_joint5_x);
+        let t162 = mul_add(0.00032, w_xarm_joint5_y, 0.01604 * w_xarm_joint5_x);
+        let t163 = mul_add(0.03278, -w_xarm_joint6_z, 0.02141 * w_xarm_joint6_y);
+        let t164 = mul_add(0.06469, w_xarm_joint6_z, -0.02141 * w_xarm_joint6_x);
+        let t165 = mul_add(0.06469, -w_xarm_joint6_y, 0.03278 * w_xarm_joint6_x);
+        let t166 = mul_add(0.00677, w_xarm_joint7_z, -0.01098 * w_xarm_joint7_y);
+        let t167 = 0.4 * roll_dot * c_roll;
+        let t168 = -0.6 * mul_add(pitch_dot, -t1, roll_dot * t6);
+        let t169 = t167 + t168;
+        let t170 = t167 - t168;
+        let t171 = -0.1 * mul_add(pitch_dot, t5, s_roll * t4);
+        let t172 = tanh(100.0 * xarm_joint1_dot);
+        let t173 = tanh(100.0 * xarm_joint2_dot);
+        let t174 = tanh(100.0 * xarm_joint3_dot);
+        let t175 = tanh(100.0 * xarm_joint4_dot);
+        let t176 = tanh(100.0 * xarm_joint5_dot);
+        let t177 = tanh(100.0 * xarm_joint6_dot);
+        let t178 = tanh(100.0 * xarm_joint7_dot);
+        let t179 = s_ur5_wrist_2_joint * t56;
+        let t180 = 0.016685526854599998 * t179;
+        let t181 = 0.0171364731454 * c_ur5_wrist_2_joint;
+        let t182 = c_ur5_wrist_2_joint * t56;
+        let t183 = 0.016685526854599998 * t46 * t182;
+        let t184 = 0.016685526854599998 * t42 * t182;
+        let t185 = -0.0171364731454 * mul_add(s_ur5_wrist_2_joint, -t44, s_ur5_wrist_2_joint * t47);
+        let t186 = -0.0171364731454 * mul_add(s_ur5_wrist_2_joint, t43, s_ur5_wrist_2_joint * t48);
+        let t187 = mul_add(t29, t186, t27 * t185);
+        let t188 = mul_add(t27, t186, t28 * t185);
+        let t189 = mul_add(
+            s_ur5_shoulder_pan_joint,
+            t188,
+            0.0171364731454 * c_ur5_shoulder_pan_joint * c_ur5_wrist_2_joint,
+        );
+        let t190 = mul_add(
+            0.0171364731454 * s_ur5_shoulder_pan_joint,
+            -c_ur5_wrist_2_joint,
+            c_ur5_shoulder_pan_joint * t188,
+        );
+        let t191 = mul_add(
+            0.00000000000000000010842021724855044,
+            -s_jaco_j2s6s200_joint_6,
+            0.00010000000000000503 * c_jaco_j2s6s200_joint_6,
+        );
+        let t192 = mul_add(
+            0.00010000000000000503,
+            -t110,
+            0.00000000000000000010842021724855044 * t109,
+        );
+        let t193 = mul_add(
+            0.00010000000000000503,
+            -t108,
+            0.00000000000000000010842021724855044 * t107,
+        );
+        let t194 = mul_add(
+            s_jaco_j2s6s200_joint_5,
+            t193,
+            mul_add(c_jaco_j2s6s200_joint_5, t192, 0.0000000000048965888601467475 * t191),
+        );
+        let t195 = mul_add(t99, t193, mul_add(t100, t192, t191));
+        let t196 = mul_add(t97, t193, mul_add(t98, t192, -0.00000000000020682310711021444 * t191));
+        let t197 = mul_add(
+            s_jaco_j2s6s200_joint_4,
+            -t196,
+            mul_add(c_jaco_j2s6s200_joint_4, -t195, 0.0000000000048965888601467475 * t194),
+        );
+        let t198 = mul_add(t88, t196, mul_add(t89, t195, -t194));
+        let t199 = s_jaco_j2s6s200_joint_3 * t198;
+        let t200 = mul_add(t86, t196, mul_add(t87, t195, 0.00000000000020682310711021444 * t194));
+        let t201 = c_jaco_j2s6s200_joint_3 * t200;
+        let t202 = mul_add(0.00000000000020682310711021444, -(t199 - t201), -t197);
+        let t203 = mul_add(s_jaco_j2s6s200_joint_3, t200, c_jaco_j2s6s200_joint_3 * t198);
+        let t204 = mul_add(-0.00000000000020682310711021444, t197, t199) - t201;
+        let t205 = mul_add(
+            s_jaco_j2s6s200_joint_2,
+            -t204,
+            mul_add(c_jaco_j2s6s200_joint_2, -t203, 0.0000000000048965888601467475 * t202),
+        );
+        let t206 = mul_add(t71, t204, mul_add(t72, t203, -t202));
+        let t207 = mul_add(t69, t204, mul_add(t70, t203, 0.00000000000020682310711021444 * t202));
+        let t208 = mul_add(
+            0.00000000000020682310711021444,
+            -mul_add(c_jaco_j2s6s200_joint_1, -t207, s_jaco_j2s6s200_joint_1 * t206),
+            -t205,
+        );
+        let t209 = mul_add(
+            t60,
+            t207,
+            mul_add(t61, t206, -0.0000000000000000000000010127277222968137 * t205),
+        );
+        let t210 = mul_add(c_pitch, t209, s_pitch * t208);
+        let t211 = mul_add(t61, t207, mul_add(t62, t206, -0.00000000000020682310711021444 * t205));
+        let t212 = mul_add(s_pitch, -t209, c_pitch * t208);
+        let t213 = mul_add(s_roll, -t212, c_roll * t211);
+        let t214 = 0.00000000005964139782483614 * c_xarm_joint7;
+        let t215 = 0.000000004227491753441572 * c_xarm_joint7;
+        let t216 = t215 - 0.0018665999999874076;
+        let t217 = 0.0011508999999922359 * c_xarm_joint7;
+        let t218 = t217 + 0.000000006856404645906715;
+        let t219 = c_xarm_joint7 * mul_add(
+            -0.0000000002909004625784996,
+            c_xarm_joint7,
+            -0.000016236881999890463,
+        );
+        let t220 = t214 + 0.00013979159299905695;
+        let t221 = 0.000016236881999890463 * c_xarm_joint7;
+        let t222 = 2.0 * mul_add(0.097, t216, 0.0000874684 * s_xarm_joint7);
+        let t223 = (mul_add(
+                -0.0001749368,
+                s_xarm_joint7,
+                mul_add(
+                    0.00007919526799999999,
+                    t132,
+                    0.00012128686099999999 * c_xarm_joint7 * c_xarm_joint7,
+                ),
+            )
+                + t222)
+            + 0.0051051443625;
+        let t224 = s_xarm_joint6 * t223;
+        let t225 = mul_add(
+            0.076,
+            -t216,
+            mul_add(
+                -0.00011163730000000001,
+                s_xarm_joint7,
+                mul_add(
+                    0.00000000015461105421558694,
+                    -t135,
+                    0.000016236881999890463 * s_xarm_joint7,
+                ),
+            ),
+        )
+            - 0.004550953114999999;
+        let t226 = mul_add(
+            -0.076,
+            t218,
+            mul_add(0.00004209159299971604, -t135, -0.00000000005964139782483614 * s_xarm_joint7),
+        )
+            - 0.0015398420924999997;
+        let t227 = s_xarm_joint6 * t226;
+        let t228 = (mul_add(
+                -0.194,
+                t216,
+                mul_add(
+                    0.000003673205103346574,
+                    -t219,
+                    mul_add(0.0000000000000016364551770877116, t132, 0.9999999999932537 * t220),
+                ),
+            )
+                + t222)
+            + 0.009037839065;
+        let t229 = c_xarm_joint6 * t228;
+        let t230 = mul_add(
+            -0.097,
+            t218,
+            mul_add(
+                0.9999999999932537,
+                -t219,
+                mul_add(0.00000000044551151679108097, t132, -0.000003673205103346574 * t220),
+            ),
+        )
+            - 0.0007824212349999998;
+        let t231 = c_xarm_joint6 * t230;
+        let t232 = (mul_add(
+                0.9999999999932537 * c_xarm_joint7,
+                -mul_add(-0.00007919526799946572, c_xarm_joint7, 0.00000000005964139782483614),
+                mul_add(
+                    0.00012128686099836352,
+                    t132,
+                    -0.000003673205103346574 * (t221 - 0.0000000005134831928125473),
+                ),
+            )
+                + t222)
+            + 0.0119152549625;
+        let t233 = mul_add(0.0011509, s_xarm_joint7, 0.09863424999999999);
+        let t234 = t215 + 0.05805690000001259;
+        let t235 = c_xarm_joint6 * t234;
+        let t236 = t217 + 0.028368256856404643;
+        let t237 = c_xarm_joint6 * t233;
+        let t238 = s_xarm_joint6 * t233;
+        let t239 = s_xarm_joint6 * t225;
+        let t240 = mul_add(c_xarm_joint6, t223, -t239);
+        let t241 = s_xarm_joint6 * t240;
+        let t242 = c_xarm_joint6 * t225;
+        let t243 = mul_add(s_xarm_joint6, -t228, t242);
+        let t244 = c_xarm_joint6 * t243;
+        let t245 = mul_add(s_xarm_joint6, -t230, c_xarm_joint6 * t226);
+        let t246 = s_xarm_joint5 * t245;
+        let t247 = s_xarm_joint6 * mul_add(
+            0.000003673205103346574,
+            -(t242 + t224),
+            -0.9999999999932537 * t226,
+        );
+        let t248 = c_xarm_joint6 * mul_add(
+            0.000003673205103346574,
+            -(t239 + t229),
+            -0.9999999999932537 * t230,
+        );
+        let t249 = mul_add(0.000003673205103346574, -(t227 + t231), -0.9999999999932537 * t232);
+        let t250 = c_xarm_joint5 * t249;
+        let t251 = mul_add(0.9999999999932537, t227 + t231, -0.000003673205103346574 * t232);
+        let t252 = 0.000003673205103346574 * t251;
+        let t253 = mul_add(s_xarm_joint6, -t243, c_xarm_joint6 * t240) + 0.0065788616964800005;
+        let t254 = s_xarm_joint5 * t253;
+        let t255 = mul_add(0.000003673205103346574, -(t241 + t244), -0.9999999999932537 * t245)
+            + 0.000021893835839999998;
+        let t256 = mul_add(0.9999999999932537, t241 + t244, -0.000003673205103346574 * t245)
+            - 0.000011353895999999999;
+        let t257 = s_xarm_joint5 * t256;
+        let t258 = mul_add(0.000003673205103346574, -(t247 + t248), -0.9999999999932537 * t249)
+            + 0.005870557998720001;
+        let t259 = c_xarm_joint5 * t258;
+        let t260 = mul_add(0.9999999999932537, t247 + t248, -0.000003673205103346574 * t249)
+            + 0.0003292979119999999;
+        let t261 = c_xarm_joint5 * t260;
+        let t262 = mul_add(
+            0.9999999999932537,
+            mul_add(
+                c_xarm_joint6,
+                mul_add(0.9999999999932537, t239 + t229, -0.000003673205103346574 * t230),
+                s_xarm_joint6 * mul_add(
+                    0.9999999999932537,
+                    t242 + t224,
+                    -0.000003673205103346574 * t226,
+                ),
+            ),
+            -t252,
+        )
+            + 0.0017022240952000002;
+        let t263 = mul_add(s_xarm_joint6, -t234, t237) - 0.00042249600000000007;
+        let t264 = mul_add(0.000003673205103346574, -(t238 + t235), -0.9999999999932537 * t236)
+            + 0.021177612;
+        let t265 = c_xarm_joint5 * t264;
+        let t266 = mul_add(0.9999999999932537, t238 + t235, -0.000003673205103346574 * t236)
+            - 0.0343278;
+        let t267 = c_xarm_joint5 * t263;
+        let t268 = mul_add(s_xarm_joint5, -t264, t267);
+        let t269 = s_xarm_joint5 * t263;
+        let t270 = mul_add(0.000003673205103346574, -(t269 + t265), -0.9999999999932537 * t266);
+        let t271 = mul_add(0.9999999999932537, t269 + t265, -0.000003673205103346574 * t266);
+        let t272 = s_xarm_joint5 * t255;
+        let t273 = mul_add(c_xarm_joint5, t253, -t272);
+        let t274 = s_xarm_joint5 * t273;
+        let t275 = c_xarm_joint5 * t255;
+        let t276 = mul_add(s_xarm_joint5, -t258, t275);
+        let t277 = c_xarm_joint5 * t276;
+        let t278 = mul_add(s_xarm_joint5, -t260, c_xarm_joint5 * t256);
+        let t279 = s_xarm_joint5 * mul_add(
+            0.000003673205103346574,
+            -(t275 + t254),
+            -0.9999999999932537 * t256,
+        );
+        let t280 = c_xarm_joint5 * mul_add(
+            0.000003673205103346574,
+            -(t272 + t259),
+            -0.9999999999932537 * t260,
+        );
+        let t281 = mul_add(0.000003673205103346574, -(t257 + t261), -0.9999999999932537 * t262);
+        let t282 = mul_add(0.9999999999932537, t257 + t261, -0.000003673205103346574 * t262);
+        let t283 = 2.0 * mul_add(0.3425, -t270, 0.0775 * t268);
+        let t284 = (mul_add(-0.155, t268, mul_add(s_xarm_joint5, -t276, c_xarm_joint5 * t273))
+                + t283)
+            + 0.35952707335625;
+        let t285 = s_xarm_joint4 * t284;
+        let t286 = mul_add(
+            0.0775,
+            -t270,
+            mul_add(
+                0.3425,
+                t268,
+                mul_add(0.000003673205103346574, -(t274 + t277), -0.9999999999932537 * t278),
+            ),
+        )
+            + 0.09018589430225;
+        let t287 = mul_add(
+            -0.0775,
+            t271,
+            mul_add(0.9999999999932537, t274 + t277, -0.000003673205103346574 * t278),
+        )
+            - 0.0005789057160000001;
+        let t288 = s_xarm_joint4 * t287;
+        let t289 = (mul_add(
+                0.685,
+                t270,
+                mul_add(0.000003673205103346574, -(t279 + t280), -0.9999999999932537 * t281),
+            )
+                + t283)
+            + 0.02933092071720999;
+        let t290 = c_xarm_joint4 * t289;
+        let t291 = mul_add(
+            0.3425,
+            t271,
+            mul_add(0.9999999999932537, t279 + t280, -0.000003673205103346574 * t281),
+        )
+            + 0.0006365091;
+        let t292 = c_xarm_joint4 * t291;
+        let t293 = (mul_add(
+                0.9999999999932537,
+                mul_add(
+                    c_xarm_joint5,
+                    mul_add(0.9999999999932537, t272 + t259, -0.000003673205103346574 * t260),
+                    s_xarm_joint5 * mul_add(
+                        0.9999999999932537,
+                        t275 + t254,
+                        -0.000003673205103346574 * t256,
+                    ),
+                ),
+                -0.000003673205103346574 * t282,
+            )
+                + t283)
+            + 0.38430705687346;
+        let t294 = t268 + 0.339880393;
+        let t295 = t270 - 1.164128925;
+        let t296 = c_xarm_joint4 * t295;
+        let t297 = t271 + 0.020722800000000003;
+        let t298 = c_xarm_joint4 * t294;
+        let t299 = mul_add(s_xarm_joint4, -t295, t298);
+        let t300 = s_xarm_joint4 * t294;
+        let t301 = mul_add(0.000003673205103346574, -(t300 + t296), -0.9999999999932537 * t297);
+        let t302 = mul_add(0.9999999999932537, t300 + t296, -0.000003673205103346574 * t297);
+        let t303 = s_xarm_joint4 * t286;
+        let t304 = mul_add(c_xarm_joint4, t284, -t303);
+        let t305 = s_xarm_joint4 * t304;
+        let t306 = c_xarm_joint4 * t286;
+        let t307 = mul_add(s_xarm_joint4, -t289, t306);
+        let t308 = c_xarm_joint4 * t307;
+        let t309 = mul_add(s_xarm_joint4, -t291, c_xarm_joint4 * t287);
+        let t310 = s_xarm_joint3 * t309;
+        let t311 = s_xarm_joint4 * mul_add(
+            0.000003673205103346574,
+            -(t306 + t285),
+            -0.9999999999932537 * t287,
+        );
+        let t312 = c_xarm_joint4 * mul_add(
+            0.000003673205103346574,
+            -(t303 + t290),
+            -0.9999999999932537 * t291,
+        );
+        let t313 = mul_add(0.000003673205103346574, -(t288 + t292), -0.9999999999932537 * t293);
+        let t314 = mul_add(0.9999999999932537, t288 + t292, -0.000003673205103346574 * t293);
+        let t315 = 0.105 * t299;
+        let t316 = mul_add(s_xarm_joint4, -t307, c_xarm_joint4 * t304) + 0.004200034099190001;
+        let t317 = s_xarm_joint3 * t316;
+        let t318 = mul_add(
+            -0.0525,
+            t301,
+            mul_add(0.000003673205103346574, -(t305 + t308), -0.9999999999932537 * t309),
+        )
+            + 0.0021887419314000002;
+        let t319 = mul_add(
+            -0.0525,
+            t302,
+            mul_add(0.9999999999932537, t305 + t308, -0.000003673205103346574 * t309),
+        )
+            + 0.0000017979104000001751;
+        let t320 = s_xarm_joint3 * t319;
+        let t321 = (t315
+                + mul_add(0.000003673205103346574, -(t311 + t312), -0.9999999999932537 * t313))
+            + 0.01881856636392;
+        let t322 = c_xarm_joint3 * t321;
+        let t323 = mul_add(0.9999999999932537, t311 + t312, -0.000003673205103346574 * t313)
+            + 0.00002899479327999997;
+        let t324 = c_xarm_joint3 * t323;
+        let t325 = (t315
+                + mul_add(
+                    0.9999999999932537,
+                    mul_add(
+                        c_xarm_joint4,
+                        mul_add(0.9999999999932537, t303 + t290, -0.000003673205103346574 * t291),
+                        s_xarm_joint4 * mul_add(
+                            0.9999999999932537,
+                            t306 + t285,
+                            -0.000003673205103346574 * t287,
+                        ),
+                    ),
+                    -0.000003673205103346574 * t314,
+                ))
+            + 0.01973335873127;
+        let t326 = t299 + 0.31481028;
+        let t327 = t301 - 0.040351329;
+        let t328 = c_xarm_joint3 * t327;
+        let t329 = t302 - 0.012582144000000002;
+        let t330 = c_xarm_joint3 * t326;
+        let t331 = mul_add(s_xarm_joint3, -t327, t330);
+        let t332 = s_xarm_joint3 * t326;
+        let t333 = mul_add(0.000003673205103346574, -(t332 + t328), -0.9999999999932537 * t329);
+        let t334 = mul_add(0.9999999999932537, t332 + t328, -0.000003673205103346574 * t329);
+        let t335 = s_xarm_joint3 * t318;
+        let t336 = mul_add(c_xarm_joint3, t316, -t335);
+        let t337 = s_xarm_joint3 * t336;
+        let t338 = c_xarm_joint3 * t318;
+        let t339 = mul_add(s_xarm_joint3, -t321, t338);
+        let t340 = c_xarm_joint3 * t339;
+        let t341 = mul_add(s_xarm_joint3, -t323, c_xarm_joint3 * t319);
+        let t342 = s_xarm_joint3 * mul_add(
+            0.000003673205103346574,
+            -(t338 + t317),
+            -0.9999999999932537 * t319,
+        );
+        let t343 = c_xarm_joint3 * mul_add(
+            0.000003673205103346574,
+            -(t335 + t322),
+            -0.9999999999932537 * t323,
+        );
+        let t344 = mul_add(0.000003673205103346574, -(t320 + t324), -0.9999999999932537 * t325);
+        let t345 = c_xarm_joint2 * t344;
+        let t346 = mul_add(0.9999999999932537, t320 + t324, -0.000003673205103346574 * t325);
+        let t347 = 0.586 * t333;
+        let t348 = (-t347 + mul_add(s_xarm_joint3, -t339, c_xarm_joint3 * t336)) + 0.5716414775109;
+        let t349 = s_xarm_joint2 * t348;
+        let t350 = mul_add(
+            0.293,
+            t331,
+            mul_add(0.000003673205103346574, -(t337 + t340), -0.9999999999932537 * t341),
+        )
+            + 0.000054402300800000005;
+        let t351 = mul_add(0.9999999999932537, t337 + t340, -0.000003673205103346574 * t341)
+            - 0.000001573973;
+        let t352 = s_xarm_joint2 * t351;
+        let t353 = mul_add(0.000003673205103346574, -(t342 + t343), -0.9999999999932537 * t344)
+            + 0.004387421512100007;
+        let t354 = c_xarm_joint2 * t353;
+        let t355 = mul_add(
+            0.293,
+            t334,
+            mul_add(0.9999999999932537, t342 + t343, -0.000003673205103346574 * t344),
+        )
+            + 0.000997274404;
+        let t356 = c_xarm_joint2 * t355;
+        let t357 = (-t347
+                + mul_add(
+                    0.9999999999932537,
+                    mul_add(
+                        c_xarm_joint3,
+                        mul_add(0.9999999999932537, t335 + t322, -0.000003673205103346574 * t323),
+                        s_xarm_joint3 * mul_add(
+                            0.9999999999932537,
+                            t338 + t317,
+                            -0.000003673205103346574 * t319,
+                        ),
+                    ),
+                    -0.000003673205103346574 * t346,
+                ))
+            + 0.569045725918;
+        let t358 = t331 + 0.00041118000000000003;
+        let t359 = t333 - 2.0511651399999997;
+        let t360 = c_xarm_joint2 * t359;
+        let t361 = t334 + 0.03242715;
+        let t362 = c_xarm_joint2 * t358;
+        let t363 = s_xarm_joint2 * t358;
+        let t364 = mul_add(0.9999999999932537, -(t363 + t360), -0.000003673205103346574 * t361);
+        let t365 = s_xarm_joint2 * t350;
+        let t366 = mul_add(c_xarm_joint2, t348, -t365);
+        let t367 = s_xarm_joint2 * t366;
+        let t368 = c_xarm_joint2 * t350;
+        let t369 = mul_add(s_xarm_joint2, -t353, t368);
+        let t370 = c_xarm_joint2 * t369;
+        let t371 = mul_add(s_xarm_joint2, -t355, c_xarm_joint2 * t351);
+        let t372 = s_xarm_joint2 * mul_add(
+            0.000003673205103346574,
+            -(t368 + t349),
+            0.9999999999932537 * t351,
+        );
+        let t373 = c_xarm_joint2 * mul_add(
+            0.000003673205103346574,
+            -(t365 + t354),
+            0.9999999999932537 * t355,
+        );
+        let t374 = mul_add(0.000003673205103346574, -(t352 + t356), 0.9999999999932537 * t357);
+        let t375 = mul_add(0.9999999999932537, -(t352 + t356), -0.000003673205103346574 * t357);
+        let t376 = mul_add(
+            0.9999999999932537,
+            -mul_add(
+                c_xarm_joint2,
+                mul_add(0.9999999999932537, -(t365 + t354), -0.000003673205103346574 * t355),
+                s_xarm_joint2 * mul_add(
+                    0.9999999999932537,
+                    -(t368 + t349),
+                    -0.000003673205103346574 * t351,
+                ),
+            ),
+            -0.000003673205103346574 * t375,
+        );
+        let t377 = mul_add(s_xarm_joint2, -t369, c_xarm_joint2 * t366) + 0.0080628085948;
+        let t378 = mul_add(0.000003673205103346574, -(t367 + t370), 0.9999999999932537 * t371)
+            - 0.000001950579999999998;
+        let t379 = mul_add(0.9999999999932537, -(t367 + t370), -0.000003673205103346574 * t371)
+            - 0.0000007490120000000003;
+        let t380 = mul_add(0.000003673205103346574, -(t372 + t373), 0.9999999999932537 * t374)
+            + 0.005318828119800001;
+        let t381 = mul_add(0.9999999999932537, -(t372 + t373), -0.000003673205103346574 * t374)
+            - 0.000020177756999999815;
+        let t382 = mul_add(s_xarm_joint2, -t359, t362) - 0.00047640000000000003;
+        let t383 = mul_add(0.000003673205103346574, -(t363 + t360), 0.9999999999932537 * t361)
+            + 0.0691971;
+        let t384 = c_xarm_joint1 * t382;
+        let t385 = mul_add(s_xarm_joint1, -t383, t384);
+        let t386 = s_xarm_joint1 * t382;
+        let t387 = mul_add(c_xarm_joint1, t383, t386);
+        let t388 = s_xarm_joint1 * t378;
+        let t389 = mul_add(c_xarm_joint1, t377, -t388);
+        let t390 = c_xarm_joint1 * t378;
+        let t391 = mul_add(s_xarm_joint1, -t380, t390);
+        let t392 = mul_add(s_xarm_joint1, -t381, c_xarm_joint1 * t379);
+        let t393 = mul_add(c_xarm_joint1, t381, s_xarm_joint1 * t379);
+        let t394 = 0.534 * (t364 - 0.029370060000000003);
+        let t395 = t364 + 2.75584044;
+        let t396 = 2.0 * mul_add(0.12, t395, -0.3 * t385);
+        let t397 = mul_add(
+            0.00000000000000000010842021724855044,
+            -t108,
+            mul_add(-0.00010000000000000503, t107, -0.000000000000013445384599891899),
+        );
+        let t398 = mul_add(
+            0.00000000000000000010842021724855044,
+            -t110,
+            mul_add(-0.00010000000000000503, t109, 0.0650091026469637),
+        );
+        let t399 = mul_add(
+            0.00010000000000000503,
+            s_jaco_j2s6s200_joint_6,
+            mul_add(
+                0.00000000000000000010842021724855044,
+                c_jaco_j2s6s200_joint_6,
+                -0.0000000000003183228478292589,
+            ),
+        );
+        let t400 = mul_add(
+            0.0000000000000006979733492196747,
+            t108,
+            mul_add(0.004894691391055498, t107, -0.0000000000000000029002300938630583),
+        );
+        let t401 = mul_add(
+            0.004705147001603182,
+            t108,
+            mul_add(
+                0.0000000000000006979733492196747,
+                t107,
+                0.0000000000000000000000000000000013876830384189569,
+            ),
+        );
+        let t402 = mul_add(
+            0.000000000000000000006709516445275485,
+            t108,
+            mul_add(-0.000014022756617410007, t107, 0.00000000000000016083482362486555),
+        );
+        let t403 = mul_add(
+            0.0000000000000006979733492196747,
+            t110,
+            mul_add(0.004894691391055498, t109, 0.000014022756617410007),
+        );
+        let t404 = mul_add(
+            0.004705147001603182,
+            t110,
+            mul_add(
+                0.0000000000000006979733492196747,
+                t109,
+                -0.000000000000000000006709516445275485,
+            ),
+        );
+        let t405 = mul_add(
+            0.000000000000000000006709516445275485,
+            t110,
+            mul_add(-0.000014022756617410007, t109, -0.0007776443641723161),
+        );
+        let t406 = mul_add(
+            0.000014022756617410007,
+            s_jaco_j2s6s200_joint_6,
+            mul_add(
+                -0.000000000000000000006709516445275485,
+                c_jaco_j2s6s200_joint_6,
+                0.000000000000003807804730762063,
+            ),
+        );
+        let t407 = mul_add(
+            c_jaco_j2s6s200_joint_6,
+            -t401,
+            mul_add(s_jaco_j2s6s200_joint_6, -t400, 0.0000000000048965888601467475 * t402),
+        );
+        let t408 = 0.2075 * t398;
+        let t409 = mul_add(-0.10375, t397, mul_add(t110, t401, mul_add(t109, t400, -t402)));
+        let t410 = mul_add(
+            -0.10375,
+            t399,
+            mul_add(
+                c_jaco_j2s6s200_joint_6,
+                -t404,
+                mul_add(s_jaco_j2s6s200_joint_6, -t403, 0.0000000000048965888601467475 * t405),
+            ),
+        );
+        let t411 = t408
+            + mul_add(
+                c_jaco_j2s6s200_joint_6,
+                -mul_add(
+                    0.0000000000000006979733492196747,
+                    -s_jaco_j2s6s200_joint_6,
+                    mul_add(
+                        -0.004705147001603182,
+                        c_jaco_j2s6s200_joint_6,
+                        0.00000000000000000000000000000003285374348290734,
+                    ),
+                ),
+                mul_add(
+                    s_jaco_j2s6s200_joint_6,
+                    -mul_add(
+                        0.004894691391055498,
+                        -s_jaco_j2s6s200_joint_6,
+                        mul_add(
+                            -0.0000000000000006979733492196747,
+                            c_jaco_j2s6s200_joint_6,
+                            -0.00000000000000006866367384135893,
+                        ),
+                    ),
+                    0.0000000000048965888601467475 * t406,
+                ),
+            )
+            + 0.011086984375;
+        let t412 = (t408
+                + mul_add(t108, t401, mul_add(t107, t400, 0.00000000000020682310711021444 * t402)))
+            + 0.012667506348471384;
+        let t413 = mul_add(t110, t404, mul_add(t109, t403, -t405)) + 0.00009637730005078145;
+        let t414 = t410 + 0.00006575368432434527;
+        let t415 = t411 + 0.001576744673420603;
+        let t416 = t398 + 0.1298832699865;
+        let t417 = t399 - 0.0013224560195000002;
+        let t418 = mul_add(t98, t416, mul_add(t97, t397, -0.00000000000020682310711021444 * t417));
+        let t419 = mul_add(t100, t416, mul_add(t99, t397, t399)) - 0.0013224560195000002;
+        let t420 = mul_add(
+            c_jaco_j2s6s200_joint_5,
+            t416,
+            mul_add(s_jaco_j2s6s200_joint_5, t397, 0.0000000000048965888601467475 * t417),
+        );
+        let t421 = mul_add(t98, t409, mul_add(t97, t412, -0.00000000000020682310711021444 * t407));
+        let t422 = mul_add(t98, t413, mul_add(t97, t409, -0.00000000000020682310711021444 * t414));
+        let t423 = mul_add(t98, t414, mul_add(t97, t407, -0.00000000000020682310711021444 * t415));
+        let t424 = mul_add(t100, t409, mul_add(t99, t412, t407));
+        let t425 = mul_add(t100, t413, mul_add(t99, t409, t410)) + 0.00006575368432434527;
+        let t426 = mul_add(t100, t414, mul_add(t99, t407, t411)) + 0.001576744673420603;
+        let t427 = mul_add(
+            c_jaco_j2s6s200_joint_5,
+            t414,
+            mul_add(s_jaco_j2s6s200_joint_5, t407, 0.0000000000048965888601467475 * t415),
+        );
+        let t428 = mul_add(t100, t422, mul_add(t99, t421, t423));
+        let t429 = 0.0000000000048965888601467475 * t427;
+        let t430 = 0.2075 * t420;
+        let t431 = mul_add(
+            0.10375,
+            t418,
+            mul_add(
+                c_jaco_j2s6s200_joint_5,
+                t422,
+                mul_add(s_jaco_j2s6s200_joint_5, t421, 0.0000000000048965888601467475 * t423),
+            ),
+        );
+        let t432 = (-t430
+                + mul_add(t98, t422, mul_add(t97, t421, -0.00000000000020682310711021444 * t423)))
+            + 0.017866519418897248;
+        let t433 = (-t430 + mul_add(t100, t425, mul_add(t99, t424, t426))) + 0.017862666048362823;
+        let t434 = mul_add(
+            0.10375,
+            t419,
+            mul_add(
+                c_jaco_j2s6s200_joint_5,
+                t425,
+                mul_add(s_jaco_j2s6s200_joint_5, t424, 0.0000000000048965888601467475 * t426),
+            ),
+        )
+            + 0.00007238626506919941;
+        let t435 = mul_add(
+            c_jaco_j2s6s200_joint_5,
+            mul_add(
+                c_jaco_j2s6s200_joint_5,
+                t413,
+                mul_add(s_jaco_j2s6s200_joint_5, t409, 0.0000000000048965888601467475 * t414),
+            ),
+            mul_add(
+                s_jaco_j2s6s200_joint_5,
+                mul_add(
+                    c_jaco_j2s6s200_joint_5,
+                    t409,
+                    mul_add(s_jaco_j2s6s200_joint_5, t412, 0.0000000000048965888601467475 * t407),
+                ),
+                t429,
+            ),
+        )
+            + 0.00009645337053442457;
+        let t436 = t419 + 0.0013357060146000001;
+        let t437 = t420 - 0.1799902299819;
+        let t438 = mul_add(t87, t436, mul_add(t86, t418, 0.00000000000020682310711021444 * t437));
+        let t439 = mul_add(t89, t436, mul_add(t88, t418, -t437));
+        let t440 = mul_add(
+            c_jaco_j2s6s200_joint_4,
+            -t436,
+            mul_add(s_jaco_j2s6s200_joint_4, -t418, 0.0000000000048965888601467475 * t437),
+        );
+        let t441 = mul_add(t87, t428, mul_add(t86, t432, 0.00000000000020682310711021444 * t431));
+        let t442 = mul_add(t87, t433, mul_add(t86, t428, 0.00000000000020682310711021444 * t434));
+        let t443 = mul_add(t87, t434, mul_add(t86, t431, 0.00000000000020682310711021444 * t435));
+        let t444 = mul_add(t89, t428, mul_add(t88, t432, -t431));
+        let t445 = mul_add(t89, t433, mul_add(t88, t428, -t434));
+        let t446 = mul_add(t89, t434, mul_add(t88, t431, -t435));
+        let t447 = mul_add(
+            c_jaco_j2s6s200_joint_4,
+            -t434,
+            mul_add(s_jaco_j2s6s200_joint_4, -t431, 0.0000000000048965888601467475 * t435),
+        );
+        let t448 = 2.0 * mul_add(0.0114, -t440, 0.2073 * t439);
+        let t449 = mul_add(-0.2073, t438, mul_add(t89, t442, mul_add(t88, t441, -t443)));
+        let t450 = mul_add(
+            0.0114,
+            t438,
+            mul_add(
+                c_jaco_j2s6s200_joint_4,
+                -t442,
+                mul_add(s_jaco_j2s6s200_joint_4, -t441, 0.0000000000048965888601467475 * t443),
+            ),
+        );
+        let t451 = (mul_add(t87, t442, mul_add(t86, t441, 0.00000000000020682310711021444 * t443))
+                + t448)
+            + 0.09021740476708001;
+        let t452 = (mul_add(-0.4146, t439, mul_add(t89, t445, mul_add(t88, t444, -t446))) + t448)
+            + 0.0006085559080000035;
+        let t453 = mul_add(
+            0.2073,
+            -t440,
+            mul_add(
+                0.0114,
+                t439,
+                mul_add(
+                    c_jaco_j2s6s200_joint_4,
+                    -t445,
+                    mul_add(s_jaco_j2s6s200_joint_4, -t444, 0.0000000000048965888601467475 * t446),
+                ),
+            ),
+        )
+            + 0.0050935689000000004;
+        let t454 = (mul_add(
+                0.0228,
+                t440,
+                mul_add(
+                    c_jaco_j2s6s200_joint_4,
+                    -mul_add(
+                        c_jaco_j2s6s200_joint_4,
+                        -t433,
+                        mul_add(
+                            s_jaco_j2s6s200_joint_4,
+                            -t428,
+                            0.0000000000048965888601467475 * t434,
+                        ),
+                    ),
+                    mul_add(
+                        s_jaco_j2s6s200_joint_4,
+                        -mul_add(
+                            c_jaco_j2s6s200_joint_4,
+                            -t428,
+                            mul_add(
+                                s_jaco_j2s6s200_joint_4,
+                                -t432,
+                                0.0000000000048965888601467475 * t431,
+                            ),
+                        ),
+                        0.0000000000048965888601467475 * t447,
+                    ),
+                ),
+            )
+                + t448)
+            + 0.08991318385908001;
+        let t455 = t439 + 0.4602591000000001;
+        let t456 = t440 - 0.028114580000000004;
+        let t457 = s_jaco_j2s6s200_joint_3 * t455;
+        let t458 = c_jaco_j2s6s200_joint_3 * t438;
+        let t459 = mul_add(-0.00000000000020682310711021444, t456, t457) - t458;
+        let t460 = s_jaco_j2s6s200_joint_3 * t438;
+        let t461 = mul_add(c_jaco_j2s6s200_joint_3, t455, t460);
+        let t462 = mul_add(0.00000000000020682310711021444, -(t457 - t458), -t456);
+        let t463 = s_jaco_j2s6s200_joint_3 * t449;
+        let t464 = c_jaco_j2s6s200_joint_3 * t451;
+        let t465 = mul_add(-0.00000000000020682310711021444, t450, t463) - t464;
+        let t466 = s_jaco_j2s6s200_joint_3 * t452;
+        let t467 = c_jaco_j2s6s200_joint_3 * t449;
+        let t468 = mul_add(-0.00000000000020682310711021444, t453, t466) - t467;
+        let t469 = s_jaco_j2s6s200_joint_3 * t453;
+        let t470 = c_jaco_j2s6s200_joint_3 * t450;
+        let t471 = mul_add(-0.00000000000020682310711021444, t454, t469) - t470;
+        let t472 = mul_add(s_jaco_j2s6s200_joint_3, t451, t467);
+        let t473 = mul_add(c_jaco_j2s6s200_joint_3, t452, t463);
+        let t474 = mul_add(c_jaco_j2s6s200_joint_3, t453, s_jaco_j2s6s200_joint_3 * t450);
+        let t475 = mul_add(0.00000000000020682310711021444, -(t469 - t470), -t454);
+        let t476 = s_jaco_j2s6s200_joint_3 * t468;
+        let t477 = c_jaco_j2s6s200_joint_3 * t465;
+        let t478 = mul_add(0.00000000000020682310711021444, -(t476 - t477), -t471);
+        let t479 = 0.82 * t461;
+        let t480 = mul_add(
+            0.41,
+            t459,
+            mul_add(c_jaco_j2s6s200_joint_3, t468, s_jaco_j2s6s200_joint_3 * t465),
+        );
+        let t481 = (-t479 + (mul_add(-0.00000000000020682310711021444, t471, t476) - t477))
+            + 0.49530666549099994;
+        let t482 = mul_add(c_jaco_j2s6s200_joint_3, t473, s_jaco_j2s6s200_joint_3 * t472)
+            + 0.0008910000000000029;
+        let t483 = mul_add(
+            0.41,
+            t462,
+            mul_add(
+                0.00000000000020682310711021444,
+                mul_add(s_jaco_j2s6s200_joint_3, -t473, c_jaco_j2s6s200_joint_3 * t472),
+                -t474,
+            ),
+        )
+            - 0.00204435;
+        let t484 = (-t479
+                + mul_add(
+                    0.00000000000020682310711021444,
+                    mul_add(
+                        s_jaco_j2s6s200_joint_3,
+                        -mul_add(0.00000000000020682310711021444, -(t466 - t467), -t453),
+                        c_jaco_j2s6s200_joint_3 * mul_add(
+                            0.00000000000020682310711021444,
+                            -(t463 - t464),
+                            -t450,
+                        ),
+                    ),
+                    -t475,
+                ))
+            + 0.495207665491;
+        let t485 = t461 - 1.2836779999999999;
+        let t486 = t462 - 0.0099;
+        let t487 = mul_add(t70, t485, mul_add(t69, t459, 0.00000000000020682310711021444 * t486));
+        let t488 = mul_add(t72, t485, mul_add(t71, t459, -t486));
+        let t489 = mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t485,
+            mul_add(s_jaco_j2s6s200_joint_2, -t459, 0.0000000000048965888601467475 * t486),
+        );
+        let t490 = mul_add(t70, t480, mul_add(t69, t481, 0.00000000000020682310711021444 * t478));
+        let t491 = mul_add(t70, t482, mul_add(t69, t480, 0.00000000000020682310711021444 * t483));
+        let t492 = mul_add(t70, t483, mul_add(t69, t478, 0.00000000000020682310711021444 * t484));
+        let t493 = mul_add(t72, t480, mul_add(t71, t481, -t478));
+        let t494 = mul_add(t72, t482, mul_add(t71, t480, -t483));
+        let t495 = mul_add(t72, t483, mul_add(t71, t478, -t484));
+        let t496 = mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t483,
+            mul_add(s_jaco_j2s6s200_joint_2, -t478, 0.0000000000048965888601467475 * t484),
+        );
+        let t497 = 2.0 * mul_add(0.11875, -t489, 0.0016 * t488);
+        let t498 = mul_add(-0.0016, t487, mul_add(t72, t491, mul_add(t71, t490, -t492)));
+        let t499 = mul_add(
+            0.11875,
+            t487,
+            mul_add(
+                c_jaco_j2s6s200_joint_2,
+                -t491,
+                mul_add(s_jaco_j2s6s200_joint_2, -t490, 0.0000000000048965888601467475 * t492),
+            ),
+        );
+        let t500 = (mul_add(t70, t491, mul_add(t69, t490, 0.00000000000020682310711021444 * t492))
+                + t497)
+            + 0.05534943990879;
+        let t501 = (mul_add(-0.0032, t488, mul_add(t72, t494, mul_add(t71, t493, -t495))) + t497)
+            + 0.055337176020790003;
+        let t502 = mul_add(
+            0.0016,
+            -t489,
+            mul_add(
+                0.11875,
+                t488,
+                mul_add(
+                    c_jaco_j2s6s200_joint_2,
+                    -t494,
+                    mul_add(s_jaco_j2s6s200_joint_2, -t493, 0.0000000000048965888601467475 * t495),
+                ),
+            ),
+        )
+            + 0.0005977653000000001;
+        let t503 = (mul_add(
+                0.2375,
+                t489,
+                mul_add(
+                    c_jaco_j2s6s200_joint_2,
+                    -mul_add(
+                        c_jaco_j2s6s200_joint_2,
+                        -t482,
+                        mul_add(
+                            s_jaco_j2s6s200_joint_2,
+                            -t480,
+                            0.0000000000048965888601467475 * t483,
+                        ),
+                    ),
+                    mul_add(
+                        s_jaco_j2s6s200_joint_2,
+                        -mul_add(
+                            c_jaco_j2s6s200_joint_2,
+                            -t480,
+                            mul_add(
+                                s_jaco_j2s6s200_joint_2,
+                                -t481,
+                                0.0000000000048965888601467475 * t478,
+                            ),
+                        ),
+                        0.0000000000048965888601467475 * t496,
+                    ),
+                ),
+            )
+                + t497)
+            + 0.0006104238880000005;
+        let t504 = t488 + 0.00430028;
+        let t505 = t489 - 0.475383975;
+        let t506 = mul_add(
+            t61,
+            t504,
+            mul_add(t60, t487, -0.0000000000000000000000010127277222968137 * t505),
+        );
+        let t507 = t61 * t487;
+        let t508 = mul_add(t62, t504, mul_add(-0.00000000000020682310711021444, t505, t507));
+        let t509 = mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t504, c_jaco_j2s6s200_joint_1 * t487),
+            -t505,
+        );
+        let t510 = t61 * t498;
+        let t511 = mul_add(
+            t60,
+            t500,
+            mul_add(-0.0000000000000000000000010127277222968137, t499, t510),
+        );
+        let t512 = mul_add(
+            t61,
+            t501,
+            mul_add(t60, t498, -0.0000000000000000000000010127277222968137 * t502),
+        );
+        let t513 = mul_add(
+            t61,
+            t502,
+            mul_add(t60, t499, -0.0000000000000000000000010127277222968137 * t503),
+        );
+        let t514 = mul_add(t62, t498, mul_add(t61, t500, -0.00000000000020682310711021444 * t499));
+        let t515 = mul_add(t62, t501, mul_add(-0.00000000000020682310711021444, t502, t510));
+        let t516 = mul_add(t62, t502, mul_add(t61, t499, -0.00000000000020682310711021444 * t503));
+        let t517 = mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t502, c_jaco_j2s6s200_joint_1 * t499),
+            -t503,
+        );
+        let t518 = 0.3135 * t509;
+        let t519 = t509 + 0.6849975;
+        let t520 = 2.0 * mul_add(0.12, t519, mul_add(0.25, -t508, 0.35 * t506));
+        let t521 = mul_add(0.0171364731454, t57, 0.033822 * t55);
+        let t522 = mul_add(0.033822, t57, 0.0171364731454 * t55) + 0.11285608069875;
+        let t523 = t521 + 0.21942;
+        let t524 = mul_add(t522, t51, -0.12999255384415 * t51);
+        let t525 = mul_add(0.12999255384415, t50, t522 * t52);
+        let t526 = t180 - 0.0016539803549999999;
+        let t527 = mul_add(t522, t50, 0.12999255384415 * t52) + 0.123341033631;
+        let t528 = t521 + 0.4510082781;
+        let t529 = mul_add(0.016685526854599998 * t45, t182, t42 * t527);
+        let t530 = mul_add(t45, t526, t42 * t524);
+        let t531 = mul_add(t45, t528, t184);
+        let t532 = mul_add(t42, t526, t46 * t524);
+        let t533 = 0.0139521246075 * t42;
+        let t534 = mul_add(-0.00697606230375, t45, mul_add(t42, t531, t46 * t529));
+        let t535 = t533 + t525 + 0.51519389364975;
+        let t536 = t532 - 0.051322656825;
+        let t537 = (t533 + mul_add(t45, t531, t42 * t529)) + 0.5956519516747499;
+        let t538 = mul_add(t42, mul_add(t42, t528, t183), t46 * mul_add(t46, t527, t184))
+            + 0.0040949999999999875;
+        let t539 = mul_add(0.017784735, t42, 1.598759275);
+        let t540 = mul_add(0.017784735 * c_ur5_elbow_joint, t45, s_ur5_elbow_joint * t539);
+        let t541 = mul_add(0.017784735 * s_ur5_elbow_joint, -t45, c_ur5_elbow_joint * t539);
+        let t542 = s_ur5_elbow_joint * t534;
+        let t543 = mul_add(c_ur5_elbow_joint, t537, t542);
+        let t544 = c_ur5_elbow_joint * t530;
+        let t545 = mul_add(s_ur5_elbow_joint, t536, t544);
+        let t546 = c_ur5_elbow_joint * t534;
+        let t547 = mul_add(s_ur5_elbow_joint, t538, t546);
+        let t548 = s_ur5_elbow_joint * t530;
+        let t549 = 0.85 * t541;
+        let t550 = mul_add(0.1197, t540, t545);
+        let t551 = mul_add(
+            -0.425,
+            t540,
+            mul_add(s_ur5_elbow_joint, -t543, c_ur5_elbow_joint * t547),
+        );
+        let t552 = t535 + t549 + 1.0768558760559996;
+        let t553 = mul_add(0.1197, t541, mul_add(c_ur5_elbow_joint, t536, -t548));
+        let t554 = t553 + 0.19371331275000003;
+        let t555 = (mul_add(s_ur5_elbow_joint, t547, c_ur5_elbow_joint * t543) + t549)
+            + 1.809023971711;
+        let t556 = t552 + 0.8849018759100001;
+        let t557 = (-t549
+                + mul_add(
+                    s_ur5_elbow_joint,
+                    -mul_add(s_ur5_elbow_joint, -t537, t546),
+                    c_ur5_elbow_joint * mul_add(c_ur5_elbow_joint, t538, -t542),
+                )
+                + t549)
+            + 0.05400443330099999;
+        let t558 = t541 + 4.4329225;
+        let t559 = t27 * t540;
+        let t560 = mul_add(t28, t558, t559);
+        let t561 = t27 * t558;
+        let t562 = mul_add(t29, t540, t561);
+        let t563 = mul_add(t28, t551, t27 * t555);
+        let t564 = mul_add(t28, t554, t27 * t550);
+        let t565 = t27 * t551;
+        let t566 = mul_add(t28, t557, t565);
+        let t567 = mul_add(t27, t554, t29 * t550);
+        let t568 = mul_add(t27, t566, t29 * t563);
+        let t569 = mul_add(t27, mul_add(t27, t557, t29 * t551), t29 * mul_add(t29, t555, t565));
+        let t570 = mul_add(-0.13585, t560, t564);
+        let t571 = mul_add(-0.13585, t562, t567);
+        let t572 = mul_add(t28, t566, t27 * t563) + 0.13176959693475002;
+        let t573 = t552 + 0.895169371803;
+        let t574 = mul_add(
+            c_ur5_shoulder_pan_joint,
+            t560,
+            -1.3501802850000002 * s_ur5_shoulder_pan_joint,
+        );
+        let t575 = mul_add(
+            s_ur5_shoulder_pan_joint,
+            t560,
+            1.3501802850000002 * c_ur5_shoulder_pan_joint,
+        );
+        let t576 = s_ur5_shoulder_pan_joint * t570;
+        let t577 = mul_add(c_ur5_shoulder_pan_joint, t572, -t576);
+        let t578 = c_ur5_shoulder_pan_joint * t570;
+        let t579 = mul_add(s_ur5_shoulder_pan_joint, -t573, t578);
+        let t580 = mul_add(c_ur5_shoulder_pan_joint, t571, s_ur5_shoulder_pan_joint * t568);
+        let t581 = 0.178318 * t562;
+        let t582 = t562 + 1.5151591301;
+        let t583 = 0.35 * t574;
+        let t584 = 2.0 * mul_add(0.12, t582, mul_add(0.25, t575, t583));
+        let t585 = mul_add(
+            0.12,
+            -t574,
+            mul_add(
+                -0.089159,
+                t574,
+                mul_add(s_ur5_shoulder_pan_joint, -t571, c_ur5_shoulder_pan_joint * t568),
+            ),
+        );
+        let t586 = ((mul_add(0.6, t385, t394 + mul_add(s_xarm_joint1, -t391, c_xarm_joint1 * t389))
+                    + t396)
+                + (mul_add(
+                        -0.7,
+                        t506,
+                        t518
+                            + mul_add(
+                                t61,
+                                t512,
+                                mul_add(
+                                    t60,
+                                    t511,
+                                    -0.0000000000000000000000010127277222968137 * t513,
+                                ),
+                            ),
+                    )
+                        + t520))
+            + (mul_add(
+                    -0.7,
+                    t574,
+                    t581
+                        + mul_add(s_ur5_shoulder_pan_joint, -t579, c_ur5_shoulder_pan_joint * t577),
+                )
+                    + t584)
+            + 42.77921214450559;
+        let t587 = (mul_add(0.3, t387, mul_add(c_xarm_joint1, t391, s_xarm_joint1 * t389))
+                + mul_add(
+                    0.35,
+                    -t508,
+                    mul_add(
+                        0.25,
+                        t506,
+                        mul_add(
+                            t62,
+                            t512,
+                            mul_add(t61, t511, -0.00000000000020682310711021444 * t513),
+                        ),
+                    ),
+                )
+                + 0.38237499999999996)
+            + mul_add(
+                0.35,
+                -t575,
+                mul_add(
+                    -0.25,
+                    t574,
+                    mul_add(c_ur5_shoulder_pan_joint, t579, s_ur5_shoulder_pan_joint * t577),
+                ),
+            )
+            - 1.4869662499999998;
+        let t588 = (mul_add(0.3, t395, mul_add(-0.12, t385, mul_add(-0.267, t385, t392)))
+                + mul_add(
+                    0.35,
+                    -t519,
+                    mul_add(
+                        -0.12,
+                        t506,
+                        mul_add(
+                            -0.15675,
+                            t506,
+                            mul_add(
+                                0.00000000000020682310711021444,
+                                mul_add(
+                                    s_jaco_j2s6s200_joint_1,
+                                    -t512,
+                                    c_jaco_j2s6s200_joint_1 * t511,
+                                ),
+                                -t513,
+                            ),
+                        ),
+                    ),
+                )
+                + 0.191994)
+            + mul_add(-0.35, t582, t585) - 0.7137437999999999;
+        let t589 = (((t394
+                        + mul_add(
+                            c_xarm_joint1,
+                            mul_add(c_xarm_joint1, t380, t388),
+                            s_xarm_joint1 * mul_add(s_xarm_joint1, t377, t390),
+                        ))
+                    + t396)
+                + (mul_add(
+                        0.5,
+                        t508,
+                        t518
+                            + mul_add(
+                                t62,
+                                t515,
+                                mul_add(t61, t514, -0.00000000000020682310711021444 * t516),
+                            ),
+                    )
+                        + t520))
+            + (mul_add(
+                    -0.5,
+                    t575,
+                    t581
+                        + mul_add(
+                            c_ur5_shoulder_pan_joint,
+                            mul_add(c_ur5_shoulder_pan_joint, t573, t576),
+                            s_ur5_shoulder_pan_joint * mul_add(
+                                s_ur5_shoulder_pan_joint,
+                                t572,
+                                t578,
+                            ),
+                        ),
+                )
+                    + t584)
+            + 74.99988114450558;
+        let t590 = (mul_add(-0.12, t387, mul_add(-0.267, t387, t393))
+                + mul_add(
+                    0.25,
+                    t519,
+                    mul_add(
+                        -0.12,
+                        t508,
+                        mul_add(
+                            -0.15675,
+                            t508,
+                            mul_add(
+                                0.00000000000020682310711021444,
+                                mul_add(
+                                    s_jaco_j2s6s200_joint_1,
+                                    -t515,
+                                    c_jaco_j2s6s200_joint_1 * t514,
+                                ),
+                                -t516,
+                            ),
+                        ),
+                    ),
+                )
+                + 0.1311)
+            + mul_add(0.25, -t582, mul_add(-0.12, t575, mul_add(-0.089159, t575, t580))) - 0.509817;
+        let t591 = ((mul_add(0.24, -t395, t376) + t396)
+                + (mul_add(
+                        0.24,
+                        -t519,
+                        mul_add(
+                            0.00000000000020682310711021444,
+                            mul_add(
+                                s_jaco_j2s6s200_joint_1,
+                                -mul_add(
+                                    0.00000000000020682310711021444,
+                                    mul_add(
+                                        s_jaco_j2s6s200_joint_1,
+                                        -t501,
+                                        c_jaco_j2s6s200_joint_1 * t498,
+                                    ),
+                                    -t502,
+                                ),
+                                c_jaco_j2s6s200_joint_1 * mul_add(
+                                    0.00000000000020682310711021444,
+                                    mul_add(
+                                        s_jaco_j2s6s200_joint_1,
+                                        -t498,
+                                        c_jaco_j2s6s200_joint_1 * t500,
+                                    ),
+                                    -t499,
+                                ),
+                            ),
+                            -t517,
+                        ),
+                    )
+                        + t520))
+            + (mul_add(0.24, -t582, t569) + t584) + 95.02464552607675;
+        let t592 = (t385 + t506) + t574 + 4.3479149999999995;
+        let t593 = (t387 + t508) + t575 + 3.1559749999999998;
+        let t594 = (t364 + t509) + t562 + 8.7714450701;
+        let t595 = mul_add(s_pitch, t594, c_pitch * t592);
+        let t596 = mul_add(s_pitch, -t592, c_pitch * t594);
+        let t597 = s_pitch * t588;
+        let t598 = mul_add(c_pitch, t586, t597);
+        let t599 = mul_add(s_pitch, t590, c_pitch * t587);
+        let t600 = c_pitch * t588;
+        let t601 = mul_add(s_pitch, t591, t600);
+        let t602 = mul_add(s_pitch, -t587, c_pitch * t590);
+        let t603 = c_roll * t593;
+        let t604 = s_roll * t596;
+        let t605 = t603 - t604;
+        let t606 = mul_add(s_roll, t589, c_roll * t602);
+        let t607 = mul_add(c_roll, -t596, -s_roll * t593);
+        let t608 = -t595;
+        let t609 = s_roll * t608;
+        let t610 = -t575;
+        let t611 = t585;
+        let t612 = mul_add(0.12, t610, mul_add(0.089159, t610, t580));
+        let t613 = t569 + mul_add(0.25, -t610, t583) + 0.12816210104175002;
+        let t614 = mul_add(t610, t6, c_roll * t574);
+        let t615 = mul_add(t28, -t540, t561);
+        let t616 = c_ur5_shoulder_pan_joint * t615;
+        let t617 = s_ur5_shoulder_pan_joint * t615;
+        let t618 = mul_add(t29, t558, -t559);
+        let t619 = mul_add(0.13585, t618, t564);
+        let t620 = mul_add(0.13585, -t615, t567);
+        let t621 = mul_add(
+            -0.089159,
+            t617,
+            mul_add(s_ur5_shoulder_pan_joint, -t556, c_ur5_shoulder_pan_joint * t619),
+        )
+            + mul_add(0.12, -t617, 0.25 * t618);
+        let t622 = mul_add(
+            0.089159,
+            t616,
+            mul_add(c_ur5_shoulder_pan_joint, t556, s_ur5_shoulder_pan_joint * t619),
+        )
+            + mul_add(0.12, t616, -0.35 * t618);
+        let t623 = t620 + mul_add(0.35, t617, -0.25 * t616);
+        let t624 = mul_add(s_pitch, t618, c_pitch * t616);
+        let t625 = mul_add(s_pitch, -t616, c_pitch * t618);
+        let t626 = mul_add(s_roll, -t625, c_roll * t617);
+        let t627 = -t540;
+        let t628 = mul_add(0.1197, -t627, t545);
+        let t629 = mul_add(0.425, t541, t535) + 0.19163081355599998;
+        let t630 = t553;
+        let t631 = mul_add(t28, t627, t27 * t541);
+        let t632 = c_ur5_shoulder_pan_joint * t631;
+        let t633 = s_ur5_shoulder_pan_joint * t631;
+        let t634 = mul_add(t27, t627, t29 * t541);
+        let t635 = mul_add(0.13585, t634, mul_add(t28, t630, t27 * t628));
+        let t636 = mul_add(-0.13585, t631, mul_add(t27, t630, t29 * t628));
+        let t637 = mul_add(
+            -0.089159,
+            t633,
+            mul_add(s_ur5_shoulder_pan_joint, -t629, c_ur5_shoulder_pan_joint * t635),
+        )
+            + mul_add(0.12, -t633, 0.25 * t634);
+        let t638 = mul_add(
+            0.089159,
+            t632,
+            mul_add(c_ur5_shoulder_pan_joint, t629, s_ur5_shoulder_pan_joint * t635),
+        )
+            + mul_add(0.12, t632, -0.35 * t634);
+        let t639 = t636 + mul_add(0.35, t633, -0.25 * t632);
+        let t640 = mul_add(s_pitch, t634, c_pitch * t632);
+        let t641 = mul_add(s_pitch, -t632, c_pitch * t634);
+        let t642 = mul_add(s_roll, -t641, c_roll * t633);
+        let t643 = mul_add(0.00697606230375, t42, t525) + 0.111172755531;
+        let t644 = 0.017784735 * (t48 + t43);
+        let t645 = -0.017784735 * (t44 - t47);
+        let t646 = mul_add(-0.1197, t645, mul_add(s_ur5_elbow_joint, t532, t544));
+        let t647 = mul_add(0.425, t644, t643);
+        let t648 = mul_add(0.1197, t644, mul_add(c_ur5_elbow_joint, t532, -t548));
+        let t649 = mul_add(t28, t645, t27 * t644);
+        let t650 = c_ur5_shoulder_pan_joint * t649;
+        let t651 = s_ur5_shoulder_pan_joint * t649;
+        let t652 = mul_add(t27, t645, t29 * t644);
+        let t653 = mul_add(0.13585, t652, mul_add(t28, t648, t27 * t646));
+        let t654 = mul_add(-0.13585, t649, mul_add(t27, t648, t29 * t646));
+        let t655 = mul_add(
+            -0.089159,
+            t651,
+            mul_add(s_ur5_shoulder_pan_joint, -t647, c_ur5_shoulder_pan_joint * t653),
+        )
+            + mul_add(0.12, -t651, 0.25 * t652);
+        let t656 = mul_add(
+            0.089159,
+            t650,
+            mul_add(c_ur5_shoulder_pan_joint, t647, s_ur5_shoulder_pan_joint * t653),
+        )
+            + mul_add(0.12, t650, -0.35 * t652);
+        let t657 = t654 + mul_add(0.35, t651, -0.25 * t650);
+        let t658 = mul_add(s_pitch, t652, c_pitch * t650);
+        let t659 = mul_add(s_pitch, -t650, c_pitch * t652);
+        let t660 = mul_add(s_roll, -t659, c_roll * t651);
+        let t661 = mul_add(t45, t523, t184);
+        let t662 = mul_add(t42, t523, t183);
+        let t663 = mul_add(s_ur5_elbow_joint, t662, c_ur5_elbow_joint * t661);
+        let t664 = mul_add(s_ur5_elbow_joint, -t661, c_ur5_elbow_joint * t662);
+        let t665 = mul_add(t28, t664, t27 * t663);
+        let t666 = mul_add(t27, t664, t29 * t663);
+        let t667 = mul_add(
+            c_ur5_shoulder_pan_joint,
+            t665,
+            -0.016685526854599998 * s_ur5_shoulder_pan_joint * t179,
+        );
+        let t668 = mul_add(
+            s_ur5_shoulder_pan_joint,
+            t665,
+            0.016685526854599998 * c_ur5_shoulder_pan_joint * t179,
+        );
+        let t669 = -t504;
+        let t670 = mul_add(t60, t669, t507);
+        let t671 = mul_add(t62, t487, t61 * t669);
+        let t672 = 0.00000000000020682310711021444 * mul_add(
+            s_jaco_j2s6s200_joint_1,
+            -t487,
+            c_jaco_j2s6s200_joint_1 * t669,
+        );
+        let t673 = mul_add(0.15675, -t671, t513) + mul_add(0.25, -t672, -0.12 * t671);
+        let t674 = mul_add(0.15675, t670, t516) + mul_add(0.35, -t672, 0.12 * t670);
+        let t675 = t517 + mul_add(0.35, t671, 0.25 * t670);
+        let t676 = mul_add(s_pitch, t672, c_pitch * t670);
+        let t677 = mul_add(s_pitch, -t670, c_pitch * t672);
+        let t678 = mul_add(s_roll, -t677, c_roll * t671);
+        let t679 = -t485;
+        let t680 = mul_add(t70, t459, t69 * t679);
+        let t681 = mul_add(t72, t459, t71 * t679);
+        let t682 = mul_add(c_jaco_j2s6s200_joint_2, -t459, -s_jaco_j2s6s200_joint_2 * t679);
+        let t683 = t492 + mul_add(0.0016, t682, 0.11875 * t681);
+        let t684 = mul_add(0.11875, -t680, t495);
+        let t685 = mul_add(0.0016, -t680, t496);
+        let t686 = mul_add(
+            t61,
+            t681,
+            mul_add(t60, t680, -0.0000000000000000000000010127277222968137 * t682),
+        );
+        let t687 = mul_add(t62, t681, mul_add(t61, t680, -0.00000000000020682310711021444 * t682));
+        let t688 = mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t681, c_jaco_j2s6s200_joint_1 * t680),
+            -t682,
+        );
+        let t689 = mul_add(
+            -0.15675,
+            t687,
+            mul_add(
+                t61,
+                t684,
+                mul_add(t60, t683, -0.0000000000000000000000010127277222968137 * t685),
+            ),
+        )
+            + mul_add(0.25, -t688, -0.12 * t687);
+        let t690 = mul_add(
+            0.15675,
+            t686,
+            mul_add(t62, t684, mul_add(t61, t683, -0.00000000000020682310711021444 * t685)),
+        )
+            + mul_add(0.35, -t688, 0.12 * t686);
+        let t691 = mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t684, c_jaco_j2s6s200_joint_1 * t683),
+            -t685,
+        )
+            + mul_add(0.35, t687, 0.25 * t686);
+        let t692 = mul_add(s_pitch, t688, c_pitch * t686);
+        let t693 = mul_add(s_pitch, -t686, c_pitch * t688);
+        let t694 = mul_add(s_roll, -t693, c_roll * t687);
+        let t695 = -t455;
+        let t696 = c_jaco_j2s6s200_joint_3 * t695;
+        let t697 = t460 - t696;
+        let t698 = mul_add(s_jaco_j2s6s200_joint_3, t695, t458);
+        let t699 = -0.00000000000020682310711021444 * (t460 - t696);
+        let t700 = mul_add(0.41, -t699, t471);
+        let t701 = mul_add(0.41, t697, t475);
+        let t702 = mul_add(t70, t698, mul_add(t69, t697, 0.00000000000020682310711021444 * t699));
+        let t703 = mul_add(t72, t698, mul_add(t71, t697, -t699));
+        let t704 = mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t698,
+            mul_add(s_jaco_j2s6s200_joint_2, -t697, 0.0000000000048965888601467475 * t699),
+        );
+        let t705 = mul_add(t70, t474, mul_add(t69, t700, 0.00000000000020682310711021444 * t701))
+            + mul_add(0.0016, t704, 0.11875 * t703);
+        let t706 = mul_add(-0.11875, t702, mul_add(t72, t474, mul_add(t71, t700, -t701)));
+        let t707 = mul_add(
+            -0.0016,
+            t702,
+            mul_add(
+                c_jaco_j2s6s200_joint_2,
+                -t474,
+                mul_add(s_jaco_j2s6s200_joint_2, -t700, 0.0000000000048965888601467475 * t701),
+            ),
+        );
+        let t708 = mul_add(
+            t61,
+            t703,
+            mul_add(t60, t702, -0.0000000000000000000000010127277222968137 * t704),
+        );
+        let t709 = mul_add(t62, t703, mul_add(t61, t702, -0.00000000000020682310711021444 * t704));
+        let t710 = mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t703, c_jaco_j2s6s200_joint_1 * t702),
+            -t704,
+        );
+        let t711 = mul_add(
+            -0.15675,
+            t709,
+            mul_add(
+                t61,
+                t706,
+                mul_add(t60, t705, -0.0000000000000000000000010127277222968137 * t707),
+            ),
+        )
+            + mul_add(0.25, -t710, -0.12 * t709);
+        let t712 = mul_add(
+            0.15675,
+            t708,
+            mul_add(t62, t706, mul_add(t61, t705, -0.00000000000020682310711021444 * t707)),
+        )
+            + mul_add(0.35, -t710, 0.12 * t708);
+        let t713 = mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t706, c_jaco_j2s6s200_joint_1 * t705),
+            -t707,
+        )
+            + mul_add(0.35, t709, 0.25 * t708);
+        let t714 = mul_add(s_pitch, t710, c_pitch * t708);
+        let t715 = mul_add(s_pitch, -t708, c_pitch * t710);
+        let t716 = mul_add(s_roll, -t715, c_roll * t709);
+        let t717 = -t436;
+        let t718 = mul_add(t87, t418, t86 * t717);
+        let t719 = mul_add(t89, t418, t88 * t717);
+        let t720 = mul_add(c_jaco_j2s6s200_joint_4, -t418, -s_jaco_j2s6s200_joint_4 * t717);
+        let t721 = t443 + mul_add(0.2073, t720, 0.0114 * t719);
+        let t722 = mul_add(0.0114, -t718, t446);
+        let t723 = mul_add(0.2073, -t718, t447);
+        let t724 = s_jaco_j2s6s200_joint_3 * t719;
+        let t725 = c_jaco_j2s6s200_joint_3 * t718;
+        let t726 = mul_add(-0.00000000000020682310711021444, t720, t724) - t725;
+        let t727 = mul_add(c_jaco_j2s6s200_joint_3, t719, s_jaco_j2s6s200_joint_3 * t718);
+        let t728 = mul_add(0.00000000000020682310711021444, -(t724 - t725), -t720);
+        let t729 = s_jaco_j2s6s200_joint_3 * t722;
+        let t730 = c_jaco_j2s6s200_joint_3 * t721;
+        let t731 = mul_add(c_jaco_j2s6s200_joint_3, t722, s_jaco_j2s6s200_joint_3 * t721);
+        let t732 = mul_add(
+            -0.41,
+            t728,
+            mul_add(-0.00000000000020682310711021444, t723, t729) - t730,
+        );
+        let t733 = mul_add(
+            0.41,
+            t726,
+            mul_add(0.00000000000020682310711021444, -(t729 - t730), -t723),
+        );
+        let t734 = mul_add(t70, t727, mul_add(t69, t726, 0.00000000000020682310711021444 * t728));
+        let t735 = mul_add(t72, t727, mul_add(t71, t726, -t728));
+        let t736 = mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t727,
+            mul_add(s_jaco_j2s6s200_joint_2, -t726, 0.0000000000048965888601467475 * t728),
+        );
+        let t737 = mul_add(t70, t731, mul_add(t69, t732, 0.00000000000020682310711021444 * t733))
+            + mul_add(0.0016, t736, 0.11875 * t735);
+        let t738 = mul_add(-0.11875, t734, mul_add(t72, t731, mul_add(t71, t732, -t733)));
+        let t739 = mul_add(
+            -0.0016,
+            t734,
+            mul_add(
+                c_jaco_j2s6s200_joint_2,
+                -t731,
+                mul_add(s_jaco_j2s6s200_joint_2, -t732, 0.0000000000048965888601467475 * t733),
+            ),
+        );
+        let t740 = mul_add(
+            t61,
+            t735,
+            mul_add(t60, t734, -0.0000000000000000000000010127277222968137 * t736),
+        );
+        let t741 = mul_add(t62, t735, mul_add(t61, t734, -0.00000000000020682310711021444 * t736));
+        let t742 = mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t735, c_jaco_j2s6s200_joint_1 * t734),
+            -t736,
+        );
+        let t743 = mul_add(
+            -0.15675,
+            t741,
+            mul_add(
+                t61,
+                t738,
+                mul_add(t60, t737, -0.0000000000000000000000010127277222968137 * t739),
+            ),
+        )
+            + mul_add(0.25, -t742, -0.12 * t741);
+        let t744 = mul_add(
+            0.15675,
+            t740,
+            mul_add(t62, t738, mul_add(t61, t737, -0.00000000000020682310711021444 * t739)),
+        )
+            + mul_add(0.35, -t742, 0.12 * t740);
+        let t745 = mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t738, c_jaco_j2s6s200_joint_1 * t737),
+            -t739,
+        )
+            + mul_add(0.35, t741, 0.25 * t740);
+        let t746 = mul_add(s_pitch, t742, c_pitch * t740);
+        let t747 = mul_add(s_pitch, -t740, c_pitch * t742);
+        let t748 = mul_add(s_roll, -t747, c_roll * t741);
+        let t749 = -t416;
+        let t750 = mul_add(t98, t397, t97 * t749);
+        let t751 = mul_add(t100, t397, t99 * t749);
+        let t752 = mul_add(c_jaco_j2s6s200_joint_5, t397, s_jaco_j2s6s200_joint_5 * t749);
+        let t753 = mul_add(0.10375, t751, t423);
+        let t754 = mul_add(0.10375, -t750, t426);
+        let t755 = mul_add(t87, t751, mul_add(t86, t750, 0.00000000000020682310711021444 * t752));
+        let t756 = mul_add(t89, t751, mul_add(t88, t750, -t752));
+        let t757 = mul_add(
+            c_jaco_j2s6s200_joint_4,
+            -t751,
+            mul_add(s_jaco_j2s6s200_joint_4, -t750, 0.0000000000048965888601467475 * t752),
+        );
+        let t758 = mul_add(t87, t754, mul_add(t86, t753, 0.00000000000020682310711021444 * t427))
+            + mul_add(0.2073, t757, 0.0114 * t756);
+        let t759 = mul_add(-0.0114, t755, mul_add(t89, t754, mul_add(t88, t753, -t427)));
+        let t760 = mul_add(
+            -0.2073,
+            t755,
+            mul_add(c_jaco_j2s6s200_joint_4, -t754, mul_add(s_jaco_j2s6s200_joint_4, -t753, t429)),
+        );
+        let t761 = s_jaco_j2s6s200_joint_3 * t756;
+        let t762 = c_jaco_j2s6s200_joint_3 * t755;
+        let t763 = mul_add(-0.00000000000020682310711021444, t757, t761) - t762;
+        let t764 = mul_add(c_jaco_j2s6s200_joint_3, t756, s_jaco_j2s6s200_joint_3 * t755);
+        let t765 = mul_add(0.00000000000020682310711021444, -(t761 - t762), -t757);
+        let t766 = s_jaco_j2s6s200_joint_3 * t759;
+        let t767 = c_jaco_j2s6s200_joint_3 * t758;
+        let t768 = mul_add(c_jaco_j2s6s200_joint_3, t759, s_jaco_j2s6s200_joint_3 * t758);
+        let t769 = mul_add(
+            -0.41,
+            t765,
+            mul_add(-0.00000000000020682310711021444, t760, t766) - t767,
+        );
+        let t770 = mul_add(
+            0.41,
+            t763,
+            mul_add(0.00000000000020682310711021444, -(t766 - t767), -t760),
+        );
+        let t771 = mul_add(t70, t764, mul_add(t69, t763, 0.00000000000020682310711021444 * t765));
+        let t772 = mul_add(t72, t764, mul_add(t71, t763, -t765));
+        let t773 = mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t764,
+            mul_add(s_jaco_j2s6s200_joint_2, -t763, 0.0000000000048965888601467475 * t765),
+        );
+        let t774 = mul_add(t70, t768, mul_add(t69, t769, 0.00000000000020682310711021444 * t770))
+            + mul_add(0.0016, t773, 0.11875 * t772);
+        let t775 = mul_add(-0.11875, t771, mul_add(t72, t768, mul_add(t71, t769, -t770)));
+        let t776 = mul_add(
+            -0.0016,
+            t771,
+            mul_add(
+                c_jaco_j2s6s200_joint_2,
+                -t768,
+                mul_add(s_jaco_j2s6s200_joint_2, -t769, 0.0000000000048965888601467475 * t770),
+            ),
+        );
+        let t777 = mul_add(
+            t61,
+            t772,
+            mul_add(t60, t771, -0.0000000000000000000000010127277222968137 * t773),
+        );
+        let t778 = mul_add(t62, t772, mul_add(t61, t771, -0.00000000000020682310711021444 * t773));
+        let t779 = mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t772, c_jaco_j2s6s200_joint_1 * t771),
+            -t773,
+        );
+        let t780 = mul_add(
+            -0.15675,
+            t778,
+            mul_add(
+                t61,
+                t775,
+                mul_add(t60, t774, -0.0000000000000000000000010127277222968137 * t776),
+            ),
+        )
+            + mul_add(0.25, -t779, -0.12 * t778);
+        let t781 = mul_add(
+            0.15675,
+            t777,
+            mul_add(t62, t775, mul_add(t61, t774, -0.00000000000020682310711021444 * t776)),
+        )
+            + mul_add(0.35, -t779, 0.12 * t777);
+        let t782 = mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t775, c_jaco_j2s6s200_joint_1 * t774),
+            -t776,
+        )
+            + mul_add(0.35, t778, 0.25 * t777);
+        let t783 = mul_add(s_pitch, t779, c_pitch * t777);
+        let t784 = mul_add(s_pitch, -t777, c_pitch * t779);
+        let t785 = mul_add(s_roll, -t784, c_roll * t778);
+        let t786 = mul_add(0.10375, t191, t402);
+        let t787 = mul_add(-0.10375, t193, t406);
+        let t788 = mul_add(
+            c_jaco_j2s6s200_joint_5,
+            t405,
+            mul_add(s_jaco_j2s6s200_joint_5, t786, 0.0000000000048965888601467475 * t787),
+        );
+        let t789 = mul_add(
+            0.10375,
+            t195,
+            mul_add(t98, t405, mul_add(t97, t786, -0.00000000000020682310711021444 * t787)),
+        );
+        let t790 = mul_add(-0.10375, t196, mul_add(t100, t405, mul_add(t99, t786, t787)));
+        let t791 = mul_add(t87, t790, mul_add(t86, t789, 0.00000000000020682310711021444 * t788))
+            + mul_add(0.0114, t198, 0.2073 * t197);
+        let t792 = mul_add(-0.0114, t200, mul_add(t89, t790, mul_add(t88, t789, -t788)));
+        let t793 = mul_add(
+            -0.2073,
+            t200,
+            mul_add(
+                c_jaco_j2s6s200_joint_4,
+                -t790,
+                mul_add(s_jaco_j2s6s200_joint_4, -t789, 0.0000000000048965888601467475 * t788),
+            ),
+        );
+        let t794 = s_jaco_j2s6s200_joint_3 * t792;
+        let t795 = c_jaco_j2s6s200_joint_3 * t791;
+        let t796 = mul_add(c_jaco_j2s6s200_joint_3, t792, s_jaco_j2s6s200_joint_3 * t791);
+        let t797 = mul_add(
+            -0.41,
+            t202,
+            mul_add(-0.00000000000020682310711021444, t793, t794) - t795,
+        );
+        let t798 = mul_add(
+            0.41,
+            t204,
+            mul_add(0.00000000000020682310711021444, -(t794 - t795), -t793),
+        );
+        let t799 = mul_add(t70, t796, mul_add(t69, t797, 0.00000000000020682310711021444 * t798))
+            + mul_add(0.11875, t206, 0.0016 * t205);
+        let t800 = mul_add(-0.11875, t207, mul_add(t72, t796, mul_add(t71, t797, -t798)));
+        let t801 = mul_add(
+            -0.0016,
+            t207,
+            mul_add(
+                c_jaco_j2s6s200_joint_2,
+                -t796,
+                mul_add(s_jaco_j2s6s200_joint_2, -t797, 0.0000000000048965888601467475 * t798),
+            ),
+        );
+        let t802 = mul_add(
+            -0.15675,
+            t211,
+            mul_add(
+                t61,
+                t800,
+                mul_add(t60, t799, -0.0000000000000000000000010127277222968137 * t801),
+            ),
+        )
+            + mul_add(0.12, -t211, -0.25 * t208);
+        let t803 = mul_add(
+            0.15675,
+            t209,
+            mul_add(t62, t800, mul_add(t61, t799, -0.00000000000020682310711021444 * t801)),
+        )
+            + mul_add(0.12, t209, -0.35 * t208);
+        let t804 = mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t800, c_jaco_j2s6s200_joint_1 * t799),
+            -t801,
+        )
+            + mul_add(0.35, t211, 0.25 * t209);
+        let t805 = -t383;
+        let t806 = mul_add(c_xarm_joint1, t805, -t386);
+        let t807 = mul_add(s_xarm_joint1, t805, t384);
+        let t808 = mul_add(-0.12, t807, mul_add(0.267, -t807, t392));
+        let t809 = mul_add(0.12, t806, mul_add(0.267, t806, t393));
+        let t810 = mul_add(0.3, -t807, t376) + 0.005326925035;
+        let t811 = mul_add(t806, t6, c_roll * t807);
+        let t812 = -t359;
+        let t813 = s_xarm_joint2 * t812;
+        let t814 = mul_add(c_xarm_joint2, t812, -t363);
+        let t815 = -0.000003673205103346574 * (t362 + t813);
+        let t816 = -0.9999999999932537 * (t362 + t813);
+        let t817 = mul_add(s_xarm_joint1, -t815, c_xarm_joint1 * t814);
+        let t818 = mul_add(c_xarm_joint1, t815, s_xarm_joint1 * t814);
+        let t819 = mul_add(
+            -0.12,
+            t818,
+            mul_add(-0.267, t818, mul_add(s_xarm_joint1, -t374, c_xarm_joint1 * t371)),
+        );
+        let t820 = mul_add(0.267, t817, mul_add(c_xarm_joint1, t374, s_xarm_joint1 * t371))
+            + mul_add(0.12, t817, 0.3 * t816);
+        let t821 = mul_add(0.3, -t818, t375);
+        let t822 = mul_add(s_pitch, t816, c_pitch * t817);
+        let t823 = mul_add(s_pitch, -t817, c_pitch * t816);
+        let t824 = mul_add(s_roll, -t823, c_roll * t818);
+        let t825 = -t327;
+        let t826 = s_xarm_joint3 * t825;
+        let t827 = mul_add(c_xarm_joint3, t825, -t332);
+        let t828 = s_xarm_joint2 * t827;
+        let t829 = -0.000003673205103346574 * (t330 + t826);
+        let t830 = c_xarm_joint2 * t829;
+        let t831 = 0.9999999999932537 * (t330 + t826);
+        let t832 = mul_add(0.293, -t831, t341);
+        let t833 = s_xarm_joint2 * t832;
+        let t834 = mul_add(0.293, t827, t346);
+        let t835 = mul_add(s_xarm_joint2, -t829, c_xarm_joint2 * t827);
+        let t836 = mul_add(0.000003673205103346574, -(t828 + t830), 0.9999999999932537 * t831);
+        let t837 = mul_add(0.9999999999932537, -(t828 + t830), -0.000003673205103346574 * t831);
+        let t838 = mul_add(s_xarm_joint2, -t344, c_xarm_joint2 * t832);
+        let t839 = mul_add(0.000003673205103346574, -(t833 + t345), 0.9999999999932537 * t834);
+        (
+            z, z_dot, pitch_dot, ur5_shoulder_pan_joint_dot, ur5_shoulder_lift_joint_dot,
+            ur5_elbow_joint_dot, ur5_wrist_1_joint_dot, ur5_wrist_2_joint_dot,
+            ur5_wrist_3_joint_dot, jaco_j2s6s200_joint_1_dot, jaco_j2s6s200_joint_2_dot,
+            jaco_j2s6s200_joint_3_dot, jaco_j2s6s200_joint_4_dot, jaco_j2s6s200_joint_5_dot,
+            jaco_j2s6s200_joint_6_dot, xarm_joint1_dot, xarm_joint2_dot, xarm_joint3_dot,
+            xarm_joint4_dot, xarm_joint5_dot, xarm_joint6_dot, xarm_joint7_dot, h_front_left,
+            h_front_right, h_rear_left, h_rear_right, hd_front_left, hd_front_right, hd_rear_left,
+            hd_rear_right, tau_x, tau_y, tau_z, tau_yaw, tau_roll, tau_pitch,
+            tau_ur5_shoulder_pan_joint, tau_ur5_shoulder_lift_joint, tau_ur5_elbow_joint,
+            tau_ur5_wrist_1_joint, tau_ur5_wrist_2_joint, tau_ur5_wrist_3_joint,
+            tau_jaco_j2s6s200_joint_1, tau_jaco_j2s6s200_joint_2, tau_jaco_j2s6s200_joint_3,
+            tau_jaco_j2s6s200_joint_4, tau_jaco_j2s6s200_joint_5, tau_jaco_j2s6s200_joint_6,
+            tau_xarm_joint1, tau_xarm_joint2, tau_xarm_joint3, tau_xarm_joint4, tau_xarm_joint5,
+            tau_xarm_joint6, tau_xarm_joint7, s_yaw, c_yaw, t0, s_roll, c_roll, s_pitch, c_pitch,
+            t1, t2, t3, t5, t6, w_platform_x, t7, w_platform_z, t8, w_platform_y, t9, t10, t11, t14,
+            t15, t16, t19, t21, t24, s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint,
+            w_ur5_shoulder_pan_joint_x, w_ur5_shoulder_pan_joint_y, w_ur5_shoulder_pan_joint_z, t25,
+            t26, t27, t28, t29, w_ur5_shoulder_lift_joint_x, t30, w_ur5_shoulder_lift_joint_z, t31,
+            w_ur5_shoulder_lift_joint_y, t32, t33, t34, s_ur5_elbow_joint, c_ur5_elbow_joint,
+            w_ur5_elbow_joint_x, t35, w_ur5_elbow_joint_z, t36, t37, t38, t39, t40, t41, t42, t45,
+            t46, w_ur5_wrist_1_joint_x, w_ur5_wrist_1_joint_z, w_ur5_wrist_1_joint_y, t49,
+            s_ur5_wrist_2_joint, c_ur5_wrist_2_joint, w_ur5_wrist_2_joint_x, w_ur5_wrist_2_joint_y,
+            t53, t54, s_ur5_wrist_3_joint, c_ur5_wrist_3_joint, w_ur5_wrist_3_joint_x,
+            w_ur5_wrist_3_joint_z, t58, t59, s_jaco_j2s6s200_joint_1, c_jaco_j2s6s200_joint_1, t60,
+            t61, t62, w_jaco_j2s6s200_joint_1_x, t63, w_jaco_j2s6s200_joint_1_y, t64,
+            w_jaco_j2s6s200_joint_1_z, t65, t66, t67, s_jaco_j2s6s200_joint_2,
+            c_jaco_j2s6s200_joint_2, t69, t70, t71, t72, w_jaco_j2s6s200_joint_2_x, t73,
+            w_jaco_j2s6s200_joint_2_y, t74, w_jaco_j2s6s200_joint_2_z, t75, t76, t77, t78,
+            s_jaco_j2s6s200_joint_3, c_jaco_j2s6s200_joint_3, w_jaco_j2s6s200_joint_3_x, t80,
+            w_jaco_j2s6s200_joint_3_y, t81, w_jaco_j2s6s200_joint_3_z, t82, t83, t84,
+            s_jaco_j2s6s200_joint_4, c_jaco_j2s6s200_joint_4, t86, t87, t88, t89,
+            w_jaco_j2s6s200_joint_4_x, t90, w_jaco_j2s6s200_joint_4_y, w_jaco_j2s6s200_joint_4_z,
+            t91, t92, t93, t94, t95, s_jaco_j2s6s200_joint_5, c_jaco_j2s6s200_joint_5, t97, t98,
+            t99, t100, w_jaco_j2s6s200_joint_5_x, t101, w_jaco_j2s6s200_joint_5_y, t102,
+            w_jaco_j2s6s200_joint_5_z, t103, t104, t105, t106, s_jaco_j2s6s200_joint_6,
+            c_jaco_j2s6s200_joint_6, t107, t108, t109, t110, w_jaco_j2s6s200_joint_6_x,
+            w_jaco_j2s6s200_joint_6_y, w_jaco_j2s6s200_joint_6_z, t111, s_xarm_joint1,
+            c_xarm_joint1, w_xarm_joint1_x, w_xarm_joint1_y, w_xarm_joint1_z, t112, t113,
+            s_xarm_joint2, c_xarm_joint2, w_xarm_joint2_x, w_xarm_joint2_y, w_xarm_joint2_z, t114,
+            t115, s_xarm_joint3, c_xarm_joint3, w_xarm_joint3_x, w_xarm_joint3_y, w_xarm_joint3_z,
+            t117, t118, s_xarm_joint4, c_xarm_joint4, w_xarm_joint4_x, w_xarm_joint4_y,
+            w_xarm_joint4_z, t120, t121, t122, s_xarm_joint5, c_xarm_joint5, w_xarm_joint5_x,
+            w_xarm_joint5_y, w_xarm_joint5_z, t124, t125, t126, t127, s_xarm_joint6, c_xarm_joint6,
+            w_xarm_joint6_x, w_xarm_joint6_y, w_xarm_joint6_z, t128, t129, t130, s_xarm_joint7,
+            c_xarm_joint7, t131, t133, t134, w_xarm_joint7_x, t136, w_xarm_joint7_y, t137,
+            w_xarm_joint7_z, t138, t139, t140, t141, t142, t143, t144, t145, t146, t147, t148, t149,
+            t150, t151, t152, t153, t154, t155, t156, t157, t158, t159, t160, t161, t162, t163,
+            t164, t165, t166, t169, t170, t171, t172, t173, t174, t175, t176, t177, t178, t180,
+            t181, t187, t189, t190, t210, t211, t212, t213, t214, t221, t232, t233, t234, t237,
+            t238, t245, t246, t249, t250, t251, t252, t262, t263, t264, t267, t269, t278, t281,
+            t282, t293, t294, t295, t298, t300, t309, t310, t313, t314, t325, t326, t327, t345,
+            t357, t358, t359, t375, t376, t382, t383, t397, t415, t416, t418, t427, t435, t436,
+            t438, t454, t455, t459, t484, t485, t487, t503, t504, t523, t525, t535, t539, t540,
+            t556, t558, t560, t569, t574, t586, t589, t591, t592, t594, t595, t596, t597, t598,
+            t599, t600, t601, t602, t603, t604, t605, t606, t607, t608, t609, t610, t611, t612,
+            t613, t614, t617, t620, t621, t622, t623, t624, t625, t626, t629, t633, t636, t637,
+            t638, t639, t640, t641, t642, t643, t647, t651, t654, t655, t656, t657, t658, t659,
+            t660, t666, t667, t668, t671, t673, t674, t675, t676, t677, t678, t685, t687, t689,
+            t690, t691, t692, t693, t694, t701, t707, t709, t711, t712, t713, t714, t715, t716,
+            t723, t733, t739, t741, t743, t744, t745, t746, t747, t748, t760, t770, t776, t778,
+            t780, t781, t782, t783, t784, t785, t787, t788, t793, t798, t801, t802, t803, t804,
+            t806, t807, t808, t809, t810, t811, t818, t819, t820, t821, t822, t823, t824, t833,
+            t834, t835, t836, t837, t838, t839,
+        )
+    };
+    let (
+        t1037, t1038, t1040, t1041, t1043, t1044, t1207, t1231, t1279, t1292, t1302, t1315, t1327,
+        t1339, t1345, t1355, t1363, t1372, t1384, t1393, t1403, t1409, t1416, t1423, t1432, t1436,
+        t1438, t1439, t1440, t1441, t1442, t1443, t1444, t1445, t1447, t1448, t1450, t1451,
+        mut h_0_0, mut h_1_0, mut h_1_1, mut h_2_0, mut h_2_1, mut h_2_2, h_3_0, h_3_1, h_3_2,
+        inv_d_24, l_24_23, l_24_22, l_24_21, l_24_20, l_24_19, l_24_18, l_24_5, l_24_4, l_24_3,
+        l_24_2, l_24_1, l_24_0, inv_d_23, l_23_22, l_23_21, l_23_20, l_23_19, l_23_18, l_23_5,
+        l_23_4, l_23_3, l_23_2, l_23_1, l_23_0, inv_d_22, l_22_21, l_22_20, l_22_19, l_22_18,
+        l_22_5, l_22_4, l_22_3, l_22_2, l_22_1, l_22_0, inv_d_21, l_21_20, l_21_19, l_21_18, l_21_5,
+        l_21_4, l_21_3, l_21_2, l_21_1, l_21_0, inv_d_20, l_20_19, l_20_18, l_20_5, l_20_4, l_20_3,
+        l_20_2, l_20_1, l_20_0, inv_d_19, l_19_18, l_19_5, l_19_4, l_19_3, l_19_2, l_19_1, l_19_0,
+        inv_d_18, l_18_5, l_18_4, l_18_3, l_18_2, l_18_1, l_18_0, inv_d_17, l_17_16, l_17_15,
+        l_17_14, l_17_13, l_17_12, l_17_5, l_17_4, l_17_3, l_17_2, l_17_1, l_17_0, inv_d_16,
+        l_16_15, l_16_14, l_16_13, l_16_12, l_16_5, l_16_4, l_16_3, l_16_2, l_16_1, l_16_0,
+        inv_d_15, l_15_14, l_15_13, l_15_12, l_15_5, l_15_4, l_15_3, l_15_2, l_15_1, l_15_0,
+        inv_d_14, l_14_13, l_14_12, l_14_5, l_14_4, l_14_3, l_14_2, l_14_1, l_14_0, inv_d_13,
+        l_13_12, l_13_5, l_13_4, l_13_3, l_13_2, l_13_1, l_13_0, inv_d_12, l_12_5, l_12_4, l_12_3,
+        l_12_2, l_12_1, l_12_0, inv_d_11, l_11_9, l_11_8, l_11_7, l_11_6, l_11_5, l_11_4, l_11_3,
+        inv_d_10, l_10_9, l_10_8, l_10_7, l_10_6, l_10_5, l_10_4, l_10_3, inv_d_9, l_9_8, l_9_7,
+        l_9_6, l_9_5, l_9_4, l_9_3, l_9_2, l_9_1, l_9_0, inv_d_8, l_8_7, l_8_6, l_8_5, l_8_4, l_8_3,
+        l_8_2, l_8_1, l_8_0, inv_d_7, l_7_6, l_7_5, l_7_4, l_7_3, l_7_2, l_7_1, l_7_0, inv_d_6,
+        l_6_5, l_6_4, l_6_3, l_6_2, l_6_1, l_6_0, inv_d_5, l_5_4, l_5_3, l_5_2, l_5_1, l_5_0,
+        inv_d_4, l_4_3, l_4_2, l_4_1, l_4_0, inv_d_3, l_3_2,
+    ) = {
+        // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
+        let t840 = mul_add(0.9999999999932537, -(t833 + t345), -0.000003673205103346574 * t834);
+        let t841 = mul_add(s_xarm_joint1, -t836, c_xarm_joint1 * t835);
+        let t842 = mul_add(c_xarm_joint1, t836, s_xarm_joint1 * t835);
+        let t843 = mul_add(
+            -0.12,
+            t842,
+            mul_add(-0.267, t842, mul_add(s_xarm_joint1, -t839, c_xarm_joint1 * t838)),
+        );
+        let t844 = mul_add(0.267, t841, mul_add(c_xarm_joint1, t839, s_xarm_joint1 * t838))
+            + mul_add(0.12, t841, 0.3 * t837);
+        let t845 = mul_add(0.3, -t842, t840);
+        let t846 = mul_add(s_pitch, t837, c_pitch * t841);
+        let t847 = mul_add(s_pitch, -t841, c_pitch * t837);
+        let t848 = mul_add(s_roll, -t847, c_roll * t842);
+        let t849 = -t295;
+        let t850 = s_xarm_joint4 * t849;
+        let t851 = mul_add(c_xarm_joint4, t849, -t300);
+        let t852 = s_xarm_joint3 * t851;
+        let t853 = -0.000003673205103346574 * (t298 + t850);
+        let t854 = c_xarm_joint3 * t853;
+        let t855 = 0.9999999999932537 * (t298 + t850);
+        let t856 = mul_add(0.0525, -t855, t313);
+        let t857 = c_xarm_joint3 * t856;
+        let t858 = mul_add(0.0525, t853, t314);
+        let t859 = mul_add(s_xarm_joint3, -t853, c_xarm_joint3 * t851);
+        let t860 = s_xarm_joint2 * t859;
+        let t861 = mul_add(0.000003673205103346574, -(t852 + t854), -0.9999999999932537 * t855);
+        let t862 = c_xarm_joint2 * t861;
+        let t863 = mul_add(0.9999999999932537, t852 + t854, -0.000003673205103346574 * t855);
+        let t864 = mul_add(0.000003673205103346574, -(t310 + t857), -0.9999999999932537 * t858);
+        let t865 = c_xarm_joint2 * t864;
+        let t866 = mul_add(-0.293, t863, mul_add(s_xarm_joint3, -t856, c_xarm_joint3 * t309));
+        let t867 = s_xarm_joint2 * t866;
+        let t868 = mul_add(
+            0.293,
+            t859,
+            mul_add(0.9999999999932537, t310 + t857, -0.000003673205103346574 * t858),
+        );
+        let t869 = mul_add(s_xarm_joint2, -t861, c_xarm_joint2 * t859);
+        let t870 = mul_add(0.000003673205103346574, -(t860 + t862), 0.9999999999932537 * t863);
+        let t871 = mul_add(0.9999999999932537, -(t860 + t862), -0.000003673205103346574 * t863);
+        let t872 = mul_add(s_xarm_joint2, -t864, c_xarm_joint2 * t866);
+        let t873 = mul_add(0.000003673205103346574, -(t867 + t865), 0.9999999999932537 * t868);
+        let t874 = mul_add(0.9999999999932537, -(t867 + t865), -0.000003673205103346574 * t868);
+        let t875 = mul_add(s_xarm_joint1, -t870, c_xarm_joint1 * t869);
+        let t876 = mul_add(c_xarm_joint1, t870, s_xarm_joint1 * t869);
+        let t877 = mul_add(
+            -0.12,
+            t876,
+            mul_add(-0.267, t876, mul_add(s_xarm_joint1, -t873, c_xarm_joint1 * t872)),
+        );
+        let t878 = mul_add(0.267, t875, mul_add(c_xarm_joint1, t873, s_xarm_joint1 * t872))
+            + mul_add(0.12, t875, 0.3 * t871);
+        let t879 = mul_add(0.3, -t876, t874);
+        let t880 = mul_add(s_pitch, t871, c_pitch * t875);
+        let t881 = mul_add(s_pitch, -t875, c_pitch * t871);
+        let t882 = mul_add(s_roll, -t881, c_roll * t876);
+        let t883 = -t264;
+        let t884 = s_xarm_joint5 * t883;
+        let t885 = mul_add(c_xarm_joint5, t883, -t269);
+        let t886 = s_xarm_joint4 * t885;
+        let t887 = -0.000003673205103346574 * (t267 + t884);
+        let t888 = c_xarm_joint4 * t887;
+        let t889 = 0.9999999999932537 * (t267 + t884);
+        let t890 = mul_add(0.3425, -t889, t278);
+        let t891 = s_xarm_joint4 * t890;
+        let t892 = mul_add(0.0775, -t889, t281);
+        let t893 = c_xarm_joint4 * t892;
+        let t894 = t282 + mul_add(0.0775, t887, 0.3425 * t885);
+        let t895 = mul_add(s_xarm_joint4, -t887, c_xarm_joint4 * t885);
+        let t896 = s_xarm_joint3 * t895;
+        let t897 = mul_add(0.000003673205103346574, -(t886 + t888), -0.9999999999932537 * t889);
+        let t898 = c_xarm_joint3 * t897;
+        let t899 = mul_add(0.9999999999932537, t886 + t888, -0.000003673205103346574 * t889);
+        let t900 = mul_add(s_xarm_joint4, -t892, c_xarm_joint4 * t890);
+        let t901 = s_xarm_joint3 * t900;
+        let t902 = mul_add(
+            -0.0525,
+            t899,
+            mul_add(0.000003673205103346574, -(t891 + t893), -0.9999999999932537 * t894),
+        );
+        let t903 = c_xarm_joint3 * t902;
+        let t904 = mul_add(
+            0.0525,
+            t897,
+            mul_add(0.9999999999932537, t891 + t893, -0.000003673205103346574 * t894),
+        );
+        let t905 = mul_add(s_xarm_joint3, -t897, c_xarm_joint3 * t895);
+        let t906 = s_xarm_joint2 * t905;
+        let t907 = mul_add(0.000003673205103346574, -(t896 + t898), -0.9999999999932537 * t899);
+        let t908 = c_xarm_joint2 * t907;
+        let t909 = mul_add(0.9999999999932537, t896 + t898, -0.000003673205103346574 * t899);
+        let t910 = mul_add(0.000003673205103346574, -(t901 + t903), -0.9999999999932537 * t904);
+        let t911 = c_xarm_joint2 * t910;
+        let t912 = mul_add(-0.293, t909, mul_add(s_xarm_joint3, -t902, c_xarm_joint3 * t900));
+        let t913 = s_xarm_joint2 * t912;
+        let t914 = mul_add(
+            0.293,
+            t905,
+            mul_add(0.9999999999932537, t901 + t903, -0.000003673205103346574 * t904),
+        );
+        let t915 = mul_add(s_xarm_joint2, -t907, c_xarm_joint2 * t905);
+        let t916 = mul_add(0.000003673205103346574, -(t906 + t908), 0.9999999999932537 * t909);
+        let t917 = mul_add(0.9999999999932537, -(t906 + t908), -0.000003673205103346574 * t909);
+        let t918 = mul_add(s_xarm_joint2, -t910, c_xarm_joint2 * t912);
+        let t919 = mul_add(0.000003673205103346574, -(t913 + t911), 0.9999999999932537 * t914);
+        let t920 = mul_add(0.9999999999932537, -(t913 + t911), -0.000003673205103346574 * t914);
+        let t921 = mul_add(s_xarm_joint1, -t916, c_xarm_joint1 * t915);
+        let t922 = mul_add(c_xarm_joint1, t916, s_xarm_joint1 * t915);
+        let t923 = mul_add(
+            -0.12,
+            t922,
+            mul_add(-0.267, t922, mul_add(s_xarm_joint1, -t919, c_xarm_joint1 * t918)),
+        );
+        let t924 = mul_add(0.267, t921, mul_add(c_xarm_joint1, t919, s_xarm_joint1 * t918))
+            + mul_add(0.12, t921, 0.3 * t917);
+        let t925 = mul_add(0.3, -t922, t920);
+        let t926 = mul_add(s_pitch, t917, c_pitch * t921);
+        let t927 = mul_add(s_pitch, -t921, c_pitch * t917);
+        let t928 = mul_add(s_roll, -t927, c_roll * t922);
+        let t929 = -t234;
+        let t930 = s_xarm_joint6 * t929;
+        let t931 = mul_add(c_xarm_joint6, t929, -t238);
+        let t932 = s_xarm_joint5 * t931;
+        let t933 = -0.000003673205103346574 * (t237 + t930);
+        let t934 = c_xarm_joint5 * t933;
+        let t935 = 0.9999999999932537 * (t237 + t930);
+        let t936 = mul_add(s_xarm_joint5, -t933, c_xarm_joint5 * t931);
+        let t937 = s_xarm_joint4 * t936;
+        let t938 = mul_add(0.000003673205103346574, -(t932 + t934), -0.9999999999932537 * t935);
+        let t939 = c_xarm_joint4 * t938;
+        let t940 = mul_add(0.9999999999932537, t932 + t934, -0.000003673205103346574 * t935);
+        let t941 = mul_add(-0.3425, t940, mul_add(s_xarm_joint5, -t249, c_xarm_joint5 * t245));
+        let t942 = s_xarm_joint4 * t941;
+        let t943 = mul_add(
+            -0.0775,
+            t940,
+            mul_add(0.000003673205103346574, -(t246 + t250), -0.9999999999932537 * t251),
+        );
+        let t944 = c_xarm_joint4 * t943;
+        let t945 = mul_add(0.9999999999932537, t246 + t250, -t252)
+            + mul_add(0.0775, t938, 0.3425 * t936);
+        let t946 = mul_add(s_xarm_joint4, -t938, c_xarm_joint4 * t936);
+        let t947 = s_xarm_joint3 * t946;
+        let t948 = mul_add(0.000003673205103346574, -(t937 + t939), -0.9999999999932537 * t940);
+        let t949 = c_xarm_joint3 * t948;
+        let t950 = mul_add(0.9999999999932537, t937 + t939, -0.000003673205103346574 * t940);
+        let t951 = mul_add(s_xarm_joint4, -t943, c_xarm_joint4 * t941);
+        let t952 = s_xarm_joint3 * t951;
+        let t953 = mul_add(
+            -0.0525,
+            t950,
+            mul_add(0.000003673205103346574, -(t942 + t944), -0.9999999999932537 * t945),
+        );
+        let t954 = c_xarm_joint3 * t953;
+        let t955 = mul_add(
+            0.0525,
+            t948,
+            mul_add(0.9999999999932537, t942 + t944, -0.000003673205103346574 * t945),
+        );
+        let t956 = mul_add(s_xarm_joint3, -t948, c_xarm_joint3 * t946);
+        let t957 = s_xarm_joint2 * t956;
+        let t958 = mul_add(0.000003673205103346574, -(t947 + t949), -0.9999999999932537 * t950);
+        let t959 = c_xarm_joint2 * t958;
+        let t960 = mul_add(0.9999999999932537, t947 + t949, -0.000003673205103346574 * t950);
+        let t961 = mul_add(0.000003673205103346574, -(t952 + t954), -0.9999999999932537 * t955);
+        let t962 = c_xarm_joint2 * t961;
+        let t963 = mul_add(-0.293, t960, mul_add(s_xarm_joint3, -t953, c_xarm_joint3 * t951));
+        let t964 = s_xarm_joint2 * t963;
+        let t965 = mul_add(
+            0.293,
+            t956,
+            mul_add(0.9999999999932537, t952 + t954, -0.000003673205103346574 * t955),
+        );
+        let t966 = mul_add(s_xarm_joint2, -t958, c_xarm_joint2 * t956);
+        let t967 = mul_add(0.000003673205103346574, -(t957 + t959), 0.9999999999932537 * t960);
+        let t968 = mul_add(0.9999999999932537, -(t957 + t959), -0.000003673205103346574 * t960);
+        let t969 = mul_add(s_xarm_joint2, -t961, c_xarm_joint2 * t963);
+        let t970 = mul_add(0.000003673205103346574, -(t964 + t962), 0.9999999999932537 * t965);
+        let t971 = mul_add(0.9999999999932537, -(t964 + t962), -0.000003673205103346574 * t965);
+        let t972 = mul_add(s_xarm_joint1, -t967, c_xarm_joint1 * t966);
+        let t973 = mul_add(c_xarm_joint1, t967, s_xarm_joint1 * t966);
+        let t974 = mul_add(
+            -0.12,
+            t973,
+            mul_add(-0.267, t973, mul_add(s_xarm_joint1, -t970, c_xarm_joint1 * t969)),
+        );
+        let t975 = mul_add(0.267, t972, mul_add(c_xarm_joint1, t970, s_xarm_joint1 * t969))
+            + mul_add(0.12, t972, 0.3 * t968);
+        let t976 = mul_add(0.3, -t973, t971);
+        let t977 = mul_add(s_pitch, t968, c_pitch * t972);
+        let t978 = mul_add(s_pitch, -t972, c_pitch * t968);
+        let t979 = mul_add(s_roll, -t978, c_roll * t973);
+        let t980 = mul_add(0.00008746839999940992, s_xarm_joint7, t214) + 0.00013979159299905695;
+        let t981 = c_xarm_joint6 * t980;
+        let t982 = t221
+            + mul_add(
+                0.0000000003212893732615594,
+                -s_xarm_joint7,
+                -0.00011163730000000001 * c_xarm_joint7,
+            )
+            - 0.0000000005134831928125473;
+        let t983 = mul_add(
+            0.0011509 * c_xarm_joint6,
+            c_xarm_joint7,
+            0.000000004227491753441572 * t134,
+        );
+        let t984 = s_xarm_joint5 * t983;
+        let t985 = mul_add(
+            0.000000000000015528444283097138,
+            t133,
+            mul_add(0.000000004227491753441572, -t131, 0.0011508999999844717 * s_xarm_joint7),
+        );
+        let t986 = c_xarm_joint5 * t985;
+        let t987 = mul_add(
+            0.000000004227491753413052,
+            -t133,
+            mul_add(0.0011508999999922359, t131, 0.000000004227491753413053 * s_xarm_joint7),
+        );
+        let t988 = mul_add(s_xarm_joint6, -t980, -0.00009540041799924688 * t133);
+        let t989 = s_xarm_joint5 * t988;
+        let t990 = mul_add(
+            0.000003673205103346574,
+            -t981,
+            mul_add(0.9999999999932537, -t982, 0.00000000035042530225623 * t134),
+        );
+        let t991 = c_xarm_joint5 * t990;
+        let t992 = mul_add(
+            0.9999999999932537,
+            t981,
+            mul_add(0.000003673205103346574, -t982, -0.00009540041799860329 * t134),
+        );
+        let t993 = mul_add(s_xarm_joint5, -t985, c_xarm_joint5 * t983);
+        let t994 = s_xarm_joint4 * t993;
+        let t995 = mul_add(0.000003673205103346574, -(t984 + t986), -0.9999999999932537 * t987);
+        let t996 = c_xarm_joint4 * t995;
+        let t997 = mul_add(0.9999999999932537, t984 + t986, -0.000003673205103346574 * t987);
+        let t998 = mul_add(-0.3425, t997, mul_add(s_xarm_joint5, -t990, c_xarm_joint5 * t988));
+        let t999 = s_xarm_joint4 * t998;
+        let t1000 = mul_add(
+            -0.0775,
+            t997,
+            mul_add(0.000003673205103346574, -(t989 + t991), -0.9999999999932537 * t992),
+        );
+        let t1001 = c_xarm_joint4 * t1000;
+        let t1002 = mul_add(0.9999999999932537, t989 + t991, -0.000003673205103346574 * t992)
+            + mul_add(0.0775, t995, 0.3425 * t993);
+        let t1003 = mul_add(s_xarm_joint4, -t995, c_xarm_joint4 * t993);
+        let t1004 = s_xarm_joint3 * t1003;
+        let t1005 = mul_add(0.000003673205103346574, -(t994 + t996), -0.9999999999932537 * t997);
+        let t1006 = c_xarm_joint3 * t1005;
+        let t1007 = mul_add(0.9999999999932537, t994 + t996, -0.000003673205103346574 * t997);
+        let t1008 = mul_add(s_xarm_joint4, -t1000, c_xarm_joint4 * t998);
+        let t1009 = s_xarm_joint3 * t1008;
+        let t1010 = mul_add(
+            -0.0525,
+            t1007,
+            mul_add(0.000003673205103346574, -(t999 + t1001), -0.9999999999932537 * t1002),
+        );
+        let t1011 = c_xarm_joint3 * t1010;
+        let t1012 = mul_add(
+            0.0525,
+            t1005,
+            mul_add(0.9999999999932537, t999 + t1001, -0.000003673205103346574 * t1002),
+        );
+        let t1013 = mul_add(s_xarm_joint3, -t1005, c_xarm_joint3 * t1003);
+        let t1014 = s_xarm_joint2 * t1013;
+        let t1015 = mul_add(0.000003673205103346574, -(t1004 + t1006), -0.9999999999932537 * t1007);
+        let t1016 = c_xarm_joint2 * t1015;
+        let t1017 = mul_add(0.9999999999932537, t1004 + t1006, -0.000003673205103346574 * t1007);
+        let t1018 = mul_add(0.000003673205103346574, -(t1009 + t1011), -0.9999999999932537 * t1012);
+        let t1019 = c_xarm_joint2 * t1018;
+        let t1020 = mul_add(-0.293, t1017, mul_add(s_xarm_joint3, -t1010, c_xarm_joint3 * t1008));
+        let t1021 = s_xarm_joint2 * t1020;
+        let t1022 = mul_add(
+            0.293,
+            t1013,
+            mul_add(0.9999999999932537, t1009 + t1011, -0.000003673205103346574 * t1012),
+        );
+        let t1023 = mul_add(s_xarm_joint2, -t1015, c_xarm_joint2 * t1013);
+        let t1024 = mul_add(0.000003673205103346574, -(t1014 + t1016), 0.9999999999932537 * t1017);
+        let t1025 = mul_add(0.9999999999932537, -(t1014 + t1016), -0.000003673205103346574 * t1017);
+        let t1026 = mul_add(s_xarm_joint2, -t1018, c_xarm_joint2 * t1020);
+        let t1027 = mul_add(0.000003673205103346574, -(t1021 + t1019), 0.9999999999932537 * t1022);
+        let t1028 = mul_add(0.9999999999932537, -(t1021 + t1019), -0.000003673205103346574 * t1022);
+        let t1029 = mul_add(s_xarm_joint1, -t1024, c_xarm_joint1 * t1023);
+        let t1030 = mul_add(c_xarm_joint1, t1024, s_xarm_joint1 * t1023);
+        let t1031 = mul_add(
+            -0.12,
+            t1030,
+            mul_add(-0.267, t1030, mul_add(s_xarm_joint1, -t1027, c_xarm_joint1 * t1026)),
+        );
+        let t1032 = mul_add(0.267, t1029, mul_add(c_xarm_joint1, t1027, s_xarm_joint1 * t1026))
+            + mul_add(0.12, t1029, 0.3 * t1025);
+        let t1033 = mul_add(0.3, -t1030, t1028);
+        let t1034 = mul_add(s_pitch, t1025, c_pitch * t1029);
+        let t1035 = mul_add(s_pitch, -t1029, c_pitch * t1025);
+        let t1036 = mul_add(s_roll, -t1035, c_roll * t1030);
+        let t1037 = 4000.0 * (hd_rear_right - (z_dot + (-t171 - t170)));
+        let t1038 = 4000.0 * (hd_rear_left - (z_dot + (-t171 + t169)));
+        let t1039 = t1037 + t1038;
+        let t1040 = 4000.0 * (hd_front_right - (z_dot + (-t171 - t169)));
+        let t1041 = 4000.0 * (hd_front_left - (z_dot + (-t171 + t170)));
+        let t1042 = t1040 + t1041;
+        let t1043 = t1039 + t1042;
+        let t1044 = -t1039 + t1042;
+        let t1045 = c_roll * t0;
+        let t1046 = 0.12 * t1045;
+        let t1047 = 0.35 * t1045;
+        let t1048 = s_roll * t0;
+        let t1049 = mul_add(pitch_dot, -w_platform_z, s_pitch * t1048);
+        let t1050 = mul_add(pitch_dot, w_platform_x, -c_pitch * t1048);
+        let t1051 = 0.25 * t1050;
+        let t1052 = 0.12 * t1049;
+        let t1053 = mul_add(0.35, t1050, -t1052);
+        let t1054 = 0.25 * t1049;
+        let t1055 = w_platform_z * t21;
+        let t1056 = w_platform_x * t21;
+        let t1057 = mul_add(
+            0.089159,
+            t8,
+            mul_add(0.089159, t1045, (t1046 - t1051) + mul_add(w_platform_y, t24, -t1055)),
+        );
+        let t1058 = mul_add(
+            0.089159,
+            t9,
+            mul_add(-0.089159, t1049, t1053 + mul_add(w_platform_x, -t24, w_platform_z * t19)),
+        );
+        let t1059 = ((-t1047 + t1054) + mul_add(w_platform_y, -t19, t1056))
+            + (-0.089159 * (t7 + t10));
+        let t1060 = mul_add(
+            ur5_shoulder_pan_joint_dot,
+            w_ur5_shoulder_pan_joint_y,
+            mul_add(c_ur5_shoulder_pan_joint, t1049, s_ur5_shoulder_pan_joint * t1045),
+        );
+        let t1061 = mul_add(
+            ur5_shoulder_pan_joint_dot,
+            -w_ur5_shoulder_pan_joint_x,
+            mul_add(s_ur5_shoulder_pan_joint, -t1049, c_ur5_shoulder_pan_joint * t1045),
+        );
+        let t1062 = mul_add(s_ur5_shoulder_pan_joint, t1058, c_ur5_shoulder_pan_joint * t1057);
+        let t1063 = mul_add(s_ur5_shoulder_pan_joint, -t1057, c_ur5_shoulder_pan_joint * t1058);
+        let t1064 = mul_add(
+            0.13585 * w_ur5_shoulder_pan_joint_x,
+            w_ur5_shoulder_pan_joint_y,
+            mul_add(-0.13585, t1050, t1062),
+        );
+        let t1065 = t1063
+            + (-0.13585 * mul_add(
+                    w_ur5_shoulder_pan_joint_z,
+                    w_ur5_shoulder_pan_joint_z,
+                    w_ur5_shoulder_pan_joint_x * w_ur5_shoulder_pan_joint_x,
+                ));
+        let t1066 = mul_add(0.13585, t25, mul_add(0.13585, t1060, t1059));
+        let t1067 = mul_add(
+            ur5_shoulder_lift_joint_dot,
+            -w_ur5_shoulder_lift_joint_z,
+            mul_add(t29, t1050, t27 * t1060),
+        );
+        let t1068 = mul_add(
+            ur5_shoulder_lift_joint_dot,
+            w_ur5_shoulder_lift_joint_x,
+            mul_add(t27, t1050, t28 * t1060),
+        );
+        let t1069 = mul_add(t29, t1066, t27 * t1064);
+        let t1070 = mul_add(t27, t1066, t28 * t1064);
+        let t1071 = mul_add(
+            0.425,
+            t31,
+            -0.1197 * w_ur5_shoulder_lift_joint_x * w_ur5_shoulder_lift_joint_y,
+        )
+            + (t1069 + mul_add(0.1197, t1068, 0.425 * t1061));
+        let t1072 = mul_add(w_ur5_shoulder_lift_joint_z, t39, 0.1197 * t30)
+            + mul_add(0.425, -t1067, t1065);
+        let t1073 = mul_add(w_ur5_shoulder_lift_joint_y, -t39, -0.425 * t30)
+            + mul_add(-0.1197, t1067, t1070);
+        let t1074 = mul_add(
+            ur5_elbow_joint_dot,
+            -w_ur5_elbow_joint_z,
+            mul_add(s_ur5_elbow_joint, -t1068, c_ur5_elbow_joint * t1067),
+        );
+        let t1075 = mul_add(
+            ur5_elbow_joint_dot,
+            w_ur5_elbow_joint_x,
+            mul_add(c_ur5_elbow_joint, t1068, s_ur5_elbow_joint * t1067),
+        );
+        let t1076 = mul_add(s_ur5_elbow_joint, -t1073, c_ur5_elbow_joint * t1071);
+        let t1077 = mul_add(c_ur5_elbow_joint, t1073, s_ur5_elbow_joint * t1071);
+        let t1078 = mul_add(0.39225, t36, mul_add(0.39225, t1061, t1076));
+        let t1079 = mul_add(0.39225, t37, mul_add(0.39225, -t1074, t1072));
+        let t1080 = t1077 + (-0.39225 * (t35 + t38));
+        let t1081 = mul_add(
+            ur5_wrist_1_joint_dot,
+            -w_ur5_wrist_1_joint_z,
+            mul_add(t46, t1075, t42 * t1074),
+        );
+        let t1082 = mul_add(
+            ur5_wrist_1_joint_dot,
+            w_ur5_wrist_1_joint_x,
+            mul_add(t42, t1075, t45 * t1074),
+        );
+        let t1083 = mul_add(t46, t1080, t42 * t1078);
+        let t1084 = mul_add(t42, t1080, t45 * t1078);
+        let t1085 = mul_add(
+            0.093 * w_ur5_wrist_1_joint_x,
+            w_ur5_wrist_1_joint_y,
+            mul_add(-0.093, t1082, t1083),
+        );
+        let t1086 = t1079
+            + (-0.093 * mul_add(
+                    w_ur5_wrist_1_joint_z,
+                    w_ur5_wrist_1_joint_z,
+                    w_ur5_wrist_1_joint_x * w_ur5_wrist_1_joint_x,
+                ));
+        let t1087 = mul_add(0.093, t49, mul_add(0.093, t1081, t1084));
+        let t1088 = mul_add(
+            ur5_wrist_2_joint_dot,
+            w_ur5_wrist_2_joint_y,
+            mul_add(s_ur5_wrist_2_joint, t1061, c_ur5_wrist_2_joint * t1081),
+        );
+        let t1089 = mul_add(
+            ur5_wrist_2_joint_dot,
+            -w_ur5_wrist_2_joint_x,
+            mul_add(s_ur5_wrist_2_joint, -t1081, c_ur5_wrist_2_joint * t1061),
+        );
+        let t1090 = mul_add(s_ur5_wrist_2_joint, t1086, c_ur5_wrist_2_joint * t1085);
+        let t1091 = mul_add(s_ur5_wrist_2_joint, -t1085, c_ur5_wrist_2_joint * t1086);
+        let t1092 = mul_add(0.09465, t53, mul_add(0.09465, t1089, t1090));
+        let t1093 = mul_add(0.09465, t54, mul_add(-0.09465, t1088, t1091));
+        let t1094 = t1087
+            + (-0.09465 * mul_add(
+                    w_ur5_wrist_2_joint_y,
+                    w_ur5_wrist_2_joint_y,
+                    w_ur5_wrist_2_joint_x * w_ur5_wrist_2_joint_x,
+                ));
+        let t1095 = mul_add(
+            ur5_wrist_3_joint_dot,
+            w_ur5_wrist_3_joint_x,
+            mul_add(c_ur5_wrist_3_joint, t1082, s_ur5_wrist_3_joint * t1088),
+        );
+        let t1096 = mul_add(s_ur5_wrist_3_joint, -t1094, c_ur5_wrist_3_joint * t1092);
+        let t1097 = mul_add(c_ur5_wrist_3_joint, t1094, s_ur5_wrist_3_joint * t1092);
+        let t1098 = mul_add(
+            0.15675,
+            t8,
+            mul_add(0.15675, t1045, (t1046 + t1051) + mul_add(w_platform_y, t59, -t1055)),
+        );
+        let t1099 = mul_add(
+            0.15675,
+            t9,
+            mul_add(-0.15675, t1049, t1053 + mul_add(w_platform_x, -t59, w_platform_z * t58)),
+        );
+        let t1100 = ((-t1047 - t1054) + mul_add(w_platform_y, -t58, t1056))
+            + (-0.15675 * (t7 + t10));
+        let t1101 = mul_add(
+            0.0000000000000000000000010127277222968137,
+            -t1049,
+            mul_add(-0.00000000000020682310711021444, t1045, -t1050),
+        );
+        let t1102 = mul_add(
+            jaco_j2s6s200_joint_1_dot,
+            w_jaco_j2s6s200_joint_1_y,
+            mul_add(
+                0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
+                t1050,
+                mul_add(t60, t1049, t61 * t1045),
+            ),
+        );
+        let t1103 = mul_add(
+            jaco_j2s6s200_joint_1_dot,
+            -w_jaco_j2s6s200_joint_1_x,
+            mul_add(
+                0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
+                -t1050,
+                mul_add(t61, t1049, t62 * t1045),
+            ),
+        );
+        let t1104 = mul_add(
+            0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
+            t1100,
+            mul_add(t61, t1099, t60 * t1098),
+        );
+        let t1105 = mul_add(
+            0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
+            -t1100,
+            mul_add(t62, t1099, t61 * t1098),
+        );
+        let t1106 = mul_add(
+            0.00000000000020682310711021444,
+            -t1099,
+            mul_add(-0.0000000000000000000000010127277222968137, t1098, -t1100),
+        );
+        let t1107 = mul_add(0.11875, -t65, 0.0016 * t64)
+            + (t1104 + mul_add(0.11875, -t1103, -0.0016 * t1101));
+        let t1108 = mul_add(w_jaco_j2s6s200_joint_1_z, t76, -0.0016 * t63)
+            + mul_add(0.11875, t1102, t1105);
+        let t1109 = mul_add(w_jaco_j2s6s200_joint_1_y, -t76, 0.11875 * t63)
+            + mul_add(0.0016, t1102, t1106);
+        let t1110 = mul_add(
+            0.00000000000020682310711021444,
+            t1102,
+            mul_add(0.0000000000048965888601467475, t1101, -t1103),
+        );
+        let t1111 = mul_add(
+            jaco_j2s6s200_joint_2_dot,
+            w_jaco_j2s6s200_joint_2_y,
+            mul_add(s_jaco_j2s6s200_joint_2, -t1101, mul_add(t71, t1103, t69 * t1102)),
+        );
+        let t1112 = mul_add(
+            jaco_j2s6s200_joint_2_dot,
+            -w_jaco_j2s6s200_joint_2_x,
+            mul_add(c_jaco_j2s6s200_joint_2, -t1101, mul_add(t72, t1103, t70 * t1102)),
+        );
+        let t1113 = mul_add(s_jaco_j2s6s200_joint_2, -t1109, mul_add(t71, t1108, t69 * t1107));
+        let t1114 = mul_add(c_jaco_j2s6s200_joint_2, -t1109, mul_add(t72, t1108, t70 * t1107));
+        let t1115 = mul_add(
+            0.0000000000048965888601467475,
+            t1109,
+            mul_add(0.00000000000020682310711021444, t1107, -t1108),
+        );
+        let t1116 = mul_add(-0.41, t74, mul_add(0.41, t1110, t1113));
+        let t1117 = t1114
+            + (0.41 * mul_add(w_jaco_j2s6s200_joint_2_z, w_jaco_j2s6s200_joint_2_z, t73));
+        let t1118 = mul_add(-0.41, t75, mul_add(-0.41, t1111, t1115));
+        let t1119 = mul_add(0.00000000000020682310711021444, -t1111, -t1110);
+        let t1120 = mul_add(
+            jaco_j2s6s200_joint_3_dot,
+            w_jaco_j2s6s200_joint_3_y,
+            mul_add(
+                0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+                t1110,
+                mul_add(c_jaco_j2s6s200_joint_3, -t1111, s_jaco_j2s6s200_joint_3 * t1112),
+            ),
+        );
+        let t1121 = mul_add(
+            jaco_j2s6s200_joint_3_dot,
+            -w_jaco_j2s6s200_joint_3_x,
+            mul_add(
+                0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+                -t1110,
+                mul_add(c_jaco_j2s6s200_joint_3, t1112, s_jaco_j2s6s200_joint_3 * t1111),
+            ),
+        );
+        let t1122 = mul_add(
+            0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+            t1118,
+            mul_add(c_jaco_j2s6s200_joint_3, -t1116, s_jaco_j2s6s200_joint_3 * t1117),
+        );
+        let t1123 = mul_add(
+            0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+            -t1118,
+            mul_add(c_jaco_j2s6s200_joint_3, t1117, s_jaco_j2s6s200_joint_3 * t1116),
+        );
+        let t1124 = mul_add(-0.00000000000020682310711021444, t1116, -t1118);
+        let t1125 = mul_add(0.0114, -t82, 0.2073 * t81)
+            + (t1122 + mul_add(0.0114, -t1121, -0.2073 * t1119));
+        let t1126 = mul_add(w_jaco_j2s6s200_joint_3_z, t93, -0.2073 * t80)
+            + mul_add(0.0114, t1120, t1123);
+        let t1127 = mul_add(w_jaco_j2s6s200_joint_3_y, -t93, 0.0114 * t80)
+            + mul_add(0.2073, t1120, t1124);
+        let t1128 = mul_add(
+            0.00000000000020682310711021444,
+            t1120,
+            mul_add(0.0000000000048965888601467475, t1119, -t1121),
+        );
+        let t1129 = mul_add(
+            jaco_j2s6s200_joint_4_dot,
+            w_jaco_j2s6s200_joint_4_y,
+            mul_add(s_jaco_j2s6s200_joint_4, -t1119, mul_add(t88, t1121, t86 * t1120)),
+        );
+        let t1130 = mul_add(
+            jaco_j2s6s200_joint_4_dot,
+            -w_jaco_j2s6s200_joint_4_x,
+            mul_add(c_jaco_j2s6s200_joint_4, -t1119, mul_add(t89, t1121, t87 * t1120)),
+        );
+        let t1131 = mul_add(s_jaco_j2s6s200_joint_4, -t1127, mul_add(t88, t1126, t86 * t1125));
+        let t1132 = mul_add(c_jaco_j2s6s200_joint_4, -t1127, mul_add(t89, t1126, t87 * t1125));
+        let t1133 = mul_add(
+            0.0000000000048965888601467475,
+            t1127,
+            mul_add(0.00000000000020682310711021444, t1125, -t1126),
+        );
+        let t1134 = mul_add(-0.10375, t91, mul_add(-0.10375, t1130, t1131));
+        let t1135 = mul_add(-0.10375, t92, mul_add(0.10375, t1129, t1132));
+        let t1136 = t1133
+            + (0.10375 * mul_add(w_jaco_j2s6s200_joint_4_y, w_jaco_j2s6s200_joint_4_y, t90));
+        let t1137 = mul_add(
+            0.00000000000020682310711021444,
+            -t1129,
+            mul_add(0.0000000000048965888601467475, t1128, t1130),
+        );
+        let t1138 = mul_add(
+            jaco_j2s6s200_joint_5_dot,
+            w_jaco_j2s6s200_joint_5_y,
+            mul_add(s_jaco_j2s6s200_joint_5, t1128, mul_add(t99, t1130, t97 * t1129)),
+        );
+        let t1139 = mul_add(
+            jaco_j2s6s200_joint_5_dot,
+            -w_jaco_j2s6s200_joint_5_x,
+            mul_add(c_jaco_j2s6s200_joint_5, t1128, mul_add(t100, t1130, t98 * t1129)),
+        );
+        let t1140 = mul_add(s_jaco_j2s6s200_joint_5, t1136, mul_add(t99, t1135, t97 * t1134));
+        let t1141 = mul_add(c_jaco_j2s6s200_joint_5, t1136, mul_add(t100, t1135, t98 * t1134));
+        let t1142 = mul_add(
+            0.0000000000048965888601467475,
+            t1136,
+            mul_add(-0.00000000000020682310711021444, t1134, t1135),
+        );
+        let t1143 = mul_add(0.10375, t102, mul_add(-0.10375, t1137, t1140));
+        let t1144 = t1141
+            + (-0.10375 * mul_add(w_jaco_j2s6s200_joint_5_z, w_jaco_j2s6s200_joint_5_z, t101));
+        let t1145 = mul_add(0.10375, t103, mul_add(0.10375, t1138, t1142));
+        let t1146 = mul_add(
+            0.00000000000020682310711021444,
+            t1138,
+            mul_add(0.0000000000048965888601467475, t1137, -t1139),
+        );
+        let t1147 = mul_add(
+            jaco_j2s6s200_joint_6_dot,
+            w_jaco_j2s6s200_joint_6_y,
+            mul_add(s_jaco_j2s6s200_joint_6, -t1137, mul_add(t109, t1139, t107 * t1138)),
+        );
+        let t1148 = mul_add(
+            jaco_j2s6s200_joint_6_dot,
+            -w_jaco_j2s6s200_joint_6_x,
+            mul_add(c_jaco_j2s6s200_joint_6, -t1137, mul_add(t110, t1139, t108 * t1138)),
+        );
+        let t1149 = mul_add(
+            0.267,
+            t8,
+            mul_add(0.267, t1045, t1046 + mul_add(w_platform_z, -t111, 0.3 * t10)),
+        );
+        let t1150 = mul_add(
+            0.267,
+            t9,
+            mul_add(-0.267, t1049, mul_add(0.3, -t1050, -t1052) + mul_add(0.3, -t11, 0.12 * t9)),
+        );
+        let t1151 = mul_add(0.3, t1045, mul_add(w_platform_x, t111, -0.12 * t10))
+            + (-0.267 * (t7 + t10));
+        let t1152 = mul_add(
+            xarm_joint1_dot,
+            w_xarm_joint1_y,
+            mul_add(c_xarm_joint1, t1049, s_xarm_joint1 * t1045),
+        );
+        let t1153 = mul_add(
+            xarm_joint1_dot,
+            -w_xarm_joint1_x,
+            mul_add(s_xarm_joint1, -t1049, c_xarm_joint1 * t1045),
+        );
+        let t1154 = mul_add(s_xarm_joint1, t1150, c_xarm_joint1 * t1149);
+        let t1155 = mul_add(s_xarm_joint1, -t1149, c_xarm_joint1 * t1150);
+        let t1156 = mul_add(0.9999999999932537, t1153, -0.000003673205103346574 * t1050);
+        let t1157 = mul_add(
+            xarm_joint2_dot,
+            w_xarm_joint2_y,
+            mul_add(
+                0.9999999999932537 * s_xarm_joint2,
+                -t1050,
+                mul_add(0.000003673205103346574 * s_xarm_joint2, -t1153, c_xarm_joint2 * t1152),
+            ),
+        );
+        let t1158 = mul_add(
+            xarm_joint2_dot,
+            -w_xarm_joint2_x,
+            mul_add(
+                0.9999999999932537 * c_xarm_joint2,
+                -t1050,
+                mul_add(0.000003673205103346574 * c_xarm_joint2, -t1153, -s_xarm_joint2 * t1152),
+            ),
+        );
+        let t1159 = mul_add(
+            0.9999999999932537 * s_xarm_joint2,
+            -t1151,
+            mul_add(0.000003673205103346574 * s_xarm_joint2, -t1155, c_xarm_joint2 * t1154),
+        );
+        let t1160 = mul_add(
+            0.9999999999932537 * c_xarm_joint2,
+            -t1151,
+            mul_add(0.000003673205103346574 * c_xarm_joint2, -t1155, -s_xarm_joint2 * t1154),
+        );
+        let t1161 = mul_add(0.9999999999932537, t1155, -0.000003673205103346574 * t1151);
+        let t1162 = mul_add(
+            -0.293 * w_xarm_joint2_x,
+            w_xarm_joint2_y,
+            mul_add(0.293, t1156, t1159),
+        );
+        let t1163 = t1160
+            + (0.293 * mul_add(w_xarm_joint2_z, w_xarm_joint2_z, w_xarm_joint2_x * w_xarm_joint2_x));
+        let t1164 = mul_add(
+            -0.293 * w_xarm_joint2_y,
+            w_xarm_joint2_z,
+            mul_add(-0.293, t1157, t1161),
+        );
+        let t1165 = mul_add(0.9999999999932537, -t1158, -0.000003673205103346574 * t1156);
+        let t1166 = mul_add(
+            xarm_joint3_dot,
+            w_xarm_joint3_y,
+            mul_add(
+                0.9999999999932537 * s_xarm_joint3,
+                t1156,
+                mul_add(0.000003673205103346574 * s_xarm_joint3, -t1158, c_xarm_joint3 * t1157),
+            ),
+        );
+        let t1167 = mul_add(
+            xarm_joint3_dot,
+            -w_xarm_joint3_x,
+            mul_add(
+                0.9999999999932537 * c_xarm_joint3,
+                t1156,
+                mul_add(0.000003673205103346574 * c_xarm_joint3, -t1158, -s_xarm_joint3 * t1157),
+            ),
+        );
+        let t1168 = mul_add(
+            0.9999999999932537 * s_xarm_joint3,
+            t1164,
+            mul_add(0.000003673205103346574 * s_xarm_joint3, -t1163, c_xarm_joint3 * t1162),
+        );
+        let t1169 = mul_add(
+            0.9999999999932537 * c_xarm_joint3,
+            t1164,
+            mul_add(0.000003673205103346574 * c_xarm_joint3, -t1163, -s_xarm_joint3 * t1162),
+        );
+        let t1170 = mul_add(0.000003673205103346574, -t1164, -0.9999999999932537 * t1163);
+        let t1171 = t1168
+            + (-0.0525 * mul_add(
+                    w_xarm_joint3_z,
+                    w_xarm_joint3_z,
+                    w_xarm_joint3_y * w_xarm_joint3_y,
+                ));
+        let t1172 = mul_add(
+            0.0525 * w_xarm_joint3_x,
+            w_xarm_joint3_y,
+            mul_add(0.0525, t1165, t1169),
+        );
+        let t1173 = mul_add(
+            0.0525 * w_xarm_joint3_x,
+            w_xarm_joint3_z,
+            mul_add(-0.0525, t1167, t1170),
+        );
+        let t1174 = mul_add(0.9999999999932537, -t1167, -0.000003673205103346574 * t1165);
+        let t1175 = mul_add(
+            xarm_joint4_dot,
+            w_xarm_joint4_y,
+            mul_add(
+                0.9999999999932537 * s_xarm_joint4,
+                t1165,
+                mul_add(0.000003673205103346574 * s_xarm_joint4, -t1167, c_xarm_joint4 * t1166),
+            ),
+        );
+        let t1176 = mul_add(
+            xarm_joint4_dot,
+            -w_xarm_joint4_x,
+            mul_add(
+                0.9999999999932537 * c_xarm_joint4,
+                t1165,
+                mul_add(0.000003673205103346574 * c_xarm_joint4, -t1167, -s_xarm_joint4 * t1166),
+            ),
+        );
+        let t1177 = mul_add(
+            0.9999999999932537 * s_xarm_joint4,
+            t1173,
+            mul_add(0.000003673205103346574 * s_xarm_joint4, -t1172, c_xarm_joint4 * t1171),
+        );
+        let t1178 = mul_add(
+            0.9999999999932537 * c_xarm_joint4,
+            t1173,
+            mul_add(0.000003673205103346574 * c_xarm_joint4, -t1172, -s_xarm_joint4 * t1171),
+        );
+        let t1179 = mul_add(0.000003673205103346574, -t1173, -0.9999999999932537 * t1172);
+        let t1180 = mul_add(w_xarm_joint4_y, t124, -0.0775 * t120) + mul_add(0.3425, t1174, t1177);
+        let t1181 = mul_add(w_xarm_joint4_x, -t124, 0.3425 * t120) + mul_add(0.0775, t1174, t1178);
+        let t1182 = mul_add(
+            0.3425 * w_xarm_joint4_y,
+            -w_xarm_joint4_z,
+            0.0775 * w_xarm_joint4_x * w_xarm_joint4_z,
+        )
+            + (t1179 + mul_add(0.0775, -t1176, -0.3425 * t1175));
+        let t1183 = mul_add(0.9999999999932537, -t1176, -0.000003673205103346574 * t1174);
+        let t1184 = mul_add(
+            xarm_joint5_dot,
+            w_xarm_joint5_y,
+            mul_add(
+                0.9999999999932537 * s_xarm_joint5,
+                t1174,
+                mul_add(0.000003673205103346574 * s_xarm_joint5, -t1176, c_xarm_joint5 * t1175),
+            ),
+        );
+        let t1185 = mul_add(
+            xarm_joint5_dot,
+            -w_xarm_joint5_x,
+            mul_add(
+                0.9999999999932537 * c_xarm_joint5,
+                t1174,
+                mul_add(0.000003673205103346574 * c_xarm_joint5, -t1176, -s_xarm_joint5 * t1175),
+            ),
+        );
+        let t1186 = mul_add(
+            0.9999999999932537 * s_xarm_joint5,
+            t1182,
+            mul_add(0.000003673205103346574 * s_xarm_joint5, -t1181, c_xarm_joint5 * t1180),
+        );
+        let t1187 = mul_add(
+            0.9999999999932537 * c_xarm_joint5,
+            t1182,
+            mul_add(0.000003673205103346574 * c_xarm_joint5, -t1181, -s_xarm_joint5 * t1180),
+        );
+        let t1188 = mul_add(0.000003673205103346574, -t1182, -0.9999999999932537 * t1181);
+        let t1189 = mul_add(0.9999999999932537, -t1185, -0.000003673205103346574 * t1183);
+        let t1190 = mul_add(
+            xarm_joint6_dot,
+            w_xarm_joint6_y,
+            mul_add(
+                0.9999999999932537 * s_xarm_joint6,
+                t1183,
+                mul_add(0.000003673205103346574 * s_xarm_joint6, -t1185, c_xarm_joint6 * t1184),
+            ),
+        );
+        let t1191 = mul_add(
+            xarm_joint6_dot,
+            -w_xarm_joint6_x,
+            mul_add(
+                0.9999999999932537 * c_xarm_joint6,
+                t1183,
+                mul_add(0.000003673205103346574 * c_xarm_joint6, -t1185, -s_xarm_joint6 * t1184),
+            ),
+        );
+        let t1192 = mul_add(
+            0.9999999999932537 * s_xarm_joint6,
+            t1188,
+            mul_add(0.000003673205103346574 * s_xarm_joint6, -t1187, c_xarm_joint6 * t1186),
+        );
+        let t1193 = mul_add(
+            0.9999999999932537 * c_xarm_joint6,
+            t1188,
+            mul_add(0.000003673205103346574 * c_xarm_joint6, -t1187, -s_xarm_joint6 * t1186),
+        );
+        let t1194 = mul_add(0.000003673205103346574, -t1188, -0.9999999999932537 * t1187);
+        let t1195 = mul_add(w_xarm_joint6_y, t139, -0.076 * t128) + mul_add(-0.097, t1189, t1192);
+        let t1196 = mul_add(w_xarm_joint6_x, -t139, -0.097 * t128) + mul_add(0.076, t1189, t1193);
+        let t1197 = mul_add(
+            0.097 * w_xarm_joint6_y,
+            w_xarm_joint6_z,
+            0.076 * w_xarm_joint6_x * w_xarm_joint6_z,
+        )
+            + (t1194 + mul_add(0.076, -t1191, 0.097 * t1190));
+        let t1198 = mul_add(0.9999999999932537, t1191, -0.000003673205103346574 * t1189);
+        let t1199 = mul_add(
+            xarm_joint7_dot,
+            w_xarm_joint7_y,
+            mul_add(
+                0.9999999999932537 * s_xarm_joint7,
+                -t1189,
+                mul_add(0.000003673205103346574 * s_xarm_joint7, -t1191, c_xarm_joint7 * t1190),
+            ),
+        );
+        let t1200 = mul_add(
+            xarm_joint7_dot,
+            -w_xarm_joint7_x,
+            mul_add(
+                0.9999999999932537 * c_xarm_joint7,
+                -t1189,
+                mul_add(0.000003673205103346574 * c_xarm_joint7, -t1191, -s_xarm_joint7 * t1190),
+            ),
+        );
+        let t1201 = mul_add(0.28, t31, mul_add(0.28, t1061, t1069));
+        let t1202 = mul_add(0.28, t32, mul_add(0.28, -t1067, t1065));
+        let t1203 = mul_add(0.25, t36, mul_add(0.25, t1061, t1076));
+        let t1204 = mul_add(0.25, t37, mul_add(0.25, -t1074, t1072));
+        let t1205 = 0.21942 * t1082;
+        let t1206 = mul_add(
+            0.016685526854599998 * w_ur5_wrist_3_joint_z,
+            w_ur5_wrist_2_joint_y + ur5_wrist_3_joint_dot,
+            0.0171364731454 * mul_add(
+                ur5_wrist_3_joint_dot,
+                -w_ur5_wrist_3_joint_z,
+                mul_add(s_ur5_wrist_3_joint, -t1082, c_ur5_wrist_3_joint * t1088),
+            ),
+        );
+        let t1207 = mul_add(
+            0.016685526854599998 * w_ur5_wrist_3_joint_x,
+            -w_ur5_wrist_3_joint_z,
+            0.0171364731454 * t1089,
+        );
+        let t1208 = mul_add(0.0605, -t65, -0.002 * t64)
+            + (t1104 + mul_add(0.0605, -t1103, 0.002 * t1101));
+        let t1209 = mul_add(w_jaco_j2s6s200_joint_1_z, t140, 0.002 * t63)
+            + mul_add(0.0605, t1102, t1105);
+        let t1210 = mul_add(w_jaco_j2s6s200_joint_1_y, -t140, 0.0605 * t63)
+            + mul_add(-0.002, t1102, t1106);
+        let t1211 = mul_add(
+            0.01 * w_jaco_j2s6s200_joint_2_x,
+            -w_jaco_j2s6s200_joint_2_z,
+            -0.2065 * t74,
+        )
+            + (t1113 + mul_add(0.01, -t1112, 0.2065 * t1110));
+        let t1212 = mul_add(w_jaco_j2s6s200_joint_2_z, t141, 0.2065 * t73)
+            + mul_add(0.01, t1111, t1114);
+        let t1213 = mul_add(w_jaco_j2s6s200_joint_2_y, -t141, 0.01 * t73)
+            + mul_add(-0.2065, t1111, t1115);
+        let t1214 = mul_add(0.0086, -t82, 0.081 * t81)
+            + (t1122 + mul_add(0.0086, -t1121, -0.081 * t1119));
+        let t1215 = mul_add(w_jaco_j2s6s200_joint_3_z, t142, -0.081 * t80)
+            + mul_add(0.0086, t1120, t1123);
+        let t1216 = mul_add(w_jaco_j2s6s200_joint_3_y, -t142, 0.0086 * t80)
+            + mul_add(0.081, t1120, t1124);
+        let t1217 = mul_add(
+            0.0028848942 * w_jaco_j2s6s200_joint_4_x,
+            w_jaco_j2s6s200_joint_4_y,
+            -0.0541932613 * t91,
+        )
+            + (t1131 + mul_add(0.0541932613, -t1130, -0.0028848942 * t1128));
+        let t1218 = mul_add(w_jaco_j2s6s200_joint_4_z, t143, -0.0028848942 * t90)
+            + mul_add(0.0541932613, t1129, t1132);
+        let t1219 = mul_add(w_jaco_j2s6s200_joint_4_y, -t143, 0.0541932613 * t90)
+            + mul_add(0.0028848942, t1129, t1133);
+        let t1220 = mul_add(
+            0.0028562765 * w_jaco_j2s6s200_joint_5_x,
+            -w_jaco_j2s6s200_joint_5_z,
+            0.0497208855 * t102,
+        )
+            + (t1140 + mul_add(0.0028562765, -t1139, -0.0497208855 * t1137));
+        let t1221 = mul_add(w_jaco_j2s6s200_joint_5_z, t144, -0.0497208855 * t101)
+            + mul_add(0.0028562765, t1138, t1141);
+        let t1222 = mul_add(w_jaco_j2s6s200_joint_5_y, -t144, 0.0028562765 * t101)
+            + mul_add(0.0497208855, t1138, t1142);
+        let t1223 = mul_add(w_jaco_j2s6s200_joint_6_z, -t146, w_jaco_j2s6s200_joint_6_y * t147)
+            + (mul_add(s_jaco_j2s6s200_joint_6, -t1145, mul_add(t109, t1144, t107 * t1143))
+                    + mul_add(
+                        0.06311563363782884,
+                        -t1148,
+                        0.00000000000000000010526234684325286 * t1146,
+                    ));
+        let t1224 = mul_add(w_jaco_j2s6s200_joint_6_x, -t147, w_jaco_j2s6s200_joint_6_z * t145)
+            + (mul_add(c_jaco_j2s6s200_joint_6, -t1145, mul_add(t110, t1144, t108 * t1143))
+                    + mul_add(0.06311563363782884, t1147, -0.00009708737864078158 * t1146));
+        let t1225 = mul_add(w_jaco_j2s6s200_joint_6_y, -t145, w_jaco_j2s6s200_joint_6_x * t146)
+            + (mul_add(
+                    0.0000000000048965888601467475,
+                    t1145,
+                    mul_add(0.00000000000020682310711021444, t1143, -t1144),
+                )
+                    + mul_add(
+                        0.00009708737864078158,
+                        t1148,
+                        -0.00000000000000000010526234684325286 * t1147,
+                    ));
+        let t1226 = mul_add(
+            0.000007711193253626805,
+            -w_jaco_j2s6s200_joint_6_z,
+            mul_add(
+                0.0000000000000006979733597459094,
+                w_jaco_j2s6s200_joint_6_y,
+                0.0007916006852657285 * w_jaco_j2s6s200_joint_6_x,
+            ),
+        );
+        let t1227 = mul_add(
+            0.000000000000000000013552527156068805,
+            w_jaco_j2s6s200_joint_6_z,
+            mul_add(
+                0.0006020465870755484,
+                w_jaco_j2s6s200_joint_6_y,
+                0.0000000000000006979733597459094 * w_jaco_j2s6s200_joint_6_x,
+            ),
+        );
+        let t1228 = mul_add(
+            0.0007776346554344521,
+            w_jaco_j2s6s200_joint_6_z,
+            mul_add(
+                0.000000000000000000013552527156068805,
+                w_jaco_j2s6s200_joint_6_y,
+                -0.000007711193253626805 * w_jaco_j2s6s200_joint_6_x,
+            ),
+        );
+        let t1229 = mul_add(
+            0.00000000000000000010842021724855044,
+            -t1225,
+            0.0650091026469637 * t1224,
+        )
+            + (mul_add(
+                    0.0000000000000006979733597459094,
+                    t1148,
+                    mul_add(0.0007916006852657285, t1147, -0.000007711193253626805 * t1146),
+                )
+                    + mul_add(w_jaco_j2s6s200_joint_6_z, -t1227, w_jaco_j2s6s200_joint_6_y * t1228));
+        let t1230 = mul_add(0.00010000000000000503, t1225, -0.0650091026469637 * t1223)
+            + (mul_add(
+                    0.0006020465870755484,
+                    t1148,
+                    mul_add(
+                        0.0000000000000006979733597459094,
+                        t1147,
+                        0.000000000000000000013552527156068805 * t1146,
+                    ),
+                )
+                    + mul_add(w_jaco_j2s6s200_joint_6_x, -t1228, w_jaco_j2s6s200_joint_6_z * t1226));
+        let t1231 = mul_add(
+            0.00010000000000000503,
+            -t1224,
+            0.00000000000000000010842021724855044 * t1223,
+        )
+            + (mul_add(
+                    0.000000000000000000013552527156068805,
+                    t1148,
+                    mul_add(0.000007711193253626805, -t1147, 0.0007776346554344521 * t1146),
+                )
+                    + mul_add(w_jaco_j2s6s200_joint_6_y, -t1226, w_jaco_j2s6s200_joint_6_x * t1227));
+        let t1232 = mul_add(w_xarm_joint1_z, -t149, w_xarm_joint1_y * t150)
+            + (t1154 + mul_add(0.01233, -t1153, -0.02905 * t1050));
+        let t1233 = mul_add(w_xarm_joint1_x, -t150, w_xarm_joint1_z * t148)
+            + (t1155 + mul_add(0.01233, t1152, -0.0002 * t1050));
+        let t1234 = mul_add(w_xarm_joint1_y, -t148, w_xarm_joint1_x * t149)
+            + (t1151 + mul_add(0.0002, t1153, 0.02905 * t1152));
+        let t1235 = mul_add(
+            0.000005125,
+            w_xarm_joint1_z,
+            mul_add(0.00001579, -w_xarm_joint1_y, 0.0056905 * w_xarm_joint1_x),
+        );
+        let t1236 = mul_add(
+            0.000873378,
+            -w_xarm_joint1_z,
+            mul_add(0.0049566, w_xarm_joint1_y, -0.00001579 * w_xarm_joint1_x),
+        );
+        let t1237 = mul_add(
+            0.003316654,
+            w_xarm_joint1_z,
+            mul_add(0.000873378, -w_xarm_joint1_y, 0.000005125 * w_xarm_joint1_x),
+        );
+        let t1238 = mul_add(w_xarm_joint2_z, -t152, w_xarm_joint2_y * t153)
+            + (t1159 + mul_add(0.01735, t1158, 0.12856 * t1156));
+        let t1239 = mul_add(w_xarm_joint2_x, -t153, w_xarm_joint2_z * t151)
+            + (t1160 + mul_add(0.01735, -t1157, 0.00022 * t1156));
+        let t1240 = mul_add(w_xarm_joint2_y, -t151, w_xarm_joint2_x * t152)
+            + (t1161 + mul_add(0.00022, -t1158, -0.12856 * t1157));
+        let t1241 = mul_add(
+            0.00000556,
+            w_xarm_joint2_z,
+            mul_add(0.000001541, w_xarm_joint2_y, 0.0095989 * w_xarm_joint2_x),
+        );
+        let t1242 = mul_add(
+            0.00317156,
+            -w_xarm_joint2_z,
+            mul_add(0.00382472, w_xarm_joint2_y, 0.000001541 * w_xarm_joint2_x),
+        );
+        let t1243 = mul_add(
+            0.007565669,
+            w_xarm_joint2_z,
+            mul_add(0.00317156, -w_xarm_joint2_y, 0.00000556 * w_xarm_joint2_x),
+        );
+        let t1244 = mul_add(w_xarm_joint3_z, -t155, w_xarm_joint3_y * t156)
+            + (t1168 + mul_add(0.00768, -t1167, 0.02463 * t1165));
+        let t1245 = mul_add(w_xarm_joint3_x, -t156, w_xarm_joint3_z * t154)
+            + (t1169 + mul_add(0.00768, t1166, 0.0466 * t1165));
+        let t1246 = mul_add(w_xarm_joint3_y, -t154, w_xarm_joint3_x * t155)
+            + (t1170 + mul_add(0.0466, -t1167, -0.02463 * t1166));
+        let t1247 = mul_add(
+            0.00058453,
+            -w_xarm_joint3_z,
+            mul_add(0.00030837, w_xarm_joint3_y, 0.00310955 * w_xarm_joint3_x),
+        );
+        let t1248 = mul_add(
+            0.000338893,
+            w_xarm_joint3_z,
+            mul_add(0.00264483, w_xarm_joint3_y, 0.00030837 * w_xarm_joint3_x),
+        );
+        let t1249 = mul_add(
+            0.0026624,
+            w_xarm_joint3_z,
+            mul_add(0.000338893, w_xarm_joint3_y, -0.00058453 * w_xarm_joint3_x),
+        );
+        let t1250 = mul_add(w_xarm_joint4_z, -t158, w_xarm_joint4_y * t159)
+            + (t1177 + mul_add(0.012, t1176, 0.11575 * t1174));
+        let t1251 = mul_add(w_xarm_joint4_x, -t159, w_xarm_joint4_z * t157)
+            + (t1178 + mul_add(0.012, -t1175, 0.07047 * t1174));
+        let t1252 = mul_add(w_xarm_joint4_y, -t157, w_xarm_joint4_x * t158)
+            + (t1179 + mul_add(0.07047, -t1176, -0.11575 * t1175));
+        let t1253 = mul_add(
+            0.00088143,
+            w_xarm_joint4_z,
+            mul_add(0.00137112, w_xarm_joint4_y, 0.005889 * w_xarm_joint4_x),
+        );
+        let t1254 = mul_add(
+            0.001762155,
+            -w_xarm_joint4_z,
+            mul_add(0.00359703, w_xarm_joint4_y, 0.00137112 * w_xarm_joint4_x),
+        );
+        let t1255 = mul_add(
+            0.00543244,
+            w_xarm_joint4_z,
+            mul_add(0.001762155, -w_xarm_joint4_y, 0.00088143 * w_xarm_joint4_x),
+        );
+        let t1256 = mul_add(w_xarm_joint5_z, -t161, w_xarm_joint5_y * t162)
+            + (t1186 + mul_add(0.026, -t1185, -0.01604 * t1183));
+        let t1257 = mul_add(w_xarm_joint5_x, -t162, w_xarm_joint5_z * t160)
+            + (t1187 + mul_add(0.026, t1184, -0.00032 * t1183));
+        let t1258 = mul_add(w_xarm_joint5_y, -t160, w_xarm_joint5_x * t161)
+            + (t1188 + mul_add(0.00032, t1185, 0.01604 * t1184));
+        let t1259 = mul_add(
+            0.000000369,
+            -w_xarm_joint5_z,
+            mul_add(0.000015117, w_xarm_joint5_y, 0.00534665 * w_xarm_joint5_x),
+        );
+        let t1260 = mul_add(
+            0.00022132,
+            -w_xarm_joint5_z,
+            mul_add(0.0049779, w_xarm_joint5_y, 0.000015117 * w_xarm_joint5_x),
+        );
+        let t1261 = mul_add(
+            0.0013624,
+            w_xarm_joint5_z,
+            mul_add(0.00022132, -w_xarm_joint5_y, -0.000000369 * w_xarm_joint5_x),
+        );
+        let t1262 = mul_add(w_xarm_joint6_z, -t164, w_xarm_joint6_y * t165)
+            + (t1192 + mul_add(0.02141, t1191, -0.03278 * t1189));
+        let t1263 = mul_add(w_xarm_joint6_x, -t165, w_xarm_joint6_z * t163)
+            + (t1193 + mul_add(0.02141, -t1190, 0.06469 * t1189));
+        let t1264 = mul_add(w_xarm_joint6_y, -t163, w_xarm_joint6_x * t164)
+            + (t1194 + mul_add(0.06469, -t1191, 0.03278 * t1190));
+        let t1265 = mul_add(
+            0.0002953,
+            w_xarm_joint6_z,
+            mul_add(0.000488, -w_xarm_joint6_y, 0.0014745 * w_xarm_joint6_x),
+        );
+        let t1266 = mul_add(
+            0.00014749,
+            w_xarm_joint6_z,
+            mul_add(0.0019037, w_xarm_joint6_y, -0.000488 * w_xarm_joint6_x),
+        );
+        let t1267 = mul_add(
+            0.0023652,
+            w_xarm_joint6_z,
+            mul_add(0.00014749, w_xarm_joint6_y, 0.0002953 * w_xarm_joint6_x),
+        );
+        let t1268 = mul_add(0.01098, -t138, -0.00677 * t137)
+            + (mul_add(
+                    0.9999999999932537 * s_xarm_joint7,
+                    -t1197,
+                    mul_add(0.000003673205103346574 * s_xarm_joint7, -t1196, c_xarm_joint7 * t1195),
+                )
+                    + mul_add(0.01098, -t1200, 0.00677 * t1198));
+        let t1269 = s_xarm_joint7 * t1268;
+        let t1270 = mul_add(w_xarm_joint7_z, t166, 0.00677 * t136)
+            + mul_add(
+                0.01098,
+                t1199,
+                mul_add(
+                    0.9999999999932537 * c_xarm_joint7,
+                    -t1197,
+                    mul_add(
+                        0.000003673205103346574 * c_xarm_joint7,
+                        -t1196,
+                        -s_xarm_joint7 * t1195,
+                    ),
+                ),
+            );
+        let t1271 = c_xarm_joint7 * t1270;
+        let t1272 = mul_add(w_xarm_joint7_y, -t166, 0.01098 * t136)
+            + mul_add(
+                -0.00677,
+                t1199,
+                mul_add(0.000003673205103346574, -t1197, 0.9999999999932537 * t1196),
+            );
+        let t1273 = mul_add(0.0000036, -w_xarm_joint7_z, 0.0000587 * w_xarm_joint7_y);
+        let t1274 = mul_add(0.000132, w_xarm_joint7_z, -0.0000036 * w_xarm_joint7_y);
+        let t1275 = mul_add(0.0011509, -t1272, 0.0018666000000000002 * t1270)
+            + mul_add(0.000093, t1199, mul_add(w_xarm_joint7_z, -t1273, w_xarm_joint7_y * t1274));
+        let t1276 = s_xarm_joint7 * t1275;
+        let t1277 = mul_add(
+            -0.0018666000000000002,
+            t1268,
+            mul_add(0.0000587, t1200, -0.0000036 * t1198)
+                + mul_add(w_xarm_joint7_x, -t1274, 0.000093 * t138),
+        );
+        let t1278 = c_xarm_joint7 * t1277;
+        let t1279 = mul_add(
+            0.0011509,
+            t1268,
+            mul_add(0.0000036, -t1200, 0.000132 * t1198)
+                + mul_add(w_xarm_joint7_x, t1273, -0.000093 * t137),
+        );
+        let t1280 = 0.17 * mul_add(s_xarm_joint7, -t1270, c_xarm_joint7 * t1268);
+        let t1281 = mul_add(
+            0.0000006244448675689176,
+            -(t1269 + t1271),
+            0.16999999999885315 * t1272,
+        );
+        let t1282 = mul_add(
+            0.16999999999885315,
+            -(t1269 + t1271),
+            -0.0000006244448675689176 * t1272,
+        );
+        let t1283 = mul_add(1.325, t1262, t1280);
+        let t1284 = s_xarm_joint6 * t1283;
+        let t1285 = mul_add(1.325, t1263, t1281);
+        let t1286 = c_xarm_joint6 * t1285;
+        let t1287 = mul_add(1.325, t1264, t1282);
+        let t1288 = (mul_add(0.04343349999999999, t1264, -0.028368249999999998 * t1263)
+                + (mul_add(0.000488, -t1191, mul_add(0.0014745, t1190, 0.0002953 * t1189))
+                        + mul_add(w_xarm_joint6_z, -t1266, w_xarm_joint6_y * t1267)))
+            + mul_add(0.097, t1282, mul_add(s_xarm_joint7, -t1277, c_xarm_joint7 * t1275));
+        let t1289 = s_xarm_joint6 * t1288;
+        let t1290 = (mul_add(0.08571424999999999, -t1264, 0.028368249999999998 * t1262)
+                + (mul_add(0.0019037, t1191, mul_add(0.000488, -t1190, 0.00014749 * t1189))
+                        + mul_add(w_xarm_joint6_x, -t1267, w_xarm_joint6_z * t1265)))
+            + mul_add(
+                -0.076,
+                t1282,
+                mul_add(0.000003673205103346574, -(t1276 + t1278), 0.9999999999932537 * t1279),
+            );
+        let t1291 = c_xarm_joint6 * t1290;
+        let t1292 = (mul_add(0.08571424999999999, t1263, -0.04343349999999999 * t1262)
+                + (mul_add(0.00014749, t1191, mul_add(0.0002953, t1190, 0.0023652 * t1189))
+                        + mul_add(w_xarm_joint6_y, -t1265, w_xarm_joint6_x * t1266)))
+            + (mul_add(0.9999999999932537, -(t1276 + t1278), -0.000003673205103346574 * t1279)
+                    + mul_add(0.076, t1281, -0.097 * t1280));
+        let t1293 = mul_add(1.3203, t1256, mul_add(s_xarm_joint6, -t1285, c_xarm_joint6 * t1283));
+        let t1294 = s_xarm_joint5 * t1293;
+        let t1295 = mul_add(
+            1.3203,
+            t1257,
+            mul_add(0.000003673205103346574, -(t1284 + t1286), -0.9999999999932537 * t1287),
+        );
+        let t1296 = c_xarm_joint5 * t1295;
+        let t1297 = mul_add(
+            1.3203,
+            t1258,
+            mul_add(0.9999999999932537, t1284 + t1286, -0.000003673205103346574 * t1287),
+        );
+        let t1298 = (mul_add(0.021177612, t1258, 0.0343278 * t1257)
+                + (mul_add(0.000015117, t1185, mul_add(0.00534665, t1184, -0.000000369 * t1183))
+                        + mul_add(w_xarm_joint5_z, -t1260, w_xarm_joint5_y * t1261)))
+            + mul_add(s_xarm_joint6, -t1290, c_xarm_joint6 * t1288);
+        let t1299 = s_xarm_joint5 * t1298;
+        let t1300 = (mul_add(0.00042249600000000007, t1258, -0.0343278 * t1256)
+                + (mul_add(0.0049779, t1185, mul_add(0.000015117, t1184, -0.00022132 * t1183))
+                        + mul_add(w_xarm_joint5_x, -t1261, w_xarm_joint5_z * t1259)))
+            + mul_add(0.000003673205103346574, -(t1289 + t1291), -0.9999999999932537 * t1292);
+        let t1301 = c_xarm_joint5 * t1300;
+        let t1302 = (mul_add(0.00042249600000000007, -t1257, -0.021177612 * t1256)
+                + (mul_add(0.00022132, -t1185, mul_add(0.000000369, -t1184, 0.0013624 * t1183))
+                        + mul_add(w_xarm_joint5_y, -t1259, w_xarm_joint5_x * t1260)))
+            + mul_add(0.9999999999932537, t1289 + t1291, -0.000003673205103346574 * t1292);
+        let t1303 = mul_add(s_xarm_joint5, -t1295, c_xarm_joint5 * t1293);
+        let t1304 = mul_add(0.000003673205103346574, -(t1294 + t1296), -0.9999999999932537 * t1297);
+        let t1305 = mul_add(0.9999999999932537, t1294 + t1296, -0.000003673205103346574 * t1297);
+        let t1306 = mul_add(1.7269, t1250, t1303);
+        let t1307 = s_xarm_joint4 * t1306;
+        let t1308 = mul_add(1.7269, t1251, t1304);
+        let t1309 = c_xarm_joint4 * t1308;
+        let t1310 = mul_add(1.7269, t1252, t1305);
+        let t1311 = (mul_add(0.19988867500000002, -t1252, -0.020722800000000003 * t1251)
+                + (mul_add(0.00137112, t1176, mul_add(0.005889, t1175, 0.00088143 * t1174))
+                        + mul_add(w_xarm_joint4_z, -t1254, w_xarm_joint4_y * t1255)))
+            + mul_add(-0.3425, t1305, mul_add(s_xarm_joint5, -t1300, c_xarm_joint5 * t1298));
+        let t1312 = s_xarm_joint4 * t1311;
+        let t1313 = (mul_add(0.12169464300000002, -t1252, 0.020722800000000003 * t1250)
+                + (mul_add(0.00359703, t1176, mul_add(0.00137112, t1175, -0.001762155 * t1174))
+                        + mul_add(w_xarm_joint4_x, -t1255, w_xarm_joint4_z * t1253)))
+            + mul_add(
+                -0.0775,
+                t1305,
+                mul_add(0.000003673205103346574, -(t1299 + t1301), -0.9999999999932537 * t1302),
+            );
+        let t1314 = c_xarm_joint4 * t1313;
+        let t1315 = (mul_add(0.12169464300000002, t1251, 0.19988867500000002 * t1250)
+                + (mul_add(0.001762155, -t1176, mul_add(0.00088143, t1175, 0.00543244 * t1174))
+                        + mul_add(w_xarm_joint4_y, -t1253, w_xarm_joint4_x * t1254)))
+            + (mul_add(0.9999999999932537, t1299 + t1301, -0.000003673205103346574 * t1302)
+                    + mul_add(0.0775, t1304, 0.3425 * t1303));
+        let t1316 = mul_add(0.000003673205103346574, -(t1307 + t1309), -0.9999999999932537 * t1310);
+        let t1317 = mul_add(0.9999999999932537, t1307 + t1309, -0.000003673205103346574 * t1310);
+        let t1318 = mul_add(1.6383, t1244, mul_add(s_xarm_joint4, -t1308, c_xarm_joint4 * t1306));
+        let t1319 = s_xarm_joint3 * t1318;
+        let t1320 = mul_add(1.6383, t1245, t1316);
+        let t1321 = c_xarm_joint3 * t1320;
+        let t1322 = mul_add(1.6383, t1246, t1317);
+        let t1323 = (mul_add(0.040351329, -t1246, 0.012582144000000002 * t1245)
+                + (mul_add(0.00030837, t1167, mul_add(0.00310955, t1166, -0.00058453 * t1165))
+                        + mul_add(w_xarm_joint3_z, -t1248, w_xarm_joint3_y * t1249)))
+            + mul_add(s_xarm_joint4, -t1313, c_xarm_joint4 * t1311);
+        let t1324 = s_xarm_joint3 * t1323;
+        let t1325 = (mul_add(0.07634478000000001, -t1246, -0.012582144000000002 * t1244)
+                + (mul_add(0.00264483, t1167, mul_add(0.00030837, t1166, 0.000338893 * t1165))
+                        + mul_add(w_xarm_joint3_x, -t1249, w_xarm_joint3_z * t1247)))
+            + mul_add(
+                -0.0525,
+                t1317,
+                mul_add(0.000003673205103346574, -(t1312 + t1314), -0.9999999999932537 * t1315),
+            );
+        let t1326 = c_xarm_joint3 * t1325;
+        let t1327 = (mul_add(0.07634478000000001, t1245, 0.040351329 * t1244)
+                + (mul_add(0.000338893, t1167, mul_add(0.00058453, -t1166, 0.0026624 * t1165))
+                        + mul_add(w_xarm_joint3_y, -t1247, w_xarm_joint3_x * t1248)))
+            + mul_add(
+                0.0525,
+                t1316,
+                mul_add(0.9999999999932537, t1312 + t1314, -0.000003673205103346574 * t1315),
+            );
+        let t1328 = mul_add(s_xarm_joint3, -t1320, c_xarm_joint3 * t1318);
+        let t1329 = mul_add(0.9999999999932537, t1319 + t1321, -0.000003673205103346574 * t1322);
+        let t1330 = mul_add(1.869, t1238, t1328);
+        let t1331 = s_xarm_joint2 * t1330;
+        let t1332 = mul_add(
+            1.869,
+            t1239,
+            mul_add(0.000003673205103346574, -(t1319 + t1321), -0.9999999999932537 * t1322),
+        );
+        let t1333 = c_xarm_joint2 * t1332;
+        let t1334 = mul_add(1.869, t1240, t1329);
+        let t1335 = (mul_add(0.24027864000000002, -t1240, -0.03242715 * t1239)
+                + (mul_add(0.000001541, t1158, mul_add(0.0095989, t1157, 0.00000556 * t1156))
+                        + mul_add(w_xarm_joint2_z, -t1242, w_xarm_joint2_y * t1243)))
+            + mul_add(-0.293, t1329, mul_add(s_xarm_joint3, -t1325, c_xarm_joint3 * t1323));
+        let t1336 = s_xarm_joint2 * t1335;
+        let t1337 = (mul_add(0.00041118000000000003, -t1240, 0.03242715 * t1238)
+                + (mul_add(0.00382472, t1158, mul_add(0.000001541, t1157, -0.00317156 * t1156))
+                        + mul_add(w_xarm_joint2_x, -t1243, w_xarm_joint2_z * t1241)))
+            + mul_add(0.000003673205103346574, -(t1324 + t1326), -0.9999999999932537 * t1327);
+        let t1338 = c_xarm_joint2 * t1337;
+        let t1339 = (mul_add(0.00041118000000000003, t1239, 0.24027864000000002 * t1238)
+                + (mul_add(0.00317156, -t1158, mul_add(0.00000556, t1157, 0.007565669 * t1156))
+                        + mul_add(w_xarm_joint2_y, -t1241, w_xarm_joint2_x * t1242)))
+            + mul_add(
+                0.293,
+                t1328,
+                mul_add(0.9999999999932537, t1324 + t1326, -0.000003673205103346574 * t1327),
+            );
+        let t1340 = mul_add(2.382, t1232, mul_add(s_xarm_joint2, -t1332, c_xarm_joint2 * t1330));
+        let t1341 = mul_add(
+            2.382,
+            t1233,
+            mul_add(0.000003673205103346574, -(t1331 + t1333), 0.9999999999932537 * t1334),
+        );
+        let t1342 = mul_add(
+            2.382,
+            t1234,
+            mul_add(0.9999999999932537, -(t1331 + t1333), -0.000003673205103346574 * t1334),
+        );
+        let t1343 = (mul_add(0.0691971, t1234, 0.029370060000000003 * t1233)
+                + (mul_add(0.00001579, -t1153, mul_add(0.0056905, t1152, 0.000005125 * t1050))
+                        + mul_add(w_xarm_joint1_z, -t1236, w_xarm_joint1_y * t1237)))
+            + mul_add(s_xarm_joint2, -t1337, c_xarm_joint2 * t1335);
+        let t1344 = (mul_add(0.00047640000000000003, t1234, -0.029370060000000003 * t1232)
+                + (mul_add(0.0049566, t1153, mul_add(0.00001579, -t1152, -0.000873378 * t1050))
+                        + mul_add(w_xarm_joint1_x, -t1237, w_xarm_joint1_z * t1235)))
+            + mul_add(0.000003673205103346574, -(t1336 + t1338), 0.9999999999932537 * t1339);
+        let t1345 = (mul_add(0.00047640000000000003, -t1233, -0.0691971 * t1232)
+                + (mul_add(0.000873378, -t1153, mul_add(0.000005125, t1152, 0.003316654 * t1050))
+                        + mul_add(w_xarm_joint1_y, -t1235, w_xarm_joint1_x * t1236)))
+            + mul_add(0.9999999999932537, -(t1336 + t1338), -0.000003673205103346574 * t1339);
+        let t1346 = mul_add(s_xarm_joint1, -t1341, c_xarm_joint1 * t1340);
+        let t1347 = mul_add(c_xarm_joint1, t1341, s_xarm_joint1 * t1340);
+        let t1348 = mul_add(
+            1.03,
+            mul_add(t108, t1224, t107 * t1223),
+            0.0000000000002130278003235209 * t1225,
+        );
+        let t1349 = mul_add(
+            1.03,
+            -mul_add(c_jaco_j2s6s200_joint_6, t1224, s_jaco_j2s6s200_joint_6 * t1223),
+            0.00000000000504348652595115 * t1225,
+        );
+        let t1350 = mul_add(0.463, t1220, t1348);
+        let t1351 = mul_add(
+            0.463,
+            t1221,
+            -1.03 * mul_add(t110, -t1224, mul_add(t109, -t1223, t1225)),
+        );
+        let t1352 = mul_add(0.463, t1222, t1349);
+        let t1353 = (mul_add(0.0230207699865, t1222, 0.0013224560195000002 * t1221)
+                + mul_add(0.0003395316048, t103, 0.0004321316048 * t1138))
+            + mul_add(
+                0.10375,
+                t1349,
+                mul_add(t108, t1230, mul_add(t107, t1229, 0.00000000000020682310711021444 * t1231)),
+            );
+        let t1354 = mul_add(0.0013224560195000002, -t1220, 0.0000926 * t1139)
+            + mul_add(t110, t1230, mul_add(t109, t1229, -t1231));
+        let t1355 = mul_add(
+            -0.0230207699865,
+            t1220,
+            mul_add(0.0003395316048, -t102, 0.0004321316048 * t1137),
+        )
+            + mul_add(
+                -0.10375,
+                t1348,
+                mul_add(
+                    c_jaco_j2s6s200_joint_6,
+                    -t1230,
+                    mul_add(
+                        s_jaco_j2s6s200_joint_6,
+                        -t1229,
+                        0.0000000000048965888601467475 * t1231,
+                    ),
+                ),
+            );
+        let t1356 = mul_add(
+            t98,
+            t1351,
+            mul_add(t97, t1350, -0.00000000000020682310711021444 * t1352),
+        );
+        let t1357 = mul_add(t100, t1351, mul_add(t99, t1350, t1352));
+        let t1358 = mul_add(0.463, t1217, t1356);
+        let t1359 = mul_add(0.463, t1218, t1357);
+        let t1360 = mul_add(
+            0.463,
+            t1219,
+            mul_add(
+                c_jaco_j2s6s200_joint_5,
+                t1351,
+                mul_add(s_jaco_j2s6s200_joint_5, t1350, 0.0000000000048965888601467475 * t1352),
+            ),
+        );
+        let t1361 = (mul_add(0.0013357060146000001, t1219, 0.0250914799819 * t1218)
+                + mul_add(0.0003395316048, -t92, 0.0004321316048 * t1129))
+            + mul_add(
+                0.10375,
+                t1357,
+                mul_add(t98, t1354, mul_add(t97, t1353, -0.00000000000020682310711021444 * t1355)),
+            );
+        let t1362 = mul_add(
+            -0.0250914799819,
+            t1217,
+            mul_add(0.0003395316048, t91, 0.0004321316048 * t1130),
+        )
+            + mul_add(-0.10375, t1356, mul_add(t100, t1354, mul_add(t99, t1353, t1355)));
+        let t1363 = mul_add(0.0013357060146000001, -t1217, 0.0000926 * t1128)
+            + mul_add(
+                c_jaco_j2s6s200_joint_5,
+                t1354,
+                mul_add(s_jaco_j2s6s200_joint_5, t1353, 0.0000000000048965888601467475 * t1355),
+            );
+        let t1364 = mul_add(
+            t87,
+            t1359,
+            mul_add(t86, t1358, 0.00000000000020682310711021444 * t1360),
+        );
+        let t1365 = mul_add(t89, t1359, mul_add(t88, t1358, -t1360));
+        let t1366 = mul_add(
+            c_jaco_j2s6s200_joint_4,
+            -t1359,
+            mul_add(s_jaco_j2s6s200_joint_4, -t1358, 0.0000000000048965888601467475 * t1360),
+        );
+        let t1367 = mul_add(0.6763, t1214, t1364);
+        let t1368 = mul_add(0.6763, t1215, t1365);
+        let t1369 = mul_add(0.6763, t1216, t1366);
+        let t1370 = (mul_add(0.054780300000000004, t1216, 0.00581618 * t1215)
+                + mul_add(
+                    0.00111588931908 * w_jaco_j2s6s200_joint_3_y,
+                    w_jaco_j2s6s200_joint_3_z,
+                    0.00142022431908 * t1120,
+                ))
+            + (mul_add(t87, t1362, mul_add(t86, t1361, 0.00000000000020682310711021444 * t1363))
+                    + mul_add(0.2073, t1366, 0.0114 * t1365));
+        let t1371 = mul_add(0.00581618, -t1214, 0.000304335 * t1121)
+            + mul_add(-0.0114, t1364, mul_add(t89, t1362, mul_add(t88, t1361, -t1363)));
+        let t1372 = mul_add(
+            -0.054780300000000004,
+            t1214,
+            mul_add(0.00111588931908, -t81, 0.00142022431908 * t1119),
+        )
+            + mul_add(
+                -0.2073,
+                t1364,
+                mul_add(
+                    c_jaco_j2s6s200_joint_4,
+                    -t1362,
+                    mul_add(
+                        s_jaco_j2s6s200_joint_4,
+                        -t1361,
+                        0.0000000000048965888601467475 * t1363,
+                    ),
+                ),
+            );
+        let t1373 = s_jaco_j2s6s200_joint_3 * t1368;
+        let t1374 = c_jaco_j2s6s200_joint_3 * t1367;
+        let t1375 = mul_add(-0.00000000000020682310711021444, t1369, t1373) - t1374;
+        let t1376 = mul_add(0.00000000000020682310711021444, -(t1373 - t1374), -t1369);
+        let t1377 = s_jaco_j2s6s200_joint_3 * t1371;
+        let t1378 = c_jaco_j2s6s200_joint_3 * t1370;
+        let t1379 = mul_add(0.99, t1211, t1375);
+        let t1380 = mul_add(
+            0.99,
+            t1212,
+            mul_add(c_jaco_j2s6s200_joint_3, t1368, s_jaco_j2s6s200_joint_3 * t1367),
+        );
+        let t1381 = mul_add(0.99, t1213, t1376);
+        let t1382 = (mul_add(0.20443499999999998, -t1213, 0.0099 * t1212)
+                + mul_add(0.009710207991000001, t75, 0.010502207991 * t1111))
+            + mul_add(
+                -0.41,
+                t1376,
+                mul_add(-0.00000000000020682310711021444, t1372, t1377) - t1378,
+            );
+        let t1383 = mul_add(0.0099, -t1211, 0.000792 * t1112)
+            + mul_add(c_jaco_j2s6s200_joint_3, t1371, s_jaco_j2s6s200_joint_3 * t1370);
+        let t1384 = mul_add(
+            0.20443499999999998,
+            t1211,
+            mul_add(0.009710207991000001, -t74, 0.010502207991 * t1110),
+        )
+            + mul_add(
+                0.41,
+                t1375,
+                mul_add(0.00000000000020682310711021444, -(t1377 - t1378), -t1372),
+            );
+        let t1385 = mul_add(
+            t70,
+            t1380,
+            mul_add(t69, t1379, 0.00000000000020682310711021444 * t1381),
+        );
+        let t1386 = mul_add(t72, t1380, mul_add(t71, t1379, -t1381));
+        let t1387 = mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t1380,
+            mul_add(s_jaco_j2s6s200_joint_2, -t1379, 0.0000000000048965888601467475 * t1381),
+        );
+        let t1388 = mul_add(0.7477, t1208, t1385);
+        let t1389 = mul_add(0.7477, t1209, t1386);
+        let t1390 = mul_add(0.7477, t1210, t1387);
+        let t1391 = (mul_add(0.0014954, -t1210, 0.04523585 * t1209)
+                + mul_add(
+                    0.0009221572520399999 * w_jaco_j2s6s200_joint_1_y,
+                    -w_jaco_j2s6s200_joint_1_z,
+                    0.00152031725204 * t1102,
+                ))
+            + (mul_add(t70, t1383, mul_add(t69, t1382, 0.00000000000020682310711021444 * t1384))
+                    + mul_add(0.0016, t1387, 0.11875 * t1386));
+        let t1392 = mul_add(
+            -0.04523585,
+            t1208,
+            mul_add(0.0009221572520399999, t65, 0.00152031725204 * t1103),
+        )
+            + mul_add(-0.11875, t1385, mul_add(t72, t1383, mul_add(t71, t1382, -t1384)));
+        let t1393 = mul_add(0.0014954, t1208, 0.00059816 * t1101)
+            + mul_add(
+                -0.0016,
+                t1385,
+                mul_add(
+                    c_jaco_j2s6s200_joint_2,
+                    -t1383,
+                    mul_add(
+                        s_jaco_j2s6s200_joint_2,
+                        -t1382,
+                        0.0000000000048965888601467475 * t1384,
+                    ),
+                ),
+            );
+        let t1394 = mul_add(
+            t61,
+            t1389,
+            mul_add(t60, t1388, -0.0000000000000000000000010127277222968137 * t1390),
+        );
+        let t1395 = mul_add(
+            t62,
+            t1389,
+            mul_add(t61, t1388, -0.00000000000020682310711021444 * t1390),
+        );
+        let t1396 = mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t1389, c_jaco_j2s6s200_joint_1 * t1388),
+            -t1390,
+        );
+        let t1397 = 0.1879 * mul_add(s_ur5_wrist_3_joint, t1097, c_ur5_wrist_3_joint * t1096);
+        let t1398 = mul_add(1.219, t1090, t1397);
+        let t1399 = mul_add(0.1879, t1093, 1.219 * t1091);
+        let t1400 = mul_add(
+            1.219,
+            t1087,
+            -0.1879 * mul_add(c_ur5_wrist_3_joint, -t1097, s_ur5_wrist_3_joint * t1096),
+        );
+        let t1401 = mul_add(0.108247244469, t54, 0.111172755531 * t1088)
+            + mul_add(
+                -0.017784735,
+                t1093,
+                mul_add(0.033822 * s_ur5_wrist_3_joint, t1095, c_ur5_wrist_3_joint * t1206),
+            );
+        let t1402 = mul_add(0.108247244469, -t53, 0.111172755531 * t1089)
+            + mul_add(0.09465, t1397, t1207);
+        let t1403 = t1205
+            + mul_add(0.033822 * c_ur5_wrist_3_joint, t1095, -s_ur5_wrist_3_joint * t1206);
+        let t1404 = mul_add(s_ur5_wrist_2_joint, -t1399, c_ur5_wrist_2_joint * t1398);
+        let t1405 = mul_add(1.219, t1083, t1404);
+        let t1406 = mul_add(
+            1.219,
+            t1079,
+            mul_add(c_ur5_wrist_2_joint, t1399, s_ur5_wrist_2_joint * t1398),
+        );
+        let t1407 = mul_add(1.219, t1084, t1400);
+        let t1408 = mul_add(0.108247244469, t49, 0.111172755531 * t1081)
+            + mul_add(
+                0.093,
+                t1400,
+                mul_add(s_ur5_wrist_2_joint, -t1402, c_ur5_wrist_2_joint * t1401),
+            );
+        let t1409 = mul_add(
+            0.108247244469 * w_ur5_wrist_1_joint_x,
+            -w_ur5_wrist_1_joint_z,
+            0.111172755531 * t1061,
+        )
+            + mul_add(c_ur5_wrist_2_joint, t1402, s_ur5_wrist_2_joint * t1401);
+        let t1410 = t1205 + mul_add(0.093, -t1404, t1403);
+        let t1411 = mul_add(t45, t1407, t42 * t1405);
+        let t1412 = mul_add(2.275, t1203, t1411);
+        let t1413 = mul_add(2.275, t1204, t1406);
+        let t1414 = mul_add(2.275, t1077 + (-0.25 * (t35 + t38)), mul_add(t42, t1407, t46 * t1405));
+        let t1415 = mul_add(-0.56875, t1204, mul_add(0.045348313556, -t37, 0.049443313556 * t1074))
+            + mul_add(-0.39225, t1406, mul_add(t45, t1410, t42 * t1408));
+        let t1416 = mul_add(0.56875, t1203, mul_add(0.045348313556, t36, 0.049443313556 * t1061))
+            + mul_add(0.39225, t1411, t1409);
+        let t1417 = mul_add(0.004095, t1075, mul_add(t42, t1410, t46 * t1408));
+        let t1418 = mul_add(s_ur5_elbow_joint, t1414, c_ur5_elbow_joint * t1412);
+        let t1419 = mul_add(s_ur5_elbow_joint, -t1412, c_ur5_elbow_joint * t1414);
+        let t1420 = mul_add(8.393, t1201, t1418);
+        let t1421 = mul_add(
+            8.393,
+            t1070
+                + (-0.28 * mul_add(w_ur5_shoulder_lift_joint_y, w_ur5_shoulder_lift_joint_y, t30)),
+            t1419,
+        );
+        let t1422 = mul_add(
+            -2.3500400000000004,
+            t1202,
+            mul_add(0.21178327591, -t32, 0.22689067591 * t1067),
+        )
+            + (mul_add(s_ur5_elbow_joint, t1417, c_ur5_elbow_joint * t1415)
+                    + mul_add(0.1197, -t1419, -0.425 * t1413));
+        let t1423 = mul_add(
+            2.3500400000000004,
+            t1201,
+            mul_add(0.21178327591, t31, 0.22689067591 * t1061),
+        )
+            + mul_add(0.425, t1418, t1416);
+        let t1424 = mul_add(
+            0.0151074,
+            t1068,
+            mul_add(0.1197, t1418, mul_add(s_ur5_elbow_joint, -t1415, c_ur5_elbow_joint * t1417)),
+        );
+        let t1425 = mul_add(t28, t1421, t27 * t1420);
+        let t1426 = mul_add(t27, t1421, t29 * t1420);
+        let t1427 = mul_add(3.7, t1062, t1425);
+        let t1428 = mul_add(3.7, t1063, mul_add(8.393, t1202, t1413));
+        let t1429 = mul_add(3.7, t1059, t1426);
+        let t1430 = mul_add(0.003607495893, -t25, 0.010267495893 * t1060)
+            + mul_add(0.13585, t1426, mul_add(t28, t1424, t27 * t1422));
+        let t1431 = mul_add(
+            0.003607495893 * w_ur5_shoulder_pan_joint_x,
+            w_ur5_shoulder_pan_joint_z,
+            0.010267495893 * t1061,
+        )
+            + t1423;
+        let t1432 = mul_add(
+            0.00666,
+            t1050,
+            mul_add(-0.13585, t1425, mul_add(t27, t1424, t29 * t1422)),
+        );
+        let t1433 = mul_add(s_ur5_shoulder_pan_joint, -t1428, c_ur5_shoulder_pan_joint * t1427);
+        let t1434 = mul_add(c_ur5_shoulder_pan_joint, t1428, s_ur5_shoulder_pan_joint * t1427);
+        let t1435 = (t1346 + t1394) + t1433;
+        let t1436 = (t1347 + t1395) + t1434;
+        let t1437 = (t1342 + t1396) + t1429;
+        let t1438 = ((mul_add(20.0, t9, 40.0 * t1049)
+                    + mul_add(
+                        -0.12,
+                        t1347,
+                        mul_add(
+                            -0.267,
+                            t1347,
+                            mul_add(s_xarm_joint1, -t1344, c_xarm_joint1 * t1343),
+                        ),
+                    ))
+                + (mul_add(
+                        -0.15675,
+                        t1395,
+                        mul_add(
+                            t61,
+                            t1392,
+                            mul_add(
+                                t60,
+                                t1391,
+                                -0.0000000000000000000000010127277222968137 * t1393,
+                            ),
+                        ),
+                    )
+                        + mul_add(0.25, -t1396, -0.12 * t1395)))
+            + (mul_add(
+                    -0.089159,
+                    t1434,
+                    mul_add(s_ur5_shoulder_pan_joint, -t1431, c_ur5_shoulder_pan_joint * t1430),
+                )
+                    + mul_add(0.12, -t1434, 0.25 * t1429));
+        let t1439 = ((mul_add(50.0, -t8, 70.0 * t1045)
+                    + (mul_add(0.267, t1346, mul_add(c_xarm_joint1, t1344, s_xarm_joint1 * t1343))
+                            + mul_add(0.12, t1346, 0.3 * t1342)))
+                + (mul_add(
+                        0.15675,
+                        t1394,
+                        mul_add(
+                            t62,
+                            t1392,
+                            mul_add(t61, t1391, -0.00000000000020682310711021444 * t1393),
+                        ),
+                    )
+                        + mul_add(0.35, -t1396, 0.12 * t1394)))
+            + (mul_add(
+                    0.089159,
+                    t1433,
+                    mul_add(c_ur5_shoulder_pan_joint, t1431, s_ur5_shoulder_pan_joint * t1430),
+                )
+                    + mul_add(0.12, t1433, -0.35 * t1429));
+        let t1440 = ((mul_add(30.0, t11, 90.0 * t1050) + mul_add(0.3, -t1347, t1345))
+                + (mul_add(
+                        0.00000000000020682310711021444,
+                        mul_add(s_jaco_j2s6s200_joint_1, -t1392, c_jaco_j2s6s200_joint_1 * t1391),
+                        -t1393,
+                    )
+                        + mul_add(0.35, t1395, 0.25 * t1394)))
+            + (t1432 + mul_add(0.35, t1434, -0.25 * t1433));
+        let t1441 = mul_add(s_pitch, t1437, c_pitch * t1435);
+        let t1442 = mul_add(s_pitch, -t1435, c_pitch * t1437);
+        let t1443 = mul_add(s_roll, -t1442, c_roll * t1436);
+        let t1444 = 80000.0 * (-(z + (-t16 - t15)) + h_rear_right + 0.4);
+        let t1445 = 80000.0 * (-(z + (-t16 + t14)) + h_rear_left + 0.4);
+        let t1446 = t1444 + t1445;
+        let t1447 = 80000.0 * (-(z + (-t16 - t14)) + h_front_right + 0.4);
+        let t1448 = 80000.0 * (-(z + (-t16 + t15)) + h_front_left + 0.4);
+        let t1449 = t1447 + t1448;
+        let t1450 = t1446 + t1449;
+        let t1451 = -t1446 + t1449;
+        let mut h_0_0 = 431.79540000000003;
+        let mut h_1_0 = 0.0;
+        let mut h_1_1 = 431.79540000000003;
+        let mut h_2_0 = 0.0;
+        let mut h_2_1 = 0.0;
+        let mut h_2_2 = 431.79540000000003;
+        let mut h_3_0 = mul_add(c_yaw, -t605, -s_yaw * t595);
+        let mut h_3_1 = mul_add(s_yaw, -t605, c_yaw * t595);
+        let mut h_3_2 = 0.0;
+        let mut h_3_3 = mul_add(
+            c_roll,
+            mul_add(
+                c_roll,
+                mul_add(
+                    s_pitch,
+                    -mul_add(s_pitch, -t586, t600),
+                    c_pitch * mul_add(c_pitch, t591, -t597),
+                ),
+                s_roll * t602,
+            ),
+            s_roll * t606,
+        );
+        let mut h_4_0 = -s_yaw * t607;
+        let mut h_4_1 = c_yaw * t607;
+        let mut h_4_2 = t605;
+        let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t598, c_pitch * t601), s_roll * t599);
+        let mut h_4_4 = mul_add(s_pitch, t601, c_pitch * t598);
+        let mut h_5_0 = mul_add(s_yaw, t609, c_yaw * t596);
+        let mut h_5_1 = mul_add(c_yaw, -t609, s_yaw * t596);
+        let mut h_5_2 = c_roll * t608;
+        let mut h_5_3 = t606;
+        let mut h_5_4 = t599;
+        let mut h_5_5 = t589;
+        let mut h_6_0 = mul_add(s_yaw, -t614, t610 * t2);
+        let mut h_6_1 = mul_add(c_yaw, t614, t610 * t3);
+        let mut h_6_2 = mul_add(t610, -t5, s_roll * t574);
+        let mut h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t611, c_pitch * t613), s_roll * t612);
+        let mut h_6_4 = mul_add(s_pitch, t613, c_pitch * t611);
+        let mut h_6_5 = t612;
+        let mut h_6_6 = t569 + 0.12816210104175002;
+        let mut h_7_0 = mul_add(s_yaw, -t626, c_yaw * t624);
+        let mut h_7_1 = mul_add(c_yaw, t626, s_yaw * t624);
+        let mut h_7_2 = mul_add(c_roll, t625, s_roll * t617);
+        let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t621, c_pitch * t623), s_roll * t622);
+        let mut h_7_4 = mul_add(s_pitch, t623, c_pitch * t621);
+        let mut h_7_5 = t622;
+        let mut h_7_6 = t620;
+        let mut h_7_7 = t556;
+        let mut h_8_0 = mul_add(s_yaw, -t642, c_yaw * t640);
+        let mut h_8_1 = mul_add(c_yaw, t642, s_yaw * t640);
+        let mut h_8_2 = mul_add(c_roll, t641, s_roll * t633);
+        let mut h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t637, c_pitch * t639), s_roll * t638);
+        let mut h_8_4 = mul_add(s_pitch, t639, c_pitch * t637);
+        let mut h_8_5 = t638;
+        let mut h_8_6 = t636;
+        let mut h_8_7 = t629;
+        let mut h_8_8 = t535 + 0.19163081355599998;
+        let h_9_0 = mul_add(s_yaw, -t660, c_yaw * t658);
+        let h_9_1 = mul_add(c_yaw, t660, s_yaw * t658);
+        let h_9_2 = mul_add(c_roll, t659, s_roll * t651);
+        let mut h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t655, c_pitch * t657), s_roll * t656);
+        let mut h_9_4 = mul_add(s_pitch, t657, c_pitch * t655);
+        let mut h_9_5 = t656;
+        let mut h_9_6 = t654;
+        let mut h_9_7 = t647;
+        let mut h_9_8 = t643;
+        let mut h_9_9 = t525 + 0.111172755531;
+        let h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t667, c_pitch * t666), s_roll * t668);
+        let h_10_4 = mul_add(s_pitch, t666, c_pitch * t667);
+        let h_10_5 = t668;
+        let h_10_6 = t666;
+        let h_10_7 = t180;
+        let h_10_8 = t180;
+        let h_10_9 = t180;
+        let h_10_10 = t523;
+        let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t190, c_pitch * t187), s_roll * t189);
+        let h_11_4 = mul_add(c_pitch, t190, s_pitch * t187);
+        let h_11_5 = t189;
+        let h_11_6 = t187;
+        let h_11_7 = t181;
+        let h_11_8 = t181;
+        let h_11_9 = t181;
+        let h_11_11 = 0.0171364731454;
+        let mut h_12_0 = mul_add(s_yaw, -t678, c_yaw * t676);
+        let mut h_12_1 = mul_add(c_yaw, t678, s_yaw * t676);
+        let mut h_12_2 = mul_add(c_roll, t677, s_roll * t671);
+        let mut h_12_3 = mul_add(c_roll, mul_add(s_pitch, -t673, c_pitch * t675), s_roll * t674);
+        let mut h_12_4 = mul_add(s_pitch, t675, c_pitch * t673);
+        let mut h_12_5 = t674;
+        let mut h_12_12 = t503;
+        let mut h_13_0 = mul_add(s_yaw, -t694, c_yaw * t692);
+        let mut h_13_1 = mul_add(c_yaw, t694, s_yaw * t692);
+        let mut h_13_2 = mul_add(c_roll, t693, s_roll * t687);
+        let mut h_13_3 = mul_add(c_roll, mul_add(s_pitch, -t689, c_pitch * t691), s_roll * t690);
+        let mut h_13_4 = mul_add(s_pitch, t691, c_pitch * t689);
+        let mut h_13_5 = t690;
+        let mut h_13_12 = t685;
+        let mut h_13_13 = t484;
+        let mut h_14_0 = mul_add(s_yaw, -t716, c_yaw * t714);
+        let mut h_14_1 = mul_add(c_yaw, t716, s_yaw * t714);
+        let mut h_14_2 = mul_add(c_roll, t715, s_roll * t709);
+        let mut h_14_3 = mul_add(c_roll, mul_add(s_pitch, -t711, c_pitch * t713), s_roll * t712);
+        let mut h_14_4 = mul_add(s_pitch, t713, c_pitch * t711);
+        let mut h_14_5 = t712;
+        let mut h_14_12 = t707;
+        let mut h_14_13 = t701;
+        let mut h_14_14 = t454;
+        let mut h_15_0 = mul_add(s_yaw, -t748, c_yaw * t746);
+        let mut h_15_1 = mul_add(c_yaw, t748, s_yaw * t746);
+        let mut h_15_2 = mul_add(c_roll, t747, s_roll * t741);
+        let mut h_15_3 = mul_add(c_roll, mul_add(s_pitch, -t743, c_pitch * t745), s_roll * t744);
+        let mut h_15_4 = mul_add(s_pitch, t745, c_pitch * t743);
+        let mut h_15_5 = t744;
+        let mut h_15_12 = t739;
+        let mut h_15_13 = t733;
+        let mut h_15_14 = t723;
+        let mut h_15_15 = t435;
+        let mut h_16_0 = mul_add(s_yaw, -t785, c_yaw * t783);
+        let mut h_16_1 = mul_add(c_yaw, t785, s_yaw * t783);
+        let mut h_16_2 = mul_add(c_roll, t784, s_roll * t778);
+        let mut h_16_3 = mul_add(c_roll, mul_add(s_pitch, -t780, c_pitch * t782), s_roll * t781);
+        let mut h_16_4 = mul_add(s_pitch, t782, c_pitch * t780);
+        let mut h_16_5 = t781;
+        let mut h_16_12 = t776;
+        let mut h_16_13 = t770;
+        let mut h_16_14 = t760;
+        let mut h_16_15 = t427;
+        let mut h_16_16 = t415;
+        let h_17_0 = mul_add(s_yaw, -t213, c_yaw * t210);
+        let h_17_1 = mul_add(s_yaw, t210, c_yaw * t213);
+        let h_17_2 = mul_add(s_roll, t211, c_roll * t212);
+        let h_17_3 = mul_add(c_roll, mul_add(s_pitch, -t802, c_pitch * t804), s_roll * t803);
+        let h_17_4 = mul_add(s_pitch, t804, c_pitch * t802);
+        let h_17_5 = t803;
+        let h_17_12 = t801;
+        let h_17_13 = t798;
+        let h_17_14 = t793;
+        let h_17_15 = t788;
+        let h_17_16 = t787;
+        let h_17_17 = 0.0007776443641723161;
+        let mut h_18_0 = mul_add(s_yaw, -t811, t806 * t2);
+        let mut h_18_1 = mul_add(c_yaw, t811, t806 * t3);
+        let mut h_18_2 = mul_add(t806, -t5, s_roll * t807);
+        let mut h_18_3 = mul_add(c_roll, mul_add(s_pitch, -t808, c_pitch * t810), s_roll * t809);
+        let mut h_18_4 = mul_add(s_pitch, t810, c_pitch * t808);
+        let mut h_18_5 = t809;
+        let mut h_18_18 = t376 + 0.005326925035;
+        let mut h_19_0 = mul_add(s_yaw, -t824, c_yaw * t822);
+        let mut h_19_1 = mul_add(c_yaw, t824, s_yaw * t822);
+        let mut h_19_2 = mul_add(c_roll, t823, s_roll * t818);
+        let mut h_19_3 = mul_add(c_roll, mul_add(s_pitch, -t819, c_pitch * t821), s_roll * t820);
+        let mut h_19_4 = mul_add(s_pitch, t821, c_pitch * t819);
+        let mut h_19_5 = t820;
+        let mut h_19_18 = t375;
+        let mut h_19_19 = t357;
+        let mut h_20_0 = mul_add(s_yaw, -t848, c_yaw * t846);
+        let mut h_20_1 = mul_add(c_yaw, t848, s_yaw * t846);
+        let mut h_20_2 = mul_add(c_roll, t847, s_roll * t842);
+        let mut h_20_3 = mul_add(c_roll, mul_add(s_pitch, -t843, c_pitch * t845), s_roll * t844);
+        let mut h_20_4 = mul_add(s_pitch, t845, c_pitch * t843);
+        let mut h_20_5 = t844;
+        let mut h_20_18 = t840;
+        let mut h_20_19 = t834;
+        let mut h_20_20 = t325;
+        let mut h_21_0 = mul_add(s_yaw, -t882, c_yaw * t880);
+        let mut h_21_1 = mul_add(c_yaw, t882, s_yaw * t880);
+        let mut h_21_2 = mul_add(c_roll, t881, s_roll * t876);
+        let mut h_21_3 = mul_add(c_roll, mul_add(s_pitch, -t877, c_pitch * t879), s_roll * t878);
+        let mut h_21_4 = mul_add(s_pitch, t879, c_pitch * t877);
+        let mut h_21_5 = t878;
+        let mut h_21_18 = t874;
+        let mut h_21_19 = t868;
+        let mut h_21_20 = t858;
+        let mut h_21_21 = t293;
+        let mut h_22_0 = mul_add(s_yaw, -t928, c_yaw * t926);
+        let mut h_22_1 = mul_add(c_yaw, t928, s_yaw * t926);
+        let mut h_22_2 = mul_add(c_roll, t927, s_roll * t922);
+        let mut h_22_3 = mul_add(c_roll, mul_add(s_pitch, -t923, c_pitch * t925), s_roll * t924);
+        let mut h_22_4 = mul_add(s_pitch, t925, c_pitch * t923);
+        let mut h_22_5 = t924;
+        let mut h_22_18 = t920;
+        let mut h_22_19 = t914;
+        let mut h_22_20 = t904;
+        let mut h_22_21 = t894;
+        let mut h_22_22 = t262;
+        let mut h_23_0 = mul_add(s_yaw, -t979, c_yaw * t977);
+        let mut h_23_1 = mul_add(c_yaw, t979, s_yaw * t977);
+        let mut h_23_2 = mul_add(c_roll, t978, s_roll * t973);
+        let mut h_23_3 = mul_add(c_roll, mul_add(s_pitch, -t974, c_pitch * t976), s_roll * t975);
+        let mut h_23_4 = mul_add(s_pitch, t976, c_pitch * t974);
+        let mut h_23_5 = t975;
+        let mut h_23_18 = t971;
+        let mut h_23_19 = t965;
+        let mut h_23_20 = t955;
+        let mut h_23_21 = t945;
+        let mut h_23_22 = t251;
+        let mut h_23_23 = t232;
+        let h_24_0 = mul_add(s_yaw, -t1036, c_yaw * t1034);
+        let h_24_1 = mul_add(c_yaw, t1036, s_yaw * t1034);
+        let h_24_2 = mul_add(c_roll, t1035, s_roll * t1030);
+        let h_24_3 = mul_add(c_roll, mul_add(s_pitch, -t1031, c_pitch * t1033), s_roll * t1032);
+        let h_24_4 = mul_add(s_pitch, t1033, c_pitch * t1031);
+        let h_24_5 = t1032;
+        let h_24_18 = t1028;
+        let h_24_19 = t1022;
+        let h_24_20 = t1012;
+        let h_24_21 = t1002;
+        let h_24_22 = t992;
+        let h_24_23 = t982;
+        let h_24_24 = 0.00013979159300000002;
+        let inv_d_24 = 1.0 / h_24_24;
+        let l_24_23 = h_24_23 * inv_d_24;
+        h_23_23 = mul_add(l_24_23, -h_24_23, h_23_23);
+        h_23_22 = mul_add(l_24_23, -h_24_22, h_23_22);
+        h_23_21 = mul_add(l_24_23, -h_24_21, h_23_21);
+        h_23_20 = mul_add(l_24_23, -h_24_20, h_23_20);
+        h_23_19 = mul_add(l_24_23, -h_24_19, h_23_19);
+        h_23_18 = mul_add(l_24_23, -h_24_18, h_23_18);
+        h_23_5 = mul_add(l_24_23, -h_24_5, h_23_5);
+        h_23_4 = mul_add(l_24_23, -h_24_4, h_23_4);
+        h_23_3 = mul_add(l_24_23, -h_24_3, h_23_3);
+        h_23_2 = mul_add(l_24_23, -h_24_2, h_23_2);
+        h_23_1 = mul_add(l_24_23, -h_24_1, h_23_1);
+        h_23_0 = mul_add(l_24_23, -h_24_0, h_23_0);
+        let l_24_22 = h_24_22 * inv_d_24;
+        h_22_22 = mul_add(l_24_22, -h_24_22, h_22_22);
+        h_22_21 = mul_add(l_24_22, -h_24_21, h_22_21);
+        h_22_20 = mul_add(l_24_22, -h_24_20, h_22_20);
+        h_22_19 = mul_add(l_24_22, -h_24_19, h_22_19);
+        h_22_18 = mul_add(l_24_22, -h_24_18, h_22_18);
+        h_22_5 = mul_add(l_24_22, -h_24_5, h_22_5);
+        h_22_4 = mul_add(l_24_22, -h_24_4, h_22_4);
+        h_22_3 = mul_add(l_24_22, -h_24_3, h_22_3);
+        h_22_2 = mul_add(l_24_22, -h_24_2, h_22_2);
+        h_22_1 = mul_add(l_24_22, -h_24_1, h_22_1);
+        h_22_0 = mul_add(l_24_22, -h_24_0, h_22_0);
+        let l_24_21 = h_24_21 * inv_d_24;
+        h_21_21 = mul_add(l_24_21, -h_24_21, h_21_21);
+        h_21_20 = mul_add(l_24_21, -h_24_20, h_21_20);
+        h_21_19 = mul_add(l_24_21, -h_24_19, h_21_19);
+        h_21_18 = mul_add(l_24_21, -h_24_18, h_21_18);
+        h_21_5 = mul_add(l_24_21, -h_24_5, h_21_5);
+        h_21_4 = mul_add(l_24_21, -h_24_4, h_21_4);
+        h_21_3 = mul_add(l_24_21, -h_24_3, h_21_3);
+        h_21_2 = mul_add(l_24_21, -h_24_2, h_21_2);
+        h_21_1 = mul_add(l_24_21, -h_24_1, h_21_1);
+        h_21_0 = mul_add(l_24_21, -h_24_0, h_21_0);
+        let l_24_20 = h_24_20 * inv_d_24;
+        h_20_20 = mul_add(l_24_20, -h_24_20, h_20_20);
+        h_20_19 = mul_add(l_24_20, -h_24_19, h_20_19);
+        h_20_18 = mul_add(l_24_20, -h_24_18, h_20_18);
+        h_20_5 = mul_add(l_24_20, -h_24_5, h_20_5);
+        h_20_4 = mul_add(l_24_20, -h_24_4, h_20_4);
+        h_20_3 = mul_add(l_24_20, -h_24_3, h_20_3);
+        h_20_2 = mul_add(l_24_20, -h_24_2, h_20_2);
+        h_20_1 = mul_add(l_24_20, -h_24_1, h_20_1);
+        h_20_0 = mul_add(l_24_20, -h_24_0, h_20_0);
+        let l_24_19 = h_24_19 * inv_d_24;
+        h_19_19 = mul_add(l_24_19, -h_24_19, h_19_19);
+        h_19_18 = mul_add(l_24_19, -h_24_18, h_19_18);
+        h_19_5 = mul_add(l_24_19, -h_24_5, h_19_5);
+        h_19_4 = mul_add(l_24_19, -h_24_4, h_19_4);
+        h_19_3 = mul_add(l_24_19, -h_24_3, h_19_3);
+        h_19_2 = mul_add(l_24_19, -h_24_2, h_19_2);
+        h_19_1 = mul_add(l_24_19, -h_24_1, h_19_1);
+        h_19_0 = mul_add(l_24_19, -h_24_0, h_19_0);
+        let l_24_18 = h_24_18 * inv_d_24;
+        h_18_18 = mul_add(l_24_18, -h_24_18, h_18_18);
+        h_18_5 = mul_add(l_24_18, -h_24_5, h_18_5);
+        h_18_4 = mul_add(l_24_18, -h_24_4, h_18_4);
+        h_18_3 = mul_add(l_24_18, -h_24_3, h_18_3);
+        h_18_2 = mul_add(l_24_18, -h_24_2, h_18_2);
+        h_18_1 = mul_add(l_24_18, -h_24_1, h_18_1);
+        h_18_0 = mul_add(l_24_18, -h_24_0, h_18_0);
+        let l_24_5 = h_24_5 * inv_d_24;
+        h_5_5 = mul_add(l_24_5, -h_24_5, h_5_5);
+        h_5_4 = mul_add(l_24_5, -h_24_4, h_5_4);
+        h_5_3 = mul_add(l_24_5, -h_24_3, h_5_3);
+        h_5_2 = mul_add(l_24_5, -h_24_2, h_5_2);
+        h_5_1 = mul_add(l_24_5, -h_24_1, h_5_1);
+        h_5_0 = mul_add(l_24_5, -h_24_0, h_5_0);
+        let l_24_4 = h_24_4 * inv_d_24;
+        h_4_4 = mul_add(l_24_4, -h_24_4, h_4_4);
+        h_4_3 = mul_add(l_24_4, -h_24_3, h_4_3);
+        h_4_2 = mul_add(l_24_4, -h_24_2, h_4_2);
+        h_4_1 = mul_add(l_24_4, -h_24_1, h_4_1);
+        h_4_0 = mul_add(l_24_4, -h_24_0, h_4_0);
+        let l_24_3 = h_24_3 * inv_d_24;
+        h_3_3 = mul_add(l_24_3, -h_24_3, h_3_3);
+        h_3_2 = mul_add(l_24_3, -h_24_2, h_3_2);
+        h_3_1 = mul_add(l_24_3, -h_24_1, h_3_1);
+        h_3_0 = mul_add(l_24_3, -h_24_0, h_3_0);
+        let l_24_2 = h_24_2 * inv_d_24;
+        h_2_2 = mul_add(l_24_2, -h_24_2, h_2_2);
+        h_2_1 = mul_add(l_24_2, -h_24_1, h_2_1);
+        h_2_0 = mul_add(l_24_2, -h_24_0, h_2_0);
+        let l_24_1 = h_24_1 * inv_d_24;
+        h_1_1 = mul_add(l_24_1, -h_24_1, h_1_1);
+        h_1_0 = mul_add(l_24_1, -h_24_0, h_1_0);
+        let l_24_0 = h_24_0 * inv_d_24;
+        h_0_0 = mul_add(l_24_0, -h_24_0, h_0_0);
+        let inv_d_23 = 1.0 / h_23_23;
+        let l_23_22 = h_23_22 * inv_d_23;
+        h_22_22 = mul_add(l_23_22, -h_23_22, h_22_22);
+        h_22_21 = mul_add(l_23_22, -h_23_21, h_22_21);
+        h_22_20 = mul_add(l_23_22, -h_23_20, h_22_20);
+        h_22_19 = mul_add(l_23_22, -h_23_19, h_22_19);
+        h_22_18 = mul_add(l_23_22, -h_23_18, h_22_18);
+        h_22_5 = mul_add(l_23_22, -h_23_5, h_22_5);
+        h_22_4 = mul_add(l_23_22, -h_23_4, h_22_4);
+        h_22_3 = mul_add(l_23_22, -h_23_3, h_22_3);
+        h_22_2 = mul_add(l_23_22, -h_23_2, h_22_2);
+        h_22_1 = mul_add(l_23_22, -h_23_1, h_22_1);
+        h_22_0 = mul_add(l_23_22, -h_23_0, h_22_0);
+        let l_23_21 = h_23_21 * inv_d_23;
+        h_21_21 = mul_add(l_23_21, -h_23_21, h_21_21);
+        h_21_20 = mul_add(l_23_21, -h_23_20, h_21_20);
+        h_21_19 = mul_add(l_23_21, -h_23_19, h_21_19);
+        h_21_18 = mul_add(l_23_21, -h_23_18, h_21_18);
+        h_21_5 = mul_add(l_23_21, -h_23_5, h_21_5);
+        h_21_4 = mul_add(l_23_21, -h_23_4, h_21_4);
+        h_21_3 = mul_add(l_23_21, -h_23_3, h_21_3);
+        h_21_2 = mul_add(l_23_21, -h_23_2, h_21_2);
+        h_21_1 = mul_add(l_23_21, -h_23_1, h_21_1);
+        h_21_0 = mul_add(l_23_21, -h_23_0, h_21_0);
+        let l_23_20 = h_23_20 * inv_d_23;
+        h_20_20 = mul_add(l_23_20, -h_23_20, h_20_20);
+        h_20_19 = mul_add(l_23_20, -h_23_19, h_20_19);
+        h_20_18 = mul_add(l_23_20, -h_23_18, h_20_18);
+        h_20_5 = mul_add(l_23_20, -h_23_5, h_20_5);
+        h_20_4 = mul_add(l_23_20, -h_23_4, h_20_4);
+        h_20_3 = mul_add(l_23_20, -h_23_3, h_20_3);
+        h_20_2 = mul_add(l_23_20, -h_23_2, h_20_2);
+        h_20_1 = mul_add(l_23_20, -h_23_1, h_20_1);
+        h_20_0 = mul_add(l_23_20, -h_23_0, h_20_0);
+        let l_23_19 = h_23_19 * inv_d_23;
+        h_19_19 = mul_add(l_23_19, -h_23_19, h_19_19);
+        h_19_18 = mul_add(l_23_19, -h_23_18, h_19_18);
+        h_19_5 = mul_add(l_23_19, -h_23_5, h_19_5);
+        h_19_4 = mul_add(l_23_19, -h_23_4, h_19_4);
+        h_19_3 = mul_add(l_23_19, -h_23_3, h_19_3);
+        h_19_2 = mul_add(l_23_19, -h_23_2, h_19_2);
+        h_19_1 = mul_add(l_23_19, -h_23_1, h_19_1);
+        h_19_0 = mul_add(l_23_19, -h_23_0, h_19_0);
+        let l_23_18 = h_23_18 * inv_d_23;
+        h_18_18 = mul_add(l_23_18, -h_23_18, h_18_18);
+        h_18_5 = mul_add(l_23_18, -h_23_5, h_18_5);
+        h_18_4 = mul_add(l_23_18, -h_23_4, h_18_4);
+        h_18_3 = mul_add(l_23_18, -h_23_3, h_18_3);
+        h_18_2 = mul_add(l_23_18, -h_23_2, h_18_2);
+        h_18_1 = mul_add(l_23_18, -h_23_1, h_18_1);
+        h_18_0 = mul_add(l_23_18, -h_23_0, h_18_0);
+        let l_23_5 = h_23_5 * inv_d_23;
+        h_5_5 = mul_add(l_23_5, -h_23_5, h_5_5);
+        h_5_4 = mul_add(l_23_5, -h_23_4, h_5_4);
+        h_5_3 = mul_add(l_23_5, -h_23_3, h_5_3);
+        h_5_2 = mul_add(l_23_5, -h_23_2, h_5_2);
+        h_5_1 = mul_add(l_23_5, -h_23_1, h_5_1);
+        h_5_0 = mul_add(l_23_5, -h_23_0, h_5_0);
+        let l_23_4 = h_23_4 * inv_d_23;
+        h_4_4 = mul_add(l_23_4, -h_23_4, h_4_4);
+        h_4_3 = mul_add(l_23_4, -h_23_3, h_4_3);
+        h_4_2 = mul_add(l_23_4, -h_23_2, h_4_2);
+        h_4_1 = mul_add(l_23_4, -h_23_1, h_4_1);
+        h_4_0 = mul_add(l_23_4, -h_23_0, h_4_0);
+        let l_23_3 = h_23_3 * inv_d_23;
+        h_3_3 = mul_add(l_23_3, -h_23_3, h_3_3);
+        h_3_2 = mul_add(l_23_3, -h_23_2, h_3_2);
+        h_3_1 = mul_add(l_23_3, -h_23_1, h_3_1);
+        h_3_0 = mul_add(l_23_3, -h_23_0, h_3_0);
+        let l_23_2 = h_23_2 * inv_d_23;
+        h_2_2 = mul_add(l_23_2, -h_23_2, h_2_2);
+        h_2_1 = mul_add(l_23_2, -h_23_1, h_2_1);
+        h_2_0 = mul_add(l_23_2, -h_23_0, h_2_0);
+        let l_23_1 = h_23_1 * inv_d_23;
+        h_1_1 = mul_add(l_23_1, -h_23_1, h_1_1);
+        h_1_0 = mul_add(l_23_1, -h_23_0, h_1_0);
+        let l_23_0 = h_23_0 * inv_d_23;
+        h_0_0 = mul_add(l_23_0, -h_23_0, h_0_0);
+        let inv_d_22 = 1.0 / h_22_22;
+        let l_22_21 = h_22_21 * inv_d_22;
+        h_21_21 = mul_add(l_22_21, -h_22_21, h_21_21);
+        h_21_20 = mul_add(l_22_21, -h_22_20, h_21_20);
+        h_21_19 = mul_add(l_22_21, -h_22_19, h_21_19);
+        h_21_18 = mul_add(l_22_21, -h_22_18, h_21_18);
+        h_21_5 = mul_add(l_22_21, -h_22_5, h_21_5);
+        h_21_4 = mul_add(l_22_21, -h_22_4, h_21_4);
+        h_21_3 = mul_add(l_22_21, -h_22_3, h_21_3);
+        h_21_2 = mul_add(l_22_21, -h_22_2, h_21_2);
+        h_21_1 = mul_add(l_22_21, -h_22_1, h_21_1);
+        h_21_0 = mul_add(l_22_21, -h_22_0, h_21_0);
+        let l_22_20 = h_22_20 * inv_d_22;
+        h_20_20 = mul_add(l_22_20, -h_22_20, h_20_20);
+        h_20_19 = mul_add(l_22_20, -h_22_19, h_20_19);
+        h_20_18 = mul_add(l_22_20, -h_22_18, h_20_18);
+        h_20_5 = mul_add(l_22_20, -h_22_5, h_20_5);
+        h_20_4 = mul_add(l_22_20, -h_22_4, h_20_4);
+        h_20_3 = mul_add(l_22_20, -h_22_3, h_20_3);
+        h_20_2 = mul_add(l_22_20, -h_22_2, h_20_2);
+        h_20_1 = mul_add(l_22_20, -h_22_1, h_20_1);
+        h_20_0 = mul_add(l_22_20, -h_22_0, h_20_0);
+        let l_22_19 = h_22_19 * inv_d_22;
+        h_19_19 = mul_add(l_22_19, -h_22_19, h_19_19);
+        h_19_18 = mul_add(l_22_19, -h_22_18, h_19_18);
+        h_19_5 = mul_add(l_22_19, -h_22_5, h_19_5);
+        h_19_4 = mul_add(l_22_19, -h_22_4, h_19_4);
+        h_19_3 = mul_add(l_22_19, -h_22_3, h_19_3);
+        h_19_2 = mul_add(l_22_19, -h_22_2, h_19_2);
+        h_19_1 = mul_add(l_22_19, -h_22_1, h_19_1);
+        h_19_0 = mul_add(l_22_19, -h_22_0, h_19_0);
+        let l_22_18 = h_22_18 * inv_d_22;
+        h_18_18 = mul_add(l_22_18, -h_22_18, h_18_18);
+        h_18_5 = mul_add(l_22_18, -h_22_5, h_18_5);
+        h_18_4 = mul_add(l_22_18, -h_22_4, h_18_4);
+        h_18_3 = mul_add(l_22_18, -h_22_3, h_18_3);
+        h_18_2 = mul_add(l_22_18, -h_22_2, h_18_2);
+        h_18_1 = mul_add(l_22_18, -h_22_1, h_18_1);
+        h_18_0 = mul_add(l_22_18, -h_22_0, h_18_0);
+        let l_22_5 = h_22_5 * inv_d_22;
+        h_5_5 = mul_add(l_22_5, -h_22_5, h_5_5);
+        h_5_4 = mul_add(l_22_5, -h_22_4, h_5_4);
+        h_5_3 = mul_add(l_22_5, -h_22_3, h_5_3);
+        h_5_2 = mul_add(l_22_5, -h_22_2, h_5_2);
+        h_5_1 = mul_add(l_22_5, -h_22_1, h_5_1);
+        h_5_0 = mul_add(l_22_5, -h_22_0, h_5_0);
+        let l_22_4 = h_22_4 * inv_d_22;
+        h_4_4 = mul_add(l_22_4, -h_22_4, h_4_4);
+        h_4_3 = mul_add(l_22_4, -h_22_3, h_4_3);
+        h_4_2 = mul_add(l_22_4, -h_22_2, h_4_2);
+        h_4_1 = mul_add(l_22_4, -h_22_1, h_4_1);
+        h_4_0 = mul_add(l_22_4, -h_22_0, h_4_0);
+        let l_22_3 = h_22_3 * inv_d_22;
+        h_3_3 = mul_add(l_22_3, -h_22_3, h_3_3);
+        h_3_2 = mul_add(l_22_3, -h_22_2, h_3_2);
+        h_3_1 = mul_add(l_22_3, -h_22_1, h_3_1);
+        h_3_0 = mul_add(l_22_3, -h_22_0, h_3_0);
+        let l_22_2 = h_22_2 * inv_d_22;
+        h_2_2 = mul_add(l_22_2, -h_22_2, h_2_2);
+        h_2_1 = mul_add(l_22_2, -h_22_1, h_2_1);
+        h_2_0 = mul_add(l_22_2, -h_22_0, h_2_0);
+        let l_22_1 = h_22_1 * inv_d_22;
+        h_1_1 = mul_add(l_22_1, -h_22_1, h_1_1);
+        h_1_0 = mul_add(l_22_1, -h_22_0, h_1_0);
+        let l_22_0 = h_22_0 * inv_d_22;
+        h_0_0 = mul_add(l_22_0, -h_22_0, h_0_0);
+        let inv_d_21 = 1.0 / h_21_21;
+        let l_21_20 = h_21_20 * inv_d_21;
+        h_20_20 = mul_add(l_21_20, -h_21_20, h_20_20);
+        h_20_19 = mul_add(l_21_20, -h_21_19, h_20_19);
+        h_20_18 = mul_add(l_21_20, -h_21_18, h_20_18);
+        h_20_5 = mul_add(l_21_20, -h_21_5, h_20_5);
+        h_20_4 = mul_add(l_21_20, -h_21_4, h_20_4);
+        h_20_3 = mul_add(l_21_20, -h_21_3, h_20_3);
+        h_20_2 = mul_add(l_21_20, -h_21_2, h_20_2);
+        h_20_1 = mul_add(l_21_20, -h_21_1, h_20_1);
+        h_20_0 = mul_add(l_21_20, -h_21_0, h_20_0);
+        let l_21_19 = h_21_19 * inv_d_21;
+        h_19_19 = mul_add(l_21_19, -h_21_19, h_19_19);
+        h_19_18 = mul_add(l_21_19, -h_21_18, h_19_18);
+        h_19_5 = mul_add(l_21_19, -h_21_5, h_19_5);
+        h_19_4 = mul_add(l_21_19, -h_21_4, h_19_4);
+        h_19_3 = mul_add(l_21_19, -h_21_3, h_19_3);
+        h_19_2 = mul_add(l_21_19, -h_21_2, h_19_2);
+        h_19_1 = mul_add(l_21_19, -h_21_1, h_19_1);
+        h_19_0 = mul_add(l_21_19, -h_21_0, h_19_0);
+        let l_21_18 = h_21_18 * inv_d_21;
+        h_18_18 = mul_add(l_21_18, -h_21_18, h_18_18);
+        h_18_5 = mul_add(l_21_18, -h_21_5, h_18_5);
+        h_18_4 = mul_add(l_21_18, -h_21_4, h_18_4);
+        h_18_3 = mul_add(l_21_18, -h_21_3, h_18_3);
+        h_18_2 = mul_add(l_21_18, -h_21_2, h_18_2);
+        h_18_1 = mul_add(l_21_18, -h_21_1, h_18_1);
+        h_18_0 = mul_add(l_21_18, -h_21_0, h_18_0);
+        let l_21_5 = h_21_5 * inv_d_21;
+        h_5_5 = mul_add(l_21_5, -h_21_5, h_5_5);
+        h_5_4 = mul_add(l_21_5, -h_21_4, h_5_4);
+        h_5_3 = mul_add(l_21_5, -h_21_3, h_5_3);
+        h_5_2 = mul_add(l_21_5, -h_21_2, h_5_2);
+        h_5_1 = mul_add(l_21_5, -h_21_1, h_5_1);
+        h_5_0 = mul_add(l_21_5, -h_21_0, h_5_0);
+        let l_21_4 = h_21_4 * inv_d_21;
+        h_4_4 = mul_add(l_21_4, -h_21_4, h_4_4);
+        h_4_3 = mul_add(l_21_4, -h_21_3, h_4_3);
+        h_4_2 = mul_add(l_21_4, -h_21_2, h_4_2);
+        h_4_1 = mul_add(l_21_4, -h_21_1, h_4_1);
+        h_4_0 = mul_add(l_21_4, -h_21_0, h_4_0);
+        let l_21_3 = h_21_3 * inv_d_21;
+        h_3_3 = mul_add(l_21_3, -h_21_3, h_3_3);
+        h_3_2 = mul_add(l_21_3, -h_21_2, h_3_2);
+        h_3_1 = mul_add(l_21_3, -h_21_1, h_3_1);
+        h_3_0 = mul_add(l_21_3, -h_21_0, h_3_0);
+        let l_21_2 = h_21_2 * inv_d_21;
+        h_2_2 = mul_add(l_21_2, -h_21_2, h_2_2);
+        h_2_1 = mul_add(l_21_2, -h_21_1, h_2_1);
+        h_2_0 = mul_add(l_21_2, -h_21_0, h_2_0);
+        let l_21_1 = h_21_1 * inv_d_21;
+        h_1_1 = mul_add(l_21_1, -h_21_1, h_1_1);
+        h_1_0 = mul_add(l_21_1, -h_21_0, h_1_0);
+        let l_21_0 = h_21_0 * inv_d_21;
+        h_0_0 = mul_add(l_21_0, -h_21_0, h_0_0);
+        let inv_d_20 = 1.0 / h_20_20;
+        let l_20_19 = h_20_19 * inv_d_20;
+        h_19_19 = mul_add(l_20_19, -h_20_19, h_19_19);
+        h_19_18 = mul_add(l_20_19, -h_20_18, h_19_18);
+        h_19_5 = mul_add(l_20_19, -h_20_5, h_19_5);
+        h_19_4 = mul_add(l_20_19, -h_20_4, h_19_4);
+        h_19_3 = mul_add(l_20_19, -h_20_3, h_19_3);
+        h_19_2 = mul_add(l_20_19, -h_20_2, h_19_2);
+        h_19_1 = mul_add(l_20_19, -h_20_1, h_19_1);
+        h_19_0 = mul_add(l_20_19, -h_20_0, h_19_0);
+        let l_20_18 = h_20_18 * inv_d_20;
+        h_18_18 = mul_add(l_20_18, -h_20_18, h_18_18);
+        h_18_5 = mul_add(l_20_18, -h_20_5, h_18_5);
+        h_18_4 = mul_add(l_20_18, -h_20_4, h_18_4);
+        h_18_3 = mul_add(l_20_18, -h_20_3, h_18_3);
+        h_18_2 = mul_add(l_20_18, -h_20_2, h_18_2);
+        h_18_1 = mul_add(l_20_18, -h_20_1, h_18_1);
+        h_18_0 = mul_add(l_20_18, -h_20_0, h_18_0);
+        let l_20_5 = h_20_5 * inv_d_20;
+        h_5_5 = mul_add(l_20_5, -h_20_5, h_5_5);
+        h_5_4 = mul_add(l_20_5, -h_20_4, h_5_4);
+        h_5_3 = mul_add(l_20_5, -h_20_3, h_5_3);
+        h_5_2 = mul_add(l_20_5, -h_20_2, h_5_2);
+        h_5_1 = mul_add(l_20_5, -h_20_1, h_5_1);
+        h_5_0 = mul_add(l_20_5, -h_20_0, h_5_0);
+        let l_20_4 = h_20_4 * inv_d_20;
+        h_4_4 = mul_add(l_20_4, -h_20_4, h_4_4);
+        h_4_3 = mul_add(l_20_4, -h_20_3, h_4_3);
+        h_4_2 = mul_add(l_20_4, -h_20_2, h_4_2);
+        h_4_1 = mul_add(l_20_4, -h_20_1, h_4_1);
+        h_4_0 = mul_add(l_20_4, -h_20_0, h_4_0);
+        let l_20_3 = h_20_3 * inv_d_20;
+        h_3_3 = mul_add(l_20_3, -h_20_3, h_3_3);
+        h_3_2 = mul_add(l_20_3, -h_20_2, h_3_2);
+        h_3_1 = mul_add(l_20_3, -h_20_1, h_3_1);
+        h_3_0 = mul_add(l_20_3, -h_20_0, h_3_0);
+        let l_20_2 = h_20_2 * inv_d_20;
+        h_2_2 = mul_add(l_20_2, -h_20_2, h_2_2);
+        h_2_1 = mul_add(l_20_2, -h_20_1, h_2_1);
+        h_2_0 = mul_add(l_20_2, -h_20_0, h_2_0);
+        let l_20_1 = h_20_1 * inv_d_20;
+        h_1_1 = mul_add(l_20_1, -h_20_1, h_1_1);
+        h_1_0 = mul_add(l_20_1, -h_20_0, h_1_0);
+        let l_20_0 = h_20_0 * inv_d_20;
+        h_0_0 = mul_add(l_20_0, -h_20_0, h_0_0);
+        let inv_d_19 = 1.0 / h_19_19;
+        let l_19_18 = h_19_18 * inv_d_19;
+        h_18_18 = mul_add(l_19_18, -h_19_18, h_18_18);
+        h_18_5 = mul_add(l_19_18, -h_19_5, h_18_5);
+        h_18_4 = mul_add(l_19_18, -h_19_4, h_18_4);
+        h_18_3 = mul_add(l_19_18, -h_19_3, h_18_3);
+        h_18_2 = mul_add(l_19_18, -h_19_2, h_18_2);
+        h_18_1 = mul_add(l_19_18, -h_19_1, h_18_1);
+        h_18_0 = mul_add(l_19_18, -h_19_0, h_18_0);
+        let l_19_5 = h_19_5 * inv_d_19;
+        h_5_5 = mul_add(l_19_5, -h_19_5, h_5_5);
+        h_5_4 = mul_add(l_19_5, -h_19_4, h_5_4);
+        h_5_3 = mul_add(l_19_5, -h_19_3, h_5_3);
+        h_5_2 = mul_add(l_19_5, -h_19_2, h_5_2);
+        h_5_1 = mul_add(l_19_5, -h_19_1, h_5_1);
+        h_5_0 = mul_add(l_19_5, -h_19_0, h_5_0);
+        let l_19_4 = h_19_4 * inv_d_19;
+        h_4_4 = mul_add(l_19_4, -h_19_4, h_4_4);
+        h_4_3 = mul_add(l_19_4, -h_19_3, h_4_3);
+        h_4_2 = mul_add(l_19_4, -h_19_2, h_4_2);
+        h_4_1 = mul_add(l_19_4, -h_19_1, h_4_1);
+        h_4_0 = mul_add(l_19_4, -h_19_0, h_4_0);
+        let l_19_3 = h_19_3 * inv_d_19;
+        h_3_3 = mul_add(l_19_3, -h_19_3, h_3_3);
+        h_3_2 = mul_add(l_19_3, -h_19_2, h_3_2);
+        h_3_1 = mul_add(l_19_3, -h_19_1, h_3_1);
+        h_3_0 = mul_add(l_19_3, -h_19_0, h_3_0);
+        let l_19_2 = h_19_2 * inv_d_19;
+        h_2_2 = mul_add(l_19_2, -h_19_2, h_2_2);
+        h_2_1 = mul_add(l_19_2, -h_19_1, h_2_1);
+        h_2_0 = mul_add(l_19_2, -h_19_0, h_2_0);
+        let l_19_1 = h_19_1 * inv_d_19;
+        h_1_1 = mul_add(l_19_1, -h_19_1, h_1_1);
+        h_1_0 = mul_add(l_19_1, -h_19_0, h_1_0);
+        let l_19_0 = h_19_0 * inv_d_19;
+        h_0_0 = mul_add(l_19_0, -h_19_0, h_0_0);
+        let inv_d_18 = 1.0 / h_18_18;
+        let l_18_5 = h_18_5 * inv_d_18;
+        h_5_5 = mul_add(l_18_5, -h_18_5, h_5_5);
+        h_5_4 = mul_add(l_18_5, -h_18_4, h_5_4);
+        h_5_3 = mul_add(l_18_5, -h_18_3, h_5_3);
+        h_5_2 = mul_add(l_18_5, -h_18_2, h_5_2);
+        h_5_1 = mul_add(l_18_5, -h_18_1, h_5_1);
+        h_5_0 = mul_add(l_18_5, -h_18_0, h_5_0);
+        let l_18_4 = h_18_4 * inv_d_18;
+        h_4_4 = mul_add(l_18_4, -h_18_4, h_4_4);
+        h_4_3 = mul_add(l_18_4, -h_18_3, h_4_3);
+        h_4_2 = mul_add(l_18_4, -h_18_2, h_4_2);
+        h_4_1 = mul_add(l_18_4, -h_18_1, h_4_1);
+        h_4_0 = mul_add(l_18_4, -h_18_0, h_4_0);
+        let l_18_3 = h_18_3 * inv_d_18;
+        h_3_3 = mul_add(l_18_3, -h_18_3, h_3_3);
+        h_3_2 = mul_add(l_18_3, -h_18_2, h_3_2);
+        h_3_1 = mul_add(l_18_3, -h_18_1, h_3_1);
+        h_3_0 = mul_add(l_18_3, -h_18_0, h_3_0);
+        let l_18_2 = h_18_2 * inv_d_18;
+        h_2_2 = mul_add(l_18_2, -h_18_2, h_2_2);
+        h_2_1 = mul_add(l_18_2, -h_18_1, h_2_1);
+        h_2_0 = mul_add(l_18_2, -h_18_0, h_2_0);
+        let l_18_1 = h_18_1 * inv_d_18;
+        h_1_1 = mul_add(l_18_1, -h_18_1, h_1_1);
+        h_1_0 = mul_add(l_18_1, -h_18_0, h_1_0);
+        let l_18_0 = h_18_0 * inv_d_18;
+        h_0_0 = mul_add(l_18_0, -h_18_0, h_0_0);
+        let inv_d_17 = 1.0 / h_17_17;
+        let l_17_16 = h_17_16 * inv_d_17;
+        h_16_16 = mul_add(l_17_16, -h_17_16, h_16_16);
+        h_16_15 = mul_add(l_17_16, -h_17_15, h_16_15);
+        h_16_14 = mul_add(l_17_16, -h_17_14, h_16_14);
+        h_16_13 = mul_add(l_17_16, -h_17_13, h_16_13);
+        h_16_12 = mul_add(l_17_16, -h_17_12, h_16_12);
+        h_16_5 = mul_add(l_17_16, -h_17_5, h_16_5);
+        h_16_4 = mul_add(l_17_16, -h_17_4, h_16_4);
+        h_16_3 = mul_add(l_17_16, -h_17_3, h_16_3);
+        h_16_2 = mul_add(l_17_16, -h_17_2, h_16_2);
+        h_16_1 = mul_add(l_17_16, -h_17_1, h_16_1);
+        h_16_0 = mul_add(l_17_16, -h_17_0, h_16_0);
+        let l_17_15 = h_17_15 * inv_d_17;
+        h_15_15 = mul_add(l_17_15, -h_17_15, h_15_15);
+        h_15_14 = mul_add(l_17_15, -h_17_14, h_15_14);
+        h_15_13 = mul_add(l_17_15, -h_17_13, h_15_13);
+        h_15_12 = mul_add(l_17_15, -h_17_12, h_15_12);
+        h_15_5 = mul_add(l_17_15, -h_17_5, h_15_5);
+        h_15_4 = mul_add(l_17_15, -h_17_4, h_15_4);
+        h_15_3 = mul_add(l_17_15, -h_17_3, h_15_3);
+        h_15_2 = mul_add(l_17_15, -h_17_2, h_15_2);
+        h_15_1 = mul_add(l_17_15, -h_17_1, h_15_1);
+        h_15_0 = mul_add(l_17_15, -h_17_0, h_15_0);
+        let l_17_14 = h_17_14 * inv_d_17;
+        h_14_14 = mul_add(l_17_14, -h_17_14, h_14_14);
+        h_14_13 = mul_add(l_17_14, -h_17_13, h_14_13);
+        h_14_12 = mul_add(l_17_14, -h_17_12, h_14_12);
+        h_14_5 = mul_add(l_17_14, -h_17_5, h_14_5);
+        h_14_4 = mul_add(l_17_14, -h_17_4, h_14_4);
+        h_14_3 = mul_add(l_17_14, -h_17_3, h_14_3);
+        h_14_2 = mul_add(l_17_14, -h_17_2, h_14_2);
+        h_14_1 = mul_add(l_17_14, -h_17_1, h_14_1);
+        h_14_0 = mul_add(l_17_14, -h_17_0, h_14_0);
+        let l_17_13 = h_17_13 * inv_d_17;
+        h_13_13 = mul_add(l_17_13, -h_17_13, h_13_13);
+        h_13_12 = mul_add(l_17_13, -h_17_12, h_13_12);
+        h_13_5 = mul_add(l_17_13, -h_17_5, h_13_5);
+        h_13_4 = mul_add(l_17_13, -h_17_4, h_13_4);
+        h_13_3 = mul_add(l_17_13, -h_17_3, h_13_3);
+        h_13_2 = mul_add(l_17_13, -h_17_2, h_13_2);
+        h_13_1 = mul_add(l_17_13, -h_17_1, h_13_1);
+        h_13_0 = mul_add(l_17_13, -h_17_0, h_13_0);
+        let l_17_12 = h_17_12 * inv_d_17;
+        h_12_12 = mul_add(l_17_12, -h_17_12, h_12_12);
+        h_12_5 = mul_add(l_17_12, -h_17_5, h_12_5);
+        h_12_4 = mul_add(l_17_12, -h_17_4, h_12_4);
+        h_12_3 = mul_add(l_17_12, -h_17_3, h_12_3);
+        h_12_2 = mul_add(l_17_12, -h_17_2, h_12_2);
+        h_12_1 = mul_add(l_17_12, -h_17_1, h_12_1);
+        h_12_0 = mul_add(l_17_12, -h_17_0, h_12_0);
+        let l_17_5 = h_17_5 * inv_d_17;
+        h_5_5 = mul_add(l_17_5, -h_17_5, h_5_5);
+        h_5_4 = mul_add(l_17_5, -h_17_4, h_5_4);
+        h_5_3 = mul_add(l_17_5, -h_17_3, h_5_3);
+        h_5_2 = mul_add(l_17_5, -h_17_2, h_5_2);
+        h_5_1 = mul_add(l_17_5, -h_17_1, h_5_1);
+        h_5_0 = mul_add(l_17_5, -h_17_0, h_5_0);
+        let l_17_4 = h_17_4 * inv_d_17;
+        h_4_4 = mul_add(l_17_4, -h_17_4, h_4_4);
+        h_4_3 = mul_add(l_17_4, -h_17_3, h_4_3);
+        h_4_2 = mul_add(l_17_4, -h_17_2, h_4_2);
+        h_4_1 = mul_add(l_17_4, -h_17_1, h_4_1);
+        h_4_0 = mul_add(l_17_4, -h_17_0, h_4_0);
+        let l_17_3 = h_17_3 * inv_d_17;
+        h_3_3 = mul_add(l_17_3, -h_17_3, h_3_3);
+        h_3_2 = mul_add(l_17_3, -h_17_2, h_3_2);
+        h_3_1 = mul_add(l_17_3, -h_17_1, h_3_1);
+        h_3_0 = mul_add(l_17_3, -h_17_0, h_3_0);
+        let l_17_2 = h_17_2 * inv_d_17;
+        h_2_2 = mul_add(l_17_2, -h_17_2, h_2_2);
+        h_2_1 = mul_add(l_17_2, -h_17_1, h_2_1);
+        h_2_0 = mul_add(l_17_2, -h_17_0, h_2_0);
+        let l_17_1 = h_17_1 * inv_d_17;
+        h_1_1 = mul_add(l_17_1, -h_17_1, h_1_1);
+        h_1_0 = mul_add(l_17_1, -h_17_0, h_1_0);
+        let l_17_0 = h_17_0 * inv_d_17;
+        h_0_0 = mul_add(l_17_0, -h_17_0, h_0_0);
+        let inv_d_16 = 1.0 / h_16_16;
+        let l_16_15 = h_16_15 * inv_d_16;
+        h_15_15 = mul_add(l_16_15, -h_16_15, h_15_15);
+        h_15_14 = mul_add(l_16_15, -h_16_14, h_15_14);
+        h_15_13 = mul_add(l_16_15, -h_16_13, h_15_13);
+        h_15_12 = mul_add(l_16_15, -h_16_12, h_15_12);
+        h_15_5 = mul_add(l_16_15, -h_16_5, h_15_5);
+        h_15_4 = mul_add(l_16_15, -h_16_4, h_15_4);
+        h_15_3 = mul_add(l_16_15, -h_16_3, h_15_3);
+        h_15_2 = mul_add(l_16_15, -h_16_2, h_15_2);
+        h_15_1 = mul_add(l_16_15, -h_16_1, h_15_1);
+        h_15_0 = mul_add(l_16_15, -h_16_0, h_15_0);
+        let l_16_14 = h_16_14 * inv_d_16;
+        h_14_14 = mul_add(l_16_14, -h_16_14, h_14_14);
+        h_14_13 = mul_add(l_16_14, -h_16_13, h_14_13);
+        h_14_12 = mul_add(l_16_14, -h_16_12, h_14_12);
+        h_14_5 = mul_add(l_16_14, -h_16_5, h_14_5);
+        h_14_4 = mul_add(l_16_14, -h_16_4, h_14_4);
+        h_14_3 = mul_add(l_16_14, -h_16_3, h_14_3);
+        h_14_2 = mul_add(l_16_14, -h_16_2, h_14_2);
+        h_14_1 = mul_add(l_16_14, -h_16_1, h_14_1);
+        h_14_0 = mul_add(l_16_14, -h_16_0, h_14_0);
+        let l_16_13 = h_16_13 * inv_d_16;
+        h_13_13 = mul_add(l_16_13, -h_16_13, h_13_13);
+        h_13_12 = mul_add(l_16_13, -h_16_12, h_13_12);
+        h_13_5 = mul_add(l_16_13, -h_16_5, h_13_5);
+        h_13_4 = mul_add(l_16_13, -h_16_4, h_13_4);
+        h_13_3 = mul_add(l_16_13, -h_16_3, h_13_3);
+        h_13_2 = mul_add(l_16_13, -h_16_2, h_13_2);
+        h_13_1 = mul_add(l_16_13, -h_16_1, h_13_1);
+        h_13_0 = mul_add(l_16_13, -h_16_0, h_13_0);
+        let l_16_12 = h_16_12 * inv_d_16;
+        h_12_12 = mul_add(l_16_12, -h_16_12, h_12_12);
+        h_12_5 = mul_add(l_16_12, -h_16_5, h_12_5);
+        h_12_4 = mul_add(l_16_12, -h_16_4, h_12_4);
+        h_12_3 = mul_add(l_16_12, -h_16_3, h_12_3);
+        h_12_2 = mul_add(l_16_12, -h_16_2, h_12_2);
+        h_12_1 = mul_add(l_16_12, -h_16_1, h_12_1);
+        h_12_0 = mul_add(l_16_12, -h_16_0, h_12_0);
+        let l_16_5 = h_16_5 * inv_d_16;
+        h_5_5 = mul_add(l_16_5, -h_16_5, h_5_5);
+        h_5_4 = mul_add(l_16_5, -h_16_4, h_5_4);
+        h_5_3 = mul_add(l_16_5, -h_16_3, h_5_3);
+        h_5_2 = mul_add(l_16_5, -h_16_2, h_5_2);
+        h_5_1 = mul_add(l_16_5, -h_16_1, h_5_1);
+        h_5_0 = mul_add(l_16_5, -h_16_0, h_5_0);
+        let l_16_4 = h_16_4 * inv_d_16;
+        h_4_4 = mul_add(l_16_4, -h_16_4, h_4_4);
+        h_4_3 = mul_add(l_16_4, -h_16_3, h_4_3);
+        h_4_2 = mul_add(l_16_4, -h_16_2, h_4_2);
+        h_4_1 = mul_add(l_16_4, -h_16_1, h_4_1);
+        h_4_0 = mul_add(l_16_4, -h_16_0, h_4_0);
+        let l_16_3 = h_16_3 * inv_d_16;
+        h_3_3 = mul_add(l_16_3, -h_16_3, h_3_3);
+        h_3_2 = mul_add(l_16_3, -h_16_2, h_3_2);
+        h_3_1 = mul_add(l_16_3, -h_16_1, h_3_1);
+        h_3_0 = mul_add(l_16_3, -h_16_0, h_3_0);
+        let l_16_2 = h_16_2 * inv_d_16;
+        h_2_2 = mul_add(l_16_2, -h_16_2, h_2_2);
+        h_2_1 = mul_add(l_16_2, -h_16_1, h_2_1);
+        h_2_0 = mul_add(l_16_2, -h_16_0, h_2_0);
+        let l_16_1 = h_16_1 * inv_d_16;
+        h_1_1 = mul_add(l_16_1, -h_16_1, h_1_1);
+        h_1_0 = mul_add(l_16_1, -h_16_0, h_1_0);
+        let l_16_0 = h_16_0 * inv_d_16;
+        h_0_0 = mul_add(l_16_0, -h_16_0, h_0_0);
+        let inv_d_15 = 1.0 / h_15_15;
+        let l_15_14 = h_15_14 * inv_d_15;
+        h_14_14 = mul_add(l_15_14, -h_15_14, h_14_14);
+        h_14_13 = mul_add(l_15_14, -h_15_13, h_14_13);
+        h_14_12 = mul_add(l_15_14, -h_15_12, h_14_12);
+        h_14_5 = mul_add(l_15_14, -h_15_5, h_14_5);
+        h_14_4 = mul_add(l_15_14, -h_15_4, h_14_4);
+        h_14_3 = mul_add(l_15_14, -h_15_3, h_14_3);
+        h_14_2 = mul_add(l_15_14, -h_15_2, h_14_2);
+        h_14_1 = mul_add(l_15_14, -h_15_1, h_14_1);
+        h_14_0 = mul_add(l_15_14, -h_15_0, h_14_0);
+        let l_15_13 = h_15_13 * inv_d_15;
+        h_13_13 = mul_add(l_15_13, -h_15_13, h_13_13);
+        h_13_12 = mul_add(l_15_13, -h_15_12, h_13_12);
+        h_13_5 = mul_add(l_15_13, -h_15_5, h_13_5);
+        h_13_4 = mul_add(l_15_13, -h_15_4, h_13_4);
+        h_13_3 = mul_add(l_15_13, -h_15_3, h_13_3);
+        h_13_2 = mul_add(l_15_13, -h_15_2, h_13_2);
+        h_13_1 = mul_add(l_15_13, -h_15_1, h_13_1);
+        h_13_0 = mul_add(l_15_13, -h_15_0, h_13_0);
+        let l_15_12 = h_15_12 * inv_d_15;
+        h_12_12 = mul_add(l_15_12, -h_15_12, h_12_12);
+        h_12_5 = mul_add(l_15_12, -h_15_5, h_12_5);
+        h_12_4 = mul_add(l_15_12, -h_15_4, h_12_4);
+        h_12_3 = mul_add(l_15_12, -h_15_3, h_12_3);
+        h_12_2 = mul_add(l_15_12, -h_15_2, h_12_2);
+        h_12_1 = mul_add(l_15_12, -h_15_1, h_12_1);
+        h_12_0 = mul_add(l_15_12, -h_15_0, h_12_0);
+        let l_15_5 = h_15_5 * inv_d_15;
+        h_5_5 = mul_add(l_15_5, -h_15_5, h_5_5);
+        h_5_4 = mul_add(l_15_5, -h_15_4, h_5_4);
+        h_5_3 = mul_add(l_15_5, -h_15_3, h_5_3);
+        h_5_2 = mul_add(l_15_5, -h_15_2, h_5_2);
+        h_5_1 = mul_add(l_15_5, -h_15_1, h_5_1);
+        h_5_0 = mul_add(l_15_5, -h_15_0, h_5_0);
+        let l_15_4 = h_15_4 * inv_d_15;
+        h_4_4 = mul_add(l_15_4, -h_15_4, h_4_4);
+        h_4_3 = mul_add(l_15_4, -h_15_3, h_4_3);
+        h_4_2 = mul_add(l_15_4, -h_15_2, h_4_2);
+        h_4_1 = mul_add(l_15_4, -h_15_1, h_4_1);
+        h_4_0 = mul_add(l_15_4, -h_15_0, h_4_0);
+        let l_15_3 = h_15_3 * inv_d_15;
+        h_3_3 = mul_add(l_15_3, -h_15_3, h_3_3);
+        h_3_2 = mul_add(l_15_3, -h_15_2, h_3_2);
+        h_3_1 = mul_add(l_15_3, -h_15_1, h_3_1);
+        h_3_0 = mul_add(l_15_3, -h_15_0, h_3_0);
+        let l_15_2 = h_15_2 * inv_d_15;
+        h_2_2 = mul_add(l_15_2, -h_15_2, h_2_2);
+        h_2_1 = mul_add(l_15_2, -h_15_1, h_2_1);
+        h_2_0 = mul_add(l_15_2, -h_15_0, h_2_0);
+        let l_15_1 = h_15_1 * inv_d_15;
+        h_1_1 = mul_add(l_15_1, -h_15_1, h_1_1);
+        h_1_0 = mul_add(l_15_1, -h_15_0, h_1_0);
+        let l_15_0 = h_15_0 * inv_d_15;
+        h_0_0 = mul_add(l_15_0, -h_15_0, h_0_0);
+        let inv_d_14 = 1.0 / h_14_14;
+        let l_14_13 = h_14_13 * inv_d_14;
+        h_13_13 = mul_add(l_14_13, -h_14_13, h_13_13);
+        h_13_12 = mul_add(l_14_13, -h_14_12, h_13_12);
+        h_13_5 = mul_add(l_14_13, -h_14_5, h_13_5);
+        h_13_4 = mul_add(l_14_13, -h_14_4, h_13_4);
+        h_13_3 = mul_add(l_14_13, -h_14_3, h_13_3);
+        h_13_2 = mul_add(l_14_13, -h_14_2, h_13_2);
+        h_13_1 = mul_add(l_14_13, -h_14_1, h_13_1);
+        h_13_0 = mul_add(l_14_13, -h_14_0, h_13_0);
+        let l_14_12 = h_14_12 * inv_d_14;
+        h_12_12 = mul_add(l_14_12, -h_14_12, h_12_12);
+        h_12_5 = mul_add(l_14_12, -h_14_5, h_12_5);
+        h_12_4 = mul_add(l_14_12, -h_14_4, h_12_4);
+        h_12_3 = mul_add(l_14_12, -h_14_3, h_12_3);
+        h_12_2 = mul_add(l_14_12, -h_14_2, h_12_2);
+        h_12_1 = mul_add(l_14_12, -h_14_1, h_12_1);
+        h_12_0 = mul_add(l_14_12, -h_14_0, h_12_0);
+        let l_14_5 = h_14_5 * inv_d_14;
+        h_5_5 = mul_add(l_14_5, -h_14_5, h_5_5);
+        h_5_4 = mul_add(l_14_5, -h_14_4, h_5_4);
+        h_5_3 = mul_add(l_14_5, -h_14_3, h_5_3);
+        h_5_2 = mul_add(l_14_5, -h_14_2, h_5_2);
+        h_5_1 = mul_add(l_14_5, -h_14_1, h_5_1);
+        h_5_0 = mul_add(l_14_5, -h_14_0, h_5_0);
+        let l_14_4 = h_14_4 * inv_d_14;
+        h_4_4 = mul_add(l_14_4, -h_14_4, h_4_4);
+        h_4_3 = mul_add(l_14_4, -h_14_3, h_4_3);
+        h_4_2 = mul_add(l_14_4, -h_14_2, h_4_2);
+        h_4_1 = mul_add(l_14_4, -h_14_1, h_4_1);
+        h_4_0 = mul_add(l_14_4, -h_14_0, h_4_0);
+        let l_14_3 = h_14_3 * inv_d_14;
+        h_3_3 = mul_add(l_14_3, -h_14_3, h_3_3);
+        h_3_2 = mul_add(l_14_3, -h_14_2, h_3_2);
+        h_3_1 = mul_add(l_14_3, -h_14_1, h_3_1);
+        h_3_0 = mul_add(l_14_3, -h_14_0, h_3_0);
+        let l_14_2 = h_14_2 * inv_d_14;
+        h_2_2 = mul_add(l_14_2, -h_14_2, h_2_2);
+        h_2_1 = mul_add(l_14_2, -h_14_1, h_2_1);
+        h_2_0 = mul_add(l_14_2, -h_14_0, h_2_0);
+        let l_14_1 = h_14_1 * inv_d_14;
+        h_1_1 = mul_add(l_14_1, -h_14_1, h_1_1);
+        h_1_0 = mul_add(l_14_1, -h_14_0, h_1_0);
+        let l_14_0 = h_14_0 * inv_d_14;
+        h_0_0 = mul_add(l_14_0, -h_14_0, h_0_0);
+        let inv_d_13 = 1.0 / h_13_13;
+        let l_13_12 = h_13_12 * inv_d_13;
+        h_12_12 = mul_add(l_13_12, -h_13_12, h_12_12);
+        h_12_5 = mul_add(l_13_12, -h_13_5, h_12_5);
+        h_12_4 = mul_add(l_13_12, -h_13_4, h_12_4);
+        h_12_3 = mul_add(l_13_12, -h_13_3, h_12_3);
+        h_12_2 = mul_add(l_13_12, -h_13_2, h_12_2);
+        h_12_1 = mul_add(l_13_12, -h_13_1, h_12_1);
+        h_12_0 = mul_add(l_13_12, -h_13_0, h_12_0);
+        let l_13_5 = h_13_5 * inv_d_13;
+        h_5_5 = mul_add(l_13_5, -h_13_5, h_5_5);
+        h_5_4 = mul_add(l_13_5, -h_13_4, h_5_4);
+        h_5_3 = mul_add(l_13_5, -h_13_3, h_5_3);
+        h_5_2 = mul_add(l_13_5, -h_13_2, h_5_2);
+        h_5_1 = mul_add(l_13_5, -h_13_1, h_5_1);
+        h_5_0 = mul_add(l_13_5, -h_13_0, h_5_0);
+        let l_13_4 = h_13_4 * inv_d_13;
+        h_4_4 = mul_add(l_13_4, -h_13_4, h_4_4);
+        h_4_3 = mul_add(l_13_4, -h_13_3, h_4_3);
+        h_4_2 = mul_add(l_13_4, -h_13_2, h_4_2);
+        h_4_1 = mul_add(l_13_4, -h_13_1, h_4_1);
+        h_4_0 = mul_add(l_13_4, -h_13_0, h_4_0);
+        let l_13_3 = h_13_3 * inv_d_13;
+        h_3_3 = mul_add(l_13_3, -h_13_3, h_3_3);
+        h_3_2 = mul_add(l_13_3, -h_13_2, h_3_2);
+        h_3_1 = mul_add(l_13_3, -h_13_1, h_3_1);
+        h_3_0 = mul_add(l_13_3, -h_13_0, h_3_0);
+        let l_13_2 = h_13_2 * inv_d_13;
+        h_2_2 = mul_add(l_13_2, -h_13_2, h_2_2);
+        h_2_1 = mul_add(l_13_2, -h_13_1, h_2_1);
+        h_2_0 = mul_add(l_13_2, -h_13_0, h_2_0);
+        let l_13_1 = h_13_1 * inv_d_13;
+        h_1_1 = mul_add(l_13_1, -h_13_1, h_1_1);
+        h_1_0 = mul_add(l_13_1, -h_13_0, h_1_0);
+        let l_13_0 = h_13_0 * inv_d_13;
+        h_0_0 = mul_add(l_13_0, -h_13_0, h_0_0);
+        let inv_d_12 = 1.0 / h_12_12;
+        let l_12_5 = h_12_5 * inv_d_12;
+        h_5_5 = mul_add(l_12_5, -h_12_5, h_5_5);
+        h_5_4 = mul_add(l_12_5, -h_12_4, h_5_4);
+        h_5_3 = mul_add(l_12_5, -h_12_3, h_5_3);
+        h_5_2 = mul_add(l_12_5, -h_12_2, h_5_2);
+        h_5_1 = mul_add(l_12_5, -h_12_1, h_5_1);
+        h_5_0 = mul_add(l_12_5, -h_12_0, h_5_0);
+        let l_12_4 = h_12_4 * inv_d_12;
+        h_4_4 = mul_add(l_12_4, -h_12_4, h_4_4);
+        h_4_3 = mul_add(l_12_4, -h_12_3, h_4_3);
+        h_4_2 = mul_add(l_12_4, -h_12_2, h_4_2);
+        h_4_1 = mul_add(l_12_4, -h_12_1, h_4_1);
+        h_4_0 = mul_add(l_12_4, -h_12_0, h_4_0);
+        let l_12_3 = h_12_3 * inv_d_12;
+        h_3_3 = mul_add(l_12_3, -h_12_3, h_3_3);
+        h_3_2 = mul_add(l_12_3, -h_12_2, h_3_2);
+        h_3_1 = mul_add(l_12_3, -h_12_1, h_3_1);
+        h_3_0 = mul_add(l_12_3, -h_12_0, h_3_0);
+        let l_12_2 = h_12_2 * inv_d_12;
+        h_2_2 = mul_add(l_12_2, -h_12_2, h_2_2);
+        h_2_1 = mul_add(l_12_2, -h_12_1, h_2_1);
+        h_2_0 = mul_add(l_12_2, -h_12_0, h_2_0);
+        let l_12_1 = h_12_1 * inv_d_12;
+        h_1_1 = mul_add(l_12_1, -h_12_1, h_1_1);
+        h_1_0 = mul_add(l_12_1, -h_12_0, h_1_0);
+        let l_12_0 = h_12_0 * inv_d_12;
+        h_0_0 = mul_add(l_12_0, -h_12_0, h_0_0);
+        let inv_d_11 = 1.0 / h_11_11;
+        let l_11_9 = h_11_9 * inv_d_11;
+        h_9_9 = mul_add(l_11_9, -h_11_9, h_9_9);
+        h_9_8 = mul_add(l_11_9, -h_11_8, h_9_8);
+        h_9_7 = mul_add(l_11_9, -h_11_7, h_9_7);
+        h_9_6 = mul_add(l_11_9, -h_11_6, h_9_6);
+        h_9_5 = mul_add(l_11_9, -h_11_5, h_9_5);
+        h_9_4 = mul_add(l_11_9, -h_11_4, h_9_4);
+        h_9_3 = mul_add(l_11_9, -h_11_3, h_9_3);
+        let l_11_8 = h_11_8 * inv_d_11;
+        h_8_8 = mul_add(l_11_8, -h_11_8, h_8_8);
+        h_8_7 = mul_add(l_11_8, -h_11_7, h_8_7);
+        h_8_6 = mul_add(l_11_8, -h_11_6, h_8_6);
+        h_8_5 = mul_add(l_11_8, -h_11_5, h_8_5);
+        h_8_4 = mul_add(l_11_8, -h_11_4, h_8_4);
+        h_8_3 = mul_add(l_11_8, -h_11_3, h_8_3);
+        let l_11_7 = h_11_7 * inv_d_11;
+        h_7_7 = mul_add(l_11_7, -h_11_7, h_7_7);
+        h_7_6 = mul_add(l_11_7, -h_11_6, h_7_6);
+        h_7_5 = mul_add(l_11_7, -h_11_5, h_7_5);
+        h_7_4 = mul_add(l_11_7, -h_11_4, h_7_4);
+        h_7_3 = mul_add(l_11_7, -h_11_3, h_7_3);
+        let l_11_6 = h_11_6 * inv_d_11;
+        h_6_6 = mul_add(l_11_6, -h_11_6, h_6_6);
+        h_6_5 = mul_add(l_11_6, -h_11_5, h_6_5);
+        h_6_4 = mul_add(l_11_6, -h_11_4, h_6_4);
+        h_6_3 = mul_add(l_11_6, -h_11_3, h_6_3);
+        let l_11_5 = h_11_5 * inv_d_11;
+        h_5_5 = mul_add(l_11_5, -h_11_5, h_5_5);
+        h_5_4 = mul_add(l_11_5, -h_11_4, h_5_4);
+        h_5_3 = mul_add(l_11_5, -h_11_3, h_5_3);
+        let l_11_4 = h_11_4 * inv_d_11;
+        h_4_4 = mul_add(l_11_4, -h_11_4, h_4_4);
+        h_4_3 = mul_add(l_11_4, -h_11_3, h_4_3);
+        let l_11_3 = h_11_3 * inv_d_11;
+        h_3_3 = mul_add(l_11_3, -h_11_3, h_3_3);
+        let inv_d_10 = 1.0 / h_10_10;
+        let l_10_9 = h_10_9 * inv_d_10;
+        h_9_9 = mul_add(l_10_9, -h_10_9, h_9_9);
+        h_9_8 = mul_add(l_10_9, -h_10_8, h_9_8);
+        h_9_7 = mul_add(l_10_9, -h_10_7, h_9_7);
+        h_9_6 = mul_add(l_10_9, -h_10_6, h_9_6);
+        h_9_5 = mul_add(l_10_9, -h_10_5, h_9_5);
+        h_9_4 = mul_add(l_10_9, -h_10_4, h_9_4);
+        h_9_3 = mul_add(l_10_9, -h_10_3, h_9_3);
+        let l_10_8 = h_10_8 * inv_d_10;
+        h_8_8 = mul_add(l_10_8, -h_10_8, h_8_8);
+        h_8_7 = mul_add(l_10_8, -h_10_7, h_8_7);
+        h_8_6 = mul_add(l_10_8, -h_10_6, h_8_6);
+        h_8_5 = mul_add(l_10_8, -h_10_5, h_8_5);
+        h_8_4 = mul_add(l_10_8, -h_10_4, h_8_4);
+        h_8_3 = mul_add(l_10_8, -h_10_3, h_8_3);
+        let l_10_7 = h_10_7 * inv_d_10;
+        h_7_7 = mul_add(l_10_7, -h_10_7, h_7_7);
+        h_7_6 = mul_add(l_10_7, -h_10_6, h_7_6);
+        h_7_5 = mul_add(l_10_7, -h_10_5, h_7_5);
+        h_7_4 = mul_add(l_10_7, -h_10_4, h_7_4);
+        h_7_3 = mul_add(l_10_7, -h_10_3, h_7_3);
+        let l_10_6 = h_10_6 * inv_d_10;
+        h_6_6 = mul_add(l_10_6, -h_10_6, h_6_6);
+        h_6_5 = mul_add(l_10_6, -h_10_5, h_6_5);
+        h_6_4 = mul_add(l_10_6, -h_10_4, h_6_4);
+        h_6_3 = mul_add(l_10_6, -h_10_3, h_6_3);
+        let l_10_5 = h_10_5 * inv_d_10;
+        h_5_5 = mul_add(l_10_5, -h_10_5, h_5_5);
+        h_5_4 = mul_add(l_10_5, -h_10_4, h_5_4);
+        h_5_3 = mul_add(l_10_5, -h_10_3, h_5_3);
+        let l_10_4 = h_10_4 * inv_d_10;
+        h_4_4 = mul_add(l_10_4, -h_10_4, h_4_4);
+        h_4_3 = mul_add(l_10_4, -h_10_3, h_4_3);
+        let l_10_3 = h_10_3 * inv_d_10;
+        h_3_3 = mul_add(l_10_3, -h_10_3, h_3_3);
+        let inv_d_9 = 1.0 / h_9_9;
+        let l_9_8 = h_9_8 * inv_d_9;
+        h_8_8 = mul_add(l_9_8, -h_9_8, h_8_8);
+        h_8_7 = mul_add(l_9_8, -h_9_7, h_8_7);
+        h_8_6 = mul_add(l_9_8, -h_9_6, h_8_6);
+        h_8_5 = mul_add(l_9_8, -h_9_5, h_8_5);
+        h_8_4 = mul_add(l_9_8, -h_9_4, h_8_4);
+        h_8_3 = mul_add(l_9_8, -h_9_3, h_8_3);
+        h_8_2 = mul_add(l_9_8, -h_9_2, h_8_2);
+        h_8_1 = mul_add(l_9_8, -h_9_1, h_8_1);
+        h_8_0 = mul_add(l_9_8, -h_9_0, h_8_0);
+        let l_9_7 = h_9_7 * inv_d_9;
+        h_7_7 = mul_add(l_9_7, -h_9_7, h_7_7);
+        h_7_6 = mul_add(l_9_7, -h_9_6, h_7_6);
+        h_7_5 = mul_add(l_9_7, -h_9_5, h_7_5);
+        h_7_4 = mul_add(l_9_7, -h_9_4, h_7_4);
+        h_7_3 = mul_add(l_9_7, -h_9_3, h_7_3);
+        h_7_2 = mul_add(l_9_7, -h_9_2, h_7_2);
+        h_7_1 = mul_add(l_9_7, -h_9_1, h_7_1);
+        h_7_0 = mul_add(l_9_7, -h_9_0, h_7_0);
+        let l_9_6 = h_9_6 * inv_d_9;
+        h_6_6 = mul_add(l_9_6, -h_9_6, h_6_6);
+        h_6_5 = mul_add(l_9_6, -h_9_5, h_6_5);
+        h_6_4 = mul_add(l_9_6, -h_9_4, h_6_4);
+        h_6_3 = mul_add(l_9_6, -h_9_3, h_6_3);
+        h_6_2 = mul_add(l_9_6, -h_9_2, h_6_2);
+        h_6_1 = mul_add(l_9_6, -h_9_1, h_6_1);
+        h_6_0 = mul_add(l_9_6, -h_9_0, h_6_0);
+        let l_9_5 = h_9_5 * inv_d_9;
+        h_5_5 = mul_add(l_9_5, -h_9_5, h_5_5);
+        h_5_4 = mul_add(l_9_5, -h_9_4, h_5_4);
+        h_5_3 = mul_add(l_9_5, -h_9_3, h_5_3);
+        h_5_2 = mul_add(l_9_5, -h_9_2, h_5_2);
+        h_5_1 = mul_add(l_9_5, -h_9_1, h_5_1);
+        h_5_0 = mul_add(l_9_5, -h_9_0, h_5_0);
+        let l_9_4 = h_9_4 * inv_d_9;
+        h_4_4 = mul_add(l_9_4, -h_9_4, h_4_4);
+        h_4_3 = mul_add(l_9_4, -h_9_3, h_4_3);
+        h_4_2 = mul_add(l_9_4, -h_9_2, h_4_2);
+        h_4_1 = mul_add(l_9_4, -h_9_1, h_4_1);
+        h_4_0 = mul_add(l_9_4, -h_9_0, h_4_0);
+        let l_9_3 = h_9_3 * inv_d_9;
+        h_3_3 = mul_add(l_9_3, -h_9_3, h_3_3);
+        h_3_2 = mul_add(l_9_3, -h_9_2, h_3_2);
+        h_3_1 = mul_add(l_9_3, -h_9_1, h_3_1);
+        h_3_0 = mul_add(l_9_3, -h_9_0, h_3_0);
+        let l_9_2 = h_9_2 * inv_d_9;
+        h_2_2 = mul_add(l_9_2, -h_9_2, h_2_2);
+        h_2_1 = mul_add(l_9_2, -h_9_1, h_2_1);
+        h_2_0 = mul_add(l_9_2, -h_9_0, h_2_0);
+        let l_9_1 = h_9_1 * inv_d_9;
+        h_1_1 = mul_add(l_9_1, -h_9_1, h_1_1);
+        h_1_0 = mul_add(l_9_1, -h_9_0, h_1_0);
+        let l_9_0 = h_9_0 * inv_d_9;
+        h_0_0 = mul_add(l_9_0, -h_9_0, h_0_0);
+        let inv_d_8 = 1.0 / h_8_8;
+        let l_8_7 = h_8_7 * inv_d_8;
+        h_7_7 = mul_add(l_8_7, -h_8_7, h_7_7);
+        h_7_6 = mul_add(l_8_7, -h_8_6, h_7_6);
+        h_7_5 = mul_add(l_8_7, -h_8_5, h_7_5);
+        h_7_4 = mul_add(l_8_7, -h_8_4, h_7_4);
+        h_7_3 = mul_add(l_8_7, -h_8_3, h_7_3);
+        h_7_2 = mul_add(l_8_7, -h_8_2, h_7_2);
+        h_7_1 = mul_add(l_8_7, -h_8_1, h_7_1);
+        h_7_0 = mul_add(l_8_7, -h_8_0, h_7_0);
+        let l_8_6 = h_8_6 * inv_d_8;
+        h_6_6 = mul_add(l_8_6, -h_8_6, h_6_6);
+        h_6_5 = mul_add(l_8_6, -h_8_5, h_6_5);
+        h_6_4 = mul_add(l_8_6, -h_8_4, h_6_4);
+        h_6_3 = mul_add(l_8_6, -h_8_3, h_6_3);
+        h_6_2 = mul_add(l_8_6, -h_8_2, h_6_2);
+        h_6_1 = mul_add(l_8_6, -h_8_1, h_6_1);
+        h_6_0 = mul_add(l_8_6, -h_8_0, h_6_0);
+        let l_8_5 = h_8_5 * inv_d_8;
+        h_5_5 = mul_add(l_8_5, -h_8_5, h_5_5);
+        h_5_4 = mul_add(l_8_5, -h_8_4, h_5_4);
+        h_5_3 = mul_add(l_8_5, -h_8_3, h_5_3);
+        h_5_2 = mul_add(l_8_5, -h_8_2, h_5_2);
+        h_5_1 = mul_add(l_8_5, -h_8_1, h_5_1);
+        h_5_0 = mul_add(l_8_5, -h_8_0, h_5_0);
+        let l_8_4 = h_8_4 * inv_d_8;
+        h_4_4 = mul_add(l_8_4, -h_8_4, h_4_4);
+        h_4_3 = mul_add(l_8_4, -h_8_3, h_4_3);
+        h_4_2 = mul_add(l_8_4, -h_8_2, h_4_2);
+        h_4_1 = mul_add(l_8_4, -h_8_1, h_4_1);
+        h_4_0 = mul_add(l_8_4, -h_8_0, h_4_0);
+        let l_8_3 = h_8_3 * inv_d_8;
+        h_3_3 = mul_add(l_8_3, -h_8_3, h_3_3);
+        h_3_2 = mul_add(l_8_3, -h_8_2, h_3_2);
+        h_3_1 = mul_add(l_8_3, -h_8_1, h_3_1);
+        h_3_0 = mul_add(l_8_3, -h_8_0, h_3_0);
+        let l_8_2 = h_8_2 * inv_d_8;
+        h_2_2 = mul_add(l_8_2, -h_8_2, h_2_2);
+        h_2_1 = mul_add(l_8_2, -h_8_1, h_2_1);
+        h_2_0 = mul_add(l_8_2, -h_8_0, h_2_0);
+        let l_8_1 = h_8_1 * inv_d_8;
+        h_1_1 = mul_add(l_8_1, -h_8_1, h_1_1);
+        h_1_0 = mul_add(l_8_1, -h_8_0, h_1_0);
+        let l_8_0 = h_8_0 * inv_d_8;
+        h_0_0 = mul_add(l_8_0, -h_8_0, h_0_0);
+        let inv_d_7 = 1.0 / h_7_7;
+        let l_7_6 = h_7_6 * inv_d_7;
+        h_6_6 = mul_add(l_7_6, -h_7_6, h_6_6);
+        h_6_5 = mul_add(l_7_6, -h_7_5, h_6_5);
+        h_6_4 = mul_add(l_7_6, -h_7_4, h_6_4);
+        h_6_3 = mul_add(l_7_6, -h_7_3, h_6_3);
+        h_6_2 = mul_add(l_7_6, -h_7_2, h_6_2);
+        h_6_1 = mul_add(l_7_6, -h_7_1, h_6_1);
+        h_6_0 = mul_add(l_7_6, -h_7_0, h_6_0);
+        let l_7_5 = h_7_5 * inv_d_7;
+        h_5_5 = mul_add(l_7_5, -h_7_5, h_5_5);
+        h_5_4 = mul_add(l_7_5, -h_7_4, h_5_4);
+        h_5_3 = mul_add(l_7_5, -h_7_3, h_5_3);
+        h_5_2 = mul_add(l_7_5, -h_7_2, h_5_2);
+        h_5_1 = mul_add(l_7_5, -h_7_1, h_5_1);
+        h_5_0 = mul_add(l_7_5, -h_7_0, h_5_0);
+        let l_7_4 = h_7_4 * inv_d_7;
+        h_4_4 = mul_add(l_7_4, -h_7_4, h_4_4);
+        h_4_3 = mul_add(l_7_4, -h_7_3, h_4_3);
+        h_4_2 = mul_add(l_7_4, -h_7_2, h_4_2);
+        h_4_1 = mul_add(l_7_4, -h_7_1, h_4_1);
+        h_4_0 = mul_add(l_7_4, -h_7_0, h_4_0);
+        let l_7_3 = h_7_3 * inv_d_7;
+        h_3_3 = mul_add(l_7_3, -h_7_3, h_3_3);
+        h_3_2 = mul_add(l_7_3, -h_7_2, h_3_2);
+        h_3_1 = mul_add(l_7_3, -h_7_1, h_3_1);
+        h_3_0 = mul_add(l_7_3, -h_7_0, h_3_0);
+        let l_7_2 = h_7_2 * inv_d_7;
+        h_2_2 = mul_add(l_7_2, -h_7_2, h_2_2);
+        h_2_1 = mul_add(l_7_2, -h_7_1, h_2_1);
+        h_2_0 = mul_add(l_7_2, -h_7_0, h_2_0);
+        let l_7_1 = h_7_1 * inv_d_7;
+        h_1_1 = mul_add(l_7_1, -h_7_1, h_1_1);
+        h_1_0 = mul_add(l_7_1, -h_7_0, h_1_0);
+        let l_7_0 = h_7_0 * inv_d_7;
+        h_0_0 = mul_add(l_7_0, -h_7_0, h_0_0);
+        let inv_d_6 = 1.0 / h_6_6;
+        let l_6_5 = h_6_5 * inv_d_6;
+        h_5_5 = mul_add(l_6_5, -h_6_5, h_5_5);
+        h_5_4 = mul_add(l_6_5, -h_6_4, h_5_4);
+        h_5_3 = mul_add(l_6_5, -h_6_3, h_5_3);
+        h_5_2 = mul_add(l_6_5, -h_6_2, h_5_2);
+        h_5_1 = mul_add(l_6_5, -h_6_1, h_5_1);
+        h_5_0 = mul_add(l_6_5, -h_6_0, h_5_0);
+        let l_6_4 = h_6_4 * inv_d_6;
+        h_4_4 = mul_add(l_6_4, -h_6_4, h_4_4);
+        h_4_3 = mul_add(l_6_4, -h_6_3, h_4_3);
+        h_4_2 = mul_add(l_6_4, -h_6_2, h_4_2);
+        h_4_1 = mul_add(l_6_4, -h_6_1, h_4_1);
+        h_4_0 = mul_add(l_6_4, -h_6_0, h_4_0);
+        let l_6_3 = h_6_3 * inv_d_6;
+        h_3_3 = mul_add(l_6_3, -h_6_3, h_3_3);
+        h_3_2 = mul_add(l_6_3, -h_6_2, h_3_2);
+        h_3_1 = mul_add(l_6_3, -h_6_1, h_3_1);
+        h_3_0 = mul_add(l_6_3, -h_6_0, h_3_0);
+        let l_6_2 = h_6_2 * inv_d_6;
+        h_2_2 = mul_add(l_6_2, -h_6_2, h_2_2);
+        h_2_1 = mul_add(l_6_2, -h_6_1, h_2_1);
+        h_2_0 = mul_add(l_6_2, -h_6_0, h_2_0);
+        let l_6_1 = h_6_1 * inv_d_6;
+        h_1_1 = mul_add(l_6_1, -h_6_1, h_1_1);
+        h_1_0 = mul_add(l_6_1, -h_6_0, h_1_0);
+        let l_6_0 = h_6_0 * inv_d_6;
+        h_0_0 = mul_add(l_6_0, -h_6_0, h_0_0);
+        let inv_d_5 = 1.0 / h_5_5;
+        let l_5_4 = h_5_4 * inv_d_5;
+        h_4_4 = mul_add(l_5_4, -h_5_4, h_4_4);
+        h_4_3 = mul_add(l_5_4, -h_5_3, h_4_3);
+        h_4_2 = mul_add(l_5_4, -h_5_2, h_4_2);
+        h_4_1 = mul_add(l_5_4, -h_5_1, h_4_1);
+        h_4_0 = mul_add(l_5_4, -h_5_0, h_4_0);
+        let l_5_3 = h_5_3 * inv_d_5;
+        h_3_3 = mul_add(l_5_3, -h_5_3, h_3_3);
+        h_3_2 = mul_add(l_5_3, -h_5_2, h_3_2);
+        h_3_1 = mul_add(l_5_3, -h_5_1, h_3_1);
+        h_3_0 = mul_add(l_5_3, -h_5_0, h_3_0);
+        let l_5_2 = h_5_2 * inv_d_5;
+        h_2_2 = mul_add(l_5_2, -h_5_2, h_2_2);
+        h_2_1 = mul_add(l_5_2, -h_5_1, h_2_1);
+        h_2_0 = mul_add(l_5_2, -h_5_0, h_2_0);
+        let l_5_1 = h_5_1 * inv_d_5;
+        h_1_1 = mul_add(l_5_1, -h_5_1, h_1_1);
+        h_1_0 = mul_add(l_5_1, -h_5_0, h_1_0);
+        let l_5_0 = h_5_0 * inv_d_5;
+        h_0_0 = mul_add(l_5_0, -h_5_0, h_0_0);
+        let inv_d_4 = 1.0 / h_4_4;
+        let l_4_3 = h_4_3 * inv_d_4;
+        h_3_3 = mul_add(l_4_3, -h_4_3, h_3_3);
+        h_3_2 = mul_add(l_4_3, -h_4_2, h_3_2);
+        h_3_1 = mul_add(l_4_3, -h_4_1, h_3_1);
+        h_3_0 = mul_add(l_4_3, -h_4_0, h_3_0);
+        let l_4_2 = h_4_2 * inv_d_4;
+        h_2_2 = mul_add(l_4_2, -h_4_2, h_2_2);
+        h_2_1 = mul_add(l_4_2, -h_4_1, h_2_1);
+        h_2_0 = mul_add(l_4_2, -h_4_0, h_2_0);
+        let l_4_1 = h_4_1 * inv_d_4;
+        h_1_1 = mul_add(l_4_1, -h_4_1, h_1_1);
+        h_1_0 = mul_add(l_4_1, -h_4_0, h_1_0);
+        let l_4_0 = h_4_0 * inv_d_4;
+        h_0_0 = mul_add(l_4_0, -h_4_0, h_0_0);
+        let inv_d_3 = 1.0 / h_3_3;
+        let l_3_2 = h_3_2 * inv_d_3;
+        (
+            t1037, t1038, t1040, t1041, t1043, t1044, t1207, t1231, t1279, t1292, t1302, t1315,
+            t1327, t1339, t1345, t1355, t1363, t1372, t1384, t1393, t1403, t1409, t1416, t1423,
+            t1432, t1436, t1438, t1439, t1440, t1441, t1442, t1443, t1444, t1445, t1447, t1448,
+            t1450, t1451, h_0_0, h_1_0, h_1_1, h_2_0, h_2_1, h_2_2, h_3_0, h_3_1, h_3_2, inv_d_24,
+            l_24_23, l_24_22, l_24_21, l_24_20, l_24_19, l_24_18, l_24_5, l_24_4, l_24_3, l_24_2,
+            l_24_1, l_24_0, inv_d_23, l_23_22, l_23_21, l_23_20, l_23_19, l_23_18, l_23_5, l_23_4,
+            l_23_3, l_23_2, l_23_1, l_23_0, inv_d_22, l_22_21, l_22_20, l_22_19, l_22_18, l_22_5,
+            l_22_4, l_22_3, l_22_2, l_22_1, l_22_0, inv_d_21, l_21_20, l_21_19, l_21_18, l_21_5,
+            l_21_4, l_21_3, l_21_2, l_21_1, l_21_0, inv_d_20, l_20_19, l_20_18, l_20_5, l_20_4,
+            l_20_3, l_20_2, l_20_1, l_20_0, inv_d_19, l_19_18, l_19_5, l_19_4, l_19_3, l_19_2,
+            l_19_1, l_19_0, inv_d_18, l_18_5, l_18_4, l_18_3, l_18_2, l_18_1, l_18_0, inv_d_17,
+            l_17_16, l_17_15, l_17_14, l_17_13, l_17_12, l_17_5, l_17_4, l_17_3, l_17_2, l_17_1,
+            l_17_0, inv_d_16, l_16_15, l_16_14, l_16_13, l_16_12, l_16_5, l_16_4, l_16_3, l_16_2,
+            l_16_1, l_16_0, inv_d_15, l_15_14, l_15_13, l_15_12, l_15_5, l_15_4, l_15_3, l_15_2,
+            l_15_1, l_15_0, inv_d_14, l_14_13, l_14_12, l_14_5, l_14_4, l_14_3, l_14_2, l_14_1,
+            l_14_0, inv_d_13, l_13_12, l_13_5, l_13_4, l_13_3, l_13_2, l_13_1, l_13_0, inv_d_12,
+            l_12_5, l_12_4, l_12_3, l_12_2, l_12_1, l_12_0, inv_d_11, l_11_9, l_11_8, l_11_7,
+            l_11_6, l_11_5, l_11_4, l_11_3, inv_d_10, l_10_9, l_10_8, l_10_7, l_10_6, l_10_5,
+            l_10_4, l_10_3, inv_d_9, l_9_8, l_9_7, l_9_6, l_9_5, l_9_4, l_9_3, l_9_2, l_9_1, l_9_0,
+            inv_d_8, l_8_7, l_8_6, l_8_5, l_8_4, l_8_3, l_8_2, l_8_1, l_8_0, inv_d_7, l_7_6, l_7_5,
+            l_7_4, l_7_3, l_7_2, l_7_1, l_7_0, inv_d_6, l_6_5, l_6_4, l_6_3, l_6_2, l_6_1, l_6_0,
+            inv_d_5, l_5_4, l_5_3, l_5_2, l_5_1, l_5_0, inv_d_4, l_4_3, l_4_2, l_4_1, l_4_0,
+            inv_d_3, l_3_2,
+        )
+    };
+    h_2_2 = mul_add(l_3_2, -h_3_2, h_2_2);
+    h_2_1 = mul_add(l_3_2, -h_3_1, h_2_1);
+    h_2_0 = mul_add(l_3_2, -h_3_0, h_2_0);
+    let l_3_1 = h_3_1 * inv_d_3;
+    h_1_1 = mul_add(l_3_1, -h_3_1, h_1_1);
+    h_1_0 = mul_add(l_3_1, -h_3_0, h_1_0);
+    let l_3_0 = h_3_0 * inv_d_3;
+    h_0_0 = mul_add(l_3_0, -h_3_0, h_0_0);
+    let inv_d_2 = 1.0 / h_2_2;
+    let l_2_1 = h_2_1 * inv_d_2;
+    h_1_1 = mul_add(l_2_1, -h_2_1, h_1_1);
+    h_1_0 = mul_add(l_2_1, -h_2_0, h_1_0);
+    let l_2_0 = h_2_0 * inv_d_2;
+    h_0_0 = mul_add(l_2_0, -h_2_0, h_0_0);
+    let inv_d_1 = 1.0 / h_1_1;
+    let l_1_0 = h_1_0 * inv_d_1;
+    h_0_0 = mul_add(l_1_0, -h_1_0, h_0_0);
+    let inv_d_0 = 1.0 / h_0_0;
+    let mut x_0 = -mul_add(s_yaw, -t1443, c_yaw * t1441) + tau_x;
+    let mut x_1 = -mul_add(c_yaw, t1443, s_yaw * t1441) + tau_y;
+    let mut x_2 = -(-t1043 + mul_add(c_roll, t1442, s_roll * t1436)) + t1450 + tau_z
+        - 4235.912874000001;
+    let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t1438, c_pitch * t1440), s_roll * t1439)
+        + tau_yaw;
+    let mut x_4 = -(mul_add(
+            0.4 * c_roll,
+            -t1041 + t1040 - t1038 + t1037,
+            mul_add(0.6 * t1044, -t6, -0.1 * s_roll * c_pitch * t1043),
+        )
+            + mul_add(s_pitch, t1440, c_pitch * t1438))
+        - (-(-9.81 * (t603 - t604))
+                + mul_add(
+                    s_roll,
+                    -mul_add(0.6 * s_pitch, t1451, 0.1 * c_pitch * t1450),
+                    0.4 * c_roll * (-t1448 + t1447 - t1445 + t1444),
+                ))
+        + tau_roll;
+    let mut x_5 = -(mul_add(0.6 * t1044, t1, -0.1 * t1043 * t5) + t1439)
+        - (-(9.81 * mul_add(t592, t1, t594 * t5)) + mul_add(0.1 * t1450, -t5, 0.6 * t1451 * t1))
+        + tau_pitch;
+    let mut x_6 = -t1432
+        + mul_add(
+            -9.81 * mul_add(s_roll, c_ur5_shoulder_pan_joint, s_ur5_shoulder_pan_joint * t5),
+            t560,
+            -1.3501802850000002 * t26,
+        )
+        + tau_ur5_shoulder_pan_joint;
+    let mut x_7 = -t1423 + mul_add(t34, -t540, t33 * t558) + tau_ur5_shoulder_lift_joint;
+    let mut x_8 = -t1416 + mul_add(0.017784735 * t41, -t45, t40 * t539) + tau_ur5_elbow_joint;
+    let mut x_9 = mul_add(0.017784735, mul_add(t41, t46, t40 * t42), -t1409)
+        + tau_ur5_wrist_1_joint;
+    let mut x_10 = -t1403 + tau_ur5_wrist_2_joint;
+    let mut x_11 = -t1207 + tau_ur5_wrist_3_joint;
+    let mut x_12 = -t1393 + mul_add(t66, -t504, t67 * t487) + tau_jaco_j2s6s200_joint_1;
+    let mut x_13 = -t1384 + mul_add(t77, -t485, t78 * t459) + tau_jaco_j2s6s200_joint_2;
+    let mut x_14 = -t1372 + mul_add(t83, -t455, t84 * t438) + tau_jaco_j2s6s200_joint_3;
+    let mut x_15 = -t1363 + mul_add(t94, -t436, t95 * t418) + tau_jaco_j2s6s200_joint_4;
+    let mut x_16 = -t1355 + mul_add(t104, -t416, t105 * t397) + tau_jaco_j2s6s200_joint_5;
+    let mut x_17 = -t1231
+        + mul_add(
+            0.00010000000000000503,
+            -mul_add(t106, -c_jaco_j2s6s200_joint_6, mul_add(t105, t110, t104 * t108)),
+            0.00000000000000000010842021724855044 * mul_add(
+                t106,
+                -s_jaco_j2s6s200_joint_6,
+                mul_add(t105, t109, t104 * t107),
+            ),
+        )
+        + tau_jaco_j2s6s200_joint_6;
+    let mut x_18 = -(mul_add(10.0, xarm_joint1_dot, t172) + t1345)
+        + mul_add(t112, -t383, t113 * t382) + tau_xarm_joint1;
+    let mut x_19 = -(mul_add(10.0, xarm_joint2_dot, t173) + t1339)
+        + mul_add(t114, -t359, t115 * t358) + tau_xarm_joint2;
+    let mut x_20 = -(mul_add(5.0, xarm_joint3_dot, t174) + t1327)
+        + mul_add(t117, -t327, t118 * t326) + tau_xarm_joint3;
+    let mut x_21 = -(mul_add(5.0, xarm_joint4_dot, t175) + t1315)
+        + mul_add(t121, -t295, t122 * t294) + tau_xarm_joint4;
+    let mut x_22 = -(mul_add(5.0, xarm_joint5_dot, t176) + t1302)
+        + mul_add(t125, -t264, t126 * t263) + tau_xarm_joint5;
+    let mut x_23 = -(mul_add(2.0, xarm_joint6_dot, t177) + t1292)
+        + mul_add(t129, -t234, t130 * t233) + tau_xarm_joint6;
+    let mut x_24 = mul_add(
+        0.0011509,
+        mul_add(
+            0.9999999999932537 * mul_add(
+                0.000003673205103346574,
+                -t127,
+                -0.9999999999932537 * t126,
+            ),
+            -s_xarm_joint7,
+            mul_add(0.000003673205103346574 * t130, -s_xarm_joint7, t129 * c_xarm_joint7),
+        ),
+        -(mul_add(2.0, xarm_joint7_dot, t178) + t1279),
+    )
+        + tau_xarm_joint7;
+    x_23 = mul_add(l_24_23, -x_24, x_23);
+    x_22 = mul_add(l_24_22, -x_24, x_22);
+    x_21 = mul_add(l_24_21, -x_24, x_21);
+    x_20 = mul_add(l_24_20, -x_24, x_20);
+    x_19 = mul_add(l_24_19, -x_24, x_19);
+    x_18 = mul_add(l_24_18, -x_24, x_18);
+    x_5 = mul_add(l_24_5, -x_24, x_5);
+    x_4 = mul_add(l_24_4, -x_24, x_4);
+    x_3 = mul_add(l_24_3, -x_24, x_3);
+    x_2 = mul_add(l_24_2, -x_24, x_2);
+    x_1 = mul_add(l_24_1, -x_24, x_1);
+    x_0 = mul_add(l_24_0, -x_24, x_0);
+    x_22 = mul_add(l_23_22, -x_23, x_22);
+    x_21 = mul_add(l_23_21, -x_23, x_21);
+    x_20 = mul_add(l_23_20, -x_23, x_20);
+    x_19 = mul_add(l_23_19, -x_23, x_19);
+    x_18 = mul_add(l_23_18, -x_23, x_18);
+    x_5 = mul_add(l_23_5, -x_23, x_5);
+    x_4 = mul_add(l_23_4, -x_23, x_4);
+    x_3 = mul_add(l_23_3, -x_23, x_3);
+    x_2 = mul_add(l_23_2, -x_23, x_2);
+    x_1 = mul_add(l_23_1, -x_23, x_1);
+    x_0 = mul_add(l_23_0, -x_23, x_0);
+    x_21 = mul_add(l_22_21, -x_22, x_21);
+    x_20 = mul_add(l_22_20, -x_22, x_20);
+    x_19 = mul_add(l_22_19, -x_22, x_19);
+    x_18 = mul_add(l_22_18, -x_22, x_18);
+    x_5 = mul_add(l_22_5, -x_22, x_5);
+    x_4 = mul_add(l_22_4, -x_22, x_4);
+    x_3 = mul_add(l_22_3, -x_22, x_3);
+    x_2 = mul_add(l_22_2, -x_22, x_2);
+    x_1 = mul_add(l_22_1, -x_22, x_1);
+    x_0 = mul_add(l_22_0, -x_22, x_0);
+    x_20 = mul_add(l_21_20, -x_21, x_20);
+    x_19 = mul_add(l_21_19, -x_21, x_19);
+    x_18 = mul_add(l_21_18, -x_21, x_18);
+    x_5 = mul_add(l_21_5, -x_21, x_5);
+    x_4 = mul_add(l_21_4, -x_21, x_4);
+    x_3 = mul_add(l_21_3, -x_21, x_3);
+    x_2 = mul_add(l_21_2, -x_21, x_2);
+    x_1 = mul_add(l_21_1, -x_21, x_1);
+    x_0 = mul_add(l_21_0, -x_21, x_0);
+    x_19 = mul_add(l_20_19, -x_20, x_19);
+    x_18 = mul_add(l_20_18, -x_20, x_18);
+    x_5 = mul_add(l_20_5, -x_20, x_5);
+    x_4 = mul_add(l_20_4, -x_20, x_4);
+    x_3 = mul_add(l_20_3, -x_20, x_3);
+    x_2 = mul_add(l_20_2, -x_20, x_2);
+    x_1 = mul_add(l_20_1, -x_20, x_1);
+    x_0 = mul_add(l_20_0, -x_20, x_0);
+    x_18 = mul_add(l_19_18, -x_19, x_18);
+    x_5 = mul_add(l_19_5, -x_19, x_5);
+    x_4 = mul_add(l_19_4, -x_19, x_4);
+    x_3 = mul_add(l_19_3, -x_19, x_3);
+    x_2 = mul_add(l_19_2, -x_19, x_2);
+    x_1 = mul_add(l_19_1, -x_19, x_1);
+    x_0 = mul_add(l_19_0, -x_19, x_0);
+    x_5 = mul_add(l_18_5, -x_18, x_5);
+    x_4 = mul_add(l_18_4, -x_18, x_4);
+    x_3 = mul_add(l_18_3, -x_18, x_3);
+    x_2 = mul_add(l_18_2, -x_18, x_2);
+    x_1 = mul_add(l_18_1, -x_18, x_1);
+    x_0 = mul_add(l_18_0, -x_18, x_0);
+    x_16 = mul_add(l_17_16, -x_17, x_16);
+    x_15 = mul_add(l_17_15, -x_17, x_15);
+    x_14 = mul_add(l_17_14, -x_17, x_14);
+    x_13 = mul_add(l_17_13, -x_17, x_13);
+    x_12 = mul_add(l_17_12, -x_17, x_12);
+    x_5 = mul_add(l_17_5, -x_17, x_5);
+    x_4 = mul_add(l_17_4, -x_17, x_4);
+    x_3 = mul_add(l_17_3, -x_17, x_3);
+    x_2 = mul_add(l_17_2, -x_17, x_2);
+    x_1 = mul_add(l_17_1, -x_17, x_1);
+    x_0 = mul_add(l_17_0, -x_17, x_0);
+    x_15 = mul_add(l_16_15, -x_16, x_15);
+    x_14 = mul_add(l_16_14, -x_16, x_14);
+    x_13 = mul_add(l_16_13, -x_16, x_13);
+    x_12 = mul_add(l_16_12, -x_16, x_12);
+    x_5 = mul_add(l_16_5, -x_16, x_5);
+    x_4 = mul_add(l_16_4, -x_16, x_4);
+    x_3 = mul_add(l_16_3, -x_16, x_3);
+    x_2 = mul_add(l_16_2, -x_16, x_2);
+    x_1 = mul_add(l_16_1, -x_16, x_1);
+    x_0 = mul_add(l_16_0, -x_16, x_0);
+    x_14 = mul_add(l_15_14, -x_15, x_14);
+    x_13 = mul_add(l_15_13, -x_15, x_13);
+    x_12 = mul_add(l_15_12, -x_15, x_12);
+    x_5 = mul_add(l_15_5, -x_15, x_5);
+    x_4 = mul_add(l_15_4, -x_15, x_4);
+    x_3 = mul_add(l_15_3, -x_15, x_3);
+    x_2 = mul_add(l_15_2, -x_15, x_2);
+    x_1 = mul_add(l_15_1, -x_15, x_1);
+    x_0 = mul_add(l_15_0, -x_15, x_0);
+    x_13 = mul_add(l_14_13, -x_14, x_13);
+    x_12 = mul_add(l_14_12, -x_14, x_12);
+    x_5 = mul_add(l_14_5, -x_14, x_5);
+    x_4 = mul_add(l_14_4, -x_14, x_4);
+    x_3 = mul_add(l_14_3, -x_14, x_3);
+    x_2 = mul_add(l_14_2, -x_14, x_2);
+    x_1 = mul_add(l_14_1, -x_14, x_1);
+    x_0 = mul_add(l_14_0, -x_14, x_0);
+    x_12 = mul_add(l_13_12, -x_13, x_12);
+    x_5 = mul_add(l_13_5, -x_13, x_5);
+    x_4 = mul_add(l_13_4, -x_13, x_4);
+    x_3 = mul_add(l_13_3, -x_13, x_3);
+    x_2 = mul_add(l_13_2, -x_13, x_2);
+    x_1 = mul_add(l_13_1, -x_13, x_1);
+    x_0 = mul_add(l_13_0, -x_13, x_0);
+    x_5 = mul_add(l_12_5, -x_12, x_5);
+    x_4 = mul_add(l_12_4, -x_12, x_4);
+    x_3 = mul_add(l_12_3, -x_12, x_3);
+    x_2 = mul_add(l_12_2, -x_12, x_2);
+    x_1 = mul_add(l_12_1, -x_12, x_1);
+    x_0 = mul_add(l_12_0, -x_12, x_0);
+    x_9 = mul_add(l_11_9, -x_11, x_9);
+    x_8 = mul_add(l_11_8, -x_11, x_8);
+    x_7 = mul_add(l_11_7, -x_11, x_7);
+    x_6 = mul_add(l_11_6, -x_11, x_6);
+    x_5 = mul_add(l_11_5, -x_11, x_5);
+    x_4 = mul_add(l_11_4, -x_11, x_4);
+    x_3 = mul_add(l_11_3, -x_11, x_3);
+    x_9 = mul_add(l_10_9, -x_10, x_9);
+    x_8 = mul_add(l_10_8, -x_10, x_8);
+    x_7 = mul_add(l_10_7, -x_10, x_7);
+    x_6 = mul_add(l_10_6, -x_10, x_6);
+    x_5 = mul_add(l_10_5, -x_10, x_5);
+    x_4 = mul_add(l_10_4, -x_10, x_4);
+    x_3 = mul_add(l_10_3, -x_10, x_3);
+    x_8 = mul_add(l_9_8, -x_9, x_8);
+    x_7 = mul_add(l_9_7, -x_9, x_7);
+    x_6 = mul_add(l_9_6, -x_9, x_6);
+    x_5 = mul_add(l_9_5, -x_9, x_5);
+    x_4 = mul_add(l_9_4, -x_9, x_4);
+    x_3 = mul_add(l_9_3, -x_9, x_3);
+    x_2 = mul_add(l_9_2, -x_9, x_2);
+    x_1 = mul_add(l_9_1, -x_9, x_1);
+    x_0 = mul_add(l_9_0, -x_9, x_0);
+    x_7 = mul_add(l_8_7, -x_8, x_7);
+    x_6 = mul_add(l_8_6, -x_8, x_6);
+    x_5 = mul_add(l_8_5, -x_8, x_5);
+    x_4 = mul_add(l_8_4, -x_8, x_4);
+    x_3 = mul_add(l_8_3, -x_8, x_3);
+    x_2 = mul_add(l_8_2, -x_8, x_2);
+    x_1 = mul_add(l_8_1, -x_8, x_1);
+    x_0 = mul_add(l_8_0, -x_8, x_0);
+    x_6 = mul_add(l_7_6, -x_7, x_6);
+    x_5 = mul_add(l_7_5, -x_7, x_5);
+    x_4 = mul_add(l_7_4, -x_7, x_4);
+    x_3 = mul_add(l_7_3, -x_7, x_3);
+    x_2 = mul_add(l_7_2, -x_7, x_2);
+    x_1 = mul_add(l_7_1, -x_7, x_1);
+    x_0 = mul_add(l_7_0, -x_7, x_0);
+    x_5 = mul_add(l_6_5, -x_6, x_5);
+    x_4 = mul_add(l_6_4, -x_6, x_4);
+    x_3 = mul_add(l_6_3, -x_6, x_3);
+    x_2 = mul_add(l_6_2, -x_6, x_2);
+    x_1 = mul_add(l_6_1, -x_6, x_1);
+    x_0 = mul_add(l_6_0, -x_6, x_0);
+    x_4 = mul_add(l_5_4, -x_5, x_4);
+    x_3 = mul_add(l_5_3, -x_5, x_3);
+    x_2 = mul_add(l_5_2, -x_5, x_2);
+    x_1 = mul_add(l_5_1, -x_5, x_1);
+    x_0 = mul_add(l_5_0, -x_5, x_0);
+    x_3 = mul_add(l_4_3, -x_4, x_3);
+    x_2 = mul_add(l_4_2, -x_4, x_2);
+    x_1 = mul_add(l_4_1, -x_4, x_1);
+    x_0 = mul_add(l_4_0, -x_4, x_0);
+    x_2 = mul_add(l_3_2, -x_3, x_2);
+    x_1 = mul_add(l_3_1, -x_3, x_1);
+    x_0 = mul_add(l_3_0, -x_3, x_0);
+    x_1 = mul_add(l_2_1, -x_2, x_1);
+    x_0 = mul_add(l_2_0, -x_2, x_0);
+    x_0 = mul_add(l_1_0, -x_1, x_0);
+    x_0 *= inv_d_0;
+    x_1 *= inv_d_1;
+    x_2 *= inv_d_2;
+    x_3 *= inv_d_3;
+    x_4 *= inv_d_4;
+    x_5 *= inv_d_5;
+    x_6 *= inv_d_6;
+    x_7 *= inv_d_7;
+    x_8 *= inv_d_8;
+    x_9 *= inv_d_9;
+    x_10 *= inv_d_10;
+    x_11 *= inv_d_11;
+    x_12 *= inv_d_12;
+    x_13 *= inv_d_13;
+    x_14 *= inv_d_14;
+    x_15 *= inv_d_15;
+    x_16 *= inv_d_16;
+    x_17 *= inv_d_17;
+    x_18 *= inv_d_18;
+    x_19 *= inv_d_19;
+    x_20 *= inv_d_20;
+    x_21 *= inv_d_21;
+    x_22 *= inv_d_22;
+    x_23 *= inv_d_23;
+    x_24 *= inv_d_24;
+    x_1 = mul_add(l_1_0, -x_0, x_1);
+    x_2 = mul_add(l_2_0, -x_0, x_2);
+    x_2 = mul_add(l_2_1, -x_1, x_2);
+    x_3 = mul_add(l_3_0, -x_0, x_3);
+    x_3 = mul_add(l_3_1, -x_1, x_3);
+    x_3 = mul_add(l_3_2, -x_2, x_3);
+    x_4 = mul_add(l_4_0, -x_0, x_4);
+    x_4 = mul_add(l_4_1, -x_1, x_4);
+    x_4 = mul_add(l_4_2, -x_2, x_4);
+    x_4 = mul_add(l_4_3, -x_3, x_4);
+    x_5 = mul_add(l_5_0, -x_0, x_5);
+    x_5 = mul_add(l_5_1, -x_1, x_5);
+    x_5 = mul_add(l_5_2, -x_2, x_5);
+    x_5 = mul_add(l_5_3, -x_3, x_5);
+    x_5 = mul_add(l_5_4, -x_4, x_5);
+    x_6 = mul_add(l_6_0, -x_0, x_6);
+    x_6 = mul_add(l_6_1, -x_1, x_6);
+    x_6 = mul_add(l_6_2, -x_2, x_6);
+    x_6 = mul_add(l_6_3, -x_3, x_6);
+    x_6 = mul_add(l_6_4, -x_4, x_6);
+    x_6 = mul_add(l_6_5, -x_5, x_6);
+    x_7 = mul_add(l_7_0, -x_0, x_7);
+    x_7 = mul_add(l_7_1, -x_1, x_7);
+    x_7 = mul_add(l_7_2, -x_2, x_7);
+    x_7 = mul_add(l_7_3, -x_3, x_7);
+    x_7 = mul_add(l_7_4, -x_4, x_7);
+    x_7 = mul_add(l_7_5, -x_5, x_7);
+    x_7 = mul_add(l_7_6, -x_6, x_7);
+    x_8 = mul_add(l_8_0, -x_0, x_8);
+    x_8 = mul_add(l_8_1, -x_1, x_8);
+    x_8 = mul_add(l_8_2, -x_2, x_8);
+    x_8 = mul_add(l_8_3, -x_3, x_8);
+    x_8 = mul_add(l_8_4, -x_4, x_8);
+    x_8 = mul_add(l_8_5, -x_5, x_8);
+    x_8 = mul_add(l_8_6, -x_6, x_8);
+    x_8 = mul_add(l_8_7, -x_7, x_8);
+    x_9 = mul_add(l_9_0, -x_0, x_9);
+    x_9 = mul_add(l_9_1, -x_1, x_9);
+    x_9 = mul_add(l_9_2, -x_2, x_9);
+    x_9 = mul_add(l_9_3, -x_3, x_9);
+    x_9 = mul_add(l_9_4, -x_4, x_9);
+    x_9 = mul_add(l_9_5, -x_5, x_9);
+    x_9 = mul_add(l_9_6, -x_6, x_9);
+    x_9 = mul_add(l_9_7, -x_7, x_9);
+    x_9 = mul_add(l_9_8, -x_8, x_9);
+    x_10 = mul_add(l_10_3, -x_3, x_10);
+    x_10 = mul_add(l_10_4, -x_4, x_10);
+    x_10 = mul_add(l_10_5, -x_5, x_10);
+    x_10 = mul_add(l_10_6, -x_6, x_10);
+    x_10 = mul_add(l_10_7, -x_7, x_10);
+    x_10 = mul_add(l_10_8, -x_8, x_10);
+    x_10 = mul_add(l_10_9, -x_9, x_10);
+    x_11 = mul_add(l_11_3, -x_3, x_11);
+    x_11 = mul_add(l_11_4, -x_4, x_11);
+    x_11 = mul_add(l_11_5, -x_5, x_11);
+    x_11 = mul_add(l_11_6, -x_6, x_11);
+    x_11 = mul_add(l_11_7, -x_7, x_11);
+    x_11 = mul_add(l_11_8, -x_8, x_11);
+    x_11 = mul_add(l_11_9, -x_9, x_11);
+    x_12 = mul_add(l_12_0, -x_0, x_12);
+    x_12 = mul_add(l_12_1, -x_1, x_12);
+    x_12 = mul_add(l_12_2, -x_2, x_12);
+    x_12 = mul_add(l_12_3, -x_3, x_12);
+    x_12 = mul_add(l_12_4, -x_4, x_12);
+    x_12 = mul_add(l_12_5, -x_5, x_12);
+    x_13 = mul_add(l_13_0, -x_0, x_13);
+    x_13 = mul_add(l_13_1, -x_1, x_13);
+    x_13 = mul_add(l_13_2, -x_2, x_13);
+    x_13 = mul_add(l_13_3, -x_3, x_13);
+    x_13 = mul_add(l_13_4, -x_4, x_13);
+    x_13 = mul_add(l_13_5, -x_5, x_13);
+    x_13 = mul_add(l_13_12, -x_12, x_13);
+    x_14 = mul_add(l_14_0, -x_0, x_14);
+    x_14 = mul_add(l_14_1, -x_1, x_14);
+    x_14 = mul_add(l_14_2, -x_2, x_14);
+    x_14 = mul_add(l_14_3, -x_3, x_14);
+    x_14 = mul_add(l_14_4, -x_4, x_14);
+    x_14 = mul_add(l_14_5, -x_5, x_14);
+    x_14 = mul_add(l_14_12, -x_12, x_14);
+    x_14 = mul_add(l_14_13, -x_13, x_14);
+    x_15 = mul_add(l_15_0, -x_0, x_15);
+    x_15 = mul_add(l_15_1, -x_1, x_15);
+    x_15 = mul_add(l_15_2, -x_2, x_15);
+    x_15 = mul_add(l_15_3, -x_3, x_15);
+    x_15 = mul_add(l_15_4, -x_4, x_15);
+    x_15 = mul_add(l_15_5, -x_5, x_15);
+    x_15 = mul_add(l_15_12, -x_12, x_15);
+    x_15 = mul_add(l_15_13, -x_13, x_15);
+    x_15 = mul_add(l_15_14, -x_14, x_15);
+    x_16 = mul_add(l_16_0, -x_0, x_16);
+    x_16 = mul_add(l_16_1, -x_1, x_16);
+    x_16 = mul_add(l_16_2, -x_2, x_16);
+    x_16 = mul_add(l_16_3, -x_3, x_16);
+    x_16 = mul_add(l_16_4, -x_4, x_16);
+    x_16 = mul_add(l_16_5, -x_5, x_16);
+    x_16 = mul_add(l_16_12, -x_12, x_16);
+    x_16 = mul_add(l_16_13, -x_13, x_16);
+    x_16 = mul_add(l_16_14, -x_14, x_16);
+    x_16 = mul_add(l_16_15, -x_15, x_16);
+    x_17 = mul_add(l_17_0, -x_0, x_17);
+    x_17 = mul_add(l_17_1, -x_1, x_17);
+    x_17 = mul_add(l_17_2, -x_2, x_17);
+    x_17 = mul_add(l_17_3, -x_3, x_17);
+    x_17 = mul_add(l_17_4, -x_4, x_17);
+    x_17 = mul_add(l_17_5, -x_5, x_17);
+    x_17 = mul_add(l_17_12, -x_12, x_17);
+    x_17 = mul_add(l_17_13, -x_13, x_17);
+    x_17 = mul_add(l_17_14, -x_14, x_17);
+    x_17 = mul_add(l_17_15, -x_15, x_17);
+    x_17 = mul_add(l_17_16, -x_16, x_17);
+    x_18 = mul_add(l_18_0, -x_0, x_18);
+    x_18 = mul_add(l_18_1, -x_1, x_18);
+    x_18 = mul_add(l_18_2, -x_2, x_18);
+    x_18 = mul_add(l_18_3, -x_3, x_18);
+    x_18 = mul_add(l_18_4, -x_4, x_18);
+    x_18 = mul_add(l_18_5, -x_5, x_18);
+    x_19 = mul_add(l_19_0, -x_0, x_19);
+    x_19 = mul_add(l_19_1, -x_1, x_19);
+    x_19 = mul_add(l_19_2, -x_2, x_19);
+    x_19 = mul_add(l_19_3, -x_3, x_19);
+    x_19 = mul_add(l_19_4, -x_4, x_19);
+    x_19 = mul_add(l_19_5, -x_5, x_19);
+    x_19 = mul_add(l_19_18, -x_18, x_19);
+    x_20 = mul_add(l_20_0, -x_0, x_20);
+    x_20 = mul_add(l_20_1, -x_1, x_20);
+    x_20 = mul_add(l_20_2, -x_2, x_20);
+    x_20 = mul_add(l_20_3, -x_3, x_20);
+    x_20 = mul_add(l_20_4, -x_4, x_20);
+    x_20 = mul_add(l_20_5, -x_5, x_20);
+    x_20 = mul_add(l_20_18, -x_18, x_20);
+    x_20 = mul_add(l_20_19, -x_19, x_20);
+    x_21 = mul_add(l_21_0, -x_0, x_21);
+    x_21 = mul_add(l_21_1, -x_1, x_21);
+    x_21 = mul_add(l_21_2, -x_2, x_21);
+    x_21 = mul_add(l_21_3, -x_3, x_21);
+    x_21 = mul_add(l_21_4, -x_4, x_21);
+    x_21 = mul_add(l_21_5, -x_5, x_21);
+    x_21 = mul_add(l_21_18, -x_18, x_21);
+    x_21 = mul_add(l_21_19, -x_19, x_21);
+    x_21 = mul_add(l_21_20, -x_20, x_21);
+    x_22 = mul_add(l_22_0, -x_0, x_22);
+    x_22 = mul_add(l_22_1, -x_1, x_22);
+    x_22 = mul_add(l_22_2, -x_2, x_22);
+    x_22 = mul_add(l_22_3, -x_3, x_22);
+    x_22 = mul_add(l_22_4, -x_4, x_22);
+    x_22 = mul_add(l_22_5, -x_5, x_22);
+    x_22 = mul_add(l_22_18, -x_18, x_22);
+    x_22 = mul_add(l_22_19, -x_19, x_22);
+    x_22 = mul_add(l_22_20, -x_20, x_22);
+    x_22 = mul_add(l_22_21, -x_21, x_22);
+    x_23 = mul_add(l_23_0, -x_0, x_23);
+    x_23 = mul_add(l_23_1, -x_1, x_23);
+    x_23 = mul_add(l_23_2, -x_2, x_23);
+    x_23 = mul_add(l_23_3, -x_3, x_23);
+    x_23 = mul_add(l_23_4, -x_4, x_23);
+    x_23 = mul_add(l_23_5, -x_5, x_23);
+    x_23 = mul_add(l_23_18, -x_18, x_23);
+    x_23 = mul_add(l_23_19, -x_19, x_23);
+    x_23 = mul_add(l_23_20, -x_20, x_23);
+    x_23 = mul_add(l_23_21, -x_21, x_23);
+    x_23 = mul_add(l_23_22, -x_22, x_23);
+    x_24 = mul_add(l_24_0, -x_0, x_24);
+    x_24 = mul_add(l_24_1, -x_1, x_24);
+    x_24 = mul_add(l_24_2, -x_2, x_24);
+    x_24 = mul_add(l_24_3, -x_3, x_24);
+    x_24 = mul_add(l_24_4, -x_4, x_24);
+    x_24 = mul_add(l_24_5, -x_5, x_24);
+    x_24 = mul_add(l_24_18, -x_18, x_24);
+    x_24 = mul_add(l_24_19, -x_19, x_24);
+    x_24 = mul_add(l_24_20, -x_20, x_24);
+    x_24 = mul_add(l_24_21, -x_21, x_24);
+    x_24 = mul_add(l_24_22, -x_22, x_24);
+    x_24 = mul_add(l_24_23, -x_23, x_24);
+    qdd[0] = x_0;
+    qdd[1] = x_1;
+    qdd[2] = x_2;
+    qdd[3] = x_3;
+    qdd[4] = x_4;
+    qdd[5] = x_5;
+    qdd[6] = x_6;
+    qdd[7] = x_7;
+    qdd[8] = x_8;
+    qdd[9] = x_9;
+    qdd[10] = x_10;
+    qdd[11] = x_11;
+    qdd[12] = x_12;
+    qdd[13] = x_13;
+    qdd[14] = x_14;
+    qdd[15] = x_15;
+    qdd[16] = x_16;
+    qdd[17] = x_17;
+    qdd[18] = x_18;
+    qdd[19] = x_19;
+    qdd[20] = x_20;
+    qdd[21] = x_21;
+    qdd[22] = x_22;
+    qdd[23] = x_23;
+    qdd[24] = x_24;
+    factor[0][0] = inv_d_0;
+    factor[0][1] = 0.0;
+    factor[0][2] = 0.0;
+    factor[0][3] = 0.0;
+    factor[0][4] = 0.0;
+    factor[0][5] = 0.0;
+    factor[0][6] = 0.0;
+    factor[0][7] = 0.0;
+    factor[0][8] = 0.0;
+    factor[0][9] = 0.0;
+    factor[0][10] = 0.0;
+    factor[0][11] = 0.0;
+    factor[0][12] = 0.0;
+    factor[0][13] = 0.0;
+    factor[0][14] = 0.0;
+    factor[0][15] = 0.0;
+    factor[0][16] = 0.0;
+    factor[0][17] = 0.0;
+    factor[0][18] = 0.0;
+    factor[0][19] = 0.0;
+    factor[0][20] = 0.0;
+    factor[0][21] = 0.0;
+    factor[0][22] = 0.0;
+    factor[0][23] = 0.0;
+    factor[0][24] = 0.0;
+    factor[1][0] = l_1_0;
+    factor[1][1] = inv_d_1;
+    factor[1][2] = 0.0;
+    factor[1][3] = 0.0;
+    factor[1][4] = 0.0;
+    factor[1][5] = 0.0;
+    factor[1][6] = 0.0;
+    factor[1][7] = 0.0;
+    factor[1][8] = 0.0;
+    factor[1][9] = 0.0;
+    factor[1][10] = 0.0;
+    factor[1][11] = 0.0;
+    factor[1][12] = 0.0;
+    factor[1][13] = 0.0;
+    factor[1][14] = 0.0;
+    factor[1][15] = 0.0;
+    factor[1][16] = 0.0;
+    factor[1][17] = 0.0;
+    factor[1][18] = 0.0;
+    factor[1][19] = 0.0;
+    factor[1][20] = 0.0;
+    factor[1][21] = 0.0;
+    factor[1][22] = 0.0;
+    factor[1][23] = 0.0;
+    factor[1][24] = 0.0;
+    factor[2][0] = l_2_0;
+    factor[2][1] = l_2_1;
+    factor[2][2] = inv_d_2;
+    factor[2][3] = 0.0;
+    factor[2][4] = 0.0;
+    factor[2][5] = 0.0;
+    factor[2][6] = 0.0;
+    factor[2][7] = 0.0;
+    factor[2][8] = 0.0;
+    factor[2][9] = 0.0;
+    factor[2][10] = 0.0;
+    factor[2][11] = 0.0;
+    factor[2][12] = 0.0;
+    factor[2][13] = 0.0;
+    factor[2][14] = 0.0;
+    factor[2][15] = 0.0;
+    factor[2][16] = 0.0;
+    factor[2][17] = 0.0;
+    factor[2][18] = 0.0;
+    factor[2][19] = 0.0;
+    factor[2][20] = 0.0;
+    factor[2][21] = 0.0;
+    factor[2][22] = 0.0;
+    factor[2][23] = 0.0;
+    factor[2][24] = 0.0;
+    factor[3][0] = l_3_0;
+    factor[3][1] = l_3_1;
+    factor[3][2] = l_3_2;
+    factor[3][3] = inv_d_3;
+    factor[3][4] = 0.0;
+    factor[3][5] = 0.0;
+    factor[3][6] = 0.0;
+    factor[3][7] = 0.0;
+    factor[3][8] = 0.0;
+    factor[3][9] = 0.0;
+    factor[3][10] = 0.0;
+    factor[3][11] = 0.0;
+    factor[3][12] = 0.0;
+    factor[3][13] = 0.0;
+    factor[3][14] = 0.0;
+    factor[3][15] = 0.0;
+    factor[3][16] = 0.0;
+    factor[3][17] = 0.0;
+    factor[3][18] = 0.0;
+    factor[3][19] = 0.0;
+    factor[3][20] = 0.0;
+    factor[3][21] = 0.0;
+    factor[3][22] = 0.0;
+    factor[3][23] = 0.0;
+    factor[3][24] = 0.0;
+    factor[4][0] = l_4_0;
+    factor[4][1] = l_4_1;
+    factor[4][2] = l_4_2;
+    factor[4][3] = l_4_3;
+    factor[4][4] = inv_d_4;
+    factor[4][5] = 0.0;
+    factor[4][6] = 0.0;
+    factor[4][7] = 0.0;
+    factor[4][8] = 0.0;
+    factor[4][9] = 0.0;
+    factor[4][10] = 0.0;
+    factor[4][11] = 0.0;
+    factor[4][12] = 0.0;
+    factor[4][13] = 0.0;
+    factor[4][14] = 0.0;
+    factor[4][15] = 0.0;
+    factor[4][16] = 0.0;
+    factor[4][17] = 0.0;
+    factor[4][18] = 0.0;
+    factor[4][19] = 0.0;
+    factor[4][20] = 0.0;
+    factor[4][21] = 0.0;
+    factor[4][22] = 0.0;
+    factor[4][23] = 0.0;
+    factor[4][24] = 0.0;
+    factor[5][0] = l_5_0;
+    factor[5][1] = l_5_1;
+    factor[5][2] = l_5_2;
+    factor[5][3] = l_5_3;
+    factor[5][4] = l_5_4;
+    factor[5][5] = inv_d_5;
+    factor[5][6] = 0.0;
+    factor[5][7] = 0.0;
+    factor[5][8] = 0.0;
+    factor[5][9] = 0.0;
+    factor[5][10] = 0.0;
+    factor[5][11] = 0.0;
+    factor[5][12] = 0.0;
+    factor[5][13] = 0.0;
+    factor[5][14] = 0.0;
+    factor[5][15] = 0.0;
+    factor[5][16] = 0.0;
+    factor[5][17] = 0.0;
+    factor[5][18] = 0.0;
+    factor[5][19] = 0.0;
+    factor[5][20] = 0.0;
+    factor[5][21] = 0.0;
+    factor[5][22] = 0.0;
+    factor[5][23] = 0.0;
+    factor[5][24] = 0.0;
+    factor[6][0] = l_6_0;
+    factor[6][1] = l_6_1;
+    factor[6][2] = l_6_2;
+    factor[6][3] = l_6_3;
+    factor[6][4] = l_6_4;
+    factor[6][5] = l_6_5;
+    factor[6][6] = inv_d_6;
+    factor[6][7] = 0.0;
+    factor[6][8] = 0.0;
+    factor[6][9] = 0.0;
+    factor[6][10] = 0.0;
+    factor[6][11] = 0.0;
+    factor[6][12] = 0.0;
+    factor[6][13] = 0.0;
+    factor[6][14] = 0.0;
+    factor[6][15] = 0.0;
+    factor[6][16] = 0.0;
+    factor[6][17] = 0.0;
+    factor[6][18] = 0.0;
+    factor[6][19] = 0.0;
+    factor[6][20] = 0.0;
+    factor[6][21] = 0.0;
+    factor[6][22] = 0.0;
+    factor[6][23] = 0.0;
+    factor[6][24] = 0.0;
+    factor[7][0] = l_7_0;
+    factor[7][1] = l_7_1;
+    factor[7][2] = l_7_2;
+    factor[7][3] = l_7_3;
+    factor[7][4] = l_7_4;
+    factor[7][5] = l_7_5;
+    factor[7][6] = l_7_6;
+    factor[7][7] = inv_d_7;
+    factor[7][8] = 0.0;
+    factor[7][9] = 0.0;
+    factor[7][10] = 0.0;
+    factor[7][11] = 0.0;
+    factor[7][12] = 0.0;
+    factor[7][13] = 0.0;
+    factor[7][14] = 0.0;
+    factor[7][15] = 0.0;
+    factor[7][16] = 0.0;
+    factor[7][17] = 0.0;
+    factor[7][18] = 0.0;
+    factor[7][19] = 0.0;
+    factor[7][20] = 0.0;
+    factor[7][21] = 0.0;
+    factor[7][22] = 0.0;
+    factor[7][23] = 0.0;
+    factor[7][24] = 0.0;
+    factor[8][0] = l_8_0;
+    factor[8][1] = l_8_1;
+    factor[8][2] = l_8_2;
+    factor[8][3] = l_8_3;
+    factor[8][4] = l_8_4;
+    factor[8][5] = l_8_5;
+    factor[8][6] = l_8_6;
+    factor[8][7] = l_8_7;
+    factor[8][8] = inv_d_8;
+    factor[8][9] = 0.0;
+    factor[8][10] = 0.0;
+    factor[8][11] = 0.0;
+    factor[8][12] = 0.0;
+    factor[8][13] = 0.0;
+    factor[8][14] = 0.0;
+    factor[8][15] = 0.0;
+    factor[8][16] = 0.0;
+    factor[8][17] = 0.0;
+    factor[8][18] = 0.0;
+    factor[8][19] = 0.0;
+    factor[8][20] = 0.0;
+    factor[8][21] = 0.0;
+    factor[8][22] = 0.0;
+    factor[8][23] = 0.0;
+    factor[8][24] = 0.0;
+    factor[9][0] = l_9_0;
+    factor[9][1] = l_9_1;
+    factor[9][2] = l_9_2;
+    factor[9][3] = l_9_3;
+    factor[9][4] = l_9_4;
+    factor[9][5] = l_9_5;
+    factor[9][6] = l_9_6;
+    factor[9][7] = l_9_7;
+    factor[9][8] = l_9_8;
+    factor[9][9] = inv_d_9;
+    factor[9][10] = 0.0;
+    factor[9][11] = 0.0;
+    factor[9][12] = 0.0;
+    factor[9][13] = 0.0;
+    factor[9][14] = 0.0;
+    factor[9][15] = 0.0;
+    factor[9][16] = 0.0;
+    factor[9][17] = 0.0;
+    factor[9][18] = 0.0;
+    factor[9][19] = 0.0;
+    factor[9][20] = 0.0;
+    factor[9][21] = 0.0;
+    factor[9][22] = 0.0;
+    factor[9][23] = 0.0;
+    factor[9][24] = 0.0;
+    factor[10][0] = 0.0;
+    factor[10][1] = 0.0;
+    factor[10][2] = 0.0;
+    factor[10][3] = l_10_3;
+    factor[10][4] = l_10_4;
+    factor[10][5] = l_10_5;
+    factor[10][6] = l_10_6;
+    factor[10][7] = l_10_7;
+    factor[10][8] = l_10_8;
+    factor[10][9] = l_10_9;
+    factor[10][10] = inv_d_10;
+    factor[10][11] = 0.0;
+    factor[10][12] = 0.0;
+    factor[10][13] = 0.0;
+    factor[10][14] = 0.0;
+    factor[10][15] = 0.0;
+    factor[10][16] = 0.0;
+    factor[10][17] = 0.0;
+    factor[10][18] = 0.0;
+    factor[10][19] = 0.0;
+    factor[10][20] = 0.0;
+    factor[10][21] = 0.0;
+    factor[10][22] = 0.0;
+    factor[10][23] = 0.0;
+    factor[10][24] = 0.0;
+    factor[11][0] = 0.0;
+    factor[11][1] = 0.0;
+    factor[11][2] = 0.0;
+    factor[11][3] = l_11_3;
+    factor[11][4] = l_11_4;
+    factor[11][5] = l_11_5;
+    factor[11][6] = l_11_6;
+    factor[11][7] = l_11_7;
+    factor[11][8] = l_11_8;
+    factor[11][9] = l_11_9;
+    factor[11][10] = 0.0;
+    factor[11][11] = inv_d_11;
+    factor[11][12] = 0.0;
+    factor[11][13] = 0.0;
+    factor[11][14] = 0.0;
+    factor[11][15] = 0.0;
+    factor[11][16] = 0.0;
+    factor[11][17] = 0.0;
+    factor[11][18] = 0.0;
+    factor[11][19] = 0.0;
+    factor[11][20] = 0.0;
+    factor[11][21] = 0.0;
+    factor[11][22] = 0.0;
+    factor[11][23] = 0.0;
+    factor[11][24] = 0.0;
+    factor[12][0] = l_12_0;
+    factor[12][1] = l_12_1;
+    factor[12][2] = l_12_2;
+    factor[12][3] = l_12_3;
+    factor[12][4] = l_12_4;
+    factor[12][5] = l_12_5;
+    factor[12][6] = 0.0;
+    factor[12][7] = 0.0;
+    factor[12][8] = 0.0;
+    factor[12][9] = 0.0;
+    factor[12][10] = 0.0;
+    factor[12][11] = 0.0;
+    factor[12][12] = inv_d_12;
+    factor[12][13] = 0.0;
+    factor[12][14] = 0.0;
+    factor[12][15] = 0.0;
+    factor[12][16] = 0.0;
+    factor[12][17] = 0.0;
+    factor[12][18] = 0.0;
+    factor[12][19] = 0.0;
+    factor[12][20] = 0.0;
+    factor[12][21] = 0.0;
+    factor[12][22] = 0.0;
+    factor[12][23] = 0.0;
+    factor[12][24] = 0.0;
+    factor[13][0] = l_13_0;
+    factor[13][1] = l_13_1;
+    factor[13][2] = l_13_2;
+    factor[13][3] = l_13_3;
+    factor[13][4] = l_13_4;
+    factor[13][5] = l_13_5;
+    factor[13][6] = 0.0;
+    factor[13][7] = 0.0;
+    factor[13][8] = 0.0;
+    factor[13][9] = 0.0;
+    factor[13][10] = 0.0;
+    factor[13][11] = 0.0;
+    factor[13][12] = l_13_12;
+    factor[13][13] = inv_d_13;
+    factor[13][14] = 0.0;
+    factor[13][15] = 0.0;
+    factor[13][16] = 0.0;
+    factor[13][17] = 0.0;
+    factor[13][18] = 0.0;
+    factor[13][19] = 0.0;
+    factor[13][20] = 0.0;
+    factor[13][21] = 0.0;
+    factor[13][22] = 0.0;
+    factor[13][23] = 0.0;
+    factor[13][24] = 0.0;
+    factor[14][0] = l_14_0;
+    factor[14][1] = l_14_1;
+    factor[14][2] = l_14_2;
+    factor[14][3] = l_14_3;
+    factor[14][4] = l_14_4;
+    factor[14][5] = l_14_5;
+    factor[14][6] = 0.0;
+    factor[14][7] = 0.0;
+    factor[14][8] = 0.0;
+    factor[14][9] = 0.0;
+    factor[14][10] = 0.0;
+    factor[14][11] = 0.0;
+    factor[14][12] = l_14_12;
+    factor[14][13] = l_14_13;
+    factor[14][14] = inv_d_14;
+    factor[14][15] = 0.0;
+    factor[14][16] = 0.0;
+    factor[14][17] = 0.0;
+    factor[14][18] = 0.0;
+    factor[14][19] = 0.0;
+    factor[14][20] = 0.0;
+    factor[14][21] = 0.0;
+    factor[14][22] = 0.0;
+    factor[14][23] = 0.0;
+    factor[14][24] = 0.0;
+    factor[15][0] = l_15_0;
+    factor[15][1] = l_15_1;
+    factor[15][2] = l_15_2;
+    factor[15][3] = l_15_3;
+    factor[15][4] = l_15_4;
+    factor[15][5] = l_15_5;
+    factor[15][6] = 0.0;
+    factor[15][7] = 0.0;
+    factor[15][8] = 0.0;
+    factor[15][9] = 0.0;
+    factor[15][10] = 0.0;
+    factor[15][11] = 0.0;
+    factor[15][12] = l_15_12;
+    factor[15][13] = l_15_13;
+    factor[15][14] = l_15_14;
+    factor[15][15] = inv_d_15;
+    factor[15][16] = 0.0;
+    factor[15][17] = 0.0;
+    factor[15][18] = 0.0;
+    factor[15][19] = 0.0;
+    factor[15][20] = 0.0;
+    factor[15][21] = 0.0;
+    factor[15][22] = 0.0;
+    factor[15][23] = 0.0;
+    factor[15][24] = 0.0;
+    factor[16][0] = l_16_0;
+    factor[16][1] = l_16_1;
+    factor[16][2] = l_16_2;
+    factor[16][3] = l_16_3;
+    factor[16][4] = l_16_4;
+    factor[16][5] = l_16_5;
+    factor[16][6] = 0.0;
+    factor[16][7] = 0.0;
+    factor[16][8] = 0.0;
+    factor[16][9] = 0.0;
+    factor[16][10] = 0.0;
+    factor[16][11] = 0.0;
+    factor[16][12] = l_16_12;
+    factor[16][13] = l_16_13;
+    factor[16][14] = l_16_14;
+    factor[16][15] = l_16_15;
+    factor[16][16] = inv_d_16;
+    factor[16][17] = 0.0;
+    factor[16][18] = 0.0;
+    factor[16][19] = 0.0;
+    factor[16][20] = 0.0;
+    factor[16][21] = 0.0;
+    factor[16][22] = 0.0;
+    factor[16][23] = 0.0;
+    factor[16][24] = 0.0;
+    factor[17][0] = l_17_0;
+    factor[17][1] = l_17_1;
+    factor[17][2] = l_17_2;
+    factor[17][3] = l_17_3;
+    factor[17][4] = l_17_4;
+    factor[17][5] = l_17_5;
+    factor[17][6] = 0.0;
+    factor[17][7] = 0.0;
+    factor[17][8] = 0.0;
+    factor[17][9] = 0.0;
+    factor[17][10] = 0.0;
+    factor[17][11] = 0.0;
+    factor[17][12] = l_17_12;
+    factor[17][13] = l_17_13;
+    factor[17][14] = l_17_14;
+    factor[17][15] = l_17_15;
+    factor[17][16] = l_17_16;
+    factor[17][17] = inv_d_17;
+    factor[17][18] = 0.0;
+    factor[17][19] = 0.0;
+    factor[17][20] = 0.0;
+    factor[17][21] = 0.0;
+    factor[17][22] = 0.0;
+    factor[17][23] = 0.0;
+    factor[17][24] = 0.0;
+    factor[18][0] = l_18_0;
+    factor[18][1] = l_18_1;
+    factor[18][2] = l_18_2;
+    factor[18][3] = l_18_3;
+    factor[18][4] = l_18_4;
+    factor[18][5] = l_18_5;
+    factor[18][6] = 0.0;
+    factor[18][7] = 0.0;
+    factor[18][8] = 0.0;
+    factor[18][9] = 0.0;
+    factor[18][10] = 0.0;
+    factor[18][11] = 0.0;
+    factor[18][12] = 0.0;
+    factor[18][13] = 0.0;
+    factor[18][14] = 0.0;
+    factor[18][15] = 0.0;
+    factor[18][16] = 0.0;
+    factor[18][17] = 0.0;
+    factor[18][18] = inv_d_18;
+    factor[18][19] = 0.0;
+    factor[18][20] = 0.0;
+    factor[18][21] = 0.0;
+    factor[18][22] = 0.0;
+    factor[18][23] = 0.0;
+    factor[18][24] = 0.0;
+    factor[19][0] = l_19_0;
+    factor[19][1] = l_19_1;
+    factor[19][2] = l_19_2;
+    factor[19][3] = l_19_3;
+    factor[19][4] = l_19_4;
+    factor[19][5] = l_19_5;
+    factor[19][6] = 0.0;
+    factor[19][7] = 0.0;
+    factor[19][8] = 0.0;
+    factor[19][9] = 0.0;
+    factor[19][10] = 0.0;
+    factor[19][11] = 0.0;
+    factor[19][12] = 0.0;
+    factor[19][13] = 0.0;
+    factor[19][14] = 0.0;
+    factor[19][15] = 0.0;
+    factor[19][16] = 0.0;
+    factor[19][17] = 0.0;
+    factor[19][18] = l_19_18;
+    factor[19][19] = inv_d_19;
+    factor[19][20] = 0.0;
+    factor[19][21] = 0.0;
+    factor[19][22] = 0.0;
+    factor[19][23] = 0.0;
+    factor[19][24] = 0.0;
+    factor[20][0] = l_20_0;
+    factor[20][1] = l_20_1;
+    factor[20][2] = l_20_2;
+    factor[20][3] = l_20_3;
+    factor[20][4] = l_20_4;
+    factor[20][5] = l_20_5;
+    factor[20][6] = 0.0;
+    factor[20][7] = 0.0;
+    factor[20][8] = 0.0;
+    factor[20][9] = 0.0;
+    factor[20][10] = 0.0;
+    factor[20][11] = 0.0;
+    factor[20][12] = 0.0;
+    factor[20][13] = 0.0;
+    factor[20][14] = 0.0;
+    factor[20][15] = 0.0;
+    factor[20][16] = 0.0;
+    factor[20][17] = 0.0;
+    factor[20][18] = l_20_18;
+    factor[20][19] = l_20_19;
+    factor[20][20] = inv_d_20;
+    factor[20][21] = 0.0;
+    factor[20][22] = 0.0;
+    factor[20][23] = 0.0;
+    factor[20][24] = 0.0;
+    factor[21][0] = l_21_0;
+    factor[21][1] = l_21_1;
+    factor[21][2] = l_21_2;
+    factor[21][3] = l_21_3;
+    factor[21][4] = l_21_4;
+    factor[21][5] = l_21_5;
+    factor[21][6] = 0.0;
+    factor[21][7] = 0.0;
+    factor[21][8] = 0.0;
+    factor[21][9] = 0.0;
+    factor[21][10] = 0.0;
+    factor[21][11] = 0.0;
+    factor[21][12] = 0.0;
+    factor[21][13] = 0.0;
+    factor[21][14] = 0.0;
+    factor[21][15] = 0.0;
+    factor[21][16] = 0.0;
+    factor[21][17] = 0.0;
+    factor[21][18] = l_21_18;
+    factor[21][19] = l_21_19;
+    factor[21][20] = l_21_20;
+    factor[21][21] = inv_d_21;
+    factor[21][22] = 0.0;
+    factor[21][23] = 0.0;
+    factor[21][24] = 0.0;
+    factor[22][0] = l_22_0;
+    factor[22][1] = l_22_1;
+    factor[22][2] = l_22_2;
+    factor[22][3] = l_22_3;
+    factor[22][4] = l_22_4;
+    factor[22][5] = l_22_5;
+    factor[22][6] = 0.0;
+    factor[22][7] = 0.0;
+    factor[22][8] = 0.0;
+    factor[22][9] = 0.0;
+    factor[22][10] = 0.0;
+    factor[22][11] = 0.0;
+    factor[22][12] = 0.0;
+    factor[22][13] = 0.0;
+    factor[22][14] = 0.0;
+    factor[22][15] = 0.0;
+    factor[22][16] = 0.0;
+    factor[22][17] = 0.0;
+    factor[22][18] = l_22_18;
+    factor[22][19] = l_22_19;
+    factor[22][20] = l_22_20;
+    factor[22][21] = l_22_21;
+    factor[22][22] = inv_d_22;
+    factor[22][23] = 0.0;
+    factor[22][24] = 0.0;
+    factor[23][0] = l_23_0;
+    factor[23][1] = l_23_1;
+    factor[23][2] = l_23_2;
+    factor[23][3] = l_23_3;
+    factor[23][4] = l_23_4;
+    factor[23][5] = l_23_5;
+    factor[23][6] = 0.0;
+    factor[23][7] = 0.0;
+    factor[23][8] = 0.0;
+    factor[23][9] = 0.0;
+    factor[23][10] = 0.0;
+    factor[23][11] = 0.0;
+    factor[23][12] = 0.0;
+    factor[23][13] = 0.0;
+    factor[23][14] = 0.0;
+    factor[23][15] = 0.0;
+    factor[23][16] = 0.0;
+    factor[23][17] = 0.0;
+    factor[23][18] = l_23_18;
+    factor[23][19] = l_23_19;
+    factor[23][20] = l_23_20;
+    factor[23][21] = l_23_21;
+    factor[23][22] = l_23_22;
+    factor[23][23] = inv_d_23;
+    factor[23][24] = 0.0;
+    factor[24][0] = l_24_0;
+    factor[24][1] = l_24_1;
+    factor[24][2] = l_24_2;
+    factor[24][3] = l_24_3;
+    factor[24][4] = l_24_4;
+    factor[24][5] = l_24_5;
+    factor[24][6] = 0.0;
+    factor[24][7] = 0.0;
+    factor[24][8] = 0.0;
+    factor[24][9] = 0.0;
+    factor[24][10] = 0.0;
+    factor[24][11] = 0.0;
+    factor[24][12] = 0.0;
+    factor[24][13] = 0.0;
+    factor[24][14] = 0.0;
+    factor[24][15] = 0.0;
+    factor[24][16] = 0.0;
+    factor[24][17] = 0.0;
+    factor[24][18] = l_24_18;
+    factor[24][19] = l_24_19;
+    factor[24][20] = l_24_20;
+    factor[24][21] = l_24_21;
+    factor[24][22] = l_24_22;
+    factor[24][23] = l_24_23;
+    factor[24][24] = inv_d_24;
 }
 
 /// The suspension's corners one by one: `loads[i] = K δ + C δ̇`, the force of corner `i`'s spring-damper on the platform along the vertical (paper eqs 15-18; `wheel_loads`), and `rows[i] = ∂z_i/∂q`, the vertical row of the Jacobian of its upper point. The corner's part of `C + G` is `-loads[i] rows[i]`: a unilateral corner whose wheel is off the road (its load would be negative) is taken out by adding `loads[i] rows[i]` to `C + G`, or `-loads[i] rows[i]` to `tau`.

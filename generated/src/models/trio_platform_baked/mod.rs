@@ -5,7 +5,7 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: baked in as constants (bake_parameters = true)
 // Functions: in dynamics.rs, kinematics.rs, each file with the operation counts of its own
-// Content sha256: e03961d6d93a4be4973e1b50d026083b2f280a272c988c8d46c1fdd08c67ca71
+// Content sha256: 68a216b4159dbfd1f39f70c9fcf6b918f40e5fe18353d7f42567c95fb27e4884
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `trio_platform_baked` (paper eq. 33), generated from its model file.
 #![allow(clippy::approx_constant)]
@@ -98,6 +98,7 @@ pub use dynamics::{
     dynamics_terms,
     inverse_dynamics,
     forward_dynamics,
+    forward_dynamics_and_factor,
     suspension,
 };
 

@@ -4,7 +4,7 @@
 // Coordinates q (N = 12): x, y, z, yaw, roll, pitch, a1_q1, a1_q2, a1_q3, a2_q1, a2_q2, a2_q3
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 65 fields of `Params`, structural zeros folded
-// Content sha256: ca802d4c391528573823e776b61ddc03bebf78e39b81831df4e71e6c0020e5a8
+// Content sha256: cd8455120d313a8bbaa674cb42a6be087c970672902f8e01c08c24afcadf6153
 
 //! The C interface of the model: `extern "C"` functions over every generated function,
 //! declared in the C header beside this file. Arrays are `double *` to their first
@@ -364,6 +364,44 @@ pub unsafe extern "C" fn two_puma_forward_dynamics(
         return INVALID_POINTER;
     };
     super::forward_dynamics(p, q, qd, tau, road, road_rate, qdd);
+    OK
+}
+
+/// C: `int32_t two_puma_forward_dynamics_and_factor(const two_puma_params *p, const double *q, const double *qd, const double *tau, const double *road, const double *road_rate, double *qdd, double *factor);`
+///
+/// [`super::forward_dynamics_and_factor`] through the C ABI.
+///
+/// # Safety
+///
+/// Each pointer is null or points to as many doubles as the header says (`p` to the
+/// model's params); no output overlaps an input or another output.
+#[unsafe(no_mangle)]
+#[allow(clippy::too_many_arguments)]
+pub unsafe extern "C" fn two_puma_forward_dynamics_and_factor(
+    p: *const Params,
+    q: *const f64,
+    qd: *const f64,
+    tau: *const f64,
+    road: *const f64,
+    road_rate: *const f64,
+    qdd: *mut f64,
+    factor: *mut f64,
+) -> i32 {
+    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
+    // exclusivity are the caller's contract (above).
+    let (Some(p), Some(q), Some(qd), Some(tau), Some(road), Some(road_rate), Some(qdd), Some(factor)) = (
+        unsafe { input(p) },
+        unsafe { input(q.cast::<[f64; DOF]>()) },
+        unsafe { input(qd.cast::<[f64; DOF]>()) },
+        unsafe { input(tau.cast::<[f64; DOF]>()) },
+        unsafe { input(road.cast::<[f64; CORNERS]>()) },
+        unsafe { input(road_rate.cast::<[f64; CORNERS]>()) },
+        unsafe { output(qdd.cast::<[f64; DOF]>()) },
+        unsafe { output(factor.cast::<[[f64; DOF]; DOF]>()) },
+    ) else {
+        return INVALID_POINTER;
+    };
+    super::forward_dynamics_and_factor(p, q, qd, tau, road, road_rate, qdd, factor);
     OK
 }
 

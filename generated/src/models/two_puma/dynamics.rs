@@ -5,18 +5,19 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 65 fields of `Params`, structural zeros folded
 // Operation counts:
-//   mass_matrix         241 add   352 mul   0 div  18 sin/cos
-//   velocity_terms      309 add   469 mul   0 div  18 sin/cos
-//   gravity_terms        86 add   129 mul   0 div  16 sin/cos
-//   platform_jacobian     0 add     2 mul   0 div   4 sin/cos
-//   kinetic_energy      104 add   153 mul   0 div  18 sin/cos
-//   potential_energy     54 add    66 mul   0 div  16 sin/cos
-//   dissipation          27 add    48 mul   0 div   4 sin/cos
-//   dynamics_terms      608 add   901 mul   0 div  18 sin/cos
-//   inverse_dynamics    380 add   536 mul   0 div  18 sin/cos
-//   forward_dynamics    910 add  1247 mul  12 div  18 sin/cos
-//   suspension           60 add    76 mul   0 div   4 sin/cos
-// Content sha256: 7db7b3aca738ccc619ae5762d600b03d5aaea44a4d79cf6df9b262501a48c798
+//   mass_matrix                   241 add   352 mul   0 div  18 sin/cos
+//   velocity_terms                309 add   469 mul   0 div  18 sin/cos
+//   gravity_terms                  86 add   129 mul   0 div  16 sin/cos
+//   platform_jacobian               0 add     2 mul   0 div   4 sin/cos
+//   kinetic_energy                104 add   153 mul   0 div  18 sin/cos
+//   potential_energy               54 add    66 mul   0 div  16 sin/cos
+//   dissipation                    27 add    48 mul   0 div   4 sin/cos
+//   dynamics_terms                608 add   901 mul   0 div  18 sin/cos
+//   inverse_dynamics              380 add   536 mul   0 div  18 sin/cos
+//   forward_dynamics              910 add  1247 mul  12 div  18 sin/cos
+//   forward_dynamics_and_factor   910 add  1247 mul  12 div  18 sin/cos
+//   suspension                     60 add    76 mul   0 div   4 sin/cos
+// Content sha256: cf480c798734ea7db0ac905171b9fcb8134ccfe72b3d2bd1f01597ba1c970cb8
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -4151,6 +4152,1333 @@ pub fn forward_dynamics(
     qdd[9] = x_9;
     qdd[10] = x_10;
     qdd[11] = x_11;
+}
+
+/// `forward_dynamics` and the factors of its `H = Lᵀ D L` (unit lower `L`, factored from the last coordinate to the first, skipping the structural zeros): `factor[k][i] = L[k][i]` below the diagonal, `factor[k][k] = 1 / D[k]`, zeros above. More solves with the same `H` (`runtime::solve_with_factor`) then cost `DOF²` multiply-adds each: the `H⁻¹ Jcᵀ` of the constrained dynamics (`runtime::constrained_forward_dynamics`).
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub fn forward_dynamics_and_factor(
+    p: &Params,
+    q: &[f64; DOF],
+    qd: &[f64; DOF],
+    tau: &[f64; DOF],
+    road: &[f64; CORNERS],
+    road_rate: &[f64; CORNERS],
+    qdd: &mut [f64; DOF],
+    factor: &mut [[f64; DOF]; DOF],
+) {
+    let z = q[2];
+    let yaw = q[3];
+    let roll = q[4];
+    let pitch = q[5];
+    let a1_q1 = q[6];
+    let a1_q2 = q[7];
+    let a1_q3 = q[8];
+    let a2_q1 = q[9];
+    let a2_q2 = q[10];
+    let a2_q3 = q[11];
+    let z_dot = qd[2];
+    let yaw_dot = qd[3];
+    let roll_dot = qd[4];
+    let pitch_dot = qd[5];
+    let a1_q1_dot = qd[6];
+    let a1_q2_dot = qd[7];
+    let a1_q3_dot = qd[8];
+    let a2_q1_dot = qd[9];
+    let a2_q2_dot = qd[10];
+    let a2_q3_dot = qd[11];
+    let h_front_left = road[0];
+    let h_front_right = road[1];
+    let h_rear_left = road[2];
+    let h_rear_right = road[3];
+    let hd_front_left = road_rate[0];
+    let hd_front_right = road_rate[1];
+    let hd_rear_left = road_rate[2];
+    let hd_rear_right = road_rate[3];
+    let tau_x = tau[0];
+    let tau_y = tau[1];
+    let tau_z = tau[2];
+    let tau_yaw = tau[3];
+    let tau_roll = tau[4];
+    let tau_pitch = tau[5];
+    let tau_a1_q1 = tau[6];
+    let tau_a1_q2 = tau[7];
+    let tau_a1_q3 = tau[8];
+    let tau_a2_q1 = tau[9];
+    let tau_a2_q2 = tau[10];
+    let tau_a2_q3 = tau[11];
+    let (s_yaw, c_yaw) = sincos(yaw);
+    let (s_roll, c_roll) = sincos(roll);
+    let t0 = roll_dot * c_roll;
+    let t1 = roll_dot * s_roll;
+    let t2 = p.gravity_z * s_roll;
+    let (s_pitch, c_pitch) = sincos(pitch);
+    let t3 = c_roll * c_pitch;
+    let t4 = s_roll * c_pitch;
+    let t5 = c_roll * s_pitch;
+    let t6 = s_roll * s_pitch;
+    let w_platform_x = mul_add(yaw_dot, -t5, roll_dot * c_pitch);
+    let w_platform_z = mul_add(yaw_dot, t3, roll_dot * s_pitch);
+    let t7 = w_platform_x * w_platform_z;
+    let w_platform_y = mul_add(yaw_dot, s_roll, pitch_dot);
+    let t8 = w_platform_x * w_platform_y;
+    let t9 = w_platform_z * w_platform_y;
+    let t10 = p.gravity_z * t5;
+    let t11 = p.gravity_z * t3;
+    let t12 = s_pitch * p.front_left_point_x;
+    let t13 = c_pitch * p.front_left_point_z;
+    let t14 = s_pitch * p.front_right_point_x;
+    let t15 = c_pitch * p.front_right_point_z;
+    let t16 = s_pitch * p.rear_left_point_x;
+    let t17 = c_pitch * p.rear_left_point_z;
+    let t18 = s_pitch * p.rear_right_point_x;
+    let t19 = c_pitch * p.rear_right_point_z;
+    let t20 = p.a1_mount_z * p.a1_mount_z;
+    let t21 = mul_add(w_platform_z, -p.a1_mount_y, w_platform_y * p.a1_mount_z);
+    let t22 = mul_add(w_platform_x, -p.a1_mount_z, w_platform_z * p.a1_mount_x);
+    let t23 = mul_add(w_platform_y, -p.a1_mount_x, w_platform_x * p.a1_mount_y);
+    let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
+    let t24 = c_a1_q1 * c_a1_q1;
+    let t25 = c_a1_q1 * s_a1_q1;
+    let t26 = s_a1_q1 * s_a1_q1;
+    let w_a1_q1_x = mul_add(w_platform_y, s_a1_q1, w_platform_x * c_a1_q1);
+    let t27 = w_a1_q1_x * w_a1_q1_x;
+    let w_a1_q1_y = mul_add(w_platform_x, -s_a1_q1, w_platform_y * c_a1_q1);
+    let t28 = w_a1_q1_x * w_a1_q1_y;
+    let t29 = w_a1_q1_y * w_a1_q1_y;
+    let w_a1_q1_z = w_platform_z + a1_q1_dot;
+    let t30 = w_a1_q1_x * w_a1_q1_z;
+    let t31 = w_a1_q1_y * w_a1_q1_z;
+    let t32 = mul_add(t10, -c_a1_q1, s_a1_q1 * t2);
+    let t33 = p.a1_q1_mass * p.a1_q1_com_z;
+    let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
+    let w_a1_q2_x = mul_add(w_a1_q1_z, -s_a1_q2, w_a1_q1_x * c_a1_q2);
+    let w_a1_q2_z = mul_add(w_a1_q1_z, c_a1_q2, w_a1_q1_x * s_a1_q2);
+    let t34 = w_a1_q2_x * w_a1_q2_z;
+    let t35 = w_a1_q2_z * w_a1_q2_z;
+    let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
+    let t36 = w_a1_q2_x * w_a1_q2_y;
+    let t37 = w_a1_q2_z * w_a1_q2_y;
+    let t38 = w_a1_q2_y * w_a1_q2_y;
+    let t39 = mul_add(t11, -s_a1_q2, t32 * c_a1_q2);
+    let t40 = mul_add(t11, c_a1_q2, t32 * s_a1_q2);
+    let t41 = p.a1_q2_mass * p.a1_q2_com_x;
+    let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
+    let w_a1_q3_x = mul_add(w_a1_q2_z, -s_a1_q3, w_a1_q2_x * c_a1_q3);
+    let w_a1_q3_z = mul_add(w_a1_q2_z, c_a1_q3, w_a1_q2_x * s_a1_q3);
+    let t42 = w_a1_q3_x * w_a1_q3_z;
+    let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
+    let t43 = w_a1_q3_x * w_a1_q3_y;
+    let t44 = w_a1_q3_z * w_a1_q3_y;
+    let t45 = p.a1_q3_origin_x * p.a1_q3_mass;
+    let t46 = c_a1_q3 * p.a1_q3_mass;
+    let t47 = s_a1_q3 * p.a1_q3_mass;
+    let t48 = p.a1_q3_mass * p.a1_q3_com_x;
+    let t49 = p.a2_mount_z * p.a2_mount_z;
+    let t50 = mul_add(w_platform_z, -p.a2_mount_y, w_platform_y * p.a2_mount_z);
+    let t51 = mul_add(w_platform_x, -p.a2_mount_z, w_platform_z * p.a2_mount_x);
+    let t52 = mul_add(w_platform_y, -p.a2_mount_x, w_platform_x * p.a2_mount_y);
+    let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
+    let t53 = c_a2_q1 * c_a2_q1;
+    let t54 = c_a2_q1 * s_a2_q1;
+    let t55 = s_a2_q1 * s_a2_q1;
+    let w_a2_q1_x = mul_add(w_platform_y, s_a2_q1, w_platform_x * c_a2_q1);
+    let t56 = w_a2_q1_x * w_a2_q1_x;
+    let w_a2_q1_y = mul_add(w_platform_x, -s_a2_q1, w_platform_y * c_a2_q1);
+    let t57 = w_a2_q1_x * w_a2_q1_y;
+    let t58 = w_a2_q1_y * w_a2_q1_y;
+    let w_a2_q1_z = w_platform_z + a2_q1_dot;
+    let t59 = w_a2_q1_x * w_a2_q1_z;
+    let t60 = w_a2_q1_y * w_a2_q1_z;
+    let t61 = mul_add(t10, -c_a2_q1, s_a2_q1 * t2);
+    let t62 = p.a2_q1_mass * p.a2_q1_com_z;
+    let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
+    let w_a2_q2_x = mul_add(w_a2_q1_z, -s_a2_q2, w_a2_q1_x * c_a2_q2);
+    let w_a2_q2_z = mul_add(w_a2_q1_z, c_a2_q2, w_a2_q1_x * s_a2_q2);
+    let t63 = w_a2_q2_x * w_a2_q2_z;
+    let t64 = w_a2_q2_z * w_a2_q2_z;
+    let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
+    let t65 = w_a2_q2_x * w_a2_q2_y;
+    let t66 = w_a2_q2_z * w_a2_q2_y;
+    let t67 = w_a2_q2_y * w_a2_q2_y;
+    let t68 = mul_add(t11, -s_a2_q2, t61 * c_a2_q2);
+    let t69 = mul_add(t11, c_a2_q2, t61 * s_a2_q2);
+    let t70 = p.a2_q2_mass * p.a2_q2_com_x;
+    let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
+    let w_a2_q3_x = mul_add(w_a2_q2_z, -s_a2_q3, w_a2_q2_x * c_a2_q3);
+    let w_a2_q3_z = mul_add(w_a2_q2_z, c_a2_q3, w_a2_q2_x * s_a2_q3);
+    let t71 = w_a2_q3_x * w_a2_q3_z;
+    let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
+    let t72 = w_a2_q3_x * w_a2_q3_y;
+    let t73 = w_a2_q3_z * w_a2_q3_y;
+    let t74 = p.a2_q3_origin_x * p.a2_q3_mass;
+    let t75 = c_a2_q3 * p.a2_q3_mass;
+    let t76 = s_a2_q3 * p.a2_q3_mass;
+    let t77 = p.a2_q3_mass * p.a2_q3_com_x;
+    let t78 = p.front_left_stiffness * (-(z
+                + mul_add(
+                    p.front_left_point_x,
+                    -t5,
+                    mul_add(p.front_left_point_z, t3, s_roll * p.front_left_point_y),
+                ))
+            + p.front_left_free_length + h_front_left);
+    let t79 = p.front_left_damping * (hd_front_left
+            - (z_dot
+                    + (mul_add(
+                            p.front_left_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.front_left_point_z, -t5, -t1 * t13),
+                        )
+                            - mul_add(t1, -t12, pitch_dot * p.front_left_point_x * t3))));
+    let t80 = p.front_right_stiffness * (-(z
+                + mul_add(
+                    p.front_right_point_x,
+                    -t5,
+                    mul_add(p.front_right_point_z, t3, s_roll * p.front_right_point_y),
+                ))
+            + p.front_right_free_length + h_front_right);
+    let t81 = p.front_right_damping * (hd_front_right
+            - (z_dot
+                    + (mul_add(
+                            p.front_right_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.front_right_point_z, -t5, -t1 * t15),
+                        )
+                            - mul_add(t1, -t14, pitch_dot * p.front_right_point_x * t3))));
+    let t82 = p.rear_left_stiffness * (-(z
+                + mul_add(
+                    p.rear_left_point_x,
+                    -t5,
+                    mul_add(p.rear_left_point_z, t3, s_roll * p.rear_left_point_y),
+                ))
+            + p.rear_left_free_length + h_rear_left);
+    let t83 = p.rear_left_damping * (hd_rear_left
+            - (z_dot
+                    + (mul_add(
+                            p.rear_left_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.rear_left_point_z, -t5, -t1 * t17),
+                        )
+                            - mul_add(t1, -t16, pitch_dot * p.rear_left_point_x * t3))));
+    let t84 = p.rear_right_stiffness * (-(z
+                + mul_add(
+                    p.rear_right_point_x,
+                    -t5,
+                    mul_add(p.rear_right_point_z, t3, s_roll * p.rear_right_point_y),
+                ))
+            + p.rear_right_free_length + h_rear_right);
+    let t85 = p.rear_right_damping * (hd_rear_right
+            - (z_dot
+                    + (mul_add(
+                            p.rear_right_point_y,
+                            t0,
+                            mul_add(pitch_dot * p.rear_right_point_z, -t5, -t1 * t19),
+                        )
+                            - mul_add(t1, -t18, pitch_dot * p.rear_right_point_x * t3))));
+    let t86 = p.a1_q2_com_x * t41;
+    let t87 = c_a1_q3 * t48;
+    let t88 = s_a1_q3 * t48;
+    let t89 = s_a1_q2 * t88;
+    let t90 = mul_add(-c_a1_q2, t87, t89);
+    let t91 = c_a1_q2 * t88;
+    let t92 = mul_add(-s_a1_q2, t87, -t91);
+    let t93 = c_a1_q1 * t92;
+    let t94 = s_a1_q1 * t92;
+    let t95 = mul_add(c_pitch, t93, s_pitch * t90);
+    let t96 = mul_add(s_pitch, -t93, c_pitch * t90);
+    let t97 = mul_add(s_roll, -t96, c_roll * t94);
+    let t98 = mul_add(p.a1_mount_y, -t93, p.a1_mount_x * t94);
+    let t99 = p.a1_q3_com_x * t48;
+    let t100 = p.a1_q3_inertia_yy + t99;
+    let t101 = p.a1_q3_origin_x * t87;
+    let t102 = t100 + t101;
+    let t103 = mul_add(p.a1_q2_origin_z, t92, t102);
+    let t104 = p.a2_q2_com_x * t70;
+    let t105 = c_a2_q3 * t77;
+    let t106 = s_a2_q3 * t77;
+    let t107 = s_a2_q2 * t106;
+    let t108 = mul_add(-c_a2_q2, t105, t107);
+    let t109 = c_a2_q2 * t106;
+    let t110 = mul_add(-s_a2_q2, t105, -t109);
+    let t111 = c_a2_q1 * t110;
+    let t112 = s_a2_q1 * t110;
+    let t113 = mul_add(c_pitch, t111, s_pitch * t108);
+    let t114 = mul_add(s_pitch, -t111, c_pitch * t108);
+    let t115 = mul_add(s_roll, -t114, c_roll * t112);
+    let t116 = mul_add(p.a2_mount_y, -t111, p.a2_mount_x * t112);
+    let t117 = p.a2_q3_com_x * t77;
+    let t118 = p.a2_q3_inertia_yy + t117;
+    let t119 = p.a2_q3_origin_x * t105;
+    let t120 = t118 + t119;
+    let t121 = mul_add(p.a2_q2_origin_z, t110, t120);
+    let t122 = p.a1_q1_com_z * t33;
+    let t123 = p.a1_q3_inertia_zz + t99;
+    let t124 = s_a1_q3 * t123;
+    let t125 = p.a2_q1_com_z * t62;
+    let t126 = p.a2_q3_inertia_zz + t117;
+    let t127 = s_a2_q3 * t126;
+    let t128 = mul_add(p.a2_q3_origin_x, t106, c_a2_q3 * t127);
+    let t129 = mul_add(2.0, t119, p.a2_q3_origin_x * t74);
+    let t130 = (p.a2_q2_inertia_yy + t104) + (t118 + t129);
+    let t131 = (p.a2_q2_inertia_zz + t104) + mul_add(c_a2_q3 * c_a2_q3, t126, t129);
+    let t132 = p.a2_q2_mass + p.a2_q3_mass;
+    let t133 = p.a2_q2_origin_z * t132;
+    let t134 = t70 + (t74 + t105);
+    let t135 = mul_add(c_a2_q2, t134, -t107);
+    let t136 = c_a2_q1 * t135;
+    let t137 = s_a2_q1 * t135;
+    let t138 = mul_add(s_a2_q2, -t134, -t109);
+    let t139 = c_a2_q1 * t138;
+    let t140 = s_a2_q1 * t138;
+    let t141 = s_a2_q2 * t128;
+    let t142 = mul_add(c_a2_q2 * s_a2_q3, t127, t141);
+    let t143 = c_a2_q2 * t128;
+    let t144 = mul_add(s_a2_q2, t131, t143);
+    let t145 = mul_add(
+        s_a2_q2,
+        -mul_add(s_a2_q2 * s_a2_q3, -t127, t143),
+        c_a2_q2 * mul_add(c_a2_q2, t131, -t141),
+    );
+    let t146 = p.a2_q2_origin_z * t138;
+    let t147 = mul_add(2.0, t146, p.a2_q2_origin_z * t133);
+    let t148 = mul_add(p.a2_q2_origin_z, -t135, mul_add(s_a2_q2, -t142, c_a2_q2 * t144));
+    let t149 = (p.a2_q1_inertia_xx + t125) + (mul_add(s_a2_q2, t144, c_a2_q2 * t142) + t147);
+    let t150 = (p.a2_q1_inertia_yy + t125) + (t130 + t147);
+    let t151 = p.a2_q1_mass + t132;
+    let t152 = p.a2_mount_x * t151;
+    let t153 = p.a2_mount_y * t151;
+    let t154 = t62 + (t138 + t133);
+    let t155 = p.a2_mount_x * t136;
+    let t156 = p.a2_mount_y * t137;
+    let t157 = t155 + t156;
+    let t158 = p.a2_mount_z * t154;
+    let t159 = mul_add(
+        2.0,
+        t158 + t157,
+        t151 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t49)),
+    );
+    let t160 = mul_add(p.a2_mount_z, -t136, c_a2_q1 * t148);
+    let t161 = mul_add(p.a2_mount_z, -t137, s_a2_q1 * t148);
+    let t162 = mul_add(p.a1_q3_origin_x, t88, c_a1_q3 * t124);
+    let t163 = mul_add(2.0, t101, p.a1_q3_origin_x * t45);
+    let t164 = (p.a1_q2_inertia_yy + t86) + (t100 + t163);
+    let t165 = (p.a1_q2_inertia_zz + t86) + mul_add(c_a1_q3 * c_a1_q3, t123, t163);
+    let t166 = p.a1_q2_mass + p.a1_q3_mass;
+    let t167 = p.a1_q2_origin_z * t166;
+    let t168 = t41 + (t45 + t87);
+    let t169 = mul_add(c_a1_q2, t168, -t89);
+    let t170 = c_a1_q1 * t169;
+    let t171 = s_a1_q1 * t169;
+    let t172 = mul_add(s_a1_q2, -t168, -t91);
+    let t173 = c_a1_q1 * t172;
+    let t174 = s_a1_q1 * t172;
+    let t175 = s_a1_q2 * t162;
+    let t176 = mul_add(c_a1_q2 * s_a1_q3, t124, t175);
+    let t177 = c_a1_q2 * t162;
+    let t178 = mul_add(s_a1_q2, t165, t177);
+    let t179 = mul_add(
+        s_a1_q2,
+        -mul_add(s_a1_q2 * s_a1_q3, -t124, t177),
+        c_a1_q2 * mul_add(c_a1_q2, t165, -t175),
+    );
+    let t180 = p.a1_q2_origin_z * t172;
+    let t181 = mul_add(2.0, t180, p.a1_q2_origin_z * t167);
+    let t182 = mul_add(p.a1_q2_origin_z, -t169, mul_add(s_a1_q2, -t176, c_a1_q2 * t178));
+    let t183 = (p.a1_q1_inertia_xx + t122) + (mul_add(s_a1_q2, t178, c_a1_q2 * t176) + t181);
+    let t184 = (p.a1_q1_inertia_yy + t122) + (t164 + t181);
+    let t185 = p.a1_q1_mass + t166;
+    let t186 = p.a1_mount_x * t185;
+    let t187 = p.a1_mount_y * t185;
+    let t188 = t33 + (t172 + t167);
+    let t189 = p.a1_mount_x * t170;
+    let t190 = p.a1_mount_y * t171;
+    let t191 = t189 + t190;
+    let t192 = p.a1_mount_z * t188;
+    let t193 = mul_add(
+        2.0,
+        t192 + t191,
+        t185 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t20)),
+    );
+    let t194 = mul_add(p.a1_mount_z, -t170, c_a1_q1 * t182);
+    let t195 = mul_add(p.a1_mount_z, -t171, s_a1_q1 * t182);
+    let t196 = (p.platform_inertia_xx
+            + (mul_add(2.0, -t155, mul_add(p.a2_mount_x, -t152, mul_add(t150, t55, t149 * t53)))
+                    + t159))
+        + (mul_add(2.0, -t189, mul_add(p.a1_mount_x, -t186, mul_add(t184, t26, t183 * t24))) + t193);
+    let t197 = mul_add(
+        p.a2_mount_y,
+        -t136,
+        mul_add(p.a2_mount_x, -t137, mul_add(p.a2_mount_y, -t152, mul_add(t150, -t54, t149 * t54))),
+    )
+        + mul_add(
+            p.a1_mount_y,
+            -t170,
+            mul_add(
+                p.a1_mount_x,
+                -t171,
+                mul_add(p.a1_mount_y, -t186, mul_add(t184, -t25, t183 * t25)),
+            ),
+        );
+    let t198 = mul_add(p.a2_mount_x, -t154, mul_add(-p.a2_mount_z, t152, t160))
+        + mul_add(p.a1_mount_x, -t188, mul_add(-p.a1_mount_z, t186, t194));
+    let t199 = (p.platform_inertia_yy
+            + (mul_add(2.0, -t156, mul_add(p.a2_mount_y, -t153, mul_add(t150, t53, t149 * t55)))
+                    + t159))
+        + (mul_add(2.0, -t190, mul_add(p.a1_mount_y, -t187, mul_add(t184, t24, t183 * t26))) + t193);
+    let t200 = mul_add(p.a2_mount_y, -t154, mul_add(-p.a2_mount_z, t153, t161))
+        + mul_add(p.a1_mount_y, -t188, mul_add(-p.a1_mount_z, t187, t195));
+    let t201 = (p.platform_inertia_zz + (mul_add(2.0, -t158, mul_add(t151, -t49, t145)) + t159))
+        + (mul_add(2.0, -t192, mul_add(t185, -t20, t179)) + t193);
+    let t202 = (p.platform_mass + t151) + t185;
+    let t203 = (t136 + t152) + (t170 + t186);
+    let t204 = (t137 + t153) + (t171 + t187);
+    let t205 = c_roll * t204;
+    let t206 = mul_add(p.a2_mount_z, t151, t154) + mul_add(p.a1_mount_z, t185, t188);
+    let t207 = mul_add(s_pitch, t206, c_pitch * t203);
+    let t208 = mul_add(s_pitch, -t203, c_pitch * t206);
+    let t209 = s_pitch * t198;
+    let t210 = mul_add(c_pitch, t196, t209);
+    let t211 = mul_add(s_pitch, t200, c_pitch * t197);
+    let t212 = c_pitch * t198;
+    let t213 = mul_add(s_pitch, t201, t212);
+    let t214 = mul_add(s_pitch, -t197, c_pitch * t200);
+    let t215 = mul_add(s_roll, -t208, t205);
+    let t216 = mul_add(s_roll, t199, c_roll * t214);
+    let t217 = mul_add(c_roll, -t208, -s_roll * t204);
+    let t218 = -t207;
+    let t219 = s_roll * t218;
+    let t220 = t194;
+    let t221 = t195;
+    let t222 = t179 + (t191);
+    let t223 = c_pitch * t171;
+    let t224 = s_pitch * t171;
+    let t225 = mul_add(s_roll, -t224, c_roll * t170);
+    let t226 = -t169;
+    let t227 = t164 + t180;
+    let t228 = mul_add(p.a1_mount_y, -t173, p.a1_mount_x * t174);
+    let t229 = mul_add(-s_a1_q1, t227, mul_add(p.a1_mount_z, -t174, p.a1_mount_y * t226));
+    let t230 = mul_add(c_a1_q1, t227, mul_add(p.a1_mount_x, -t226, p.a1_mount_z * t173));
+    let t231 = mul_add(s_pitch, t226, c_pitch * t173);
+    let t232 = mul_add(s_pitch, -t173, c_pitch * t226);
+    let t233 = mul_add(s_roll, -t232, c_roll * t174);
+    let t234 = mul_add(-s_a1_q1, t103, mul_add(p.a1_mount_z, -t94, p.a1_mount_y * t90));
+    let t235 = mul_add(c_a1_q1, t103, mul_add(p.a1_mount_x, -t90, p.a1_mount_z * t93));
+    let t236 = t160;
+    let t237 = t161;
+    let t238 = t145 + (t157);
+    let t239 = c_pitch * t137;
+    let t240 = s_pitch * t137;
+    let t241 = mul_add(s_roll, -t240, c_roll * t136);
+    let t242 = -t135;
+    let t243 = t130 + t146;
+    let t244 = mul_add(p.a2_mount_y, -t139, p.a2_mount_x * t140);
+    let t245 = mul_add(-s_a2_q1, t243, mul_add(p.a2_mount_z, -t140, p.a2_mount_y * t242));
+    let t246 = mul_add(c_a2_q1, t243, mul_add(p.a2_mount_x, -t242, p.a2_mount_z * t139));
+    let t247 = mul_add(s_pitch, t242, c_pitch * t139);
+    let t248 = mul_add(s_pitch, -t139, c_pitch * t242);
+    let t249 = mul_add(s_roll, -t248, c_roll * t140);
+    let t250 = mul_add(-s_a2_q1, t121, mul_add(p.a2_mount_z, -t112, p.a2_mount_y * t108));
+    let t251 = mul_add(c_a2_q1, t121, mul_add(p.a2_mount_x, -t108, p.a2_mount_z * t111));
+    let t252 = yaw_dot * t0;
+    let t253 = yaw_dot * t1;
+    let t254 = mul_add(pitch_dot, -w_platform_z, s_pitch * t253);
+    let t255 = mul_add(pitch_dot, w_platform_x, -c_pitch * t253);
+    let t256 = mul_add(p.a1_mount_y, -t255, p.a1_mount_z * t252)
+        + mul_add(w_platform_z, -t22, w_platform_y * t23);
+    let t257 = mul_add(p.a1_mount_z, -t254, p.a1_mount_x * t255)
+        + mul_add(w_platform_x, -t23, w_platform_z * t21);
+    let t258 = mul_add(p.a1_mount_y, t254, -p.a1_mount_x * t252)
+        + mul_add(w_platform_y, -t21, w_platform_x * t22);
+    let t259 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(c_a1_q1, t254, s_a1_q1 * t252));
+    let t260 = mul_add(a1_q1_dot, -w_a1_q1_x, mul_add(s_a1_q1, -t254, c_a1_q1 * t252));
+    let t261 = mul_add(s_a1_q1, t257, c_a1_q1 * t256);
+    let t262 = mul_add(s_a1_q1, -t256, c_a1_q1 * t257);
+    let t263 = mul_add(p.a1_q2_origin_z, t30, mul_add(p.a1_q2_origin_z, t260, t261));
+    let t264 = mul_add(p.a1_q2_origin_z, t31, mul_add(p.a1_q2_origin_z, -t259, t262));
+    let t265 = t258 + mul_add(p.a1_q2_origin_z, -t27, -p.a1_q2_origin_z * t29);
+    let t266 = mul_add(a1_q2_dot, w_a1_q2_x, mul_add(c_a1_q2, t255, s_a1_q2 * t259));
+    let t267 = mul_add(s_a1_q2, -t265, c_a1_q2 * t263);
+    let t268 = mul_add(c_a1_q2, t265, s_a1_q2 * t263);
+    let t269 = t267 + mul_add(p.a1_q3_origin_x, -t38, -p.a1_q3_origin_x * t35);
+    let t270 = mul_add(p.a1_q3_origin_x, t34, mul_add(p.a1_q3_origin_x, -t260, t268));
+    let t271 = mul_add(
+        a1_q3_dot,
+        w_a1_q3_x,
+        mul_add(
+            c_a1_q3,
+            t266,
+            s_a1_q3 * mul_add(a1_q2_dot, -w_a1_q2_z, mul_add(s_a1_q2, -t255, c_a1_q2 * t259)),
+        ),
+    );
+    let t272 = mul_add(p.a2_mount_y, -t255, p.a2_mount_z * t252)
+        + mul_add(w_platform_z, -t51, w_platform_y * t52);
+    let t273 = mul_add(p.a2_mount_z, -t254, p.a2_mount_x * t255)
+        + mul_add(w_platform_x, -t52, w_platform_z * t50);
+    let t274 = mul_add(p.a2_mount_y, t254, -p.a2_mount_x * t252)
+        + mul_add(w_platform_y, -t50, w_platform_x * t51);
+    let t275 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(c_a2_q1, t254, s_a2_q1 * t252));
+    let t276 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t254, c_a2_q1 * t252));
+    let t277 = mul_add(s_a2_q1, t273, c_a2_q1 * t272);
+    let t278 = mul_add(s_a2_q1, -t272, c_a2_q1 * t273);
+    let t279 = mul_add(p.a2_q2_origin_z, t59, mul_add(p.a2_q2_origin_z, t276, t277));
+    let t280 = mul_add(p.a2_q2_origin_z, t60, mul_add(p.a2_q2_origin_z, -t275, t278));
+    let t281 = t274 + mul_add(p.a2_q2_origin_z, -t56, -p.a2_q2_origin_z * t58);
+    let t282 = mul_add(a2_q2_dot, w_a2_q2_x, mul_add(c_a2_q2, t255, s_a2_q2 * t275));
+    let t283 = mul_add(s_a2_q2, -t281, c_a2_q2 * t279);
+    let t284 = mul_add(c_a2_q2, t281, s_a2_q2 * t279);
+    let t285 = t283 + mul_add(p.a2_q3_origin_x, -t67, -p.a2_q3_origin_x * t64);
+    let t286 = mul_add(p.a2_q3_origin_x, t63, mul_add(p.a2_q3_origin_x, -t276, t284));
+    let t287 = mul_add(
+        a2_q3_dot,
+        w_a2_q3_x,
+        mul_add(
+            c_a2_q3,
+            t282,
+            s_a2_q3 * mul_add(a2_q2_dot, -w_a2_q2_z, mul_add(s_a2_q2, -t255, c_a2_q2 * t275)),
+        ),
+    );
+    let t288 = mul_add(p.a1_q1_com_z, t30, mul_add(p.a1_q1_com_z, t260, t261));
+    let t289 = mul_add(p.a1_q1_com_z, t31, mul_add(p.a1_q1_com_z, -t259, t262));
+    let t290 = mul_add(p.a1_q2_com_x, t36, mul_add(p.a1_q2_com_x, t266, t264));
+    let t291 = mul_add(p.a1_q2_com_x, t34, mul_add(p.a1_q2_com_x, -t260, t268));
+    let t292 = mul_add(s_a1_q3, -t270, c_a1_q3 * t269)
+        + mul_add(w_a1_q3_y * w_a1_q3_y, -p.a1_q3_com_x, -w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x);
+    let t293 = mul_add(
+        p.a1_q3_com_x,
+        t43,
+        mul_add(
+            p.a1_q3_com_x,
+            t271,
+            mul_add(p.a1_q3_origin_x, t36, mul_add(p.a1_q3_origin_x, t266, t264)),
+        ),
+    );
+    let t294 = mul_add(
+        p.a1_q3_com_x,
+        t42,
+        mul_add(p.a1_q3_com_x, -t260, mul_add(c_a1_q3, t270, s_a1_q3 * t269)),
+    );
+    let t295 = mul_add(p.a1_q3_inertia_yy, -t44, p.a1_q3_inertia_zz * t44);
+    let t296 = mul_add(-t294, t48, mul_add(p.a1_q3_inertia_zz, -t42, p.a1_q3_inertia_yy * t260));
+    let t297 = mul_add(t293, t48, mul_add(p.a1_q3_inertia_yy, t43, p.a1_q3_inertia_zz * t271));
+    let t298 = mul_add(p.a2_q1_com_z, t59, mul_add(p.a2_q1_com_z, t276, t277));
+    let t299 = mul_add(p.a2_q1_com_z, t60, mul_add(p.a2_q1_com_z, -t275, t278));
+    let t300 = mul_add(p.a2_q2_com_x, t65, mul_add(p.a2_q2_com_x, t282, t280));
+    let t301 = mul_add(p.a2_q2_com_x, t63, mul_add(p.a2_q2_com_x, -t276, t284));
+    let t302 = mul_add(s_a2_q3, -t286, c_a2_q3 * t285)
+        + mul_add(w_a2_q3_y * w_a2_q3_y, -p.a2_q3_com_x, -w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x);
+    let t303 = mul_add(
+        p.a2_q3_com_x,
+        t72,
+        mul_add(
+            p.a2_q3_com_x,
+            t287,
+            mul_add(p.a2_q3_origin_x, t65, mul_add(p.a2_q3_origin_x, t282, t280)),
+        ),
+    );
+    let t304 = mul_add(
+        p.a2_q3_com_x,
+        t71,
+        mul_add(p.a2_q3_com_x, -t276, mul_add(c_a2_q3, t286, s_a2_q3 * t285)),
+    );
+    let t305 = mul_add(p.a2_q3_inertia_yy, -t73, p.a2_q3_inertia_zz * t73);
+    let t306 = mul_add(-t304, t77, mul_add(p.a2_q3_inertia_zz, -t71, p.a2_q3_inertia_yy * t276));
+    let t307 = mul_add(t303, t77, mul_add(p.a2_q3_inertia_yy, t72, p.a2_q3_inertia_zz * t287));
+    let t308 = mul_add(t302, -t76, t304 * t75);
+    let t309 = mul_add(
+        p.a2_q2_mass,
+        t283 + mul_add(p.a2_q2_com_x, -t67, -p.a2_q2_com_x * t64),
+        mul_add(t304, t76, t302 * t75),
+    );
+    let t310 = mul_add(p.a2_q3_mass, t303, p.a2_q2_mass * t300);
+    let t311 = mul_add(p.a2_q2_mass, t301, t308);
+    let t312 = mul_add(p.a2_q2_inertia_yy, -t66, p.a2_q2_inertia_zz * t66)
+        + mul_add(s_a2_q3, t307, c_a2_q3 * t305);
+    let t313 = mul_add(-t301, t70, mul_add(p.a2_q2_inertia_zz, -t63, p.a2_q2_inertia_yy * t276))
+        + mul_add(p.a2_q3_origin_x, -t308, t306);
+    let t314 = mul_add(t300, t70, mul_add(p.a2_q2_inertia_yy, t65, p.a2_q2_inertia_zz * t282))
+        + mul_add(t303, t74, mul_add(s_a2_q3, -t305, c_a2_q3 * t307));
+    let t315 = mul_add(s_a2_q2, t311, c_a2_q2 * t309);
+    let t316 = mul_add(p.a2_q1_mass, t298, t315);
+    let t317 = mul_add(p.a2_q1_mass, t299, t310);
+    let t318 = mul_add(
+        p.a2_q1_mass,
+        t274 + mul_add(p.a2_q1_com_z, -t56, -p.a2_q1_com_z * t58),
+        mul_add(s_a2_q2, -t309, c_a2_q2 * t311),
+    );
+    let t319 = mul_add(-t299, t62, mul_add(p.a2_q1_inertia_yy, -t60, p.a2_q1_inertia_xx * t275))
+        + mul_add(p.a2_q2_origin_z, -t310, mul_add(s_a2_q2, t314, c_a2_q2 * t312));
+    let t320 = mul_add(t298, t62, mul_add(p.a2_q1_inertia_xx, t59, p.a2_q1_inertia_yy * t276))
+        + mul_add(p.a2_q2_origin_z, t315, t313);
+    let t321 = mul_add(p.a2_q1_inertia_xx, -t57, p.a2_q1_inertia_yy * t57)
+        + mul_add(s_a2_q2, -t312, c_a2_q2 * t314);
+    let t322 = mul_add(s_a2_q1, -t317, c_a2_q1 * t316);
+    let t323 = mul_add(c_a2_q1, t317, s_a2_q1 * t316);
+    let t324 = mul_add(t292, -t47, t294 * t46);
+    let t325 = mul_add(
+        p.a1_q2_mass,
+        t267 + mul_add(p.a1_q2_com_x, -t38, -p.a1_q2_com_x * t35),
+        mul_add(t294, t47, t292 * t46),
+    );
+    let t326 = mul_add(p.a1_q3_mass, t293, p.a1_q2_mass * t290);
+    let t327 = mul_add(p.a1_q2_mass, t291, t324);
+    let t328 = mul_add(p.a1_q2_inertia_yy, -t37, p.a1_q2_inertia_zz * t37)
+        + mul_add(s_a1_q3, t297, c_a1_q3 * t295);
+    let t329 = mul_add(-t291, t41, mul_add(p.a1_q2_inertia_zz, -t34, p.a1_q2_inertia_yy * t260))
+        + mul_add(p.a1_q3_origin_x, -t324, t296);
+    let t330 = mul_add(t290, t41, mul_add(p.a1_q2_inertia_yy, t36, p.a1_q2_inertia_zz * t266))
+        + mul_add(t293, t45, mul_add(s_a1_q3, -t295, c_a1_q3 * t297));
+    let t331 = mul_add(s_a1_q2, t327, c_a1_q2 * t325);
+    let t332 = mul_add(p.a1_q1_mass, t288, t331);
+    let t333 = mul_add(p.a1_q1_mass, t289, t326);
+    let t334 = mul_add(
+        p.a1_q1_mass,
+        t258 + mul_add(p.a1_q1_com_z, -t27, -p.a1_q1_com_z * t29),
+        mul_add(s_a1_q2, -t325, c_a1_q2 * t327),
+    );
+    let t335 = mul_add(-t289, t33, mul_add(p.a1_q1_inertia_yy, -t31, p.a1_q1_inertia_xx * t259))
+        + mul_add(p.a1_q2_origin_z, -t326, mul_add(s_a1_q2, t330, c_a1_q2 * t328));
+    let t336 = mul_add(t288, t33, mul_add(p.a1_q1_inertia_xx, t30, p.a1_q1_inertia_yy * t260))
+        + mul_add(p.a1_q2_origin_z, t331, t329);
+    let t337 = mul_add(p.a1_q1_inertia_xx, -t28, p.a1_q1_inertia_yy * t28)
+        + mul_add(s_a1_q2, -t328, c_a1_q2 * t330);
+    let t338 = mul_add(s_a1_q1, -t333, c_a1_q1 * t332);
+    let t339 = mul_add(c_a1_q1, t333, s_a1_q1 * t332);
+    let t340 = t322 + t338;
+    let t341 = t323 + t339;
+    let t342 = t318 + t334;
+    let t343 = (mul_add(
+            p.platform_inertia_xx,
+            t254,
+            mul_add(p.platform_inertia_yy, -t9, p.platform_inertia_zz * t9),
+        )
+            + (mul_add(s_a2_q1, -t320, c_a2_q1 * t319)
+                    + mul_add(p.a2_mount_z, -t323, p.a2_mount_y * t318)))
+        + (mul_add(s_a1_q1, -t336, c_a1_q1 * t335)
+                + mul_add(p.a1_mount_z, -t339, p.a1_mount_y * t334));
+    let t344 = (mul_add(
+            p.platform_inertia_yy,
+            t252,
+            mul_add(p.platform_inertia_zz, -t7, p.platform_inertia_xx * t7),
+        )
+            + (mul_add(c_a2_q1, t320, s_a2_q1 * t319)
+                    + mul_add(p.a2_mount_x, -t318, p.a2_mount_z * t322)))
+        + (mul_add(c_a1_q1, t336, s_a1_q1 * t335)
+                + mul_add(p.a1_mount_x, -t334, p.a1_mount_z * t338));
+    let t345 = (mul_add(
+            p.platform_inertia_zz,
+            t255,
+            mul_add(p.platform_inertia_xx, -t8, p.platform_inertia_yy * t8),
+        )
+            + (t321 + mul_add(p.a2_mount_y, -t322, p.a2_mount_x * t323)))
+        + (t337 + mul_add(p.a1_mount_y, -t338, p.a1_mount_x * t339));
+    let t346 = mul_add(s_pitch, t342, c_pitch * t340);
+    let t347 = mul_add(s_pitch, -t340, c_pitch * t342);
+    let t348 = mul_add(s_roll, -t347, c_roll * t341);
+    let mut h_0_0 = t202;
+    let mut h_1_0 = 0.0;
+    let mut h_1_1 = t202;
+    let mut h_2_0 = 0.0;
+    let mut h_2_1 = 0.0;
+    let mut h_2_2 = t202;
+    let mut h_3_0 = mul_add(c_yaw, -t215, -s_yaw * t207);
+    let mut h_3_1 = mul_add(s_yaw, -t215, c_yaw * t207);
+    let mut h_3_2 = 0.0;
+    let mut h_3_3 = mul_add(
+        c_roll,
+        mul_add(
+            c_roll,
+            mul_add(
+                s_pitch,
+                -mul_add(s_pitch, -t196, t212),
+                c_pitch * mul_add(c_pitch, t201, -t209),
+            ),
+            s_roll * t214,
+        ),
+        s_roll * t216,
+    );
+    let mut h_4_0 = -s_yaw * t217;
+    let mut h_4_1 = c_yaw * t217;
+    let mut h_4_2 = t215;
+    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t210, c_pitch * t213), s_roll * t211);
+    let mut h_4_4 = mul_add(s_pitch, t213, c_pitch * t210);
+    let mut h_5_0 = mul_add(s_yaw, t219, c_yaw * t208);
+    let mut h_5_1 = mul_add(c_yaw, -t219, s_yaw * t208);
+    let mut h_5_2 = c_roll * t218;
+    let mut h_5_3 = t216;
+    let mut h_5_4 = t211;
+    let mut h_5_5 = t199;
+    let h_6_0 = mul_add(s_yaw, -t225, -c_yaw * t223);
+    let h_6_1 = mul_add(s_yaw, -t223, c_yaw * t225);
+    let h_6_2 = mul_add(c_roll, t224, s_roll * t170);
+    let h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t220, c_pitch * t222), s_roll * t221);
+    let h_6_4 = mul_add(s_pitch, t222, c_pitch * t220);
+    let h_6_5 = t221;
+    let h_6_6 = t179;
+    let mut h_7_0 = mul_add(s_yaw, -t233, c_yaw * t231);
+    let mut h_7_1 = mul_add(c_yaw, t233, s_yaw * t231);
+    let mut h_7_2 = mul_add(c_roll, t232, s_roll * t174);
+    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t229, c_pitch * t228), s_roll * t230);
+    let mut h_7_4 = mul_add(s_pitch, t228, c_pitch * t229);
+    let mut h_7_5 = t230;
+    let mut h_7_7 = t164;
+    let h_8_0 = mul_add(s_yaw, -t97, c_yaw * t95);
+    let h_8_1 = mul_add(s_yaw, t95, c_yaw * t97);
+    let h_8_2 = mul_add(s_roll, t94, c_roll * t96);
+    let h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t234, c_pitch * t98), s_roll * t235);
+    let h_8_4 = mul_add(c_pitch, t234, s_pitch * t98);
+    let h_8_5 = t235;
+    let h_8_7 = t102;
+    let h_8_8 = t100;
+    let h_9_0 = mul_add(s_yaw, -t241, -c_yaw * t239);
+    let h_9_1 = mul_add(s_yaw, -t239, c_yaw * t241);
+    let h_9_2 = mul_add(c_roll, t240, s_roll * t136);
+    let h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t236, c_pitch * t238), s_roll * t237);
+    let h_9_4 = mul_add(s_pitch, t238, c_pitch * t236);
+    let h_9_5 = t237;
+    let h_9_9 = t145;
+    let mut h_10_0 = mul_add(s_yaw, -t249, c_yaw * t247);
+    let mut h_10_1 = mul_add(c_yaw, t249, s_yaw * t247);
+    let mut h_10_2 = mul_add(c_roll, t248, s_roll * t140);
+    let mut h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t245, c_pitch * t244), s_roll * t246);
+    let mut h_10_4 = mul_add(s_pitch, t244, c_pitch * t245);
+    let mut h_10_5 = t246;
+    let mut h_10_10 = t130;
+    let h_11_0 = mul_add(s_yaw, -t115, c_yaw * t113);
+    let h_11_1 = mul_add(s_yaw, t113, c_yaw * t115);
+    let h_11_2 = mul_add(s_roll, t112, c_roll * t114);
+    let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t250, c_pitch * t116), s_roll * t251);
+    let h_11_4 = mul_add(c_pitch, t250, s_pitch * t116);
+    let h_11_5 = t251;
+    let h_11_10 = t120;
+    let h_11_11 = t118;
+    let inv_d_11 = 1.0 / h_11_11;
+    let l_11_10 = h_11_10 * inv_d_11;
+    h_10_10 = mul_add(l_11_10, -h_11_10, h_10_10);
+    h_10_5 = mul_add(l_11_10, -h_11_5, h_10_5);
+    h_10_4 = mul_add(l_11_10, -h_11_4, h_10_4);
+    h_10_3 = mul_add(l_11_10, -h_11_3, h_10_3);
+    h_10_2 = mul_add(l_11_10, -h_11_2, h_10_2);
+    h_10_1 = mul_add(l_11_10, -h_11_1, h_10_1);
+    h_10_0 = mul_add(l_11_10, -h_11_0, h_10_0);
+    let l_11_5 = h_11_5 * inv_d_11;
+    h_5_5 = mul_add(l_11_5, -h_11_5, h_5_5);
+    h_5_4 = mul_add(l_11_5, -h_11_4, h_5_4);
+    h_5_3 = mul_add(l_11_5, -h_11_3, h_5_3);
+    h_5_2 = mul_add(l_11_5, -h_11_2, h_5_2);
+    h_5_1 = mul_add(l_11_5, -h_11_1, h_5_1);
+    h_5_0 = mul_add(l_11_5, -h_11_0, h_5_0);
+    let l_11_4 = h_11_4 * inv_d_11;
+    h_4_4 = mul_add(l_11_4, -h_11_4, h_4_4);
+    h_4_3 = mul_add(l_11_4, -h_11_3, h_4_3);
+    h_4_2 = mul_add(l_11_4, -h_11_2, h_4_2);
+    h_4_1 = mul_add(l_11_4, -h_11_1, h_4_1);
+    h_4_0 = mul_add(l_11_4, -h_11_0, h_4_0);
+    let l_11_3 = h_11_3 * inv_d_11;
+    h_3_3 = mul_add(l_11_3, -h_11_3, h_3_3);
+    h_3_2 = mul_add(l_11_3, -h_11_2, h_3_2);
+    h_3_1 = mul_add(l_11_3, -h_11_1, h_3_1);
+    h_3_0 = mul_add(l_11_3, -h_11_0, h_3_0);
+    let l_11_2 = h_11_2 * inv_d_11;
+    h_2_2 = mul_add(l_11_2, -h_11_2, h_2_2);
+    h_2_1 = mul_add(l_11_2, -h_11_1, h_2_1);
+    h_2_0 = mul_add(l_11_2, -h_11_0, h_2_0);
+    let l_11_1 = h_11_1 * inv_d_11;
+    h_1_1 = mul_add(l_11_1, -h_11_1, h_1_1);
+    h_1_0 = mul_add(l_11_1, -h_11_0, h_1_0);
+    let l_11_0 = h_11_0 * inv_d_11;
+    h_0_0 = mul_add(l_11_0, -h_11_0, h_0_0);
+    let inv_d_10 = 1.0 / h_10_10;
+    let l_10_5 = h_10_5 * inv_d_10;
+    h_5_5 = mul_add(l_10_5, -h_10_5, h_5_5);
+    h_5_4 = mul_add(l_10_5, -h_10_4, h_5_4);
+    h_5_3 = mul_add(l_10_5, -h_10_3, h_5_3);
+    h_5_2 = mul_add(l_10_5, -h_10_2, h_5_2);
+    h_5_1 = mul_add(l_10_5, -h_10_1, h_5_1);
+    h_5_0 = mul_add(l_10_5, -h_10_0, h_5_0);
+    let l_10_4 = h_10_4 * inv_d_10;
+    h_4_4 = mul_add(l_10_4, -h_10_4, h_4_4);
+    h_4_3 = mul_add(l_10_4, -h_10_3, h_4_3);
+    h_4_2 = mul_add(l_10_4, -h_10_2, h_4_2);
+    h_4_1 = mul_add(l_10_4, -h_10_1, h_4_1);
+    h_4_0 = mul_add(l_10_4, -h_10_0, h_4_0);
+    let l_10_3 = h_10_3 * inv_d_10;
+    h_3_3 = mul_add(l_10_3, -h_10_3, h_3_3);
+    h_3_2 = mul_add(l_10_3, -h_10_2, h_3_2);
+    h_3_1 = mul_add(l_10_3, -h_10_1, h_3_1);
+    h_3_0 = mul_add(l_10_3, -h_10_0, h_3_0);
+    let l_10_2 = h_10_2 * inv_d_10;
+    h_2_2 = mul_add(l_10_2, -h_10_2, h_2_2);
+    h_2_1 = mul_add(l_10_2, -h_10_1, h_2_1);
+    h_2_0 = mul_add(l_10_2, -h_10_0, h_2_0);
+    let l_10_1 = h_10_1 * inv_d_10;
+    h_1_1 = mul_add(l_10_1, -h_10_1, h_1_1);
+    h_1_0 = mul_add(l_10_1, -h_10_0, h_1_0);
+    let l_10_0 = h_10_0 * inv_d_10;
+    h_0_0 = mul_add(l_10_0, -h_10_0, h_0_0);
+    let inv_d_9 = 1.0 / h_9_9;
+    let l_9_5 = h_9_5 * inv_d_9;
+    h_5_5 = mul_add(l_9_5, -h_9_5, h_5_5);
+    h_5_4 = mul_add(l_9_5, -h_9_4, h_5_4);
+    h_5_3 = mul_add(l_9_5, -h_9_3, h_5_3);
+    h_5_2 = mul_add(l_9_5, -h_9_2, h_5_2);
+    h_5_1 = mul_add(l_9_5, -h_9_1, h_5_1);
+    h_5_0 = mul_add(l_9_5, -h_9_0, h_5_0);
+    let l_9_4 = h_9_4 * inv_d_9;
+    h_4_4 = mul_add(l_9_4, -h_9_4, h_4_4);
+    h_4_3 = mul_add(l_9_4, -h_9_3, h_4_3);
+    h_4_2 = mul_add(l_9_4, -h_9_2, h_4_2);
+    h_4_1 = mul_add(l_9_4, -h_9_1, h_4_1);
+    h_4_0 = mul_add(l_9_4, -h_9_0, h_4_0);
+    let l_9_3 = h_9_3 * inv_d_9;
+    h_3_3 = mul_add(l_9_3, -h_9_3, h_3_3);
+    h_3_2 = mul_add(l_9_3, -h_9_2, h_3_2);
+    h_3_1 = mul_add(l_9_3, -h_9_1, h_3_1);
+    h_3_0 = mul_add(l_9_3, -h_9_0, h_3_0);
+    let l_9_2 = h_9_2 * inv_d_9;
+    h_2_2 = mul_add(l_9_2, -h_9_2, h_2_2);
+    h_2_1 = mul_add(l_9_2, -h_9_1, h_2_1);
+    h_2_0 = mul_add(l_9_2, -h_9_0, h_2_0);
+    let l_9_1 = h_9_1 * inv_d_9;
+    h_1_1 = mul_add(l_9_1, -h_9_1, h_1_1);
+    h_1_0 = mul_add(l_9_1, -h_9_0, h_1_0);
+    let l_9_0 = h_9_0 * inv_d_9;
+    h_0_0 = mul_add(l_9_0, -h_9_0, h_0_0);
+    let inv_d_8 = 1.0 / h_8_8;
+    let l_8_7 = h_8_7 * inv_d_8;
+    h_7_7 = mul_add(l_8_7, -h_8_7, h_7_7);
+    h_7_5 = mul_add(l_8_7, -h_8_5, h_7_5);
+    h_7_4 = mul_add(l_8_7, -h_8_4, h_7_4);
+    h_7_3 = mul_add(l_8_7, -h_8_3, h_7_3);
+    h_7_2 = mul_add(l_8_7, -h_8_2, h_7_2);
+    h_7_1 = mul_add(l_8_7, -h_8_1, h_7_1);
+    h_7_0 = mul_add(l_8_7, -h_8_0, h_7_0);
+    let l_8_5 = h_8_5 * inv_d_8;
+    h_5_5 = mul_add(l_8_5, -h_8_5, h_5_5);
+    h_5_4 = mul_add(l_8_5, -h_8_4, h_5_4);
+    h_5_3 = mul_add(l_8_5, -h_8_3, h_5_3);
+    h_5_2 = mul_add(l_8_5, -h_8_2, h_5_2);
+    h_5_1 = mul_add(l_8_5, -h_8_1, h_5_1);
+    h_5_0 = mul_add(l_8_5, -h_8_0, h_5_0);
+    let l_8_4 = h_8_4 * inv_d_8;
+    h_4_4 = mul_add(l_8_4, -h_8_4, h_4_4);
+    h_4_3 = mul_add(l_8_4, -h_8_3, h_4_3);
+    h_4_2 = mul_add(l_8_4, -h_8_2, h_4_2);
+    h_4_1 = mul_add(l_8_4, -h_8_1, h_4_1);
+    h_4_0 = mul_add(l_8_4, -h_8_0, h_4_0);
+    let l_8_3 = h_8_3 * inv_d_8;
+    h_3_3 = mul_add(l_8_3, -h_8_3, h_3_3);
+    h_3_2 = mul_add(l_8_3, -h_8_2, h_3_2);
+    h_3_1 = mul_add(l_8_3, -h_8_1, h_3_1);
+    h_3_0 = mul_add(l_8_3, -h_8_0, h_3_0);
+    let l_8_2 = h_8_2 * inv_d_8;
+    h_2_2 = mul_add(l_8_2, -h_8_2, h_2_2);
+    h_2_1 = mul_add(l_8_2, -h_8_1, h_2_1);
+    h_2_0 = mul_add(l_8_2, -h_8_0, h_2_0);
+    let l_8_1 = h_8_1 * inv_d_8;
+    h_1_1 = mul_add(l_8_1, -h_8_1, h_1_1);
+    h_1_0 = mul_add(l_8_1, -h_8_0, h_1_0);
+    let l_8_0 = h_8_0 * inv_d_8;
+    h_0_0 = mul_add(l_8_0, -h_8_0, h_0_0);
+    let inv_d_7 = 1.0 / h_7_7;
+    let l_7_5 = h_7_5 * inv_d_7;
+    h_5_5 = mul_add(l_7_5, -h_7_5, h_5_5);
+    h_5_4 = mul_add(l_7_5, -h_7_4, h_5_4);
+    h_5_3 = mul_add(l_7_5, -h_7_3, h_5_3);
+    h_5_2 = mul_add(l_7_5, -h_7_2, h_5_2);
+    h_5_1 = mul_add(l_7_5, -h_7_1, h_5_1);
+    h_5_0 = mul_add(l_7_5, -h_7_0, h_5_0);
+    let l_7_4 = h_7_4 * inv_d_7;
+    h_4_4 = mul_add(l_7_4, -h_7_4, h_4_4);
+    h_4_3 = mul_add(l_7_4, -h_7_3, h_4_3);
+    h_4_2 = mul_add(l_7_4, -h_7_2, h_4_2);
+    h_4_1 = mul_add(l_7_4, -h_7_1, h_4_1);
+    h_4_0 = mul_add(l_7_4, -h_7_0, h_4_0);
+    let l_7_3 = h_7_3 * inv_d_7;
+    h_3_3 = mul_add(l_7_3, -h_7_3, h_3_3);
+    h_3_2 = mul_add(l_7_3, -h_7_2, h_3_2);
+    h_3_1 = mul_add(l_7_3, -h_7_1, h_3_1);
+    h_3_0 = mul_add(l_7_3, -h_7_0, h_3_0);
+    let l_7_2 = h_7_2 * inv_d_7;
+    h_2_2 = mul_add(l_7_2, -h_7_2, h_2_2);
+    h_2_1 = mul_add(l_7_2, -h_7_1, h_2_1);
+    h_2_0 = mul_add(l_7_2, -h_7_0, h_2_0);
+    let l_7_1 = h_7_1 * inv_d_7;
+    h_1_1 = mul_add(l_7_1, -h_7_1, h_1_1);
+    h_1_0 = mul_add(l_7_1, -h_7_0, h_1_0);
+    let l_7_0 = h_7_0 * inv_d_7;
+    h_0_0 = mul_add(l_7_0, -h_7_0, h_0_0);
+    let inv_d_6 = 1.0 / h_6_6;
+    let l_6_5 = h_6_5 * inv_d_6;
+    h_5_5 = mul_add(l_6_5, -h_6_5, h_5_5);
+    h_5_4 = mul_add(l_6_5, -h_6_4, h_5_4);
+    h_5_3 = mul_add(l_6_5, -h_6_3, h_5_3);
+    h_5_2 = mul_add(l_6_5, -h_6_2, h_5_2);
+    h_5_1 = mul_add(l_6_5, -h_6_1, h_5_1);
+    h_5_0 = mul_add(l_6_5, -h_6_0, h_5_0);
+    let l_6_4 = h_6_4 * inv_d_6;
+    h_4_4 = mul_add(l_6_4, -h_6_4, h_4_4);
+    h_4_3 = mul_add(l_6_4, -h_6_3, h_4_3);
+    h_4_2 = mul_add(l_6_4, -h_6_2, h_4_2);
+    h_4_1 = mul_add(l_6_4, -h_6_1, h_4_1);
+    h_4_0 = mul_add(l_6_4, -h_6_0, h_4_0);
+    let l_6_3 = h_6_3 * inv_d_6;
+    h_3_3 = mul_add(l_6_3, -h_6_3, h_3_3);
+    h_3_2 = mul_add(l_6_3, -h_6_2, h_3_2);
+    h_3_1 = mul_add(l_6_3, -h_6_1, h_3_1);
+    h_3_0 = mul_add(l_6_3, -h_6_0, h_3_0);
+    let l_6_2 = h_6_2 * inv_d_6;
+    h_2_2 = mul_add(l_6_2, -h_6_2, h_2_2);
+    h_2_1 = mul_add(l_6_2, -h_6_1, h_2_1);
+    h_2_0 = mul_add(l_6_2, -h_6_0, h_2_0);
+    let l_6_1 = h_6_1 * inv_d_6;
+    h_1_1 = mul_add(l_6_1, -h_6_1, h_1_1);
+    h_1_0 = mul_add(l_6_1, -h_6_0, h_1_0);
+    let l_6_0 = h_6_0 * inv_d_6;
+    h_0_0 = mul_add(l_6_0, -h_6_0, h_0_0);
+    let inv_d_5 = 1.0 / h_5_5;
+    let l_5_4 = h_5_4 * inv_d_5;
+    h_4_4 = mul_add(l_5_4, -h_5_4, h_4_4);
+    h_4_3 = mul_add(l_5_4, -h_5_3, h_4_3);
+    h_4_2 = mul_add(l_5_4, -h_5_2, h_4_2);
+    h_4_1 = mul_add(l_5_4, -h_5_1, h_4_1);
+    h_4_0 = mul_add(l_5_4, -h_5_0, h_4_0);
+    let l_5_3 = h_5_3 * inv_d_5;
+    h_3_3 = mul_add(l_5_3, -h_5_3, h_3_3);
+    h_3_2 = mul_add(l_5_3, -h_5_2, h_3_2);
+    h_3_1 = mul_add(l_5_3, -h_5_1, h_3_1);
+    h_3_0 = mul_add(l_5_3, -h_5_0, h_3_0);
+    let l_5_2 = h_5_2 * inv_d_5;
+    h_2_2 = mul_add(l_5_2, -h_5_2, h_2_2);
+    h_2_1 = mul_add(l_5_2, -h_5_1, h_2_1);
+    h_2_0 = mul_add(l_5_2, -h_5_0, h_2_0);
+    let l_5_1 = h_5_1 * inv_d_5;
+    h_1_1 = mul_add(l_5_1, -h_5_1, h_1_1);
+    h_1_0 = mul_add(l_5_1, -h_5_0, h_1_0);
+    let l_5_0 = h_5_0 * inv_d_5;
+    h_0_0 = mul_add(l_5_0, -h_5_0, h_0_0);
+    let inv_d_4 = 1.0 / h_4_4;
+    let l_4_3 = h_4_3 * inv_d_4;
+    h_3_3 = mul_add(l_4_3, -h_4_3, h_3_3);
+    h_3_2 = mul_add(l_4_3, -h_4_2, h_3_2);
+    h_3_1 = mul_add(l_4_3, -h_4_1, h_3_1);
+    h_3_0 = mul_add(l_4_3, -h_4_0, h_3_0);
+    let l_4_2 = h_4_2 * inv_d_4;
+    h_2_2 = mul_add(l_4_2, -h_4_2, h_2_2);
+    h_2_1 = mul_add(l_4_2, -h_4_1, h_2_1);
+    h_2_0 = mul_add(l_4_2, -h_4_0, h_2_0);
+    let l_4_1 = h_4_1 * inv_d_4;
+    h_1_1 = mul_add(l_4_1, -h_4_1, h_1_1);
+    h_1_0 = mul_add(l_4_1, -h_4_0, h_1_0);
+    let l_4_0 = h_4_0 * inv_d_4;
+    h_0_0 = mul_add(l_4_0, -h_4_0, h_0_0);
+    let inv_d_3 = 1.0 / h_3_3;
+    let l_3_2 = h_3_2 * inv_d_3;
+    h_2_2 = mul_add(l_3_2, -h_3_2, h_2_2);
+    h_2_1 = mul_add(l_3_2, -h_3_1, h_2_1);
+    h_2_0 = mul_add(l_3_2, -h_3_0, h_2_0);
+    let l_3_1 = h_3_1 * inv_d_3;
+    h_1_1 = mul_add(l_3_1, -h_3_1, h_1_1);
+    h_1_0 = mul_add(l_3_1, -h_3_0, h_1_0);
+    let l_3_0 = h_3_0 * inv_d_3;
+    h_0_0 = mul_add(l_3_0, -h_3_0, h_0_0);
+    let inv_d_2 = 1.0 / h_2_2;
+    let l_2_1 = h_2_1 * inv_d_2;
+    h_1_1 = mul_add(l_2_1, -h_2_1, h_1_1);
+    h_1_0 = mul_add(l_2_1, -h_2_0, h_1_0);
+    let l_2_0 = h_2_0 * inv_d_2;
+    h_0_0 = mul_add(l_2_0, -h_2_0, h_0_0);
+    let inv_d_1 = 1.0 / h_1_1;
+    let l_1_0 = h_1_0 * inv_d_1;
+    h_0_0 = mul_add(l_1_0, -h_1_0, h_0_0);
+    let inv_d_0 = 1.0 / h_0_0;
+    let mut x_0 = -mul_add(s_yaw, -t348, c_yaw * t346) + tau_x;
+    let mut x_1 = -mul_add(c_yaw, t348, s_yaw * t346) + tau_y;
+    let mut x_2 = -((-t85 - t83 - t81 - t79) + mul_add(c_roll, t347, s_roll * t341))
+        - mul_add(-p.gravity_z, t202, -t84 - t82 - t80 - t78) + tau_z;
+    let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t343, c_pitch * t345), s_roll * t344)
+        + tau_yaw;
+    let mut x_4 = -((mul_add(
+                p.front_left_point_z * t4,
+                t79,
+                mul_add(
+                    p.front_right_point_z * t4,
+                    t81,
+                    mul_add(p.rear_left_point_z * t4, t83, p.rear_right_point_z * t4 * t85),
+                ),
+            )
+                - mul_add(
+                    c_roll * p.rear_left_point_y,
+                    t83,
+                    mul_add(
+                        p.rear_left_point_x * t6,
+                        t83,
+                        mul_add(
+                            c_roll * p.rear_right_point_y,
+                            t85,
+                            p.rear_right_point_x * t6 * t85,
+                        ),
+                    ),
+                )
+                - mul_add(
+                    c_roll * p.front_left_point_y,
+                    t79,
+                    mul_add(
+                        p.front_left_point_x * t6,
+                        t79,
+                        mul_add(
+                            c_roll * p.front_right_point_y,
+                            t81,
+                            p.front_right_point_x * t6 * t81,
+                        ),
+                    ),
+                ))
+            + mul_add(s_pitch, t345, c_pitch * t343))
+        - (-mul_add(t208, -t2, p.gravity_z * t205)
+                + mul_add(
+                    s_roll,
+                    -(mul_add(t78, t12, mul_add(t80, t14, mul_add(t82, t16, t84 * t18)))
+                            - mul_add(t78, t13, mul_add(t80, t15, mul_add(t82, t17, t84 * t19)))),
+                    c_roll * mul_add(
+                        p.front_left_point_y,
+                        -t78,
+                        mul_add(
+                            p.front_right_point_y,
+                            -t80,
+                            mul_add(p.rear_left_point_y, -t82, -p.rear_right_point_y * t84),
+                        ),
+                    ),
+                ))
+        + tau_roll;
+    let mut x_5 = -((mul_add(
+                p.rear_left_point_z * t5,
+                t83,
+                mul_add(
+                    p.rear_left_point_x * t3,
+                    t83,
+                    mul_add(p.rear_right_point_z * t5, t85, p.rear_right_point_x * t3 * t85),
+                ),
+            )
+                + mul_add(
+                    p.front_left_point_z * t5,
+                    t79,
+                    mul_add(
+                        p.front_left_point_x * t3,
+                        t79,
+                        mul_add(p.front_right_point_z * t5, t81, p.front_right_point_x * t3 * t81),
+                    ),
+                ))
+            + t344)
+        - (-mul_add(t10, -t206, -t11 * t203)
+                + mul_add(
+                    s_pitch,
+                    -mul_add(
+                        c_roll * p.front_left_point_z,
+                        -t78,
+                        mul_add(
+                            c_roll * p.front_right_point_z,
+                            -t80,
+                            mul_add(
+                                c_roll * p.rear_left_point_z,
+                                -t82,
+                                -c_roll * p.rear_right_point_z * t84,
+                            ),
+                        ),
+                    ),
+                    c_pitch * mul_add(
+                        c_roll * p.front_left_point_x,
+                        t78,
+                        mul_add(
+                            c_roll * p.front_right_point_x,
+                            t80,
+                            mul_add(
+                                c_roll * p.rear_left_point_x,
+                                t82,
+                                c_roll * p.rear_right_point_x * t84,
+                            ),
+                        ),
+                    ),
+                ))
+        + tau_pitch;
+    let mut x_6 = mul_add(mul_add(c_a1_q1, t2, t10 * s_a1_q1), t169, -t337) + tau_a1_q1;
+    let mut x_7 = -t329 + mul_add(t39, -t88, -t40 * t168) + tau_a1_q2;
+    let mut x_8 = mul_add(mul_add(t40, c_a1_q3, t39 * s_a1_q3), -t48, -t296) + tau_a1_q3;
+    let mut x_9 = mul_add(mul_add(c_a2_q1, t2, t10 * s_a2_q1), t135, -t321) + tau_a2_q1;
+    let mut x_10 = -t313 + mul_add(t68, -t106, -t69 * t134) + tau_a2_q2;
+    let mut x_11 = mul_add(mul_add(t69, c_a2_q3, t68 * s_a2_q3), -t77, -t306) + tau_a2_q3;
+    x_10 = mul_add(l_11_10, -x_11, x_10);
+    x_5 = mul_add(l_11_5, -x_11, x_5);
+    x_4 = mul_add(l_11_4, -x_11, x_4);
+    x_3 = mul_add(l_11_3, -x_11, x_3);
+    x_2 = mul_add(l_11_2, -x_11, x_2);
+    x_1 = mul_add(l_11_1, -x_11, x_1);
+    x_0 = mul_add(l_11_0, -x_11, x_0);
+    x_5 = mul_add(l_10_5, -x_10, x_5);
+    x_4 = mul_add(l_10_4, -x_10, x_4);
+    x_3 = mul_add(l_10_3, -x_10, x_3);
+    x_2 = mul_add(l_10_2, -x_10, x_2);
+    x_1 = mul_add(l_10_1, -x_10, x_1);
+    x_0 = mul_add(l_10_0, -x_10, x_0);
+    x_5 = mul_add(l_9_5, -x_9, x_5);
+    x_4 = mul_add(l_9_4, -x_9, x_4);
+    x_3 = mul_add(l_9_3, -x_9, x_3);
+    x_2 = mul_add(l_9_2, -x_9, x_2);
+    x_1 = mul_add(l_9_1, -x_9, x_1);
+    x_0 = mul_add(l_9_0, -x_9, x_0);
+    x_7 = mul_add(l_8_7, -x_8, x_7);
+    x_5 = mul_add(l_8_5, -x_8, x_5);
+    x_4 = mul_add(l_8_4, -x_8, x_4);
+    x_3 = mul_add(l_8_3, -x_8, x_3);
+    x_2 = mul_add(l_8_2, -x_8, x_2);
+    x_1 = mul_add(l_8_1, -x_8, x_1);
+    x_0 = mul_add(l_8_0, -x_8, x_0);
+    x_5 = mul_add(l_7_5, -x_7, x_5);
+    x_4 = mul_add(l_7_4, -x_7, x_4);
+    x_3 = mul_add(l_7_3, -x_7, x_3);
+    x_2 = mul_add(l_7_2, -x_7, x_2);
+    x_1 = mul_add(l_7_1, -x_7, x_1);
+    x_0 = mul_add(l_7_0, -x_7, x_0);
+    x_5 = mul_add(l_6_5, -x_6, x_5);
+    x_4 = mul_add(l_6_4, -x_6, x_4);
+    x_3 = mul_add(l_6_3, -x_6, x_3);
+    x_2 = mul_add(l_6_2, -x_6, x_2);
+    x_1 = mul_add(l_6_1, -x_6, x_1);
+    x_0 = mul_add(l_6_0, -x_6, x_0);
+    x_4 = mul_add(l_5_4, -x_5, x_4);
+    x_3 = mul_add(l_5_3, -x_5, x_3);
+    x_2 = mul_add(l_5_2, -x_5, x_2);
+    x_1 = mul_add(l_5_1, -x_5, x_1);
+    x_0 = mul_add(l_5_0, -x_5, x_0);
+    x_3 = mul_add(l_4_3, -x_4, x_3);
+    x_2 = mul_add(l_4_2, -x_4, x_2);
+    x_1 = mul_add(l_4_1, -x_4, x_1);
+    x_0 = mul_add(l_4_0, -x_4, x_0);
+    x_2 = mul_add(l_3_2, -x_3, x_2);
+    x_1 = mul_add(l_3_1, -x_3, x_1);
+    x_0 = mul_add(l_3_0, -x_3, x_0);
+    x_1 = mul_add(l_2_1, -x_2, x_1);
+    x_0 = mul_add(l_2_0, -x_2, x_0);
+    x_0 = mul_add(l_1_0, -x_1, x_0);
+    x_0 *= inv_d_0;
+    x_1 *= inv_d_1;
+    x_2 *= inv_d_2;
+    x_3 *= inv_d_3;
+    x_4 *= inv_d_4;
+    x_5 *= inv_d_5;
+    x_6 *= inv_d_6;
+    x_7 *= inv_d_7;
+    x_8 *= inv_d_8;
+    x_9 *= inv_d_9;
+    x_10 *= inv_d_10;
+    x_11 *= inv_d_11;
+    x_1 = mul_add(l_1_0, -x_0, x_1);
+    x_2 = mul_add(l_2_0, -x_0, x_2);
+    x_2 = mul_add(l_2_1, -x_1, x_2);
+    x_3 = mul_add(l_3_0, -x_0, x_3);
+    x_3 = mul_add(l_3_1, -x_1, x_3);
+    x_3 = mul_add(l_3_2, -x_2, x_3);
+    x_4 = mul_add(l_4_0, -x_0, x_4);
+    x_4 = mul_add(l_4_1, -x_1, x_4);
+    x_4 = mul_add(l_4_2, -x_2, x_4);
+    x_4 = mul_add(l_4_3, -x_3, x_4);
+    x_5 = mul_add(l_5_0, -x_0, x_5);
+    x_5 = mul_add(l_5_1, -x_1, x_5);
+    x_5 = mul_add(l_5_2, -x_2, x_5);
+    x_5 = mul_add(l_5_3, -x_3, x_5);
+    x_5 = mul_add(l_5_4, -x_4, x_5);
+    x_6 = mul_add(l_6_0, -x_0, x_6);
+    x_6 = mul_add(l_6_1, -x_1, x_6);
+    x_6 = mul_add(l_6_2, -x_2, x_6);
+    x_6 = mul_add(l_6_3, -x_3, x_6);
+    x_6 = mul_add(l_6_4, -x_4, x_6);
+    x_6 = mul_add(l_6_5, -x_5, x_6);
+    x_7 = mul_add(l_7_0, -x_0, x_7);
+    x_7 = mul_add(l_7_1, -x_1, x_7);
+    x_7 = mul_add(l_7_2, -x_2, x_7);
+    x_7 = mul_add(l_7_3, -x_3, x_7);
+    x_7 = mul_add(l_7_4, -x_4, x_7);
+    x_7 = mul_add(l_7_5, -x_5, x_7);
+    x_8 = mul_add(l_8_0, -x_0, x_8);
+    x_8 = mul_add(l_8_1, -x_1, x_8);
+    x_8 = mul_add(l_8_2, -x_2, x_8);
+    x_8 = mul_add(l_8_3, -x_3, x_8);
+    x_8 = mul_add(l_8_4, -x_4, x_8);
+    x_8 = mul_add(l_8_5, -x_5, x_8);
+    x_8 = mul_add(l_8_7, -x_7, x_8);
+    x_9 = mul_add(l_9_0, -x_0, x_9);
+    x_9 = mul_add(l_9_1, -x_1, x_9);
+    x_9 = mul_add(l_9_2, -x_2, x_9);
+    x_9 = mul_add(l_9_3, -x_3, x_9);
+    x_9 = mul_add(l_9_4, -x_4, x_9);
+    x_9 = mul_add(l_9_5, -x_5, x_9);
+    x_10 = mul_add(l_10_0, -x_0, x_10);
+    x_10 = mul_add(l_10_1, -x_1, x_10);
+    x_10 = mul_add(l_10_2, -x_2, x_10);
+    x_10 = mul_add(l_10_3, -x_3, x_10);
+    x_10 = mul_add(l_10_4, -x_4, x_10);
+    x_10 = mul_add(l_10_5, -x_5, x_10);
+    x_11 = mul_add(l_11_0, -x_0, x_11);
+    x_11 = mul_add(l_11_1, -x_1, x_11);
+    x_11 = mul_add(l_11_2, -x_2, x_11);
+    x_11 = mul_add(l_11_3, -x_3, x_11);
+    x_11 = mul_add(l_11_4, -x_4, x_11);
+    x_11 = mul_add(l_11_5, -x_5, x_11);
+    x_11 = mul_add(l_11_10, -x_10, x_11);
+    qdd[0] = x_0;
+    qdd[1] = x_1;
+    qdd[2] = x_2;
+    qdd[3] = x_3;
+    qdd[4] = x_4;
+    qdd[5] = x_5;
+    qdd[6] = x_6;
+    qdd[7] = x_7;
+    qdd[8] = x_8;
+    qdd[9] = x_9;
+    qdd[10] = x_10;
+    qdd[11] = x_11;
+    factor[0][0] = inv_d_0;
+    factor[0][1] = 0.0;
+    factor[0][2] = 0.0;
+    factor[0][3] = 0.0;
+    factor[0][4] = 0.0;
+    factor[0][5] = 0.0;
+    factor[0][6] = 0.0;
+    factor[0][7] = 0.0;
+    factor[0][8] = 0.0;
+    factor[0][9] = 0.0;
+    factor[0][10] = 0.0;
+    factor[0][11] = 0.0;
+    factor[1][0] = l_1_0;
+    factor[1][1] = inv_d_1;
+    factor[1][2] = 0.0;
+    factor[1][3] = 0.0;
+    factor[1][4] = 0.0;
+    factor[1][5] = 0.0;
+    factor[1][6] = 0.0;
+    factor[1][7] = 0.0;
+    factor[1][8] = 0.0;
+    factor[1][9] = 0.0;
+    factor[1][10] = 0.0;
+    factor[1][11] = 0.0;
+    factor[2][0] = l_2_0;
+    factor[2][1] = l_2_1;
+    factor[2][2] = inv_d_2;
+    factor[2][3] = 0.0;
+    factor[2][4] = 0.0;
+    factor[2][5] = 0.0;
+    factor[2][6] = 0.0;
+    factor[2][7] = 0.0;
+    factor[2][8] = 0.0;
+    factor[2][9] = 0.0;
+    factor[2][10] = 0.0;
+    factor[2][11] = 0.0;
+    factor[3][0] = l_3_0;
+    factor[3][1] = l_3_1;
+    factor[3][2] = l_3_2;
+    factor[3][3] = inv_d_3;
+    factor[3][4] = 0.0;
+    factor[3][5] = 0.0;
+    factor[3][6] = 0.0;
+    factor[3][7] = 0.0;
+    factor[3][8] = 0.0;
+    factor[3][9] = 0.0;
+    factor[3][10] = 0.0;
+    factor[3][11] = 0.0;
+    factor[4][0] = l_4_0;
+    factor[4][1] = l_4_1;
+    factor[4][2] = l_4_2;
+    factor[4][3] = l_4_3;
+    factor[4][4] = inv_d_4;
+    factor[4][5] = 0.0;
+    factor[4][6] = 0.0;
+    factor[4][7] = 0.0;
+    factor[4][8] = 0.0;
+    factor[4][9] = 0.0;
+    factor[4][10] = 0.0;
+    factor[4][11] = 0.0;
+    factor[5][0] = l_5_0;
+    factor[5][1] = l_5_1;
+    factor[5][2] = l_5_2;
+    factor[5][3] = l_5_3;
+    factor[5][4] = l_5_4;
+    factor[5][5] = inv_d_5;
+    factor[5][6] = 0.0;
+    factor[5][7] = 0.0;
+    factor[5][8] = 0.0;
+    factor[5][9] = 0.0;
+    factor[5][10] = 0.0;
+    factor[5][11] = 0.0;
+    factor[6][0] = l_6_0;
+    factor[6][1] = l_6_1;
+    factor[6][2] = l_6_2;
+    factor[6][3] = l_6_3;
+    factor[6][4] = l_6_4;
+    factor[6][5] = l_6_5;
+    factor[6][6] = inv_d_6;
+    factor[6][7] = 0.0;
+    factor[6][8] = 0.0;
+    factor[6][9] = 0.0;
+    factor[6][10] = 0.0;
+    factor[6][11] = 0.0;
+    factor[7][0] = l_7_0;
+    factor[7][1] = l_7_1;
+    factor[7][2] = l_7_2;
+    factor[7][3] = l_7_3;
+    factor[7][4] = l_7_4;
+    factor[7][5] = l_7_5;
+    factor[7][6] = 0.0;
+    factor[7][7] = inv_d_7;
+    factor[7][8] = 0.0;
+    factor[7][9] = 0.0;
+    factor[7][10] = 0.0;
+    factor[7][11] = 0.0;
+    factor[8][0] = l_8_0;
+    factor[8][1] = l_8_1;
+    factor[8][2] = l_8_2;
+    factor[8][3] = l_8_3;
+    factor[8][4] = l_8_4;
+    factor[8][5] = l_8_5;
+    factor[8][6] = 0.0;
+    factor[8][7] = l_8_7;
+    factor[8][8] = inv_d_8;
+    factor[8][9] = 0.0;
+    factor[8][10] = 0.0;
+    factor[8][11] = 0.0;
+    factor[9][0] = l_9_0;
+    factor[9][1] = l_9_1;
+    factor[9][2] = l_9_2;
+    factor[9][3] = l_9_3;
+    factor[9][4] = l_9_4;
+    factor[9][5] = l_9_5;
+    factor[9][6] = 0.0;
+    factor[9][7] = 0.0;
+    factor[9][8] = 0.0;
+    factor[9][9] = inv_d_9;
+    factor[9][10] = 0.0;
+    factor[9][11] = 0.0;
+    factor[10][0] = l_10_0;
+    factor[10][1] = l_10_1;
+    factor[10][2] = l_10_2;
+    factor[10][3] = l_10_3;
+    factor[10][4] = l_10_4;
+    factor[10][5] = l_10_5;
+    factor[10][6] = 0.0;
+    factor[10][7] = 0.0;
+    factor[10][8] = 0.0;
+    factor[10][9] = 0.0;
+    factor[10][10] = inv_d_10;
+    factor[10][11] = 0.0;
+    factor[11][0] = l_11_0;
+    factor[11][1] = l_11_1;
+    factor[11][2] = l_11_2;
+    factor[11][3] = l_11_3;
+    factor[11][4] = l_11_4;
+    factor[11][5] = l_11_5;
+    factor[11][6] = 0.0;
+    factor[11][7] = 0.0;
+    factor[11][8] = 0.0;
+    factor[11][9] = 0.0;
+    factor[11][10] = l_11_10;
+    factor[11][11] = inv_d_11;
 }
 
 /// The suspension's corners one by one: `loads[i] = K δ + C δ̇`, the force of corner `i`'s spring-damper on the platform along the vertical (paper eqs 15-18; `wheel_loads`), and `rows[i] = ∂z_i/∂q`, the vertical row of the Jacobian of its upper point. The corner's part of `C + G` is `-loads[i] rows[i]`: a unilateral corner whose wheel is off the road (its load would be negative) is taken out by adding `loads[i] rows[i]` to `C + G`, or `-loads[i] rows[i]` to `tau`.

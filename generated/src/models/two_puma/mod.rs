@@ -5,7 +5,7 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 65 fields of `Params`, structural zeros folded
 // Functions: in dynamics.rs, kinematics.rs, derivatives.rs, regressor.rs, each file with the operation counts of its own
-// Content sha256: c5834b6091be724fcf39bf57aef30e99ee9a5787f8fd03ade256972482ec1bfa
+// Content sha256: b3f8b5768f3b81f223e7fdb2346b18a09ba18a8d2cfaf16241298b64197954c7
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `two_puma` (paper eq. 33), generated from its model file.
 #![allow(clippy::approx_constant)]
@@ -911,6 +911,7 @@ pub use dynamics::{
     dynamics_terms,
     inverse_dynamics,
     forward_dynamics,
+    forward_dynamics_and_factor,
     suspension,
 };
 

@@ -4,7 +4,7 @@
 // Coordinates q (N = 12): x, y, z, yaw, roll, pitch, a1_q1, a1_q2, a1_q3, a2_q1, a2_q2, a2_q3
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 65 fields of `Params`, structural zeros folded
-// Content sha256: 7347ae1eb0d8bddcba3774191caed800bc92c247036bfe29fc85251b840ad430
+// Content sha256: 26dc93820c2dcc17efc1e80538ae5ffdb6be7102c17dda19fb5343a0e3990295
 
 /* The C interface of the model `two_puma`: H(q) qdd + C(q, qd) + G(q) = Q and what else the
  * model file asks for. Arrays are `double *` to their first element, row-major (the
@@ -194,6 +194,17 @@ int32_t two_puma_inverse_dynamics(const two_puma_params *p, const double *q, con
  *  qdd (out): 12 doubles.
  */
 int32_t two_puma_forward_dynamics(const two_puma_params *p, const double *q, const double *qd, const double *tau, const double *road, const double *road_rate, double *qdd);
+
+/** `forward_dynamics` and the factors of its `H = Lᵀ D L` (unit lower `L`, factored from the last coordinate to the first, skipping the structural zeros): `factor[k][i] = L[k][i]` below the diagonal, `factor[k][k] = 1 / D[k]`, zeros above. More solves with the same `H` (`runtime::solve_with_factor`) then cost `DOF²` multiply-adds each: the `H⁻¹ Jcᵀ` of the constrained dynamics (`runtime::constrained_forward_dynamics`).
+ *  q (in): 12 doubles.
+ *  qd (in): 12 doubles.
+ *  tau (in): 12 doubles.
+ *  road (in): 4 doubles.
+ *  road_rate (in): 4 doubles.
+ *  qdd (out): 12 doubles.
+ *  factor (out): 12 x 12 doubles, row-major (144 in all).
+ */
+int32_t two_puma_forward_dynamics_and_factor(const two_puma_params *p, const double *q, const double *qd, const double *tau, const double *road, const double *road_rate, double *qdd, double *factor);
 
 /** The suspension's corners one by one: `loads[i] = K δ + C δ̇`, the force of corner `i`'s spring-damper on the platform along the vertical (paper eqs 15-18; `wheel_loads`), and `rows[i] = ∂z_i/∂q`, the vertical row of the Jacobian of its upper point. The corner's part of `C + G` is `-loads[i] rows[i]`: a unilateral corner whose wheel is off the road (its load would be negative) is taken out by adding `loads[i] rows[i]` to `C + G`, or `-loads[i] rows[i]` to `tau`.
  *  q (in): 12 doubles.

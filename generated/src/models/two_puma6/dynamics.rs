@@ -5,18 +5,19 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 108 fields of `Params`, structural zeros folded
 // Operation counts:
-//   mass_matrix         848 add  1060 mul   0 div  30 sin/cos
-//   velocity_terms      705 add   986 mul   0 div  30 sin/cos
-//   gravity_terms       162 add   225 mul   0 div  24 sin/cos
-//   platform_jacobian     0 add     2 mul   0 div   4 sin/cos
-//   kinetic_energy      252 add   377 mul   0 div  30 sin/cos
-//   potential_energy    102 add   133 mul   0 div  24 sin/cos
-//   dissipation          27 add    48 mul   0 div   4 sin/cos
-//   dynamics_terms     1639 add  2180 mul   0 div  30 sin/cos
-//   inverse_dynamics    782 add  1054 mul   0 div  30 sin/cos
-//   forward_dynamics   2369 add  3008 mul  18 div  30 sin/cos
-//   suspension           60 add    76 mul   0 div   4 sin/cos
-// Content sha256: 07776520c9a0a2f83846dcd673a2cb68289397d7c36f32bf7f5b5a2ea5328535
+//   mass_matrix                   848 add  1060 mul   0 div  30 sin/cos
+//   velocity_terms                705 add   986 mul   0 div  30 sin/cos
+//   gravity_terms                 162 add   225 mul   0 div  24 sin/cos
+//   platform_jacobian               0 add     2 mul   0 div   4 sin/cos
+//   kinetic_energy                252 add   377 mul   0 div  30 sin/cos
+//   potential_energy              102 add   133 mul   0 div  24 sin/cos
+//   dissipation                    27 add    48 mul   0 div   4 sin/cos
+//   dynamics_terms               1639 add  2180 mul   0 div  30 sin/cos
+//   inverse_dynamics              782 add  1054 mul   0 div  30 sin/cos
+//   forward_dynamics             2369 add  3008 mul  18 div  30 sin/cos
+//   forward_dynamics_and_factor  2369 add  3008 mul  18 div  30 sin/cos
+//   suspension                     60 add    76 mul   0 div   4 sin/cos
+// Content sha256: bf9a73887b7ddffd0f98ea159b714bd6d03e512ef4d3f1c897c3a755cc1bba13
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -11242,6 +11243,3745 @@ pub fn forward_dynamics(
     qdd[15] = x_15;
     qdd[16] = x_16;
     qdd[17] = x_17;
+}
+
+/// `forward_dynamics` and the factors of its `H = Lᵀ D L` (unit lower `L`, factored from the last coordinate to the first, skipping the structural zeros): `factor[k][i] = L[k][i]` below the diagonal, `factor[k][k] = 1 / D[k]`, zeros above. More solves with the same `H` (`runtime::solve_with_factor`) then cost `DOF²` multiply-adds each: the `H⁻¹ Jcᵀ` of the constrained dynamics (`runtime::constrained_forward_dynamics`).
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub fn forward_dynamics_and_factor(
+    p: &Params,
+    q: &[f64; DOF],
+    qd: &[f64; DOF],
+    tau: &[f64; DOF],
+    road: &[f64; CORNERS],
+    road_rate: &[f64; CORNERS],
+    qdd: &mut [f64; DOF],
+    factor: &mut [[f64; DOF]; DOF],
+) {
+    let (
+        tau_x, tau_y, tau_z, tau_yaw, tau_roll, tau_pitch, tau_a1_q1, tau_a1_q2, tau_a1_q3,
+        tau_a1_q4, tau_a1_q5, tau_a1_q6, tau_a2_q1, tau_a2_q2, tau_a2_q3, tau_a2_q4, tau_a2_q5,
+        tau_a2_q6, s_yaw, c_yaw, s_roll, c_roll, t1, s_pitch, c_pitch, t3, t4, t5, t6, t7, t8, t9,
+        t10, t11, t12, t13, s_a1_q1, c_a1_q1, t18, t19, t20, t21, s_a1_q2, c_a1_q2, t22, t23, t24,
+        t25, t26, t28, t29, t30, t31, s_a1_q3, c_a1_q3, t33, t35, t36, t37, t38, t39, t40, s_a1_q4,
+        c_a1_q4, t42, t43, t44, t45, t46, t48, t49, t50, s_a1_q5, c_a1_q5, t51, t52, t53, s_a1_q6,
+        c_a1_q6, s_a2_q1, c_a2_q1, t69, t70, t74, t75, t76, t85, t86, t96, t97, s_a2_q5, c_a2_q5,
+        t110, t121, t122, t123, t124, t125, t126, t127, t128, t129, t130, t132, t135, t139, t146,
+        t149, t150, t153, t157, t164, t167, t168, t182, t184, t198, t201, t203, t216, t229, t257,
+        t261, t264, t288, t293, t295, t300, t302, t314, t322, t323, t348, t352, t365, t378, t406,
+        t410, t413, t437, t442, t444, t449, t451, t463, t471, t472, t484, t487, t489, t490, t491,
+        t493, t494, t495, t496, t497, t498, t499, t500, t501, t502, t503, t504, t505, t506, t507,
+        t508, t509, t510, t511, t512, t518, t519, t520, t521, t522, t523, t524, t527, t531, t535,
+        t536, t537, t538, t539, t540, t541, t548, t557, t561, t565, t566, t567, t568, t569, t570,
+        t571, t582, t591, t595, t599, t600, t601, t602, t603, t604, t605, t606, t607, t608, t609,
+        t610, t616, t617, t618, t619, t620, t621, t622, t625, t629, t633, t634, t635, t636, t637,
+        t638, t639, t646, t655, t659, t663, t664, t665, t666, t667, t668, t669, t680, t689, t693,
+        t697, t698, t699, t700, t701, t702, t703, t704, t706, t707, t716, t717, t718, t725, t726,
+        t732, t733, t734, t737, t741, t742, t743, t793, t794, t795, t796, t797, t798, t799, t800,
+        t814, t826, t827, t828, t829, t830, t842, t854, t863, t874, t877, t878, t879, t880, t881,
+        t882, t883, t884, t885, t886, t887,
+    ) = {
+        // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
+        let z = q[2];
+        let yaw = q[3];
+        let roll = q[4];
+        let pitch = q[5];
+        let a1_q1 = q[6];
+        let a1_q2 = q[7];
+        let a1_q3 = q[8];
+        let a1_q4 = q[9];
+        let a1_q5 = q[10];
+        let a1_q6 = q[11];
+        let a2_q1 = q[12];
+        let a2_q2 = q[13];
+        let a2_q3 = q[14];
+        let a2_q4 = q[15];
+        let a2_q5 = q[16];
+        let a2_q6 = q[17];
+        let z_dot = qd[2];
+        let yaw_dot = qd[3];
+        let roll_dot = qd[4];
+        let pitch_dot = qd[5];
+        let a1_q1_dot = qd[6];
+        let a1_q2_dot = qd[7];
+        let a1_q3_dot = qd[8];
+        let a1_q4_dot = qd[9];
+        let a1_q5_dot = qd[10];
+        let a1_q6_dot = qd[11];
+        let a2_q1_dot = qd[12];
+        let a2_q2_dot = qd[13];
+        let a2_q3_dot = qd[14];
+        let a2_q4_dot = qd[15];
+        let a2_q5_dot = qd[16];
+        let a2_q6_dot = qd[17];
+        let h_front_left = road[0];
+        let h_front_right = road[1];
+        let h_rear_left = road[2];
+        let h_rear_right = road[3];
+        let hd_front_left = road_rate[0];
+        let hd_front_right = road_rate[1];
+        let hd_rear_left = road_rate[2];
+        let hd_rear_right = road_rate[3];
+        let tau_x = tau[0];
+        let tau_y = tau[1];
+        let tau_z = tau[2];
+        let tau_yaw = tau[3];
+        let tau_roll = tau[4];
+        let tau_pitch = tau[5];
+        let tau_a1_q1 = tau[6];
+        let tau_a1_q2 = tau[7];
+        let tau_a1_q3 = tau[8];
+        let tau_a1_q4 = tau[9];
+        let tau_a1_q5 = tau[10];
+        let tau_a1_q6 = tau[11];
+        let tau_a2_q1 = tau[12];
+        let tau_a2_q2 = tau[13];
+        let tau_a2_q3 = tau[14];
+        let tau_a2_q4 = tau[15];
+        let tau_a2_q5 = tau[16];
+        let tau_a2_q6 = tau[17];
+        let (s_yaw, c_yaw) = sincos(yaw);
+        let (s_roll, c_roll) = sincos(roll);
+        let t0 = roll_dot * c_roll;
+        let t1 = p.gravity_z * s_roll;
+        let t2 = yaw_dot * s_roll;
+        let (s_pitch, c_pitch) = sincos(pitch);
+        let t3 = c_roll * c_pitch;
+        let t4 = s_roll * c_pitch;
+        let t5 = c_yaw * c_pitch;
+        let t6 = s_yaw * c_pitch;
+        let t7 = c_roll * s_pitch;
+        let t8 = s_roll * s_pitch;
+        let w_platform_x = mul_add(yaw_dot, -t7, roll_dot * c_pitch);
+        let w_platform_z = mul_add(yaw_dot, t3, roll_dot * s_pitch);
+        let t9 = w_platform_x * w_platform_z;
+        let w_platform_y = t2 + pitch_dot;
+        let t10 = w_platform_x * w_platform_y;
+        let t11 = w_platform_z * w_platform_y;
+        let t12 = p.gravity_z * t7;
+        let t13 = p.gravity_z * t3;
+        let t14 = p.a1_mount_z * p.a1_mount_z;
+        let t15 = mul_add(w_platform_z, -p.a1_mount_y, w_platform_y * p.a1_mount_z);
+        let t16 = mul_add(w_platform_x, -p.a1_mount_z, w_platform_z * p.a1_mount_x);
+        let t17 = mul_add(w_platform_y, -p.a1_mount_x, w_platform_x * p.a1_mount_y);
+        let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
+        let w_a1_q1_x = mul_add(w_platform_y, s_a1_q1, w_platform_x * c_a1_q1);
+        let w_a1_q1_y = mul_add(w_platform_x, -s_a1_q1, w_platform_y * c_a1_q1);
+        let w_a1_q1_z = w_platform_z + a1_q1_dot;
+        let t18 = w_a1_q1_x * w_a1_q1_z;
+        let t19 = w_a1_q1_y * w_a1_q1_z;
+        let t20 = mul_add(t12, -c_a1_q1, s_a1_q1 * t1);
+        let t21 = mul_add(c_a1_q1, t1, t12 * s_a1_q1);
+        let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
+        let w_a1_q2_x = mul_add(
+            0.00000000000000006123233995736766 * w_a1_q1_y,
+            s_a1_q2,
+            mul_add(w_a1_q1_z, s_a1_q2, w_a1_q1_x * c_a1_q2),
+        );
+        let w_a1_q2_y = mul_add(
+            0.00000000000000006123233995736766 * w_a1_q1_y,
+            c_a1_q2,
+            mul_add(w_a1_q1_x, -s_a1_q2, w_a1_q1_z * c_a1_q2),
+        );
+        let t22 = w_a1_q2_x * w_a1_q2_y;
+        let w_a1_q2_z = a1_q2_dot
+            + mul_add(0.00000000000000006123233995736766, w_a1_q1_z, -w_a1_q1_y);
+        let t23 = w_a1_q2_x * w_a1_q2_z;
+        let t24 = w_a1_q2_y * w_a1_q2_z;
+        let t25 = mul_add(
+            0.00000000000000006123233995736766 * t21,
+            s_a1_q2,
+            mul_add(t13, s_a1_q2, t20 * c_a1_q2),
+        );
+        let t26 = mul_add(
+            0.00000000000000006123233995736766 * t21,
+            c_a1_q2,
+            mul_add(t20, -s_a1_q2, t13 * c_a1_q2),
+        );
+        let t27 = 0.00000000000000006123233995736766 * t13;
+        let t28 = t27 - t21;
+        let t29 = p.a1_q2_mass * p.a1_q2_com_x;
+        let t30 = p.a1_q2_mass * p.a1_q2_com_y;
+        let t31 = p.a1_q2_mass * p.a1_q2_com_z;
+        let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
+        let w_a1_q3_x = mul_add(w_a1_q2_y, s_a1_q3, w_a1_q2_x * c_a1_q3);
+        let t32 = w_a1_q3_x * w_a1_q3_x;
+        let w_a1_q3_y = mul_add(w_a1_q2_x, -s_a1_q3, w_a1_q2_y * c_a1_q3);
+        let t33 = w_a1_q3_x * w_a1_q3_y;
+        let t34 = w_a1_q3_y * w_a1_q3_y;
+        let w_a1_q3_z = w_a1_q2_z + a1_q3_dot;
+        let t35 = w_a1_q3_x * w_a1_q3_z;
+        let t36 = w_a1_q3_y * w_a1_q3_z;
+        let t37 = mul_add(t26, s_a1_q3, t25 * c_a1_q3);
+        let t38 = mul_add(t25, -s_a1_q3, t26 * c_a1_q3);
+        let t39 = p.a1_q3_mass * p.a1_q3_com_y;
+        let t40 = p.a1_q3_mass * p.a1_q3_com_z;
+        let t41 = p.a1_q4_origin_z * p.a1_q4_origin_z;
+        let (s_a1_q4, c_a1_q4) = sincos(a1_q4);
+        let w_a1_q4_x = mul_add(
+            w_a1_q3_z,
+            -s_a1_q4,
+            mul_add(0.00000000000000006123233995736766 * w_a1_q3_y, s_a1_q4, w_a1_q3_x * c_a1_q4),
+        );
+        let t42 = w_a1_q4_x * w_a1_q4_x;
+        let w_a1_q4_y = mul_add(
+            w_a1_q3_z,
+            -c_a1_q4,
+            mul_add(0.00000000000000006123233995736766 * w_a1_q3_y, c_a1_q4, -w_a1_q3_x * s_a1_q4),
+        );
+        let t43 = w_a1_q4_x * w_a1_q4_y;
+        let t44 = w_a1_q4_y * w_a1_q4_y;
+        let w_a1_q4_z = a1_q4_dot
+            + mul_add(0.00000000000000006123233995736766, w_a1_q3_z, w_a1_q3_y);
+        let t45 = w_a1_q4_x * w_a1_q4_z;
+        let t46 = w_a1_q4_y * w_a1_q4_z;
+        let t47 = mul_add(w_a1_q3_x, -p.a1_q4_origin_z, w_a1_q3_z * p.a1_q4_origin_x);
+        let t48 = mul_add(
+            t28,
+            -s_a1_q4,
+            mul_add(0.00000000000000006123233995736766 * t38, s_a1_q4, t37 * c_a1_q4),
+        );
+        let t49 = mul_add(
+            t28,
+            -c_a1_q4,
+            mul_add(0.00000000000000006123233995736766 * t38, c_a1_q4, -t37 * s_a1_q4),
+        );
+        let t50 = p.a1_q4_mass * p.a1_q4_com_z;
+        let (s_a1_q5, c_a1_q5) = sincos(a1_q5);
+        let w_a1_q5_x = mul_add(
+            0.00000000000000006123233995736766 * w_a1_q4_y,
+            s_a1_q5,
+            mul_add(w_a1_q4_z, s_a1_q5, w_a1_q4_x * c_a1_q5),
+        );
+        let w_a1_q5_y = mul_add(
+            0.00000000000000006123233995736766 * w_a1_q4_y,
+            c_a1_q5,
+            mul_add(w_a1_q4_x, -s_a1_q5, w_a1_q4_z * c_a1_q5),
+        );
+        let t51 = w_a1_q5_x * w_a1_q5_y;
+        let w_a1_q5_z = a1_q5_dot
+            + mul_add(0.00000000000000006123233995736766, w_a1_q4_z, -w_a1_q4_y);
+        let t52 = w_a1_q5_x * w_a1_q5_z;
+        let t53 = w_a1_q5_y * w_a1_q5_z;
+        let (s_a1_q6, c_a1_q6) = sincos(a1_q6);
+        let t54 = c_a1_q6 * c_a1_q6;
+        let t55 = s_a1_q6 * s_a1_q6;
+        let t56 = c_a1_q6 * s_a1_q6;
+        let w_a1_q6_x = mul_add(
+            w_a1_q5_z,
+            -s_a1_q6,
+            mul_add(0.00000000000000006123233995736766 * w_a1_q5_y, s_a1_q6, w_a1_q5_x * c_a1_q6),
+        );
+        let t57 = w_a1_q6_x * w_a1_q6_x;
+        let w_a1_q6_y = mul_add(
+            w_a1_q5_z,
+            -c_a1_q6,
+            mul_add(0.00000000000000006123233995736766 * w_a1_q5_y, c_a1_q6, -w_a1_q5_x * s_a1_q6),
+        );
+        let t58 = w_a1_q6_x * w_a1_q6_y;
+        let t59 = w_a1_q6_y * w_a1_q6_y;
+        let w_a1_q6_z = a1_q6_dot
+            + mul_add(0.00000000000000006123233995736766, w_a1_q5_z, w_a1_q5_y);
+        let t60 = w_a1_q6_x * w_a1_q6_z;
+        let t61 = w_a1_q6_y * w_a1_q6_z;
+        let t62 = p.a1_q6_mass * p.a1_q6_com_z;
+        let t63 = p.a2_mount_z * p.a2_mount_z;
+        let t64 = mul_add(w_platform_z, -p.a2_mount_y, w_platform_y * p.a2_mount_z);
+        let t65 = mul_add(w_platform_x, -p.a2_mount_z, w_platform_z * p.a2_mount_x);
+        let t66 = mul_add(w_platform_y, -p.a2_mount_x, w_platform_x * p.a2_mount_y);
+        let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
+        let w_a2_q1_x = mul_add(w_platform_y, s_a2_q1, w_platform_x * c_a2_q1);
+        let w_a2_q1_y = mul_add(w_platform_x, -s_a2_q1, w_platform_y * c_a2_q1);
+        let w_a2_q1_z = w_platform_z + a2_q1_dot;
+        let t67 = w_a2_q1_x * w_a2_q1_z;
+        let t68 = w_a2_q1_y * w_a2_q1_z;
+        let t69 = mul_add(t12, -c_a2_q1, s_a2_q1 * t1);
+        let t70 = mul_add(c_a2_q1, t1, t12 * s_a2_q1);
+        let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
+        let w_a2_q2_x = mul_add(
+            0.00000000000000006123233995736766 * w_a2_q1_y,
+            s_a2_q2,
+            mul_add(w_a2_q1_z, s_a2_q2, w_a2_q1_x * c_a2_q2),
+        );
+        let w_a2_q2_y = mul_add(
+            0.00000000000000006123233995736766 * w_a2_q1_y,
+            c_a2_q2,
+            mul_add(w_a2_q1_x, -s_a2_q2, w_a2_q1_z * c_a2_q2),
+        );
+        let t71 = w_a2_q2_x * w_a2_q2_y;
+        let w_a2_q2_z = a2_q2_dot
+            + mul_add(0.00000000000000006123233995736766, w_a2_q1_z, -w_a2_q1_y);
+        let t72 = w_a2_q2_x * w_a2_q2_z;
+        let t73 = w_a2_q2_y * w_a2_q2_z;
+        let t74 = mul_add(
+            0.00000000000000006123233995736766 * t70,
+            s_a2_q2,
+            mul_add(t13, s_a2_q2, t69 * c_a2_q2),
+        );
+        let t75 = mul_add(
+            0.00000000000000006123233995736766 * t70,
+            c_a2_q2,
+            mul_add(t69, -s_a2_q2, t13 * c_a2_q2),
+        );
+        let t76 = t27 - t70;
+        let t77 = p.a2_q2_mass * p.a2_q2_com_x;
+        let t78 = p.a2_q2_mass * p.a2_q2_com_y;
+        let t79 = p.a2_q2_mass * p.a2_q2_com_z;
+        let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
+        let w_a2_q3_x = mul_add(w_a2_q2_y, s_a2_q3, w_a2_q2_x * c_a2_q3);
+        let t80 = w_a2_q3_x * w_a2_q3_x;
+        let w_a2_q3_y = mul_add(w_a2_q2_x, -s_a2_q3, w_a2_q2_y * c_a2_q3);
+        let t81 = w_a2_q3_x * w_a2_q3_y;
+        let t82 = w_a2_q3_y * w_a2_q3_y;
+        let w_a2_q3_z = w_a2_q2_z + a2_q3_dot;
+        let t83 = w_a2_q3_x * w_a2_q3_z;
+        let t84 = w_a2_q3_y * w_a2_q3_z;
+        let t85 = mul_add(t75, s_a2_q3, t74 * c_a2_q3);
+        let t86 = mul_add(t74, -s_a2_q3, t75 * c_a2_q3);
+        let t87 = p.a2_q3_mass * p.a2_q3_com_y;
+        let t88 = p.a2_q3_mass * p.a2_q3_com_z;
+        let t89 = p.a2_q4_origin_z * p.a2_q4_origin_z;
+        let (s_a2_q4, c_a2_q4) = sincos(a2_q4);
+        let w_a2_q4_x = mul_add(
+            w_a2_q3_z,
+            -s_a2_q4,
+            mul_add(0.00000000000000006123233995736766 * w_a2_q3_y, s_a2_q4, w_a2_q3_x * c_a2_q4),
+        );
+        let t90 = w_a2_q4_x * w_a2_q4_x;
+        let w_a2_q4_y = mul_add(
+            w_a2_q3_z,
+            -c_a2_q4,
+            mul_add(0.00000000000000006123233995736766 * w_a2_q3_y, c_a2_q4, -w_a2_q3_x * s_a2_q4),
+        );
+        let t91 = w_a2_q4_x * w_a2_q4_y;
+        let t92 = w_a2_q4_y * w_a2_q4_y;
+        let w_a2_q4_z = a2_q4_dot
+            + mul_add(0.00000000000000006123233995736766, w_a2_q3_z, w_a2_q3_y);
+        let t93 = w_a2_q4_x * w_a2_q4_z;
+        let t94 = w_a2_q4_y * w_a2_q4_z;
+        let t95 = mul_add(w_a2_q3_x, -p.a2_q4_origin_z, w_a2_q3_z * p.a2_q4_origin_x);
+        let t96 = mul_add(
+            t76,
+            -s_a2_q4,
+            mul_add(0.00000000000000006123233995736766 * t86, s_a2_q4, t85 * c_a2_q4),
+        );
+        let t97 = mul_add(
+            t76,
+            -c_a2_q4,
+            mul_add(0.00000000000000006123233995736766 * t86, c_a2_q4, -t85 * s_a2_q4),
+        );
+        let t98 = p.a2_q4_mass * p.a2_q4_com_z;
+        let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
+        let w_a2_q5_x = mul_add(
+            0.00000000000000006123233995736766 * w_a2_q4_y,
+            s_a2_q5,
+            mul_add(w_a2_q4_z, s_a2_q5, w_a2_q4_x * c_a2_q5),
+        );
+        let w_a2_q5_y = mul_add(
+            0.00000000000000006123233995736766 * w_a2_q4_y,
+            c_a2_q5,
+            mul_add(w_a2_q4_x, -s_a2_q5, w_a2_q4_z * c_a2_q5),
+        );
+        let t99 = w_a2_q5_x * w_a2_q5_y;
+        let w_a2_q5_z = a2_q5_dot
+            + mul_add(0.00000000000000006123233995736766, w_a2_q4_z, -w_a2_q4_y);
+        let t100 = w_a2_q5_x * w_a2_q5_z;
+        let t101 = w_a2_q5_y * w_a2_q5_z;
+        let (s_a2_q6, c_a2_q6) = sincos(a2_q6);
+        let t102 = c_a2_q6 * c_a2_q6;
+        let t103 = s_a2_q6 * s_a2_q6;
+        let t104 = c_a2_q6 * s_a2_q6;
+        let w_a2_q6_x = mul_add(
+            w_a2_q5_z,
+            -s_a2_q6,
+            mul_add(0.00000000000000006123233995736766 * w_a2_q5_y, s_a2_q6, w_a2_q5_x * c_a2_q6),
+        );
+        let w_a2_q6_y = mul_add(
+            w_a2_q5_z,
+            -c_a2_q6,
+            mul_add(0.00000000000000006123233995736766 * w_a2_q5_y, c_a2_q6, -w_a2_q5_x * s_a2_q6),
+        );
+        let t105 = w_a2_q6_x * w_a2_q6_y;
+        let w_a2_q6_z = a2_q6_dot
+            + mul_add(0.00000000000000006123233995736766, w_a2_q5_z, w_a2_q5_y);
+        let t106 = w_a2_q6_x * w_a2_q6_z;
+        let t107 = w_a2_q6_y * w_a2_q6_z;
+        let t108 = c_a2_q6 * p.a2_q6_mass;
+        let t109 = s_a2_q6 * p.a2_q6_mass;
+        let t110 = p.a2_q6_mass * p.a2_q6_com_z;
+        let t111 = s_a2_q5 * p.a2_q6_inertia_zz;
+        let t112 = p.object_mass * p.object_com_z;
+        let t113 = mul_add(w_a1_q2_z, -p.a1_q2_com_y, w_a1_q2_y * p.a1_q2_com_z);
+        let t114 = mul_add(w_a1_q2_x, -p.a1_q2_com_z, w_a1_q2_z * p.a1_q2_com_x);
+        let t115 = mul_add(w_a1_q2_y, -p.a1_q2_com_x, w_a1_q2_x * p.a1_q2_com_y);
+        let t116 = mul_add(w_a1_q3_z, -p.a1_q3_com_y, w_a1_q3_y * p.a1_q3_com_z);
+        let t117 = mul_add(w_a2_q2_z, -p.a2_q2_com_y, w_a2_q2_y * p.a2_q2_com_z);
+        let t118 = mul_add(w_a2_q2_x, -p.a2_q2_com_z, w_a2_q2_z * p.a2_q2_com_x);
+        let t119 = mul_add(w_a2_q2_y, -p.a2_q2_com_x, w_a2_q2_x * p.a2_q2_com_y);
+        let t120 = mul_add(w_a2_q3_z, -p.a2_q3_com_y, w_a2_q3_y * p.a2_q3_com_z);
+        let t121 = p.front_left_stiffness * (-(z
+                    + mul_add(
+                        p.front_left_point_x,
+                        -t7,
+                        mul_add(p.front_left_point_z, t3, s_roll * p.front_left_point_y),
+                    ))
+                + p.front_left_free_length + h_front_left);
+        let t122 = p.front_left_damping * (hd_front_left
+                - (z_dot
+                        + (mul_add(
+                                p.front_left_point_y,
+                                t0,
+                                mul_add(
+                                    pitch_dot * p.front_left_point_z,
+                                    -t7,
+                                    -roll_dot * p.front_left_point_z * t4,
+                                ),
+                            )
+                                - mul_add(
+                                    roll_dot * p.front_left_point_x,
+                                    -t8,
+                                    pitch_dot * p.front_left_point_x * t3,
+                                ))));
+        let t123 = p.front_right_stiffness * (-(z
+                    + mul_add(
+                        p.front_right_point_x,
+                        -t7,
+                        mul_add(p.front_right_point_z, t3, s_roll * p.front_right_point_y),
+                    ))
+                + p.front_right_free_length + h_front_right);
+        let t124 = p.front_right_damping * (hd_front_right
+                - (z_dot
+                        + (mul_add(
+                                p.front_right_point_y,
+                                t0,
+                                mul_add(
+                                    pitch_dot * p.front_right_point_z,
+                                    -t7,
+                                    -roll_dot * p.front_right_point_z * t4,
+                                ),
+                            )
+                                - mul_add(
+                                    roll_dot * p.front_right_point_x,
+                                    -t8,
+                                    pitch_dot * p.front_right_point_x * t3,
+                                ))));
+        let t125 = p.rear_left_stiffness * (-(z
+                    + mul_add(
+                        p.rear_left_point_x,
+                        -t7,
+                        mul_add(p.rear_left_point_z, t3, s_roll * p.rear_left_point_y),
+                    ))
+                + p.rear_left_free_length + h_rear_left);
+        let t126 = p.rear_left_damping * (hd_rear_left
+                - (z_dot
+                        + (mul_add(
+                                p.rear_left_point_y,
+                                t0,
+                                mul_add(
+                                    pitch_dot * p.rear_left_point_z,
+                                    -t7,
+                                    -roll_dot * p.rear_left_point_z * t4,
+                                ),
+                            )
+                                - mul_add(
+                                    roll_dot * p.rear_left_point_x,
+                                    -t8,
+                                    pitch_dot * p.rear_left_point_x * t3,
+                                ))));
+        let t127 = p.rear_right_stiffness * (-(z
+                    + mul_add(
+                        p.rear_right_point_x,
+                        -t7,
+                        mul_add(p.rear_right_point_z, t3, s_roll * p.rear_right_point_y),
+                    ))
+                + p.rear_right_free_length + h_rear_right);
+        let t128 = p.rear_right_damping * (hd_rear_right
+                - (z_dot
+                        + (mul_add(
+                                p.rear_right_point_y,
+                                t0,
+                                mul_add(
+                                    pitch_dot * p.rear_right_point_z,
+                                    -t7,
+                                    -roll_dot * p.rear_right_point_z * t4,
+                                ),
+                            )
+                                - mul_add(
+                                    roll_dot * p.rear_right_point_x,
+                                    -t8,
+                                    pitch_dot * p.rear_right_point_x * t3,
+                                ))));
+        let t129 = 0.00000000000000006123233995736766 * p.a2_q6_inertia_zz;
+        let t130 = p.a1_q6_inertia_zz + p.object_inertia_zz;
+        let t131 = s_a1_q5 * t130;
+        let t132 = 0.00000000000000006123233995736766 * t130;
+        let t133 = 0.000000000000000000000000000000003749399456654644 * t130;
+        let t134 = c_a1_q5 * t130;
+        let t135 = t133 + t134;
+        let t136 = mul_add(0.00000000000000006123233995736766, t134, -t132);
+        let t137 = c_a1_q4 * t136;
+        let t138 = s_a1_q4 * t131;
+        let t139 = mul_add(0.00000000000000006123233995736766, t135, -t137) + t138;
+        let t140 = mul_add(0.00000000000000006123233995736766, t137 - t138, t135);
+        let t141 = mul_add(s_a1_q4, -t136, -c_a1_q4 * t131);
+        let t142 = mul_add(s_a1_q3, t141, c_a1_q3 * t140);
+        let t143 = c_a1_q2 * t142;
+        let t144 = mul_add(s_a1_q3, -t140, c_a1_q3 * t141);
+        let t145 = s_a1_q2 * t144;
+        let t146 = mul_add(0.00000000000000006123233995736766, t139, t143) + t145;
+        let t147 = mul_add(0.00000000000000006123233995736766, t143 + t145, -t139);
+        let t148 = mul_add(s_a1_q2, -t142, c_a1_q2 * t144);
+        let t149 = mul_add(s_a1_q1, t148, c_a1_q1 * t147);
+        let t150 = mul_add(s_a1_q1, -t147, c_a1_q1 * t148);
+        let t151 = 0.000000000000000000000000000000003749399456654644 * p.a2_q6_inertia_zz;
+        let t152 = c_a2_q5 * p.a2_q6_inertia_zz;
+        let t153 = t151 + t152;
+        let t154 = mul_add(0.00000000000000006123233995736766, t152, -t129);
+        let t155 = c_a2_q4 * t154;
+        let t156 = s_a2_q4 * t111;
+        let t157 = mul_add(0.00000000000000006123233995736766, t153, -t155) + t156;
+        let t158 = mul_add(0.00000000000000006123233995736766, t155 - t156, t153);
+        let t159 = mul_add(s_a2_q4, -t154, -c_a2_q4 * t111);
+        let t160 = mul_add(s_a2_q3, t159, c_a2_q3 * t158);
+        let t161 = c_a2_q2 * t160;
+        let t162 = mul_add(s_a2_q3, -t158, c_a2_q3 * t159);
+        let t163 = s_a2_q2 * t162;
+        let t164 = mul_add(0.00000000000000006123233995736766, t157, t161) + t163;
+        let t165 = mul_add(0.00000000000000006123233995736766, t161 + t163, -t157);
+        let t166 = mul_add(s_a2_q2, -t160, c_a2_q2 * t162);
+        let t167 = mul_add(s_a2_q1, t166, c_a2_q1 * t165);
+        let t168 = mul_add(s_a2_q1, -t165, c_a2_q1 * t166);
+        let t169 = p.a1_q2_mass * mul_add(
+            p.a1_q2_com_z,
+            p.a1_q2_com_z,
+            mul_add(p.a1_q2_com_y, p.a1_q2_com_y, p.a1_q2_com_x * p.a1_q2_com_x),
+        );
+        let t170 = p.a1_q3_mass * mul_add(
+            p.a1_q3_com_z,
+            p.a1_q3_com_z,
+            p.a1_q3_com_y * p.a1_q3_com_y,
+        );
+        let t171 = p.a1_q4_com_z * t50;
+        let t172 = p.a1_q6_com_z * t62;
+        let t173 = p.a2_q2_mass * mul_add(
+            p.a2_q2_com_z,
+            p.a2_q2_com_z,
+            mul_add(p.a2_q2_com_y, p.a2_q2_com_y, p.a2_q2_com_x * p.a2_q2_com_x),
+        );
+        let t174 = p.a2_q3_mass * mul_add(
+            p.a2_q3_com_z,
+            p.a2_q3_com_z,
+            p.a2_q3_com_y * p.a2_q3_com_y,
+        );
+        let t175 = p.a2_q4_com_z * t98;
+        let t176 = p.a2_q6_com_z * t110;
+        let t177 = p.a2_q6_inertia_xx + t176;
+        let t178 = p.a2_q6_inertia_yy + t176;
+        let t179 = p.object_com_z * t112;
+        let t180 = (p.a1_q6_inertia_xx + t172) + (p.object_inertia_xx + t179);
+        let t181 = (p.a1_q6_inertia_yy + t172) + (p.object_inertia_yy + t179);
+        let t182 = t112 + t62;
+        let t183 = c_a1_q5 * t182;
+        let t184 = s_a1_q5 * t182;
+        let t185 = t177 * t104;
+        let t186 = t178 * t104;
+        let t187 = 0.00000000000000006123233995736766 * (t185 - t186);
+        let t188 = -t185 + t186;
+        let t189 = s_a2_q5 * t188;
+        let t190 = t177 * t103;
+        let t191 = t178 * t102;
+        let t192 = mul_add(0.00000000000000006123233995736766, -(t190 + t191), t129);
+        let t193 = c_a2_q5 * t192;
+        let t194 = p.a2_q5_inertia_xx + mul_add(t178, t103, t177 * t102);
+        let t195 = s_a2_q5 * t194;
+        let t196 = p.a2_q5_inertia_yy
+            + mul_add(
+                0.000000000000000000000000000000003749399456654644,
+                mul_add(t178, t102, t177 * t103),
+                p.a2_q6_inertia_zz,
+            );
+        let t197 = c_a2_q5 * t196;
+        let t198 = p.a2_q5_inertia_zz + (t151 + t190 + t191);
+        let t199 = p.a2_q5_mass + p.a2_q6_mass;
+        let t200 = p.a2_q5_origin_z * t199;
+        let t201 = s_a2_q5 * t110;
+        let t202 = c_a2_q5 * t110;
+        let t203 = -0.00000000000000006123233995736766 * (t110 - t202);
+        let t204 = c_a2_q4 * t203;
+        let t205 = mul_add(0.000000000000000000000000000000003749399456654644, t110, t202);
+        let t206 = s_a2_q5 * t187;
+        let t207 = mul_add(c_a2_q5, t194, -t206);
+        let t208 = s_a2_q5 * t207;
+        let t209 = c_a2_q5 * t187;
+        let t210 = mul_add(s_a2_q5, -t196, t209);
+        let t211 = c_a2_q5 * t210;
+        let t212 = mul_add(s_a2_q5, -t192, c_a2_q5 * t188);
+        let t213 = s_a2_q5 * mul_add(0.00000000000000006123233995736766, t209 + t195, -t188);
+        let t214 = c_a2_q5 * mul_add(0.00000000000000006123233995736766, t206 + t197, -t192);
+        let t215 = mul_add(0.00000000000000006123233995736766, t189 + t193, -t198);
+        let t216 = mul_add(0.00000000000000006123233995736766, t198, t189) + t193;
+        let t217 = mul_add(0.00000000000000006123233995736766, t208 + t211, -t212);
+        let t218 = 0.00000000000000006123233995736766 * t216;
+        let t219 = mul_add(2.0 * p.a2_q5_origin_z, t205, p.a2_q5_origin_z * t200);
+        let t220 = p.a2_q5_origin_z * t201;
+        let t221 = (mul_add(0.00000000000000006123233995736766, t212, t208) + t211) + t220;
+        let t222 = s_a2_q4 * t221;
+        let t223 = mul_add(
+            p.a2_q5_origin_z,
+            -t203,
+            mul_add(0.00000000000000006123233995736766, t215, t213) + t214,
+        );
+        let t224 = c_a2_q4 * t223;
+        let t225 = (p.a2_q4_inertia_xx + t175) + (mul_add(s_a2_q5, -t210, c_a2_q5 * t207) + t219);
+        let t226 = s_a2_q4 * t225;
+        let t227 = (p.a2_q4_inertia_yy + t175)
+            + (mul_add(0.00000000000000006123233995736766, t213 + t214, -t215) + t219);
+        let t228 = c_a2_q4 * t227;
+        let t229 = p.a2_q4_inertia_zz
+            + mul_add(
+                c_a2_q5,
+                mul_add(0.00000000000000006123233995736766, t192, t206) + t197,
+                mul_add(
+                    s_a2_q5,
+                    mul_add(0.00000000000000006123233995736766, t188, t209) + t195,
+                    t218,
+                ),
+            );
+        let t230 = p.a2_q4_mass + t199;
+        let t231 = p.a2_q4_origin_x * t230;
+        let t232 = t98 + (t205 + t200);
+        let t233 = c_a2_q4 * t201;
+        let t234 = s_a2_q4 * t203;
+        let t235 = -t233 - t234;
+        let t236 = s_a2_q4 * t201;
+        let t237 = t236 - t204;
+        let t238 = 0.00000000000000006123233995736766 * t236;
+        let t239 = mul_add(0.00000000000000006123233995736766, t204, t232 - t238);
+        let t240 = mul_add(0.00000000000000006123233995736766, t232, t237);
+        let t241 = s_a2_q4 * t217;
+        let t242 = mul_add(c_a2_q4, t225, -t241);
+        let t243 = s_a2_q4 * t242;
+        let t244 = c_a2_q4 * t217;
+        let t245 = mul_add(s_a2_q4, -t227, t244);
+        let t246 = c_a2_q4 * t245;
+        let t247 = mul_add(s_a2_q4, -t223, c_a2_q4 * t221);
+        let t248 = s_a2_q4 * mul_add(0.00000000000000006123233995736766, t244 + t226, t221);
+        let t249 = c_a2_q4 * mul_add(0.00000000000000006123233995736766, t241 + t228, t223);
+        let t250 = mul_add(0.00000000000000006123233995736766, t222 + t224, t229);
+        let t251 = mul_add(0.00000000000000006123233995736766, t229, -t222) - t224;
+        let t252 = p.a2_q4_origin_x * t235;
+        let t253 = p.a2_q4_origin_z * t240;
+        let t254 = mul_add(
+            2.0,
+            t252 + t253,
+            t230 * mul_add(p.a2_q4_origin_x, p.a2_q4_origin_x, t89),
+        );
+        let t255 = mul_add(
+            p.a2_q4_origin_x,
+            -t239,
+            mul_add(0.00000000000000006123233995736766, t243 + t246, t247),
+        );
+        let t256 = mul_add(
+            p.a2_q4_origin_z,
+            -t235,
+            mul_add(
+                p.a2_q4_origin_x,
+                -t240,
+                mul_add(
+                    p.a2_q4_origin_z,
+                    -t231,
+                    mul_add(0.00000000000000006123233995736766, t247, -t243) - t246,
+                ),
+            ),
+        );
+        let t257 = t235 + t231;
+        let t258 = (p.a2_q3_inertia_xx + t174)
+            + (mul_add(
+                    2.0,
+                    -t252,
+                    mul_add(p.a2_q4_origin_x, -t231, mul_add(s_a2_q4, -t245, c_a2_q4 * t242)),
+                )
+                    + t254);
+        let t259 = (mul_add(p.a2_q3_com_y, -t87, p.a2_q3_inertia_yy) + t174)
+            + (mul_add(0.00000000000000006123233995736766, t248 + t249, t250) + t254);
+        let t260 = mul_add(
+            -p.a2_q3_com_z,
+            t87,
+            mul_add(
+                p.a2_q4_origin_z,
+                -t239,
+                mul_add(0.00000000000000006123233995736766, t250, -t248) - t249,
+            ),
+        );
+        let t261 = mul_add(p.a2_q3_com_z, -t88, p.a2_q3_inertia_zz + t174)
+            + (mul_add(
+                    2.0,
+                    -t253,
+                    mul_add(
+                        t230,
+                        -t89,
+                        mul_add(
+                            c_a2_q4,
+                            -(mul_add(0.00000000000000006123233995736766, t223, -t241) - t228),
+                            mul_add(
+                                s_a2_q4,
+                                -(mul_add(0.00000000000000006123233995736766, t221, -t244) - t226),
+                                0.00000000000000006123233995736766 * t251,
+                            ),
+                        ),
+                    ),
+                )
+                    + t254);
+        let t262 = p.a2_q3_mass + t230;
+        let t263 = p.a2_q3_origin_x * t262;
+        let t264 = t87 + t239;
+        let t265 = t88 + mul_add(p.a2_q4_origin_z, t230, t240);
+        let t266 = mul_add(s_a2_q3, -t264, c_a2_q3 * t257);
+        let t267 = c_a2_q2 * t266;
+        let t268 = mul_add(c_a2_q3, t264, s_a2_q3 * t257);
+        let t269 = s_a2_q3 * t255;
+        let t270 = mul_add(c_a2_q3, t258, -t269);
+        let t271 = c_a2_q3 * t255;
+        let t272 = mul_add(s_a2_q3, -t259, t271);
+        let t273 = mul_add(s_a2_q3, -t260, c_a2_q3 * t256);
+        let t274 = s_a2_q2 * t273;
+        let t275 = mul_add(c_a2_q3, t260, s_a2_q3 * t256);
+        let t276 = c_a2_q2 * t275;
+        let t277 = p.a2_q3_origin_x * t266;
+        let t278 = mul_add(2.0, t277, p.a2_q3_origin_x * t263);
+        let t279 = (mul_add(p.a2_q2_com_x, -t77, p.a2_q2_inertia_xx) + t173)
+            + mul_add(s_a2_q3, -t272, c_a2_q3 * t270);
+        let t280 = s_a2_q2 * t279;
+        let t281 = mul_add(
+            -p.a2_q2_com_y,
+            t77,
+            mul_add(p.a2_q3_origin_x, -t268, mul_add(c_a2_q3, t272, s_a2_q3 * t270)),
+        );
+        let t282 = mul_add(-p.a2_q2_com_z, t77, mul_add(p.a2_q3_origin_x, -t265, t273));
+        let t283 = s_a2_q2 * t282;
+        let t284 = (mul_add(p.a2_q2_com_y, -t78, p.a2_q2_inertia_yy) + t173)
+            + (mul_add(
+                    c_a2_q3,
+                    mul_add(c_a2_q3, t259, t269),
+                    s_a2_q3 * mul_add(s_a2_q3, t258, t271),
+                )
+                    + t278);
+        let t285 = c_a2_q2 * t284;
+        let t286 = mul_add(-p.a2_q2_com_z, t78, t275);
+        let t287 = c_a2_q2 * t286;
+        let t288 = mul_add(p.a2_q2_com_z, -t79, p.a2_q2_inertia_zz + t173) + (t261 + t278);
+        let t289 = p.a2_q2_mass + t262;
+        let t290 = p.a2_mount_x * t289;
+        let t291 = p.a2_mount_y * t289;
+        let t292 = p.a2_q2_origin_z * t289;
+        let t293 = t77 + (t266 + t263);
+        let t294 = s_a2_q2 * t293;
+        let t295 = t78 + t268;
+        let t296 = c_a2_q2 * t295;
+        let t297 = t79 + t265;
+        let t298 = c_a2_q2 * t293;
+        let t299 = s_a2_q2 * t295;
+        let t300 = t298 - t299;
+        let t301 = t294 + t296;
+        let t302 = mul_add(0.00000000000000006123233995736766, t294 + t296, -t297);
+        let t303 = mul_add(0.00000000000000006123233995736766, t297, t301);
+        let t304 = s_a2_q2 * t281;
+        let t305 = mul_add(c_a2_q2, t279, -t304);
+        let t306 = s_a2_q2 * t305;
+        let t307 = c_a2_q2 * t281;
+        let t308 = mul_add(s_a2_q2, -t284, t307);
+        let t309 = c_a2_q2 * t308;
+        let t310 = mul_add(s_a2_q2, -t286, c_a2_q2 * t282);
+        let t311 = s_a2_q2 * mul_add(0.00000000000000006123233995736766, t307 + t280, -t282);
+        let t312 = c_a2_q2 * mul_add(0.00000000000000006123233995736766, t304 + t285, -t286);
+        let t313 = mul_add(0.00000000000000006123233995736766, t283 + t287, -t288);
+        let t314 = mul_add(0.00000000000000006123233995736766, t288, t283) + t287;
+        let t315 = mul_add(0.00000000000000006123233995736766, t306 + t309, -t310);
+        let t316 = mul_add(2.0 * p.a2_q2_origin_z, t303, p.a2_q2_origin_z * t292);
+        let t317 = mul_add(s_a2_q2, -t308, c_a2_q2 * t305) + t316;
+        let t318 = mul_add(
+            p.a2_q2_origin_z,
+            -t300,
+            mul_add(0.00000000000000006123233995736766, t310, t306) + t309,
+        );
+        let t319 = mul_add(0.00000000000000006123233995736766, t311 + t312, -t313) + t316;
+        let t320 = mul_add(
+            p.a2_q2_origin_z,
+            -t302,
+            mul_add(0.00000000000000006123233995736766, t313, t311) + t312,
+        );
+        let t321 = t303 + t292;
+        let t322 = p.a2_q1_inertia_zz
+            + mul_add(
+                c_a2_q2,
+                mul_add(0.00000000000000006123233995736766, t286, t304) + t285,
+                mul_add(
+                    s_a2_q2,
+                    mul_add(0.00000000000000006123233995736766, t282, t307) + t280,
+                    0.00000000000000006123233995736766 * t314,
+                ),
+            );
+        let t323 = mul_add(s_a2_q1, -t302, c_a2_q1 * t300);
+        let t324 = mul_add(c_a2_q1, t302, s_a2_q1 * t300);
+        let t325 = s_a2_q1 * t315;
+        let t326 = mul_add(c_a2_q1, t317, -t325);
+        let t327 = c_a2_q1 * t315;
+        let t328 = mul_add(s_a2_q1, -t319, t327);
+        let t329 = mul_add(c_a2_q1, t320, s_a2_q1 * t318);
+        let t330 = p.a2_mount_x * t323;
+        let t331 = p.a2_mount_y * t324;
+        let t332 = p.a2_mount_z * t321;
+        let t333 = mul_add(
+            2.0,
+            t330 + t331 + t332,
+            t289 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t63)),
+        );
+        let t334 = mul_add(p.a2_mount_z, -t323, mul_add(s_a2_q1, -t320, c_a2_q1 * t318));
+        let t335 = t180 * t56;
+        let t336 = t181 * t56;
+        let t337 = 0.00000000000000006123233995736766 * (t335 - t336);
+        let t338 = -t335 + t336;
+        let t339 = s_a1_q5 * t338;
+        let t340 = t180 * t55;
+        let t341 = t181 * t54;
+        let t342 = mul_add(0.00000000000000006123233995736766, -(t340 + t341), t132);
+        let t343 = c_a1_q5 * t342;
+        let t344 = p.a1_q5_inertia_xx + mul_add(t181, t55, t180 * t54);
+        let t345 = s_a1_q5 * t344;
+        let t346 = p.a1_q5_inertia_yy
+            + mul_add(
+                0.000000000000000000000000000000003749399456654644,
+                mul_add(t181, t54, t180 * t55),
+                t130,
+            );
+        let t347 = c_a1_q5 * t346;
+        let t348 = p.a1_q5_inertia_zz + (t133 + t340 + t341);
+        let t349 = p.a1_q5_mass + (p.a1_q6_mass + p.object_mass);
+        let t350 = p.a1_q5_origin_z * t349;
+        let t351 = t184;
+        let t352 = -0.00000000000000006123233995736766 * (t182 - t183);
+        let t353 = c_a1_q4 * t352;
+        let t354 = mul_add(0.000000000000000000000000000000003749399456654644, t182, t183);
+        let t355 = s_a1_q5 * t337;
+        let t356 = mul_add(c_a1_q5, t344, -t355);
+        let t357 = s_a1_q5 * t356;
+        let t358 = c_a1_q5 * t337;
+        let t359 = mul_add(s_a1_q5, -t346, t358);
+        let t360 = c_a1_q5 * t359;
+        let t361 = mul_add(s_a1_q5, -t342, c_a1_q5 * t338);
+        let t362 = s_a1_q5 * mul_add(0.00000000000000006123233995736766, t358 + t345, -t338);
+        let t363 = c_a1_q5 * mul_add(0.00000000000000006123233995736766, t355 + t347, -t342);
+        let t364 = mul_add(0.00000000000000006123233995736766, t339 + t343, -t348);
+        let t365 = mul_add(0.00000000000000006123233995736766, t348, t339) + t343;
+        let t366 = mul_add(0.00000000000000006123233995736766, t357 + t360, -t361);
+        let t367 = 0.00000000000000006123233995736766 * t365;
+        let t368 = mul_add(2.0 * p.a1_q5_origin_z, t354, p.a1_q5_origin_z * t350);
+        let t369 = p.a1_q5_origin_z * t184;
+        let t370 = (mul_add(0.00000000000000006123233995736766, t361, t357) + t360) + t369;
+        let t371 = s_a1_q4 * t370;
+        let t372 = mul_add(
+            p.a1_q5_origin_z,
+            -t352,
+            mul_add(0.00000000000000006123233995736766, t364, t362) + t363,
+        );
+        let t373 = c_a1_q4 * t372;
+        let t374 = (p.a1_q4_inertia_xx + t171) + (mul_add(s_a1_q5, -t359, c_a1_q5 * t356) + t368);
+        let t375 = s_a1_q4 * t374;
+        let t376 = (p.a1_q4_inertia_yy + t171)
+            + (mul_add(0.00000000000000006123233995736766, t362 + t363, -t364) + t368);
+        let t377 = c_a1_q4 * t376;
+        let t378 = p.a1_q4_inertia_zz
+            + mul_add(
+                c_a1_q5,
+                mul_add(0.00000000000000006123233995736766, t342, t355) + t347,
+                mul_add(
+                    s_a1_q5,
+                    mul_add(0.00000000000000006123233995736766, t338, t358) + t345,
+                    t367,
+                ),
+            );
+        let t379 = p.a1_q4_mass + t349;
+        let t380 = p.a1_q4_origin_x * t379;
+        let t381 = t50 + (t354 + t350);
+        let t382 = c_a1_q4 * t184;
+        let t383 = s_a1_q4 * t352;
+        let t384 = -t382 - t383;
+        let t385 = s_a1_q4 * t184;
+        let t386 = t385 - t353;
+        let t387 = 0.00000000000000006123233995736766 * t385;
+        let t388 = mul_add(0.00000000000000006123233995736766, t353, t381 - t387);
+        let t389 = mul_add(0.00000000000000006123233995736766, t381, t386);
+        let t390 = s_a1_q4 * t366;
+        let t391 = mul_add(c_a1_q4, t374, -t390);
+        let t392 = s_a1_q4 * t391;
+        let t393 = c_a1_q4 * t366;
+        let t394 = mul_add(s_a1_q4, -t376, t393);
+        let t395 = c_a1_q4 * t394;
+        let t396 = mul_add(s_a1_q4, -t372, c_a1_q4 * t370);
+        let t397 = s_a1_q4 * mul_add(0.00000000000000006123233995736766, t393 + t375, t370);
+        let t398 = c_a1_q4 * mul_add(0.00000000000000006123233995736766, t390 + t377, t372);
+        let t399 = mul_add(0.00000000000000006123233995736766, t371 + t373, t378);
+        let t400 = mul_add(0.00000000000000006123233995736766, t378, -t371) - t373;
+        let t401 = p.a1_q4_origin_x * t384;
+        let t402 = p.a1_q4_origin_z * t389;
+        let t403 = mul_add(
+            2.0,
+            t401 + t402,
+            t379 * mul_add(p.a1_q4_origin_x, p.a1_q4_origin_x, t41),
+        );
+        let t404 = mul_add(
+            p.a1_q4_origin_x,
+            -t388,
+            mul_add(0.00000000000000006123233995736766, t392 + t395, t396),
+        );
+        let t405 = mul_add(
+            p.a1_q4_origin_z,
+            -t384,
+            mul_add(
+                p.a1_q4_origin_x,
+                -t389,
+                mul_add(
+                    p.a1_q4_origin_z,
+                    -t380,
+                    mul_add(0.00000000000000006123233995736766, t396, -t392) - t395,
+                ),
+            ),
+        );
+        let t406 = t384 + t380;
+        let t407 = (p.a1_q3_inertia_xx + t170)
+            + (mul_add(
+                    2.0,
+                    -t401,
+                    mul_add(p.a1_q4_origin_x, -t380, mul_add(s_a1_q4, -t394, c_a1_q4 * t391)),
+                )
+                    + t403);
+        let t408 = (mul_add(p.a1_q3_com_y, -t39, p.a1_q3_inertia_yy) + t170)
+            + (mul_add(0.00000000000000006123233995736766, t397 + t398, t399) + t403);
+        let t409 = mul_add(
+            -p.a1_q3_com_z,
+            t39,
+            mul_add(
+                p.a1_q4_origin_z,
+                -t388,
+                mul_add(0.00000000000000006123233995736766, t399, -t397) - t398,
+            ),
+        );
+        let t410 = mul_add(p.a1_q3_com_z, -t40, p.a1_q3_inertia_zz + t170)
+            + (mul_add(
+                    2.0,
+                    -t402,
+                    mul_add(
+                        t379,
+                        -t41,
+                        mul_add(
+                            c_a1_q4,
+                            -(mul_add(0.00000000000000006123233995736766, t372, -t390) - t377),
+                            mul_add(
+                                s_a1_q4,
+                                -(mul_add(0.00000000000000006123233995736766, t370, -t393) - t375),
+                                0.00000000000000006123233995736766 * t400,
+                            ),
+                        ),
+                    ),
+                )
+                    + t403);
+        let t411 = p.a1_q3_mass + t379;
+        let t412 = p.a1_q3_origin_x * t411;
+        let t413 = t39 + t388;
+        let t414 = t40 + mul_add(p.a1_q4_origin_z, t379, t389);
+        let t415 = mul_add(s_a1_q3, -t413, c_a1_q3 * t406);
+        let t416 = c_a1_q2 * t415;
+        let t417 = mul_add(c_a1_q3, t413, s_a1_q3 * t406);
+        let t418 = s_a1_q3 * t404;
+        let t419 = mul_add(c_a1_q3, t407, -t418);
+        let t420 = c_a1_q3 * t404;
+        let t421 = mul_add(s_a1_q3, -t408, t420);
+        let t422 = mul_add(s_a1_q3, -t409, c_a1_q3 * t405);
+        let t423 = s_a1_q2 * t422;
+        let t424 = mul_add(c_a1_q3, t409, s_a1_q3 * t405);
+        let t425 = c_a1_q2 * t424;
+        let t426 = p.a1_q3_origin_x * t415;
+        let t427 = mul_add(2.0, t426, p.a1_q3_origin_x * t412);
+        let t428 = (mul_add(p.a1_q2_com_x, -t29, p.a1_q2_inertia_xx) + t169)
+            + mul_add(s_a1_q3, -t421, c_a1_q3 * t419);
+        let t429 = s_a1_q2 * t428;
+        let t430 = mul_add(
+            -p.a1_q2_com_y,
+            t29,
+            mul_add(p.a1_q3_origin_x, -t417, mul_add(c_a1_q3, t421, s_a1_q3 * t419)),
+        );
+        let t431 = mul_add(-p.a1_q2_com_z, t29, mul_add(p.a1_q3_origin_x, -t414, t422));
+        let t432 = s_a1_q2 * t431;
+        let t433 = (mul_add(p.a1_q2_com_y, -t30, p.a1_q2_inertia_yy) + t169)
+            + (mul_add(
+                    c_a1_q3,
+                    mul_add(c_a1_q3, t408, t418),
+                    s_a1_q3 * mul_add(s_a1_q3, t407, t420),
+                )
+                    + t427);
+        let t434 = c_a1_q2 * t433;
+        let t435 = mul_add(-p.a1_q2_com_z, t30, t424);
+        let t436 = c_a1_q2 * t435;
+        let t437 = mul_add(p.a1_q2_com_z, -t31, p.a1_q2_inertia_zz + t169) + (t410 + t427);
+        let t438 = p.a1_q2_mass + t411;
+        let t439 = p.a1_mount_x * t438;
+        let t440 = p.a1_mount_y * t438;
+        let t441 = p.a1_q2_origin_z * t438;
+        let t442 = t29 + (t415 + t412);
+        let t443 = s_a1_q2 * t442;
+        let t444 = t30 + t417;
+        let t445 = c_a1_q2 * t444;
+        let t446 = t31 + t414;
+        let t447 = c_a1_q2 * t442;
+        let t448 = s_a1_q2 * t444;
+        let t449 = t447 - t448;
+        let t450 = t443 + t445;
+        let t451 = mul_add(0.00000000000000006123233995736766, t443 + t445, -t446);
+        let t452 = mul_add(0.00000000000000006123233995736766, t446, t450);
+        let t453 = s_a1_q2 * t430;
+        let t454 = mul_add(c_a1_q2, t428, -t453);
+        let t455 = s_a1_q2 * t454;
+        let t456 = c_a1_q2 * t430;
+        let t457 = mul_add(s_a1_q2, -t433, t456);
+        let t458 = c_a1_q2 * t457;
+        let t459 = mul_add(s_a1_q2, -t435, c_a1_q2 * t431);
+        let t460 = s_a1_q2 * mul_add(0.00000000000000006123233995736766, t456 + t429, -t431);
+        let t461 = c_a1_q2 * mul_add(0.00000000000000006123233995736766, t453 + t434, -t435);
+        let t462 = mul_add(0.00000000000000006123233995736766, t432 + t436, -t437);
+        let t463 = mul_add(0.00000000000000006123233995736766, t437, t432) + t436;
+        let t464 = mul_add(0.00000000000000006123233995736766, t455 + t458, -t459);
+        let t465 = mul_add(2.0 * p.a1_q2_origin_z, t452, p.a1_q2_origin_z * t441);
+        let t466 = mul_add(s_a1_q2, -t457, c_a1_q2 * t454) + t465;
+        let t467 = mul_add(
+            p.a1_q2_origin_z,
+            -t449,
+            mul_add(0.00000000000000006123233995736766, t459, t455) + t458,
+        );
+        let t468 = mul_add(0.00000000000000006123233995736766, t460 + t461, -t462) + t465;
+        let t469 = mul_add(
+            p.a1_q2_origin_z,
+            -t451,
+            mul_add(0.00000000000000006123233995736766, t462, t460) + t461,
+        );
+        let t470 = t452 + t441;
+        let t471 = p.a1_q1_inertia_zz
+            + mul_add(
+                c_a1_q2,
+                mul_add(0.00000000000000006123233995736766, t435, t453) + t434,
+                mul_add(
+                    s_a1_q2,
+                    mul_add(0.00000000000000006123233995736766, t431, t456) + t429,
+                    0.00000000000000006123233995736766 * t463,
+                ),
+            );
+        let t472 = mul_add(s_a1_q1, -t451, c_a1_q1 * t449);
+        let t473 = mul_add(c_a1_q1, t451, s_a1_q1 * t449);
+        let t474 = s_a1_q1 * t464;
+        let t475 = mul_add(c_a1_q1, t466, -t474);
+        let t476 = c_a1_q1 * t464;
+        let t477 = mul_add(s_a1_q1, -t468, t476);
+        let t478 = mul_add(c_a1_q1, t469, s_a1_q1 * t467);
+        let t479 = p.a1_mount_x * t472;
+        let t480 = p.a1_mount_y * t473;
+        let t481 = p.a1_mount_z * t470;
+        let t482 = mul_add(
+            2.0,
+            t479 + t480 + t481,
+            t438 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t14)),
+        );
+        let t483 = mul_add(p.a1_mount_z, -t472, mul_add(s_a1_q1, -t469, c_a1_q1 * t467));
+        let t484 = (p.platform_inertia_xx
+                + (mul_add(
+                        2.0,
+                        -t330,
+                        mul_add(p.a2_mount_x, -t290, mul_add(s_a2_q1, -t328, c_a2_q1 * t326)),
+                    )
+                        + t333))
+            + (mul_add(
+                    2.0,
+                    -t479,
+                    mul_add(p.a1_mount_x, -t439, mul_add(s_a1_q1, -t477, c_a1_q1 * t475)),
+                )
+                    + t482);
+        let t485 = mul_add(
+            p.a2_mount_y,
+            -t323,
+            mul_add(
+                p.a2_mount_x,
+                -t324,
+                mul_add(p.a2_mount_y, -t290, mul_add(c_a2_q1, t328, s_a2_q1 * t326)),
+            ),
+        )
+            + mul_add(
+                p.a1_mount_y,
+                -t472,
+                mul_add(
+                    p.a1_mount_x,
+                    -t473,
+                    mul_add(p.a1_mount_y, -t439, mul_add(c_a1_q1, t477, s_a1_q1 * t475)),
+                ),
+            );
+        let t486 = mul_add(p.a2_mount_x, -t321, mul_add(-p.a2_mount_z, t290, t334))
+            + mul_add(p.a1_mount_x, -t470, mul_add(-p.a1_mount_z, t439, t483));
+        let t487 = (p.platform_inertia_yy
+                + (mul_add(
+                        2.0,
+                        -t331,
+                        mul_add(
+                            p.a2_mount_y,
+                            -t291,
+                            mul_add(
+                                c_a2_q1,
+                                mul_add(c_a2_q1, t319, t325),
+                                s_a2_q1 * mul_add(s_a2_q1, t317, t327),
+                            ),
+                        ),
+                    )
+                        + t333))
+            + (mul_add(
+                    2.0,
+                    -t480,
+                    mul_add(
+                        p.a1_mount_y,
+                        -t440,
+                        mul_add(
+                            c_a1_q1,
+                            mul_add(c_a1_q1, t468, t474),
+                            s_a1_q1 * mul_add(s_a1_q1, t466, t476),
+                        ),
+                    ),
+                )
+                    + t482);
+        let t488 = mul_add(
+            p.a2_mount_z,
+            -t324,
+            mul_add(p.a2_mount_y, -t321, mul_add(p.a2_mount_z, -t291, t329)),
+        )
+            + mul_add(
+                p.a1_mount_z,
+                -t473,
+                mul_add(p.a1_mount_y, -t470, mul_add(p.a1_mount_z, -t440, t478)),
+            );
+        let t489 = (p.platform_inertia_zz + (mul_add(2.0, -t332, mul_add(t289, -t63, t322)) + t333))
+            + (mul_add(2.0, -t481, mul_add(t438, -t14, t471)) + t482);
+        let t490 = (p.platform_mass + t289) + t438;
+        let t491 = (t323 + t290) + (t472 + t439);
+        let t492 = (t324 + t291) + (t473 + t440);
+        let t493 = c_roll * t492;
+        let t494 = mul_add(p.a2_mount_z, t289, t321) + mul_add(p.a1_mount_z, t438, t470);
+        let t495 = mul_add(s_pitch, t494, c_pitch * t491);
+        let t496 = mul_add(s_pitch, -t491, c_pitch * t494);
+        let t497 = s_pitch * t486;
+        let t498 = mul_add(c_pitch, t484, t497);
+        let t499 = mul_add(s_pitch, t488, c_pitch * t485);
+        let t500 = c_pitch * t486;
+        let t501 = mul_add(s_pitch, t489, t500);
+        let t502 = mul_add(s_pitch, -t485, c_pitch * t488);
+        let t503 = mul_add(s_roll, -t496, t493);
+        let t504 = mul_add(s_roll, t487, c_roll * t502);
+        let t505 = mul_add(c_roll, -t496, -s_roll * t492);
+        let t506 = -t495;
+        let t507 = s_roll * t506;
+        let t508 = -t473;
+        let t509 = t483;
+        let t510 = mul_add(p.a1_mount_z, t508, t478);
+        let t511 = t471 + mul_add(p.a1_mount_y, -t508, t479);
+        let t512 = mul_add(t508, t8, c_roll * t472);
+        let t513 = -t450;
+        let t514 = 0.00000000000000006123233995736766 * (t447 - t448);
+        let t515 = mul_add(p.a1_q2_origin_z, -t514, t459);
+        let t516 = mul_add(p.a1_q2_origin_z, t513, t462);
+        let t517 = mul_add(s_a1_q1, -t514, c_a1_q1 * t513);
+        let t518 = mul_add(c_a1_q1, t514, s_a1_q1 * t513);
+        let t519 = mul_add(s_a1_q1, -t516, c_a1_q1 * t515)
+            + mul_add(p.a1_mount_z, -t518, p.a1_mount_y * t449);
+        let t520 = mul_add(c_a1_q1, t516, s_a1_q1 * t515)
+            + mul_add(p.a1_mount_x, -t449, p.a1_mount_z * t517);
+        let t521 = t463 + mul_add(p.a1_mount_y, -t517, p.a1_mount_x * t518);
+        let t522 = mul_add(s_pitch, t449, c_pitch * t517);
+        let t523 = mul_add(s_pitch, -t517, c_pitch * t449);
+        let t524 = mul_add(s_roll, -t523, c_roll * t518);
+        let t525 = -t417;
+        let t526 = s_a1_q2 * t525;
+        let t527 = t410 + t426;
+        let t528 = mul_add(s_a1_q2, -t415, c_a1_q2 * t525);
+        let t529 = 0.00000000000000006123233995736766 * (t526 + t416);
+        let t530 = t526 + t416;
+        let t531 = mul_add(0.00000000000000006123233995736766, t527, t423) + t425;
+        let t532 = mul_add(p.a1_q2_origin_z, -t529, mul_add(s_a1_q2, -t424, c_a1_q2 * t422));
+        let t533 = mul_add(
+            p.a1_q2_origin_z,
+            t528,
+            mul_add(0.00000000000000006123233995736766, t423 + t425, -t527),
+        );
+        let t534 = mul_add(s_a1_q1, -t529, c_a1_q1 * t528);
+        let t535 = mul_add(c_a1_q1, t529, s_a1_q1 * t528);
+        let t536 = mul_add(s_a1_q1, -t533, c_a1_q1 * t532)
+            + mul_add(p.a1_mount_z, -t535, p.a1_mount_y * t530);
+        let t537 = mul_add(c_a1_q1, t533, s_a1_q1 * t532)
+            + mul_add(p.a1_mount_x, -t530, p.a1_mount_z * t534);
+        let t538 = t531 + mul_add(p.a1_mount_y, -t534, p.a1_mount_x * t535);
+        let t539 = mul_add(s_pitch, t530, c_pitch * t534);
+        let t540 = mul_add(s_pitch, -t534, c_pitch * t530);
+        let t541 = mul_add(s_roll, -t540, c_roll * t535);
+        let t542 = t386;
+        let t543 = 0.00000000000000006123233995736766 * t382;
+        let t544 = mul_add(0.00000000000000006123233995736766, -t383, -t543);
+        let t545 = -t384;
+        let t546 = mul_add(p.a1_q4_origin_z, -t544, t396);
+        let t547 = t399 + mul_add(p.a1_q4_origin_x, -t545, p.a1_q4_origin_z * t542);
+        let t548 = mul_add(p.a1_q4_origin_x, t544, t400);
+        let t549 = mul_add(s_a1_q3, -t544, c_a1_q3 * t542);
+        let t550 = s_a1_q2 * t549;
+        let t551 = mul_add(c_a1_q3, t544, s_a1_q3 * t542);
+        let t552 = c_a1_q2 * t551;
+        let t553 = mul_add(s_a1_q3, -t547, c_a1_q3 * t546);
+        let t554 = s_a1_q2 * t553;
+        let t555 = mul_add(p.a1_q3_origin_x, -t545, mul_add(c_a1_q3, t547, s_a1_q3 * t546));
+        let t556 = c_a1_q2 * t555;
+        let t557 = mul_add(p.a1_q3_origin_x, t551, t548);
+        let t558 = mul_add(s_a1_q2, -t551, c_a1_q2 * t549);
+        let t559 = mul_add(0.00000000000000006123233995736766, t550 + t552, -t545);
+        let t560 = mul_add(0.00000000000000006123233995736766, t545, t550) + t552;
+        let t561 = mul_add(0.00000000000000006123233995736766, t557, t554) + t556;
+        let t562 = mul_add(p.a1_q2_origin_z, -t559, mul_add(s_a1_q2, -t555, c_a1_q2 * t553));
+        let t563 = mul_add(
+            p.a1_q2_origin_z,
+            t558,
+            mul_add(0.00000000000000006123233995736766, t554 + t556, -t557),
+        );
+        let t564 = mul_add(s_a1_q1, -t559, c_a1_q1 * t558);
+        let t565 = mul_add(c_a1_q1, t559, s_a1_q1 * t558);
+        let t566 = mul_add(s_a1_q1, -t563, c_a1_q1 * t562)
+            + mul_add(p.a1_mount_z, -t565, p.a1_mount_y * t560);
+        let t567 = mul_add(c_a1_q1, t563, s_a1_q1 * t562)
+            + mul_add(p.a1_mount_x, -t560, p.a1_mount_z * t564);
+        let t568 = t561 + mul_add(p.a1_mount_y, -t564, p.a1_mount_x * t565);
+        let t569 = mul_add(s_pitch, t560, c_pitch * t564);
+        let t570 = mul_add(s_pitch, -t564, c_pitch * t560);
+        let t571 = mul_add(s_roll, -t570, c_roll * t565);
+        let t572 = mul_add(0.00000000000000006123233995736766, t369, t361);
+        let t573 = s_a1_q4 * t572;
+        let t574 = mul_add(p.a1_q5_origin_z, -t183, t364);
+        let t575 = c_a1_q4 * t574;
+        let t576 = mul_add(c_a1_q4, -t183, t387);
+        let t577 = s_a1_q4 * t183;
+        let t578 = mul_add(
+            0.00000000000000006123233995736766,
+            -t577,
+            mul_add(0.000000000000000000000000000000003749399456654644, -t382, -t351),
+        );
+        let t579 = mul_add(-0.00000000000000006123233995736766, t351, t543) + t577;
+        let t580 = mul_add(p.a1_q4_origin_z, -t578, mul_add(s_a1_q4, -t574, c_a1_q4 * t572));
+        let t581 = mul_add(0.00000000000000006123233995736766, t573 + t575, t365)
+            + mul_add(p.a1_q4_origin_x, -t579, p.a1_q4_origin_z * t576);
+        let t582 = mul_add(p.a1_q4_origin_x, t578, t367 - t573 - t575);
+        let t583 = mul_add(s_a1_q3, -t578, c_a1_q3 * t576);
+        let t584 = s_a1_q2 * t583;
+        let t585 = mul_add(c_a1_q3, t578, s_a1_q3 * t576);
+        let t586 = c_a1_q2 * t585;
+        let t587 = mul_add(s_a1_q3, -t581, c_a1_q3 * t580);
+        let t588 = s_a1_q2 * t587;
+        let t589 = mul_add(p.a1_q3_origin_x, -t579, mul_add(c_a1_q3, t581, s_a1_q3 * t580));
+        let t590 = c_a1_q2 * t589;
+        let t591 = mul_add(p.a1_q3_origin_x, t585, t582);
+        let t592 = mul_add(s_a1_q2, -t585, c_a1_q2 * t583);
+        let t593 = mul_add(0.00000000000000006123233995736766, t584 + t586, -t579);
+        let t594 = mul_add(0.00000000000000006123233995736766, t579, t584) + t586;
+        let t595 = mul_add(0.00000000000000006123233995736766, t591, t588) + t590;
+        let t596 = mul_add(p.a1_q2_origin_z, -t593, mul_add(s_a1_q2, -t589, c_a1_q2 * t587));
+        let t597 = mul_add(
+            p.a1_q2_origin_z,
+            t592,
+            mul_add(0.00000000000000006123233995736766, t588 + t590, -t591),
+        );
+        let t598 = mul_add(s_a1_q1, -t593, c_a1_q1 * t592);
+        let t599 = mul_add(c_a1_q1, t593, s_a1_q1 * t592);
+        let t600 = mul_add(s_a1_q1, -t597, c_a1_q1 * t596)
+            + mul_add(p.a1_mount_z, -t599, p.a1_mount_y * t594);
+        let t601 = mul_add(c_a1_q1, t597, s_a1_q1 * t596)
+            + mul_add(p.a1_mount_x, -t594, p.a1_mount_z * t598);
+        let t602 = t595 + mul_add(p.a1_mount_y, -t598, p.a1_mount_x * t599);
+        let t603 = mul_add(s_pitch, t594, c_pitch * t598);
+        let t604 = mul_add(s_pitch, -t598, c_pitch * t594);
+        let t605 = mul_add(s_roll, -t604, c_roll * t599);
+        let t606 = -t324;
+        let t607 = t334;
+        let t608 = mul_add(p.a2_mount_z, t606, t329);
+        let t609 = t322 + mul_add(p.a2_mount_y, -t606, t330);
+        let t610 = mul_add(t606, t8, c_roll * t323);
+        let t611 = -t301;
+        let t612 = 0.00000000000000006123233995736766 * (t298 - t299);
+        let t613 = mul_add(p.a2_q2_origin_z, -t612, t310);
+        let t614 = mul_add(p.a2_q2_origin_z, t611, t313);
+        let t615 = mul_add(s_a2_q1, -t612, c_a2_q1 * t611);
+        let t616 = mul_add(c_a2_q1, t612, s_a2_q1 * t611);
+        let t617 = mul_add(s_a2_q1, -t614, c_a2_q1 * t613)
+            + mul_add(p.a2_mount_z, -t616, p.a2_mount_y * t300);
+        let t618 = mul_add(c_a2_q1, t614, s_a2_q1 * t613)
+            + mul_add(p.a2_mount_x, -t300, p.a2_mount_z * t615);
+        let t619 = t314 + mul_add(p.a2_mount_y, -t615, p.a2_mount_x * t616);
+        let t620 = mul_add(s_pitch, t300, c_pitch * t615);
+        let t621 = mul_add(s_pitch, -t615, c_pitch * t300);
+        let t622 = mul_add(s_roll, -t621, c_roll * t616);
+        let t623 = -t268;
+        let t624 = s_a2_q2 * t623;
+        let t625 = t261 + t277;
+        let t626 = mul_add(s_a2_q2, -t266, c_a2_q2 * t623);
+        let t627 = 0.00000000000000006123233995736766 * (t624 + t267);
+        let t628 = t624 + t267;
+        let t629 = mul_add(0.00000000000000006123233995736766, t625, t274) + t276;
+        let t630 = mul_add(p.a2_q2_origin_z, -t627, mul_add(s_a2_q2, -t275, c_a2_q2 * t273));
+        let t631 = mul_add(
+            p.a2_q2_origin_z,
+            t626,
+            mul_add(0.00000000000000006123233995736766, t274 + t276, -t625),
+        );
+        let t632 = mul_add(s_a2_q1, -t627, c_a2_q1 * t626);
+        let t633 = mul_add(c_a2_q1, t627, s_a2_q1 * t626);
+        let t634 = mul_add(s_a2_q1, -t631, c_a2_q1 * t630)
+            + mul_add(p.a2_mount_z, -t633, p.a2_mount_y * t628);
+        let t635 = mul_add(c_a2_q1, t631, s_a2_q1 * t630)
+            + mul_add(p.a2_mount_x, -t628, p.a2_mount_z * t632);
+        let t636 = t629 + mul_add(p.a2_mount_y, -t632, p.a2_mount_x * t633);
+        let t637 = mul_add(s_pitch, t628, c_pitch * t632);
+        let t638 = mul_add(s_pitch, -t632, c_pitch * t628);
+        let t639 = mul_add(s_roll, -t638, c_roll * t633);
+        let t640 = t237;
+        let t641 = 0.00000000000000006123233995736766 * t233;
+        let t642 = mul_add(0.00000000000000006123233995736766, -t234, -t641);
+        let t643 = -t235;
+        let t644 = mul_add(p.a2_q4_origin_z, -t642, t247);
+        let t645 = t250 + mul_add(p.a2_q4_origin_x, -t643, p.a2_q4_origin_z * t640);
+        let t646 = mul_add(p.a2_q4_origin_x, t642, t251);
+        let t647 = mul_add(s_a2_q3, -t642, c_a2_q3 * t640);
+        let t648 = s_a2_q2 * t647;
+        let t649 = mul_add(c_a2_q3, t642, s_a2_q3 * t640);
+        let t650 = c_a2_q2 * t649;
+        let t651 = mul_add(s_a2_q3, -t645, c_a2_q3 * t644);
+        let t652 = s_a2_q2 * t651;
+        let t653 = mul_add(p.a2_q3_origin_x, -t643, mul_add(c_a2_q3, t645, s_a2_q3 * t644));
+        let t654 = c_a2_q2 * t653;
+        let t655 = mul_add(p.a2_q3_origin_x, t649, t646);
+        let t656 = mul_add(s_a2_q2, -t649, c_a2_q2 * t647);
+        let t657 = mul_add(0.00000000000000006123233995736766, t648 + t650, -t643);
+        let t658 = mul_add(0.00000000000000006123233995736766, t643, t648) + t650;
+        let t659 = mul_add(0.00000000000000006123233995736766, t655, t652) + t654;
+        let t660 = mul_add(p.a2_q2_origin_z, -t657, mul_add(s_a2_q2, -t653, c_a2_q2 * t651));
+        let t661 = mul_add(
+            p.a2_q2_origin_z,
+            t656,
+            mul_add(0.00000000000000006123233995736766, t652 + t654, -t655),
+        );
+        let t662 = mul_add(s_a2_q1, -t657, c_a2_q1 * t656);
+        let t663 = mul_add(c_a2_q1, t657, s_a2_q1 * t656);
+        let t664 = mul_add(s_a2_q1, -t661, c_a2_q1 * t660)
+            + mul_add(p.a2_mount_z, -t663, p.a2_mount_y * t658);
+        let t665 = mul_add(c_a2_q1, t661, s_a2_q1 * t660)
+            + mul_add(p.a2_mount_x, -t658, p.a2_mount_z * t662);
+        let t666 = t659 + mul_add(p.a2_mount_y, -t662, p.a2_mount_x * t663);
+        let t667 = mul_add(s_pitch, t658, c_pitch * t662);
+        let t668 = mul_add(s_pitch, -t662, c_pitch * t658);
+        let t669 = mul_add(s_roll, -t668, c_roll * t663);
+        let t670 = mul_add(0.00000000000000006123233995736766, t220, t212);
+        let t671 = s_a2_q4 * t670;
+        let t672 = mul_add(p.a2_q5_origin_z, -t202, t215);
+        let t673 = c_a2_q4 * t672;
+        let t674 = mul_add(c_a2_q4, -t202, t238);
+        let t675 = s_a2_q4 * t202;
+        let t676 = mul_add(
+            0.00000000000000006123233995736766,
+            -t675,
+            mul_add(0.000000000000000000000000000000003749399456654644, -t233, -t201),
+        );
+        let t677 = mul_add(-0.00000000000000006123233995736766, t201, t641) + t675;
+        let t678 = mul_add(p.a2_q4_origin_z, -t676, mul_add(s_a2_q4, -t672, c_a2_q4 * t670));
+        let t679 = mul_add(0.00000000000000006123233995736766, t671 + t673, t216)
+            + mul_add(p.a2_q4_origin_x, -t677, p.a2_q4_origin_z * t674);
+        let t680 = mul_add(p.a2_q4_origin_x, t676, t218 - t671 - t673);
+        let t681 = mul_add(s_a2_q3, -t676, c_a2_q3 * t674);
+        let t682 = s_a2_q2 * t681;
+        let t683 = mul_add(c_a2_q3, t676, s_a2_q3 * t674);
+        let t684 = c_a2_q2 * t683;
+        let t685 = mul_add(s_a2_q3, -t679, c_a2_q3 * t678);
+        let t686 = s_a2_q2 * t685;
+        let t687 = mul_add(p.a2_q3_origin_x, -t677, mul_add(c_a2_q3, t679, s_a2_q3 * t678));
+        let t688 = c_a2_q2 * t687;
+        let t689 = mul_add(p.a2_q3_origin_x, t683, t680);
+        let t690 = mul_add(s_a2_q2, -t683, c_a2_q2 * t681);
+        let t691 = mul_add(0.00000000000000006123233995736766, t682 + t684, -t677);
+        let t692 = mul_add(0.00000000000000006123233995736766, t677, t682) + t684;
+        let t693 = mul_add(0.00000000000000006123233995736766, t689, t686) + t688;
+        let t694 = mul_add(p.a2_q2_origin_z, -t691, mul_add(s_a2_q2, -t687, c_a2_q2 * t685));
+        let t695 = mul_add(
+            p.a2_q2_origin_z,
+            t690,
+            mul_add(0.00000000000000006123233995736766, t686 + t688, -t689),
+        );
+        let t696 = mul_add(s_a2_q1, -t691, c_a2_q1 * t690);
+        let t697 = mul_add(c_a2_q1, t691, s_a2_q1 * t690);
+        let t698 = mul_add(s_a2_q1, -t695, c_a2_q1 * t694)
+            + mul_add(p.a2_mount_z, -t697, p.a2_mount_y * t692);
+        let t699 = mul_add(c_a2_q1, t695, s_a2_q1 * t694)
+            + mul_add(p.a2_mount_x, -t692, p.a2_mount_z * t696);
+        let t700 = t693 + mul_add(p.a2_mount_y, -t696, p.a2_mount_x * t697);
+        let t701 = mul_add(s_pitch, t692, c_pitch * t696);
+        let t702 = mul_add(s_pitch, -t696, c_pitch * t692);
+        let t703 = mul_add(s_roll, -t702, c_roll * t697);
+        let t704 = yaw_dot * t0;
+        let t705 = roll_dot * t2;
+        let t706 = mul_add(pitch_dot, -w_platform_z, s_pitch * t705);
+        let t707 = mul_add(pitch_dot, w_platform_x, -c_pitch * t705);
+        let t708 = mul_add(p.a1_mount_y, -t707, p.a1_mount_z * t704)
+            + mul_add(w_platform_z, -t16, w_platform_y * t17);
+        let t709 = mul_add(p.a1_mount_z, -t706, p.a1_mount_x * t707)
+            + mul_add(w_platform_x, -t17, w_platform_z * t15);
+        let t710 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(c_a1_q1, t706, s_a1_q1 * t704));
+        let t711 = mul_add(a1_q1_dot, -w_a1_q1_x, mul_add(s_a1_q1, -t706, c_a1_q1 * t704));
+        let t712 = mul_add(
+            p.a1_q2_origin_z,
+            t18,
+            mul_add(p.a1_q2_origin_z, t711, mul_add(s_a1_q1, t709, c_a1_q1 * t708)),
+        );
+        let t713 = mul_add(
+            p.a1_q2_origin_z,
+            t19,
+            mul_add(p.a1_q2_origin_z, -t710, mul_add(s_a1_q1, -t708, c_a1_q1 * t709)),
+        );
+        let t714 = (mul_add(p.a1_mount_y, t706, -p.a1_mount_x * t704)
+                + mul_add(w_platform_y, -t15, w_platform_x * t16))
+            + mul_add(
+                w_a1_q1_x * w_a1_q1_x,
+                -p.a1_q2_origin_z,
+                -w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z,
+            );
+        let t715 = 0.00000000000000006123233995736766 * t707;
+        let t716 = t715 - t711;
+        let t717 = mul_add(
+            a1_q2_dot,
+            w_a1_q2_y,
+            mul_add(
+                0.00000000000000006123233995736766 * s_a1_q2,
+                t711,
+                mul_add(s_a1_q2, t707, c_a1_q2 * t710),
+            ),
+        );
+        let t718 = mul_add(
+            a1_q2_dot,
+            -w_a1_q2_x,
+            mul_add(
+                0.00000000000000006123233995736766 * c_a1_q2,
+                t711,
+                mul_add(s_a1_q2, -t710, c_a1_q2 * t707),
+            ),
+        );
+        let t719 = mul_add(
+            0.00000000000000006123233995736766 * s_a1_q2,
+            t713,
+            mul_add(s_a1_q2, t714, c_a1_q2 * t712),
+        );
+        let t720 = mul_add(
+            0.00000000000000006123233995736766 * c_a1_q2,
+            t713,
+            mul_add(s_a1_q2, -t712, c_a1_q2 * t714),
+        );
+        let t721 = mul_add(0.00000000000000006123233995736766, t714, -t713);
+        let t722 = t719
+            + mul_add(
+                w_a1_q2_y * w_a1_q2_y,
+                -p.a1_q3_origin_x,
+                -w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x,
+            );
+        let t723 = mul_add(p.a1_q3_origin_x, t22, mul_add(p.a1_q3_origin_x, t716, t720));
+        let t724 = mul_add(p.a1_q3_origin_x, t23, mul_add(p.a1_q3_origin_x, -t718, t721));
+        let t725 = mul_add(a1_q3_dot, w_a1_q3_y, mul_add(s_a1_q3, t718, c_a1_q3 * t717));
+        let t726 = mul_add(a1_q3_dot, -w_a1_q3_x, mul_add(s_a1_q3, -t717, c_a1_q3 * t718));
+        let t727 = mul_add(s_a1_q3, t723, c_a1_q3 * t722);
+        let t728 = mul_add(s_a1_q3, -t722, c_a1_q3 * t723);
+        let t729 = mul_add(p.a1_q4_origin_x, -t34, -w_a1_q3_z * t47)
+            + mul_add(p.a1_q4_origin_z, t726, t727);
+        let t730 = mul_add(p.a1_q4_origin_x, t33, p.a1_q4_origin_z * t36)
+            + (t728 + mul_add(p.a1_q4_origin_z, -t725, p.a1_q4_origin_x * t716));
+        let t731 = mul_add(p.a1_q4_origin_z, -t34, w_a1_q3_x * t47)
+            + mul_add(p.a1_q4_origin_x, -t726, t724);
+        let t732 = mul_add(0.00000000000000006123233995736766, t716, t726);
+        let t733 = mul_add(
+            a1_q4_dot,
+            w_a1_q4_y,
+            mul_add(
+                s_a1_q4,
+                -t716,
+                mul_add(0.00000000000000006123233995736766 * s_a1_q4, t726, c_a1_q4 * t725),
+            ),
+        );
+        let t734 = mul_add(
+            a1_q4_dot,
+            -w_a1_q4_x,
+            mul_add(
+                c_a1_q4,
+                -t716,
+                mul_add(0.00000000000000006123233995736766 * c_a1_q4, t726, -s_a1_q4 * t725),
+            ),
+        );
+        let t735 = mul_add(
+            s_a1_q4,
+            -t731,
+            mul_add(0.00000000000000006123233995736766 * s_a1_q4, t730, c_a1_q4 * t729),
+        );
+        let t736 = mul_add(
+            c_a1_q4,
+            -t731,
+            mul_add(0.00000000000000006123233995736766 * c_a1_q4, t730, -s_a1_q4 * t729),
+        );
+        let t737 = mul_add(0.00000000000000006123233995736766, t731, t730);
+        let t738 = mul_add(p.a1_q5_origin_z, t45, mul_add(p.a1_q5_origin_z, t734, t735));
+        let t739 = mul_add(p.a1_q5_origin_z, t46, mul_add(p.a1_q5_origin_z, -t733, t736));
+        let t740 = t737 + mul_add(p.a1_q5_origin_z, -t42, -p.a1_q5_origin_z * t44);
+        let t741 = mul_add(0.00000000000000006123233995736766, t732, -t734);
+        let t742 = mul_add(
+            a1_q5_dot,
+            w_a1_q5_y,
+            mul_add(
+                0.00000000000000006123233995736766 * s_a1_q5,
+                t734,
+                mul_add(s_a1_q5, t732, c_a1_q5 * t733),
+            ),
+        );
+        let t743 = mul_add(
+            a1_q5_dot,
+            -w_a1_q5_x,
+            mul_add(
+                0.00000000000000006123233995736766 * c_a1_q5,
+                t734,
+                mul_add(s_a1_q5, -t733, c_a1_q5 * t732),
+            ),
+        );
+        let t744 = mul_add(
+            0.00000000000000006123233995736766 * s_a1_q5,
+            t739,
+            mul_add(s_a1_q5, t740, c_a1_q5 * t738),
+        );
+        let t745 = mul_add(
+            0.00000000000000006123233995736766 * c_a1_q5,
+            t739,
+            mul_add(s_a1_q5, -t738, c_a1_q5 * t740),
+        );
+        let t746 = mul_add(0.00000000000000006123233995736766, t740, -t739);
+        let t747 = mul_add(0.00000000000000006123233995736766, t741, t743);
+        let t748 = mul_add(
+            a1_q6_dot,
+            w_a1_q6_y,
+            mul_add(
+                s_a1_q6,
+                -t741,
+                mul_add(0.00000000000000006123233995736766 * s_a1_q6, t743, c_a1_q6 * t742),
+            ),
+        );
+        let t749 = mul_add(
+            a1_q6_dot,
+            -w_a1_q6_x,
+            mul_add(
+                c_a1_q6,
+                -t741,
+                mul_add(0.00000000000000006123233995736766 * c_a1_q6, t743, -s_a1_q6 * t742),
+            ),
+        );
+        let t750 = mul_add(
+            s_a1_q6,
+            -t746,
+            mul_add(0.00000000000000006123233995736766 * s_a1_q6, t745, c_a1_q6 * t744),
+        );
+        let t751 = mul_add(
+            c_a1_q6,
+            -t746,
+            mul_add(0.00000000000000006123233995736766 * c_a1_q6, t745, -s_a1_q6 * t744),
+        );
+        let t752 = mul_add(0.00000000000000006123233995736766, t746, t745);
+        let t753 = mul_add(p.a2_mount_y, -t707, p.a2_mount_z * t704)
+            + mul_add(w_platform_z, -t65, w_platform_y * t66);
+        let t754 = mul_add(p.a2_mount_z, -t706, p.a2_mount_x * t707)
+            + mul_add(w_platform_x, -t66, w_platform_z * t64);
+        let t755 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(c_a2_q1, t706, s_a2_q1 * t704));
+        let t756 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t706, c_a2_q1 * t704));
+        let t757 = mul_add(
+            p.a2_q2_origin_z,
+            t67,
+            mul_add(p.a2_q2_origin_z, t756, mul_add(s_a2_q1, t754, c_a2_q1 * t753)),
+        );
+        let t758 = mul_add(
+            p.a2_q2_origin_z,
+            t68,
+            mul_add(p.a2_q2_origin_z, -t755, mul_add(s_a2_q1, -t753, c_a2_q1 * t754)),
+        );
+        let t759 = (mul_add(p.a2_mount_y, t706, -p.a2_mount_x * t704)
+                + mul_add(w_platform_y, -t64, w_platform_x * t65))
+            + mul_add(
+                w_a2_q1_x * w_a2_q1_x,
+                -p.a2_q2_origin_z,
+                -w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z,
+            );
+        let t760 = t715 - t756;
+        let t761 = mul_add(
+            a2_q2_dot,
+            w_a2_q2_y,
+            mul_add(
+                0.00000000000000006123233995736766 * s_a2_q2,
+                t756,
+                mul_add(s_a2_q2, t707, c_a2_q2 * t755),
+            ),
+        );
+        let t762 = mul_add(
+            a2_q2_dot,
+            -w_a2_q2_x,
+            mul_add(
+                0.00000000000000006123233995736766 * c_a2_q2,
+                t756,
+                mul_add(s_a2_q2, -t755, c_a2_q2 * t707),
+            ),
+        );
+        let t763 = mul_add(
+            0.00000000000000006123233995736766 * s_a2_q2,
+            t758,
+            mul_add(s_a2_q2, t759, c_a2_q2 * t757),
+        );
+        let t764 = mul_add(
+            0.00000000000000006123233995736766 * c_a2_q2,
+            t758,
+            mul_add(s_a2_q2, -t757, c_a2_q2 * t759),
+        );
+        let t765 = mul_add(0.00000000000000006123233995736766, t759, -t758);
+        let t766 = t763
+            + mul_add(
+                w_a2_q2_y * w_a2_q2_y,
+                -p.a2_q3_origin_x,
+                -w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x,
+            );
+        let t767 = mul_add(p.a2_q3_origin_x, t71, mul_add(p.a2_q3_origin_x, t760, t764));
+        let t768 = mul_add(p.a2_q3_origin_x, t72, mul_add(p.a2_q3_origin_x, -t762, t765));
+        let t769 = mul_add(a2_q3_dot, w_a2_q3_y, mul_add(s_a2_q3, t762, c_a2_q3 * t761));
+        let t770 = mul_add(a2_q3_dot, -w_a2_q3_x, mul_add(s_a2_q3, -t761, c_a2_q3 * t762));
+        let t771 = mul_add(s_a2_q3, t767, c_a2_q3 * t766);
+        let t772 = mul_add(s_a2_q3, -t766, c_a2_q3 * t767);
+        let t773 = mul_add(p.a2_q4_origin_x, -t82, -w_a2_q3_z * t95)
+            + mul_add(p.a2_q4_origin_z, t770, t771);
+        let t774 = mul_add(p.a2_q4_origin_x, t81, p.a2_q4_origin_z * t84)
+            + (t772 + mul_add(p.a2_q4_origin_z, -t769, p.a2_q4_origin_x * t760));
+        let t775 = mul_add(p.a2_q4_origin_z, -t82, w_a2_q3_x * t95)
+            + mul_add(p.a2_q4_origin_x, -t770, t768);
+        let t776 = mul_add(0.00000000000000006123233995736766, t760, t770);
+        let t777 = mul_add(
+            a2_q4_dot,
+            w_a2_q4_y,
+            mul_add(
+                s_a2_q4,
+                -t760,
+                mul_add(0.00000000000000006123233995736766 * s_a2_q4, t770, c_a2_q4 * t769),
+            ),
+        );
+        let t778 = mul_add(
+            a2_q4_dot,
+            -w_a2_q4_x,
+            mul_add(
+                c_a2_q4,
+                -t760,
+                mul_add(0.00000000000000006123233995736766 * c_a2_q4, t770, -s_a2_q4 * t769),
+            ),
+        );
+        let t779 = mul_add(
+            s_a2_q4,
+            -t775,
+            mul_add(0.00000000000000006123233995736766 * s_a2_q4, t774, c_a2_q4 * t773),
+        );
+        let t780 = mul_add(
+            c_a2_q4,
+            -t775,
+            mul_add(0.00000000000000006123233995736766 * c_a2_q4, t774, -s_a2_q4 * t773),
+        );
+        let t781 = mul_add(0.00000000000000006123233995736766, t775, t774);
+        let t782 = mul_add(p.a2_q5_origin_z, t93, mul_add(p.a2_q5_origin_z, t778, t779));
+        let t783 = mul_add(p.a2_q5_origin_z, t94, mul_add(p.a2_q5_origin_z, -t777, t780));
+        let t784 = t781 + mul_add(p.a2_q5_origin_z, -t90, -p.a2_q5_origin_z * t92);
+        let t785 = mul_add(0.00000000000000006123233995736766, t776, -t778);
+        let t786 = mul_add(
+            a2_q5_dot,
+            w_a2_q5_y,
+            mul_add(
+                0.00000000000000006123233995736766 * s_a2_q5,
+                t778,
+                mul_add(s_a2_q5, t776, c_a2_q5 * t777),
+            ),
+        );
+        let t787 = mul_add(
+            a2_q5_dot,
+            -w_a2_q5_x,
+            mul_add(
+                0.00000000000000006123233995736766 * c_a2_q5,
+                t778,
+                mul_add(s_a2_q5, -t777, c_a2_q5 * t776),
+            ),
+        );
+        let t788 = mul_add(
+            0.00000000000000006123233995736766 * s_a2_q5,
+            t783,
+            mul_add(s_a2_q5, t784, c_a2_q5 * t782),
+        );
+        let t789 = mul_add(
+            0.00000000000000006123233995736766 * c_a2_q5,
+            t783,
+            mul_add(s_a2_q5, -t782, c_a2_q5 * t784),
+        );
+        let t790 = mul_add(0.00000000000000006123233995736766, t784, -t783);
+        let t791 = mul_add(
+            a2_q6_dot,
+            w_a2_q6_y,
+            mul_add(
+                s_a2_q6,
+                -t785,
+                mul_add(0.00000000000000006123233995736766 * s_a2_q6, t787, c_a2_q6 * t786),
+            ),
+        );
+        let t792 = mul_add(
+            a2_q6_dot,
+            -w_a2_q6_x,
+            mul_add(
+                c_a2_q6,
+                -t785,
+                mul_add(0.00000000000000006123233995736766 * c_a2_q6, t787, -s_a2_q6 * t786),
+            ),
+        );
+        let t793 = mul_add(w_a1_q2_z, -t114, w_a1_q2_y * t115)
+            + (t719 + mul_add(p.a1_q2_com_y, -t716, p.a1_q2_com_z * t718));
+        let t794 = mul_add(w_a1_q2_x, -t115, w_a1_q2_z * t113)
+            + (t720 + mul_add(p.a1_q2_com_z, -t717, p.a1_q2_com_x * t716));
+        let t795 = mul_add(w_a1_q2_y, -t113, w_a1_q2_x * t114)
+            + (t721 + mul_add(p.a1_q2_com_x, -t718, p.a1_q2_com_y * t717));
+        let t796 = mul_add(p.a1_q3_com_z, t35, p.a1_q3_com_y * t33)
+            + (t727 + mul_add(p.a1_q3_com_y, -t716, p.a1_q3_com_z * t726));
+        let t797 = mul_add(p.a1_q3_com_y, -t32, w_a1_q3_z * t116)
+            + mul_add(p.a1_q3_com_z, -t725, t728);
+        let t798 = mul_add(p.a1_q3_com_z, -t32, -w_a1_q3_y * t116)
+            + mul_add(p.a1_q3_com_y, t725, t724);
+        let t799 = mul_add(p.a1_q4_com_z, t45, mul_add(p.a1_q4_com_z, t734, t735));
+        let t800 = mul_add(p.a1_q4_com_z, t46, mul_add(p.a1_q4_com_z, -t733, t736));
+        let t801 = mul_add(p.a1_q6_com_z, t60, mul_add(p.a1_q6_com_z, t749, t750));
+        let t802 = mul_add(p.a1_q6_com_z, t61, mul_add(p.a1_q6_com_z, -t748, t751));
+        let t803 = mul_add(w_a2_q2_z, -t118, w_a2_q2_y * t119)
+            + (t763 + mul_add(p.a2_q2_com_y, -t760, p.a2_q2_com_z * t762));
+        let t804 = mul_add(w_a2_q2_x, -t119, w_a2_q2_z * t117)
+            + (t764 + mul_add(p.a2_q2_com_z, -t761, p.a2_q2_com_x * t760));
+        let t805 = mul_add(w_a2_q2_y, -t117, w_a2_q2_x * t118)
+            + (t765 + mul_add(p.a2_q2_com_x, -t762, p.a2_q2_com_y * t761));
+        let t806 = mul_add(p.a2_q3_com_z, t83, p.a2_q3_com_y * t81)
+            + (t771 + mul_add(p.a2_q3_com_y, -t760, p.a2_q3_com_z * t770));
+        let t807 = mul_add(p.a2_q3_com_y, -t80, w_a2_q3_z * t120)
+            + mul_add(p.a2_q3_com_z, -t769, t772);
+        let t808 = mul_add(p.a2_q3_com_z, -t80, -w_a2_q3_y * t120)
+            + mul_add(p.a2_q3_com_y, t769, t768);
+        let t809 = mul_add(p.a2_q4_com_z, t93, mul_add(p.a2_q4_com_z, t778, t779));
+        let t810 = mul_add(p.a2_q4_com_z, t94, mul_add(p.a2_q4_com_z, -t777, t780));
+        let t811 = mul_add(
+            p.a2_q6_com_z,
+            t106,
+            mul_add(
+                p.a2_q6_com_z,
+                t792,
+                mul_add(
+                    s_a2_q6,
+                    -t790,
+                    mul_add(0.00000000000000006123233995736766 * s_a2_q6, t789, c_a2_q6 * t788),
+                ),
+            ),
+        );
+        let t812 = mul_add(
+            p.a2_q6_com_z,
+            t107,
+            mul_add(
+                p.a2_q6_com_z,
+                -t791,
+                mul_add(
+                    c_a2_q6,
+                    -t790,
+                    mul_add(0.00000000000000006123233995736766 * c_a2_q6, t789, -s_a2_q6 * t788),
+                ),
+            ),
+        );
+        let t813 = p.a2_q6_mass * (mul_add(0.00000000000000006123233995736766, t790, t789)
+                + mul_add(
+                    w_a2_q6_x * w_a2_q6_x,
+                    -p.a2_q6_com_z,
+                    -w_a2_q6_y * w_a2_q6_y * p.a2_q6_com_z,
+                ));
+        let t814 = mul_add(
+            p.a2_q6_inertia_zz,
+            mul_add(0.00000000000000006123233995736766, t785, t787),
+            mul_add(p.a2_q6_inertia_xx, -t105, p.a2_q6_inertia_yy * t105),
+        );
+        let t815 = mul_add(
+            -t812,
+            t110,
+            mul_add(
+                p.a2_q6_inertia_xx,
+                t791,
+                mul_add(p.a2_q6_inertia_yy, -t107, p.a2_q6_inertia_zz * t107),
+            ),
+        );
+        let t816 = s_a2_q6 * t815;
+        let t817 = mul_add(
+            t811,
+            t110,
+            mul_add(
+                p.a2_q6_inertia_yy,
+                t792,
+                mul_add(p.a2_q6_inertia_zz, -t106, p.a2_q6_inertia_xx * t106),
+            ),
+        );
+        let t818 = c_a2_q6 * t817;
+        let t819 = mul_add(p.object_com_z, t60, mul_add(p.object_com_z, t749, t750));
+        let t820 = mul_add(p.object_com_z, t61, mul_add(p.object_com_z, -t748, t751));
+        let t821 = mul_add(p.object_mass, t819, p.a1_q6_mass * t801);
+        let t822 = s_a1_q6 * t821;
+        let t823 = mul_add(p.object_mass, t820, p.a1_q6_mass * t802);
+        let t824 = c_a1_q6 * t823;
+        let t825 = mul_add(
+            p.object_mass,
+            t752 + mul_add(p.object_com_z, -t57, -p.object_com_z * t59),
+            p.a1_q6_mass * (t752 + mul_add(p.a1_q6_com_z, -t57, -p.a1_q6_com_z * t59)),
+        );
+        let t826 = mul_add(
+            -t802,
+            t62,
+            mul_add(
+                p.a1_q6_inertia_xx,
+                t748,
+                mul_add(p.a1_q6_inertia_yy, -t61, p.a1_q6_inertia_zz * t61),
+            ),
+        )
+            + mul_add(
+                -t820,
+                t112,
+                mul_add(
+                    p.object_inertia_xx,
+                    t748,
+                    mul_add(p.object_inertia_yy, -t61, p.object_inertia_zz * t61),
+                ),
+            );
+        let t827 = s_a1_q6 * t826;
+        let t828 = mul_add(
+            t801,
+            t62,
+            mul_add(
+                p.a1_q6_inertia_yy,
+                t749,
+                mul_add(p.a1_q6_inertia_zz, -t60, p.a1_q6_inertia_xx * t60),
+            ),
+        )
+            + mul_add(
+                t819,
+                t112,
+                mul_add(
+                    p.object_inertia_yy,
+                    t749,
+                    mul_add(p.object_inertia_zz, -t60, p.object_inertia_xx * t60),
+                ),
+            );
+        let t829 = c_a1_q6 * t828;
+        let t830 = mul_add(
+            p.a1_q6_inertia_zz,
+            t747,
+            mul_add(p.a1_q6_inertia_xx, -t58, p.a1_q6_inertia_yy * t58),
+        )
+            + mul_add(
+                p.object_inertia_zz,
+                t747,
+                mul_add(p.object_inertia_xx, -t58, p.object_inertia_yy * t58),
+            );
+        let t831 = t811 * t109;
+        let t832 = t812 * t108;
+        let t833 = mul_add(p.a2_q5_mass, t788, mul_add(t812, -t109, t811 * t108));
+        let t834 = s_a2_q5 * t833;
+        let t835 = mul_add(
+            p.a2_q5_mass,
+            t789,
+            mul_add(0.00000000000000006123233995736766, t831 + t832, t813),
+        );
+        let t836 = c_a2_q5 * t835;
+        let t837 = mul_add(
+            p.a2_q5_mass,
+            t790,
+            mul_add(0.00000000000000006123233995736766, t813, -t831) - t832,
+        );
+        let t838 = mul_add(
+            p.a2_q5_inertia_xx,
+            t786,
+            mul_add(p.a2_q5_inertia_yy, -t101, p.a2_q5_inertia_zz * t101),
+        )
+            + mul_add(s_a2_q6, -t817, c_a2_q6 * t815);
+        let t839 = s_a2_q5 * t838;
+        let t840 = mul_add(
+            p.a2_q5_inertia_yy,
+            t787,
+            mul_add(p.a2_q5_inertia_zz, -t100, p.a2_q5_inertia_xx * t100),
+        )
+            + mul_add(0.00000000000000006123233995736766, t816 + t818, t814);
+        let t841 = c_a2_q5 * t840;
+        let t842 = mul_add(
+            p.a2_q5_inertia_zz,
+            t785,
+            mul_add(p.a2_q5_inertia_xx, -t99, p.a2_q5_inertia_yy * t99),
+        )
+            + (mul_add(0.00000000000000006123233995736766, t814, -t816) - t818);
+        let t843 = mul_add(s_a2_q5, -t835, c_a2_q5 * t833);
+        let t844 = mul_add(0.00000000000000006123233995736766, t834 + t836, -t837);
+        let t845 = mul_add(p.a2_q4_mass, t809, t843);
+        let t846 = s_a2_q4 * t845;
+        let t847 = mul_add(p.a2_q4_mass, t810, t844);
+        let t848 = c_a2_q4 * t847;
+        let t849 = mul_add(
+            p.a2_q4_mass,
+            t781 + mul_add(p.a2_q4_com_z, -t90, -p.a2_q4_com_z * t92),
+            mul_add(0.00000000000000006123233995736766, t837, t834) + t836,
+        );
+        let t850 = mul_add(
+            -t810,
+            t98,
+            mul_add(
+                p.a2_q4_inertia_xx,
+                t777,
+                mul_add(p.a2_q4_inertia_yy, -t94, p.a2_q4_inertia_zz * t94),
+            ),
+        )
+            + mul_add(p.a2_q5_origin_z, -t844, mul_add(s_a2_q5, -t840, c_a2_q5 * t838));
+        let t851 = s_a2_q4 * t850;
+        let t852 = mul_add(
+            t809,
+            t98,
+            mul_add(
+                p.a2_q4_inertia_yy,
+                t778,
+                mul_add(p.a2_q4_inertia_zz, -t93, p.a2_q4_inertia_xx * t93),
+            ),
+        )
+            + mul_add(
+                p.a2_q5_origin_z,
+                t843,
+                mul_add(0.00000000000000006123233995736766, t839 + t841, -t842),
+            );
+        let t853 = c_a2_q4 * t852;
+        let t854 = mul_add(
+            p.a2_q4_inertia_zz,
+            t776,
+            mul_add(p.a2_q4_inertia_xx, -t91, p.a2_q4_inertia_yy * t91),
+        )
+            + (mul_add(0.00000000000000006123233995736766, t842, t839) + t841);
+        let t855 = mul_add(s_a2_q4, -t847, c_a2_q4 * t845);
+        let t856 = mul_add(0.00000000000000006123233995736766, t846 + t848, t849);
+        let t857 = mul_add(0.00000000000000006123233995736766, t849, -t846) - t848;
+        let t858 = mul_add(p.a2_q3_mass, t806, t855);
+        let t859 = mul_add(p.a2_q3_mass, t807, t856);
+        let t860 = mul_add(p.a2_q3_mass, t808, t857);
+        let t861 = (mul_add(t807, -t88, t808 * t87)
+                + mul_add(
+                    p.a2_q3_inertia_xx,
+                    t769,
+                    mul_add(p.a2_q3_inertia_yy, -t84, p.a2_q3_inertia_zz * t84),
+                ))
+            + mul_add(p.a2_q4_origin_z, -t856, mul_add(s_a2_q4, -t852, c_a2_q4 * t850));
+        let t862 = mul_add(
+            t806,
+            t88,
+            mul_add(
+                p.a2_q3_inertia_yy,
+                t770,
+                mul_add(p.a2_q3_inertia_zz, -t83, p.a2_q3_inertia_xx * t83),
+            ),
+        )
+            + (mul_add(0.00000000000000006123233995736766, t851 + t853, t854)
+                    + mul_add(p.a2_q4_origin_x, -t857, p.a2_q4_origin_z * t855));
+        let t863 = mul_add(
+            -t806,
+            t87,
+            mul_add(
+                p.a2_q3_inertia_zz,
+                t760,
+                mul_add(p.a2_q3_inertia_xx, -t81, p.a2_q3_inertia_yy * t81),
+            ),
+        )
+            + mul_add(
+                p.a2_q4_origin_x,
+                t856,
+                mul_add(0.00000000000000006123233995736766, t854, -t851) - t853,
+            );
+        let t864 = mul_add(c_a2_q3, t859, s_a2_q3 * t858);
+        let t865 = mul_add(p.a2_q2_mass, t803, mul_add(s_a2_q3, -t859, c_a2_q3 * t858));
+        let t866 = s_a2_q2 * t865;
+        let t867 = mul_add(p.a2_q2_mass, t804, t864);
+        let t868 = c_a2_q2 * t867;
+        let t869 = mul_add(p.a2_q2_mass, t805, t860);
+        let t870 = (mul_add(t804, -t79, t805 * t78)
+                + mul_add(
+                    p.a2_q2_inertia_xx,
+                    t761,
+                    mul_add(p.a2_q2_inertia_yy, -t73, p.a2_q2_inertia_zz * t73),
+                ))
+            + mul_add(s_a2_q3, -t862, c_a2_q3 * t861);
+        let t871 = s_a2_q2 * t870;
+        let t872 = (mul_add(t805, -t77, t803 * t79)
+                + mul_add(
+                    p.a2_q2_inertia_yy,
+                    t762,
+                    mul_add(p.a2_q2_inertia_zz, -t72, p.a2_q2_inertia_xx * t72),
+                ))
+            + mul_add(p.a2_q3_origin_x, -t860, mul_add(c_a2_q3, t862, s_a2_q3 * t861));
+        let t873 = c_a2_q2 * t872;
+        let t874 = (mul_add(t803, -t78, t804 * t77)
+                + mul_add(
+                    p.a2_q2_inertia_zz,
+                    t760,
+                    mul_add(p.a2_q2_inertia_xx, -t71, p.a2_q2_inertia_yy * t71),
+                ))
+            + mul_add(p.a2_q3_origin_x, t864, t863);
+        let t875 = mul_add(s_a2_q2, -t867, c_a2_q2 * t865);
+        let t876 = mul_add(0.00000000000000006123233995736766, t866 + t868, -t869);
+        let t877 = mul_add(0.00000000000000006123233995736766, t869, t866) + t868;
+        let t878 = mul_add(
+            p.a2_q1_inertia_zz,
+            t68,
+            mul_add(p.a2_q2_origin_z, -t876, mul_add(s_a2_q2, -t872, c_a2_q2 * t870)),
+        );
+        let t879 = mul_add(
+            -p.a2_q1_inertia_zz,
+            t67,
+            mul_add(
+                p.a2_q2_origin_z,
+                t875,
+                mul_add(0.00000000000000006123233995736766, t871 + t873, -t874),
+            ),
+        );
+        let t880 = mul_add(
+            p.a2_q1_inertia_zz,
+            t707,
+            mul_add(0.00000000000000006123233995736766, t874, t871) + t873,
+        );
+        let t881 = mul_add(s_a2_q1, -t876, c_a2_q1 * t875);
+        let t882 = mul_add(c_a2_q1, t876, s_a2_q1 * t875);
+        let t883 = mul_add(p.a1_q5_mass, t744, mul_add(s_a1_q6, -t823, c_a1_q6 * t821));
+        let t884 = s_a1_q5 * t883;
+        let t885 = mul_add(
+            p.a1_q5_mass,
+            t745,
+            mul_add(0.00000000000000006123233995736766, t822 + t824, t825),
+        );
+        let t886 = c_a1_q5 * t885;
+        let t887 = mul_add(
+            p.a1_q5_mass,
+            t746,
+            mul_add(0.00000000000000006123233995736766, t825, -t822) - t824,
+        );
+        (
+            tau_x, tau_y, tau_z, tau_yaw, tau_roll, tau_pitch, tau_a1_q1, tau_a1_q2, tau_a1_q3,
+            tau_a1_q4, tau_a1_q5, tau_a1_q6, tau_a2_q1, tau_a2_q2, tau_a2_q3, tau_a2_q4, tau_a2_q5,
+            tau_a2_q6, s_yaw, c_yaw, s_roll, c_roll, t1, s_pitch, c_pitch, t3, t4, t5, t6, t7, t8,
+            t9, t10, t11, t12, t13, s_a1_q1, c_a1_q1, t18, t19, t20, t21, s_a1_q2, c_a1_q2, t22,
+            t23, t24, t25, t26, t28, t29, t30, t31, s_a1_q3, c_a1_q3, t33, t35, t36, t37, t38, t39,
+            t40, s_a1_q4, c_a1_q4, t42, t43, t44, t45, t46, t48, t49, t50, s_a1_q5, c_a1_q5, t51,
+            t52, t53, s_a1_q6, c_a1_q6, s_a2_q1, c_a2_q1, t69, t70, t74, t75, t76, t85, t86, t96,
+            t97, s_a2_q5, c_a2_q5, t110, t121, t122, t123, t124, t125, t126, t127, t128, t129, t130,
+            t132, t135, t139, t146, t149, t150, t153, t157, t164, t167, t168, t182, t184, t198,
+            t201, t203, t216, t229, t257, t261, t264, t288, t293, t295, t300, t302, t314, t322,
+            t323, t348, t352, t365, t378, t406, t410, t413, t437, t442, t444, t449, t451, t463,
+            t471, t472, t484, t487, t489, t490, t491, t493, t494, t495, t496, t497, t498, t499,
+            t500, t501, t502, t503, t504, t505, t506, t507, t508, t509, t510, t511, t512, t518,
+            t519, t520, t521, t522, t523, t524, t527, t531, t535, t536, t537, t538, t539, t540,
+            t541, t548, t557, t561, t565, t566, t567, t568, t569, t570, t571, t582, t591, t595,
+            t599, t600, t601, t602, t603, t604, t605, t606, t607, t608, t609, t610, t616, t617,
+            t618, t619, t620, t621, t622, t625, t629, t633, t634, t635, t636, t637, t638, t639,
+            t646, t655, t659, t663, t664, t665, t666, t667, t668, t669, t680, t689, t693, t697,
+            t698, t699, t700, t701, t702, t703, t704, t706, t707, t716, t717, t718, t725, t726,
+            t732, t733, t734, t737, t741, t742, t743, t793, t794, t795, t796, t797, t798, t799,
+            t800, t814, t826, t827, t828, t829, t830, t842, t854, t863, t874, t877, t878, t879,
+            t880, t881, t882, t883, t884, t885, t886, t887,
+        )
+    };
+    let t888 = mul_add(
+        p.a1_q5_inertia_xx,
+        t742,
+        mul_add(p.a1_q5_inertia_yy, -t53, p.a1_q5_inertia_zz * t53),
+    )
+        + mul_add(s_a1_q6, -t828, c_a1_q6 * t826);
+    let t889 = s_a1_q5 * t888;
+    let t890 = mul_add(
+        p.a1_q5_inertia_yy,
+        t743,
+        mul_add(p.a1_q5_inertia_zz, -t52, p.a1_q5_inertia_xx * t52),
+    )
+        + mul_add(0.00000000000000006123233995736766, t827 + t829, t830);
+    let t891 = c_a1_q5 * t890;
+    let t892 = mul_add(
+        p.a1_q5_inertia_zz,
+        t741,
+        mul_add(p.a1_q5_inertia_xx, -t51, p.a1_q5_inertia_yy * t51),
+    )
+        + (mul_add(0.00000000000000006123233995736766, t830, -t827) - t829);
+    let t893 = mul_add(s_a1_q5, -t885, c_a1_q5 * t883);
+    let t894 = mul_add(0.00000000000000006123233995736766, t884 + t886, -t887);
+    let t895 = mul_add(p.a1_q4_mass, t799, t893);
+    let t896 = s_a1_q4 * t895;
+    let t897 = mul_add(p.a1_q4_mass, t800, t894);
+    let t898 = c_a1_q4 * t897;
+    let t899 = mul_add(
+        p.a1_q4_mass,
+        t737 + mul_add(p.a1_q4_com_z, -t42, -p.a1_q4_com_z * t44),
+        mul_add(0.00000000000000006123233995736766, t887, t884) + t886,
+    );
+    let t900 = mul_add(
+        -t800,
+        t50,
+        mul_add(
+            p.a1_q4_inertia_xx,
+            t733,
+            mul_add(p.a1_q4_inertia_yy, -t46, p.a1_q4_inertia_zz * t46),
+        ),
+    )
+        + mul_add(p.a1_q5_origin_z, -t894, mul_add(s_a1_q5, -t890, c_a1_q5 * t888));
+    let t901 = s_a1_q4 * t900;
+    let t902 = mul_add(
+        t799,
+        t50,
+        mul_add(
+            p.a1_q4_inertia_yy,
+            t734,
+            mul_add(p.a1_q4_inertia_zz, -t45, p.a1_q4_inertia_xx * t45),
+        ),
+    )
+        + mul_add(
+            p.a1_q5_origin_z,
+            t893,
+            mul_add(0.00000000000000006123233995736766, t889 + t891, -t892),
+        );
+    let t903 = c_a1_q4 * t902;
+    let t904 = mul_add(
+        p.a1_q4_inertia_zz,
+        t732,
+        mul_add(p.a1_q4_inertia_xx, -t43, p.a1_q4_inertia_yy * t43),
+    )
+        + (mul_add(0.00000000000000006123233995736766, t892, t889) + t891);
+    let t905 = mul_add(s_a1_q4, -t897, c_a1_q4 * t895);
+    let t906 = mul_add(0.00000000000000006123233995736766, t896 + t898, t899);
+    let t907 = mul_add(0.00000000000000006123233995736766, t899, -t896) - t898;
+    let t908 = mul_add(p.a1_q3_mass, t796, t905);
+    let t909 = mul_add(p.a1_q3_mass, t797, t906);
+    let t910 = mul_add(p.a1_q3_mass, t798, t907);
+    let t911 = (mul_add(t797, -t40, t798 * t39)
+            + mul_add(
+                p.a1_q3_inertia_xx,
+                t725,
+                mul_add(p.a1_q3_inertia_yy, -t36, p.a1_q3_inertia_zz * t36),
+            ))
+        + mul_add(p.a1_q4_origin_z, -t906, mul_add(s_a1_q4, -t902, c_a1_q4 * t900));
+    let t912 = mul_add(
+        t796,
+        t40,
+        mul_add(
+            p.a1_q3_inertia_yy,
+            t726,
+            mul_add(p.a1_q3_inertia_zz, -t35, p.a1_q3_inertia_xx * t35),
+        ),
+    )
+        + (mul_add(0.00000000000000006123233995736766, t901 + t903, t904)
+                + mul_add(p.a1_q4_origin_x, -t907, p.a1_q4_origin_z * t905));
+    let t913 = mul_add(
+        -t796,
+        t39,
+        mul_add(
+            p.a1_q3_inertia_zz,
+            t716,
+            mul_add(p.a1_q3_inertia_xx, -t33, p.a1_q3_inertia_yy * t33),
+        ),
+    )
+        + mul_add(
+            p.a1_q4_origin_x,
+            t906,
+            mul_add(0.00000000000000006123233995736766, t904, -t901) - t903,
+        );
+    let t914 = mul_add(c_a1_q3, t909, s_a1_q3 * t908);
+    let t915 = mul_add(p.a1_q2_mass, t793, mul_add(s_a1_q3, -t909, c_a1_q3 * t908));
+    let t916 = s_a1_q2 * t915;
+    let t917 = mul_add(p.a1_q2_mass, t794, t914);
+    let t918 = c_a1_q2 * t917;
+    let t919 = mul_add(p.a1_q2_mass, t795, t910);
+    let t920 = (mul_add(t794, -t31, t795 * t30)
+            + mul_add(
+                p.a1_q2_inertia_xx,
+                t717,
+                mul_add(p.a1_q2_inertia_yy, -t24, p.a1_q2_inertia_zz * t24),
+            ))
+        + mul_add(s_a1_q3, -t912, c_a1_q3 * t911);
+    let t921 = s_a1_q2 * t920;
+    let t922 = (mul_add(t795, -t29, t793 * t31)
+            + mul_add(
+                p.a1_q2_inertia_yy,
+                t718,
+                mul_add(p.a1_q2_inertia_zz, -t23, p.a1_q2_inertia_xx * t23),
+            ))
+        + mul_add(p.a1_q3_origin_x, -t910, mul_add(c_a1_q3, t912, s_a1_q3 * t911));
+    let t923 = c_a1_q2 * t922;
+    let t924 = (mul_add(t793, -t30, t794 * t29)
+            + mul_add(
+                p.a1_q2_inertia_zz,
+                t716,
+                mul_add(p.a1_q2_inertia_xx, -t22, p.a1_q2_inertia_yy * t22),
+            ))
+        + mul_add(p.a1_q3_origin_x, t914, t913);
+    let t925 = mul_add(s_a1_q2, -t917, c_a1_q2 * t915);
+    let t926 = mul_add(0.00000000000000006123233995736766, t916 + t918, -t919);
+    let t927 = mul_add(0.00000000000000006123233995736766, t919, t916) + t918;
+    let t928 = mul_add(
+        p.a1_q1_inertia_zz,
+        t19,
+        mul_add(p.a1_q2_origin_z, -t926, mul_add(s_a1_q2, -t922, c_a1_q2 * t920)),
+    );
+    let t929 = mul_add(
+        -p.a1_q1_inertia_zz,
+        t18,
+        mul_add(
+            p.a1_q2_origin_z,
+            t925,
+            mul_add(0.00000000000000006123233995736766, t921 + t923, -t924),
+        ),
+    );
+    let t930 = mul_add(
+        p.a1_q1_inertia_zz,
+        t707,
+        mul_add(0.00000000000000006123233995736766, t924, t921) + t923,
+    );
+    let t931 = mul_add(s_a1_q1, -t926, c_a1_q1 * t925);
+    let t932 = mul_add(c_a1_q1, t926, s_a1_q1 * t925);
+    let t933 = t881 + t931;
+    let t934 = t882 + t932;
+    let t935 = t877 + t927;
+    let t936 = (mul_add(
+            p.platform_inertia_xx,
+            t706,
+            mul_add(p.platform_inertia_yy, -t11, p.platform_inertia_zz * t11),
+        )
+            + (mul_add(s_a2_q1, -t879, c_a2_q1 * t878)
+                    + mul_add(p.a2_mount_z, -t882, p.a2_mount_y * t877)))
+        + (mul_add(s_a1_q1, -t929, c_a1_q1 * t928)
+                + mul_add(p.a1_mount_z, -t932, p.a1_mount_y * t927));
+    let t937 = (mul_add(
+            p.platform_inertia_yy,
+            t704,
+            mul_add(p.platform_inertia_zz, -t9, p.platform_inertia_xx * t9),
+        )
+            + (mul_add(c_a2_q1, t879, s_a2_q1 * t878)
+                    + mul_add(p.a2_mount_x, -t877, p.a2_mount_z * t881)))
+        + (mul_add(c_a1_q1, t929, s_a1_q1 * t928)
+                + mul_add(p.a1_mount_x, -t927, p.a1_mount_z * t931));
+    let t938 = (mul_add(
+            p.platform_inertia_zz,
+            t707,
+            mul_add(p.platform_inertia_xx, -t10, p.platform_inertia_yy * t10),
+        )
+            + (t880 + mul_add(p.a2_mount_y, -t881, p.a2_mount_x * t882)))
+        + (t930 + mul_add(p.a1_mount_y, -t931, p.a1_mount_x * t932));
+    let t939 = mul_add(s_pitch, t935, c_pitch * t933);
+    let t940 = mul_add(s_pitch, -t933, c_pitch * t935);
+    let t941 = mul_add(s_roll, -t940, c_roll * t934);
+    let mut h_0_0 = t490;
+    let mut h_1_0 = 0.0;
+    let mut h_1_1 = t490;
+    let mut h_2_0 = 0.0;
+    let mut h_2_1 = 0.0;
+    let mut h_2_2 = t490;
+    let mut h_3_0 = mul_add(c_yaw, -t503, -s_yaw * t495);
+    let mut h_3_1 = mul_add(s_yaw, -t503, c_yaw * t495);
+    let mut h_3_2 = 0.0;
+    let mut h_3_3 = mul_add(
+        c_roll,
+        mul_add(
+            c_roll,
+            mul_add(
+                s_pitch,
+                -mul_add(s_pitch, -t484, t500),
+                c_pitch * mul_add(c_pitch, t489, -t497),
+            ),
+            s_roll * t502,
+        ),
+        s_roll * t504,
+    );
+    let mut h_4_0 = -s_yaw * t505;
+    let mut h_4_1 = c_yaw * t505;
+    let mut h_4_2 = t503;
+    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t498, c_pitch * t501), s_roll * t499);
+    let mut h_4_4 = mul_add(s_pitch, t501, c_pitch * t498);
+    let mut h_5_0 = mul_add(s_yaw, t507, c_yaw * t496);
+    let mut h_5_1 = mul_add(c_yaw, -t507, s_yaw * t496);
+    let mut h_5_2 = c_roll * t506;
+    let mut h_5_3 = t504;
+    let mut h_5_4 = t499;
+    let mut h_5_5 = t487;
+    let mut h_6_0 = mul_add(s_yaw, -t512, t508 * t5);
+    let mut h_6_1 = mul_add(c_yaw, t512, t508 * t6);
+    let mut h_6_2 = mul_add(t508, -t7, s_roll * t472);
+    let mut h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t509, c_pitch * t511), s_roll * t510);
+    let mut h_6_4 = mul_add(s_pitch, t511, c_pitch * t509);
+    let mut h_6_5 = t510;
+    let mut h_6_6 = t471;
+    let mut h_7_0 = mul_add(s_yaw, -t524, c_yaw * t522);
+    let mut h_7_1 = mul_add(c_yaw, t524, s_yaw * t522);
+    let mut h_7_2 = mul_add(c_roll, t523, s_roll * t518);
+    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t519, c_pitch * t521), s_roll * t520);
+    let mut h_7_4 = mul_add(s_pitch, t521, c_pitch * t519);
+    let mut h_7_5 = t520;
+    let mut h_7_6 = t463;
+    let mut h_7_7 = t437;
+    let mut h_8_0 = mul_add(s_yaw, -t541, c_yaw * t539);
+    let mut h_8_1 = mul_add(c_yaw, t541, s_yaw * t539);
+    let mut h_8_2 = mul_add(c_roll, t540, s_roll * t535);
+    let mut h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t536, c_pitch * t538), s_roll * t537);
+    let mut h_8_4 = mul_add(s_pitch, t538, c_pitch * t536);
+    let mut h_8_5 = t537;
+    let mut h_8_6 = t531;
+    let mut h_8_7 = t527;
+    let mut h_8_8 = t410;
+    let mut h_9_0 = mul_add(s_yaw, -t571, c_yaw * t569);
+    let mut h_9_1 = mul_add(c_yaw, t571, s_yaw * t569);
+    let mut h_9_2 = mul_add(c_roll, t570, s_roll * t565);
+    let mut h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t566, c_pitch * t568), s_roll * t567);
+    let mut h_9_4 = mul_add(s_pitch, t568, c_pitch * t566);
+    let mut h_9_5 = t567;
+    let mut h_9_6 = t561;
+    let mut h_9_7 = t557;
+    let mut h_9_8 = t548;
+    let mut h_9_9 = t378;
+    let h_10_0 = mul_add(s_yaw, -t605, c_yaw * t603);
+    let h_10_1 = mul_add(c_yaw, t605, s_yaw * t603);
+    let h_10_2 = mul_add(c_roll, t604, s_roll * t599);
+    let mut h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t600, c_pitch * t602), s_roll * t601);
+    let mut h_10_4 = mul_add(s_pitch, t602, c_pitch * t600);
+    let mut h_10_5 = t601;
+    let mut h_10_6 = t595;
+    let mut h_10_7 = t591;
+    let mut h_10_8 = t582;
+    let mut h_10_9 = t365;
+    let mut h_10_10 = t348;
+    let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t150, c_pitch * t146), s_roll * t149);
+    let h_11_4 = mul_add(c_pitch, t150, s_pitch * t146);
+    let h_11_5 = t149;
+    let h_11_6 = t146;
+    let h_11_7 = t139;
+    let h_11_8 = t139;
+    let h_11_9 = t135;
+    let h_11_10 = t132;
+    let h_11_11 = t130;
+    let mut h_12_0 = mul_add(s_yaw, -t610, t606 * t5);
+    let mut h_12_1 = mul_add(c_yaw, t610, t606 * t6);
+    let mut h_12_2 = mul_add(t606, -t7, s_roll * t323);
+    let mut h_12_3 = mul_add(c_roll, mul_add(s_pitch, -t607, c_pitch * t609), s_roll * t608);
+    let mut h_12_4 = mul_add(s_pitch, t609, c_pitch * t607);
+    let mut h_12_5 = t608;
+    let mut h_12_12 = t322;
+    let mut h_13_0 = mul_add(s_yaw, -t622, c_yaw * t620);
+    let mut h_13_1 = mul_add(c_yaw, t622, s_yaw * t620);
+    let mut h_13_2 = mul_add(c_roll, t621, s_roll * t616);
+    let mut h_13_3 = mul_add(c_roll, mul_add(s_pitch, -t617, c_pitch * t619), s_roll * t618);
+    let mut h_13_4 = mul_add(s_pitch, t619, c_pitch * t617);
+    let mut h_13_5 = t618;
+    let mut h_13_12 = t314;
+    let mut h_13_13 = t288;
+    let mut h_14_0 = mul_add(s_yaw, -t639, c_yaw * t637);
+    let mut h_14_1 = mul_add(c_yaw, t639, s_yaw * t637);
+    let mut h_14_2 = mul_add(c_roll, t638, s_roll * t633);
+    let mut h_14_3 = mul_add(c_roll, mul_add(s_pitch, -t634, c_pitch * t636), s_roll * t635);
+    let mut h_14_4 = mul_add(s_pitch, t636, c_pitch * t634);
+    let mut h_14_5 = t635;
+    let mut h_14_12 = t629;
+    let mut h_14_13 = t625;
+    let mut h_14_14 = t261;
+    let mut h_15_0 = mul_add(s_yaw, -t669, c_yaw * t667);
+    let mut h_15_1 = mul_add(c_yaw, t669, s_yaw * t667);
+    let mut h_15_2 = mul_add(c_roll, t668, s_roll * t663);
+    let mut h_15_3 = mul_add(c_roll, mul_add(s_pitch, -t664, c_pitch * t666), s_roll * t665);
+    let mut h_15_4 = mul_add(s_pitch, t666, c_pitch * t664);
+    let mut h_15_5 = t665;
+    let mut h_15_12 = t659;
+    let mut h_15_13 = t655;
+    let mut h_15_14 = t646;
+    let mut h_15_15 = t229;
+    let h_16_0 = mul_add(s_yaw, -t703, c_yaw * t701);
+    let h_16_1 = mul_add(c_yaw, t703, s_yaw * t701);
+    let h_16_2 = mul_add(c_roll, t702, s_roll * t697);
+    let mut h_16_3 = mul_add(c_roll, mul_add(s_pitch, -t698, c_pitch * t700), s_roll * t699);
+    let mut h_16_4 = mul_add(s_pitch, t700, c_pitch * t698);
+    let mut h_16_5 = t699;
+    let mut h_16_12 = t693;
+    let mut h_16_13 = t689;
+    let mut h_16_14 = t680;
+    let mut h_16_15 = t216;
+    let mut h_16_16 = t198;
+    let h_17_3 = mul_add(c_roll, mul_add(s_pitch, -t168, c_pitch * t164), s_roll * t167);
+    let h_17_4 = mul_add(c_pitch, t168, s_pitch * t164);
+    let h_17_5 = t167;
+    let h_17_12 = t164;
+    let h_17_13 = t157;
+    let h_17_14 = t157;
+    let h_17_15 = t153;
+    let h_17_16 = t129;
+    let h_17_17 = p.a2_q6_inertia_zz;
+    let inv_d_17 = 1.0 / h_17_17;
+    let l_17_16 = h_17_16 * inv_d_17;
+    h_16_16 = mul_add(l_17_16, -h_17_16, h_16_16);
+    h_16_15 = mul_add(l_17_16, -h_17_15, h_16_15);
+    h_16_14 = mul_add(l_17_16, -h_17_14, h_16_14);
+    h_16_13 = mul_add(l_17_16, -h_17_13, h_16_13);
+    h_16_12 = mul_add(l_17_16, -h_17_12, h_16_12);
+    h_16_5 = mul_add(l_17_16, -h_17_5, h_16_5);
+    h_16_4 = mul_add(l_17_16, -h_17_4, h_16_4);
+    h_16_3 = mul_add(l_17_16, -h_17_3, h_16_3);
+    let l_17_15 = h_17_15 * inv_d_17;
+    h_15_15 = mul_add(l_17_15, -h_17_15, h_15_15);
+    h_15_14 = mul_add(l_17_15, -h_17_14, h_15_14);
+    h_15_13 = mul_add(l_17_15, -h_17_13, h_15_13);
+    h_15_12 = mul_add(l_17_15, -h_17_12, h_15_12);
+    h_15_5 = mul_add(l_17_15, -h_17_5, h_15_5);
+    h_15_4 = mul_add(l_17_15, -h_17_4, h_15_4);
+    h_15_3 = mul_add(l_17_15, -h_17_3, h_15_3);
+    let l_17_14 = h_17_14 * inv_d_17;
+    h_14_14 = mul_add(l_17_14, -h_17_14, h_14_14);
+    h_14_13 = mul_add(l_17_14, -h_17_13, h_14_13);
+    h_14_12 = mul_add(l_17_14, -h_17_12, h_14_12);
+    h_14_5 = mul_add(l_17_14, -h_17_5, h_14_5);
+    h_14_4 = mul_add(l_17_14, -h_17_4, h_14_4);
+    h_14_3 = mul_add(l_17_14, -h_17_3, h_14_3);
+    let l_17_13 = h_17_13 * inv_d_17;
+    h_13_13 = mul_add(l_17_13, -h_17_13, h_13_13);
+    h_13_12 = mul_add(l_17_13, -h_17_12, h_13_12);
+    h_13_5 = mul_add(l_17_13, -h_17_5, h_13_5);
+    h_13_4 = mul_add(l_17_13, -h_17_4, h_13_4);
+    h_13_3 = mul_add(l_17_13, -h_17_3, h_13_3);
+    let l_17_12 = h_17_12 * inv_d_17;
+    h_12_12 = mul_add(l_17_12, -h_17_12, h_12_12);
+    h_12_5 = mul_add(l_17_12, -h_17_5, h_12_5);
+    h_12_4 = mul_add(l_17_12, -h_17_4, h_12_4);
+    h_12_3 = mul_add(l_17_12, -h_17_3, h_12_3);
+    let l_17_5 = h_17_5 * inv_d_17;
+    h_5_5 = mul_add(l_17_5, -h_17_5, h_5_5);
+    h_5_4 = mul_add(l_17_5, -h_17_4, h_5_4);
+    h_5_3 = mul_add(l_17_5, -h_17_3, h_5_3);
+    let l_17_4 = h_17_4 * inv_d_17;
+    h_4_4 = mul_add(l_17_4, -h_17_4, h_4_4);
+    h_4_3 = mul_add(l_17_4, -h_17_3, h_4_3);
+    let l_17_3 = h_17_3 * inv_d_17;
+    h_3_3 = mul_add(l_17_3, -h_17_3, h_3_3);
+    let inv_d_16 = 1.0 / h_16_16;
+    let l_16_15 = h_16_15 * inv_d_16;
+    h_15_15 = mul_add(l_16_15, -h_16_15, h_15_15);
+    h_15_14 = mul_add(l_16_15, -h_16_14, h_15_14);
+    h_15_13 = mul_add(l_16_15, -h_16_13, h_15_13);
+    h_15_12 = mul_add(l_16_15, -h_16_12, h_15_12);
+    h_15_5 = mul_add(l_16_15, -h_16_5, h_15_5);
+    h_15_4 = mul_add(l_16_15, -h_16_4, h_15_4);
+    h_15_3 = mul_add(l_16_15, -h_16_3, h_15_3);
+    h_15_2 = mul_add(l_16_15, -h_16_2, h_15_2);
+    h_15_1 = mul_add(l_16_15, -h_16_1, h_15_1);
+    h_15_0 = mul_add(l_16_15, -h_16_0, h_15_0);
+    let l_16_14 = h_16_14 * inv_d_16;
+    h_14_14 = mul_add(l_16_14, -h_16_14, h_14_14);
+    h_14_13 = mul_add(l_16_14, -h_16_13, h_14_13);
+    h_14_12 = mul_add(l_16_14, -h_16_12, h_14_12);
+    h_14_5 = mul_add(l_16_14, -h_16_5, h_14_5);
+    h_14_4 = mul_add(l_16_14, -h_16_4, h_14_4);
+    h_14_3 = mul_add(l_16_14, -h_16_3, h_14_3);
+    h_14_2 = mul_add(l_16_14, -h_16_2, h_14_2);
+    h_14_1 = mul_add(l_16_14, -h_16_1, h_14_1);
+    h_14_0 = mul_add(l_16_14, -h_16_0, h_14_0);
+    let l_16_13 = h_16_13 * inv_d_16;
+    h_13_13 = mul_add(l_16_13, -h_16_13, h_13_13);
+    h_13_12 = mul_add(l_16_13, -h_16_12, h_13_12);
+    h_13_5 = mul_add(l_16_13, -h_16_5, h_13_5);
+    h_13_4 = mul_add(l_16_13, -h_16_4, h_13_4);
+    h_13_3 = mul_add(l_16_13, -h_16_3, h_13_3);
+    h_13_2 = mul_add(l_16_13, -h_16_2, h_13_2);
+    h_13_1 = mul_add(l_16_13, -h_16_1, h_13_1);
+    h_13_0 = mul_add(l_16_13, -h_16_0, h_13_0);
+    let l_16_12 = h_16_12 * inv_d_16;
+    h_12_12 = mul_add(l_16_12, -h_16_12, h_12_12);
+    h_12_5 = mul_add(l_16_12, -h_16_5, h_12_5);
+    h_12_4 = mul_add(l_16_12, -h_16_4, h_12_4);
+    h_12_3 = mul_add(l_16_12, -h_16_3, h_12_3);
+    h_12_2 = mul_add(l_16_12, -h_16_2, h_12_2);
+    h_12_1 = mul_add(l_16_12, -h_16_1, h_12_1);
+    h_12_0 = mul_add(l_16_12, -h_16_0, h_12_0);
+    let l_16_5 = h_16_5 * inv_d_16;
+    h_5_5 = mul_add(l_16_5, -h_16_5, h_5_5);
+    h_5_4 = mul_add(l_16_5, -h_16_4, h_5_4);
+    h_5_3 = mul_add(l_16_5, -h_16_3, h_5_3);
+    h_5_2 = mul_add(l_16_5, -h_16_2, h_5_2);
+    h_5_1 = mul_add(l_16_5, -h_16_1, h_5_1);
+    h_5_0 = mul_add(l_16_5, -h_16_0, h_5_0);
+    let l_16_4 = h_16_4 * inv_d_16;
+    h_4_4 = mul_add(l_16_4, -h_16_4, h_4_4);
+    h_4_3 = mul_add(l_16_4, -h_16_3, h_4_3);
+    h_4_2 = mul_add(l_16_4, -h_16_2, h_4_2);
+    h_4_1 = mul_add(l_16_4, -h_16_1, h_4_1);
+    h_4_0 = mul_add(l_16_4, -h_16_0, h_4_0);
+    let l_16_3 = h_16_3 * inv_d_16;
+    h_3_3 = mul_add(l_16_3, -h_16_3, h_3_3);
+    h_3_2 = mul_add(l_16_3, -h_16_2, h_3_2);
+    h_3_1 = mul_add(l_16_3, -h_16_1, h_3_1);
+    h_3_0 = mul_add(l_16_3, -h_16_0, h_3_0);
+    let l_16_2 = h_16_2 * inv_d_16;
+    h_2_2 = mul_add(l_16_2, -h_16_2, h_2_2);
+    h_2_1 = mul_add(l_16_2, -h_16_1, h_2_1);
+    h_2_0 = mul_add(l_16_2, -h_16_0, h_2_0);
+    let l_16_1 = h_16_1 * inv_d_16;
+    h_1_1 = mul_add(l_16_1, -h_16_1, h_1_1);
+    h_1_0 = mul_add(l_16_1, -h_16_0, h_1_0);
+    let l_16_0 = h_16_0 * inv_d_16;
+    h_0_0 = mul_add(l_16_0, -h_16_0, h_0_0);
+    let inv_d_15 = 1.0 / h_15_15;
+    let l_15_14 = h_15_14 * inv_d_15;
+    h_14_14 = mul_add(l_15_14, -h_15_14, h_14_14);
+    h_14_13 = mul_add(l_15_14, -h_15_13, h_14_13);
+    h_14_12 = mul_add(l_15_14, -h_15_12, h_14_12);
+    h_14_5 = mul_add(l_15_14, -h_15_5, h_14_5);
+    h_14_4 = mul_add(l_15_14, -h_15_4, h_14_4);
+    h_14_3 = mul_add(l_15_14, -h_15_3, h_14_3);
+    h_14_2 = mul_add(l_15_14, -h_15_2, h_14_2);
+    h_14_1 = mul_add(l_15_14, -h_15_1, h_14_1);
+    h_14_0 = mul_add(l_15_14, -h_15_0, h_14_0);
+    let l_15_13 = h_15_13 * inv_d_15;
+    h_13_13 = mul_add(l_15_13, -h_15_13, h_13_13);
+    h_13_12 = mul_add(l_15_13, -h_15_12, h_13_12);
+    h_13_5 = mul_add(l_15_13, -h_15_5, h_13_5);
+    h_13_4 = mul_add(l_15_13, -h_15_4, h_13_4);
+    h_13_3 = mul_add(l_15_13, -h_15_3, h_13_3);
+    h_13_2 = mul_add(l_15_13, -h_15_2, h_13_2);
+    h_13_1 = mul_add(l_15_13, -h_15_1, h_13_1);
+    h_13_0 = mul_add(l_15_13, -h_15_0, h_13_0);
+    let l_15_12 = h_15_12 * inv_d_15;
+    h_12_12 = mul_add(l_15_12, -h_15_12, h_12_12);
+    h_12_5 = mul_add(l_15_12, -h_15_5, h_12_5);
+    h_12_4 = mul_add(l_15_12, -h_15_4, h_12_4);
+    h_12_3 = mul_add(l_15_12, -h_15_3, h_12_3);
+    h_12_2 = mul_add(l_15_12, -h_15_2, h_12_2);
+    h_12_1 = mul_add(l_15_12, -h_15_1, h_12_1);
+    h_12_0 = mul_add(l_15_12, -h_15_0, h_12_0);
+    let l_15_5 = h_15_5 * inv_d_15;
+    h_5_5 = mul_add(l_15_5, -h_15_5, h_5_5);
+    h_5_4 = mul_add(l_15_5, -h_15_4, h_5_4);
+    h_5_3 = mul_add(l_15_5, -h_15_3, h_5_3);
+    h_5_2 = mul_add(l_15_5, -h_15_2, h_5_2);
+    h_5_1 = mul_add(l_15_5, -h_15_1, h_5_1);
+    h_5_0 = mul_add(l_15_5, -h_15_0, h_5_0);
+    let l_15_4 = h_15_4 * inv_d_15;
+    h_4_4 = mul_add(l_15_4, -h_15_4, h_4_4);
+    h_4_3 = mul_add(l_15_4, -h_15_3, h_4_3);
+    h_4_2 = mul_add(l_15_4, -h_15_2, h_4_2);
+    h_4_1 = mul_add(l_15_4, -h_15_1, h_4_1);
+    h_4_0 = mul_add(l_15_4, -h_15_0, h_4_0);
+    let l_15_3 = h_15_3 * inv_d_15;
+    h_3_3 = mul_add(l_15_3, -h_15_3, h_3_3);
+    h_3_2 = mul_add(l_15_3, -h_15_2, h_3_2);
+    h_3_1 = mul_add(l_15_3, -h_15_1, h_3_1);
+    h_3_0 = mul_add(l_15_3, -h_15_0, h_3_0);
+    let l_15_2 = h_15_2 * inv_d_15;
+    h_2_2 = mul_add(l_15_2, -h_15_2, h_2_2);
+    h_2_1 = mul_add(l_15_2, -h_15_1, h_2_1);
+    h_2_0 = mul_add(l_15_2, -h_15_0, h_2_0);
+    let l_15_1 = h_15_1 * inv_d_15;
+    h_1_1 = mul_add(l_15_1, -h_15_1, h_1_1);
+    h_1_0 = mul_add(l_15_1, -h_15_0, h_1_0);
+    let l_15_0 = h_15_0 * inv_d_15;
+    h_0_0 = mul_add(l_15_0, -h_15_0, h_0_0);
+    let inv_d_14 = 1.0 / h_14_14;
+    let l_14_13 = h_14_13 * inv_d_14;
+    h_13_13 = mul_add(l_14_13, -h_14_13, h_13_13);
+    h_13_12 = mul_add(l_14_13, -h_14_12, h_13_12);
+    h_13_5 = mul_add(l_14_13, -h_14_5, h_13_5);
+    h_13_4 = mul_add(l_14_13, -h_14_4, h_13_4);
+    h_13_3 = mul_add(l_14_13, -h_14_3, h_13_3);
+    h_13_2 = mul_add(l_14_13, -h_14_2, h_13_2);
+    h_13_1 = mul_add(l_14_13, -h_14_1, h_13_1);
+    h_13_0 = mul_add(l_14_13, -h_14_0, h_13_0);
+    let l_14_12 = h_14_12 * inv_d_14;
+    h_12_12 = mul_add(l_14_12, -h_14_12, h_12_12);
+    h_12_5 = mul_add(l_14_12, -h_14_5, h_12_5);
+    h_12_4 = mul_add(l_14_12, -h_14_4, h_12_4);
+    h_12_3 = mul_add(l_14_12, -h_14_3, h_12_3);
+    h_12_2 = mul_add(l_14_12, -h_14_2, h_12_2);
+    h_12_1 = mul_add(l_14_12, -h_14_1, h_12_1);
+    h_12_0 = mul_add(l_14_12, -h_14_0, h_12_0);
+    let l_14_5 = h_14_5 * inv_d_14;
+    h_5_5 = mul_add(l_14_5, -h_14_5, h_5_5);
+    h_5_4 = mul_add(l_14_5, -h_14_4, h_5_4);
+    h_5_3 = mul_add(l_14_5, -h_14_3, h_5_3);
+    h_5_2 = mul_add(l_14_5, -h_14_2, h_5_2);
+    h_5_1 = mul_add(l_14_5, -h_14_1, h_5_1);
+    h_5_0 = mul_add(l_14_5, -h_14_0, h_5_0);
+    let l_14_4 = h_14_4 * inv_d_14;
+    h_4_4 = mul_add(l_14_4, -h_14_4, h_4_4);
+    h_4_3 = mul_add(l_14_4, -h_14_3, h_4_3);
+    h_4_2 = mul_add(l_14_4, -h_14_2, h_4_2);
+    h_4_1 = mul_add(l_14_4, -h_14_1, h_4_1);
+    h_4_0 = mul_add(l_14_4, -h_14_0, h_4_0);
+    let l_14_3 = h_14_3 * inv_d_14;
+    h_3_3 = mul_add(l_14_3, -h_14_3, h_3_3);
+    h_3_2 = mul_add(l_14_3, -h_14_2, h_3_2);
+    h_3_1 = mul_add(l_14_3, -h_14_1, h_3_1);
+    h_3_0 = mul_add(l_14_3, -h_14_0, h_3_0);
+    let l_14_2 = h_14_2 * inv_d_14;
+    h_2_2 = mul_add(l_14_2, -h_14_2, h_2_2);
+    h_2_1 = mul_add(l_14_2, -h_14_1, h_2_1);
+    h_2_0 = mul_add(l_14_2, -h_14_0, h_2_0);
+    let l_14_1 = h_14_1 * inv_d_14;
+    h_1_1 = mul_add(l_14_1, -h_14_1, h_1_1);
+    h_1_0 = mul_add(l_14_1, -h_14_0, h_1_0);
+    let l_14_0 = h_14_0 * inv_d_14;
+    h_0_0 = mul_add(l_14_0, -h_14_0, h_0_0);
+    let inv_d_13 = 1.0 / h_13_13;
+    let l_13_12 = h_13_12 * inv_d_13;
+    h_12_12 = mul_add(l_13_12, -h_13_12, h_12_12);
+    h_12_5 = mul_add(l_13_12, -h_13_5, h_12_5);
+    h_12_4 = mul_add(l_13_12, -h_13_4, h_12_4);
+    h_12_3 = mul_add(l_13_12, -h_13_3, h_12_3);
+    h_12_2 = mul_add(l_13_12, -h_13_2, h_12_2);
+    h_12_1 = mul_add(l_13_12, -h_13_1, h_12_1);
+    h_12_0 = mul_add(l_13_12, -h_13_0, h_12_0);
+    let l_13_5 = h_13_5 * inv_d_13;
+    h_5_5 = mul_add(l_13_5, -h_13_5, h_5_5);
+    h_5_4 = mul_add(l_13_5, -h_13_4, h_5_4);
+    h_5_3 = mul_add(l_13_5, -h_13_3, h_5_3);
+    h_5_2 = mul_add(l_13_5, -h_13_2, h_5_2);
+    h_5_1 = mul_add(l_13_5, -h_13_1, h_5_1);
+    h_5_0 = mul_add(l_13_5, -h_13_0, h_5_0);
+    let l_13_4 = h_13_4 * inv_d_13;
+    h_4_4 = mul_add(l_13_4, -h_13_4, h_4_4);
+    h_4_3 = mul_add(l_13_4, -h_13_3, h_4_3);
+    h_4_2 = mul_add(l_13_4, -h_13_2, h_4_2);
+    h_4_1 = mul_add(l_13_4, -h_13_1, h_4_1);
+    h_4_0 = mul_add(l_13_4, -h_13_0, h_4_0);
+    let l_13_3 = h_13_3 * inv_d_13;
+    h_3_3 = mul_add(l_13_3, -h_13_3, h_3_3);
+    h_3_2 = mul_add(l_13_3, -h_13_2, h_3_2);
+    h_3_1 = mul_add(l_13_3, -h_13_1, h_3_1);
+    h_3_0 = mul_add(l_13_3, -h_13_0, h_3_0);
+    let l_13_2 = h_13_2 * inv_d_13;
+    h_2_2 = mul_add(l_13_2, -h_13_2, h_2_2);
+    h_2_1 = mul_add(l_13_2, -h_13_1, h_2_1);
+    h_2_0 = mul_add(l_13_2, -h_13_0, h_2_0);
+    let l_13_1 = h_13_1 * inv_d_13;
+    h_1_1 = mul_add(l_13_1, -h_13_1, h_1_1);
+    h_1_0 = mul_add(l_13_1, -h_13_0, h_1_0);
+    let l_13_0 = h_13_0 * inv_d_13;
+    h_0_0 = mul_add(l_13_0, -h_13_0, h_0_0);
+    let inv_d_12 = 1.0 / h_12_12;
+    let l_12_5 = h_12_5 * inv_d_12;
+    h_5_5 = mul_add(l_12_5, -h_12_5, h_5_5);
+    h_5_4 = mul_add(l_12_5, -h_12_4, h_5_4);
+    h_5_3 = mul_add(l_12_5, -h_12_3, h_5_3);
+    h_5_2 = mul_add(l_12_5, -h_12_2, h_5_2);
+    h_5_1 = mul_add(l_12_5, -h_12_1, h_5_1);
+    h_5_0 = mul_add(l_12_5, -h_12_0, h_5_0);
+    let l_12_4 = h_12_4 * inv_d_12;
+    h_4_4 = mul_add(l_12_4, -h_12_4, h_4_4);
+    h_4_3 = mul_add(l_12_4, -h_12_3, h_4_3);
+    h_4_2 = mul_add(l_12_4, -h_12_2, h_4_2);
+    h_4_1 = mul_add(l_12_4, -h_12_1, h_4_1);
+    h_4_0 = mul_add(l_12_4, -h_12_0, h_4_0);
+    let l_12_3 = h_12_3 * inv_d_12;
+    h_3_3 = mul_add(l_12_3, -h_12_3, h_3_3);
+    h_3_2 = mul_add(l_12_3, -h_12_2, h_3_2);
+    h_3_1 = mul_add(l_12_3, -h_12_1, h_3_1);
+    h_3_0 = mul_add(l_12_3, -h_12_0, h_3_0);
+    let l_12_2 = h_12_2 * inv_d_12;
+    h_2_2 = mul_add(l_12_2, -h_12_2, h_2_2);
+    h_2_1 = mul_add(l_12_2, -h_12_1, h_2_1);
+    h_2_0 = mul_add(l_12_2, -h_12_0, h_2_0);
+    let l_12_1 = h_12_1 * inv_d_12;
+    h_1_1 = mul_add(l_12_1, -h_12_1, h_1_1);
+    h_1_0 = mul_add(l_12_1, -h_12_0, h_1_0);
+    let l_12_0 = h_12_0 * inv_d_12;
+    h_0_0 = mul_add(l_12_0, -h_12_0, h_0_0);
+    let inv_d_11 = 1.0 / h_11_11;
+    let l_11_10 = h_11_10 * inv_d_11;
+    h_10_10 = mul_add(l_11_10, -h_11_10, h_10_10);
+    h_10_9 = mul_add(l_11_10, -h_11_9, h_10_9);
+    h_10_8 = mul_add(l_11_10, -h_11_8, h_10_8);
+    h_10_7 = mul_add(l_11_10, -h_11_7, h_10_7);
+    h_10_6 = mul_add(l_11_10, -h_11_6, h_10_6);
+    h_10_5 = mul_add(l_11_10, -h_11_5, h_10_5);
+    h_10_4 = mul_add(l_11_10, -h_11_4, h_10_4);
+    h_10_3 = mul_add(l_11_10, -h_11_3, h_10_3);
+    let l_11_9 = h_11_9 * inv_d_11;
+    h_9_9 = mul_add(l_11_9, -h_11_9, h_9_9);
+    h_9_8 = mul_add(l_11_9, -h_11_8, h_9_8);
+    h_9_7 = mul_add(l_11_9, -h_11_7, h_9_7);
+    h_9_6 = mul_add(l_11_9, -h_11_6, h_9_6);
+    h_9_5 = mul_add(l_11_9, -h_11_5, h_9_5);
+    h_9_4 = mul_add(l_11_9, -h_11_4, h_9_4);
+    h_9_3 = mul_add(l_11_9, -h_11_3, h_9_3);
+    let l_11_8 = h_11_8 * inv_d_11;
+    h_8_8 = mul_add(l_11_8, -h_11_8, h_8_8);
+    h_8_7 = mul_add(l_11_8, -h_11_7, h_8_7);
+    h_8_6 = mul_add(l_11_8, -h_11_6, h_8_6);
+    h_8_5 = mul_add(l_11_8, -h_11_5, h_8_5);
+    h_8_4 = mul_add(l_11_8, -h_11_4, h_8_4);
+    h_8_3 = mul_add(l_11_8, -h_11_3, h_8_3);
+    let l_11_7 = h_11_7 * inv_d_11;
+    h_7_7 = mul_add(l_11_7, -h_11_7, h_7_7);
+    h_7_6 = mul_add(l_11_7, -h_11_6, h_7_6);
+    h_7_5 = mul_add(l_11_7, -h_11_5, h_7_5);
+    h_7_4 = mul_add(l_11_7, -h_11_4, h_7_4);
+    h_7_3 = mul_add(l_11_7, -h_11_3, h_7_3);
+    let l_11_6 = h_11_6 * inv_d_11;
+    h_6_6 = mul_add(l_11_6, -h_11_6, h_6_6);
+    h_6_5 = mul_add(l_11_6, -h_11_5, h_6_5);
+    h_6_4 = mul_add(l_11_6, -h_11_4, h_6_4);
+    h_6_3 = mul_add(l_11_6, -h_11_3, h_6_3);
+    let l_11_5 = h_11_5 * inv_d_11;
+    h_5_5 = mul_add(l_11_5, -h_11_5, h_5_5);
+    h_5_4 = mul_add(l_11_5, -h_11_4, h_5_4);
+    h_5_3 = mul_add(l_11_5, -h_11_3, h_5_3);
+    let l_11_4 = h_11_4 * inv_d_11;
+    h_4_4 = mul_add(l_11_4, -h_11_4, h_4_4);
+    h_4_3 = mul_add(l_11_4, -h_11_3, h_4_3);
+    let l_11_3 = h_11_3 * inv_d_11;
+    h_3_3 = mul_add(l_11_3, -h_11_3, h_3_3);
+    let inv_d_10 = 1.0 / h_10_10;
+    let l_10_9 = h_10_9 * inv_d_10;
+    h_9_9 = mul_add(l_10_9, -h_10_9, h_9_9);
+    h_9_8 = mul_add(l_10_9, -h_10_8, h_9_8);
+    h_9_7 = mul_add(l_10_9, -h_10_7, h_9_7);
+    h_9_6 = mul_add(l_10_9, -h_10_6, h_9_6);
+    h_9_5 = mul_add(l_10_9, -h_10_5, h_9_5);
+    h_9_4 = mul_add(l_10_9, -h_10_4, h_9_4);
+    h_9_3 = mul_add(l_10_9, -h_10_3, h_9_3);
+    h_9_2 = mul_add(l_10_9, -h_10_2, h_9_2);
+    h_9_1 = mul_add(l_10_9, -h_10_1, h_9_1);
+    h_9_0 = mul_add(l_10_9, -h_10_0, h_9_0);
+    let l_10_8 = h_10_8 * inv_d_10;
+    h_8_8 = mul_add(l_10_8, -h_10_8, h_8_8);
+    h_8_7 = mul_add(l_10_8, -h_10_7, h_8_7);
+    h_8_6 = mul_add(l_10_8, -h_10_6, h_8_6);
+    h_8_5 = mul_add(l_10_8, -h_10_5, h_8_5);
+    h_8_4 = mul_add(l_10_8, -h_10_4, h_8_4);
+    h_8_3 = mul_add(l_10_8, -h_10_3, h_8_3);
+    h_8_2 = mul_add(l_10_8, -h_10_2, h_8_2);
+    h_8_1 = mul_add(l_10_8, -h_10_1, h_8_1);
+    h_8_0 = mul_add(l_10_8, -h_10_0, h_8_0);
+    let l_10_7 = h_10_7 * inv_d_10;
+    h_7_7 = mul_add(l_10_7, -h_10_7, h_7_7);
+    h_7_6 = mul_add(l_10_7, -h_10_6, h_7_6);
+    h_7_5 = mul_add(l_10_7, -h_10_5, h_7_5);
+    h_7_4 = mul_add(l_10_7, -h_10_4, h_7_4);
+    h_7_3 = mul_add(l_10_7, -h_10_3, h_7_3);
+    h_7_2 = mul_add(l_10_7, -h_10_2, h_7_2);
+    h_7_1 = mul_add(l_10_7, -h_10_1, h_7_1);
+    h_7_0 = mul_add(l_10_7, -h_10_0, h_7_0);
+    let l_10_6 = h_10_6 * inv_d_10;
+    h_6_6 = mul_add(l_10_6, -h_10_6, h_6_6);
+    h_6_5 = mul_add(l_10_6, -h_10_5, h_6_5);
+    h_6_4 = mul_add(l_10_6, -h_10_4, h_6_4);
+    h_6_3 = mul_add(l_10_6, -h_10_3, h_6_3);
+    h_6_2 = mul_add(l_10_6, -h_10_2, h_6_2);
+    h_6_1 = mul_add(l_10_6, -h_10_1, h_6_1);
+    h_6_0 = mul_add(l_10_6, -h_10_0, h_6_0);
+    let l_10_5 = h_10_5 * inv_d_10;
+    h_5_5 = mul_add(l_10_5, -h_10_5, h_5_5);
+    h_5_4 = mul_add(l_10_5, -h_10_4, h_5_4);
+    h_5_3 = mul_add(l_10_5, -h_10_3, h_5_3);
+    h_5_2 = mul_add(l_10_5, -h_10_2, h_5_2);
+    h_5_1 = mul_add(l_10_5, -h_10_1, h_5_1);
+    h_5_0 = mul_add(l_10_5, -h_10_0, h_5_0);
+    let l_10_4 = h_10_4 * inv_d_10;
+    h_4_4 = mul_add(l_10_4, -h_10_4, h_4_4);
+    h_4_3 = mul_add(l_10_4, -h_10_3, h_4_3);
+    h_4_2 = mul_add(l_10_4, -h_10_2, h_4_2);
+    h_4_1 = mul_add(l_10_4, -h_10_1, h_4_1);
+    h_4_0 = mul_add(l_10_4, -h_10_0, h_4_0);
+    let l_10_3 = h_10_3 * inv_d_10;
+    h_3_3 = mul_add(l_10_3, -h_10_3, h_3_3);
+    h_3_2 = mul_add(l_10_3, -h_10_2, h_3_2);
+    h_3_1 = mul_add(l_10_3, -h_10_1, h_3_1);
+    h_3_0 = mul_add(l_10_3, -h_10_0, h_3_0);
+    let l_10_2 = h_10_2 * inv_d_10;
+    h_2_2 = mul_add(l_10_2, -h_10_2, h_2_2);
+    h_2_1 = mul_add(l_10_2, -h_10_1, h_2_1);
+    h_2_0 = mul_add(l_10_2, -h_10_0, h_2_0);
+    let l_10_1 = h_10_1 * inv_d_10;
+    h_1_1 = mul_add(l_10_1, -h_10_1, h_1_1);
+    h_1_0 = mul_add(l_10_1, -h_10_0, h_1_0);
+    let l_10_0 = h_10_0 * inv_d_10;
+    h_0_0 = mul_add(l_10_0, -h_10_0, h_0_0);
+    let inv_d_9 = 1.0 / h_9_9;
+    let l_9_8 = h_9_8 * inv_d_9;
+    h_8_8 = mul_add(l_9_8, -h_9_8, h_8_8);
+    h_8_7 = mul_add(l_9_8, -h_9_7, h_8_7);
+    h_8_6 = mul_add(l_9_8, -h_9_6, h_8_6);
+    h_8_5 = mul_add(l_9_8, -h_9_5, h_8_5);
+    h_8_4 = mul_add(l_9_8, -h_9_4, h_8_4);
+    h_8_3 = mul_add(l_9_8, -h_9_3, h_8_3);
+    h_8_2 = mul_add(l_9_8, -h_9_2, h_8_2);
+    h_8_1 = mul_add(l_9_8, -h_9_1, h_8_1);
+    h_8_0 = mul_add(l_9_8, -h_9_0, h_8_0);
+    let l_9_7 = h_9_7 * inv_d_9;
+    h_7_7 = mul_add(l_9_7, -h_9_7, h_7_7);
+    h_7_6 = mul_add(l_9_7, -h_9_6, h_7_6);
+    h_7_5 = mul_add(l_9_7, -h_9_5, h_7_5);
+    h_7_4 = mul_add(l_9_7, -h_9_4, h_7_4);
+    h_7_3 = mul_add(l_9_7, -h_9_3, h_7_3);
+    h_7_2 = mul_add(l_9_7, -h_9_2, h_7_2);
+    h_7_1 = mul_add(l_9_7, -h_9_1, h_7_1);
+    h_7_0 = mul_add(l_9_7, -h_9_0, h_7_0);
+    let l_9_6 = h_9_6 * inv_d_9;
+    h_6_6 = mul_add(l_9_6, -h_9_6, h_6_6);
+    h_6_5 = mul_add(l_9_6, -h_9_5, h_6_5);
+    h_6_4 = mul_add(l_9_6, -h_9_4, h_6_4);
+    h_6_3 = mul_add(l_9_6, -h_9_3, h_6_3);
+    h_6_2 = mul_add(l_9_6, -h_9_2, h_6_2);
+    h_6_1 = mul_add(l_9_6, -h_9_1, h_6_1);
+    h_6_0 = mul_add(l_9_6, -h_9_0, h_6_0);
+    let l_9_5 = h_9_5 * inv_d_9;
+    h_5_5 = mul_add(l_9_5, -h_9_5, h_5_5);
+    h_5_4 = mul_add(l_9_5, -h_9_4, h_5_4);
+    h_5_3 = mul_add(l_9_5, -h_9_3, h_5_3);
+    h_5_2 = mul_add(l_9_5, -h_9_2, h_5_2);
+    h_5_1 = mul_add(l_9_5, -h_9_1, h_5_1);
+    h_5_0 = mul_add(l_9_5, -h_9_0, h_5_0);
+    let l_9_4 = h_9_4 * inv_d_9;
+    h_4_4 = mul_add(l_9_4, -h_9_4, h_4_4);
+    h_4_3 = mul_add(l_9_4, -h_9_3, h_4_3);
+    h_4_2 = mul_add(l_9_4, -h_9_2, h_4_2);
+    h_4_1 = mul_add(l_9_4, -h_9_1, h_4_1);
+    h_4_0 = mul_add(l_9_4, -h_9_0, h_4_0);
+    let l_9_3 = h_9_3 * inv_d_9;
+    h_3_3 = mul_add(l_9_3, -h_9_3, h_3_3);
+    h_3_2 = mul_add(l_9_3, -h_9_2, h_3_2);
+    h_3_1 = mul_add(l_9_3, -h_9_1, h_3_1);
+    h_3_0 = mul_add(l_9_3, -h_9_0, h_3_0);
+    let l_9_2 = h_9_2 * inv_d_9;
+    h_2_2 = mul_add(l_9_2, -h_9_2, h_2_2);
+    h_2_1 = mul_add(l_9_2, -h_9_1, h_2_1);
+    h_2_0 = mul_add(l_9_2, -h_9_0, h_2_0);
+    let l_9_1 = h_9_1 * inv_d_9;
+    h_1_1 = mul_add(l_9_1, -h_9_1, h_1_1);
+    h_1_0 = mul_add(l_9_1, -h_9_0, h_1_0);
+    let l_9_0 = h_9_0 * inv_d_9;
+    h_0_0 = mul_add(l_9_0, -h_9_0, h_0_0);
+    let inv_d_8 = 1.0 / h_8_8;
+    let l_8_7 = h_8_7 * inv_d_8;
+    h_7_7 = mul_add(l_8_7, -h_8_7, h_7_7);
+    h_7_6 = mul_add(l_8_7, -h_8_6, h_7_6);
+    h_7_5 = mul_add(l_8_7, -h_8_5, h_7_5);
+    h_7_4 = mul_add(l_8_7, -h_8_4, h_7_4);
+    h_7_3 = mul_add(l_8_7, -h_8_3, h_7_3);
+    h_7_2 = mul_add(l_8_7, -h_8_2, h_7_2);
+    h_7_1 = mul_add(l_8_7, -h_8_1, h_7_1);
+    h_7_0 = mul_add(l_8_7, -h_8_0, h_7_0);
+    let l_8_6 = h_8_6 * inv_d_8;
+    h_6_6 = mul_add(l_8_6, -h_8_6, h_6_6);
+    h_6_5 = mul_add(l_8_6, -h_8_5, h_6_5);
+    h_6_4 = mul_add(l_8_6, -h_8_4, h_6_4);
+    h_6_3 = mul_add(l_8_6, -h_8_3, h_6_3);
+    h_6_2 = mul_add(l_8_6, -h_8_2, h_6_2);
+    h_6_1 = mul_add(l_8_6, -h_8_1, h_6_1);
+    h_6_0 = mul_add(l_8_6, -h_8_0, h_6_0);
+    let l_8_5 = h_8_5 * inv_d_8;
+    h_5_5 = mul_add(l_8_5, -h_8_5, h_5_5);
+    h_5_4 = mul_add(l_8_5, -h_8_4, h_5_4);
+    h_5_3 = mul_add(l_8_5, -h_8_3, h_5_3);
+    h_5_2 = mul_add(l_8_5, -h_8_2, h_5_2);
+    h_5_1 = mul_add(l_8_5, -h_8_1, h_5_1);
+    h_5_0 = mul_add(l_8_5, -h_8_0, h_5_0);
+    let l_8_4 = h_8_4 * inv_d_8;
+    h_4_4 = mul_add(l_8_4, -h_8_4, h_4_4);
+    h_4_3 = mul_add(l_8_4, -h_8_3, h_4_3);
+    h_4_2 = mul_add(l_8_4, -h_8_2, h_4_2);
+    h_4_1 = mul_add(l_8_4, -h_8_1, h_4_1);
+    h_4_0 = mul_add(l_8_4, -h_8_0, h_4_0);
+    let l_8_3 = h_8_3 * inv_d_8;
+    h_3_3 = mul_add(l_8_3, -h_8_3, h_3_3);
+    h_3_2 = mul_add(l_8_3, -h_8_2, h_3_2);
+    h_3_1 = mul_add(l_8_3, -h_8_1, h_3_1);
+    h_3_0 = mul_add(l_8_3, -h_8_0, h_3_0);
+    let l_8_2 = h_8_2 * inv_d_8;
+    h_2_2 = mul_add(l_8_2, -h_8_2, h_2_2);
+    h_2_1 = mul_add(l_8_2, -h_8_1, h_2_1);
+    h_2_0 = mul_add(l_8_2, -h_8_0, h_2_0);
+    let l_8_1 = h_8_1 * inv_d_8;
+    h_1_1 = mul_add(l_8_1, -h_8_1, h_1_1);
+    h_1_0 = mul_add(l_8_1, -h_8_0, h_1_0);
+    let l_8_0 = h_8_0 * inv_d_8;
+    h_0_0 = mul_add(l_8_0, -h_8_0, h_0_0);
+    let inv_d_7 = 1.0 / h_7_7;
+    let l_7_6 = h_7_6 * inv_d_7;
+    h_6_6 = mul_add(l_7_6, -h_7_6, h_6_6);
+    h_6_5 = mul_add(l_7_6, -h_7_5, h_6_5);
+    h_6_4 = mul_add(l_7_6, -h_7_4, h_6_4);
+    h_6_3 = mul_add(l_7_6, -h_7_3, h_6_3);
+    h_6_2 = mul_add(l_7_6, -h_7_2, h_6_2);
+    h_6_1 = mul_add(l_7_6, -h_7_1, h_6_1);
+    h_6_0 = mul_add(l_7_6, -h_7_0, h_6_0);
+    let l_7_5 = h_7_5 * inv_d_7;
+    h_5_5 = mul_add(l_7_5, -h_7_5, h_5_5);
+    h_5_4 = mul_add(l_7_5, -h_7_4, h_5_4);
+    h_5_3 = mul_add(l_7_5, -h_7_3, h_5_3);
+    h_5_2 = mul_add(l_7_5, -h_7_2, h_5_2);
+    h_5_1 = mul_add(l_7_5, -h_7_1, h_5_1);
+    h_5_0 = mul_add(l_7_5, -h_7_0, h_5_0);
+    let l_7_4 = h_7_4 * inv_d_7;
+    h_4_4 = mul_add(l_7_4, -h_7_4, h_4_4);
+    h_4_3 = mul_add(l_7_4, -h_7_3, h_4_3);
+    h_4_2 = mul_add(l_7_4, -h_7_2, h_4_2);
+    h_4_1 = mul_add(l_7_4, -h_7_1, h_4_1);
+    h_4_0 = mul_add(l_7_4, -h_7_0, h_4_0);
+    let l_7_3 = h_7_3 * inv_d_7;
+    h_3_3 = mul_add(l_7_3, -h_7_3, h_3_3);
+    h_3_2 = mul_add(l_7_3, -h_7_2, h_3_2);
+    h_3_1 = mul_add(l_7_3, -h_7_1, h_3_1);
+    h_3_0 = mul_add(l_7_3, -h_7_0, h_3_0);
+    let l_7_2 = h_7_2 * inv_d_7;
+    h_2_2 = mul_add(l_7_2, -h_7_2, h_2_2);
+    h_2_1 = mul_add(l_7_2, -h_7_1, h_2_1);
+    h_2_0 = mul_add(l_7_2, -h_7_0, h_2_0);
+    let l_7_1 = h_7_1 * inv_d_7;
+    h_1_1 = mul_add(l_7_1, -h_7_1, h_1_1);
+    h_1_0 = mul_add(l_7_1, -h_7_0, h_1_0);
+    let l_7_0 = h_7_0 * inv_d_7;
+    h_0_0 = mul_add(l_7_0, -h_7_0, h_0_0);
+    let inv_d_6 = 1.0 / h_6_6;
+    let l_6_5 = h_6_5 * inv_d_6;
+    h_5_5 = mul_add(l_6_5, -h_6_5, h_5_5);
+    h_5_4 = mul_add(l_6_5, -h_6_4, h_5_4);
+    h_5_3 = mul_add(l_6_5, -h_6_3, h_5_3);
+    h_5_2 = mul_add(l_6_5, -h_6_2, h_5_2);
+    h_5_1 = mul_add(l_6_5, -h_6_1, h_5_1);
+    h_5_0 = mul_add(l_6_5, -h_6_0, h_5_0);
+    let l_6_4 = h_6_4 * inv_d_6;
+    h_4_4 = mul_add(l_6_4, -h_6_4, h_4_4);
+    h_4_3 = mul_add(l_6_4, -h_6_3, h_4_3);
+    h_4_2 = mul_add(l_6_4, -h_6_2, h_4_2);
+    h_4_1 = mul_add(l_6_4, -h_6_1, h_4_1);
+    h_4_0 = mul_add(l_6_4, -h_6_0, h_4_0);
+    let l_6_3 = h_6_3 * inv_d_6;
+    h_3_3 = mul_add(l_6_3, -h_6_3, h_3_3);
+    h_3_2 = mul_add(l_6_3, -h_6_2, h_3_2);
+    h_3_1 = mul_add(l_6_3, -h_6_1, h_3_1);
+    h_3_0 = mul_add(l_6_3, -h_6_0, h_3_0);
+    let l_6_2 = h_6_2 * inv_d_6;
+    h_2_2 = mul_add(l_6_2, -h_6_2, h_2_2);
+    h_2_1 = mul_add(l_6_2, -h_6_1, h_2_1);
+    h_2_0 = mul_add(l_6_2, -h_6_0, h_2_0);
+    let l_6_1 = h_6_1 * inv_d_6;
+    h_1_1 = mul_add(l_6_1, -h_6_1, h_1_1);
+    h_1_0 = mul_add(l_6_1, -h_6_0, h_1_0);
+    let l_6_0 = h_6_0 * inv_d_6;
+    h_0_0 = mul_add(l_6_0, -h_6_0, h_0_0);
+    let inv_d_5 = 1.0 / h_5_5;
+    let l_5_4 = h_5_4 * inv_d_5;
+    h_4_4 = mul_add(l_5_4, -h_5_4, h_4_4);
+    h_4_3 = mul_add(l_5_4, -h_5_3, h_4_3);
+    h_4_2 = mul_add(l_5_4, -h_5_2, h_4_2);
+    h_4_1 = mul_add(l_5_4, -h_5_1, h_4_1);
+    h_4_0 = mul_add(l_5_4, -h_5_0, h_4_0);
+    let l_5_3 = h_5_3 * inv_d_5;
+    h_3_3 = mul_add(l_5_3, -h_5_3, h_3_3);
+    h_3_2 = mul_add(l_5_3, -h_5_2, h_3_2);
+    h_3_1 = mul_add(l_5_3, -h_5_1, h_3_1);
+    h_3_0 = mul_add(l_5_3, -h_5_0, h_3_0);
+    let l_5_2 = h_5_2 * inv_d_5;
+    h_2_2 = mul_add(l_5_2, -h_5_2, h_2_2);
+    h_2_1 = mul_add(l_5_2, -h_5_1, h_2_1);
+    h_2_0 = mul_add(l_5_2, -h_5_0, h_2_0);
+    let l_5_1 = h_5_1 * inv_d_5;
+    h_1_1 = mul_add(l_5_1, -h_5_1, h_1_1);
+    h_1_0 = mul_add(l_5_1, -h_5_0, h_1_0);
+    let l_5_0 = h_5_0 * inv_d_5;
+    h_0_0 = mul_add(l_5_0, -h_5_0, h_0_0);
+    let inv_d_4 = 1.0 / h_4_4;
+    let l_4_3 = h_4_3 * inv_d_4;
+    h_3_3 = mul_add(l_4_3, -h_4_3, h_3_3);
+    h_3_2 = mul_add(l_4_3, -h_4_2, h_3_2);
+    h_3_1 = mul_add(l_4_3, -h_4_1, h_3_1);
+    h_3_0 = mul_add(l_4_3, -h_4_0, h_3_0);
+    let l_4_2 = h_4_2 * inv_d_4;
+    h_2_2 = mul_add(l_4_2, -h_4_2, h_2_2);
+    h_2_1 = mul_add(l_4_2, -h_4_1, h_2_1);
+    h_2_0 = mul_add(l_4_2, -h_4_0, h_2_0);
+    let l_4_1 = h_4_1 * inv_d_4;
+    h_1_1 = mul_add(l_4_1, -h_4_1, h_1_1);
+    h_1_0 = mul_add(l_4_1, -h_4_0, h_1_0);
+    let l_4_0 = h_4_0 * inv_d_4;
+    h_0_0 = mul_add(l_4_0, -h_4_0, h_0_0);
+    let inv_d_3 = 1.0 / h_3_3;
+    let l_3_2 = h_3_2 * inv_d_3;
+    h_2_2 = mul_add(l_3_2, -h_3_2, h_2_2);
+    h_2_1 = mul_add(l_3_2, -h_3_1, h_2_1);
+    h_2_0 = mul_add(l_3_2, -h_3_0, h_2_0);
+    let l_3_1 = h_3_1 * inv_d_3;
+    h_1_1 = mul_add(l_3_1, -h_3_1, h_1_1);
+    h_1_0 = mul_add(l_3_1, -h_3_0, h_1_0);
+    let l_3_0 = h_3_0 * inv_d_3;
+    h_0_0 = mul_add(l_3_0, -h_3_0, h_0_0);
+    let inv_d_2 = 1.0 / h_2_2;
+    let l_2_1 = h_2_1 * inv_d_2;
+    h_1_1 = mul_add(l_2_1, -h_2_1, h_1_1);
+    h_1_0 = mul_add(l_2_1, -h_2_0, h_1_0);
+    let l_2_0 = h_2_0 * inv_d_2;
+    h_0_0 = mul_add(l_2_0, -h_2_0, h_0_0);
+    let inv_d_1 = 1.0 / h_1_1;
+    let l_1_0 = h_1_0 * inv_d_1;
+    h_0_0 = mul_add(l_1_0, -h_1_0, h_0_0);
+    let inv_d_0 = 1.0 / h_0_0;
+    let mut x_0 = -mul_add(s_yaw, -t941, c_yaw * t939) + tau_x;
+    let mut x_1 = -mul_add(c_yaw, t941, s_yaw * t939) + tau_y;
+    let mut x_2 = -((-t128 - t126 - t124 - t122) + mul_add(c_roll, t940, s_roll * t934))
+        - mul_add(-p.gravity_z, t490, -t127 - t125 - t123 - t121) + tau_z;
+    let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t936, c_pitch * t938), s_roll * t937)
+        + tau_yaw;
+    let mut x_4 = -((mul_add(
+                p.front_left_point_z * t4,
+                t122,
+                mul_add(
+                    p.front_right_point_z * t4,
+                    t124,
+                    mul_add(p.rear_left_point_z * t4, t126, p.rear_right_point_z * t4 * t128),
+                ),
+            )
+                - mul_add(
+                    c_roll * p.rear_left_point_y,
+                    t126,
+                    mul_add(
+                        p.rear_left_point_x * t8,
+                        t126,
+                        mul_add(
+                            c_roll * p.rear_right_point_y,
+                            t128,
+                            p.rear_right_point_x * t8 * t128,
+                        ),
+                    ),
+                )
+                - mul_add(
+                    c_roll * p.front_left_point_y,
+                    t122,
+                    mul_add(
+                        p.front_left_point_x * t8,
+                        t122,
+                        mul_add(
+                            c_roll * p.front_right_point_y,
+                            t124,
+                            p.front_right_point_x * t8 * t124,
+                        ),
+                    ),
+                ))
+            + mul_add(s_pitch, t938, c_pitch * t936))
+        - (-mul_add(t496, -t1, p.gravity_z * t493)
+                + mul_add(
+                    s_roll,
+                    -(mul_add(
+                            s_pitch * p.front_left_point_x,
+                            t121,
+                            mul_add(
+                                s_pitch * p.front_right_point_x,
+                                t123,
+                                mul_add(
+                                    s_pitch * p.rear_left_point_x,
+                                    t125,
+                                    s_pitch * p.rear_right_point_x * t127,
+                                ),
+                            ),
+                        )
+                            - mul_add(
+                                c_pitch * p.front_left_point_z,
+                                t121,
+                                mul_add(
+                                    c_pitch * p.front_right_point_z,
+                                    t123,
+                                    mul_add(
+                                        c_pitch * p.rear_left_point_z,
+                                        t125,
+                                        c_pitch * p.rear_right_point_z * t127,
+                                    ),
+                                ),
+                            )),
+                    c_roll * mul_add(
+                        p.front_left_point_y,
+                        -t121,
+                        mul_add(
+                            p.front_right_point_y,
+                            -t123,
+                            mul_add(p.rear_left_point_y, -t125, -p.rear_right_point_y * t127),
+                        ),
+                    ),
+                ))
+        + tau_roll;
+    let mut x_5 = -((mul_add(
+                p.rear_left_point_z * t7,
+                t126,
+                mul_add(
+                    p.rear_left_point_x * t3,
+                    t126,
+                    mul_add(p.rear_right_point_z * t7, t128, p.rear_right_point_x * t3 * t128),
+                ),
+            )
+                + mul_add(
+                    p.front_left_point_z * t7,
+                    t122,
+                    mul_add(
+                        p.front_left_point_x * t3,
+                        t122,
+                        mul_add(
+                            p.front_right_point_z * t7,
+                            t124,
+                            p.front_right_point_x * t3 * t124,
+                        ),
+                    ),
+                ))
+            + t937)
+        - (-mul_add(t12, -t494, -t13 * t491)
+                + mul_add(
+                    s_pitch,
+                    -mul_add(
+                        c_roll * p.front_left_point_z,
+                        -t121,
+                        mul_add(
+                            c_roll * p.front_right_point_z,
+                            -t123,
+                            mul_add(
+                                c_roll * p.rear_left_point_z,
+                                -t125,
+                                -c_roll * p.rear_right_point_z * t127,
+                            ),
+                        ),
+                    ),
+                    c_pitch * mul_add(
+                        c_roll * p.front_left_point_x,
+                        t121,
+                        mul_add(
+                            c_roll * p.front_right_point_x,
+                            t123,
+                            mul_add(
+                                c_roll * p.rear_left_point_x,
+                                t125,
+                                c_roll * p.rear_right_point_x * t127,
+                            ),
+                        ),
+                    ),
+                ))
+        + tau_pitch;
+    let mut x_6 = -t930 + mul_add(t20, -t451, t21 * t449) + tau_a1_q1;
+    let mut x_7 = -t924 + mul_add(t25, -t444, t26 * t442) + tau_a1_q2;
+    let mut x_8 = -t913 + mul_add(t37, -t413, t38 * t406) + tau_a1_q3;
+    let mut x_9 = -t904 + mul_add(t49, -t184, -t48 * t352) + tau_a1_q4;
+    let mut x_10 = mul_add(
+        mul_add(
+            0.00000000000000006123233995736766 * t49,
+            s_a1_q5,
+            mul_add(mul_add(0.00000000000000006123233995736766, t28, t38), s_a1_q5, t48 * c_a1_q5),
+        ),
+        -t182,
+        -t892,
+    )
+        + tau_a1_q5;
+    let mut x_11 = -t830 + tau_a1_q6;
+    let mut x_12 = -t880 + mul_add(t69, -t302, t70 * t300) + tau_a2_q1;
+    let mut x_13 = -t874 + mul_add(t74, -t295, t75 * t293) + tau_a2_q2;
+    let mut x_14 = -t863 + mul_add(t85, -t264, t86 * t257) + tau_a2_q3;
+    let mut x_15 = -t854 + mul_add(t97, -t201, -t96 * t203) + tau_a2_q4;
+    let mut x_16 = mul_add(
+        mul_add(
+            0.00000000000000006123233995736766 * t97,
+            s_a2_q5,
+            mul_add(mul_add(0.00000000000000006123233995736766, t76, t86), s_a2_q5, t96 * c_a2_q5),
+        ),
+        -t110,
+        -t842,
+    )
+        + tau_a2_q5;
+    let mut x_17 = -t814 + tau_a2_q6;
+    x_16 = mul_add(l_17_16, -x_17, x_16);
+    x_15 = mul_add(l_17_15, -x_17, x_15);
+    x_14 = mul_add(l_17_14, -x_17, x_14);
+    x_13 = mul_add(l_17_13, -x_17, x_13);
+    x_12 = mul_add(l_17_12, -x_17, x_12);
+    x_5 = mul_add(l_17_5, -x_17, x_5);
+    x_4 = mul_add(l_17_4, -x_17, x_4);
+    x_3 = mul_add(l_17_3, -x_17, x_3);
+    x_15 = mul_add(l_16_15, -x_16, x_15);
+    x_14 = mul_add(l_16_14, -x_16, x_14);
+    x_13 = mul_add(l_16_13, -x_16, x_13);
+    x_12 = mul_add(l_16_12, -x_16, x_12);
+    x_5 = mul_add(l_16_5, -x_16, x_5);
+    x_4 = mul_add(l_16_4, -x_16, x_4);
+    x_3 = mul_add(l_16_3, -x_16, x_3);
+    x_2 = mul_add(l_16_2, -x_16, x_2);
+    x_1 = mul_add(l_16_1, -x_16, x_1);
+    x_0 = mul_add(l_16_0, -x_16, x_0);
+    x_14 = mul_add(l_15_14, -x_15, x_14);
+    x_13 = mul_add(l_15_13, -x_15, x_13);
+    x_12 = mul_add(l_15_12, -x_15, x_12);
+    x_5 = mul_add(l_15_5, -x_15, x_5);
+    x_4 = mul_add(l_15_4, -x_15, x_4);
+    x_3 = mul_add(l_15_3, -x_15, x_3);
+    x_2 = mul_add(l_15_2, -x_15, x_2);
+    x_1 = mul_add(l_15_1, -x_15, x_1);
+    x_0 = mul_add(l_15_0, -x_15, x_0);
+    x_13 = mul_add(l_14_13, -x_14, x_13);
+    x_12 = mul_add(l_14_12, -x_14, x_12);
+    x_5 = mul_add(l_14_5, -x_14, x_5);
+    x_4 = mul_add(l_14_4, -x_14, x_4);
+    x_3 = mul_add(l_14_3, -x_14, x_3);
+    x_2 = mul_add(l_14_2, -x_14, x_2);
+    x_1 = mul_add(l_14_1, -x_14, x_1);
+    x_0 = mul_add(l_14_0, -x_14, x_0);
+    x_12 = mul_add(l_13_12, -x_13, x_12);
+    x_5 = mul_add(l_13_5, -x_13, x_5);
+    x_4 = mul_add(l_13_4, -x_13, x_4);
+    x_3 = mul_add(l_13_3, -x_13, x_3);
+    x_2 = mul_add(l_13_2, -x_13, x_2);
+    x_1 = mul_add(l_13_1, -x_13, x_1);
+    x_0 = mul_add(l_13_0, -x_13, x_0);
+    x_5 = mul_add(l_12_5, -x_12, x_5);
+    x_4 = mul_add(l_12_4, -x_12, x_4);
+    x_3 = mul_add(l_12_3, -x_12, x_3);
+    x_2 = mul_add(l_12_2, -x_12, x_2);
+    x_1 = mul_add(l_12_1, -x_12, x_1);
+    x_0 = mul_add(l_12_0, -x_12, x_0);
+    x_10 = mul_add(l_11_10, -x_11, x_10);
+    x_9 = mul_add(l_11_9, -x_11, x_9);
+    x_8 = mul_add(l_11_8, -x_11, x_8);
+    x_7 = mul_add(l_11_7, -x_11, x_7);
+    x_6 = mul_add(l_11_6, -x_11, x_6);
+    x_5 = mul_add(l_11_5, -x_11, x_5);
+    x_4 = mul_add(l_11_4, -x_11, x_4);
+    x_3 = mul_add(l_11_3, -x_11, x_3);
+    x_9 = mul_add(l_10_9, -x_10, x_9);
+    x_8 = mul_add(l_10_8, -x_10, x_8);
+    x_7 = mul_add(l_10_7, -x_10, x_7);
+    x_6 = mul_add(l_10_6, -x_10, x_6);
+    x_5 = mul_add(l_10_5, -x_10, x_5);
+    x_4 = mul_add(l_10_4, -x_10, x_4);
+    x_3 = mul_add(l_10_3, -x_10, x_3);
+    x_2 = mul_add(l_10_2, -x_10, x_2);
+    x_1 = mul_add(l_10_1, -x_10, x_1);
+    x_0 = mul_add(l_10_0, -x_10, x_0);
+    x_8 = mul_add(l_9_8, -x_9, x_8);
+    x_7 = mul_add(l_9_7, -x_9, x_7);
+    x_6 = mul_add(l_9_6, -x_9, x_6);
+    x_5 = mul_add(l_9_5, -x_9, x_5);
+    x_4 = mul_add(l_9_4, -x_9, x_4);
+    x_3 = mul_add(l_9_3, -x_9, x_3);
+    x_2 = mul_add(l_9_2, -x_9, x_2);
+    x_1 = mul_add(l_9_1, -x_9, x_1);
+    x_0 = mul_add(l_9_0, -x_9, x_0);
+    x_7 = mul_add(l_8_7, -x_8, x_7);
+    x_6 = mul_add(l_8_6, -x_8, x_6);
+    x_5 = mul_add(l_8_5, -x_8, x_5);
+    x_4 = mul_add(l_8_4, -x_8, x_4);
+    x_3 = mul_add(l_8_3, -x_8, x_3);
+    x_2 = mul_add(l_8_2, -x_8, x_2);
+    x_1 = mul_add(l_8_1, -x_8, x_1);
+    x_0 = mul_add(l_8_0, -x_8, x_0);
+    x_6 = mul_add(l_7_6, -x_7, x_6);
+    x_5 = mul_add(l_7_5, -x_7, x_5);
+    x_4 = mul_add(l_7_4, -x_7, x_4);
+    x_3 = mul_add(l_7_3, -x_7, x_3);
+    x_2 = mul_add(l_7_2, -x_7, x_2);
+    x_1 = mul_add(l_7_1, -x_7, x_1);
+    x_0 = mul_add(l_7_0, -x_7, x_0);
+    x_5 = mul_add(l_6_5, -x_6, x_5);
+    x_4 = mul_add(l_6_4, -x_6, x_4);
+    x_3 = mul_add(l_6_3, -x_6, x_3);
+    x_2 = mul_add(l_6_2, -x_6, x_2);
+    x_1 = mul_add(l_6_1, -x_6, x_1);
+    x_0 = mul_add(l_6_0, -x_6, x_0);
+    x_4 = mul_add(l_5_4, -x_5, x_4);
+    x_3 = mul_add(l_5_3, -x_5, x_3);
+    x_2 = mul_add(l_5_2, -x_5, x_2);
+    x_1 = mul_add(l_5_1, -x_5, x_1);
+    x_0 = mul_add(l_5_0, -x_5, x_0);
+    x_3 = mul_add(l_4_3, -x_4, x_3);
+    x_2 = mul_add(l_4_2, -x_4, x_2);
+    x_1 = mul_add(l_4_1, -x_4, x_1);
+    x_0 = mul_add(l_4_0, -x_4, x_0);
+    x_2 = mul_add(l_3_2, -x_3, x_2);
+    x_1 = mul_add(l_3_1, -x_3, x_1);
+    x_0 = mul_add(l_3_0, -x_3, x_0);
+    x_1 = mul_add(l_2_1, -x_2, x_1);
+    x_0 = mul_add(l_2_0, -x_2, x_0);
+    x_0 = mul_add(l_1_0, -x_1, x_0);
+    x_0 *= inv_d_0;
+    x_1 *= inv_d_1;
+    x_2 *= inv_d_2;
+    x_3 *= inv_d_3;
+    x_4 *= inv_d_4;
+    x_5 *= inv_d_5;
+    x_6 *= inv_d_6;
+    x_7 *= inv_d_7;
+    x_8 *= inv_d_8;
+    x_9 *= inv_d_9;
+    x_10 *= inv_d_10;
+    x_11 *= inv_d_11;
+    x_12 *= inv_d_12;
+    x_13 *= inv_d_13;
+    x_14 *= inv_d_14;
+    x_15 *= inv_d_15;
+    x_16 *= inv_d_16;
+    x_17 *= inv_d_17;
+    x_1 = mul_add(l_1_0, -x_0, x_1);
+    x_2 = mul_add(l_2_0, -x_0, x_2);
+    x_2 = mul_add(l_2_1, -x_1, x_2);
+    x_3 = mul_add(l_3_0, -x_0, x_3);
+    x_3 = mul_add(l_3_1, -x_1, x_3);
+    x_3 = mul_add(l_3_2, -x_2, x_3);
+    x_4 = mul_add(l_4_0, -x_0, x_4);
+    x_4 = mul_add(l_4_1, -x_1, x_4);
+    x_4 = mul_add(l_4_2, -x_2, x_4);
+    x_4 = mul_add(l_4_3, -x_3, x_4);
+    x_5 = mul_add(l_5_0, -x_0, x_5);
+    x_5 = mul_add(l_5_1, -x_1, x_5);
+    x_5 = mul_add(l_5_2, -x_2, x_5);
+    x_5 = mul_add(l_5_3, -x_3, x_5);
+    x_5 = mul_add(l_5_4, -x_4, x_5);
+    x_6 = mul_add(l_6_0, -x_0, x_6);
+    x_6 = mul_add(l_6_1, -x_1, x_6);
+    x_6 = mul_add(l_6_2, -x_2, x_6);
+    x_6 = mul_add(l_6_3, -x_3, x_6);
+    x_6 = mul_add(l_6_4, -x_4, x_6);
+    x_6 = mul_add(l_6_5, -x_5, x_6);
+    x_7 = mul_add(l_7_0, -x_0, x_7);
+    x_7 = mul_add(l_7_1, -x_1, x_7);
+    x_7 = mul_add(l_7_2, -x_2, x_7);
+    x_7 = mul_add(l_7_3, -x_3, x_7);
+    x_7 = mul_add(l_7_4, -x_4, x_7);
+    x_7 = mul_add(l_7_5, -x_5, x_7);
+    x_7 = mul_add(l_7_6, -x_6, x_7);
+    x_8 = mul_add(l_8_0, -x_0, x_8);
+    x_8 = mul_add(l_8_1, -x_1, x_8);
+    x_8 = mul_add(l_8_2, -x_2, x_8);
+    x_8 = mul_add(l_8_3, -x_3, x_8);
+    x_8 = mul_add(l_8_4, -x_4, x_8);
+    x_8 = mul_add(l_8_5, -x_5, x_8);
+    x_8 = mul_add(l_8_6, -x_6, x_8);
+    x_8 = mul_add(l_8_7, -x_7, x_8);
+    x_9 = mul_add(l_9_0, -x_0, x_9);
+    x_9 = mul_add(l_9_1, -x_1, x_9);
+    x_9 = mul_add(l_9_2, -x_2, x_9);
+    x_9 = mul_add(l_9_3, -x_3, x_9);
+    x_9 = mul_add(l_9_4, -x_4, x_9);
+    x_9 = mul_add(l_9_5, -x_5, x_9);
+    x_9 = mul_add(l_9_6, -x_6, x_9);
+    x_9 = mul_add(l_9_7, -x_7, x_9);
+    x_9 = mul_add(l_9_8, -x_8, x_9);
+    x_10 = mul_add(l_10_0, -x_0, x_10);
+    x_10 = mul_add(l_10_1, -x_1, x_10);
+    x_10 = mul_add(l_10_2, -x_2, x_10);
+    x_10 = mul_add(l_10_3, -x_3, x_10);
+    x_10 = mul_add(l_10_4, -x_4, x_10);
+    x_10 = mul_add(l_10_5, -x_5, x_10);
+    x_10 = mul_add(l_10_6, -x_6, x_10);
+    x_10 = mul_add(l_10_7, -x_7, x_10);
+    x_10 = mul_add(l_10_8, -x_8, x_10);
+    x_10 = mul_add(l_10_9, -x_9, x_10);
+    x_11 = mul_add(l_11_3, -x_3, x_11);
+    x_11 = mul_add(l_11_4, -x_4, x_11);
+    x_11 = mul_add(l_11_5, -x_5, x_11);
+    x_11 = mul_add(l_11_6, -x_6, x_11);
+    x_11 = mul_add(l_11_7, -x_7, x_11);
+    x_11 = mul_add(l_11_8, -x_8, x_11);
+    x_11 = mul_add(l_11_9, -x_9, x_11);
+    x_11 = mul_add(l_11_10, -x_10, x_11);
+    x_12 = mul_add(l_12_0, -x_0, x_12);
+    x_12 = mul_add(l_12_1, -x_1, x_12);
+    x_12 = mul_add(l_12_2, -x_2, x_12);
+    x_12 = mul_add(l_12_3, -x_3, x_12);
+    x_12 = mul_add(l_12_4, -x_4, x_12);
+    x_12 = mul_add(l_12_5, -x_5, x_12);
+    x_13 = mul_add(l_13_0, -x_0, x_13);
+    x_13 = mul_add(l_13_1, -x_1, x_13);
+    x_13 = mul_add(l_13_2, -x_2, x_13);
+    x_13 = mul_add(l_13_3, -x_3, x_13);
+    x_13 = mul_add(l_13_4, -x_4, x_13);
+    x_13 = mul_add(l_13_5, -x_5, x_13);
+    x_13 = mul_add(l_13_12, -x_12, x_13);
+    x_14 = mul_add(l_14_0, -x_0, x_14);
+    x_14 = mul_add(l_14_1, -x_1, x_14);
+    x_14 = mul_add(l_14_2, -x_2, x_14);
+    x_14 = mul_add(l_14_3, -x_3, x_14);
+    x_14 = mul_add(l_14_4, -x_4, x_14);
+    x_14 = mul_add(l_14_5, -x_5, x_14);
+    x_14 = mul_add(l_14_12, -x_12, x_14);
+    x_14 = mul_add(l_14_13, -x_13, x_14);
+    x_15 = mul_add(l_15_0, -x_0, x_15);
+    x_15 = mul_add(l_15_1, -x_1, x_15);
+    x_15 = mul_add(l_15_2, -x_2, x_15);
+    x_15 = mul_add(l_15_3, -x_3, x_15);
+    x_15 = mul_add(l_15_4, -x_4, x_15);
+    x_15 = mul_add(l_15_5, -x_5, x_15);
+    x_15 = mul_add(l_15_12, -x_12, x_15);
+    x_15 = mul_add(l_15_13, -x_13, x_15);
+    x_15 = mul_add(l_15_14, -x_14, x_15);
+    x_16 = mul_add(l_16_0, -x_0, x_16);
+    x_16 = mul_add(l_16_1, -x_1, x_16);
+    x_16 = mul_add(l_16_2, -x_2, x_16);
+    x_16 = mul_add(l_16_3, -x_3, x_16);
+    x_16 = mul_add(l_16_4, -x_4, x_16);
+    x_16 = mul_add(l_16_5, -x_5, x_16);
+    x_16 = mul_add(l_16_12, -x_12, x_16);
+    x_16 = mul_add(l_16_13, -x_13, x_16);
+    x_16 = mul_add(l_16_14, -x_14, x_16);
+    x_16 = mul_add(l_16_15, -x_15, x_16);
+    x_17 = mul_add(l_17_3, -x_3, x_17);
+    x_17 = mul_add(l_17_4, -x_4, x_17);
+    x_17 = mul_add(l_17_5, -x_5, x_17);
+    x_17 = mul_add(l_17_12, -x_12, x_17);
+    x_17 = mul_add(l_17_13, -x_13, x_17);
+    x_17 = mul_add(l_17_14, -x_14, x_17);
+    x_17 = mul_add(l_17_15, -x_15, x_17);
+    x_17 = mul_add(l_17_16, -x_16, x_17);
+    qdd[0] = x_0;
+    qdd[1] = x_1;
+    qdd[2] = x_2;
+    qdd[3] = x_3;
+    qdd[4] = x_4;
+    qdd[5] = x_5;
+    qdd[6] = x_6;
+    qdd[7] = x_7;
+    qdd[8] = x_8;
+    qdd[9] = x_9;
+    qdd[10] = x_10;
+    qdd[11] = x_11;
+    qdd[12] = x_12;
+    qdd[13] = x_13;
+    qdd[14] = x_14;
+    qdd[15] = x_15;
+    qdd[16] = x_16;
+    qdd[17] = x_17;
+    factor[0][0] = inv_d_0;
+    factor[0][1] = 0.0;
+    factor[0][2] = 0.0;
+    factor[0][3] = 0.0;
+    factor[0][4] = 0.0;
+    factor[0][5] = 0.0;
+    factor[0][6] = 0.0;
+    factor[0][7] = 0.0;
+    factor[0][8] = 0.0;
+    factor[0][9] = 0.0;
+    factor[0][10] = 0.0;
+    factor[0][11] = 0.0;
+    factor[0][12] = 0.0;
+    factor[0][13] = 0.0;
+    factor[0][14] = 0.0;
+    factor[0][15] = 0.0;
+    factor[0][16] = 0.0;
+    factor[0][17] = 0.0;
+    factor[1][0] = l_1_0;
+    factor[1][1] = inv_d_1;
+    factor[1][2] = 0.0;
+    factor[1][3] = 0.0;
+    factor[1][4] = 0.0;
+    factor[1][5] = 0.0;
+    factor[1][6] = 0.0;
+    factor[1][7] = 0.0;
+    factor[1][8] = 0.0;
+    factor[1][9] = 0.0;
+    factor[1][10] = 0.0;
+    factor[1][11] = 0.0;
+    factor[1][12] = 0.0;
+    factor[1][13] = 0.0;
+    factor[1][14] = 0.0;
+    factor[1][15] = 0.0;
+    factor[1][16] = 0.0;
+    factor[1][17] = 0.0;
+    factor[2][0] = l_2_0;
+    factor[2][1] = l_2_1;
+    factor[2][2] = inv_d_2;
+    factor[2][3] = 0.0;
+    factor[2][4] = 0.0;
+    factor[2][5] = 0.0;
+    factor[2][6] = 0.0;
+    factor[2][7] = 0.0;
+    factor[2][8] = 0.0;
+    factor[2][9] = 0.0;
+    factor[2][10] = 0.0;
+    factor[2][11] = 0.0;
+    factor[2][12] = 0.0;
+    factor[2][13] = 0.0;
+    factor[2][14] = 0.0;
+    factor[2][15] = 0.0;
+    factor[2][16] = 0.0;
+    factor[2][17] = 0.0;
+    factor[3][0] = l_3_0;
+    factor[3][1] = l_3_1;
+    factor[3][2] = l_3_2;
+    factor[3][3] = inv_d_3;
+    factor[3][4] = 0.0;
+    factor[3][5] = 0.0;
+    factor[3][6] = 0.0;
+    factor[3][7] = 0.0;
+    factor[3][8] = 0.0;
+    factor[3][9] = 0.0;
+    factor[3][10] = 0.0;
+    factor[3][11] = 0.0;
+    factor[3][12] = 0.0;
+    factor[3][13] = 0.0;
+    factor[3][14] = 0.0;
+    factor[3][15] = 0.0;
+    factor[3][16] = 0.0;
+    factor[3][17] = 0.0;
+    factor[4][0] = l_4_0;
+    factor[4][1] = l_4_1;
+    factor[4][2] = l_4_2;
+    factor[4][3] = l_4_3;
+    factor[4][4] = inv_d_4;
+    factor[4][5] = 0.0;
+    factor[4][6] = 0.0;
+    factor[4][7] = 0.0;
+    factor[4][8] = 0.0;
+    factor[4][9] = 0.0;
+    factor[4][10] = 0.0;
+    factor[4][11] = 0.0;
+    factor[4][12] = 0.0;
+    factor[4][13] = 0.0;
+    factor[4][14] = 0.0;
+    factor[4][15] = 0.0;
+    factor[4][16] = 0.0;
+    factor[4][17] = 0.0;
+    factor[5][0] = l_5_0;
+    factor[5][1] = l_5_1;
+    factor[5][2] = l_5_2;
+    factor[5][3] = l_5_3;
+    factor[5][4] = l_5_4;
+    factor[5][5] = inv_d_5;
+    factor[5][6] = 0.0;
+    factor[5][7] = 0.0;
+    factor[5][8] = 0.0;
+    factor[5][9] = 0.0;
+    factor[5][10] = 0.0;
+    factor[5][11] = 0.0;
+    factor[5][12] = 0.0;
+    factor[5][13] = 0.0;
+    factor[5][14] = 0.0;
+    factor[5][15] = 0.0;
+    factor[5][16] = 0.0;
+    factor[5][17] = 0.0;
+    factor[6][0] = l_6_0;
+    factor[6][1] = l_6_1;
+    factor[6][2] = l_6_2;
+    factor[6][3] = l_6_3;
+    factor[6][4] = l_6_4;
+    factor[6][5] = l_6_5;
+    factor[6][6] = inv_d_6;
+    factor[6][7] = 0.0;
+    factor[6][8] = 0.0;
+    factor[6][9] = 0.0;
+    factor[6][10] = 0.0;
+    factor[6][11] = 0.0;
+    factor[6][12] = 0.0;
+    factor[6][13] = 0.0;
+    factor[6][14] = 0.0;
+    factor[6][15] = 0.0;
+    factor[6][16] = 0.0;
+    factor[6][17] = 0.0;
+    factor[7][0] = l_7_0;
+    factor[7][1] = l_7_1;
+    factor[7][2] = l_7_2;
+    factor[7][3] = l_7_3;
+    factor[7][4] = l_7_4;
+    factor[7][5] = l_7_5;
+    factor[7][6] = l_7_6;
+    factor[7][7] = inv_d_7;
+    factor[7][8] = 0.0;
+    factor[7][9] = 0.0;
+    factor[7][10] = 0.0;
+    factor[7][11] = 0.0;
+    factor[7][12] = 0.0;
+    factor[7][13] = 0.0;
+    factor[7][14] = 0.0;
+    factor[7][15] = 0.0;
+    factor[7][16] = 0.0;
+    factor[7][17] = 0.0;
+    factor[8][0] = l_8_0;
+    factor[8][1] = l_8_1;
+    factor[8][2] = l_8_2;
+    factor[8][3] = l_8_3;
+    factor[8][4] = l_8_4;
+    factor[8][5] = l_8_5;
+    factor[8][6] = l_8_6;
+    factor[8][7] = l_8_7;
+    factor[8][8] = inv_d_8;
+    factor[8][9] = 0.0;
+    factor[8][10] = 0.0;
+    factor[8][11] = 0.0;
+    factor[8][12] = 0.0;
+    factor[8][13] = 0.0;
+    factor[8][14] = 0.0;
+    factor[8][15] = 0.0;
+    factor[8][16] = 0.0;
+    factor[8][17] = 0.0;
+    factor[9][0] = l_9_0;
+    factor[9][1] = l_9_1;
+    factor[9][2] = l_9_2;
+    factor[9][3] = l_9_3;
+    factor[9][4] = l_9_4;
+    factor[9][5] = l_9_5;
+    factor[9][6] = l_9_6;
+    factor[9][7] = l_9_7;
+    factor[9][8] = l_9_8;
+    factor[9][9] = inv_d_9;
+    factor[9][10] = 0.0;
+    factor[9][11] = 0.0;
+    factor[9][12] = 0.0;
+    factor[9][13] = 0.0;
+    factor[9][14] = 0.0;
+    factor[9][15] = 0.0;
+    factor[9][16] = 0.0;
+    factor[9][17] = 0.0;
+    factor[10][0] = l_10_0;
+    factor[10][1] = l_10_1;
+    factor[10][2] = l_10_2;
+    factor[10][3] = l_10_3;
+    factor[10][4] = l_10_4;
+    factor[10][5] = l_10_5;
+    factor[10][6] = l_10_6;
+    factor[10][7] = l_10_7;
+    factor[10][8] = l_10_8;
+    factor[10][9] = l_10_9;
+    factor[10][10] = inv_d_10;
+    factor[10][11] = 0.0;
+    factor[10][12] = 0.0;
+    factor[10][13] = 0.0;
+    factor[10][14] = 0.0;
+    factor[10][15] = 0.0;
+    factor[10][16] = 0.0;
+    factor[10][17] = 0.0;
+    factor[11][0] = 0.0;
+    factor[11][1] = 0.0;
+    factor[11][2] = 0.0;
+    factor[11][3] = l_11_3;
+    factor[11][4] = l_11_4;
+    factor[11][5] = l_11_5;
+    factor[11][6] = l_11_6;
+    factor[11][7] = l_11_7;
+    factor[11][8] = l_11_8;
+    factor[11][9] = l_11_9;
+    factor[11][10] = l_11_10;
+    factor[11][11] = inv_d_11;
+    factor[11][12] = 0.0;
+    factor[11][13] = 0.0;
+    factor[11][14] = 0.0;
+    factor[11][15] = 0.0;
+    factor[11][16] = 0.0;
+    factor[11][17] = 0.0;
+    factor[12][0] = l_12_0;
+    factor[12][1] = l_12_1;
+    factor[12][2] = l_12_2;
+    factor[12][3] = l_12_3;
+    factor[12][4] = l_12_4;
+    factor[12][5] = l_12_5;
+    factor[12][6] = 0.0;
+    factor[12][7] = 0.0;
+    factor[12][8] = 0.0;
+    factor[12][9] = 0.0;
+    factor[12][10] = 0.0;
+    factor[12][11] = 0.0;
+    factor[12][12] = inv_d_12;
+    factor[12][13] = 0.0;
+    factor[12][14] = 0.0;
+    factor[12][15] = 0.0;
+    factor[12][16] = 0.0;
+    factor[12][17] = 0.0;
+    factor[13][0] = l_13_0;
+    factor[13][1] = l_13_1;
+    factor[13][2] = l_13_2;
+    factor[13][3] = l_13_3;
+    factor[13][4] = l_13_4;
+    factor[13][5] = l_13_5;
+    factor[13][6] = 0.0;
+    factor[13][7] = 0.0;
+    factor[13][8] = 0.0;
+    factor[13][9] = 0.0;
+    factor[13][10] = 0.0;
+    factor[13][11] = 0.0;
+    factor[13][12] = l_13_12;
+    factor[13][13] = inv_d_13;
+    factor[13][14] = 0.0;
+    factor[13][15] = 0.0;
+    factor[13][16] = 0.0;
+    factor[13][17] = 0.0;
+    factor[14][0] = l_14_0;
+    factor[14][1] = l_14_1;
+    factor[14][2] = l_14_2;
+    factor[14][3] = l_14_3;
+    factor[14][4] = l_14_4;
+    factor[14][5] = l_14_5;
+    factor[14][6] = 0.0;
+    factor[14][7] = 0.0;
+    factor[14][8] = 0.0;
+    factor[14][9] = 0.0;
+    factor[14][10] = 0.0;
+    factor[14][11] = 0.0;
+    factor[14][12] = l_14_12;
+    factor[14][13] = l_14_13;
+    factor[14][14] = inv_d_14;
+    factor[14][15] = 0.0;
+    factor[14][16] = 0.0;
+    factor[14][17] = 0.0;
+    factor[15][0] = l_15_0;
+    factor[15][1] = l_15_1;
+    factor[15][2] = l_15_2;
+    factor[15][3] = l_15_3;
+    factor[15][4] = l_15_4;
+    factor[15][5] = l_15_5;
+    factor[15][6] = 0.0;
+    factor[15][7] = 0.0;
+    factor[15][8] = 0.0;
+    factor[15][9] = 0.0;
+    factor[15][10] = 0.0;
+    factor[15][11] = 0.0;
+    factor[15][12] = l_15_12;
+    factor[15][13] = l_15_13;
+    factor[15][14] = l_15_14;
+    factor[15][15] = inv_d_15;
+    factor[15][16] = 0.0;
+    factor[15][17] = 0.0;
+    factor[16][0] = l_16_0;
+    factor[16][1] = l_16_1;
+    factor[16][2] = l_16_2;
+    factor[16][3] = l_16_3;
+    factor[16][4] = l_16_4;
+    factor[16][5] = l_16_5;
+    factor[16][6] = 0.0;
+    factor[16][7] = 0.0;
+    factor[16][8] = 0.0;
+    factor[16][9] = 0.0;
+    factor[16][10] = 0.0;
+    factor[16][11] = 0.0;
+    factor[16][12] = l_16_12;
+    factor[16][13] = l_16_13;
+    factor[16][14] = l_16_14;
+    factor[16][15] = l_16_15;
+    factor[16][16] = inv_d_16;
+    factor[16][17] = 0.0;
+    factor[17][0] = 0.0;
+    factor[17][1] = 0.0;
+    factor[17][2] = 0.0;
+    factor[17][3] = l_17_3;
+    factor[17][4] = l_17_4;
+    factor[17][5] = l_17_5;
+    factor[17][6] = 0.0;
+    factor[17][7] = 0.0;
+    factor[17][8] = 0.0;
+    factor[17][9] = 0.0;
+    factor[17][10] = 0.0;
+    factor[17][11] = 0.0;
+    factor[17][12] = l_17_12;
+    factor[17][13] = l_17_13;
+    factor[17][14] = l_17_14;
+    factor[17][15] = l_17_15;
+    factor[17][16] = l_17_16;
+    factor[17][17] = inv_d_17;
 }
 
 /// The suspension's corners one by one: `loads[i] = K δ + C δ̇`, the force of corner `i`'s spring-damper on the platform along the vertical (paper eqs 15-18; `wheel_loads`), and `rows[i] = ∂z_i/∂q`, the vertical row of the Jacobian of its upper point. The corner's part of `C + G` is `-loads[i] rows[i]`: a unilateral corner whose wheel is off the road (its load would be negative) is taken out by adding `loads[i] rows[i]` to `C + G`, or `-loads[i] rows[i]` to `tau`.

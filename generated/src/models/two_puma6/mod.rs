@@ -5,7 +5,7 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 108 fields of `Params`, structural zeros folded
 // Functions: in dynamics.rs, kinematics.rs, each file with the operation counts of its own
-// Content sha256: 4d243e0bd46d273a342fe861157be5edaf823883bdc3451a0609b854c9a25fc4
+// Content sha256: 5e3713bfdfe723f3c90442c937357baae64a25d9f64a91314e35875af2835408
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `two_puma6` (paper eq. 33), generated from its model file.
 #![allow(clippy::approx_constant)]
@@ -754,6 +754,7 @@ pub use dynamics::{
     dynamics_terms,
     inverse_dynamics,
     forward_dynamics,
+    forward_dynamics_and_factor,
     suspension,
 };
 

@@ -5,18 +5,19 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: baked in as constants (bake_parameters = true)
 // Operation counts:
-//   mass_matrix         200 add   304 mul   0 div  18 sin/cos
-//   velocity_terms      271 add   314 mul   0 div  18 sin/cos
-//   gravity_terms        57 add    79 mul   0 div  16 sin/cos
-//   platform_jacobian     0 add     2 mul   0 div   4 sin/cos
-//   kinetic_energy      102 add   129 mul   0 div  18 sin/cos
-//   potential_energy     51 add    44 mul   0 div  16 sin/cos
-//   dissipation          19 add    14 mul   0 div   4 sin/cos
-//   dynamics_terms      516 add   669 mul   0 div  18 sin/cos
-//   inverse_dynamics    328 add   348 mul   0 div  18 sin/cos
-//   forward_dynamics    818 add  1015 mul  12 div  18 sin/cos
-//   suspension           46 add    26 mul   0 div   4 sin/cos
-// Content sha256: ac29f4588775369c2002df044865ab80ff5303cc750105e79486ccff482e84e8
+//   mass_matrix                   200 add   304 mul   0 div  18 sin/cos
+//   velocity_terms                271 add   314 mul   0 div  18 sin/cos
+//   gravity_terms                  57 add    79 mul   0 div  16 sin/cos
+//   platform_jacobian               0 add     2 mul   0 div   4 sin/cos
+//   kinetic_energy                102 add   129 mul   0 div  18 sin/cos
+//   potential_energy               51 add    44 mul   0 div  16 sin/cos
+//   dissipation                    19 add    14 mul   0 div   4 sin/cos
+//   dynamics_terms                516 add   669 mul   0 div  18 sin/cos
+//   inverse_dynamics              328 add   348 mul   0 div  18 sin/cos
+//   forward_dynamics              818 add  1015 mul  12 div  18 sin/cos
+//   forward_dynamics_and_factor   818 add  1015 mul  12 div  18 sin/cos
+//   suspension                     46 add    26 mul   0 div   4 sin/cos
+// Content sha256: 3f22ee9bd1651759e3af7d6b41e6e620ad37db6209721b7ed32ca7ecba52f9cf
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -2991,6 +2992,1073 @@ pub fn forward_dynamics(
     qdd[9] = x_9;
     qdd[10] = x_10;
     qdd[11] = x_11;
+}
+
+/// `forward_dynamics` and the factors of its `H = Lᵀ D L` (unit lower `L`, factored from the last coordinate to the first, skipping the structural zeros): `factor[k][i] = L[k][i]` below the diagonal, `factor[k][k] = 1 / D[k]`, zeros above. More solves with the same `H` (`runtime::solve_with_factor`) then cost `DOF²` multiply-adds each: the `H⁻¹ Jcᵀ` of the constrained dynamics (`runtime::constrained_forward_dynamics`).
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub fn forward_dynamics_and_factor(
+    _p: &Params,
+    q: &[f64; DOF],
+    qd: &[f64; DOF],
+    tau: &[f64; DOF],
+    road: &[f64; CORNERS],
+    road_rate: &[f64; CORNERS],
+    qdd: &mut [f64; DOF],
+    factor: &mut [[f64; DOF]; DOF],
+) {
+    let z = q[2];
+    let yaw = q[3];
+    let roll = q[4];
+    let pitch = q[5];
+    let a1_q1 = q[6];
+    let a1_q2 = q[7];
+    let a1_q3 = q[8];
+    let a2_q1 = q[9];
+    let a2_q2 = q[10];
+    let a2_q3 = q[11];
+    let z_dot = qd[2];
+    let yaw_dot = qd[3];
+    let roll_dot = qd[4];
+    let pitch_dot = qd[5];
+    let a1_q1_dot = qd[6];
+    let a1_q2_dot = qd[7];
+    let a1_q3_dot = qd[8];
+    let a2_q1_dot = qd[9];
+    let a2_q2_dot = qd[10];
+    let a2_q3_dot = qd[11];
+    let h_front_left = road[0];
+    let h_front_right = road[1];
+    let h_rear_left = road[2];
+    let h_rear_right = road[3];
+    let hd_front_left = road_rate[0];
+    let hd_front_right = road_rate[1];
+    let hd_rear_left = road_rate[2];
+    let hd_rear_right = road_rate[3];
+    let tau_x = tau[0];
+    let tau_y = tau[1];
+    let tau_z = tau[2];
+    let tau_yaw = tau[3];
+    let tau_roll = tau[4];
+    let tau_pitch = tau[5];
+    let tau_a1_q1 = tau[6];
+    let tau_a1_q2 = tau[7];
+    let tau_a1_q3 = tau[8];
+    let tau_a2_q1 = tau[9];
+    let tau_a2_q2 = tau[10];
+    let tau_a2_q3 = tau[11];
+    let (s_yaw, c_yaw) = sincos(yaw);
+    let (s_roll, c_roll) = sincos(roll);
+    let t0 = roll_dot * c_roll;
+    let t1 = roll_dot * s_roll;
+    let (s_pitch, c_pitch) = sincos(pitch);
+    let t2 = c_roll * c_pitch;
+    let t3 = c_roll * s_pitch;
+    let t4 = t3;
+    let w_platform_x = mul_add(yaw_dot, -t3, roll_dot * c_pitch);
+    let w_platform_z = mul_add(yaw_dot, t2, roll_dot * s_pitch);
+    let w_platform_y = mul_add(yaw_dot, s_roll, pitch_dot);
+    let t5 = 0.5 * s_roll;
+    let t6 = t4 + t5;
+    let t7 = t4 - t5;
+    let t8 = 0.1 * t2;
+    let t9 = 0.1 * w_platform_y;
+    let t10 = 0.25 * w_platform_z;
+    let t11 = -t10 + t9;
+    let t12 = mul_add(0.5, w_platform_z, -0.1 * w_platform_x);
+    let t13 = 0.25 * w_platform_x;
+    let t14 = 0.5 * w_platform_y;
+    let t15 = t13 - t14;
+    let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
+    let t16 = c_a1_q1 * c_a1_q1;
+    let t17 = c_a1_q1 * s_a1_q1;
+    let t18 = s_a1_q1 * s_a1_q1;
+    let w_a1_q1_x = mul_add(w_platform_y, s_a1_q1, w_platform_x * c_a1_q1);
+    let w_a1_q1_y = mul_add(w_platform_x, -s_a1_q1, w_platform_y * c_a1_q1);
+    let w_a1_q1_z = w_platform_z + a1_q1_dot;
+    let t19 = 9.81 * mul_add(s_roll, -s_a1_q1, c_a1_q1 * t3);
+    let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
+    let w_a1_q2_x = mul_add(w_a1_q1_z, -s_a1_q2, w_a1_q1_x * c_a1_q2);
+    let w_a1_q2_z = mul_add(w_a1_q1_z, c_a1_q2, w_a1_q1_x * s_a1_q2);
+    let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
+    let t20 = mul_add(9.81 * c_a1_q2, -t2, t19 * s_a1_q2);
+    let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
+    let t21 = c_a1_q2 * s_a1_q3;
+    let t22 = s_a1_q2 * s_a1_q3;
+    let w_a1_q3_x = mul_add(w_a1_q2_z, -s_a1_q3, w_a1_q2_x * c_a1_q3);
+    let w_a1_q3_z = mul_add(w_a1_q2_z, c_a1_q3, w_a1_q2_x * s_a1_q3);
+    let t23 = w_a1_q3_x * w_a1_q3_z;
+    let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
+    let t24 = w_a1_q3_x * w_a1_q3_y;
+    let t25 = mul_add(9.81 * s_a1_q2, t2, t19 * c_a1_q2) * s_a1_q3;
+    let t26 = t10 + t9;
+    let t27 = -t13 - t14;
+    let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
+    let t28 = c_a2_q1 * c_a2_q1;
+    let t29 = c_a2_q1 * s_a2_q1;
+    let t30 = s_a2_q1 * s_a2_q1;
+    let w_a2_q1_x = mul_add(w_platform_y, s_a2_q1, w_platform_x * c_a2_q1);
+    let w_a2_q1_y = mul_add(w_platform_x, -s_a2_q1, w_platform_y * c_a2_q1);
+    let w_a2_q1_z = w_platform_z + a2_q1_dot;
+    let t31 = 9.81 * mul_add(s_roll, -s_a2_q1, c_a2_q1 * t3);
+    let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
+    let w_a2_q2_x = mul_add(w_a2_q1_z, -s_a2_q2, w_a2_q1_x * c_a2_q2);
+    let w_a2_q2_z = mul_add(w_a2_q1_z, c_a2_q2, w_a2_q1_x * s_a2_q2);
+    let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
+    let t32 = mul_add(9.81 * c_a2_q2, -t2, t31 * s_a2_q2);
+    let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
+    let t33 = c_a2_q2 * s_a2_q3;
+    let t34 = s_a2_q2 * s_a2_q3;
+    let w_a2_q3_x = mul_add(w_a2_q2_z, -s_a2_q3, w_a2_q2_x * c_a2_q3);
+    let w_a2_q3_z = mul_add(w_a2_q2_z, c_a2_q3, w_a2_q2_x * s_a2_q3);
+    let t35 = w_a2_q3_x * w_a2_q3_z;
+    let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
+    let t36 = w_a2_q3_x * w_a2_q3_y;
+    let t37 = mul_add(9.81 * s_a2_q2, t2, t31 * c_a2_q2) * s_a2_q3;
+    let t38 = w_a1_q1_x * w_a1_q1_x;
+    let t39 = w_a1_q1_y * w_a1_q1_y;
+    let t40 = w_a1_q2_y * w_a1_q2_y;
+    let t41 = w_a1_q2_z * w_a1_q2_z;
+    let t42 = w_a2_q1_x * w_a2_q1_x;
+    let t43 = w_a2_q1_y * w_a2_q1_y;
+    let t44 = w_a2_q2_y * w_a2_q2_y;
+    let t45 = w_a2_q2_z * w_a2_q2_z;
+    let t46 = 0.5 * t0;
+    let t47 = mul_add(s_pitch, -t1, pitch_dot * t2);
+    let t48 = t46 + t47;
+    let t49 = t46 - t47;
+    let t50 = -0.1 * mul_add(pitch_dot, t3, c_pitch * t1);
+    let t51 = 50.0 * c_a2_q3;
+    let t52 = 50.0 * c_a1_q3;
+    let t53 = 25.0 * t22;
+    let t54 = mul_add(25.0 * c_a1_q2, -c_a1_q3, t53);
+    let t55 = 25.0 * t21;
+    let t56 = mul_add(25.0 * s_a1_q2, -c_a1_q3, -t55);
+    let t57 = c_a1_q1 * t56;
+    let t58 = s_a1_q1 * t56;
+    let t59 = mul_add(c_pitch, t57, s_pitch * t54);
+    let t60 = mul_add(s_pitch, -t57, c_pitch * t54);
+    let t61 = mul_add(s_roll, -t60, c_roll * t58);
+    let t62 = mul_add(0.5, t58, -0.25 * t57);
+    let t63 = 25.0 * c_a1_q3;
+    let t64 = t56 + t63 + 17.5;
+    let t65 = 25.0 * t34;
+    let t66 = mul_add(25.0 * c_a2_q2, -c_a2_q3, t65);
+    let t67 = 25.0 * t33;
+    let t68 = mul_add(25.0 * s_a2_q2, -c_a2_q3, -t67);
+    let t69 = c_a2_q1 * t68;
+    let t70 = s_a2_q1 * t68;
+    let t71 = mul_add(c_pitch, t69, s_pitch * t66);
+    let t72 = mul_add(s_pitch, -t69, c_pitch * t66);
+    let t73 = mul_add(s_roll, -t72, c_roll * t70);
+    let t74 = mul_add(0.5, t70, 0.25 * t69);
+    let t75 = 25.0 * c_a2_q3;
+    let t76 = t68 + t75 + 17.5;
+    let t77 = mul_add(17.5 * c_a2_q3, s_a2_q3, 25.0 * s_a2_q3);
+    let t78 = mul_add(17.5 * c_a2_q3, c_a2_q3, t51) + 67.5;
+    let t79 = t75 + 75.0;
+    let t80 = mul_add(c_a2_q2, t79, -t65);
+    let t81 = c_a2_q1 * t80;
+    let t82 = s_a2_q1 * t80;
+    let t83 = mul_add(s_a2_q2, -t79, -t67);
+    let t84 = s_a2_q2 * t77;
+    let t85 = mul_add(17.5 * s_a2_q3, t33, t84);
+    let t86 = c_a2_q2 * t77;
+    let t87 = mul_add(s_a2_q2, t78, t86);
+    let t88 = mul_add(
+        s_a2_q2,
+        -mul_add(17.5 * s_a2_q3, -t34, t86),
+        c_a2_q2 * mul_add(c_a2_q2, t78, -t84),
+    );
+    let t89 = 2.0 * t83;
+    let t90 = -t80 + mul_add(s_a2_q2, -t85, c_a2_q2 * t87);
+    let t91 = (t89 + mul_add(s_a2_q2, t87, c_a2_q2 * t85)) + 128.0;
+    let t92 = (t51 + t89) + 213.0;
+    let t93 = t83 + 140.0;
+    let t94 = t81;
+    let t95 = t82;
+    let t96 = mul_add(0.25, -t95, 0.5 * t94);
+    let t97 = 2.0 * mul_add(0.1, t93, t96);
+    let t98 = 0.5 * t95;
+    let t99 = mul_add(0.1, -t94, c_a2_q1 * t90);
+    let t100 = mul_add(0.1, -t95, s_a2_q1 * t90);
+    let t101 = mul_add(17.5 * c_a1_q3, s_a1_q3, 25.0 * s_a1_q3);
+    let t102 = mul_add(17.5 * c_a1_q3, c_a1_q3, t52) + 67.5;
+    let t103 = t63 + 75.0;
+    let t104 = mul_add(c_a1_q2, t103, -t53);
+    let t105 = c_a1_q1 * t104;
+    let t106 = s_a1_q1 * t104;
+    let t107 = mul_add(s_a1_q2, -t103, -t55);
+    let t108 = s_a1_q2 * t101;
+    let t109 = mul_add(17.5 * s_a1_q3, t21, t108);
+    let t110 = c_a1_q2 * t101;
+    let t111 = mul_add(s_a1_q2, t102, t110);
+    let t112 = mul_add(
+        s_a1_q2,
+        -mul_add(17.5 * s_a1_q3, -t22, t110),
+        c_a1_q2 * mul_add(c_a1_q2, t102, -t108),
+    );
+    let t113 = 2.0 * t107;
+    let t114 = -t104 + mul_add(s_a1_q2, -t109, c_a1_q2 * t111);
+    let t115 = (t113 + mul_add(s_a1_q2, t111, c_a1_q2 * t109)) + 128.0;
+    let t116 = (t52 + t113) + 213.0;
+    let t117 = t107 + 140.0;
+    let t118 = t105;
+    let t119 = t106;
+    let t120 = mul_add(0.25, t119, 0.5 * t118);
+    let t121 = 2.0 * mul_add(0.1, t117, t120);
+    let t122 = 0.5 * t119;
+    let t123 = mul_add(0.1, -t118, c_a1_q1 * t114);
+    let t124 = mul_add(0.1, -t119, s_a1_q1 * t114);
+    let t125 = (-t94 + mul_add(t92, t30, t91 * t28) + t97)
+        + (-t118 + mul_add(t116, t18, t115 * t16) + t121) + 296.1;
+    let t126 = (mul_add(0.25, t94, -t98) + mul_add(t92, -t29, t91 * t29))
+        + (mul_add(-0.25, t118, -t122) + mul_add(t116, -t17, t115 * t17));
+    let t127 = mul_add(-0.5, t93, t99) + mul_add(-0.5, t117, t123) - 18.0;
+    let t128 = (t98 + mul_add(t92, t28, t91 * t30) + t97)
+        + (-t122 + mul_add(t116, t16, t115 * t18) + t121) + 1143.6;
+    let t129 = mul_add(0.25, t93, t100) + mul_add(-0.25, t117, t124);
+    let t130 = (mul_add(0.2, -t93, t88) + t97) + (mul_add(0.2, -t117, t112) + t121) + 1412.5;
+    let t131 = t94 + t118 + 180.0;
+    let t132 = t95 + t119;
+    let t133 = t83 + t107 + 316.0;
+    let t134 = mul_add(s_pitch, t133, c_pitch * t131);
+    let t135 = mul_add(s_pitch, -t131, c_pitch * t133);
+    let t136 = s_pitch * t127;
+    let t137 = mul_add(c_pitch, t125, t136);
+    let t138 = mul_add(s_pitch, t129, c_pitch * t126);
+    let t139 = c_pitch * t127;
+    let t140 = mul_add(s_pitch, t130, t139);
+    let t141 = mul_add(s_pitch, -t126, c_pitch * t129);
+    let t142 = c_roll * t132;
+    let t143 = s_roll * t135;
+    let t144 = t142 - t143;
+    let t145 = mul_add(s_roll, t128, c_roll * t141);
+    let t146 = mul_add(c_roll, -t135, -s_roll * t132);
+    let t147 = -t134;
+    let t148 = s_roll * t147;
+    let t149 = t123;
+    let t150 = t124;
+    let t151 = t112 + (t120);
+    let t152 = c_pitch * t106;
+    let t153 = s_pitch * t106;
+    let t154 = mul_add(s_roll, -t153, c_roll * t105);
+    let t155 = -t103;
+    let t156 = mul_add(s_a1_q2, t155, -t55);
+    let t157 = c_a1_q1 * t156;
+    let t158 = s_a1_q1 * t156;
+    let t159 = mul_add(c_a1_q2, t155, t53);
+    let t160 = t52 + t156 + 85.0;
+    let t161 = mul_add(0.5, t158, -0.25 * t157);
+    let t162 = mul_add(-s_a1_q1, t160, mul_add(0.1, -t158, 0.25 * t159));
+    let t163 = mul_add(c_a1_q1, t160, mul_add(0.1, t157, -0.5 * t159));
+    let t164 = mul_add(s_pitch, t159, c_pitch * t157);
+    let t165 = mul_add(s_pitch, -t157, c_pitch * t159);
+    let t166 = mul_add(s_roll, -t165, c_roll * t158);
+    let t167 = mul_add(-s_a1_q1, t64, mul_add(0.1, -t58, 0.25 * t54));
+    let t168 = mul_add(c_a1_q1, t64, mul_add(0.1, t57, -0.5 * t54));
+    let t169 = t99;
+    let t170 = t100;
+    let t171 = t88 + (t96);
+    let t172 = c_pitch * t82;
+    let t173 = s_pitch * t82;
+    let t174 = mul_add(s_roll, -t173, c_roll * t81);
+    let t175 = -t79;
+    let t176 = mul_add(s_a2_q2, t175, -t67);
+    let t177 = c_a2_q1 * t176;
+    let t178 = s_a2_q1 * t176;
+    let t179 = mul_add(c_a2_q2, t175, t65);
+    let t180 = t51 + t176 + 85.0;
+    let t181 = mul_add(0.5, t178, 0.25 * t177);
+    let t182 = mul_add(-s_a2_q1, t180, mul_add(0.1, -t178, -0.25 * t179));
+    let t183 = mul_add(c_a2_q1, t180, mul_add(0.1, t177, -0.5 * t179));
+    let t184 = mul_add(s_pitch, t179, c_pitch * t177);
+    let t185 = mul_add(s_pitch, -t177, c_pitch * t179);
+    let t186 = mul_add(s_roll, -t185, c_roll * t178);
+    let t187 = mul_add(-s_a2_q1, t76, mul_add(0.1, -t70, -0.25 * t66));
+    let t188 = mul_add(c_a2_q1, t76, mul_add(0.1, t69, -0.5 * t66));
+    let t189 = 9000.0 * (hd_rear_right - (z_dot + (-t50 - t49)));
+    let t190 = 9000.0 * (hd_rear_left - (z_dot + (-t50 + t48)));
+    let t191 = t189 + t190;
+    let t192 = 9000.0 * (hd_front_right - (z_dot + (-t50 - t48)));
+    let t193 = 9000.0 * (hd_front_left - (z_dot + (-t50 + t49)));
+    let t194 = t192 + t193;
+    let t195 = t191 + t194;
+    let t196 = -t191 + t194;
+    let t197 = yaw_dot * t0;
+    let t198 = 0.5 * t197;
+    let t199 = 0.1 * t197;
+    let t200 = yaw_dot * t1;
+    let t201 = mul_add(pitch_dot, -w_platform_z, s_pitch * t200);
+    let t202 = mul_add(pitch_dot, w_platform_x, -c_pitch * t200);
+    let t203 = 0.25 * t202;
+    let t204 = mul_add(0.5, t202, -0.1 * t201);
+    let t205 = 0.25 * t201;
+    let t206 = w_platform_z * t12;
+    let t207 = w_platform_x * t12;
+    let t208 = (t199 - t203) + mul_add(w_platform_y, t15, -t206);
+    let t209 = t204 + mul_add(w_platform_x, -t15, w_platform_z * t11);
+    let t210 = (-t198 + t205) + mul_add(w_platform_y, -t11, t207);
+    let t211 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(c_a1_q1, t201, s_a1_q1 * t197));
+    let t212 = mul_add(a1_q1_dot, -w_a1_q1_x, mul_add(s_a1_q1, -t201, c_a1_q1 * t197));
+    let t213 = mul_add(s_a1_q1, t209, c_a1_q1 * t208);
+    let t214 = mul_add(s_a1_q1, -t208, c_a1_q1 * t209);
+    let t215 = w_a1_q1_x * w_a1_q1_z;
+    let t216 = w_a1_q1_y * w_a1_q1_z;
+    let t217 = t215 + (t212 + t213);
+    let t218 = t216 + (-t211 + t214);
+    let t219 = t210 + (-t38 - t39);
+    let t220 = mul_add(a1_q2_dot, w_a1_q2_x, mul_add(c_a1_q2, t202, s_a1_q2 * t211));
+    let t221 = mul_add(s_a1_q2, -t219, c_a1_q2 * t217);
+    let t222 = mul_add(c_a1_q2, t219, s_a1_q2 * t217);
+    let t223 = w_a1_q2_x * w_a1_q2_y;
+    let t224 = w_a1_q2_x * w_a1_q2_z;
+    let t225 = t221 + (-t40 - t41);
+    let t226 = t224 + (-t212 + t222);
+    let t227 = mul_add(
+        a1_q3_dot,
+        w_a1_q3_x,
+        mul_add(
+            c_a1_q3,
+            t220,
+            s_a1_q3 * mul_add(a1_q2_dot, -w_a1_q2_z, mul_add(s_a1_q2, -t202, c_a1_q2 * t211)),
+        ),
+    );
+    let t228 = (t199 + t203) + mul_add(w_platform_y, t27, -t206);
+    let t229 = t204 + mul_add(w_platform_x, -t27, w_platform_z * t26);
+    let t230 = (-t198 - t205) + mul_add(w_platform_y, -t26, t207);
+    let t231 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(c_a2_q1, t201, s_a2_q1 * t197));
+    let t232 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t201, c_a2_q1 * t197));
+    let t233 = mul_add(s_a2_q1, t229, c_a2_q1 * t228);
+    let t234 = mul_add(s_a2_q1, -t228, c_a2_q1 * t229);
+    let t235 = w_a2_q1_x * w_a2_q1_z;
+    let t236 = w_a2_q1_y * w_a2_q1_z;
+    let t237 = t235 + (t232 + t233);
+    let t238 = t236 + (-t231 + t234);
+    let t239 = t230 + (-t42 - t43);
+    let t240 = mul_add(a2_q2_dot, w_a2_q2_x, mul_add(c_a2_q2, t202, s_a2_q2 * t231));
+    let t241 = mul_add(s_a2_q2, -t239, c_a2_q2 * t237);
+    let t242 = mul_add(c_a2_q2, t239, s_a2_q2 * t237);
+    let t243 = w_a2_q2_x * w_a2_q2_y;
+    let t244 = w_a2_q2_x * w_a2_q2_z;
+    let t245 = t241 + (-t44 - t45);
+    let t246 = t244 + (-t232 + t242);
+    let t247 = mul_add(
+        a2_q3_dot,
+        w_a2_q3_x,
+        mul_add(
+            c_a2_q3,
+            t240,
+            s_a2_q3 * mul_add(a2_q2_dot, -w_a2_q2_z, mul_add(s_a2_q2, -t202, c_a2_q2 * t231)),
+        ),
+    );
+    let t248 = 0.5 * t212;
+    let t249 = mul_add(0.5, t215, t248 + t213);
+    let t250 = mul_add(0.5, t216, mul_add(-0.5, t211, t214));
+    let t251 = mul_add(0.5, t223, mul_add(0.5, t220, t218));
+    let t252 = mul_add(0.5, t224, -t248 + t222);
+    let t253 = 5.0 * t212;
+    let t254 = mul_add(s_a1_q3, -t226, c_a1_q3 * t225)
+        + (-0.5 * mul_add(w_a1_q3_z, w_a1_q3_z, w_a1_q3_y * w_a1_q3_y));
+    let t255 = mul_add(0.5, t24, mul_add(0.5, t227, t223 + (t218 + t220)));
+    let t256 = mul_add(0.5, t23, -t248 + mul_add(c_a1_q3, t226, s_a1_q3 * t225));
+    let t257 = 50.0 * t255;
+    let t258 = mul_add(-25.0, t256, mul_add(5.0, -t23, t253));
+    let t259 = mul_add(25.0, t255, 5.0 * (t227 + t24));
+    let t260 = 0.5 * t232;
+    let t261 = mul_add(0.5, t235, t260 + t233);
+    let t262 = mul_add(0.5, t236, mul_add(-0.5, t231, t234));
+    let t263 = mul_add(0.5, t243, mul_add(0.5, t240, t238));
+    let t264 = mul_add(0.5, t244, -t260 + t242);
+    let t265 = 5.0 * t232;
+    let t266 = mul_add(s_a2_q3, -t246, c_a2_q3 * t245)
+        + (-0.5 * mul_add(w_a2_q3_z, w_a2_q3_z, w_a2_q3_y * w_a2_q3_y));
+    let t267 = mul_add(0.5, t36, mul_add(0.5, t247, t243 + (t238 + t240)));
+    let t268 = mul_add(0.5, t35, -t260 + mul_add(c_a2_q3, t246, s_a2_q3 * t245));
+    let t269 = 50.0 * t267;
+    let t270 = mul_add(-25.0, t268, mul_add(5.0, -t35, t265));
+    let t271 = mul_add(25.0, t267, 5.0 * (t247 + t36));
+    let t272 = -50.0 * mul_add(c_a2_q3, -t268, s_a2_q3 * t266);
+    let t273 = mul_add(
+        50.0,
+        t241 + (-0.5 * (t44 + t45)),
+        50.0 * mul_add(s_a2_q3, t268, c_a2_q3 * t266),
+    );
+    let t274 = mul_add(50.0, t263, t269);
+    let t275 = mul_add(50.0, t264, t272);
+    let t276 = mul_add(-25.0, t264, mul_add(5.0, -t244, t265)) + (t270 - t272);
+    let t277 = mul_add(25.0, t263, 5.0 * (t240 + t243)) + mul_add(c_a2_q3, t271, t269);
+    let t278 = mul_add(s_a2_q2, t275, c_a2_q2 * t273);
+    let t279 = mul_add(t271, -t34, c_a2_q2 * t277);
+    let t280 = mul_add(80.0, t261, t278);
+    let t281 = mul_add(80.0, t262, t274);
+    let t282 = mul_add(80.0, t230 + (-0.5 * (t42 + t43)), mul_add(s_a2_q2, -t273, c_a2_q2 * t275));
+    let t283 = mul_add(-40.0, t262, 8.0 * (t231 - t236))
+        + (-t274 + mul_add(s_a2_q2, t277, t271 * t33));
+    let t284 = mul_add(40.0, t261, 8.0 * (t232 + t235)) + (t276 + t278);
+    let t285 = mul_add(s_a2_q1, -t281, c_a2_q1 * t280);
+    let t286 = mul_add(c_a2_q1, t281, s_a2_q1 * t280);
+    let t287 = -50.0 * mul_add(c_a1_q3, -t256, s_a1_q3 * t254);
+    let t288 = mul_add(
+        50.0,
+        t221 + (-0.5 * (t40 + t41)),
+        50.0 * mul_add(s_a1_q3, t256, c_a1_q3 * t254),
+    );
+    let t289 = mul_add(50.0, t251, t257);
+    let t290 = mul_add(50.0, t252, t287);
+    let t291 = mul_add(-25.0, t252, mul_add(5.0, -t224, t253)) + (t258 - t287);
+    let t292 = mul_add(25.0, t251, 5.0 * (t220 + t223)) + mul_add(c_a1_q3, t259, t257);
+    let t293 = mul_add(s_a1_q2, t290, c_a1_q2 * t288);
+    let t294 = mul_add(t259, -t22, c_a1_q2 * t292);
+    let t295 = mul_add(80.0, t249, t293);
+    let t296 = mul_add(80.0, t250, t289);
+    let t297 = mul_add(80.0, t210 + (-0.5 * (t38 + t39)), mul_add(s_a1_q2, -t288, c_a1_q2 * t290));
+    let t298 = mul_add(-40.0, t250, 8.0 * (t211 - t216))
+        + (-t289 + mul_add(s_a1_q2, t292, t259 * t21));
+    let t299 = mul_add(40.0, t249, 8.0 * (t212 + t215)) + (t291 + t293);
+    let t300 = mul_add(s_a1_q1, -t296, c_a1_q1 * t295);
+    let t301 = mul_add(c_a1_q1, t296, s_a1_q1 * t295);
+    let t302 = t285 + t300;
+    let t303 = t286 + t301;
+    let t304 = t282 + t297;
+    let t305 = (mul_add(250.0 * w_platform_z, w_platform_y, 270.0 * t201)
+            + (mul_add(s_a2_q1, -t284, c_a2_q1 * t283) + mul_add(0.1, -t286, -0.25 * t282)))
+        + (mul_add(s_a1_q1, -t299, c_a1_q1 * t298) + mul_add(0.1, -t301, 0.25 * t297));
+    let t306 = (mul_add(1030.0 * w_platform_x, -w_platform_z, 1050.0 * t197)
+            + (mul_add(c_a2_q1, t284, s_a2_q1 * t283) + mul_add(0.1, t285, -0.5 * t282)))
+        + (mul_add(c_a1_q1, t299, s_a1_q1 * t298) + mul_add(0.1, t300, -0.5 * t297));
+    let t307 = (mul_add(780.0 * w_platform_x, w_platform_y, 1300.0 * t202)
+            + (t279 + mul_add(0.5, t286, 0.25 * t285)))
+        + (t294 + mul_add(0.5, t301, -0.25 * t300));
+    let t308 = mul_add(s_pitch, t304, c_pitch * t302);
+    let t309 = mul_add(s_pitch, -t302, c_pitch * t304);
+    let t310 = mul_add(s_roll, -t309, c_roll * t303);
+    let t311 = 180000.0 * (-(z + (-t8 + t7)) + h_rear_right + 0.5);
+    let t312 = 180000.0 * (-(z + (-t8 + t6)) + h_rear_left + 0.5);
+    let t313 = t311 + t312;
+    let t314 = 180000.0 * (-(z + (-t8 - t6)) + h_front_right + 0.5);
+    let t315 = 180000.0 * (-(z + (-t8 - t7)) + h_front_left + 0.5);
+    let t316 = t314 + t315;
+    let t317 = t313 + t316;
+    let t318 = -t313 + t316;
+    let mut h_0_0 = 3360.0;
+    let mut h_1_0 = 0.0;
+    let mut h_1_1 = 3360.0;
+    let mut h_2_0 = 0.0;
+    let mut h_2_1 = 0.0;
+    let mut h_2_2 = 3360.0;
+    let mut h_3_0 = mul_add(c_yaw, -t144, -s_yaw * t134);
+    let mut h_3_1 = mul_add(s_yaw, -t144, c_yaw * t134);
+    let mut h_3_2 = 0.0;
+    let mut h_3_3 = mul_add(
+        c_roll,
+        mul_add(
+            c_roll,
+            mul_add(
+                s_pitch,
+                -mul_add(s_pitch, -t125, t139),
+                c_pitch * mul_add(c_pitch, t130, -t136),
+            ),
+            s_roll * t141,
+        ),
+        s_roll * t145,
+    );
+    let mut h_4_0 = -s_yaw * t146;
+    let mut h_4_1 = c_yaw * t146;
+    let mut h_4_2 = t144;
+    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t137, c_pitch * t140), s_roll * t138);
+    let mut h_4_4 = mul_add(s_pitch, t140, c_pitch * t137);
+    let mut h_5_0 = mul_add(s_yaw, t148, c_yaw * t135);
+    let mut h_5_1 = mul_add(c_yaw, -t148, s_yaw * t135);
+    let mut h_5_2 = c_roll * t147;
+    let mut h_5_3 = t145;
+    let mut h_5_4 = t138;
+    let mut h_5_5 = t128;
+    let h_6_0 = mul_add(s_yaw, -t154, -c_yaw * t152);
+    let h_6_1 = mul_add(s_yaw, -t152, c_yaw * t154);
+    let h_6_2 = mul_add(c_roll, t153, s_roll * t105);
+    let h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t149, c_pitch * t151), s_roll * t150);
+    let h_6_4 = mul_add(s_pitch, t151, c_pitch * t149);
+    let h_6_5 = t150;
+    let h_6_6 = t112;
+    let mut h_7_0 = mul_add(s_yaw, -t166, c_yaw * t164);
+    let mut h_7_1 = mul_add(c_yaw, t166, s_yaw * t164);
+    let mut h_7_2 = mul_add(c_roll, t165, s_roll * t158);
+    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t162, c_pitch * t161), s_roll * t163);
+    let mut h_7_4 = mul_add(s_pitch, t161, c_pitch * t162);
+    let mut h_7_5 = t163;
+    let mut h_7_7 = t52 + 85.0;
+    let h_8_0 = mul_add(s_yaw, -t61, c_yaw * t59);
+    let h_8_1 = mul_add(s_yaw, t59, c_yaw * t61);
+    let h_8_2 = mul_add(s_roll, t58, c_roll * t60);
+    let h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t167, c_pitch * t62), s_roll * t168);
+    let h_8_4 = mul_add(c_pitch, t167, s_pitch * t62);
+    let h_8_5 = t168;
+    let h_8_7 = t63 + 17.5;
+    let h_8_8 = 17.5;
+    let h_9_0 = mul_add(s_yaw, -t174, -c_yaw * t172);
+    let h_9_1 = mul_add(s_yaw, -t172, c_yaw * t174);
+    let h_9_2 = mul_add(c_roll, t173, s_roll * t81);
+    let h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t169, c_pitch * t171), s_roll * t170);
+    let h_9_4 = mul_add(s_pitch, t171, c_pitch * t169);
+    let h_9_5 = t170;
+    let h_9_9 = t88;
+    let mut h_10_0 = mul_add(s_yaw, -t186, c_yaw * t184);
+    let mut h_10_1 = mul_add(c_yaw, t186, s_yaw * t184);
+    let mut h_10_2 = mul_add(c_roll, t185, s_roll * t178);
+    let mut h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t182, c_pitch * t181), s_roll * t183);
+    let mut h_10_4 = mul_add(s_pitch, t181, c_pitch * t182);
+    let mut h_10_5 = t183;
+    let mut h_10_10 = t51 + 85.0;
+    let h_11_0 = mul_add(s_yaw, -t73, c_yaw * t71);
+    let h_11_1 = mul_add(s_yaw, t71, c_yaw * t73);
+    let h_11_2 = mul_add(s_roll, t70, c_roll * t72);
+    let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t187, c_pitch * t74), s_roll * t188);
+    let h_11_4 = mul_add(c_pitch, t187, s_pitch * t74);
+    let h_11_5 = t188;
+    let h_11_10 = t75 + 17.5;
+    let h_11_11 = 17.5;
+    let inv_d_11 = 1.0 / h_11_11;
+    let l_11_10 = h_11_10 * inv_d_11;
+    h_10_10 = mul_add(l_11_10, -h_11_10, h_10_10);
+    h_10_5 = mul_add(l_11_10, -h_11_5, h_10_5);
+    h_10_4 = mul_add(l_11_10, -h_11_4, h_10_4);
+    h_10_3 = mul_add(l_11_10, -h_11_3, h_10_3);
+    h_10_2 = mul_add(l_11_10, -h_11_2, h_10_2);
+    h_10_1 = mul_add(l_11_10, -h_11_1, h_10_1);
+    h_10_0 = mul_add(l_11_10, -h_11_0, h_10_0);
+    let l_11_5 = h_11_5 * inv_d_11;
+    h_5_5 = mul_add(l_11_5, -h_11_5, h_5_5);
+    h_5_4 = mul_add(l_11_5, -h_11_4, h_5_4);
+    h_5_3 = mul_add(l_11_5, -h_11_3, h_5_3);
+    h_5_2 = mul_add(l_11_5, -h_11_2, h_5_2);
+    h_5_1 = mul_add(l_11_5, -h_11_1, h_5_1);
+    h_5_0 = mul_add(l_11_5, -h_11_0, h_5_0);
+    let l_11_4 = h_11_4 * inv_d_11;
+    h_4_4 = mul_add(l_11_4, -h_11_4, h_4_4);
+    h_4_3 = mul_add(l_11_4, -h_11_3, h_4_3);
+    h_4_2 = mul_add(l_11_4, -h_11_2, h_4_2);
+    h_4_1 = mul_add(l_11_4, -h_11_1, h_4_1);
+    h_4_0 = mul_add(l_11_4, -h_11_0, h_4_0);
+    let l_11_3 = h_11_3 * inv_d_11;
+    h_3_3 = mul_add(l_11_3, -h_11_3, h_3_3);
+    h_3_2 = mul_add(l_11_3, -h_11_2, h_3_2);
+    h_3_1 = mul_add(l_11_3, -h_11_1, h_3_1);
+    h_3_0 = mul_add(l_11_3, -h_11_0, h_3_0);
+    let l_11_2 = h_11_2 * inv_d_11;
+    h_2_2 = mul_add(l_11_2, -h_11_2, h_2_2);
+    h_2_1 = mul_add(l_11_2, -h_11_1, h_2_1);
+    h_2_0 = mul_add(l_11_2, -h_11_0, h_2_0);
+    let l_11_1 = h_11_1 * inv_d_11;
+    h_1_1 = mul_add(l_11_1, -h_11_1, h_1_1);
+    h_1_0 = mul_add(l_11_1, -h_11_0, h_1_0);
+    let l_11_0 = h_11_0 * inv_d_11;
+    h_0_0 = mul_add(l_11_0, -h_11_0, h_0_0);
+    let inv_d_10 = 1.0 / h_10_10;
+    let l_10_5 = h_10_5 * inv_d_10;
+    h_5_5 = mul_add(l_10_5, -h_10_5, h_5_5);
+    h_5_4 = mul_add(l_10_5, -h_10_4, h_5_4);
+    h_5_3 = mul_add(l_10_5, -h_10_3, h_5_3);
+    h_5_2 = mul_add(l_10_5, -h_10_2, h_5_2);
+    h_5_1 = mul_add(l_10_5, -h_10_1, h_5_1);
+    h_5_0 = mul_add(l_10_5, -h_10_0, h_5_0);
+    let l_10_4 = h_10_4 * inv_d_10;
+    h_4_4 = mul_add(l_10_4, -h_10_4, h_4_4);
+    h_4_3 = mul_add(l_10_4, -h_10_3, h_4_3);
+    h_4_2 = mul_add(l_10_4, -h_10_2, h_4_2);
+    h_4_1 = mul_add(l_10_4, -h_10_1, h_4_1);
+    h_4_0 = mul_add(l_10_4, -h_10_0, h_4_0);
+    let l_10_3 = h_10_3 * inv_d_10;
+    h_3_3 = mul_add(l_10_3, -h_10_3, h_3_3);
+    h_3_2 = mul_add(l_10_3, -h_10_2, h_3_2);
+    h_3_1 = mul_add(l_10_3, -h_10_1, h_3_1);
+    h_3_0 = mul_add(l_10_3, -h_10_0, h_3_0);
+    let l_10_2 = h_10_2 * inv_d_10;
+    h_2_2 = mul_add(l_10_2, -h_10_2, h_2_2);
+    h_2_1 = mul_add(l_10_2, -h_10_1, h_2_1);
+    h_2_0 = mul_add(l_10_2, -h_10_0, h_2_0);
+    let l_10_1 = h_10_1 * inv_d_10;
+    h_1_1 = mul_add(l_10_1, -h_10_1, h_1_1);
+    h_1_0 = mul_add(l_10_1, -h_10_0, h_1_0);
+    let l_10_0 = h_10_0 * inv_d_10;
+    h_0_0 = mul_add(l_10_0, -h_10_0, h_0_0);
+    let inv_d_9 = 1.0 / h_9_9;
+    let l_9_5 = h_9_5 * inv_d_9;
+    h_5_5 = mul_add(l_9_5, -h_9_5, h_5_5);
+    h_5_4 = mul_add(l_9_5, -h_9_4, h_5_4);
+    h_5_3 = mul_add(l_9_5, -h_9_3, h_5_3);
+    h_5_2 = mul_add(l_9_5, -h_9_2, h_5_2);
+    h_5_1 = mul_add(l_9_5, -h_9_1, h_5_1);
+    h_5_0 = mul_add(l_9_5, -h_9_0, h_5_0);
+    let l_9_4 = h_9_4 * inv_d_9;
+    h_4_4 = mul_add(l_9_4, -h_9_4, h_4_4);
+    h_4_3 = mul_add(l_9_4, -h_9_3, h_4_3);
+    h_4_2 = mul_add(l_9_4, -h_9_2, h_4_2);
+    h_4_1 = mul_add(l_9_4, -h_9_1, h_4_1);
+    h_4_0 = mul_add(l_9_4, -h_9_0, h_4_0);
+    let l_9_3 = h_9_3 * inv_d_9;
+    h_3_3 = mul_add(l_9_3, -h_9_3, h_3_3);
+    h_3_2 = mul_add(l_9_3, -h_9_2, h_3_2);
+    h_3_1 = mul_add(l_9_3, -h_9_1, h_3_1);
+    h_3_0 = mul_add(l_9_3, -h_9_0, h_3_0);
+    let l_9_2 = h_9_2 * inv_d_9;
+    h_2_2 = mul_add(l_9_2, -h_9_2, h_2_2);
+    h_2_1 = mul_add(l_9_2, -h_9_1, h_2_1);
+    h_2_0 = mul_add(l_9_2, -h_9_0, h_2_0);
+    let l_9_1 = h_9_1 * inv_d_9;
+    h_1_1 = mul_add(l_9_1, -h_9_1, h_1_1);
+    h_1_0 = mul_add(l_9_1, -h_9_0, h_1_0);
+    let l_9_0 = h_9_0 * inv_d_9;
+    h_0_0 = mul_add(l_9_0, -h_9_0, h_0_0);
+    let inv_d_8 = 1.0 / h_8_8;
+    let l_8_7 = h_8_7 * inv_d_8;
+    h_7_7 = mul_add(l_8_7, -h_8_7, h_7_7);
+    h_7_5 = mul_add(l_8_7, -h_8_5, h_7_5);
+    h_7_4 = mul_add(l_8_7, -h_8_4, h_7_4);
+    h_7_3 = mul_add(l_8_7, -h_8_3, h_7_3);
+    h_7_2 = mul_add(l_8_7, -h_8_2, h_7_2);
+    h_7_1 = mul_add(l_8_7, -h_8_1, h_7_1);
+    h_7_0 = mul_add(l_8_7, -h_8_0, h_7_0);
+    let l_8_5 = h_8_5 * inv_d_8;
+    h_5_5 = mul_add(l_8_5, -h_8_5, h_5_5);
+    h_5_4 = mul_add(l_8_5, -h_8_4, h_5_4);
+    h_5_3 = mul_add(l_8_5, -h_8_3, h_5_3);
+    h_5_2 = mul_add(l_8_5, -h_8_2, h_5_2);
+    h_5_1 = mul_add(l_8_5, -h_8_1, h_5_1);
+    h_5_0 = mul_add(l_8_5, -h_8_0, h_5_0);
+    let l_8_4 = h_8_4 * inv_d_8;
+    h_4_4 = mul_add(l_8_4, -h_8_4, h_4_4);
+    h_4_3 = mul_add(l_8_4, -h_8_3, h_4_3);
+    h_4_2 = mul_add(l_8_4, -h_8_2, h_4_2);
+    h_4_1 = mul_add(l_8_4, -h_8_1, h_4_1);
+    h_4_0 = mul_add(l_8_4, -h_8_0, h_4_0);
+    let l_8_3 = h_8_3 * inv_d_8;
+    h_3_3 = mul_add(l_8_3, -h_8_3, h_3_3);
+    h_3_2 = mul_add(l_8_3, -h_8_2, h_3_2);
+    h_3_1 = mul_add(l_8_3, -h_8_1, h_3_1);
+    h_3_0 = mul_add(l_8_3, -h_8_0, h_3_0);
+    let l_8_2 = h_8_2 * inv_d_8;
+    h_2_2 = mul_add(l_8_2, -h_8_2, h_2_2);
+    h_2_1 = mul_add(l_8_2, -h_8_1, h_2_1);
+    h_2_0 = mul_add(l_8_2, -h_8_0, h_2_0);
+    let l_8_1 = h_8_1 * inv_d_8;
+    h_1_1 = mul_add(l_8_1, -h_8_1, h_1_1);
+    h_1_0 = mul_add(l_8_1, -h_8_0, h_1_0);
+    let l_8_0 = h_8_0 * inv_d_8;
+    h_0_0 = mul_add(l_8_0, -h_8_0, h_0_0);
+    let inv_d_7 = 1.0 / h_7_7;
+    let l_7_5 = h_7_5 * inv_d_7;
+    h_5_5 = mul_add(l_7_5, -h_7_5, h_5_5);
+    h_5_4 = mul_add(l_7_5, -h_7_4, h_5_4);
+    h_5_3 = mul_add(l_7_5, -h_7_3, h_5_3);
+    h_5_2 = mul_add(l_7_5, -h_7_2, h_5_2);
+    h_5_1 = mul_add(l_7_5, -h_7_1, h_5_1);
+    h_5_0 = mul_add(l_7_5, -h_7_0, h_5_0);
+    let l_7_4 = h_7_4 * inv_d_7;
+    h_4_4 = mul_add(l_7_4, -h_7_4, h_4_4);
+    h_4_3 = mul_add(l_7_4, -h_7_3, h_4_3);
+    h_4_2 = mul_add(l_7_4, -h_7_2, h_4_2);
+    h_4_1 = mul_add(l_7_4, -h_7_1, h_4_1);
+    h_4_0 = mul_add(l_7_4, -h_7_0, h_4_0);
+    let l_7_3 = h_7_3 * inv_d_7;
+    h_3_3 = mul_add(l_7_3, -h_7_3, h_3_3);
+    h_3_2 = mul_add(l_7_3, -h_7_2, h_3_2);
+    h_3_1 = mul_add(l_7_3, -h_7_1, h_3_1);
+    h_3_0 = mul_add(l_7_3, -h_7_0, h_3_0);
+    let l_7_2 = h_7_2 * inv_d_7;
+    h_2_2 = mul_add(l_7_2, -h_7_2, h_2_2);
+    h_2_1 = mul_add(l_7_2, -h_7_1, h_2_1);
+    h_2_0 = mul_add(l_7_2, -h_7_0, h_2_0);
+    let l_7_1 = h_7_1 * inv_d_7;
+    h_1_1 = mul_add(l_7_1, -h_7_1, h_1_1);
+    h_1_0 = mul_add(l_7_1, -h_7_0, h_1_0);
+    let l_7_0 = h_7_0 * inv_d_7;
+    h_0_0 = mul_add(l_7_0, -h_7_0, h_0_0);
+    let inv_d_6 = 1.0 / h_6_6;
+    let l_6_5 = h_6_5 * inv_d_6;
+    h_5_5 = mul_add(l_6_5, -h_6_5, h_5_5);
+    h_5_4 = mul_add(l_6_5, -h_6_4, h_5_4);
+    h_5_3 = mul_add(l_6_5, -h_6_3, h_5_3);
+    h_5_2 = mul_add(l_6_5, -h_6_2, h_5_2);
+    h_5_1 = mul_add(l_6_5, -h_6_1, h_5_1);
+    h_5_0 = mul_add(l_6_5, -h_6_0, h_5_0);
+    let l_6_4 = h_6_4 * inv_d_6;
+    h_4_4 = mul_add(l_6_4, -h_6_4, h_4_4);
+    h_4_3 = mul_add(l_6_4, -h_6_3, h_4_3);
+    h_4_2 = mul_add(l_6_4, -h_6_2, h_4_2);
+    h_4_1 = mul_add(l_6_4, -h_6_1, h_4_1);
+    h_4_0 = mul_add(l_6_4, -h_6_0, h_4_0);
+    let l_6_3 = h_6_3 * inv_d_6;
+    h_3_3 = mul_add(l_6_3, -h_6_3, h_3_3);
+    h_3_2 = mul_add(l_6_3, -h_6_2, h_3_2);
+    h_3_1 = mul_add(l_6_3, -h_6_1, h_3_1);
+    h_3_0 = mul_add(l_6_3, -h_6_0, h_3_0);
+    let l_6_2 = h_6_2 * inv_d_6;
+    h_2_2 = mul_add(l_6_2, -h_6_2, h_2_2);
+    h_2_1 = mul_add(l_6_2, -h_6_1, h_2_1);
+    h_2_0 = mul_add(l_6_2, -h_6_0, h_2_0);
+    let l_6_1 = h_6_1 * inv_d_6;
+    h_1_1 = mul_add(l_6_1, -h_6_1, h_1_1);
+    h_1_0 = mul_add(l_6_1, -h_6_0, h_1_0);
+    let l_6_0 = h_6_0 * inv_d_6;
+    h_0_0 = mul_add(l_6_0, -h_6_0, h_0_0);
+    let inv_d_5 = 1.0 / h_5_5;
+    let l_5_4 = h_5_4 * inv_d_5;
+    h_4_4 = mul_add(l_5_4, -h_5_4, h_4_4);
+    h_4_3 = mul_add(l_5_4, -h_5_3, h_4_3);
+    h_4_2 = mul_add(l_5_4, -h_5_2, h_4_2);
+    h_4_1 = mul_add(l_5_4, -h_5_1, h_4_1);
+    h_4_0 = mul_add(l_5_4, -h_5_0, h_4_0);
+    let l_5_3 = h_5_3 * inv_d_5;
+    h_3_3 = mul_add(l_5_3, -h_5_3, h_3_3);
+    h_3_2 = mul_add(l_5_3, -h_5_2, h_3_2);
+    h_3_1 = mul_add(l_5_3, -h_5_1, h_3_1);
+    h_3_0 = mul_add(l_5_3, -h_5_0, h_3_0);
+    let l_5_2 = h_5_2 * inv_d_5;
+    h_2_2 = mul_add(l_5_2, -h_5_2, h_2_2);
+    h_2_1 = mul_add(l_5_2, -h_5_1, h_2_1);
+    h_2_0 = mul_add(l_5_2, -h_5_0, h_2_0);
+    let l_5_1 = h_5_1 * inv_d_5;
+    h_1_1 = mul_add(l_5_1, -h_5_1, h_1_1);
+    h_1_0 = mul_add(l_5_1, -h_5_0, h_1_0);
+    let l_5_0 = h_5_0 * inv_d_5;
+    h_0_0 = mul_add(l_5_0, -h_5_0, h_0_0);
+    let inv_d_4 = 1.0 / h_4_4;
+    let l_4_3 = h_4_3 * inv_d_4;
+    h_3_3 = mul_add(l_4_3, -h_4_3, h_3_3);
+    h_3_2 = mul_add(l_4_3, -h_4_2, h_3_2);
+    h_3_1 = mul_add(l_4_3, -h_4_1, h_3_1);
+    h_3_0 = mul_add(l_4_3, -h_4_0, h_3_0);
+    let l_4_2 = h_4_2 * inv_d_4;
+    h_2_2 = mul_add(l_4_2, -h_4_2, h_2_2);
+    h_2_1 = mul_add(l_4_2, -h_4_1, h_2_1);
+    h_2_0 = mul_add(l_4_2, -h_4_0, h_2_0);
+    let l_4_1 = h_4_1 * inv_d_4;
+    h_1_1 = mul_add(l_4_1, -h_4_1, h_1_1);
+    h_1_0 = mul_add(l_4_1, -h_4_0, h_1_0);
+    let l_4_0 = h_4_0 * inv_d_4;
+    h_0_0 = mul_add(l_4_0, -h_4_0, h_0_0);
+    let inv_d_3 = 1.0 / h_3_3;
+    let l_3_2 = h_3_2 * inv_d_3;
+    h_2_2 = mul_add(l_3_2, -h_3_2, h_2_2);
+    h_2_1 = mul_add(l_3_2, -h_3_1, h_2_1);
+    h_2_0 = mul_add(l_3_2, -h_3_0, h_2_0);
+    let l_3_1 = h_3_1 * inv_d_3;
+    h_1_1 = mul_add(l_3_1, -h_3_1, h_1_1);
+    h_1_0 = mul_add(l_3_1, -h_3_0, h_1_0);
+    let l_3_0 = h_3_0 * inv_d_3;
+    h_0_0 = mul_add(l_3_0, -h_3_0, h_0_0);
+    let inv_d_2 = 1.0 / h_2_2;
+    let l_2_1 = h_2_1 * inv_d_2;
+    h_1_1 = mul_add(l_2_1, -h_2_1, h_1_1);
+    h_1_0 = mul_add(l_2_1, -h_2_0, h_1_0);
+    let l_2_0 = h_2_0 * inv_d_2;
+    h_0_0 = mul_add(l_2_0, -h_2_0, h_0_0);
+    let inv_d_1 = 1.0 / h_1_1;
+    let l_1_0 = h_1_0 * inv_d_1;
+    h_0_0 = mul_add(l_1_0, -h_1_0, h_0_0);
+    let inv_d_0 = 1.0 / h_0_0;
+    let mut x_0 = -mul_add(s_yaw, -t310, c_yaw * t308) + tau_x;
+    let mut x_1 = -mul_add(c_yaw, t310, s_yaw * t308) + tau_y;
+    let mut x_2 = -(-t195 + mul_add(c_roll, t309, s_roll * t303)) + t317 + tau_z - 32961.6;
+    let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t305, c_pitch * t307), s_roll * t306)
+        + tau_yaw;
+    let mut x_4 = -(mul_add(
+            0.5 * c_roll,
+            -t193 + t192 - t190 + t189,
+            mul_add(s_roll * s_pitch, -t196, -0.1 * s_roll * c_pitch * t195),
+        )
+            + mul_add(s_pitch, t307, c_pitch * t305))
+        - (-(-9.81 * (t142 - t143))
+                + mul_add(
+                    s_roll,
+                    -mul_add(0.1 * c_pitch, t317, s_pitch * t318),
+                    0.5 * c_roll * (-t315 + t314 - t312 + t311),
+                ))
+        + tau_roll;
+    let mut x_5 = -(mul_add(0.1 * t195, -t3, t196 * t2) + t306)
+        - (-(9.81 * mul_add(t131, t2, t133 * t3)) + mul_add(0.1 * t317, -t3, t318 * t2))
+        + tau_pitch;
+    let mut x_6 = mul_add(-9.81 * mul_add(s_roll, c_a1_q1, s_a1_q1 * t3), t104, -t294) + tau_a1_q1;
+    let mut x_7 = -t291 + mul_add(t20, -t103, -25.0 * t25) + tau_a1_q2;
+    let mut x_8 = mul_add(-25.0, mul_add(t20, c_a1_q3, t25), -t258) + tau_a1_q3;
+    let mut x_9 = mul_add(-9.81 * mul_add(s_roll, c_a2_q1, s_a2_q1 * t3), t80, -t279) + tau_a2_q1;
+    let mut x_10 = -t276 + mul_add(t32, -t79, -25.0 * t37) + tau_a2_q2;
+    let mut x_11 = mul_add(-25.0, mul_add(t32, c_a2_q3, t37), -t270) + tau_a2_q3;
+    x_10 = mul_add(l_11_10, -x_11, x_10);
+    x_5 = mul_add(l_11_5, -x_11, x_5);
+    x_4 = mul_add(l_11_4, -x_11, x_4);
+    x_3 = mul_add(l_11_3, -x_11, x_3);
+    x_2 = mul_add(l_11_2, -x_11, x_2);
+    x_1 = mul_add(l_11_1, -x_11, x_1);
+    x_0 = mul_add(l_11_0, -x_11, x_0);
+    x_5 = mul_add(l_10_5, -x_10, x_5);
+    x_4 = mul_add(l_10_4, -x_10, x_4);
+    x_3 = mul_add(l_10_3, -x_10, x_3);
+    x_2 = mul_add(l_10_2, -x_10, x_2);
+    x_1 = mul_add(l_10_1, -x_10, x_1);
+    x_0 = mul_add(l_10_0, -x_10, x_0);
+    x_5 = mul_add(l_9_5, -x_9, x_5);
+    x_4 = mul_add(l_9_4, -x_9, x_4);
+    x_3 = mul_add(l_9_3, -x_9, x_3);
+    x_2 = mul_add(l_9_2, -x_9, x_2);
+    x_1 = mul_add(l_9_1, -x_9, x_1);
+    x_0 = mul_add(l_9_0, -x_9, x_0);
+    x_7 = mul_add(l_8_7, -x_8, x_7);
+    x_5 = mul_add(l_8_5, -x_8, x_5);
+    x_4 = mul_add(l_8_4, -x_8, x_4);
+    x_3 = mul_add(l_8_3, -x_8, x_3);
+    x_2 = mul_add(l_8_2, -x_8, x_2);
+    x_1 = mul_add(l_8_1, -x_8, x_1);
+    x_0 = mul_add(l_8_0, -x_8, x_0);
+    x_5 = mul_add(l_7_5, -x_7, x_5);
+    x_4 = mul_add(l_7_4, -x_7, x_4);
+    x_3 = mul_add(l_7_3, -x_7, x_3);
+    x_2 = mul_add(l_7_2, -x_7, x_2);
+    x_1 = mul_add(l_7_1, -x_7, x_1);
+    x_0 = mul_add(l_7_0, -x_7, x_0);
+    x_5 = mul_add(l_6_5, -x_6, x_5);
+    x_4 = mul_add(l_6_4, -x_6, x_4);
+    x_3 = mul_add(l_6_3, -x_6, x_3);
+    x_2 = mul_add(l_6_2, -x_6, x_2);
+    x_1 = mul_add(l_6_1, -x_6, x_1);
+    x_0 = mul_add(l_6_0, -x_6, x_0);
+    x_4 = mul_add(l_5_4, -x_5, x_4);
+    x_3 = mul_add(l_5_3, -x_5, x_3);
+    x_2 = mul_add(l_5_2, -x_5, x_2);
+    x_1 = mul_add(l_5_1, -x_5, x_1);
+    x_0 = mul_add(l_5_0, -x_5, x_0);
+    x_3 = mul_add(l_4_3, -x_4, x_3);
+    x_2 = mul_add(l_4_2, -x_4, x_2);
+    x_1 = mul_add(l_4_1, -x_4, x_1);
+    x_0 = mul_add(l_4_0, -x_4, x_0);
+    x_2 = mul_add(l_3_2, -x_3, x_2);
+    x_1 = mul_add(l_3_1, -x_3, x_1);
+    x_0 = mul_add(l_3_0, -x_3, x_0);
+    x_1 = mul_add(l_2_1, -x_2, x_1);
+    x_0 = mul_add(l_2_0, -x_2, x_0);
+    x_0 = mul_add(l_1_0, -x_1, x_0);
+    x_0 *= inv_d_0;
+    x_1 *= inv_d_1;
+    x_2 *= inv_d_2;
+    x_3 *= inv_d_3;
+    x_4 *= inv_d_4;
+    x_5 *= inv_d_5;
+    x_6 *= inv_d_6;
+    x_7 *= inv_d_7;
+    x_8 *= inv_d_8;
+    x_9 *= inv_d_9;
+    x_10 *= inv_d_10;
+    x_11 *= inv_d_11;
+    x_1 = mul_add(l_1_0, -x_0, x_1);
+    x_2 = mul_add(l_2_0, -x_0, x_2);
+    x_2 = mul_add(l_2_1, -x_1, x_2);
+    x_3 = mul_add(l_3_0, -x_0, x_3);
+    x_3 = mul_add(l_3_1, -x_1, x_3);
+    x_3 = mul_add(l_3_2, -x_2, x_3);
+    x_4 = mul_add(l_4_0, -x_0, x_4);
+    x_4 = mul_add(l_4_1, -x_1, x_4);
+    x_4 = mul_add(l_4_2, -x_2, x_4);
+    x_4 = mul_add(l_4_3, -x_3, x_4);
+    x_5 = mul_add(l_5_0, -x_0, x_5);
+    x_5 = mul_add(l_5_1, -x_1, x_5);
+    x_5 = mul_add(l_5_2, -x_2, x_5);
+    x_5 = mul_add(l_5_3, -x_3, x_5);
+    x_5 = mul_add(l_5_4, -x_4, x_5);
+    x_6 = mul_add(l_6_0, -x_0, x_6);
+    x_6 = mul_add(l_6_1, -x_1, x_6);
+    x_6 = mul_add(l_6_2, -x_2, x_6);
+    x_6 = mul_add(l_6_3, -x_3, x_6);
+    x_6 = mul_add(l_6_4, -x_4, x_6);
+    x_6 = mul_add(l_6_5, -x_5, x_6);
+    x_7 = mul_add(l_7_0, -x_0, x_7);
+    x_7 = mul_add(l_7_1, -x_1, x_7);
+    x_7 = mul_add(l_7_2, -x_2, x_7);
+    x_7 = mul_add(l_7_3, -x_3, x_7);
+    x_7 = mul_add(l_7_4, -x_4, x_7);
+    x_7 = mul_add(l_7_5, -x_5, x_7);
+    x_8 = mul_add(l_8_0, -x_0, x_8);
+    x_8 = mul_add(l_8_1, -x_1, x_8);
+    x_8 = mul_add(l_8_2, -x_2, x_8);
+    x_8 = mul_add(l_8_3, -x_3, x_8);
+    x_8 = mul_add(l_8_4, -x_4, x_8);
+    x_8 = mul_add(l_8_5, -x_5, x_8);
+    x_8 = mul_add(l_8_7, -x_7, x_8);
+    x_9 = mul_add(l_9_0, -x_0, x_9);
+    x_9 = mul_add(l_9_1, -x_1, x_9);
+    x_9 = mul_add(l_9_2, -x_2, x_9);
+    x_9 = mul_add(l_9_3, -x_3, x_9);
+    x_9 = mul_add(l_9_4, -x_4, x_9);
+    x_9 = mul_add(l_9_5, -x_5, x_9);
+    x_10 = mul_add(l_10_0, -x_0, x_10);
+    x_10 = mul_add(l_10_1, -x_1, x_10);
+    x_10 = mul_add(l_10_2, -x_2, x_10);
+    x_10 = mul_add(l_10_3, -x_3, x_10);
+    x_10 = mul_add(l_10_4, -x_4, x_10);
+    x_10 = mul_add(l_10_5, -x_5, x_10);
+    x_11 = mul_add(l_11_0, -x_0, x_11);
+    x_11 = mul_add(l_11_1, -x_1, x_11);
+    x_11 = mul_add(l_11_2, -x_2, x_11);
+    x_11 = mul_add(l_11_3, -x_3, x_11);
+    x_11 = mul_add(l_11_4, -x_4, x_11);
+    x_11 = mul_add(l_11_5, -x_5, x_11);
+    x_11 = mul_add(l_11_10, -x_10, x_11);
+    qdd[0] = x_0;
+    qdd[1] = x_1;
+    qdd[2] = x_2;
+    qdd[3] = x_3;
+    qdd[4] = x_4;
+    qdd[5] = x_5;
+    qdd[6] = x_6;
+    qdd[7] = x_7;
+    qdd[8] = x_8;
+    qdd[9] = x_9;
+    qdd[10] = x_10;
+    qdd[11] = x_11;
+    factor[0][0] = inv_d_0;
+    factor[0][1] = 0.0;
+    factor[0][2] = 0.0;
+    factor[0][3] = 0.0;
+    factor[0][4] = 0.0;
+    factor[0][5] = 0.0;
+    factor[0][6] = 0.0;
+    factor[0][7] = 0.0;
+    factor[0][8] = 0.0;
+    factor[0][9] = 0.0;
+    factor[0][10] = 0.0;
+    factor[0][11] = 0.0;
+    factor[1][0] = l_1_0;
+    factor[1][1] = inv_d_1;
+    factor[1][2] = 0.0;
+    factor[1][3] = 0.0;
+    factor[1][4] = 0.0;
+    factor[1][5] = 0.0;
+    factor[1][6] = 0.0;
+    factor[1][7] = 0.0;
+    factor[1][8] = 0.0;
+    factor[1][9] = 0.0;
+    factor[1][10] = 0.0;
+    factor[1][11] = 0.0;
+    factor[2][0] = l_2_0;
+    factor[2][1] = l_2_1;
+    factor[2][2] = inv_d_2;
+    factor[2][3] = 0.0;
+    factor[2][4] = 0.0;
+    factor[2][5] = 0.0;
+    factor[2][6] = 0.0;
+    factor[2][7] = 0.0;
+    factor[2][8] = 0.0;
+    factor[2][9] = 0.0;
+    factor[2][10] = 0.0;
+    factor[2][11] = 0.0;
+    factor[3][0] = l_3_0;
+    factor[3][1] = l_3_1;
+    factor[3][2] = l_3_2;
+    factor[3][3] = inv_d_3;
+    factor[3][4] = 0.0;
+    factor[3][5] = 0.0;
+    factor[3][6] = 0.0;
+    factor[3][7] = 0.0;
+    factor[3][8] = 0.0;
+    factor[3][9] = 0.0;
+    factor[3][10] = 0.0;
+    factor[3][11] = 0.0;
+    factor[4][0] = l_4_0;
+    factor[4][1] = l_4_1;
+    factor[4][2] = l_4_2;
+    factor[4][3] = l_4_3;
+    factor[4][4] = inv_d_4;
+    factor[4][5] = 0.0;
+    factor[4][6] = 0.0;
+    factor[4][7] = 0.0;
+    factor[4][8] = 0.0;
+    factor[4][9] = 0.0;
+    factor[4][10] = 0.0;
+    factor[4][11] = 0.0;
+    factor[5][0] = l_5_0;
+    factor[5][1] = l_5_1;
+    factor[5][2] = l_5_2;
+    factor[5][3] = l_5_3;
+    factor[5][4] = l_5_4;
+    factor[5][5] = inv_d_5;
+    factor[5][6] = 0.0;
+    factor[5][7] = 0.0;
+    factor[5][8] = 0.0;
+    factor[5][9] = 0.0;
+    factor[5][10] = 0.0;
+    factor[5][11] = 0.0;
+    factor[6][0] = l_6_0;
+    factor[6][1] = l_6_1;
+    factor[6][2] = l_6_2;
+    factor[6][3] = l_6_3;
+    factor[6][4] = l_6_4;
+    factor[6][5] = l_6_5;
+    factor[6][6] = inv_d_6;
+    factor[6][7] = 0.0;
+    factor[6][8] = 0.0;
+    factor[6][9] = 0.0;
+    factor[6][10] = 0.0;
+    factor[6][11] = 0.0;
+    factor[7][0] = l_7_0;
+    factor[7][1] = l_7_1;
+    factor[7][2] = l_7_2;
+    factor[7][3] = l_7_3;
+    factor[7][4] = l_7_4;
+    factor[7][5] = l_7_5;
+    factor[7][6] = 0.0;
+    factor[7][7] = inv_d_7;
+    factor[7][8] = 0.0;
+    factor[7][9] = 0.0;
+    factor[7][10] = 0.0;
+    factor[7][11] = 0.0;
+    factor[8][0] = l_8_0;
+    factor[8][1] = l_8_1;
+    factor[8][2] = l_8_2;
+    factor[8][3] = l_8_3;
+    factor[8][4] = l_8_4;
+    factor[8][5] = l_8_5;
+    factor[8][6] = 0.0;
+    factor[8][7] = l_8_7;
+    factor[8][8] = inv_d_8;
+    factor[8][9] = 0.0;
+    factor[8][10] = 0.0;
+    factor[8][11] = 0.0;
+    factor[9][0] = l_9_0;
+    factor[9][1] = l_9_1;
+    factor[9][2] = l_9_2;
+    factor[9][3] = l_9_3;
+    factor[9][4] = l_9_4;
+    factor[9][5] = l_9_5;
+    factor[9][6] = 0.0;
+    factor[9][7] = 0.0;
+    factor[9][8] = 0.0;
+    factor[9][9] = inv_d_9;
+    factor[9][10] = 0.0;
+    factor[9][11] = 0.0;
+    factor[10][0] = l_10_0;
+    factor[10][1] = l_10_1;
+    factor[10][2] = l_10_2;
+    factor[10][3] = l_10_3;
+    factor[10][4] = l_10_4;
+    factor[10][5] = l_10_5;
+    factor[10][6] = 0.0;
+    factor[10][7] = 0.0;
+    factor[10][8] = 0.0;
+    factor[10][9] = 0.0;
+    factor[10][10] = inv_d_10;
+    factor[10][11] = 0.0;
+    factor[11][0] = l_11_0;
+    factor[11][1] = l_11_1;
+    factor[11][2] = l_11_2;
+    factor[11][3] = l_11_3;
+    factor[11][4] = l_11_4;
+    factor[11][5] = l_11_5;
+    factor[11][6] = 0.0;
+    factor[11][7] = 0.0;
+    factor[11][8] = 0.0;
+    factor[11][9] = 0.0;
+    factor[11][10] = l_11_10;
+    factor[11][11] = inv_d_11;
 }
 
 /// The suspension's corners one by one: `loads[i] = K δ + C δ̇`, the force of corner `i`'s spring-damper on the platform along the vertical (paper eqs 15-18; `wheel_loads`), and `rows[i] = ∂z_i/∂q`, the vertical row of the Jacobian of its upper point. The corner's part of `C + G` is `-loads[i] rows[i]`: a unilateral corner whose wheel is off the road (its load would be negative) is taken out by adding `loads[i] rows[i]` to `C + G`, or `-loads[i] rows[i]` to `tau`.

@@ -5,7 +5,7 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: baked in as constants (bake_parameters = true)
 // Functions: in dynamics.rs, kinematics.rs, derivatives.rs, each file with the operation counts of its own
-// Content sha256: 25354d041d72ce5c158f59ef9202329951be291a9d57b62df42039582ef0fdcd
+// Content sha256: 840254e17836218fb50f2d3c810ed44f14e63cfdf9409672ff6d74ebe5a4c49b
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `two_puma_baked` (paper eq. 33), generated from its model file.
 #![allow(clippy::approx_constant)]
@@ -85,6 +85,7 @@ pub use dynamics::{
     dynamics_terms,
     inverse_dynamics,
     forward_dynamics,
+    forward_dynamics_and_factor,
     suspension,
 };
 
