@@ -190,3 +190,149 @@ fn a_welded_loop_conserves_energy_and_keeps_the_constraint() {
     assert!(worst_drift < 1e-9, "{worst_drift}");
     assert!(worst_energy < 1e-7, "{worst_energy}");
 }
+
+/// `forward_dynamics_and_factor`, which the constrained dynamics stands on: its `qdd` is the
+/// forward dynamics', and its factors solve `H x = b` (`runtime::solve_with_factor`), `H` from the
+/// generated mass matrix solved densely by nalgebra's LU (independent of the generated
+/// factorization), on two_puma6 and on TIAGo++'s tree (whose H has other structural zeros),
+/// for one row and twelve.
+#[test]
+fn the_solves_beside_the_forward_dynamics_are_those_of_the_mass_matrix() {
+    fn check<M: Dynamics<N, R>, const N: usize, const R: usize>(label: &str) {
+        let p = M::Params::default();
+        for k in 0..4 {
+            let x = k as f64;
+            let q: [f64; N] = std::array::from_fn(|i| {
+                0.3 * (x + i as f64).sin() + if i == 2 { 0.55 } else { 0.0 }
+            });
+            let qd: [f64; N] = std::array::from_fn(|i| (0.7 * x + i as f64).cos());
+            let tau: [f64; N] = std::array::from_fn(|i| 5.0 * (1.3 * x + i as f64).sin());
+            let road = [0.01; R];
+            let mut h = [[0.0; N]; N];
+            M::mass_matrix(&p, &q, &mut h);
+            let lu = nalgebra::DMatrix::from_fn(N, N, |i, j| h[i][j]).lu();
+            let mut expected_qdd = [0.0; N];
+            M::forward_dynamics(&p, &q, &qd, &tau, &road, &road, &mut expected_qdd);
+            for count in [1, 12] {
+                let given: Vec<[f64; N]> = (0..count)
+                    .map(|r| std::array::from_fn(|i| ((r * N + i) as f64 * 0.37 + x).sin()))
+                    .collect();
+                let mut rows = given.clone();
+                let (mut qdd, mut factor) = ([0.0; N], [[0.0; N]; N]);
+                M::forward_dynamics_and_factor(
+                    &p,
+                    &q,
+                    &qd,
+                    &tau,
+                    &road,
+                    &road,
+                    &mut qdd,
+                    &mut factor,
+                );
+                assert_eq!(qdd, expected_qdd, "{label}: the forward dynamics");
+                for row in &mut rows {
+                    generated::runtime::solve_with_factor(&factor, row);
+                }
+                for (row, b) in rows.iter().zip(&given) {
+                    let x = lu
+                        .solve(&nalgebra::DVector::from_row_slice(b))
+                        .expect("H is regular");
+                    let deviation = relative_deviation(row, x.as_slice());
+                    assert!(deviation < 1e-10, "{label}: H⁻¹ b off by {deviation:e}");
+                }
+            }
+        }
+    }
+    check::<TwoPuma6, DOF, CORNERS>("two_puma6");
+    use generated::models::tiago_dual_platform::{self as tiago, TiagoDualPlatform};
+    check::<TiagoDualPlatform, { tiago::DOF }, { tiago::CORNERS }>("tiago_dual_platform");
+}
+
+/// The constrained dynamics with prescribed coordinates: prescribing some coordinates the very
+/// accelerations the free constrained dynamics gives them reproduces the free solution, and
+/// they then need no force beyond the applied ones; prescribing others, the equations of motion
+/// and the constraint hold (residuals from the generated `H`, `C`, `G` and the rows).
+#[test]
+fn prescribed_coordinates_of_a_closed_loop_keep_its_equations() {
+    use generated::runtime::{constrained_hybrid_dynamics, constraint_rows};
+    let p = Params::default();
+    let chosen = [6usize, 11, 17];
+    for k in 0..4 {
+        let x = k as f64;
+        let q: [f64; DOF] =
+            std::array::from_fn(|i| 0.3 * (x + i as f64).sin() + if i == 2 { 0.55 } else { 0.0 });
+        let qd: [f64; DOF] = std::array::from_fn(|i| (0.7 * x + i as f64).cos());
+        let tau: [f64; DOF] = std::array::from_fn(|i| 3.0 * (0.3 * x + i as f64).cos());
+        let road = [0.02; CORNERS];
+        let weld = [as_placed(ConstraintKind::Weld, &p, &q)];
+        let free = constrained_forward_dynamics::<TwoPuma6, DOF, CORNERS, FRAMES>(
+            &p,
+            &q,
+            &qd,
+            &tau,
+            &road,
+            &road,
+            &weld,
+            Stabilization::NONE,
+        )
+        .unwrap();
+        let mut prescribed = [None; DOF];
+        for &i in &chosen {
+            prescribed[i] = Some(free.qdd[i]);
+        }
+        let (same, forces) = constrained_hybrid_dynamics::<TwoPuma6, DOF, CORNERS, FRAMES>(
+            &p,
+            &q,
+            &qd,
+            &tau,
+            &road,
+            &road,
+            &weld,
+            Stabilization::NONE,
+            &prescribed,
+        )
+        .unwrap();
+        assert!(relative_deviation(&same.qdd, &free.qdd) < 1e-9);
+        assert!(forces.iter().all(|f| f.abs() < 1e-6), "{forces:?}");
+
+        // Other accelerations: the residuals of H qdd + C + G = tau + Jcᵀ λ + forces.
+        for &i in &chosen {
+            prescribed[i] = Some(0.5 - 0.1 * i as f64);
+        }
+        let (moved, forces) = constrained_hybrid_dynamics::<TwoPuma6, DOF, CORNERS, FRAMES>(
+            &p,
+            &q,
+            &qd,
+            &tau,
+            &road,
+            &road,
+            &weld,
+            Stabilization::NONE,
+            &prescribed,
+        )
+        .unwrap();
+        let (mut h, mut c, mut g) = ([[0.0; DOF]; DOF], [0.0; DOF], [0.0; DOF]);
+        TwoPuma6::dynamics_terms(&p, &q, &qd, &road, &road, &mut h, &mut c, &mut g);
+        let rows = constraint_rows::<TwoPuma6, DOF, CORNERS, FRAMES>(&p, &q, &qd, &weld).unwrap();
+        for i in 0..DOF {
+            let lhs: f64 = (0..DOF).map(|j| h[i][j] * moved.qdd[j]).sum::<f64>() + c[i] + g[i];
+            let constraint: f64 = (0..rows.count)
+                .map(|r| rows.jacobian[r][i] * moved.lambda[r])
+                .sum();
+            let residual = lhs - tau[i] - constraint - forces[i];
+            assert!(
+                residual.abs() < 1e-7 * (1.0 + lhs.abs()),
+                "row {i}: {residual:e}"
+            );
+            if prescribed[i].is_none() {
+                assert_eq!(forces[i], 0.0);
+            } else {
+                assert_eq!(moved.qdd[i], prescribed[i].unwrap());
+            }
+        }
+        for r in 0..rows.count {
+            let along: f64 = (0..DOF).map(|j| rows.jacobian[r][j] * moved.qdd[j]).sum();
+            assert!((along + rows.bias[r]).abs() < 1e-8, "constraint row {r}");
+        }
+    }
+}

@@ -655,33 +655,123 @@ fn on_flat_ground_the_wheels_carry_the_weight_at_the_start_and_stay_down() {
 }
 
 /// The paper's application, shortened: two PUMA 560 arms welded through the object while the
-/// platform drives over the road. The constraint is kept to 1e-9 (m and rad) at every sample,
-/// the squeeze settles at its command, the object stays near its target and the platform on its
-/// path. The full run is `cargo xtask sim models/two_puma6.toml models/two_puma6.carry.toml`.
+/// platform drives over the road, the arms by the computed law at 1 kHz. The constraint is kept
+/// to 1e-9 (m and rad) at every sample, the object within 1 mm and 1 mrad of its target, the
+/// squeeze within 1 N of its command, the platform on its path. The full run is
+/// `cargo xtask sim models/two_puma6.toml models/two_puma6.carry.toml`.
 #[test]
 fn the_carry_scenario_keeps_the_loop_closed_and_the_object_held() {
-    let root = verification::root();
-    let text = std::fs::read_to_string(root.join("models/two_puma6.carry.toml")).unwrap();
-    let text = text.replace("duration = 12.5", "duration = 0.5");
-    let scenario = Scenario::parse(text, "two_puma6.carry.toml (shortened)").unwrap();
-    let report = simulation::run(&scenario, &root.join("models"), false).unwrap();
+    let report = shortened_carry("two_puma6.carry.toml", 0.5, &[]);
     let column = |name: &str| report.column(name).unwrap();
     let worst = |name: &str| column(name).iter().fold(0.0f64, |m, x| m.max(x.abs()));
     assert!(worst("constraint_error_position") < 1e-9);
     assert!(worst("constraint_error_rotation") < 1e-9);
+    let squeeze = column("grip_squeeze");
+    assert!(
+        squeeze.iter().all(|s| (s - 50.0).abs() < 1.0),
+        "{squeeze:?}"
+    );
+    for axis in ["x", "y", "z"] {
+        assert!(worst(&format!("object_error_{axis}")) < 1e-3);
+    }
+    assert!(worst("object_error_angle") < 1e-3);
+    assert!(worst("path_error") < 0.01);
+    // The wrench of the weld is in the CSV, and the platform drove.
+    assert!(report.columns.iter().any(|c| c == "grip_tz"));
+    assert!(column("x").last().unwrap() > &0.7);
+}
+
+/// The computed law inverts the closed chain exactly: evaluated at every stage of the
+/// integrator (no hold), the object starts on its target and stays there to numerical
+/// precision, and the constraint carries exactly the commanded squeeze, while the road pitches
+/// the platform under it. Any error of the law's model (a wrong Jacobian, bias or platform row)
+/// shows as a drift.
+#[test]
+fn the_computed_carrying_law_inverts_the_closed_chain() {
+    let report = shortened_carry(
+        "two_puma6.carry.toml",
+        0.3,
+        &[("rate = 1000.0", "continuous = true")],
+    );
+    let column = |name: &str| report.column(name).unwrap();
+    let worst = |name: &str| column(name).iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    for axis in ["x", "y", "z"] {
+        assert!(worst(&format!("object_error_{axis}")) < 1e-7, "{axis}");
+    }
+    assert!(worst("object_error_angle") < 1e-7);
+    let squeeze = column("grip_squeeze");
+    assert!(
+        squeeze.iter().all(|s| (s - 50.0).abs() < 1e-6),
+        "{squeeze:?}"
+    );
+    // The platform did pitch: the target moved, and the object with it.
+    assert!(worst("pitch") > 1e-3);
+}
+
+/// The impedance law the computed one replaced, run as it was (evaluated at every stage of the
+/// integrator): still closed and held, within the centimetres it always had.
+#[test]
+fn the_impedance_carrying_law_holds_the_object() {
+    let report = shortened_carry("two_puma6.carry_impedance.toml", 0.5, &[]);
+    let column = |name: &str| report.column(name).unwrap();
+    let worst = |name: &str| column(name).iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    assert!(worst("constraint_error_position") < 1e-9);
+    for axis in ["x", "y", "z"] {
+        assert!(worst(&format!("object_error_{axis}")) < 0.03);
+    }
     let squeeze = column("grip_squeeze");
     let settled = &squeeze[squeeze.len() / 2..];
     assert!(
         settled.iter().all(|s| (s - 50.0).abs() < 10.0),
         "{settled:?}"
     );
-    for axis in ["x", "y", "z"] {
-        assert!(worst(&format!("object_error_{axis}")) < 0.03);
+}
+
+/// A closed loop with a prescribed coordinate: the carrying run without its controller, arm 1's
+/// shoulder swinging on a sinusoid. The coordinate is on its trajectory at every sample, the
+/// loop stays closed (the other joints move with it), and the CSV has the force the shoulder
+/// needs.
+#[test]
+fn a_closed_loop_takes_prescribed_coordinates() {
+    let root = verification::root();
+    let text = std::fs::read_to_string(root.join("models/two_puma6.carry.toml")).unwrap();
+    let at = text.find("[controller]").unwrap();
+    let text = format!(
+        "{}[prescribed]\na1_q1 = {{ kind = \"sinusoid\", offset = 0.050439332990693, amplitude = 0.05, frequency = 6.0 }}\n",
+        &text[..at]
+    )
+    .replace("duration = 12.5", "duration = 0.3");
+    let scenario = Scenario::parse(text, "carry.toml (prescribed)").unwrap();
+    let report =
+        simulation::run(&scenario, &root.join("models"), false).unwrap_or_else(|e| panic!("{e:#}"));
+    let column = |name: &str| report.column(name).unwrap();
+    let worst = |name: &str| column(name).iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    assert!(worst("constraint_error_position") < 1e-9);
+    assert!(worst("constraint_error_rotation") < 1e-9);
+    for (t, q) in column("t").iter().zip(column("a1_q1")) {
+        let expected = 0.050439332990693 + 0.05 * (6.0 * t).sin();
+        assert!(
+            (q - expected).abs() < 1e-12,
+            "t = {t}: {q} against {expected}"
+        );
     }
-    assert!(worst("path_error") < 0.01);
-    // The wrench of the weld is in the CSV, and the platform drove.
-    assert!(report.columns.iter().any(|c| c == "grip_tz"));
-    assert!(column("x").last().unwrap() > &0.7);
+    // The loop moved: arm 2's shoulder followed arm 1's through the object.
+    let a2 = column("a2_q1");
+    assert!(a2.iter().fold(0.0f64, |m, x| m.max((x - a2[0]).abs())) > 1e-3);
+    assert!(column("tau_a1_q1").iter().all(|x| x.is_finite()));
+}
+
+/// A carrying scenario of models/ cut to `duration` seconds, with `changes` made to its text.
+fn shortened_carry(file: &str, duration: f64, changes: &[(&str, &str)]) -> Report {
+    let root = verification::root();
+    let mut text = std::fs::read_to_string(root.join("models").join(file)).unwrap();
+    text = text.replace("duration = 12.5", &format!("duration = {duration}"));
+    for (from, to) in changes {
+        assert!(text.contains(from), "{file} has no `{from}`");
+        text = text.replace(from, to);
+    }
+    let scenario = Scenario::parse(text, &format!("{file} (shortened)")).unwrap();
+    simulation::run(&scenario, &root.join("models"), false).unwrap()
 }
 
 #[test]
@@ -840,10 +930,6 @@ fn constraints_that_hold_nothing_new_are_refused_with_their_place() {
                 "stabilization = { frequency = 1e6,",
             ),
             "must be at most 1e4 rad/s",
-        ),
-        (
-            format!("{text}\n[prescribed]\na1_q1 = {{ kind = \"constant\", value = 0.0 }}\n"),
-            "coordinate `a1_q1` is prescribed, and a scenario with [[constraint]] tables (`grip`, carry.toml:33:8) has no [prescribed] coordinates yet",
         ),
     ];
     for (broken, message) in cases {
@@ -1033,7 +1119,7 @@ fn stability_and_contact_mistakes_are_located() {
         (
             carry,
             "unilateral corners in a run with constraints (`grip`",
-            10,
+            11,
         ),
     ] {
         let scenario = Scenario::parse(text, "case.toml").unwrap();

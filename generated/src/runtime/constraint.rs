@@ -1,3 +1,4 @@
+#![allow(clippy::needless_range_loop)] // row and column indices of small matrices, as in the equations
 //! Holonomic constraints between named frames: two hands holding one object close a kinematic
 //! loop, and the tree's `H`, `C`, `G` with the frames' Jacobians and `J̇ qd` give the constrained
 //! dynamics exactly (the paper's application, its ref. [16]).
@@ -11,8 +12,11 @@
 //! [ Jc  0   ] [ -λ  ] = [ -γ - 2ζω ė - ω² e  ]
 //! ```
 //!
-//! is solved by the Schur complement: `H` factored once (Cholesky), `Y = H⁻¹ Jcᵀ`,
-//! `(Jc Y) λ = -γ - stabilization - Jc H⁻¹ (Q - C - G)`, `qdd = H⁻¹ (Q - C - G) + Y λ`. `λ` is
+//! is solved by the Schur complement: the generated `forward_dynamics_and_factor` factors `H`
+//! once, skipping its structural zeros (the arms do not couple through `H`), and gives
+//! `H⁻¹ (Q - C - G)` and the factors, with which `Y = H⁻¹ Jcᵀ` costs `N²` per row; then `(Jc Y) λ = -γ - stabilization - Jc H⁻¹ (Q - C -
+//! G)` is solved by a small `L D Lᵀ` of the Delassus matrix `Jc Y`, and `qdd = H⁻¹ (Q - C - G)
+//! + Y λ`. `λ` is
 //! the wrench the constraint applies on frame `b` (force, then torque about `b`'s origin, inertial
 //! axes); `a` feels its opposite. Nothing allocates: the rows of all constraints together are at
 //! most [`MAX_ROWS`].
@@ -164,19 +168,26 @@ impl core::fmt::Display for ConstraintError {
 
 impl std::error::Error for ConstraintError {}
 
-/// The rows of the constraints at one state: `Jc`, the bias `γ = J̇c qd`, the position error `e`
-/// and the velocity error `ė = Jc qd`.
-struct Rows<const N: usize> {
-    jacobian: [[f64; N]; MAX_ROWS],
-    bias: [f64; MAX_ROWS],
-    error: [f64; MAX_ROWS],
-    rate: [f64; MAX_ROWS],
-    count: usize,
+/// The rows of the constraints at one state (each constraint's rows in turn, translation then
+/// rotation): what a controller that inverts the closed chain needs besides `H`, `C`, `G`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ConstraintRows<const N: usize> {
+    /// `Jc`: the constraint Jacobian, `count` rows used.
+    pub jacobian: [[f64; N]; MAX_ROWS],
+    /// `γ = J̇c qd`: the constraint holds when `Jc qdd + γ = 0`.
+    pub bias: [f64; MAX_ROWS],
+    /// `e`: the position error (m, then rad as a rotation vector).
+    pub error: [f64; MAX_ROWS],
+    /// `ė = Jc qd`: the velocity error.
+    pub rate: [f64; MAX_ROWS],
+    /// Rows of all constraints.
+    pub count: usize,
 }
 
 /// Constrained forward dynamics (see the module documentation): the accelerations and
 /// constraint wrenches under the generalized forces `tau`.
 #[allow(clippy::too_many_arguments)]
+#[inline(never)]
 pub fn constrained_forward_dynamics<M, const N: usize, const R: usize, const F: usize>(
     p: &M::Params,
     q: &[f64; N],
@@ -191,32 +202,214 @@ where
     M: Kinematics<N, R, F>,
 {
     let rows = constraint_rows::<M, N, R, F>(p, q, qd, constraints)?;
-    let (mut h, mut c, mut g) = ([[0.0; N]; N], [0.0; N], [0.0; N]);
-    M::dynamics_terms(p, q, qd, road, road_rate, &mut h, &mut c, &mut g);
-    cholesky(&mut h)?;
-    let free: [f64; N] = core::array::from_fn(|i| tau[i] - c[i] - g[i]);
-    let unconstrained = cholesky_solve(&h, free);
+    let count = rows.count;
+    let (unconstrained, factor) = factored::<M, N, R>(p, q, qd, tau, road, road_rate);
+    let mut y = [[0.0; N]; MAX_ROWS];
+    for k in 0..count {
+        y[k] = rows.jacobian[k];
+        super::linear::solve_with_factor(&factor, &mut y[k]);
+    }
+    if !unconstrained
+        .iter()
+        .chain(y[..count].iter().flatten())
+        .all(|x| x.is_finite())
+    {
+        // A singular H (an Euler singularity) divides by zero in the factorization.
+        return Err(ConstraintError::SingularMassMatrix);
+    }
     let (w, z) = (stabilization.frequency, stabilization.damping_ratio);
     let mut target = [0.0; MAX_ROWS];
-    for (k, t) in target.iter_mut().enumerate().take(rows.count) {
-        let along: f64 = (0..N).map(|j| rows.jacobian[k][j] * unconstrained[j]).sum();
+    for (k, t) in target.iter_mut().enumerate().take(count) {
+        let along = dot(&rows.jacobian[k], &unconstrained);
         *t = -rows.bias[k] - 2.0 * z * w * rows.rate[k] - w * w * rows.error[k] - along;
     }
-    let (lambda, y) = multipliers(&h, &rows, target)?;
+    let lambda = multipliers(&rows, &y, target)?;
     let qdd: [f64; N] = core::array::from_fn(|i| {
-        unconstrained[i] + (0..rows.count).map(|k| y[k][i] * lambda[k]).sum::<f64>()
+        unconstrained[i] + (0..count).map(|k| y[k][i] * lambda[k]).sum::<f64>()
     });
-    let generalized: [f64; N] = core::array::from_fn(|i| {
-        (0..rows.count)
-            .map(|k| rows.jacobian[k][i] * lambda[k])
-            .sum()
-    });
+    let generalized: [f64; N] =
+        core::array::from_fn(|i| (0..count).map(|k| rows.jacobian[k][i] * lambda[k]).sum());
     Ok(Constrained {
         qdd,
         lambda,
-        rows: rows.count,
+        rows: count,
         generalized,
     })
+}
+
+/// [`constrained_forward_dynamics`] with some coordinates prescribed: `prescribed[i] =
+/// Some(qdd_i)` gives coordinate `i` its acceleration (its position and rate are the caller's, on
+/// its trajectory), and the generalized force it needs beyond `tau` and the constraints is
+/// returned beside the result (zero for the free coordinates). The free rows
+///
+/// ```text
+/// H_ff qdd_f - Jc_fᵀ λ = (tau - C - G)_f - H_fp qdd_p
+/// Jc_f qdd_f           = -γ - stabilization - Jc_p qdd_p
+/// ```
+///
+/// are solved as the whole system is, with a dense `L D Lᵀ` of the free block `H_ff`. Without
+/// prescribed coordinates this is [`constrained_forward_dynamics`].
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+pub fn constrained_hybrid_dynamics<M, const N: usize, const R: usize, const F: usize>(
+    p: &M::Params,
+    q: &[f64; N],
+    qd: &[f64; N],
+    tau: &[f64; N],
+    road: &[f64; R],
+    road_rate: &[f64; R],
+    constraints: &[Constraint],
+    stabilization: Stabilization,
+    prescribed: &[Option<f64>; N],
+) -> Result<(Constrained<N>, [f64; N]), ConstraintError>
+where
+    M: Kinematics<N, R, F>,
+{
+    if prescribed.iter().all(Option::is_none) {
+        let free = constrained_forward_dynamics::<M, N, R, F>(
+            p,
+            q,
+            qd,
+            tau,
+            road,
+            road_rate,
+            constraints,
+            stabilization,
+        )?;
+        return Ok((free, [0.0; N]));
+    }
+    let rows = constraint_rows::<M, N, R, F>(p, q, qd, constraints)?;
+    let count = rows.count;
+    let (h, c, g) = super::dynamics_terms_of::<M, N, R>(p, q, qd, road, road_rate);
+    let known: [f64; N] = core::array::from_fn(|i| prescribed[i].unwrap_or(0.0));
+    let free = FreeBlock::new(&h, &prescribed.map(|x| x.is_none()))?;
+    let mut unconstrained = [0.0; N];
+    for (r, &i) in free.coordinates().iter().enumerate() {
+        unconstrained[r] = tau[i] - c[i] - g[i] - dot(&h[i], &known);
+    }
+    free.solve(&mut unconstrained);
+    let (free_rows, y) = free.rows(&rows);
+    let (w, z) = (stabilization.frequency, stabilization.damping_ratio);
+    let mut target = [0.0; MAX_ROWS];
+    for k in 0..count {
+        target[k] = -rows.bias[k]
+            - 2.0 * z * w * rows.rate[k]
+            - w * w * rows.error[k]
+            - dot(&rows.jacobian[k], &known)
+            - dot(&free_rows.jacobian[k], &unconstrained);
+    }
+    let lambda = multipliers(&free_rows, &y, target)?;
+    let mut qdd = known;
+    for (r, &i) in free.coordinates().iter().enumerate() {
+        qdd[i] = unconstrained[r] + (0..count).map(|k| y[k][r] * lambda[k]).sum::<f64>();
+    }
+    let generalized: [f64; N] =
+        core::array::from_fn(|i| (0..count).map(|k| rows.jacobian[k][i] * lambda[k]).sum());
+    let mut prescribed_forces = [0.0; N];
+    for i in (0..N).filter(|&i| prescribed[i].is_some()) {
+        prescribed_forces[i] = dot(&h[i], &qdd) + c[i] + g[i] - tau[i] - generalized[i];
+    }
+    Ok((
+        Constrained {
+            qdd,
+            lambda,
+            rows: count,
+            generalized,
+        },
+        prescribed_forces,
+    ))
+}
+
+/// The block of `H` of the free coordinates, factored `L D Lᵀ`: the free coordinates are
+/// numbered `0..count` in it, in their order in the model.
+struct FreeBlock<const N: usize> {
+    factor: [[f64; N]; N],
+    index: [usize; N],
+    count: usize,
+}
+
+impl<const N: usize> FreeBlock<N> {
+    fn new(h: &[[f64; N]; N], free: &[bool; N]) -> Result<Self, ConstraintError> {
+        let mut index = [0usize; N];
+        let mut count = 0;
+        for i in (0..N).filter(|&i| free[i]) {
+            index[count] = i;
+            count += 1;
+        }
+        let mut factor = [[0.0; N]; N];
+        for r in 0..count {
+            for s in 0..count {
+                factor[r][s] = h[index[r]][index[s]];
+            }
+        }
+        super::linear::factor_symmetric(&mut factor, count)
+            .ok_or(ConstraintError::SingularMassMatrix)?;
+        Ok(FreeBlock {
+            factor,
+            index,
+            count,
+        })
+    }
+
+    /// The model's index of each free coordinate.
+    fn coordinates(&self) -> &[usize] {
+        &self.index[..self.count]
+    }
+
+    /// `x = H_ff⁻¹ x` on the first `count` entries.
+    fn solve(&self, x: &mut [f64; N]) {
+        super::linear::solve_factored(&self.factor, x, self.count);
+    }
+
+    /// The constraint rows restricted to the free coordinates (in the block's numbering), and
+    /// `H_ff⁻¹` times each.
+    fn rows(&self, rows: &ConstraintRows<N>) -> (ConstraintRows<N>, [[f64; N]; MAX_ROWS]) {
+        let mut free_rows = *rows;
+        let mut y = [[0.0; N]; MAX_ROWS];
+        for k in 0..rows.count {
+            free_rows.jacobian[k] = [0.0; N];
+            for (r, &i) in self.coordinates().iter().enumerate() {
+                free_rows.jacobian[k][r] = rows.jacobian[k][i];
+            }
+            y[k] = free_rows.jacobian[k];
+            self.solve(&mut y[k]);
+        }
+        (free_rows, y)
+    }
+}
+
+/// [`project`] moving only the coordinates `free` marks (the others prescribed, kept where
+/// they are), in the metric of the free block of `H`.
+#[allow(clippy::too_many_arguments)]
+pub fn project_free<M, const N: usize, const R: usize, const F: usize>(
+    p: &M::Params,
+    q: &mut [f64; N],
+    qd: &mut [f64; N],
+    constraints: &[Constraint],
+    free: &[bool; N],
+    tolerance: f64,
+    iterations: usize,
+) -> Result<f64, ConstraintError>
+where
+    M: Kinematics<N, R, F>,
+{
+    for _ in 0..iterations {
+        let rows = constraint_rows::<M, N, R, F>(p, q, qd, constraints)?;
+        if largest(&rows.error[..rows.count]) <= tolerance {
+            break;
+        }
+        let step = correction::<M, N, R, F>(p, q, &rows, &rows.error, free)?;
+        for i in 0..N {
+            q[i] -= step[i];
+        }
+    }
+    let rows = constraint_rows::<M, N, R, F>(p, q, qd, constraints)?;
+    let step = correction::<M, N, R, F>(p, q, &rows, &rows.rate, free)?;
+    for i in 0..N {
+        qd[i] -= step[i];
+    }
+    let rows = constraint_rows::<M, N, R, F>(p, q, qd, constraints)?;
+    Ok(largest(&rows.error[..rows.count]))
 }
 
 /// The position and velocity errors of the constraints at `(q, qd)`: the largest translation
@@ -266,83 +459,71 @@ pub fn project<M, const N: usize, const R: usize, const F: usize>(
 where
     M: Kinematics<N, R, F>,
 {
-    let mut h = [[0.0; N]; N];
-    for _ in 0..iterations {
-        let rows = constraint_rows::<M, N, R, F>(p, q, qd, constraints)?;
-        let worst = rows.error[..rows.count]
-            .iter()
-            .fold(0.0f64, |m, x| m.max(x.abs()));
-        if worst <= tolerance {
-            break;
-        }
-        M::mass_matrix(p, q, &mut h);
-        cholesky(&mut h)?;
-        let step = correction(&h, &rows, &rows.error)?;
-        for i in 0..N {
-            q[i] -= step[i];
-        }
-    }
-    let rows = constraint_rows::<M, N, R, F>(p, q, qd, constraints)?;
-    M::mass_matrix(p, q, &mut h);
-    cholesky(&mut h)?;
-    let step = correction(&h, &rows, &rows.rate)?;
-    for i in 0..N {
-        qd[i] -= step[i];
-    }
-    let rows = constraint_rows::<M, N, R, F>(p, q, qd, constraints)?;
-    Ok(rows.error[..rows.count]
-        .iter()
-        .fold(0.0f64, |m, x| m.max(x.abs())))
+    project_free::<M, N, R, F>(p, q, qd, constraints, &[true; N], tolerance, iterations)
 }
 
-/// `H⁻¹ Jcᵀ (Jc H⁻¹ Jcᵀ)⁻¹ v`: the smallest change (in the metric of `H`) that removes `v` from
-/// the constraint rows; `h` holds the Cholesky factor.
-fn correction<const N: usize>(
-    h: &[[f64; N]; N],
-    rows: &Rows<N>,
+fn largest(values: &[f64]) -> f64 {
+    values.iter().fold(0.0f64, |m, x| m.max(x.abs()))
+}
+
+/// `H⁻¹ Jcᵀ (Jc H⁻¹ Jcᵀ)⁻¹ v` at `q` for the coordinates `free` marks (`H` and `Jc` restricted
+/// to them): the smallest change (in the metric of `H`) that removes `v` from the constraint
+/// rows. Not inlined: one copy of the mass matrix per model however many callers.
+#[inline(never)]
+fn correction<M, const N: usize, const R: usize, const F: usize>(
+    p: &M::Params,
+    q: &[f64; N],
+    rows: &ConstraintRows<N>,
     v: &[f64; MAX_ROWS],
-) -> Result<[f64; N], ConstraintError> {
-    let (lambda, y) = multipliers(h, rows, *v)?;
-    Ok(core::array::from_fn(|i| {
-        (0..rows.count).map(|k| y[k][i] * lambda[k]).sum()
-    }))
-}
-
-/// `λ` of `(Jc H⁻¹ Jcᵀ) λ = target` and `Y = H⁻¹ Jcᵀ` (one row per constraint row); `h` holds
-/// the Cholesky factor. Unused rows are padded with the identity.
-fn multipliers<const N: usize>(
-    h: &[[f64; N]; N],
-    rows: &Rows<N>,
-    target: [f64; MAX_ROWS],
-) -> Result<([f64; MAX_ROWS], [[f64; N]; MAX_ROWS]), ConstraintError> {
-    let mut y = [[0.0; N]; MAX_ROWS];
-    for (k, row) in y.iter_mut().enumerate().take(rows.count) {
-        *row = cholesky_solve(h, rows.jacobian[k]);
+    free: &[bool; N],
+) -> Result<[f64; N], ConstraintError>
+where
+    M: Kinematics<N, R, F>,
+{
+    let block = FreeBlock::new(&mass_matrix_of::<M, N, R, F>(p, q), free)?;
+    let (free_rows, y) = block.rows(rows);
+    let lambda = multipliers(&free_rows, &y, *v)?;
+    let mut step = [0.0; N];
+    for (r, &i) in block.coordinates().iter().enumerate() {
+        step[i] = (0..rows.count).map(|k| y[k][r] * lambda[k]).sum();
     }
-    let a: [[f64; MAX_ROWS]; MAX_ROWS] = core::array::from_fn(|i| {
-        core::array::from_fn(|j| {
-            if i < rows.count && j < rows.count {
-                (0..N).map(|l| rows.jacobian[i][l] * y[j][l]).sum()
-            } else if i == j {
-                1.0
-            } else {
-                0.0
-            }
-        })
-    });
-    let mut b = target;
-    b[rows.count..].fill(0.0);
-    let lambda = super::linear::solve(a, b).ok_or(ConstraintError::SingularConstraints)?;
-    Ok((lambda, y))
+    Ok(step)
 }
 
-/// The rows of every constraint at `(q, qd)`, from the generated frame kinematics.
-fn constraint_rows<M, const N: usize, const R: usize, const F: usize>(
+/// `λ` of `(Jc H⁻¹ Jcᵀ) λ = b`, with `y = H⁻¹ Jcᵀ` (one row of `y` per constraint row): the
+/// Delassus matrix's lower triangle, solved by `L D Lᵀ`; a pivot below `1e-13` of its largest
+/// diagonal entry means dependent rows.
+#[inline(never)]
+fn multipliers<const N: usize>(
+    rows: &ConstraintRows<N>,
+    y: &[[f64; N]; MAX_ROWS],
+    mut b: [f64; MAX_ROWS],
+) -> Result<[f64; MAX_ROWS], ConstraintError> {
+    let count = rows.count;
+    let mut a = [[0.0; MAX_ROWS]; MAX_ROWS];
+    for i in 0..count {
+        for j in 0..=i {
+            a[i][j] = dot(&rows.jacobian[i], &y[j]);
+        }
+    }
+    b[count..].fill(0.0);
+    super::linear::solve_symmetric(&mut a, &mut b, count)
+        .ok_or(ConstraintError::SingularConstraints)
+}
+
+fn dot<const N: usize>(a: &[f64; N], b: &[f64; N]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// The rows of every constraint at `(q, qd)`, from the generated frame kinematics (not inlined:
+/// one copy of the frame kinematics per model however many callers).
+#[inline(never)]
+pub fn constraint_rows<M, const N: usize, const R: usize, const F: usize>(
     p: &M::Params,
     q: &[f64; N],
     qd: &[f64; N],
     constraints: &[Constraint],
-) -> Result<Rows<N>, ConstraintError>
+) -> Result<ConstraintRows<N>, ConstraintError>
 where
     M: Kinematics<N, R, F>,
 {
@@ -353,18 +534,8 @@ where
     if constraints.iter().any(|c| c.a >= F || c.b >= F) {
         return Err(ConstraintError::UnknownFrame);
     }
-    let (mut position, mut rotation) = ([[0.0; 3]; F], [[[0.0; 3]; 3]; F]);
-    let (mut jacobian, mut bias) = ([[[0.0; N]; 6]; F], [[0.0; 6]; F]);
-    M::frame_kinematics(
-        p,
-        q,
-        qd,
-        &mut position,
-        &mut rotation,
-        &mut jacobian,
-        &mut bias,
-    );
-    let mut out = Rows {
+    let (position, rotation, jacobian, bias) = frame_kinematics_of::<M, N, R, F>(p, q, qd);
+    let mut out = ConstraintRows {
         jacobian: [[0.0; N]; MAX_ROWS],
         bias: [0.0; MAX_ROWS],
         error: [0.0; MAX_ROWS],
@@ -376,7 +547,7 @@ where
         let (ja, jb) = (&jacobian[c.a], &jacobian[c.b]);
         let (ba, bb) = (&bias[c.a], &bias[c.b]);
         let d = sub(&position[c.b], &position[c.a]);
-        let va: [f64; 6] = core::array::from_fn(|r| (0..N).map(|k| ja[r][k] * qd[k]).sum());
+        let va: [f64; 6] = core::array::from_fn(|r| dot(&ja[r], qd));
         // Translation rows: b's origin at the point of a's body `lever = R_a offset` from a's
         // origin; d/dt (p_b - p_a - lever) = v_b - v_a + [lever]× ω_a, and once more for the
         // bias, with the point's centripetal acceleration.
@@ -386,17 +557,22 @@ where
         let turn = cross(&alpha_bias_a, &lever);
         let whirl = cross(&omega_a, &cross(&omega_a, &lever));
         for r in 0..3 {
-            out.jacobian[start + r] = core::array::from_fn(|k| {
-                let angular = [ja[3][k], ja[4][k], ja[5][k]];
-                jb[r][k] - ja[r][k] + cross(&lever, &angular)[r]
-            });
+            // [lever]× ω_a, row r: lever[r+1] ω_a[r+2] - lever[r+2] ω_a[r+1] (indices mod 3).
+            let (u, v) = ((r + 1) % 3, (r + 2) % 3);
+            let row = &mut out.jacobian[start + r];
+            for k in 0..N {
+                row[k] = jb[r][k] - ja[r][k] + lever[u] * ja[3 + v][k] - lever[v] * ja[3 + u][k];
+            }
             out.bias[start + r] = bb[r] - ba[r] - turn[r] - whirl[r];
             out.error[start + r] = d[r] - lever[r];
         }
         if c.kind == ConstraintKind::Weld {
             // Orientation rows: ω_b - ω_a, and the rotation vector of R_b (R_a R_ab)ᵀ.
             for r in 0..3 {
-                out.jacobian[start + 3 + r] = core::array::from_fn(|k| jb[3 + r][k] - ja[3 + r][k]);
+                let row = &mut out.jacobian[start + 3 + r];
+                for k in 0..N {
+                    row[k] = jb[3 + r][k] - ja[3 + r][k];
+                }
                 out.bias[start + 3 + r] = bb[3 + r] - ba[3 + r];
             }
             let wanted = mat_mul(&rotation[c.a], &c.rotation);
@@ -406,43 +582,70 @@ where
         start += c.kind.rows();
     }
     for k in 0..out.count {
-        out.rate[k] = (0..N).map(|j| out.jacobian[k][j] * qd[j]).sum();
+        out.rate[k] = dot(&out.jacobian[k], qd);
     }
     Ok(out)
 }
 
-/// `H = L Lᵀ` in place (the lower triangle holds `L`).
-fn cholesky<const N: usize>(h: &mut [[f64; N]; N]) -> Result<(), ConstraintError> {
-    for j in 0..N {
-        let d = h[j][j] - h[j][..j].iter().map(|x| x * x).sum::<f64>();
-        if !(d > 0.0 && d.is_finite()) {
-            return Err(ConstraintError::SingularMassMatrix);
-        }
-        let d = d.sqrt();
-        h[j][j] = d;
-        for i in j + 1..N {
-            let s = h[i][j] - (0..j).map(|k| h[i][k] * h[j][k]).sum::<f64>();
-            h[i][j] = s / d;
-        }
-    }
-    Ok(())
+/// The generated forward dynamics with the factors of `H`, never inlined (see
+/// [`super::dynamics_terms_of`]).
+#[inline(never)]
+#[allow(clippy::type_complexity)]
+fn factored<M: crate::Dynamics<N, R>, const N: usize, const R: usize>(
+    p: &M::Params,
+    q: &[f64; N],
+    qd: &[f64; N],
+    tau: &[f64; N],
+    road: &[f64; R],
+    road_rate: &[f64; R],
+) -> ([f64; N], [[f64; N]; N]) {
+    let (mut qdd, mut factor) = ([0.0; N], [[0.0; N]; N]);
+    M::forward_dynamics_and_factor(p, q, qd, tau, road, road_rate, &mut qdd, &mut factor);
+    (qdd, factor)
 }
 
-/// `x` of `L Lᵀ x = b`, `L` the lower triangle of `l`.
-fn cholesky_solve<const N: usize>(l: &[[f64; N]; N], mut b: [f64; N]) -> [f64; N] {
-    for i in 0..N {
-        for k in 0..i {
-            b[i] -= l[i][k] * b[k];
-        }
-        b[i] /= l[i][i];
-    }
-    for i in (0..N).rev() {
-        for k in i + 1..N {
-            b[i] -= l[k][i] * b[k];
-        }
-        b[i] /= l[i][i];
-    }
-    b
+/// The generated mass matrix, never inlined (see [`super::dynamics_terms_of`]).
+#[inline(never)]
+fn mass_matrix_of<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F: usize>(
+    p: &M::Params,
+    q: &[f64; N],
+) -> [[f64; N]; N] {
+    let mut h = [[0.0; N]; N];
+    M::mass_matrix(p, q, &mut h);
+    h
+}
+
+/// The generated frame kinematics (poses, Jacobians, `J̇ qd`), never inlined (see
+/// [`super::dynamics_terms_of`]).
+#[inline(never)]
+#[allow(clippy::type_complexity)]
+pub fn frame_kinematics_of<
+    M: Kinematics<N, R, F>,
+    const N: usize,
+    const R: usize,
+    const F: usize,
+>(
+    p: &M::Params,
+    q: &[f64; N],
+    qd: &[f64; N],
+) -> (
+    [[f64; 3]; F],
+    [[[f64; 3]; 3]; F],
+    [[[f64; N]; 6]; F],
+    [[f64; 6]; F],
+) {
+    let (mut position, mut rotation) = ([[0.0; 3]; F], [[[0.0; 3]; 3]; F]);
+    let (mut jacobian, mut bias) = ([[[0.0; N]; 6]; F], [[0.0; 6]; F]);
+    M::frame_kinematics(
+        p,
+        q,
+        qd,
+        &mut position,
+        &mut rotation,
+        &mut jacobian,
+        &mut bias,
+    );
+    (position, rotation, jacobian, bias)
 }
 
 const IDENTITY: [[f64; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];

@@ -6,6 +6,7 @@
 
 /// Solves `a x = b` by Gaussian elimination with partial pivoting; `None` when `a` is singular
 /// to working precision.
+#[inline(never)]
 pub fn solve<const N: usize>(mut a: [[f64; N]; N], mut b: [f64; N]) -> Option<[f64; N]> {
     let scale = a.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
     if scale == 0.0 || !scale.is_finite() {
@@ -39,6 +40,82 @@ pub fn solve<const N: usize>(mut a: [[f64; N]; N], mut b: [f64; N]) -> Option<[f
     Some(x)
 }
 
+/// Solves the leading `count` x `count` block of a symmetric positive definite `a` against the
+/// first `count` entries of `b` by `L D Lᵀ` ([`factor_symmetric`], [`solve_factored`]), in
+/// place; `None` when the block is not positive definite to working precision. The solution is
+/// in the first `count` entries of the result.
+pub fn solve_symmetric<const N: usize>(
+    a: &mut [[f64; N]; N],
+    b: &mut [f64; N],
+    count: usize,
+) -> Option<[f64; N]> {
+    factor_symmetric(a, count)?;
+    solve_factored(a, b, count);
+    Some(*b)
+}
+
+/// Factors the leading `count` x `count` block of a symmetric positive definite `a` (its lower
+/// triangle read) as `L D Lᵀ` in place: unit lower `L` below the diagonal, `D` on it, no square
+/// roots, no pivoting. `None` when a pivot is not above `1e-13` of the largest diagonal entry.
+#[inline(never)]
+pub fn factor_symmetric<const N: usize>(a: &mut [[f64; N]; N], count: usize) -> Option<()> {
+    let scale = (0..count).fold(0.0f64, |m, i| m.max(a[i][i].abs()));
+    if count > 0 && !(scale > 0.0 && scale.is_finite()) {
+        return None;
+    }
+    for j in 0..count {
+        let d = a[j][j] - (0..j).map(|k| a[j][k] * a[j][k] * a[k][k]).sum::<f64>();
+        if d.is_nan() || d <= 1e-13 * scale {
+            return None;
+        }
+        a[j][j] = d;
+        for i in j + 1..count {
+            let s = a[i][j] - (0..j).map(|k| a[i][k] * a[j][k] * a[k][k]).sum::<f64>();
+            a[i][j] = s / d;
+        }
+    }
+    Some(())
+}
+
+/// Solves `L D Lᵀ x = b` for the first `count` entries of `b`, in place, with the factors
+/// [`factor_symmetric`] left in `a`.
+#[inline(never)]
+pub fn solve_factored<const N: usize>(a: &[[f64; N]; N], b: &mut [f64; N], count: usize) {
+    for i in 0..count {
+        b[i] -= (0..i).map(|k| a[i][k] * b[k]).sum::<f64>();
+    }
+    for i in 0..count {
+        b[i] /= a[i][i];
+    }
+    for i in (0..count).rev() {
+        b[i] -= (i + 1..count).map(|k| a[k][i] * b[k]).sum::<f64>();
+    }
+}
+
+/// `x = H⁻¹ x` with the factors of `H = Lᵀ D L` as
+/// [`crate::Dynamics::forward_dynamics_and_factor`] stores them (`L` below the diagonal, `D⁻¹`
+/// on it): back through `Lᵀ`, scaled by `D⁻¹`, forward through `L`.
+#[inline(never)]
+pub fn solve_with_factor<const N: usize>(factor: &[[f64; N]; N], x: &mut [f64; N]) {
+    for k in (0..N).rev() {
+        let xk = x[k];
+        for (xi, l) in x[..k].iter_mut().zip(&factor[k][..k]) {
+            *xi -= l * xk;
+        }
+    }
+    for k in 0..N {
+        x[k] *= factor[k][k];
+    }
+    for k in 0..N {
+        let along: f64 = factor[k][..k]
+            .iter()
+            .zip(&x[..k])
+            .map(|(l, xi)| l * xi)
+            .sum();
+        x[k] -= along;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -65,6 +142,48 @@ mod tests {
                 assert!((x[i] - reference[i]).abs() < 1e-9 * (1.0 + reference[i].abs()));
             }
         }
+    }
+
+    #[test]
+    fn the_symmetric_solve_agrees_with_elimination_on_a_leading_block() {
+        let mut seed = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for count in 0..=6 {
+            let m: [[f64; 6]; 6] = core::array::from_fn(|_| core::array::from_fn(|_| next()));
+            // M Mᵀ + I is symmetric positive definite.
+            let spd: [[f64; 6]; 6] = core::array::from_fn(|i| {
+                core::array::from_fn(|j| {
+                    (0..6).map(|k| m[i][k] * m[j][k]).sum::<f64>() + f64::from(u8::from(i == j))
+                })
+            });
+            let b: [f64; 6] = core::array::from_fn(|_| next());
+            let mut block = [[0.0; 6]; 6];
+            let mut rhs = [0.0; 6];
+            for i in 0..6 {
+                for j in 0..6 {
+                    block[i][j] = if i < count && j < count {
+                        spd[i][j]
+                    } else {
+                        f64::from(u8::from(i == j))
+                    };
+                }
+                rhs[i] = if i < count { b[i] } else { 0.0 };
+            }
+            let expected = solve(block, rhs).expect("regular");
+            let mut a = spd;
+            let mut x = b;
+            let got = solve_symmetric(&mut a, &mut x, count).expect("positive definite");
+            for i in 0..count {
+                assert!((got[i] - expected[i]).abs() < 1e-12 * (1.0 + expected[i].abs()));
+            }
+        }
+        let mut singular = [[1.0, 1.0], [1.0, 1.0]];
+        assert_eq!(solve_symmetric(&mut singular, &mut [1.0, 2.0], 2), None);
     }
 
     #[test]

@@ -29,15 +29,16 @@ use core::ops::ControlFlow;
 use crate::{Contact, Dynamics, generalized_forces};
 
 pub use constraint::{
-    Constrained, Constraint, ConstraintError, ConstraintKind, MAX_ROWS, Stabilization,
-    constrained_forward_dynamics, constraint_errors, project, rotation_vector,
+    Constrained, Constraint, ConstraintError, ConstraintKind, ConstraintRows, MAX_ROWS,
+    Stabilization, constrained_forward_dynamics, constrained_hybrid_dynamics, constraint_errors,
+    constraint_rows, frame_kinematics_of, project, project_free, rotation_vector,
 };
 pub use contact::{
     ContactChange, ContactEvent, EVENT_TOLERANCE, unilateral_forward_dynamics_derivatives,
 };
 pub use equilibrium::{EquilibriumError, static_equilibrium};
 pub use integrate::{Adaptive, Derivative, Integrator, StepFailure, Stepper, rk4_step};
-pub use linear::solve;
+pub use linear::{factor_symmetric, solve, solve_factored, solve_symmetric, solve_with_factor};
 pub use road::Road;
 pub use stability::{Stability, StabilityError, stability};
 pub use trajectory::Trajectory;
@@ -197,6 +198,60 @@ pub struct Evaluation<const N: usize> {
     pub prescribed_forces: [f64; N],
 }
 
+/// `H`, `C` and `G` of `M` (the generated `dynamics_terms`) behind a call that is never inlined:
+/// the runtime's functions that loop over the rows stay small for the compiler, whose loop
+/// analyses grow much faster than linearly with a function's size.
+#[inline(never)]
+#[allow(clippy::type_complexity)]
+pub fn dynamics_terms_of<M: Dynamics<N, R>, const N: usize, const R: usize>(
+    p: &M::Params,
+    q: &[f64; N],
+    qd: &[f64; N],
+    road: &[f64; R],
+    road_rate: &[f64; R],
+) -> ([[f64; N]; N], [f64; N], [f64; N]) {
+    let (mut h, mut c, mut g) = ([[0.0; N]; N], [0.0; N], [0.0; N]);
+    M::dynamics_terms(p, q, qd, road, road_rate, &mut h, &mut c, &mut g);
+    (h, c, g)
+}
+
+/// The accelerations of `H qdd = b` with the coordinates that `free` does not mark given
+/// (`known`): `H_ff qdd_f = b_f - H_fp qdd_p` by an `L D Lᵀ` of the free block. Not inlined
+/// (see [`dynamics_terms_of`]). `None` when the free block is singular.
+#[inline(never)]
+fn hybrid_accelerations<const N: usize>(
+    h: &[[f64; N]; N],
+    b: &[f64; N],
+    known: &[f64; N],
+    free: &[bool; N],
+) -> Option<[f64; N]> {
+    let mut index = [0usize; N];
+    let mut count = 0;
+    for i in (0..N).filter(|&i| free[i]) {
+        index[count] = i;
+        count += 1;
+    }
+    let mut a = [[0.0; N]; N];
+    let mut rhs = [0.0; N];
+    for r in 0..count {
+        let i = index[r];
+        let given: f64 = (0..N)
+            .filter(|&j| !free[j])
+            .map(|j| h[i][j] * known[j])
+            .sum();
+        rhs[r] = b[i] - given;
+        for s in 0..count {
+            a[r][s] = h[i][index[s]];
+        }
+    }
+    let solved = linear::solve_symmetric(&mut a, &mut rhs, count)?;
+    let mut qdd = *known;
+    for r in 0..count {
+        qdd[index[r]] = solved[r];
+    }
+    Some(qdd)
+}
+
 /// A model with its parameters, prescribed coordinates, road and applied forces.
 pub struct Simulator<M, F, const N: usize, const R: usize>
 where
@@ -268,8 +323,24 @@ where
     /// The accelerations at `(t, state)` and the forces the prescribed coordinates need. The
     /// prescribed entries of `state` are taken from their trajectories, not from `state`.
     pub fn evaluate(&mut self, t: f64, state: &State<N>) -> Result<Evaluation<N>, SimError> {
+        self.evaluate_enforced(t, state)
+            .map(|(evaluation, _)| evaluation)
+    }
+
+    /// [`Simulator::evaluate`], with the state as evaluated (its prescribed entries from their
+    /// trajectories, each trajectory evaluated once).
+    fn evaluate_enforced(
+        &mut self,
+        t: f64,
+        state: &State<N>,
+    ) -> Result<(Evaluation<N>, State<N>), SimError> {
         let mut state = *state;
-        self.enforce(t, &mut state);
+        let mut prescribed_qdd = [0.0; N];
+        for (i, trajectory) in self.prescribed.iter().enumerate() {
+            if let Some(tr) = trajectory {
+                (state.q[i], state.qd[i], prescribed_qdd[i]) = tr.eval(t);
+            }
+        }
         if M::euler_singularity_margin(&state.q) < SINGULARITY_MARGIN {
             return Err(SimError::EulerSingularity {
                 t,
@@ -279,16 +350,11 @@ where
         }
         let (road, road_rate) = self.road_at(t);
         if self.prescribed.iter().all(Option::is_none) {
-            return self.evaluate_free(t, &state, &road, &road_rate);
+            return Ok((self.evaluate_free(t, &state, &road, &road_rate)?, state));
         }
         let p = &self.params;
-        let mut h = [[0.0; N]; N];
-        let mut c = [0.0; N];
-        let mut g = [0.0; N];
+        let (h, mut c, g) = dynamics_terms_of::<M, N, R>(p, &state.q, &state.qd, &road, &road_rate);
         let mut jb = [[0.0; N]; 6];
-        M::dynamics_terms(
-            p, &state.q, &state.qd, &road, &road_rate, &mut h, &mut c, &mut g,
-        );
         M::platform_jacobian(p, &state.q, &mut jb);
         let applied = (self.forces)(t, &state);
         let q_applied = generalized_forces(&jb, &applied.joint, &applied.wrench);
@@ -298,18 +364,10 @@ where
             }
         }
 
-        // Rows of prescribed coordinates become `qdd_i = qdd_p,i(t)`; the rest are the free
-        // rows of H qdd = Q - C - G, so one solve gives the partitioned solution.
-        let mut a = h;
-        let mut b: [f64; N] = core::array::from_fn(|i| q_applied[i] - c[i] - g[i]);
-        for (i, trajectory) in self.prescribed.iter().enumerate() {
-            if let Some(tr) = trajectory {
-                a[i] = [0.0; N];
-                a[i][i] = 1.0;
-                b[i] = tr.eval(t).2;
-            }
-        }
-        let qdd = linear::solve(a, b).ok_or(SimError::Singular { t })?;
+        let free: [bool; N] = core::array::from_fn(|i| self.prescribed[i].is_none());
+        let b: [f64; N] = core::array::from_fn(|i| q_applied[i] - c[i] - g[i]);
+        let qdd =
+            hybrid_accelerations(&h, &b, &prescribed_qdd, &free).ok_or(SimError::Singular { t })?;
         let mut prescribed_forces = [0.0; N];
         for (i, trajectory) in self.prescribed.iter().enumerate() {
             if trajectory.is_some() {
@@ -326,10 +384,13 @@ where
         if !finite {
             return Err(SimError::NotFinite { t });
         }
-        Ok(Evaluation {
-            qdd,
-            prescribed_forces,
-        })
+        Ok((
+            Evaluation {
+                qdd,
+                prescribed_forces,
+            },
+            state,
+        ))
     }
 
     /// Every coordinate free: the generated forward dynamics, whose factorization of `H` skips
@@ -370,12 +431,10 @@ where
 
     /// `d/dt (q, qd) = (qd, qdd)` at `(t, state)`.
     pub fn derivative(&mut self, t: f64, state: &State<N>) -> Derivative<N, SimError> {
-        let qdd = self.evaluate(t, state)?.qdd;
-        let mut rates = *state;
-        self.enforce(t, &mut rates);
+        let (evaluation, rates) = self.evaluate_enforced(t, state)?;
         Ok(State {
             q: rates.qd,
-            qd: qdd,
+            qd: evaluation.qdd,
         })
     }
 

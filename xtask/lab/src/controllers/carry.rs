@@ -7,7 +7,9 @@
 //!   computed-force law, `F = M (a_ref + kp e + kd ė)` with `M` the total mass and
 //!   `M_z = I_yaw (ψ̈_ref + kp e_ψ + kd ė_ψ)`; the wrench stands in for the wheels' traction
 //!   (paper eq. 31), so it has no vertical force and no roll or pitch moment.
-//! - The object: an impedance on the object's frame (arm 1's tool, which carries it),
+//! - The object, by one of two laws (`law`): `"impedance"`, the default, described here, or
+//!   `"computed"`, the closed chain inverted by the model ([`super::closed_chain`]).
+//! - The object (impedance): an impedance on the object's frame (arm 1's tool, which carries it),
 //!   `w = K e + D ė` towards the pose fixed to the platform (position) and level (orientation,
 //!   following the platform's yaw), shared by the two arms, each `τ_i = J_iᵀ w_i`, on top of
 //!   the gravity and velocity terms of the arms (`inverse_dynamics` at `qdd = 0`).
@@ -15,9 +17,14 @@
 //!   J_2ᵀ f d̂`, which only the constraint feels; `f` is the command plus an integral of the
 //!   error of the squeeze measured from the constraint force (sampled at the output rate, as a
 //!   force sensor would be).
+//! - Both run at `rate` (1 kHz by default) as a real controller does: the torques of a tick are
+//!   held until the next (zero-order hold), which is also what keeps a stiff law from making the
+//!   integrator crawl.
 
 use generated::Kinematics;
-use generated::runtime::{Applied, rotation_vector};
+use generated::runtime::{Applied, Constraint, rotation_vector};
+
+use super::closed_chain::{ComputedError, computed};
 use serde::Deserialize;
 
 /// The task of `[controller] kind = "carry"`: drive the path, hold the object, squeeze it.
@@ -54,6 +61,41 @@ pub struct CarrySpec {
     /// Integral gain of the squeeze loop, 1/s.
     #[serde(default = "default_squeeze_gain")]
     pub squeeze_gain: f64,
+    /// How the arms hold the object: `"impedance"` or `"computed"`.
+    #[serde(default)]
+    pub law: CarryLaw,
+    /// The computed law's error dynamics `ë + kd ė + kp e = 0`: kp 1/s² and kd 1/s of the
+    /// position, then of the orientation.
+    #[serde(default = "default_tracking_gains")]
+    pub tracking_gains: [f64; 4],
+    /// The controller's rate, Hz: its torques are held between ticks.
+    #[serde(default = "default_rate")]
+    pub rate: f64,
+    /// Evaluate the controller at every stage of the integrator instead (an idealized
+    /// controller without a rate, as the impedance law ran before the hold).
+    #[serde(default)]
+    pub continuous: bool,
+}
+
+/// How the carrying controller holds the object.
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum CarryLaw {
+    /// A spring-damper towards the target, shared by the hands, on top of the arms' own gravity
+    /// and velocity terms, and a squeeze loop on the measured internal force.
+    #[default]
+    Impedance,
+    /// The closed chain's dynamics solved for the torques that give the object the error
+    /// dynamics of `tracking_gains` and the commanded internal wrench ([`super::closed_chain`]).
+    Computed,
+}
+
+fn default_tracking_gains() -> [f64; 4] {
+    [2500.0, 100.0, 2500.0, 100.0]
+}
+
+fn default_rate() -> f64 {
+    1000.0
 }
 
 fn default_platform_gains() -> [f64; 2] {
@@ -79,14 +121,20 @@ impl CarrySpec {
             platform_gains,
             object_gains,
             squeeze_gain,
+            tracking_gains,
+            rate,
             ..
         } = self;
         if !(*straight >= 0.0 && *radius > 0.0 && *arc >= 0.0 && *speed > 0.0) {
             return Err("the path needs straight >= 0, radius > 0, arc >= 0 and speed > 0".into());
         }
+        if !(rate.is_finite() && *rate > 0.0) {
+            return Err("the controller's rate must be a positive number of Hz".into());
+        }
         if platform_gains
             .iter()
             .chain(object_gains)
+            .chain(tracking_gains)
             .chain([squeeze_gain])
             .any(|g| g.is_nan() || *g < 0.0)
         {
@@ -175,17 +223,21 @@ impl Path {
 pub struct Carry<const N: usize> {
     path: Path,
     /// The platform's frame and the two hands', indices in the model's frames.
-    deck: usize,
-    hands: [usize; 2],
+    pub(super) deck: usize,
+    pub(super) hands: [usize; 2],
     /// Coordinate indices of each arm's joints.
-    arms: [Vec<usize>; 2],
+    pub(super) arms: [Vec<usize>; 2],
     platform_gains: [f64; 2],
     object_gains: [f64; 4],
-    squeeze_command: f64,
+    pub(super) law: CarryLaw,
+    pub(super) tracking_gains: [f64; 4],
+    rate: f64,
+    continuous: bool,
+    pub(super) squeeze_command: f64,
     squeeze_gain: f64,
     /// The object's place in the platform frame, and its axes at level (yaw removed).
-    target_position: [f64; 3],
-    target_level: [[f64; 3]; 3],
+    pub(super) target_position: [f64; 3],
+    pub(super) target_level: [[f64; 3]; 3],
     total_mass: f64,
     yaw_inertia: f64,
     /// Integral of the squeeze error, N s, and the last measured squeeze, N.
@@ -231,6 +283,10 @@ impl<const N: usize> Carry<N> {
             platform_gains,
             object_gains,
             squeeze_gain,
+            law,
+            tracking_gains,
+            rate,
+            continuous,
         } = spec;
         let frame = |name: &str| {
             M::FRAME_NAMES
@@ -271,6 +327,10 @@ impl<const N: usize> Carry<N> {
             arms: [arm(arm_1)?, arm(arm_2)?],
             platform_gains: *platform_gains,
             object_gains: *object_gains,
+            law: *law,
+            tracking_gains: *tracking_gains,
+            rate: *rate,
+            continuous: *continuous,
             squeeze_command: *squeeze,
             squeeze_gain: *squeeze_gain,
             target_position: transpose_mul3(&platform, &offset),
@@ -287,6 +347,59 @@ impl<const N: usize> Carry<N> {
         &self.path
     }
 
+    /// The controller's rate, Hz.
+    pub fn rate(&self) -> f64 {
+        self.rate
+    }
+
+    /// Whether it is evaluated at every stage of the integrator rather than at its rate.
+    pub fn continuous(&self) -> bool {
+        self.continuous
+    }
+
+    /// The platform's wrench at `(t, q, qd)` (the path's computed-force law; no vertical force,
+    /// no roll or pitch moment), with the path error and the reference point.
+    pub(super) fn platform_wrench(
+        &self,
+        t: f64,
+        q: &[f64; N],
+        qd: &[f64; N],
+    ) -> ([f64; 6], [f64; 2], PathPoint) {
+        let mut wrench = [0.0; 6];
+        let reference = self.path.at(t);
+        let [kp, kd] = self.platform_gains;
+        let mut path_error = [0.0; 2];
+        for i in 0..2 {
+            path_error[i] = reference.position[i] - q[i];
+            let rate_error = reference.velocity[i] - qd[i];
+            wrench[i] = self.total_mass
+                * (reference.acceleration[i] + kp * path_error[i] + kd * rate_error);
+        }
+        // The yaw is the platform's first Euler angle (coordinate 3) for the orders that start
+        // with z, as the paper's `zxy` does.
+        let [psi, psi_rate, psi_acceleration] = reference.heading;
+        wrench[5] =
+            self.yaw_inertia * (psi_acceleration + kp * (psi - q[3]) + kd * (psi_rate - qd[3]));
+        (wrench, path_error, reference)
+    }
+
+    /// The object's target at `q`: its position (fixed in the platform frame), the lever from
+    /// the platform frame's origin to it, and its axes (level, turning with the platform's yaw).
+    pub(super) fn target(
+        &self,
+        position: &[[f64; 3]],
+        rotation: &[[[f64; 3]; 3]],
+        q: &[f64; N],
+    ) -> ([f64; 3], [f64; 3], [[f64; 3]; 3]) {
+        let lever = mul3(&rotation[self.deck], &self.target_position);
+        let target = add3(&position[self.deck], &lever);
+        (
+            target,
+            lever,
+            mat_mul3(&yaw_rotation(q[3]), &self.target_level),
+        )
+    }
+
     /// Takes the squeeze measured at an output sample (`dt` after the previous one) into the
     /// integral of its error.
     pub fn measure(&mut self, squeeze: f64, dt: f64) {
@@ -294,7 +407,8 @@ impl<const N: usize> Carry<N> {
         self.integral += (self.squeeze_command - squeeze) * dt;
     }
 
-    /// The applied forces at `(t, q, qd)`: the platform wrench and every arm joint's torque.
+    /// The applied forces at `(t, q, qd)`: the platform wrench and every arm joint's torque, by
+    /// the controller's law; `constraints` are the loop's (the computed law inverts them).
     #[allow(clippy::too_many_arguments)]
     pub fn control<M: Kinematics<N, R, F>, const R: usize, const F: usize>(
         &self,
@@ -304,22 +418,31 @@ impl<const N: usize> Carry<N> {
         qd: &[f64; N],
         road: &[f64; R],
         road_rate: &[f64; R],
+        constraints: &[Constraint],
+    ) -> Result<(Applied<N>, CarryReport), ComputedError> {
+        match self.law {
+            CarryLaw::Impedance => Ok(self.impedance::<M, R, F>(p, t, q, qd, road, road_rate)),
+            CarryLaw::Computed => {
+                computed::<M, N, R, F>(self, p, t, q, qd, road, road_rate, constraints)
+            }
+        }
+    }
+
+    /// The impedance law (see the module documentation).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(never)]
+    fn impedance<M: Kinematics<N, R, F>, const R: usize, const F: usize>(
+        &self,
+        p: &M::Params,
+        t: f64,
+        q: &[f64; N],
+        qd: &[f64; N],
+        road: &[f64; R],
+        road_rate: &[f64; R],
     ) -> (Applied<N>, CarryReport) {
         let mut applied = Applied::NONE;
-        let reference = self.path.at(t);
-        let [kp, kd] = self.platform_gains;
-        let mut path_error = [0.0; 2];
-        for i in 0..2 {
-            path_error[i] = reference.position[i] - q[i];
-            let rate_error = reference.velocity[i] - qd[i];
-            applied.wrench[i] = self.total_mass
-                * (reference.acceleration[i] + kp * path_error[i] + kd * rate_error);
-        }
-        // The yaw is the platform's first Euler angle (coordinate 3) for the orders that start
-        // with z, as the paper's `zxy` does.
-        let [psi, psi_rate, psi_acceleration] = reference.heading;
-        applied.wrench[5] =
-            self.yaw_inertia * (psi_acceleration + kp * (psi - q[3]) + kd * (psi_rate - qd[3]));
+        let (wrench, path_error, reference) = self.platform_wrench(t, q, qd);
+        applied.wrench = wrench;
 
         // The arms' own gravity and velocity terms, the platform's motion included.
         let mut compensation = [0.0; N];
@@ -336,14 +459,12 @@ impl<const N: usize> Carry<N> {
 
         // The object's target: fixed in the platform frame, level, turning with the yaw.
         let deck = velocity(self.deck);
-        let lever = mul3(&rotation[self.deck], &self.target_position);
-        let target = add3(&position[self.deck], &lever);
+        let (target, lever, wanted) = self.target(&position, &rotation, q);
         let omega_platform = [deck[3], deck[4], deck[5]];
         let target_velocity = add3(
             &[deck[0], deck[1], deck[2]],
             &cross3(&omega_platform, &lever),
         );
-        let wanted = mat_mul3(&yaw_rotation(q[3]), &self.target_level);
         let object_error = sub3(&target, &position[h1]);
         let rotation_error = rotation_vector(&mat_mul_transpose3(&wanted, &rotation[h1]));
         let [k, d, kr, dr] = self.object_gains;
@@ -402,24 +523,24 @@ impl<const N: usize> Carry<N> {
     }
 }
 
-fn yaw_rotation(yaw: f64) -> [[f64; 3]; 3] {
+pub(super) fn yaw_rotation(yaw: f64) -> [[f64; 3]; 3] {
     let (s, c) = yaw.sin_cos();
     [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]
 }
 
-fn add3(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
+pub(super) fn add3(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
     [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
 }
 
-fn sub3(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
+pub(super) fn sub3(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
 
-fn norm3(a: &[f64; 3]) -> f64 {
+pub(super) fn norm3(a: &[f64; 3]) -> f64 {
     (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
 }
 
-fn cross3(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
+pub(super) fn cross3(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
     [
         a[1] * b[2] - a[2] * b[1],
         a[2] * b[0] - a[0] * b[2],
@@ -427,7 +548,7 @@ fn cross3(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
     ]
 }
 
-fn mul3(m: &[[f64; 3]; 3], v: &[f64; 3]) -> [f64; 3] {
+pub(super) fn mul3(m: &[[f64; 3]; 3], v: &[f64; 3]) -> [f64; 3] {
     std::array::from_fn(|i| (0..3).map(|k| m[i][k] * v[k]).sum())
 }
 
@@ -443,7 +564,7 @@ fn mat_transpose_mul3(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
     std::array::from_fn(|i| std::array::from_fn(|j| (0..3).map(|k| a[k][i] * b[k][j]).sum()))
 }
 
-fn mat_mul_transpose3(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
+pub(super) fn mat_mul_transpose3(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
     std::array::from_fn(|i| std::array::from_fn(|j| (0..3).map(|k| a[i][k] * b[j][k]).sum()))
 }
 

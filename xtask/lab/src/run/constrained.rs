@@ -9,8 +9,9 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use generated::runtime::{
-    Applied, Constraint, ConstraintError, ConstraintKind, SimError, State, Stepper,
-    constrained_forward_dynamics, constraint_errors, project, static_equilibrium,
+    Applied, Constrained, Constraint, ConstraintError, ConstraintKind, SimError, Stabilization,
+    State, StepFailure, Stepper, Trajectory, constrained_hybrid_dynamics, constraint_errors,
+    project_free, static_equilibrium,
 };
 use generated::{Dynamics, Kinematics, Parameters, generalized_forces};
 
@@ -27,26 +28,27 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
     scenario: &Resolved<N, R>,
     mut csv: Option<&mut dyn std::io::Write>,
 ) -> Result<Report> {
-    // Scenario::resolve refuses prescribed coordinates with constraints, at their line.
-    debug_assert!(scenario.prescribed.iter().all(Option::is_none));
     let mut params = M::Params::default();
     for (name, value) in &scenario.parameters {
         params.set(name, *value);
     }
     let road_at = |t: f64| {
-        let at = scenario.road.clone().map(|r| r.height_and_rate(t));
+        let at: [(f64, f64); R] = std::array::from_fn(|i| scenario.road[i].height_and_rate(t));
         (at.map(|h| h.0), at.map(|h| h.1))
     };
+    let free: [bool; N] = std::array::from_fn(|i| scenario.prescribed[i].is_none());
     let mut state = initial_state::<M, N, R>(&params, scenario)?;
+    enforce(&scenario.prescribed, 0.0, &mut state);
     let initial = state.q.to_vec();
     let constraints = placed::<M, N, R, F>(&params, &state.q, scenario);
     check_rank::<M, N, R, F>(&params, &state, scenario, &constraints)?;
     let rates = state.qd;
-    project::<M, N, R, F>(
+    project_free::<M, N, R, F>(
         &params,
         &mut state.q,
         &mut state.qd,
         &constraints,
+        &free,
         PROJECTION_TOLERANCE,
         10,
     )
@@ -61,49 +63,46 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
         }
         Some(ControllerSpec::Turn(_)) | None => None,
     };
-    let forces = scenario.forces.clone();
-    let control =
-        |controller: &Option<Carry<N>>, t: f64, y: &State<N>| -> (Applied<N>, CarryReport) {
-            let mut out = applied::<N>(&forces, t);
-            let mut report = CarryReport::default();
-            if let Some(c) = controller {
-                let (road, road_rate) = road_at(t);
-                let (by_controller, r) =
-                    c.control::<M, R, F>(&params, t, &y.q, &y.qd, &road, &road_rate);
-                for i in 0..N {
-                    out.joint[i] += by_controller.joint[i];
-                }
-                for i in 0..6 {
-                    out.wrench[i] += by_controller.wrench[i];
-                }
-                report = r;
-            }
-            (out, report)
+    // The controller at one of its ticks: its forces, held until the next tick, and its report.
+    let tick = |controller: &Option<Carry<N>>,
+                t: f64,
+                y: &State<N>|
+     -> Result<(Applied<N>, CarryReport)> {
+        let Some(c) = controller else {
+            return Ok((Applied::NONE, CarryReport::default()));
         };
+        let (road, road_rate) = road_at(t);
+        c.control::<M, R, F>(&params, t, &y.q, &y.qd, &road, &road_rate, &constraints)
+            .map_err(|e| anyhow::anyhow!("the simulation stopped at t = {t} s: {e}"))
+    };
     let stabilization = scenario
         .constraints
         .first()
         .map(|c| c.stabilization)
         .unwrap_or(generated::runtime::Stabilization::NONE);
-    let evaluate = |controller: &Option<Carry<N>>, t: f64, y: &State<N>| {
-        let (forces, report) = control(controller, t, y);
-        let mut jb = [[0.0; N]; 6];
-        M::platform_jacobian(&params, &y.q, &mut jb);
-        let tau = generalized_forces(&jb, &forces.joint, &forces.wrench);
-        let (road, road_rate) = road_at(t);
-        constrained_forward_dynamics::<M, N, R, F>(
-            &params,
-            &y.q,
-            &y.qd,
-            &tau,
-            &road,
-            &road_rate,
-            &constraints,
-            stabilization,
-        )
-        .map(|c| (c, report))
-        .map_err(SimError::from)
+    // A controller evaluated at every stage of the integrator rather than held.
+    let continuous = controller.as_ref().is_some_and(Carry::continuous);
+    // The constrained dynamics at `(t, y)` with the prescribed coordinates on their
+    // trajectories: the result, the forces the prescribed coordinates need, and the state as
+    // evaluated.
+    let evaluate = |controller: &Option<Carry<N>>, held: &Applied<N>, t: f64, y: &State<N>| {
+        let held = if continuous {
+            tick(controller, t, y)
+                .map_err(|e| StepError::Controller(e.to_string()))?
+                .0
+        } else {
+            *held
+        };
+        dynamics_at::<M, N, R, F>(&params, scenario, &constraints, stabilization, &held, t, y)
+            .map_err(|e| StepError::Sim(SimError::from(e)))
     };
+    // The controller's period; without one (or continuous), no ticks.
+    let period = match &controller {
+        Some(c) if !continuous => 1.0 / c.rate(),
+        _ => f64::INFINITY,
+    };
+    let mut held = tick(&controller, 0.0, &state)?;
+    let mut ticks = 0u64;
 
     let columns = columns::<M, N, R, F>(scenario, controller.is_some());
     unique_columns(&columns)?;
@@ -120,25 +119,50 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
     for k in 0..=samples {
         let target = (k as f64 * scenario.interval).min(scenario.duration);
         if k > 0 {
-            let mut derivative = |t: f64, y: &State<N>| {
-                evaluate(&controller, t, y).map(|(c, _)| State { q: y.qd, qd: c.qdd })
-            };
-            stepper
-                .advance(&mut derivative, &mut t, &mut state, target)
-                .map_err(|e: SimError| anyhow::anyhow!("the simulation stopped: {e}"))?;
+            // To the sample, stopping at every tick of the controller on the way.
+            while t < target {
+                let tick_time = ticks as f64 * period;
+                let end = if tick_time < target - 1e-9 * period {
+                    tick_time
+                } else {
+                    target
+                };
+                let mut derivative = |t: f64, y: &State<N>| {
+                    evaluate(&controller, &held.0, t, y)
+                        .map(|(c, _, y)| State { q: y.qd, qd: c.qdd })
+                };
+                stepper
+                    .advance(&mut derivative, &mut t, &mut state, end)
+                    .map_err(|e: StepError| anyhow::anyhow!("the simulation stopped: {e}"))?;
+                enforce(&scenario.prescribed, t, &mut state);
+                if end < target {
+                    held = tick(&controller, t, &state)?;
+                    ticks += 1;
+                }
+            }
             let (translation, rotation, _) =
                 constraint_errors::<M, N, R, F>(&params, &state.q, &state.qd, &constraints)?;
             worst_before = worst_before.max(translation).max(rotation);
-            project::<M, N, R, F>(
+            project_free::<M, N, R, F>(
                 &params,
                 &mut state.q,
                 &mut state.qd,
                 &constraints,
+                &free,
                 PROJECTION_TOLERANCE,
                 5,
             )?;
         }
-        let (constrained, report) = evaluate(&controller, t, &state)
+        // The controller ticks at the sample (always when continuous); between two ticks the
+        // report is what it would see now, its forces those of its last tick.
+        let report = if continuous || ticks as f64 * period <= t + 1e-9 * period {
+            held = tick(&controller, t, &state)?;
+            ticks += 1;
+            held.1
+        } else {
+            tick(&controller, t, &state)?.1
+        };
+        let (constrained, prescribed_forces, _) = evaluate(&controller, &held.0, t, &state)
             .map_err(|e| anyhow::anyhow!("the simulation stopped: {e}"))?;
         let (translation, rotation, _) =
             constraint_errors::<M, N, R, F>(&params, &state.q, &state.qd, &constraints)?;
@@ -146,6 +170,7 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
         let mut row = vec![t];
         row.extend_from_slice(&state.q);
         row.extend_from_slice(&state.qd);
+        row.extend((0..N).filter(|&i| !free[i]).map(|i| prescribed_forces[i]));
         let (mut position, mut frame_rotation) = ([[0.0; 3]; F], [[[0.0; 3]; 3]; F]);
         M::frame_poses(&params, &state.q, &mut position, &mut frame_rotation);
         row.extend(position.iter().flatten());
@@ -211,8 +236,90 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
     })
 }
 
-/// The initial state: `q` and the rates as the scenario gives them; for a static equilibrium,
-/// the platform's six coordinates balanced with the arms held where `q` puts them.
+/// The constrained dynamics at `(t, y)` under the scenario's forces and `held` (the
+/// controller's), with the prescribed coordinates on their trajectories: the result, the forces
+/// the prescribed coordinates need, and the state as evaluated. Not inlined into the
+/// integrator's stages: one copy per model keeps the build fast.
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+fn dynamics_at<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F: usize>(
+    params: &M::Params,
+    scenario: &Resolved<N, R>,
+    constraints: &[Constraint],
+    stabilization: Stabilization,
+    held: &Applied<N>,
+    t: f64,
+    y: &State<N>,
+) -> Result<(Constrained<N>, [f64; N], State<N>), ConstraintError> {
+    let mut y = *y;
+    let prescribed = enforce(&scenario.prescribed, t, &mut y);
+    let mut forces = applied::<N>(&scenario.forces, t);
+    for i in 0..N {
+        forces.joint[i] += held.joint[i];
+    }
+    for i in 0..6 {
+        forces.wrench[i] += held.wrench[i];
+    }
+    let mut jb = [[0.0; N]; 6];
+    M::platform_jacobian(params, &y.q, &mut jb);
+    let tau = generalized_forces(&jb, &forces.joint, &forces.wrench);
+    let at: [(f64, f64); R] = std::array::from_fn(|i| scenario.road[i].height_and_rate(t));
+    let (road, road_rate) = (at.map(|h| h.0), at.map(|h| h.1));
+    let (constrained, prescribed_forces) = constrained_hybrid_dynamics::<M, N, R, F>(
+        params,
+        &y.q,
+        &y.qd,
+        &tau,
+        &road,
+        &road_rate,
+        constraints,
+        stabilization,
+        &prescribed,
+    )?;
+    Ok((constrained, prescribed_forces, y))
+}
+
+/// Puts the prescribed coordinates of `y` on their trajectories at `t`; their accelerations.
+fn enforce<const N: usize>(
+    prescribed: &[Option<Trajectory>; N],
+    t: f64,
+    y: &mut State<N>,
+) -> [Option<f64>; N] {
+    std::array::from_fn(|i| {
+        prescribed[i].as_ref().map(|tr| {
+            let (q, qd, qdd) = tr.eval(t);
+            (y.q[i], y.qd[i]) = (q, qd);
+            qdd
+        })
+    })
+}
+
+/// Why a step of a constrained run failed: the dynamics, or a controller evaluated at every
+/// stage.
+#[derive(Debug)]
+enum StepError {
+    Sim(SimError),
+    Controller(String),
+}
+
+impl From<StepFailure> for StepError {
+    fn from(failure: StepFailure) -> Self {
+        StepError::Sim(SimError::from(failure))
+    }
+}
+
+impl std::fmt::Display for StepError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            StepError::Sim(e) => write!(f, "{e}"),
+            StepError::Controller(e) => f.write_str(e),
+        }
+    }
+}
+
+/// The initial state: `q` and the rates as the scenario gives them (the prescribed coordinates
+/// where their trajectories start); for a static equilibrium, the platform's six coordinates
+/// balanced with the arms held where `q` puts them.
 fn initial_state<M: Dynamics<N, R>, const N: usize, const R: usize>(
     params: &M::Params,
     scenario: &Resolved<N, R>,
@@ -221,13 +328,19 @@ fn initial_state<M: Dynamics<N, R>, const N: usize, const R: usize>(
         q: scenario.q,
         qd: [0.0; N],
     };
+    for (i, trajectory) in scenario.prescribed.iter().enumerate() {
+        if let Some(tr) = trajectory {
+            state.q[i] = tr.eval(0.0).0;
+        }
+    }
     if let Start::StaticEquilibrium { on_road } = scenario.start {
         let road = if on_road {
             scenario.road.clone().map(|r| r.height_and_rate(0.0).0)
         } else {
             [0.0; R]
         };
-        let free: [bool; N] = std::array::from_fn(|i| i < 6.min(N));
+        let free: [bool; N] =
+            std::array::from_fn(|i| i < 6.min(N) && scenario.prescribed[i].is_none());
         state = static_equilibrium::<M, N, R>(params, &state, &free, &road, &Applied::NONE)
             .context("the initial static equilibrium of the platform")?;
     }
@@ -246,8 +359,10 @@ fn check_rank<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F: u
     constraints: &[Constraint],
 ) -> Result<()> {
     let road = scenario.road.clone().map(|r| r.height_and_rate(0.0));
+    let prescribed: [Option<f64>; N] =
+        std::array::from_fn(|i| scenario.prescribed[i].as_ref().map(|tr| tr.eval(0.0).2));
     let singular = |subset: &[Constraint]| {
-        constrained_forward_dynamics::<M, N, R, F>(
+        constrained_hybrid_dynamics::<M, N, R, F>(
             params,
             &state.q,
             &state.qd,
@@ -256,6 +371,7 @@ fn check_rank<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F: u
             &road.map(|h| h.1),
             subset,
             generated::runtime::Stabilization::NONE,
+            &prescribed,
         )
         .err()
         .filter(|e| *e == ConstraintError::SingularConstraints)
@@ -330,8 +446,8 @@ fn placed<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F: usize
         .collect()
 }
 
-/// The CSV columns of a constrained run: those of an unconstrained one (without prescribed
-/// forces), then per constraint its wrench on frame `b` and the squeeze, the constraint errors,
+/// The CSV columns of a constrained run: those of an unconstrained one (the prescribed
+/// coordinates' forces included), then per constraint its wrench on frame `b` and the squeeze, the constraint errors,
 /// and the controller's errors and commands.
 fn columns<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F: usize>(
     scenario: &Resolved<N, R>,
@@ -340,6 +456,11 @@ fn columns<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F: usiz
     let mut columns = vec!["t".to_string()];
     columns.extend(M::COORDINATES.iter().map(|c| c.to_string()));
     columns.extend(M::COORDINATES.iter().map(|c| format!("{c}_rate")));
+    columns.extend(
+        (0..N)
+            .filter(|&i| scenario.prescribed[i].is_some())
+            .map(|i| format!("tau_{}", M::COORDINATES[i])),
+    );
     for frame in M::FRAME_NAMES {
         columns.extend(["x", "y", "z"].map(|axis| format!("{frame}_{axis}")));
     }

@@ -106,7 +106,8 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
         move |t, state: &State<N>| {
             let mut out = applied::<N>(&forces, t);
             if let Some(turn) = control.borrow().as_ref() {
-                let road = control_road.clone().map(|r| r.height_and_rate(t));
+                let road: [(f64, f64); R] =
+                    std::array::from_fn(|i| control_road[i].height_and_rate(t));
                 let (heights, rates) = (road.map(|h| h.0), road.map(|h| h.1));
                 let by_controller = turn.applied::<M, R, F>(
                     &control_params,
@@ -201,7 +202,8 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
                 let (mut position, mut rotation) = ([[0.0; 3]; F], [[[0.0; 3]; 3]; F]);
                 M::frame_poses(&params, q, &mut position, &mut rotation);
                 row.extend(position.iter().flatten());
-                let at_t = road.clone().map(|r| r.height_and_rate(sample.t));
+                let at_t: [(f64, f64); R] =
+                    std::array::from_fn(|i| road[i].height_and_rate(sample.t));
                 let (heights, rates) = (at_t.map(|h| h.0), at_t.map(|h| h.1));
                 let mut loads = [0.0; R];
                 M::wheel_loads(&params, q, qd, &heights, &rates, &mut loads);

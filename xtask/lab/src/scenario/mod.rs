@@ -350,18 +350,6 @@ impl Scenario {
             forces.push(self.force(force, &coordinate, duration)?);
         }
         let constraints = self.constraints(frames)?;
-        if let (Some(first), Some((name, _))) = (constraints.first(), raw.prescribed.iter().next())
-        {
-            return Err(self.error(
-                name.span(),
-                format!(
-                    "coordinate `{}` is prescribed, and a scenario with [[constraint]] tables (`{}`, {}) has no [prescribed] coordinates yet: let a controller drive it",
-                    name.get_ref(),
-                    first.name,
-                    first.location
-                ),
-            ));
-        }
         let controller = match &raw.controller {
             Some(c) => {
                 c.get_ref()
