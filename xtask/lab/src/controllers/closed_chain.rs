@@ -24,7 +24,7 @@ use generated::runtime::{
     rotation_vector, solve,
 };
 
-use super::carry::{Carry, CarryReport, cross3, norm3, sub3};
+use super::carry::{Carry, CarryReport, add3 as add, cross3, norm3, sub3};
 
 /// Why the computed law found no torques.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -166,8 +166,4 @@ pub fn computed<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
             reference: reference.position,
         },
     ))
-}
-
-fn add(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
 }
