@@ -4,8 +4,9 @@
 
 use generated::models::two_puma6::{self, CORNERS, DOF, FRAMES, Params, TwoPuma6};
 use generated::runtime::{
-    Constraint, ConstraintKind, Integrator, SimError, Stabilization, State, Stepper,
-    constrained_forward_dynamics, constraint_errors, project,
+    Applied, Constraint, ConstraintKind, Integrator, SimError, Stabilization, State, Stepper,
+    constrained_forward_dynamics, constrained_static_equilibrium, constraint_errors,
+    constraint_rows, project,
 };
 use generated::{Dynamics, Kinematics};
 use serde::Deserialize;
@@ -335,4 +336,62 @@ fn prescribed_coordinates_of_a_closed_loop_keep_its_equations() {
             assert!((along + rows.bias[r]).abs() < 1e-8, "constraint row {r}");
         }
     }
+}
+
+/// The static equilibrium of the welded loop: at the state and holding torques found, the
+/// constrained dynamics accelerate nothing (every coordinate at rest, the platform on its
+/// springs), and the weld's load sharing is the one of least holding torque: the holding
+/// torques are orthogonal to every constraint direction on the held joints (the normal
+/// equations of that least-squares problem).
+#[test]
+fn a_welded_loop_at_static_equilibrium_is_at_rest_with_the_least_holding_torques() {
+    let p = Params::default();
+    let mut guess = State {
+        q: [0.0; DOF],
+        qd: [0.0; DOF],
+    };
+    guess.q[2] = 0.3;
+    // Both hands near the object's ends (models/two_puma6.carry.toml's grasp), a weld as placed.
+    let arms = [
+        0.05, 1.32, 2.98, 1.59, 1.62, -1.16, 0.54, 1.32, 2.98, -1.34, 1.08, 1.10,
+    ];
+    guess.q[6..].copy_from_slice(&arms);
+    let weld = as_placed(ConstraintKind::Weld, &p, &guess.q);
+    let free: [bool; DOF] = std::array::from_fn(|i| i < 6);
+    let rest = constrained_static_equilibrium::<TwoPuma6, DOF, CORNERS, FRAMES>(
+        &p,
+        &guess,
+        &free,
+        &[0.0; CORNERS],
+        &Applied::NONE,
+        &[weld],
+    )
+    .unwrap();
+    assert_eq!(rest.state.q[6..], arms, "the arms are held where they were");
+    assert!(rest.holding[..6].iter().all(|&x| x == 0.0));
+    let out = constrained_forward_dynamics::<TwoPuma6, DOF, CORNERS, FRAMES>(
+        &p,
+        &rest.state.q,
+        &[0.0; DOF],
+        &rest.holding,
+        &[0.0; CORNERS],
+        &[0.0; CORNERS],
+        &[weld],
+        Stabilization::NONE,
+    )
+    .unwrap();
+    let fastest = out.qdd.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    assert!(fastest < 1e-8, "qdd at rest: {:?}", out.qdd);
+    let rows =
+        constraint_rows::<TwoPuma6, DOF, CORNERS, FRAMES>(&p, &rest.state.q, &[0.0; DOF], &[weld])
+            .unwrap();
+    let torque = rest.holding.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    for k in 0..rows.count {
+        let along: f64 = (6..DOF)
+            .map(|i| rows.jacobian[k][i] * rest.holding[i])
+            .sum();
+        assert!(along.abs() < 1e-9 * torque, "row {k}: {along:e}");
+    }
+    // The weld does carry load (the object hangs from a1's flange, a2 helps).
+    assert!(rest.lambda[..rows.count].iter().any(|l| l.abs() > 1.0));
 }

@@ -761,6 +761,46 @@ fn a_closed_loop_takes_prescribed_coordinates() {
     assert!(column("tau_a1_q1").iter().all(|x| x.is_finite()));
 }
 
+/// The static equilibrium of a closed loop balances the arms too: the carrying run without its
+/// controller, its road or its initial speed starts at rest, its arms held by the torques the
+/// equilibrium found (against gravity and through the object), and nothing moves for a second.
+/// Without those torques the arms fall at once.
+#[test]
+fn a_closed_loop_at_static_equilibrium_stays_at_rest() {
+    let root = verification::root();
+    let text = std::fs::read_to_string(root.join("models/two_puma6.carry.toml")).unwrap();
+    let (road, constraint) = (
+        text.find("# Table 1's road").unwrap(),
+        text.find("[[constraint]]").unwrap(),
+    );
+    let controller = text.find("[controller]").unwrap();
+    let text = format!("{}{}", &text[..road], &text[constraint..controller])
+        .replace("duration = 12.5", "duration = 1.0")
+        .replace("rates = { x = 1.5 }", "");
+    let scenario = Scenario::parse(text, "carry.toml (at rest)").unwrap();
+    let report =
+        simulation::run(&scenario, &root.join("models"), false).unwrap_or_else(|e| panic!("{e:#}"));
+    let coordinates = [
+        "x", "y", "z", "roll", "pitch", "yaw", "a1_q1", "a1_q2", "a1_q3", "a1_q4", "a1_q5",
+        "a1_q6", "a2_q1", "a2_q2", "a2_q3", "a2_q4", "a2_q5", "a2_q6",
+    ];
+    for name in coordinates {
+        let rate = report.column(&format!("{name}_rate")).unwrap();
+        let position = report.column(name).unwrap();
+        let fastest = rate.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let drift = position
+            .iter()
+            .fold(0.0f64, |m, x| m.max((x - position[0]).abs()));
+        assert!(
+            fastest < 1e-9 && drift < 1e-10,
+            "{name}: rate up to {fastest:e}, drift {drift:e}"
+        );
+    }
+    // The object hangs between the hands: the weld carries its weight, no squeeze asked for.
+    let lift = report.column("grip_fz").unwrap();
+    assert!(lift.iter().all(|f| f.abs() > 1.0), "{lift:?}");
+}
+
 /// A carrying scenario of models/ cut to `duration` seconds, with `changes` made to its text.
 fn shortened_carry(file: &str, duration: f64, changes: &[(&str, &str)]) -> Report {
     let root = verification::root();

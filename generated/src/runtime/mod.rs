@@ -36,7 +36,9 @@ pub use constraint::{
 pub use contact::{
     ContactChange, ContactEvent, EVENT_TOLERANCE, unilateral_forward_dynamics_derivatives,
 };
-pub use equilibrium::{EquilibriumError, static_equilibrium};
+pub use equilibrium::{
+    ConstrainedEquilibrium, EquilibriumError, constrained_static_equilibrium, static_equilibrium,
+};
 pub use integrate::{Adaptive, Derivative, Integrator, StepFailure, Stepper, rk4_step};
 pub use linear::{factor_symmetric, solve, solve_factored, solve_symmetric, solve_with_factor};
 pub use road::Road;

@@ -10,10 +10,10 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use generated::runtime::{
     Applied, Constrained, Constraint, ConstraintError, ConstraintKind, SimError, Stabilization,
-    State, StepFailure, Stepper, Trajectory, constrained_hybrid_dynamics, constraint_errors,
-    project_free, static_equilibrium,
+    State, StepFailure, Stepper, Trajectory, constrained_hybrid_dynamics,
+    constrained_static_equilibrium, constraint_errors, project_free,
 };
-use generated::{Dynamics, Kinematics, Parameters, generalized_forces};
+use generated::{Kinematics, Parameters, generalized_forces};
 
 use super::report::{KEPT_ROWS, Report, applied, csv_line, unique_columns};
 use crate::controllers::ControllerSpec;
@@ -37,10 +37,9 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
         (at.map(|h| h.0), at.map(|h| h.1))
     };
     let free: [bool; N] = std::array::from_fn(|i| scenario.prescribed[i].is_none());
-    let mut state = initial_state::<M, N, R>(&params, scenario)?;
+    let (mut state, holding, constraints) = initial_state::<M, N, R, F>(&params, scenario)?;
     enforce(&scenario.prescribed, 0.0, &mut state);
     let initial = state.q.to_vec();
-    let constraints = placed::<M, N, R, F>(&params, &state.q, scenario);
     check_rank::<M, N, R, F>(&params, &state, scenario, &constraints)?;
     let rates = state.qd;
     project_free::<M, N, R, F>(
@@ -64,12 +63,13 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
         Some(ControllerSpec::Turn(_)) | None => None,
     };
     // The controller at one of its ticks: its forces, held until the next tick, and its report.
+    // Without a controller the arms are held by the forces that held them at the start.
     let tick = |controller: &Option<Carry<N>>,
                 t: f64,
                 y: &State<N>|
      -> Result<(Applied<N>, CarryReport)> {
         let Some(c) = controller else {
-            return Ok((Applied::NONE, CarryReport::default()));
+            return Ok((holding, CarryReport::default()));
         };
         let (road, road_rate) = road_at(t);
         c.control::<M, R, F>(&params, t, &y.q, &y.qd, &road, &road_rate, &constraints)
@@ -317,13 +317,16 @@ impl std::fmt::Display for StepError {
     }
 }
 
-/// The initial state: `q` and the rates as the scenario gives them (the prescribed coordinates
-/// where their trajectories start); for a static equilibrium, the platform's six coordinates
-/// balanced with the arms held where `q` puts them.
-fn initial_state<M: Dynamics<N, R>, const N: usize, const R: usize>(
+/// The initial state and the forces that hold it: `q` and the rates as the scenario gives them
+/// (the prescribed coordinates where their trajectories start); for a static equilibrium, the
+/// platform's six coordinates balanced and every other coordinate held where `q` puts it, with
+/// the joint forces that hold the arms against gravity and the constraints
+/// ([`constrained_static_equilibrium`]); those forces are zero for an explicit start. The
+/// constraints are placed at the returned state.
+fn initial_state<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F: usize>(
     params: &M::Params,
     scenario: &Resolved<N, R>,
-) -> Result<State<N>> {
+) -> Result<(State<N>, Applied<N>, Vec<Constraint>)> {
     let mut state = State {
         q: scenario.q,
         qd: [0.0; N],
@@ -333,6 +336,7 @@ fn initial_state<M: Dynamics<N, R>, const N: usize, const R: usize>(
             state.q[i] = tr.eval(0.0).0;
         }
     }
+    let mut holding = Applied::NONE;
     if let Start::StaticEquilibrium { on_road } = scenario.start {
         let road = if on_road {
             scenario.road.clone().map(|r| r.height_and_rate(0.0).0)
@@ -341,11 +345,29 @@ fn initial_state<M: Dynamics<N, R>, const N: usize, const R: usize>(
         };
         let free: [bool; N] =
             std::array::from_fn(|i| i < 6.min(N) && scenario.prescribed[i].is_none());
-        state = static_equilibrium::<M, N, R>(params, &state, &free, &road, &Applied::NONE)
-            .context("the initial static equilibrium of the platform")?;
+        let constraints = placed::<M, N, R, F>(params, &state.q, scenario);
+        let forces = applied::<N>(&scenario.forces, 0.0);
+        let rest = constrained_static_equilibrium::<M, N, R, F>(
+            params,
+            &state,
+            &free,
+            &road,
+            &forces,
+            &constraints,
+        )
+        .context("the initial static equilibrium (the platform balanced, the arms held)")?;
+        state = rest.state;
+        holding.joint = std::array::from_fn(|i| {
+            if scenario.prescribed[i].is_some() {
+                0.0
+            } else {
+                rest.holding[i]
+            }
+        });
     }
     state.qd = scenario.qd;
-    Ok(state)
+    let constraints = placed::<M, N, R, F>(params, &state.q, scenario);
+    Ok((state, holding, constraints))
 }
 
 /// Each constraint alone, then all of them, must have independent rows at the initial state
