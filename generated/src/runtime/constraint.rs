@@ -12,11 +12,11 @@
 //! [ Jc  0   ] [ -λ  ] = [ -γ - 2ζω ė - ω² e  ]
 //! ```
 //!
-//! is solved by the Schur complement: the generated `forward_dynamics_and_factor` factors `H`
-//! once, skipping its structural zeros (the arms do not couple through `H`), and gives
-//! `H⁻¹ (Q - C - G)` and the factors, with which `Y = H⁻¹ Jcᵀ` costs `N²` per row; then `(Jc Y) λ = -γ - stabilization - Jc H⁻¹ (Q - C -
-//! G)` is solved by a small `L D Lᵀ` of the Delassus matrix `Jc Y`, and `qdd = H⁻¹ (Q - C - G)
-//! + Y λ`. `λ` is
+//! is solved by the Schur complement: the generated `forward_dynamics_and_factor` factors
+//! `H = Lᵀ D L` once, skipping its structural zeros (the arms do not couple through `H`), and
+//! gives `H⁻¹ (Q - C - G)` and the factors. With `W = L⁻ᵀ Jcᵀ` (half a solve per row), the
+//! Delassus matrix is `Jc H⁻¹ Jcᵀ = Wᵀ D⁻¹ W`; `(Wᵀ D⁻¹ W) λ = -γ - stabilization - Jc H⁻¹ (Q -
+//! C - G)` is solved by a small `L D Lᵀ`, and `qdd = H⁻¹ (Q - C - G) + L⁻¹ D⁻¹ W λ`. `λ` is
 //! the wrench the constraint applies on frame `b` (force, then torque about `b`'s origin, inertial
 //! axes); `a` feels its opposite. Nothing allocates: the rows of all constraints together are at
 //! most [`MAX_ROWS`].
@@ -204,29 +204,38 @@ where
     let rows = constraint_rows::<M, N, R, F>(p, q, qd, constraints)?;
     let count = rows.count;
     let (unconstrained, factor) = factored::<M, N, R>(p, q, qd, tau, road, road_rate);
-    let mut y = [[0.0; N]; MAX_ROWS];
+    // W = L⁻ᵀ Jcᵀ, one row per constraint row: Jc H⁻¹ Jcᵀ = Wᵀ D⁻¹ W, and H⁻¹ Jcᵀ λ =
+    // L⁻¹ D⁻¹ W λ, so each row costs half a solve and the correction one half more.
+    let mut w = [[0.0; N]; MAX_ROWS];
     for k in 0..count {
-        y[k] = rows.jacobian[k];
-        super::linear::solve_with_factor(&factor, &mut y[k]);
+        w[k] = rows.jacobian[k];
+        super::linear::back_through_transpose(&factor, &mut w[k]);
     }
     if !unconstrained
         .iter()
-        .chain(y[..count].iter().flatten())
+        .chain(w[..count].iter().flatten())
+        .chain((0..N).map(|i| &factor[i][i]))
         .all(|x| x.is_finite())
     {
         // A singular H (an Euler singularity) divides by zero in the factorization.
         return Err(ConstraintError::SingularMassMatrix);
     }
-    let (w, z) = (stabilization.frequency, stabilization.damping_ratio);
+    let (frequency, z) = (stabilization.frequency, stabilization.damping_ratio);
     let mut target = [0.0; MAX_ROWS];
     for (k, t) in target.iter_mut().enumerate().take(count) {
         let along = dot(&rows.jacobian[k], &unconstrained);
-        *t = -rows.bias[k] - 2.0 * z * w * rows.rate[k] - w * w * rows.error[k] - along;
+        *t = -rows.bias[k]
+            - 2.0 * z * frequency * rows.rate[k]
+            - frequency * frequency * rows.error[k]
+            - along;
     }
-    let lambda = multipliers(&rows, &y, target)?;
-    let qdd: [f64; N] = core::array::from_fn(|i| {
-        unconstrained[i] + (0..count).map(|k| y[k][i] * lambda[k]).sum::<f64>()
+    let d_inverse: [f64; N] = core::array::from_fn(|i| factor[i][i]);
+    let lambda = delassus_multipliers(&w, &d_inverse, count, target)?;
+    let mut correction: [f64; N] = core::array::from_fn(|i| {
+        d_inverse[i] * (0..count).map(|k| w[k][i] * lambda[k]).sum::<f64>()
     });
+    super::linear::forward_through(&factor, &mut correction);
+    let qdd: [f64; N] = core::array::from_fn(|i| unconstrained[i] + correction[i]);
     let generalized: [f64; N] =
         core::array::from_fn(|i| (0..count).map(|k| rows.jacobian[k][i] * lambda[k]).sum());
     Ok(Constrained {
@@ -330,25 +339,22 @@ struct FreeBlock<const N: usize> {
 
 impl<const N: usize> FreeBlock<N> {
     fn new(h: &[[f64; N]; N], free: &[bool; N]) -> Result<Self, ConstraintError> {
-        let mut index = [0usize; N];
-        let mut count = 0;
-        for i in (0..N).filter(|&i| free[i]) {
-            index[count] = i;
-            count += 1;
+        let mut block = FreeBlock {
+            factor: [[0.0; N]; N],
+            index: [0usize; N],
+            count: 0,
+        };
+        block.count = free_indices(free, &mut block.index);
+        let factored = factor_free_block(
+            h.as_flattened(),
+            N,
+            &block.index[..block.count],
+            block.factor.as_flattened_mut(),
+        );
+        if !factored {
+            return Err(ConstraintError::SingularMassMatrix);
         }
-        let mut factor = [[0.0; N]; N];
-        for r in 0..count {
-            for s in 0..count {
-                factor[r][s] = h[index[r]][index[s]];
-            }
-        }
-        super::linear::factor_symmetric(&mut factor, count)
-            .ok_or(ConstraintError::SingularMassMatrix)?;
-        Ok(FreeBlock {
-            factor,
-            index,
-            count,
-        })
+        Ok(block)
     }
 
     /// The model's index of each free coordinate.
@@ -358,7 +364,7 @@ impl<const N: usize> FreeBlock<N> {
 
     /// `x = H_ff⁻¹ x` on the first `count` entries.
     fn solve(&self, x: &mut [f64; N]) {
-        super::linear::solve_factored(&self.factor, x, self.count);
+        super::linear::solve_rows(self.factor.as_flattened(), N, x, self.count);
     }
 
     /// The constraint rows restricted to the free coordinates (in the block's numbering), and
@@ -367,14 +373,51 @@ impl<const N: usize> FreeBlock<N> {
         let mut free_rows = *rows;
         let mut y = [[0.0; N]; MAX_ROWS];
         for k in 0..rows.count {
-            free_rows.jacobian[k] = [0.0; N];
-            for (r, &i) in self.coordinates().iter().enumerate() {
-                free_rows.jacobian[k][r] = rows.jacobian[k][i];
-            }
+            gather(
+                &rows.jacobian[k],
+                self.coordinates(),
+                &mut free_rows.jacobian[k],
+            );
             y[k] = free_rows.jacobian[k];
             self.solve(&mut y[k]);
         }
         (free_rows, y)
+    }
+}
+
+// The helpers below take slices, so there is one copy of each for every model size: generic
+// over the size, these index-compacting loops sent LLVM's loop unroller into minutes of
+// analysis for each model that instantiated them.
+
+/// The indices `free` marks, in order, into `index`; how many.
+#[inline(never)]
+fn free_indices(free: &[bool], index: &mut [usize]) -> usize {
+    let mut count = 0;
+    for (i, _) in free.iter().enumerate().filter(|(_, f)| **f) {
+        index[count] = i;
+        count += 1;
+    }
+    count
+}
+
+/// The block of the row-major `n` x `n` matrix `h` on the coordinates `index`, `L D Lᵀ`-factored
+/// into the row-major `factor` (same size as `h`); false when not positive definite.
+#[inline(never)]
+fn factor_free_block(h: &[f64], n: usize, index: &[usize], factor: &mut [f64]) -> bool {
+    for (r, &i) in index.iter().enumerate() {
+        for (s, &j) in index.iter().enumerate() {
+            factor[r * n + s] = h[i * n + j];
+        }
+    }
+    super::linear::factor_rows(factor, n, index.len())
+}
+
+/// `to = from` at the coordinates `index` (`to[r] = from[index[r]]`), zero after them.
+#[inline(never)]
+fn gather(from: &[f64], index: &[usize], to: &mut [f64]) {
+    to.fill(0.0);
+    for (t, &i) in to.iter_mut().zip(index) {
+        *t = from[i];
     }
 }
 
@@ -504,6 +547,26 @@ fn multipliers<const N: usize>(
     for i in 0..count {
         for j in 0..=i {
             a[i][j] = dot(&rows.jacobian[i], &y[j]);
+        }
+    }
+    b[count..].fill(0.0);
+    super::linear::solve_symmetric(&mut a, &mut b, count)
+        .ok_or(ConstraintError::SingularConstraints)
+}
+
+/// `λ` of `(Wᵀ D⁻¹ W) λ = b` (the Delassus matrix `Jc H⁻¹ Jcᵀ` from `W = L⁻ᵀ Jcᵀ`, one row of
+/// `w` per constraint row, and `D⁻¹`), by `L D Lᵀ` as in [`multipliers`].
+fn delassus_multipliers<const N: usize>(
+    w: &[[f64; N]; MAX_ROWS],
+    d_inverse: &[f64; N],
+    count: usize,
+    mut b: [f64; MAX_ROWS],
+) -> Result<[f64; MAX_ROWS], ConstraintError> {
+    let mut a = [[0.0; MAX_ROWS]; MAX_ROWS];
+    for i in 0..count {
+        let scaled: [f64; N] = core::array::from_fn(|m| w[i][m] * d_inverse[m]);
+        for j in 0..=i {
+            a[i][j] = dot(&scaled, &w[j]);
         }
     }
     b[count..].fill(0.0);

@@ -57,38 +57,58 @@ pub fn solve_symmetric<const N: usize>(
 /// Factors the leading `count` x `count` block of a symmetric positive definite `a` (its lower
 /// triangle read) as `L D Lᵀ` in place: unit lower `L` below the diagonal, `D` on it, no square
 /// roots, no pivoting. `None` when a pivot is not above `1e-13` of the largest diagonal entry.
-#[inline(never)]
 pub fn factor_symmetric<const N: usize>(a: &mut [[f64; N]; N], count: usize) -> Option<()> {
-    let scale = (0..count).fold(0.0f64, |m, i| m.max(a[i][i].abs()));
-    if count > 0 && !(scale > 0.0 && scale.is_finite()) {
-        return None;
-    }
-    for j in 0..count {
-        let d = a[j][j] - (0..j).map(|k| a[j][k] * a[j][k] * a[k][k]).sum::<f64>();
-        if d.is_nan() || d <= 1e-13 * scale {
-            return None;
-        }
-        a[j][j] = d;
-        for i in j + 1..count {
-            let s = a[i][j] - (0..j).map(|k| a[i][k] * a[j][k] * a[k][k]).sum::<f64>();
-            a[i][j] = s / d;
-        }
-    }
-    Some(())
+    factor_rows(a.as_flattened_mut(), N, count.min(N)).then_some(())
 }
 
 /// Solves `L D Lᵀ x = b` for the first `count` entries of `b`, in place, with the factors
 /// [`factor_symmetric`] left in `a`.
-#[inline(never)]
 pub fn solve_factored<const N: usize>(a: &[[f64; N]; N], b: &mut [f64; N], count: usize) {
+    solve_rows(a.as_flattened(), N, b, count.min(N));
+}
+
+/// [`factor_symmetric`] on a row-major matrix whose rows are `stride` apart. One copy for every
+/// size: code generic over the size, fully unrolled for each model, made some builds take
+/// minutes in LLVM's loop passes.
+#[inline(never)]
+pub(crate) fn factor_rows(a: &mut [f64], stride: usize, count: usize) -> bool {
+    let at = |i: usize, j: usize| i * stride + j;
+    let scale = (0..count).fold(0.0f64, |m, i| m.max(a[at(i, i)].abs()));
+    if count > 0 && !(scale > 0.0 && scale.is_finite()) {
+        return false;
+    }
+    for j in 0..count {
+        let d = a[at(j, j)]
+            - (0..j)
+                .map(|k| a[at(j, k)] * a[at(j, k)] * a[at(k, k)])
+                .sum::<f64>();
+        if d.is_nan() || d <= 1e-13 * scale {
+            return false;
+        }
+        a[at(j, j)] = d;
+        for i in j + 1..count {
+            let s = a[at(i, j)]
+                - (0..j)
+                    .map(|k| a[at(i, k)] * a[at(j, k)] * a[at(k, k)])
+                    .sum::<f64>();
+            a[at(i, j)] = s / d;
+        }
+    }
+    true
+}
+
+/// [`solve_factored`] on a row-major matrix whose rows are `stride` apart (see [`factor_rows`]).
+#[inline(never)]
+pub(crate) fn solve_rows(a: &[f64], stride: usize, b: &mut [f64], count: usize) {
+    let at = |i: usize, j: usize| i * stride + j;
     for i in 0..count {
-        b[i] -= (0..i).map(|k| a[i][k] * b[k]).sum::<f64>();
+        b[i] -= (0..i).map(|k| a[at(i, k)] * b[k]).sum::<f64>();
     }
     for i in 0..count {
-        b[i] /= a[i][i];
+        b[i] /= a[at(i, i)];
     }
     for i in (0..count).rev() {
-        b[i] -= (i + 1..count).map(|k| a[k][i] * b[k]).sum::<f64>();
+        b[i] -= (i + 1..count).map(|k| a[at(k, i)] * b[k]).sum::<f64>();
     }
 }
 
@@ -97,15 +117,26 @@ pub fn solve_factored<const N: usize>(a: &[[f64; N]; N], b: &mut [f64; N], count
 /// on it): back through `Lᵀ`, scaled by `D⁻¹`, forward through `L`.
 #[inline(never)]
 pub fn solve_with_factor<const N: usize>(factor: &[[f64; N]; N], x: &mut [f64; N]) {
+    back_through_transpose(factor, x);
+    for k in 0..N {
+        x[k] *= factor[k][k];
+    }
+    forward_through(factor, x);
+}
+
+/// `x = L⁻ᵀ x`, the first third of [`solve_with_factor`]: with `w = L⁻ᵀ a` and `v = L⁻ᵀ b`,
+/// `aᵀ H⁻¹ b = Σ w_k D⁻¹_k v_k`, half the work of a whole solve.
+pub(crate) fn back_through_transpose<const N: usize>(factor: &[[f64; N]; N], x: &mut [f64; N]) {
     for k in (0..N).rev() {
         let xk = x[k];
         for (xi, l) in x[..k].iter_mut().zip(&factor[k][..k]) {
             *xi -= l * xk;
         }
     }
-    for k in 0..N {
-        x[k] *= factor[k][k];
-    }
+}
+
+/// `x = L⁻¹ x`, the last third of [`solve_with_factor`].
+pub(crate) fn forward_through<const N: usize>(factor: &[[f64; N]; N], x: &mut [f64; N]) {
     for k in 0..N {
         let along: f64 = factor[k][..k]
             .iter()

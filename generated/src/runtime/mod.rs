@@ -218,40 +218,63 @@ pub fn dynamics_terms_of<M: Dynamics<N, R>, const N: usize, const R: usize>(
 }
 
 /// The accelerations of `H qdd = b` with the coordinates that `free` does not mark given
-/// (`known`): `H_ff qdd_f = b_f - H_fp qdd_p` by an `L D Lᵀ` of the free block. Not inlined
-/// (see [`dynamics_terms_of`]). `None` when the free block is singular.
-#[inline(never)]
+/// (`known`): `H_ff qdd_f = b_f - H_fp qdd_p` by an `L D Lᵀ` of the free block. `None` when the
+/// free block is singular.
 fn hybrid_accelerations<const N: usize>(
     h: &[[f64; N]; N],
     b: &[f64; N],
     known: &[f64; N],
     free: &[bool; N],
 ) -> Option<[f64; N]> {
-    let mut index = [0usize; N];
+    let (mut block, mut rhs, mut qdd) = ([[0.0; N]; N], [0.0; N], *known);
+    let solved = free_block_solve(
+        h.as_flattened(),
+        b,
+        free,
+        block.as_flattened_mut(),
+        &mut rhs,
+        &mut qdd,
+    );
+    solved.then_some(qdd)
+}
+
+/// [`hybrid_accelerations`] on slices (`h` and `block` row-major, `n = b.len()` square), one
+/// copy for every size: generic over the size, the compaction loops below sent LLVM's loop
+/// unroller into minutes of analysis per model.
+#[inline(never)]
+fn free_block_solve(
+    h: &[f64],
+    b: &[f64],
+    free: &[bool],
+    block: &mut [f64],
+    rhs: &mut [f64],
+    qdd: &mut [f64],
+) -> bool {
+    let n = b.len();
     let mut count = 0;
-    for i in (0..N).filter(|&i| free[i]) {
-        index[count] = i;
+    for i in (0..n).filter(|&i| free[i]) {
+        let given: f64 = (0..n)
+            .filter(|&j| !free[j])
+            .map(|j| h[i * n + j] * qdd[j])
+            .sum();
+        rhs[count] = b[i] - given;
+        let mut column = 0;
+        for j in (0..n).filter(|&j| free[j]) {
+            block[count * n + column] = h[i * n + j];
+            column += 1;
+        }
         count += 1;
     }
-    let mut a = [[0.0; N]; N];
-    let mut rhs = [0.0; N];
-    for r in 0..count {
-        let i = index[r];
-        let given: f64 = (0..N)
-            .filter(|&j| !free[j])
-            .map(|j| h[i][j] * known[j])
-            .sum();
-        rhs[r] = b[i] - given;
-        for s in 0..count {
-            a[r][s] = h[i][index[s]];
-        }
+    if !linear::factor_rows(block, n, count) {
+        return false;
     }
-    let solved = linear::solve_symmetric(&mut a, &mut rhs, count)?;
-    let mut qdd = *known;
-    for r in 0..count {
-        qdd[index[r]] = solved[r];
+    linear::solve_rows(block, n, rhs, count);
+    let mut r = 0;
+    for i in (0..n).filter(|&i| free[i]) {
+        qdd[i] = rhs[r];
+        r += 1;
     }
-    Some(qdd)
+    true
 }
 
 /// A model with its parameters, prescribed coordinates, road and applied forces.
