@@ -549,9 +549,7 @@ fn multipliers<const N: usize>(
             a[i][j] = dot(&rows.jacobian[i], &y[j]);
         }
     }
-    b[count..].fill(0.0);
-    super::linear::solve_symmetric(&mut a, &mut b, count)
-        .ok_or(ConstraintError::SingularConstraints)
+    solve_delassus(&mut a, &mut b, count)
 }
 
 /// `λ` of `(Wᵀ D⁻¹ W) λ = b` (the Delassus matrix `Jc H⁻¹ Jcᵀ` from `W = L⁻ᵀ Jcᵀ`, one row of
@@ -569,9 +567,60 @@ fn delassus_multipliers<const N: usize>(
             a[i][j] = dot(&scaled, &w[j]);
         }
     }
+    solve_delassus(&mut a, &mut b, count)
+}
+
+/// Solves the leading `count` rows of the symmetric positive definite `a x = b` (lower triangle
+/// read) by `L D Lᵀ` in place, `x` in `b` (zero after `count`): the Delassus matrix's solve, on
+/// its one fixed size so the loops unroll. A pivot below `1e-13` of the largest diagonal entry
+/// means dependent rows.
+#[inline(never)]
+fn solve_delassus(
+    a: &mut [[f64; MAX_ROWS]; MAX_ROWS],
+    b: &mut [f64; MAX_ROWS],
+    count: usize,
+) -> Result<[f64; MAX_ROWS], ConstraintError> {
+    let count = count.min(MAX_ROWS);
+    let scale = (0..count).fold(0.0f64, |m, i| m.max(a[i][i].abs()));
+    if count > 0 && !(scale > 0.0 && scale.is_finite()) {
+        return Err(ConstraintError::SingularConstraints);
+    }
+    let mut d = [0.0; MAX_ROWS];
+    for j in 0..count {
+        // `L_jk D_k`, shared by the pivot and every entry below it.
+        let mut scaled = [0.0; MAX_ROWS];
+        let mut pivot = a[j][j];
+        for k in 0..j {
+            scaled[k] = a[j][k] * d[k];
+            pivot -= a[j][k] * scaled[k];
+        }
+        if pivot.is_nan() || pivot <= 1e-13 * scale {
+            return Err(ConstraintError::SingularConstraints);
+        }
+        d[j] = pivot;
+        for i in j + 1..count {
+            let mut s = a[i][j];
+            for k in 0..j {
+                s -= a[i][k] * scaled[k];
+            }
+            a[i][j] = s / pivot;
+        }
+    }
+    for i in 0..count {
+        for k in 0..i {
+            b[i] -= a[i][k] * b[k];
+        }
+    }
+    for i in 0..count {
+        b[i] /= d[i];
+    }
+    for i in (0..count).rev() {
+        for k in i + 1..count {
+            b[i] -= a[k][i] * b[k];
+        }
+    }
     b[count..].fill(0.0);
-    super::linear::solve_symmetric(&mut a, &mut b, count)
-        .ok_or(ConstraintError::SingularConstraints)
+    Ok(*b)
 }
 
 fn dot<const N: usize>(a: &[f64; N], b: &[f64; N]) -> f64 {

@@ -251,28 +251,25 @@ fn free_block_solve(
     qdd: &mut [f64],
 ) -> bool {
     let n = b.len();
+    let free_coordinates = || (0..n).filter(|&i| free[i]);
     let mut count = 0;
-    for i in (0..n).filter(|&i| free[i]) {
+    for (r, i) in free_coordinates().enumerate() {
         let given: f64 = (0..n)
             .filter(|&j| !free[j])
             .map(|j| h[i * n + j] * qdd[j])
             .sum();
-        rhs[count] = b[i] - given;
-        let mut column = 0;
-        for j in (0..n).filter(|&j| free[j]) {
-            block[count * n + column] = h[i * n + j];
-            column += 1;
+        rhs[r] = b[i] - given;
+        for (column, j) in free_coordinates().enumerate() {
+            block[r * n + column] = h[i * n + j];
         }
-        count += 1;
+        count = r + 1;
     }
     if !linear::factor_rows(block, n, count) {
         return false;
     }
     linear::solve_rows(block, n, rhs, count);
-    let mut r = 0;
-    for i in (0..n).filter(|&i| free[i]) {
+    for (r, i) in free_coordinates().enumerate() {
         qdd[i] = rhs[r];
-        r += 1;
     }
     true
 }

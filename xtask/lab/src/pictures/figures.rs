@@ -223,7 +223,7 @@ pub fn plot_report(
         written.push(path);
     }
     if report.columns.iter().any(|c| c == "path_x") {
-        written.extend(plot_carry(report, model, t, out)?);
+        written.extend(plot_carry(&curves, model, t, out)?);
     }
     Ok(Figures {
         files: written,
@@ -232,15 +232,17 @@ pub fn plot_report(
 }
 
 /// The figures of a carry run (crate::controllers::carry): the platform's path in the plane against the
-/// reference, the object's position and orientation errors, and each constraint's squeeze
-/// against its command.
+/// path's reference, the object's position and orientation errors, and each constraint's squeeze
+/// against its command; with a reference run (another law on the same run, say), the errors and
+/// the squeezes against that run's instead.
 fn plot_carry(
-    report: &Report,
+    curves: &Curves,
     model: &codegen::Model,
     t: &[f64],
     out: &Path,
 ) -> Result<Vec<PathBuf>> {
     use super::plot::{Series, line_plot};
+    let report = curves.report;
     let mut written = Vec::new();
     let names = match &model.platform {
         Some(p) => [p.coordinate_names[0].clone(), p.coordinate_names[1].clone()],
@@ -278,34 +280,42 @@ fn plot_carry(
             .collect())
     };
     let path = out.join("object_error.png");
-    line_plot(
-        &path,
-        "Object position error (target minus actual) and orientation error",
-        "time (s)",
-        "error (mm, mrad)",
-        &[
-            Series {
-                label: "x (mm)",
-                points: millimetres("object_error_x")?,
-            },
-            Series {
-                label: "y (mm)",
-                points: millimetres("object_error_y")?,
-            },
-            Series {
-                label: "z (mm)",
-                points: millimetres("object_error_z")?,
-            },
-            Series {
-                label: "angle (mrad)",
-                points: millimetres("object_error_angle")?,
-            },
-        ],
-    )?;
-    written.push(path);
+    let title = "Object position error (target minus actual) and orientation error";
+    let errors = [
+        "object_error_x",
+        "object_error_y",
+        "object_error_z",
+        "object_error_angle",
+    ];
+    let labels = ["x (mm)", "y (mm)", "z (mm)", "angle (mrad)"];
+    if curves.reference.is_some() {
+        curves.plot(&path, title, "error (mm, mrad)", &errors, &labels, |x| {
+            1e3 * x
+        })?;
+        written.push(path);
+    } else {
+        let series: Vec<Series> = errors
+            .iter()
+            .zip(labels)
+            .map(|(name, label)| {
+                Ok(Series {
+                    label,
+                    points: millimetres(name)?,
+                })
+            })
+            .collect::<Result<_>>()?;
+        line_plot(&path, title, "time (s)", "error (mm, mrad)", &series)?;
+        written.push(path);
+    }
     let command = report.column("squeeze_command")?;
     for squeeze in report.columns.iter().filter(|c| c.ends_with("_squeeze")) {
         let path = out.join(format!("{squeeze}.png"));
+        if curves.reference.is_some() {
+            let title = "Squeeze (internal force between the hands)";
+            curves.plot(&path, title, "force (N)", &[squeeze], &[squeeze], |x| x)?;
+            written.push(path);
+            continue;
+        }
         line_plot(
             &path,
             "Squeeze (internal force between the hands) and its command",
