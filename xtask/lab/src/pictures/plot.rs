@@ -160,8 +160,8 @@ pub fn line_plot_against(
         .configure_mesh()
         .x_desc(if bottom.is_some() { "" } else { x_label })
         .y_desc(y_label)
-        .x_label_formatter(&|x| tick(*x))
-        .y_label_formatter(&|y| tick(*y))
+        .x_label_formatter(&|x| tick(on_axis(*x, x_max - x_min)))
+        .y_label_formatter(&|y| tick(on_axis(*y, y_range.1 - y_range.0)))
         .label_style(("sans-serif", 15))
         .axis_desc_style(("sans-serif", 17))
         .draw()
@@ -318,8 +318,8 @@ fn draw_differences<DB: DrawingBackend>(
         .configure_mesh()
         .x_desc(x_label)
         .y_desc("ours − reference")
-        .x_label_formatter(&|x| tick(*x))
-        .y_label_formatter(&|y| tick(*y))
+        .x_label_formatter(&|t| tick(on_axis(*t, x.1 - x.0)))
+        .y_label_formatter(&|y| tick(on_axis(*y, 2.0 * half)))
         .y_labels(5)
         .label_style(("sans-serif", 15))
         .axis_desc_style(("sans-serif", 17))
@@ -329,6 +329,12 @@ fn draw_differences<DB: DrawingBackend>(
         chart.draw_series(LineSeries::new(d.iter().copied(), color.stroke_width(1)))?;
     }
     Ok(())
+}
+
+/// A tick at `x` on an axis `span` long: zero when it is zero but for rounding (the tick
+/// positions are sums of steps, and a tick at 0 came out as -2.8e-17).
+fn on_axis(x: f64, span: f64) -> f64 {
+    if x.abs() <= 1e-9 * span.abs() { 0.0 } else { x }
 }
 
 /// A tick label without needless decimals: `10000`, `0.25`, `-1.5e-3`.
@@ -361,6 +367,8 @@ mod tests {
         assert_eq!(tick(1.0 / 3.0), "0.3333");
         assert_eq!(tick(0.0), "0");
         assert_eq!(tick(2.5e-5), "2.5e-5");
+        assert_eq!(tick(on_axis(-2.8e-17, 0.6)), "0");
+        assert_eq!(tick(on_axis(2.5e-5, 1e-4)), "2.5e-5");
     }
 
     #[test]
