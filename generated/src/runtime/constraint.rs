@@ -331,14 +331,14 @@ where
 
 /// The block of `H` of the free coordinates, factored `L D Lᵀ`: the free coordinates are
 /// numbered `0..count` in it, in their order in the model.
-struct FreeBlock<const N: usize> {
+pub(crate) struct FreeBlock<const N: usize> {
     factor: [[f64; N]; N],
     index: [usize; N],
     count: usize,
 }
 
 impl<const N: usize> FreeBlock<N> {
-    fn new(h: &[[f64; N]; N], free: &[bool; N]) -> Result<Self, ConstraintError> {
+    pub(crate) fn new(h: &[[f64; N]; N], free: &[bool; N]) -> Result<Self, ConstraintError> {
         let mut block = FreeBlock {
             factor: [[0.0; N]; N],
             index: [0usize; N],
@@ -358,12 +358,12 @@ impl<const N: usize> FreeBlock<N> {
     }
 
     /// The model's index of each free coordinate.
-    fn coordinates(&self) -> &[usize] {
+    pub(crate) fn coordinates(&self) -> &[usize] {
         &self.index[..self.count]
     }
 
     /// `x = H_ff⁻¹ x` on the first `count` entries.
-    fn solve(&self, x: &mut [f64; N]) {
+    pub(crate) fn solve(&self, x: &mut [f64; N]) {
         super::linear::solve_rows(self.factor.as_flattened(), N, x, self.count);
     }
 

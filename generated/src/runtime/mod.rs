@@ -226,52 +226,18 @@ fn hybrid_accelerations<const N: usize>(
     known: &[f64; N],
     free: &[bool; N],
 ) -> Option<[f64; N]> {
-    let (mut block, mut rhs, mut qdd) = ([[0.0; N]; N], [0.0; N], *known);
-    let solved = free_block_solve(
-        h.as_flattened(),
-        b,
-        free,
-        block.as_flattened_mut(),
-        &mut rhs,
-        &mut qdd,
-    );
-    solved.then_some(qdd)
-}
-
-/// [`hybrid_accelerations`] on slices (`h` and `block` row-major, `n = b.len()` square), one
-/// copy for every size: generic over the size, the compaction loops below sent LLVM's loop
-/// unroller into minutes of analysis per model.
-#[inline(never)]
-fn free_block_solve(
-    h: &[f64],
-    b: &[f64],
-    free: &[bool],
-    block: &mut [f64],
-    rhs: &mut [f64],
-    qdd: &mut [f64],
-) -> bool {
-    let n = b.len();
-    let free_coordinates = || (0..n).filter(|&i| free[i]);
-    let mut count = 0;
-    for (r, i) in free_coordinates().enumerate() {
-        let given: f64 = (0..n)
-            .filter(|&j| !free[j])
-            .map(|j| h[i * n + j] * qdd[j])
-            .sum();
-        rhs[r] = b[i] - given;
-        for (column, j) in free_coordinates().enumerate() {
-            block[r * n + column] = h[i * n + j];
-        }
-        count = r + 1;
+    let block = constraint::FreeBlock::new(h, free).ok()?;
+    let given: [f64; N] = core::array::from_fn(|j| if free[j] { 0.0 } else { known[j] });
+    let mut rhs = [0.0; N];
+    for (r, &i) in block.coordinates().iter().enumerate() {
+        rhs[r] = b[i] - h[i].iter().zip(&given).map(|(x, y)| x * y).sum::<f64>();
     }
-    if !linear::factor_rows(block, n, count) {
-        return false;
-    }
-    linear::solve_rows(block, n, rhs, count);
-    for (r, i) in free_coordinates().enumerate() {
+    block.solve(&mut rhs);
+    let mut qdd = given;
+    for (r, &i) in block.coordinates().iter().enumerate() {
         qdd[i] = rhs[r];
     }
-    true
+    Some(qdd)
 }
 
 /// A model with its parameters, prescribed coordinates, road and applied forces.
