@@ -581,10 +581,11 @@ q = { arm_q = 0.3 }
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(lines[0], "t,arm_q,arm_q_rate");
     assert_eq!(lines.len(), 1 + 200_001, "a header and every sample");
-    assert!(
-        lines[lines.len() - 1].starts_with("1e0,"),
-        "{}",
-        lines[lines.len() - 1]
+    let last = lines[lines.len() - 1];
+    assert_eq!(
+        last.split(',').next().map(str::parse::<f64>),
+        Some(Ok(1.0)),
+        "{last}"
     );
     assert_eq!(report.stride, 3);
     assert!(report.rows.len() <= lab::run::KEPT_ROWS);

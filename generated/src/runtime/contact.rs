@@ -178,6 +178,8 @@ where
             self.enforce(*t, state);
             return Ok(());
         }
+        // The forces may have changed since the last call (a controller between samples).
+        stepper.forget_derivative();
         while *t < t_end {
             let (t0, y0) = (*t, *state);
             let mut f = |t: f64, y: &State<N>| self.derivative(t, y);
@@ -192,7 +194,7 @@ where
     /// its mode, moves `(t, state)` back to the earliest switch and flips the modes there.
     fn cut_at_switch(
         &mut self,
-        stepper: &Stepper<N>,
+        stepper: &mut Stepper<N>,
         t0: f64,
         y0: &State<N>,
         t: &mut f64,
@@ -232,6 +234,8 @@ where
         let (loads, _) = self.suspension_at(*t, state);
         let flipped = disagreeing(&self.touching, &loads);
         for i in (0..R).filter(|&i| flipped[i] && unilateral[i]) {
+            // Another contact mode is another derivative at the same state.
+            stepper.forget_derivative();
             self.touching[i] = !self.touching[i];
             on_event(ContactEvent {
                 t: *t,

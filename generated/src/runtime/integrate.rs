@@ -89,7 +89,8 @@ const A: [[f64; 6]; 7] = [
         11.0 / 84.0,
     ],
 ];
-/// Fifth-order weights (the last row of A: the method is first-same-as-last).
+/// Fifth-order weights (the last row of A: the method is first-same-as-last, so the last stage
+/// of an accepted step is the derivative at its end, the first stage of the next step).
 const B5: [f64; 7] = [
     35.0 / 384.0,
     0.0,
@@ -126,6 +127,27 @@ pub struct Adaptive<const N: usize> {
     /// The run's time span `(start, end)`, when known: the rate of progress over it tells early
     /// that a run would spend its whole [`STEP_BUDGET`] (see [`StepFailure::TooSlow`]).
     pub horizon: Option<(f64, f64)>,
+    /// The derivative where the last step ended (or where a rejected attempt started), for the
+    /// next step's first stage: 6 evaluations per step instead of 7.
+    first_stage: Option<FirstStage<N>>,
+}
+
+/// A derivative `f(t, y)` already evaluated.
+#[derive(Clone, Copy, Debug)]
+struct FirstStage<const N: usize> {
+    t: f64,
+    y: State<N>,
+    derivative: State<N>,
+}
+
+impl<const N: usize> FirstStage<N> {
+    /// The derivative, when it is the one at exactly `(t, y)`.
+    fn at(&self, t: f64, y: &State<N>) -> Option<State<N>> {
+        let same =
+            |a: &[f64; N], b: &[f64; N]| a.iter().zip(b).all(|(x, z)| x.to_bits() == z.to_bits());
+        (self.t.to_bits() == t.to_bits() && same(&self.y.q, &y.q) && same(&self.y.qd, &y.qd))
+            .then_some(self.derivative)
+    }
 }
 
 impl<const N: usize> Adaptive<N> {
@@ -138,7 +160,16 @@ impl<const N: usize> Adaptive<N> {
             accepted: 0,
             rejected: 0,
             horizon: None,
+            first_stage: None,
         }
+    }
+
+    /// Forgets the derivative kept from the last step: to be called when the function being
+    /// integrated changes other than through `(t, y)` (new controller forces, a wheel's contact
+    /// mode), since the next step would otherwise start from the old function's derivative.
+    /// [`Adaptive::advance`] calls it first.
+    pub fn forget_derivative(&mut self) {
+        self.first_stage = None;
     }
 
     /// The attempts the whole run would take at the rate of progress so far, checked every
@@ -165,6 +196,7 @@ impl<const N: usize> Adaptive<N> {
 
     /// Advances `(t, y)` to exactly `t_end`, in as many accepted steps as the tolerance needs;
     /// fails when the step no longer advances the time or [`STEP_BUDGET`] attempts are spent.
+    /// `f` may differ from the last call's: the derivative kept from before is not used.
     pub fn advance<E: From<StepFailure>>(
         &mut self,
         f: &mut impl FnMut(f64, &State<N>) -> Derivative<N, E>,
@@ -172,6 +204,7 @@ impl<const N: usize> Adaptive<N> {
         y: &mut State<N>,
         t_end: f64,
     ) -> Result<(), E> {
+        self.forget_derivative();
         while *t < t_end {
             self.step(f, t, y, t_end)?;
         }
@@ -179,7 +212,8 @@ impl<const N: usize> Adaptive<N> {
     }
 
     /// Takes one accepted step from `(t, y)` towards `t_end` (never past it), after as many
-    /// rejected attempts as the tolerance needs.
+    /// rejected attempts as the tolerance needs. When `(t, y)` is where the last step ended, its
+    /// first stage is that step's last (call [`Adaptive::forget_derivative`] when `f` changed).
     pub fn step<E: From<StepFailure>>(
         &mut self,
         f: &mut impl FnMut(f64, &State<N>) -> Derivative<N, E>,
@@ -201,7 +235,12 @@ impl<const N: usize> Adaptive<N> {
                 let attempts = self.accepted + self.rejected;
                 return Err(StepFailure::Budget { t: *t, attempts }.into());
             }
-            let (candidate, error) = dopri_step(f, *t, y, h, self.tolerance)?;
+            let next = if h == remaining { t_end } else { *t + h };
+            let first = match self.first_stage.take().and_then(|kept| kept.at(*t, y)) {
+                Some(derivative) => derivative,
+                None => f(*t, y)?,
+            };
+            let (candidate, error, last) = dopri_step(f, *t, y, h, next, &first, self.tolerance)?;
             // Step size control with the usual safety factor and bounds on the change.
             let factor = if error == 0.0 {
                 5.0
@@ -209,8 +248,13 @@ impl<const N: usize> Adaptive<N> {
                 (0.9 * error.powf(-0.2)).clamp(0.2, 5.0)
             };
             if error <= 1.0 {
-                *t = if h == remaining { t_end } else { *t + h };
+                *t = next;
                 *y = candidate;
+                self.first_stage = Some(FirstStage {
+                    t: next,
+                    y: candidate,
+                    derivative: last,
+                });
                 self.accepted += 1;
                 // A step shortened to land on t_end says nothing about the step to try next.
                 if h == natural {
@@ -220,6 +264,12 @@ impl<const N: usize> Adaptive<N> {
             }
             self.rejected += 1;
             self.step = h * factor.min(1.0);
+            // The next attempt starts where this one did.
+            self.first_stage = Some(FirstStage {
+                t: *t,
+                y: *y,
+                derivative: first,
+            });
         }
         Ok(())
     }
@@ -296,7 +346,7 @@ impl<const N: usize> Stepper<N> {
         self
     }
 
-    /// Advances `(t, y)` to exactly `t_end`.
+    /// Advances `(t, y)` to exactly `t_end`. `f` may differ from the last call's.
     pub fn advance<E: From<StepFailure>>(
         &mut self,
         f: &mut impl FnMut(f64, &State<N>) -> Derivative<N, E>,
@@ -304,14 +354,26 @@ impl<const N: usize> Stepper<N> {
         y: &mut State<N>,
         t_end: f64,
     ) -> Result<(), E> {
+        self.forget_derivative();
         while *t < t_end {
             self.step(f, t, y, t_end)?;
         }
         Ok(())
     }
 
+    /// Forgets what the stepper kept of the function being integrated (see
+    /// [`Adaptive::forget_derivative`]): to be called between [`Stepper::step`]s when `f`
+    /// changed other than through `(t, y)`.
+    pub fn forget_derivative(&mut self) {
+        if let Stepper::Adaptive(a) = self {
+            a.forget_derivative();
+        }
+    }
+
     /// Takes one accepted step from `(t, y)` towards `t_end`, never past it (RK4's last step
-    /// is shortened to land on `t_end`, a sliver merged into it).
+    /// is shortened to land on `t_end`, a sliver merged into it). An adaptive step starts from
+    /// the derivative where the last one ended when `(t, y)` is there (see
+    /// [`Stepper::forget_derivative`]).
     pub fn step<E: From<StepFailure>>(
         &mut self,
         f: &mut impl FnMut(f64, &State<N>) -> Derivative<N, E>,
@@ -353,7 +415,10 @@ impl<const N: usize> Stepper<N> {
     ) -> Result<State<N>, E> {
         match self {
             Stepper::Rk4 { .. } => rk4_step(f, t, y, h),
-            Stepper::Adaptive(a) => Ok(dopri_step(f, t, y, h, a.tolerance)?.0),
+            Stepper::Adaptive(a) => {
+                let first = f(t, y)?;
+                Ok(dopri_step(f, t, y, h, t + h, &first, a.tolerance)?.0)
+            }
         }
     }
 
@@ -366,20 +431,22 @@ impl<const N: usize> Stepper<N> {
     }
 }
 
-/// One Dormand–Prince step: the fifth-order solution and the scaled error norm (≤ 1 accepts).
+/// One Dormand–Prince step of `h` from `(t, y)`, whose first stage `f(t, y)` is `first`: the
+/// fifth-order solution at `next` (`t + h`, or the end it lands on), the scaled error norm (≤ 1
+/// accepts) and the derivative at the solution, the last stage (first-same-as-last: the fifth
+/// order solution is the last stage's state).
+#[allow(clippy::too_many_arguments)]
 fn dopri_step<const N: usize, E>(
     f: &mut impl FnMut(f64, &State<N>) -> Derivative<N, E>,
     t: f64,
     y: &State<N>,
     h: f64,
+    next: f64,
+    first: &State<N>,
     tolerance: f64,
-) -> Result<(State<N>, f64), E> {
-    let zero = State {
-        q: [0.0; N],
-        qd: [0.0; N],
-    };
-    let mut k = [zero; 7];
-    for s in 0..7 {
+) -> Result<(State<N>, f64, State<N>), E> {
+    let mut k = [*first; 7];
+    for s in 1..6 {
         let mut stage = *y;
         for (j, kj) in k.iter().enumerate().take(s) {
             let a = A[s][j];
@@ -390,24 +457,30 @@ fn dopri_step<const N: usize, E>(
         k[s] = f(t + C[s] * h, &stage)?;
     }
     let mut high = *y;
-    let mut error: f64 = 0.0;
     for i in 0..N {
-        let (mut dq5, mut dqd5, mut dq4, mut dqd4) = (0.0, 0.0, 0.0, 0.0);
-        for s in 0..7 {
+        let (mut dq5, mut dqd5) = (0.0, 0.0);
+        for s in 0..6 {
             dq5 += B5[s] * k[s].q[i];
             dqd5 += B5[s] * k[s].qd[i];
-            dq4 += B4[s] * k[s].q[i];
-            dqd4 += B4[s] * k[s].qd[i];
         }
         high.q[i] += h * dq5;
         high.qd[i] += h * dqd5;
+    }
+    k[6] = f(next, &high)?;
+    let mut error: f64 = 0.0;
+    for i in 0..N {
+        let (mut dq, mut dqd) = (0.0, 0.0);
+        for s in 0..7 {
+            dq += (B5[s] - B4[s]) * k[s].q[i];
+            dqd += (B5[s] - B4[s]) * k[s].qd[i];
+        }
         let scale_q = tolerance * (1.0 + y.q[i].abs().max(high.q[i].abs()));
         let scale_qd = tolerance * (1.0 + y.qd[i].abs().max(high.qd[i].abs()));
         error = error
-            .max((h * (dq5 - dq4)).abs() / scale_q)
-            .max((h * (dqd5 - dqd4)).abs() / scale_qd);
+            .max((h * dq).abs() / scale_q)
+            .max((h * dqd).abs() / scale_qd);
     }
-    Ok((high, error))
+    Ok((high, error, k[6]))
 }
 
 #[cfg(test)]

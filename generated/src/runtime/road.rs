@@ -58,8 +58,8 @@ impl Road {
                 offset,
             } => {
                 let k = 2.0 * PI / wavelength;
-                let phase = k * (speed * t + offset);
-                (amplitude * phase.sin(), amplitude * k * speed * phase.cos())
+                let (sin, cos) = crate::math::sincos(k * (speed * t + offset));
+                (amplitude * sin, amplitude * k * speed * cos)
             }
             Road::Step { time, height } => (if t >= *time { *height } else { 0.0 }, 0.0),
             Road::Bump {
@@ -71,11 +71,8 @@ impl Road {
                     return (0.0, 0.0);
                 }
                 let w = 2.0 * PI / duration;
-                let phase = w * (t - start);
-                (
-                    0.5 * height * (1.0 - phase.cos()),
-                    0.5 * height * w * phase.sin(),
-                )
+                let (sin, cos) = crate::math::sincos(w * (t - start));
+                (0.5 * height * (1.0 - cos), 0.5 * height * w * sin)
             }
             Road::Table { times, heights } => table(times, heights, t),
         }

@@ -43,7 +43,7 @@ impl Trajectory {
                 phase,
             } => {
                 let a = frequency * t + phase;
-                let (s, c) = (a.sin(), a.cos());
+                let (s, c) = crate::math::sincos(a);
                 (
                     offset + amplitude * s,
                     amplitude * frequency * c,

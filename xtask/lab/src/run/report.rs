@@ -64,20 +64,23 @@ impl Report {
 /// k-th sample in memory and streams all of them to its CSV.
 pub const KEPT_ROWS: usize = 100_000;
 
-/// One CSV line of a row, at full precision; a value the run could not define (not finite: a
-/// stability measure without a support polygon) is an empty field.
+/// One CSV line of a row, at full precision (the shortest decimals that read back to the same
+/// number, by zmij: several times faster than `format!`, which took a tenth of a short run's
+/// wall time); a value the run could not define (not finite: a stability measure without a
+/// support polygon) is an empty field.
 pub(crate) fn csv_line(row: &[f64]) -> String {
-    let fields: Vec<String> = row
-        .iter()
-        .map(|x| {
-            if x.is_finite() {
-                format!("{x:e}")
-            } else {
-                String::new()
-            }
-        })
-        .collect();
-    fields.join(",") + "\n"
+    let mut line = String::with_capacity(24 * row.len() + 1);
+    let mut decimal = zmij::Buffer::new();
+    for (i, x) in row.iter().enumerate() {
+        if i > 0 {
+            line.push(',');
+        }
+        if x.is_finite() {
+            line.push_str(decimal.format_finite(*x));
+        }
+    }
+    line.push('\n');
+    line
 }
 
 /// The applied forces of the scenario at time `t`.
