@@ -249,6 +249,100 @@ fn the_solves_beside_the_forward_dynamics_are_those_of_the_mass_matrix() {
     check::<TiagoDualPlatform, { tiago::DOF }, { tiago::CORNERS }>("tiago_dual_platform");
 }
 
+/// `forward_dynamics_with_frames`, one generated function for two_puma6 (`closed_chains = true`)
+/// and the trait's two calls for TIAGo++, gives what `forward_dynamics_and_factor` and
+/// `frame_kinematics` give one after the other: the emitter schedules the solve, its factors and
+/// the frames' arrays of one function together.
+#[test]
+fn the_forward_dynamics_with_the_frames_is_the_two_functions() {
+    fn check<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F: usize>(label: &str) {
+        let p = M::Params::default();
+        for k in 0..4 {
+            let x = k as f64;
+            let q: [f64; N] = std::array::from_fn(|i| {
+                0.3 * (x + i as f64).sin() + if i == 2 { 0.55 } else { 0.0 }
+            });
+            let qd: [f64; N] = std::array::from_fn(|i| (0.7 * x + i as f64).cos());
+            let tau: [f64; N] = std::array::from_fn(|i| 5.0 * (1.3 * x + i as f64).sin());
+            let road = [0.01; R];
+            let (mut qdd, mut factor) = ([0.0; N], [[0.0; N]; N]);
+            M::forward_dynamics_and_factor(&p, &q, &qd, &tau, &road, &road, &mut qdd, &mut factor);
+            let (mut position, mut rotation) = ([[0.0; 3]; F], [[[0.0; 3]; 3]; F]);
+            let (mut jacobian, mut bias) = ([[[0.0; N]; 6]; F], [[0.0; 6]; F]);
+            M::frame_kinematics(
+                &p,
+                &q,
+                &qd,
+                &mut position,
+                &mut rotation,
+                &mut jacobian,
+                &mut bias,
+            );
+            let mut fused_qdd = [f64::NAN; N];
+            let mut fused_factor = [[f64::NAN; N]; N];
+            let (mut fused_position, mut fused_rotation) =
+                ([[f64::NAN; 3]; F], [[[f64::NAN; 3]; 3]; F]);
+            let (mut fused_jacobian, mut fused_bias) =
+                ([[[f64::NAN; N]; 6]; F], [[f64::NAN; 6]; F]);
+            M::forward_dynamics_with_frames(
+                &p,
+                &q,
+                &qd,
+                &tau,
+                &road,
+                &road,
+                &mut fused_qdd,
+                &mut fused_factor,
+                &mut fused_position,
+                &mut fused_rotation,
+                &mut fused_jacobian,
+                &mut fused_bias,
+            );
+            let pairs = [
+                ("qdd", qdd.to_vec(), fused_qdd.to_vec()),
+                (
+                    "factor",
+                    factor.as_flattened().to_vec(),
+                    fused_factor.as_flattened().to_vec(),
+                ),
+                (
+                    "position",
+                    position.as_flattened().to_vec(),
+                    fused_position.as_flattened().to_vec(),
+                ),
+                (
+                    "rotation",
+                    rotation.as_flattened().as_flattened().to_vec(),
+                    fused_rotation.as_flattened().as_flattened().to_vec(),
+                ),
+                (
+                    "jacobian",
+                    jacobian.as_flattened().as_flattened().to_vec(),
+                    fused_jacobian.as_flattened().as_flattened().to_vec(),
+                ),
+                (
+                    "bias",
+                    bias.as_flattened().to_vec(),
+                    fused_bias.as_flattened().to_vec(),
+                ),
+            ];
+            for (name, separate, fused) in pairs {
+                assert!(
+                    fused.iter().all(|x| x.is_finite()),
+                    "{label}: {name} not all written"
+                );
+                let deviation = relative_deviation(&fused, &separate);
+                assert!(deviation < 1e-13, "{label}: {name} off by {deviation:e}");
+            }
+        }
+    }
+    check::<TwoPuma6, DOF, CORNERS, FRAMES>("two_puma6");
+    use generated::models::tiago_dual_platform::{self as tiago, TiagoDualPlatform};
+    check::<TiagoDualPlatform, { tiago::DOF }, { tiago::CORNERS }, { tiago::FRAMES }>(
+        "tiago_dual_platform",
+    );
+}
+
 /// The constrained dynamics with prescribed coordinates: prescribing some coordinates the very
 /// accelerations the free constrained dynamics gives them reproduces the free solution, and
 /// they then need no force beyond the applied ones; prescribing others, the equations of motion

@@ -68,6 +68,9 @@ pub struct Derivation {
     /// when the model asks for derivatives: what a unilateral corner's wheel off the road takes
     /// out of the derivatives of the dynamics.
     pub corner_derivatives: Option<Vec<InverseDynamicsDerivatives>>,
+    /// Whether the model's frames close loops (`closed_chains = true`): the forward dynamics
+    /// and the frames' kinematics are then also generated in one function.
+    pub closed_chains: bool,
 }
 
 /// Derives the equations of motion of a validated model.
@@ -196,6 +199,7 @@ pub fn derive(model: &Model) -> Derivation {
         wheel_loads,
         corner_rows,
         corner_derivatives,
+        closed_chains: model.closed_chains,
     }
 }
 

@@ -47,6 +47,27 @@ pub trait Kinematics<const N: usize, const R: usize, const F: usize>: Dynamics<N
         jacobian: &mut [[[f64; N]; 6]; F],
         bias: &mut [[f64; 6]; F],
     );
+    /// `forward_dynamics_and_factor` and `frame_kinematics` at one state: what the constrained
+    /// dynamics evaluates. A model generated with `closed_chains = true` computes both in one
+    /// function that shares their subexpressions; any other model calls the two.
+    #[allow(clippy::too_many_arguments)]
+    fn forward_dynamics_with_frames(
+        p: &Self::Params,
+        q: &[f64; N],
+        qd: &[f64; N],
+        tau: &[f64; N],
+        road: &[f64; R],
+        road_rate: &[f64; R],
+        qdd: &mut [f64; N],
+        factor: &mut [[f64; N]; N],
+        position: &mut [[f64; 3]; F],
+        rotation: &mut [[[f64; 3]; 3]; F],
+        jacobian: &mut [[[f64; N]; 6]; F],
+        bias: &mut [[f64; 6]; F],
+    ) {
+        Self::forward_dynamics_and_factor(p, q, qd, tau, road, road_rate, qdd, factor);
+        Self::frame_kinematics(p, q, qd, position, rotation, jacobian, bias);
+    }
     /// Centre of mass of the whole system, its 3 x N Jacobian and `J̇_com qd`.
     fn center_of_mass(
         p: &Self::Params,
@@ -97,12 +118,43 @@ pub trait Kinematics<const N: usize, const R: usize, const F: usize>: Dynamics<N
 }
 
 /// Implements [`Kinematics`] for a generated model's type by delegating to the module's free
-/// functions of the same names; every generated module ends with it.
+/// functions of the same names; every generated module ends with it (`impl_kinematics!(Model,
+/// closed_chains)` for a model generated with `closed_chains = true`, whose module has the
+/// fused functions too).
 #[macro_export]
 macro_rules! impl_kinematics {
     ($model:ident) => {
+        $crate::impl_kinematics!($model, {});
+    };
+    ($model:ident, closed_chains) => {
+        $crate::impl_kinematics!($model, {
+            #[allow(clippy::too_many_arguments)]
+            fn forward_dynamics_with_frames(
+                p: &Params,
+                q: &[f64; DOF],
+                qd: &[f64; DOF],
+                tau: &[f64; DOF],
+                road: &[f64; CORNERS],
+                road_rate: &[f64; CORNERS],
+                qdd: &mut [f64; DOF],
+                factor: &mut [[f64; DOF]; DOF],
+                position: &mut [[f64; 3]; FRAMES],
+                rotation: &mut [[[f64; 3]; 3]; FRAMES],
+                jacobian: &mut [[[f64; DOF]; 6]; FRAMES],
+                bias: &mut [[f64; 6]; FRAMES],
+            ) {
+                forward_dynamics_with_frames(
+                    p, q, qd, tau, road, road_rate, qdd, factor, position, rotation, jacobian,
+                    bias,
+                )
+            }
+        });
+    };
+    ($model:ident, { $($fused:tt)* }) => {
         impl $crate::Kinematics<DOF, CORNERS, FRAMES> for $model {
             const FRAME_NAMES: [&'static str; FRAMES] = FRAME_NAMES;
+
+            $($fused)*
 
             fn frame_poses(
                 p: &Params,

@@ -452,7 +452,7 @@ fn task_space_specs(d: &Derivation) -> Vec<FunctionSpec> {
         ty: "[[f64; 3]; CORNERS]",
         entries: indexed_rows(&corners),
     };
-    vec![
+    let mut specs = vec![
         FunctionSpec {
             name: "frame_poses",
             doc: "Pose of every named frame (`FRAME_NAMES`): `position[f]` its origin in the inertial frame, `rotation[f]` its axes in inertial coordinates (column `k` is axis `k`), so a point `r` of the frame is at `position[f] + rotation[f] r`.",
@@ -539,7 +539,35 @@ fn task_space_specs(d: &Derivation) -> Vec<FunctionSpec> {
                 entries: indexed(&d.wheel_loads),
             }],
         },
-    ]
+    ];
+    if d.closed_chains {
+        specs.extend(closed_chain_specs(d, || {
+            [position(), rotation(), jacobian(), bias()]
+        }));
+    }
+    specs
+}
+
+/// With `closed_chains = true`: the forward dynamics and the frames' kinematics in one function,
+/// what the constrained dynamics (`runtime::constrained_forward_dynamics`) evaluates at every
+/// step, sharing the angles' sines and cosines. `frames` gives the four outputs of
+/// `frame_kinematics`. (`dynamics_terms` with the frames, for a controller, was measured no
+/// faster than the two calls: they share little else.)
+fn closed_chain_specs(d: &Derivation, frames: impl Fn() -> [Output; 4]) -> [FunctionSpec; 1] {
+    use Input::*;
+    let with_frames = |mut outputs: Vec<Output>| {
+        outputs.extend(frames());
+        outputs
+    };
+    [FunctionSpec {
+        name: "forward_dynamics_with_frames",
+        doc: "`forward_dynamics_and_factor` and `frame_kinematics` in one call, sharing their subexpressions (generated with `closed_chains = true`): what the constrained dynamics of a loop between the frames needs at each evaluation (`runtime::constrained_forward_dynamics`).",
+        inputs: &[Coordinates, Speeds, Forces, Road, RoadRate],
+        outputs: with_frames(vec![Output::SolveAndFactor {
+            matrix: d.mass_matrix.clone(),
+            rhs: d.forward_rhs.clone(),
+        }]),
+    }]
 }
 
 /// The derivatives of the inverse and forward dynamics, for models that ask for them.

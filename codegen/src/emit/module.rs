@@ -129,12 +129,17 @@ impl Context<'_> {
             quote!()
         };
         let name = &model.name;
+        let kinematics = if model.closed_chains {
+            quote!(crate::impl_kinematics!(#model_type, closed_chains);)
+        } else {
+            quote!(crate::impl_kinematics!(#model_type);)
+        };
         quote! {
             #singularity
 
             crate::impl_dynamics!(#model_type, #name);
 
-            crate::impl_kinematics!(#model_type);
+            #kinematics
 
             #linearization
         }

@@ -71,6 +71,11 @@ pub struct Model {
     /// Also generate a Python package (`python = true`) beside a crate of its own
     /// (`cargo xtask gen MODEL --crate DIR` writes it to `DIR/python`).
     pub python: bool,
+    /// The named frames close kinematic loops (`closed_chains = true`: two hands on one
+    /// object): also generate the forward dynamics and the frames' kinematics in one function
+    /// (`forward_dynamics_with_frames`), sharing their subexpressions, for the constrained
+    /// dynamics.
+    pub closed_chains: bool,
     /// Where the model file names each coordinate (byte range), in coordinate order: for the
     /// errors that only the derived equations reveal, such as a coordinate that moves no inertia.
     pub coordinate_spans: Vec<Range<usize>>,
@@ -494,6 +499,19 @@ impl RawModel {
             }
         }
         let frames = validate_frames(self.frames, platform.is_some(), &arms)?;
+        let closed_chains = match &self.closed_chains {
+            Some(key) if *key.get_ref() && frames.len() < 2 => {
+                return fail(
+                    key.span(),
+                    format!(
+                        "`closed_chains = true` needs at least two [[frame]] tables, the frames a loop closes between; this model has {}",
+                        frames.len()
+                    ),
+                );
+            }
+            Some(key) => *key.get_ref(),
+            None => false,
+        };
         let payloads = validate_payloads(self.payloads, &frames, &arms, warnings)?;
         let model = Model {
             name,
@@ -508,6 +526,7 @@ impl RawModel {
             regressor: self.regressor,
             c_abi: self.c_abi,
             python: self.python,
+            closed_chains,
             friction_smoothing: match &self.friction_smoothing {
                 Some(v) => friction_smoothing(v)?,
                 None => DEFAULT_FRICTION_SMOOTHING,

@@ -30,6 +30,8 @@ pub(super) struct RawModel {
     pub(super) c_abi: bool,
     #[serde(default)]
     pub(super) python: bool,
+    #[serde(default)]
+    pub(super) closed_chains: Option<Spanned<bool>>,
     pub(super) platform: Option<RawPlatform>,
     #[serde(default, rename = "corner")]
     pub(super) corners: Vec<RawCorner>,

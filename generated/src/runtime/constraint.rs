@@ -201,19 +201,21 @@ pub fn constrained_forward_dynamics<M, const N: usize, const R: usize, const F: 
 where
     M: Kinematics<N, R, F>,
 {
-    let rows = constraint_rows::<M, N, R, F>(p, q, qd, constraints)?;
+    check_constraints::<F>(constraints)?;
+    let mut frames = FrameKinematics::ZERO;
+    let (mut unconstrained, mut factor) = ([0.0; N], [[0.0; N]; N]);
+    dynamics_with_frames::<M, N, R, F>(
+        p,
+        (q, qd, tau, road, road_rate),
+        &mut unconstrained,
+        &mut factor,
+        &mut frames,
+    );
+    let mut rows = ConstraintRows::ZERO;
+    fill_rows(&frames, qd, constraints, &mut rows);
     let count = rows.count;
-    let (unconstrained, factor) = factored::<M, N, R>(p, q, qd, tau, road, road_rate);
-    // W = L⁻ᵀ Jcᵀ, one row per constraint row: Jc H⁻¹ Jcᵀ = Wᵀ D⁻¹ W, and H⁻¹ Jcᵀ λ =
-    // L⁻¹ D⁻¹ W λ, so each row costs half a solve and the correction one half more.
-    let mut w = [[0.0; N]; MAX_ROWS];
-    for k in 0..count {
-        w[k] = rows.jacobian[k];
-        super::linear::back_through_transpose(&factor, &mut w[k]);
-    }
     if !unconstrained
         .iter()
-        .chain(w[..count].iter().flatten())
         .chain((0..N).map(|i| &factor[i][i]))
         .all(|x| x.is_finite())
     {
@@ -229,12 +231,17 @@ where
             - frequency * frequency * rows.error[k]
             - along;
     }
-    let d_inverse: [f64; N] = core::array::from_fn(|i| factor[i][i]);
-    let lambda = delassus_multipliers(&w, &d_inverse, count, target)?;
-    let mut correction: [f64; N] = core::array::from_fn(|i| {
-        d_inverse[i] * (0..count).map(|k| w[k][i] * lambda[k]).sum::<f64>()
-    });
-    super::linear::forward_through(&factor, &mut correction);
+    let mut lambda = target;
+    let mut correction = [0.0; N];
+    let (factor_flat, jacobian) = (factor.as_flattened(), rows.jacobian[..count].as_flattened());
+    // One weld or less on the narrow rows, up to two welds on the wide ones.
+    if count <= HALF_ROWS {
+        let mut w = [[0.0; HALF_ROWS]; N];
+        correct_through_factor(factor_flat, jacobian, &mut w, &mut lambda, &mut correction)?;
+    } else {
+        let mut w = [[0.0; MAX_ROWS]; N];
+        correct_through_factor(factor_flat, jacobian, &mut w, &mut lambda, &mut correction)?;
+    }
     let qdd: [f64; N] = core::array::from_fn(|i| unconstrained[i] + correction[i]);
     let generalized: [f64; N] =
         core::array::from_fn(|i| (0..count).map(|k| rows.jacobian[k][i] * lambda[k]).sum());
@@ -244,6 +251,70 @@ where
         rows: count,
         generalized,
     })
+}
+
+/// The rows of one weld: the narrow width of [`correct_through_factor`]'s columns.
+const HALF_ROWS: usize = MAX_ROWS / 2;
+
+/// `λ` of `(Jc H⁻¹ Jcᵀ) λ = target` (in `lambda`) and `H⁻¹ Jcᵀ λ` (into `correction`), with
+/// the factors of `H = Lᵀ D L` in `factor` (row-major `n` x `n`, `n = correction.len()`, `L`
+/// below the diagonal, `D⁻¹` on it) and the constraint rows `jacobian` (row-major, `n` wide). `W = L⁻ᵀ Jcᵀ` is held
+/// by coordinate in `w` (zero on entry), all `K` rows of one coordinate side by side, so each
+/// step of the substitution updates every row at once (vector instructions), and an entry of
+/// `L` that is zero (the arms do not couple through `H`) is skipped for all of them; then
+/// `Jc H⁻¹ Jcᵀ = Wᵀ D⁻¹ W`, and `H⁻¹ Jcᵀ λ = L⁻¹ D⁻¹ W λ`. Slices, not arrays of the model's
+/// size: one copy for every model (see [`free_indices`]).
+#[inline(never)]
+fn correct_through_factor<const K: usize>(
+    factor: &[f64],
+    jacobian: &[f64],
+    w: &mut [[f64; K]],
+    lambda: &mut [f64; MAX_ROWS],
+    correction: &mut [f64],
+) -> Result<(), ConstraintError> {
+    let n = correction.len();
+    let count = jacobian.len() / n.max(1);
+    for (k, row) in jacobian.chunks_exact(n.max(1)).enumerate() {
+        for (wi, x) in w.iter_mut().zip(row) {
+            wi[k] = *x;
+        }
+    }
+    for k in (0..n).rev() {
+        let wk = w[k];
+        for (i, wi) in w[..k].iter_mut().enumerate() {
+            let l = factor[k * n + i];
+            if l != 0.0 {
+                for r in 0..K {
+                    wi[r] -= l * wk[r];
+                }
+            }
+        }
+    }
+    let mut a = [[0.0; MAX_ROWS]; MAX_ROWS];
+    for (i, wi) in w.iter().enumerate() {
+        let scaled = wi.map(|x| x * factor[i * n + i]);
+        for j in 0..K {
+            for r in 0..K {
+                a[j][r] += scaled[j] * wi[r];
+            }
+        }
+    }
+    if !a.iter().flatten().all(|x| x.is_finite()) {
+        return Err(ConstraintError::SingularMassMatrix);
+    }
+    *lambda = solve_delassus(&mut a, lambda, count)?;
+    for (i, (c, wi)) in correction.iter_mut().zip(w.iter()).enumerate() {
+        *c = factor[i * n + i] * (0..K).map(|r| wi[r] * lambda[r]).sum::<f64>();
+    }
+    // Forward through L by columns: each entry, once final, updates the later ones
+    // independently of each other (no chain of additions).
+    for i in 0..n {
+        let xi = correction[i];
+        for k in i + 1..n {
+            correction[k] -= factor[k * n + i] * xi;
+        }
+    }
+    Ok(())
 }
 
 /// [`constrained_forward_dynamics`] with some coordinates prescribed: `prescribed[i] =
@@ -552,24 +623,6 @@ fn multipliers<const N: usize>(
     solve_delassus(&mut a, &mut b, count)
 }
 
-/// `λ` of `(Wᵀ D⁻¹ W) λ = b` (the Delassus matrix `Jc H⁻¹ Jcᵀ` from `W = L⁻ᵀ Jcᵀ`, one row of
-/// `w` per constraint row, and `D⁻¹`), by `L D Lᵀ` as in [`multipliers`].
-fn delassus_multipliers<const N: usize>(
-    w: &[[f64; N]; MAX_ROWS],
-    d_inverse: &[f64; N],
-    count: usize,
-    mut b: [f64; MAX_ROWS],
-) -> Result<[f64; MAX_ROWS], ConstraintError> {
-    let mut a = [[0.0; MAX_ROWS]; MAX_ROWS];
-    for i in 0..count {
-        let scaled: [f64; N] = core::array::from_fn(|m| w[i][m] * d_inverse[m]);
-        for j in 0..=i {
-            a[i][j] = dot(&scaled, &w[j]);
-        }
-    }
-    solve_delassus(&mut a, &mut b, count)
-}
-
 /// Solves the leading `count` rows of the symmetric positive definite `a x = b` (lower triangle
 /// read) by `L D Lᵀ` in place, `x` in `b` (zero after `count`): the Delassus matrix's solve, on
 /// its one fixed size so the loops unroll. A pivot below `1e-13` of the largest diagonal entry
@@ -623,13 +676,12 @@ fn solve_delassus(
     Ok(*b)
 }
 
+/// `a · b` ([`super::linear::dot`]).
 fn dot<const N: usize>(a: &[f64; N], b: &[f64; N]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    super::linear::dot(a, b)
 }
 
-/// The rows of every constraint at `(q, qd)`, from the generated frame kinematics (not inlined:
-/// one copy of the frame kinematics per model however many callers).
-#[inline(never)]
+/// The rows of every constraint at `(q, qd)`, from the generated frame kinematics.
 pub fn constraint_rows<M, const N: usize, const R: usize, const F: usize>(
     p: &M::Params,
     q: &[f64; N],
@@ -639,6 +691,39 @@ pub fn constraint_rows<M, const N: usize, const R: usize, const F: usize>(
 where
     M: Kinematics<N, R, F>,
 {
+    check_constraints::<F>(constraints)?;
+    let mut frames = FrameKinematics::ZERO;
+    frames.evaluate::<M, R>(p, q, qd);
+    let mut rows = ConstraintRows::ZERO;
+    fill_rows(&frames, qd, constraints, &mut rows);
+    Ok(rows)
+}
+
+/// [`constraint_rows`] from frame kinematics already evaluated at `(q, qd)`: a controller that
+/// needs the frames itself evaluates them once.
+pub fn constraint_rows_at<const N: usize, const F: usize>(
+    frames: &FrameKinematics<N, F>,
+    qd: &[f64; N],
+    constraints: &[Constraint],
+) -> Result<ConstraintRows<N>, ConstraintError> {
+    check_constraints::<F>(constraints)?;
+    let mut rows = ConstraintRows::ZERO;
+    fill_rows(frames, qd, constraints, &mut rows);
+    Ok(rows)
+}
+
+impl<const N: usize> ConstraintRows<N> {
+    const ZERO: Self = ConstraintRows {
+        jacobian: [[0.0; N]; MAX_ROWS],
+        bias: [0.0; MAX_ROWS],
+        error: [0.0; MAX_ROWS],
+        rate: [0.0; MAX_ROWS],
+        count: 0,
+    };
+}
+
+/// The constraints fit in [`MAX_ROWS`] and name frames of a model with `F` of them.
+fn check_constraints<const F: usize>(constraints: &[Constraint]) -> Result<(), ConstraintError> {
     let total: usize = constraints.iter().map(|c| c.kind.rows()).sum();
     if total > MAX_ROWS {
         return Err(ConstraintError::TooManyRows);
@@ -646,14 +731,24 @@ where
     if constraints.iter().any(|c| c.a >= F || c.b >= F) {
         return Err(ConstraintError::UnknownFrame);
     }
-    let (position, rotation, jacobian, bias) = frame_kinematics_of::<M, N, R, F>(p, q, qd);
-    let mut out = ConstraintRows {
-        jacobian: [[0.0; N]; MAX_ROWS],
-        bias: [0.0; MAX_ROWS],
-        error: [0.0; MAX_ROWS],
-        rate: [0.0; MAX_ROWS],
-        count: total,
-    };
+    Ok(())
+}
+
+/// The rows of the constraints (checked by [`check_constraints`]) into `out`, in place: not
+/// inlined, one copy of the row assembly per model however many callers.
+#[inline(never)]
+fn fill_rows<const N: usize, const F: usize>(
+    frames: &FrameKinematics<N, F>,
+    qd: &[f64; N],
+    constraints: &[Constraint],
+    out: &mut ConstraintRows<N>,
+) {
+    let FrameKinematics {
+        position,
+        rotation,
+        jacobian,
+        bias,
+    } = frames;
     let mut start = 0;
     for c in constraints {
         let (ja, jb) = (&jacobian[c.a], &jacobian[c.b]);
@@ -693,27 +788,38 @@ where
         }
         start += c.kind.rows();
     }
+    out.count = start;
     for k in 0..out.count {
         out.rate[k] = dot(&out.jacobian[k], qd);
     }
-    Ok(out)
 }
 
-/// The generated forward dynamics with the factors of `H`, never inlined (see
-/// [`super::dynamics_terms_of`]).
+/// The generated forward dynamics with the factors of `H`, and the frames' kinematics, into
+/// the caller's buffers (one generated function for a model with `closed_chains = true`); never
+/// inlined (see [`super::dynamics_terms_of`]).
 #[inline(never)]
 #[allow(clippy::type_complexity)]
-fn factored<M: crate::Dynamics<N, R>, const N: usize, const R: usize>(
+fn dynamics_with_frames<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F: usize>(
     p: &M::Params,
-    q: &[f64; N],
-    qd: &[f64; N],
-    tau: &[f64; N],
-    road: &[f64; R],
-    road_rate: &[f64; R],
-) -> ([f64; N], [[f64; N]; N]) {
-    let (mut qdd, mut factor) = ([0.0; N], [[0.0; N]; N]);
-    M::forward_dynamics_and_factor(p, q, qd, tau, road, road_rate, &mut qdd, &mut factor);
-    (qdd, factor)
+    (q, qd, tau, road, road_rate): (&[f64; N], &[f64; N], &[f64; N], &[f64; R], &[f64; R]),
+    qdd: &mut [f64; N],
+    factor: &mut [[f64; N]; N],
+    frames: &mut FrameKinematics<N, F>,
+) {
+    M::forward_dynamics_with_frames(
+        p,
+        q,
+        qd,
+        tau,
+        road,
+        road_rate,
+        qdd,
+        factor,
+        &mut frames.position,
+        &mut frames.rotation,
+        &mut frames.jacobian,
+        &mut frames.bias,
+    );
 }
 
 /// The generated mass matrix, never inlined (see [`super::dynamics_terms_of`]).
@@ -727,10 +833,51 @@ fn mass_matrix_of<M: Kinematics<N, R, F>, const N: usize, const R: usize, const 
     h
 }
 
-/// The generated frame kinematics (poses, Jacobians, `J̇ qd`), never inlined (see
-/// [`super::dynamics_terms_of`]).
-#[inline(never)]
-#[allow(clippy::type_complexity)]
+/// The poses, Jacobians and `J̇ qd` of every frame of a model at one state: what the generated
+/// `frame_kinematics` gives.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrameKinematics<const N: usize, const F: usize> {
+    /// Each frame's origin, inertial axes, m.
+    pub position: [[f64; 3]; F],
+    /// Each frame's axes in inertial axes (columns).
+    pub rotation: [[[f64; 3]; 3]; F],
+    /// Each frame's Jacobian: linear velocity of its origin, then angular velocity, inertial.
+    pub jacobian: [[[f64; N]; 6]; F],
+    /// Each frame's `J̇ qd` (classical acceleration of its origin, then angular acceleration).
+    pub bias: [[f64; 6]; F],
+}
+
+impl<const N: usize, const F: usize> FrameKinematics<N, F> {
+    /// All zero, to be evaluated in place.
+    pub const ZERO: Self = FrameKinematics {
+        position: [[0.0; 3]; F],
+        rotation: [[[0.0; 3]; 3]; F],
+        jacobian: [[[0.0; N]; 6]; F],
+        bias: [[0.0; 6]; F],
+    };
+
+    /// The generated frame kinematics of `M` at `(q, qd)`, in place; never inlined (see
+    /// [`super::dynamics_terms_of`]).
+    #[inline(never)]
+    pub fn evaluate<M: Kinematics<N, R, F>, const R: usize>(
+        &mut self,
+        p: &M::Params,
+        q: &[f64; N],
+        qd: &[f64; N],
+    ) {
+        M::frame_kinematics(
+            p,
+            q,
+            qd,
+            &mut self.position,
+            &mut self.rotation,
+            &mut self.jacobian,
+            &mut self.bias,
+        );
+    }
+}
+
+/// The generated frame kinematics (poses, Jacobians, `J̇ qd`) at `(q, qd)`.
 pub fn frame_kinematics_of<
     M: Kinematics<N, R, F>,
     const N: usize,
@@ -740,24 +887,10 @@ pub fn frame_kinematics_of<
     p: &M::Params,
     q: &[f64; N],
     qd: &[f64; N],
-) -> (
-    [[f64; 3]; F],
-    [[[f64; 3]; 3]; F],
-    [[[f64; N]; 6]; F],
-    [[f64; 6]; F],
-) {
-    let (mut position, mut rotation) = ([[0.0; 3]; F], [[[0.0; 3]; 3]; F]);
-    let (mut jacobian, mut bias) = ([[[0.0; N]; 6]; F], [[0.0; 6]; F]);
-    M::frame_kinematics(
-        p,
-        q,
-        qd,
-        &mut position,
-        &mut rotation,
-        &mut jacobian,
-        &mut bias,
-    );
-    (position, rotation, jacobian, bias)
+) -> FrameKinematics<N, F> {
+    let mut frames = FrameKinematics::ZERO;
+    frames.evaluate::<M, R>(p, q, qd);
+    frames
 }
 
 const IDENTITY: [[f64; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];

@@ -6,38 +6,77 @@
 
 /// Solves `a x = b` by Gaussian elimination with partial pivoting; `None` when `a` is singular
 /// to working precision.
-#[inline(never)]
 pub fn solve<const N: usize>(mut a: [[f64; N]; N], mut b: [f64; N]) -> Option<[f64; N]> {
-    let scale = a.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
-    if scale == 0.0 || !scale.is_finite() {
-        return None;
+    eliminate_rows(a.as_flattened_mut(), N, &mut b).then_some(b)
+}
+
+/// [`solve`] in place on a row-major `n` x `n` matrix (`b` becomes `x`); false when singular.
+/// One copy for every size (see [`factor_rows`]).
+#[inline(never)]
+fn eliminate_rows(a: &mut [f64], n: usize, b: &mut [f64]) -> bool {
+    let scale = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    if !(scale > 0.0 && scale.is_finite()) {
+        return false;
     }
-    for k in 0..N {
-        let pivot = (k..N).max_by(|&i, &j| a[i][k].abs().total_cmp(&a[j][k].abs()))?;
-        if a[pivot][k].abs() <= 1e-13 * scale {
-            return None;
+    for k in 0..n {
+        let (mut pivot, mut largest) = (k, a[k * n + k].abs());
+        for i in k + 1..n {
+            let candidate = a[i * n + k].abs();
+            if candidate > largest {
+                (pivot, largest) = (i, candidate);
+            }
         }
-        a.swap(k, pivot);
-        b.swap(k, pivot);
-        let (upper, lower) = a.split_at_mut(k + 1);
-        let pivot_row = &upper[k];
-        for (offset, row) in lower.iter_mut().enumerate() {
-            let factor = row[k] / pivot_row[k];
+        if largest.is_nan() || largest <= 1e-13 * scale {
+            return false;
+        }
+        if pivot != k {
+            for j in 0..n {
+                a.swap(k * n + j, pivot * n + j);
+            }
+            b.swap(k, pivot);
+        }
+        let (upper, lower) = a.split_at_mut((k + 1) * n);
+        let pivot_row = &upper[k * n + k..k * n + n];
+        let bk = b[k];
+        for (row, bi) in lower.chunks_exact_mut(n).zip(&mut b[k + 1..]) {
+            let factor = row[k] / pivot_row[0];
             if factor == 0.0 {
                 continue;
             }
-            for (x, p) in row[k..].iter_mut().zip(&pivot_row[k..]) {
+            for (x, p) in row[k..].iter_mut().zip(pivot_row) {
                 *x -= factor * p;
             }
-            b[k + 1 + offset] -= factor * b[k];
+            *bi -= factor * bk;
         }
     }
-    let mut x = [0.0; N];
-    for i in (0..N).rev() {
-        let tail: f64 = (i + 1..N).map(|j| a[i][j] * x[j]).sum();
-        x[i] = (b[i] - tail) / a[i][i];
+    for i in (0..n).rev() {
+        let row = &a[i * n..i * n + n];
+        let tail = dot(&row[i + 1..], &b[i + 1..n]);
+        b[i] = (b[i] - tail) / row[i];
     }
-    Some(x)
+    true
+}
+
+/// `a · b` over the shorter of the two, in four partial sums: four independent chains of
+/// additions, which the processor overlaps, where one running sum waits for each addition.
+#[inline]
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut sums = [0.0; 4];
+    let (a4, b4) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = a4
+        .remainder()
+        .iter()
+        .zip(b4.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in a4.zip(b4) {
+        for i in 0..4 {
+            sums[i] += x[i] * y[i];
+        }
+    }
+    (sums[0] + sums[1]) + (sums[2] + sums[3]) + tail
 }
 
 /// Solves the leading `count` x `count` block of a symmetric positive definite `a` against the

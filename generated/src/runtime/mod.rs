@@ -29,9 +29,10 @@ use core::ops::ControlFlow;
 use crate::{Contact, Dynamics, generalized_forces};
 
 pub use constraint::{
-    Constrained, Constraint, ConstraintError, ConstraintKind, ConstraintRows, MAX_ROWS,
-    Stabilization, constrained_forward_dynamics, constrained_hybrid_dynamics, constraint_errors,
-    constraint_rows, frame_kinematics_of, project, project_free, rotation_vector,
+    Constrained, Constraint, ConstraintError, ConstraintKind, ConstraintRows, FrameKinematics,
+    MAX_ROWS, Stabilization, constrained_forward_dynamics, constrained_hybrid_dynamics,
+    constraint_errors, constraint_rows, constraint_rows_at, frame_kinematics_of, project,
+    project_free, rotation_vector,
 };
 pub use contact::{
     ContactChange, ContactEvent, EVENT_TOLERANCE, unilateral_forward_dynamics_derivatives,

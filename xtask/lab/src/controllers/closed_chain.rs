@@ -20,8 +20,8 @@
 
 use generated::Kinematics;
 use generated::runtime::{
-    Applied, Constraint, ConstraintError, constraint_rows, dynamics_terms_of, frame_kinematics_of,
-    rotation_vector, solve,
+    Applied, Constraint, ConstraintError, FrameKinematics, constraint_rows_at, dynamics_terms_of,
+    frame_kinematics_of, rotation_vector, solve,
 };
 
 use super::carry::{Carry, CarryReport, add3 as add, cross3, norm3, sub3};
@@ -68,8 +68,8 @@ pub fn computed<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
     road_rate: &[f64; R],
     constraints: &[Constraint],
 ) -> Result<(Applied<N>, CarryReport), ComputedError> {
-    let rows =
-        constraint_rows::<M, N, R, F>(p, q, qd, constraints).map_err(ComputedError::Constraint)?;
+    let frames: FrameKinematics<N, F> = frame_kinematics_of::<M, N, R, F>(p, q, qd);
+    let rows = constraint_rows_at(&frames, qd, constraints).map_err(ComputedError::Constraint)?;
     if rows.count != 6 || N != 6 + rows.count + 6 {
         return Err(ComputedError::Shape);
     }
@@ -77,7 +77,12 @@ pub fn computed<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
     let (h, c, g) = dynamics_terms_of::<M, N, R>(p, q, qd, road, road_rate);
     let mut jb = [[0.0; N]; 6];
     M::platform_jacobian(p, q, &mut jb);
-    let (position, rotation, jacobian, bias) = frame_kinematics_of::<M, N, R, F>(p, q, qd);
+    let FrameKinematics {
+        position,
+        rotation,
+        jacobian,
+        bias,
+    } = &frames;
     let [h1, h2] = carry.hands;
 
     // Known forces: the path's wrench, and the commanded internal wrench on hand 2 (the
@@ -94,7 +99,7 @@ pub fn computed<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
     });
 
     // The task: the object's frame (hand 1) relative to its target.
-    let (target, lever, wanted) = carry.target(&position, &rotation, q);
+    let (target, lever, wanted) = carry.target(position, rotation, q);
     let deck = carry.deck;
     let velocity = |f: usize| -> [f64; 6] {
         std::array::from_fn(|r| (0..N).map(|k| jacobian[f][r][k] * qd[k]).sum())
