@@ -1,6 +1,25 @@
-//! The `[[frame]]` and `[[payload]]` tables: each on a body the model has, names unique.
+//! The `[[frame]]` and `[[payload]]` tables: each on a body the model has, names unique; and
+//! `closed_chains`, which loops between frames.
 
 use super::*;
+
+/// `closed_chains = true` (a loop closes between frames) needs two frames at least.
+pub(super) fn closed_chains(
+    key: Option<&Spanned<bool>>,
+    frames: &[FrameSpec],
+) -> Result<bool, Located> {
+    match key {
+        Some(key) if *key.get_ref() && frames.len() < 2 => fail(
+            key.span(),
+            format!(
+                "`closed_chains = true` needs at least two [[frame]] tables, the frames a loop closes between; this model has {}",
+                frames.len()
+            ),
+        ),
+        Some(key) => Ok(*key.get_ref()),
+        None => Ok(false),
+    }
+}
 
 /// The `[[frame]]` tables, each on a body the model has, names unique.
 pub(super) fn validate_frames(

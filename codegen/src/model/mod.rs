@@ -499,19 +499,7 @@ impl RawModel {
             }
         }
         let frames = validate_frames(self.frames, platform.is_some(), &arms)?;
-        let closed_chains = match &self.closed_chains {
-            Some(key) if *key.get_ref() && frames.len() < 2 => {
-                return fail(
-                    key.span(),
-                    format!(
-                        "`closed_chains = true` needs at least two [[frame]] tables, the frames a loop closes between; this model has {}",
-                        frames.len()
-                    ),
-                );
-            }
-            Some(key) => *key.get_ref(),
-            None => false,
-        };
+        let closed_chains = closed_chains(self.closed_chains.as_ref(), &frames)?;
         let payloads = validate_payloads(self.payloads, &frames, &arms, warnings)?;
         let model = Model {
             name,
