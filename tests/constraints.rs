@@ -192,6 +192,15 @@ fn a_welded_loop_conserves_energy_and_keeps_the_constraint() {
     assert!(worst_energy < 1e-7, "{worst_energy}");
 }
 
+/// The `k`-th test state of a model with `N` coordinates (as the bench's: the platform 0.55 m up).
+fn test_state<const N: usize>(k: usize) -> ([f64; N], [f64; N], [f64; N]) {
+    let x = k as f64;
+    let q = std::array::from_fn(|i| 0.3 * (x + i as f64).sin() + if i == 2 { 0.55 } else { 0.0 });
+    let qd = std::array::from_fn(|i| (0.7 * x + i as f64).cos());
+    let tau = std::array::from_fn(|i| 5.0 * (1.3 * x + i as f64).sin());
+    (q, qd, tau)
+}
+
 /// `forward_dynamics_and_factor`, which the constrained dynamics stands on: its `qdd` is the
 /// forward dynamics', and its factors solve `H x = b` (`runtime::solve_with_factor`), `H` from the
 /// generated mass matrix solved densely by nalgebra's LU (independent of the generated
@@ -202,12 +211,7 @@ fn the_solves_beside_the_forward_dynamics_are_those_of_the_mass_matrix() {
     fn check<M: Dynamics<N, R>, const N: usize, const R: usize>(label: &str) {
         let p = M::Params::default();
         for k in 0..4 {
-            let x = k as f64;
-            let q: [f64; N] = std::array::from_fn(|i| {
-                0.3 * (x + i as f64).sin() + if i == 2 { 0.55 } else { 0.0 }
-            });
-            let qd: [f64; N] = std::array::from_fn(|i| (0.7 * x + i as f64).cos());
-            let tau: [f64; N] = std::array::from_fn(|i| 5.0 * (1.3 * x + i as f64).sin());
+            let (q, qd, tau) = test_state::<N>(k);
             let road = [0.01; R];
             let mut h = [[0.0; N]; N];
             M::mass_matrix(&p, &q, &mut h);
@@ -216,7 +220,7 @@ fn the_solves_beside_the_forward_dynamics_are_those_of_the_mass_matrix() {
             M::forward_dynamics(&p, &q, &qd, &tau, &road, &road, &mut expected_qdd);
             for count in [1, 12] {
                 let given: Vec<[f64; N]> = (0..count)
-                    .map(|r| std::array::from_fn(|i| ((r * N + i) as f64 * 0.37 + x).sin()))
+                    .map(|r| std::array::from_fn(|i| ((r * N + i) as f64 * 0.37 + k as f64).sin()))
                     .collect();
                 let mut rows = given.clone();
                 let (mut qdd, mut factor) = ([0.0; N], [[0.0; N]; N]);
@@ -258,12 +262,7 @@ fn the_forward_dynamics_with_the_frames_is_the_two_functions() {
     fn check<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F: usize>(label: &str) {
         let p = M::Params::default();
         for k in 0..4 {
-            let x = k as f64;
-            let q: [f64; N] = std::array::from_fn(|i| {
-                0.3 * (x + i as f64).sin() + if i == 2 { 0.55 } else { 0.0 }
-            });
-            let qd: [f64; N] = std::array::from_fn(|i| (0.7 * x + i as f64).cos());
-            let tau: [f64; N] = std::array::from_fn(|i| 5.0 * (1.3 * x + i as f64).sin());
+            let (q, qd, tau) = test_state::<N>(k);
             let road = [0.01; R];
             let (mut qdd, mut factor) = ([0.0; N], [[0.0; N]; N]);
             M::forward_dynamics_and_factor(&p, &q, &qd, &tau, &road, &road, &mut qdd, &mut factor);

@@ -258,12 +258,12 @@ const HALF_ROWS: usize = MAX_ROWS / 2;
 
 /// `λ` of `(Jc H⁻¹ Jcᵀ) λ = target` (in `lambda`) and `H⁻¹ Jcᵀ λ` (into `correction`), with
 /// the factors of `H = Lᵀ D L` in `factor` (row-major `n` x `n`, `n = correction.len()`, `L`
-/// below the diagonal, `D⁻¹` on it) and the constraint rows `jacobian` (row-major, `n` wide). `W = L⁻ᵀ Jcᵀ` is held
-/// by coordinate in `w` (zero on entry), all `K` rows of one coordinate side by side, so each
-/// step of the substitution updates every row at once (vector instructions), and an entry of
-/// `L` that is zero (the arms do not couple through `H`) is skipped for all of them; then
-/// `Jc H⁻¹ Jcᵀ = Wᵀ D⁻¹ W`, and `H⁻¹ Jcᵀ λ = L⁻¹ D⁻¹ W λ`. Slices, not arrays of the model's
-/// size: one copy for every model (see [`free_indices`]).
+/// below the diagonal, `D⁻¹` on it) and the constraint rows `jacobian` (row-major, `n` wide).
+/// `W = L⁻ᵀ Jcᵀ` is held by coordinate in `w` (zero on entry), all `K` rows of one coordinate
+/// side by side, so each step of the substitution updates every row at once (vector
+/// instructions), and an entry of `L` that is zero (the arms do not couple through `H`) is
+/// skipped for all of them; then `Jc H⁻¹ Jcᵀ = Wᵀ D⁻¹ W`, and `H⁻¹ Jcᵀ λ = L⁻¹ D⁻¹ W λ`.
+/// Slices, not arrays of the model's size: one copy for every model (see [`free_indices`]).
 #[inline(never)]
 fn correct_through_factor<const K: usize>(
     factor: &[f64],
