@@ -515,6 +515,41 @@ mod tests {
     }
 
     #[test]
+    fn an_adaptive_step_reuses_its_last_stage_until_told_to_forget_it() {
+        let calls = core::cell::Cell::new(0usize);
+        let mut inner = oscillator(2.0);
+        let mut f = |t: f64, y: &State<1>| {
+            calls.set(calls.get() + 1);
+            inner(t, y)
+        };
+        let mut y = State {
+            q: [1.0],
+            qd: [0.0],
+        };
+        let mut t = 0.0;
+        let mut integrator = Adaptive::new(1e-6, 1e-3);
+        integrator.step = 1e-3;
+        integrator.step(&mut f, &mut t, &mut y, 1.0).unwrap();
+        assert_eq!(calls.get(), 7, "the first step evaluates every stage");
+        for steps in 1..=5 {
+            integrator.step(&mut f, &mut t, &mut y, 1.0).unwrap();
+            assert_eq!(calls.get(), 7 + 6 * steps, "a step after an accepted one");
+        }
+        integrator.forget_derivative();
+        integrator.step(&mut f, &mut t, &mut y, 1.0).unwrap();
+        assert_eq!(
+            calls.get(),
+            7 + 6 * 5 + 7,
+            "after forgetting, all seven again"
+        );
+        // A state changed between steps is a new first stage, without being told.
+        y.q[0] += 1e-9;
+        integrator.step(&mut f, &mut t, &mut y, 1.0).unwrap();
+        assert_eq!(calls.get(), 7 + 6 * 5 + 7 + 7);
+        assert_eq!(integrator.rejected, 0);
+    }
+
+    #[test]
     fn rk4_is_fourth_order() {
         let errors: Vec<f64> = [0.01, 0.005]
             .iter()
