@@ -4,9 +4,9 @@
 
 use generated::models::two_puma6::{self, CORNERS, DOF, FRAMES, Params, TwoPuma6};
 use generated::runtime::{
-    Applied, Constraint, ConstraintKind, Integrator, SimError, Stabilization, State, Stepper,
-    constrained_forward_dynamics, constrained_static_equilibrium, constraint_errors,
-    constraint_rows, project,
+    Applied, ConstrainedWorkspace, Constraint, ConstraintKind, Integrator, SimError, Stabilization,
+    State, Stepper, constrained_forward_dynamics, constrained_forward_dynamics_in,
+    constrained_static_equilibrium, constraint_errors, constraint_rows, project,
 };
 use generated::{Dynamics, Kinematics};
 use serde::Deserialize;
@@ -50,6 +50,8 @@ fn constrained_accelerations_and_forces_match_pinocchio() {
     let p = Params::default();
     let (mut worst_qdd, mut worst_force, mut worst_velocity) = (0.0f64, 0.0f64, 0.0f64);
     let mut kinds = [0; 2];
+    // One workspace for all the states, welds and points mixed, as an integrator keeps it.
+    let mut workspace = ConstrainedWorkspace::new();
     for s in &golden.states {
         let kind = match s.kind.as_str() {
             "weld" => ConstraintKind::Weld,
@@ -72,7 +74,8 @@ fn constrained_accelerations_and_forces_match_pinocchio() {
             "{translation} {rotation}"
         );
         worst_velocity = worst_velocity.max(velocity);
-        let out = constrained_forward_dynamics::<TwoPuma6, DOF, CORNERS, FRAMES>(
+        let out = constrained_forward_dynamics_in::<TwoPuma6, DOF, CORNERS, FRAMES>(
+            &mut workspace,
             &p,
             &q,
             &qd,
@@ -190,6 +193,63 @@ fn a_welded_loop_conserves_energy_and_keeps_the_constraint() {
     );
     assert!(worst_drift < 1e-9, "{worst_drift}");
     assert!(worst_energy < 1e-7, "{worst_energy}");
+}
+
+/// A workspace kept from one call to the next leaves nothing of one state in the next: after a
+/// weld and a point at other states, each call gives exactly what a fresh one does, and the
+/// workspace holds the rows of the state just evaluated.
+#[test]
+fn a_kept_workspace_gives_what_a_fresh_one_gives() {
+    let p = Params::default();
+    let mut workspace = ConstrainedWorkspace::new();
+    for k in 0..6 {
+        let (q, qd, tau) = test_state::<DOF>(k);
+        let kind = if k % 2 == 0 {
+            ConstraintKind::Weld
+        } else {
+            ConstraintKind::Point
+        };
+        // Placed at another state, so the errors and the stabilization are not zero.
+        let constraint = as_placed(kind, &p, &test_state::<DOF>(k + 7).0);
+        let road = [0.01 * k as f64; CORNERS];
+        let stabilization = Stabilization {
+            frequency: 20.0,
+            damping_ratio: 1.0,
+        };
+        let constraints = [constraint];
+        let kept = constrained_forward_dynamics_in::<TwoPuma6, DOF, CORNERS, FRAMES>(
+            &mut workspace,
+            &p,
+            &q,
+            &qd,
+            &tau,
+            &road,
+            &road,
+            &constraints,
+            stabilization,
+        )
+        .unwrap();
+        let fresh = constrained_forward_dynamics::<TwoPuma6, DOF, CORNERS, FRAMES>(
+            &p,
+            &q,
+            &qd,
+            &tau,
+            &road,
+            &road,
+            &constraints,
+            stabilization,
+        )
+        .unwrap();
+        assert_eq!(kept, fresh, "state {k}");
+        assert_eq!(kept.rows, kind.rows());
+        let rows =
+            constraint_rows::<TwoPuma6, DOF, CORNERS, FRAMES>(&p, &q, &qd, &constraints).unwrap();
+        assert_eq!(workspace.rows.count, rows.count);
+        for r in 0..rows.count {
+            let deviation = relative_deviation(&workspace.rows.jacobian[r], &rows.jacobian[r]);
+            assert!(deviation < 1e-12, "state {k}, row {r}: {deviation}");
+        }
+    }
 }
 
 /// The `k`-th test state of a model with `N` coordinates (as the bench's: the platform 0.55 m up).

@@ -210,10 +210,13 @@ fn time_model<M: Linearization<12, 4> + Kinematics<12, 4, 2>>(label: &str) {
 }
 
 /// The constrained forward dynamics of two_puma6 with a weld between its two tools, on states
-/// made like the C++ side's (q_i = 0.3 sin(k + i), +0.55 on z; qd_i = cos(0.7 k + i); tau = 10).
+/// made like the C++ side's (q_i = 0.3 sin(k + i), +0.55 on z; qd_i = cos(0.7 k + i); tau = 10),
+/// in a workspace kept between calls as an integrator keeps it (Pinocchio's `Data`).
 fn time_constrained() {
     use generated::Dynamics;
-    use generated::runtime::{Constraint, Stabilization, constrained_forward_dynamics};
+    use generated::runtime::{
+        ConstrainedWorkspace, Constraint, Stabilization, constrained_forward_dynamics_in,
+    };
     use two_puma6::{CORNERS, DOF, FRAMES, Params, TwoPuma6};
     let p = Params::default();
     let s: Vec<([f64; DOF], [f64; DOF])> = (0..STATES)
@@ -229,9 +232,11 @@ fn time_constrained() {
     TwoPuma6::frame_poses(&p, &s[0].0, &mut position, &mut rotation);
     let weld = [Constraint::weld_as_placed(0, 1, &position, &rotation)];
     let (tau, road) = ([10.0; DOF], [0.0; CORNERS]);
+    let mut workspace = ConstrainedWorkspace::new();
     let constrained = median_ns(|i| {
         let (q, qd) = &s[i % STATES];
-        let out = constrained_forward_dynamics::<TwoPuma6, DOF, CORNERS, FRAMES>(
+        let out = constrained_forward_dynamics_in::<TwoPuma6, DOF, CORNERS, FRAMES>(
+            &mut workspace,
             black_box(&p),
             black_box(q),
             black_box(qd),

@@ -26,6 +26,7 @@
 //! metric of `H`, which changes the kinetic energy least), to be called after each step.
 
 use crate::Kinematics;
+use crate::math::mul_add;
 
 /// At most this many constraint rows in all (two welds).
 pub const MAX_ROWS: usize = 12;
@@ -185,9 +186,10 @@ pub struct ConstraintRows<const N: usize> {
 }
 
 /// Constrained forward dynamics (see the module documentation): the accelerations and
-/// constraint wrenches under the generalized forces `tau`.
+/// constraint wrenches under the generalized forces `tau`. A caller that evaluates it often (an
+/// integrator) keeps a [`ConstrainedWorkspace`] and calls [`constrained_forward_dynamics_in`],
+/// which does not clear 8 kB of buffers at every call (about a twentieth of its time).
 #[allow(clippy::too_many_arguments)]
-#[inline(never)]
 pub fn constrained_forward_dynamics<M, const N: usize, const R: usize, const F: usize>(
     p: &M::Params,
     q: &[f64; N],
@@ -201,18 +203,87 @@ pub fn constrained_forward_dynamics<M, const N: usize, const R: usize, const F: 
 where
     M: Kinematics<N, R, F>,
 {
+    let mut workspace = ConstrainedWorkspace::new();
+    constrained_forward_dynamics_in::<M, N, R, F>(
+        &mut workspace,
+        p,
+        q,
+        qd,
+        tau,
+        road,
+        road_rate,
+        constraints,
+        stabilization,
+    )
+}
+
+/// What [`constrained_forward_dynamics_in`] computes on the way to the accelerations, in the
+/// caller's keeping so that no call clears or copies it: after a call, the state's frame
+/// kinematics, the factors of its `H`, its constraint rows and its unconstrained accelerations
+/// (each call overwrites every field it uses).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ConstrainedWorkspace<const N: usize, const F: usize> {
+    /// The frames' poses, Jacobians and `J̇ qd`.
+    pub frames: FrameKinematics<N, F>,
+    /// The factors of `H = Lᵀ D L` as the generated `forward_dynamics_and_factor` gives them.
+    pub factor: [[f64; N]; N],
+    /// The rows of the constraints.
+    pub rows: ConstraintRows<N>,
+    /// `H⁻¹ (tau - C - G)`: the accelerations without the constraints.
+    pub unconstrained: [f64; N],
+}
+
+impl<const N: usize, const F: usize> ConstrainedWorkspace<N, F> {
+    /// A workspace for a model of `N` coordinates and `F` frames, all zero.
+    pub const fn new() -> Self {
+        ConstrainedWorkspace {
+            frames: FrameKinematics::ZERO,
+            factor: [[0.0; N]; N],
+            rows: ConstraintRows::ZERO,
+            unconstrained: [0.0; N],
+        }
+    }
+}
+
+impl<const N: usize, const F: usize> Default for ConstrainedWorkspace<N, F> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// [`constrained_forward_dynamics`] in the caller's `workspace`, which holds, after the call,
+/// what it computed on the way (see [`ConstrainedWorkspace`]).
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+pub fn constrained_forward_dynamics_in<M, const N: usize, const R: usize, const F: usize>(
+    workspace: &mut ConstrainedWorkspace<N, F>,
+    p: &M::Params,
+    q: &[f64; N],
+    qd: &[f64; N],
+    tau: &[f64; N],
+    road: &[f64; R],
+    road_rate: &[f64; R],
+    constraints: &[Constraint],
+    stabilization: Stabilization,
+) -> Result<Constrained<N>, ConstraintError>
+where
+    M: Kinematics<N, R, F>,
+{
     check_constraints::<F>(constraints)?;
-    let mut frames = FrameKinematics::ZERO;
-    let (mut unconstrained, mut factor) = ([0.0; N], [[0.0; N]; N]);
+    let ConstrainedWorkspace {
+        frames,
+        factor,
+        rows,
+        unconstrained,
+    } = workspace;
     dynamics_with_frames::<M, N, R, F>(
         p,
         (q, qd, tau, road, road_rate),
-        &mut unconstrained,
-        &mut factor,
-        &mut frames,
+        unconstrained,
+        factor,
+        frames,
     );
-    let mut rows = ConstraintRows::ZERO;
-    fill_rows(&frames, qd, constraints, &mut rows);
+    fill_rows(frames, qd, constraints, rows);
     let count = rows.count;
     if !unconstrained
         .iter()
@@ -223,15 +294,14 @@ where
         return Err(ConstraintError::SingularMassMatrix);
     }
     let (frequency, z) = (stabilization.frequency, stabilization.damping_ratio);
-    let mut target = [0.0; MAX_ROWS];
-    for (k, t) in target.iter_mut().enumerate().take(count) {
-        let along = dot(&rows.jacobian[k], &unconstrained);
+    let mut lambda = [0.0; MAX_ROWS];
+    for (k, t) in lambda.iter_mut().enumerate().take(count) {
+        let along = dot(&rows.jacobian[k], unconstrained);
         *t = -rows.bias[k]
             - 2.0 * z * frequency * rows.rate[k]
             - frequency * frequency * rows.error[k]
             - along;
     }
-    let mut lambda = target;
     let mut correction = [0.0; N];
     let (factor_flat, jacobian) = (factor.as_flattened(), rows.jacobian[..count].as_flattened());
     // One weld or less on the narrow rows, up to two welds on the wide ones.
@@ -279,39 +349,46 @@ fn correct_through_factor<const K: usize>(
             wi[k] = *x;
         }
     }
-    for k in (0..n).rev() {
-        let wk = w[k];
-        for (i, wi) in w[..k].iter_mut().enumerate() {
-            let l = factor[k * n + i];
+    // Rows of `L` by coordinate, each `n` wide: `L[k][i]` for `i < k` in `rows[k][..k]`.
+    let rows = || factor.chunks_exact(n.max(1));
+    for (k, l_row) in rows().enumerate().rev() {
+        let (before, from_k) = w.split_at_mut(k);
+        let wk = from_k[0];
+        for (wi, &l) in before.iter_mut().zip(l_row) {
             if l != 0.0 {
                 for r in 0..K {
-                    wi[r] -= l * wk[r];
+                    wi[r] = mul_add(-l, wk[r], wi[r]);
                 }
             }
         }
     }
-    let mut a = [[0.0; MAX_ROWS]; MAX_ROWS];
+    let mut a = [[0.0; K]; K];
     for (i, wi) in w.iter().enumerate() {
         let scaled = wi.map(|x| x * factor[i * n + i]);
         for j in 0..K {
             for r in 0..K {
-                a[j][r] += scaled[j] * wi[r];
+                a[j][r] = mul_add(scaled[j], wi[r], a[j][r]);
             }
         }
     }
     if !a.iter().flatten().all(|x| x.is_finite()) {
         return Err(ConstraintError::SingularMassMatrix);
     }
-    *lambda = solve_delassus(&mut a, lambda, count)?;
+    solve_delassus(&mut a, lambda, count)?;
     for (i, (c, wi)) in correction.iter_mut().zip(w.iter()).enumerate() {
-        *c = factor[i * n + i] * (0..K).map(|r| wi[r] * lambda[r]).sum::<f64>();
+        let along = (0..K).fold(0.0, |sum, r| mul_add(wi[r], lambda[r], sum));
+        *c = factor[i * n + i] * along;
     }
     // Forward through L by columns: each entry, once final, updates the later ones
-    // independently of each other (no chain of additions).
+    // independently of each other (no chain of additions); the zeros of `L` (one arm's
+    // coordinates against the other's) are skipped.
     for i in 0..n {
         let xi = correction[i];
-        for k in i + 1..n {
-            correction[k] -= factor[k * n + i] * xi;
+        for (k, l_row) in rows().enumerate().skip(i + 1) {
+            let l = l_row[i];
+            if l != 0.0 {
+                correction[k] = mul_add(-l, xi, correction[k]);
+            }
         }
     }
     Ok(())
@@ -330,7 +407,6 @@ fn correct_through_factor<const K: usize>(
 /// are solved as the whole system is, with a dense `L D Lᵀ` of the free block `H_ff`. Without
 /// prescribed coordinates this is [`constrained_forward_dynamics`].
 #[allow(clippy::too_many_arguments)]
-#[inline(never)]
 pub fn constrained_hybrid_dynamics<M, const N: usize, const R: usize, const F: usize>(
     p: &M::Params,
     q: &[f64; N],
@@ -345,8 +421,44 @@ pub fn constrained_hybrid_dynamics<M, const N: usize, const R: usize, const F: u
 where
     M: Kinematics<N, R, F>,
 {
+    let mut workspace = ConstrainedWorkspace::new();
+    constrained_hybrid_dynamics_in::<M, N, R, F>(
+        &mut workspace,
+        p,
+        q,
+        qd,
+        tau,
+        road,
+        road_rate,
+        constraints,
+        stabilization,
+        prescribed,
+    )
+}
+
+/// [`constrained_hybrid_dynamics`] in the caller's `workspace`: without prescribed coordinates
+/// it is [`constrained_forward_dynamics_in`] (and the workspace holds what that leaves); with
+/// them the workspace is not used.
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+pub fn constrained_hybrid_dynamics_in<M, const N: usize, const R: usize, const F: usize>(
+    workspace: &mut ConstrainedWorkspace<N, F>,
+    p: &M::Params,
+    q: &[f64; N],
+    qd: &[f64; N],
+    tau: &[f64; N],
+    road: &[f64; R],
+    road_rate: &[f64; R],
+    constraints: &[Constraint],
+    stabilization: Stabilization,
+    prescribed: &[Option<f64>; N],
+) -> Result<(Constrained<N>, [f64; N]), ConstraintError>
+where
+    M: Kinematics<N, R, F>,
+{
     if prescribed.iter().all(Option::is_none) {
-        let free = constrained_forward_dynamics::<M, N, R, F>(
+        let free = constrained_forward_dynamics_in::<M, N, R, F>(
+            workspace,
             p,
             q,
             qd,
@@ -620,43 +732,46 @@ fn multipliers<const N: usize>(
             a[i][j] = dot(&rows.jacobian[i], &y[j]);
         }
     }
-    solve_delassus(&mut a, &mut b, count)
+    solve_delassus(&mut a, &mut b, count)?;
+    Ok(b)
 }
 
 /// Solves the leading `count` rows of the symmetric positive definite `a x = b` (lower triangle
 /// read) by `L D Lᵀ` in place, `x` in `b` (zero after `count`): the Delassus matrix's solve, on
-/// its one fixed size so the loops unroll. A pivot below `1e-13` of the largest diagonal entry
-/// means dependent rows.
+/// the fixed size `K` of its buffer so the loops unroll, one division per pivot. A pivot below
+/// `1e-13` of the largest diagonal entry means dependent rows.
 #[inline(never)]
-fn solve_delassus(
-    a: &mut [[f64; MAX_ROWS]; MAX_ROWS],
+fn solve_delassus<const K: usize>(
+    a: &mut [[f64; K]; K],
     b: &mut [f64; MAX_ROWS],
     count: usize,
-) -> Result<[f64; MAX_ROWS], ConstraintError> {
-    let count = count.min(MAX_ROWS);
+) -> Result<(), ConstraintError> {
+    let count = count.min(K);
     let scale = (0..count).fold(0.0f64, |m, i| m.max(a[i][i].abs()));
     if count > 0 && !(scale > 0.0 && scale.is_finite()) {
         return Err(ConstraintError::SingularConstraints);
     }
-    let mut d = [0.0; MAX_ROWS];
+    // `D_j` and `1 / D_j`, for the columns of `L` and the solve.
+    let (mut pivots, mut inverse) = ([0.0; K], [0.0; K]);
     for j in 0..count {
         // `L_jk D_k`, shared by the pivot and every entry below it.
-        let mut scaled = [0.0; MAX_ROWS];
+        let mut scaled = [0.0; K];
         let mut pivot = a[j][j];
         for k in 0..j {
-            scaled[k] = a[j][k] * d[k];
+            scaled[k] = a[j][k] * pivots[k];
             pivot -= a[j][k] * scaled[k];
         }
         if pivot.is_nan() || pivot <= 1e-13 * scale {
             return Err(ConstraintError::SingularConstraints);
         }
-        d[j] = pivot;
+        pivots[j] = pivot;
+        inverse[j] = 1.0 / pivot;
         for i in j + 1..count {
             let mut s = a[i][j];
             for k in 0..j {
                 s -= a[i][k] * scaled[k];
             }
-            a[i][j] = s / pivot;
+            a[i][j] = s * inverse[j];
         }
     }
     for i in 0..count {
@@ -665,7 +780,7 @@ fn solve_delassus(
         }
     }
     for i in 0..count {
-        b[i] /= d[i];
+        b[i] *= inverse[i];
     }
     for i in (0..count).rev() {
         for k in i + 1..count {
@@ -673,7 +788,7 @@ fn solve_delassus(
         }
     }
     b[count..].fill(0.0);
-    Ok(*b)
+    Ok(())
 }
 
 /// `a · b` ([`super::linear::dot`]).

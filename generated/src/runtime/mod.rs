@@ -29,8 +29,9 @@ use core::ops::ControlFlow;
 use crate::{Contact, Dynamics, generalized_forces};
 
 pub use constraint::{
-    Constrained, Constraint, ConstraintError, ConstraintKind, ConstraintRows, FrameKinematics,
-    MAX_ROWS, Stabilization, constrained_forward_dynamics, constrained_hybrid_dynamics,
+    Constrained, ConstrainedWorkspace, Constraint, ConstraintError, ConstraintKind, ConstraintRows,
+    FrameKinematics, MAX_ROWS, Stabilization, constrained_forward_dynamics,
+    constrained_forward_dynamics_in, constrained_hybrid_dynamics, constrained_hybrid_dynamics_in,
     constraint_errors, constraint_rows, constraint_rows_at, frame_kinematics_of, project,
     project_free, rotation_vector,
 };

@@ -4,14 +4,16 @@
 //! the loop closed by the scenario's controller (`[controller] kind = "carry"`, see
 //! [`crate::controllers::carry`]) or its applied forces.
 
+use std::cell::RefCell;
 use std::io::Write as _;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use generated::runtime::{
-    Applied, Constrained, Constraint, ConstraintError, ConstraintKind, SimError, Stabilization,
-    State, StepFailure, Stepper, Trajectory, constrained_hybrid_dynamics,
-    constrained_static_equilibrium, constraint_errors, project_free,
+    Applied, Constrained, ConstrainedWorkspace, Constraint, ConstraintError, ConstraintKind,
+    SimError, Stabilization, State, StepFailure, Stepper, Trajectory, constrained_hybrid_dynamics,
+    constrained_hybrid_dynamics_in, constrained_static_equilibrium, constraint_errors,
+    project_free,
 };
 use generated::{Kinematics, Parameters, generalized_forces};
 
@@ -84,7 +86,8 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
     let continuous = controller.as_ref().is_some_and(Carry::continuous);
     // The constrained dynamics at `(t, y)` with the prescribed coordinates on their
     // trajectories: the result, the forces the prescribed coordinates need, and the state as
-    // evaluated.
+    // evaluated; its buffers kept from one evaluation to the next.
+    let workspace = RefCell::new(ConstrainedWorkspace::<N, F>::new());
     let evaluate = |controller: &Option<Carry<N>>, held: &Applied<N>, t: f64, y: &State<N>| {
         let held = if continuous {
             tick(controller, t, y)
@@ -93,7 +96,9 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
         } else {
             *held
         };
-        dynamics_at::<M, N, R, F>(&params, scenario, &constraints, stabilization, &held, t, y)
+        let workspace = &mut workspace.borrow_mut();
+        let model = (&params, scenario, &constraints[..], stabilization);
+        dynamics_at::<M, N, R, F>(workspace, model, &held, t, y)
             .map_err(|e| StepError::Sim(SimError::from(e)))
     };
     // The controller's period; without one (or continuous), no ticks.
@@ -241,12 +246,15 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
 /// the prescribed coordinates need, and the state as evaluated. Not inlined into the
 /// integrator's stages: one copy per model keeps the build fast.
 #[inline(never)]
-#[allow(clippy::too_many_arguments)]
+#[allow(clippy::type_complexity)]
 fn dynamics_at<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F: usize>(
-    params: &M::Params,
-    scenario: &Resolved<N, R>,
-    constraints: &[Constraint],
-    stabilization: Stabilization,
+    workspace: &mut ConstrainedWorkspace<N, F>,
+    (params, scenario, constraints, stabilization): (
+        &M::Params,
+        &Resolved<N, R>,
+        &[Constraint],
+        Stabilization,
+    ),
     held: &Applied<N>,
     t: f64,
     y: &State<N>,
@@ -265,7 +273,8 @@ fn dynamics_at<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F: 
     let tau = generalized_forces(&jb, &forces.joint, &forces.wrench);
     let at: [(f64, f64); R] = std::array::from_fn(|i| scenario.road[i].height_and_rate(t));
     let (road, road_rate) = (at.map(|h| h.0), at.map(|h| h.1));
-    let (constrained, prescribed_forces) = constrained_hybrid_dynamics::<M, N, R, F>(
+    let (constrained, prescribed_forces) = constrained_hybrid_dynamics_in::<M, N, R, F>(
+        workspace,
         params,
         &y.q,
         &y.qd,
