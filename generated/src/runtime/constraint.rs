@@ -188,7 +188,8 @@ pub struct ConstraintRows<const N: usize> {
 /// Constrained forward dynamics (see the module documentation): the accelerations and
 /// constraint wrenches under the generalized forces `tau`. A caller that evaluates it often (an
 /// integrator) keeps a [`ConstrainedWorkspace`] and calls [`constrained_forward_dynamics_in`],
-/// which does not clear 8 kB of buffers at every call (about a twentieth of its time).
+/// which does not clear its buffers at every call (8 kB on two_puma6, about a twentieth of the
+/// time).
 #[allow(clippy::too_many_arguments)]
 pub fn constrained_forward_dynamics<M, const N: usize, const R: usize, const F: usize>(
     p: &M::Params,
