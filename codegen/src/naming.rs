@@ -15,21 +15,33 @@ pub fn camel_case(name: &str) -> String {
         .collect()
 }
 
-/// A snake_case name for a vendor's joint name: lower case, every other character an
-/// underscore, no doubled, leading or trailing underscore, a leading digit prefixed by `j`, a
-/// keyword suffixed by `_joint` (`FR_hip_joint` -> `fr_hip_joint`, `J1` -> `j1`,
-/// `joint_8.0` -> `joint_8_0`, `2nd` -> `j2nd`).
+/// A snake_case name for a vendor's joint name: a camelCase word boundary becomes an underscore
+/// (`jointGripper` -> `joint_gripper`, `HTTPServer` -> `http_server`), then lower case, every
+/// other character an underscore, no doubled, leading or trailing underscore, a leading digit
+/// prefixed by `j`, a keyword suffixed by `_joint` (`FR_hip_joint` -> `fr_hip_joint`, `J1` ->
+/// `j1`, `joint_8.0` -> `joint_8_0`, `2nd` -> `j2nd`).
 pub fn snake_case_of(name: &str) -> String {
-    let lowered: String = name
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() {
-                c.to_ascii_lowercase()
-            } else {
-                '_'
+    let chars: Vec<char> = name.chars().collect();
+    let mut lowered = String::with_capacity(name.len() + 4);
+    for (i, &c) in chars.iter().enumerate() {
+        if c.is_ascii_uppercase() && i > 0 {
+            let before = chars[i - 1];
+            let after = chars.get(i + 1).copied();
+            // A capital after a lower-case letter or a digit starts a word (`jointGripper`),
+            // and so does the last capital of a run before a lower-case letter (`HTTPServer`).
+            let starts_word = before.is_ascii_lowercase()
+                || before.is_ascii_digit()
+                || (before.is_ascii_uppercase() && after.is_some_and(|a| a.is_ascii_lowercase()));
+            if starts_word {
+                lowered.push('_');
             }
-        })
-        .collect();
+        }
+        lowered.push(if c.is_ascii_alphanumeric() {
+            c.to_ascii_lowercase()
+        } else {
+            '_'
+        });
+    }
     let words: Vec<&str> = lowered.split('_').filter(|w| !w.is_empty()).collect();
     let mut out = words.join("_");
     if out.is_empty() {

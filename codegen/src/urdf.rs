@@ -25,8 +25,7 @@ pub enum BaseMass {
     /// It is already part of the platform's mass (`base_mass = "ignore"`).
     Ignore,
     /// The base link is a link of the platform's own URDF body (`[platform] urdf`), which holds
-    /// it and everything rigid to it: the moving joints left out at the base are the platform's
-    /// (its wheels), so they are not warned about.
+    /// it and everything rigid to it.
     OfPlatform,
     /// The model file does not say: ignored, with a warning.
     Unstated,
@@ -66,8 +65,56 @@ pub struct Chain {
     /// The moving joints held rigid because they are on no path (`others = "locked"`), or
     /// follow a locked joint, by URDF name with their value, in the file's order.
     pub held: Vec<(String, f64)>,
+    /// The moving joints left out with everything beyond them. Whether that loses anything
+    /// depends on the rest of the model (another arm, or the platform, may hold those links),
+    /// so the model warns about them once every body is read ([`LeftOut::warning`]).
+    pub left_out: LeftOut,
+    /// The mass of the base link and of the links fixed to it, when the model file does not say
+    /// what becomes of it (`base_mass` unstated) and it is not zero: it is ignored, with a
+    /// warning unless another body of the model holds the base link.
+    pub unstated_base_mass: Option<f64>,
     /// What was ignored or changed, for the user.
     pub warnings: Vec<String>,
+}
+
+/// The warning for a base link whose mass the model file does not place (`base_mass` unstated),
+/// `mass` kg with the links fixed to it.
+pub fn unstated_base_mass_warning(base: &str, mass: f64) -> String {
+    format!(
+        "the mass of the URDF base link `{base}` and of the links fixed to it ({mass} kg) is ignored: it is taken to be part of what the arm is mounted on (say `base_mass = \"platform\"` for the platform to carry it, or `base_mass = \"ignore\"`)"
+    )
+}
+
+/// The moving joints of a URDF arm that are on no path to its tips and that nothing holds.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LeftOut {
+    /// The base link, for the warning.
+    pub base: String,
+    /// What the paths reach (`` `tip` ``, or "every leaf"), for the warning.
+    pub reach: String,
+    /// Each joint left out, by URDF name, with the link it moves.
+    pub joints: Vec<(String, String)>,
+}
+
+impl LeftOut {
+    /// The warning about the joints whose links `held` says no body of the model holds (or
+    /// that another warning names already), if there are any.
+    pub fn warning(&self, mut held: impl FnMut(&str) -> bool) -> Option<String> {
+        let lost: Vec<&str> = self
+            .joints
+            .iter()
+            .filter(|(_, child)| !held(child))
+            .map(|(joint, _)| joint.as_str())
+            .collect();
+        let first = lost.first()?;
+        Some(format!(
+            "moving joints `{}` are not on the paths from `{}` to {}: they and the links beyond them are left out (hold one at a value with `locked = {{ {} = 0.0 }}` to keep its links, or all with `others = \"locked\"`)",
+            lost.join("`, `"),
+            self.base,
+            self.reach,
+            toml_key(first)
+        ))
+    }
 }
 
 /// The tree of `file` from link `base` to the links `tips` (every moving joint on the paths
@@ -214,8 +261,8 @@ struct Walk<'a> {
     pending: Vec<(usize, usize)>,
     links: Vec<LinkPlacement>,
     base_body: Link,
-    /// The moving joints left out, with the body they hang from.
-    left_out: Vec<(String, Option<usize>)>,
+    /// The moving joints left out, with the link each moves.
+    left_out: Vec<(String, String)>,
     /// The moving joints held rigid that `locked` does not name, with their value.
     held: Vec<(String, f64)>,
     /// What the user should know of the links themselves.
@@ -298,7 +345,9 @@ impl<'a> Walk<'a> {
             let at = compose(&pose, &(rpy(&joint.origin.rpy.0), joint.origin.xyz.0));
             let child = link(self.robot, &joint.child.link)?;
             match self.roles[index] {
-                Role::LeftOut => self.left_out.push((joint.name.clone(), body)),
+                Role::LeftOut => self
+                    .left_out
+                    .push((joint.name.clone(), joint.child.link.clone())),
                 Role::Rigid(value) => {
                     let at = compose(&at, &motion(joint, value)?);
                     self.attach(child, body, &at)?;
@@ -448,40 +497,24 @@ impl<'a> Walk<'a> {
                 "the chain from `{base}` to {tip} has no moving joint"
             ));
         }
-        let mut warnings = std::mem::take(&mut self.warnings);
-        let base_body = match base_mass {
-            BaseMass::Platform if self.base_body.mass > 0.0 => Some(self.base_body),
-            BaseMass::Unstated if self.base_body.mass > 0.0 => {
-                warnings.push(format!(
-                    "the mass of the URDF base link `{base}` and of the links fixed to it ({} kg) is ignored: it is taken to be part of what the arm is mounted on (say `base_mass = \"platform\"` for the platform to carry it, or `base_mass = \"ignore\"`)",
-                    self.base_body.mass
-                ));
-                None
-            }
-            _ => None,
+        let has_mass = self.base_body.mass > 0.0;
+        let unstated_base_mass =
+            (base_mass == BaseMass::Unstated && has_mass).then_some(self.base_body.mass);
+        let base_body = (base_mass == BaseMass::Platform && has_mass).then_some(self.base_body);
+        let left_out = LeftOut {
+            base: base.to_string(),
+            reach: tip.to_string(),
+            joints: self.left_out,
         };
-        // The platform's own moving joints (its wheels) hang from the base body when the base
-        // is part of the platform: the platform holds them, so they are nobody's loss.
-        let left_out: Vec<&str> = self
-            .left_out
-            .iter()
-            .filter(|(_, body)| base_mass != BaseMass::OfPlatform || body.is_some())
-            .map(|(name, _)| name.as_str())
-            .collect();
-        if !left_out.is_empty() {
-            warnings.push(format!(
-                "moving joints `{}` are not on the paths from `{base}` to {tip}: they and the links beyond them are left out (hold one at a value with `locked = {{ {} = 0.0 }}` to keep its links, or all with `others = \"locked\"`)",
-                left_out.join("`, `"),
-                toml_key(left_out[0])
-            ));
-        }
         Ok(Chain {
             joints: self.joints,
             links: self.links,
             base_body,
             locked: Vec::new(),
             held: self.held,
-            warnings,
+            left_out,
+            unstated_base_mass,
+            warnings: self.warnings,
         })
     }
 }

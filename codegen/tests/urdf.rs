@@ -235,17 +235,17 @@ fn vendor_joint_names_become_coordinates_or_are_renamed() {
         .replace("\"hip_x\"", "\"HipX_joint\"")
         .replace("\"hip_y\"", "\"J2\"");
     let g = generate_hip(&vendor, "vendor").unwrap();
-    assert_eq!(g.model.coordinate_names(), ["leg_hipx_joint", "leg_j2"]);
+    assert_eq!(g.model.coordinate_names(), ["leg_hip_x_joint", "leg_j2"]);
     let warnings = g.model.warnings.join("\n");
     assert!(
-        warnings.contains("`HipX_joint` as `hipx_joint`, `J2` as `j2`"),
+        warnings.contains("`HipX_joint` as `hip_x_joint`, `J2` as `j2`"),
         "{warnings}"
     );
     let renamed =
         generate_hip_with(&vendor, "renamed", ", rename = { \"J2\" = \"pitch\" }").unwrap();
     assert_eq!(
         renamed.model.coordinate_names(),
-        ["leg_hipx_joint", "leg_pitch"]
+        ["leg_hip_x_joint", "leg_pitch"]
     );
     // The same dynamics under either name.
     assert_eq!(

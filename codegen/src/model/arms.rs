@@ -6,26 +6,36 @@ use super::*;
 impl RawArm {
     /// The arm, with the source span that names each of its joints and what [`mounts`] needs to
     /// place it (its mount comes from the platform's URDF body or a carrying arm's link).
+    /// `platform_file` is the platform's URDF file, when it is read from one.
     pub(super) fn validate(
         self,
         warnings: &mut Vec<Located>,
         dir: &Path,
         has_platform: bool,
+        platform_file: Option<&Path>,
     ) -> Result<(Arm, Vec<Range<usize>>, mounts::ArmPlacement), Located> {
         let name = identifier(&self.name, "arm name")?;
         let mount = match &self.mount {
             Some(mount) => finite_vec(mount, "mount point")?,
             None => [0.0; 3],
         };
+        // Neither a mount nor a carrier, and of the platform's own file: the base link is part
+        // of the platform's URDF body. (Any other arm without a mount is an error once the
+        // arms are placed, which says what to give.)
+        let of_platform_file = match (&self.urdf, platform_file) {
+            (Some(urdf), Some(file)) => mounts::same_file(&dir.join(&urdf.get_ref().file), file),
+            _ => false,
+        };
+        let of_platform = self.mount.is_none() && self.on.is_none() && of_platform_file;
         if let (None, None, Some(rpy)) = (&self.mount, &self.on, &self.mount_rpy) {
-            return fail(
-                rpy.span(),
-                "`mount_rpy` without a `mount`: an arm mounted where the platform's URDF file places its base link takes that link's orientation",
-            );
+            let why = if of_platform {
+                "an arm mounted where the platform's URDF file places its base link takes that link's orientation"
+            } else {
+                "the rotation is that of the mount frame: give the `mount` point too"
+            };
+            return fail(rpy.span(), format!("`mount_rpy` without a `mount`: {why}"));
         }
         let mount_rotation = rotation(self.mount_rpy.as_ref())?;
-        // Neither a mount nor a carrier: the base link is part of the platform's URDF body.
-        let of_platform = self.mount.is_none() && self.on.is_none();
         let mut placement = mounts::ArmPlacement {
             name_span: self.name.span(),
             mount_given: self.mount.is_some(),
@@ -40,12 +50,16 @@ impl RawArm {
             (Some(joints), None) => toml_joints(&name, joints, warnings)?,
             (None, Some(urdf)) => {
                 let span = urdf.span();
-                placement.urdf = Some(mounts::UrdfArm {
-                    path: dir.join(&urdf.get_ref().file),
-                    base: urdf.get_ref().base.clone(),
-                    span: span.clone(),
-                });
+                let (file, base) = (urdf.get_ref().file.clone(), urdf.get_ref().base.clone());
                 let chain = urdf_joints(urdf, dir, warnings, has_platform, of_platform)?;
+                placement.urdf = Some(mounts::UrdfArm {
+                    path: dir.join(&file),
+                    display: file,
+                    base,
+                    span: span.clone(),
+                    left_out: chain.left_out,
+                    unstated_base_mass: chain.unstated_base_mass,
+                });
                 urdf_links = chain.links;
                 locked = chain.locked;
                 held = chain.held;

@@ -21,6 +21,7 @@ pub(crate) use crate::rigid::{mat_mul, mat_vec};
 mod arms;
 mod frames;
 mod mounts;
+mod ownership;
 mod platform;
 mod raw;
 #[cfg(test)]
@@ -436,13 +437,19 @@ impl RawModel {
         let gravity = finite_vec(&self.gravity, "gravity")?;
         // Arms first: a platform read from URDF stops where the arms' joints begin.
         let has_platform = self.platform.is_some();
+        let platform_file = self
+            .platform
+            .as_ref()
+            .and_then(|p| p.urdf.as_ref())
+            .map(|u| dir.join(&u.get_ref().file));
         let mut arms = Vec::with_capacity(self.arms.len());
         let mut arm_names: Vec<String> = Vec::new();
         let mut arm_spans = Vec::new();
         let mut placements = Vec::with_capacity(self.arms.len());
         for raw in self.arms {
             let span = raw.name.span();
-            let (arm, joint_spans, placement) = raw.validate(warnings, dir, has_platform)?;
+            let (arm, joint_spans, placement) =
+                raw.validate(warnings, dir, has_platform, platform_file.as_deref())?;
             arm_spans.extend(joint_spans);
             if arm_names.contains(&arm.name) {
                 return fail(span, format!("arm name `{}` is used twice", arm.name));
@@ -460,7 +467,8 @@ impl RawModel {
         };
         coordinate_spans.extend(arm_spans);
         let urdf_platform = platform_body.as_ref();
-        mounts::place_arms(&mut arms, placements, urdf_platform)?;
+        let owners = ownership::check(&arms, &placements, urdf_platform, text, warnings)?;
+        mounts::place_arms(&mut arms, placements, urdf_platform, has_platform)?;
         let mut corners = Vec::with_capacity(self.corners.len());
         let mut corner_names: Vec<String> = Vec::new();
         let mut corner_spans = Vec::new();
@@ -472,7 +480,7 @@ impl RawModel {
                 );
             }
             let span = raw.name.span();
-            let corner = raw.validate(urdf_platform)?;
+            let corner = raw.validate(urdf_platform, &owners, &arms)?;
             if corner_names.contains(&corner.name) {
                 return fail(span, format!("corner name `{}` is used twice", corner.name));
             }

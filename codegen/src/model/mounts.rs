@@ -4,12 +4,13 @@
 //! base link. Also the platform and corners read from a URDF file, which need the arms to know
 //! where the platform's body ends.
 
-use std::collections::{BTreeMap, HashMap, HashSet};
+use std::collections::{BTreeMap, HashSet};
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 use toml::Spanned;
 
+use super::ownership::{Body, Owners};
 use super::{
     Arm, Carrier, Located, RawCarrier, RawPlatformUrdf, UrdfBase, Vec3, fail, mat_mul, mat_vec,
 };
@@ -31,10 +32,16 @@ pub(super) struct ArmPlacement {
 pub(super) struct UrdfArm {
     /// The file, joined to the model file's folder.
     pub path: PathBuf,
+    /// The file as the model file names it.
+    pub display: String,
     /// The base link.
     pub base: String,
     /// The `urdf` table, where errors about it point.
     pub span: Range<usize>,
+    /// The moving joints the import left out, warned about once the whole model is read.
+    pub left_out: crate::urdf::LeftOut,
+    /// The mass of the base link, when the model file does not say what becomes of it.
+    pub unstated_base_mass: Option<f64>,
 }
 
 /// A platform read from a URDF link: its body, its file and where the link's frame is.
@@ -45,6 +52,8 @@ pub(super) struct UrdfPlatform {
     pub path: PathBuf,
     /// What the model keeps of it.
     pub base: UrdfBase,
+    /// The platform's `urdf` key, where errors about it point.
+    pub span: Range<usize>,
 }
 
 impl UrdfPlatform {
@@ -57,7 +66,8 @@ impl UrdfPlatform {
 }
 
 /// The platform's body from `raw`, which stops at the joints the arms read from the same file
-/// move. A joint moved by two arms would be counted twice: an error.
+/// move (that no link is in two bodies is checked for the whole model by
+/// [`super::ownership::check`]).
 pub(super) fn urdf_platform(
     raw: Spanned<RawPlatformUrdf>,
     dir: &Path,
@@ -69,31 +79,22 @@ pub(super) fn urdf_platform(
     let RawPlatformUrdf { file, link } = raw.into_inner();
     let path = dir.join(&file);
     let mut moved: HashSet<String> = HashSet::new();
-    let mut owner: HashMap<String, &str> = HashMap::new();
     let mut locked = BTreeMap::new();
     for (arm, placement) in arms.iter().zip(placements) {
-        let Some(source) = placement
+        if !placement
             .urdf
             .as_ref()
-            .filter(|u| same_file(&u.path, &path))
-        else {
+            .is_some_and(|u| same_file(&u.path, &path))
+        {
             continue;
-        };
+        }
         for joint in &arm.joints {
-            let name = joint
-                .urdf_name
-                .clone()
-                .unwrap_or_else(|| joint.name.clone());
-            if let Some(first) = owner.insert(name.clone(), &arm.name) {
-                return fail(
-                    source.span.clone(),
-                    format!(
-                        "joint `{name}` of {file} is moved by arm `{first}` and by arm `{}`: its links would be counted twice; let one arm's tree reach it",
-                        arm.name
-                    ),
-                );
-            }
-            moved.insert(name);
+            moved.insert(
+                joint
+                    .urdf_name
+                    .clone()
+                    .unwrap_or_else(|| joint.name.clone()),
+            );
         }
         locked.extend(arm.locked.iter().cloned());
     }
@@ -110,13 +111,21 @@ pub(super) fn urdf_platform(
         origin,
         held: body.held.clone(),
     };
-    Ok(UrdfPlatform { body, path, base })
+    Ok(UrdfPlatform {
+        body,
+        path,
+        base,
+        span,
+    })
 }
 
-/// A corner's upper point from the URDF link `link` of the platform's body.
+/// A corner's upper point from the URDF link `link` of the platform's body; `owners` says which
+/// body holds a link that is not the platform's.
 pub(super) fn corner_point(
     link: &Spanned<String>,
     platform: Option<&UrdfPlatform>,
+    owners: &Owners,
+    arms: &[Arm],
 ) -> Result<Vec3, Located> {
     let Some(platform) = platform else {
         return fail(
@@ -124,18 +133,35 @@ pub(super) fn corner_point(
             "a corner names a URDF `link` only on a platform read from a URDF file (`[platform] urdf = { file, link }`); give its `point`",
         );
     };
-    match platform.placement(link.get_ref()) {
-        Some((_, point)) => Ok(point),
-        None => fail(
-            link.span(),
-            format!(
-                "link `{}` is not rigid to the platform link `{}` of {} (it is not below it, or an arm's joint moves it): a corner's upper point is on the platform",
-                link.get_ref(),
-                platform.base.link,
-                platform.base.file
-            ),
-        ),
+    let name = link.get_ref();
+    if let Some((_, point)) = platform.placement(name) {
+        return Ok(point);
     }
+    let file = &platform.base.file;
+    let known = &platform.body.file_links;
+    if !known.contains(name) {
+        let nearest = crate::diagnostic::nearest(name, known.iter().map(String::as_str))
+            .map(|n| format!(" (did you mean `{n}`?)"))
+            .unwrap_or_default();
+        return fail(link.span(), format!("{file} has no link `{name}`{nearest}"));
+    }
+    let why = match owners.body_of(&platform.path, name) {
+        Some(Body::Link { arm, joint }) => format!(
+            "it is part of the link of joint `{}` of arm `{}`, which moves on the platform",
+            super::ownership::urdf_name(&arms[arm], joint),
+            arms[arm].name
+        ),
+        _ => format!(
+            "it is not rigid to the platform link `{}`: a joint that moves on the platform is between them",
+            platform.base.link
+        ),
+    };
+    fail(
+        link.span(),
+        format!(
+            "link `{name}` of {file} is not on the platform's body: {why}; a corner's upper point is on the platform"
+        ),
+    )
 }
 
 /// Every arm's mount: the carrier link of `on`, or the platform's URDF body for an arm that
@@ -144,12 +170,13 @@ pub(super) fn place_arms(
     arms: &mut [Arm],
     placements: Vec<ArmPlacement>,
     platform: Option<&UrdfPlatform>,
+    has_platform: bool,
 ) -> Result<(), Located> {
     for (index, placement) in placements.into_iter().enumerate() {
         match (&placement.on, placement.mount_given) {
             (Some(on), _) => carry(arms, index, on)?,
             (None, true) => {}
-            (None, false) => on_platform(&mut arms[index], &placement, platform)?,
+            (None, false) => on_platform(&mut arms[index], &placement, platform, has_platform)?,
         }
     }
     Ok(())
@@ -197,11 +224,30 @@ fn carry(arms: &mut [Arm], index: usize, on: &Spanned<RawCarrier>) -> Result<(),
             (j, (super::IDENTITY, [0.0; 3]))
         }
         (None, Some(link)) => {
-            let Some(at) = carrying.urdf_links.iter().find(|l| &l.name == link) else {
+            let joints: Vec<&str> = carrying.joints.iter().map(|j| j.name.as_str()).collect();
+            if carrying.urdf_links.is_empty() {
+                let suggested = crate::diagnostic::nearest(link, joints.iter().copied())
+                    .or(joints.last().copied())
+                    .unwrap_or_default();
                 return fail(
                     span,
                     format!(
-                        "the URDF tree of arm `{arm}` has no link `{link}` to mount arm `{name}` on"
+                        "arm `{arm}` is written with [[arm.joint]] tables, not read from a URDF file, so it has no link `{link}`: name the link by the joint that moves it, as `on = {{ arm = \"{arm}\", joint = \"{suggested}\" }}` (its joints: {})",
+                        joints.join(", ")
+                    ),
+                );
+            }
+            let Some(at) = carrying.urdf_links.iter().find(|l| &l.name == link) else {
+                let nearest = crate::diagnostic::nearest(
+                    link,
+                    carrying.urdf_links.iter().map(|l| l.name.as_str()),
+                )
+                .map(|n| format!(" (did you mean `{n}`?)"))
+                .unwrap_or_default();
+                return fail(
+                    span,
+                    format!(
+                        "the URDF tree of arm `{arm}` has no link `{link}` to mount arm `{name}` on{nearest}"
                     ),
                 );
             };
@@ -239,12 +285,21 @@ fn on_platform(
     arm: &mut Arm,
     placement: &ArmPlacement,
     platform: Option<&UrdfPlatform>,
+    has_platform: bool,
 ) -> Result<(), Located> {
     let missing = || {
+        let on_what = match (platform, has_platform) {
+            (Some(p), _) => format!(
+                "on the platform; only an arm read from the platform's URDF file {} can leave it out, to stand where that file places its base link",
+                p.base.file
+            ),
+            (None, true) => "on the platform (`mount = [x, y, z]`, m, in the platform's frame at its centre of mass)".to_string(),
+            (None, false) => "on the ground (`mount = [x, y, z]`, m, in the inertial frame)".to_string(),
+        };
         fail(
             placement.name_span.clone(),
             format!(
-                "arm `{}` has no `mount`: give its mount point on the platform, or `on = {{ arm, joint }}` for a link of another arm; only a URDF arm on a platform read from the same URDF file can leave it out",
+                "arm `{}` has no `mount`: give its mount point {on_what}, or `on = {{ arm, joint }}` for a link of another arm",
                 arm.name
             ),
         )
@@ -270,7 +325,7 @@ fn on_platform(
 }
 
 /// Whether two paths name one file (the same file under two spellings counts once).
-fn same_file(a: &Path, b: &Path) -> bool {
+pub(super) fn same_file(a: &Path, b: &Path) -> bool {
     match (a.canonicalize(), b.canonicalize()) {
         (Ok(a), Ok(b)) => a == b,
         _ => a == b,

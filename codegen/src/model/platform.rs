@@ -68,8 +68,15 @@ impl RawPlatform {
                     Axis::Z => "yaw",
                 };
                 let [a, b, c] = euler_order.0;
+                // A proper Euler order turns about one axis twice (`zxz`): the axes' names
+                // would collide, so its angles take the classical names of proper Euler angles.
+                let angles = if a == c {
+                    ["precession", "nutation", "spin"]
+                } else {
+                    [angle(a), angle(b), angle(c)]
+                };
                 (
-                    ["x", "y", "z", angle(a), angle(b), angle(c)].map(String::from),
+                    ["x", "y", "z", angles[0], angles[1], angles[2]].map(String::from),
                     std::array::from_fn(|_| self.euler_order.span()),
                 )
             }
@@ -89,10 +96,12 @@ impl RawCorner {
     pub(super) fn validate(
         self,
         urdf_platform: Option<&mounts::UrdfPlatform>,
+        owners: &ownership::Owners,
+        arms: &[Arm],
     ) -> Result<Corner, Located> {
         let point = match (&self.point, &self.link) {
             (Some(point), None) => finite_vec(point, "corner point")?,
-            (None, Some(link)) => mounts::corner_point(link, urdf_platform)?,
+            (None, Some(link)) => mounts::corner_point(link, urdf_platform, owners, arms)?,
             (Some(point), Some(_)) => {
                 return fail(
                     point.span(),

@@ -91,7 +91,10 @@ fn vendor_joint_names_become_snake_case() {
     for (vendor, ours) in [
         ("FR_hip_joint", "fr_hip_joint"),
         ("J1", "j1"),
-        ("jointGripper", "jointgripper"),
+        ("jointGripper", "joint_gripper"),
+        ("HTTPServer", "http_server"),
+        ("leftArm2Joint", "left_arm2_joint"),
+        ("RH_KFE", "rh_kfe"),
         ("joint_8.0", "joint_8_0"),
         ("a__b_", "a_b"),
         ("2nd", "j2nd"),
@@ -111,4 +114,31 @@ fn an_asymmetric_inertia_is_rejected() {
         "[0.0, 0.1, 0.3], [0.0, 0.0, 0.1]",
     ));
     assert!(e.contains("must be symmetric"), "{e}");
+}
+
+#[test]
+fn every_euler_order_has_default_coordinate_names_that_do_not_collide() {
+    let axes = ['x', 'y', 'z'];
+    for a in axes {
+        for b in axes.into_iter().filter(|&b| b != a) {
+            for c in axes.into_iter().filter(|&c| c != b) {
+                let order = format!("{a}{b}{c}");
+                let text = format!(
+                    "name = \"free\"\ngravity = [0.0, 0.0, -9.81]\n\n[platform]\nmass = 10.0\ninertia = [[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 3.0]]\neuler_order = \"{order}\"\n"
+                );
+                let model = parse(&text, "free.toml").unwrap_or_else(|e| panic!("{order}: {e}"));
+                let names = model.coordinate_names();
+                let expected: [&str; 3] = if a == c {
+                    ["precession", "nutation", "spin"]
+                } else {
+                    [a, b, c].map(|axis| match axis {
+                        'x' => "roll",
+                        'y' => "pitch",
+                        _ => "yaw",
+                    })
+                };
+                assert_eq!(names[3..], expected, "{order}");
+            }
+        }
+    }
 }
