@@ -36,23 +36,55 @@ pub fn columns(corners: &[&str]) -> Vec<String> {
 /// the run stops there, for nothing holds the platform on the road any more.
 pub const TIPPED: f64 = 0.5;
 
-/// The angle between the platform's plane (through its first three corners' upper points) and
-/// the horizontal.
-fn tilt<M, const N: usize, const R: usize, const F: usize>(p: &M::Params, q: &[f64; N]) -> f64
+/// The platform's tilt from its corners' upper points at `q` (see [`tilt_of`]).
+fn tilt<M, const N: usize, const R: usize, const F: usize>(
+    p: &M::Params,
+    q: &[f64; N],
+) -> Option<f64>
 where
     M: Kinematics<N, R, F>,
 {
     let mut points = [[0.0; 3]; R];
     M::corner_points(p, q, &mut points);
-    let a: [f64; 3] = std::array::from_fn(|i| points[1][i] - points[0][i]);
-    let b: [f64; 3] = std::array::from_fn(|i| points[2][i] - points[0][i]);
-    let normal = [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ];
-    let length = (normal[0].powi(2) + normal[1].powi(2) + normal[2].powi(2)).sqrt();
-    (normal[2].abs() / length).clamp(0.0, 1.0).acos()
+    tilt_of(&points)
+}
+
+/// The tilt, rad, of the rigid set of `points` (the corners' upper points, fixed on the
+/// platform): the angle between the horizontal and the plane of the three points that span
+/// the largest triangle; with every point on one line, the line's angle to the horizontal (how
+/// far it tilts along the line, all that points on a line can show); `None` when the points are
+/// one point, which shows no tilt at all.
+pub fn tilt_of(points: &[[f64; 3]]) -> Option<f64> {
+    let sub = |a: [f64; 3], b: [f64; 3]| -> [f64; 3] { std::array::from_fn(|i| a[i] - b[i]) };
+    let norm = |a: [f64; 3]| (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+    let mut widest = (0.0, [0.0; 3]);
+    let mut longest = (0.0, [0.0; 3]);
+    for (i, &a) in points.iter().enumerate() {
+        for (j, &b) in points.iter().enumerate().skip(i + 1) {
+            let ab = sub(b, a);
+            if norm(ab) > longest.0 {
+                longest = (norm(ab), ab);
+            }
+            for &c in &points[j + 1..] {
+                let ac = sub(c, a);
+                let normal = [
+                    ab[1] * ac[2] - ab[2] * ac[1],
+                    ab[2] * ac[0] - ab[0] * ac[2],
+                    ab[0] * ac[1] - ab[1] * ac[0],
+                ];
+                if norm(normal) > widest.0 {
+                    widest = (norm(normal), normal);
+                }
+            }
+        }
+    }
+    // A triangle whose area is a rounding error of its sides' is a line.
+    if widest.0 > 1e-9 * longest.0 * longest.0 {
+        let (area, normal) = widest;
+        return Some((normal[2].abs() / area).clamp(0.0, 1.0).acos());
+    }
+    let (length, line) = longest;
+    (length > 0.0).then(|| (line[2].abs() / length).clamp(0.0, 1.0).asin())
 }
 
 /// What a run has seen of its wheels and margins so far.
@@ -74,6 +106,9 @@ pub struct Watch {
     /// When the machine tipped over: fewer than three wheels on the road and the platform
     /// tilted past [`TIPPED`].
     pub tipped: Option<f64>,
+    /// Whether the corners' upper points were one point when a tip-over was looked for, so
+    /// that the platform's tilt could not be seen.
+    no_tilt: bool,
     /// The longest time between two samples of one stretch (1.5 output intervals).
     gap: f64,
 }
@@ -100,6 +135,7 @@ impl Watch {
             no_polygon: Vec::new(),
             no_zmp: Vec::new(),
             tipped: None,
+            no_tilt: false,
         }
     }
 
@@ -152,8 +188,10 @@ impl Watch {
             Err(_) => {
                 extend(&mut self.no_polygon, t, self.gap);
                 row.extend([f64::NAN; 5]);
-                if self.tipped.is_none() && tilt::<M, N, R, F>(p, q) > TIPPED {
-                    self.tipped = Some(t);
+                match tilt::<M, N, R, F>(p, q) {
+                    Some(tilt) if tilt > TIPPED && self.tipped.is_none() => self.tipped = Some(t),
+                    Some(_) => {}
+                    None => self.no_tilt = true,
                 }
             }
         }
@@ -260,6 +298,12 @@ impl Watch {
                 warning.measure.unit()
             ));
         }
+        if self.no_tilt {
+            warnings.push(format!(
+                "the corners' upper points are all at one point: they show nothing of the platform's tilt, so the run cannot tell whether the machine tipped over (past {:.0}°) and does not stop for it",
+                TIPPED.to_degrees()
+            ));
+        }
         for (stretches, what) in [
             (
                 &self.no_polygon,
@@ -303,4 +347,40 @@ fn describe(stretches: &[[f64; 2]]) -> Option<String> {
         String::new()
     };
     Some(format!("from {}{tail}", shown.join(", ")))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::tilt_of;
+
+    /// The corners of a 2 m by 1 m rectangle turned by `angle` about the x axis.
+    fn rectangle(angle: f64) -> Vec<[f64; 3]> {
+        let (s, c) = angle.sin_cos();
+        [[1.0, 0.5], [1.0, -0.5], [-1.0, 0.5], [-1.0, -0.5]]
+            .map(|[x, y]| [x, c * y, s * y])
+            .to_vec()
+    }
+
+    #[test]
+    fn the_tilt_is_the_angle_of_the_corners_plane() {
+        for angle in [0.0, 0.1, 0.7, 1.2] {
+            let tilt = tilt_of(&rectangle(angle)).unwrap();
+            assert!((tilt - angle).abs() < 1e-12, "{angle}: {tilt}");
+        }
+        // The first three corners on one line: the plane comes from the others.
+        let mut points = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]];
+        points.push([0.0, 0.6f64.cos(), 0.6f64.sin()]);
+        assert!((tilt_of(&points).unwrap() - 0.6).abs() < 1e-12);
+    }
+
+    #[test]
+    fn corners_on_a_line_show_its_angle_and_corners_at_a_point_none() {
+        let line = [
+            [0.0, 0.0, 0.0],
+            [0.3f64.cos(), 0.0, 0.3f64.sin()],
+            [0.0, 0.0, 0.0],
+        ];
+        assert!((tilt_of(&line).unwrap() - 0.3).abs() < 1e-12);
+        assert_eq!(tilt_of(&[[0.2, 0.1, -0.1]; 4]), None);
+    }
 }
