@@ -54,6 +54,82 @@ fn defined<'l>(series: &[Series<'l>]) -> Vec<Series<'l>> {
         .collect()
 }
 
+/// The pieces of a curve between its points that are not finite (a stability measure where
+/// the run could not define it): each is drawn on its own, so that the curve has a gap there
+/// rather than a straight line across.
+fn segments(points: &[(f64, f64)]) -> Vec<&[(f64, f64)]> {
+    points
+        .split(|(x, y)| !(x.is_finite() && y.is_finite()))
+        .filter(|piece| !piece.is_empty())
+        .collect()
+}
+
+/// The stretches `[from, to]` of x where a curve is undefined: from its last defined point
+/// before a gap to its first after it (or to the first or last x of the run).
+fn gaps(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let mut out = Vec::new();
+    let mut start: Option<f64> = None;
+    let mut last_defined: Option<f64> = None;
+    for &(x, y) in points.iter().filter(|(x, _)| x.is_finite()) {
+        if y.is_finite() {
+            if let Some(from) = start.take() {
+                out.push((from, x));
+            }
+            last_defined = Some(x);
+        } else if start.is_none() {
+            start = Some(last_defined.unwrap_or(x));
+        }
+    }
+    if let (Some(from), Some(&(end, _))) = (start, points.iter().rfind(|(x, _)| x.is_finite())) {
+        out.push((from, end));
+    }
+    out
+}
+
+/// For each series, the first one before it that it lies on: the same x, and y within
+/// [`OVERLAP`] of the figure's y span everywhere (a few pixels). It is drawn dashed over that one
+/// and named so in the legend, for a curve hidden under another tells the reader nothing (the
+/// two arms' nearly equal torques on a symmetric road).
+fn coincident(series: &[Series]) -> Vec<Option<usize>> {
+    let (lo, hi) = series
+        .iter()
+        .flat_map(|s| &s.points)
+        .filter(|(_, y)| y.is_finite())
+        .fold((f64::MAX, f64::MIN), |(lo, hi), (_, y)| {
+            (lo.min(*y), hi.max(*y))
+        });
+    let tolerance = OVERLAP * (hi - lo).max(0.0);
+    let on = |a: &Series, b: &Series| {
+        a.points.len() == b.points.len()
+            && a.points
+                .iter()
+                .zip(&b.points)
+                .all(|(p, q)| p.0 == q.0 && (p.1 == q.1 || (p.1 - q.1).abs() <= tolerance))
+    };
+    (0..series.len())
+        .map(|k| (0..k).find(|&j| on(&series[j], &series[k])))
+        .collect()
+}
+
+/// How close two curves are, as a fraction of the figure's y span, for one to hide the other:
+/// 4.6 pixels of the 460 of a figure.
+const OVERLAP: f64 = 0.01;
+
+/// The smallest box of the figure: x over every point whose x is finite (a curve undefined at
+/// the start still has its axis from there), y over the points defined.
+fn figure_bounds<'a>(
+    curves: impl Iterator<Item = &'a [(f64, f64)]>,
+) -> Option<((f64, f64), (f64, f64))> {
+    let (mut x, mut y) = ((f64::MAX, f64::MIN), (f64::MAX, f64::MIN));
+    for &(px, py) in curves.flatten().filter(|(px, _)| px.is_finite()) {
+        x = (x.0.min(px), x.1.max(px));
+        if py.is_finite() {
+            y = (y.0.min(py), y.1.max(py));
+        }
+    }
+    (x.0 <= x.1 && y.0 <= y.1).then_some((x, y))
+}
+
 /// Draws `series` against a shared x axis into a 1000 x 500 PNG at `path`.
 pub fn line_plot(
     path: &Path,
@@ -80,9 +156,7 @@ pub fn line_plot_against(
 ) -> Result<()> {
     register_font();
     // A value a run could not define (a stability measure without a support polygon) is not
-    // drawn: the curve has a gap there.
-    let series = &defined(series);
-    let reference = &defined(reference);
+    // drawn: the curve has a gap there, shaded when the figure has one curve.
     let pairs: Vec<(usize, &Series)> = series
         .iter()
         .enumerate()
@@ -93,11 +167,18 @@ pub fn line_plot_against(
                 .map(|r| (k, r))
         })
         .collect();
+    let (finite, finite_reference) = (defined(series), defined(reference));
     let differences: Vec<(usize, Vec<(f64, f64)>)> = pairs
         .iter()
-        .map(|&(k, r)| (k, difference(&series[k].points, &r.points)))
+        .map(|&(k, r)| {
+            let r = finite_reference.iter().find(|f| f.label == r.label);
+            (
+                k,
+                difference(&finite[k].points, r.map_or(&[][..], |r| &r.points)),
+            )
+        })
         .collect();
-    let Some(((x_min, x_max), (y_min, y_max))) = bounds(
+    let Some(((x_min, x_max), (y_min, y_max))) = figure_bounds(
         series
             .iter()
             .chain(pairs.iter().map(|(_, r)| *r))
@@ -105,6 +186,11 @@ pub fn line_plot_against(
     ) else {
         return Err(anyhow!("nothing to plot in {}", path.display()));
     };
+    let undefined = match series {
+        [only] => gaps(&only.points),
+        _ => Vec::new(),
+    };
+    let same_as = coincident(series);
     // The legend: each curve's sample (over its reference's band when it has one), then what
     // band and line stand for.
     let mut legend: Vec<Entry> = series
@@ -112,18 +198,34 @@ pub fn line_plot_against(
         .enumerate()
         .map(|(k, s)| {
             let compared = pairs.iter().any(|&(j, _)| j == k);
-            let samples = if compared {
-                vec![band(k), line(k)]
+            let mut samples = if compared {
+                vec![Sample::Solid(band(k)), Sample::Solid(line(k))]
             } else {
-                vec![line(k)]
+                vec![Sample::Solid(line(k))]
             };
-            (s.label.to_string(), samples)
+            let label = match same_as[k] {
+                Some(j) => {
+                    samples = vec![Sample::Dashed(line(k))];
+                    format!("{} (dashed, on {})", s.label, series[j].label)
+                }
+                None => s.label.to_string(),
+            };
+            (label, samples)
         })
         .collect();
     if !pairs.is_empty() {
         let grey = RGBColor(110, 110, 110);
-        legend.push(("reference".into(), vec![grey.mix(0.3).stroke_width(7)]));
-        legend.push(("ours".into(), vec![grey.stroke_width(2)]));
+        legend.push((
+            "reference".into(),
+            vec![Sample::Solid(grey.mix(0.3).stroke_width(7))],
+        ));
+        legend.push(("ours".into(), vec![Sample::Solid(grey.stroke_width(2))]));
+    }
+    if !undefined.is_empty() {
+        legend.push((
+            "undefined".into(),
+            vec![Sample::Solid(UNDEFINED.stroke_width(12))],
+        ));
     }
     if legend.len() < 2 {
         legend.clear();
@@ -166,15 +268,34 @@ pub fn line_plot_against(
         .axis_desc_style(("sans-serif", 17))
         .draw()
         .map_err(draw)?;
-    for &(k, r) in &pairs {
+    for &(from, to) in &undefined {
         chart
-            .draw_series(LineSeries::new(r.points.iter().copied(), band(k)))
+            .draw_series(std::iter::once(Rectangle::new(
+                [(from, y_range.0), (to, y_range.1)],
+                UNDEFINED.filled(),
+            )))
             .map_err(draw)?;
     }
+    for &(k, r) in &pairs {
+        for piece in segments(&r.points) {
+            chart
+                .draw_series(LineSeries::new(piece.iter().copied(), band(k)))
+                .map_err(draw)?;
+        }
+    }
     for (k, s) in series.iter().enumerate() {
-        chart
-            .draw_series(LineSeries::new(s.points.iter().copied(), line(k)))
-            .map_err(draw)?;
+        for piece in segments(&s.points) {
+            let points = piece.iter().copied();
+            if same_as[k].is_some() {
+                chart
+                    .draw_series(DashedLineSeries::new(points, 10, 8, line(k)))
+                    .map_err(draw)?;
+            } else {
+                chart
+                    .draw_series(LineSeries::new(points, line(k)))
+                    .map_err(draw)?;
+            }
+        }
     }
     if let Some(bottom) = bottom {
         draw_differences(&bottom, x_label, (x_min, x_max), &differences).map_err(draw)?;
@@ -184,7 +305,19 @@ pub fn line_plot_against(
 }
 
 /// A legend entry: the label and the line styles drawn over each other as its sample.
-type Entry = (String, Vec<ShapeStyle>);
+type Entry = (String, Vec<Sample>);
+
+/// One line of a legend entry's sample.
+#[derive(Clone, Copy)]
+enum Sample {
+    /// A line as the curve is drawn.
+    Solid(ShapeStyle),
+    /// Two dashes, for a curve drawn dashed over the one it coincides with.
+    Dashed(ShapeStyle),
+}
+
+/// The shade of a stretch where the figure's measure is undefined.
+const UNDEFINED: RGBAColor = RGBAColor(120, 120, 120, 0.15);
 
 /// Width of every figure, pixels.
 const WIDTH: u32 = 1000;
@@ -246,8 +379,16 @@ fn draw_head<DB: DrawingBackend>(
         let y = 50 + 24 * r as i32;
         let mut x = 95;
         for (label, samples) in row {
-            for style in samples {
-                area.draw(&PathElement::new(vec![(x, y), (x + 24, y)], *style))?;
+            for sample in samples {
+                match *sample {
+                    Sample::Solid(style) => {
+                        area.draw(&PathElement::new(vec![(x, y), (x + 24, y)], style))?
+                    }
+                    Sample::Dashed(style) => {
+                        area.draw(&PathElement::new(vec![(x, y), (x + 9, y)], style))?;
+                        area.draw(&PathElement::new(vec![(x + 15, y), (x + 24, y)], style))?;
+                    }
+                }
             }
             area.draw(&Text::new(
                 label.clone(),
@@ -373,7 +514,7 @@ mod tests {
 
     #[test]
     fn legend_entries_wrap_into_rows_that_fit() {
-        let entry = |l: &str| (l.to_string(), vec![line(0)]);
+        let entry = |l: &str| (l.to_string(), vec![Sample::Solid(line(0))]);
         let legend: Vec<_> = ["a1_q1", "a1_q2", "a1_q3", "a2_q1", "a2_q2", "a2_q3"]
             .map(entry)
             .to_vec();
@@ -384,6 +525,41 @@ mod tests {
             assert!(width <= 300 || row.len() == 1);
         }
         assert!(rows.len() > 1);
+    }
+
+    #[test]
+    fn undefined_values_leave_gaps_and_keep_the_axis_from_the_start() {
+        let nan = f64::NAN;
+        let points = vec![
+            (0.0, nan),
+            (0.1, nan),
+            (0.2, 1.0),
+            (0.3, 2.0),
+            (0.4, nan),
+            (0.5, 3.0),
+            (0.6, nan),
+        ];
+        let pieces = segments(&points);
+        assert_eq!(pieces, [&points[2..4], &points[5..6]]);
+        assert_eq!(gaps(&points), [(0.0, 0.2), (0.3, 0.5), (0.5, 0.6)]);
+        let box_ = figure_bounds(std::iter::once(&points[..])).unwrap();
+        assert_eq!(box_, ((0.0, 0.6), (1.0, 3.0)));
+    }
+
+    #[test]
+    fn identical_curves_are_found() {
+        let curve = |label, k: f64| Series {
+            label,
+            points: (0..5).map(|i| (i as f64, k * i as f64)).collect(),
+        };
+        // Over a y span of 8, a curve within 0.08 of another is on it.
+        let series = [
+            curve("a", 1.0),
+            curve("b", 2.0),
+            curve("c", 1.0 + 0.019),
+            curve("d", 2.0 - 0.021),
+        ];
+        assert_eq!(coincident(&series), [None, None, Some(0), None]);
     }
 
     #[test]
