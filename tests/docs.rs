@@ -137,13 +137,9 @@ fn check_xtask(at: &str, args: &[String]) {
     match cli.command {
         cli::Command::Gen { models, .. } => models.iter().for_each(|m| check_exists(at, m)),
         cli::Command::Sim {
-            model,
-            scenario,
-            reference,
-            ..
+            files, reference, ..
         } => {
-            check_exists(at, &model);
-            check_exists(at, &scenario);
+            files.iter().for_each(|f| check_exists(at, f));
             reference.iter().for_each(|r| check_exists(at, r));
         }
         cli::Command::View { model, .. } => check_exists(at, &model),

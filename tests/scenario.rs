@@ -502,6 +502,11 @@ fn scenario_mistakes_are_located_and_hinted() {
             "unknown stability measure `tilt`",
             None,
         ),
+        (
+            format!("{text}\n[stability]\nthreshold = -100.0\n"),
+            "the stability `threshold` must not be negative, got -100",
+            None,
+        ),
     ];
     for (broken, message, help) in cases {
         let scenario = Scenario::parse(broken, "paper.toml");
@@ -1233,4 +1238,175 @@ fn the_tip_scenario_tips_and_its_supervised_twin_keeps_every_wheel_down() {
         (end - (-75f64).to_radians()).abs() < 0.02,
         "the swing ends at {end} rad"
     );
+}
+
+/// The `turn` and `carry` controllers' settings that the run cannot take, found before it:
+/// a heading that is not the platform's angle about the vertical, a swing of a platform
+/// coordinate or of one coordinate twice, a turn on a model without a platform, a path too long
+/// to tabulate, a controller rate whose ticks would outnumber what a run takes.
+#[test]
+fn controller_mistakes_are_located_before_the_run() {
+    let root = verification::root();
+    let tip = std::fs::read_to_string(root.join("models/two_puma.tip.toml")).unwrap();
+    let two_puma = codegen::model::load(&root.join("models/two_puma.toml")).unwrap();
+    let checked = |text: String, model: &codegen::Model| -> String {
+        let scenario = match Scenario::parse(text, "case.toml") {
+            Ok(s) => s,
+            Err(e) => return e.to_string(),
+        };
+        if let Err(e) = scenario.check_against(model) {
+            return e.to_string();
+        }
+        match simulation::run(&scenario, &root.join("models"), false) {
+            Ok(_) => "accepted".to_string(),
+            Err(e) => format!("{e:#}"),
+        }
+    };
+    for (from, to, message) in [
+        (
+            "heading = \"yaw\"",
+            "heading = \"a1_q1\"",
+            "the turn's `heading = \"a1_q1\"` is not one of the platform's angles: the heading is the platform's angle about the vertical, `yaw`",
+        ),
+        (
+            "heading = \"yaw\"",
+            "heading = \"roll\"",
+            "the turn's `heading = \"roll\"` is the platform's angle about x",
+        ),
+        (
+            "coordinates = [\"a1_q1\"], to = [-1.3089969389957472]",
+            "coordinates = [\"a1_q1\", \"a1_q1\"], to = [-1.3, 0.2]",
+            "the swing's `coordinates` name `a1_q1` twice",
+        ),
+        (
+            "coordinates = [\"a1_q1\"]",
+            "coordinates = [\"yaw\"]",
+            "the swing's `coordinates` name `yaw`, a platform coordinate",
+        ),
+        (
+            "straight = 2.0 ",
+            "straight = 1e7 ",
+            "is 1.000e7 m to the end of the arc, longer than the 1000 m a turn takes",
+        ),
+    ] {
+        assert!(tip.contains(from), "{from}");
+        let shown = checked(tip.replace(from, to), &two_puma);
+        assert!(shown.contains(message), "{to}: {shown}");
+        assert!(shown.starts_with("case.toml:58:1:"), "{to}: {shown}");
+    }
+    // A turn on arms that stand on the ground.
+    let pendulum = codegen::model::load(&root.join("models/double_pendulum.toml")).unwrap();
+    let fixed = tip.replace("model = \"two_puma\"", "model = \"double_pendulum\"");
+    let shown = checked(fixed, &pendulum);
+    assert!(
+        shown.contains("the `turn` controller drives a platform along a path, and model `double_pendulum` has none"),
+        "{shown}"
+    );
+    // The carrying controller at a billion ticks a second.
+    let carry = std::fs::read_to_string(root.join("models/two_puma6.carry.toml")).unwrap();
+    let model = codegen::model::load(&root.join("models/two_puma6.toml")).unwrap();
+    let fast = carry.replace("rate = 1000.0 ", "rate = 1e9 ");
+    assert_ne!(fast, carry);
+    let shown = checked(fast, &model);
+    assert!(
+        shown.contains("the controller's `rate` of 1000000000 Hz over")
+            && shown.contains("ticks, more than a run takes (1e7)"),
+        "{shown}"
+    );
+}
+
+/// Corners the model file makes unilateral cannot run in a constrained run (no event location
+/// there yet): refused as the scenario's own `contact = "unilateral"` is, at the first
+/// constraint, and `contact = "linear"` in the scenario runs them as the paper's.
+#[test]
+fn unilateral_corners_of_the_model_file_are_refused_in_a_constrained_run() {
+    use generated::models::two_puma6::{self, TwoPuma6};
+    use generated::{Contact, Dynamics, Kinematics, Parameters};
+    let root = verification::root();
+    let carry = std::fs::read_to_string(root.join("models/two_puma6.carry.toml")).unwrap();
+    let resolve = |text: String, contact: [Contact; 4]| {
+        let scenario = Scenario::parse(text, "case.toml").unwrap();
+        scenario
+            .resolve(
+                &TwoPuma6::COORDINATES,
+                &TwoPuma6::CORNER_NAMES,
+                &contact,
+                two_puma6::Params::NAMES,
+                &|name| two_puma6::Params::default().get(name),
+                &TwoPuma6::FRAME_NAMES,
+                &root.join("models"),
+            )
+            .map(|_| ())
+    };
+    let linear = [Contact::Linear; 4];
+    let mut two_unilateral = linear;
+    two_unilateral[1] = Contact::Unilateral;
+    two_unilateral[3] = Contact::Unilateral;
+    assert!(resolve(carry.clone(), linear).is_ok());
+    let shown = resolve(carry.clone(), two_unilateral)
+        .unwrap_err()
+        .to_string();
+    let constraint_line = carry
+        .lines()
+        .position(|l| l.starts_with("name = \"grip\""))
+        .unwrap()
+        + 1;
+    assert!(
+        shown.starts_with(&format!("case.toml:{constraint_line}:")),
+        "{shown}"
+    );
+    assert!(
+        shown.contains("the model file makes corners `front_right`, `rear_right` unilateral"),
+        "{shown}"
+    );
+    let overridden = carry.replace(
+        "model = \"two_puma6\"",
+        "model = \"two_puma6\"\ncontact = \"linear\"",
+    );
+    assert!(resolve(overridden, two_unilateral).is_ok());
+}
+
+/// `cargo xtask sim SCENARIO`: the scenario names its model, read from beside it; a model file
+/// alone is named as such, with the scenarios there are.
+#[test]
+fn a_scenario_alone_finds_its_model_and_a_model_alone_is_named() {
+    let root = verification::root();
+    let scenario = root.join("models/two_puma.unilateral.toml");
+    assert_eq!(
+        lab::scenario::files::model_beside(&scenario, "two_puma").unwrap(),
+        root.join("models/two_puma.toml")
+    );
+    let elsewhere = scratch("scenario-alone").join("two_puma.unilateral.toml");
+    let e = lab::scenario::files::model_beside(&elsewhere, "two_puma").unwrap_err();
+    assert!(
+        e.contains("its folder has no two_puma.toml: give the model file first"),
+        "{e}"
+    );
+    let model = root.join("models/two_puma.toml");
+    let text = std::fs::read_to_string(&model).unwrap();
+    let e = lab::scenario::files::model_file_given_alone(&model, &text).unwrap();
+    assert!(
+        e.contains("is the model file of `two_puma`, not a scenario"),
+        "{e}"
+    );
+    assert!(e.contains("models/two_puma.unilateral.toml"), "{e}");
+    assert!(!e.contains("models/two_puma.toml,"), "{e}");
+    let scenario_text = std::fs::read_to_string(&scenario).unwrap();
+    assert_eq!(
+        lab::scenario::files::model_file_given_alone(&scenario, &scenario_text),
+        None
+    );
+}
+
+/// Sample times are written as the grid is: `0.35`, not `0.35000000000000003`.
+#[test]
+fn sample_times_are_on_the_output_grid() {
+    let report = run_file("models/two_puma.unilateral.toml");
+    let t = report.column("t").unwrap();
+    for (k, t) in t.iter().enumerate() {
+        assert_eq!(t.to_string(), format!("{}", k as f64 / 100.0), "sample {k}");
+    }
+    for line in report.warnings.iter().chain(&report.notes) {
+        assert!(!line.contains("0000000"), "{line}");
+    }
 }

@@ -41,10 +41,11 @@ pub enum Command {
     Scaling,
     /// Simulate a scenario on a generated model; write a CSV and plots.
     Sim {
-        /// The model file (its generated code must be fresh).
-        model: PathBuf,
-        /// The scenario file.
-        scenario: PathBuf,
+        /// The model file (its generated code must be fresh), then the scenario file; the
+        /// scenario alone names its model (`model = "two_puma"`), read from the scenario's
+        /// folder.
+        #[arg(value_name = "[MODEL] SCENARIO", num_args = 1..=2, required = true)]
+        files: Vec<PathBuf>,
         /// Output folder; target/sim/<scenario name> when not given.
         #[arg(long)]
         out: Option<PathBuf>,

@@ -7,7 +7,7 @@
 //! - `cargo xtask gen MODEL --crate DIR` writes a crate of its own for one model, anywhere.
 //! - `cargo xtask bench` times the generated code against Pinocchio in C++ on the same model.
 //! - `cargo xtask scaling` runs the scaling study into docs/scaling.md.
-//! - `cargo xtask sim MODEL SCENARIO` simulates a scenario on a generated model and writes a CSV
+//! - `cargo xtask sim [MODEL] SCENARIO` simulates a scenario on a generated model and writes a CSV
 //!   and plots (against a reference CSV with `--reference`, and an animation with `--animate`).
 //! - `cargo xtask view MODEL` draws the model at a configuration in four views.
 
@@ -68,13 +68,13 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Command::Bench => run_lab("bench", &[]),
         Command::Scaling => run_lab("scaling", &[]),
         Command::Sim {
-            model,
-            scenario,
+            files,
             out,
             reference,
             animate,
         } => {
-            let mut args = vec![model.into_os_string(), scenario.into_os_string()];
+            let mut args: Vec<std::ffi::OsString> =
+                files.into_iter().map(PathBuf::into_os_string).collect();
             if let Some(out) = out {
                 args.extend(["--out".into(), out.into_os_string()]);
             }

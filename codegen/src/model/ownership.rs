@@ -241,7 +241,7 @@ fn copy_of(
 fn describe(body: Body, arms: &[Arm], platform: Option<&UrdfPlatform>) -> String {
     match body {
         Body::Platform => format!(
-            "the platform's body (link `{}` and the links rigid to it)",
+            "the platform's body at link `{}`",
             platform.map_or("", |p| p.base.link.as_str())
         ),
         Body::Base { arm } => format!(

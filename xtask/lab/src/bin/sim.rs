@@ -1,4 +1,4 @@
-//! `sim MODEL SCENARIO [--out DIR]`: simulates a scenario on a generated model and writes
+//! `sim [MODEL] SCENARIO [--out DIR]`: simulates a scenario on a generated model and writes
 //! `trajectory.csv` and the plots. `cargo xtask sim` runs this.
 
 use std::path::{Path, PathBuf};
@@ -14,10 +14,10 @@ use codegen::workspace::{self, GENERATED_DIR, REGENERATE};
     about = "Simulate a scenario on a generated model; write a CSV and plots"
 )]
 struct Cli {
-    /// The model file (its generated code must be fresh).
-    model: PathBuf,
-    /// The scenario file.
-    scenario: PathBuf,
+    /// The model file (its generated code must be fresh), then the scenario file; the scenario
+    /// alone names its model (`model = "two_puma"`), read from the scenario's folder.
+    #[arg(value_name = "[MODEL] SCENARIO", num_args = 1..=2, required = true)]
+    files: Vec<PathBuf>,
     /// Output folder; target/sim/<scenario name> when not given.
     #[arg(long)]
     out: Option<PathBuf>,
@@ -58,9 +58,27 @@ fn main() -> ExitCode {
     }
 }
 
+/// The model file and the scenario file of the command line, as given there: both, or the
+/// scenario alone with the model file its `model` names beside it.
+fn files(cwd: &Path, given: &[PathBuf]) -> Result<(PathBuf, PathBuf)> {
+    let [scenario] = given else {
+        return Ok((given[0].clone(), given[given.len() - 1].clone()));
+    };
+    let text = std::fs::read_to_string(cwd.join(scenario)).unwrap_or_default();
+    if let Some(message) = lab::scenario::files::model_file_given_alone(scenario, &text) {
+        anyhow::bail!(message);
+    }
+    // The scenario's own errors, located, come before anything about its model.
+    let loaded =
+        lab::scenario::Scenario::load(&cwd.join(scenario), &scenario.display().to_string())?;
+    let model =
+        lab::scenario::files::model_beside(scenario, loaded.model()).map_err(anyhow::Error::msg)?;
+    Ok((model, scenario.clone()))
+}
+
 fn simulate(root: &Path, cli: &Cli) -> Result<()> {
-    let (model_path, scenario_path) = (&cli.model, &cli.scenario);
     let cwd = std::env::current_dir()?;
+    let (model_path, scenario_path) = &files(&cwd, &cli.files)?;
     // A bad reference is found before the run, not after it.
     let reference = match &cli.reference {
         Some(file) => Some(lab::run::Table::load(&cwd.join(file))?),
@@ -177,10 +195,10 @@ fn summarize(report: &lab::run::Report, model: &codegen::Model) {
     let simulated = report.rows.last().map_or(0.0, |row| row[0]);
     let wall = report.wall.as_secs_f64();
     println!(
-        "simulated {simulated} s ({} samples) in {:.1} ms, {:.0} times real time ({} integrator steps)",
+        "simulated {simulated} s ({} samples) in {:.1} ms, {} times real time ({} integrator steps)",
         report.rows.len() * report.stride,
         wall * 1e3,
-        simulated / wall.max(1e-9),
+        lab::run::significant(simulated / wall.max(1e-9)),
         report.steps
     );
     let names = model.coordinate_names();

@@ -104,6 +104,16 @@ impl TurnSpec {
         if !(self.transition >= 0.0 && self.transition <= self.radius * self.arc.to_radians()) {
             return Err("the transition must be >= 0 and no longer than the arc".into());
         }
+        let length = self.straight + self.radius * self.arc.to_radians() + self.transition;
+        if length > MAX_PATH_LENGTH {
+            return Err(format!(
+                "the path (`straight` {} m, then the arc of `radius` {} m over {}°) is {length:.3e} m to the end of the arc, longer than the {MAX_PATH_LENGTH} m a turn takes: its path is tabulated every {} mm before the run",
+                self.straight,
+                self.radius,
+                self.arc,
+                PATH_STEP * 1e3
+            ));
+        }
         if self.road_depth < 0.0 {
             return Err("road_depth is a depth below the platform's CM: not negative".into());
         }
@@ -113,6 +123,13 @@ impl TurnSpec {
                 self.swing.coordinates.len(),
                 self.swing.to.len()
             ));
+        }
+        for (i, name) in self.swing.coordinates.iter().enumerate() {
+            if self.swing.coordinates[..i].contains(name) {
+                return Err(format!(
+                    "the swing's `coordinates` name `{name}` twice: each coordinate swings to one target"
+                ));
+            }
         }
         if !(self.swing.duration > 0.0 && self.swing.start >= 0.0) {
             return Err("the swing needs start >= 0 and duration > 0".into());
@@ -397,6 +414,9 @@ pub struct SmoothPath {
 
 /// The arc length between two tabulated points of a [`SmoothPath`], m.
 pub const PATH_STEP: f64 = 1e-3;
+
+/// The longest path a turn takes to the end of its arc, m: a million tabulated points.
+pub const MAX_PATH_LENGTH: f64 = 1e3;
 
 impl SmoothPath {
     /// The path of a turn task.

@@ -17,7 +17,7 @@ use generated::runtime::{
 };
 use generated::{Kinematics, Parameters, generalized_forces};
 
-use super::report::{KEPT_ROWS, Report, applied, csv_line, unique_columns};
+use super::report::{KEPT_ROWS, Report, TimeGrid, applied, csv_line, unique_columns};
 use crate::controllers::ControllerSpec;
 use crate::controllers::carry::{Carry, CarryReport};
 use crate::scenario::{Resolved, Start};
@@ -114,6 +114,7 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
     if let Some(out) = csv.as_mut() {
         writeln!(out, "{}", columns.join(","))?;
     }
+    let grid = TimeGrid::new(scenario.duration, scenario.interval);
     let samples = (scenario.duration / scenario.interval).round() as usize;
     let stride = (samples + 1).div_ceil(KEPT_ROWS).max(1);
     let mut rows = Vec::with_capacity((samples + 1).min(KEPT_ROWS));
@@ -172,7 +173,7 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
         let (translation, rotation, _) =
             constraint_errors::<M, N, R, F>(&params, &state.q, &state.qd, &constraints)?;
         worst_after = worst_after.max(translation).max(rotation);
-        let mut row = vec![t];
+        let mut row = vec![grid.round(t)];
         row.extend_from_slice(&state.q);
         row.extend_from_slice(&state.qd);
         row.extend((0..N).filter(|&i| !free[i]).map(|i| prescribed_forces[i]));

@@ -25,7 +25,7 @@ pub mod report;
 pub mod support;
 pub mod table;
 
-pub use report::{KEPT_ROWS, Report, unique_columns};
+pub use report::{KEPT_ROWS, Report, TimeGrid, significant, unique_columns};
 pub(crate) use report::{applied, csv_line};
 pub use table::Table;
 
@@ -73,6 +73,7 @@ impl ModelVisitor for Run<'_, '_> {
         let resolved: Resolved<N, R> = self.scenario.resolve(
             &M::COORDINATES,
             &M::CORNER_NAMES,
+            &M::CORNER_CONTACT,
             M::Params::NAMES,
             &|name| M::Params::default().get(name),
             &M::FRAME_NAMES,
@@ -168,6 +169,7 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
     );
     let events = RefCell::new(Vec::new());
 
+    let grid = TimeGrid::new(scenario.duration, scenario.interval);
     let samples = (scenario.duration / scenario.interval).ceil() as u64;
     let stride = (samples as usize + 1).div_ceil(KEPT_ROWS).max(1);
     if let Some(out) = csv.as_mut() {
@@ -190,7 +192,8 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
             scenario.interval,
             |sample| {
                 let mut row = Vec::with_capacity(columns.len());
-                row.push(sample.t);
+                let t = grid.round(sample.t);
+                row.push(t);
                 row.extend_from_slice(&sample.state.q);
                 row.extend_from_slice(&sample.state.qd);
                 row.extend(
@@ -210,7 +213,7 @@ pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
                 watch.events.append(&mut events.borrow_mut());
                 row.extend(watch.sample::<M, N, R, F>(
                     &params,
-                    sample.t,
+                    t,
                     q,
                     qd,
                     &sample.evaluation.qdd,

@@ -60,6 +60,53 @@ impl Report {
     }
 }
 
+/// A run's output times, written as the decimals its grid is given in: the `k`-th sample is
+/// at `k * interval`, which in f64 is `0.35000000000000003` for `35 * 0.01`; the CSV and the
+/// messages have `0.35`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TimeGrid {
+    /// `10^d` for the `d` decimals of the interval and the duration, when both have a few.
+    scale: Option<f64>,
+}
+
+impl TimeGrid {
+    /// The grid of a run of `duration` s sampled every `interval` s.
+    pub fn new(duration: f64, interval: f64) -> Self {
+        let decimals = |x: f64| {
+            (0..=9).find(|&d| {
+                let scaled = x * 10f64.powi(d);
+                (scaled - scaled.round()).abs() <= 1e-9 * scaled.abs().max(1.0)
+            })
+        };
+        let scale = match (decimals(duration), decimals(interval)) {
+            (Some(a), Some(b)) => Some(10f64.powi(a.max(b))),
+            _ => None,
+        };
+        TimeGrid { scale }
+    }
+
+    /// `t` rounded to the grid's decimals when it is within rounding of them, else `t`.
+    pub fn round(self, t: f64) -> f64 {
+        let Some(scale) = self.scale else { return t };
+        let scaled = t * scale;
+        if (scaled - scaled.round()).abs() <= 1e-6 {
+            scaled.round() / scale
+        } else {
+            t
+        }
+    }
+}
+
+/// A ratio such as a run's speed against real time, with two significant digits at least
+/// (`250`, `53`, `4.2`, `0.043`), never `0`.
+pub fn significant(x: f64) -> String {
+    if !x.is_finite() || x <= 0.0 || x >= 10.0 {
+        return format!("{x:.0}");
+    }
+    let decimals = (1.0 - x.log10().floor()).max(1.0) as usize;
+    format!("{x:.decimals$}")
+}
+
 /// The most rows a [`Report`] holds (for the figures and the summary); a longer run keeps every
 /// k-th sample in memory and streams all of them to its CSV.
 pub const KEPT_ROWS: usize = 100_000;
@@ -115,4 +162,36 @@ pub fn unique_columns(columns: &[String]) -> Result<()> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{TimeGrid, significant};
+
+    #[test]
+    fn sample_times_read_as_the_grid_is_written() {
+        let grid = TimeGrid::new(1.0, 0.01);
+        assert_eq!(35.0 * 0.01, 0.35000000000000003);
+        assert_eq!(grid.round(35.0 * 0.01).to_string(), "0.35");
+        assert_eq!(grid.round(82.0 * 0.01).to_string(), "0.82");
+        // A duration off the grid keeps its own decimals at the last sample.
+        let grid = TimeGrid::new(1.005, 0.01);
+        assert_eq!(grid.round(1.005).to_string(), "1.005");
+        // A grid with no decimal writing leaves the times as they are.
+        let third = 1.0 / 3.0;
+        assert_eq!(TimeGrid::new(1.0, third).round(2.0 * third), 2.0 * third);
+    }
+
+    #[test]
+    fn ratios_keep_two_significant_digits() {
+        for (x, shown) in [
+            (253.7, "254"),
+            (53.2, "53"),
+            (4.23, "4.2"),
+            (0.0432, "0.043"),
+            (0.5, "0.50"),
+        ] {
+            assert_eq!(significant(x), shown);
+        }
+    }
 }

@@ -167,6 +167,7 @@ pub struct ConstraintSpec {
     pub location: String,
 }
 
+pub mod files;
 mod parts;
 mod raw;
 
@@ -248,12 +249,14 @@ impl Scenario {
     }
 
     /// Checks every name against the model's and builds the runtime's types; `defaults` gives
-    /// the model's value of each parameter, `base` is the folder relative table files are read
-    /// from.
+    /// the model's value of each parameter, `corner_contact` each corner's contact as the model
+    /// file has it, `base` is the folder relative table files are read from.
+    #[allow(clippy::too_many_arguments)]
     pub fn resolve<const N: usize, const R: usize>(
         &self,
         coordinates: &[&str; N],
         corners: &[&str; R],
+        corner_contact: &[generated::Contact; R],
         parameters: &[&str],
         defaults: &dyn Fn(&str) -> Option<f64>,
         frames: &[&str],
@@ -355,6 +358,18 @@ impl Scenario {
                 c.get_ref()
                     .check()
                     .map_err(|message| self.error(c.span(), message))?;
+                if let ControllerSpec::Carry(carry) = c.get_ref() {
+                    let ticks = duration * carry.rate;
+                    if ticks > MAX_TICKS {
+                        return Err(self.error(
+                            c.span(),
+                            format!(
+                                "the controller's `rate` of {} Hz over {duration} s is {ticks:.1e} ticks, more than a run takes ({MAX_TICKS:e}): every tick stops the integrator; lower the rate",
+                                carry.rate
+                            ),
+                        ));
+                    }
+                }
                 let carry = matches!(c.get_ref(), ControllerSpec::Carry(_));
                 if carry && constraints.is_empty() {
                     return Err(self.error(
@@ -373,16 +388,7 @@ impl Scenario {
             None => None,
         };
         let contact = self.contact()?;
-        if let (Some(generated::Contact::Unilateral), Some(first)) = (contact, constraints.first())
-        {
-            return Err(self.error(
-                raw.contact.as_ref().map_or(0..0, |c| c.span()),
-                format!(
-                    "unilateral corners in a run with constraints (`{}`, {}) are not supported yet: the constrained run has no event location",
-                    first.name, first.location
-                ),
-            ));
-        }
+        self.refuse_unilateral_constraints(contact, corners, corner_contact, &constraints)?;
         let stability = self.stability(corners.len())?;
         Ok(Resolved {
             duration,
@@ -400,6 +406,50 @@ impl Scenario {
             contact,
             stability,
         })
+    }
+
+    /// Refuses unilateral corners, the scenario's or the model file's, in a run with
+    /// constraints: the constrained run has no event location, so they would run as linear.
+    fn refuse_unilateral_constraints<const R: usize>(
+        &self,
+        contact: Option<generated::Contact>,
+        corners: &[&str; R],
+        corner_contact: &[generated::Contact; R],
+        constraints: &[ConstraintSpec],
+    ) -> Result<(), ScenarioError> {
+        let Some(first) = constraints.first() else {
+            return Ok(());
+        };
+        let unsupported = "are not supported yet: the constrained run has no event location";
+        match (contact, &self.raw.contact) {
+            (Some(generated::Contact::Unilateral), Some(written)) => Err(self.error(
+                written.span(),
+                format!(
+                    "unilateral corners in a run with constraints (`{}`, {}) {unsupported}",
+                    first.name, first.location
+                ),
+            )),
+            (None, _) => {
+                let unilateral: Vec<String> = corners
+                    .iter()
+                    .zip(corner_contact)
+                    .filter(|(_, c)| **c == generated::Contact::Unilateral)
+                    .map(|(name, _)| format!("`{name}`"))
+                    .collect();
+                if unilateral.is_empty() {
+                    return Ok(());
+                }
+                Err(self.error(
+                    self.raw.constraints[0].name.span(),
+                    format!(
+                        "the model file makes corners {} unilateral, and unilateral corners in a run with constraints (`{}`) {unsupported}; say `contact = \"linear\"` in the scenario to run every corner as the paper's spring-damper",
+                        unilateral.join(", "),
+                        first.name
+                    ),
+                ))
+            }
+            _ => Ok(()),
+        }
     }
 
     /// The scenario's `contact`, when it overrides the model file's.
@@ -446,17 +496,103 @@ impl Scenario {
                 ));
             }
         };
-        Ok(Some(StabilityWarning {
-            measure,
-            threshold: raw.threshold,
-        }))
+        let threshold = *raw.threshold.get_ref();
+        if threshold < 0.0 {
+            return Err(self.error(
+                raw.threshold.span(),
+                format!(
+                    "the stability `threshold` must not be negative, got {threshold}: a margin below zero means the machine is tipping already, so a warning there comes too late"
+                ),
+            ));
+        }
+        Ok(Some(StabilityWarning { measure, threshold }))
     }
 
-    /// Checks the constraints against the bodies of the model's frames: a constraint between
-    /// two frames of one rigid body (the platform and the arms' mounts on it, or one link with
-    /// everything fixed to it) holds nothing, and its rows are zero. Frame names the model does
-    /// not have are left to [`Scenario::resolve`].
+    /// Checks the scenario against what the model is beyond its names: the `turn` controller's
+    /// coordinates, and the constraints against the bodies of the model's frames (a constraint
+    /// between two frames of one rigid body, the platform and the arms' mounts on it or one link
+    /// with everything fixed to it, holds nothing, and its rows are zero). Frame names the model
+    /// does not have are left to [`Scenario::resolve`].
     pub fn check_against(&self, model: &codegen::Model) -> Result<(), ScenarioError> {
+        if let Some(controller) = &self.raw.controller
+            && let ControllerSpec::Turn(turn) = controller.get_ref()
+        {
+            self.check_turn(turn, controller.span(), model)?;
+        }
+        self.check_constraint_bodies(model)
+    }
+
+    /// The `turn` controller drives a platform: its `heading` is the platform's angle about
+    /// the vertical, and its swing moves arm coordinates.
+    fn check_turn(
+        &self,
+        turn: &crate::controllers::turn::TurnSpec,
+        span: Range<usize>,
+        model: &codegen::Model,
+    ) -> Result<(), ScenarioError> {
+        let Some(platform) = &model.platform else {
+            return Err(self.error(
+                span,
+                format!(
+                    "the `turn` controller drives a platform along a path, and model `{}` has none (its arms stand on the ground)",
+                    model.name
+                ),
+            ));
+        };
+        let angles = &platform.coordinate_names[3..];
+        let axes = platform.euler_order.0;
+        let about_z = axes
+            .iter()
+            .position(|a| *a == codegen::model::Axis::Z)
+            .map(|i| angles[i].as_str())
+            .unwrap_or_default();
+        if turn.heading != about_z {
+            let what = match angles.iter().position(|a| *a == turn.heading) {
+                Some(i) => format!(
+                    "the platform's angle about {}",
+                    ["x", "y", "z"][axes[i] as usize]
+                ),
+                None if model.coordinate_names().contains(&turn.heading) => {
+                    "not one of the platform's angles".to_string()
+                }
+                None => "not a coordinate of the model".to_string(),
+            };
+            return Err(self.error(
+                span,
+                format!(
+                    "the turn's `heading = \"{}\"` is {what}: the heading is the platform's angle about the vertical, `{about_z}`",
+                    turn.heading
+                ),
+            ));
+        }
+        let names = model.coordinate_names();
+        for name in &turn.swing.coordinates {
+            match names.iter().position(|n| n == name) {
+                Some(i) if i < 6 => {
+                    return Err(self.error(
+                        span,
+                        format!(
+                            "the swing's `coordinates` name `{name}`, a platform coordinate: the swing moves the arms' coordinates, and the controller drives the platform along the path"
+                        ),
+                    ));
+                }
+                Some(_) => {}
+                None => {
+                    return Err(self.unknown(
+                        span,
+                        format!(
+                            "the swing's `coordinates` name `{name}`, which the model does not have"
+                        ),
+                        name,
+                        &names.iter().map(String::as_str).collect::<Vec<_>>(),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn check_constraint_bodies(&self, model: &codegen::Model) -> Result<(), ScenarioError> {
         use codegen::model::FrameBody;
         let body = |name: &str| {
             let frame = model.frames.iter().find(|f| f.name == name)?;
@@ -542,6 +678,8 @@ const MIN_TOLERANCE: f64 = 1e-14;
 const MAX_STEPS: f64 = 1e8;
 /// The most output rows a run writes (streamed to its CSV; about a gigabyte for two_puma).
 const MAX_ROWS: f64 = 1e7;
+/// The most ticks of a controller a run takes (each stops the integrator).
+const MAX_TICKS: f64 = 1e7;
 
 fn locate(text: &str, path: &str, span: Range<usize>, message: String) -> ScenarioError {
     ScenarioError::Invalid(Box::new(SourceError::new(text, path, span, message)))

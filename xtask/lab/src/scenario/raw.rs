@@ -144,5 +144,5 @@ pub(super) struct RawForce {
 pub(super) struct RawStability {
     #[serde(default)]
     pub(super) measure: Option<String>,
-    pub(super) threshold: f64,
+    pub(super) threshold: Spanned<f64>,
 }
