@@ -469,43 +469,13 @@ impl RawModel {
         let urdf_platform = platform_body.as_ref();
         let owners = ownership::check(&arms, &placements, urdf_platform, text, warnings)?;
         mounts::place_arms(&mut arms, placements, urdf_platform, has_platform)?;
-        let mut corners = Vec::with_capacity(self.corners.len());
-        let mut corner_names: Vec<String> = Vec::new();
-        let mut corner_spans = Vec::new();
-        for raw in self.corners {
-            if platform.is_none() {
-                return fail(
-                    raw.name.span(),
-                    "a suspension corner needs a [platform] to attach to",
-                );
-            }
-            let span = raw.name.span();
-            let corner = raw.validate(urdf_platform, &owners, &arms)?;
-            if corner_names.contains(&corner.name) {
-                return fail(span, format!("corner name `{}` is used twice", corner.name));
-            }
-            corner_names.push(corner.name.clone());
-            corner_spans.push(span);
-            corners.push(corner);
-        }
-        // A corner's `<corner>_damping` and a joint's `<arm>_<joint>_damping` are both Params
-        // fields: a corner may not be named as a joint's coordinate.
-        for (corner, span) in corners.iter().zip(&corner_spans) {
-            let taken = arms.iter().any(|a| {
-                a.joints
-                    .iter()
-                    .any(|j| corner.name == format!("{}_{}", a.name, j.name))
-            });
-            if taken {
-                return fail(
-                    span.clone(),
-                    format!(
-                        "corner name `{}` is the name of an arm joint's coordinate, whose parameters (`{}_damping`) it would share; choose another",
-                        corner.name, corner.name
-                    ),
-                );
-            }
-        }
+        let corners = platform::validate_corners(
+            self.corners,
+            platform.is_some(),
+            urdf_platform,
+            &owners,
+            &arms,
+        )?;
         let frames = validate_frames(self.frames, platform.is_some(), &arms)?;
         let closed_chains = closed_chains(self.closed_chains.as_ref(), &frames)?;
         let payloads = validate_payloads(self.payloads, &frames, &arms, warnings)?;

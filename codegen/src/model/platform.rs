@@ -92,6 +92,45 @@ impl RawPlatform {
     }
 }
 
+/// The corners of the model: each validated, their names unique and none the name of an arm
+/// joint's coordinate (a corner's `<corner>_damping` and a joint's `<arm>_<joint>_damping` are
+/// both parameters).
+pub(super) fn validate_corners(
+    raw_corners: Vec<RawCorner>,
+    has_platform: bool,
+    urdf_platform: Option<&mounts::UrdfPlatform>,
+    owners: &ownership::Owners,
+    arms: &[Arm],
+) -> Result<Vec<Corner>, Located> {
+    let mut corners: Vec<Corner> = Vec::with_capacity(raw_corners.len());
+    for raw in raw_corners {
+        let span = raw.name.span();
+        if !has_platform {
+            return fail(span, "a suspension corner needs a [platform] to attach to");
+        }
+        let corner = raw.validate(urdf_platform, owners, arms)?;
+        if corners.iter().any(|c| c.name == corner.name) {
+            return fail(span, format!("corner name `{}` is used twice", corner.name));
+        }
+        let taken = arms.iter().any(|a| {
+            a.joints
+                .iter()
+                .any(|j| corner.name == format!("{}_{}", a.name, j.name))
+        });
+        if taken {
+            return fail(
+                span,
+                format!(
+                    "corner name `{}` is the name of an arm joint's coordinate, whose parameters (`{}_damping`) it would share; choose another",
+                    corner.name, corner.name
+                ),
+            );
+        }
+        corners.push(corner);
+    }
+    Ok(corners)
+}
+
 impl RawCorner {
     pub(super) fn validate(
         self,
