@@ -594,7 +594,8 @@ q = { arm_q = 0.3 }
     );
     assert_eq!(report.stride, 3);
     assert!(report.rows.len() <= lab::run::KEPT_ROWS);
-    assert_eq!(report.rows[1][0], 3.0 * 5e-6);
+    // The third sample, 15 µs, as the grid writes it (3.0 * 5e-6 is 1.5000000000000002e-5).
+    assert_eq!(report.rows[1][0], 1.5e-5);
 }
 
 #[test]
