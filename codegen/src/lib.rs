@@ -19,6 +19,7 @@ pub mod diff;
 pub mod drive_train;
 pub mod emit;
 pub mod expr;
+pub mod foreign_names;
 pub mod kinematics;
 pub mod lagrange;
 pub mod linearization;

@@ -523,6 +523,9 @@ pub fn write(
         }
     }
     let mut outcome = Outcome::default();
+    // Every file is written before any takes its place: a failure part-way leaves the folder
+    // as it was.
+    let mut staged = workspace::Staged::default();
     for file in &krate.files {
         let target = crate_dir.join(&file.path);
         let current = std::fs::read_to_string(&target).ok();
@@ -535,10 +538,16 @@ pub fn write(
             continue;
         }
         if !check {
-            workspace::write_atomically(&target, &file.source).map_err(io(&file.path))?;
+            staged
+                .stage(&target, &file.source)
+                .map_err(io(&file.path))?;
         }
         outcome.written.push(file.path.clone());
     }
+    staged.commit().map_err(|source| WriteError::Io {
+        path: crate_dir.display().to_string(),
+        source,
+    })?;
     // A module part the model no longer asks for (derivatives turned off) must go, or the crate
     // would carry a stale file; only files of this model's module with a generator's banner
     // are touched.

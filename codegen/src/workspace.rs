@@ -181,8 +181,14 @@ pub fn expected_files(root: &Path) -> Result<Vec<Expected>, Error> {
     })?;
     let mut expected = Vec::new();
     let mut names = Vec::new();
-    for file in files {
-        let generated = generate_file(root, &file)?;
+    let mut all = Vec::new();
+    for file in &files {
+        all.push(generate_file(root, file)?);
+    }
+    let pairs: Vec<(&Path, &Generated)> =
+        files.iter().map(PathBuf::as_path).zip(all.iter()).collect();
+    check_c_identifiers(root, &pairs)?;
+    for generated in all {
         names.push(generated.model.name.clone());
         expected.extend(generated.files.into_iter().map(|f| Expected {
             path: format!("{GENERATED_DIR}/{}", f.path),
@@ -194,6 +200,54 @@ pub fn expected_files(root: &Path) -> Result<Vec<Expected>, Error> {
         content: module_index(&names),
     });
     Ok(expected)
+}
+
+/// Checks the C identifiers of the models being generated (each with its model file) against
+/// each other's and against the checked-in headers of the workspace's other models: the
+/// generated crate links every model's C functions into one library, and a C program may
+/// include any two headers. A clash is an error at the `name` of the later model.
+pub fn check_c_identifiers(root: &Path, generated: &[(&Path, &Generated)]) -> Result<(), Error> {
+    let header = |g: &Generated| {
+        g.files
+            .iter()
+            .find(|f| f.path.ends_with(".h"))
+            .map(|f| f.source.clone())
+    };
+    let now: Vec<&str> = generated
+        .iter()
+        .map(|(_, g)| g.model.name.as_str())
+        .collect();
+    let names = model_names(root).map_err(|source| crate::ModelError::Read {
+        path: MODELS_DIR.into(),
+        source,
+    })?;
+    let mut known: Vec<(String, String)> = names
+        .into_iter()
+        .filter(|n| !now.contains(&n.as_str()))
+        .filter_map(|n| {
+            let text =
+                std::fs::read_to_string(root.join(GENERATED_DIR).join(&n).join(format!("{n}.h")));
+            text.ok().map(|t| (n, t))
+        })
+        .collect();
+    for (file, g) in generated {
+        let Some(mine) = header(g) else { continue };
+        let borrowed: Vec<(&str, &str)> = known
+            .iter()
+            .map(|(n, t)| (n.as_str(), t.as_str()))
+            .collect();
+        if let Some((identifier, other)) = crate::foreign_names::c_clash(&borrowed, &mine) {
+            let path = display_path(root, file);
+            let text = crate::model::read_source(file, &path)?;
+            let message = format!(
+                "the C header of model `{}` declares `{identifier}`, which the header of model `{other}` declares too: a C program that includes both, and the library that links both, would see one of them; rename one of the models",
+                g.model.name
+            );
+            return Err(crate::model::located_at_key(&text, &path, "name", message).into());
+        }
+        known.push((g.model.name.clone(), mine));
+    }
+    Ok(())
 }
 
 /// What is wrong with the checked-in generated files: stale, missing or orphaned ones. Empty
@@ -241,14 +295,64 @@ pub fn files_under(dir: &Path) -> Vec<String> {
     out
 }
 
-/// Writes a sibling temporary file and renames it over `target`, so a reader never sees a
-/// half-written file. The temporary's name is unique to this process and call, so two
+/// Files written as one: each is first written as a sibling temporary, and only when every one
+/// is written are they renamed into place, so a failure part-way (a full disk, a name the file
+/// system refuses) leaves every target as it was, and a reader never sees a half-written file. Dropped before [`Staged::commit`], it removes
+/// its temporaries and the folders it created.
+#[derive(Debug, Default)]
+pub struct Staged {
+    renames: Vec<(PathBuf, PathBuf)>,
+    created: Vec<PathBuf>,
+}
+
+impl Staged {
+    /// Writes `content` beside `target`, to be renamed over it by [`Staged::commit`].
+    pub fn stage(&mut self, target: &Path, content: &str) -> std::io::Result<()> {
+        let dir = target.parent().unwrap_or(Path::new("."));
+        let mut missing: Vec<PathBuf> = dir
+            .ancestors()
+            .take_while(|d| !d.as_os_str().is_empty() && !d.exists())
+            .map(Path::to_path_buf)
+            .collect();
+        std::fs::create_dir_all(dir)?;
+        missing.reverse();
+        self.created.extend(missing);
+        let temporary = temporary_beside(target);
+        std::fs::write(&temporary, content).inspect_err(|_| {
+            let _ = std::fs::remove_file(&temporary);
+        })?;
+        self.renames.push((temporary, target.to_path_buf()));
+        Ok(())
+    }
+
+    /// Renames every staged file into place.
+    pub fn commit(mut self) -> std::io::Result<()> {
+        for (temporary, target) in std::mem::take(&mut self.renames) {
+            std::fs::rename(&temporary, &target)?;
+        }
+        self.created.clear();
+        Ok(())
+    }
+}
+
+impl Drop for Staged {
+    fn drop(&mut self) {
+        for (temporary, _) in &self.renames {
+            let _ = std::fs::remove_file(temporary);
+        }
+        // Innermost first; a folder that holds anything else stays.
+        for dir in self.created.iter().rev() {
+            let _ = std::fs::remove_dir(dir);
+        }
+    }
+}
+
+/// A sibling temporary of `target` whose name is unique to this process and call, so two
 /// generators at once never write into each other's.
-pub fn write_atomically(target: &Path, content: &str) -> std::io::Result<()> {
+fn temporary_beside(target: &Path) -> PathBuf {
     use std::sync::atomic::{AtomicUsize, Ordering};
     static COUNTER: AtomicUsize = AtomicUsize::new(0);
     let dir = target.parent().unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir)?;
     let name = target
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
@@ -258,11 +362,7 @@ pub fn write_atomically(target: &Path, content: &str) -> std::io::Result<()> {
         std::process::id(),
         COUNTER.fetch_add(1, Ordering::Relaxed)
     );
-    let temporary = dir.join(format!(".{name}.{unique}.tmp"));
-    std::fs::write(&temporary, content)?;
-    std::fs::rename(&temporary, target).inspect_err(|_| {
-        let _ = std::fs::remove_file(&temporary);
-    })
+    dir.join(format!(".{name}.{unique}.tmp"))
 }
 
 /// An exclusive lock on the workspace's generated files, held while it lives: a second

@@ -152,7 +152,7 @@ fn generate(root: &Path, models: &[PathBuf], mode: Mode) -> Result<ExitCode> {
     // One generator at a time writes the generated files; a second waits here.
     let _lock = workspace::GenerationLock::acquire(root).context("locking the generated files")?;
     // Everything is generated in memory first, so a bad model leaves every file untouched.
-    let mut outputs = Vec::new();
+    let mut all = Vec::new();
     for file in &files {
         let start = Instant::now();
         let generated = workspace::generate_file(root, file)?;
@@ -160,6 +160,13 @@ fn generate(root: &Path, models: &[PathBuf], mode: Mode) -> Result<ExitCode> {
             eprintln!("warning: {warning}");
         }
         report(&generated, start.elapsed());
+        all.push(generated);
+    }
+    let pairs: Vec<(&Path, &codegen::Generated)> =
+        files.iter().map(PathBuf::as_path).zip(all.iter()).collect();
+    workspace::check_c_identifiers(root, &pairs)?;
+    let mut outputs = Vec::new();
+    for generated in all {
         for file in generated.files {
             outputs.push((format!("{GENERATED_DIR}/{}", file.path), file.source));
         }
@@ -214,6 +221,9 @@ fn generate(root: &Path, models: &[PathBuf], mode: Mode) -> Result<ExitCode> {
             }
         }
     }
+    // Every file is written before any takes its place: a failure part-way changes nothing.
+    let mut staged = workspace::Staged::default();
+    let mut report = Vec::new();
     for (path, content) in &outputs {
         let target = root.join(path);
         let fresh = std::fs::read_to_string(&target).is_ok_and(|old| &old == content);
@@ -223,12 +233,19 @@ fn generate(root: &Path, models: &[PathBuf], mode: Mode) -> Result<ExitCode> {
                 stale = true;
             }
         } else if !fresh {
-            workspace::write_atomically(&target, content)
+            staged
+                .stage(&target, content)
                 .with_context(|| format!("writing {path}"))?;
-            println!("wrote {path}");
+            report.push(format!("wrote {path}"));
         } else {
-            println!("unchanged {path}");
+            report.push(format!("unchanged {path}"));
         }
+    }
+    staged
+        .commit()
+        .context("moving the generated files into place")?;
+    for line in report {
+        println!("{line}");
     }
     if stale {
         eprintln!("run `{REGENERATE}` to regenerate");

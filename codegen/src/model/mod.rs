@@ -434,6 +434,9 @@ impl RawModel {
         dir: &Path,
     ) -> Result<Model, Located> {
         let name = check_model_name(&self.name)?;
+        if let Some(problem) = crate::foreign_names::model_name_problem(&name, self.python) {
+            return fail(self.name.span(), problem);
+        }
         let gravity = finite_vec(&self.gravity, "gravity")?;
         // Arms first: a platform read from URDF stops where the arms' joints begin.
         let has_platform = self.platform.is_some();
