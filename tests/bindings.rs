@@ -237,3 +237,221 @@ fn the_python_packages_install_and_match_the_golden_data_and_pinocchio() {
     );
     println!("{example}");
 }
+
+/// A pendulum's model file with the C interface: one link of `mass` (its centre 0.6 m out,
+/// Iyy 0.12), and with `second` a second link of 1 kg on a joint 1.2 m out (centre 0.5 m out,
+/// Iyy 0.05).
+fn pendulum_model(mass: f64, second: bool) -> String {
+    let mut text = format!(
+        "name = \"pendulum\"\ngravity = [0.0, 0.0, -9.81]\nc_abi = true\n\n\
+         [[arm]]\nname = \"arm\"\nmount = [0.0, 0.0, 0.0]\n\n\
+         [[arm.joint]]\nname = \"q1\"\nkind = \"revolute\"\naxis = [0.0, 1.0, 0.0]\n\
+         origin = [0.0, 0.0, 0.0]\nlink = {{ mass = {mass:?}, com = [0.6, 0.0, 0.0], inertia = \
+         [[0.01, 0.0, 0.0], [0.0, 0.12, 0.0], [0.0, 0.0, 0.12]] }}\n"
+    );
+    if second {
+        text.push_str(
+            "\n[[arm.joint]]\nname = \"q2\"\nkind = \"revolute\"\naxis = [0.0, 1.0, 0.0]\n\
+             origin = [1.2, 0.0, 0.0]\nlink = { mass = 1.0, com = [0.5, 0.0, 0.0], inertia = \
+             [[0.01, 0.0, 0.0], [0.0, 0.05, 0.0], [0.0, 0.0, 0.05]] }\n",
+        );
+    }
+    text
+}
+
+/// A C project using the pendulum's package as a user's would: a program printing the number of
+/// coordinates and H[0][0] at q = 0, and a shared library (a plugin) that calls the library.
+const PENDULUM_PROJECT: [(&str, &str); 3] = [
+    (
+        "CMakeLists.txt",
+        "cmake_minimum_required(VERSION 3.13)\nproject(controller C)\n\
+         find_package(pendulum_dynamics 0.1 REQUIRED PATHS ${PENDULUM_CRATE}/cmake NO_DEFAULT_PATH)\n\
+         add_executable(inertia inertia.c)\n\
+         target_link_libraries(inertia PRIVATE pendulum_dynamics::pendulum_dynamics)\n\
+         add_library(plugin SHARED plugin.c)\n\
+         target_link_libraries(plugin PRIVATE pendulum_dynamics::pendulum_dynamics)\n",
+    ),
+    (
+        "inertia.c",
+        "#include <stdio.h>\n#include \"pendulum.h\"\n\
+         int main(void) {\n\
+         \x20   pendulum_params p;\n\
+         \x20   double q[PENDULUM_DOF] = {0.0};\n\
+         \x20   double h[PENDULUM_DOF * PENDULUM_DOF];\n\
+         \x20   if (pendulum_params_default(&p) != PENDULUM_OK) return 1;\n\
+         \x20   if (pendulum_mass_matrix(&p, q, h) != PENDULUM_OK) return 2;\n\
+         \x20   if (pendulum_layout() != PENDULUM_LAYOUT) return 3;\n\
+         \x20   printf(\"%d %.17g\\n\", PENDULUM_DOF, h[0]);\n\
+         \x20   return 0;\n\
+         }\n",
+    ),
+    (
+        "plugin.c",
+        "#include \"pendulum.h\"\n\
+         double plugin_inertia(void) {\n\
+         \x20   pendulum_params p;\n\
+         \x20   double q[PENDULUM_DOF] = {0.0};\n\
+         \x20   double h[PENDULUM_DOF * PENDULUM_DOF];\n\
+         \x20   pendulum_params_default(&p);\n\
+         \x20   return pendulum_mass_matrix(&p, q, h) == PENDULUM_OK ? h[0] : -1.0;\n\
+         }\n",
+    ),
+];
+
+/// The pendulum's crate of its own, (re)generated from `model` into `repo/pendulum_dynamics`.
+fn write_pendulum_crate(repo: &Path, model: &str) -> PathBuf {
+    let file = repo.join("pendulum.toml");
+    std::fs::write(&file, model).unwrap();
+    let dir = repo.join("pendulum_dynamics");
+    let krate = codegen::standalone::generate(&file, &dir).unwrap();
+    codegen::standalone::write(&krate, &dir, false, true).unwrap();
+    dir
+}
+
+/// What the program `inertia` prints: the number of coordinates and H[0][0].
+fn inertia(build: &Path) -> (usize, f64) {
+    let printed = run(&mut Command::new(build.join("inertia")), "inertia");
+    let (dof, h) = printed.trim().split_once(' ').unwrap();
+    (dof.parse().unwrap(), h.parse().unwrap())
+}
+
+#[test]
+fn cmake_build_alone_rebuilds_a_regenerated_model_and_a_stale_library_does_not_link() {
+    let root = verification::root();
+    let repo = lab::bench::bindings::scratch_folder(&root, "rebuild");
+    let _ = std::fs::remove_dir_all(&repo);
+    // Flags no compiler takes, in the configuration of the folder above the crate, the project
+    // and the build: the library must be built with the package's own flags wherever CMake runs.
+    std::fs::create_dir_all(repo.join(".cargo")).unwrap();
+    std::fs::write(
+        repo.join(".cargo/config.toml"),
+        "[build]\nrustflags = [\"-C\", \"no-such-codegen-option=1\"]\n",
+    )
+    .unwrap();
+    let krate = write_pendulum_crate(&repo, &pendulum_model(2.0, false));
+    let project = repo.join("controller");
+    std::fs::create_dir_all(&project).unwrap();
+    for (file, text) in PENDULUM_PROJECT {
+        std::fs::write(project.join(file), text).unwrap();
+    }
+    let build = repo.join("build");
+    let path = path_with_venv();
+    run(
+        Command::new("cmake")
+            .current_dir(&project)
+            .env("PATH", &path)
+            .arg("-S")
+            .arg(&project)
+            .arg("-B")
+            .arg(&build)
+            .arg(format!("-DPENDULUM_CRATE={}", krate.display())),
+        "cmake (configure)",
+    );
+    let cmake_build = || {
+        run(
+            Command::new("cmake")
+                .current_dir(&repo)
+                .env("PATH", &path)
+                .arg("--build")
+                .arg(&build),
+            "cmake --build",
+        )
+    };
+    cmake_build();
+    // H = m lc^2 + Iyy for one link.
+    let (dof, h) = inertia(&build);
+    assert_eq!(dof, 1);
+    assert!((h - (2.0 * 0.36 + 0.12)).abs() < 1e-14, "{h}");
+
+    // The plugin keeps the library's symbols to itself: it exports its own function only.
+    let symbols = run(
+        Command::new("nm")
+            .args(["-D", "--defined-only"])
+            .arg(build.join("libplugin.so")),
+        "nm -D",
+    );
+    let exported: Vec<&str> = symbols
+        .lines()
+        .filter_map(|l| l.split_whitespace().nth(2))
+        .collect();
+    assert!(exported.contains(&"plugin_inertia"), "{symbols}");
+    assert!(
+        exported
+            .iter()
+            .all(|s| !s.starts_with("pendulum_") && !s.starts_with("_ZN") && !s.contains("rust")),
+        "the plugin exports the library's symbols:\n{symbols}"
+    );
+
+    // The model changes (a heavier first link, a second joint: Params and the header grow);
+    // the crate is regenerated and `cmake --build` alone gives the new model's numbers.
+    let library = build.join("pendulum_dynamics-cargo/release/libpendulum_dynamics.a");
+    let stale = repo.join("stale.a");
+    std::fs::copy(&library, &stale).unwrap();
+    write_pendulum_crate(&repo, &pendulum_model(3.0, true));
+    cmake_build();
+    let (dof, h) = inertia(&build);
+    assert_eq!(dof, 2);
+    // The double pendulum's H11 at q = 0: I1 + m1 c1^2 + I2 + m2 (l1 + c2)^2.
+    let expected = 0.12 + 3.0 * 0.36 + 0.05 + 1.0 * (1.2f64 + 0.5).powi(2);
+    assert!((h - expected).abs() < 1e-13, "{h} against {expected}");
+
+    // The new header against the old library: a link error naming the layout, not a program
+    // computing with the old model.
+    let output = Command::new("gcc")
+        .arg(project.join("inertia.c"))
+        .arg(format!("-I{}", krate.join("src/models/pendulum").display()))
+        .arg(&stale)
+        .args(["-lpthread", "-ldl", "-lm", "-o"])
+        .arg(repo.join("stale-inertia"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!output.status.success(), "linked against the stale library");
+    assert!(stderr.contains("pendulum_layout_"), "{stderr}");
+}
+
+#[test]
+fn the_cmake_package_names_its_version_and_a_missing_cargo() {
+    let root = verification::root();
+    let repo = lab::bench::bindings::scratch_folder(&root, "package");
+    let _ = std::fs::remove_dir_all(&repo);
+    std::fs::create_dir_all(&repo).unwrap();
+    let krate = write_pendulum_crate(&repo, &pendulum_model(2.0, false));
+    let configure = |version: &str, path: &std::ffi::OsStr| {
+        let project = repo.join(format!("project-{version}"));
+        std::fs::create_dir_all(&project).unwrap();
+        std::fs::write(
+            project.join("CMakeLists.txt"),
+            format!(
+                "cmake_minimum_required(VERSION 3.13)\nproject(p C)\n\
+                 find_package(pendulum_dynamics {version} REQUIRED PATHS {}/cmake NO_DEFAULT_PATH)\n",
+                krate.display()
+            ),
+        )
+        .unwrap();
+        Command::new(venv().join("bin/cmake"))
+            .env("PATH", path)
+            .env("HOME", &repo)
+            .env_remove("CARGO_HOME")
+            .arg("-S")
+            .arg(&project)
+            .arg("-B")
+            .arg(project.join("build"))
+            .output()
+            .unwrap()
+    };
+    let path = path_with_venv();
+    // The crate is 0.1.0: 0.1 is met, 0.2 and 1.0 are not (Cargo's rule).
+    assert!(configure("0.1", &path).status.success());
+    for version in ["0.2", "1.0"] {
+        let output = configure(version, &path);
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(!output.status.success(), "{version} accepted");
+        assert!(stderr.contains("0.1.0"), "{version}: {stderr}");
+    }
+    // Without cargo on PATH nor in ~/.cargo/bin (HOME is the scratch folder), the package says so.
+    let output = configure("0.1.0", std::ffi::OsStr::new("/usr/bin:/bin"));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!output.status.success());
+    assert!(stderr.contains("cargo not found"), "{stderr}");
+}

@@ -91,7 +91,14 @@ pub fn generate(model_file: &Path, crate_dir: &Path) -> Result<StandaloneCrate, 
         starter("Cargo.toml", cargo_toml(&package, &model_path, c_abi)),
         starter(
             "README.md",
-            readme(&package, &name, &model_path, &crate_path),
+            readme(
+                &package,
+                &name,
+                &model_path,
+                &crate_path,
+                c_abi,
+                generated.model.python,
+            ),
         ),
         sealed("src/lib.rs", seal(&banner, &lib_rs(&name, &package))),
     ];
@@ -116,6 +123,10 @@ pub fn generate(model_file: &Path, crate_dir: &Path) -> Result<StandaloneCrate, 
         files.push(sealed(
             &format!("cmake/{package}Config.cmake"),
             seal(&hash_banner, &cmake_config(&name, &package)),
+        ));
+        files.push(sealed(
+            &format!("cmake/{package}ConfigVersion.cmake"),
+            seal(&hash_banner, &cmake_config_version(&package)),
         ));
     }
     if generated.model.python {
@@ -165,36 +176,131 @@ fn starter(path: &str, source: String) -> CrateFile {
     }
 }
 
-/// `cmake/<package>Config.cmake`: the C interface as a CMake package, the static library built
-/// by Cargo (release) whenever a project configures against it.
+/// `cmake/<package>Config.cmake`: the C interface as a CMake package. The static library is
+/// built by Cargo at build time (a custom target every target linking the package depends on),
+/// in the crate's folder with flags the package chooses, so that what is linked is always what
+/// the crate's sources say and does not depend on the folder CMake runs in.
 fn cmake_config(model: &str, package: &str) -> String {
     format!(
         r#"
 # The C interface of the model `{model}` as a CMake package:
-#   find_package({package} REQUIRED PATHS <this crate>/cmake)
+#   find_package({package} 0.1 REQUIRED PATHS <this crate>/cmake)
 #   target_link_libraries(my_controller PRIVATE {package}::{package})
-# Configuring builds the static library with Cargo (release profile, into this crate's target/),
-# which does nothing when it is up to date; the header is src/models/{model}/{model}.h.
-cmake_minimum_required(VERSION 3.16)
-get_filename_component(_{model}_crate "${{CMAKE_CURRENT_LIST_DIR}}/.." ABSOLUTE)
-set(_{model}_library "${{_{model}_crate}}/target/release/lib{package}.a")
-find_program({package}_CARGO cargo REQUIRED)
-execute_process(
-  COMMAND "${{{package}_CARGO}}" build --release --quiet
-          --manifest-path "${{_{model}_crate}}/Cargo.toml"
-          --target-dir "${{_{model}_crate}}/target"
-  RESULT_VARIABLE _{model}_status)
-if(NOT _{model}_status EQUAL 0 OR NOT EXISTS "${{_{model}_library}}")
-  message(FATAL_ERROR "{package}: `cargo build --release` in ${{_{model}_crate}} failed")
+# The header is src/models/{model}/{model}.h. `cmake --build` runs Cargo before it links anything
+# against the library: Cargo rebuilds the static library when the crate's files changed (a
+# regenerated model) and does nothing when they did not. Cargo runs in this crate's folder, with
+# the flags below in place of any RUSTFLAGS or .cargo/config.toml rustflags, and builds into the
+# build tree ({package}-cargo/).
+#
+# Options (cache variables, -D<name>=<value> when configuring):
+#   {package}_CPU          the CPU the library is compiled for: x86-64-v3 (the default on x86-64:
+#                          AVX2 and FMA, any x86-64 CPU since about 2015), native (this machine's
+#                          CPU: the fastest, and it may not run on another computer), or empty
+#                          (the target's baseline: any CPU of the target).
+#   {package}_RUST_TARGET  the Rust target triple to build for; empty builds for the host.
+#                          Cross compiling needs it (e.g. aarch64-unknown-linux-gnu, with
+#                          `rustup target add` of it done).
+#   {package}_CARGO        the cargo program; found on PATH or in ~/.cargo/bin when not given.
+# The library's symbols stay inside whatever links it (--exclude-libs): a shared library or plugin
+# built with it exports none of them, so two plugins of two versions of the model can be loaded
+# into one process.
+cmake_minimum_required(VERSION 3.13)
+if(TARGET {package}::{package})
+  set({package}_FOUND TRUE)
+  return()
 endif()
-if(NOT TARGET {package}::{package})
-  add_library({package}::{package} STATIC IMPORTED)
+get_filename_component(_{model}_crate "${{CMAKE_CURRENT_LIST_DIR}}/.." ABSOLUTE)
+
+set({package}_RUST_TARGET "" CACHE STRING "Rust target triple the library is built for (empty: the host)")
+if(CMAKE_CROSSCOMPILING AND NOT {package}_RUST_TARGET)
+  message(FATAL_ERROR "{package}: cross compiling for ${{CMAKE_SYSTEM_NAME}} ${{CMAKE_SYSTEM_PROCESSOR}} needs the Rust target the library is built for: configure with -D{package}_RUST_TARGET=<triple> (e.g. aarch64-unknown-linux-gnu)")
+endif()
+if({package}_RUST_TARGET)
+  set(_{model}_arch "${{{package}_RUST_TARGET}}")
+else()
+  set(_{model}_arch "${{CMAKE_HOST_SYSTEM_PROCESSOR}}")
+endif()
+if(_{model}_arch MATCHES "^(x86_64|AMD64|amd64)")
+  set(_{model}_cpu "x86-64-v3")
+else()
+  set(_{model}_cpu "")
+endif()
+set({package}_CPU "${{_{model}_cpu}}" CACHE STRING "CPU the library is compiled for: x86-64-v3, native, or empty for the target's baseline")
+
+if(NOT {package}_CARGO)
+  find_program({package}_CARGO cargo HINTS "$ENV{{CARGO_HOME}}/bin" "$ENV{{HOME}}/.cargo/bin")
+endif()
+if(NOT {package}_CARGO)
+  message(FATAL_ERROR "{package}: cargo not found (not on PATH, not in ~/.cargo/bin): the library is built from this crate's Rust sources when the project builds. Install Rust (https://rustup.rs) or configure with -D{package}_CARGO=/path/to/cargo")
+endif()
+
+set(_{model}_target_dir "${{CMAKE_BINARY_DIR}}/{package}-cargo")
+set(_{model}_arguments rustc --release --lib --crate-type staticlib
+    --manifest-path "${{_{model}_crate}}/Cargo.toml" --target-dir "${{_{model}_target_dir}}")
+if({package}_RUST_TARGET)
+  list(APPEND _{model}_arguments --target "${{{package}_RUST_TARGET}}")
+  set(_{model}_library "${{_{model}_target_dir}}/${{{package}_RUST_TARGET}}/release/lib{package}.a")
+else()
+  set(_{model}_library "${{_{model}_target_dir}}/release/lib{package}.a")
+endif()
+if({package}_CPU)
+  set(_{model}_rustflags "-Ctarget-cpu=${{{package}_CPU}}")
+else()
+  set(_{model}_rustflags "")
+endif()
+add_custom_target({package}_cargo
+  COMMAND "${{CMAKE_COMMAND}}" -E env "CARGO_ENCODED_RUSTFLAGS=${{_{model}_rustflags}}"
+          "${{{package}_CARGO}}" ${{_{model}_arguments}}
+  WORKING_DIRECTORY "${{_{model}_crate}}"
+  BYPRODUCTS "${{_{model}_library}}"
+  COMMENT "Cargo: {package} (release, CPU '${{{package}_CPU}}')"
+  VERBATIM)
+
+add_library({package}::{package} STATIC IMPORTED GLOBAL)
+add_dependencies({package}::{package} {package}_cargo)
+set_target_properties({package}::{package} PROPERTIES
+  IMPORTED_LOCATION "${{_{model}_library}}"
+  INTERFACE_INCLUDE_DIRECTORIES "${{_{model}_crate}}/src/models/{model}")
+if(NOT APPLE AND NOT WIN32)
   set_target_properties({package}::{package} PROPERTIES
-    IMPORTED_LOCATION "${{_{model}_library}}"
-    INTERFACE_INCLUDE_DIRECTORIES "${{_{model}_crate}}/src/models/{model}"
-    INTERFACE_LINK_LIBRARIES "pthread;dl;m")
+    INTERFACE_LINK_LIBRARIES "pthread;dl;m"
+    INTERFACE_LINK_OPTIONS "LINKER:--exclude-libs,lib{package}.a")
 endif()
 set({package}_FOUND TRUE)
+"#
+    )
+}
+
+/// `cmake/<package>ConfigVersion.cmake`: the package's version is the crate's (read from its
+/// `Cargo.toml` when a project asks), compatible by Cargo's rule.
+fn cmake_config_version(package: &str) -> String {
+    format!(
+        r#"
+# The version of {package} is the crate's, read from its Cargo.toml. A request is met by a version
+# at least as new with the same major number (the same minor number while the major is 0), as
+# Cargo's rule for compatible versions has it.
+file(STRINGS "${{CMAKE_CURRENT_LIST_DIR}}/../Cargo.toml" _{package}_version
+     REGEX "^version *= *\"[^\"]*\"" LIMIT_COUNT 1)
+string(REGEX REPLACE "^version *= *\"([0-9.]*)[^\"]*\".*" "\\1" PACKAGE_VERSION "${{_{package}_version}}")
+set(PACKAGE_VERSION_COMPATIBLE FALSE)
+set(PACKAGE_VERSION_EXACT FALSE)
+if(NOT PACKAGE_FIND_VERSION)
+  set(PACKAGE_VERSION_COMPATIBLE TRUE)
+elseif(NOT PACKAGE_VERSION VERSION_LESS PACKAGE_FIND_VERSION)
+  string(REGEX MATCHALL "[0-9]+" _{package}_numbers "${{PACKAGE_VERSION}}.0.0")
+  list(GET _{package}_numbers 0 _{package}_major)
+  list(GET _{package}_numbers 1 _{package}_minor)
+  if(NOT PACKAGE_FIND_VERSION_MINOR)
+    set(PACKAGE_FIND_VERSION_MINOR 0)
+  endif()
+  if(_{package}_major EQUAL PACKAGE_FIND_VERSION_MAJOR AND
+     (_{package}_major GREATER 0 OR _{package}_minor EQUAL PACKAGE_FIND_VERSION_MINOR))
+    set(PACKAGE_VERSION_COMPATIBLE TRUE)
+  endif()
+  if(PACKAGE_VERSION VERSION_EQUAL PACKAGE_FIND_VERSION)
+    set(PACKAGE_VERSION_EXACT TRUE)
+  endif()
+endif()
 "#
     )
 }
@@ -227,23 +333,32 @@ libm = {{ version = "0.2", optional = true }}
     )
 }
 
-fn readme(package: &str, name: &str, model_path: &str, crate_path: &str) -> String {
-    format!(
+fn readme(
+    package: &str,
+    name: &str,
+    model_path: &str,
+    crate_path: &str,
+    c_abi: bool,
+    python: bool,
+) -> String {
+    let mut out = format!(
         r#"# {package}
 
 The explicit dynamics of the model `{name}` (`{model_path}`): mass matrix, velocity and
 gravity terms, task-space kinematics and what else the model file asks for, as flat,
 allocation-free Rust functions.
 
-Everything under `src/` is generated; never edit it. Change the model file, then regenerate
-from a checkout of the generator (paths relative to the folder that holds this crate):
+Everything under `src/`{generated} is generated; never edit it. Change the model file, then
+regenerate from a checkout of the generator (paths relative to the folder that holds this crate):
 
 ```sh
 cargo xtask gen {model_path} --crate {crate_path}           # rewrite src/
 cargo xtask gen {model_path} --crate {crate_path} --check   # fail if src/ is stale
 ```
 
-This file and `Cargo.toml` are yours: the generator writes them once and never again.
+This file and `Cargo.toml`{starters} are yours: the generator writes them once and never again.
+
+## From Rust
 
 Depend on it by path or git:
 
@@ -251,8 +366,58 @@ Depend on it by path or git:
 [dependencies]
 {package} = {{ path = "{crate_path}" }}
 ```
+"#,
+        generated = match (c_abi, python) {
+            (true, true) => ", `cmake/`, `python/src/` and `python/{name}.pyi`",
+            (true, false) => " and `cmake/`",
+            (false, true) => ", `python/src/` and `python/{name}.pyi`",
+            (false, false) => "",
+        }
+        .replace("{name}", name),
+        starters = if python {
+            ", `python/Cargo.toml` and `python/pyproject.toml`"
+        } else {
+            ""
+        },
+    );
+    if c_abi {
+        out.push_str(&format!(
+            r#"
+## From C and C++
+
+`src/models/{name}/{name}.h` declares the C interface; `cmake/` is a CMake package that builds
+the static library with Cargo when your project builds (so a regenerated model is rebuilt by
+`cmake --build` alone) and refuses to link a library of another version of the header:
+
+```cmake
+find_package({package} 0.1 REQUIRED PATHS {crate_path}/cmake)
+target_link_libraries(my_controller PRIVATE {package}::{package})
+```
+
+The library is built for x86-64-v3 (AVX2 and FMA) on x86-64; `-D{package}_CPU=native` builds it
+for this machine's CPU only, `-D{package}_CPU=` for any CPU of the target, and
+`-D{package}_RUST_TARGET=<triple>` cross compiles. Each function returns {upper}_OK (0) or, having
+written nothing, a negative code the header lists (a null or misaligned pointer, an output that
+overlaps an input or another output, an input that is not finite).
+"#,
+            upper = name.to_uppercase()
+        ));
+    }
+    if python {
+        out.push_str(&format!(
+            r#"
+## From Python
+
+`python/` is a PyO3 package that pip builds with maturin:
+
+```sh
+pip install {crate_path}/python
+python -c "import {name}; print({name}.DOF)"
+```
 "#
-    )
+        ));
+    }
+    out
 }
 
 fn lib_rs(name: &str, package: &str) -> String {

@@ -119,7 +119,8 @@ pub fn edited_by_hand(text: &str) -> bool {
     hash != sha256_hex(&format!("{banner}{body}"))
 }
 
-fn sha256_hex(text: &str) -> String {
+/// The SHA-256 of `text` as 64 lowercase hex digits.
+pub(crate) fn sha256_hex(text: &str) -> String {
     use sha2::{Digest, Sha256};
     Sha256::digest(text.as_bytes())
         .iter()

@@ -1,8 +1,10 @@
 //! What every model's C interface (`c_abi = true`, the generated `c_abi.rs`) shares: turning the
 //! raw pointers a C caller passes into references, refusing the ones that cannot be read.
 //!
-//! A generated C function never panics and never allocates: it checks each pointer, calls the
-//! Rust function, and returns [`OK`] or [`INVALID_POINTER`].
+//! A generated C function never panics and never allocates: it checks that no output overlaps
+//! an input or another output, checks each pointer and that every input number is finite,
+//! calls the Rust function, and returns [`OK`], [`OVERLAPPING`], [`INVALID_POINTER`] or
+//! [`NOT_FINITE`].
 
 /// What a C function returns when it has written its outputs.
 pub const OK: i32 = 0;
@@ -10,6 +12,65 @@ pub const OK: i32 = 0;
 /// What a C function returns when a pointer is null or not aligned for `double`; it wrote
 /// nothing.
 pub const INVALID_POINTER: i32 = -1;
+
+/// What a C function returns when an output shares memory with an input or another output
+/// (`c = qd`): the function would read what it has begun to write. It wrote nothing.
+pub const OVERLAPPING: i32 = -2;
+
+/// What a C function returns when an input array holds a number that is NaN or infinite; it
+/// wrote nothing.
+pub const NOT_FINITE: i32 = -3;
+
+/// The bytes a pointer to a `T` would cover: its address and `T`'s size; none for a null
+/// pointer (refused as such) or a type of no size.
+pub fn bytes<T>(pointer: *const T) -> (usize, usize) {
+    if pointer.is_null() {
+        (0, 0)
+    } else {
+        (pointer.addr(), core::mem::size_of::<T>())
+    }
+}
+
+/// Whether one of `outputs` (each as [`bytes`] gives it) shares a byte with another output or
+/// with one of `inputs`.
+pub fn overlapping(inputs: &[(usize, usize)], outputs: &[(usize, usize)]) -> bool {
+    let meet = |a: (usize, usize), b: (usize, usize)| {
+        a.1 > 0 && b.1 > 0 && a.0 < b.0.saturating_add(b.1) && b.0 < a.0.saturating_add(a.1)
+    };
+    outputs.iter().enumerate().any(|(i, &output)| {
+        inputs.iter().any(|&input| meet(output, input))
+            || outputs[i + 1..].iter().any(|&other| meet(output, other))
+    })
+}
+
+/// An array of doubles of any nesting, as the flat slice of its numbers.
+pub trait Doubles {
+    /// Every number, row-major.
+    fn doubles(&self) -> &[f64];
+}
+
+impl<const N: usize> Doubles for [f64; N] {
+    fn doubles(&self) -> &[f64] {
+        self
+    }
+}
+
+impl<const N: usize, const M: usize> Doubles for [[f64; N]; M] {
+    fn doubles(&self) -> &[f64] {
+        self.as_flattened()
+    }
+}
+
+impl<const N: usize, const M: usize, const L: usize> Doubles for [[[f64; N]; M]; L] {
+    fn doubles(&self) -> &[f64] {
+        self.as_flattened().as_flattened()
+    }
+}
+
+/// Whether every number of `inputs` is finite.
+pub fn finite(inputs: &[&[f64]]) -> bool {
+    inputs.iter().all(|x| x.iter().all(|v| v.is_finite()))
+}
 
 /// `pointer` as a reference, or `None` when it is null or misaligned. A pointer to a type of no
 /// size (an array of no frames) may be null.
@@ -74,6 +135,19 @@ mod tests {
                 "no size: no read"
             );
         }
+        // Overlaps: an output on an input, two outputs on one another; neighbours do not.
+        let (a, b, c) = ((100, 16), (116, 8), (108, 16));
+        assert!(!overlapping(&[a], &[b]));
+        assert!(overlapping(&[a], &[c]));
+        assert!(overlapping(&[], &[b, c]));
+        assert!(!overlapping(&[a, c], &[]), "inputs may share memory");
+        assert!(
+            !overlapping(&[a], &[(0, 0), (108, 0)]),
+            "null and empty overlap nothing"
+        );
+        assert_eq!(bytes(x.as_ptr().cast::<[f64; 2]>()).1, 16);
+        assert!(finite(&[[1.0, 2.0].doubles(), [[3.0]].doubles()]));
+        assert!(!finite(&[[1.0].doubles(), [[[f64::NAN]]].doubles()]));
         let names = [c"a", c"b"];
         assert!(name(&names, 2).is_null());
         // SAFETY: `name` returns a pointer into the static C string.

@@ -5,7 +5,8 @@
 //! ([`FunctionReport::arguments`]), so they cannot drift from the Rust code. Every array is
 //! passed as a `double *` to its first element, laid out as the Rust array is: row-major, the
 //! outermost index first (`h[i * N + j]`, a frame's Jacobian `j[(f * 6 + r) * N + c]`). Every
-//! function returns 0, or -1 when a pointer is null or misaligned (then it wrote nothing); it
+//! function returns 0; or -1 when a pointer is null or misaligned, -2 when an output overlaps an
+//! input or another output, -3 when an input number is not finite (then it wrote nothing); it
 //! never panics and never allocates.
 
 use super::{Argument, FunctionReport, Sizes};
@@ -36,15 +37,17 @@ fn layout(sizes: &Sizes, argument: &Argument) -> String {
 }
 
 /// `c_abi.rs`: the `extern "C"` functions, after the banner.
-pub(super) fn rust_module(model: &Model, functions: &[FunctionReport]) -> String {
+pub(super) fn rust_module(model: &Model, functions: &[FunctionReport], layout: &str) -> String {
     let name = &model.name;
     let mut out = String::from(
         "//! The C interface of the model: `extern \"C\"` functions over every generated function,\n\
          //! declared in the C header beside this file. Arrays are `double *` to their first\n\
          //! element, row-major; each function returns 0, or -1 when a pointer is null or\n\
-         //! misaligned (then it wrote nothing).\n\n",
+         //! misaligned, -2 when an output overlaps an input or another output, -3 when an input\n\
+         //! number is not finite (then it wrote nothing).\n\n",
     );
     let mut body = names_block(model);
+    body.push_str(&layout_items(name, layout));
     body.push_str(&format!(
         "/// C: `int32_t {name}_params_default({name}_params *out);` the model file's values.\n\
          ///\n\
@@ -66,9 +69,57 @@ pub(super) fn rust_module(model: &Model, functions: &[FunctionReport]) -> String
         body.push_str(&rust_function(name, f));
     }
     out.push_str(&super::module_items_used(&body));
-    out.push_str("use crate::ffi::{INVALID_POINTER, OK, input, output};\n\n");
+    out.push_str(&ffi_items_used(&body));
     out.push_str(&body);
     out
+}
+
+/// The library's side of the layout check (see [`layout_block`]): the layout as a constant and
+/// a function, and the symbol a program compiled against the header refers to.
+fn layout_items(name: &str, layout: &str) -> String {
+    format!(
+        "/// The layout of the declarations this library was built from (`{upper}_LAYOUT` in the\n\
+         /// header): the first 64 bits of the SHA-256 of the header's declarations.\n\
+         pub const LAYOUT: u64 = 0x{layout};\n\n\
+         /// C: `uint64_t {name}_layout(void);` the layout this library was built from.\n\
+         #[unsafe(no_mangle)]\n\
+         pub extern \"C\" fn {name}_layout() -> u64 {{\n\
+         \x20   LAYOUT\n\
+         }}\n\n\
+         /// The symbol every program compiled against the header refers to: only a library built\n\
+         /// from the same declarations defines it, so a program linked against another version's\n\
+         /// library fails to link instead of computing with mismatched layouts.\n\
+         #[unsafe(no_mangle)]\n\
+         #[allow(non_upper_case_globals)]\n\
+         pub static {name}_layout_{layout}: u64 = LAYOUT;\n\n",
+        upper = name.to_uppercase()
+    )
+}
+
+/// The header's side of the layout check, placed after the return codes.
+fn layout_block(name: &str, layout: &str) -> String {
+    let upper = name.to_uppercase();
+    format!(
+        "/** The layout this header describes: the first 64 bits of the SHA-256 of its declarations\n\
+         \x20*  (the sizes, the params struct, the functions). {name}_layout() returns the library's. */\n\
+         #define {upper}_LAYOUT 0x{layout}ULL\n\
+         /** The layout the library was built from; equal to {upper}_LAYOUT when it matches this header. */\n\
+         uint64_t {name}_layout(void);\n\n\
+         /* Every program compiled against this header refers to the symbol below, which only a\n\
+         \x20* library built from the same declarations defines: linked against the library of another\n\
+         \x20* version of the model it fails to link (an undefined reference to `{name}_layout_{layout}`)\n\
+         \x20* instead of computing with mismatched layouts. */\n\
+         #if defined(__GNUC__) || defined(__clang__)\n\
+         extern const uint64_t {name}_layout_{layout};\n\
+         static const uint64_t *const {name}_layout_reference __attribute__((used, unused)) =\n\
+         \x20   &{name}_layout_{layout};\n\
+         #endif\n\n"
+    )
+}
+
+/// The layout of a header's declarations: the first 16 hex digits of their SHA-256.
+fn layout_of(declarations: &str) -> String {
+    crate::workspace::sha256_hex(declarations)[..16].to_string()
 }
 
 /// The name functions: coordinate, corner and frame names as C strings.
@@ -100,18 +151,52 @@ fn names_block(model: &Model) -> String {
     out
 }
 
+/// The `use` of the `crate::ffi` items `body` names (the trait `Doubles` by its method).
+fn ffi_items_used(body: &str) -> String {
+    let code = super::code_of(body);
+    let used: Vec<&str> = [
+        "Doubles",
+        "INVALID_POINTER",
+        "NOT_FINITE",
+        "OK",
+        "OVERLAPPING",
+        "bytes",
+        "finite",
+        "input",
+        "output",
+        "overlapping",
+    ]
+    .into_iter()
+    .filter(|item| match *item {
+        "Doubles" => super::mentions(&code, "doubles"),
+        _ => super::mentions(&code, item),
+    })
+    .collect();
+    let mut line = super::use_line("crate::ffi", &used);
+    line.push('\n');
+    line
+}
+
 fn rust_function(model: &str, f: &FunctionReport) -> String {
     let c = c_name(model, f.name);
     let mut params = vec!["p: *const Params".to_string()];
     let mut bindings = vec!["p".to_string()];
     let mut conversions = vec!["unsafe { input(p) }".to_string()];
+    // The bytes of the inputs and of the outputs, for the overlap check; the arrays whose
+    // numbers must be finite.
+    let mut read = vec!["bytes(p)".to_string()];
+    let mut written = Vec::new();
+    let mut numbers = Vec::new();
     for a in &f.arguments {
         let (pointer, convert) = if a.output {
+            written.push(format!("bytes({}.cast_const().cast::<{}>())", a.name, a.ty));
             (
                 "*mut f64",
                 format!("unsafe {{ output({}.cast::<{}>()) }}", a.name, a.ty),
             )
         } else {
+            read.push(format!("bytes({}.cast::<{}>())", a.name, a.ty));
+            numbers.push(format!("{}.doubles()", a.name));
             (
                 "*const f64",
                 format!("unsafe {{ input({}.cast::<{}>()) }}", a.name, a.ty),
@@ -125,6 +210,7 @@ fn rust_function(model: &str, f: &FunctionReport) -> String {
         params.push("out: *mut f64".to_string());
         bindings.push("out".to_string());
         conversions.push("unsafe { output(out) }".to_string());
+        written.push("bytes(out.cast_const())".to_string());
     }
     let somes: Vec<String> = bindings.iter().map(|b| format!("Some({b})")).collect();
     let call_args: Vec<&str> = bindings
@@ -141,7 +227,7 @@ fn rust_function(model: &str, f: &FunctionReport) -> String {
     let mut out = format!(
         "/// C: `{}`\n///\n/// [`super::{}`] through the C ABI.\n///\n/// # Safety\n///\n\
          /// Each pointer is null or points to as many doubles as the header says (`p` to the\n\
-         /// model's params); no output overlaps an input or another output.\n",
+         /// model's params).\n",
         c_declaration(model, f),
         f.name
     );
@@ -156,14 +242,34 @@ fn rust_function(model: &str, f: &FunctionReport) -> String {
             .map(|p| format!("    {p},\n"))
             .collect::<String>()
     ));
+    let list = |items: &[String]| {
+        items
+            .iter()
+            .map(|item| format!("            {item},\n"))
+            .collect::<String>()
+    };
+    out.push_str(&format!(
+        "    // An output that shares memory with an input or another output would be read while\n    // it is written: refused before any reference to it is made.\n    if overlapping(\n        &[\n{}        ],\n        &[\n{}        ],\n    ) {{\n        return OVERLAPPING;\n    }}\n",
+        list(&read),
+        list(&written)
+    ));
     out.push_str(
-        "    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and\n    // exclusivity are the caller's contract (above).\n",
+        "    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps\n    // (above); the sizes are the caller's contract.\n",
     );
     out.push_str(&format!("    let ({}) = (\n", somes.join(", ")));
     for conversion in &conversions {
         out.push_str(&format!("        {conversion},\n"));
     }
     out.push_str("    ) else {\n        return INVALID_POINTER;\n    };\n");
+    if !numbers.is_empty() {
+        out.push_str(&format!(
+            "    if !finite(&[\n{}    ]) {{\n        return NOT_FINITE;\n    }}\n",
+            numbers
+                .iter()
+                .map(|n| format!("        {n},\n"))
+                .collect::<String>()
+        ));
+    }
     out.push_str(&format!("    {call}\n    OK\n}}\n"));
     out
 }
@@ -181,8 +287,23 @@ fn c_declaration(model: &str, f: &FunctionReport) -> String {
     format!("int32_t {}({});", c_name(model, f.name), params.join(", "))
 }
 
-/// The C header, after the banner.
-pub(super) fn header(model: &Model, d: &Derivation, functions: &[FunctionReport]) -> String {
+/// Where the layout block goes in the header while the declarations are hashed.
+const LAYOUT_MARK: &str = "\u{0}layout\u{0}";
+
+/// The C header, after the banner, and its layout (see [`layout_block`]).
+pub(super) fn header(
+    model: &Model,
+    d: &Derivation,
+    functions: &[FunctionReport],
+) -> (String, String) {
+    let declarations = declarations(model, d, functions);
+    let layout = layout_of(&declarations.replace(LAYOUT_MARK, ""));
+    let text = declarations.replace(LAYOUT_MARK, &layout_block(&model.name, &layout));
+    (text, layout)
+}
+
+/// The header's text with [`LAYOUT_MARK`] where the layout block goes.
+fn declarations(model: &Model, d: &Derivation, functions: &[FunctionReport]) -> String {
     let name = &model.name;
     let upper = name.to_uppercase();
     let sizes = Sizes::of(model, d);
@@ -190,8 +311,10 @@ pub(super) fn header(model: &Model, d: &Derivation, functions: &[FunctionReport]
     let mut out = format!(
         "/* The C interface of the model `{name}`: H(q) qdd + C(q, qd) + G(q) = Q and what else the\n\
          \x20* model file asks for. Arrays are `double *` to their first element, row-major (the\n\
-         \x20* outermost index first). Each function returns {upper}_OK, or {upper}_INVALID_POINTER when\n\
-         \x20* a pointer is null or misaligned (then it wrote nothing). Outputs must not overlap inputs. */\n\
+         \x20* outermost index first). Each function returns {upper}_OK; or, having written nothing,\n\
+         \x20* {upper}_INVALID_POINTER when a pointer is null or misaligned, {upper}_OVERLAPPING when an\n\
+         \x20* output shares memory with an input or another output, {upper}_NOT_FINITE when an input\n\
+         \x20* array holds a NaN or an infinity. */\n\
          #ifndef {upper}_DYNAMICS_H\n#define {upper}_DYNAMICS_H\n\n#include <stdint.h>\n\n\
          #ifdef __cplusplus\nextern \"C\" {{\n#endif\n\n"
     );
@@ -227,8 +350,11 @@ pub(super) fn header(model: &Model, d: &Derivation, functions: &[FunctionReport]
     }
     out.push_str(&format!(
         "/** What a function returns when it has written its outputs. */\n#define {upper}_OK 0\n\
-         /** What a function returns when a pointer is null or misaligned. */\n#define {upper}_INVALID_POINTER (-1)\n\n"
+         /** What a function returns when a pointer is null or misaligned. */\n#define {upper}_INVALID_POINTER (-1)\n\
+         /** What a function returns when an output shares memory with an input or another output. */\n#define {upper}_OVERLAPPING (-2)\n\
+         /** What a function returns when an input array holds a NaN or an infinity. */\n#define {upper}_NOT_FINITE (-3)\n\n"
     ));
+    out.push_str(LAYOUT_MARK);
     out.push_str(&format!(
         "/** Coordinates, in order: {}. */\n",
         model.coordinate_names().join(", ")

@@ -290,19 +290,17 @@ pub fn emit(model: &Model, derivation: &Derivation, origin: &Origin) -> Result<E
     }
     if model.c_abi {
         let banner = banner(model, derivation, origin, &[]);
+        let (header, layout) = c_abi::header(model, derivation, &reports);
         part_files.push(EmittedFile {
             path: format!("{folder}/c_abi.rs"),
             source: crate::workspace::seal(
                 &banner,
-                &format!("\n{}", c_abi::rust_module(model, &reports)),
+                &format!("\n{}", c_abi::rust_module(model, &reports, &layout)),
             ),
         });
         part_files.push(EmittedFile {
             path: format!("{folder}/{folder}.h"),
-            source: crate::workspace::seal(
-                &banner,
-                &format!("\n{}", c_abi::header(model, derivation, &reports)),
-            ),
+            source: crate::workspace::seal(&banner, &format!("\n{header}")),
         });
     }
     let format_start = std::time::Instant::now();

@@ -5,15 +5,16 @@
 // URDF: joint `panda_finger_joint2` of arm `arm` is not a coordinate: it follows `arm_panda_finger_joint1` as 1.0 q + 0.0 (<mimic>)
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 138 fields of `Params`, structural zeros folded
-// Content sha256: cb1464adf9385a811a42e7cc9c1da827d07ba9ae254f8d199b3bceb42bd9d321
+// Content sha256: 320750dfa774cd2b9ff96fc5f590e81053da96f83ce6d2d083f94066cc877465
 
 //! The C interface of the model: `extern "C"` functions over every generated function,
 //! declared in the C header beside this file. Arrays are `double *` to their first
 //! element, row-major; each function returns 0, or -1 when a pointer is null or
-//! misaligned (then it wrote nothing).
+//! misaligned, -2 when an output overlaps an input or another output, -3 when an input
+//! number is not finite (then it wrote nothing).
 
 use super::{CORNERS, DOF, FRAMES, Params};
-use crate::ffi::{INVALID_POINTER, OK, input, output};
+use crate::ffi::{Doubles, INVALID_POINTER, NOT_FINITE, OK, OVERLAPPING, bytes, finite, input, output, overlapping};
 
 static COORDINATE_NAMES: [&core::ffi::CStr; DOF] = [c"x", c"y", c"z", c"yaw", c"roll", c"pitch", c"arm_panda_joint1", c"arm_panda_joint2", c"arm_panda_joint3", c"arm_panda_joint4", c"arm_panda_joint5", c"arm_panda_joint6", c"arm_panda_joint7", c"arm_panda_finger_joint1"];
 
@@ -42,6 +43,23 @@ pub extern "C" fn panda_platform_frame_name(index: u32) -> *const core::ffi::c_c
     crate::ffi::name(&FRAME_NAMES, index)
 }
 
+/// The layout of the declarations this library was built from (`PANDA_PLATFORM_LAYOUT` in the
+/// header): the first 64 bits of the SHA-256 of the header's declarations.
+pub const LAYOUT: u64 = 0x78bd6896e223582b;
+
+/// C: `uint64_t panda_platform_layout(void);` the layout this library was built from.
+#[unsafe(no_mangle)]
+pub extern "C" fn panda_platform_layout() -> u64 {
+    LAYOUT
+}
+
+/// The symbol every program compiled against the header refers to: only a library built
+/// from the same declarations defines it, so a program linked against another version's
+/// library fails to link instead of computing with mismatched layouts.
+#[unsafe(no_mangle)]
+#[allow(non_upper_case_globals)]
+pub static panda_platform_layout_78bd6896e223582b: u64 = LAYOUT;
+
 /// C: `int32_t panda_platform_params_default(panda_platform_params *out);` the model file's values.
 ///
 /// # Safety
@@ -64,15 +82,28 @@ pub unsafe extern "C" fn panda_platform_params_default(out: *mut Params) -> i32 
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn panda_platform_mass_matrix(
     p: *const Params,
     q: *const f64,
     h: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+        ],
+        &[
+            bytes(h.cast_const().cast::<[[f64; DOF]; DOF]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(h)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -80,6 +111,11 @@ pub unsafe extern "C" fn panda_platform_mass_matrix(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::mass_matrix(p, q, h);
     OK
 }
@@ -91,7 +127,7 @@ pub unsafe extern "C" fn panda_platform_mass_matrix(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn panda_platform_velocity_terms(
     p: *const Params,
@@ -100,8 +136,23 @@ pub unsafe extern "C" fn panda_platform_velocity_terms(
     road_rate: *const f64,
     c: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+            bytes(qd.cast::<[f64; DOF]>()),
+            bytes(road_rate.cast::<[f64; CORNERS]>()),
+        ],
+        &[
+            bytes(c.cast_const().cast::<[f64; DOF]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(qd), Some(road_rate), Some(c)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -111,6 +162,13 @@ pub unsafe extern "C" fn panda_platform_velocity_terms(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+        qd.doubles(),
+        road_rate.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::velocity_terms(p, q, qd, road_rate, c);
     OK
 }
@@ -122,7 +180,7 @@ pub unsafe extern "C" fn panda_platform_velocity_terms(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn panda_platform_gravity_terms(
     p: *const Params,
@@ -130,8 +188,22 @@ pub unsafe extern "C" fn panda_platform_gravity_terms(
     road: *const f64,
     g: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+            bytes(road.cast::<[f64; CORNERS]>()),
+        ],
+        &[
+            bytes(g.cast_const().cast::<[f64; DOF]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(road), Some(g)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -140,6 +212,12 @@ pub unsafe extern "C" fn panda_platform_gravity_terms(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+        road.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::gravity_terms(p, q, road, g);
     OK
 }
@@ -151,15 +229,28 @@ pub unsafe extern "C" fn panda_platform_gravity_terms(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn panda_platform_platform_jacobian(
     p: *const Params,
     q: *const f64,
     jb: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+        ],
+        &[
+            bytes(jb.cast_const().cast::<[[f64; DOF]; 6]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(jb)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -167,6 +258,11 @@ pub unsafe extern "C" fn panda_platform_platform_jacobian(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::platform_jacobian(p, q, jb);
     OK
 }
@@ -178,7 +274,7 @@ pub unsafe extern "C" fn panda_platform_platform_jacobian(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn panda_platform_kinetic_energy(
     p: *const Params,
@@ -186,8 +282,22 @@ pub unsafe extern "C" fn panda_platform_kinetic_energy(
     qd: *const f64,
     out: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+            bytes(qd.cast::<[f64; DOF]>()),
+        ],
+        &[
+            bytes(out.cast_const()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(qd), Some(out)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -196,6 +306,12 @@ pub unsafe extern "C" fn panda_platform_kinetic_energy(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+        qd.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     *out = super::kinetic_energy(p, q, qd);
     OK
 }
@@ -207,7 +323,7 @@ pub unsafe extern "C" fn panda_platform_kinetic_energy(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn panda_platform_potential_energy(
     p: *const Params,
@@ -215,8 +331,22 @@ pub unsafe extern "C" fn panda_platform_potential_energy(
     road: *const f64,
     out: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+            bytes(road.cast::<[f64; CORNERS]>()),
+        ],
+        &[
+            bytes(out.cast_const()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(road), Some(out)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -225,6 +355,12 @@ pub unsafe extern "C" fn panda_platform_potential_energy(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+        road.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     *out = super::potential_energy(p, q, road);
     OK
 }
@@ -236,7 +372,7 @@ pub unsafe extern "C" fn panda_platform_potential_energy(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn panda_platform_dissipation(
     p: *const Params,
@@ -245,8 +381,23 @@ pub unsafe extern "C" fn panda_platform_dissipation(
     road_rate: *const f64,
     out: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+            bytes(qd.cast::<[f64; DOF]>()),
+            bytes(road_rate.cast::<[f64; CORNERS]>()),
+        ],
+        &[
+            bytes(out.cast_const()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(qd), Some(road_rate), Some(out)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -256,6 +407,13 @@ pub unsafe extern "C" fn panda_platform_dissipation(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+        qd.doubles(),
+        road_rate.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     *out = super::dissipation(p, q, qd, road_rate);
     OK
 }
@@ -267,7 +425,7 @@ pub unsafe extern "C" fn panda_platform_dissipation(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 #[allow(clippy::too_many_arguments)]
 pub unsafe extern "C" fn panda_platform_dynamics_terms(
@@ -280,8 +438,26 @@ pub unsafe extern "C" fn panda_platform_dynamics_terms(
     c: *mut f64,
     g: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+            bytes(qd.cast::<[f64; DOF]>()),
+            bytes(road.cast::<[f64; CORNERS]>()),
+            bytes(road_rate.cast::<[f64; CORNERS]>()),
+        ],
+        &[
+            bytes(h.cast_const().cast::<[[f64; DOF]; DOF]>()),
+            bytes(c.cast_const().cast::<[f64; DOF]>()),
+            bytes(g.cast_const().cast::<[f64; DOF]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(qd), Some(road), Some(road_rate), Some(h), Some(c), Some(g)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -294,6 +470,14 @@ pub unsafe extern "C" fn panda_platform_dynamics_terms(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+        qd.doubles(),
+        road.doubles(),
+        road_rate.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::dynamics_terms(p, q, qd, road, road_rate, h, c, g);
     OK
 }
@@ -305,7 +489,7 @@ pub unsafe extern "C" fn panda_platform_dynamics_terms(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn panda_platform_inverse_dynamics(
     p: *const Params,
@@ -316,8 +500,25 @@ pub unsafe extern "C" fn panda_platform_inverse_dynamics(
     road_rate: *const f64,
     tau: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+            bytes(qd.cast::<[f64; DOF]>()),
+            bytes(qdd.cast::<[f64; DOF]>()),
+            bytes(road.cast::<[f64; CORNERS]>()),
+            bytes(road_rate.cast::<[f64; CORNERS]>()),
+        ],
+        &[
+            bytes(tau.cast_const().cast::<[f64; DOF]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(qd), Some(qdd), Some(road), Some(road_rate), Some(tau)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -329,6 +530,15 @@ pub unsafe extern "C" fn panda_platform_inverse_dynamics(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+        qd.doubles(),
+        qdd.doubles(),
+        road.doubles(),
+        road_rate.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::inverse_dynamics(p, q, qd, qdd, road, road_rate, tau);
     OK
 }
@@ -340,7 +550,7 @@ pub unsafe extern "C" fn panda_platform_inverse_dynamics(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn panda_platform_forward_dynamics(
     p: *const Params,
@@ -351,8 +561,25 @@ pub unsafe extern "C" fn panda_platform_forward_dynamics(
     road_rate: *const f64,
     qdd: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+            bytes(qd.cast::<[f64; DOF]>()),
+            bytes(tau.cast::<[f64; DOF]>()),
+            bytes(road.cast::<[f64; CORNERS]>()),
+            bytes(road_rate.cast::<[f64; CORNERS]>()),
+        ],
+        &[
+            bytes(qdd.cast_const().cast::<[f64; DOF]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(qd), Some(tau), Some(road), Some(road_rate), Some(qdd)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -364,6 +591,15 @@ pub unsafe extern "C" fn panda_platform_forward_dynamics(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+        qd.doubles(),
+        tau.doubles(),
+        road.doubles(),
+        road_rate.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::forward_dynamics(p, q, qd, tau, road, road_rate, qdd);
     OK
 }
@@ -375,7 +611,7 @@ pub unsafe extern "C" fn panda_platform_forward_dynamics(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 #[allow(clippy::too_many_arguments)]
 pub unsafe extern "C" fn panda_platform_forward_dynamics_and_factor(
@@ -388,8 +624,26 @@ pub unsafe extern "C" fn panda_platform_forward_dynamics_and_factor(
     qdd: *mut f64,
     factor: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+            bytes(qd.cast::<[f64; DOF]>()),
+            bytes(tau.cast::<[f64; DOF]>()),
+            bytes(road.cast::<[f64; CORNERS]>()),
+            bytes(road_rate.cast::<[f64; CORNERS]>()),
+        ],
+        &[
+            bytes(qdd.cast_const().cast::<[f64; DOF]>()),
+            bytes(factor.cast_const().cast::<[[f64; DOF]; DOF]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(qd), Some(tau), Some(road), Some(road_rate), Some(qdd), Some(factor)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -402,6 +656,15 @@ pub unsafe extern "C" fn panda_platform_forward_dynamics_and_factor(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+        qd.doubles(),
+        tau.doubles(),
+        road.doubles(),
+        road_rate.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::forward_dynamics_and_factor(p, q, qd, tau, road, road_rate, qdd, factor);
     OK
 }
@@ -413,7 +676,7 @@ pub unsafe extern "C" fn panda_platform_forward_dynamics_and_factor(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn panda_platform_suspension(
     p: *const Params,
@@ -424,8 +687,25 @@ pub unsafe extern "C" fn panda_platform_suspension(
     loads: *mut f64,
     rows: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+            bytes(qd.cast::<[f64; DOF]>()),
+            bytes(road.cast::<[f64; CORNERS]>()),
+            bytes(road_rate.cast::<[f64; CORNERS]>()),
+        ],
+        &[
+            bytes(loads.cast_const().cast::<[f64; CORNERS]>()),
+            bytes(rows.cast_const().cast::<[[f64; DOF]; CORNERS]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(qd), Some(road), Some(road_rate), Some(loads), Some(rows)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -437,6 +717,14 @@ pub unsafe extern "C" fn panda_platform_suspension(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+        qd.doubles(),
+        road.doubles(),
+        road_rate.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::suspension(p, q, qd, road, road_rate, loads, rows);
     OK
 }
@@ -448,7 +736,7 @@ pub unsafe extern "C" fn panda_platform_suspension(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn panda_platform_frame_poses(
     p: *const Params,
@@ -456,8 +744,22 @@ pub unsafe extern "C" fn panda_platform_frame_poses(
     position: *mut f64,
     rotation: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+        ],
+        &[
+            bytes(position.cast_const().cast::<[[f64; 3]; FRAMES]>()),
+            bytes(rotation.cast_const().cast::<[[[f64; 3]; 3]; FRAMES]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(position), Some(rotation)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -466,6 +768,11 @@ pub unsafe extern "C" fn panda_platform_frame_poses(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::frame_poses(p, q, position, rotation);
     OK
 }
@@ -477,15 +784,28 @@ pub unsafe extern "C" fn panda_platform_frame_poses(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn panda_platform_frame_jacobians(
     p: *const Params,
     q: *const f64,
     jacobian: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+        ],
+        &[
+            bytes(jacobian.cast_const().cast::<[[[f64; DOF]; 6]; FRAMES]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(jacobian)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -493,6 +813,11 @@ pub unsafe extern "C" fn panda_platform_frame_jacobians(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::frame_jacobians(p, q, jacobian);
     OK
 }
@@ -504,7 +829,7 @@ pub unsafe extern "C" fn panda_platform_frame_jacobians(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn panda_platform_frame_velocities(
     p: *const Params,
@@ -512,8 +837,22 @@ pub unsafe extern "C" fn panda_platform_frame_velocities(
     qd: *const f64,
     velocity: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+            bytes(qd.cast::<[f64; DOF]>()),
+        ],
+        &[
+            bytes(velocity.cast_const().cast::<[[f64; 6]; FRAMES]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(qd), Some(velocity)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -522,6 +861,12 @@ pub unsafe extern "C" fn panda_platform_frame_velocities(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+        qd.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::frame_velocities(p, q, qd, velocity);
     OK
 }
@@ -533,7 +878,7 @@ pub unsafe extern "C" fn panda_platform_frame_velocities(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn panda_platform_frame_bias_accelerations(
     p: *const Params,
@@ -541,8 +886,22 @@ pub unsafe extern "C" fn panda_platform_frame_bias_accelerations(
     qd: *const f64,
     bias: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+            bytes(qd.cast::<[f64; DOF]>()),
+        ],
+        &[
+            bytes(bias.cast_const().cast::<[[f64; 6]; FRAMES]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(qd), Some(bias)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -551,6 +910,12 @@ pub unsafe extern "C" fn panda_platform_frame_bias_accelerations(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+        qd.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::frame_bias_accelerations(p, q, qd, bias);
     OK
 }
@@ -562,7 +927,7 @@ pub unsafe extern "C" fn panda_platform_frame_bias_accelerations(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn panda_platform_frame_kinematics(
     p: *const Params,
@@ -573,8 +938,25 @@ pub unsafe extern "C" fn panda_platform_frame_kinematics(
     jacobian: *mut f64,
     bias: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+            bytes(qd.cast::<[f64; DOF]>()),
+        ],
+        &[
+            bytes(position.cast_const().cast::<[[f64; 3]; FRAMES]>()),
+            bytes(rotation.cast_const().cast::<[[[f64; 3]; 3]; FRAMES]>()),
+            bytes(jacobian.cast_const().cast::<[[[f64; DOF]; 6]; FRAMES]>()),
+            bytes(bias.cast_const().cast::<[[f64; 6]; FRAMES]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(qd), Some(position), Some(rotation), Some(jacobian), Some(bias)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -586,6 +968,12 @@ pub unsafe extern "C" fn panda_platform_frame_kinematics(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+        qd.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::frame_kinematics(p, q, qd, position, rotation, jacobian, bias);
     OK
 }
@@ -597,7 +985,7 @@ pub unsafe extern "C" fn panda_platform_frame_kinematics(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn panda_platform_center_of_mass(
     p: *const Params,
@@ -607,8 +995,24 @@ pub unsafe extern "C" fn panda_platform_center_of_mass(
     com_jacobian: *mut f64,
     com_bias: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+            bytes(qd.cast::<[f64; DOF]>()),
+        ],
+        &[
+            bytes(com.cast_const().cast::<[f64; 3]>()),
+            bytes(com_jacobian.cast_const().cast::<[[f64; DOF]; 3]>()),
+            bytes(com_bias.cast_const().cast::<[f64; 3]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(qd), Some(com), Some(com_jacobian), Some(com_bias)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -619,6 +1023,12 @@ pub unsafe extern "C" fn panda_platform_center_of_mass(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+        qd.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::center_of_mass(p, q, qd, com, com_jacobian, com_bias);
     OK
 }
@@ -630,7 +1040,7 @@ pub unsafe extern "C" fn panda_platform_center_of_mass(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn panda_platform_centroidal_angular_momentum(
     p: *const Params,
@@ -639,8 +1049,23 @@ pub unsafe extern "C" fn panda_platform_centroidal_angular_momentum(
     momentum_jacobian: *mut f64,
     momentum_bias: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+            bytes(qd.cast::<[f64; DOF]>()),
+        ],
+        &[
+            bytes(momentum_jacobian.cast_const().cast::<[[f64; DOF]; 3]>()),
+            bytes(momentum_bias.cast_const().cast::<[f64; 3]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(qd), Some(momentum_jacobian), Some(momentum_bias)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -650,6 +1075,12 @@ pub unsafe extern "C" fn panda_platform_centroidal_angular_momentum(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+        qd.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::centroidal_angular_momentum(p, q, qd, momentum_jacobian, momentum_bias);
     OK
 }
@@ -661,15 +1092,28 @@ pub unsafe extern "C" fn panda_platform_centroidal_angular_momentum(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn panda_platform_corner_points(
     p: *const Params,
     q: *const f64,
     points: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+        ],
+        &[
+            bytes(points.cast_const().cast::<[[f64; 3]; CORNERS]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(points)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -677,6 +1121,11 @@ pub unsafe extern "C" fn panda_platform_corner_points(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::corner_points(p, q, points);
     OK
 }
@@ -688,7 +1137,7 @@ pub unsafe extern "C" fn panda_platform_corner_points(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 #[allow(clippy::too_many_arguments)]
 pub unsafe extern "C" fn panda_platform_balance_terms(
@@ -703,8 +1152,28 @@ pub unsafe extern "C" fn panda_platform_balance_terms(
     points: *mut f64,
     gravity: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+            bytes(qd.cast::<[f64; DOF]>()),
+        ],
+        &[
+            bytes(com.cast_const().cast::<[f64; 3]>()),
+            bytes(com_jacobian.cast_const().cast::<[[f64; DOF]; 3]>()),
+            bytes(com_bias.cast_const().cast::<[f64; 3]>()),
+            bytes(momentum_jacobian.cast_const().cast::<[[f64; DOF]; 3]>()),
+            bytes(momentum_bias.cast_const().cast::<[f64; 3]>()),
+            bytes(points.cast_const().cast::<[[f64; 3]; CORNERS]>()),
+            bytes(gravity.cast_const().cast::<[f64; 3]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(qd), Some(com), Some(com_jacobian), Some(com_bias), Some(momentum_jacobian), Some(momentum_bias), Some(points), Some(gravity)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -719,6 +1188,12 @@ pub unsafe extern "C" fn panda_platform_balance_terms(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+        qd.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::balance_terms(p, q, qd, com, com_jacobian, com_bias, momentum_jacobian, momentum_bias, points, gravity);
     OK
 }
@@ -730,14 +1205,26 @@ pub unsafe extern "C" fn panda_platform_balance_terms(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn panda_platform_total_mass(
     p: *const Params,
     out: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+        ],
+        &[
+            bytes(out.cast_const()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(out)) = (
         unsafe { input(p) },
         unsafe { output(out) },
@@ -755,7 +1242,7 @@ pub unsafe extern "C" fn panda_platform_total_mass(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn panda_platform_wheel_loads(
     p: *const Params,
@@ -765,8 +1252,24 @@ pub unsafe extern "C" fn panda_platform_wheel_loads(
     road_rate: *const f64,
     loads: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+            bytes(qd.cast::<[f64; DOF]>()),
+            bytes(road.cast::<[f64; CORNERS]>()),
+            bytes(road_rate.cast::<[f64; CORNERS]>()),
+        ],
+        &[
+            bytes(loads.cast_const().cast::<[f64; CORNERS]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(qd), Some(road), Some(road_rate), Some(loads)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -777,6 +1280,14 @@ pub unsafe extern "C" fn panda_platform_wheel_loads(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+        qd.doubles(),
+        road.doubles(),
+        road_rate.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::wheel_loads(p, q, qd, road, road_rate, loads);
     OK
 }

@@ -5,12 +5,14 @@
 // URDF: joint `panda_finger_joint2` of arm `arm` is not a coordinate: it follows `arm_panda_finger_joint1` as 1.0 q + 0.0 (<mimic>)
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 138 fields of `Params`, structural zeros folded
-// Content sha256: 6b3509cee4a9b09b3312dd9532e72e3d23c49de80b9cea4cec3984ad8b882bc6
+// Content sha256: c4dda60b1b444b05969a9089da43645680f38ea285d7bd8fa4d80601232c383e
 
 /* The C interface of the model `panda_platform`: H(q) qdd + C(q, qd) + G(q) = Q and what else the
  * model file asks for. Arrays are `double *` to their first element, row-major (the
- * outermost index first). Each function returns PANDA_PLATFORM_OK, or PANDA_PLATFORM_INVALID_POINTER when
- * a pointer is null or misaligned (then it wrote nothing). Outputs must not overlap inputs. */
+ * outermost index first). Each function returns PANDA_PLATFORM_OK; or, having written nothing,
+ * PANDA_PLATFORM_INVALID_POINTER when a pointer is null or misaligned, PANDA_PLATFORM_OVERLAPPING when an
+ * output shares memory with an input or another output, PANDA_PLATFORM_NOT_FINITE when an input
+ * array holds a NaN or an infinity. */
 #ifndef PANDA_PLATFORM_DYNAMICS_H
 #define PANDA_PLATFORM_DYNAMICS_H
 
@@ -30,6 +32,26 @@ extern "C" {
 #define PANDA_PLATFORM_OK 0
 /** What a function returns when a pointer is null or misaligned. */
 #define PANDA_PLATFORM_INVALID_POINTER (-1)
+/** What a function returns when an output shares memory with an input or another output. */
+#define PANDA_PLATFORM_OVERLAPPING (-2)
+/** What a function returns when an input array holds a NaN or an infinity. */
+#define PANDA_PLATFORM_NOT_FINITE (-3)
+
+/** The layout this header describes: the first 64 bits of the SHA-256 of its declarations
+ *  (the sizes, the params struct, the functions). panda_platform_layout() returns the library's. */
+#define PANDA_PLATFORM_LAYOUT 0x78bd6896e223582bULL
+/** The layout the library was built from; equal to PANDA_PLATFORM_LAYOUT when it matches this header. */
+uint64_t panda_platform_layout(void);
+
+/* Every program compiled against this header refers to the symbol below, which only a
+ * library built from the same declarations defines: linked against the library of another
+ * version of the model it fails to link (an undefined reference to `panda_platform_layout_78bd6896e223582b`)
+ * instead of computing with mismatched layouts. */
+#if defined(__GNUC__) || defined(__clang__)
+extern const uint64_t panda_platform_layout_78bd6896e223582b;
+static const uint64_t *const panda_platform_layout_reference __attribute__((used, unused)) =
+    &panda_platform_layout_78bd6896e223582b;
+#endif
 
 /** Coordinates, in order: x, y, z, yaw, roll, pitch, arm_panda_joint1, arm_panda_joint2, arm_panda_joint3, arm_panda_joint4, arm_panda_joint5, arm_panda_joint6, arm_panda_joint7, arm_panda_finger_joint1. */
 /** The name of coordinate `index` (NUL-terminated, static), or NULL past the last. */

@@ -4,15 +4,16 @@
 // Coordinates q (N = 12): x, y, z, yaw, roll, pitch, a1_q1, a1_q2, a1_q3, a2_q1, a2_q2, a2_q3
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 65 fields of `Params`, structural zeros folded
-// Content sha256: cd8455120d313a8bbaa674cb42a6be087c970672902f8e01c08c24afcadf6153
+// Content sha256: 7755e4cc7db47799a95217bd14a17aa3d2cb51b979973e54f21b58f4fafeea55
 
 //! The C interface of the model: `extern "C"` functions over every generated function,
 //! declared in the C header beside this file. Arrays are `double *` to their first
 //! element, row-major; each function returns 0, or -1 when a pointer is null or
-//! misaligned (then it wrote nothing).
+//! misaligned, -2 when an output overlaps an input or another output, -3 when an input
+//! number is not finite (then it wrote nothing).
 
 use super::{BASE_PARAMETERS, CORNERS, DOF, FRAMES, PARAMETERS, Params};
-use crate::ffi::{INVALID_POINTER, OK, input, output};
+use crate::ffi::{Doubles, INVALID_POINTER, NOT_FINITE, OK, OVERLAPPING, bytes, finite, input, output, overlapping};
 
 static COORDINATE_NAMES: [&core::ffi::CStr; DOF] = [c"x", c"y", c"z", c"yaw", c"roll", c"pitch", c"a1_q1", c"a1_q2", c"a1_q3", c"a2_q1", c"a2_q2", c"a2_q3"];
 
@@ -41,6 +42,23 @@ pub extern "C" fn two_puma_frame_name(index: u32) -> *const core::ffi::c_char {
     crate::ffi::name(&FRAME_NAMES, index)
 }
 
+/// The layout of the declarations this library was built from (`TWO_PUMA_LAYOUT` in the
+/// header): the first 64 bits of the SHA-256 of the header's declarations.
+pub const LAYOUT: u64 = 0x496b348998ea1832;
+
+/// C: `uint64_t two_puma_layout(void);` the layout this library was built from.
+#[unsafe(no_mangle)]
+pub extern "C" fn two_puma_layout() -> u64 {
+    LAYOUT
+}
+
+/// The symbol every program compiled against the header refers to: only a library built
+/// from the same declarations defines it, so a program linked against another version's
+/// library fails to link instead of computing with mismatched layouts.
+#[unsafe(no_mangle)]
+#[allow(non_upper_case_globals)]
+pub static two_puma_layout_496b348998ea1832: u64 = LAYOUT;
+
 /// C: `int32_t two_puma_params_default(two_puma_params *out);` the model file's values.
 ///
 /// # Safety
@@ -63,15 +81,28 @@ pub unsafe extern "C" fn two_puma_params_default(out: *mut Params) -> i32 {
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn two_puma_mass_matrix(
     p: *const Params,
     q: *const f64,
     h: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+        ],
+        &[
+            bytes(h.cast_const().cast::<[[f64; DOF]; DOF]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(h)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -79,6 +110,11 @@ pub unsafe extern "C" fn two_puma_mass_matrix(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::mass_matrix(p, q, h);
     OK
 }
@@ -90,7 +126,7 @@ pub unsafe extern "C" fn two_puma_mass_matrix(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn two_puma_velocity_terms(
     p: *const Params,
@@ -99,8 +135,23 @@ pub unsafe extern "C" fn two_puma_velocity_terms(
     road_rate: *const f64,
     c: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+            bytes(qd.cast::<[f64; DOF]>()),
+            bytes(road_rate.cast::<[f64; CORNERS]>()),
+        ],
+        &[
+            bytes(c.cast_const().cast::<[f64; DOF]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(qd), Some(road_rate), Some(c)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -110,6 +161,13 @@ pub unsafe extern "C" fn two_puma_velocity_terms(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+        qd.doubles(),
+        road_rate.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::velocity_terms(p, q, qd, road_rate, c);
     OK
 }
@@ -121,7 +179,7 @@ pub unsafe extern "C" fn two_puma_velocity_terms(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn two_puma_gravity_terms(
     p: *const Params,
@@ -129,8 +187,22 @@ pub unsafe extern "C" fn two_puma_gravity_terms(
     road: *const f64,
     g: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+            bytes(road.cast::<[f64; CORNERS]>()),
+        ],
+        &[
+            bytes(g.cast_const().cast::<[f64; DOF]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(road), Some(g)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -139,6 +211,12 @@ pub unsafe extern "C" fn two_puma_gravity_terms(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+        road.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::gravity_terms(p, q, road, g);
     OK
 }
@@ -150,15 +228,28 @@ pub unsafe extern "C" fn two_puma_gravity_terms(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn two_puma_platform_jacobian(
     p: *const Params,
     q: *const f64,
     jb: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+        ],
+        &[
+            bytes(jb.cast_const().cast::<[[f64; DOF]; 6]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(jb)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -166,6 +257,11 @@ pub unsafe extern "C" fn two_puma_platform_jacobian(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::platform_jacobian(p, q, jb);
     OK
 }
@@ -177,7 +273,7 @@ pub unsafe extern "C" fn two_puma_platform_jacobian(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn two_puma_kinetic_energy(
     p: *const Params,
@@ -185,8 +281,22 @@ pub unsafe extern "C" fn two_puma_kinetic_energy(
     qd: *const f64,
     out: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+            bytes(qd.cast::<[f64; DOF]>()),
+        ],
+        &[
+            bytes(out.cast_const()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(qd), Some(out)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -195,6 +305,12 @@ pub unsafe extern "C" fn two_puma_kinetic_energy(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+        qd.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     *out = super::kinetic_energy(p, q, qd);
     OK
 }
@@ -206,7 +322,7 @@ pub unsafe extern "C" fn two_puma_kinetic_energy(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn two_puma_potential_energy(
     p: *const Params,
@@ -214,8 +330,22 @@ pub unsafe extern "C" fn two_puma_potential_energy(
     road: *const f64,
     out: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+            bytes(road.cast::<[f64; CORNERS]>()),
+        ],
+        &[
+            bytes(out.cast_const()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(road), Some(out)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -224,6 +354,12 @@ pub unsafe extern "C" fn two_puma_potential_energy(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+        road.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     *out = super::potential_energy(p, q, road);
     OK
 }
@@ -235,7 +371,7 @@ pub unsafe extern "C" fn two_puma_potential_energy(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn two_puma_dissipation(
     p: *const Params,
@@ -244,8 +380,23 @@ pub unsafe extern "C" fn two_puma_dissipation(
     road_rate: *const f64,
     out: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+            bytes(qd.cast::<[f64; DOF]>()),
+            bytes(road_rate.cast::<[f64; CORNERS]>()),
+        ],
+        &[
+            bytes(out.cast_const()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(qd), Some(road_rate), Some(out)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -255,6 +406,13 @@ pub unsafe extern "C" fn two_puma_dissipation(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+        qd.doubles(),
+        road_rate.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     *out = super::dissipation(p, q, qd, road_rate);
     OK
 }
@@ -266,7 +424,7 @@ pub unsafe extern "C" fn two_puma_dissipation(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 #[allow(clippy::too_many_arguments)]
 pub unsafe extern "C" fn two_puma_dynamics_terms(
@@ -279,8 +437,26 @@ pub unsafe extern "C" fn two_puma_dynamics_terms(
     c: *mut f64,
     g: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+            bytes(qd.cast::<[f64; DOF]>()),
+            bytes(road.cast::<[f64; CORNERS]>()),
+            bytes(road_rate.cast::<[f64; CORNERS]>()),
+        ],
+        &[
+            bytes(h.cast_const().cast::<[[f64; DOF]; DOF]>()),
+            bytes(c.cast_const().cast::<[f64; DOF]>()),
+            bytes(g.cast_const().cast::<[f64; DOF]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(qd), Some(road), Some(road_rate), Some(h), Some(c), Some(g)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -293,6 +469,14 @@ pub unsafe extern "C" fn two_puma_dynamics_terms(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+        qd.doubles(),
+        road.doubles(),
+        road_rate.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::dynamics_terms(p, q, qd, road, road_rate, h, c, g);
     OK
 }
@@ -304,7 +488,7 @@ pub unsafe extern "C" fn two_puma_dynamics_terms(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn two_puma_inverse_dynamics(
     p: *const Params,
@@ -315,8 +499,25 @@ pub unsafe extern "C" fn two_puma_inverse_dynamics(
     road_rate: *const f64,
     tau: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+            bytes(qd.cast::<[f64; DOF]>()),
+            bytes(qdd.cast::<[f64; DOF]>()),
+            bytes(road.cast::<[f64; CORNERS]>()),
+            bytes(road_rate.cast::<[f64; CORNERS]>()),
+        ],
+        &[
+            bytes(tau.cast_const().cast::<[f64; DOF]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(qd), Some(qdd), Some(road), Some(road_rate), Some(tau)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -328,6 +529,15 @@ pub unsafe extern "C" fn two_puma_inverse_dynamics(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+        qd.doubles(),
+        qdd.doubles(),
+        road.doubles(),
+        road_rate.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::inverse_dynamics(p, q, qd, qdd, road, road_rate, tau);
     OK
 }
@@ -339,7 +549,7 @@ pub unsafe extern "C" fn two_puma_inverse_dynamics(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn two_puma_forward_dynamics(
     p: *const Params,
@@ -350,8 +560,25 @@ pub unsafe extern "C" fn two_puma_forward_dynamics(
     road_rate: *const f64,
     qdd: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+            bytes(qd.cast::<[f64; DOF]>()),
+            bytes(tau.cast::<[f64; DOF]>()),
+            bytes(road.cast::<[f64; CORNERS]>()),
+            bytes(road_rate.cast::<[f64; CORNERS]>()),
+        ],
+        &[
+            bytes(qdd.cast_const().cast::<[f64; DOF]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(qd), Some(tau), Some(road), Some(road_rate), Some(qdd)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -363,6 +590,15 @@ pub unsafe extern "C" fn two_puma_forward_dynamics(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+        qd.doubles(),
+        tau.doubles(),
+        road.doubles(),
+        road_rate.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::forward_dynamics(p, q, qd, tau, road, road_rate, qdd);
     OK
 }
@@ -374,7 +610,7 @@ pub unsafe extern "C" fn two_puma_forward_dynamics(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 #[allow(clippy::too_many_arguments)]
 pub unsafe extern "C" fn two_puma_forward_dynamics_and_factor(
@@ -387,8 +623,26 @@ pub unsafe extern "C" fn two_puma_forward_dynamics_and_factor(
     qdd: *mut f64,
     factor: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+            bytes(qd.cast::<[f64; DOF]>()),
+            bytes(tau.cast::<[f64; DOF]>()),
+            bytes(road.cast::<[f64; CORNERS]>()),
+            bytes(road_rate.cast::<[f64; CORNERS]>()),
+        ],
+        &[
+            bytes(qdd.cast_const().cast::<[f64; DOF]>()),
+            bytes(factor.cast_const().cast::<[[f64; DOF]; DOF]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(qd), Some(tau), Some(road), Some(road_rate), Some(qdd), Some(factor)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -401,6 +655,15 @@ pub unsafe extern "C" fn two_puma_forward_dynamics_and_factor(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+        qd.doubles(),
+        tau.doubles(),
+        road.doubles(),
+        road_rate.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::forward_dynamics_and_factor(p, q, qd, tau, road, road_rate, qdd, factor);
     OK
 }
@@ -412,7 +675,7 @@ pub unsafe extern "C" fn two_puma_forward_dynamics_and_factor(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn two_puma_suspension(
     p: *const Params,
@@ -423,8 +686,25 @@ pub unsafe extern "C" fn two_puma_suspension(
     loads: *mut f64,
     rows: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+            bytes(qd.cast::<[f64; DOF]>()),
+            bytes(road.cast::<[f64; CORNERS]>()),
+            bytes(road_rate.cast::<[f64; CORNERS]>()),
+        ],
+        &[
+            bytes(loads.cast_const().cast::<[f64; CORNERS]>()),
+            bytes(rows.cast_const().cast::<[[f64; DOF]; CORNERS]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(qd), Some(road), Some(road_rate), Some(loads), Some(rows)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -436,6 +716,14 @@ pub unsafe extern "C" fn two_puma_suspension(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+        qd.doubles(),
+        road.doubles(),
+        road_rate.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::suspension(p, q, qd, road, road_rate, loads, rows);
     OK
 }
@@ -447,7 +735,7 @@ pub unsafe extern "C" fn two_puma_suspension(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn two_puma_frame_poses(
     p: *const Params,
@@ -455,8 +743,22 @@ pub unsafe extern "C" fn two_puma_frame_poses(
     position: *mut f64,
     rotation: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+        ],
+        &[
+            bytes(position.cast_const().cast::<[[f64; 3]; FRAMES]>()),
+            bytes(rotation.cast_const().cast::<[[[f64; 3]; 3]; FRAMES]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(position), Some(rotation)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -465,6 +767,11 @@ pub unsafe extern "C" fn two_puma_frame_poses(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::frame_poses(p, q, position, rotation);
     OK
 }
@@ -476,15 +783,28 @@ pub unsafe extern "C" fn two_puma_frame_poses(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn two_puma_frame_jacobians(
     p: *const Params,
     q: *const f64,
     jacobian: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+        ],
+        &[
+            bytes(jacobian.cast_const().cast::<[[[f64; DOF]; 6]; FRAMES]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(jacobian)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -492,6 +812,11 @@ pub unsafe extern "C" fn two_puma_frame_jacobians(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::frame_jacobians(p, q, jacobian);
     OK
 }
@@ -503,7 +828,7 @@ pub unsafe extern "C" fn two_puma_frame_jacobians(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn two_puma_frame_velocities(
     p: *const Params,
@@ -511,8 +836,22 @@ pub unsafe extern "C" fn two_puma_frame_velocities(
     qd: *const f64,
     velocity: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+            bytes(qd.cast::<[f64; DOF]>()),
+        ],
+        &[
+            bytes(velocity.cast_const().cast::<[[f64; 6]; FRAMES]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(qd), Some(velocity)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -521,6 +860,12 @@ pub unsafe extern "C" fn two_puma_frame_velocities(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+        qd.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::frame_velocities(p, q, qd, velocity);
     OK
 }
@@ -532,7 +877,7 @@ pub unsafe extern "C" fn two_puma_frame_velocities(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn two_puma_frame_bias_accelerations(
     p: *const Params,
@@ -540,8 +885,22 @@ pub unsafe extern "C" fn two_puma_frame_bias_accelerations(
     qd: *const f64,
     bias: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+            bytes(qd.cast::<[f64; DOF]>()),
+        ],
+        &[
+            bytes(bias.cast_const().cast::<[[f64; 6]; FRAMES]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(qd), Some(bias)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -550,6 +909,12 @@ pub unsafe extern "C" fn two_puma_frame_bias_accelerations(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+        qd.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::frame_bias_accelerations(p, q, qd, bias);
     OK
 }
@@ -561,7 +926,7 @@ pub unsafe extern "C" fn two_puma_frame_bias_accelerations(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn two_puma_frame_kinematics(
     p: *const Params,
@@ -572,8 +937,25 @@ pub unsafe extern "C" fn two_puma_frame_kinematics(
     jacobian: *mut f64,
     bias: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+            bytes(qd.cast::<[f64; DOF]>()),
+        ],
+        &[
+            bytes(position.cast_const().cast::<[[f64; 3]; FRAMES]>()),
+            bytes(rotation.cast_const().cast::<[[[f64; 3]; 3]; FRAMES]>()),
+            bytes(jacobian.cast_const().cast::<[[[f64; DOF]; 6]; FRAMES]>()),
+            bytes(bias.cast_const().cast::<[[f64; 6]; FRAMES]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(qd), Some(position), Some(rotation), Some(jacobian), Some(bias)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -585,6 +967,12 @@ pub unsafe extern "C" fn two_puma_frame_kinematics(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+        qd.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::frame_kinematics(p, q, qd, position, rotation, jacobian, bias);
     OK
 }
@@ -596,7 +984,7 @@ pub unsafe extern "C" fn two_puma_frame_kinematics(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn two_puma_center_of_mass(
     p: *const Params,
@@ -606,8 +994,24 @@ pub unsafe extern "C" fn two_puma_center_of_mass(
     com_jacobian: *mut f64,
     com_bias: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+            bytes(qd.cast::<[f64; DOF]>()),
+        ],
+        &[
+            bytes(com.cast_const().cast::<[f64; 3]>()),
+            bytes(com_jacobian.cast_const().cast::<[[f64; DOF]; 3]>()),
+            bytes(com_bias.cast_const().cast::<[f64; 3]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(qd), Some(com), Some(com_jacobian), Some(com_bias)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -618,6 +1022,12 @@ pub unsafe extern "C" fn two_puma_center_of_mass(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+        qd.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::center_of_mass(p, q, qd, com, com_jacobian, com_bias);
     OK
 }
@@ -629,7 +1039,7 @@ pub unsafe extern "C" fn two_puma_center_of_mass(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn two_puma_centroidal_angular_momentum(
     p: *const Params,
@@ -638,8 +1048,23 @@ pub unsafe extern "C" fn two_puma_centroidal_angular_momentum(
     momentum_jacobian: *mut f64,
     momentum_bias: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+            bytes(qd.cast::<[f64; DOF]>()),
+        ],
+        &[
+            bytes(momentum_jacobian.cast_const().cast::<[[f64; DOF]; 3]>()),
+            bytes(momentum_bias.cast_const().cast::<[f64; 3]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(qd), Some(momentum_jacobian), Some(momentum_bias)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -649,6 +1074,12 @@ pub unsafe extern "C" fn two_puma_centroidal_angular_momentum(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+        qd.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::centroidal_angular_momentum(p, q, qd, momentum_jacobian, momentum_bias);
     OK
 }
@@ -660,15 +1091,28 @@ pub unsafe extern "C" fn two_puma_centroidal_angular_momentum(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn two_puma_corner_points(
     p: *const Params,
     q: *const f64,
     points: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+        ],
+        &[
+            bytes(points.cast_const().cast::<[[f64; 3]; CORNERS]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(points)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -676,6 +1120,11 @@ pub unsafe extern "C" fn two_puma_corner_points(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::corner_points(p, q, points);
     OK
 }
@@ -687,7 +1136,7 @@ pub unsafe extern "C" fn two_puma_corner_points(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 #[allow(clippy::too_many_arguments)]
 pub unsafe extern "C" fn two_puma_balance_terms(
@@ -702,8 +1151,28 @@ pub unsafe extern "C" fn two_puma_balance_terms(
     points: *mut f64,
     gravity: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+            bytes(qd.cast::<[f64; DOF]>()),
+        ],
+        &[
+            bytes(com.cast_const().cast::<[f64; 3]>()),
+            bytes(com_jacobian.cast_const().cast::<[[f64; DOF]; 3]>()),
+            bytes(com_bias.cast_const().cast::<[f64; 3]>()),
+            bytes(momentum_jacobian.cast_const().cast::<[[f64; DOF]; 3]>()),
+            bytes(momentum_bias.cast_const().cast::<[f64; 3]>()),
+            bytes(points.cast_const().cast::<[[f64; 3]; CORNERS]>()),
+            bytes(gravity.cast_const().cast::<[f64; 3]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(qd), Some(com), Some(com_jacobian), Some(com_bias), Some(momentum_jacobian), Some(momentum_bias), Some(points), Some(gravity)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -718,6 +1187,12 @@ pub unsafe extern "C" fn two_puma_balance_terms(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+        qd.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::balance_terms(p, q, qd, com, com_jacobian, com_bias, momentum_jacobian, momentum_bias, points, gravity);
     OK
 }
@@ -729,14 +1204,26 @@ pub unsafe extern "C" fn two_puma_balance_terms(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn two_puma_total_mass(
     p: *const Params,
     out: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+        ],
+        &[
+            bytes(out.cast_const()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(out)) = (
         unsafe { input(p) },
         unsafe { output(out) },
@@ -754,7 +1241,7 @@ pub unsafe extern "C" fn two_puma_total_mass(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn two_puma_wheel_loads(
     p: *const Params,
@@ -764,8 +1251,24 @@ pub unsafe extern "C" fn two_puma_wheel_loads(
     road_rate: *const f64,
     loads: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+            bytes(qd.cast::<[f64; DOF]>()),
+            bytes(road.cast::<[f64; CORNERS]>()),
+            bytes(road_rate.cast::<[f64; CORNERS]>()),
+        ],
+        &[
+            bytes(loads.cast_const().cast::<[f64; CORNERS]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(qd), Some(road), Some(road_rate), Some(loads)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -776,6 +1279,14 @@ pub unsafe extern "C" fn two_puma_wheel_loads(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+        qd.doubles(),
+        road.doubles(),
+        road_rate.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::wheel_loads(p, q, qd, road, road_rate, loads);
     OK
 }
@@ -787,7 +1298,7 @@ pub unsafe extern "C" fn two_puma_wheel_loads(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 #[allow(clippy::too_many_arguments)]
 pub unsafe extern "C" fn two_puma_inverse_dynamics_derivatives(
@@ -802,8 +1313,28 @@ pub unsafe extern "C" fn two_puma_inverse_dynamics_derivatives(
     dtau_dqd: *mut f64,
     dtau_dqdd: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+            bytes(qd.cast::<[f64; DOF]>()),
+            bytes(qdd.cast::<[f64; DOF]>()),
+            bytes(road.cast::<[f64; CORNERS]>()),
+            bytes(road_rate.cast::<[f64; CORNERS]>()),
+        ],
+        &[
+            bytes(tau.cast_const().cast::<[f64; DOF]>()),
+            bytes(dtau_dq.cast_const().cast::<[[f64; DOF]; DOF]>()),
+            bytes(dtau_dqd.cast_const().cast::<[[f64; DOF]; DOF]>()),
+            bytes(dtau_dqdd.cast_const().cast::<[[f64; DOF]; DOF]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(qd), Some(qdd), Some(road), Some(road_rate), Some(tau), Some(dtau_dq), Some(dtau_dqd), Some(dtau_dqdd)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -818,6 +1349,15 @@ pub unsafe extern "C" fn two_puma_inverse_dynamics_derivatives(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+        qd.doubles(),
+        qdd.doubles(),
+        road.doubles(),
+        road_rate.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::inverse_dynamics_derivatives(p, q, qd, qdd, road, road_rate, tau, dtau_dq, dtau_dqd, dtau_dqdd);
     OK
 }
@@ -829,7 +1369,7 @@ pub unsafe extern "C" fn two_puma_inverse_dynamics_derivatives(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 #[allow(clippy::too_many_arguments)]
 pub unsafe extern "C" fn two_puma_forward_dynamics_derivatives(
@@ -844,8 +1384,28 @@ pub unsafe extern "C" fn two_puma_forward_dynamics_derivatives(
     dqdd_dqd: *mut f64,
     dqdd_dtau: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+            bytes(qd.cast::<[f64; DOF]>()),
+            bytes(tau.cast::<[f64; DOF]>()),
+            bytes(road.cast::<[f64; CORNERS]>()),
+            bytes(road_rate.cast::<[f64; CORNERS]>()),
+        ],
+        &[
+            bytes(qdd.cast_const().cast::<[f64; DOF]>()),
+            bytes(dqdd_dq.cast_const().cast::<[[f64; DOF]; DOF]>()),
+            bytes(dqdd_dqd.cast_const().cast::<[[f64; DOF]; DOF]>()),
+            bytes(dqdd_dtau.cast_const().cast::<[[f64; DOF]; DOF]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(qd), Some(tau), Some(road), Some(road_rate), Some(qdd), Some(dqdd_dq), Some(dqdd_dqd), Some(dqdd_dtau)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -860,6 +1420,15 @@ pub unsafe extern "C" fn two_puma_forward_dynamics_derivatives(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+        qd.doubles(),
+        tau.doubles(),
+        road.doubles(),
+        road_rate.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::forward_dynamics_derivatives(p, q, qd, tau, road, road_rate, qdd, dqdd_dq, dqdd_dqd, dqdd_dtau);
     OK
 }
@@ -871,7 +1440,7 @@ pub unsafe extern "C" fn two_puma_forward_dynamics_derivatives(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn two_puma_suspension_derivatives(
     p: *const Params,
@@ -882,8 +1451,25 @@ pub unsafe extern "C" fn two_puma_suspension_derivatives(
     dq: *mut f64,
     dqd: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+            bytes(qd.cast::<[f64; DOF]>()),
+            bytes(road.cast::<[f64; CORNERS]>()),
+            bytes(road_rate.cast::<[f64; CORNERS]>()),
+        ],
+        &[
+            bytes(dq.cast_const().cast::<[[[f64; DOF]; DOF]; CORNERS]>()),
+            bytes(dqd.cast_const().cast::<[[[f64; DOF]; DOF]; CORNERS]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(qd), Some(road), Some(road_rate), Some(dq), Some(dqd)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -895,6 +1481,14 @@ pub unsafe extern "C" fn two_puma_suspension_derivatives(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+        qd.doubles(),
+        road.doubles(),
+        road_rate.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::suspension_derivatives(p, q, qd, road, road_rate, dq, dqd);
     OK
 }
@@ -906,7 +1500,7 @@ pub unsafe extern "C" fn two_puma_suspension_derivatives(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn two_puma_inverse_dynamics_regressor(
     p: *const Params,
@@ -917,8 +1511,25 @@ pub unsafe extern "C" fn two_puma_inverse_dynamics_regressor(
     road_rate: *const f64,
     y: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+            bytes(qd.cast::<[f64; DOF]>()),
+            bytes(qdd.cast::<[f64; DOF]>()),
+            bytes(road.cast::<[f64; CORNERS]>()),
+            bytes(road_rate.cast::<[f64; CORNERS]>()),
+        ],
+        &[
+            bytes(y.cast_const().cast::<[[f64; PARAMETERS]; DOF]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(qd), Some(qdd), Some(road), Some(road_rate), Some(y)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -930,6 +1541,15 @@ pub unsafe extern "C" fn two_puma_inverse_dynamics_regressor(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+        qd.doubles(),
+        qdd.doubles(),
+        road.doubles(),
+        road_rate.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::inverse_dynamics_regressor(p, q, qd, qdd, road, road_rate, y);
     OK
 }
@@ -941,14 +1561,26 @@ pub unsafe extern "C" fn two_puma_inverse_dynamics_regressor(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn two_puma_standard_parameters(
     p: *const Params,
     pi: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+        ],
+        &[
+            bytes(pi.cast_const().cast::<[f64; PARAMETERS]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(pi)) = (
         unsafe { input(p) },
         unsafe { output(pi.cast::<[f64; PARAMETERS]>()) },
@@ -966,7 +1598,7 @@ pub unsafe extern "C" fn two_puma_standard_parameters(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn two_puma_base_regressor(
     p: *const Params,
@@ -977,8 +1609,25 @@ pub unsafe extern "C" fn two_puma_base_regressor(
     road_rate: *const f64,
     y: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+            bytes(q.cast::<[f64; DOF]>()),
+            bytes(qd.cast::<[f64; DOF]>()),
+            bytes(qdd.cast::<[f64; DOF]>()),
+            bytes(road.cast::<[f64; CORNERS]>()),
+            bytes(road_rate.cast::<[f64; CORNERS]>()),
+        ],
+        &[
+            bytes(y.cast_const().cast::<[[f64; BASE_PARAMETERS]; DOF]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(q), Some(qd), Some(qdd), Some(road), Some(road_rate), Some(y)) = (
         unsafe { input(p) },
         unsafe { input(q.cast::<[f64; DOF]>()) },
@@ -990,6 +1639,15 @@ pub unsafe extern "C" fn two_puma_base_regressor(
     ) else {
         return INVALID_POINTER;
     };
+    if !finite(&[
+        q.doubles(),
+        qd.doubles(),
+        qdd.doubles(),
+        road.doubles(),
+        road_rate.doubles(),
+    ]) {
+        return NOT_FINITE;
+    }
     super::base_regressor(p, q, qd, qdd, road, road_rate, y);
     OK
 }
@@ -1001,14 +1659,26 @@ pub unsafe extern "C" fn two_puma_base_regressor(
 /// # Safety
 ///
 /// Each pointer is null or points to as many doubles as the header says (`p` to the
-/// model's params); no output overlaps an input or another output.
+/// model's params).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn two_puma_base_parameters(
     p: *const Params,
     beta: *mut f64,
 ) -> i32 {
-    // SAFETY: `input` and `output` refuse null and misaligned pointers; sizes and
-    // exclusivity are the caller's contract (above).
+    // An output that shares memory with an input or another output would be read while
+    // it is written: refused before any reference to it is made.
+    if overlapping(
+        &[
+            bytes(p),
+        ],
+        &[
+            bytes(beta.cast_const().cast::<[f64; BASE_PARAMETERS]>()),
+        ],
+    ) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, no output overlaps
+    // (above); the sizes are the caller's contract.
     let (Some(p), Some(beta)) = (
         unsafe { input(p) },
         unsafe { output(beta.cast::<[f64; BASE_PARAMETERS]>()) },

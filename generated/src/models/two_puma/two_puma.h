@@ -4,12 +4,14 @@
 // Coordinates q (N = 12): x, y, z, yaw, roll, pitch, a1_q1, a1_q2, a1_q3, a2_q1, a2_q2, a2_q3
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 65 fields of `Params`, structural zeros folded
-// Content sha256: 26dc93820c2dcc17efc1e80538ae5ffdb6be7102c17dda19fb5343a0e3990295
+// Content sha256: 3caa9a7f20a4d375893e1d93562ac041863af6c8db783562e09b0a0cb7a14232
 
 /* The C interface of the model `two_puma`: H(q) qdd + C(q, qd) + G(q) = Q and what else the
  * model file asks for. Arrays are `double *` to their first element, row-major (the
- * outermost index first). Each function returns TWO_PUMA_OK, or TWO_PUMA_INVALID_POINTER when
- * a pointer is null or misaligned (then it wrote nothing). Outputs must not overlap inputs. */
+ * outermost index first). Each function returns TWO_PUMA_OK; or, having written nothing,
+ * TWO_PUMA_INVALID_POINTER when a pointer is null or misaligned, TWO_PUMA_OVERLAPPING when an
+ * output shares memory with an input or another output, TWO_PUMA_NOT_FINITE when an input
+ * array holds a NaN or an infinity. */
 #ifndef TWO_PUMA_DYNAMICS_H
 #define TWO_PUMA_DYNAMICS_H
 
@@ -33,6 +35,26 @@ extern "C" {
 #define TWO_PUMA_OK 0
 /** What a function returns when a pointer is null or misaligned. */
 #define TWO_PUMA_INVALID_POINTER (-1)
+/** What a function returns when an output shares memory with an input or another output. */
+#define TWO_PUMA_OVERLAPPING (-2)
+/** What a function returns when an input array holds a NaN or an infinity. */
+#define TWO_PUMA_NOT_FINITE (-3)
+
+/** The layout this header describes: the first 64 bits of the SHA-256 of its declarations
+ *  (the sizes, the params struct, the functions). two_puma_layout() returns the library's. */
+#define TWO_PUMA_LAYOUT 0x496b348998ea1832ULL
+/** The layout the library was built from; equal to TWO_PUMA_LAYOUT when it matches this header. */
+uint64_t two_puma_layout(void);
+
+/* Every program compiled against this header refers to the symbol below, which only a
+ * library built from the same declarations defines: linked against the library of another
+ * version of the model it fails to link (an undefined reference to `two_puma_layout_496b348998ea1832`)
+ * instead of computing with mismatched layouts. */
+#if defined(__GNUC__) || defined(__clang__)
+extern const uint64_t two_puma_layout_496b348998ea1832;
+static const uint64_t *const two_puma_layout_reference __attribute__((used, unused)) =
+    &two_puma_layout_496b348998ea1832;
+#endif
 
 /** Coordinates, in order: x, y, z, yaw, roll, pitch, a1_q1, a1_q2, a1_q3, a2_q1, a2_q2, a2_q3. */
 /** The name of coordinate `index` (NUL-terminated, static), or NULL past the last. */
