@@ -156,12 +156,17 @@ pub fn module(generated: &Generated, package: &str) -> String {
 }
 
 /// What every model's bindings share: reading inputs, writing outputs.
-const RUNTIME: &str = r#"/// One input: one state's value `(n,)`, shared by every state of a batch, or one per state
-/// `(M, n)`; its numbers borrowed from the array when it is a contiguous float64 one.
+const RUNTIME: &str = r#"/// One input: one state's value `(n,)` or `(1, n)`, shared by every state of a batch, or one
+/// per state `(M, n)`; its numbers borrowed from the array when each row's are contiguous and
+/// aligned (a broadcast batch, `numpy.broadcast_to(q, (M, n))`, is read without a copy), copied
+/// by numpy otherwise.
 struct Input<'py> {
     numbers: Numbers<'py>,
     n: usize,
-    states: Option<usize>,
+    /// The number of rows, `None` for an input of shape `(n,)`.
+    rows: Option<usize>,
+    /// How many numbers apart two rows are (0 for one state, or a broadcast).
+    row_stride: usize,
 }
 
 enum Numbers<'py> {
@@ -173,8 +178,7 @@ enum Numbers<'py> {
 #[derive(Clone, Copy)]
 struct View<'a> {
     values: &'a [f64],
-    n: usize,
-    batched: bool,
+    row_stride: usize,
 }
 
 impl<'py> Input<'py> {
@@ -182,11 +186,12 @@ impl<'py> Input<'py> {
     /// turns into one without loss), of shape `(n,)` or `(M, n)`, every number finite.
     fn new(name: &str, object: &Bound<'py, PyAny>, n: usize) -> PyResult<Input<'py>> {
         let expected = || format!("`{name}` must be a real array of shape ({n},) or (M, {n})");
+        // numpy itself, only when it has work to do (an import costs a call's time).
+        let numpy = || object.py().import("numpy");
         let array = match object.cast::<PyArrayDyn<f64>>() {
             Ok(array) => array.clone(),
             Err(_) => {
-                let numpy = object.py().import("numpy")?;
-                let converted = numpy
+                let converted = numpy()?
                     .call_method1("asarray", (object,))
                     .and_then(|a| {
                         let kwargs = PyDict::new(object.py());
@@ -200,7 +205,7 @@ impl<'py> Input<'py> {
                     .clone()
             }
         };
-        let states = match array.shape() {
+        let rows = match array.shape() {
             [k] if *k == n => None,
             [m, k] if *k == n => Some(*m),
             other => {
@@ -210,23 +215,60 @@ impl<'py> Input<'py> {
                 )));
             }
         };
-        // One state is copied at once, with the interpreter's lock held: nothing can change
-        // it meanwhile, and it saves the cost of a tracked borrow. A batch is borrowed.
-        let numbers = match (states, array.is_c_contiguous()) {
-            // SAFETY: the lock is held, and the numbers are copied before it is released.
-            (None, true) => Numbers::Owned(unsafe { array.as_slice() }.unwrap_or(&[]).to_vec()),
-            (Some(_), true) => Numbers::Borrowed(array.readonly()),
-            (_, false) => Numbers::Owned(array.readonly().as_array().iter().copied().collect()),
+        // Rows read in place need their numbers aligned and side by side, and rows a whole
+        // number of doubles apart going forward; anything else (a field of a structured array,
+        // an unaligned buffer, a transposed or reversed array) numpy copies, raising
+        // MemoryError itself when the copy does not fit.
+        let array = match row_stride(&array, n) {
+            Some(_) => array,
+            None => numpy()?
+                .call_method1("require", (&array, "float64", ["C", "A"]))?
+                .cast_into::<PyArrayDyn<f64>>()?,
         };
-        let input = Input { numbers, n, states };
-        let values = input.view().values;
-        if let Some(k) = values.iter().position(|v| !v.is_finite()) {
-            return Err(PyValueError::new_err(format!(
-                "`{name}` holds {} at flat index {k}: inputs must be finite",
-                values[k]
-            )));
-        }
+        let row_stride = match rows {
+            Some(m) if m > 1 && n > 0 => row_stride(&array, n).unwrap_or(n),
+            _ => 0,
+        };
+        let numbers = match rows {
+            // One state is copied at once, with the interpreter's lock held: nothing can change
+            // it meanwhile, and it saves the cost of a tracked borrow.
+            // SAFETY: the lock is held, and the numbers are copied before it is released; the
+            // first row's `n` numbers are aligned and side by side (`row_stride` saw to it).
+            None | Some(1) => Numbers::Owned(unsafe { numbers(array.data(), n, 0, 1) }.to_vec()),
+            Some(_) => Numbers::Borrowed(array.readonly()),
+        };
+        let input = Input {
+            numbers,
+            n,
+            rows,
+            row_stride,
+        };
+        input.check_finite(name)?;
         Ok(input)
+    }
+
+    /// Refuses a NaN or an infinity, naming where it is (each row of a broadcast is one row).
+    fn check_finite(&self, name: &str) -> PyResult<()> {
+        let view = self.view();
+        let rows = match self.rows {
+            Some(m) if self.row_stride > 0 => m,
+            Some(m) => m.min(1),
+            None => 1,
+        };
+        for row in 0..rows {
+            let values = &view.values[row * view.row_stride..][..self.n];
+            if let Some(column) = values.iter().position(|v| !v.is_finite()) {
+                let place = match self.rows {
+                    Some(_) => format!("row {row}, column {column}"),
+                    None => format!("index {column}"),
+                };
+                return Err(PyValueError::new_err(format!(
+                    "`{name}` holds {} at {place}: inputs must be finite",
+                    values[column]
+                )));
+            }
+        }
+        Ok(())
     }
 
     /// An input of zeros, for a road left out.
@@ -234,47 +276,90 @@ impl<'py> Input<'py> {
         Input {
             numbers: Numbers::Owned(vec![0.0; n]),
             n,
-            states: None,
+            rows: None,
+            row_stride: 0,
         }
     }
 
     fn view(&self) -> View<'_> {
         let values = match &self.numbers {
-            Numbers::Borrowed(array) => array.as_slice().unwrap_or(&[]),
+            Numbers::Borrowed(array) => {
+                let rows = self.rows.unwrap_or(1);
+                // SAFETY: `row_stride` accepted the array's layout, and the read-only borrow
+                // keeps Rust from writing its numbers while the view lives.
+                unsafe { numbers(array.data(), self.n, self.row_stride, rows) }
+            }
             Numbers::Owned(values) => values,
         };
         View {
             values,
-            n: self.n,
-            batched: self.states.is_some(),
+            row_stride: self.row_stride,
         }
     }
 }
 
+/// How many numbers apart the rows of `array` (of `n` numbers each) are, when they can be read
+/// in place: aligned, each row's numbers side by side, rows a non-negative whole number of
+/// doubles apart.
+fn row_stride(array: &Bound<'_, PyArrayDyn<f64>>, n: usize) -> Option<usize> {
+    let size = std::mem::size_of::<f64>() as isize;
+    if !array.is_aligned() {
+        return None;
+    }
+    let strides = array.strides();
+    let (row, column) = match (array.shape(), strides) {
+        ([_], [column]) => (0, *column),
+        ([_, _], [row, column]) => (*row, *column),
+        _ => return None,
+    };
+    let columns_ok = n <= 1 || column == size;
+    let rows_ok = row >= 0 && row % size == 0;
+    (columns_ok && rows_ok).then_some((row / size) as usize)
+}
+
+/// The numbers of `rows` rows of `n`, `row_stride` apart, from `data` on: from the first number
+/// to the last row's last.
+///
+/// # Safety
+///
+/// `data` is the first number of an array [`row_stride`] accepted, which lives and is not
+/// written while the slice does.
+unsafe fn numbers<'a>(data: *const f64, n: usize, row_stride: usize, rows: usize) -> &'a [f64] {
+    let len = match rows {
+        0 => 0,
+        m => (m - 1) * row_stride + n,
+    };
+    if len == 0 {
+        return &[];
+    }
+    // SAFETY: the array's rows of `n` side-by-side aligned numbers lie `row_stride` apart from
+    // its first number on, so the `len` numbers from `data` are its own (the caller's contract).
+    unsafe { std::slice::from_raw_parts(data, len) }
+}
+
 impl View<'_> {
-    /// The value of state `k` (the shared one when there is no batch).
+    /// The value of state `k` (the shared one for one state or a broadcast).
     fn state<const N: usize>(&self, k: usize) -> &[f64; N] {
-        let start = if self.batched { k * self.n } else { 0 };
-        self.values[start..start + N]
+        self.values[k * self.row_stride..][..N]
             .try_into()
             .expect("the shape was checked")
     }
 }
 
 /// The number of states of a call: `None` for one, `Some(M)` when an input has `M` rows (every
-/// input that has rows must have as many).
+/// input with rows has as many, or one row, shared by all as numpy broadcasts it).
 fn states(inputs: &[(&str, &Input<'_>)]) -> PyResult<Option<usize>> {
     let mut found: Option<(&str, usize)> = None;
     for (name, input) in inputs {
-        if let Some(m) = input.states {
-            match found {
-                Some((first, count)) if count != m => {
-                    return Err(PyValueError::new_err(format!(
-                        "`{first}` has {count} states (rows) and `{name}` has {m}: a batch has one count"
-                    )));
-                }
-                _ => found = Some((name, m)),
+        let Some(m) = input.rows else { continue };
+        match found {
+            Some((first, count)) if count != m && count != 1 && m != 1 => {
+                return Err(PyValueError::new_err(format!(
+                    "`{first}` has {count} states (rows) and `{name}` has {m}: a batch has one count (an input of one row is shared by all)"
+                )));
             }
+            Some((_, count)) if m == 1 || count == m => {}
+            _ => found = Some((name, m)),
         }
     }
     Ok(found.map(|(_, m)| m))
@@ -287,7 +372,9 @@ struct Output<'py> {
 }
 
 impl<'py> Output<'py> {
-    fn new(py: Python<'py>, states: Option<usize>, shape: &[usize]) -> Output<'py> {
+    /// The array of a call's outputs; a batch's made by numpy, which raises MemoryError when it
+    /// does not fit.
+    fn new(py: Python<'py>, states: Option<usize>, shape: &[usize]) -> PyResult<Output<'py>> {
         let mut full = Vec::with_capacity(shape.len() + 1);
         full.extend(states);
         full.extend_from_slice(shape);
@@ -295,10 +382,14 @@ impl<'py> Output<'py> {
         if scalar {
             full.push(1);
         }
-        Output {
-            array: PyArrayDyn::zeros(py, full, false),
-            scalar,
-        }
+        let array = match states {
+            None => PyArrayDyn::zeros(py, full, false),
+            Some(_) => py
+                .import("numpy")?
+                .call_method1("zeros", (PyTuple::new(py, full)?,))?
+                .cast_into::<PyArrayDyn<f64>>()?,
+        };
+        Ok(Output { array, scalar })
     }
 
     /// Its numbers, to be written.
@@ -485,14 +576,14 @@ fn function(f: &FunctionReport, sizes: &Sizes) -> String {
     let mut results = Vec::new();
     for a in &outputs {
         body.push_str(&format!(
-            "    let mut out_{} = Output::new(py, states, &{});\n",
+            "    let mut out_{} = Output::new(py, states, &{})?;\n",
             a.name,
             shape_code(a)
         ));
         results.push(format!("out_{}", a.name));
     }
     if f.returns_scalar {
-        body.push_str("    let mut out_value = Output::new(py, states, &[]);\n");
+        body.push_str("    let mut out_value = Output::new(py, states, &[])?;\n");
         results.push("out_value".to_string());
     }
     for a in &inputs {
@@ -506,12 +597,16 @@ fn function(f: &FunctionReport, sizes: &Sizes) -> String {
     let mut step = String::new();
     for a in &outputs {
         let size: usize = a.dimensions(&|n| sizes.size(n)).iter().product();
+        let slice = format!("out_{}_values[k * {size}..(k + 1) * {size}]", a.name);
+        // A flat array is the slice itself; a nested one is its chunks (which borrow it).
+        let state = match chunks(a) {
+            c if c.is_empty() => format!("(&mut {slice})"),
+            c => format!("{slice}{c}"),
+        };
         step.push_str(&format!(
-            "            let {}: &mut {} = (&mut out_{}_values[k * {size}..(k + 1) * {size}]){}\n                .try_into()\n                .expect(\"the shape is the type's\");\n",
+            "            let {}: &mut {} = {state}\n                .try_into()\n                .expect(\"the shape is the type's\");\n",
             a.name,
             qualified(&a.ty),
-            a.name,
-            chunks(a)
         ));
     }
     let mut call_args = vec!["&p".to_string()];
@@ -534,7 +629,7 @@ fn function(f: &FunctionReport, sizes: &Sizes) -> String {
     body.push_str(&format!("    results(py, vec![{}])\n", results.join(", ")));
     let doc: String = f.doc.lines().map(|l| format!("/// {l}\n")).collect();
     format!(
-        "{doc}#[pyfunction]\n#[pyo3(signature = ({}))]\n#[allow(clippy::too_many_arguments)]\nfn {}<'py>(\n{}) -> PyResult<Bound<'py, PyAny>> {{\n{body}}}\n",
+        "{doc}#[pyfunction]\n#[pyo3(signature = ({}))]\n#[allow(clippy::too_many_arguments, clippy::needless_range_loop)]\nfn {}<'py>(\n{}) -> PyResult<Bound<'py, PyAny>> {{\n{body}}}\n",
         signature.join(", "),
         f.name,
         arguments

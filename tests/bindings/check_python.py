@@ -36,6 +36,12 @@ def agree(what, ours, reference):
         sys.exit(f"{what} deviates by {deviation:.1e}")
 
 
+def same(what, ours, reference):
+    if not np.array_equal(ours, reference):
+        sys.exit(f"{what}: not the numbers of the contiguous array ({relative(ours, reference):.1e})")
+    print(f"{what}: identical")
+
+
 def refused(what, exception, call, words):
     try:
         call()
@@ -114,13 +120,44 @@ def main():
     refused("a state one number short", ValueError, lambda: model_package.mass_matrix(np.zeros(n - 1)),
             f"`q` must be a real array of shape ({n},) or (M, {n}), got shape [{n - 1}]")
     refused("NaN", ValueError, lambda: model_package.mass_matrix(np.full(n, np.nan)),
-            "`q` holds NaN at flat index 0")
+            "`q` holds NaN at index 0")
+    poisoned = q.copy()
+    poisoned[3, 5] = np.inf
+    refused("an infinity in a batch", ValueError, lambda: model_package.mass_matrix(poisoned),
+            "`q` holds inf at row 3, column 5")
     refused("complex numbers", TypeError, lambda: model_package.mass_matrix(np.zeros(n, dtype=complex)),
             "`q` must be a real array")
     refused("batches of two sizes", ValueError,
             lambda: model_package.velocity_terms(np.zeros((3, n)), np.zeros((4, n))), "a batch has one count")
     refused("an unknown parameter", AttributeError, lambda: model_package.Params(no_such_mass=1.0),
             "Params has no field `no_such_mass`")
+    # Arrays laid out as numpy lays them out, not only as the bindings read them in place: the
+    # same numbers, bit for bit.
+    one_state, batch = model_package.mass_matrix(q[0]), model_package.mass_matrix(q)
+    unaligned = np.frombuffer(b"\0" + q.tobytes(), dtype=np.float64, offset=1).reshape(q.shape)
+    assert not unaligned.flags.aligned
+    same("an unaligned batch (np.frombuffer, offset=1)", model_package.mass_matrix(unaligned), batch)
+    same("an unaligned state", model_package.mass_matrix(unaligned[0]), one_state)
+    record = np.zeros(len(q), dtype=[("flag", "u1"), ("q", "f8", (n,))])
+    record["q"] = q
+    assert not record["q"].flags.aligned
+    same("a field of a structured array", model_package.mass_matrix(record["q"]), batch)
+    same("a Fortran-ordered batch", model_package.mass_matrix(np.asfortranarray(q)), batch)
+    same("a reversed batch", model_package.mass_matrix(q[::-1]), batch[::-1])
+    same("every other coordinate's column of a wider array",
+         model_package.mass_matrix(np.repeat(q, 2, axis=1)[:, ::2]), batch)
+    # numpy's broadcasting: one row, or a broadcast view, is shared by every state of a batch.
+    terms = model_package.velocity_terms(np.repeat(q[:1], len(q), axis=0), qd)
+    same("a batch of one against a batch of M", model_package.velocity_terms(q[:1], qd), terms)
+    same("np.broadcast_to(q, (M, n))",
+         model_package.velocity_terms(np.broadcast_to(q[0], q.shape), qd), terms)
+    # Inputs and outputs too large for memory are MemoryError, not a crash: a broadcast batch of
+    # 1e10 states is read in place, its H would take 11.5 TB; a broadcast of one number must be
+    # copied to be read, and numpy refuses the copy.
+    refused("a broadcast batch of 1e10 states", MemoryError,
+            lambda: model_package.mass_matrix(np.broadcast_to(q[0], (10**10, n))), "")
+    refused("a copy of 1e10 states", MemoryError,
+            lambda: model_package.mass_matrix(np.broadcast_to(np.float64(0.1), (10**10, n))), "")
     # Integers and lists are real numbers too.
     agree("a list of integers", model_package.mass_matrix([0] * n), model_package.mass_matrix(np.zeros(n)))
     print("all checks passed")
