@@ -221,6 +221,14 @@ fn the_python_packages_install_and_match_the_golden_data_and_pinocchio() {
                 .arg(krate.join("python")),
             &format!("pip install {name}_dynamics/python (maturin)"),
         );
+        // The stub describes the module as it is (the compiled module inside the package is
+        // passed over: its names are the package's, checked there).
+        run(
+            Command::new(&python)
+                .args(["-m", "mypy.stubtest", name, "--allowlist"])
+                .arg(krate.join("python/stubtest-allowlist.txt")),
+            &format!("stubtest {name}"),
+        );
         let report = run(
             Command::new(&python)
                 .arg(root.join("tests/bindings/check_python.py"))

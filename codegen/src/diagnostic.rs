@@ -112,14 +112,7 @@ fn suggestion(message: &str) -> Option<String> {
     nearest(unknown, candidates).map(|best| format!("did you mean `{best}`?"))
 }
 
-/// The largest magnitude a number of a model or scenario file may have, in SI units. Physical
-/// values of robots lie far inside it (a platform of 1e6 kg, a spring of 1e9 N/m); products of
-/// a few such values stay far from f64's overflow, so the derived equations stay finite.
-pub const MAX_MAGNITUDE: f64 = 1e12;
-
-/// The smallest magnitude a non-zero number may have: near it an f64 loses precision
-/// (subnormal below 2.2e-308) and its reciprocal overflows.
-pub const MIN_MAGNITUDE: f64 = 1e-300;
+pub use crate::values::{MAX_MAGNITUDE, MIN_MAGNITUDE, out_of_range};
 
 /// The first number of the TOML `text` that is not finite (`nan`, `inf`, or a literal too
 /// large for f64), with its span and how it is written; `None` when there is none or the text
@@ -134,11 +127,6 @@ pub fn first_non_finite(text: &str) -> Option<(Range<usize>, String)> {
 pub fn first_out_of_range(text: &str) -> Option<(Range<usize>, String)> {
     let (span, written) = first_number_where(text, |x| x.is_finite() && out_of_range(x))?;
     Some((span, out_of_range_message(&written)))
-}
-
-/// Whether a finite `x` is outside the range every number of a model must lie in.
-pub fn out_of_range(x: f64) -> bool {
-    x.abs() > MAX_MAGNITUDE || (x != 0.0 && x.abs() < MIN_MAGNITUDE)
 }
 
 /// Why the value written `written` is out of range.

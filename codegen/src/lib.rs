@@ -36,6 +36,9 @@ pub mod task_space;
 pub mod urdf;
 pub mod urdf_platform;
 pub mod urdf_text;
+/// The rules of parameter values, shared with the generated crate (one file, included).
+#[path = "../../generated/src/values.rs"]
+pub mod values;
 pub mod vector;
 pub mod workspace;
 

@@ -109,34 +109,10 @@ impl Parameters {
     }
 }
 
-/// What is wrong with `value` for the parameter field `name`, by the kind of value its name
-/// says it is (every field is named `<body>_mass`, `<corner>_stiffness`, `<joint>_friction`,
-/// ...): the same rules the model file's values obey, for values from any other source (a
-/// scenario's overrides, a controller's). `None` when it is fine.
-pub fn value_problem(name: &str, value: f64) -> Option<&'static str> {
-    const POSITIVE: [&str; 3] = ["_mass", "_stiffness", "_free_length"];
-    const NOT_NEGATIVE: [&str; 6] = [
-        "_damping",
-        "_friction",
-        "_armature",
-        "_inertia_xx",
-        "_inertia_yy",
-        "_inertia_zz",
-    ];
-    if !value.is_finite() {
-        return Some("must be a finite number");
-    }
-    if crate::diagnostic::out_of_range(value) {
-        return Some("is out of range (0 or a magnitude between 1e-300 and 1e12)");
-    }
-    if POSITIVE.iter().any(|s| name.ends_with(s)) && value <= 0.0 {
-        return Some("must be positive");
-    }
-    if NOT_NEGATIVE.iter().any(|s| name.ends_with(s)) && value < 0.0 {
-        return Some("must not be negative");
-    }
-    None
-}
+/// What is wrong with `value` for the parameter field `name`; the rules are the generated
+/// crate's (`generated/src/values.rs`), one source for the model file, scenarios and the
+/// bindings.
+pub use crate::values::value_problem;
 
 /// For a field of an inertia matrix (`<body>_inertia_xy`): the matrix's name (`<body>_inertia`)
 /// and the entry's row and column.

@@ -446,7 +446,7 @@ struct Params {{
 #[pymethods]
 impl Params {{
     #[new]
-    #[pyo3(signature = (**values))]
+    #[pyo3(signature = (**values), text_signature = "(**values)")]
     fn new(values: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {{
         let mut params = Params {{
             inner: model::Params::default(),
@@ -484,19 +484,52 @@ impl Params {{
             .ok_or_else(|| PyAttributeError::new_err(format!("Params has no field `{{name}}`")))
     }}
 
+    /// Sets a field, by the model file's rules for its kind of value (a mass positive, a
+    /// damping not negative, every value finite and within 1e-300..1e12 in magnitude).
     fn __setattr__(&mut self, name: &str, value: f64) -> PyResult<()> {{
-        if !value.is_finite() {{
-            return Err(PyValueError::new_err(format!("`{{name}}` must be finite, got {{value}}")));
+        if self.inner.get(name).is_none() {{
+            return Err(PyAttributeError::new_err(format!("Params has no field `{{name}}`")));
         }}
-        if self.inner.set(name, value) {{
-            Ok(())
-        }} else {{
-            Err(PyAttributeError::new_err(format!("Params has no field `{{name}}`")))
+        if let Some(rule) = model::values::value_problem(name, value) {{
+            return Err(PyValueError::new_err(format!("`{{name}}` {{rule}}, got {{value}}")));
         }}
+        self.inner.set(name, value);
+        Ok(())
     }}
 
+    /// The fields and the methods.
     fn __dir__(&self) -> Vec<&'static str> {{
-        Self::names()
+        let mut names = Self::names();
+        names.extend(["from_dict", "names", "to_dict"]);
+        names
+    }}
+
+    /// Whether every field has the same value.
+    fn __eq__(&self, other: PyRef<'_, Self>) -> bool {{
+        <model::Params as model::Parameters>::NAMES
+            .iter()
+            .all(|n| self.inner.get(n) == other.inner.get(n))
+    }}
+
+    fn __copy__(&self) -> Self {{
+        self.clone()
+    }}
+
+    fn __deepcopy__(&self, memo: &Bound<'_, PyAny>) -> Self {{
+        let _ = memo; // nothing of a Params is shared
+        self.clone()
+    }}
+
+    /// Pickling (and so `multiprocessing`, joblib, Dask): the class and its fields by name, so
+    /// that a pickle stays readable when fields are added.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>, Bound<'py, PyDict>)> {{
+        let state = slf.borrow().to_dict(slf.py())?;
+        Ok((slf.get_type().into_any(), PyTuple::empty(slf.py()), state))
+    }}
+
+    /// Restores the fields a pickle holds.
+    fn __setstate__(&mut self, state: &Bound<'_, PyDict>) -> PyResult<()> {{
+        self.update(state)
     }}
 
     fn __repr__(&self) -> String {{
@@ -627,7 +660,10 @@ fn function(f: &FunctionReport, sizes: &Sizes) -> String {
         "    evaluate(py, states.is_some(), || {{\n        for k in 0..states.unwrap_or(1) {{\n{step}        }}\n    }});\n"
     ));
     body.push_str(&format!("    results(py, vec![{}])\n", results.join(", ")));
-    let doc: String = f.doc.lines().map(|l| format!("/// {l}\n")).collect();
+    let doc: String = format!("{}\n{}", f.doc, shapes_doc(f, sizes))
+        .lines()
+        .map(|l| format!("/// {l}").trim_end().to_string() + "\n")
+        .collect();
     format!(
         "{doc}#[pyfunction]\n#[pyo3(signature = ({}))]\n#[allow(clippy::too_many_arguments, clippy::needless_range_loop)]\nfn {}<'py>(\n{}) -> PyResult<Bound<'py, PyAny>> {{\n{body}}}\n",
         signature.join(", "),
@@ -650,6 +686,7 @@ fn module_init(generated: &Generated, functions: &[&str]) -> String {
             "    m.add_function(wrap_pyfunction!({f}, m)?)?;\n"
         ));
     }
+    out.push_str("    m.add(\"__version__\", env!(\"CARGO_PKG_VERSION\"))?;\n");
     out.push_str("    m.add(\"DOF\", model::DOF)?;\n");
     out.push_str("    m.add(\"CORNERS\", model::CORNERS)?;\n");
     out.push_str("    m.add(\"FRAMES\", model::FRAMES)?;\n");
@@ -657,12 +694,7 @@ fn module_init(generated: &Generated, functions: &[&str]) -> String {
     out.push_str("    m.add(\"CORNER_NAMES\", model::CORNER_NAMES.to_vec())?;\n");
     out.push_str("    m.add(\"FRAME_NAMES\", model::FRAME_NAMES.to_vec())?;\n");
     if generated.sizes.parameters.is_some() {
-        for constant in [
-            "PARAMETER_NAMES",
-            "BASE_PARAMETER_NAMES",
-            "BASE_PARAMETER_COMBINATIONS",
-            "BASE_REGRESSOR_GEOMETRY",
-        ] {
+        for constant in REGRESSOR_CONSTANTS {
             out.push_str(&format!(
                 "    m.add(\"{constant}\", model::{constant}.to_vec())?;\n"
             ));
@@ -671,6 +703,69 @@ fn module_init(generated: &Generated, functions: &[&str]) -> String {
     out.push_str("    Ok(())\n}\n");
     out
 }
+
+/// What a function's docstring (at run time and in the stub) says after its first lines: each
+/// argument's shape, the batch's M, the units.
+fn shapes_doc(f: &FunctionReport, sizes: &Sizes) -> String {
+    let mut doc = String::from("\nShapes (one state; a batch of M states adds M in front):");
+    for a in &f.arguments {
+        doc.push_str(&format!(
+            "\n{} {}: {}",
+            if a.output { "returns" } else { "takes" },
+            a.name,
+            python_shape(a, sizes)
+        ));
+    }
+    if f.returns_scalar {
+        doc.push_str("\nreturns a float (an array of M for a batch)");
+    }
+    doc.push_str(
+        "\n\nSI units: lengths in m, angles in rad, their rates in m/s and rad/s, forces in N,\n\
+         torques in N m, energies in J.",
+    );
+    doc
+}
+
+/// `python/stubtest-allowlist.txt`: what `python -m mypy.stubtest <model> --allowlist ...` is
+/// to pass over: only the compiled module maturin places inside the package, whose every name
+/// is the package's and is checked there.
+pub fn stubtest_allowlist(model: &str) -> String {
+    format!(
+        "# The compiled module maturin places inside the package (`{model}.{model}`): every name it\n\
+         # defines is the package's and is checked there against the stub `{model}.pyi`.\n\
+         {model}.{model}\n"
+    )
+}
+
+/// The names the module exports (its `__all__`), in the order the module adds them.
+fn module_names(generated: &Generated) -> Vec<&str> {
+    let mut names = vec!["Params"];
+    names.extend(generated.functions.iter().map(|f| f.name));
+    names.push("__version__");
+    names.extend(CONSTANTS);
+    if generated.sizes.parameters.is_some() {
+        names.extend(REGRESSOR_CONSTANTS);
+    }
+    names
+}
+
+/// The module's constants, every model's.
+const CONSTANTS: [&str; 6] = [
+    "DOF",
+    "CORNERS",
+    "FRAMES",
+    "COORDINATES",
+    "CORNER_NAMES",
+    "FRAME_NAMES",
+];
+
+/// The regressor's constants, of a model with `regressor = true`.
+const REGRESSOR_CONSTANTS: [&str; 4] = [
+    "PARAMETER_NAMES",
+    "BASE_PARAMETER_NAMES",
+    "BASE_PARAMETER_COMBINATIONS",
+    "BASE_REGRESSOR_GEOMETRY",
+];
 
 /// The Python shape of `a` for the stub's documentation: `(12, 12)`.
 fn python_shape(a: &Argument, sizes: &Sizes) -> String {
@@ -690,9 +785,19 @@ pub fn stub(generated: &Generated) -> String {
     let sizes = &generated.sizes;
     let mut out = String::from(
         "\"\"\"Type stubs of the model's Python bindings (numpy arrays in and out).\"\"\"\n\n\
-         from typing import Any, Optional\n\nimport numpy as np\nimport numpy.typing as npt\n\n\
-         Array = npt.NDArray[np.float64]\nArrayLike = npt.ArrayLike\n\n",
+         from typing import Any, Optional, final\n\nimport numpy as np\nimport numpy.typing as npt\n\
+\n\
+         _Array = npt.NDArray[np.float64]\n_ArrayLike = npt.ArrayLike\n\n",
     );
+    out.push_str(&format!(
+        "__all__ = [{}]\n\n",
+        module_names(generated)
+            .iter()
+            .map(|n| format!("\"{n}\""))
+            .collect::<Vec<_>>()
+            .join(", ")
+    ));
+    out.push_str("__version__: str\n");
     out.push_str(&format!(
         "DOF: int  # {}\nCORNERS: int  # {}\nFRAMES: int  # {}\nCOORDINATES: list[str]\nCORNER_NAMES: list[str]\nFRAME_NAMES: list[str]\n",
         sizes.dof, sizes.corners, sizes.frames
@@ -700,7 +805,7 @@ pub fn stub(generated: &Generated) -> String {
     if sizes.parameters.is_some() {
         out.push_str("PARAMETER_NAMES: list[str]\nBASE_PARAMETER_NAMES: list[str]\nBASE_PARAMETER_COMBINATIONS: list[str]\nBASE_REGRESSOR_GEOMETRY: list[str]\n");
     }
-    out.push_str("\nclass Params:\n    \"\"\"The model's parameters; the model file's values by default.\"\"\"\n\n");
+    out.push_str("\n@final\nclass Params:\n    \"\"\"The model's parameters; the model file's values by default.\"\"\"\n\n");
     for p in &generated.params {
         out.push_str(&format!(
             "    {}: float\n    \"\"\"{}\"\"\"\n",
@@ -709,7 +814,11 @@ pub fn stub(generated: &Generated) -> String {
         ));
     }
     out.push_str(
-        "    def __init__(self, **values: float) -> None: ...\n    @staticmethod\n    def from_dict(values: dict[str, float]) -> \"Params\": ...\n    def to_dict(self) -> dict[str, float]: ...\n    @staticmethod\n    def names() -> list[str]: ...\n",
+        "    def __new__(cls, **values: float) -> \"Params\": ...\n    @staticmethod\n    def from_dict(values: dict[str, float]) -> \"Params\": ...\n    def to_dict(self) -> dict[str, float]: ...\n    @staticmethod\n    def names() -> list[str]: ...\n\
+         \x20   def __eq__(self, other: object, /) -> bool: ...\n    def __copy__(self) -> \"Params\": ...\n\
+         \x20   def __deepcopy__(self, memo: Any) -> \"Params\": ...\n\
+         \x20   def __reduce__(self) -> tuple[type, tuple[()], dict[str, float]]: ...\n\
+         \x20   def __setstate__(self, state: dict[str, float]) -> None: ...\n",
     );
     for f in &generated.functions {
         let inputs: Vec<&Argument> = f.arguments.iter().filter(|a| !a.output).collect();
@@ -718,9 +827,9 @@ pub fn stub(generated: &Generated) -> String {
             .iter()
             .map(|a| {
                 if is_road(a) {
-                    format!("{}: Optional[ArrayLike] = None", a.name)
+                    format!("{}: Optional[_ArrayLike] = None", a.name)
                 } else {
-                    format!("{}: ArrayLike", a.name)
+                    format!("{}: _ArrayLike", a.name)
                 }
             })
             .collect();
@@ -728,21 +837,15 @@ pub fn stub(generated: &Generated) -> String {
         args.push("params: Optional[Params] = None".into());
         let returns = match (outputs.len(), f.returns_scalar) {
             (0, true) => "Any".to_string(),
-            (1, false) => "Array".to_string(),
-            (n, _) => format!("tuple[{}]", vec!["Array"; n].join(", ")),
+            (1, false) => "_Array".to_string(),
+            (n, _) => format!("tuple[{}]", vec!["_Array"; n].join(", ")),
         };
         let mut doc = f.doc.replace('\\', "\\\\").replace('"', "'");
-        doc.push_str("\n\n        Shapes (one state; a batch of M states adds M in front):");
-        for a in &f.arguments {
-            doc.push_str(&format!(
-                "\n        {} {}: {}",
-                if a.output { "returns" } else { "takes" },
-                a.name,
-                python_shape(a, sizes)
-            ));
-        }
-        if f.returns_scalar {
-            doc.push_str("\n        returns a float (an array of M for a batch)");
+        for line in shapes_doc(f, sizes).lines() {
+            doc.push('\n');
+            if !line.is_empty() {
+                doc.push_str(&format!("        {line}"));
+            }
         }
         out.push_str(&format!(
             "\ndef {}({}) -> {returns}:\n    \"\"\"{doc}\n    \"\"\"\n",

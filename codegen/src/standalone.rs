@@ -20,7 +20,7 @@ use crate::{Error, Generated};
 
 /// The hand-written files of the `generated` crate that a model's module needs, copied into
 /// every standalone crate under `src/`.
-const SUPPORT_FILES: [(&str, &str); 5] = [
+const SUPPORT_FILES: [(&str, &str); 6] = [
     (
         "dynamics.rs",
         include_str!("../../generated/src/dynamics.rs"),
@@ -35,6 +35,7 @@ const SUPPORT_FILES: [(&str, &str); 5] = [
         include_str!("../../generated/src/linearization.rs"),
     ),
     ("math.rs", include_str!("../../generated/src/math.rs")),
+    ("values.rs", include_str!("../../generated/src/values.rs")),
 ];
 
 /// Who owns a file of a standalone crate.
@@ -144,6 +145,10 @@ pub fn generate(model_file: &Path, crate_dir: &Path) -> Result<StandaloneCrate, 
                 &banner,
                 &format!("\n{}", crate::python::module(&generated, &package)),
             ),
+        ));
+        files.push(sealed(
+            "python/stubtest-allowlist.txt",
+            seal(&hash_banner, &crate::python::stubtest_allowlist(&name)),
         ));
         files.push(sealed(
             &format!("python/{name}.pyi"),
@@ -459,6 +464,7 @@ mod math;
 // Generated files are formatted by the generator (prettyplease); rustfmt would make them stale.
 #[rustfmt::skip]
 pub mod models;
+pub mod values;
 
 pub use dynamics::{{Contact, Dynamics, ModelVisitor, Parameters, generalized_forces}};
 pub use kinematics::Kinematics;

@@ -33,6 +33,7 @@ mod math;
 pub mod models;
 #[cfg(feature = "runtime")]
 pub mod runtime;
+pub mod values;
 
 pub use dynamics::{Contact, Dynamics, ModelVisitor, Parameters, generalized_forces};
 pub use kinematics::Kinematics;

@@ -5,9 +5,11 @@ non-zero on the first that fails.
 
     python check_python.py MODEL      # two_puma, panda_platform: the package `import MODEL`"""
 
+import copy
 import importlib
 import json
 import pathlib
+import pickle
 import sys
 import tomllib
 
@@ -115,6 +117,25 @@ def main():
     difference = model_package.mass_matrix(q[0], params=heavier) - model_package.mass_matrix(q[0])
     assert np.abs(difference).max() > 1e-3, f"a heavier {mass} weighs more"
     print(f"Params: attributes, to_dict/from_dict, a changed `{mass}` changes H")
+    # Params as a scientist uses them: compared, copied, pickled (to send to a worker), listed.
+    assert model_package.Params() == p and heavier != p and p != "not a Params"
+    for copied in [copy.copy(heavier), copy.deepcopy(heavier), pickle.loads(pickle.dumps(heavier))]:
+        assert copied == heavier and copied is not heavier
+        setattr(copied, mass, 1.0)
+        assert getattr(heavier, mass) == getattr(p, mass) + 10.0, "a copy is its own"
+    refused("hashing a mutable Params", TypeError, lambda: hash(p), "unhashable")
+    assert {"to_dict", "from_dict", "names", mass} <= set(dir(p))
+    # The model file's rules for values: a negative mass or damping is refused, as in the file.
+    refused("a negative mass", ValueError, lambda: model_package.Params(**{mass: -1.0}),
+            f"`{mass}` must be positive, got -1")
+    damping = next((name for name in model_package.Params.names() if name.endswith("_damping")), None)
+    if damping:
+        refused("a negative damping", ValueError, lambda: setattr(p, damping, -5.0),
+                f"`{damping}` must not be negative")
+    assert model_package.__version__ == "0.1.0"
+    doc = model_package.mass_matrix.__doc__
+    assert f"returns h: ({n}, {n})" in doc and "SI units" in doc, doc
+    print("Params: ==, copy, deepcopy, pickle, dir, the model file's value rules; __version__, docstrings")
 
     # Bad input: clear exceptions naming the argument and the shape expected.
     refused("a state one number short", ValueError, lambda: model_package.mass_matrix(np.zeros(n - 1)),
