@@ -1,10 +1,13 @@
 //! The C interface's own checks (generated `c_abi.rs` over `generated::ffi`), called as a C
 //! caller calls it: an output that shares memory with an input or another output, and an input
 //! that is not finite, are refused with their own codes before anything is written; outputs side
-//! by side in one buffer are not an overlap.
+//! by side in one buffer are not an overlap; the forward dynamics refuse the platform's Euler
+//! singularity, where H loses rank, rather than return finite garbage.
 
-use generated::ffi::{NOT_FINITE, OK, OVERLAPPING};
-use generated::models::two_puma::c_abi::two_puma_dynamics_terms;
+use generated::ffi::{NOT_FINITE, OK, OVERLAPPING, SINGULAR};
+use generated::models::two_puma::c_abi::{
+    two_puma_dynamics_terms, two_puma_euler_singularity_margin, two_puma_forward_dynamics,
+};
 use generated::models::two_puma::{CORNERS, DOF, Params};
 
 /// What an untouched output holds.
@@ -175,4 +178,58 @@ fn an_input_that_is_not_finite_is_refused_and_nothing_is_written() {
             "{bad} in {array}[{index}]: outputs written"
         );
     }
+}
+
+/// The margin through the C interface.
+fn margin(q: &[f64; DOF]) -> f64 {
+    let mut out = UNWRITTEN;
+    // SAFETY: `q` has DOF doubles, `out` one.
+    assert_eq!(unsafe { two_puma_euler_singularity_margin(q.as_ptr(), &mut out) }, OK);
+    out
+}
+
+/// The forward dynamics through the C interface: the code and the accelerations.
+fn forward_dynamics(q: &[f64; DOF]) -> (i32, [f64; DOF]) {
+    let (_, qd, road, road_rate) = state();
+    let tau = [0.0; DOF];
+    let mut qdd = [UNWRITTEN; DOF];
+    let p = Params::default();
+    // SAFETY: every pointer points to as many doubles as the header asks for.
+    let code = unsafe {
+        two_puma_forward_dynamics(
+            &p,
+            q.as_ptr(),
+            qd.as_ptr(),
+            tau.as_ptr(),
+            road.as_ptr(),
+            road_rate.as_ptr(),
+            qdd.as_mut_ptr(),
+        )
+    };
+    (code, qdd)
+}
+
+#[test]
+fn the_forward_dynamics_refuse_the_euler_singularity_and_the_margin_says_how_far_it_is() {
+    // two_puma's angles are a Tait-Bryan sequence with roll (q[4]) in the middle: singular at
+    // roll = ±π/2, where the margin |cos(roll)| vanishes.
+    let (mut q, ..) = state();
+    assert_eq!(margin(&q), q[4].cos().abs());
+    let (code, qdd) = forward_dynamics(&q);
+    assert_eq!(code, OK);
+    assert!(qdd.iter().all(|x| x.is_finite() && *x != UNWRITTEN));
+    for roll in [
+        std::f64::consts::FRAC_PI_2,
+        -std::f64::consts::FRAC_PI_2,
+        std::f64::consts::FRAC_PI_2 + 5e-4,
+    ] {
+        q[4] = roll;
+        assert!(margin(&q) < generated::SINGULARITY_MARGIN, "{roll}");
+        let (code, qdd) = forward_dynamics(&q);
+        assert_eq!(code, SINGULAR, "roll {roll}");
+        assert!(qdd.iter().all(|&x| x == UNWRITTEN), "roll {roll}: written");
+    }
+    // Just outside the margin the solve is still made.
+    q[4] = std::f64::consts::FRAC_PI_2 - 2e-3;
+    assert_eq!(forward_dynamics(&q).0, OK);
 }

@@ -145,15 +145,42 @@ pub fn module(generated: &Generated, package: &str) -> String {
     );
     out.push_str(RUNTIME);
     out.push_str(&params_class(model));
+    let floating = generated.model.platform.is_some();
     let mut registered = Vec::new();
     for f in &generated.functions {
         out.push('\n');
-        out.push_str(&function(f, sizes));
+        out.push_str(&function(f, sizes, floating));
         registered.push(f.name);
     }
+    out.push('\n');
+    out.push_str(MARGIN_FUNCTION);
+    registered.push("euler_singularity_margin");
     out.push_str(&module_init(generated, &registered));
     out
 }
+
+/// `euler_singularity_margin(q)`: the model's function of that name (it takes no parameters).
+const MARGIN_FUNCTION: &str = r#"/// How far the platform's Euler angles are from their singularity: |cos| (Tait-Bryan) or |sin|
+/// (proper Euler) of the middle angle, 1 for a fixed base. Below 1e-3 `H` is too ill-conditioned
+/// to solve with, and the forward dynamics give NaN.
+///
+/// Shapes (one state; a batch of M states adds M in front):
+/// takes q: (DOF,)
+/// returns a float (an array of M for a batch)
+#[pyfunction]
+#[pyo3(signature = (q))]
+fn euler_singularity_margin<'py>(py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    let q = Input::new("q", q, model::DOF)?;
+    let states = states(&[("q", &q)])?;
+    let mut out_value = Output::new(py, states, &[])?;
+    let q = q.view();
+    let values = out_value.values();
+    for (k, value) in values.iter_mut().enumerate() {
+        *value = model::euler_singularity_margin(q.state(k));
+    }
+    results(py, vec![out_value])
+}
+"#;
 
 /// What every model's bindings share: reading inputs, writing outputs.
 const RUNTIME: &str = r#"/// One input: one state's value `(n,)` or `(1, n)`, shared by every state of a batch, or one
@@ -556,7 +583,7 @@ impl Params {{
 }
 
 /// The `#[pyfunction]` over one generated function.
-fn function(f: &FunctionReport, sizes: &Sizes) -> String {
+fn function(f: &FunctionReport, sizes: &Sizes, floating: bool) -> String {
     let inputs: Vec<&Argument> = f.arguments.iter().filter(|a| !a.output).collect();
     let outputs: Vec<&Argument> = f.arguments.iter().filter(|a| a.output).collect();
     let mut signature: Vec<String> = inputs
@@ -628,6 +655,23 @@ fn function(f: &FunctionReport, sizes: &Sizes) -> String {
     // The loop over the states, without the interpreter's lock for a batch; each output
     // written in place, its state's numbers seen as the Rust array.
     let mut step = String::new();
+    let singular = floating && crate::emit::SOLVES_WITH_H.contains(&f.name);
+    if singular {
+        // At the platform's Euler singularity H loses rank: NaN, not a solve's finite garbage.
+        let fills: String = outputs
+            .iter()
+            .map(|a| {
+                let size: usize = a.dimensions(&|n| sizes.size(n)).iter().product();
+                format!(
+                    "                out_{}_values[k * {size}..(k + 1) * {size}].fill(f64::NAN);\n",
+                    a.name
+                )
+            })
+            .collect();
+        step.push_str(&format!(
+            "            if model::euler_singularity_margin(q.state(k)) < model::SINGULARITY_MARGIN {{\n{fills}                continue;\n            }}\n"
+        ));
+    }
     for a in &outputs {
         let size: usize = a.dimensions(&|n| sizes.size(n)).iter().product();
         let slice = format!("out_{}_values[k * {size}..(k + 1) * {size}]", a.name);
@@ -660,7 +704,7 @@ fn function(f: &FunctionReport, sizes: &Sizes) -> String {
         "    evaluate(py, states.is_some(), || {{\n        for k in 0..states.unwrap_or(1) {{\n{step}        }}\n    }});\n"
     ));
     body.push_str(&format!("    results(py, vec![{}])\n", results.join(", ")));
-    let doc: String = format!("{}\n{}", f.doc, shapes_doc(f, sizes))
+    let doc: String = format!("{}\n{}", f.doc, shapes_doc(f, sizes, singular))
         .lines()
         .map(|l| format!("/// {l}").trim_end().to_string() + "\n")
         .collect();
@@ -706,7 +750,7 @@ fn module_init(generated: &Generated, functions: &[&str]) -> String {
 
 /// What a function's docstring (at run time and in the stub) says after its first lines: each
 /// argument's shape, the batch's M, the units.
-fn shapes_doc(f: &FunctionReport, sizes: &Sizes) -> String {
+fn shapes_doc(f: &FunctionReport, sizes: &Sizes, singular: bool) -> String {
     let mut doc = String::from("\nShapes (one state; a batch of M states adds M in front):");
     for a in &f.arguments {
         doc.push_str(&format!(
@@ -718,6 +762,12 @@ fn shapes_doc(f: &FunctionReport, sizes: &Sizes) -> String {
     }
     if f.returns_scalar {
         doc.push_str("\nreturns a float (an array of M for a batch)");
+    }
+    if singular {
+        doc.push_str(
+            "\n\nA state within 1e-3 of the platform's Euler singularity (euler_singularity_margin(q)\n\
+             below 1e-3), where H loses rank, gives NaN in every output.",
+        );
     }
     doc.push_str(
         "\n\nSI units: lengths in m, angles in rad, their rates in m/s and rad/s, forces in N,\n\
@@ -741,6 +791,7 @@ pub fn stubtest_allowlist(model: &str) -> String {
 fn module_names(generated: &Generated) -> Vec<&str> {
     let mut names = vec!["Params"];
     names.extend(generated.functions.iter().map(|f| f.name));
+    names.push("euler_singularity_margin");
     names.push("__version__");
     names.extend(CONSTANTS);
     if generated.sizes.parameters.is_some() {
@@ -840,8 +891,10 @@ pub fn stub(generated: &Generated) -> String {
             (1, false) => "_Array".to_string(),
             (n, _) => format!("tuple[{}]", vec!["_Array"; n].join(", ")),
         };
+        let singular =
+            generated.model.platform.is_some() && crate::emit::SOLVES_WITH_H.contains(&f.name);
         let mut doc = f.doc.replace('\\', "\\\\").replace('"', "'");
-        for line in shapes_doc(f, sizes).lines() {
+        for line in shapes_doc(f, sizes, singular).lines() {
             doc.push('\n');
             if !line.is_empty() {
                 doc.push_str(&format!("        {line}"));
@@ -853,5 +906,9 @@ pub fn stub(generated: &Generated) -> String {
             args.join(", ")
         ));
     }
+    out.push_str(&format!(
+        "\ndef euler_singularity_margin(q: _ArrayLike) -> Any:\n    \"\"\"How far the platform's Euler angles are from their singularity (1 for a fixed base);\n        below 1e-3 the forward dynamics give NaN.\n\n        takes q: ({},); returns a float (an array of M for a batch)\n    \"\"\"\n",
+        sizes.dof
+    ));
     out
 }

@@ -466,7 +466,9 @@ mod math;
 pub mod models;
 pub mod values;
 
-pub use dynamics::{{Contact, Dynamics, ModelVisitor, Parameters, generalized_forces}};
+pub use dynamics::{{
+    Contact, Dynamics, ModelVisitor, Parameters, SINGULARITY_MARGIN, generalized_forces,
+}};
 pub use kinematics::Kinematics;
 pub use linearization::Linearization;
 pub use models::{name}::*;

@@ -1,6 +1,11 @@
 //! The trait every generated model implements, so controllers and the runtime can be generic
 //! over the model.
 
+/// Below this [`Dynamics::euler_singularity_margin`] (|cos| or |sin| of the middle angle, about
+/// 0.06° from the singularity) `H` is too ill-conditioned to solve with: a run stops there, the
+/// C interface's forward dynamics return `<MODEL>_SINGULAR` and the Python bindings' NaN.
+pub const SINGULARITY_MARGIN: f64 = 1e-3;
+
 /// How a suspension corner's wheel touches the road (the model file's `contact`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Contact {

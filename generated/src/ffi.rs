@@ -3,8 +3,8 @@
 //!
 //! A generated C function never panics and never allocates: it checks that no output overlaps
 //! an input or another output, checks each pointer and that every input number is finite,
-//! calls the Rust function, and returns [`OK`], [`OVERLAPPING`], [`INVALID_POINTER`] or
-//! [`NOT_FINITE`].
+//! calls the Rust function, and returns [`OK`], [`OVERLAPPING`], [`INVALID_POINTER`],
+//! [`NOT_FINITE`] or (the forward dynamics, at the Euler singularity) [`SINGULAR`].
 
 /// What a C function returns when it has written its outputs.
 pub const OK: i32 = 0;
@@ -20,6 +20,11 @@ pub const OVERLAPPING: i32 = -2;
 /// What a C function returns when an input array holds a number that is NaN or infinite; it
 /// wrote nothing.
 pub const NOT_FINITE: i32 = -3;
+
+/// What a function that solves with `H` (the forward dynamics) returns within
+/// [`SINGULARITY_MARGIN`](crate::SINGULARITY_MARGIN) of the platform's Euler singularity, where
+/// `H` loses rank and a solve gives finite garbage; it wrote nothing.
+pub const SINGULAR: i32 = -4;
 
 /// The bytes a pointer to a `T` would cover: its address and `T`'s size; none for a null
 /// pointer (refused as such) or a type of no size.

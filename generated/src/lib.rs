@@ -35,7 +35,9 @@ pub mod models;
 pub mod runtime;
 pub mod values;
 
-pub use dynamics::{Contact, Dynamics, ModelVisitor, Parameters, generalized_forces};
+pub use dynamics::{
+    Contact, Dynamics, ModelVisitor, Parameters, SINGULARITY_MARGIN, generalized_forces,
+};
 pub use kinematics::Kinematics;
 pub use linearization::Linearization;
 

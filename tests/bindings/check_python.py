@@ -152,6 +152,18 @@ def main():
             lambda: model_package.velocity_terms(np.zeros((3, n)), np.zeros((4, n))), "a batch has one count")
     refused("an unknown parameter", AttributeError, lambda: model_package.Params(no_such_mass=1.0),
             "Params has no field `no_such_mass`")
+    # The Euler singularity: the margin as the model defines it, and NaN from the forward
+    # dynamics where H loses rank, finite numbers elsewhere in the same batch.
+    margins = model_package.euler_singularity_margin(q)
+    assert margins.shape == (len(q),) and isinstance(model_package.euler_singularity_margin(q[0]), float)
+    if NAME == "two_puma":  # a Tait-Bryan sequence, roll (q[4]) in the middle
+        agree("euler_singularity_margin = |cos(roll)|", margins, np.abs(np.cos(q[:, 4])))
+    singular = q[:3].copy()
+    singular[1, 4] = np.pi / 2
+    qdd = model_package.forward_dynamics(singular, qd[:3], tau[:3], road[:3], road_rate[:3])
+    assert np.isnan(qdd[1]).all() and np.isfinite(qdd[[0, 2]]).all(), qdd
+    print("forward_dynamics at roll = pi/2: NaN in that state's row, finite in the others")
+
     # Arrays laid out as numpy lays them out, not only as the bindings read them in place: the
     # same numbers, bit for bit.
     one_state, batch = model_package.mass_matrix(q[0]), model_package.mass_matrix(q)

@@ -6,8 +6,8 @@
 //! passed as a `double *` to its first element, laid out as the Rust array is: row-major, the
 //! outermost index first (`h[i * N + j]`, a frame's Jacobian `j[(f * 6 + r) * N + c]`). Every
 //! function returns 0; or -1 when a pointer is null or misaligned, -2 when an output overlaps an
-//! input or another output, -3 when an input number is not finite (then it wrote nothing); it
-//! never panics and never allocates.
+//! input or another output, -3 when an input number is not finite, -4 when the forward dynamics
+//! meet the Euler singularity (then it wrote nothing); it never panics and never allocates.
 
 use super::{Argument, FunctionReport, Sizes};
 use crate::derivation::Derivation;
@@ -44,7 +44,8 @@ pub(super) fn rust_module(model: &Model, functions: &[FunctionReport], layout: &
          //! declared in the C header beside this file. Arrays are `double *` to their first\n\
          //! element, row-major; each function returns 0, or -1 when a pointer is null or\n\
          //! misaligned, -2 when an output overlaps an input or another output, -3 when an input\n\
-         //! number is not finite (then it wrote nothing).\n\n",
+         //! number is not finite, -4 when the forward dynamics meet the Euler singularity (then it\n\
+         //! wrote nothing).\n\n",
     );
     let mut body = names_block(model);
     body.push_str(&layout_items(name, layout));
@@ -64,9 +65,12 @@ pub(super) fn rust_module(model: &Model, functions: &[FunctionReport], layout: &
          \x20   OK\n\
          }}\n"
     ));
+    body.push('\n');
+    body.push_str(&margin_function(name));
+    let floating = model.platform.is_some();
     for f in functions {
         body.push('\n');
-        body.push_str(&rust_function(name, f));
+        body.push_str(&rust_function(name, f, floating));
     }
     out.push_str(&super::module_items_used(&body));
     out.push_str(&ffi_items_used(&body));
@@ -160,6 +164,7 @@ fn ffi_items_used(body: &str) -> String {
         "NOT_FINITE",
         "OK",
         "OVERLAPPING",
+        "SINGULAR",
         "bytes",
         "finite",
         "input",
@@ -177,7 +182,36 @@ fn ffi_items_used(body: &str) -> String {
     line
 }
 
-fn rust_function(model: &str, f: &FunctionReport) -> String {
+/// `<model>_euler_singularity_margin(q, out)`: the Rust function of that name through the C ABI.
+fn margin_function(model: &str) -> String {
+    format!(
+        "/// C: `int32_t {model}_euler_singularity_margin(const double *q, double *out);`\n\
+         ///\n\
+         /// [`super::euler_singularity_margin`] through the C ABI.\n\
+         ///\n\
+         /// # Safety\n\
+         ///\n\
+         /// Each pointer is null or points to as many doubles as the header says.\n\
+         #[unsafe(no_mangle)]\n\
+         pub unsafe extern \"C\" fn {model}_euler_singularity_margin(q: *const f64, out: *mut f64) -> i32 {{\n\
+         \x20   if overlapping(&[bytes(q.cast::<[f64; DOF]>())], &[bytes(out.cast_const())]) {{\n\
+         \x20       return OVERLAPPING;\n\
+         \x20   }}\n\
+         \x20   // SAFETY: `input` and `output` refuse null and misaligned pointers, the output\n\
+         \x20   // overlaps nothing (above); the sizes are the caller's contract.\n\
+         \x20   let (Some(q), Some(out)) = (unsafe {{ input(q.cast::<[f64; DOF]>()) }}, unsafe {{ output(out) }}) else {{\n\
+         \x20       return INVALID_POINTER;\n\
+         \x20   }};\n\
+         \x20   if !finite(&[q.doubles()]) {{\n\
+         \x20       return NOT_FINITE;\n\
+         \x20   }}\n\
+         \x20   *out = super::euler_singularity_margin(q);\n\
+         \x20   OK\n\
+         }}\n"
+    )
+}
+
+fn rust_function(model: &str, f: &FunctionReport, floating: bool) -> String {
     let c = c_name(model, f.name);
     let mut params = vec!["p: *const Params".to_string()];
     let mut bindings = vec!["p".to_string()];
@@ -261,6 +295,11 @@ fn rust_function(model: &str, f: &FunctionReport) -> String {
         out.push_str(&format!("        {conversion},\n"));
     }
     out.push_str("    ) else {\n        return INVALID_POINTER;\n    };\n");
+    let singular_check = if floating && super::SOLVES_WITH_H.contains(&f.name) {
+        "    // At the platform's Euler singularity H loses rank: the solve would give finite garbage.\n    if super::euler_singularity_margin(q) < crate::SINGULARITY_MARGIN {\n        return SINGULAR;\n    }\n"
+    } else {
+        ""
+    };
     if !numbers.is_empty() {
         out.push_str(&format!(
             "    if !finite(&[\n{}    ]) {{\n        return NOT_FINITE;\n    }}\n",
@@ -270,6 +309,7 @@ fn rust_function(model: &str, f: &FunctionReport) -> String {
                 .collect::<String>()
         ));
     }
+    out.push_str(singular_check);
     out.push_str(&format!("    {call}\n    OK\n}}\n"));
     out
 }
@@ -352,7 +392,9 @@ fn declarations(model: &Model, d: &Derivation, functions: &[FunctionReport]) -> 
         "/** What a function returns when it has written its outputs. */\n#define {upper}_OK 0\n\
          /** What a function returns when a pointer is null or misaligned. */\n#define {upper}_INVALID_POINTER (-1)\n\
          /** What a function returns when an output shares memory with an input or another output. */\n#define {upper}_OVERLAPPING (-2)\n\
-         /** What a function returns when an input array holds a NaN or an infinity. */\n#define {upper}_NOT_FINITE (-3)\n\n"
+         /** What a function returns when an input array holds a NaN or an infinity. */\n#define {upper}_NOT_FINITE (-3)\n\
+         /** What the forward dynamics return within 1e-3 of the platform's Euler singularity\n\
+         \x20*  ({name}_euler_singularity_margin below 1e-3), where H loses rank. */\n#define {upper}_SINGULAR (-4)\n\n"
     ));
     out.push_str(LAYOUT_MARK);
     out.push_str(&format!(
@@ -368,7 +410,14 @@ fn declarations(model: &Model, d: &Derivation, functions: &[FunctionReport]) -> 
     out.push('\n');
     out.push_str(&params_struct(model, d));
     out.push_str(&format!(
-        "/** Writes the model file's values into `out`. */\nint32_t {name}_params_default({name}_params *out);\n"
+        "/** Writes the model file's values into `out`. */\nint32_t {name}_params_default({name}_params *out);\n\n\
+         /** How far the platform's Euler angles are from their singularity: |cos| (Tait-Bryan) or\n\
+         \x20*  |sin| (proper Euler) of the middle angle, 1 for a fixed base; below 1e-3 the forward\n\
+         \x20*  dynamics return {upper}_SINGULAR.\n\
+         \x20*  q (in): {dof} doubles.\n\
+         \x20*  out (out): 1 double, the margin.\n\
+         \x20*/\nint32_t {name}_euler_singularity_margin(const double *q, double *out);\n",
+        dof = sizes.dof
     ));
     for f in functions {
         out.push('\n');
@@ -379,6 +428,11 @@ fn declarations(model: &Model, d: &Derivation, functions: &[FunctionReport]) -> 
         }
         if f.returns_scalar {
             out.push_str(" *  out (out): 1 double, the value.\n");
+        }
+        if model.platform.is_some() && super::SOLVES_WITH_H.contains(&f.name) {
+            out.push_str(&format!(
+                " *  Returns {upper}_SINGULAR, having written nothing, where\n *  {name}_euler_singularity_margin(q) is below 1e-3.\n"
+            ));
         }
         out.push_str(" */\n");
         out.push_str(&c_declaration(name, f));

@@ -79,6 +79,15 @@ pub struct FunctionReport {
     pub returns_scalar: bool,
 }
 
+/// The functions that solve with `H`, which loses rank at the platform's Euler singularity:
+/// the C interface refuses them there (`SINGULAR`) and the Python bindings return NaN, rather
+/// than finite garbage.
+pub(crate) const SOLVES_WITH_H: [&str; 3] = [
+    "forward_dynamics",
+    "forward_dynamics_and_factor",
+    "forward_dynamics_derivatives",
+];
+
 /// One argument of a generated function after `p`.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Argument {

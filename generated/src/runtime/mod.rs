@@ -47,9 +47,7 @@ pub use road::Road;
 pub use stability::{Stability, StabilityError, stability};
 pub use trajectory::Trajectory;
 
-/// Below this `euler_singularity_margin` (|cos| or |sin| of the middle angle, about 0.06°
-/// from the singularity) a run stops: H is then too ill-conditioned to trust.
-pub const SINGULARITY_MARGIN: f64 = 1e-3;
+pub use crate::dynamics::SINGULARITY_MARGIN;
 
 /// Positions and speeds of all coordinates.
 #[derive(Clone, Copy, Debug, PartialEq)]

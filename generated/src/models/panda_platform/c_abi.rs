@@ -5,16 +5,17 @@
 // URDF: joint `panda_finger_joint2` of arm `arm` is not a coordinate: it follows `arm_panda_finger_joint1` as 1.0 q + 0.0 (<mimic>)
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 138 fields of `Params`, structural zeros folded
-// Content sha256: 320750dfa774cd2b9ff96fc5f590e81053da96f83ce6d2d083f94066cc877465
+// Content sha256: 97b24d119e71543f3cf46fc5b72119ed6f9c7a9a7e5b99cef07828bc0c857477
 
 //! The C interface of the model: `extern "C"` functions over every generated function,
 //! declared in the C header beside this file. Arrays are `double *` to their first
 //! element, row-major; each function returns 0, or -1 when a pointer is null or
 //! misaligned, -2 when an output overlaps an input or another output, -3 when an input
-//! number is not finite (then it wrote nothing).
+//! number is not finite, -4 when the forward dynamics meet the Euler singularity (then it
+//! wrote nothing).
 
 use super::{CORNERS, DOF, FRAMES, Params};
-use crate::ffi::{Doubles, INVALID_POINTER, NOT_FINITE, OK, OVERLAPPING, bytes, finite, input, output, overlapping};
+use crate::ffi::{Doubles, INVALID_POINTER, NOT_FINITE, OK, OVERLAPPING, SINGULAR, bytes, finite, input, output, overlapping};
 
 static COORDINATE_NAMES: [&core::ffi::CStr; DOF] = [c"x", c"y", c"z", c"yaw", c"roll", c"pitch", c"arm_panda_joint1", c"arm_panda_joint2", c"arm_panda_joint3", c"arm_panda_joint4", c"arm_panda_joint5", c"arm_panda_joint6", c"arm_panda_joint7", c"arm_panda_finger_joint1"];
 
@@ -45,7 +46,7 @@ pub extern "C" fn panda_platform_frame_name(index: u32) -> *const core::ffi::c_c
 
 /// The layout of the declarations this library was built from (`PANDA_PLATFORM_LAYOUT` in the
 /// header): the first 64 bits of the SHA-256 of the header's declarations.
-pub const LAYOUT: u64 = 0x78bd6896e223582b;
+pub const LAYOUT: u64 = 0xd1969aff91bfdab3;
 
 /// C: `uint64_t panda_platform_layout(void);` the layout this library was built from.
 #[unsafe(no_mangle)]
@@ -58,7 +59,7 @@ pub extern "C" fn panda_platform_layout() -> u64 {
 /// library fails to link instead of computing with mismatched layouts.
 #[unsafe(no_mangle)]
 #[allow(non_upper_case_globals)]
-pub static panda_platform_layout_78bd6896e223582b: u64 = LAYOUT;
+pub static panda_platform_layout_d1969aff91bfdab3: u64 = LAYOUT;
 
 /// C: `int32_t panda_platform_params_default(panda_platform_params *out);` the model file's values.
 ///
@@ -72,6 +73,30 @@ pub unsafe extern "C" fn panda_platform_params_default(out: *mut Params) -> i32 
         return INVALID_POINTER;
     };
     *out = Params::default();
+    OK
+}
+
+/// C: `int32_t panda_platform_euler_singularity_margin(const double *q, double *out);`
+///
+/// [`super::euler_singularity_margin`] through the C ABI.
+///
+/// # Safety
+///
+/// Each pointer is null or points to as many doubles as the header says.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn panda_platform_euler_singularity_margin(q: *const f64, out: *mut f64) -> i32 {
+    if overlapping(&[bytes(q.cast::<[f64; DOF]>())], &[bytes(out.cast_const())]) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, the output
+    // overlaps nothing (above); the sizes are the caller's contract.
+    let (Some(q), Some(out)) = (unsafe { input(q.cast::<[f64; DOF]>()) }, unsafe { output(out) }) else {
+        return INVALID_POINTER;
+    };
+    if !finite(&[q.doubles()]) {
+        return NOT_FINITE;
+    }
+    *out = super::euler_singularity_margin(q);
     OK
 }
 
@@ -600,6 +625,10 @@ pub unsafe extern "C" fn panda_platform_forward_dynamics(
     ]) {
         return NOT_FINITE;
     }
+    // At the platform's Euler singularity H loses rank: the solve would give finite garbage.
+    if super::euler_singularity_margin(q) < crate::SINGULARITY_MARGIN {
+        return SINGULAR;
+    }
     super::forward_dynamics(p, q, qd, tau, road, road_rate, qdd);
     OK
 }
@@ -664,6 +693,10 @@ pub unsafe extern "C" fn panda_platform_forward_dynamics_and_factor(
         road_rate.doubles(),
     ]) {
         return NOT_FINITE;
+    }
+    // At the platform's Euler singularity H loses rank: the solve would give finite garbage.
+    if super::euler_singularity_margin(q) < crate::SINGULARITY_MARGIN {
+        return SINGULAR;
     }
     super::forward_dynamics_and_factor(p, q, qd, tau, road, road_rate, qdd, factor);
     OK

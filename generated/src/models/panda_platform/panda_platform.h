@@ -5,7 +5,7 @@
 // URDF: joint `panda_finger_joint2` of arm `arm` is not a coordinate: it follows `arm_panda_finger_joint1` as 1.0 q + 0.0 (<mimic>)
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 138 fields of `Params`, structural zeros folded
-// Content sha256: c4dda60b1b444b05969a9089da43645680f38ea285d7bd8fa4d80601232c383e
+// Content sha256: 3a8cf32592e59771bcb9a60255d084c3af425b6a43edfab6fb3f78ce39d5acc6
 
 /* The C interface of the model `panda_platform`: H(q) qdd + C(q, qd) + G(q) = Q and what else the
  * model file asks for. Arrays are `double *` to their first element, row-major (the
@@ -36,21 +36,24 @@ extern "C" {
 #define PANDA_PLATFORM_OVERLAPPING (-2)
 /** What a function returns when an input array holds a NaN or an infinity. */
 #define PANDA_PLATFORM_NOT_FINITE (-3)
+/** What the forward dynamics return within 1e-3 of the platform's Euler singularity
+ *  (panda_platform_euler_singularity_margin below 1e-3), where H loses rank. */
+#define PANDA_PLATFORM_SINGULAR (-4)
 
 /** The layout this header describes: the first 64 bits of the SHA-256 of its declarations
  *  (the sizes, the params struct, the functions). panda_platform_layout() returns the library's. */
-#define PANDA_PLATFORM_LAYOUT 0x78bd6896e223582bULL
+#define PANDA_PLATFORM_LAYOUT 0xd1969aff91bfdab3ULL
 /** The layout the library was built from; equal to PANDA_PLATFORM_LAYOUT when it matches this header. */
 uint64_t panda_platform_layout(void);
 
 /* Every program compiled against this header refers to the symbol below, which only a
  * library built from the same declarations defines: linked against the library of another
- * version of the model it fails to link (an undefined reference to `panda_platform_layout_78bd6896e223582b`)
+ * version of the model it fails to link (an undefined reference to `panda_platform_layout_d1969aff91bfdab3`)
  * instead of computing with mismatched layouts. */
 #if defined(__GNUC__) || defined(__clang__)
-extern const uint64_t panda_platform_layout_78bd6896e223582b;
+extern const uint64_t panda_platform_layout_d1969aff91bfdab3;
 static const uint64_t *const panda_platform_layout_reference __attribute__((used, unused)) =
-    &panda_platform_layout_78bd6896e223582b;
+    &panda_platform_layout_d1969aff91bfdab3;
 #endif
 
 /** Coordinates, in order: x, y, z, yaw, roll, pitch, arm_panda_joint1, arm_panda_joint2, arm_panda_joint3, arm_panda_joint4, arm_panda_joint5, arm_panda_joint6, arm_panda_joint7, arm_panda_finger_joint1. */
@@ -207,6 +210,14 @@ typedef struct panda_platform_params {
 /** Writes the model file's values into `out`. */
 int32_t panda_platform_params_default(panda_platform_params *out);
 
+/** How far the platform's Euler angles are from their singularity: |cos| (Tait-Bryan) or
+ *  |sin| (proper Euler) of the middle angle, 1 for a fixed base; below 1e-3 the forward
+ *  dynamics return PANDA_PLATFORM_SINGULAR.
+ *  q (in): 14 doubles.
+ *  out (out): 1 double, the margin.
+ */
+int32_t panda_platform_euler_singularity_margin(const double *q, double *out);
+
 /** Mass matrix `H(q)` (paper eq. 34), symmetric positive definite away from Euler singularities.
  *  q (in): 14 doubles.
  *  h (out): 14 x 14 doubles, row-major (196 in all).
@@ -284,6 +295,8 @@ int32_t panda_platform_inverse_dynamics(const panda_platform_params *p, const do
  *  road (in): 4 doubles.
  *  road_rate (in): 4 doubles.
  *  qdd (out): 14 doubles.
+ *  Returns PANDA_PLATFORM_SINGULAR, having written nothing, where
+ *  panda_platform_euler_singularity_margin(q) is below 1e-3.
  */
 int32_t panda_platform_forward_dynamics(const panda_platform_params *p, const double *q, const double *qd, const double *tau, const double *road, const double *road_rate, double *qdd);
 
@@ -295,6 +308,8 @@ int32_t panda_platform_forward_dynamics(const panda_platform_params *p, const do
  *  road_rate (in): 4 doubles.
  *  qdd (out): 14 doubles.
  *  factor (out): 14 x 14 doubles, row-major (196 in all).
+ *  Returns PANDA_PLATFORM_SINGULAR, having written nothing, where
+ *  panda_platform_euler_singularity_margin(q) is below 1e-3.
  */
 int32_t panda_platform_forward_dynamics_and_factor(const panda_platform_params *p, const double *q, const double *qd, const double *tau, const double *road, const double *road_rate, double *qdd, double *factor);
 

@@ -4,16 +4,17 @@
 // Coordinates q (N = 12): x, y, z, yaw, roll, pitch, a1_q1, a1_q2, a1_q3, a2_q1, a2_q2, a2_q3
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 65 fields of `Params`, structural zeros folded
-// Content sha256: 7755e4cc7db47799a95217bd14a17aa3d2cb51b979973e54f21b58f4fafeea55
+// Content sha256: 455e2a88a8b2fc7e1866322134dacabaac3f1e8f929acf21cec233660b7059da
 
 //! The C interface of the model: `extern "C"` functions over every generated function,
 //! declared in the C header beside this file. Arrays are `double *` to their first
 //! element, row-major; each function returns 0, or -1 when a pointer is null or
 //! misaligned, -2 when an output overlaps an input or another output, -3 when an input
-//! number is not finite (then it wrote nothing).
+//! number is not finite, -4 when the forward dynamics meet the Euler singularity (then it
+//! wrote nothing).
 
 use super::{BASE_PARAMETERS, CORNERS, DOF, FRAMES, PARAMETERS, Params};
-use crate::ffi::{Doubles, INVALID_POINTER, NOT_FINITE, OK, OVERLAPPING, bytes, finite, input, output, overlapping};
+use crate::ffi::{Doubles, INVALID_POINTER, NOT_FINITE, OK, OVERLAPPING, SINGULAR, bytes, finite, input, output, overlapping};
 
 static COORDINATE_NAMES: [&core::ffi::CStr; DOF] = [c"x", c"y", c"z", c"yaw", c"roll", c"pitch", c"a1_q1", c"a1_q2", c"a1_q3", c"a2_q1", c"a2_q2", c"a2_q3"];
 
@@ -44,7 +45,7 @@ pub extern "C" fn two_puma_frame_name(index: u32) -> *const core::ffi::c_char {
 
 /// The layout of the declarations this library was built from (`TWO_PUMA_LAYOUT` in the
 /// header): the first 64 bits of the SHA-256 of the header's declarations.
-pub const LAYOUT: u64 = 0x496b348998ea1832;
+pub const LAYOUT: u64 = 0x8a5519494fa1dc51;
 
 /// C: `uint64_t two_puma_layout(void);` the layout this library was built from.
 #[unsafe(no_mangle)]
@@ -57,7 +58,7 @@ pub extern "C" fn two_puma_layout() -> u64 {
 /// library fails to link instead of computing with mismatched layouts.
 #[unsafe(no_mangle)]
 #[allow(non_upper_case_globals)]
-pub static two_puma_layout_496b348998ea1832: u64 = LAYOUT;
+pub static two_puma_layout_8a5519494fa1dc51: u64 = LAYOUT;
 
 /// C: `int32_t two_puma_params_default(two_puma_params *out);` the model file's values.
 ///
@@ -71,6 +72,30 @@ pub unsafe extern "C" fn two_puma_params_default(out: *mut Params) -> i32 {
         return INVALID_POINTER;
     };
     *out = Params::default();
+    OK
+}
+
+/// C: `int32_t two_puma_euler_singularity_margin(const double *q, double *out);`
+///
+/// [`super::euler_singularity_margin`] through the C ABI.
+///
+/// # Safety
+///
+/// Each pointer is null or points to as many doubles as the header says.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn two_puma_euler_singularity_margin(q: *const f64, out: *mut f64) -> i32 {
+    if overlapping(&[bytes(q.cast::<[f64; DOF]>())], &[bytes(out.cast_const())]) {
+        return OVERLAPPING;
+    }
+    // SAFETY: `input` and `output` refuse null and misaligned pointers, the output
+    // overlaps nothing (above); the sizes are the caller's contract.
+    let (Some(q), Some(out)) = (unsafe { input(q.cast::<[f64; DOF]>()) }, unsafe { output(out) }) else {
+        return INVALID_POINTER;
+    };
+    if !finite(&[q.doubles()]) {
+        return NOT_FINITE;
+    }
+    *out = super::euler_singularity_margin(q);
     OK
 }
 
@@ -599,6 +624,10 @@ pub unsafe extern "C" fn two_puma_forward_dynamics(
     ]) {
         return NOT_FINITE;
     }
+    // At the platform's Euler singularity H loses rank: the solve would give finite garbage.
+    if super::euler_singularity_margin(q) < crate::SINGULARITY_MARGIN {
+        return SINGULAR;
+    }
     super::forward_dynamics(p, q, qd, tau, road, road_rate, qdd);
     OK
 }
@@ -663,6 +692,10 @@ pub unsafe extern "C" fn two_puma_forward_dynamics_and_factor(
         road_rate.doubles(),
     ]) {
         return NOT_FINITE;
+    }
+    // At the platform's Euler singularity H loses rank: the solve would give finite garbage.
+    if super::euler_singularity_margin(q) < crate::SINGULARITY_MARGIN {
+        return SINGULAR;
     }
     super::forward_dynamics_and_factor(p, q, qd, tau, road, road_rate, qdd, factor);
     OK
@@ -1428,6 +1461,10 @@ pub unsafe extern "C" fn two_puma_forward_dynamics_derivatives(
         road_rate.doubles(),
     ]) {
         return NOT_FINITE;
+    }
+    // At the platform's Euler singularity H loses rank: the solve would give finite garbage.
+    if super::euler_singularity_margin(q) < crate::SINGULARITY_MARGIN {
+        return SINGULAR;
     }
     super::forward_dynamics_derivatives(p, q, qd, tau, road, road_rate, qdd, dqdd_dq, dqdd_dqd, dqdd_dtau);
     OK

@@ -4,7 +4,7 @@
 // Coordinates q (N = 12): x, y, z, yaw, roll, pitch, a1_q1, a1_q2, a1_q3, a2_q1, a2_q2, a2_q3
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 65 fields of `Params`, structural zeros folded
-// Content sha256: 3caa9a7f20a4d375893e1d93562ac041863af6c8db783562e09b0a0cb7a14232
+// Content sha256: 5fd2be2124e5988168afc838a4737cdb984c00857a560f1f16b2dd2bdc374b63
 
 /* The C interface of the model `two_puma`: H(q) qdd + C(q, qd) + G(q) = Q and what else the
  * model file asks for. Arrays are `double *` to their first element, row-major (the
@@ -39,21 +39,24 @@ extern "C" {
 #define TWO_PUMA_OVERLAPPING (-2)
 /** What a function returns when an input array holds a NaN or an infinity. */
 #define TWO_PUMA_NOT_FINITE (-3)
+/** What the forward dynamics return within 1e-3 of the platform's Euler singularity
+ *  (two_puma_euler_singularity_margin below 1e-3), where H loses rank. */
+#define TWO_PUMA_SINGULAR (-4)
 
 /** The layout this header describes: the first 64 bits of the SHA-256 of its declarations
  *  (the sizes, the params struct, the functions). two_puma_layout() returns the library's. */
-#define TWO_PUMA_LAYOUT 0x496b348998ea1832ULL
+#define TWO_PUMA_LAYOUT 0x8a5519494fa1dc51ULL
 /** The layout the library was built from; equal to TWO_PUMA_LAYOUT when it matches this header. */
 uint64_t two_puma_layout(void);
 
 /* Every program compiled against this header refers to the symbol below, which only a
  * library built from the same declarations defines: linked against the library of another
- * version of the model it fails to link (an undefined reference to `two_puma_layout_496b348998ea1832`)
+ * version of the model it fails to link (an undefined reference to `two_puma_layout_8a5519494fa1dc51`)
  * instead of computing with mismatched layouts. */
 #if defined(__GNUC__) || defined(__clang__)
-extern const uint64_t two_puma_layout_496b348998ea1832;
+extern const uint64_t two_puma_layout_8a5519494fa1dc51;
 static const uint64_t *const two_puma_layout_reference __attribute__((used, unused)) =
-    &two_puma_layout_496b348998ea1832;
+    &two_puma_layout_8a5519494fa1dc51;
 #endif
 
 /** Coordinates, in order: x, y, z, yaw, roll, pitch, a1_q1, a1_q2, a1_q3, a2_q1, a2_q2, a2_q3. */
@@ -137,6 +140,14 @@ typedef struct two_puma_params {
 /** Writes the model file's values into `out`. */
 int32_t two_puma_params_default(two_puma_params *out);
 
+/** How far the platform's Euler angles are from their singularity: |cos| (Tait-Bryan) or
+ *  |sin| (proper Euler) of the middle angle, 1 for a fixed base; below 1e-3 the forward
+ *  dynamics return TWO_PUMA_SINGULAR.
+ *  q (in): 12 doubles.
+ *  out (out): 1 double, the margin.
+ */
+int32_t two_puma_euler_singularity_margin(const double *q, double *out);
+
 /** Mass matrix `H(q)` (paper eq. 34), symmetric positive definite away from Euler singularities.
  *  q (in): 12 doubles.
  *  h (out): 12 x 12 doubles, row-major (144 in all).
@@ -214,6 +225,8 @@ int32_t two_puma_inverse_dynamics(const two_puma_params *p, const double *q, con
  *  road (in): 4 doubles.
  *  road_rate (in): 4 doubles.
  *  qdd (out): 12 doubles.
+ *  Returns TWO_PUMA_SINGULAR, having written nothing, where
+ *  two_puma_euler_singularity_margin(q) is below 1e-3.
  */
 int32_t two_puma_forward_dynamics(const two_puma_params *p, const double *q, const double *qd, const double *tau, const double *road, const double *road_rate, double *qdd);
 
@@ -225,6 +238,8 @@ int32_t two_puma_forward_dynamics(const two_puma_params *p, const double *q, con
  *  road_rate (in): 4 doubles.
  *  qdd (out): 12 doubles.
  *  factor (out): 12 x 12 doubles, row-major (144 in all).
+ *  Returns TWO_PUMA_SINGULAR, having written nothing, where
+ *  two_puma_euler_singularity_margin(q) is below 1e-3.
  */
 int32_t two_puma_forward_dynamics_and_factor(const two_puma_params *p, const double *q, const double *qd, const double *tau, const double *road, const double *road_rate, double *qdd, double *factor);
 
@@ -348,6 +363,8 @@ int32_t two_puma_inverse_dynamics_derivatives(const two_puma_params *p, const do
  *  dqdd_dq (out): 12 x 12 doubles, row-major (144 in all).
  *  dqdd_dqd (out): 12 x 12 doubles, row-major (144 in all).
  *  dqdd_dtau (out): 12 x 12 doubles, row-major (144 in all).
+ *  Returns TWO_PUMA_SINGULAR, having written nothing, where
+ *  two_puma_euler_singularity_margin(q) is below 1e-3.
  */
 int32_t two_puma_forward_dynamics_derivatives(const two_puma_params *p, const double *q, const double *qd, const double *tau, const double *road, const double *road_rate, double *qdd, double *dqdd_dq, double *dqdd_dqd, double *dqdd_dtau);
 
