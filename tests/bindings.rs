@@ -59,6 +59,11 @@ fn model_crate(name: &str) -> PathBuf {
     // A model's URDF files, where its model file says they are.
     copy_tree(&root.join("models/urdf"), &repo.join("urdf"));
     let dir = repo.join(format!("{name}_dynamics"));
+    // The Python starters as this generator writes them (the folder is kept between runs, and
+    // the user's files in it are never rewritten).
+    for starter in ["python/Cargo.toml", "python/pyproject.toml"] {
+        let _ = std::fs::remove_file(dir.join(starter));
+    }
     let krate = codegen::standalone::generate(&model, &dir).unwrap();
     codegen::standalone::write(&krate, &dir, false, true).unwrap();
     dir
@@ -221,12 +226,10 @@ fn the_python_packages_install_and_match_the_golden_data_and_pinocchio() {
                 .arg(krate.join("python")),
             &format!("pip install {name}_dynamics/python (maturin)"),
         );
-        // The stub describes the module as it is (the compiled module inside the package is
-        // passed over: its names are the package's, checked there).
+        // The stub describes the package as it is (its two compiled modules are private:
+        // their names are the package's, checked there).
         run(
-            Command::new(&python)
-                .args(["-m", "mypy.stubtest", name, "--allowlist"])
-                .arg(krate.join("python/stubtest-allowlist.txt")),
+            Command::new(&python).args(["-m", "mypy.stubtest", name]),
             &format!("stubtest {name}"),
         );
         let report = run(
@@ -238,6 +241,7 @@ fn the_python_packages_install_and_match_the_golden_data_and_pinocchio() {
         println!("{name}:\n{report}");
         assert!(report.trim_end().ends_with("all checks passed"), "{report}");
     }
+    the_wheel_is_abi3_and_manylinux_and_installs_without_rust(&python);
     // The user's example: identifying a payload with the base regressor and numpy.
     let example = run(
         Command::new(&python).arg(root.join("generated/examples/python/identify_payload.py")),
@@ -277,7 +281,8 @@ const PENDULUM_PROJECT: [(&str, &str); 3] = [
          add_executable(inertia inertia.c)\n\
          target_link_libraries(inertia PRIVATE pendulum_dynamics::pendulum_dynamics)\n\
          add_library(plugin SHARED plugin.c)\n\
-         target_link_libraries(plugin PRIVATE pendulum_dynamics::pendulum_dynamics)\n",
+         target_link_libraries(plugin PRIVATE pendulum_dynamics::pendulum_dynamics)\n\
+         pendulum_dynamics_install()\n",
     ),
     (
         "inertia.c",
@@ -371,6 +376,57 @@ fn cmake_build_alone_rebuilds_a_regenerated_model_and_a_stale_library_does_not_l
     assert_eq!(dof, 1);
     assert!((h - (2.0 * 0.36 + 0.12)).abs() < 1e-14, "{h}");
 
+    // Installed, the package needs neither Cargo nor the crate: a project elsewhere finds it
+    // under the prefix and builds with no Rust on PATH.
+    let prefix = repo.join("prefix");
+    run(
+        Command::new("cmake")
+            .env("PATH", &path)
+            .args(["--install"])
+            .arg(&build)
+            .arg("--prefix")
+            .arg(&prefix),
+        "cmake --install",
+    );
+    let elsewhere = repo.join("elsewhere");
+    std::fs::create_dir_all(&elsewhere).unwrap();
+    std::fs::write(
+        elsewhere.join("CMakeLists.txt"),
+        format!(
+            "cmake_minimum_required(VERSION 3.13)\nproject(elsewhere C)\n\
+             find_package(pendulum_dynamics 0.1 REQUIRED PATHS {} NO_DEFAULT_PATH)\n\
+             add_executable(inertia {})\n\
+             target_link_libraries(inertia PRIVATE pendulum_dynamics::pendulum_dynamics)\n",
+            prefix.display(),
+            project.join("inertia.c").display()
+        ),
+    )
+    .unwrap();
+    let installed_build = repo.join("elsewhere-build");
+    for (what, arguments) in [
+        (
+            "configure",
+            vec![
+                "-S".into(),
+                elsewhere.clone(),
+                "-B".into(),
+                installed_build.clone(),
+            ],
+        ),
+        ("build", vec!["--build".into(), installed_build.clone()]),
+    ] {
+        run(
+            Command::new(venv().join("bin/cmake"))
+                .env("PATH", "/usr/bin:/bin")
+                .env("HOME", &repo)
+                .args(&arguments),
+            &format!("the installed package: cmake {what} without cargo"),
+        );
+    }
+    let (dof, h) = inertia(&installed_build);
+    assert_eq!(dof, 1);
+    assert!((h - (2.0 * 0.36 + 0.12)).abs() < 1e-14, "installed: {h}");
+
     // The plugin keeps the library's symbols to itself: it exports its own function only.
     let symbols = run(
         Command::new("nm")
@@ -462,4 +518,113 @@ fn the_cmake_package_names_its_version_and_a_missing_cargo() {
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(!output.status.success());
     assert!(stderr.contains("cargo not found"), "{stderr}");
+}
+
+/// What a Python without the generator's tools prints for two_puma's wheel: the copy of the
+/// compiled module it runs, and the largest relative deviation of H from the golden data.
+const WHEEL_CHECK: &str = r#"
+import json, sys
+import numpy as np
+import two_puma
+states = json.load(open(sys.argv[1]))["states"]
+q = np.array([s["q"] for s in states])
+h = np.array([s["mass_matrix"] for s in states])
+ours = two_puma.mass_matrix(q)
+print(two_puma.CPU, float(np.max(np.abs(ours - h)) / np.max(np.abs(h))))
+"#;
+
+/// two_puma's wheel as one is handed to a colleague: built with maturin for manylinux2014 (zig
+/// links it against glibc 2.17), abi3 for every CPython from 3.9, both copies of the compiled
+/// module inside; installed with pip into a fresh virtual environment with no Rust on `PATH`,
+/// each copy agrees with the golden data and the CPU's own is the one imported.
+fn the_wheel_is_abi3_and_manylinux_and_installs_without_rust(python: &Path) {
+    let root = verification::root();
+    let krate = two_puma_crate();
+    let wheels = krate.join("wheels");
+    let _ = std::fs::remove_dir_all(&wheels);
+    run(
+        Command::new(venv().join("bin/maturin"))
+            .env("PATH", path_with_venv())
+            .current_dir(krate.join("python"))
+            .args([
+                "build",
+                "--release",
+                "--zig",
+                "--compatibility",
+                "manylinux2014",
+                "--out",
+            ])
+            .arg(&wheels),
+        "maturin build --zig --compatibility manylinux2014",
+    );
+    let wheel = std::fs::read_dir(&wheels)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.extension().is_some_and(|e| e == "whl"))
+        .expect("a wheel");
+    let name = wheel.file_name().unwrap().to_string_lossy().to_string();
+    assert!(
+        name.contains("-cp39-abi3-") && name.contains("manylinux"),
+        "{name}"
+    );
+    let shown = run(
+        Command::new(venv().join("bin/auditwheel"))
+            .arg("show")
+            .arg(&wheel),
+        "auditwheel show",
+    );
+    assert!(shown.contains("manylinux_2_17_x86_64"), "{shown}");
+    let listing = run(
+        Command::new(python)
+            .args(["-m", "zipfile", "-l"])
+            .arg(&wheel),
+        "the wheel's files",
+    );
+    assert!(
+        listing.contains("two_puma/_two_puma.abi3.so")
+            && listing.contains("two_puma/_two_puma_v3.abi3.so"),
+        "{listing}"
+    );
+    println!(
+        "{name}: {}",
+        shown.split_whitespace().collect::<Vec<_>>().join(" ")
+    );
+
+    let fresh = lab::bench::bindings::scratch_folder(&root, "fresh-venv");
+    let _ = std::fs::remove_dir_all(&fresh);
+    run(
+        Command::new("python3").args(["-m", "venv"]).arg(&fresh),
+        "python3 -m venv (fresh)",
+    );
+    // No cargo, no rustc: only the system's tools on PATH.
+    let bare = "/usr/bin:/bin";
+    run(
+        Command::new(fresh.join("bin/pip"))
+            .env("PATH", bare)
+            .args(["install", "--quiet"])
+            .arg(&wheel),
+        "pip install the wheel into a fresh venv",
+    );
+    let cpuinfo = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
+    let flags = |flag: &str| cpuinfo.split_whitespace().any(|w| w == flag);
+    let fastest = if flags("avx2") && flags("fma") {
+        "avx2-fma"
+    } else {
+        "baseline"
+    };
+    for (choice, expected) in [("", fastest), ("baseline", "baseline")] {
+        let printed = run(
+            Command::new(fresh.join("bin/python"))
+                .env("PATH", bare)
+                .env("TWO_PUMA_CPU", choice)
+                .args(["-c", WHEEL_CHECK])
+                .arg(root.join("tests/golden/two_puma.json")),
+            "the wheel in the fresh venv",
+        );
+        let (cpu, deviation) = printed.trim().split_once(' ').unwrap();
+        let deviation: f64 = deviation.parse().unwrap();
+        println!("the wheel's {cpu} module: H within {deviation:.1e} of the golden data");
+        assert_eq!(cpu, expected, "TWO_PUMA_CPU={choice:?}");
+        assert!(deviation < 1e-12, "{deviation}");
+    }
 }

@@ -184,7 +184,10 @@ fn an_input_that_is_not_finite_is_refused_and_nothing_is_written() {
 fn margin(q: &[f64; DOF]) -> f64 {
     let mut out = UNWRITTEN;
     // SAFETY: `q` has DOF doubles, `out` one.
-    assert_eq!(unsafe { two_puma_euler_singularity_margin(q.as_ptr(), &mut out) }, OK);
+    assert_eq!(
+        unsafe { two_puma_euler_singularity_margin(q.as_ptr(), &mut out) },
+        OK
+    );
     out
 }
 

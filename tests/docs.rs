@@ -181,7 +181,10 @@ fn check_command(at: &str, command: &[String]) {
             assert!(file.exists(), "{at}: no bench {}", file.display());
         }
         ["cmake", "-S", dir, ..] => check_exists(at, Path::new(dir)),
-        ["cmake", "--build", ..] | ["pip", "install", ..] => {}
+        // Built and run as the manual shows them by tests/bindings.rs.
+        ["cmake", "--build", ..] | ["pip", "install", ..] | ["maturin", "build", ..] => {}
+        // Into a folder an earlier command of the page made.
+        ["cd", dir] if dir.starts_with("/tmp/") => {}
         [program, ..] if program.starts_with("/tmp/") => {}
         _ => panic!(
             "{at}: the manual shows `{}`, which tests/docs.rs does not know how to check: teach it",

@@ -222,3 +222,44 @@ fn a_folder_that_holds_something_else_is_refused_and_force_deletes_nothing_of_ot
     assert!(elsewhere.exists() && math.exists());
     let _ = std::fs::remove_dir_all(&repo);
 }
+
+#[test]
+fn a_python_starter_of_an_earlier_generator_is_named_and_former_files_are_removed() {
+    let repo = scratch("starters");
+    let model = users_model(&repo, "two_puma");
+    let dir = repo.join("two_puma_dynamics");
+    let krate = standalone::generate(&model, &dir).unwrap();
+    standalone::write(&krate, &dir, false, false).unwrap();
+    // A stub where earlier generators put it, with their banner: removed by the next run.
+    let former = dir.join("python/two_puma.pyi");
+    std::fs::copy(dir.join("python/two_puma/__init__.pyi"), &former).unwrap();
+    let outcome = standalone::write(&krate, &dir, false, false).unwrap();
+    assert!(outcome.removed.contains(&"python/two_puma.pyi".to_string()));
+    assert!(!former.exists());
+    // The user's pyproject.toml as an earlier generator wrote it: the package's module was the
+    // compiled one, which the generated files no longer are.
+    let pyproject = dir.join("python/pyproject.toml");
+    let text = std::fs::read_to_string(&pyproject).unwrap();
+    let old = text.replace(
+        "module-name = \"two_puma._two_puma\"",
+        "module-name = \"two_puma\"",
+    );
+    assert_ne!(old, text);
+    std::fs::write(&pyproject, &old).unwrap();
+    let lib = dir.join("python/src/lib.rs");
+    let before = std::fs::read_to_string(&lib).unwrap();
+    std::fs::write(&lib, before.replace("\n", "\n\n")).unwrap();
+    let e = standalone::write(&krate, &dir, false, true).unwrap_err();
+    let shown = e.to_string();
+    assert!(
+        shown.contains("python/pyproject.toml was written by an earlier version")
+            && shown.contains("lacks `module-name = \"two_puma._two_puma\"`"),
+        "{shown}"
+    );
+    // Nothing was written: the (edited) generated file is as it was left.
+    assert_eq!(
+        std::fs::read_to_string(&lib).unwrap(),
+        before.replace("\n", "\n\n")
+    );
+    let _ = std::fs::remove_dir_all(&repo);
+}

@@ -26,13 +26,19 @@ description = "Python bindings of {package} (numpy arrays in and out)"
 publish = false
 
 [lib]
-name = "{model}"
+name = "_{model}"
 crate-type = ["cdylib"]
+
+[features]
+# The copy of the module compiled for AVX2 and FMA (x86-64-v3's), which build.rs builds beside
+# the baseline one; `{model}/__init__.py` imports the one the CPU runs.
+v3 = []
 
 [dependencies]
 {package} = {{ path = ".." }}
 numpy = "{NUMPY}"
-pyo3 = {{ version = "{PYO3}", features = ["extension-module"] }}
+# abi3: one wheel for every CPython from 3.9 on.
+pyo3 = {{ version = "{PYO3}", features = ["extension-module", "abi3-py39"] }}
 
 [profile.release]
 codegen-units = 1
@@ -55,7 +61,10 @@ requires-python = ">=3.9"
 dependencies = ["numpy>=1.21"]
 
 [tool.maturin]
-module-name = "{model}"
+# The compiled module inside the package `{model}/`, whose `__init__.py` chooses between it and
+# the copy for AVX2 and FMA that build.rs puts beside it.
+module-name = "{model}._{model}"
+include = [{{ path = "{model}/_{model}_v3.abi3.so", format = "wheel" }}]
 "#
     )
 }
@@ -167,12 +176,19 @@ const MARGIN_FUNCTION: &str = r#"/// How far the platform's Euler angles are fro
 /// Shapes (one state; a batch of M states adds M in front):
 /// takes q: (DOF,)
 /// returns a float (an array of M for a batch)
+///
+/// out: the array to write into, float64 and C-contiguous of shape (M,) (or () for one state),
+/// returned; by default a new one.
 #[pyfunction]
-#[pyo3(signature = (q))]
-fn euler_singularity_margin<'py>(py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+#[pyo3(signature = (q, *, out=None))]
+fn euler_singularity_margin<'py>(
+    py: Python<'py>,
+    q: &Bound<'py, PyAny>,
+    out: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyAny>> {
     let q = Input::new("q", q, model::DOF)?;
     let states = states(&[("q", &q)])?;
-    let mut out_value = Output::new(py, states, &[])?;
+    let mut out_value = Output::new(py, states, &[], "the margin", out.cloned())?;
     let q = q.view();
     let values = out_value.values();
     for (k, value) in values.iter_mut().enumerate() {
@@ -392,19 +408,52 @@ fn states(inputs: &[(&str, &Input<'_>)]) -> PyResult<Option<usize>> {
     Ok(found.map(|(_, m)| m))
 }
 
-/// An output: a new float64 array of `M` (for a batch) times `shape` numbers.
+/// An output: a new float64 array of `M` (for a batch) times `shape` numbers, or the caller's
+/// (`out=`).
 struct Output<'py> {
     array: Bound<'py, PyArrayDyn<f64>>,
+    /// A float is returned for a value of one state (unless the caller gave the array).
     scalar: bool,
+    /// The caller's array, borrowed for writing: numpy's borrow tracking refuses one that
+    /// shares memory with an input read in place or with another output.
+    given: Option<numpy::PyReadwriteArrayDyn<'py, f64>>,
+}
+
+/// The arrays of `out=`, one per output (a tuple of them for several), or none.
+fn given_outputs<'py>(
+    out: Option<&Bound<'py, PyAny>>,
+    count: usize,
+) -> PyResult<Vec<Option<Bound<'py, PyAny>>>> {
+    let Some(out) = out else {
+        return Ok(vec![None; count]);
+    };
+    if count == 1 {
+        return Ok(vec![Some(out.clone())]);
+    }
+    let wanted = || format!("`out` must be a tuple of {count} arrays, one per output");
+    let tuple = out.cast::<PyTuple>().map_err(|_| PyTypeError::new_err(wanted()))?;
+    if tuple.len() != count {
+        return Err(PyValueError::new_err(format!("{}, got {}", wanted(), tuple.len())));
+    }
+    Ok(tuple.iter().map(Some).collect())
 }
 
 impl<'py> Output<'py> {
-    /// The array of a call's outputs; a batch's made by numpy, which raises MemoryError when it
-    /// does not fit.
-    fn new(py: Python<'py>, states: Option<usize>, shape: &[usize]) -> PyResult<Output<'py>> {
+    /// The array of the output `name` of a call: the caller's `given` one (checked), or a new
+    /// one, a batch's made by numpy, which raises MemoryError when it does not fit.
+    fn new(
+        py: Python<'py>,
+        states: Option<usize>,
+        shape: &[usize],
+        name: &str,
+        given: Option<Bound<'py, PyAny>>,
+    ) -> PyResult<Output<'py>> {
         let mut full = Vec::with_capacity(shape.len() + 1);
         full.extend(states);
         full.extend_from_slice(shape);
+        if let Some(given) = given {
+            return Self::given(given, full, name);
+        }
         let scalar = full.is_empty();
         if scalar {
             full.push(1);
@@ -416,13 +465,54 @@ impl<'py> Output<'py> {
                 .call_method1("zeros", (PyTuple::new(py, full)?,))?
                 .cast_into::<PyArrayDyn<f64>>()?,
         };
-        Ok(Output { array, scalar })
+        Ok(Output {
+            array,
+            scalar,
+            given: None,
+        })
+    }
+
+    /// The caller's array for an output of shape `full`: float64, C-contiguous, aligned,
+    /// writeable, of that shape, and sharing no memory with what the call reads in place or
+    /// writes elsewhere.
+    fn given(given: Bound<'py, PyAny>, full: Vec<usize>, name: &str) -> PyResult<Output<'py>> {
+        let wanted = || {
+            format!("`out` for {name} must be a writeable, C-contiguous float64 array of shape {full:?}")
+        };
+        let array = given
+            .cast_into::<PyArrayDyn<f64>>()
+            .map_err(|_| PyTypeError::new_err(wanted()))?;
+        if array.shape() != full.as_slice() || !array.is_c_contiguous() || !array.is_aligned() {
+            return Err(PyValueError::new_err(format!(
+                "{}, got shape {:?}{}",
+                wanted(),
+                array.shape(),
+                if array.is_c_contiguous() { "" } else { ", not C-contiguous" }
+            )));
+        }
+        let mut borrowed = array.try_readwrite().map_err(|e| {
+            PyValueError::new_err(format!(
+                "{}: it cannot be written ({e}: read-only, or sharing memory with an input or another output)",
+                wanted()
+            ))
+        })?;
+        // Every number is written; zeros first, as a new array has them.
+        borrowed.as_slice_mut().map_err(|e| PyValueError::new_err(format!("{}: {e}", wanted())))?.fill(0.0);
+        Ok(Output {
+            array,
+            scalar: false,
+            given: Some(borrowed),
+        })
     }
 
     /// Its numbers, to be written.
     fn values(&mut self) -> &mut [f64] {
-        // SAFETY: the array was just made, contiguous, and nothing else holds it yet.
-        unsafe { self.array.as_slice_mut() }.expect("a new array is contiguous")
+        match &mut self.given {
+            // Checked contiguous when it was given.
+            Some(given) => given.as_slice_mut().unwrap_or(&mut []),
+            // SAFETY: the array was just made, contiguous, and nothing else holds it yet.
+            None => unsafe { self.array.as_slice_mut() }.expect("a new array is contiguous"),
+        }
     }
 
     /// The array (a float for a scalar of one state).
@@ -430,6 +520,7 @@ impl<'py> Output<'py> {
         if self.scalar {
             return self.array.get_item(0);
         }
+        drop(self.given);
         Ok(self.array.into_any())
     }
 }
@@ -598,6 +689,7 @@ fn function(f: &FunctionReport, sizes: &Sizes, floating: bool) -> String {
         .collect();
     signature.push("*".to_string());
     signature.push("params=None".to_string());
+    signature.push("out=None".to_string());
     let mut arguments = vec!["py: Python<'py>".to_string()];
     for a in &inputs {
         if is_road(a) {
@@ -607,6 +699,7 @@ fn function(f: &FunctionReport, sizes: &Sizes, floating: bool) -> String {
         }
     }
     arguments.push("params: Option<PyRef<'py, Params>>".to_string());
+    arguments.push("out: Option<&Bound<'py, PyAny>>".to_string());
     let mut body = String::from("    let p = parameters(params);\n");
     for a in &inputs {
         let n = shape_code(a)
@@ -634,16 +727,22 @@ fn function(f: &FunctionReport, sizes: &Sizes, floating: bool) -> String {
         listed.join(", ")
     ));
     let mut results = Vec::new();
+    let count = outputs.len() + usize::from(f.returns_scalar);
+    body.push_str(&format!(
+        "    let mut given = given_outputs(out, {count})?.into_iter();\n"
+    ));
     for a in &outputs {
         body.push_str(&format!(
-            "    let mut out_{} = Output::new(py, states, &{})?;\n",
+            "    let mut out_{0} = Output::new(py, states, &{1}, \"{0}\", given.next().flatten())?;\n",
             a.name,
             shape_code(a)
         ));
         results.push(format!("out_{}", a.name));
     }
     if f.returns_scalar {
-        body.push_str("    let mut out_value = Output::new(py, states, &[])?;\n");
+        body.push_str(
+            "    let mut out_value = Output::new(py, states, &[], \"the value\", given.next().flatten())?;\n",
+        );
         results.push("out_value".to_string());
     }
     for a in &inputs {
@@ -722,7 +821,11 @@ fn function(f: &FunctionReport, sizes: &Sizes, floating: bool) -> String {
 fn module_init(generated: &Generated, functions: &[&str]) -> String {
     let model = &generated.model.name;
     let mut out = format!(
-        "\n/// The module `{model}`.\n#[pymodule]\nfn {model}(m: &Bound<'_, PyModule>) -> PyResult<()> {{\n"
+        "\n/// The module `{model}._{model}`, compiled for the target's baseline CPU.\n\
+         #[cfg(not(feature = \"v3\"))]\n#[pymodule]\nfn _{model}(m: &Bound<'_, PyModule>) -> PyResult<()> {{\n    register(m)\n}}\n\n\
+         /// The module `{model}._{model}_v3`, compiled for AVX2 and FMA (by build.rs).\n\
+         #[cfg(feature = \"v3\")]\n#[pymodule]\nfn _{model}_v3(m: &Bound<'_, PyModule>) -> PyResult<()> {{\n    register(m)\n}}\n\n\
+         /// Everything the module holds.\nfn register(m: &Bound<'_, PyModule>) -> PyResult<()> {{\n"
     );
     out.push_str("    m.add_class::<Params>()?;\n");
     for f in functions {
@@ -763,6 +866,10 @@ fn shapes_doc(f: &FunctionReport, sizes: &Sizes, singular: bool) -> String {
     if f.returns_scalar {
         doc.push_str("\nreturns a float (an array of M for a batch)");
     }
+    doc.push_str(
+        "\n\nout: the array(s) to write into (a tuple, one per output, when there are several),\n\
+         float64 and C-contiguous of the shapes above, returned; by default new ones.",
+    );
     if singular {
         doc.push_str(
             "\n\nA state within 1e-3 of the platform's Euler singularity (euler_singularity_margin(q)\n\
@@ -776,15 +883,144 @@ fn shapes_doc(f: &FunctionReport, sizes: &Sizes, singular: bool) -> String {
     doc
 }
 
-/// `python/stubtest-allowlist.txt`: what `python -m mypy.stubtest <model> --allowlist ...` is
-/// to pass over: only the compiled module maturin places inside the package, whose every name
-/// is the package's and is checked there.
-pub fn stubtest_allowlist(model: &str) -> String {
+/// `python/build.rs`: on x86-64, builds the second copy of the module, compiled for AVX2 and
+/// FMA, and puts it in the package beside the baseline one, so that one wheel (or one `pip
+/// install`) runs at the speed of this CPU's own build where the CPU has them and still runs
+/// everywhere else.
+pub fn build_rs(model: &str) -> String {
     format!(
-        "# The compiled module maturin places inside the package (`{model}.{model}`): every name it\n\
-         # defines is the package's and is checked there against the stub `{model}.pyi`.\n\
-         {model}.{model}\n"
+        r#"
+//! Builds `{model}/_{model}_v3.abi3.so`: the module again, compiled for AVX2 and FMA (the part
+//! of x86-64-v3 the generated code gains from: one instruction per multiply-add), by a Cargo of
+//! its own into this build's output folder. `{model}/__init__.py` imports it where the CPU has
+//! both and the baseline module elsewhere. Nothing is built for other targets, for debug
+//! builds, or when cross compiling.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+/// What Cargo tells a build script about this build, which the inner Cargo must not take for
+/// its own.
+const BUILD_SCRIPT_VARIABLES: [&str; 13] = [
+    "CARGO_ENCODED_RUSTFLAGS",
+    "CARGO_MAKEFLAGS",
+    "CARGO_PRIMARY_PACKAGE",
+    "CARGO_CRATE_NAME",
+    "CARGO_TARGET_DIR",
+    "OUT_DIR",
+    "TARGET",
+    "HOST",
+    "PROFILE",
+    "DEBUG",
+    "OPT_LEVEL",
+    "NUM_JOBS",
+    "RUSTFLAGS",
+];
+
+fn main() {{
+    println!("cargo:rerun-if-changed=src");
+    println!("cargo:rerun-if-changed=../src");
+    println!("cargo:rerun-if-changed={model}/_{model}_v3.abi3.so");
+    let variable = |name: &str| std::env::var(name).unwrap_or_default();
+    let wanted = variable("CARGO_FEATURE_V3").is_empty()
+        && variable("CARGO_CFG_TARGET_ARCH") == "x86_64"
+        && variable("PROFILE") == "release"
+        && variable("TARGET") == variable("HOST");
+    if !wanted {{
+        return;
+    }}
+    if let Err(why) = build_v3() {{
+        println!("cargo:warning=the AVX2 and FMA copy of the module was not built ({{why}}): the package runs the baseline one everywhere");
+    }}
+}}
+
+fn build_v3() -> Result<(), String> {{
+    let folder = PathBuf::from(std::env::var_os("CARGO_MANIFEST_DIR").ok_or("no CARGO_MANIFEST_DIR")?);
+    let out = PathBuf::from(std::env::var_os("OUT_DIR").ok_or("no OUT_DIR")?).join("v3");
+    let target = std::env::var("TARGET").map_err(|e| e.to_string())?;
+    let mut cargo = Command::new(std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into()));
+    for (key, _) in std::env::vars_os() {{
+        let name = key.to_string_lossy();
+        let ours = ["CARGO_FEATURE_", "CARGO_CFG_", "CARGO_PKG_", "CARGO_MANIFEST_"]
+            .iter()
+            .any(|prefix| name.starts_with(prefix))
+            || BUILD_SCRIPT_VARIABLES.contains(&name.as_ref());
+        if ours {{
+            cargo.env_remove(&key);
+        }}
+    }}
+    let status = cargo
+        .args(["rustc", "--release", "--lib", "--features", "v3", "--manifest-path"])
+        .arg(folder.join("Cargo.toml"))
+        .arg("--target-dir")
+        .arg(&out)
+        .args(["--target", &target])
+        .env("CARGO_ENCODED_RUSTFLAGS", "-Ctarget-feature=+avx2,+fma")
+        .status()
+        .map_err(|e| format!("cargo: {{e}}"))?;
+    if !status.success() {{
+        return Err(format!("cargo exited with {{status}}"));
+    }}
+    let built = out.join(&target).join("release/lib_{model}.so");
+    let placed = folder.join("{model}/_{model}_v3.abi3.so");
+    std::fs::copy(&built, &placed).map_err(|e| format!("{{}}: {{e}}", placed.display()))?;
+    Ok(())
+}}
+"#
     )
+}
+
+/// `python/<model>/__init__.py`: the package, importing the copy of the compiled module the CPU
+/// runs fastest.
+pub fn init_py(model: &str) -> String {
+    let upper = model.to_uppercase();
+    format!(
+        r#"
+"""The explicit dynamics of the model `{model}`, numpy arrays in and out.
+
+The compiled module comes in two copies: `_{model}_v3`, compiled for AVX2 and FMA, imported where
+the CPU has both, and `_{model}`, for any CPU of the platform. `CPU` says which one runs;
+`{upper}_CPU=baseline` in the environment makes it the baseline one.
+"""
+
+import os as _os
+
+
+def _cpu():
+    if _os.environ.get("{upper}_CPU", "") == "baseline":
+        return "baseline"
+    try:
+        from numpy._core._multiarray_umath import __cpu_features__ as features
+    except ImportError:
+        try:
+            from numpy.core._multiarray_umath import __cpu_features__ as features
+        except ImportError:
+            features = {{}}
+    if features.get("AVX2") and features.get("FMA3"):
+        try:
+            from . import _{model}_v3  # noqa: F401
+        except ImportError:
+            return "baseline"
+        return "avx2-fma"
+    return "baseline"
+
+
+CPU = _cpu()
+"""Which copy of the compiled module runs: "avx2-fma" or "baseline"."""
+
+if CPU == "avx2-fma":
+    from ._{model}_v3 import *  # noqa: F401,F403
+    from ._{model}_v3 import __all__, __version__  # noqa: F401
+else:
+    from ._{model} import *  # noqa: F401,F403
+    from ._{model} import __all__, __version__  # noqa: F401
+"#
+    )
+}
+
+/// `python/.gitignore`: what a build leaves in the package's folder.
+pub fn gitignore(model: &str) -> String {
+    format!("/{model}/_{model}_v3.abi3.so\n/target/\n")
 }
 
 /// The names the module exports (its `__all__`), in the order the module adds them.
@@ -848,7 +1084,7 @@ pub fn stub(generated: &Generated) -> String {
             .collect::<Vec<_>>()
             .join(", ")
     ));
-    out.push_str("__version__: str\n");
+    out.push_str("__version__: str\nCPU: str\n");
     out.push_str(&format!(
         "DOF: int  # {}\nCORNERS: int  # {}\nFRAMES: int  # {}\nCOORDINATES: list[str]\nCORNER_NAMES: list[str]\nFRAME_NAMES: list[str]\n",
         sizes.dof, sizes.corners, sizes.frames
@@ -891,6 +1127,11 @@ pub fn stub(generated: &Generated) -> String {
             (1, false) => "_Array".to_string(),
             (n, _) => format!("tuple[{}]", vec!["_Array"; n].join(", ")),
         };
+        let given = match (outputs.len(), f.returns_scalar) {
+            (0, true) | (1, false) => "_Array".to_string(),
+            (n, _) => format!("tuple[{}]", vec!["_Array"; n].join(", ")),
+        };
+        args.push(format!("out: Optional[{given}] = None"));
         let singular =
             generated.model.platform.is_some() && crate::emit::SOLVES_WITH_H.contains(&f.name);
         let mut doc = f.doc.replace('\\', "\\\\").replace('"', "'");
@@ -907,7 +1148,7 @@ pub fn stub(generated: &Generated) -> String {
         ));
     }
     out.push_str(&format!(
-        "\ndef euler_singularity_margin(q: _ArrayLike) -> Any:\n    \"\"\"How far the platform's Euler angles are from their singularity (1 for a fixed base);\n        below 1e-3 the forward dynamics give NaN.\n\n        takes q: ({},); returns a float (an array of M for a batch)\n    \"\"\"\n",
+        "\ndef euler_singularity_margin(q: _ArrayLike, *, out: Optional[_Array] = None) -> Any:\n    \"\"\"How far the platform's Euler angles are from their singularity (1 for a fixed base);\n        below 1e-3 the forward dynamics give NaN.\n\n        takes q: ({},); returns a float (an array of M for a batch)\n    \"\"\"\n",
         sizes.dof
     ));
     out

@@ -147,14 +147,29 @@ pub fn generate(model_file: &Path, crate_dir: &Path) -> Result<StandaloneCrate, 
             ),
         ));
         files.push(sealed(
-            "python/stubtest-allowlist.txt",
-            seal(&hash_banner, &crate::python::stubtest_allowlist(&name)),
+            "python/build.rs",
+            seal(&banner, &crate::python::build_rs(&name)),
         ));
         files.push(sealed(
-            &format!("python/{name}.pyi"),
+            "python/.gitignore",
+            seal(&hash_banner, &crate::python::gitignore(&name)),
+        ));
+        files.push(sealed(
+            &format!("python/{name}/__init__.py"),
+            seal(&hash_banner, &crate::python::init_py(&name)),
+        ));
+        files.push(sealed(
+            &format!("python/{name}/__init__.pyi"),
             seal(
                 &hash_banner,
                 &format!("\n{}", crate::python::stub(&generated)),
+            ),
+        ));
+        files.push(sealed(
+            &format!("python/{name}/py.typed"),
+            seal(
+                &hash_banner,
+                "# The package ships its type stubs (PEP 561).\n",
             ),
         ));
     }
@@ -187,7 +202,7 @@ fn starter(path: &str, source: String) -> CrateFile {
 /// the crate's sources say and does not depend on the folder CMake runs in.
 fn cmake_config(model: &str, package: &str) -> String {
     format!(
-        r#"
+        r##"
 # The C interface of the model `{model}` as a CMake package:
 #   find_package({package} 0.1 REQUIRED PATHS <this crate>/cmake)
 #   target_link_libraries(my_controller PRIVATE {package}::{package})
@@ -209,6 +224,10 @@ fn cmake_config(model: &str, package: &str) -> String {
 # The library's symbols stay inside whatever links it (--exclude-libs): a shared library or plugin
 # built with it exports none of them, so two plugins of two versions of the model can be loaded
 # into one process.
+#
+# {package}_install() installs the library, the header and a package that needs neither Cargo nor
+# this crate (under the install prefix: lib/lib{package}.a, include/{package}/{model}.h,
+# lib/cmake/{package}/), for projects that find it there with find_package({package}).
 cmake_minimum_required(VERSION 3.13)
 if(TARGET {package}::{package})
   set({package}_FOUND TRUE)
@@ -271,8 +290,54 @@ if(NOT APPLE AND NOT WIN32)
     INTERFACE_LINK_LIBRARIES "pthread;dl;m"
     INTERFACE_LINK_OPTIONS "LINKER:--exclude-libs,lib{package}.a")
 endif()
+
+function({package}_install)
+  include(GNUInstallDirs)
+  include(CMakePackageConfigHelpers)
+  set(_libdir "${{CMAKE_INSTALL_LIBDIR}}")
+  set(_includedir "${{CMAKE_INSTALL_INCLUDEDIR}}/{package}")
+  set(_cmakedir "${{CMAKE_INSTALL_LIBDIR}}/cmake/{package}")
+  # Built with `all`, so that `cmake --install` finds it even when nothing here links it.
+  add_custom_target({package}_install_library ALL)
+  add_dependencies({package}_install_library {package}_cargo)
+  get_target_property(_library {package}::{package} IMPORTED_LOCATION)
+  get_target_property(_header_dir {package}::{package} INTERFACE_INCLUDE_DIRECTORIES)
+  install(FILES "${{_library}}" DESTINATION "${{_libdir}}")
+  install(FILES "${{_header_dir}}/{model}.h" DESTINATION "${{_includedir}}")
+  file(RELATIVE_PATH _to_lib "/prefix/${{_cmakedir}}" "/prefix/${{_libdir}}")
+  file(RELATIVE_PATH _to_include "/prefix/${{_cmakedir}}" "/prefix/${{_includedir}}")
+  set(_installed "${{CMAKE_BINARY_DIR}}/{package}-installed")
+  file(WRITE "${{_installed}}/{package}Config.cmake"
+"# The installed C interface of the model `{model}`: the static library and its header, no Cargo.
+if(NOT TARGET {package}::{package})
+  add_library({package}::{package} STATIC IMPORTED)
+  get_filename_component(_{model}_lib \"\${{CMAKE_CURRENT_LIST_DIR}}/${{_to_lib}}\" ABSOLUTE)
+  get_filename_component(_{model}_include \"\${{CMAKE_CURRENT_LIST_DIR}}/${{_to_include}}\" ABSOLUTE)
+  set_target_properties({package}::{package} PROPERTIES
+    IMPORTED_LOCATION \"\${{_{model}_lib}}/lib{package}.a\"
+    INTERFACE_INCLUDE_DIRECTORIES \"\${{_{model}_include}}\")
+  if(NOT APPLE AND NOT WIN32)
+    set_target_properties({package}::{package} PROPERTIES
+      INTERFACE_LINK_LIBRARIES \"pthread;dl;m\"
+      INTERFACE_LINK_OPTIONS \"LINKER:--exclude-libs,lib{package}.a\")
+  endif()
+endif()
 set({package}_FOUND TRUE)
-"#
+")
+  # Compatible as Cargo's rule has it: the same minor version while the major is 0.
+  if({package}_VERSION VERSION_LESS 1)
+    set(_compatibility SameMinorVersion)
+  else()
+    set(_compatibility SameMajorVersion)
+  endif()
+  write_basic_package_version_file("${{_installed}}/{package}ConfigVersion.cmake"
+    VERSION "${{{package}_VERSION}}" COMPATIBILITY ${{_compatibility}})
+  install(FILES "${{_installed}}/{package}Config.cmake" "${{_installed}}/{package}ConfigVersion.cmake"
+          DESTINATION "${{_cmakedir}}")
+endfunction()
+
+set({package}_FOUND TRUE)
+"##
     )
 }
 
@@ -373,9 +438,9 @@ Depend on it by path or git:
 ```
 "#,
         generated = match (c_abi, python) {
-            (true, true) => ", `cmake/`, `python/src/` and `python/{name}.pyi`",
+            (true, true) => ", `cmake/`, `python/src/`, `python/build.rs` and `python/{name}/`",
             (true, false) => " and `cmake/`",
-            (false, true) => ", `python/src/` and `python/{name}.pyi`",
+            (false, true) => ", `python/src/`, `python/build.rs` and `python/{name}/`",
             (false, false) => "",
         }
         .replace("{name}", name),
@@ -417,7 +482,16 @@ overlaps an input or another output, an input that is not finite).
 
 ```sh
 pip install {crate_path}/python
-python -c "import {name}; print({name}.DOF)"
+python -c "import {name}; print({name}.DOF, {name}.CPU)"
+```
+
+The package holds the compiled module twice, for any CPU and for AVX2 and FMA, and imports the
+one the CPU runs (`{name}.CPU`). A wheel for others (every CPython from 3.9, any Linux with glibc
+2.17 or newer, no Rust needed to install it):
+
+```sh
+pip install maturin ziglang
+cd {crate_path}/python && maturin build --release --zig --compatibility manylinux2014
 ```
 "#
         ));
@@ -498,6 +572,17 @@ pub enum WriteError {
         .0.join(", ")
     )]
     EditedByHand(Vec<String>),
+    /// A file of the user's, written by an earlier generator, lacks what the generated files
+    /// now rely on.
+    #[error(
+        "{path} was written by an earlier version of the generator and lacks `{line}`, which the generated files now rely on; nothing was written: add the line, or delete the file to have it written anew (it is yours: carry your edits over)"
+    )]
+    OutdatedStarter {
+        /// The file.
+        path: String,
+        /// The line it must hold.
+        line: String,
+    },
     /// The file system refused.
     #[error("{path}: {source}")]
     Io {
@@ -668,6 +753,7 @@ pub fn write(
     };
     let model = &krate.generated.model.name;
     check_folder(crate_dir, model)?;
+    check_starters(krate, crate_dir)?;
     let generated: Vec<&CrateFile> = krate
         .files
         .iter()
@@ -725,8 +811,10 @@ pub fn write(
     // would carry a stale file; only files of this model's module with a generator's banner
     // are touched.
     let module = format!("src/models/{model}/");
-    for path in workspace::files_under(&crate_dir.join(&module)) {
-        let path = format!("{module}{path}");
+    let module_files = workspace::files_under(&crate_dir.join(&module))
+        .into_iter()
+        .map(|path| format!("{module}{path}"));
+    for path in module_files.chain(former_files(model)) {
         if krate.files.iter().any(|f| f.path == path) {
             continue;
         }
@@ -740,6 +828,50 @@ pub fn write(
         }
     }
     Ok(outcome)
+}
+
+/// What a starter file (the user's once written) must hold for the generated files to work: the
+/// Python package's module names, which changed when the package gained its second compiled
+/// module.
+fn starter_requirements(model: &str) -> [(String, String); 2] {
+    [
+        (
+            "python/pyproject.toml".to_string(),
+            format!("module-name = \"{model}._{model}\""),
+        ),
+        (
+            "python/Cargo.toml".to_string(),
+            format!("name = \"_{model}\""),
+        ),
+    ]
+}
+
+/// Refuses a starter file that exists but lacks what [`starter_requirements`] asks.
+fn check_starters(krate: &StandaloneCrate, crate_dir: &Path) -> Result<(), WriteError> {
+    for (path, line) in starter_requirements(&krate.generated.model.name) {
+        if !krate.files.iter().any(|f| f.path == path) {
+            continue;
+        }
+        let target = crate_dir.join(&path);
+        if let Ok(text) = std::fs::read_to_string(&target)
+            && !text.lines().any(|l| l.trim() == line)
+        {
+            return Err(WriteError::OutdatedStarter {
+                path: target.display().to_string(),
+                line,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Files earlier versions of the generator wrote that it writes no longer (the stub beside the
+/// package, which moved into it; the stubtest allowlist the package no longer needs).
+fn former_files(model: &str) -> [String; 2] {
+    [
+        format!("python/{model}.pyi"),
+        "python/stubtest-allowlist.txt".to_string(),
+    ]
 }
 
 /// `path` made absolute against the current directory, `.` and `..` resolved by name.

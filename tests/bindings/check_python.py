@@ -191,6 +191,38 @@ def main():
             lambda: model_package.mass_matrix(np.broadcast_to(q[0], (10**10, n))), "")
     refused("a copy of 1e10 states", MemoryError,
             lambda: model_package.mass_matrix(np.broadcast_to(np.float64(0.1), (10**10, n))), "")
+    # out=: the caller's arrays written and returned, for every kind of output.
+    h_out = np.full((len(q), n, n), 7.0)
+    assert model_package.mass_matrix(q, out=h_out) is h_out
+    same("mass_matrix(q, out=h)", h_out, batch)
+    one_out = np.empty((n, n))
+    same("mass_matrix(q[0], out=h)", model_package.mass_matrix(q[0], out=one_out), one_state)
+    terms_out = (np.empty((len(q), n, n)), np.empty((len(q), n)), np.empty((len(q), n)))
+    returned = model_package.dynamics_terms(q, qd, road, road_rate, out=terms_out)
+    assert all(a is b for a, b in zip(returned, terms_out))
+    same("dynamics_terms(..., out=(h, c, g))", terms_out[1], c)
+    energy_out = np.empty(len(q))
+    same("kinetic_energy(q, qd, out=e)", model_package.kinetic_energy(q, qd, out=energy_out), energies)
+    refused("out= of the wrong shape", ValueError, lambda: model_package.mass_matrix(q, out=np.empty((len(q), n))),
+            f"`out` for h must be a writeable, C-contiguous float64 array of shape [{len(q)}, {n}, {n}]")
+    refused("out= of float32", TypeError, lambda: model_package.mass_matrix(q[0], out=np.empty((n, n), np.float32)),
+            "`out` for h must be a writeable, C-contiguous float64 array")
+    refused("out= not contiguous", ValueError, lambda: model_package.mass_matrix(q[0], out=np.empty((n, 2 * n))[:, ::2]),
+            "not C-contiguous")
+    refused("out= of one array for three outputs", TypeError,
+            lambda: model_package.dynamics_terms(q, qd, out=h_out), "`out` must be a tuple of 3 arrays")
+    # An output on memory an input is read from, or two outputs on one array: refused, not a
+    # result computed from numbers it has overwritten.
+    buffer = np.zeros(len(q) * n * n + len(q) * n)
+    h_view = buffer[: len(q) * n * n].reshape(len(q), n, n)
+    q_view = buffer[len(q) * n * n - 5:][: len(q) * n].reshape(len(q), n)
+    q_view[:] = q
+    refused("out= on memory an input is read from", ValueError,
+            lambda: model_package.mass_matrix(q_view, out=h_view), "sharing memory with an input")
+    shared = np.empty((len(q), n))
+    refused("two outputs on one array", ValueError,
+            lambda: model_package.dynamics_terms(q, qd, out=(terms_out[0], shared, shared)),
+            "sharing memory with an input or another output")
     # Integers and lists are real numbers too.
     agree("a list of integers", model_package.mass_matrix([0] * n), model_package.mass_matrix(np.zeros(n)))
     print("all checks passed")

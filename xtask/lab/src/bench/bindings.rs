@@ -96,16 +96,22 @@ fn two_puma_crate(root: &Path) -> Result<PathBuf> {
     let model = repo.join("two_puma.toml");
     std::fs::copy(root.join("models/two_puma.toml"), &model)?;
     let dir = repo.join("two_puma_dynamics");
+    // The Python starters as this generator writes them (the folder is kept between runs).
+    for starter in ["python/Cargo.toml", "python/pyproject.toml"] {
+        let _ = std::fs::remove_file(dir.join(starter));
+    }
     let krate = codegen::standalone::generate(&model, &dir)?;
     codegen::standalone::write(&krate, &dir, false, true)?;
     Ok(dir)
 }
 
-/// The Python package, built for this CPU into the bench's environment, against Pinocchio.
+/// The Python package as a user's `pip install` builds it (no flags: the package's two copies of
+/// the compiled module, the one for AVX2 and FMA imported where the CPU has them), into the
+/// bench's environment, against Pinocchio.
 fn python(root: &Path, dir: &Path, krate: &Path) -> Result<()> {
     let python = dir.join("venv/bin/python");
     let log = dir.join("bindings.log");
-    eprintln!("bench: building two_puma's Python package for this CPU");
+    eprintln!("bench: building two_puma's Python package as pip does by default");
     logged(
         Command::new(&python)
             .args(["-m", "pip", "install", "--quiet"])
@@ -115,7 +121,6 @@ fn python(root: &Path, dir: &Path, krate: &Path) -> Result<()> {
     )?;
     logged(
         Command::new(&python)
-            .env("RUSTFLAGS", "-C target-cpu=native")
             .env("PATH", path_with(&dir.join("venv/bin"))?)
             .args([
                 "-m",
@@ -149,7 +154,14 @@ fn python(root: &Path, dir: &Path, krate: &Path) -> Result<()> {
         find(&rows, "python_dynamics_terms_batched")?,
         find(&rows, "python_pin_loop")?,
     );
-    println!("two_puma from Python (ns per state)");
+    let cpu = Command::new(&python)
+        .args(["-c", "import two_puma; print(two_puma.CPU)"])
+        .output()
+        .context("asking two_puma which module it runs")?;
+    println!(
+        "two_puma from Python (ns per state; the default install, running its {} module)",
+        String::from_utf8_lossy(&cpu.stdout).trim()
+    );
     println!(
         "dynamics_terms, per call  {ours:>7.0} | pin.crba + pin.nonLinearEffects {pin:>7.0} ratio {:>6.3}",
         ours / pin
