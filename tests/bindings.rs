@@ -515,7 +515,11 @@ fn the_cmake_package_names_its_version_and_a_missing_cargo() {
     }
     // Without cargo on PATH nor in ~/.cargo/bin (HOME is the scratch folder), the package says so.
     let output = configure("0.1.0", std::ffi::OsStr::new("/usr/bin:/bin"));
-    let stderr = String::from_utf8_lossy(&output.stderr);
+    // CMake folds its messages: compare word by word.
+    let stderr = String::from_utf8_lossy(&output.stderr)
+        .split_whitespace()
+        .collect::<Vec<_>>()
+        .join(" ");
     assert!(!output.status.success());
     assert!(stderr.contains("cargo not found"), "{stderr}");
 }
@@ -627,4 +631,65 @@ fn the_wheel_is_abi3_and_manylinux_and_installs_without_rust(python: &Path) {
         assert_eq!(cpu, expected, "TWO_PUMA_CPU={choice:?}");
         assert!(deviation < 1e-12, "{deviation}");
     }
+}
+
+#[test]
+fn cross_compiling_asks_for_the_rust_target_and_builds_for_it() {
+    let root = verification::root();
+    let repo = lab::bench::bindings::scratch_folder(&root, "cross");
+    let _ = std::fs::remove_dir_all(&repo);
+    std::fs::create_dir_all(&repo).unwrap();
+    let krate = write_pendulum_crate(&repo, &pendulum_model(2.0, false));
+    let project = repo.join("controller");
+    std::fs::create_dir_all(&project).unwrap();
+    for (file, text) in PENDULUM_PROJECT {
+        std::fs::write(project.join(file), text).unwrap();
+    }
+    let path = path_with_venv();
+    // CMAKE_SYSTEM_NAME given makes CMake cross compile; the package cannot guess Rust's target.
+    let configure = |build: &Path, target: Option<&str>| {
+        let mut command = Command::new("cmake");
+        command
+            .env("PATH", &path)
+            .arg("-S")
+            .arg(&project)
+            .arg("-B")
+            .arg(build)
+            .arg("-DCMAKE_SYSTEM_NAME=Linux")
+            .arg(format!("-DPENDULUM_CRATE={}", krate.display()));
+        if let Some(target) = target {
+            command.arg(format!("-Dpendulum_dynamics_RUST_TARGET={target}"));
+        }
+        command.output().unwrap()
+    };
+    let output = configure(&repo.join("build-guess"), None);
+    // CMake folds its messages: compare word by word.
+    let stderr = String::from_utf8_lossy(&output.stderr)
+        .split_whitespace()
+        .collect::<Vec<_>>()
+        .join(" ");
+    assert!(!output.status.success());
+    assert!(
+        stderr.contains("needs the Rust target the library is built for"),
+        "{stderr}"
+    );
+    // With the target named (this machine's own, the one installed here) Cargo builds for it.
+    let build = repo.join("build-target");
+    let output = configure(&build, Some("x86_64-unknown-linux-gnu"));
+    assert!(output.status.success(), "{output:?}");
+    run(
+        Command::new("cmake")
+            .env("PATH", &path)
+            .arg("--build")
+            .arg(&build),
+        "cmake --build (a Rust target)",
+    );
+    assert!(
+        build
+            .join("pendulum_dynamics-cargo/x86_64-unknown-linux-gnu/release/libpendulum_dynamics.a")
+            .exists()
+    );
+    let (dof, h) = inertia(&build);
+    assert_eq!(dof, 1);
+    assert!((h - (2.0 * 0.36 + 0.12)).abs() < 1e-14, "{h}");
 }
