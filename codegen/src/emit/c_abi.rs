@@ -354,7 +354,8 @@ fn declarations(model: &Model, d: &Derivation, functions: &[FunctionReport]) -> 
          \x20* outermost index first). Each function returns {upper}_OK; or, having written nothing,\n\
          \x20* {upper}_INVALID_POINTER when a pointer is null or misaligned, {upper}_OVERLAPPING when an\n\
          \x20* output shares memory with an input or another output, {upper}_NOT_FINITE when an input\n\
-         \x20* array holds a NaN or an infinity. */\n\
+         \x20* array holds a NaN or an infinity, {upper}_SINGULAR when the forward dynamics meet the\n\
+         \x20* platform's Euler singularity. */\n\
          #ifndef {upper}_DYNAMICS_H\n#define {upper}_DYNAMICS_H\n\n#include <stdint.h>\n\n\
          #ifdef __cplusplus\nextern \"C\" {{\n#endif\n\n"
     );

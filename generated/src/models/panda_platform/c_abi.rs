@@ -5,7 +5,7 @@
 // URDF: joint `panda_finger_joint2` of arm `arm` is not a coordinate: it follows `arm_panda_finger_joint1` as 1.0 q + 0.0 (<mimic>)
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 138 fields of `Params`, structural zeros folded
-// Content sha256: 97b24d119e71543f3cf46fc5b72119ed6f9c7a9a7e5b99cef07828bc0c857477
+// Content sha256: 93a94d15f124696615f0d752fdd309ca74cf1d6a232777589510ffdc7dfd872a
 
 //! The C interface of the model: `extern "C"` functions over every generated function,
 //! declared in the C header beside this file. Arrays are `double *` to their first
@@ -46,7 +46,7 @@ pub extern "C" fn panda_platform_frame_name(index: u32) -> *const core::ffi::c_c
 
 /// The layout of the declarations this library was built from (`PANDA_PLATFORM_LAYOUT` in the
 /// header): the first 64 bits of the SHA-256 of the header's declarations.
-pub const LAYOUT: u64 = 0xd1969aff91bfdab3;
+pub const LAYOUT: u64 = 0x313a42d0476270c1;
 
 /// C: `uint64_t panda_platform_layout(void);` the layout this library was built from.
 #[unsafe(no_mangle)]
@@ -59,7 +59,7 @@ pub extern "C" fn panda_platform_layout() -> u64 {
 /// library fails to link instead of computing with mismatched layouts.
 #[unsafe(no_mangle)]
 #[allow(non_upper_case_globals)]
-pub static panda_platform_layout_d1969aff91bfdab3: u64 = LAYOUT;
+pub static panda_platform_layout_313a42d0476270c1: u64 = LAYOUT;
 
 /// C: `int32_t panda_platform_params_default(panda_platform_params *out);` the model file's values.
 ///

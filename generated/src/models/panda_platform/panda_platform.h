@@ -5,14 +5,15 @@
 // URDF: joint `panda_finger_joint2` of arm `arm` is not a coordinate: it follows `arm_panda_finger_joint1` as 1.0 q + 0.0 (<mimic>)
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 138 fields of `Params`, structural zeros folded
-// Content sha256: 3a8cf32592e59771bcb9a60255d084c3af425b6a43edfab6fb3f78ce39d5acc6
+// Content sha256: 22c168573c62303a807c916785596c3b71da25c950b3a0a7b1f5389d472a6037
 
 /* The C interface of the model `panda_platform`: H(q) qdd + C(q, qd) + G(q) = Q and what else the
  * model file asks for. Arrays are `double *` to their first element, row-major (the
  * outermost index first). Each function returns PANDA_PLATFORM_OK; or, having written nothing,
  * PANDA_PLATFORM_INVALID_POINTER when a pointer is null or misaligned, PANDA_PLATFORM_OVERLAPPING when an
  * output shares memory with an input or another output, PANDA_PLATFORM_NOT_FINITE when an input
- * array holds a NaN or an infinity. */
+ * array holds a NaN or an infinity, PANDA_PLATFORM_SINGULAR when the forward dynamics meet the
+ * platform's Euler singularity. */
 #ifndef PANDA_PLATFORM_DYNAMICS_H
 #define PANDA_PLATFORM_DYNAMICS_H
 
@@ -42,18 +43,18 @@ extern "C" {
 
 /** The layout this header describes: the first 64 bits of the SHA-256 of its declarations
  *  (the sizes, the params struct, the functions). panda_platform_layout() returns the library's. */
-#define PANDA_PLATFORM_LAYOUT 0xd1969aff91bfdab3ULL
+#define PANDA_PLATFORM_LAYOUT 0x313a42d0476270c1ULL
 /** The layout the library was built from; equal to PANDA_PLATFORM_LAYOUT when it matches this header. */
 uint64_t panda_platform_layout(void);
 
 /* Every program compiled against this header refers to the symbol below, which only a
  * library built from the same declarations defines: linked against the library of another
- * version of the model it fails to link (an undefined reference to `panda_platform_layout_d1969aff91bfdab3`)
+ * version of the model it fails to link (an undefined reference to `panda_platform_layout_313a42d0476270c1`)
  * instead of computing with mismatched layouts. */
 #if defined(__GNUC__) || defined(__clang__)
-extern const uint64_t panda_platform_layout_d1969aff91bfdab3;
+extern const uint64_t panda_platform_layout_313a42d0476270c1;
 static const uint64_t *const panda_platform_layout_reference __attribute__((used, unused)) =
-    &panda_platform_layout_d1969aff91bfdab3;
+    &panda_platform_layout_313a42d0476270c1;
 #endif
 
 /** Coordinates, in order: x, y, z, yaw, roll, pitch, arm_panda_joint1, arm_panda_joint2, arm_panda_joint3, arm_panda_joint4, arm_panda_joint5, arm_panda_joint6, arm_panda_joint7, arm_panda_finger_joint1. */

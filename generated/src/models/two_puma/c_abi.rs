@@ -4,7 +4,7 @@
 // Coordinates q (N = 12): x, y, z, yaw, roll, pitch, a1_q1, a1_q2, a1_q3, a2_q1, a2_q2, a2_q3
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 65 fields of `Params`, structural zeros folded
-// Content sha256: 455e2a88a8b2fc7e1866322134dacabaac3f1e8f929acf21cec233660b7059da
+// Content sha256: 27e57588399f570d64cf730a9285f62a2ba00017d474f4f1c2088a8fcc86c9d5
 
 //! The C interface of the model: `extern "C"` functions over every generated function,
 //! declared in the C header beside this file. Arrays are `double *` to their first
@@ -45,7 +45,7 @@ pub extern "C" fn two_puma_frame_name(index: u32) -> *const core::ffi::c_char {
 
 /// The layout of the declarations this library was built from (`TWO_PUMA_LAYOUT` in the
 /// header): the first 64 bits of the SHA-256 of the header's declarations.
-pub const LAYOUT: u64 = 0x8a5519494fa1dc51;
+pub const LAYOUT: u64 = 0x42f6ad8579c197e0;
 
 /// C: `uint64_t two_puma_layout(void);` the layout this library was built from.
 #[unsafe(no_mangle)]
@@ -58,7 +58,7 @@ pub extern "C" fn two_puma_layout() -> u64 {
 /// library fails to link instead of computing with mismatched layouts.
 #[unsafe(no_mangle)]
 #[allow(non_upper_case_globals)]
-pub static two_puma_layout_8a5519494fa1dc51: u64 = LAYOUT;
+pub static two_puma_layout_42f6ad8579c197e0: u64 = LAYOUT;
 
 /// C: `int32_t two_puma_params_default(two_puma_params *out);` the model file's values.
 ///

@@ -4,14 +4,15 @@
 // Coordinates q (N = 12): x, y, z, yaw, roll, pitch, a1_q1, a1_q2, a1_q3, a2_q1, a2_q2, a2_q3
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 65 fields of `Params`, structural zeros folded
-// Content sha256: 5fd2be2124e5988168afc838a4737cdb984c00857a560f1f16b2dd2bdc374b63
+// Content sha256: e3cecccf3ca70e66d8994012b172458c33682d72a1c939286fe1c948a3a46f0c
 
 /* The C interface of the model `two_puma`: H(q) qdd + C(q, qd) + G(q) = Q and what else the
  * model file asks for. Arrays are `double *` to their first element, row-major (the
  * outermost index first). Each function returns TWO_PUMA_OK; or, having written nothing,
  * TWO_PUMA_INVALID_POINTER when a pointer is null or misaligned, TWO_PUMA_OVERLAPPING when an
  * output shares memory with an input or another output, TWO_PUMA_NOT_FINITE when an input
- * array holds a NaN or an infinity. */
+ * array holds a NaN or an infinity, TWO_PUMA_SINGULAR when the forward dynamics meet the
+ * platform's Euler singularity. */
 #ifndef TWO_PUMA_DYNAMICS_H
 #define TWO_PUMA_DYNAMICS_H
 
@@ -45,18 +46,18 @@ extern "C" {
 
 /** The layout this header describes: the first 64 bits of the SHA-256 of its declarations
  *  (the sizes, the params struct, the functions). two_puma_layout() returns the library's. */
-#define TWO_PUMA_LAYOUT 0x8a5519494fa1dc51ULL
+#define TWO_PUMA_LAYOUT 0x42f6ad8579c197e0ULL
 /** The layout the library was built from; equal to TWO_PUMA_LAYOUT when it matches this header. */
 uint64_t two_puma_layout(void);
 
 /* Every program compiled against this header refers to the symbol below, which only a
  * library built from the same declarations defines: linked against the library of another
- * version of the model it fails to link (an undefined reference to `two_puma_layout_8a5519494fa1dc51`)
+ * version of the model it fails to link (an undefined reference to `two_puma_layout_42f6ad8579c197e0`)
  * instead of computing with mismatched layouts. */
 #if defined(__GNUC__) || defined(__clang__)
-extern const uint64_t two_puma_layout_8a5519494fa1dc51;
+extern const uint64_t two_puma_layout_42f6ad8579c197e0;
 static const uint64_t *const two_puma_layout_reference __attribute__((used, unused)) =
-    &two_puma_layout_8a5519494fa1dc51;
+    &two_puma_layout_42f6ad8579c197e0;
 #endif
 
 /** Coordinates, in order: x, y, z, yaw, roll, pitch, a1_q1, a1_q2, a1_q3, a2_q1, a2_q2, a2_q3. */
