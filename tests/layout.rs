@@ -1,6 +1,7 @@
-//! The code stays in rooms of a size to live in, with no import circle: among the top-level
-//! modules of each crate, no module reaches itself through `crate::` paths; xtask/lab's files
-//! stay under 700 lines and codegen's model/ under about 500.
+//! The code stays in rooms of a size to live in, with no import circle: among the modules of
+//! each crate, at every depth, no module reaches itself through `crate::`, `super::` and `self::`
+//! paths or the `use` of a child (a module and its own ancestors aside); xtask/lab's files stay
+//! under 700 lines and codegen's model/ under about 500.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -20,46 +21,187 @@ fn sources(dir: &Path) -> Vec<PathBuf> {
     out
 }
 
-/// The top-level module each file of the crate at `src` belongs to, and the top-level modules
-/// it names by `crate::` paths (comments aside).
-fn graph(src: &Path) -> BTreeMap<String, BTreeSet<String>> {
-    let mut graph: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
-    for file in sources(src) {
-        let relative = file.strip_prefix(src).unwrap();
-        let first = relative
-            .components()
-            .next()
-            .unwrap()
-            .as_os_str()
-            .to_string_lossy();
-        let module = first.trim_end_matches(".rs").to_string();
-        if module == "lib" || module == "main" || module == "bin" {
-            continue;
-        }
-        let text = std::fs::read_to_string(&file).unwrap();
-        let uses = graph.entry(module.clone()).or_default();
-        for line in text.lines() {
-            let code = line.split("//").next().unwrap();
-            for (at, _) in code.match_indices("crate::") {
-                let rest = &code[at + "crate::".len()..];
-                let names: Vec<&str> = match rest.strip_prefix('{') {
-                    Some(list) => list.split([',', '}']).collect(),
-                    None => vec![rest],
-                };
-                for name in names {
-                    let name: String = name
+/// The module path of a file of the crate at `src`: `controllers::carry` for
+/// `controllers/carry/mod.rs` or `controllers/carry.rs`, empty for the crate's root; `None` for a
+/// binary's files.
+fn module_of(src: &Path, file: &Path) -> Option<String> {
+    let relative = file.strip_prefix(src).unwrap().with_extension("");
+    let mut parts: Vec<String> = relative
+        .components()
+        .map(|c| c.as_os_str().to_string_lossy().to_string())
+        .collect();
+    if parts.first().is_some_and(|p| p == "bin") {
+        return None;
+    }
+    if matches!(
+        parts.last().map(String::as_str),
+        Some("mod" | "lib" | "main")
+    ) {
+        parts.pop();
+    }
+    Some(parts.join("::"))
+}
+
+/// The path a `crate::`, `super::` or `self::` path (or a `use` of a child module) names, from
+/// the module `module`, as far as it reads: `a::b::c`.
+fn named_paths(code: &str, module: &str, children: &BTreeSet<String>) -> Vec<String> {
+    let parent = |m: &str| {
+        m.rsplit_once("::")
+            .map_or(String::new(), |(p, _)| p.to_string())
+    };
+    let join = |base: &str, rest: &str| match (base.is_empty(), rest.is_empty()) {
+        (true, _) => rest.to_string(),
+        (_, true) => base.to_string(),
+        _ => format!("{base}::{rest}"),
+    };
+    let mut out = Vec::new();
+    let segments = |rest: &str| -> Vec<String> {
+        // `a::b::{c, d}` gives `a::b::c` and `a::b::d`; `{a, b}` gives `a` and `b`.
+        let path: String = rest
+            .chars()
+            .take_while(|c| c.is_ascii_alphanumeric() || *c == '_' || *c == ':')
+            .collect();
+        let path = path.trim_end_matches(':').to_string();
+        let after = &rest[path.len()..];
+        let after = after.strip_prefix("::").unwrap_or(after);
+        match after.strip_prefix('{') {
+            Some(list) => list
+                .split('}')
+                .next()
+                .unwrap_or("")
+                .split(',')
+                .map(|item| {
+                    let item: String = item
                         .trim()
                         .chars()
-                        .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+                        .take_while(|c| c.is_ascii_alphanumeric() || *c == '_' || *c == ':')
                         .collect();
-                    if !name.is_empty() && name != module {
-                        uses.insert(name);
+                    join(&path, item.trim_end_matches(':'))
+                })
+                .collect(),
+            None => vec![path],
+        }
+    };
+    for (at, _) in code.match_indices("crate::") {
+        let before = code[..at].chars().next_back();
+        if before.is_some_and(|c| c.is_ascii_alphanumeric() || c == '_' || c == '$') {
+            continue;
+        }
+        out.extend(segments(&code[at + "crate::".len()..]));
+    }
+    for (at, _) in code.match_indices("super::") {
+        let before = code[..at].chars().next_back();
+        if before.is_some_and(|c| c.is_ascii_alphanumeric() || c == '_' || c == ':') {
+            continue;
+        }
+        let mut base = parent(module);
+        let mut rest = &code[at + "super::".len()..];
+        while let Some(more) = rest.strip_prefix("super::") {
+            base = parent(&base);
+            rest = more;
+        }
+        out.extend(segments(rest).into_iter().map(|p| join(&base, &p)));
+    }
+    for (at, _) in code.match_indices("self::") {
+        let before = code[..at].chars().next_back();
+        if before.is_some_and(|c| c.is_ascii_alphanumeric() || c == '_' || c == ':') {
+            continue;
+        }
+        out.extend(
+            segments(&code[at + "self::".len()..])
+                .into_iter()
+                .map(|p| join(module, &p)),
+        );
+    }
+    // `use child::...` of a module declared in this one.
+    let trimmed = code.trim_start();
+    let used = trimmed
+        .strip_prefix("pub use ")
+        .or_else(|| trimmed.strip_prefix("pub(crate) use "))
+        .or_else(|| trimmed.strip_prefix("use "));
+    if let Some(rest) = used {
+        let first: String = rest
+            .chars()
+            .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+            .collect();
+        if children.contains(&first) {
+            out.extend(segments(rest).into_iter().map(|p| join(module, &p)));
+        }
+    }
+    out
+}
+
+/// The modules of the crate at `src` (by path: `controllers::carry`) and the modules each uses
+/// by `crate::`, `super::` and `self::` paths and `use` of its children (comments aside), apart
+/// from its own ancestors and descendants (a module using its parent's items or re-exporting
+/// its children's is how Rust nests modules, not a circle), each use [`lifted`] to the children
+/// of the two modules' closest common ancestor.
+fn graph(src: &Path) -> BTreeMap<String, BTreeSet<String>> {
+    let files: Vec<(String, PathBuf)> = sources(src)
+        .into_iter()
+        .filter_map(|f| module_of(src, &f).map(|m| (m, f)))
+        .collect();
+    let modules: BTreeSet<String> = files.iter().map(|(m, _)| m.clone()).collect();
+    let related = |a: &str, b: &str| {
+        a.is_empty()
+            || b.is_empty()
+            || a == b
+            || a.starts_with(&format!("{b}::"))
+            || b.starts_with(&format!("{a}::"))
+    };
+    let mut edges = Vec::new();
+    for (module, file) in &files {
+        let children: BTreeSet<String> = modules
+            .iter()
+            .filter_map(|m| {
+                let rest = if module.is_empty() {
+                    Some(m.as_str())
+                } else {
+                    m.strip_prefix(&format!("{module}::"))
+                };
+                rest.filter(|r| !r.is_empty() && !r.contains("::"))
+                    .map(str::to_string)
+            })
+            .collect();
+        let text = std::fs::read_to_string(file).unwrap();
+        let uses = &mut edges;
+        for line in text.lines() {
+            let code = line.split("//").next().unwrap();
+            for path in named_paths(code, module, &children) {
+                // The longest prefix of the path that is a module.
+                let mut target = path.as_str();
+                while !modules.contains(target) {
+                    match target.rsplit_once("::") {
+                        Some((head, _)) => target = head,
+                        None => {
+                            target = "";
+                            break;
+                        }
                     }
+                }
+                if !related(module, target) {
+                    uses.push(lifted(module, target));
                 }
             }
         }
     }
+    let mut graph: BTreeMap<String, BTreeSet<String>> = modules
+        .iter()
+        .map(|m| (m.clone(), BTreeSet::new()))
+        .collect();
+    for (from, to) in edges {
+        graph.entry(from).or_default().insert(to);
+    }
     graph
+}
+
+/// A use of module `to` by module `from` (neither inside the other) as the use of one child of
+/// their closest common ancestor by another: a subtree that uses a module which uses the
+/// subtree back is a circle, whichever of its modules the uses are written in.
+fn lifted(from: &str, to: &str) -> (String, String) {
+    let (a, b): (Vec<&str>, Vec<&str>) = (from.split("::").collect(), to.split("::").collect());
+    let common = a.iter().zip(&b).take_while(|(x, y)| x == y).count();
+    (a[..=common].join("::"), b[..=common].join("::"))
 }
 
 /// A circle of modules, if there is one.
@@ -100,7 +242,7 @@ fn no_crate_has_an_import_circle() {
     let root = verification::root();
     for src in ["codegen/src", "xtask/lab/src", "generated/src", "xtask/src"] {
         let graph = graph(&root.join(src));
-        assert!(graph.len() >= 2 || src == "xtask/src", "{src}: {graph:?}");
+        assert!(graph.len() >= 3 || src == "xtask/src", "{src}: {graph:?}");
         if let Some(found) = circle(&graph) {
             panic!(
                 "{src}: the modules import each other in a circle: {}",
@@ -108,6 +250,45 @@ fn no_crate_has_an_import_circle() {
             );
         }
     }
+}
+
+#[test]
+fn the_graph_sees_modules_at_every_depth_and_not_a_module_and_its_parent() {
+    let dir = std::env::temp_dir().join(format!("layout-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let write = |path: &str, text: &str| {
+        let file = dir.join(path);
+        std::fs::create_dir_all(file.parent().unwrap()).unwrap();
+        std::fs::write(file, text).unwrap();
+    };
+    write("lib.rs", "pub mod outer;\n");
+    write(
+        "outer/mod.rs",
+        "pub mod a;\npub mod b;\npub use a::Thing;\n",
+    );
+    write(
+        "outer/a.rs",
+        "use super::b::{helper, Other};\npub struct Thing;\n",
+    );
+    write(
+        "outer/b.rs",
+        "use super::a::Thing; // a circle two levels down\nfn helper() {}\n",
+    );
+    let found = graph(&dir);
+    assert_eq!(found["outer::a"], BTreeSet::from(["outer::b".to_string()]));
+    assert_eq!(found["outer::b"], BTreeSet::from(["outer::a".to_string()]));
+    assert!(
+        found["outer"].is_empty(),
+        "a parent re-exporting its child: {found:?}"
+    );
+    assert_eq!(
+        circle(&found).unwrap(),
+        ["outer::a", "outer::b", "outer::a"]
+    );
+    // A child reaching its parent's items through `crate::` is no circle either.
+    write("outer/b.rs", "use crate::outer::Thing;\nfn helper() {}\n");
+    assert!(circle(&graph(&dir)).is_none());
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

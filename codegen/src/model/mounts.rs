@@ -1,8 +1,8 @@
 //! Where each arm is mounted, once every arm and the platform are read: on the platform at its
 //! `mount`, on the link of an earlier arm (`on = { arm, joint }`, which makes the model a
 //! kinematic tree), or, with no `mount` at all, where the platform's URDF file places the arm's
-//! base link. Also the platform and corners read from a URDF file, which need the arms to know
-//! where the platform's body ends.
+//! base link. Also the platform read from a URDF file, which needs the arms to know where the
+//! platform's body ends.
 
 use std::collections::{BTreeMap, HashSet};
 use std::ops::Range;
@@ -10,7 +10,6 @@ use std::path::{Path, PathBuf};
 
 use toml::Spanned;
 
-use super::ownership::{Body, Owners};
 use super::{
     Arm, Carrier, Located, RawCarrier, RawPlatformUrdf, UrdfBase, Vec3, fail, mat_mul, mat_vec,
 };
@@ -58,7 +57,7 @@ pub(super) struct UrdfPlatform {
 
 impl UrdfPlatform {
     /// The placement of a link of the body in the platform frame (at the CM).
-    fn placement(&self, link: &str) -> Option<(super::Mat3, Vec3)> {
+    pub(super) fn placement(&self, link: &str) -> Option<(super::Mat3, Vec3)> {
         let (rotation, position) = self.body.placement(link)?;
         let origin = self.base.origin;
         Some((rotation, std::array::from_fn(|i| position[i] + origin[i])))
@@ -117,51 +116,6 @@ pub(super) fn urdf_platform(
         base,
         span,
     })
-}
-
-/// A corner's upper point from the URDF link `link` of the platform's body; `owners` says which
-/// body holds a link that is not the platform's.
-pub(super) fn corner_point(
-    link: &Spanned<String>,
-    platform: Option<&UrdfPlatform>,
-    owners: &Owners,
-    arms: &[Arm],
-) -> Result<Vec3, Located> {
-    let Some(platform) = platform else {
-        return fail(
-            link.span(),
-            "a corner names a URDF `link` only on a platform read from a URDF file (`[platform] urdf = { file, link }`); give its `point`",
-        );
-    };
-    let name = link.get_ref();
-    if let Some((_, point)) = platform.placement(name) {
-        return Ok(point);
-    }
-    let file = &platform.base.file;
-    let known = &platform.body.file_links;
-    if !known.contains(name) {
-        let nearest = crate::diagnostic::nearest(name, known.iter().map(String::as_str))
-            .map(|n| format!(" (did you mean `{n}`?)"))
-            .unwrap_or_default();
-        return fail(link.span(), format!("{file} has no link `{name}`{nearest}"));
-    }
-    let why = match owners.body_of(&platform.path, name) {
-        Some(Body::Link { arm, joint }) => format!(
-            "it is part of the link of joint `{}` of arm `{}`, which moves on the platform",
-            super::ownership::urdf_name(&arms[arm], joint),
-            arms[arm].name
-        ),
-        _ => format!(
-            "it is not rigid to the platform link `{}`: a joint that moves on the platform is between them",
-            platform.base.link
-        ),
-    };
-    fail(
-        link.span(),
-        format!(
-            "link `{name}` of {file} is not on the platform's body: {why}; a corner's upper point is on the platform"
-        ),
-    )
 }
 
 /// Every arm's mount: the carrier link of `on`, or the platform's URDF body for an arm that

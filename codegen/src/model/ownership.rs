@@ -16,8 +16,10 @@ use std::collections::{HashMap, HashSet};
 use std::ops::Range;
 use std::path::PathBuf;
 
+use toml::Spanned;
+
 use super::mounts::{ArmPlacement, UrdfPlatform};
-use super::{Arm, Located, fail};
+use super::{Arm, Located, Vec3, fail};
 
 /// A body of the model that a URDF link can be part of.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -281,4 +283,49 @@ fn remedy(first: Body, second: Body, arms: &[Arm]) -> String {
 /// comes first).
 fn canonical(path: &std::path::Path) -> PathBuf {
     path.canonicalize().unwrap_or_else(|_| path.to_path_buf())
+}
+
+/// A corner's upper point from the URDF link `link` of the platform's body; `owners` says which
+/// body holds a link that is not the platform's.
+pub(super) fn corner_point(
+    link: &Spanned<String>,
+    platform: Option<&UrdfPlatform>,
+    owners: &Owners,
+    arms: &[Arm],
+) -> Result<Vec3, Located> {
+    let Some(platform) = platform else {
+        return fail(
+            link.span(),
+            "a corner names a URDF `link` only on a platform read from a URDF file (`[platform] urdf = { file, link }`); give its `point`",
+        );
+    };
+    let name = link.get_ref();
+    if let Some((_, point)) = platform.placement(name) {
+        return Ok(point);
+    }
+    let file = &platform.base.file;
+    let known = &platform.body.file_links;
+    if !known.contains(name) {
+        let nearest = crate::diagnostic::nearest(name, known.iter().map(String::as_str))
+            .map(|n| format!(" (did you mean `{n}`?)"))
+            .unwrap_or_default();
+        return fail(link.span(), format!("{file} has no link `{name}`{nearest}"));
+    }
+    let why = match owners.body_of(&platform.path, name) {
+        Some(Body::Link { arm, joint }) => format!(
+            "it is part of the link of joint `{}` of arm `{}`, which moves on the platform",
+            urdf_name(&arms[arm], joint),
+            arms[arm].name
+        ),
+        _ => format!(
+            "it is not rigid to the platform link `{}`: a joint that moves on the platform is between them",
+            platform.base.link
+        ),
+    };
+    fail(
+        link.span(),
+        format!(
+            "link `{name}` of {file} is not on the platform's body: {why}; a corner's upper point is on the platform"
+        ),
+    )
 }

@@ -140,7 +140,7 @@ impl RawCorner {
     ) -> Result<Corner, Located> {
         let point = match (&self.point, &self.link) {
             (Some(point), None) => finite_vec(point, "corner point")?,
-            (None, Some(link)) => mounts::corner_point(link, urdf_platform, owners, arms)?,
+            (None, Some(link)) => ownership::corner_point(link, urdf_platform, owners, arms)?,
             (Some(point), Some(_)) => {
                 return fail(
                     point.span(),

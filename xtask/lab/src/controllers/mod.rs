@@ -5,7 +5,6 @@
 use serde::Deserialize;
 
 pub mod carry;
-pub mod closed_chain;
 pub mod turn;
 
 /// The `[controller]` table of a scenario: its `kind` and the task.

@@ -24,7 +24,7 @@ use generated::runtime::{
     frame_kinematics_of, rotation_vector, solve,
 };
 
-use super::carry::{Carry, CarryReport, add3 as add, cross3, norm3, sub3};
+use super::{Carry, CarryReport, add3 as add, cross3, norm3, sub3};
 
 /// Why the computed law found no torques.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -112,7 +112,7 @@ pub fn computed<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F:
     );
     let error = sub3(&target, &position[h1]);
     let rate_error = sub3(&target_velocity, &[object[0], object[1], object[2]]);
-    let rotation_error = rotation_vector(&super::carry::mat_mul_transpose3(&wanted, &rotation[h1]));
+    let rotation_error = rotation_vector(&super::mat_mul_transpose3(&wanted, &rotation[h1]));
     // The target turns with the yaw rate about the vertical only.
     let turn_error = [-object[3], -object[4], qd[3] - object[5]];
     let [kp, kd, kp_r, kd_r] = carry.tracking_gains;

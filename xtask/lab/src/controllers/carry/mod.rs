@@ -8,7 +8,7 @@
 //!   `M_z = I_yaw (ψ̈_ref + kp e_ψ + kd ė_ψ)`; the wrench stands in for the wheels' traction
 //!   (paper eq. 31), so it has no vertical force and no roll or pitch moment.
 //! - The object, by one of two laws (`law`): `"impedance"`, the default, described here, or
-//!   `"computed"`, the closed chain inverted by the model ([`super::closed_chain`]).
+//!   `"computed"`, the closed chain inverted by the model ([`computed`]).
 //! - The object (impedance): an impedance on the object's frame (arm 1's tool, which carries it),
 //!   `w = K e + D ė` towards the pose fixed to the platform (position) and level (orientation,
 //!   following the platform's yaw), shared by the two arms, each `τ_i = J_iᵀ w_i`, on top of
@@ -24,7 +24,9 @@
 use generated::Kinematics;
 use generated::runtime::{Applied, Constraint, rotation_vector};
 
-use super::closed_chain::{ComputedError, computed};
+pub mod computed;
+
+use computed::{ComputedError, computed};
 use serde::Deserialize;
 
 /// The task of `[controller] kind = "carry"`: drive the path, hold the object, squeeze it.
@@ -86,7 +88,7 @@ pub enum CarryLaw {
     #[default]
     Impedance,
     /// The closed chain's dynamics solved for the torques that give the object the error
-    /// dynamics of `tracking_gains` and the commanded internal wrench ([`super::closed_chain`]).
+    /// dynamics of `tracking_gains` and the commanded internal wrench ([`computed`]).
     Computed,
 }
 
