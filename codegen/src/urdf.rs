@@ -336,13 +336,7 @@ impl<'a> Walk<'a> {
         let below = self.children.get(from).cloned().unwrap_or_default();
         for index in below {
             let joint = &self.robot.joints[index];
-            finite(&joint.origin.xyz.0, || {
-                format!("the origin xyz of joint `{}`", joint.name)
-            })?;
-            angles(&joint.origin.rpy.0, || {
-                format!("the origin rpy of joint `{}`", joint.name)
-            })?;
-            let at = compose(&pose, &(rpy(&joint.origin.rpy.0), joint.origin.xyz.0));
+            let at = compose(&pose, &joint_origin(joint)?);
             let child = link(self.robot, &joint.child.link)?;
             match self.roles[index] {
                 Role::LeftOut => self
@@ -802,6 +796,18 @@ fn normalized(joint: &urdf_rs::Joint) -> Result<Vec3, String> {
     crate::rigid::unit_vector(axis)
         .map(|(unit, _)| unit)
         .ok_or_else(|| format!("the axis of joint `{}` is the zero vector", joint.name))
+}
+
+/// The placement of `joint`'s frame in its parent link's (its origin's rotation and position),
+/// once its numbers are checked: finite, of a physical size, angles within range.
+pub(crate) fn joint_origin(joint: &urdf_rs::Joint) -> Result<(Mat3, Vec3), String> {
+    finite(&joint.origin.xyz.0, || {
+        format!("the origin xyz of joint `{}`", joint.name)
+    })?;
+    angles(&joint.origin.rpy.0, || {
+        format!("the origin rpy of joint `{}`", joint.name)
+    })?;
+    Ok((rpy(&joint.origin.rpy.0), joint.origin.xyz.0))
 }
 
 /// Every number of `values` finite and of a physical size (as every number of a model file,

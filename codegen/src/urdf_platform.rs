@@ -162,14 +162,7 @@ impl Walk<'_> {
                         ));
                     }
                 };
-                urdf::finite(&joint.origin.xyz.0, || {
-                    format!("the origin xyz of joint `{}`", joint.name)
-                })?;
-                urdf::angles(&joint.origin.rpy.0, || {
-                    format!("the origin rpy of joint `{}`", joint.name)
-                })?;
-                let placed =
-                    urdf::compose(&at, &(urdf::rpy(&joint.origin.rpy.0), joint.origin.xyz.0));
+                let placed = urdf::compose(&at, &urdf::joint_origin(joint)?);
                 let moved_by = urdf::motion(joint, value)?;
                 stack.push((&joint.child.link, urdf::compose(&placed, &moved_by)));
             }
@@ -204,12 +197,7 @@ fn rigid_ancestors<'a>(
                 ));
             }
         }
-        urdf::finite(&joint.origin.xyz.0, || {
-            format!("the origin xyz of joint `{}`", joint.name)
-        })?;
-        urdf::angles(&joint.origin.rpy.0, || {
-            format!("the origin rpy of joint `{}`", joint.name)
-        })?;
+        urdf::joint_origin(joint)?;
         above.push(joint);
         current = &joint.parent.link;
     }
