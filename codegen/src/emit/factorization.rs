@@ -10,8 +10,8 @@
 use rustc_hash::FxHashMap as HashMap;
 
 use super::Context;
+use super::ir::{Assign, Binding, Expr, Index, Name, Op, Place, Statement};
 use super::schedule::Schedule;
-use super::text::Statement;
 use crate::expr::Id;
 
 /// The factors `L` and `D⁻¹` of a symmetric matrix, as the names the emitted code gives them.
@@ -21,7 +21,7 @@ pub(super) struct Factorization {
     /// The local of each entry of `H` as it is eliminated, of `L`, of `D⁻¹` and of the solution:
     /// asked of the function's allocator (as `h_i_j`, `l_k_i`, `inv_d_k`, `x_i`), so they never
     /// meet a name of the user's.
-    names: HashMap<(Factor, usize, usize), String>,
+    names: HashMap<(Factor, usize, usize), Name>,
 }
 
 /// The kinds of local a factorization and its solves write.
@@ -62,49 +62,54 @@ impl Factorization {
                 }
                 let name = h(i, j);
                 let value = if ctx.arena.is_zero(matrix[i][j]) {
-                    "0.0".to_string()
+                    Expr::number(0.0)
                 } else {
                     schedule.expr(ctx, matrix[i][j])
                 };
-                let mutable = if updated(i, j) { "mut " } else { "" };
-                code.push(format!("let {mutable}{name} = {value};"));
+                let binding = Binding {
+                    name,
+                    mutable: updated(i, j),
+                };
+                code.push(Statement::Let(vec![binding], value));
             }
         }
         for k in (0..n).rev() {
             let (hkk, inv) = (h(k, k), inv_d(k));
-            code.push(format!("let {inv} = 1.0 / {hkk};"));
+            code.push(Statement::bind(
+                &inv,
+                Expr::number(1.0).then(Op::Div, Expr::local(&hkk)),
+            ));
             let ancestors: Vec<usize> = (0..k).rev().filter(|&i| pattern[k][i]).collect();
             for &i in &ancestors {
                 let (lki, hki) = (l(k, i), h(k, i));
-                code.push(format!("let {lki} = {hki} * {inv};"));
+                let value = Expr::local(&hki).then(Op::Mul, Expr::local(&inv));
+                code.push(Statement::bind(&lki, value));
                 for &j in ancestors.iter().filter(|&&j| j <= i) {
-                    let (hij, hkj) = (h(i, j), h(k, j));
-                    code.push(format!("{hij} -= {lki} * {hkj};"));
+                    code.push(update(&h(i, j), Assign::Sub, product(&lki, &h(k, j))));
                 }
             }
         }
-        let code = code.into_iter().map(Statement::Line).collect();
         (f, code)
     }
 
-    fn name(&self, kind: Factor, i: usize, j: usize) -> String {
+    fn name(&self, kind: Factor, i: usize, j: usize) -> Name {
         self.names[&(kind, i, j)].clone()
     }
 
     /// Entry `(i, j)` of `H` (either triangle) as it is eliminated.
-    fn h(&self, i: usize, j: usize) -> String {
+    fn h(&self, i: usize, j: usize) -> Name {
         self.name(Factor::H, i.max(j), i.min(j))
     }
 
-    fn l(&self, k: usize, i: usize) -> String {
+    fn l(&self, k: usize, i: usize) -> Name {
         self.name(Factor::L, k, i)
     }
 
-    fn inv_d(&self, k: usize) -> String {
+    fn inv_d(&self, k: usize) -> Name {
         self.name(Factor::InvD, k, k)
     }
 
-    fn x(&self, i: usize) -> String {
+    fn x(&self, i: usize) -> Name {
         self.name(Factor::X, i, i)
     }
 
@@ -113,8 +118,8 @@ impl Factorization {
     /// `write` is not called for.
     pub(super) fn solve(
         &self,
-        rhs: &[Option<String>],
-        write: impl Fn(usize, &str) -> String,
+        rhs: &[Option<Expr>],
+        write: impl Fn(usize, &Name) -> Statement,
     ) -> Solved {
         let n = rhs.len();
         let mut s = Solving {
@@ -126,7 +131,8 @@ impl Factorization {
         // Every non-zero x_i is scaled by D⁻¹ below, so every one is mutable.
         for (i, value) in rhs.iter().enumerate() {
             if let Some(value) = value {
-                s.code.push(format!("let mut {} = {value};", x(i)));
+                s.code
+                    .push(Statement::Let(vec![Binding::mutable(&x(i))], value.clone()));
             }
         }
         // Lᵀ D L x = b: back through Lᵀ, scale by D⁻¹, forward through L.
@@ -139,7 +145,8 @@ impl Factorization {
             }
         }
         for k in (0..n).filter(|&k| s.non_zero[k]) {
-            s.code.push(format!("{} *= {};", x(k), inv_d(k)));
+            s.code
+                .push(update(&x(k), Assign::Mul, Expr::local(&inv_d(k))));
         }
         for (k, row) in self.pattern.iter().enumerate() {
             let sources: Vec<usize> = (0..k).filter(|&i| row[i] && s.non_zero[i]).collect();
@@ -151,7 +158,7 @@ impl Factorization {
             s.code.push(write(k, &x(k)));
         }
         Solved {
-            code: s.code.into_iter().map(Statement::Line).collect(),
+            code: s.code,
             zeros: (0..n).filter(|&k| !s.non_zero[k]).collect(),
         }
     }
@@ -164,34 +171,34 @@ impl Factorization {
     /// columns at a time in vector registers, each `x_i` loaded and stored once, where a row
     /// operation per step would load and store two rows. The columns' own structural zeros
     /// are not skipped.
-    pub(super) fn solve_columns(&self, out: &str) -> Vec<Statement> {
+    pub(super) fn solve_columns(&self, out: &'static str) -> Vec<Statement> {
         let n = self.pattern.len();
         let (x, l, inv_d) = (|i| self.x(i), |k, i| self.l(k, i), |k| self.inv_d(k));
         let mut body = Vec::new();
         // Every x_i is scaled by D⁻¹, so every one is mutable.
+        let column = |i| vec![Index::At(i), Index::Column];
         for i in 0..n {
-            body.push(format!("let mut {} = {out}[{i}][j];", x(i)));
+            let value = Expr::element(out, column(i));
+            body.push(Statement::Let(vec![Binding::mutable(&x(i))], value));
         }
         // Lᵀ D L x = m: back through Lᵀ, scale by D⁻¹, forward through L (as [`solve`]).
         for k in (0..n).rev() {
             for i in (0..k).rev().filter(|&i| self.pattern[k][i]) {
-                body.push(format!("{} -= {} * {};", x(i), l(k, i), x(k)));
+                body.push(update(&x(i), Assign::Sub, product(&l(k, i), &x(k))));
             }
         }
         for k in 0..n {
-            body.push(format!("{} *= {};", x(k), inv_d(k)));
+            body.push(update(&x(k), Assign::Mul, Expr::local(&inv_d(k))));
         }
         for (k, pattern_row) in self.pattern.iter().enumerate() {
             for i in (0..k).filter(|&i| pattern_row[i]) {
-                body.push(format!("{} -= {} * {};", x(k), l(k, i), x(i)));
+                body.push(update(&x(k), Assign::Sub, product(&l(k, i), &x(i))));
             }
         }
         for i in 0..n {
-            body.push(format!("{out}[{i}][j] = {};", x(i)));
+            body.push(Statement::store(out, column(i), Expr::local(&x(i))));
         }
-        vec![Statement::ColumnLoop(
-            body.into_iter().map(Statement::Line).collect(),
-        )]
+        vec![Statement::ColumnLoop(body)]
     }
 }
 
@@ -200,19 +207,23 @@ impl Factorization {
     /// (`out[k][i]`, `i < k`, structural zeros included), `D⁻¹` on it, zeros above, so that
     /// `H x = b` is solved by `x_i -= out[k][i] x_k` for `k` from the last down to each `i < k`,
     /// `x_k *= out[k][k]`, then `x_k -= out[k][i] x_i` for `k` from the first up.
-    pub(super) fn store(&self, out: &str) -> Vec<Statement> {
+    pub(super) fn store(&self, out: &'static str) -> Vec<Statement> {
         let n = self.pattern.len();
         let mut code = Vec::new();
         for k in 0..n {
             for i in 0..n {
                 let value = if i == k {
-                    self.inv_d(k)
+                    Expr::local(&self.inv_d(k))
                 } else if i < k && self.pattern[k][i] {
-                    self.l(k, i)
+                    Expr::local(&self.l(k, i))
                 } else {
-                    "0.0".to_string()
+                    Expr::number(0.0)
                 };
-                code.push(Statement::Line(format!("{out}[{k}][{i}] = {value};")));
+                code.push(Statement::store(
+                    out,
+                    vec![Index::At(k), Index::At(i)],
+                    value,
+                ));
             }
         }
         code
@@ -229,30 +240,44 @@ pub(super) struct Solved {
 /// A solve being written: its statements and which `x_i` are not structurally zero.
 struct Solving<'f> {
     factors: &'f Factorization,
-    code: Vec<String>,
+    code: Vec<Statement>,
     non_zero: Vec<bool>,
 }
 
 impl Solving<'_> {
     /// `x_target -= l · x_source`, or its first value when `x_target` was still zero (mutable
     /// when it changes again later).
-    fn subtract(&mut self, target: usize, source: usize, l: String, changes_later: bool) {
+    fn subtract(&mut self, target: usize, source: usize, l: Name, changes_later: bool) {
         let (xt, xs) = (self.factors.x(target), self.factors.x(source));
         if self.non_zero[target] {
-            self.code.push(format!("{xt} -= {l} * {xs};"));
+            self.code.push(update(&xt, Assign::Sub, product(&l, &xs)));
         } else {
-            let mutable = if changes_later { "mut " } else { "" };
-            self.code.push(format!("let {mutable}{xt} = -{l} * {xs};"));
+            let binding = Binding {
+                name: xt,
+                mutable: changes_later,
+            };
+            let value = product(&l, &xs).minus();
+            self.code.push(Statement::Let(vec![binding], value));
             self.non_zero[target] = true;
         }
     }
+}
+
+/// `a * b` of two locals.
+fn product(a: &Name, b: &Name) -> Expr {
+    Expr::local(a).then(Op::Mul, Expr::local(b))
+}
+
+/// `local op= value`.
+fn update(local: &Name, op: Assign, value: Expr) -> Statement {
+    Statement::Assign(Place::Local(local.clone()), op, value)
 }
 
 /// The locals of a factorization with `pattern` and of its solves, in a fixed order.
 fn local_names(
     pattern: &[Vec<bool>],
     schedule: &Schedule,
-) -> HashMap<(Factor, usize, usize), String> {
+) -> HashMap<(Factor, usize, usize), Name> {
     let n = pattern.len();
     let mut names = HashMap::default();
     let mut add = |kind: Factor, i: usize, j: usize, wanted: String| {

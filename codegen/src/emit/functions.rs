@@ -1,8 +1,9 @@
 //! What each generated function computes, takes and writes.
 
 use super::factorization::Factorization;
+use super::ir::{self, Expr, Func, Index, Statement};
 use super::schedule::Schedule;
-use super::text::{Statement, WIDTH, count_ops, render};
+use super::text::{WIDTH, render};
 use super::{Context, OpCount};
 use crate::derivation::Derivation;
 use crate::expr::{Id, Symbol};
@@ -20,7 +21,7 @@ pub(super) enum Output {
     Array {
         name: &'static str,
         ty: &'static str,
-        entries: Vec<(String, Id)>,
+        entries: Vec<(Vec<usize>, Id)>,
     },
     /// `out = H⁻¹ rhs` by an unrolled factorization of the symmetric `H` that skips its
     /// structural zeros.
@@ -131,6 +132,8 @@ pub(super) struct Written {
     pub(super) arguments: Vec<String>,
     /// Whether it returns an `f64`.
     pub(super) returns: bool,
+    /// The functions of `crate::math` it calls, in the order of [`Func::ALL`].
+    pub(super) calls: Vec<Func>,
 }
 
 /// The code that writes one output, and what else the signature needs for it.
@@ -364,8 +367,8 @@ fn regressor_specs(r: &crate::regressor::Regressor) -> [FunctionSpec; 4] {
 /// `out[f][i]` for every frame `f` of `rows(f)` (a list of entries of one frame).
 fn per_frame(
     d: &Derivation,
-    entries: impl Fn(&FrameTerms) -> Vec<(String, Id)>,
-) -> Vec<(String, Id)> {
+    entries: impl Fn(&FrameTerms) -> Vec<(Vec<usize>, Id)>,
+) -> Vec<(Vec<usize>, Id)> {
     d.task_space
         .frames
         .iter()
@@ -373,27 +376,31 @@ fn per_frame(
         .flat_map(|(f, frame)| {
             entries(frame)
                 .into_iter()
-                .map(move |(index, id)| (format!("[{f}]{index}"), id))
+                .map(move |(index, id)| (prefixed(f, index), id))
         })
         .collect()
 }
 
-fn indexed(values: &[Id]) -> Vec<(String, Id)> {
+/// `index` with `first` in front of it.
+fn prefixed(first: usize, index: Vec<usize>) -> Vec<usize> {
+    let mut out = Vec::with_capacity(index.len() + 1);
+    out.push(first);
+    out.extend(index);
+    out
+}
+
+fn indexed(values: &[Id]) -> Vec<(Vec<usize>, Id)> {
     values
         .iter()
         .enumerate()
-        .map(|(i, &id)| (format!("[{i}]"), id))
+        .map(|(i, &id)| (vec![i], id))
         .collect()
 }
 
-fn indexed_rows(rows: &[Vec<Id>]) -> Vec<(String, Id)> {
+fn indexed_rows(rows: &[Vec<Id>]) -> Vec<(Vec<usize>, Id)> {
     rows.iter()
         .enumerate()
-        .flat_map(|(i, row)| {
-            row.iter()
-                .enumerate()
-                .map(move |(j, &id)| (format!("[{i}][{j}]"), id))
-        })
+        .flat_map(|(i, row)| row.iter().enumerate().map(move |(j, &id)| (vec![i, j], id)))
         .collect()
 }
 
@@ -574,17 +581,18 @@ fn closed_chain_specs(d: &Derivation, frames: impl Fn() -> [Output; 4]) -> [Func
 fn derivative_specs(d: &Derivation, derivatives: &InverseDynamicsDerivatives) -> Vec<FunctionSpec> {
     use Input::*;
     let corners = d.corner_derivatives.as_deref().unwrap_or_default();
-    let per_corner = |part: fn(&InverseDynamicsDerivatives) -> &Vec<Vec<Id>>| -> Vec<(String, Id)> {
-        corners
-            .iter()
-            .enumerate()
-            .flat_map(|(i, c)| {
-                indexed_rows(part(c))
-                    .into_iter()
-                    .map(move |(at, id)| (format!("[{i}]{at}"), id))
-            })
-            .collect()
-    };
+    let per_corner =
+        |part: fn(&InverseDynamicsDerivatives) -> &Vec<Vec<Id>>| -> Vec<(Vec<usize>, Id)> {
+            corners
+                .iter()
+                .enumerate()
+                .flat_map(|(i, c)| {
+                    indexed_rows(part(c))
+                        .into_iter()
+                        .map(move |(at, id)| (prefixed(i, at), id))
+                })
+                .collect()
+        };
     vec![
         FunctionSpec {
             name: "inverse_dynamics_derivatives",
@@ -651,7 +659,7 @@ impl Context<'_> {
             .outputs
             .iter()
             .any(|o| matches!(o, Output::LinearizedSolve { .. }));
-        let schedule = if computes_accelerations {
+        let mut schedule = if computes_accelerations {
             Schedule::staged(self, roots)
         } else {
             Schedule::new(self, roots)
@@ -678,12 +686,8 @@ impl Context<'_> {
             let unused = if used { "" } else { "_" };
             args.push(format!("{unused}{arg}: &{ty}"));
         }
-        let computed: Vec<Statement> = schedule
-            .bindings()
-            .into_iter()
-            .chain(schedule.statements.iter().cloned())
-            .map(Statement::Line)
-            .collect();
+        let mut computed = schedule.bindings();
+        computed.append(&mut schedule.statements);
         let mut returns = false;
         let mut written_code = Vec::new();
         for output in &spec.outputs {
@@ -731,16 +735,21 @@ impl Context<'_> {
             }
             out.push_str(&format!("){ret} {{\n"));
         }
-        let start = out.len();
         let body = super::fused::body(super::scopes::bounded(body));
         render(&mut out, &body, 1);
         out.push_str("}\n");
-        let ops = count_ops(&out[start..], self.coordinates.len());
+        let mut calls = Vec::new();
+        for statement in &body {
+            statement.for_each_call(&mut |f| calls.push(f));
+        }
+        calls.sort();
+        calls.dedup();
         Written {
             text: out,
-            ops,
+            ops: ir::count_ops(&body, self.coordinates.len()),
             arguments: args,
             returns,
+            calls,
         }
     }
 
@@ -749,7 +758,7 @@ impl Context<'_> {
             Output::Scalar(id) => WrittenOutput {
                 arguments: Vec::new(),
                 returns: true,
-                code: vec![Statement::Line(schedule.expr(self, *id))],
+                code: vec![Statement::Return(schedule.expr(self, *id))],
             },
             Output::Solve { name, matrix, rhs } => {
                 let (factors, mut code) = Factorization::emit(self, schedule, matrix);
@@ -783,12 +792,9 @@ impl Context<'_> {
                 let code = entries
                     .iter()
                     .map(|(index, id)| {
-                        let value = if self.arena.is_zero(*id) {
-                            "0.0".to_string()
-                        } else {
-                            schedule.expr(self, *id)
-                        };
-                        Statement::Line(format!("{name}{index} = {value};"))
+                        let value = self.value(schedule, *id);
+                        let index = index.iter().map(|&i| Index::At(i)).collect();
+                        Statement::store(name, index, value)
                     })
                     .collect();
                 // An array with no entry (no frames, no corners) is not written.
@@ -803,17 +809,13 @@ impl Context<'_> {
                 // Every entry stored once, structural zeros included.
                 let mut code = Vec::new();
                 for (i, &id) in entries.iter().enumerate() {
-                    let value = if self.arena.is_zero(id) {
-                        "0.0".to_string()
-                    } else {
-                        schedule.expr(self, id)
-                    };
-                    code.push(format!("{name}[{i}] = {value};"));
+                    let value = self.value(schedule, id);
+                    code.push(Statement::store(name, vec![Index::At(i)], value));
                 }
                 WrittenOutput {
                     arguments: vec![format!("{name}: &mut [f64; DOF]")],
                     returns: false,
-                    code: code.into_iter().map(Statement::Line).collect(),
+                    code,
                 }
             }
             Output::Matrix { name, rows, shape } => {
@@ -830,29 +832,41 @@ impl Context<'_> {
                         if symmetric && j < i {
                             continue;
                         }
-                        let mut value = if self.arena.is_zero(id) {
-                            "0.0".to_string()
-                        } else {
-                            schedule.expr(self, id)
-                        };
+                        let mut value = self.value(schedule, id);
                         let mirrored = symmetric && j > i;
-                        if mirrored && !is_name(&value) && value != "0.0" {
+                        if mirrored && !value.is_name() {
                             let local = schedule.fresh_name(&format!("{name}_{i}_{j}"));
-                            code.push(format!("let {local} = {value};"));
-                            value = local;
+                            code.push(Statement::bind(&local, value));
+                            value = Expr::local(&local);
                         }
-                        code.push(format!("{name}[{i}][{j}] = {value};"));
+                        let entry = vec![Index::At(i), Index::At(j)];
                         if mirrored {
-                            code.push(format!("{name}[{j}][{i}] = {value};"));
+                            code.push(Statement::store(name, entry, value.clone()));
+                            code.push(Statement::store(
+                                name,
+                                vec![Index::At(j), Index::At(i)],
+                                value,
+                            ));
+                        } else {
+                            code.push(Statement::store(name, entry, value));
                         }
                     }
                 }
                 WrittenOutput {
                     arguments: vec![format!("{name}: &mut [[f64; DOF]; {row_len}]")],
                     returns: false,
-                    code: code.into_iter().map(Statement::Line).collect(),
+                    code,
                 }
             }
+        }
+    }
+
+    /// The expression of an output entry: `0.0` for a structural zero.
+    fn value(&self, schedule: &Schedule, id: Id) -> Expr {
+        if self.arena.is_zero(id) {
+            Expr::number(0.0)
+        } else {
+            schedule.expr(self, id)
         }
     }
 
@@ -862,16 +876,21 @@ impl Context<'_> {
         factors: &Factorization,
         schedule: &Schedule,
         rhs: &[Id],
-        out: &str,
+        out: &'static str,
     ) -> Vec<Statement> {
-        let rhs: Vec<Option<String>> = rhs
+        let rhs: Vec<Option<Expr>> = rhs
             .iter()
             .map(|&b| (!self.arena.is_zero(b)).then(|| schedule.expr(self, b)))
             .collect();
-        let solved = factors.solve(&rhs, |k, x| format!("{out}[{k}] = {x};"));
+        let solved = factors.solve(&rhs, |k, x| {
+            Statement::store(out, vec![Index::At(k)], Expr::local(x))
+        });
         let mut code = solved.code;
-        let zeros = solved.zeros.iter().map(|k| format!("{out}[{k}] = 0.0;"));
-        code.extend(zeros.map(Statement::Line));
+        let zeros = solved
+            .zeros
+            .iter()
+            .map(|&k| Statement::store(out, vec![Index::At(k)], Expr::number(0.0)));
+        code.extend(zeros);
         code
     }
 
@@ -889,11 +908,8 @@ impl Context<'_> {
         let n = rhs.len();
         let (factors, mut code) = Factorization::emit(self, schedule, matrix);
         code.extend(self.vector_solve(&factors, schedule, rhs, "qdd"));
-        let lines = schedule
-            .deferred_bindings()
-            .into_iter()
-            .chain(schedule.deferred.iter().cloned());
-        code.extend(lines.map(Statement::Line));
+        code.extend(schedule.deferred_bindings());
+        code.extend(schedule.deferred.iter().cloned());
         let mut arguments = vec!["qdd: &mut [f64; DOF]".to_string()];
         // Each matrix is written with its right-hand sides, then solved in place by a loop
         // over its columns (`solve_columns`): vector instructions, several columns at a time.
@@ -902,11 +918,15 @@ impl Context<'_> {
             for (i, row) in rows.iter().enumerate() {
                 for (j, &entry) in row.iter().enumerate() {
                     let value = if self.arena.is_zero(entry) {
-                        "0.0".to_string()
+                        Expr::number(0.0)
                     } else {
-                        format!("-({})", schedule.expr(self, entry))
+                        schedule.expr(self, entry).paren().minus()
                     };
-                    code.push(Statement::Line(format!("{name}[{i}][{j}] = {value};")));
+                    code.push(Statement::store(
+                        name,
+                        vec![Index::At(i), Index::At(j)],
+                        value,
+                    ));
                 }
             }
             code.extend(factors.solve_columns(name));
@@ -914,8 +934,12 @@ impl Context<'_> {
         arguments.push(format!("{inverse}: &mut [[f64; DOF]; DOF]"));
         for i in 0..n {
             for j in 0..n {
-                let value = if i == j { "1.0" } else { "0.0" };
-                code.push(Statement::Line(format!("{inverse}[{i}][{j}] = {value};")));
+                let value = Expr::number(if i == j { 1.0 } else { 0.0 });
+                code.push(Statement::store(
+                    inverse,
+                    vec![Index::At(i), Index::At(j)],
+                    value,
+                ));
             }
         }
         code.extend(factors.solve_columns(inverse));
@@ -930,17 +954,10 @@ impl Context<'_> {
 /// Whether a body has a solve's loop over the columns ([`Statement::ColumnLoop`]).
 fn body_has_row_loops(body: &[Statement]) -> bool {
     body.iter().any(|s| match s {
-        Statement::Line(_) => false,
         Statement::ColumnLoop(_) => true,
         Statement::Scope { body, .. } => body_has_row_loops(body),
+        _ => false,
     })
-}
-
-/// Whether `value` is a plain name (a temporary or an input), cheap to write twice.
-fn is_name(value: &str) -> bool {
-    value
-        .chars()
-        .all(|c| c.is_alphanumeric() || c == '_' || c == '.')
 }
 
 fn input_of(s: Symbol) -> Option<Input> {

@@ -2,16 +2,19 @@
 //!
 //! Each function is scheduled on its own: the nodes its outputs need, in id order (a valid
 //! evaluation order, see [`crate::expr`]); a node used more than once becomes one `let`
-//! temporary, a node used once is written inline where it is used. The functions, most of the
-//! file, are written as text in their final layout ([`text`]); the few items around them
-//! (`Params`, constants, trait impls) are built as tokens and formatted by prettyplease. Both
-//! are in-process and deterministic: the same model gives the same bytes on every run.
-//! (Formatting everything through syn and prettyplease took two thirds of the generator's time.)
+//! temporary, a node used once is written inline where it is used. A function is written as a
+//! list of statements of the IR ([`ir`]), on which the passes after the schedule work (stores,
+//! scopes, multiply-adds, operation counts); it is printed once, in its final layout
+//! ([`text`]). The few items around the functions (`Params`, constants, trait impls) are built
+//! as tokens and formatted by prettyplease. Both are in-process and deterministic: the same
+//! model gives the same bytes on every run. (Formatting everything through syn and prettyplease
+//! took two thirds of the generator's time.)
 
 mod c_abi;
 mod factorization;
 mod functions;
 mod fused;
+mod ir;
 mod module;
 mod names;
 mod pairs;
@@ -267,11 +270,13 @@ pub fn emit(model: &Model, derivation: &Derivation, origin: &Origin) -> Result<E
     for (part, specs) in &parts {
         let mut functions = String::new();
         let mut part_reports = Vec::new();
+        let mut calls = Vec::new();
         for spec in specs {
             let Some(written) = texts.next() else {
                 unreachable!("emit_all returns one text per function")
             };
             functions.push_str(&written.text);
+            calls.extend(written.calls.iter().copied());
             part_reports.push(FunctionReport {
                 name: spec.name,
                 ops: written.ops,
@@ -289,7 +294,7 @@ pub fn emit(model: &Model, derivation: &Derivation, origin: &Origin) -> Result<E
         }
         let names: Vec<&'static str> = specs.iter().map(|s| s.name).collect();
         modules.push((*part, names));
-        let body = part_body(*part, &functions);
+        let body = part_body(*part, &functions, &calls);
         let banner = banner(model, derivation, origin, &part_reports);
         part_files.push(EmittedFile {
             path: format!("{folder}/{}.rs", part.module()),
@@ -349,14 +354,14 @@ pub fn emit(model: &Model, derivation: &Derivation, origin: &Origin) -> Result<E
 }
 
 /// A part's file after its banner: its documentation, what it uses of the model's module and of
-/// `crate::math`, and its functions.
-fn part_body(part: Part, functions: &str) -> String {
+/// `crate::math` (the functions its code `calls`), and its functions.
+fn part_body(part: Part, functions: &str, calls: &[ir::Func]) -> String {
     let mut out = format!("//! {}\n\n", part.doc());
     out.push_str(&module_items_used(functions));
-    let code = code_of(functions);
-    let math: Vec<&str> = ["cos", "mul_add", "sin", "sincos", "tanh"]
+    let math: Vec<&str> = ir::Func::ALL
         .into_iter()
-        .filter(|name| text::calls(&code, name) > 0)
+        .filter(|f| calls.contains(f))
+        .map(ir::Func::name)
         .collect();
     out.push_str(&use_line("crate::math", &math));
     out.push('\n');
@@ -589,6 +594,8 @@ pub(super) struct Context<'a> {
     pub(super) derivation: &'a Derivation,
     pub(super) coordinates: Vec<String>,
     pub(super) corners: Vec<String>,
+    /// The name of each parameter, shared by every expression that reads it.
+    params: Vec<ir::Name>,
 }
 
 impl<'a> Context<'a> {
@@ -598,6 +605,20 @@ impl<'a> Context<'a> {
             derivation,
             coordinates: model.coordinate_names(),
             corners: model.corners.iter().map(|c| c.name.clone()).collect(),
+            params: derivation
+                .params
+                .list()
+                .iter()
+                .map(|p| ir::Name::from(p.name.as_str()))
+                .collect(),
+        }
+    }
+
+    /// The field of `Params` a symbol reads, as an expression names it.
+    pub(super) fn param_name(&self, s: Symbol) -> ir::Name {
+        match s {
+            Symbol::Param(i) => self.params[i].clone(),
+            other => ir::Name::from(self.symbol_name(other)),
         }
     }
 

@@ -6,29 +6,29 @@ use std::cell::RefCell;
 use rustc_hash::FxHashMap as HashMap;
 
 use super::Context;
+use super::ir::{Atom, Binding, Expr, Func, Index, Name, Op, Statement};
 use super::names::Names;
 use super::pairs::Slot;
 use super::rewrite::{PairRef, Rewrites};
-use super::text::{float, signed_float};
 use crate::diff::reachable_from;
 use crate::expr::{Arena, Id, Node, Symbol};
 
 /// The evaluation plan of one function: which nodes get temporaries, in which order.
 pub(super) struct Schedule {
-    pub(super) temporaries: HashMap<Id, String>,
-    pub(super) statements: Vec<String>,
+    pub(super) temporaries: HashMap<Id, Name>,
+    pub(super) statements: Vec<Statement>,
     /// Statements that need the accelerations, when those are computed inside the function
     /// (after `statements`) rather than passed in.
-    pub(super) deferred: Vec<String>,
+    pub(super) deferred: Vec<Statement>,
     pub(super) symbols: Vec<Symbol>,
     /// Whether the accelerations are computed in the function, so bound late.
     defer_accelerations: bool,
     /// Nodes written otherwise than as themselves, to reuse what the function computes anyway.
     rewrites: Rewrites,
     /// The temporary of each shared pair.
-    pair_names: HashMap<PairRef, String>,
+    pair_names: HashMap<PairRef, Name>,
     /// The local each input element the function reads is bound to.
-    symbol_names: HashMap<Symbol, String>,
+    symbol_names: HashMap<Symbol, Name>,
     /// Every local name of the function, given out once each (see [`super::names`]).
     names: RefCell<Names>,
 }
@@ -76,103 +76,82 @@ impl Schedule {
     }
 
     /// `let` bindings that give every input element the function reads a readable name.
-    pub(super) fn bindings(&self) -> Vec<String> {
+    pub(super) fn bindings(&self) -> Vec<Statement> {
         self.bind(|s| !(self.defer_accelerations && matches!(s, Symbol::Acceleration(_))))
     }
 
     /// The bindings of the accelerations from `qdd`, for a staged plan once `qdd` is written.
-    pub(super) fn deferred_bindings(&self) -> Vec<String> {
+    pub(super) fn deferred_bindings(&self) -> Vec<Statement> {
         self.bind(|s| matches!(s, Symbol::Acceleration(_)))
     }
 
-    fn bind(&self, wanted: impl Fn(Symbol) -> bool) -> Vec<String> {
+    fn bind(&self, wanted: impl Fn(Symbol) -> bool) -> Vec<Statement> {
         self.symbols
             .iter()
             .filter(|&&s| wanted(s))
             .filter_map(|&s| {
-                let source = match s {
-                    Symbol::Coordinate(i) => format!("q[{i}]"),
-                    Symbol::Speed(i) => format!("qd[{i}]"),
-                    Symbol::Road(i) => format!("road[{i}]"),
-                    Symbol::RoadRate(i) => format!("road_rate[{i}]"),
-                    Symbol::Acceleration(i) => format!("qdd[{i}]"),
-                    Symbol::Force(i) => format!("tau[{i}]"),
+                let (array, i) = match s {
+                    Symbol::Coordinate(i) => ("q", i),
+                    Symbol::Speed(i) => ("qd", i),
+                    Symbol::Road(i) => ("road", i),
+                    Symbol::RoadRate(i) => ("road_rate", i),
+                    Symbol::Acceleration(i) => ("qdd", i),
+                    Symbol::Force(i) => ("tau", i),
                     Symbol::Param(_) => return None,
                 };
-                Some(format!("let {} = {source};", self.symbol_names[&s]))
+                let source = Expr::element(array, vec![Index::At(i)]);
+                Some(Statement::bind(&self.symbol_names[&s], source))
             })
             .collect()
     }
 
     /// A local name for the code written around the schedule (factors, mirrored entries):
     /// `wanted`, or a variant of it that no other local of the function has.
-    pub(super) fn fresh_name(&self, wanted: &str) -> String {
-        self.names.borrow_mut().fresh(wanted)
+    pub(super) fn fresh_name(&self, wanted: &str) -> Name {
+        Name::from(self.names.borrow_mut().fresh(wanted))
     }
 
     /// The expression for `id` where it is used: its temporary, its symbol, or the node inline.
-    pub(super) fn expr(&self, ctx: &Context, id: Id) -> String {
-        let mut out = String::new();
-        self.write_expr(ctx, id, &mut out);
-        out
-    }
-
-    fn write_expr(&self, ctx: &Context, id: Id, out: &mut String) {
+    pub(super) fn expr(&self, ctx: &Context, id: Id) -> Expr {
         if let Some(name) = self.temporaries.get(&id) {
-            out.push_str(name);
-            return;
+            return Expr::local(name);
         }
         match ctx.arena.node(id) {
-            Node::Const(b) => out.push_str(&signed_float(Arena::number(*b))),
+            Node::Const(b) => Expr::number(Arena::number(*b)),
             Node::Symbol(s) => match self.symbol_names.get(s) {
-                Some(local) => out.push_str(local),
-                None => {
-                    out.push_str("p.");
-                    out.push_str(&ctx.symbol_name(*s));
-                }
+                Some(local) => Expr::local(local),
+                None => Expr::Atom(Atom::Param(ctx.param_name(*s))),
             },
-            _ => self.write_inline(ctx, id, out),
+            _ => self.inline(ctx, id),
         }
     }
 
     /// The expression as an operand of `*` or `/`: sums get parentheses.
-    fn write_factor(&self, ctx: &Context, id: Id, out: &mut String) {
+    fn factor(&self, ctx: &Context, id: Id) -> Expr {
         let is_inline_sum =
             !self.temporaries.contains_key(&id) && matches!(ctx.arena.node(id), Node::Sum { .. });
         let is_negative_constant = ctx.arena.as_constant(id).is_some_and(|x| x < 0.0);
+        let e = self.expr(ctx, id);
         if is_inline_sum || is_negative_constant {
-            out.push('(');
-            self.write_expr(ctx, id, out);
-            out.push(')');
+            e.paren()
         } else {
-            self.write_expr(ctx, id, out);
+            e
         }
     }
 
-    /// The node itself, written out once.
-    fn inline(&self, ctx: &Context, id: Id) -> String {
-        let mut out = String::new();
-        self.write_inline(ctx, id, &mut out);
-        out
-    }
-
     /// The value of a shared pair: `a * b`, `a + b` or `a - b`.
-    fn pair_value(&self, ctx: &Context, pair: PairRef) -> String {
-        let (a, b, operator) = match pair {
+    fn pair_value(&self, ctx: &Context, pair: PairRef) -> Expr {
+        let (a, b, op) = match pair {
             PairRef::Factor(k) => {
                 let (a, b) = self.rewrites.factors.pairs[k];
-                (a, b, " * ")
+                (a, b, Op::Mul)
             }
             PairRef::Term(k) => {
                 let (a, b, minus) = self.rewrites.terms.pairs[k];
-                (a, b, if minus { " - " } else { " + " })
+                (a, b, if minus { Op::Sub } else { Op::Add })
             }
         };
-        let mut value = String::new();
-        self.write_factor(ctx, a, &mut value);
-        value.push_str(operator);
-        self.write_factor(ctx, b, &mut value);
-        value
+        self.factor(ctx, a).then(op, self.factor(ctx, b))
     }
 
     /// The terms of the sum `id` as written: its own, or with the shared pairs it takes.
@@ -203,7 +182,7 @@ impl Schedule {
     ///
     /// Terms that carry the same factor `k` (`|k| != 1`) are written `k * (a ± b ...)`: one
     /// multiplication for the group instead of one per term.
-    fn write_terms(&self, ctx: &Context, id: Id, sign: f64, constant: &mut f64, out: &mut String) {
+    fn terms(&self, ctx: &Context, id: Id, sign: f64, constant: &mut f64) -> Terms {
         let entries: Vec<(Entry, f64)> = self
             .sum_entries(ctx, id)
             .into_iter()
@@ -222,15 +201,7 @@ impl Schedule {
             .map(|&(e, c)| self.scale(ctx, e, c))
             .collect();
         let shares_scale = |k: f64| scales.iter().flatten().filter(|s| s.0 == k).count() >= 2;
-        let mut first = true;
-        let mut push_sign = |out: &mut String, negative: bool| {
-            out.push_str(match (std::mem::take(&mut first), negative) {
-                (true, false) => "",
-                (true, true) => "-",
-                (false, false) => " + ",
-                (false, true) => " - ",
-            });
-        };
+        let mut sum = Terms::default();
         let mut groups: Vec<(f64, Vec<(f64, Unit)>)> = Vec::new();
         for (&(entry, c), scale) in entries.iter().zip(&scales) {
             if let Some((k, s, unit)) = *scale
@@ -242,50 +213,34 @@ impl Schedule {
                 }
                 continue;
             }
-            push_sign(out, c < 0.0);
-            self.write_entry(ctx, entry, c, sign, constant, out);
+            let term = self.entry(ctx, entry, c, sign, constant);
+            sum.push(c < 0.0, term);
         }
         for (k, units) in groups {
             let lead = units[0].0;
-            push_sign(out, lead < 0.0);
-            out.push_str(&float(k));
-            out.push_str(" * (");
+            let mut inside = Terms::default();
             for (i, &(s, unit)) in units.iter().enumerate() {
-                if i > 0 {
-                    out.push_str(if s * lead < 0.0 { " - " } else { " + " });
-                }
-                match unit {
-                    Unit::Factor(t) => self.write_factor(ctx, t, out),
-                    Unit::Product(t) => self.write_product(ctx, t, false, out),
-                }
+                let value = match unit {
+                    Unit::Factor(t) => self.factor(ctx, t),
+                    Unit::Product(t) => self.product(ctx, t, false),
+                };
+                inside.push(i > 0 && s * lead < 0.0, value);
             }
-            out.push(')');
+            let group = Expr::number(k).then(Op::Mul, inside.value().paren());
+            sum.push(lead < 0.0, group);
         }
+        sum
     }
 
     /// One term after its sign: a shared pair, `|c| * t`, a nested sum (its constant lifted,
-    /// see [`Schedule::write_terms`]) or the node.
-    fn write_entry(
-        &self,
-        ctx: &Context,
-        entry: Entry,
-        c: f64,
-        sign: f64,
-        constant: &mut f64,
-        out: &mut String,
-    ) {
+    /// see [`Schedule::terms`]) or the node.
+    fn entry(&self, ctx: &Context, entry: Entry, c: f64, sign: f64, constant: &mut f64) -> Expr {
         let t = match entry {
-            Entry::Pair(pair) => {
-                out.push_str(&self.pair_names[&pair]);
-                return;
-            }
+            Entry::Pair(pair) => return Expr::local(&self.pair_names[&pair]),
             Entry::Node(t) => t,
         };
         if c.abs() != 1.0 {
-            out.push_str(&float(c.abs()));
-            out.push_str(" * ");
-            self.write_factor(ctx, t, out);
-            return;
+            return Expr::number(c.abs()).then(Op::Mul, self.factor(ctx, t));
         }
         match ctx.arena.node(t) {
             Node::Sum {
@@ -297,11 +252,9 @@ impl Schedule {
                 && Arena::number(*inner) != 0.0 =>
             {
                 *constant += sign * c * Arena::number(*inner);
-                out.push('(');
-                self.write_terms(ctx, t, sign * c, constant, out);
-                out.push(')');
+                self.terms(ctx, t, sign * c, constant).value().paren()
             }
-            _ => self.write_factor(ctx, t, out),
+            _ => self.factor(ctx, t),
         }
     }
 
@@ -332,109 +285,117 @@ impl Schedule {
     }
 
     /// A product, with its numeric coefficient and sign or (`with_coefficient` false) without.
-    fn write_product(&self, ctx: &Context, id: Id, with_coefficient: bool, out: &mut String) {
+    fn product(&self, ctx: &Context, id: Id, with_coefficient: bool) -> Expr {
         let Node::Product {
             coefficient,
             factors,
         } = ctx.arena.node(id)
         else {
-            return;
+            unreachable!("a product is written from a product node")
         };
         let coefficient = if with_coefficient {
             Arena::number(*coefficient)
         } else {
             1.0
         };
-        if coefficient < 0.0 {
-            out.push('-');
-        }
-        let mut first = true;
-        let mut separator = |out: &mut String| {
-            if !std::mem::take(&mut first) {
-                out.push_str(" * ");
-            }
+        let mut numerator: Option<Expr> = None;
+        let mut times = |e: Expr| {
+            numerator = Some(match numerator.take() {
+                None => e,
+                Some(n) => n.then(Op::Mul, e),
+            });
         };
         if coefficient.abs() != 1.0 {
-            separator(out);
-            out.push_str(&float(coefficient.abs()));
+            times(Expr::number(coefficient.abs()));
         }
         if let Some(list) = self.rewrites.factors.lists.get(&id) {
             for slot in list {
-                separator(out);
-                match slot {
-                    Slot::Item(base) => self.write_factor(ctx, *base, out),
+                times(match slot {
+                    Slot::Item(base) => self.factor(ctx, *base),
                     Slot::Pair { index, .. } => {
-                        out.push_str(&self.pair_names[&PairRef::Factor(*index)]);
+                        Expr::local(&self.pair_names[&PairRef::Factor(*index)])
                     }
-                }
+                });
             }
         } else {
             for &(base, e) in factors.iter().filter(|f| f.1 > 0) {
                 for _ in 0..e {
-                    separator(out);
-                    self.write_factor(ctx, base, out);
+                    times(self.factor(ctx, base));
                 }
             }
         }
-        if first {
-            out.push_str("1.0");
+        let mut value = numerator.unwrap_or_else(|| Expr::number(1.0));
+        if coefficient < 0.0 {
+            value = value.minus();
         }
         let denominator: Vec<(Id, i32)> = factors.iter().filter(|f| f.1 < 0).copied().collect();
         let count: u32 = denominator.iter().map(|f| f.1.unsigned_abs()).sum();
         if count == 0 {
-            return;
+            return value;
         }
-        out.push_str(" / ");
-        if count > 1 {
-            out.push('(');
-        }
-        let mut first = true;
+        let mut below: Option<Expr> = None;
         for (base, e) in denominator {
             for _ in 0..e.unsigned_abs() {
-                if !std::mem::take(&mut first) {
-                    out.push_str(" * ");
-                }
-                self.write_factor(ctx, base, out);
+                let f = self.factor(ctx, base);
+                below = Some(match below.take() {
+                    None => f,
+                    Some(b) => b.then(Op::Mul, f),
+                });
             }
         }
-        if count > 1 {
-            out.push(')');
-        }
+        let below = below.unwrap_or_else(|| Expr::number(1.0));
+        value.then(Op::Div, if count > 1 { below.paren() } else { below })
     }
 
-    fn write_inline(&self, ctx: &Context, id: Id, out: &mut String) {
+    /// The node itself, written out once.
+    fn inline(&self, ctx: &Context, id: Id) -> Expr {
         match ctx.arena.node(id) {
-            Node::Const(_) | Node::Symbol(_) => self.write_expr(ctx, id, out),
+            Node::Const(_) | Node::Symbol(_) => self.expr(ctx, id),
             Node::Sin(a) | Node::Cos(a) | Node::Tanh(a) => {
-                let name = match ctx.arena.node(id) {
-                    Node::Sin(_) => "sin(",
-                    Node::Cos(_) => "cos(",
-                    _ => "tanh(",
+                let func = match ctx.arena.node(id) {
+                    Node::Sin(_) => Func::Sin,
+                    Node::Cos(_) => Func::Cos,
+                    _ => Func::Tanh,
                 };
-                out.push_str(name);
-                self.write_expr(ctx, *a, out);
-                out.push(')');
+                Expr::call(func, vec![self.expr(ctx, *a)])
             }
             Node::Sum { .. } if self.rewrites.negated.contains_key(&id) => {
-                out.push('-');
-                self.write_factor(ctx, self.rewrites.negated[&id], out);
+                self.factor(ctx, self.rewrites.negated[&id]).minus()
             }
             Node::Sum { constant, .. } => {
                 let mut constant = Arena::number(*constant);
-                self.write_terms(ctx, id, 1.0, &mut constant, out);
+                let mut sum = self.terms(ctx, id, 1.0, &mut constant);
                 if constant != 0.0 {
-                    out.push_str(if constant < 0.0 { " - " } else { " + " });
-                    out.push_str(&float(constant.abs()));
+                    sum.push(constant < 0.0, Expr::number(constant.abs()));
                 }
+                sum.value()
             }
             Node::Product { coefficient, .. } if self.rewrites.scaled.contains_key(&id) => {
-                let coefficient = Arena::number(*coefficient);
-                out.push_str(&signed_float(coefficient));
-                out.push_str(" * ");
-                self.write_factor(ctx, self.rewrites.scaled[&id], out);
+                let coefficient = Expr::number(Arena::number(*coefficient));
+                coefficient.then(Op::Mul, self.factor(ctx, self.rewrites.scaled[&id]))
             }
-            Node::Product { .. } => self.write_product(ctx, id, true, out),
+            Node::Product { .. } => self.product(ctx, id, true),
         }
+    }
+}
+
+/// A sum being written term by term, each with its sign: the first a leading `-` when it is
+/// negative, the others added or subtracted.
+#[derive(Default)]
+struct Terms(Option<Expr>);
+
+impl Terms {
+    fn push(&mut self, negative: bool, term: Expr) {
+        self.0 = Some(match self.0.take() {
+            None if negative => term.minus(),
+            None => term,
+            Some(sum) => sum.then(if negative { Op::Sub } else { Op::Add }, term),
+        });
+    }
+
+    /// The sum; a sum of no terms (never written) is zero.
+    fn value(self) -> Expr {
+        self.0.unwrap_or_else(|| Expr::number(0.0))
     }
 }
 
@@ -536,12 +497,12 @@ impl<'c, 'a> Planner<'c, 'a> {
         let names = self.schedule.names.get_mut();
         for s in symbols {
             let local = names.fresh(&self.ctx.symbol_name(s));
-            self.schedule.symbol_names.insert(s, local);
+            self.schedule.symbol_names.insert(s, Name::from(local));
         }
     }
 
     /// A statement, in the first stage or, when it needs the computed accelerations, the second.
-    fn push(&mut self, statement: String, late: bool) {
+    fn push(&mut self, statement: Statement, late: bool) {
         if self.schedule.defer_accelerations && late {
             self.schedule.deferred.push(statement);
         } else {
@@ -552,7 +513,7 @@ impl<'c, 'a> Planner<'c, 'a> {
     /// The temporary of a shared pair of the nodes `a` and `b`.
     fn pair(&mut self, pair: PairRef, a: Id, b: Id) {
         let name = temporary_name(self.ctx, None, self.schedule.names.get_mut());
-        let statement = format!("let {name} = {};", self.schedule.pair_value(self.ctx, pair));
+        let statement = Statement::bind(&name, self.schedule.pair_value(self.ctx, pair));
         let late = self.late[a.index()] || self.late[b.index()];
         self.late_pairs.insert(pair, late);
         self.push(statement, late);
@@ -591,15 +552,17 @@ impl<'c, 'a> Planner<'c, 'a> {
                 let other_name =
                     temporary_name(self.ctx, Some(other), self.schedule.names.get_mut());
                 let angle = self.schedule.expr(self.ctx, arena.operands(id)[0]);
-                let statement = if matches!(node, Node::Sin(_)) {
-                    format!("let ({name}, {other_name}) = sincos({angle});")
+                let (sine, cosine) = if matches!(node, Node::Sin(_)) {
+                    (&name, &other_name)
                 } else {
-                    format!("let ({other_name}, {name}) = sincos({angle});")
+                    (&other_name, &name)
                 };
+                let names = vec![Binding::new(sine), Binding::new(cosine)];
+                let statement = Statement::Let(names, Expr::call(Func::Sincos, vec![angle]));
                 self.schedule.temporaries.insert(other, other_name);
                 statement
             }
-            None => format!("let {name} = {};", self.schedule.inline(self.ctx, id)),
+            None => Statement::bind(&name, self.schedule.inline(self.ctx, id)),
         };
         self.push(statement, late);
         self.schedule.temporaries.insert(id, name);
@@ -635,7 +598,7 @@ fn partner(arena: &Arena, id: Id) -> Option<Id> {
 
 /// The name of a node's temporary (`None`: a shared pair): from its hint or its angle where it
 /// has one, else the next `t<k>`; never one the function has already.
-fn temporary_name(ctx: &Context, id: Option<Id>, names: &mut Names) -> String {
+fn temporary_name(ctx: &Context, id: Option<Id>, names: &mut Names) -> Name {
     let arena = ctx.arena;
     let base = match id.map(|id| (id, arena.node(id))) {
         None => None,
@@ -654,8 +617,8 @@ fn temporary_name(ctx: &Context, id: Option<Id>, names: &mut Names) -> String {
             _ => arena.hint_of(id).map(str::to_string),
         },
     };
-    match base {
+    Name::from(match base {
         Some(b) => names.fresh(&b),
         None => names.temporary(),
-    }
+    })
 }

@@ -19,7 +19,7 @@
 
 use rustc_hash::FxHashMap as HashMap;
 
-use super::text::Statement;
+use super::ir::{Name, Statement};
 
 /// The most `let`s one run holds. rustc 1.95 overflowed at 3000 to 4000 in one chain (8 MiB
 /// stack); two_puma's largest function, 2400, still built. A third of that keeps a margin.
@@ -31,7 +31,7 @@ pub(super) fn bounded(body: Vec<Statement>) -> Vec<Statement> {
 }
 
 fn bounded_at(body: Vec<Statement>, max_lets: usize) -> Vec<Statement> {
-    let lets = body.iter().filter(|s| !defined(s).is_empty()).count();
+    let lets = body.iter().filter(|s| !s.defined().is_empty()).count();
     if lets <= max_lets {
         return body;
     }
@@ -42,13 +42,13 @@ fn bounded_at(body: Vec<Statement>, max_lets: usize) -> Vec<Statement> {
     let mut run_lets = 0;
     for (index, statement) in body.into_iter().enumerate() {
         // A final expression (the value a function returns) stays outside every run.
-        let is_tail = index + 1 == n && !ends_statement(&statement);
+        let is_tail = index + 1 == n && !statement.ends_statement();
         if is_tail {
             out.extend(run.drain(..).map(|(_, s)| s));
             out.push(statement);
             return out;
         }
-        if !defined(&statement).is_empty() {
+        if !statement.defined().is_empty() {
             run_lets += 1;
         }
         run.push((index, statement));
@@ -70,20 +70,22 @@ fn close(run: Vec<(usize, Statement)>, uses: &Uses) -> Vec<Statement> {
     };
     let mut outputs = Vec::new();
     let mut body = Vec::with_capacity(run.len());
-    for (index, statement) in run {
-        let mut statement = statement;
-        for (name, mutable) in defined(&statement) {
-            let changes = uses.changes.get(&name).map_or(&[][..], Vec::as_slice);
-            let changed_in_run = changes.iter().any(|&i| i > index && i <= end);
-            let changed_later = changes.iter().any(|&i| i > end);
-            if mutable
-                && !changed_in_run
-                && let Statement::Line(line) = &mut statement
-            {
-                *line = line.replacen("let mut ", "let ", 1);
-            }
-            if uses.last.get(&name).is_some_and(|&u| u > end) {
-                outputs.push((name, mutable && changed_later));
+    for (index, mut statement) in run {
+        if let Statement::Let(names, _) = &mut statement {
+            for binding in names {
+                let changes = uses
+                    .changes
+                    .get(&binding.name)
+                    .map_or(&[][..], Vec::as_slice);
+                let changed_in_run = changes.iter().any(|&i| i > index && i <= end);
+                let changed_later = changes.iter().any(|&i| i > end);
+                let mutable = binding.mutable;
+                if mutable && !changed_in_run {
+                    binding.mutable = false;
+                }
+                if uses.last.get(&binding.name).is_some_and(|&u| u > end) {
+                    outputs.push((binding.name.clone(), mutable && changed_later));
+                }
             }
         }
         body.push(statement);
@@ -91,12 +93,12 @@ fn close(run: Vec<(usize, Statement)>, uses: &Uses) -> Vec<Statement> {
     vec![Statement::Scope { outputs, body }]
 }
 
-/// Where a body mentions and changes each name.
+/// Where a body mentions and changes each local.
 struct Uses {
     /// The last top-level statement that mentions the name.
-    last: HashMap<String, usize>,
+    last: HashMap<Name, usize>,
     /// The top-level statements that assign to it (`x -= ...`, `x *= ...`).
-    changes: HashMap<String, Vec<usize>>,
+    changes: HashMap<Name, Vec<usize>>,
 }
 
 impl Uses {
@@ -106,120 +108,46 @@ impl Uses {
             changes: HashMap::default(),
         };
         for (index, statement) in body.iter().enumerate() {
-            // Most names are read several times: a key is allocated on the first only.
-            for_each_identifier(statement, &mut |word| match uses.last.get_mut(word) {
+            // Most names are read several times: a key is cloned on the first only.
+            statement.for_each_local(&mut |name| match uses.last.get_mut(name) {
                 Some(last) => *last = index,
                 None => {
-                    uses.last.insert(word.to_string(), index);
+                    uses.last.insert(name.clone(), index);
                 }
             });
-            if let Some(name) = assigned(statement) {
-                uses.changes.entry(name).or_default().push(index);
+            if let Some(name) = statement.assigned() {
+                uses.changes.entry(name.clone()).or_default().push(index);
             }
         }
         uses
     }
 }
 
-/// The local a top-level statement assigns to, if it is an assignment to a local.
-pub(super) fn assigned(statement: &Statement) -> Option<String> {
-    let Statement::Line(line) = statement else {
-        return None;
-    };
-    let (name, rest) = line.split_once(' ')?;
-    let is_local = name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
-    let assigns = ["= ", "+= ", "-= ", "*= ", "/= "]
-        .iter()
-        .any(|op| rest.starts_with(op));
-    (is_local && name != "let" && assigns).then(|| name.to_string())
-}
-
-fn ends_statement(statement: &Statement) -> bool {
-    match statement {
-        Statement::Line(line) => line.ends_with(';'),
-        Statement::Scope { .. } | Statement::ColumnLoop(_) => true,
-    }
-}
-
-/// The names a top-level statement binds, with whether each is mutable.
-pub(super) fn defined(statement: &Statement) -> Vec<(String, bool)> {
-    let Statement::Line(line) = statement else {
-        return Vec::new();
-    };
-    let Some(rest) = line.strip_prefix("let ") else {
-        return Vec::new();
-    };
-    let pattern = rest.split(" = ").next().unwrap_or_default();
-    pattern
-        .trim_matches(|c| c == '(' || c == ')')
-        .split(',')
-        .map(str::trim)
-        .filter(|p| !p.is_empty())
-        .map(|p| match p.strip_prefix("mut ") {
-            Some(name) => (name.to_string(), true),
-            None => (p.to_string(), false),
-        })
-        .collect()
-}
-
-/// The identifiers a statement reads from the scope around it: a block's own locals (a solve's
-/// `x_i`, which shadow any outer ones) are its own.
-pub(super) fn for_each_identifier(statement: &Statement, f: &mut dyn FnMut(&str)) {
-    match statement {
-        Statement::Line(line) => identifiers(line, f),
-        Statement::Scope { body: inner, .. } | Statement::ColumnLoop(inner) => {
-            let own: Vec<String> = inner
-                .iter()
-                .flat_map(|s| defined(s).into_iter().map(|(name, _)| name))
-                .collect();
-            for s in inner {
-                for_each_identifier(s, &mut |word| {
-                    if !own.iter().any(|o| o == word) {
-                        f(word);
-                    }
-                });
-            }
-        }
-    }
-}
-
-/// The identifiers of a line of code: not numbers, not fields after a `.`.
-fn identifiers(line: &str, f: &mut dyn FnMut(&str)) {
-    let bytes = line.as_bytes();
-    let mut i = 0;
-    while i < bytes.len() {
-        let c = bytes[i];
-        if c.is_ascii_alphabetic() || c == b'_' {
-            let start = i;
-            while i < bytes.len() && (bytes[i].is_ascii_alphanumeric() || bytes[i] == b'_') {
-                i += 1;
-            }
-            if start == 0 || bytes[start - 1] != b'.' {
-                f(&line[start..i]);
-            }
-        } else if c.is_ascii_digit() {
-            // A number, its exponent and suffix included.
-            while i < bytes.len() && (bytes[i].is_ascii_alphanumeric() || bytes[i] == b'.') {
-                i += 1;
-            }
-        } else {
-            i += 1;
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::emit::ir::{Assign, Binding, Expr, Func, Index, Op, Place};
     use crate::emit::text::render;
 
-    fn lines(v: &[&str]) -> Vec<Statement> {
-        v.iter().map(|s| Statement::Line(s.to_string())).collect()
+    fn v(name: &str) -> Expr {
+        Expr::local(&Name::from(name))
+    }
+
+    fn bind(name: &str, value: Expr) -> Statement {
+        Statement::bind(&Name::from(name), value)
+    }
+
+    fn q0() -> Expr {
+        Expr::element("q", vec![Index::At(0)])
     }
 
     #[test]
     fn a_short_body_is_unchanged() {
-        let body = lines(&["let a = q[0];", "let b = a * a;", "c[0] = b;"]);
+        let body = vec![
+            bind("a", q0()),
+            bind("b", v("a").then(Op::Mul, v("a"))),
+            Statement::store("c", vec![Index::At(0)], v("b")),
+        ];
         let mut out = String::new();
         render(&mut out, &bounded_at(body, 2), 1);
         assert_eq!(
@@ -230,18 +158,28 @@ mod tests {
 
     #[test]
     fn a_run_hands_on_exactly_what_is_read_after_it() {
-        let body = lines(&[
-            "let a = q[0];",
-            "let mut b = p.a * a;",
-            "let (s_a, c_a) = sincos(a);",
-            "b -= c_a;",
-            "let d = b * s_a;",
-            "c[0] = d + 1.5e-3;",
-            "d",
-        ]);
+        let param = Expr::Atom(crate::emit::ir::Atom::Param(Name::from("a")));
+        let sincos = Expr::call(Func::Sincos, vec![v("a")]);
+        let names = |n: [&str; 2]| n.map(|n| Binding::new(&Name::from(n))).to_vec();
+        let body = vec![
+            bind("a", q0()),
+            Statement::Let(
+                vec![Binding::mutable(&Name::from("b"))],
+                param.then(Op::Mul, v("a")),
+            ),
+            Statement::Let(names(["s_a", "c_a"]), sincos),
+            Statement::Assign(Place::Local(Name::from("b")), Assign::Sub, v("c_a")),
+            bind("d", v("b").then(Op::Mul, v("s_a"))),
+            Statement::store(
+                "c",
+                vec![Index::At(0)],
+                v("d").then(Op::Add, Expr::number(1.5e-3)),
+            ),
+            Statement::Return(v("d")),
+        ];
         let mut out = String::new();
         render(&mut out, &bounded_at(body, 3), 1);
-        let expected = "    let (mut b, s_a, c_a) = {\n        // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.\n        let a = q[0];\n        let b = p.a * a;\n        let (s_a, c_a) = sincos(a);\n        (b, s_a, c_a)\n    };\n    b -= c_a;\n    let d = b * s_a;\n    c[0] = d + 1.5e-3;\n    d\n";
+        let expected = "    let (mut b, s_a, c_a) = {\n        // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.\n        let a = q[0];\n        let b = p.a * a;\n        let (s_a, c_a) = sincos(a);\n        (b, s_a, c_a)\n    };\n    b -= c_a;\n    let d = b * s_a;\n    c[0] = d + 0.0015;\n    d\n";
         assert_eq!(out, expected);
     }
 }

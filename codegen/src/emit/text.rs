@@ -1,50 +1,37 @@
-//! Rust source written directly as text: statements, blocks, and the breaking of long lines.
+//! The printed layout of a function body: statements, blocks, and the breaking of long lines.
 //!
 //! The functions are most of a generated file, and their shape is simple (bindings, `let`
-//! temporaries, assignments, blocks), so they are written as text in their final layout rather
-//! than built as tokens and formatted: that was most of the generator's time. The layout follows
-//! rustfmt's: four spaces per level, lines up to [`WIDTH`] columns, a long expression broken
-//! before its top-level `+` and `-` with the continuation indented one level more.
+//! temporaries, assignments, blocks), so each statement of the IR ([`super::ir`]) is printed
+//! once and laid out here as text rather than built as tokens and formatted: that was most of
+//! the generator's time. The layout follows rustfmt's: four spaces per level, lines up to
+//! [`WIDTH`] columns, a long expression broken before its top-level `+` and `-` with the
+//! continuation indented one level more.
 
-use super::OpCount;
+use super::ir::{Name, Statement};
 
 /// The longest line the writer aims for.
 pub(super) const WIDTH: usize = 100;
 
-/// One statement of a function body.
-pub(super) enum Statement {
-    /// A statement on one (logical) line, broken by [`render`] when it is too long.
-    Line(String),
-    /// `let (a, mut b) = { ...; (a, b) };`: statements in a scope of their own that hand the
-    /// names `outputs` (with whether each is mutable after) to the statements after it.
-    Scope {
-        outputs: Vec<(String, bool)>,
-        body: Vec<Statement>,
-    },
-    /// `for j in 0..DOF { ... }`: the body once per column `j`, its locals its own.
-    ColumnLoop(Vec<Statement>),
-}
-
-/// The first line of a [`Statement::ColumnLoop`], by which [`count_ops`] knows one.
-pub(super) const COLUMN_LOOP: &str = "for j in 0..DOF {";
+/// The first line of a [`Statement::ColumnLoop`].
+const COLUMN_LOOP: &str = "for j in 0..DOF {";
 
 /// Appends `statements` at `indent` levels.
 pub(super) fn render(out: &mut String, statements: &[Statement], indent: usize) {
     for statement in statements {
         match statement {
-            Statement::Line(line) => write_line(out, line, indent),
             Statement::Scope { outputs, body } => render_scope(out, outputs, body, indent),
             Statement::ColumnLoop(body) => {
                 write_line(out, COLUMN_LOOP, indent);
                 render(out, body, indent + 1);
                 write_line(out, "}", indent);
             }
+            line => write_line(out, &line.line(), indent),
         }
     }
 }
 
 /// `let (a, mut b) = {`, the body, `(a, b)` and `};`, the lists broken as rustfmt would.
-fn render_scope(out: &mut String, outputs: &[(String, bool)], body: &[Statement], indent: usize) {
+fn render_scope(out: &mut String, outputs: &[(Name, bool)], body: &[Statement], indent: usize) {
     let pattern: Vec<String> = outputs
         .iter()
         .map(|(name, mutable)| {
@@ -52,7 +39,7 @@ fn render_scope(out: &mut String, outputs: &[(String, bool)], body: &[Statement]
             format!("{m}{name}")
         })
         .collect();
-    let values: Vec<String> = outputs.iter().map(|(name, _)| name.clone()).collect();
+    let values: Vec<String> = outputs.iter().map(|(name, _)| name.to_string()).collect();
     let comment =
         "// A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.";
     match pattern.len() {
@@ -284,76 +271,6 @@ fn split_at_operators(line: &str) -> Vec<&str> {
     }
     pieces.push(&line[start..]);
     pieces
-}
-
-/// The operations of code as this module writes it, read off the text: every binary `+`, `-`,
-/// `*` and `/` (spaced; unary minus never is), compound assignment, a multiplication and an
-/// addition for each `mul_add`, and sine or cosine (two for a `sincos`). Comment lines are
-/// skipped. Counting what is written keeps the counts true to the code whatever the emitter
-/// shares, folds or rewrites. The body of a loop over the columns ([`Statement::ColumnLoop`])
-/// counts `dof` times.
-pub(super) fn count_ops(code: &str, dof: usize) -> OpCount {
-    let mut ops = OpCount::default();
-    let mut times = 1;
-    for line in code.lines().map(str::trim) {
-        if line.starts_with("//") {
-            continue;
-        }
-        // A column loop holds only single statements, so its first `}` is its end.
-        match line {
-            COLUMN_LOOP => times = dof,
-            "}" if times > 1 => times = 1,
-            _ => {
-                let here = line_ops(line);
-                ops.add += times * here.add;
-                ops.mul += times * here.mul;
-                ops.div += times * here.div;
-                ops.trig += times * here.trig;
-            }
-        }
-    }
-    ops
-}
-
-/// The operations of one line (see [`count_ops`]).
-fn line_ops(line: &str) -> OpCount {
-    let mut ops = OpCount::default();
-    let bytes = line.as_bytes();
-    // A continuation line starts with its operator.
-    if bytes.len() > 1 && matches!(bytes[0], b'+' | b'-') && bytes[1] == b' ' {
-        ops.add += 1;
-    }
-    for i in 1..bytes.len().saturating_sub(1) {
-        if bytes[i - 1] != b' ' {
-            continue;
-        }
-        // ` + `, ` - `, ` * `, ` / ` and the compound ` += `, ` -= `, ` *= `, ` /= `.
-        let after = bytes[i + 1];
-        let next = bytes.get(i + 2).copied();
-        let binary = after == b' ' || (after == b'=' && next == Some(b' '));
-        if !binary {
-            continue;
-        }
-        match bytes[i] {
-            b'+' | b'-' => ops.add += 1,
-            b'*' => ops.mul += 1,
-            b'/' => ops.div += 1,
-            _ => {}
-        }
-    }
-    // `mul_add(a, b, c)`: a multiplication and an addition, rounded once.
-    if line.contains("mul_add(") {
-        let fused = calls(line, "mul_add");
-        ops.add += fused;
-        ops.mul += fused;
-    }
-    if line.contains("sin") || line.contains("cos") || line.contains("tanh") {
-        ops.trig += 2 * line.matches("sincos(").count()
-            + calls(line, "sin")
-            + calls(line, "cos")
-            + calls(line, "tanh");
-    }
-    ops
 }
 
 /// How often `line` calls the function `name` (as a whole word, not a method).
