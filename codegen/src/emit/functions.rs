@@ -4,7 +4,7 @@ use super::factorization::Factorization;
 use super::ir::{self, Expr, Func, Index, Statement};
 use super::schedule::Schedule;
 use super::text::{WIDTH, render};
-use super::{Context, OpCount};
+use super::{Argument, Context, OpCount};
 use crate::derivation::Derivation;
 use crate::expr::{Id, Symbol};
 use crate::linearization::InverseDynamicsDerivatives;
@@ -128,8 +128,8 @@ pub(super) struct Written {
     pub(super) text: String,
     /// Its operation count.
     pub(super) ops: OpCount,
-    /// Its arguments as written, `p: &Params` first.
-    pub(super) arguments: Vec<String>,
+    /// Its arguments after `p: &Params`, in order.
+    pub(super) arguments: Vec<Argument>,
     /// Whether it returns an `f64`.
     pub(super) returns: bool,
     /// The functions of `crate::math` it calls, in the order of [`Func::ALL`].
@@ -139,7 +139,7 @@ pub(super) struct Written {
 /// The code that writes one output, and what else the signature needs for it.
 struct WrittenOutput {
     /// The `&mut` arguments it writes through.
-    arguments: Vec<String>,
+    arguments: Vec<Arg>,
     /// Whether the function returns the value.
     returns: bool,
     code: Vec<Statement>,
@@ -668,8 +668,7 @@ impl Context<'_> {
             .symbols
             .iter()
             .any(|s| matches!(s, Symbol::Param(_)));
-        let p = if used_params { "p" } else { "_p" };
-        let mut args = vec![format!("{p}: &Params")];
+        let mut args = vec![Arg::input("p", "Params", used_params)];
         for input in spec.inputs {
             let (arg, ty) = match input {
                 Input::Coordinates => ("q", "[f64; DOF]"),
@@ -683,8 +682,7 @@ impl Context<'_> {
                 .symbols
                 .iter()
                 .any(|s| input_of(*s) == Some(*input));
-            let unused = if used { "" } else { "_" };
-            args.push(format!("{unused}{arg}: &{ty}"));
+            args.push(Arg::input(arg, ty, used));
         }
         let mut computed = schedule.bindings();
         computed.append(&mut schedule.statements);
@@ -724,13 +722,14 @@ impl Context<'_> {
             out.push_str("#[allow(clippy::needless_range_loop)]\n");
         }
         let ret = if returns { " -> f64" } else { "" };
-        let one_line = format!("pub fn {}({}){ret} {{", spec.name, args.join(", "));
+        let written: Vec<String> = args.iter().map(Arg::rust).collect();
+        let one_line = format!("pub fn {}({}){ret} {{", spec.name, written.join(", "));
         if one_line.len() <= WIDTH {
             out.push_str(&one_line);
             out.push('\n');
         } else {
             out.push_str(&format!("pub fn {}(\n", spec.name));
-            for arg in &args {
+            for arg in &written {
                 out.push_str(&format!("    {arg},\n"));
             }
             out.push_str(&format!("){ret} {{\n"));
@@ -747,7 +746,7 @@ impl Context<'_> {
         Written {
             text: out,
             ops: ir::count_ops(&body, self.coordinates.len()),
-            arguments: args,
+            arguments: args.into_iter().skip(1).map(|a| a.argument).collect(),
             returns,
             calls,
         }
@@ -764,7 +763,7 @@ impl Context<'_> {
                 let (factors, mut code) = Factorization::emit(self, schedule, matrix);
                 code.extend(self.vector_solve(&factors, schedule, rhs, name));
                 WrittenOutput {
-                    arguments: vec![format!("{name}: &mut [f64; DOF]")],
+                    arguments: vec![Arg::output(name, "[f64; DOF]", true)],
                     returns: false,
                     code,
                 }
@@ -775,8 +774,8 @@ impl Context<'_> {
                 code.extend(factors.store("factor"));
                 WrittenOutput {
                     arguments: vec![
-                        "qdd: &mut [f64; DOF]".to_string(),
-                        "factor: &mut [[f64; DOF]; DOF]".to_string(),
+                        Arg::output("qdd", "[f64; DOF]", true),
+                        Arg::output("factor", "[[f64; DOF]; DOF]", true),
                     ],
                     returns: false,
                     code,
@@ -798,9 +797,8 @@ impl Context<'_> {
                     })
                     .collect();
                 // An array with no entry (no frames, no corners) is not written.
-                let unused = if entries.is_empty() { "_" } else { "" };
                 WrittenOutput {
-                    arguments: vec![format!("{unused}{name}: &mut {ty}")],
+                    arguments: vec![Arg::output(name, ty, !entries.is_empty())],
                     returns: false,
                     code,
                 }
@@ -813,7 +811,7 @@ impl Context<'_> {
                     code.push(Statement::store(name, vec![Index::At(i)], value));
                 }
                 WrittenOutput {
-                    arguments: vec![format!("{name}: &mut [f64; DOF]")],
+                    arguments: vec![Arg::output(name, "[f64; DOF]", true)],
                     returns: false,
                     code,
                 }
@@ -853,7 +851,7 @@ impl Context<'_> {
                     }
                 }
                 WrittenOutput {
-                    arguments: vec![format!("{name}: &mut [[f64; DOF]; {row_len}]")],
+                    arguments: vec![Arg::output(name, &format!("[[f64; DOF]; {row_len}]"), true)],
                     returns: false,
                     code,
                 }
@@ -910,11 +908,11 @@ impl Context<'_> {
         code.extend(self.vector_solve(&factors, schedule, rhs, "qdd"));
         code.extend(schedule.deferred_bindings());
         code.extend(schedule.deferred.iter().cloned());
-        let mut arguments = vec!["qdd: &mut [f64; DOF]".to_string()];
+        let mut arguments = vec![Arg::output("qdd", "[f64; DOF]", true)];
         // Each matrix is written with its right-hand sides, then solved in place by a loop
         // over its columns (`solve_columns`): vector instructions, several columns at a time.
         for (name, rows) in partials {
-            arguments.push(format!("{name}: &mut [[f64; DOF]; DOF]"));
+            arguments.push(Arg::output(name, "[[f64; DOF]; DOF]", true));
             for (i, row) in rows.iter().enumerate() {
                 for (j, &entry) in row.iter().enumerate() {
                     let value = if self.arena.is_zero(entry) {
@@ -931,7 +929,7 @@ impl Context<'_> {
             }
             code.extend(factors.solve_columns(name));
         }
-        arguments.push(format!("{inverse}: &mut [[f64; DOF]; DOF]"));
+        arguments.push(Arg::output(inverse, "[[f64; DOF]; DOF]", true));
         for i in 0..n {
             for j in 0..n {
                 let value = Expr::number(if i == j { 1.0 } else { 0.0 });
@@ -948,6 +946,40 @@ impl Context<'_> {
             returns: false,
             code,
         }
+    }
+}
+
+/// An argument of a generated function, with whether its body reads or writes it (an unused
+/// one is written `_name`, as Rust asks).
+struct Arg {
+    argument: Argument,
+    used: bool,
+}
+
+impl Arg {
+    fn input(name: &str, ty: &str, used: bool) -> Arg {
+        Arg::new(name, ty, false, used)
+    }
+
+    fn output(name: &str, ty: &str, used: bool) -> Arg {
+        Arg::new(name, ty, true, used)
+    }
+
+    fn new(name: &str, ty: &str, output: bool, used: bool) -> Arg {
+        let argument = Argument {
+            name: name.to_string(),
+            ty: ty.to_string(),
+            output,
+        };
+        Arg { argument, used }
+    }
+
+    /// `name: &ty`, `name: &mut ty`, `_name: ...` when unused.
+    fn rust(&self) -> String {
+        let a = &self.argument;
+        let unused = if self.used { "" } else { "_" };
+        let reference = if a.output { "&mut " } else { "&" };
+        format!("{unused}{}: {reference}{}", a.name, a.ty)
     }
 }
 

@@ -103,20 +103,6 @@ pub struct Argument {
 }
 
 impl Argument {
-    /// Parses `name: &ty` or `name: &mut ty` (a leading `_` of an unused one dropped).
-    fn parse(text: &str) -> Option<Argument> {
-        let (name, ty) = text.split_once(": &")?;
-        let (ty, output) = match ty.strip_prefix("mut ") {
-            Some(ty) => (ty, true),
-            None => (ty, false),
-        };
-        Some(Argument {
-            name: name.trim_start_matches('_').to_string(),
-            ty: ty.to_string(),
-            output,
-        })
-    }
-
     /// The array's dimensions, outermost first, with `DOF`, `CORNERS`, ... as `sizes` says.
     pub fn dimensions(&self, sizes: &dyn Fn(&str) -> Option<usize>) -> Vec<usize> {
         let mut dims = Vec::new();
@@ -283,12 +269,7 @@ pub fn emit(model: &Model, derivation: &Derivation, origin: &Origin) -> Result<E
                 // The text is the function from its doc comment to its closing brace.
                 lines: written.text.lines().count(),
                 doc: spec.doc,
-                arguments: written
-                    .arguments
-                    .iter()
-                    .skip(1)
-                    .filter_map(|a| Argument::parse(a))
-                    .collect(),
+                arguments: written.arguments,
                 returns_scalar: written.returns,
             });
         }
