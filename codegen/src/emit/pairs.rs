@@ -22,6 +22,10 @@ pub(super) trait Item: Copy + Ord {
     type Key: Copy + Ord + Hash;
     /// The pair that `self` and `other` form, and whether a list holding them takes it negated.
     fn pair(self, other: Self) -> (Self::Key, bool);
+    /// The node of the item.
+    fn node(self) -> Id;
+    /// The nodes of the two items that form `key`.
+    fn nodes(key: Self::Key) -> (Id, Id);
 }
 
 /// A factor: the pair `(a, b)`, `a <= b`, is `a * b`.
@@ -29,6 +33,12 @@ impl Item for Id {
     type Key = (Id, Id);
     fn pair(self, other: Id) -> ((Id, Id), bool) {
         ((self.min(other), self.max(other)), false)
+    }
+    fn node(self) -> Id {
+        self
+    }
+    fn nodes(key: (Id, Id)) -> (Id, Id) {
+        key
     }
 }
 
@@ -43,6 +53,12 @@ impl Item for (Id, bool) {
             (other, self)
         };
         ((x.0, y.0, x.1 != y.1), x.1)
+    }
+    fn node(self) -> Id {
+        self.0
+    }
+    fn nodes(key: (Id, Id, bool)) -> (Id, Id) {
+        (key.0, key.1)
     }
 }
 
@@ -143,16 +159,14 @@ fn share<T: Item>(lists: Vec<(Id, Vec<Slot<T>>)>) -> Shared<T> {
         shared.pairs.push(key);
         for &member in &members[&key] {
             let list = &mut lists[member].1;
-            let before = distinct_pairs(list);
-            let Some(negated) = take(list, key) else {
+            let Some((negated, x, y)) = take(list, key) else {
                 continue;
             };
             list.push(Slot::Pair { index, negated });
             list.sort();
             changed[member] = true;
-            let after = distinct_pairs(list);
-            for gone in before.iter().filter(|k| !after.contains(k)) {
-                if let Some(c) = counts.get_mut(gone) {
+            for gone in gone_pairs(list, x, y) {
+                if let Some(c) = counts.get_mut(&gone) {
                     *c -= 1;
                 }
             }
@@ -176,23 +190,51 @@ fn items<T: Item>(list: &[Slot<T>]) -> Vec<T> {
         .collect()
 }
 
-/// The distinct pairs the items of `list` form.
+/// The distinct pairs the items of `list` form, in order.
 fn distinct_pairs<T: Item>(list: &[Slot<T>]) -> Vec<T::Key> {
     let items = items(list);
-    let mut keys = Vec::new();
+    let mut keys = Vec::with_capacity(items.len() * items.len().saturating_sub(1) / 2);
     for i in 0..items.len() {
         for j in i + 1..items.len() {
-            let key = items[i].pair(items[j]).0;
-            if !keys.contains(&key) {
-                keys.push(key);
-            }
+            keys.push(items[i].pair(items[j]).0);
         }
     }
+    keys.sort_unstable();
+    keys.dedup();
     keys
 }
 
-/// Removes two items that form `key` from `list`; whether the list takes the pair negated.
-fn take<T: Item>(list: &mut Vec<Slot<T>>, key: T::Key) -> Option<bool> {
+/// The pairs that `list`, from which the items `x` and `y` were just taken, can no longer form:
+/// only a pair of `x` or `y` with another item can be gone, and it is unless the items left
+/// form it again (another copy of a repeated factor).
+fn gone_pairs<T: Item>(list: &[Slot<T>], x: T, y: T) -> Vec<T::Key> {
+    let left = items(list);
+    let mut candidates: Vec<T::Key> = vec![x.pair(y).0];
+    for &z in &left {
+        candidates.push(x.pair(z).0);
+        candidates.push(y.pair(z).0);
+    }
+    candidates.sort_unstable();
+    candidates.dedup();
+    candidates.retain(|&key| !forms(&left, key));
+    candidates
+}
+
+/// Whether two of `items` form `key`.
+fn forms<T: Item>(items: &[T], key: T::Key) -> bool {
+    let (a, b) = T::nodes(key);
+    let with = |node: Id| {
+        items
+            .iter()
+            .enumerate()
+            .filter(move |(_, t)| t.node() == node)
+    };
+    with(a).any(|(i, &u)| with(b).any(|(j, &v)| i != j && u.pair(v).0 == key))
+}
+
+/// Removes two items that form `key` from `list`: whether the list takes the pair negated, and
+/// the two items.
+fn take<T: Item>(list: &mut Vec<Slot<T>>, key: T::Key) -> Option<(bool, T, T)> {
     for i in 0..list.len() {
         let Slot::Item(x) = list[i] else { continue };
         for j in i + 1..list.len() {
@@ -201,7 +243,7 @@ fn take<T: Item>(list: &mut Vec<Slot<T>>, key: T::Key) -> Option<bool> {
             if k == key {
                 list.remove(j);
                 list.remove(i);
-                return Some(negated);
+                return Some((negated, x, y));
             }
         }
     }
