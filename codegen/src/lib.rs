@@ -61,6 +61,22 @@ pub enum Error {
     Emit(#[from] emit::EmitError),
 }
 
+/// What a long generation reports as it goes, from the thread that did the work: the
+/// functions are written on every core, so `function_written` is called from several at once.
+/// Every method does nothing unless implemented.
+pub trait Progress: Sync {
+    /// The equations are derived: `nodes` expression nodes in `time`; `functions` are to be
+    /// written.
+    fn derived(&self, _model: &str, _nodes: usize, _functions: usize, _time: Duration) {}
+    /// One function is written: its operation count and lines, and how long it took.
+    fn function_written(&self, _name: &str, _ops: OpCount, _lines: usize, _time: Duration) {}
+}
+
+/// A [`Progress`] that reports nothing.
+pub struct Quiet;
+
+impl Progress for Quiet {}
+
 /// Wall time of each stage of one generation.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Timings {
@@ -116,19 +132,37 @@ pub fn generate_as(
     dir: &std::path::Path,
     command: &str,
 ) -> Result<Generated, Error> {
+    generate_reporting(text, path, dir, command, &Quiet)
+}
+
+/// [`generate_as`], telling `progress` how it goes.
+pub fn generate_reporting(
+    text: &str,
+    path: &str,
+    dir: &std::path::Path,
+    command: &str,
+    progress: &dyn Progress,
+) -> Result<Generated, Error> {
     let start = Instant::now();
     let model = model::parse_in(text, path, dir)?;
     let parsed = Instant::now();
     let derivation = derivation::derive(&model);
     check::derived_equations(text, path, &model, &derivation)?;
     let derived = Instant::now();
+    let functions = emit::function_count(&derivation);
+    progress.derived(
+        &model.name,
+        derivation.arena.len(),
+        functions,
+        derived - parsed,
+    );
     let hash = hex(&Sha256::digest(text.as_bytes()));
     let origin = emit::Origin {
         model_path: path.to_string(),
         command: command.to_string(),
         model_hash: hash,
     };
-    let emitted = emit::emit(&model, &derivation, &origin)?;
+    let emitted = emit::emit(&model, &derivation, &origin, progress)?;
     let emitted_at = Instant::now();
     Ok(Generated {
         files: emitted.files,

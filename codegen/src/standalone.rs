@@ -71,6 +71,15 @@ pub struct StandaloneCrate {
 
 /// Generates the crate of the model file `model_file` that is to live in `crate_dir`.
 pub fn generate(model_file: &Path, crate_dir: &Path) -> Result<StandaloneCrate, Error> {
+    generate_reporting(model_file, crate_dir, &crate::Quiet)
+}
+
+/// [`generate`], telling `progress` how it goes.
+pub fn generate_reporting(
+    model_file: &Path,
+    crate_dir: &Path,
+    progress: &dyn crate::Progress,
+) -> Result<StandaloneCrate, Error> {
     let crate_dir = absolute(crate_dir);
     let base = crate_dir.parent().unwrap_or(Path::new("/")).to_path_buf();
     let model_file = absolute(model_file);
@@ -82,7 +91,7 @@ pub fn generate(model_file: &Path, crate_dir: &Path) -> Result<StandaloneCrate, 
     );
     let text = crate::model::read_source(&model_file, &model_path)?;
     let dir = model_file.parent().unwrap_or(&base);
-    let generated = crate::generate_as(&text, &model_path, dir, &command)?;
+    let generated = crate::generate_reporting(&text, &model_path, dir, &command, progress)?;
     workspace::check_name_is_stem(&generated, &model_file, &text, &model_path)?;
     let name = generated.model.name.clone();
     let package = format!("{name}_dynamics");

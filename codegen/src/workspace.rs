@@ -42,9 +42,20 @@ pub fn display_path(root: &Path, file: &Path) -> String {
 /// Reads and generates one model file. The model's `name` must be the file's stem, so that the
 /// generated module of `models/<name>.toml` is always `generated/src/models/<name>/`.
 pub fn generate_file(root: &Path, file: &Path) -> Result<Generated, Error> {
+    generate_file_reporting(root, file, &crate::Quiet)
+}
+
+/// [`generate_file`], telling `progress` how it goes.
+pub fn generate_file_reporting(
+    root: &Path,
+    file: &Path,
+    progress: &dyn crate::Progress,
+) -> Result<Generated, Error> {
     let path = display_path(root, file);
     let text = crate::model::read_source(file, &path)?;
-    let generated = crate::generate_in(&text, &path, file.parent().unwrap_or(root))?;
+    let command = format!("{REGENERATE} {path}");
+    let dir = file.parent().unwrap_or(root);
+    let generated = crate::generate_reporting(&text, &path, dir, &command, progress)?;
     check_name_is_stem(&generated, file, &text, &path)?;
     Ok(generated)
 }

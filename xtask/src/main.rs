@@ -21,6 +21,8 @@ use cli::{Cli, Command};
 use codegen::workspace::{self, GENERATED_DIR, REGENERATE};
 
 mod cli;
+mod interrupt;
+mod progress;
 
 // The generator builds and drops millions of small vectors and strings (expression nodes,
 // lines of code): with mimalloc it runs in four fifths of the time it takes with the system's.
@@ -47,6 +49,7 @@ fn report_error(e: anyhow::Error) {
 
 fn run(cli: Cli) -> Result<ExitCode> {
     let root = workspace_root();
+    interrupt::install();
     match cli.command {
         Command::Gen {
             models,
@@ -137,6 +140,16 @@ struct Mode {
 }
 
 fn generate(root: &Path, models: &[PathBuf], mode: Mode) -> Result<ExitCode> {
+    generate_unless(root, models, mode, interrupt::requested)
+}
+
+/// [`generate`], asking `interrupted` whether a Ctrl-C came while the files were written.
+fn generate_unless(
+    root: &Path,
+    models: &[PathBuf],
+    mode: Mode,
+    interrupted: fn() -> bool,
+) -> Result<ExitCode> {
     let Mode { check, force } = mode;
     let files = if models.is_empty() {
         workspace::model_files(root).context("listing models/")?
@@ -153,9 +166,10 @@ fn generate(root: &Path, models: &[PathBuf], mode: Mode) -> Result<ExitCode> {
     let _lock = workspace::GenerationLock::acquire(root).context("locking the generated files")?;
     // Everything is generated in memory first, so a bad model leaves every file untouched.
     let mut all = Vec::new();
+    let progress = progress::Lines::default();
     for file in &files {
         let start = Instant::now();
-        let generated = workspace::generate_file(root, file)?;
+        let generated = workspace::generate_file_reporting(root, file, &progress)?;
         for warning in &generated.model.warnings {
             eprintln!("warning: {warning}");
         }
@@ -205,7 +219,9 @@ fn generate(root: &Path, models: &[PathBuf], mode: Mode) -> Result<ExitCode> {
         }
     }
     let mut stale = false;
+    let writing = interrupt::Writing::begin();
     // A model's module was once one file, `<name>.rs`; beside its folder it would not build.
+    let mut legacy_files = Vec::new();
     for (path, _) in &outputs {
         let Some(folder) = path.strip_suffix("/mod.rs") else {
             continue;
@@ -216,8 +232,7 @@ fn generate(root: &Path, models: &[PathBuf], mode: Mode) -> Result<ExitCode> {
                 eprintln!("{folder}.rs is a module of the old one-file layout");
                 stale = true;
             } else {
-                std::fs::remove_file(&legacy).with_context(|| format!("removing {folder}.rs"))?;
-                println!("removed {folder}.rs (a model's module is a folder now)");
+                legacy_files.push((legacy, folder.to_string()));
             }
         }
     }
@@ -241,11 +256,27 @@ fn generate(root: &Path, models: &[PathBuf], mode: Mode) -> Result<ExitCode> {
             report.push(format!("unchanged {path}"));
         }
     }
+    if interrupted() {
+        drop(staged);
+        eprintln!("interrupted: nothing was written");
+        return Ok(ExitCode::from(interrupt::EXIT_STATUS));
+    }
     staged
         .commit()
         .context("moving the generated files into place")?;
+    for (legacy, folder) in legacy_files {
+        std::fs::remove_file(&legacy).with_context(|| format!("removing {folder}.rs"))?;
+        report.push(format!(
+            "removed {folder}.rs (a model's module is a folder now)"
+        ));
+    }
+    drop(writing);
     for line in report {
         println!("{line}");
+    }
+    if interrupted() {
+        eprintln!("interrupted: every file was written before stopping");
+        return Ok(ExitCode::from(interrupt::EXIT_STATUS));
     }
     if stale {
         eprintln!("run `{REGENERATE}` to regenerate");
@@ -264,12 +295,14 @@ fn standalone(models: &[PathBuf], dir: &Path, mode: Mode) -> Result<ExitCode> {
     };
     codegen::standalone::refuse_inside_workspace(dir, &workspace_root())?;
     let start = Instant::now();
-    let krate = codegen::standalone::generate(model, dir)?;
+    let krate = codegen::standalone::generate_reporting(model, dir, &progress::Lines::default())?;
     for warning in &krate.generated.model.warnings {
         eprintln!("warning: {warning}");
     }
     report(&krate.generated, start.elapsed());
+    let writing = interrupt::Writing::begin();
     let outcome = codegen::standalone::write(&krate, dir, mode.check, mode.force)?;
+    drop(writing);
     let shown = |path: &str| dir.join(path).display().to_string();
     if mode.check {
         let stale: Vec<&String> = outcome.written.iter().chain(&outcome.removed).collect();
@@ -299,6 +332,10 @@ fn standalone(models: &[PathBuf], dir: &Path, mode: Mode) -> Result<ExitCode> {
         krate.package,
         dir.display()
     );
+    if interrupt::requested() {
+        eprintln!("interrupted: every file was written before stopping");
+        return Ok(ExitCode::from(interrupt::EXIT_STATUS));
+    }
     Ok(ExitCode::SUCCESS)
 }
 
@@ -392,6 +429,21 @@ mod tests {
         fn drop(&mut self) {
             let _ = std::fs::remove_dir_all(&self.0);
         }
+    }
+
+    #[test]
+    fn a_ctrl_c_while_the_files_are_staged_leaves_every_generated_file_untouched() {
+        let s = Scratch::new("interrupted");
+        let model = s.write("models/pendulum.toml", PENDULUM);
+        let old = codegen::workspace::seal("// old\n", "old body\n");
+        s.write("generated/src/models/pendulum/mod.rs", &old);
+        s.write("generated/src/models/mod.rs", &old);
+        let outcome = generate_unless(&s.0, &[model], WRITE, || true);
+        assert_eq!(outcome.unwrap(), ExitCode::from(interrupt::EXIT_STATUS));
+        assert_eq!(s.read("generated/src/models/pendulum/mod.rs"), old);
+        assert_eq!(s.read("generated/src/models/mod.rs"), old);
+        let leftovers = workspace::files_under(&s.0.join(GENERATED_DIR));
+        assert_eq!(leftovers.len(), 2, "{leftovers:?}");
     }
 
     #[test]

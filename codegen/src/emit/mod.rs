@@ -191,11 +191,22 @@ pub struct EmitError(String);
 /// The text and operation count of each function of `specs`, in their order. The functions
 /// are independent (each reads the shared arena and plans its own schedule), so they are
 /// written on every core: the largest model's emission is most of the generator's time.
-fn emit_all(context: &Context, specs: &[&FunctionSpec]) -> Vec<functions::Written> {
+fn emit_all(
+    context: &Context,
+    specs: &[&FunctionSpec],
+    progress: &dyn crate::Progress,
+) -> Vec<functions::Written> {
+    let write = |spec: &FunctionSpec| {
+        let start = std::time::Instant::now();
+        let written = context.function(spec);
+        let lines = written.text.lines().count();
+        progress.function_written(spec.name, written.ops, lines, start.elapsed());
+        written
+    };
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let threads = threads.min(specs.len()).max(1);
     if threads == 1 {
-        return specs.iter().map(|spec| context.function(spec)).collect();
+        return specs.iter().map(|spec| write(spec)).collect();
     }
     // Each thread takes the next function not yet taken: their sizes differ by a hundredfold.
     let next = std::sync::atomic::AtomicUsize::new(0);
@@ -209,7 +220,7 @@ fn emit_all(context: &Context, specs: &[&FunctionSpec]) -> Vec<functions::Writte
                         let Some(spec) = specs.get(i) else {
                             return mine;
                         };
-                        mine.push((i, context.function(spec)));
+                        mine.push((i, write(spec)));
                     }
                 })
             })
@@ -238,8 +249,19 @@ pub struct Origin {
     pub model_hash: String,
 }
 
-/// Emits the module for `model`, with banners that say where it comes from.
-pub fn emit(model: &Model, derivation: &Derivation, origin: &Origin) -> Result<Emitted, EmitError> {
+/// How many functions [`emit`] writes for `derivation`.
+pub(crate) fn function_count(derivation: &Derivation) -> usize {
+    parts(derivation).iter().map(|(_, specs)| specs.len()).sum()
+}
+
+/// Emits the module for `model`, with banners that say where it comes from, telling `progress`
+/// of each function as it is written.
+pub fn emit(
+    model: &Model,
+    derivation: &Derivation,
+    origin: &Origin,
+    progress: &dyn crate::Progress,
+) -> Result<Emitted, EmitError> {
     if derivation.arena.has_non_finite() {
         return Err(EmitError(
             "a value of the model overflows to a number that is not finite once folded; use smaller values or keep parameters as run-time fields".into(),
@@ -252,7 +274,7 @@ pub fn emit(model: &Model, derivation: &Derivation, origin: &Origin) -> Result<E
     let mut modules = Vec::new();
     let parts = parts(derivation);
     let specs: Vec<&FunctionSpec> = parts.iter().flat_map(|(_, specs)| specs).collect();
-    let mut texts = emit_all(&context, &specs).into_iter();
+    let mut texts = emit_all(&context, &specs, progress).into_iter();
     for (part, specs) in &parts {
         let mut functions = String::new();
         let mut part_reports = Vec::new();
