@@ -2,8 +2,8 @@
 
 use generated::models::{
     baxter_platform, cart_pole, double_pendulum, geared_pendulum, kinova_platform, panda_platform,
-    pendulum, pr2_platform, tiago_dual_platform, torso_tree, trio_platform, trio_platform_baked,
-    two_puma, two_puma_baked, two_puma6,
+    pendulum, pr2_platform, screw_lift, tiago_dual_platform, torso_tree, trio_platform,
+    trio_platform_baked, two_puma, two_puma_baked, two_puma6,
 };
 use generated::{Dynamics, Linearization};
 use verification::{array, golden, relative_deviation};
@@ -318,6 +318,37 @@ fn arms_mounted_on_a_torso_match_pinocchio() {
         { torso_tree::CORNERS },
         { torso_tree::FRAMES },
     >("torso_tree");
+}
+
+/// Helical joints (a lead-screw lift and a screw wrist on a tilted axis) against Pinocchio's own
+/// JointModelHelicalUnaligned: H, C, G, the inverse and forward dynamics, the frame's pose,
+/// Jacobian and bias acceleration, the centre of mass, and the derivatives.
+#[test]
+fn helical_joints_match_pinocchios_screw_joint() {
+    let d = deviation::<screw_lift::ScrewLift, { screw_lift::DOF }, { screw_lift::CORNERS }>(
+        "screw_lift",
+    );
+    assert!(d.worst() < 1e-12, "{d:?}");
+    let t = task_space_deviation::<
+        screw_lift::ScrewLift,
+        { screw_lift::DOF },
+        { screw_lift::CORNERS },
+        { screw_lift::FRAMES },
+    >("screw_lift");
+    assert!(t.iter().all(|&x| x < 1e-12), "{t:?}");
+    let derivatives = derivative_deviation::<
+        screw_lift::ScrewLift,
+        { screw_lift::DOF },
+        { screw_lift::CORNERS },
+    >("screw_lift");
+    assert!(
+        derivatives.iter().all(|&x| x < DERIVATIVE_TOLERANCE),
+        "{derivatives:?}"
+    );
+    println!(
+        "screw_lift: worst {:.1e} over H, C, G, ID, FD; task space {t:?}; derivatives {derivatives:?}",
+        d.worst()
+    );
 }
 
 /// The generated derivatives against Pinocchio's computeRNEADerivatives and

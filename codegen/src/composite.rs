@@ -51,16 +51,17 @@ pub fn gravity_terms(arena: &mut Arena, kin: &Kinematics, dof: usize) -> Vec<Id>
     for (i, frame) in kin.tree.iter().enumerate() {
         let Some(joint) = &frame.joint else { continue };
         let c = &composite[i];
-        let term = match joint.kind {
-            JointKind::Revolute => {
+        let term = joint.kind.along(
+            arena,
+            |arena| {
                 let torque = vector::cross(arena, &c.moment, &frame.gravity);
                 vector::dot(arena, &joint.axis, &torque)
-            }
-            JointKind::Prismatic => {
+            },
+            |arena| {
                 let along = vector::dot(arena, &joint.axis, &frame.gravity);
                 arena.mul(c.mass, along)
-            }
-        };
+            },
+        );
         let own = arena.neg(term);
         crate::newton_euler::project(arena, &mut g, joint, own);
     }
@@ -84,21 +85,28 @@ pub fn mass_matrix(arena: &mut Arena, kin: &Kinematics, dof: usize) -> Vec<Vec<I
         let c = &composite[i];
         // The momentum (force f, moment n about the origin) of the composite moving with a unit
         // rate of this joint.
-        let (mut f, mut n) = match joint.kind {
-            JointKind::Revolute => (
-                vector::cross(arena, &joint.axis, &c.moment),
-                vector::mul_vector(arena, &c.inertia, &joint.axis),
-            ),
-            JointKind::Prismatic => (
-                vector::scale(arena, c.mass, &joint.axis),
-                vector::cross(arena, &c.moment, &joint.axis),
-            ),
-        };
+        let (mut f, mut n) = joint.kind.along(
+            arena,
+            |arena| {
+                (
+                    vector::cross(arena, &joint.axis, &c.moment),
+                    vector::mul_vector(arena, &c.inertia, &joint.axis),
+                )
+            },
+            |arena| {
+                (
+                    vector::scale(arena, c.mass, &joint.axis),
+                    vector::cross(arena, &c.moment, &joint.axis),
+                )
+            },
+        );
+        // What a joint feels of the momentum: its motion subspace applied to (f, n).
         let along = |arena: &mut Arena, kind: JointKind, axis: &Vector, f: &Vector, n: &Vector| {
-            match kind {
-                JointKind::Revolute => vector::dot(arena, axis, n),
-                JointKind::Prismatic => vector::dot(arena, axis, f),
-            }
+            kind.along(
+                arena,
+                |arena| vector::dot(arena, axis, n),
+                |arena| vector::dot(arena, axis, f),
+            )
         };
         let own = along(arena, joint.kind, &joint.axis, &f, &n);
         accumulate(arena, &mut h, driver(joint), driver(joint), true, own);

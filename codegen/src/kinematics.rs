@@ -297,29 +297,7 @@ pub fn build(model: &Model, arena: &mut Arena, params: &mut Parameters) -> Kinem
             let origin = params.vector(arena, &format!("{name}_origin"), joint.origin, &origin_doc);
             let fixed = vector::constant_matrix(arena, joint.origin_rotation);
             let axis = vector::constant_vector(arena, joint.axis);
-            let mut slide = vector::zero_vector(arena);
-            let step = match joint.kind {
-                JointKind::Revolute => {
-                    let turn = vector::axis_rotation(arena, joint.axis, q);
-                    Step {
-                        rotation: vector::mul_matrix(arena, &fixed, &turn),
-                        offset: origin,
-                        angular_rate: vector::scale(arena, qd, &axis),
-                        linear_rate: vector::zero_vector(arena),
-                    }
-                }
-                JointKind::Prismatic => {
-                    let slide_parent = vector::mul_vector(arena, &fixed, &axis);
-                    slide = slide_parent;
-                    let slide = vector::scale(arena, q, &slide_parent);
-                    Step {
-                        rotation: fixed,
-                        offset: vector::add(arena, &origin, &slide),
-                        angular_rate: vector::zero_vector(arena),
-                        linear_rate: vector::scale(arena, qd, &axis),
-                    }
-                }
-            };
+            let (slide, step) = joint_step(arena, joint, fixed, origin, q, qd);
             let (parent_frame, parent_index) = match joint.parent {
                 Some(p) => (&frames[p].0, frames[p].1),
                 None => (&mount_frame, mount_index),
@@ -564,4 +542,42 @@ fn platform_frame(
         });
     }
     frame
+}
+
+/// Where a joint puts its link, and how fast, as a function of its coordinate `q` (rate `qd`):
+/// the fixed placement (`origin`, `fixed`), then the turn about the axis by `q` where the joint
+/// turns, and the slide along it where it slides (see [`crate::joint`]). Also the slide per
+/// unit rate in the parent's axes (zero for a joint that does not slide), which the Coriolis
+/// term of Newton–Euler needs.
+fn joint_step(
+    arena: &mut Arena,
+    joint: &crate::model::Joint,
+    fixed: Matrix,
+    origin: Vector,
+    q: Id,
+    qd: Id,
+) -> (Vector, Step) {
+    let zero = vector::zero_vector(arena);
+    let mut step = Step {
+        rotation: fixed,
+        offset: origin,
+        angular_rate: zero,
+        linear_rate: zero,
+    };
+    if joint.kind.turns() {
+        let axis = vector::constant_vector(arena, joint.axis);
+        let turn = vector::axis_rotation(arena, joint.axis, q);
+        step.rotation = vector::mul_matrix(arena, &fixed, &turn);
+        step.angular_rate = vector::scale(arena, qd, &axis);
+    }
+    let mut slide = zero;
+    if let Some(by) = joint.kind.slide() {
+        // The rotation is about the axis, so the axis is the same in the turned frame.
+        let along = vector::constant_vector(arena, joint.axis.map(|a| a * by));
+        slide = vector::mul_vector(arena, &fixed, &along);
+        let moved = vector::scale(arena, q, &slide);
+        step.offset = vector::add(arena, &origin, &moved);
+        step.linear_rate = vector::scale(arena, qd, &along);
+    }
+    (slide, step)
 }

@@ -20,6 +20,7 @@ pub mod drive_train;
 pub mod emit;
 pub mod expr;
 pub mod foreign_names;
+pub mod joint;
 pub mod kinematics;
 pub mod lagrange;
 pub mod linearization;

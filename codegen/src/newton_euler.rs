@@ -9,7 +9,6 @@
 
 use crate::expr::{Arena, Id, Symbol};
 use crate::kinematics::{Kinematics, TreeFrame, TreeJoint};
-use crate::model::JointKind;
 use crate::vector::{self, Vector};
 
 /// `C(q, qd)` without the dampers: the joint forces of the motion with `qdd = 0` and no gravity.
@@ -117,11 +116,11 @@ fn joint_forces(
     for i in (0..tree.len()).rev() {
         let frame = &tree[i];
         if let Some(joint) = &frame.joint {
-            let along = match joint.kind {
-                JointKind::Revolute => &moment[i],
-                JointKind::Prismatic => &force[i],
-            };
-            let own = vector::dot(arena, &joint.axis, along);
+            let own = joint.kind.along(
+                arena,
+                |arena| vector::dot(arena, &joint.axis, &moment[i]),
+                |arena| vector::dot(arena, &joint.axis, &force[i]),
+            );
             project(arena, &mut tau, joint, own);
         }
         let Some(p) = frame.parent else { continue };
@@ -190,8 +189,8 @@ fn outward(
     let mut linear = vector::add(arena, accel_p, &swept);
     linear = vector::add(arena, &linear, &whirl);
     let mut angular = vector::transpose_mul_vector(arena, r, alpha_p);
-    match &frame.joint {
-        Some(joint) if joint.kind == JointKind::Revolute => {
+    if let Some(joint) = &frame.joint {
+        if joint.kind.turns() {
             // d/dt of (Rᵀ ω_p + qd k) in the turning frame: (Rᵀ ω_p) × qd k.
             let rate = joint.rate;
             let carried = vector::transpose_mul_vector(arena, r, &parent.omega);
@@ -199,7 +198,7 @@ fn outward(
             let gyro = vector::cross(arena, &carried, &spin);
             angular = vector::add(arena, &angular, &gyro);
         }
-        Some(joint) => {
+        if joint.kind.slide().is_some() {
             // A sliding joint adds the Coriolis acceleration 2 ω_p × (qd · slide).
             let rate = joint.rate;
             let slide = vector::scale(arena, rate, &joint.slide);
@@ -207,7 +206,6 @@ fn outward(
             let twice = coriolis.map(|c| arena.scale(c, 2.0));
             linear = vector::add(arena, &linear, &twice);
         }
-        None => {}
     }
     let mut linear = vector::transpose_mul_vector(arena, r, &linear);
     if let (Load::Full, Some(joint)) = (load, &frame.joint) {
@@ -218,9 +216,16 @@ fn outward(
             arena.scale(qdd, joint.multiplier)
         };
         let driven = vector::scale(arena, qdd, &joint.axis);
-        match joint.kind {
-            JointKind::Revolute => angular = vector::add(arena, &angular, &driven),
-            JointKind::Prismatic => linear = vector::add(arena, &linear, &driven),
+        if joint.kind.turns() {
+            angular = vector::add(arena, &angular, &driven);
+        }
+        if let Some(by) = joint.kind.slide() {
+            let slid = if by == 1.0 {
+                driven
+            } else {
+                driven.map(|c| arena.scale(c, by))
+            };
+            linear = vector::add(arena, &linear, &slid);
         }
     }
     (angular, linear)

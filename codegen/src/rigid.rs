@@ -22,21 +22,14 @@ pub struct LinkPlacement {
     pub rotation: Mat3,
 }
 
-/// How a joint moves its link.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum JointKind {
-    /// Rotation about the axis; the coordinate is an angle, rad.
-    Revolute,
-    /// Translation along the axis; the coordinate is a distance, m.
-    Prismatic,
-}
+pub use crate::joint::JointKind;
 
 /// A joint and the link it moves.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Joint {
     /// Name of the joint, unique in its arm.
     pub name: String,
-    /// Revolute or prismatic.
+    /// How it moves its link: revolute, prismatic or helical.
     pub kind: JointKind,
     /// Unit axis in the joint frame.
     pub axis: Vec3,

@@ -195,14 +195,16 @@ pub fn at(model: &Model, q: &[f64], road: &[f64]) -> Skeleton {
                 origin: joint.origin,
                 rotation: joint.origin_rotation,
             };
-            let moved = match joint.kind {
-                JointKind::Revolute => Pose {
-                    origin: [0.0; 3],
-                    rotation: turn(joint.axis, angle),
+            // The turn about the axis, then the slide along it (see crate::joint).
+            let moved = Pose {
+                origin: match joint.kind.slide() {
+                    Some(by) => joint.axis.map(|a| a * by * angle),
+                    None => [0.0; 3],
                 },
-                JointKind::Prismatic => Pose {
-                    origin: joint.axis.map(|a| a * angle),
-                    rotation: IDENTITY,
+                rotation: if joint.kind.turns() {
+                    turn(joint.axis, angle)
+                } else {
+                    IDENTITY
                 },
             };
             let pose = parent.then(&placed).then(&moved);

@@ -23,7 +23,8 @@
 use crate::expr::{Arena, Id, Symbol};
 use crate::kinematics::Kinematics;
 // A joint's column entry goes to its coordinate's, times its multiplier: `J = J_full S`.
-use crate::model::{FrameBody, JointKind, Model};
+use crate::joint::Linear;
+use crate::model::{FrameBody, Model};
 use crate::newton_euler::project;
 use crate::params::Parameters;
 use crate::vector::{self, Matrix, Vector};
@@ -189,20 +190,21 @@ fn centroidal_angular_momentum(
         let axis = motion[k].axis;
         let moment = vector::mul_vector(arena, r, &c.moment);
         let from_centre = sub(arena, p, com);
-        let column = match joint.kind {
-            JointKind::Revolute => {
+        let column = joint.kind.along(
+            arena,
+            |arena| {
                 let local = vector::mul_vector(arena, &c.inertia, &joint.axis);
                 let spin = vector::mul_vector(arena, r, &local);
                 let swept = vector::cross(arena, &axis, &moment);
                 let orbit = vector::cross(arena, &from_centre, &swept);
                 vector::add(arena, &spin, &orbit)
-            }
-            JointKind::Prismatic => {
+            },
+            |arena| {
                 let carried = vector::scale(arena, c.mass, &from_centre);
                 let total = vector::add(arena, &moment, &carried);
                 vector::cross(arena, &total, &axis)
-            }
-        };
+            },
+        );
         for i in 0..3 {
             project(arena, &mut jacobian[i], joint, column[i]);
         }
@@ -289,16 +291,19 @@ fn world_motion(arena: &mut Arena, kin: &Kinematics, poses: &[(Matrix, Vector)])
             let rate = vector::scale(arena, joint.rate, &axis);
             let turning = vector::cross(arena, &up.omega, &rate);
             next.axis = axis;
-            match joint.kind {
-                JointKind::Revolute => {
-                    next.omega = vector::add(arena, &up.omega, &rate);
-                    next.alpha = vector::add(arena, &up.alpha, &turning);
-                }
-                JointKind::Prismatic => {
-                    next.velocity = vector::add(arena, &origin.velocity, &rate);
-                    let coriolis = vector::add(arena, &turning, &turning);
-                    next.acceleration = vector::add(arena, &origin.acceleration, &coriolis);
-                }
+            if joint.kind.turns() {
+                next.omega = vector::add(arena, &up.omega, &rate);
+                next.alpha = vector::add(arena, &up.alpha, &turning);
+            }
+            if let Some(by) = joint.kind.slide() {
+                let (rate, turning) = if by == 1.0 {
+                    (rate, turning)
+                } else {
+                    (rate.scaled(arena, by), turning.scaled(arena, by))
+                };
+                next.velocity = vector::add(arena, &origin.velocity, &rate);
+                let coriolis = vector::add(arena, &turning, &turning);
+                next.acceleration = vector::add(arena, &origin.acceleration, &coriolis);
             }
         }
         motion.push(next);
@@ -333,21 +338,18 @@ fn point_jacobian(
     while let Some(frame) = at {
         if let Some(joint) = &kin.tree[frame].joint {
             let axis = motion[frame].axis;
-            match joint.kind {
-                JointKind::Revolute => {
+            let linear = joint.kind.along(
+                arena,
+                |arena| {
                     let lever = sub(arena, point, &poses[frame].1);
-                    let linear = vector::cross(arena, &axis, &lever);
-                    for i in 0..3 {
-                        project(arena, &mut jacobian[i], joint, linear[i]);
-                        if angular {
-                            project(arena, &mut jacobian[3 + i], joint, axis[i]);
-                        }
-                    }
-                }
-                JointKind::Prismatic => {
-                    for i in 0..3 {
-                        project(arena, &mut jacobian[i], joint, axis[i]);
-                    }
+                    vector::cross(arena, &axis, &lever)
+                },
+                |_| axis,
+            );
+            for i in 0..3 {
+                project(arena, &mut jacobian[i], joint, linear[i]);
+                if angular && joint.kind.turns() {
+                    project(arena, &mut jacobian[3 + i], joint, axis[i]);
                 }
             }
         }
@@ -481,14 +483,15 @@ fn centre_of_mass(
         }
         let subtree_mass = arena.sum(&mass[k]);
         let axis = motion[k].axis;
-        let column: Vector = match joint.kind {
-            JointKind::Revolute => {
+        let column: Vector = joint.kind.along(
+            arena,
+            |arena| {
                 let at_joint = vector::scale(arena, subtree_mass, &poses[k].1);
                 let lever = sub(arena, &first_moment[k], &at_joint);
                 vector::cross(arena, &axis, &lever)
-            }
-            JointKind::Prismatic => vector::scale(arena, subtree_mass, &axis),
-        };
+            },
+            |arena| vector::scale(arena, subtree_mass, &axis),
+        );
         for i in 0..3 {
             let entry = per_mass(arena, column[i]);
             project(arena, &mut jacobian[i], joint, entry);

@@ -235,3 +235,69 @@ fn every_angle_gets_one_sincos_and_derivatives_only_on_request() {
     assert!(!without.source().contains("derivatives("));
     assert!(!without.source().contains("impl_linearization!"));
 }
+
+/// `models/screw_lift.toml` with every helical joint's kind and pitch replaced by `kind`.
+fn screw_lift_as(kind: &str) -> Model {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/screw_lift.toml");
+    let text = std::fs::read_to_string(path).unwrap();
+    let lines: Vec<&str> = text
+        .lines()
+        .filter(|l| !l.starts_with("pitch = "))
+        .collect();
+    let text = lines.join("\n").replace("kind = \"helical\"", kind);
+    model::parse(&text, "screw_lift.toml").expect("the model stays valid")
+}
+
+#[test]
+fn a_helical_joint_of_zero_pitch_is_the_revolute_joint() {
+    let screw = derive(&screw_lift_as("kind = \"helical\"\npitch = 0.0"));
+    let hinge = derive(&screw_lift_as("kind = \"revolute\""));
+    let n = screw.dof;
+    assert_eq!(n, hinge.dof);
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * (1.0 + a.abs());
+    for k in 0..5 {
+        let q: Vec<f64> = (0..n).map(|i| (0.7 * (i + 3 * k) as f64).sin()).collect();
+        let qd: Vec<f64> = (0..n).map(|i| (1.3 * (i + k) as f64).cos()).collect();
+        for i in 0..n {
+            for j in 0..n {
+                let (a, b) = (
+                    eval(&screw, screw.mass_matrix[i][j], &q, &qd),
+                    eval(&hinge, hinge.mass_matrix[i][j], &q, &qd),
+                );
+                assert!(close(a, b), "H[{i}][{j}]: {a} vs {b}");
+            }
+            for (what, x, y) in [
+                ("C", screw.velocity_terms[i], hinge.velocity_terms[i]),
+                ("G", screw.gravity_terms[i], hinge.gravity_terms[i]),
+            ] {
+                let (a, b) = (eval(&screw, x, &q, &qd), eval(&hinge, y, &q, &qd));
+                assert!(close(a, b), "{what}[{i}]: {a} vs {b}");
+            }
+        }
+    }
+}
+
+/// A body on a vertical lead screw, its centre of mass `r` off the axis: it turns by q and rises
+/// by `p q`, so `T = (I_zz + m r² + m p²) qd² / 2` and `V = m g p q`: `H = I_zz + m r² + m p²`,
+/// `C = 0`, `G = m g p`, at every angle and rate.
+#[test]
+fn a_body_on_a_vertical_screw_has_its_closed_form() {
+    let (m, r, izz, p, g) = (3.0, 0.2, 0.05, 0.004, 9.81);
+    let text = format!(
+        "name = \"nut\"\ngravity = [0.0, 0.0, -{g:?}]\n\n[[arm]]\nname = \"arm\"\nmount = [0.0, 0.0, 0.0]\n\n[[arm.joint]]\nname = \"q\"\nkind = \"helical\"\npitch = {p:?}\naxis = [0.0, 0.0, 1.0]\norigin = [0.0, 0.0, 0.0]\nlink = {{ mass = {m:?}, com = [{r:?}, 0.0, 0.0], inertia = [[0.02, 0.0, 0.0], [0.0, 0.03, 0.0], [0.0, 0.0, {izz:?}]] }}\n"
+    );
+    let d = derive(&model::parse(&text, "nut.toml").unwrap());
+    for (q, qd) in [(0.0, 0.0), (1.2, -3.0), (-7.5, 11.0)] {
+        let h = eval(&d, d.mass_matrix[0][0], &[q], &[qd]);
+        let c = eval(&d, d.velocity_terms[0], &[q], &[qd]);
+        let grav = eval(&d, d.gravity_terms[0], &[q], &[qd]);
+        let expected_h = izz + m * r * r + m * p * p;
+        assert!((h - expected_h).abs() < 1e-14, "H: {h} vs {expected_h}");
+        assert!(c.abs() < 1e-14, "C: {c}");
+        assert!(
+            (grav - m * g * p).abs() < 1e-14,
+            "G: {grav} vs {}",
+            m * g * p
+        );
+    }
+}

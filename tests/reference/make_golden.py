@@ -5,7 +5,8 @@ energies out. Pinocchio is the independent reference: this script never calls ou
 The model file is read with tomllib and rebuilt as a Pinocchio kinematic tree:
 - the platform as a chain of prismatic x, y, z joints then revolute joints in the model's Euler
   order, so Pinocchio's q and v are exactly our q and qd (Euler-angle rates);
-- each arm joint with its placement (origin, roll-pitch-yaw) in its parent and its axis.
+- each arm joint with its placement (origin, roll-pitch-yaw) in its parent and its axis (a
+  helical joint as Pinocchio's JointModelHelicalUnaligned with its pitch).
 A [[payload]] is appended to the joint of the frame it is fixed to, at the frame's placement.
 Rigid-body terms come from Pinocchio (crba, nonLinearEffects, computeGeneralizedGravity); the
 springs and dampers are added from their definitions (paper eqs 15-18) through the Jacobians of
@@ -63,9 +64,12 @@ SKIP = {"hostile_names", "plain_names"}
 SEED = 2011
 
 
-def axis_joint(kind, axis):
+def axis_joint(kind, axis, pitch=None):
     axis = np.asarray(axis, dtype=float)
     axis = axis / np.linalg.norm(axis)
+    if kind == "helical":
+        # Pinocchio's own screw joint: rotation q about the axis, translation pitch * q along it.
+        return pin.JointModelHelicalUnaligned(axis, pitch)
     unit = {(1, 0, 0): "X", (0, 1, 0): "Y", (0, 0, 1): "Z"}.get(tuple(axis))
     if kind == "revolute":
         return getattr(pin, f"JointModelR{unit}")() if unit else pin.JointModelRevoluteUnaligned(axis)
@@ -124,7 +128,7 @@ def build(spec):
         for joint in arm["joint"]:
             placement = placement * pin.SE3(rotation(joint.get("origin_rpy")), np.asarray(joint["origin"], dtype=float))
             name = f"{arm['name']}_{joint['name']}"
-            jid = model.addJoint(parent, axis_joint(joint["kind"], joint["axis"]), placement, name)
+            jid = model.addJoint(parent, axis_joint(joint["kind"], joint["axis"], joint.get("pitch")), placement, name)
             coupling.coordinates.append(name)
             # The drive: Pinocchio's armature (in crba, rnea, aba and the kinetic energy); its
             # damping and friction, which Pinocchio's dynamics leave out, are added in evaluate.

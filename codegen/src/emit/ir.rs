@@ -15,7 +15,25 @@
 use std::sync::Arc;
 
 use super::OpCount;
-use super::text::signed_float;
+
+/// A float literal as Rust reads it back exactly: the shortest representation, with `.0`
+/// when it would otherwise read as an integer.
+fn float(x: f64) -> String {
+    let mut s = format!("{x}");
+    if !s.contains('.') && !s.contains('e') && !s.contains("inf") && !s.contains("NaN") {
+        s.push_str(".0");
+    }
+    s
+}
+
+/// `-x` for negative numbers, the literal otherwise.
+fn signed_float(x: f64) -> String {
+    if x < 0.0 {
+        format!("-{}", float(-x))
+    } else {
+        float(x)
+    }
+}
 
 /// A local's or a parameter's name, shared by every place that reads it.
 pub(super) type Name = Arc<str>;
@@ -557,6 +575,16 @@ mod tests {
         let mut out = String::new();
         e.write(&mut out);
         out
+    }
+
+    #[test]
+    fn floats_read_back_exactly() {
+        for x in [0.5, 2.0, 9.81, 1e-12, 3000.0, 1.0 / 3.0, 1e300] {
+            let s = float(x);
+            assert_eq!(s.parse::<f64>().unwrap(), x);
+            assert!(s.contains('.') || s.contains('e'), "{s}");
+        }
+        assert_eq!(signed_float(-0.25), "-0.25");
     }
 
     #[test]

@@ -284,25 +284,6 @@ pub(super) fn calls(line: &str, name: &str) -> usize {
         .count()
 }
 
-/// A float literal as Rust reads it back exactly: the shortest representation, with `.0`
-/// when it would otherwise read as an integer.
-pub(super) fn float(x: f64) -> String {
-    let mut s = format!("{x}");
-    if !s.contains('.') && !s.contains('e') && !s.contains("inf") && !s.contains("NaN") {
-        s.push_str(".0");
-    }
-    s
-}
-
-/// `-x` for negative numbers, the literal otherwise.
-pub(super) fn signed_float(x: f64) -> String {
-    if x < 0.0 {
-        format!("-{}", float(-x))
-    } else {
-        float(x)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -364,15 +345,5 @@ mod tests {
             "    let t = mul_add(\n        {term},\n        -mul_add({term}, zeta, eta),\n        {term},\n    );\n"
         );
         assert_eq!(out, expected);
-    }
-
-    #[test]
-    fn floats_read_back_exactly() {
-        for x in [0.5, 2.0, 9.81, 1e-12, 3000.0, 1.0 / 3.0, 1e300] {
-            let s = float(x);
-            assert_eq!(s.parse::<f64>().unwrap(), x);
-            assert!(s.contains('.') || s.contains('e'), "{s}");
-        }
-        assert_eq!(signed_float(-0.25), "-0.25");
     }
 }

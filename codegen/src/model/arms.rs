@@ -2,6 +2,7 @@
 //! where it goes (placed by [`super::mounts`] once every arm is read).
 
 use super::*;
+use crate::joint::PitchError;
 
 impl RawArm {
     /// The arm, with the source span that names each of its joints and what [`mounts`] needs to
@@ -132,13 +133,35 @@ pub(super) fn toml_joints(
 
 impl RawJoint {
     pub(super) fn validate(self, warnings: &mut Vec<Located>) -> Result<Joint, Located> {
-        let kind = match self.kind.get_ref().as_str() {
-            "revolute" => JointKind::Revolute,
-            "prismatic" => JointKind::Prismatic,
-            other => {
+        let pitch = match &self.pitch {
+            Some(p) => Some(finite(p, "a helical joint's pitch")?),
+            None => None,
+        };
+        let name = self.kind.get_ref().as_str();
+        let kind = match JointKind::from_name(name, pitch) {
+            Some(Ok(kind)) => kind,
+            Some(Err(PitchError::Missing)) => {
                 return fail(
                     self.kind.span(),
-                    format!("unknown joint kind `{other}`, expected `revolute` or `prismatic`"),
+                    "a helical joint needs `pitch`: how far it moves along its axis per radian it turns, m/rad (a lead of 5 mm per turn is 0.005 / (2 pi) = 0.000796)",
+                );
+            }
+            Some(Err(PitchError::NotHelical)) => {
+                let span = self.pitch.as_ref().map_or(self.kind.span(), |p| p.span());
+                return fail(
+                    span,
+                    format!(
+                        "`pitch` is for a helical joint; a {name} joint has none (write `kind = \"helical\"` for a lead screw)"
+                    ),
+                );
+            }
+            None => {
+                return fail(
+                    self.kind.span(),
+                    format!(
+                        "unknown joint kind `{name}`, expected {}",
+                        JointKind::SPELLINGS
+                    ),
                 );
             }
         };

@@ -181,6 +181,9 @@ pub(super) struct RawUrdf {
 pub(super) struct RawJoint {
     pub(super) name: Spanned<String>,
     pub(super) kind: Spanned<String>,
+    /// A helical joint's translation along its axis per radian, m/rad.
+    #[serde(default)]
+    pub(super) pitch: Option<Spanned<f64>>,
     pub(super) axis: RawVec3,
     pub(super) origin: RawVec3,
     #[serde(default)]

@@ -54,6 +54,10 @@ static Eigen::Vector3d read_vector(std::istream& in) {
 }
 
 static JointModel axis_joint(const std::string& kind, const Eigen::Vector3d& axis) {
+  if (kind.rfind("helical:", 0) == 0) {
+    const double pitch = std::stod(kind.substr(8));
+    return JointModel(JointModelHelicalUnaligned(axis, pitch));
+  }
   const bool revolute = kind == "revolute";
   if (axis.isApprox(Eigen::Vector3d::UnitX())) return revolute ? JointModel(JointModelRX()) : JointModel(JointModelPX());
   if (axis.isApprox(Eigen::Vector3d::UnitY())) return revolute ? JointModel(JointModelRY()) : JointModel(JointModelPY());

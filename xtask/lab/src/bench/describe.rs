@@ -50,9 +50,10 @@ pub fn describe(model: &Model) -> String {
             numbers(arm.mount_rotation.as_flattened())
         );
         for j in &arm.joints {
+            // A helical joint carries its pitch in its kind's token (`helical:0.001`).
             let kind = match j.kind {
-                JointKind::Revolute => "revolute",
-                JointKind::Prismatic => "prismatic",
+                JointKind::Helical { pitch } => format!("helical:{pitch:?}"),
+                other => other.name().to_string(),
             };
             let parent = j.parent.map_or(-1, |p| (first[a] + p) as i64);
             let _ = writeln!(

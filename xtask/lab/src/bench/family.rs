@@ -1,5 +1,5 @@
-//! The family of models of the scaling study: the paper's platform and suspension carrying
-//! `arms` arms of `links` links each.
+//! The families of models of the scaling study: the paper's platform and suspension carrying
+//! `arms` arms of `links` links each, and fixed-base binary trees of three-joint arms.
 
 use std::fmt::Write as _;
 
@@ -69,6 +69,42 @@ euler_order = "zxy"
                 l + 1,
                 axes[l % axes.len()],
                 20.0 / (l + 1) as f64,
+            );
+        }
+    }
+    out
+}
+
+/// The model file text of a fixed-base binary tree of `arms` arms of three revolute joints each
+/// (axes z, y, x; joint origins 0.1 m apart): arm `k > 0` is mounted on the last link of arm
+/// `(k - 1) / 2`, to its left or right, so the tree is about `log2(arms)` arms deep. Links weigh
+/// 0.5 to 1.5 kg, their centres of mass off the joint axes.
+pub fn binary_tree_text(arms: usize) -> String {
+    let mut out = format!("name = \"tree_{arms}\"\ngravity = [0.0, 0.0, -9.81]\n");
+    let axes = ["[0.0, 0.0, 1.0]", "[0.0, 1.0, 0.0]", "[1.0, 0.0, 0.0]"];
+    for k in 0..arms {
+        let _ = write!(out, "\n[[arm]]\nname = \"b{k}\"\n");
+        if k == 0 {
+            out.push_str("mount = [0.0, 0.0, 0.0]\n");
+        } else {
+            let side = if k % 2 == 1 { 0.1 } else { -0.1 };
+            let _ = write!(
+                out,
+                "on = {{ arm = \"b{}\", joint = \"q3\" }}\nmount = [0.0, {side:?}, 0.1]\n",
+                (k - 1) / 2
+            );
+        }
+        for (j, axis) in axes.iter().enumerate() {
+            let mass = 0.5 + ((k * 3 + j) % 11) as f64 / 10.0;
+            let origin = if j == 0 {
+                "[0.0, 0.0, 0.0]"
+            } else {
+                "[0.0, 0.0, 0.1]"
+            };
+            let _ = write!(
+                out,
+                "\n[[arm.joint]]\nname = \"q{}\"\nkind = \"revolute\"\naxis = {axis}\norigin = {origin}\nlink = {{ mass = {mass:?}, com = [0.0, 0.02, 0.05], inertia = [[0.01, 0.0, 0.0], [0.0, 0.012, 0.0], [0.0, 0.0, 0.008]] }}\n",
+                j + 1
             );
         }
     }

@@ -1,6 +1,7 @@
 //! `cargo xtask scaling`: how generation and evaluation grow with the number of coordinates,
-//! from one arm of two links to four arms of six on the paper's platform. Writes
-//! docs/scaling.md and docs/figures/scaling.png.
+//! from one arm of two links to four arms of six on the paper's platform, and how each stage of
+//! the generator grows on binary trees of 21 to 300 coordinates. Writes docs/scaling.md,
+//! docs/figures/scaling.png and docs/figures/scaling_trees.png.
 //!
 //! Generator time is measured in-process (median of five runs). Evaluation time needs the
 //! family's code compiled: it is written into a scratch crate under target/scaling, built for
@@ -13,7 +14,7 @@ use std::process::{Command, ExitCode};
 use std::time::{Duration, Instant};
 
 use anyhow::{Result, bail};
-use lab::bench::family::model_text;
+use lab::bench::family::{binary_tree_text, model_text};
 use lab::bench::{parse, run_pinned};
 use lab::pictures::plot::{Series, line_plot};
 
@@ -35,6 +36,9 @@ const FAMILY: [(usize, usize); 9] = [
     (4, 6),
 ];
 
+/// The binary trees: arms of three joints each, so `N = 3 × arms` (21 to 300 coordinates).
+const TREES: [usize; 5] = [7, 17, 33, 67, 100];
+
 /// Real robots' models beside the family: rows of the table, kept out of the growth fits.
 const REAL: [&str; 1] = ["models/trio_platform.toml"];
 
@@ -43,6 +47,8 @@ struct Member {
     family: bool,
     name: String,
     dof: usize,
+    /// Expression nodes the engine built.
+    nodes: usize,
     generator: Duration,
     stages: codegen::Timings,
     ops: Vec<(&'static str, usize)>,
@@ -70,12 +76,21 @@ fn run(root: &Path) -> Result<()> {
     for file in REAL {
         members.push(measure_file(root, file)?);
     }
+    let trees: Vec<Member> = TREES
+        .iter()
+        .map(|&arms| {
+            let text = binary_tree_text(arms);
+            measured(true, || codegen::generate(&text, "tree.toml"))
+        })
+        .collect::<Result<_>>()?;
     let ours = evaluate_ours(root, &members)?;
     let pinocchio = evaluate_pinocchio(root, &members)?;
-    let report = report(&members, &ours, pinocchio.as_deref());
+    let mut report = report(&members, &ours, pinocchio.as_deref());
+    report.push_str(&tree_report(&trees));
+    plot_trees(root, &trees)?;
     std::fs::write(root.join("docs/scaling.md"), report)?;
     plot(root, &members, &ours, pinocchio.as_deref())?;
-    println!("wrote docs/scaling.md and docs/figures/scaling.png");
+    println!("wrote docs/scaling.md, docs/figures/scaling.png and docs/figures/scaling_trees.png");
     Ok(())
 }
 
@@ -115,6 +130,7 @@ fn measured(
         family,
         name: generated.model.name.clone(),
         dof: generated.model.dof(),
+        nodes: generated.nodes,
         generator,
         stages: generated.timings,
         ops: generated
@@ -341,6 +357,114 @@ fn plot(
         "Growth with the number of coordinates N",
         "log10 N",
         "log10 of the value",
+        &series,
+    )
+}
+
+/// The operations of every generated function together: the size of what the generator writes.
+fn total_ops(m: &Member) -> usize {
+    m.ops.iter().map(|(_, o)| o).sum()
+}
+
+/// The generator's stages of a member: parse, kinematics, derivation, emission, formatting.
+fn stage_times(m: &Member) -> [(&'static str, Duration); 5] {
+    let t = &m.stages;
+    [
+        ("parse", t.parse),
+        ("kinematics", t.kinematics),
+        ("derivation", t.derive.saturating_sub(t.kinematics)),
+        ("emission", t.emit.saturating_sub(t.format)),
+        ("formatting", t.format),
+    ]
+}
+
+/// The binary trees' section: each stage's time against the size of what is generated.
+fn tree_report(trees: &[Member]) -> String {
+    let mut out = String::from(
+        "
+## Binary trees
+
+Fixed-base binary trees of arms of three revolute joints (axes z, y, x, joint origins 0.1 m apart; arm k
+mounted on the last link of arm (k - 1) / 2), `N = 3 × arms`, about log2(arms) arms deep: the branching kind of
+model a humanoid with its hands is. Generation only (their code is not compiled here), in-process, release build,
+median of five runs. `ops` is the operation count of all generated functions together: the size of what the
+generator writes.
+
+| model | N | expression nodes | ops | parse / kinematics / derivation / emission / formatting (ms) | generator (ms) |
+|---|---|---|---|---|---|
+",
+    );
+    let ms = |d: Duration| d.as_secs_f64() * 1e3;
+    for m in trees {
+        let stages: Vec<String> = stage_times(m)
+            .iter()
+            .map(|(_, d)| format!("{:.1}", ms(*d)))
+            .collect();
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} | {} | {} | {:.1} |",
+            m.name,
+            m.dof,
+            m.nodes,
+            total_ops(m),
+            stages.join(" / "),
+            ms(m.generator)
+        );
+    }
+    let growth = |f: &dyn Fn(&Member) -> f64| {
+        exponent(
+            &trees
+                .iter()
+                .map(|m| (total_ops(m) as f64, f(m)))
+                .collect::<Vec<_>>(),
+        )
+    };
+    out.push_str("
+Growth exponents against the size of the output (least-squares slope of log time against log ops; 1 is linear):
+
+");
+    for (k, (stage, _)) in stage_times(&trees[0]).iter().enumerate() {
+        let slope = growth(&|m| ms(stage_times(m)[k].1).max(1e-3));
+        let _ = writeln!(out, "- {stage}: ops^{slope:.2}");
+    }
+    let _ = writeln!(
+        out,
+        "- the whole generator: ops^{:.2}; expression nodes against ops: ops^{:.2}; ops against N: N^{:.2}",
+        growth(&|m| ms(m.generator)),
+        growth(&|m| m.nodes as f64),
+        exponent(
+            &trees
+                .iter()
+                .map(|m| (m.dof as f64, total_ops(m) as f64))
+                .collect::<Vec<_>>()
+        ),
+    );
+    out.push_str(
+        "
+![each stage's time against the size of the output](figures/scaling_trees.png)
+",
+    );
+    out
+}
+
+fn plot_trees(root: &Path, trees: &[Member]) -> Result<()> {
+    let series: Vec<Series> = (0..5)
+        .map(|k| Series {
+            label: stage_times(&trees[0])[k].0,
+            points: trees
+                .iter()
+                .map(|m| {
+                    let ms = stage_times(m)[k].1.as_secs_f64() * 1e3;
+                    ((total_ops(m) as f64).log10(), ms.max(1e-3).log10())
+                })
+                .collect(),
+        })
+        .collect();
+    line_plot(
+        &root.join("docs/figures/scaling_trees.png"),
+        "Binary trees: each stage's time against the size of the output",
+        "log10 ops of the generated functions",
+        "log10 time (ms)",
         &series,
     )
 }

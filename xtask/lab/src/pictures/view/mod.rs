@@ -8,7 +8,7 @@ use std::f64::consts::{FRAC_1_SQRT_2, SQRT_2};
 use std::path::Path;
 
 use anyhow::{Result, anyhow};
-use codegen::model::{JointKind, Vec3};
+use codegen::model::Vec3;
 use codegen::skeleton::{BOX_EDGES, Skeleton};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -392,9 +392,12 @@ fn draw_arms<DB: DrawingBackend>(
     }
     for joint in &skeleton.joints {
         let at = panel.pixel(joint.origin);
-        let axis_color = match joint.kind {
-            JointKind::Revolute => JOINT_AXIS,
-            JointKind::Prismatic => SLIDER_AXIS,
+        // A joint that turns (revolute, helical) is drawn as a hinge's axis, one that only
+        // slides as a slider's.
+        let axis_color = if joint.kind.turns() {
+            JOINT_AXIS
+        } else {
+            SLIDER_AXIS
         };
         let end = panel.along(at, joint.axis, AXIS_PIXELS);
         if (end.0 - at.0).abs() + (end.1 - at.1).abs() > 3 {
