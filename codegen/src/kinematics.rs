@@ -105,12 +105,12 @@ pub struct TreeJoint {
     pub multiplier: f64,
     /// The joint's rate, `multiplier * qd[coordinate]`.
     pub rate: Id,
-    /// Revolute or prismatic.
+    /// How it moves its link (see [`crate::joint`]).
     pub kind: JointKind,
-    /// Unit axis in the child frame (for a prismatic joint, also its direction in the parent
-    /// frame is `slide`).
+    /// Unit axis in the child frame.
     pub axis: Vector,
-    /// Direction of a prismatic joint's motion in the parent frame.
+    /// The slide per unit rate in the parent frame, for a joint that slides (prismatic: the
+    /// axis there; helical: the pitch times it); zero for a revolute joint.
     pub slide: Vector,
     /// Armature, viscous damping and Coulomb friction of its drive (zero for the platform's).
     pub drive_train: [Id; 3],
@@ -173,99 +173,149 @@ pub fn build(model: &Model, arena: &mut Arena, params: &mut Parameters) -> Kinem
         model.gravity,
         "gravity in the inertial frame, m/s^2",
     );
-    let mut bodies = Vec::new();
-    let mut corner_heights = Vec::new();
-    let mut corner_points = Vec::new();
     let zero = arena.zero();
-    let mut platform_jacobian = vec![vec![zero; n]; 6];
-    let mut next_coordinate = 0;
-    let mut tree = Vec::new();
-    let base = match &model.platform {
-        Some(platform) => {
-            let frame = platform_frame(
-                arena,
-                gravity,
-                platform.euler_order.0,
-                &mut platform_jacobian,
-                &mut tree,
-            );
-            let last = tree.len() - 1;
-            tree[last].body = Some(0);
-            frame.hint(arena, "platform");
-            next_coordinate = 6;
-            bodies.push(Body {
-                name: "platform".into(),
-                mass: params.scalar(arena, "platform_mass", platform.mass, "platform mass, kg"),
-                com: vector::zero_vector(arena),
-                inertia: params.inertia(
-                    arena,
-                    "platform_inertia",
-                    platform.inertia,
-                    "platform inertia about its CM, body frame, kg m^2",
-                ),
-                frame: frame.clone(),
-            });
-            for corner in &model.corners {
-                let doc = format!(
-                    "upper point of corner `{}` in the platform frame, m",
-                    corner.name
-                );
-                let point =
-                    params.vector(arena, &format!("{}_point", corner.name), corner.point, &doc);
-                let along = vector::dot(arena, &frame.vertical_row, &point);
-                let height = arena.add(frame.vertical_height, along);
-                arena.hint(height, format!("z_{}", corner.name));
-                corner_heights.push(height);
-                corner_points.push(point);
-            }
-            frame
-        }
-        None => {
-            let root = fixed_frame(arena, gravity);
-            tree.push(root_frame(arena, gravity));
-            root
-        }
+    let mut tree = TreeBuilder {
+        arena,
+        params,
+        bodies: Vec::new(),
+        corner_heights: Vec::new(),
+        corner_points: Vec::new(),
+        platform_jacobian: vec![vec![zero; n]; 6],
+        tree: Vec::new(),
+        states: Vec::new(),
+        mounts: Vec::with_capacity(model.arms.len()),
+        joint_frames: Vec::with_capacity(model.arms.len()),
+        next_coordinate: 0,
     };
-    let base_index = tree.len() - 1;
-    // The motion of the frames a payload can be fixed to, by tree index.
-    let mut states: Vec<Option<Frame>> = Vec::new();
-    let keep = |states: &mut Vec<Option<Frame>>, index: usize, frame: &Frame| {
-        if states.len() <= index {
-            states.resize(index + 1, None);
-        }
-        states[index] = Some(frame.clone());
-    };
-    keep(&mut states, base_index, &base);
-    let mut mounts = Vec::with_capacity(model.arms.len());
-    let mut joint_frames: Vec<Vec<usize>> = Vec::with_capacity(model.arms.len());
+    let base = tree.base(model, gravity);
+    let base_index = tree.tree.len() - 1;
+    tree.keep(base_index, &base);
     for arm in &model.arms {
+        tree.arm(model, arm, base_index);
+    }
+    for payload in &model.payloads {
+        tree.payload(model, payload, base_index);
+    }
+    Kinematics {
+        bodies: tree.bodies,
+        corner_heights: tree.corner_heights,
+        corner_points: tree.corner_points,
+        platform_jacobian: tree.platform_jacobian,
+        tree: tree.tree,
+        floating: model.platform.is_some(),
+        mounts: tree.mounts,
+        joint_frames: tree.joint_frames,
+        gravity,
+    }
+}
+
+/// The kinematics being built, from the base outwards: every frame of the tree in order, with
+/// the bodies on them, and the values `params` gives for every number of the model.
+struct TreeBuilder<'a> {
+    arena: &'a mut Arena,
+    params: &'a mut Parameters,
+    bodies: Vec<Body>,
+    corner_heights: Vec<Id>,
+    corner_points: Vec<Vector>,
+    platform_jacobian: Vec<Vec<Id>>,
+    tree: Vec<TreeFrame>,
+    /// The motion of the frames a payload or an arm can be fixed to, by tree index.
+    states: Vec<Option<Frame>>,
+    mounts: Vec<usize>,
+    joint_frames: Vec<Vec<usize>>,
+    /// The first coordinate of the next arm.
+    next_coordinate: usize,
+}
+
+impl TreeBuilder<'_> {
+    /// Keeps the motion of tree frame `index`, for what is fixed to it later.
+    fn keep(&mut self, index: usize, frame: &Frame) {
+        if self.states.len() <= index {
+            self.states.resize(index + 1, None);
+        }
+        self.states[index] = Some(frame.clone());
+    }
+
+    /// The platform (its six coordinates, its body and its corners) or the fixed base.
+    fn base(&mut self, model: &Model, gravity: Vector) -> Frame {
+        let arena = &mut *self.arena;
+        let Some(platform) = &model.platform else {
+            let root = fixed_frame(arena, gravity);
+            self.tree.push(root_frame(arena, gravity));
+            return root;
+        };
+        let frame = platform_frame(
+            arena,
+            gravity,
+            platform.euler_order.0,
+            &mut self.platform_jacobian,
+            &mut self.tree,
+        );
+        let last = self.tree.len() - 1;
+        self.tree[last].body = Some(0);
+        frame.hint(arena, "platform");
+        self.next_coordinate = 6;
+        let params = &mut *self.params;
+        self.bodies.push(Body {
+            name: "platform".into(),
+            mass: params.scalar(arena, "platform_mass", platform.mass, "platform mass, kg"),
+            com: vector::zero_vector(arena),
+            inertia: params.inertia(
+                arena,
+                "platform_inertia",
+                platform.inertia,
+                "platform inertia about its CM, body frame, kg m^2",
+            ),
+            frame: frame.clone(),
+        });
+        for corner in &model.corners {
+            let doc = format!(
+                "upper point of corner `{}` in the platform frame, m",
+                corner.name
+            );
+            let point = params.vector(arena, &format!("{}_point", corner.name), corner.point, &doc);
+            let along = vector::dot(arena, &frame.vertical_row, &point);
+            let height = arena.add(frame.vertical_height, along);
+            arena.hint(height, format!("z_{}", corner.name));
+            self.corner_heights.push(height);
+            self.corner_points.push(point);
+        }
+        frame
+    }
+
+    /// An arm: its mount on its carrier (the platform, or a link of an earlier arm), its base
+    /// body, then each joint and its link.
+    fn arm(&mut self, model: &Model, arm: &crate::model::Arm, base_index: usize) {
         // A carried arm hangs from its carrier's link, which an earlier arm built.
         let (carrier_index, on) = match arm.carrier {
             Some(c) => {
                 let carrier = &model.arms[c.arm];
                 let name = format!("{}_{}", carrier.name, carrier.joints[c.joint].name);
                 (
-                    joint_frames[c.arm][c.joint],
+                    self.joint_frames[c.arm][c.joint],
                     format!("the frame of link `{name}`"),
                 )
             }
             None => (base_index, "the platform frame".to_string()),
         };
-        let carrier_frame = states[carrier_index]
+        let carrier_frame = self.states[carrier_index]
             .clone()
             .expect("a carrier link is built before the arms it carries");
+        let arena = &mut *self.arena;
         let doc = format!("mount point of arm `{}` in {on}, m", arm.name);
         let mount = Step {
             rotation: vector::constant_matrix(arena, arm.mount_rotation),
-            offset: params.vector(arena, &format!("{}_mount", arm.name), arm.mount, &doc),
+            offset: self
+                .params
+                .vector(arena, &format!("{}_mount", arm.name), arm.mount, &doc),
             angular_rate: vector::zero_vector(arena),
             linear_rate: vector::zero_vector(arena),
         };
         let mount_frame = carrier_frame.child(arena, &mount);
-        let mount_index = tree.len();
-        keep(&mut states, mount_index, &mount_frame);
-        mounts.push(mount_index);
-        tree.push(TreeFrame {
+        let mount_index = self.tree.len();
+        self.keep(mount_index, &mount_frame);
+        self.mounts.push(mount_index);
+        self.tree.push(TreeFrame {
             parent: Some(carrier_index),
             rotation: mount.rotation,
             offset: mount.offset,
@@ -275,97 +325,120 @@ pub fn build(model: &Model, arena: &mut Arena, params: &mut Parameters) -> Kinem
             gravity: mount_frame.gravity_row,
         });
         if let Some(base_body) = &arm.base_body {
-            tree[mount_index].body = Some(bodies.len());
+            self.tree[mount_index].body = Some(self.bodies.len());
             let name = format!("{}_base", arm.name);
-            bodies.push(body(
-                arena,
-                params,
+            let frame = mount_frame.clone();
+            let b = body(
+                self.arena,
+                self.params,
                 &name,
                 base_body,
                 "the base link",
-                mount_frame.clone(),
-            ));
+                frame,
+            );
+            self.bodies.push(b);
         }
-        let first = next_coordinate;
-        next_coordinate += arm.coordinate_joints().count();
+        let first = self.next_coordinate;
+        self.next_coordinate += arm.coordinate_joints().count();
         let mut frames: Vec<(Frame, usize)> = Vec::with_capacity(arm.joints.len());
         for (joint, (own, multiplier, offset)) in arm.joints.iter().zip(arm.drives()) {
-            let name = format!("{}_{}", arm.name, joint.name);
-            let coordinate = first + own;
-            let (q, qd) = drive(arena, coordinate, multiplier, offset);
-            let origin_doc = format!("origin of joint `{name}` in its parent's frame, m");
-            let origin = params.vector(arena, &format!("{name}_origin"), joint.origin, &origin_doc);
-            let fixed = vector::constant_matrix(arena, joint.origin_rotation);
-            let axis = vector::constant_vector(arena, joint.axis);
-            let (slide, step) = joint_step(arena, joint, fixed, origin, q, qd);
             let (parent_frame, parent_index) = match joint.parent {
-                Some(p) => (&frames[p].0, frames[p].1),
-                None => (&mount_frame, mount_index),
+                Some(p) => (frames[p].0.clone(), frames[p].1),
+                None => (mount_frame.clone(), mount_index),
             };
-            let frame = parent_frame.child(arena, &step);
-            frame.hint(arena, &name);
-            let train = &joint.drive_train;
-            let drive_train = [
-                (
-                    train.armature,
-                    "armature",
-                    "armature (reflected rotor inertia), kg m^2 or kg",
-                ),
-                (
-                    train.damping,
-                    "damping",
-                    "viscous damping, N m s/rad or N s/m",
-                ),
-                (train.friction, "friction", "Coulomb friction, N m or N"),
-            ]
-            .map(|(value, suffix, what)| {
-                let doc = format!("{what} of joint `{name}`");
-                params.scalar(arena, &format!("{name}_{suffix}"), value, &doc)
-            });
-            keep(&mut states, tree.len(), &frame);
-            frames.push((frame.clone(), tree.len()));
-            tree.push(TreeFrame {
-                parent: Some(parent_index),
-                rotation: step.rotation,
-                offset: step.offset,
-                joint: Some(TreeJoint {
-                    coordinate,
-                    multiplier,
-                    rate: qd,
-                    drive_train,
-                    kind: joint.kind,
-                    axis,
-                    slide,
-                }),
-                omega: frame.omega,
-                body: Some(bodies.len()),
-                gravity: frame.gravity_row,
-            });
-            bodies.push(body(
-                arena,
-                params,
-                &name,
-                &joint.link,
-                &format!("link `{name}`"),
-                frame,
-            ));
+            let name = format!("{}_{}", arm.name, joint.name);
+            let drive = (first + own, multiplier, offset);
+            let frame = self.joint(&name, joint, drive, &parent_frame, parent_index);
+            frames.push((frame, self.tree.len() - 1));
         }
-        joint_frames.push(frames.iter().map(|f| f.1).collect());
+        self.joint_frames.push(frames.iter().map(|f| f.1).collect());
     }
-    for payload in &model.payloads {
+
+    /// A joint driven by `(coordinate, multiplier, offset)` and its link, hung from tree frame
+    /// `parent_index` (moving as `parent_frame`); the link's frame.
+    fn joint(
+        &mut self,
+        name: &str,
+        joint: &crate::model::Joint,
+        (coordinate, multiplier, offset): (usize, f64, f64),
+        parent_frame: &Frame,
+        parent_index: usize,
+    ) -> Frame {
+        let arena = &mut *self.arena;
+        let params = &mut *self.params;
+        let (q, qd) = drive(arena, coordinate, multiplier, offset);
+        let origin_doc = format!("origin of joint `{name}` in its parent's frame, m");
+        let origin = params.vector(arena, &format!("{name}_origin"), joint.origin, &origin_doc);
+        let fixed = vector::constant_matrix(arena, joint.origin_rotation);
+        let axis = vector::constant_vector(arena, joint.axis);
+        let (slide, step) = joint_step(arena, joint, fixed, origin, q, qd);
+        let frame = parent_frame.child(arena, &step);
+        frame.hint(arena, name);
+        let train = &joint.drive_train;
+        let drive_train = [
+            (
+                train.armature,
+                "armature",
+                "armature (reflected rotor inertia), kg m^2 or kg",
+            ),
+            (
+                train.damping,
+                "damping",
+                "viscous damping, N m s/rad or N s/m",
+            ),
+            (train.friction, "friction", "Coulomb friction, N m or N"),
+        ]
+        .map(|(value, suffix, what)| {
+            let doc = format!("{what} of joint `{name}`");
+            params.scalar(arena, &format!("{name}_{suffix}"), value, &doc)
+        });
+        self.keep(self.tree.len(), &frame);
+        self.tree.push(TreeFrame {
+            parent: Some(parent_index),
+            rotation: step.rotation,
+            offset: step.offset,
+            joint: Some(TreeJoint {
+                coordinate,
+                multiplier,
+                rate: qd,
+                drive_train,
+                kind: joint.kind,
+                axis,
+                slide,
+            }),
+            omega: frame.omega,
+            body: Some(self.bodies.len()),
+            gravity: frame.gravity_row,
+        });
+        let what = format!("link `{name}`");
+        let link = body(
+            self.arena,
+            self.params,
+            name,
+            &joint.link,
+            &what,
+            frame.clone(),
+        );
+        self.bodies.push(link);
+        frame
+    }
+
+    /// A payload: a body fixed to a named frame of the platform, a mount or a link.
+    fn payload(&mut self, model: &Model, payload: &crate::model::Payload, base_index: usize) {
         let spec = &model.frames[payload.frame];
         let parent = match spec.body {
             FrameBody::Platform => base_index,
-            FrameBody::Mount(arm) => mounts[arm],
-            FrameBody::Link { arm, joint } => joint_frames[arm][joint],
+            FrameBody::Mount(arm) => self.mounts[arm],
+            FrameBody::Link { arm, joint } => self.joint_frames[arm][joint],
         };
-        let Some(parent_state) = states.get(parent).cloned().flatten() else {
-            continue;
+        let Some(parent_state) = self.states.get(parent).cloned().flatten() else {
+            return;
         };
+        let arena = &mut *self.arena;
         let doc = format!("origin of frame `{}` in its body's frame, m", spec.name);
         let step = Step {
             rotation: vector::constant_matrix(arena, spec.rotation),
-            offset: params.vector(
+            offset: self.params.vector(
                 arena,
                 &format!("{}_position", spec.name),
                 spec.position,
@@ -375,35 +448,25 @@ pub fn build(model: &Model, arena: &mut Arena, params: &mut Parameters) -> Kinem
             linear_rate: vector::zero_vector(arena),
         };
         let frame = parent_state.child(arena, &step);
-        tree.push(TreeFrame {
+        self.tree.push(TreeFrame {
             parent: Some(parent),
             rotation: step.rotation,
             offset: step.offset,
             joint: None,
             omega: frame.omega,
-            body: Some(bodies.len()),
+            body: Some(self.bodies.len()),
             gravity: frame.gravity_row,
         });
         let what = format!("payload `{}`", payload.name);
-        bodies.push(body(
-            arena,
-            params,
+        let b = body(
+            self.arena,
+            self.params,
             &payload.name,
             &payload.link,
             &what,
             frame,
-        ));
-    }
-    Kinematics {
-        bodies,
-        corner_heights,
-        corner_points,
-        platform_jacobian,
-        tree,
-        floating: model.platform.is_some(),
-        mounts,
-        joint_frames,
-        gravity,
+        );
+        self.bodies.push(b);
     }
 }
 
