@@ -1,7 +1,9 @@
 //! The code stays in rooms of a size to live in, with no import circle: among the modules of
 //! each crate, at every depth, no module reaches itself through `crate::`, `super::` and `self::`
-//! paths or the `use` of a child (a module and its own ancestors aside); xtask/lab's files stay
-//! under 700 lines and codegen's model/ under about 500.
+//! paths or the `use` of a child (a module and its own ancestors aside); every hand-written file
+//! stays under 700 lines and every function under 150 (a few written before the limits may only
+//! shrink), codegen's model/ under about 500; the generated models, and only they, carry the
+//! `@generated` banner.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -306,13 +308,139 @@ fn lines(file: &Path) -> usize {
     std::fs::read_to_string(file).unwrap().lines().count()
 }
 
+/// The most lines a hand-written file may have, and a function.
+const FILE_LINES: usize = 700;
+const FUNCTION_LINES: usize = 150;
+
+/// Files and functions written before the limits, with the size they had then: each may shrink
+/// but not grow, and leaves this list once it is within the limit (the test says so).
+const OVER_THE_LIMIT: &[(&str, usize)] = &[
+    ("codegen/src/python.rs", 1155),
+    ("codegen/src/standalone.rs", 934),
+    ("codegen/src/urdf.rs", 995),
+    ("xtask/lab/src/pictures/plot.rs::line_plot_against", 157),
+    ("xtask/lab/src/run/constrained.rs::simulate", 215),
+    ("xtask/lab/src/run/mod.rs::simulate", 176),
+    ("xtask/lab/src/scenario/mod.rs::resolve", 155),
+    ("codegen/src/skeleton.rs::at", 154),
+];
+
+/// Whether a file is machine-written: its first line is a `@generated` banner.
+fn is_generated(text: &str) -> bool {
+    text.lines()
+        .next()
+        .is_some_and(|l| l.starts_with("// @generated"))
+}
+
+/// Every hand-written `.rs` file of the workspace, relative to `root`: the crates' sources and
+/// the tests, without the generated models.
+fn hand_written(root: &Path) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    for dir in ["codegen", "generated/src", "xtask", "tests"] {
+        for file in sources(&root.join(dir)) {
+            let relative = file
+                .strip_prefix(root)
+                .unwrap()
+                .to_string_lossy()
+                .into_owned();
+            let text = std::fs::read_to_string(&file).unwrap();
+            if !is_generated(&text) {
+                out.push((relative, text));
+            }
+        }
+    }
+    out
+}
+
+/// Each function of `code` (a `fn` item at any depth) with its length in lines, from its
+/// signature to its closing brace; a declaration without a body has none.
+fn functions(code: &str) -> Vec<(String, usize)> {
+    let lines: Vec<&str> = code.lines().collect();
+    let mut out = Vec::new();
+    for (i, line) in lines.iter().enumerate() {
+        let trimmed = line.trim_start();
+        let signature = [
+            "fn ",
+            "pub fn ",
+            "pub(crate) fn ",
+            "pub(super) fn ",
+            "const fn ",
+        ]
+        .iter()
+        .find_map(|p| trimmed.strip_prefix(p));
+        let Some(rest) = signature else { continue };
+        let name: String = rest
+            .chars()
+            .take_while(|c| c.is_alphanumeric() || *c == '_')
+            .collect();
+        let indent = line.len() - trimmed.len();
+        // The body ends at the first `}` at the signature's indentation.
+        let Some(opening) = (i..lines.len()).find(|&j| {
+            let l = lines[j].trim_end();
+            l.ends_with('{') || l.ends_with(';')
+        }) else {
+            continue;
+        };
+        if lines[opening].trim_end().ends_with(';') {
+            continue;
+        }
+        let closing = (opening..lines.len()).find(|&j| {
+            let l = lines[j];
+            l.len() > indent && l[..indent].trim().is_empty() && l[indent..].starts_with('}')
+        });
+        if let Some(end) = closing {
+            out.push((name, end - i + 1));
+        }
+    }
+    out
+}
+
+/// What is over its limit: `(place, lines, limit)` for every file and function of `files`.
+fn oversized(files: &[(String, String)]) -> Vec<(String, usize, usize)> {
+    let mut out = Vec::new();
+    for (path, text) in files {
+        let n = text.lines().count();
+        if n > FILE_LINES {
+            out.push((path.clone(), n, FILE_LINES));
+        }
+        for (name, n) in functions(text) {
+            if n > FUNCTION_LINES {
+                out.push((format!("{path}::{name}"), n, FUNCTION_LINES));
+            }
+        }
+    }
+    out
+}
+
+/// The places of `found` that break the limits, given the ones written before them.
+fn breaches(found: &[(String, usize, usize)], known: &[(&str, usize)]) -> Vec<String> {
+    let mut out = Vec::new();
+    for (place, n, limit) in found {
+        match known.iter().find(|(k, _)| k == place) {
+            None => out.push(format!("{place}: {n} lines (at most {limit}); split it by idea")),
+            Some((_, was)) if n > was => out.push(format!(
+                "{place}: {n} lines, more than the {was} it had when the limit came; it may only shrink"
+            )),
+            Some(_) => {}
+        }
+    }
+    for (place, _) in known {
+        if !found.iter().any(|(p, _, _)| p == place) {
+            out.push(format!(
+                "{place} is within the limit now: take it off OVER_THE_LIMIT"
+            ));
+        }
+    }
+    out
+}
+
 #[test]
 fn the_rooms_are_of_a_size_to_live_in() {
     let root = verification::root();
-    for file in sources(&root.join("xtask/lab/src")) {
-        let n = lines(&file);
-        assert!(n < 700, "{}: {n} lines (at most 700)", file.display());
-    }
+    let files = hand_written(&root);
+    assert!(files.len() > 100, "{} files", files.len());
+    let problems = breaches(&oversized(&files), OVER_THE_LIMIT);
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
     for file in sources(&root.join("codegen/src/model")) {
         let n = lines(&file);
         assert!(
@@ -321,4 +449,45 @@ fn the_rooms_are_of_a_size_to_live_in() {
             file.display()
         );
     }
+}
+
+#[test]
+fn the_generated_models_and_only_they_carry_the_banner() {
+    let root = verification::root();
+    let models = sources(&root.join("generated/src/models"));
+    assert!(models.len() > 20);
+    for file in models {
+        let text = std::fs::read_to_string(&file).unwrap();
+        assert!(is_generated(&text), "{} has no banner", file.display());
+    }
+    assert!(
+        hand_written(&root)
+            .iter()
+            .all(|(path, _)| !path.starts_with("generated/src/models"))
+    );
+}
+
+#[test]
+fn a_planted_long_file_and_a_long_function_are_found() {
+    let long_function = format!("fn long() {{\n{}}}\n", "    let x = 1;\n".repeat(200));
+    let file = format!("{long_function}{}", "// filler\n".repeat(800));
+    let found = oversized(&[("planted.rs".to_string(), file)]);
+    assert_eq!(
+        found,
+        [
+            ("planted.rs".to_string(), 1002, FILE_LINES),
+            ("planted.rs::long".to_string(), 202, FUNCTION_LINES)
+        ]
+    );
+    let problems = breaches(&found, &[("planted.rs", 1002)]);
+    assert_eq!(problems.len(), 1, "{problems:?}");
+    assert!(problems[0].starts_with("planted.rs::long: 202 lines"));
+    // A known place that grows is a breach too, and one back within the limit must leave.
+    assert_eq!(
+        breaches(&found, &[("planted.rs", 1000), ("planted.rs::long", 202)]).len(),
+        1
+    );
+    assert_eq!(breaches(&[], &[("gone.rs", 900)]).len(), 1);
+    let nested = "impl A {\n    fn short(&self) {\n        x();\n    }\n\n    fn decl(&self);\n}\n";
+    assert_eq!(functions(nested), [("short".to_string(), 3)]);
 }

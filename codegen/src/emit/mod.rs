@@ -21,6 +21,7 @@ mod pairs;
 mod rewrite;
 mod schedule;
 mod scopes;
+mod specs;
 mod stores;
 mod text;
 
@@ -32,7 +33,7 @@ use quote::quote;
 use crate::derivation::Derivation;
 use crate::expr::{Arena, Symbol};
 use crate::model::Model;
-use functions::{FunctionSpec, Part, parts};
+use specs::{FunctionSpec, Part, parts};
 
 /// Operation counts of one generated function: every node is evaluated once.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
