@@ -465,6 +465,19 @@ fn the_generated_models_and_only_they_carry_the_banner() {
             .iter()
             .all(|(path, _)| !path.starts_with("generated/src/models"))
     );
+    // In the crate named `generated`, every file written by hand says so.
+    for file in sources(&root.join("generated/src")) {
+        let text = std::fs::read_to_string(&file).unwrap();
+        if is_generated(&text) {
+            continue;
+        }
+        let doc: String = text.lines().filter(|l| l.starts_with("//!")).collect();
+        assert!(
+            doc.contains("Written by hand") || doc.contains("written by hand"),
+            "{} is written by hand and its module documentation does not say so",
+            file.display()
+        );
+    }
 }
 
 #[test]

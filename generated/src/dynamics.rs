@@ -1,5 +1,7 @@
 //! The trait every generated model implements, so controllers and the runtime can be generic
 //! over the model.
+//!
+//! Written by hand: in this crate only `src/models/` is generated.
 
 /// Below this [`Dynamics::euler_singularity_margin`] (|cos| or |sin| of the middle angle, about
 /// 0.06° from the singularity) `H` is too ill-conditioned to solve with: a run stops there, the

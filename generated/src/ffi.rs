@@ -5,6 +5,8 @@
 //! an input or another output, checks each pointer and that every input number is finite,
 //! calls the Rust function, and returns [`OK`], [`OVERLAPPING`], [`INVALID_POINTER`],
 //! [`NOT_FINITE`] or (the forward dynamics, at the Euler singularity) [`SINGULAR`].
+//!
+//! Written by hand: in this crate only `src/models/` is generated.
 
 /// What a C function returns when it has written its outputs.
 pub const OK: i32 = 0;

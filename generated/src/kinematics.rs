@@ -1,5 +1,7 @@
 //! The task-space trait every generated model implements: named frames, centre of mass, wheel
 //! loads, for controllers and the runtime that are generic over the model.
+//!
+//! Written by hand: in this crate only `src/models/` is generated.
 
 use crate::Dynamics;
 

@@ -6,6 +6,14 @@
 //! implements [`Dynamics`]. Never edit `src/models/`: change the model file or the generator and
 //! regenerate.
 //!
+//! Only `src/models/` is machine-written: each of its files opens with a `@generated` banner
+//! (and `.gitattributes` marks the folder generated, so review tools fold it). Everything else
+//! in this crate is written by hand and says so in its module documentation: the traits the
+//! models implement (`dynamics`, `kinematics`, `linearization`), the C interface's shared glue
+//! ([`ffi`]), the value rules ([`values`]), the math functions, and the simulation runtime
+//! (`runtime`). They live in one crate with the models because the models implement these
+//! traits and call these functions, and a user depends on one crate.
+//!
 //! ```
 //! use generated::models::two_puma::{self, Params, DOF};
 //!

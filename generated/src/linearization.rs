@@ -1,5 +1,7 @@
 //! The trait of models generated with `derivatives = true`: the partial derivatives of their
 //! dynamics, for model-predictive and LQR controllers that linearize every control cycle.
+//!
+//! Written by hand: in this crate only `src/models/` is generated.
 
 use crate::Dynamics;
 

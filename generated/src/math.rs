@@ -2,6 +2,8 @@
 //! `sincos` computes both from one range reduction (measured: 9 angles in 67-80 ns, against
 //! 137 ns for the standard library's separate `sin` and `cos`); without it, from the standard
 //! library, so the crate can have no dependency at all.
+//!
+//! Written by hand: in this crate only `src/models/` is generated.
 
 #[cfg(feature = "libm")]
 #[inline(always)]

@@ -5,6 +5,8 @@
 //! it (it includes this file), the simulator a scenario's overrides, and the Python bindings
 //! every value set on their `Params`, so that no value the model file refuses (a negative mass,
 //! which makes H indefinite) can be given another way.
+//!
+//! Written by hand: in this crate only `src/models/` is generated.
 
 /// The largest magnitude a value may have, in SI units. Physical values of robots lie far
 /// inside it (a platform of 1e6 kg, a spring of 1e9 N/m); products of a few such values stay far

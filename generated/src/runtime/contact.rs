@@ -8,6 +8,8 @@
 //! the switch: the earliest sign change is bracketed by trial steps from the step's start
 //! (Illinois' regula falsi on the step length) until the bracket is below [`EVENT_TOLERANCE`];
 //! the step ends at the bracket's far side, where the mode flips.
+//!
+//! Written by hand: in this crate only `src/models/` is generated.
 
 use super::{Applied, SimError, Simulator, State, Stepper};
 use crate::{Contact, Dynamics};

@@ -1,6 +1,8 @@
 //! Static equilibrium: the free coordinates at rest with gravity and springs balanced by the
 //! applied forces, `G_f(q) = Q_f(q)`; with constraints, the other coordinates held by the forces
 //! that balance them too.
+//!
+//! Written by hand: in this crate only `src/models/` is generated.
 
 use core::fmt;
 

@@ -1,5 +1,7 @@
 //! Time integration of `y' = f(t, y)` on the mechanical state: fixed-step RK4 and an adaptive
 //! Dormand–Prince 5(4) with error control. Neither allocates.
+//!
+//! Written by hand: in this crate only `src/models/` is generated.
 
 use super::State;
 

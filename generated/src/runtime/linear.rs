@@ -3,6 +3,8 @@
 //! nalgebra's stack-allocated LU needs its dimension as a typenum, which code generic over a
 //! `const N: usize` cannot name on stable Rust; this is Gaussian elimination with partial
 //! pivoting on plain arrays instead, checked against nalgebra in the tests.
+//!
+//! Written by hand: in this crate only `src/models/` is generated.
 
 /// Solves `a x = b` by Gaussian elimination with partial pivoting; `None` when `a` is singular
 /// to working precision.

@@ -12,6 +12,8 @@
 //!
 //! Evaluating the dynamics and taking a step allocate nothing: every array has a size known at
 //! compile time.
+//!
+//! Written by hand: in this crate only `src/models/` is generated.
 
 mod constraint;
 mod contact;

@@ -1,4 +1,6 @@
 //! The road under each suspension corner, as a function of time.
+//!
+//! Written by hand: in this crate only `src/models/` is generated.
 
 use core::f64::consts::PI;
 

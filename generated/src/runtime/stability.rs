@@ -27,6 +27,8 @@
 //!   (positive inside the polygon).
 //!
 //! Every measure is zero when the machine is about to tip over an edge and negative past it.
+//!
+//! Written by hand: in this crate only `src/models/` is generated.
 
 use core::fmt;
 

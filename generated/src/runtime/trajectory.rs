@@ -1,4 +1,6 @@
 //! Trajectories of prescribed coordinates.
+//!
+//! Written by hand: in this crate only `src/models/` is generated.
 
 /// A prescribed motion `q(t)` of one coordinate, with its first two derivatives.
 #[derive(Clone, Debug, PartialEq)]

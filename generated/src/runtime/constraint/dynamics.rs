@@ -1,5 +1,7 @@
 //! The constrained dynamics: the Schur complement through the generated factors of `H`
 //! (forward), and with some coordinates prescribed (hybrid), with the Delassus solve they share.
+//!
+//! Written by hand: in this crate only `src/models/` is generated.
 
 use super::free_block::FreeBlock;
 use super::{

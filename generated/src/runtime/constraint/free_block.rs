@@ -1,5 +1,7 @@
 //! The block of `H` of the free coordinates (those not prescribed), factored once for the
 //! hybrid dynamics and the projection.
+//!
+//! Written by hand: in this crate only `src/models/` is generated.
 
 use super::{ConstraintError, ConstraintRows, MAX_ROWS};
 

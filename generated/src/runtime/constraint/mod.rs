@@ -24,6 +24,8 @@
 //! Drift: the Baumgarte terms (`e` the position error, `ė = Jc qd`) pull a small error back, and
 //! [`project`] puts `q` and `qd` back on the constraint manifold (Gauss–Newton steps in the
 //! metric of `H`, which changes the kinetic energy least), to be called after each step.
+//!
+//! Written by hand: in this crate only `src/models/` is generated.
 
 mod dynamics;
 mod free_block;

@@ -1,5 +1,7 @@
 //! Drift: the projection of `(q, qd)` back on the constraint manifold, and the errors it
 //! removes.
+//!
+//! Written by hand: in this crate only `src/models/` is generated.
 
 use super::dynamics::{mass_matrix_of, multipliers};
 use super::free_block::FreeBlock;

@@ -1,4 +1,6 @@
 //! The 3-vector and 3 x 3 helpers of the constraints.
+//!
+//! Written by hand: in this crate only `src/models/` is generated.
 
 pub(super) const IDENTITY: [[f64; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
