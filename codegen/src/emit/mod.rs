@@ -600,6 +600,8 @@ pub(super) struct Context<'a> {
     pub(super) corners: Vec<String>,
     /// The name of each parameter, shared by every expression that reads it.
     params: Vec<ir::Name>,
+    /// What could stand in for each node, for every function's rewrites.
+    alternatives: rewrite::Alternatives,
 }
 
 impl<'a> Context<'a> {
@@ -615,6 +617,7 @@ impl<'a> Context<'a> {
                 .iter()
                 .map(|p| ir::Name::from(p.name.as_str()))
                 .collect(),
+            alternatives: rewrite::Alternatives::of(&derivation.arena),
         }
     }
 

@@ -125,13 +125,21 @@ pub(super) fn share_terms(arena: &Arena, sums: &[Id]) -> Shared<(Id, bool)> {
     share(lists.collect())
 }
 
+/// The longest list that takes part in the sharing. A list of `k` items forms `k (k - 1) / 2`
+/// pairs, so one sum of 900 terms (the composite inertias of a 300-coordinate tree) counts
+/// 400 000 of them in every function that has it; lists that long are left as they are. The
+/// real robots' longest lists are under 100 items (PR2's 89), well within.
+const LONGEST_LIST: usize = 128;
+
 /// Greedy sharing over `lists`. Pair counts are kept up to date as pairs are taken (taking one
 /// only ever lowers the counts of others), and the most shared pair comes from a heap whose
 /// stale entries are refreshed when they come up; ties go to the smallest key, so every run
 /// chooses the same.
 fn share<T: Item>(lists: Vec<(Id, Vec<Slot<T>>)>) -> Shared<T> {
-    let mut lists: Vec<(Id, Vec<Slot<T>>)> =
-        lists.into_iter().filter(|(_, l)| l.len() >= 2).collect();
+    let mut lists: Vec<(Id, Vec<Slot<T>>)> = lists
+        .into_iter()
+        .filter(|(_, l)| (2..=LONGEST_LIST).contains(&l.len()))
+        .collect();
     let mut counts: HashMap<T::Key, usize> = HashMap::default();
     let mut members: HashMap<T::Key, Vec<usize>> = HashMap::default();
     for (index, (_, list)) in lists.iter().enumerate() {

@@ -31,9 +31,28 @@ pub(super) enum PairRef {
     Term(usize),
 }
 
+/// For every node of the arena, the nodes that could stand in for it in any function: the
+/// unit product `Π f` of a scaled product `k · Π f`, the sum `S` of a negated sum `-S`. Found
+/// once for all functions (each lookup builds and hashes a node); each function then keeps
+/// those it computes earlier.
+pub(super) struct Alternatives {
+    unit: Vec<Option<Id>>,
+    negated: Vec<Option<Id>>,
+}
+
+impl Alternatives {
+    pub(super) fn of(arena: &Arena) -> Alternatives {
+        let ids = (0..arena.len()).map(Id::from_index);
+        Alternatives {
+            unit: ids.clone().map(|id| unit_product(arena, id)).collect(),
+            negated: ids.map(|id| negation(arena, id)).collect(),
+        }
+    }
+}
+
 impl Rewrites {
     /// The rewrites for a function that evaluates `reachable` (ascending ids).
-    pub(super) fn find(arena: &Arena, reachable: &[Id]) -> Rewrites {
+    pub(super) fn find(arena: &Arena, reachable: &[Id], alternatives: &Alternatives) -> Rewrites {
         let mut in_plan = vec![false; arena.len()];
         for &id in reachable {
             in_plan[id.index()] = true;
@@ -42,9 +61,11 @@ impl Rewrites {
         let earlier = |other: Id, id: Id| in_plan[other.index()] && other < id;
         let mut rewrites = Rewrites::default();
         for &id in reachable {
-            if let Some(unit) = unit_product(arena, id).filter(|&u| earlier(u, id)) {
+            let unit = alternatives.unit[id.index()];
+            if let Some(unit) = unit.filter(|&u| earlier(u, id)) {
                 rewrites.scaled.insert(id, unit);
-            } else if let Some(base) = negation(arena, id).filter(|&b| earlier(b, id)) {
+            } else if let Some(base) = alternatives.negated[id.index()].filter(|&b| earlier(b, id))
+            {
                 rewrites.negated.insert(id, base);
             }
         }

@@ -48,7 +48,7 @@ impl Schedule {
     fn plan(ctx: &Context, roots: Vec<Id>, defer_accelerations: bool) -> Schedule {
         let arena = ctx.arena;
         let reachable = reachable_from(arena, &roots);
-        let rewrites = Rewrites::find(arena, &reachable);
+        let rewrites = Rewrites::find(arena, &reachable, &ctx.alternatives);
         let uses = Uses::count(arena, &reachable, &roots, &rewrites);
         // Each shared pair is written right after the later of its two nodes.
         let mut pending_pairs: Vec<(Id, PairRef, Id)> = rewrites
